@@ -1,0 +1,197 @@
+"""``load_assembly``: blueprint files to an ``Assembly`` in the paper's world frame.
+
+Three inputs are understood:
+
+- a folder of mesh files (STL, OBJ, PLY, GLB, glTF, 3MF, OFF), one part each,
+  already at the assembled pose; part names are the file stems;
+- a folder of meshes plus an ASAP ``config.json`` giving each part's pose;
+- a single mesh file: one part per body (scene node, OBJ object, STL solid),
+  or per connected piece when it holds a single body.
+
+Nothing is written while loading.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from furniplan.blueprint.frame import check_up, world_from_cad
+from furniplan.blueprint.manifest import MANIFEST_NAME, read_manifest
+from furniplan.blueprint.read import MESH_EXTENSIONS, Body, is_mesh_file, read_bodies
+from furniplan.blueprint.units import UNIT_SCALES_M, check_units, guess_units, size_warning
+from furniplan.blueprint.validate import check_mesh, check_unique_names
+from furniplan.config import Tolerances
+from furniplan.errors import BlueprintError
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.build import build_part
+from furniplan.geometry.part import Part
+
+
+@dataclass(frozen=True, eq=False)
+class _CadPart:
+    """A part's checked mesh in file coordinates and units, before the world frame."""
+
+    name: str
+    source: Path
+    mesh: trimesh.Trimesh
+
+
+def load_assembly(
+    path: str | Path,
+    units: str = "auto",
+    up: str = "z",
+    tolerances: Tolerances = Tolerances(),  # noqa: B008 - frozen, safe as a default
+) -> Assembly:
+    """Load the blueprint at ``path`` (folder or single mesh file) into an ``Assembly``.
+
+    units: "mm", "cm", "m" or "auto" (guessed from the size; the guess is a warning).
+    up: the file's up axis, "z", "y" or "x"; it becomes the world's +z.
+
+    Raises ``BlueprintError`` (naming the file or part and what to do) for any
+    input that cannot be planned with.
+    """
+    check_units(units)
+    check_up(up)
+    path = Path(path)
+    warnings: list[str] = []
+    if not path.exists():
+        raise BlueprintError(
+            f"{path}: no such file or folder. Give a folder of STL files (one per part) "
+            "or a single mesh file."
+        )
+    if path.is_dir():
+        if (path / MANIFEST_NAME).is_file():
+            cad_parts = _manifest_parts(path, warnings)
+        else:
+            cad_parts = _folder_parts(path, warnings)
+    elif path.suffix.lower() in MESH_EXTENSIONS:
+        cad_parts = _file_parts(path, warnings)
+    else:
+        raise BlueprintError(
+            f"{path}: not a mesh file (extension {path.suffix or 'none'!r}). "
+            f"Readable extensions: {', '.join(MESH_EXTENSIONS)}; or give a folder of them."
+        )
+    check_unique_names([p.name for p in cad_parts], [p.source for p in cad_parts])
+
+    points = np.concatenate([p.mesh.vertices for p in cad_parts])
+    largest = float(np.ptp(points, axis=0).max())
+    if units == "auto":
+        units = guess_units(largest)
+        warnings.append(
+            f"units: guessed {units!r} from the largest dimension {largest:.4g} "
+            "(use --units to override)"
+        )
+    elif (note := size_warning(units, largest)) is not None:
+        warnings.append(note)
+    T_world_cad = world_from_cad(points, UNIT_SCALES_M[units], up)
+
+    parts = []
+    for cad in sorted(cad_parts, key=lambda p: p.name):
+        world = cad.mesh.copy()
+        world.apply_transform(T_world_cad)
+        part = build_part(cad.name, str(cad.source), world, tolerances)
+        if (note := _watertight_warning(part)) is not None:
+            warnings.append(note)
+        parts.append(part)
+    return Assembly(
+        name=path.stem if path.is_file() else path.name,
+        source=str(path),
+        parts=tuple(parts),
+        T_world_cad=T_world_cad,
+        units=units,
+        warnings=tuple(warnings),
+    )
+
+
+def _watertight_warning(part: Part) -> str | None:
+    how = {
+        "repaired mesh": "the repaired mesh (vertices merged, holes filled)",
+        "convex hull": "its convex hull (larger than the part if it is not convex)",
+    }.get(part.volume_method)
+    if how is None:
+        return None
+    return (
+        f"part {part.name!r} ({part.source}): mesh is not watertight; "
+        f"volume and centroid taken from {how}"
+    )
+
+
+def _checked(name: str, source: Path, mesh: trimesh.Trimesh, warnings: list[str]) -> _CadPart:
+    clean, notes = check_mesh(mesh, f"part {name!r} ({source})")
+    warnings.extend(notes)
+    return _CadPart(name, source, clean)
+
+
+def _whole(bodies: tuple[Body, ...]) -> trimesh.Trimesh:
+    """All bodies of a file as one mesh."""
+    meshes = [b.mesh for b in bodies if len(b.mesh.faces)]
+    if len(meshes) == 1:
+        return meshes[0]
+    merged = trimesh.util.concatenate(meshes)
+    assert isinstance(merged, trimesh.Trimesh)
+    return merged
+
+
+def _mesh_files(folder: Path) -> list[Path]:
+    files = sorted(p for p in folder.iterdir() if is_mesh_file(p))
+    if not files:
+        held = sorted(p.name + ("/" if p.is_dir() else "") for p in folder.iterdir())
+        shown = ", ".join(held[:8]) + (f", ... ({len(held)} entries)" if len(held) > 8 else "")
+        raise BlueprintError(
+            f"{folder}: the folder holds no mesh files (it holds: {shown or 'nothing'}). "
+            f"Readable extensions: {', '.join(MESH_EXTENSIONS)}."
+        )
+    return files
+
+
+def _folder_parts(folder: Path, warnings: list[str]) -> list[_CadPart]:
+    files = _mesh_files(folder)
+    check_unique_names([f.stem for f in files], files)
+    return [_checked(f.stem, f, _whole(read_bodies(f)), warnings) for f in files]
+
+
+def _manifest_parts(folder: Path, warnings: list[str]) -> list[_CadPart]:
+    manifest = folder / MANIFEST_NAME
+    poses = read_manifest(manifest)
+    files = _mesh_files(folder)
+    check_unique_names([f.stem for f in files], files)
+    by_stem = {f.stem: f for f in files}
+    parts = []
+    for part_id, T in poses.items():
+        file = by_stem.get(part_id)
+        if file is None:
+            raise BlueprintError(
+                f"{manifest}: names part {part_id!r} but the folder has no mesh "
+                f"{part_id}.obj (or another extension: {', '.join(MESH_EXTENSIONS)}). "
+                f"Mesh files present: {', '.join(f.name for f in files)}."
+            )
+        part = _checked(part_id, file, _whole(read_bodies(file)), warnings)
+        part.mesh.apply_transform(T)
+        parts.append(part)
+    unused = sorted(set(by_stem) - set(poses))
+    if unused:
+        warnings.append(
+            f"{manifest}: ignored mesh files the manifest does not name: "
+            + ", ".join(by_stem[s].name for s in unused)
+        )
+    return parts
+
+
+def _file_parts(file: Path, warnings: list[str]) -> list[_CadPart]:
+    bodies = read_bodies(file)
+    if len(bodies) > 1:
+        names = [b.name.strip() for b in bodies]
+        width = len(str(len(bodies) - 1))
+        if len(set(names)) < len(names) or not all(names):
+            names = [f"{file.stem}_{i:0{width}d}" for i in range(len(bodies))]
+        return [_checked(n, file, b.mesh, warnings) for n, b in zip(names, bodies, strict=True)]
+    whole = _checked(file.stem, file, bodies[0].mesh, warnings)
+    pieces = whole.mesh.split(only_watertight=False)
+    if len(pieces) <= 1:
+        return [whole]
+    width = len(str(len(pieces) - 1))
+    return [_CadPart(f"{file.stem}_{i:0{width}d}", file, m) for i, m in enumerate(pieces)]

@@ -1,0 +1,88 @@
+"""The ``furniplan`` command.
+
+Exit codes: 0 success; 1 bad input or option (the message says what to do);
+2 "No Plan Possible" (proven); 3 no plan found within the time limit (not
+proven impossible); 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from rich.console import Console
+from rich.markup import escape
+
+from furniplan import __version__
+from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible, PlanningTimeout
+
+EXIT_OK, EXIT_INPUT, EXIT_NO_PLAN, EXIT_TIMEOUT = 0, 1, 2, 3
+
+
+def _add_load_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("path", type=Path, help="folder of STL files, a mesh file, or an ASAP folder")
+    p.add_argument("--units", default="auto", choices=["auto", "mm", "cm", "m"])
+    p.add_argument("--up", default="z", choices=["z", "y", "x"], help="the CAD file's up axis")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="furniplan",
+        description="Plan the two-arm robotic assembly of polygonal furniture from its CAD model.",
+    )
+    parser.add_argument("--version", action="version", version=f"furniplan {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("inspect", help="show the parts, the contact graph and warnings")
+    _add_load_options(p)
+
+    p = sub.add_parser("plan", help="plan the assembly")
+    _add_load_options(p)
+    p.add_argument("--no-arms", action="store_true", help="stop after the assembly sequence")
+    p.add_argument("--strategy", default="default", choices=["default", "paper"])
+    p.add_argument("--contact-rule", default="connected", choices=["connected", "paper"])
+    p.add_argument("--orientation", default="as-is", choices=["as-is", "auto"])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--timeout", type=float, default=300.0, help="seconds (default 300)")
+    p.add_argument("--out", type=Path, help="write the plan as JSON into this folder")
+
+    p = sub.add_parser("demo", help="plan the shipped example table")
+    p.add_argument("--out", type=Path, default=Path("out/demo"), help="default: out/demo")
+
+    p = sub.add_parser("models", help="parametric example furniture")
+    msub = p.add_subparsers(dest="models_command", required=True, metavar="ACTION")
+    msub.add_parser("list", help="list the models and their options")
+    m = msub.add_parser("make", help="write a model as one STL per part (millimetres)")
+    m.add_argument("name")
+    m.add_argument("out_dir", type=Path)
+    m.add_argument("--overwrite", action="store_true")
+    m.add_argument("options", nargs="*", metavar="KEY=VALUE", help="model options, e.g. shelves=4")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    console = Console(stderr=False, highlight=False)
+    err = Console(stderr=True, highlight=False)
+    try:
+        from furniplan import commands
+
+        return commands.run(args, console)
+    except (BlueprintError, ConfigError) as e:
+        err.print(f"[bold red]error:[/] {escape(str(e))}", markup=True, soft_wrap=True)
+        return EXIT_INPUT
+    except NoPlanPossible as e:
+        err.print(f"[bold red]No Plan Possible:[/] {escape(str(e))}", markup=True, soft_wrap=True)
+        return EXIT_NO_PLAN
+    except PlanningTimeout as e:
+        err.print(f"[bold yellow]no plan:[/] {escape(str(e))}", markup=True, soft_wrap=True)
+        return EXIT_TIMEOUT
+    except KeyboardInterrupt:
+        err.print("interrupted; nothing half-written was left behind")
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,192 @@
+"""What each ``furniplan`` sub-command does; ``cli.py`` only parses and reports errors."""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from furniplan.config import PlanConfig
+from furniplan.errors import ConfigError
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.contacts import ContactGraph
+
+REPO_EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    handler = {
+        "inspect": inspect_command,
+        "plan": plan_command,
+        "demo": demo_command,
+        "models": models_command,
+    }[args.command]
+    return handler(args, console)
+
+
+def _load(args: argparse.Namespace, console: Console) -> tuple[Assembly, ContactGraph]:
+    from furniplan.blueprint import load_assembly
+    from furniplan.geometry.contacts import analyse_contacts
+
+    with console.status("loading meshes and analysing contacts"):
+        assembly = load_assembly(args.path, units=args.units, up=args.up)
+        contacts = analyse_contacts(assembly)
+    return assembly, contacts
+
+
+def print_warnings(console: Console, warnings: tuple[str, ...]) -> None:
+    for w in warnings:
+        console.print(f"[yellow]warning:[/] {escape(w)}")
+
+
+def inspect_command(args: argparse.Namespace, console: Console) -> int:
+    assembly, contacts = _load(args, console)
+    console.print(
+        f"[bold]{escape(assembly.name)}[/]: {len(assembly.parts)} parts, units {assembly.units}, "
+        f"{_mm(assembly.bounds[1] - assembly.bounds[0])} mm"
+    )
+    parts = Table("part", "size (mm)", "volume (cm³)", "thickness (mm)", "flat faces", "file")
+    for p in assembly.parts:
+        parts.add_row(
+            p.name,
+            _mm(p.bounds[1] - p.bounds[0]),
+            f"{p.volume_m3 * 1e6:.1f}",
+            f"{p.thickness_m * 1e3:.1f}",
+            str(len(p.planar_faces)),
+            Path(p.source).name,
+        )
+    console.print(parts)
+    table = Table("part", "part", "gap (mm)", "overlap (mm)", "area (cm²)", "normal")
+    for c in contacts.contacts:
+        table.add_row(
+            c.a,
+            c.b,
+            f"{c.gap_m * 1e3:.2f}",
+            f"{c.overlap_m * 1e3:.2f}",
+            f"{c.area_m2 * 1e4:.1f}",
+            "(" + ", ".join(f"{x:+.2f}" for x in c.normal) + ")",
+        )
+    console.print(table)
+    connected = contacts.is_connected(assembly.names)
+    console.print(f"contact graph: {len(contacts.contacts)} contacts, connected: {connected}")
+    print_warnings(console, assembly.warnings + contacts.warnings)
+    return 0
+
+
+def _mm(v) -> str:
+    return " × ".join(f"{x * 1e3:.0f}" for x in v)
+
+
+def _config(args: argparse.Namespace) -> PlanConfig:
+    return PlanConfig(
+        strategy=args.strategy,
+        contact_rule=args.contact_rule,
+        orientation=args.orientation,
+        seed=args.seed,
+        timeout_s=args.timeout,
+    )
+
+
+def plan_command(args: argparse.Namespace, console: Console) -> int:
+    from furniplan.sequence.planner import plan_disassembly
+
+    assembly, contacts = _load(args, console)
+    print_warnings(console, assembly.warnings + contacts.warnings)
+    with console.status("planning the assembly sequence"):
+        plan = plan_disassembly(assembly, _config(args), contacts=contacts)
+    print_sequence(console, plan)
+    if args.out is not None:
+        from furniplan.plan import Plan
+        from furniplan.plan_io import write_plan
+
+        full = Plan(
+            status="planned",
+            assembly=assembly.name,
+            source=assembly.source,
+            arm_model="",
+            T_world_base={},
+            disassembly=plan,
+        )
+        console.print(f"wrote {write_plan(full, args.out / 'plan.json')}")
+    return 0
+
+
+def print_sequence(console: Console, plan) -> None:
+    table = Table("step", "part", "finishing path", "length (mm)", "direction")
+    for i, name in enumerate(plan.assembly_order):
+        path = plan.path(name)
+        steps = path.poses[1:, :3, 3] - path.poses[:-1, :3, 3]
+        length = float((steps**2).sum(axis=1).__pow__(0.5).sum())
+        table.add_row(
+            str(i + 1),
+            name,
+            path.kind,
+            f"{length * 1e3:.0f}",
+            "(" + ", ".join(f"{-x:+.2f}" for x in path.direction) + ")",
+        )
+    console.print(table)
+    t = sum(plan.stats.time_s.values())
+    console.print(
+        f"assembly order found by strategy '{plan.strategy}' in {t:.2f} s: "
+        f"{plan.stats.nodes_expanded} nodes, {plan.stats.collision_checks} collision checks, "
+        f"{plan.stats.rrt_calls} RRT calls"
+    )
+
+
+def demo_command(args: argparse.Namespace, console: Console) -> int:
+    """Plan the shipped table (generated afresh when the examples folder is absent)."""
+    table_dir = REPO_EXAMPLES / "table"
+    with tempfile.TemporaryDirectory() as tmp:
+        if not table_dir.is_dir():
+            from furniplan.models import write_model
+
+            table_dir = Path(tmp) / "table"
+            write_model("table", table_dir)
+        console.print(f"demo: planning the example table in {table_dir}")
+        ns = argparse.Namespace(
+            path=table_dir,
+            units="mm",
+            up="z",
+            strategy="default",
+            contact_rule="connected",
+            orientation="auto",
+            seed=0,
+            timeout=120.0,
+            out=args.out,
+            no_arms=True,
+        )
+        return plan_command(ns, console)
+
+
+def models_command(args: argparse.Namespace, console: Console) -> int:
+    from furniplan.models import MODELS, write_model
+
+    if args.models_command == "list":
+        for spec in MODELS.values():
+            console.print(f"[bold]{spec.name}[/]: {escape(spec.summary)}")
+            for opt, (typ, default, help_) in spec.options.items():
+                console.print(f"    {opt}={default!r} ({typ.__name__}): {escape(help_)}")
+        return 0
+    spec = MODELS.get(args.name)
+    if spec is None:
+        raise ConfigError(f"unknown model {args.name!r}; models are: {', '.join(MODELS)}")
+    options = {}
+    for item in args.options:
+        key, sep, value = item.partition("=")
+        if not sep or key not in spec.options:
+            raise ConfigError(
+                f"model option {item!r} is not KEY=VALUE with a known key; "
+                f"{spec.name} takes: {', '.join(spec.options) or 'no options'}"
+            )
+        typ = spec.options[key][0]
+        try:
+            options[key] = typ(value)
+        except ValueError:
+            raise ConfigError(f"model option {key}={value!r}: expected {typ.__name__}") from None
+    paths = write_model(args.name, args.out_dir, overwrite=args.overwrite, **options)
+    console.print(f"wrote {len(paths)} parts of '{args.name}' to {args.out_dir}")
+    return 0

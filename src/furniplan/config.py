@@ -1,0 +1,58 @@
+"""Settings for a planning run: the one ``Tolerances`` value and ``PlanConfig``.
+
+All lengths are metres, all angles radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Every tolerance furniplan uses; code and tests read them from here.
+
+    contact_m:
+        Two parts closer than this touch (paper: "in contact").
+    contact_relative:
+        Contact tolerance also scales with the smaller part: a pair touches if
+        their gap is below ``max(contact_m, contact_relative * thinnest)``.
+        Real CAD exports have small gaps between parts meant to touch.
+    overlap_m:
+        Interpenetration below this in the model is ignored; above it is
+        reported as an overlap already present in the model (dowels, tenons,
+        modelling error) and allowed, but never deepened, during motion.
+    collision_m:
+        A moving part may sink this far into another before it counts as a
+        collision. Touching is never a collision.
+    motion_step_fraction:
+        Along a motion, checks are at most this fraction of the thinnest part
+        apart (DESIGN: never coarser than half the thinnest part).
+    arm_motion_step_m:
+        Along an arm motion no point of the arm moves more than this between
+        two collision checks.
+    ik_position_m, ik_rotation_rad:
+        Largest pose error accepted from inverse kinematics.
+    """
+
+    contact_m: float = 1.0e-3
+    contact_relative: float = 0.05
+    overlap_m: float = 2.0e-4
+    collision_m: float = 1.0e-4
+    motion_step_fraction: float = 0.5
+    arm_motion_step_m: float = 5.0e-3
+    ik_position_m: float = 1.0e-5
+    ik_rotation_rad: float = 1.0e-4
+
+
+@dataclass(frozen=True)
+class PlanConfig:
+    """Options of one planning run. ``seed`` makes every random choice repeatable."""
+
+    tolerances: Tolerances = field(default_factory=Tolerances)
+    strategy: str = "default"  # "default" | "paper"
+    contact_rule: str = "connected"  # "connected" | "paper"
+    orientation: str = "as-is"  # "as-is" | "auto"
+    seed: int = 0
+    timeout_s: float = 300.0
+    rrt_time_s: float = 2.0

@@ -1,0 +1,36 @@
+"""The exceptions furniplan raises on purpose.
+
+Every message says what is wrong, where (file or part) and what to do. The CLI
+prints them without a traceback.
+"""
+
+from __future__ import annotations
+
+
+class FurniplanError(Exception):
+    """Base of every error furniplan raises on purpose."""
+
+
+class BlueprintError(FurniplanError):
+    """The input files cannot be turned into an assembly."""
+
+
+class ConfigError(FurniplanError):
+    """An option or setting has a value furniplan cannot use."""
+
+
+class NoPlanPossible(FurniplanError):
+    """Proven: no plan exists under the current rules and motions.
+
+    ``reason`` is a one-line summary; ``details`` holds per-part explanations
+    (for example which parts block a part along which direction).
+    """
+
+    def __init__(self, reason: str, details: tuple[str, ...] = ()) -> None:
+        self.reason = reason
+        self.details = details
+        super().__init__(reason if not details else reason + "\n" + "\n".join(details))
+
+
+class PlanningTimeout(FurniplanError):
+    """No plan was found within the time limit; impossibility is not proven."""

@@ -1,0 +1,1 @@
+"""Parts, poses, contacts and collision."""

@@ -1,0 +1,497 @@
+"""``CollisionWorld``: does a part at some pose penetrate the parts around it?
+
+The one stateful object of the geometry layer: it builds coal BVHs once per part and answers
+pose, path and sweep queries for one moving part against obstacles at their final poses.
+
+What counts as a collision
+--------------------------
+A moving part collides with an obstacle when it sinks into it by more than
+``Tolerances.collision_m`` beyond the overlap the pair already has in the model. Touching is
+never a collision. coal's mesh–mesh penetration depths are not usable for this (for touching
+or coplanar triangles they are arbitrary), and a negative security margin cannot grant an
+allowed depth, so instead:
+
+* the moving part is tested *eroded*: its surface offset inwards by ``collision_m``
+  (``coal_mesh.eroded``), with security margin 0. A part touching an obstacle is then
+  ``collision_m`` away from it, and one sunk deeper than ``collision_m`` crosses its surface,
+  which coal's boolean test detects reliably.
+* a pair (a, b) that already interpenetrates in the model (dowels, tenons, modelling error)
+  is checked, when a moves, against ``b \\ a0``: b carved by a's solid at its final pose
+  (a manifold3d boolean, computed once per such pair). So a tenon may slide out of its own
+  hole, but not sideways into material. Fallbacks, when the carving is impossible or does not
+  clear the final pose (meshes that are not volumes; see ``pair_notes``): each mesh is first
+  replaced by a repaired mesh or, failing that, its convex hull (a hull of a0 carves more of b,
+  so a may then move anywhere inside ``hull(a0)`` within b); failing that, a is eroded for
+  this pair by the smallest depth that clears its final pose, i.e. a may sink into b by that
+  depth everywhere; failing that, b is no obstacle to a.
+* a part entirely inside another crosses no surface; a winding-number test of one vertex
+  catches that.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from furniplan.config import Tolerances
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.coal_mesh import as_volume, bvh, eroded, transform3s, winding_numbers
+from furniplan.geometry.poses import invert
+
+_AABB_SLACK_M = 1.0e-6
+
+
+@dataclass(frozen=True, eq=False)
+class _Body:
+    """One part's collision data, all in the part frame.
+
+    full: BVH of the mesh (as an obstacle). mover: BVH of the eroded mesh (when moving).
+    mover_triangles: (f, 3, 3) of the eroded mesh, for the containment test.
+    volume_triangles: (f, 3, 3) of the part as a closed volume, for the containment test.
+    hull_vertices: (h, 3) convex hull vertices, for bounds and the floor.
+    radius_m: largest distance of a surface point from the part-frame origin.
+    T_world_part: (4, 4) final pose; tf: the same as a coal transform.
+    world_aabb: (2, 3) at the final pose.
+    """
+
+    full: coal.BVHModelOBBRSS
+    mover: coal.BVHModelOBBRSS
+    mover_triangles: NDArray[np.float64]
+    volume_triangles: NDArray[np.float64]
+    hull_vertices: NDArray[np.float64]
+    radius_m: float
+    T_world_part: NDArray[np.float64]
+    tf: coal.Transform3s
+    world_aabb: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class _PairModel:
+    """How a moving part is checked against one obstacle (None: the obstacle is ignored)."""
+
+    mover: coal.BVHModelOBBRSS
+    mover_triangles: NDArray[np.float64]
+    obstacle: coal.BVHModelOBBRSS
+    obstacle_triangles: NDArray[np.float64]
+
+
+class CollisionWorld:
+    """Collision queries for one moving part against obstacles at their final poses.
+
+    Poses are absolute ``T_world_part`` (4, 4) of the moving part; its final pose is
+    ``assembly.part(name).T_world_part``. ``checks`` counts the pairwise coal queries made.
+    ``pair_notes`` lists, per ordered pair (mover, obstacle) that overlaps in the model, how
+    the overlap is honoured: "carved", "carved (repaired mesh)", "carved (convex hull)",
+    "eroded by X mm" or "ignored".
+    """
+
+    def __init__(self, assembly: Assembly, tolerances: Tolerances = Tolerances()) -> None:
+        self.assembly = assembly
+        self.tolerances = tolerances
+        self.checks = 0
+        thinnest = min(p.thickness_m for p in assembly.parts)
+        self.step_m = tolerances.motion_step_fraction * thinnest
+        self._request = coal.CollisionRequest()
+        self._request.security_margin = 0.0
+        # Only yes/no is wanted: no contacts, and no refining of near pairs for a distance
+        # lower bound (coal's default 1 mm made sliding contacts three times slower).
+        self._request.enable_contact = False
+        self._request.break_distance = 0.0
+        self._result = coal.CollisionResult()
+        self._dist_request = coal.DistanceRequest()
+        self._dist_result = coal.DistanceResult()
+        self._names = assembly.names
+        self._index = {n: i for i, n in enumerate(self._names)}
+        self._volumes: dict[str, tuple[trimesh.Trimesh, str]] = {}
+        self._bodies = {p.name: self._make_body(p.name) for p in assembly.parts}
+        self._aabbs = np.array([self._bodies[n].world_aabb for n in self._names])
+        self._pairs: dict[tuple[str, str], _PairModel | None] = {}
+        self.pair_notes: dict[tuple[str, str], str] = {}
+        self.sweep_method = "steps"
+        self._find_model_overlaps()
+
+    # ----------------------------------------------------------------- construction
+
+    def _volume(self, name: str) -> tuple[trimesh.Trimesh, str]:
+        """The part's mesh as a closed volume, part frame, and how it was obtained."""
+        if name not in self._volumes:
+            self._volumes[name] = as_volume(self.assembly.part(name).mesh)
+        return self._volumes[name]
+
+    def _make_body(self, name: str) -> _Body:
+        part = self.assembly.part(name)
+        mesh = part.mesh
+        mover_mesh = eroded(mesh, self.tolerances.collision_m)
+        hull = mesh.convex_hull.vertices if len(mesh.vertices) > 3 else mesh.vertices
+        hull = np.asarray(hull, dtype=np.float64)
+        T = np.asarray(part.T_world_part, dtype=np.float64)
+        world = hull @ T[:3, :3].T + T[:3, 3]
+        return _Body(
+            full=bvh(mesh),
+            mover=bvh(mover_mesh),
+            mover_triangles=np.asarray(mover_mesh.triangles),
+            volume_triangles=np.asarray(self._volume(name)[0].triangles),
+            hull_vertices=hull,
+            radius_m=float(np.linalg.norm(mesh.vertices, axis=1).max()),
+            T_world_part=T,
+            tf=transform3s(T),
+            world_aabb=np.array([world.min(axis=0), world.max(axis=0)]),
+        )
+
+    def _find_model_overlaps(self) -> None:
+        """Find the ordered pairs that collide at their final poses and model their overlap."""
+        lo, hi = self._aabbs[:, 0], self._aabbs[:, 1]
+        near = np.all(lo[:, None, :] <= hi[None, :, :] + _AABB_SLACK_M, axis=2)
+        near &= np.all(hi[:, None, :] >= lo[None, :, :] - _AABB_SLACK_M, axis=2)
+        for i, j in zip(*np.nonzero(near), strict=True):
+            if i == j:
+                continue
+            a, b = self._names[i], self._names[j]
+            body_a, body_b = self._bodies[a], self._bodies[b]
+            default = _PairModel(
+                body_a.mover, body_a.mover_triangles, body_b.full, body_b.volume_triangles
+            )
+            if self._pair_collides(default, body_a.T_world_part, body_a.tf, body_a.world_aabb, b):
+                self._pairs[(a, b)] = self._overlap_model(a, b)
+
+    def _overlap_model(self, a: str, b: str) -> _PairModel | None:
+        """The check of moving ``a`` against ``b`` when they overlap at the final pose."""
+        body_a, body_b = self._bodies[a], self._bodies[b]
+        vol_a, how_a = self._volume(a)
+        vol_b, how_b = self._volume(b)
+        # b \ a0 in b's frame: a's volume moved into b's frame first.
+        T_b_a = invert(body_b.T_world_part) @ body_a.T_world_part
+        carved: trimesh.Trimesh | None
+        try:
+            carved = trimesh.boolean.difference(
+                [vol_b, vol_a.copy().apply_transform(T_b_a)], engine="manifold"
+            )
+        except (ValueError, RuntimeError):
+            carved = None
+        if carved is not None and len(carved.faces) == 0:
+            self.pair_notes[(a, b)] = "ignored (contained in the other part)"
+            return None
+        if carved is not None:
+            model = _PairModel(
+                body_a.mover, body_a.mover_triangles, bvh(carved), np.asarray(carved.triangles)
+            )
+            if not self._pair_collides(model, body_a.T_world_part, body_a.tf, body_a.world_aabb, b):
+                worst = how_a if how_a != "mesh" else how_b
+                self.pair_notes[(a, b)] = "carved" if worst == "mesh" else f"carved ({worst})"
+                return model
+        # Fall back to eroding a further for this pair: the smallest depth clearing the pose.
+        part_a = self.assembly.part(a)
+        lo_m, hi_m = self.tolerances.collision_m, 0.45 * part_a.thickness_m
+        if hi_m <= lo_m or self._erosion_collides(a, b, hi_m):
+            self.pair_notes[(a, b)] = "ignored"
+            return None
+        for _ in range(12):
+            mid = 0.5 * (lo_m + hi_m)
+            lo_m, hi_m = (lo_m, mid) if not self._erosion_collides(a, b, mid) else (mid, hi_m)
+        self.pair_notes[(a, b)] = f"eroded by {hi_m * 1e3:.2f} mm"
+        mover = eroded(part_a.mesh, hi_m)
+        return _PairModel(
+            bvh(mover), np.asarray(mover.triangles), body_b.full, body_b.volume_triangles
+        )
+
+    def _erosion_collides(self, a: str, b: str, depth_m: float) -> bool:
+        body_a, body_b = self._bodies[a], self._bodies[b]
+        mover = eroded(self.assembly.part(a).mesh, depth_m)
+        model = _PairModel(
+            bvh(mover), np.asarray(mover.triangles), body_b.full, body_b.volume_triangles
+        )
+        return self._pair_collides(model, body_a.T_world_part, body_a.tf, body_a.world_aabb, b)
+
+    # ----------------------------------------------------------------- core test
+
+    def _model(self, part: str, obstacle: str) -> _PairModel | None:
+        key = (part, obstacle)
+        if key in self._pairs:
+            return self._pairs[key]
+        body_a, body_b = self._bodies[part], self._bodies[obstacle]
+        model = _PairModel(
+            body_a.mover, body_a.mover_triangles, body_b.full, body_b.volume_triangles
+        )
+        self._pairs[key] = model
+        return model
+
+    def _pair_collides(
+        self,
+        model: _PairModel,
+        T: NDArray[np.float64],
+        tf: coal.Transform3s,
+        aabb: NDArray[np.float64],
+        obstacle: str,
+    ) -> bool:
+        """Whether the mover at pose ``T`` (coal ``tf``, bounds ``aabb``) hits ``obstacle``."""
+        body_o = self._bodies[obstacle]
+        self.checks += 1
+        self._result.clear()
+        if coal.collide(model.mover, tf, model.obstacle, body_o.tf, self._request, self._result):
+            return True
+        return self._contained(model, T, aabb, body_o)
+
+    def _contained(
+        self, model: _PairModel, T: NDArray[np.float64], aabb: NDArray[np.float64], body_o: _Body
+    ) -> bool:
+        """With no surface crossing: is one of the two entirely inside the other?
+
+        ``aabb`` (2, 3) bounds the mover at ``T``; nesting needs nested bounds, so the
+        winding-number test of one vertex runs only then.
+        """
+        box = body_o.world_aabb
+        T_o = body_o.T_world_part
+        if np.all(aabb[0] >= box[0]) and np.all(aabb[1] <= box[1]):
+            p = model.mover_triangles[0, 0] @ T[:3, :3].T + T[:3, 3]
+            p_o = (p - T_o[:3, 3]) @ T_o[:3, :3]
+            if winding_numbers(p_o[None], model.obstacle_triangles)[0] > 0.5:
+                return True
+        if np.all(box[0] >= aabb[0]) and np.all(box[1] <= aabb[1]):
+            q = model.obstacle_triangles[0, 0] @ T_o[:3, :3].T + T_o[:3, 3]
+            q_m = (q - T[:3, 3]) @ T[:3, :3]
+            return bool(winding_numbers(q_m[None], model.mover_triangles)[0] > 0.5)
+        return False
+
+    def _world_aabb(self, part: str, T: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(2, 3) exact world bounds of the part at pose ``T``."""
+        w = self._bodies[part].hull_vertices @ T[:3, :3].T + T[:3, 3]
+        return np.array([w.min(axis=0), w.max(axis=0)])
+
+    def _candidates(
+        self, part: str, obstacles: Iterable[str], aabb: NDArray[np.float64]
+    ) -> list[str]:
+        """The obstacles (excluding ``part``) whose final-pose bounds meet ``aabb`` (2, 3)."""
+        names = list(dict.fromkeys(o for o in obstacles if o != part))
+        for n in names:
+            if n not in self._index:
+                self.assembly.part(n)  # raises, listing the valid names
+        if not names:
+            return []
+        idx = np.array([self._index[n] for n in names])
+        box = self._aabbs[idx]
+        hit = np.all(box[:, 0] <= aabb[1] + _AABB_SLACK_M, axis=1)
+        hit &= np.all(box[:, 1] >= aabb[0] - _AABB_SLACK_M, axis=1)
+        return [n for n, h in zip(names, hit, strict=True) if h]
+
+    def _first_hit(
+        self, part: str, T: NDArray[np.float64], candidates: list[str], all_hits: bool = False
+    ) -> list[str]:
+        """The candidates the part at ``T`` collides with (only the first unless ``all_hits``)."""
+        if not candidates:
+            return []
+        tf = transform3s(T)
+        aabb = self._world_aabb(part, T)
+        hits = []
+        for o in candidates:
+            model = self._model(part, o)
+            if model is not None and self._pair_collides(model, T, tf, aabb, o):
+                hits.append(o)
+                if not all_hits:
+                    break
+        return hits
+
+    # ----------------------------------------------------------------- public queries
+
+    def penetrates(
+        self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
+    ) -> bool:
+        """Whether ``part`` at ``T_world_part`` (4, 4) collides with any of ``obstacles``."""
+        T = np.asarray(T_world_part, dtype=np.float64)
+        cands = self._candidates(part, obstacles, self._world_aabb(part, T))
+        return bool(self._first_hit(part, T, cands))
+
+    def colliding_with(
+        self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
+    ) -> tuple[str, ...]:
+        """The obstacles ``part`` at ``T_world_part`` (4, 4) collides with, in the given order."""
+        T = np.asarray(T_world_part, dtype=np.float64)
+        cands = self._candidates(part, obstacles, self._world_aabb(part, T))
+        return tuple(self._first_hit(part, T, cands, all_hits=True))
+
+    def below_floor(self, part: str, T_world_part: NDArray[np.float64]) -> bool:
+        """Whether the part's lowest point is below ``z = -collision_m``."""
+        T = np.asarray(T_world_part, dtype=np.float64)
+        z = self._bodies[part].hull_vertices @ T[2, :3] + T[2, 3]
+        return bool(z.min() < -self.tolerances.collision_m)
+
+    def distance(
+        self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
+    ) -> float:
+        """Smallest distance, metres, from the part to the obstacles; 0 when it penetrates.
+
+        Measured from the part's surface to each obstacle as the mover sees it (carved where
+        the pair overlaps in the model); ``inf`` when there are no obstacles.
+        """
+        T = np.asarray(T_world_part, dtype=np.float64)
+        names = [o for o in dict.fromkeys(obstacles) if o != part]
+        if self._first_hit(part, T, self._candidates(part, names, self._world_aabb(part, T))):
+            return 0.0
+        tf = transform3s(T)
+        full = self._bodies[part].full
+        best = np.inf
+        for o in names:
+            model = self._model(part, o)
+            if model is None:
+                continue
+            self.checks += 1
+            self._dist_result.clear()
+            d = coal.distance(
+                full, tf, model.obstacle, self._bodies[o].tf, self._dist_request, self._dist_result
+            )
+            best = min(best, max(0.0, float(d)))
+        return float(best)
+
+    def path_free(
+        self,
+        part: str,
+        poses: NDArray[np.float64],
+        obstacles: Iterable[str],
+        floor: bool = True,
+    ) -> int | None:
+        """Check a path of poses (k, 4, 4), joined by linear translation and slerp rotation.
+
+        Returns None when the whole path is free, else the index of the first colliding
+        segment (0 also when the first pose collides). Between checks no point of the part
+        moves more than ``step_m`` = motion_step_fraction × the assembly's thinnest part
+        (displacement bounded by |dt| + |dθ|·radius). With ``floor``, sinking below the floor
+        counts as a collision.
+        """
+        P = np.asarray(poses, dtype=np.float64).reshape(-1, 4, 4)
+        names = list(dict.fromkeys(o for o in obstacles if o != part))
+        if len(P) == 0:
+            return None
+        body = self._bodies[part]
+        if self._pose_blocked(part, P[0], names, floor):
+            return 0
+        for i in range(len(P) - 1):
+            T0, T1 = P[i], P[i + 1]
+            dt = T1[:3, 3] - T0[:3, 3]
+            rotvec = Rotation.from_matrix(T0[:3, :3].T @ T1[:3, :3]).as_rotvec()
+            move = float(np.linalg.norm(dt) + np.linalg.norm(rotvec) * body.radius_m)
+            n = max(1, int(np.ceil(move / self.step_m)))
+            s = np.arange(1, n + 1) / n
+            R = T0[:3, :3] @ Rotation.from_rotvec(s[:, None] * rotvec).as_matrix()
+            t = T0[:3, 3] + s[:, None] * dt
+            # Obstacles met anywhere along the segment: bounds of both ends, grown by rotation.
+            ends = np.concatenate([self._world_aabb(part, T0), self._world_aabb(part, T1)])
+            grow = np.linalg.norm(rotvec) * body.radius_m
+            swept = np.array([ends.min(axis=0) - grow, ends.max(axis=0) + grow])
+            cands = self._candidates(part, names, swept)
+            for j in range(n):
+                T = np.eye(4)
+                T[:3, :3], T[:3, 3] = R[j], t[j]
+                if (floor and self.below_floor(part, T)) or self._first_hit(part, T, cands):
+                    return i
+        return None
+
+    def _pose_blocked(
+        self, part: str, T: NDArray[np.float64], names: list[str], floor: bool
+    ) -> bool:
+        if floor and self.below_floor(part, T):
+            return True
+        return bool(
+            self._first_hit(part, T, self._candidates(part, names, self._world_aabb(part, T)))
+        )
+
+    def blockers_along(
+        self,
+        part: str,
+        direction: NDArray[np.float64],
+        distance_m: float,
+        obstacles: Iterable[str],
+    ) -> frozenset[str]:
+        """The obstacles that, each alone, block translating the part from its final pose.
+
+        The part moves along ``direction`` (3,) over [0, distance_m]; an obstacle blocks when
+        the part collides with it anywhere on the way, checked at most ``step_m`` apart and
+        only where the two bounding boxes meet.
+        """
+        u = np.asarray(direction, dtype=np.float64)
+        u = u / np.linalg.norm(u)
+        body = self._bodies[part]
+        T0 = body.T_world_part
+        box = self._world_aabb(part, T0)
+        names = list(dict.fromkeys(o for o in obstacles if o != part))
+        blockers = []
+        for o in self._candidates(
+            part,
+            names,
+            np.array(
+                [
+                    np.minimum(box[0], box[0] + distance_m * u),
+                    np.maximum(box[1], box[1] + distance_m * u),
+                ]
+            ),
+        ):
+            model = self._model(part, o)
+            if model is None:
+                continue
+            span = _overlap_interval(box, self._bodies[o].world_aabb, u, distance_m)
+            if span is None:
+                continue
+            if self._sweep_hits(part, model, o, u, span, box):
+                blockers.append(o)
+        return frozenset(blockers)
+
+    def _sweep_hits(
+        self,
+        part: str,
+        model: _PairModel,
+        obstacle: str,
+        u: NDArray[np.float64],
+        span: tuple[float, float],
+        box: NDArray[np.float64],
+    ) -> bool:
+        """Whether translating the part by s·u, s in ``span``, hits ``obstacle``."""
+        T0 = self._bodies[part].T_world_part
+        s_lo, s_hi = span
+        if self.sweep_method == "steps":
+            n = max(1, int(np.ceil((s_hi - s_lo) / self.step_m)))
+            for s in np.linspace(s_lo, s_hi, n + 1):
+                T = T0.copy()
+                T[:3, 3] += s * u
+                if self._pair_collides(model, T, transform3s(T), box + s * u, obstacle):
+                    return True
+            return False
+        # Conservative advancement: a translation shorter than the eroded mover's distance
+        # to the obstacle cannot reach it; near contact, advance by the step instead.
+        tf_o = self._bodies[obstacle].tf
+        s = s_lo
+        while True:
+            T = T0.copy()
+            T[:3, 3] += s * u
+            tf = transform3s(T)
+            if self._pair_collides(model, T, tf, box + s * u, obstacle):
+                return True
+            if s >= s_hi:
+                return False
+            self.checks += 1
+            self._dist_result.clear()
+            d = coal.distance(
+                model.mover, tf, model.obstacle, tf_o, self._dist_request, self._dist_result
+            )
+            s = min(s_hi, s + max(float(d), self.step_m))
+
+
+def _overlap_interval(
+    box: NDArray[np.float64], other: NDArray[np.float64], u: NDArray[np.float64], length: float
+) -> tuple[float, float] | None:
+    """The range of s in [0, length] where ``box`` (2, 3) moved by s·u meets ``other`` (2, 3)."""
+    lo, hi = 0.0, length
+    for k in range(3):
+        a0, a1 = other[0, k] - box[1, k] - _AABB_SLACK_M, other[1, k] - box[0, k] + _AABB_SLACK_M
+        if abs(u[k]) < 1e-12:
+            if a0 > 0.0 or a1 < 0.0:
+                return None
+            continue
+        s0, s1 = sorted((a0 / u[k], a1 / u[k]))
+        lo, hi = max(lo, s0), min(hi, s1)
+        if lo > hi:
+            return None
+    return lo, hi

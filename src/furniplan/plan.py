@@ -1,0 +1,129 @@
+"""``Plan``: the whole two-arm assembly plan, as frozen values.
+
+Times are seconds from the start of the plan; joint values radians; poses
+(4, 4) homogeneous matrices in the world frame, metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.sequence.plan import DisassemblyPlan
+
+PLAN_FORMAT_VERSION = "1.0"
+
+SEGMENT_KINDS = ("transit", "approach", "lift", "carry", "insert", "hold", "release", "retract")
+EVENT_KINDS = ("suction_on", "suction_off", "hold", "release")
+
+
+@dataclass(frozen=True, eq=False)
+class Segment:
+    """One motion of one arm.
+
+    arm: "A" or "B".
+    kind: one of SEGMENT_KINDS.
+    times: (k,) float, seconds, strictly increasing.
+    q: (k, 6) float, joint positions at those times, radians.
+    part: the part attached to the arm's tool during the segment, or None.
+    """
+
+    arm: str
+    kind: str
+    times: NDArray[np.float64]
+    q: NDArray[np.float64]
+    part: str | None = None
+
+    @property
+    def start_s(self) -> float:
+        return float(self.times[0])
+
+    @property
+    def end_s(self) -> float:
+        return float(self.times[-1])
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happens at an instant: suction on/off, hold, release."""
+
+    time_s: float
+    arm: str
+    kind: str
+    part: str
+
+
+@dataclass(frozen=True, eq=False)
+class Grasp:
+    """A suction grasp of a part.
+
+    T_part_tcp: (4, 4) float, the tool centre point (cup face) in the part frame;
+        its z axis points into the part along the inward face normal.
+    face_index: index into ``Part.planar_faces`` of the face gripped.
+    """
+
+    T_part_tcp: NDArray[np.float64]
+    face_index: int
+
+
+@dataclass(frozen=True, eq=False)
+class Step:
+    """Placing one part: the assemble arm brings it home while the other holds.
+
+    index: 0-based position in the assembly order.
+    part: the part placed.
+    arm: the arm that places it ("A" or "B").
+    hold_arm: the arm holding the assembly meanwhile, or None for the first part.
+    grasp: how the placing arm holds the part.
+    T_world_staged: (4, 4) float, where the part waits before it is picked.
+    segments: the placing arm's motions in order (transit, approach, lift,
+        carry, insert) and the other arm's (release, retract, hold).
+    start_s, end_s: the step's time span.
+    """
+
+    index: int
+    part: str
+    arm: str
+    hold_arm: str | None
+    grasp: Grasp
+    T_world_staged: NDArray[np.float64]
+    segments: tuple[Segment, ...]
+    start_s: float
+    end_s: float
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A complete assembly plan, or the record that there is none.
+
+    status: "planned" or "no-plan".
+    reason: why there is no plan (empty when planned).
+    assembly: the assembly's name; source: where it was loaded from.
+    arm_model: "ur5", ...; T_world_base: arm name → (4, 4) base pose.
+    disassembly: the sequence the plan follows (None without one).
+    steps: the placements, in assembly order (empty for ``--no-arms``).
+    events: suction and hold events, in time order.
+    stats: counters and times per phase.
+    """
+
+    status: str
+    assembly: str
+    source: str
+    arm_model: str
+    T_world_base: dict[str, NDArray[np.float64]]
+    disassembly: DisassemblyPlan | None
+    steps: tuple[Step, ...] = ()
+    events: tuple[Event, ...] = ()
+    reason: str = ""
+    stats: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def duration_s(self) -> float:
+        return max((s.end_s for s in self.steps), default=0.0)
+
+    def segments(self, arm: str) -> tuple[Segment, ...]:
+        """All of one arm's segments in time order."""
+        segs = [seg for step in self.steps for seg in step.segments if seg.arm == arm]
+        return tuple(sorted(segs, key=lambda s: s.start_s))

@@ -1,0 +1,1 @@
+"""furniplan.robot"""

@@ -1,0 +1,523 @@
+"""Suction grasps: where a vacuum cup can hold a part, ranked best first.
+
+A grasp point is a point of one of the part's planar faces where the whole cup
+disc lies on that flat region (holes and notches included, with a margin) and
+where the tool fits at the final pose: a cylinder of the cup's radius along the
+outward normal, as long as the tool, is free of the other parts, of the floor
+and of the part itself. The tool's z axis points into the part along the
+inward normal; the spin about it is sampled.
+
+Ranking (higher is better): near the projection of the part's centroid onto
+the face (small lever arm, low torque on the cup), far from the face's edges,
+on a large face.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.coal_mesh import bvh, transform3s
+from furniplan.geometry.part import Part, PlanarFace
+from furniplan.plan import Grasp
+from furniplan.sequence.rules import Touching
+
+# Score weights: lever arm (normalised by the part's size), edge distance
+# (normalised by the cup radius, saturating at one radius), face area
+# (normalised by the part's largest face).
+W_LEVER = 1.0
+W_EDGE = 0.5
+W_AREA = 0.5
+
+# Coplanarity accepted when collecting a face's triangles: real meshes are not
+# exactly flat, and a cup lip absorbs well under a millimetre.
+_COPLANAR_COS = float(np.cos(np.radians(2.0)))
+_COPLANAR_M = 5.0e-4
+
+
+@dataclass(frozen=True, eq=False)
+class GraspCandidate:
+    """One suction grasp and how good it is.
+
+    grasp: the grasp (``T_part_tcp`` (4, 4) and ``face_index``).
+    score: higher is better (see the module docstring).
+    point: (3,) float, the cup centre on the face, part frame, metres.
+    """
+
+    grasp: Grasp
+    score: float
+    point: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class _Region:
+    """A planar face in its own 2D frame (origin at the face centroid).
+
+    basis: (3, 3) rows u, v, n (n the outward normal), part frame.
+    triangles: (t, 3, 2) the face's coplanar triangles in (u, v).
+    boundary: (s, 2, 2) the region's true boundary segments (outer and holes).
+    outline: (k, 2) the face's outer outline.
+    """
+
+    basis: NDArray[np.float64]
+    origin: NDArray[np.float64]
+    triangles: NDArray[np.float64]
+    boundary: NDArray[np.float64]
+    outline: NDArray[np.float64]
+
+    def to_part(self, uv: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.origin + uv @ self.basis[:2]
+
+    @property
+    def extents(self) -> NDArray[np.float64]:
+        """(2,) the outline's size along u and v (u along its longest edge)."""
+        return np.ptp(self.outline, axis=0)
+
+
+@dataclass(frozen=True, eq=False)
+class _FaceReport:
+    """What one face offers: where the cup fits, how good each point is, what blocks it.
+
+    uv: (m, 2) points where the disc fits on the face; score: (m,) their scores;
+    free: (m,) the tool was found free there; blockers: what blocked the others.
+    """
+
+    index: int
+    region: _Region
+    uv: NDArray[np.float64]
+    score: NDArray[np.float64]
+    free: NDArray[np.bool_]
+    blockers: frozenset[str]
+
+    @staticmethod
+    def empty(index: int, region: _Region) -> _FaceReport:
+        none = np.zeros(0)
+        return _FaceReport(index, region, np.zeros((0, 2)), none, none.astype(bool), frozenset())
+
+
+@dataclass(frozen=True, eq=False)
+class _Obstacles:
+    """The other parts (coal BVHs at their final poses) and the part itself."""
+
+    names: tuple[str, ...]
+    models: tuple[coal.BVHModelOBBRSS, ...]
+    poses: tuple[coal.Transform3s, ...]
+    bounds: NDArray[np.float64]  # (n, 2, 3) world bounds
+    self_model: coal.BVHModelOBBRSS
+
+    @staticmethod
+    def build(part: Part, assembly: Assembly, present: tuple[str, ...] | None) -> _Obstacles:
+        others = [
+            p
+            for p in assembly.parts
+            if p.name != part.name and (present is None or p.name in present)
+        ]
+        return _Obstacles(
+            names=tuple(p.name for p in others),
+            models=tuple(bvh(p.mesh) for p in others),
+            poses=tuple(transform3s(p.T_world_part) for p in others),
+            bounds=np.array([p.bounds for p in others]).reshape(-1, 2, 3),
+            self_model=bvh(part.mesh),
+        )
+
+
+def grasp_candidates(
+    part: Part,
+    assembly: Assembly,
+    contacts: Touching | None = None,
+    *,
+    cup_diameter_m: float = 0.05,
+    spins: int = 4,
+    seed: int = 0,
+    tool_length_m: float = 0.12,
+    margin_m: float = 0.003,
+    clearance_m: float = 0.003,
+    points_per_face: int = 4,
+    present: tuple[str, ...] | None = None,
+) -> tuple[GraspCandidate, ...]:
+    """Suction grasps of ``part`` at its final pose in ``assembly``, best first.
+
+    part: the part to grasp; assembly: all parts at their final poses.
+    contacts: the contact graph; only used to name touching parts in
+        explanations (the tool check itself is geometric, against every part).
+    cup_diameter_m: the suction cup's diameter; the disc must lie on the flat
+        face at least ``margin_m`` from its edges and holes.
+    spins: how many spins about the face normal per point, evenly spaced from
+        the face's longest edge.
+    seed: breaks ties between equally good points, repeatably.
+    tool_length_m: the tool's length from cup face to flange; a cylinder of
+        the cup's radius that long, along the outward normal, must stay
+        ``clearance_m`` away from the other parts and the floor.
+    points_per_face: at most this many points per face, each at least a cup
+        radius from the others.
+    present: only these other parts are obstacles (default: all of them). The
+        tool must be free of the parts present while the arm holds the part.
+
+    Returns at most ``points_per_face * spins`` candidates per face; () when
+    the cup fits on no exposed face (``explain_no_grasp`` says why).
+    """
+    if spins < 1:
+        raise ValueError(f"spins must be at least 1, got {spins}")
+    check = _Check(cup_diameter_m, tool_length_m, margin_m, clearance_m)
+    reports = _face_reports(part, assembly, check, present, points_per_face, seed)
+    out: list[GraspCandidate] = []
+    for rep in reports:
+        for i in np.flatnonzero(rep.free):
+            point = rep.region.to_part(rep.uv[i])
+            for k in range(spins):
+                T = _tcp_pose(rep.region.basis, point, 2.0 * np.pi * k / spins)
+                out.append(GraspCandidate(Grasp(T, rep.index), float(rep.score[i]), point))
+    out.sort(key=lambda c: -c.score)
+    return tuple(out)
+
+
+def exposed_faces(
+    part: Part,
+    assembly: Assembly,
+    contacts: Touching | None = None,
+    *,
+    probe_diameter_m: float = 0.01,
+    tool_length_m: float = 0.12,
+    clearance_m: float = 0.003,
+    present: tuple[str, ...] | None = None,
+) -> tuple[int, ...]:
+    """Indices into ``part.planar_faces`` of the faces a tool can reach at the final pose.
+
+    A face is exposed when some disc of ``probe_diameter_m`` on it has a free
+    straight way out along its normal (``tool_length_m`` long, ``clearance_m``
+    from the other parts and the floor). Faces lying on the floor or against a
+    neighbour, and faces too small for the probe, are not exposed.
+    """
+    check = _Check(probe_diameter_m, tool_length_m, 0.0, clearance_m)
+    reports = _face_reports(part, assembly, check, present, 1, 0)
+    return tuple(r.index for r in reports if r.free.any())
+
+
+def explain_no_grasp(
+    part: Part,
+    assembly: Assembly,
+    contacts: Touching | None = None,
+    *,
+    cup_diameter_m: float = 0.05,
+    tool_length_m: float = 0.12,
+    margin_m: float = 0.003,
+    clearance_m: float = 0.003,
+    present: tuple[str, ...] | None = None,
+) -> str:
+    """Why ``grasp_candidates`` (same options) finds nothing for ``part``; "" when it finds one."""
+    label = f"part {part.name!r}"
+    cup = f"{cup_diameter_m * 1e3:.0f} mm suction cup"
+    if not part.planar_faces:
+        return f"{label} has no flat face for the {cup}"
+    check = _Check(cup_diameter_m, tool_length_m, margin_m, clearance_m)
+    reports = _face_reports(part, assembly, check, present, 1, 0)
+    if any(r.free.any() for r in reports):
+        return ""
+    fitting = [r for r in reports if len(r.uv)]
+    if not fitting:
+        exposed = set(
+            exposed_faces(
+                part,
+                assembly,
+                tool_length_m=tool_length_m,
+                clearance_m=clearance_m,
+                present=present,
+            )
+        )
+        pool = [r for r in reports if r.index in exposed] or reports
+        best = max(pool, key=lambda r: part.planar_faces[r.index].area_m2)
+        which = "exposed flat face" if best.index in exposed else "flat face"
+        return (
+            f"{label}: largest {which} {_size_mm(best.region)} is smaller than the {cup} "
+            f"(which needs a {cup_diameter_m * 1e3 + 2 * margin_m * 1e3:.0f} mm flat disc "
+            "free of edges and holes)"
+        )
+    faces = "; ".join(
+        f"face {r.index} ({_size_mm(r.region)}, normal {_axis_name(r.region.basis[2])}) "
+        f"by {', '.join(sorted(r.blockers))}"
+        for r in fitting
+    )
+    touching = sorted(contacts.neighbours(part.name)) if contacts is not None else []
+    touch = f"; it touches {', '.join(repr(t) for t in touching)}" if touching else ""
+    return (
+        f"{label}: every flat face wide enough for the {cup} is covered at the final pose "
+        f"(tool {tool_length_m * 1e3:.0f} mm long, {clearance_m * 1e3:.0f} mm clearance): "
+        f"{faces}{touch}"
+    )
+
+
+@dataclass(frozen=True)
+class _Check:
+    """The tool being fitted: cup diameter, tool length, edge margin, clearance (metres)."""
+
+    cup_diameter_m: float
+    tool_length_m: float
+    margin_m: float
+    clearance_m: float
+
+    @property
+    def radius(self) -> float:
+        return 0.5 * self.cup_diameter_m
+
+
+def _face_reports(
+    part: Part,
+    assembly: Assembly,
+    check: _Check,
+    present: tuple[str, ...] | None,
+    want: int,
+    seed: int,
+) -> list[_FaceReport]:
+    """Per planar face: where the disc fits, the score there, and where the tool is free.
+
+    Points are tried best first; points within a cup radius of one already
+    found free are skipped, and a face stops after ``want`` free points.
+    """
+    r, inset = check.radius, check.radius + check.margin_m
+    rng = np.random.default_rng(seed)
+    size = float(np.linalg.norm(np.ptp(part.mesh.vertices, axis=0)))
+    max_area = max((f.area_m2 for f in part.planar_faces), default=1.0)
+    obstacles: _Obstacles | None = None
+    reports: list[_FaceReport] = []
+    for index, face in enumerate(part.planar_faces):
+        region = _region(part, face, 2.0 * inset)
+        if len(region.triangles) == 0:
+            reports.append(_FaceReport.empty(index, region))
+            continue
+        uv = _grid(region, inset)
+        edge = _region_clearance(region, uv)
+        uv, edge = uv[edge >= inset], edge[edge >= inset]
+        # The centroid of the part (the part frame's origin) projected onto the face.
+        c_uv = (-region.origin) @ region.basis[:2].T
+        lever = np.linalg.norm(uv - c_uv, axis=1)
+        score = (
+            W_LEVER * (1.0 - lever / size)
+            + W_EDGE * np.minimum((edge - r) / max(r, 1e-9), 1.0)
+            + W_AREA * face.area_m2 / max_area
+        )
+        order = np.argsort(-(score + 1e-9 * rng.random(len(score))), kind="stable")
+        if obstacles is None and len(uv):
+            obstacles = _Obstacles.build(part, assembly, present)
+        free = np.zeros(len(uv), dtype=bool)
+        blockers: set[str] = set()
+        for i in order:
+            if free.any() and np.linalg.norm(uv[free] - uv[i], axis=1).min() < r:
+                continue
+            assert obstacles is not None
+            hits = _tool_blockers(part, region, uv[i], check, obstacles)
+            blockers |= hits
+            free[i] = not hits
+            if free.sum() >= want:
+                break
+        reports.append(_FaceReport(index, region, uv, score, free, frozenset(blockers)))
+    return reports
+
+
+def _region(part: Part, face: PlanarFace, min_width_m: float) -> _Region:
+    """The face in a 2D frame on it; with its coplanar triangles and true boundary
+    only when its outline is at least ``min_width_m`` wide both ways (else empty).
+    """
+    n = face.normal / np.linalg.norm(face.normal)
+    outline3 = face.outline
+    edges = np.roll(outline3, -1, axis=0) - outline3
+    edges -= np.outer(edges @ n, n)
+    u = edges[int(np.argmax(np.linalg.norm(edges, axis=1)))]
+    u /= np.linalg.norm(u)
+    basis = np.array([u, np.cross(n, u), n])
+    origin = np.asarray(face.centroid, dtype=float)
+    outline = (outline3 - origin) @ basis[:2].T
+    if np.ptp(outline, axis=0).min() < min_width_m:
+        return _Region(basis, origin, np.zeros((0, 3, 2)), np.zeros((0, 2, 2)), outline)
+
+    mesh = part.mesh
+    tri = mesh.triangles
+    offset = (tri - origin) @ n  # (f, 3) heights above the face plane
+    flat = (mesh.face_normals @ n >= _COPLANAR_COS) & (np.abs(offset).max(axis=1) <= _COPLANAR_M)
+    tri2 = (tri[flat] - origin) @ basis[:2].T  # (t, 3, 2)
+    return _Region(basis, origin, tri2, _true_boundary(tri2), outline)
+
+
+def _true_boundary(tri2: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(s, 2, 2) edges of the triangle set with the region on one side only.
+
+    Edges used by one triangle are candidates; one with coplanar triangles on
+    both sides (a T-junction of a non-conforming triangulation) is dropped.
+    """
+    if len(tri2) == 0:
+        return np.zeros((0, 2, 2))
+    seg = np.stack([tri2, np.roll(tri2, -1, axis=1)], axis=2).reshape(-1, 2, 2)
+    scale = max(float(np.ptp(tri2.reshape(-1, 2), axis=0).max()), 1e-9)
+    q = np.round(seg / (1e-7 * scale)).astype(np.int64)
+    swap = (q[:, 0, 0] > q[:, 1, 0]) | ((q[:, 0, 0] == q[:, 1, 0]) & (q[:, 0, 1] > q[:, 1, 1]))
+    q[swap] = q[swap][:, ::-1]
+    _, inverse, counts = np.unique(
+        q.reshape(-1, 4), axis=0, return_inverse=True, return_counts=True
+    )
+    once = seg[counts[inverse.ravel()] == 1]
+    if len(once) == 0:
+        return once
+    d = once[:, 1] - once[:, 0]
+    length = np.linalg.norm(d, axis=1, keepdims=True)
+    side = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.maximum(length, 1e-300)
+    eps = 1e-6 * scale
+    inner = np.ones(len(once), dtype=bool)
+    for t in (0.25, 0.5, 0.75):
+        mid = once[:, 0] + t * d
+        inner &= _in_triangles(mid + eps * side, tri2) & _in_triangles(mid - eps * side, tri2)
+    return once[~inner]
+
+
+def _grid(region: _Region, inset: float) -> NDArray[np.float64]:
+    """(m, 2) candidate points over the face: a grid inside the outline's box, plus its centre."""
+    lo = region.outline.min(axis=0) + inset
+    hi = region.outline.max(axis=0) - inset
+    span = np.maximum(hi - lo, 0.0)
+    step = max(0.5 * inset, float(span.max()) / 24.0, 1e-4)
+    axes = [lo[k] + np.arange(int(span[k] // step) + 1) * step for k in range(2)]
+    axes = [a + 0.5 * (span[k] - (a[-1] - a[0])) for k, a in enumerate(axes)]
+    gu, gv = np.meshgrid(*axes, indexing="ij")
+    pts = np.stack([gu.ravel(), gv.ravel()], axis=1)
+    return np.vstack([pts, np.zeros((1, 2))])
+
+
+def _region_clearance(region: _Region, uv: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(m,) distance from each point to the face's boundary; -1 outside the face."""
+    inside = _in_triangles(uv, region.triangles) & _in_polygon(uv, region.outline)
+    dist = _segment_distance(uv, region.boundary).min(axis=1, initial=np.inf)
+    return np.where(inside, dist, -1.0)
+
+
+def _tool_blockers(
+    part: Part, region: _Region, uv: NDArray[np.float64], check: _Check, obstacles: _Obstacles
+) -> set[str]:
+    """What blocks the tool standing on the face at ``uv``: part names, the floor, the part.
+
+    The tool is a cylinder of the cup's radius from the face out along the
+    normal, ``tool_length_m`` long; it must keep ``clearance_m`` from others.
+    """
+    r, length, gap = check.radius, check.tool_length_m, check.clearance_m
+    n = region.basis[2]
+    point = region.to_part(uv)
+    # Cylinder frame: z along the outward normal, centred half a tool length out.
+    T_part_cyl = np.eye(4)
+    T_part_cyl[:3, :3] = np.column_stack([region.basis[0], region.basis[1], n])
+    T_part_cyl[:3, 3] = point + 0.5 * length * n
+    T_world_cyl = part.T_world_part @ T_part_cyl
+    axis = T_world_cyl[:3, 2]
+    ends = T_world_cyl[:3, 3] + np.outer([-0.5 * length, 0.5 * length], axis)
+    lowest = ends[:, 2].min() - r * np.sqrt(max(0.0, 1.0 - axis[2] ** 2))
+    if lowest < gap:
+        return {"the floor"}
+
+    hits: set[str] = set()
+    req = coal.DistanceRequest()
+    cyl, tf = coal.Cylinder(r, length), transform3s(T_world_cyl)
+    lo, hi = ends.min(axis=0) - r - gap, ends.max(axis=0) + r + gap
+    near = np.all((obstacles.bounds[:, 0] <= hi) & (obstacles.bounds[:, 1] >= lo), axis=1)
+    for k in np.flatnonzero(near):
+        d = coal.distance(
+            obstacles.models[k], obstacles.poses[k], cyl, tf, req, coal.DistanceResult()
+        )
+        if d < gap:
+            hits.add(repr(obstacles.names[k]))
+
+    # The part itself (an L, a recess): the same cylinder lifted 2 clearances off the face.
+    lift = 2.0 * gap + 1e-4
+    T_self = T_part_cyl.copy()
+    T_self[:3, 3] = point + (lift + 0.5 * (length - lift)) * n
+    short = coal.Cylinder(r, max(length - lift, 1e-4))
+    d = coal.distance(
+        obstacles.self_model,
+        coal.Transform3s(),
+        short,
+        transform3s(T_self),
+        req,
+        coal.DistanceResult(),
+    )
+    if d < gap:
+        hits.add("the part itself")
+    return hits
+
+
+def _tcp_pose(
+    basis: NDArray[np.float64], point: NDArray[np.float64], spin: float
+) -> NDArray[np.float64]:
+    """(4, 4) T_part_tcp at ``point``: z = inward normal, x = face u axis turned by ``spin``."""
+    u, v, n = basis
+    z = -n
+    x = np.cos(spin) * u + np.sin(spin) * v
+    y = np.cross(z, x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, y, z])
+    T[:3, 3] = point
+    return T
+
+
+def _spread(
+    uv: NDArray[np.float64], score: NDArray[np.float64], min_gap: float, k: int
+) -> list[int]:
+    """Up to ``k`` indices of the best points, each ``min_gap`` from those taken before."""
+    taken: list[int] = []
+    for i in np.argsort(-score, kind="stable"):
+        if all(np.linalg.norm(uv[i] - uv[j]) >= min_gap for j in taken):
+            taken.append(int(i))
+            if len(taken) == k:
+                break
+    return taken
+
+
+def _in_triangles(p: NDArray[np.float64], tri: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(m,) whether each (m, 2) point lies in any of the (t, 3, 2) triangles."""
+    if len(tri) == 0:
+        return np.zeros(len(p), dtype=bool)
+    out = np.zeros(len(p), dtype=bool)
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    area = _cross(b - a, c - a)
+    sign = np.where(area >= 0.0, 1.0, -1.0)
+    eps = -1e-12 * np.abs(area)
+    for lo in range(0, len(p), 2048):
+        q = p[lo : lo + 2048, None, :]
+        w0 = sign * _cross(b - a, q - a)
+        w1 = sign * _cross(c - b, q - b)
+        w2 = sign * _cross(a - c, q - c)
+        out[lo : lo + 2048] = ((w0 >= eps) & (w1 >= eps) & (w2 >= eps)).any(axis=1)
+    return out
+
+
+def _in_polygon(p: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(m,) even-odd test of (m, 2) points against the closed (k, 2) polygon."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    px, py = p[:, None, 0], p[:, None, 1]
+    crosses = (a[:, 1] > py) != (b[:, 1] > py)
+    dy = np.where(b[:, 1] == a[:, 1], 1e-300, b[:, 1] - a[:, 1])
+    x_at = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / dy
+    return np.asarray((crosses & (px < x_at)).sum(axis=1) % 2 == 1)
+
+
+def _segment_distance(p: NDArray[np.float64], seg: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(m, s) distances from (m, 2) points to (s, 2, 2) segments."""
+    a, d = seg[:, 0], seg[:, 1] - seg[:, 0]
+    dd = np.maximum((d * d).sum(axis=1), 1e-300)
+    rel = p[:, None, :] - a[None]
+    t = np.clip((rel * d[None]).sum(axis=2) / dd, 0.0, 1.0)
+    return np.linalg.norm(rel - t[..., None] * d[None], axis=2)
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _size_mm(region: _Region) -> str:
+    a, b = sorted(region.extents * 1e3)
+    return f"{a:.0f} × {b:.0f} mm"
+
+
+def _axis_name(n: NDArray[np.float64]) -> str:
+    k = int(np.argmax(np.abs(n)))
+    if abs(n[k]) > 0.999:
+        return ("+" if n[k] > 0 else "-") + "xyz"[k]
+    return "(" + ", ".join(f"{x:.2f}" for x in n) + ")"

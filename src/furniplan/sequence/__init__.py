@@ -1,0 +1,17 @@
+"""Disassembly sequence planning: which part leaves next, and how (paper, Alg. 1-2)."""
+
+from furniplan.sequence.explain import format_no_plan, format_plan
+from furniplan.sequence.orientation import resting_poses, rotate_assembly
+from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
+from furniplan.sequence.planner import plan_disassembly
+
+__all__ = [
+    "DisassemblyPlan",
+    "RemovalPath",
+    "SequenceStats",
+    "format_no_plan",
+    "format_plan",
+    "plan_disassembly",
+    "resting_poses",
+    "rotate_assembly",
+]

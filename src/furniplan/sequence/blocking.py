@@ -1,0 +1,210 @@
+"""``MoveLibrary``: per part, its straight and sliding ways out and what blocks each.
+
+Built lazily, once per part, pairwise against every other part, so a search
+node only intersects blocker sets with the set of parts still present. Lines
+go far enough to clear the assembly's bounds. Slides move along a contact
+plane until clear of the neighbour, then leave along a straight direction (the
+paper's "slid sideways into place" limit). RRT paths found later are added with
+``add``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.config import Tolerances
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.poses import transform_points
+from furniplan.sequence.directions import candidate_directions, in_plane
+from furniplan.sequence.goals import assembly_direction, clearing_distance
+from furniplan.sequence.moves import Move, straight_poses
+from furniplan.sequence.world import Contacts, World
+
+_KIND_RANK = {"line": 0, "slide": 1, "rrt": 2}
+
+
+class MoveLibrary:
+    """Removal moves of every part of one assembly, computed on first use and kept."""
+
+    def __init__(
+        self, assembly: Assembly, world: World, contacts: Contacts, tolerances: Tolerances
+    ) -> None:
+        self.assembly = assembly
+        self.world = world
+        self.contacts = contacts
+        self.names = frozenset(assembly.names)
+        self.bounds = assembly.bounds
+        size = assembly.largest_dimension_m
+        # Clear of the assembly by a little, so the finishing path starts in free space.
+        self.margin_m = max(5.0 * tolerances.contact_m, 0.02 * size)
+        self._slide_margin_m = max(2.0 * tolerances.contact_m, 0.002 * size)
+        self._vertices = {
+            p.name: transform_points(p.T_world_part, np.asarray(p.mesh.vertices))
+            for p in assembly.parts
+        }
+        self._directions: dict[str, list[tuple[str, NDArray[np.float64]]]] = {}
+        self._lines: dict[str, list[Move]] = {}
+        self._floor: dict[str, list[str]] = {}
+        self._slides: dict[str, list[Move]] = {}
+        self._extra: dict[str, list[Move]] = {n: [] for n in assembly.names}
+        self.lines_time_s = 0.0
+        self.slides_time_s = 0.0
+
+    def directions(self, name: str) -> list[tuple[str, NDArray[np.float64]]]:
+        """Labelled candidate directions of part ``name``."""
+        if name not in self._directions:
+            normals = []
+            for nb in sorted(self.contacts.neighbours(name)):
+                c = self.contacts.contact(name, nb)
+                if c is not None and np.linalg.norm(c.normal) > 0.5:
+                    normals.append((nb, np.asarray(c.normal, dtype=float)))
+            self._directions[name] = candidate_directions(
+                assembly_direction(self.assembly, name), self.assembly.part(name).axes, normals
+            )
+        return self._directions[name]
+
+    def lines(self, name: str) -> list[Move]:
+        """Straight moves of ``name`` clear of the assembly, floor-blocked ones left out."""
+        if name not in self._lines:
+            self._build_lines(name)
+        return self._lines[name]
+
+    def floor_blocked(self, name: str) -> list[str]:
+        """Labels of the straight directions of ``name`` that would go through the floor."""
+        if name not in self._floor:
+            self._build_lines(name)
+        return self._floor[name]
+
+    def slides(self, name: str) -> list[Move]:
+        """Slide-then-leave moves of ``name`` not dominated by a line (built on first call)."""
+        if name not in self._slides:
+            t = time.perf_counter()
+            lines = self.lines(name)
+            self._slides[name] = _pareto(self._build_slides(name), lines)
+            self.slides_time_s += time.perf_counter() - t
+        return self._slides[name]
+
+    def add(self, move: Move) -> None:
+        """Keep a move found elsewhere (an RRT path) for reuse."""
+        self._extra[move.part].append(move)
+
+    def free_move(
+        self, name: str, remaining: frozenset[str], *, slides: bool = True
+    ) -> Move | None:
+        """The best known move of ``name`` free among ``remaining``: lines first, then shortest."""
+        pool = self.lines(name) + self._extra[name]
+        best = _best(m for m in pool if m.free_in(remaining))
+        if best is None and slides:
+            best = _best(m for m in self.slides(name) if m.free_in(remaining))
+        return best
+
+    def fewest_blockers(self, name: str, remaining: frozenset[str]) -> int:
+        """Least number of present parts blocking any straight move of ``name``."""
+        counts = [len(m.blockers & remaining) for m in self.lines(name)]
+        return min(counts) if counts else len(self.names)
+
+    def _build_lines(self, name: str) -> None:
+        t = time.perf_counter()
+        part = self.assembly.part(name)
+        others = sorted(self.names - {name})
+        lines: list[Move] = []
+        floor: list[str] = []
+        for label, d in self.directions(name):
+            dist = clearing_distance(self._vertices[name], self.bounds, d, self.margin_m)
+            poses = straight_poses(part.T_world_part, [d * dist])
+            # A translation's lowest point is at one of its ends.
+            if self.world.below_floor(name, poses[-1]):
+                floor.append(label)
+                continue
+            blockers = self.world.blockers_along(name, d, dist, others)
+            lines.append(Move(name, "line", label, d, poses, frozenset(blockers)))
+        self._lines[name] = lines
+        self._floor[name] = floor
+        self.lines_time_s += time.perf_counter() - t
+
+    def _build_slides(self, name: str) -> list[Move]:
+        part = self.assembly.part(name)
+        verts = self._vertices[name]
+        others = sorted(self.names - {name})
+        seen_first: set[tuple[float, ...]] = set()
+        slides: list[Move] = []
+        for nb in sorted(self.contacts.neighbours(name)):
+            c = self.contacts.contact(name, nb)
+            if c is None or np.linalg.norm(c.normal) < 0.5:
+                continue
+            for t_label, t in in_plane(self.directions(name), c.normal):
+                s1 = float((self._vertices[nb] @ t).max() - (verts @ t).min())
+                s1 += self._slide_margin_m
+                if s1 <= 0.0 or clearing_distance(verts, self.bounds, t, self.margin_m) <= s1:
+                    continue  # a straight line along t already covers this
+                key = tuple(np.round(np.append(t, s1), 9))
+                if key in seen_first:
+                    continue
+                seen_first.add(key)
+                first = straight_poses(part.T_world_part, [t * s1])
+                if self.world.below_floor(name, first[-1]):
+                    continue
+                seg1 = frozenset(self.world.blockers_along(name, t, s1, others))
+                moved = verts + t * s1
+                for d_label, d in self.directions(name):
+                    if float(d @ t) < -0.1 or float(d @ t) > 1.0 - 1e-6:
+                        continue  # back the way it came, or the same line
+                    dist = clearing_distance(moved, self.bounds, d, self.margin_m)
+                    poses = straight_poses(part.T_world_part, [t * s1, d * dist])
+                    if self.world.below_floor(name, poses[-1]):
+                        continue
+                    seg2 = self._segment_blockers(name, poses[1:], moved, d * dist, others)
+                    label = f"slide {t_label} along {nb}, then {d_label}"
+                    slides.append(Move(name, "slide", label, t, poses, seg1 | seg2))
+        return slides
+
+    def _segment_blockers(
+        self,
+        name: str,
+        poses: NDArray[np.float64],
+        verts_moved: NDArray[np.float64],
+        offset: NDArray[np.float64],
+        others: list[str],
+    ) -> frozenset[str]:
+        """Parts a straight segment (2, 4, 4) hits, tested one by one after a box test."""
+        lo = np.minimum(verts_moved.min(axis=0), (verts_moved + offset).min(axis=0))
+        hi = np.maximum(verts_moved.max(axis=0), (verts_moved + offset).max(axis=0))
+        hit = set()
+        for o in others:
+            ob = self.assembly.part(o).bounds
+            if (ob[0] > hi).any() or (ob[1] < lo).any():
+                continue
+            if self.world.path_free(name, poses, [o], floor=False) is not None:
+                hit.add(o)
+        return frozenset(hit)
+
+
+def _best(moves) -> Move | None:
+    """The simplest, shortest of ``moves``."""
+    best: Move | None = None
+    best_key: tuple[int, float] | None = None
+    for m in moves:
+        key = (_KIND_RANK[m.kind], _length(m))
+        if best_key is None or key < best_key:
+            best, best_key = m, key
+    return best
+
+
+def _length(move: Move) -> float:
+    return float(np.linalg.norm(np.diff(move.poses[:, :3, 3], axis=0), axis=1).sum())
+
+
+def _pareto(slides: list[Move], lines: list[Move]) -> list[Move]:
+    """Slides whose blockers no line and no other (kept) slide strictly improves on."""
+    kept: list[Move] = []
+    pool = sorted(slides, key=lambda m: (len(m.blockers), _length(m)))
+    for m in pool:
+        if any(o.blockers <= m.blockers for o in lines):
+            continue
+        if any(o.blockers <= m.blockers for o in kept):
+            continue
+        kept.append(m)
+    return kept

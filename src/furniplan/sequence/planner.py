@@ -1,0 +1,242 @@
+"""``plan_disassembly``: the order parts leave the assembly and the path each takes.
+
+Strategy "paper" is the paper's disassembly planner, faithfully: IDDFS with
+initial and maximum depth = number of parts, the paper's contact rule, and
+for every candidate removal an RRT-Connect (translation only) to the Alg. 2
+goal among the remaining parts, nothing cached between nodes. One addition:
+parts may not pass below the floor (the paper does not say; a robot could not).
+
+Strategy "default" gives the same guarantees faster and with more motions:
+memoised search over sets of remaining parts, blocker sets per part and
+direction (straight lines, slides along contact planes), SE(3) RRT-Connect as
+the last resort, the "connected" (or paper) contact rule and the floor rule
+(the first part placed rests on the floor).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from furniplan.config import PlanConfig, Tolerances
+from furniplan.errors import ConfigError, NoPlanPossible, PlanningTimeout
+from furniplan.geometry.assembly import Assembly
+from furniplan.sequence.blocking import MoveLibrary
+from furniplan.sequence.orientation import resting_poses, rotate_assembly
+from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
+from furniplan.sequence.problems import DefaultProblem, PaperProblem
+from furniplan.sequence.removal_rrt import RRTRemover, motion_resolution_m
+from furniplan.sequence.rules import check_rule, components
+from furniplan.sequence.search import SearchResult, iddfs, memo_search
+from furniplan.sequence.world import World
+
+STRATEGIES = ("default", "paper")
+ORIENTATIONS = ("as-is", "auto")
+_DEFAULT_CONFIG = PlanConfig()
+
+
+def _check_config(config: PlanConfig) -> None:
+    if config.strategy not in STRATEGIES:
+        raise ConfigError(
+            f"unknown strategy {config.strategy!r}; valid strategies are: {', '.join(STRATEGIES)}"
+        )
+    if config.orientation not in ORIENTATIONS:
+        raise ConfigError(
+            f"unknown orientation {config.orientation!r}; "
+            f"valid orientations are: {', '.join(ORIENTATIONS)}"
+        )
+    check_rule(config.contact_rule)
+
+
+def _default_contacts(assembly: Assembly, tolerances: Tolerances):
+    from furniplan.geometry.contacts import analyse_contacts
+
+    return analyse_contacts(assembly, tolerances)
+
+
+def _default_world(assembly: Assembly, tolerances: Tolerances) -> World:
+    from furniplan.geometry.collision import CollisionWorld
+
+    return CollisionWorld(assembly, tolerances)
+
+
+def on_floor_test(assembly: Assembly, tolerances: Tolerances) -> Callable[[str], bool]:
+    """Whether a part rests on the floor: its lowest point within the contact tolerance of 0."""
+
+    def test(name: str) -> bool:
+        p = assembly.part(name)
+        tol = max(tolerances.contact_m, tolerances.contact_relative * p.thickness_m)
+        return bool(p.bounds[0, 2] <= tol)
+
+    return test
+
+
+def plan_disassembly(
+    assembly: Assembly,
+    config: PlanConfig = _DEFAULT_CONFIG,
+    *,
+    contacts=None,
+    world: World | None = None,
+) -> DisassemblyPlan:
+    """Plan the disassembly of ``assembly``; read backwards it is the assembly order.
+
+    contacts, world: a ``ContactGraph`` and ``CollisionWorld`` of ``assembly``
+        to reuse (built here when omitted). With ``orientation="auto"`` they
+        serve the as-is pose only; rotated poses get their own.
+    Raises ``NoPlanPossible`` (with the deepest state reached and why each of
+    its parts cannot leave) when the search is exhausted, ``PlanningTimeout``
+    after ``config.timeout_s``, ``ConfigError`` for unknown options.
+    """
+    _check_config(config)
+    t0 = time.monotonic()
+    deadline = t0 + config.timeout_s
+    if config.orientation == "as-is":
+        return _plan_pose(assembly, config, contacts, world, np.eye(4), deadline, {})
+    t_orient = time.perf_counter()
+    poses = resting_poses(assembly)
+    extra = {"orientation": time.perf_counter() - t_orient}
+    failures: list[NoPlanPossible] = []
+    for k, T in enumerate(poses):
+        is_asis = k == 0 and np.allclose(T, np.eye(4), atol=1e-9)
+        rotated = assembly if is_asis else rotate_assembly(assembly, T)
+        try:
+            return _plan_pose(
+                rotated,
+                config,
+                contacts if is_asis else None,
+                world if is_asis else None,
+                T,
+                deadline,
+                extra,
+            )
+        except NoPlanPossible as err:
+            failures.append(err)
+    first = failures[0]
+    raise NoPlanPossible(
+        f"no plan in any of {len(poses)} resting poses; as-is: {first.reason}", first.details
+    )
+
+
+def _plan_pose(
+    assembly: Assembly,
+    config: PlanConfig,
+    contacts,
+    world: World | None,
+    T_world_assembly: np.ndarray,
+    deadline: float,
+    extra_times: dict[str, float],
+) -> DisassemblyPlan:
+    tol = config.tolerances
+    times = dict(extra_times)
+    t = time.perf_counter()
+    if contacts is None:
+        contacts = _default_contacts(assembly, tol)
+    times["contacts"] = time.perf_counter() - t
+    t = time.perf_counter()
+    if world is None:
+        world = _default_world(assembly, tol)
+    times["collision_world"] = time.perf_counter() - t
+    checks0 = world.checks
+    left = deadline - time.monotonic()
+    if left <= 0.0:
+        raise PlanningTimeout(f"no plan found in {config.timeout_s:g} s; not proven impossible")
+
+    t_search = time.perf_counter()
+    rrt_calls = 0
+    try:
+        if config.strategy == "paper":
+            problem = PaperProblem(
+                assembly,
+                world,
+                contacts,
+                resolution_m=motion_resolution_m(assembly, tol),
+                time_s=config.rrt_time_s,
+                seed=config.seed,
+            )
+            result = iddfs(problem, left)
+            rrt_calls, times["rrt"] = problem.rrt_calls, problem.rrt_time_s
+            rule = "paper"
+        else:
+            rule = config.contact_rule
+            if rule == "connected":
+                pieces = components(frozenset(assembly.names), contacts)
+                if len(pieces) > 1:
+                    raise NoPlanPossible(
+                        "the assembly is not one connected piece, so no order keeps every "
+                        "stage connected (try contact rule 'paper')",
+                        tuple(
+                            f"piece {i + 1}: {', '.join(sorted(p))}" for i, p in enumerate(pieces)
+                        ),
+                    )
+            library = MoveLibrary(assembly, world, contacts, tol)
+            rrt = RRTRemover(
+                assembly,
+                world,
+                tol,
+                time_s=config.rrt_time_s,
+                seed=config.seed,
+                margin_m=library.margin_m,
+                deadline=deadline,
+            )
+            problem_d = DefaultProblem(
+                assembly.names,
+                library,
+                contacts,
+                rule,
+                on_floor=on_floor_test(assembly, tol),
+                centroids={p.name: p.centroid for p in assembly.parts},
+                volumes={p.name: p.volume_m3 for p in assembly.parts},
+                rrt=rrt,
+            )
+            result = memo_search(problem_d, left)
+            rrt_calls, times["rrt"] = rrt.calls, rrt.time_spent_s
+            times["lines"], times["slides"] = library.lines_time_s, library.slides_time_s
+    except PlanningTimeout:
+        raise PlanningTimeout(
+            f"no plan found in {config.timeout_s:g} s; not proven impossible"
+        ) from None
+    times["search"] = time.perf_counter() - t_search
+    return _as_plan(
+        assembly, result, config.strategy, rule, T_world_assembly, world.checks - checks0,
+        rrt_calls, times,
+    )  # fmt: skip
+
+
+def _as_plan(
+    assembly: Assembly,
+    result: SearchResult,
+    strategy: str,
+    rule: str,
+    T_world_assembly: np.ndarray,
+    checks: int,
+    rrt_calls: int,
+    times: dict[str, float],
+) -> DisassemblyPlan:
+    present = set(assembly.names)
+    paths = []
+    for name, move in result.steps:
+        present.discard(name)
+        paths.append(
+            RemovalPath(
+                part=name,
+                poses=move.poses,
+                kind=move.kind,
+                direction=move.direction,
+                obstacles=tuple(sorted(present)),
+            )
+        )
+    return DisassemblyPlan(
+        removal_order=tuple(n for n, _ in result.steps),
+        paths=tuple(paths),
+        strategy=strategy,
+        contact_rule=rule,
+        T_world_assembly=np.asarray(T_world_assembly, dtype=float),
+        stats=SequenceStats(
+            nodes_expanded=result.nodes,
+            collision_checks=checks,
+            rrt_calls=rrt_calls,
+            time_s=times,
+        ),
+    )

@@ -1,0 +1,203 @@
+"""The two search problems: the paper's, and the default one over blocker sets.
+
+Both implement ``search.SearchProblem``; the searches stay free of geometry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.sequence.moves import Move
+from furniplan.sequence.removal_rrt import RRTRemover, paper_removal
+from furniplan.sequence.rules import Touching, rule_violation
+from furniplan.sequence.world import World
+
+
+class MoveSource(Protocol):
+    """What ``DefaultProblem`` needs of a ``MoveLibrary`` (or a hand-made table)."""
+
+    def lines(self, name: str) -> list[Move]: ...
+
+    def floor_blocked(self, name: str) -> list[str]: ...
+
+    def slides(self, name: str) -> list[Move]: ...
+
+    def add(self, move: Move) -> None: ...
+
+    def free_move(
+        self, name: str, remaining: frozenset[str], *, slides: bool = True
+    ) -> Move | None: ...
+
+    def fewest_blockers(self, name: str, remaining: frozenset[str]) -> int: ...
+
+
+class StaticMoves:
+    """A ``MoveSource`` from a fixed table {part: moves} (no slides of its own)."""
+
+    def __init__(self, table: dict[str, list[Move]], floor: dict[str, list[str]] | None = None):
+        self._table = {k: list(v) for k, v in table.items()}
+        self._floor = floor or {}
+
+    def lines(self, name: str) -> list[Move]:
+        return [m for m in self._table[name] if m.kind == "line"]
+
+    def floor_blocked(self, name: str) -> list[str]:
+        return self._floor.get(name, [])
+
+    def slides(self, name: str) -> list[Move]:
+        return [m for m in self._table[name] if m.kind == "slide"]
+
+    def add(self, move: Move) -> None:
+        self._table[move.part].append(move)
+
+    def free_move(
+        self, name: str, remaining: frozenset[str], *, slides: bool = True
+    ) -> Move | None:
+        order = {"line": 0, "slide": 1, "rrt": 2}
+        ok = [m for m in self._table[name] if m.free_in(remaining)]
+        ok = [m for m in ok if slides or m.kind != "slide"]
+        return min(ok, key=lambda m: order[m.kind]) if ok else None
+
+    def fewest_blockers(self, name: str, remaining: frozenset[str]) -> int:
+        counts = [len(m.blockers & remaining) for m in self.lines(name)]
+        return min(counts) if counts else len(self._table)
+
+
+class DefaultProblem:
+    """Memoised search over blocker sets: lines and slides (tier 0), then SE(3) RRT (tier 1).
+
+    rule: "connected" or "paper"; ``on_floor`` adds the floor rule.
+    centroids: part name -> (3,) centroid, for the "outermost first" order.
+    volumes: part name -> volume, m^3.
+    """
+
+    def __init__(
+        self,
+        parts: tuple[str, ...],
+        moves: MoveSource,
+        graph: Touching,
+        rule: str,
+        *,
+        on_floor: Callable[[str], bool] | None = None,
+        centroids: dict[str, NDArray[np.float64]] | None = None,
+        volumes: dict[str, float] | None = None,
+        rrt: RRTRemover | None = None,
+    ) -> None:
+        self.parts = parts
+        self.moves = moves
+        self.graph = graph
+        self.rule = rule
+        self.on_floor = on_floor
+        self.centroids = centroids
+        self.volumes = volumes
+        self.rrt = rrt
+        self.tiers = 2 if rrt is not None else 1
+
+    def violation(self, remaining: frozenset[str], removed: str) -> str | None:
+        return rule_violation(self.rule, remaining, removed, self.graph, self.on_floor)
+
+    def order(self, state: frozenset[str]) -> list[str]:
+        """Fewest present blockers first, then outermost (farthest from the state's centroid)."""
+        spread = dict.fromkeys(state, 0.0)
+        if self.centroids is not None:
+            names = sorted(state)
+            c = np.array([self.centroids[n] for n in names])
+            w = np.array([self.volumes[n] if self.volumes else 1.0 for n in names])
+            mid = (w[:, None] * c).sum(axis=0) / w.sum()
+            spread = {n: float(np.linalg.norm(c[i] - mid)) for i, n in enumerate(names)}
+        return sorted(
+            state,
+            key=lambda p: (self.moves.fewest_blockers(p, state - {p}), -spread[p], p),
+        )
+
+    def move(self, part: str, state: frozenset[str], tier: int) -> Move | None:
+        obstacles = state - {part}
+        if tier == 0:
+            return self.moves.free_move(part, obstacles)
+        if self.rrt is None:
+            return None
+        found = self.rrt.attempt(part, obstacles)
+        if found is not None:
+            self.moves.add(found)
+        return found
+
+    def why_stuck(self, part: str, state: frozenset[str]) -> str:
+        obstacles = state - {part}
+        blocked = []
+        for m in self.moves.lines(part):
+            hit = sorted(m.blockers & obstacles)
+            blocked.append(f"{m.label} by {', '.join(hit)}")
+        text = []
+        if blocked:
+            text.append(f"blocked along every straight direction: {'; '.join(blocked)}")
+        floor = self.moves.floor_blocked(part)
+        if floor:
+            text.append(f"through the floor along {', '.join(floor)}")
+        slides = self.moves.slides(part)
+        if slides:
+            best = min(slides, key=lambda m: (len(m.blockers & obstacles), m.label))
+            hit = ", ".join(sorted(best.blockers & obstacles))
+            text.append(f"every slide blocked (least: {best.label}, by {hit})")
+        if self.rrt is not None:
+            text.append(self.rrt.why(part))
+        everyone = sorted(set().union(*(m.blockers & obstacles for m in self.moves.lines(part))))
+        head = f"cannot leave (blocked by {', '.join(everyone)})" if everyone else "cannot leave"
+        return head + ": " + "; ".join(text)
+
+
+class PaperProblem:
+    """The paper's problem: paper contact rule, translation-only RRT to the Alg. 2 goal."""
+
+    tiers = 1
+
+    def __init__(
+        self,
+        assembly: Assembly,
+        world: World,
+        graph: Touching,
+        *,
+        resolution_m: float,
+        time_s: float,
+        seed: int,
+    ) -> None:
+        self.assembly = assembly
+        self.world = world
+        self.graph = graph
+        self.parts = assembly.names
+        self.resolution_m = resolution_m
+        self.time_s = time_s
+        self.seed = seed
+        self.rrt_calls = 0
+        self.rrt_time_s = 0.0
+        self._why: dict[tuple[str, frozenset[str]], str] = {}
+
+    def violation(self, remaining: frozenset[str], removed: str) -> str | None:
+        return rule_violation("paper", remaining, removed, self.graph)
+
+    def order(self, state: frozenset[str]) -> list[str]:
+        return [p for p in self.parts if p in state]
+
+    def move(self, part: str, state: frozenset[str], tier: int) -> Move | None:
+        obstacles = state - {part}
+        self.rrt_calls += 1
+        move, why, res = paper_removal(
+            self.assembly,
+            self.world,
+            part,
+            obstacles,
+            resolution_m=self.resolution_m,
+            time_s=self.time_s,
+            seed=self.seed,
+        )
+        self.rrt_time_s += res.time_s
+        if move is None:
+            self._why[(part, state)] = why
+        return move
+
+    def why_stuck(self, part: str, state: frozenset[str]) -> str:
+        return self._why.get((part, state), "no removal path found")

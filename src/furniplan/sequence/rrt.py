@@ -1,0 +1,196 @@
+"""RRT-Connect (OMPL) for one rigid part among fixed obstacles.
+
+Two spaces: "R3", the paper's translation-only search over the part's
+position with its orientation held, and "SE3", position and rotation. The
+validity test is any callable on a (4, 4) pose ``T_world_part``, so the wrapper
+knows nothing of meshes. Consecutive states are checked at ``resolution_m``:
+no point of the part moves farther than that between two checks (rotation is
+weighted by twice the part's radius because OMPL's SO(3) distance is half the
+rotation angle).
+"""
+
+from __future__ import annotations
+
+import time
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+from scipy.spatial.transform import Rotation
+
+SPACES = ("R3", "SE3")
+
+
+@dataclass(frozen=True, eq=False)
+class RRTResult:
+    """Outcome of one RRT-Connect query.
+
+    poses: (k, 4, 4) float ``T_world_part`` from start to goal, or None if no
+        exact solution was found.
+    status: OMPL's planner status as text ("Exact solution", "Timeout", ...).
+    time_s: wall time of planning and simplification.
+    checks: number of calls of the validity test.
+    """
+
+    poses: NDArray[np.float64] | None
+    status: str
+    time_s: float
+    checks: int
+
+    @property
+    def found(self) -> bool:
+        return self.poses is not None
+
+
+def seed_for(seed: int, *keys: str) -> int:
+    """A stable OMPL seed (never 0) from ``seed`` and the query's ``keys``.
+
+    Seeding each query from its own key makes its result independent of how
+    many queries ran before it.
+    """
+    text = "\x1f".join((str(seed), *keys)).encode()
+    return zlib.crc32(text) % 0x7FFFFFFE + 1
+
+
+def set_ompl_seed(seed: int) -> None:
+    """Seed OMPL's generator of RNG seeds; every planner and sampler made after it is repeatable.
+
+    OMPL logs an error when re-seeded after its first draw, but the new seed
+    still takes effect for every RNG created afterwards; that message is muted.
+    """
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(int(seed) if seed > 0 else 1)
+    finally:
+        ou.setLogLevel(level)
+
+
+def rrt_connect(
+    is_valid: Callable[[NDArray[np.float64]], bool],
+    T_start: NDArray[np.float64],
+    T_goal: NDArray[np.float64],
+    bounds: NDArray[np.float64],
+    *,
+    space: str = "SE3",
+    resolution_m: float,
+    radius_m: float = 0.0,
+    time_s: float = 2.0,
+    seed: int = 1,
+    simplify: bool = True,
+) -> RRTResult:
+    """Plan from ``T_start`` to ``T_goal`` (both (4, 4)) with OMPL's RRT-Connect.
+
+    bounds: (2, 3) float, the box the part's origin stays in, metres.
+    space: "R3" keeps ``T_start``'s rotation all along (the goal's rotation is
+        ignored); "SE3" also rotates.
+    resolution_m: largest motion of any point of the part between two checks.
+    radius_m: distance of the part's farthest point from its origin (SE3 only).
+    seed: OMPL seed (non-zero) set just before the query.
+    """
+    if space not in SPACES:
+        raise ValueError(f"unknown space {space!r}; valid spaces are: {', '.join(SPACES)}")
+    t0 = time.perf_counter()
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)  # OMPL's progress chatter is of no use to furniplan's user
+    try:
+        poses, status, checks = _solve(
+            is_valid, T_start, T_goal, bounds, space, resolution_m, radius_m, time_s, seed, simplify
+        )
+    finally:
+        ou.setLogLevel(level)
+    return RRTResult(poses, status, time.perf_counter() - t0, checks)
+
+
+def _solve(
+    is_valid: Callable[[NDArray[np.float64]], bool],
+    T_start: NDArray[np.float64],
+    T_goal: NDArray[np.float64],
+    bounds: NDArray[np.float64],
+    space: str,
+    resolution_m: float,
+    radius_m: float,
+    time_s: float,
+    seed: int,
+    simplify: bool,
+) -> tuple[NDArray[np.float64] | None, str, int]:
+    """The query itself: (poses or None, status text, validity calls)."""
+    set_ompl_seed(seed)
+    R_fixed = np.asarray(T_start, dtype=float)[:3, :3].copy()
+    rotate = space == "SE3"
+
+    rv_bounds = ob.RealVectorBounds(3)
+    for i in range(3):
+        rv_bounds.setLow(i, float(bounds[0, i]))
+        rv_bounds.setHigh(i, float(bounds[1, i]))
+    if rotate:
+        state_space = ob.SE3StateSpace()
+        state_space.setBounds(rv_bounds)
+        state_space.setSubspaceWeight(1, max(2.0 * float(radius_m), 1e-6))
+    else:
+        state_space = ob.RealVectorStateSpace(3)
+        state_space.setBounds(rv_bounds)
+
+    def to_pose(state) -> NDArray[np.float64]:
+        T = np.eye(4)
+        if rotate:
+            q = state.rotation()
+            T[:3, :3] = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+            T[:3, 3] = (state.getX(), state.getY(), state.getZ())
+        else:
+            T[:3, :3] = R_fixed
+            T[:3, 3] = (state[0], state[1], state[2])
+        return T
+
+    def set_state(state, T: NDArray[np.float64]) -> None:
+        p = T[:3, 3]
+        if rotate:
+            state.setXYZ(float(p[0]), float(p[1]), float(p[2]))
+            x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
+            q = state.rotation()
+            q.x, q.y, q.z, q.w = float(x), float(y), float(z), float(w)
+        else:
+            for i in range(3):
+                state[i] = float(p[i])
+
+    checks = [0]
+
+    def valid(state) -> bool:
+        checks[0] += 1
+        return bool(is_valid(to_pose(state)))
+
+    si = ob.SpaceInformation(state_space)
+    si.setStateValidityChecker(valid)
+    # OMPL takes the resolution as a fraction of the space's maximum extent.
+    si.setStateValidityCheckingResolution(
+        min(float(resolution_m) / state_space.getMaximumExtent(), 1.0)
+    )
+    si.setup()
+    start, goal = state_space.allocState(), state_space.allocState()
+    set_state(start, np.asarray(T_start, dtype=float))
+    set_state(goal, np.asarray(T_goal, dtype=float))
+
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(start, goal)
+    planner = og.RRTConnect(si)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    status = planner.solve(float(time_s))
+    if not pdef.hasExactSolution():
+        return None, str(status), checks[0]
+    path = pdef.getSolutionPath()
+    if simplify:
+        og.PathSimplifier(si).simplifyMax(path)
+    poses = np.array([to_pose(path.getState(i)) for i in range(path.getStateCount())])
+    # Pin the ends exactly: quaternion round trips are not bit-exact.
+    poses[0] = T_start
+    if rotate:
+        poses[-1] = T_goal
+    else:
+        poses[-1, :3, 3] = np.asarray(T_goal, dtype=float)[:3, 3]
+    return poses, str(status), checks[0]

@@ -1,0 +1,94 @@
+"""Contact rules: which sets of parts may stand as a stage of the assembly.
+
+"paper": after a removal every remaining part touches at least one other
+remaining part; ignored when two or fewer remain (paper, first checkpoint).
+"connected": the remaining parts form one connected piece, so every stage of
+the assembly (read backwards) is one body. Either rule may be combined with the
+floor rule: the last part left (the first one placed) rests on the floor.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from typing import Protocol
+
+from furniplan.errors import ConfigError
+
+RULES = ("connected", "paper")
+
+
+class Touching(Protocol):
+    """What the rules need of a contact graph."""
+
+    def neighbours(self, name: str) -> frozenset[str]: ...
+
+
+class AdjacencyGraph:
+    """A contact graph given as pairs of touching names (for hand-made problems)."""
+
+    def __init__(self, names: Iterable[str], pairs: Iterable[tuple[str, str]]) -> None:
+        self._adj: dict[str, set[str]] = {n: set() for n in names}
+        for a, b in pairs:
+            self._adj[a].add(b)
+            self._adj[b].add(a)
+
+    def neighbours(self, name: str) -> frozenset[str]:
+        return frozenset(self._adj[name])
+
+
+def components(names: frozenset[str], graph: Touching) -> list[frozenset[str]]:
+    """The connected pieces of ``names`` under ``graph``, each restricted to ``names``, sorted."""
+    left = set(names)
+    pieces: list[frozenset[str]] = []
+    while left:
+        seed = min(left)
+        piece, todo = {seed}, [seed]
+        while todo:
+            for nb in graph.neighbours(todo.pop()) & left:
+                if nb not in piece:
+                    piece.add(nb)
+                    todo.append(nb)
+        left -= piece
+        pieces.append(frozenset(piece))
+    return sorted(pieces, key=lambda p: (-len(p), min(p)))
+
+
+def check_rule(rule: str) -> str:
+    """``rule`` if known; otherwise a ConfigError listing the valid rules."""
+    if rule not in RULES:
+        raise ConfigError(f"unknown contact rule {rule!r}; valid rules are: {', '.join(RULES)}")
+    return rule
+
+
+def rule_violation(
+    rule: str,
+    remaining: frozenset[str],
+    removed: str,
+    graph: Touching,
+    on_floor: Callable[[str], bool] | None = None,
+) -> str | None:
+    """Why ``remaining`` (after removing ``removed``) breaks the rule, or None if it holds.
+
+    ``on_floor(name)``, when given, adds the floor rule: a single remaining part
+    must rest on the floor.
+    """
+    check_rule(rule)
+    if on_floor is not None and len(remaining) == 1:
+        (last,) = remaining
+        if not on_floor(last):
+            return (
+                f"removing {removed} would leave {last} as the first part placed, "
+                "but it does not rest on the floor"
+            )
+    if rule == "paper":
+        if len(remaining) <= 2:
+            return None
+        lonely = sorted(n for n in remaining if not graph.neighbours(n) & (remaining - {n}))
+        if lonely:
+            return f"removing {removed} would leave {', '.join(lonely)} touching no other part"
+        return None
+    pieces = components(remaining, graph)
+    if len(pieces) > 1:
+        text = " | ".join("{" + ", ".join(sorted(p)) + "}" for p in pieces)
+        return f"removing {removed} would split the rest into {text}"
+    return None

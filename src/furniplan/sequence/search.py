@@ -1,0 +1,176 @@
+"""The two searches over which part to remove next.
+
+A state is the set of parts still present; an action removes one part. A
+``SearchProblem`` says which removals keep the contact rule and which part has
+a removal motion in a state; the searches know nothing of geometry.
+
+``iddfs``: the paper's iterative-deepening DFS whose initial and maximum depth
+are the number of parts (one depth-limited DFS), no memory between nodes.
+``memo_search``: DFS over sets with memoisation: a set proven dead is never
+expanded twice (at most 2^n nodes instead of n!), children in the problem's
+order, cheap motions (tier 0) before expensive ones (tier 1, ...).
+Both raise ``NoPlanPossible`` naming the deepest state reached and why each of
+its parts cannot leave, and ``PlanningTimeout`` past the deadline.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from furniplan.errors import NoPlanPossible, PlanningTimeout
+from furniplan.sequence.moves import Move
+
+
+class SearchProblem(Protocol):
+    parts: tuple[str, ...]
+    tiers: int
+
+    def violation(self, remaining: frozenset[str], removed: str) -> str | None:
+        """Why ``remaining`` (after removing ``removed``) breaks the contact rule, or None."""
+        ...
+
+    def order(self, state: frozenset[str]) -> list[str]:
+        """The parts of ``state`` in the order to try them."""
+        ...
+
+    def move(self, part: str, state: frozenset[str], tier: int) -> Move | None:
+        """A motion taking ``part`` out of ``state`` (others present), or None."""
+        ...
+
+    def why_stuck(self, part: str, state: frozenset[str]) -> str:
+        """Why ``part`` has no motion out of ``state``."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class SearchResult:
+    """A full disassembly: (part, move) in removal order, and the nodes expanded."""
+
+    steps: tuple[tuple[str, Move], ...]
+    nodes: int
+
+
+@dataclass
+class _Progress:
+    deadline: float | None
+    timeout_s: float | None
+    nodes: int = 0
+    deepest: frozenset[str] | None = None
+    deepest_removed: tuple[str, ...] = ()
+    stack: list[str] = field(default_factory=list)
+
+    def visit(self, state: frozenset[str]) -> None:
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            raise PlanningTimeout(f"no plan found in {self.timeout_s:g} s; not proven impossible")
+        if self.deepest is None or len(state) < len(self.deepest):
+            self.deepest = state
+            self.deepest_removed = tuple(self.stack)
+
+
+def _deadline(timeout_s: float | None) -> float | None:
+    return None if timeout_s is None else time.monotonic() + timeout_s
+
+
+def memo_search(problem: SearchProblem, timeout_s: float | None = None) -> SearchResult:
+    """Memoised DFS over sets of remaining parts (see module doc)."""
+    prog = _Progress(_deadline(timeout_s), timeout_s)
+    dead: set[frozenset[str]] = set()
+
+    def solve(state: frozenset[str]) -> list[tuple[str, Move]] | None:
+        if not state:
+            return []
+        prog.visit(state)
+        if state in dead:
+            return None
+        prog.nodes += 1
+        allowed = [p for p in problem.order(state) if problem.violation(state - {p}, p) is None]
+        tried: set[str] = set()
+        for tier in range(problem.tiers):
+            for p in allowed:
+                if p in tried:
+                    continue
+                move = problem.move(p, state, tier)
+                if move is None:
+                    continue
+                tried.add(p)
+                prog.stack.append(p)
+                rest = solve(state - {p})
+                prog.stack.pop()
+                if rest is not None:
+                    return [(p, move), *rest]
+        dead.add(state)
+        return None
+
+    return _run(problem, prog, solve)
+
+
+def iddfs(problem: SearchProblem, timeout_s: float | None = None) -> SearchResult:
+    """The paper's IDDFS: depth limit = number of parts from the start, no memory."""
+    prog = _Progress(_deadline(timeout_s), timeout_s)
+
+    def dls(state: frozenset[str], depth: int) -> list[tuple[str, Move]] | None:
+        if not state:
+            return []
+        prog.visit(state)
+        if depth == 0:
+            return None
+        prog.nodes += 1
+        for p in problem.order(state):
+            if problem.violation(state - {p}, p) is not None:
+                continue
+            move = problem.move(p, state, 0)
+            if move is None:
+                continue
+            prog.stack.append(p)
+            rest = dls(state - {p}, depth - 1)
+            prog.stack.pop()
+            if rest is not None:
+                return [(p, move), *rest]
+        return None
+
+    n = len(problem.parts)
+
+    def deepen(state: frozenset[str]) -> list[tuple[str, Move]] | None:
+        for limit in range(n, n + 1):  # the goal lies at depth n and nowhere shallower
+            found = dls(state, limit)
+            if found is not None:
+                return found
+        return None
+
+    return _run(problem, prog, deepen)
+
+
+def _run(problem: SearchProblem, prog: _Progress, solve) -> SearchResult:
+    full = frozenset(problem.parts)
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 4 * len(full) + 100))
+    try:
+        steps = solve(full)
+    finally:
+        sys.setrecursionlimit(limit)
+    if steps is None:
+        raise explain_dead_end(problem, prog.deepest or full, prog.deepest_removed)
+    return SearchResult(tuple(steps), prog.nodes)
+
+
+def explain_dead_end(
+    problem: SearchProblem, state: frozenset[str], removed: Sequence[str]
+) -> NoPlanPossible:
+    """``NoPlanPossible`` for a state where no part can leave: one line per part."""
+    details = []
+    for p in sorted(state):
+        why = problem.violation(state - {p}, p)
+        details.append(f"{p}: {why if why is not None else problem.why_stuck(p, state)}")
+    left = ", ".join(sorted(state))
+    if removed:
+        reason = (
+            f"no disassembly found: after removing {', '.join(removed)} "
+            f"({len(removed)} of {len(problem.parts)} parts), none of {left} can be removed"
+        )
+    else:
+        reason = f"no disassembly found: no part of the full assembly ({left}) can be removed"
+    return NoPlanPossible(reason, tuple(details))

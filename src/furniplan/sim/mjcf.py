@@ -1,0 +1,316 @@
+"""Build the MuJoCo workcell: floor, pedestals, two UR arms with vacuum tools, parts.
+
+Two variants share one builder:
+- kinematic (``arm_q`` None): arm joints are hinges set through qpos, parts are
+  free bodies whose qpos the replay writes; nothing is stepped.
+- static arms (``arm_q`` given): each arm is frozen at a configuration as fixed
+  geometry, for the gravity check, with welds holding parts to tools or to
+  each other.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from xml.sax.saxutils import quoteattr
+
+import mujoco
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from furniplan.sim.arms import (
+    CUP_HEIGHT_M,
+    CUP_RADIUS_M,
+    JOINT_LIMIT_RAD,
+    PEDESTAL_RADIUS_M,
+    TOOL_LENGTH_M,
+    TOOL_SHAFT_RADIUS_M,
+    URGeometry,
+)
+
+PART_DENSITY_KG_M3 = 700.0  # wood panels
+TOOL_LINK = 7  # the tool counts as link 7 of its arm; the base as link 0
+
+
+@dataclass(frozen=True)
+class Entity:
+    """What a geom belongs to: the floor, an arm's link (0 base, 1..6, 7 tool,
+    -1 pedestal) or a part."""
+
+    kind: str  # "floor" | "arm" | "part"
+    arm: str | None = None
+    link: int | None = None
+    part: str | None = None
+
+    @property
+    def label(self) -> str:
+        if self.kind == "floor":
+            return "floor"
+        if self.kind == "part":
+            return f"part {self.part!r}"
+        names = {0: "base", -1: "pedestal", TOOL_LINK: "tool"}
+        return f"arm {self.arm} " + names.get(self.link or 0, f"link {self.link}")
+
+
+@dataclass(frozen=True, eq=False)
+class PartBody:
+    """A part in the scene. pieces: convex meshes in the part frame;
+    T_world_part: (4, 4) its pose when the model is built."""
+
+    name: str
+    pieces: tuple[trimesh.Trimesh, ...]
+    T_world_part: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Weld:
+    """Hold two bodies at their relative pose in the built model. Each side is
+    ("part", name) or ("tool", arm)."""
+
+    a: tuple[str, str]
+    b: tuple[str, str]
+
+
+class Scene:
+    """A compiled MuJoCo model and its data, with names for what each geom is.
+
+    geom_entity: (ngeom,) entity per geom; arm_qadr: arm → qpos addresses of
+    its six joints (kinematic variant); part_qadr: part → qpos address of its
+    free joint (7 values: position, quaternion wxyz); tcp_site: arm → site id.
+    """
+
+    def __init__(self, xml: str, entities: list[Entity], arms: list[str], parts: list[str]):
+        self.xml = xml
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.geom_entity = [entities[int(m.geom(g).name[1:])] for g in range(m.ngeom)]
+        self.arm_qadr: dict[str, NDArray[np.int_]] = {}
+        for arm in arms:
+            jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{arm}_j{i}") for i in range(6)]
+            if all(j >= 0 for j in jid):
+                self.arm_qadr[arm] = np.array([m.jnt_qposadr[j] for j in jid])
+        self.part_qadr: dict[str, int] = {}
+        self.part_body: dict[str, int] = {}
+        for k, name in enumerate(parts):
+            bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"part{k}")
+            self.part_body[name] = bid
+            if m.body_jntnum[bid] > 0:
+                self.part_qadr[name] = int(m.jnt_qposadr[m.body_jntadr[bid]])
+        self.tcp_site = {
+            a: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{a}_tcp") for a in arms
+        }
+        self.flange_site = {
+            a: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{a}_flange") for a in arms
+        }
+
+    def site_pose(self, site: int) -> NDArray[np.float64]:
+        """(4, 4) world pose of a site after the last forward pass."""
+        T = np.eye(4)
+        T[:3, :3] = self.data.site_xmat[site].reshape(3, 3)
+        T[:3, 3] = self.data.site_xpos[site]
+        return T
+
+    def tcp_pose(self, arm: str) -> NDArray[np.float64]:
+        return self.site_pose(self.tcp_site[arm])
+
+    def set_arm(self, arm: str, q: NDArray[np.float64]) -> None:
+        self.data.qpos[self.arm_qadr[arm]] = q
+
+    def set_part(self, part: str, T_world_part: NDArray[np.float64]) -> None:
+        adr = self.part_qadr[part]
+        self.data.qpos[adr : adr + 3] = T_world_part[:3, 3]
+        self.data.qpos[adr + 3 : adr + 7] = mat_to_quat(T_world_part[:3, :3])
+
+    def part_pose(self, part: str) -> NDArray[np.float64]:
+        bid = self.part_body[part]
+        T = np.eye(4)
+        T[:3, :3] = self.data.xmat[bid].reshape(3, 3)
+        T[:3, 3] = self.data.xpos[bid]
+        return T
+
+    def kinematics(self) -> None:
+        """Poses and contacts for the current qpos (no dynamics)."""
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_collision(self.model, self.data)
+
+
+def mat_to_quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(4,) wxyz quaternion of a rotation matrix."""
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
+    return q
+
+
+def _rz(theta: float) -> NDArray[np.float64]:
+    c, s = np.cos(theta), np.sin(theta)
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    return T
+
+
+def _fmt(values) -> str:
+    return " ".join(f"{float(v):.10g}" for v in np.ravel(values))
+
+
+def _pose_attrs(T: NDArray[np.float64]) -> str:
+    return f'pos="{_fmt(T[:3, 3])}" quat="{_fmt(mat_to_quat(T[:3, :3]))}"'
+
+
+class _Builder:
+    def __init__(self) -> None:
+        self.entities: list[Entity] = []
+        self.assets: list[str] = []
+        self.excludes: list[tuple[str, str]] = []
+
+    def name(self, entity: Entity) -> str:
+        """A geom's name attribute; geom ``g<k>`` belongs to ``entities[k]``."""
+        self.entities.append(entity)
+        return f'name="g{len(self.entities) - 1}"'
+
+    def capsule(self, p0, p1, radius: float, entity: Entity) -> str:
+        return (
+            f'<geom type="capsule" fromto="{_fmt(p0)} {_fmt(p1)}" size="{radius:.6g}" '
+            f'{self.name(entity)} rgba="0.7 0.7 0.75 1"/>'
+        )
+
+    def arm(
+        self, arm: str, geo: URGeometry, T_world_base: NDArray[np.float64], q: NDArray | None
+    ) -> str:
+        out = [f'<body name="{arm}_base" {_pose_attrs(T_world_base)}>']
+        base = Entity("arm", arm, 0)
+        out.append(
+            f'<geom type="cylinder" size="{geo.base_radius_m:.6g} 0.02" pos="0 0 0.02" '
+            f'{self.name(base)} rgba="0.3 0.3 0.35 1"/>'
+        )
+        T_offset = np.eye(4)  # fixed transform from the previous body to this one
+        for i in range(6):
+            link = i + 1
+            T = T_offset if q is None else T_offset @ _rz(float(q[i]))
+            out.append(f'<body name="{arm}_link{link}" {_pose_attrs(T)}>')
+            if q is None:
+                lim = JOINT_LIMIT_RAD[i]
+                out.append(
+                    f'<joint name="{arm}_j{i}" type="hinge" axis="0 0 1" '
+                    f'range="{-lim:.6g} {lim:.6g}" limited="false"/>'
+                )
+            ent = Entity("arm", arm, link)
+            for p0, p1, r in geo.link_capsules(link):
+                out.append(self.capsule(p0, p1, r, ent))
+            T_offset = geo.joint_offset(i)
+        # link 6's offset is the flange: the tool hangs off it along z
+        z0 = geo.d[5]
+        tool = Entity("arm", arm, TOOL_LINK)
+        shaft = TOOL_LENGTH_M - CUP_HEIGHT_M
+        out.append(
+            f'<geom type="cylinder" size="{TOOL_SHAFT_RADIUS_M} {shaft / 2:.6g}" '
+            f'pos="0 0 {z0 + shaft / 2:.6g}" {self.name(tool)} rgba="0.2 0.2 0.2 1"/>'
+        )
+        out.append(
+            f'<geom type="cylinder" size="{CUP_RADIUS_M} {CUP_HEIGHT_M / 2:.6g}" '
+            f'pos="0 0 {z0 + shaft + CUP_HEIGHT_M / 2:.6g}" {self.name(tool)} rgba="0.1 0.4 0.9 1"/>'
+        )
+        out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
+        out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + TOOL_LENGTH_M:.6g}" size="0.005"/>')
+        out.append("</body>" * 6 + "</body>")
+        # close-together wrist housings overlap by construction, never by motion
+        # link 1 turns on the base: MuJoCo does not filter a static parent
+        self.excludes.append((f"{arm}_link1", f"{arm}_base"))
+        if T_world_base[2, 3] > 0:
+            self.excludes.append((f"{arm}_link1", f"{arm}_pedestal"))
+        return "\n".join(out)
+
+    def pedestal(self, arm: str, T_world_base: NDArray[np.float64]) -> str:
+        h = float(T_world_base[2, 3])
+        if h <= 0:
+            return ""
+        x, y = T_world_base[:2, 3]
+        return (
+            f'<body name="{arm}_pedestal" pos="{x:.6g} {y:.6g} {h / 2:.6g}">'
+            f'<geom type="cylinder" size="{PEDESTAL_RADIUS_M} {h / 2:.6g}" {self.name(Entity("arm", arm, -1))} '
+            f'rgba="0.5 0.5 0.5 1"/></body>'
+        )
+
+    def part(self, k: int, part: PartBody, free: bool) -> str:
+        ent = Entity("part", part=part.name)
+        out = [f'<body name="part{k}" {_pose_attrs(part.T_world_part)}>']
+        if free:
+            out.append(f'<freejoint name="part{k}_free"/>')
+        for j, piece in enumerate(part.pieces):
+            mesh = f"part{k}_{j}"
+            self.assets.append(
+                f'<mesh name="{mesh}" vertex="{_fmt(piece.vertices)}" '
+                f'face="{" ".join(str(int(i)) for i in piece.faces.ravel())}" inertia="convex"/>'
+            )
+            out.append(
+                f'<geom type="mesh" mesh="{mesh}" {self.name(ent)} density="{PART_DENSITY_KG_M3}" '
+                f'rgba="0.8 0.6 0.4 1"/>'
+            )
+        out.append("</body>")
+        return "\n".join(out)
+
+
+def build_scene(
+    T_world_base: dict[str, NDArray[np.float64]],
+    geometry: URGeometry,
+    parts: list[PartBody],
+    *,
+    arm_q: dict[str, NDArray[np.float64]] | None = None,
+    welds: tuple[Weld, ...] = (),
+    timestep_s: float = 0.002,
+    friction: float = 0.6,
+) -> Scene:
+    """Compile the workcell. See the module docstring for the two variants.
+
+    T_world_base: arm name → (4, 4) base pose (mounting face), metres.
+    parts: the parts present, each at the pose it starts in.
+    arm_q: arm name → (6,) joint angles to freeze the arms at, or None.
+    welds: bodies held together at their built relative pose (static variant).
+    """
+    b = _Builder()
+    body = [
+        f'<geom {b.name(Entity("floor"))} type="plane" size="0 0 0.05" '
+        f'friction="{friction} 0.005 0.0001" rgba="0.9 0.9 0.9 1"/>'
+    ]
+    arms = sorted(T_world_base)
+    for arm in arms:
+        q = None if arm_q is None else arm_q[arm]
+        body.append(b.pedestal(arm, T_world_base[arm]))
+        body.append(b.arm(arm, geometry, T_world_base[arm], q))
+    names = [p.name for p in parts]
+    for k, part in enumerate(parts):
+        body.append(b.part(k, part, free=True))
+
+    def body_name(side: tuple[str, str]) -> str:
+        kind, name = side
+        return f"{name}_link6" if kind == "tool" else f"part{names.index(name)}"
+
+    eq = [
+        f'<weld body1="{body_name(w.a)}" body2="{body_name(w.b)}" solref="0.004 1"/>'
+        for w in welds
+    ]
+    excl = [f'<exclude body1="{a}" body2="{c}"/>' for a, c in b.excludes]
+    xml = "\n".join(
+        [
+            f"<mujoco model={quoteattr('furniplan workcell')}>",
+            f'<option timestep="{timestep_s}" integrator="implicitfast" gravity="0 0 -9.81"/>',
+            f'<default><geom friction="{friction} 0.005 0.0001" condim="3"/></default>',
+            '<visual><global offwidth="1280" offheight="720"/></visual>',
+            "<asset>",
+            '<texture name="sky" type="skybox" builtin="gradient" rgb1="1 1 1" '
+            'rgb2="0.8 0.85 0.9" width="32" height="32"/>',
+            *b.assets,
+            "</asset>",
+            '<worldbody><light pos="0 0 3" dir="0 0 -1" directional="true"/>',
+            *body,
+            "</worldbody>",
+            "<contact>",
+            *excl,
+            "</contact>",
+            "<equality>",
+            *eq,
+            "</equality>",
+            "</mujoco>",
+        ]
+    )
+    return Scene(xml, b.entities, arms, names)

@@ -1,0 +1,138 @@
+"""When each arm is where, and which part each holds: the plan read as functions of time.
+
+Segments interpolate their joint waypoints linearly in time; between segments
+an arm stays where it was. An arm holds a part over the closed span of its
+segments whose ``part`` is set; back-to-back segments holding the same part are
+one hold.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.plan import Plan, Segment
+
+REST_Q = np.array([0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0])  # upright, clear of the cell
+
+
+@dataclass(frozen=True, eq=False)
+class Hold:
+    """One arm holding one part from ``start_s`` to ``end_s`` (suction on).
+
+    T_part_tcp: (4, 4) the grasp, from the step that places the part.
+    """
+
+    part: str
+    arm: str
+    start_s: float
+    end_s: float
+    T_part_tcp: NDArray[np.float64]
+
+
+class Timeline:
+    """The plan's arm motions and holds; ``problems`` lists what makes it unreadable."""
+
+    def __init__(self, plan: Plan) -> None:
+        self.plan = plan
+        self.arms = sorted(plan.T_world_base)
+        self.problems: list[str] = []
+        self.segments: dict[str, tuple[Segment, ...]] = {a: plan.segments(a) for a in self.arms}
+        for step in plan.steps:
+            for seg in step.segments:
+                if seg.arm not in plan.T_world_base:
+                    self.problems.append(f"step {step.index}: segment for unknown arm {seg.arm!r}")
+        for arm, segs in self.segments.items():
+            for seg in segs:
+                if seg.q.shape != (len(seg.times), 6) or np.any(np.diff(seg.times) <= 0):
+                    self.problems.append(
+                        f"arm {arm} {seg.kind} segment at {seg.start_s:.2f} s: times must "
+                        f"increase strictly and q be (k, 6), got q {seg.q.shape}"
+                    )
+            for s0, s1 in zip(segs, segs[1:], strict=False):
+                if s1.start_s < s0.end_s - 1e-9:
+                    self.problems.append(
+                        f"arm {arm}: {s1.kind} segment starts at {s1.start_s:.2f} s before "
+                        f"its {s0.kind} segment ends at {s0.end_s:.2f} s"
+                    )
+        self.holds = self._holds()
+
+    def _holds(self) -> tuple[Hold, ...]:
+        grasp = {step.part: step.grasp.T_part_tcp for step in self.plan.steps}
+        holds: list[Hold] = []
+        for arm, segs in self.segments.items():
+            current: Hold | None = None
+            for seg in segs:
+                if current is not None and seg.part == current.part:
+                    current = Hold(current.part, arm, current.start_s, seg.end_s, current.T_part_tcp)
+                    continue
+                if current is not None:
+                    holds.append(current)
+                    current = None
+                if seg.part is not None:
+                    if seg.part not in grasp:
+                        self.problems.append(
+                            f"arm {arm} holds part {seg.part!r}, which no step places"
+                        )
+                        continue
+                    current = Hold(seg.part, arm, seg.start_s, seg.end_s, grasp[seg.part])
+            if current is not None:
+                holds.append(current)
+        holds.sort(key=lambda h: h.start_s)
+        by_part: dict[str, Hold] = {}
+        for h in holds:
+            prev = by_part.get(h.part)
+            if prev is not None and h.start_s < prev.end_s:
+                self.problems.append(
+                    f"part {h.part!r} is held by arm {prev.arm} and arm {h.arm} at once"
+                )
+            by_part[h.part] = h
+        return tuple(holds)
+
+    def q(self, arm: str, t: float) -> NDArray[np.float64]:
+        """(6,) joint angles of ``arm`` at time ``t``."""
+        segs = self.segments[arm]
+        if not segs:
+            return REST_Q.copy()
+        current = None
+        for seg in segs:
+            if seg.start_s <= t:
+                current = seg
+            else:
+                break
+        if current is None:
+            return np.array(segs[0].q[0], dtype=float)
+        if t >= current.end_s:
+            return np.array(current.q[-1], dtype=float)
+        return np.array(
+            [np.interp(t, current.times, current.q[:, j]) for j in range(6)], dtype=float
+        )
+
+    def held_by(self, part: str, t: float) -> Hold | None:
+        for h in self.holds:
+            if h.part == part and h.start_s <= t <= h.end_s:
+                return h
+        return None
+
+    def last_hold_before(self, part: str, t: float) -> Hold | None:
+        """The latest hold of ``part`` that ended before ``t``."""
+        done = [h for h in self.holds if h.part == part and h.end_s < t]
+        return done[-1] if done else None
+
+    def breakpoints(self) -> NDArray[np.float64]:
+        """(n,) every waypoint time and step boundary, sorted, from 0."""
+        times = [0.0]
+        for segs in self.segments.values():
+            for seg in segs:
+                times.extend(np.asarray(seg.times, dtype=float).tolist())
+        for step in self.plan.steps:
+            times.extend([step.start_s, step.end_s])
+        return np.unique(np.array(times))
+
+    def step_at(self, t: float) -> int | None:
+        for step in self.plan.steps:
+            if step.start_s <= t <= step.end_s:
+                return step.index
+        return None

@@ -1,0 +1,1 @@
+"""Independent checkers: verify furniplan's outputs without using its own code paths."""

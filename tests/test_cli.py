@@ -1,0 +1,86 @@
+"""The ``furniplan`` command as a user runs it: output, exit codes, no tracebacks."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from furniplan.cli import EXIT_INPUT, EXIT_OK, main
+
+REPO = Path(__file__).resolve().parents[1]
+EXAMPLES = REPO / "examples"
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """Run the real command in a subprocess, as a user would."""
+    return subprocess.run(
+        [sys.executable, "-m", "furniplan.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=REPO,
+    )
+
+
+def test_help_and_version(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as e:
+        main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    for command in ("inspect", "plan", "demo", "models"):
+        assert command in out
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert "furniplan 0." in capsys.readouterr().out
+
+
+def test_inspect_table_shows_parts_and_contacts() -> None:
+    r = run_cli("inspect", str(EXAMPLES / "table"), "--units", "mm")
+    assert r.returncode == EXIT_OK, r.stderr
+    for name in ("top", "trim_front", "leg_front_left"):
+        assert name in r.stdout
+    assert "connected: True" in r.stdout
+
+
+def test_missing_path_is_a_clear_error_without_traceback(tmp_path: Path) -> None:
+    missing = tmp_path / "no_such_folder"
+    r = run_cli("inspect", str(missing))
+    assert r.returncode == EXIT_INPUT
+    assert "no_such_folder" in r.stderr
+    assert "Traceback" not in r.stderr + r.stdout
+
+
+def test_folder_without_meshes_is_a_clear_error(tmp_path: Path) -> None:
+    (tmp_path / "notes.txt").write_text("not a mesh")
+    r = run_cli("plan", str(tmp_path), "--no-arms", "--out", str(tmp_path / "out"))
+    assert r.returncode == EXIT_INPUT
+    assert "Traceback" not in r.stderr
+    assert not (tmp_path / "out").exists(), "a failed run must leave no output behind"
+
+
+def test_models_make_and_bad_option(tmp_path: Path) -> None:
+    r = run_cli("models", "make", "box", str(tmp_path / "box"))
+    assert r.returncode == EXIT_OK, r.stderr
+    assert sorted(p.stem for p in (tmp_path / "box").glob("*.stl")) == sorted(
+        ["bottom", "left", "front", "back", "right", "top"]
+    )
+    r = run_cli("models", "make", "box", str(tmp_path / "b2"), "colour=red")
+    assert r.returncode == EXIT_INPUT
+    assert "colour" in r.stderr and "Traceback" not in r.stderr
+    r = run_cli("models", "make", "sofa", str(tmp_path / "b3"))
+    assert r.returncode == EXIT_INPUT and "table" in r.stderr
+
+
+def test_plan_no_arms_writes_json(tmp_path: Path) -> None:
+    r = run_cli("plan", str(EXAMPLES / "box"), "--no-arms", "--out", str(tmp_path))
+    assert r.returncode == EXIT_OK, r.stderr
+    data = json.loads((tmp_path / "plan.json").read_text())
+    assert data["status"] == "planned"
+    assert sorted(data["disassembly"]["removal_order"]) == sorted(
+        ["bottom", "left", "front", "back", "right", "top"]
+    )
+    assert not list(tmp_path.glob(".*.part")), "no temporary files left behind"
