@@ -179,8 +179,8 @@ def test_manifest_folder_applies_final_state(tmp_path):
     assert assembly.names == reference.names
     assert np.allclose(assembly.T_world_cad, reference.T_world_cad)
     for a, b in zip(assembly.parts, reference.parts, strict=True):
-        assert np.allclose(a.centroid, b.centroid, atol=1e-9)
-        assert np.allclose(a.bounds, b.bounds, atol=1e-9)
+        assert np.allclose(a.centroid, b.centroid, atol=1e-6)  # STL is float32
+        assert np.allclose(a.bounds, b.bounds, atol=1e-6)
         assert a.source.endswith(f"{a.name}.obj")
     assert_world_frame(assembly)
 
@@ -202,7 +202,7 @@ def test_asap_beam(shared_data):
     assert np.allclose(np.diag(assembly.T_world_cad)[:3], 0.01)
     assert_world_frame(assembly)
     base = assembly.part("6")
-    assert abs(base.bounds[0, 2]) < 1e-9
+    assert abs(base.bounds[0, 2]) < 1e-6  # the posts sink 3e-8 m further
     assert base.centroid[2] == min(p.centroid[2] for p in assembly.parts)
     for cap in ("0", "1"):
         for post in ("2", "3"):
@@ -365,17 +365,15 @@ def test_build_part_repairs_a_hole():
 
 
 def test_build_part_falls_back_to_convex_hull():
-    # A T-shaped union with a whole face missing leaves a hole fill_holes cannot close.
-    mesh = trimesh.boolean.union(
-        [box_mesh((0.4, 0.1, 0.1), (0.0, 0.0, 0.05)), box_mesh((0.1, 0.1, 0.3), (0.0, 0.0, 0.2))],
-        engine="manifold",
-    )
-    bottom = np.flatnonzero(mesh.face_normals[:, 2] < -0.5)
-    mesh.update_faces(np.setdiff1d(np.arange(len(mesh.faces)), bottom))
-    part = build_part("open_tee", "x.stl", mesh, Tolerances())
+    # A hole around a corner is not flat: filling it would cut the corner off.
+    mesh = box_mesh((0.3, 0.2, 0.1), (0.0, 0.0, 0.05))
+    normals = mesh.face_normals
+    keep = np.flatnonzero((normals[:, 2] > -0.5) & (normals[:, 0] > -0.5))
+    mesh.update_faces(keep)
+    part = build_part("open_corner", "x.stl", mesh, Tolerances())
     assert part.volume_method == "convex hull" and not part.watertight
-    assert part.volume_m3 == pytest.approx(mesh.convex_hull.volume)
-    assert np.allclose(part.centroid, mesh.convex_hull.center_mass)
+    assert part.volume_m3 == pytest.approx(0.006)
+    assert np.allclose(part.centroid, [0.0, 0.0, 0.05])
 
 
 def test_build_part_rejects_flat_sheet():
@@ -442,3 +440,35 @@ def test_planar_faces_of_a_cylinder():
     caps = [f for f in faces if abs(f.normal[2]) > 0.99]
     assert len(caps) == 2 and all(len(f.outline) == 16 for f in caps)
     assert sum(f.area_m2 for f in faces) == pytest.approx(cylinder.area)
+
+
+def test_build_part_flips_only_the_inverted_body():
+    a = box_mesh((0.1, 0.1, 0.1), (0.0, 0.0, 0.05))
+    b = box_mesh((0.1, 0.1, 0.1), (0.3, 0.0, 0.05))
+    b.invert()
+    pair = trimesh.util.concatenate([a, b])
+    assert isinstance(pair, trimesh.Trimesh)
+    part = build_part("pair", "x.stl", pair, Tolerances())
+    assert part.volume_m3 == pytest.approx(2e-3)
+    assert np.allclose(part.centroid, [0.15, 0.0, 0.05])
+
+
+def test_build_part_keeps_a_cavity():
+    outer = box_mesh((0.2, 0.2, 0.2), (0.0, 0.0, 0.1))
+    cavity = box_mesh((0.1, 0.1, 0.1), (0.0, 0.0, 0.1))
+    cavity.invert()
+    hollow = trimesh.util.concatenate([outer, cavity])
+    assert isinstance(hollow, trimesh.Trimesh)
+    part = build_part("hollow", "x.stl", hollow, Tolerances())
+    assert part.volume_m3 == pytest.approx(0.008 - 0.001)
+
+
+def test_open_inverted_mesh_faces_outward():
+    mesh = box_mesh((0.3, 0.2, 0.1), (0.0, 0.0, 0.05))
+    n = mesh.face_normals
+    mesh.update_faces(np.flatnonzero((n[:, 2] > -0.5) & (n[:, 0] > -0.5)))
+    mesh.invert()
+    part = build_part("open_inverted", "x.stl", mesh, Tolerances())
+    assert part.volume_method == "convex hull"
+    for face in part.planar_faces:
+        assert face.normal @ face.centroid > 0.0

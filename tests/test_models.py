@@ -9,6 +9,8 @@ import coal
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from furniplan.blueprint import load_assembly
 from furniplan.errors import ConfigError
@@ -214,6 +216,66 @@ def test_internal_shelves_touch_only_their_walls() -> None:
             assert mesh.bounds[1][2] < top_underside
 
 
+# Ranges narrowed for hypothesis where the full range is mostly rejected as too crowded.
+_NARROWER = {("bookshelf", "shelves"): (0, 12), ("bookshelf", "columns"): (1, 4)}
+
+
+@st.composite
+def _model_options(draw: st.DrawFn) -> tuple[str, dict]:
+    name = draw(st.sampled_from(sorted(MODELS)))
+    spec = MODELS[name]
+    options: dict = {}
+    for key, (kind, _, _) in spec.options.items():
+        lo, hi = _NARROWER.get((name, key), spec.ranges[key])
+        if kind is int:
+            options[key] = draw(st.integers(int(lo), int(hi)))
+        else:
+            options[key] = draw(st.floats(float(lo), float(hi), allow_nan=False))
+    return name, options
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(_model_options())
+def test_any_valid_options_give_a_sound_model(case: tuple[str, dict]) -> None:
+    name, options = case
+    try:
+        built = build_model(name, **options)
+    except ConfigError:
+        assume(False)
+        raise
+    points = np.vstack([m.vertices for m in built.parts.values()])
+    assert points[:, 2].min() == 0.0
+    for part, mesh in built.parts.items():
+        assert mesh.is_watertight and mesh.volume > 0.0, part
+    distances = _distances(built.parts)
+    touching = {pair for pair, gap in distances.items() if gap <= TOUCH_MM}
+    assert touching == built.contacts
+    assert min(gap for pair, gap in distances.items() if pair not in touching) >= 5.0
+    for a, b in built.contacts:
+        assert _overlap_volume(built.parts[a], built.parts[b]) < 1e-3, (a, b)
+
+
+def test_an_internal_shelf_leaves_upward_only_after_what_is_above_it() -> None:
+    parts = make_model("bookshelf")  # shelf_1 below shelf_2, below the top
+    step = 18.0 / 2
+    travel = np.arange(step, 450.0, step)
+
+    def first_hit(name: str, present: list[str]) -> float | None:
+        for dz in travel:
+            moved = _moved(parts[name], (0, 0, float(dz)))
+            if any(_overlap_volume(moved, parts[p]) > 1e-3 for p in present):
+                return float(dz)
+        return None
+
+    others = [p for p in parts if p != "shelf_2"]
+    assert first_hit("shelf_2", others) is not None
+    assert first_hit("shelf_2", [p for p in others if p != "top"]) is None
+    assert first_hit("shelf_1", [p for p in parts if p not in ("shelf_1", "top")]) is not None
+    assert (
+        first_hit("shelf_1", [p for p in parts if p not in ("shelf_1", "shelf_2", "top")]) is None
+    )
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("n", [50, 100])
 def test_large_bookshelves_are_sound(n: int) -> None:
@@ -329,6 +391,7 @@ def test_written_files_reload_with_the_same_triangles(name: str, tmp_path: Path)
     assert [p.name for p in paths] == [f"{part}.stl" for part in parts]
     assert sorted(p.name for p in (tmp_path / name).iterdir()) == sorted(p.name for p in paths)
     for path, mesh in zip(paths, parts.values(), strict=True):
+        assert path.stat().st_mode & 0o044 == 0o044  # readable like any written file
         data = path.read_bytes()
         assert len(data) == 84 + 50 * len(mesh.faces)  # binary STL
         loaded = trimesh.load_mesh(path, process=False)
@@ -389,3 +452,20 @@ def test_shipped_examples_load_as_blueprints(name: str) -> None:
         mesh = parts[part.name]
         assert part.volume_m3 == pytest.approx(mesh.volume * 1e-9, rel=1e-9)
         np.testing.assert_allclose(part.centroid, mesh.center_mass * 1e-3, atol=1e-9)
+
+
+@pytest.mark.parametrize(("name", "options"), CASES, ids=CASE_IDS)
+def test_project_contact_analysis_finds_the_contacts_by_construction(
+    name: str, options: dict, tmp_path: Path
+) -> None:
+    contacts_module = pytest.importorskip("furniplan.geometry.contacts")
+    write_model(name, tmp_path / name, **options)
+    assembly = load_assembly(tmp_path / name, units="mm")
+    graph = contacts_module.analyse_contacts(assembly)
+    expected = model_contacts(name, **options)
+    for part in assembly.names:
+        by_construction = {b if a == part else a for a, b in expected if part in (a, b)}
+        assert set(graph.neighbours(part)) == by_construction, part
+    assert graph.warnings == ()
+    for contact in graph.contacts:
+        assert contact.overlap_m == 0.0 and contact.area_m2 > 0.0, (contact.a, contact.b)

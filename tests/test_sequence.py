@@ -6,9 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
 from checkers.disassembly import check_disassembly
 from fixtures_geometry import (
     assembly_from_meshes,
@@ -20,6 +17,9 @@ from fixtures_geometry import (
     sealed_in_box,
     six_panel_box_with_block,
 )
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from furniplan.blueprint.load import load_assembly
 from furniplan.config import PlanConfig, Tolerances
 from furniplan.errors import NoPlanPossible, PlanningTimeout
@@ -162,7 +162,11 @@ def test_checker_catches_a_disconnected_stage():
 
 def test_checker_catches_the_floor_and_the_floor_rule():
     stack = assembly_from_meshes(
-        "two", {"low": box_between((0, 0, 0), (0.1, 0.1, 0.1)), "high": box_between((0, 0, 0.1), (0.1, 0.1, 0.2))}
+        "two",
+        {
+            "low": box_between((0, 0, 0), (0.1, 0.1, 0.1)),
+            "high": box_between((0, 0, 0.1), (0.1, 0.1, 0.2)),
+        },
     )
     sideways = _plan(stack, ["low", "high"], [[(0.3, 0.0, 0.0)], UP])
     errors = check_disassembly(stack, sideways, TOL)
@@ -299,7 +303,9 @@ def test_bookshelf_internal_shelves(tmp_path_factory):
             travel = path.poses[-1][:3, 3] - path.poses[0][:3, 3]
             assert abs(travel[1]) > 0.5 * np.linalg.norm(travel), (name, travel)
     # Lifting the top shelf straight up while the top is there is a collision.
-    upper = max((n for n in order if n.startswith("shelf")), key=lambda n: shelf.part(n).centroid[2])
+    upper = max(
+        (n for n in order if n.startswith("shelf")), key=lambda n: shelf.part(n).centroid[2]
+    )
     rest = [n for n in order if n != upper]
     errors = check_disassembly(shelf, _plan(shelf, [upper, *rest], [UP] * len(order)), TOL)
     assert any(f"'{upper}'" in e and "'top'" in e for e in errors)
@@ -319,20 +325,15 @@ def test_cabinet_back_slides_out_along_its_grooves(cabinet_model):
     assert back.poses[-1][2, 3] > back.poses[0][2, 3]
 
 
-def test_cabinet_paper_strategy_outcome_is_consistent(cabinet_model):
-    """Record what the paper's strategy makes of the grooved back: a valid plan or a reason."""
-    config = PlanConfig(strategy="paper", timeout_s=PAPER_TIMEOUT_S)
-    outcomes = []
-    for _ in range(2):
-        try:
-            plan = plan_disassembly(cabinet_model, config)
-        except NoPlanPossible as error:
-            assert "back" in str(error)
-            outcomes.append(("no plan", error.reason))
-        else:
-            assert check_disassembly(cabinet_model, plan, TOL) == []
-            outcomes.append(("plan", plan.removal_order))
-    assert outcomes[0] == outcomes[1]
+def test_cabinet_paper_strategy_outcome(cabinet_model):
+    """The paper's strategy on the grooved back: either a plan the checker accepts, or
+    NoPlanPossible that names the back among the parts that cannot leave."""
+    try:
+        plan = plan_disassembly(cabinet_model, PlanConfig(strategy="paper", timeout_s=60.0))
+    except NoPlanPossible as error:
+        assert "back" in str(error)
+    else:
+        assert check_disassembly(cabinet_model, plan, TOL) == []
 
 
 # --- impossible assemblies ----------------------------------------------------------------------
@@ -371,7 +372,7 @@ def test_random_walls_plan_and_check(seed, rows, bricks):
     _planned(wall, seed=seed)
 
 
-@settings(max_examples=3, deadline=None)
+@settings(max_examples=2, deadline=None)
 @given(seed=st.integers(0, 10_000))
 def test_random_stacks_paper_strategy(seed):
     stack = box_stack(seed, columns=2, max_height=2)

@@ -166,9 +166,9 @@ def models_command(args: argparse.Namespace, console: Console) -> int:
     from furniplan.models import MODELS, write_model
 
     if args.models_command == "list":
-        for spec in MODELS.values():
-            console.print(f"[bold]{spec.name}[/]: {escape(spec.summary)}")
-            for opt, (typ, default, help_) in spec.options.items():
+        for model in MODELS.values():
+            console.print(f"[bold]{model.name}[/]: {escape(model.summary)}")
+            for opt, (typ, default, help_) in model.options.items():
                 console.print(f"    {opt}={default!r} ({typ.__name__}): {escape(help_)}")
         return 0
     spec = MODELS.get(args.name)

@@ -234,8 +234,8 @@ class _Checker:
         out = {}
         for a, b in self._pairs_near(0.0):
             sa, sb = self.solids[a], self.solids[b]
-            if not _coal_hit(sa, self.final[a], sb, self.final[b], -self.tol.collision_m):
-                continue
+            # A boolean for every pair, not only coal hits: coal finds no crossing
+            # triangles when one part lies wholly inside the other.
             both = _placed(sa, self.final[a]) ^ _placed(sb, self.final[b])
             if _thickness_m(both) > self.tol.collision_m:
                 out[frozenset((a, b))] = both
@@ -258,10 +258,13 @@ class _Checker:
     def _collision_depth_m(self, moving: str, T: NDArray, obstacle: str) -> float:
         """Thickness of the new intersection of ``moving`` at ``T`` with ``obstacle`` (0: none)."""
         sm, so = self.solids[moving], self.solids[obstacle]
-        if not _coal_hit(sm, T, so, self.final[obstacle], -self.tol.collision_m):
+        original = self.overlaps.get(frozenset((moving, obstacle)))
+        # An overlapping pair skips coal: a part buried in another crosses no surface.
+        if original is None and not _coal_hit(
+            sm, T, so, self.final[obstacle], -self.tol.collision_m
+        ):
             return 0.0
         meet = _placed(sm, T) ^ _placed(so, self.final[obstacle])
-        original = self.overlaps.get(frozenset((moving, obstacle)))
         if original is not None:
             meet = meet - original
         return _thickness_m(meet)
@@ -348,7 +351,9 @@ class _Checker:
             )
         T_home = self.final[name]
         offset = float(np.linalg.norm(poses[0][:3, 3] - T_home[:3, 3]))
-        turn = float(np.linalg.norm(Rotation.from_matrix(T_home[:3, :3].T @ poses[0][:3, :3]).as_rotvec()))
+        turn = float(
+            np.linalg.norm(Rotation.from_matrix(T_home[:3, :3].T @ poses[0][:3, :3]).as_rotvec())
+        )
         if offset > POSE_TOL_M or turn > POSE_TOL_RAD:
             errors.append(
                 f"{label}: path starts {offset * 1000:.3f} mm and {np.degrees(turn):.4f} deg "
@@ -357,9 +362,7 @@ class _Checker:
         solid = self.solids[name]
         samples, segment = sample_path(poses, solid.radius, self.step_m)
 
-        z_low = np.array(
-            [float((solid.hull_vertices @ T[2, :3] + T[2, 3]).min()) for T in samples]
-        )
+        z_low = np.array([float((solid.hull_vertices @ T[2, :3] + T[2, 3]).min()) for T in samples])
         below = np.flatnonzero(z_low < -FLOOR_TOL_M)
         if len(below):
             j = int(below[0])

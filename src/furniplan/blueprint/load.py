@@ -4,7 +4,8 @@ Three inputs are understood:
 
 - a folder of mesh files (STL, OBJ, PLY, GLB, glTF, 3MF, OFF), one part each,
   already at the assembled pose; part names are the file stems;
-- a folder of meshes plus an ASAP ``config.json`` giving each part's pose;
+- a folder of meshes plus an ASAP ``config.json`` giving each part's pose (then
+  "CAD coordinates" are those of the manifest, with every mesh moved to its pose);
 - a single mesh file: one part per body (scene node, OBJ object, STL solid),
   or per connected piece when it holds a single body.
 

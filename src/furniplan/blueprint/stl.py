@@ -41,7 +41,7 @@ def read_stl(path: Path) -> tuple[StlSolid, ...]:
         raise BlueprintError(f"{path}: cannot read the file ({exc.strerror or exc}).") from exc
     if _looks_binary(data):
         return (_read_binary(path, data),)
-    if data.lstrip()[:5].lower() == b"solid":
+    if _is_text(data):
         return _read_ascii(path, data)
     if len(data) < _HEADER_BYTES:
         raise BlueprintError(
@@ -64,8 +64,15 @@ def _looks_binary(data: bytes) -> bool:
     if len(data) != _HEADER_BYTES + _RECORD_BYTES * count:
         return False
     # Some exporters start binary headers with "solid" too; binary floats are not text.
-    is_text = data.lstrip()[:5].lower() == b"solid" and b"\0" not in data and data.isascii()
-    return not is_text
+    return not _is_text(data)
+
+
+def _is_text(data: bytes) -> bool:
+    """Whether ``data`` reads as an ASCII STL: text (no NUL byte) starting with 'solid'.
+
+    Binary STL nearly always holds NUL bytes (the per-triangle attribute is 0).
+    """
+    return data.lstrip()[:5].lower() == b"solid" and b"\0" not in data
 
 
 def _read_binary(path: Path, data: bytes) -> StlSolid:
@@ -121,13 +128,8 @@ class _Lines:
 
 
 def _read_ascii(path: Path, data: bytes) -> tuple[StlSolid, ...]:
-    try:
-        text = data.decode("ascii")
-    except UnicodeDecodeError as exc:
-        raise BlueprintError(
-            f"{path}: starts like an ASCII STL ('solid') but byte {exc.start} is not ASCII text; "
-            "the file is corrupt. Re-export it."
-        ) from exc
+    # Names may be UTF-8 or Latin-1; a stray byte elsewhere fails the grammar below.
+    text = data.decode("utf-8", errors="replace")
     lines = _Lines(path, text)
     solids: list[StlSolid] = []
     while not lines.done():

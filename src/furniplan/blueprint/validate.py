@@ -12,6 +12,8 @@ from furniplan.errors import BlueprintError
 
 # Triangles lower than this fraction of the mesh size count as zero-area.
 DEGENERATE_HEIGHT_FRACTION = 1.0e-9
+# Even in millimetres this is 1000 km: such coordinates are corrupt data, not furniture.
+MAX_COORDINATE = 1.0e9
 
 
 def check_mesh(mesh: trimesh.Trimesh, label: str) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
@@ -27,8 +29,14 @@ def check_mesh(mesh: trimesh.Trimesh, label: str) -> tuple[trimesh.Trimesh, tupl
     bad = ~np.isfinite(mesh.vertices).all(axis=1)
     if bad.any():
         raise BlueprintError(
-            f"{label}: {int(bad.sum())} of {len(mesh.vertices)} vertices have NaN or infinite coordinates. "
-            "The export is broken; re-export the part."
+            f"{label}: {int(bad.sum())} of {len(mesh.vertices)} vertices have NaN or infinite "
+            "coordinates. The export is broken; re-export the part."
+        )
+    largest = float(np.abs(mesh.vertices).max())
+    if largest > MAX_COORDINATE:
+        raise BlueprintError(
+            f"{label}: a coordinate is {largest:.3g}, far beyond any furniture in mm, cm or m; "
+            "the file is probably corrupt. Re-export the part."
         )
     clean = mesh.copy()
     clean.merge_vertices()

@@ -6,6 +6,7 @@ here so every later stage reads them from the ``Part``.
 
 from __future__ import annotations
 
+import networkx as nx
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
@@ -36,11 +37,13 @@ def build_part(name: str, source: str, world_mesh: trimesh.Trimesh, tolerances: 
     """
     label = f"part {name!r} ({source})"
     mesh = _clean_copy(world_mesh, label)
-    mesh, method = _closed_surface(mesh)
     try:
-        solid = mesh.convex_hull if method == "convex hull" else mesh
-        volume = float(solid.volume)
-        extents, axes = _oriented_axes(mesh)
+        # Mass properties of a zero-volume surface divide by zero; that case is reported below.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mesh, method = _closed_surface(mesh)
+            solid = mesh.convex_hull if method == "convex hull" else mesh
+            volume = float(solid.volume)
+            extents, axes = _oriented_axes(mesh)
     except Exception as exc:  # qhull and friends fail on flat or degenerate input
         raise BlueprintError(
             f"{label}: the mesh encloses no volume (its geometry is degenerate: {exc}). "
@@ -107,17 +110,67 @@ def _closed_surface(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, str]:
         return mesh, "mesh"
     repaired = mesh.copy()
     trimesh.repair.fix_winding(repaired)
-    trimesh.repair.fill_holes(repaired)
-    if repaired.is_watertight and repaired.is_winding_consistent:
-        _outward(repaired)
-        return repaired, "repaired mesh"
-    return mesh, "convex hull"
+    # A fan over a flat hole gives the exact volume and centroid; over a bent
+    # hole it is a guess no better than the hull.
+    if _holes_are_flat(repaired):
+        filled = repaired.copy()
+        trimesh.repair.fill_holes(filled)
+        if filled.is_watertight and filled.is_winding_consistent:
+            _outward(filled)
+            return filled, "repaired mesh"
+    _outward_open(repaired)
+    return repaired, "convex hull"
+
+
+def _outward_open(mesh: trimesh.Trimesh) -> None:
+    """Face an open mesh outward: its signed volume about the hull centroid must be positive."""
+    tri = mesh.triangles - mesh.convex_hull.center_mass
+    if np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() < 0.0:
+        mesh.invert()
+
+
+def _holes_are_flat(mesh: trimesh.Trimesh) -> bool:
+    """Whether every boundary loop of ``mesh`` lies in a plane (to 1e-6 of the mesh size)."""
+    boundary = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
+    if len(boundary) == 0:
+        return True
+    tolerance = 1.0e-6 * float(np.ptp(mesh.vertices, axis=0).max())
+    for loop in nx.cycle_basis(nx.from_edgelist(mesh.edges[boundary])):
+        points = mesh.vertices[loop]
+        centred = points - points.mean(axis=0)
+        if np.linalg.svd(centred, compute_uv=False)[-1] > tolerance * np.sqrt(len(loop)):
+            return False
+    return True
 
 
 def _outward(mesh: trimesh.Trimesh) -> None:
-    """Flip bodies whose enclosed volume is negative (inverted normals), in place."""
-    if mesh.volume < 0.0 or mesh.body_count > 1:
-        trimesh.repair.fix_inversion(mesh, multibody=mesh.body_count > 1)
+    """Turn inside-out bodies (negative enclosed volume) the right way, in place.
+
+    A body nested inside another is left alone: it bounds a cavity, and its
+    negative volume is right.
+    """
+    labels = trimesh.graph.connected_component_labels(mesh.face_adjacency, len(mesh.faces))
+    tri = mesh.triangles
+    signed = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6.0
+    volume = np.bincount(labels, weights=signed)
+    if (volume >= 0.0).all():
+        return
+    low = np.full((len(volume), 3), np.inf)
+    high = np.full((len(volume), 3), -np.inf)
+    corners = tri.reshape(-1, 3)
+    np.minimum.at(low, np.repeat(labels, 3), corners)
+    np.maximum.at(high, np.repeat(labels, 3), corners)
+    inside_out = []
+    for body in np.flatnonzero(volume < 0.0):
+        nested = (low <= low[body]).all(axis=1) & (high >= high[body]).all(axis=1)
+        nested[body] = False
+        if not nested.any():
+            inside_out.append(body)
+    if inside_out:
+        flip = np.isin(labels, inside_out)
+        faces = mesh.faces.copy()
+        faces[flip] = faces[flip][:, ::-1]
+        mesh.faces = faces
 
 
 def _oriented_axes(mesh: trimesh.Trimesh) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

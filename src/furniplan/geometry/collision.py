@@ -1,4 +1,4 @@
-"""``CollisionWorld``: does a part at some pose penetrate the parts around it?
+r"""``CollisionWorld``: does a part at some pose penetrate the parts around it?
 
 The one stateful object of the geometry layer: it builds coal BVHs once per part and answers
 pose, path and sweep queries for one moving part against obstacles at their final poses.
@@ -16,12 +16,18 @@ allowed depth, so instead:
   ``collision_m`` away from it, and one sunk deeper than ``collision_m`` crosses its surface,
   which coal's boolean test detects reliably.
 * a pair (a, b) that already interpenetrates in the model (dowels, tenons, modelling error)
-  is checked, when a moves, against ``b \\ a0``: b carved by a's solid at its final pose
-  (a manifold3d boolean, computed once per such pair). So a tenon may slide out of its own
-  hole, but not sideways into material. Fallbacks, when the carving is impossible or does not
-  clear the final pose (meshes that are not volumes; see ``pair_notes``): each mesh is first
-  replaced by a repaired mesh or, failing that, its convex hull (a hull of a0 carves more of b,
-  so a may then move anywhere inside ``hull(a0)`` within b); failing that, a is eroded for
+  overlaps in a region O = a0 ∩ b0 the model does not say the owner of: a tenon owns it and
+  its neighbour has a hole, or the neighbour owns it and the tenon is shorter. Moving a is a
+  collision when it is one under *either* reading: a hits ``b \ a0`` (b carved by a's
+  final-pose solid: a owns O), or ``a \ b0`` hits b (b owns O). Both carvings are
+  manifold3d booleans, computed once per pair. So a tenon slides out of its hole, the part
+  with the hole slides off the tenon, and neither moves sideways into the other or deepens
+  the overlap. (Carving only b, as in ``b \ a0`` alone, would let the holed part slide
+  sideways through the tenon.)
+  Fallbacks, when a carving is impossible or does not clear the final pose (meshes that are
+  not volumes; see ``pair_notes``): each mesh is first replaced by a repaired mesh or, failing
+  that, its convex hull (a hull of a0 carves more of b, so a may then move anywhere inside
+  ``hull(a0)`` within b); one reading that works is used alone; failing both, a is eroded for
   this pair by the smallest depth that clears its final pose, i.e. a may sink into b by that
   depth everywhere; failing that, b is no obstacle to a.
 * a part entirely inside another crosses no surface; a winding-number test of one vertex
@@ -41,7 +47,14 @@ from scipy.spatial.transform import Rotation
 
 from furniplan.config import Tolerances
 from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.coal_mesh import as_volume, bvh, eroded, transform3s, winding_numbers
+from furniplan.geometry.coal_mesh import (
+    as_volume,
+    bvh,
+    dilated,
+    eroded,
+    transform3s,
+    winding_numbers,
+)
 from furniplan.geometry.poses import invert
 
 _AABB_SLACK_M = 1.0e-6
@@ -73,9 +86,14 @@ class _Body:
 
 @dataclass(frozen=True, eq=False)
 class _PairModel:
-    """How a moving part is checked against one obstacle (None: the obstacle is ignored)."""
+    """One check of a moving part against one obstacle, both in their own part frames.
+
+    mover: BVH of the (eroded) mover; mover_full: the same shape not eroded (for distances);
+    mover_triangles: (f, 3, 3) eroded. obstacle, obstacle_triangles: (g, 3, 3), as a volume.
+    """
 
     mover: coal.BVHModelOBBRSS
+    mover_full: coal.BVHModelOBBRSS
     mover_triangles: NDArray[np.float64]
     obstacle: coal.BVHModelOBBRSS
     obstacle_triangles: NDArray[np.float64]
@@ -86,12 +104,15 @@ class CollisionWorld:
 
     Poses are absolute ``T_world_part`` (4, 4) of the moving part; its final pose is
     ``assembly.part(name).T_world_part``. ``checks`` counts the pairwise coal queries made.
-    ``pair_notes`` lists, per ordered pair (mover, obstacle) that overlaps in the model, how
-    the overlap is honoured: "carved", "carved (repaired mesh)", "carved (convex hull)",
-    "eroded by X mm" or "ignored".
+    The carvings of pairs that overlap in the model are made on first use of the pair.
+    ``pair_notes`` (which makes them all) lists, per such ordered pair (mover, obstacle), how
+    the overlap is honoured: "carved" (both readings, see the module docstring), "carved
+    (mover owns overlap)" or "carved (obstacle owns overlap)" (one reading only), a suffix
+    "(repaired mesh)" or "(convex hull)" when a mesh had to be replaced, "eroded by X mm",
+    or "ignored".
     """
 
-    def __init__(self, assembly: Assembly, tolerances: Tolerances = Tolerances()) -> None:
+    def __init__(self, assembly: Assembly, tolerances: Tolerances = Tolerances()) -> None:  # noqa: B008
         self.assembly = assembly
         self.tolerances = tolerances
         self.checks = 0
@@ -109,11 +130,12 @@ class CollisionWorld:
         self._names = assembly.names
         self._index = {n: i for i, n in enumerate(self._names)}
         self._volumes: dict[str, tuple[trimesh.Trimesh, str]] = {}
+        self._offsets: dict[tuple[str, float], trimesh.Trimesh] = {}
         self._bodies = {p.name: self._make_body(p.name) for p in assembly.parts}
         self._aabbs = np.array([self._bodies[n].world_aabb for n in self._names])
-        self._pairs: dict[tuple[str, str], _PairModel | None] = {}
-        self.pair_notes: dict[tuple[str, str], str] = {}
-        self.sweep_method = "steps"
+        self._pairs: dict[tuple[str, str], tuple[_PairModel, ...]] = {}
+        self._notes: dict[tuple[str, str], str] = {}
+        self._overlapping: set[tuple[str, str]] = set()
         self._find_model_overlaps()
 
     # ----------------------------------------------------------------- construction
@@ -123,6 +145,14 @@ class CollisionWorld:
         if name not in self._volumes:
             self._volumes[name] = as_volume(self.assembly.part(name).mesh)
         return self._volumes[name]
+
+    def _offset(self, name: str, offset_m: float) -> trimesh.Trimesh:
+        """The part's volume dilated (``offset_m`` > 0) or eroded (< 0), part frame, cached."""
+        key = (name, offset_m)
+        if key not in self._offsets:
+            vol = self._volume(name)[0]
+            self._offsets[key] = dilated(vol, offset_m) if offset_m > 0 else eroded(vol, -offset_m)
+        return self._offsets[key]
 
     def _make_body(self, name: str) -> _Body:
         part = self.assembly.part(name)
@@ -144,6 +174,12 @@ class CollisionWorld:
             world_aabb=np.array([world.min(axis=0), world.max(axis=0)]),
         )
 
+    def _default(self, a: str, b: str) -> _PairModel:
+        body_a, body_b = self._bodies[a], self._bodies[b]
+        return _PairModel(
+            body_a.mover, body_a.full, body_a.mover_triangles, body_b.full, body_b.volume_triangles
+        )
+
     def _find_model_overlaps(self) -> None:
         """Find the ordered pairs that collide at their final poses and model their overlap."""
         lo, hi = self._aabbs[:, 0], self._aabbs[:, 1]
@@ -153,89 +189,152 @@ class CollisionWorld:
             if i == j:
                 continue
             a, b = self._names[i], self._names[j]
-            body_a, body_b = self._bodies[a], self._bodies[b]
-            default = _PairModel(
-                body_a.mover, body_a.mover_triangles, body_b.full, body_b.volume_triangles
-            )
-            if self._pair_collides(default, body_a.T_world_part, body_a.tf, body_a.world_aabb, b):
-                self._pairs[(a, b)] = self._overlap_model(a, b)
+            if self._at_final_collides((self._default(a, b),), a, b):
+                self._overlapping.add((a, b))
 
-    def _overlap_model(self, a: str, b: str) -> _PairModel | None:
-        """The check of moving ``a`` against ``b`` when they overlap at the final pose."""
-        body_a, body_b = self._bodies[a], self._bodies[b]
-        vol_a, how_a = self._volume(a)
-        vol_b, how_b = self._volume(b)
-        # b \ a0 in b's frame: a's volume moved into b's frame first.
-        T_b_a = invert(body_b.T_world_part) @ body_a.T_world_part
-        carved: trimesh.Trimesh | None
+    def _at_final_collides(self, models: tuple[_PairModel, ...], a: str, b: str) -> bool:
+        body_a = self._bodies[a]
+        return self._pair_collides(models, body_a.T_world_part, body_a.tf, body_a.world_aabb, b)
+
+    def _carve(self, keep: str, cut: str, offset_m: float = 0.0) -> trimesh.Trimesh | None:
+        """``keep \\ cut`` at the final poses, in ``keep``'s frame; None when it fails.
+
+        With ``offset_m``, ``keep`` is eroded and ``cut`` dilated by it first, so the result
+        stays ``offset_m`` clear of ``cut`` (eroding a boolean result instead fails on the
+        zero-thickness fins booleans of touching solids leave).
+        """
+        T_k_c = invert(self._bodies[keep].T_world_part) @ self._bodies[cut].T_world_part
+        kept, cutter = self._volume(keep)[0], self._volume(cut)[0]
+        if offset_m > 0.0:
+            kept, cutter = self._offset(keep, -offset_m), self._offset(cut, offset_m)
         try:
-            carved = trimesh.boolean.difference(
-                [vol_b, vol_a.copy().apply_transform(T_b_a)], engine="manifold"
+            return trimesh.boolean.difference(
+                [kept, cutter.copy().apply_transform(T_k_c)], engine="manifold"
             )
         except (ValueError, RuntimeError):
-            carved = None
-        if carved is not None and len(carved.faces) == 0:
-            self.pair_notes[(a, b)] = "ignored (contained in the other part)"
             return None
-        if carved is not None:
-            model = _PairModel(
-                body_a.mover, body_a.mover_triangles, bvh(carved), np.asarray(carved.triangles)
+
+    def _overlap_models(self, a: str, b: str) -> tuple[_PairModel, ...]:
+        """The checks of moving ``a`` against ``b`` when they overlap at the final pose."""
+        body_a, body_b = self._bodies[a], self._bodies[b]
+        readings: list[tuple[str, _PairModel]] = []
+        b_cut = self._carve(b, a)  # a owns the overlap
+        if b_cut is not None and len(b_cut.faces):
+            readings.append(
+                (
+                    "mover owns overlap",
+                    _PairModel(
+                        body_a.mover,
+                        body_a.full,
+                        body_a.mover_triangles,
+                        bvh(b_cut),
+                        np.asarray(b_cut.triangles),
+                    ),
+                )
             )
-            if not self._pair_collides(model, body_a.T_world_part, body_a.tf, body_a.world_aabb, b):
-                worst = how_a if how_a != "mesh" else how_b
-                self.pair_notes[(a, b)] = "carved" if worst == "mesh" else f"carved ({worst})"
-                return model
+        a_cut = self._carve(a, b)  # b owns the overlap
+        a_eroded = self._carve(a, b, self.tolerances.collision_m)
+        if a_cut is not None and len(a_cut.faces) and a_eroded is not None and len(a_eroded.faces):
+            readings.append(
+                (
+                    "obstacle owns overlap",
+                    _PairModel(
+                        bvh(a_eroded),
+                        bvh(a_cut),
+                        np.asarray(a_eroded.triangles),
+                        body_b.full,
+                        body_b.volume_triangles,
+                    ),
+                )
+            )
+        if (b_cut is not None and not len(b_cut.faces)) or (
+            a_cut is not None and not len(a_cut.faces)
+        ):
+            # b inside a: nothing of b is left to hit. a inside b: a hidden part (a fastener
+            # modelled inside its panel) that could never move; it moves with its host.
+            self._notes[(a, b)] = "ignored (one part lies inside the other)"
+            return ()
+        clear = [(how, m) for how, m in readings if not self._at_final_collides((m,), a, b)]
+        replaced = {self._volume(a)[1], self._volume(b)[1]} - {"mesh"}
+        suffix = f" ({sorted(replaced)[0]})" if replaced else ""
+        if len(clear) == 2:
+            self._notes[(a, b)] = "carved" + suffix
+            return tuple(m for _, m in clear)
+        if len(clear) == 1:
+            self._notes[(a, b)] = f"carved ({clear[0][0]})" + suffix
+            return (clear[0][1],)
         # Fall back to eroding a further for this pair: the smallest depth clearing the pose.
         part_a = self.assembly.part(a)
         lo_m, hi_m = self.tolerances.collision_m, 0.45 * part_a.thickness_m
         if hi_m <= lo_m or self._erosion_collides(a, b, hi_m):
-            self.pair_notes[(a, b)] = "ignored"
-            return None
+            self._notes[(a, b)] = "ignored"
+            return ()
         for _ in range(12):
             mid = 0.5 * (lo_m + hi_m)
             lo_m, hi_m = (lo_m, mid) if not self._erosion_collides(a, b, mid) else (mid, hi_m)
-        self.pair_notes[(a, b)] = f"eroded by {hi_m * 1e3:.2f} mm"
-        mover = eroded(part_a.mesh, hi_m)
+        self._notes[(a, b)] = f"eroded by {hi_m * 1e3:.2f} mm"
+        return (self._eroded_model(a, b, hi_m),)
+
+    def _eroded_model(self, a: str, b: str, depth_m: float) -> _PairModel:
+        mover = eroded(self.assembly.part(a).mesh, depth_m)
+        body_a, body_b = self._bodies[a], self._bodies[b]
         return _PairModel(
-            bvh(mover), np.asarray(mover.triangles), body_b.full, body_b.volume_triangles
+            bvh(mover),
+            body_a.full,
+            np.asarray(mover.triangles),
+            body_b.full,
+            body_b.volume_triangles,
         )
 
     def _erosion_collides(self, a: str, b: str, depth_m: float) -> bool:
-        body_a, body_b = self._bodies[a], self._bodies[b]
-        mover = eroded(self.assembly.part(a).mesh, depth_m)
-        model = _PairModel(
-            bvh(mover), np.asarray(mover.triangles), body_b.full, body_b.volume_triangles
-        )
-        return self._pair_collides(model, body_a.T_world_part, body_a.tf, body_a.world_aabb, b)
+        return self._at_final_collides((self._eroded_model(a, b, depth_m),), a, b)
 
     # ----------------------------------------------------------------- core test
 
-    def _model(self, part: str, obstacle: str) -> _PairModel | None:
+    def _models(self, part: str, obstacle: str) -> tuple[_PairModel, ...]:
+        """The checks of ``part`` moving against ``obstacle``; overlap carvings made on demand."""
         key = (part, obstacle)
-        if key in self._pairs:
-            return self._pairs[key]
-        body_a, body_b = self._bodies[part], self._bodies[obstacle]
-        model = _PairModel(
-            body_a.mover, body_a.mover_triangles, body_b.full, body_b.volume_triangles
-        )
-        self._pairs[key] = model
-        return model
+        if key not in self._pairs:
+            if key in self._overlapping:
+                self._pairs[key] = self._overlap_models(part, obstacle)
+            else:
+                self._pairs[key] = (self._default(part, obstacle),)
+        return self._pairs[key]
+
+    @property
+    def pair_notes(self) -> dict[tuple[str, str], str]:
+        """How each ordered pair (mover, obstacle) overlapping in the model is honoured."""
+        for a, b in sorted(self._overlapping):
+            self._models(a, b)
+        return dict(self._notes)
+
+    @property
+    def model_overlaps(self) -> frozenset[tuple[str, str]]:
+        """The ordered pairs (mover, obstacle) that collide at their final poses unless
+        their overlap is honoured (no carving is made to answer this)."""
+        return frozenset(self._overlapping)
 
     def _pair_collides(
         self,
-        model: _PairModel,
+        models: tuple[_PairModel, ...],
         T: NDArray[np.float64],
         tf: coal.Transform3s,
         aabb: NDArray[np.float64],
         obstacle: str,
     ) -> bool:
-        """Whether the mover at pose ``T`` (coal ``tf``, bounds ``aabb``) hits ``obstacle``."""
+        """Whether the mover at pose ``T`` (coal ``tf``, bounds ``aabb``) hits ``obstacle``.
+
+        It does when any of ``models`` (the readings of a model overlap) collides.
+        """
         body_o = self._bodies[obstacle]
-        self.checks += 1
-        self._result.clear()
-        if coal.collide(model.mover, tf, model.obstacle, body_o.tf, self._request, self._result):
-            return True
-        return self._contained(model, T, aabb, body_o)
+        for model in models:
+            self.checks += 1
+            self._result.clear()
+            if coal.collide(
+                model.mover, tf, model.obstacle, body_o.tf, self._request, self._result
+            ) or self._contained(model, T, aabb, body_o):
+                return True
+        return False
 
     def _contained(
         self, model: _PairModel, T: NDArray[np.float64], aabb: NDArray[np.float64], body_o: _Body
@@ -247,6 +346,8 @@ class CollisionWorld:
         """
         box = body_o.world_aabb
         T_o = body_o.T_world_part
+        if len(model.mover_triangles) == 0 or len(model.obstacle_triangles) == 0:
+            return False
         if np.all(aabb[0] >= box[0]) and np.all(aabb[1] <= box[1]):
             p = model.mover_triangles[0, 0] @ T[:3, :3].T + T[:3, 3]
             p_o = (p - T_o[:3, 3]) @ T_o[:3, :3]
@@ -289,8 +390,8 @@ class CollisionWorld:
         aabb = self._world_aabb(part, T)
         hits = []
         for o in candidates:
-            model = self._model(part, o)
-            if model is not None and self._pair_collides(model, T, tf, aabb, o):
+            models = self._models(part, o)
+            if models and self._pair_collides(models, T, tf, aabb, o):
                 hits.append(o)
                 if not all_hits:
                     break
@@ -333,18 +434,20 @@ class CollisionWorld:
         if self._first_hit(part, T, self._candidates(part, names, self._world_aabb(part, T))):
             return 0.0
         tf = transform3s(T)
-        full = self._bodies[part].full
         best = np.inf
         for o in names:
-            model = self._model(part, o)
-            if model is None:
-                continue
-            self.checks += 1
-            self._dist_result.clear()
-            d = coal.distance(
-                full, tf, model.obstacle, self._bodies[o].tf, self._dist_request, self._dist_result
-            )
-            best = min(best, max(0.0, float(d)))
+            for model in self._models(part, o):
+                self.checks += 1
+                self._dist_result.clear()
+                d = coal.distance(
+                    model.mover_full,
+                    tf,
+                    model.obstacle,
+                    self._bodies[o].tf,
+                    self._dist_request,
+                    self._dist_result,
+                )
+                best = min(best, max(0.0, float(d)))
         return float(best)
 
     def path_free(
@@ -429,20 +532,20 @@ class CollisionWorld:
                 ]
             ),
         ):
-            model = self._model(part, o)
-            if model is None:
+            models = self._models(part, o)
+            if not models:
                 continue
             span = _overlap_interval(box, self._bodies[o].world_aabb, u, distance_m)
             if span is None:
                 continue
-            if self._sweep_hits(part, model, o, u, span, box):
+            if self._sweep_hits(part, models, o, u, span, box):
                 blockers.append(o)
         return frozenset(blockers)
 
     def _sweep_hits(
         self,
         part: str,
-        model: _PairModel,
+        models: tuple[_PairModel, ...],
         obstacle: str,
         u: NDArray[np.float64],
         span: tuple[float, float],
@@ -451,32 +554,16 @@ class CollisionWorld:
         """Whether translating the part by s·u, s in ``span``, hits ``obstacle``."""
         T0 = self._bodies[part].T_world_part
         s_lo, s_hi = span
-        if self.sweep_method == "steps":
-            n = max(1, int(np.ceil((s_hi - s_lo) / self.step_m)))
-            for s in np.linspace(s_lo, s_hi, n + 1):
-                T = T0.copy()
-                T[:3, 3] += s * u
-                if self._pair_collides(model, T, transform3s(T), box + s * u, obstacle):
-                    return True
-            return False
-        # Conservative advancement: a translation shorter than the eroded mover's distance
-        # to the obstacle cannot reach it; near contact, advance by the step instead.
-        tf_o = self._bodies[obstacle].tf
-        s = s_lo
-        while True:
+        # Fine steps, only over the span where the bounding boxes meet. Measured on the IKEA
+        # set: three times faster than conservative advancement with coal distance queries,
+        # which cost more than a collide and rarely allow a long jump inside that span.
+        n = max(1, int(np.ceil((s_hi - s_lo) / self.step_m)))
+        for s in np.linspace(s_lo, s_hi, n + 1):
             T = T0.copy()
             T[:3, 3] += s * u
-            tf = transform3s(T)
-            if self._pair_collides(model, T, tf, box + s * u, obstacle):
+            if self._pair_collides(models, T, transform3s(T), box + s * u, obstacle):
                 return True
-            if s >= s_hi:
-                return False
-            self.checks += 1
-            self._dist_result.clear()
-            d = coal.distance(
-                model.mover, tf, model.obstacle, tf_o, self._dist_request, self._dist_result
-            )
-            s = min(s_hi, s + max(float(d), self.step_m))
+        return False
 
 
 def _overlap_interval(

@@ -91,11 +91,9 @@ def build(o: Options) -> ModelParts:
             z = t + i * g + (i - 1) * t
             parts[name] = panel((cell_lo[j], y0, z), (cell_hi[j], y_in, z + t))
             contacts |= {pair(name, bounds[j]), pair(name, bounds[j + 1])}
-    if back:
-        inside = [n for n in parts if n not in ("top",)]
+    if back:  # every other part touches the back with its rear face
+        contacts |= {pair("back", n) for n in parts}
         parts["back"] = panel((x0 + t, y_in, 0), (x1 - t, y1, z_top))
-        contacts |= {pair("back", n) for n in inside if n not in ("left", "right")}
-        contacts |= {pair("back", "left"), pair("back", "right"), pair("back", "top")}
     return ModelParts(parts, frozenset(contacts))
 
 

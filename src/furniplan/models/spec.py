@@ -75,10 +75,13 @@ class ModelSpec:
         except (TypeError, ValueError):
             raise ConfigError(
                 f"{where}: {raw!r} is not a valid {kind.__name__}; expected a "
-                f"{kind.__name__} in {lo}..{hi}"
+                f"{kind.__name__} in {lo}..{hi}. Options:\n{self.describe_options()}"
             ) from None
         if not lo <= value <= hi:
-            raise ConfigError(f"{where}: {value} is outside the allowed range {lo}..{hi}")
+            raise ConfigError(
+                f"{where}: {value} is outside the allowed range {lo}..{hi}. "
+                f"Options:\n{self.describe_options()}"
+            )
         return value
 
 

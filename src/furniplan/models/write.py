@@ -43,6 +43,7 @@ def write_model(name: str, out_dir: Path, overwrite: bool = False, **options: An
             temps.append(Path(tmp_name))
             with os.fdopen(fd, "wb") as handle:
                 handle.write(export_stl(mesh))
+            os.chmod(tmp_name, 0o644)  # mkstemp makes owner-only files
         wanted = {t.name for t in targets}
         for stale in out_dir.glob("*.stl"):
             if stale.name not in wanted and stale.is_file():

@@ -53,7 +53,7 @@ class LinkSizes:
     elbow_offset: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ArmModel:
     """One UR arm model.
 
@@ -205,9 +205,7 @@ def arm_model(name: str) -> ArmModel:
     """The ``ArmModel`` called ``name`` (case-insensitive). Raises ``ConfigError``."""
     key = name.strip().lower()
     if key not in _TABLE:
-        raise ConfigError(
-            f"unknown arm model {name!r}; valid arm models: {', '.join(ARM_NAMES)}"
-        )
+        raise ConfigError(f"unknown arm model {name!r}; valid arm models: {', '.join(ARM_NAMES)}")
     (d1, a2, a3, d4, d5, d6), speeds_deg, reach, sizes = _TABLE[key]
     upper = np.full(6, 2.0 * _PI)
     upper[2] = _PI

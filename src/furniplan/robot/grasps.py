@@ -9,7 +9,9 @@ inward normal; the spin about it is sampled.
 
 Ranking (higher is better): near the projection of the part's centroid onto
 the face (small lever arm, low torque on the cup), far from the face's edges,
-on a large face.
+on a large face; and, more weakly, on a face turned away from the assembly's
+centroid and upwards at the final pose, where the arms (above the floor,
+outside the assembly) reach it from.
 """
 
 from __future__ import annotations
@@ -32,6 +34,9 @@ from furniplan.sequence.rules import Touching
 W_LEVER = 1.0
 W_EDGE = 0.5
 W_AREA = 0.5
+# Weaker preferences: outward normal away from the assembly centroid, and up.
+W_OUT = 0.25
+W_UP = 0.25
 
 # Coplanarity accepted when collecting a face's triangles: real meshes are not
 # exactly flat, and a cup lip absorbs well under a millimetre.
@@ -87,14 +92,14 @@ class _FaceReport:
     """
 
     index: int
-    region: _Region
+    region: _Region | None
     uv: NDArray[np.float64]
     score: NDArray[np.float64]
     free: NDArray[np.bool_]
     blockers: frozenset[str]
 
     @staticmethod
-    def empty(index: int, region: _Region) -> _FaceReport:
+    def empty(index: int, region: _Region | None = None) -> _FaceReport:
         none = np.zeros(0)
         return _FaceReport(index, region, np.zeros((0, 2)), none, none.astype(bool), frozenset())
 
@@ -167,6 +172,7 @@ def grasp_candidates(
     out: list[GraspCandidate] = []
     for rep in reports:
         for i in np.flatnonzero(rep.free):
+            assert rep.region is not None
             point = rep.region.to_part(rep.uv[i])
             for k in range(spins):
                 T = _tcp_pose(rep.region.basis, point, 2.0 * np.pi * k / spins)
@@ -232,12 +238,13 @@ def explain_no_grasp(
         best = max(pool, key=lambda r: part.planar_faces[r.index].area_m2)
         which = "exposed flat face" if best.index in exposed else "flat face"
         return (
-            f"{label}: largest {which} {_size_mm(best.region)} is smaller than the {cup} "
+            f"{label}: largest {which} {_size_mm(part, best.index)} is smaller than the {cup} "
             f"(which needs a {cup_diameter_m * 1e3 + 2 * margin_m * 1e3:.0f} mm flat disc "
             "free of edges and holes)"
         )
     faces = "; ".join(
-        f"face {r.index} ({_size_mm(r.region)}, normal {_axis_name(r.region.basis[2])}) "
+        f"face {r.index} ({_size_mm(part, r.index)}, "
+        f"normal {_axis_name(part.planar_faces[r.index].normal)}) "
         f"by {', '.join(sorted(r.blockers))}"
         for r in fitting
     )
@@ -281,23 +288,31 @@ def _face_reports(
     rng = np.random.default_rng(seed)
     size = float(np.linalg.norm(np.ptp(part.mesh.vertices, axis=0)))
     max_area = max((f.area_m2 for f in part.planar_faces), default=1.0)
+    away = part.centroid - assembly.volume_centroid()
+    away = away / max(float(np.linalg.norm(away)), 1e-12)
     obstacles: _Obstacles | None = None
     reports: list[_FaceReport] = []
     for index, face in enumerate(part.planar_faces):
+        if face.area_m2 < np.pi * inset**2:  # cheaper than the outline test below
+            reports.append(_FaceReport.empty(index))
+            continue
         region = _region(part, face, 2.0 * inset)
         if len(region.triangles) == 0:
             reports.append(_FaceReport.empty(index, region))
             continue
-        uv = _grid(region, inset)
-        edge = _region_clearance(region, uv)
-        uv, edge = uv[edge >= inset], edge[edge >= inset]
         # The centroid of the part (the part frame's origin) projected onto the face.
         c_uv = (-region.origin) @ region.basis[:2].T
+        uv = _grid(region, inset, np.array([c_uv, [0.0, 0.0]]))
+        edge = _region_clearance(region, uv)
+        uv, edge = uv[edge >= inset], edge[edge >= inset]
+        n_world = part.T_world_part[:3, :3] @ region.basis[2]
         lever = np.linalg.norm(uv - c_uv, axis=1)
         score = (
             W_LEVER * (1.0 - lever / size)
             + W_EDGE * np.minimum((edge - r) / max(r, 1e-9), 1.0)
             + W_AREA * face.area_m2 / max_area
+            + W_OUT * float(n_world @ away)
+            + W_UP * float(n_world[2])
         )
         order = np.argsort(-(score + 1e-9 * rng.random(len(score))), kind="stable")
         if obstacles is None and len(uv):
@@ -371,17 +386,19 @@ def _true_boundary(tri2: NDArray[np.float64]) -> NDArray[np.float64]:
     return once[~inner]
 
 
-def _grid(region: _Region, inset: float) -> NDArray[np.float64]:
-    """(m, 2) candidate points over the face: a grid inside the outline's box, plus its centre."""
-    lo = region.outline.min(axis=0) + inset
-    hi = region.outline.max(axis=0) - inset
-    span = np.maximum(hi - lo, 0.0)
-    step = max(0.5 * inset, float(span.max()) / 24.0, 1e-4)
-    axes = [lo[k] + np.arange(int(span[k] // step) + 1) * step for k in range(2)]
-    axes = [a + 0.5 * (span[k] - (a[-1] - a[0])) for k, a in enumerate(axes)]
+def _grid(region: _Region, inset: float, extra: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(m, 2) candidate points over the face: a grid over the outline's box, and ``extra``.
+
+    The grid is not inset from the box: the outline need not be the flat
+    region's edge (a T-junction splits one flat region into two faces).
+    """
+    lo, hi = region.outline.min(axis=0), region.outline.max(axis=0)
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    step = max(0.5 * inset, float(half.max()) / 12.0, 1e-4)
+    # Symmetric about the box centre, so the centre lines of a strip are always sampled.
+    axes = [mid[k] + step * np.arange(-(half[k] // step), half[k] // step + 1) for k in range(2)]
     gu, gv = np.meshgrid(*axes, indexing="ij")
-    pts = np.stack([gu.ravel(), gv.ravel()], axis=1)
-    return np.vstack([pts, np.zeros((1, 2))])
+    return np.vstack([np.stack([gu.ravel(), gv.ravel()], axis=1), extra])
 
 
 def _region_clearance(region: _Region, uv: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -511,8 +528,8 @@ def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
-def _size_mm(region: _Region) -> str:
-    a, b = sorted(region.extents * 1e3)
+def _size_mm(part: Part, index: int) -> str:
+    a, b = sorted(_region(part, part.planar_faces[index], np.inf).extents * 1e3)
     return f"{a:.0f} × {b:.0f} mm"
 
 

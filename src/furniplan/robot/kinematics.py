@@ -28,7 +28,6 @@ from numpy.typing import ArrayLike, NDArray
 from furniplan.robot.arm import ArmModel
 
 _TWO_PI = 2.0 * np.pi
-_KS = np.arange(-2.0, 3.0)
 
 
 def dh_frames(model: ArmModel, q: ArrayLike) -> NDArray[np.float64]:
@@ -40,30 +39,44 @@ def dh_frames(model: ArmModel, q: ArrayLike) -> NDArray[np.float64]:
     """
     q = np.asarray(q, dtype=float)
     batch = q.shape[:-1]
-    c, s = np.cos(q), np.sin(q)
-    d, a, alpha = model.dh_d, model.dh_a, model.dh_alpha
-    ca, sa = np.cos(alpha), np.sin(alpha)
-
-    # T_{k-1,k} = Rz(q_k) Tz(d_k) Tx(a_k) Rx(alpha_k), for all joints at once.
-    links = np.zeros((*batch, 6, 4, 4))
-    links[..., 0, 0] = c
-    links[..., 0, 1] = -s * ca
-    links[..., 0, 2] = s * sa
-    links[..., 0, 3] = a * c
-    links[..., 1, 0] = s
-    links[..., 1, 1] = c * ca
-    links[..., 1, 2] = -c * sa
-    links[..., 1, 3] = a * s
-    links[..., 2, 1] = sa
-    links[..., 2, 2] = ca
-    links[..., 2, 3] = d
-    links[..., 3, 3] = 1.0
+    c, s = np.cos(q)[..., None], np.sin(q)[..., None]
+    C = _dh_constant(model)
+    # T_{k-1,k} = Rz(q_k) C_k: the rotation about z mixes only the first two rows.
+    links = np.empty((*batch, 6, 4, 4))
+    links[..., 0, :] = c * C[:, 0, :] - s * C[:, 1, :]
+    links[..., 1, :] = s * C[:, 0, :] + c * C[:, 1, :]
+    links[..., 2:, :] = C[:, 2:, :]
 
     frames = np.empty((*batch, 7, 4, 4))
     frames[..., 0, :, :] = np.eye(4)
     for k in range(6):
         frames[..., k + 1, :, :] = frames[..., k, :, :] @ links[..., k, :, :]
     return frames
+
+
+def _dh_constant(model: ArmModel) -> NDArray[np.float64]:
+    """(6, 4, 4) float: C_k = Tz(d_k) Tx(a_k) Rx(alpha_k), the joint-independent
+    part of each DH link transform."""
+    key = (model.d1, model.a2, model.a3, model.d4, model.d5, model.d6)
+    cached = _DH_CACHE.get(key)
+    if cached is None:
+        d, a, alpha = model.dh_d, model.dh_a, model.dh_alpha
+        ca, sa = np.cos(alpha), np.sin(alpha)
+        cached = np.zeros((6, 4, 4))
+        cached[:, 0, 0] = 1.0
+        cached[:, 0, 3] = a
+        cached[:, 1, 1] = ca
+        cached[:, 1, 2] = -sa
+        cached[:, 2, 1] = sa
+        cached[:, 2, 2] = ca
+        cached[:, 2, 3] = d
+        cached[:, 3, 3] = 1.0
+        cached.setflags(write=False)
+        _DH_CACHE[key] = cached
+    return cached
+
+
+_DH_CACHE: dict[tuple[float, ...], NDArray[np.float64]] = {}
 
 
 @dataclass(frozen=True, order=True)
@@ -112,18 +125,17 @@ def _wrap_many(
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """``wrap_to_limits`` for (n, 6) q: returns (n, 6) angles and (n,) validity."""
     ref = np.zeros(6) if q_ref is None else np.asarray(q_ref, dtype=float)
-    # Candidates q + 2 pi k, k in -2..2, cover limits of up to +-4 pi.
-    cand = q[:, None, :] + _TWO_PI * _KS[None, :, None]
-    inside = (cand >= model.lower_rad - 1e-12) & (cand <= model.upper_rad + 1e-12)
-    cost = np.where(inside, np.abs(cand - ref), np.inf)
-    best = np.argmin(cost, axis=1)
-    rows, cols = np.arange(q.shape[0])[:, None], np.arange(6)[None, :]
-    chosen = cand[rows, best, cols]
-    ok = np.all(np.isfinite(cost[rows, best, cols]), axis=1)
-    return np.clip(chosen, model.lower_rad, model.upper_rad), ok
+    lo, hi = model.lower_rad - 1e-12, model.upper_rad + 1e-12
+    # The equivalent nearest the reference; if it lies outside the limits, the
+    # nearest one inside is one period back towards them (distance grows monotonically).
+    out = q + _TWO_PI * np.round((ref - q) / _TWO_PI)
+    out = np.where(out > hi, out - _TWO_PI, out)
+    out = np.where(out < lo, out + _TWO_PI, out)
+    ok = np.all((out >= lo) & (out <= hi), axis=1)
+    return np.clip(out, model.lower_rad, model.upper_rad), ok
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class IkSolution:
     """One IK branch for a pose. q: (6,) float radians, within the joint limits."""
 
@@ -131,7 +143,7 @@ class IkSolution:
     branch: Branch
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ArmKinematics:
     """Kinematics of one arm mounted in the world.
 
@@ -150,11 +162,11 @@ class ArmKinematics:
 
     @cached_property
     def T_base_world(self) -> NDArray[np.float64]:
-        return np.linalg.inv(self.T_world_base)
+        return np.array(np.linalg.inv(self.T_world_base), dtype=np.float64)
 
     @cached_property
     def T_tcp_flange(self) -> NDArray[np.float64]:
-        return np.linalg.inv(self.T_flange_tcp)
+        return np.array(np.linalg.inv(self.T_flange_tcp), dtype=np.float64)
 
     def link_frames(self, q: ArrayLike) -> NDArray[np.float64]:
         """World poses of DH frames 0..6. q: (..., 6) -> (..., 7, 4, 4)."""

@@ -135,17 +135,19 @@ class DefaultProblem:
         text = []
         if blocked:
             text.append(f"blocked along every straight direction: {'; '.join(blocked)}")
-        floor = self.moves.floor_blocked(part)
-        if floor:
-            text.append(f"through the floor along {', '.join(floor)}")
+        downward = self.moves.floor_blocked(part)
+        if downward:
+            text.append(f"through the floor along {', '.join(downward)}")
         slides = self.moves.slides(part)
         if slides:
             best = min(slides, key=lambda m: (len(m.blockers & obstacles), m.label))
-            hit = ", ".join(sorted(best.blockers & obstacles))
-            text.append(f"every slide blocked (least: {best.label}, by {hit})")
+            by = ", ".join(sorted(best.blockers & obstacles))
+            text.append(f"every slide blocked (least: {best.label}, by {by})")
         if self.rrt is not None:
             text.append(self.rrt.why(part))
-        everyone = sorted(set().union(*(m.blockers & obstacles for m in self.moves.lines(part))))
+        everyone = sorted(
+            set[str]().union(*(m.blockers & obstacles for m in self.moves.lines(part)))
+        )
         head = f"cannot leave (blocked by {', '.join(everyone)})" if everyone else "cannot leave"
         return head + ": " + "; ".join(text)
 

@@ -1,7 +1,8 @@
 """Sampled removal paths: RRT-Connect for one part among the parts still present.
 
 ``paper_removal`` is the paper's check (Alg. 1): translation only, from the
-final pose to the Alg. 2 goal. ``RRTRemover`` is the default planner's last
+final pose to the Alg. 2 goal (raised, if needed, so the part's lowest point is
+not below the floor). ``RRTRemover`` is the default planner's last
 resort: rotation allowed (SE(3)), to a pose clear of the assembly's bounds,
 with results kept: a path free among S is free among any subset of S, and a
 failure among S is taken to hold for every superset of S (more obstacles never
@@ -80,9 +81,17 @@ def paper_removal(
     """
     part = assembly.part(name)
     goal = assembly_goal(assembly, name)
+    # The part's lowest point must not end below the floor either.
+    goal[2] = max(goal[2], -float(part.mesh.bounds[0, 2]))
     T_goal = part.T_world_part.copy()
     T_goal[:3, 3] = goal
     obs = tuple(sorted(obstacles))
+    where = "(" + ", ".join(f"{v:.3f}" for v in goal) + ") m"
+    hit = world.colliding_with(name, T_goal, obs)
+    if hit:
+        # RRT-Connect would wait out its whole time for a free goal sample; say so at once.
+        msg = f"the Alg. 2 goal {where} collides with {', '.join(hit)}"
+        return None, msg, RRTResult(None, "Invalid goal", 0.0, 0)
     res = rrt_connect(
         _validity(world, name, obs),
         part.T_world_part,
@@ -93,17 +102,15 @@ def paper_removal(
         time_s=time_s,
         seed=seed_for(seed, "paper", name, *obs),
     )
-    where = "(" + ", ".join(f"{v:.3f}" for v in goal) + ") m"
     if res.poses is not None and world.path_free(name, res.poses, obs, floor=True) is None:
         names = frozenset(assembly.names) - obstacles - {name}
         return _as_move(name, res, "RRT-Connect to the Alg. 2 goal", names), "", res
     if res.poses is not None:
         return None, f"the RRT path to the Alg. 2 goal {where} failed the fine collision check", res
-    if "goal" in res.status.lower():
-        hit = world.colliding_with(name, T_goal, obs) if hasattr(world, "colliding_with") else ()
-        at = f" (in collision with {', '.join(hit)})" if hit else ""
-        return None, f"the Alg. 2 goal {where} is not a free pose{at}", res
-    return None, f"RRT-Connect found no path to the Alg. 2 goal {where} in {time_s:g} s", res
+    return None, (
+        f"RRT-Connect found no path to the Alg. 2 goal {where} in {time_s:g} s "
+        f"({res.status.lower()})"
+    ), res
 
 
 class RRTRemover:

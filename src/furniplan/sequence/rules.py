@@ -10,7 +10,11 @@ floor rule: the last part left (the first one placed) rests on the floor.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
 
 from furniplan.errors import ConfigError
 
@@ -23,17 +27,43 @@ class Touching(Protocol):
     def neighbours(self, name: str) -> frozenset[str]: ...
 
 
-class AdjacencyGraph:
-    """A contact graph given as pairs of touching names (for hand-made problems)."""
+@dataclass(frozen=True, eq=False)
+class GivenContact:
+    """A contact of a hand-made graph. normal: (3,) unit, from the first part to the second."""
 
-    def __init__(self, names: Iterable[str], pairs: Iterable[tuple[str, str]]) -> None:
+    normal: NDArray[np.float64]
+
+
+class AdjacencyGraph:
+    """A contact graph given as pairs of touching names (for hand-made problems).
+
+    normals: optional {(a, b): (3,) unit normal from a to b}; (b, a) gets its negative.
+    """
+
+    def __init__(
+        self,
+        names: Iterable[str],
+        pairs: Iterable[tuple[str, str]],
+        normals: dict[tuple[str, str], NDArray[np.float64]] | None = None,
+    ) -> None:
         self._adj: dict[str, set[str]] = {n: set() for n in names}
         for a, b in pairs:
             self._adj[a].add(b)
             self._adj[b].add(a)
+        self._normals: dict[tuple[str, str], NDArray[np.float64]] = {}
+        for (a, b), n in (normals or {}).items():
+            v = np.asarray(n, dtype=float) / np.linalg.norm(n)
+            self._normals[(a, b)], self._normals[(b, a)] = v, -v
 
     def neighbours(self, name: str) -> frozenset[str]:
         return frozenset(self._adj[name])
+
+    def touching(self, a: str, b: str) -> bool:
+        return b in self._adj[a]
+
+    def contact(self, a: str, b: str) -> GivenContact | None:
+        n = self._normals.get((a, b))
+        return None if n is None else GivenContact(n)
 
 
 def components(names: frozenset[str], graph: Touching) -> list[frozenset[str]]:

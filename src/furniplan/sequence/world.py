@@ -21,6 +21,10 @@ class World(Protocol):
         self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
     ) -> bool: ...
 
+    def colliding_with(
+        self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
+    ) -> tuple[str, ...]: ...
+
     def below_floor(self, part: str, T_world_part: NDArray[np.float64]) -> bool: ...
 
     def path_free(

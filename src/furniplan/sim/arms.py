@@ -44,7 +44,9 @@ class URGeometry:
     radii_m: tuple[float, ...]
     base_radius_m: float
 
-    def link_capsules(self, link: int) -> list[tuple[NDArray[np.float64], NDArray[np.float64], float]]:
+    def link_capsules(
+        self, link: int
+    ) -> list[tuple[NDArray[np.float64], NDArray[np.float64], float]]:
         """Capsules (from, to, radius) of link 1..6 in its body frame.
 
         A link's body frame is the DH frame of the previous joint turned by the

@@ -17,6 +17,9 @@ import trimesh
 
 CONVEX_VOLUME_RATIO = 0.995  # a piece filling this share of its hull counts as convex
 MAX_PIECES = 32
+# Cutting exactly in the plane of a face leaves zero-thickness fins; a cut just
+# beside it (either way, the better kept) leaves only a negligible sliver.
+CUT_SHIFT_M = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,9 +52,14 @@ def _to_manifold(mesh: trimesh.Trimesh) -> manifold3d.Manifold:
 
 def _to_trimesh(man: manifold3d.Manifold) -> trimesh.Trimesh:
     out = man.to_mesh()
-    return trimesh.Trimesh(
-        vertices=np.asarray(out.vert_properties)[:, :3], faces=np.asarray(out.tri_verts)
+    mesh = trimesh.Trimesh(
+        vertices=np.asarray(out.vert_properties, dtype=float)[:, :3],
+        faces=np.asarray(out.tri_verts),
     )
+    # cuts leave slivers and unused vertices on the plane that would swell hulls
+    mesh.update_faces(mesh.nondegenerate_faces(height=1e-9))
+    mesh.remove_unreferenced_vertices()
+    return mesh
 
 
 def _cut_planes(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, float]]:
@@ -67,24 +75,25 @@ def _cut_planes(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, float]]:
     return planes
 
 
-def _split(man: manifold3d.Manifold, depth: int) -> list[manifold3d.Manifold]:
+def _split(man: manifold3d.Manifold, depth: int, min_volume: float) -> list[manifold3d.Manifold]:
     mesh = _to_trimesh(man)
     if depth == 0 or _fill_ratio(mesh) >= CONVEX_VOLUME_RATIO:
         return [man]
     best: tuple[float, manifold3d.Manifold, manifold3d.Manifold] | None = None
-    for n, off in _cut_planes(mesh):
+    candidates = [
+        (n, off + eps) for n, off in _cut_planes(mesh) for eps in (-CUT_SHIFT_M, CUT_SHIFT_M)
+    ]
+    for n, off in candidates:
         pos, neg = man.split_by_plane(tuple(float(x) for x in n), off)
-        if pos.is_empty() or neg.is_empty():
-            continue
+        if pos.volume() < min_volume or neg.volume() < min_volume:
+            continue  # the plane only grazes the piece
         # the cut that wastes least hull volume leaves the most convex halves
-        waste = sum(
-            _to_trimesh(h).convex_hull.volume - h.volume() for h in (pos, neg)
-        )
+        waste = sum(_to_trimesh(h).convex_hull.volume - h.volume() for h in (pos, neg))
         if best is None or waste < best[0]:
             best = (waste, pos, neg)
     if best is None:
         return [man]
-    return _split(best[1], depth - 1) + _split(best[2], depth - 1)
+    return _split(best[1], depth - 1, min_volume) + _split(best[2], depth - 1, min_volume)
 
 
 def convex_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
@@ -101,7 +110,7 @@ def convex_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
         if _fill_ratio(component) >= CONVEX_VOLUME_RATIO:
             pieces.append(component)
             continue
-        parts = _split(_to_manifold(component), depth=6)
+        parts = _split(_to_manifold(component), 6, 1e-6 * component.volume)
         meshes = [_to_trimesh(p) for p in parts]
         exact = exact and all(_fill_ratio(m) >= CONVEX_VOLUME_RATIO for m in meshes)
         pieces.extend(meshes)

@@ -208,7 +208,8 @@ class _Builder:
         )
         out.append(
             f'<geom type="cylinder" size="{CUP_RADIUS_M} {CUP_HEIGHT_M / 2:.6g}" '
-            f'pos="0 0 {z0 + shaft + CUP_HEIGHT_M / 2:.6g}" {self.name(tool)} rgba="0.1 0.4 0.9 1"/>'
+            f'pos="0 0 {z0 + shaft + CUP_HEIGHT_M / 2:.6g}" {self.name(tool)} '
+            'rgba="0.1 0.4 0.9 1"/>'
         )
         out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
         out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + TOOL_LENGTH_M:.6g}" size="0.005"/>')
@@ -225,9 +226,10 @@ class _Builder:
         if h <= 0:
             return ""
         x, y = T_world_base[:2, 3]
+        name = self.name(Entity("arm", arm, -1))
         return (
             f'<body name="{arm}_pedestal" pos="{x:.6g} {y:.6g} {h / 2:.6g}">'
-            f'<geom type="cylinder" size="{PEDESTAL_RADIUS_M} {h / 2:.6g}" {self.name(Entity("arm", arm, -1))} '
+            f'<geom type="cylinder" size="{PEDESTAL_RADIUS_M} {h / 2:.6g}" {name} '
             f'rgba="0.5 0.5 0.5 1"/></body>'
         )
 
@@ -259,6 +261,7 @@ def build_scene(
     welds: tuple[Weld, ...] = (),
     timestep_s: float = 0.002,
     friction: float = 0.6,
+    margin_m: float = 0.0,
 ) -> Scene:
     """Compile the workcell. See the module docstring for the two variants.
 
@@ -266,6 +269,7 @@ def build_scene(
     parts: the parts present, each at the pose it starts in.
     arm_q: arm name → (6,) joint angles to freeze the arms at, or None.
     welds: bodies held together at their built relative pose (static variant).
+    margin_m: contacts are reported from this distance apart (0: only overlaps).
     """
     b = _Builder()
     body = [
@@ -286,15 +290,15 @@ def build_scene(
         return f"{name}_link6" if kind == "tool" else f"part{names.index(name)}"
 
     eq = [
-        f'<weld body1="{body_name(w.a)}" body2="{body_name(w.b)}" solref="0.004 1"/>'
-        for w in welds
+        f'<weld body1="{body_name(w.a)}" body2="{body_name(w.b)}" solref="0.004 1"/>' for w in welds
     ]
     excl = [f'<exclude body1="{a}" body2="{c}"/>' for a, c in b.excludes]
     xml = "\n".join(
         [
             f"<mujoco model={quoteattr('furniplan workcell')}>",
             f'<option timestep="{timestep_s}" integrator="implicitfast" gravity="0 0 -9.81"/>',
-            f'<default><geom friction="{friction} 0.005 0.0001" condim="3"/></default>',
+            f'<default><geom friction="{friction} 0.005 0.0001" condim="3" '
+            f'margin="{margin_m:.6g}"/></default>',
             '<visual><global offwidth="1280" offheight="720"/></visual>',
             "<asset>",
             '<texture name="sky" type="skybox" builtin="gradient" rgb1="1 1 1" '

@@ -105,8 +105,9 @@ class ValidationReport:
     ok: no collision, no limit violation, every pose within tolerance and (when
         the physics check ran) nothing moved under gravity.
     collisions, pose_errors (final and pick poses), limit_violations, unstable:
-        the findings; notes: remarks that do not fail the plan (non-convex parts,
-        parts never moved, ...).
+        the findings; errors: what makes the plan unreadable or incomplete (a
+        part never placed, overlapping segments); notes: remarks that do not
+        fail the plan (non-convex parts, ...).
     replay_time_s: wall time of the kinematic replay; physics_time_s of the
         gravity check (0 when not run); samples: replay instants checked.
     """
@@ -120,6 +121,7 @@ class ValidationReport:
     unstable: tuple[Drift, ...] = ()
     physics_time_s: float = 0.0
     samples: int = 0
+    errors: tuple[str, ...] = ()
 
     def summary(self) -> str:
         """A few lines for a terminal."""
@@ -131,6 +133,7 @@ class ValidationReport:
             f"  collisions: {len(self.collisions)}, pose errors: {len(bad_poses)}, "
             f"limit violations: {len(self.limit_violations)}, unstable: {len(self.unstable)}",
         ]
+        lines.extend(f"  - error: {e}" for e in self.errors)
         for item in (*self.collisions, *bad_poses, *self.limit_violations, *self.unstable):
             lines.append(f"  - {item}")
         lines.extend(f"  note: {n}" for n in self.notes)

@@ -66,7 +66,9 @@ class Timeline:
             current: Hold | None = None
             for seg in segs:
                 if current is not None and seg.part == current.part:
-                    current = Hold(current.part, arm, current.start_s, seg.end_s, current.T_part_tcp)
+                    current = Hold(
+                        current.part, arm, current.start_s, seg.end_s, current.T_part_tcp
+                    )
                     continue
                 if current is not None:
                     holds.append(current)

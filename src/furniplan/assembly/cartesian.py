@@ -1,0 +1,169 @@
+"""Tool paths in Cartesian space, followed by inverse kinematics on one branch.
+
+A tool path is a sequence of TCP poses joined by straight-line interpolation
+(translation linear, rotation by slerp). It is first cut into poses a few
+millimetres apart; then each pose is solved by IK on the branch of the
+previous configuration, and a pose interval is halved again wherever the arm's
+displacement bound between the two configurations exceeds the motion step.
+A joint that still jumps more than ``max_joint_step_rad`` between two fine
+waypoints marks a singularity or a branch flip: the path is refused.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation, Slerp
+
+from furniplan.robot.arm_collision import ArmCollisionModel
+from furniplan.robot.kinematics import ArmKinematics, branch_of
+
+MAX_JOINT_STEP_RAD = 0.05
+_MAX_HALVINGS = 8
+
+
+@dataclass(frozen=True, eq=False)
+class FollowResult:
+    """IK along a tool path.
+
+    q: (m, 6) float, configurations from start to end, or None.
+    poses: (m, 4, 4) float, the TCP poses they reach.
+    reason: why the path cannot be followed ("" when it can).
+    """
+
+    q: NDArray[np.float64] | None
+    poses: NDArray[np.float64]
+    reason: str = ""
+
+    @property
+    def found(self) -> bool:
+        return self.q is not None
+
+
+def interpolate_pose(T_a: NDArray[np.float64], T_b: NDArray[np.float64], u: float) -> NDArray:
+    """(4, 4) pose a fraction ``u`` of the way from T_a to T_b (linear, slerp)."""
+    rots = Rotation.from_matrix(np.stack([T_a[:3, :3], T_b[:3, :3]]))
+    T = np.eye(4)
+    T[:3, :3] = Slerp([0.0, 1.0], rots)([u]).as_matrix()[0]
+    T[:3, 3] = (1.0 - u) * T_a[:3, 3] + u * T_b[:3, 3]
+    return T
+
+
+def densify_poses(
+    poses: NDArray[np.float64], step_m: float, radius_m: float
+) -> NDArray[np.float64]:
+    """(k, 4, 4) poses -> (m, 4, 4) with no two consecutive more than ``step_m`` apart,
+    counting a rotation by angle x as ``x * radius_m`` of motion."""
+    out = [poses[0]]
+    for T_a, T_b in zip(poses[:-1], poses[1:], strict=True):
+        dist = float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3]))
+        angle = float(np.linalg.norm(Rotation.from_matrix(T_a[:3, :3].T @ T_b[:3, :3]).as_rotvec()))
+        n = max(1, int(np.ceil(max(dist, angle * radius_m) / step_m)))
+        if n == 1 or angle < 1e-12:
+            out += [
+                _translated(T_a, T_b, (k + 1) / n) if angle < 1e-12 else T_b for k in range(n)
+            ]
+            continue
+        rots = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([T_a[:3, :3], T_b[:3, :3]])))
+        us = np.arange(1, n + 1) / n
+        mats = rots(us).as_matrix()
+        for u, R in zip(us, mats, strict=True):
+            T = np.eye(4)
+            T[:3, :3] = R
+            T[:3, 3] = (1.0 - u) * T_a[:3, 3] + u * T_b[:3, 3]
+            out.append(T)
+        out[-1] = T_b.copy()
+    return np.array(out)
+
+
+def _translated(T_a: NDArray[np.float64], T_b: NDArray[np.float64], u: float) -> NDArray:
+    T = T_a.copy()
+    T[:3, 3] = (1.0 - u) * T_a[:3, 3] + u * T_b[:3, 3]
+    return T
+
+
+def line_poses(T_start: NDArray[np.float64], offset_world: NDArray[np.float64]) -> NDArray:
+    """(2, 4, 4): ``T_start`` and the same pose moved by ``offset_world`` (3,)."""
+    T_end = T_start.copy()
+    T_end[:3, 3] += offset_world
+    return np.stack([T_start, T_end])
+
+
+def follow(
+    kin: ArmKinematics,
+    arm: ArmCollisionModel,
+    poses: NDArray[np.float64],
+    q_start: NDArray[np.float64],
+    *,
+    step_m: float,
+    extra_radius_m: float = 0.0,
+    max_joint_step_rad: float = MAX_JOINT_STEP_RAD,
+) -> FollowResult:
+    """Follow TCP ``poses`` (k, 4, 4) by IK on the branch of ``q_start``.
+
+    q_start: a configuration reaching poses[0] (to within IK tolerance).
+    step_m: no point of the arm (nor of a carried part reaching
+        ``extra_radius_m`` from the TCP) moves more than this between two
+        consecutive configurations returned.
+    """
+    branch = branch_of(kin.model, q_start)
+    qs = [np.asarray(q_start, dtype=float)]
+    reached = [poses[0]]
+    fine = densify_poses(poses, 0.5 * step_m, max(extra_radius_m, 0.2))
+    for k in range(1, len(fine)):
+        ok, reason = _advance(
+            kin, arm, fine[k - 1], fine[k], qs, reached, branch, step_m, extra_radius_m,
+            max_joint_step_rad, 0,
+        )  # fmt: skip
+        if not ok:
+            return FollowResult(None, np.array(reached), reason)
+    return FollowResult(np.array(qs), np.array(reached))
+
+
+def _advance(
+    kin: ArmKinematics,
+    arm: ArmCollisionModel,
+    T_a: NDArray[np.float64],
+    T_b: NDArray[np.float64],
+    qs: list[NDArray[np.float64]],
+    reached: list[NDArray[np.float64]],
+    branch: object,
+    step_m: float,
+    extra_radius_m: float,
+    max_joint_step_rad: float,
+    depth: int,
+) -> tuple[bool, str]:
+    """Append the configuration reaching T_b (and any needed in between) to ``qs``."""
+    q_prev = qs[-1]
+    sols = [s for s in kin.ik(T_b, q_prev) if s.branch == branch]
+    if not sols:
+        where = T_b[:3, 3]
+        return False, (
+            f"no IK solution on the arm's branch at tool position "
+            f"({where[0]:.3f}, {where[1]:.3f}, {where[2]:.3f}) m"
+        )
+    q = sols[0].q
+    jump = float(np.max(np.abs(q - q_prev)))
+    moved = arm.max_displacement(q_prev, q, extra_radius_m)
+    if moved <= step_m and jump <= max_joint_step_rad:
+        qs.append(q)
+        reached.append(T_b)
+        return True, ""
+    if depth >= _MAX_HALVINGS:
+        joint = int(np.argmax(np.abs(q - q_prev))) + 1
+        return False, (
+            f"joint {joint} jumps {jump:.2f} rad between tool poses "
+            f"{float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3])) * 1e3:.2f} mm apart "
+            "(a singularity or branch change on the way)"
+        )
+    T_mid = interpolate_pose(T_a, T_b, 0.5)
+    for a, b in ((T_a, T_mid), (T_mid, T_b)):
+        ok, reason = _advance(
+            kin, arm, a, b, qs, reached, branch, step_m, extra_radius_m,
+            max_joint_step_rad, depth + 1,
+        )  # fmt: skip
+        if not ok:
+            return False, reason
+    return True, ""

@@ -1,0 +1,170 @@
+"""``PlanContext``: what every placement of one plan shares: the assembly in the
+plan's frame, the arms' kinematics and collision models, the part shapes, the
+motion resolution, and the counters of work done."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.assembly.motion import JointPath, plan_joint_path
+from furniplan.assembly.scene import ArmScene, Carried, Counters, PartShape, part_shapes
+from furniplan.config import PlanConfig
+from furniplan.geometry.assembly import Assembly
+from furniplan.robot.arm_collision import ArmCollisionModel
+from furniplan.robot.kinematics import ArmKinematics
+from furniplan.robot.workcell import Workcell
+from furniplan.sequence.plan import DisassemblyPlan
+from furniplan.sequence.rrt import seed_for
+
+PRE_GRASP_M = 0.10
+"""Pre-grasp and lift distance: how far the tool stands back from (or lifts) the part."""
+
+RETRACT_M = 0.10
+"""How far the tool backs off along its axis after releasing a part."""
+
+SUCTION_S = 0.3
+"""Time for the vacuum to build up or vent."""
+
+TOOL_SPEED_M_S = 0.25
+"""Largest tool speed along straight tool lines (approach, lift, insert, retract)."""
+
+FLOOR_SLACK_M = 1.0e-4
+"""A carried part may reach this far below the floor (a staged part lies on it)."""
+
+
+@dataclass(frozen=True, eq=False)
+class ArmState:
+    """One arm at one moment: its configuration q (6,) and the part it holds, if any.
+
+    holding: (part name, T_tcp_part (4, 4)) or None.
+    """
+
+    q: NDArray[np.float64]
+    holding: tuple[str, NDArray[np.float64]] | None = None
+
+
+@dataclass(eq=False)
+class PlanStats:
+    """Counters and times per phase of one plan."""
+
+    counters: Counters = field(default_factory=Counters)
+    rrt_queries: int = 0
+    direct_paths: int = 0
+    rrt_failures: int = 0
+    restarts: int = 0
+    time_s: dict[str, float] = field(default_factory=dict)
+
+    @contextmanager
+    def timed(self, phase: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.time_s[phase] = self.time_s.get(phase, 0.0) + time.perf_counter() - t0
+
+
+class PlanContext:
+    """Shared pieces of one two-arm plan (stateful: collision models and counters)."""
+
+    def __init__(
+        self,
+        assembly: Assembly,
+        plan: DisassemblyPlan,
+        workcell: Workcell,
+        config: PlanConfig,
+    ) -> None:
+        self.assembly = assembly
+        self.plan = plan
+        self.workcell = workcell
+        self.config = config
+        self.tol = config.tolerances
+        self.shapes: dict[str, PartShape] = part_shapes(assembly)
+        self.kin: dict[str, ArmKinematics] = {a: workcell.kinematics(a) for a in workcell.arm_names}
+        self.arms: dict[str, ArmCollisionModel] = {
+            a: workcell.collision_model(a) for a in workcell.arm_names
+        }
+        self.model = workcell.arm
+        self.stats = PlanStats()
+        # The motion step: the tolerance, and never more than half the thinnest part.
+        thinnest = min(p.thickness_m for p in assembly.parts)
+        self.step_m = min(self.tol.arm_motion_step_m, self.tol.motion_step_fraction * thinnest)
+
+    def other(self, arm: str) -> str:
+        return next(a for a in self.workcell.arm_names if a != arm)
+
+    def part_reach_m(self, name: str, T_tcp_part: NDArray[np.float64]) -> float:
+        """Farthest point of part ``name`` from the TCP when held with ``T_tcp_part``."""
+        hull = self.shapes[name].hull
+        pts = hull @ T_tcp_part[:3, :3].T + T_tcp_part[:3, 3]
+        return float(np.linalg.norm(pts, axis=1).max())
+
+    def resolution_rad(self, arm: str, extra_radius_m: float = 0.0) -> float:
+        """Euclidean joint step with no arm point (nor carried-part point within
+        ``extra_radius_m`` of the TCP) moving more than ``step_m``: the displacement
+        bound is sum_i |dq_i| R_i <= |dq| |R| (Cauchy-Schwarz)."""
+        coll = self.arms[arm]
+        radii = np.array(
+            [coll.max_displacement(np.zeros(6), np.eye(6)[i], extra_radius_m) for i in range(6)]
+        )
+        return self.step_m / float(np.linalg.norm(radii))
+
+    def scene(
+        self,
+        arm: str,
+        q_other: NDArray[np.float64],
+        parts: Mapping[str, NDArray[np.float64]],
+        *,
+        phase: str,
+        touching: Sequence[str] = (),
+        carried: tuple[str, NDArray[np.float64]] | None = None,
+        carried_free: bool = False,
+    ) -> ArmScene:
+        """The validity test of ``arm`` with the other arm at ``q_other`` among ``parts``."""
+        held = None if carried is None else Carried(self.shapes[carried[0]], carried[1])
+        return ArmScene(
+            self.arms[arm],
+            self.arms[self.other(arm)],
+            q_other,
+            self.shapes,
+            parts,
+            touching=touching,
+            carried=held,
+            carried_free=carried_free,
+            floor_z=self.workcell.floor_z - FLOOR_SLACK_M,
+            counters=self.stats.counters,
+            phase=phase,
+        )
+
+    def joint_path(
+        self,
+        scene: ArmScene,
+        arm: str,
+        q_start: NDArray[np.float64],
+        q_goal: NDArray[np.float64],
+        key: Sequence[str],
+        extra_radius_m: float = 0.0,
+    ) -> JointPath:
+        """A free joint path (direct or RRT-Connect), seeded from the plan seed and ``key``."""
+        result = plan_joint_path(
+            scene,
+            q_start,
+            q_goal,
+            self.model.lower_rad,
+            self.model.upper_rad,
+            resolution_rad=self.resolution_rad(arm, extra_radius_m),
+            time_s=self.config.rrt_time_s,
+            seed=seed_for(self.config.seed, *key),
+        )
+        if result.rrt:
+            self.stats.rrt_queries += 1
+            if not result.found:
+                self.stats.rrt_failures += 1
+        else:
+            self.stats.direct_paths += 1
+        return result

@@ -1,0 +1,173 @@
+"""Joint-space motions of one arm: a straight joint segment if it is free, else
+OMPL's RRT-Connect in the six joint angles, then path simplification.
+
+The state space is ``RealVectorStateSpace(6)`` bounded by the joint limits
+(narrowed to a window around start and goal: a full turn either side, so the
+search does not wander into equivalent wrapped configurations). Motions are
+checked at ``resolution_rad`` in the Euclidean joint distance; the caller
+derives it from the arm's displacement bound (``sum_i |dq_i| R_i <=
+|dq| |R|``), so no point of the arm moves more than its step between two
+checks.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from furniplan.sequence.rrt import set_ompl_seed
+
+JointCheck = Callable[[NDArray[np.float64]], bool]
+
+_WINDOW_RAD = np.pi
+
+
+@dataclass(frozen=True, eq=False)
+class JointPath:
+    """A planned joint motion, or why there is none.
+
+    q: (k, 6) float waypoints from start to goal (joint-space straight lines
+        between them), or None.
+    status: "direct", "rrt" or OMPL's failure status.
+    time_s: wall time; checks: validity calls; rrt: whether OMPL was run.
+    """
+
+    q: NDArray[np.float64] | None
+    status: str
+    time_s: float
+    checks: int
+    rrt: bool
+
+    @property
+    def found(self) -> bool:
+        return self.q is not None
+
+
+def segment_free(
+    valid: JointCheck, q_a: NDArray[np.float64], q_b: NDArray[np.float64], resolution_rad: float
+) -> tuple[bool, int]:
+    """Whether the straight joint segment q_a -> q_b is free, checked at most
+    ``resolution_rad`` apart (q_a itself not checked), in bisection order so a
+    blocked segment fails early. Returns (free, checks made)."""
+    n = max(1, int(np.ceil(float(np.linalg.norm(q_b - q_a)) / resolution_rad)))
+    order = _bisection_order(n)
+    for k, i in enumerate(order):
+        if not valid(q_a + (q_b - q_a) * (i / n)):
+            return False, k + 1
+    return True, len(order)
+
+
+def _bisection_order(n: int) -> list[int]:
+    """Indices 1..n, the end first, then midpoints of ever finer halvings."""
+    out = [n]
+    seen = {0, n}
+    queue = [(0, n)]
+    while queue:
+        nxt = []
+        for lo, hi in queue:
+            if hi - lo < 2:
+                continue
+            mid = (lo + hi) // 2
+            if mid not in seen:
+                seen.add(mid)
+                out.append(mid)
+            nxt += [(lo, mid), (mid, hi)]
+        queue = nxt
+    return out
+
+
+def plan_joint_path(
+    valid: JointCheck,
+    q_start: NDArray[np.float64],
+    q_goal: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    *,
+    resolution_rad: float,
+    time_s: float,
+    seed: int,
+) -> JointPath:
+    """A free joint path from ``q_start`` to ``q_goal`` (both (6,), valid).
+
+    lower, upper: (6,) joint limits. seed: OMPL seed (non-zero), set just
+    before the query so the result does not depend on earlier queries.
+    """
+    t0 = time.perf_counter()
+    q_start = np.asarray(q_start, dtype=float)
+    q_goal = np.asarray(q_goal, dtype=float)
+    free, checks = segment_free(valid, q_start, q_goal, resolution_rad)
+    if free:
+        path = np.stack([q_start, q_goal])
+        return JointPath(path, "direct", time.perf_counter() - t0, checks, False)
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        q, status, more = _rrt(
+            valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed
+        )
+    finally:
+        ou.setLogLevel(level)
+    return JointPath(q, status, time.perf_counter() - t0, checks + more, True)
+
+
+def _rrt(
+    valid: JointCheck,
+    q_start: NDArray[np.float64],
+    q_goal: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    resolution_rad: float,
+    time_s: float,
+    seed: int,
+) -> tuple[NDArray[np.float64] | None, str, int]:
+    set_ompl_seed(seed)
+    lo = np.maximum(lower, np.minimum(q_start, q_goal) - _WINDOW_RAD)
+    hi = np.minimum(upper, np.maximum(q_start, q_goal) + _WINDOW_RAD)
+    space = ob.RealVectorStateSpace(6)
+    bounds = ob.RealVectorBounds(6)
+    for i in range(6):
+        bounds.setLow(i, float(lo[i]))
+        bounds.setHigh(i, float(hi[i]))
+    space.setBounds(bounds)
+    checks = [0]
+    buf = np.empty(6)
+
+    def is_valid(state) -> bool:
+        checks[0] += 1
+        for i in range(6):
+            buf[i] = state[i]
+        return bool(valid(buf.copy()))
+
+    si = ob.SpaceInformation(space)
+    si.setStateValidityChecker(is_valid)
+    si.setStateValidityCheckingResolution(min(resolution_rad / space.getMaximumExtent(), 1.0))
+    si.setup()
+    start, goal = space.allocState(), space.allocState()
+    for i in range(6):
+        start[i] = float(q_start[i])
+        goal[i] = float(q_goal[i])
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(start, goal)
+    planner = og.RRTConnect(si)
+    planner.setRange(max(0.5, 0.1 * float(np.linalg.norm(hi - lo))))
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    status = planner.solve(float(time_s))
+    if not pdef.hasExactSolution():
+        return None, str(status), checks[0]
+    path = pdef.getSolutionPath()
+    # Deterministic simplification (a time-limited one would depend on the machine's speed).
+    simplifier = og.PathSimplifier(si)
+    simplifier.reduceVertices(path)
+    simplifier.ropeShortcutPath(path)
+    simplifier.collapseCloseVertices(path)
+    q = np.array([[path.getState(k)[i] for i in range(6)] for k in range(path.getStateCount())])
+    q[0], q[-1] = q_start, q_goal
+    return q, "rrt", checks[0]

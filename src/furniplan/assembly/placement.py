@@ -1,0 +1,327 @@
+"""One placement (paper's Alg. 4 for one part): the assemble arm picks the staged
+part and brings it home along its finishing path while the other arm holds.
+
+Placing arm P: (release and retract, if it still holds a part) → transit
+(joint path) → approach (straight along the tool axis) → suction on → lift
+(straight up) → carry (joint path, part attached) → insert (the finishing
+path, by IK on one branch) → hold. The other arm O holds still meanwhile,
+then releases its part and retracts along its tool axis. The last placement
+also releases and retracts P.
+
+Choices tried, in order: every IK branch that follows the finishing path,
+every IK branch that approaches and lifts the part, nearest pairs first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.assembly.cartesian import follow, line_poses
+from furniplan.assembly.context import (
+    PRE_GRASP_M,
+    RETRACT_M,
+    SUCTION_S,
+    TOOL_SPEED_M_S,
+    ArmState,
+    PlanContext,
+)
+from furniplan.assembly.scene import ArmScene
+from furniplan.assembly.timing import time_path
+from furniplan.geometry.poses import invert
+from furniplan.plan import Event, Grasp, Segment
+
+_MAX_CARRY_TRIES = 4
+
+
+class StepFailure(Exception):
+    """Placing one part failed; ``cause`` says why."""
+
+    def __init__(self, cause: str) -> None:
+        self.cause = cause
+        super().__init__(cause)
+
+
+@dataclass(frozen=True, eq=False)
+class PlacementResult:
+    """What one placement adds to the plan, and the arms afterwards."""
+
+    segments: tuple[Segment, ...]
+    events: tuple[Event, ...]
+    states: dict[str, ArmState]
+    start_s: float
+    end_s: float
+    hold_arm: str | None
+
+
+class _Timeline:
+    """Segments of one arm laid end to end in time."""
+
+    def __init__(self, ctx: PlanContext, arm: str, t0: float) -> None:
+        self.ctx, self.arm, self.t = ctx, arm, t0
+        self.segments: list[Segment] = []
+
+    def move(
+        self, kind: str, q: NDArray[np.float64], part: str | None, *, straight: bool
+    ) -> None:
+        model = self.ctx.model
+        tcp = self.ctx.kin[self.arm].tcp(q)[:, :3, 3] if straight else None
+        timed = time_path(
+            q,
+            model.max_speed_rad_s,
+            model.max_accel_rad_s2,
+            stop_at_corners=not straight,
+            tcp=tcp,
+            tcp_speed_m_s=TOOL_SPEED_M_S if straight else None,
+        )
+        if len(timed.times) < 2:
+            return
+        self.segments.append(Segment(self.arm, kind, self.t + timed.times, timed.q, part))
+        self.t += timed.duration_s
+
+    def still(self, kind: str, q: NDArray[np.float64], part: str | None, until: float) -> None:
+        if until - self.t <= 1e-9:
+            return
+        self.segments.append(
+            Segment(self.arm, kind, np.array([self.t, until]), np.stack([q, q]), part)
+        )
+        self.t = until
+
+    def wait(self, dt: float) -> None:
+        self.t += dt
+
+
+def _back_off(
+    ctx: PlanContext,
+    arm: str,
+    q: NDArray[np.float64],
+    scene: ArmScene,
+    distance_m: float,
+) -> NDArray[np.float64]:
+    """Joint path backing the tool off ``distance_m`` along its axis; StepFailure if blocked."""
+    T = ctx.kin[arm].tcp(q)
+    res = follow(ctx.kin[arm], ctx.arms[arm], line_poses(T, -distance_m * T[:3, 2]), q,
+                 step_m=ctx.step_m)  # fmt: skip
+    if res.q is None:
+        raise StepFailure(f"arm {arm} cannot retract: {res.reason}")
+    for qq in res.q[1:]:
+        if not scene(qq):
+            raise StepFailure(f"arm {arm} cannot retract: {scene.explain(qq)}")
+    return res.q
+
+
+def _release(
+    ctx: PlanContext,
+    line: _Timeline,
+    events: list[Event],
+    state: ArmState,
+    q_other: NDArray[np.float64],
+    parts: Mapping[str, NDArray[np.float64]],
+) -> ArmState:
+    """Vent the vacuum and retract: the arm lets go of the part it holds."""
+    assert state.holding is not None
+    name = state.holding[0]
+    events.append(Event(line.t, line.arm, "release", name))
+    line.still("release", state.q, name, line.t + SUCTION_S)
+    events.append(Event(line.t, line.arm, "suction_off", name))
+    scene = ctx.scene(line.arm, q_other, parts, phase="retract", touching=(name,))
+    with ctx.stats.timed("retract"):
+        q = _back_off(ctx, line.arm, state.q, scene, RETRACT_M)
+    line.move("retract", q, None, straight=True)
+    return ArmState(q[-1])
+
+
+def _free_path(scene: ArmScene, q: NDArray[np.float64]) -> str:
+    """"" when every configuration of q (k, 6) is free, else what the first hit is."""
+    for qq in q:
+        if not scene(qq):
+            return scene.explain(qq)
+    return ""
+
+
+def _insert_options(
+    ctx: PlanContext,
+    arm: str,
+    part: str,
+    T_tcp_part: NDArray[np.float64],
+    tcp_path: NDArray[np.float64],
+    scene: ArmScene,
+    q_near: NDArray[np.float64],
+    reasons: list[str],
+) -> list[NDArray[np.float64]]:
+    """Joint paths following the finishing path, one per IK branch that works."""
+    kin = ctx.kin[arm]
+    extra = ctx.part_reach_m(part, T_tcp_part)
+    out = []
+    for sol in kin.ik(tcp_path[0], q_near):
+        res = follow(kin, ctx.arms[arm], tcp_path, sol.q, step_m=ctx.step_m, extra_radius_m=extra)
+        if res.q is None:
+            reasons.append(f"insert on branch {_branch(sol.branch)}: {res.reason}")
+            continue
+        hit = _free_path(scene, res.q)
+        if hit:
+            reasons.append(f"insert on branch {_branch(sol.branch)}: {hit}")
+            continue
+        out.append(res.q)
+    return out
+
+
+def _pick_options(
+    ctx: PlanContext,
+    arm: str,
+    part: str,
+    T_grasp: NDArray[np.float64],
+    T_tcp_part: NDArray[np.float64],
+    approach_scene: ArmScene,
+    lift_scene: ArmScene,
+    q_near: NDArray[np.float64],
+    reasons: list[str],
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """(approach, lift) joint paths, one pair per IK branch that works."""
+    kin, coll = ctx.kin[arm], ctx.arms[arm]
+    T_pre = T_grasp.copy()
+    T_pre[:3, 3] -= PRE_GRASP_M * T_grasp[:3, 2]
+    extra = ctx.part_reach_m(part, T_tcp_part)
+    out = []
+    for sol in kin.ik(T_pre, q_near):
+        label = f"pick on branch {_branch(sol.branch)}"
+        app = follow(kin, coll, np.stack([T_pre, T_grasp]), sol.q, step_m=ctx.step_m)
+        if app.q is None:
+            reasons.append(f"{label}: {app.reason}")
+            continue
+        hit = _free_path(approach_scene, app.q)
+        if hit:
+            reasons.append(f"{label}, approach: {hit}")
+            continue
+        lift = follow(kin, coll, line_poses(T_grasp, np.array([0.0, 0.0, PRE_GRASP_M])),
+                      app.q[-1], step_m=ctx.step_m, extra_radius_m=extra)  # fmt: skip
+        if lift.q is None:
+            reasons.append(f"{label}, lift: {lift.reason}")
+            continue
+        hit = _free_path(lift_scene, lift.q[1:])
+        if hit:
+            reasons.append(f"{label}, lift: {hit}")
+            continue
+        out.append((app.q, lift.q))
+    return out
+
+
+def _branch(b: object) -> str:
+    s = getattr(b, "shoulder", 0), getattr(b, "elbow", 0), getattr(b, "wrist", 0)
+    return "".join("+" if v > 0 else "-" for v in s)
+
+
+def place_part(
+    ctx: PlanContext,
+    index: int,
+    part: str,
+    arm: str,
+    grasp: Grasp,
+    T_world_staged: NDArray[np.float64],
+    states: Mapping[str, ArmState],
+    placed: Mapping[str, NDArray[np.float64]],
+    staged: Mapping[str, NDArray[np.float64]],
+    t0: float,
+    last: bool,
+) -> PlacementResult:
+    """Plan placing ``part`` (step ``index``) by ``arm``; raises ``StepFailure``.
+
+    states: both arms at the step's start. placed: parts home (name → final
+    pose); staged: parts waiting (name → staged pose), ``part`` among them.
+    """
+    other = ctx.other(arm)
+    s_p, s_o = states[arm], states[other]
+    events: list[Event] = []
+    line_p, line_o = _Timeline(ctx, arm, t0), _Timeline(ctx, other, t0)
+    everything = {**placed, **staged}
+    if s_p.holding is not None:
+        s_p = _release(ctx, line_p, events, s_p, s_o.q, everything)
+
+    T_tcp_part = invert(grasp.T_part_tcp)
+    T_grasp = T_world_staged @ grasp.T_part_tcp
+    rest = {n: T for n, T in everything.items() if n != part}
+    held = (part, T_tcp_part)
+    reasons: list[str] = []
+    with ctx.stats.timed("insert"):
+        ins_scene = ctx.scene(arm, s_o.q, rest, phase="insert", carried=held)
+        tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
+        inserts = _insert_options(ctx, arm, part, T_tcp_part, tcp_path, ins_scene, s_p.q, reasons)
+    if not inserts:
+        raise StepFailure("no IK branch follows the finishing path: " + "; ".join(reasons[:3]))
+    with ctx.stats.timed("pick"):
+        app_scene = ctx.scene(arm, s_o.q, everything, phase="approach", touching=(part,))
+        lift_scene = ctx.scene(arm, s_o.q, rest, phase="lift", carried=held, carried_free=True)
+        picks = _pick_options(
+            ctx, arm, part, T_grasp, T_tcp_part, app_scene, lift_scene, s_p.q, reasons
+        )
+    if not picks:
+        raise StepFailure("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
+
+    extra = ctx.part_reach_m(part, T_tcp_part)
+    carry_scene = ctx.scene(arm, s_o.q, rest, phase="carry", carried=held, carried_free=True)
+    transit_scene = ctx.scene(arm, s_o.q, everything, phase="transit")
+    pairs = sorted(
+        ((i, j) for i in range(len(picks)) for j in range(len(inserts))),
+        key=lambda ij: float(np.linalg.norm(picks[ij[0]][1][-1] - inserts[ij[1]][0])),
+    )
+    transits: dict[int, NDArray[np.float64] | None] = {}
+    chosen = None
+    for tries, (i, j) in enumerate(pairs):
+        if tries >= _MAX_CARRY_TRIES:
+            break
+        with ctx.stats.timed("carry"):
+            key = ("carry", part, arm, str(i), str(j))
+            carry = ctx.joint_path(carry_scene, arm, picks[i][1][-1], inserts[j][0], key, extra)
+        if not carry.found:
+            reasons.append(f"carry: no joint path found ({carry.status})")
+            continue
+        if i not in transits:
+            with ctx.stats.timed("transit"):
+                key = ("transit", part, arm, str(i))
+                tr = ctx.joint_path(transit_scene, arm, s_p.q, picks[i][0][0], key)
+            transits[i] = tr.q
+            if tr.q is None:
+                reasons.append(f"transit: no joint path found ({tr.status})")
+        if transits[i] is None:
+            continue
+        chosen = (transits[i], picks[i], carry.q, inserts[j])
+        break
+    if chosen is None:
+        raise StepFailure("; ".join(dict.fromkeys(reasons[-3:])))
+    transit_q, (approach_q, lift_q), carry_q, insert_q = chosen
+    assert transit_q is not None and carry_q is not None
+
+    line_p.move("transit", transit_q, None, straight=False)
+    line_p.move("approach", approach_q, None, straight=True)
+    events.append(Event(line_p.t, arm, "suction_on", part))
+    line_p.wait(SUCTION_S)
+    line_p.move("lift", lift_q, part, straight=True)
+    line_p.move("carry", carry_q, part, straight=False)
+    line_p.move("insert", insert_q, part, straight=True)
+    events.append(Event(line_p.t, arm, "hold", part))
+    q_hold = insert_q[-1]
+    now_placed = {**placed, part: ctx.plan.finishing_path(part)[-1]}
+    now_staged = {n: T for n, T in staged.items() if n != part}
+    after = {**now_placed, **now_staged}
+
+    hold_arm = other if s_o.holding is not None else None
+    if s_o.holding is not None:
+        line_o.still("hold", s_o.q, s_o.holding[0], line_p.t)
+        s_o = _release(ctx, line_o, events, s_o, q_hold, after)
+    s_p = ArmState(q_hold, (part, T_tcp_part))
+    line_p.still("hold", q_hold, part, line_o.t)
+    if last:
+        s_p = _release(ctx, line_p, events, s_p, s_o.q, after)
+    segments = sorted(line_p.segments + line_o.segments, key=lambda s: (s.start_s, s.arm))
+    end = max(line_p.t, line_o.t)
+    return PlacementResult(
+        tuple(segments),
+        tuple(sorted(events, key=lambda e: e.time_s)),
+        {arm: s_p, other: s_o},
+        t0,
+        end,
+        hold_arm,
+    )

@@ -1,0 +1,92 @@
+"""The reach report: can either arm reach each part where it must be held?
+
+Checked before any arm motion is planned, so an assembly too big for the cell
+fails at once with numbers. Two levels:
+
+1. Distance: the part's nearest surface point (at its final pose and at the
+   start of its finishing path) within the TCP reach of some shoulder.
+2. Grasps: some suction grasp of the part has an IK solution for some arm at
+   both poses. The message gives the nearest flange-to-shoulder distance
+   against the flange reach (the tool stands out along the face normal).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.errors import NoPlanPossible
+from furniplan.geometry.assembly import Assembly
+from furniplan.plan import Grasp
+from furniplan.robot.workcell import Workcell
+from furniplan.sequence.plan import DisassemblyPlan
+
+
+def _where(k: int) -> str:
+    return "at its final pose" if k == 0 else "at the start of its finishing path"
+
+
+def _both(workcell: Workcell) -> str:
+    return "both arms" if len(workcell.arm_names) == 2 else "every arm"
+
+
+def check_part_distance(assembly: Assembly, plan: DisassemblyPlan, workcell: Workcell) -> None:
+    """Raise ``NoPlanPossible`` for the first part (in assembly order) whose nearest
+    point lies beyond every arm's TCP reach, at its final pose or path start."""
+    reach = workcell.tcp_reach_m
+    shoulders = np.array([workcell.shoulder_centre(a) for a in workcell.arm_names])
+    for name in plan.assembly_order:
+        part = assembly.part(name)
+        hull = np.asarray(part.mesh.convex_hull.vertices, dtype=float)
+        path = plan.finishing_path(name)
+        for k, T in enumerate((path[-1], path[0])):
+            pts = hull @ T[:3, :3].T + T[:3, 3]
+            d = np.linalg.norm(pts[None, :, :] - shoulders[:, None, :], axis=2).min(axis=1)
+            if d.min() > reach:
+                raise NoPlanPossible(
+                    f"part {name!r} {_where(k)} is out of reach of {_both(workcell)} "
+                    f"({d.min():.2f} m > {reach:.2f} m from the nearest shoulder to the tool tip)"
+                )
+
+
+def reachable_grasps(
+    workcell: Workcell, arm: str, grasps: Sequence[Grasp], poses: Sequence[NDArray[np.float64]]
+) -> list[int]:
+    """Indices of ``grasps`` with an IK solution for ``arm`` at every part pose of ``poses``."""
+    kin = workcell.kinematics(arm)
+    return [
+        i for i, g in enumerate(grasps) if all(kin.ik(T @ g.T_part_tcp) for T in poses)
+    ]
+
+
+def check_grasp_reach(
+    name: str,
+    grasps: Sequence[Grasp],
+    plan: DisassemblyPlan,
+    workcell: Workcell,
+) -> None:
+    """Raise ``NoPlanPossible`` when no grasp of part ``name`` is reachable by any arm
+    at both its final pose and the start of its finishing path."""
+    path = plan.finishing_path(name)
+    poses = (path[-1], path[0])
+    for arm in workcell.arm_names:
+        if reachable_grasps(workcell, arm, grasps, poses):
+            return
+    flange_reach = workcell.arm.reach_m(0.0)
+    best, best_k, best_arm = np.inf, 0, workcell.arm_names[0]
+    for k, T in enumerate(poses):
+        for arm in workcell.arm_names:
+            shoulder = workcell.shoulder_centre(arm)
+            for g in grasps:
+                T_tcp = T @ g.T_part_tcp
+                flange = T_tcp[:3, 3] - workcell.tool.length_m * T_tcp[:3, 2]
+                d = float(np.linalg.norm(flange - shoulder))
+                if d < best:
+                    best, best_k, best_arm = d, k, arm
+    raise NoPlanPossible(
+        f"part {name!r} {_where(best_k)} is out of reach of {_both(workcell)}: no suction grasp "
+        f"of its {len(grasps)} has an inverse-kinematics solution (nearest: flange "
+        f"{best:.2f} m from arm {best_arm!r}'s shoulder, reach {flange_reach:.2f} m)"
+    )

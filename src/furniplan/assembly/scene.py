@@ -1,0 +1,196 @@
+"""What is where at one moment of the assembly: placed parts, staged parts, the
+other arm and the part an arm carries; and the validity test of one arm's
+configuration in that scene.
+
+The moving arm and its tool are checked against everything: the floor, its
+own links, placed and staged parts, the other arm (links, tool, base and
+pedestal). A carried part is checked against the other arm (moving links and
+fixed base/pedestal) and both arms' bases and pedestals, and, when
+``carried_free`` is set (carrying, not inserting), against the floor and the
+placed and staged parts. While inserting, the part's own motion relative to
+the other parts was proven free by the disassembly planner.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.coal_mesh import bvh, transform3s
+from furniplan.robot.arm_collision import ArmCollisionModel, MeshPose
+
+
+@dataclass(frozen=True, eq=False)
+class PartShape:
+    """A part's collision data in its own frame.
+
+    model: coal BVH of the mesh. hull: (h, 3) float, convex hull vertices.
+    centre: (3,) float, bounding-sphere centre; radius_m its radius.
+    """
+
+    name: str
+    model: coal.BVHModelOBBRSS
+    hull: NDArray[np.float64]
+    centre: NDArray[np.float64]
+    radius_m: float
+
+
+def part_shapes(assembly: Assembly) -> dict[str, PartShape]:
+    """Collision data of every part (built once per plan)."""
+    out = {}
+    for p in assembly.parts:
+        hull = np.asarray(p.mesh.convex_hull.vertices, dtype=float)
+        centre = 0.5 * (hull.min(axis=0) + hull.max(axis=0))
+        radius = float(np.linalg.norm(hull - centre, axis=1).max())
+        out[p.name] = PartShape(p.name, bvh(p.mesh), hull, centre, radius)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Carried:
+    """A part held by the moving arm's cup. T_tcp_part: (4, 4) float."""
+
+    shape: PartShape
+    T_tcp_part: NDArray[np.float64]
+
+
+@dataclass(eq=False)
+class Counters:
+    """Work done by validity tests (shared by all scenes of one plan)."""
+
+    checks: int = 0
+    by_phase: dict[str, int] = field(default_factory=dict)
+
+
+class ArmScene:
+    """The validity test of one arm's configurations in a frozen scene.
+
+    arm: the moving arm; other: the other arm, still at ``q_other``.
+    parts: the parts present (placed and staged) as part name -> T_world_part.
+    touching: parts the moving arm's cup may touch (the part it is about to
+        grip or has just released): its cup is not tested against them.
+    carried: the part the cup holds, if any; carried_free: also test it
+        against the floor and the parts (carrying, not inserting).
+    """
+
+    def __init__(
+        self,
+        arm: ArmCollisionModel,
+        other: ArmCollisionModel,
+        q_other: NDArray[np.float64],
+        shapes: Mapping[str, PartShape],
+        parts: Mapping[str, NDArray[np.float64]],
+        *,
+        touching: Sequence[str] = (),
+        carried: Carried | None = None,
+        carried_free: bool = False,
+        floor_z: float = 0.0,
+        counters: Counters | None = None,
+        phase: str = "",
+    ) -> None:
+        self.arm = arm
+        self.other = other
+        self.q_other = np.asarray(q_other, dtype=float)
+        self.carried = carried
+        self.carried_free = carried_free
+        self.floor_z = floor_z
+        self.counters = counters if counters is not None else Counters()
+        self.phase = phase
+        self._mesh_names = [n for n in parts if n not in touching]
+        self._meshes: list[MeshPose] = [
+            (shapes[n].model, np.asarray(T, dtype=float))
+            for n, T in parts.items()
+            if n not in touching
+        ]
+        self._touch: list[MeshPose] = [
+            (shapes[n].model, np.asarray(T, dtype=float)) for n, T in parts.items() if n in touching
+        ]
+        # Obstacles of the carried part: both arms' bases and pedestals, and the parts.
+        self._fixed = arm.fixed_obstacles() + other.fixed_obstacles()
+        self._fixed_tf = [transform3s(T) for _, T in self._fixed]
+        self._part_list = [
+            (shapes[n], transform3s(np.asarray(T, dtype=float)), np.asarray(T, dtype=float))
+            for n, T in parts.items()
+        ]
+        self._part_spheres = np.array(
+            [T[:3, :3] @ s.centre + T[:3, 3] for s, _, T in self._part_list]
+        ).reshape(-1, 3)
+        self._part_radii = np.array([s.radius_m for s, _, _ in self._part_list])
+        self._req = coal.CollisionRequest()
+        self._req.security_margin = 0.0
+        self._req.enable_contact = False
+        self._res = coal.CollisionResult()
+        other.pose(self.q_other)
+
+    def T_world_carried(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(4, 4) pose of the carried part at configuration q."""
+        assert self.carried is not None
+        return self.arm.kinematics.tcp(q) @ self.carried.T_tcp_part
+
+    def __call__(self, q: NDArray[np.float64]) -> bool:
+        """Whether configuration q (6,) is free."""
+        self.counters.checks += 1
+        if self.phase:
+            self.counters.by_phase[self.phase] = self.counters.by_phase.get(self.phase, 0) + 1
+        carried: list[MeshPose] = list(self._touch)
+        T_part = None
+        if self.carried is not None:
+            T_part = self.T_world_carried(q)
+            carried.append((self.carried.shape.model, T_part))
+        if self.arm.in_collision(
+            q, meshes=self._meshes, carried=carried, other=self.other, q_other=self.q_other
+        ):
+            return False
+        if self.carried is None or T_part is None:
+            return True
+        return not self._carried_collides(T_part)
+
+    def _carried_collides(self, T: NDArray[np.float64]) -> bool:
+        assert self.carried is not None
+        shape = self.carried.shape
+        model_pose = [(shape.model, T)]
+        if self.other.hits_meshes(self.q_other, model_pose):
+            return True
+        tf = transform3s(T)
+        for (geom, _), gtf in zip(self._fixed, self._fixed_tf, strict=True):
+            self._res.clear()
+            if coal.collide(shape.model, tf, geom, gtf, self._req, self._res):
+                return True
+        if not self.carried_free:
+            return False
+        lowest = float((shape.hull @ T[:3, :3].T)[:, 2].min() + T[2, 3])
+        if lowest < self.floor_z:
+            return True
+        if not self._part_list:
+            return False
+        centre = T[:3, :3] @ shape.centre + T[:3, 3]
+        near = (
+            np.linalg.norm(self._part_spheres - centre, axis=1)
+            < self._part_radii + shape.radius_m
+        )
+        for k in np.flatnonzero(near).tolist():
+            other, otf, _ = self._part_list[k]
+            self._res.clear()
+            if coal.collide(shape.model, tf, other.model, otf, self._req, self._res):
+                return True
+        return False
+
+    def explain(self, q: NDArray[np.float64]) -> str:
+        """What configuration q collides with, for messages."""
+        names = self._mesh_names
+        pairs = self.arm.colliding_pairs(
+            q, meshes=self._meshes, other=self.other, q_other=self.q_other
+        )
+        text = []
+        for a, b in pairs:
+            if b.startswith("mesh "):
+                b = f"part {names[int(b[5:])]!r}"
+            text.append(f"{a} with {b}")
+        if not text and self.carried is not None:
+            text.append(f"the carried part {self.carried.shape.name!r}")
+        return ", ".join(dict.fromkeys(text)) or "unknown"

@@ -1,0 +1,508 @@
+"""Staging: where each part waits on the floor before its arm picks it up.
+
+A staged part lies on the floor (z = 0), turned so that the face of its grasp
+points straight up (the tool comes down along -z), resting stably on the face
+beneath. It lies beside the arm that will place it, outside the assembly's
+footprint, within that arm's reach, clear of the arm bases, of the other
+staged parts and (optionally) of the parts' finishing paths.
+
+Footprints are the convex hulls of the parts seen from above. A footprint
+translated by ``t`` keeps a distance ``c`` from a convex obstacle exactly when
+``t`` keeps ``c`` from the Minkowski difference obstacle − footprint, so one
+polygon per yaw and obstacle tests every candidate position at once.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+from scipy.spatial import ConvexHull, QhullError
+
+from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.part import Part
+from furniplan.plan import Grasp
+from furniplan.sequence.plan import DisassemblyPlan
+
+# UR5 numbers (data sheet and DH table) used when no reach predicate is given.
+UR5_REACH_M = 0.85
+UR5_SHOULDER_HEIGHT_M = 0.089159
+
+# Points this close to the lowest point carry the part (real meshes are not flat).
+_SUPPORT_TOL_M = 1.0e-3
+# A part lying on the floor: its height may be off by this much from exact (z = 0).
+_FLOOR_TOL_M = 1.0e-3
+
+Reachable = Callable[[str, NDArray[np.float64]], bool]
+
+
+@dataclass(frozen=True)
+class StagingLimits:
+    """Where a grasp point may lie around an arm base, metres.
+
+    reach_m: largest distance from the shoulder (base + shoulder height along
+        the base z axis) to the flange, the flange being ``tool_length_m``
+        above the grasp point.
+    reach_margin_m: kept back from that reach.
+    min_radius_m: smallest horizontal distance of the grasp point from the
+        base axis (the wrist cannot fold onto the base).
+    base_keepout_m: footprints stay this far from every base axis (the
+        pedestal and the base housing).
+    preferred_radius_m: grasp points are sought first at this distance from
+        the base axis, on the side away from the assembly.
+    """
+
+    reach_m: float = UR5_REACH_M
+    reach_margin_m: float = 0.05
+    shoulder_height_m: float = UR5_SHOULDER_HEIGHT_M
+    tool_length_m: float = 0.12
+    min_radius_m: float = 0.2
+    base_keepout_m: float = 0.12
+    preferred_radius_m: float = 0.45
+
+
+def stage_parts(
+    assembly: Assembly,
+    order: Sequence[str],
+    arms_for_parts: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+    workcell_bases: Mapping[str, NDArray[np.float64]],
+    *,
+    clearance_m: float = 0.05,
+    limits: StagingLimits = StagingLimits(),  # noqa: B008 - frozen, safe as a default
+    reachable: Reachable | None = None,
+    disassembly: DisassemblyPlan | None = None,
+    yaw_steps: int = 24,
+    grid_step_m: float = 0.025,
+) -> dict[str, NDArray[np.float64]]:
+    """Staging poses ``T_world_part`` (4, 4) for the parts in ``order``.
+
+    order: the parts to stage, first placed first; earlier parts get the
+        better spots.
+    arms_for_parts: part → the arm that places it; grasps: part → its grasp.
+    workcell_bases: arm name → (4, 4) base pose in the world.
+    clearance_m: least gap between a footprint and the assembly's footprint,
+        and between footprints.
+    limits: the reach model; reachable: optional exact test ``(arm, T_world_tcp)
+        → bool`` (inverse kinematics), tried on spots the reach model accepts.
+    disassembly: when given, footprints also keep ``clearance_m`` from every
+        part's finishing path where that path comes down to the staged part's
+        height.
+    yaw_steps: turns about z tried; grid_step_m: spacing of grasp-point spots.
+
+    Raises ``ConfigError`` for inconsistent inputs and ``NoPlanPossible``
+    naming the part and the numbers when a part cannot lie grasp face up or
+    finds no free spot.
+    """
+    _check_inputs(assembly, order, arms_for_parts, grasps, workcell_bases)
+    area = _hull2d(np.vstack([p.world_mesh.vertices[:, :2] for p in assembly.parts]))
+    bases = {arm: np.asarray(T, dtype=float) for arm, T in workcell_bases.items()}
+    centre = assembly.volume_centroid()[:2]
+    staged: dict[str, NDArray[np.float64]] = {}
+    footprints: dict[str, NDArray[np.float64]] = {}
+    for name in order:
+        part, arm, grasp = assembly.part(name), arms_for_parts[name], grasps[name]
+        R_rest = resting_rotation(part, grasp)
+        lying = part.mesh.vertices @ R_rest.T
+        height = float(np.ptp(lying[:, 2]))
+        obstacles = [("the assembly area", area, clearance_m)]
+        obstacles += [(f"staged part {n!r}", fp, clearance_m) for n, fp in footprints.items()]
+        obstacles += [
+            (f"the base of arm {a!r}", T[None, :2, 3], limits.base_keepout_m)
+            for a, T in bases.items()
+        ]
+        if disassembly is not None:
+            obstacles += _path_obstacles(
+                assembly, disassembly, name, height + clearance_m, clearance_m
+            )
+        T = _place(
+            part,
+            arm,
+            grasp,
+            R_rest,
+            lying,
+            bases[arm],
+            centre,
+            obstacles,
+            limits,
+            reachable,
+            yaw_steps,
+            grid_step_m,
+        )
+        staged[name] = T
+        footprints[name] = _hull2d((part.mesh.vertices @ T[:3, :3].T + T[:3, 3])[:, :2])
+    return staged
+
+
+def resting_rotation(part: Part, grasp: Grasp, *, margin_m: float = 0.005) -> NDArray[np.float64]:
+    """(3, 3) rotation of the part frame that points the grasp's tool axis down (−z).
+
+    The part then rests on what lies beneath; raises ``NoPlanPossible`` when
+    its centre of mass is not at least ``margin_m`` inside that support.
+    """
+    tool_z = grasp.T_part_tcp[:3, 2] / np.linalg.norm(grasp.T_part_tcp[:3, 2])
+    R = _rotation_between(tool_z, np.array([0.0, 0.0, -1.0]))
+    lying = part.mesh.vertices @ R.T
+    low = lying[lying[:, 2] <= lying[:, 2].min() + _SUPPORT_TOL_M, :2]
+    inside = _support_margin(low)
+    if inside < margin_m:
+        where = (
+            f"its centre of mass is {-inside * 1e3:.0f} mm outside its support"
+            if inside < 0
+            else f"its centre of mass is only {inside * 1e3:.1f} mm inside its support"
+        )
+        raise NoPlanPossible(
+            f"cannot stage part {part.name!r} lying with grasp face {grasp.face_index} up: "
+            f"{where} on the floor (at least {margin_m * 1e3:.0f} mm needed); "
+            "choose a grasp on a face with a flat face opposite"
+        )
+    return R
+
+
+def staging_height(part: Part, R: NDArray[np.float64]) -> float:
+    """The z translation that sets the part, turned by ``R`` (3, 3), on the floor."""
+    return float(-(part.mesh.vertices @ R.T)[:, 2].min())
+
+
+def load_staging(
+    path: str | Path, assembly: Assembly, *, required: Sequence[str] | None = None
+) -> dict[str, NDArray[np.float64]]:
+    """Staging poses from a JSON file: part name → (4, 4) ``T_world_part``, metres.
+
+    Each entry is ``{"position": [x, y, z], "quaternion_wxyz": [w, x, y, z]}`` or
+    ``{"T_world_part": 4 × 4 nested list}``. ``required`` (default: every
+    part of the assembly) must all be present. Raises ``BlueprintError``
+    naming the file, the part and what to do.
+    """
+    path = Path(path)
+    where = f"staging file {path}"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise BlueprintError(
+            f"{where}: no such file; give the path of a JSON staging file"
+        ) from None
+    except json.JSONDecodeError as e:
+        raise BlueprintError(
+            f"{where}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})"
+        ) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise BlueprintError(f"{where}: cannot be read ({e})") from None
+    if not isinstance(data, dict):
+        raise BlueprintError(
+            f"{where}: expected a JSON object mapping part names to poses, "
+            f"got {type(data).__name__}"
+        )
+    names = set(assembly.names)
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise BlueprintError(
+            f"{where}: unknown part {', '.join(map(repr, unknown))}; "
+            f"the parts are: {', '.join(assembly.names)}"
+        )
+    wanted = assembly.names if required is None else tuple(required)
+    missing = [n for n in wanted if n not in data]
+    if missing:
+        raise BlueprintError(
+            f"{where}: no pose for part {', '.join(map(repr, missing))}; give a pose for every part"
+        )
+    poses = {}
+    for name, entry in data.items():
+        T = _entry_pose(f"{where}, part {name!r}", entry)
+        part = assembly.part(name)
+        lowest = float((part.mesh.vertices @ T[:3, :3].T)[:, 2].min() + T[2, 3])
+        if lowest < -_FLOOR_TOL_M:
+            raise BlueprintError(
+                f"{where}, part {name!r}: at this pose the part reaches {-lowest * 1e3:.1f} mm "
+                "below the floor (z = 0); raise it (positions are in metres)"
+            )
+        poses[name] = T
+    return poses
+
+
+def save_staging(path: str | Path, poses: Mapping[str, NDArray[np.float64]]) -> None:
+    """Write poses in the position + ``quaternion_wxyz`` form ``load_staging`` reads."""
+    out = {}
+    for name, T in poses.items():
+        q = trimesh.transformations.quaternion_from_matrix(T)  # (w, x, y, z)
+        out[name] = {
+            "position": [float(x) for x in T[:3, 3]],
+            "quaternion_wxyz": [float(x) for x in q],
+        }
+    Path(path).write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
+
+
+def _place(
+    part: Part,
+    arm: str,
+    grasp: Grasp,
+    R_rest: NDArray[np.float64],
+    lying: NDArray[np.float64],
+    T_world_base: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    obstacles: list[tuple[str, NDArray[np.float64], float]],
+    limits: StagingLimits,
+    reachable: Reachable | None,
+    yaw_steps: int,
+    step: float,
+) -> NDArray[np.float64]:
+    """The best free staging pose for one part, or ``NoPlanPossible`` saying why not."""
+    z_lift = float(-lying[:, 2].min())
+    grasp_lying = R_rest @ grasp.T_part_tcp[:3, 3]
+    tcp_z = float(grasp_lying[2]) + z_lift
+    spots, rho_max = _spots(T_world_base, tcp_z, centre, limits, step)
+    footprint = _hull2d(lying[:, :2])
+    fp_size = np.sort(np.ptp(footprint, axis=0))[::-1]
+    label = f"part {part.name!r} for arm {arm!r}"
+    if len(spots) == 0:
+        raise NoPlanPossible(
+            f"cannot stage {label}: its grasp point would be {tcp_z:.2f} m above the floor, "
+            f"out of reach ({limits.reach_m:.2f} m from the shoulder, flange "
+            f"{limits.tool_length_m:.2f} m above the grasp)"
+        )
+    # ok[k, i]: footprint turned by yaw k, grasp point on spot i, keeps clear of everything.
+    yaws = 2.0 * math.pi * np.arange(yaw_steps) / yaw_steps
+    ok = np.ones((yaw_steps, len(spots)), dtype=bool)
+    blocked = dict.fromkeys((what for what, _, _ in obstacles), 0)
+    for k, yaw in enumerate(yaws):
+        Rz = _rot_z(yaw)
+        fp = footprint @ Rz.T
+        t = spots - Rz @ grasp_lying[:2]
+        for what, poly, gap in obstacles:
+            live = np.flatnonzero(ok[k])
+            free = _distance_to_convex(t[live], _minkowski_difference(poly, fp)) >= gap
+            blocked[what] += int(np.count_nonzero(~free))
+            ok[k, live[~free]] = False
+    refused = 0
+    for i in np.flatnonzero(ok.any(axis=0)):  # spots are sorted best first
+        for j in np.flatnonzero(ok[:, i]):
+            T = np.eye(4)
+            T[:3, :3] = _rot_z3(float(yaws[j])) @ R_rest
+            T[:2, 3] = spots[i] - _rot_z(float(yaws[j])) @ grasp_lying[:2]
+            T[2, 3] = z_lift
+            if reachable is None or reachable(arm, T @ grasp.T_part_tcp):
+                return T
+            refused += 1
+    tried = ok.size
+    stops = ", ".join(f"{what} {n}" for what, n in blocked.items() if n)
+    a0, a1 = _area_bounds(obstacles[0][1])
+    raise NoPlanPossible(
+        f"cannot stage {label}: no free floor spot. Footprint {fp_size[0]:.2f} × "
+        f"{fp_size[1]:.2f} m; its grasp point must lie {limits.min_radius_m:.2f}–{rho_max:.2f} m "
+        f"from the arm's base axis and the footprint {obstacles[0][2]:.2f} m from the assembly "
+        f"footprint (x {a0[0]:.2f}..{a1[0]:.2f}, y {a0[1]:.2f}..{a1[1]:.2f} m) and from the "
+        f"parts staged before. Of {tried} spot × turn combinations, blocked first by: {stops}"
+        + (f"; {refused} free ones refused by the reach test" if refused else "")
+    )
+
+
+def _spots(
+    T_world_base: NDArray[np.float64],
+    tcp_z: float,
+    centre: NDArray[np.float64],
+    limits: StagingLimits,
+    step: float,
+) -> tuple[NDArray[np.float64], float]:
+    """(n, 2) grasp-point positions within reach, best first; and the largest radius."""
+    shoulder = T_world_base[:3, 3] + limits.shoulder_height_m * T_world_base[:3, 2]
+    reach = limits.reach_m - limits.reach_margin_m
+    dz = tcp_z + limits.tool_length_m - shoulder[2]
+    rho_max = math.sqrt(max(reach**2 - dz**2, 0.0))
+    if rho_max < limits.min_radius_m:
+        return np.zeros((0, 2)), rho_max
+    base = T_world_base[:2, 3]
+    n = int(math.ceil(rho_max / step))
+    g = np.arange(-n, n + 1) * step
+    xy = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    # Horizontal distance from the shoulder, which may sit off the base axis if tilted.
+    rel = xy + base - shoulder[:2]
+    rho = np.linalg.norm(xy, axis=1)
+    keep = (rho >= limits.min_radius_m) & (np.linalg.norm(rel, axis=1) <= rho_max)
+    xy, rho = xy[keep], rho[keep]
+    away = base - centre
+    away = away / max(float(np.linalg.norm(away)), 1e-9)
+    angle = np.arccos(np.clip(xy @ away / np.maximum(rho, 1e-12), -1.0, 1.0))
+    cost = np.abs(rho - limits.preferred_radius_m) + 0.1 * angle
+    order = np.lexsort((xy[:, 1], xy[:, 0], cost))
+    return xy[order] + base, rho_max
+
+
+def _path_obstacles(
+    assembly: Assembly, plan: DisassemblyPlan, name: str, below_m: float, gap: float
+) -> list[tuple[str, NDArray[np.float64], float]]:
+    """Footprints of the other parts along their finishing paths where they come lower
+    than ``below_m``; the path's last pose (home, inside the assembly) is covered by the
+    assembly area.
+    """
+    out = []
+    for path in plan.paths:
+        if path.part == name:
+            continue
+        verts = assembly.part(path.part).mesh.vertices
+        for T in path.poses[1:]:
+            world = verts @ T[:3, :3].T + T[:3, 3]
+            if world[:, 2].min() < below_m:
+                out.append((f"the finishing path of {path.part!r}", _hull2d(world[:, :2]), gap))
+    return out
+
+
+def _check_inputs(
+    assembly: Assembly,
+    order: Sequence[str],
+    arms_for_parts: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+    workcell_bases: Mapping[str, NDArray[np.float64]],
+) -> None:
+    names = set(assembly.names)
+    for name in order:
+        if name not in names:
+            raise ConfigError(
+                f"staging: no part named {name!r}; parts are: {', '.join(assembly.names)}"
+            )
+        if name not in arms_for_parts:
+            raise ConfigError(f"staging: part {name!r} has no arm assigned")
+        if name not in grasps:
+            raise ConfigError(f"staging: part {name!r} has no grasp")
+        if arms_for_parts[name] not in workcell_bases:
+            raise ConfigError(
+                f"staging: part {name!r} is assigned to arm {arms_for_parts[name]!r}; "
+                f"the arms are: {', '.join(workcell_bases)}"
+            )
+    if len(set(order)) != len(order):
+        raise ConfigError(f"staging: a part appears twice in the order {list(order)}")
+
+
+def _entry_pose(where: str, entry: object) -> NDArray[np.float64]:
+    """The (4, 4) pose of one staging-file entry, checked."""
+    forms = 'give either "T_world_part" (4 × 4) or "position" and "quaternion_wxyz"'
+    if not isinstance(entry, dict):
+        raise BlueprintError(f"{where}: expected an object; {forms}")
+    if "T_world_part" in entry:
+        if {"position", "quaternion_wxyz"} & set(entry):
+            raise BlueprintError(f"{where}: both a matrix and a position/quaternion; {forms}")
+        T = _numbers(where, "T_world_part", entry["T_world_part"], (4, 4))
+        if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], atol=1e-9):
+            raise BlueprintError(f'{where}: the last row of "T_world_part" must be 0 0 0 1')
+        R = T[:3, :3]
+        err = float(np.abs(R.T @ R - np.eye(3)).max())
+        if err > 1e-6 or np.linalg.det(R) < 0.0:
+            raise BlueprintError(
+                f'{where}: the rotation part of "T_world_part" is not a rotation '
+                f"(orthonormality error {err:.2g}, determinant {np.linalg.det(R):.3g}); "
+                "give a proper rigid transform"
+            )
+        return T
+    missing = [k for k in ("position", "quaternion_wxyz") if k not in entry]
+    if missing:
+        raise BlueprintError(f"{where}: missing {', '.join(map(repr, missing))}; {forms}")
+    extra = sorted(set(entry) - {"position", "quaternion_wxyz"})
+    if extra:
+        raise BlueprintError(f"{where}: unknown key {', '.join(map(repr, extra))}; {forms}")
+    p = _numbers(where, "position", entry["position"], (3,))
+    q = _numbers(where, "quaternion_wxyz", entry["quaternion_wxyz"], (4,))
+    norm = float(np.linalg.norm(q))
+    if abs(norm - 1.0) > 1e-3:
+        raise BlueprintError(
+            f'{where}: "quaternion_wxyz" has length {norm:.4g}, not 1; give a unit quaternion '
+            "(w, x, y, z)"
+        )
+    T = trimesh.transformations.quaternion_matrix(q / norm)
+    T[:3, 3] = p
+    return np.asarray(T, dtype=float)
+
+
+def _numbers(where: str, key: str, value: object, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """``value`` as a finite float array of ``shape``, or a BlueprintError."""
+    want = " × ".join(map(str, shape))
+    try:
+        if _has_non_number(value):
+            raise ValueError
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise BlueprintError(f'{where}: "{key}" must hold {want} numbers, got {value!r}') from None
+    if arr.shape != shape:
+        raise BlueprintError(
+            f'{where}: "{key}" must hold {want} numbers, got shape '
+            f"{' × '.join(map(str, arr.shape)) or 'scalar'}"
+        )
+    if not np.isfinite(arr).all():
+        raise BlueprintError(f'{where}: "{key}" holds a non-finite number')
+    return arr
+
+
+def _has_non_number(value: object) -> bool:
+    """True for strings, booleans and None anywhere in nested lists (numpy would accept some)."""
+    if isinstance(value, list):
+        return any(_has_non_number(v) for v in value)
+    return isinstance(value, bool) or not isinstance(value, int | float)
+
+
+def _support_margin(points: NDArray[np.float64]) -> float:
+    """Signed distance of the origin inside the convex hull of (n, 2) points (−inf if flat)."""
+    try:
+        hull = ConvexHull(points)
+    except (QhullError, ValueError):
+        return -math.inf
+    # Hull equations: a·x + b·y + c <= 0 inside, with (a, b) unit.
+    return float(-hull.equations[:, 2].max())
+
+
+def _hull2d(points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(k, 2) convex hull of (n, 2) points, counter-clockwise."""
+    return np.asarray(points[ConvexHull(points).vertices], dtype=float)
+
+
+def _minkowski_difference(
+    obstacle: NDArray[np.float64], footprint: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """(k, 2) the convex polygon {o − f}: translations ``t`` with ``footprint + t`` meeting
+    ``obstacle`` are exactly the points of it."""
+    pts = (obstacle[:, None, :] - footprint[None, :, :]).reshape(-1, 2)
+    return _hull2d(pts)
+
+
+def _distance_to_convex(p: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(n,) distance from (n, 2) points to the CCW convex (k, 2) polygon; 0 inside."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    d = b - a
+    rel = p[:, None, :] - a[None]
+    outside = (d[None, :, 0] * rel[..., 1] - d[None, :, 1] * rel[..., 0]) < 0.0
+    t = np.clip((rel * d[None]).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-300), 0, 1)
+    dist = np.linalg.norm(rel - t[..., None] * d[None], axis=2).min(axis=1)
+    return np.where(outside.any(axis=1), dist, 0.0)
+
+
+def _rotation_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(3, 3) the smallest rotation taking unit vector ``a`` to unit vector ``b``."""
+    v, c = np.cross(a, b), float(a @ b)
+    if c < -1.0 + 1e-12:
+        # Opposite: half a turn about any axis perpendicular to a.
+        axis = np.cross(a, [1.0, 0.0, 0.0])
+        if np.linalg.norm(axis) < 1e-6:
+            axis = np.cross(a, [0.0, 1.0, 0.0])
+        axis /= np.linalg.norm(axis)
+        return 2.0 * np.outer(axis, axis) - np.eye(3)
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + K + K @ K / (1.0 + c)
+
+
+def _rot_z(yaw: float) -> NDArray[np.float64]:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def _rot_z3(yaw: float) -> NDArray[np.float64]:
+    R = np.eye(3)
+    R[:2, :2] = _rot_z(yaw)
+    return R
+
+
+def _area_bounds(poly: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    return poly.min(axis=0), poly.max(axis=0)

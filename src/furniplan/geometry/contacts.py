@@ -1,0 +1,431 @@
+"""The contact graph: which parts touch, how (gap, overlap, normal, area), and what is odd.
+
+Two parts touch when their gap is at most ``max(contact_m, contact_relative × the thinner
+part's thickness)`` or they overlap. For a touching pair the contact normal and area come
+from the faces of the two parts that face each other within that tolerance (antiparallel,
+coplanar within the tolerance, their overlap measured in the plane); for an overlapping pair
+from the intersection solid: its depth is the solid's smallest width, the normal that
+width's direction and the area its volume over the depth (the cross-section).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import coal
+import networkx as nx
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from furniplan.config import Tolerances
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.coal_mesh import as_volume, bvh, eroded, transform3s, winding_numbers
+from furniplan.geometry.part import Part
+
+# Faces whose normals are within this angle of antiparallel may be in contact.
+_FACING_COS = float(np.cos(np.radians(10.0)))
+_MAX_PAIR_BLOCK = 4_000_000  # triangle pairs compared at once
+
+
+@dataclass(frozen=True, eq=False)
+class Contact:
+    """Two parts that touch, ``a < b`` by name.
+
+    gap_m: separation, metres, >= 0 (0 when touching or overlapping).
+    overlap_m: depth of the interpenetration already in the model, 0 if none (or below
+        ``Tolerances.overlap_m``).
+    normal: (3,) float, unit contact normal in the world frame, pointing from a to b.
+    area_m2: estimated contact area: of the faces within tolerance of each other, or the
+        overlap's cross-section.
+    """
+
+    a: str
+    b: str
+    gap_m: float
+    overlap_m: float
+    normal: NDArray[np.float64]
+    area_m2: float
+
+
+@dataclass(frozen=True, eq=False)
+class ContactGraph:
+    """The parts of an assembly and the contacts between them.
+
+    parts: every part name, in the assembly's order. contacts: one per touching pair.
+    warnings: parts touching nothing, overlaps in the model, a graph in several pieces.
+    """
+
+    parts: tuple[str, ...]
+    contacts: tuple[Contact, ...]
+    warnings: tuple[str, ...]
+
+    def contact(self, a: str, b: str) -> Contact | None:
+        """The contact of ``a`` and ``b`` (either order), or None when they do not touch."""
+        key = (a, b) if a < b else (b, a)
+        return self._by_pair.get(key)
+
+    def touching(self, a: str, b: str) -> bool:
+        return self.contact(a, b) is not None
+
+    def neighbours(self, name: str) -> frozenset[str]:
+        """The parts touching ``name``."""
+        return frozenset(self._neighbours.get(name, ()))
+
+    def is_connected(self, names: Iterable[str]) -> bool:
+        """Whether the named parts form one piece through contacts among themselves.
+
+        True for fewer than two names.
+        """
+        group = set(names)
+        if len(group) < 2:
+            return True
+        start = next(iter(group))
+        seen, todo = {start}, [start]
+        while todo:
+            for n in self._neighbours.get(todo.pop(), ()):
+                if n in group and n not in seen:
+                    seen.add(n)
+                    todo.append(n)
+        return seen == group
+
+    def to_networkx(self) -> nx.Graph:
+        """An undirected graph: a node per part, an edge per contact (attribute ``contact``)."""
+        g = nx.Graph()
+        g.add_nodes_from(self.parts)
+        for c in self.contacts:
+            g.add_edge(c.a, c.b, contact=c, gap_m=c.gap_m, overlap_m=c.overlap_m, area_m2=c.area_m2)
+        return g
+
+    @property
+    def _by_pair(self) -> dict[tuple[str, str], Contact]:
+        cached = self.__dict__.get("_pair_index")
+        if cached is None:
+            cached = {(c.a, c.b): c for c in self.contacts}
+            object.__setattr__(self, "_pair_index", cached)
+        return cached
+
+    @property
+    def _neighbours(self) -> dict[str, set[str]]:
+        cached = self.__dict__.get("_neighbour_index")
+        if cached is None:
+            cached = {}
+            for c in self.contacts:
+                cached.setdefault(c.a, set()).add(c.b)
+                cached.setdefault(c.b, set()).add(c.a)
+            object.__setattr__(self, "_neighbour_index", cached)
+        return cached
+
+
+def analyse_contacts(
+    assembly: Assembly,
+    tolerances: Tolerances = Tolerances(),  # noqa: B008 - frozen, safe as a default
+) -> ContactGraph:
+    """Find every touching pair of ``assembly`` with its gap, overlap, normal and area.
+
+    Pairs whose bounding boxes are farther apart than their tolerance are skipped without a
+    mesh query, so large assemblies stay fast.
+    """
+    parts = assembly.parts
+    names = assembly.names
+    worlds = [p.world_mesh for p in parts]
+    surfaces = [_Surface.of(m) for m in worlds]
+    aabbs = np.array([m.bounds for m in worlds])
+    thick = np.array([p.thickness_m for p in parts])
+    tol = np.maximum(
+        tolerances.contact_m, tolerances.contact_relative * np.minimum.outer(thick, thick)
+    )
+    lo, hi = aabbs[:, 0], aabbs[:, 1]
+    apart = np.maximum(lo[:, None, :] - hi[None, :, :], lo[None, :, :] - hi[:, None, :]).max(axis=2)
+    cand = np.argwhere(np.triu(apart <= tol, k=1))
+
+    models: dict[int, coal.BVHModelOBBRSS] = {}
+    eroded_models: dict[str, coal.BVHModelOBBRSS] = {}
+    contacts: list[Contact] = []
+    warnings: list[str] = []
+    for i, j in cand:
+        for k in (i, j):
+            if k not in models:
+                models[k] = bvh(parts[k].mesh)
+        contact, note = _pair_contact(
+            assembly,
+            int(i),
+            int(j),
+            worlds,
+            surfaces,
+            models,
+            eroded_models,
+            float(tol[i, j]),
+            tolerances,
+        )
+        if contact is not None:
+            contacts.append(contact)
+            if contact.overlap_m > 0.0:
+                warnings.append(
+                    f"{contact.a!r} and {contact.b!r} overlap by {contact.overlap_m * 1e3:.1f} mm "
+                    "in the model; allowed, never deepened" + (f" ({note})" if note else "")
+                )
+    touched = {c.a for c in contacts} | {c.b for c in contacts}
+    warnings.extend(f"{n!r} touches no other part" for n in names if n not in touched)
+    graph = ContactGraph(parts=names, contacts=tuple(contacts), warnings=())
+    pieces = list(nx.connected_components(graph.to_networkx()))
+    if len(pieces) > 1:
+        listed = "; ".join(
+            "{" + ", ".join(sorted(p)) + "}" for p in sorted(pieces, key=lambda p: sorted(p)[0])
+        )
+        warnings.append(f"the contact graph falls apart into {len(pieces)} groups: {listed}")
+    return ContactGraph(parts=names, contacts=tuple(contacts), warnings=tuple(warnings))
+
+
+def _pair_contact(
+    assembly: Assembly,
+    i: int,
+    j: int,
+    worlds: list[trimesh.Trimesh],
+    surfaces: list[_Surface],
+    models: dict[int, coal.BVHModelOBBRSS],
+    eroded_models: dict[str, coal.BVHModelOBBRSS],
+    tol_m: float,
+    tolerances: Tolerances,
+) -> tuple[Contact | None, str]:
+    """The contact of parts i and j (None when apart), and a note on how overlap was found."""
+    pa, pb = assembly.parts[i], assembly.parts[j]
+    tf_a, tf_b = transform3s(pa.T_world_part), transform3s(pb.T_world_part)
+    request, result = coal.DistanceRequest(), coal.DistanceResult()
+    gap = max(0.0, float(coal.distance(models[i], tf_a, models[j], tf_b, request, result)))
+    nested = gap > 0.0 and _nested(worlds[i], worlds[j])
+    if gap > tol_m and not nested:
+        return None, ""
+
+    a_to_b = pb.centroid - pa.centroid
+
+    def oriented(n: NDArray[np.float64]) -> NDArray[np.float64]:
+        return -n if float(n @ a_to_b) < 0.0 else n
+
+    overlap, area, note = 0.0, 0.0, ""
+    normal: NDArray[np.float64] | None = None
+    shallow: tuple[NDArray[np.float64], float] | None = None
+    if nested or (
+        gap == 0.0 and _penetrates(pa, pb, _eroded_bvh(pa, tolerances, eroded_models), models[j])
+    ):
+        gap = 0.0
+        depth, n, volume, note = _intersection(pa, pb)
+        if depth >= tolerances.overlap_m:
+            overlap, normal, area = depth, oriented(n), volume / depth
+        elif depth > 0.0:
+            shallow = oriented(n), volume / depth
+    if normal is None:
+        # Touching, or overlapping less than overlap_m: the faces that face each other.
+        area, normal = _facing_area(
+            surfaces[i], surfaces[j], max(tol_m, gap + tolerances.contact_m)
+        )
+        if normal is None and shallow is not None:
+            normal, area = shallow
+        if normal is None:
+            p1, p2 = result.getNearestPoint1(), result.getNearestPoint2()
+            normal = p2 - p1 if gap > 1e-9 else a_to_b
+    normal = np.asarray(normal, dtype=float) / max(float(np.linalg.norm(normal)), 1e-300)
+    return Contact(pa.name, pb.name, gap, overlap, normal, float(area)), note
+
+
+def _penetrates(
+    pa: Part, pb: Part, eroded_a: coal.BVHModelOBBRSS, full_b: coal.BVHModelOBBRSS
+) -> bool:
+    """Whether a sinks into b by more than ``collision_m`` (a's eroded surface crosses b's)."""
+    request = coal.CollisionRequest()
+    request.enable_contact = False
+    request.break_distance = 0.0
+    return bool(
+        coal.collide(
+            eroded_a,
+            transform3s(pa.T_world_part),
+            full_b,
+            transform3s(pb.T_world_part),
+            request,
+            coal.CollisionResult(),
+        )
+    )
+
+
+def _eroded_bvh(
+    part: Part, tolerances: Tolerances, cache: dict[str, coal.BVHModelOBBRSS]
+) -> coal.BVHModelOBBRSS:
+    if part.name not in cache:
+        cache[part.name] = bvh(eroded(part.mesh, tolerances.collision_m))
+    return cache[part.name]
+
+
+def _nested(a: trimesh.Trimesh, b: trimesh.Trimesh) -> bool:
+    """Whether one mesh lies entirely inside the other (no surface crossing needed)."""
+    for inner, outer in ((a, b), (b, a)):
+        inside_box = np.all(inner.bounds[0] >= outer.bounds[0]) and np.all(
+            inner.bounds[1] <= outer.bounds[1]
+        )
+        if inside_box and winding_numbers(inner.vertices[:1], outer.triangles)[0] > 0.5:
+            return True
+    return False
+
+
+def _intersection(pa: Part, pb: Part) -> tuple[float, NDArray[np.float64], float, str]:
+    """Depth (m), unit normal (3,), volume (m³) of the two parts' intersection, and a note.
+
+    The depth is that of the deepest piece of the intersection: its least width, over its
+    convex hull's face normals (where a convex solid's width is smallest), unless
+    4 × volume / surface area (twice a thin slab's thickness, about the width of a rod or a
+    cube) is below half that width: then the piece is a thin L-shaped or curved sliver whose
+    hull overstates its depth, and that value is used. The normal is the least-width
+    direction.
+    """
+    vol_a, how_a = as_volume(pa.world_mesh)
+    vol_b, how_b = as_volume(pb.world_mesh)
+    replaced = sorted({how_a, how_b} - {"mesh"})
+    note = f"estimated with a {replaced[0]}" if replaced else ""
+    try:
+        inter = trimesh.boolean.intersection([vol_a, vol_b], engine="manifold")
+    except (ValueError, RuntimeError):
+        inter = trimesh.boolean.intersection(
+            [vol_a.convex_hull, vol_b.convex_hull], engine="manifold"
+        )
+        note = "estimated with convex hulls"
+    with np.errstate(invalid="ignore", divide="ignore"):  # empty results have no centroid
+        volume = float(inter.volume) if len(inter.faces) else 0.0
+    if volume <= 0.0:
+        return 0.0, np.zeros(3), 0.0, note
+    best_depth, best_normal = 0.0, np.zeros(3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for piece in inter.split(only_watertight=False):
+            if len(piece.vertices) < 4 or abs(piece.volume) <= 0.0:
+                continue
+            width, normal = _min_width(np.asarray(piece.vertices))
+            # A thin L-shaped sliver has a thick hull; 4·V/S is twice a thin slab's thickness
+            # (about the width for rods and cubes), so far below the width it marks a sliver.
+            sliver = 4.0 * abs(float(piece.volume)) / float(piece.area)
+            depth = sliver if sliver < 0.5 * width else width
+            if depth > best_depth:
+                best_depth, best_normal = depth, normal
+    return best_depth, best_normal, volume, note
+
+
+def _min_width(points: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+    """Smallest width of the (k, 3) points and its direction, over their hull's face normals."""
+    try:
+        hull = trimesh.convex.convex_hull(points)
+        directions = np.asarray(hull.face_normals)
+    except Exception:  # noqa: BLE001 - degenerate (flat) point sets: use the principal axes
+        directions = np.linalg.svd(points - points.mean(axis=0))[2]
+    widths = np.ptp(points @ directions.T, axis=0)
+    k = int(np.argmin(widths))
+    return float(widths[k]), directions[k]
+
+
+@dataclass(frozen=True, eq=False)
+class _Surface:
+    """A part's world-frame triangles (f, 3, 3), their unit normals (f, 3), triangle boxes
+    (f, 2, 3) and the part's bounds (2, 3); degenerate triangles left out."""
+
+    triangles: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    boxes: NDArray[np.float64]
+    bounds: NDArray[np.float64]
+
+    @staticmethod
+    def of(mesh: trimesh.Trimesh) -> _Surface:
+        keep = mesh.area_faces > 0.0
+        tri = np.asarray(mesh.triangles)[keep]
+        boxes = np.stack([tri.min(axis=1), tri.max(axis=1)], axis=1)
+        return _Surface(tri, np.asarray(mesh.face_normals)[keep], boxes, np.asarray(mesh.bounds))
+
+
+def _facing_area(
+    a: _Surface, b: _Surface, tol_m: float
+) -> tuple[float, NDArray[np.float64] | None]:
+    """Area (m²) where faces of a and b face each other within ``tol_m``, and a's mean normal.
+
+    Candidate triangle pairs are antiparallel within 10°, with b's triangle within ``tol_m``
+    of a's plane; their overlap is measured in a's plane. Returns (0, None) when none face.
+    """
+    ia = _near_faces(a, b.bounds, tol_m)
+    ib = _near_faces(b, a.bounds, tol_m)
+    if len(ia) == 0 or len(ib) == 0:
+        return 0.0, None
+    ta, tb = a.triangles[ia], b.triangles[ib]
+    na, nb = a.normals[ia], b.normals[ib]
+    total, normal_sum = 0.0, np.zeros(3)
+    block = max(1, _MAX_PAIR_BLOCK // len(ib))
+    for start in range(0, len(ia), block):
+        sl = slice(start, start + block)
+        facing = (na[sl] @ nb.T) < -_FACING_COS
+        pi, pj = np.nonzero(facing)
+        pi += start
+        if len(pi) == 0:
+            continue
+        # b's triangle within tol of a's plane, and the two triangles' boxes within tol.
+        offs = np.einsum("pi,pki->pk", na[pi], tb[pj] - ta[pi][:, :1, :])
+        near = np.abs(offs).max(axis=1) <= tol_m
+        lo_a, hi_a = a.boxes[ia[pi], 0], a.boxes[ia[pi], 1]
+        lo_b, hi_b = b.boxes[ib[pj], 0], b.boxes[ib[pj], 1]
+        near &= np.all(lo_a <= hi_b + tol_m, axis=1) & np.all(lo_b <= hi_a + tol_m, axis=1)
+        pi, pj = pi[near], pj[near]
+        if len(pi) == 0:
+            continue
+        areas = _overlaps_in_plane(ta[pi], tb[pj], na[pi])
+        total += float(areas.sum())
+        normal_sum += areas @ na[pi]
+    if total <= 0.0:
+        return 0.0, None
+    return total, normal_sum
+
+
+def _near_faces(surface: _Surface, bounds: NDArray[np.float64], tol_m: float) -> NDArray[np.intp]:
+    """Indices of the triangles of ``surface`` whose boxes meet ``bounds`` grown by tol."""
+    lo, hi = surface.boxes[:, 0], surface.boxes[:, 1]
+    hit = np.all(lo <= bounds[1] + tol_m, axis=1) & np.all(hi >= bounds[0] - tol_m, axis=1)
+    return np.flatnonzero(hit)
+
+
+def _overlaps_in_plane(
+    ta: NDArray[np.float64], tb: NDArray[np.float64], normals: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Per pair, the area of triangle ``tb`` projected onto ``ta``'s plane, clipped by ``ta``.
+
+    ta, tb: (p, 3, 3) triangles; normals: (p, 3) unit normals of ``ta``. Returns (p,) m².
+    """
+    u = ta[:, 1] - ta[:, 0]
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(normals, u)
+    rel_a, rel_b = ta - ta[:, :1], tb - ta[:, :1]
+    a2 = np.stack([np.einsum("pki,pi->pk", rel_a, u), np.einsum("pki,pi->pk", rel_a, v)], axis=2)
+    b2 = np.stack([np.einsum("pki,pi->pk", rel_b, u), np.einsum("pki,pi->pk", rel_b, v)], axis=2)
+    return np.array([_clipped_area(a, b) for a, b in zip(a2.tolist(), b2.tolist(), strict=True)])
+
+
+def _clipped_area(a2: list[list[float]], poly: list[list[float]]) -> float:
+    """Area of the 2D polygon ``poly`` clipped by the triangle ``a2`` (Sutherland-Hodgman)."""
+    if _signed_area(a2) < 0.0:
+        a2 = a2[::-1]
+    for k in range(3):  # clip by each edge of a (counter-clockwise: inside on the left)
+        (x0, y0), (x1, y1) = a2[k], a2[(k + 1) % 3]
+        ex, ey = x1 - x0, y1 - y0
+        out: list[list[float]] = []
+        for m in range(len(poly)):
+            p, q = poly[m], poly[(m + 1) % len(poly)]
+            sp = ex * (p[1] - y0) - ey * (p[0] - x0)
+            sq = ex * (q[1] - y0) - ey * (q[0] - x0)
+            if sp >= 0.0:
+                out.append(p)
+            if (sp >= 0.0) != (sq >= 0.0):
+                t = sp / (sp - sq)
+                out.append([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])])
+        poly = out
+        if len(poly) < 3:
+            return 0.0
+    return abs(_signed_area(poly))
+
+
+def _signed_area(poly: list[list[float]]) -> float:
+    s = 0.0
+    for k in range(len(poly)):
+        (x0, y0), (x1, y1) = poly[k], poly[(k + 1) % len(poly)]
+        s += x0 * y1 - x1 * y0
+    return 0.5 * s

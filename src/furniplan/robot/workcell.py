@@ -1,0 +1,177 @@
+"""``Workcell``: the two arms, their pedestals, tools and the floor.
+
+By default (the paper's cell) arm "A" stands at (0.5, 0, 0.25) m and arm "B"
+at (-0.5, 0, 0.25) m, each on a 0.25 m pedestal, both facing the assembly at
+the origin on the floor z = 0. "Facing" means the direction the arm stretches
+at zero joint angles (DH -x) points horizontally at the assembly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from furniplan.errors import ConfigError
+from furniplan.robot.arm import ArmModel, arm_model
+from furniplan.robot.arm_collision import ArmCollisionModel
+from furniplan.robot.kinematics import ArmKinematics
+from furniplan.robot.tool import VacuumTool
+
+DEFAULT_BASES: Mapping[str, tuple[float, float, float]] = {
+    "A": (0.5, 0.0, 0.25),
+    "B": (-0.5, 0.0, 0.25),
+}
+
+# Joint angles of the resting pose: upper arm up, forearm rising 45 degrees
+# towards the assembly, tool pointing down; high above the assembly's side, clear
+# of the pedestal, the floor and the other arm, and away from singularities.
+HOME_Q = np.array([0.0, -np.pi / 2, np.pi / 4, -np.pi / 4, -np.pi / 2, 0.0])
+HOME_Q.setflags(write=False)
+
+_PEDESTAL_RIM_M = 0.025  # how far the pedestal reaches beyond the base housing
+
+
+@dataclass(frozen=True, eq=False)
+class ArmMount:
+    """Where one arm stands. T_world_base: (4, 4) float, its DH base frame in the world."""
+
+    name: str
+    T_world_base: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class Workcell:
+    """The cell both arms work in.
+
+    arm: the arm model (both arms are the same model).
+    tool: the vacuum gripper on each flange.
+    mounts: one per arm, in order ("A", "B").
+    floor_z: height of the floor, metres.
+    pedestal_radius_m: radius of the cylindrical pedestal under each base
+        (from the floor up to the base). ``default_workcell`` makes it 25 mm
+        wider than the base housing, like a mounting plate: 0.1 m for the UR5.
+    """
+
+    arm: ArmModel
+    tool: VacuumTool = field(default_factory=VacuumTool)
+    mounts: tuple[ArmMount, ...] = ()
+    floor_z: float = 0.0
+    pedestal_radius_m: float = 0.1
+
+    @property
+    def arm_names(self) -> tuple[str, ...]:
+        return tuple(m.name for m in self.mounts)
+
+    def mount(self, name: str) -> ArmMount:
+        for m in self.mounts:
+            if m.name == name:
+                return m
+        raise ConfigError(f"no arm {name!r} in the workcell; arms: {', '.join(self.arm_names)}")
+
+    def kinematics(self, name: str) -> ArmKinematics:
+        """Kinematics of arm ``name`` with the TCP at the suction cup face."""
+        return ArmKinematics(self.arm, self.mount(name).T_world_base, self.tool.T_flange_tcp)
+
+    def collision_model(self, name: str, margin_m: float = 0.0) -> ArmCollisionModel:
+        """A fresh collision model of arm ``name`` (with its pedestal)."""
+        return ArmCollisionModel(
+            self.kinematics(name),
+            self.tool,
+            pedestal_radius_m=self.pedestal_radius_m,
+            floor_z=self.floor_z,
+            margin_m=margin_m,
+            name=name,
+        )
+
+    def home(self, name: str) -> NDArray[np.float64]:
+        """(6,) float, the resting configuration of arm ``name``."""
+        self.mount(name)
+        return HOME_Q.copy()
+
+    def shoulder_centre(self, name: str) -> NDArray[np.float64]:
+        """(3,) float, world position of arm ``name``'s shoulder centre (0, 0, d1)."""
+        return (self.mount(name).T_world_base @ np.array([0.0, 0.0, self.arm.d1, 1.0]))[:3]
+
+    @property
+    def tcp_reach_m(self) -> float:
+        """Largest distance from a shoulder centre to the TCP."""
+        return self.arm.reach_m(self.tool.length_m)
+
+
+def base_facing(position: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
+    """(4, 4) base pose at ``position`` turned about z so the arm's zero-angle
+    direction (DH -x) points horizontally at ``target``."""
+    p = np.asarray(position, dtype=float)
+    t = np.asarray(target, dtype=float)
+    d = t[:2] - p[:2]
+    if np.linalg.norm(d) < 1e-9:
+        raise ConfigError(f"arm base at {p.tolist()} stands on the target; cannot face it")
+    yaw = np.arctan2(d[1], d[0]) + np.pi  # -x_base along d
+    c, s = np.cos(yaw), np.sin(yaw)
+    T = np.eye(4)
+    T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+    T[:3, 3] = p
+    return T
+
+
+def default_workcell(
+    arm: str = "ur5",
+    bases: Mapping[str, Sequence[float]] | None = None,
+    target: Sequence[float] = (0.0, 0.0, 0.0),
+    tool: VacuumTool | None = None,
+    floor_z: float = 0.0,
+) -> Workcell:
+    """The paper's cell: two ``arm`` arms at ``bases`` (default ``DEFAULT_BASES``,
+    metres) facing ``target``, each on a pedestal down to the floor."""
+    model = arm_model(arm)
+    positions = DEFAULT_BASES if bases is None else bases
+    mounts = []
+    for name, pos in positions.items():
+        pos = tuple(float(v) for v in pos)
+        if len(pos) != 3:
+            raise ConfigError(f"arm {name!r}: base position needs x, y, z; got {pos}")
+        if pos[2] < floor_z:
+            raise ConfigError(f"arm {name!r}: base at z = {pos[2]} m is below the floor")
+        mounts.append(ArmMount(name, base_facing(pos, target)))
+    return Workcell(
+        arm=model,
+        tool=VacuumTool() if tool is None else tool,
+        mounts=tuple(mounts),
+        floor_z=floor_z,
+        pedestal_radius_m=model.sizes.base_radius + _PEDESTAL_RIM_M,
+    )
+
+
+def reach_check(
+    workcell: Workcell,
+    point: ArrayLike,
+    R_world_tcp: ArrayLike | None = None,
+) -> tuple[tuple[str, ...], dict[str, float]]:
+    """Which arms can bring the TCP to ``point`` (3,), metres.
+
+    Returns the names of the arms that reach it and, per arm, the distance
+    from its shoulder centre to the point. Without ``R_world_tcp`` an arm
+    reaches the point when that distance is within its TCP reach (necessary;
+    some orientations may still fail). With ``R_world_tcp`` (3, 3), it reaches
+    when IK finds a solution within the joint limits for that orientation.
+    """
+    p = np.asarray(point, dtype=float)
+    reach = workcell.tcp_reach_m
+    names: list[str] = []
+    distances: dict[str, float] = {}
+    for name in workcell.arm_names:
+        dist = float(np.linalg.norm(p - workcell.shoulder_centre(name)))
+        distances[name] = dist
+        if R_world_tcp is None:
+            ok = dist <= reach
+        else:
+            T = np.eye(4)
+            T[:3, :3] = np.asarray(R_world_tcp, dtype=float)
+            T[:3, 3] = p
+            ok = bool(workcell.kinematics(name).ik(T))
+        if ok:
+            names.append(name)
+    return tuple(names), distances

@@ -1,0 +1,71 @@
+"""Gravity check: after each step, does the partial assembly stand?
+
+The cell at the end of the step is rebuilt with gravity: arms frozen where they
+are, each part held by suction welded to its tool, the parts placed so far as
+free bodies (with ``fastened``, welded to the parts they touch in the finished
+assembly, the paper's assumption). After a short window every part must still
+be where it started.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import trimesh
+
+from furniplan.sim.arms import URGeometry
+from furniplan.sim.mjcf import PartBody, Weld, build_scene
+from furniplan.sim.replay import StepState, pose_error
+from furniplan.sim.report import Drift
+
+
+def check_stability(
+    step_states: tuple[StepState, ...],
+    T_world_base: dict,
+    geometry: URGeometry,
+    pieces: dict[str, tuple[trimesh.Trimesh, ...]],
+    touching: set[tuple[str, str]],
+    *,
+    fastened: bool = False,
+    window_s: float = 0.5,
+    position_tol_m: float = 5e-3,
+    rotation_tol_deg: float = 2.0,
+) -> tuple[Drift, ...]:
+    """Parts that move more than the tolerances in the window after each step.
+
+    touching: pairs of part names in contact in the finished assembly (welded
+        together when ``fastened``).
+    """
+    drifts: list[Drift] = []
+    for state in step_states:
+        names = sorted(state.part_poses)
+        if not names:
+            continue
+        welds = [Weld(("part", p), ("tool", arm)) for p, arm in state.held.items() if p in names]
+        if fastened:
+            welds += [
+                Weld(("part", a), ("part", b))
+                for a in names
+                for b in names
+                if a < b and ((a, b) in touching or (b, a) in touching)
+            ]
+        scene = build_scene(
+            T_world_base,
+            geometry,
+            [PartBody(n, pieces[n], state.part_poses[n]) for n in names],
+            arm_q=state.q,
+            welds=tuple(welds),
+        )
+        m, d = scene.model, scene.data
+        mujoco.mj_forward(m, d)
+        start = {n: scene.part_pose(n) for n in names}
+        worst = {n: (0.0, 0.0) for n in names}
+        for _ in range(int(round(window_s / m.opt.timestep))):
+            mujoco.mj_step(m, d)
+            for n in names:
+                dp, dr = pose_error(scene.part_pose(n), start[n])
+                worst[n] = (max(worst[n][0], dp), max(worst[n][1], dr))
+        for n in names:
+            dp, dr = worst[n]
+            if dp > position_tol_m * 1e3 or dr > rotation_tol_deg:
+                drifts.append(Drift(state.step, n, dp, dr))
+    return tuple(drifts)

@@ -1,0 +1,95 @@
+"""``validate_plan``: replay a plan in MuJoCo, independently of the planner's own checks."""
+
+from __future__ import annotations
+
+import time
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.plan import Plan
+from furniplan.sim.arms import ur_geometry
+from furniplan.sim.convex import convex_pieces
+from furniplan.sim.physics import check_stability
+from furniplan.sim.replay import replay, touching_parts
+from furniplan.sim.report import Drift, ValidationReport
+
+
+def validate_plan(
+    plan: Plan,
+    assembly: Assembly,
+    *,
+    physics: bool = False,
+    fastened: bool = False,
+    tolerance_m: float = 1e-3,
+    rotation_tolerance_deg: float = 0.25,
+    window_s: float = 0.5,
+) -> ValidationReport:
+    """Replay ``plan`` on ``assembly`` and report collisions, limits and poses.
+
+    tolerance_m: deepest allowed penetration, and largest final position error.
+    physics: also check, under gravity, that each partial assembly stands for
+        ``window_s`` after its step; ``fastened`` welds placed parts together.
+    """
+    notes: list[str] = []
+    if plan.status != "planned" or not plan.steps:
+        reason = plan.reason or "the plan has no arm steps"
+        return ValidationReport(
+            ok=False,
+            collisions=(),
+            pose_errors=(),
+            limit_violations=(),
+            notes=(f"nothing to replay: {reason}",),
+            replay_time_s=0.0,
+            errors=(f"nothing to replay: {reason}",),
+        )
+    geometry = ur_geometry(plan.arm_model)
+    pieces = {}
+    for part in assembly.parts:
+        cp = convex_pieces(part.mesh)
+        pieces[part.name] = cp.pieces
+        if len(cp.pieces) > 1 or not cp.exact:
+            how = f"{len(cp.pieces)} convex pieces" + ("" if cp.exact else f"; {cp.note}")
+            notes.append(f"part {part.name!r} is not convex: collides as {how}")
+    t0 = time.perf_counter()
+    result = replay(
+        plan,
+        assembly,
+        geometry,
+        pieces,
+        tolerance_m=tolerance_m,
+        rotation_tolerance_deg=rotation_tolerance_deg,
+    )
+    replay_time = time.perf_counter() - t0
+    unstable: tuple[Drift, ...] = ()
+    physics_time = 0.0
+    if physics:
+        t1 = time.perf_counter()
+        pairs = touching_parts(plan.T_world_base, geometry, assembly, pieces, tolerance_m)
+        unstable = check_stability(
+            result.step_states,
+            plan.T_world_base,
+            geometry,
+            pieces,
+            pairs,
+            fastened=fastened,
+            window_s=window_s,
+        )
+        physics_time = time.perf_counter() - t1
+    ok = not (
+        result.collisions
+        or result.limit_violations
+        or result.problems
+        or unstable
+        or any(not p.ok for p in result.pose_errors)
+    )
+    return ValidationReport(
+        ok=ok,
+        collisions=result.collisions,
+        pose_errors=result.pose_errors,
+        limit_violations=result.limit_violations,
+        notes=tuple(notes),
+        replay_time_s=replay_time,
+        unstable=unstable,
+        physics_time_s=physics_time,
+        samples=result.samples,
+        errors=result.problems,
+    )
