@@ -256,6 +256,20 @@ def test_covered_part_names_what_covers_it() -> None:
     assert "'lower'" in why and "'upper'" in why
 
 
+def test_face_buried_inside_another_part_is_covered() -> None:
+    # Modelling error: a plate lies wholly inside a big block; the tool would be too.
+    asm = assembly_of(
+        "buried",
+        {
+            "block": slab((-0.2, -0.2, 0.0), (0.2, 0.2, 0.4)),
+            "plate": slab((-0.08, -0.08, 0.19), (0.08, 0.08, 0.21)),
+        },
+    )
+    plate = asm.part("plate")
+    assert grasp_candidates(plate, asm) == ()
+    assert "'block'" in explain_no_grasp(plate, asm)
+
+
 def test_only_present_parts_are_obstacles() -> None:
     asm = assembly_of(
         "two",

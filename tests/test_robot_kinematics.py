@@ -200,7 +200,7 @@ def test_tool_centre_point_is_the_cup_face() -> None:
     flange, tcp = kin.flange(q), kin.tcp(q)
     np.testing.assert_allclose(tcp[:3, :3], flange[:3, :3])
     np.testing.assert_allclose(tcp[:3, 3], flange[:3, 3] + 0.12 * flange[:3, 2], atol=1e-12)
-    assert tool.length_m == 0.12 and tool.cup_diameter_m == 0.05
+    assert tool.length_m == 0.12 and tool.cup_diameter_m == 0.03
     T_base_tcp = np.linalg.inv(kin.T_world_base) @ tcp
     expected = ur_analytic_ik.ur5.forward_kinematics_with_tcp(*q, tool.T_flange_tcp)
     np.testing.assert_allclose(T_base_tcp, expected, atol=1e-12)

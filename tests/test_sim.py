@@ -3,6 +3,11 @@ clean and deliberately broken, caught with the right bodies named."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 import trimesh
@@ -390,3 +395,108 @@ def test_broken_plan_structure_is_reported() -> None:
     report = validate_plan(only_first, asm)
     assert not report.ok
     assert any("'top' is never placed" in e for e in report.errors)
+
+
+def test_fastened_stack_stands() -> None:
+    asm = stack_assembly()
+    report = validate_plan(stack_plan(asm), asm, physics=True, fastened=True)
+    assert report.ok and not report.unstable, report.summary()
+
+
+def test_too_fast_and_discontinuous_motion_is_caught() -> None:
+    asm = stack_assembly()
+    plan = stack_plan(asm)
+    step0 = plan.steps[0]
+    transit = step0.segments[0]
+    q = transit.q.copy()
+    q[-1, 0] += 2.0  # joint 1 turns 2 rad further within the same time
+    fast = Segment(transit.arm, transit.kind, transit.times, q, transit.part)
+    broken = Step(
+        0,
+        step0.part,
+        step0.arm,
+        None,
+        step0.grasp,
+        step0.T_world_staged,
+        (fast, *step0.segments[1:]),
+        step0.start_s,
+        step0.end_s,
+    )
+    report = validate_plan(make_plan([broken, plan.steps[1]]), asm)
+    kinds = {(v.arm, v.joint, v.kind) for v in report.limit_violations}
+    assert ("B", 1, "speed") in kinds and ("B", 1, "jump") in kinds, report.summary()
+    assert not report.ok
+
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "ikea-dev"
+
+
+def load_ikea(name: str) -> Assembly:
+    folder = DATA / name
+    if not folder.is_dir():
+        pytest.skip(f"test data {folder} absent")
+    parts = tuple(
+        make_part(f.stem, trimesh.load(f, force="mesh")) for f in sorted(folder.glob("*.stl"))
+    )
+    return Assembly(name, str(folder), parts, np.eye(4), "m")
+
+
+def test_real_non_convex_parts_are_cut_within_budget() -> None:
+    asm = load_ikea("box_lekman_0858")
+    from furniplan.sim.convex import MAX_PIECES
+
+    cut = 0
+    for part in asm.parts:
+        cp = convex_pieces(part.mesh)
+        assert 1 <= len(cp.pieces) <= MAX_PIECES
+        assert sum(p.volume for p in cp.pieces) >= part.mesh.volume * (1 - 1e-4)
+        cut += len(cp.pieces) > 1
+    assert cut >= 2  # the box's notched sides are cut, not swallowed by their hulls
+
+
+def test_real_assembly_standing_still_has_only_its_own_overlaps() -> None:
+    """Every part already home, no motion: the model's own overlaps are not collisions."""
+    asm = load_ikea("bookcase_expedit_0374")
+    steps = [
+        Step(k, p.name, "A", None, Grasp(np.eye(4), 0), p.T_world_part, (), 0.0, 0.0)
+        for k, p in enumerate(asm.parts)
+    ]
+    report = validate_plan(make_plan(steps, asm.name), asm)
+    assert report.ok and not report.collisions, report.summary()
+
+
+RENDER = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from test_sim import stack_assembly, stack_plan
+from furniplan.sim.video import render_replay
+from furniplan.errors import ConfigError
+asm = stack_assembly()
+try:
+    n = render_replay(stack_plan(asm), asm, sys.argv[2], fps=1, speed=8, width=96, height=72)
+except ConfigError as exc:
+    print(exc)
+    sys.exit(3)
+print(n)
+"""
+
+
+def test_replay_renders_to_a_gif(tmp_path: Path) -> None:
+    out = tmp_path / "stack.gif"
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    run = subprocess.run(
+        [sys.executable, "-c", RENDER, str(Path(__file__).parent), str(out)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    if run.returncode == 3:
+        pytest.skip(f"no offscreen OpenGL: {run.stdout.strip()}")
+    assert run.returncode == 0, run.stderr
+    from PIL import Image
+
+    gif = Image.open(out)
+    assert gif.n_frames == int(run.stdout.split()[-1]) >= 2
+    frame = np.asarray(gif.convert("RGB"))
+    assert frame.shape == (72, 96, 3) and frame.std() > 5  # an image, not a blank

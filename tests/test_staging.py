@@ -181,6 +181,17 @@ def test_staged_parts_are_within_reach_of_their_arm(staged) -> None:
         assert np.sign(T_world_tcp[0, 3]) == np.sign(BASES[arms[name]][0, 3])
 
 
+def test_footprints_keep_off_the_arm_bases() -> None:
+    # Wanting spots close to the base, the 0.9 m plank would lie across the pedestal.
+    asm, grasps = plank_beside_box()
+    near = StagingLimits(preferred_radius_m=0.2)
+    poses = stage_parts(asm, ["plank"], {"plank": "A"}, grasps, BASES, limits=near)
+    fp = footprint(asm, "plank", poses["plank"])
+    for T_base in BASES.values():
+        axis = T_base[:2, 3] + 1e-6 * np.array([[1, 0], [0, 1], [-1, -1]])
+        assert polygon_gap(fp, axis) >= near.base_keepout_m - 1e-3
+
+
 def test_reach_predicate_is_consulted_and_its_refusal_reported() -> None:
     asm = model_assembly("box")
     grasps = best_grasps(asm)
@@ -231,6 +242,20 @@ def test_grasp_face_without_a_flat_face_opposite_cannot_be_staged() -> None:
         resting_rotation(part, sloped[0])
     with pytest.raises(NoPlanPossible, match="'wedge'"):
         stage_parts(asm, ["wedge"], {"wedge": "A"}, {"wedge": sloped[0]}, BASES)
+
+
+def test_centre_of_mass_beyond_the_support_cannot_be_staged() -> None:
+    # A Γ bracket: a long arm on a short post at one end. Grasped on the arm's top, it
+    # would stand on the post's foot with most of its mass hanging beside it.
+    post = trimesh.creation.box(extents=(0.06, 0.1, 0.1)).apply_translation((0.17, 0, 0.05))
+    arm = trimesh.creation.box(extents=(0.4, 0.1, 0.02)).apply_translation((0.0, 0, 0.11))
+    bracket = trimesh.boolean.union([post, arm], engine="manifold")
+    asm = assembly_of("gamma", {"gamma": bracket})
+    part = asm.part("gamma")
+    top = [c.grasp for c in grasp_candidates(part, asm) if c.grasp.T_part_tcp[2, 2] < -0.99]
+    assert top
+    with pytest.raises(NoPlanPossible, match=r"'gamma'.*\d+ mm outside its support"):
+        resting_rotation(part, top[0])
 
 
 def test_finishing_paths_are_kept_clear() -> None:

@@ -287,6 +287,7 @@ def plan_two_arm_assembly(
             break
         except _Failure as f:
             history.setdefault(f.index, []).append(f"arm {f.arm}: {f.cause}")
+            print("FAIL", f.index, f.part, f.arm, choices, f.cause[:300], flush=True)
             if time.monotonic() > deadline:
                 raise NoPlanPossible(_failure_text(f, history)) from None
             if not _next_choice(ctx, grasps, choices, f):

@@ -40,6 +40,9 @@ _SUPPORT_TOL_M = 1.0e-3
 # A part lying on the floor: its height may be off by this much from exact (z = 0).
 _FLOOR_TOL_M = 1.0e-3
 
+# Candidate spots tested together (all turns of each), best first.
+_BATCH = 128
+
 Reachable = Callable[[str, NDArray[np.float64]], bool]
 
 
@@ -51,6 +54,8 @@ class StagingLimits:
         the base z axis) to the flange, the flange being ``tool_length_m``
         above the grasp point.
     reach_margin_m: kept back from that reach.
+    shoulder_height_m: the shoulder's height above the base frame (UR5: d1).
+    tool_length_m: from the flange to the cup face.
     min_radius_m: smallest horizontal distance of the grasp point from the
         base axis (the wrist cannot fold onto the base).
     base_keepout_m: footprints stay this far from every base axis (the
@@ -153,22 +158,18 @@ def resting_rotation(part: Part, grasp: Grasp, *, margin_m: float = 0.005) -> ND
     low = lying[lying[:, 2] <= lying[:, 2].min() + _SUPPORT_TOL_M, :2]
     inside = _support_margin(low)
     if inside < margin_m:
-        where = (
-            f"its centre of mass is {-inside * 1e3:.0f} mm outside its support"
-            if inside < 0
-            else f"its centre of mass is only {inside * 1e3:.1f} mm inside its support"
-        )
+        need = f"at least {margin_m * 1e3:.0f} mm inside is needed"
+        if inside == -math.inf:
+            where = "it would balance on an edge or a corner"
+        elif inside < 0:
+            where = f"its centre of mass is {-inside * 1e3:.0f} mm outside its support ({need})"
+        else:
+            where = f"its centre of mass is only {inside * 1e3:.1f} mm inside its support ({need})"
         raise NoPlanPossible(
-            f"cannot stage part {part.name!r} lying with grasp face {grasp.face_index} up: "
-            f"{where} on the floor (at least {margin_m * 1e3:.0f} mm needed); "
-            "choose a grasp on a face with a flat face opposite"
+            f"cannot stage part {part.name!r} lying on the floor with grasp face "
+            f"{grasp.face_index} up: {where}; choose a grasp on a face with a flat face opposite"
         )
     return R
-
-
-def staging_height(part: Part, R: NDArray[np.float64]) -> float:
-    """The z translation that sets the part, turned by ``R`` (3, 3), on the floor."""
-    return float(-(part.mesh.vertices @ R.T)[:, 2].min())
 
 
 def load_staging(
@@ -267,30 +268,38 @@ def _place(
             f"out of reach ({limits.reach_m:.2f} m from the shoulder, flange "
             f"{limits.tool_length_m:.2f} m above the grasp)"
         )
-    # ok[k, i]: footprint turned by yaw k, grasp point on spot i, keeps clear of everything.
     yaws = 2.0 * math.pi * np.arange(yaw_steps) / yaw_steps
-    ok = np.ones((yaw_steps, len(spots)), dtype=bool)
+    turned = [(_rot_z(y), footprint @ _rot_z(y).T) for y in yaws]
+    # Minkowski differences, one per yaw and obstacle, made when first needed.
+    shapes: dict[tuple[int, int], NDArray[np.float64]] = {}
     blocked = dict.fromkeys((what for what, _, _ in obstacles), 0)
-    for k, yaw in enumerate(yaws):
-        Rz = _rot_z(yaw)
-        fp = footprint @ Rz.T
-        t = spots - Rz @ grasp_lying[:2]
-        for what, poly, gap in obstacles:
-            live = np.flatnonzero(ok[k])
-            free = _distance_to_convex(t[live], _minkowski_difference(poly, fp)) >= gap
-            blocked[what] += int(np.count_nonzero(~free))
-            ok[k, live[~free]] = False
     refused = 0
-    for i in np.flatnonzero(ok.any(axis=0)):  # spots are sorted best first
-        for j in np.flatnonzero(ok[:, i]):
-            T = np.eye(4)
-            T[:3, :3] = _rot_z3(float(yaws[j])) @ R_rest
-            T[:2, 3] = spots[i] - _rot_z(float(yaws[j])) @ grasp_lying[:2]
-            T[2, 3] = z_lift
-            if reachable is None or reachable(arm, T @ grasp.T_part_tcp):
-                return T
-            refused += 1
-    tried = ok.size
+    # Spots are sorted best first; test them a batch at a time and stop at the first fit.
+    for lo in range(0, len(spots), _BATCH):
+        batch = spots[lo : lo + _BATCH]
+        # ok[k, i]: footprint turned by yaw k, grasp point on spot i, keeps clear of everything.
+        ok = np.ones((yaw_steps, len(batch)), dtype=bool)
+        for k, (Rz, fp) in enumerate(turned):
+            t = batch - Rz @ grasp_lying[:2]
+            for m, (what, poly, gap) in enumerate(obstacles):
+                live = np.flatnonzero(ok[k])
+                if len(live) == 0:
+                    break
+                if (k, m) not in shapes:
+                    shapes[k, m] = _minkowski_difference(poly, fp)
+                free = _distance_to_convex(t[live], shapes[k, m]) >= gap
+                blocked[what] += int(np.count_nonzero(~free))
+                ok[k, live[~free]] = False
+        for i in np.flatnonzero(ok.any(axis=0)):
+            for j in np.flatnonzero(ok[:, i]):
+                T = np.eye(4)
+                T[:3, :3] = _rot_z3(float(yaws[j])) @ R_rest
+                T[:2, 3] = batch[i] - turned[j][0] @ grasp_lying[:2]
+                T[2, 3] = z_lift
+                if reachable is None or reachable(arm, T @ grasp.T_part_tcp):
+                    return T
+                refused += 1
+    tried = yaw_steps * len(spots)
     stops = ", ".join(f"{what} {n}" for what, n in blocked.items() if n)
     a0, a1 = _area_bounds(obstacles[0][1])
     raise NoPlanPossible(

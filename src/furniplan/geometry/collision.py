@@ -58,6 +58,7 @@ from furniplan.geometry.coal_mesh import (
 from furniplan.geometry.poses import invert
 
 _AABB_SLACK_M = 1.0e-6
+_RESOLUTION_M = 5.0e-4
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,6 +119,8 @@ class CollisionWorld:
         self.checks = 0
         thinnest = min(p.thickness_m for p in assembly.parts)
         self.step_m = tolerances.motion_step_fraction * thinnest
+        # Finest subdivision of a path stretch not certified free by clearances (path_free).
+        self.resolution_m = min(self.step_m, _RESOLUTION_M)
         self._request = coal.CollisionRequest()
         self._request.security_margin = 0.0
         # Only yes/no is wanted: no contacts, and no refining of near pairs for a distance
@@ -460,10 +463,16 @@ class CollisionWorld:
         """Check a path of poses (k, 4, 4), joined by linear translation and slerp rotation.
 
         Returns None when the whole path is free, else the index of the first colliding
-        segment (0 also when the first pose collides). Between checks no point of the part
-        moves more than ``step_m`` = motion_step_fraction × the assembly's thinnest part
-        (displacement bounded by |dt| + |dθ|·radius). With ``floor``, sinking below the floor
-        counts as a collision.
+        segment (0 also when the first pose collides). With ``floor``, sinking below the
+        floor counts as a collision.
+
+        Each segment is first checked at poses no more than ``step_m`` apart (motion bounded
+        by |dt| + |dθ|·radius), so nothing thinner than twice ``step_m`` can be tunnelled
+        through. The stretches between checked poses are then certified: a pose whose eroded
+        part is at distance c from everything cannot collide within a displacement c, so a
+        stretch whose two ends' clearances add up to its length is free; others are halved
+        and checked again, down to ``resolution_m``. So between checks a part may graze an
+        obstacle by at most ``collision_m + resolution_m / 2``, not by up to ``step_m / 2``.
         """
         P = np.asarray(poses, dtype=np.float64).reshape(-1, 4, 4)
         names = list(dict.fromkeys(o for o in obstacles if o != part))
@@ -477,21 +486,78 @@ class CollisionWorld:
             dt = T1[:3, 3] - T0[:3, 3]
             rotvec = Rotation.from_matrix(T0[:3, :3].T @ T1[:3, :3]).as_rotvec()
             move = float(np.linalg.norm(dt) + np.linalg.norm(rotvec) * body.radius_m)
-            n = max(1, int(np.ceil(move / self.step_m)))
-            s = np.arange(1, n + 1) / n
-            R = T0[:3, :3] @ Rotation.from_rotvec(s[:, None] * rotvec).as_matrix()
-            t = T0[:3, 3] + s[:, None] * dt
             # Obstacles met anywhere along the segment: bounds of both ends, grown by rotation.
             ends = np.concatenate([self._world_aabb(part, T0), self._world_aabb(part, T1)])
             grow = np.linalg.norm(rotvec) * body.radius_m
             swept = np.array([ends.min(axis=0) - grow, ends.max(axis=0) + grow])
             cands = self._candidates(part, names, swept)
-            for j in range(n):
-                T = np.eye(4)
-                T[:3, :3], T[:3, 3] = R[j], t[j]
-                if (floor and self.below_floor(part, T)) or self._first_hit(part, T, cands):
-                    return i
+            if not self._segment_free(part, T0, dt, rotvec, move, cands, floor):
+                return i
         return None
+
+    def _segment_free(
+        self,
+        part: str,
+        T0: NDArray[np.float64],
+        dt: NDArray[np.float64],
+        rotvec: NDArray[np.float64],
+        move: float,
+        cands: list[str],
+        floor: bool,
+    ) -> bool:
+        """Whether the motion T0 → (T0 moved by ``dt``, turned by ``rotvec``) is free."""
+
+        def pose(s: float) -> NDArray[np.float64]:
+            T = np.eye(4)
+            T[:3, :3] = T0[:3, :3] @ Rotation.from_rotvec(s * rotvec).as_matrix()
+            T[:3, 3] = T0[:3, 3] + s * dt
+            return T
+
+        n = max(1, int(np.ceil(move / self.step_m)))
+        grid = np.arange(n + 1) / n
+        clearance = [self._clearance(part, T0, cands, floor)]
+        for s in grid[1:]:
+            T = pose(float(s))
+            if (floor and self.below_floor(part, T)) or self._first_hit(part, T, cands):
+                return False
+            clearance.append(self._clearance(part, T, cands, floor))
+        stack = [
+            (float(grid[k]), float(grid[k + 1]), clearance[k], clearance[k + 1]) for k in range(n)
+        ]
+        while stack:
+            a, b, ca, cb = stack.pop()
+            if ca + cb >= (b - a) * move or (b - a) * move <= self.resolution_m:
+                continue
+            m = 0.5 * (a + b)
+            T = pose(m)
+            if (floor and self.below_floor(part, T)) or self._first_hit(part, T, cands):
+                return False
+            cm = self._clearance(part, T, cands, floor)
+            stack += [(a, m, ca, cm), (m, b, cm, cb)]
+        return True
+
+    def _clearance(self, part: str, T: NDArray[np.float64], cands: list[str], floor: bool) -> float:
+        """How far the part at ``T`` (free) can move before colliding: metres, >= 0."""
+        body = self._bodies[part]
+        best = np.inf
+        if floor:
+            z = body.hull_vertices @ T[2, :3] + T[2, 3]
+            best = float(z.min()) + self.tolerances.collision_m
+        tf = transform3s(T)
+        for o in cands:
+            for model in self._models(part, o):
+                self.checks += 1
+                self._dist_result.clear()
+                d = coal.distance(
+                    model.mover,
+                    tf,
+                    model.obstacle,
+                    self._bodies[o].tf,
+                    self._dist_request,
+                    self._dist_result,
+                )
+                best = min(best, max(0.0, float(d)))
+        return float(best)
 
     def _pose_blocked(
         self, part: str, T: NDArray[np.float64], names: list[str], floor: bool

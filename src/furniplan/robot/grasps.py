@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.coal_mesh import bvh, transform3s
+from furniplan.geometry.coal_mesh import bvh, transform3s, winding_numbers
 from furniplan.geometry.part import Part, PlanarFace
 from furniplan.plan import Grasp
 from furniplan.sequence.rules import Touching
@@ -113,6 +113,8 @@ class _Obstacles:
     poses: tuple[coal.Transform3s, ...]
     bounds: NDArray[np.float64]  # (n, 2, 3) world bounds
     self_model: coal.BVHModelOBBRSS
+    triangles: tuple[NDArray[np.float64], ...]  # (f, 3, 3) per part, world axes, part origin
+    poses_np: NDArray[np.float64]  # (n, 3) part origins in the world
 
     @staticmethod
     def build(part: Part, assembly: Assembly, present: tuple[str, ...] | None) -> _Obstacles:
@@ -127,6 +129,10 @@ class _Obstacles:
             poses=tuple(transform3s(p.T_world_part) for p in others),
             bounds=np.array([p.bounds for p in others]).reshape(-1, 2, 3),
             self_model=bvh(part.mesh),
+            triangles=tuple(
+                np.asarray(p.mesh.triangles) @ p.T_world_part[:3, :3].T for p in others
+            ),
+            poses_np=np.array([p.T_world_part[:3, 3] for p in others]).reshape(-1, 3),
         )
 
 
@@ -435,7 +441,13 @@ def _tool_blockers(
     cyl, tf = coal.Cylinder(r, length), transform3s(T_world_cyl)
     lo, hi = ends.min(axis=0) - r - gap, ends.max(axis=0) + r + gap
     near = np.all((obstacles.bounds[:, 0] <= hi) & (obstacles.bounds[:, 1] >= lo), axis=1)
+    # A point just off the disc centre inside another part: the disc lies buried in it
+    # (a BVH distance sees surfaces only, and a thick enough solid may hold the whole tool).
+    probe = (T_world_cyl[:3, 3] - (0.5 * length - gap) * axis)[None]
     for k in np.flatnonzero(near):
+        if winding_numbers(probe - obstacles.poses_np[k], obstacles.triangles[k])[0] > 0.5:
+            hits.add(repr(obstacles.names[k]))
+            continue
         d = coal.distance(
             obstacles.models[k], obstacles.poses[k], cyl, tf, req, coal.DistanceResult()
         )

@@ -21,13 +21,15 @@ class VacuumTool:
     """A vacuum gripper, metres.
 
     length_m: flange to cup face, along the flange z axis.
-    cup_diameter_m: outer diameter of the suction cup.
+    cup_diameter_m: outer diameter of the suction cup. 30 mm by default, so the
+        cup also fits on table legs and trims (a 50 mm cup needs a 56 mm flat
+        disc; a 40 mm leg would have no grasp).
     cup_height_m: height of the cup (its compliant bellows) at the tool's end.
     body_diameter_m: diameter of the tube between flange and cup.
     """
 
     length_m: float = 0.12
-    cup_diameter_m: float = 0.05
+    cup_diameter_m: float = 0.03
     cup_height_m: float = 0.02
     body_diameter_m: float = 0.04
 

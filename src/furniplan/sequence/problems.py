@@ -144,7 +144,7 @@ class DefaultProblem:
             by = ", ".join(sorted(best.blockers & obstacles))
             text.append(f"every slide blocked (least: {best.label}, by {by})")
         if self.rrt is not None:
-            text.append(self.rrt.why(part))
+            text.append(self.rrt.why(part, obstacles))
         everyone = sorted(
             set[str]().union(*(m.blockers & obstacles for m in self.moves.lines(part)))
         )

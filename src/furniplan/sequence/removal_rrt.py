@@ -107,10 +107,14 @@ def paper_removal(
         return _as_move(name, res, "RRT-Connect to the Alg. 2 goal", names), "", res
     if res.poses is not None:
         return None, f"the RRT path to the Alg. 2 goal {where} failed the fine collision check", res
-    return None, (
-        f"RRT-Connect found no path to the Alg. 2 goal {where} in {time_s:g} s "
-        f"({res.status.lower()})"
-    ), res
+    return (
+        None,
+        (
+            f"RRT-Connect found no path to the Alg. 2 goal {where} in {time_s:g} s "
+            f"({res.status.lower()})"
+        ),
+        res,
+    )
 
 
 class RRTRemover:
@@ -137,7 +141,7 @@ class RRTRemover:
         self.calls = 0
         self.time_spent_s = 0.0
         self._failed: dict[str, list[frozenset[str]]] = {n: [] for n in assembly.names}
-        self._why: dict[str, str] = {}
+        self._why: dict[tuple[str, frozenset[str]], str] = {}
 
     def goal(self, name: str) -> NDArray[np.float64]:
         """(4, 4) the part at its final orientation, translated clear of the assembly.
@@ -160,8 +164,12 @@ class RRTRemover:
     def known_to_fail(self, name: str, obstacles: frozenset[str]) -> bool:
         return any(f <= obstacles for f in self._failed[name])
 
-    def why(self, name: str) -> str:
-        return self._why.get(name, "RRT-Connect was not tried")
+    def why(self, name: str, obstacles: frozenset[str]) -> str:
+        """Why no sampled path of ``name`` among ``obstacles`` is known."""
+        for (n, f), text in self._why.items():
+            if n == name and f <= obstacles:
+                return text
+        return "RRT-Connect was not tried"
 
     def attempt(self, name: str, obstacles: frozenset[str]) -> Move | None:
         """A sampled path of ``name`` out of the assembly among ``obstacles``, or None."""
@@ -195,7 +203,7 @@ class RRTRemover:
         if budget >= self.time_s:  # a truncated query proves nothing
             self._failed[name].append(obstacles)
         detail = "its path failed the fine collision check" if res.poses is not None else res.status
-        self._why[name] = (
+        self._why[(name, obstacles)] = (
             f"RRT-Connect in SE(3) found no path among {len(obs)} parts "
             f"in {budget:g} s ({detail.lower()})"
         )

@@ -16,7 +16,11 @@ import numpy as np
 import trimesh
 
 CONVEX_VOLUME_RATIO = 0.995  # a piece filling this share of its hull counts as convex
-MAX_PIECES = 32
+# Above this a part is used as its hull: small grooves and holes are not worth
+# dozens of pieces, and what the hull overlaps at the final pose is allowed anyway.
+NEARLY_CONVEX_RATIO = 0.97
+MAX_PIECES = 24
+MAX_CUT_PLANES = 8
 # Cutting exactly in the plane of a face leaves zero-thickness fins; a cut just
 # beside it (either way, the better kept) leaves only a negligible sliver.
 CUT_SHIFT_M = 1e-6
@@ -38,6 +42,8 @@ class ConvexPieces:
 
 
 def _fill_ratio(mesh: trimesh.Trimesh) -> float:
+    if len(mesh.faces) < 4:
+        return 1.0
     hull = mesh.convex_hull.volume
     return float(mesh.volume / hull) if hull > 0 else 1.0
 
@@ -63,37 +69,49 @@ def _to_trimesh(man: manifold3d.Manifold) -> trimesh.Trimesh:
 
 
 def _cut_planes(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, float]]:
-    """Planes (normal, offset) of the faces adjacent to concave edges, deduplicated."""
+    """Planes (normal, offset) of the faces at concave edges, largest faces first,
+    deduplicated, at most MAX_CUT_PLANES."""
     concave = ~mesh.face_adjacency_convex
     faces = np.unique(mesh.face_adjacency[concave].ravel())
+    faces = faces[np.argsort(-mesh.area_faces[faces])]
     planes: list[tuple[np.ndarray, float]] = []
     for f in faces:
         n = mesh.face_normals[f]
         off = float(n @ mesh.triangles[f, 0])
         if not any(abs(n @ m - 1) < 1e-6 and abs(off - o) < 1e-7 for m, o in planes):
             planes.append((n, off))
+            if len(planes) == MAX_CUT_PLANES:
+                break
     return planes
 
 
-def _split(man: manifold3d.Manifold, depth: int, min_volume: float) -> list[manifold3d.Manifold]:
-    mesh = _to_trimesh(man)
-    if depth == 0 or _fill_ratio(mesh) >= CONVEX_VOLUME_RATIO:
+def _waste(man: manifold3d.Manifold) -> float:
+    """Hull volume not filled by the piece: 0 for a convex piece."""
+    return max(0.0, man.hull().volume() - man.volume())
+
+
+def _split(man: manifold3d.Manifold, budget: int, min_volume: float) -> list[manifold3d.Manifold]:
+    """Cut ``man`` into at most ``budget`` pieces, each as convex as the cuts allow."""
+    convex_waste = (1 - CONVEX_VOLUME_RATIO) * man.volume()
+    if budget < 2 or _waste(man) <= convex_waste:
         return [man]
     best: tuple[float, manifold3d.Manifold, manifold3d.Manifold] | None = None
-    candidates = [
-        (n, off + eps) for n, off in _cut_planes(mesh) for eps in (-CUT_SHIFT_M, CUT_SHIFT_M)
-    ]
-    for n, off in candidates:
-        pos, neg = man.split_by_plane(tuple(float(x) for x in n), off)
-        if pos.volume() < min_volume or neg.volume() < min_volume:
-            continue  # the plane only grazes the piece
-        # the cut that wastes least hull volume leaves the most convex halves
-        waste = sum(_to_trimesh(h).convex_hull.volume - h.volume() for h in (pos, neg))
-        if best is None or waste < best[0]:
-            best = (waste, pos, neg)
+    for n, off in _cut_planes(_to_trimesh(man)):
+        for shift in (-CUT_SHIFT_M, CUT_SHIFT_M):
+            pos, neg = man.split_by_plane(tuple(float(x) for x in n), off + shift)
+            if pos.volume() < min_volume or neg.volume() < min_volume:
+                continue  # the plane only grazes the piece
+            # the cut that wastes least hull volume leaves the most convex halves
+            waste = _waste(pos) + _waste(neg)
+            if best is None or waste < best[0]:
+                best = (waste, pos, neg)
+        if best is not None and best[0] <= convex_waste:
+            break  # both halves convex: no better cut to look for
     if best is None:
         return [man]
-    return _split(best[1], depth - 1, min_volume) + _split(best[2], depth - 1, min_volume)
+    _, pos, neg = best
+    first = _split(pos, budget - 1, min_volume)
+    return first + _split(neg, budget - len(first), min_volume)
 
 
 def convex_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
@@ -106,17 +124,27 @@ def convex_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
         return ConvexPieces((mesh,), True)
     pieces: list[trimesh.Trimesh] = []
     exact = True
-    for component in mesh.split(only_watertight=False):
-        if _fill_ratio(component) >= CONVEX_VOLUME_RATIO:
+    components = mesh.split(only_watertight=False)
+    if len(components) > MAX_PIECES:
+        return ConvexPieces(
+            (mesh.convex_hull,), False, f"{len(components)} separate bodies: uses its hull"
+        )
+    notes = []
+    for i, component in enumerate(components):
+        fill = _fill_ratio(component)
+        if fill >= CONVEX_VOLUME_RATIO:
             pieces.append(component)
             continue
-        parts = _split(_to_manifold(component), 6, 1e-6 * component.volume)
+        if fill >= NEARLY_CONVEX_RATIO:
+            pieces.append(component.convex_hull)
+            exact = False
+            notes.append(f"nearly convex (fill {fill:.3f}): collides as its hull")
+            continue
+        budget = MAX_PIECES - len(pieces) - (len(components) - i - 1)
+        parts = _split(_to_manifold(component), budget, 1e-6 * component.volume)
         meshes = [_to_trimesh(p) for p in parts]
-        exact = exact and all(_fill_ratio(m) >= CONVEX_VOLUME_RATIO for m in meshes)
+        if any(_fill_ratio(m) < CONVEX_VOLUME_RATIO for m in meshes):
+            exact = False
+            notes.append("some regions stay non-convex after cutting: their hulls collide")
         pieces.extend(meshes)
-    if len(pieces) > MAX_PIECES:
-        return ConvexPieces(
-            (mesh.convex_hull,), False, f"needs {len(pieces)} convex pieces: uses its hull"
-        )
-    note = "" if exact else "some regions are not convex after cutting: their hulls collide"
-    return ConvexPieces(tuple(pieces), exact, note)
+    return ConvexPieces(tuple(pieces), exact, "; ".join(dict.fromkeys(notes)))

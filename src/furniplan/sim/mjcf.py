@@ -273,8 +273,8 @@ def build_scene(
     """
     b = _Builder()
     body = [
-        f'<geom {b.name(Entity("floor"))} type="plane" size="0 0 0.05" '
-        f'friction="{friction} 0.005 0.0001" rgba="0.9 0.9 0.9 1"/>'
+        f'<geom {b.name(Entity("floor"))} type="plane" size="2 2 0.05" material="grid" '
+        f'friction="{friction} 0.005 0.0001"/>'
     ]
     arms = sorted(T_world_base)
     for arm in arms:
@@ -303,6 +303,9 @@ def build_scene(
             "<asset>",
             '<texture name="sky" type="skybox" builtin="gradient" rgb1="1 1 1" '
             'rgb2="0.8 0.85 0.9" width="32" height="32"/>',
+            '<texture name="grid" type="2d" builtin="checker" rgb1="0.92 0.92 0.92" '
+            'rgb2="0.78 0.78 0.8" width="256" height="256"/>',
+            '<material name="grid" texture="grid" texrepeat="10 10"/>',
             *b.assets,
             "</asset>",
             '<worldbody><light pos="0 0 3" dir="0 0 -1" directional="true"/>',

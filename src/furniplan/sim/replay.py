@@ -19,6 +19,7 @@ import trimesh
 from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.part import Part
 from furniplan.plan import Plan
 from furniplan.sim.arms import JOINT_LIMIT_RAD, JOINT_SPEED_RAD_S, TOOL_LENGTH_M, URGeometry
 from furniplan.sim.mjcf import TOOL_LINK, Entity, PartBody, build_scene
@@ -248,6 +249,76 @@ def _limit_checks(timeline: Timeline) -> list[LimitViolation]:
     return found
 
 
+class Cell:
+    """The kinematic scene of a plan, posed at any instant with ``set_time``.
+
+    parts: the parts the plan places; they start at their staging poses.
+    pick_errors: per hold of ``timeline.holds``, (mm, deg) between where the
+        grasp puts the part when suction starts and where the part is.
+    """
+
+    def __init__(
+        self,
+        plan: Plan,
+        parts: list[Part],
+        geometry: URGeometry,
+        pieces: dict[str, tuple[trimesh.Trimesh, ...]],
+        timeline: Timeline | None = None,
+    ) -> None:
+        self.timeline = timeline or Timeline(plan)
+        self.parts = parts
+        steps_by_part = {s.part: s for s in plan.steps}
+        self.initial = {
+            p.name: np.asarray(steps_by_part[p.name].T_world_staged, float) for p in parts
+        }
+        self.scene = build_scene(
+            plan.T_world_base,
+            geometry,
+            [PartBody(p.name, pieces[p.name], self.initial[p.name]) for p in parts],
+        )
+        # where each hold lets go of its part, and whether each pick finds it there
+        self.released: list[NDArray[np.float64]] = []
+        self.pick_errors: list[tuple[float, float]] = []
+        holds = self.timeline.holds
+        for k, h in enumerate(holds):
+            prev = [i for i, g in enumerate(holds[:k]) if g.part == h.part]
+            expected = self.released[prev[-1]] if prev else self.initial[h.part]
+            self.pick_errors.append(
+                pose_error(self._tcp_at(h.arm, h.start_s) @ _inv(h.T_part_tcp), expected)
+            )
+            self.released.append(self._tcp_at(h.arm, h.end_s) @ _inv(h.T_part_tcp))
+        self._hold_index = {id(h): k for k, h in enumerate(holds)}
+
+    def _tcp_at(self, arm: str, t: float) -> NDArray[np.float64]:
+        for a in self.timeline.arms:
+            self.scene.set_arm(a, self.timeline.q(a, t))
+        self.scene.kinematics()
+        return self.scene.tcp_pose(arm)
+
+    def set_time(self, t: float) -> dict[str, str]:
+        """Pose arms and parts at time ``t`` and find contacts; returns part → holding arm."""
+        tl, scene = self.timeline, self.scene
+        for a in tl.arms:
+            scene.set_arm(a, tl.q(a, t))
+        scene.kinematics()
+        holders: dict[str, str] = {}
+        for p in self.parts:
+            h = tl.held_by(p.name, t)
+            if h is not None:
+                T = scene.tcp_pose(h.arm) @ _inv(h.T_part_tcp)
+                holders[p.name] = h.arm
+            else:
+                last = tl.last_hold_before(p.name, t)
+                T = (
+                    self.initial[p.name]
+                    if last is None
+                    else self.released[self._hold_index[id(last)]]
+                )
+            scene.set_part(p.name, T)
+        scene.kinematics()
+        return holders
+
+
 def replay(
     plan: Plan,
     assembly: Assembly,
@@ -279,49 +350,20 @@ def replay(
     if motion_step_m is None:
         motion_step_m = min([5e-3] + [0.5 * p.thickness_m for p in assembly.parts])
 
-    initial = {p.name: np.asarray(steps_by_part[p.name].T_world_staged, float) for p in parts}
-    scene = build_scene(
-        plan.T_world_base,
-        geometry,
-        [PartBody(p.name, pieces[p.name], initial[p.name]) for p in parts],
-    )
+    cell = Cell(plan, [p for p in parts], geometry, pieces, timeline)
+    scene = cell.scene
     allowed = baseline_depths(plan.T_world_base, geometry, assembly, pieces)
-
-    def tcp_at(arm: str, t: float) -> NDArray[np.float64]:
-        for a in timeline.arms:
-            scene.set_arm(a, timeline.q(a, t))
-        scene.kinematics()
-        return scene.tcp_pose(arm)
-
-    # where each hold lets go of its part, and whether each pick finds it there
-    released: dict[int, NDArray[np.float64]] = {}
-    pose_errors: list[PoseError] = []
-    for k, h in enumerate(timeline.holds):
-        prev = [i for i, g in enumerate(timeline.holds[:k]) if g.part == h.part]
-        expected = released[prev[-1]] if prev else initial[h.part]
-        T_pick = tcp_at(h.arm, h.start_s) @ _inv(h.T_part_tcp)
-        dp, dr = pose_error(T_pick, expected)
-        pose_errors.append(
-            PoseError(
-                h.part,
-                "pick",
-                dp,
-                dr,
-                dp <= tolerance_m * 1e3 and dr <= rotation_tolerance_deg,
-                h.start_s,
-            )
+    pose_errors = [
+        PoseError(
+            h.part,
+            "pick",
+            dp,
+            dr,
+            dp <= tolerance_m * 1e3 and dr <= rotation_tolerance_deg,
+            h.start_s,
         )
-        released[k] = tcp_at(h.arm, h.end_s) @ _inv(h.T_part_tcp)
-    hold_index = {id(h): k for k, h in enumerate(timeline.holds)}
-
-    def part_pose(name: str, t: float) -> tuple[NDArray[np.float64], str | None]:
-        h = timeline.held_by(name, t)
-        if h is not None:
-            return scene.tcp_pose(h.arm) @ _inv(h.T_part_tcp), h.arm
-        last = timeline.last_hold_before(name, t)
-        if last is not None:
-            return released[hold_index[id(last)]], None
-        return initial[name], None
+        for h, (dp, dr) in zip(timeline.holds, cell.pick_errors, strict=True)
+    ]
 
     part_radius = max(
         [float(np.linalg.norm(p.mesh.vertices, axis=1).max()) + TOOL_LENGTH_M for p in parts]
@@ -335,16 +377,7 @@ def replay(
     step_states: list[StepState] = []
     for n, t_sample in enumerate(times):
         t = float(t_sample)
-        for a in timeline.arms:
-            scene.set_arm(a, timeline.q(a, t))
-        scene.kinematics()
-        holders: dict[str, str] = {}
-        for p in parts:
-            T, holder = part_pose(p.name, t)
-            scene.set_part(p.name, T)
-            if holder is not None:
-                holders[p.name] = holder
-        scene.kinematics()
+        holders = cell.set_time(t)
         if d.ncon:
             dist = d.contact.dist[: d.ncon]
             for k in map(int, np.nonzero(dist < -tolerance_m)[0]):

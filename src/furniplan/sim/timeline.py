@@ -8,6 +8,7 @@ one hold.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,6 +59,7 @@ class Timeline:
                         f"its {s0.kind} segment ends at {s0.end_s:.2f} s"
                     )
         self.holds = self._holds()
+        self._starts = {a: [seg.start_s for seg in segs] for a, segs in self.segments.items()}
 
     def _holds(self) -> tuple[Hold, ...]:
         grasp = {step.part: step.grasp.T_part_tcp for step in self.plan.steps}
@@ -98,19 +100,16 @@ class Timeline:
         segs = self.segments[arm]
         if not segs:
             return REST_Q.copy()
-        current = None
-        for seg in segs:
-            if seg.start_s <= t:
-                current = seg
-            else:
-                break
-        if current is None:
+        k = bisect.bisect_right(self._starts[arm], t) - 1
+        if k < 0:
             return np.array(segs[0].q[0], dtype=float)
-        if t >= current.end_s:
-            return np.array(current.q[-1], dtype=float)
-        return np.array(
-            [np.interp(t, current.times, current.q[:, j]) for j in range(6)], dtype=float
-        )
+        seg = segs[k]
+        times = seg.times
+        if t >= times[-1]:
+            return np.array(seg.q[-1], dtype=float)
+        i = int(np.searchsorted(times, t, side="right")) - 1
+        w = (t - times[i]) / (times[i + 1] - times[i])
+        return (1.0 - w) * seg.q[i] + w * seg.q[i + 1]
 
     def held_by(self, part: str, t: float) -> Hold | None:
         for h in self.holds:
