@@ -31,6 +31,7 @@ BOOKSHELF_SIZES = (5, 10, 20, 50, 100)
 QUICK_BOOKSHELF_SIZES = (5, 10, 20)
 TABLE_SPEEDUP_TARGET = 20.0
 BIG_SHELF_TIME_S, BIG_SHELF_MEMORY_MB = 10.0, 1024.0
+DEFAULT_TIMEOUT_S = 600.0  # the default strategy is timed to completion, not cut off
 
 FIELDS = (
     "case",
@@ -83,7 +84,8 @@ def _worker(case: str, strategy: str, timeout_s: float, check: bool) -> dict:
     assembly = _load(case)
     row: dict = {"case": case, "parts": len(assembly.parts), "strategy": strategy}
     row["load_s"] = time.perf_counter() - t0
-    config = PlanConfig(strategy=strategy, timeout_s=timeout_s)
+    limit_s = timeout_s if strategy == "paper" else max(timeout_s, DEFAULT_TIMEOUT_S)
+    config = PlanConfig(strategy=strategy, timeout_s=limit_s)
     t0 = time.perf_counter()
     plan = None
     try:
@@ -120,7 +122,11 @@ def _run(case: str, strategy: str, timeout_s: float, check: bool) -> dict:
     env = dict(os.environ, MPLBACKEND="Agg")
     try:
         done = subprocess.run(
-            command, capture_output=True, text=True, timeout=2 * timeout_s + 300, env=env
+            command,
+            capture_output=True,
+            text=True,
+            timeout=2 * max(timeout_s, DEFAULT_TIMEOUT_S) + 300,
+            env=env,
         )
     except subprocess.TimeoutExpired:
         return {"case": case, "strategy": strategy, "result": "killed", "detail": "hard limit"}
@@ -254,6 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="small cases only, short timeout")
     parser.add_argument("--paper-timeout", type=float, default=None, help="seconds per case")
     parser.add_argument("--no-check", action="store_true", help="skip the independent checker")
+    parser.add_argument("--only", nargs="*", metavar="CASE", help="run just these cases")
     parser.add_argument("--worker", nargs=2, metavar=("CASE", "STRATEGY"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     timeout_s = args.paper_timeout or (30.0 if args.quick else 120.0)
@@ -262,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     rows = []
-    for case in _cases(args.quick):
+    for case in args.only or _cases(args.quick):
         for strategy in ("paper", "default"):
             row = _run(case, strategy, timeout_s, not args.no_check)
             rows.append(row)
@@ -278,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
     for line in _targets(rows):
         print(line)
     RESULTS.mkdir(parents=True, exist_ok=True)
-    suffix = "_quick" if args.quick else ""
+    suffix = "_quick" if args.quick else "_only" if args.only else ""
     with open(RESULTS / f"sequence{suffix}.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=[*FIELDS, "speedup"], extrasaction="ignore")
         writer.writeheader()

@@ -166,6 +166,24 @@ def test_no_tunnelling_through_a_thin_panel() -> None:
     assert w.path_free("plate", via, ["panel"]) == 3
 
 
+def test_corner_graze_between_steps_is_caught(two_boxes: CollisionWorld) -> None:
+    """Corners clipping by 0.5 mm for 1.4 mm of a 1.1 m diagonal move (steps are 5 cm)."""
+    w = two_boxes
+    b = w.assembly.part("b").centroid
+    k = 0.2 - 0.001
+
+    def at(s: float) -> np.ndarray:
+        return translation_pose(b + np.array([s, k - s, 0.0]))
+
+    assert w.step_m == pytest.approx(0.05)
+    assert w.penetrates("a", at(k / 2), ["b"])
+    assert not w.penetrates("a", at(-0.3), ["b"]) and not w.penetrates("a", at(0.5), ["b"])
+    assert w.path_free("a", np.array([at(-0.3), at(0.5)]), ["b"]) == 0
+    # The same move 1 mm further out passes the corner cleanly.
+    clear = [translation_pose(T[:3, 3] + [0.001, 0.001, 0]) for T in (at(-0.3), at(0.5))]
+    assert w.path_free("a", np.array(clear), ["b"]) is None
+
+
 def test_rotation_sweeps_are_checked() -> None:
     """A 0.6 m bar turned 90 degrees in one segment hits a post standing in its arc."""
     w = CollisionWorld(

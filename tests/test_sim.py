@@ -409,8 +409,9 @@ def test_too_fast_and_discontinuous_motion_is_caught() -> None:
     step0 = plan.steps[0]
     transit = step0.segments[0]
     q = transit.q.copy()
-    q[-1, 0] += 2.0  # joint 1 turns 2 rad further within the same time
-    fast = Segment(transit.arm, transit.kind, transit.times, q, transit.part)
+    q[-1, 0] += 2.0  # joint 1 ends 2 rad off where the next segment starts
+    times = transit.start_s + 0.2 * (transit.times - transit.start_s)  # five times faster
+    fast = Segment(transit.arm, transit.kind, times, q, transit.part)
     broken = Step(
         0,
         step0.part,
@@ -435,9 +436,7 @@ def load_ikea(name: str) -> Assembly:
     folder = DATA / name
     if not folder.is_dir():
         pytest.skip(f"test data {folder} absent")
-    parts = tuple(
-        make_part(f.stem, trimesh.load(f, force="mesh")) for f in sorted(folder.glob("*.stl"))
-    )
+    parts = tuple(make_part(f.stem, trimesh.load_mesh(f)) for f in sorted(folder.glob("*.stl")))
     return Assembly(name, str(folder), parts, np.eye(4), "m")
 
 
@@ -497,6 +496,6 @@ def test_replay_renders_to_a_gif(tmp_path: Path) -> None:
     from PIL import Image
 
     gif = Image.open(out)
-    assert gif.n_frames == int(run.stdout.split()[-1]) >= 2
+    assert getattr(gif, "n_frames", 1) == int(run.stdout.split()[-1]) >= 2
     frame = np.asarray(gif.convert("RGB"))
     assert frame.shape == (72, 96, 3) and frame.std() > 5  # an image, not a blank

@@ -2,7 +2,7 @@
 
 Exit codes: 0 success; 1 bad input or option (the message says what to do);
 2 "No Plan Possible" (proven); 3 no plan found within the time limit (not
-proven impossible); 130 interrupted.
+proven impossible); 4 ``validate`` found the plan invalid; 130 interrupted.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from furniplan import __version__
+from furniplan.batch.command import add_batch_parser
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible, PlanningTimeout
 
 EXIT_OK, EXIT_INPUT, EXIT_NO_PLAN, EXIT_TIMEOUT = 0, 1, 2, 3
@@ -46,10 +47,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--orientation", default="as-is", choices=["as-is", "auto"])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--timeout", type=float, default=300.0, help="seconds (default 300)")
-    p.add_argument("--out", type=Path, help="write the plan as JSON into this folder")
+    p.add_argument(
+        "--out", type=Path, help="write plan.json, plan.html and PNG figures into this folder"
+    )
+    p.add_argument("--staging", type=Path, help="JSON file of the parts' start poses")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
     p = sub.add_parser("demo", help="plan the shipped example table")
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="default: out/demo")
+
+    p = sub.add_parser("view", help="remake the replay page and figures from a plan.json")
+    p.add_argument("plan", type=Path)
+    p.add_argument("--out", type=Path, help="default: the plan's folder")
+    p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
+
+    p = sub.add_parser("validate", help="replay a plan.json in MuJoCo and check it")
+    p.add_argument("plan", type=Path)
+    p.add_argument("--physics", action="store_true", help="also check stability under gravity")
+    p.add_argument("--fastened", action="store_true", help="placed parts stay fixed (paper)")
+    p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
+
+    add_batch_parser(sub)
 
     p = sub.add_parser("models", help="parametric example furniture")
     msub = p.add_subparsers(dest="models_command", required=True, metavar="ACTION")

@@ -14,6 +14,14 @@ from furniplan.config import PlanConfig
 from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
+from furniplan.plan_file_commands import validate_command, view_command
+
+
+def batch_command(args: argparse.Namespace, console: Console) -> int:
+    from furniplan.batch.command import batch_command as run_batch
+
+    return run_batch(args, console)
+
 
 REPO_EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -24,6 +32,9 @@ def run(args: argparse.Namespace, console: Console) -> int:
         "plan": plan_command,
         "demo": demo_command,
         "models": models_command,
+        "view": view_command,
+        "validate": validate_command,
+        "batch": batch_command,
     }[args.command]
     return handler(args, console)
 
@@ -92,49 +103,33 @@ def _config(args: argparse.Namespace) -> PlanConfig:
 
 
 def plan_command(args: argparse.Namespace, console: Console) -> int:
+    from furniplan.output.summary import print_summary, summary_dict
+    from furniplan.pipeline import plan_arms, sequence_only_plan
     from furniplan.sequence.planner import plan_disassembly
 
-    assembly, contacts = _load(args, console)
-    print_warnings(console, assembly.warnings + contacts.warnings)
-    with console.status("planning the assembly sequence"):
-        plan = plan_disassembly(assembly, _config(args), contacts=contacts)
-    print_sequence(console, plan)
+    quiet = args.quiet or args.json
+    shown = Console(quiet=True) if quiet else console
+    assembly, contacts = _load(args, shown)
+    print_warnings(shown, assembly.warnings + contacts.warnings)
+    config = _config(args)
+    with shown.status("planning the assembly sequence"):
+        sequence = plan_disassembly(assembly, config, contacts=contacts)
+    if args.no_arms:
+        plan = sequence_only_plan(assembly, sequence)
+    else:
+        with shown.status("planning both arms"):
+            plan = plan_arms(assembly, sequence, config, contacts, args.staging)
+    print_summary(shown, plan)
     if args.out is not None:
-        from furniplan.plan import Plan
-        from furniplan.plan_io import write_plan
+        from furniplan.output.write import write_outputs
 
-        full = Plan(
-            status="planned",
-            assembly=assembly.name,
-            source=assembly.source,
-            arm_model="",
-            T_world_base={},
-            disassembly=plan,
-        )
-        console.print(f"wrote {write_plan(full, args.out / 'plan.json')}")
+        with shown.status("writing plan.json, plan.html and figures"):
+            written = write_outputs(plan, assembly, args.out)
+        for path in written:
+            shown.print(f"wrote {escape(str(path))}")
+    if args.json:
+        console.print_json(data=summary_dict(plan))
     return 0
-
-
-def print_sequence(console: Console, plan) -> None:
-    table = Table("step", "part", "finishing path", "length (mm)", "direction")
-    for i, name in enumerate(plan.assembly_order):
-        path = plan.path(name)
-        steps = path.poses[1:, :3, 3] - path.poses[:-1, :3, 3]
-        length = float((steps**2).sum(axis=1).__pow__(0.5).sum())
-        table.add_row(
-            str(i + 1),
-            name,
-            path.kind,
-            f"{length * 1e3:.0f}",
-            "(" + ", ".join(f"{-x:+.2f}" for x in path.direction) + ")",
-        )
-    console.print(table)
-    t = sum(plan.stats.time_s.values())
-    console.print(
-        f"assembly order found by strategy '{plan.strategy}' in {t:.2f} s: "
-        f"{plan.stats.nodes_expanded} nodes, {plan.stats.collision_checks} collision checks, "
-        f"{plan.stats.rrt_calls} RRT calls"
-    )
 
 
 def demo_command(args: argparse.Namespace, console: Console) -> int:
@@ -155,11 +150,17 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
             contact_rule="connected",
             orientation="auto",
             seed=0,
-            timeout=120.0,
+            timeout=300.0,
             out=args.out,
-            no_arms=True,
+            no_arms=False,
+            staging=None,
+            quiet=False,
+            json=False,
         )
-        return plan_command(ns, console)
+        code = plan_command(ns, console)
+    page = (args.out / "plan.html").resolve()
+    console.print(f"demo: open {page} in a browser to watch the plan")
+    return code
 
 
 def models_command(args: argparse.Namespace, console: Console) -> int:

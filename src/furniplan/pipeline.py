@@ -9,10 +9,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
 from furniplan.plan import Plan
+from furniplan.sequence.plan import DisassemblyPlan
 
 _DEFAULT_CONFIG = PlanConfig()
 
@@ -24,6 +27,41 @@ class Outcome:
     assembly: Assembly
     contacts: ContactGraph
     plan: Plan
+
+
+def sequence_only_plan(assembly: Assembly, sequence: DisassemblyPlan) -> Plan:
+    """The plan of ``--no-arms``: the assembly order and finishing paths, no arm motions."""
+    return Plan(
+        status="planned",
+        assembly=assembly.name,
+        source=assembly.source,
+        arm_model="",
+        T_world_base={},
+        disassembly=sequence,
+    )
+
+
+def plan_arms(
+    assembly: Assembly,
+    sequence: DisassemblyPlan,
+    config: PlanConfig,
+    contacts: ContactGraph,
+    staging: Path | None = None,
+) -> Plan:
+    """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated)."""
+    from furniplan.assembly.planner import plan_two_arm_assembly
+    from furniplan.assembly.staging import load_staging
+
+    staged = None if staging is None else load_staging(staging, assembly)
+    as_loaded = np.allclose(sequence.T_world_assembly, np.eye(4), atol=1e-9)
+    return plan_two_arm_assembly(
+        assembly,
+        sequence,
+        None,
+        config,
+        contacts=contacts if as_loaded else None,
+        staging=staged,
+    )
 
 
 def plan_path(
@@ -47,22 +85,8 @@ def plan_path(
     assembly = load_assembly(path, units=units, up=up, tolerances=config.tolerances)
     contacts = analyse_contacts(assembly, config.tolerances)
     sequence = plan_disassembly(assembly, config, contacts=contacts)
-    if not arms:
-        plan = Plan(
-            status="planned",
-            assembly=assembly.name,
-            source=assembly.source,
-            arm_model="",
-            T_world_base={},
-            disassembly=sequence,
-        )
-        return Outcome(assembly, contacts, plan)
-
-    from furniplan.assembly.planner import plan_two_arm_assembly
-    from furniplan.assembly.staging import load_staging
-
-    staged = None if staging is None else load_staging(staging, assembly)
-    plan = plan_two_arm_assembly(
-        assembly, sequence, None, config, contacts=contacts, staging=staged
-    )
+    if arms:
+        plan = plan_arms(assembly, sequence, config, contacts, staging)
+    else:
+        plan = sequence_only_plan(assembly, sequence)
     return Outcome(assembly, contacts, plan)

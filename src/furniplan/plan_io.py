@@ -2,18 +2,25 @@
 
 Poses are written as 4×4 row-major nested lists (``T_world_part`` maps part to
 world coordinates); lengths are metres, angles radians, times seconds. The
-format carries ``format_version``; see docs/plan-format.md.
+format carries ``format_version``; see docs/plan-format.md, and the JSON
+Schema ``furniplan/data/plan.schema.json`` that ``read_plan`` checks files against.
+
+``plan_from_dict(plan_to_dict(plan))`` reproduces ``plan`` exactly. Records
+derived from the assembly (``assembly_record``, ``parts``, ``assembly_order``)
+are written for people and other programs; reading ignores them.
 """
 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from furniplan.errors import BlueprintError
+from furniplan.geometry.assembly import Assembly
 from furniplan.output.files import write_atomic
 from furniplan.plan import PLAN_FORMAT_VERSION, Event, Grasp, Plan, Segment, Step
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
@@ -95,17 +102,81 @@ def _segment_from_dict(d: dict[str, Any]) -> Segment:
     )
 
 
-def plan_to_dict(plan: Plan) -> dict[str, Any]:
+UNITS = {
+    "length": "m",
+    "angle": "rad",
+    "time": "s",
+    "pose": "4x4 row-major homogeneous matrix; T_a_b maps b coordinates into frame a",
+}
+FRAMES = {
+    "world": "metres, z up, floor z = 0, the assembly centred on x = y = 0 as planned "
+    "(after disassembly.T_world_assembly); arm A near +x, arm B near -x",
+    "part": "origin at the part's volume centroid, axes those of the world at the final pose",
+    "base": "an arm's DH base frame (ur-analytic-ik convention)",
+    "tcp": "centre of the suction cup face; z points out of the cup into the part held",
+}
+
+
+def _up_axis(T_world_cad: np.ndarray) -> str | None:
+    """The CAD axis that became world +z, when it is one of x, y, z."""
+    row = T_world_cad[2, :3] / max(float(np.linalg.norm(T_world_cad[2, :3])), 1e-300)
+    j = int(np.argmax(np.abs(row)))
+    return "xyz"[j] if np.isclose(row[j], 1.0, atol=1e-9) else None
+
+
+def assembly_record(assembly: Assembly, plan: Plan) -> dict[str, Any]:
+    """The blueprint as loaded and each part's records (source, final and staged pose, grasp).
+
+    Final poses are those of the plan's world (the finishing paths' last pose
+    when the plan has a sequence, which includes ``T_world_assembly``).
+    """
+    steps = {st.part: st for st in plan.steps}
+    parts = []
+    for p in assembly.parts:
+        final = p.T_world_part
+        if plan.disassembly is not None and p.name in plan.disassembly.removal_order:
+            final = plan.disassembly.path(p.name).poses[0]
+        st = steps.get(p.name)
+        parts.append(
+            {
+                "name": p.name,
+                "source": p.source,
+                "volume_m3": p.volume_m3,
+                "thickness_m": p.thickness_m,
+                "T_world_final": np.asarray(final).tolist(),
+                "T_world_staged": None if st is None else st.T_world_staged.tolist(),
+                "grasp": None
+                if st is None
+                else {"T_part_tcp": st.grasp.T_part_tcp.tolist(), "face": st.grasp.face_index},
+                "arm": None if st is None else st.arm,
+            }
+        )
     return {
+        "blueprint": {
+            "units_in_file": assembly.units,
+            "up_in_file": _up_axis(assembly.T_world_cad),
+            "T_world_cad": assembly.T_world_cad.tolist(),
+        },
+        "parts": parts,
+    }
+
+
+def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]:
+    """The JSON form of ``plan``; with ``assembly``, also the per-part records."""
+    reason, *details = plan.reason.split("\n") if plan.reason else [""]
+    out: dict[str, Any] = {
         "format": "furniplan-plan",
         "format_version": PLAN_FORMAT_VERSION,
-        "units": {"length": "m", "angle": "rad", "time": "s", "pose": "4x4 row-major"},
+        "units": dict(UNITS),
+        "frames": dict(FRAMES),
         "status": plan.status,
-        "reason": plan.reason,
+        "reason": reason,
+        "details": details,
         "assembly": plan.assembly,
         "source": plan.source,
         "workcell": {
             "arm_model": plan.arm_model,
+            "floor_z": 0.0,
             "T_world_base": {k: v.tolist() for k, v in plan.T_world_base.items()},
         },
         "disassembly": None if plan.disassembly is None else disassembly_to_dict(plan.disassembly),
@@ -128,12 +199,17 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
         ],
         "stats": dict(plan.stats),
     }
+    if plan.disassembly is not None:
+        out["assembly_order"] = list(plan.disassembly.assembly_order)
+    if assembly is not None:
+        out.update(assembly_record(assembly, plan))
+    return out
 
 
 def plan_from_dict(d: dict[str, Any]) -> Plan:
     return Plan(
         status=d["status"],
-        reason=d["reason"],
+        reason="\n".join([d["reason"], *d.get("details", [])]),
         assembly=d["assembly"],
         source=d["source"],
         arm_model=d["workcell"]["arm_model"],
@@ -160,9 +236,22 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
     )
 
 
-def write_plan(plan: Plan, path: Path) -> Path:
-    """Write ``plan`` as JSON (atomically) and return the path."""
-    return write_atomic(path, json.dumps(plan_to_dict(plan), indent=1))
+def plan_json(plan: Plan, assembly: Assembly | None = None) -> str:
+    """The text of plan.json: one line per row of numbers, so joint tables stay readable."""
+    text = json.dumps(plan_to_dict(plan, assembly), indent=1)
+    return _NUMBER_ROW.sub(lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
+
+
+# An innermost list of numbers, spread over lines by ``indent``.
+_NUMBER_ROW = re.compile(r"\[\s*((?:-?[0-9][0-9.eE+-]*,\s*)*-?[0-9][0-9.eE+-]*)\s*\]")
+
+
+def write_plan(plan: Plan, path: Path, assembly: Assembly | None = None) -> Path:
+    """Write ``plan`` as JSON (atomically) and return the path.
+
+    With ``assembly`` (the one planned) the file also holds the per-part records.
+    """
+    return write_atomic(path, plan_json(plan, assembly))
 
 
 def read_plan(path: Path) -> Plan:
@@ -181,6 +270,12 @@ def read_plan(path: Path) -> Plan:
             f"{path}: plan format version {data.get('format_version')!r}; this furniplan reads "
             f"{PLAN_FORMAT_VERSION!r}: re-run `furniplan plan` to remake it"
         )
+    from furniplan.output.schema import validate_plan_json
+
+    try:
+        validate_plan_json(data)
+    except BlueprintError as e:
+        raise BlueprintError(f"{path}: {e}") from None
     try:
         return plan_from_dict(data)
     except (KeyError, TypeError, ValueError) as e:

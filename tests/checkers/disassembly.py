@@ -282,7 +282,7 @@ class _Checker:
             errors += self._check_stage(f"after {label}", remaining)
         last = order[-1]
         z_min = float(_world_aabb(self.solids[last], self.final[last])[0, 2])
-        if abs(z_min) > self.tol.contact_m:
+        if abs(z_min) > self.contact_tol_m(last, last):
             errors.append(
                 f"floor rule: the last part removed, {last!r}, does not rest on the floor "
                 f"(lowest point z = {z_min * 1000:.2f} mm)"

@@ -62,9 +62,7 @@ def densify_poses(
         angle = float(np.linalg.norm(Rotation.from_matrix(T_a[:3, :3].T @ T_b[:3, :3]).as_rotvec()))
         n = max(1, int(np.ceil(max(dist, angle * radius_m) / step_m)))
         if n == 1 or angle < 1e-12:
-            out += [
-                _translated(T_a, T_b, (k + 1) / n) if angle < 1e-12 else T_b for k in range(n)
-            ]
+            out += [_translated(T_a, T_b, (k + 1) / n) if angle < 1e-12 else T_b for k in range(n)]
             continue
         rots = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([T_a[:3, :3], T_b[:3, :3]])))
         us = np.arange(1, n + 1) / n

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.assembly.motion import JointPath, plan_joint_path
+from furniplan.assembly.motion import JointPath, plan_joint_path, segment_free
 from furniplan.assembly.scene import ArmScene, Carried, Counters, PartShape, part_shapes
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
@@ -35,6 +35,12 @@ TOOL_SPEED_M_S = 0.25
 """Largest tool speed along straight tool lines (approach, lift, insert, retract)."""
 
 FLOOR_SLACK_M = 1.0e-4
+"""A carried part may reach this far below the floor (a staged part lies on it)."""
+
+COARSE_MARGIN_M = 0.015
+"""Joint paths are first searched with every clearance grown by this margin and checked
+twice as coarsely (a point moving 2 * margin between checks stays within the margin of
+one of them); the result is then verified at the fine step without margin."""
 """A carried part may reach this far below the floor (a staged part lies on it)."""
 
 
@@ -89,6 +95,9 @@ class PlanContext:
         self.arms: dict[str, ArmCollisionModel] = {
             a: workcell.collision_model(a) for a in workcell.arm_names
         }
+        self.coarse_arms: dict[str, ArmCollisionModel] = {
+            a: workcell.collision_model(a, margin_m=COARSE_MARGIN_M) for a in workcell.arm_names
+        }
         self.model = workcell.arm
         self.stats = PlanStats()
         # The motion step: the tolerance, and never more than half the thinnest part.
@@ -124,12 +133,15 @@ class PlanContext:
         touching: Sequence[str] = (),
         carried: tuple[str, NDArray[np.float64]] | None = None,
         carried_free: bool = False,
+        coarse: bool = False,
     ) -> ArmScene:
-        """The validity test of ``arm`` with the other arm at ``q_other`` among ``parts``."""
+        """The validity test of ``arm`` with the other arm at ``q_other`` among ``parts``
+        (``coarse``: every clearance grown by ``COARSE_MARGIN_M``)."""
         held = None if carried is None else Carried(self.shapes[carried[0]], carried[1])
+        arms = self.coarse_arms if coarse else self.arms
         return ArmScene(
-            self.arms[arm],
-            self.arms[self.other(arm)],
+            arms[arm],
+            arms[self.other(arm)],
             q_other,
             self.shapes,
             parts,
@@ -139,32 +151,50 @@ class PlanContext:
             floor_z=self.workcell.floor_z - FLOOR_SLACK_M,
             counters=self.stats.counters,
             phase=phase,
+            margin_m=COARSE_MARGIN_M if coarse else 0.0,
         )
 
     def joint_path(
         self,
         scene: ArmScene,
+        coarse: ArmScene,
         arm: str,
         q_start: NDArray[np.float64],
         q_goal: NDArray[np.float64],
         key: Sequence[str],
         extra_radius_m: float = 0.0,
     ) -> JointPath:
-        """A free joint path (direct or RRT-Connect), seeded from the plan seed and ``key``."""
+        """A free joint path (direct or RRT-Connect), seeded from the plan seed and ``key``.
+
+        Searched first in the ``coarse`` scene at a coarse step, then verified in
+        ``scene`` at the fine step; searched in ``scene`` when that fails."""
+        fine_res = self.resolution_rad(arm, extra_radius_m)
+        seed = seed_for(self.config.seed, *key)
+        limits = (self.model.lower_rad, self.model.upper_rad)
+        if coarse(q_start) and coarse(q_goal):
+            result = plan_joint_path(
+                coarse, q_start, q_goal, *limits,
+                resolution_rad=fine_res * 2.0 * COARSE_MARGIN_M / self.step_m,
+                time_s=self.config.rrt_time_s, seed=seed,
+            )  # fmt: skip
+            verified = result.q is None or all(
+                segment_free(scene, a, b, fine_res)[0]
+                for a, b in zip(result.q[:-1], result.q[1:], strict=True)
+            )
+            if verified:
+                self._count(result)
+                return result
         result = plan_joint_path(
-            scene,
-            q_start,
-            q_goal,
-            self.model.lower_rad,
-            self.model.upper_rad,
-            resolution_rad=self.resolution_rad(arm, extra_radius_m),
-            time_s=self.config.rrt_time_s,
-            seed=seed_for(self.config.seed, *key),
-        )
+            scene, q_start, q_goal, *limits,
+            resolution_rad=fine_res, time_s=self.config.rrt_time_s, seed=seed,
+        )  # fmt: skip
+        self._count(result)
+        return result
+
+    def _count(self, result: JointPath) -> None:
         if result.rrt:
             self.stats.rrt_queries += 1
             if not result.found:
                 self.stats.rrt_failures += 1
         else:
             self.stats.direct_paths += 1
-        return result

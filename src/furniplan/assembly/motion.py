@@ -109,9 +109,7 @@ def plan_joint_path(
     level = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)
     try:
-        q, status, more = _rrt(
-            valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed
-        )
+        q, status, more = _rrt(valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed)
     finally:
         ou.setLogLevel(level)
     return JointPath(q, status, time.perf_counter() - t0, checks + more, True)

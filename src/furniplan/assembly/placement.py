@@ -14,7 +14,7 @@ every IK branch that approaches and lifts the part, nearest pairs first.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,12 +29,14 @@ from furniplan.assembly.context import (
     ArmState,
     PlanContext,
 )
+from furniplan.assembly.motion import _bisection_order
 from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timing import time_path
 from furniplan.geometry.poses import invert
 from furniplan.plan import Event, Grasp, Segment
 
 _MAX_CARRY_TRIES = 4
+PRE_INSERT_M = 0.08
 
 
 class StepFailure(Exception):
@@ -64,9 +66,7 @@ class _Timeline:
         self.ctx, self.arm, self.t = ctx, arm, t0
         self.segments: list[Segment] = []
 
-    def move(
-        self, kind: str, q: NDArray[np.float64], part: str | None, *, straight: bool
-    ) -> None:
+    def move(self, kind: str, q: NDArray[np.float64], part: str | None, *, straight: bool) -> None:
         model = self.ctx.model
         tcp = self.ctx.kin[self.arm].tcp(q)[:, :3, 3] if straight else None
         timed = time_path(
@@ -101,16 +101,22 @@ def _back_off(
     scene: ArmScene,
     distance_m: float,
 ) -> NDArray[np.float64]:
-    """Joint path backing the tool off ``distance_m`` along its axis; StepFailure if blocked."""
+    """Joint path backing the tool off ``distance_m`` along its axis (or half that, or
+    straight up); StepFailure if every one is blocked."""
     T = ctx.kin[arm].tcp(q)
-    res = follow(ctx.kin[arm], ctx.arms[arm], line_poses(T, -distance_m * T[:3, 2]), q,
-                 step_m=ctx.step_m)  # fmt: skip
-    if res.q is None:
-        raise StepFailure(f"arm {arm} cannot retract: {res.reason}")
-    for qq in res.q[1:]:
-        if not scene(qq):
-            raise StepFailure(f"arm {arm} cannot retract: {scene.explain(qq)}")
-    return res.q
+    why = ""
+    for offset in (-distance_m * T[:3, 2], -0.5 * distance_m * T[:3, 2], [0, 0, distance_m]):
+        res = follow(ctx.kin[arm], ctx.arms[arm], line_poses(T, np.asarray(offset, float)), q,
+                     step_m=ctx.step_m)  # fmt: skip
+        if res.q is None:
+            why = res.reason
+            continue
+        hit = _free_path(scene, res.q[1:])
+        if hit:
+            why = hit
+            continue
+        return res.q
+    raise StepFailure(f"arm {arm} cannot retract: {why}")
 
 
 def _release(
@@ -135,10 +141,12 @@ def _release(
 
 
 def _free_path(scene: ArmScene, q: NDArray[np.float64]) -> str:
-    """"" when every configuration of q (k, 6) is free, else what the first hit is."""
-    for qq in q:
-        if not scene(qq):
-            return scene.explain(qq)
+    """ "" when every configuration of q (k, 6) is free, else what a hit is.
+    Checked in bisection order: a blocked path usually fails within a few checks."""
+    n = len(q) - 1
+    for i in [0, *_bisection_order(n)] if n > 0 else [0]:
+        if not scene(q[i]):
+            return scene.explain(q[i])
     return ""
 
 
@@ -151,11 +159,10 @@ def _insert_options(
     scene: ArmScene,
     q_near: NDArray[np.float64],
     reasons: list[str],
-) -> list[NDArray[np.float64]]:
-    """Joint paths following the finishing path, one per IK branch that works."""
+) -> Iterator[NDArray[np.float64]]:
+    """Joint paths following the finishing path, one per IK branch that works (lazily)."""
     kin = ctx.kin[arm]
     extra = ctx.part_reach_m(part, T_tcp_part)
-    out = []
     for sol in kin.ik(tcp_path[0], q_near):
         res = follow(kin, ctx.arms[arm], tcp_path, sol.q, step_m=ctx.step_m, extra_radius_m=extra)
         if res.q is None:
@@ -165,8 +172,7 @@ def _insert_options(
         if hit:
             reasons.append(f"insert on branch {_branch(sol.branch)}: {hit}")
             continue
-        out.append(res.q)
-    return out
+        yield res.q
 
 
 def _pick_options(
@@ -179,13 +185,12 @@ def _pick_options(
     lift_scene: ArmScene,
     q_near: NDArray[np.float64],
     reasons: list[str],
-) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
-    """(approach, lift) joint paths, one pair per IK branch that works."""
+) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """(approach, lift) joint paths, one pair per IK branch that works (lazily)."""
     kin, coll = ctx.kin[arm], ctx.arms[arm]
     T_pre = T_grasp.copy()
     T_pre[:3, 3] -= PRE_GRASP_M * T_grasp[:3, 2]
     extra = ctx.part_reach_m(part, T_tcp_part)
-    out = []
     for sol in kin.ik(T_pre, q_near):
         label = f"pick on branch {_branch(sol.branch)}"
         app = follow(kin, coll, np.stack([T_pre, T_grasp]), sol.q, step_m=ctx.step_m)
@@ -205,8 +210,57 @@ def _pick_options(
         if hit:
             reasons.append(f"{label}, lift: {hit}")
             continue
-        out.append((app.q, lift.q))
-    return out
+        yield app.q, lift.q
+
+
+class _lazy:
+    """Items of an iterator computed on first demand and kept (timed under ``phase``)."""
+
+    def __init__(self, it: Iterator, ctx: PlanContext, phase: str) -> None:
+        self._it, self._ctx, self._phase = it, ctx, phase
+        self._items: list = []
+        self._done = False
+
+    def get(self, k: int):
+        while len(self._items) <= k and not self._done:
+            with self._ctx.stats.timed(self._phase):
+                try:
+                    self._items.append(next(self._it))
+                except StopIteration:
+                    self._done = True
+        return self._items[k] if k < len(self._items) else None
+
+
+def _pre_insert(
+    ctx: PlanContext,
+    arm: str,
+    insert_q: NDArray[np.float64],
+    scene: ArmScene,
+    extra: float,
+) -> NDArray[np.float64] | None:
+    """Joint path of a straight line into the finishing path's start, from up to
+    ``PRE_INSERT_M`` further back along its first direction, so the carry does not
+    have to thread the part into the narrow gap where the finishing path begins.
+    None when not even the start itself is free for the carried part."""
+    kin = ctx.kin[arm]
+    T0 = kin.tcp(insert_q[0])
+    T1 = kin.tcp(insert_q[min(len(insert_q) - 1, 1)])
+    back = T0[:3, 3] - T1[:3, 3]
+    norm = float(np.linalg.norm(back))
+    if not scene(insert_q[0]):
+        return None
+    if norm < 1e-9:
+        return insert_q[:1]
+    back /= norm
+    for dist in (PRE_INSERT_M, 0.5 * PRE_INSERT_M):
+        T_far = T0.copy()
+        T_far[:3, 3] += dist * back
+        res = follow(kin, ctx.arms[arm], np.stack([T0, T_far]), insert_q[0], step_m=ctx.step_m,
+                     extra_radius_m=extra)  # fmt: skip
+        if res.q is None or _free_path(scene, res.q):
+            continue
+        return res.q[::-1].copy()
+    return insert_q[:1]
 
 
 def _branch(b: object) -> str:
@@ -245,54 +299,70 @@ def place_part(
     rest = {n: T for n, T in everything.items() if n != part}
     held = (part, T_tcp_part)
     reasons: list[str] = []
-    with ctx.stats.timed("insert"):
-        ins_scene = ctx.scene(arm, s_o.q, rest, phase="insert", carried=held)
-        tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
-        inserts = _insert_options(ctx, arm, part, T_tcp_part, tcp_path, ins_scene, s_p.q, reasons)
-    if not inserts:
-        raise StepFailure("no IK branch follows the finishing path: " + "; ".join(reasons[:3]))
-    with ctx.stats.timed("pick"):
-        app_scene = ctx.scene(arm, s_o.q, everything, phase="approach", touching=(part,))
-        lift_scene = ctx.scene(arm, s_o.q, rest, phase="lift", carried=held, carried_free=True)
-        picks = _pick_options(
-            ctx, arm, part, T_grasp, T_tcp_part, app_scene, lift_scene, s_p.q, reasons
-        )
-    if not picks:
-        raise StepFailure("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
-
     extra = ctx.part_reach_m(part, T_tcp_part)
+    ins_scene = ctx.scene(arm, s_o.q, rest, phase="insert", carried=held)
+    tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
+    app_scene = ctx.scene(arm, s_o.q, everything, phase="approach", touching=(part,))
+    lift_scene = ctx.scene(arm, s_o.q, rest, phase="lift", carried=held, carried_free=True)
     carry_scene = ctx.scene(arm, s_o.q, rest, phase="carry", carried=held, carried_free=True)
     transit_scene = ctx.scene(arm, s_o.q, everything, phase="transit")
-    pairs = sorted(
-        ((i, j) for i in range(len(picks)) for j in range(len(inserts))),
-        key=lambda ij: float(np.linalg.norm(picks[ij[0]][1][-1] - inserts[ij[1]][0])),
-    )
+    carry_coarse = ctx.scene(arm, s_o.q, rest, phase="carry", carried=held, carried_free=True,
+                             coarse=True)  # fmt: skip
+    transit_coarse = ctx.scene(arm, s_o.q, everything, phase="transit", coarse=True)
+    inserts = _lazy(_insert_options(ctx, arm, part, T_tcp_part, tcp_path, ins_scene, s_p.q,
+                                    reasons), ctx, "insert")  # fmt: skip
+    picks = _lazy(_pick_options(ctx, arm, part, T_grasp, T_tcp_part, app_scene, lift_scene,
+                                s_p.q, reasons), ctx, "pick")  # fmt: skip
+    entries: dict[int, NDArray[np.float64] | None] = {}
     transits: dict[int, NDArray[np.float64] | None] = {}
     chosen = None
-    for tries, (i, j) in enumerate(pairs):
-        if tries >= _MAX_CARRY_TRIES:
+    tries = 0
+    for j in range(8):
+        insert = inserts.get(j)
+        if insert is None:
             break
-        with ctx.stats.timed("carry"):
-            key = ("carry", part, arm, str(i), str(j))
-            carry = ctx.joint_path(carry_scene, arm, picks[i][1][-1], inserts[j][0], key, extra)
-        if not carry.found:
-            reasons.append(f"carry: no joint path found ({carry.status})")
+        if j not in entries:
+            with ctx.stats.timed("carry"):
+                entries[j] = _pre_insert(ctx, arm, insert, carry_scene, extra)
+        entry = entries[j]
+        if entry is None:
+            reasons.append("the part cannot back out along its finishing path")
             continue
-        if i not in transits:
-            with ctx.stats.timed("transit"):
-                key = ("transit", part, arm, str(i))
-                tr = ctx.joint_path(transit_scene, arm, s_p.q, picks[i][0][0], key)
-            transits[i] = tr.q
-            if tr.q is None:
-                reasons.append(f"transit: no joint path found ({tr.status})")
-        if transits[i] is None:
-            continue
-        chosen = (transits[i], picks[i], carry.q, inserts[j])
-        break
+        for i in range(8):
+            pick = picks.get(i)
+            if pick is None or tries >= _MAX_CARRY_TRIES:
+                break
+            tries += 1
+            with ctx.stats.timed("carry"):
+                key = ("carry", part, arm, str(i), str(j))
+                carry = ctx.joint_path(
+                    carry_scene, carry_coarse, arm, pick[1][-1], entry[0], key, extra
+                )
+            if not carry.found:
+                reasons.append(f"carry: no joint path found ({carry.status})")
+                continue
+            if i not in transits:
+                with ctx.stats.timed("transit"):
+                    tkey = ("transit", part, arm, str(i))
+                    tr = ctx.joint_path(transit_scene, transit_coarse, arm, s_p.q, pick[0][0], tkey)
+                transits[i] = tr.q
+                if tr.q is None:
+                    reasons.append(f"transit: no joint path found ({tr.status})")
+            transit = transits[i]
+            if transit is None:
+                continue
+            assert carry.q is not None
+            chosen = (transit, pick, carry.q, entry, insert)
+            break
+        if chosen is not None:
+            break
     if chosen is None:
+        if inserts.get(0) is None:
+            raise StepFailure("no IK branch follows the finishing path: " + "; ".join(reasons[:3]))
+        if picks.get(0) is None:
+            raise StepFailure("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
         raise StepFailure("; ".join(dict.fromkeys(reasons[-3:])))
-    transit_q, (approach_q, lift_q), carry_q, insert_q = chosen
-    assert transit_q is not None and carry_q is not None
+    transit_q, (approach_q, lift_q), carry_q, entry_q, insert_q = chosen
 
     line_p.move("transit", transit_q, None, straight=False)
     line_p.move("approach", approach_q, None, straight=True)
@@ -300,6 +370,7 @@ def place_part(
     line_p.wait(SUCTION_S)
     line_p.move("lift", lift_q, part, straight=True)
     line_p.move("carry", carry_q, part, straight=False)
+    line_p.move("carry", entry_q, part, straight=True)
     line_p.move("insert", insert_q, part, straight=True)
     events.append(Event(line_p.t, arm, "hold", part))
     q_hold = insert_q[-1]

@@ -92,6 +92,7 @@ class _Grasps:
                 tool_length_m=tool.length_m,
                 seed=ctx.config.seed,
                 present=present,
+                points_per_face=8,
             )
             if not cands:
                 why = explain_no_grasp(
@@ -107,15 +108,43 @@ class _Grasps:
         return self.all[name]
 
     def usable(self, name: str, arm: str) -> list[Grasp]:
-        """Grasps with IK for ``arm`` all along the finishing path (coarsely), best first."""
+        """Grasps with which ``arm`` holds the part free of the floor, itself and the parts
+        placed before, at its final pose and where its finishing path starts, and with
+        IK along the path (coarsely), best first."""
         key = (name, arm)
         if key not in self._usable:
-            kin = self.ctx.kin[arm]
-            path = self.ctx.plan.finishing_path(name)
+            ctx = self.ctx
+            kin, coll = ctx.kin[arm], ctx.arms[arm]
+            order = ctx.plan.assembly_order
+            k = order.index(name)
+            before = order[:k]
+            meshes = [(ctx.shapes[n].model, ctx.plan.finishing_path(n)[-1]) for n in before]
+            # While the arm holds this part, the next one comes home along its path.
+            hold_meshes = list(meshes)
+            if k + 1 < len(order):
+                nxt = order[k + 1]
+                nxt_path = ctx.plan.finishing_path(nxt)
+                idx = np.unique(np.linspace(0, len(nxt_path) - 1, 12).round().astype(int))
+                hold_meshes += [(ctx.shapes[nxt].model, nxt_path[i]) for i in idx]
+            path = ctx.plan.finishing_path(name)
             picks = path[np.unique(np.linspace(0, len(path) - 1, 5).round().astype(int))]
+            model = ctx.shapes[name].model
+
+            def free_at(T_part: NDArray[np.float64], g: Grasp, obstacles: list) -> bool:
+                carried = [(model, T_part)]
+                return any(
+                    not coll.in_collision(s.q, meshes=obstacles, carried=carried)
+                    for s in kin.ik(T_part @ g.T_part_tcp)
+                )
+
             out = []
             for g in self.candidates(name):
-                if all(kin.ik(T @ g.T_part_tcp) for T in picks) and _stable(self.ctx, name, g):
+                if (
+                    all(kin.ik(T @ g.T_part_tcp) for T in picks)
+                    and free_at(path[-1], g, hold_meshes)
+                    and free_at(path[0], g, meshes)
+                    and _stable(ctx, name, g)
+                ):
                     out.append(g)
                 if len(out) >= _GRASPS_PER_ARM:
                     break
@@ -152,12 +181,7 @@ def _stage(
         for sol in kin.ik(T_world_tcp):
             if coll.hits_floor(sol.q) or coll.self_collides(sol.q):
                 continue
-            same = [
-                s
-                for T in (T_pre, T_up)
-                for s in kin.ik(T, sol.q)
-                if s.branch == sol.branch
-            ]
+            same = [s for T in (T_pre, T_up) for s in kin.ik(T, sol.q) if s.branch == sol.branch]
             if len(same) >= 2:
                 return True
         return False
@@ -287,7 +311,6 @@ def plan_two_arm_assembly(
             break
         except _Failure as f:
             history.setdefault(f.index, []).append(f"arm {f.arm}: {f.cause}")
-            print("FAIL", f.index, f.part, f.arm, choices, f.cause[:300], flush=True)
             if time.monotonic() > deadline:
                 raise NoPlanPossible(_failure_text(f, history)) from None
             if not _next_choice(ctx, grasps, choices, f):

@@ -56,9 +56,7 @@ def reachable_grasps(
 ) -> list[int]:
     """Indices of ``grasps`` with an IK solution for ``arm`` at every part pose of ``poses``."""
     kin = workcell.kinematics(arm)
-    return [
-        i for i, g in enumerate(grasps) if all(kin.ik(T @ g.T_part_tcp) for T in poses)
-    ]
+    return [i for i, g in enumerate(grasps) if all(kin.ik(T @ g.T_part_tcp) for T in poses)]
 
 
 def check_grasp_reach(

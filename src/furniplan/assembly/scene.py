@@ -92,6 +92,7 @@ class ArmScene:
         floor_z: float = 0.0,
         counters: Counters | None = None,
         phase: str = "",
+        margin_m: float = 0.0,
     ) -> None:
         self.arm = arm
         self.other = other
@@ -122,15 +123,25 @@ class ArmScene:
         ).reshape(-1, 3)
         self._part_radii = np.array([s.radius_m for s, _, _ in self._part_list])
         self._req = coal.CollisionRequest()
-        self._req.security_margin = 0.0
+        self._req.security_margin = margin_m
+        self.margin_m = margin_m
         self._req.enable_contact = False
         self._res = coal.CollisionResult()
-        other.pose(self.q_other)
+        self._flange = next(i for i, sh in enumerate(arm.shapes) if sh.name == "flange")
+        if carried is not None:
+            T_link_shape = arm.shapes[self._flange].T_link_shape
+            self._T_flange_shape_part = (
+                np.linalg.inv(T_link_shape) @ arm.kinematics.T_flange_tcp @ carried.T_tcp_part
+            )
+        T_other = other.pose(self.q_other)
+        self._other_centres = T_other[:, :3, 3].copy()
+        self._other_radii = np.array([sh.bounding_radius_m for sh in other.shapes])
 
     def T_world_carried(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
-        """(4, 4) pose of the carried part at configuration q."""
+        """(4, 4) pose of the carried part at configuration q (from the arm's posed
+        flange shape, saving a second forward-kinematics pass)."""
         assert self.carried is not None
-        return self.arm.kinematics.tcp(q) @ self.carried.T_tcp_part
+        return self.arm.pose(q)[self._flange] @ self._T_flange_shape_part
 
     def __call__(self, q: NDArray[np.float64]) -> bool:
         """Whether configuration q (6,) is free."""
@@ -153,8 +164,9 @@ class ArmScene:
     def _carried_collides(self, T: NDArray[np.float64]) -> bool:
         assert self.carried is not None
         shape = self.carried.shape
-        model_pose = [(shape.model, T)]
-        if self.other.hits_meshes(self.q_other, model_pose):
+        centre = T[:3, :3] @ shape.centre + T[:3, 3]
+        gaps = np.linalg.norm(self._other_centres - centre, axis=1) - self._other_radii
+        if gaps.min() < shape.radius_m and self.other.hits_meshes(self.q_other, [(shape.model, T)]):
             return True
         tf = transform3s(T)
         for (geom, _), gtf in zip(self._fixed, self._fixed_tf, strict=True):
@@ -164,14 +176,12 @@ class ArmScene:
         if not self.carried_free:
             return False
         lowest = float((shape.hull @ T[:3, :3].T)[:, 2].min() + T[2, 3])
-        if lowest < self.floor_z:
+        if lowest < self.floor_z + self.margin_m:
             return True
         if not self._part_list:
             return False
-        centre = T[:3, :3] @ shape.centre + T[:3, 3]
         near = (
-            np.linalg.norm(self._part_spheres - centre, axis=1)
-            < self._part_radii + shape.radius_m
+            np.linalg.norm(self._part_spheres - centre, axis=1) < self._part_radii + shape.radius_m
         )
         for k in np.flatnonzero(near).tolist():
             other, otf, _ = self._part_list[k]

@@ -24,7 +24,7 @@ from furniplan.blueprint.frame import check_up, world_from_cad
 from furniplan.blueprint.manifest import MANIFEST_NAME, read_manifest
 from furniplan.blueprint.read import MESH_EXTENSIONS, Body, is_mesh_file, read_bodies
 from furniplan.blueprint.units import UNIT_SCALES_M, check_units, guess_units, size_warning
-from furniplan.blueprint.validate import check_mesh, check_unique_names
+from furniplan.blueprint.validate import check_mesh, check_overlapping_parts, check_unique_names
 from furniplan.config import Tolerances
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
@@ -86,7 +86,8 @@ def load_assembly(
             f"units: guessed {units!r} from the largest dimension {largest:.4g} "
             "(use --units to override)"
         )
-    elif (note := size_warning(units, largest)) is not None:
+    # Even the best guess may leave the assembly far from furniture size.
+    if (note := size_warning(units, largest)) is not None:
         warnings.append(note)
     T_world_cad = world_from_cad(points, UNIT_SCALES_M[units], up)
 
@@ -98,6 +99,7 @@ def load_assembly(
         if (note := _watertight_warning(part)) is not None:
             warnings.append(note)
         parts.append(part)
+    check_overlapping_parts(parts)
     return Assembly(
         name=path.stem if path.is_file() else path.name,
         source=str(path),

@@ -101,7 +101,11 @@ class _Lines:
                 "The file is truncated; re-export it."
             )
         number, tokens = self.items[self.pos]
-        if tokens[0].lower() != keyword.split()[0]:
+        words = keyword.split()
+        # Two-word keywords ("outer loop") are checked whole; "facet normal" is checked
+        # by the caller, which knows the numbers follow.
+        expected = words if keyword != "facet normal" else words[:1]
+        if [t.lower() for t in tokens[: len(expected)]] != expected:
             self.fail(number, f"expected '{keyword}', found '{' '.join(tokens)[:60]}'")
         self.pos += 1
         return number, tokens

@@ -9,11 +9,19 @@ import numpy as np
 import trimesh
 
 from furniplan.errors import BlueprintError
+from furniplan.geometry.coal_mesh import winding_numbers
+from furniplan.geometry.part import Part
 
 # Triangles lower than this fraction of the mesh size count as zero-area.
 DEGENERATE_HEIGHT_FRACTION = 1.0e-9
 # Even in millimetres this is 1000 km: such coordinates are corrupt data, not furniture.
 MAX_COORDINATE = 1.0e9
+# Two parts are the same part exported twice when bounds, volume and centroid agree to
+# this fraction of the assembly size.
+SAME_PART_FRACTION = 1.0e-6
+# Vertices of a part tested for lying inside another, and triangle-point pairs per batch.
+_INSIDE_SAMPLES = 64
+_WINDING_BATCH = 2_000_000
 
 
 def check_mesh(mesh: trimesh.Trimesh, label: str) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
@@ -55,7 +63,66 @@ def check_mesh(mesh: trimesh.Trimesh, label: str) -> tuple[trimesh.Trimesh, tupl
         clean.update_faces(keep)
         clean.remove_unreferenced_vertices()
         warnings = (f"{label}: removed {removed} degenerate (zero-area) triangles",)
+    if clean.is_watertight and clean.is_winding_consistent and clean.volume < 0.0:
+        warnings += (
+            f"{label}: the triangles are wound inside out (normals point inward); "
+            "turned outside out",
+        )
     return clean, warnings
+
+
+def check_overlapping_parts(parts: Sequence[Part]) -> None:
+    """``BlueprintError`` when two parts are one part exported twice, or one part lies
+    entirely inside another: no motion can put either there.
+
+    parts: built parts at their final poses (world frame, metres).
+    """
+    if len(parts) < 2:
+        return
+    bounds = np.array([p.bounds for p in parts])
+    size = float(np.ptp(bounds.reshape(-1, 3), axis=0).max())
+    tol = SAME_PART_FRACTION * max(size, 1e-12)
+    for i, a in enumerate(parts):
+        for j in range(i + 1, len(parts)):
+            b = parts[j]
+            if (
+                np.abs(bounds[i] - bounds[j]).max() <= tol
+                and abs(a.volume_m3 - b.volume_m3) <= SAME_PART_FRACTION * max(a.volume_m3, 1e-300)
+                and np.abs(a.centroid - b.centroid).max() <= tol
+            ):
+                raise BlueprintError(
+                    f"parts {a.name!r} ({a.source}) and {b.name!r} ({b.source}) occupy the same "
+                    "space (same bounds, volume and centroid): the part is exported twice. "
+                    "Remove one of the files."
+                )
+    for i, inner in enumerate(parts):
+        for j, outer in enumerate(parts):
+            if i != j and _inside(inner, bounds[i], outer, bounds[j]):
+                raise BlueprintError(
+                    f"part {inner.name!r} ({inner.source}) lies entirely inside part "
+                    f"{outer.name!r} ({outer.source}): no motion can put it there. If it is a "
+                    f"dowel or insert, model the hole it sits in in {outer.name!r}; "
+                    "otherwise remove the file."
+                )
+
+
+def _inside(inner: Part, inner_bounds, outer: Part, outer_bounds) -> bool:
+    """Whether every sampled vertex of ``inner`` lies strictly inside closed ``outer``."""
+    if not outer.watertight:
+        return False
+    if not (
+        (inner_bounds[0] > outer_bounds[0]).all() and (inner_bounds[1] < outer_bounds[1]).all()
+    ):
+        return False
+    vertices = np.asarray(inner.world_mesh.vertices, dtype=float)
+    step = max(1, len(vertices) // _INSIDE_SAMPLES)
+    points = vertices[::step]
+    triangles = np.asarray(outer.world_mesh.triangles, dtype=float)
+    batch = max(1, _WINDING_BATCH // len(triangles))
+    for k in range(0, len(points), batch):
+        if (winding_numbers(points[k : k + batch], triangles) < 0.5 + 1e-6).any():
+            return False
+    return True
 
 
 def check_unique_names(names: Sequence[str], sources: Sequence[Path]) -> None:

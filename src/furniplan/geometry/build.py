@@ -45,9 +45,11 @@ def build_part(name: str, source: str, world_mesh: trimesh.Trimesh, tolerances: 
             volume = float(solid.volume)
             extents, axes = _oriented_axes(mesh)
     except Exception as exc:  # qhull and friends fail on flat or degenerate input
+        # qhull's messages run to many lines of options; the first says what failed.
+        first = str(exc).strip().splitlines()[0][:120] if str(exc).strip() else type(exc).__name__
         raise BlueprintError(
-            f"{label}: the mesh encloses no volume (its geometry is degenerate: {exc}). "
-            "Export the part as a closed solid."
+            f"{label}: the mesh encloses no volume ({len(mesh.faces)} triangles, "
+            f"{len(mesh.vertices)} vertices; {first}). Export the part as a closed solid."
         ) from exc
     thickness = float(extents[-1])
     if not np.isfinite(volume) or thickness < tolerances.collision_m or volume <= 0.0:

@@ -579,7 +579,9 @@ class CollisionWorld:
 
         The part moves along ``direction`` (3,) over [0, distance_m]; an obstacle blocks when
         the part collides with it anywhere on the way, checked at most ``step_m`` apart and
-        only where the two bounding boxes meet.
+        only where the two bounding boxes meet. Exact to that step: a graze shallower than
+        ``step_m / 2`` between two checks can be missed, so check a chosen motion with
+        ``path_free``, which certifies the stretches between checks.
         """
         u = np.asarray(direction, dtype=np.float64)
         u = u / np.linalg.norm(u)

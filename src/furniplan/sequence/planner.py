@@ -29,7 +29,7 @@ from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 from furniplan.sequence.problems import DefaultProblem, PaperProblem
 from furniplan.sequence.removal_rrt import RRTRemover, motion_resolution_m
 from furniplan.sequence.rules import check_rule, components
-from furniplan.sequence.search import SearchResult, iddfs, memo_search
+from furniplan.sequence.search import Forbidden, SearchResult, iddfs, memo_search
 from furniplan.sequence.world import World
 
 STRATEGIES = ("default", "paper")
@@ -79,9 +79,13 @@ def plan_disassembly(
     *,
     contacts=None,
     world: World | None = None,
+    forbidden: Forbidden = frozenset(),
 ) -> DisassemblyPlan:
     """Plan the disassembly of ``assembly``; read backwards it is the assembly order.
 
+    forbidden: pairs (state, part) — never remove ``part`` from the set of
+        parts ``state``; the two-arm planner passes the placements it could not
+        make, to get another order (the paper's loop).
     contacts, world: a ``ContactGraph`` and ``CollisionWorld`` of ``assembly``
         to reuse (built here when omitted). With ``orientation="auto"`` they
         serve the as-is pose only; rotated poses get their own.
@@ -93,7 +97,7 @@ def plan_disassembly(
     t0 = time.monotonic()
     deadline = t0 + config.timeout_s
     if config.orientation == "as-is":
-        return _plan_pose(assembly, config, contacts, world, np.eye(4), deadline, {})
+        return _plan_pose(assembly, config, contacts, world, np.eye(4), deadline, {}, forbidden)
     t_orient = time.perf_counter()
     poses = resting_poses(assembly)
     extra = {"orientation": time.perf_counter() - t_orient}
@@ -110,6 +114,7 @@ def plan_disassembly(
                 T,
                 deadline,
                 extra,
+                forbidden,
             )
         except NoPlanPossible as err:
             failures.append(err)
@@ -127,6 +132,7 @@ def _plan_pose(
     T_world_assembly: np.ndarray,
     deadline: float,
     extra_times: dict[str, float],
+    forbidden: Forbidden,
 ) -> DisassemblyPlan:
     tol = config.tolerances
     times = dict(extra_times)
@@ -155,7 +161,7 @@ def _plan_pose(
                 time_s=config.rrt_time_s,
                 seed=config.seed,
             )
-            result = iddfs(problem, left)
+            result = iddfs(problem, left, forbidden)
             rrt_calls, times["rrt"] = problem.rrt_calls, problem.rrt_time_s
             rule = "paper"
         else:
@@ -190,7 +196,7 @@ def _plan_pose(
                 volumes={p.name: p.volume_m3 for p in assembly.parts},
                 rrt=rrt,
             )
-            result = memo_search(problem_d, left)
+            result = memo_search(problem_d, left, forbidden)
             rrt_calls, times["rrt"] = rrt.calls, rrt.time_spent_s
             times["lines"], times["slides"] = library.lines_time_s, library.slides_time_s
     except PlanningTimeout:

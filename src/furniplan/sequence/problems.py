@@ -102,17 +102,29 @@ class DefaultProblem:
         return rule_violation(self.rule, remaining, removed, self.graph, self.on_floor)
 
     def order(self, state: frozenset[str]) -> list[str]:
-        """Fewest present blockers first, then outermost (farthest from the state's centroid)."""
+        """Fewest present blockers first, then highest, then outermost.
+
+        Highest first (centroid height, to the millimetre) makes the assembly
+        order bottom-up: each part is placed onto what supports it, and a top
+        goes on last, leaving the faces below it free for grippers meanwhile.
+        """
         spread = dict.fromkeys(state, 0.0)
+        height = dict.fromkeys(state, 0.0)
         if self.centroids is not None:
             names = sorted(state)
             c = np.array([self.centroids[n] for n in names])
             w = np.array([self.volumes[n] if self.volumes else 1.0 for n in names])
             mid = (w[:, None] * c).sum(axis=0) / w.sum()
             spread = {n: float(np.linalg.norm(c[i] - mid)) for i, n in enumerate(names)}
+            height = {n: round(float(c[i, 2]), 3) for i, n in enumerate(names)}
         return sorted(
             state,
-            key=lambda p: (self.moves.fewest_blockers(p, state - {p}), -spread[p], p),
+            key=lambda p: (
+                self.moves.fewest_blockers(p, state - {p}),
+                -height[p],
+                -spread[p],
+                p,
+            ),
         )
 
     def move(self, part: str, state: frozenset[str], tier: int) -> Move | None:

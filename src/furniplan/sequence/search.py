@@ -9,6 +9,9 @@ are the number of parts (one depth-limited DFS), no memory between nodes.
 ``memo_search``: DFS over sets with memoisation: a set proven dead is never
 expanded twice (at most 2^n nodes instead of n!), children in the problem's
 order, cheap motions (tier 0) before expensive ones (tier 1, ...).
+Both skip the removals listed in ``forbidden`` — pairs (state, part): do not
+remove ``part`` from ``state``; the two-arm planner adds one when it cannot
+place ``part`` onto ``state - {part}`` (the paper's loop back for a new order).
 Both raise ``NoPlanPossible`` naming the deepest state reached and why each of
 its parts cannot leave, and ``PlanningTimeout`` past the deadline.
 """
@@ -75,7 +78,12 @@ def _deadline(timeout_s: float | None) -> float | None:
     return None if timeout_s is None else time.monotonic() + timeout_s
 
 
-def memo_search(problem: SearchProblem, timeout_s: float | None = None) -> SearchResult:
+Forbidden = frozenset[tuple[frozenset[str], str]]
+
+
+def memo_search(
+    problem: SearchProblem, timeout_s: float | None = None, forbidden: Forbidden = frozenset()
+) -> SearchResult:
     """Memoised DFS over sets of remaining parts (see module doc)."""
     prog = _Progress(_deadline(timeout_s), timeout_s)
     dead: set[frozenset[str]] = set()
@@ -87,7 +95,11 @@ def memo_search(problem: SearchProblem, timeout_s: float | None = None) -> Searc
         if state in dead:
             return None
         prog.nodes += 1
-        allowed = [p for p in problem.order(state) if problem.violation(state - {p}, p) is None]
+        allowed = [
+            p
+            for p in problem.order(state)
+            if (state, p) not in forbidden and problem.violation(state - {p}, p) is None
+        ]
         tried: set[str] = set()
         for tier in range(problem.tiers):
             for p in allowed:
@@ -108,7 +120,9 @@ def memo_search(problem: SearchProblem, timeout_s: float | None = None) -> Searc
     return _run(problem, prog, solve)
 
 
-def iddfs(problem: SearchProblem, timeout_s: float | None = None) -> SearchResult:
+def iddfs(
+    problem: SearchProblem, timeout_s: float | None = None, forbidden: Forbidden = frozenset()
+) -> SearchResult:
     """The paper's IDDFS: depth limit = number of parts from the start, no memory."""
     prog = _Progress(_deadline(timeout_s), timeout_s)
 
@@ -120,7 +134,7 @@ def iddfs(problem: SearchProblem, timeout_s: float | None = None) -> SearchResul
             return None
         prog.nodes += 1
         for p in problem.order(state):
-            if problem.violation(state - {p}, p) is not None:
+            if (state, p) in forbidden or problem.violation(state - {p}, p) is not None:
                 continue
             move = problem.move(p, state, 0)
             if move is None:

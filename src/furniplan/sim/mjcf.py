@@ -214,7 +214,6 @@ class _Builder:
         out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
         out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + TOOL_LENGTH_M:.6g}" size="0.005"/>')
         out.append("</body>" * 6 + "</body>")
-        # close-together wrist housings overlap by construction, never by motion
         # link 1 turns on the base: MuJoCo does not filter a static parent
         self.excludes.append((f"{arm}_link1", f"{arm}_base"))
         if T_world_base[2, 3] > 0:
@@ -233,11 +232,10 @@ class _Builder:
             f'rgba="0.5 0.5 0.5 1"/></body>'
         )
 
-    def part(self, k: int, part: PartBody, free: bool) -> str:
+    def part(self, k: int, part: PartBody) -> str:
         ent = Entity("part", part=part.name)
         out = [f'<body name="part{k}" {_pose_attrs(part.T_world_part)}>']
-        if free:
-            out.append(f'<freejoint name="part{k}_free"/>')
+        out.append(f'<freejoint name="part{k}_free"/>')
         for j, piece in enumerate(part.pieces):
             mesh = f"part{k}_{j}"
             self.assets.append(
@@ -283,7 +281,7 @@ def build_scene(
         body.append(b.arm(arm, geometry, T_world_base[arm], q))
     names = [p.name for p in parts]
     for k, part in enumerate(parts):
-        body.append(b.part(k, part, free=True))
+        body.append(b.part(k, part))
 
     def body_name(side: tuple[str, str]) -> str:
         kind, name = side

@@ -60,7 +60,8 @@ class PoseError:
 class LimitViolation:
     """A joint outside its range or moving too fast.
 
-    kind: "position" (rad) or "speed" (rad/s); joint: 1..6; value vs limit.
+    kind: "position" (rad), "speed" (rad/s) or "jump" (rad: a segment starts
+        away from where the arm is); joint: 1..6; value vs limit.
     """
 
     arm: str
@@ -72,7 +73,7 @@ class LimitViolation:
     limit: float
 
     def __str__(self) -> str:
-        unit = "rad" if self.kind == "position" else "rad/s"
+        unit = "rad/s" if self.kind == "speed" else "rad"
         return (
             f"arm {self.arm} joint {self.joint} {self.kind} {self.value:.3f} {unit} "
             f"beyond {self.limit:.3f} at t={self.time_s:.2f} s (step {self.step})"

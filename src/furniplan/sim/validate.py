@@ -4,13 +4,31 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
+from furniplan.sequence.orientation import rotate_assembly
 from furniplan.sim.arms import ur_geometry
 from furniplan.sim.convex import convex_pieces
 from furniplan.sim.physics import check_stability
 from furniplan.sim.replay import replay, touching_parts
 from furniplan.sim.report import Drift, ValidationReport
+
+
+def _in_plan_frame(assembly: Assembly, plan: Plan) -> tuple[Assembly, str]:
+    """The assembly as the plan has it: rotated when the plan turned it (orientation "auto")."""
+    dp = plan.disassembly
+    if dp is None or np.allclose(dp.T_world_assembly, np.eye(4)):
+        return assembly, ""
+    first = dp.assembly_order[0]
+    home = dp.finishing_path(first)[-1]
+    if np.allclose(home, assembly.part(first).T_world_part, atol=1e-6):
+        return assembly, ""
+    return (
+        rotate_assembly(assembly, dp.T_world_assembly),
+        "assembly rotated into the plan's resting orientation",
+    )
 
 
 def validate_plan(
@@ -24,6 +42,9 @@ def validate_plan(
     window_s: float = 0.5,
 ) -> ValidationReport:
     """Replay ``plan`` on ``assembly`` and report collisions, limits and poses.
+
+    assembly: as loaded; when the plan turned it to another resting pose
+        (``orientation="auto"``) it is turned the same way here.
 
     tolerance_m: deepest allowed penetration, and largest final position error.
     physics: also check, under gravity, that each partial assembly stands for
@@ -41,6 +62,9 @@ def validate_plan(
             replay_time_s=0.0,
             errors=(f"nothing to replay: {reason}",),
         )
+    assembly, frame_note = _in_plan_frame(assembly, plan)
+    if frame_note:
+        notes.append(frame_note)
     geometry = ur_geometry(plan.arm_model)
     pieces = {}
     for part in assembly.parts:

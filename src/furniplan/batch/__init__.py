@@ -1,0 +1,31 @@
+"""Batch planning: many assemblies in local worker processes or on a Ray cluster.
+
+``run_batch(paths, out_dir, runner, ...)`` with a ``LocalRunner(workers)`` or
+``RayRunner(address)``; ``furniplan batch`` is the command (``command.py``).
+"""
+
+from __future__ import annotations
+
+from furniplan.batch.discover import Job, find_assemblies, make_jobs
+from furniplan.batch.local import LocalRunner
+from furniplan.batch.ray_runner import RayRunner
+from furniplan.batch.run import BatchReport, run_batch
+from furniplan.batch.summary import CSV_FIELDS, read_csv, write_csv
+from furniplan.batch.task import STATUSES, Result, Task, run_task
+
+__all__ = [
+    "CSV_FIELDS",
+    "STATUSES",
+    "BatchReport",
+    "Job",
+    "LocalRunner",
+    "RayRunner",
+    "Result",
+    "Task",
+    "find_assemblies",
+    "make_jobs",
+    "read_csv",
+    "run_batch",
+    "run_task",
+    "write_csv",
+]

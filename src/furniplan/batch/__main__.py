@@ -1,0 +1,5 @@
+import sys
+
+from furniplan.batch.command import main
+
+sys.exit(main())

@@ -1,0 +1,85 @@
+"""The batch summary: a rich table for the terminal and ``summary.csv``."""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections import Counter
+from pathlib import Path
+
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from furniplan.batch.task import STATUSES, Result
+from furniplan.output.files import write_atomic
+
+CSV_NAME = "summary.csv"
+CSV_FIELDS = (
+    "name",
+    "path",
+    "status",
+    "reason",
+    "parts",
+    "sequence_s",
+    "arm_s",
+    "total_s",
+    "nodes",
+)
+_STYLE = {"planned": "green", "no-plan": "yellow", "bad-input": "red", "timeout": "magenta"}
+
+
+def _cell(value: object) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    return str(value)
+
+
+def write_csv(out_dir: Path, results: list[Result]) -> Path:
+    """Write ``summary.csv`` (one row per result, in the order given) atomically."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_FIELDS)
+    for r in results:
+        w.writerow([_cell(getattr(r, f)) for f in CSV_FIELDS])
+    return write_atomic(out_dir / CSV_NAME, buf.getvalue())
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def counts(results: list[Result]) -> Counter[str]:
+    return Counter(r.status for r in results)
+
+
+def counts_text(results: list[Result]) -> str:
+    c = counts(results)
+    return ", ".join(f"{c[s]} {s}" for s in STATUSES if c[s])
+
+
+def _first_line(text: str, width: int = 70) -> str:
+    line = text.strip().splitlines()[0] if text.strip() else ""
+    return line if len(line) <= width else line[: width - 1] + "…"
+
+
+def print_summary(console: Console, results: list[Result]) -> None:
+    table = Table("assembly", "status", "parts", "sequence (s)", "arms (s)", "total (s)", "nodes",
+                  "reason")  # fmt: skip
+    for r in results:
+        style = _STYLE.get(r.status, "bold red")
+        table.add_row(
+            escape(r.name),
+            f"[{style}]{r.status}[/]",
+            _cell(r.parts),
+            "" if r.sequence_s is None else f"{r.sequence_s:.2f}",
+            "" if r.arm_s is None else f"{r.arm_s:.2f}",
+            f"{r.total_s:.2f}",
+            _cell(r.nodes),
+            escape(_first_line(r.reason)),
+        )
+    console.print(table)
+    console.print(f"{len(results)} assemblies: {counts_text(results) or 'none finished'}")

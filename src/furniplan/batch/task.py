@@ -1,0 +1,205 @@
+"""Planning one assembly of a batch, in whatever process runs it.
+
+``run_task`` never raises for a planning outcome: bad input, no plan, the
+planner's own timeout and unexpected exceptions all become a ``Result``. Only a
+process that dies (or is killed) leaves no ``Result``; the runner reports it.
+
+Test-only fault injection, so tests can exercise crashes and hard timeouts
+with real worker processes: the batch driver reads the environment variables
+``FURNIPLAN_TEST_CRASH`` and ``FURNIPLAN_TEST_HANG`` (comma-separated
+assembly names) and marks the matching tasks; a marked task's worker then
+kills itself with SIGSEGV, or sleeps forever, before planning.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+import time
+import traceback
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from furniplan.plan import Plan
+
+STATUSES = ("planned", "no-plan", "bad-input", "timeout", "crashed")
+FAULT_ENV = {"crash": "FURNIPLAN_TEST_CRASH", "hang": "FURNIPLAN_TEST_HANG"}
+
+
+@dataclass(frozen=True)
+class Task:
+    """What a worker needs to plan one assembly.
+
+    timeout_s: the planner's time limit (the runner kills the task a little later).
+    fault: "" normally; "crash" or "hang" only under the test hook above.
+    """
+
+    name: str
+    path: Path
+    units: str
+    up: str = "z"
+    arms: bool = True
+    timeout_s: float = 300.0
+    seed: int = 0
+    fault: str = ""
+
+
+@dataclass(frozen=True)
+class Result:
+    """The record of one assembly's planning, as written to ``result.json``.
+
+    status: one of STATUSES. reason: why it is not "planned" ("" when it is).
+    parts: the number of parts (None when not loaded).
+    sequence_s, arm_s: planner time of the sequence and two-arm stages, seconds
+        (None when the stage did not finish). total_s: the whole task's wall time.
+    nodes: search nodes expanded by the sequence planner (None without a sequence).
+    arms, units, timeout_s: the settings it was planned with (resuming compares them).
+    """
+
+    name: str
+    path: str
+    status: str
+    reason: str = ""
+    parts: int | None = None
+    sequence_s: float | None = None
+    arm_s: float | None = None
+    total_s: float = 0.0
+    nodes: int | None = None
+    arms: bool = True
+    units: str = "auto"
+    timeout_s: float = 300.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Result:
+        return cls(**{k: d[k] for k in cls.__dataclass_fields__ if k in d})
+
+
+@dataclass(frozen=True, eq=False)
+class TaskOutput:
+    """A finished task: its record and, when there is one, the plan to write."""
+
+    result: Result
+    plan: Plan | None
+
+
+def record(task: Task, status: str, reason: str, total_s: float = 0.0) -> Result:
+    """A record of ``task`` made by hand: for a timeout or crash, and as a base to fill in."""
+    return Result(
+        name=task.name,
+        path=str(task.path),
+        status=status,
+        reason=reason,
+        total_s=total_s,
+        arms=task.arms,
+        units=task.units,
+        timeout_s=task.timeout_s,
+    )
+
+
+def run_task(task: Task, log_path: Path | None = None) -> TaskOutput:
+    """Plan ``task``; its output (C and Python, stdout and stderr) goes to ``log_path``."""
+    with _output_to(log_path):
+        return _plan(task)
+
+
+def _plan(task: Task) -> TaskOutput:
+    from furniplan.config import PlanConfig
+    from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible, PlanningTimeout
+    from furniplan.pipeline import plan_path
+
+    _inject_fault(task.fault)
+    t0 = time.perf_counter()
+    base = record(task, "planned", "")
+    try:
+        outcome = plan_path(
+            task.path,
+            units=task.units,
+            up=task.up,
+            config=PlanConfig(seed=task.seed, timeout_s=task.timeout_s),
+            arms=task.arms,
+        )
+    except (BlueprintError, ConfigError) as e:
+        return TaskOutput(_done(base, t0, status="bad-input", reason=str(e)), None)
+    except NoPlanPossible as e:
+        return TaskOutput(_done(base, t0, status="no-plan", reason=str(e)), None)
+    except PlanningTimeout as e:
+        return TaskOutput(_done(base, t0, status="timeout", reason=str(e)), None)
+    except Exception as e:  # a bug, or MemoryError: reported, never fatal to the batch
+        traceback.print_exc()
+        return TaskOutput(
+            _done(base, t0, status="crashed", reason=f"{type(e).__name__}: {e}"), None
+        )
+    plan = outcome.plan
+    seq = plan.disassembly
+    times = {} if seq is None else seq.stats.time_s
+    result = _done(
+        base,
+        t0,
+        status="planned" if plan.status == "planned" else "no-plan",
+        reason=plan.reason,
+        parts=len(outcome.assembly.parts),
+        sequence_s=sum(times.get(k, 0.0) for k in _SEQUENCE_PHASES) if seq else None,
+        arm_s=plan.stats.get("planning_time_s") if task.arms else None,
+        nodes=None if seq is None else seq.stats.nodes_expanded,
+    )
+    return TaskOutput(result, plan)
+
+
+# The sequence planner's top-level phases (its other times are parts of "search").
+_SEQUENCE_PHASES = ("orientation", "contacts", "collision_world", "search")
+
+
+def _done(base: Result, t0: float, **fields: Any) -> Result:
+    return replace(base, total_s=time.perf_counter() - t0, **fields)
+
+
+def fault_for(name: str) -> str:
+    """The test fault the environment asks for assembly ``name`` ("" for none)."""
+    for fault, var in FAULT_ENV.items():
+        if name in os.environ.get(var, "").split(","):
+            return fault
+    return ""
+
+
+def _inject_fault(fault: str) -> None:
+    if fault == "crash":
+        os.kill(os.getpid(), signal.SIGSEGV)
+    elif fault == "hang":
+        while True:
+            time.sleep(60.0)
+
+
+@contextlib.contextmanager
+def _output_to(log_path: Path | None) -> Iterator[None]:
+    """Send fds 1 and 2 to ``log_path`` (deleted if left empty), so workers never
+    write over the batch's progress bar."""
+    if log_path is None:
+        yield
+        return
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    try:
+        with open(log_path, "wb") as log:
+            os.dup2(log.fileno(), 1)
+            os.dup2(log.fileno(), 2)
+            try:
+                yield
+            finally:
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os.dup2(saved[0], 1)
+                os.dup2(saved[1], 2)
+    finally:
+        os.close(saved[0])
+        os.close(saved[1])
+        if log_path.is_file() and log_path.stat().st_size == 0:
+            log_path.unlink()

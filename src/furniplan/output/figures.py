@@ -1,0 +1,117 @@
+"""PNG figures of a plan: the exploded view (paper Fig. 4) and the step storyboard."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.output.colours import part_colours
+from furniplan.output.draw3d import Drawn, draw_parts, frame_axes, png_bytes
+from furniplan.output.files import write_atomic
+from furniplan.output.frame import assembly_in_plan_frame, final_pose
+from furniplan.output.timeline import step_spans
+from furniplan.plan import Plan
+
+EXPLODE_FRACTION = 0.45
+"""How far parts move out in the exploded view, as a fraction of the assembly's largest side."""
+
+_GREY = (0.78, 0.78, 0.76)
+
+
+def _order(plan: Plan, asm: Assembly) -> tuple[str, ...]:
+    return plan.disassembly.assembly_order if plan.disassembly is not None else asm.names
+
+
+def _world_bounds(asm: Assembly, poses: dict[str, NDArray[np.float64]]) -> NDArray[np.float64]:
+    pts = np.concatenate(
+        [asm.part(n).mesh.bounds @ T[:3, :3].T + T[:3, 3] for n, T in poses.items()]
+    )
+    return np.array([pts.min(axis=0), pts.max(axis=0)])
+
+
+def exploded_figure(plan: Plan, assembly: Assembly) -> Figure:
+    """Every part moved out along its removal direction, numbered in assembly order."""
+    asm = assembly_in_plan_frame(assembly, plan)
+    order = _order(plan, asm)
+    colours = part_colours(list(order))
+    shift = EXPLODE_FRACTION * asm.largest_dimension_m
+    poses: dict[str, NDArray[np.float64]] = {}
+    for name in order:
+        T = final_pose(asm, plan, name).copy()
+        if plan.disassembly is not None:
+            T[:3, 3] += shift * plan.disassembly.path(name).direction
+        poses[name] = T
+    fig = Figure(figsize=(7.5, 6.5))
+    ax: Any = fig.add_axes((0.0, 0.05, 1.0, 0.88), projection="3d")
+    draw_parts(ax, [Drawn(asm.part(n).mesh, poses[n], colours[n]) for n in order], edges=False)
+    for i, name in enumerate(order):
+        home = final_pose(asm, plan, name)[:3, 3]
+        ax.plot(*np.stack([home, poses[name][:3, 3]]).T, ls=":", lw=0.8, color="0.4")
+        top = poses[name][:3, 3] + [0, 0, asm.part(name).mesh.bounds[1, 2]]
+        ax.text(*top, f"{i + 1}", fontsize=13, fontweight="bold", ha="center", va="bottom",
+                bbox={"boxstyle": "circle,pad=0.25", "fc": "white", "ec": colours[name]},
+                zorder=10)  # fmt: skip
+    b = _world_bounds(asm, poses)
+    frame_axes(ax, b[0], b[1])
+    fig.suptitle(f"{plan.assembly}: exploded view, numbered in assembly order", fontsize=12)
+    fig.text(
+        0.5, 0.02, "   ".join(f"{i + 1} {n}" for i, n in enumerate(order)),
+        ha="center", fontsize=8, wrap=True,
+    )  # fmt: skip
+    return fig
+
+
+def storyboard_figure(plan: Plan, assembly: Assembly) -> Figure:
+    """One panel per assembly step: parts already placed in grey, the new one in colour
+    with its finishing path (blue) ending at home."""
+    asm = assembly_in_plan_frame(assembly, plan)
+    spans = step_spans(plan)
+    order = _order(plan, asm)
+    colours = part_colours(list(order))
+    homes = {n: final_pose(asm, plan, n) for n in asm.names}
+    lo, hi = _world_bounds(asm, homes)
+    if plan.disassembly is not None:
+        for s in spans:
+            path = plan.disassembly.finishing_path(s.part)[:, :3, 3]
+            lo, hi = np.minimum(lo, path.min(axis=0)), np.maximum(hi, path.max(axis=0))
+    n = max(len(spans), 1)
+    cols = min(4, n)
+    rows = math.ceil(n / cols)
+    fig = Figure(figsize=(3.2 * cols, 3.3 * rows + 0.5))
+    if not spans:
+        ax = fig.add_subplot(projection="3d")
+        draw_parts(ax, [Drawn(asm.part(n).mesh, homes[n], _GREY) for n in asm.names])
+        frame_axes(ax, lo, hi)
+        ax.set_title(f"no steps: {plan.reason or 'no assembly sequence'}", fontsize=9)
+        return fig
+    for k, span in enumerate(spans):
+        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
+        items = [Drawn(asm.part(p.part).mesh, homes[p.part], _GREY, 0.4) for p in spans[:k]]
+        items.append(Drawn(asm.part(span.part).mesh, homes[span.part], colours[span.part]))
+        draw_parts(ax, items)
+        if plan.disassembly is not None:
+            path = plan.disassembly.finishing_path(span.part)[:, :3, 3]
+            ax.plot(*path.T, color=(0.05, 0.25, 1.0), lw=2.0, zorder=5)
+            ax.scatter(*path[0], color=(0.05, 0.25, 1.0), s=14, zorder=5)
+        frame_axes(ax, lo, hi)
+        arm = f" · arm {span.arm}" if span.arm else ""
+        ax.set_title(f"{k + 1}. {span.part}{arm}", fontsize=10)
+    fig.suptitle(f"{plan.assembly}: assembly steps", fontsize=12)
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.92, wspace=0.02, hspace=0.08)
+    return fig
+
+
+def write_exploded_png(plan: Plan, assembly: Assembly, path: Path) -> Path:
+    """Write the exploded view to ``path`` (PNG, atomically)."""
+    return write_atomic(path, png_bytes(exploded_figure(plan, assembly)))
+
+
+def write_storyboard_png(plan: Plan, assembly: Assembly, path: Path) -> Path:
+    """Write the storyboard, one panel per assembly step, to ``path`` (PNG, atomically)."""
+    return write_atomic(path, png_bytes(storyboard_figure(plan, assembly), dpi=90))

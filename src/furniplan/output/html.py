@@ -1,0 +1,44 @@
+"""``write_html``: the plan as one self-contained, offline 3D replay page."""
+
+from __future__ import annotations
+
+import html
+import json
+from pathlib import Path
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.output.files import write_atomic
+from furniplan.output.replay_data import FPS, replay_data
+from furniplan.output.replay_page import CSS, JS, PAGE
+from furniplan.plan import Plan
+
+
+def replay_html(plan: Plan, assembly: Assembly, fps: float = FPS) -> str:
+    """The page's text: data, script and styles inline; it loads nothing else."""
+    data = json.dumps(replay_data(plan, assembly, fps), separators=(",", ":"))
+    # Inside <script>, only "</" could end the element early.
+    data = data.replace("</", "<\\/")
+    if plan.status == "planned":
+        arms = f"two {plan.arm_model.upper()} arms" if plan.steps else "sequence only, no arms"
+        sub = f"{len(plan.disassembly.removal_order) if plan.disassembly else 0} parts · {arms}"
+        noplan = ""
+    else:
+        sub = "no plan"
+        noplan = f'<div id="noplan"><b>No Plan Possible</b>\n{html.escape(plan.reason)}</div>'
+    fills = {
+        "__CSS__": CSS,
+        "__JS__": JS,
+        "__TITLE__": html.escape(plan.assembly),
+        "__SUBTITLE__": html.escape(sub),
+        "__NOPLAN__": noplan,
+    }
+    page = PAGE
+    for key, value in fills.items():
+        page = page.replace(key, value)
+    # The data goes in last so that no slot name inside it is ever replaced.
+    return page.replace("__DATA__", data)
+
+
+def write_html(plan: Plan, assembly: Assembly, path: Path, fps: float = FPS) -> Path:
+    """Write the replay page of ``plan`` (``assembly`` is the one planned) to ``path``."""
+    return write_atomic(path, replay_html(plan, assembly, fps))

@@ -1,0 +1,151 @@
+"""What the replay page draws, computed in Python: sampled poses as compact arrays.
+
+Everything is in the plan's world frame (metres). Arrays are little-endian
+float32, base64-encoded, so the page needs no kinematics of its own: part
+poses as 3×4 row-major matrices per frame, each arm primitive (capsule or
+cylinder) as its axis end points per frame, from forward kinematics.
+"""
+
+from __future__ import annotations
+
+import base64
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.output.colours import part_colours
+from furniplan.output.frame import assembly_in_plan_frame, final_pose
+from furniplan.output.timeline import arm_q_at, part_poses_at, step_spans
+from furniplan.output.workcell_view import arm_views
+from furniplan.plan import Plan
+
+FPS = 20.0
+MAX_FRAMES = 6000
+_ARM_COLOURS = {"A": (0.55, 0.62, 0.72), "B": (0.72, 0.66, 0.55)}
+_TOOL_COLOUR = (0.2, 0.2, 0.22)
+
+
+def _b64(a: NDArray[Any], dtype: str = "<f4") -> str:
+    return base64.b64encode(np.ascontiguousarray(a, dtype=dtype).tobytes()).decode("ascii")
+
+
+def _round(v: Any) -> list[float]:
+    return [round(float(x), 6) for x in np.ravel(v)]
+
+
+def frame_times(duration_s: float, fps: float = FPS) -> NDArray[np.float64]:
+    """(n,) sample times over [0, duration], at most ``MAX_FRAMES`` of them."""
+    n = int(np.ceil(duration_s * fps)) + 1
+    return np.linspace(0.0, duration_s, min(max(n, 2), MAX_FRAMES))
+
+
+def replay_data(plan: Plan, assembly: Assembly, fps: float = FPS) -> dict[str, Any]:
+    """The page's data (JSON-able) for ``plan`` of ``assembly``."""
+    asm = assembly_in_plan_frame(assembly, plan)
+    spans = step_spans(plan)
+    duration = max((s.end_s for s in spans), default=0.0)
+    times = frame_times(max(duration, 1e-3), fps)
+    arms = arm_views(plan)
+    kin = {a.name: a.kinematics for a in arms}
+    poses, shown = part_poses_at(plan, asm, kin, times)
+    colours = part_colours(list(plan.disassembly.assembly_order) if plan.disassembly else asm.names)
+    colours.update({n: c for n, c in part_colours(asm.names).items() if n not in colours})
+
+    parts = []
+    for p in asm.parts:
+        tris = p.mesh.vertices[p.mesh.faces].reshape(-1, 3)
+        visible = np.flatnonzero(shown[p.name])
+        parts.append(
+            {
+                "name": p.name,
+                "colour": _round(colours[p.name]),
+                "tris": _b64(tris),
+                "poses": _b64(poses[p.name][:, :3, :4].reshape(len(times), 12)),
+                "shown_from": int(visible[0]) if len(visible) else len(times),
+                "final": _round(final_pose(asm, plan, p.name)[:3, 3]),
+            }
+        )
+
+    arm_data, statics, tcp_paths = [], [], []
+    for arm in arms:
+        segs = plan.segments(arm.name)
+        q = arm_q_at(segs, times) if segs else np.tile(np.zeros(6), (len(times), 1))
+        ends = arm.segments_at(q)
+        base = _ARM_COLOURS.get(arm.name, (0.6, 0.6, 0.6))
+        arm_data.append(
+            {
+                "name": arm.name,
+                "shapes": [
+                    {
+                        "kind": s.kind,
+                        "radius": round(s.radius_m, 5),
+                        "colour": _round(_TOOL_COLOUR if s.name.startswith("tool") else base),
+                    }
+                    for s in arm.shapes
+                ],
+                "ends": _b64(ends.reshape(len(times), -1)),
+                "label": _round(arm.pedestal.T_link_shape[:3, 3] * [1, 1, 2]),
+            }
+        )
+        T, h = arm.pedestal.T_link_shape, arm.pedestal.half_length_m
+        statics.append(
+            {
+                "kind": "cylinder",
+                "radius": arm.pedestal.radius_m,
+                "p0": _round(T[:3, 3] - h * T[:3, 2]),
+                "p1": _round(T[:3, 3] + h * T[:3, 2]),
+                "colour": [0.35, 0.35, 0.38],
+            }
+        )
+        for step in plan.steps:
+            own = [s for s in step.segments if s.arm == arm.name]
+            if step.arm == arm.name and own:
+                pts = np.concatenate([arm.kinematics.tcp(s.q)[:, :3, 3] for s in own])
+                tcp_paths.append({"step": step.index, "arm": arm.name, "points": _b64(pts)})
+
+    finishing = []
+    if plan.disassembly is not None:
+        for i, name in enumerate(plan.disassembly.assembly_order):
+            pts = plan.disassembly.finishing_path(name)[:, :3, 3]
+            finishing.append({"step": i, "part": name, "points": _b64(pts)})
+
+    lo, hi = asm.bounds
+    return {
+        "title": plan.assembly,
+        "status": plan.status,
+        "reason": plan.reason,
+        "times": {"fps": float((len(times) - 1) / times[-1]), "n": len(times)},
+        "duration": float(times[-1]),
+        "centre": _round((lo + hi) / 2),
+        "size": float(np.max(hi - lo)),
+        "parts": parts,
+        "arms": arm_data,
+        "statics": statics,
+        "finishing": finishing,
+        "tcp": tcp_paths,
+        "staging": _staging_areas(plan, asm),
+        "steps": [
+            {"index": s.index, "part": s.part, "arm": s.arm, "start": s.start_s, "end": s.end_s}
+            for s in spans
+        ],
+        "events": [
+            {"t": e.time_s, "arm": e.arm, "kind": e.kind, "part": e.part} for e in plan.events
+        ],
+    }
+
+
+def _staging_areas(plan: Plan, asm: Assembly) -> list[list[float]]:
+    """Per placing arm, the floor rectangle [x0, y0, x1, y1] under the parts staged for it."""
+    boxes: dict[str, list[NDArray[np.float64]]] = {}
+    for step in plan.steps:
+        mesh = asm.part(step.part).mesh
+        pts = mesh.vertices @ step.T_world_staged[:3, :3].T + step.T_world_staged[:3, 3]
+        boxes.setdefault(step.arm, []).append(pts[:, :2])
+    out = []
+    for pts_list in boxes.values():
+        pts = np.concatenate(pts_list)
+        lo, hi = pts.min(axis=0) - 0.03, pts.max(axis=0) + 0.03
+        out.append(_round([lo[0], lo[1], hi[0], hi[1]]))
+    return out

@@ -1,0 +1,118 @@
+"""Open a replay page in headless Chromium (Selenium + chromedriver) and look at it.
+
+Used by tests/test_browser.py; also runnable by hand:
+``python tests/browser_check.py out/demo/plan.html`` prints what it saw.
+"""
+
+from __future__ import annotations
+
+import io
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--window-size=1200,800",
+)
+
+
+def find_browser() -> tuple[str, str] | None:
+    """(chromium, chromedriver) executables on PATH, or None."""
+    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    driver = shutil.which("chromedriver")
+    return (browser, driver) if browser and driver else None
+
+
+@dataclass(frozen=True, eq=False)
+class PageLook:
+    """What the browser showed.
+
+    errors: console messages of level SEVERE (errors and uncaught exceptions).
+    ready: whether the page drew its first frame.
+    before, after: (h, w, 3) uint8 screenshots of the canvas before and after
+        pressing Play and waiting.
+    steps: the entries of the step list.
+    """
+
+    errors: tuple[str, ...]
+    ready: bool
+    before: np.ndarray
+    after: np.ndarray
+    steps: tuple[str, ...]
+
+
+def _canvas_png(driver, element) -> np.ndarray:  # type: ignore[no-untyped-def]
+    from PIL import Image
+
+    png = element.screenshot_as_png
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+
+
+def look_at_page(page: Path, play_s: float = 1.5, speed: str = "4") -> PageLook:
+    """Load ``page``, screenshot the canvas, press Play (at ``speed``), wait, screenshot again."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select, WebDriverWait
+
+    found = find_browser()
+    if found is None:
+        raise RuntimeError("chromium and chromedriver are not installed")
+    browser, driver_path = found
+    with tempfile.TemporaryDirectory() as profile:
+        options = webdriver.ChromeOptions()
+        options.binary_location = browser
+        for flag in CHROMIUM_FLAGS:
+            options.add_argument(flag)
+        options.add_argument(f"--user-data-dir={profile}")
+        options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+        driver = webdriver.Chrome(options=options, service=Service(driver_path))
+        try:
+            driver.set_page_load_timeout(60)
+            driver.get(Path(page).resolve().as_uri())
+            try:
+                WebDriverWait(driver, 30).until(
+                    lambda d: d.execute_script("return document.body.dataset.ready === '1'")
+                )
+                ready = True
+            except Exception:
+                ready = False
+            canvas = driver.find_element(By.ID, "view")
+            before = _canvas_png(driver, canvas)
+            Select(driver.find_element(By.ID, "speed")).select_by_value(speed)
+            driver.find_element(By.ID, "play").click()
+            time.sleep(play_s)
+            after = _canvas_png(driver, canvas)
+            steps = tuple(li.text for li in driver.find_elements(By.CSS_SELECTOR, "#steps li"))
+            logs = driver.get_log("browser")
+        finally:
+            driver.quit()
+    errors = tuple(e["message"] for e in logs if e.get("level") == "SEVERE")
+    return PageLook(errors, ready, before, after, steps)
+
+
+def main(argv: list[str]) -> int:
+    look = look_at_page(Path(argv[0]))
+    changed = float(np.abs(look.before.astype(int) - look.after.astype(int)).mean())
+    print(f"ready: {look.ready}")
+    print(f"console errors: {list(look.errors)}")
+    print(f"canvas {look.before.shape}, pixel std {look.before.std():.1f}, change {changed:.2f}")
+    print(f"steps: {list(look.steps)}")
+    return 0 if look.ready and not look.errors else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

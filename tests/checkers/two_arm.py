@@ -1,0 +1,308 @@
+"""``check_two_arm_plan``: an independent check of a two-arm ``Plan``.
+
+Written apart from the planner on purpose: it uses neither ``furniplan.assembly``
+nor ``furniplan.robot`` (collision, kinematics) — its forward kinematics is its
+own DH chain, cross-checked at every sample against ``ur_analytic_ik``'s
+flange pose, and its arm shapes are its own coal capsules (one per link
+stretch, slimmer than the planner's so a touch of the planner's margin is
+not reported). It replays each arm's segments at fine resolution (no point
+of an arm moves more than ``step_m`` between two samples) and checks:
+
+- joint limits, and joint speeds between timed samples;
+- no arm–arm, arm–part, arm–floor or self collision (part meshes as coal BVHs;
+  the cup may touch the part it holds or is about to grip or has released);
+- while suction is on, the part moves rigidly with the tool; suction starts at
+  the part's staged pose; each part ends at its final pose;
+- during ``insert`` the part's motion equals its finishing path.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import ur_analytic_ik
+from numpy.typing import NDArray
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.plan import Plan, Segment
+
+# UR5 DH parameters and limits (Universal Robots' published table), the checker's own copy.
+_DH = {
+    "ur5": ((0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823), (0.0, -0.425, -0.39225, 0, 0, 0)),
+}
+_ALPHA = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)
+_SPEED = np.full(6, np.pi)
+_LIMIT = np.array([2 * np.pi, 2 * np.pi, np.pi, 2 * np.pi, 2 * np.pi, 2 * np.pi])
+HOME_Q = np.array([0.0, -np.pi / 2, np.pi / 4, -np.pi / 4, -np.pi / 2, 0.0])
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """What the checker found: ``problems`` empty means the plan passed."""
+
+    problems: tuple[str, ...]
+    samples: int
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def _fk(q: NDArray[np.float64], d: tuple, a: tuple) -> NDArray[np.float64]:
+    """(7, 4, 4) DH frames 0..6 in the base frame."""
+    out = np.empty((7, 4, 4))
+    out[0] = np.eye(4)
+    for k in range(6):
+        c, s = np.cos(q[k]), np.sin(q[k])
+        ca, sa = np.cos(_ALPHA[k]), np.sin(_ALPHA[k])
+        A = np.array(
+            [
+                [c, -s * ca, s * sa, a[k] * c],
+                [s, c * ca, -c * sa, a[k] * s],
+                [0.0, sa, ca, d[k]],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        )
+        out[k + 1] = out[k] @ A
+    return out
+
+
+@dataclass(frozen=True)
+class _Arm:
+    """An arm for the checker: base pose, tool length and capsules."""
+
+    name: str
+    T_world_base: NDArray[np.float64]
+    tool_length_m: float
+    cup_radius_m: float
+    model: str = "ur5"
+
+    def frames(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        d, a = _DH[self.model]
+        F = _fk(q, d, a)
+        ref = np.asarray(getattr(ur_analytic_ik, self.model).forward_kinematics(*q), dtype=float)
+        if np.abs(ref - F[6]).max() > 1e-6:
+            raise AssertionError("checker FK disagrees with ur_analytic_ik")
+        return self.T_world_base @ F
+
+    def capsules(self, q: NDArray[np.float64]) -> list[tuple[str, NDArray, NDArray, float]]:
+        """(name, p0, p1, radius) in the world: a stretch of the arm each."""
+        F = self.frames(q)
+        o = F[:, :3, 3]
+        z = F[:, :3, 2]
+        upper0, upper1 = o[1] + 0.136 * z[1], o[2] + 0.136 * z[2]
+        fore0, fore1 = o[2] + 0.016 * z[2], o[3] + 0.016 * z[3]
+        cup_top = o[6] + (self.tool_length_m - 0.02) * z[6]
+        tcp = o[6] + self.tool_length_m * z[6]
+        return [
+            ("upper_arm", upper0, upper1, 0.045),
+            ("forearm", fore0, fore1, 0.038),
+            ("wrist", o[3], o[5], 0.038),
+            ("tool", o[6], cup_top, 0.016),
+            ("cup", cup_top, tcp, self.cup_radius_m),
+        ]
+
+    def tcp(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        F = self.frames(q)[6]
+        T = np.eye(4)
+        T[2, 3] = self.tool_length_m
+        return F @ T
+
+
+def _capsule(p0: NDArray, p1: NDArray, r: float) -> tuple[coal.Capsule, coal.Transform3s]:
+    axis = p1 - p0
+    length = float(np.linalg.norm(axis))
+    zz = axis / max(length, 1e-12)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(zz[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    xx = np.cross(helper, zz)
+    xx /= np.linalg.norm(xx)
+    R = np.column_stack([xx, np.cross(zz, xx), zz])
+    return coal.Capsule(r, max(length, 1e-6)), coal.Transform3s(R, 0.5 * (p0 + p1))
+
+
+def _bvh(mesh) -> coal.BVHModelOBBRSS:
+    m = coal.BVHModelOBBRSS()
+    m.beginModel(len(mesh.faces), len(mesh.vertices))
+    m.addVertices(np.ascontiguousarray(mesh.vertices, dtype=np.float64))
+    m.addTriangles(np.ascontiguousarray(mesh.faces, dtype=np.int64))
+    m.endModel()
+    return m
+
+
+def _q_at(segs: list[Segment], t: float, home: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Configuration of one arm at time t: interpolated in its segment, else the last one."""
+    q = home
+    for s in segs:
+        if s.start_s <= t <= s.end_s:
+            return np.array([np.interp(t, s.times, s.q[:, j]) for j in range(6)])
+        if s.end_s < t:
+            q = s.q[-1]
+    return q
+
+
+def check_two_arm_plan(
+    plan: Plan,
+    assembly: Assembly,
+    *,
+    tool_length_m: float = 0.12,
+    cup_diameter_m: float = 0.05,
+    step_m: float = 0.005,
+    collision_m: float = 1.0e-3,
+    pose_tol_m: float = 1.0e-4,
+) -> CheckResult:
+    """Check ``plan`` for ``assembly`` (in the plan's frame, as planned)."""
+    problems: list[str] = []
+    if plan.status != "planned":
+        return CheckResult((f"plan status is {plan.status!r}",), 0)
+    dp = plan.disassembly
+    assert dp is not None
+    cup_r = max(0.5 * cup_diameter_m - 0.002, 0.005)
+    arms = {
+        n: _Arm(n, np.asarray(T, dtype=float), tool_length_m, cup_r)
+        for n, T in plan.T_world_base.items()
+    }
+    segs = {n: list(plan.segments(n)) for n in arms}
+    bvhs = {p.name: _bvh(p.mesh) for p in assembly.parts}
+    final = {n: dp.finishing_path(n)[-1] for n in dp.assembly_order}
+    staged = {s.part: s.T_world_staged for s in plan.steps}
+    grasp = {s.part: s.grasp.T_part_tcp for s in plan.steps}
+    on = {(e.part, e.arm): e.time_s for e in plan.events if e.kind == "suction_on"}
+    off = {(e.part, e.arm): e.time_s for e in plan.events if e.kind == "suction_off"}
+
+    # Times, limits, speeds.
+    for n, ss in segs.items():
+        for s in ss:
+            if np.any(np.diff(s.times) <= 0.0):
+                problems.append(f"arm {n} {s.kind} at {s.start_s:.2f} s: times not increasing")
+            if np.any(np.abs(s.q) > _LIMIT + 1e-9):
+                problems.append(f"arm {n} {s.kind} at {s.start_s:.2f} s: joint limit exceeded")
+            v = np.abs(np.diff(s.q, axis=0)) / np.diff(s.times)[:, None]
+            if v.size and np.any(v > _SPEED * (1 + 1e-6)):
+                problems.append(
+                    f"arm {n} {s.kind} at {s.start_s:.2f} s: joint speed {v.max():.2f} rad/s"
+                )
+
+    # The part poses at time t: staged, carried (tcp @ inv(grasp)), or home.
+    def part_pose(name: str, t: float) -> tuple[NDArray[np.float64], str | None]:
+        for (p, arm), t_on in on.items():
+            if p != name:
+                continue
+            t_off = off.get((p, arm), np.inf)
+            if t < t_on:
+                return staged[name], None
+            if t <= t_off:
+                q = _q_at(segs[arm], t, HOME_Q)
+                return arms[arm].tcp(q) @ np.linalg.inv(grasp[name]), arm
+            return final[name], None
+        return staged.get(name, final[name]), None
+
+    # Suction starts at the staged pose and ends at the final pose.
+    for (p, arm), t_on in on.items():
+        T = arms[arm].tcp(_q_at(segs[arm], t_on, HOME_Q))
+        if np.abs(T - staged[p] @ grasp[p]).max() > 1e-3:
+            problems.append(f"part {p!r}: arm {arm} grips it away from its staged pose")
+        t_off = off.get((p, arm))
+        if t_off is None:
+            problems.append(f"part {p!r}: suction never turned off")
+            continue
+        T = arms[arm].tcp(_q_at(segs[arm], t_off, HOME_Q)) @ np.linalg.inv(grasp[p])
+        err = float(np.linalg.norm(T[:3, 3] - final[p][:3, 3]))
+        if err > pose_tol_m or np.abs(T[:3, :3] - final[p][:3, :3]).max() > 1e-3:
+            problems.append(f"part {p!r} released {err * 1e3:.2f} mm from its final pose")
+
+    # Insert motions follow the finishing path.
+    for s in (s for ss in segs.values() for s in ss if s.kind == "insert"):
+        assert s.part is not None
+        path = dp.finishing_path(s.part)[:, :3, 3]
+        inv = np.linalg.inv(grasp[s.part])
+        for q in s.q:
+            p = (arms[s.arm].tcp(q) @ inv)[:3, 3]
+            a, b = path[:-1], path[1:]
+            d = b - a
+            u = np.clip(((p - a) * d).sum(1) / np.maximum((d * d).sum(1), 1e-18), 0, 1)
+            gap = np.linalg.norm(a + u[:, None] * d - p, axis=1).min()
+            if gap > pose_tol_m:
+                problems.append(
+                    f"part {s.part!r}: insert leaves its finishing path by {gap * 1e3:.2f} mm"
+                )
+                break
+
+    # Collisions, replayed at fine resolution over the whole plan.
+    times = _sample_times(plan, arms, segs, step_m)
+    req = coal.CollisionRequest()
+    req.security_margin = -collision_m
+    res = coal.CollisionResult()
+    radius = {p.name: float(np.linalg.norm(p.mesh.vertices, axis=1).max()) for p in assembly.parts}
+    dreq, dres = coal.DistanceRequest(), coal.DistanceResult()
+    reported: set[str] = set()
+    for t in times:
+        qs = {n: _q_at(segs[n], t, HOME_Q) for n in arms}
+        caps = {n: [(nm, *_capsule(p0, p1, r)) for nm, p0, p1, r in arms[n].capsules(qs[n])]
+                for n in arms}  # fmt: skip
+        poses = {p.name: part_pose(p.name, t) for p in assembly.parts}
+        for n in arms:
+            for nm, geom, tf in caps[n]:
+                lowest = (
+                    tf.getTranslation()[2]
+                    - 0.5 * geom.halfLength * 2 * abs(tf.getRotation()[2, 2])
+                    - geom.radius
+                )
+                if lowest < -collision_m:
+                    _report(problems, reported, f"arm {n} {nm} below the floor", t)
+            # Self: forearm and tool against the upper arm.
+            for i, j in ((0, 3), (0, 4)):
+                dres.clear()
+                d = coal.distance(caps[n][i][1], caps[n][i][2], caps[n][j][1], caps[n][j][2],
+                                  dreq, dres)  # fmt: skip
+                if d < -collision_m:
+                    _report(problems, reported, f"arm {n} self collision {caps[n][i][0]}", t)
+        names = list(arms)
+        if len(names) == 2:
+            for _, g1, t1 in caps[names[0]]:
+                for _, g2, t2 in caps[names[1]]:
+                    res.clear()
+                    if coal.collide(g1, t1, g2, t2, req, res):
+                        _report(problems, reported, "arm A and arm B collide", t)
+        for pname, (T, holder) in poses.items():
+            ptf = coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+            for n in arms:
+                touching = holder == n or _near_grip(pname, n, t, on, off)
+                for nm, geom, tf in caps[n]:
+                    if nm == "cup" and touching:
+                        continue
+                    c = tf.getTranslation()
+                    if np.linalg.norm(c - T[:3, 3]) > radius[pname] + geom.halfLength + 0.06:
+                        continue
+                    res.clear()
+                    if coal.collide(geom, tf, bvhs[pname], ptf, req, res):
+                        _report(problems, reported, f"arm {n} {nm} hits part {pname!r}", t)
+    return CheckResult(tuple(problems), len(times))
+
+
+def _near_grip(part: str, arm: str, t: float, on: dict, off: dict) -> bool:
+    """The cup may touch a part just before gripping it and just after letting it go."""
+    t_on, t_off = on.get((part, arm)), off.get((part, arm))
+    return (t_on is not None and t_on - 3.0 <= t <= t_on) or (
+        t_off is not None and t_off <= t <= t_off + 3.0
+    )
+
+
+def _report(problems: list[str], reported: set[str], what: str, t: float) -> None:
+    if what not in reported:
+        reported.add(what)
+        problems.append(f"{what} at {t:.2f} s")
+
+
+def _sample_times(plan: Plan, arms: dict, segs: dict, step_m: float) -> NDArray[np.float64]:
+    """Times such that no arm point moves more than step_m between two (bound: joint
+    step times 1.2 m, more than any UR5 point's distance from a joint axis plus a part)."""
+    out = [np.array([0.0, plan.duration_s])]
+    for ss in segs.values():
+        for s in ss:
+            for k in range(len(s.times) - 1):
+                dq = float(np.abs(s.q[k + 1] - s.q[k]).sum())
+                n = max(1, int(np.ceil(dq * 1.2 / step_m)))
+                out.append(np.linspace(s.times[k], s.times[k + 1], n + 1))
+    return np.unique(np.concatenate(out))
