@@ -8,7 +8,8 @@ output folder. Wall time is that of ``run_batch`` (worker start-up included;
 the Ray cluster's start is reported on its own). The speedup of a mode is the
 1-worker wall time of this run divided by the mode's. A mode's summary is
 "correct" when every assembly got a record and each status equals the
-1-worker run's. Writes bench/results/batch.csv.
+1-worker run's. Writes bench/results/batch.csv and each mode's summary.csv as
+bench/results/batch_summary_<mode>.csv.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import csv
 import os
+import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -52,6 +54,9 @@ def _mode(name: str, runner, paths: list[Path], out: Path, arms: bool, timeout_s
     report = run_batch(paths, out, runner, arms=arms, timeout_s=timeout_s, console=console)
     wall = time.perf_counter() - t
     statuses = {r["name"]: r["status"] for r in read_csv(out / "summary.csv")}
+    RESULTS.mkdir(exist_ok=True)
+    slug = name.split(" (")[0].replace(" ", "_")
+    shutil.copyfile(out / "summary.csv", RESULTS / f"batch_summary_{slug}.csv")
     return {
         "mode": name,
         "wall_s": wall,

@@ -161,7 +161,8 @@ def _reach(assembly: Any, plan: Any) -> bool:
     return True
 
 
-def _arms_and_sim(assembly: Any, contacts: Any, plan: Any, timeout_s: float) -> None:
+def _arms_and_sim(assembly: Any, contacts: Any, plan: Any, timeout_s: float) -> bool:
+    """Plan both arms and replay the plan; whether the arms found a part out of reach."""
     from furniplan.config import PlanConfig
     from furniplan.errors import NoPlanPossible, PlanningTimeout
 
@@ -176,7 +177,7 @@ def _arms_and_sim(assembly: Any, contacts: Any, plan: Any, timeout_s: float) -> 
     except (NoPlanPossible, PlanningTimeout) as err:
         reason, details = _no_plan_text(err)
         _emit("arms", ok=False, time_s=time.perf_counter() - t0, reason=reason, details=details)
-        return
+        return "out of reach" in reason
     _emit("arms", ok=True, time_s=time.perf_counter() - t0, steps=len(full.steps))
     _emit("sim-start")
     t0 = time.perf_counter()
@@ -187,6 +188,7 @@ def _arms_and_sim(assembly: Any, contacts: Any, plan: Any, timeout_s: float) -> 
     problems = [str(x) for x in (*report.errors, *report.collisions, *report.limit_violations)]
     problems += [str(p) for p in report.pose_errors if not p.ok]
     _emit("sim", ok=bool(report.ok), time_s=time.perf_counter() - t0, problems=problems[:6])
+    return False
 
 
 def _plan_one(path: Path, units: str, args: argparse.Namespace, label: str) -> bool:
@@ -221,7 +223,7 @@ def _plan_one(path: Path, units: str, args: argparse.Namespace, label: str) -> b
     if not _reach(assembly, plan):
         return True
     if not args.no_arms:
-        _arms_and_sim(assembly, contacts, plan, args.arm_timeout)
+        return _arms_and_sim(assembly, contacts, plan, args.arm_timeout)
     return False
 
 
@@ -374,7 +376,8 @@ def _row(run: list[dict[str, Any]], cut: str | None, args: argparse.Namespace) -
     a = arms[0]
     row["arms"] = _fmt_s(a["time_s"])
     if not a["ok"]:
-        row["result"] = f"sequence planned ({checked}); no arm plan"
+        far = "; out of reach" if "out of reach" in a["reason"] else ""
+        row["result"] = f"sequence planned ({checked}); no arm plan{far}"
         row["reason"] = _clean(a["reason"])[:600]
         row["validation"] = "not run: no arm plan"
         return row
@@ -444,7 +447,7 @@ def write_doc(results: list[dict[str, Any]], args: argparse.Namespace) -> str:
         "`validate_plan` (collisions, joint limits, final poses). Each model runs in its own "
         "subprocess with a hard time limit. `checked` means the independent disassembly "
         "checker (tests/checkers/disassembly.py) passed the sequence. Rows `×f` are copies "
-        "scaled by f, planned because the model is out of the UR5 cell's reach.",
+        "scaled by f, planned because the model (or a part's grasp) is out of the UR5's reach.",
         "",
         "| " + " | ".join(header) + " |",
         "|" + "---|" * len(header),

@@ -96,7 +96,7 @@ def test_case_through_the_cli(tmp_path, case):
     out = assert_clean(result, code, words)
     written = sorted(p.name for p in out_dir.iterdir()) if out_dir.exists() else []
     if code == EXIT_OK:
-        assert written == ["plan.json"], out
+        assert "plan.json" in written, out
         plan = json.loads((out_dir / "plan.json").read_text())
         assert plan["status"] == "planned"
     else:

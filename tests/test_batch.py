@@ -233,7 +233,6 @@ def test_ikea_and_asap_folders(shared_data: Path, tmp_path: Path) -> None:
     assert by_name["chair_agne_0010"].parts == 4
 
 
-@pytest.mark.slow
 def test_ray_local_cluster(inputs: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     ray = pytest.importorskip("ray")
     out = tmp_path / "out"

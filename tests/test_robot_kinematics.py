@@ -206,7 +206,7 @@ def test_tool_centre_point_is_the_cup_face() -> None:
     np.testing.assert_allclose(T_base_tcp, expected, atol=1e-12)
     # The cup's end face is the TCP.
     name, radius, _z0, z1 = tool.collision_cylinders()[-1]
-    assert (name, radius, z1) == ("tool_cup", 0.025, 0.12)
+    assert (name, radius, z1) == ("tool_cup", 0.015, 0.12)
 
 
 def test_link_frames_follow_the_base_pose() -> None:

@@ -326,14 +326,14 @@ def test_cabinet_back_slides_out_along_its_grooves(cabinet_model):
 
 
 def test_cabinet_paper_strategy_outcome(cabinet_model):
-    """The paper's strategy on the grooved back: either a plan the checker accepts, or
-    NoPlanPossible that names the back among the parts that cannot leave."""
-    try:
-        plan = plan_disassembly(cabinet_model, PlanConfig(strategy="paper", timeout_s=60.0))
-    except NoPlanPossible as error:
-        assert "back" in str(error)
-    else:
-        assert check_disassembly(cabinet_model, plan, TOL) == []
+    """The paper's strategy on the grooved cabinet: the top and sides start in exact fits
+    (the back in their grooves), where only a straight lead-in gets RRT-Connect out; the
+    back then leaves along its grooves. The paper's rules hold, the floor rule too."""
+    plan = _planned(cabinet_model, strategy="paper", timeout_s=PAPER_TIMEOUT_S)
+    order = plan.removal_order
+    assert order.index("top") < order.index("back")
+    assert order[-1] == "bottom"
+    assert all(p.kind == "rrt" for p in plan.paths)
 
 
 # --- impossible assemblies ----------------------------------------------------------------------
@@ -404,6 +404,15 @@ def test_asap_beam():
     print(f"asap-beam: {outcome}")
 
 
+@pytest.mark.skipif(not (DATA / "asap-beam").is_dir(), reason="ASAP beam data absent")
+def test_asap_beam_paper_strategy():
+    """Parts 3 and 6 sit in exact fits; the paper's RRT gets them out with lead-ins, and
+    every path it returns passes the fine check."""
+    beam = load_assembly(DATA / "asap-beam", units="cm")
+    plan = _planned(beam, strategy="paper", timeout_s=PAPER_TIMEOUT_S)
+    assert sorted(plan.removal_order) == sorted(beam.names)
+
+
 IKEA = sorted(p.name for p in (DATA / "ikea-dev").iterdir()) if (DATA / "ikea-dev").is_dir() else []
 
 
@@ -414,3 +423,15 @@ def test_ikea_dev_set(model):
     furniture = load_assembly(DATA / "ikea-dev" / model, units="m")
     outcome = _plan_or_reason(furniture, timeout_s=120.0)
     print(f"{model}: {outcome}")
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not (DATA / "ikea-dev" / "table_lack_0825").is_dir(), reason="IKEA dev set absent"
+)
+def test_ikea_table_lack_auto_orientation():
+    """Turned onto its side, a leg leaves diagonally past the top's carved overlap; the
+    straight move must be certified between its sweep checks, or it deepens the overlap."""
+    lack = load_assembly(DATA / "ikea-dev" / "table_lack_0825", units="m")
+    plan = _planned(lack, orientation="auto", timeout_s=120.0)
+    assert sorted(plan.removal_order) == sorted(lack.names)

@@ -11,6 +11,8 @@ import dataclasses
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from furniplan.config import PlanConfig, Tolerances
 from furniplan.errors import ConfigError, NoPlanPossible
@@ -25,7 +27,7 @@ from furniplan.sequence.moves import Move
 from furniplan.sequence.orientation import resting_poses
 from furniplan.sequence.problems import DefaultProblem, StaticMoves
 from furniplan.sequence.rrt import rrt_connect, seed_for
-from furniplan.sequence.rules import AdjacencyGraph, components, rule_violation
+from furniplan.sequence.rules import AdjacencyGraph, components, cut_parts, rule_violation
 from furniplan.sequence.search import iddfs, memo_search
 
 TOL = Tolerances()
@@ -159,6 +161,26 @@ def test_connected_rule_names_the_pieces():
     # the paper rule accepts the same split (everyone still touches someone)
     assert rule_violation("paper", frozenset("abcd"), "e", g) is None
     assert components(frozenset("abcd"), g) == [frozenset("ab"), frozenset("cd")]
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    n=st.integers(1, 9),
+    edges=st.lists(st.tuples(st.integers(0, 8), st.integers(0, 8)), max_size=20),
+)
+def test_cut_parts_agree_with_splitting_by_components(n, edges):
+    names = [f"p{i}" for i in range(n)]
+    pairs = [(names[a], names[b]) for a, b in edges if a < n and b < n and a != b]
+    g = AdjacencyGraph(names, pairs)
+    everyone = frozenset(names)
+    cuts = cut_parts(everyone, g)
+    if len(components(everyone, g)) > 1:
+        assert cuts is None
+        return
+    assert cuts is not None
+    for p in names:
+        splits = len(components(everyone - {p}, g)) > 1
+        assert (p in cuts) == splits, (p, pairs)
 
 
 def test_floor_rule_checks_the_last_part():

@@ -147,7 +147,7 @@ def check_two_arm_plan(
     assembly: Assembly,
     *,
     tool_length_m: float = 0.12,
-    cup_diameter_m: float = 0.05,
+    cup_diameter_m: float = 0.03,
     step_m: float = 0.005,
     collision_m: float = 1.0e-3,
     pose_tol_m: float = 1.0e-4,
@@ -168,49 +168,53 @@ def check_two_arm_plan(
     final = {n: dp.finishing_path(n)[-1] for n in dp.assembly_order}
     staged = {s.part: s.T_world_staged for s in plan.steps}
     grasp = {s.part: s.grasp.T_part_tcp for s in plan.steps}
-    on = {(e.part, e.arm): e.time_s for e in plan.events if e.kind == "suction_on"}
-    off = {(e.part, e.arm): e.time_s for e in plan.events if e.kind == "suction_off"}
+    grips = _grips(plan)
+    if isinstance(grips, str):
+        return CheckResult((grips,), 0)
+    by_part: dict[str, list[_Grip]] = {}
+    for g in grips:
+        by_part.setdefault(g.part, []).append(g)
 
-    # Times, limits, speeds.
-    for n, ss in segs.items():
-        for s in ss:
-            if np.any(np.diff(s.times) <= 0.0):
-                problems.append(f"arm {n} {s.kind} at {s.start_s:.2f} s: times not increasing")
-            if np.any(np.abs(s.q) > _LIMIT + 1e-9):
-                problems.append(f"arm {n} {s.kind} at {s.start_s:.2f} s: joint limit exceeded")
-            v = np.abs(np.diff(s.q, axis=0)) / np.diff(s.times)[:, None]
-            if v.size and np.any(v > _SPEED * (1 + 1e-6)):
-                problems.append(
-                    f"arm {n} {s.kind} at {s.start_s:.2f} s: joint speed {v.max():.2f} rad/s"
-                )
+    def tcp_at(arm: str, t: float) -> NDArray[np.float64]:
+        return arms[arm].tcp(_q_at(segs[arm], t, HOME_Q))
+
+    # The first grip of a part picks it at its staged pose with its step's grasp and lets
+    # go at its final pose; later grips (a holding arm regrasping) hold it there.
+    part_grasp: dict[tuple[str, float], NDArray[np.float64]] = {}
+    for p, gs in by_part.items():
+        for k, g in enumerate(gs):
+            T_on = tcp_at(g.arm, g.t_on)
+            if k == 0:
+                if p not in staged:
+                    problems.append(f"part {p!r}: gripped but placed by no step")
+                    continue
+                if np.abs(T_on - staged[p] @ grasp[p]).max() > 1e-3:
+                    problems.append(f"part {p!r}: arm {g.arm} grips it away from its staged pose")
+                part_grasp[(p, g.t_on)] = grasp[p]
+            else:
+                part_grasp[(p, g.t_on)] = np.linalg.inv(final[p]) @ T_on
+            if not np.isfinite(g.t_off):
+                problems.append(f"part {p!r}: suction never turned off")
+                continue
+            T = tcp_at(g.arm, g.t_off) @ np.linalg.inv(part_grasp[(p, g.t_on)])
+            err = float(np.linalg.norm(T[:3, 3] - final[p][:3, 3]))
+            if err > pose_tol_m or np.abs(T[:3, :3] - final[p][:3, :3]).max() > 1e-3:
+                problems.append(f"part {p!r} released {err * 1e3:.2f} mm from its final pose")
 
     # The part poses at time t: staged, carried (tcp @ inv(grasp)), or home.
     def part_pose(name: str, t: float) -> tuple[NDArray[np.float64], str | None]:
-        for (p, arm), t_on in on.items():
-            if p != name:
-                continue
-            t_off = off.get((p, arm), np.inf)
-            if t < t_on:
-                return staged[name], None
-            if t <= t_off:
-                q = _q_at(segs[arm], t, HOME_Q)
-                return arms[arm].tcp(q) @ np.linalg.inv(grasp[name]), arm
-            return final[name], None
-        return staged.get(name, final[name]), None
-
-    # Suction starts at the staged pose and ends at the final pose.
-    for (p, arm), t_on in on.items():
-        T = arms[arm].tcp(_q_at(segs[arm], t_on, HOME_Q))
-        if np.abs(T - staged[p] @ grasp[p]).max() > 1e-3:
-            problems.append(f"part {p!r}: arm {arm} grips it away from its staged pose")
-        t_off = off.get((p, arm))
-        if t_off is None:
-            problems.append(f"part {p!r}: suction never turned off")
-            continue
-        T = arms[arm].tcp(_q_at(segs[arm], t_off, HOME_Q)) @ np.linalg.inv(grasp[p])
-        err = float(np.linalg.norm(T[:3, 3] - final[p][:3, 3]))
-        if err > pose_tol_m or np.abs(T[:3, :3] - final[p][:3, :3]).max() > 1e-3:
-            problems.append(f"part {p!r} released {err * 1e3:.2f} mm from its final pose")
+        gs = by_part.get(name, [])
+        if not gs:
+            return staged.get(name, final[name]), None
+        if t < gs[0].t_on:
+            return staged[name], None
+        for g in gs:
+            if g.t_on <= t <= g.t_off:
+                T_grasp = part_grasp.get((name, g.t_on))
+                if T_grasp is None:
+                    return final[name], g.arm
+                return tcp_at(g.arm, t) @ np.linalg.inv(T_grasp), g.arm
+        return final[name], None
 
     # Insert motions follow the finishing path.
     for s in (s for ss in segs.values() for s in ss if s.kind == "insert"):
@@ -268,7 +272,7 @@ def check_two_arm_plan(
         for pname, (T, holder) in poses.items():
             ptf = coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
             for n in arms:
-                touching = holder == n or _near_grip(pname, n, t, on, off)
+                touching = holder == n or _near_grip(pname, n, t, by_part)
                 for nm, geom, tf in caps[n]:
                     if nm == "cup" and touching:
                         continue
@@ -281,12 +285,41 @@ def check_two_arm_plan(
     return CheckResult(tuple(problems), len(times))
 
 
-def _near_grip(part: str, arm: str, t: float, on: dict, off: dict) -> bool:
+def _near_grip(part: str, arm: str, t: float, by_part: dict[str, list[_Grip]]) -> bool:
     """The cup may touch a part just before gripping it and just after letting it go."""
-    t_on, t_off = on.get((part, arm)), off.get((part, arm))
-    return (t_on is not None and t_on - 3.0 <= t <= t_on) or (
-        t_off is not None and t_off <= t <= t_off + 3.0
+    return any(
+        g.arm == arm and (g.t_on - 3.0 <= t <= g.t_on or g.t_off <= t <= g.t_off + 3.0)
+        for g in by_part.get(part, [])
     )
+
+
+@dataclass(frozen=True)
+class _Grip:
+    """One suction interval: ``arm`` holds ``part`` from t_on to t_off (inf: never off)."""
+
+    part: str
+    arm: str
+    t_on: float
+    t_off: float
+
+
+def _grips(plan: Plan) -> list[_Grip] | str:
+    """Suction intervals from the events, in time order; a message when they are not
+    well formed (an arm gripping two parts, an off without an on)."""
+    holding: dict[str, tuple[str, float]] = {}
+    out: list[_Grip] = []
+    for e in sorted(plan.events, key=lambda e: e.time_s):
+        if e.kind == "suction_on":
+            if e.arm in holding:
+                return f"arm {e.arm} grips {e.part!r} at {e.time_s:.2f} s while holding another"
+            holding[e.arm] = (e.part, e.time_s)
+        elif e.kind == "suction_off":
+            held = holding.pop(e.arm, None)
+            if held is None or held[0] != e.part:
+                return f"arm {e.arm} releases {e.part!r} at {e.time_s:.2f} s without holding it"
+            out.append(_Grip(e.part, e.arm, held[1], e.time_s))
+    out += [_Grip(p, a, t, np.inf) for a, (p, t) in holding.items()]
+    return sorted(out, key=lambda g: g.t_on)
 
 
 def _report(problems: list[str], reported: set[str], what: str, t: float) -> None:

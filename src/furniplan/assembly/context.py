@@ -41,7 +41,6 @@ COARSE_MARGIN_M = 0.015
 """Joint paths are first searched with every clearance grown by this margin and checked
 twice as coarsely (a point moving 2 * margin between checks stays within the margin of
 one of them); the result is then verified at the fine step without margin."""
-"""A carried part may reach this far below the floor (a staged part lies on it)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,6 +63,7 @@ class PlanStats:
     direct_paths: int = 0
     rrt_failures: int = 0
     restarts: int = 0
+    regrasps: int = 0
     time_s: dict[str, float] = field(default_factory=dict)
 
     @contextmanager
@@ -84,8 +84,10 @@ class PlanContext:
         plan: DisassemblyPlan,
         workcell: Workcell,
         config: PlanConfig,
+        contacts: object = None,
     ) -> None:
         self.assembly = assembly
+        self.contacts = contacts
         self.plan = plan
         self.workcell = workcell
         self.config = config

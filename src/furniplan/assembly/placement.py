@@ -14,6 +14,7 @@ every IK branch that approaches and lifts the part, nearest pairs first.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
@@ -30,13 +31,22 @@ from furniplan.assembly.context import (
     PlanContext,
 )
 from furniplan.assembly.motion import _bisection_order
+from furniplan.assembly.regrasp import (
+    blocks,
+    held_state,
+    hold_events,
+    next_part_sweep,
+    plan_regrasp,
+)
 from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timing import time_path
 from furniplan.geometry.poses import invert
 from furniplan.plan import Event, Grasp, Segment
 
+_LOG = logging.getLogger(__name__)
 _MAX_CARRY_TRIES = 4
 PRE_INSERT_M = 0.08
+DROP_CLEARANCE_M = 0.04
 
 
 class StepFailure(Exception):
@@ -57,6 +67,7 @@ class PlacementResult:
     start_s: float
     end_s: float
     hold_arm: str | None
+    regrasped: bool = False
 
 
 class _Timeline:
@@ -138,6 +149,46 @@ def _release(
         q = _back_off(ctx, line.arm, state.q, scene, RETRACT_M)
     line.move("retract", q, None, straight=True)
     return ArmState(q[-1])
+
+
+def _regrasp(
+    ctx: PlanContext,
+    line: _Timeline,
+    events: list[Event],
+    state: ArmState,
+    q_other: NDArray[np.float64],
+    placed: Mapping[str, NDArray[np.float64]],
+    parts: Mapping[str, NDArray[np.float64]],
+    next_part: str,
+) -> tuple[ArmState, bool]:
+    """Release, retract and grip a placed part clear of ``next_part``'s way; the
+    state unchanged (still holding) and False when no such grip is found."""
+    assert state.holding is not None
+    name = state.holding[0]
+    scene = ctx.scene(line.arm, q_other, parts, phase="retract", touching=(name,))
+    reasons: list[str] = []
+    with ctx.stats.timed("regrasp"):
+        try:
+            back = _back_off(ctx, line.arm, state.q, scene, RETRACT_M)
+        except StepFailure:
+            return state, False
+        found = plan_regrasp(ctx, line.arm, back[-1], q_other, placed, parts, next_part,
+                             reasons)  # fmt: skip
+    if found is None:
+        _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, "; ".join(reasons[:3]))
+        return state, False
+    transit_q, approach_q, hold_name, grasp = found
+    events.append(Event(line.t, line.arm, "release", name))
+    line.still("release", state.q, name, line.t + SUCTION_S)
+    events.append(Event(line.t, line.arm, "suction_off", name))
+    line.move("retract", back, None, straight=True)
+    line.move("transit", transit_q, None, straight=False)
+    line.move("approach", approach_q, None, straight=True)
+    on, until = hold_events(line.arm, line.t, hold_name)
+    events += on
+    line.still("hold", approach_q[-1], hold_name, until)
+    ctx.stats.regrasps += 1
+    return held_state(approach_q[-1], hold_name, grasp), True
 
 
 def _free_path(scene: ArmScene, q: NDArray[np.float64]) -> str:
@@ -237,11 +288,15 @@ def _pre_insert(
     insert_q: NDArray[np.float64],
     scene: ArmScene,
     extra: float,
-) -> NDArray[np.float64] | None:
-    """Joint path of a straight line into the finishing path's start, from up to
-    ``PRE_INSERT_M`` further back along its first direction, so the carry does not
-    have to thread the part into the narrow gap where the finishing path begins.
-    None when not even the start itself is free for the carried part."""
+    part: str,
+    T_tcp_part: NDArray[np.float64],
+    top_z: float,
+) -> list[NDArray[np.float64]] | None:
+    """Joint paths of straight lines, in order, into the finishing path's start: from up to
+    ``PRE_INSERT_M`` further back along its first direction, and before that
+    straight down from above ``top_z`` (the top of the parts placed), so the carry
+    does not have to thread the part into the narrow gap where the finishing path
+    begins. None when not even the start itself is free for the carried part."""
     kin = ctx.kin[arm]
     T0 = kin.tcp(insert_q[0])
     T1 = kin.tcp(insert_q[min(len(insert_q) - 1, 1)])
@@ -250,7 +305,7 @@ def _pre_insert(
     if not scene(insert_q[0]):
         return None
     if norm < 1e-9:
-        return insert_q[:1]
+        return [insert_q[:1]]
     back /= norm
     for dist in (PRE_INSERT_M, 0.5 * PRE_INSERT_M):
         T_far = T0.copy()
@@ -259,8 +314,42 @@ def _pre_insert(
                      extra_radius_m=extra)  # fmt: skip
         if res.q is None or _free_path(scene, res.q):
             continue
-        return res.q[::-1].copy()
-    return insert_q[:1]
+        pieces = [res.q[::-1].copy()]
+        drop = _drop(ctx, arm, res.q[-1], scene, extra, part, T_tcp_part, top_z)
+        if drop is not None:
+            pieces.insert(0, drop[::-1].copy())
+        return pieces
+    return [insert_q[:1]]
+
+
+def _drop(
+    ctx: PlanContext,
+    arm: str,
+    q: NDArray[np.float64],
+    scene: ArmScene,
+    extra: float,
+    part: str,
+    T_tcp_part: NDArray[np.float64],
+    top_z: float,
+) -> NDArray[np.float64] | None:
+    """Joint path lifting the carried part straight up from q until its lowest point
+    is ``DROP_CLEARANCE_M`` above ``top_z`` (or half that rise); None when it is
+    there already or both are blocked."""
+    kin = ctx.kin[arm]
+    T = kin.tcp(q)
+    hull = ctx.shapes[part].hull
+    T_part = T @ T_tcp_part
+    lowest = float((hull @ T_part[:3, :3].T)[:, 2].min() + T_part[2, 3])
+    rise = top_z + DROP_CLEARANCE_M - lowest
+    if rise < DROP_CLEARANCE_M:
+        return None
+    for dz in (rise, 0.5 * rise):
+        res = follow(kin, ctx.arms[arm], line_poses(T, np.array([0.0, 0.0, dz])), q,
+                     step_m=ctx.step_m, extra_radius_m=extra)  # fmt: skip
+        if res.q is None or _free_path(scene, res.q[1:]):
+            continue
+        return res.q
+    return None
 
 
 def _branch(b: object) -> str:
@@ -280,11 +369,16 @@ def place_part(
     staged: Mapping[str, NDArray[np.float64]],
     t0: float,
     last: bool,
+    next_part: str | None = None,
+    regrasp: bool = False,
 ) -> PlacementResult:
     """Plan placing ``part`` (step ``index``) by ``arm``; raises ``StepFailure``.
 
     states: both arms at the step's start. placed: parts home (name → final
     pose); staged: parts waiting (name → staged pose), ``part`` among them.
+    next_part: the part placed next; when the holding arm touches its way (or
+    ``regrasp`` is set), the arm moves its grip to a placed part out of the way
+    if it can (else it keeps holding ``part``).
     """
     other = ctx.other(arm)
     s_p, s_o = states[arm], states[other]
@@ -313,7 +407,14 @@ def place_part(
                                     reasons), ctx, "insert")  # fmt: skip
     picks = _lazy(_pick_options(ctx, arm, part, T_grasp, T_tcp_part, app_scene, lift_scene,
                                 s_p.q, reasons), ctx, "pick")  # fmt: skip
-    entries: dict[int, NDArray[np.float64] | None] = {}
+    top_z = max(
+        (
+            float((ctx.shapes[n].hull @ T[:3, :3].T)[:, 2].max() + T[2, 3])
+            for n, T in placed.items()
+        ),
+        default=0.0,
+    )
+    entries: dict[int, list[NDArray[np.float64]] | None] = {}
     transits: dict[int, NDArray[np.float64] | None] = {}
     chosen = None
     tries = 0
@@ -323,7 +424,8 @@ def place_part(
             break
         if j not in entries:
             with ctx.stats.timed("carry"):
-                entries[j] = _pre_insert(ctx, arm, insert, carry_scene, extra)
+                entries[j] = _pre_insert(ctx, arm, insert, carry_scene, extra, part,
+                                         T_tcp_part, top_z)  # fmt: skip
         entry = entries[j]
         if entry is None:
             reasons.append("the part cannot back out along its finishing path")
@@ -336,7 +438,7 @@ def place_part(
             with ctx.stats.timed("carry"):
                 key = ("carry", part, arm, str(i), str(j))
                 carry = ctx.joint_path(
-                    carry_scene, carry_coarse, arm, pick[1][-1], entry[0], key, extra
+                    carry_scene, carry_coarse, arm, pick[1][-1], entry[0][0], key, extra
                 )
             if not carry.found:
                 reasons.append(f"carry: no joint path found ({carry.status})")
@@ -370,7 +472,8 @@ def place_part(
     line_p.wait(SUCTION_S)
     line_p.move("lift", lift_q, part, straight=True)
     line_p.move("carry", carry_q, part, straight=False)
-    line_p.move("carry", entry_q, part, straight=True)
+    for piece in entry_q:
+        line_p.move("carry", piece, part, straight=True)
     line_p.move("insert", insert_q, part, straight=True)
     events.append(Event(line_p.t, arm, "hold", part))
     q_hold = insert_q[-1]
@@ -384,6 +487,13 @@ def place_part(
         s_o = _release(ctx, line_o, events, s_o, q_hold, after)
     s_p = ArmState(q_hold, (part, T_tcp_part))
     line_p.still("hold", q_hold, part, line_o.t)
+    regrasped = False
+    if (
+        next_part is not None
+        and not last
+        and (regrasp or blocks(ctx, arm, q_hold, next_part_sweep(ctx, next_part)))
+    ):
+        s_p, regrasped = _regrasp(ctx, line_p, events, s_p, s_o.q, now_placed, after, next_part)
     if last:
         s_p = _release(ctx, line_p, events, s_p, s_o.q, after)
     segments = sorted(line_p.segments + line_o.segments, key=lambda s: (s.start_s, s.arm))
@@ -395,4 +505,5 @@ def place_part(
         t0,
         end,
         hold_arm,
+        regrasped,
     )

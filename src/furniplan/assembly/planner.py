@@ -17,27 +17,35 @@ planner offers no second order, so no other order is tried.
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
-from furniplan.assembly.placement import StepFailure, place_part
+from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.config import PlanConfig
-from furniplan.errors import NoPlanPossible
+from furniplan.errors import NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Event, Grasp, Plan, Step
 from furniplan.robot.grasps import explain_no_grasp, grasp_candidates
 from furniplan.robot.workcell import Workcell, default_workcell
 from furniplan.sequence.orientation import rotate_assembly
 from furniplan.sequence.plan import DisassemblyPlan
+from furniplan.sequence.planner import plan_disassembly
 
+_LOG = logging.getLogger(__name__)
 _DEFAULT_CONFIG = PlanConfig()
-_GRASPS_PER_ARM = 3
+_GRASPS_PER_ARM = 4
+# Preferences added to the grasp score when ranking grasps for one arm.
+W_AWAY = 0.5
+W_DOWN = 0.25
+W_KEEP_CLEAR = 1.0
+W_HIGH = 0.6
 
 
 @dataclass
@@ -47,6 +55,9 @@ class _Choices:
     arms: dict[int, str] = field(default_factory=dict)
     grasp_rank: dict[str, int] = field(default_factory=dict)
     swapped: set[int] = field(default_factory=set)
+    # Steps after which the holding arm must regrasp; and those where it did.
+    regrasp: set[int] = field(default_factory=set)
+    regrasped: set[int] = field(default_factory=set)
 
 
 class _Failure(Exception):
@@ -74,27 +85,33 @@ class _Grasps:
         self.ctx = ctx
         self.contacts = contacts
         self.all: dict[str, tuple[Grasp, ...]] = {}
+        self._scores: dict[str, tuple[float, ...]] = {}
         self._usable: dict[tuple[str, str], list[Grasp]] = {}
 
+    def _find(self, name: str, present: tuple[str, ...]) -> tuple:
+        tool = self.ctx.workcell.tool
+        return grasp_candidates(
+            self.ctx.assembly.part(name),
+            self.ctx.assembly,
+            self.contacts,  # type: ignore[arg-type]
+            cup_diameter_m=tool.cup_diameter_m,
+            tool_length_m=tool.length_m,
+            seed=self.ctx.config.seed,
+            present=present,
+            points_per_face=24,
+        )
+
     def candidates(self, name: str) -> tuple[Grasp, ...]:
+        """Grasps whose tool is free of the parts placed before; those also free of
+        the next part (which comes home while the arm holds this one) score higher."""
         if name not in self.all:
             ctx = self.ctx
             order = ctx.plan.assembly_order
             k = order.index(name)
-            # The arm holds the part until the next part is home.
-            present = tuple(n for n in order[: k + 2] if n != name)
-            tool = ctx.workcell.tool
-            cands = grasp_candidates(
-                ctx.assembly.part(name),
-                ctx.assembly,
-                self.contacts,  # type: ignore[arg-type]
-                cup_diameter_m=tool.cup_diameter_m,
-                tool_length_m=tool.length_m,
-                seed=ctx.config.seed,
-                present=present,
-                points_per_face=8,
-            )
+            present = tuple(order[:k])
+            cands = self._find(name, present)
             if not cands:
+                tool = ctx.workcell.tool
                 why = explain_no_grasp(
                     ctx.assembly.part(name),
                     ctx.assembly,
@@ -103,9 +120,47 @@ class _Grasps:
                     tool_length_m=tool.length_m,
                     present=present,
                 )
-                raise NoPlanPossible(f"no suction grasp for part {name!r}: {why}")
+                raise _OrderFailed(f"no suction grasp for part {name!r}: {why}", k)
+            keep = set()
+            if k + 1 < len(order):
+                keep = {c.grasp.T_part_tcp.tobytes() for c in self._find(name, order[: k + 2])}
             self.all[name] = tuple(c.grasp for c in cands)
+            self._scores[name] = tuple(
+                c.score + (W_KEEP_CLEAR if c.grasp.T_part_tcp.tobytes() in keep else 0.0)
+                for c in cands
+            )
         return self.all[name]
+
+    def for_arm(self, name: str, arm: str) -> list[Grasp]:
+        """The part's grasps, best first for ``arm``: the grasp score plus a preference
+        for a tool axis pointing away from the arm's base (the arm reaches over the
+        part rather than folding back on itself) and down."""
+        grasps = self.candidates(name)
+        scores = self._scores[name]
+        T_final = self.ctx.plan.finishing_path(name)[-1]
+        base = self.ctx.workcell.mount(arm).T_world_base[:3, 3]
+        centre = T_final[:3, :3] @ self.ctx.shapes[name].centre + T_final[:3, 3]
+        away = centre[:2] - base[:2]
+        away /= max(float(np.linalg.norm(away)), 1e-9)
+        lo, hi = self.ctx.assembly.part(name).bounds[:, 2]
+        keyed = []
+        for k, (g, sc) in enumerate(zip(grasps, scores, strict=True)):
+            T = T_final @ g.T_part_tcp
+            z = T[:3, 2]
+            # High on the part: nearer the opening the arm comes in from.
+            high = (T[2, 3] - lo) / max(hi - lo, 1e-9)
+            bonus = W_AWAY * float(z[:2] @ away) + W_DOWN * float(-z[2]) + W_HIGH * high
+            keyed.append((-(sc + bonus), k, g))
+        keyed.sort(key=lambda e: (e[0], e[1]))
+        # Distinct cup points first, then the other spins of the same points.
+        seen: set[bytes] = set()
+        first: list[Grasp] = []
+        later: list[Grasp] = []
+        for _, _, g in keyed:
+            point = np.round(g.T_part_tcp[:3, 3], 4).tobytes()
+            (later if point in seen else first).append(g)
+            seen.add(point)
+        return first + later
 
     def usable(self, name: str, arm: str) -> list[Grasp]:
         """Grasps with which ``arm`` holds the part free of the floor, itself and the parts
@@ -137,18 +192,25 @@ class _Grasps:
                     for s in kin.ik(T_part @ g.T_part_tcp)
                 )
 
-            out = []
-            for g in self.candidates(name):
-                if (
+            # Grasps that also leave the next part's way free come first; the others
+            # need the holding arm to regrasp before the next placement.
+            good: list[Grasp] = []
+            fallback: list[Grasp] = []
+            for g in self.for_arm(name, arm):
+                if len(good) >= _GRASPS_PER_ARM:
+                    break
+                if not (
                     all(kin.ik(T @ g.T_part_tcp) for T in picks)
-                    and free_at(path[-1], g, hold_meshes)
+                    and free_at(path[-1], g, meshes)
                     and free_at(path[0], g, meshes)
                     and _stable(ctx, name, g)
                 ):
-                    out.append(g)
-                if len(out) >= _GRASPS_PER_ARM:
-                    break
-            self._usable[key] = out
+                    continue
+                if free_at(path[-1], g, hold_meshes):
+                    good.append(g)
+                elif len(fallback) < _GRASPS_PER_ARM:
+                    fallback.append(g)
+            self._usable[key] = (good + fallback)[:_GRASPS_PER_ARM]
         return self._usable[key]
 
 
@@ -217,11 +279,40 @@ def _arms_for(order: tuple[str, ...], choices: _Choices, names: tuple[str, ...])
     return out
 
 
+def _step_key(
+    index: int,
+    name: str,
+    arm: str,
+    grasp: Grasp,
+    states: Mapping[str, ArmState],
+    placed: Mapping[str, NDArray[np.float64]],
+    waiting: Mapping[str, NDArray[np.float64]],
+    t: float,
+    next_part: str | None,
+    regrasp: bool,
+) -> bytes:
+    """Everything a placement depends on, as bytes: equal keys give equal placements
+    (the planning is deterministic), so a restart reuses the steps it did not change."""
+    out = [f"{index}|{name}|{arm}|{next_part}|{regrasp}|{t!r}|".encode()]
+    out.append(np.asarray(grasp.T_part_tcp, dtype=float).tobytes())
+    for a in sorted(states):
+        st = states[a]
+        out.append(a.encode() + st.q.tobytes())
+        if st.holding is not None:
+            out.append(st.holding[0].encode() + np.asarray(st.holding[1], float).tobytes())
+    for group in (placed, waiting):
+        for n in sorted(group):
+            out.append(n.encode() + np.asarray(group[n], dtype=float).tobytes())
+        out.append(b"/")
+    return b"".join(out)
+
+
 def _attempt(
     ctx: PlanContext,
     grasps: _Grasps,
     choices: _Choices,
     staging: Mapping[str, NDArray[np.float64]] | None,
+    cache: dict[bytes, PlacementResult | StepFailure],
 ) -> tuple[list[Step], list[Event]]:
     order = ctx.plan.assembly_order
     arms = _arms_for(order, choices, ctx.workcell.arm_names)
@@ -245,6 +336,7 @@ def _attempt(
                 raise _Failure(bad, order[bad], arms[bad], err.reason) from None
         else:
             staged = {n: np.asarray(staging[n], dtype=float) for n in order}
+    choices.regrasped.clear()
     states = {a: ArmState(ctx.workcell.home(a)) for a in ctx.workcell.arm_names}
     placed: dict[str, NDArray[np.float64]] = {}
     waiting = dict(staged)
@@ -252,13 +344,25 @@ def _attempt(
     events: list[Event] = []
     t = 0.0
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
-        try:
-            res = place_part(
-                ctx, i, name, arm, chosen[name], staged[name], states, placed, waiting, t,
-                last=i == len(order) - 1,
-            )  # fmt: skip
-        except StepFailure as err:
-            raise _Failure(i, name, arm, err.cause) from None
+        nxt = order[i + 1] if i + 1 < len(order) else None
+        key = _step_key(i, name, arm, chosen[name], states, placed, waiting, t, nxt,
+                        i in choices.regrasp)  # fmt: skip
+        res = cache.get(key)
+        if res is None:
+            try:
+                res = place_part(
+                    ctx, i, name, arm, chosen[name], staged[name], states, placed, waiting, t,
+                    last=i == len(order) - 1, next_part=nxt, regrasp=i in choices.regrasp,
+                )  # fmt: skip
+            except StepFailure as err:
+                res = err
+            cache[key] = res
+        if isinstance(res, StepFailure):
+            _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
+            raise _Failure(i, name, arm, res.cause)
+        _LOG.debug("step %d (%s, arm %s) placed, regrasp: %s", i + 1, name, arm, res.regrasped)
+        if res.regrasped:
+            choices.regrasped.add(i)
         steps.append(
             Step(i, name, arm, res.hold_arm, chosen[name], staged[name], res.segments,
                  res.start_s, res.end_s)
@@ -279,22 +383,80 @@ def plan_two_arm_assembly(
     *,
     contacts: object = None,
     staging: Mapping[str, NDArray[np.float64]] | None = None,
+    resequence: bool = True,
 ) -> Plan:
     """Plan both arms' motions to assemble ``assembly`` in the order of ``disassembly_plan``.
 
     workcell: the arms and tools (default: the paper's cell, ``default_workcell()``).
-    contacts: the contact graph (for grasp explanations; analysed when omitted).
+    contacts: the contact graph of ``assembly`` as given (for grasp explanations;
+        analysed when omitted).
     staging: part → (4, 4) staged ``T_world_part`` (default: ``stage_parts``).
-    Raises ``NoPlanPossible`` naming the failing step and its cause.
+    resequence: when a step fails for every grasp and arm, ask the disassembly
+        planner for another order that avoids it (the paper's loop), until it
+        has none or ``config.timeout_s`` has passed.
+    Raises ``NoPlanPossible`` naming the failing steps and their causes.
     """
     t_start = time.perf_counter()
+    deadline = time.monotonic() + config.timeout_s
     workcell = default_workcell() if workcell is None else workcell
+    forbidden: set[tuple[frozenset[str], str]] = set()
+    failures: list[str] = []
+    plan = disassembly_plan
+    while True:
+        try:
+            return _plan_order(assembly, plan, workcell, config, contacts, staging, deadline,
+                               t_start, len(failures))  # fmt: skip
+        except _OrderFailed as err:
+            failures.append(f"order {len(failures) + 1}: {err.reason}")
+            if not resequence or time.monotonic() > deadline:
+                raise NoPlanPossible("; ".join(failures)) from None
+            order = plan.assembly_order
+            forbidden.add((frozenset(order[: err.index + 1]), order[err.index]))
+            left = max(deadline - time.monotonic(), 1.0)
+            try:
+                plan = plan_disassembly(
+                    assembly,
+                    replace(config, timeout_s=left),
+                    contacts=contacts if _as_loaded(plan) else None,
+                    forbidden=frozenset(forbidden),
+                )
+            except (NoPlanPossible, PlanningTimeout) as seq_err:
+                raise NoPlanPossible(
+                    "; ".join(failures)
+                    + f"; no other assembly order: {getattr(seq_err, 'reason', seq_err)}"
+                ) from None
+
+
+def _as_loaded(plan: DisassemblyPlan) -> bool:
+    return bool(np.allclose(plan.T_world_assembly, np.eye(4), atol=1e-9))
+
+
+class _OrderFailed(NoPlanPossible):
+    """No arm plan for this order: step ``index`` fails for every choice."""
+
+    def __init__(self, reason: str, index: int) -> None:
+        super().__init__(reason)
+        self.index = index
+
+
+def _plan_order(
+    assembly: Assembly,
+    disassembly_plan: DisassemblyPlan,
+    workcell: Workcell,
+    config: PlanConfig,
+    contacts: object,
+    staging: Mapping[str, NDArray[np.float64]] | None,
+    deadline: float,
+    t_start: float,
+    orders_failed: int,
+) -> Plan:
+    as_loaded = _as_loaded(disassembly_plan)
     assembly = _in_plan_frame(assembly, disassembly_plan)
-    if contacts is None:
+    if contacts is None or not as_loaded:
         from furniplan.geometry.contacts import analyse_contacts
 
         contacts = analyse_contacts(assembly, config.tolerances)
-    ctx = PlanContext(assembly, disassembly_plan, workcell, config)
+    ctx = PlanContext(assembly, disassembly_plan, workcell, config, contacts)
     order = disassembly_plan.assembly_order
     grasps = _Grasps(ctx, contacts)
     with ctx.stats.timed("reach"):
@@ -304,19 +466,18 @@ def plan_two_arm_assembly(
 
     choices = _Choices()
     history: dict[int, list[str]] = {}
-    deadline = time.monotonic() + config.timeout_s
+    cache: dict[bytes, PlacementResult | StepFailure] = {}
     while True:
         try:
-            steps, events = _attempt(ctx, grasps, choices, staging)
+            steps, events = _attempt(ctx, grasps, choices, staging, cache)
             break
         except _Failure as f:
             history.setdefault(f.index, []).append(f"arm {f.arm}: {f.cause}")
-            if time.monotonic() > deadline:
-                raise NoPlanPossible(_failure_text(f, history)) from None
-            if not _next_choice(ctx, grasps, choices, f):
-                raise NoPlanPossible(_failure_text(f, history)) from None
+            if time.monotonic() > deadline or not _next_choice(ctx, grasps, choices, f):
+                raise _OrderFailed(_failure_text(f, history), f.index) from None
             ctx.stats.restarts += 1
     stats = _stats(ctx, time.perf_counter() - t_start)
+    stats["orders_failed"] = float(orders_failed)
     return Plan(
         status="planned",
         assembly=assembly.name,
@@ -331,7 +492,12 @@ def plan_two_arm_assembly(
 
 
 def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: _Failure) -> bool:
-    """Change the failing step's grasp, else its arm; False when both are used up."""
+    """Have the previous holder regrasp, else change the failing step's grasp, else its
+    arm; False when all are used up."""
+    prev = f.index - 1
+    if prev >= 0 and prev not in choices.regrasp and prev not in choices.regrasped:
+        choices.regrasp.add(prev)
+        return True
     usable = grasps.usable(f.part, f.arm)
     rank = choices.grasp_rank.get(f.part, 0)
     if rank + 1 < len(usable):
@@ -362,6 +528,7 @@ def _stats(ctx: PlanContext, total_s: float) -> dict[str, float]:
         "direct_joint_paths": float(s.direct_paths),
         "collision_checks": float(s.counters.checks),
         "restarts": float(s.restarts),
+        "regrasps": float(s.regrasps),
         "planning_time_s": total_s,
     }
     for phase, n in s.counters.by_phase.items():

@@ -59,6 +59,7 @@ from furniplan.geometry.poses import invert
 
 _AABB_SLACK_M = 1.0e-6
 _RESOLUTION_M = 5.0e-4
+_HULL_FROM_VERTICES = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,7 +69,8 @@ class _Body:
     full: BVH of the mesh (as an obstacle). mover: BVH of the eroded mesh (when moving).
     mover_triangles: (f, 3, 3) of the eroded mesh, for the containment test.
     volume_triangles: (f, 3, 3) of the part as a closed volume, for the containment test.
-    hull_vertices: (h, 3) convex hull vertices, for bounds and the floor.
+    hull_vertices: (h, 3) convex hull vertices (or all vertices of a small mesh), for
+        bounds and the floor.
     radius_m: largest distance of a surface point from the part-frame origin.
     T_world_part: (4, 4) final pose; tf: the same as a coal transform.
     world_aabb: (2, 3) at the final pose.
@@ -161,8 +163,11 @@ class CollisionWorld:
         part = self.assembly.part(name)
         mesh = part.mesh
         mover_mesh = eroded(mesh, self.tolerances.collision_m)
-        hull = mesh.convex_hull.vertices if len(mesh.vertices) > 3 else mesh.vertices
-        hull = np.asarray(hull, dtype=np.float64)
+        # Only extremes along directions are taken of these (bounds, the floor): a small
+        # mesh's own vertices give the same, without the cost of a hull.
+        small = len(mesh.vertices) <= _HULL_FROM_VERTICES
+        hull = mesh.vertices if small or len(mesh.vertices) <= 3 else mesh.convex_hull.vertices
+        hull = np.unique(np.asarray(hull, dtype=np.float64), axis=0)
         T = np.asarray(part.T_world_part, dtype=np.float64)
         world = hull @ T[:3, :3].T + T[:3, 3]
         return _Body(
@@ -347,16 +352,22 @@ class CollisionWorld:
         ``aabb`` (2, 3) bounds the mover at ``T``; nesting needs nested bounds, so the
         winding-number test of one vertex runs only then.
         """
-        box = body_o.world_aabb
         T_o = body_o.T_world_part
         if len(model.mover_triangles) == 0 or len(model.obstacle_triangles) == 0:
             return False
-        if np.all(aabb[0] >= box[0]) and np.all(aabb[1] <= box[1]):
+        (m0, m1), (o0, o1) = aabb.tolist(), body_o.world_aabb.tolist()
+        # Plain floats: this runs at every step of every sweep, and numpy's all() on
+        # three numbers costs more than the comparisons.
+        mover_in = _inside(m0, m1, o0, o1)
+        obstacle_in = _inside(o0, o1, m0, m1)
+        if not (mover_in or obstacle_in):
+            return False
+        if mover_in:
             p = model.mover_triangles[0, 0] @ T[:3, :3].T + T[:3, 3]
             p_o = (p - T_o[:3, 3]) @ T_o[:3, :3]
             if winding_numbers(p_o[None], model.obstacle_triangles)[0] > 0.5:
                 return True
-        if np.all(box[0] >= aabb[0]) and np.all(box[1] <= aabb[1]):
+        if obstacle_in:
             q = model.obstacle_triangles[0, 0] @ T_o[:3, :3].T + T_o[:3, 3]
             q_m = (q - T[:3, 3]) @ T[:3, :3]
             return bool(winding_numbers(q_m[None], model.mover_triangles)[0] > 0.5)
@@ -491,9 +502,27 @@ class CollisionWorld:
             grow = np.linalg.norm(rotvec) * body.radius_m
             swept = np.array([ends.min(axis=0) - grow, ends.max(axis=0) + grow])
             cands = self._candidates(part, names, swept)
+            if not np.any(rotvec):
+                box0 = self._world_aabb(part, T0)
+                cands = [o for o in cands if not self._stays_apart(box0, dt, o)]
             if not self._segment_free(part, T0, dt, rotvec, move, cands, floor):
                 return i
         return None
+
+    def _stays_apart(
+        self, box: NDArray[np.float64], dt: NDArray[np.float64], obstacle: str
+    ) -> bool:
+        """Whether translating a part with bounds ``box`` (2, 3) by ``dt`` (3,) keeps it clear
+        of ``obstacle``: their bounds at most touch across an axis ``dt`` does not move
+        towards. Exact: the eroded mover then never reaches the obstacle (or any carving of
+        it), so a part sliding along or leaving its contact needs no clearance queries."""
+        other = self._bodies[obstacle].world_aabb
+        for k in range(3):
+            if other[0, k] - box[1, k] >= -_AABB_SLACK_M and dt[k] <= 0.0:
+                return True
+            if box[0, k] - other[1, k] >= -_AABB_SLACK_M and dt[k] >= 0.0:
+                return True
+        return False
 
     def _segment_free(
         self,
@@ -634,15 +663,28 @@ class CollisionWorld:
         return False
 
 
+def _inside(lo: list[float], hi: list[float], lo_out: list[float], hi_out: list[float]) -> bool:
+    """Whether the box [lo, hi] lies inside the box [lo_out, hi_out] (corners as 3 floats)."""
+    return (
+        lo[0] >= lo_out[0] and lo[1] >= lo_out[1] and lo[2] >= lo_out[2]
+        and hi[0] <= hi_out[0] and hi[1] <= hi_out[1] and hi[2] <= hi_out[2]
+    )  # fmt: skip
+
+
 def _overlap_interval(
     box: NDArray[np.float64], other: NDArray[np.float64], u: NDArray[np.float64], length: float
 ) -> tuple[float, float] | None:
-    """The range of s in [0, length] where ``box`` (2, 3) moved by s·u meets ``other`` (2, 3)."""
+    """The range of s in [0, length] where ``box`` (2, 3) moved by s·u meets ``other`` (2, 3).
+
+    None also when the boxes at most touch (within the slack) across an axis the motion
+    is parallel to: the parts then stay on their own sides of that plane, and the eroded
+    mover never reaches the obstacle (a sliding contact needs no sweep).
+    """
     lo, hi = 0.0, length
     for k in range(3):
         a0, a1 = other[0, k] - box[1, k] - _AABB_SLACK_M, other[1, k] - box[0, k] + _AABB_SLACK_M
         if abs(u[k]) < 1e-12:
-            if a0 > 0.0 or a1 < 0.0:
+            if a0 > -2.0 * _AABB_SLACK_M or a1 < 2.0 * _AABB_SLACK_M:
                 return None
             continue
         s0, s1 = sorted((a0 / u[k], a1 / u[k]))

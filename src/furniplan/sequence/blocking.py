@@ -10,6 +10,7 @@ paper's "slid sideways into place" limit). RRT paths found later are added with
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -50,6 +51,7 @@ class MoveLibrary:
         self._floor: dict[str, list[str]] = {}
         self._slides: dict[str, list[Move]] = {}
         self._extra: dict[str, list[Move]] = {n: [] for n in assembly.names}
+        self._certified: dict[Move, set[str]] = {}  # moves hash by identity
         self.lines_time_s = 0.0
         self.slides_time_s = 0.0
 
@@ -94,12 +96,49 @@ class MoveLibrary:
     def free_move(
         self, name: str, remaining: frozenset[str], *, slides: bool = True
     ) -> Move | None:
-        """The best known move of ``name`` free among ``remaining``: lines first, then shortest."""
-        pool = self.lines(name) + self._extra[name]
-        best = _best(m for m in pool if m.free_in(remaining))
-        if best is None and slides:
-            best = _best(m for m in self.slides(name) if m.free_in(remaining))
-        return best
+        """The best known move of ``name`` free among ``remaining``: lines first, then shortest.
+
+        The move returned is certified by ``path_free`` against every part of
+        ``remaining``; one that fails gains the parts it hits as blockers, and the
+        next best is tried.
+        """
+        while True:
+            pool = self.lines(name) + self._extra[name]
+            best = _best(m for m in pool if m.free_in(remaining))
+            if best is None and slides:
+                best = _best(m for m in self.slides(name) if m.free_in(remaining))
+            if best is None or self._certify(best, remaining):
+                return best
+
+    def _certify(self, move: Move, remaining: frozenset[str]) -> bool:
+        """Whether ``move`` passes ``path_free`` among ``remaining``; if not, the parts it
+        hits join its blockers (in place of the move in the library) and False.
+
+        Sweeps check at steps of half the thinnest part, so a corner can graze an
+        obstacle between two checks; ``path_free`` certifies the stretches between.
+        Pairwise results are kept: a move is free among a set iff it is free of each.
+        """
+        done = self._certified.setdefault(move, set())
+        todo = sorted(remaining - done - {move.part})
+        if not todo:
+            return True
+        if self.world.path_free(move.part, move.poses, todo, floor=False) is None:
+            done.update(todo)
+            return True
+        hit = {
+            o
+            for o in todo
+            if self.world.path_free(move.part, move.poses, [o], floor=False) is not None
+        }
+        done.update(set(todo) - hit)
+        fixed = dataclasses.replace(move, blockers=move.blockers | frozenset(hit))
+        self._certified[fixed] = done
+        for table in (self._lines, self._slides, self._extra):
+            moves = table.get(move.part, [])
+            for i, m in enumerate(moves):
+                if m is move:
+                    moves[i] = fixed
+        return False
 
     def fewest_blockers(self, name: str, remaining: frozenset[str]) -> int:
         """Least number of present parts blocking any straight move of ``name``."""

@@ -3,8 +3,10 @@
 Strategy "paper" is the paper's disassembly planner, faithfully: IDDFS with
 initial and maximum depth = number of parts, the paper's contact rule, and
 for every candidate removal an RRT-Connect (translation only) to the Alg. 2
-goal among the remaining parts, nothing cached between nodes. One addition:
-parts may not pass below the floor (the paper does not say; a robot could not).
+goal among the remaining parts, nothing cached between nodes. Two additions,
+both because the two arms build the assembly up from the floor (the paper's own
+orders satisfy them): the floor rule — the first part placed (last removed)
+rests on the floor — and no part passes below the floor.
 
 Strategy "default" gives the same guarantees faster and with more motions:
 memoised search over sets of remaining parts, blocker sets per part and
@@ -160,6 +162,7 @@ def _plan_pose(
                 resolution_m=motion_resolution_m(assembly, tol),
                 time_s=config.rrt_time_s,
                 seed=config.seed,
+                on_floor=on_floor_test(assembly, tol),
             )
             result = iddfs(problem, left, forbidden)
             rrt_calls, times["rrt"] = problem.rrt_calls, problem.rrt_time_s

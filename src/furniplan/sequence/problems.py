@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from furniplan.geometry.assembly import Assembly
 from furniplan.sequence.moves import Move
 from furniplan.sequence.removal_rrt import RRTRemover, paper_removal
-from furniplan.sequence.rules import Touching, rule_violation
+from furniplan.sequence.rules import Touching, cut_parts, rule_violation
 from furniplan.sequence.world import World
 
 
@@ -97,8 +97,18 @@ class DefaultProblem:
         self.volumes = volumes
         self.rrt = rrt
         self.tiers = 2 if rrt is not None else 1
+        self._cuts: tuple[frozenset[str], frozenset[str] | None] | None = None
 
     def violation(self, remaining: frozenset[str], removed: str) -> str | None:
+        if self.rule == "connected" and len(remaining) > 1:
+            # The search asks for every part of one state in turn: the state's
+            # articulation points answer them all; only a split is spelled out.
+            state = remaining | {removed}
+            if self._cuts is None or self._cuts[0] != state:
+                self._cuts = (state, cut_parts(state, self.graph))
+            cuts = self._cuts[1]
+            if cuts is not None and removed not in cuts:
+                return None
         return rule_violation(self.rule, remaining, removed, self.graph, self.on_floor)
 
     def order(self, state: frozenset[str]) -> list[str]:
@@ -165,7 +175,11 @@ class DefaultProblem:
 
 
 class PaperProblem:
-    """The paper's problem: paper contact rule, translation-only RRT to the Alg. 2 goal."""
+    """The paper's problem: paper contact rule, translation-only RRT to the Alg. 2 goal.
+
+    ``on_floor`` adds the floor rule (the first part placed rests on the floor), the one
+    addition to the paper's rules: the two arms build up from the floor.
+    """
 
     tiers = 1
 
@@ -178,10 +192,12 @@ class PaperProblem:
         resolution_m: float,
         time_s: float,
         seed: int,
+        on_floor: Callable[[str], bool] | None = None,
     ) -> None:
         self.assembly = assembly
         self.world = world
         self.graph = graph
+        self.on_floor = on_floor
         self.parts = assembly.names
         self.resolution_m = resolution_m
         self.time_s = time_s
@@ -191,7 +207,7 @@ class PaperProblem:
         self._why: dict[tuple[str, frozenset[str]], str] = {}
 
     def violation(self, remaining: frozenset[str], removed: str) -> str | None:
-        return rule_violation("paper", remaining, removed, self.graph)
+        return rule_violation("paper", remaining, removed, self.graph, self.on_floor)
 
     def order(self, state: frozenset[str]) -> list[str]:
         return [p for p in self.parts if p in state]

@@ -10,12 +10,21 @@ open a way out).
 
 Both keep parts above the floor (the paper does not say; a part passing under
 the floor is not a removal a robot can make) and verify every path with the
-collision world's finer ``path_free`` before accepting it.
+collision world's ``path_free``, which certifies the stretches between OMPL's
+checks from clearances: a path that fails it is not accepted, and the query is
+planned again at a finer check resolution (OMPL's checks at half the thinnest
+part stop tunnelling but let a corner graze an obstacle deeper than the
+collision tolerance between two checks). Both also give RRT-Connect lead-ins:
+straight moves out of the final pose along the world axes (and the goal
+direction), as far as they stay free, as extra start states; a part in an exact
+fit (a panel in a groove) otherwise starts in a sliver of free space that
+uniform sampling almost never hits.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -58,6 +67,96 @@ def _validity(world: World, name: str, obstacles: tuple[str, ...]):
     return ok
 
 
+_AXES = tuple(np.array(v, dtype=float) for v in np.concatenate([np.eye(3), -np.eye(3)]))
+REFINE = (1.0, 0.25)
+"""Check resolutions of the attempts at one query, as fractions of the base resolution."""
+
+
+def lead_ins(
+    is_valid: Callable[[NDArray[np.float64]], bool],
+    T_start: NDArray[np.float64],
+    directions: Sequence[NDArray[np.float64]],
+    step_m: float,
+    max_m: float,
+) -> list[NDArray[np.float64]]:
+    """(4, 4) poses reached from ``T_start`` by translating along each unit direction (3,).
+
+    Each goes as far as checks every ``step_m`` stay valid, up to ``max_m``; directions
+    blocked within one step give none.
+    """
+    out = []
+    n = max(1, int(np.ceil(max_m / step_m)))
+    for d in directions:
+        last = None
+        for s in np.arange(1, n + 1) * (max_m / n):
+            T = np.array(T_start, dtype=float)
+            T[:3, 3] += s * np.asarray(d, dtype=float)
+            if not is_valid(T):
+                break
+            last = T
+        if last is not None:
+            out.append(last)
+    return out
+
+
+def _checked_rrt(
+    world: World,
+    name: str,
+    obs: tuple[str, ...],
+    T_start: NDArray[np.float64],
+    T_goal: NDArray[np.float64],
+    bounds: NDArray[np.float64],
+    *,
+    space: str,
+    resolution_m: float,
+    radius_m: float,
+    time_s: float,
+    seed: int,
+    lead_directions: Sequence[NDArray[np.float64]],
+    lead_m: float,
+    deadline: float | None = None,
+) -> tuple[RRTResult, bool]:
+    """RRT-Connect whose path ``path_free`` accepts, re-planned finer when it does not.
+
+    Returns the last result (poses None unless accepted) and whether some path
+    was found but failed the fine check.
+    """
+    is_valid = _validity(world, name, obs)
+    rejected = False
+    spent, checks = 0.0, 0
+    res = RRTResult(None, "not planned", 0.0, 0)
+    for k, fraction in enumerate(REFINE):
+        budget = time_s
+        if deadline is not None:
+            budget = min(budget, deadline - time.monotonic())
+            if budget <= 0.0:
+                break
+        step = fraction * resolution_m
+        t0 = time.perf_counter()
+        leads = lead_ins(is_valid, T_start, lead_directions, step, lead_m)
+        lead_time = time.perf_counter() - t0
+        res = rrt_connect(
+            is_valid,
+            T_start,
+            T_goal,
+            bounds,
+            space=space,
+            resolution_m=step,
+            radius_m=radius_m,
+            time_s=budget,
+            seed=seed + k,
+            lead_ins=leads,
+        )
+        spent += res.time_s + lead_time
+        checks += res.checks
+        if res.poses is None:
+            break  # no path at this resolution: a finer one finds none sooner
+        if world.path_free(name, res.poses, obs, floor=True) is None:
+            return RRTResult(res.poses, res.status, spent, checks), rejected
+        rejected = True
+    return RRTResult(None, res.status, spent, checks), rejected
+
+
 def _as_move(name: str, res: RRTResult, label: str, blockers: frozenset[str]) -> Move:
     assert res.poses is not None
     chord = res.poses[-1, :3, 3] - res.poses[0, :3, 3]
@@ -92,21 +191,29 @@ def paper_removal(
         # RRT-Connect would wait out its whole time for a free goal sample; say so at once.
         msg = f"the Alg. 2 goal {where} collides with {', '.join(hit)}"
         return None, msg, RRTResult(None, "Invalid goal", 0.0, 0)
-    res = rrt_connect(
-        _validity(world, name, obs),
-        part.T_world_part,
+    T0 = part.T_world_part
+    toward = goal - T0[:3, 3]
+    res, rejected = _checked_rrt(
+        world,
+        name,
+        obs,
+        T0,
         T_goal,
         workspace(assembly, name, goal),
         space="R3",
         resolution_m=resolution_m,
+        radius_m=0.0,
         time_s=time_s,
         seed=seed_for(seed, "paper", name, *obs),
+        lead_directions=(toward / max(float(np.linalg.norm(toward)), 1e-12), *_AXES),
+        lead_m=2.0 * part_radius_m(assembly, name),
     )
-    if res.poses is not None and world.path_free(name, res.poses, obs, floor=True) is None:
+    if res.poses is not None:
         names = frozenset(assembly.names) - obstacles - {name}
         return _as_move(name, res, "RRT-Connect to the Alg. 2 goal", names), "", res
-    if res.poses is not None:
-        return None, f"the RRT path to the Alg. 2 goal {where} failed the fine collision check", res
+    if rejected:
+        why = f"the RRT paths to the Alg. 2 goal {where} failed the fine collision check"
+        return None, why, res
     return (
         None,
         (
@@ -185,24 +292,30 @@ class RRTRemover:
         T_goal = self.goal(name)
         obs = tuple(sorted(obstacles))
         self.calls += 1
-        res = rrt_connect(
-            _validity(self.world, name, obs),
+        radius = part_radius_m(self.assembly, name)
+        res, rejected = _checked_rrt(
+            self.world,
+            name,
+            obs,
             part.T_world_part,
             T_goal,
             workspace(self.assembly, name, T_goal[:3, 3]),
             space="SE3",
             resolution_m=self.resolution_m,
-            radius_m=part_radius_m(self.assembly, name),
+            radius_m=radius,
             time_s=budget,
             seed=seed_for(self.seed, "se3", name, *obs),
+            lead_directions=_AXES,
+            lead_m=2.0 * radius,
+            deadline=self.deadline,
         )
         self.time_spent_s += res.time_s
-        if res.poses is not None and self.world.path_free(name, res.poses, obs, floor=True) is None:
+        if res.poses is not None:
             blockers = frozenset(self.assembly.names) - obstacles - {name}
             return _as_move(name, res, "RRT-Connect in SE(3)", blockers)
         if budget >= self.time_s:  # a truncated query proves nothing
             self._failed[name].append(obstacles)
-        detail = "its path failed the fine collision check" if res.poses is not None else res.status
+        detail = "its paths failed the fine collision check" if rejected else res.status
         self._why[(name, obstacles)] = (
             f"RRT-Connect in SE(3) found no path among {len(obs)} parts "
             f"in {budget:g} s ({detail.lower()})"

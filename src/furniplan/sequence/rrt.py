@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,6 +83,7 @@ def rrt_connect(
     time_s: float = 2.0,
     seed: int = 1,
     simplify: bool = True,
+    lead_ins: Sequence[NDArray[np.float64]] = (),
 ) -> RRTResult:
     """Plan from ``T_start`` to ``T_goal`` (both (4, 4)) with OMPL's RRT-Connect.
 
@@ -92,6 +93,11 @@ def rrt_connect(
     resolution_m: largest motion of any point of the part between two checks.
     radius_m: distance of the part's farthest point from its origin (SE3 only).
     seed: OMPL seed (non-zero) set just before the query.
+    lead_ins: (4, 4) poses the caller knows to be reached from ``T_start`` by a free
+        straight motion; each is an extra start state of the start tree and a path
+        from one begins with that straight motion. An exact fit (a panel in a groove)
+        leaves only a sliver of free space around the start, which uniform sampling
+        almost never hits; a lead-in out along the free axis gets the tree past it.
     """
     if space not in SPACES:
         raise ValueError(f"unknown space {space!r}; valid spaces are: {', '.join(SPACES)}")
@@ -100,7 +106,17 @@ def rrt_connect(
     ou.setLogLevel(ou.LOG_NONE)  # OMPL's progress chatter is of no use to furniplan's user
     try:
         poses, status, checks = _solve(
-            is_valid, T_start, T_goal, bounds, space, resolution_m, radius_m, time_s, seed, simplify
+            is_valid,
+            T_start,
+            T_goal,
+            bounds,
+            space,
+            resolution_m,
+            radius_m,
+            time_s,
+            seed,
+            simplify,
+            [np.asarray(T, dtype=float) for T in lead_ins],
         )
     finally:
         ou.setLogLevel(level)
@@ -118,6 +134,7 @@ def _solve(
     time_s: float,
     seed: int,
     simplify: bool,
+    lead_ins: list[NDArray[np.float64]],
 ) -> tuple[NDArray[np.float64] | None, str, int]:
     """The query itself: (poses or None, status text, validity calls)."""
     set_ompl_seed(seed)
@@ -177,6 +194,10 @@ def _solve(
 
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(start, goal)
+    for T in lead_ins:
+        state = state_space.allocState()
+        set_state(state, T)
+        pdef.addStartState(state)
     planner = og.RRTConnect(si)
     planner.setProblemDefinition(pdef)
     planner.setup()
@@ -187,6 +208,13 @@ def _solve(
     if simplify:
         og.PathSimplifier(si).simplifyMax(path)
     poses = np.array([to_pose(path.getState(i)) for i in range(path.getStateCount())])
+    # A path from a lead-in starts with the straight motion to it.
+    if lead_ins:
+        gaps = [float(np.linalg.norm(poses[0, :3, 3] - T[:3, 3])) for T in lead_ins]
+        k = int(np.argmin(gaps))
+        if gaps[k] < float(np.linalg.norm(poses[0, :3, 3] - np.asarray(T_start)[:3, 3])):
+            poses[0] = lead_ins[k]
+            poses = np.concatenate([np.asarray(T_start, dtype=float)[None], poses])
     # Pin the ends exactly: quaternion round trips are not bit-exact.
     poses[0] = T_start
     if rotate:

@@ -83,6 +83,44 @@ def components(names: frozenset[str], graph: Touching) -> list[frozenset[str]]:
     return sorted(pieces, key=lambda p: (-len(p), min(p)))
 
 
+def cut_parts(names: frozenset[str], graph: Touching) -> frozenset[str] | None:
+    """The parts whose removal splits ``names`` (its articulation points), or None when
+    ``names`` is not one connected piece. Tarjan's depth-first search, O(parts + contacts):
+    one call answers the connected rule for every removal from ``names``."""
+    if not names:
+        return frozenset()
+    root = min(names)
+    adj = {n: sorted(graph.neighbours(n) & names) for n in names}
+    depth, low = {root: 0}, {root: 0}
+    cuts: set[str] = set()
+    root_children = 0
+    stack = [(root, iter(adj[root]), "")]
+    while stack:
+        node, it, parent = stack[-1]
+        nxt = next(it, None)
+        if nxt is None:
+            stack.pop()
+            if parent:
+                low[parent] = min(low[parent], low[node])
+                if parent != root and low[node] >= depth[parent]:
+                    cuts.add(parent)
+            continue
+        if nxt == parent:
+            continue
+        if nxt in depth:
+            low[node] = min(low[node], depth[nxt])
+            continue
+        depth[nxt] = low[nxt] = depth[node] + 1
+        if node == root:
+            root_children += 1
+        stack.append((nxt, iter(adj[nxt]), node))
+    if len(depth) < len(names):
+        return None
+    if root_children > 1:
+        cuts.add(root)
+    return frozenset(cuts)
+
+
 def check_rule(rule: str) -> str:
     """``rule`` if known; otherwise a ConfigError listing the valid rules."""
     if rule not in RULES:

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from furniplan.errors import ConfigError
 
 TOOL_LENGTH_M = 0.12  # flange to cup face, along the flange z axis
-CUP_RADIUS_M = 0.025
+CUP_RADIUS_M = 0.015  # the default vacuum tool: a 30 mm cup
 CUP_HEIGHT_M = 0.02
 TOOL_SHAFT_RADIUS_M = 0.02
 PEDESTAL_RADIUS_M = 0.1

@@ -1,0 +1,139 @@
+"""Regrasp by the holding arm: the paper's future-work grasp planner.
+
+When the arm holding the part it has just placed stands in the way of the
+next part, it moves its grip elsewhere on the placed sub-assembly (the paper:
+"grasp the assembly in a different location to allow the arm in assemble
+mode to continue its work"): it releases its part, retracts, moves to a
+suction grasp on a placed part whose tool and arm keep clear of the next
+part's finishing path (and the space in front of its start), approaches and
+holds again. Parts stay where they are placed (the paper's assumption), so
+the grip moves while the other arm waits.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.assembly.cartesian import follow
+from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanContext
+from furniplan.plan import Event, Grasp
+from furniplan.robot.arm_collision import MeshPose
+from furniplan.robot.grasps import grasp_candidates
+
+_HOLD_GRASPS_PER_PART = 8
+_MAX_OPTIONS = 16
+_MAX_TRANSITS = 4
+_BLOCK_SAMPLES = 10
+# The space in front of the next part's path start that its carry passes through.
+_ENTRY_M = 0.15
+
+
+def next_part_sweep(ctx: PlanContext, name: str) -> list[MeshPose]:
+    """Meshes of part ``name`` along its finishing path and up to ``_ENTRY_M`` back
+    from its start along the path's first direction: where the next part passes."""
+    path = ctx.plan.finishing_path(name)
+    idx = np.unique(np.linspace(0, len(path) - 1, _BLOCK_SAMPLES).round().astype(int))
+    poses = [path[i] for i in idx]
+    back = path[0][:3, 3] - path[min(1, len(path) - 1)][:3, 3]
+    norm = float(np.linalg.norm(back))
+    if norm > 1e-9:
+        for d in (0.25, 0.5, 0.75, 1.0):
+            T = path[0].copy()
+            T[:3, 3] += d * _ENTRY_M * back / norm
+            poses.append(T)
+    model = ctx.shapes[name].model
+    return [(model, T) for T in poses]
+
+
+def blocks(ctx: PlanContext, arm: str, q: NDArray[np.float64], sweep: Sequence[MeshPose]) -> bool:
+    """Whether ``arm`` at ``q`` touches the next part anywhere along its sweep."""
+    return bool(ctx.arms[arm].hits_meshes(q, list(sweep)))
+
+
+def _hold_grasps(
+    ctx: PlanContext, placed: Sequence[str], next_part: str
+) -> list[tuple[str, Grasp]]:
+    """(part, grasp) to hold, the most recently placed parts first."""
+    out: list[tuple[str, Grasp]] = []
+    tool = ctx.workcell.tool
+    for name in reversed(placed):
+        present = tuple(n for n in (*placed, next_part) if n != name)
+        cands = grasp_candidates(
+            ctx.assembly.part(name),
+            ctx.assembly,
+            ctx.contacts,  # type: ignore[arg-type]
+            cup_diameter_m=tool.cup_diameter_m,
+            tool_length_m=tool.length_m,
+            seed=ctx.config.seed,
+            present=present,
+            points_per_face=4,
+            spins=2,
+        )
+        out += [(name, c.grasp) for c in cands[:_HOLD_GRASPS_PER_PART]]
+    return out
+
+
+def plan_regrasp(
+    ctx: PlanContext,
+    arm: str,
+    q_start: NDArray[np.float64],
+    q_other: NDArray[np.float64],
+    placed: Mapping[str, NDArray[np.float64]],
+    parts: Mapping[str, NDArray[np.float64]],
+    next_part: str,
+    reasons: list[str],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], str, Grasp] | None:
+    """(transit, approach) joint paths from ``q_start`` (free, retracted) to a hold
+    grasp on a placed part that keeps clear of ``next_part``, the part and grasp;
+    None when there is none (``reasons`` says why).
+
+    Of the hold grasps the arm reaches free of everything, those that stay
+    farthest from the next part's way are tried first: the other arm must bring
+    the part there."""
+    kin, coll = ctx.kin[arm], ctx.arms[arm]
+    sweep = next_part_sweep(ctx, next_part)
+    ranked: list[tuple[float, int, str, Grasp, NDArray[np.float64]]] = []
+    for name, g in _hold_grasps(ctx, list(placed), next_part):
+        if len(ranked) >= _MAX_OPTIONS:
+            break
+        T_grasp = placed[name] @ g.T_part_tcp
+        T_pre = T_grasp.copy()
+        T_pre[:3, 3] -= PRE_GRASP_M * T_grasp[:3, 2]
+        scene = ctx.scene(arm, q_other, parts, phase="regrasp", touching=(name,))
+        for sol in kin.ik(T_grasp, q_start):
+            if blocks(ctx, arm, sol.q, sweep) or not scene(sol.q):
+                continue
+            # The approach along the tool axis, found backwards from the grasp.
+            app = follow(kin, coll, np.stack([T_grasp, T_pre]), sol.q, step_m=ctx.step_m)
+            if app.q is None or not all(scene(q) for q in app.q):
+                continue
+            gap = coll.clearance(sol.q, meshes=sweep, floor=False)
+            ranked.append((-gap, len(ranked), name, g, app.q[::-1].copy()))
+            break
+    ranked.sort(key=lambda r: (r[0], r[1]))
+    transit_scene = ctx.scene(arm, q_other, parts, phase="regrasp")
+    coarse = ctx.scene(arm, q_other, parts, phase="regrasp", coarse=True)
+    for k, (_, _, name, g, q_app) in enumerate(ranked[:_MAX_TRANSITS]):
+        key = ("regrasp", next_part, arm, name, str(k))
+        tr = ctx.joint_path(transit_scene, coarse, arm, q_start, q_app[0], key)
+        if tr.q is not None:
+            return tr.q, q_app, name, g
+        reasons.append(f"regrasp of {name!r}: no transit ({tr.status})")
+    if not ranked:
+        reasons.append("no hold grasp on a placed part keeps clear of the next part")
+    return None
+
+
+def hold_events(arm: str, t: float, name: str) -> tuple[list[Event], float]:
+    """Events of gripping placed part ``name`` at time t, and the time it holds."""
+    return [Event(t, arm, "suction_on", name), Event(t + SUCTION_S, arm, "hold", name)], (
+        t + SUCTION_S
+    )
+
+
+def held_state(q: NDArray[np.float64], name: str, grasp: Grasp) -> ArmState:
+    """The arm holding placed part ``name`` with ``grasp`` at configuration q."""
+    return ArmState(q, (name, np.asarray(np.linalg.inv(grasp.T_part_tcp), dtype=np.float64)))

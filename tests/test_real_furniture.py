@@ -1,0 +1,139 @@
+"""Real furniture (../shared/data): every model planned and independently checked, or refused
+for a specific reason; and the reach report refuses furniture too big for the UR5 cell.
+
+The expectations are the same for every model: nothing here depends on a model's name
+except which tests are marked slow (measured: their sequence search takes over ~20 s).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from checkers.disassembly import check_disassembly
+
+from furniplan.assembly.reach import check_part_distance
+from furniplan.blueprint import load_assembly
+from furniplan.config import PlanConfig
+from furniplan.errors import NoPlanPossible, PlanningTimeout
+from furniplan.geometry.contacts import analyse_contacts
+from furniplan.robot.workcell import default_workcell
+from furniplan.sequence.orientation import rotate_assembly
+from furniplan.sequence.planner import plan_disassembly
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO.parent / "shared" / "data"
+IKEA = DATA / "ikea-dev"
+BEAM = DATA / "asap-beam"
+MODELS = sorted(p.name for p in IKEA.iterdir() if p.is_dir()) if IKEA.is_dir() else []
+# Measured with bench/real.py: no plan as-is, so every resting pose is searched too.
+SLOW = {"box_lekman_0858", "desk_fredrik_0430", "table_lack_0825"}
+SEQUENCE_TIMEOUT_S = 240.0
+
+
+def _params():
+    if not MODELS:
+        return [pytest.param("<absent>", marks=pytest.mark.skip(reason=f"{IKEA} is absent"))]
+    return [pytest.param(m, marks=[pytest.mark.slow] if m in SLOW else []) for m in MODELS]
+
+
+def plan_or_refusal(assembly):
+    """The sequence plan (as-is, then auto), or the last NoPlanPossible."""
+    contacts = analyse_contacts(assembly)
+    refusal = None
+    for orientation in ("as-is", "auto"):
+        config = PlanConfig(orientation=orientation, timeout_s=SEQUENCE_TIMEOUT_S)
+        try:
+            return plan_disassembly(assembly, config, contacts=contacts), None
+        except NoPlanPossible as err:
+            refusal = err
+        except PlanningTimeout as err:
+            pytest.fail(f"{assembly.name}: sequence planning timed out, not refused: {err}")
+    return None, refusal
+
+
+def assert_specific_refusal(err: NoPlanPossible, names: tuple[str, ...]) -> None:
+    """A refusal names the parts that cannot leave and, for each, what blocks it."""
+    assert "no disassembly found" in err.reason or "connected" in err.reason, err.reason
+    assert any(n in err.reason for n in names), err.reason
+    assert err.details, "a refusal must explain each stuck part"
+    for line in err.details:
+        stuck = line.split(":")[0].strip()
+        assert stuck in names, line
+        blockers = re.findall(r"blocked by ([^)]*)\)", line)
+        assert blockers, line
+        assert all(b.strip() in names for b in blockers[0].split(",")), line
+
+
+def assert_reach_report(assembly, plan) -> None:
+    """Either every part is within reach, or the message gives the distance and the reach."""
+    seen = assembly
+    if not np.allclose(plan.T_world_assembly, np.eye(4)):
+        seen = rotate_assembly(assembly, plan.T_world_assembly)
+    try:
+        check_part_distance(seen, plan, default_workcell())
+    except NoPlanPossible as err:
+        assert re.search(r"\(\d+\.\d\d m > \d+\.\d\d m from the nearest shoulder", err.reason)
+
+
+@pytest.mark.parametrize("model", _params())
+def test_ikea_model_planned_or_refused(model):
+    assembly = load_assembly(IKEA / model, units="m")
+    plan, refusal = plan_or_refusal(assembly)
+    if plan is None:
+        assert refusal is not None
+        assert_specific_refusal(refusal, assembly.names)
+        return
+    assert check_disassembly(assembly, plan) == []
+    assert sorted(plan.assembly_order) == sorted(assembly.names)
+    assert_reach_report(assembly, plan)
+
+
+def test_asap_beam_planned_or_refused():
+    if not BEAM.is_dir():
+        pytest.skip(f"{BEAM} is absent")
+    assembly = load_assembly(BEAM, units="cm")
+    plan, refusal = plan_or_refusal(assembly)
+    if plan is None:
+        assert refusal is not None
+        assert_specific_refusal(refusal, assembly.names)
+        return
+    assert check_disassembly(assembly, plan) == []
+    assert_reach_report(assembly, plan)
+
+
+def _scaled_table(tmp_path: Path, factor: float):
+    table = load_assembly(REPO / "examples" / "table", units="mm")
+    folder = tmp_path / f"table_x{factor:g}"
+    folder.mkdir()
+    for part in table.parts:
+        part.world_mesh.apply_scale(factor).export(folder / f"{part.name}.stl")
+    return load_assembly(folder, units="m")
+
+
+def test_three_times_scaled_table_is_refused_with_reach_numbers(tmp_path):
+    """Refused by the reach report, before any arm motion or staging, with the numbers."""
+    from furniplan.assembly.planner import plan_two_arm_assembly
+
+    big = _scaled_table(tmp_path, 3.0)
+    plan = plan_disassembly(big, PlanConfig())
+    workcell = default_workcell()
+    with pytest.raises(NoPlanPossible) as caught:
+        plan_two_arm_assembly(big, plan, workcell, PlanConfig())
+    reason = caught.value.reason
+    match = re.search(r"part '([^']+)' .*out of reach.*?(\d+\.\d\d) m.*?(\d+\.\d\d) m", reason)
+    assert match, reason
+    part, distance, reach = match.group(1), float(match.group(2)), float(match.group(3))
+    assert part in big.names
+    assert distance > reach
+    assert reach in (
+        pytest.approx(workcell.tcp_reach_m, abs=0.005),
+        pytest.approx(workcell.arm.reach_m(0.0), abs=0.005),
+    )
+
+
+def test_table_at_its_own_size_passes_the_distance_check(tmp_path):
+    table = _scaled_table(tmp_path, 1.0)
+    check_part_distance(table, plan_disassembly(table, PlanConfig()), default_workcell())
