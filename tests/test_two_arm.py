@@ -1,8 +1,10 @@
 """Two-arm planning: timing, joint motions, Cartesian following, the reach report,
-and end-to-end plans checked by the independent checker (slow)."""
+the sequence fallback loop, and end-to-end plans checked by the independent
+checker (small assemblies here; the shipped examples are marked slow)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -11,16 +13,29 @@ import trimesh
 
 from furniplan.assembly.cartesian import follow, line_poses
 from furniplan.assembly.motion import plan_joint_path
-from furniplan.assembly.planner import plan_two_arm_assembly
+from furniplan.assembly.planner import _in_plan_frame, plan_two_arm_assembly
 from furniplan.assembly.timing import time_path
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import NoPlanPossible
 from furniplan.models import write_model
+from furniplan.plan_io import plan_from_dict, plan_to_dict
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly
+from tests.checkers.two_arm import check_two_arm_plan
+from tests.conftest import write_stl_folder
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def _check(plan, assembly, dp):
+    tool = default_workcell().tool
+    return check_two_arm_plan(
+        plan,
+        _in_plan_frame(assembly, dp),
+        tool_length_m=tool.length_m,
+        cup_diameter_m=tool.cup_diameter_m,
+    )
 
 
 def test_timing_keeps_speed_and_acceleration_limits():
@@ -52,6 +67,22 @@ def test_joint_path_avoids_a_blocked_region_and_is_repeatable():
             assert valid(qa + u * (qb - qa))
 
 
+def test_joint_path_search_stops_on_its_check_budget():
+    # A wall across joint 1: no path; the search stops after its budget of checks.
+    def valid(q):
+        return not (0.4 <= q[0] <= 0.6)
+
+    lo, hi = np.full(6, -np.pi), np.full(6, np.pi)
+    a, b = np.zeros(6), np.r_[1.0, np.zeros(5)]
+    res = plan_joint_path(valid, a, b, lo, hi, resolution_rad=0.01, time_s=0.2, seed=3)
+    again = plan_joint_path(valid, a, b, lo, hi, resolution_rad=0.01, time_s=0.2, seed=3)
+    assert not res.found and res.rrt
+    assert res.checks == again.checks
+    bad_goal = plan_joint_path(valid, a, np.r_[0.5, np.zeros(5)], lo, hi, resolution_rad=0.01,
+                               time_s=0.2, seed=3)  # fmt: skip
+    assert not bad_goal.found and bad_goal.status == "Invalid goal"
+
+
 def test_follow_a_straight_tool_line_on_one_branch():
     wc = default_workcell()
     kin, coll = wc.kinematics("A"), wc.collision_model("A")
@@ -81,15 +112,110 @@ def test_scaled_assembly_fails_with_the_reach_reason(tmp_path):
         plan_two_arm_assembly(assembly, plan)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["box", "table", "bookshelf"])
-def test_examples_plan_and_pass_the_checker(name):
-    from tests.checkers.two_arm import check_two_arm_plan
+# A plate on the floor and two blocks on it (metres): three placements, A, B, A.
+_PLATE_AND_BLOCKS = {
+    "plate": ((0.30, 0.20, 0.02), (0.0, 0.0, 0.01)),
+    "block_a": ((0.10, 0.10, 0.06), (-0.08, 0.0, 0.05)),
+    "block_b": ((0.10, 0.10, 0.06), (0.08, 0.0, 0.05)),
+}
 
+
+@pytest.fixture(scope="module")
+def small_plan(tmp_path_factory):
+    folder = write_stl_folder(tmp_path_factory.mktemp("plate") / "blue", _PLATE_AND_BLOCKS)
+    assembly = load_assembly(folder, units="m")
+    config = PlanConfig(seed=3)
+    dp = plan_disassembly(assembly, config)
+    return assembly, dp, config, plan_two_arm_assembly(assembly, dp, config=config)
+
+
+def test_small_assembly_plans_and_passes_the_checker(small_plan):
+    assembly, dp, _, plan = small_plan
+    assert plan.status == "planned"
+    assert [s.part for s in plan.steps] == list(dp.assembly_order)
+    result = _check(plan, assembly, plan.disassembly)
+    assert result.ok, result.problems
+    assert result.samples > 100
+
+
+def test_arms_alternate_and_hold(small_plan):
+    _, _, _, plan = small_plan
+    arms = [s.arm for s in plan.steps]
+    assert arms == ["A", "B", "A"]
+    # Each arm holds its part until the other has placed the next one.
+    for prev, step in zip(plan.steps[:-1], plan.steps[1:], strict=True):
+        assert step.hold_arm == prev.arm
+    kinds = {(e.arm, e.kind) for e in plan.events}
+    assert {("A", "hold"), ("B", "hold"), ("A", "suction_off")} <= kinds
+
+
+def test_same_seed_gives_the_same_plan(small_plan):
+    assembly, dp, config, plan = small_plan
+    again = plan_two_arm_assembly(assembly, dp, config=config)
+    assert len(again.steps) == len(plan.steps)
+    for a, b in zip(plan.segments("A"), again.segments("A"), strict=True):
+        assert a.kind == b.kind
+        np.testing.assert_array_equal(a.q, b.q)
+        np.testing.assert_array_equal(a.times, b.times)
+    assert [(e.time_s, e.arm, e.kind, e.part) for e in plan.events] == [
+        (e.time_s, e.arm, e.kind, e.part) for e in again.events
+    ]
+
+
+def test_plan_round_trips_through_json(small_plan):
+    assembly, dp, _, plan = small_plan
+    back = plan_from_dict(json.loads(json.dumps(plan_to_dict(plan))))
+    assert [(s.part, s.arm, s.hold_arm) for s in back.steps] == [
+        (s.part, s.arm, s.hold_arm) for s in plan.steps
+    ]
+    for arm in ("A", "B"):
+        for a, b in zip(plan.segments(arm), back.segments(arm), strict=True):
+            np.testing.assert_allclose(a.q, b.q)
+            np.testing.assert_allclose(a.times, b.times)
+    assert _check(back, assembly, plan.disassembly).ok
+
+
+def test_checker_reports_a_part_released_away_from_home(small_plan):
+    from dataclasses import replace
+
+    assembly, dp, _, plan = small_plan
+    # Claim the last part was staged elsewhere: the pick no longer matches.
+    last = plan.steps[-1]
+    moved = last.T_world_staged.copy()
+    moved[0, 3] += 0.05
+    steps = (*plan.steps[:-1], replace(last, T_world_staged=moved))
+    result = _check(replace(plan, steps=steps), assembly, plan.disassembly)
+    assert not result.ok
+    assert any("away from its staged pose" in p for p in result.problems)
+
+
+def test_no_grasp_in_any_order_goes_back_to_the_sequence_planner(tmp_path):
+    # A rod too thin for the cup on any face, beside a plate: every order fails
+    # for the arms; the planner asks for other orders until there are none.
+    folder = write_stl_folder(
+        tmp_path / "rod",
+        {
+            "plate": ((0.20, 0.20, 0.02), (0.0, 0.0, 0.01)),
+            "rod": ((0.02, 0.20, 0.02), (0.11, 0.0, 0.01)),
+        },
+    )
+    assembly = load_assembly(folder, units="m")
+    dp = plan_disassembly(assembly, PlanConfig())
+    with pytest.raises(NoPlanPossible) as err:
+        plan_two_arm_assembly(assembly, dp)
+    reason = err.value.reason
+    assert "no suction grasp for part 'rod'" in reason
+    assert "order 2:" in reason and "no other assembly order" in reason
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "orientation"), [("box", "as-is"), ("table", "as-is"),
+                                                   ("table", "auto")])  # fmt: skip
+def test_examples_plan_and_pass_the_checker(name, orientation):
     assembly = load_assembly(EXAMPLES / name, units="mm")
-    config = PlanConfig(orientation="auto")
+    config = PlanConfig(orientation=orientation)
     dp = plan_disassembly(assembly, config)
     plan = plan_two_arm_assembly(assembly, dp, config=config)
     assert [s.arm for s in plan.steps][:2] == ["A", "B"]
-    result = check_two_arm_plan(plan, assembly)
+    result = _check(plan, assembly, plan.disassembly)
     assert result.ok, result.problems

@@ -128,7 +128,7 @@ class PlanContext:
     def scene(
         self,
         arm: str,
-        q_other: NDArray[np.float64],
+        q_other: NDArray[np.float64] | None,
         parts: Mapping[str, NDArray[np.float64]],
         *,
         phase: str,
@@ -138,12 +138,13 @@ class PlanContext:
         coarse: bool = False,
     ) -> ArmScene:
         """The validity test of ``arm`` with the other arm at ``q_other`` among ``parts``
-        (``coarse``: every clearance grown by ``COARSE_MARGIN_M``)."""
+        (``coarse``: every clearance grown by ``COARSE_MARGIN_M``; ``q_other`` None:
+        the other arm left out)."""
         held = None if carried is None else Carried(self.shapes[carried[0]], carried[1])
         arms = self.coarse_arms if coarse else self.arms
         return ArmScene(
             arms[arm],
-            arms[self.other(arm)],
+            None if q_other is None else arms[self.other(arm)],
             q_other,
             self.shapes,
             parts,
@@ -198,5 +199,5 @@ class PlanContext:
             self.stats.rrt_queries += 1
             if not result.found:
                 self.stats.rrt_failures += 1
-        else:
+        elif result.found:
             self.stats.direct_paths += 1

@@ -28,6 +28,11 @@ JointCheck = Callable[[NDArray[np.float64]], bool]
 
 _WINDOW_RAD = np.pi
 
+_WALL_FACTOR = 10.0
+CHECKS_PER_RRT_S = 2000
+"""Validity checks one second of ``rrt_time_s`` buys: RRT-Connect stops after
+``CHECKS_PER_RRT_S * time_s`` checks (about a second each on one core)."""
+
 
 @dataclass(frozen=True, eq=False)
 class JointPath:
@@ -98,10 +103,14 @@ def plan_joint_path(
 
     lower, upper: (6,) joint limits. seed: OMPL seed (non-zero), set just
     before the query so the result does not depend on earlier queries.
+    time_s: the search's budget, as ``CHECKS_PER_RRT_S * time_s`` validity checks.
     """
     t0 = time.perf_counter()
     q_start = np.asarray(q_start, dtype=float)
     q_goal = np.asarray(q_goal, dtype=float)
+    for q_end, what in ((q_start, "Invalid start"), (q_goal, "Invalid goal")):
+        if not valid(q_end):
+            return JointPath(None, what, time.perf_counter() - t0, 1, False)
     free, checks = segment_free(valid, q_start, q_goal, resolution_rad)
     if free:
         path = np.stack([q_start, q_goal])
@@ -157,7 +166,16 @@ def _rrt(
     planner.setRange(max(0.5, 0.1 * float(np.linalg.norm(hi - lo))))
     planner.setProblemDefinition(pdef)
     planner.setup()
-    status = planner.solve(float(time_s))
+    # A budget of validity checks, not of wall time: the same seed gives the same
+    # path on any machine and under any load.
+    # The wall-time limit is only a safety net (an invalid goal makes no checks).
+    budget = max(1, int(CHECKS_PER_RRT_S * time_s))
+    wall = time.perf_counter() + _WALL_FACTOR * time_s
+
+    def stop() -> bool:
+        return checks[0] >= budget or time.perf_counter() > wall
+
+    status = planner.solve(ob.PlannerTerminationCondition(stop))
     if not pdef.hasExactSolution():
         return None, str(status), checks[0]
     path = pdef.getSolutionPath()

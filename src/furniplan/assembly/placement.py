@@ -113,10 +113,12 @@ def _back_off(
     distance_m: float,
 ) -> NDArray[np.float64]:
     """Joint path backing the tool off ``distance_m`` along its axis (or half that, or
-    straight up); StepFailure if every one is blocked."""
+    a little along it and up, or straight up); StepFailure if every one is blocked."""
     T = ctx.kin[arm].tcp(q)
     why = ""
-    for offset in (-distance_m * T[:3, 2], -0.5 * distance_m * T[:3, 2], [0, 0, distance_m]):
+    z = T[:3, 2]
+    up = np.array([0.0, 0.0, distance_m])
+    for offset in (-distance_m * z, -0.5 * distance_m * z, up - 0.25 * distance_m * z, up):
         res = follow(ctx.kin[arm], ctx.arms[arm], line_poses(T, np.asarray(offset, float)), q,
                      step_m=ctx.step_m)  # fmt: skip
         if res.q is None:
@@ -170,7 +172,8 @@ def _regrasp(
     with ctx.stats.timed("regrasp"):
         try:
             back = _back_off(ctx, line.arm, state.q, scene, RETRACT_M)
-        except StepFailure:
+        except StepFailure as err:
+            _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, err.cause)
             return state, False
         found = plan_regrasp(ctx, line.arm, back[-1], q_other, placed, parts, next_part,
                              reasons)  # fmt: skip

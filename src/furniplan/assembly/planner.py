@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
+from furniplan.assembly.motion import segment_free
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.config import PlanConfig
@@ -307,12 +308,43 @@ def _step_key(
     return b"".join(out)
 
 
+_CARRYING = ("lift", "carry", "insert")
+
+
+def _clear_of(
+    ctx: PlanContext,
+    res: PlacementResult,
+    parts: Mapping[str, NDArray[np.float64]],
+    grasp: Grasp,
+) -> bool:
+    """Whether every motion of a placement (both arms, and the part carried with
+    ``grasp``) keeps clear of ``parts`` (name -> T_world_part), checked at the
+    motion step."""
+    if not parts:
+        return True
+    T_tcp_part = np.asarray(np.linalg.inv(grasp.T_part_tcp), dtype=np.float64)
+    with ctx.stats.timed("recheck"):
+        for seg in res.segments:
+            carried = (seg.part, T_tcp_part) if seg.kind in _CARRYING and seg.part else None
+            scene = ctx.scene(seg.arm, None, parts, phase="recheck", carried=carried,
+                              carried_free=carried is not None)  # fmt: skip
+            extra = 0.0 if carried is None else ctx.part_reach_m(seg.part or "", T_tcp_part)
+            res_rad = ctx.resolution_rad(seg.arm, extra)
+            if not scene(seg.q[0]):
+                return False
+            for a, b in zip(seg.q[:-1], seg.q[1:], strict=True):
+                if not segment_free(scene, a, b, res_rad)[0]:
+                    return False
+    return True
+
+
 def _attempt(
     ctx: PlanContext,
     grasps: _Grasps,
     choices: _Choices,
     staging: Mapping[str, NDArray[np.float64]] | None,
     cache: dict[bytes, PlacementResult | StepFailure],
+    moved_cache: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]],
 ) -> tuple[list[Step], list[Event]]:
     order = ctx.plan.assembly_order
     arms = _arms_for(order, choices, ctx.workcell.arm_names)
@@ -348,6 +380,15 @@ def _attempt(
         key = _step_key(i, name, arm, chosen[name], states, placed, waiting, t, nxt,
                         i in choices.regrasp)  # fmt: skip
         res = cache.get(key)
+        loose = _step_key(i, name, arm, chosen[name], states, placed, {}, t, nxt,
+                          i in choices.regrasp) + "|".join(sorted(waiting)).encode()  # fmt: skip
+        if res is None and loose in moved_cache:
+            # The same step with some other waiting parts staged elsewhere: reuse it
+            # if its motions keep clear of them where they are now.
+            old_waiting, old_res = moved_cache[loose]
+            moved = {n: T for n, T in waiting.items() if not np.array_equal(T, old_waiting[n])}
+            if name not in moved and _clear_of(ctx, old_res, moved, chosen[name]):
+                res = cache[key] = old_res
         if res is None:
             try:
                 res = place_part(
@@ -357,6 +398,8 @@ def _attempt(
             except StepFailure as err:
                 res = err
             cache[key] = res
+            if isinstance(res, PlacementResult):
+                moved_cache[loose] = (dict(waiting), res)
         if isinstance(res, StepFailure):
             _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
             raise _Failure(i, name, arm, res.cause)
@@ -467,9 +510,10 @@ def _plan_order(
     choices = _Choices()
     history: dict[int, list[str]] = {}
     cache: dict[bytes, PlacementResult | StepFailure] = {}
+    moved_cache: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]] = {}
     while True:
         try:
-            steps, events = _attempt(ctx, grasps, choices, staging, cache)
+            steps, events = _attempt(ctx, grasps, choices, staging, cache, moved_cache)
             break
         except _Failure as f:
             history.setdefault(f.index, []).append(f"arm {f.arm}: {f.cause}")

@@ -23,8 +23,8 @@ from furniplan.plan import Event, Grasp
 from furniplan.robot.arm_collision import MeshPose
 from furniplan.robot.grasps import grasp_candidates
 
-_HOLD_GRASPS_PER_PART = 8
-_MAX_OPTIONS = 16
+_HOLD_GRASPS_PER_FACE = 3
+_MAX_OPTIONS = 24
 _MAX_TRANSITS = 4
 _BLOCK_SAMPLES = 10
 # The space in front of the next part's path start that its carry passes through.
@@ -72,7 +72,12 @@ def _hold_grasps(
             points_per_face=4,
             spins=2,
         )
-        out += [(name, c.grasp) for c in cands[:_HOLD_GRASPS_PER_PART]]
+        # A few per face, faces in turn: the faces point different ways.
+        per_face: dict[int, list[Grasp]] = {}
+        for c in cands:
+            per_face.setdefault(c.grasp.face_index, []).append(c.grasp)
+        for k in range(_HOLD_GRASPS_PER_FACE):
+            out += [(name, gs[k]) for gs in per_face.values() if k < len(gs)]
     return out
 
 
@@ -96,6 +101,7 @@ def plan_regrasp(
     kin, coll = ctx.kin[arm], ctx.arms[arm]
     sweep = next_part_sweep(ctx, next_part)
     ranked: list[tuple[float, int, str, Grasp, NDArray[np.float64]]] = []
+    counts = {"in the next part's way": 0, "blocked": 0, "approach blocked": 0}
     for name, g in _hold_grasps(ctx, list(placed), next_part):
         if len(ranked) >= _MAX_OPTIONS:
             break
@@ -104,17 +110,25 @@ def plan_regrasp(
         T_pre[:3, 3] -= PRE_GRASP_M * T_grasp[:3, 2]
         scene = ctx.scene(arm, q_other, parts, phase="regrasp", touching=(name,))
         for sol in kin.ik(T_grasp, q_start):
-            if blocks(ctx, arm, sol.q, sweep) or not scene(sol.q):
+            if blocks(ctx, arm, sol.q, sweep):
+                counts["in the next part's way"] += 1
+                continue
+            if not scene(sol.q):
+                counts["blocked"] += 1
                 continue
             # The approach along the tool axis, found backwards from the grasp.
             app = follow(kin, coll, np.stack([T_grasp, T_pre]), sol.q, step_m=ctx.step_m)
             if app.q is None or not all(scene(q) for q in app.q):
+                counts["approach blocked"] += 1
                 continue
             gap = coll.clearance(sol.q, meshes=sweep, floor=False)
             ranked.append((-gap, len(ranked), name, g, app.q[::-1].copy()))
             break
     ranked.sort(key=lambda r: (r[0], r[1]))
     transit_scene = ctx.scene(arm, q_other, parts, phase="regrasp")
+    if ranked and not transit_scene(q_start):
+        reasons.append(f"the retracted arm is not free: {transit_scene.explain(q_start)}")
+        return None
     coarse = ctx.scene(arm, q_other, parts, phase="regrasp", coarse=True)
     for k, (_, _, name, g, q_app) in enumerate(ranked[:_MAX_TRANSITS]):
         key = ("regrasp", next_part, arm, name, str(k))
@@ -123,7 +137,8 @@ def plan_regrasp(
             return tr.q, q_app, name, g
         reasons.append(f"regrasp of {name!r}: no transit ({tr.status})")
     if not ranked:
-        reasons.append("no hold grasp on a placed part keeps clear of the next part")
+        why = ", ".join(f"{n} {what}" for what, n in counts.items() if n)
+        reasons.append(f"no hold grasp on a placed part keeps clear of the next part ({why})")
     return None
 
 

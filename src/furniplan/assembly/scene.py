@@ -70,7 +70,8 @@ class Counters:
 class ArmScene:
     """The validity test of one arm's configurations in a frozen scene.
 
-    arm: the moving arm; other: the other arm, still at ``q_other``.
+    arm: the moving arm; other: the other arm, still at ``q_other`` (None: not
+        checked, for re-checking a motion against parts only).
     parts: the parts present (placed and staged) as part name -> T_world_part.
     touching: parts the moving arm's cup may touch (the part it is about to
         grip or has just released): its cup is not tested against them.
@@ -81,8 +82,8 @@ class ArmScene:
     def __init__(
         self,
         arm: ArmCollisionModel,
-        other: ArmCollisionModel,
-        q_other: NDArray[np.float64],
+        other: ArmCollisionModel | None,
+        q_other: NDArray[np.float64] | None,
         shapes: Mapping[str, PartShape],
         parts: Mapping[str, NDArray[np.float64]],
         *,
@@ -96,7 +97,7 @@ class ArmScene:
     ) -> None:
         self.arm = arm
         self.other = other
-        self.q_other = np.asarray(q_other, dtype=float)
+        self.q_other = None if q_other is None else np.asarray(q_other, dtype=float)
         self.carried = carried
         self.carried_free = carried_free
         self.floor_z = floor_z
@@ -112,7 +113,7 @@ class ArmScene:
             (shapes[n].model, np.asarray(T, dtype=float)) for n, T in parts.items() if n in touching
         ]
         # Obstacles of the carried part: both arms' bases and pedestals, and the parts.
-        self._fixed = arm.fixed_obstacles() + other.fixed_obstacles()
+        self._fixed = arm.fixed_obstacles() + (other.fixed_obstacles() if other else [])
         self._fixed_tf = [transform3s(T) for _, T in self._fixed]
         self._part_list = [
             (shapes[n], transform3s(np.asarray(T, dtype=float)), np.asarray(T, dtype=float))
@@ -133,9 +134,10 @@ class ArmScene:
             self._T_flange_shape_part = (
                 np.linalg.inv(T_link_shape) @ arm.kinematics.T_flange_tcp @ carried.T_tcp_part
             )
-        T_other = other.pose(self.q_other)
-        self._other_centres = T_other[:, :3, 3].copy()
-        self._other_radii = np.array([sh.bounding_radius_m for sh in other.shapes])
+        if other is not None and self.q_other is not None:
+            T_other = other.pose(self.q_other)
+            self._other_centres = T_other[:, :3, 3].copy()
+            self._other_radii = np.array([sh.bounding_radius_m for sh in other.shapes])
 
     def T_world_carried(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """(4, 4) pose of the carried part at configuration q (from the arm's posed
@@ -165,9 +167,13 @@ class ArmScene:
         assert self.carried is not None
         shape = self.carried.shape
         centre = T[:3, :3] @ shape.centre + T[:3, 3]
-        gaps = np.linalg.norm(self._other_centres - centre, axis=1) - self._other_radii
-        if gaps.min() < shape.radius_m and self.other.hits_meshes(self.q_other, [(shape.model, T)]):
-            return True
+        if self.other is not None:
+            gaps = np.linalg.norm(self._other_centres - centre, axis=1) - self._other_radii
+            if gaps.min() < shape.radius_m and self.other.hits_meshes(
+                self.q_other,
+                [(shape.model, T)],  # type: ignore[arg-type]
+            ):
+                return True
         tf = transform3s(T)
         for (geom, _), gtf in zip(self._fixed, self._fixed_tf, strict=True):
             self._res.clear()

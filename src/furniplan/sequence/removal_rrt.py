@@ -164,6 +164,25 @@ def _as_move(name: str, res: RRTResult, label: str, blockers: frozenset[str]) ->
     return Move(name, "rrt", label, direction, res.poses, blockers)
 
 
+def _clear_of_bounds(
+    assembly: Assembly, name: str, goal: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """(3,) ``goal``, or farther along the ray from the part's centroid through it when the
+    part there would still lie within the assembly's bounds (Alg. 2's distance does not
+    always clear a wide or L-shaped assembly, and a part left inside is not removed); the
+    ray is mirrored up when it points down."""
+    part = assembly.part(name)
+    verts = np.asarray(part.mesh.vertices) + goal
+    b = assembly.bounds
+    if np.any(verts.max(axis=0) <= b[0]) or np.any(verts.min(axis=0) >= b[1]):
+        return goal
+    ray = goal - part.centroid
+    ray[2] = abs(ray[2])  # mirrored up, as Alg. 2 mirrors a goal below the floor
+    d = ray / max(float(np.linalg.norm(ray)), 1e-12)
+    margin = 0.02 * assembly.largest_dimension_m
+    return goal + d * clearing_distance(verts, b, d, margin)
+
+
 def paper_removal(
     assembly: Assembly,
     world: World,
@@ -182,6 +201,7 @@ def paper_removal(
     goal = assembly_goal(assembly, name)
     # The part's lowest point must not end below the floor either.
     goal[2] = max(goal[2], -float(part.mesh.bounds[0, 2]))
+    goal = _clear_of_bounds(assembly, name, goal)
     T_goal = part.T_world_part.copy()
     T_goal[:3, 3] = goal
     obs = tuple(sorted(obstacles))
