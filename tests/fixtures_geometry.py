@@ -34,6 +34,13 @@ def difference(a: trimesh.Trimesh, *cut: trimesh.Trimesh) -> trimesh.Trimesh:
     return trimesh.boolean.difference([a, *cut], engine="manifold")
 
 
+def assembly_in_place(meshes: dict[str, trimesh.Trimesh]) -> Assembly:
+    """An assembly of world-frame ``meshes`` (by part name), left where they are."""
+    tol = Tolerances()
+    parts = tuple(build_part(n, f"{n}.stl", meshes[n], tol) for n in sorted(meshes))
+    return Assembly(name="t", source="t", parts=parts, T_world_cad=np.eye(4), units="m")
+
+
 def assembly_from_meshes(
     name: str, meshes: dict[str, trimesh.Trimesh], tolerances: Tolerances | None = None
 ) -> Assembly:

@@ -7,10 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from fixtures_geometry import assembly_in_place, box
 
 from furniplan.config import Tolerances
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.build import build_part
 from furniplan.geometry.coal_mesh import eroded, winding_numbers
 from furniplan.geometry.collision import CollisionWorld
 from furniplan.geometry.poses import make_pose, translation_pose
@@ -19,14 +18,7 @@ IKEA = Path(__file__).resolve().parents[2] / "shared" / "data" / "ikea-dev"
 TOL = Tolerances()
 
 
-def box(extents, centre) -> trimesh.Trimesh:
-    return trimesh.creation.box(extents=extents).apply_translation(centre)
-
-
-def assembly(meshes: dict[str, trimesh.Trimesh]) -> Assembly:
-    """An assembly of world-frame meshes, left where they are."""
-    parts = tuple(build_part(n, f"{n}.stl", meshes[n], TOL) for n in sorted(meshes))
-    return Assembly(name="t", source="t", parts=parts, T_world_cad=np.eye(4), units="m")
+assembly = assembly_in_place
 
 
 def moved(world: CollisionWorld, name: str, offset) -> np.ndarray:

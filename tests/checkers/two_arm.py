@@ -99,7 +99,10 @@ class _Arm:
         return [
             ("upper_arm", upper0, upper1, 0.045),
             ("forearm", fore0, fore1, 0.038),
-            ("wrist", o[3], o[5], 0.038),
+            # Along the wrist 1 and wrist 2 axes, inside the planner's housings (a
+            # single o3 -> o5 capsule would cut across the corner, outside them).
+            ("wrist", o[3] + 0.012 * z[3], o[4], 0.038),
+            ("wrist2", o[4], o[5], 0.038),
             ("tool", o[6], cup_top, 0.016),
             ("cup", cup_top, tcp, self.cup_radius_m),
         ]
@@ -238,6 +241,7 @@ def check_two_arm_plan(
     req = coal.CollisionRequest()
     req.security_margin = -collision_m
     res = coal.CollisionResult()
+    part_req, part_res = coal.CollisionRequest(), coal.CollisionResult()
     radius = {p.name: float(np.linalg.norm(p.mesh.vertices, axis=1).max()) for p in assembly.parts}
     dreq, dres = coal.DistanceRequest(), coal.DistanceResult()
     reported: set[str] = set()
@@ -255,8 +259,8 @@ def check_two_arm_plan(
                 )
                 if lowest < -collision_m:
                     _report(problems, reported, f"arm {n} {nm} below the floor", t)
-            # Self: forearm and tool against the upper arm.
-            for i, j in ((0, 3), (0, 4)):
+            # Self: the tool and cup against the upper arm.
+            for i, j in ((0, 4), (0, 5)):
                 dres.clear()
                 d = coal.distance(caps[n][i][1], caps[n][i][2], caps[n][j][1], caps[n][j][2],
                                   dreq, dres)  # fmt: skip
@@ -269,8 +273,14 @@ def check_two_arm_plan(
                     res.clear()
                     if coal.collide(g1, t1, g2, t2, req, res):
                         _report(problems, reported, "arm A and arm B collide", t)
+        # Capsules against part meshes: coal takes no negative margin with a BVH, so
+        # the capsules are slimmed by the penetration tolerated instead.
+        ptfs = {
+            pname: coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+            for pname, (T, _) in poses.items()
+        }
         for pname, (T, holder) in poses.items():
-            ptf = coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+            ptf = ptfs[pname]
             for n in arms:
                 touching = holder == n or _near_grip(pname, n, t, by_part)
                 for nm, geom, tf in caps[n]:
@@ -279,10 +289,31 @@ def check_two_arm_plan(
                     c = tf.getTranslation()
                     if np.linalg.norm(c - T[:3, 3]) > radius[pname] + geom.halfLength + 0.06:
                         continue
-                    res.clear()
-                    if coal.collide(geom, tf, bvhs[pname], ptf, req, res):
+                    slim = coal.Capsule(max(geom.radius - collision_m, 1e-4), 2 * geom.halfLength)
+                    part_res.clear()
+                    if coal.collide(slim, tf, bvhs[pname], ptf, part_req, part_res):
                         _report(problems, reported, f"arm {n} {nm} hits part {pname!r}", t)
+            # A part carried to its finishing path touches no other part.
+            if holder is not None and _kind_at(segs[holder], t) in ("lift", "carry"):
+                for other, (T_o, _) in poses.items():
+                    if other == pname:
+                        continue
+                    if np.linalg.norm(T_o[:3, 3] - T[:3, 3]) > radius[pname] + radius[other]:
+                        continue
+                    part_res.clear()
+                    if coal.collide(bvhs[pname], ptf, bvhs[other], ptfs[other], part_req,
+                                    part_res):  # fmt: skip
+                        _report(problems, reported, f"part {pname!r} hits part {other!r}", t)
     return CheckResult(tuple(problems), len(times))
+
+
+def _kind_at(segs: list[Segment], t: float) -> str | None:
+    """The kind of the arm's segment running at time t (the later one at a boundary)."""
+    kind = None
+    for s in segs:
+        if s.start_s <= t <= s.end_s:
+            kind = s.kind
+    return kind
 
 
 def _near_grip(part: str, arm: str, t: float, by_part: dict[str, list[_Grip]]) -> bool:

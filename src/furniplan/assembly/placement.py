@@ -15,7 +15,7 @@ every IK branch that approaches and lifts the part, nearest pairs first.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +33,7 @@ from furniplan.assembly.context import (
 from furniplan.assembly.motion import _bisection_order
 from furniplan.assembly.regrasp import (
     blocks,
+    compatible,
     held_state,
     hold_events,
     next_part_sweep,
@@ -162,6 +163,7 @@ def _regrasp(
     placed: Mapping[str, NDArray[np.float64]],
     parts: Mapping[str, NDArray[np.float64]],
     next_part: str,
+    next_arm_q: Sequence[NDArray[np.float64]],
 ) -> tuple[ArmState, bool]:
     """Release, retract and grip a placed part clear of ``next_part``'s way; the
     state unchanged (still holding) and False when no such grip is found."""
@@ -176,7 +178,7 @@ def _regrasp(
             _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, err.cause)
             return state, False
         found = plan_regrasp(ctx, line.arm, back[-1], q_other, placed, parts, next_part,
-                             reasons)  # fmt: skip
+                             reasons, next_arm_q)  # fmt: skip
     if found is None:
         _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, "; ".join(reasons[:3]))
         return state, False
@@ -374,6 +376,7 @@ def place_part(
     last: bool,
     next_part: str | None = None,
     regrasp: bool = False,
+    next_arm_q: Sequence[NDArray[np.float64]] = (),
 ) -> PlacementResult:
     """Plan placing ``part`` (step ``index``) by ``arm``; raises ``StepFailure``.
 
@@ -494,9 +497,14 @@ def place_part(
     if (
         next_part is not None
         and not last
-        and (regrasp or blocks(ctx, arm, q_hold, next_part_sweep(ctx, next_part)))
+        and (
+            regrasp
+            or blocks(ctx, arm, q_hold, next_part_sweep(ctx, next_part))
+            or (next_arm_q and not compatible(ctx, arm, q_hold, next_arm_q))
+        )
     ):
-        s_p, regrasped = _regrasp(ctx, line_p, events, s_p, s_o.q, now_placed, after, next_part)
+        s_p, regrasped = _regrasp(ctx, line_p, events, s_p, s_o.q, now_placed, after,
+                                  next_part, next_arm_q)  # fmt: skip
     if last:
         s_p = _release(ctx, line_p, events, s_p, s_o.q, after)
     segments = sorted(line_p.segments + line_o.segments, key=lambda s: (s.start_s, s.arm))

@@ -47,6 +47,7 @@ W_AWAY = 0.5
 W_DOWN = 0.25
 W_KEEP_CLEAR = 1.0
 W_HIGH = 0.6
+W_NEAR = 0.5
 
 
 @dataclass
@@ -56,6 +57,7 @@ class _Choices:
     arms: dict[int, str] = field(default_factory=dict)
     grasp_rank: dict[str, int] = field(default_factory=dict)
     swapped: set[int] = field(default_factory=set)
+    flipped: bool = False  # the first step's arm is the second arm
     # Steps after which the holding arm must regrasp; and those where it did.
     regrasp: set[int] = field(default_factory=set)
     regrasped: set[int] = field(default_factory=set)
@@ -143,14 +145,24 @@ class _Grasps:
         centre = T_final[:3, :3] @ self.ctx.shapes[name].centre + T_final[:3, 3]
         away = centre[:2] - base[:2]
         away /= max(float(np.linalg.norm(away)), 1e-9)
-        lo, hi = self.ctx.assembly.part(name).bounds[:, 2]
+        bounds = self.ctx.assembly.part(name).bounds
+        lo, hi = bounds[:, 2]
+        size = max(float(np.linalg.norm(bounds[1] - bounds[0])), 1e-9)
+        reach_centre = float(np.linalg.norm(centre[:2] - base[:2]))
         keyed = []
         for k, (g, sc) in enumerate(zip(grasps, scores, strict=True)):
             T = T_final @ g.T_part_tcp
             z = T[:3, 2]
             # High on the part: nearer the opening the arm comes in from.
             high = (T[2, 3] - lo) / max(hi - lo, 1e-9)
-            bonus = W_AWAY * float(z[:2] @ away) + W_DOWN * float(-z[2]) + W_HIGH * high
+            # Near the arm's base: a big part is not held at the end of a long reach.
+            near = (reach_centre - float(np.linalg.norm(T[:2, 3] - base[:2]))) / size
+            bonus = (
+                W_AWAY * float(z[:2] @ away)
+                + W_DOWN * float(-z[2])
+                + W_HIGH * high
+                + W_NEAR * near
+            )
             keyed.append((-(sc + bonus), k, g))
         keyed.sort(key=lambda e: (e[0], e[1]))
         # Distinct cup points first, then the other spins of the same points.
@@ -268,13 +280,14 @@ def _stage(
 
 
 def _arms_for(order: tuple[str, ...], choices: _Choices, names: tuple[str, ...]) -> list[str]:
-    """The placing arm of every step: alternate, except where a step was swapped."""
+    """The placing arm of every step: alternate (from the first arm, or the second
+    when flipped), except where a step was swapped."""
     out: list[str] = []
     for i in range(len(order)):
         if i in choices.arms:
             out.append(choices.arms[i])
         elif not out:
-            out.append(names[0])
+            out.append(names[1] if choices.flipped else names[0])
         else:
             out.append(names[1] if out[-1] == names[0] else names[0])
     return out
@@ -311,6 +324,21 @@ def _step_key(
 _CARRYING = ("lift", "carry", "insert")
 
 
+def _home_configs(
+    ctx: PlanContext, grasps: _Grasps, name: str, arm: str, chosen: Grasp
+) -> list[NDArray[np.float64]]:
+    """Configurations of ``arm`` holding part ``name`` at its final pose (its chosen
+    grasp first, then its other usable ones; every IK branch free of floor and self)."""
+    T = ctx.plan.finishing_path(name)[-1]
+    coll = ctx.arms[arm]
+    out = []
+    for g in [chosen, *(g for g in grasps.usable(name, arm) if g is not chosen)]:
+        for sol in ctx.kin[arm].ik(T @ g.T_part_tcp):
+            if not (coll.hits_floor(sol.q) or coll.self_collides(sol.q)):
+                out.append(sol.q)
+    return out
+
+
 def _clear_of(
     ctx: PlanContext,
     res: PlacementResult,
@@ -330,10 +358,10 @@ def _clear_of(
                               carried_free=carried is not None)  # fmt: skip
             extra = 0.0 if carried is None else ctx.part_reach_m(seg.part or "", T_tcp_part)
             res_rad = ctx.resolution_rad(seg.arm, extra)
-            if not scene(seg.q[0]):
+            if not scene.parts_free(seg.q[0]):
                 return False
             for a, b in zip(seg.q[:-1], seg.q[1:], strict=True):
-                if not segment_free(scene, a, b, res_rad)[0]:
+                if not segment_free(scene.parts_free, a, b, res_rad)[0]:
                     return False
     return True
 
@@ -394,6 +422,8 @@ def _attempt(
                 res = place_part(
                     ctx, i, name, arm, chosen[name], staged[name], states, placed, waiting, t,
                     last=i == len(order) - 1, next_part=nxt, regrasp=i in choices.regrasp,
+                    next_arm_q=[] if nxt is None else _home_configs(ctx, grasps, nxt, arms[i + 1],
+                                                                    chosen[nxt]),
                 )  # fmt: skip
             except StepFailure as err:
                 res = err
@@ -536,8 +566,9 @@ def _plan_order(
 
 
 def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: _Failure) -> bool:
-    """Have the previous holder regrasp, else change the failing step's grasp, else its
-    arm; False when all are used up."""
+    """Have the previous holder regrasp, else change the failing step's grasp, else
+    (early in the order, once) start with the other arm, else swap the step's arm;
+    False when all are used up."""
     prev = f.index - 1
     if prev >= 0 and prev not in choices.regrasp and prev not in choices.regrasped:
         choices.regrasp.add(prev)
@@ -546,6 +577,14 @@ def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: _Failu
     rank = choices.grasp_rank.get(f.part, 0)
     if rank + 1 < len(usable):
         choices.grasp_rank[f.part] = rank + 1
+        return True
+    # Early in the order, start with the other arm: the alternation stays whole.
+    n = len(ctx.plan.assembly_order)
+    if not choices.flipped and not choices.swapped and 0 < f.index < max(2, n // 2):
+        choices.flipped = True
+        choices.arms.clear()
+        choices.grasp_rank.clear()
+        choices.regrasp.clear()
         return True
     if f.index in choices.swapped:
         return False

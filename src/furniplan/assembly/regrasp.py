@@ -12,8 +12,10 @@ the grip moves while the other arm waits.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping, Sequence
 
+import coal
 import numpy as np
 from numpy.typing import NDArray
 
@@ -23,9 +25,14 @@ from furniplan.plan import Event, Grasp
 from furniplan.robot.arm_collision import MeshPose
 from furniplan.robot.grasps import grasp_candidates
 
+_LOG = logging.getLogger(__name__)
 _HOLD_GRASPS_PER_FACE = 3
 _MAX_OPTIONS = 24
 _MAX_TRANSITS = 4
+# Hold grasps are ranked by their clearance from the next part's way and from the
+# other arm's corridor, each counted up to this much.
+_ENOUGH_M = 0.15
+_CORRIDOR_RADIUS_M = 0.06
 _BLOCK_SAMPLES = 10
 # The space in front of the next part's path start that its carry passes through.
 _ENTRY_M = 0.15
@@ -46,6 +53,38 @@ def next_part_sweep(ctx: PlanContext, name: str) -> list[MeshPose]:
             poses.append(T)
     model = ctx.shapes[name].model
     return [(model, T) for T in poses]
+
+
+def _corridor(ctx: PlanContext, arm: str, name: str) -> MeshPose:
+    """A capsule from part ``name`` at the start of its finishing path to ``arm``'s
+    shoulder: roughly where that arm's links are while it brings the part in."""
+    p0 = ctx.plan.finishing_path(name)[0]
+    a = p0[:3, :3] @ ctx.shapes[name].centre + p0[:3, 3]
+    b = np.asarray(ctx.workcell.shoulder_centre(arm), dtype=float)
+    axis = b - a
+    length = max(float(np.linalg.norm(axis)), 1e-6)
+    z = axis / length
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, 3] = 0.5 * (a + b)
+    return coal.Capsule(_CORRIDOR_RADIUS_M, length), T
+
+
+def compatible(
+    ctx: PlanContext,
+    arm: str,
+    q: NDArray[np.float64],
+    other_q: Sequence[NDArray[np.float64]],
+    q_also: NDArray[np.float64] | None = None,
+) -> int:
+    """How many of the other arm's configurations ``other_q`` are free of ``arm`` at q
+    (and at ``q_also``)."""
+    coll, other = ctx.arms[arm], ctx.arms[ctx.other(arm)]
+    mine = [q] if q_also is None else [q, q_also]
+    return sum(all(not coll.hits_arm(m, other, qo) for m in mine) for qo in other_q)
 
 
 def blocks(ctx: PlanContext, arm: str, q: NDArray[np.float64], sweep: Sequence[MeshPose]) -> bool:
@@ -90,6 +129,7 @@ def plan_regrasp(
     parts: Mapping[str, NDArray[np.float64]],
     next_part: str,
     reasons: list[str],
+    next_arm_q: Sequence[NDArray[np.float64]] = (),
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], str, Grasp] | None:
     """(transit, approach) joint paths from ``q_start`` (free, retracted) to a hold
     grasp on a placed part that keeps clear of ``next_part``, the part and grasp;
@@ -97,9 +137,11 @@ def plan_regrasp(
 
     Of the hold grasps the arm reaches free of everything, those that stay
     farthest from the next part's way are tried first: the other arm must bring
-    the part there."""
+    the part there. ``next_arm_q``: configurations of the other arm holding the
+    next part home; grasps leaving more of them free come first."""
     kin, coll = ctx.kin[arm], ctx.arms[arm]
     sweep = next_part_sweep(ctx, next_part)
+    corridor = [_corridor(ctx, ctx.other(arm), next_part)]
     ranked: list[tuple[float, int, str, Grasp, NDArray[np.float64]]] = []
     counts = {"in the next part's way": 0, "blocked": 0, "approach blocked": 0}
     for name, g in _hold_grasps(ctx, list(placed), next_part):
@@ -121,8 +163,13 @@ def plan_regrasp(
             if app.q is None or not all(scene(q) for q in app.q):
                 counts["approach blocked"] += 1
                 continue
-            gap = coll.clearance(sol.q, meshes=sweep, floor=False)
-            ranked.append((-gap, len(ranked), name, g, app.q[::-1].copy()))
+            gap = min(coll.clearance(sol.q, meshes=sweep, floor=False), _ENOUGH_M) + min(
+                coll.clearance(sol.q, meshes=corridor, floor=False), _ENOUGH_M
+            )
+            # First of all: leave the other arm ways to hold the next part home.
+            # (at the grasp and where the arm will retract to, its pre-grasp pose).
+            room = compatible(ctx, arm, sol.q, next_arm_q, app.q[-1])
+            ranked.append((-(room + gap), len(ranked), name, g, app.q[::-1].copy()))
             break
     ranked.sort(key=lambda r: (r[0], r[1]))
     transit_scene = ctx.scene(arm, q_other, parts, phase="regrasp")
@@ -134,6 +181,10 @@ def plan_regrasp(
         key = ("regrasp", next_part, arm, name, str(k))
         tr = ctx.joint_path(transit_scene, coarse, arm, q_start, q_app[0], key)
         if tr.q is not None:
+            _LOG.debug(
+                "arm %s holds %r instead, tool axis %s, clearance %.3f m",
+                arm, name, np.round((placed[name] @ g.T_part_tcp)[:3, 2], 2), -ranked[k][0],
+            )  # fmt: skip
             return tr.q, q_app, name, g
         reasons.append(f"regrasp of {name!r}: no transit ({tr.status})")
     if not ranked:

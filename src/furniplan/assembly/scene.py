@@ -167,11 +167,10 @@ class ArmScene:
         assert self.carried is not None
         shape = self.carried.shape
         centre = T[:3, :3] @ shape.centre + T[:3, 3]
-        if self.other is not None:
+        if self.other is not None and self.q_other is not None:
             gaps = np.linalg.norm(self._other_centres - centre, axis=1) - self._other_radii
             if gaps.min() < shape.radius_m and self.other.hits_meshes(
-                self.q_other,
-                [(shape.model, T)],  # type: ignore[arg-type]
+                self.q_other, [(shape.model, T)]
             ):
                 return True
         tf = transform3s(T)
@@ -184,8 +183,28 @@ class ArmScene:
         lowest = float((shape.hull @ T[:3, :3].T)[:, 2].min() + T[2, 3])
         if lowest < self.floor_z + self.margin_m:
             return True
+        return self._carried_hits_parts(T, tf)
+
+    def parts_free(self, q: NDArray[np.float64]) -> bool:
+        """Whether configuration q (6,) keeps the arm, and the carried part when
+        ``carried_free``, clear of the scene's parts (floor, self and the other arm
+        not tested: for re-checking a motion after parts moved)."""
+        self.counters.checks += 1
+        if self.phase:
+            self.counters.by_phase[self.phase] = self.counters.by_phase.get(self.phase, 0) + 1
+        if self.arm.hits_meshes(q, self._meshes):
+            return False
+        if self.carried is None or not self.carried_free:
+            return True
+        T = self.T_world_carried(q)
+        return not self._carried_hits_parts(T, transform3s(T))
+
+    def _carried_hits_parts(self, T: NDArray[np.float64], tf: coal.Transform3s) -> bool:
+        assert self.carried is not None
+        shape = self.carried.shape
         if not self._part_list:
             return False
+        centre = T[:3, :3] @ shape.centre + T[:3, 3]
         near = (
             np.linalg.norm(self._part_spheres - centre, axis=1) < self._part_radii + shape.radius_m
         )

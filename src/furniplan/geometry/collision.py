@@ -447,22 +447,7 @@ class CollisionWorld:
         names = [o for o in dict.fromkeys(obstacles) if o != part]
         if self._first_hit(part, T, self._candidates(part, names, self._world_aabb(part, T))):
             return 0.0
-        tf = transform3s(T)
-        best = np.inf
-        for o in names:
-            for model in self._models(part, o):
-                self.checks += 1
-                self._dist_result.clear()
-                d = coal.distance(
-                    model.mover_full,
-                    tf,
-                    model.obstacle,
-                    self._bodies[o].tf,
-                    self._dist_request,
-                    self._dist_result,
-                )
-                best = min(best, max(0.0, float(d)))
-        return float(best)
+        return self._min_distance(part, transform3s(T), names, np.inf, shrunk=False)
 
     def path_free(
         self,
@@ -572,13 +557,18 @@ class CollisionWorld:
         if floor:
             z = body.hull_vertices @ T[2, :3] + T[2, 3]
             best = float(z.min()) + self.tolerances.collision_m
-        tf = transform3s(T)
-        for o in cands:
+        return self._min_distance(part, transform3s(T), cands, best, shrunk=True)
+
+    def _min_distance(
+        self, part: str, tf: coal.Transform3s, names, best: float, *, shrunk: bool
+    ) -> float:
+        """The smallest distance (at most ``best``) from the part (shrunk or whole) to ``names``."""
+        for o in names:
             for model in self._models(part, o):
                 self.checks += 1
                 self._dist_result.clear()
                 d = coal.distance(
-                    model.mover,
+                    model.mover if shrunk else model.mover_full,
                     tf,
                     model.obstacle,
                     self._bodies[o].tf,
