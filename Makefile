@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test test-all lint bench clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,11 +20,19 @@ lint: $(BIN)/.installed
 	$(BIN)/ruff format --check src tests bench
 	$(BIN)/mypy src
 
+# The default suite; `make test-all` adds the slow cases (every IKEA model in
+# every orientation, heavy end-to-end arm plans, the million-triangle part).
 test: lint
+	$(BIN)/pytest -q -m "not slow"
+
+test-all: lint
 	$(BIN)/pytest -q
 
 bench: $(BIN)/.installed
 	$(BIN)/python bench/sequence.py
+	$(BIN)/python bench/two_arm.py
+	$(BIN)/python bench/batch.py
+	$(BIN)/python bench/real.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

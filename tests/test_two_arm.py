@@ -172,7 +172,7 @@ def test_plan_round_trips_through_json(small_plan):
         for a, b in zip(plan.segments(arm), back.segments(arm), strict=True):
             np.testing.assert_allclose(a.q, b.q)
             np.testing.assert_allclose(a.times, b.times)
-    assert _check(back, assembly, plan.disassembly).ok
+    assert plan_to_dict(back) == plan_to_dict(plan)
 
 
 def test_checker_reports_a_part_released_away_from_home(small_plan):
@@ -206,6 +206,32 @@ def test_no_grasp_in_any_order_goes_back_to_the_sequence_planner(tmp_path):
     reason = err.value.reason
     assert "no suction grasp for part 'rod'" in reason
     assert "order 2:" in reason and "no other assembly order" in reason
+
+
+def test_a_failed_order_is_replaced_by_another_from_the_sequence_planner(tmp_path):
+    # A tile between two blocks on a plate, taller than them: removed first, so the
+    # first order places it last, when both its faces are covered and the cup fits
+    # nowhere (the band above the blocks is too narrow). The planner must ask for
+    # an order that places it earlier.
+    folder = write_stl_folder(
+        tmp_path / "sandwich",
+        {
+            "plate": ((0.12, 0.26, 0.02), (0.0, 0.0, 0.01)),
+            "block_x": ((0.10, 0.10, 0.10), (0.0, 0.06, 0.07)),
+            "tile": ((0.10, 0.02, 0.13), (0.0, 0.0, 0.085)),
+            "block_z": ((0.10, 0.10, 0.10), (0.0, -0.06, 0.07)),
+        },
+    )
+    assembly = load_assembly(folder, units="m")
+    config = PlanConfig(seed=1)
+    dp = plan_disassembly(assembly, config)
+    assert dp.assembly_order[-1] == "tile"
+    plan = plan_two_arm_assembly(assembly, dp, config=config)
+    order = plan.disassembly.assembly_order
+    assert plan.stats["orders_failed"] >= 1
+    assert order.index("tile") < len(order) - 1
+    result = _check(plan, assembly, plan.disassembly)
+    assert result.ok, result.problems
 
 
 @pytest.mark.slow

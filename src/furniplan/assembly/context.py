@@ -37,6 +37,9 @@ TOOL_SPEED_M_S = 0.25
 FLOOR_SLACK_M = 1.0e-4
 """A carried part may reach this far below the floor (a staged part lies on it)."""
 
+RETRY_FACTOR = 3.0
+"""The fine search, after the coarse one failed, has this many times the budget."""
+
 COARSE_MARGIN_M = 0.015
 """Joint paths are first searched with every clearance grown by this margin and checked
 twice as coarsely (a point moving 2 * margin between checks stays within the margin of
@@ -170,7 +173,8 @@ class PlanContext:
         """A free joint path (direct or RRT-Connect), seeded from the plan seed and ``key``.
 
         Searched first in the ``coarse`` scene at a coarse step, then verified in
-        ``scene`` at the fine step; searched in ``scene`` when that fails."""
+        ``scene`` at the fine step; when that fails, searched in ``scene`` with
+        ``RETRY_FACTOR`` times the budget."""
         fine_res = self.resolution_rad(arm, extra_radius_m)
         seed = seed_for(self.config.seed, *key)
         limits = (self.model.lower_rad, self.model.upper_rad)
@@ -180,16 +184,18 @@ class PlanContext:
                 resolution_rad=fine_res * 2.0 * COARSE_MARGIN_M / self.step_m,
                 time_s=self.config.rrt_time_s, seed=seed,
             )  # fmt: skip
-            verified = result.q is None or all(
+            verified = result.q is not None and all(
                 segment_free(scene, a, b, fine_res)[0]
                 for a, b in zip(result.q[:-1], result.q[1:], strict=True)
             )
             if verified:
                 self._count(result)
                 return result
+        # Not found with margins (or not free without them): a narrow passage, searched
+        # without margins and with a larger budget.
         result = plan_joint_path(
-            scene, q_start, q_goal, *limits,
-            resolution_rad=fine_res, time_s=self.config.rrt_time_s, seed=seed,
+            scene, q_start, q_goal, *limits, resolution_rad=fine_res,
+            time_s=RETRY_FACTOR * self.config.rrt_time_s, seed=seed,
         )  # fmt: skip
         self._count(result)
         return result

@@ -3,16 +3,22 @@
 Arm A places the first part and holds it; arm B places the second and holds
 it while A lets go; and so on, alternating. Before any motion, the reach
 report checks every part against both arms. Then per part a grasp is chosen
-(ranked suction grasps whose tool stays free of the parts present while the
-arm holds it, reachable all along the finishing path), every part is staged
-beside its arm, and the placements are planned in order.
+(ranked suction grasps whose tool is free of the parts placed before, those
+also free of the next part first, tool pointing away from the arm's base or
+down; reachable all along the finishing path), every part is staged beside
+its arm, and the placements are planned in order. A holding arm that stands
+in the next part's way moves its grip to a placed part out of the way
+(``regrasp``, the paper's future-work grasp planner).
 
-When a placement fails: its other IK branches (inside ``place_part``), then
-its other grasps, then the other arm (roles swapped for that step, the
-alternation continuing after it); each change re-stages the parts and
-replans from the start, so the plan stays consistent and repeatable. When all
-fail: ``NoPlanPossible`` naming the step and the causes. The disassembly
-planner offers no second order, so no other order is tried.
+When a placement fails: its other IK branches (inside ``place_part``), then a
+regrasp by the holding arm before it, then the step's other grasps, then (early
+in the order, once) starting with arm B, then the other arm for that step
+(roles swapped, the alternation continuing after it). Each change replans from
+the start, reusing every placement whose inputs did not change (or whose
+motions keep clear of the parts staged elsewhere). When all fail, the
+disassembly planner is asked for another order that avoids the failed
+placement (the paper's loop, ``forbidden``); ``NoPlanPossible`` names every
+order's failing step and causes when it has none left.
 """
 
 from __future__ import annotations
@@ -26,13 +32,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
-from furniplan.assembly.motion import segment_free
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
+from furniplan.assembly.scene import ArmScene
 from furniplan.config import PlanConfig
 from furniplan.errors import NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Event, Grasp, Plan, Step
+from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.grasps import explain_no_grasp, grasp_candidates
 from furniplan.robot.workcell import Workcell, default_workcell
 from furniplan.sequence.orientation import rotate_assembly
@@ -158,10 +165,7 @@ class _Grasps:
             # Near the arm's base: a big part is not held at the end of a long reach.
             near = (reach_centre - float(np.linalg.norm(T[:2, 3] - base[:2]))) / size
             bonus = (
-                W_AWAY * float(z[:2] @ away)
-                + W_DOWN * float(-z[2])
-                + W_HIGH * high
-                + W_NEAR * near
+                W_AWAY * float(z[:2] @ away) + W_DOWN * float(-z[2]) + W_HIGH * high + W_NEAR * near
             )
             keyed.append((-(sc + bonus), k, g))
         keyed.sort(key=lambda e: (e[0], e[1]))
@@ -358,11 +362,38 @@ def _clear_of(
                               carried_free=carried is not None)  # fmt: skip
             extra = 0.0 if carried is None else ctx.part_reach_m(seg.part or "", T_tcp_part)
             res_rad = ctx.resolution_rad(seg.arm, extra)
-            if not scene.parts_free(seg.q[0]):
-                return False
+            coll = ctx.arms[seg.arm]
             for a, b in zip(seg.q[:-1], seg.q[1:], strict=True):
-                if not segment_free(scene.parts_free, a, b, res_rad)[0]:
+                if not _segment_clear(scene, coll, a, b, res_rad, extra):
                     return False
+            if not scene.parts_free(seg.q[-1]):
+                return False
+    return True
+
+
+def _segment_clear(
+    scene: ArmScene,
+    coll: ArmCollisionModel,
+    q_a: NDArray[np.float64],
+    q_b: NDArray[np.float64],
+    resolution_rad: float,
+    extra_m: float,
+) -> bool:
+    """Whether the joint segment q_a -> q_b keeps clear of the scene's parts, by
+    conservative advancement: from each configuration, skip ahead as far as no
+    point can move by the clearance there (never less than ``resolution_rad``,
+    so never coarser than the motion step)."""
+    length = float(np.linalg.norm(q_b - q_a))
+    u, min_du = 0.0, resolution_rad / max(length, 1e-12)
+    while u < 1.0:
+        q = q_a + (q_b - q_a) * u
+        gap = scene.parts_clearance(q)
+        if gap <= 0.0:
+            return False
+        ahead = coll.max_displacement(q, q_b, extra_m)
+        if ahead <= gap:
+            return True
+        u += max((1.0 - u) * gap / ahead, min_du)
     return True
 
 

@@ -199,6 +199,24 @@ class ArmScene:
         T = self.T_world_carried(q)
         return not self._carried_hits_parts(T, transform3s(T))
 
+    def parts_clearance(self, q: NDArray[np.float64]) -> float:
+        """A lower bound, metres, on the distance from the arm (and the carried part
+        when ``carried_free``) at q (6,) to the scene's parts; <= 0 when they touch."""
+        self.counters.checks += 1
+        if self.phase:
+            self.counters.by_phase[self.phase] = self.counters.by_phase.get(self.phase, 0) + 1
+        best = self.arm.clearance(q, meshes=self._meshes, floor=False) if self._meshes else np.inf
+        if self.carried is None or not self.carried_free or not self._part_list:
+            return float(best)
+        T = self.T_world_carried(q)
+        shape = self.carried.shape
+        centre = T[:3, :3] @ shape.centre + T[:3, 3]
+        gaps = np.linalg.norm(self._part_spheres - centre, axis=1) - self._part_radii
+        gaps -= shape.radius_m
+        if gaps.min() > 0.0:
+            return float(min(best, gaps.min()))
+        return float(best) if not self._carried_hits_parts(T, transform3s(T)) else 0.0
+
     def _carried_hits_parts(self, T: NDArray[np.float64], tf: coal.Transform3s) -> bool:
         assert self.carried is not None
         shape = self.carried.shape
