@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from checkers.disassembly import check_disassembly
+from conftest import write_stl_folder
 
 from furniplan.assembly.reach import check_part_distance
 from furniplan.blueprint import load_assembly
@@ -114,7 +115,8 @@ def _scaled_table(tmp_path: Path, factor: float):
 
 
 def test_three_times_scaled_table_is_refused_with_reach_numbers(tmp_path):
-    """Refused by the reach report, before any arm motion or staging, with the numbers."""
+    """Refused by the reach report, before any arm motion or staging, with the numbers:
+    a 1.35 m table stands over both arms' bases."""
     from furniplan.assembly.planner import plan_two_arm_assembly
 
     big = _scaled_table(tmp_path, 3.0)
@@ -123,15 +125,33 @@ def test_three_times_scaled_table_is_refused_with_reach_numbers(tmp_path):
     with pytest.raises(NoPlanPossible) as caught:
         plan_two_arm_assembly(big, plan, workcell, PlanConfig())
     reason = caught.value.reason
-    match = re.search(r"part '([^']+)' .*out of reach.*?(\d+\.\d\d) m.*?(\d+\.\d\d) m", reason)
+    match = re.search(r"out of reach.*\(([\d.]+) × ([\d.]+) m.*covers the base of arm 'A'", reason)
     assert match, reason
-    part, distance, reach = match.group(1), float(match.group(2)), float(match.group(3))
-    assert part in big.names
-    assert distance > reach
-    assert reach in (
-        pytest.approx(workcell.tcp_reach_m, abs=0.005),
-        pytest.approx(workcell.arm.reach_m(0.0), abs=0.005),
+    assert float(match.group(1)) == pytest.approx(3 * 0.45, abs=0.01)
+
+
+def test_out_of_reach_part_is_named_with_the_distance(tmp_path):
+    """A block on a 1.4 m post: beyond every arm's TCP reach."""
+    from furniplan.assembly.planner import plan_two_arm_assembly
+
+    folder = write_stl_folder(
+        tmp_path / "post",
+        {
+            "plate": ((0.20, 0.20, 0.02), (0.0, 0.0, 0.01)),
+            "post": ((0.04, 0.04, 1.40), (0.0, 0.0, 0.72)),
+            "block": ((0.20, 0.20, 0.05), (0.0, 0.0, 1.445)),
+        },
     )
+    assembly = load_assembly(folder, units="m")
+    plan = plan_disassembly(assembly, PlanConfig())
+    workcell = default_workcell()
+    with pytest.raises(NoPlanPossible) as caught:
+        plan_two_arm_assembly(assembly, plan, workcell, PlanConfig())
+    match = re.search(r"part '([^']+)' .*out of reach.*?(\d+\.\d\d) m.*?(\d+\.\d\d) m",
+                      caught.value.reason)  # fmt: skip
+    assert match, caught.value.reason
+    assert match.group(1) == "block"
+    assert float(match.group(2)) > float(match.group(3))
 
 
 def test_table_at_its_own_size_passes_the_distance_check(tmp_path):

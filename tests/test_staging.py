@@ -17,6 +17,7 @@ from furniplan.assembly.staging import (
     resting_rotation,
     save_staging,
     stage_parts,
+    staging_height_problem,
 )
 from furniplan.config import Tolerances
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
@@ -392,3 +393,21 @@ def test_unreadable_staging_files(tmp_path, box_staged) -> None:
             asm,
             required=["top"],
         )
+
+
+def test_a_part_staged_too_high_for_the_arm_is_named_before_any_spot_is_tried() -> None:
+    # A 1.2 m post held on its top face would stand upright, its grasp point 1.2 m up.
+    post = trimesh.creation.box((0.08, 0.08, 1.2))
+    post.apply_translation((0.0, 0.0, 0.6))
+    asm = assembly_of("post", {"post": post})
+    top = next(
+        c.grasp
+        for c in grasp_candidates(asm.parts[0], asm)
+        if c.grasp.T_part_tcp[2, 2] < -0.99  # tool pointing down onto the top face
+    )
+    problem = staging_height_problem(asm.parts[0], top, BASES["A"], StagingLimits())
+    assert problem is not None and "1.20 m above the floor, out of reach" in problem
+    side = next(
+        c.grasp for c in grasp_candidates(asm.parts[0], asm) if abs(c.grasp.T_part_tcp[2, 2]) < 0.01
+    )
+    assert staging_height_problem(asm.parts[0], side, BASES["A"], StagingLimits()) is None

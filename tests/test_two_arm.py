@@ -246,3 +246,17 @@ def test_examples_plan_and_pass_the_checker(name, orientation):
     assert arms[0] != arms[1]
     result = _check(plan, assembly, plan.disassembly)
     assert result.ok, result.problems
+
+
+def test_reach_report_refuses_a_part_that_can_wait_nowhere_within_reach(tmp_path):
+    from furniplan.assembly.reach import check_grasp_reach
+    from furniplan.robot.grasps import grasp_candidates
+
+    folder = write_stl_folder(tmp_path / "plate", _PLATE_AND_BLOCKS)
+    assembly = load_assembly(folder, units="m")
+    dp = plan_disassembly(assembly, PlanConfig())
+    grasps = [c.grasp for c in grasp_candidates(assembly.part("block_a"), assembly)]
+    workcell = default_workcell()
+    check_grasp_reach("block_a", grasps, dp, workcell, lambda arm, g: None)
+    with pytest.raises(NoPlanPossible, match="'block_a' cannot be staged within reach.*pose, too high"):
+        check_grasp_reach("block_a", grasps, dp, workcell, lambda arm, g: "too high")

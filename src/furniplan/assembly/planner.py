@@ -27,6 +27,7 @@ import logging
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +36,7 @@ from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.scene import ArmScene
+from furniplan.assembly.staging import StagingLimits, stage_parts, staging_height_problem
 from furniplan.config import PlanConfig
 from furniplan.errors import NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
@@ -220,7 +222,7 @@ class _Grasps:
                     all(kin.ik(T @ g.T_part_tcp) for T in picks)
                     and free_at(path[-1], g, meshes)
                     and free_at(path[0], g, meshes)
-                    and _stable(ctx, name, g)
+                    and _staging_problem(ctx, name, arm, g) is None
                 ):
                     continue
                 if free_at(path[-1], g, hold_meshes):
@@ -231,14 +233,18 @@ class _Grasps:
         return self._usable[key]
 
 
-def _stable(ctx: PlanContext, name: str, grasp: Grasp) -> bool:
-    from furniplan.assembly.staging import resting_rotation
+def _staging_problem(ctx: PlanContext, name: str, arm: str, grasp: Grasp) -> str | None:
+    """Why part ``name`` cannot wait for ``arm`` lying grasp face up, or None."""
+    return staging_height_problem(
+        ctx.assembly.part(name), grasp, ctx.workcell.mount(arm).T_world_base, _limits(ctx)
+    )
 
-    try:
-        resting_rotation(ctx.assembly.part(name), grasp)
-    except NoPlanPossible:
-        return False
-    return True
+
+def _limits(ctx: PlanContext) -> StagingLimits:
+    wc = ctx.workcell
+    return StagingLimits(
+        reach_m=wc.arm.reach_m(0.0), shoulder_height_m=wc.arm.d1, tool_length_m=wc.tool.length_m
+    )
 
 
 def _stage(
@@ -246,8 +252,6 @@ def _stage(
     arms: Mapping[str, str],
     grasps: Mapping[str, Grasp],
 ) -> dict[str, NDArray[np.float64]]:
-    from furniplan.assembly.staging import StagingLimits, stage_parts
-
     wc = ctx.workcell
 
     def reachable(arm: str, T_world_tcp: NDArray[np.float64]) -> bool:
@@ -265,11 +269,6 @@ def _stage(
                 return True
         return False
 
-    limits = StagingLimits(
-        reach_m=wc.arm.reach_m(0.0),
-        shoulder_height_m=wc.arm.d1,
-        tool_length_m=wc.tool.length_m,
-    )
     order = ctx.plan.assembly_order
     return stage_parts(
         ctx.assembly,
@@ -277,7 +276,7 @@ def _stage(
         arms,
         grasps,
         {a: wc.mount(a).T_world_base for a in wc.arm_names},
-        limits=limits,
+        limits=_limits(ctx),
         reachable=reachable,
         disassembly=ctx.plan,
     )
@@ -566,7 +565,13 @@ def _plan_order(
     with ctx.stats.timed("reach"):
         check_part_distance(assembly, disassembly_plan, workcell)
         for name in order:
-            check_grasp_reach(name, grasps.candidates(name), disassembly_plan, workcell)
+            check_grasp_reach(
+                name,
+                grasps.candidates(name),
+                disassembly_plan,
+                workcell,
+                partial(_staging_problem, ctx, name),
+            )
 
     choices = _Choices()
     history: dict[int, list[str]] = {}

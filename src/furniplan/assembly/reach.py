@@ -1,8 +1,10 @@
 """The reach report: can either arm reach each part where it must be held?
 
 Checked before any arm motion is planned, so an assembly too big for the cell
-fails at once with numbers. Two levels:
+fails at once with numbers. Three levels:
 
+0. Room: the arms stand outside the assembly (parts wait beside them, outside
+   its footprint), so no arm's base may lie within the footprint.
 1. Distance: the part's nearest surface point (at its final pose and at the
    start of its finishing path) within the TCP reach of some shoulder.
 2. Grasps: some suction grasp of the part has an IK solution for some arm at
@@ -12,10 +14,11 @@ fails at once with numbers. Two levels:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import ConvexHull
 
 from furniplan.errors import NoPlanPossible
 from furniplan.geometry.assembly import Assembly
@@ -32,9 +35,32 @@ def _both(workcell: Workcell) -> str:
     return "both arms" if len(workcell.arm_names) == 2 else "every arm"
 
 
+def check_bases_outside(assembly: Assembly, workcell: Workcell) -> None:
+    """Raise ``NoPlanPossible`` when the assembly's footprint (its convex hull seen
+    from above) covers an arm's base."""
+    points = np.vstack([p.world_mesh.vertices[:, :2] for p in assembly.parts])
+    hull = ConvexHull(points)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    for arm in workcell.arm_names:
+        base = workcell.mount(arm).T_world_base[:2, 3]
+        # Each row (a, b, c) of the hull's equations: a x + b y + c <= 0 inside.
+        depth = -float((hull.equations[:, :2] @ base + hull.equations[:, 2]).max())
+        if depth > 0.0:
+            size = hi - lo
+            raise NoPlanPossible(
+                f"the assembly is out of reach of {_both(workcell)}: its footprint "
+                f"({size[0]:.2f} × {size[1]:.2f} m, x {lo[0]:.2f}..{hi[0]:.2f}, "
+                f"y {lo[1]:.2f}..{hi[1]:.2f} m) covers the base of arm {arm!r} at "
+                f"({base[0]:.2f}, {base[1]:.2f}) m by {depth:.2f} m; the arms work from "
+                "outside the furniture: scale it down or move the arms apart"
+            )
+
+
 def check_part_distance(assembly: Assembly, plan: DisassemblyPlan, workcell: Workcell) -> None:
-    """Raise ``NoPlanPossible`` for the first part (in assembly order) whose nearest
-    point lies beyond every arm's TCP reach, at its final pose or path start."""
+    """Raise ``NoPlanPossible`` when the assembly covers an arm's base, or for the
+    first part (in assembly order) whose nearest point lies beyond every arm's TCP
+    reach, at its final pose or path start."""
+    check_bases_outside(assembly, workcell)
     reach = workcell.tcp_reach_m
     shoulders = np.array([workcell.shoulder_centre(a) for a in workcell.arm_names])
     for name in plan.assembly_order:
@@ -64,14 +90,26 @@ def check_grasp_reach(
     grasps: Sequence[Grasp],
     plan: DisassemblyPlan,
     workcell: Workcell,
+    staging_problem: Callable[[str, Grasp], str | None] | None = None,
 ) -> None:
     """Raise ``NoPlanPossible`` when no grasp of part ``name`` is reachable by any arm
-    at both its final pose and the start of its finishing path."""
+    at both its final pose and the start of its finishing path, or (given
+    ``staging_problem(arm, grasp)``, why the part cannot wait for that arm with that
+    grasp, or None) when every such grasp leaves the part nowhere to wait."""
     path = plan.finishing_path(name)
     poses = (path[-1], path[0])
+    problems: list[str] = []
     for arm in workcell.arm_names:
-        if reachable_grasps(workcell, arm, grasps, poses):
-            return
+        for i in reachable_grasps(workcell, arm, grasps, poses):
+            problem = None if staging_problem is None else staging_problem(arm, grasps[i])
+            if problem is None:
+                return
+            problems.append(problem)
+    if problems:
+        raise NoPlanPossible(
+            f"part {name!r} cannot be staged within reach of {_both(workcell)}: with every "
+            f"grasp an arm reaches at its final pose, {problems[0]}"
+        )
     flange_reach = workcell.arm.reach_m(0.0)
     best, best_k, best_arm = np.inf, 0, workcell.arm_names[0]
     for k, T in enumerate(poses):

@@ -263,11 +263,7 @@ def _place(
     fp_size = np.sort(np.ptp(footprint, axis=0))[::-1]
     label = f"part {part.name!r} for arm {arm!r}"
     if len(spots) == 0:
-        raise NoPlanPossible(
-            f"cannot stage {label}: its grasp point would be {tcp_z:.2f} m above the floor, "
-            f"out of reach ({limits.reach_m:.2f} m from the shoulder, flange "
-            f"{limits.tool_length_m:.2f} m above the grasp)"
-        )
+        raise NoPlanPossible(f"cannot stage {label}: {_too_high(tcp_z, limits)}")
     yaws = 2.0 * math.pi * np.arange(yaw_steps) / yaw_steps
     turned = [(_rot_z(y), footprint @ _rot_z(y).T) for y in yaws]
     # Minkowski differences, one per yaw and obstacle, made when first needed.
@@ -309,6 +305,30 @@ def _place(
         f"footprint (x {a0[0]:.2f}..{a1[0]:.2f}, y {a0[1]:.2f}..{a1[1]:.2f} m) and from the "
         f"parts staged before. Of {tried} spot × turn combinations, blocked first by: {stops}"
         + (f"; {refused} free ones refused by the reach test" if refused else "")
+    )
+
+
+def staging_height_problem(
+    part: Part, grasp: Grasp, T_world_base: NDArray[np.float64], limits: StagingLimits
+) -> str | None:
+    """Why ``part`` cannot be staged for the arm at ``T_world_base`` with ``grasp``
+    whatever the spot: it cannot lie grasp face up, or its grasp point would lie too
+    high for the arm to reach; None when neither."""
+    try:
+        R_rest = resting_rotation(part, grasp)
+    except NoPlanPossible as e:
+        return e.reason
+    lying = part.mesh.vertices @ R_rest.T
+    tcp_z = float((R_rest @ grasp.T_part_tcp[:3, 3])[2] - lying[:, 2].min())
+    spots, _ = _spots(T_world_base, tcp_z, np.zeros(2), limits, limits.min_radius_m)
+    return _too_high(tcp_z, limits) if len(spots) == 0 else None
+
+
+def _too_high(tcp_z: float, limits: StagingLimits) -> str:
+    return (
+        f"its grasp point would be {tcp_z:.2f} m above the floor, out of reach "
+        f"({limits.reach_m:.2f} m from the shoulder, flange {limits.tool_length_m:.2f} m "
+        "above the grasp)"
     )
 
 

@@ -62,6 +62,17 @@ def pose_error(T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> tuple[floa
     return dp, float(np.degrees(np.arccos(c)))
 
 
+def _cup_on_surface(mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64]) -> tuple[float, float]:
+    """(mm, deg) by which a cup at ``T_part_tcp`` misses the part's surface: the cup
+    centre's distance from the mesh, and the tool axis's angle from the inward normal
+    of the face nearest it."""
+    point = T_part_tcp[None, :3, 3]
+    _, distance, face = trimesh.proximity.closest_point(mesh, point)
+    inward = -mesh.face_normals[int(face[0])]
+    c = float(np.clip(inward @ T_part_tcp[:3, 2], -1.0, 1.0))
+    return float(distance[0]) * 1e3, float(np.degrees(np.arccos(c)))
+
+
 def _inv(T: NDArray[np.float64]) -> NDArray[np.float64]:
     out = np.eye(4)
     out[:3, :3] = T[:3, :3].T
@@ -276,17 +287,26 @@ class Cell:
             geometry,
             [PartBody(p.name, pieces[p.name], self.initial[p.name]) for p in parts],
         )
-        # where each hold lets go of its part, and whether each pick finds it there
+        # Per hold: its grasp, where it lets go of its part, and whether the pick finds
+        # the part there. The first hold of a part uses its step's grasp; a later one (a
+        # holding arm regrasping a placed part) grips the part where the cup meets it.
+        meshes = {p.name: p.mesh for p in parts}
+        self.grasps: list[NDArray[np.float64]] = []
         self.released: list[NDArray[np.float64]] = []
         self.pick_errors: list[tuple[float, float]] = []
         holds = self.timeline.holds
         for k, h in enumerate(holds):
             prev = [i for i, g in enumerate(holds[:k]) if g.part == h.part]
-            expected = self.released[prev[-1]] if prev else self.initial[h.part]
-            self.pick_errors.append(
-                pose_error(self._tcp_at(h.arm, h.start_s) @ _inv(h.T_part_tcp), expected)
-            )
-            self.released.append(self._tcp_at(h.arm, h.end_s) @ _inv(h.T_part_tcp))
+            T_tcp = self._tcp_at(h.arm, h.start_s)
+            if prev:
+                T_part = self.released[prev[-1]]
+                grasp = _inv(T_part) @ T_tcp
+                self.pick_errors.append(_cup_on_surface(meshes[h.part], grasp))
+            else:
+                grasp = h.T_part_tcp
+                self.pick_errors.append(pose_error(T_tcp @ _inv(grasp), self.initial[h.part]))
+            self.grasps.append(grasp)
+            self.released.append(self._tcp_at(h.arm, h.end_s) @ _inv(grasp))
         self._hold_index = {id(h): k for k, h in enumerate(holds)}
 
     def _tcp_at(self, arm: str, t: float) -> NDArray[np.float64]:
@@ -305,7 +325,7 @@ class Cell:
         for p in self.parts:
             h = tl.held_by(p.name, t)
             if h is not None:
-                T = scene.tcp_pose(h.arm) @ _inv(h.T_part_tcp)
+                T = scene.tcp_pose(h.arm) @ _inv(self.grasps[self._hold_index[id(h)]])
                 holders[p.name] = h.arm
             else:
                 last = tl.last_hold_before(p.name, t)
