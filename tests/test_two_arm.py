@@ -258,5 +258,7 @@ def test_reach_report_refuses_a_part_that_can_wait_nowhere_within_reach(tmp_path
     grasps = [c.grasp for c in grasp_candidates(assembly.part("block_a"), assembly)]
     workcell = default_workcell()
     check_grasp_reach("block_a", grasps, dp, workcell, lambda arm, g: None)
-    with pytest.raises(NoPlanPossible, match="'block_a' cannot be staged within reach.*pose, too high"):
+    with pytest.raises(
+        NoPlanPossible, match="'block_a' cannot be staged within reach.*pose, too high"
+    ):
         check_grasp_reach("block_a", grasps, dp, workcell, lambda arm, g: "too high")
