@@ -1,11 +1,10 @@
 """Two-arm planning: timing, joint motions, Cartesian following, the reach report,
 the sequence fallback loop, and end-to-end plans checked by the independent
-checker (small assemblies here; the shipped examples are marked slow)."""
+checker (small assemblies here; the shipped examples in test_examples.py)."""
 
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,8 +23,6 @@ from furniplan.models import write_model
 from furniplan.plan_io import plan_from_dict, plan_to_dict
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly
-
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _check(plan, assembly, dp):
@@ -230,20 +227,6 @@ def test_a_failed_order_is_replaced_by_another_from_the_sequence_planner(tmp_pat
     order = plan.disassembly.assembly_order
     assert plan.stats["orders_failed"] >= 1
     assert order.index("tile") < len(order) - 1
-    result = _check(plan, assembly, plan.disassembly)
-    assert result.ok, result.problems
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize(("name", "orientation"), [("box", "as-is"), ("table", "as-is"),
-                                                   ("table", "auto")])  # fmt: skip
-def test_examples_plan_and_pass_the_checker(name, orientation):
-    assembly = load_assembly(EXAMPLES / name, units="mm")
-    config = PlanConfig(orientation=orientation)
-    dp = plan_disassembly(assembly, config)
-    plan = plan_two_arm_assembly(assembly, dp, config=config)
-    arms = [s.arm for s in plan.steps]
-    assert arms[0] != arms[1]
     result = _check(plan, assembly, plan.disassembly)
     assert result.ok, result.problems
 

@@ -150,7 +150,7 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
             contact_rule="connected",
             orientation="auto",
             seed=0,
-            timeout=300.0,
+            timeout=900.0,
             out=args.out,
             no_arms=False,
             staging=None,
@@ -158,6 +158,15 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
             json=False,
         )
         code = plan_command(ns, console)
+        if code != 0:
+            return code
+        console.print("demo: proving the plan in MuJoCo")
+        code = validate_command(
+            argparse.Namespace(
+                plan=args.out / "plan.json", blueprint=table_dir, physics=True, fastened=True
+            ),
+            console,
+        )
     page = (args.out / "plan.html").resolve()
     console.print(f"demo: open {page} in a browser to watch the plan")
     return code

@@ -5,8 +5,8 @@ Placing arm P: (release and retract, if it still holds a part) → transit
 (joint path) → approach (straight along the tool axis) → suction on → lift
 (straight up) → carry (joint path, part attached) → insert (the finishing
 path, by IK on one branch) → hold. The other arm O holds still meanwhile,
-then releases its part and retracts along its tool axis. The last placement
-also releases and retracts P.
+then releases its part and retracts along its tool axis; an O holding nothing
+goes home first, out of P's way. The last placement also releases and retracts P.
 
 Choices tried, in order: every IK branch that follows the finishing path,
 every IK branch that approaches and lifts the part, nearest pairs first.
@@ -152,6 +152,29 @@ def _release(
         q = _back_off(ctx, line.arm, state.q, scene, RETRACT_M)
     line.move("retract", q, None, straight=True)
     return ArmState(q[-1])
+
+
+def _go_home(
+    ctx: PlanContext,
+    line: _Timeline,
+    state: ArmState,
+    q_other: NDArray[np.float64],
+    parts: Mapping[str, NDArray[np.float64]],
+) -> ArmState:
+    """An idle arm (holding nothing) goes home first: where it retracted to after
+    letting go is often in the way of the other arm's placement. It stays when
+    there is no free path."""
+    home = ctx.workcell.home(line.arm)
+    if np.allclose(state.q, home):
+        return state
+    scene = ctx.scene(line.arm, q_other, parts, phase="transit")
+    coarse = ctx.scene(line.arm, q_other, parts, phase="transit", coarse=True)
+    with ctx.stats.timed("transit"):
+        tr = ctx.joint_path(scene, coarse, line.arm, state.q, home, ("home", line.arm))
+    if tr.q is None:
+        return state
+    line.move("transit", tr.q, None, straight=False)
+    return ArmState(tr.q[-1])
 
 
 def _regrasp(
@@ -393,6 +416,10 @@ def place_part(
     everything = {**placed, **staged}
     if s_p.holding is not None:
         s_p = _release(ctx, line_p, events, s_p, s_o.q, everything)
+    if s_o.holding is None:
+        line_o.wait(line_p.t - t0)
+        s_o = _go_home(ctx, line_o, s_o, s_p.q, everything)
+        line_p.wait(line_o.t - line_p.t)
 
     T_tcp_part = invert(grasp.T_part_tcp)
     T_grasp = T_world_staged @ grasp.T_part_tcp

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
+from furniplan.assembly.regrasp import ALL_POINTS, spread_points
 from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.staging import StagingLimits, stage_parts, staging_height_problem
 from furniplan.config import PlanConfig
@@ -51,6 +52,7 @@ from furniplan.sequence.planner import plan_disassembly
 _LOG = logging.getLogger(__name__)
 _DEFAULT_CONFIG = PlanConfig()
 _GRASPS_PER_ARM = 4
+_POINTS_PER_FACE = 24
 # Preferences added to the grasp score when ranking grasps for one arm.
 W_AWAY = 0.5
 W_DOWN = 0.25
@@ -110,7 +112,7 @@ class _Grasps:
             tool_length_m=tool.length_m,
             seed=self.ctx.config.seed,
             present=present,
-            points_per_face=24,
+            points_per_face=ALL_POINTS,
         )
 
     def candidates(self, name: str) -> tuple[Grasp, ...]:
@@ -121,7 +123,12 @@ class _Grasps:
             order = ctx.plan.assembly_order
             k = order.index(name)
             present = tuple(order[:k])
-            cands = self._find(name, present)
+            # Points spread over each face, the best first.
+            spread = spread_points(self._find(name, present), _POINTS_PER_FACE)
+            cands = sorted(
+                (c for pts in spread.values() for spins in pts for c in spins),
+                key=lambda c: -c.score,
+            )
             if not cands:
                 tool = ctx.workcell.tool
                 why = explain_no_grasp(

@@ -23,10 +23,12 @@ from furniplan.assembly.cartesian import follow
 from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanContext
 from furniplan.plan import Event, Grasp
 from furniplan.robot.arm_collision import MeshPose
-from furniplan.robot.grasps import grasp_candidates
+from furniplan.robot.grasps import GraspCandidate, grasp_candidates
 
 _LOG = logging.getLogger(__name__)
-_HOLD_GRASPS_PER_FACE = 3
+# Cup points searched per face: in effect every point of its grid.
+ALL_POINTS = 1000
+_HOLD_POINTS_PER_FACE = 5
 _MAX_OPTIONS = 24
 _MAX_TRANSITS = 4
 # Hold grasps are ranked by their clearance from the next part's way and from the
@@ -92,10 +94,32 @@ def blocks(ctx: PlanContext, arm: str, q: NDArray[np.float64], sweep: Sequence[M
     return bool(ctx.arms[arm].hits_meshes(q, list(sweep)))
 
 
+def spread_points(cands: Sequence[GraspCandidate], k: int) -> dict[int, list[list[GraspCandidate]]]:
+    """Per face, up to k cup points of ``cands`` (each with its spins) spread over the
+    face: the best first, then each farthest from the points taken. The best-scored
+    points crowd the face's centre, often just where the next part or the other arm
+    comes in."""
+    faces: dict[int, dict[bytes, list[GraspCandidate]]] = {}
+    for c in cands:
+        faces.setdefault(c.grasp.face_index, {}).setdefault(c.point.tobytes(), []).append(c)
+    out: dict[int, list[list[GraspCandidate]]] = {}
+    for face, points in faces.items():
+        groups = list(points.values())
+        where = np.array([g[0].point for g in groups])
+        taken = [0]
+        gap = np.linalg.norm(where - where[0], axis=1)
+        while len(taken) < min(k, len(groups)):
+            taken.append(int(np.argmax(gap)))
+            gap = np.minimum(gap, np.linalg.norm(where - where[taken[-1]], axis=1))
+        out[face] = [groups[i] for i in taken]
+    return out
+
+
 def _hold_grasps(
     ctx: PlanContext, placed: Sequence[str], next_part: str
 ) -> list[tuple[str, Grasp]]:
-    """(part, grasp) to hold, the most recently placed parts first."""
+    """(part, grasp) to hold, the most recently placed parts first; a few points per
+    face, spread over it, faces in turn (the faces point different ways)."""
     out: list[tuple[str, Grasp]] = []
     tool = ctx.workcell.tool
     for name in reversed(placed):
@@ -108,15 +132,12 @@ def _hold_grasps(
             tool_length_m=tool.length_m,
             seed=ctx.config.seed,
             present=present,
-            points_per_face=4,
+            points_per_face=ALL_POINTS,
             spins=2,
         )
-        # A few per face, faces in turn: the faces point different ways.
-        per_face: dict[int, list[Grasp]] = {}
-        for c in cands:
-            per_face.setdefault(c.grasp.face_index, []).append(c.grasp)
-        for k in range(_HOLD_GRASPS_PER_FACE):
-            out += [(name, gs[k]) for gs in per_face.values() if k < len(gs)]
+        faces = list(spread_points(cands, _HOLD_POINTS_PER_FACE).values())
+        for k in range(_HOLD_POINTS_PER_FACE):
+            out += [(name, c.grasp) for pts in faces if k < len(pts) for c in pts[k]]
     return out
 
 

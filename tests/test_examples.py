@@ -1,0 +1,95 @@
+"""The shipped examples, end to end: both arms plan each one, and the plan passes
+the independent checker, the JSON schema and MuJoCo's replay (physics with the
+parts fastened as placed, the paper's assumption). The table is planned by
+``furniplan demo``, as a newcomer runs it, and read back from its files."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsonschema
+import pytest
+from checkers.two_arm import check_two_arm_plan
+
+from furniplan.assembly.planner import _in_plan_frame
+from furniplan.blueprint import load_assembly
+from furniplan.config import PlanConfig
+from furniplan.geometry.assembly import Assembly
+from furniplan.output.schema import plan_schema
+from furniplan.pipeline import plan_path
+from furniplan.plan import Plan
+from furniplan.plan_io import plan_from_dict, plan_to_dict, read_plan
+from furniplan.robot.workcell import default_workcell
+from furniplan.sim.validate import validate_plan
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+NAMES = ("box", "table", "bookshelf")
+
+
+@dataclass(frozen=True)
+class Example:
+    assembly: Assembly
+    plan: Plan
+
+
+@pytest.fixture(scope="module", params=NAMES)
+def example(request, tmp_path_factory):
+    name = request.param
+    if name != "table":
+        outcome = plan_path(EXAMPLES / name, units="mm", config=PlanConfig(seed=0))
+        return Example(outcome.assembly, outcome.plan)
+    out = tmp_path_factory.mktemp("demo")
+    demo = subprocess.run(
+        [sys.executable, "-m", "furniplan.cli", "demo", "--out", str(out)],
+        capture_output=True, text=True, timeout=1800, env={**os.environ, "COLUMNS": "200"},
+    )  # fmt: skip
+    assert demo.returncode == 0, demo.stdout + demo.stderr
+    assert "MuJoCo validation: OK" in demo.stdout
+    page = out / "plan.html"
+    assert f"open {page.resolve()}" in demo.stdout.replace("\n", "")
+    assert 0 < page.stat().st_size < 20e6
+    assert {f.name for f in out.iterdir()} == {
+        "plan.json", "plan.html", "exploded.png", "storyboard.png"
+    }  # fmt: skip
+    return Example(load_assembly(EXAMPLES / name, units="mm"), read_plan(out / "plan.json"))
+
+
+def test_every_part_is_placed_in_order_by_alternating_arms(example):
+    plan = example.plan
+    assert plan.status == "planned"
+    assert [s.part for s in plan.steps] == list(plan.disassembly.assembly_order)
+    assert {s.arm for s in plan.steps} == {"A", "B"}
+    # Every step but the first has the previous step's arm holding, or places with
+    # the arm that held (then nobody holds: the other arm placed instead).
+    for prev, step in zip(plan.steps[:-1], plan.steps[1:], strict=True):
+        assert step.hold_arm in (prev.arm, None)
+        assert step.hold_arm != step.arm
+
+
+def test_plan_passes_the_independent_checker(example):
+    plan = example.plan
+    tool = default_workcell().tool
+    result = check_two_arm_plan(
+        plan,
+        _in_plan_frame(example.assembly, plan.disassembly),
+        tool_length_m=tool.length_m,
+        cup_diameter_m=tool.cup_diameter_m,
+    )
+    assert result.ok, result.problems
+
+
+def test_plan_json_is_valid_and_round_trips(example):
+    data = json.loads(json.dumps(plan_to_dict(example.plan, example.assembly)))
+    jsonschema.validate(data, plan_schema())
+    assert plan_to_dict(plan_from_dict(data), example.assembly) == data
+
+
+def test_plan_replays_clean_in_mujoco(example):
+    report = validate_plan(example.plan, example.assembly, physics=True, fastened=True)
+    assert report.ok, report.summary()
+    assert report.samples > 1000
