@@ -245,3 +245,11 @@ def test_reach_report_refuses_a_part_that_can_wait_nowhere_within_reach(tmp_path
         NoPlanPossible, match="'block_a' cannot be staged within reach.*pose, too high"
     ):
         check_grasp_reach("block_a", grasps, dp, workcell, lambda arm, g: "too high")
+
+
+def test_a_long_run_of_failed_orders_is_summarised():
+    from furniplan.assembly.planner import _orders_text
+
+    text = _orders_text([f"order {i}: step 2 failed" for i in range(1, 6)])
+    assert "order 3:" in text and "order 4:" not in text
+    assert text.endswith("and 2 more orders failed")

@@ -519,7 +519,7 @@ def plan_two_arm_assembly(
         except _OrderFailed as err:
             failures.append(f"order {len(failures) + 1}: {err.reason}")
             if not resequence or time.monotonic() > deadline:
-                raise NoPlanPossible("; ".join(failures)) from None
+                raise NoPlanPossible(_orders_text(failures)) from None
             order = plan.assembly_order
             forbidden.add((frozenset(order[: err.index + 1]), order[err.index]))
             left = max(deadline - time.monotonic(), 1.0)
@@ -532,7 +532,7 @@ def plan_two_arm_assembly(
                 )
             except (NoPlanPossible, PlanningTimeout) as seq_err:
                 raise NoPlanPossible(
-                    "; ".join(failures)
+                    _orders_text(failures)
                     + f"; no other assembly order: {getattr(seq_err, 'reason', seq_err)}"
                 ) from None
 
@@ -638,6 +638,16 @@ def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: _Failu
     for k in [k for k in choices.arms if k > f.index]:
         del choices.arms[k]
     return True
+
+
+MAX_ORDERS_SHOWN = 3
+
+
+def _orders_text(failures: list[str]) -> str:
+    """The first orders' failures, and how many more failed (each names its step)."""
+    shown = "; ".join(failures[:MAX_ORDERS_SHOWN])
+    more = len(failures) - MAX_ORDERS_SHOWN
+    return shown if more <= 0 else f"{shown}; and {more} more orders failed"
 
 
 def _failure_text(f: _Failure, history: Mapping[int, list[str]]) -> str:
