@@ -24,6 +24,9 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh, transform3s
 from furniplan.robot.arm_collision import ArmCollisionModel, MeshPose
 
+UNKNOWN_GAP_M = 1e-9
+"""The clearance reported when the carried part is free but no bound on its gap is known."""
+
 
 @dataclass(frozen=True, eq=False)
 class PartShape:
@@ -215,7 +218,11 @@ class ArmScene:
         gaps -= shape.radius_m
         if gaps.min() > 0.0:
             return float(min(best, gaps.min()))
-        return float(best) if not self._carried_hits_parts(T, transform3s(T)) else 0.0
+        if self._carried_hits_parts(T, transform3s(T)):
+            return 0.0
+        # Free, but nearer a part than its bounding spheres tell: an unknown, tiny gap,
+        # so the caller advances by its finest step.
+        return min(float(best), UNKNOWN_GAP_M)
 
     def _carried_hits_parts(self, T: NDArray[np.float64], tf: coal.Transform3s) -> bool:
         assert self.carried is not None
