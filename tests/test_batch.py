@@ -177,7 +177,7 @@ def test_crash_and_timeout_do_not_stop_the_rest(
     paths = [inputs / "box", inputs / "table", inputs / "shelf"]
     monkeypatch.setenv("FURNIPLAN_TEST_CRASH", "table")
     monkeypatch.setenv("FURNIPLAN_TEST_HANG", "box")
-    report = run_batch(paths, out, LocalRunner(2), arms=False, timeout_s=2.0, console=_quiet())
+    report = run_batch(paths, out, LocalRunner(2), arms=False, timeout_s=8.0, console=_quiet())
     assert not report.interrupted
     by_name = {r.name: r for r in report.results}
     assert by_name["table"].status == "crashed"
@@ -190,7 +190,7 @@ def test_crash_and_timeout_do_not_stop_the_rest(
     # Rerun: failures are kept unless retried; with --retry-failed they are planned again.
     monkeypatch.delenv("FURNIPLAN_TEST_CRASH")
     monkeypatch.delenv("FURNIPLAN_TEST_HANG")
-    again = run_batch(paths, out, LocalRunner(1), arms=False, timeout_s=2.0, console=_quiet())
+    again = run_batch(paths, out, LocalRunner(1), arms=False, timeout_s=8.0, console=_quiet())
     assert again.planned_now == ()
     retried = run_batch(
         paths, out, LocalRunner(2), arms=False, timeout_s=60.0, retry_failed=True, console=_quiet()
@@ -241,7 +241,10 @@ def test_ray_local_cluster(inputs: Path, tmp_path: Path, monkeypatch: pytest.Mon
     monkeypatch.setenv("FURNIPLAN_TEST_HANG", "shelf")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        report = run_batch(paths, out, RayRunner(None), arms=False, timeout_s=3.0, console=_quiet())
+        # Long enough for a loaded machine's worker to import furniplan and plan the box.
+        report = run_batch(
+            paths, out, RayRunner(None), arms=False, timeout_s=15.0, console=_quiet()
+        )
     finally:
         ray.shutdown()
     assert _statuses(out) == {
