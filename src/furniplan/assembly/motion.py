@@ -69,6 +69,33 @@ def segment_free(
     return True, len(order)
 
 
+def segment_clear(
+    clearance: Callable[[NDArray[np.float64]], float],
+    displacement: Callable[[NDArray[np.float64], NDArray[np.float64]], float],
+    q_a: NDArray[np.float64],
+    q_b: NDArray[np.float64],
+    resolution_rad: float,
+) -> bool:
+    """Whether the joint segment q_a -> q_b keeps clear, by conservative advancement.
+
+    clearance(q): a lower bound on the gap at q (<= 0: touching); displacement(q, q_b):
+    a bound on how far any point moves from q to q_b. From each configuration skip
+    ahead as far as no point can cross the gap there, never less than
+    ``resolution_rad`` (so never coarser than ``segment_free``)."""
+    length = float(np.linalg.norm(q_b - q_a))
+    u, min_du = 0.0, resolution_rad / max(length, 1e-12)
+    while u < 1.0:
+        q = q_a + (q_b - q_a) * u
+        gap = clearance(q)
+        if gap <= 0.0:
+            return False
+        ahead = displacement(q, q_b)
+        if ahead <= gap:
+            return True
+        u += max((1.0 - u) * gap / ahead, min_du)
+    return True
+
+
 def _bisection_order(n: int) -> list[int]:
     """Indices 1..n, the end first, then midpoints of ever finer halvings."""
     out = [n]

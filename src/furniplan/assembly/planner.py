@@ -33,16 +33,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
+from furniplan.assembly.motion import segment_clear
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
-from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.staging import StagingLimits, stage_parts, staging_height_problem
 from furniplan.config import PlanConfig
 from furniplan.errors import NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Event, Grasp, Plan, Step
-from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.grasps import explain_no_grasp, grasp_candidates
 from furniplan.robot.workcell import Workcell, default_workcell
 from furniplan.sequence.orientation import rotate_assembly
@@ -368,38 +367,12 @@ def _clear_of(
                               carried_free=carried is not None)  # fmt: skip
             extra = 0.0 if carried is None else ctx.part_reach_m(seg.part or "", T_tcp_part)
             res_rad = ctx.resolution_rad(seg.arm, extra)
-            coll = ctx.arms[seg.arm]
+            moves = partial(ctx.arms[seg.arm].max_displacement, extra_radius_m=extra)
             for a, b in zip(seg.q[:-1], seg.q[1:], strict=True):
-                if not _segment_clear(scene, coll, a, b, res_rad, extra):
+                if not segment_clear(scene.parts_clearance, moves, a, b, res_rad):
                     return False
             if not scene.parts_free(seg.q[-1]):
                 return False
-    return True
-
-
-def _segment_clear(
-    scene: ArmScene,
-    coll: ArmCollisionModel,
-    q_a: NDArray[np.float64],
-    q_b: NDArray[np.float64],
-    resolution_rad: float,
-    extra_m: float,
-) -> bool:
-    """Whether the joint segment q_a -> q_b keeps clear of the scene's parts, by
-    conservative advancement: from each configuration, skip ahead as far as no
-    point can move by the clearance there (never less than ``resolution_rad``,
-    so never coarser than the motion step)."""
-    length = float(np.linalg.norm(q_b - q_a))
-    u, min_du = 0.0, resolution_rad / max(length, 1e-12)
-    while u < 1.0:
-        q = q_a + (q_b - q_a) * u
-        gap = scene.parts_clearance(q)
-        if gap <= 0.0:
-            return False
-        ahead = coll.max_displacement(q, q_b, extra_m)
-        if ahead <= gap:
-            return True
-        u += max((1.0 - u) * gap / ahead, min_du)
     return True
 
 

@@ -90,18 +90,18 @@ def check_grasp_reach(
     grasps: Sequence[Grasp],
     plan: DisassemblyPlan,
     workcell: Workcell,
-    staging_problem: Callable[[str, Grasp], str | None] | None = None,
+    staging_problem: Callable[[str, Grasp], str | None],
 ) -> None:
     """Raise ``NoPlanPossible`` when no grasp of part ``name`` is reachable by any arm
-    at both its final pose and the start of its finishing path, or (given
-    ``staging_problem(arm, grasp)``, why the part cannot wait for that arm with that
-    grasp, or None) when every such grasp leaves the part nowhere to wait."""
+    at both its final pose and the start of its finishing path, or when every such
+    grasp leaves the part nowhere to wait: ``staging_problem(arm, grasp)`` says why
+    the part cannot wait for that arm with that grasp, or None."""
     path = plan.finishing_path(name)
     poses = (path[-1], path[0])
     problems: list[str] = []
     for arm in workcell.arm_names:
         for i in reachable_grasps(workcell, arm, grasps, poses):
-            problem = None if staging_problem is None else staging_problem(arm, grasps[i])
+            problem = staging_problem(arm, grasps[i])
             if problem is None:
                 return
             problems.append(problem)

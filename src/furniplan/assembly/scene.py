@@ -148,11 +148,14 @@ class ArmScene:
         assert self.carried is not None
         return self.arm.pose(q)[self._flange] @ self._T_flange_shape_part
 
-    def __call__(self, q: NDArray[np.float64]) -> bool:
-        """Whether configuration q (6,) is free."""
+    def _count(self) -> None:
         self.counters.checks += 1
         if self.phase:
             self.counters.by_phase[self.phase] = self.counters.by_phase.get(self.phase, 0) + 1
+
+    def __call__(self, q: NDArray[np.float64]) -> bool:
+        """Whether configuration q (6,) is free."""
+        self._count()
         carried: list[MeshPose] = list(self._touch)
         T_part = None
         if self.carried is not None:
@@ -192,9 +195,7 @@ class ArmScene:
         """Whether configuration q (6,) keeps the arm, and the carried part when
         ``carried_free``, clear of the scene's parts (floor, self and the other arm
         not tested: for re-checking a motion after parts moved)."""
-        self.counters.checks += 1
-        if self.phase:
-            self.counters.by_phase[self.phase] = self.counters.by_phase.get(self.phase, 0) + 1
+        self._count()
         if self.arm.hits_meshes(q, self._meshes):
             return False
         if self.carried is None or not self.carried_free:
@@ -205,9 +206,7 @@ class ArmScene:
     def parts_clearance(self, q: NDArray[np.float64]) -> float:
         """A lower bound, metres, on the distance from the arm (and the carried part
         when ``carried_free``) at q (6,) to the scene's parts; <= 0 when they touch."""
-        self.counters.checks += 1
-        if self.phase:
-            self.counters.by_phase[self.phase] = self.counters.by_phase.get(self.phase, 0) + 1
+        self._count()
         best = self.arm.clearance(q, meshes=self._meshes, floor=False) if self._meshes else np.inf
         if self.carried is None or not self.carried_free or not self._part_list:
             return float(best)

@@ -320,8 +320,19 @@ def staging_height_problem(
         return e.reason
     lying = part.mesh.vertices @ R_rest.T
     tcp_z = float((R_rest @ grasp.T_part_tcp[:3, 3])[2] - lying[:, 2].min())
-    spots, _ = _spots(T_world_base, tcp_z, np.zeros(2), limits, limits.min_radius_m)
-    return _too_high(tcp_z, limits) if len(spots) == 0 else None
+    too_high = _radius_in_reach(T_world_base, tcp_z, limits) < limits.min_radius_m
+    return _too_high(tcp_z, limits) if too_high else None
+
+
+def _radius_in_reach(
+    T_world_base: NDArray[np.float64], tcp_z: float, limits: StagingLimits
+) -> float:
+    """How far from the shoulder, horizontally, a grasp point at height ``tcp_z`` may
+    lie for the arm to reach it from above."""
+    shoulder = T_world_base[:3, 3] + limits.shoulder_height_m * T_world_base[:3, 2]
+    reach = limits.reach_m - limits.reach_margin_m
+    dz = tcp_z + limits.tool_length_m - shoulder[2]
+    return math.sqrt(max(reach**2 - dz**2, 0.0))
 
 
 def _too_high(tcp_z: float, limits: StagingLimits) -> str:
@@ -341,9 +352,7 @@ def _spots(
 ) -> tuple[NDArray[np.float64], float]:
     """(n, 2) grasp-point positions within reach, best first; and the largest radius."""
     shoulder = T_world_base[:3, 3] + limits.shoulder_height_m * T_world_base[:3, 2]
-    reach = limits.reach_m - limits.reach_margin_m
-    dz = tcp_z + limits.tool_length_m - shoulder[2]
-    rho_max = math.sqrt(max(reach**2 - dz**2, 0.0))
+    rho_max = _radius_in_reach(T_world_base, tcp_z, limits)
     if rho_max < limits.min_radius_m:
         return np.zeros((0, 2)), rho_max
     base = T_world_base[:2, 3]
