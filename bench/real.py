@@ -161,29 +161,34 @@ def _reach(assembly: Any, plan: Any) -> bool:
     return True
 
 
-def _arms_and_sim(assembly: Any, contacts: Any, plan: Any, timeout_s: float) -> bool:
-    """Plan both arms and replay the plan; whether the arms found a part out of reach."""
+def _arms_and_sim(
+    assembly: Any, contacts: Any, plan: Any, orientation: str, timeout_s: float
+) -> bool:
+    """Plan both arms (in the next resting pose too, for orientation "auto", as the CLI
+    does) and replay the plan; whether the arms found a part out of reach."""
     from furniplan.config import PlanConfig
     from furniplan.errors import NoPlanPossible, PlanningTimeout
+    from furniplan.pipeline import plan_arms
+    from furniplan.sequence.orientation import pose_name
 
     _emit("arms-start")
     t0 = time.perf_counter()
+    config = PlanConfig(orientation=orientation, timeout_s=timeout_s)
     try:
-        from furniplan.assembly.planner import plan_two_arm_assembly
-
-        full = plan_two_arm_assembly(
-            assembly, plan, None, PlanConfig(timeout_s=timeout_s), contacts=contacts
-        )
+        full = plan_arms(assembly, plan, config, contacts)
     except (NoPlanPossible, PlanningTimeout) as err:
         reason, details = _no_plan_text(err)
         _emit("arms", ok=False, time_s=time.perf_counter() - t0, reason=reason, details=details)
         return "out of reach" in reason
-    _emit("arms", ok=True, time_s=time.perf_counter() - t0, steps=len(full.steps))
+    pose = pose_name(full.disassembly.T_world_assembly)
+    _emit("arms", ok=True, time_s=time.perf_counter() - t0, steps=len(full.steps), pose=pose)
+    if full.disassembly is not plan:
+        _check(assembly, full.disassembly)
     _emit("sim-start")
     t0 = time.perf_counter()
     from furniplan.sim import validate_plan
 
-    seen = _seen(assembly, plan)
+    seen = _seen(assembly, full.disassembly)
     report = validate_plan(full, seen)
     problems = [str(x) for x in (*report.errors, *report.collisions, *report.limit_violations)]
     problems += [str(p) for p in report.pose_errors if not p.ok]
@@ -216,14 +221,14 @@ def _plan_one(path: Path, units: str, args: argparse.Namespace, label: str) -> b
         deepest_overlap_mm=max((c.overlap_m * 1e3 for c in overlaps), default=0.0),
         warnings=list(assembly.warnings + contacts.warnings),
     )
-    plan, _ = _sequence(assembly, contacts, args.seq_timeout)
+    plan, orientation = _sequence(assembly, contacts, args.seq_timeout)
     if plan is None:
         return False
     _check(assembly, plan)
     if not _reach(assembly, plan):
         return True
     if not args.no_arms:
-        return _arms_and_sim(assembly, contacts, plan, args.arm_timeout)
+        return _arms_and_sim(assembly, contacts, plan, orientation, args.arm_timeout)
     return False
 
 
@@ -348,7 +353,7 @@ def _row(run: list[dict[str, Any]], cut: str | None, args: argparse.Namespace) -
         )
         row["arms"] = row["validation"] = "not run: no sequence"
         return row
-    check = by.get("check", [{}])[0]
+    check = by.get("check", [{}])[-1]  # the sequence the arms planned, when they changed it
     checked = "checked" if check.get("ok") else f"checker: {'; '.join(check.get('errors', []))}"
     reach = by.get("reach", [{}])[0]
     if not reach.get("ok", True):
@@ -387,7 +392,7 @@ def _row(run: list[dict[str, Any]], cut: str | None, args: argparse.Namespace) -
         row["validation"] = "not run: replay cut off" if cut else "not run"
         return row
     s = sim[0]
-    row["result"] = f"planned ({checked})"
+    row["result"] = f"planned ({checked}; {a['pose']})"
     row["validation"] = (
         f"ok ({_fmt_s(s['time_s'])} s)"
         if s["ok"]

@@ -235,7 +235,7 @@ def test_tiny_part_says_why_it_has_no_grasp() -> None:
     assert grasp_candidates(dowel, asm) == ()
     why = explain_no_grasp(dowel, asm)
     assert "'dowel_3'" in why
-    assert "8 × 30 mm" in why and "50 mm suction cup" in why
+    assert "8 × 30 mm is too narrow for the 50 mm suction cup, which needs a 56 mm" in why
     assert explain_no_grasp(asm.part("panel"), asm) == ""
 
 

@@ -157,3 +157,33 @@ def test_out_of_reach_part_is_named_with_the_distance(tmp_path):
 def test_table_at_its_own_size_passes_the_distance_check(tmp_path):
     table = _scaled_table(tmp_path, 1.0)
     check_part_distance(table, plan_disassembly(table, PlanConfig()), default_workcell())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", _params())
+def test_ikea_model_planned_with_both_arms_or_refused(model):
+    """The whole pipeline as `furniplan plan --orientation auto` runs it: a plan that
+    the independent checker and MuJoCo pass, or a refusal that names a part and
+    gives a number."""
+    from checkers.two_arm import check_two_arm_plan
+
+    from furniplan.assembly.planner import _in_plan_frame
+    from furniplan.pipeline import plan_path
+    from furniplan.sim import validate_plan
+
+    config = PlanConfig(orientation="auto", timeout_s=600.0)
+    try:
+        outcome = plan_path(IKEA / model, units="m", config=config)
+    except NoPlanPossible as err:
+        names = load_assembly(IKEA / model, units="m").names
+        assert any(repr(n) in err.reason or f" {n}" in err.reason for n in names), err.reason
+        assert re.search(r"\d", err.reason), err.reason
+        return
+    plan = outcome.plan
+    seen = _in_plan_frame(outcome.assembly, plan.disassembly)
+    tool = default_workcell().tool
+    result = check_two_arm_plan(
+        plan, seen, tool_length_m=tool.length_m, cup_diameter_m=tool.cup_diameter_m
+    )
+    assert result.ok, result.problems
+    assert validate_plan(plan, seen).ok

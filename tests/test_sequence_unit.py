@@ -532,3 +532,41 @@ def test_auto_orientation_turns_the_tenon_table_upside_down():
     for path in plan.paths:
         np.testing.assert_allclose(path.poses[0], up.part(path.part).T_world_part, atol=1e-12)
         assert world.path_free(path.part, path.poses, path.obstacles) is None
+
+
+def test_parts_leave_just_clear_of_the_parts_still_there():
+    # Removed first, c clears b and a; a, removed last, lifts just clear of its own
+    # place, not over the height of the whole stack.
+    asm = stack3()
+    world = CollisionWorld(asm, TOL)
+    plan = plan_disassembly(asm, PlanConfig(), contacts=chain_contacts(asm), world=world)
+    rise = {p.part: float(p.poses[-1][2, 3] - p.poses[0][2, 3]) for p in plan.paths}
+    assert 0.2 < rise["c"] < 0.3
+    assert 0.2 < rise["a"] < 0.3, rise
+    for path in plan.paths:
+        assert world.path_free(path.part, path.poses, path.obstacles) is None
+
+
+def test_auto_orientation_skips_the_poses_it_is_told_to():
+    asm = tenon_table()
+    cfg = dataclasses.replace(PlanConfig(), rrt_time_s=0.2, orientation="auto")
+    first = plan_disassembly(asm, cfg)
+    try:
+        other = plan_disassembly(asm, cfg, skip_poses=[first.T_world_assembly])
+    except NoPlanPossible as err:
+        assert "resting poses left" in err.reason
+    else:
+        assert not np.allclose(other.T_world_assembly, first.T_world_assembly)
+    with pytest.raises(NoPlanPossible, match="no other resting pose to plan in"):
+        plan_disassembly(asm, cfg, skip_poses=resting_poses(asm))
+
+
+def test_resting_poses_have_names():
+    from furniplan.sequence.orientation import pose_name
+
+    turn = np.eye(4)
+    assert pose_name(turn) == "as-is"
+    turn[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    assert pose_name(turn) == "upside down"
+    turn[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]  # CAD +y turned up
+    assert pose_name(turn) == "on its side (CAD +y up)"

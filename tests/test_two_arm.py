@@ -253,3 +253,25 @@ def test_a_long_run_of_failed_orders_is_summarised():
     text = _orders_text([f"order {i}: step 2 failed" for i in range(1, 6)])
     assert "order 3:" in text and "order 4:" not in text
     assert text.endswith("and 2 more orders failed")
+
+
+def test_a_part_held_only_near_the_floor_is_refused_whatever_the_order(tmp_path):
+    # A kick plate 46 mm high standing at a board's edge: its top edge is too narrow
+    # for the cup and on its tall faces the cup sits 23 mm above the floor, where no
+    # wrist fits. That holds at its final pose in every order, so no other order
+    # is asked for and the reason says so, with the height.
+    folder = write_stl_folder(
+        tmp_path / "kick",
+        {
+            "board": ((0.40, 0.20, 0.018), (0.0, 0.0, 0.009)),
+            "kick": ((0.40, 0.007, 0.046), (0.0, 0.1035, 0.023)),
+        },
+    )
+    assembly = load_assembly(folder, units="m")
+    with pytest.raises(NoPlanPossible) as err:
+        plan_two_arm_assembly(assembly, plan_disassembly(assembly, PlanConfig()))
+    reason = err.value.reason
+    assert "grasps of part 'kick' works for either arm" in reason, reason
+    assert "put the arm into the floor at its final pose (the cup at most 23 mm above it)" in reason
+    assert reason.endswith("no assembly order can change that")
+    assert "order 1" not in reason

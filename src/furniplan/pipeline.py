@@ -6,15 +6,19 @@ previous stage's frozen values (DESIGN.md).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from furniplan.config import PlanConfig
+from furniplan.errors import NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
 from furniplan.plan import Plan
+from furniplan.sequence.orientation import pose_name
 from furniplan.sequence.plan import DisassemblyPlan
 
 _DEFAULT_CONFIG = PlanConfig()
@@ -48,20 +52,47 @@ def plan_arms(
     contacts: ContactGraph,
     staging: Path | None = None,
 ) -> Plan:
-    """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated)."""
+    """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated).
+
+    With ``orientation="auto"`` and no staging file, when the arms find no plan
+    in the sequence's resting pose, the next resting pose with a disassembly is
+    tried, within ``config.timeout_s`` in all: a table laid on its side may be
+    beyond the arms where, upside down, it is not.
+    """
     from furniplan.assembly.planner import plan_two_arm_assembly
     from furniplan.assembly.staging import load_staging
+    from furniplan.sequence.planner import plan_disassembly
 
     staged = None if staging is None else load_staging(staging, assembly)
-    as_loaded = np.allclose(sequence.T_world_assembly, np.eye(4), atol=1e-9)
-    return plan_two_arm_assembly(
-        assembly,
-        sequence,
-        None,
-        config,
-        contacts=contacts if as_loaded else None,
-        staging=staged,
-    )
+    deadline = time.monotonic() + config.timeout_s
+    failed: list[tuple[NDArray[np.float64], str]] = []
+    while True:
+        as_loaded = np.allclose(sequence.T_world_assembly, np.eye(4), atol=1e-9)
+        left = replace(config, timeout_s=max(deadline - time.monotonic(), 1.0))
+        try:
+            return plan_two_arm_assembly(
+                assembly, sequence, None, left, contacts=contacts if as_loaded else None,
+                staging=staged,
+            )  # fmt: skip
+        except NoPlanPossible as err:
+            if config.orientation != "auto" or staged is not None:
+                raise
+            failed.append((sequence.T_world_assembly, err.reason))
+        if time.monotonic() > deadline:
+            raise NoPlanPossible(_poses_text(failed) + "; no time left for another pose")
+        try:
+            sequence = plan_disassembly(
+                assembly,
+                replace(config, timeout_s=max(deadline - time.monotonic(), 1.0)),
+                contacts=contacts,
+                skip_poses=[T for T, _ in failed],
+            )
+        except (NoPlanPossible, PlanningTimeout) as err:
+            raise NoPlanPossible(_poses_text(failed) + f"; {err}") from None
+
+
+def _poses_text(failed: list[tuple[NDArray[np.float64], str]]) -> str:
+    return "; ".join(f"{pose_name(T)}: {reason}" for T, reason in failed)
 
 
 def plan_path(

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
+from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.motion import segment_clear
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
@@ -100,6 +101,7 @@ class _Grasps:
         self.all: dict[str, tuple[Grasp, ...]] = {}
         self._scores: dict[str, tuple[float, ...]] = {}
         self._usable: dict[tuple[str, str], list[Grasp]] = {}
+        self.drops: dict[tuple[str, str], Drops] = {}
 
     def _find(self, name: str, present: tuple[str, ...]) -> tuple:
         tool = self.ctx.workcell.tool
@@ -114,6 +116,13 @@ class _Grasps:
             points_per_face=ALL_POINTS,
         )
 
+    def _spread(self, name: str, present: tuple[str, ...]) -> list:
+        """Candidates at points spread over each face, best first."""
+        spread = spread_points(self._find(name, present), _POINTS_PER_FACE)
+        return sorted(
+            (c for pts in spread.values() for spins in pts for c in spins), key=lambda c: -c.score
+        )
+
     def candidates(self, name: str) -> tuple[Grasp, ...]:
         """Grasps whose tool is free of the parts placed before; those also free of
         the next part (which comes home while the arm holds this one) score higher."""
@@ -122,12 +131,7 @@ class _Grasps:
             order = ctx.plan.assembly_order
             k = order.index(name)
             present = tuple(order[:k])
-            # Points spread over each face, the best first.
-            spread = spread_points(self._find(name, present), _POINTS_PER_FACE)
-            cands = sorted(
-                (c for pts in spread.values() for spins in pts for c in spins),
-                key=lambda c: -c.score,
-            )
+            cands = self._spread(name, present)
             if not cands:
                 tool = ctx.workcell.tool
                 why = explain_no_grasp(
@@ -194,29 +198,20 @@ class _Grasps:
         key = (name, arm)
         if key not in self._usable:
             ctx = self.ctx
-            kin, coll = ctx.kin[arm], ctx.arms[arm]
             order = ctx.plan.assembly_order
             k = order.index(name)
-            before = order[:k]
-            meshes = [(ctx.shapes[n].model, ctx.plan.finishing_path(n)[-1]) for n in before]
+            placed = [(n, ctx.shapes[n].model, ctx.plan.finishing_path(n)[-1]) for n in order[:k]]
             # While the arm holds this part, the next one comes home along its path.
-            hold_meshes = list(meshes)
+            hold_meshes = [(geom, T) for _, geom, T in placed]
             if k + 1 < len(order):
                 nxt = order[k + 1]
                 nxt_path = ctx.plan.finishing_path(nxt)
                 idx = np.unique(np.linspace(0, len(nxt_path) - 1, 12).round().astype(int))
                 hold_meshes += [(ctx.shapes[nxt].model, nxt_path[i]) for i in idx]
             path = ctx.plan.finishing_path(name)
-            picks = path[np.unique(np.linspace(0, len(path) - 1, 5).round().astype(int))]
-            model = ctx.shapes[name].model
-
-            def free_at(T_part: NDArray[np.float64], g: Grasp, obstacles: list) -> bool:
-                carried = [(model, T_part)]
-                return any(
-                    not coll.in_collision(s.q, meshes=obstacles, carried=carried)
-                    for s in kin.ik(T_part @ g.T_part_tcp)
-                )
-
+            poses = path[np.unique(np.linspace(0, len(path) - 1, 5).round().astype(int))]
+            check = self._arm_at_part(name, arm, poses, placed)
+            drops = self.drops[key] = Drops()
             # Grasps that also leave the next part's way free come first; the others
             # need the holding arm to regrasp before the next placement.
             good: list[Grasp] = []
@@ -224,19 +219,53 @@ class _Grasps:
             for g in self.for_arm(name, arm):
                 if len(good) >= _GRASPS_PER_ARM:
                     break
-                if not (
-                    all(kin.ik(T @ g.T_part_tcp) for T in picks)
-                    and free_at(path[-1], g, meshes)
-                    and free_at(path[0], g, meshes)
-                    and _staging_problem(ctx, name, arm, g) is None
-                ):
+                if drop_cause(check, g, drops) is not None:
                     continue
-                if free_at(path[-1], g, hold_meshes):
+                if check.free_at(path[-1], g, hold_meshes):
                     good.append(g)
                 elif len(fallback) < _GRASPS_PER_ARM:
                     fallback.append(g)
             self._usable[key] = (good + fallback)[:_GRASPS_PER_ARM]
         return self._usable[key]
+
+    def _arm_at_part(
+        self, name: str, arm: str, poses: NDArray[np.float64], placed: list
+    ) -> ArmAtPart:
+        ctx, wc = self.ctx, self.ctx.workcell
+        return ArmAtPart(
+            kin=ctx.kin[arm],
+            coll=ctx.arms[arm],
+            poses=poses,
+            placed=placed,
+            carried=ctx.shapes[name].model,
+            staging_problem=partial(_staging_problem, ctx, name, arm),
+            floor_z=wc.floor_z,
+            shoulder=wc.shoulder_centre(arm),
+            tool_length_m=wc.tool.length_m,
+        )
+
+    def held_in_no_order(self, name: str) -> str | None:
+        """Why no arm can hold part ``name`` at its final pose whatever the order, or
+        None: every grasp it has with nothing else placed (the most it can have) is
+        out of reach there, puts the arm into the floor or itself, or leaves the part
+        nowhere to wait. None of that depends on the order."""
+        final = self.ctx.plan.finishing_path(name)[-1:]
+        grasps = [c.grasp for c in self._spread(name, ())]
+        texts = {}
+        for arm in self.ctx.workcell.arm_names:
+            check = self._arm_at_part(name, arm, final, [])
+            drops = Drops()
+            if any(drop_cause(check, g, drops) is None for g in grasps):
+                return None
+            texts[arm] = (drops.text(name, f"arm {arm}"), drops.text(name, "either arm"))
+        alike = {both for _, both in texts.values()}
+        why = alike.pop() if len(alike) == 1 else "; ".join(one for one, _ in texts.values())
+        return why + "; no assembly order can change that"
+
+    def none_usable(self, name: str, arm: str) -> str:
+        """Why ``usable(name, arm)`` is empty, with numbers."""
+        self.usable(name, arm)
+        return self.drops[(name, arm)].text(name, f"arm {arm}")
 
 
 def _staging_problem(ctx: PlanContext, name: str, arm: str, grasp: Grasp) -> str | None:
@@ -390,6 +419,8 @@ def _attempt(
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
         usable = grasps.usable(name, arm)
         rank = choices.grasp_rank.get(name, 0)
+        if not usable:
+            raise _Failure(i, name, arm, grasps.none_usable(name, arm))
         if rank >= len(usable):
             raise _Failure(
                 i, name, arm,
@@ -564,6 +595,9 @@ def _plan_order(
         except _Failure as f:
             history.setdefault(f.index, []).append(f"arm {f.arm}: {f.cause}")
             if time.monotonic() > deadline or not _next_choice(ctx, grasps, choices, f):
+                never = grasps.held_in_no_order(f.part)
+                if never is not None:
+                    raise NoPlanPossible(never) from None
                 raise _OrderFailed(_failure_text(f, history), f.index) from None
             ctx.stats.restarts += 1
     stats = _stats(ctx, time.perf_counter() - t_start)

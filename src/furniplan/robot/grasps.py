@@ -244,9 +244,9 @@ def explain_no_grasp(
         best = max(pool, key=lambda r: part.planar_faces[r.index].area_m2)
         which = "exposed flat face" if best.index in exposed else "flat face"
         return (
-            f"{label}: largest {which} {_size_mm(part, best.index)} is smaller than the {cup} "
-            f"(which needs a {cup_diameter_m * 1e3 + 2 * margin_m * 1e3:.0f} mm flat disc "
-            "free of edges and holes)"
+            f"{label}: largest {which} {_size_mm(part, best.index)} is too narrow for the "
+            f"{cup}, which needs a {cup_diameter_m * 1e3 + 2 * margin_m * 1e3:.0f} mm flat disc "
+            "free of edges and holes"
         )
     faces = "; ".join(
         f"face {r.index} ({_size_mm(part, r.index)}, "

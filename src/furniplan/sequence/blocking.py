@@ -2,7 +2,10 @@
 
 Built lazily, once per part, pairwise against every other part, so a search
 node only intersects blocker sets with the set of parts still present. Lines
-go far enough to clear the assembly's bounds. Slides move along a contact
+are built long enough to clear the whole assembly's bounds and handed out
+trimmed to clear the bounds of the parts still present (a shorter stretch of a
+free sweep is free), so a part that leaves last lifts just clear of its own
+place instead of travelling the assembly's width. Slides move along a contact
 plane until clear of the neighbour, then leave along a straight direction (the
 paper's "slid sideways into place" limit). RRT paths found later are added with
 ``add``.
@@ -12,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Mapping
 
 import numpy as np
 from numpy.typing import NDArray
@@ -103,12 +107,28 @@ class MoveLibrary:
         next best is tried.
         """
         while True:
-            pool = self.lines(name) + self._extra[name]
-            best = _best(m for m in pool if m.free_in(remaining))
+            free = [m for m in self.lines(name) + self._extra[name] if m.free_in(remaining)]
+            # Lines ranked and returned as trimmed, certified whole (the same sweep
+            # among ``remaining``: past the trimmed end the part is beyond their box).
+            trimmed = {m: self._trimmed(m, remaining) for m in free if m.kind == "line"}
+            best = _best(free, trimmed)
             if best is None and slides:
                 best = _best(m for m in self.slides(name) if m.free_in(remaining))
-            if best is None or self._certify(best, remaining):
-                return best
+            if best is None:
+                return None
+            if self._certify(best, remaining):
+                return trimmed.get(best, best)
+
+    def _trimmed(self, line: Move, remaining: frozenset[str]) -> Move:
+        """``line`` cut to clear the bounds of ``remaining`` and of its own part."""
+        boxes = np.array([self.assembly.part(n).bounds for n in remaining | {line.part}])
+        bounds = np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
+        dist = clearing_distance(self._vertices[line.part], bounds, line.direction, self.margin_m)
+        if dist >= _length(line):
+            return line
+        return dataclasses.replace(
+            line, poses=straight_poses(line.poses[0], [line.direction * dist])
+        )
 
     def _certify(self, move: Move, remaining: frozenset[str]) -> bool:
         """Whether ``move`` passes ``path_free`` among ``remaining``; if not, the parts it
@@ -221,12 +241,14 @@ class MoveLibrary:
         return frozenset(hit)
 
 
-def _best(moves) -> Move | None:
-    """The simplest, shortest of ``moves``."""
+def _best(moves, run_as: Mapping[Move, Move] | None = None) -> Move | None:
+    """The simplest, shortest of ``moves`` (measured as ``run_as`` maps them); of equal
+    lengths (to the millimetre) the most upward, as arms place parts from above."""
+    run_as = run_as or {}
     best: Move | None = None
-    best_key: tuple[int, float] | None = None
+    best_key: tuple[int, float, float] | None = None
     for m in moves:
-        key = (_KIND_RANK[m.kind], _length(m))
+        key = (_KIND_RANK[m.kind], round(_length(run_as.get(m, m)) * 1e3), -float(m.direction[2]))
         if best_key is None or key < best_key:
             best, best_key = m, key
     return best

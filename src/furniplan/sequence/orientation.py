@@ -59,6 +59,17 @@ def resting_poses(assembly: Assembly, max_poses: int = 8) -> list[NDArray[np.flo
     return out
 
 
+def pose_name(T_world_assembly: NDArray[np.float64]) -> str:
+    """A resting pose in words: "as-is", "upside down", "on its side (CAD -y up)"."""
+    up = np.asarray(T_world_assembly, dtype=float)[:3, :3].T @ np.array([0.0, 0.0, 1.0])
+    k = int(np.argmax(np.abs(up)))
+    if abs(up[k]) < 0.99:
+        return "turned (CAD ({:+.2f}, {:+.2f}, {:+.2f}) up)".format(*up)
+    if k == 2:
+        return "as-is" if up[2] > 0 else "upside down"
+    return f"on its side (CAD {'+' if up[k] > 0 else '-'}{'xyz'[k]} up)"
+
+
 def _rotate_part(part: Part, T: NDArray[np.float64]) -> Part:
     """The part moved by ``T`` (4, 4); its frame keeps the world's axes (``Part`` convention)."""
     M = T @ part.T_world_part

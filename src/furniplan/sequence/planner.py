@@ -18,9 +18,10 @@ the last resort, the "connected" (or paper) contact rule and the floor rule
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from furniplan.config import PlanConfig, Tolerances
 from furniplan.errors import ConfigError, NoPlanPossible, PlanningTimeout
@@ -82,6 +83,7 @@ def plan_disassembly(
     contacts=None,
     world: World | None = None,
     forbidden: Forbidden = frozenset(),
+    skip_poses: Sequence[NDArray[np.float64]] = (),
 ) -> DisassemblyPlan:
     """Plan the disassembly of ``assembly``; read backwards it is the assembly order.
 
@@ -91,6 +93,8 @@ def plan_disassembly(
     contacts, world: a ``ContactGraph`` and ``CollisionWorld`` of ``assembly``
         to reuse (built here when omitted). With ``orientation="auto"`` they
         serve the as-is pose only; rotated poses get their own.
+    skip_poses: ``T_world_assembly`` of resting poses not to plan in (with
+        ``orientation="auto"``: those the arms already failed in).
     Raises ``NoPlanPossible`` (with the deepest state reached and why each of
     its parts cannot leave) when the search is exhausted, ``PlanningTimeout``
     after ``config.timeout_s``, ``ConfigError`` for unknown options.
@@ -104,6 +108,9 @@ def plan_disassembly(
     poses = resting_poses(assembly)
     extra = {"orientation": time.perf_counter() - t_orient}
     failures: list[NoPlanPossible] = []
+    poses = [T for T in poses if not any(np.allclose(T, S, atol=1e-9) for S in skip_poses)]
+    if not poses:
+        raise NoPlanPossible("no other resting pose to plan in")
     for k, T in enumerate(poses):
         is_asis = k == 0 and np.allclose(T, np.eye(4), atol=1e-9)
         rotated = assembly if is_asis else rotate_assembly(assembly, T)
@@ -121,9 +128,8 @@ def plan_disassembly(
         except NoPlanPossible as err:
             failures.append(err)
     first = failures[0]
-    raise NoPlanPossible(
-        f"no plan in any of {len(poses)} resting poses; as-is: {first.reason}", first.details
-    )
+    which = "resting poses left; the first" if skip_poses else "resting poses; as-is"
+    raise NoPlanPossible(f"no plan in any of {len(poses)} {which}: {first.reason}", first.details)
 
 
 def _plan_pose(
