@@ -6,13 +6,15 @@
 Each model runs in its own subprocess (``--worker``) with a hard time limit:
 load, the disassembly sequence (default strategy; orientation "as-is", then
 "auto" when as-is has no plan), the independent disassembly checker
-(tests/checkers), the reach report, both arms (``plan_two_arm_assembly``) and
-the MuJoCo replay (``furniplan.sim.validate_plan``). The worker reports each
-stage as it finishes, so a stage cut off by the time limit is named. When a
-model is out of the UR5's reach, a copy scaled down by halves (the loaded
-assembly's meshes scaled about the floor centre, written as STLs in metres
-to a temporary folder) is planned too, until it fits or three halvings fail.
-Nothing depends on a model's name.
+(tests/checkers), the reach report, both arms (``furniplan.pipeline.plan_arms``,
+as ``furniplan plan`` runs them) and the MuJoCo replay
+(``furniplan.sim.validate_plan``). The worker reports each stage as it
+finishes, so a stage cut off by the time limit is named. When a model is out
+of the UR5's reach, a copy scaled down by halves (the loaded assembly's
+meshes scaled about the floor centre, written as STLs in metres to a
+temporary folder) is planned too, until it fits or three halvings fail. When
+a part has no face wide enough for the 30 mm cup, the model is planned again
+with a 20 mm one. Nothing depends on a model's name.
 
 Writes docs/real-furniture.md (generated; do not edit by hand) and
 bench/results/real.json.
@@ -41,6 +43,9 @@ DOC = REPO / "docs" / "real-furniture.md"
 RESULTS = HERE / "results" / "real.json"
 MARK = "@@real@@ "  # prefixes the worker's result lines; the planners may print too
 SCALES = (0.5, 0.25, 0.125)
+# Models refused because their faces are too narrow for the default 30 mm cup are
+# planned again with this one (``--cup``): a second row, the first one kept.
+SMALL_CUP_MM = 20.0
 MAX_DETAILS = 6
 
 
@@ -162,10 +167,11 @@ def _reach(assembly: Any, plan: Any) -> bool:
 
 
 def _arms_and_sim(
-    assembly: Any, contacts: Any, plan: Any, orientation: str, timeout_s: float
-) -> bool:
+    assembly: Any, contacts: Any, plan: Any, orientation: str, timeout_s: float, cup_mm: float
+) -> str:
     """Plan both arms (in the next resting pose too, for orientation "auto", as the CLI
-    does) and replay the plan; whether the arms found a part out of reach."""
+    does) and replay the plan; "far" when a part is out of reach, "narrow" when the
+    cup fits on no face of a part, else ""."""
     from furniplan.config import PlanConfig
     from furniplan.errors import NoPlanPossible, PlanningTimeout
     from furniplan.pipeline import plan_arms
@@ -173,13 +179,15 @@ def _arms_and_sim(
 
     _emit("arms-start")
     t0 = time.perf_counter()
-    config = PlanConfig(orientation=orientation, timeout_s=timeout_s)
+    config = PlanConfig(orientation=orientation, timeout_s=timeout_s, cup_diameter_m=cup_mm * 1e-3)
     try:
         full = plan_arms(assembly, plan, config, contacts)
     except (NoPlanPossible, PlanningTimeout) as err:
         reason, details = _no_plan_text(err)
         _emit("arms", ok=False, time_s=time.perf_counter() - t0, reason=reason, details=details)
-        return "out of reach" in reason
+        if "out of reach" in reason:
+            return "far"
+        return "narrow" if "too narrow for the" in reason else ""
     pose = pose_name(full.disassembly.T_world_assembly)
     _emit("arms", ok=True, time_s=time.perf_counter() - t0, steps=len(full.steps), pose=pose)
     if full.disassembly is not plan:
@@ -193,11 +201,14 @@ def _arms_and_sim(
     problems = [str(x) for x in (*report.errors, *report.collisions, *report.limit_violations)]
     problems += [str(p) for p in report.pose_errors if not p.ok]
     _emit("sim", ok=bool(report.ok), time_s=time.perf_counter() - t0, problems=problems[:6])
-    return False
+    return ""
 
 
-def _plan_one(path: Path, units: str, args: argparse.Namespace, label: str) -> bool:
-    """Every stage for one blueprint; whether it is out of reach (so a smaller copy helps)."""
+def _plan_one(
+    path: Path, units: str, args: argparse.Namespace, label: str, cup_mm: float = 30.0
+) -> str:
+    """Every stage for one blueprint: "far" when it is out of reach (a smaller copy may
+    plan), "narrow" when a part has no face for the cup (a smaller cup may), else ""."""
     from furniplan.blueprint import load_assembly
     from furniplan.errors import BlueprintError
     from furniplan.geometry.contacts import analyse_contacts
@@ -207,7 +218,7 @@ def _plan_one(path: Path, units: str, args: argparse.Namespace, label: str) -> b
         assembly = load_assembly(path, units=units)
     except BlueprintError as err:
         _emit("load", ok=False, case=label, reason=str(err))
-        return False
+        return ""
     contacts = analyse_contacts(assembly)
     overlaps = [c for c in contacts.contacts if c.overlap_m > 0.0]
     _emit(
@@ -223,20 +234,23 @@ def _plan_one(path: Path, units: str, args: argparse.Namespace, label: str) -> b
     )
     plan, orientation = _sequence(assembly, contacts, args.seq_timeout)
     if plan is None:
-        return False
+        return ""
     _check(assembly, plan)
     if not _reach(assembly, plan):
-        return True
+        return "far"
     if not args.no_arms:
-        return _arms_and_sim(assembly, contacts, plan, orientation, args.arm_timeout)
-    return False
+        return _arms_and_sim(assembly, contacts, plan, orientation, args.arm_timeout, cup_mm)
+    return ""
 
 
 def worker(args: argparse.Namespace) -> None:
     case = json.loads(args.worker)
     try:
-        out_of_reach = _plan_one(Path(case["path"]), case["units"], args, case["name"])
-        if out_of_reach:
+        outcome = _plan_one(Path(case["path"]), case["units"], args, case["name"])
+        if outcome == "narrow":
+            label = f"{case['name']} ({SMALL_CUP_MM:g} mm cup)"
+            _plan_one(Path(case["path"]), case["units"], args, label, SMALL_CUP_MM)
+        if outcome == "far":
             from furniplan.blueprint import load_assembly
 
             assembly = load_assembly(Path(case["path"]), units=case["units"])
@@ -244,7 +258,7 @@ def worker(args: argparse.Namespace) -> None:
                 for factor in SCALES:
                     folder = write_scaled(assembly, factor, Path(tmp) / f"x{factor:g}")
                     label = f"{case['name']} ×{factor:g}"
-                    if not _plan_one(folder, "m", args, label):
+                    if _plan_one(folder, "m", args, label) != "far":
                         break
     except Exception as exc:  # reported as the case's result; the bench goes on
         _emit("crash", error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc())
@@ -255,8 +269,8 @@ def worker(args: argparse.Namespace) -> None:
 
 def run_case(case: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
     limit = 2 * args.seq_timeout + args.arm_timeout + args.sim_timeout + 120.0
-    if not args.no_arms:
-        limit += len(SCALES) * (args.arm_timeout + args.sim_timeout)
+    if not args.no_arms:  # the scaled copies, or the smaller cup's run
+        limit += len(SCALES) * (args.arm_timeout + args.sim_timeout) + 2 * args.seq_timeout
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", json.dumps(case)]
     cmd += ["--seq-timeout", str(args.seq_timeout), "--arm-timeout", str(args.arm_timeout)]
     cmd += ["--no-arms"] if args.no_arms else []
@@ -452,7 +466,10 @@ def write_doc(results: list[dict[str, Any]], args: argparse.Namespace) -> str:
         "`validate_plan` (collisions, joint limits, final poses). Each model runs in its own "
         "subprocess with a hard time limit. `checked` means the independent disassembly "
         "checker (tests/checkers/disassembly.py) passed the sequence. Rows `×f` are copies "
-        "scaled by f, planned because the model (or a part's grasp) is out of the UR5's reach.",
+        "scaled by f, planned because the model (or a part's grasp) is out of the UR5's reach; "
+        f"rows `({SMALL_CUP_MM:g} mm cup)` plan the model again with `--cup {SMALL_CUP_MM:g}`, "
+        "because a part had no face wide enough for the default 30 mm cup. With orientation "
+        "auto the arms try the next resting pose when they find no plan in the first.",
         "",
         "| " + " | ".join(header) + " |",
         "|" + "---|" * len(header),

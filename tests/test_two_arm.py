@@ -275,3 +275,31 @@ def test_a_part_held_only_near_the_floor_is_refused_whatever_the_order(tmp_path)
     assert "put the arm into the floor at its final pose (the cup at most 23 mm above it)" in reason
     assert reason.endswith("no assembly order can change that")
     assert "order 1" not in reason
+
+
+def test_a_smaller_cup_grips_a_rod_the_default_cup_cannot(tmp_path):
+    # A 24 mm rod on a plate: the 30 mm cup needs a 36 mm disc, a 15 mm cup a 21 mm one.
+    folder = write_stl_folder(
+        tmp_path / "rod",
+        {
+            "plate": ((0.20, 0.20, 0.02), (0.0, 0.0, 0.01)),
+            "rod": ((0.024, 0.16, 0.024), (0.0, 0.0, 0.032)),
+        },
+    )
+    assembly = load_assembly(folder, units="m")
+    dp = plan_disassembly(assembly, PlanConfig())
+    with pytest.raises(NoPlanPossible, match=r"part 'rod'.*too narrow.*--cup MM"):
+        plan_two_arm_assembly(assembly, dp)
+    small = PlanConfig(cup_diameter_m=0.015)
+    plan = plan_two_arm_assembly(assembly, dp, config=small)
+    assert plan.cup_diameter_m == 0.015
+    back = plan_from_dict(json.loads(json.dumps(plan_to_dict(plan))))
+    assert back.cup_diameter_m == 0.015 and back.tool_length_m == plan.tool_length_m
+    result = check_two_arm_plan(
+        plan, assembly, tool_length_m=plan.tool_length_m, cup_diameter_m=plan.cup_diameter_m
+    )
+    assert result.ok, result.problems
+    from furniplan.sim import validate_plan
+
+    report = validate_plan(plan, assembly)
+    assert report.ok, report

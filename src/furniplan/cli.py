@@ -51,6 +51,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, help="write plan.json, plan.html and PNG figures into this folder"
     )
     p.add_argument("--staging", type=Path, help="JSON file of the parts' start poses")
+    p.add_argument(
+        "--cup", type=float, default=30.0, metavar="MM",
+        help="suction cup diameter in mm (default 30); smaller cups fit narrower faces",
+    )  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 

@@ -93,12 +93,18 @@ def _mm(v) -> str:
 
 
 def _config(args: argparse.Namespace) -> PlanConfig:
+    if not 5.0 <= args.cup <= 200.0:
+        raise ConfigError(
+            f"--cup {args.cup:g}: the suction cup diameter is in millimetres, from 5 to 200 "
+            "(e.g. --cup 20)"
+        )
     return PlanConfig(
         strategy=args.strategy,
         contact_rule=args.contact_rule,
         orientation=args.orientation,
         seed=args.seed,
         timeout_s=args.timeout,
+        cup_diameter_m=args.cup * 1e-3,
     )
 
 

@@ -55,4 +55,6 @@ class PlanConfig:
     orientation: str = "as-is"  # "as-is" | "auto"
     seed: int = 0
     timeout_s: float = 300.0
+    # The suction cup of the default workcell's tool (``--cup``), metres.
+    cup_diameter_m: float = 0.03
     rrt_time_s: float = 2.0

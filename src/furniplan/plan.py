@@ -102,6 +102,7 @@ class Plan:
     reason: why there is no plan (empty when planned).
     assembly: the assembly's name; source: where it was loaded from.
     arm_model: "ur5", ...; T_world_base: arm name → (4, 4) base pose.
+    tool_length_m, cup_diameter_m: the vacuum tool both arms carry.
     disassembly: the sequence the plan follows (None without one).
     steps: the placements, in assembly order (empty for ``--no-arms``).
     events: suction and hold events, in time order.
@@ -118,6 +119,8 @@ class Plan:
     events: tuple[Event, ...] = ()
     reason: str = ""
     stats: dict[str, float] = field(default_factory=dict)
+    tool_length_m: float = 0.12
+    cup_diameter_m: float = 0.03
 
     @property
     def duration_s(self) -> float:

@@ -178,6 +178,7 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
             "arm_model": plan.arm_model,
             "floor_z": 0.0,
             "T_world_base": {k: v.tolist() for k, v in plan.T_world_base.items()},
+            "tool": {"length_m": plan.tool_length_m, "cup_diameter_m": plan.cup_diameter_m},
         },
         "disassembly": None if plan.disassembly is None else disassembly_to_dict(plan.disassembly),
         "steps": [
@@ -233,6 +234,9 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         ),
         events=tuple(Event(e["time_s"], e["arm"], e["kind"], e["part"]) for e in d["events"]),
         stats={k: float(v) for k, v in d["stats"].items()},
+        # Plans written before the tool was recorded used the default one.
+        tool_length_m=float(d["workcell"].get("tool", {}).get("length_m", 0.12)),
+        cup_diameter_m=float(d["workcell"].get("tool", {}).get("cup_diameter_m", 0.03)),
     )
 
 

@@ -59,7 +59,7 @@ class ArmAtPart:
 class Drops:
     """What removed the grasps of one part for one arm."""
 
-    causes: Counter[str] = field(default_factory=Counter)
+    causes: Counter[tuple[str, str]] = field(default_factory=Counter)  # (kind, where)
     floor_heights_m: list[float] = field(default_factory=list)
     flange_m: list[float] = field(default_factory=list)
     axis_m: list[float] = field(default_factory=list)
@@ -69,28 +69,28 @@ class Drops:
     def text(self, name: str, who: str) -> str:
         """Why no grasp of part ``name`` works for ``who`` ("arm A", "either arm")."""
         total = sum(self.causes.values())
-        parts = [f"{n} {self._detail(cause)}" for cause, n in self.causes.most_common()]
+        parts = [f"{n} {self._detail(*cause)}" for cause, n in self.causes.most_common()]
         return f"none of the {total} suction grasps of part {name!r} works for {who}: " + "; ".join(
             parts
         )
 
-    def _detail(self, cause: str) -> str:
-        if cause.startswith("reach"):
+    def _detail(self, kind: str, where: str) -> str:
+        if kind == "reach":
             return (
-                f"have no inverse-kinematics solution {cause[6:]} (the flange "
+                f"have no inverse-kinematics solution {where} (the flange "
                 f"{_span(self.flange_m)} m from the shoulder, {_span(self.axis_m)} m from "
                 "the base's axis)"
             )
-        if cause.startswith("floor"):
+        if kind == "floor":
             return (
-                f"put the arm into the floor {cause[6:]} (the cup at most "
+                f"put the arm into the floor {where} (the cup at most "
                 f"{max(self.floor_heights_m) * 1e3:.0f} mm above it)"
             )
-        if cause.startswith("self"):
-            return f"fold the arm into itself {cause[5:]}"
-        if cause.startswith("parts"):
+        if kind == "self":
+            return f"fold the arm into itself {where}"
+        if kind == "parts":
             hit = ", ".join(n for n, _ in self.parts_hit.most_common())
-            return f"put the arm into {hit} {cause[6:]}"
+            return f"put the arm into {hit or 'the parts placed before'} {where}"
         return f"leave the part nowhere to wait: {self.staging[0]}"
 
 
@@ -104,17 +104,17 @@ def drop_cause(check: ArmAtPart, grasp: Grasp, drops: Drops) -> str | None:
             drops.flange_m.append(float(np.linalg.norm(flange - check.shoulder)))
             drops.axis_m.append(float(np.linalg.norm(flange[:2] - check.shoulder[:2])))
             where = {0: _WHERE[1], len(poses) - 1: _WHERE[0]}.get(k, "along its finishing path")
-            return _count(drops, f"reach {where}")
+            return _count(drops, "reach", where)
     meshes = [(geom, T) for _, geom, T in check.placed]
     ends = [(poses[-1], _WHERE[0])] + ([(poses[0], _WHERE[1])] if len(poses) > 1 else [])
     for T, where in ends:
         if check.free_at(T, grasp, meshes):
             continue
-        return _count(drops, _collision_cause(check, grasp, T, drops) + " " + where)
+        return _count(drops, _collision_cause(check, grasp, T, drops), where)
     problem = check.staging_problem(grasp)
     if problem is not None:
         drops.staging.append(problem)
-        return _count(drops, "staging")
+        return _count(drops, "staging", "")
     return None
 
 
@@ -123,9 +123,9 @@ def _span(values: list[float]) -> str:
     return lo if lo == hi else f"{lo}–{hi}"
 
 
-def _count(drops: Drops, cause: str) -> str:
-    drops.causes[cause] += 1
-    return cause
+def _count(drops: Drops, kind: str, where: str) -> str:
+    drops.causes[(kind, where)] += 1
+    return kind
 
 
 def _collision_cause(

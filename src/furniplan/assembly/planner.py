@@ -44,6 +44,7 @@ from furniplan.errors import NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Event, Grasp, Plan, Step
 from furniplan.robot.grasps import explain_no_grasp, grasp_candidates
+from furniplan.robot.tool import VacuumTool
 from furniplan.robot.workcell import Workcell, default_workcell
 from furniplan.sequence.orientation import rotate_assembly
 from furniplan.sequence.plan import DisassemblyPlan
@@ -501,7 +502,8 @@ def plan_two_arm_assembly(
 ) -> Plan:
     """Plan both arms' motions to assemble ``assembly`` in the order of ``disassembly_plan``.
 
-    workcell: the arms and tools (default: the paper's cell, ``default_workcell()``).
+    workcell: the arms and tools (default: the paper's cell, ``default_workcell()``,
+        with a cup of ``config.cup_diameter_m``).
     contacts: the contact graph of ``assembly`` as given (for grasp explanations;
         analysed when omitted).
     staging: part → (4, 4) staged ``T_world_part`` (default: ``stage_parts``).
@@ -512,7 +514,8 @@ def plan_two_arm_assembly(
     """
     t_start = time.perf_counter()
     deadline = time.monotonic() + config.timeout_s
-    workcell = default_workcell() if workcell is None else workcell
+    if workcell is None:
+        workcell = default_workcell(tool=VacuumTool(cup_diameter_m=config.cup_diameter_m))
     forbidden: set[tuple[frozenset[str], str]] = set()
     failures: list[str] = []
     plan = disassembly_plan
@@ -612,6 +615,8 @@ def _plan_order(
         steps=tuple(steps),
         events=tuple(sorted(events, key=lambda e: e.time_s)),
         stats=stats,
+        tool_length_m=workcell.tool.length_m,
+        cup_diameter_m=workcell.tool.cup_diameter_m,
     )
 
 

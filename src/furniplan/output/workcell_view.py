@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 from furniplan.plan import Plan
 from furniplan.robot.arm_collision import LinkShape, arm_shapes, pedestal_shape
 from furniplan.robot.kinematics import ArmKinematics
+from furniplan.robot.tool import VacuumTool
 from furniplan.robot.workcell import Workcell, default_workcell
 
 
@@ -33,11 +34,13 @@ class ArmView:
 
 
 def plan_workcell(plan: Plan) -> Workcell | None:
-    """The paper's workcell with the plan's arm model and base poses, or None without arms."""
+    """The paper's workcell with the plan's arm model, base poses and tool, or None
+    without arms."""
     if not plan.arm_model or not plan.T_world_base:
         return None
     bases = {name: T[:3, 3].tolist() for name, T in plan.T_world_base.items()}
-    cell = default_workcell(plan.arm_model, bases=bases)
+    tool = VacuumTool(length_m=plan.tool_length_m, cup_diameter_m=plan.cup_diameter_m)
+    cell = default_workcell(plan.arm_model, bases=bases, tool=tool)
     mounts = tuple(
         type(m)(m.name, np.asarray(plan.T_world_base[m.name], dtype=float)) for m in cell.mounts
     )

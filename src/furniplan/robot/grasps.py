@@ -246,7 +246,7 @@ def explain_no_grasp(
         return (
             f"{label}: largest {which} {_size_mm(part, best.index)} is too narrow for the "
             f"{cup}, which needs a {cup_diameter_m * 1e3 + 2 * margin_m * 1e3:.0f} mm flat disc "
-            "free of edges and holes"
+            "free of edges and holes (a smaller cup, `--cup MM`, may fit)"
         )
     faces = "; ".join(
         f"face {r.index} ({_size_mm(part, r.index)}, "

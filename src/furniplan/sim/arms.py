@@ -8,7 +8,7 @@ horizontally along the base's -x axis; the base frame sits on the mounting face.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +33,7 @@ class URGeometry:
     shoulder_offset_m: how far the upper arm sits from the base axis, along the
         shoulder axis; elbow_offset_m: the forearm's further (negative) shift.
     radii_m: capsule radius per link 1..6 (shoulder, upper arm, forearm, wrists).
+    tool_length_m, cup_radius_m: the vacuum tool on the flange.
     """
 
     name: str
@@ -43,6 +44,8 @@ class URGeometry:
     elbow_offset_m: float
     radii_m: tuple[float, ...]
     base_radius_m: float
+    tool_length_m: float = TOOL_LENGTH_M
+    cup_radius_m: float = CUP_RADIUS_M
 
     def link_capsules(
         self, link: int
@@ -127,11 +130,14 @@ UR_MODELS: dict[str, URGeometry] = {
 }
 
 
-def ur_geometry(arm_model: str) -> URGeometry:
-    """The geometry of ``arm_model``; the error lists the models known."""
+def ur_geometry(
+    arm_model: str, tool_length_m: float = TOOL_LENGTH_M, cup_diameter_m: float = 2 * CUP_RADIUS_M
+) -> URGeometry:
+    """The geometry of ``arm_model`` with that tool; the error lists the models known."""
     try:
-        return UR_MODELS[arm_model.lower()]
+        model = UR_MODELS[arm_model.lower()]
     except KeyError:
         raise ConfigError(
             f"no simulator model for arm {arm_model!r}; known: {', '.join(UR_MODELS)}"
         ) from None
+    return replace(model, tool_length_m=tool_length_m, cup_radius_m=0.5 * cup_diameter_m)

@@ -20,10 +20,8 @@ from numpy.typing import NDArray
 
 from furniplan.sim.arms import (
     CUP_HEIGHT_M,
-    CUP_RADIUS_M,
     JOINT_LIMIT_RAD,
     PEDESTAL_RADIUS_M,
-    TOOL_LENGTH_M,
     TOOL_SHAFT_RADIUS_M,
     URGeometry,
 )
@@ -201,18 +199,18 @@ class _Builder:
         # link 6's offset is the flange: the tool hangs off it along z
         z0 = geo.d[5]
         tool = Entity("arm", arm, TOOL_LINK)
-        shaft = TOOL_LENGTH_M - CUP_HEIGHT_M
+        shaft = geo.tool_length_m - CUP_HEIGHT_M
         out.append(
             f'<geom type="cylinder" size="{TOOL_SHAFT_RADIUS_M} {shaft / 2:.6g}" '
             f'pos="0 0 {z0 + shaft / 2:.6g}" {self.name(tool)} rgba="0.2 0.2 0.2 1"/>'
         )
         out.append(
-            f'<geom type="cylinder" size="{CUP_RADIUS_M} {CUP_HEIGHT_M / 2:.6g}" '
+            f'<geom type="cylinder" size="{geo.cup_radius_m:.6g} {CUP_HEIGHT_M / 2:.6g}" '
             f'pos="0 0 {z0 + shaft + CUP_HEIGHT_M / 2:.6g}" {self.name(tool)} '
             'rgba="0.1 0.4 0.9 1"/>'
         )
         out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
-        out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + TOOL_LENGTH_M:.6g}" size="0.005"/>')
+        out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + geo.tool_length_m:.6g}" size="0.005"/>')
         out.append("</body>" * 6 + "</body>")
         # link 1 turns on the base: MuJoCo does not filter a static parent
         self.excludes.append((f"{arm}_link1", f"{arm}_base"))

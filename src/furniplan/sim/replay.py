@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Plan
-from furniplan.sim.arms import JOINT_LIMIT_RAD, JOINT_SPEED_RAD_S, TOOL_LENGTH_M, URGeometry
+from furniplan.sim.arms import JOINT_LIMIT_RAD, JOINT_SPEED_RAD_S, URGeometry
 from furniplan.sim.mjcf import TOOL_LINK, Entity, PartBody, build_scene
 from furniplan.sim.report import Collision, LimitViolation, PoseError
 from furniplan.sim.timeline import REST_Q, Timeline
@@ -386,10 +386,17 @@ def replay(
     ]
 
     part_radius = max(
-        [float(np.linalg.norm(p.mesh.vertices, axis=1).max()) + TOOL_LENGTH_M for p in parts]
+        [
+            float(np.linalg.norm(p.mesh.vertices, axis=1).max()) + geometry.tool_length_m
+            for p in parts
+        ]
         + [0.0]
     )
-    reach = float(np.sum(np.abs(geometry.a)) + np.sum(geometry.d)) + TOOL_LENGTH_M + part_radius
+    reach = (
+        float(np.sum(np.abs(geometry.a)) + np.sum(geometry.d))
+        + geometry.tool_length_m
+        + part_radius
+    )
     times = _sample_times(timeline, joint_step_rad, motion_step_m, reach)
     step_ends = {s.end_s: s.index for s in plan.steps}
     log = _ContactLog()

@@ -65,7 +65,7 @@ def validate_plan(
     assembly, frame_note = _in_plan_frame(assembly, plan)
     if frame_note:
         notes.append(frame_note)
-    geometry = ur_geometry(plan.arm_model)
+    geometry = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m)
     pieces = {}
     for part in assembly.parts:
         cp = convex_pieces(part.mesh)

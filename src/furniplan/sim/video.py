@@ -39,7 +39,12 @@ def render_replay(
         raise ConfigError(f"{path}: only .gif videos are written (no video encoder is installed)")
     placed = {s.part for s in plan.steps}
     parts = [p for p in assembly.parts if p.name in placed]
-    cell = Cell(plan, parts, ur_geometry(plan.arm_model), {p.name: (p.mesh,) for p in parts})
+    cell = Cell(
+        plan,
+        parts,
+        ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m),
+        {p.name: (p.mesh,) for p in parts},
+    )
     model, data = cell.scene.model, cell.scene.data
     try:
         renderer = mujoco.Renderer(model, height, width)
