@@ -28,7 +28,9 @@ from furniplan.robot.workcell import default_workcell
 from furniplan.sim.validate import validate_plan
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-NAMES = ("box", "table", "bookshelf")
+# The bookshelf takes minutes more than the others (its top comes down over every
+# grip, so many placements are retried): in the full suite only.
+NAMES = ("box", "table", pytest.param("bookshelf", marks=pytest.mark.slow))
 
 
 @dataclass(frozen=True)
@@ -41,7 +43,9 @@ class Example:
 def example(request, tmp_path_factory):
     name = request.param
     if name != "table":
-        outcome = plan_path(EXAMPLES / name, units="mm", config=PlanConfig(seed=0))
+        # A time limit no loaded machine reaches: the test checks plans, not speed.
+        config = PlanConfig(seed=0, timeout_s=1800.0)
+        outcome = plan_path(EXAMPLES / name, units="mm", config=config)
         return Example(outcome.assembly, outcome.plan)
     out = tmp_path_factory.mktemp("demo")
     demo = subprocess.run(

@@ -84,12 +84,15 @@ def _bvh(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
 
 
 def _manifold(mesh: trimesh.Trimesh) -> manifold3d.Manifold:
-    m = manifold3d.Manifold(
-        manifold3d.Mesh64(
-            vert_properties=np.asarray(mesh.vertices, dtype=np.float64),
-            tri_verts=np.asarray(mesh.faces, dtype=np.uint32),
+    try:
+        m = manifold3d.Manifold(
+            manifold3d.Mesh64(
+                vert_properties=np.asarray(mesh.vertices, dtype=np.float64),
+                tri_verts=np.asarray(mesh.faces, dtype=np.uint32),
+            )
         )
-    )
+    except Exception as err:  # manifold3d >= 4 raises where 3.x set a status
+        raise ValueError(f"not a closed manifold: {err}") from None
     if m.status() != manifold3d.Error.NoError or m.is_empty():
         raise ValueError(f"not a closed manifold: {m.status()}")
     return m

@@ -247,9 +247,9 @@ class _Grasps:
 
     def held_in_no_order(self, name: str) -> str | None:
         """Why no arm can hold part ``name`` at its final pose whatever the order, or
-        None: every grasp it has with nothing else placed (the most it can have) is
-        out of reach there, puts the arm into the floor or itself, or leaves the part
-        nowhere to wait. None of that depends on the order."""
+        None: every grasp sampled on its faces with nothing else placed (when the most
+        faces are exposed) is out of reach there, puts the arm into the floor or
+        itself, or leaves the part nowhere to wait. None of that depends on the order."""
         final = self.ctx.plan.finishing_path(name)[-1:]
         grasps = [c.grasp for c in self._spread(name, ())]
         texts = {}
