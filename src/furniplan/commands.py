@@ -148,21 +148,13 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
             table_dir = Path(tmp) / "table"
             write_model("table", table_dir)
         console.print(f"demo: planning the example table in {table_dir}")
-        ns = argparse.Namespace(
-            path=table_dir,
-            units="mm",
-            up="z",
-            strategy="default",
-            contact_rule="connected",
-            orientation="auto",
-            seed=0,
-            timeout=900.0,
-            out=args.out,
-            no_arms=False,
-            staging=None,
-            quiet=False,
-            json=False,
-        )
+        from furniplan.cli import build_parser
+
+        # The plan command's own defaults, so the demo is exactly what a user would run.
+        ns = build_parser().parse_args(
+            ["plan", str(table_dir), "--units", "mm", "--orientation", "auto",
+             "--timeout", "900", "--out", str(args.out)]
+        )  # fmt: skip
         code = plan_command(ns, console)
         if code != 0:
             return code

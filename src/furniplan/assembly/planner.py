@@ -540,7 +540,8 @@ def plan_two_arm_assembly(
             except (NoPlanPossible, PlanningTimeout) as seq_err:
                 raise NoPlanPossible(
                     _orders_text(failures)
-                    + f"; no other assembly order: {getattr(seq_err, 'reason', seq_err)}"
+                    + "; no other assembly order avoids the placements that failed: "
+                    + str(getattr(seq_err, "reason", seq_err))
                 ) from None
 
 
