@@ -98,12 +98,16 @@ def drop_cause(check: ArmAtPart, grasp: Grasp, drops: Drops) -> str | None:
     """Why ``check``'s arm cannot use ``grasp`` (recorded in ``drops``), or None."""
     poses = check.poses
     for k, T in enumerate(poses):
-        if not check.kin.ik(T @ grasp.T_part_tcp):
-            T_tcp = T @ grasp.T_part_tcp
+        T_tcp = T @ grasp.T_part_tcp
+        if not check.kin.ik(T_tcp):
             flange = T_tcp[:3, 3] - check.tool_length_m * T_tcp[:3, 2]
             drops.flange_m.append(float(np.linalg.norm(flange - check.shoulder)))
             drops.axis_m.append(float(np.linalg.norm(flange[:2] - check.shoulder[:2])))
-            where = {0: _WHERE[1], len(poses) - 1: _WHERE[0]}.get(k, "along its finishing path")
+            # The final pose first: a single pose given is the final one.
+            if k == len(poses) - 1:
+                where = _WHERE[0]
+            else:
+                where = _WHERE[1] if k == 0 else "along its finishing path"
             return _count(drops, "reach", where)
     meshes = [(geom, T) for _, geom, T in check.placed]
     ends = [(poses[-1], _WHERE[0])] + ([(poses[0], _WHERE[1])] if len(poses) > 1 else [])
