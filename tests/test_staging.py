@@ -198,7 +198,7 @@ def test_reach_predicate_is_consulted_and_its_refusal_reported() -> None:
     grasps = best_grasps(asm)
     calls = []
 
-    def ik_reach(arm: str, T_world_tcp: np.ndarray) -> bool:
+    def ik_reach(arm: str, T_world_tcp: np.ndarray, grasp: object) -> bool:
         calls.append(arm)
         return bool(KINEMATICS[arm].ik(T_world_tcp))
 
@@ -208,7 +208,9 @@ def test_reach_predicate_is_consulted_and_its_refusal_reported() -> None:
     assert len(calls) >= len(order) and set(calls) == {"B"}
     assert all(p[0, 3] < 0 for p in poses.values())
     with pytest.raises(NoPlanPossible, match=r"part '\w+' for arm 'A'.*refused by the reach test"):
-        stage_parts(asm, order[:1], {order[0]: "A"}, grasps, BASES, reachable=lambda arm, T: False)
+        stage_parts(
+            asm, order[:1], {order[0]: "A"}, grasps, BASES, reachable=lambda arm, T, g: False
+        )
 
 
 def test_no_room_within_reach_names_the_part_and_numbers() -> None:

@@ -18,6 +18,7 @@ from rich.markup import escape
 from furniplan import __version__
 from furniplan.batch.command import add_batch_parser
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible, PlanningTimeout
+from furniplan.plan_options import add_plan_options
 
 EXIT_OK, EXIT_INPUT, EXIT_NO_PLAN, EXIT_TIMEOUT = 0, 1, 2, 3
 
@@ -42,24 +43,19 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan the assembly")
     _add_load_options(p)
     p.add_argument("--no-arms", action="store_true", help="stop after the assembly sequence")
-    p.add_argument("--strategy", default="default", choices=["default", "paper"])
-    p.add_argument("--contact-rule", default="connected", choices=["connected", "paper"])
-    p.add_argument("--orientation", default="as-is", choices=["as-is", "auto"])
+    add_plan_options(p)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--timeout", type=float, default=300.0, help="seconds (default 300)")
     p.add_argument(
         "--out", type=Path, help="write plan.json, plan.html and PNG figures into this folder"
     )
     p.add_argument("--staging", type=Path, help="JSON file of the parts' start poses")
-    p.add_argument(
-        "--cup", type=float, default=30.0, metavar="MM",
-        help="suction cup diameter in mm (default 30); smaller cups fit narrower faces",
-    )  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
     p = sub.add_parser("demo", help="plan the shipped example table")
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="default: out/demo")
+    add_plan_options(p)
 
     p = sub.add_parser("view", help="remake the replay page and figures from a plan.json")
     p.add_argument("plan", type=Path)

@@ -93,19 +93,9 @@ def _mm(v) -> str:
 
 
 def _config(args: argparse.Namespace) -> PlanConfig:
-    if not 5.0 <= args.cup <= 200.0:
-        raise ConfigError(
-            f"--cup {args.cup:g}: the suction cup diameter is in millimetres, from 5 to 200 "
-            "(e.g. --cup 20)"
-        )
-    return PlanConfig(
-        strategy=args.strategy,
-        contact_rule=args.contact_rule,
-        orientation=args.orientation,
-        seed=args.seed,
-        timeout_s=args.timeout,
-        cup_diameter_m=args.cup * 1e-3,
-    )
+    from furniplan.plan_options import options_of, plan_config
+
+    return plan_config(options_of(args), seed=args.seed, timeout_s=args.timeout)
 
 
 def plan_command(args: argparse.Namespace, console: Console) -> int:
@@ -118,6 +108,11 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
     assembly, contacts = _load(args, shown)
     print_warnings(shown, assembly.warnings + contacts.warnings)
     config = _config(args)
+    if not args.no_arms:
+        from furniplan.assembly.graspable import check_graspable
+
+        with shown.status("checking every part has a grasp"):
+            check_graspable(assembly, config)
     with shown.status("planning the assembly sequence"):
         sequence = plan_disassembly(assembly, config, contacts=contacts)
     if args.no_arms:
@@ -152,8 +147,9 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
 
         # The plan command's own defaults, so the demo is exactly what a user would run.
         ns = build_parser().parse_args(
-            ["plan", str(table_dir), "--units", "mm", "--orientation", "auto",
-             "--timeout", "900", "--out", str(args.out)]
+            ["plan", str(table_dir), "--units", "mm", "--orientation", args.orientation,
+             "--tool", args.tool, "--cup", f"{args.cup:g}", "--strategy", args.strategy,
+             "--contact-rule", args.contact_rule, "--timeout", "900", "--out", str(args.out)]
         )  # fmt: skip
         code = plan_command(ns, console)
         if code != 0:

@@ -52,9 +52,21 @@ class PlanConfig:
     tolerances: Tolerances = field(default_factory=Tolerances)
     strategy: str = "default"  # "default" | "paper"
     contact_rule: str = "connected"  # "connected" | "paper"
-    orientation: str = "as-is"  # "as-is" | "auto"
+    orientation: str = "auto"  # "auto" | "as-is"
     seed: int = 0
     timeout_s: float = 300.0
     # The suction cup of the default workcell's tool (``--cup``), metres.
     cup_diameter_m: float = 0.03
     rrt_time_s: float = 2.0
+    # The tool on each arm (``--tool``): "suction", "2f85" or "2f140".
+    tools: tuple[tuple[str, str], ...] = (("A", "suction"), ("B", "suction"))
+    # Parallel jaws: friction coefficient between pads and part, the part's
+    # density when only its volume is known (kg/m^3, particle board), and the
+    # push the arm exerts inserting a part (N).
+    friction: float = 0.5
+    density_kg_m3: float = 700.0
+    insert_push_n: float = 20.0
+
+    def tool_of(self, arm: str) -> str:
+        """The name of the tool on ``arm`` (the suction cup when unnamed)."""
+        return dict(self.tools).get(arm, "suction")

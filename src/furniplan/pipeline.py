@@ -53,6 +53,7 @@ def plan_arms(
     staging: Path | None = None,
 ) -> Plan:
     """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated).
+    Call ``check_graspable`` first: it is not repeated here.
 
     With ``orientation="auto"`` and no staging file, when the arms find no plan
     in the sequence's resting pose, the next resting pose with a disassembly is
@@ -72,7 +73,7 @@ def plan_arms(
         try:
             return plan_two_arm_assembly(
                 assembly, sequence, None, left, contacts=contacts if as_loaded else None,
-                staging=staged,
+                staging=staged, check_tools=False,
             )  # fmt: skip
         except NoPlanPossible as err:
             if config.orientation != "auto" or staged is not None:
@@ -115,6 +116,10 @@ def plan_path(
 
     assembly = load_assembly(path, units=units, up=up, tolerances=config.tolerances)
     contacts = analyse_contacts(assembly, config.tolerances)
+    if arms:
+        from furniplan.assembly.graspable import check_graspable
+
+        check_graspable(assembly, config)  # before any search: no order gives a grasp
     sequence = plan_disassembly(assembly, config, contacts=contacts)
     if arms:
         plan = plan_arms(assembly, sequence, config, contacts, staging)

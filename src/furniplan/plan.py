@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from furniplan.sequence.plan import DisassemblyPlan
 
-PLAN_FORMAT_VERSION = "1.0"
+PLAN_FORMAT_VERSION = "2.0"
 
 SEGMENT_KINDS = ("transit", "approach", "lift", "carry", "insert", "hold", "release", "retract")
 EVENT_KINDS = ("suction_on", "suction_off", "hold", "release")
@@ -57,15 +57,20 @@ class Event:
 
 @dataclass(frozen=True, eq=False)
 class Grasp:
-    """A suction grasp of a part.
+    """How a tool holds a part.
 
-    T_part_tcp: (4, 4) float, the tool centre point (cup face) in the part frame;
-        its z axis points into the part along the inward face normal.
-    face_index: index into ``Part.planar_faces`` of the face gripped.
+    T_part_tcp: (4, 4) float, the tool centre point in the part frame. Suction:
+        at the cup face, z into the part along the inward face normal. Parallel
+        jaws: midway between the pads, x the grasp axis (pad to pad), z the
+        approach direction.
+    face_index: index into ``Part.planar_faces`` of the face gripped (suction),
+        -1 for a parallel grasp.
+    width_m: the part's width between the pads (0 for suction).
     """
 
     T_part_tcp: NDArray[np.float64]
     face_index: int
+    width_m: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,7 +107,8 @@ class Plan:
     reason: why there is no plan (empty when planned).
     assembly: the assembly's name; source: where it was loaded from.
     arm_model: "ur5", ...; T_world_base: arm name → (4, 4) base pose.
-    tool_length_m, cup_diameter_m: the vacuum tool both arms carry.
+    tool_length_m, cup_diameter_m: the vacuum tool of arms without a ``tools`` entry.
+    tools: arm → its tool as recorded in plan.json (``Tool.to_dict``).
     disassembly: the sequence the plan follows (None without one).
     steps: the placements, in assembly order (empty for ``--no-arms``).
     events: suction and hold events, in time order.
@@ -121,6 +127,7 @@ class Plan:
     stats: dict[str, float] = field(default_factory=dict)
     tool_length_m: float = 0.12
     cup_diameter_m: float = 0.03
+    tools: dict[str, dict[str, object]] = field(default_factory=dict)
 
     @property
     def duration_s(self) -> float:

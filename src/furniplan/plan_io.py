@@ -113,8 +113,31 @@ FRAMES = {
     "(after disassembly.T_world_assembly); arm A near +x, arm B near -x",
     "part": "origin at the part's volume centroid, axes those of the world at the final pose",
     "base": "an arm's DH base frame (ur-analytic-ik convention)",
-    "tcp": "centre of the suction cup face; z points out of the cup into the part held",
+    "tcp": "suction: centre of the cup face, z out of the cup into the part held; "
+    "parallel jaws: midway between the pads, x the grasp axis (pad to pad), z the approach",
 }
+
+READS_VERSIONS = ("1.0", PLAN_FORMAT_VERSION)
+"""Format versions ``read_plan`` reads (1.x: the suction cup of workcell.tool on both arms)."""
+
+
+def _grasp_dict(g: Grasp) -> dict[str, Any]:
+    return {"T_part_tcp": g.T_part_tcp.tolist(), "face": g.face_index, "width_m": g.width_m}
+
+
+def _grasp_from(d: dict[str, Any]) -> Grasp:
+    return Grasp(_arr(d["T_part_tcp"]), int(d["face"]), float(d.get("width_m", 0.0)))
+
+
+def _tools_record(plan: Plan) -> dict[str, Any]:
+    """Arm → tool record; arms without one carry the plan's suction cup."""
+    cup = {
+        "name": "suction",
+        "kind": "suction",
+        "length_m": plan.tool_length_m,
+        "cup_diameter_m": plan.cup_diameter_m,
+    }
+    return {a: dict(plan.tools.get(a, cup)) for a in plan.T_world_base}
 
 
 def _up_axis(T_world_cad: np.ndarray) -> str | None:
@@ -145,9 +168,7 @@ def assembly_record(assembly: Assembly, plan: Plan) -> dict[str, Any]:
                 "thickness_m": p.thickness_m,
                 "T_world_final": np.asarray(final).tolist(),
                 "T_world_staged": None if st is None else st.T_world_staged.tolist(),
-                "grasp": None
-                if st is None
-                else {"T_part_tcp": st.grasp.T_part_tcp.tolist(), "face": st.grasp.face_index},
+                "grasp": None if st is None else _grasp_dict(st.grasp),
                 "arm": None if st is None else st.arm,
             }
         )
@@ -179,6 +200,7 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
             "floor_z": 0.0,
             "T_world_base": {k: v.tolist() for k, v in plan.T_world_base.items()},
             "tool": {"length_m": plan.tool_length_m, "cup_diameter_m": plan.cup_diameter_m},
+            "tools": _tools_record(plan),
         },
         "disassembly": None if plan.disassembly is None else disassembly_to_dict(plan.disassembly),
         "steps": [
@@ -187,7 +209,7 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
                 "part": st.part,
                 "arm": st.arm,
                 "hold_arm": st.hold_arm,
-                "grasp": {"T_part_tcp": st.grasp.T_part_tcp.tolist(), "face": st.grasp.face_index},
+                "grasp": _grasp_dict(st.grasp),
                 "T_world_staged": st.T_world_staged.tolist(),
                 "start_s": st.start_s,
                 "end_s": st.end_s,
@@ -208,6 +230,9 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
 
 
 def plan_from_dict(d: dict[str, Any]) -> Plan:
+    """The plan of a 2.0 dict, or of a 1.x one (its one suction tool on every arm)."""
+    tool = d["workcell"].get("tool", {})
+    tools = {a: dict(t) for a, t in d["workcell"].get("tools", {}).items()}
     return Plan(
         status=d["status"],
         reason="\n".join([d["reason"], *d.get("details", [])]),
@@ -222,9 +247,7 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
                 part=st["part"],
                 arm=st["arm"],
                 hold_arm=st["hold_arm"],
-                grasp=Grasp(
-                    T_part_tcp=_arr(st["grasp"]["T_part_tcp"]), face_index=st["grasp"]["face"]
-                ),
+                grasp=_grasp_from(st["grasp"]),
                 T_world_staged=_arr(st["T_world_staged"]),
                 segments=tuple(_segment_from_dict(s) for s in st["segments"]),
                 start_s=float(st["start_s"]),
@@ -235,8 +258,9 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         events=tuple(Event(e["time_s"], e["arm"], e["kind"], e["part"]) for e in d["events"]),
         stats={k: float(v) for k, v in d["stats"].items()},
         # Plans written before the tool was recorded used the default one.
-        tool_length_m=float(d["workcell"].get("tool", {}).get("length_m", 0.12)),
-        cup_diameter_m=float(d["workcell"].get("tool", {}).get("cup_diameter_m", 0.03)),
+        tool_length_m=float(tool.get("length_m", 0.12)),
+        cup_diameter_m=float(tool.get("cup_diameter_m", 0.03)),
+        tools=tools,
     )
 
 
@@ -269,10 +293,11 @@ def read_plan(path: Path) -> Plan:
         raise BlueprintError(f"{path}: not a readable JSON plan ({e})") from None
     if not isinstance(data, dict) or data.get("format") != "furniplan-plan":
         raise BlueprintError(f"{path}: not a furniplan plan (no 'format': 'furniplan-plan')")
-    if data.get("format_version") != PLAN_FORMAT_VERSION:
+    version = str(data.get("format_version"))
+    if version.split(".")[0] not in {v.split(".")[0] for v in READS_VERSIONS}:
         raise BlueprintError(
             f"{path}: plan format version {data.get('format_version')!r}; this furniplan reads "
-            f"{PLAN_FORMAT_VERSION!r}: re-run `furniplan plan` to remake it"
+            f"{', '.join(READS_VERSIONS)}: re-run `furniplan plan` to remake it"
         )
     from furniplan.output.schema import validate_plan_json
 

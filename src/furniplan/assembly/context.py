@@ -51,10 +51,12 @@ class ArmState:
     """One arm at one moment: its configuration q (6,) and the part it holds, if any.
 
     holding: (part name, T_tcp_part (4, 4)) or None.
+    grip_m: the width of the part its jaws last closed on (0: suction, or none yet).
     """
 
     q: NDArray[np.float64]
     holding: tuple[str, NDArray[np.float64]] | None = None
+    grip_m: float = 0.0
 
 
 @dataclass(eq=False)
@@ -103,11 +105,37 @@ class PlanContext:
         self.coarse_arms: dict[str, ArmCollisionModel] = {
             a: workcell.collision_model(a, margin_m=COARSE_MARGIN_M) for a in workcell.arm_names
         }
+        self.grips: dict[str, float] = {a: 0.0 for a in workcell.arm_names}
+        self._grip_models: dict[tuple[str, float], tuple[ArmCollisionModel, ...]] = {
+            (a, 0.0): (self.arms[a], self.coarse_arms[a]) for a in workcell.arm_names
+        }
         self.model = workcell.arm
         self.stats = PlanStats()
         # The motion step: the tolerance, and never more than half the thinnest part.
         thinnest = min(p.thickness_m for p in assembly.parts)
         self.step_m = min(self.tol.arm_motion_step_m, self.tol.motion_step_fraction * thinnest)
+
+    def arm_model(self, arm: str, grip_m: float, coarse: bool = False) -> ArmCollisionModel:
+        """Arm ``arm``'s collision model with its tool holding a part ``grip_m`` wide
+        (parallel jaws: each finger over its travel from open to closed on the part)."""
+        key = (arm, round(float(grip_m), 4))
+        models = self._grip_models.get(key)
+        if models is None:
+            tool = self.workcell.tool_for_grip(arm, grip_m)
+            models = self._grip_models[key] = (
+                self.workcell.collision_model(arm, tool=tool),
+                self.workcell.collision_model(arm, margin_m=COARSE_MARGIN_M, tool=tool),
+            )
+        return models[1 if coarse else 0]
+
+    def set_grip(self, arm: str, grip_m: float) -> float:
+        """Model arm ``arm``'s tool from now on as holding a part ``grip_m`` wide;
+        returns the width it was modelled at before."""
+        prev = self.grips[arm]
+        self.arms[arm] = self.arm_model(arm, grip_m)
+        self.coarse_arms[arm] = self.arm_model(arm, grip_m, coarse=True)
+        self.grips[arm] = float(grip_m)
+        return prev
 
     def other(self, arm: str) -> str:
         return next(a for a in self.workcell.arm_names if a != arm)

@@ -34,6 +34,8 @@ class ArmAtPart:
     placed: (name, coal geometry, T_world_part) of the parts placed before.
     carried: the coal geometry of the part itself.
     staging_problem: why the part cannot wait for this arm with a grasp, or None.
+    coll_for_grip: the arm's model with its tool holding a part that wide (the
+        jaws' fingers); ``coll`` is used when not given.
     """
 
     kin: ArmKinematics
@@ -45,12 +47,18 @@ class ArmAtPart:
     floor_z: float
     shoulder: NDArray[np.float64]
     tool_length_m: float
+    coll_for_grip: Callable[[float], ArmCollisionModel] | None = None
+
+    def model(self, grasp: Grasp) -> ArmCollisionModel:
+        """The arm's collision model with its tool as it holds ``grasp``."""
+        return self.coll if self.coll_for_grip is None else self.coll_for_grip(grasp.width_m)
 
     def free_at(self, T_part: NDArray[np.float64], grasp: Grasp, obstacles: list) -> bool:
         """Whether some IK branch holds the part at ``T_part`` free of ``obstacles``."""
         carried = [(self.carried, T_part)]
+        coll = self.model(grasp)
         return any(
-            not self.coll.in_collision(s.q, meshes=obstacles, carried=carried)
+            not coll.in_collision(s.q, meshes=obstacles, carried=carried)
             for s in self.kin.ik(T_part @ grasp.T_part_tcp)
         )
 
@@ -70,9 +78,7 @@ class Drops:
         """Why no grasp of part ``name`` works for ``who`` ("arm A", "either arm")."""
         total = sum(self.causes.values())
         parts = [f"{n} {self._detail(*cause)}" for cause, n in self.causes.most_common()]
-        return f"none of the {total} suction grasps of part {name!r} works for {who}: " + "; ".join(
-            parts
-        )
+        return f"none of the {total} grasps of part {name!r} works for {who}: " + "; ".join(parts)
 
     def _detail(self, kind: str, where: str) -> str:
         if kind == "reach":
@@ -83,7 +89,7 @@ class Drops:
             )
         if kind == "floor":
             return (
-                f"put the arm into the floor {where} (the cup at most "
+                f"put the arm into the floor {where} (the TCP at most "
                 f"{max(self.floor_heights_m) * 1e3:.0f} mm above it)"
             )
         if kind == "self":
@@ -137,7 +143,7 @@ def _collision_cause(
 ) -> str:
     """What the IK branches at ``T_part`` hit: "floor" if any branch meets the floor,
     else "self" if any folds into itself, else "parts" (those hit are counted)."""
-    coll = check.coll
+    coll = check.model(grasp)
     T_tcp = T_part @ grasp.T_part_tcp
     causes = set()
     for sol in check.kin.ik(T_tcp):

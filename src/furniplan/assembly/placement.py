@@ -151,7 +151,7 @@ def _release(
     with ctx.stats.timed("retract"):
         q = _back_off(ctx, line.arm, state.q, scene, RETRACT_M)
     line.move("retract", q, None, straight=True)
-    return ArmState(q[-1])
+    return ArmState(q[-1], grip_m=state.grip_m)
 
 
 def _go_home(
@@ -174,7 +174,7 @@ def _go_home(
     if tr.q is None:
         return state
     line.move("transit", tr.q, None, straight=False)
-    return ArmState(tr.q[-1])
+    return ArmState(tr.q[-1], grip_m=state.grip_m)
 
 
 def _regrasp(
@@ -414,8 +414,12 @@ def place_part(
     events: list[Event] = []
     line_p, line_o = _Timeline(ctx, arm, t0), _Timeline(ctx, other, t0)
     everything = {**placed, **staged}
+    # Each arm's fingers as they are: the other's on the part it holds.
+    ctx.set_grip(other, s_o.grip_m)
+    ctx.set_grip(arm, s_p.grip_m)
     if s_p.holding is not None:
         s_p = _release(ctx, line_p, events, s_p, s_o.q, everything)
+    ctx.set_grip(arm, grasp.width_m)
     if s_o.holding is None:
         line_o.wait(line_p.t - t0)
         s_o = _go_home(ctx, line_o, s_o, s_p.q, everything)
@@ -518,7 +522,7 @@ def place_part(
     if s_o.holding is not None:
         line_o.still("hold", s_o.q, s_o.holding[0], line_p.t)
         s_o = _release(ctx, line_o, events, s_o, q_hold, after)
-    s_p = ArmState(q_hold, (part, T_tcp_part))
+    s_p = ArmState(q_hold, (part, T_tcp_part), grasp.width_m)
     line_p.still("hold", q_hold, part, line_o.t)
     regrasped = False
     if (

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
+from furniplan.assembly.graspable import check_graspable, workcell_for
 from furniplan.assembly.motion import segment_clear
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
@@ -43,9 +44,9 @@ from furniplan.config import PlanConfig
 from furniplan.errors import NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Event, Grasp, Plan, Step
-from furniplan.robot.grasps import explain_no_grasp, grasp_candidates
-from furniplan.robot.tool import VacuumTool
-from furniplan.robot.workcell import Workcell, default_workcell
+from furniplan.robot.tool import ParallelJawTool
+from furniplan.robot.tool_grasps import friction_of, tool_grasps, why_no_tool_grasp
+from furniplan.robot.workcell import Workcell
 from furniplan.sequence.orientation import rotate_assembly
 from furniplan.sequence.plan import DisassemblyPlan
 from furniplan.sequence.planner import plan_disassembly
@@ -94,72 +95,84 @@ def _in_plan_frame(assembly: Assembly, plan: DisassemblyPlan) -> Assembly:
 
 
 class _Grasps:
-    """Ranked grasps per part, and per (part, arm) those reachable along the finishing path."""
+    """Ranked grasps per part and tool, and per (part, arm) those reachable along the
+    finishing path. Each arm grasps with its own tool."""
 
     def __init__(self, ctx: PlanContext, contacts: object) -> None:
         self.ctx = ctx
         self.contacts = contacts
-        self.all: dict[str, tuple[Grasp, ...]] = {}
-        self._scores: dict[str, tuple[float, ...]] = {}
+        self.all: dict[tuple[str, str], tuple[Grasp, ...]] = {}
+        self._scores: dict[tuple[str, str], tuple[float, ...]] = {}
         self._usable: dict[tuple[str, str], list[Grasp]] = {}
         self.drops: dict[tuple[str, str], Drops] = {}
+        self.why_none: dict[tuple[str, str], str] = {}
 
-    def _find(self, name: str, present: tuple[str, ...]) -> tuple:
-        tool = self.ctx.workcell.tool
-        return grasp_candidates(
+    def _find(self, name: str, present: tuple[str, ...], arm: str) -> tuple:
+        return tool_grasps(
+            self.ctx.workcell.tool_of(arm),
             self.ctx.assembly.part(name),
             self.ctx.assembly,
             self.contacts,  # type: ignore[arg-type]
-            cup_diameter_m=tool.cup_diameter_m,
-            tool_length_m=tool.length_m,
             seed=self.ctx.config.seed,
             present=present,
             points_per_face=ALL_POINTS,
+            friction=friction_of(self.ctx.config),
         )
 
-    def _spread(self, name: str, present: tuple[str, ...]) -> list:
+    def _spread(self, name: str, present: tuple[str, ...], arm: str) -> list:
         """Candidates at points spread over each face, best first."""
-        spread = spread_points(self._find(name, present), _POINTS_PER_FACE)
+        spread = spread_points(self._find(name, present, arm), _POINTS_PER_FACE)
         return sorted(
             (c for pts in spread.values() for spins in pts for c in spins), key=lambda c: -c.score
         )
 
-    def candidates(self, name: str) -> tuple[Grasp, ...]:
-        """Grasps whose tool is free of the parts placed before; those also free of
-        the next part (which comes home while the arm holds this one) score higher."""
-        if name not in self.all:
+    def candidates(self, name: str, arm: str) -> tuple[Grasp, ...]:
+        """Grasps by ``arm``'s tool free of the parts placed before; those also free of
+        the next part (which comes home while the arm holds this one) score higher.
+        Empty when there is none (``why_none`` says why)."""
+        key = (name, self.ctx.workcell.tool_of(arm).name)
+        if key not in self.all:
             ctx = self.ctx
             order = ctx.plan.assembly_order
             k = order.index(name)
             present = tuple(order[:k])
-            cands = self._spread(name, present)
+            cands = self._spread(name, present, arm)
             if not cands:
-                tool = ctx.workcell.tool
-                why = explain_no_grasp(
+                self.why_none[key] = why_no_tool_grasp(
+                    ctx.workcell.tool_of(arm),
                     ctx.assembly.part(name),
                     ctx.assembly,
                     self.contacts,  # type: ignore[arg-type]
-                    cup_diameter_m=tool.cup_diameter_m,
-                    tool_length_m=tool.length_m,
                     present=present,
+                    friction=friction_of(ctx.config),
                 )
-                raise _OrderFailed(f"no suction grasp for part {name!r}: {why}", k)
             keep = set()
-            if k + 1 < len(order):
-                keep = {c.grasp.T_part_tcp.tobytes() for c in self._find(name, order[: k + 2])}
-            self.all[name] = tuple(c.grasp for c in cands)
-            self._scores[name] = tuple(
+            if cands and k + 1 < len(order):
+                nxt = self._find(name, order[: k + 2], arm)
+                keep = {c.grasp.T_part_tcp.tobytes() for c in nxt}
+            self.all[key] = tuple(c.grasp for c in cands)
+            self._scores[key] = tuple(
                 c.score + (W_KEEP_CLEAR if c.grasp.T_part_tcp.tobytes() in keep else 0.0)
                 for c in cands
             )
-        return self.all[name]
+        return self.all[key]
+
+    def no_grasp_text(self, name: str) -> str | None:
+        """Why no arm's tool has a grasp of part ``name`` here, or None when one has."""
+        whys = []
+        for arm in self.ctx.workcell.arm_names:
+            if self.candidates(name, arm):
+                return None
+            tool = self.ctx.workcell.tool_of(arm)
+            whys.append(self.why_none[(name, tool.name)])
+        return f"no grasp for part {name!r}: " + "; ".join(dict.fromkeys(whys))
 
     def for_arm(self, name: str, arm: str) -> list[Grasp]:
         """The part's grasps, best first for ``arm``: the grasp score plus a preference
         for a tool axis pointing away from the arm's base (the arm reaches over the
         part rather than folding back on itself) and down."""
-        grasps = self.candidates(name)
-        scores = self._scores[name]
+        grasps = self.candidates(name, arm)
+        scores = self._scores[(name, self.ctx.workcell.tool_of(arm).name)]
         T_final = self.ctx.plan.finishing_path(name)[-1]
         base = self.ctx.workcell.mount(arm).T_world_base[:3, 3]
         centre = T_final[:3, :3] @ self.ctx.shapes[name].centre + T_final[:3, 3]
@@ -242,7 +255,8 @@ class _Grasps:
             staging_problem=partial(_staging_problem, ctx, name, arm),
             floor_z=wc.floor_z,
             shoulder=wc.shoulder_centre(arm),
-            tool_length_m=wc.tool.length_m,
+            tool_length_m=wc.tool_of(arm).length_m,
+            coll_for_grip=partial(ctx.arm_model, arm),
         )
 
     def held_in_no_order(self, name: str) -> str | None:
@@ -251,9 +265,9 @@ class _Grasps:
         faces are exposed) is out of reach there, puts the arm into the floor or
         itself, or leaves the part nowhere to wait. None of that depends on the order."""
         final = self.ctx.plan.finishing_path(name)[-1:]
-        grasps = [c.grasp for c in self._spread(name, ())]
         texts = {}
         for arm in self.ctx.workcell.arm_names:
+            grasps = [c.grasp for c in self._spread(name, (), arm)]
             check = self._arm_at_part(name, arm, final, [])
             drops = Drops()
             if any(drop_cause(check, g, drops) is None for g in grasps):
@@ -265,6 +279,9 @@ class _Grasps:
 
     def none_usable(self, name: str, arm: str) -> str:
         """Why ``usable(name, arm)`` is empty, with numbers."""
+        if not self.candidates(name, arm):
+            tool = self.ctx.workcell.tool_of(arm)
+            return f"arm {arm}'s {tool.label}: {self.why_none[(name, tool.name)]}"
         self.usable(name, arm)
         return self.drops[(name, arm)].text(name, f"arm {arm}")
 
@@ -272,14 +289,20 @@ class _Grasps:
 def _staging_problem(ctx: PlanContext, name: str, arm: str, grasp: Grasp) -> str | None:
     """Why part ``name`` cannot wait for ``arm`` lying grasp face up, or None."""
     return staging_height_problem(
-        ctx.assembly.part(name), grasp, ctx.workcell.mount(arm).T_world_base, _limits(ctx)
+        ctx.assembly.part(name), grasp, ctx.workcell.mount(arm).T_world_base, _limits(ctx, arm)
     )
 
 
-def _limits(ctx: PlanContext) -> StagingLimits:
+def _limits(ctx: PlanContext, arm: str) -> StagingLimits:
     wc = ctx.workcell
+    tool = wc.tool_of(arm)
+    # Parallel jaws reach below the TCP to their fingertips: those stay off the floor.
+    below = 0.5 * tool.pad_length_m if isinstance(tool, ParallelJawTool) else 0.0
     return StagingLimits(
-        reach_m=wc.arm.reach_m(0.0), shoulder_height_m=wc.arm.d1, tool_length_m=wc.tool.length_m
+        reach_m=wc.arm.reach_m(0.0),
+        shoulder_height_m=wc.arm.d1,
+        tool_length_m=tool.length_m,
+        tip_below_tcp_m=below,
     )
 
 
@@ -290,13 +313,13 @@ def _stage(
 ) -> dict[str, NDArray[np.float64]]:
     wc = ctx.workcell
 
-    def reachable(arm: str, T_world_tcp: NDArray[np.float64]) -> bool:
+    def reachable(arm: str, T_world_tcp: NDArray[np.float64], grasp: Grasp) -> bool:
         kin = ctx.kin[arm]
         T_pre = T_world_tcp.copy()
         T_pre[:3, 3] -= PRE_GRASP_M * T_world_tcp[:3, 2]
         T_up = T_world_tcp.copy()
         T_up[2, 3] += PRE_GRASP_M
-        coll = ctx.arms[arm]
+        coll = ctx.arm_model(arm, grasp.width_m)
         for sol in kin.ik(T_world_tcp):
             if coll.hits_floor(sol.q) or coll.self_collides(sol.q):
                 continue
@@ -312,7 +335,7 @@ def _stage(
         arms,
         grasps,
         {a: wc.mount(a).T_world_base for a in wc.arm_names},
-        limits=_limits(ctx),
+        limits={a: _limits(ctx, a) for a in wc.arm_names},
         reachable=reachable,
         disassembly=ctx.plan,
     )
@@ -369,9 +392,9 @@ def _home_configs(
     """Configurations of ``arm`` holding part ``name`` at its final pose (its chosen
     grasp first, then its other usable ones; every IK branch free of floor and self)."""
     T = ctx.plan.finishing_path(name)[-1]
-    coll = ctx.arms[arm]
     out = []
     for g in [chosen, *(g for g in grasps.usable(name, arm) if g is not chosen)]:
+        coll = ctx.arm_model(arm, g.width_m)
         for sol in ctx.kin[arm].ik(T @ g.T_part_tcp):
             if not (coll.hits_floor(sol.q) or coll.self_collides(sol.q)):
                 out.append(sol.q)
@@ -389,6 +412,8 @@ def _clear_of(
     motion step."""
     if not parts:
         return True
+    if any(isinstance(ctx.workcell.tool_of(a), ParallelJawTool) for a in ctx.workcell.arm_names):
+        return False  # the fingers' widths along the old motions are not kept: replan
     T_tcp_part = np.asarray(np.linalg.inv(grasp.T_part_tcp), dtype=np.float64)
     with ctx.stats.timed("recheck"):
         for seg in res.segments:
@@ -499,23 +524,27 @@ def plan_two_arm_assembly(
     contacts: object = None,
     staging: Mapping[str, NDArray[np.float64]] | None = None,
     resequence: bool = True,
+    check_tools: bool = True,
 ) -> Plan:
     """Plan both arms' motions to assemble ``assembly`` in the order of ``disassembly_plan``.
 
-    workcell: the arms and tools (default: the paper's cell, ``default_workcell()``,
-        with a cup of ``config.cup_diameter_m``).
+    workcell: the arms and tools (default: the paper's cell with the tools of
+        ``config.tools``, a cup of ``config.cup_diameter_m``).
     contacts: the contact graph of ``assembly`` as given (for grasp explanations;
         analysed when omitted).
     staging: part → (4, 4) staged ``T_world_part`` (default: ``stage_parts``).
     resequence: when a step fails for every grasp and arm, ask the disassembly
         planner for another order that avoids it (the paper's loop), until it
         has none or ``config.timeout_s`` has passed.
+    check_tools: first refuse at once a part no tool grasps even alone.
     Raises ``NoPlanPossible`` naming the failing steps and their causes.
     """
     t_start = time.perf_counter()
     deadline = time.monotonic() + config.timeout_s
     if workcell is None:
-        workcell = default_workcell(tool=VacuumTool(cup_diameter_m=config.cup_diameter_m))
+        workcell = workcell_for(config)
+    if check_tools:
+        check_graspable(assembly, config, workcell)
     forbidden: set[tuple[frozenset[str], str]] = set()
     failures: list[str] = []
     plan = disassembly_plan
@@ -580,9 +609,12 @@ def _plan_order(
     with ctx.stats.timed("reach"):
         check_part_distance(assembly, disassembly_plan, workcell)
         for name in order:
+            none = grasps.no_grasp_text(name)
+            if none is not None:
+                raise _OrderFailed(none, order.index(name))
             check_grasp_reach(
                 name,
-                grasps.candidates(name),
+                {a: grasps.candidates(name, a) for a in workcell.arm_names},
                 disassembly_plan,
                 workcell,
                 partial(_staging_problem, ctx, name),
@@ -618,6 +650,7 @@ def _plan_order(
         stats=stats,
         tool_length_m=workcell.tool.length_m,
         cup_diameter_m=workcell.tool.cup_diameter_m,
+        tools={a: workcell.tool_of(a).to_dict() for a in workcell.arm_names},
     )
 
 

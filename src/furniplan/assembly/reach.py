@@ -14,7 +14,7 @@ fails at once with numbers. Three levels:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -87,12 +87,13 @@ def reachable_grasps(
 
 def check_grasp_reach(
     name: str,
-    grasps: Sequence[Grasp],
+    grasps_by_arm: Mapping[str, Sequence[Grasp]],
     plan: DisassemblyPlan,
     workcell: Workcell,
     staging_problem: Callable[[str, Grasp], str | None],
 ) -> None:
-    """Raise ``NoPlanPossible`` when no grasp of part ``name`` is reachable by any arm
+    """Raise ``NoPlanPossible`` when no grasp of part ``name`` (by each arm's tool:
+    ``grasps_by_arm``) is reachable by any arm
     at both its final pose and the start of its finishing path, or when every such
     grasp leaves the part nowhere to wait: ``staging_problem(arm, grasp)`` says why
     the part cannot wait for that arm with that grasp, or None."""
@@ -100,6 +101,7 @@ def check_grasp_reach(
     poses = (path[-1], path[0])
     problems: list[str] = []
     for arm in workcell.arm_names:
+        grasps = grasps_by_arm[arm]
         for i in reachable_grasps(workcell, arm, grasps, poses):
             problem = staging_problem(arm, grasps[i])
             if problem is None:
@@ -115,14 +117,15 @@ def check_grasp_reach(
     for k, T in enumerate(poses):
         for arm in workcell.arm_names:
             shoulder = workcell.shoulder_centre(arm)
-            for g in grasps:
+            for g in grasps_by_arm[arm]:
                 T_tcp = T @ g.T_part_tcp
-                flange = T_tcp[:3, 3] - workcell.tool.length_m * T_tcp[:3, 2]
+                flange = T_tcp[:3, 3] - workcell.tool_of(arm).length_m * T_tcp[:3, 2]
                 d = float(np.linalg.norm(flange - shoulder))
                 if d < best:
                     best, best_k, best_arm = d, k, arm
     raise NoPlanPossible(
-        f"part {name!r} {_where(best_k)} is out of reach of {_both(workcell)}: no suction grasp "
-        f"of its {len(grasps)} has an inverse-kinematics solution (nearest: flange "
+        f"part {name!r} {_where(best_k)} is out of reach of {_both(workcell)}: no grasp "
+        f"of its {sum(len(g) for g in grasps_by_arm.values())} has an inverse-kinematics "
+        f"solution (nearest: flange "
         f"{best:.2f} m from arm {best_arm!r}'s shoulder, reach {flange_reach:.2f} m)"
     )

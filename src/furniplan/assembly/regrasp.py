@@ -23,7 +23,8 @@ from furniplan.assembly.cartesian import follow
 from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanContext
 from furniplan.plan import Event, Grasp
 from furniplan.robot.arm_collision import MeshPose
-from furniplan.robot.grasps import GraspCandidate, grasp_candidates
+from furniplan.robot.grasps import GraspCandidate
+from furniplan.robot.tool_grasps import friction_of, tool_grasps
 
 _LOG = logging.getLogger(__name__)
 # Cup points searched per face: in effect every point of its grid.
@@ -116,24 +117,25 @@ def spread_points(cands: Sequence[GraspCandidate], k: int) -> dict[int, list[lis
 
 
 def _hold_grasps(
-    ctx: PlanContext, placed: Sequence[str], next_part: str
+    ctx: PlanContext, arm: str, placed: Sequence[str], next_part: str
 ) -> list[tuple[str, Grasp]]:
-    """(part, grasp) to hold, the most recently placed parts first; a few points per
-    face, spread over it, faces in turn (the faces point different ways)."""
+    """(part, grasp) to hold with ``arm``'s tool, the most recently placed parts first;
+    a few points per face, spread over it, faces in turn (the faces point different
+    ways); parallel grasps spread over the part."""
     out: list[tuple[str, Grasp]] = []
-    tool = ctx.workcell.tool
+    tool = ctx.workcell.tool_of(arm)
     for name in reversed(placed):
         present = tuple(n for n in (*placed, next_part) if n != name)
-        cands = grasp_candidates(
+        cands = tool_grasps(
+            tool,
             ctx.assembly.part(name),
             ctx.assembly,
             ctx.contacts,  # type: ignore[arg-type]
-            cup_diameter_m=tool.cup_diameter_m,
-            tool_length_m=tool.length_m,
             seed=ctx.config.seed,
             present=present,
             points_per_face=ALL_POINTS,
             spins=2,
+            friction=friction_of(ctx.config),
         )
         faces = list(spread_points(cands, _HOLD_POINTS_PER_FACE).values())
         for k in range(_HOLD_POINTS_PER_FACE):
@@ -160,14 +162,17 @@ def plan_regrasp(
     farthest from the next part's way are tried first: the other arm must bring
     the part there. ``next_arm_q``: configurations of the other arm holding the
     next part home; grasps leaving more of them free come first."""
-    kin, coll = ctx.kin[arm], ctx.arms[arm]
+    kin = ctx.kin[arm]
+    held_grip = ctx.grips[arm]
     sweep = next_part_sweep(ctx, next_part)
     corridor = [_corridor(ctx, ctx.other(arm), next_part)]
     ranked: list[tuple[float, int, str, Grasp, NDArray[np.float64]]] = []
     counts = {"in the next part's way": 0, "blocked": 0, "approach blocked": 0}
-    for name, g in _hold_grasps(ctx, list(placed), next_part):
+    for name, g in _hold_grasps(ctx, arm, list(placed), next_part):
         if len(ranked) >= _MAX_OPTIONS:
             break
+        ctx.set_grip(arm, g.width_m)  # the fingers as they come to this grasp
+        coll = ctx.arms[arm]
         T_grasp = placed[name] @ g.T_part_tcp
         T_pre = T_grasp.copy()
         T_pre[:3, 3] -= PRE_GRASP_M * T_grasp[:3, 2]
@@ -193,12 +198,13 @@ def plan_regrasp(
             ranked.append((-(room + gap), len(ranked), name, g, app.q[::-1].copy()))
             break
     ranked.sort(key=lambda r: (r[0], r[1]))
-    transit_scene = ctx.scene(arm, q_other, parts, phase="regrasp")
-    if ranked and not transit_scene(q_start):
-        reasons.append(f"the retracted arm is not free: {transit_scene.explain(q_start)}")
-        return None
-    coarse = ctx.scene(arm, q_other, parts, phase="regrasp", coarse=True)
     for k, (_, _, name, g, q_app) in enumerate(ranked[:_MAX_TRANSITS]):
+        ctx.set_grip(arm, g.width_m)
+        transit_scene = ctx.scene(arm, q_other, parts, phase="regrasp")
+        if not transit_scene(q_start):
+            reasons.append(f"the retracted arm is not free: {transit_scene.explain(q_start)}")
+            continue
+        coarse = ctx.scene(arm, q_other, parts, phase="regrasp", coarse=True)
         key = ("regrasp", next_part, arm, name, str(k))
         tr = ctx.joint_path(transit_scene, coarse, arm, q_start, q_app[0], key)
         if tr.q is not None:
@@ -211,6 +217,7 @@ def plan_regrasp(
     if not ranked:
         why = ", ".join(f"{n} {what}" for what, n in counts.items() if n)
         reasons.append(f"no hold grasp on a placed part keeps clear of the next part ({why})")
+    ctx.set_grip(arm, held_grip)  # it keeps holding its part
     return None
 
 
@@ -223,4 +230,5 @@ def hold_events(arm: str, t: float, name: str) -> tuple[list[Event], float]:
 
 def held_state(q: NDArray[np.float64], name: str, grasp: Grasp) -> ArmState:
     """The arm holding placed part ``name`` with ``grasp`` at configuration q."""
-    return ArmState(q, (name, np.asarray(np.linalg.inv(grasp.T_part_tcp), dtype=np.float64)))
+    T_tcp_part = np.asarray(np.linalg.inv(grasp.T_part_tcp), dtype=np.float64)
+    return ArmState(q, (name, T_tcp_part), grasp.width_m)

@@ -43,7 +43,8 @@ _FLOOR_TOL_M = 1.0e-3
 # Candidate spots tested together (all turns of each), best first.
 _BATCH = 128
 
-Reachable = Callable[[str, NDArray[np.float64]], bool]
+Reachable = Callable[[str, NDArray[np.float64], Grasp], bool]
+"""(arm, T_world_tcp, grasp) → whether the arm picks the part there with that grasp."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,9 @@ class StagingLimits:
         pedestal and the base housing).
     preferred_radius_m: grasp points are sought first at this distance from
         the base axis, on the side away from the assembly.
+    tip_below_tcp_m: how far the tool reaches below the TCP, pointing down
+        (parallel jaws: to the fingertips); that stays ``tip_clearance_m`` above
+        the floor, so the fingers have room beside the staged part.
     """
 
     reach_m: float = UR5_REACH_M
@@ -71,6 +75,8 @@ class StagingLimits:
     min_radius_m: float = 0.2
     base_keepout_m: float = 0.12
     preferred_radius_m: float = 0.45
+    tip_below_tcp_m: float = 0.0
+    tip_clearance_m: float = 0.003
 
 
 def stage_parts(
@@ -81,7 +87,7 @@ def stage_parts(
     workcell_bases: Mapping[str, NDArray[np.float64]],
     *,
     clearance_m: float = 0.05,
-    limits: StagingLimits = StagingLimits(),  # noqa: B008 - frozen, safe as a default
+    limits: StagingLimits | Mapping[str, StagingLimits] = StagingLimits(),  # noqa: B008
     reachable: Reachable | None = None,
     disassembly: DisassemblyPlan | None = None,
     yaw_steps: int = 24,
@@ -95,8 +101,9 @@ def stage_parts(
     workcell_bases: arm name → (4, 4) base pose in the world.
     clearance_m: least gap between a footprint and the assembly's footprint,
         and between footprints.
-    limits: the reach model; reachable: optional exact test ``(arm, T_world_tcp)
-        → bool`` (inverse kinematics), tried on spots the reach model accepts.
+    limits: the reach model (or one per arm: the arms' tools differ);
+        reachable: optional exact test ``(arm, T_world_tcp, grasp) → bool``
+        (inverse kinematics), tried on spots the reach model accepts.
     disassembly: when given, footprints also keep ``clearance_m`` from every
         part's finishing path where that path comes down to the staged part's
         height.
@@ -114,14 +121,14 @@ def stage_parts(
     footprints: dict[str, NDArray[np.float64]] = {}
     for name in order:
         part, arm, grasp = assembly.part(name), arms_for_parts[name], grasps[name]
+        lim = limits if isinstance(limits, StagingLimits) else limits[arm]
         R_rest = resting_rotation(part, grasp)
         lying = part.mesh.vertices @ R_rest.T
         height = float(np.ptp(lying[:, 2]))
         obstacles = [("the assembly area", area, clearance_m)]
         obstacles += [(f"staged part {n!r}", fp, clearance_m) for n, fp in footprints.items()]
         obstacles += [
-            (f"the base of arm {a!r}", T[None, :2, 3], limits.base_keepout_m)
-            for a, T in bases.items()
+            (f"the base of arm {a!r}", T[None, :2, 3], lim.base_keepout_m) for a, T in bases.items()
         ]
         if disassembly is not None:
             obstacles += _path_obstacles(
@@ -136,7 +143,7 @@ def stage_parts(
             bases[arm],
             centre,
             obstacles,
-            limits,
+            lim,
             reachable,
             yaw_steps,
             grid_step_m,
@@ -258,10 +265,13 @@ def _place(
     z_lift = float(-lying[:, 2].min())
     grasp_lying = R_rest @ grasp.T_part_tcp[:3, 3]
     tcp_z = float(grasp_lying[2]) + z_lift
+    label = f"part {part.name!r} for arm {arm!r}"
+    tip = _tip_problem(tcp_z, limits)
+    if tip:
+        raise NoPlanPossible(f"cannot stage {label}: {tip}")
     spots, rho_max = _spots(T_world_base, tcp_z, centre, limits, step)
     footprint = _hull2d(lying[:, :2])
     fp_size = np.sort(np.ptp(footprint, axis=0))[::-1]
-    label = f"part {part.name!r} for arm {arm!r}"
     if len(spots) == 0:
         raise NoPlanPossible(f"cannot stage {label}: {_too_high(tcp_z, limits)}")
     yaws = 2.0 * math.pi * np.arange(yaw_steps) / yaw_steps
@@ -292,7 +302,7 @@ def _place(
                 T[:3, :3] = _rot_z3(float(yaws[j])) @ R_rest
                 T[:2, 3] = batch[i] - turned[j][0] @ grasp_lying[:2]
                 T[2, 3] = z_lift
-                if reachable is None or reachable(arm, T @ grasp.T_part_tcp):
+                if reachable is None or reachable(arm, T @ grasp.T_part_tcp, grasp):
                     return T
                 refused += 1
     tried = yaw_steps * len(spots)
@@ -320,8 +330,23 @@ def staging_height_problem(
         return e.reason
     lying = part.mesh.vertices @ R_rest.T
     tcp_z = float((R_rest @ grasp.T_part_tcp[:3, 3])[2] - lying[:, 2].min())
+    tip = _tip_problem(tcp_z, limits)
+    if tip:
+        return tip
     too_high = _radius_in_reach(T_world_base, tcp_z, limits) < limits.min_radius_m
     return _too_high(tcp_z, limits) if too_high else None
+
+
+def _tip_problem(tcp_z: float, limits: StagingLimits) -> str:
+    """Why the fingertips would not clear the floor grasping the lying part; "" when they do."""
+    tip = tcp_z - limits.tip_below_tcp_m
+    if limits.tip_below_tcp_m <= 0.0 or tip >= limits.tip_clearance_m:
+        return ""
+    return (
+        f"lying grasp side up, its grasp centre is {tcp_z * 1e3:.0f} mm above the floor and "
+        f"the fingertips reach {limits.tip_below_tcp_m * 1e3:.0f} mm below it: no room for "
+        f"the fingers on the table (they need {limits.tip_clearance_m * 1e3:.0f} mm)"
+    )
 
 
 def _radius_in_reach(

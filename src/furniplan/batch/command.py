@@ -15,6 +15,7 @@ from pathlib import Path
 from rich.console import Console
 
 from furniplan.errors import ConfigError
+from furniplan.plan_options import add_plan_options, options_of
 
 EXIT_OK, EXIT_INTERRUPTED = 0, 130
 
@@ -50,6 +51,7 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     )
     p.add_argument("--up", default="z", choices=["z", "y", "x"], help="the CAD files' up axis")
     p.add_argument("--seed", type=int, default=0)
+    add_plan_options(p)
     p.add_argument(
         "--retry-failed",
         action="store_true",
@@ -98,6 +100,7 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
         seed=args.seed,
         retry_failed=args.retry_failed,
         console=console,
+        options=options_of(args),
     )
     return EXIT_INTERRUPTED if report.interrupted else EXIT_OK
 

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 from rich.console import Console
 from rich.markup import escape
@@ -48,19 +48,24 @@ def run_batch(
     seed: int = 0,
     retry_failed: bool = False,
     console: Console | None = None,
+    options: Mapping[str, Any] | None = None,
 ) -> BatchReport:
     """Plan every assembly under ``paths`` into ``out_dir``; finished ones are skipped.
 
     Writes ``<out_dir>/<name>/{plan.json,result.json}`` as each assembly
     finishes and ``<out_dir>/summary.csv`` at the end, also after Ctrl-C
     (then ``interrupted`` is set and unfinished assemblies have no record).
-    Raises ``BlueprintError`` when a path holds no assembly.
+    options: the plan options (``plan_options.OPTION_NAMES``; default: the
+    plan command's defaults). Raises ``BlueprintError`` when a path holds no
+    assembly and ``ConfigError`` for a bad option.
     """
     console = console or Console()
     out_dir = Path(out_dir)
     jobs = make_jobs(find_assemblies(list(paths)), units)
+    opts = _options(options)
     tasks = [
-        Task(j.name, j.path, j.units, up, arms, timeout_s, seed, fault_for(j.name)) for j in jobs
+        Task(j.name, j.path, j.units, up, arms, timeout_s, seed, fault_for(j.name), opts)
+        for j in jobs
     ]
     out_dir.mkdir(parents=True, exist_ok=True)
     results: dict[str, Result] = {}
@@ -109,3 +114,17 @@ def run_batch(
             "finished results are kept, run the same command again to continue"
         )
     return BatchReport(tuple(ordered), tuple(planned_now), skipped, interrupted, len(tasks))
+
+
+def _options(options: Mapping[str, Any] | None) -> tuple[tuple[str, Any], ...]:
+    """The plan options with the plan command's defaults filled in, checked."""
+    import argparse
+
+    from furniplan.plan_options import OPTION_NAMES, add_plan_options, plan_config
+
+    parser = argparse.ArgumentParser()
+    add_plan_options(parser)
+    full = {k: v for k, v in vars(parser.parse_args([])).items() if k in OPTION_NAMES}
+    full.update(options or {})
+    plan_config(full)  # a bad option fails here, before any task starts
+    return tuple(sorted(full.items()))

@@ -35,12 +35,15 @@ def read_result(out_dir: Path, name: str) -> Result | None:
 def is_done(out_dir: Path, task: Task, retry_failed: bool) -> Result | None:
     """The stored record when ``task`` needs no planning, else None.
 
-    A record counts when it was made with the same arms and units setting and
-    its plan file (if planned) is present; timeouts and crashes count unless
+    A record counts when it was made with the same arms, units, seed and plan
+    options (orientation, tool, cup, strategy, contact rule) and its plan file
+    (if planned) is present; timeouts and crashes count unless
     ``retry_failed``, a timeout also not when the new time limit is longer.
     """
     r = read_result(out_dir, task.name)
     if r is None or r.arms != task.arms or r.units != task.units:
+        return None
+    if r.seed != task.seed or (r.options or {}) != dict(task.options):
         return None
     if r.status == "planned" and not (job_dir(out_dir, task.name) / PLAN_NAME).is_file():
         return None

@@ -36,6 +36,7 @@ class Task:
 
     timeout_s: the planner's time limit (the runner kills the task a little later).
     fault: "" normally; "crash" or "hang" only under the test hook above.
+    options: the plan options (``plan_options.OPTION_NAMES``) as sorted pairs.
     """
 
     name: str
@@ -46,6 +47,7 @@ class Task:
     timeout_s: float = 300.0
     seed: int = 0
     fault: str = ""
+    options: tuple[tuple[str, Any], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -57,7 +59,8 @@ class Result:
     sequence_s, arm_s: planner time of the sequence and two-arm stages, seconds
         (None when the stage did not finish). total_s: the whole task's wall time.
     nodes: search nodes expanded by the sequence planner (None without a sequence).
-    arms, units, timeout_s: the settings it was planned with (resuming compares them).
+    arms, units, timeout_s, seed, options: the settings it was planned with
+    (resuming compares them).
     """
 
     name: str
@@ -72,6 +75,8 @@ class Result:
     arms: bool = True
     units: str = "auto"
     timeout_s: float = 300.0
+    seed: int = 0
+    options: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -100,6 +105,8 @@ def record(task: Task, status: str, reason: str, total_s: float = 0.0) -> Result
         arms=task.arms,
         units=task.units,
         timeout_s=task.timeout_s,
+        seed=task.seed,
+        options=dict(task.options),
     )
 
 
@@ -110,9 +117,9 @@ def run_task(task: Task, log_path: Path | None = None) -> TaskOutput:
 
 
 def _plan(task: Task) -> TaskOutput:
-    from furniplan.config import PlanConfig
     from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible, PlanningTimeout
     from furniplan.pipeline import plan_path
+    from furniplan.plan_options import plan_config
 
     _inject_fault(task.fault)
     t0 = time.perf_counter()
@@ -122,7 +129,7 @@ def _plan(task: Task) -> TaskOutput:
             task.path,
             units=task.units,
             up=task.up,
-            config=PlanConfig(seed=task.seed, timeout_s=task.timeout_s),
+            config=plan_config(dict(task.options), seed=task.seed, timeout_s=task.timeout_s),
             arms=task.arms,
         )
     except (BlueprintError, ConfigError) as e:

@@ -1,4 +1,4 @@
-"""The collision model of one UR arm with its vacuum tool, and its queries.
+"""The collision model of one UR arm with its tool, and its queries.
 
 Each link is a few capsules and cylinders sized to the real arm (see
 ``ArmModel.sizes``), posed by forward kinematics. Link 0 is the fixed base
@@ -8,7 +8,7 @@ static shape of the arm too. Queries, all with coal:
 - self-collision: links at least two apart in the chain (adjacent links share
   a joint and always touch), and links 2..6 against the arm's own pedestal;
 - arm against another arm (its base and pedestal included);
-- arm against the floor (closed form for capsules and cylinders; the base
+- arm against the floor (closed form for capsules, cylinders and boxes; the base
   link stands on the pedestal and is not tested);
 - arm against meshes supplied by the caller as (coal geometry, T_world_mesh);
 - clearance: the smallest distance over the same pairs.
@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from furniplan.config import Tolerances
 from furniplan.robot.arm import ArmModel
 from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.tool import VacuumTool
+from furniplan.robot.tool import Tool
 
 MeshPose = tuple[coal.CollisionGeometry, NDArray[np.float64]]
 """A caller's obstacle: a coal geometry and its (4, 4) pose in the world."""
@@ -52,11 +52,14 @@ class LinkShape:
 
     name: e.g. "forearm_tube".
     link: 0..6 (DH frame it moves with), or ``PEDESTAL``.
-    kind: "capsule" or "cylinder".
+    kind: "capsule", "cylinder" or "box".
     radius_m, half_length_m: the primitive's size (a capsule's half length is
-        that of its segment, without the caps).
+        that of its segment, without the caps). A box has radius_m the
+        half-diagonal of its x-y section and half_length_m its z half extent
+        (a cylinder about its local z axis that holds it).
     T_link_shape: (4, 4) float, the primitive's frame in the link (DH) frame,
         or in the world for the pedestal.
+    half_extents: (3,) float, a box's half sizes along its local axes.
     """
 
     name: str
@@ -65,15 +68,22 @@ class LinkShape:
     radius_m: float
     half_length_m: float
     T_link_shape: NDArray[np.float64]
+    half_extents: NDArray[np.float64] | None = None
 
     @property
     def bounding_radius_m(self) -> float:
         """Radius of a sphere about the shape's centre that holds it."""
+        if self.kind == "box":
+            assert self.half_extents is not None
+            return float(np.linalg.norm(self.half_extents))
         if self.kind == "capsule":
             return self.half_length_m + self.radius_m
         return float(np.hypot(self.half_length_m, self.radius_m))
 
     def geometry(self) -> coal.CollisionGeometry:
+        if self.kind == "box":
+            assert self.half_extents is not None
+            return coal.Box(*(2.0 * np.asarray(self.half_extents, dtype=float)))
         if self.kind == "capsule":
             return coal.Capsule(self.radius_m, 2.0 * self.half_length_m)
         return coal.Cylinder(self.radius_m, 2.0 * self.half_length_m)
@@ -96,7 +106,7 @@ def _segment(
     return LinkShape(name, link, kind, radius, 0.5 * length, T)
 
 
-def arm_shapes(m: ArmModel, tool: VacuumTool) -> tuple[LinkShape, ...]:
+def arm_shapes(m: ArmModel, tool: Tool) -> tuple[LinkShape, ...]:
     """The arm's primitives (links 0..6 and the tool), in DH link frames."""
     s = m.sizes
     so = s.shoulder_offset
@@ -142,8 +152,16 @@ def arm_shapes(m: ArmModel, tool: VacuumTool) -> tuple[LinkShape, ...]:
         ),
         _segment("flange", 6, "cylinder", 0.7 * r_wr, (0, 0, -_FLANGE_THICKNESS_M), (0, 0, 0)),
     ]
-    for name, radius, z0, z1 in tool.collision_cylinders():
-        shapes.append(_segment(name, 6, "cylinder", radius, (0, 0, z0), (0, 0, z1)))
+    # The tool's primitives are given in the flange frame, which is DH frame 6.
+    for ts in tool.collision_shapes():
+        T = np.asarray(ts.T_flange_shape, dtype=float)
+        if ts.kind == "box":
+            h = np.asarray(ts.half_extents_m, dtype=float)
+            shapes.append(
+                LinkShape(ts.name, 6, "box", float(np.hypot(h[0], h[1])), float(h[2]), T, h)
+            )
+        else:
+            shapes.append(LinkShape(ts.name, 6, ts.kind, ts.radius_m, ts.half_length_m, T))
     return tuple(shapes)
 
 
@@ -165,7 +183,7 @@ class ArmCollisionModel:
     def __init__(
         self,
         kinematics: ArmKinematics,
-        tool: VacuumTool,
+        tool: Tool,
         *,
         pedestal_radius_m: float | None = None,
         floor_z: float = 0.0,
@@ -192,9 +210,17 @@ class ArmCollisionModel:
         self._radius = np.array([s.radius_m for s in self.shapes])
         self._half = np.array([s.half_length_m for s in self.shapes])
         self._capsule = np.array([s.kind == "capsule" for s in self.shapes])
+        self._box = np.array([s.kind == "box" for s in self.shapes])
+        self._half_extents = np.array(
+            [np.zeros(3) if s.half_extents is None else s.half_extents for s in self.shapes]
+        )
         self._static = self._links <= 0
         self._dynamic_idx = np.flatnonzero(~self._static)
-        self._cup = next(i for i, s in enumerate(self.shapes) if s.name == "tool_cup")
+        # The tool's contact shapes (the cup, or the two pads) may touch the part held.
+        contact = set(tool.contact_shapes)
+        self._contact = np.array(
+            [i for i, s in enumerate(self.shapes) if s.name in contact], dtype=np.intp
+        )
         self._transforms = [coal.Transform3s() for _ in range(n)]
         self._T_world_shape = np.zeros((n, 4, 4))
         self._frame_of_shape = np.where(self._links == PEDESTAL, 0, self._links)
@@ -277,9 +303,9 @@ class ArmCollisionModel:
     ) -> bool:
         """Whether a moving link comes closer than ``margin_m`` to one of ``meshes``.
 
-        exclude_tool_contact: skip the suction cup against these meshes: use it
-            for the part the cup holds (attached to the tool), whose face the
-            cup presses on.
+        exclude_tool_contact: skip the tool's contact shapes (the suction cup, or
+            the finger pads) against these meshes: use it for the part the tool
+            holds (attached to it), whose faces those shapes press on.
         """
         self.checks += 1
         if not meshes:
@@ -287,7 +313,7 @@ class ArmCollisionModel:
         T = self.pose(q)
         shapes = self._dynamic_idx
         if exclude_tool_contact:
-            shapes = shapes[shapes != self._cup]
+            shapes = shapes[~np.isin(shapes, self._contact)]
         gap = self._mesh_gaps(T, shapes, meshes)
         si, mj = np.nonzero(gap < self.margin_m)
         if si.size == 0:
@@ -385,7 +411,7 @@ class ArmCollisionModel:
         dreq, dres = self._dreq, self._dres
         shapes = self._dynamic_idx
         if exclude_tool_contact:
-            shapes = shapes[shapes != self._cup]
+            shapes = shapes[~np.isin(shapes, self._contact)]
         if meshes:
             # Nearest bounding spheres first; stop once they are farther than the best.
             lower = self._mesh_gaps(T, shapes, meshes)
@@ -528,7 +554,13 @@ class ArmCollisionModel:
         uz = np.abs(T[:, 2, 2])
         r, h = self._radius[self._dynamic_idx], self._half[self._dynamic_idx]
         side = np.where(self._capsule[self._dynamic_idx], r, r * np.sqrt(np.maximum(0, 1 - uz**2)))
-        return T[:, 2, 3] - h * uz - side - self.floor_z
+        low = T[:, 2, 3] - h * uz - side
+        box = self._box[self._dynamic_idx]
+        if box.any():
+            # A box's lowest point: centre z minus sum_k |R[2, k]| h_k.
+            hk = self._half_extents[self._dynamic_idx][box]
+            low[box] = T[box, 2, 3] - np.sum(np.abs(T[box, 2, :3]) * hk, axis=1)
+        return low - self.floor_z
 
     def _arm_pairs(
         self, q: ArrayLike, other: ArmCollisionModel, q_other: ArrayLike, margin: float

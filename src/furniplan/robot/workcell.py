@@ -18,7 +18,7 @@ from furniplan.errors import ConfigError
 from furniplan.robot.arm import ArmModel, arm_model
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.tool import VacuumTool
+from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
 
 DEFAULT_BASES: Mapping[str, tuple[float, float, float]] = {
     "A": (0.5, 0.0, 0.25),
@@ -47,9 +47,10 @@ class Workcell:
     """The cell both arms work in.
 
     arm: the arm model (both arms are the same model).
-    tool: the vacuum gripper on each flange.
+    tool: the tool of arms not named in ``tools`` (the vacuum gripper).
     mounts: one per arm, in order ("A", "B").
     floor_z: height of the floor, metres.
+    tools: arm name → its tool, for arms whose tool is not ``tool``.
     pedestal_radius_m: radius of the cylindrical pedestal under each base
         (from the floor up to the base). ``default_workcell`` makes it 25 mm
         wider than the base housing, like a mounting plate: 0.1 m for the UR5.
@@ -60,6 +61,19 @@ class Workcell:
     mounts: tuple[ArmMount, ...] = ()
     floor_z: float = 0.0
     pedestal_radius_m: float = 0.1
+    tools: tuple[tuple[str, Tool], ...] = ()
+
+    def tool_of(self, name: str) -> Tool:
+        """The tool on arm ``name``."""
+        return dict(self.tools).get(name, self.tool)
+
+    def tool_for_grip(self, name: str, grip_m: float) -> Tool:
+        """Arm ``name``'s tool as it holds a part ``grip_m`` wide (jaws: the fingers
+        over their travel from open to closed on it; a cup: itself)."""
+        tool = self.tool_of(name)
+        if isinstance(tool, ParallelJawTool) and grip_m > 0.0:
+            return tool.for_grip(grip_m)
+        return tool
 
     @property
     def arm_names(self) -> tuple[str, ...]:
@@ -72,14 +86,19 @@ class Workcell:
         raise ConfigError(f"no arm {name!r} in the workcell; arms: {', '.join(self.arm_names)}")
 
     def kinematics(self, name: str) -> ArmKinematics:
-        """Kinematics of arm ``name`` with the TCP at the suction cup face."""
-        return ArmKinematics(self.arm, self.mount(name).T_world_base, self.tool.T_flange_tcp)
+        """Kinematics of arm ``name`` with the TCP of its tool."""
+        return ArmKinematics(
+            self.arm, self.mount(name).T_world_base, self.tool_of(name).T_flange_tcp
+        )
 
-    def collision_model(self, name: str, margin_m: float = 0.0) -> ArmCollisionModel:
-        """A fresh collision model of arm ``name`` (with its pedestal)."""
+    def collision_model(
+        self, name: str, margin_m: float = 0.0, tool: Tool | None = None
+    ) -> ArmCollisionModel:
+        """A fresh collision model of arm ``name`` (with its pedestal), with its tool
+        or ``tool`` (the same tool at another opening)."""
         return ArmCollisionModel(
             self.kinematics(name),
-            self.tool,
+            self.tool_of(name) if tool is None else tool,
             pedestal_radius_m=self.pedestal_radius_m,
             floor_z=self.floor_z,
             margin_m=margin_m,
@@ -97,8 +116,8 @@ class Workcell:
 
     @property
     def tcp_reach_m(self) -> float:
-        """Largest distance from a shoulder centre to the TCP."""
-        return self.arm.reach_m(self.tool.length_m)
+        """Largest distance from a shoulder centre to the TCP (of the longest tool)."""
+        return self.arm.reach_m(max(self.tool_of(a).length_m for a in self.arm_names))
 
 
 def base_facing(position: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
@@ -123,9 +142,11 @@ def default_workcell(
     target: Sequence[float] = (0.0, 0.0, 0.0),
     tool: VacuumTool | None = None,
     floor_z: float = 0.0,
+    tools: Mapping[str, Tool] | None = None,
 ) -> Workcell:
     """The paper's cell: two ``arm`` arms at ``bases`` (default ``DEFAULT_BASES``,
-    metres) facing ``target``, each on a pedestal down to the floor."""
+    metres) facing ``target``, each on a pedestal down to the floor; ``tools``:
+    arm → tool, for arms that carry another tool than ``tool``."""
     model = arm_model(arm)
     positions = DEFAULT_BASES if bases is None else bases
     mounts = []
@@ -142,6 +163,7 @@ def default_workcell(
         mounts=tuple(mounts),
         floor_z=floor_z,
         pedestal_radius_m=model.sizes.base_radius + _PEDESTAL_RIM_M,
+        tools=tuple((tools or {}).items()),
     )
 
 

@@ -1,0 +1,67 @@
+"""Refuse at once a part that no tool on the arms can grasp, whatever the order.
+
+Each part is tried alone, far above the floor, with every tool the arms
+carry: with nothing placed around it and no floor under it, a part without a
+grasp has none in any assembly order or orientation, so searching orders
+cannot help. The refusal names the part and each tool's numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from furniplan.config import PlanConfig
+from furniplan.errors import NoPlanPossible
+from furniplan.geometry.assembly import Assembly
+from furniplan.robot.tool import Tool, VacuumTool, make_tool
+from furniplan.robot.tool_grasps import friction_of, tool_grasps, why_no_tool_grasp
+from furniplan.robot.workcell import Workcell, default_workcell
+
+_ALOFT_M = 10.0  # far above the floor: nothing but the part itself is in the way
+
+
+def workcell_for(config: PlanConfig) -> Workcell:
+    """The paper's cell with the tools ``config`` names per arm (``--tool``, ``--cup``)."""
+    cup = VacuumTool(cup_diameter_m=config.cup_diameter_m)
+    tools = {a: make_tool(name, config.cup_diameter_m) for a, name in config.tools}
+    return default_workcell(tool=cup, tools=tools)
+
+
+def _tools(workcell: Workcell) -> list[Tool]:
+    seen: dict[str, Tool] = {}
+    for a in workcell.arm_names:
+        tool = workcell.tool_of(a)
+        seen.setdefault(tool.name, tool)
+    return list(seen.values())
+
+
+def ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> str:
+    """Why some part has no grasp by any tool even alone; "" when every part has one."""
+    friction = friction_of(config)
+    for part in assembly.parts:
+        T = part.T_world_part.copy()
+        T[2, 3] += _ALOFT_M
+        alone = replace(part, T_world_part=T)
+        solo = Assembly(assembly.name, assembly.source, (alone,), np.eye(4), assembly.units)
+        whys = []
+        for tool in _tools(workcell):
+            if tool_grasps(tool, alone, solo, present=(), seed=config.seed, friction=friction):
+                break
+            whys.append(why_no_tool_grasp(tool, alone, solo, present=(), friction=friction))
+        else:
+            return (
+                f"no tool grasps part {part.name!r} even with nothing else placed, so no "
+                "assembly order can help: " + "; ".join(whys)
+            )
+    return ""
+
+
+def check_graspable(
+    assembly: Assembly, config: PlanConfig, workcell: Workcell | None = None
+) -> None:
+    """Raise ``NoPlanPossible`` when some part has no grasp by any tool (see module)."""
+    why = ungraspable(assembly, workcell_for(config) if workcell is None else workcell, config)
+    if why:
+        raise NoPlanPossible(why)

@@ -1,0 +1,348 @@
+"""Antipodal grasps: where a parallel-jaw gripper can hold a part, ranked best first.
+
+Points sampled on the part's surface cast a ray inwards along their normal;
+where it leaves the part, a second point is found. The pair is antipodal when
+the two outward normals are opposite within ``normal_cos`` (ASAP and Fabrica
+keep pairs whose normals agree to 0.95) and fits the jaws when the width
+between them leaves ``open_margin_m`` each side within the stroke. The TCP
+sits midway between the points with its x axis along the pair; approach
+directions (TCP z) are sampled about that axis.
+
+A grasp is kept when the pads, finger links and palm are free: of the part
+itself with the jaws open and closed, and of the other parts present and the
+floor with each finger over its whole travel from closed on the part to open
+around it (the jaws open between neighbours to let go); and when friction
+holds the part: both pads pressing with the data sheet's grip force resist
+the part's weight and the insertion push (tangential) and the weight's torque
+about the grasp axis (torsion), whatever the part's orientation.
+
+Ranking (higher is better): the grasp axis near the centroid, pads fully on
+the part, and, more weakly, the tool standing out of the assembly and up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.coal_mesh import bvh, transform3s
+from furniplan.geometry.part import Part
+from furniplan.plan import Grasp
+from furniplan.robot.grasps import GraspCandidate
+from furniplan.robot.tool import ParallelJawTool
+
+W_LEVER = 1.0
+W_PAD = 0.5
+W_OUT = 0.25
+W_UP = 0.25
+G_M_S2 = 9.81
+_MIN_WIDTH_M = 0.002
+_PAD_GRID = 3  # pad points per side checked on the part, per direction
+
+
+@dataclass(frozen=True)
+class Friction:
+    """The holding model: pad friction coefficient, density (kg/m^3) used for the
+    part's mass, and the push (N) the arm exerts when inserting the part."""
+
+    mu: float = 0.5
+    density_kg_m3: float = 700.0
+    push_n: float = 20.0
+
+
+@dataclass
+class _Report:
+    """What the search found, for explanations (widths in metres)."""
+
+    pairs: int = 0
+    narrowest_m: float = np.inf
+    fitting: int = 0
+    friction: list[str] = field(default_factory=list)
+    blockers: set[str] = field(default_factory=set)
+    tried: int = 0
+
+
+def antipodal_candidates(
+    part: Part,
+    assembly: Assembly,
+    tool: ParallelJawTool,
+    *,
+    present: tuple[str, ...] | None = None,
+    friction: Friction = Friction(),  # noqa: B008 - frozen, safe as a default
+    seed: int = 0,
+    samples: int = 600,
+    angles: int = 10,
+    normal_cos: float = 0.95,
+    max_pairs: int = 40,
+    clearance_m: float = 0.002,
+) -> tuple[GraspCandidate, ...]:
+    """Antipodal grasps of ``part`` at its final pose in ``assembly``, best first.
+
+    present: the other parts that are obstacles (default: all of them).
+    samples: surface points cast; angles: approach directions per pair;
+    max_pairs: pairs tried (best lever first, spread over the part).
+    Returns () when none works (``explain_no_antipodal`` says why).
+    """
+    return _search(part, assembly, tool, present, friction, seed, samples, angles, normal_cos,
+                   max_pairs, clearance_m)[0]  # fmt: skip
+
+
+def explain_no_antipodal(
+    part: Part,
+    assembly: Assembly,
+    tool: ParallelJawTool,
+    *,
+    present: tuple[str, ...] | None = None,
+    friction: Friction = Friction(),  # noqa: B008
+    seed: int = 0,
+) -> str:
+    """Why ``antipodal_candidates`` (same options) finds nothing; "" when it finds one."""
+    found, rep = _search(part, assembly, tool, present, friction, seed, 600, 10, 0.95, 40, 0.002)
+    if found:
+        return ""
+    label, jaws = f"part {part.name!r}", f"the {tool.label}'s"
+    if rep.pairs == 0:
+        return f"{label} has no two opposite parallel faces for {jaws} pads"
+    if rep.fitting == 0:
+        return (
+            f"{label}: its narrowest width between opposite faces is "
+            f"{rep.narrowest_m * 1e3:.0f} mm, wider than {jaws} {tool.stroke_m * 1e3:.0f} mm "
+            f"stroke (it grips at most {tool.max_width_m * 1e3:.0f} mm, opening "
+            f"{tool.open_margin_m * 1e3:.0f} mm round the part)"
+        )
+    if rep.tried == 0 and rep.friction:
+        return f"{label}: {jaws} grip cannot hold it: {rep.friction[0]}"
+    hit = ", ".join(sorted(rep.blockers)) or "the part itself"
+    return (
+        f"{label}: every one of the {rep.tried} parallel grasps tried "
+        f"({rep.fitting} opposite-face pairs within {jaws} stroke) puts the fingers or "
+        f"palm into {hit}"
+    )
+
+
+def _search(
+    part: Part,
+    assembly: Assembly,
+    tool: ParallelJawTool,
+    present: tuple[str, ...] | None,
+    friction: Friction,
+    seed: int,
+    samples: int,
+    angles: int,
+    normal_cos: float,
+    max_pairs: int,
+    clearance_m: float,
+) -> tuple[tuple[GraspCandidate, ...], _Report]:
+    rep = _Report()
+    mesh = part.mesh
+    p, q, width = _pairs(mesh, samples, seed, normal_cos)
+    rep.pairs = len(width)
+    rep.narrowest_m = float(width.min()) if len(width) else np.inf
+    fit = (width >= _MIN_WIDTH_M) & (width <= tool.max_width_m)
+    p, q, width = p[fit], q[fit], width[fit]
+    rep.fitting = len(width)
+    if not len(width):
+        return (), rep
+    axis = (q - p) / width[:, None]
+    centre = 0.5 * (p + q)
+    # Distance of the centroid (the part frame's origin) from each grasp axis.
+    lever = np.linalg.norm(np.cross(-centre, axis), axis=1)
+    held = _holds(part, tool, friction, lever, rep)
+    order = [i for i in np.argsort(lever, kind="stable") if held[i]]
+    picked = _spread(centre, order, 0.5 * tool.pad_width_m, max_pairs)
+    if not picked:
+        return (), rep
+    size = max(float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))), 1e-9)
+    away = part.centroid - assembly.volume_centroid()
+    away /= max(float(np.linalg.norm(away)), 1e-12)
+    checker = _Clearance(part, assembly, present, clearance_m)
+    out: list[GraspCandidate] = []
+    for i in picked:
+        for T in _frames(centre[i], axis[i], angles):
+            rep.tried += 1
+            cover = _pad_cover(mesh, tool, T, float(width[i]))
+            if cover <= 0.0:
+                rep.blockers.add("empty space beside the part (the pads miss it)")
+                continue
+            hits = checker.blockers(tool, T, float(width[i]))
+            if hits:
+                rep.blockers |= hits
+                continue
+            out_w = -(part.T_world_part[:3, :3] @ T[:3, 2])  # the way the tool stands out
+            score = (
+                W_LEVER * (1.0 - lever[i] / size)
+                + W_PAD * cover
+                + W_OUT * float(out_w @ away)
+                + W_UP * float(out_w[2])
+            )
+            out.append(GraspCandidate(Grasp(T, -1, float(width[i])), score, centre[i].copy()))
+    out.sort(key=lambda c: -c.score)
+    return tuple(out), rep
+
+
+def _pairs(
+    mesh: trimesh.Trimesh, samples: int, seed: int, normal_cos: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(p, q, width): surface points, where their inward rays leave the part, and the
+    distance between, for the antipodal pairs among ``samples`` sampled points."""
+    points, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
+    normals = mesh.face_normals[faces]
+    eps = 1e-6 * max(float(mesh.scale), 1e-9)
+    hit, ray, tri = mesh.ray.intersects_location(
+        points - eps * normals, -normals, multiple_hits=False
+    )
+    if not len(ray):
+        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
+    opposite = np.einsum("ij,ij->i", normals[ray], mesh.face_normals[tri]) <= -normal_cos
+    p, q = points[ray][opposite], hit[opposite]
+    return p, q, np.linalg.norm(q - p, axis=1)
+
+
+def _holds(
+    part: Part, tool: ParallelJawTool, friction: Friction, lever: NDArray[np.float64], rep: _Report
+) -> NDArray[np.bool_]:
+    """(n,) whether friction holds the part at each pair's lever arm (metres)."""
+    mass = part.volume_m3 * friction.density_kg_m3
+    weight = mass * G_M_S2
+    grip = 2.0 * friction.mu * tool.grip_force_n  # two pads, each pressing grip_force_n
+    if mass > tool.payload_kg:
+        rep.friction.append(
+            f"it weighs {mass:.1f} kg (at {friction.density_kg_m3:.0f} kg/m³), more than the "
+            f"{tool.payload_kg:g} kg payload"
+        )
+        return np.zeros(len(lever), dtype=bool)
+    if weight + friction.push_n > grip:
+        rep.friction.append(
+            f"its weight {weight:.0f} N and the {friction.push_n:.0f} N insertion push exceed "
+            f"the {grip:.0f} N of friction (μ = {friction.mu:g}, {tool.grip_force_n:.0f} N grip)"
+        )
+        return np.zeros(len(lever), dtype=bool)
+    # Torsional friction of a pad: μ F times the pads' mean distance from their centre.
+    u = (np.arange(8) + 0.5) / 8 - 0.5
+    gu, gv = np.meshgrid(u * tool.pad_width_m, u * tool.pad_length_m)
+    r_eff = float(np.hypot(gu, gv).mean())
+    ok = weight * lever <= grip * r_eff
+    if not ok.any():
+        rep.friction.append(
+            f"its weight ({weight:.0f} N) turns it in the pads at every grasp: "
+            f"{weight * lever.min():.2f} N·m at the nearest ({lever.min() * 1e3:.0f} mm from "
+            f"its centre of mass), the pads hold {grip * r_eff:.2f} N·m"
+        )
+    return np.asarray(ok)
+
+
+def _spread(centre: NDArray[np.float64], order: list[int], gap: float, k: int) -> list[int]:
+    """Up to ``k`` of ``order`` (best first), each ``gap`` from those taken before."""
+    taken: list[int] = []
+    for i in order:
+        if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in taken):
+            taken.append(int(i))
+            if len(taken) == k:
+                break
+    return taken
+
+
+def _frames(
+    centre: NDArray[np.float64], axis: NDArray[np.float64], angles: int
+) -> list[NDArray[np.float64]]:
+    """T_part_tcp at ``centre``: x along the grasp axis, z turned about it in ``angles`` steps."""
+    helper = np.array([0.0, 0.0, 1.0]) if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e1 = np.cross(axis, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    out = []
+    for k in range(angles):
+        a = 2.0 * np.pi * k / angles
+        z = np.cos(a) * e1 + np.sin(a) * e2
+        T = np.eye(4)
+        T[:3, :3] = np.column_stack([axis, np.cross(z, axis), z])
+        T[:3, 3] = centre
+        out.append(T)
+    return out
+
+
+def _pad_cover(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: float
+) -> float:
+    """Fraction of points over both pads under which the part's surface lies in the
+    pad's plane (within 1 mm): 1 when the pads sit fully on the part."""
+    u = np.linspace(-0.4, 0.4, _PAD_GRID)
+    gy, gz = np.meshgrid(u * tool.pad_width_m, u * tool.pad_length_m)
+    off = np.stack([gy.ravel(), gz.ravel()], axis=1)
+    x, y, z, c = T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3]
+    standoff = 0.01
+    origins, dirs = [], []
+    for s in (-1.0, 1.0):
+        base = c + s * (0.5 * w + standoff) * x
+        origins.append(base + off[:, :1] * y + off[:, 1:] * z)
+        dirs.append(np.tile(-s * x, (len(off), 1)))
+    o, d = np.vstack(origins), np.vstack(dirs)
+    hit, ray, _ = mesh.ray.intersects_location(o, d, multiple_hits=False)
+    dist = np.full(len(o), np.inf)
+    dist[ray] = np.linalg.norm(hit - o[ray], axis=1)
+    return float(np.mean(np.abs(dist - standoff) <= 1e-3))
+
+
+class _Clearance:
+    """The fingers and palm against the part itself, the other parts present and the floor."""
+
+    def __init__(
+        self, part: Part, assembly: Assembly, present: tuple[str, ...] | None, gap: float
+    ) -> None:
+        others = [
+            p
+            for p in assembly.parts
+            if p.name != part.name and (present is None or p.name in present)
+        ]
+        self.part = part
+        self.gap = gap
+        self.names = [p.name for p in others]
+        self.models = [bvh(p.mesh) for p in others]
+        self.poses = [transform3s(p.T_world_part) for p in others]
+        self.bounds = np.array([p.bounds for p in others]).reshape(-1, 2, 3)
+        self.self_model = bvh(part.mesh)
+        self.req, self.res = coal.CollisionRequest(), coal.CollisionResult()
+
+    def blockers(
+        self, tool: ParallelJawTool, T_part_tcp: NDArray[np.float64], w: float
+    ) -> set[str]:
+        T_part_flange = T_part_tcp @ np.linalg.inv(tool.T_flange_tcp)
+        hits: set[str] = set()
+        # The part itself: jaws open round it, and closed on it (pads then touch it).
+        opened = tool.with_opening(tool.approach_width_m(w))
+        closed = [s for s in tool.with_opening(w).collision_shapes() if "pad" not in s.name]
+        for shape in list(opened.collision_shapes()) + closed:
+            if self._collides(self.self_model, coal.Transform3s(), shape, T_part_flange, 0.0):
+                return {"the part itself"}
+        # Neighbours and floor: every finger over its travel, closed to open.
+        T_world_flange = self.part.T_world_part @ T_part_flange
+        for shape in tool.for_grip(w).collision_shapes():
+            T = T_world_flange @ shape.T_flange_shape
+            h = np.asarray(shape.half_extents_m)
+            low = T[2, 3] - float(np.abs(T[2, :3]) @ h)
+            if low < self.gap:
+                hits.add("the floor")
+            r = float(np.linalg.norm(h))
+            near = np.all(
+                (self.bounds[:, 0] <= T[:3, 3] + r + self.gap)
+                & (self.bounds[:, 1] >= T[:3, 3] - r - self.gap),
+                axis=1,
+            )
+            for k in np.flatnonzero(near).tolist():
+                if self._collides(self.models[k], self.poses[k], shape, T_world_flange, self.gap):
+                    hits.add(repr(self.names[k]))
+        return hits
+
+    def _collides(
+        self, model: coal.BVHModelOBBRSS, tf: coal.Transform3s, shape, T_frame_flange, gap: float
+    ) -> bool:
+        box = coal.Box(*(2.0 * np.asarray(shape.half_extents_m, dtype=float)))
+        T = T_frame_flange @ shape.T_flange_shape
+        self.req.security_margin = gap
+        self.res.clear()
+        return bool(coal.collide(model, tf, box, transform3s(T), self.req, self.res))

@@ -1,0 +1,73 @@
+"""Grasps for whichever tool an arm carries: suction grasps for the cup,
+antipodal grasps for parallel jaws; and why a tool has none."""
+
+from __future__ import annotations
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.part import Part
+from furniplan.robot.antipodal import Friction, antipodal_candidates, explain_no_antipodal
+from furniplan.robot.grasps import GraspCandidate, explain_no_grasp, grasp_candidates
+from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
+from furniplan.sequence.rules import Touching
+
+
+def tool_grasps(
+    tool: Tool,
+    part: Part,
+    assembly: Assembly,
+    contacts: Touching | None = None,
+    *,
+    present: tuple[str, ...] | None = None,
+    seed: int = 0,
+    points_per_face: int = 4,
+    spins: int = 4,
+    friction: Friction = Friction(),  # noqa: B008 - frozen, safe as a default
+) -> tuple[GraspCandidate, ...]:
+    """The grasps of ``part`` at its final pose that ``tool`` has, best first."""
+    if isinstance(tool, ParallelJawTool):
+        return antipodal_candidates(part, assembly, tool, present=present, friction=friction,
+                                    seed=seed)  # fmt: skip
+    assert isinstance(tool, VacuumTool)
+    return grasp_candidates(
+        part,
+        assembly,
+        contacts,
+        cup_diameter_m=tool.cup_diameter_m,
+        tool_length_m=tool.length_m,
+        seed=seed,
+        present=present,
+        points_per_face=points_per_face,
+        spins=spins,
+    )
+
+
+def why_no_tool_grasp(
+    tool: Tool,
+    part: Part,
+    assembly: Assembly,
+    contacts: Touching | None = None,
+    *,
+    present: tuple[str, ...] | None = None,
+    friction: Friction = Friction(),  # noqa: B008
+) -> str:
+    """Why ``tool_grasps`` (same options) finds nothing; "" when it finds a grasp."""
+    if isinstance(tool, ParallelJawTool):
+        return explain_no_antipodal(part, assembly, tool, present=present, friction=friction)
+    assert isinstance(tool, VacuumTool)
+    return explain_no_grasp(
+        part,
+        assembly,
+        contacts,
+        cup_diameter_m=tool.cup_diameter_m,
+        tool_length_m=tool.length_m,
+        present=present,
+    )
+
+
+def friction_of(config: object) -> Friction:
+    """The holding model of a ``PlanConfig``."""
+    return Friction(
+        mu=float(getattr(config, "friction", 0.5)),
+        density_kg_m3=float(getattr(config, "density_kg_m3", 700.0)),
+        push_n=float(getattr(config, "insert_push_n", 20.0)),
+    )
