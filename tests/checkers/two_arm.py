@@ -10,7 +10,10 @@ of an arm moves more than ``step_m`` between two samples) and checks:
 
 - joint limits, and joint speeds between timed samples;
 - no arm–arm, arm–part, arm–floor or self collision (part meshes as coal BVHs;
-  the cup may touch the part it holds or is about to grip or has released);
+  the cup, or the jaws' pads, may touch the part it holds or is about to grip
+  or has released); parallel jaws are the plan's recorded tool as boxes (palm,
+  finger links, pads), closed on the part's recorded width while gripping and
+  open around it otherwise, and each pad touches the part it grips;
 - while suction is on, the part moves rigidly with the tool; suction starts at
   the part's staged pose; each part ends at its final pose;
 - during ``insert`` the part's motion equals its finishing path.
@@ -70,14 +73,57 @@ def _fk(q: NDArray[np.float64], d: tuple, a: tuple) -> NDArray[np.float64]:
 
 
 @dataclass(frozen=True)
+class _Jaws:
+    """A parallel gripper as the plan records it (metres, flange frame)."""
+
+    stroke: float
+    pad_w: float
+    pad_len: float
+    finger_t: float
+    palm: tuple[float, float]
+    palm_depth: float
+    margin: float
+
+    @staticmethod
+    def of(d: dict) -> _Jaws | None:
+        if d.get("kind") != "parallel":
+            return None
+        return _Jaws(float(d["stroke_m"]), float(d["pad_width_m"]), float(d["pad_length_m"]),
+                     float(d["finger_thickness_m"]), tuple(d["palm_m"]), float(d["palm_depth_m"]),
+                     float(d.get("open_margin_m", 0.005)))  # fmt: skip
+
+    def boxes(self, length: float, width: float) -> list[tuple[str, NDArray, NDArray]]:
+        """(name, centre, half extents) in the flange frame, pads ``width`` apart.
+        The finger links stand 3 mm back from the pads' faces."""
+        px, py = 0.5 * self.palm[0], 0.5 * self.palm[1]
+        out = [
+            (
+                "palm",
+                np.array([0, 0, 0.5 * self.palm_depth]),
+                np.array([px, py, 0.5 * self.palm_depth]),
+            )
+        ]
+        tip, top = length + 0.5 * self.pad_len, length - 0.5 * self.pad_len
+        for side, s in (("l", -1.0), ("r", 1.0)):
+            for nm, inner, z0, z1 in (("finger", 0.5 * width + 0.003, self.palm_depth, top),
+                                      ("pad", 0.5 * width, top, tip)):  # fmt: skip
+                outer = 0.5 * width + self.finger_t
+                c = np.array([s * 0.5 * (inner + outer), 0.0, 0.5 * (z0 + z1)])
+                out.append((f"{nm}_{side}", c, np.array([0.5 * (outer - inner), 0.5 * self.pad_w,
+                                                           0.5 * (z1 - z0)])))  # fmt: skip
+        return out
+
+
+@dataclass(frozen=True)
 class _Arm:
-    """An arm for the checker: base pose, tool length and capsules."""
+    """An arm for the checker: base pose, tool length and capsules (and jaws)."""
 
     name: str
     T_world_base: NDArray[np.float64]
     tool_length_m: float
     cup_radius_m: float
     model: str = "ur5"
+    jaws: _Jaws | None = None
 
     def frames(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         d, a = _DH[self.model]
@@ -96,16 +142,35 @@ class _Arm:
         fore0, fore1 = o[2] + 0.016 * z[2], o[3] + 0.016 * z[3]
         cup_top = o[6] + (self.tool_length_m - 0.02) * z[6]
         tcp = o[6] + self.tool_length_m * z[6]
-        return [
+        arm = [
             ("upper_arm", upper0, upper1, 0.045),
             ("forearm", fore0, fore1, 0.038),
             # Along the wrist 1 and wrist 2 axes, inside the planner's housings (a
             # single o3 -> o5 capsule would cut across the corner, outside them).
             ("wrist", o[3] + 0.012 * z[3], o[4], 0.038),
             ("wrist2", o[4], o[5], 0.038),
-            ("tool", o[6], cup_top, 0.016),
-            ("cup", cup_top, tcp, self.cup_radius_m),
         ]
+        if self.jaws is not None:
+            return arm
+        return arm + [("tool", o[6], cup_top, 0.016), ("cup", cup_top, tcp, self.cup_radius_m)]
+
+    def tool_boxes(
+        self, q: NDArray[np.float64], width: float
+    ) -> list[tuple[str, coal.Box, coal.Transform3s]]:
+        """The jaws' boxes in the world, pads ``width`` apart (none for a cup)."""
+        if self.jaws is None:
+            return []
+        F = self.frames(q)[6]
+        out = []
+        for nm, c, h in self.jaws.boxes(self.tool_length_m, width):
+            out.append(
+                (
+                    nm,
+                    coal.Box(*(2 * h)),
+                    coal.Transform3s(F[:3, :3].copy(), F[:3, :3] @ c + F[:3, 3]),
+                )
+            )
+        return out
 
     def tcp(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         F = self.frames(q)[6]
@@ -162,10 +227,13 @@ def check_two_arm_plan(
     dp = plan.disassembly
     assert dp is not None
     cup_r = max(0.5 * cup_diameter_m - 0.002, 0.005)
-    arms = {
-        n: _Arm(n, np.asarray(T, dtype=float), tool_length_m, cup_r)
-        for n, T in plan.T_world_base.items()
-    }
+    arms = {}
+    for n, T in plan.T_world_base.items():
+        rec = plan.tools.get(n, {})
+        jaws = _Jaws.of(rec)
+        length = float(rec.get("length_m", tool_length_m)) if rec else tool_length_m
+        r = cup_r if not rec or jaws else max(0.5 * float(rec["cup_diameter_m"]) - 0.002, 0.005)
+        arms[n] = _Arm(n, np.asarray(T, dtype=float), length, r, jaws=jaws)
     segs = {n: list(plan.segments(n)) for n in arms}
     bvhs = {p.name: _bvh(p.mesh) for p in assembly.parts}
     final = {n: dp.finishing_path(n)[-1] for n in dp.assembly_order}
@@ -177,6 +245,7 @@ def check_two_arm_plan(
     by_part: dict[str, list[_Grip]] = {}
     for g in grips:
         by_part.setdefault(g.part, []).append(g)
+    widths = _grip_widths(plan, grips)
 
     def tcp_at(arm: str, t: float) -> NDArray[np.float64]:
         return arms[arm].tcp(_q_at(segs[arm], t, HOME_Q))
@@ -249,18 +318,16 @@ def check_two_arm_plan(
         qs = {n: _q_at(segs[n], t, HOME_Q) for n in arms}
         caps = {n: [(nm, *_capsule(p0, p1, r)) for nm, p0, p1, r in arms[n].capsules(qs[n])]
                 for n in arms}  # fmt: skip
+        for n in arms:
+            caps[n] += arms[n].tool_boxes(qs[n], _width_at(widths, n, t, arms[n]))
         poses = {p.name: part_pose(p.name, t) for p in assembly.parts}
         for n in arms:
             for nm, geom, tf in caps[n]:
-                lowest = (
-                    tf.getTranslation()[2]
-                    - 0.5 * geom.halfLength * 2 * abs(tf.getRotation()[2, 2])
-                    - geom.radius
-                )
+                lowest = _lowest(geom, tf)
                 if lowest < -collision_m:
                     _report(problems, reported, f"arm {n} {nm} below the floor", t)
-            # Self: the tool and cup against the upper arm.
-            for i, j in ((0, 4), (0, 5)):
+            # Self: the tool (cup, or palm and fingers) against the upper arm.
+            for i, j in ((0, k) for k in range(4, len(caps[n]))):
                 dres.clear()
                 d = coal.distance(caps[n][i][1], caps[n][i][2], caps[n][j][1], caps[n][j][2],
                                   dreq, dres)  # fmt: skip
@@ -284,12 +351,12 @@ def check_two_arm_plan(
             for n in arms:
                 touching = holder == n or _near_grip(pname, n, t, by_part)
                 for nm, geom, tf in caps[n]:
-                    if nm == "cup" and touching:
+                    if (nm == "cup" or nm.startswith("pad")) and touching:
                         continue
                     c = tf.getTranslation()
-                    if np.linalg.norm(c - T[:3, 3]) > radius[pname] + geom.halfLength + 0.06:
+                    if np.linalg.norm(c - T[:3, 3]) > radius[pname] + _extent(geom) + 0.06:
                         continue
-                    slim = coal.Capsule(max(geom.radius - collision_m, 1e-4), 2 * geom.halfLength)
+                    slim = _slim(geom, collision_m)
                     part_res.clear()
                     if coal.collide(slim, tf, bvhs[pname], ptf, part_req, part_res):
                         _report(problems, reported, f"arm {n} {nm} hits part {pname!r}", t)
@@ -304,7 +371,78 @@ def check_two_arm_plan(
                     if coal.collide(bvhs[pname], ptf, bvhs[other], ptfs[other], part_req,
                                     part_res):  # fmt: skip
                         _report(problems, reported, f"part {pname!r} hits part {other!r}", t)
+    problems += _pads_on_parts(arms, segs, grips, widths, part_pose, bvhs)
     return CheckResult(tuple(problems), len(times))
+
+
+def _lowest(geom, tf: coal.Transform3s) -> float:
+    R, c = tf.getRotation(), tf.getTranslation()
+    if isinstance(geom, coal.Box):
+        return float(c[2] - np.abs(R[2]) @ (0.5 * np.asarray(geom.halfSide) * 2))
+    return float(c[2] - geom.halfLength * abs(R[2, 2]) - geom.radius)
+
+
+def _extent(geom) -> float:
+    if isinstance(geom, coal.Box):
+        return float(np.linalg.norm(geom.halfSide))
+    return float(geom.halfLength + geom.radius)
+
+
+def _slim(geom, m: float):
+    """The shape shrunk by the penetration tolerated (coal takes no negative margin with a BVH)."""
+    if isinstance(geom, coal.Box):
+        return coal.Box(*np.maximum(2 * np.asarray(geom.halfSide) - 2 * m, 1e-4))
+    return coal.Capsule(max(geom.radius - m, 1e-4), 2 * geom.halfLength)
+
+
+def _grip_widths(plan: Plan, grips: list[_Grip]) -> dict[str, list[tuple[float, float, float]]]:
+    """Arm → (t_on, t_off, part width) of its grips, the width from the grasp recorded:
+    the step's grasp for a part's first grip, the same part's for a regrasp."""
+    width = {s.part: s.grasp.width_m for s in plan.steps}
+    out: dict[str, list[tuple[float, float, float]]] = {}
+    for g in grips:
+        out.setdefault(g.arm, []).append((g.t_on, g.t_off, width.get(g.part, 0.0)))
+    return out
+
+
+def _width_at(widths: dict, arm: str, t: float, a: _Arm) -> float:
+    """Pads apart at time t: on the part while gripping, else open round the part of the
+    grip before (or, before any, the first one)."""
+    if a.jaws is None:
+        return 0.0
+    grips = widths.get(arm, [])
+    last = None
+    for t_on, t_off, w in grips:
+        if t_on <= t <= t_off:
+            return w
+        if t_on <= t:
+            last = w
+    if last is None:
+        last = grips[0][2] if grips else a.jaws.stroke - 2 * a.jaws.margin
+    return min(last + 2 * a.jaws.margin, a.jaws.stroke)
+
+
+def _pads_on_parts(arms, segs, grips, widths, part_pose, bvhs) -> list[str]:
+    """Each pad touches the part it grips (within 1 mm) when the jaws close and open."""
+    out = []
+    dreq = coal.DistanceRequest()
+    for g in grips:
+        a = arms[g.arm]
+        if a.jaws is None:
+            continue
+        for t in (g.t_on, g.t_off) if np.isfinite(g.t_off) else (g.t_on,):
+            T, _ = part_pose(g.part, t)
+            ptf = coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+            q = _q_at(segs[g.arm], t, HOME_Q)
+            for nm, box, tf in a.tool_boxes(q, _width_at(widths, g.arm, t, a)):
+                if not nm.startswith("pad"):
+                    continue
+                d = coal.distance(box, tf, bvhs[g.part], ptf, dreq, coal.DistanceResult())
+                if d > 1e-3:
+                    out.append(
+                        f"arm {g.arm} {nm} {d * 1e3:.1f} mm off part {g.part!r} at {t:.2f} s"
+                    )
+    return out
 
 
 def _kind_at(segs: list[Segment], t: float) -> str | None:

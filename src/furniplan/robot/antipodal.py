@@ -192,15 +192,26 @@ def _pairs(
     distance between, for the antipodal pairs among ``samples`` sampled points."""
     points, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
     normals = mesh.face_normals[faces]
-    eps = 1e-6 * max(float(mesh.scale), 1e-9)
-    hit, ray, tri = mesh.ray.intersects_location(
-        points - eps * normals, -normals, multiple_hits=False
-    )
+    hit, ray, tri = _first_hits(mesh, points, -normals)
     if not len(ray):
         return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
     opposite = np.einsum("ij,ij->i", normals[ray], mesh.face_normals[tri]) <= -normal_cos
     p, q = points[ray][opposite], hit[opposite]
     return p, q, np.linalg.norm(q - p, axis=1)
+
+
+def _first_hits(
+    mesh: trimesh.Trimesh, origins: NDArray[np.float64], dirs: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """(hit, ray, triangle) of each ray's nearest hit ahead of its origin (the
+    triangle a ray starts on is not a hit)."""
+    hit, ray, tri = mesh.ray.intersects_location(origins, dirs, multiple_hits=True)
+    ahead = np.einsum("ij,ij->i", hit - origins[ray], dirs[ray])
+    keep = ahead > 1e-7 * max(float(mesh.scale), 1e-9)
+    hit, ray, tri, ahead = hit[keep], ray[keep], tri[keep], ahead[keep]
+    order = np.lexsort((ahead, ray))
+    first = order[np.r_[True, ray[order][1:] != ray[order][:-1]]] if len(order) else order
+    return hit[first], ray[first], tri[first]
 
 
 def _holds(
@@ -282,7 +293,7 @@ def _pad_cover(
         origins.append(base + off[:, :1] * y + off[:, 1:] * z)
         dirs.append(np.tile(-s * x, (len(off), 1)))
     o, d = np.vstack(origins), np.vstack(dirs)
-    hit, ray, _ = mesh.ray.intersects_location(o, d, multiple_hits=False)
+    hit, ray, _ = _first_hits(mesh, o, d)
     dist = np.full(len(o), np.inf)
     dist[ray] = np.linalg.norm(hit - o[ray], axis=1)
     return float(np.mean(np.abs(dist - standoff) <= 1e-3))

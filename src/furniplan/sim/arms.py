@@ -8,7 +8,7 @@ horizontally along the base's -x axis; the base frame sits on the mounting face.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,6 +46,8 @@ class URGeometry:
     base_radius_m: float
     tool_length_m: float = TOOL_LENGTH_M
     cup_radius_m: float = CUP_RADIUS_M
+    # arm → its tool as plan.json records it (arms without one carry the cup above).
+    arm_tools: dict[str, dict[str, object]] = field(default_factory=dict)
 
     def link_capsules(
         self, link: int
@@ -131,7 +133,10 @@ UR_MODELS: dict[str, URGeometry] = {
 
 
 def ur_geometry(
-    arm_model: str, tool_length_m: float = TOOL_LENGTH_M, cup_diameter_m: float = 2 * CUP_RADIUS_M
+    arm_model: str,
+    tool_length_m: float = TOOL_LENGTH_M,
+    cup_diameter_m: float = 2 * CUP_RADIUS_M,
+    tools: dict[str, dict[str, object]] | None = None,
 ) -> URGeometry:
     """The geometry of ``arm_model`` with that tool; the error lists the models known."""
     try:
@@ -140,4 +145,9 @@ def ur_geometry(
         raise ConfigError(
             f"no simulator model for arm {arm_model!r}; known: {', '.join(UR_MODELS)}"
         ) from None
-    return replace(model, tool_length_m=tool_length_m, cup_radius_m=0.5 * cup_diameter_m)
+    return replace(
+        model,
+        tool_length_m=tool_length_m,
+        cup_radius_m=0.5 * cup_diameter_m,
+        arm_tools=dict(tools or {}),
+    )

@@ -98,6 +98,12 @@ class Scene:
         self.tcp_site = {
             a: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{a}_tcp") for a in arms
         }
+        # Parallel jaws: the two finger slides, each opened by half the width.
+        self.jaw_qadr: dict[str, NDArray[np.int_]] = {}
+        for arm in arms:
+            jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{arm}_f{s}") for s in "lr"]
+            if all(j >= 0 for j in jid):
+                self.jaw_qadr[arm] = np.array([m.jnt_qposadr[j] for j in jid])
         self.flange_site = {
             a: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{a}_flange") for a in arms
         }
@@ -114,6 +120,11 @@ class Scene:
 
     def set_arm(self, arm: str, q: NDArray[np.float64]) -> None:
         self.data.qpos[self.arm_qadr[arm]] = q
+
+    def set_jaws(self, arm: str, width_m: float) -> None:
+        """Open arm ``arm``'s jaws (if it has them) so the pads are ``width_m`` apart."""
+        if arm in self.jaw_qadr:
+            self.data.qpos[self.jaw_qadr[arm]] = 0.5 * width_m
 
     def set_part(self, part: str, T_world_part: NDArray[np.float64]) -> None:
         adr = self.part_qadr[part]
@@ -172,8 +183,46 @@ class _Builder:
             f'{self.name(entity)} rgba="0.7 0.7 0.75 1"/>'
         )
 
+    def jaws(
+        self, arm: str, rec: dict, z0: float, tool: Entity, *, kinematic: bool, width: float
+    ) -> list[str]:
+        """A parallel gripper as boxes: the palm on the flange, and per side a finger
+        body (link and pad) on a slide joint along x whose position is half the
+        opening (kinematic variant; else fixed at ``width`` apart)."""
+        px, py = 0.5 * rec["palm_m"][0], 0.5 * rec["palm_m"][1]
+        depth, length = float(rec["palm_depth_m"]), float(rec["length_m"])
+        pad_len, t = float(rec["pad_length_m"]), float(rec["finger_thickness_m"])
+        hw = 0.5 * float(rec["pad_width_m"])
+        top, tip = length - 0.5 * pad_len, length + 0.5 * pad_len
+        out = [
+            f'<geom type="box" size="{px:.6g} {py:.6g} {depth / 2:.6g}" '
+            f'pos="0 0 {z0 + depth / 2:.6g}" {self.name(tool)} rgba="0.2 0.2 0.2 1"/>'
+        ]
+        for side, s in (("l", -1.0), ("r", 1.0)):
+            pos = "0 0 0" if kinematic else f"{s * width / 2:.6g} 0 0"
+            out.append(f'<body name="{arm}_finger_{side}" pos="{pos}">')
+            if kinematic:
+                out.append(
+                    f'<joint name="{arm}_f{side}" type="slide" axis="{s:g} 0 0" '
+                    f'range="0 {float(rec["stroke_m"]) / 2:.6g}" limited="false"/>'
+                )
+            for inset, z_a, z_b, rgba in ((0.003, depth, top, "0.3 0.3 0.3 1"),
+                                          (0.0, top, tip, "0.1 0.4 0.9 1")):  # fmt: skip
+                cx = s * (inset + 0.5 * (t - inset))
+                out.append(
+                    f'<geom type="box" size="{(t - inset) / 2:.6g} {hw:.6g} {(z_b - z_a) / 2:.6g}" '
+                    f'pos="{cx:.6g} 0 {z0 + (z_a + z_b) / 2:.6g}" {self.name(tool)} rgba="{rgba}"/>'
+                )
+            out.append("</body>")
+        return out
+
     def arm(
-        self, arm: str, geo: URGeometry, T_world_base: NDArray[np.float64], q: NDArray | None
+        self,
+        arm: str,
+        geo: URGeometry,
+        T_world_base: NDArray[np.float64],
+        q: NDArray | None,
+        jaw_width: float = 0.0,
     ) -> str:
         out = [f'<body name="{arm}_base" {_pose_attrs(T_world_base)}>']
         base = Entity("arm", arm, 0)
@@ -199,18 +248,24 @@ class _Builder:
         # link 6's offset is the flange: the tool hangs off it along z
         z0 = geo.d[5]
         tool = Entity("arm", arm, TOOL_LINK)
-        shaft = geo.tool_length_m - CUP_HEIGHT_M
-        out.append(
-            f'<geom type="cylinder" size="{TOOL_SHAFT_RADIUS_M} {shaft / 2:.6g}" '
-            f'pos="0 0 {z0 + shaft / 2:.6g}" {self.name(tool)} rgba="0.2 0.2 0.2 1"/>'
-        )
-        out.append(
-            f'<geom type="cylinder" size="{geo.cup_radius_m:.6g} {CUP_HEIGHT_M / 2:.6g}" '
-            f'pos="0 0 {z0 + shaft + CUP_HEIGHT_M / 2:.6g}" {self.name(tool)} '
-            'rgba="0.1 0.4 0.9 1"/>'
-        )
+        rec = geo.arm_tools.get(arm, {})
+        length = float(rec.get("length_m", geo.tool_length_m))  # type: ignore[arg-type]
+        if rec.get("kind") == "parallel":
+            out += self.jaws(arm, rec, z0, tool, kinematic=q is None, width=jaw_width)
+        else:
+            cup_r = 0.5 * float(rec.get("cup_diameter_m", 2 * geo.cup_radius_m))  # type: ignore[arg-type]
+            shaft = length - CUP_HEIGHT_M
+            out.append(
+                f'<geom type="cylinder" size="{TOOL_SHAFT_RADIUS_M} {shaft / 2:.6g}" '
+                f'pos="0 0 {z0 + shaft / 2:.6g}" {self.name(tool)} rgba="0.2 0.2 0.2 1"/>'
+            )
+            out.append(
+                f'<geom type="cylinder" size="{cup_r:.6g} {CUP_HEIGHT_M / 2:.6g}" '
+                f'pos="0 0 {z0 + shaft + CUP_HEIGHT_M / 2:.6g}" {self.name(tool)} '
+                'rgba="0.1 0.4 0.9 1"/>'
+            )
         out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
-        out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + geo.tool_length_m:.6g}" size="0.005"/>')
+        out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + length:.6g}" size="0.005"/>')
         out.append("</body>" * 6 + "</body>")
         # link 1 turns on the base: MuJoCo does not filter a static parent
         self.excludes.append((f"{arm}_link1", f"{arm}_base"))
@@ -258,6 +313,7 @@ def build_scene(
     timestep_s: float = 0.002,
     friction: float = 0.6,
     margin_m: float = 0.0,
+    jaw_widths: dict[str, float] | None = None,
 ) -> Scene:
     """Compile the workcell. See the module docstring for the two variants.
 
@@ -266,6 +322,7 @@ def build_scene(
     arm_q: arm name → (6,) joint angles to freeze the arms at, or None.
     welds: bodies held together at their built relative pose (static variant).
     margin_m: contacts are reported from this distance apart (0: only overlaps).
+    jaw_widths: arm → pads apart for parallel jaws in the static variant.
     """
     b = _Builder()
     body = [
@@ -276,7 +333,8 @@ def build_scene(
     for arm in arms:
         q = None if arm_q is None else arm_q[arm]
         body.append(b.pedestal(arm, T_world_base[arm]))
-        body.append(b.arm(arm, geometry, T_world_base[arm], q))
+        width = (jaw_widths or {}).get(arm, 0.0)
+        body.append(b.arm(arm, geometry, T_world_base[arm], q, width))
     names = [p.name for p in parts]
     for k, part in enumerate(parts):
         body.append(b.part(k, part))

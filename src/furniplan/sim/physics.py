@@ -29,11 +29,14 @@ def check_stability(
     window_s: float = 0.5,
     position_tol_m: float = 5e-3,
     rotation_tol_deg: float = 2.0,
+    widths: dict[str, float] | None = None,
 ) -> tuple[Drift, ...]:
     """Parts that move more than the tolerances in the window after each step.
 
     touching: pairs of part names in contact in the finished assembly (welded
         together when ``fastened``).
+    widths: part → its width between the jaws' pads (parallel grasps): an arm
+        holding it has its jaws closed on it there, an idle arm's stand open.
     """
     drifts: list[Drift] = []
     for state in step_states:
@@ -54,6 +57,7 @@ def check_stability(
             [PartBody(n, pieces[n], state.part_poses[n]) for n in names],
             arm_q=state.q,
             welds=tuple(welds),
+            jaw_widths=_jaw_widths(state, geometry, widths or {}),
         )
         m, d = scene.model, scene.data
         mujoco.mj_forward(m, d)
@@ -69,3 +73,17 @@ def check_stability(
             if dp > position_tol_m * 1e3 or dr > rotation_tol_deg:
                 drifts.append(Drift(state.step, n, dp, dr))
     return tuple(drifts)
+
+
+def _jaw_widths(
+    state: StepState, geometry: URGeometry, widths: dict[str, float]
+) -> dict[str, float]:
+    """Arm → pads apart: closed on the part it holds, else fully open."""
+    out = {}
+    for arm, rec in geometry.arm_tools.items():
+        if rec.get("kind") == "parallel":
+            out[arm] = float(rec["stroke_m"])  # type: ignore[arg-type]
+    for part, arm in state.held.items():
+        if arm in out:
+            out[arm] = widths.get(part, out[arm])
+    return out

@@ -73,6 +73,24 @@ def _cup_on_surface(mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64]) -> t
     return float(distance[0]) * 1e3, float(np.degrees(np.arccos(c)))
 
 
+def _jaws_on_surface(
+    mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64], stroke_m: float
+) -> tuple[float, float]:
+    """(mm, deg) by which jaws closing at ``T_part_tcp`` miss the part: how far beyond
+    half the stroke the surface lies along either side of the grasp axis (0 when the
+    pads reach it), and the largest angle between the axis and the faces met."""
+    x = T_part_tcp[:3, 0]
+    origins = np.repeat(T_part_tcp[None, :3, 3], 2, axis=0)
+    dirs = np.stack([x, -x])
+    hit, ray, tri = mesh.ray.intersects_location(origins, dirs, multiple_hits=False)
+    if len(set(ray.tolist())) < 2:
+        return math.inf, 90.0
+    dist = np.linalg.norm(hit - origins[ray], axis=1)
+    miss = max(0.0, float(dist.max()) - 0.5 * stroke_m) * 1e3
+    cos = np.abs(np.einsum("ij,ij->i", mesh.face_normals[tri], dirs[ray]))
+    return miss, float(np.degrees(np.arccos(np.clip(cos.min(), -1.0, 1.0))))
+
+
 def _inv(T: NDArray[np.float64]) -> NDArray[np.float64]:
     out = np.eye(4)
     out[:3, :3] = T[:3, :3].T
@@ -279,6 +297,8 @@ class Cell:
         self.timeline = timeline or Timeline(plan)
         self.parts = parts
         steps_by_part = {s.part: s for s in plan.steps}
+        self.tools = plan.tools
+        self.widths = {s.part: s.grasp.width_m for s in plan.steps}
         self.initial = {
             p.name: np.asarray(steps_by_part[p.name].T_world_staged, float) for p in parts
         }
@@ -301,13 +321,36 @@ class Cell:
             if prev:
                 T_part = self.released[prev[-1]]
                 grasp = _inv(T_part) @ T_tcp
-                self.pick_errors.append(_cup_on_surface(meshes[h.part], grasp))
+                rec = self.tools.get(h.arm, {})
+                if rec.get("kind") == "parallel":
+                    stroke = float(rec["stroke_m"])  # type: ignore[arg-type]
+                    self.pick_errors.append(_jaws_on_surface(meshes[h.part], grasp, stroke))
+                else:
+                    self.pick_errors.append(_cup_on_surface(meshes[h.part], grasp))
             else:
                 grasp = h.T_part_tcp
                 self.pick_errors.append(pose_error(T_tcp @ _inv(grasp), self.initial[h.part]))
             self.grasps.append(grasp)
             self.released.append(self._tcp_at(h.arm, h.end_s) @ _inv(grasp))
         self._hold_index = {id(h): k for k, h in enumerate(holds)}
+
+    def jaw_width(self, arm: str, t: float) -> float:
+        """Pads apart at time t: closed on the part while holding it, else open round
+        the part held before (or, before any hold, the first one)."""
+        rec = self.tools.get(arm, {})
+        if rec.get("kind") != "parallel":
+            return 0.0
+        margin, stroke = float(rec.get("open_margin_m", 0.005)), float(rec["stroke_m"])  # type: ignore[arg-type]
+        last = None
+        holds = [h for h in self.timeline.holds if h.arm == arm]
+        for h in holds:
+            if h.start_s <= t <= h.end_s:
+                return self.widths.get(h.part, 0.0)
+            if h.start_s <= t:
+                last = self.widths.get(h.part, 0.0)
+        if last is None:
+            last = self.widths.get(holds[0].part, 0.0) if holds else stroke - 2 * margin
+        return min(last + 2 * margin, stroke)
 
     def _tcp_at(self, arm: str, t: float) -> NDArray[np.float64]:
         for a in self.timeline.arms:
@@ -320,6 +363,7 @@ class Cell:
         tl, scene = self.timeline, self.scene
         for a in tl.arms:
             scene.set_arm(a, tl.q(a, t))
+            scene.set_jaws(a, self.jaw_width(a, t))
         scene.kinematics()
         holders: dict[str, str] = {}
         for p in self.parts:

@@ -65,7 +65,7 @@ def validate_plan(
     assembly, frame_note = _in_plan_frame(assembly, plan)
     if frame_note:
         notes.append(frame_note)
-    geometry = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m)
+    geometry = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m, plan.tools)
     pieces = {}
     for part in assembly.parts:
         cp = convex_pieces(part.mesh)
@@ -96,6 +96,7 @@ def validate_plan(
             pairs,
             fastened=fastened,
             window_s=window_s,
+            widths={s.part: s.grasp.width_m for s in plan.steps},
         )
         physics_time = time.perf_counter() - t1
     ok = not (

@@ -42,7 +42,7 @@ def render_replay(
     cell = Cell(
         plan,
         parts,
-        ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m),
+        ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m, plan.tools),
         {p.name: (p.mesh,) for p in parts},
     )
     model, data = cell.scene.model, cell.scene.data
