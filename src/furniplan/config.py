@@ -6,6 +6,13 @@ All lengths are metres, all angles radians.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
+
+Validity = Literal["fast", "exact"]
+"""How arm configurations are checked: "fast", batched conservative bounds with the
+exact test where they cannot decide; "exact", the coal test of every pair on the real
+shapes (the oracle of the property tests and the baseline of the benchmarks). Both
+give the same verdicts."""
 
 
 @dataclass(frozen=True)
@@ -58,3 +65,4 @@ class PlanConfig:
     # The suction cup of the default workcell's tool (``--cup``), metres.
     cup_diameter_m: float = 0.03
     rrt_time_s: float = 2.0
+    validity: Validity = "fast"

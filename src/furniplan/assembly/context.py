@@ -158,6 +158,7 @@ class PlanContext:
             counters=self.stats.counters,
             phase=phase,
             margin_m=COARSE_MARGIN_M if coarse else 0.0,
+            validity=self.config.validity,
         )
 
     def joint_path(

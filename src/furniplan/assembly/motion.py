@@ -15,6 +15,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +27,24 @@ from ompl import util as ou
 from furniplan.sequence.rrt import set_ompl_seed
 
 JointCheck = Callable[[NDArray[np.float64]], bool]
+"""Whether a configuration (6,) is free; a scene (``ArmScene``) also checks batches."""
+
+
+@runtime_checkable
+class BatchCheck(Protocol):
+    def first_invalid(self, qs: NDArray[np.float64], order: NDArray[np.int64]) -> int: ...
+
+
+def first_invalid(valid: JointCheck, qs: NDArray[np.float64], order: NDArray[np.int64]) -> int:
+    """Position in ``order`` of the first configuration of qs (n, 6) that ``valid``
+    refuses, or -1: in one batched call when ``valid`` is a scene."""
+    if isinstance(valid, BatchCheck):
+        return valid.first_invalid(qs, order)
+    for step, i in enumerate(order.tolist()):
+        if not valid(qs[i]):
+            return step
+    return -1
+
 
 _WINDOW_RAD = np.pi
 
@@ -62,11 +82,10 @@ def segment_free(
     ``resolution_rad`` apart (q_a itself not checked), in bisection order so a
     blocked segment fails early. Returns (free, checks made)."""
     n = max(1, int(np.ceil(float(np.linalg.norm(q_b - q_a)) / resolution_rad)))
-    order = _bisection_order(n)
-    for k, i in enumerate(order):
-        if not valid(q_a + (q_b - q_a) * (i / n)):
-            return False, k + 1
-    return True, len(order)
+    order = bisection_order(n)
+    qs = q_a + (q_b - q_a) * (np.arange(n + 1) / n)[:, None]
+    first = first_invalid(valid, qs, order)
+    return first < 0, len(order) if first < 0 else first + 1
 
 
 def segment_clear(
@@ -96,7 +115,8 @@ def segment_clear(
     return True
 
 
-def _bisection_order(n: int) -> list[int]:
+@lru_cache(maxsize=512)
+def bisection_order(n: int) -> NDArray[np.int64]:
     """Indices 1..n, the end first, then midpoints of ever finer halvings."""
     out = [n]
     seen = {0, n}
@@ -112,7 +132,9 @@ def _bisection_order(n: int) -> list[int]:
                 out.append(mid)
             nxt += [(lo, mid), (mid, hi)]
         queue = nxt
-    return out
+    order = np.array(out, dtype=np.int64)
+    order.setflags(write=False)
+    return order
 
 
 def plan_joint_path(
@@ -151,6 +173,26 @@ def plan_joint_path(
     return JointPath(q, status, time.perf_counter() - t0, checks + more, True)
 
 
+class _BatchedMotions(ob.MotionValidator):
+    """OMPL's motion check as one batched call: every state of the straight joint
+    segment at ``resolution_rad`` (the start left out), in bisection order."""
+
+    def __init__(
+        self, si: ob.SpaceInformation, valid: JointCheck, resolution_rad: float, checks: list
+    ) -> None:
+        super().__init__(si)
+        self._valid, self._res, self._checks = valid, resolution_rad, checks
+        self._a, self._b = np.empty(6), np.empty(6)
+
+    def checkMotion(self, s1, s2, *_) -> bool:  # noqa: N802 - OMPL's name
+        for i in range(6):
+            self._a[i] = s1[i]
+            self._b[i] = s2[i]
+        free, made = segment_free(self._valid, self._a, self._b, self._res)
+        self._checks[0] += made
+        return free
+
+
 def _rrt(
     valid: JointCheck,
     q_start: NDArray[np.float64],
@@ -182,6 +224,8 @@ def _rrt(
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(is_valid)
     si.setStateValidityCheckingResolution(min(resolution_rad / space.getMaximumExtent(), 1.0))
+    validator = _BatchedMotions(si, valid, resolution_rad, checks)
+    si.setMotionValidator(validator)
     si.setup()
     start, goal = space.allocState(), space.allocState()
     for i in range(6):

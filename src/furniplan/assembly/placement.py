@@ -30,7 +30,7 @@ from furniplan.assembly.context import (
     ArmState,
     PlanContext,
 )
-from furniplan.assembly.motion import _bisection_order
+from furniplan.assembly.motion import bisection_order
 from furniplan.assembly.regrasp import (
     blocks,
     compatible,
@@ -223,10 +223,9 @@ def _free_path(scene: ArmScene, q: NDArray[np.float64]) -> str:
     """ "" when every configuration of q (k, 6) is free, else what a hit is.
     Checked in bisection order: a blocked path usually fails within a few checks."""
     n = len(q) - 1
-    for i in [0, *_bisection_order(n)] if n > 0 else [0]:
-        if not scene(q[i]):
-            return scene.explain(q[i])
-    return ""
+    order = np.concatenate([[0], bisection_order(n)]) if n > 0 else np.zeros(1, np.int64)
+    first = scene.first_invalid(q, order)
+    return "" if first < 0 else scene.explain(q[order[first]])
 
 
 def _insert_options(

@@ -20,8 +20,11 @@ import coal
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.assembly.batched_scene import BatchedCheck
+from furniplan.config import Validity
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh, transform3s
+from furniplan.motion.convex_bound import ConvexBound, convex_bound
 from furniplan.robot.arm_collision import ArmCollisionModel, MeshPose
 
 UNKNOWN_GAP_M = 1e-9
@@ -34,6 +37,7 @@ class PartShape:
 
     model: coal BVH of the mesh. hull: (h, 3) float, convex hull vertices.
     centre: (3,) float, bounding-sphere centre; radius_m its radius.
+    bound: the conservative convex bound the fast checks use.
     """
 
     name: str
@@ -41,16 +45,15 @@ class PartShape:
     hull: NDArray[np.float64]
     centre: NDArray[np.float64]
     radius_m: float
+    bound: ConvexBound
 
 
 def part_shapes(assembly: Assembly) -> dict[str, PartShape]:
     """Collision data of every part (built once per plan)."""
     out = {}
     for p in assembly.parts:
-        hull = np.asarray(p.mesh.convex_hull.vertices, dtype=float)
-        centre = 0.5 * (hull.min(axis=0) + hull.max(axis=0))
-        radius = float(np.linalg.norm(hull - centre, axis=1).max())
-        out[p.name] = PartShape(p.name, bvh(p.mesh), hull, centre, radius)
+        b = convex_bound(p.mesh)
+        out[p.name] = PartShape(p.name, bvh(p.mesh), b.hull, b.centre, b.radius_m, b)
     return out
 
 
@@ -97,6 +100,7 @@ class ArmScene:
         counters: Counters | None = None,
         phase: str = "",
         margin_m: float = 0.0,
+        validity: Validity = "fast",
     ) -> None:
         self.arm = arm
         self.other = other
@@ -106,6 +110,9 @@ class ArmScene:
         self.floor_z = floor_z
         self.counters = counters if counters is not None else Counters()
         self.phase = phase
+        self.shapes = shapes
+        self.part_poses = {n: np.asarray(T, dtype=float) for n, T in parts.items()}
+        self.touching = tuple(touching)
         self._mesh_names = [n for n in parts if n not in touching]
         self._meshes: list[MeshPose] = [
             (shapes[n].model, np.asarray(T, dtype=float))
@@ -133,14 +140,15 @@ class ArmScene:
         self._res = coal.CollisionResult()
         self._flange = next(i for i, sh in enumerate(arm.shapes) if sh.name == "flange")
         if carried is not None:
+            self.T_flange_part = arm.kinematics.T_flange_tcp @ carried.T_tcp_part
             T_link_shape = arm.shapes[self._flange].T_link_shape
-            self._T_flange_shape_part = (
-                np.linalg.inv(T_link_shape) @ arm.kinematics.T_flange_tcp @ carried.T_tcp_part
-            )
+            self._T_flange_shape_part = np.linalg.inv(T_link_shape) @ self.T_flange_part
         if other is not None and self.q_other is not None:
             T_other = other.pose(self.q_other)
             self._other_centres = T_other[:, :3, 3].copy()
             self._other_radii = np.array([sh.bounding_radius_m for sh in other.shapes])
+        self.validity = validity
+        self._batched = BatchedCheck(self) if validity == "fast" else None
 
     def T_world_carried(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """(4, 4) pose of the carried part at configuration q (from the arm's posed
@@ -148,14 +156,32 @@ class ArmScene:
         assert self.carried is not None
         return self.arm.pose(q)[self._flange] @ self._T_flange_shape_part
 
-    def _count(self) -> None:
-        self.counters.checks += 1
+    def _count(self, n: int = 1) -> None:
+        self.counters.checks += n
         if self.phase:
-            self.counters.by_phase[self.phase] = self.counters.by_phase.get(self.phase, 0) + 1
+            self.counters.by_phase[self.phase] = self.counters.by_phase.get(self.phase, 0) + n
 
     def __call__(self, q: NDArray[np.float64]) -> bool:
         """Whether configuration q (6,) is free."""
-        self._count()
+        return self.first_invalid(np.asarray(q, dtype=float)[None, :]) < 0
+
+    def first_invalid(self, qs: NDArray[np.float64], order: NDArray[np.int64] | None = None) -> int:
+        """Which configuration of qs (n, 6), taken in ``order`` (default 0..n-1), is the
+        first in collision: its position in ``order``, or -1 when all are free."""
+        order = np.arange(len(qs), dtype=np.int64) if order is None else order
+        if self._batched is None:
+            for step, i in enumerate(order.tolist()):
+                if not self.exact_valid(qs[i]):
+                    return step
+            return -1
+        step = self._batched.first_invalid(qs, order)
+        self._count(len(order) if step < 0 else step + 1)
+        return step
+
+    def exact_valid(self, q: NDArray[np.float64]) -> bool:
+        """Whether configuration q (6,) is free, by the exact test of every pair."""
+        if self._batched is None:
+            self._count()
         carried: list[MeshPose] = list(self._touch)
         T_part = None
         if self.carried is not None:

@@ -33,8 +33,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from furniplan.config import Tolerances
+from furniplan.motion import primitives as P
+from furniplan.motion.kernels import axis_reach
 from furniplan.robot.arm import ArmModel
-from furniplan.robot.kinematics import ArmKinematics
+from furniplan.robot.kinematics import ArmKinematics, _dh_constant
 from furniplan.robot.tool import VacuumTool
 
 MeshPose = tuple[coal.CollisionGeometry, NDArray[np.float64]]
@@ -147,6 +149,23 @@ def arm_shapes(m: ArmModel, tool: VacuumTool) -> tuple[LinkShape, ...]:
     return tuple(shapes)
 
 
+_KIND = {"capsule": P.CAPSULE, "cylinder": P.CYLINDER, "box": P.BOX}
+
+
+def primitive_arrays(shapes: Sequence[LinkShape]) -> tuple[NDArray, ...]:
+    """The kernels' view of primitives (``motion/primitives.py``): per shape its kind,
+    half length, radius, box half extents, and its bounding capsule (half length,
+    radius; a sphere for a box)."""
+    kind = np.array([_KIND[s.kind] for s in shapes], dtype=np.int64)
+    half = np.array([s.half_length_m for s in shapes], dtype=float)
+    radius = np.array([s.radius_m for s in shapes], dtype=float)
+    box = np.array([getattr(s, "half_extents", np.zeros(3)) for s in shapes], dtype=float)
+    is_box = kind == P.BOX
+    cap_half = np.where(is_box, 0.0, half)
+    cap_r = np.where(is_box, np.linalg.norm(box.reshape(-1, 3), axis=1), radius)
+    return kind, half, radius, box.reshape(-1, 3), cap_half, cap_r
+
+
 def pedestal_shape(T_world_base: NDArray[np.float64], radius_m: float, floor_z: float) -> LinkShape:
     """The pedestal under a base: a world-frame cylinder from the floor to the base."""
     top = T_world_base[:3, 3]
@@ -215,6 +234,17 @@ class ArmCollisionModel:
         self._self_pairs = (li[keep], lj[keep])
 
         self._radius_per_joint = self._joint_radii()
+        frame = np.where(self._links == PEDESTAL, -1, self._links).astype(np.int64)
+        *_, cap_half, cap_r = primitive_arrays(self.shapes)
+        self._reach_arrays = (
+            np.ascontiguousarray(_dh_constant(kinematics.model)),
+            np.ascontiguousarray(kinematics.T_world_base, dtype=float),
+            np.where(self._links >= 1, frame, -1),
+            self._T_link_shape,
+            cap_half,
+            cap_r,
+            np.ascontiguousarray(kinematics.T_flange_tcp, dtype=float),
+        )
         self._req = coal.CollisionRequest()
         self._res = coal.CollisionResult()
         self._dreq = coal.DistanceRequest()
@@ -242,6 +272,26 @@ class ArmCollisionModel:
             tf.setTranslation(T[i, :3, 3])
         self._q_key = key
         return T
+
+    @property
+    def geoms(self) -> list[coal.CollisionGeometry]:
+        """The coal geometry of each shape, in ``shapes`` order."""
+        return self._geoms
+
+    @property
+    def transforms(self) -> list[coal.Transform3s]:
+        """Each shape's coal transform at the configuration last posed."""
+        return self._transforms
+
+    @property
+    def self_pairs(self) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """Shape index pairs tested for self-collision."""
+        return self._self_pairs
+
+    @property
+    def contact_shapes(self) -> tuple[int, ...]:
+        """Indices of the tool's shapes that touch the part it holds (the cup)."""
+        return (self._cup,)
 
     def reset_counters(self) -> None:
         self.checks = 0
@@ -451,8 +501,11 @@ class ArmCollisionModel:
         rmax = np.maximum(self._radius_per_joint[0], self._radius_per_joint[1] + extra_radius_m)
         beyond = np.cumsum((dq * rmax)[::-1])[::-1]  # sum_{j>=i}
         growth = np.append(beyond[1:], 0.0)  # sum_{j>i}
-        r_ends = self._axis_distances(np.stack([qa, qb]), extra_radius_m)
-        return float(np.min((r_ends + growth) @ dq))
+        best = np.inf
+        for q in (qa, qb):
+            r_end = axis_reach(q, *self._reach_arrays, extra_radius_m)
+            best = min(best, float((r_end + growth) @ dq))
+        return best
 
     def substeps(
         self,
@@ -496,31 +549,6 @@ class ArmCollisionModel:
                 shape_r[i] = max(shape_r[i], reach)
             tcp_r[i] = abs(a[i]) + hop[i + 1 : 6].sum() + tcp_local
         return shape_r, tcp_r
-
-    def _axis_distances(
-        self, qs: NDArray[np.float64], extra_radius_m: float
-    ) -> NDArray[np.float64]:
-        """(n, 6) float: per configuration, the largest distance from each joint's
-        axis to a point of the links beyond it (or of a carried part)."""
-        frames = self.kinematics.link_frames(qs)  # (n, 7, 4, 4)
-        idx = self._dynamic_idx
-        T = frames[:, self._frame_of_shape[idx]] @ self._T_link_shape[idx]  # (n, s, 4, 4)
-        half = (self._half[idx])[None, :, None] * T[..., :3, 2]
-        ends = np.stack([T[..., :3, 3] + half, T[..., :3, 3] - half], axis=2)  # (n, s, 2, 3)
-        origin = frames[:, :6, None, None, :3, 3]  # joint i turns about z of frame i-1
-        axis = frames[:, :6, None, None, :3, 2]
-        rel = ends[:, None] - origin  # (n, 6, s, 2, 3)
-        along = np.sum(rel * axis, axis=-1)
-        perp = np.sqrt(np.maximum(np.sum(rel * rel, axis=-1) - along**2, 0.0))
-        # Distance to a line is convex along a segment: the ends bound the shape.
-        shape_r = perp.max(axis=-1) + self._radius[idx]  # (n, 6, s)
-        beyond = self._links[idx][None, :] >= np.arange(1, 7)[:, None]  # (6, s)
-        r = np.where(beyond[None], shape_r, 0.0).max(axis=-1)  # (n, 6)
-        tcp = (frames[:, 6] @ self.kinematics.T_flange_tcp)[:, None, :3, 3]  # (n, 1, 3)
-        rel_t = tcp - frames[:, :6, :3, 3]
-        along_t = np.sum(rel_t * frames[:, :6, :3, 2], axis=-1)
-        perp_t = np.sqrt(np.maximum(np.sum(rel_t * rel_t, axis=-1) - along_t**2, 0.0))
-        return np.asarray(np.maximum(r, perp_t + extra_radius_m), dtype=np.float64)
 
     def _floor_clearance(self, q: ArrayLike) -> NDArray[np.float64]:
         """Height above the floor of the lowest point of each moving shape, metres."""

@@ -479,7 +479,7 @@ def _tcp_pose(
     u, v, n = basis
     z = -n
     x = np.cos(spin) * u + np.sin(spin) * v
-    y = np.cross(z, x)
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
     T = np.eye(4)
     T[:3, :3] = np.column_stack([x, y, z])
     T[:3, 3] = point
