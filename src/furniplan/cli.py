@@ -72,6 +72,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fastened", action="store_true", help="placed parts stay fixed (paper)")
     p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
 
+    p = sub.add_parser("export", help="write each arm's program for a robot cell from a plan.json")
+    p.add_argument("plan", type=Path)
+    p.add_argument("--format", required=True, choices=["urscript", "csv", "ros2", "mjcf"])
+    p.add_argument(
+        "--rate", type=float, default=125.0, metavar="HZ",
+        help="sample rate (default 125, a UR5's servo rate; 500 for e-Series)",
+    )  # fmt: skip
+    p.add_argument("--io", type=Path, metavar="FILE", help="JSON map of the I/O pins")
+    p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
+    p.add_argument("--out", type=Path, required=True, help="folder to write the files into")
+
     add_batch_parser(sub)
 
     p = sub.add_parser("models", help="parametric example furniture")

@@ -14,7 +14,7 @@ from furniplan.config import PlanConfig
 from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
-from furniplan.plan_file_commands import validate_command, view_command
+from furniplan.plan_file_commands import export_command, validate_command, view_command
 
 
 def batch_command(args: argparse.Namespace, console: Console) -> int:
@@ -34,6 +34,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
         "models": models_command,
         "view": view_command,
         "validate": validate_command,
+        "export": export_command,
         "batch": batch_command,
     }[args.command]
     return handler(args, console)

@@ -33,4 +33,22 @@ def validate_command(args: argparse.Namespace, console: Console) -> int:
     return 0 if report.ok else EXIT_INVALID
 
 
+def export_command(args: argparse.Namespace, console: Console) -> int:
+    """Write the plan's programs for a robot cell."""
+    from furniplan.io.export import export_plan
+
+    with console.status(f"exporting {args.format}"):
+        written = export_plan(
+            args.plan,
+            args.format,
+            args.out,
+            rate_hz=args.rate,
+            io=args.io,
+            blueprint=args.blueprint,
+        )
+    for path in written:
+        console.print(f"wrote {escape(str(path))}")
+    return 0
+
+
 EXIT_INVALID = 4

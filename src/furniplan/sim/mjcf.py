@@ -77,9 +77,17 @@ class Scene:
     free joint (7 values: position, quaternion wxyz); tcp_site: arm → site id.
     """
 
-    def __init__(self, xml: str, entities: list[Entity], arms: list[str], parts: list[str]):
+    def __init__(
+        self,
+        xml: str,
+        entities: list[Entity],
+        arms: list[str],
+        parts: list[str],
+        assets: dict[str, bytes] | None = None,
+    ):
         self.xml = xml
-        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.assets = dict(assets or {})
+        self.model = mujoco.MjModel.from_xml_string(xml, self.assets)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.geom_entity = [entities[int(m.geom(g).name[1:])] for g in range(m.ngeom)]
@@ -156,10 +164,12 @@ def _pose_attrs(T: NDArray[np.float64]) -> str:
 
 
 class _Builder:
-    def __init__(self) -> None:
+    def __init__(self, mesh_dir: str | None = None) -> None:
         self.entities: list[Entity] = []
         self.assets: list[str] = []
         self.excludes: list[tuple[str, str]] = []
+        self.mesh_dir = mesh_dir
+        self.files: dict[str, bytes] = {}
 
     def name(self, entity: Entity) -> str:
         """A geom's name attribute; geom ``g<k>`` belongs to ``entities[k]``."""
@@ -236,10 +246,18 @@ class _Builder:
         out.append(f'<freejoint name="part{k}_free"/>')
         for j, piece in enumerate(part.pieces):
             mesh = f"part{k}_{j}"
-            self.assets.append(
-                f'<mesh name="{mesh}" vertex="{_fmt(piece.vertices)}" '
-                f'face="{" ".join(str(int(i)) for i in piece.faces.ravel())}" inertia="convex"/>'
-            )
+            if self.mesh_dir is None:
+                self.assets.append(
+                    f'<mesh name="{mesh}" vertex="{_fmt(piece.vertices)}" '
+                    f'face="{" ".join(str(int(i)) for i in piece.faces.ravel())}" '
+                    'inertia="convex"/>'
+                )
+            else:
+                path = f"{self.mesh_dir}/{mesh}.stl"
+                stl = piece.export(file_type="stl")
+                assert isinstance(stl, bytes)  # binary STL
+                self.files[path] = stl
+                self.assets.append(f'<mesh name="{mesh}" file="{path}" inertia="convex"/>')
             out.append(
                 f'<geom type="mesh" mesh="{mesh}" {self.name(ent)} density="{PART_DENSITY_KG_M3}" '
                 f'rgba="0.8 0.6 0.4 1"/>'
@@ -258,6 +276,7 @@ def build_scene(
     timestep_s: float = 0.002,
     friction: float = 0.6,
     margin_m: float = 0.0,
+    mesh_dir: str | None = None,
 ) -> Scene:
     """Compile the workcell. See the module docstring for the two variants.
 
@@ -266,8 +285,10 @@ def build_scene(
     arm_q: arm name → (6,) joint angles to freeze the arms at, or None.
     welds: bodies held together at their built relative pose (static variant).
     margin_m: contacts are reported from this distance apart (0: only overlaps).
+    mesh_dir: None to write the part meshes into the XML; else each convex piece
+        is a binary STL file ``<mesh_dir>/<name>.stl``, its bytes in ``Scene.assets``.
     """
-    b = _Builder()
+    b = _Builder(mesh_dir)
     body = [
         f'<geom {b.name(Entity("floor"))} type="plane" size="2 2 0.05" material="grid" '
         f'friction="{friction} 0.005 0.0001"/>'
@@ -316,4 +337,4 @@ def build_scene(
             "</mujoco>",
         ]
     )
-    return Scene(xml, b.entities, arms, names)
+    return Scene(xml, b.entities, arms, names, b.files)

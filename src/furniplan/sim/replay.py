@@ -266,6 +266,7 @@ class Cell:
     parts: the parts the plan places; they start at their staging poses.
     pick_errors: per hold of ``timeline.holds``, (mm, deg) between where the
         grasp puts the part when suction starts and where the part is.
+    margin_m: contacts are reported from this distance apart (0: only overlaps).
     """
 
     def __init__(
@@ -275,6 +276,7 @@ class Cell:
         geometry: URGeometry,
         pieces: dict[str, tuple[trimesh.Trimesh, ...]],
         timeline: Timeline | None = None,
+        margin_m: float = 0.0,
     ) -> None:
         self.timeline = timeline or Timeline(plan)
         self.parts = parts
@@ -286,6 +288,7 @@ class Cell:
             plan.T_world_base,
             geometry,
             [PartBody(p.name, pieces[p.name], self.initial[p.name]) for p in parts],
+            margin_m=margin_m,
         )
         # Per hold: its grasp, where it lets go of its part, and whether the pick finds
         # the part there. The first hold of a part uses its step's grasp; a later one (a

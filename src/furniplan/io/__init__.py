@@ -1,0 +1,1 @@
+"""Files furniplan writes for other programs: exports for robot cells."""

@@ -1,0 +1,122 @@
+"""Export a plan to a robot cell: ``export_plan(plan, format, out_dir)``.
+
+Formats (files per arm ``A`` and ``B``):
+
+- ``csv``: ``arm_<arm>.csv``, the joints and tool state sampled at the rate;
+- ``urscript``: ``arm_<arm>.script``, the program for that arm's controller;
+- ``ros2``: ``arm_<arm>.ros2.yaml``, JointTrajectory per segment, tool events;
+- ``mjcf``: ``scene.xml`` with ``meshes/``, and the CSVs to replay in it.
+
+Every file is written atomically; a failed export leaves none of its files.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+from furniplan.errors import ConfigError
+from furniplan.geometry.assembly import Assembly
+from furniplan.io.export.cell import load_cell, smallest_clearance
+from furniplan.io.export.io_map import ArmIO, read_io
+from furniplan.io.export.joint_csv import csv_text
+from furniplan.io.export.program import programs
+from furniplan.io.export.sampler import check_rate, sample_arm
+from furniplan.io.export.source import PlanSource, read_source, source_of
+from furniplan.io.export.write import write_files
+from furniplan.plan import Plan
+
+FORMATS = ("urscript", "csv", "ros2", "mjcf")
+DEFAULT_RATE_HZ = 125.0  # the UR5's (CB-series) servo rate; 500 for e-Series
+DEFAULT_PREFIXES = {"A": "a_", "B": "b_"}
+
+
+def _csvs(source: PlanSource, rate_hz: float) -> dict[str, str | bytes]:
+    arms = sorted(source.plan.T_world_base)
+    return {f"arm_{arm}.csv": csv_text(sample_arm(source.plan, arm, rate_hz)) for arm in arms}
+
+
+def export_files(
+    source: PlanSource,
+    format: str,
+    *,
+    rate_hz: float = DEFAULT_RATE_HZ,
+    io: Mapping[str, ArmIO] | None = None,
+    blueprint: Path | None = None,
+    assembly: Assembly | None = None,
+    prefixes: Mapping[str, str] | None = None,
+) -> dict[str, str | bytes]:
+    """relative path → content of the export, nothing written yet."""
+    if format not in FORMATS:
+        raise ConfigError(f"unknown export format {format!r}; formats are: {', '.join(FORMATS)}")
+    rate_hz = check_rate(rate_hz)
+    arms = sorted(source.plan.T_world_base)
+    pins = dict(io) if io is not None else read_io(None, arms)
+    if format == "csv":
+        return _csvs(source, rate_hz)
+    if format == "mjcf":
+        from furniplan.io.export.mjcf import mjcf_files
+
+        return {
+            **mjcf_files(source, load_cell(source, blueprint, assembly)),
+            **_csvs(source, rate_hz),
+        }
+    progs, found = programs(source.plan, rate_hz)
+    if format == "ros2":
+        from furniplan.io.export.ros2 import ros2_document, ros2_text
+
+        names = {**DEFAULT_PREFIXES, **(prefixes or {})}
+        return {
+            f"arm_{arm}.ros2.yaml": ros2_text(
+                ros2_document(source, arm, names.get(arm, f"{arm.lower()}_"), pins[arm], found)
+            )
+            for arm in arms
+        }
+    from furniplan.io.export.urscript import urscript_program
+
+    clearance = smallest_clearance(
+        source, load_cell(source, blueprint, assembly), tuple(p.samples for p in progs)
+    )
+    return {
+        f"arm_{p.arm}.script": urscript_program(source, p, found, pins[p.arm], clearance)
+        for p in progs
+    }
+
+
+def export_plan(
+    plan: Plan | str | Path,
+    format: str,
+    out_dir: str | Path,
+    *,
+    rate_hz: float = DEFAULT_RATE_HZ,
+    io: str | Path | Mapping[str, ArmIO] | None = None,
+    blueprint: str | Path | None = None,
+    assembly: Assembly | None = None,
+    prefixes: Mapping[str, str] | None = None,
+) -> tuple[Path, ...]:
+    """Export ``plan`` (a plan.json path, or a ``Plan``) as ``format`` into ``out_dir``.
+
+    rate_hz: sample rate (125 Hz for a UR5, 500 Hz for an e-Series).
+    io: the pins (an ``--io`` JSON file, or arm → ``ArmIO``); default: ``io_map``'s.
+    blueprint: the assembly's files when they moved since planning (urscript, mjcf).
+    assembly: the assembly as loaded, for a ``Plan`` in memory (urscript, mjcf).
+    prefixes: arm → ROS joint name prefix (default ``a_``, ``b_``).
+    Returns the files written. Bad input raises BlueprintError or ConfigError
+    and leaves no file.
+    """
+    source = read_source(Path(plan)) if isinstance(plan, str | Path) else source_of(plan)
+    arms = sorted(source.plan.T_world_base)
+    pins = read_io(Path(io), arms) if isinstance(io, str | Path) else io
+    files = export_files(
+        source,
+        format,
+        rate_hz=rate_hz,
+        io=pins,
+        blueprint=None if blueprint is None else Path(blueprint),
+        assembly=assembly,
+        prefixes=prefixes,
+    )
+    return write_files(Path(out_dir), files)
+
+
+__all__ = ["DEFAULT_RATE_HZ", "FORMATS", "export_files", "export_plan"]

@@ -1,0 +1,39 @@
+"""The validation scene as a standalone MJCF: floor, pedestals, both arms with their
+tools, and the parts at their staging poses, each part's convex pieces as STL
+files under ``meshes/``.
+
+Load it with ``mujoco.MjModel.from_xml_path``. The arms' hinges are
+``<arm>_j0`` … ``<arm>_j5``, the UR joints in controller order (the CSV's
+columns); parts are free bodies ``part<k>``. It is a kinematic scene, as
+``furniplan validate`` replays it: set the joints from the CSV and a held
+part's pose from the tool (``<arm>_tcp`` site), then run ``mj_kinematics`` and
+``mj_collision``; stepping the physics lets the free parts fall.
+"""
+
+from __future__ import annotations
+
+from furniplan.io.export.cell import CellModel
+from furniplan.io.export.source import PlanSource
+from furniplan.sim.mjcf import PartBody, build_scene
+
+MESH_DIR = "meshes"
+
+
+def mjcf_files(source: PlanSource, cell: CellModel) -> dict[str, str | bytes]:
+    """relative path → content: ``scene.xml`` and its mesh files."""
+    plan = source.plan
+    staged = {s.part: s.T_world_staged for s in plan.steps}
+    parts = [
+        PartBody(p.name, cell.pieces[p.name], staged[p.name])
+        for p in cell.assembly.parts
+        if p.name in staged
+    ]
+    scene = build_scene(plan.T_world_base, cell.geometry, parts, mesh_dir=MESH_DIR)
+    names = ", ".join(f"part{k} = {p.name}" for k, p in enumerate(parts))
+    comment = (
+        f"<!-- furniplan scene of plan {source.name!r}: metres, z up, the plan's world frame. "
+        f"Parts at their staging poses: {names}. Arm joints <arm>_j0..5 are the UR joints "
+        "in controller order (arm_<arm>.csv). Kinematic: pose it, do not step it. -->"
+    )
+    head, _, rest = scene.xml.partition("\n")
+    return {"scene.xml": f"{head}\n{comment}\n{rest}\n", **scene.assets}

@@ -1,0 +1,155 @@
+"""Each arm's trajectory sampled on one uniform time grid, the form every export shares.
+
+The plan's segments are piecewise linear in joint space; between segments an
+arm stands still. Sample ``n`` is at ``t_n = n / rate``, from 0 until the
+plan's end is covered. A segment longer than ``MAX_WAYPOINTS`` is cut into
+pieces sharing their end waypoints, so a robot program's lists stay short;
+the samples do not change.
+
+A sample belongs to the last piece that started at or before it, and is that
+piece's linear interpolation clipped to its ends (so a gap holds the previous
+piece's last waypoint). The URScript export evaluates exactly this formula on
+the controller; ``interpolate`` is its reference.
+
+An instant (a tool event, a hand-over) at time ``t`` falls before the first
+sample later than ``t``: that sample is the first to see it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.errors import ConfigError
+from furniplan.plan import Plan
+
+MAX_WAYPOINTS = 100  # per piece: lists of at most 600 joint values in a program
+UR_JOINTS = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
+TOOL_ON = {"suction_on": True, "suction_off": False, "grip": True, "ungrip": False}
+
+
+@dataclass(frozen=True, eq=False)
+class Piece:
+    """A run of one segment's waypoints. times: (k,) s, increasing; q: (k, 6) rad."""
+
+    index: int
+    segment: int
+    kind: str
+    part: str | None
+    times: NDArray[np.float64]
+    q: NDArray[np.float64]
+
+    @property
+    def moves(self) -> bool:
+        return bool(np.ptp(self.q, axis=0).max() > 1e-12) if len(self.q) > 1 else False
+
+
+@dataclass(frozen=True, eq=False)
+class ArmSamples:
+    """One arm on the grid.
+
+    times: (n,) s; q: (n, 6) rad; piece: (n,) index into ``pieces`` of the piece
+    each sample comes from; tool_on: (n,) bool; held: (n,) the part on the tool
+    ("" for none), all after the events before each sample.
+    """
+
+    arm: str
+    rate_hz: float
+    times: NDArray[np.float64]
+    q: NDArray[np.float64]
+    piece: NDArray[np.int_]
+    tool_on: NDArray[np.bool_]
+    held: tuple[str, ...]
+    pieces: tuple[Piece, ...]
+
+
+def check_rate(rate_hz: float) -> float:
+    if not (math.isfinite(rate_hz) and 1.0 <= rate_hz <= 1000.0):
+        raise ConfigError(
+            f"--rate {rate_hz:g}: the sample rate is in Hz, from 1 to 1000 "
+            "(125 for a UR5 of the CB series, 500 for an e-Series)"
+        )
+    return float(rate_hz)
+
+
+def grid(duration_s: float, rate_hz: float) -> NDArray[np.float64]:
+    """(n,) sample times n / rate, from 0 until ``duration_s`` is reached."""
+    n = int(math.ceil(duration_s * rate_hz - 1e-9))
+    return np.arange(n + 1) / rate_hz
+
+
+def first_sample_after(t: float, rate_hz: float) -> int:
+    """Index of the first grid sample strictly later than ``t``."""
+    n = int(math.floor(t * rate_hz)) + 1
+    while n > 0 and (n - 1) / rate_hz > t:
+        n -= 1
+    while n / rate_hz <= t:
+        n += 1
+    return n
+
+
+def pieces_of(plan: Plan, arm: str) -> tuple[Piece, ...]:
+    """The arm's segments in time order, each cut into runs of at most MAX_WAYPOINTS."""
+    out: list[Piece] = []
+    for s, seg in enumerate(plan.segments(arm)):
+        times, q = np.asarray(seg.times, float), np.asarray(seg.q, float).reshape(-1, 6)
+        step = MAX_WAYPOINTS - 1
+        for i0 in range(0, max(len(times) - 1, 1), step):
+            i1 = min(i0 + MAX_WAYPOINTS, len(times))
+            out.append(Piece(len(out), s, seg.kind, seg.part, times[i0:i1], q[i0:i1]))
+    return tuple(out)
+
+
+def interpolate(piece: Piece, t: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(n, 6) the piece's joints at times ``t`` (n,), clipped to its ends.
+
+    Waypoint k is the last one at or before t (0 before the first, at most the
+    one before last), w = (t - T[k]) / (T[k+1] - T[k]) clipped to [0, 1], and
+    q = Q[k] + w (Q[k+1] - Q[k]): the same operations the robot program runs.
+    """
+    T, Q = piece.times, piece.q
+    if len(T) == 1:
+        return np.repeat(Q[:1], len(t), axis=0)
+    k = np.clip(np.searchsorted(T, t, side="right") - 1, 0, len(T) - 2)
+    w = np.clip((t - T[k]) / (T[k + 1] - T[k]), 0.0, 1.0)
+    return Q[k] + w[:, None] * (Q[k + 1] - Q[k])
+
+
+def tool_events(plan: Plan, arm: str) -> list[tuple[float, bool, str]]:
+    """(time s, on, part) of the arm's tool changes, in time order."""
+    return [
+        (e.time_s, TOOL_ON[e.kind], e.part)
+        for e in plan.events
+        if e.arm == arm and e.kind in TOOL_ON
+    ]
+
+
+def sample_arm(plan: Plan, arm: str, rate_hz: float) -> ArmSamples:
+    """The arm's joints and tool on the plan's grid."""
+    times = grid(plan.duration_s, rate_hz)
+    pieces = pieces_of(plan, arm)
+    if not pieces:
+        raise ConfigError(f"arm {arm} has no motion in the plan: nothing to export for it")
+    starts = np.array([p.times[0] for p in pieces])
+    which = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, None)
+    q = np.empty((len(times), 6))
+    for k in np.unique(which):
+        mask = which == k
+        q[mask] = interpolate(pieces[int(k)], times[mask])
+    tool_on = np.zeros(len(times), dtype=bool)
+    held = [""] * len(times)
+    for t, on, part in tool_events(plan, arm):
+        n = first_sample_after(t, rate_hz)
+        tool_on[n:] = on
+        held[n:] = [part if on else ""] * (len(times) - n)
+    return ArmSamples(arm, rate_hz, times, q, which, tool_on, tuple(held), pieces)
