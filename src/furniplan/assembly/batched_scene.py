@@ -51,8 +51,12 @@ class BatchedCheck:
         if other is not None and scene.q_other is not None:
             T_other = np.array(other.pose(scene.q_other))
             self._other = (T_other, *primitive_arrays(other.shapes))
+            self._other_tf = [transform3s(T) for T in T_other]
         else:
             self._other = (np.zeros((0, 4, 4)), *primitive_arrays(()))
+            self._other_tf = []
+        self._T = np.empty((len(arm.shapes), 4, 4))
+        self._T_flange = np.empty((4, 4))
         names = list(scene.part_poses)
         poses = [scene.part_poses[n] for n in names]
         bounds = [scene.shapes[n].bound for n in names]
@@ -116,38 +120,46 @@ class BatchedCheck:
         """The exact test of the pairs the bounds left open (all of them: count -1)."""
         if count < 0:
             return not self.scene.exact_valid(q)
-        scene, arm, other = self.scene, self.scene.arm, self.scene.other
-        arm.pose(q)
-        T_part = tf_part = None
+        scene, arm = self.scene, self.scene.arm
+        other_geoms = [] if scene.other is None else scene.other.geoms
+        C, T_base, frame, T_link = self._arm[:4]
+        K.shape_poses(q, C, T_base, frame, T_link, self._T, self._T_flange)
+        tfs: dict[int, coal.Transform3s] = {}
+
+        def moving(a: int) -> tuple[coal.CollisionGeometry, coal.Transform3s]:
+            tf = tfs.get(a)
+            if tf is None:
+                tf = tfs[a] = transform3s(self._T[a])
+            return arm.geoms[a], tf
+
+        tf_part = None
         for kind, a, b in pairs[:count].tolist():
+            margin = arm.margin_m
             if kind == K.SELF:
-                g1, t1, g2, t2, margin = (arm.geoms[a], arm.transforms[a], arm.geoms[b],
-                                          arm.transforms[b], 0.0)  # fmt: skip
+                (g1, t1), (g2, t2) = moving(a), moving(b)
+                margin = 0.0
             elif kind == K.OTHER:
-                assert other is not None and scene.q_other is not None
-                other.pose(scene.q_other)
-                g1, t1, g2, t2, margin = (arm.geoms[a], arm.transforms[a], other.geoms[b],
-                                          other.transforms[b], arm.margin_m)  # fmt: skip
+                g1, t1 = moving(a)
+                g2, t2 = other_geoms[b], self._other_tf[b]
             elif kind in (K.PART, K.TOUCH):
-                g1, t1, g2, t2, margin = (arm.geoms[a], arm.transforms[a], self._part_models[b],
-                                          self._part_tf[b], arm.margin_m)  # fmt: skip
+                g1, t1 = moving(a)
+                g2, t2 = self._part_models[b], self._part_tf[b]
             else:
-                if tf_part is None:
-                    T_part = scene.T_world_carried(q)
-                    tf_part = transform3s(T_part)
                 assert scene.carried is not None
+                if tf_part is None:
+                    tf_part = transform3s(self._T_flange @ scene.T_flange_part)
                 g1, t1 = scene.carried.shape.model, tf_part
-                margin = scene.margin_m
                 if kind == K.CARRIED_ARM:
-                    g2, t2, margin = arm.geoms[a], arm.transforms[a], arm.margin_m
+                    g2, t2 = moving(a)
                 elif kind == K.CARRIED_FIXED:
-                    g2, t2 = arm.geoms[a], arm.transforms[a]
+                    g2, t2 = moving(a)
+                    margin = scene.margin_m
                 elif kind == K.CARRIED_OTHER:
-                    assert other is not None and scene.q_other is not None
-                    other.pose(scene.q_other)
-                    g2, t2 = other.geoms[b], other.transforms[b]
+                    g2, t2 = other_geoms[b], self._other_tf[b]
+                    margin = scene.margin_m
                 else:
                     g2, t2 = self._part_models[b], self._part_tf[b]
+                    margin = scene.margin_m
             self.exact_pairs += 1
             self._req.security_margin = margin
             self._res.clear()

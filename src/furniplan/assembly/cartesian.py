@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
 from furniplan.robot.arm_collision import ArmCollisionModel
-from furniplan.robot.kinematics import ArmKinematics, branch_of
+from furniplan.robot.kinematics import ArmKinematics, Branch, branch_of
 
 MAX_JOINT_STEP_RAD = 0.05
 _MAX_HALVINGS = 8
@@ -148,7 +148,7 @@ def _advance(
     T_b: NDArray[np.float64],
     qs: list[NDArray[np.float64]],
     reached: list[NDArray[np.float64]],
-    branch: object,
+    branch: Branch,
     step_m: float,
     extra_radius_m: float,
     max_joint_step_rad: float,
@@ -156,14 +156,13 @@ def _advance(
 ) -> tuple[bool, str]:
     """Append the configuration reaching T_b (and any needed in between) to ``qs``."""
     q_prev = qs[-1]
-    sols = [s for s in kin.ik(T_b, q_prev) if s.branch == branch]
-    if not sols:
+    q = kin.ik_on_branch(T_b, branch, q_prev)
+    if q is None:
         where = T_b[:3, 3]
         return False, (
             f"no IK solution on the arm's branch at tool position "
             f"({where[0]:.3f}, {where[1]:.3f}, {where[2]:.3f}) m"
         )
-    q = sols[0].q
     jump = float(np.max(np.abs(q - q_prev)))
     moved = arm.max_displacement(q_prev, q, extra_radius_m)
     if moved <= step_m and jump <= max_joint_step_rad:

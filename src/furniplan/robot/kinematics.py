@@ -205,6 +205,31 @@ class ArmKinematics:
             order = np.argsort(np.linalg.norm(qs - np.asarray(q_ref, dtype=float), axis=1))
         return [IkSolution(qs[i], Branch(*signs[i].tolist())) for i in order]
 
+    def ik_on_branch(
+        self, T_world_tcp: NDArray[np.float64], branch: Branch, q_ref: NDArray[np.float64]
+    ) -> NDArray[np.float64] | None:
+        """The solution of ``ik`` on ``branch`` nearest ``q_ref`` (6,), or None: the same
+        answer as filtering ``ik(T_world_tcp, q_ref)``, with less work per call (paths
+        followed by IK call it for every few millimetres)."""
+        T_base_flange = self.T_base_world @ T_world_tcp @ self.T_tcp_flange
+        raw = self._solver.inverse_kinematics(np.ascontiguousarray(T_base_flange))
+        if not raw:
+            return None
+        qs, ok = _wrap_many(self.model, np.array(raw), q_ref)
+        wx = T_base_flange[0, 3] - self.model.d6 * T_base_flange[0, 2]
+        wy = T_base_flange[1, 3] - self.model.d6 * T_base_flange[1, 2]
+        # The branch signs of ``ik``, computed on the wrapped angles as there.
+        keep = (
+            ok
+            & ((np.cos(qs[:, 0]) * wx + np.sin(qs[:, 0]) * wy >= 0.0) == (branch.shoulder > 0))
+            & ((qs[:, 2] >= 0.0) == (branch.elbow > 0))
+            & ((np.sin(qs[:, 4]) >= 0.0) == (branch.wrist > 0))
+        )
+        if not keep.any():
+            return None
+        qs = qs[keep]
+        return qs[int(np.argmin(np.linalg.norm(qs - q_ref, axis=1)))]
+
     def ik_closest(
         self, T_world_tcp: ArrayLike, q_ref: ArrayLike, same_branch: bool = False
     ) -> NDArray[np.float64] | None:
