@@ -110,8 +110,8 @@ def test_parser_and_ray_address(inputs: Path, tmp_path: Path) -> None:
     assert _parse(str(inputs), "--out", "o", "--ray", "ray://head:10001").ray == "ray://head:10001"
     with pytest.raises(ConfigError, match="at least one PATH"):
         batch_command(_parse("--out", str(tmp_path)), _quiet())
-    with pytest.raises(ConfigError, match="--workers"):
-        batch_command(_parse(str(inputs), "--out", str(tmp_path), "--workers", "0"), _quiet())
+    with pytest.raises(SystemExit):  # refused where parsed (tests/test_cli_options.py)
+        _parse(str(inputs), "--out", str(tmp_path), "--workers", "0")
     # "--ray PATH": argparse hands the folder to --ray; the command takes it back as a PATH.
     a = _parse("--ray", str(inputs / "bad"), "--out", str(tmp_path))
     assert a.paths == [] and a.ray == str(inputs / "bad")

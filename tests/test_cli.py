@@ -91,6 +91,6 @@ def test_plan_no_arms_writes_json(tmp_path: Path) -> None:
 def test_a_cup_size_out_of_range_is_a_clear_error(tmp_path: Path) -> None:
     r = run_cli("plan", str(EXAMPLES / "box"), "--cup", "0.03", "--out", str(tmp_path / "out"))
     assert r.returncode == EXIT_INPUT
-    assert "--cup 0.03: the suction cup diameter is in millimetres, from 5 to 200" in r.stderr
+    assert "--cup: 0.03: the suction cup diameter is in millimetres, from 5 to 200" in r.stderr
     assert "Traceback" not in r.stderr + r.stdout
     assert not (tmp_path / "out").exists()

@@ -15,7 +15,8 @@ from pathlib import Path
 from rich.console import Console
 from rich.markup import escape
 
-from furniplan import __version__
+from furniplan import __version__, deadline
+from furniplan import option_types as opt
 from furniplan.batch.command import add_batch_parser
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible, PlanningTimeout
 
@@ -29,7 +30,7 @@ def _add_load_options(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = opt.Parser(
         prog="furniplan",
         description="Plan the two-arm robotic assembly of polygonal furniture from its CAD model.",
     )
@@ -45,31 +46,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--strategy", default="default", choices=["default", "paper"])
     p.add_argument("--contact-rule", default="connected", choices=["connected", "paper"])
     p.add_argument("--orientation", default="as-is", choices=["as-is", "auto"])
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--timeout", type=float, default=300.0, help="seconds (default 300)")
+    p.add_argument("--seed", type=opt.seed, default=0, help="0 to 2**32-1 (default 0)")
     p.add_argument(
-        "--out", type=Path, help="write plan.json, plan.html and PNG figures into this folder"
-    )
-    p.add_argument("--staging", type=Path, help="JSON file of the parts' start poses")
+        "--timeout", type=opt.seconds, default=300.0,
+        help="seconds for the whole command (default 300)",
+    )  # fmt: skip
     p.add_argument(
-        "--cup", type=float, default=30.0, metavar="MM",
+        "--out", type=opt.out_dir,
+        help="write plan.json, plan.html and PNG figures into this folder",
+    )  # fmt: skip
+    p.add_argument("--staging", type=opt.existing_file, help="JSON file of the parts' start poses")
+    p.add_argument(
+        "--cup", type=opt.cup_mm, default=30.0, metavar="MM",
         help="suction cup diameter in mm (default 30); smaller cups fit narrower faces",
     )  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
     p = sub.add_parser("demo", help="plan the shipped example table")
-    p.add_argument("--out", type=Path, default=Path("out/demo"), help="default: out/demo")
+    p.add_argument("--out", type=opt.out_dir, default=Path("out/demo"), help="default: out/demo")
 
     p = sub.add_parser("view", help="remake the replay page and figures from a plan.json")
     p.add_argument("plan", type=Path)
-    p.add_argument("--out", type=Path, help="default: the plan's folder")
+    p.add_argument("--out", type=opt.out_dir, help="default: the plan's folder")
     p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
 
     p = sub.add_parser("validate", help="replay a plan.json in MuJoCo and check it")
     p.add_argument("plan", type=Path)
     p.add_argument("--physics", action="store_true", help="also check stability under gravity")
     p.add_argument("--fastened", action="store_true", help="placed parts stay fixed (paper)")
+    p.add_argument("--timeout", type=opt.seconds, default=600.0, help="seconds (default 600)")
     p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
 
     add_batch_parser(sub)
@@ -85,8 +91,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# Commands whose --timeout is one deadline for the whole command (batch's is per assembly).
+_TIMED = ("plan", "validate")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    deadline.start(args.timeout if args.command in _TIMED else None)
     console = Console(stderr=False, highlight=False)
     err = Console(stderr=True, highlight=False)
     try:

@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from furniplan import deadline
 from furniplan.config import PlanConfig
 from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
@@ -93,11 +94,7 @@ def _mm(v) -> str:
 
 
 def _config(args: argparse.Namespace) -> PlanConfig:
-    if not 5.0 <= args.cup <= 200.0:
-        raise ConfigError(
-            f"--cup {args.cup:g}: the suction cup diameter is in millimetres, from 5 to 200 "
-            "(e.g. --cup 20)"
-        )
+    # Values were checked when parsed (furniplan.option_types).
     return PlanConfig(
         strategy=args.strategy,
         contact_rule=args.contact_rule,
@@ -155,7 +152,9 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
             ["plan", str(table_dir), "--units", "mm", "--orientation", "auto",
              "--timeout", "900", "--out", str(args.out)]
         )  # fmt: skip
+        deadline.start(ns.timeout)
         code = plan_command(ns, console)
+        deadline.stop()
         if code != 0:
             return code
         console.print("demo: proving the plan in MuJoCo")

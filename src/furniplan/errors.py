@@ -33,4 +33,13 @@ class NoPlanPossible(FurniplanError):
 
 
 class PlanningTimeout(FurniplanError):
-    """No plan was found within the time limit; impossibility is not proven."""
+    """No plan was found within the time limit or sampling budget; impossibility is not proven.
+
+    ``phase`` names the work under way when time ran out and ``tried`` what was
+    done before ("" when unknown).
+    """
+
+    def __init__(self, message: str, phase: str = "", tried: str = "") -> None:
+        self.phase = phase
+        self.tried = tried
+        super().__init__(message)

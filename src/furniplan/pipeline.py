@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.config import PlanConfig
+from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
@@ -64,11 +65,11 @@ def plan_arms(
     from furniplan.sequence.planner import plan_disassembly
 
     staged = None if staging is None else load_staging(staging, assembly)
-    deadline = time.monotonic() + config.timeout_s
+    deadline = deadline_for(config.timeout_s)
     failed: list[tuple[NDArray[np.float64], str]] = []
     while True:
         as_loaded = np.allclose(sequence.T_world_assembly, np.eye(4), atol=1e-9)
-        left = replace(config, timeout_s=max(deadline - time.monotonic(), 1.0))
+        left = replace(config, timeout_s=deadline - time.monotonic())
         try:
             return plan_two_arm_assembly(
                 assembly, sequence, None, left, contacts=contacts if as_loaded else None,
@@ -78,16 +79,23 @@ def plan_arms(
             if config.orientation != "auto" or staged is not None:
                 raise
             failed.append((sequence.T_world_assembly, err.reason))
+        except PlanningTimeout as err:
+            if not failed:
+                raise
+            raise PlanningTimeout(f"{err}; before that, {_poses_text(failed)}", err.phase) from None
+        # Poses left untried when time runs out: not proven, exit 3.
         if time.monotonic() > deadline:
-            raise NoPlanPossible(_poses_text(failed) + "; no time left for another pose")
+            raise timeout_error(config.timeout_s, _poses_text(failed))
         try:
             sequence = plan_disassembly(
                 assembly,
-                replace(config, timeout_s=max(deadline - time.monotonic(), 1.0)),
+                replace(config, timeout_s=deadline - time.monotonic()),
                 contacts=contacts,
                 skip_poses=[T for T, _ in failed],
             )
-        except (NoPlanPossible, PlanningTimeout) as err:
+        except PlanningTimeout:
+            raise timeout_error(config.timeout_s, _poses_text(failed)) from None
+        except NoPlanPossible as err:
             raise NoPlanPossible(_poses_text(failed) + f"; {err}") from None
 
 

@@ -22,6 +22,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from furniplan import deadline
 from furniplan.sequence.rrt import set_ompl_seed
 
 JointCheck = Callable[[NDArray[np.float64]], bool]
@@ -199,8 +200,9 @@ def _rrt(
     budget = max(1, int(CHECKS_PER_RRT_S * time_s))
     wall = time.perf_counter() + _WALL_FACTOR * time_s
 
+    # The command's deadline stops it too; the caller then reports a timeout, not a failure.
     def stop() -> bool:
-        return checks[0] >= budget or time.perf_counter() > wall
+        return checks[0] >= budget or time.perf_counter() > wall or deadline.passed()
 
     status = planner.solve(ob.PlannerTerminationCondition(stop))
     if not pdef.hasExactSolution():

@@ -32,6 +32,7 @@ from functools import partial
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import deadline as command_deadline
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.motion import segment_clear
@@ -40,6 +41,7 @@ from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
 from furniplan.assembly.staging import StagingLimits, stage_parts, staging_height_problem
 from furniplan.config import PlanConfig
+from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Event, Grasp, Plan, Step
@@ -446,6 +448,7 @@ def _attempt(
     events: list[Event] = []
     t = 0.0
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
+        command_deadline.check(f"{i} of {len(order)} parts placed in this attempt")
         nxt = order[i + 1] if i + 1 < len(order) else None
         key = _step_key(i, name, arm, chosen[name], states, placed, waiting, t, nxt,
                         i in choices.regrasp)  # fmt: skip
@@ -510,10 +513,12 @@ def plan_two_arm_assembly(
     resequence: when a step fails for every grasp and arm, ask the disassembly
         planner for another order that avoids it (the paper's loop), until it
         has none or ``config.timeout_s`` has passed.
-    Raises ``NoPlanPossible`` naming the failing steps and their causes.
+    Raises ``NoPlanPossible`` naming the failing steps and their causes, and
+    ``PlanningTimeout`` (what was tried) when ``config.timeout_s`` or the
+    command's deadline passes first.
     """
     t_start = time.perf_counter()
-    deadline = time.monotonic() + config.timeout_s
+    deadline = deadline_for(config.timeout_s)
     if workcell is None:
         workcell = default_workcell(tool=VacuumTool(cup_diameter_m=config.cup_diameter_m))
     forbidden: set[tuple[frozenset[str], str]] = set()
@@ -525,23 +530,27 @@ def plan_two_arm_assembly(
                                t_start, len(failures))  # fmt: skip
         except _OrderFailed as err:
             failures.append(f"order {len(failures) + 1}: {err.reason}")
-            if not resequence or time.monotonic() > deadline:
+            if not resequence:
                 raise NoPlanPossible(_orders_text(failures)) from None
+            # Out of time is not a proof: exit 3, saying what was tried.
+            if time.monotonic() > deadline:
+                raise timeout_error(config.timeout_s, _orders_text(failures)) from None
             order = plan.assembly_order
             forbidden.add((frozenset(order[: err.index + 1]), order[err.index]))
-            left = max(deadline - time.monotonic(), 1.0)
             try:
                 plan = plan_disassembly(
                     assembly,
-                    replace(config, timeout_s=left),
+                    replace(config, timeout_s=deadline - time.monotonic()),
                     contacts=contacts if _as_loaded(plan) else None,
                     forbidden=frozenset(forbidden),
                 )
-            except (NoPlanPossible, PlanningTimeout) as seq_err:
+            except PlanningTimeout:
+                raise timeout_error(config.timeout_s, _orders_text(failures)) from None
+            except NoPlanPossible as seq_err:
                 raise NoPlanPossible(
                     _orders_text(failures)
                     + "; no other assembly order avoids the placements that failed: "
-                    + str(getattr(seq_err, "reason", seq_err))
+                    + seq_err.reason
                 ) from None
 
 
@@ -598,7 +607,9 @@ def _plan_order(
             break
         except _Failure as f:
             history.setdefault(f.index, []).append(f"arm {f.arm}: {f.cause}")
-            if time.monotonic() > deadline or not _next_choice(ctx, grasps, choices, f):
+            if time.monotonic() > deadline:
+                raise timeout_error(config.timeout_s, _failure_text(f, history)) from None
+            if not _next_choice(ctx, grasps, choices, f):
                 never = grasps.held_in_no_order(f.part)
                 if never is not None:
                     raise NoPlanPossible(never) from None

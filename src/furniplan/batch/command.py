@@ -14,6 +14,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from furniplan import option_types as opt
 from furniplan.errors import ConfigError
 
 EXIT_OK, EXIT_INTERRUPTED = 0, 130
@@ -34,13 +35,18 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
         metavar="PATH",
         help="an assembly folder (mesh files, or an ASAP config.json) or a folder of them",
     )
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--out", type=opt.out_dir, required=True, metavar="DIR", help="output folder")
     p.add_argument(
-        "--workers", type=int, default=None, help="parallel tasks (default: the CPUs available)"
-    )
+        "--workers", type=opt.workers, default=None,
+        help="parallel tasks (default: the CPUs available)",
+    )  # fmt: skip
     p.add_argument("--no-arms", action="store_true", help="stop after the assembly sequence")
     p.add_argument(
-        "--timeout", type=float, default=300.0, metavar="S", help="per assembly (default 300)"
+        "--timeout",
+        type=opt.seconds,
+        default=300.0,
+        metavar="S",
+        help="per assembly (default 300)",
     )
     p.add_argument(
         "--units",
@@ -49,7 +55,7 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
         help="auto: guessed per assembly (cm for ASAP folders)",
     )
     p.add_argument("--up", default="z", choices=["z", "y", "x"], help="the CAD files' up axis")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=opt.seed, default=0, help="0 to 2**32-1 (default 0)")
     p.add_argument(
         "--retry-failed",
         action="store_true",
@@ -57,6 +63,7 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     )
     p.add_argument(
         "--ray",
+        type=opt.ray_address,
         nargs="?",
         const="local",
         default=None,
@@ -73,10 +80,6 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
     _ray_took_a_path(args)
     if not args.paths:
         raise ConfigError("give at least one PATH: an assembly folder or a folder of them")
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"--workers {args.workers}: give at least 1")
-    if args.timeout <= 0:
-        raise ConfigError(f"--timeout {args.timeout:g}: give a positive number of seconds")
     runner: object
     if args.ray is not None:
         from furniplan.batch.ray_runner import RayRunner, import_ray
@@ -123,7 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     from furniplan.errors import BlueprintError
 
-    parser = argparse.ArgumentParser(prog="furniplan")
+    parser = opt.Parser(prog="furniplan")
     add_batch_parser(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(["batch", *(sys.argv[1:] if argv is None else argv)])
     try:

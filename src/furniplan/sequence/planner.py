@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.config import PlanConfig, Tolerances
+from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import ConfigError, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.sequence.blocking import MoveLibrary
@@ -100,8 +101,7 @@ def plan_disassembly(
     after ``config.timeout_s``, ``ConfigError`` for unknown options.
     """
     _check_config(config)
-    t0 = time.monotonic()
-    deadline = t0 + config.timeout_s
+    deadline = deadline_for(config.timeout_s)
     if config.orientation == "as-is":
         return _plan_pose(assembly, config, contacts, world, np.eye(4), deadline, {}, forbidden)
     t_orient = time.perf_counter()
@@ -155,7 +155,7 @@ def _plan_pose(
     checks0 = world.checks
     left = deadline - time.monotonic()
     if left <= 0.0:
-        raise PlanningTimeout(f"no plan found in {config.timeout_s:g} s; not proven impossible")
+        raise timeout_error(config.timeout_s)
 
     t_search = time.perf_counter()
     rrt_calls = 0
@@ -169,6 +169,7 @@ def _plan_pose(
                 time_s=config.rrt_time_s,
                 seed=config.seed,
                 on_floor=on_floor_test(assembly, tol),
+                deadline=deadline,
             )
             result = iddfs(problem, left, forbidden)
             rrt_calls, times["rrt"] = problem.rrt_calls, problem.rrt_time_s
@@ -208,10 +209,9 @@ def _plan_pose(
             result = memo_search(problem_d, left, forbidden)
             rrt_calls, times["rrt"] = rrt.calls, rrt.time_spent_s
             times["lines"], times["slides"] = library.lines_time_s, library.slides_time_s
-    except PlanningTimeout:
-        raise PlanningTimeout(
-            f"no plan found in {config.timeout_s:g} s; not proven impossible"
-        ) from None
+    except PlanningTimeout as e:
+        # The search's own message counts from its start; say the user's limit.
+        raise timeout_error(config.timeout_s, e.tried) from None
     times["search"] = time.perf_counter() - t_search
     return _as_plan(
         assembly, result, config.strategy, rule, T_world_assembly, world.checks - checks0,

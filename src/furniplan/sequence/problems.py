@@ -193,10 +193,12 @@ class PaperProblem:
         time_s: float,
         seed: int,
         on_floor: Callable[[str], bool] | None = None,
+        deadline: float | None = None,
     ) -> None:
         self.assembly = assembly
         self.world = world
         self.graph = graph
+        self.deadline = deadline
         self.on_floor = on_floor
         self.parts = assembly.names
         self.resolution_m = resolution_m
@@ -223,6 +225,7 @@ class PaperProblem:
             resolution_m=self.resolution_m,
             time_s=self.time_s,
             seed=self.seed,
+            deadline=self.deadline,
         )
         self.rrt_time_s += res.time_s
         if move is None:

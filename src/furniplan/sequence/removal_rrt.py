@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.config import Tolerances
-from furniplan.errors import PlanningTimeout
+from furniplan.deadline import timeout_error
 from furniplan.geometry.assembly import Assembly
 from furniplan.sequence.goals import assembly_direction, assembly_goal, clearing_distance
 from furniplan.sequence.moves import Move
@@ -126,11 +126,8 @@ def _checked_rrt(
     spent, checks = 0.0, 0
     res = RRTResult(None, "not planned", 0.0, 0)
     for k, fraction in enumerate(REFINE):
-        budget = time_s
-        if deadline is not None:
-            budget = min(budget, deadline - time.monotonic())
-            if budget <= 0.0:
-                break
+        if deadline is not None and time.monotonic() > deadline:
+            raise timeout_error(tried=f"RRT-Connect for part {name!r}")
         step = fraction * resolution_m
         t0 = time.perf_counter()
         leads = lead_ins(is_valid, T_start, lead_directions, step, lead_m)
@@ -143,9 +140,10 @@ def _checked_rrt(
             space=space,
             resolution_m=step,
             radius_m=radius_m,
-            time_s=budget,
+            time_s=time_s,
             seed=seed + k,
             lead_ins=leads,
+            deadline=deadline,
         )
         spent += res.time_s + lead_time
         checks += res.checks
@@ -192,8 +190,12 @@ def paper_removal(
     resolution_m: float,
     time_s: float,
     seed: int,
+    deadline: float | None = None,
 ) -> tuple[Move | None, str, RRTResult]:
     """Alg. 1: RRT-Connect over the part's position to its Alg. 2 goal.
+
+    time_s: the query's budget (``CHECKS_PER_RRT_S * time_s`` checks); past
+    ``deadline`` (``time.monotonic()``) it raises ``PlanningTimeout``.
 
     Returns (move or None, a sentence on the outcome, the raw result).
     """
@@ -227,6 +229,7 @@ def paper_removal(
         seed=seed_for(seed, "paper", name, *obs),
         lead_directions=(toward / max(float(np.linalg.norm(toward)), 1e-12), *_AXES),
         lead_m=2.0 * part_radius_m(assembly, name),
+        deadline=deadline,
     )
     if res.poses is not None:
         names = frozenset(assembly.names) - obstacles - {name}
@@ -237,7 +240,7 @@ def paper_removal(
     return (
         None,
         (
-            f"RRT-Connect found no path to the Alg. 2 goal {where} in {time_s:g} s "
+            f"RRT-Connect found no path to the Alg. 2 goal {where} in {res.checks} checks "
             f"({res.status.lower()})"
         ),
         res,
@@ -302,12 +305,6 @@ class RRTRemover:
         """A sampled path of ``name`` out of the assembly among ``obstacles``, or None."""
         if self.known_to_fail(name, obstacles):
             return None
-        budget = self.time_s
-        if self.deadline is not None:
-            left = self.deadline - time.monotonic()
-            if left <= 0.0:
-                raise PlanningTimeout("time limit reached during an RRT-Connect query")
-            budget = min(budget, left)
         part = self.assembly.part(name)
         T_goal = self.goal(name)
         obs = tuple(sorted(obstacles))
@@ -323,7 +320,7 @@ class RRTRemover:
             space="SE3",
             resolution_m=self.resolution_m,
             radius_m=radius,
-            time_s=budget,
+            time_s=self.time_s,
             seed=seed_for(self.seed, "se3", name, *obs),
             lead_directions=_AXES,
             lead_m=2.0 * radius,
@@ -333,11 +330,12 @@ class RRTRemover:
         if res.poses is not None:
             blockers = frozenset(self.assembly.names) - obstacles - {name}
             return _as_move(name, res, "RRT-Connect in SE(3)", blockers)
-        if budget >= self.time_s:  # a truncated query proves nothing
-            self._failed[name].append(obstacles)
+        # A budget counted in checks ends the same way on any machine; a query cut by
+        # the deadline raised instead, so this failure is safe to reuse.
+        self._failed[name].append(obstacles)
         detail = "its paths failed the fine collision check" if rejected else res.status
         self._why[(name, obstacles)] = (
             f"RRT-Connect in SE(3) found no path among {len(obs)} parts "
-            f"in {budget:g} s ({detail.lower()})"
+            f"in {res.checks} checks ({detail.lower()})"
         )
         return None

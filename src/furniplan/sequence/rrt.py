@@ -23,7 +23,18 @@ from ompl import geometric as og
 from ompl import util as ou
 from scipy.spatial.transform import Rotation
 
+from furniplan.deadline import timeout_error
+
 SPACES = ("R3", "SE3")
+
+CHECKS_PER_RRT_S = 5000
+"""Validity checks one second of ``time_s`` buys: a query stops after
+``CHECKS_PER_RRT_S * time_s`` checks (about a second of one part's checks on
+one core), so the same seed gives the same answer on any machine and load."""
+
+_WALL_FACTOR = 10.0
+"""A query still running after this many times ``time_s`` stops with
+``PlanningTimeout``: a safety net that never turns into a "no path"."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,7 +44,7 @@ class RRTResult:
     poses: (k, 4, 4) float ``T_world_part`` from start to goal, or None if no
         exact solution was found.
     status: OMPL's planner status as text ("Exact solution", "Timeout", ...).
-    time_s: wall time of planning and simplification.
+    time_s: wall time of planning and simplification (measured, never a budget).
     checks: number of calls of the validity test.
     """
 
@@ -84,6 +95,7 @@ def rrt_connect(
     seed: int = 1,
     simplify: bool = True,
     lead_ins: Sequence[NDArray[np.float64]] = (),
+    deadline: float | None = None,
 ) -> RRTResult:
     """Plan from ``T_start`` to ``T_goal`` (both (4, 4)) with OMPL's RRT-Connect.
 
@@ -92,7 +104,10 @@ def rrt_connect(
         ignored); "SE3" also rotates.
     resolution_m: largest motion of any point of the part between two checks.
     radius_m: distance of the part's farthest point from its origin (SE3 only).
+    time_s: the budget, as ``CHECKS_PER_RRT_S * time_s`` validity checks.
     seed: OMPL seed (non-zero) set just before the query.
+    deadline: ``time.monotonic()`` value past which the query stops with
+        ``PlanningTimeout`` (the command's deadline); never a "no path".
     lead_ins: (4, 4) poses the caller knows to be reached from ``T_start`` by a free
         straight motion; each is an extra start state of the start tree and a path
         from one begins with that straight motion. An exact fit (a panel in a groove)
@@ -117,6 +132,7 @@ def rrt_connect(
             seed,
             simplify,
             [np.asarray(T, dtype=float) for T in lead_ins],
+            deadline,
         )
     finally:
         ou.setLogLevel(level)
@@ -135,6 +151,7 @@ def _solve(
     seed: int,
     simplify: bool,
     lead_ins: list[NDArray[np.float64]],
+    deadline: float | None,
 ) -> tuple[NDArray[np.float64] | None, str, int]:
     """The query itself: (poses or None, status text, validity calls)."""
     set_ompl_seed(seed)
@@ -201,8 +218,21 @@ def _solve(
     planner = og.RRTConnect(si)
     planner.setProblemDefinition(pdef)
     planner.setup()
-    status = planner.solve(float(time_s))
+    budget = max(1, int(CHECKS_PER_RRT_S * time_s))
+    net = time.monotonic() + _WALL_FACTOR * time_s
+    stop_at = net if deadline is None else min(net, deadline)
+    cut = [False]
+
+    def stop() -> bool:
+        if checks[0] >= budget:
+            return True
+        cut[0] = time.monotonic() > stop_at
+        return cut[0]
+
+    status = planner.solve(ob.PlannerTerminationCondition(stop))
     if not pdef.hasExactSolution():
+        if cut[0]:
+            raise timeout_error(tried=f"an RRT-Connect query stopped after {checks[0]} checks")
         return None, str(status), checks[0]
     path = pdef.getSolutionPath()
     if simplify:

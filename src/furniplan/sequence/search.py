@@ -24,7 +24,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from furniplan.errors import NoPlanPossible, PlanningTimeout
+from furniplan.deadline import deadline_for, timeout_error
+from furniplan.errors import NoPlanPossible
 from furniplan.sequence.moves import Move
 
 
@@ -68,14 +69,19 @@ class _Progress:
 
     def visit(self, state: frozenset[str]) -> None:
         if self.deadline is not None and time.monotonic() > self.deadline:
-            raise PlanningTimeout(f"no plan found in {self.timeout_s:g} s; not proven impossible")
+            raise timeout_error(self.timeout_s, self.tried())
         if self.deepest is None or len(state) < len(self.deepest):
             self.deepest = state
             self.deepest_removed = tuple(self.stack)
 
+    def tried(self) -> str:
+        """What the search did before time ran out, for the timeout message."""
+        removed = len(self.deepest_removed)
+        return f"{self.nodes} states of the search expanded, at most {removed} parts removed"
+
 
 def _deadline(timeout_s: float | None) -> float | None:
-    return None if timeout_s is None else time.monotonic() + timeout_s
+    return None if timeout_s is None else deadline_for(timeout_s)
 
 
 Forbidden = frozenset[tuple[frozenset[str], str]]

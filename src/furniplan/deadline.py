@@ -1,0 +1,103 @@
+"""One deadline for a whole command, and the phase the command is in.
+
+The CLI (or a batch task) starts the clock once with ``start``; every phase
+names itself with ``phase(...)`` and long loops call ``check()``. Planners
+that take their own ``timeout_s`` stop at the earlier of theirs and the
+command's (``deadline_for``). The deadline only ever stops work: it never
+decides whether a plan exists, so a timeout is ``PlanningTimeout`` (exit 3),
+never ``NoPlanPossible``.
+
+State is per process (a batch worker starts its own clock per task).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+from furniplan.errors import PlanningTimeout
+
+
+@dataclass(frozen=True)
+class Deadline:
+    """at_s: ``time.monotonic()`` value at which the command must stop; timeout_s: its length."""
+
+    at_s: float
+    timeout_s: float
+
+    def left_s(self) -> float:
+        return self.at_s - time.monotonic()
+
+    def passed(self) -> bool:
+        return time.monotonic() > self.at_s
+
+
+_current: Deadline | None = None
+_phases: list[str] = []
+
+
+def start(timeout_s: float | None) -> Deadline | None:
+    """Start the command's clock now (None or inf: no deadline); returns it."""
+    global _current
+    _current = (
+        None
+        if timeout_s is None or math.isinf(timeout_s)
+        else Deadline(time.monotonic() + timeout_s, timeout_s)
+    )
+    _phases.clear()
+    return _current
+
+
+def stop() -> None:
+    """Forget the command's deadline (tests, and a batch worker between tasks)."""
+    start(None)
+
+
+def current() -> Deadline | None:
+    return _current
+
+
+def passed() -> bool:
+    """Whether the command's deadline has passed (False without one)."""
+    return _current is not None and _current.passed()
+
+
+def deadline_for(timeout_s: float) -> float:
+    """The ``time.monotonic()`` value a planner given ``timeout_s`` stops at: its own
+    limit from now, or the command's, whichever comes first."""
+    own = time.monotonic() + timeout_s
+    return own if _current is None else min(own, _current.at_s)
+
+
+def current_phase() -> str:
+    return _phases[-1] if _phases else "planning"
+
+
+@contextlib.contextmanager
+def phase(name: str) -> Iterator[None]:
+    """Name the work inside (``"loading meshes"``) for timeout messages; checks on entry."""
+    check()
+    _phases.append(name)
+    try:
+        yield
+    finally:
+        _phases.pop()
+
+
+def timeout_error(timeout_s: float | None = None, tried: str = "") -> PlanningTimeout:
+    """The ``PlanningTimeout`` of a passed deadline, naming the phase and what was tried."""
+    if timeout_s is None:
+        timeout_s = _current.timeout_s if _current is not None else float("nan")
+    text = f"no plan found in {timeout_s:g} s (time ran out while {current_phase()})"
+    if tried:
+        text += f"; tried: {tried}"
+    return PlanningTimeout(text + "; not proven impossible", current_phase(), tried)
+
+
+def check(tried: str = "") -> None:
+    """Raise ``PlanningTimeout`` when the command's deadline has passed."""
+    if passed():
+        raise timeout_error(tried=tried)

@@ -1,0 +1,127 @@
+"""Argument types of the ``furniplan`` command: each checks one option's value at parse time.
+
+A bad value is refused before any work starts, with the option's valid range
+(argparse names the option: ``argument --timeout: ...``), and the CLI exits 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import sys
+from pathlib import Path
+from typing import NoReturn
+
+SEED_MAX = 2**32 - 1
+CUP_MM = (5.0, 200.0)
+WORKERS_MAX = 4096
+_RAY_ADDRESS = re.compile(r"(ray://)?[A-Za-z0-9][A-Za-z0-9.\-]*:[0-9]{1,5}")
+EXIT_INPUT = 1
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, but a bad option exits 1 (bad input): exit 2 means "No Plan Possible"."""
+
+    def error(self, message: str) -> NoReturn:
+        self.print_usage(sys.stderr)
+        message = message.removeprefix("argument ")  # "--cup: 0.03: the cup ..."
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _number(text: str, what: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number; {what}") from None
+
+
+def seconds(text: str) -> float:
+    """A time limit: a finite number of seconds > 0."""
+    what = "give a finite number of seconds > 0, e.g. 60"
+    value = _number(text, what)
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"{text}: {what}")
+    return value
+
+
+def seed(text: str) -> int:
+    """A random seed: an integer from 0 to 2**32 - 1."""
+    what = f"give an integer from 0 to {SEED_MAX}"
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; {what}") from None
+    if not 0 <= value <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"{text}: {what}")
+    return value
+
+
+def cup_mm(text: str) -> float:
+    """The suction cup's diameter in millimetres, within ``CUP_MM``."""
+    lo, hi = CUP_MM
+    what = f"the suction cup diameter is in millimetres, from {lo:g} to {hi:g} (e.g. 20)"
+    value = _number(text, what)
+    if not lo <= value <= hi:  # False for NaN too
+        raise argparse.ArgumentTypeError(f"{text}: {what}")
+    return value
+
+
+def workers(text: str) -> int:
+    """A count of parallel tasks, from 1 to ``WORKERS_MAX``."""
+    what = f"give a whole number of parallel tasks from 1 to {WORKERS_MAX}"
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number; {what}") from None
+    if not 1 <= value <= WORKERS_MAX:
+        raise argparse.ArgumentTypeError(f"{text}: {what}")
+    return value
+
+
+def out_dir(text: str) -> Path:
+    """An output folder: an existing folder, or a path whose nearest existing parent is a
+    writable folder. Never an existing file (it is left untouched)."""
+    if not text or "\0" in text:
+        raise argparse.ArgumentTypeError(f"{text!r}: give the path of a folder")
+    path = Path(text)
+    try:
+        if path.exists() and not path.is_dir():
+            raise argparse.ArgumentTypeError(
+                f"{text}: is a file, not a folder; give a folder (furniplan leaves the file alone)"
+            )
+        parent = path
+        while not parent.exists():
+            parent = parent.parent
+        if not parent.is_dir():
+            raise argparse.ArgumentTypeError(
+                f"{text}: cannot be made, {parent} is a file; give a folder"
+            )
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise argparse.ArgumentTypeError(f"{text}: {parent} is not writable; give a folder")
+    except OSError as e:  # a name too long, a loop of links, ...
+        raise argparse.ArgumentTypeError(f"{text}: not a usable folder ({e.strerror})") from None
+    return path
+
+
+def existing_file(text: str) -> Path:
+    """An input file that must exist (``--staging``)."""
+    path = Path(text)
+    try:
+        ok = path.is_file()
+    except OSError:
+        ok = False
+    if not ok:
+        raise argparse.ArgumentTypeError(f"{text}: no such file; give the path of a JSON file")
+    return path
+
+
+def ray_address(text: str) -> str:
+    """``local``, ``auto``, ``ray://host:port`` or ``host:port``."""
+    # A path here is the first PATH, taken by ``--ray`` (``--ray data/``); batch moves it back.
+    if text in ("local", "auto") or _RAY_ADDRESS.fullmatch(text) or Path(text).exists():
+        return text
+    raise argparse.ArgumentTypeError(
+        f"{text!r}: give no address (a local Ray), 'auto' (the running cluster), or ray://HOST:PORT"
+    )

@@ -1,0 +1,158 @@
+"""Every option is checked where it is parsed: a bad value exits 1 with a message naming
+the option and its valid range, before any work starts and without a traceback."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from conftest import write_stl_folder
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from furniplan import deadline
+from furniplan.cli import EXIT_INPUT, build_parser, main
+
+# Two boxes, one on the other, in millimetres: plans in well under a second without arms.
+TINY = {"base": ((200, 200, 20), (0, 0, 10)), "block": ((100, 100, 50), (0, 0, 45))}
+
+
+@pytest.fixture(autouse=True)
+def _no_command_deadline():
+    yield
+    deadline.stop()
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> Path:
+    return write_stl_folder(tmp_path_factory.mktemp("tiny") / "tiny", TINY)
+
+
+def run(argv: list[str]) -> int:
+    """The command in this process; argparse's exits become return codes."""
+    try:
+        return main(argv)
+    except SystemExit as e:
+        return int(e.code or 0)
+
+
+@pytest.mark.parametrize(
+    "option, value, says",
+    [
+        ("--timeout", "-5", "--timeout: -5: give a finite number of seconds > 0"),
+        ("--timeout", "0", "--timeout: 0: give a finite number of seconds > 0"),
+        ("--timeout", "nan", "--timeout: nan: give a finite number of seconds > 0"),
+        ("--timeout", "inf", "--timeout: inf: give a finite number of seconds > 0"),
+        ("--timeout", "soon", "--timeout: 'soon' is not a number"),
+        ("--seed", "1.5", "--seed: '1.5' is not an integer; give an integer from 0 to"),
+        ("--seed", "-1", "--seed: -1: give an integer from 0 to 4294967295"),
+        ("--seed", str(2**40), "give an integer from 0 to 4294967295"),
+        ("--cup", "0.03", "--cup: 0.03: the suction cup diameter is in millimetres, from 5 to"),
+        ("--cup", "nan", "--cup: nan: the suction cup diameter is in millimetres"),
+        ("--units", "inch", "--units: invalid choice: 'inch' (choose from"),
+        ("--up", "w", "--up: invalid choice: 'w' (choose from"),
+        ("--staging", "no_such.json", "--staging: no_such.json: no such file"),
+    ],
+)
+def test_a_bad_plan_option_exits_1_naming_it(tiny, tmp_path, capsys, option, value, says):
+    out = tmp_path / "out"
+    code = run(["plan", str(tiny), "--no-arms", "--out", str(out), option, value])
+    err = capsys.readouterr().err
+    assert code == EXIT_INPUT
+    assert says in err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_out_naming_an_existing_file_is_refused_and_the_file_left_alone(tiny, tmp_path, capsys):
+    keep = tmp_path / "notes.txt"
+    keep.write_text("mine")
+    before = keep.stat()
+    code = run(["plan", str(tiny), "--no-arms", "--out", str(keep)])
+    assert code == EXIT_INPUT
+    assert f"--out: {keep}: is a file, not a folder" in capsys.readouterr().err
+    assert keep.read_text() == "mine" and keep.stat().st_mtime_ns == before.st_mtime_ns
+    code = run(["plan", str(tiny), "--no-arms", "--out", str(keep / "sub")])
+    assert code == EXIT_INPUT
+    assert "is a file" in capsys.readouterr().err
+    assert keep.read_text() == "mine"
+
+
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (["--workers", "0"], "--workers: 0: give a whole number of parallel tasks from 1"),
+        (["--workers", "two"], "--workers: 'two' is not a whole number"),
+        (["--timeout", "-1"], "--timeout: -1: give a finite number of seconds > 0"),
+        (["--seed", "x"], "--seed: 'x' is not an integer"),
+        (["--ray", "not an address"], "--ray: 'not an address': give no address"),
+        (["--units", "ft"], "--units: invalid choice"),
+    ],
+)
+def test_a_bad_batch_option_exits_1_naming_it(tiny, tmp_path, capsys, argv, says):
+    code = run(["batch", str(tiny), "--out", str(tmp_path / "b"), *argv])
+    assert code == EXIT_INPUT
+    assert says in capsys.readouterr().err
+    assert not (tmp_path / "b").exists()
+
+
+def test_good_batch_options_parse():
+    args = build_parser().parse_args(
+        ["batch", "x", "--out", "o", "--workers", "2", "--ray", "ray://head:10001"]
+    )
+    assert args.workers == 2 and args.ray == "ray://head:10001"
+
+
+def test_validate_takes_a_timeout(capsys):
+    assert run(["validate", "plan.json", "--timeout", "0"]) == EXIT_INPUT
+    assert "--timeout: 0: give a finite number of seconds > 0" in capsys.readouterr().err
+
+
+# Values a user might type: good ones (often, so that some runs plan), out of range,
+# not numbers, odd floats.
+_BAD = ["0", "-5", "nan", "inf", "-inf", "", "abc", "4294967296", "0x10", "1e400"]
+_TIMEOUTS = st.sampled_from(["60", "60", "60", "2.5", "1e9", *_BAD])
+_SEEDS = st.sampled_from(["0", "0", "0", "7", "4294967295", "1.5", *_BAD])
+_CUPS = st.sampled_from(["30", "30", "30", "20", "5", "200", "0.03", *_BAD])
+_OUT_KINDS = st.sampled_from(
+    ["none", "none", "new", "nested", "file", "under-file", "existing-dir"]
+)
+
+
+@settings(
+    max_examples=25,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
+@given(
+    timeout=_TIMEOUTS,
+    seed=_SEEDS,
+    cup=_CUPS,
+    units=st.sampled_from(["mm", "mm", "auto", "cm", "m", "km", ""]),
+    up=st.sampled_from(["z", "z", "x", "y", "-z"]),
+    out=_OUT_KINDS,
+)
+def test_random_option_values_never_give_a_traceback(
+    tiny, tmp_path_factory, capsys, timeout, seed, cup, units, up, out
+):
+    root = tmp_path_factory.mktemp("opts")
+    (root / "file").write_text("keep")
+    (root / "dir").mkdir()
+    where = {
+        "new": root / "new",
+        "nested": root / "a" / "b",
+        "file": root / "file",
+        "under-file": root / "file" / "x",
+        "existing-dir": root / "dir",
+    }
+    argv = ["plan", str(tiny), "--no-arms", "--quiet", "--timeout", timeout, "--seed", seed]
+    argv += ["--cup", cup, "--units", units, "--up", up]
+    if out != "none":
+        argv += ["--out", str(where[out])]
+    code = run(argv)  # any exception but the CLI's own exits fails the test
+    event(f"exit {code}")
+    assert code in (0, 1, 2, 3)
+    assert "Traceback" not in capsys.readouterr().err
+    assert (root / "file").read_text() == "keep"
+    if code == EXIT_INPUT and out in ("new", "nested"):
+        assert not where[out].exists(), "a refused run leaves no output behind"
