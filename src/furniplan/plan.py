@@ -13,7 +13,9 @@ from numpy.typing import NDArray
 
 from furniplan.sequence.plan import DisassemblyPlan
 
-PLAN_FORMAT_VERSION = "1.0"
+PLAN_FORMAT_VERSION = "2.0"
+READABLE_VERSIONS = ("1.0", "2.0")
+"""Versions ``read_plan`` reads: 2.0 adds ``plan_id``; 1.x files still read."""
 
 SEGMENT_KINDS = ("transit", "approach", "lift", "carry", "insert", "hold", "release", "retract")
 EVENT_KINDS = ("suction_on", "suction_off", "hold", "release")

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
-from furniplan.plan_io import read_plan
+from furniplan.plan_io import plan_from_dict, read_plan_json
 
 
 def load_plan_and_assembly(plan_path: Path, blueprint: Path | None = None) -> tuple[Plan, Assembly]:
@@ -19,14 +18,21 @@ def load_plan_and_assembly(plan_path: Path, blueprint: Path | None = None) -> tu
     """
     from furniplan.blueprint import load_assembly
 
-    plan = read_plan(plan_path)
-    record = json.loads(Path(plan_path).read_text()).get("blueprint") or {}
+    data = read_plan_json(plan_path)
+    try:
+        plan = plan_from_dict(data)
+    except (KeyError, TypeError, ValueError) as e:
+        raise BlueprintError(f"{plan_path}: plan file has a bad field ({e})") from None
+    record = data.get("blueprint") or {}
     source = Path(blueprint) if blueprint is not None else Path(plan.source)
-    if not source.exists():
+    if not (source.is_dir() or source.is_file()):
+        what = "is not there any more" if not source.exists() else "is not a file or folder"
         raise BlueprintError(
-            f"{plan_path}: the plan's assembly {str(source)!r} is not there any more; "
+            f"{plan_path}: the plan's assembly {str(source)!r} {what}; "
             "give its current location with --blueprint PATH"
         )
+    if blueprint is None:
+        _check_part_sources(plan_path, data.get("parts") or [])
     assembly = load_assembly(
         source,
         units=record.get("units_in_file") or "auto",
@@ -37,7 +43,31 @@ def load_plan_and_assembly(plan_path: Path, blueprint: Path | None = None) -> tu
             f"{source}: its parts ({', '.join(assembly.names)}) are not the parts of the plan "
             f"{plan_path}; give the blueprint the plan was made for with --blueprint PATH"
         )
+    for i, st in enumerate(plan.steps):
+        if st.grasp.face_index >= len(assembly.part(st.part).planar_faces):
+            raise BlueprintError(
+                f"{plan_path}: plan JSON at /steps/{i}/grasp/face: part {st.part!r} has no "
+                f"planar face {st.grasp.face_index}; give the blueprint the plan was made for"
+            )
     return plan, assembly
+
+
+def _check_part_sources(plan_path: Path, parts: list[dict]) -> None:
+    """Each ``parts[].source`` is a mesh file that is there (the plan names what it read)."""
+    from furniplan.blueprint.read import is_mesh_file
+
+    for i, rec in enumerate(parts):
+        src = Path(rec["source"])
+        if not src.is_file():
+            what = "no such file" if not src.exists() else "not a regular file"
+        elif not is_mesh_file(src):
+            what = "not a mesh file"
+        else:
+            continue
+        raise BlueprintError(
+            f"{plan_path}: plan JSON at /parts/{i}/source: {str(src)!r}: {what}; "
+            "give the assembly's files with --blueprint PATH"
+        )
 
 
 def _planned_parts(plan: Plan) -> tuple[str, ...]:

@@ -12,6 +12,7 @@ are written for people and other programs; reading ignores them.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from pathlib import Path
@@ -22,7 +23,16 @@ import numpy as np
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
 from furniplan.output.files import write_atomic
-from furniplan.plan import PLAN_FORMAT_VERSION, Event, Grasp, Plan, Segment, Step
+from furniplan.plan import (
+    PLAN_FORMAT_VERSION,
+    READABLE_VERSIONS,
+    Event,
+    Grasp,
+    Plan,
+    Segment,
+    Step,
+)
+from furniplan.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 
 
@@ -204,7 +214,32 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
         out["assembly_order"] = list(plan.disassembly.assembly_order)
     if assembly is not None:
         out.update(assembly_record(assembly, plan))
+    out["plan_id"] = plan_id_of(out)
     return out
+
+
+def _measured(key: str) -> bool:
+    """Stats that are measured seconds (they differ run to run; the plan does not)."""
+    return key.endswith("_s")
+
+
+def plan_id_of(data: dict[str, Any]) -> str:
+    """The plan's id: 16 hex digits of SHA-256 over its JSON form, without ``plan_id``
+    and the measured times in ``stats``. Every file written with the plan carries it;
+    the same input and seed give the same id."""
+    content = {k: v for k, v in data.items() if k != "plan_id"}
+    content["stats"] = {k: v for k, v in data.get("stats", {}).items() if not _measured(k)}
+    if isinstance(content.get("disassembly"), dict):
+        seq = dict(content["disassembly"])
+        seq["stats"] = {k: v for k, v in seq.get("stats", {}).items() if k != "time_s"}
+        content["disassembly"] = seq
+    text = json.dumps(content, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def plan_id(plan: Plan, assembly: Assembly | None = None) -> str:
+    """The id plan.json of ``plan`` (written with ``assembly``) carries."""
+    return str(plan_to_dict(plan, assembly)["plan_id"])
 
 
 def plan_from_dict(d: dict[str, Any]) -> Plan:
@@ -259,28 +294,50 @@ def write_plan(plan: Plan, path: Path, assembly: Assembly | None = None) -> Path
 
 
 def read_plan(path: Path) -> Plan:
-    """Read a plan written by ``write_plan``; a bad file raises BlueprintError."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise BlueprintError(f"{path}: no such plan file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise BlueprintError(f"{path}: not a readable JSON plan ({e})") from None
-    if not isinstance(data, dict) or data.get("format") != "furniplan-plan":
-        raise BlueprintError(f"{path}: not a furniplan plan (no 'format': 'furniplan-plan')")
-    if data.get("format_version") != PLAN_FORMAT_VERSION:
-        raise BlueprintError(
-            f"{path}: plan format version {data.get('format_version')!r}; this furniplan reads "
-            f"{PLAN_FORMAT_VERSION!r}: re-run `furniplan plan` to remake it"
-        )
-    from furniplan.output.schema import validate_plan_json
+    """Read a plan written by ``write_plan``; a bad file raises BlueprintError.
 
-    try:
-        validate_plan_json(data)
-    except BlueprintError as e:
-        raise BlueprintError(f"{path}: {e}") from None
+    The file may come from anywhere: it is refused, naming the JSON path, when
+    it is too large, nested too deep, holds a non-finite number, breaks the
+    schema, or names arms or parts the plan does not have (``plan_checks``).
+    """
+    data = read_plan_json(path)
     try:
         return plan_from_dict(data)
     except (KeyError, TypeError, ValueError) as e:
         raise BlueprintError(f"{path}: plan file is missing or has a bad field ({e})") from None
+
+
+def read_plan_json(path: Path) -> dict[str, Any]:
+    """The checked JSON object of the plan file at ``path`` (see ``read_plan``)."""
+    path = Path(path)
+    try:
+        if not path.is_file():  # a folder, a FIFO, a device: never read
+            what = "no such plan file" if not path.exists() else "not a regular file"
+            raise BlueprintError(f"{path}: {what}; give the path of a plan.json")
+        size = path.stat().st_size
+        if size > MAX_PLAN_BYTES:
+            raise BlueprintError(
+                f"{path}: {size / 2**20:.0f} MiB, larger than the {MAX_PLAN_BYTES // 2**20} MiB "
+                "a plan file may be"
+            )
+        data = json.loads(path.read_bytes())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise BlueprintError(f"{path}: not a readable JSON plan ({e})") from None
+    except RecursionError:
+        raise BlueprintError(f"{path}: JSON nested too deeply; not a furniplan plan") from None
+    if not isinstance(data, dict) or data.get("format") != "furniplan-plan":
+        raise BlueprintError(f"{path}: not a furniplan plan (no 'format': 'furniplan-plan')")
+    if data.get("format_version") not in READABLE_VERSIONS:
+        raise BlueprintError(
+            f"{path}: plan format version {data.get('format_version')!r}; this furniplan reads "
+            f"{', '.join(READABLE_VERSIONS)}: re-run `furniplan plan` to remake it"
+        )
+    from furniplan.output.schema import validate_plan_json
+
+    try:
+        check_bounds(data)
+        validate_plan_json(data)
+        check_meaning(data)
+    except BlueprintError as e:
+        raise BlueprintError(f"{path}: {e}") from None
+    return data
