@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 from rich.console import Console
 
-from furniplan.errors import BlueprintError
+from furniplan.errors import BlueprintError, ConfigError
 from furniplan.geometry.assembly import Assembly
 from furniplan.output.figures import (
     exploded_figure,
@@ -349,17 +349,17 @@ def test_summary(box_arms, table):
 
 
 def test_write_outputs(table, tmp_path):
-    paths = write_outputs(table.plan, table.assembly, tmp_path / "out")
+    paths = write_outputs(table.plan, table.assembly, tmp_path / "out").paths
     assert [p.name for p in paths] == list(OUTPUT_NAMES)
     assert all(p.stat().st_size > 0 for p in paths)
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(OUTPUT_NAMES)
+    visible = sorted(p.name for p in (tmp_path / "out").iterdir() if not p.name.startswith("."))
+    assert visible == sorted(OUTPUT_NAMES)
     read_plan(paths[0])
 
 
-def test_failure_midway_leaves_no_file(table, tmp_path):
+def test_a_name_taken_by_a_file_furniplan_did_not_write_is_refused(table, tmp_path):
     out = tmp_path / "out"
-    # A folder where the last file goes: renaming onto it fails after three files are written.
     (out / "storyboard.png").mkdir(parents=True)
-    with pytest.raises(OSError):
+    with pytest.raises(ConfigError, match="storyboard.png, which furniplan did not write"):
         write_outputs(table.plan, table.assembly, out)
     assert [p.name for p in out.iterdir()] == ["storyboard.png"]

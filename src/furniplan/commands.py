@@ -15,6 +15,7 @@ from furniplan.config import PlanConfig
 from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
+from furniplan.memory import peak_rss_mb
 from furniplan.plan_file_commands import validate_command, view_command
 
 
@@ -45,8 +46,10 @@ def _load(args: argparse.Namespace, console: Console) -> tuple[Assembly, Contact
     from furniplan.geometry.contacts import analyse_contacts
 
     with console.status("loading meshes and analysing contacts"):
-        assembly = load_assembly(args.path, units=args.units, up=args.up)
-        contacts = analyse_contacts(assembly)
+        with deadline.phase("loading meshes"):
+            assembly = load_assembly(args.path, units=args.units, up=args.up)
+        with deadline.phase("analysing contacts"):
+            contacts = analyse_contacts(assembly)
     return assembly, contacts
 
 
@@ -107,31 +110,38 @@ def _config(args: argparse.Namespace) -> PlanConfig:
 
 def plan_command(args: argparse.Namespace, console: Console) -> int:
     from furniplan.output.summary import print_summary, summary_dict
+    from furniplan.output.write import check_out_dir, write_outputs
     from furniplan.pipeline import plan_arms, sequence_only_plan
     from furniplan.sequence.planner import plan_disassembly
 
     quiet = args.quiet or args.json
     shown = Console(quiet=True) if quiet else console
+    if args.out is not None:
+        check_out_dir(args.out)  # before any work: a folder furniplan may not write into
     assembly, contacts = _load(args, shown)
     print_warnings(shown, assembly.warnings + contacts.warnings)
     config = _config(args)
-    with shown.status("planning the assembly sequence"):
+    with shown.status("planning the assembly sequence"), deadline.phase("planning the sequence"):
         sequence = plan_disassembly(assembly, config, contacts=contacts)
     if args.no_arms:
         plan = sequence_only_plan(assembly, sequence)
     else:
-        with shown.status("planning both arms"):
+        with shown.status("planning both arms"), deadline.phase("planning both arms"):
             plan = plan_arms(assembly, sequence, config, contacts, args.staging)
     print_summary(shown, plan)
     if args.out is not None:
-        from furniplan.output.write import write_outputs
-
         with shown.status("writing plan.json, plan.html and figures"):
             written = write_outputs(plan, assembly, args.out)
-        for path in written:
+        for path in written.paths:
             shown.print(f"wrote {escape(str(path))}")
+        if written.skipped:
+            err = Console(stderr=True, highlight=False)
+            err.print(
+                f"[yellow]warning:[/] the time limit passed; {', '.join(written.skipped)} "
+                "not drawn (plan.json and plan.html are written; `furniplan view` draws them)"
+            )
     if args.json:
-        console.print_json(data=summary_dict(plan))
+        console.print_json(data={**summary_dict(plan), "peak_rss_mb": peak_rss_mb()})
     return 0
 
 

@@ -8,16 +8,19 @@ from pathlib import Path
 from rich.console import Console
 from rich.markup import escape
 
+from furniplan import deadline
 from furniplan.plan_files import load_plan_and_assembly
 
 
 def view_command(args: argparse.Namespace, console: Console) -> int:
     """Remake the replay page and the figures from a plan file."""
-    from furniplan.output.write import write_outputs
+    from furniplan.output.write import check_out_dir, write_outputs
 
-    plan, assembly = load_plan_and_assembly(args.plan, args.blueprint)
     out = args.out if args.out is not None else Path(args.plan).parent
-    for path in write_outputs(plan, assembly, out):
+    check_out_dir(out)
+    plan, assembly = load_plan_and_assembly(args.plan, args.blueprint)
+    written = write_outputs(plan, assembly, out)
+    for path in written.paths:
         console.print(f"wrote {escape(str(path))}")
     return 0
 
@@ -26,8 +29,9 @@ def validate_command(args: argparse.Namespace, console: Console) -> int:
     """Replay a plan in MuJoCo; exit 0 only when it is clean."""
     from furniplan.sim import validate_plan
 
-    plan, assembly = load_plan_and_assembly(args.plan, args.blueprint)
-    with console.status("replaying the plan in MuJoCo"):
+    with deadline.phase("loading the plan"):
+        plan, assembly = load_plan_and_assembly(args.plan, args.blueprint)
+    with console.status("replaying the plan in MuJoCo"), deadline.phase("replaying in MuJoCo"):
         report = validate_plan(plan, assembly, physics=args.physics, fastened=args.fastened)
     console.print(escape(report.summary()))
     return 0 if report.ok else EXIT_INVALID

@@ -63,7 +63,8 @@ def frame_axes(ax: Any, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> Non
     ax.set_axis_off()
 
 
-def png_bytes(fig: Figure, dpi: int = 110) -> bytes:
+def png_bytes(fig: Figure, dpi: int = 110, metadata: dict[str, str] | None = None) -> bytes:
+    """The figure as PNG; ``metadata`` become PNG text chunks (the plan id)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, facecolor="white")
+    fig.savefig(buf, format="png", dpi=dpi, facecolor="white", metadata=metadata)
     return buf.getvalue()

@@ -13,8 +13,11 @@ from furniplan.output.replay_page import CSS, JS, PAGE
 from furniplan.plan import Plan
 
 
-def replay_html(plan: Plan, assembly: Assembly, fps: float = FPS) -> str:
-    """The page's text: data, script and styles inline; it loads nothing else."""
+def replay_html(plan: Plan, assembly: Assembly, fps: float = FPS, plan_id: str = "") -> str:
+    """The page's text: data, script and styles inline; it loads nothing else.
+
+    plan_id: the id of the plan.json written with it, shown on the page.
+    """
     data = json.dumps(replay_data(plan, assembly, fps), separators=(",", ":"))
     # Inside <script>, only "</" could end the element early.
     data = data.replace("</", "<\\/")
@@ -31,6 +34,7 @@ def replay_html(plan: Plan, assembly: Assembly, fps: float = FPS) -> str:
         "__TITLE__": html.escape(plan.assembly),
         "__SUBTITLE__": html.escape(sub),
         "__NOPLAN__": noplan,
+        "__PLANID__": html.escape(plan_id or plan_id_for(plan, assembly)),
     }
     page = PAGE
     for key, value in fills.items():
@@ -42,3 +46,9 @@ def replay_html(plan: Plan, assembly: Assembly, fps: float = FPS) -> str:
 def write_html(plan: Plan, assembly: Assembly, path: Path, fps: float = FPS) -> Path:
     """Write the replay page of ``plan`` (``assembly`` is the one planned) to ``path``."""
     return write_atomic(path, replay_html(plan, assembly, fps))
+
+
+def plan_id_for(plan: Plan, assembly: Assembly) -> str:
+    from furniplan.plan_io import plan_id
+
+    return plan_id(plan, assembly)

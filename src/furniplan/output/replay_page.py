@@ -329,12 +329,14 @@ requestAnimationFrame(tick);
 PAGE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
+<meta name="furniplan-plan-id" content="__PLANID__">
 <title>__TITLE__ · furniplan</title>
 <style>__CSS__</style></head>
 <body>
 <div id="side">
   <h1>__TITLE__</h1>
   <div class="sub">__SUBTITLE__</div>
+  <div class="sub">plan <code id="plan-id">__PLANID__</code></div>
   __NOPLAN__
   <div class="row"><button id="play">Play</button>
     <label>speed <select id="speed"><option value="0.25">¼×</option><option value="0.5">½×</option>

@@ -1,43 +1,66 @@
-"""``write_outputs``: every file of a plan, all or none."""
+"""``write_outputs``: every file of a plan, as one set (``file_set``), all carrying its id."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
+from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
-from furniplan.output.figures import write_exploded_png, write_storyboard_png
-from furniplan.output.html import write_html
+from furniplan.output.draw3d import png_bytes
+from furniplan.output.figures import exploded_figure, storyboard_figure
+from furniplan.output.file_set import check_writable, write_set
+from furniplan.output.html import replay_html
 from furniplan.plan import Plan
-from furniplan.plan_io import write_plan
+from furniplan.plan_io import plan_id, plan_json
 
 OUTPUT_NAMES = ("plan.json", "plan.html", "exploded.png", "storyboard.png")
+FIGURES = ("exploded.png", "storyboard.png")
+PNG_ID_KEY = "furniplan-plan-id"
 
 
-def _writers(plan: Plan, assembly: Assembly) -> tuple[tuple[str, Callable[[Path], Path]], ...]:
-    return (
-        ("plan.json", lambda p: write_plan(plan, p, assembly)),
-        ("plan.html", lambda p: write_html(plan, assembly, p)),
-        ("exploded.png", lambda p: write_exploded_png(plan, assembly, p)),
-        ("storyboard.png", lambda p: write_storyboard_png(plan, assembly, p)),
-    )
+@dataclass(frozen=True)
+class Written:
+    """paths: the files written, in ``OUTPUT_NAMES`` order; skipped: figures left out
+    because the command's deadline had passed; plan_id: the id they all carry."""
+
+    paths: tuple[Path, ...]
+    skipped: tuple[str, ...]
+    plan_id: str
 
 
-def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> list[Path]:
+def check_out_dir(out_dir: Path) -> None:
+    """Refuse (``ConfigError``) a folder holding output names furniplan did not write."""
+    check_writable(Path(out_dir), OUTPUT_NAMES)
+
+
+def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
     """Write plan.json, plan.html, exploded.png and storyboard.png into ``out_dir``.
 
-    Each file is written to a temporary name and renamed into place. If any
-    writer fails, the files this call already wrote are removed (older files
-    of the same names are then gone too: a folder never mixes two plans) and
-    the error propagates.
+    All or none: the folder holds the previous set until every file is written.
+    plan.json and the page are always written (a plan found is never lost); a
+    figure whose turn comes after the command's deadline is skipped, and any
+    older file of its name removed, so the folder never mixes two plans.
     """
-    out_dir = Path(out_dir)
-    written: list[Path] = []
-    try:
-        for name, write in _writers(plan, assembly):
-            written.append(write(out_dir / name))
-    except BaseException:
-        for p in written:
-            p.unlink(missing_ok=True)
-        raise
-    return written
+    pid = plan_id(plan, assembly)
+    meta = {PNG_ID_KEY: pid}
+    makers: tuple[tuple[str, Callable[[], bytes]], ...] = (
+        ("plan.json", lambda: plan_json(plan, assembly).encode()),
+        ("plan.html", lambda: replay_html(plan, assembly, plan_id=pid).encode()),
+        ("exploded.png", lambda: png_bytes(exploded_figure(plan, assembly), metadata=meta)),
+        (
+            "storyboard.png",
+            lambda: png_bytes(storyboard_figure(plan, assembly), dpi=90, metadata=meta),
+        ),
+    )
+    files: dict[str, bytes] = {}
+    skipped: list[str] = []
+    for name, make in makers:
+        if name in FIGURES and deadline.passed():
+            skipped.append(name)
+            continue
+        files[name] = make()
+    write_set(Path(out_dir), files, pid, OUTPUT_NAMES)
+    out = Path(out_dir)
+    return Written(tuple(out / n for n in OUTPUT_NAMES if n in files), tuple(skipped), pid)

@@ -18,6 +18,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Plan
@@ -403,6 +404,8 @@ def replay(
     d = scene.data
     step_states: list[StepState] = []
     for n, t_sample in enumerate(times):
+        if n % 64 == 0:
+            deadline.check(f"{n} of {len(times)} samples replayed")
         t = float(t_sample)
         holders = cell.set_time(t)
         if d.ncon:

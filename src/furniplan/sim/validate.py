@@ -5,7 +5,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import trimesh
 
+from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
 from furniplan.sequence.orientation import rotate_assembly
@@ -66,8 +68,9 @@ def validate_plan(
     if frame_note:
         notes.append(frame_note)
     geometry = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m)
-    pieces = {}
+    pieces: dict[str, tuple[trimesh.Trimesh, ...]] = {}
     for part in assembly.parts:
+        deadline.check(f"convex pieces of {len(pieces)} of {len(assembly.parts)} parts")
         cp = convex_pieces(part.mesh)
         pieces[part.name] = cp.pieces
         if len(cp.pieces) > 1 or not cp.exact:
@@ -86,6 +89,7 @@ def validate_plan(
     unstable: tuple[Drift, ...] = ()
     physics_time = 0.0
     if physics:
+        deadline.check("the replay; not yet the stability check")
         t1 = time.perf_counter()
         pairs = touching_parts(plan.T_world_base, geometry, assembly, pieces, tolerance_m)
         unstable = check_stability(
