@@ -55,7 +55,7 @@ def test_every_file_carries_the_plan_id(tmp_path):
     assert r.returncode == EXIT_OK, r.stderr
     found = ids(tmp_path)
     assert len(set(found.values())) == 1 and re.fullmatch(r"[0-9a-f]{16}", found["plan.json"])
-    assert found["plan.json"] in (tmp_path / "plan.html").read_text().split("plan-id\">")[1]
+    assert found["plan.json"] in (tmp_path / "plan.html").read_text().split('plan-id">')[1]
 
 
 def test_files_it_did_not_write_are_never_touched(tmp_path):
