@@ -91,13 +91,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-# Commands whose --timeout is one deadline for the whole command (batch's is per assembly).
-_TIMED = ("plan", "validate")
+# Commands whose --timeout is one deadline for the whole command (batch's is per
+# assembly), and what a timeout leaves undone.
+_TIMED = {"plan": "no plan found", "validate": "the plan was not checked to the end"}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    deadline.start(args.timeout if args.command in _TIMED else None)
+    if args.command in _TIMED:
+        deadline.start(args.timeout, _TIMED[args.command])
+    else:
+        deadline.stop()
     console = Console(stderr=False, highlight=False)
     err = Console(stderr=True, highlight=False)
     try:
@@ -111,7 +115,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         err.print(f"[bold red]No Plan Possible:[/] {escape(str(e))}", markup=True, soft_wrap=True)
         return EXIT_NO_PLAN
     except PlanningTimeout as e:
-        err.print(f"[bold yellow]no plan:[/] {escape(str(e))}", markup=True, soft_wrap=True)
+        what = "no plan" if args.command != "validate" else "not validated"
+        err.print(f"[bold yellow]{what}:[/] {escape(str(e))}", markup=True, soft_wrap=True)
         return EXIT_TIMEOUT
     except KeyboardInterrupt:
         err.print("interrupted; nothing half-written was left behind")

@@ -37,16 +37,22 @@ class Deadline:
 
 _current: Deadline | None = None
 _phases: list[str] = []
+_UNFINISHED = "no plan found"
+_unfinished = _UNFINISHED
 
 
-def start(timeout_s: float | None) -> Deadline | None:
-    """Start the command's clock now (None or inf: no deadline); returns it."""
-    global _current
+def start(timeout_s: float | None, unfinished: str = _UNFINISHED) -> Deadline | None:
+    """Start the command's clock now (None or inf: no deadline); returns it.
+
+    unfinished: what a timeout message says was not achieved ("no plan found").
+    """
+    global _current, _unfinished
     _current = (
         None
         if timeout_s is None or math.isinf(timeout_s)
         else Deadline(time.monotonic() + timeout_s, timeout_s)
     )
+    _unfinished = unfinished
     _phases.clear()
     return _current
 
@@ -78,10 +84,10 @@ def current_phase() -> str:
 
 @contextlib.contextmanager
 def phase(name: str) -> Iterator[None]:
-    """Name the work inside (``"loading meshes"``) for timeout messages; checks on entry."""
-    check()
+    """Name the work inside (``"loading meshes"``) for timeout messages; checks once inside."""
     _phases.append(name)
     try:
+        check()
         yield
     finally:
         _phases.pop()
@@ -89,9 +95,12 @@ def phase(name: str) -> Iterator[None]:
 
 def timeout_error(timeout_s: float | None = None, tried: str = "") -> PlanningTimeout:
     """The ``PlanningTimeout`` of a passed deadline, naming the phase and what was tried."""
-    if timeout_s is None:
-        timeout_s = _current.timeout_s if _current is not None else float("nan")
-    text = f"no plan found in {timeout_s:g} s (time ran out while {current_phase()})"
+    # The user's limit is the command's, whatever share of it a planner was given.
+    if _current is not None:
+        timeout_s = _current.timeout_s
+    elif timeout_s is None:
+        timeout_s = float("nan")
+    text = f"{_unfinished} in {timeout_s:g} s (time ran out while {current_phase()})"
     if tried:
         text += f"; tried: {tried}"
     return PlanningTimeout(text + "; not proven impossible", current_phase(), tried)

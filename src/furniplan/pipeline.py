@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import NoPlanPossible, PlanningTimeout
@@ -121,11 +122,15 @@ def plan_path(
     from furniplan.geometry.contacts import analyse_contacts
     from furniplan.sequence.planner import plan_disassembly
 
-    assembly = load_assembly(path, units=units, up=up, tolerances=config.tolerances)
-    contacts = analyse_contacts(assembly, config.tolerances)
-    sequence = plan_disassembly(assembly, config, contacts=contacts)
+    with deadline.phase("loading meshes"):
+        assembly = load_assembly(path, units=units, up=up, tolerances=config.tolerances)
+    with deadline.phase("analysing contacts"):
+        contacts = analyse_contacts(assembly, config.tolerances)
+    with deadline.phase("planning the sequence"):
+        sequence = plan_disassembly(assembly, config, contacts=contacts)
     if arms:
-        plan = plan_arms(assembly, sequence, config, contacts, staging)
+        with deadline.phase("planning both arms"):
+            plan = plan_arms(assembly, sequence, config, contacts, staging)
     else:
         plan = sequence_only_plan(assembly, sequence)
     return Outcome(assembly, contacts, plan)

@@ -588,7 +588,8 @@ def _plan_order(
     grasps = _Grasps(ctx, contacts)
     with ctx.stats.timed("reach"):
         check_part_distance(assembly, disassembly_plan, workcell)
-        for name in order:
+        for k, name in enumerate(order):
+            command_deadline.check(f"grasps and reach of {k} of {len(order)} parts checked")
             check_grasp_reach(
                 name,
                 grasps.candidates(name),

@@ -25,6 +25,7 @@ CSV_FIELDS = (
     "arm_s",
     "total_s",
     "nodes",
+    "peak_rss_mb",
 )
 _STYLE = {"planned": "green", "no-plan": "yellow", "bad-input": "red", "timeout": "magenta"}
 
@@ -68,7 +69,7 @@ def _first_line(text: str, width: int = 70) -> str:
 
 def print_summary(console: Console, results: list[Result]) -> None:
     table = Table("assembly", "status", "parts", "sequence (s)", "arms (s)", "total (s)", "nodes",
-                  "reason")  # fmt: skip
+                  "peak MiB", "reason")  # fmt: skip
     for r in results:
         style = _STYLE.get(r.status, "bold red")
         table.add_row(
@@ -79,6 +80,7 @@ def print_summary(console: Console, results: list[Result]) -> None:
             "" if r.arm_s is None else f"{r.arm_s:.2f}",
             f"{r.total_s:.2f}",
             _cell(r.nodes),
+            "" if r.peak_rss_mb is None else f"{r.peak_rss_mb:.0f}",
             escape(_first_line(r.reason)),
         )
     console.print(table)

@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from furniplan import deadline
 from furniplan.plan import Plan
 
 STATUSES = ("planned", "no-plan", "bad-input", "timeout", "crashed")
@@ -57,6 +58,8 @@ class Result:
     sequence_s, arm_s: planner time of the sequence and two-arm stages, seconds
         (None when the stage did not finish). total_s: the whole task's wall time.
     nodes: search nodes expanded by the sequence planner (None without a sequence).
+    peak_rss_mb: the worker's peak resident memory when the task ended, MiB (the
+        process's peak so far: an upper bound for this task; None when unknown).
     arms, units, timeout_s: the settings it was planned with (resuming compares them).
     """
 
@@ -69,6 +72,7 @@ class Result:
     arm_s: float | None = None
     total_s: float = 0.0
     nodes: int | None = None
+    peak_rss_mb: float | None = None
     arms: bool = True
     units: str = "auto"
     timeout_s: float = 300.0
@@ -117,6 +121,7 @@ def _plan(task: Task) -> TaskOutput:
     _inject_fault(task.fault)
     t0 = time.perf_counter()
     base = record(task, "planned", "")
+    deadline.start(task.timeout_s)  # one deadline for the task, as for `furniplan plan`
     try:
         outcome = plan_path(
             task.path,
@@ -136,6 +141,8 @@ def _plan(task: Task) -> TaskOutput:
         return TaskOutput(
             _done(base, t0, status="crashed", reason=f"{type(e).__name__}: {e}"), None
         )
+    finally:
+        deadline.stop()
     plan = outcome.plan
     seq = plan.disassembly
     times = {} if seq is None else seq.stats.time_s
@@ -157,7 +164,9 @@ _SEQUENCE_PHASES = ("orientation", "contacts", "collision_world", "search")
 
 
 def _done(base: Result, t0: float, **fields: Any) -> Result:
-    return replace(base, total_s=time.perf_counter() - t0, **fields)
+    from furniplan.memory import peak_rss_mb
+
+    return replace(base, total_s=time.perf_counter() - t0, peak_rss_mb=peak_rss_mb(), **fields)
 
 
 def fault_for(name: str) -> str:

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from furniplan import deadline
 from furniplan.blueprint.frame import check_up, world_from_cad
 from furniplan.blueprint.manifest import MANIFEST_NAME, read_manifest
 from furniplan.blueprint.read import MESH_EXTENSIONS, Body, is_mesh_file, read_bodies
@@ -91,8 +92,9 @@ def load_assembly(
         warnings.append(note)
     T_world_cad = world_from_cad(points, UNIT_SCALES_M[units], up)
 
-    parts = []
+    parts: list[Part] = []
     for cad in sorted(cad_parts, key=lambda p: p.name):
+        deadline.check(f"{len(parts)} of {len(cad_parts)} parts measured")
         world = cad.mesh.copy()
         world.apply_transform(T_world_cad)
         part = build_part(cad.name, str(cad.source), world, tolerances)
@@ -154,7 +156,11 @@ def _mesh_files(folder: Path) -> list[Path]:
 def _folder_parts(folder: Path, warnings: list[str]) -> list[_CadPart]:
     files = _mesh_files(folder)
     check_unique_names([f.stem for f in files], files)
-    return [_checked(f.stem, f, _whole(read_bodies(f)), warnings) for f in files]
+    parts = []
+    for k, f in enumerate(files):
+        deadline.check(f"{k} of {len(files)} mesh files read")
+        parts.append(_checked(f.stem, f, _whole(read_bodies(f)), warnings))
+    return parts
 
 
 def _manifest_parts(folder: Path, warnings: list[str]) -> list[_CadPart]:

@@ -19,6 +19,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.config import Tolerances
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import as_volume, bvh, eroded, transform3s, winding_numbers
@@ -144,7 +145,8 @@ def analyse_contacts(
     eroded_models: dict[str, coal.BVHModelOBBRSS] = {}
     contacts: list[Contact] = []
     warnings: list[str] = []
-    for i, j in cand:
+    for n, (i, j) in enumerate(cand):
+        deadline.check(f"{n} of {len(cand)} candidate pairs analysed")
         for k in (i, j):
             if k not in models:
                 models[k] = bvh(parts[k].mesh)

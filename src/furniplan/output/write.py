@@ -6,8 +6,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
+from furniplan.output.bounded import within_deadline
 from furniplan.output.draw3d import png_bytes
 from furniplan.output.figures import exploded_figure, storyboard_figure
 from furniplan.output.file_set import check_writable, write_set
@@ -57,10 +57,15 @@ def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
     files: dict[str, bytes] = {}
     skipped: list[str] = []
     for name, make in makers:
-        if name in FIGURES and deadline.passed():
-            skipped.append(name)
+        if name not in FIGURES:
+            files[name] = make()
             continue
-        files[name] = make()
+        # A render cannot be interrupted: it runs where the deadline can stop it.
+        data = within_deadline(make)
+        if data is None:
+            skipped.append(name)
+        else:
+            files[name] = data
     write_set(Path(out_dir), files, pid, OUTPUT_NAMES)
     out = Path(out_dir)
     return Written(tuple(out / n for n in OUTPUT_NAMES if n in files), tuple(skipped), pid)

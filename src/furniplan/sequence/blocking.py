@@ -20,6 +20,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.config import Tolerances
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.poses import transform_points
@@ -172,6 +173,7 @@ class MoveLibrary:
         lines: list[Move] = []
         floor: list[str] = []
         for label, d in self.directions(name):
+            deadline.check(f"straight removals of part {name!r}")
             dist = clearing_distance(self._vertices[name], self.bounds, d, self.margin_m)
             poses = straight_poses(part.T_world_part, [d * dist])
             # A translation's lowest point is at one of its ends.
