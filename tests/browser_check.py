@@ -45,6 +45,7 @@ class PageLook:
     before, after: (h, w, 3) uint8 screenshots of the canvas before and after
         pressing Play and waiting.
     steps: the entries of the step list.
+    probe: what the ``probe`` script returned (None without one).
     """
 
     errors: tuple[str, ...]
@@ -52,6 +53,7 @@ class PageLook:
     before: np.ndarray
     after: np.ndarray
     steps: tuple[str, ...]
+    probe: object = None
 
 
 def _canvas_png(driver, element) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -61,8 +63,13 @@ def _canvas_png(driver, element) -> np.ndarray:  # type: ignore[no-untyped-def]
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
 
 
-def look_at_page(page: Path, play_s: float = 1.5, speed: str = "4") -> PageLook:
-    """Load ``page``, screenshot the canvas, press Play (at ``speed``), wait, screenshot again."""
+def look_at_page(
+    page: Path, play_s: float = 1.5, speed: str = "4", probe: str | None = None
+) -> PageLook:
+    """Load ``page``, screenshot the canvas, press Play (at ``speed``), wait, screenshot again.
+
+    probe: a JavaScript expression evaluated at the end (its value is ``PageLook.probe``).
+    """
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
     from selenium.webdriver.common.by import By
@@ -97,11 +104,12 @@ def look_at_page(page: Path, play_s: float = 1.5, speed: str = "4") -> PageLook:
             time.sleep(play_s)
             after = _canvas_png(driver, canvas)
             steps = tuple(li.text for li in driver.find_elements(By.CSS_SELECTOR, "#steps li"))
+            probed = None if probe is None else driver.execute_script(f"return ({probe});")
             logs = driver.get_log("browser")
         finally:
             driver.quit()
     errors = tuple(e["message"] for e in logs if e.get("level") == "SEVERE")
-    return PageLook(errors, ready, before, after, steps)
+    return PageLook(errors, ready, before, after, steps, probed)
 
 
 def main(argv: list[str]) -> int:

@@ -59,3 +59,25 @@ def test_page_plays_in_chromium(pages, name):
     assert len(look.steps) == len(plan.disassembly.assembly_order)
     for entry, part in zip(look.steps, plan.disassembly.assembly_order, strict=True):
         assert part in entry
+
+
+# A part name made of HTML, as a file name can be: the page must show it as text.
+HTML_NAME = "<img src=x onerror=\"document.title='pwned'\">"
+
+
+def test_a_part_named_with_html_shows_as_text(tmp_path):
+    from conftest import write_stl_folder
+
+    folder = write_stl_folder(
+        tmp_path / "bp",
+        {"base": ((200, 200, 20), (0, 0, 10)), HTML_NAME: ((100, 100, 50), (0, 0, 45))},
+    )
+    planned = plan_path(folder, units="mm", arms=False)
+    page = write_html(planned.plan, planned.assembly, tmp_path / "plan.html")
+    look = look_at_page(
+        page, play_s=0.2, probe="[document.title, document.querySelectorAll('img').length]"
+    )
+    assert look.ready and look.errors == ()
+    title, images = look.probe
+    assert "pwned" not in title and images == 0
+    assert any(HTML_NAME in entry for entry in look.steps), look.steps

@@ -124,3 +124,23 @@ def test_a_run_killed_while_writing_leaves_the_previous_set(tmp_path):
     after = ids(out)
     assert len(set(after.values())) == 1 and after != before
     assert not list(out.glob(".*.part"))
+
+
+def test_a_part_named_with_html_is_escaped_in_the_page(tmp_path):
+    """The page's markup never holds the name raw (the browser check is in test_browser.py)."""
+    from conftest import write_stl_folder
+
+    from furniplan.output.html import replay_html
+
+    name = "<img src=x onerror=alert(1)>"
+    folder = write_stl_folder(
+        tmp_path / "bp",
+        {"base": ((200, 200, 20), (0, 0, 10)), name: ((100, 100, 50), (0, 0, 45))},
+    )
+    planned = plan_path(folder, units="mm", arms=False)
+    page = replay_html(planned.plan, planned.assembly)
+    head, rest = page.split('id="furniplan-data">')
+    data, tail = rest.split("</script>", 1)
+    assert "<img" not in head + tail  # in the markup only escaped; in the data, JSON text
+    assert "</" not in data
+    assert name in {s["part"] for s in json.loads(data.replace("<\\/", "</"))["steps"]}
