@@ -7,6 +7,7 @@ import argparse
 from collections.abc import Mapping
 from typing import Any
 
+from furniplan import option_types as opt
 from furniplan.config import PlanConfig
 from furniplan.errors import ConfigError
 
@@ -28,7 +29,7 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         "or one per arm, e.g. A=suction,B=2f85 (default suction)",
     )  # fmt: skip
     p.add_argument(
-        "--cup", type=float, default=30.0, metavar="MM",
+        "--cup", type=opt.cup_mm, default=30.0, metavar="MM",
         help="suction cup diameter in mm (default 30); smaller cups fit narrower faces",
     )  # fmt: skip
 

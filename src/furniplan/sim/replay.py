@@ -18,6 +18,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Plan
@@ -284,6 +285,7 @@ class Cell:
     parts: the parts the plan places; they start at their staging poses.
     pick_errors: per hold of ``timeline.holds``, (mm, deg) between where the
         grasp puts the part when suction starts and where the part is.
+    margin_m: contacts are reported from this distance apart (0: only overlaps).
     """
 
     def __init__(
@@ -293,6 +295,7 @@ class Cell:
         geometry: URGeometry,
         pieces: dict[str, tuple[trimesh.Trimesh, ...]],
         timeline: Timeline | None = None,
+        margin_m: float = 0.0,
     ) -> None:
         self.timeline = timeline or Timeline(plan)
         self.parts = parts
@@ -306,6 +309,7 @@ class Cell:
             plan.T_world_base,
             geometry,
             [PartBody(p.name, pieces[p.name], self.initial[p.name]) for p in parts],
+            margin_m=margin_m,
         )
         # Per hold: its grasp, where it lets go of its part, and whether the pick finds
         # the part there. The first hold of a part uses its step's grasp; a later one (a
@@ -447,6 +451,8 @@ def replay(
     d = scene.data
     step_states: list[StepState] = []
     for n, t_sample in enumerate(times):
+        if n % 64 == 0:
+            deadline.check(f"{n} of {len(times)} samples replayed")
         t = float(t_sample)
         holders = cell.set_time(t)
         if d.ncon:

@@ -1,0 +1,168 @@
+"""The fast validity test of an ``ArmScene``: many configurations per call.
+
+The numba kernels (``motion/kernels.py``) pose the arm for each configuration
+and clear every pair they can with conservative bounds: capsules holding the
+arm's primitives, convex bounds of the parts. The few pairs they cannot clear
+are decided here by the exact coal test on the real shapes, the same call the
+exact mode makes. So a configuration called free is free on the real meshes,
+and one called in collision is in collision there.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import coal
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.geometry.coal_mesh import transform3s
+from furniplan.motion import kernels as K
+from furniplan.robot.arm_collision import PEDESTAL, ArmCollisionModel, primitive_arrays
+from furniplan.robot.kinematics import _dh_constant
+
+if TYPE_CHECKING:
+    from furniplan.assembly.scene import ArmScene
+
+
+def _arm_arrays(arm: ArmCollisionModel) -> tuple[NDArray, ...]:
+    """The kernel's view of one arm: DH constants, base, and per primitive its frame,
+    pose in that frame, shape, whether it moves and whether it is a tool contact
+    shape; and the self-collision pairs."""
+    shapes = arm.shapes
+    links = np.array([s.link for s in shapes])
+    frame = np.where(links == PEDESTAL, -1, links).astype(np.int64)
+    T_link = np.stack([s.T_link_shape for s in shapes]).astype(float)
+    contact = np.zeros(len(shapes), dtype=bool)
+    contact[list(arm.contact_shapes)] = True
+    pairs = np.column_stack(arm.self_pairs).astype(np.int64)
+    C = np.ascontiguousarray(_dh_constant(arm.kinematics.model))
+    T_base = np.ascontiguousarray(arm.kinematics.T_world_base, dtype=float)
+    return (C, T_base, frame, T_link, *primitive_arrays(shapes), links >= 1, contact, pairs)
+
+
+class BatchedCheck:
+    """Fast validity of one scene (built with it, frozen with it)."""
+
+    def __init__(self, scene: ArmScene) -> None:
+        self.scene = scene
+        arm, other = scene.arm, scene.other
+        self._arm = _arm_arrays(arm)
+        if other is not None and scene.q_other is not None:
+            T_other = np.array(other.pose(scene.q_other))
+            self._other = (T_other, *primitive_arrays(other.shapes))
+            self._other_tf = [transform3s(T) for T in T_other]
+        else:
+            self._other = (np.zeros((0, 4, 4)), *primitive_arrays(()))
+            self._other_tf = []
+        self._T = np.empty((len(arm.shapes), 4, 4))
+        self._T_flange = np.empty((4, 4))
+        names = list(scene.part_poses)
+        poses = [scene.part_poses[n] for n in names]
+        bounds = [scene.shapes[n].bound for n in names]
+        self._part_names = names
+        self._part_tf = [transform3s(T) for T in poses]
+        self._part_models = [scene.shapes[n].model for n in names]
+        self._parts = (
+            np.array([T[:3, :3] for T in poses]).reshape(-1, 3, 3),
+            np.array([T[:3, 3] for T in poses]).reshape(-1, 3),
+            np.array(
+                [T[:3, :3] @ b.centre + T[:3, 3] for b, T in zip(bounds, poses, strict=True)]
+            ).reshape(-1, 3),
+            np.array([b.radius_m for b in bounds]),
+            np.array([n in scene.touching for n in names], dtype=bool),
+            np.cumsum([0] + [len(b.planes) for b in bounds]).astype(np.int64),
+            np.vstack([b.planes for b in bounds]) if bounds else np.zeros((0, 4)),
+            np.cumsum([0] + [len(b.corners) for b in bounds]).astype(np.int64),
+            np.vstack([b.corners for b in bounds]) if bounds else np.zeros((0, 3)),
+        )
+        carried = scene.carried
+        if carried is not None:
+            b = carried.shape.bound
+            self._carried = (
+                True, scene.T_flange_part, b.planes, b.corners, b.hull, b.centre, b.radius_m,
+            )  # fmt: skip
+        else:
+            self._carried = (False, np.eye(4), np.zeros((0, 4)), np.zeros((0, 3)),
+                             np.zeros((0, 3)), np.zeros(3), 0.0)  # fmt: skip
+        self._limits = (
+            bool(scene.carried_free),
+            float(arm.margin_m),
+            float(arm.floor_z),
+            float(scene.floor_z),
+        )
+        self._req = coal.CollisionRequest()
+        self._req.enable_contact = False
+        self._res = coal.CollisionResult()
+        self.exact_pairs = 0
+
+    def first_invalid(self, qs: NDArray[np.float64], order: NDArray[np.int64]) -> int:
+        """The first entry of ``order`` whose configuration qs[entry] is in collision,
+        or -1 when all are free. qs: (n, 6) float; order: (m,) int indices into qs."""
+        n = len(qs)
+        status = np.zeros(n, dtype=np.int8)
+        unsure = np.zeros((n, K.MAX_UNSURE, 3), dtype=np.int64)
+        n_unsure = np.zeros(n, dtype=np.int64)
+        done = K.check_configs(
+            np.ascontiguousarray(qs, dtype=float), np.asarray(order, dtype=np.int64),
+            self._arm, self._other, self._parts, self._carried, self._limits, status,
+            unsure, n_unsure,
+        )  # fmt: skip
+        for step in range(done):
+            i = int(order[step])
+            if status[i] == K.HIT:
+                return step
+            if status[i] == K.UNSURE and self._unsure_hits(qs[i], unsure[i], int(n_unsure[i])):
+                return step
+        return -1
+
+    def _unsure_hits(self, q: NDArray[np.float64], pairs: NDArray[np.int64], count: int) -> bool:
+        """The exact test of the pairs the bounds left open (all of them: count -1)."""
+        if count < 0:
+            return not self.scene.exact_valid(q)
+        scene, arm = self.scene, self.scene.arm
+        other_geoms = [] if scene.other is None else scene.other.geoms
+        C, T_base, frame, T_link = self._arm[:4]
+        K.shape_poses(q, C, T_base, frame, T_link, self._T, self._T_flange)
+        tfs: dict[int, coal.Transform3s] = {}
+
+        def moving(a: int) -> tuple[coal.CollisionGeometry, coal.Transform3s]:
+            tf = tfs.get(a)
+            if tf is None:
+                tf = tfs[a] = transform3s(self._T[a])
+            return arm.geoms[a], tf
+
+        tf_part = None
+        for kind, a, b in pairs[:count].tolist():
+            margin = arm.margin_m
+            if kind == K.SELF:
+                (g1, t1), (g2, t2) = moving(a), moving(b)
+                margin = 0.0
+            elif kind == K.OTHER:
+                g1, t1 = moving(a)
+                g2, t2 = other_geoms[b], self._other_tf[b]
+            elif kind in (K.PART, K.TOUCH):
+                g1, t1 = moving(a)
+                g2, t2 = self._part_models[b], self._part_tf[b]
+            else:
+                assert scene.carried is not None
+                if tf_part is None:
+                    tf_part = transform3s(self._T_flange @ scene.T_flange_part)
+                g1, t1 = scene.carried.shape.model, tf_part
+                if kind == K.CARRIED_ARM:
+                    g2, t2 = moving(a)
+                elif kind == K.CARRIED_FIXED:
+                    g2, t2 = moving(a)
+                    margin = scene.margin_m
+                elif kind == K.CARRIED_OTHER:
+                    g2, t2 = other_geoms[b], self._other_tf[b]
+                    margin = scene.margin_m
+                else:
+                    g2, t2 = self._part_models[b], self._part_tf[b]
+                    margin = scene.margin_m
+            self.exact_pairs += 1
+            self._req.security_margin = margin
+            self._res.clear()
+            if coal.collide(g1, t1, g2, t2, self._req, self._res):
+                return True
+        return False
