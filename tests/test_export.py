@@ -199,7 +199,8 @@ def test_urscript_for_a_parallel_gripper_uses_the_robotiq_urcap(
     box_plan: Path, plan_data: dict, tmp_path: Path
 ) -> None:
     data = json.loads(json.dumps(plan_data))
-    data["workcell"]["tool"]["kind"] = "robotiq_2f85"
+    for tool in data["workcell"]["tools"].values():
+        tool["kind"] = "parallel"
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(data))
     written = export_plan(path, "urscript", tmp_path / "out", blueprint=REPO / "examples" / "box")
