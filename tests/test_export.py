@@ -18,6 +18,7 @@ import yaml
 from checkers.urscript import events, lint, parse, servoj_targets, simulate_io
 
 from furniplan.io.export import export_plan
+from furniplan.robot.tool import ROBOTIQ_2F85
 
 REPO = Path(__file__).resolve().parents[1]
 RATE = 125.0
@@ -199,8 +200,8 @@ def test_urscript_for_a_parallel_gripper_uses_the_robotiq_urcap(
     box_plan: Path, plan_data: dict, tmp_path: Path
 ) -> None:
     data = json.loads(json.dumps(plan_data))
-    for tool in data["workcell"]["tools"].values():
-        tool["kind"] = "parallel"
+    for arm in data["workcell"]["tools"]:
+        data["workcell"]["tools"][arm] = ROBOTIQ_2F85.to_dict()
     path = tmp_path / "plan.json"
     path.write_text(json.dumps(data))
     written = export_plan(path, "urscript", tmp_path / "out", blueprint=REPO / "examples" / "box")
