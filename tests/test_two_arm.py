@@ -187,8 +187,9 @@ def test_checker_reports_a_part_released_away_from_home(small_plan):
 
 
 def test_no_grasp_in_any_order_goes_back_to_the_sequence_planner(tmp_path):
-    # A rod too thin for the cup on any face, beside a plate: every order fails
-    # for the arms; the planner asks for other orders until there are none.
+    # A rod too thin for the cup on any face, beside a plate: refused at once, as no
+    # order gives it a grasp. Without that early check every order fails for the
+    # arms, and the planner asks for other orders until there are none.
     folder = write_stl_folder(
         tmp_path / "rod",
         {
@@ -200,9 +201,12 @@ def test_no_grasp_in_any_order_goes_back_to_the_sequence_planner(tmp_path):
     dp = plan_disassembly(assembly, PlanConfig())
     with pytest.raises(NoPlanPossible) as err:
         plan_two_arm_assembly(assembly, dp)
+    assert "no tool grasps part 'rod' even with nothing else placed" in err.value.reason
+    with pytest.raises(NoPlanPossible) as err:
+        plan_two_arm_assembly(assembly, dp, check_tools=False)
     reason = err.value.reason
-    assert "no suction grasp for part 'rod'" in reason
-    assert "order 2:" in reason and "no other assembly order" in reason
+    assert "part 'rod'" in reason and "order 2:" in reason
+    assert "no other assembly order" in reason
 
 
 def test_a_failed_order_is_replaced_by_another_from_the_sequence_planner(tmp_path):
@@ -240,11 +244,12 @@ def test_reach_report_refuses_a_part_that_can_wait_nowhere_within_reach(tmp_path
     dp = plan_disassembly(assembly, PlanConfig())
     grasps = [c.grasp for c in grasp_candidates(assembly.part("block_a"), assembly)]
     workcell = default_workcell()
-    check_grasp_reach("block_a", grasps, dp, workcell, lambda arm, g: None)
+    by_arm = {arm: grasps for arm in workcell.arm_names}
+    check_grasp_reach("block_a", by_arm, dp, workcell, lambda arm, g: None)
     with pytest.raises(
         NoPlanPossible, match="'block_a' cannot be staged within reach.*pose, too high"
     ):
-        check_grasp_reach("block_a", grasps, dp, workcell, lambda arm, g: "too high")
+        check_grasp_reach("block_a", by_arm, dp, workcell, lambda arm, g: "too high")
 
 
 def test_a_long_run_of_failed_orders_is_summarised():
@@ -272,7 +277,7 @@ def test_a_part_held_only_near_the_floor_is_refused_whatever_the_order(tmp_path)
         plan_two_arm_assembly(assembly, plan_disassembly(assembly, PlanConfig()))
     reason = err.value.reason
     assert "grasps of part 'kick' works for either arm" in reason, reason
-    assert "put the arm into the floor at its final pose (the cup at most 23 mm above it)" in reason
+    assert "put the arm into the floor at its final pose (the TCP at most 23 mm above it)" in reason
     assert reason.endswith("no assembly order can change that")
     assert "order 1" not in reason
 
