@@ -301,7 +301,6 @@ class Cell:
         self.parts = parts
         steps_by_part = {s.part: s for s in plan.steps}
         self.tools = plan.tools
-        self.widths = {s.part: s.grasp.width_m for s in plan.steps}
         self.initial = {
             p.name: np.asarray(steps_by_part[p.name].T_world_staged, float) for p in parts
         }
@@ -339,22 +338,8 @@ class Cell:
         self._hold_index = {id(h): k for k, h in enumerate(holds)}
 
     def jaw_width(self, arm: str, t: float) -> float:
-        """Pads apart at time t: closed on the part while holding it, else open round
-        the part held before (or, before any hold, the first one)."""
-        rec = self.tools.get(arm, {})
-        if rec.get("kind") != "parallel":
-            return 0.0
-        margin, stroke = float(rec.get("open_margin_m", 0.005)), float(rec["stroke_m"])  # type: ignore[arg-type]
-        last = None
-        holds = [h for h in self.timeline.holds if h.arm == arm]
-        for h in holds:
-            if h.start_s <= t <= h.end_s:
-                return self.widths.get(h.part, 0.0)
-            if h.start_s <= t:
-                last = self.widths.get(h.part, 0.0)
-        if last is None:
-            last = self.widths.get(holds[0].part, 0.0) if holds else stroke - 2 * margin
-        return min(last + 2 * margin, stroke)
+        """Pads apart at time t (``Timeline.jaw_width``)."""
+        return self.timeline.jaw_width(arm, t)
 
     def _tcp_at(self, arm: str, t: float) -> NDArray[np.float64]:
         for a in self.timeline.arms:

@@ -60,6 +60,7 @@ class Timeline:
                         f"its {s0.kind} segment ends at {s0.end_s:.2f} s"
                     )
         self.holds = self._holds()
+        self._widths = {step.part: step.grasp.width_m for step in plan.steps}
         self._starts = {a: [seg.start_s for seg in segs] for a, segs in self.segments.items()}
 
     def _holds(self) -> tuple[Hold, ...]:
@@ -111,6 +112,26 @@ class Timeline:
         i = int(np.searchsorted(times, t, side="right")) - 1
         w = (t - times[i]) / (times[i + 1] - times[i])
         return (1.0 - w) * seg.q[i] + w * seg.q[i + 1]
+
+    def jaw_width(self, arm: str, t: float) -> float:
+        """Pads apart (metres) of ``arm``'s parallel jaws at time t: closed on the part
+        (its grasp width) while holding it, else open round the part held before (or,
+        before any hold, the first one) by the tool's margin. 0 for a suction cup."""
+        rec = self.plan.tools.get(arm, {})
+        if rec.get("kind") != "parallel":
+            return 0.0
+        margin, stroke = float(rec.get("open_margin_m", 0.005)), float(rec["stroke_m"])  # type: ignore[arg-type]
+        widths = self._widths
+        last = None
+        holds = [h for h in self.holds if h.arm == arm]
+        for h in holds:
+            if h.start_s <= t <= h.end_s:
+                return widths.get(h.part, 0.0)
+            if h.start_s <= t:
+                last = widths.get(h.part, 0.0)
+        if last is None:
+            last = widths.get(holds[0].part, 0.0) if holds else stroke - 2 * margin
+        return min(last + 2 * margin, stroke)
 
     def held_by(self, part: str, t: float) -> Hold | None:
         for h in self.holds:
