@@ -6,13 +6,16 @@ Used by tests/test_browser.py; also runnable by hand:
 
 from __future__ import annotations
 
+import contextlib
 import io
 import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -63,17 +66,13 @@ def _canvas_png(driver, element) -> np.ndarray:  # type: ignore[no-untyped-def]
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
 
 
-def look_at_page(
-    page: Path, play_s: float = 1.5, speed: str = "4", probe: str | None = None
-) -> PageLook:
-    """Load ``page``, screenshot the canvas, press Play (at ``speed``), wait, screenshot again.
-
-    probe: a JavaScript expression evaluated at the end (its value is ``PageLook.probe``).
-    """
+@contextlib.contextmanager
+def open_page(page: Path) -> Iterator[Any]:
+    """A headless Chromium (Selenium driver) showing ``page``, once it drew its first
+    frame (``TimeoutError`` if it never does); its console is logged at every level."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
-    from selenium.webdriver.common.by import By
-    from selenium.webdriver.support.ui import Select, WebDriverWait
+    from selenium.webdriver.support.ui import WebDriverWait
 
     found = find_browser()
     if found is None:
@@ -94,9 +93,38 @@ def look_at_page(
                 WebDriverWait(driver, 30).until(
                     lambda d: d.execute_script("return document.body.dataset.ready === '1'")
                 )
-                ready = True
-            except Exception:
-                ready = False
+            except Exception as e:
+                raise TimeoutError("the page never drew its first frame") from e
+            yield driver
+        finally:
+            driver.quit()
+
+
+def canvas_png(driver: Any) -> np.ndarray:
+    """(h, w, 3) uint8 screenshot of the page's canvas."""
+    from selenium.webdriver.common.by import By
+
+    return _canvas_png(driver, driver.find_element(By.ID, "view"))
+
+
+def severe_errors(driver: Any) -> tuple[str, ...]:
+    """Console messages of level SEVERE since the last call."""
+    return tuple(e["message"] for e in driver.get_log("browser") if e.get("level") == "SEVERE")
+
+
+def look_at_page(
+    page: Path, play_s: float = 1.5, speed: str = "4", probe: str | None = None
+) -> PageLook:
+    """Load ``page``, screenshot the canvas, press Play (at ``speed``), wait, screenshot again.
+
+    probe: a JavaScript expression evaluated at the end (its value is ``PageLook.probe``).
+    """
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import Select
+
+    empty = np.zeros((0, 0, 3), dtype=np.uint8)
+    try:
+        with open_page(page) as driver:
             canvas = driver.find_element(By.ID, "view")
             before = _canvas_png(driver, canvas)
             Select(driver.find_element(By.ID, "speed")).select_by_value(speed)
@@ -105,11 +133,10 @@ def look_at_page(
             after = _canvas_png(driver, canvas)
             steps = tuple(li.text for li in driver.find_elements(By.CSS_SELECTOR, "#steps li"))
             probed = None if probe is None else driver.execute_script(f"return ({probe});")
-            logs = driver.get_log("browser")
-        finally:
-            driver.quit()
-    errors = tuple(e["message"] for e in logs if e.get("level") == "SEVERE")
-    return PageLook(errors, ready, before, after, steps, probed)
+            errors = severe_errors(driver)
+    except TimeoutError:
+        return PageLook((), False, empty, empty, ())
+    return PageLook(errors, True, before, after, steps, probed)
 
 
 def main(argv: list[str]) -> int:

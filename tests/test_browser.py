@@ -6,11 +6,13 @@ Python package; skips (saying which is missing) without them.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
-from browser_check import find_browser, look_at_page
+from browser_check import canvas_png, find_browser, look_at_page, open_page, severe_errors
+from gripper_plans import frame_assembly, plan_with_tools
 from test_output import hand_arm_plan
 
 from furniplan.output.html import write_html
@@ -81,3 +83,69 @@ def test_a_part_named_with_html_shows_as_text(tmp_path):
     title, images = look.probe
     assert "pwned" not in title and images == 0
     assert any(HTML_NAME in entry for entry in look.steps), look.steps
+
+
+@pytest.fixture(scope="module")
+def jaw_page(tmp_path_factory):
+    """The frame planned with the cup on arm A and a 2F-85 on arm B, as a page."""
+    asm = frame_assembly()
+    plan = plan_with_tools(asm, "A=suction,B=2f85")
+    assert plan.status == "planned" and plan.tools["B"]["name"] == "2f85"
+    return write_html(plan, asm, tmp_path_factory.mktemp("jaws") / "frame.html"), plan
+
+
+def test_page_draws_the_2f85_fingers_open_and_closed_on_the_rail(jaw_page):
+    page, plan = jaw_page
+    rail = next(s for s in plan.steps if s.part == "rail")
+    assert rail.arm == "B"
+    rec = plan.tools["B"]
+    thickness, margin = float(rec["finger_thickness_m"]), float(rec["open_margin_m"])
+    holding = next(g for g in plan.segments("B") if g.part == "rail")
+    gripped = min(e.time_s for e in plan.events if e.arm == "B" and e.kind == "suction_on")
+    moments = {
+        "approaching": (0.5 * gripped, rail.grasp.width_m + 2 * margin),
+        "holding": (0.5 * (holding.start_s + holding.end_s), rail.grasp.width_m),
+    }
+    with open_page(page) as driver:
+        assert json.loads(driver.execute_script("return document.body.dataset.boxes")) == {
+            "A": 0,
+            "B": 5,
+        }
+        for when, (t, width) in moments.items():
+            driver.execute_script(f"furniplan.setTime({t}); furniplan.render();")
+            drawn = driver.execute_script("return furniplan.drawn()")
+            assert drawn["A"] == [], "the cup arm has no boxes"
+            boxes = {b["name"]: b for b in drawn["B"]}
+            assert set(boxes) == {
+                "tool_palm",
+                "tool_finger_l",
+                "tool_finger_r",
+                "tool_pad_l",
+                "tool_pad_r",
+            }
+            # The pads' centres stand a pad thickness further apart than their faces.
+            gap = np.linalg.norm(
+                np.subtract(boxes["tool_pad_l"]["centre"], boxes["tool_pad_r"]["centre"])
+            )
+            assert gap - thickness == pytest.approx(width, abs=2e-4), when
+            # Look closely at the gripper: hiding the boxes changes the pixels where
+            # the page says it drew them.
+            palm = boxes["tool_palm"]["centre"]
+            driver.execute_script(
+                f"furniplan.cam.target = {palm}; furniplan.cam.dist = 0.5; furniplan.render();"
+            )
+            drawn = driver.execute_script("return furniplan.drawn()")
+            shown = canvas_png(driver)
+            driver.execute_script("furniplan.show.boxes = false; furniplan.render();")
+            hidden = canvas_png(driver)
+            driver.execute_script("furniplan.show.boxes = true; furniplan.render();")
+            changed = np.abs(shown.astype(int) - hidden.astype(int)).max(axis=2) > 30
+            assert changed.mean() > 0.002, when
+            seen = []
+            for b in drawn["B"]:
+                x, y = (int(round(v)) for v in b["pixel"])
+                seen.append(bool(changed[max(y - 3, 0) : y + 4, max(x - 3, 0) : x + 4].any()))
+            assert sum(seen) >= 3, (when, seen)
+        text = driver.execute_script("return document.getElementById('msg').textContent")
+        assert "close jaws on rail" in text, text
+        assert severe_errors(driver) == ()

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 import trimesh
 from checkers.two_arm import check_two_arm_plan
-from fixtures_geometry import assembly_from_meshes, box_between
+from fixtures_geometry import assembly_from_meshes
+from gripper_plans import frame_assembly, plan_with_tools
 
 from furniplan.assembly.graspable import check_graspable
-from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.plan_io import plan_from_dict, plan_to_dict, read_plan, write_plan
 from furniplan.plan_options import plan_config
@@ -25,24 +25,14 @@ from furniplan.robot.antipodal import Friction, antipodal_candidates, explain_no
 from furniplan.robot.grasps import explain_no_grasp
 from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140, VacuumTool, parse_tools
 from furniplan.robot.workcell import default_workcell
-from furniplan.sequence.planner import plan_disassembly
 
 
 @pytest.fixture(scope="module")
 def frame():
-    return assembly_from_meshes(
-        "frame",
-        {
-            "post_a": box_between([-0.15, -0.02, 0], [-0.11, 0.02, 0.25]),
-            "post_b": box_between([0.11, -0.02, 0], [0.15, 0.02, 0.25]),
-            "rail": box_between([-0.11, -0.009, 0.22], [0.11, 0.009, 0.25]),
-        },
-    )
+    return frame_assembly()
 
 
-def _plan(asm, tool: str):
-    config = plan_config({"tool": tool, "orientation": "as-is"}, timeout_s=300.0)
-    return plan_two_arm_assembly(asm, plan_disassembly(asm, config), None, config)
+_plan = plan_with_tools
 
 
 def test_jaw_tool_geometry_puts_the_tcp_between_the_pads() -> None:

@@ -363,3 +363,79 @@ def test_a_name_taken_by_a_file_furniplan_did_not_write_is_refused(table, tmp_pa
     with pytest.raises(ConfigError, match="storyboard.png, which furniplan did not write"):
         write_outputs(table.plan, table.assembly, out)
     assert [p.name for p in out.iterdir()] == ["storyboard.png"]
+
+
+# -- each arm's own tool on the page and in the figures ---------------------------------
+
+
+@pytest.fixture(scope="module")
+def box_jaws(box_arms):
+    """The hand-made plan with a 2F-85 on arm B, gripping its parts 20 mm wide."""
+    from dataclasses import replace
+
+    from furniplan.robot.tool import ROBOTIQ_2F85
+
+    plan, assembly = box_arms
+    steps = tuple(
+        replace(s, grasp=replace(s.grasp, width_m=0.02)) if s.arm == "B" else s for s in plan.steps
+    )
+    return replace(plan, steps=steps, tools={"B": ROBOTIQ_2F85.to_dict()}), assembly
+
+
+def test_page_data_has_each_arms_tool_and_the_jaws_as_the_simulator_opens_them(box_jaws):
+    import base64
+
+    from furniplan.sim.timeline import Timeline
+
+    plan, assembly = box_jaws
+    data = replay_data(plan, assembly)
+    arms = {a["name"]: a for a in data["arms"]}
+    assert arms["A"]["tool"]["kind"] == "suction" and arms["A"]["boxes"] == []
+    assert "tool_cup" in [s["name"] for s in arms["A"]["shapes"]]
+    assert arms["B"]["tool"]["name"] == "2f85"
+    assert "tool_cup" not in [s["name"] for s in arms["B"]["shapes"]]
+    names = [b["name"] for b in arms["B"]["boxes"]]
+    assert names == ["tool_palm", "tool_finger_l", "tool_pad_l", "tool_finger_r", "tool_pad_r"]
+
+    n = data["times"]["n"]
+    times = np.linspace(0.0, data["duration"], n)
+    width = np.frombuffer(base64.b64decode(arms["B"]["jaw_width"]), "<f4")
+    timeline = Timeline(plan)
+    assert np.allclose(width, [timeline.jaw_width("B", t) for t in times], atol=1e-6)
+    assert np.allclose(np.unique(width.round(4)), [0.02, 0.03])  # closed; open 5 mm a side
+    poses = np.frombuffer(base64.b64decode(arms["B"]["box_poses"]), "<f4").reshape(n, 5, 3, 4)
+    left, right = (
+        poses[:, names.index("tool_pad_l"), :, 3],
+        poses[:, names.index("tool_pad_r"), :, 3],
+    )
+    thickness = plan.tools["B"]["finger_thickness_m"]
+    assert np.allclose(np.linalg.norm(left - right, axis=1) - thickness, width, atol=1e-5)
+    # The TCP of the 2F-85 (not the cup's) carries the parts: midway between the pads.
+    view = {v.name: v for v in arm_views(plan)}["B"]
+    assert view.kinematics.T_flange_tcp[2, 3] == pytest.approx(0.145)
+
+
+def test_storyboard_draws_the_placing_arms_tool(box_arms, box_jaws):
+    from furniplan.output.tool_meshes import placing_tool_pose, tool_mesh
+    from furniplan.output.workcell_view import plan_tool
+
+    plan, assembly = box_jaws
+    step = next(s for s in plan.steps if s.arm == "B")
+    tool = plan_tool(plan, "B")
+    T, width = placing_tool_pose(plan, step, assembly.part(step.part).T_world_part, tool)
+    assert width == pytest.approx(0.02)  # closed on the part as it arrives home
+    assert len(tool_mesh(tool, width).split(only_watertight=False)) == 5
+    cup = tool_mesh(plan_tool(plan, "A"))
+    assert cup.bounds[1, 2] == pytest.approx(plan.tool_length_m)
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    def faces(fig) -> list[int]:
+        return [
+            sum(len(c.get_facecolor()) for c in ax.collections if isinstance(c, Poly3DCollection))
+            for ax in fig.axes
+        ]
+
+    plain, jaws = faces(storyboard_figure(*box_arms)), faces(storyboard_figure(plan, assembly))
+    extra = len(tool_mesh(tool, width).faces) - len(cup.faces)
+    for s, n0, n1 in zip(plan.steps, plain, jaws, strict=True):
+        assert n1 - n0 == (extra if s.arm == "B" else 0), "each panel draws its arm's tool"

@@ -16,12 +16,15 @@ from furniplan.output.draw3d import Drawn, draw_parts, frame_axes, png_bytes
 from furniplan.output.files import write_atomic
 from furniplan.output.frame import assembly_in_plan_frame, final_pose
 from furniplan.output.timeline import step_spans
+from furniplan.output.tool_meshes import placing_tool_pose, tool_mesh
+from furniplan.output.workcell_view import plan_tool
 from furniplan.plan import Plan
 
 EXPLODE_FRACTION = 0.45
 """How far parts move out in the exploded view, as a fraction of the assembly's largest side."""
 
 _GREY = (0.78, 0.78, 0.76)
+_TOOL = (0.2, 0.2, 0.22)
 
 
 def _order(plan: Plan, asm: Assembly) -> tuple[str, ...]:
@@ -69,7 +72,8 @@ def exploded_figure(plan: Plan, assembly: Assembly) -> Figure:
 
 def storyboard_figure(plan: Plan, assembly: Assembly) -> Figure:
     """One panel per assembly step: parts already placed in grey, the new one in colour
-    with its finishing path (blue) ending at home."""
+    with its finishing path (blue) ending at home and the placing arm's own tool
+    (cup, or jaws closed on the part) holding it there."""
     asm = assembly_in_plan_frame(assembly, plan)
     spans = step_spans(plan)
     order = _order(plan, asm)
@@ -90,10 +94,16 @@ def storyboard_figure(plan: Plan, assembly: Assembly) -> Figure:
         frame_axes(ax, lo, hi)
         ax.set_title(f"no steps: {plan.reason or 'no assembly sequence'}", fontsize=9)
         return fig
+    steps = {s.index: s for s in plan.steps}
     for k, span in enumerate(spans):
         ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
         items = [Drawn(asm.part(p.part).mesh, homes[p.part], _GREY, 0.4) for p in spans[:k]]
         items.append(Drawn(asm.part(span.part).mesh, homes[span.part], colours[span.part]))
+        step = steps.get(span.index)
+        if step is not None and step.arm in plan.T_world_base:
+            tool = plan_tool(plan, step.arm)
+            T, width = placing_tool_pose(plan, step, homes[span.part], tool)
+            items.append(Drawn(tool_mesh(tool, width), T, _TOOL))
         draw_parts(ax, items)
         if plan.disassembly is not None:
             path = plan.disassembly.finishing_path(span.part)[:, :3, 3]

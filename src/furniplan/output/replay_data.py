@@ -3,7 +3,9 @@
 Everything is in the plan's world frame (metres). Arrays are little-endian
 float32, base64-encoded, so the page needs no kinematics of its own: part
 poses as 3×4 row-major matrices per frame, each arm primitive (capsule or
-cylinder) as its axis end points per frame, from forward kinematics.
+cylinder) as its axis end points per frame, from forward kinematics, and each
+box of an arm's tool (a gripper's palm, fingers and pads) as a 3×4 pose per
+frame, its fingers as far apart as the plan has the jaws at that frame.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.output.colours import part_colours
 from furniplan.output.frame import assembly_in_plan_frame, final_pose
 from furniplan.output.timeline import arm_q_at, part_poses_at, step_spans
-from furniplan.output.workcell_view import arm_views
+from furniplan.output.workcell_view import arm_views, jaw_widths
 from furniplan.plan import Plan
 
 FPS = 20.0
@@ -68,24 +70,49 @@ def replay_data(plan: Plan, assembly: Assembly, fps: float = FPS) -> dict[str, A
             }
         )
 
+    widths = jaw_widths(plan, times) if arms else {}
     arm_data, statics, tcp_paths = [], [], []
     for arm in arms:
         segs = plan.segments(arm.name)
         q = arm_q_at(segs, times) if segs else np.tile(np.zeros(6), (len(times), 1))
-        ends = arm.segments_at(q)
+        T = arm.poses_at(q, widths.get(arm.name))  # (n, s, 4, 4)
+        boxed = np.array([s.kind == "box" for s in arm.shapes], dtype=bool)
+        half = np.array([s.half_length_m for s in arm.shapes])[None, :, None]
+        T_axis, T_box = T[:, ~boxed], T[:, boxed]
+        axis = T_axis[..., :3, 2] * half[:, ~boxed]
+        ends = np.stack([T_axis[..., :3, 3] - axis, T_axis[..., :3, 3] + axis], axis=2)
         base = _ARM_COLOURS.get(arm.name, (0.6, 0.6, 0.6))
+
+        def colour(name: str, base: tuple[float, ...] = base) -> list[float]:
+            return _round(_TOOL_COLOUR if name.startswith("tool") else base)
+
         arm_data.append(
             {
                 "name": arm.name,
+                "tool": {"name": arm.tool.name, "kind": arm.tool.kind, "label": arm.tool.label},
                 "shapes": [
                     {
+                        "name": s.name,
                         "kind": s.kind,
                         "radius": round(s.radius_m, 5),
-                        "colour": _round(_TOOL_COLOUR if s.name.startswith("tool") else base),
+                        "colour": colour(s.name),
                     }
                     for s in arm.shapes
+                    if s.kind != "box"
                 ],
                 "ends": _b64(ends.reshape(len(times), -1)),
+                "boxes": [
+                    {
+                        "name": s.name,
+                        "kind": "box",
+                        "half": _round(s.half_extents),
+                        "colour": colour(s.name),
+                    }
+                    for s in arm.shapes
+                    if s.kind == "box"
+                ],
+                "box_poses": _b64(T_box[..., :3, :4].reshape(len(times), -1)),
+                "jaw_width": _b64(widths.get(arm.name, np.zeros(len(times)))),
                 "label": _round(arm.pedestal.T_link_shape[:3, 3] * [1, 1, 2]),
             }
         )

@@ -156,7 +156,23 @@ function sphereMesh(nu, nv) {
   }
   return mesh(new Float32Array(P), new Float32Array(N));
 }
-const CYL = cylinderMesh(18), SPH = sphereMesh(16, 8);
+function boxMesh() {  // the cube [-1, 1]^3, flat faces
+  const P = [], N = [];
+  for (let ax = 0; ax < 3; ax++) for (const sg of [-1, 1]) {
+    const u = (ax + 1) % 3, v = (ax + 2) % 3, c = [];
+    for (const [a, b] of [[-1, -1], [1, -1], [1, 1], [-1, -1], [1, 1], [-1, 1]]) {
+      const p = [0, 0, 0]; p[ax] = sg; p[u] = a * sg; p[v] = b; c.push(p);
+    }
+    for (const p of c) { P.push(...p); const n = [0, 0, 0]; n[ax] = sg; N.push(...n); }
+  }
+  return mesh(new Float32Array(P), new Float32Array(N));
+}
+function boxMatrix(p, o, h) {  // 3x4 row-major pose at offset o, half extents h -> model matrix of BOX
+  const m = poseMatrix(p, o);
+  for (let c = 0; c < 3; c++) for (let r = 0; r < 3; r++) m[c * 4 + r] *= h[c];
+  return m;
+}
+const CYL = cylinderMesh(18), SPH = sphereMesh(16, 8), BOX = boxMesh();
 
 function draw(m, model, colour, lit) {
   gl.uniformMatrix4fv(U.uModel, false, model);
@@ -174,7 +190,9 @@ function draw(m, model, colour, lit) {
 // ---- the scene ---------------------------------------------------------------
 const NF = D.times.n, DUR = D.duration;
 const parts = D.parts.map((p) => ({ ...p, mesh: triMesh(f32(p.tris)), P: f32(p.poses) }));
-const arms = D.arms.map((a) => ({ ...a, E: f32(a.ends), ns: a.shapes.length }));
+const arms = D.arms.map((a) => ({ ...a, E: f32(a.ends), ns: a.shapes.length, B: f32(a.box_poses), nb: a.boxes.length }));
+const show = { boxes: true };
+let drawn = {};  // arm -> the boxes drawn in the last frame: name, world centre, canvas pixel
 const finishing = D.finishing.map((f) => ({ ...f, mesh: mesh(f32(f.points), null, gl.LINE_STRIP) }));
 const tcp = D.tcp.map((t) => ({ ...t, mesh: mesh(f32(t.points), null, gl.LINE_STRIP) }));
 const centre = D.centre, size = Math.max(D.size, 0.2);
@@ -239,6 +257,9 @@ window.addEventListener("mousemove", (e) => {
 canvas.addEventListener("wheel", (e) => { e.preventDefault(); cam.dist *= Math.exp(e.deltaY * 0.001); cam.dist = Math.min(Math.max(cam.dist, 0.3), 30); redraw = true; }, { passive: false });
 
 // ---- one frame ---------------------------------------------------------------------
+const JAW_WORDS = { suction_on: "close jaws on", suction_off: "open jaws from" };
+const jawArm = {}; for (const m of D.arms) jawArm[m.name] = m.tool && m.tool.kind === "parallel";
+function eventText(e) { return ((jawArm[e.arm] && JAW_WORDS[e.kind]) || e.kind.replace("_", " ")) + " " + e.part; }
 function currentStep(t) { let k = -1; D.steps.forEach((s, i) => { if (s.start <= t + 1e-9) k = i; }); return k; }
 function render() {
   const w = canvas.clientWidth * devicePixelRatio | 0, h = canvas.clientHeight * devicePixelRatio | 0;
@@ -261,6 +282,7 @@ function render() {
 
   const fi = DUR > 0 ? state.t / DUR * (NF - 1) : 0, i0 = Math.min(Math.floor(fi), NF - 1);
   const i1 = Math.min(i0 + 1, NF - 1), a = fi - i0;
+  drawn = {};
   const k = currentStep(state.t), cur = k >= 0 ? D.steps[k] : null;
   const pose = new Float32Array(12);
   const rect = canvas.getBoundingClientRect();
@@ -293,7 +315,17 @@ function render() {
       if (j === 3) top = p1;
     });
     place(arm.labelEl, top);
+    const out = drawn[arm.name] = [], box = new Float32Array(12);
+    if (!show.boxes) continue;
+    arm.boxes.forEach((b, j) => {
+      const o0 = (i0 * arm.nb + j) * 12, o1 = (i1 * arm.nb + j) * 12;
+      for (let m = 0; m < 12; m++) box[m] = arm.B[o0 + m] * (1 - a) + arm.B[o1 + m] * a;
+      draw(BOX, boxMatrix(box, 0, b.half), b.colour, 1);
+      const c = [box[3], box[7], box[11]];
+      out.push({ name: b.name, centre: c, pixel: project(c) });
+    });
   }
+  document.body.dataset.boxes = JSON.stringify(Object.fromEntries(arms.map((m) => [m.name, (drawn[m.name] || []).length])));
   gl.disable(gl.DEPTH_TEST);
   for (const f of finishing) draw(f.mesh, IDENT, cur && f.step === cur.index ? [0.05, 0.25, 1.0] : [0.55, 0.65, 0.95], 0);
   for (const p of tcp) if (cur && p.step === cur.index) draw(p.mesh, IDENT, [0.9, 0.08, 0.08], 0);
@@ -301,7 +333,7 @@ function render() {
 
   stepSlider.value = Math.max(k, 0); timeSlider.value = state.t;
   [...stepList.children].forEach((li, i) => { li.classList.toggle("cur", i === k); li.classList.toggle("done", i < k); });
-  let ev = ""; for (const e of D.events) if (e.t <= state.t + 1e-9) ev = "arm " + e.arm + ": " + e.kind.replace("_", " ") + " " + e.part;
+  let ev = ""; for (const e of D.events) if (e.t <= state.t + 1e-9) ev = "arm " + e.arm + ": " + eventText(e);
   $("clock").textContent = state.t.toFixed(1) + " / " + DUR.toFixed(1) + " s";
   $("msg").textContent = (cur ? "step " + (k + 1) + " of " + D.steps.length + ": " + cur.part : (D.steps.length ? "before the first step" : "no steps")) + (ev ? "  ·  " + ev : "");
   state.frames++;
@@ -320,7 +352,7 @@ function tick(now) {
   requestAnimationFrame(tick);
 }
 window.addEventListener("resize", () => { redraw = true; });
-window.furniplan = { play, pause, setTime, state, data: D };
+window.furniplan = { play, pause, setTime, state, data: D, cam, show, drawn: () => drawn, render };
 render();
 requestAnimationFrame(tick);
 })();

@@ -1,4 +1,5 @@
-"""The arms a plan names, rebuilt for drawing: kinematics and link primitives."""
+"""The arms a plan names, rebuilt for drawing: kinematics, link primitives and each
+arm's own tool (the plan's ``workcell.tools``), its jaws opened as the plan has them."""
 
 from __future__ import annotations
 
@@ -10,41 +11,78 @@ from numpy.typing import NDArray
 from furniplan.plan import Plan
 from furniplan.robot.arm_collision import LinkShape, arm_shapes, pedestal_shape
 from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.tool import VacuumTool
+from furniplan.robot.tool import Tool, VacuumTool, tool_from_dict
 from furniplan.robot.workcell import Workcell, default_workcell
+from furniplan.sim.timeline import Timeline
 
 
 @dataclass(frozen=True, eq=False)
 class ArmView:
-    """One arm to draw: its kinematics, its moving primitives and its static pedestal."""
+    """One arm to draw: its kinematics, its moving primitives (links, then its tool's
+    shapes), its static pedestal and its tool."""
 
     name: str
     kinematics: ArmKinematics
     shapes: tuple[LinkShape, ...]
     pedestal: LinkShape
+    tool: Tool
 
-    def segments_at(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
-        """(n, s, 2, 3) world end points of each primitive's axis at joints q (n, 6)."""
+    @property
+    def tool_indices(self) -> NDArray[np.int_]:
+        """Indices into ``shapes`` of the tool's shapes (the last ones)."""
+        n = len(self.tool.collision_shapes())
+        return np.arange(len(self.shapes) - n, len(self.shapes))
+
+    def poses_at(
+        self, q: NDArray[np.float64], widths_m: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
+        """(n, s, 4, 4) world pose of each primitive at joints q (n, 6); with
+        ``widths_m`` (n,), a parallel-jaw tool's fingers opened that far apart."""
         frames = self.kinematics.link_frames(q)  # (n, 7, 4, 4)
         links = np.array([s.link for s in self.shapes])
         T = frames[:, links] @ np.stack([s.T_link_shape for s in self.shapes])  # (n, s, 4, 4)
+        if widths_m is not None and self.tool.kind == "parallel":
+            idx = self.tool_indices
+            widths_m = np.asarray(widths_m, dtype=float)
+            for w in np.unique(widths_m):
+                at = np.flatnonzero(widths_m == w)
+                shapes = self.tool.with_opening(float(w)).collision_shapes()
+                T_flange = np.stack([s.T_flange_shape for s in shapes])  # (b, 4, 4)
+                T[at[:, None], idx[None, :]] = frames[at, 6][:, None] @ T_flange[None]
+        return T
+
+    def segments_at(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(n, s, 2, 3) world end points of each primitive's axis at joints q (n, 6)."""
+        T = self.poses_at(q)
         half = np.array([s.half_length_m for s in self.shapes])[None, :, None]
         axis = T[..., :3, 2] * half
         return np.stack([T[..., :3, 3] - axis, T[..., :3, 3] + axis], axis=2)
 
 
+def plan_tool(plan: Plan, arm: str) -> Tool:
+    """The tool ``arm`` carries in ``plan``: its ``workcell.tools`` record, or (1.x
+    plans) the plan's suction cup."""
+    rec = plan.tools.get(arm)
+    if rec is not None:
+        return tool_from_dict(rec)
+    return VacuumTool(length_m=plan.tool_length_m, cup_diameter_m=plan.cup_diameter_m)
+
+
 def plan_workcell(plan: Plan) -> Workcell | None:
-    """The paper's workcell with the plan's arm model, base poses and tool, or None
+    """The paper's workcell with the plan's arm model, base poses and tools, or None
     without arms."""
     if not plan.arm_model or not plan.T_world_base:
         return None
     bases = {name: T[:3, 3].tolist() for name, T in plan.T_world_base.items()}
     tool = VacuumTool(length_m=plan.tool_length_m, cup_diameter_m=plan.cup_diameter_m)
-    cell = default_workcell(plan.arm_model, bases=bases, tool=tool)
+    tools = {a: plan_tool(plan, a) for a in plan.tools if a in plan.T_world_base}
+    cell = default_workcell(plan.arm_model, bases=bases, tool=tool, tools=tools)
     mounts = tuple(
         type(m)(m.name, np.asarray(plan.T_world_base[m.name], dtype=float)) for m in cell.mounts
     )
-    return Workcell(cell.arm, cell.tool, mounts, cell.floor_z, cell.pedestal_radius_m)
+    return Workcell(
+        cell.arm, cell.tool, mounts, cell.floor_z, cell.pedestal_radius_m, tools=cell.tools
+    )
 
 
 def arm_views(plan: Plan) -> tuple[ArmView, ...]:
@@ -52,13 +90,27 @@ def arm_views(plan: Plan) -> tuple[ArmView, ...]:
     cell = plan_workcell(plan)
     if cell is None:
         return ()
-    shapes = arm_shapes(cell.arm, cell.tool)
-    return tuple(
-        ArmView(
-            name,
-            cell.kinematics(name),
-            shapes,
-            pedestal_shape(cell.mount(name).T_world_base, cell.pedestal_radius_m, cell.floor_z),
+    out = []
+    for name in cell.arm_names:
+        tool = plan_tool(plan, name)
+        out.append(
+            ArmView(
+                name,
+                cell.kinematics(name),
+                arm_shapes(cell.arm, tool),
+                pedestal_shape(cell.mount(name).T_world_base, cell.pedestal_radius_m, cell.floor_z),
+                tool,
+            )
         )
-        for name in cell.arm_names
-    )
+    return tuple(out)
+
+
+def jaw_widths(plan: Plan, times: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+    """Arm → (n,) pads apart at ``times`` (n,), metres (0 for a suction cup): closed
+    on the part while holding it, open to approach and after release, as the
+    simulator has them (``Timeline.jaw_width``)."""
+    tl = Timeline(plan)
+    return {
+        a: np.array([tl.jaw_width(a, float(t)) for t in times], dtype=float)
+        for a in plan.T_world_base
+    }
