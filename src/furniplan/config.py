@@ -66,3 +66,6 @@ class PlanConfig:
     cup_diameter_m: float = 0.03
     rrt_time_s: float = 2.0
     validity: Validity = "fast"
+    # How joint paths are timed: "toppra", time-optimal along a spline through the
+    # waypoints once its samples are certified free; "corners", stopping at each one.
+    timing: Literal["toppra", "corners"] = "toppra"

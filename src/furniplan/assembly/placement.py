@@ -40,7 +40,7 @@ from furniplan.assembly.regrasp import (
     plan_regrasp,
 )
 from furniplan.assembly.scene import ArmScene
-from furniplan.assembly.timing import time_path
+from furniplan.assembly.timing import time_optimal, time_path, time_waypoints
 from furniplan.geometry.poses import invert
 from furniplan.plan import Event, Grasp, Segment
 
@@ -78,17 +78,35 @@ class _Timeline:
         self.ctx, self.arm, self.t = ctx, arm, t0
         self.segments: list[Segment] = []
 
-    def move(self, kind: str, q: NDArray[np.float64], part: str | None, *, straight: bool) -> None:
+    def move(
+        self,
+        kind: str,
+        q: NDArray[np.float64],
+        part: str | None,
+        *,
+        straight: bool,
+        scene: ArmScene | None = None,
+        extra_radius_m: float = 0.0,
+    ) -> None:
+        """Add the joint path q (k, 6): a straight tool line (at the tool speed), or a
+        joint path, timed by TOPP-RA along a spline when ``scene`` certifies the
+        spline's samples (else stopping at its corners)."""
         model = self.ctx.model
+        v, a = model.max_speed_rad_s, model.max_accel_rad_s2
         tcp = self.ctx.kin[self.arm].tcp(q)[:, :3, 3] if straight else None
-        timed = time_path(
-            q,
-            model.max_speed_rad_s,
-            model.max_accel_rad_s2,
-            stop_at_corners=not straight,
-            tcp=tcp,
-            tcp_speed_m_s=TOOL_SPEED_M_S if straight else None,
-        )
+        speed = TOOL_SPEED_M_S if straight else None
+        timed = time_path(q, v, a, stop_at_corners=not straight, tcp=tcp, tcp_speed_m_s=speed)
+        if self.ctx.config.timing == "toppra":
+            better = None
+            if straight:
+                better = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=speed)
+            elif scene is not None and len(q) > 2:
+                better = time_optimal(q, v, a)
+                if better is not None and not _certified(self.ctx, self.arm, better.q, scene,
+                                                         extra_radius_m):  # fmt: skip
+                    better = None
+            if better is not None and better.duration_s < timed.duration_s:
+                timed = better
         if len(timed.times) < 2:
             return
         self.segments.append(Segment(self.arm, kind, self.t + timed.times, timed.q, part))
@@ -104,6 +122,27 @@ class _Timeline:
 
     def wait(self, dt: float) -> None:
         self.t += dt
+
+
+def _certified(
+    ctx: PlanContext,
+    arm: str,
+    q: NDArray[np.float64],
+    scene: ArmScene,
+    extra_radius_m: float,
+) -> bool:
+    """Whether the polyline through q (k, 6) keeps the joint limits and is free in
+    ``scene`` at the plan's motion resolution (all its states in one batch)."""
+    model = ctx.model
+    if np.any(q < model.lower_rad) or np.any(q > model.upper_rad):
+        return False
+    res = ctx.resolution_rad(arm, extra_radius_m)
+    pieces = []
+    for a, b in zip(q[:-1], q[1:], strict=True):
+        n = max(1, int(np.ceil(float(np.linalg.norm(b - a)) / res)))
+        pieces.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
+    states = np.concatenate(pieces)
+    return scene.first_invalid(states) < 0
 
 
 def _back_off(
@@ -173,7 +212,7 @@ def _go_home(
         tr = ctx.joint_path(scene, coarse, line.arm, state.q, home, ("home", line.arm))
     if tr.q is None:
         return state
-    line.move("transit", tr.q, None, straight=False)
+    line.move("transit", tr.q, None, straight=False, scene=scene)
     return ArmState(tr.q[-1])
 
 
@@ -498,12 +537,12 @@ def place_part(
         raise StepFailure("; ".join(dict.fromkeys(reasons[-3:])))
     transit_q, (approach_q, lift_q), carry_q, entry_q, insert_q = chosen
 
-    line_p.move("transit", transit_q, None, straight=False)
+    line_p.move("transit", transit_q, None, straight=False, scene=transit_scene)
     line_p.move("approach", approach_q, None, straight=True)
     events.append(Event(line_p.t, arm, "suction_on", part))
     line_p.wait(SUCTION_S)
     line_p.move("lift", lift_q, part, straight=True)
-    line_p.move("carry", carry_q, part, straight=False)
+    line_p.move("carry", carry_q, part, straight=False, scene=carry_scene, extra_radius_m=extra)
     for piece in entry_q:
         line_p.move("carry", piece, part, straight=True)
     line_p.move("insert", insert_q, part, straight=True)

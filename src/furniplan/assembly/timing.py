@@ -10,16 +10,35 @@ joint keeps ``|dq_j/dt| <= v_j``; with ``d2s/dt2 <= min_j a_j / v_j`` it keeps
 
 Sharp corners (sampled joint paths) are passed at rest; the fine polylines of
 straight tool lines are one piece, their corners being tiny.
+
+``time_optimal`` instead runs TOPP-RA (``toppra``) along a cubic spline
+through the waypoints and samples it: the samples are a new geometry, which
+the caller certifies before using it (``placement``), and the corner stops
+go away.
 """
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
 from numpy.typing import NDArray
 
 _SAMPLE_DT_S = 0.05
+_TOPP_GRIDPOINTS = 100
+_TOPP_SLACK = 0.95
+"""TOPP-RA keeps the limits at its grid points; this share of them leaves room
+between (the samples are checked against the full limits, and slowed if need be)."""
+
+TCP_ACCEL_M_S2 = 1.2
+"""Largest tool acceleration along straight tool lines (UR's default for linear moves, with
+its default speed 0.25 m/s)."""
+
+logging.getLogger("toppra").setLevel(logging.ERROR)
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,3 +178,90 @@ def time_path(
     out_q = np.concatenate(qs)
     strictly = np.concatenate([[True], np.diff(out_t) > 1e-9])
     return TimedPath(out_t[strictly], out_q[strictly])
+
+
+def time_optimal(
+    q: NDArray[np.float64],
+    v_max: NDArray[np.float64],
+    a_max: NDArray[np.float64],
+    *,
+    sample_dt_s: float = _SAMPLE_DT_S,
+) -> TimedPath | None:
+    """A time-optimal timing, rest to rest, of a cubic spline through the waypoints
+    q (k, 6) (clamped: it leaves and ends at rest), sampled every ``sample_dt_s``;
+    None when TOPP-RA finds none. The samples' mean speeds keep ``v_max``."""
+    q = np.asarray(q, dtype=float)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(q, axis=0), axis=1) > 1e-9])
+    q = q[keep]
+    if len(q) < 2:
+        return None
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))])
+    path = toppra.SplineInterpolator(s, q, bc_type="clamped")
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(_TOPP_SLACK * np.asarray(v_max, float)),
+        toppra.constraint.JointAccelerationConstraint(_TOPP_SLACK * np.asarray(a_max, float)),
+    ]
+    grid = np.linspace(0.0, s[-1], max(_TOPP_GRIDPOINTS, len(q) * 4))
+    instance = toppra.algorithm.TOPPRA(
+        constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
+    )
+    trajectory = instance.compute_trajectory(0.0, 0.0)
+    if trajectory is None:
+        return None
+    duration = float(trajectory.duration)
+    times = np.linspace(0.0, duration, max(2, int(np.ceil(duration / sample_dt_s)) + 1))
+    samples = np.asarray(trajectory(times), dtype=float)
+    samples[0], samples[-1] = q[0], q[-1]
+    # A uniform slow-down where a sample step would exceed a joint's speed.
+    ratio = float(np.max(np.abs(np.diff(samples, axis=0)) / (np.diff(times)[:, None] * v_max)))
+    return TimedPath(times * max(1.0, ratio), samples)
+
+
+def time_waypoints(
+    q: NDArray[np.float64],
+    v_max: NDArray[np.float64],
+    a_max: NDArray[np.float64],
+    *,
+    tcp: NDArray[np.float64] | None = None,
+    tcp_speed_m_s: float | None = None,
+    tcp_accel_m_s2: float = TCP_ACCEL_M_S2,
+) -> TimedPath | None:
+    """Times for the waypoints q (k, 6) of a fine polyline (a straight tool line),
+    rest to rest, from TOPP-RA's time-optimal speed profile along a spline through
+    them; the geometry stays the polyline's. tcp: (k, 3) TCP positions, whose path
+    keeps ``tcp_speed_m_s`` and ``tcp_accel_m_s2`` (a seventh coordinate, the
+    distance the TCP has come). None when TOPP-RA finds no profile."""
+    q = np.asarray(q, dtype=float)
+    rows = [q]
+    v, a = [np.asarray(v_max, float)], [np.asarray(a_max, float)]
+    if tcp is not None and tcp_speed_m_s is not None:
+        along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))])
+        rows.append(along[:, None])
+        v.append(np.array([tcp_speed_m_s]))
+        a.append(np.array([tcp_accel_m_s2]))
+    aug = np.hstack(rows)
+    step = np.linalg.norm(np.diff(aug, axis=0), axis=1)
+    keep = np.concatenate([[True], step > 1e-12])
+    aug, q = aug[keep], q[keep]
+    if len(q) < 2:
+        return None
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(aug, axis=0), axis=1))])
+    path = toppra.SplineInterpolator(s, aug, bc_type="clamped")
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(_TOPP_SLACK * np.concatenate(v)),
+        toppra.constraint.JointAccelerationConstraint(_TOPP_SLACK * np.concatenate(a)),
+    ]
+    instance = toppra.algorithm.TOPPRA(
+        constraints, path, gridpoints=s, parametrizer="ParametrizeConstAccel"
+    )
+    _, sd, _ = instance.compute_parameterization(0.0, 0.0)
+    if sd is None or not np.all(np.isfinite(sd)):
+        return None
+    mean = 0.5 * (sd[1:] + sd[:-1])
+    if np.any(mean <= 0.0):
+        return None
+    times = np.concatenate([[0.0], np.cumsum(np.diff(s) / mean)])
+    # A uniform slow-down where a step's mean speed would exceed a limit.
+    speeds = np.abs(np.diff(aug, axis=0)) / np.diff(times)[:, None]
+    ratio = float(np.max(speeds / np.concatenate(v)))
+    return TimedPath(times * max(1.0, ratio), q)
