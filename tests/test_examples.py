@@ -28,14 +28,8 @@ from furniplan.robot.workcell import default_workcell
 from furniplan.sim.validate import validate_plan
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-# The table (through `furniplan demo`) and the bookshelf (its top comes down over
-# every grip, so many placements are retried) take minutes each: in the full suite
-# only, so the default suite stays well inside CI's time on a slow machine.
-NAMES = (
-    "box",
-    pytest.param("table", marks=pytest.mark.slow),
-    pytest.param("bookshelf", marks=pytest.mark.slow),
-)
+# The table is planned through `furniplan demo`, as a newcomer would run it.
+NAMES = ("box", "table", "bookshelf")
 
 
 @dataclass(frozen=True)
