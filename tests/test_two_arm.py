@@ -5,6 +5,7 @@ checker (small assemblies here; the shipped examples in test_examples.py)."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,11 +19,13 @@ from furniplan.assembly.planner import _in_plan_frame, plan_two_arm_assembly
 from furniplan.assembly.timing import time_path
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
-from furniplan.errors import NoPlanPossible
+from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.models import write_model
 from furniplan.plan_io import plan_from_dict, plan_to_dict
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _check(plan, assembly, dp):
@@ -150,10 +153,11 @@ def test_same_seed_gives_the_same_plan(small_plan):
     assembly, dp, config, plan = small_plan
     again = plan_two_arm_assembly(assembly, dp, config=config)
     assert len(again.steps) == len(plan.steps)
-    for a, b in zip(plan.segments("A"), again.segments("A"), strict=True):
-        assert a.kind == b.kind
-        np.testing.assert_array_equal(a.q, b.q)
-        np.testing.assert_array_equal(a.times, b.times)
+    for arm in ("A", "B"):
+        for a, b in zip(plan.segments(arm), again.segments(arm), strict=True):
+            assert a.kind == b.kind
+            np.testing.assert_array_equal(a.q, b.q)
+            np.testing.assert_array_equal(a.times, b.times)
     assert [(e.time_s, e.arm, e.kind, e.part) for e in plan.events] == [
         (e.time_s, e.arm, e.kind, e.part) for e in again.events
     ]
@@ -308,3 +312,16 @@ def test_a_smaller_cup_grips_a_rod_the_default_cup_cannot(tmp_path):
 
     report = validate_plan(plan, assembly)
     assert report.ok, report
+
+
+def test_a_search_cut_by_its_sampling_budget_is_not_reported_as_a_proof():
+    # Joint-space searches with a budget of one check find no path wherever the
+    # straight joint line is blocked: the box's placements fail for that, which is
+    # no proof that no plan exists (exit 3, not "No Plan Possible").
+    assembly = load_assembly(EXAMPLES / "box", units="mm")
+    config = PlanConfig(rrt_time_s=1e-4)
+    dp = plan_disassembly(assembly, config)
+    with pytest.raises(BudgetExhausted) as err:
+        plan_two_arm_assembly(assembly, dp, config=config, resequence=False)
+    assert not isinstance(err.value, NoPlanPossible)
+    assert "not proven impossible" in str(err.value) and "sampling budget" in str(err.value)

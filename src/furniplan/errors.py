@@ -43,3 +43,9 @@ class PlanningTimeout(FurniplanError):
         self.phase = phase
         self.tried = tried
         super().__init__(message)
+
+
+class BudgetExhausted(PlanningTimeout):
+    """Every branch of the search was cut, but some only because a joint-space
+    search ran out of its sampling budget (counted in checks, so the answer is
+    the same on any machine): no plan found, impossibility not proven (exit 3)."""

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from furniplan import deadline
 from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
-from furniplan.errors import NoPlanPossible, PlanningTimeout
+from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
 from furniplan.plan import Plan
@@ -69,6 +69,7 @@ def plan_arms(
     staged = None if staging is None else load_staging(staging, assembly)
     deadline = deadline_for(config.timeout_s)
     failed: list[tuple[NDArray[np.float64], str]] = []
+    budget = False  # some pose failed only for a sampling budget: not a proof
     while True:
         as_loaded = np.allclose(sequence.T_world_assembly, np.eye(4), atol=1e-9)
         left = replace(config, timeout_s=deadline - time.monotonic())
@@ -77,10 +78,12 @@ def plan_arms(
                 assembly, sequence, None, left, contacts=contacts if as_loaded else None,
                 staging=staged, check_tools=False,
             )  # fmt: skip
-        except NoPlanPossible as err:
+        except (NoPlanPossible, BudgetExhausted) as err:
             if config.orientation != "auto" or staged is not None:
                 raise
-            failed.append((sequence.T_world_assembly, err.reason))
+            budget |= isinstance(err, BudgetExhausted)
+            reason = err.tried if isinstance(err, BudgetExhausted) else err.reason
+            failed.append((sequence.T_world_assembly, reason))
         except PlanningTimeout as err:
             if not failed:
                 raise
@@ -98,7 +101,13 @@ def plan_arms(
         except PlanningTimeout:
             raise timeout_error(config.timeout_s, _poses_text(failed)) from None
         except NoPlanPossible as err:
-            raise NoPlanPossible(_poses_text(failed) + f"; {err}") from None
+            text = _poses_text(failed) + f"; {err}"
+            if budget:
+                raise BudgetExhausted(
+                    f"{text}; not proven impossible: a joint-space search used up its "
+                    "sampling budget", "planning both arms", text,
+                ) from None  # fmt: skip
+            raise NoPlanPossible(text) from None
 
 
 def _poses_text(failed: list[tuple[NDArray[np.float64], str]]) -> str:

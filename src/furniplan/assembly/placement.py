@@ -51,10 +51,12 @@ DROP_CLEARANCE_M = 0.04
 
 
 class StepFailure(Exception):
-    """Placing one part failed; ``cause`` says why."""
+    """Placing one part failed; ``cause`` says why. ``budget``: some choice failed only
+    because a joint-space search ran out of its budget (so the failure is not proven)."""
 
-    def __init__(self, cause: str) -> None:
+    def __init__(self, cause: str, budget: bool = False) -> None:
         self.cause = cause
+        self.budget = budget
         super().__init__(cause)
 
 
@@ -493,6 +495,7 @@ def place_part(
     transits: dict[int, NDArray[np.float64] | None] = {}
     chosen = None
     tries = 0
+    budget = False  # a joint search ran out of checks: the failure is not proven
     for j in range(8):
         insert = inserts.get(j)
         if insert is None:
@@ -517,6 +520,7 @@ def place_part(
                 )
             if not carry.found:
                 reasons.append(f"carry: no joint path found ({carry.status})")
+                budget = True
                 continue
             if i not in transits:
                 with ctx.stats.timed("transit"):
@@ -525,6 +529,7 @@ def place_part(
                 transits[i] = tr.q
                 if tr.q is None:
                     reasons.append(f"transit: no joint path found ({tr.status})")
+                    budget = True
             transit = transits[i]
             if transit is None:
                 continue
@@ -538,7 +543,7 @@ def place_part(
             raise StepFailure("no IK branch follows the finishing path: " + "; ".join(reasons[:3]))
         if picks.get(0) is None:
             raise StepFailure("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
-        raise StepFailure("; ".join(dict.fromkeys(reasons[-3:])))
+        raise StepFailure("; ".join(dict.fromkeys(reasons[-3:])), budget)
     transit_q, (approach_q, lift_q), carry_q, entry_q, insert_q = chosen
 
     line_p.move("transit", transit_q, None, straight=False, scene=transit_scene)

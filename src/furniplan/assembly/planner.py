@@ -43,7 +43,7 @@ from furniplan.assembly.regrasp import ALL_POINTS, spread_points
 from furniplan.assembly.staging import StagingLimits, stage_parts, staging_height_problem
 from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
-from furniplan.errors import NoPlanPossible, PlanningTimeout
+from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Event, Grasp, Plan, Step
 from furniplan.robot.tool import ParallelJawTool
@@ -79,8 +79,11 @@ class _Choices:
 
 
 class _Failure(Exception):
-    def __init__(self, index: int, part: str, arm: str, cause: str) -> None:
+    """Step ``index`` (``part`` by ``arm``) failed; ``budget``: not proven (see StepFailure)."""
+
+    def __init__(self, index: int, part: str, arm: str, cause: str, budget: bool = False) -> None:
         self.index, self.part, self.arm, self.cause = index, part, arm, cause
+        self.budget = budget
         super().__init__(cause)
 
 
@@ -502,7 +505,7 @@ def _attempt(
                 moved_cache[loose] = (dict(waiting), res)
         if isinstance(res, StepFailure):
             _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
-            raise _Failure(i, name, arm, res.cause)
+            raise _Failure(i, name, arm, res.cause, res.budget)
         _LOG.debug("step %d (%s, arm %s) placed, regrasp: %s", i + 1, name, arm, res.regrasped)
         if res.regrasped:
             choices.regrasped.add(i)
@@ -552,6 +555,7 @@ def plan_two_arm_assembly(
         check_graspable(assembly, config, workcell)
     forbidden: set[tuple[frozenset[str], str]] = set()
     failures: list[str] = []
+    budget = False
     plan = disassembly_plan
     while True:
         try:
@@ -559,8 +563,9 @@ def plan_two_arm_assembly(
                                t_start, len(failures))  # fmt: skip
         except _OrderFailed as err:
             failures.append(f"order {len(failures) + 1}: {err.reason}")
+            budget |= err.budget
             if not resequence:
-                raise NoPlanPossible(_orders_text(failures)) from None
+                raise _refusal(_orders_text(failures), budget) from None
             # Out of time is not a proof: exit 3, saying what was tried.
             if time.monotonic() > deadline:
                 raise timeout_error(config.timeout_s, _orders_text(failures)) from None
@@ -576,11 +581,24 @@ def plan_two_arm_assembly(
             except PlanningTimeout:
                 raise timeout_error(config.timeout_s, _orders_text(failures)) from None
             except NoPlanPossible as seq_err:
-                raise NoPlanPossible(
+                raise _refusal(
                     _orders_text(failures)
                     + "; no other assembly order avoids the placements that failed: "
-                    + seq_err.reason
+                    + seq_err.reason,
+                    budget,
                 ) from None
+
+
+def _refusal(reason: str, budget: bool) -> NoPlanPossible | BudgetExhausted:
+    """ "No Plan Possible" when every failure was proven; else no plan found, not proven."""
+    if not budget:
+        return NoPlanPossible(reason)
+    return BudgetExhausted(
+        f"{reason}; not proven impossible: some placements failed only because a "
+        "joint-space search used up its sampling budget",
+        "planning both arms",
+        reason,
+    )
 
 
 def _as_loaded(plan: DisassemblyPlan) -> bool:
@@ -588,11 +606,13 @@ def _as_loaded(plan: DisassemblyPlan) -> bool:
 
 
 class _OrderFailed(NoPlanPossible):
-    """No arm plan for this order: step ``index`` fails for every choice."""
+    """No arm plan for this order: step ``index`` fails for every choice (``budget``:
+    some choice failed only for a sampling budget)."""
 
-    def __init__(self, reason: str, index: int) -> None:
+    def __init__(self, reason: str, index: int, budget: bool = False) -> None:
         super().__init__(reason)
         self.index = index
+        self.budget = budget
 
 
 def _plan_order(
@@ -634,19 +654,21 @@ def _plan_order(
     history: dict[int, list[str]] = {}
     cache: dict[bytes, PlacementResult | StepFailure] = {}
     moved_cache: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]] = {}
+    budget = False
     while True:
         try:
             steps, events = _attempt(ctx, grasps, choices, staging, cache, moved_cache)
             break
         except _Failure as f:
             history.setdefault(f.index, []).append(f"arm {f.arm}: {f.cause}")
+            budget |= f.budget
             if time.monotonic() > deadline:
                 raise timeout_error(config.timeout_s, _failure_text(f, history)) from None
             if not _next_choice(ctx, grasps, choices, f):
                 never = grasps.held_in_no_order(f.part)
                 if never is not None:
                     raise NoPlanPossible(never) from None
-                raise _OrderFailed(_failure_text(f, history), f.index) from None
+                raise _OrderFailed(_failure_text(f, history), f.index, budget) from None
             ctx.stats.restarts += 1
     stats = _stats(ctx, time.perf_counter() - t_start)
     stats["orders_failed"] = float(orders_failed)
