@@ -335,7 +335,7 @@ def test_bad_input_is_a_clear_error_and_leaves_no_file(
         "no-plan": "no arm program",
         "newer": "newer furniplan",
         "moved-meshes": "--blueprint",
-        "unwritable": "cannot write",
+        "unwritable": "cannot be made",
         "bad-io": "signal_pin",
     }[case]
     if case == "no-plan":

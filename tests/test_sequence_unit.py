@@ -520,7 +520,7 @@ def test_real_contacts_plan_the_stack():
 
 def test_auto_orientation_turns_the_tenon_table_upside_down():
     asm = tenon_table()
-    cfg = dataclasses.replace(PlanConfig(), rrt_time_s=0.2)
+    cfg = dataclasses.replace(PlanConfig(), rrt_time_s=0.2, orientation="as-is")
     with pytest.raises(NoPlanPossible):
         plan_disassembly(asm, cfg)
     plan = plan_disassembly(asm, dataclasses.replace(cfg, orientation="auto"))

@@ -128,6 +128,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         err.print("interrupted; nothing half-written was left behind")
         return 130
+    finally:
+        deadline.stop()  # the deadline is the command's: a caller in-process goes on without it
 
 
 if __name__ == "__main__":

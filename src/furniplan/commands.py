@@ -164,8 +164,10 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
              "--contact-rule", args.contact_rule, "--timeout", "900", "--out", str(args.out)]
         )  # fmt: skip
         deadline.start(ns.timeout)
-        code = plan_command(ns, console)
-        deadline.stop()
+        try:
+            code = plan_command(ns, console)
+        finally:
+            deadline.stop()
         if code != 0:
             return code
         console.print("demo: proving the plan in MuJoCo")
