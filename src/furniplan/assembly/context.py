@@ -111,6 +111,8 @@ class PlanContext:
         }
         self.model = workcell.arm
         self.stats = PlanStats()
+        # Staging by (arms, grasps): attempts that change other choices ask again.
+        self.staging_cache: dict[bytes, Mapping[str, NDArray[np.float64]] | Exception] = {}
         # The motion step: the tolerance, and never more than half the thinnest part.
         thinnest = min(p.thickness_m for p in assembly.parts)
         self.step_m = min(self.tol.arm_motion_step_m, self.tol.motion_step_fraction * thinnest)

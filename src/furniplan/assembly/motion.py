@@ -89,31 +89,14 @@ def segment_free(
     return first < 0, len(order) if first < 0 else first + 1
 
 
-def segment_clear(
-    clearance: Callable[[NDArray[np.float64]], float],
-    displacement: Callable[[NDArray[np.float64], NDArray[np.float64]], float],
-    q_a: NDArray[np.float64],
-    q_b: NDArray[np.float64],
-    resolution_rad: float,
-) -> bool:
-    """Whether the joint segment q_a -> q_b keeps clear, by conservative advancement.
-
-    clearance(q): a lower bound on the gap at q (<= 0: touching); displacement(q, q_b):
-    a bound on how far any point moves from q to q_b. From each configuration skip
-    ahead as far as no point can cross the gap there, never less than
-    ``resolution_rad`` (so never coarser than ``segment_free``)."""
-    length = float(np.linalg.norm(q_b - q_a))
-    u, min_du = 0.0, resolution_rad / max(length, 1e-12)
-    while u < 1.0:
-        q = q_a + (q_b - q_a) * u
-        gap = clearance(q)
-        if gap <= 0.0:
-            return False
-        ahead = displacement(q, q_b)
-        if ahead <= gap:
-            return True
-        u += max((1.0 - u) * gap / ahead, min_du)
-    return True
+def path_states(q: NDArray[np.float64], resolution_rad: float) -> NDArray[np.float64]:
+    """(m, 6) states of the polyline through q (k, 6), at most ``resolution_rad``
+    apart along each edge (q[0] left out, every other waypoint in)."""
+    pieces = []
+    for a, b in zip(q[:-1], q[1:], strict=True):
+        n = max(1, int(np.ceil(float(np.linalg.norm(b - a)) / resolution_rad)))
+        pieces.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
+    return np.concatenate(pieces) if pieces else q[:0]
 
 
 @lru_cache(maxsize=512)

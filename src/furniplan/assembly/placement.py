@@ -30,7 +30,7 @@ from furniplan.assembly.context import (
     ArmState,
     PlanContext,
 )
-from furniplan.assembly.motion import bisection_order
+from furniplan.assembly.motion import bisection_order, path_states
 from furniplan.assembly.regrasp import (
     blocks,
     compatible,
@@ -138,13 +138,7 @@ def _certified(
     model = ctx.model
     if np.any(q < model.lower_rad) or np.any(q > model.upper_rad):
         return False
-    res = ctx.resolution_rad(arm, extra_radius_m)
-    pieces = []
-    for a, b in zip(q[:-1], q[1:], strict=True):
-        n = max(1, int(np.ceil(float(np.linalg.norm(b - a)) / res)))
-        pieces.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
-    states = np.concatenate(pieces)
-    return scene.first_invalid(states) < 0
+    return scene.first_invalid(path_states(q, ctx.resolution_rad(arm, extra_radius_m))) < 0
 
 
 def _back_off(

@@ -36,7 +36,7 @@ from furniplan import deadline as command_deadline
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.graspable import check_graspable, workcell_for
-from furniplan.assembly.motion import segment_clear
+from furniplan.assembly.motion import path_states
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
@@ -316,6 +316,27 @@ def _stage(
     arms: Mapping[str, str],
     grasps: Mapping[str, Grasp],
 ) -> dict[str, NDArray[np.float64]]:
+    """Where the parts wait for these arms and grasps (the same answer, or the same
+    ``NoPlanPossible``, whenever an attempt asks again)."""
+    key = repr(sorted(arms.items())).encode() + b"".join(
+        grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
+    )
+    known = ctx.staging_cache.get(key)
+    if known is None:
+        try:
+            known = ctx.staging_cache[key] = _stage_parts(ctx, arms, grasps)
+        except NoPlanPossible as err:
+            known = ctx.staging_cache[key] = err
+    if isinstance(known, Exception):
+        raise known
+    return dict(known)
+
+
+def _stage_parts(
+    ctx: PlanContext,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+) -> dict[str, NDArray[np.float64]]:
     wc = ctx.workcell
 
     def reachable(arm: str, T_world_tcp: NDArray[np.float64], grasp: Grasp) -> bool:
@@ -414,7 +435,7 @@ def _clear_of(
 ) -> bool:
     """Whether every motion of a placement (both arms, and the part carried with
     ``grasp``) keeps clear of ``parts`` (name -> T_world_part), checked at the
-    motion step."""
+    motion step (floor and self again too: they were free, and stay so)."""
     if not parts:
         return True
     if any(isinstance(ctx.workcell.tool_of(a), ParallelJawTool) for a in ctx.workcell.arm_names):
@@ -426,12 +447,8 @@ def _clear_of(
             scene = ctx.scene(seg.arm, None, parts, phase="recheck", carried=carried,
                               carried_free=carried is not None)  # fmt: skip
             extra = 0.0 if carried is None else ctx.part_reach_m(seg.part or "", T_tcp_part)
-            res_rad = ctx.resolution_rad(seg.arm, extra)
-            moves = partial(ctx.arms[seg.arm].max_displacement, extra_radius_m=extra)
-            for a, b in zip(seg.q[:-1], seg.q[1:], strict=True):
-                if not segment_clear(scene.parts_clearance, moves, a, b, res_rad):
-                    return False
-            if not scene.parts_free(seg.q[-1]):
+            states = path_states(seg.q, ctx.resolution_rad(seg.arm, extra))
+            if scene.first_invalid(np.vstack([seg.q[:1], states])) >= 0:
                 return False
     return True
 

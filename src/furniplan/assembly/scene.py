@@ -27,9 +27,6 @@ from furniplan.geometry.coal_mesh import bvh, transform3s
 from furniplan.motion.convex_bound import ConvexBound, convex_bound
 from furniplan.robot.arm_collision import ArmCollisionModel, MeshPose
 
-UNKNOWN_GAP_M = 1e-9
-"""The clearance reported when the carried part is free but no bound on its gap is known."""
-
 
 @dataclass(frozen=True, eq=False)
 class PartShape:
@@ -216,38 +213,6 @@ class ArmScene:
         if lowest < self.floor_z + self.margin_m:
             return True
         return self._carried_hits_parts(T, tf)
-
-    def parts_free(self, q: NDArray[np.float64]) -> bool:
-        """Whether configuration q (6,) keeps the arm, and the carried part when
-        ``carried_free``, clear of the scene's parts (floor, self and the other arm
-        not tested: for re-checking a motion after parts moved)."""
-        self._count()
-        if self.arm.hits_meshes(q, self._meshes):
-            return False
-        if self.carried is None or not self.carried_free:
-            return True
-        T = self.T_world_carried(q)
-        return not self._carried_hits_parts(T, transform3s(T))
-
-    def parts_clearance(self, q: NDArray[np.float64]) -> float:
-        """A lower bound, metres, on the distance from the arm (and the carried part
-        when ``carried_free``) at q (6,) to the scene's parts; <= 0 when they touch."""
-        self._count()
-        best = self.arm.clearance(q, meshes=self._meshes, floor=False) if self._meshes else np.inf
-        if self.carried is None or not self.carried_free or not self._part_list:
-            return float(best)
-        T = self.T_world_carried(q)
-        shape = self.carried.shape
-        centre = T[:3, :3] @ shape.centre + T[:3, 3]
-        gaps = np.linalg.norm(self._part_spheres - centre, axis=1) - self._part_radii
-        gaps -= shape.radius_m
-        if gaps.min() > 0.0:
-            return float(min(best, gaps.min()))
-        if self._carried_hits_parts(T, transform3s(T)):
-            return 0.0
-        # Free, but nearer a part than its bounding spheres tell: an unknown, tiny gap,
-        # so the caller advances by its finest step.
-        return min(float(best), UNKNOWN_GAP_M)
 
     def _carried_hits_parts(self, T: NDArray[np.float64], tf: coal.Transform3s) -> bool:
         assert self.carried is not None
