@@ -19,6 +19,7 @@ from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.collision import CollisionWorld
+from furniplan.motion.ompl_query import seed_for
 from furniplan.sequence import format_no_plan, plan_disassembly, rotate_assembly
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.directions import candidate_directions, in_plane
@@ -26,7 +27,7 @@ from furniplan.sequence.goals import clearing_distance, goal_direction, paper_go
 from furniplan.sequence.moves import Move
 from furniplan.sequence.orientation import resting_poses
 from furniplan.sequence.problems import DefaultProblem, StaticMoves
-from furniplan.sequence.rrt import rrt_connect, seed_for
+from furniplan.sequence.rrt import rrt_connect
 from furniplan.sequence.rules import AdjacencyGraph, components, cut_parts, rule_violation
 from furniplan.sequence.search import iddfs, memo_search
 

@@ -14,13 +14,13 @@ from checkers.two_arm import check_two_arm_plan
 from conftest import write_stl_folder
 
 from furniplan.assembly.cartesian import follow, line_poses
-from furniplan.assembly.motion import plan_joint_path
 from furniplan.assembly.planner import _in_plan_frame, plan_two_arm_assembly
 from furniplan.assembly.timing import time_path
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.models import write_model
+from furniplan.motion.joint_path import plan_joint_path
 from furniplan.plan_io import plan_from_dict, plan_to_dict
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly

@@ -12,15 +12,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.assembly.motion import JointPath, plan_joint_path, segment_free
 from furniplan.assembly.scene import ArmScene, Carried, Counters, PartShape, part_shapes
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
+from furniplan.motion.joint_path import JointPath, plan_joint_path, segment_free
+from furniplan.motion.ompl_query import seed_for
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
-from furniplan.sequence.rrt import seed_for
 
 PRE_GRASP_M = 0.10
 """Pre-grasp and lift distance: how far the tool stands back from (or lifts) the part."""

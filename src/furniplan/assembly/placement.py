@@ -30,7 +30,6 @@ from furniplan.assembly.context import (
     ArmState,
     PlanContext,
 )
-from furniplan.assembly.motion import bisection_order, path_states
 from furniplan.assembly.regrasp import (
     blocks,
     compatible,
@@ -42,6 +41,7 @@ from furniplan.assembly.regrasp import (
 from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timing import time_optimal, time_path, time_waypoints
 from furniplan.geometry.poses import invert
+from furniplan.motion.joint_path import bisection_order, path_states
 from furniplan.plan import Event, Grasp, Segment
 
 _LOG = logging.getLogger(__name__)

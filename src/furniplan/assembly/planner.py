@@ -36,7 +36,6 @@ from furniplan import deadline as command_deadline
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.graspable import check_graspable, workcell_for
-from furniplan.assembly.motion import path_states
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
@@ -45,6 +44,7 @@ from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
+from furniplan.motion.joint_path import path_states
 from furniplan.plan import Event, Grasp, Plan, Step
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.robot.tool_grasps import friction_of, tool_grasps, why_no_tool_grasp

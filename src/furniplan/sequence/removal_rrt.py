@@ -32,9 +32,10 @@ from numpy.typing import NDArray
 from furniplan.config import Tolerances
 from furniplan.deadline import timeout_error
 from furniplan.geometry.assembly import Assembly
+from furniplan.motion.ompl_query import seed_for
 from furniplan.sequence.goals import assembly_direction, assembly_goal, clearing_distance
 from furniplan.sequence.moves import Move
-from furniplan.sequence.rrt import RRTResult, rrt_connect, seed_for
+from furniplan.sequence.rrt import RRTResult, rrt_connect
 from furniplan.sequence.world import World
 
 

@@ -12,7 +12,6 @@ rotation angle).
 from __future__ import annotations
 
 import time
-import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -20,10 +19,9 @@ import numpy as np
 from numpy.typing import NDArray
 from ompl import base as ob
 from ompl import geometric as og
-from ompl import util as ou
 from scipy.spatial.transform import Rotation
 
-from furniplan.deadline import timeout_error
+from furniplan.motion.ompl_query import quiet, set_ompl_seed, solve_rrt_connect
 
 SPACES = ("R3", "SE3")
 
@@ -31,10 +29,6 @@ CHECKS_PER_RRT_S = 5000
 """Validity checks one second of ``time_s`` buys: a query stops after
 ``CHECKS_PER_RRT_S * time_s`` checks (about a second of one part's checks on
 one core), so the same seed gives the same answer on any machine and load."""
-
-_WALL_FACTOR = 10.0
-"""A query still running after this many times ``time_s`` stops with
-``PlanningTimeout``: a safety net that never turns into a "no path"."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,30 +50,6 @@ class RRTResult:
     @property
     def found(self) -> bool:
         return self.poses is not None
-
-
-def seed_for(seed: int, *keys: str) -> int:
-    """A stable OMPL seed (never 0) from ``seed`` and the query's ``keys``.
-
-    Seeding each query from its own key makes its result independent of how
-    many queries ran before it.
-    """
-    text = "\x1f".join((str(seed), *keys)).encode()
-    return zlib.crc32(text) % 0x7FFFFFFE + 1
-
-
-def set_ompl_seed(seed: int) -> None:
-    """Seed OMPL's generator of RNG seeds; every planner and sampler made after it is repeatable.
-
-    OMPL logs an error when re-seeded after its first draw, but the new seed
-    still takes effect for every RNG created afterwards; that message is muted.
-    """
-    level = ou.getLogLevel()
-    ou.setLogLevel(ou.LOG_NONE)
-    try:
-        ou.RNG.setSeed(int(seed) if seed > 0 else 1)
-    finally:
-        ou.setLogLevel(level)
 
 
 def rrt_connect(
@@ -117,9 +87,7 @@ def rrt_connect(
     if space not in SPACES:
         raise ValueError(f"unknown space {space!r}; valid spaces are: {', '.join(SPACES)}")
     t0 = time.perf_counter()
-    level = ou.getLogLevel()
-    ou.setLogLevel(ou.LOG_NONE)  # OMPL's progress chatter is of no use to furniplan's user
-    try:
+    with quiet():
         poses, status, checks = _solve(
             is_valid,
             T_start,
@@ -134,8 +102,6 @@ def rrt_connect(
             [np.asarray(T, dtype=float) for T in lead_ins],
             deadline,
         )
-    finally:
-        ou.setLogLevel(level)
     return RRTResult(poses, status, time.perf_counter() - t0, checks)
 
 
@@ -215,25 +181,11 @@ def _solve(
         state = state_space.allocState()
         set_state(state, T)
         pdef.addStartState(state)
-    planner = og.RRTConnect(si)
-    planner.setProblemDefinition(pdef)
-    planner.setup()
-    budget = max(1, int(CHECKS_PER_RRT_S * time_s))
-    net = time.monotonic() + _WALL_FACTOR * time_s
-    stop_at = net if deadline is None else min(net, deadline)
-    cut = [False]
-
-    def stop() -> bool:
-        if checks[0] >= budget:
-            return True
-        cut[0] = time.monotonic() > stop_at
-        return cut[0]
-
-    status = planner.solve(ob.PlannerTerminationCondition(stop))
+    status = solve_rrt_connect(
+        si, pdef, checks, max(1, int(CHECKS_PER_RRT_S * time_s)), time_s, deadline=deadline
+    )
     if not pdef.hasExactSolution():
-        if cut[0]:
-            raise timeout_error(tried=f"an RRT-Connect query stopped after {checks[0]} checks")
-        return None, str(status), checks[0]
+        return None, status, checks[0]
     path = pdef.getSolutionPath()
     if simplify:
         og.PathSimplifier(si).simplifyMax(path)

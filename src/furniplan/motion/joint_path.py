@@ -22,10 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 from ompl import base as ob
 from ompl import geometric as og
-from ompl import util as ou
 
 from furniplan import deadline
-from furniplan.sequence.rrt import set_ompl_seed
+from furniplan.motion.ompl_query import quiet, set_ompl_seed, solve_rrt_connect
 
 JointCheck = Callable[[NDArray[np.float64]], bool]
 """Whether a configuration (6,) is free; a scene (``ArmScene``) also checks batches."""
@@ -49,7 +48,6 @@ def first_invalid(valid: JointCheck, qs: NDArray[np.float64], order: NDArray[np.
 
 _WINDOW_RAD = np.pi
 
-_WALL_FACTOR = 10.0
 CHECKS_PER_RRT_S = 2000
 """Validity checks one second of ``rrt_time_s`` buys: RRT-Connect stops after
 ``CHECKS_PER_RRT_S * time_s`` checks (about a second each on one core)."""
@@ -148,12 +146,8 @@ def plan_joint_path(
     if free:
         path = np.stack([q_start, q_goal])
         return JointPath(path, "direct", time.perf_counter() - t0, checks, False)
-    level = ou.getLogLevel()
-    ou.setLogLevel(ou.LOG_NONE)
-    try:
+    with quiet():
         q, status, more = _rrt(valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed)
-    finally:
-        ou.setLogLevel(level)
     return JointPath(q, status, time.perf_counter() - t0, checks + more, True)
 
 
@@ -217,23 +211,14 @@ def _rrt(
         goal[i] = float(q_goal[i])
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(start, goal)
-    planner = og.RRTConnect(si)
-    planner.setRange(max(0.5, 0.1 * float(np.linalg.norm(hi - lo))))
-    planner.setProblemDefinition(pdef)
-    planner.setup()
-    # A budget of validity checks, not of wall time: the same seed gives the same
-    # path on any machine and under any load.
-    # The wall-time limit is only a safety net (an invalid goal makes no checks).
-    budget = max(1, int(CHECKS_PER_RRT_S * time_s))
-    wall = time.perf_counter() + _WALL_FACTOR * time_s
-
-    # The command's deadline stops it too; the caller then reports a timeout, not a failure.
-    def stop() -> bool:
-        return checks[0] >= budget or time.perf_counter() > wall or deadline.passed()
-
-    status = planner.solve(ob.PlannerTerminationCondition(stop))
+    command = deadline.current()
+    status = solve_rrt_connect(
+        si, pdef, checks, max(1, int(CHECKS_PER_RRT_S * time_s)), time_s,
+        deadline=None if command is None else command.at_s,
+        range_=max(0.5, 0.1 * float(np.linalg.norm(hi - lo))),
+    )  # fmt: skip
     if not pdef.hasExactSolution():
-        return None, str(status), checks[0]
+        return None, status, checks[0]
     path = pdef.getSolutionPath()
     # Deterministic simplification (a time-limited one would depend on the machine's speed).
     simplifier = og.PathSimplifier(si)
