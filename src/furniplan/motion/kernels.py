@@ -87,6 +87,69 @@ def axis_reach(
 
 
 @njit(cache=True)
+def max_displacement(
+    qa, qb, extra, shape_r, tcp_r, C, T_base, frame, T_link, cap_half, cap_r, T_flange_tcp
+):  # pragma: no cover - compiled
+    """Upper bound on the path length of any point of an arm (and of a carried part
+    reaching ``extra`` beyond the TCP) along the joint segment qa -> qb: at each
+    end, sum_i |dq_i| (r_i + sum_{j>i} |dq_j| Rmax_j), r_i from ``axis_reach`` and
+    Rmax_j = max(shape_r_j, tcp_r_j + extra) fixed; the smaller of the two ends."""
+    dq = np.abs(qb - qa)
+    growth = np.zeros(6)
+    acc = 0.0
+    for i in range(5, -1, -1):
+        growth[i] = acc  # sum over the joints beyond i
+        acc += dq[i] * max(shape_r[i], tcp_r[i] + extra)
+    best = np.inf
+    for q in (qa, qb):
+        r = axis_reach(q, C, T_base, frame, T_link, cap_half, cap_r, T_flange_tcp, extra)
+        total = 0.0
+        for i in range(6):
+            total += (r[i] + growth[i]) * dq[i]
+        best = min(best, total)
+    return best
+
+
+@njit(cache=True)
+def on_branch(raw, wx, wy, signs, q_ref, lower, upper):  # pragma: no cover - compiled
+    """The IK solution of ``raw`` (k, 6) on the branch ``signs`` (shoulder, elbow,
+    wrist: +1 or -1) nearest ``q_ref``, each joint wrapped by whole turns to the
+    equivalent within [lower, upper] nearest ``q_ref``; (q, found). (wx, wy): the
+    wrist centre in the base frame, shared by every branch."""
+    best = np.inf
+    out = np.empty(6)
+    found = False
+    q = np.empty(6)
+    two_pi = 2.0 * np.pi
+    for k in range(len(raw)):
+        inside = True
+        for j in range(6):
+            v = raw[k, j] + two_pi * np.round((q_ref[j] - raw[k, j]) / two_pi)
+            if v > upper[j] + 1e-12:
+                v -= two_pi
+            if v < lower[j] - 1e-12:
+                v += two_pi
+            if v < lower[j] - 1e-12 or v > upper[j] + 1e-12:
+                inside = False
+            q[j] = min(max(v, lower[j]), upper[j])
+        if not inside:
+            continue
+        shoulder = 1 if np.cos(q[0]) * wx + np.sin(q[0]) * wy >= 0.0 else -1
+        elbow = 1 if q[2] >= 0.0 else -1
+        wrist = 1 if np.sin(q[4]) >= 0.0 else -1
+        if shoulder != signs[0] or elbow != signs[1] or wrist != signs[2]:
+            continue
+        d = 0.0
+        for j in range(6):
+            d += (q[j] - q_ref[j]) ** 2
+        if d < best:
+            best = d
+            out[:] = q
+            found = True
+    return out, found
+
+
+@njit(cache=True)
 def _off_axis(x, y, z, a0, a1, a2):  # pragma: no cover - compiled
     """Distance of the point (x, y, z) from the line through 0 along unit (a0, a1, a2)."""
     along = x * a0 + y * a1 + z * a2

@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from furniplan.config import Tolerances
 from furniplan.motion import primitives as P
-from furniplan.motion.kernels import axis_reach
+from furniplan.motion.kernels import max_displacement
 from furniplan.robot.arm import ArmModel
 from furniplan.robot.kinematics import ArmKinematics, _dh_constant
 from furniplan.robot.tool import Tool
@@ -525,15 +525,10 @@ class ArmCollisionModel:
         """
         qa = np.asarray(q_a, dtype=float)
         qb = np.asarray(q_b, dtype=float)
-        dq = np.abs(qb - qa)
-        rmax = np.maximum(self._radius_per_joint[0], self._radius_per_joint[1] + extra_radius_m)
-        beyond = np.cumsum((dq * rmax)[::-1])[::-1]  # sum_{j>=i}
-        growth = np.append(beyond[1:], 0.0)  # sum_{j>i}
-        best = np.inf
-        for q in (qa, qb):
-            r_end = axis_reach(q, *self._reach_arrays, extra_radius_m)
-            best = min(best, float((r_end + growth) @ dq))
-        return best
+        shape_r, tcp_r = self._radius_per_joint
+        return float(
+            max_displacement(qa, qb, float(extra_radius_m), shape_r, tcp_r, *self._reach_arrays)
+        )
 
     def substeps(
         self,

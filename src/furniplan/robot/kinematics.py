@@ -25,6 +25,7 @@ import numpy as np
 import ur_analytic_ik
 from numpy.typing import ArrayLike, NDArray
 
+from furniplan.motion.kernels import on_branch
 from furniplan.robot.arm import ArmModel
 
 _TWO_PI = 2.0 * np.pi
@@ -215,20 +216,14 @@ class ArmKinematics:
         raw = self._solver.inverse_kinematics(np.ascontiguousarray(T_base_flange))
         if not raw:
             return None
-        qs, ok = _wrap_many(self.model, np.array(raw), q_ref)
         wx = T_base_flange[0, 3] - self.model.d6 * T_base_flange[0, 2]
         wy = T_base_flange[1, 3] - self.model.d6 * T_base_flange[1, 2]
-        # The branch signs of ``ik``, computed on the wrapped angles as there.
-        keep = (
-            ok
-            & ((np.cos(qs[:, 0]) * wx + np.sin(qs[:, 0]) * wy >= 0.0) == (branch.shoulder > 0))
-            & ((qs[:, 2] >= 0.0) == (branch.elbow > 0))
-            & ((np.sin(qs[:, 4]) >= 0.0) == (branch.wrist > 0))
-        )
-        if not keep.any():
-            return None
-        qs = qs[keep]
-        return qs[int(np.argmin(np.linalg.norm(qs - q_ref, axis=1)))]
+        signs = np.array([branch.shoulder, branch.elbow, branch.wrist], dtype=np.int64)
+        q, found = on_branch(
+            np.array(raw), wx, wy, signs, np.asarray(q_ref, dtype=float),
+            self.model.lower_rad, self.model.upper_rad,
+        )  # fmt: skip
+        return q if found else None
 
     def ik_closest(
         self, T_world_tcp: ArrayLike, q_ref: ArrayLike, same_branch: bool = False
