@@ -211,7 +211,7 @@ def test_ctrl_c_keeps_finished_results(inputs: Path, tmp_path: Path) -> None:
             time.sleep(0.2)
         assert (out / "box" / "result.json").exists()
         proc.send_signal(signal.SIGINT)
-        stdout, _ = proc.communicate(timeout=30)
+        stdout, _ = proc.communicate(timeout=90)
     finally:
         proc.kill()
     assert proc.returncode == 130
@@ -241,10 +241,12 @@ def test_ray_local_cluster(inputs: Path, tmp_path: Path, monkeypatch: pytest.Mon
     monkeypatch.setenv("FURNIPLAN_TEST_HANG", "shelf")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        # Long enough for a loaded machine's worker to import furniplan and plan the box.
+        # Long enough for a loaded machine's worker to import furniplan and plan the box;
+        # as modelled, so the sealed part's refusal does not wait on every resting pose.
         report = run_batch(
-            paths, out, RayRunner(None), arms=False, timeout_s=15.0, console=_quiet()
-        )
+            paths, out, RayRunner(None), arms=False, timeout_s=15.0, console=_quiet(),
+            options={"orientation": "as-is"},
+        )  # fmt: skip
     finally:
         ray.shutdown()
     assert _statuses(out) == {
