@@ -19,6 +19,7 @@ from furniplan.motion.joint_path import JointPath, plan_joint_path, segment_free
 from furniplan.motion.ompl_query import seed_for
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import ArmKinematics
+from furniplan.robot.tool import ParallelJawTool
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
 
@@ -130,6 +131,21 @@ class PlanContext:
             )
         return models[1 if coarse else 0]
 
+    def open_arm_model(self, arm: str, grip_m: float, coarse: bool = False) -> ArmCollisionModel:
+        """Arm ``arm``'s collision model with its jaws open around a part ``grip_m``
+        wide, as they come to it or leave it (every finger shape at the opening)."""
+        key = (arm, -round(float(grip_m), 4))  # apart from the travel models of the same width
+        models = self._grip_models.get(key)
+        if models is None:
+            tool = self.workcell.tool_of(arm)
+            assert isinstance(tool, ParallelJawTool)
+            tool = tool.with_opening(tool.approach_width_m(grip_m))
+            models = self._grip_models[key] = (
+                self.workcell.collision_model(arm, tool=tool),
+                self.workcell.collision_model(arm, margin_m=COARSE_MARGIN_M, tool=tool),
+            )
+        return models[1 if coarse else 0]
+
     def set_grip(self, arm: str, grip_m: float) -> float:
         """Model arm ``arm``'s tool from now on as holding a part ``grip_m`` wide;
         returns the width it was modelled at before."""
@@ -175,8 +191,14 @@ class PlanContext:
         the other arm left out)."""
         held = None if carried is None else Carried(self.shapes[carried[0]], carried[1])
         arms = self.coarse_arms if coarse else self.arms
+        moving = arms[arm]
+        if touching and isinstance(self.workcell.tool_of(arm), ParallelJawTool):
+            # Jaws come to a part, or leave it, open around it: every shape of the tool,
+            # the pads too, must clear it (a cup only touches its face).
+            moving = self.open_arm_model(arm, self.grips[arm], coarse)
+            touching = ()
         return ArmScene(
-            arms[arm],
+            moving,
             None if q_other is None else arms[self.other(arm)],
             q_other,
             self.shapes,
