@@ -8,9 +8,13 @@ proven impossible); 4 ``validate`` found the plan invalid; 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from rich.console import Console
 from rich.markup import escape
@@ -104,9 +108,40 @@ _TIMED = {"plan": "no plan found", "validate": "the plan was not checked to the 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; argv None: the program's own arguments (``sys.argv``).
+
+    Run as a program (argv None), the command's --timeout counts from the
+    process's start, imports included, and a timed command (``plan``,
+    ``validate``) ends the process as soon as its output is flushed: the
+    interpreter's teardown of the native libraries (coal, MuJoCo, OMPL) took
+    1.5 s on a loaded machine, past the deadline. Called with an argument list
+    (tests, other Python code), the clock starts at the call and main returns.
+    """
+    program = argv is None
+    started_at = deadline.process_start() if program else None
     args = build_parser().parse_args(argv)
+    code = _run(args, started_at)
+    if program and args.command in _TIMED:
+        _exit_now(code)
+    return code
+
+
+def _exit_now(code: int) -> NoReturn:
+    """End the process with ``code`` once stdout, stderr and the logs are flushed.
+
+    Every output file is complete by now (written under a temporary name, then
+    renamed); only the interpreter's teardown is skipped.
+    """
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(code)
+
+
+def _run(args: argparse.Namespace, started_at: float | None) -> int:
     if args.command in _TIMED:
-        deadline.start(args.timeout, _TIMED[args.command])
+        deadline.start(args.timeout, _TIMED[args.command], started_at)
     else:
         deadline.stop()
     console = Console(stderr=False, highlight=False)

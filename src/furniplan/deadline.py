@@ -8,12 +8,21 @@ decides whether a plan exists, so a timeout is ``PlanningTimeout`` (exit 3),
 never ``NoPlanPossible``.
 
 State is per process (a batch worker starts its own clock per task).
+
+When furniplan runs as a program (``furniplan ...``, ``python -m furniplan.cli``)
+the clock starts when the process did (``process_start``), not when ``main``
+runs: the interpreter's start, the imports (trimesh, scipy, rich: about 1 s on
+an idle machine, several on a loaded one) and argument parsing all count
+against ``--timeout``, as they do for a user timing the command. Only what the
+operating system does before the process exists (fork, exec) is outside it.
+``main`` called in-process with an argument list starts the clock at the call.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
+import os
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -35,22 +44,47 @@ class Deadline:
         return time.monotonic() > self.at_s
 
 
+_IMPORTED_AT = time.monotonic()  # fallback for process_start: the first furniplan import
+
+
+def process_start() -> float:
+    """The ``time.monotonic()`` value at which this process started.
+
+    From the process's start time in /proc (clock ticks since boot) and the
+    boot-time clock; where either is missing (not Linux), when furniplan was
+    first imported. Never later than now.
+    """
+    now = time.monotonic()
+    try:
+        with open("/proc/self/stat", "rb") as f:
+            stat = f.read()
+        # Fields after the command name, which is in parentheses and may hold spaces.
+        ticks = int(stat[stat.rindex(b")") + 2 :].split()[19])
+        age = time.clock_gettime(time.CLOCK_BOOTTIME) - ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return min(_IMPORTED_AT, now)
+    return now - age if age >= 0.0 else min(_IMPORTED_AT, now)
+
+
 _current: Deadline | None = None
 _phases: list[str] = []
 _UNFINISHED = "no plan found"
 _unfinished = _UNFINISHED
 
 
-def start(timeout_s: float | None, unfinished: str = _UNFINISHED) -> Deadline | None:
-    """Start the command's clock now (None or inf: no deadline); returns it.
+def start(
+    timeout_s: float | None, unfinished: str = _UNFINISHED, started_at: float | None = None
+) -> Deadline | None:
+    """Start the command's clock (None or inf: no deadline); returns it.
 
     unfinished: what a timeout message says was not achieved ("no plan found").
+    started_at: the ``time.monotonic()`` value the command started at (default now;
+    ``process_start()`` for a command run as a program).
     """
     global _current, _unfinished
+    t0 = time.monotonic() if started_at is None else started_at
     _current = (
-        None
-        if timeout_s is None or math.isinf(timeout_s)
-        else Deadline(time.monotonic() + timeout_s, timeout_s)
+        None if timeout_s is None or math.isinf(timeout_s) else Deadline(t0 + timeout_s, timeout_s)
     )
     _unfinished = unfinished
     _phases.clear()

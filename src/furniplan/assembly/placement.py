@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.assembly.cartesian import follow, line_poses
 from furniplan.assembly.context import (
     PRE_GRASP_M,
@@ -277,6 +278,7 @@ def _insert_options(
     kin = ctx.kin[arm]
     extra = ctx.part_reach_m(part, T_tcp_part)
     for sol in kin.ik(tcp_path[0], q_near):
+        deadline.check(f"insert of {part!r} by arm {arm!r}, IK branch {_branch(sol.branch)}")
         res = follow(kin, ctx.arms[arm], tcp_path, sol.q, step_m=ctx.step_m, extra_radius_m=extra)
         if res.q is None:
             reasons.append(f"insert on branch {_branch(sol.branch)}: {res.reason}")
@@ -306,6 +308,7 @@ def _pick_options(
     extra = ctx.part_reach_m(part, T_tcp_part)
     for sol in kin.ik(T_pre, q_near):
         label = f"pick on branch {_branch(sol.branch)}"
+        deadline.check(f"{label} of {part!r} by arm {arm!r}")
         app = follow(kin, coll, np.stack([T_pre, T_grasp]), sol.q, step_m=ctx.step_m)
         if app.q is None:
             reasons.append(f"{label}: {app.reason}")
@@ -507,6 +510,7 @@ def place_part(
             if pick is None or tries >= _MAX_CARRY_TRIES:
                 break
             tries += 1
+            deadline.check(f"carry {tries} of part {part!r} by arm {arm!r}")
             with ctx.stats.timed("carry"):
                 key = ("carry", part, arm, str(i), str(j))
                 carry = ctx.joint_path(

@@ -19,6 +19,7 @@ import coal
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.assembly.cartesian import follow
 from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanContext
 from furniplan.plan import Event, Grasp
@@ -171,6 +172,7 @@ def plan_regrasp(
     for name, g in _hold_grasps(ctx, arm, list(placed), next_part):
         if len(ranked) >= _MAX_OPTIONS:
             break
+        deadline.check(f"hold grasps of arm {arm!r} on {name!r} before {next_part!r}")
         ctx.set_grip(arm, g.width_m)  # the fingers as they come to this grasp
         coll = ctx.arms[arm]
         T_grasp = placed[name] @ g.T_part_tcp
@@ -199,6 +201,7 @@ def plan_regrasp(
             break
     ranked.sort(key=lambda r: (r[0], r[1]))
     for k, (_, _, name, g, q_app) in enumerate(ranked[:_MAX_TRANSITS]):
+        deadline.check(f"regrasp transit {k + 1} of arm {arm!r} to {name!r}")
         ctx.set_grip(arm, g.width_m)
         transit_scene = ctx.scene(arm, q_other, parts, phase="regrasp")
         if not transit_scene(q_start):

@@ -25,6 +25,7 @@ import trimesh
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
+from furniplan import deadline
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
@@ -120,6 +121,7 @@ def stage_parts(
     staged: dict[str, NDArray[np.float64]] = {}
     footprints: dict[str, NDArray[np.float64]] = {}
     for name in order:
+        deadline.check(f"{len(staged)} of {len(order)} parts staged")
         part, arm, grasp = assembly.part(name), arms_for_parts[name], grasps[name]
         lim = limits if isinstance(limits, StagingLimits) else limits[arm]
         R_rest = resting_rotation(part, grasp)
@@ -282,6 +284,7 @@ def _place(
     refused = 0
     # Spots are sorted best first; test them a batch at a time and stop at the first fit.
     for lo in range(0, len(spots), _BATCH):
+        deadline.check(f"staging {label}: {lo} of {len(spots)} floor spots tried")
         batch = spots[lo : lo + _BATCH]
         # ok[k, i]: footprint turned by yaw k, grasp point on spot i, keeps clear of everything.
         ok = np.ones((yaw_steps, len(batch)), dtype=bool)
@@ -305,6 +308,7 @@ def _place(
                 if reachable is None or reachable(arm, T @ grasp.T_part_tcp, grasp):
                     return T
                 refused += 1
+                deadline.check(f"staging {label}: {refused} free spots refused by the reach test")
     tried = yaw_steps * len(spots)
     stops = ", ".join(f"{what} {n}" for what, n in blocked.items() if n)
     a0, a1 = _area_bounds(obstacles[0][1])

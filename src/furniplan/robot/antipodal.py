@@ -29,6 +29,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh, transform3s
 from furniplan.geometry.part import Part
@@ -165,6 +166,7 @@ def _search(
     for i in picked:
         for T in _frames(centre[i], axis[i], angles):
             rep.tried += 1
+            deadline.check(f"antipodal grasps of {part.name!r}: {rep.tried} tried")
             cover = _pad_cover(mesh, tool, T, float(width[i]))
             if cover <= 0.0:
                 rep.blockers.add("empty space beside the part (the pads miss it)")

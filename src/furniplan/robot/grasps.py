@@ -22,6 +22,7 @@ import coal
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh, transform3s, winding_numbers
 from furniplan.geometry.part import Part, PlanarFace
@@ -299,6 +300,7 @@ def _face_reports(
     obstacles: _Obstacles | None = None
     reports: list[_FaceReport] = []
     for index, face in enumerate(part.planar_faces):
+        deadline.check(f"grasps of {part.name!r}: {index} of {len(part.planar_faces)} faces")
         if face.area_m2 < np.pi * inset**2:  # cheaper than the outline test below
             reports.append(_FaceReport.empty(index))
             continue
@@ -329,6 +331,7 @@ def _face_reports(
             if free.any() and np.linalg.norm(uv[free] - uv[i], axis=1).min() < r:
                 continue
             assert obstacles is not None
+            deadline.check(f"grasps of {part.name!r}: tool clearance on face {index}")
             hits = _tool_blockers(part, region, uv[i], check, obstacles)
             blockers |= hits
             free[i] = not hits
