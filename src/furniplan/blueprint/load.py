@@ -24,8 +24,14 @@ from furniplan import deadline
 from furniplan.blueprint.frame import check_up, world_from_cad
 from furniplan.blueprint.manifest import MANIFEST_NAME, read_manifest
 from furniplan.blueprint.read import MESH_EXTENSIONS, Body, is_mesh_file, read_bodies
+from furniplan.blueprint.stl import binary_triangle_count
 from furniplan.blueprint.units import UNIT_SCALES_M, check_units, guess_units, size_warning
-from furniplan.blueprint.validate import check_mesh, check_overlapping_parts, check_unique_names
+from furniplan.blueprint.validate import (
+    check_mesh,
+    check_overlapping_parts,
+    check_triangle_count,
+    check_unique_names,
+)
 from furniplan.config import Tolerances
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
@@ -78,6 +84,8 @@ def load_assembly(
             f"Readable extensions: {', '.join(MESH_EXTENSIONS)}; or give a folder of them."
         )
     check_unique_names([p.name for p in cad_parts], [p.source for p in cad_parts])
+    # Every format, as read (binary STL folders were checked from their headers already).
+    check_triangle_count([(p.name, p.source, len(p.mesh.faces)) for p in cad_parts])
 
     points = np.concatenate([p.mesh.vertices for p in cad_parts])
     largest = float(np.ptp(points, axis=0).max())
@@ -153,9 +161,16 @@ def _mesh_files(folder: Path) -> list[Path]:
     return files
 
 
+def _check_stl_headers(files: list[Path]) -> None:
+    """The triangle limit from binary STL headers, before any mesh is read."""
+    counts = [(f.stem, f, binary_triangle_count(f) or 0) for f in files]
+    check_triangle_count(counts)
+
+
 def _folder_parts(folder: Path, warnings: list[str]) -> list[_CadPart]:
     files = _mesh_files(folder)
     check_unique_names([f.stem for f in files], files)
+    _check_stl_headers(files)
     parts = []
     for k, f in enumerate(files):
         deadline.check(f"{k} of {len(files)} mesh files read")
@@ -168,6 +183,7 @@ def _manifest_parts(folder: Path, warnings: list[str]) -> list[_CadPart]:
     poses = read_manifest(manifest)
     files = _mesh_files(folder)
     check_unique_names([f.stem for f in files], files)
+    _check_stl_headers([f for f in files if f.stem in poses])
     by_stem = {f.stem: f for f in files}
     parts = []
     for part_id, T in poses.items():

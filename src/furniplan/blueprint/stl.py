@@ -33,6 +33,21 @@ class StlSolid:
     triangles: NDArray[np.float64]
 
 
+def binary_triangle_count(path: Path) -> int | None:
+    """The triangle count a binary STL's header announces, when the file's size agrees
+    with it (a text STL, another format or an unreadable file: None). Reads 84 bytes."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(_HEADER_BYTES)
+        size = path.stat().st_size
+    except OSError:
+        return None
+    if len(head) < _HEADER_BYTES:
+        return None
+    count = int(np.frombuffer(head, dtype="<u4", count=1, offset=80)[0])
+    return count if size == _HEADER_BYTES + _RECORD_BYTES * count else None
+
+
 def read_stl(path: Path) -> tuple[StlSolid, ...]:
     """The solids of the STL file at ``path``; ``BlueprintError`` if it is malformed."""
     try:

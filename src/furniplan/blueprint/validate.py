@@ -19,6 +19,10 @@ MAX_COORDINATE = 1.0e9
 # Two parts are the same part exported twice when bounds, volume and centroid agree to
 # this fraction of the assembly size.
 SAME_PART_FRACTION = 1.0e-6
+# Triangles in a whole assembly that planning is known to fit in 4 GB of memory. Peak
+# RSS grows by about 2.2 GB per million triangles (measured with `plan --no-arms`: a
+# 1,000,000-triangle part peaked at 2.5 GB, a 2,000,000-triangle one at 4.7 GB).
+MAX_TRIANGLES = 1_500_000
 # Vertices of a part tested for lying inside another, and triangle-point pairs per batch.
 _INSIDE_SAMPLES = 64
 _WINDING_BATCH = 2_000_000
@@ -135,3 +139,28 @@ def check_unique_names(names: Sequence[str], sources: Sequence[Path]) -> None:
                 "that name. Rename or remove one of the files."
             )
         seen[name] = source
+
+
+def check_triangle_count(counts: Sequence[tuple[str, Path, int]], limit: int | None = None) -> None:
+    """Refuse (``BlueprintError``) an assembly of more than ``limit`` (default
+    ``MAX_TRIANGLES``) triangles, before the meshes cost memory: the message names the
+    largest parts, their triangle counts, and how far to decimate.
+
+    counts: (part name, file, triangles) for every part.
+    """
+    limit = MAX_TRIANGLES if limit is None else limit
+    total = sum(n for _, _, n in counts)
+    if total <= limit:
+        return
+    ranked = sorted(counts, key=lambda c: -c[2])
+    name, source, n = ranked[0]
+    others = "".join(f", {m!r} {k:,}" for m, _, k in ranked[1:3] if k)
+    target = max(limit - (total - n), 12)
+    raise BlueprintError(
+        f"part {name!r} ({source}) has {n:,} triangles{others}: {total:,} in the assembly, "
+        f"above the {limit:,} furniplan plans within 4 GB of memory (about 2.2 GB per "
+        f"million triangles). Decimate {name!r} to at most {target:,} triangles: flat faces are "
+        "what contacts and grasps use, so a panel needs 12. Use your CAD tool's export "
+        "resolution, Blender's Decimate modifier, MeshLab's Quadric Edge Collapse "
+        "Decimation, or trimesh's mesh.simplify_quadric_decimation(face_count=...)."
+    )
