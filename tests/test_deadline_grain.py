@@ -72,3 +72,21 @@ def test_a_deadline_started_in_the_past_is_shorter():
         assert d is not None and 5.0 < d.left_s() <= 6.0
     finally:
         deadline.stop()
+
+
+def test_a_segment_check_stops_between_batches_when_told():
+    import numpy as np
+
+    from furniplan.motion.joint_path import segment_free
+
+    seen: list[int] = []
+
+    def valid(q) -> bool:
+        seen.append(1)
+        return bool(q[0] < 0.9)
+
+    a, b = np.zeros(6), np.r_[1.0, np.zeros(5)]
+    assert segment_free(valid, a, b, 0.01, stop=lambda: True) == (False, 0) and not seen
+    # Never told to stop: the same answer and count as one batched check.
+    assert segment_free(valid, a, b, 0.01, stop=lambda: False) == segment_free(valid, a, b, 0.01)
+    assert segment_free(valid, a, 0.5 * b, 0.01, stop=lambda: False) == (True, 50)

@@ -238,6 +238,10 @@ class _Grasps:
             for g in self.for_arm(name, arm):
                 if len(good) >= _GRASPS_PER_ARM:
                     break
+                command_deadline.check(
+                    f"grasps of {name!r} for arm {arm!r}: {sum(drops.causes.values())} dropped, "
+                    f"{len(good) + len(fallback)} usable"
+                )
                 if drop_cause(check, g, drops) is not None:
                     continue
                 if check.free_at(path[-1], g, hold_meshes):
@@ -275,8 +279,10 @@ class _Grasps:
             grasps = [c.grasp for c in self._spread(name, (), arm)]
             check = self._arm_at_part(name, arm, final, [])
             drops = Drops()
-            if any(drop_cause(check, g, drops) is None for g in grasps):
-                return None
+            for k, g in enumerate(grasps):
+                command_deadline.check(f"{k} of {len(grasps)} grasps of {name!r} for arm {arm!r}")
+                if drop_cause(check, g, drops) is None:
+                    return None
             texts[arm] = (drops.text(name, f"arm {arm}"), drops.text(name, "either arm"))
         alike = {both for _, both in texts.values()}
         why = alike.pop() if len(alike) == 1 else "; ".join(one for one, _ in texts.values())

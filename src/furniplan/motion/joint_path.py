@@ -74,17 +74,37 @@ class JointPath:
         return self.q is not None
 
 
+_CHUNK = 16
+"""Configurations of a segment checked in one batch between two looks at ``stop``."""
+
+
 def segment_free(
-    valid: JointCheck, q_a: NDArray[np.float64], q_b: NDArray[np.float64], resolution_rad: float
+    valid: JointCheck,
+    q_a: NDArray[np.float64],
+    q_b: NDArray[np.float64],
+    resolution_rad: float,
+    stop: Callable[[], bool] | None = None,
 ) -> tuple[bool, int]:
     """Whether the straight joint segment q_a -> q_b is free, checked at most
     ``resolution_rad`` apart (q_a itself not checked), in bisection order so a
-    blocked segment fails early. Returns (free, checks made)."""
+    blocked segment fails early. Returns (free, checks made).
+
+    stop: looked at between batches of ``_CHUNK`` configurations; when it says
+    true the segment is reported not free, unchecked. Only for a caller that
+    concludes nothing from that answer (OMPL, whose query the deadline then cuts)."""
     n = max(1, int(np.ceil(float(np.linalg.norm(q_b - q_a)) / resolution_rad)))
     order = bisection_order(n)
     qs = q_a + (q_b - q_a) * (np.arange(n + 1) / n)[:, None]
-    first = first_invalid(valid, qs, order)
-    return first < 0, len(order) if first < 0 else first + 1
+    if stop is None:
+        first = first_invalid(valid, qs, order)
+        return first < 0, len(order) if first < 0 else first + 1
+    for lo in range(0, len(order), _CHUNK):
+        if stop():
+            return False, lo
+        first = first_invalid(valid, qs, order[lo : lo + _CHUNK])
+        if first >= 0:
+            return False, lo + first + 1
+    return True, len(order)
 
 
 def path_states(q: NDArray[np.float64], resolution_rad: float) -> NDArray[np.float64]:
@@ -163,10 +183,14 @@ class _BatchedMotions(ob.MotionValidator):
         self._a, self._b = np.empty(6), np.empty(6)
 
     def checkMotion(self, s1, s2, *_) -> bool:  # noqa: N802 - OMPL's name
+        # Past the command's deadline nothing more is checked: the query's termination
+        # condition cuts it next and the answer is a timeout, never a proof.
+        if deadline.passed():
+            return False
         for i in range(6):
             self._a[i] = s1[i]
             self._b[i] = s2[i]
-        free, made = segment_free(self._valid, self._a, self._b, self._res)
+        free, made = segment_free(self._valid, self._a, self._b, self._res, deadline.passed)
         self._checks[0] += made
         return free
 
@@ -194,6 +218,8 @@ def _rrt(
     buf = np.empty(6)
 
     def is_valid(state) -> bool:
+        if deadline.passed():  # as in checkMotion: the query is cut next
+            return False
         checks[0] += 1
         for i in range(6):
             buf[i] = state[i]

@@ -88,6 +88,9 @@ def solve_rrt_connect(
         return cut[0]
 
     status = planner.solve(ob.PlannerTerminationCondition(stop))
-    if not pdef.hasExactSolution() and cut[0]:
+    # Past the deadline the checkers refuse every state unchecked (even the start, which
+    # ends the query without consulting ``stop``): no answer then is a timeout.
+    late = deadline is not None and time.monotonic() > deadline
+    if not pdef.hasExactSolution() and (cut[0] or late):
         raise timeout_error(tried=f"an RRT-Connect query stopped after {checks[0]} checks")
     return str(status)
