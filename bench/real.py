@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 import tempfile
@@ -189,13 +190,26 @@ def _clean(text: str) -> str:
     return " ".join(text.split()).replace("|", "\\|")
 
 
+def _trunc(text: str) -> str:
+    text = _clean(text)
+    return text if len(text) <= SHORT else text[: SHORT - 1].rstrip() + "…"
+
+
 def _short(text: str) -> str:
     """The gist of a refusal for a cell: from the last "part 'NAME': " on, when there is one."""
     text = _clean(text)
-    cut = text.rfind("part '")
-    if cut > 0 and text.find("': ", cut) > 0:
-        text = text[cut:]
-    return text if len(text) <= SHORT else text[: SHORT - 1].rstrip() + "…"
+    starts = [m.start() for m in re.finditer(r"part '[^']+': ", text)]
+    if starts and starts[-1] > 0:
+        text = text[starts[-1] :]
+    return _trunc(text)
+
+
+def _problems(val: dict[str, Any]) -> list[str]:
+    """The problems ``furniplan validate`` listed (its "- ..." lines, rewrapped)."""
+    text = _clean(val["stdout_tail"])
+    body = re.split(r"unstable: \d+", text, maxsplit=1)[-1]
+    body = body.split(" note: ")[0]
+    return [p.strip() for p in body.split(" - ") if p.strip(" -")]
 
 
 def validated(rec: dict[str, Any]) -> bool:
@@ -208,7 +222,10 @@ def cell(rec: dict[str, Any] | None) -> str:
     secs = f"{rec['plan']['wall_s']:.0f} s"
     if rec["outcome"] == "planned":
         val = rec["validate"]
-        sim = "MuJoCo ok" if val["exit"] == 0 else f"MuJoCo FAILED (exit {val['exit']})"
+        sim = "MuJoCo ok"
+        if val["exit"] != 0:
+            first = _problems(val)[:1] or [_clean(val["reason"])]
+            sim = f"MuJoCo FAILED (exit {val['exit']}): {_trunc(first[0])}"
         chk = "" if rec["check"].get("ok") else "; checker FAILED"
         return f"**planned** {secs}, {sim}{chk}"
     if rec["outcome"] == "proven":
@@ -280,7 +297,8 @@ def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: f
             else:
                 extra = []
                 if r["validate"]["exit"] != 0:
-                    extra.append(f"MuJoCo: {_clean(r['validate']['reason'])}")
+                    found = _problems(r["validate"]) or [_clean(r["validate"]["reason"])]
+                    extra.append("MuJoCo: " + "; ".join(p.lstrip("- ") for p in found))
                 if not r["check"].get("ok"):
                     extra.append("checker: " + "; ".join(_clean(e) for e in r["check"]["errors"]))
                 if extra:
