@@ -439,3 +439,24 @@ def test_storyboard_draws_the_placing_arms_tool(box_arms, box_jaws):
     extra = len(tool_mesh(tool, width).faces) - len(cup.faces)
     for s, n0, n1 in zip(plan.steps, plain, jaws, strict=True):
         assert n1 - n0 == (extra if s.arm == "B" else 0), "each panel draws its arm's tool"
+
+
+def test_jaws_close_to_the_width_a_regrasp_records(box_jaws):
+    # A regrasp grips a placed part with another grasp than the one that placed it: the
+    # hold event carries that grasp's width, and the simulator's (and the page's) jaws
+    # close to it, not to the placing step's.
+    from dataclasses import replace
+
+    from furniplan.sim.timeline import Timeline
+
+    plan, _ = box_jaws
+    k, hold = next((i, e) for i, e in enumerate(plan.events) if e.kind == "hold" and e.arm == "B")
+    events = list(plan.events)
+    events[k] = replace(hold, width_m=0.035)
+    regrasped = replace(plan, events=tuple(events))
+    during = next(h for h in Timeline(regrasped).holds if h.arm == "B" and h.part == hold.part)
+    t = 0.5 * (during.start_s + during.end_s)
+    assert Timeline(plan).jaw_width("B", t) == pytest.approx(0.02)
+    assert Timeline(regrasped).jaw_width("B", t) == pytest.approx(0.035)
+    back = plan_from_dict(json.loads(json.dumps(plan_to_dict(regrasped))))
+    assert back.events[k].width_m == pytest.approx(0.035)

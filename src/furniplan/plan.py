@@ -49,12 +49,16 @@ class Segment:
 
 @dataclass(frozen=True)
 class Event:
-    """Something that happens at an instant: suction on/off, hold, release."""
+    """Something that happens at an instant: suction on/off, hold, release.
+
+    width_m: on a "hold" by parallel jaws, the part's width between the pads
+    (0 otherwise, and for a hold with the placing step's own grasp)."""
 
     time_s: float
     arm: str
     kind: str
     part: str
+    width_m: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)

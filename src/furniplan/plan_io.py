@@ -227,7 +227,9 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
             for st in plan.steps
         ],
         "events": [
-            {"time_s": e.time_s, "arm": e.arm, "kind": e.kind, "part": e.part} for e in plan.events
+            {"time_s": e.time_s, "arm": e.arm, "kind": e.kind, "part": e.part}
+            | ({"width_m": e.width_m} if e.width_m else {})
+            for e in plan.events
         ],
         "stats": dict(plan.stats),
     }
@@ -289,7 +291,10 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
             )
             for st in d["steps"]
         ),
-        events=tuple(Event(e["time_s"], e["arm"], e["kind"], e["part"]) for e in d["events"]),
+        events=tuple(
+            Event(e["time_s"], e["arm"], e["kind"], e["part"], float(e.get("width_m", 0.0)))
+            for e in d["events"]
+        ),
         stats={k: float(v) for k, v in d["stats"].items()},
         # Plans written before the tool was recorded used the default one.
         tool_length_m=float(tool.get("length_m", 0.12)),

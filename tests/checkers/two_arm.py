@@ -397,11 +397,19 @@ def _slim(geom, m: float):
 
 def _grip_widths(plan: Plan, grips: list[_Grip]) -> dict[str, list[tuple[float, float, float]]]:
     """Arm → (t_on, t_off, part width) of its grips, the width from the grasp recorded:
-    the step's grasp for a part's first grip, the same part's for a regrasp."""
-    width = {s.part: s.grasp.width_m for s in plan.steps}
+    the placing step's grasp for its own arm, else the width its "hold" event records
+    (a regrasp by the other arm)."""
+    placing = {(s.arm, s.part): s.grasp.width_m for s in plan.steps}
     out: dict[str, list[tuple[float, float, float]]] = {}
     for g in grips:
-        out.setdefault(g.arm, []).append((g.t_on, g.t_off, width.get(g.part, 0.0)))
+        held = [
+            e.width_m
+            for e in plan.events
+            if e.kind == "hold" and (e.arm, e.part) == (g.arm, g.part) and e.width_m > 0
+            and g.t_on <= e.time_s <= g.t_off
+        ]  # fmt: skip
+        w = held[0] if held else placing.get((g.arm, g.part), 0.0)
+        out.setdefault(g.arm, []).append((g.t_on, g.t_off, w))
     return out
 
 

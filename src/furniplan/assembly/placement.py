@@ -248,7 +248,7 @@ def _regrasp(
     line.move("retract", back, None, straight=True)
     line.move("transit", transit_q, None, straight=False)
     line.move("approach", approach_q, None, straight=True)
-    on, until = hold_events(line.arm, line.t, hold_name)
+    on, until = hold_events(line.arm, line.t, hold_name, grasp.width_m)
     events += on
     line.still("hold", approach_q[-1], hold_name, until)
     ctx.stats.regrasps += 1

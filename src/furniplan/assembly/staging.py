@@ -174,9 +174,14 @@ def resting_rotation(part: Part, grasp: Grasp, *, margin_m: float = 0.005) -> ND
             where = f"its centre of mass is {-inside * 1e3:.0f} mm outside its support ({need})"
         else:
             where = f"its centre of mass is only {inside * 1e3:.1f} mm inside its support ({need})"
+        if grasp.face_index >= 0:
+            lying_how = f"with grasp face {grasp.face_index} up"
+            advice = "choose a grasp on a face with a flat face opposite"
+        else:  # parallel jaws: the tool comes straight down between them
+            lying_how = "with its jaws' approach pointing down"
+            advice = "a grasp whose approach meets a flat face opposite it may stage"
         raise NoPlanPossible(
-            f"cannot stage part {part.name!r} lying on the floor with grasp face "
-            f"{grasp.face_index} up: {where}; choose a grasp on a face with a flat face opposite"
+            f"cannot stage part {part.name!r} lying on the floor {lying_how}: {where}; {advice}"
         )
     return R
 

@@ -107,7 +107,7 @@ def explain_no_antipodal(
     if found:
         return ""
     label, jaws = f"part {part.name!r}", f"the {tool.label}'s"
-    if rep.pairs == 0:
+    if rep.pairs == 0 or not np.isfinite(rep.narrowest_m):
         return f"{label} has no two opposite parallel faces for {jaws} pads"
     if rep.fitting == 0:
         return (
@@ -143,8 +143,10 @@ def _search(
     mesh = part.mesh
     p, q, width = _pairs(mesh, samples, seed, normal_cos)
     rep.pairs = len(width)
-    rep.narrowest_m = float(width.min()) if len(width) else np.inf
-    fit = (width >= _MIN_WIDTH_M) & (width <= tool.max_width_m)
+    # Thinner than a grip can be is no width to grip (a sliver, coincident faces).
+    thick = width >= _MIN_WIDTH_M
+    rep.narrowest_m = float(width[thick].min()) if thick.any() else np.inf
+    fit = thick & (width <= tool.max_width_m)
     p, q, width = p[fit], q[fit], width[fit]
     rep.fitting = len(width)
     if not len(width):

@@ -9,6 +9,8 @@ be where it started.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import mujoco
 import trimesh
 
@@ -29,14 +31,14 @@ def check_stability(
     window_s: float = 0.5,
     position_tol_m: float = 5e-3,
     rotation_tol_deg: float = 2.0,
-    widths: dict[str, float] | None = None,
+    jaw_width: Callable[[str, float], float] | None = None,
 ) -> tuple[Drift, ...]:
     """Parts that move more than the tolerances in the window after each step.
 
     touching: pairs of part names in contact in the finished assembly (welded
         together when ``fastened``).
-    widths: part → its width between the jaws' pads (parallel grasps): an arm
-        holding it has its jaws closed on it there, an idle arm's stand open.
+    jaw_width: (arm, time) → the pads apart of an arm's parallel jaws while it holds a
+        part (``Timeline.jaw_width``); an idle arm's jaws stand open.
     """
     drifts: list[Drift] = []
     for state in step_states:
@@ -57,7 +59,7 @@ def check_stability(
             [PartBody(n, pieces[n], state.part_poses[n]) for n in names],
             arm_q=state.q,
             welds=tuple(welds),
-            jaw_widths=_jaw_widths(state, geometry, widths or {}),
+            jaw_widths=_jaw_widths(state, geometry, jaw_width),
         )
         m, d = scene.model, scene.data
         mujoco.mj_forward(m, d)
@@ -76,14 +78,14 @@ def check_stability(
 
 
 def _jaw_widths(
-    state: StepState, geometry: URGeometry, widths: dict[str, float]
+    state: StepState, geometry: URGeometry, jaw_width: Callable[[str, float], float] | None
 ) -> dict[str, float]:
     """Arm → pads apart: closed on the part it holds, else fully open."""
     out = {}
     for arm, rec in geometry.arm_tools.items():
         if rec.get("kind") == "parallel":
             out[arm] = float(rec["stroke_m"])  # type: ignore[arg-type]
-    for part, arm in state.held.items():
-        if arm in out:
-            out[arm] = widths.get(part, out[arm])
+    for arm in state.held.values():
+        if arm in out and jaw_width is not None:
+            out[arm] = jaw_width(arm, state.time_s)
     return out

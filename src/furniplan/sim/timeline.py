@@ -60,7 +60,8 @@ class Timeline:
                         f"its {s0.kind} segment ends at {s0.end_s:.2f} s"
                     )
         self.holds = self._holds()
-        self._widths = {step.part: step.grasp.width_m for step in plan.steps}
+        # The placing step's grasp width, for its own arm's holds.
+        self._widths = {(step.arm, step.part): step.grasp.width_m for step in plan.steps}
         self._starts = {a: [seg.start_s for seg in segs] for a, segs in self.segments.items()}
 
     def _holds(self) -> tuple[Hold, ...]:
@@ -121,17 +122,25 @@ class Timeline:
         if rec.get("kind") != "parallel":
             return 0.0
         margin, stroke = float(rec.get("open_margin_m", 0.005)), float(rec["stroke_m"])  # type: ignore[arg-type]
-        widths = self._widths
         last = None
         holds = [h for h in self.holds if h.arm == arm]
         for h in holds:
             if h.start_s <= t <= h.end_s:
-                return widths.get(h.part, 0.0)
+                return self._hold_width(h)
             if h.start_s <= t:
-                last = widths.get(h.part, 0.0)
+                last = self._hold_width(h)
         if last is None:
-            last = widths.get(holds[0].part, 0.0) if holds else stroke - 2 * margin
+            last = self._hold_width(holds[0]) if holds else stroke - 2 * margin
         return min(last + 2 * margin, stroke)
+
+    def _hold_width(self, h: Hold) -> float:
+        """The part's width between the pads during hold ``h``: the width its "hold"
+        event records (a regrasp), else the placing step's grasp width."""
+        for e in self.plan.events:
+            if (e.kind == "hold" and e.arm == h.arm and e.part == h.part and e.width_m > 0.0
+                    and h.start_s - 1e-6 <= e.time_s <= h.end_s + 1e-6):  # fmt: skip
+                return e.width_m
+        return self._widths.get((h.arm, h.part), 0.0)
 
     def held_by(self, part: str, t: float) -> Hold | None:
         for h in self.holds:

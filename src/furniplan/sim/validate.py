@@ -16,6 +16,7 @@ from furniplan.sim.convex import convex_pieces
 from furniplan.sim.physics import check_stability
 from furniplan.sim.replay import replay, touching_parts
 from furniplan.sim.report import Drift, ValidationReport
+from furniplan.sim.timeline import Timeline
 
 
 def _in_plan_frame(assembly: Assembly, plan: Plan) -> tuple[Assembly, str]:
@@ -100,7 +101,7 @@ def validate_plan(
             pairs,
             fastened=fastened,
             window_s=window_s,
-            widths={s.part: s.grasp.width_m for s in plan.steps},
+            jaw_width=Timeline(plan).jaw_width,
         )
         physics_time = time.perf_counter() - t1
     ok = not (
