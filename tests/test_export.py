@@ -5,10 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import mujoco
@@ -16,6 +13,7 @@ import numpy as np
 import pytest
 import yaml
 from checkers.urscript import events, lint, parse, servoj_targets, simulate_io
+from test_cli import run_cli
 
 from furniplan.io.export import export_plan
 from furniplan.robot.tool import ROBOTIQ_2F85
@@ -24,17 +22,6 @@ REPO = Path(__file__).resolve().parents[1]
 RATE = 125.0
 JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
           "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")  # fmt: skip
-
-
-def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "furniplan.cli", *args],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        cwd=REPO,
-        env={**os.environ, "COLUMNS": "200"},
-    )
 
 
 @pytest.fixture(scope="session")
