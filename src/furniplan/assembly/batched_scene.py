@@ -60,7 +60,6 @@ class BatchedCheck:
         names = list(scene.part_poses)
         poses = [scene.part_poses[n] for n in names]
         bounds = [scene.shapes[n].bound for n in names]
-        self._part_names = names
         self._part_tf = [transform3s(T) for T in poses]
         self._part_models = [scene.shapes[n].model for n in names]
         self._parts = (

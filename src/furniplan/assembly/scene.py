@@ -9,6 +9,10 @@ fixed base/pedestal) and both arms' bases and pedestals, and, when
 ``carried_free`` is set (carrying, not inserting), against the floor and the
 placed and staged parts. While inserting, the part's own motion relative to
 the other parts was proven free by the disassembly planner.
+
+A scene checks configurations in batches (``first_invalid``) with the fast
+layer of ``batched_scene.py``, or, with ``validity="exact"``, pair by pair on
+the real shapes; both give the same verdicts (tests/test_batched_validity.py).
 """
 
 from __future__ import annotations
