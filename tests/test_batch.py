@@ -204,7 +204,12 @@ def test_ctrl_c_keeps_finished_results(inputs: Path, tmp_path: Path) -> None:
     env = {**os.environ, "FURNIPLAN_TEST_HANG": "table", "COLUMNS": "200"}
     cmd = [sys.executable, "-m", "furniplan.batch", str(inputs / "box"), str(inputs / "table")]
     cmd += ["--out", str(out), "--workers", "2", "--no-arms", "--timeout", "120"]
-    proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
+    # Ctrl-C as at a terminal: a shell that started this run in the background left
+    # SIGINT ignored, and ignored signals are inherited.
+    proc = subprocess.Popen(
+        cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
     try:
         deadline = time.monotonic() + 90.0
         while not (out / "box" / "result.json").exists() and time.monotonic() < deadline:
