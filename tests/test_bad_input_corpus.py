@@ -141,7 +141,8 @@ def test_a_flush_part_within_bounds_is_not_inside(tmp_path):
     assert load_assembly(folder, units="mm").names == ("base", "block")
 
 
-_RSS_WRAPPER = (
+RSS_WRAPPER = (
+    # The command in-process, then its peak memory on stderr.
     "import resource, sys\n"
     "from furniplan.cli import main\n"
     "code = main(sys.argv[1:])\n"
@@ -156,7 +157,7 @@ def test_million_triangle_part_finishes_within_bounded_memory(tmp_path):
     blueprint = write_case("million_triangles", tmp_path / "corpus")
     out_dir = tmp_path / "out"
     result = subprocess.run(
-        [sys.executable, "-c", _RSS_WRAPPER, "plan", str(blueprint), "--units", "mm"]
+        [sys.executable, "-c", RSS_WRAPPER, "plan", str(blueprint), "--units", "mm"]
         + ["--no-arms", "--out", str(out_dir)],
         capture_output=True,
         text=True,

@@ -18,6 +18,7 @@ from pathlib import Path
 import pytest
 import trimesh
 from make_bad_inputs import BACK, _dense_grid_box, _good_parts, binary_stl
+from test_bad_input_corpus import RSS_WRAPPER
 
 from furniplan.blueprint import load_assembly
 from furniplan.blueprint import validate as checks
@@ -39,16 +40,8 @@ def huge(tmp_path_factory) -> Path:
 
 
 def _plan(folder: Path, *extra: str) -> tuple[subprocess.CompletedProcess[str], float]:
-    wrapper = (
-        "import resource, sys\n"
-        "from furniplan.cli import main\n"
-        "code = main(sys.argv[1:])\n"
-        "rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0\n"
-        "print(f'PEAK_RSS_MB {rss:.0f}', file=sys.stderr)\n"
-        "sys.exit(code)\n"
-    )
     r = subprocess.run(
-        [sys.executable, "-c", wrapper, "plan", str(folder), "--units", "mm", "--json", *extra],
+        [sys.executable, "-c", RSS_WRAPPER, "plan", str(folder), "--units", "mm", "--json", *extra],
         capture_output=True, text=True, timeout=600, cwd=REPO,
         env={**os.environ, "COLUMNS": "400"},
     )  # fmt: skip
