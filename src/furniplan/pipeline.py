@@ -98,14 +98,18 @@ def plan_arms(
                 contacts=contacts,
                 skip_poses=[T for T, _ in failed],
             )
+        except BudgetExhausted as err:
+            # The other poses' removals were cut by a sampling budget: not proven either.
+            text = f"{_poses_text(failed)}; {err}"
+            raise BudgetExhausted(text, err.phase, text) from None
         except PlanningTimeout:
             raise timeout_error(config.timeout_s, _poses_text(failed)) from None
         except NoPlanPossible as err:
             text = _poses_text(failed) + f"; {err}"
             if budget:
                 raise BudgetExhausted(
-                    f"{text}; not proven impossible: a joint-space search used up its "
-                    "sampling budget", "planning both arms", text,
+                    f"{text}; not proven impossible: a joint-space or removal search used "
+                    "up its sampling budget", "planning both arms", text,
                 ) from None  # fmt: skip
             raise NoPlanPossible(text) from None
 

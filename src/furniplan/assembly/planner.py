@@ -566,7 +566,9 @@ def plan_two_arm_assembly(
         planner for another order that avoids it (the paper's loop), until it
         has none or ``config.timeout_s`` has passed.
     check_tools: first refuse at once a part no tool grasps even alone.
-    Raises ``NoPlanPossible`` naming the failing steps and their causes, and
+    Raises ``NoPlanPossible`` naming the failing steps and their causes when
+    every failure was proven, ``BudgetExhausted`` when a joint-space search or
+    the resequencing's removal search ran out of its sampling budget, and
     ``PlanningTimeout`` (what was tried) when ``config.timeout_s`` or the
     command's deadline passes first.
     """
@@ -601,6 +603,14 @@ def plan_two_arm_assembly(
                     contacts=contacts if _as_loaded(plan) else None,
                     forbidden=frozenset(forbidden),
                 )
+            except BudgetExhausted as seq_err:
+                # Another order may exist past the sequence search's sampling budget.
+                text = (
+                    _orders_text(failures)
+                    + "; no other assembly order was found, not proven impossible: "
+                    + str(seq_err)
+                )
+                raise BudgetExhausted(text, seq_err.phase, text) from None
             except PlanningTimeout:
                 raise timeout_error(config.timeout_s, _orders_text(failures)) from None
             except NoPlanPossible as seq_err:

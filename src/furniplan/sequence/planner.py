@@ -25,10 +25,11 @@ from numpy.typing import NDArray
 
 from furniplan.config import PlanConfig, Tolerances
 from furniplan.deadline import deadline_for, timeout_error
-from furniplan.errors import ConfigError, NoPlanPossible, PlanningTimeout
+from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.sequence.blocking import MoveLibrary
-from furniplan.sequence.orientation import resting_poses, rotate_assembly
+from furniplan.sequence.enclosure import Enclosure
+from furniplan.sequence.orientation import pose_name, resting_poses, rotate_assembly
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 from furniplan.sequence.problems import DefaultProblem, PaperProblem
 from furniplan.sequence.removal_rrt import RRTRemover, motion_resolution_m
@@ -66,6 +67,12 @@ def _default_world(assembly: Assembly, tolerances: Tolerances) -> World:
     return CollisionWorld(assembly, tolerances)
 
 
+def _enclosure(assembly: Assembly, world: World, tolerances: Tolerances) -> Enclosure:
+    # Which pairs overlap in the model only a CollisionWorld knows; without it, no proof.
+    overlaps = getattr(world, "model_overlaps", None)
+    return Enclosure(assembly, tolerances.collision_m, overlaps)
+
+
 def on_floor_test(assembly: Assembly, tolerances: Tolerances) -> Callable[[str], bool]:
     """Whether a part rests on the floor: its lowest point within the contact tolerance of 0."""
 
@@ -97,8 +104,10 @@ def plan_disassembly(
     skip_poses: ``T_world_assembly`` of resting poses not to plan in (with
         ``orientation="auto"``: those the arms already failed in).
     Raises ``NoPlanPossible`` (with the deepest state reached and why each of
-    its parts cannot leave) when the search is exhausted, ``PlanningTimeout``
-    after ``config.timeout_s``, ``ConfigError`` for unknown options.
+    its parts cannot leave) when the search is exhausted and every removal it
+    cut was proven impossible, ``BudgetExhausted`` when some was cut only by
+    the sampling budget (in any resting pose tried), ``PlanningTimeout`` after
+    ``config.timeout_s``, ``ConfigError`` for unknown options.
     """
     _check_config(config)
     deadline = deadline_for(config.timeout_s)
@@ -107,7 +116,7 @@ def plan_disassembly(
     t_orient = time.perf_counter()
     poses = resting_poses(assembly)
     extra = {"orientation": time.perf_counter() - t_orient}
-    failures: list[NoPlanPossible] = []
+    failures: list[tuple[NDArray[np.float64], NoPlanPossible | BudgetExhausted]] = []
     poses = [T for T in poses if not any(np.allclose(T, S, atol=1e-9) for S in skip_poses)]
     if not poses:
         raise NoPlanPossible("no other resting pose to plan in")
@@ -125,11 +134,32 @@ def plan_disassembly(
                 extra,
                 forbidden,
             )
-        except NoPlanPossible as err:
-            failures.append(err)
-    first = failures[0]
+        except (NoPlanPossible, BudgetExhausted) as err:
+            failures.append((T, err))
+    cut = [(T, e) for T, e in failures if isinstance(e, BudgetExhausted)]
+    if cut:
+        raise _budget_in_poses(failures, cut)
+    first = failures[0][1]
+    assert isinstance(first, NoPlanPossible)
     which = "resting poses left; the first" if skip_poses else "resting poses; as-is"
     raise NoPlanPossible(f"no plan in any of {len(poses)} {which}: {first.reason}", first.details)
+
+
+def _budget_in_poses(
+    failures: list[tuple[NDArray[np.float64], NoPlanPossible | BudgetExhausted]],
+    cut: list[tuple[NDArray[np.float64], BudgetExhausted]],
+) -> BudgetExhausted:
+    """Some resting pose ended by a sampling budget: not proven, whatever the others proved."""
+    proven = [f"{pose_name(T)}: {e.reason}" for T, e in failures if isinstance(e, NoPlanPossible)]
+    tried = "; ".join(f"{pose_name(T)}: {e.tried}" for T, e in cut)
+    text = (
+        f"no plan in any of {len(failures)} resting poses, not proven impossible: in "
+        f"{len(cut)} of them the sampling budget cut some removal; first, {pose_name(cut[0][0])}: "
+        f"{cut[0][1]}"
+    )
+    if proven:
+        text += "\nproven in the other poses: " + "; ".join(proven)
+    return BudgetExhausted(text, "planning the sequence", tried)
 
 
 def _plan_pose(
@@ -170,6 +200,7 @@ def _plan_pose(
                 seed=config.seed,
                 on_floor=on_floor_test(assembly, tol),
                 deadline=deadline,
+                enclosure=_enclosure(assembly, world, tol),
             )
             result = iddfs(problem, left, forbidden)
             rrt_calls, times["rrt"] = problem.rrt_calls, problem.rrt_time_s
@@ -205,10 +236,13 @@ def _plan_pose(
                 centroids={p.name: p.centroid for p in assembly.parts},
                 volumes={p.name: p.volume_m3 for p in assembly.parts},
                 rrt=rrt,
+                enclosure=_enclosure(assembly, world, tol),
             )
             result = memo_search(problem_d, left, forbidden)
             rrt_calls, times["rrt"] = rrt.calls, rrt.time_spent_s
             times["lines"], times["slides"] = library.lines_time_s, library.slides_time_s
+    except BudgetExhausted:
+        raise  # counted in checks, not seconds: its message stands
     except PlanningTimeout as e:
         # The search's own message counts from its start; say the user's limit.
         raise timeout_error(config.timeout_s, e.tried) from None

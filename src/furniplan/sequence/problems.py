@@ -1,6 +1,12 @@
 """The two search problems: the paper's, and the default one over blocker sets.
 
 Both implement ``search.SearchProblem``; the searches stay free of geometry.
+What each counts as proof that a part has no motion (``proof``): with sampled
+paths (RRT-Connect), only ``Enclosure``'s closed cavity, since a failed query
+only ran out of samples and lines and slides are a few motions of infinitely
+many; the paper's strategy also an Alg. 2 goal in collision (its removals end
+there); a hand-made table without sampling, its blocked moves (they are all
+the motions it has, and blocker sets are exact).
 """
 
 from __future__ import annotations
@@ -12,8 +18,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
+from furniplan.sequence.enclosure import Enclosure
 from furniplan.sequence.moves import Move
-from furniplan.sequence.removal_rrt import RRTRemover, paper_removal
+from furniplan.sequence.removal_rrt import (
+    GOAL_IN_COLLISION,
+    RRTRemover,
+    paper_removal,
+    query_budget,
+)
 from furniplan.sequence.rules import Touching, cut_parts, rule_violation
 from furniplan.sequence.world import World
 
@@ -74,6 +86,7 @@ class DefaultProblem:
     rule: "connected" or "paper"; ``on_floor`` adds the floor rule.
     centroids: part name -> (3,) centroid, for the "outermost first" order.
     volumes: part name -> volume, m^3.
+    enclosure: the proofs that a part is shut in (none without it) when ``rrt`` is set.
     """
 
     def __init__(
@@ -87,8 +100,10 @@ class DefaultProblem:
         centroids: dict[str, NDArray[np.float64]] | None = None,
         volumes: dict[str, float] | None = None,
         rrt: RRTRemover | None = None,
+        enclosure: Enclosure | None = None,
     ) -> None:
         self.parts = parts
+        self.enclosure = enclosure
         self.moves = moves
         self.graph = graph
         self.rule = rule
@@ -173,6 +188,15 @@ class DefaultProblem:
         head = f"cannot leave (blocked by {', '.join(everyone)})" if everyone else "cannot leave"
         return head + ": " + "; ".join(text)
 
+    def proof(self, part: str, state: frozenset[str]) -> str | None:
+        if self.rrt is None:
+            # Without sampling, the table's moves are every motion there is.
+            return self.why_stuck(part, state)
+        return None if self.enclosure is None else self.enclosure.proof(part, state - {part})
+
+    def sampling(self) -> str:
+        return "" if self.rrt is None else self.rrt.summary()
+
 
 class PaperProblem:
     """The paper's problem: paper contact rule, translation-only RRT to the Alg. 2 goal.
@@ -194,8 +218,10 @@ class PaperProblem:
         seed: int,
         on_floor: Callable[[str], bool] | None = None,
         deadline: float | None = None,
+        enclosure: Enclosure | None = None,
     ) -> None:
         self.assembly = assembly
+        self.enclosure = enclosure
         self.world = world
         self.graph = graph
         self.deadline = deadline
@@ -207,6 +233,7 @@ class PaperProblem:
         self.rrt_calls = 0
         self.rrt_time_s = 0.0
         self._why: dict[tuple[str, frozenset[str]], str] = {}
+        self._proven: dict[tuple[str, frozenset[str]], str] = {}
 
     def violation(self, remaining: frozenset[str], removed: str) -> str | None:
         return rule_violation("paper", remaining, removed, self.graph, self.on_floor)
@@ -230,7 +257,22 @@ class PaperProblem:
         self.rrt_time_s += res.time_s
         if move is None:
             self._why[(part, state)] = why
+            if res.status == GOAL_IN_COLLISION:
+                # Alg. 1's removal ends at the Alg. 2 goal: one in collision has no path.
+                self._proven[(part, state)] = why
         return move
 
     def why_stuck(self, part: str, state: frozenset[str]) -> str:
         return self._why.get((part, state), "no removal path found")
+
+    def proof(self, part: str, state: frozenset[str]) -> str | None:
+        if (part, state) in self._proven:
+            return self._proven[(part, state)]
+        return None if self.enclosure is None else self.enclosure.proof(part, state - {part})
+
+    def sampling(self) -> str:
+        return (
+            f"{self.rrt_calls} RRT-Connect queries (translation only) to the Alg. 2 goal, "
+            f"each of at most {query_budget(self.time_s)} validity checks "
+            f"(rrt_time_s {self.time_s:g})"
+        )

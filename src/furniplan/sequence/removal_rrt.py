@@ -35,7 +35,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.motion.ompl_query import seed_for
 from furniplan.sequence.goals import assembly_direction, assembly_goal, clearing_distance
 from furniplan.sequence.moves import Move
-from furniplan.sequence.rrt import RRTResult, rrt_connect
+from furniplan.sequence.rrt import CHECKS_PER_RRT_S, RRTResult, rrt_connect
 from furniplan.sequence.world import World
 
 
@@ -69,6 +69,8 @@ def _validity(world: World, name: str, obstacles: tuple[str, ...]):
 
 
 _AXES = tuple(np.array(v, dtype=float) for v in np.concatenate([np.eye(3), -np.eye(3)]))
+GOAL_IN_COLLISION = "Invalid goal"
+"""Status of a paper query whose Alg. 2 goal collides (no path can end there)."""
 REFINE = (1.0, 0.25)
 """Check resolutions of the attempts at one query, as fractions of the base resolution."""
 
@@ -156,6 +158,11 @@ def _checked_rrt(
     return RRTResult(None, res.status, spent, checks), rejected
 
 
+def query_budget(time_s: float) -> int:
+    """Validity checks one RRT-Connect query of ``time_s`` may make (as ``rrt_connect``)."""
+    return max(1, int(CHECKS_PER_RRT_S * time_s))
+
+
 def _as_move(name: str, res: RRTResult, label: str, blockers: frozenset[str]) -> Move:
     assert res.poses is not None
     chord = res.poses[-1, :3, 3] - res.poses[0, :3, 3]
@@ -213,7 +220,7 @@ def paper_removal(
     if hit:
         # RRT-Connect would wait out its whole time for a free goal sample; say so at once.
         msg = f"the Alg. 2 goal {where} collides with {', '.join(hit)}"
-        return None, msg, RRTResult(None, "Invalid goal", 0.0, 0)
+        return None, msg, RRTResult(None, GOAL_IN_COLLISION, 0.0, 0)
     T0 = part.T_world_part
     toward = goal - T0[:3, 3]
     res, rejected = _checked_rrt(
@@ -292,6 +299,13 @@ class RRTRemover:
                 return T
         return T
 
+    def summary(self) -> str:
+        """The queries made and their budget, for people."""
+        return (
+            f"{self.calls} RRT-Connect queries in SE(3), each of at most "
+            f"{query_budget(self.time_s)} validity checks (rrt_time_s {self.time_s:g})"
+        )
+
     def known_to_fail(self, name: str, obstacles: frozenset[str]) -> bool:
         return any(f <= obstacles for f in self._failed[name])
 
@@ -332,7 +346,8 @@ class RRTRemover:
             blockers = frozenset(self.assembly.names) - obstacles - {name}
             return _as_move(name, res, "RRT-Connect in SE(3)", blockers)
         # A budget counted in checks ends the same way on any machine; a query cut by
-        # the deadline raised instead, so this failure is safe to reuse.
+        # the deadline raised instead, so this failure is safe to reuse. It proves
+        # nothing: the search counts it as cut by the budget.
         self._failed[name].append(obstacles)
         detail = "its paths failed the fine collision check" if rejected else res.status
         self._why[(name, obstacles)] = (

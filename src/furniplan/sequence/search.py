@@ -12,8 +12,15 @@ order, cheap motions (tier 0) before expensive ones (tier 1, ...).
 Both skip the removals listed in ``forbidden`` — pairs (state, part): do not
 remove ``part`` from ``state``; the two-arm planner adds one when it cannot
 place ``part`` onto ``state - {part}`` (the paper's loop back for a new order).
-Both raise ``NoPlanPossible`` naming the deepest state reached and why each of
-its parts cannot leave, and ``PlanningTimeout`` past the deadline.
+
+A removal with no motion is a cut; a cut is proven when the problem gives a
+reason (``proof``) that no motion exists at all, else it was cut by a sampling
+budget. When no sequence is found, both raise ``NoPlanPossible`` (naming the
+deepest state reached and why each of its parts cannot leave) only if every
+cut was proven, else ``BudgetExhausted`` (what was tried, what the budget cut:
+not proven impossible); ``PlanningTimeout`` past the deadline. Contact-rule
+cuts and ``forbidden`` pairs are proofs at this level (the two-arm planner
+knows whether its own were).
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from furniplan.deadline import deadline_for, timeout_error
-from furniplan.errors import NoPlanPossible
+from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.sequence.moves import Move
 
 
@@ -49,6 +56,15 @@ class SearchProblem(Protocol):
         """Why ``part`` has no motion out of ``state``."""
         ...
 
+    def proof(self, part: str, state: frozenset[str]) -> str | None:
+        """Why no motion at all takes ``part`` out of ``state``, or None when none was
+        found only for want of samples (not proven)."""
+        ...
+
+    def sampling(self) -> str:
+        """The sampled queries made and their budgets, for people ("" if none)."""
+        ...
+
 
 @dataclass(frozen=True, eq=False)
 class SearchResult:
@@ -66,6 +82,10 @@ class _Progress:
     deepest: frozenset[str] | None = None
     deepest_removed: tuple[str, ...] = ()
     stack: list[str] = field(default_factory=list)
+    attempts: int = 0
+    parts_tried: set[str] = field(default_factory=set)
+    # (state, part): removals no motion was found for, in the order met.
+    cuts: list[tuple[frozenset[str], str]] = field(default_factory=list)
 
     def visit(self, state: frozenset[str]) -> None:
         if self.deadline is not None and time.monotonic() > self.deadline:
@@ -78,6 +98,13 @@ class _Progress:
         """What the search did before time ran out, for the timeout message."""
         removed = len(self.deepest_removed)
         return f"{self.nodes} states of the search expanded, at most {removed} parts removed"
+
+    def move(
+        self, problem: SearchProblem, part: str, state: frozenset[str], tier: int
+    ) -> Move | None:
+        self.attempts += 1
+        self.parts_tried.add(part)
+        return problem.move(part, state, tier)
 
 
 def _deadline(timeout_s: float | None) -> float | None:
@@ -111,7 +138,7 @@ def memo_search(
             for p in allowed:
                 if p in tried:
                     continue
-                move = problem.move(p, state, tier)
+                move = prog.move(problem, p, state, tier)
                 if move is None:
                     continue
                 tried.add(p)
@@ -120,6 +147,7 @@ def memo_search(
                 prog.stack.pop()
                 if rest is not None:
                     return [(p, move), *rest]
+        prog.cuts += [(state, p) for p in allowed if p not in tried]
         dead.add(state)
         return None
 
@@ -142,8 +170,9 @@ def iddfs(
         for p in problem.order(state):
             if (state, p) in forbidden or problem.violation(state - {p}, p) is not None:
                 continue
-            move = problem.move(p, state, 0)
+            move = prog.move(problem, p, state, 0)
             if move is None:
+                prog.cuts.append((state, p))
                 continue
             prog.stack.append(p)
             rest = dls(state - {p}, depth - 1)
@@ -173,8 +202,60 @@ def _run(problem: SearchProblem, prog: _Progress, solve) -> SearchResult:
     finally:
         sys.setrecursionlimit(limit)
     if steps is None:
-        raise explain_dead_end(problem, prog.deepest or full, prog.deepest_removed)
+        dead_end = explain_dead_end(problem, prog.deepest or full, prog.deepest_removed)
+        unproven = _budget_cuts(problem, prog)
+        if unproven:
+            raise budget_exhausted(problem, prog, unproven, dead_end)
+        raise dead_end
     return SearchResult(tuple(steps), prog.nodes)
+
+
+def _budget_cuts(problem: SearchProblem, prog: _Progress) -> list[tuple[frozenset[str], str]]:
+    """The cuts the problem cannot prove (cut by a sampling budget), each once."""
+    out = []
+    for state, part in dict.fromkeys(prog.cuts):
+        if prog.deadline is not None and time.monotonic() > prog.deadline:
+            raise timeout_error(prog.timeout_s, prog.tried())
+        if problem.proof(part, state) is None:
+            out.append((state, part))
+    return out
+
+
+_LISTED = 4
+
+
+def budget_exhausted(
+    problem: SearchProblem,
+    prog: _Progress,
+    unproven: Sequence[tuple[frozenset[str], str]],
+    dead_end: NoPlanPossible,
+) -> BudgetExhausted:
+    """``BudgetExhausted`` for a search that found no sequence while some removal was cut
+    only by a sampling budget: what was tried, what the budget cut, the deepest state."""
+    sampled = problem.sampling()
+    tried = (
+        f"{prog.nodes} states of the search expanded; removal motions sought "
+        f"{prog.attempts} times, for {len(prog.parts_tried)} of {len(problem.parts)} parts"
+        + (f"; {sampled}" if sampled else "")
+    )
+    cut = [
+        f"{part} with {', '.join(sorted(state - {part})) or 'nothing else'} present"
+        for state, part in unproven[:_LISTED]
+    ]
+    more = len(unproven) - len(cut)
+    cut_text = "; ".join(cut) + (f"; and {more} more" if more > 0 else "")
+    message = (
+        f"no disassembly found within the sampling budget, not proven impossible: "
+        f"{_count(len(unproven), 'removal')} cut only because no path was found within "
+        f"the budget ({cut_text}); tried: {tried}; deepest state: {dead_end.reason}"
+    )
+    if dead_end.details:
+        message += "\n" + "\n".join(dead_end.details)
+    return BudgetExhausted(message, "planning the sequence", tried)
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
 def explain_dead_end(
