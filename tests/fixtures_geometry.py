@@ -87,14 +87,26 @@ def chain_interlock() -> Assembly:
 
 
 def sealed_in_box() -> Assembly:
-    """A block inside a hollow box whose only opening, a vent, is far too small for it."""
+    """A block inside a closed hollow box: proven stuck (it lies in a closed cavity)."""
     shell = difference(
         box((0.30, 0.30, 0.30), (0.0, 0.0, 0.15)),
         box((0.26, 0.26, 0.26), (0.0, 0.0, 0.15)),
-        box((0.01, 0.01, 0.05), (0.0, 0.0, 0.29)),
     )
     block = box((0.10, 0.10, 0.10), (0.0, 0.0, 0.07))
     return assembly_from_meshes("sealed", {"shell": shell, "block": block})
+
+
+def block_behind_window() -> Assembly:
+    """A block on the floor of a hollow box whose one opening, a window, is high in the
+    +x wall: the block leaves only by lifting, then moving out through it, a path no
+    straight line or slide gives (a sampled one must find it)."""
+    shell = difference(
+        box((0.30, 0.30, 0.30), (0.0, 0.0, 0.15)),
+        box((0.26, 0.26, 0.26), (0.0, 0.0, 0.15)),
+        box_between((0.12, -0.11, 0.14), (0.16, 0.11, 0.275)),
+    )
+    block = box((0.10, 0.10, 0.10), (0.0, 0.0, 0.07))
+    return assembly_from_meshes("window", {"shell": shell, "block": block})
 
 
 def six_panel_box_with_block(thickness: float = 0.018) -> Assembly:

@@ -9,6 +9,7 @@ import pytest
 from checkers.disassembly import check_disassembly
 from fixtures_geometry import (
     assembly_from_meshes,
+    block_behind_window,
     box_between,
     box_stack,
     box_wall,
@@ -22,9 +23,11 @@ from hypothesis import strategies as st
 
 from furniplan.blueprint.load import load_assembly
 from furniplan.config import PlanConfig, Tolerances
-from furniplan.errors import NoPlanPossible, PlanningTimeout
+from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.collision import CollisionWorld
 from furniplan.models import write_model
+from furniplan.sequence.moves import straight_poses
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 from furniplan.sequence.planner import plan_disassembly
 
@@ -339,16 +342,47 @@ def test_cabinet_paper_strategy_outcome(cabinet_model):
 # --- impossible assemblies ----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(
-    ("make", "blocked"),
-    [(chain_interlock, {"ring_a", "ring_b", "ring_c"}), (sealed_in_box, {"shell", "block"})],
-)
-def test_impossible_assemblies_have_no_plan(make, blocked):
-    assembly = make()
+def test_a_block_sealed_in_a_box_is_proven_to_have_no_plan():
+    """Proven in every resting pose: the block lies in the shell's closed cavity, and the
+    shell cannot go first (the block would be the first part placed, off the floor)."""
     with pytest.raises(NoPlanPossible) as caught:
-        plan_disassembly(assembly, PlanConfig(timeout_s=PAPER_TIMEOUT_S, rrt_time_s=0.5))
+        plan_disassembly(sealed_in_box(), PlanConfig(timeout_s=PAPER_TIMEOUT_S, rrt_time_s=0.5))
     text = str(caught.value)
-    assert all(name in text for name in blocked), text
+    assert "closed cavity of shell" in text and "does not rest on the floor" in text, text
+
+
+def test_linked_rings_are_not_proven_impossible():
+    """The chain cannot come apart, but nothing here proves it: RRT-Connect only found no
+    path within its budget, so the answer is BudgetExhausted (exit 3), not a proof."""
+    with pytest.raises(BudgetExhausted) as caught:
+        plan_disassembly(chain_interlock(), PlanConfig(timeout_s=PAPER_TIMEOUT_S, rrt_time_s=0.5))
+    text = str(caught.value)
+    assert "not proven impossible" in text
+    assert "each of at most 2500 validity checks" in text
+    assert all(name in text for name in ("ring_a", "ring_b", "ring_c")), text
+
+
+def test_a_narrow_way_out_the_budget_misses_is_exit_3_not_no_plan():
+    """A way out exists (lift, then out through the window), found by no line or slide and
+    not by RRT-Connect within its checks: the refusal says so, and what was tried."""
+    asm = block_behind_window()
+    lift_then_out = straight_poses(
+        asm.part("block").T_world_part, [np.array([0.0, 0.0, 0.13]), np.array([0.4, 0.0, 0.0])]
+    )
+    assert CollisionWorld(asm, TOL).path_free("block", lift_then_out, ["shell"]) is None
+    cfg = PlanConfig(orientation="as-is", rrt_time_s=0.2, timeout_s=PAPER_TIMEOUT_S)
+    texts = []
+    for _ in range(2):
+        with pytest.raises(BudgetExhausted) as caught:
+            plan_disassembly(asm, cfg)
+        assert not isinstance(caught.value, NoPlanPossible)
+        texts.append(str(caught.value))
+    text = texts[0]
+    assert "not proven impossible" in text and "block with shell present" in text, text
+    assert "1 states of the search expanded" in text
+    assert "1 RRT-Connect query in SE(3), each of at most 1000 validity checks" in text
+    assert "removing shell would leave block" in text  # the proven cut is listed too
+    assert texts[1] == texts[0]  # counted in checks: the same answer every time
 
 
 # --- random stacks and walls --------------------------------------------------------------------

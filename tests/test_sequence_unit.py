@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from furniplan.config import PlanConfig, Tolerances
-from furniplan.errors import ConfigError, NoPlanPossible
+from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.collision import CollisionWorld
@@ -288,6 +288,12 @@ class CountingProblem:
     def why_stuck(self, part, state):
         return self.inner.why_stuck(part, state)
 
+    def proof(self, part, state):
+        return self.inner.proof(part, state)
+
+    def sampling(self):
+        return self.inner.sampling()
+
 
 def test_order_tries_fewest_blockers_first():
     table = {"a": [{"b", "c"}], "b": [{"c"}], "c": [set()]}
@@ -429,6 +435,8 @@ def test_block_in_a_closed_shell_has_no_plan_and_says_why():
     block, shell = err.details
     assert block.startswith("block: cannot leave (blocked by shell)")
     assert "RRT-Connect in SE(3) found no path" in block
+    # Proven, not just unfound: the shell's cavity is closed around the block.
+    assert "proven: shut in: it lies in a closed cavity of shell" in block
     # without the shell, the block would be the first part placed, off the floor
     assert shell.startswith("shell: removing shell would leave block") and "floor" in shell
 
@@ -522,7 +530,9 @@ def test_real_contacts_plan_the_stack():
 def test_auto_orientation_turns_the_tenon_table_upside_down():
     asm = tenon_table()
     cfg = dataclasses.replace(PlanConfig(), rrt_time_s=0.2, orientation="as-is")
-    with pytest.raises(NoPlanPossible):
+    # As is, the legs' only way out is down through the floor, but no proof says
+    # so: RRT-Connect merely found no path in its budget (exit 3, not proven).
+    with pytest.raises(BudgetExhausted, match="not proven impossible"):
         plan_disassembly(asm, cfg)
     plan = plan_disassembly(asm, dataclasses.replace(cfg, orientation="auto"))
     R = plan.T_world_assembly[:3, :3]
@@ -554,8 +564,8 @@ def test_auto_orientation_skips_the_poses_it_is_told_to():
     first = plan_disassembly(asm, cfg)
     try:
         other = plan_disassembly(asm, cfg, skip_poses=[first.T_world_assembly])
-    except NoPlanPossible as err:
-        assert "resting poses left" in err.reason
+    except (NoPlanPossible, BudgetExhausted) as err:
+        assert "resting poses left" in str(err)
     else:
         assert not np.allclose(other.T_world_assembly, first.T_world_assembly)
     with pytest.raises(NoPlanPossible, match="no other resting pose to plan in"):

@@ -138,7 +138,9 @@ def plan_disassembly(
             failures.append((T, err))
     cut = [(T, e) for T, e in failures if isinstance(e, BudgetExhausted)]
     if cut:
-        raise _budget_in_poses(failures, cut)
+        raise _budget_in_poses(
+            failures, cut, "resting poses left" if skip_poses else "resting poses"
+        )
     first = failures[0][1]
     assert isinstance(first, NoPlanPossible)
     which = "resting poses left; the first" if skip_poses else "resting poses; as-is"
@@ -148,12 +150,13 @@ def plan_disassembly(
 def _budget_in_poses(
     failures: list[tuple[NDArray[np.float64], NoPlanPossible | BudgetExhausted]],
     cut: list[tuple[NDArray[np.float64], BudgetExhausted]],
+    which: str,
 ) -> BudgetExhausted:
     """Some resting pose ended by a sampling budget: not proven, whatever the others proved."""
     proven = [f"{pose_name(T)}: {e.reason}" for T, e in failures if isinstance(e, NoPlanPossible)]
     tried = "; ".join(f"{pose_name(T)}: {e.tried}" for T, e in cut)
     text = (
-        f"no plan in any of {len(failures)} resting poses, not proven impossible: in "
+        f"no plan in any of {len(failures)} {which}, not proven impossible: in "
         f"{len(cut)} of them the sampling budget cut some removal; first, {pose_name(cut[0][0])}: "
         f"{cut[0][1]}"
     )

@@ -272,7 +272,8 @@ class PaperProblem:
 
     def sampling(self) -> str:
         return (
-            f"{self.rrt_calls} RRT-Connect queries (translation only) to the Alg. 2 goal, "
+            f"{self.rrt_calls} RRT-Connect {'query' if self.rrt_calls == 1 else 'queries'} "
+            "(translation only) to the Alg. 2 goal, "
             f"each of at most {query_budget(self.time_s)} validity checks "
             f"(rrt_time_s {self.time_s:g})"
         )

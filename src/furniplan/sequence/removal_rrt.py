@@ -302,7 +302,8 @@ class RRTRemover:
     def summary(self) -> str:
         """The queries made and their budget, for people."""
         return (
-            f"{self.calls} RRT-Connect queries in SE(3), each of at most "
+            f"{self.calls} RRT-Connect {'query' if self.calls == 1 else 'queries'} in SE(3), "
+            "each of at most "
             f"{query_budget(self.time_s)} validity checks (rrt_time_s {self.time_s:g})"
         )
 

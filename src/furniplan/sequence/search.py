@@ -265,7 +265,12 @@ def explain_dead_end(
     details = []
     for p in sorted(state):
         why = problem.violation(state - {p}, p)
-        details.append(f"{p}: {why if why is not None else problem.why_stuck(p, state)}")
+        if why is None:
+            why = problem.why_stuck(p, state)
+            proof = problem.proof(p, state)
+            if proof is not None and proof != why:
+                why += f"; proven: {proof}"
+        details.append(f"{p}: {why}")
     left = ", ".join(sorted(state))
     if removed:
         reason = (
