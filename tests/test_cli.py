@@ -9,8 +9,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from fixtures_geometry import block_behind_window, sealed_in_box
 
-from furniplan.cli import EXIT_INPUT, EXIT_OK, main
+from furniplan.cli import EXIT_INPUT, EXIT_NO_PLAN, EXIT_OK, EXIT_TIMEOUT, main
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
@@ -94,3 +95,26 @@ def test_a_cup_size_out_of_range_is_a_clear_error(tmp_path: Path) -> None:
     assert "--cup: 0.03: the suction cup diameter is in millimetres, from 5 to 200" in r.stderr
     assert "Traceback" not in r.stderr + r.stdout
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("make", "code", "words"),
+    [
+        # The block lies in the shell's closed cavity: proven, exit 2.
+        (sealed_in_box, EXIT_NO_PLAN, ("No Plan Possible", "closed cavity of shell")),
+        # A way out exists, but RRT-Connect's budget of checks misses it: exit 3.
+        (
+            block_behind_window,
+            EXIT_TIMEOUT,
+            ("not proven impossible", "block with shell present", "10000 validity checks"),
+        ),
+    ],
+)
+def test_no_plan_is_exit_2_only_when_proven(tmp_path: Path, make, code, words) -> None:
+    for part in make().parts:
+        mesh = part.mesh.copy().apply_transform(part.T_world_part)
+        mesh.export(tmp_path / f"{part.name}.stl")
+    r = run_cli("plan", str(tmp_path), "--units", "m", "--no-arms", "--orientation", "as-is")
+    text = " ".join(r.stderr.split())
+    assert r.returncode == code, r.stderr
+    assert "Traceback" not in text and all(w in text for w in words), text

@@ -15,7 +15,7 @@ from furniplan import deadline
 from furniplan.assembly import planner as arm_planner
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
-from furniplan.errors import NoPlanPossible, PlanningTimeout
+from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.contacts import analyse_contacts
 from furniplan.sequence.planner import plan_disassembly
 from furniplan.sequence.rrt import rrt_connect
@@ -107,6 +107,47 @@ def test_a_resequence_that_proves_no_other_order_stays_a_proof(box, monkeypatch)
     monkeypatch.setattr(arm_planner, "plan_disassembly", none_left)
     with pytest.raises(NoPlanPossible, match="no other assembly order"):
         arm_planner.plan_two_arm_assembly(assembly, sequence, contacts=contacts)
+
+
+def _cut_by_budget(*args, **kwargs):
+    raise BudgetExhausted(
+        "no disassembly found within the sampling budget, not proven impossible: "
+        "1 removal cut only because no path was found within the budget",
+        "planning the sequence",
+        "3 states of the search expanded",
+    )
+
+
+def test_a_resequence_cut_by_the_sampling_budget_stays_exit_3(box, monkeypatch):
+    assembly, contacts, sequence = box
+
+    def fails(*args, **kwargs):
+        raise arm_planner._OrderFailed("step 2 failed: no grasp", 1)
+
+    monkeypatch.setattr(arm_planner, "_plan_order", fails)
+    monkeypatch.setattr(arm_planner, "plan_disassembly", _cut_by_budget)
+    with pytest.raises(BudgetExhausted) as e:
+        arm_planner.plan_two_arm_assembly(assembly, sequence, contacts=contacts)
+    assert not isinstance(e.value, NoPlanPossible)
+    text = str(e.value)
+    assert "order 1: step 2 failed" in text and "no other assembly order was found" in text
+    assert "not proven impossible" in text and "time ran out" not in text
+
+
+def test_another_pose_cut_by_the_sampling_budget_stays_exit_3(box, monkeypatch):
+    from furniplan import pipeline
+
+    assembly, contacts, sequence = box
+
+    def unreachable(*args, **kwargs):
+        raise NoPlanPossible("step 1: out of reach")
+
+    monkeypatch.setattr(arm_planner, "plan_two_arm_assembly", unreachable)
+    monkeypatch.setattr("furniplan.sequence.planner.plan_disassembly", _cut_by_budget)
+    with pytest.raises(BudgetExhausted) as e:
+        pipeline.plan_arms(assembly, sequence, PlanConfig(orientation="auto"), contacts)
+    text = str(e.value)
+    assert "as-is: step 1: out of reach" in text and "not proven impossible" in text
 
 
 def test_other_poses_left_untried_at_the_deadline_are_a_timeout(box, monkeypatch):
