@@ -18,7 +18,7 @@ from conftest import write_stl_folder
 from furniplan.assembly.reach import check_part_distance
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
-from furniplan.errors import NoPlanPossible, PlanningTimeout
+from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.contacts import analyse_contacts
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.orientation import rotate_assembly
@@ -41,22 +41,28 @@ def _params():
 
 
 def plan_or_refusal(assembly):
-    """The sequence plan (as-is, then auto), or the last NoPlanPossible."""
+    """The sequence plan (as-is, then auto), or the last refusal: NoPlanPossible (proven)
+    or BudgetExhausted (some removal cut by a sampling budget: not proven)."""
     contacts = analyse_contacts(assembly)
     refusal = None
     for orientation in ("as-is", "auto"):
         config = PlanConfig(orientation=orientation, timeout_s=SEQUENCE_TIMEOUT_S)
         try:
             return plan_disassembly(assembly, config, contacts=contacts), None
-        except NoPlanPossible as err:
+        except (NoPlanPossible, BudgetExhausted) as err:
             refusal = err
         except PlanningTimeout as err:
             pytest.fail(f"{assembly.name}: sequence planning timed out, not refused: {err}")
     return None, refusal
 
 
-def assert_specific_refusal(err: NoPlanPossible, names: tuple[str, ...]) -> None:
-    """A refusal names the parts that cannot leave and, for each, what blocks it."""
+def assert_specific_refusal(err: NoPlanPossible | BudgetExhausted, names: tuple[str, ...]) -> None:
+    """A refusal names the parts that cannot leave and, for each, what blocks it; one
+    not proven says so."""
+    if isinstance(err, BudgetExhausted):
+        text = str(err)
+        assert "not proven impossible" in text and any(n in text for n in names), text
+        return
     assert "no disassembly found" in err.reason or "connected" in err.reason, err.reason
     assert any(n in err.reason for n in names), err.reason
     assert err.details, "a refusal must explain each stuck part"
@@ -174,10 +180,13 @@ def test_ikea_model_planned_with_both_arms_or_refused(model):
     config = PlanConfig(orientation="auto", timeout_s=600.0)
     try:
         outcome = plan_path(IKEA / model, units="m", config=config)
-    except NoPlanPossible as err:
+    except (NoPlanPossible, BudgetExhausted) as err:
+        # Proven, or cut by a sampling budget (then it says not proven).
+        text = str(err)
+        assert isinstance(err, NoPlanPossible) or "not proven impossible" in text, text
         names = load_assembly(IKEA / model, units="m").names
-        assert any(repr(n) in err.reason or f" {n}" in err.reason for n in names), err.reason
-        assert re.search(r"\d", err.reason), err.reason
+        assert any(repr(n) in text or f" {n}" in text for n in names), text
+        assert re.search(r"\d", text), text
         return
     plan = outcome.plan
     seen = _in_plan_frame(outcome.assembly, plan.disassembly)

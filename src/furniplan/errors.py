@@ -46,6 +46,7 @@ class PlanningTimeout(FurniplanError):
 
 
 class BudgetExhausted(PlanningTimeout):
-    """Every branch of the search was cut, but some only because a joint-space
-    search ran out of its sampling budget (counted in checks, so the answer is
-    the same on any machine): no plan found, impossibility not proven (exit 3)."""
+    """Every branch of the search was cut, but some only because a sampled search
+    (an arm's joint-space path, a part's removal path) ran out of its budget
+    (counted in checks, so the answer is the same on any machine): no plan found,
+    impossibility not proven (exit 3)."""
