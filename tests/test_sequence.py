@@ -342,11 +342,13 @@ def test_cabinet_paper_strategy_outcome(cabinet_model):
 # --- impossible assemblies ----------------------------------------------------------------------
 
 
-def test_a_block_sealed_in_a_box_is_proven_to_have_no_plan():
+@pytest.mark.parametrize("strategy", ["default", "paper"])
+def test_a_block_sealed_in_a_box_is_proven_to_have_no_plan(strategy):
     """Proven in every resting pose: the block lies in the shell's closed cavity, and the
     shell cannot go first (the block would be the first part placed, off the floor)."""
+    cfg = PlanConfig(strategy=strategy, timeout_s=PAPER_TIMEOUT_S, rrt_time_s=0.5)
     with pytest.raises(NoPlanPossible) as caught:
-        plan_disassembly(sealed_in_box(), PlanConfig(timeout_s=PAPER_TIMEOUT_S, rrt_time_s=0.5))
+        plan_disassembly(sealed_in_box(), cfg)
     text = str(caught.value)
     assert "closed cavity of shell" in text and "does not rest on the floor" in text, text
 
@@ -362,7 +364,15 @@ def test_linked_rings_are_not_proven_impossible():
     assert all(name in text for name in ("ring_a", "ring_b", "ring_c")), text
 
 
-def test_a_narrow_way_out_the_budget_misses_is_exit_3_not_no_plan():
+@pytest.mark.parametrize(
+    ("strategy", "queries"),
+    [
+        ("default", "1 RRT-Connect query in SE(3), each of at most 1000 validity checks"),
+        ("paper", "1 RRT-Connect query (translation only) to the Alg. 2 goal, each of at most "
+                  "1000 validity checks"),
+    ],
+)  # fmt: skip
+def test_a_narrow_way_out_the_budget_misses_is_exit_3_not_no_plan(strategy, queries):
     """A way out exists (lift, then out through the window), found by no line or slide and
     not by RRT-Connect within its checks: the refusal says so, and what was tried."""
     asm = block_behind_window()
@@ -370,7 +380,9 @@ def test_a_narrow_way_out_the_budget_misses_is_exit_3_not_no_plan():
         asm.part("block").T_world_part, [np.array([0.0, 0.0, 0.13]), np.array([0.4, 0.0, 0.0])]
     )
     assert CollisionWorld(asm, TOL).path_free("block", lift_then_out, ["shell"]) is None
-    cfg = PlanConfig(orientation="as-is", rrt_time_s=0.2, timeout_s=PAPER_TIMEOUT_S)
+    cfg = PlanConfig(
+        strategy=strategy, orientation="as-is", rrt_time_s=0.2, timeout_s=PAPER_TIMEOUT_S
+    )
     texts = []
     for _ in range(2):
         with pytest.raises(BudgetExhausted) as caught:
@@ -379,8 +391,7 @@ def test_a_narrow_way_out_the_budget_misses_is_exit_3_not_no_plan():
         texts.append(str(caught.value))
     text = texts[0]
     assert "not proven impossible" in text and "block with shell present" in text, text
-    assert "1 states of the search expanded" in text
-    assert "1 RRT-Connect query in SE(3), each of at most 1000 validity checks" in text
+    assert "1 state of the search expanded" in text and queries in text
     assert "removing shell would leave block" in text  # the proven cut is listed too
     assert texts[1] == texts[0]  # counted in checks: the same answer every time
 

@@ -234,9 +234,9 @@ def budget_exhausted(
     only by a sampling budget: what was tried, what the budget cut, the deepest state."""
     sampled = problem.sampling()
     tried = (
-        f"{prog.nodes} states of the search expanded; removal motions sought "
-        f"{prog.attempts} times, for {len(prog.parts_tried)} of {len(problem.parts)} parts"
-        + (f"; {sampled}" if sampled else "")
+        f"{_count(prog.nodes, 'state')} of the search expanded; removal motions sought "
+        f"{_count(prog.attempts, 'time')}, for {len(prog.parts_tried)} of "
+        f"{len(problem.parts)} parts" + (f"; {sampled}" if sampled else "")
     )
     cut = [
         f"{part} with {', '.join(sorted(state - {part})) or 'nothing else'} present"
