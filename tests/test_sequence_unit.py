@@ -295,6 +295,36 @@ class CountingProblem:
         return self.inner.sampling()
 
 
+class SampledProblem(CountingProblem):
+    """A table problem whose part ``x`` moves only by a sampled path that was not found:
+    its cuts are not proven (as an RRT-Connect query out of checks)."""
+
+    def proof(self, part, state):
+        return None if part == "x" else self.inner.proof(part, state)
+
+    def sampling(self):
+        return "2 RRT-Connect queries, each of at most 50 validity checks"
+
+
+@pytest.mark.parametrize("search", [memo_search, iddfs])
+def test_a_cut_without_proof_ends_in_budget_exhausted_saying_what_was_tried(search):
+    free = ["p1", "p2"]
+    table = {n: [set()] for n in free}
+    table["x"] = [{"y"}]
+    table["y"] = [{"x"}]
+    pairs = [(f, "x") for f in free] + [("x", "y")]
+    with pytest.raises(BudgetExhausted) as info:
+        search(SampledProblem(table_problem(table, pairs, rule="paper")))
+    err = info.value
+    assert not isinstance(err, NoPlanPossible)
+    text = str(err)
+    assert "not proven impossible" in text and "x with y present" in text, text
+    assert "2 RRT-Connect queries, each of at most 50 validity checks" in text
+    assert "states of the search expanded" in text and "for 4 of 4 parts" in text
+    assert "y: cannot leave (blocked by x)" in text  # the deepest state, as a proof would
+    assert err.phase == "planning the sequence" and "RRT-Connect" in err.tried
+
+
 def test_order_tries_fewest_blockers_first():
     table = {"a": [{"b", "c"}], "b": [{"c"}], "c": [set()]}
     problem = table_problem(table, [("a", "b"), ("b", "c"), ("a", "c")])
@@ -581,3 +611,51 @@ def test_resting_poses_have_names():
     assert pose_name(turn) == "upside down"
     turn[:3, :3] = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]  # CAD +y turned up
     assert pose_name(turn) == "on its side (CAD +y up)"
+
+
+# ----------------------------------------------------------------------------- enclosure
+
+
+def test_enclosure_proves_a_block_shut_in_by_touching_panels():
+    from fixtures_geometry import six_panel_box_with_block
+
+    from furniplan.sequence.enclosure import Enclosure
+
+    asm = six_panel_box_with_block()
+    proofs = Enclosure(asm, TOL.collision_m, CollisionWorld(asm, TOL).model_overlaps)
+    panels = frozenset(asm.names) - {"block"}
+    # Touching panels close the cavity: their union has a closed inner surface.
+    text = proofs.proof("block", panels)
+    assert text is not None and "closed cavity" in text
+    assert proofs.proof("block", panels - {"top"}) is None  # open at the top: no proof
+    unions = proofs.unions
+    assert proofs.proof("block", panels - {"top", "left"}) is None  # known open: no union
+    assert proofs.unions == unions
+    # Without knowing which pairs overlap in the model, nothing is proven.
+    assert Enclosure(asm, TOL.collision_m, None).proof("block", panels) is None
+
+
+def test_enclosure_proves_nothing_through_a_gap_or_for_an_overlapping_part():
+    from fixtures_geometry import assembly_from_meshes, box_between, difference
+
+    from furniplan.sequence.enclosure import Enclosure
+
+    def boxed(gap: float, block_hi: float):
+        s, t = 0.30, 0.02
+        h = s / 2
+        meshes = {
+            "bottom": box_between((-h, -h, 0.0), (h, h, t)),
+            "top": box_between((-h, -h, s - t + gap), (h, h, s + gap)),
+            "walls": box_between((-h, -h, t), (h, h, s - t)),
+            "block": box_between((-0.05, -0.05, t), (0.05, 0.05, block_hi)),
+        }
+        meshes["walls"] = difference(
+            meshes["walls"], box_between((-h + t, -h + t, 0.0), (h - t, h - t, s))
+        )
+        return assembly_from_meshes("boxed", meshes)
+
+    for gap, block_hi, proven in ((0.0, 0.12, True), (0.004, 0.12, False), (0.0, 0.29, False)):
+        asm = boxed(gap, block_hi)  # a 4 mm gap under the top; a block into the top
+        proofs = Enclosure(asm, TOL.collision_m, CollisionWorld(asm, TOL).model_overlaps)
+        found = proofs.proof("block", frozenset(asm.names) - {"block"})
+        assert (found is not None) == proven, (gap, block_hi, found)
