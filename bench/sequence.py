@@ -77,7 +77,7 @@ def _load(case: str):
 def _worker(case: str, strategy: str, timeout_s: float, check: bool) -> dict:
     """Plan one case in this process and measure it."""
     from furniplan.config import PlanConfig, Tolerances
-    from furniplan.errors import NoPlanPossible, PlanningTimeout
+    from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
     from furniplan.sequence.planner import plan_disassembly
 
     t0 = time.perf_counter()
@@ -93,6 +93,8 @@ def _worker(case: str, strategy: str, timeout_s: float, check: bool) -> dict:
         row["result"] = "plan"
     except NoPlanPossible as error:
         row["result"], row["detail"] = "no plan", error.reason
+    except BudgetExhausted as error:  # not proven: a sampling budget cut some removal
+        row["result"], row["detail"] = "budget", str(error).splitlines()[0]
     except PlanningTimeout as error:
         row["result"], row["detail"] = "timeout", str(error).splitlines()[0]
     row["plan_s"] = time.perf_counter() - t0
