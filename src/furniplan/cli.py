@@ -1,8 +1,9 @@
 """The ``furniplan`` command.
 
 Exit codes: 0 success; 1 bad input or option (the message says what to do);
-2 "No Plan Possible" (proven); 3 no plan found within the time limit (not
-proven impossible); 4 ``validate`` found the plan invalid; 130 interrupted.
+2 "No Plan Possible" (proven); 3 no plan found within the time limit or the
+sampling budgets (not proven impossible); 4 ``validate`` found the plan
+invalid; 130 interrupted.
 """
 
 from __future__ import annotations
