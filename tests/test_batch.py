@@ -18,19 +18,22 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from fixtures_geometry import sealed_in_box
+from fixtures_geometry import block_behind_window, sealed_in_box
 from rich.console import Console
 
 from furniplan.batch import (
     CSV_FIELDS,
     LocalRunner,
     RayRunner,
+    Task,
     find_assemblies,
     make_jobs,
     read_csv,
     run_batch,
+    run_task,
 )
 from furniplan.batch.command import _ray_took_a_path, add_batch_parser, batch_command, main
+from furniplan.batch.store import is_done, save
 from furniplan.errors import BlueprintError, ConfigError
 from furniplan.models import bookshelf_options_for_parts, write_model
 from furniplan.plan_io import read_plan
@@ -268,3 +271,20 @@ def test_ray_local_cluster(inputs: Path, tmp_path: Path, monkeypatch: pytest.Mon
     assert plan.source == str((inputs / "box").resolve())
     assert plan.disassembly is not None
     assert len(plan.disassembly.removal_order) == PARTS["box"]
+
+
+def test_a_sampling_budget_refusal_is_its_own_status_and_final(tmp_path: Path) -> None:
+    """A search cut by its sampling budget is "budget", not "no-plan" (no proof) nor
+    "timeout" (counted in checks, another run repeats it): resuming keeps it."""
+    folder = tmp_path / "window"
+    folder.mkdir()
+    for part in block_behind_window().parts:
+        part.mesh.copy().apply_transform(part.T_world_part).export(folder / f"{part.name}.stl")
+    task = Task("window", folder, "m", arms=False, timeout_s=120.0,
+                options=(("orientation", "as-is"),))  # fmt: skip
+    output = run_task(task)
+    assert output.result.status == "budget", output.result.reason
+    assert "not proven impossible" in output.result.reason
+    save(tmp_path / "out", output)
+    assert is_done(tmp_path / "out", task, False) is not None
+    assert is_done(tmp_path / "out", task, True) is not None

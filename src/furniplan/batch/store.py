@@ -16,7 +16,7 @@ from furniplan.plan_io import write_plan
 
 RESULT_NAME, PLAN_NAME, LOG_NAME = "result.json", "plan.json", "log.txt"
 # Outcomes that another run with the same settings would repeat; others are retried.
-FINAL_STATUSES = ("planned", "no-plan", "bad-input")
+FINAL_STATUSES = ("planned", "no-plan", "budget", "bad-input")
 
 
 def job_dir(out_dir: Path, name: str) -> Path:

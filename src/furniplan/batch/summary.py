@@ -27,7 +27,13 @@ CSV_FIELDS = (
     "nodes",
     "peak_rss_mb",
 )
-_STYLE = {"planned": "green", "no-plan": "yellow", "bad-input": "red", "timeout": "magenta"}
+_STYLE = {
+    "planned": "green",
+    "no-plan": "yellow",
+    "budget": "yellow",
+    "bad-input": "red",
+    "timeout": "magenta",
+}
 
 
 def _cell(value: object) -> str:

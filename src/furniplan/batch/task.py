@@ -27,7 +27,9 @@ from typing import Any
 from furniplan import deadline
 from furniplan.plan import Plan
 
-STATUSES = ("planned", "no-plan", "bad-input", "timeout", "crashed")
+# "budget": a sampling budget (counted in checks) cut the search: not proven, and the
+# same answer on any machine, unlike "timeout".
+STATUSES = ("planned", "no-plan", "budget", "bad-input", "timeout", "crashed")
 FAULT_ENV = {"crash": "FURNIPLAN_TEST_CRASH", "hang": "FURNIPLAN_TEST_HANG"}
 
 
@@ -121,7 +123,13 @@ def run_task(task: Task, log_path: Path | None = None) -> TaskOutput:
 
 
 def _plan(task: Task) -> TaskOutput:
-    from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible, PlanningTimeout
+    from furniplan.errors import (
+        BlueprintError,
+        BudgetExhausted,
+        ConfigError,
+        NoPlanPossible,
+        PlanningTimeout,
+    )
     from furniplan.pipeline import plan_path
     from furniplan.plan_options import plan_config
 
@@ -141,6 +149,8 @@ def _plan(task: Task) -> TaskOutput:
         return TaskOutput(_done(base, t0, status="bad-input", reason=str(e)), None)
     except NoPlanPossible as e:
         return TaskOutput(_done(base, t0, status="no-plan", reason=str(e)), None)
+    except BudgetExhausted as e:
+        return TaskOutput(_done(base, t0, status="budget", reason=str(e)), None)
     except PlanningTimeout as e:
         return TaskOutput(_done(base, t0, status="timeout", reason=str(e)), None)
     except Exception as e:  # a bug, or MemoryError: reported, never fatal to the batch
