@@ -349,3 +349,45 @@ def test_bad_input_is_a_clear_error_and_leaves_no_file(
         + (["file"] if case == "unwritable" else [])
         + (["io.json"] if case == "bad-io" else [])
     )
+
+
+def test_an_export_never_replaces_a_file_it_did_not_write(box_plan: Path, tmp_path: Path) -> None:
+    out = tmp_path / "cell"
+    out.mkdir()
+    (out / "arm_A.csv").write_text("the user's own file")
+    r = run_cli("export", str(box_plan), "--format", "csv", "--out", str(out))
+    assert r.returncode == 1 and "arm_A.csv" in r.stderr and "did not write" in r.stderr
+    assert "Traceback" not in r.stderr + r.stdout
+    assert (out / "arm_A.csv").read_text() == "the user's own file"
+    assert sorted(p.name for p in out.iterdir()) == ["arm_A.csv"]
+
+
+def test_two_exports_into_one_folder_never_mix(
+    box_plan: Path, plan_data: dict, tmp_path: Path
+) -> None:
+    """The second export's set replaces the first's whole; the plan beside them and a
+    file of the user's stay; the set's manifest carries the plan's id."""
+    folder = tmp_path / "plan"
+    folder.mkdir()
+    for name in ("plan.json", "plan.html", ".furniplan-outputs.json"):
+        if (box_plan.parent / name).exists():
+            (folder / name).write_bytes((box_plan.parent / name).read_bytes())
+    (folder / "notes.txt").write_text("mine")
+    export_plan(folder / "plan.json", "mjcf", folder)
+    assert (folder / "meshes").is_dir() and list(folder.glob("*.xml"))
+    export_plan(folder / "plan.json", "urscript", folder)
+    left = sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+    assert left == sorted(
+        [
+            ".furniplan-export.json",
+            ".furniplan-outputs.json",
+            "arm_A.script",
+            "arm_B.script",
+            "notes.txt",
+            "plan.html",
+            "plan.json",
+        ]  # fmt: skip
+    )
+    manifest = json.loads((folder / ".furniplan-export.json").read_text())
+    assert manifest == {"plan_id": plan_data["plan_id"], "files": ["arm_A.script", "arm_B.script"]}
+    assert json.loads((folder / "plan.json").read_text())["plan_id"] == plan_data["plan_id"]

@@ -25,6 +25,7 @@ from furniplan.io.export.sampler import check_rate, sample_arm
 from furniplan.io.export.source import PlanSource, read_source, source_of
 from furniplan.io.export.write import write_files
 from furniplan.plan import Plan
+from furniplan.plan_io import plan_id
 
 FORMATS = ("urscript", "csv", "ros2", "mjcf")
 DEFAULT_RATE_HZ = 125.0  # the UR5's (CB-series) servo rate; 500 for e-Series
@@ -116,7 +117,9 @@ def export_plan(
         assembly=assembly,
         prefixes=prefixes,
     )
-    return write_files(Path(out_dir), files)
+    # The plan file's own id, so the export names the plan.json it came from.
+    pid = source.raw.get("plan_id")
+    return write_files(Path(out_dir), files, pid if isinstance(pid, str) else plan_id(source.plan))
 
 
 __all__ = ["DEFAULT_RATE_HZ", "FORMATS", "export_files", "export_plan"]

@@ -1,41 +1,28 @@
-"""Writing an export's files all or nothing."""
+"""Writing an export's files as one set: all or nothing, never over another's file."""
 
 from __future__ import annotations
 
-import shutil
 from collections.abc import Mapping
 from pathlib import Path
 
 from furniplan.errors import ConfigError
-from furniplan.output.files import write_atomic
+from furniplan.output.file_set import EXPORT_MANIFEST, owned, write_set
 
 
-def _missing_dirs(path: Path) -> list[Path]:
-    """``path`` and those of its parents that do not exist yet, outermost first."""
-    out = []
-    while not path.exists() and path != path.parent:
-        out.append(path)
-        path = path.parent
-    return out[::-1]
+def write_files(out_dir: Path, files: Mapping[str, str | bytes], plan_id: str) -> tuple[Path, ...]:
+    """Write ``files`` (relative path → content) under ``out_dir`` as one set.
 
-
-def write_files(out_dir: Path, files: Mapping[str, str | bytes]) -> tuple[Path, ...]:
-    """Write ``files`` (relative path → content) under ``out_dir``, each atomically;
-    on any failure remove what this call wrote and created, and raise ConfigError."""
-    created = _missing_dirs(out_dir)
-    written: list[Path] = []
+    The files of an earlier export there go with it (so two exports never mix),
+    a file furniplan did not write is never replaced (ConfigError), and on any
+    failure the folder is left as it was (ConfigError).
+    """
+    data = {rel: c.encode() if isinstance(c, str) else c for rel, c in files.items()}
+    names = sorted(set(data) | owned(out_dir, (), EXPORT_MANIFEST))
     try:
-        for rel, content in files.items():
-            path = out_dir / rel
-            created += [d for d in _missing_dirs(path.parent) if d not in created]
-            written.append(write_atomic(path, content))
+        write_set(out_dir, data, plan_id, names, EXPORT_MANIFEST)
     except OSError as e:
-        for path in written:
-            path.unlink(missing_ok=True)
-        for d in reversed(created):
-            shutil.rmtree(d, ignore_errors=True)
         raise ConfigError(
             f"--out {out_dir}: cannot write the export there ({e.strerror or e}); "
             "choose a folder you can write to"
         ) from None
-    return tuple(written)
+    return tuple(out_dir / rel for rel in data)
