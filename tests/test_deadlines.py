@@ -17,8 +17,8 @@ from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.contacts import analyse_contacts
+from furniplan.motion.part_path import rrt_connect
 from furniplan.sequence.planner import plan_disassembly
-from furniplan.sequence.rrt import rrt_connect
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

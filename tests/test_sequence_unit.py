@@ -20,6 +20,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.collision import CollisionWorld
 from furniplan.motion.ompl_query import seed_for
+from furniplan.motion.part_path import rrt_connect
 from furniplan.sequence import format_no_plan, plan_disassembly, rotate_assembly
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.directions import candidate_directions, in_plane
@@ -27,7 +28,6 @@ from furniplan.sequence.goals import clearing_distance, goal_direction, paper_go
 from furniplan.sequence.moves import Move
 from furniplan.sequence.orientation import resting_poses
 from furniplan.sequence.problems import DefaultProblem, StaticMoves
-from furniplan.sequence.rrt import rrt_connect
 from furniplan.sequence.rules import AdjacencyGraph, components, cut_parts, rule_violation
 from furniplan.sequence.search import iddfs, memo_search
 
@@ -359,16 +359,14 @@ def test_rrt_goes_around_an_obstacle(space):
         seed=7,
     )
     assert res.found and res.status == "Exact solution"
-    np.testing.assert_allclose(res.poses[0], at(-0.6))
-    np.testing.assert_allclose(res.poses[-1][:3, 3], [0.6, 0, 0])
+    np.testing.assert_allclose(res.q[0], at(-0.6))
+    np.testing.assert_allclose(res.q[-1][:3, 3], [0.6, 0, 0])
     # every pose, and the straight joins between them sampled finely, avoid the cube
-    for T0, T1 in zip(res.poses[:-1], res.poses[1:], strict=True):
+    for T0, T1 in zip(res.q[:-1], res.q[1:], strict=True):
         for s in np.linspace(0, 1, 200):
             assert outside_cube(at(*((1 - s) * T0[:3, 3] + s * T1[:3, 3])))
     if space == "R3":
-        np.testing.assert_allclose(
-            res.poses[:, :3, :3], np.broadcast_to(np.eye(3), (len(res.poses), 3, 3))
-        )
+        np.testing.assert_allclose(res.q[:, :3, :3], np.broadcast_to(np.eye(3), (len(res.q), 3, 3)))
 
 
 def test_rrt_fails_inside_a_closed_box():
@@ -386,7 +384,7 @@ def test_rrt_fails_inside_a_closed_box():
         time_s=0.3,
         seed=3,
     )
-    assert not res.found and res.poses is None
+    assert not res.found and res.q is None
 
 
 def test_rrt_same_seed_same_path():
@@ -395,7 +393,7 @@ def test_rrt_same_seed_same_path():
     rrt_connect(outside_cube, at(-0.6), at(0.6, 0.1), BOUNDS, seed=12, **kw)  # in between
     b = rrt_connect(outside_cube, at(-0.6), at(0.6, 0.1), BOUNDS, seed=11, **kw)
     assert a.found and b.found
-    np.testing.assert_array_equal(a.poses, b.poses)
+    np.testing.assert_array_equal(a.q, b.q)
 
 
 def test_seed_for_is_stable_and_non_zero():

@@ -15,8 +15,9 @@ from numpy.typing import NDArray
 from furniplan.assembly.scene import ArmScene, Carried, Counters, PartShape, part_shapes
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
-from furniplan.motion.joint_path import JointPath, plan_joint_path, segment_free
+from furniplan.motion.joint_path import plan_joint_path, segment_free
 from furniplan.motion.ompl_query import seed_for
+from furniplan.motion.result import MotionResult
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.tool import ParallelJawTool
@@ -222,7 +223,7 @@ class PlanContext:
         q_goal: NDArray[np.float64],
         key: Sequence[str],
         extra_radius_m: float = 0.0,
-    ) -> JointPath:
+    ) -> MotionResult:
         """A free joint path (direct or RRT-Connect), seeded from the plan seed and ``key``.
 
         Searched first in the ``coarse`` scene at a coarse step, then verified in
@@ -253,7 +254,7 @@ class PlanContext:
         self._count(result)
         return result
 
-    def _count(self, result: JointPath) -> None:
+    def _count(self, result: MotionResult) -> None:
         if result.rrt:
             self.stats.rrt_queries += 1
             if not result.found:

@@ -1,2 +1,3 @@
 """The motion layer: conservative bounds of shapes, batched validity kernels,
-and the joint-space planner chain shared by both planning levels."""
+the planner chains of an arm in joint space (``joint_path``) and of a part in
+R3 or SE(3) (``part_path``), and the one result both return (``MotionResult``)."""

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from functools import lru_cache
 from typing import Protocol, runtime_checkable
 
@@ -25,6 +24,7 @@ from ompl import geometric as og
 
 from furniplan import deadline
 from furniplan.motion.ompl_query import quiet, set_ompl_seed, solve_rrt_connect
+from furniplan.motion.result import MotionResult
 
 JointCheck = Callable[[NDArray[np.float64]], bool]
 """Whether a configuration (6,) is free; a scene (``ArmScene``) also checks batches."""
@@ -51,27 +51,6 @@ _WINDOW_RAD = np.pi
 CHECKS_PER_RRT_S = 2000
 """Validity checks one second of ``rrt_time_s`` buys: RRT-Connect stops after
 ``CHECKS_PER_RRT_S * time_s`` checks (about a second each on one core)."""
-
-
-@dataclass(frozen=True, eq=False)
-class JointPath:
-    """A planned joint motion, or why there is none.
-
-    q: (k, 6) float waypoints from start to goal (joint-space straight lines
-        between them), or None.
-    status: "direct", "rrt" or OMPL's failure status.
-    time_s: wall time; checks: validity calls; rrt: whether OMPL was run.
-    """
-
-    q: NDArray[np.float64] | None
-    status: str
-    time_s: float
-    checks: int
-    rrt: bool
-
-    @property
-    def found(self) -> bool:
-        return self.q is not None
 
 
 _CHUNK = 16
@@ -149,7 +128,7 @@ def plan_joint_path(
     resolution_rad: float,
     time_s: float,
     seed: int,
-) -> JointPath:
+) -> MotionResult:
     """A free joint path from ``q_start`` to ``q_goal`` (both (6,), valid).
 
     lower, upper: (6,) joint limits. seed: OMPL seed (non-zero), set just
@@ -161,14 +140,14 @@ def plan_joint_path(
     q_goal = np.asarray(q_goal, dtype=float)
     for q_end, what in ((q_start, "Invalid start"), (q_goal, "Invalid goal")):
         if not valid(q_end):
-            return JointPath(None, what, time.perf_counter() - t0, 1, False)
+            return MotionResult(None, what, time.perf_counter() - t0, 1, False)
     free, checks = segment_free(valid, q_start, q_goal, resolution_rad)
     if free:
         path = np.stack([q_start, q_goal])
-        return JointPath(path, "direct", time.perf_counter() - t0, checks, False)
+        return MotionResult(path, "direct", time.perf_counter() - t0, checks, False)
     with quiet():
         q, status, more = _rrt(valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed)
-    return JointPath(q, status, time.perf_counter() - t0, checks + more, True)
+    return MotionResult(q, status, time.perf_counter() - t0, checks + more, True)
 
 
 class _BatchedMotions(ob.MotionValidator):

@@ -1,7 +1,7 @@
 """What every OMPL query of furniplan shares: repeatable seeds, quiet logs, and
 RRT-Connect run to a budget of validity checks.
 
-Both planning levels use it: a part leaving the assembly (``sequence/rrt.py``,
+Both planning levels use it: a part leaving the assembly (``motion/part_path.py``,
 R3 or SE(3)) and an arm moving in joint space (``motion/joint_path.py``). A
 query's budget is counted in validity checks, never in seconds, so the same
 seed gives the same answer on any machine and under any load. The wall clock

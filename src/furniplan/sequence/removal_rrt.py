@@ -33,9 +33,10 @@ from furniplan.config import Tolerances
 from furniplan.deadline import timeout_error
 from furniplan.geometry.assembly import Assembly
 from furniplan.motion.ompl_query import seed_for
+from furniplan.motion.part_path import CHECKS_PER_RRT_S, rrt_connect
+from furniplan.motion.result import MotionResult
 from furniplan.sequence.goals import assembly_direction, assembly_goal, clearing_distance
 from furniplan.sequence.moves import Move
-from furniplan.sequence.rrt import CHECKS_PER_RRT_S, RRTResult, rrt_connect
 from furniplan.sequence.world import World
 
 
@@ -118,7 +119,7 @@ def _checked_rrt(
     lead_directions: Sequence[NDArray[np.float64]],
     lead_m: float,
     deadline: float | None = None,
-) -> tuple[RRTResult, bool]:
+) -> tuple[MotionResult, bool]:
     """RRT-Connect whose path ``path_free`` accepts, re-planned finer when it does not.
 
     Returns the last result (poses None unless accepted) and whether some path
@@ -127,7 +128,7 @@ def _checked_rrt(
     is_valid = _validity(world, name, obs)
     rejected = False
     spent, checks = 0.0, 0
-    res = RRTResult(None, "not planned", 0.0, 0)
+    res = MotionResult(None, "not planned", 0.0, 0, False)
     for k, fraction in enumerate(REFINE):
         if deadline is not None and time.monotonic() > deadline:
             raise timeout_error(tried=f"RRT-Connect for part {name!r}")
@@ -150,12 +151,12 @@ def _checked_rrt(
         )
         spent += res.time_s + lead_time
         checks += res.checks
-        if res.poses is None:
+        if res.q is None:
             break  # no path at this resolution: a finer one finds none sooner
-        if world.path_free(name, res.poses, obs, floor=True) is None:
-            return RRTResult(res.poses, res.status, spent, checks), rejected
+        if world.path_free(name, res.q, obs, floor=True) is None:
+            return MotionResult(res.q, res.status, spent, checks, True), rejected
         rejected = True
-    return RRTResult(None, res.status, spent, checks), rejected
+    return MotionResult(None, res.status, spent, checks, True), rejected
 
 
 def query_budget(time_s: float) -> int:
@@ -163,11 +164,11 @@ def query_budget(time_s: float) -> int:
     return max(1, int(CHECKS_PER_RRT_S * time_s))
 
 
-def _as_move(name: str, res: RRTResult, label: str, blockers: frozenset[str]) -> Move:
-    assert res.poses is not None
-    chord = res.poses[-1, :3, 3] - res.poses[0, :3, 3]
+def _as_move(name: str, res: MotionResult, label: str, blockers: frozenset[str]) -> Move:
+    assert res.q is not None
+    chord = res.q[-1, :3, 3] - res.q[0, :3, 3]
     direction = chord / max(float(np.linalg.norm(chord)), 1e-12)
-    return Move(name, "rrt", label, direction, res.poses, blockers)
+    return Move(name, "rrt", label, direction, res.q, blockers)
 
 
 def _clear_of_bounds(
@@ -199,7 +200,7 @@ def paper_removal(
     time_s: float,
     seed: int,
     deadline: float | None = None,
-) -> tuple[Move | None, str, RRTResult]:
+) -> tuple[Move | None, str, MotionResult]:
     """Alg. 1: RRT-Connect over the part's position to its Alg. 2 goal.
 
     time_s: the query's budget (``CHECKS_PER_RRT_S * time_s`` checks); past
@@ -220,7 +221,7 @@ def paper_removal(
     if hit:
         # RRT-Connect would wait out its whole time for a free goal sample; say so at once.
         msg = f"the Alg. 2 goal {where} collides with {', '.join(hit)}"
-        return None, msg, RRTResult(None, GOAL_IN_COLLISION, 0.0, 0)
+        return None, msg, MotionResult(None, GOAL_IN_COLLISION, 0.0, 0, False)
     T0 = part.T_world_part
     toward = goal - T0[:3, 3]
     res, rejected = _checked_rrt(
@@ -239,7 +240,7 @@ def paper_removal(
         lead_m=2.0 * part_radius_m(assembly, name),
         deadline=deadline,
     )
-    if res.poses is not None:
+    if res.q is not None:
         names = frozenset(assembly.names) - obstacles - {name}
         return _as_move(name, res, "RRT-Connect to the Alg. 2 goal", names), "", res
     if rejected:
@@ -343,7 +344,7 @@ class RRTRemover:
             deadline=self.deadline,
         )
         self.time_spent_s += res.time_s
-        if res.poses is not None:
+        if res.q is not None:
             blockers = frozenset(self.assembly.names) - obstacles - {name}
             return _as_move(name, res, "RRT-Connect in SE(3)", blockers)
         # A budget counted in checks ends the same way on any machine; a query cut by

@@ -1,4 +1,4 @@
-"""RRT-Connect (OMPL) for one rigid part among fixed obstacles.
+"""The motion of one rigid part among fixed obstacles: OMPL's RRT-Connect.
 
 Two spaces: "R3", the paper's translation-only search over the part's
 position with its orientation held, and "SE3", position and rotation. The
@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +21,7 @@ from ompl import geometric as og
 from scipy.spatial.transform import Rotation
 
 from furniplan.motion.ompl_query import quiet, set_ompl_seed, solve_rrt_connect
+from furniplan.motion.result import MotionResult
 
 SPACES = ("R3", "SE3")
 
@@ -29,27 +29,6 @@ CHECKS_PER_RRT_S = 5000
 """Validity checks one second of ``time_s`` buys: a query stops after
 ``CHECKS_PER_RRT_S * time_s`` checks (about a second of one part's checks on
 one core), so the same seed gives the same answer on any machine and load."""
-
-
-@dataclass(frozen=True, eq=False)
-class RRTResult:
-    """Outcome of one RRT-Connect query.
-
-    poses: (k, 4, 4) float ``T_world_part`` from start to goal, or None if no
-        exact solution was found.
-    status: OMPL's planner status as text ("Exact solution", "Timeout", ...).
-    time_s: wall time of planning and simplification (measured, never a budget).
-    checks: number of calls of the validity test.
-    """
-
-    poses: NDArray[np.float64] | None
-    status: str
-    time_s: float
-    checks: int
-
-    @property
-    def found(self) -> bool:
-        return self.poses is not None
 
 
 def rrt_connect(
@@ -66,7 +45,7 @@ def rrt_connect(
     simplify: bool = True,
     lead_ins: Sequence[NDArray[np.float64]] = (),
     deadline: float | None = None,
-) -> RRTResult:
+) -> MotionResult:
     """Plan from ``T_start`` to ``T_goal`` (both (4, 4)) with OMPL's RRT-Connect.
 
     bounds: (2, 3) float, the box the part's origin stays in, metres.
@@ -102,7 +81,7 @@ def rrt_connect(
             [np.asarray(T, dtype=float) for T in lead_ins],
             deadline,
         )
-    return RRTResult(poses, status, time.perf_counter() - t0, checks)
+    return MotionResult(poses, status, time.perf_counter() - t0, checks, True)
 
 
 def _solve(
