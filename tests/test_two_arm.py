@@ -15,7 +15,7 @@ from conftest import write_stl_folder
 
 from furniplan.assembly.cartesian import follow, line_poses
 from furniplan.assembly.planner import _in_plan_frame, plan_two_arm_assembly
-from furniplan.assembly.timing import time_path
+from furniplan.assembly.timing import time_path, time_tool_line, time_waypoints
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
@@ -48,6 +48,33 @@ def test_timing_keeps_speed_and_acceleration_limits():
     acc = np.diff(vel, axis=0) / np.diff(timed.times)[1:, None]
     assert np.abs(acc).max() <= 4.0 * (1 + 1e-6)
     np.testing.assert_allclose(timed.q[[0, -1]], q[[0, -1]])
+
+
+def test_a_tool_line_is_slow_only_near_contact():
+    # A 0.2 m line down to a part: slow over its last 3 cm, up to 1 m/s before.
+    wc = default_workcell()
+    kin, coll = wc.kinematics("A"), wc.collision_model("A")
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    T[:3, 3] = [0.1, 0.1, 0.35]
+    res = follow(kin, coll, line_poses(T, np.array([0.0, 0.0, -0.2])), kin.ik(T)[0].q,
+                 step_m=0.005)  # fmt: skip
+    q = res.q
+    tcp = kin.tcp(q)[:, :3, 3]
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))])
+    slow = along >= along[-1] - 0.03
+    v, a = wc.arm.max_speed_rad_s, wc.arm.max_accel_rad_s2
+    timed = time_tool_line(q, v, a, tcp=tcp, slow=slow, slow_speed_m_s=0.25, free_speed_m_s=1.0)
+    all_slow = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=0.25)
+    assert timed is not None and all_slow is not None
+    np.testing.assert_array_equal(timed.q, q)  # the geometry stays
+    assert timed.duration_s < 0.8 * all_slow.duration_s
+    dt = np.diff(timed.times)
+    speed = np.linalg.norm(np.diff(tcp, axis=0), axis=1) / dt
+    near = slow[1:] | slow[:-1]
+    assert speed[near].max() <= 0.25 * (1 + 1e-9)
+    assert speed.max() <= 1.0 * (1 + 1e-9) and speed.max() > 0.3
+    assert (np.abs(np.diff(q, axis=0)) / dt[:, None] <= v * (1 + 1e-9)).all()
 
 
 def test_joint_path_avoids_a_blocked_region_and_is_repeatable():

@@ -33,7 +33,16 @@ SUCTION_S = 0.3
 """Time for the vacuum to build up or vent."""
 
 TOOL_SPEED_M_S = 0.25
-"""Largest tool speed along straight tool lines (approach, lift, insert, retract)."""
+"""Largest tool speed along straight tool lines near contact: the whole insert, and the
+stretch of an approach, lift, retract or entry line within ``CONTACT_ZONE_M`` of where
+the tool or the part touches (UR's default linear speed)."""
+
+FREE_TOOL_SPEED_M_S = 1.0
+"""Largest tool speed along the rest of a straight tool line, away from contact (the
+UR5's rated tool speed; the joint speed limits apply too)."""
+
+CONTACT_ZONE_M = 0.03
+"""How far from a contact a straight tool line keeps ``TOOL_SPEED_M_S``."""
 
 FLOOR_SLACK_M = 1.0e-4
 """A carried part may reach this far below the floor (a staged part lies on it)."""

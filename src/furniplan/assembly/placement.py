@@ -24,6 +24,8 @@ from numpy.typing import NDArray
 from furniplan import deadline
 from furniplan.assembly.cartesian import follow, line_poses
 from furniplan.assembly.context import (
+    CONTACT_ZONE_M,
+    FREE_TOOL_SPEED_M_S,
     PRE_GRASP_M,
     RETRACT_M,
     SUCTION_S,
@@ -40,7 +42,7 @@ from furniplan.assembly.regrasp import (
     plan_regrasp,
 )
 from furniplan.assembly.scene import ArmScene
-from furniplan.assembly.timing import time_optimal, time_path, time_waypoints
+from furniplan.assembly.timing import time_optimal, time_path, time_tool_line, time_waypoints
 from furniplan.geometry.poses import invert
 from furniplan.motion.joint_path import bisection_order, path_states
 from furniplan.plan import Event, Grasp, Segment
@@ -90,10 +92,14 @@ class _Timeline:
         straight: bool,
         scene: ArmScene | None = None,
         extra_radius_m: float = 0.0,
+        slow_m: tuple[float, float] | None = None,
     ) -> None:
-        """Add the joint path q (k, 6): a straight tool line (at the tool speed), or a
-        joint path, timed by TOPP-RA along a spline when ``scene`` certifies the
-        spline's samples (else stopping at its corners)."""
+        """Add the joint path q (k, 6): a straight tool line, or a joint path, timed by
+        TOPP-RA along a spline when ``scene`` certifies the spline's samples (else
+        stopping at its corners). A straight line keeps the slow tool speed where it
+        is near contact: all of it, or (``slow_m``) its first and last so many
+        metres, and up to the free tool speed between. Timing never moves a
+        straight line's waypoints."""
         model = self.ctx.model
         v, a = model.max_speed_rad_s, model.max_accel_rad_s2
         tcp = self.ctx.kin[self.arm].tcp(q)[:, :3, 3] if straight else None
@@ -102,7 +108,14 @@ class _Timeline:
         if self.ctx.config.timing == "toppra":
             better = None
             if straight:
+                assert tcp is not None
                 better = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=speed)
+                if slow_m is not None:
+                    fast = time_tool_line(q, v, a, tcp=tcp, slow=_near_contact(tcp, slow_m),
+                                          slow_speed_m_s=TOOL_SPEED_M_S,
+                                          free_speed_m_s=FREE_TOOL_SPEED_M_S)  # fmt: skip
+                    if fast is not None and (better is None or fast.duration_s < better.duration_s):
+                        better = fast
             elif scene is not None and len(q) > 2:
                 better = time_optimal(q, v, a)
                 if better is not None and not _certified(self.ctx, self.arm, better.q, scene,
@@ -125,6 +138,18 @@ class _Timeline:
 
     def wait(self, dt: float) -> None:
         self.t += dt
+
+
+def _near_contact(
+    tcp: NDArray[np.float64], slow_m: tuple[float, float] | None
+) -> NDArray[np.bool_]:
+    """(k,) bool: the waypoints of a tool line through TCP positions tcp (k, 3) within
+    ``slow_m`` (start, end) metres of its ends along it (all of them for None)."""
+    if slow_m is None:
+        return np.ones(len(tcp), dtype=bool)
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))])
+    start, end = slow_m
+    return ((start > 0.0) & (along <= start)) | ((end > 0.0) & (along >= along[-1] - end))
 
 
 def _certified(
@@ -186,7 +211,7 @@ def _release(
     scene = ctx.scene(line.arm, q_other, parts, phase="retract", touching=(name,))
     with ctx.stats.timed("retract"):
         q = _back_off(ctx, line.arm, state.q, scene, RETRACT_M)
-    line.move("retract", q, None, straight=True)
+    line.move("retract", q, None, straight=True, slow_m=(CONTACT_ZONE_M, 0.0))
     return ArmState(q[-1], grip_m=state.grip_m)
 
 
@@ -245,9 +270,11 @@ def _regrasp(
     events.append(Event(line.t, line.arm, "release", name))
     line.still("release", state.q, name, line.t + SUCTION_S)
     events.append(Event(line.t, line.arm, "suction_off", name))
-    line.move("retract", back, None, straight=True)
-    line.move("transit", transit_q, None, straight=False)
-    line.move("approach", approach_q, None, straight=True)
+    line.move("retract", back, None, straight=True, slow_m=(CONTACT_ZONE_M, 0.0))
+    # Timed along a spline when that is certified in the scene the transit was planned in.
+    transit_scene = ctx.scene(line.arm, q_other, parts, phase="regrasp")
+    line.move("transit", transit_q, None, straight=False, scene=transit_scene)
+    line.move("approach", approach_q, None, straight=True, slow_m=(0.0, CONTACT_ZONE_M))
     on, until = hold_events(line.arm, line.t, hold_name, grasp.width_m)
     events += on
     line.still("hold", approach_q[-1], hold_name, until)
@@ -545,13 +572,15 @@ def place_part(
     transit_q, (approach_q, lift_q), carry_q, entry_q, insert_q = chosen
 
     line_p.move("transit", transit_q, None, straight=False, scene=transit_scene)
-    line_p.move("approach", approach_q, None, straight=True)
+    line_p.move("approach", approach_q, None, straight=True, slow_m=(0.0, CONTACT_ZONE_M))
     events.append(Event(line_p.t, arm, "suction_on", part))
     line_p.wait(SUCTION_S)
-    line_p.move("lift", lift_q, part, straight=True)
+    line_p.move("lift", lift_q, part, straight=True, slow_m=(CONTACT_ZONE_M, 0.0))
     line_p.move("carry", carry_q, part, straight=False, scene=carry_scene, extra_radius_m=extra)
-    for piece in entry_q:
-        line_p.move("carry", piece, part, straight=True)
+    # The lines into the finishing path's start come slowly over its last stretch.
+    for k, piece in enumerate(entry_q):
+        end = CONTACT_ZONE_M if k == len(entry_q) - 1 else 0.0
+        line_p.move("carry", piece, part, straight=True, slow_m=(0.0, end))
     line_p.move("insert", insert_q, part, straight=True)
     events.append(Event(line_p.t, arm, "hold", part))
     q_hold = insert_q[-1]

@@ -11,6 +11,10 @@ joint keeps ``|dq_j/dt| <= v_j``; with ``d2s/dt2 <= min_j a_j / v_j`` it keeps
 Sharp corners (sampled joint paths) are passed at rest; the fine polylines of
 straight tool lines are one piece, their corners being tiny.
 
+``time_tool_line`` times a straight tool line slowly only near contact: each
+stretch (near contact or not) gets a TOPP-RA profile of its own, joined at the
+slow tool speed; the waypoints stay where they are.
+
 ``time_optimal`` instead runs TOPP-RA (``toppra``) along a cubic spline
 through the waypoints and samples it: the samples are a new geometry, which
 the caller certifies before using it (``placement``), and the corner stops
@@ -37,6 +41,9 @@ between (the samples are checked against the full limits, and slowed if need be)
 TCP_ACCEL_M_S2 = 1.2
 """Largest tool acceleration along straight tool lines (UR's default for linear moves, with
 its default speed 0.25 m/s)."""
+
+FREE_ACCEL = 1.0e3
+"""Tool acceleration bound away from contact: in effect none, the joints' limits bind."""
 
 logging.getLogger("toppra").setLevel(logging.ERROR)
 
@@ -265,3 +272,97 @@ def time_waypoints(
     speeds = np.abs(np.diff(aug, axis=0)) / np.diff(times)[:, None]
     ratio = float(np.max(speeds / np.concatenate(v)))
     return TimedPath(times * max(1.0, ratio), q)
+
+
+def time_tool_line(
+    q: NDArray[np.float64],
+    v_max: NDArray[np.float64],
+    a_max: NDArray[np.float64],
+    *,
+    tcp: NDArray[np.float64],
+    slow: NDArray[np.bool_],
+    slow_speed_m_s: float,
+    free_speed_m_s: float,
+    slow_accel_m_s2: float = TCP_ACCEL_M_S2,
+) -> TimedPath | None:
+    """Times for the waypoints q (k, 6) of a straight tool line through TCP positions
+    tcp (k, 3), rest to rest: within the joint limits everywhere; on the stretches
+    near contact (``slow``: (k,) bool, an edge counting as near when one of its ends
+    is) within ``slow_speed_m_s`` and ``slow_accel_m_s2`` too; elsewhere within
+    ``free_speed_m_s``. Each stretch gets TOPP-RA's profile of its own, the tool
+    crossing from one to the next at the slow speed. The geometry stays the
+    polyline's. None when some stretch has no such profile (the caller then times
+    the whole line slowly)."""
+    q = np.asarray(q, dtype=float)
+    tcp = np.asarray(tcp, dtype=float)
+    near = np.asarray(slow, dtype=bool)
+    edge_slow = near[1:] | near[:-1]
+    if len(q) < 2:
+        return None
+    cuts = [0, *(np.flatnonzero(np.diff(edge_slow.astype(np.int8))) + 1).tolist(), len(q) - 1]
+    cross = _TOPP_SLACK * slow_speed_m_s
+    times = [np.zeros(1)]
+    t0 = 0.0
+    for k, (lo, hi) in enumerate(zip(cuts[:-1], cuts[1:], strict=True)):
+        is_slow = bool(edge_slow[lo])
+        speed, accel = (
+            (slow_speed_m_s, slow_accel_m_s2) if is_slow else (free_speed_m_s, FREE_ACCEL)
+        )
+        t = _time_stretch(
+            q[lo : hi + 1], tcp[lo : hi + 1], v_max, a_max, speed, accel,
+            0.0 if k == 0 else cross, 0.0 if hi == len(q) - 1 else cross,
+        )  # fmt: skip
+        if t is None:
+            return None
+        times.append(t0 + t[1:])
+        t0 += float(t[-1])
+    out = np.concatenate(times)
+    if np.any(np.diff(out) <= 0.0):
+        return None
+    return TimedPath(out, q)
+
+
+def _time_stretch(
+    q: NDArray[np.float64],
+    tcp: NDArray[np.float64],
+    v_max: NDArray[np.float64],
+    a_max: NDArray[np.float64],
+    tcp_speed_m_s: float,
+    tcp_accel_m_s2: float,
+    start_m_s: float,
+    end_m_s: float,
+) -> NDArray[np.float64] | None:
+    """(k,) times at the waypoints of one stretch of a tool line, from tool speed
+    ``start_m_s`` to ``end_m_s``; None when TOPP-RA finds none or it would need
+    slowing down after all (which would break the speed at the stretch's ends)."""
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))])
+    aug = np.hstack([q, along[:, None]])
+    if np.any(np.linalg.norm(np.diff(aug, axis=0), axis=1) <= 1e-12):
+        return None
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(aug, axis=0), axis=1))])
+    v = np.concatenate([np.asarray(v_max, float), [tcp_speed_m_s]])
+    a = np.concatenate([np.asarray(a_max, float), [tcp_accel_m_s2]])
+    # Not clamped: the path's rate at its ends is the tool's, not zero.
+    path = toppra.SplineInterpolator(s, aug, bc_type="natural")
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(_TOPP_SLACK * v),
+        toppra.constraint.JointAccelerationConstraint(_TOPP_SLACK * a),
+    ]
+    instance = toppra.algorithm.TOPPRA(
+        constraints, path, gridpoints=s, parametrizer="ParametrizeConstAccel"
+    )
+    # Tool speed -> path speed: the tool coordinate's rate along s at that end.
+    rate = np.asarray(path(np.array([s[0], s[-1]]), 1), dtype=float)[:, -1]
+    if np.any(rate <= 1e-9):
+        return None
+    _, sd, _ = instance.compute_parameterization(start_m_s / rate[0], end_m_s / rate[1])
+    if sd is None or not np.all(np.isfinite(sd)):
+        return None
+    mean = 0.5 * (sd[1:] + sd[:-1])
+    if np.any(mean <= 0.0):
+        return None
+    times = np.concatenate([[0.0], np.cumsum(np.diff(s) / mean)])
+    speeds = np.abs(np.diff(aug, axis=0)) / np.diff(times)[:, None]
+    if float(np.max(speeds / v)) > 1.0:
+        return None
+    return times
