@@ -15,7 +15,7 @@ every IK branch that approaches and lifts the part, nearest pairs first.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,9 +33,9 @@ from furniplan.assembly.context import (
     ArmState,
     PlanContext,
 )
+from furniplan.assembly.next_arm import NextArm, in_the_way, room
 from furniplan.assembly.regrasp import (
     blocks,
-    compatible,
     held_state,
     hold_events,
     next_part_sweep,
@@ -55,11 +55,14 @@ DROP_CLEARANCE_M = 0.04
 
 class StepFailure(Exception):
     """Placing one part failed; ``cause`` says why. ``budget``: some choice failed only
-    because a joint-space search ran out of its budget (so the failure is not proven)."""
+    because a joint-space search ran out of its budget (so the failure is not proven).
+    ``other_arm``: the other (holding) arm may be what is in the way; False when every
+    choice failed in the same way without it (so moving its grip cannot help)."""
 
-    def __init__(self, cause: str, budget: bool = False) -> None:
+    def __init__(self, cause: str, budget: bool = False, other_arm: bool = True) -> None:
         self.cause = cause
         self.budget = budget
+        self.other_arm = other_arm
         super().__init__(cause)
 
 
@@ -247,7 +250,7 @@ def _regrasp(
     placed: Mapping[str, NDArray[np.float64]],
     parts: Mapping[str, NDArray[np.float64]],
     next_part: str,
-    next_arm_q: Sequence[NDArray[np.float64]],
+    next_arm: NextArm | None,
 ) -> tuple[ArmState, bool]:
     """Release, retract and grip a placed part clear of ``next_part``'s way; the
     state unchanged (still holding) and False when no such grip is found."""
@@ -262,7 +265,7 @@ def _regrasp(
             _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, err.cause)
             return state, False
         found = plan_regrasp(ctx, line.arm, back[-1], q_other, placed, parts, next_part,
-                             reasons, next_arm_q)  # fmt: skip
+                             reasons, next_arm)  # fmt: skip
     if found is None:
         _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, "; ".join(reasons[:3]))
         return state, False
@@ -300,8 +303,12 @@ def _insert_options(
     scene: ArmScene,
     q_near: NDArray[np.float64],
     reasons: list[str],
+    alone: ArmScene,
+    by_other: list[bool],
 ) -> Iterator[NDArray[np.float64]]:
-    """Joint paths following the finishing path, one per IK branch that works (lazily)."""
+    """Joint paths following the finishing path, one per IK branch that works (lazily).
+    ``by_other`` gets True when a branch is blocked only by the other arm (free in
+    ``alone``, the scene without it)."""
     kin = ctx.kin[arm]
     extra = ctx.part_reach_m(part, T_tcp_part)
     for sol in kin.ik(tcp_path[0], q_near):
@@ -313,6 +320,8 @@ def _insert_options(
         hit = _free_path(scene, res.q)
         if hit:
             reasons.append(f"insert on branch {_branch(sol.branch)}: {hit}")
+            if not by_other[0] and not _free_path(alone, res.q):
+                by_other[0] = True
             continue
         yield res.q
 
@@ -444,6 +453,23 @@ def _drop(
     return None
 
 
+def _leaving_room(
+    ctx: PlanContext, arm: str, inserts: _lazy, next_arm: NextArm | None
+) -> Iterator[int]:
+    """Indices of the insert options (up to 8) in the order to try them: those whose end,
+    where the arm then holds, leaves the next arm a way in (``next_arm``) first."""
+    later = []
+    for j in range(8):
+        insert = inserts.get(j)
+        if insert is None:
+            break
+        if next_arm is not None and in_the_way(room(ctx, arm, insert[-1], next_arm), next_arm):
+            later.append(j)
+            continue
+        yield j
+    yield from later
+
+
 def _branch(b: object) -> str:
     s = getattr(b, "shoulder", 0), getattr(b, "elbow", 0), getattr(b, "wrist", 0)
     return "".join("+" if v > 0 else "-" for v in s)
@@ -463,15 +489,17 @@ def place_part(
     last: bool,
     next_part: str | None = None,
     regrasp: bool = False,
-    next_arm_q: Sequence[NDArray[np.float64]] = (),
+    next_arm: NextArm | None = None,
 ) -> PlacementResult:
     """Plan placing ``part`` (step ``index``) by ``arm``; raises ``StepFailure``.
 
     states: both arms at the step's start. placed: parts home (name → final
     pose); staged: parts waiting (name → staged pose), ``part`` among them.
-    next_part: the part placed next; when the holding arm touches its way (or
-    ``regrasp`` is set), the arm moves its grip to a placed part out of the way
-    if it can (else it keeps holding ``part``).
+    next_part: the part placed next; when the holding arm touches its way, stands
+    where ``next_arm`` (the other arm's ways of bringing it home) passes, or
+    ``regrasp`` is set, the arm moves its grip to a placed part out of the way if
+    it can (else it keeps holding ``part``). Of the IK branches that insert the
+    part, those leaving ``next_arm`` a way are tried first.
     """
     other = ctx.other(arm)
     s_p, s_o = states[arm], states[other]
@@ -496,6 +524,8 @@ def place_part(
     reasons: list[str] = []
     extra = ctx.part_reach_m(part, T_tcp_part)
     ins_scene = ctx.scene(arm, s_o.q, rest, phase="insert", carried=held)
+    alone = ctx.scene(arm, None, rest, phase="insert", carried=held)
+    by_other = [False]
     tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
     app_scene = ctx.scene(arm, s_o.q, everything, phase="approach", touching=(part,))
     lift_scene = ctx.scene(arm, s_o.q, rest, phase="lift", carried=held, carried_free=True)
@@ -505,7 +535,7 @@ def place_part(
                              coarse=True)  # fmt: skip
     transit_coarse = ctx.scene(arm, s_o.q, everything, phase="transit", coarse=True)
     inserts = _lazy(_insert_options(ctx, arm, part, T_tcp_part, tcp_path, ins_scene, s_p.q,
-                                    reasons), ctx, "insert")  # fmt: skip
+                                    reasons, alone, by_other), ctx, "insert")  # fmt: skip
     picks = _lazy(_pick_options(ctx, arm, part, T_grasp, T_tcp_part, app_scene, lift_scene,
                                 s_p.q, reasons), ctx, "pick")  # fmt: skip
     top_z = max(
@@ -520,10 +550,8 @@ def place_part(
     chosen = None
     tries = 0
     budget = False  # a joint search ran out of checks: the failure is not proven
-    for j in range(8):
+    for j in _leaving_room(ctx, arm, inserts, next_arm if not last else None):
         insert = inserts.get(j)
-        if insert is None:
-            break
         if j not in entries:
             with ctx.stats.timed("carry"):
                 entries[j] = _pre_insert(ctx, arm, insert, carry_scene, extra, part,
@@ -565,7 +593,10 @@ def place_part(
             break
     if chosen is None:
         if inserts.get(0) is None:
-            raise StepFailure("no IK branch follows the finishing path: " + "; ".join(reasons[:3]))
+            raise StepFailure(
+                "no IK branch follows the finishing path: " + "; ".join(reasons[:3]),
+                other_arm=by_other[0],
+            )
         if picks.get(0) is None:
             raise StepFailure("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
         raise StepFailure("; ".join(dict.fromkeys(reasons[-3:])), budget)
@@ -601,11 +632,11 @@ def place_part(
         and (
             regrasp
             or blocks(ctx, arm, q_hold, next_part_sweep(ctx, next_part))
-            or (next_arm_q and not compatible(ctx, arm, q_hold, next_arm_q))
+            or (next_arm is not None and in_the_way(room(ctx, arm, q_hold, next_arm), next_arm))
         )
     ):
         s_p, regrasped = _regrasp(ctx, line_p, events, s_p, s_o.q, now_placed, after,
-                                  next_part, next_arm_q)  # fmt: skip
+                                  next_part, next_arm)  # fmt: skip
     if last:
         s_p = _release(ctx, line_p, events, s_p, s_o.q, after)
     segments = sorted(line_p.segments + line_o.segments, key=lambda s: (s.start_s, s.arm))

@@ -36,6 +36,7 @@ from furniplan import deadline as command_deadline
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.graspable import check_graspable, workcell_for
+from furniplan.assembly.next_arm import NextArm, next_arm_paths
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
@@ -79,11 +80,21 @@ class _Choices:
 
 
 class _Failure(Exception):
-    """Step ``index`` (``part`` by ``arm``) failed; ``budget``: not proven (see StepFailure)."""
+    """Step ``index`` (``part`` by ``arm``) failed; ``budget``, ``other_arm``: see
+    StepFailure."""
 
-    def __init__(self, index: int, part: str, arm: str, cause: str, budget: bool = False) -> None:
+    def __init__(
+        self,
+        index: int,
+        part: str,
+        arm: str,
+        cause: str,
+        budget: bool = False,
+        other_arm: bool = True,
+    ) -> None:
         self.index, self.part, self.arm, self.cause = index, part, arm, cause
         self.budget = budget
+        self.other_arm = other_arm  # the holding arm may be in the way
         super().__init__(cause)
 
 
@@ -232,23 +243,29 @@ class _Grasps:
             check = self._arm_at_part(name, arm, poses, placed)
             drops = self.drops[key] = Drops()
             # Grasps that also leave the next part's way free come first; the others
-            # need the holding arm to regrasp before the next placement.
+            # need the holding arm to regrasp before the next placement. Last, those
+            # with no IK branch free all along the finishing path (at its samples):
+            # their insert is all but sure to fail.
             good: list[Grasp] = []
             fallback: list[Grasp] = []
+            stuck: list[Grasp] = []
             for g in self.for_arm(name, arm):
                 if len(good) >= _GRASPS_PER_ARM:
                     break
                 command_deadline.check(
                     f"grasps of {name!r} for arm {arm!r}: {sum(drops.causes.values())} dropped, "
-                    f"{len(good) + len(fallback)} usable"
+                    f"{len(good) + len(fallback) + len(stuck)} usable"
                 )
                 if drop_cause(check, g, drops) is not None:
                     continue
-                if check.free_at(path[-1], g, hold_meshes):
+                if not next_arm_paths(ctx, name, arm, [g]).paths:
+                    if len(stuck) < _GRASPS_PER_ARM:
+                        stuck.append(g)
+                elif check.free_at(path[-1], g, hold_meshes):
                     good.append(g)
                 elif len(fallback) < _GRASPS_PER_ARM:
                     fallback.append(g)
-            self._usable[key] = (good + fallback)[:_GRASPS_PER_ARM]
+            self._usable[key] = (good + fallback + stuck)[:_GRASPS_PER_ARM]
         return self._usable[key]
 
     def _arm_at_part(
@@ -418,19 +435,11 @@ def _step_key(
 _CARRYING = ("lift", "carry", "insert")
 
 
-def _home_configs(
-    ctx: PlanContext, grasps: _Grasps, name: str, arm: str, chosen: Grasp
-) -> list[NDArray[np.float64]]:
-    """Configurations of ``arm`` holding part ``name`` at its final pose (its chosen
-    grasp first, then its other usable ones; every IK branch free of floor and self)."""
-    T = ctx.plan.finishing_path(name)[-1]
-    out = []
-    for g in [chosen, *(g for g in grasps.usable(name, arm) if g is not chosen)]:
-        coll = ctx.arm_model(arm, g.width_m)
-        for sol in ctx.kin[arm].ik(T @ g.T_part_tcp):
-            if not (coll.hits_floor(sol.q) or coll.self_collides(sol.q)):
-                out.append(sol.q)
-    return out
+def _next_arm(ctx: PlanContext, grasps: _Grasps, name: str, arm: str) -> NextArm:
+    """The ways ``arm`` brings part ``name`` home with its usable grasps, the best
+    first (not the attempt's choice: a placement then does not depend on the next
+    step's grasp, and a restart that changes only that grasp reuses it)."""
+    return next_arm_paths(ctx, name, arm, grasps.usable(name, arm))
 
 
 def _clear_of(
@@ -501,11 +510,14 @@ def _attempt(
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
         command_deadline.check(f"{i} of {len(order)} parts placed in this attempt")
         nxt = order[i + 1] if i + 1 < len(order) else None
+        # The next arm: this arm holds where it can come in.
+        after = b"" if nxt is None else arms[i + 1].encode()
         key = _step_key(i, name, arm, chosen[name], states, placed, waiting, t, nxt,
-                        i in choices.regrasp)  # fmt: skip
+                        i in choices.regrasp) + after  # fmt: skip
         res = cache.get(key)
         loose = _step_key(i, name, arm, chosen[name], states, placed, {}, t, nxt,
-                          i in choices.regrasp) + "|".join(sorted(waiting)).encode()  # fmt: skip
+                          i in choices.regrasp) + after  # fmt: skip
+        loose += "|".join(sorted(waiting)).encode()
         if res is None and loose in moved_cache:
             # The same step with some other waiting parts staged elsewhere: reuse it
             # if its motions keep clear of them where they are now.
@@ -518,8 +530,7 @@ def _attempt(
                 res = place_part(
                     ctx, i, name, arm, chosen[name], staged[name], states, placed, waiting, t,
                     last=i == len(order) - 1, next_part=nxt, regrasp=i in choices.regrasp,
-                    next_arm_q=[] if nxt is None else _home_configs(ctx, grasps, nxt, arms[i + 1],
-                                                                    chosen[nxt]),
+                    next_arm=None if nxt is None else _next_arm(ctx, grasps, nxt, arms[i + 1]),
                 )  # fmt: skip
             except StepFailure as err:
                 res = err
@@ -528,7 +539,7 @@ def _attempt(
                 moved_cache[loose] = (dict(waiting), res)
         if isinstance(res, StepFailure):
             _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
-            raise _Failure(i, name, arm, res.cause, res.budget)
+            raise _Failure(i, name, arm, res.cause, res.budget, res.other_arm)
         _LOG.debug("step %d (%s, arm %s) placed, regrasp: %s", i + 1, name, arm, res.regrasped)
         if res.regrasped:
             choices.regrasped.add(i)
@@ -712,11 +723,11 @@ def _plan_order(
 
 
 def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: _Failure) -> bool:
-    """Have the previous holder regrasp, else change the failing step's grasp, else
-    (early in the order, once) start with the other arm, else swap the step's arm;
-    False when all are used up."""
+    """Have the previous holder regrasp (when it may be what is in the way), else change
+    the failing step's grasp, else (early in the order, once) start with the other
+    arm, else swap the step's arm; False when all are used up."""
     prev = f.index - 1
-    if prev >= 0 and prev not in choices.regrasp and prev not in choices.regrasped:
+    if prev >= 0 and f.other_arm and prev not in choices.regrasp and prev not in choices.regrasped:
         choices.regrasp.add(prev)
         return True
     usable = grasps.usable(f.part, f.arm)

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from furniplan import deadline
 from furniplan.assembly.cartesian import follow
 from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanContext
+from furniplan.assembly.next_arm import NextArm, room
 from furniplan.plan import Event, Grasp
 from furniplan.robot.arm_collision import MeshPose
 from furniplan.robot.grasps import GraspCandidate
@@ -77,20 +78,6 @@ def _corridor(ctx: PlanContext, arm: str, name: str) -> MeshPose:
     return coal.Capsule(_CORRIDOR_RADIUS_M, length), T
 
 
-def compatible(
-    ctx: PlanContext,
-    arm: str,
-    q: NDArray[np.float64],
-    other_q: Sequence[NDArray[np.float64]],
-    q_also: NDArray[np.float64] | None = None,
-) -> int:
-    """How many of the other arm's configurations ``other_q`` are free of ``arm`` at q
-    (and at ``q_also``)."""
-    coll, other = ctx.arms[arm], ctx.arms[ctx.other(arm)]
-    mine = [q] if q_also is None else [q, q_also]
-    return sum(all(not coll.hits_arm(m, other, qo) for m in mine) for qo in other_q)
-
-
 def blocks(ctx: PlanContext, arm: str, q: NDArray[np.float64], sweep: Sequence[MeshPose]) -> bool:
     """Whether ``arm`` at ``q`` touches the next part anywhere along its sweep."""
     return bool(ctx.arms[arm].hits_meshes(q, list(sweep)))
@@ -123,8 +110,13 @@ def _hold_grasps(
     """(part, grasp) to hold with ``arm``'s tool, the most recently placed parts first;
     a few points per face, spread over it, faces in turn (the faces point different
     ways); parallel grasps spread over the part."""
-    out: list[tuple[str, Grasp]] = []
     tool = ctx.workcell.tool_of(arm)
+    # The same for every attempt that asks again: kept in the context.
+    key = (tool.name, tuple(placed), next_part)
+    known = ctx.hold_grasp_cache.get(key)
+    if known is not None:
+        return known
+    out: list[tuple[str, Grasp]] = []
     for name in reversed(placed):
         present = tuple(n for n in (*placed, next_part) if n != name)
         cands = tool_grasps(
@@ -141,6 +133,7 @@ def _hold_grasps(
         faces = list(spread_points(cands, _HOLD_POINTS_PER_FACE).values())
         for k in range(_HOLD_POINTS_PER_FACE):
             out += [(name, c.grasp) for pts in faces if k < len(pts) for c in pts[k]]
+    ctx.hold_grasp_cache[key] = out
     return out
 
 
@@ -153,7 +146,7 @@ def plan_regrasp(
     parts: Mapping[str, NDArray[np.float64]],
     next_part: str,
     reasons: list[str],
-    next_arm_q: Sequence[NDArray[np.float64]] = (),
+    next_arm: NextArm | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], str, Grasp] | None:
     """(transit, approach) joint paths from ``q_start`` (free, retracted) to a hold
     grasp on a placed part that keeps clear of ``next_part``, the part and grasp;
@@ -161,13 +154,13 @@ def plan_regrasp(
 
     Of the hold grasps the arm reaches free of everything, those that stay
     farthest from the next part's way are tried first: the other arm must bring
-    the part there. ``next_arm_q``: configurations of the other arm holding the
-    next part home; grasps leaving more of them free come first."""
+    the part there. ``next_arm``: the other arm's ways of bringing the next part
+    home; grasps leaving more of them free all along come first."""
     kin = ctx.kin[arm]
     held_grip = ctx.grips[arm]
     sweep = next_part_sweep(ctx, next_part)
     corridor = [_corridor(ctx, ctx.other(arm), next_part)]
-    ranked: list[tuple[float, int, str, Grasp, NDArray[np.float64]]] = []
+    ranked: list[tuple[tuple[float, ...], int, str, Grasp, NDArray[np.float64]]] = []
     counts = {"in the next part's way": 0, "blocked": 0, "approach blocked": 0}
     for name, g in _hold_grasps(ctx, arm, list(placed), next_part):
         if len(ranked) >= _MAX_OPTIONS:
@@ -194,10 +187,10 @@ def plan_regrasp(
             gap = min(coll.clearance(sol.q, meshes=sweep, floor=False), _ENOUGH_M) + min(
                 coll.clearance(sol.q, meshes=corridor, floor=False), _ENOUGH_M
             )
-            # First of all: leave the other arm ways to hold the next part home.
-            # (at the grasp and where the arm will retract to, its pre-grasp pose).
-            room = compatible(ctx, arm, sol.q, next_arm_q, app.q[-1])
-            ranked.append((-(room + gap), len(ranked), name, g, app.q[::-1].copy()))
+            # First of all: leave the other arm ways to bring the next part home, all
+            # along them (and its final pose free of where this arm retracts to).
+            free = (0, 0) if next_arm is None else room(ctx, arm, sol.q, next_arm, app.q[-1])
+            ranked.append(((-free[0], -free[1], -gap), len(ranked), name, g, app.q[::-1].copy()))
             break
     ranked.sort(key=lambda r: (r[0], r[1]))
     for k, (_, _, name, g, q_app) in enumerate(ranked[:_MAX_TRANSITS]):
@@ -212,8 +205,10 @@ def plan_regrasp(
         tr = ctx.joint_path(transit_scene, coarse, arm, q_start, q_app[0], key)
         if tr.q is not None:
             _LOG.debug(
-                "arm %s holds %r instead, tool axis %s, clearance %.3f m",
-                arm, name, np.round((placed[name] @ g.T_part_tcp)[:3, 2], 2), -ranked[k][0],
+                "arm %s holds %r instead, tool axis %s, next arm's paths free %d, %d; "
+                "clearance %.3f m",
+                arm, name, np.round((placed[name] @ g.T_part_tcp)[:3, 2], 2),
+                -ranked[k][0][0], -ranked[k][0][1], -ranked[k][0][2],
             )  # fmt: skip
             return tr.q, q_app, name, g
         reasons.append(f"regrasp of {name!r}: no transit ({tr.status})")

@@ -1,0 +1,158 @@
+"""Where the next arm goes while this one holds: the configurations of the arm
+that places the next part, along that part's whole finishing path, for each of
+its grasps and IK branches; and how many of those paths a holding
+configuration leaves free.
+
+The holding arm chooses its insert branch, and where it regrasps, by these
+paths rather than by the next arm's final configurations alone: a forearm
+clear of where the next arm ends can still stand where it passes (the commonest
+cause of a step failing, and of the restarts that followed). The paths are a
+preference, sampled coarsely; the next placement still checks its own motions
+in full.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.assembly.context import PlanContext
+from furniplan.geometry.poses import invert
+from furniplan.plan import Grasp
+from furniplan.robot.kinematics import ArmKinematics, IkSolution
+
+SAMPLES = 12
+"""Poses sampled along a finishing path: a preference, so far coarser than the plan's step."""
+
+MAX_JUMP_RAD = 0.5
+"""A joint turning more than this between two samples: a branch change or singularity."""
+
+
+@dataclass(frozen=True, eq=False)
+class NextPath:
+    """One way the next arm brings its part home.
+
+    grasp: the grasp it holds the part with; q: (m, 6) float, its configurations
+    from the finishing path's start to the final pose (free of the floor, itself
+    and the parts placed before, at the samples).
+    """
+
+    grasp: Grasp
+    q: NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class NextArm:
+    """The paths of ``arm`` placing ``part``; the first ``n_chosen`` are those of its
+    first grasp (the best, the one its step tries first)."""
+
+    arm: str
+    part: str
+    paths: tuple[NextPath, ...]
+    n_chosen: int
+
+
+def next_arm_paths(ctx: PlanContext, part: str, arm: str, grasps: Sequence[Grasp]) -> NextArm:
+    """The paths of ``arm`` bringing ``part`` home with ``grasps`` (the best first).
+    Each grasp's paths depend on nothing an attempt changes (the parts placed before
+    are those of the order): they are kept in the context across restarts."""
+    paths: list[NextPath] = []
+    n_chosen = 0
+    for k, g in enumerate(grasps):
+        key = (part, arm, g.T_part_tcp.tobytes(), round(float(g.width_m), 6))
+        found = ctx.next_arm_cache.get(key)
+        if found is None:
+            with ctx.stats.timed("next_arm"):
+                found = ctx.next_arm_cache[key] = _paths(ctx, part, arm, g)
+        paths += found
+        if k == 0:
+            n_chosen = len(found)
+    return NextArm(arm, part, tuple(paths), n_chosen)
+
+
+def _paths(ctx: PlanContext, part: str, arm: str, grasp: Grasp) -> tuple[NextPath, ...]:
+    order = ctx.plan.assembly_order
+    before = {n: ctx.plan.finishing_path(n)[-1] for n in order[: order.index(part)]}
+    T_tcp_part = invert(grasp.T_part_tcp)
+    tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
+    kin = ctx.kin[arm]
+    prev = ctx.set_grip(arm, grasp.width_m)
+    try:
+        scene = ctx.scene(arm, None, before, phase="next_arm", carried=(part, T_tcp_part))
+        out = []
+        idx = np.unique(np.linspace(0, len(tcp_path) - 1, SAMPLES).round().astype(int))
+        poses = tcp_path[idx]
+        for sol in kin.ik(poses[0]):
+            q = _sampled(kin, poses, sol)
+            if q is not None and scene.first_invalid(q) < 0:
+                out.append(NextPath(grasp, q))
+    finally:
+        ctx.set_grip(arm, prev)
+    return tuple(out)
+
+
+def _sampled(
+    kin: ArmKinematics, poses: NDArray[np.float64], start: IkSolution
+) -> NDArray[np.float64] | None:
+    """(m, 6) configurations on ``start``'s branch at the TCP ``poses`` (m, 4, 4), each
+    nearest the one before; None when one has none or jumps."""
+    qs = [start.q]
+    for T in poses[1:]:
+        q = kin.ik_on_branch(T, start.branch, qs[-1])
+        if q is None or float(np.max(np.abs(q - qs[-1]))) > MAX_JUMP_RAD:
+            return None
+        qs.append(q)
+    return np.array(qs)
+
+
+def room(
+    ctx: PlanContext,
+    hold_arm: str,
+    q_hold: NDArray[np.float64],
+    nxt: NextArm,
+    q_after: NDArray[np.float64] | None = None,
+) -> tuple[int, int]:
+    """(paths of the first grasp, paths in all) that ``hold_arm`` at ``q_hold`` leaves
+    free to the next arm and its part, all along; with ``q_after`` (where the holding
+    arm goes while the next arm stays at the end), free at the end of them too."""
+    with ctx.stats.timed("next_arm"):
+        return _room(ctx, q_hold, nxt, q_after)
+
+
+def _room(
+    ctx: PlanContext,
+    q_hold: NDArray[np.float64],
+    nxt: NextArm,
+    q_after: NDArray[np.float64] | None,
+) -> tuple[int, int]:
+    free = [False] * len(nxt.paths)
+    by_grasp: dict[int, list[int]] = {}
+    for k, p in enumerate(nxt.paths):
+        by_grasp.setdefault(id(p.grasp), []).append(k)
+    prev = ctx.grips[nxt.arm]
+    try:
+        for ks in by_grasp.values():
+            grasp = nxt.paths[ks[0]].grasp
+            ctx.set_grip(nxt.arm, grasp.width_m)
+            held = (nxt.part, invert(grasp.T_part_tcp))
+            scene = ctx.scene(nxt.arm, q_hold, {}, phase="next_arm", carried=held)
+            after = None
+            if q_after is not None:
+                after = ctx.scene(nxt.arm, q_after, {}, phase="next_arm", carried=held)
+            for k in ks:
+                q = nxt.paths[k].q
+                free[k] = scene.first_invalid(q) < 0 and (after is None or after(q[-1]))
+    finally:
+        ctx.set_grip(nxt.arm, prev)
+    return sum(free[: nxt.n_chosen]), sum(free)
+
+
+def in_the_way(room_left: tuple[int, int], nxt: NextArm) -> bool:
+    """Whether a holding pose with ``room_left`` (from ``room``) blocks the next arm:
+    every path of the first grasp (or, when that grasp has none, every path)."""
+    if nxt.n_chosen:
+        return room_left[0] == 0
+    return bool(nxt.paths) and room_left[1] == 0
