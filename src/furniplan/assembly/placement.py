@@ -548,6 +548,7 @@ def place_part(
     entries: dict[int, list[NDArray[np.float64]] | None] = {}
     transits: dict[int, NDArray[np.float64] | None] = {}
     chosen = None
+    motions: list[str] = []  # why the joint motions to an insert failed
     tries = 0
     budget = False  # a joint search ran out of checks: the failure is not proven
     for j in _leaving_room(ctx, arm, inserts, next_arm if not last else None):
@@ -558,7 +559,7 @@ def place_part(
                                          T_tcp_part, top_z)  # fmt: skip
         entry = entries[j]
         if entry is None:
-            reasons.append("the part cannot back out along its finishing path")
+            motions.append("the part cannot back out along its finishing path")
             continue
         for i in range(8):
             pick = picks.get(i)
@@ -572,7 +573,7 @@ def place_part(
                     carry_scene, carry_coarse, arm, pick[1][-1], entry[0][0], key, extra
                 )
             if not carry.found:
-                reasons.append(f"carry: no joint path found ({carry.status})")
+                motions.append(f"carry: no joint path found ({carry.status})")
                 budget = True
                 continue
             if i not in transits:
@@ -581,7 +582,7 @@ def place_part(
                     tr = ctx.joint_path(transit_scene, transit_coarse, arm, s_p.q, pick[0][0], tkey)
                 transits[i] = tr.q
                 if tr.q is None:
-                    reasons.append(f"transit: no joint path found ({tr.status})")
+                    motions.append(f"transit: no joint path found ({tr.status})")
                     budget = True
             transit = transits[i]
             if transit is None:
@@ -599,7 +600,8 @@ def place_part(
             )
         if picks.get(0) is None:
             raise StepFailure("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
-        raise StepFailure("; ".join(dict.fromkeys(reasons[-3:])), budget)
+        # Inserts were found: what failed is getting the part to one of them.
+        raise StepFailure("; ".join(dict.fromkeys(motions[-3:] or reasons[-3:])), budget)
     transit_q, (approach_q, lift_q), carry_q, entry_q, insert_q = chosen
 
     line_p.move("transit", transit_q, None, straight=False, scene=transit_scene)
