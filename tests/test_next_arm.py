@@ -11,7 +11,7 @@ import pytest
 
 from furniplan.assembly.context import ArmState, PlanContext
 from furniplan.assembly.graspable import workcell_for
-from furniplan.assembly.next_arm import in_the_way, next_arm_paths, room
+from furniplan.assembly.next_arm import _grasp_paths, blocked_by, in_the_way, next_arm_paths, room
 from furniplan.assembly.placement import place_part
 from furniplan.assembly.planner import _Grasps, _stage
 from furniplan.blueprint import load_assembly
@@ -64,6 +64,10 @@ def test_first_placement_holds_clear_of_the_next_arms_way_in(table):
             ends_free = sum(not coll.hits_arm(sol.q, ctx.arms["B"], p.q[-1]) for p in nxt.paths)
             assert left[1] <= ends_free  # all along is stricter than at the end
             verdicts.append((in_the_way(left, nxt), ends_free > 0))
+            # A grasp is passed over only when the holding arm surely blocks it.
+            best = grasps.usable(second, "B")[0]
+            sure = _grasp_paths(ctx, second, "B", best)[1] == 0
+            assert blocked_by(ctx, "A", sol.q, second, "B", best) == (sure and left[0] == 0)
     assert (True, True) in verdicts and (False, True) in verdicts
     # The placement picks an insert branch that leaves the next arm a way.
     arms = {n: "AB"[k % 2] for k, n in enumerate(order)}

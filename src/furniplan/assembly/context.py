@@ -124,7 +124,7 @@ class PlanContext:
         # Staging by (arms, grasps): attempts that change other choices ask again.
         self.staging_cache: dict[bytes, Mapping[str, NDArray[np.float64]] | Exception] = {}
         # The next arm's sampled finishing paths by (part, arm, grasp): see next_arm.py.
-        self.next_arm_cache: dict[tuple[str, str, bytes, float], tuple] = {}
+        self.next_arm_cache: dict[tuple[str, str, bytes, float], tuple[tuple, int]] = {}
         # Hold grasps for a regrasp by (tool, parts placed, next part): see regrasp.py.
         self.hold_grasp_cache: dict[tuple[str, tuple[str, ...], str], list] = {}
         # The motion step: the tolerance, and never more than half the thinnest part.

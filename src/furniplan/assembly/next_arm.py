@@ -62,18 +62,41 @@ def next_arm_paths(ctx: PlanContext, part: str, arm: str, grasps: Sequence[Grasp
     paths: list[NextPath] = []
     n_chosen = 0
     for k, g in enumerate(grasps):
-        key = (part, arm, g.T_part_tcp.tobytes(), round(float(g.width_m), 6))
-        found = ctx.next_arm_cache.get(key)
-        if found is None:
-            with ctx.stats.timed("next_arm"):
-                found = ctx.next_arm_cache[key] = _paths(ctx, part, arm, g)
+        found = _grasp_paths(ctx, part, arm, g)[0]
         paths += found
         if k == 0:
             n_chosen = len(found)
     return NextArm(arm, part, tuple(paths), n_chosen)
 
 
-def _paths(ctx: PlanContext, part: str, arm: str, grasp: Grasp) -> tuple[NextPath, ...]:
+def _grasp_paths(
+    ctx: PlanContext, part: str, arm: str, grasp: Grasp
+) -> tuple[tuple[NextPath, ...], int]:
+    """The paths of one grasp, and how many IK branches were left out unsure (a joint
+    jumping between samples, which the fine path may not)."""
+    key = (part, arm, grasp.T_part_tcp.tobytes(), round(float(grasp.width_m), 6))
+    found = ctx.next_arm_cache.get(key)
+    if found is None:
+        with ctx.stats.timed("next_arm"):
+            found = ctx.next_arm_cache[key] = _paths(ctx, part, arm, grasp)
+    return found
+
+
+def blocked_by(
+    ctx: PlanContext, hold_arm: str, q_hold: NDArray[np.float64], part: str, arm: str,
+    grasp: Grasp,
+) -> bool:  # fmt: skip
+    """Whether ``arm`` surely cannot insert ``part`` with ``grasp`` while ``hold_arm``
+    stays at ``q_hold``: every IK branch meets the floor, itself, the parts placed
+    before or the holding arm at some pose of the finishing path (the insert reaches
+    those very poses on its branch), or has no IK there."""
+    paths, unsure = _grasp_paths(ctx, part, arm, grasp)
+    if unsure:
+        return False
+    return room(ctx, hold_arm, q_hold, NextArm(arm, part, paths, len(paths)))[1] == 0
+
+
+def _paths(ctx: PlanContext, part: str, arm: str, grasp: Grasp) -> tuple[tuple[NextPath, ...], int]:
     order = ctx.plan.assembly_order
     before = {n: ctx.plan.finishing_path(n)[-1] for n in order[: order.index(part)]}
     T_tcp_part = invert(grasp.T_part_tcp)
@@ -83,29 +106,33 @@ def _paths(ctx: PlanContext, part: str, arm: str, grasp: Grasp) -> tuple[NextPat
     try:
         scene = ctx.scene(arm, None, before, phase="next_arm", carried=(part, T_tcp_part))
         out = []
+        unsure = 0
         idx = np.unique(np.linspace(0, len(tcp_path) - 1, SAMPLES).round().astype(int))
         poses = tcp_path[idx]
         for sol in kin.ik(poses[0]):
-            q = _sampled(kin, poses, sol)
+            q, sure = _sampled(kin, poses, sol)
             if q is not None and scene.first_invalid(q) < 0:
                 out.append(NextPath(grasp, q))
+            unsure += not sure
     finally:
         ctx.set_grip(arm, prev)
-    return tuple(out)
+    return tuple(out), unsure
 
 
 def _sampled(
     kin: ArmKinematics, poses: NDArray[np.float64], start: IkSolution
-) -> NDArray[np.float64] | None:
+) -> tuple[NDArray[np.float64] | None, bool]:
     """(m, 6) configurations on ``start``'s branch at the TCP ``poses`` (m, 4, 4), each
-    nearest the one before; None when one has none or jumps."""
+    nearest the one before, or None when one has none (sure) or jumps (not sure)."""
     qs = [start.q]
     for T in poses[1:]:
         q = kin.ik_on_branch(T, start.branch, qs[-1])
-        if q is None or float(np.max(np.abs(q - qs[-1]))) > MAX_JUMP_RAD:
-            return None
+        if q is None:
+            return None, True
+        if float(np.max(np.abs(q - qs[-1]))) > MAX_JUMP_RAD:
+            return None, False
         qs.append(q)
-    return np.array(qs)
+    return np.array(qs), True
 
 
 def room(

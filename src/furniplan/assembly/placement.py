@@ -77,6 +77,7 @@ class PlacementResult:
     end_s: float
     hold_arm: str | None
     regrasped: bool = False
+    regrasp_failed: bool = False  # it tried to move its grip out of the way and could not
 
 
 class _Timeline:
@@ -627,7 +628,7 @@ def place_part(
         s_o = _release(ctx, line_o, events, s_o, q_hold, after)
     s_p = ArmState(q_hold, (part, T_tcp_part), grasp.width_m)
     line_p.still("hold", q_hold, part, line_o.t)
-    regrasped = False
+    regrasped = regrasp_failed = False
     if (
         next_part is not None
         and not last
@@ -639,6 +640,7 @@ def place_part(
     ):
         s_p, regrasped = _regrasp(ctx, line_p, events, s_p, s_o.q, now_placed, after,
                                   next_part, next_arm)  # fmt: skip
+        regrasp_failed = not regrasped
     if last:
         s_p = _release(ctx, line_p, events, s_p, s_o.q, after)
     segments = sorted(line_p.segments + line_o.segments, key=lambda s: (s.start_s, s.arm))
@@ -651,4 +653,5 @@ def place_part(
         end,
         hold_arm,
         regrasped,
+        regrasp_failed,
     )

@@ -36,7 +36,7 @@ from furniplan import deadline as command_deadline
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.graspable import check_graspable, workcell_for
-from furniplan.assembly.next_arm import NextArm, next_arm_paths
+from furniplan.assembly.next_arm import NextArm, blocked_by, next_arm_paths
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
@@ -77,6 +77,8 @@ class _Choices:
     # Steps after which the holding arm must regrasp; and those where it did.
     regrasp: set[int] = field(default_factory=set)
     regrasped: set[int] = field(default_factory=set)
+    # Steps whose holding arm tried to regrasp and found no grip: asking again is futile.
+    regrasp_failed: set[int] = field(default_factory=set)
 
 
 class _Failure(Exception):
@@ -95,6 +97,7 @@ class _Failure(Exception):
         self.index, self.part, self.arm, self.cause = index, part, arm, cause
         self.budget = budget
         self.other_arm = other_arm  # the holding arm may be in the way
+        self.holder: tuple[str, NDArray[np.float64]] | None = None  # (arm, q) holding
         super().__init__(cause)
 
 
@@ -501,6 +504,7 @@ def _attempt(
         else:
             staged = {n: np.asarray(staging[n], dtype=float) for n in order}
     choices.regrasped.clear()
+    choices.regrasp_failed.clear()
     states = {a: ArmState(ctx.workcell.home(a)) for a in ctx.workcell.arm_names}
     placed: dict[str, NDArray[np.float64]] = {}
     waiting = dict(staged)
@@ -539,10 +543,16 @@ def _attempt(
                 moved_cache[loose] = (dict(waiting), res)
         if isinstance(res, StepFailure):
             _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
-            raise _Failure(i, name, arm, res.cause, res.budget, res.other_arm)
+            failure = _Failure(i, name, arm, res.cause, res.budget, res.other_arm)
+            held = states[ctx.other(arm)]
+            if held.holding is not None:
+                failure.holder = (ctx.other(arm), held.q)
+            raise failure
         _LOG.debug("step %d (%s, arm %s) placed, regrasp: %s", i + 1, name, arm, res.regrasped)
         if res.regrasped:
             choices.regrasped.add(i)
+        if res.regrasp_failed:
+            choices.regrasp_failed.add(i)
         steps.append(
             Step(i, name, arm, res.hold_arm, chosen[name], staged[name], res.segments,
                  res.start_s, res.end_s)
@@ -727,13 +737,20 @@ def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: _Failu
     the failing step's grasp, else (early in the order, once) start with the other
     arm, else swap the step's arm; False when all are used up."""
     prev = f.index - 1
-    if prev >= 0 and f.other_arm and prev not in choices.regrasp and prev not in choices.regrasped:
+    tried = choices.regrasp | choices.regrasped | choices.regrasp_failed
+    if prev >= 0 and f.other_arm and prev not in tried:
         choices.regrasp.add(prev)
         return True
     usable = grasps.usable(f.part, f.arm)
-    rank = choices.grasp_rank.get(f.part, 0)
-    if rank + 1 < len(usable):
-        choices.grasp_rank[f.part] = rank + 1
+    rank = choices.grasp_rank.get(f.part, 0) + 1
+    if f.holder is not None and f.other_arm:
+        # Grasps whose every insert the holding arm surely blocks where it stands are
+        # passed over: trying them would fail the same way.
+        while rank < len(usable) and blocked_by(ctx, *f.holder, f.part, f.arm, usable[rank]):
+            _LOG.debug("grasp %d of %r passed over: the holding arm blocks it", rank, f.part)
+            rank += 1
+    if rank < len(usable):
+        choices.grasp_rank[f.part] = rank
         return True
     # Early in the order, start with the other arm: the alternation stays whole.
     n = len(ctx.plan.assembly_order)
