@@ -4,7 +4,8 @@ Per example (box, table, bookshelf, each in the pose the default orientation
 gives) and validity mode: the outcome, ``plan_two_arm_assembly`` seconds and
 the whole ``furniplan plan`` command's beside it (fast mode), microseconds per
 configuration checked, checks, restarts, regrasps, and the plan's cycle time
-with the cycle time of the corner-stopping timing beside it. Then the "ten
+with the cycle time of the corner-stopping timing beside it (and how much
+shorter the plan's is). Then the "ten
 parts" scene: the table's last step (its other parts placed, the last one
 carried, the other arm holding), the same configurations checked one by one
 and in one batch in both modes. Ratios are against the exact mode of the same
@@ -68,7 +69,7 @@ def plans(names: list[str], modes: list[str]) -> dict[str, Plan]:
     print(
         f"{'model':<10} {'mode':<6} {'outcome':<8} {'plan s':>7} {'exact/':>6} {'cmd s':>6} "
         f"{'us/cfg':>7} {'checks':>8} {'restarts':>8} {'regrasps':>8} {'cycle s':>8} "
-        f"{'corners s':>9}"
+        f"{'corners s':>9} {'shorter':>7}"
     )
     fast_plans: dict[str, Plan] = {}
     for name in names:
@@ -92,7 +93,7 @@ def plans(names: list[str], modes: list[str]) -> dict[str, Plan]:
                 f"{name:<10} {mode:<6} {outcome:<8} {secs:7.1f} {ratio:6.2f} {cmd:6.1f} "
                 f"{secs / max(checks, 1) * 1e6:7.1f} {int(checks):8d} "
                 f"{int(stats.get('restarts', 0)):8d} {int(stats.get('regrasps', 0)):8d} "
-                f"{cycle:8.1f} {corners:9.1f}",
+                f"{cycle:8.1f} {corners:9.1f} {1.0 - cycle / corners:7.0%}",
                 flush=True,
             )
     return fast_plans

@@ -181,7 +181,7 @@ def plan_regrasp(
                 continue
             # The approach along the tool axis, found backwards from the grasp.
             app = follow(kin, coll, np.stack([T_grasp, T_pre]), sol.q, step_m=ctx.step_m)
-            if app.q is None or not all(scene(q) for q in app.q):
+            if app.q is None or scene.first_invalid(app.q) >= 0:
                 counts["approach blocked"] += 1
                 continue
             gap = min(coll.clearance(sol.q, meshes=sweep, floor=False), _ENOUGH_M) + min(
