@@ -246,29 +246,23 @@ class _Grasps:
             check = self._arm_at_part(name, arm, poses, placed)
             drops = self.drops[key] = Drops()
             # Grasps that also leave the next part's way free come first; the others
-            # need the holding arm to regrasp before the next placement. Last, those
-            # with no IK branch free all along the finishing path (at its samples):
-            # their insert is all but sure to fail.
+            # need the holding arm to regrasp before the next placement.
             good: list[Grasp] = []
             fallback: list[Grasp] = []
-            stuck: list[Grasp] = []
             for g in self.for_arm(name, arm):
                 if len(good) >= _GRASPS_PER_ARM:
                     break
                 command_deadline.check(
                     f"grasps of {name!r} for arm {arm!r}: {sum(drops.causes.values())} dropped, "
-                    f"{len(good) + len(fallback) + len(stuck)} usable"
+                    f"{len(good) + len(fallback)} usable"
                 )
                 if drop_cause(check, g, drops) is not None:
                     continue
-                if not next_arm_paths(ctx, name, arm, [g]).paths:
-                    if len(stuck) < _GRASPS_PER_ARM:
-                        stuck.append(g)
-                elif check.free_at(path[-1], g, hold_meshes):
+                if check.free_at(path[-1], g, hold_meshes):
                     good.append(g)
                 elif len(fallback) < _GRASPS_PER_ARM:
                     fallback.append(g)
-            self._usable[key] = (good + fallback + stuck)[:_GRASPS_PER_ARM]
+            self._usable[key] = (good + fallback)[:_GRASPS_PER_ARM]
         return self._usable[key]
 
     def _arm_at_part(
