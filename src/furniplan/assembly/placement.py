@@ -8,8 +8,9 @@ path, by IK on one branch) → hold. The other arm O holds still meanwhile,
 then releases its part and retracts along its tool axis; an O holding nothing
 goes home first, out of P's way. The last placement also releases and retracts P.
 
-Choices tried, in order: every IK branch that follows the finishing path,
-every IK branch that approaches and lifts the part, nearest pairs first.
+Choices tried, in order: every IK branch that follows the finishing path (those
+whose end leaves the next arm a way in first: ``next_arm.py``), every IK branch
+that approaches and lifts the part, nearest pairs first.
 """
 
 from __future__ import annotations

@@ -11,9 +11,11 @@ in the next part's way moves its grip to a placed part out of the way
 (``regrasp``, the paper's future-work grasp planner).
 
 When a placement fails: its other IK branches (inside ``place_part``), then a
-regrasp by the holding arm before it, then the step's other grasps, then (early
-in the order, once) starting with arm B, then the other arm for that step
-(roles swapped, the alternation continuing after it). Each change replans from
+regrasp by the holding arm before it (only when that arm may be in the way and
+has not already tried), then the step's other grasps (passing over those whose
+every insert the holding arm surely blocks where it stands), then (early in the
+order, once) starting with arm B, then the other arm for that step (roles
+swapped, the alternation continuing after it). Each change replans from
 the start, reusing every placement whose inputs did not change (or whose
 motions keep clear of the parts staged elsewhere). When all fail, the
 disassembly planner is asked for another order that avoids the failed
