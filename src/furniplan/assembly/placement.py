@@ -8,14 +8,15 @@ path, by IK on one branch) → hold. The other arm O holds still meanwhile,
 then releases its part and retracts along its tool axis; an O holding nothing
 goes home first, out of P's way. The last placement also releases and retracts P.
 
-Choices tried, in order: every IK branch that follows the finishing path,
-every IK branch that approaches and lifts the part, nearest pairs first.
+Choices tried, in order: every IK branch that follows the finishing path (those
+whose end leaves the next arm a way in first: ``next_arm.py``), every IK branch
+that approaches and lifts the part, nearest pairs first.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +25,8 @@ from numpy.typing import NDArray
 from furniplan import deadline
 from furniplan.assembly.cartesian import follow, line_poses
 from furniplan.assembly.context import (
+    CONTACT_ZONE_M,
+    FREE_TOOL_SPEED_M_S,
     PRE_GRASP_M,
     RETRACT_M,
     SUCTION_S,
@@ -31,16 +34,16 @@ from furniplan.assembly.context import (
     ArmState,
     PlanContext,
 )
+from furniplan.assembly.next_arm import NextArm, in_the_way, room
 from furniplan.assembly.regrasp import (
     blocks,
-    compatible,
     held_state,
     hold_events,
     next_part_sweep,
     plan_regrasp,
 )
 from furniplan.assembly.scene import ArmScene
-from furniplan.assembly.timing import time_optimal, time_path, time_waypoints
+from furniplan.assembly.timing import time_optimal, time_path, time_tool_line, time_waypoints
 from furniplan.geometry.poses import invert
 from furniplan.motion.joint_path import bisection_order, path_states
 from furniplan.plan import Event, Grasp, Segment
@@ -53,11 +56,14 @@ DROP_CLEARANCE_M = 0.04
 
 class StepFailure(Exception):
     """Placing one part failed; ``cause`` says why. ``budget``: some choice failed only
-    because a joint-space search ran out of its budget (so the failure is not proven)."""
+    because a joint-space search ran out of its budget (so the failure is not proven).
+    ``other_arm``: the other (holding) arm may be what is in the way; False when every
+    choice failed in the same way without it (so moving its grip cannot help)."""
 
-    def __init__(self, cause: str, budget: bool = False) -> None:
+    def __init__(self, cause: str, budget: bool = False, other_arm: bool = True) -> None:
         self.cause = cause
         self.budget = budget
+        self.other_arm = other_arm
         super().__init__(cause)
 
 
@@ -72,6 +78,7 @@ class PlacementResult:
     end_s: float
     hold_arm: str | None
     regrasped: bool = False
+    regrasp_failed: bool = False  # it tried to move its grip out of the way and could not
 
 
 class _Timeline:
@@ -90,10 +97,14 @@ class _Timeline:
         straight: bool,
         scene: ArmScene | None = None,
         extra_radius_m: float = 0.0,
+        slow_m: tuple[float, float] | None = None,
     ) -> None:
-        """Add the joint path q (k, 6): a straight tool line (at the tool speed), or a
-        joint path, timed by TOPP-RA along a spline when ``scene`` certifies the
-        spline's samples (else stopping at its corners)."""
+        """Add the joint path q (k, 6): a straight tool line, or a joint path, timed by
+        TOPP-RA along a spline when ``scene`` certifies the spline's samples (else
+        stopping at its corners). A straight line keeps the slow tool speed where it
+        is near contact: all of it, or (``slow_m``) its first and last so many
+        metres, and up to the free tool speed between. Timing never moves a
+        straight line's waypoints."""
         model = self.ctx.model
         v, a = model.max_speed_rad_s, model.max_accel_rad_s2
         tcp = self.ctx.kin[self.arm].tcp(q)[:, :3, 3] if straight else None
@@ -102,7 +113,14 @@ class _Timeline:
         if self.ctx.config.timing == "toppra":
             better = None
             if straight:
+                assert tcp is not None
                 better = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=speed)
+                if slow_m is not None:
+                    fast = time_tool_line(q, v, a, tcp=tcp, slow=_near_contact(tcp, slow_m),
+                                          slow_speed_m_s=TOOL_SPEED_M_S,
+                                          free_speed_m_s=FREE_TOOL_SPEED_M_S)  # fmt: skip
+                    if fast is not None and (better is None or fast.duration_s < better.duration_s):
+                        better = fast
             elif scene is not None and len(q) > 2:
                 better = time_optimal(q, v, a)
                 if better is not None and not _certified(self.ctx, self.arm, better.q, scene,
@@ -125,6 +143,18 @@ class _Timeline:
 
     def wait(self, dt: float) -> None:
         self.t += dt
+
+
+def _near_contact(
+    tcp: NDArray[np.float64], slow_m: tuple[float, float] | None
+) -> NDArray[np.bool_]:
+    """(k,) bool: the waypoints of a tool line through TCP positions tcp (k, 3) within
+    ``slow_m`` (start, end) metres of its ends along it (all of them for None)."""
+    if slow_m is None:
+        return np.ones(len(tcp), dtype=bool)
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))])
+    start, end = slow_m
+    return ((start > 0.0) & (along <= start)) | ((end > 0.0) & (along >= along[-1] - end))
 
 
 def _certified(
@@ -186,7 +216,7 @@ def _release(
     scene = ctx.scene(line.arm, q_other, parts, phase="retract", touching=(name,))
     with ctx.stats.timed("retract"):
         q = _back_off(ctx, line.arm, state.q, scene, RETRACT_M)
-    line.move("retract", q, None, straight=True)
+    line.move("retract", q, None, straight=True, slow_m=(CONTACT_ZONE_M, 0.0))
     return ArmState(q[-1], grip_m=state.grip_m)
 
 
@@ -222,7 +252,7 @@ def _regrasp(
     placed: Mapping[str, NDArray[np.float64]],
     parts: Mapping[str, NDArray[np.float64]],
     next_part: str,
-    next_arm_q: Sequence[NDArray[np.float64]],
+    next_arm: NextArm | None,
 ) -> tuple[ArmState, bool]:
     """Release, retract and grip a placed part clear of ``next_part``'s way; the
     state unchanged (still holding) and False when no such grip is found."""
@@ -237,7 +267,7 @@ def _regrasp(
             _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, err.cause)
             return state, False
         found = plan_regrasp(ctx, line.arm, back[-1], q_other, placed, parts, next_part,
-                             reasons, next_arm_q)  # fmt: skip
+                             reasons, next_arm)  # fmt: skip
     if found is None:
         _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, "; ".join(reasons[:3]))
         return state, False
@@ -245,9 +275,11 @@ def _regrasp(
     events.append(Event(line.t, line.arm, "release", name))
     line.still("release", state.q, name, line.t + SUCTION_S)
     events.append(Event(line.t, line.arm, "suction_off", name))
-    line.move("retract", back, None, straight=True)
-    line.move("transit", transit_q, None, straight=False)
-    line.move("approach", approach_q, None, straight=True)
+    line.move("retract", back, None, straight=True, slow_m=(CONTACT_ZONE_M, 0.0))
+    # Timed along a spline when that is certified in the scene the transit was planned in.
+    transit_scene = ctx.scene(line.arm, q_other, parts, phase="regrasp")
+    line.move("transit", transit_q, None, straight=False, scene=transit_scene)
+    line.move("approach", approach_q, None, straight=True, slow_m=(0.0, CONTACT_ZONE_M))
     on, until = hold_events(line.arm, line.t, hold_name, grasp.width_m)
     events += on
     line.still("hold", approach_q[-1], hold_name, until)
@@ -273,8 +305,12 @@ def _insert_options(
     scene: ArmScene,
     q_near: NDArray[np.float64],
     reasons: list[str],
+    alone: ArmScene,
+    by_other: list[bool],
 ) -> Iterator[NDArray[np.float64]]:
-    """Joint paths following the finishing path, one per IK branch that works (lazily)."""
+    """Joint paths following the finishing path, one per IK branch that works (lazily).
+    ``by_other`` gets True when a branch is blocked only by the other arm (free in
+    ``alone``, the scene without it)."""
     kin = ctx.kin[arm]
     extra = ctx.part_reach_m(part, T_tcp_part)
     for sol in kin.ik(tcp_path[0], q_near):
@@ -286,6 +322,8 @@ def _insert_options(
         hit = _free_path(scene, res.q)
         if hit:
             reasons.append(f"insert on branch {_branch(sol.branch)}: {hit}")
+            if not by_other[0] and not _free_path(alone, res.q):
+                by_other[0] = True
             continue
         yield res.q
 
@@ -417,6 +455,23 @@ def _drop(
     return None
 
 
+def _leaving_room(
+    ctx: PlanContext, arm: str, inserts: _lazy, next_arm: NextArm | None
+) -> Iterator[int]:
+    """Indices of the insert options (up to 8) in the order to try them: those whose end,
+    where the arm then holds, leaves the next arm a way in (``next_arm``) first."""
+    later = []
+    for j in range(8):
+        insert = inserts.get(j)
+        if insert is None:
+            break
+        if next_arm is not None and in_the_way(room(ctx, arm, insert[-1], next_arm), next_arm):
+            later.append(j)
+            continue
+        yield j
+    yield from later
+
+
 def _branch(b: object) -> str:
     s = getattr(b, "shoulder", 0), getattr(b, "elbow", 0), getattr(b, "wrist", 0)
     return "".join("+" if v > 0 else "-" for v in s)
@@ -436,15 +491,17 @@ def place_part(
     last: bool,
     next_part: str | None = None,
     regrasp: bool = False,
-    next_arm_q: Sequence[NDArray[np.float64]] = (),
+    next_arm: NextArm | None = None,
 ) -> PlacementResult:
     """Plan placing ``part`` (step ``index``) by ``arm``; raises ``StepFailure``.
 
     states: both arms at the step's start. placed: parts home (name → final
     pose); staged: parts waiting (name → staged pose), ``part`` among them.
-    next_part: the part placed next; when the holding arm touches its way (or
-    ``regrasp`` is set), the arm moves its grip to a placed part out of the way
-    if it can (else it keeps holding ``part``).
+    next_part: the part placed next; when the holding arm touches its way, stands
+    where ``next_arm`` (the other arm's ways of bringing it home) passes, or
+    ``regrasp`` is set, the arm moves its grip to a placed part out of the way if
+    it can (else it keeps holding ``part``). Of the IK branches that insert the
+    part, those leaving ``next_arm`` a way are tried first.
     """
     other = ctx.other(arm)
     s_p, s_o = states[arm], states[other]
@@ -469,6 +526,8 @@ def place_part(
     reasons: list[str] = []
     extra = ctx.part_reach_m(part, T_tcp_part)
     ins_scene = ctx.scene(arm, s_o.q, rest, phase="insert", carried=held)
+    alone = ctx.scene(arm, None, rest, phase="insert", carried=held)
+    by_other = [False]
     tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
     app_scene = ctx.scene(arm, s_o.q, everything, phase="approach", touching=(part,))
     lift_scene = ctx.scene(arm, s_o.q, rest, phase="lift", carried=held, carried_free=True)
@@ -478,7 +537,7 @@ def place_part(
                              coarse=True)  # fmt: skip
     transit_coarse = ctx.scene(arm, s_o.q, everything, phase="transit", coarse=True)
     inserts = _lazy(_insert_options(ctx, arm, part, T_tcp_part, tcp_path, ins_scene, s_p.q,
-                                    reasons), ctx, "insert")  # fmt: skip
+                                    reasons, alone, by_other), ctx, "insert")  # fmt: skip
     picks = _lazy(_pick_options(ctx, arm, part, T_grasp, T_tcp_part, app_scene, lift_scene,
                                 s_p.q, reasons), ctx, "pick")  # fmt: skip
     top_z = max(
@@ -491,19 +550,18 @@ def place_part(
     entries: dict[int, list[NDArray[np.float64]] | None] = {}
     transits: dict[int, NDArray[np.float64] | None] = {}
     chosen = None
+    motions: list[str] = []  # why the joint motions to an insert failed
     tries = 0
     budget = False  # a joint search ran out of checks: the failure is not proven
-    for j in range(8):
+    for j in _leaving_room(ctx, arm, inserts, next_arm if not last else None):
         insert = inserts.get(j)
-        if insert is None:
-            break
         if j not in entries:
             with ctx.stats.timed("carry"):
                 entries[j] = _pre_insert(ctx, arm, insert, carry_scene, extra, part,
                                          T_tcp_part, top_z)  # fmt: skip
         entry = entries[j]
         if entry is None:
-            reasons.append("the part cannot back out along its finishing path")
+            motions.append("the part cannot back out along its finishing path")
             continue
         for i in range(8):
             pick = picks.get(i)
@@ -517,7 +575,7 @@ def place_part(
                     carry_scene, carry_coarse, arm, pick[1][-1], entry[0][0], key, extra
                 )
             if not carry.found:
-                reasons.append(f"carry: no joint path found ({carry.status})")
+                motions.append(f"carry: no joint path found ({carry.status})")
                 budget = True
                 continue
             if i not in transits:
@@ -526,7 +584,7 @@ def place_part(
                     tr = ctx.joint_path(transit_scene, transit_coarse, arm, s_p.q, pick[0][0], tkey)
                 transits[i] = tr.q
                 if tr.q is None:
-                    reasons.append(f"transit: no joint path found ({tr.status})")
+                    motions.append(f"transit: no joint path found ({tr.status})")
                     budget = True
             transit = transits[i]
             if transit is None:
@@ -538,20 +596,26 @@ def place_part(
             break
     if chosen is None:
         if inserts.get(0) is None:
-            raise StepFailure("no IK branch follows the finishing path: " + "; ".join(reasons[:3]))
+            raise StepFailure(
+                "no IK branch follows the finishing path: " + "; ".join(reasons[:3]),
+                other_arm=by_other[0],
+            )
         if picks.get(0) is None:
             raise StepFailure("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
-        raise StepFailure("; ".join(dict.fromkeys(reasons[-3:])), budget)
+        # Inserts were found: what failed is getting the part to one of them.
+        raise StepFailure("; ".join(dict.fromkeys(motions[-3:] or reasons[-3:])), budget)
     transit_q, (approach_q, lift_q), carry_q, entry_q, insert_q = chosen
 
     line_p.move("transit", transit_q, None, straight=False, scene=transit_scene)
-    line_p.move("approach", approach_q, None, straight=True)
+    line_p.move("approach", approach_q, None, straight=True, slow_m=(0.0, CONTACT_ZONE_M))
     events.append(Event(line_p.t, arm, "suction_on", part))
     line_p.wait(SUCTION_S)
-    line_p.move("lift", lift_q, part, straight=True)
+    line_p.move("lift", lift_q, part, straight=True, slow_m=(CONTACT_ZONE_M, 0.0))
     line_p.move("carry", carry_q, part, straight=False, scene=carry_scene, extra_radius_m=extra)
-    for piece in entry_q:
-        line_p.move("carry", piece, part, straight=True)
+    # The lines into the finishing path's start come slowly over its last stretch.
+    for k, piece in enumerate(entry_q):
+        end = CONTACT_ZONE_M if k == len(entry_q) - 1 else 0.0
+        line_p.move("carry", piece, part, straight=True, slow_m=(0.0, end))
     line_p.move("insert", insert_q, part, straight=True)
     events.append(Event(line_p.t, arm, "hold", part))
     q_hold = insert_q[-1]
@@ -565,18 +629,19 @@ def place_part(
         s_o = _release(ctx, line_o, events, s_o, q_hold, after)
     s_p = ArmState(q_hold, (part, T_tcp_part), grasp.width_m)
     line_p.still("hold", q_hold, part, line_o.t)
-    regrasped = False
+    regrasped = regrasp_failed = False
     if (
         next_part is not None
         and not last
         and (
             regrasp
             or blocks(ctx, arm, q_hold, next_part_sweep(ctx, next_part))
-            or (next_arm_q and not compatible(ctx, arm, q_hold, next_arm_q))
+            or (next_arm is not None and in_the_way(room(ctx, arm, q_hold, next_arm), next_arm))
         )
     ):
         s_p, regrasped = _regrasp(ctx, line_p, events, s_p, s_o.q, now_placed, after,
-                                  next_part, next_arm_q)  # fmt: skip
+                                  next_part, next_arm)  # fmt: skip
+        regrasp_failed = not regrasped
     if last:
         s_p = _release(ctx, line_p, events, s_p, s_o.q, after)
     segments = sorted(line_p.segments + line_o.segments, key=lambda s: (s.start_s, s.arm))
@@ -589,4 +654,5 @@ def place_part(
         end,
         hold_arm,
         regrasped,
+        regrasp_failed,
     )

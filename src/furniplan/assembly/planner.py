@@ -11,9 +11,11 @@ in the next part's way moves its grip to a placed part out of the way
 (``regrasp``, the paper's future-work grasp planner).
 
 When a placement fails: its other IK branches (inside ``place_part``), then a
-regrasp by the holding arm before it, then the step's other grasps, then (early
-in the order, once) starting with arm B, then the other arm for that step
-(roles swapped, the alternation continuing after it). Each change replans from
+regrasp by the holding arm before it (only when that arm may be in the way and
+has not already tried), then the step's other grasps (passing over those whose
+every insert the holding arm surely blocks where it stands), then (early in the
+order, once) starting with arm B, then the other arm for that step (roles
+swapped, the alternation continuing after it). Each change replans from
 the start, reusing every placement whose inputs did not change (or whose
 motions keep clear of the parts staged elsewhere). When all fail, the
 disassembly planner is asked for another order that avoids the failed
@@ -36,6 +38,7 @@ from furniplan import deadline as command_deadline
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.graspable import check_graspable, workcell_for
+from furniplan.assembly.next_arm import NextArm, blocked_by, next_arm_paths
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
@@ -76,14 +79,27 @@ class _Choices:
     # Steps after which the holding arm must regrasp; and those where it did.
     regrasp: set[int] = field(default_factory=set)
     regrasped: set[int] = field(default_factory=set)
+    # Steps whose holding arm tried to regrasp and found no grip: asking again is futile.
+    regrasp_failed: set[int] = field(default_factory=set)
 
 
 class _Failure(Exception):
-    """Step ``index`` (``part`` by ``arm``) failed; ``budget``: not proven (see StepFailure)."""
+    """Step ``index`` (``part`` by ``arm``) failed; ``budget``, ``other_arm``: see
+    StepFailure."""
 
-    def __init__(self, index: int, part: str, arm: str, cause: str, budget: bool = False) -> None:
+    def __init__(
+        self,
+        index: int,
+        part: str,
+        arm: str,
+        cause: str,
+        budget: bool = False,
+        other_arm: bool = True,
+    ) -> None:
         self.index, self.part, self.arm, self.cause = index, part, arm, cause
         self.budget = budget
+        self.other_arm = other_arm  # the holding arm may be in the way
+        self.holder: tuple[str, NDArray[np.float64]] | None = None  # (arm, q) holding
         super().__init__(cause)
 
 
@@ -418,19 +434,11 @@ def _step_key(
 _CARRYING = ("lift", "carry", "insert")
 
 
-def _home_configs(
-    ctx: PlanContext, grasps: _Grasps, name: str, arm: str, chosen: Grasp
-) -> list[NDArray[np.float64]]:
-    """Configurations of ``arm`` holding part ``name`` at its final pose (its chosen
-    grasp first, then its other usable ones; every IK branch free of floor and self)."""
-    T = ctx.plan.finishing_path(name)[-1]
-    out = []
-    for g in [chosen, *(g for g in grasps.usable(name, arm) if g is not chosen)]:
-        coll = ctx.arm_model(arm, g.width_m)
-        for sol in ctx.kin[arm].ik(T @ g.T_part_tcp):
-            if not (coll.hits_floor(sol.q) or coll.self_collides(sol.q)):
-                out.append(sol.q)
-    return out
+def _next_arm(ctx: PlanContext, grasps: _Grasps, name: str, arm: str) -> NextArm:
+    """The ways ``arm`` brings part ``name`` home with its usable grasps, the best
+    first (not the attempt's choice: a placement then does not depend on the next
+    step's grasp, and a restart that changes only that grasp reuses it)."""
+    return next_arm_paths(ctx, name, arm, grasps.usable(name, arm))
 
 
 def _clear_of(
@@ -492,6 +500,7 @@ def _attempt(
         else:
             staged = {n: np.asarray(staging[n], dtype=float) for n in order}
     choices.regrasped.clear()
+    choices.regrasp_failed.clear()
     states = {a: ArmState(ctx.workcell.home(a)) for a in ctx.workcell.arm_names}
     placed: dict[str, NDArray[np.float64]] = {}
     waiting = dict(staged)
@@ -501,11 +510,14 @@ def _attempt(
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
         command_deadline.check(f"{i} of {len(order)} parts placed in this attempt")
         nxt = order[i + 1] if i + 1 < len(order) else None
+        # The next arm: this arm holds where it can come in.
+        after = b"" if nxt is None else arms[i + 1].encode()
         key = _step_key(i, name, arm, chosen[name], states, placed, waiting, t, nxt,
-                        i in choices.regrasp)  # fmt: skip
+                        i in choices.regrasp) + after  # fmt: skip
         res = cache.get(key)
         loose = _step_key(i, name, arm, chosen[name], states, placed, {}, t, nxt,
-                          i in choices.regrasp) + "|".join(sorted(waiting)).encode()  # fmt: skip
+                          i in choices.regrasp) + after  # fmt: skip
+        loose += "|".join(sorted(waiting)).encode()
         if res is None and loose in moved_cache:
             # The same step with some other waiting parts staged elsewhere: reuse it
             # if its motions keep clear of them where they are now.
@@ -518,8 +530,7 @@ def _attempt(
                 res = place_part(
                     ctx, i, name, arm, chosen[name], staged[name], states, placed, waiting, t,
                     last=i == len(order) - 1, next_part=nxt, regrasp=i in choices.regrasp,
-                    next_arm_q=[] if nxt is None else _home_configs(ctx, grasps, nxt, arms[i + 1],
-                                                                    chosen[nxt]),
+                    next_arm=None if nxt is None else _next_arm(ctx, grasps, nxt, arms[i + 1]),
                 )  # fmt: skip
             except StepFailure as err:
                 res = err
@@ -528,10 +539,16 @@ def _attempt(
                 moved_cache[loose] = (dict(waiting), res)
         if isinstance(res, StepFailure):
             _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
-            raise _Failure(i, name, arm, res.cause, res.budget)
+            failure = _Failure(i, name, arm, res.cause, res.budget, res.other_arm)
+            held = states[ctx.other(arm)]
+            if held.holding is not None:
+                failure.holder = (ctx.other(arm), held.q)
+            raise failure
         _LOG.debug("step %d (%s, arm %s) placed, regrasp: %s", i + 1, name, arm, res.regrasped)
         if res.regrasped:
             choices.regrasped.add(i)
+        if res.regrasp_failed:
+            choices.regrasp_failed.add(i)
         steps.append(
             Step(i, name, arm, res.hold_arm, chosen[name], staged[name], res.segments,
                  res.start_s, res.end_s)
@@ -722,17 +739,24 @@ def _plan_order(
 
 
 def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: _Failure) -> bool:
-    """Have the previous holder regrasp, else change the failing step's grasp, else
-    (early in the order, once) start with the other arm, else swap the step's arm;
-    False when all are used up."""
+    """Have the previous holder regrasp (when it may be what is in the way), else change
+    the failing step's grasp, else (early in the order, once) start with the other
+    arm, else swap the step's arm; False when all are used up."""
     prev = f.index - 1
-    if prev >= 0 and prev not in choices.regrasp and prev not in choices.regrasped:
+    tried = choices.regrasp | choices.regrasped | choices.regrasp_failed
+    if prev >= 0 and f.other_arm and prev not in tried:
         choices.regrasp.add(prev)
         return True
     usable = grasps.usable(f.part, f.arm)
-    rank = choices.grasp_rank.get(f.part, 0)
-    if rank + 1 < len(usable):
-        choices.grasp_rank[f.part] = rank + 1
+    rank = choices.grasp_rank.get(f.part, 0) + 1
+    if f.holder is not None and f.other_arm:
+        # Grasps whose every insert the holding arm surely blocks where it stands are
+        # passed over: trying them would fail the same way.
+        while rank < len(usable) and blocked_by(ctx, *f.holder, f.part, f.arm, usable[rank]):
+            _LOG.debug("grasp %d of %r passed over: the holding arm blocks it", rank, f.part)
+            rank += 1
+    if rank < len(usable):
+        choices.grasp_rank[f.part] = rank
         return True
     # Early in the order, start with the other arm: the alternation stays whole.
     n = len(ctx.plan.assembly_order)
