@@ -81,6 +81,9 @@ class _Choices:
     regrasped: set[int] = field(default_factory=set)
     # Steps whose holding arm tried to regrasp and found no grip: asking again is futile.
     regrasp_failed: set[int] = field(default_factory=set)
+    # Whether a grasp was passed over unplanned (judged by the holder's pose in an
+    # earlier attempt): a refusal after that is not proven.
+    passed_over: bool = False
 
 
 class _Failure(Exception):
@@ -645,7 +648,8 @@ def _refusal(reason: str, budget: bool) -> NoPlanPossible | BudgetExhausted:
         return NoPlanPossible(reason)
     return BudgetExhausted(
         f"{reason}; not proven impossible: some placements failed only because a "
-        "joint-space search used up its sampling budget",
+        "joint-space search used up its sampling budget, or a grasp was passed over as "
+        "blocked by where the holding arm stood in an earlier attempt",
         "planning both arms",
         reason,
     )
@@ -718,7 +722,8 @@ def _plan_order(
                 never = grasps.held_in_no_order(f.part)
                 if never is not None:
                     raise NoPlanPossible(never) from None
-                raise _OrderFailed(_failure_text(f, history), f.index, budget) from None
+                unproven = budget or choices.passed_over
+                raise _OrderFailed(_failure_text(f, history), f.index, unproven) from None
             ctx.stats.restarts += 1
     stats = _stats(ctx, time.perf_counter() - t_start)
     stats["orders_failed"] = float(orders_failed)
@@ -754,6 +759,7 @@ def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: _Failu
         # passed over: trying them would fail the same way.
         while rank < len(usable) and blocked_by(ctx, *f.holder, f.part, f.arm, usable[rank]):
             _LOG.debug("grasp %d of %r passed over: the holding arm blocks it", rank, f.part)
+            choices.passed_over = True
             rank += 1
     if rank < len(usable):
         choices.grasp_rank[f.part] = rank
