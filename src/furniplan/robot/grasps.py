@@ -17,6 +17,7 @@ outside the assembly) reach it from.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import coal
 import numpy as np
@@ -126,15 +127,24 @@ class _Obstacles:
         ]
         return _Obstacles(
             names=tuple(p.name for p in others),
-            models=tuple(bvh(p.mesh) for p in others),
+            models=tuple(_bvh_of(p) for p in others),
             poses=tuple(transform3s(p.T_world_part) for p in others),
             bounds=np.array([p.bounds for p in others]).reshape(-1, 2, 3),
-            self_model=bvh(part.mesh),
-            triangles=tuple(
-                np.asarray(p.mesh.triangles) @ p.T_world_part[:3, :3].T for p in others
-            ),
+            self_model=_bvh_of(part),
+            triangles=tuple(_world_axes_triangles(p) for p in others),
             poses_np=np.array([p.T_world_part[:3, 3] for p in others]).reshape(-1, 3),
         )
+
+
+@lru_cache(maxsize=1024)
+def _bvh_of(part: Part) -> coal.BVHModelOBBRSS:
+    return bvh(part.mesh)
+
+
+@lru_cache(maxsize=1024)
+def _world_axes_triangles(part: Part) -> NDArray[np.float64]:
+    """(f, 3, 3) the part's triangles turned to the world's axes, about its origin."""
+    return np.asarray(part.mesh.triangles) @ part.T_world_part[:3, :3].T
 
 
 def grasp_candidates(
@@ -181,8 +191,7 @@ def grasp_candidates(
         for i in np.flatnonzero(rep.free):
             assert rep.region is not None
             point = rep.region.to_part(rep.uv[i])
-            for k in range(spins):
-                T = _tcp_pose(rep.region.basis, point, 2.0 * np.pi * k / spins)
+            for T in _tcp_poses(rep.region.basis, point, spins):
                 out.append(GraspCandidate(Grasp(T, rep.index), float(rep.score[i]), point))
     out.sort(key=lambda c: -c.score)
     return tuple(out)
@@ -278,6 +287,25 @@ class _Check:
         return 0.5 * self.cup_diameter_m
 
 
+@dataclass(frozen=True, eq=False)
+class _FaceLayout:
+    """One face's candidate points before any other part is looked at: they depend
+    only on the part (its shape and pose), the cup and which way is out of the
+    assembly, so they are worked out once per part and cup (``_layouts``).
+
+    uv: (m, 2) points where the disc fits; score: (m,); order: best first.
+    self_hit: point index and tool (length, clearance) -> whether the tool there
+        meets the part itself; filled as points are tried.
+    """
+
+    index: int
+    region: _Region | None
+    uv: NDArray[np.float64]
+    score: NDArray[np.float64]
+    order: NDArray[np.int64]
+    self_hit: dict[tuple[int, float, float], bool]
+
+
 def _face_reports(
     part: Part,
     assembly: Assembly,
@@ -291,22 +319,55 @@ def _face_reports(
     Points are tried best first; points within a cup radius of one already
     found free are skipped, and a face stops after ``want`` free points.
     """
-    r, inset = check.radius, check.radius + check.margin_m
+    r = check.radius
+    away = part.centroid - assembly.volume_centroid()
+    away = away / max(float(np.linalg.norm(away)), 1e-12)
+    layouts = _layouts(part, tuple(float(a) for a in away), r, r + check.margin_m, seed)
+    obstacles: _Obstacles | None = None
+    reports: list[_FaceReport] = []
+    for lay in layouts:
+        uv = lay.uv
+        if lay.region is None or not len(uv):
+            reports.append(_FaceReport.empty(lay.index, lay.region))
+            continue
+        if obstacles is None:
+            obstacles = _Obstacles.build(part, assembly, present)
+        free = np.zeros(len(uv), dtype=bool)
+        blockers: set[str] = set()
+        for i in lay.order.tolist():
+            if free.any() and np.linalg.norm(uv[free] - uv[i], axis=1).min() < r:
+                continue
+            deadline.check(f"grasps of {part.name!r}: tool clearance on face {lay.index}")
+            hits = _tool_blockers(part, lay.region, uv[i], check, obstacles)
+            key = (i, check.tool_length_m, check.clearance_m)
+            if "the floor" not in hits and key not in lay.self_hit:
+                lay.self_hit[key] = _meets_itself(lay.region, uv[i], check, obstacles)
+            if "the floor" not in hits and lay.self_hit[key]:
+                hits.add("the part itself")
+            blockers |= hits
+            free[i] = not hits
+            if free.sum() >= want:
+                break
+        reports.append(_FaceReport(lay.index, lay.region, uv, lay.score, free, frozenset(blockers)))
+    return reports
+
+
+@lru_cache(maxsize=512)
+def _layouts(
+    part: Part, away: tuple[float, float, float], r: float, inset: float, seed: int
+) -> tuple[_FaceLayout, ...]:
+    """Each planar face's candidate points, scores and order (see ``_FaceLayout``)."""
     rng = np.random.default_rng(seed)
     size = float(np.linalg.norm(np.ptp(part.mesh.vertices, axis=0)))
     max_area = max((f.area_m2 for f in part.planar_faces), default=1.0)
-    away = part.centroid - assembly.volume_centroid()
-    away = away / max(float(np.linalg.norm(away)), 1e-12)
-    obstacles: _Obstacles | None = None
-    reports: list[_FaceReport] = []
+    none, out = np.zeros((0, 2)), []
     for index, face in enumerate(part.planar_faces):
         deadline.check(f"grasps of {part.name!r}: {index} of {len(part.planar_faces)} faces")
-        if face.area_m2 < np.pi * inset**2:  # cheaper than the outline test below
-            reports.append(_FaceReport.empty(index))
-            continue
-        region = _region(part, face, 2.0 * inset)
-        if len(region.triangles) == 0:
-            reports.append(_FaceReport.empty(index, region))
+        region = None
+        if face.area_m2 >= np.pi * inset**2:  # cheaper than the outline test below
+            region = _region(part, face, 2.0 * inset)
+        if region is None or len(region.triangles) == 0:
+            out.append(_FaceLayout(index, region, none, none[:, 0], none[:, 0].astype(int), {}))
             continue
         # The centroid of the part (the part frame's origin) projected onto the face.
         c_uv = (-region.origin) @ region.basis[:2].T
@@ -319,26 +380,12 @@ def _face_reports(
             W_LEVER * (1.0 - lever / size)
             + W_EDGE * np.minimum((edge - r) / max(r, 1e-9), 1.0)
             + W_AREA * face.area_m2 / max_area
-            + W_OUT * float(n_world @ away)
+            + W_OUT * float(n_world @ np.asarray(away))
             + W_UP * float(n_world[2])
         )
         order = np.argsort(-(score + 1e-9 * rng.random(len(score))), kind="stable")
-        if obstacles is None and len(uv):
-            obstacles = _Obstacles.build(part, assembly, present)
-        free = np.zeros(len(uv), dtype=bool)
-        blockers: set[str] = set()
-        for i in order:
-            if free.any() and np.linalg.norm(uv[free] - uv[i], axis=1).min() < r:
-                continue
-            assert obstacles is not None
-            deadline.check(f"grasps of {part.name!r}: tool clearance on face {index}")
-            hits = _tool_blockers(part, region, uv[i], check, obstacles)
-            blockers |= hits
-            free[i] = not hits
-            if free.sum() >= want:
-                break
-        reports.append(_FaceReport(index, region, uv, score, free, frozenset(blockers)))
-    return reports
+        out.append(_FaceLayout(index, region, uv, score, order, {}))
+    return tuple(out)
 
 
 def _region(part: Part, face: PlanarFace, min_width_m: float) -> _Region:
@@ -420,7 +467,7 @@ def _region_clearance(region: _Region, uv: NDArray[np.float64]) -> NDArray[np.fl
 def _tool_blockers(
     part: Part, region: _Region, uv: NDArray[np.float64], check: _Check, obstacles: _Obstacles
 ) -> set[str]:
-    """What blocks the tool standing on the face at ``uv``: part names, the floor, the part.
+    """What blocks the tool standing on the face at ``uv``: part names or the floor.
 
     The tool is a cylinder of the cup's radius from the face out along the
     normal, ``tool_length_m`` long; it must keep ``clearance_m`` from others.
@@ -456,36 +503,46 @@ def _tool_blockers(
         )
         if d < gap:
             hits.add(repr(obstacles.names[k]))
+    return hits
 
-    # The part itself (an L, a recess): the same cylinder lifted 2 clearances off the face.
+
+def _meets_itself(
+    region: _Region, uv: NDArray[np.float64], check: _Check, obstacles: _Obstacles
+) -> bool:
+    """Whether the tool on the face at ``uv`` meets the part itself (an L, a recess):
+    the tool's cylinder lifted 2 clearances off the face, in the part's frame."""
+    r, length, gap = check.radius, check.tool_length_m, check.clearance_m
+    n = region.basis[2]
     lift = 2.0 * gap + 1e-4
-    T_self = T_part_cyl.copy()
-    T_self[:3, 3] = point + (lift + 0.5 * (length - lift)) * n
+    T_self = np.eye(4)
+    T_self[:3, :3] = np.column_stack([region.basis[0], region.basis[1], n])
+    T_self[:3, 3] = region.to_part(uv) + (lift + 0.5 * (length - lift)) * n
     short = coal.Cylinder(r, max(length - lift, 1e-4))
     d = coal.distance(
         obstacles.self_model,
         coal.Transform3s(),
         short,
         transform3s(T_self),
-        req,
+        coal.DistanceRequest(),
         coal.DistanceResult(),
     )
-    if d < gap:
-        hits.add("the part itself")
-    return hits
+    return bool(d < gap)
 
 
-def _tcp_pose(
-    basis: NDArray[np.float64], point: NDArray[np.float64], spin: float
+def _tcp_poses(
+    basis: NDArray[np.float64], point: NDArray[np.float64], spins: int
 ) -> NDArray[np.float64]:
-    """(4, 4) T_part_tcp at ``point``: z = inward normal, x = face u axis turned by ``spin``."""
+    """(spins, 4, 4) T_part_tcp at ``point``: z = inward normal, x = the face's u axis
+    turned by 2 pi k / spins about it."""
     u, v, n = basis
-    z = -n
-    x = np.cos(spin) * u + np.sin(spin) * v
-    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([x, y, z])
-    T[:3, 3] = point
+    # y = z x x is linear in x = cos u + sin v: with z = -n, (-n) x u = -v and (-n) x v = u.
+    angle = 2.0 * np.pi * np.arange(spins) / spins
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    T = np.zeros((spins, 4, 4))
+    T[:, :3, 0] = c * u + s * v
+    T[:, :3, 1] = s * u - c * v
+    T[:, :3, 2] = -n
+    T[:, :3, 3], T[:, 3, 3] = point, 1.0
     return T
 
 
