@@ -111,6 +111,7 @@ class _Obstacles:
     """The other parts (coal BVHs at their final poses) and the part itself."""
 
     names: tuple[str, ...]
+    parts: tuple[Part, ...]
     models: tuple[coal.BVHModelOBBRSS, ...]
     poses: tuple[coal.Transform3s, ...]
     bounds: NDArray[np.float64]  # (n, 2, 3) world bounds
@@ -127,6 +128,7 @@ class _Obstacles:
         ]
         return _Obstacles(
             names=tuple(p.name for p in others),
+            parts=tuple(others),
             models=tuple(_bvh_of(p) for p in others),
             poses=tuple(transform3s(p.T_world_part) for p in others),
             bounds=np.array([p.bounds for p in others]).reshape(-1, 2, 3),
@@ -294,8 +296,10 @@ class _FaceLayout:
     assembly, so they are worked out once per part and cup (``_layouts``).
 
     uv: (m, 2) points where the disc fits; score: (m,); order: best first.
-    self_hit: point index and tool (length, clearance) -> whether the tool there
-        meets the part itself; filled as points are tried.
+    hit: (point index, tool length, clearance, obstacle) -> whether the tool there
+        meets the obstacle: another part (at its pose), or None for the part itself;
+        filled as points are tried, so each pair is checked once per plan.
+    tools: (point index, tool length, clearance) -> ``_tool_at``'s tool there.
     """
 
     index: int
@@ -303,7 +307,8 @@ class _FaceLayout:
     uv: NDArray[np.float64]
     score: NDArray[np.float64]
     order: NDArray[np.int64]
-    self_hit: dict[tuple[int, float, float], bool]
+    hit: dict[tuple[int, float, float, Part | None], bool]
+    tools: dict[tuple[int, float, float], tuple]
 
 
 def _face_reports(
@@ -338,12 +343,7 @@ def _face_reports(
             if free.any() and np.linalg.norm(uv[free] - uv[i], axis=1).min() < r:
                 continue
             deadline.check(f"grasps of {part.name!r}: tool clearance on face {lay.index}")
-            hits = _tool_blockers(part, lay.region, uv[i], check, obstacles)
-            key = (i, check.tool_length_m, check.clearance_m)
-            if "the floor" not in hits and key not in lay.self_hit:
-                lay.self_hit[key] = _meets_itself(lay.region, uv[i], check, obstacles)
-            if "the floor" not in hits and lay.self_hit[key]:
-                hits.add("the part itself")
+            hits = _tool_blockers(part, lay, i, check, obstacles)
             blockers |= hits
             free[i] = not hits
             if free.sum() >= want:
@@ -367,7 +367,7 @@ def _layouts(
         if face.area_m2 >= np.pi * inset**2:  # cheaper than the outline test below
             region = _region(part, face, 2.0 * inset)
         if region is None or len(region.triangles) == 0:
-            out.append(_FaceLayout(index, region, none, none[:, 0], none[:, 0].astype(int), {}))
+            out.append(_FaceLayout(index, region, none, none[:, 0], none[:, 0].astype(int), {}, {}))
             continue
         # The centroid of the part (the part frame's origin) projected onto the face.
         c_uv = (-region.origin) @ region.basis[:2].T
@@ -384,7 +384,7 @@ def _layouts(
             + W_UP * float(n_world[2])
         )
         order = np.argsort(-(score + 1e-9 * rng.random(len(score))), kind="stable")
-        out.append(_FaceLayout(index, region, uv, score, order, {}))
+        out.append(_FaceLayout(index, region, uv, score, order, {}, {}))
     return tuple(out)
 
 
@@ -464,45 +464,68 @@ def _region_clearance(region: _Region, uv: NDArray[np.float64]) -> NDArray[np.fl
     return np.where(inside, dist, -1.0)
 
 
-def _tool_blockers(
-    part: Part, region: _Region, uv: NDArray[np.float64], check: _Check, obstacles: _Obstacles
-) -> set[str]:
-    """What blocks the tool standing on the face at ``uv``: part names or the floor.
+_ON_FLOOR: tuple = ()  # _tool_at of a tool nearer the floor than the clearance
+
+
+def _tool_at(part: Part, region: _Region, uv: NDArray[np.float64], check: _Check) -> tuple:
+    """The tool standing on the face at ``uv``, at the part's pose: (cylinder, its pose,
+    its box's low and high corners grown by the clearance, a probe point just off the
+    disc centre), or ``_ON_FLOOR`` when it comes nearer the floor than the clearance.
 
     The tool is a cylinder of the cup's radius from the face out along the
-    normal, ``tool_length_m`` long; it must keep ``clearance_m`` from others.
+    normal, ``tool_length_m`` long.
     """
     r, length, gap = check.radius, check.tool_length_m, check.clearance_m
     n = region.basis[2]
-    point = region.to_part(uv)
     # Cylinder frame: z along the outward normal, centred half a tool length out.
     T_part_cyl = np.eye(4)
     T_part_cyl[:3, :3] = np.column_stack([region.basis[0], region.basis[1], n])
-    T_part_cyl[:3, 3] = point + 0.5 * length * n
+    T_part_cyl[:3, 3] = region.to_part(uv) + 0.5 * length * n
     T_world_cyl = part.T_world_part @ T_part_cyl
     axis = T_world_cyl[:3, 2]
     ends = T_world_cyl[:3, 3] + np.outer([-0.5 * length, 0.5 * length], axis)
     lowest = ends[:, 2].min() - r * np.sqrt(max(0.0, 1.0 - axis[2] ** 2))
     if lowest < gap:
-        return {"the floor"}
-
-    hits: set[str] = set()
-    req = coal.DistanceRequest()
-    cyl, tf = coal.Cylinder(r, length), transform3s(T_world_cyl)
+        return _ON_FLOOR
     lo, hi = ends.min(axis=0) - r - gap, ends.max(axis=0) + r + gap
-    near = np.all((obstacles.bounds[:, 0] <= hi) & (obstacles.bounds[:, 1] >= lo), axis=1)
     # A point just off the disc centre inside another part: the disc lies buried in it
     # (a BVH distance sees surfaces only, and a thick enough solid may hold the whole tool).
     probe = (T_world_cyl[:3, 3] - (0.5 * length - gap) * axis)[None]
+    return coal.Cylinder(r, length), transform3s(T_world_cyl), lo, hi, probe
+
+
+def _tool_blockers(
+    part: Part, lay: _FaceLayout, i: int, check: _Check, obstacles: _Obstacles
+) -> set[str]:
+    """What blocks the tool standing on face ``lay`` at its point ``i``: part names,
+    the floor, the part itself (``_tool_at``'s tool must keep ``clearance_m`` from
+    them)."""
+    assert lay.region is not None
+    region, uv = lay.region, lay.uv[i]
+    length, gap = check.tool_length_m, check.clearance_m
+    tool = lay.tools.get((i, length, gap))
+    if tool is None:
+        tool = lay.tools[(i, length, gap)] = _tool_at(part, region, uv, check)
+    if tool == _ON_FLOOR:
+        return {"the floor"}
+    cyl, tf, lo, hi, probe = tool
+    hits: set[str] = set()
+    near = np.all((obstacles.bounds[:, 0] <= hi) & (obstacles.bounds[:, 1] >= lo), axis=1)
     for k in np.flatnonzero(near):
-        if winding_numbers(probe - obstacles.poses_np[k], obstacles.triangles[k])[0] > 0.5:
+        key = (i, length, gap, obstacles.parts[k])
+        if key not in lay.hit:
+            buried = winding_numbers(probe - obstacles.poses_np[k], obstacles.triangles[k])[0]
+            lay.hit[key] = bool(buried > 0.5) or coal.distance(
+                obstacles.models[k], obstacles.poses[k], cyl, tf,
+                coal.DistanceRequest(), coal.DistanceResult(),
+            ) < gap  # fmt: skip
+        if lay.hit[key]:
             hits.add(repr(obstacles.names[k]))
-            continue
-        d = coal.distance(
-            obstacles.models[k], obstacles.poses[k], cyl, tf, req, coal.DistanceResult()
-        )
-        if d < gap:
-            hits.add(repr(obstacles.names[k]))
+    itself = (i, length, gap, None)
+    if itself not in lay.hit:
+        lay.hit[itself] = _meets_itself(region, uv, check, obstacles)
+    if lay.hit[itself]:
+        hits.add("the part itself")
     return hits
 
 
