@@ -16,8 +16,10 @@ outside the assembly) reach it from.
 
 from __future__ import annotations
 
+import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from typing import Concatenate, ParamSpec, TypeVar
 
 import coal
 import numpy as np
@@ -138,12 +140,31 @@ class _Obstacles:
         )
 
 
-@lru_cache(maxsize=1024)
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+def _per_part(fn: Callable[Concatenate[Part, _P], _R]) -> Callable[Concatenate[Part, _P], _R]:
+    """``fn`` remembered per part and arguments while the part lives (a batch worker
+    planning assembly after assembly keeps none of the earlier ones)."""
+    memo: weakref.WeakKeyDictionary[Part, dict] = weakref.WeakKeyDictionary()
+
+    def cached(part: Part, *args: _P.args, **kwargs: _P.kwargs) -> _R:
+        mine = memo.setdefault(part, {})
+        key = (args, tuple(sorted(kwargs.items())))
+        if key not in mine:
+            mine[key] = fn(part, *args, **kwargs)
+        return mine[key]
+
+    return cached
+
+
+@_per_part
 def _bvh_of(part: Part) -> coal.BVHModelOBBRSS:
     return bvh(part.mesh)
 
 
-@lru_cache(maxsize=1024)
+@_per_part
 def _world_axes_triangles(part: Part) -> NDArray[np.float64]:
     """(f, 3, 3) the part's triangles turned to the world's axes, about its origin."""
     return np.asarray(part.mesh.triangles) @ part.T_world_part[:3, :3].T
@@ -297,7 +318,8 @@ class _FaceLayout:
 
     uv: (m, 2) points where the disc fits; score: (m,); order: best first.
     hit: (point index, tool length, clearance, obstacle) -> whether the tool there
-        meets the obstacle: another part (at its pose), or None for the part itself;
+        meets the obstacle: another part (at its pose; a weak reference, so the
+        layout keeps no other part alive), or None for the part itself;
         filled as points are tried, so each pair is checked once per plan.
     tools: (point index, tool length, clearance) -> ``_tool_at``'s tool there.
     """
@@ -307,7 +329,7 @@ class _FaceLayout:
     uv: NDArray[np.float64]
     score: NDArray[np.float64]
     order: NDArray[np.int64]
-    hit: dict[tuple[int, float, float, Part | None], bool]
+    hit: dict[tuple[int, float, float, weakref.ref[Part] | None], bool]
     tools: dict[tuple[int, float, float], tuple]
 
 
@@ -352,9 +374,9 @@ def _face_reports(
     return reports
 
 
-@lru_cache(maxsize=512)
+@_per_part
 def _layouts(
-    part: Part, away: tuple[float, float, float], r: float, inset: float, seed: int
+    part: Part, away: tuple[float, ...], r: float, inset: float, seed: int
 ) -> tuple[_FaceLayout, ...]:
     """Each planar face's candidate points, scores and order (see ``_FaceLayout``)."""
     rng = np.random.default_rng(seed)
@@ -512,7 +534,7 @@ def _tool_blockers(
     hits: set[str] = set()
     near = np.all((obstacles.bounds[:, 0] <= hi) & (obstacles.bounds[:, 1] >= lo), axis=1)
     for k in np.flatnonzero(near):
-        key = (i, length, gap, obstacles.parts[k])
+        key = (i, length, gap, weakref.ref(obstacles.parts[k]))
         if key not in lay.hit:
             buried = winding_numbers(probe - obstacles.poses_np[k], obstacles.triangles[k])[0]
             lay.hit[key] = bool(buried > 0.5) or coal.distance(
