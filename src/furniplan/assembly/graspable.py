@@ -3,7 +3,12 @@
 Each part is tried alone, far above the floor, with every tool the arms
 carry: with nothing placed around it and no floor under it, a part without a
 grasp has none in any assembly order or orientation, so searching orders
-cannot help. The refusal names the part and each tool's numbers.
+cannot help. The refusal names the part and each tool's numbers. It is a
+proof (``NoPlanPossible``, exit 2) only when every tool's reason is a fact of
+the part and the tool (no flat face wide enough for the cup, no opposite faces
+within the stroke, heavier than the grip holds); when some tool only ran out
+of the grasps it samples (every one tried collides), it is ``BudgetExhausted``
+(exit 3), saying what was tried.
 """
 
 from __future__ import annotations
@@ -13,10 +18,10 @@ from dataclasses import replace
 import numpy as np
 
 from furniplan.config import PlanConfig
-from furniplan.errors import NoPlanPossible
+from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.robot.tool import Tool, VacuumTool, make_tool
-from furniplan.robot.tool_grasps import friction_of, tool_grasps, why_no_tool_grasp
+from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 from furniplan.robot.workcell import Workcell, default_workcell
 
 _ALOFT_M = 10.0  # far above the floor: nothing but the part itself is in the way
@@ -39,29 +44,46 @@ def _tools(workcell: Workcell) -> list[Tool]:
 
 def ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> str:
     """Why some part has no grasp by any tool even alone; "" when every part has one."""
+    return _ungraspable(assembly, workcell, config)[0]
+
+
+def _ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> tuple[str, bool]:
+    """(reason, proven): why some part has no grasp by any tool even alone, and
+    whether every tool's reason is proven; ("", False) when every part has one."""
     friction = friction_of(config)
     for part in assembly.parts:
         T = part.T_world_part.copy()
         T[2, 3] += _ALOFT_M
         alone = replace(part, T_world_part=T)
         solo = Assembly(assembly.name, assembly.source, (alone,), np.eye(4), assembly.units)
-        whys = []
+        whys, proven = [], True
         for tool in _tools(workcell):
             if tool_grasps(tool, alone, solo, present=(), seed=config.seed, friction=friction):
                 break
-            whys.append(why_no_tool_grasp(tool, alone, solo, present=(), friction=friction))
+            why, sure = no_tool_grasp_proof(tool, alone, solo, present=(), friction=friction)
+            whys.append(why)
+            proven &= sure
         else:
             return (
                 f"no tool grasps part {part.name!r} even with nothing else placed, so no "
                 "assembly order can help: " + "; ".join(whys)
-            )
-    return ""
+            ), proven
+    return "", False
 
 
 def check_graspable(
     assembly: Assembly, config: PlanConfig, workcell: Workcell | None = None
 ) -> None:
-    """Raise ``NoPlanPossible`` when some part has no grasp by any tool (see module)."""
-    why = ungraspable(assembly, workcell_for(config) if workcell is None else workcell, config)
-    if why:
+    """Raise ``NoPlanPossible`` when some part provably has no grasp by any tool, and
+    ``BudgetExhausted`` when none of the grasps sampled works (see module)."""
+    cell = workcell_for(config) if workcell is None else workcell
+    why, proven = _ungraspable(assembly, cell, config)
+    if not why:
+        return
+    if proven:
         raise NoPlanPossible(why)
+    raise BudgetExhausted(
+        f"no plan found: {why}; not proven impossible: only a finite sample of grasps was tried",
+        "checking every part has a grasp",
+        why,
+    )

@@ -28,6 +28,7 @@ import coal
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
@@ -66,6 +67,9 @@ class _Report:
     friction: list[str] = field(default_factory=list)
     blockers: set[str] = field(default_factory=set)
     tried: int = 0
+    torque_only: bool = False  # friction fails only by the torque at the levers sampled
+    slid: int = 0  # grasps slid to an edge (``_edge_shift``)
+    turned: int = 0  # of those, how many the weight turns in the pads
 
 
 def antipodal_candidates(
@@ -103,27 +107,66 @@ def explain_no_antipodal(
     seed: int = 0,
 ) -> str:
     """Why ``antipodal_candidates`` (same options) finds nothing; "" when it finds one."""
+    return explain_no_antipodal_proof(
+        part, assembly, tool, present=present, friction=friction, seed=seed
+    )[0]
+
+
+def explain_no_antipodal_proof(
+    part: Part,
+    assembly: Assembly,
+    tool: ParallelJawTool,
+    *,
+    present: tuple[str, ...] | None = None,
+    friction: Friction = Friction(),  # noqa: B008
+    seed: int = 0,
+) -> tuple[str, bool]:
+    """``explain_no_antipodal``'s reason, and whether it is proven: a fact of the
+    part and the gripper (no two opposite faces on the whole mesh; every opposite
+    pair found wider than the stroke; the part heavier than the payload or than
+    friction holds at any grasp) rather than the end of a finite sample of grasps
+    (every grasp tried collides, or turns in the pads)."""
     found, rep = _search(part, assembly, tool, present, friction, seed, 600, 10, 0.95, 40, 0.002)
     if found:
-        return ""
+        return "", False
     label, jaws = f"part {part.name!r}", f"the {tool.label}'s"
     if rep.pairs == 0 or not np.isfinite(rep.narrowest_m):
-        return f"{label} has no two opposite parallel faces for {jaws} pads"
+        text = f"{label} has no two opposite parallel faces for {jaws} pads"
+        if _has_opposite_faces(part.mesh, 0.95):
+            return text + " among the 600 surface points sampled", False
+        return text, True
     if rep.fitting == 0:
         return (
             f"{label}: its narrowest width between opposite faces is "
             f"{rep.narrowest_m * 1e3:.0f} mm, wider than {jaws} {tool.stroke_m * 1e3:.0f} mm "
             f"stroke (it grips at most {tool.max_width_m * 1e3:.0f} mm, opening "
             f"{tool.open_margin_m * 1e3:.0f} mm round the part)"
-        )
+        ), True
     if rep.tried == 0 and rep.friction:
-        return f"{label}: {jaws} grip cannot hold it: {rep.friction[0]}"
+        # Payload and total force do not depend on where the part is held; the
+        # torque does, and only the pairs sampled were measured.
+        return f"{label}: {jaws} grip cannot hold it: {rep.friction[0]}", not rep.torque_only
     hit = ", ".join(sorted(rep.blockers)) or "the part itself"
-    return (
+    text = (
         f"{label}: every one of the {rep.tried} parallel grasps tried "
         f"({rep.fitting} opposite-face pairs within {jaws} stroke) puts the fingers or "
         f"palm into {hit}"
     )
+    if rep.turned:
+        text += (
+            f"; of the {rep.slid} slid out to an edge to free the palm, {rep.turned} hold "
+            f"it so far from its centre of mass that its weight turns it in the pads"
+        )
+    return text, False
+
+
+def _has_opposite_faces(mesh: trimesh.Trimesh, normal_cos: float) -> bool:
+    """Whether any two of the mesh's faces have normals opposite within ``normal_cos``."""
+    n = np.unique(np.round(mesh.face_normals, 4), axis=0)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    # |a + b|^2 = 2 + 2 a.b: a.b <= -cos  <=>  |a - (-b)| <= sqrt(2 - 2 cos).
+    dist, _ = cKDTree(n).query(-n, distance_upper_bound=np.sqrt(2.0 - 2.0 * normal_cos) + 1e-3)
+    return bool(np.isfinite(dist).any())
 
 
 def _search(
@@ -157,34 +200,51 @@ def _search(
     lever = np.linalg.norm(np.cross(-centre, axis), axis=1)
     held = _holds(part, tool, friction, lever, rep)
     order = [i for i in np.argsort(lever, kind="stable") if held[i]]
-    picked = _spread(centre, order, 0.5 * tool.pad_width_m, max_pairs)
+    picked = _spread(centre, axis, width, order, 0.5 * tool.pad_width_m, max_pairs)
     if not picked:
         return (), rep
     size = max(float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))), 1e-9)
     away = part.centroid - assembly.volume_centroid()
     away /= max(float(np.linalg.norm(away)), 1e-12)
     checker = _Clearance(part, assembly, present, clearance_m)
+    torque_ok = _torque_limit(part, tool, friction)
     out: list[GraspCandidate] = []
+
+    def attempt(T: NDArray[np.float64], w: float, ax: NDArray[np.float64]) -> set[str]:
+        """Try one grasp frame; keep it when it works, else say what it hits."""
+        rep.tried += 1
+        deadline.check(f"antipodal grasps of {part.name!r}: {rep.tried} tried")
+        lev = float(np.linalg.norm(np.cross(-T[:3, 3], ax)))
+        if not torque_ok(lev):
+            return {"friction"}
+        cover = _pad_cover(mesh, tool, T, w)
+        if cover <= 0.0:
+            return {"empty space beside the part (the pads miss it)"}
+        hits = checker.blockers(tool, T, w)
+        if hits:
+            return hits
+        out_w = -(part.T_world_part[:3, :3] @ T[:3, 2])  # the way the tool stands out
+        score = (
+            W_LEVER * (1.0 - lev / size)
+            + W_PAD * cover
+            + W_OUT * float(out_w @ away)
+            + W_UP * float(out_w[2])
+        )
+        out.append(GraspCandidate(Grasp(T, -1, w), score, T[:3, 3].copy()))
+        return set()
+
     for i in picked:
-        for T in _frames(centre[i], axis[i], angles):
-            rep.tried += 1
-            deadline.check(f"antipodal grasps of {part.name!r}: {rep.tried} tried")
-            cover = _pad_cover(mesh, tool, T, float(width[i]))
-            if cover <= 0.0:
-                rep.blockers.add("empty space beside the part (the pads miss it)")
-                continue
-            hits = checker.blockers(tool, T, float(width[i]))
-            if hits:
-                rep.blockers |= hits
-                continue
-            out_w = -(part.T_world_part[:3, :3] @ T[:3, 2])  # the way the tool stands out
-            score = (
-                W_LEVER * (1.0 - lever[i] / size)
-                + W_PAD * cover
-                + W_OUT * float(out_w @ away)
-                + W_UP * float(out_w[2])
-            )
-            out.append(GraspCandidate(Grasp(T, -1, float(width[i])), score, centre[i].copy()))
+        w = float(width[i])
+        for T0 in _frames(centre[i], axis[i], angles):
+            hits = attempt(T0, w, axis[i])
+            # Where the palm or fingers would enter the part (a panel gripped far
+            # from its edge), slide the grasp towards the edge behind the pads.
+            T1 = _edge_shift(mesh, tool, T0, w) if "the part itself" in hits else None
+            if T1 is not None:
+                rep.slid += 1
+                hits = attempt(T1, w, axis[i])
+                rep.turned += "friction" in hits
+            rep.blockers |= hits - {"friction"}
     out.sort(key=lambda c: -c.score)
     return tuple(out), rep
 
@@ -193,27 +253,47 @@ def _pairs(
     mesh: trimesh.Trimesh, samples: int, seed: int, normal_cos: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """(p, q, width): surface points, where their inward rays leave the part, and the
-    distance between, for the antipodal pairs among ``samples`` sampled points."""
+    distance between, for the antipodal pairs among ``samples`` sampled points.
+
+    A ray gives two pairs where it leaves the part more than once: where it first
+    leaves (a wall, a panel's thickness) and where it last does (across a tube or
+    a hollow profile, whose outer walls the pads close on)."""
     points, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
     normals = mesh.face_normals[faces]
-    hit, ray, tri = _first_hits(mesh, points, -normals)
-    if not len(ray):
-        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
-    opposite = np.einsum("ij,ij->i", normals[ray], mesh.face_normals[tri]) <= -normal_cos
-    p, q = points[ray][opposite], hit[opposite]
-    return p, q, np.linalg.norm(q - p, axis=1)
+    ps, qs = [], []
+    for hit, ray, tri in (_first_hits(mesh, points, -normals),
+                          _first_hits(mesh, points, -normals, last=True)):  # fmt: skip
+        opposite = np.einsum("ij,ij->i", normals[ray], mesh.face_normals[tri]) <= -normal_cos
+        ps.append(points[ray][opposite])
+        qs.append(hit[opposite])
+    p, q = np.vstack(ps), np.vstack(qs)
+    width = np.linalg.norm(q - p, axis=1)
+    # A ray leaving once gives the same pair twice: keep one.
+    n_first = len(ps[0])
+    dup = np.zeros(len(p), dtype=bool)
+    if n_first and len(p) > n_first:
+        key_first = {tuple(np.round(np.r_[a, b], 9)) for a, b in zip(ps[0], qs[0], strict=True)}
+        dup[n_first:] = [tuple(np.round(np.r_[a, b], 9)) in key_first
+                         for a, b in zip(ps[1], qs[1], strict=True)]  # fmt: skip
+    return p[~dup], q[~dup], width[~dup]
 
 
 def _first_hits(
-    mesh: trimesh.Trimesh, origins: NDArray[np.float64], dirs: NDArray[np.float64]
+    mesh: trimesh.Trimesh,
+    origins: NDArray[np.float64],
+    dirs: NDArray[np.float64],
+    *,
+    last: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """(hit, ray, triangle) of each ray's nearest hit ahead of its origin (the
-    triangle a ray starts on is not a hit)."""
+    triangle a ray starts on is not a hit); with ``last``, its farthest."""
     hit, ray, tri = mesh.ray.intersects_location(origins, dirs, multiple_hits=True)
+    if not len(ray):
+        return np.zeros((0, 3)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     ahead = np.einsum("ij,ij->i", hit - origins[ray], dirs[ray])
     keep = ahead > 1e-7 * max(float(mesh.scale), 1e-9)
     hit, ray, tri, ahead = hit[keep], ray[keep], tri[keep], ahead[keep]
-    order = np.lexsort((ahead, ray))
+    order = np.lexsort((-ahead if last else ahead, ray))
     first = order[np.r_[True, ray[order][1:] != ray[order][:-1]]] if len(order) else order
     return hit[first], ray[first], tri[first]
 
@@ -237,12 +317,10 @@ def _holds(
             f"the {grip:.0f} N of friction (μ = {friction.mu:g}, {tool.grip_force_n:.0f} N grip)"
         )
         return np.zeros(len(lever), dtype=bool)
-    # Torsional friction of a pad: μ F times the pads' mean distance from their centre.
-    u = (np.arange(8) + 0.5) / 8 - 0.5
-    gu, gv = np.meshgrid(u * tool.pad_width_m, u * tool.pad_length_m)
-    r_eff = float(np.hypot(gu, gv).mean())
+    r_eff = _r_eff(tool)
     ok = weight * lever <= grip * r_eff
     if not ok.any():
+        rep.torque_only = True
         rep.friction.append(
             f"its weight ({weight:.0f} N) turns it in the pads at every grasp: "
             f"{weight * lever.min():.2f} N·m at the nearest ({lever.min() * 1e3:.0f} mm from "
@@ -251,14 +329,87 @@ def _holds(
     return np.asarray(ok)
 
 
-def _spread(centre: NDArray[np.float64], order: list[int], gap: float, k: int) -> list[int]:
-    """Up to ``k`` of ``order`` (best first), each ``gap`` from those taken before."""
-    taken: list[int] = []
+def _r_eff(tool: ParallelJawTool) -> float:
+    """Torsional friction of a pad: μ F times the pads' mean distance from their centre."""
+    u = (np.arange(8) + 0.5) / 8 - 0.5
+    gu, gv = np.meshgrid(u * tool.pad_width_m, u * tool.pad_length_m)
+    return float(np.hypot(gu, gv).mean())
+
+
+def _torque_limit(part: Part, tool: ParallelJawTool, friction: Friction):  # noqa: ANN202
+    """lever (m) → whether the pads' torsional friction holds the weight's torque."""
+    weight = part.volume_m3 * friction.density_kg_m3 * G_M_S2
+    limit = 2.0 * friction.mu * tool.grip_force_n * _r_eff(tool)
+    return lambda lever: weight * lever <= limit
+
+
+def _edge_shift(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: float
+) -> NDArray[np.float64] | None:
+    """``T`` slid along its approach so the part's edge behind the pads lies midway
+    between the pads' top and the palm's face: the pads stay whole on the faces,
+    the palm stands off the edge. None when there is no such edge (the ray back
+    towards the flange does not leave the part within the palm's reach) or the
+    faces do not go on parallel, ``w`` apart, at the slid centre.
+
+    T: (4, 4) T_part_tcp with x the grasp axis, z the approach; w: width, metres.
+    """
+    x, z, c = T[:3, 0], T[:3, 2], T[:3, 3]
+    hit, ray, _ = _first_hits(mesh, c[None, :], -z[None, :])
+    if not len(ray):
+        return None
+    behind = float(np.linalg.norm(hit[0] - c))  # centre to the edge, towards the flange
+    top, palm = 0.5 * tool.pad_length_m, tool.length_m - tool.palm_depth_m
+    want = 0.5 * (top + palm)
+    if behind <= want:
+        return None  # the edge is already near: shifting away would not free the palm
+    c2 = c - (behind - want) * z
+    # The faces go on under the slid pads: each side's surface at w/2 from the centre.
+    hit, ray, tri = _first_hits(mesh, np.stack([c2, c2]), np.stack([x, -x]))
+    if len(ray) != 2:
+        return None
+    d = np.linalg.norm(hit - c2, axis=1)
+    n = mesh.face_normals[tri]
+    if np.any(np.abs(d - 0.5 * w) > 5e-4) or np.any(np.abs(np.einsum("ij,j->i", n, x)) < 0.95):
+        return None
+    out = T.copy()
+    out[:3, 3] = c2
+    return out
+
+
+def _spread(
+    centre: NDArray[np.float64],
+    axis: NDArray[np.float64],
+    width: NDArray[np.float64],
+    order: list[int],
+    gap: float,
+    k: int,
+) -> list[int]:
+    """Up to ``k`` of ``order`` (best first), each ``gap`` from those taken before,
+    taken in turn from each family of pairs (the same axis up to sign and the same
+    width to the millimetre, best family first): a groove through the centre
+    must not use up every pick before the panel's own thickness is tried."""
+    lead = np.argmax(np.abs(axis) > 1e-6, axis=1)  # each axis's first non-zero component
+    sign = np.sign(axis[np.arange(len(axis)), lead])
+    key = np.column_stack([np.round(axis * sign[:, None], 1), np.round(width * 1e3)])
+    families: dict[tuple[float, ...], list[int]] = {}
     for i in order:
-        if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in taken):
-            taken.append(int(i))
+        families.setdefault(tuple(key[i].tolist()), []).append(int(i))
+    queues = list(families.values())  # in order of each family's best pair
+    taken: list[int] = []
+    while queues and len(taken) < k:
+        left = []
+        for queue in queues:
+            while queue:
+                i = queue.pop(0)
+                if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in taken):
+                    taken.append(i)
+                    break
+            if queue:
+                left.append(queue)
             if len(taken) == k:
                 break
+        queues = left
     return taken
 
 

@@ -222,14 +222,34 @@ def explain_no_grasp(
     present: tuple[str, ...] | None = None,
 ) -> str:
     """Why ``grasp_candidates`` (same options) finds nothing for ``part``; "" when it finds one."""
+    return explain_no_grasp_proof(
+        part, assembly, contacts, cup_diameter_m=cup_diameter_m, tool_length_m=tool_length_m,
+        margin_m=margin_m, clearance_m=clearance_m, present=present,
+    )[0]  # fmt: skip
+
+
+def explain_no_grasp_proof(
+    part: Part,
+    assembly: Assembly,
+    contacts: Touching | None = None,
+    *,
+    cup_diameter_m: float = 0.05,
+    tool_length_m: float = 0.12,
+    margin_m: float = 0.003,
+    clearance_m: float = 0.003,
+    present: tuple[str, ...] | None = None,
+) -> tuple[str, bool]:
+    """``explain_no_grasp``'s reason, and whether it is a fact of the faces' shapes
+    (no flat face, none wide enough for the cup) rather than of the places sampled
+    on them (every sampled place covered)."""
     label = f"part {part.name!r}"
     cup = f"{cup_diameter_m * 1e3:.0f} mm suction cup"
     if not part.planar_faces:
-        return f"{label} has no flat face for the {cup}"
+        return f"{label} has no flat face for the {cup}", True
     check = _Check(cup_diameter_m, tool_length_m, margin_m, clearance_m)
     reports = _face_reports(part, assembly, check, present, 1, 0)
     if any(r.free.any() for r in reports):
-        return ""
+        return "", False
     fitting = [r for r in reports if len(r.uv)]
     if not fitting:
         exposed = set(
@@ -248,7 +268,7 @@ def explain_no_grasp(
             f"{label}: largest {which} {_size_mm(part, best.index)} is too narrow for the "
             f"{cup}, which needs a {cup_diameter_m * 1e3 + 2 * margin_m * 1e3:.0f} mm flat disc "
             "free of edges and holes (a smaller cup, `--cup MM`, may fit)"
-        )
+        ), True
     faces = "; ".join(
         f"face {r.index} ({_size_mm(part, r.index)}, "
         f"normal {_axis_name(part.planar_faces[r.index].normal)}) "
@@ -261,7 +281,7 @@ def explain_no_grasp(
         f"{label}: every flat face wide enough for the {cup} is covered at the final pose "
         f"(tool {tool_length_m * 1e3:.0f} mm long, {clearance_m * 1e3:.0f} mm clearance): "
         f"{faces}{touch}"
-    )
+    ), False
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,12 @@ from __future__ import annotations
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
-from furniplan.robot.antipodal import Friction, antipodal_candidates, explain_no_antipodal
-from furniplan.robot.grasps import GraspCandidate, explain_no_grasp, grasp_candidates
+from furniplan.robot.antipodal import (
+    Friction,
+    antipodal_candidates,
+    explain_no_antipodal_proof,
+)
+from furniplan.robot.grasps import GraspCandidate, explain_no_grasp_proof, grasp_candidates
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
 from furniplan.sequence.rules import Touching
 
@@ -51,10 +55,26 @@ def why_no_tool_grasp(
     friction: Friction = Friction(),  # noqa: B008
 ) -> str:
     """Why ``tool_grasps`` (same options) finds nothing; "" when it finds a grasp."""
+    return no_tool_grasp_proof(tool, part, assembly, contacts, present=present,
+                               friction=friction)[0]  # fmt: skip
+
+
+def no_tool_grasp_proof(
+    tool: Tool,
+    part: Part,
+    assembly: Assembly,
+    contacts: Touching | None = None,
+    *,
+    present: tuple[str, ...] | None = None,
+    friction: Friction = Friction(),  # noqa: B008
+) -> tuple[str, bool]:
+    """``why_no_tool_grasp``'s reason, and whether it is proven (a fact of the part's
+    shape, weight and the tool) or only the end of the finite sample of grasps tried."""
     if isinstance(tool, ParallelJawTool):
-        return explain_no_antipodal(part, assembly, tool, present=present, friction=friction)
+        return explain_no_antipodal_proof(part, assembly, tool, present=present,
+                                          friction=friction)  # fmt: skip
     assert isinstance(tool, VacuumTool)
-    return explain_no_grasp(
+    return explain_no_grasp_proof(
         part,
         assembly,
         contacts,
