@@ -314,6 +314,7 @@ def _limits(ctx: PlanContext, arm: str) -> StagingLimits:
         shoulder_height_m=wc.arm.d1,
         tool_length_m=tool.length_m,
         tip_below_tcp_m=below,
+        jaws=tool if isinstance(tool, ParallelJawTool) else None,
     )
 
 

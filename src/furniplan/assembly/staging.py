@@ -23,21 +23,27 @@ from pathlib import Path
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
-from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial import ConvexHull
 
 from furniplan import deadline
+from furniplan.assembly.resting import (
+    SUPPORT_TOL_M,
+    instability,
+    jaw_resting_rotation,
+    rotation_between,
+    support_margin,
+)
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Grasp
+from furniplan.robot.tool import ParallelJawTool
 from furniplan.sequence.plan import DisassemblyPlan
 
 # UR5 numbers (data sheet and DH table) used when no reach predicate is given.
 UR5_REACH_M = 0.85
 UR5_SHOULDER_HEIGHT_M = 0.089159
 
-# Points this close to the lowest point carry the part (real meshes are not flat).
-_SUPPORT_TOL_M = 1.0e-3
 # A part lying on the floor: its height may be off by this much from exact (z = 0).
 _FLOOR_TOL_M = 1.0e-3
 
@@ -67,6 +73,10 @@ class StagingLimits:
     tip_below_tcp_m: how far the tool reaches below the TCP, pointing down
         (parallel jaws: to the fingertips); that stays ``tip_clearance_m`` above
         the floor, so the fingers have room beside the staged part.
+    jaws: the arm's parallel-jaw tool, if it has one: the part then lies on any
+        stable flat side with the grasp axis level and the approach from above,
+        not necessarily vertical, every finger shape ``tip_clearance_m`` above
+        the floor (``resting.jaw_resting_rotation``).
     """
 
     reach_m: float = UR5_REACH_M
@@ -78,6 +88,7 @@ class StagingLimits:
     preferred_radius_m: float = 0.45
     tip_below_tcp_m: float = 0.0
     tip_clearance_m: float = 0.003
+    jaws: ParallelJawTool | None = None
 
 
 def stage_parts(
@@ -124,7 +135,7 @@ def stage_parts(
         deadline.check(f"{len(staged)} of {len(order)} parts staged")
         part, arm, grasp = assembly.part(name), arms_for_parts[name], grasps[name]
         lim = limits if isinstance(limits, StagingLimits) else limits[arm]
-        R_rest = resting_rotation(part, grasp)
+        R_rest = resting_rotation(part, grasp, jaws=lim.jaws, clearance_m=lim.tip_clearance_m)
         lying = part.mesh.vertices @ R_rest.T
         height = float(np.ptp(lying[:, 2]))
         obstacles = [("the assembly area", area, clearance_m)]
@@ -155,25 +166,30 @@ def stage_parts(
     return staged
 
 
-def resting_rotation(part: Part, grasp: Grasp, *, margin_m: float = 0.005) -> NDArray[np.float64]:
+def resting_rotation(
+    part: Part,
+    grasp: Grasp,
+    *,
+    margin_m: float = 0.005,
+    jaws: ParallelJawTool | None = None,
+    clearance_m: float = 0.003,
+) -> NDArray[np.float64]:
     """(3, 3) rotation of the part frame that points the grasp's tool axis down (−z).
 
     The part then rests on what lies beneath; raises ``NoPlanPossible`` when
-    its centre of mass is not at least ``margin_m`` inside that support.
+    its centre of mass is not at least ``margin_m`` inside that support. With
+    ``jaws`` (a parallel-jaw grasp), the part may instead lie on another flat
+    side, the approach tilted (``resting.jaw_resting_rotation``).
     """
+    if jaws is not None and grasp.face_index < 0:
+        return jaw_resting_rotation(part, grasp, jaws, margin_m=margin_m, clearance_m=clearance_m)
     tool_z = grasp.T_part_tcp[:3, 2] / np.linalg.norm(grasp.T_part_tcp[:3, 2])
-    R = _rotation_between(tool_z, np.array([0.0, 0.0, -1.0]))
+    R = rotation_between(tool_z, np.array([0.0, 0.0, -1.0]))
     lying = part.mesh.vertices @ R.T
-    low = lying[lying[:, 2] <= lying[:, 2].min() + _SUPPORT_TOL_M, :2]
-    inside = _support_margin(low)
+    low = lying[lying[:, 2] <= lying[:, 2].min() + SUPPORT_TOL_M, :2]
+    inside = support_margin(low)
     if inside < margin_m:
-        need = f"at least {margin_m * 1e3:.0f} mm inside is needed"
-        if inside == -math.inf:
-            where = "it would balance on an edge or a corner"
-        elif inside < 0:
-            where = f"its centre of mass is {-inside * 1e3:.0f} mm outside its support ({need})"
-        else:
-            where = f"its centre of mass is only {inside * 1e3:.1f} mm inside its support ({need})"
+        where = instability(inside, margin_m)
         if grasp.face_index >= 0:
             lying_how = f"with grasp face {grasp.face_index} up"
             advice = "choose a grasp on a face with a flat face opposite"
@@ -273,7 +289,7 @@ def _place(
     grasp_lying = R_rest @ grasp.T_part_tcp[:3, 3]
     tcp_z = float(grasp_lying[2]) + z_lift
     label = f"part {part.name!r} for arm {arm!r}"
-    tip = _tip_problem(tcp_z, limits)
+    tip = "" if limits.jaws is not None else _tip_problem(tcp_z, limits)
     if tip:
         raise NoPlanPossible(f"cannot stage {label}: {tip}")
     spots, rho_max = _spots(T_world_base, tcp_z, centre, limits, step)
@@ -334,12 +350,12 @@ def staging_height_problem(
     whatever the spot: it cannot lie grasp face up, or its grasp point would lie too
     high for the arm to reach; None when neither."""
     try:
-        R_rest = resting_rotation(part, grasp)
+        R_rest = resting_rotation(part, grasp, jaws=limits.jaws, clearance_m=limits.tip_clearance_m)
     except NoPlanPossible as e:
         return e.reason
     lying = part.mesh.vertices @ R_rest.T
     tcp_z = float((R_rest @ grasp.T_part_tcp[:3, 3])[2] - lying[:, 2].min())
-    tip = _tip_problem(tcp_z, limits)
+    tip = "" if limits.jaws is not None else _tip_problem(tcp_z, limits)
     if tip:
         return tip
     too_high = _radius_in_reach(T_world_base, tcp_z, limits) < limits.min_radius_m
@@ -516,16 +532,6 @@ def _has_non_number(value: object) -> bool:
     return isinstance(value, bool) or not isinstance(value, int | float)
 
 
-def _support_margin(points: NDArray[np.float64]) -> float:
-    """Signed distance of the origin inside the convex hull of (n, 2) points (−inf if flat)."""
-    try:
-        hull = ConvexHull(points)
-    except (QhullError, ValueError):
-        return -math.inf
-    # Hull equations: a·x + b·y + c <= 0 inside, with (a, b) unit.
-    return float(-hull.equations[:, 2].max())
-
-
 def _hull2d(points: NDArray[np.float64]) -> NDArray[np.float64]:
     """(k, 2) convex hull of (n, 2) points, counter-clockwise."""
     return np.asarray(points[ConvexHull(points).vertices], dtype=float)
@@ -549,20 +555,6 @@ def _distance_to_convex(p: NDArray[np.float64], poly: NDArray[np.float64]) -> ND
     t = np.clip((rel * d[None]).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-300), 0, 1)
     dist = np.linalg.norm(rel - t[..., None] * d[None], axis=2).min(axis=1)
     return np.where(outside.any(axis=1), dist, 0.0)
-
-
-def _rotation_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(3, 3) the smallest rotation taking unit vector ``a`` to unit vector ``b``."""
-    v, c = np.cross(a, b), float(a @ b)
-    if c < -1.0 + 1e-12:
-        # Opposite: half a turn about any axis perpendicular to a.
-        axis = np.cross(a, [1.0, 0.0, 0.0])
-        if np.linalg.norm(axis) < 1e-6:
-            axis = np.cross(a, [0.0, 1.0, 0.0])
-        axis /= np.linalg.norm(axis)
-        return 2.0 * np.outer(axis, axis) - np.eye(3)
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + K + K @ K / (1.0 + c)
 
 
 def _rot_z(yaw: float) -> NDArray[np.float64]:

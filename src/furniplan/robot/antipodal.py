@@ -81,7 +81,7 @@ def antipodal_candidates(
     friction: Friction = Friction(),  # noqa: B008 - frozen, safe as a default
     seed: int = 0,
     samples: int = 600,
-    angles: int = 10,
+    angles: int = 12,
     normal_cos: float = 0.95,
     max_pairs: int = 40,
     clearance_m: float = 0.002,
@@ -126,7 +126,7 @@ def explain_no_antipodal_proof(
     pair found wider than the stroke; the part heavier than the payload or than
     friction holds at any grasp) rather than the end of a finite sample of grasps
     (every grasp tried collides, or turns in the pads)."""
-    found, rep = _search(part, assembly, tool, present, friction, seed, 600, 10, 0.95, 40, 0.002)
+    found, rep = _search(part, assembly, tool, present, friction, seed, 600, 12, 0.95, 40, 0.002)
     if found:
         return "", False
     label, jaws = f"part {part.name!r}", f"the {tool.label}'s"

@@ -116,22 +116,41 @@ class Timeline:
 
     def jaw_width(self, arm: str, t: float) -> float:
         """Pads apart (metres) of ``arm``'s parallel jaws at time t: closed on the part
-        (its grasp width) while holding it, else open round the part held before (or,
-        before any hold, the first one) by the tool's margin. 0 for a suction cup."""
+        (its grasp width) while holding it; else open by the tool's margin round a
+        part, as the planner modelled them: round the part let go of while releasing,
+        retracting and moving away (home), round the next part from the transit that
+        brings the arm to it (the segment just before its approach) on. 0 for a
+        suction cup."""
         rec = self.plan.tools.get(arm, {})
         if rec.get("kind") != "parallel":
             return 0.0
         margin, stroke = float(rec.get("open_margin_m", 0.005)), float(rec["stroke_m"])  # type: ignore[arg-type]
-        last = None
         holds = [h for h in self.holds if h.arm == arm]
+        last = None
         for h in holds:
             if h.start_s <= t <= h.end_s:
                 return self._hold_width(h)
-            if h.start_s <= t:
-                last = self._hold_width(h)
+            if h.start_s > t:
+                if last is None or t >= self._opens_for(h):
+                    last = self._hold_width(h)
+                break
+            last = self._hold_width(h)
         if last is None:
-            last = self._hold_width(holds[0]) if holds else stroke - 2 * margin
+            last = stroke - 2 * margin
         return min(last + 2 * margin, stroke)
+
+    def _opens_for(self, h: Hold) -> float:
+        """When ``h``'s arm opens its jaws round ``h``'s part: the start of the approach
+        that ends at the hold, or of the transit just before that approach."""
+        segs = self.segments[h.arm]
+        k = bisect.bisect_right(self._starts[h.arm], h.start_s - 1e-9) - 1
+        start = h.start_s
+        for kind in ("approach", "transit"):
+            if k < 0 or segs[k].kind != kind or segs[k].end_s > start + 1e-6:
+                break
+            start = segs[k].start_s
+            k -= 1
+        return start
 
     def _hold_width(self, h: Hold) -> float:
         """The part's width between the pads during hold ``h``: the width its "hold"
