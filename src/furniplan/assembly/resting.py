@@ -80,6 +80,7 @@ class _Rest:
     tilt_deg: float
     inside_m: float
     room_m: float  # lowest tool point above the floor
+    cost: float  # the approach's tilt less the angle the part tips before it falls (degrees)
 
 
 def jaw_resting_rotation(
@@ -93,7 +94,8 @@ def jaw_resting_rotation(
     """(3, 3) rotation of the part frame laying ``part`` on the floor for the jaws'
     ``grasp`` (see module): stable by ``margin_m``, the grasp axis level, the
     approach at most 60° from straight down, every tool shape with the jaws open
-    round the part ``clearance_m`` above the floor. The least tilted such rest;
+    round the part ``clearance_m`` above the floor. Of those, the one whose
+    approach is least tilted for how far the part tips before it falls;
     raises ``NoPlanPossible`` with the numbers of the best one tried when none.
     """
     T = grasp.T_part_tcp
@@ -112,15 +114,18 @@ def jaw_resting_rotation(
         tilt = math.degrees(math.acos(float(np.clip(-(R @ z)[2], -1.0, 1.0))))
         floor = float((part.mesh.vertices @ R.T)[:, 2].min())
         room = float((corners @ R.T)[:, 2].min()) - floor
-        rests.append(_Rest(R, tilt, support_of(part, R), room))
-    rests.sort(key=lambda r: r.tilt_deg)
+        inside = support_of(part, R)
+        # How far it tips before it falls: a bar stood on its end is barely stable.
+        tip = math.degrees(math.atan2(inside, max(-floor, 1e-9))) if inside > 0 else 0.0
+        rests.append(_Rest(R, tilt, inside, room, tilt - tip))
+    rests.sort(key=lambda r: r.cost)
     for r in rests:
         if r.inside_m >= margin_m and r.room_m >= clearance_m:
             return r.R
     # Say why: the straight-down rest, and the best of the tilted ones.
-    first = rests[0]
+    first = min(rests, key=lambda r: r.tilt_deg)
     parts = [f"with its jaws' approach pointing down: {_why(first, margin_m, clearance_m)}"]
-    tilted = [r for r in rests[1:] if r.tilt_deg > 1e-3]
+    tilted = [r for r in rests if r is not first and r.tilt_deg > 1e-3]
     if tilted:
         best = max(tilted, key=lambda r: min(r.inside_m - margin_m, r.room_m - clearance_m))
         parts.append(

@@ -22,7 +22,7 @@ the part, and, more weakly, the tool standing out of the assembly and up.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import coal
 import numpy as np
@@ -169,6 +169,21 @@ def _has_opposite_faces(mesh: trimesh.Trimesh, normal_cos: float) -> bool:
     return bool(np.isfinite(dist).any())
 
 
+@dataclass(frozen=True)
+class _Intrinsic:
+    """What the search finds from the part's own shape and weight alone, whatever
+    its pose and the other parts: the report so far, and the frames that keep
+    clear of the part itself, with their widths, lever arms and pad cover."""
+
+    mesh: trimesh.Trimesh  # kept so the cache key (its id) stays this mesh's
+    rep: _Report
+    frames: tuple[tuple[NDArray[np.float64], float, float, float], ...]  # (T, w, lever, cover)
+
+
+_INTRINSIC: dict[tuple[object, ...], _Intrinsic] = {}
+_INTRINSIC_MAX = 64
+
+
 def _search(
     part: Part,
     assembly: Assembly,
@@ -182,6 +197,52 @@ def _search(
     max_pairs: int,
     clearance_m: float,
 ) -> tuple[tuple[GraspCandidate, ...], _Report]:
+    key = (id(part.mesh), tool, friction, part.volume_m3, seed, samples, angles, normal_cos,
+           max_pairs)  # fmt: skip
+    known = _INTRINSIC.get(key)
+    if known is None or known.mesh is not part.mesh:
+        known = _intrinsic(part, tool, friction, seed, samples, angles, normal_cos, max_pairs)
+        if len(_INTRINSIC) >= _INTRINSIC_MAX:
+            _INTRINSIC.pop(next(iter(_INTRINSIC)))
+        _INTRINSIC[key] = known
+    rep = replace(known.rep, blockers=set(known.rep.blockers), friction=list(known.rep.friction))
+    if not known.frames:
+        return (), rep
+    mesh = part.mesh
+    size = max(float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))), 1e-9)
+    away = part.centroid - assembly.volume_centroid()
+    away /= max(float(np.linalg.norm(away)), 1e-12)
+    checker = _Clearance(part, assembly, present, clearance_m)
+    out: list[GraspCandidate] = []
+    for k, (T, w, lev, cover) in enumerate(known.frames):
+        deadline.check(f"antipodal grasps of {part.name!r}: {k} of {len(known.frames)} placed")
+        hits = checker.blockers(tool, T, w)
+        if hits:
+            rep.blockers |= hits
+            continue
+        out_w = -(part.T_world_part[:3, :3] @ T[:3, 2])  # the way the tool stands out
+        score = (
+            W_LEVER * (1.0 - lev / size)
+            + W_PAD * cover
+            + W_OUT * float(out_w @ away)
+            + W_UP * float(out_w[2])
+        )
+        out.append(GraspCandidate(Grasp(T.copy(), -1, w), score, T[:3, 3].copy()))
+    out.sort(key=lambda c: -c.score)
+    return tuple(out), rep
+
+
+def _intrinsic(
+    part: Part,
+    tool: ParallelJawTool,
+    friction: Friction,
+    seed: int,
+    samples: int,
+    angles: int,
+    normal_cos: float,
+    max_pairs: int,
+) -> _Intrinsic:
+    """The pose-free half of ``_search`` (see ``_Intrinsic``)."""
     rep = _Report()
     mesh = part.mesh
     p, q, width = _pairs(mesh, samples, seed, normal_cos)
@@ -193,7 +254,7 @@ def _search(
     p, q, width = p[fit], q[fit], width[fit]
     rep.fitting = len(width)
     if not len(width):
-        return (), rep
+        return _Intrinsic(mesh, rep, ())
     axis = (q - p) / width[:, None]
     centre = 0.5 * (p + q)
     # Distance of the centroid (the part frame's origin) from each grasp axis.
@@ -202,51 +263,49 @@ def _search(
     order = [i for i in np.argsort(lever, kind="stable") if held[i]]
     picked = _spread(centre, axis, width, order, 0.5 * tool.pad_width_m, max_pairs)
     if not picked:
-        return (), rep
-    size = max(float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))), 1e-9)
-    away = part.centroid - assembly.volume_centroid()
-    away /= max(float(np.linalg.norm(away)), 1e-12)
-    checker = _Clearance(part, assembly, present, clearance_m)
+        return _Intrinsic(mesh, rep, ())
+    checker = _SelfClearance(part)
     torque_ok = _torque_limit(part, tool, friction)
-    out: list[GraspCandidate] = []
 
-    def attempt(T: NDArray[np.float64], w: float, ax: NDArray[np.float64]) -> set[str]:
-        """Try one grasp frame; keep it when it works, else say what it hits."""
+    def attempt(T: NDArray[np.float64], w: float, ax: NDArray[np.float64], cover: float) -> str:
+        """What keeps one grasp frame from working on the part alone ("" if nothing)."""
         rep.tried += 1
         deadline.check(f"antipodal grasps of {part.name!r}: {rep.tried} tried")
-        lev = float(np.linalg.norm(np.cross(-T[:3, 3], ax)))
-        if not torque_ok(lev):
-            return {"friction"}
-        cover = _pad_cover(mesh, tool, T, w)
+        if not torque_ok(float(np.linalg.norm(np.cross(-T[:3, 3], ax)))):
+            return "friction"
         if cover <= 0.0:
-            return {"empty space beside the part (the pads miss it)"}
-        hits = checker.blockers(tool, T, w)
-        if hits:
-            return hits
-        out_w = -(part.T_world_part[:3, :3] @ T[:3, 2])  # the way the tool stands out
-        score = (
-            W_LEVER * (1.0 - lev / size)
-            + W_PAD * cover
-            + W_OUT * float(out_w @ away)
-            + W_UP * float(out_w[2])
-        )
-        out.append(GraspCandidate(Grasp(T, -1, w), score, T[:3, 3].copy()))
-        return set()
+            return "empty space beside the part (the pads miss it)"
+        return "the part itself" if checker.collides(tool, T, w) else ""
 
-    for i in picked:
-        w = float(width[i])
-        for T0 in _frames(centre[i], axis[i], angles):
-            hits = attempt(T0, w, axis[i])
-            # Where the palm or fingers would enter the part (a panel gripped far
-            # from its edge), slide the grasp towards the edge behind the pads.
-            T1 = _edge_shift(mesh, tool, T0, w) if "the part itself" in hits else None
-            if T1 is not None:
-                rep.slid += 1
-                hits = attempt(T1, w, axis[i])
-                rep.turned += "friction" in hits
-            rep.blockers |= hits - {"friction"}
-    out.sort(key=lambda c: -c.score)
-    return tuple(out), rep
+    # Every frame of every pair picked, its pads' cover cast in one batch of rays.
+    which = [i for i in picked for _ in range(angles)]
+    frames = [T for i in picked for T in _frames(centre[i], axis[i], angles)]
+    widths = width[which]
+    covers = list(_pad_cover(mesh, tool, np.array(frames), widths))
+    results = [attempt(T, float(widths[k]), axis[which[k]], float(covers[k]))
+               for k, T in enumerate(frames)]  # fmt: skip
+    # Where the palm or fingers would enter the part (a panel gripped far from its
+    # edge), the grasp slid towards the edge behind the pads.
+    inner = [k for k, why in enumerate(results) if why == "the part itself"]
+    slid = _edge_shift(mesh, tool, np.array([frames[k] for k in inner]).reshape(-1, 4, 4),
+                       widths[inner])  # fmt: skip
+    moved = [(k, T) for k, T in zip(inner, slid, strict=True) if T is not None]
+    slid_cover = _pad_cover(mesh, tool, np.array([T for _, T in moved]).reshape(-1, 4, 4),
+                            widths[[k for k, _ in moved]])  # fmt: skip
+    for (k, T), cover in zip(moved, slid_cover, strict=True):
+        rep.slid += 1
+        results[k] = attempt(T, float(widths[k]), axis[which[k]], float(cover))
+        rep.turned += results[k] == "friction"
+        frames[k], covers[k] = T, float(cover)
+    kept = []
+    for k, why in enumerate(results):
+        if why:
+            if why != "friction":
+                rep.blockers.add(why)
+            continue
+        lev = float(np.linalg.norm(np.cross(-frames[k][:3, 3], axis[which[k]])))
+        kept.append((frames[k], float(widths[k]), lev, float(covers[k])))
+    return _Intrinsic(mesh, rep, tuple(kept))
 
 
 def _pairs(
@@ -261,8 +320,7 @@ def _pairs(
     points, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
     normals = mesh.face_normals[faces]
     ps, qs = [], []
-    for hit, ray, tri in (_first_hits(mesh, points, -normals),
-                          _first_hits(mesh, points, -normals, last=True)):  # fmt: skip
+    for hit, ray, tri in _first_and_last_hits(mesh, points, -normals):
         opposite = np.einsum("ij,ij->i", normals[ray], mesh.face_normals[tri]) <= -normal_cos
         ps.append(points[ray][opposite])
         qs.append(hit[opposite])
@@ -279,23 +337,30 @@ def _pairs(
 
 
 def _first_hits(
-    mesh: trimesh.Trimesh,
-    origins: NDArray[np.float64],
-    dirs: NDArray[np.float64],
-    *,
-    last: bool = False,
+    mesh: trimesh.Trimesh, origins: NDArray[np.float64], dirs: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """(hit, ray, triangle) of each ray's nearest hit ahead of its origin (the
-    triangle a ray starts on is not a hit); with ``last``, its farthest."""
+    triangle a ray starts on is not a hit)."""
+    return _first_and_last_hits(mesh, origins, dirs)[0]
+
+
+def _first_and_last_hits(
+    mesh: trimesh.Trimesh, origins: NDArray[np.float64], dirs: NDArray[np.float64]
+) -> tuple[tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]], ...]:
+    """``_first_hits``, and the same for each ray's farthest hit."""
     hit, ray, tri = mesh.ray.intersects_location(origins, dirs, multiple_hits=True)
     if not len(ray):
-        return np.zeros((0, 3)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        none = np.zeros((0, 3)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return none, none
     ahead = np.einsum("ij,ij->i", hit - origins[ray], dirs[ray])
     keep = ahead > 1e-7 * max(float(mesh.scale), 1e-9)
     hit, ray, tri, ahead = hit[keep], ray[keep], tri[keep], ahead[keep]
-    order = np.lexsort((-ahead if last else ahead, ray))
-    first = order[np.r_[True, ray[order][1:] != ray[order][:-1]]] if len(order) else order
-    return hit[first], ray[first], tri[first]
+    out = []
+    for key in (ahead, -ahead):
+        order = np.lexsort((key, ray))
+        first = order[np.r_[True, ray[order][1:] != ray[order][:-1]]] if len(order) else order
+        out.append((hit[first], ray[first], tri[first]))
+    return tuple(out)
 
 
 def _holds(
@@ -344,36 +409,43 @@ def _torque_limit(part: Part, tool: ParallelJawTool, friction: Friction):  # noq
 
 
 def _edge_shift(
-    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: float
-) -> NDArray[np.float64] | None:
-    """``T`` slid along its approach so the part's edge behind the pads lies midway
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
+) -> list[NDArray[np.float64] | None]:
+    """Each ``T`` slid along its approach so the part's edge behind the pads lies midway
     between the pads' top and the palm's face: the pads stay whole on the faces,
-    the palm stands off the edge. None when there is no such edge (the ray back
-    towards the flange does not leave the part within the palm's reach) or the
-    faces do not go on parallel, ``w`` apart, at the slid centre.
+    the palm stands off the edge. None where there is no such edge (the ray back
+    towards the flange does not leave the part, or leaves it near enough already)
+    or the faces do not go on parallel, ``w`` apart, at the slid centre.
 
-    T: (4, 4) T_part_tcp with x the grasp axis, z the approach; w: width, metres.
+    T: (n, 4, 4) T_part_tcp with x the grasp axis, z the approach; w: (n,) widths, metres.
     """
-    x, z, c = T[:3, 0], T[:3, 2], T[:3, 3]
-    hit, ray, _ = _first_hits(mesh, c[None, :], -z[None, :])
-    if not len(ray):
-        return None
-    behind = float(np.linalg.norm(hit[0] - c))  # centre to the edge, towards the flange
-    top, palm = 0.5 * tool.pad_length_m, tool.length_m - tool.palm_depth_m
-    want = 0.5 * (top + palm)
-    if behind <= want:
-        return None  # the edge is already near: shifting away would not free the palm
-    c2 = c - (behind - want) * z
+    n = len(T)
+    out: list[NDArray[np.float64] | None] = [None] * n
+    if not n:
+        return out
+    x, z, c = T[:, :3, 0], T[:, :3, 2], T[:, :3, 3]
+    hit, ray, _ = _first_hits(mesh, c, -z)
+    behind = np.full(n, -np.inf)
+    behind[ray] = np.linalg.norm(hit - c[ray], axis=1)  # centre to the edge, flange-wards
+    want = 0.5 * (0.5 * tool.pad_length_m + tool.length_m - tool.palm_depth_m)
+    go = np.flatnonzero(behind > want)
+    if not len(go):
+        return out
+    c2 = c[go] - (behind[go] - want)[:, None] * z[go]
     # The faces go on under the slid pads: each side's surface at w/2 from the centre.
-    hit, ray, tri = _first_hits(mesh, np.stack([c2, c2]), np.stack([x, -x]))
-    if len(ray) != 2:
-        return None
-    d = np.linalg.norm(hit - c2, axis=1)
-    n = mesh.face_normals[tri]
-    if np.any(np.abs(d - 0.5 * w) > 5e-4) or np.any(np.abs(np.einsum("ij,j->i", n, x)) < 0.95):
-        return None
-    out = T.copy()
-    out[:3, 3] = c2
+    hit, ray, tri = _first_hits(mesh, np.vstack([c2, c2]), np.vstack([x[go], -x[go]]))
+    m = len(go)
+    d = np.full(2 * m, np.inf)
+    d[ray] = np.linalg.norm(hit - np.vstack([c2, c2])[ray], axis=1)
+    level = np.zeros(2 * m)
+    level[ray] = np.abs(
+        np.einsum("ij,ij->i", mesh.face_normals[tri], np.vstack([x[go], x[go]])[ray])
+    )
+    ok = (np.abs(d - 0.5 * np.r_[w[go], w[go]]) <= 5e-4) & (level >= 0.95)
+    for j in np.flatnonzero(ok[:m] & ok[m:]):
+        Tj = T[go[j]].copy()
+        Tj[:3, 3] = c2[j]
+        out[int(go[j])] = Tj
     return out
 
 
@@ -433,29 +505,58 @@ def _frames(
 
 
 def _pad_cover(
-    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: float
-) -> float:
-    """Fraction of points over both pads under which the part's surface lies in the
-    pad's plane (within 1 mm): 1 when the pads sit fully on the part."""
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """(n,) fraction of points over both pads under which the part's surface lies in
+    the pad's plane (within 1 mm): 1 when the pads sit fully on the part.
+
+    T: (n, 4, 4) T_part_tcp; w: (n,) the widths gripped, metres."""
+    if not len(T):
+        return np.zeros(0)
     u = np.linspace(-0.4, 0.4, _PAD_GRID)
     gy, gz = np.meshgrid(u * tool.pad_width_m, u * tool.pad_length_m)
-    off = np.stack([gy.ravel(), gz.ravel()], axis=1)
-    x, y, z, c = T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3]
+    off = np.stack([gy.ravel(), gz.ravel()], axis=1)  # (k, 2)
+    x, y, z, c = T[:, None, :3, 0], T[:, None, :3, 1], T[:, None, :3, 2], T[:, None, :3, 3]
     standoff = 0.01
     origins, dirs = [], []
     for s in (-1.0, 1.0):
-        base = c + s * (0.5 * w + standoff) * x
-        origins.append(base + off[:, :1] * y + off[:, 1:] * z)
-        dirs.append(np.tile(-s * x, (len(off), 1)))
-    o, d = np.vstack(origins), np.vstack(dirs)
+        base = c + s * (0.5 * w[:, None, None] + standoff) * x
+        origins.append(base + off[None, :, :1] * y + off[None, :, 1:] * z)
+        dirs.append(np.broadcast_to(-s * x, origins[-1].shape))
+    o = np.concatenate(origins, axis=1).reshape(-1, 3)
+    d = np.concatenate(dirs, axis=1).reshape(-1, 3)
     hit, ray, _ = _first_hits(mesh, o, d)
     dist = np.full(len(o), np.inf)
     dist[ray] = np.linalg.norm(hit - o[ray], axis=1)
-    return float(np.mean(np.abs(dist - standoff) <= 1e-3))
+    on = (np.abs(dist - standoff) <= 1e-3).reshape(len(T), -1)
+    return np.asarray(on.mean(axis=1), dtype=float)
+
+
+class _SelfClearance:
+    """The fingers and palm against the part itself."""
+
+    def __init__(self, part: Part) -> None:
+        self.model = bvh(part.mesh)
+        self.req, self.res = coal.CollisionRequest(), coal.CollisionResult()
+
+    def collides(self, tool: ParallelJawTool, T_part_tcp: NDArray[np.float64], w: float) -> bool:
+        """Whether the jaws open round the part, or closed on it (pads then touch
+        it, so they are left out), meet the part at grasp ``T_part_tcp``."""
+        T_part_flange = T_part_tcp @ np.linalg.inv(tool.T_flange_tcp)
+        opened = tool.with_opening(tool.approach_width_m(w))
+        closed = [s for s in tool.with_opening(w).collision_shapes() if "pad" not in s.name]
+        for shape in list(opened.collision_shapes()) + closed:
+            box = coal.Box(*(2.0 * np.asarray(shape.half_extents_m, dtype=float)))
+            T = T_part_flange @ shape.T_flange_shape
+            self.res.clear()
+            if coal.collide(self.model, coal.Transform3s(), box, transform3s(T), self.req,
+                            self.res):  # fmt: skip
+                return True
+        return False
 
 
 class _Clearance:
-    """The fingers and palm against the part itself, the other parts present and the floor."""
+    """The fingers and palm against the other parts present and the floor."""
 
     def __init__(
         self, part: Part, assembly: Assembly, present: tuple[str, ...] | None, gap: float
@@ -471,7 +572,6 @@ class _Clearance:
         self.models = [bvh(p.mesh) for p in others]
         self.poses = [transform3s(p.T_world_part) for p in others]
         self.bounds = np.array([p.bounds for p in others]).reshape(-1, 2, 3)
-        self.self_model = bvh(part.mesh)
         self.req, self.res = coal.CollisionRequest(), coal.CollisionResult()
 
     def blockers(
@@ -479,12 +579,6 @@ class _Clearance:
     ) -> set[str]:
         T_part_flange = T_part_tcp @ np.linalg.inv(tool.T_flange_tcp)
         hits: set[str] = set()
-        # The part itself: jaws open round it, and closed on it (pads then touch it).
-        opened = tool.with_opening(tool.approach_width_m(w))
-        closed = [s for s in tool.with_opening(w).collision_shapes() if "pad" not in s.name]
-        for shape in list(opened.collision_shapes()) + closed:
-            if self._collides(self.self_model, coal.Transform3s(), shape, T_part_flange, 0.0):
-                return {"the part itself"}
         # Neighbours and floor: every finger over its travel, closed to open.
         T_world_flange = self.part.T_world_part @ T_part_flange
         for shape in tool.for_grip(w).collision_shapes():
