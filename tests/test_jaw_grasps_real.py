@@ -95,7 +95,9 @@ def test_a_tube_is_gripped_across_its_outer_walls() -> None:
     part = solo.parts[0]
     grasps = antipodal_candidates(part, solo, ROBOTIQ_2F85, present=())
     assert_free(part, ROBOTIQ_2F85, grasps)
-    assert min(c.grasp.width_m for c in grasps) > 0.02  # across the bore, not a wall
+    # Across the bore; a wall is gripped too, by the tube's open end (sheet steel is),
+    # the inner finger free inside the bore (assert_free).
+    assert sum(c.grasp.width_m > 0.02 for c in grasps) >= 10
     assert explain_no_antipodal_proof(part, solo, ROBOTIQ_2F85, present=()) == ("", False)
 
 

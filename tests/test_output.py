@@ -460,3 +460,39 @@ def test_jaws_close_to_the_width_a_regrasp_records(box_jaws):
     assert Timeline(regrasped).jaw_width("B", t) == pytest.approx(0.035)
     back = plan_from_dict(json.loads(json.dumps(plan_to_dict(regrasped))))
     assert back.events[k].width_m == pytest.approx(0.035)
+
+
+def test_jaws_open_round_the_next_part_from_its_transit_as_the_planner_models_them(box_jaws):
+    # Two parts of different widths on arm B: letting go of the first, the jaws stay
+    # open round it while they retract; from the transit to the next part on, they
+    # open round that one (as the planner checks them), never narrower than it.
+    from dataclasses import replace
+
+    from furniplan.sim.timeline import Timeline
+
+    plan, _ = box_jaws
+    widths = iter([0.02, 0.04, 0.03, 0.05, 0.025, 0.045])
+    steps = tuple(
+        replace(s, grasp=replace(s.grasp, width_m=next(widths))) if s.arm == "B" else s
+        for s in plan.steps
+    )
+    plan = replace(plan, steps=steps)
+    tl = Timeline(plan)
+    holds = [h for h in tl.holds if h.arm == "B"]
+    assert len({round(tl._hold_width(h), 4) for h in holds}) >= 2
+    segs = tl.segments["B"]
+    checked = 0
+    for k, seg in enumerate(segs):
+        mid = 0.5 * (seg.start_s + seg.end_s)
+        if seg.kind == "approach":
+            nxt = next(h for h in holds if h.start_s >= seg.end_s - 1e-9)
+            assert tl.jaw_width("B", mid) == pytest.approx(tl._hold_width(nxt) + 0.01)
+            if k and segs[k - 1].kind == "transit":
+                t = 0.5 * (segs[k - 1].start_s + segs[k - 1].end_s)
+                assert tl.jaw_width("B", t) == pytest.approx(tl._hold_width(nxt) + 0.01)
+            checked += 1
+        if seg.kind == "retract":
+            prev = [h for h in holds if h.end_s <= seg.start_s + 1e-9][-1]
+            assert tl.jaw_width("B", mid) == pytest.approx(tl._hold_width(prev) + 0.01)
+            checked += 1
+    assert checked >= 2

@@ -27,8 +27,9 @@ from furniplan.robot.tool import ParallelJawTool
 
 # Points this close to the lowest point carry the part (real meshes are not flat).
 SUPPORT_TOL_M = 1.0e-3
-# The grasp axis counts as level when it leans at most this (sine of the angle).
-_LEVEL_SIN = 0.02
+# The grasp axis counts as level when it leans at most this (sine of 15°): a round rod's
+# pairs lean a little; the fingers' height above the floor is checked on their corners.
+_LEVEL_SIN = 0.26
 _MAX_TILT_DEG = 60.0
 
 

@@ -43,8 +43,9 @@ W_PAD = 0.5
 W_OUT = 0.25
 W_UP = 0.25
 G_M_S2 = 9.81
-_MIN_WIDTH_M = 0.002
+_MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slivers are not
 _PAD_GRID = 3  # pad points per side checked on the part, per direction
+_TIP_ROOM_M = 0.006  # fingertips stop this short of a part's far side (to lie on it)
 
 
 @dataclass(frozen=True)
@@ -305,6 +306,23 @@ def _intrinsic(
             continue
         lev = float(np.linalg.norm(np.cross(-frames[k][:3, 3], axis[which[k]])))
         kept.append((frames[k], float(widths[k]), lev, float(covers[k])))
+    # Each working grasp whose fingertips reach past the part's far side, also drawn
+    # back: lying on that side, the part is picked with the fingers above the floor.
+    good = [k for k, why in enumerate(results) if not why]
+    shallow = _tip_shift(mesh, tool, np.array([frames[k] for k in good]).reshape(-1, 4, 4),
+                         widths[good])  # fmt: skip
+    drawn = [(k, T) for k, T in zip(good, shallow, strict=True) if T is not None]
+    drawn_T = np.array([T for _, T in drawn]).reshape(-1, 4, 4)
+    drawn_w = widths[[k for k, _ in drawn]]
+    drawn_cover = _pad_cover(mesh, tool, drawn_T, drawn_w)
+    # Each pad on the faces over a third of its length, at least.
+    drawn_each = _pad_cover(mesh, tool, drawn_T, drawn_w, each=True)
+    for (k, T), cover, least in zip(drawn, drawn_cover, drawn_each, strict=True):
+        if least < 1.0 / _PAD_GRID - 1e-9:
+            continue
+        if not attempt(T, float(widths[k]), axis[which[k]], float(cover)):
+            lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
+            kept.append((T, float(widths[k]), lev, float(cover)))
     return _Intrinsic(mesh, rep, tuple(kept))
 
 
@@ -330,8 +348,8 @@ def _pairs(
     n_first = len(ps[0])
     dup = np.zeros(len(p), dtype=bool)
     if n_first and len(p) > n_first:
-        key_first = {tuple(np.round(np.r_[a, b], 9)) for a, b in zip(ps[0], qs[0], strict=True)}
-        dup[n_first:] = [tuple(np.round(np.r_[a, b], 9)) in key_first
+        first = {np.round(np.r_[a, b], 9).tobytes() for a, b in zip(ps[0], qs[0], strict=True)}
+        dup[n_first:] = [np.round(np.r_[a, b], 9).tobytes() in first
                          for a, b in zip(ps[1], qs[1], strict=True)]  # fmt: skip
     return p[~dup], q[~dup], width[~dup]
 
@@ -419,19 +437,44 @@ def _edge_shift(
 
     T: (n, 4, 4) T_part_tcp with x the grasp axis, z the approach; w: (n,) widths, metres.
     """
+    want = 0.5 * (0.5 * tool.pad_length_m + tool.length_m - tool.palm_depth_m)
+    return _slide(mesh, T, w, -1.0, want)
+
+
+def _tip_shift(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
+) -> list[NDArray[np.float64] | None]:
+    """Each ``T`` drawn back along its approach so the fingertips stop ``_TIP_ROOM_M``
+    short of the part's far side: a grasp the part can be picked with lying on
+    that side, the fingers clear of the floor (the pads then cover less of the
+    faces). None where the tips stop short of it already, or where the faces do not
+    go on at the drawn-back centre: the grasp axis still meets them there."""
+    return _slide(mesh, T, w, 1.0, 0.5 * tool.pad_length_m + _TIP_ROOM_M)
+
+
+def _slide(
+    mesh: trimesh.Trimesh,
+    T: NDArray[np.float64],
+    w: NDArray[np.float64],
+    look: float,
+    want: float,
+) -> list[NDArray[np.float64] | None]:
+    """Each ``T`` moved back along its approach (towards the flange) so that the part's
+    boundary, seen from the TCP along ``look`` × the approach, lies ``want`` away:
+    behind (look −1) when it lies farther, ahead (look +1) when nearer."""
     n = len(T)
     out: list[NDArray[np.float64] | None] = [None] * n
     if not n:
         return out
     x, z, c = T[:, :3, 0], T[:, :3, 2], T[:, :3, 3]
-    hit, ray, _ = _first_hits(mesh, c, -z)
-    behind = np.full(n, -np.inf)
-    behind[ray] = np.linalg.norm(hit - c[ray], axis=1)  # centre to the edge, flange-wards
-    want = 0.5 * (0.5 * tool.pad_length_m + tool.length_m - tool.palm_depth_m)
-    go = np.flatnonzero(behind > want)
+    hit, ray, _ = _first_hits(mesh, c, look * z)
+    dist = np.full(n, np.nan)
+    dist[ray] = np.linalg.norm(hit - c[ray], axis=1)  # the TCP to the boundary
+    move = dist - want if look < 0 else want - dist
+    go = np.flatnonzero(move > 1e-4)
     if not len(go):
         return out
-    c2 = c[go] - (behind[go] - want)[:, None] * z[go]
+    c2 = c[go] - move[go][:, None] * z[go]
     # The faces go on under the slid pads: each side's surface at w/2 from the centre.
     hit, ray, tri = _first_hits(mesh, np.vstack([c2, c2]), np.vstack([x[go], -x[go]]))
     m = len(go)
@@ -442,10 +485,10 @@ def _edge_shift(
         np.einsum("ij,ij->i", mesh.face_normals[tri], np.vstack([x[go], x[go]])[ray])
     )
     ok = (np.abs(d - 0.5 * np.r_[w[go], w[go]]) <= 5e-4) & (level >= 0.95)
-    for j in np.flatnonzero(ok[:m] & ok[m:]):
-        Tj = T[go[j]].copy()
-        Tj[:3, 3] = c2[j]
-        out[int(go[j])] = Tj
+    for i in np.flatnonzero(ok[:m] & ok[m:]).tolist():
+        Ti = T[go[i]].copy()
+        Ti[:3, 3] = c2[i]
+        out[int(go[i])] = Ti
     return out
 
 
@@ -505,10 +548,15 @@ def _frames(
 
 
 def _pad_cover(
-    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
+    mesh: trimesh.Trimesh,
+    tool: ParallelJawTool,
+    T: NDArray[np.float64],
+    w: NDArray[np.float64],
+    each: bool = False,
 ) -> NDArray[np.float64]:
     """(n,) fraction of points over both pads under which the part's surface lies in
-    the pad's plane (within 1 mm): 1 when the pads sit fully on the part.
+    the pad's plane (within 1 mm): 1 when the pads sit fully on the part; with
+    ``each``, the smaller of the two pads' fractions.
 
     T: (n, 4, 4) T_part_tcp; w: (n,) the widths gripped, metres."""
     if not len(T):
@@ -528,8 +576,9 @@ def _pad_cover(
     hit, ray, _ = _first_hits(mesh, o, d)
     dist = np.full(len(o), np.inf)
     dist[ray] = np.linalg.norm(hit - o[ray], axis=1)
-    on = (np.abs(dist - standoff) <= 1e-3).reshape(len(T), -1)
-    return np.asarray(on.mean(axis=1), dtype=float)
+    on = (np.abs(dist - standoff) <= 1e-3).reshape(len(T), 2, -1)
+    per_pad = on.mean(axis=2)
+    return np.asarray(per_pad.mean(axis=1) if not each else per_pad.min(axis=1), dtype=float)
 
 
 class _SelfClearance:
