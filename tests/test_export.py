@@ -196,6 +196,14 @@ def test_urscript_for_a_parallel_gripper_uses_the_robotiq_urcap(
     assert lint(text) == []
     assert "rq_close_and_wait()" in text and "rq_open_and_wait()" in text
     assert "rq_activate_and_wait()" in text and "set_tool_digital_out" not in text
+    # Fully open only once, at the start; then never wider than the plan was checked
+    # with: letting go and coming to a part, round it by the open margin (its grasps
+    # here are the cup's, 0 mm wide: 10 mm apart).
+    assert text.count("rq_open_and_wait()") == 1
+    offs = re.findall(r'^\s*tool_off\("[^"]+", ([\d.]+)\)', text, re.M)
+    opens = re.findall(r'^\s*jaws_open\("[^"]+", ([\d.]+)\)', text, re.M)
+    assert offs and opens
+    assert all(float(mm) == pytest.approx(10.0) for mm in offs + opens)
 
 
 @pytest.mark.parametrize("arm", ["A", "B"])

@@ -131,7 +131,7 @@ class Timeline:
             if h.start_s <= t <= h.end_s:
                 return self._hold_width(h)
             if h.start_s > t:
-                if last is None or t >= self._opens_for(h):
+                if last is None or t >= self.opens_for(h):
                     last = self._hold_width(h)
                 break
             last = self._hold_width(h)
@@ -139,7 +139,7 @@ class Timeline:
             last = stroke - 2 * margin
         return min(last + 2 * margin, stroke)
 
-    def _opens_for(self, h: Hold) -> float:
+    def opens_for(self, h: Hold) -> float:
         """When ``h``'s arm opens its jaws round ``h``'s part: the start of the approach
         that ends at the hold, or of the transit just before that approach."""
         segs = self.segments[h.arm]

@@ -3,7 +3,10 @@
 A program streams its samples in runs (one run: consecutive samples of one
 piece) and, between runs, does what happens at an instant: a tool change, a
 hold or release of the assembly (recorded, nothing to drive), a hand-over
-signal or wait. The URScript writer renders it; the tests read it back.
+signal or wait. Parallel jaws open only as far as the planner checked them
+(``Timeline.jaw_width``): round the part they let go of, and round the next
+part from the transit to it on ("open" instants, ``width_m`` apart). The
+URScript writer renders it; the tests read it back.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from furniplan.io.export.handover import (
 )
 from furniplan.io.export.sampler import TOOL_ON, ArmSamples, first_sample_after, sample_arm
 from furniplan.plan import Plan
+from furniplan.sim.timeline import Timeline
 
 
 @dataclass(frozen=True)
@@ -35,13 +39,16 @@ class Instant:
     """What happens between two samples.
 
     what: "tool_on", "tool_off", "hold", "release" (plan events), "signal" or
-    "wait" (hand-over ``handover``). time_s: when the plan has it.
+    "wait" (hand-over ``handover``), "open" (parallel jaws opened to ``width_m``
+    round ``part``, about to be picked). time_s: when the plan has it.
+    width_m: pads apart once a jaw tool lets go ("tool_off") or opens ("open").
     """
 
     what: str
     time_s: float
     part: str = ""
     handover: int = -1
+    width_m: float = 0.0
 
 
 Op = Run | Instant
@@ -61,12 +68,24 @@ def _instants(plan: Plan, arm: str, found: tuple[Handover, ...]) -> list[tuple[K
             out.append((h.signal_at, Instant("signal", h.time_s, handover=h.index)))
         if h.waiter == arm:
             out.append((h.wait_at, Instant("wait", h.wait_at.time_s, handover=h.index)))
+    jaws = plan.tools.get(arm, {}).get("kind") == "parallel"
+    timeline = Timeline(plan) if jaws else None
     for i, e in enumerate(plan.events):
         if e.arm == arm:
             what = (
                 e.kind if e.kind not in TOOL_ON else ("tool_on" if TOOL_ON[e.kind] else "tool_off")
             )
-            out.append((Key(e.time_s, i, 1), Instant(what, e.time_s, e.part)))
+            width = 0.0
+            if timeline is not None and what == "tool_off":
+                width = timeline.jaw_width(arm, e.time_s + 1e-6)  # open round it, no wider
+            out.append((Key(e.time_s, i, 1), Instant(what, e.time_s, e.part, width_m=width)))
+    if timeline is not None:
+        for j, h in enumerate(h for h in timeline.holds if h.arm == arm):
+            t = timeline.opens_for(h)
+            width = timeline.jaw_width(arm, t + 1e-6) if t + 1e-6 < h.start_s else 0.0
+            if width > 0.0:
+                key = Key(t, len(plan.events) + j, 1)
+                out.append((key, Instant("open", t, h.part, width_m=width)))
     # Instants within SAME_INSTANT_S are one moment, ordered by rank and phase
     # (as handover._clusters groups them).
     out.sort(key=lambda ki: ki[0].time_s)

@@ -94,15 +94,20 @@ def _tool_functions(tool: ToolSpec) -> list[str]:
             '    textmsg("suction off ", part)',
             "  end",
         ]
-    # A parallel gripper through the Robotiq URCap's script functions.
+    # A parallel gripper through the Robotiq URCap's script functions. It opens only
+    # as wide as the plan was checked with: round the part, by the open margin.
     return [
         "  def tool_on(part):",
         "    rq_close_and_wait()",
         '    textmsg("gripper closed on ", part)',
         "  end",
-        "  def tool_off(part):",
-        "    rq_open_and_wait()",
+        "  def tool_off(part, mm):",
+        "    rq_move_and_wait_mm(mm)",
         '    textmsg("gripper open, let go of ", part)',
+        "  end",
+        "  def jaws_open(part, mm):",
+        "    rq_move_and_wait_mm(mm)",
+        '    textmsg("gripper open round ", part)',
         "  end",
     ]
 
@@ -189,6 +194,10 @@ def _main(prog: ArmProgram, found: tuple[Handover, ...], tool: ToolSpec) -> list
     for op in prog.ops:
         if isinstance(op, Run):
             out.append(f"  piece_{op.piece}({op.n0}, {op.n1})")
+        elif op.what == "tool_off" and not tool.is_suction:
+            out.append(f"  tool_off({_text(op.part)}, {num(op.width_m * 1e3)})")
+        elif op.what == "open":
+            out.append(f"  jaws_open({_text(op.part)}, {num(op.width_m * 1e3)})")
         elif op.what in ("tool_on", "tool_off"):
             out.append(f"  {op.what}({_text(op.part)})")
         elif op.what in ("signal", "wait"):
