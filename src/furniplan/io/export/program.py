@@ -80,12 +80,12 @@ def _instants(plan: Plan, arm: str, found: tuple[Handover, ...]) -> list[tuple[K
                 width = timeline.jaw_width(arm, e.time_s + 1e-6)  # open round it, no wider
             out.append((Key(e.time_s, i, 1), Instant(what, e.time_s, e.part, width_m=width)))
     if timeline is not None:
-        for j, h in enumerate(h for h in timeline.holds if h.arm == arm):
-            t = timeline.opens_for(h)
-            width = timeline.jaw_width(arm, t + 1e-6) if t + 1e-6 < h.start_s else 0.0
+        for j, hold in enumerate(x for x in timeline.holds if x.arm == arm):
+            t = timeline.opens_for(hold)
+            width = timeline.jaw_width(arm, t + 1e-6) if t + 1e-6 < hold.start_s else 0.0
             if width > 0.0:
                 key = Key(t, len(plan.events) + j, 1)
-                out.append((key, Instant("open", t, h.part, width_m=width)))
+                out.append((key, Instant("open", t, hold.part, width_m=width)))
     # Instants within SAME_INSTANT_S are one moment, ordered by rank and phase
     # (as handover._clusters groups them).
     out.sort(key=lambda ki: ki[0].time_s)
