@@ -254,6 +254,14 @@ def test_reach_report_refuses_a_part_that_can_wait_nowhere_within_reach(tmp_path
         NoPlanPossible, match="'block_a' cannot be staged within reach.*pose, too high"
     ):
         check_grasp_reach("block_a", by_arm, dp, workcell, lambda arm, g: "too high")
+    # Parallel-jaw grasps are a finite sample: that none of them stages is not a proof.
+    from dataclasses import replace
+
+    from furniplan.errors import BudgetExhausted
+
+    jaws = {arm: [replace(g, face_index=-1) for g in gs] for arm, gs in by_arm.items()}
+    with pytest.raises(BudgetExhausted, match="'block_a' cannot be staged.*not proven"):
+        check_grasp_reach("block_a", jaws, dp, workcell, lambda arm, g: "too high")
 
 
 def test_a_long_run_of_failed_orders_is_summarised():

@@ -104,8 +104,9 @@ def plan_arms(
             text = _poses_text(failed) + f"; {err}"
             if budget:
                 raise BudgetExhausted(
-                    f"{text}; not proven impossible: a joint-space search used up its "
-                    "sampling budget", "planning both arms", text,
+                    f"{text}; not proven impossible: a sampling budget ended a search (a "
+                    "joint-space search, or the parallel-jaw grasps tried)", "planning both arms",
+                    text,
                 ) from None  # fmt: skip
             raise NoPlanPossible(text) from None
 

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull
 
-from furniplan.errors import NoPlanPossible
+from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Grasp
 from furniplan.robot.workcell import Workcell
@@ -96,7 +96,8 @@ def check_grasp_reach(
     ``grasps_by_arm``) is reachable by any arm
     at both its final pose and the start of its finishing path, or when every such
     grasp leaves the part nowhere to wait: ``staging_problem(arm, grasp)`` says why
-    the part cannot wait for that arm with that grasp, or None."""
+    the part cannot wait for that arm with that grasp, or None. With parallel-jaw
+    grasps among them (a finite sample) it is ``BudgetExhausted`` instead: not proven."""
     path = plan.finishing_path(name)
     poses = (path[-1], path[0])
     problems: list[str] = []
@@ -107,11 +108,21 @@ def check_grasp_reach(
             if problem is None:
                 return
             problems.append(problem)
+    # The jaws' grasps are a finite sample of where they may hold the part (a cup's
+    # cover every flat face): with them, what none of them does is not proven.
+    sampled = any(g.face_index < 0 for gs in grasps_by_arm.values() for g in gs)
     if problems:
-        raise NoPlanPossible(
+        text = (
             f"part {name!r} cannot be staged within reach of {_both(workcell)}: with every "
             f"grasp an arm reaches at its final pose, {problems[0]}"
         )
+        if sampled:
+            raise BudgetExhausted(
+                f"{text}; not proven impossible: the parallel-jaw grasps tried are a sample",
+                "planning both arms",
+                text,
+            )
+        raise NoPlanPossible(text)
     flange_reach = workcell.arm.reach_m(0.0)
     best, best_k, best_arm = np.inf, 0, workcell.arm_names[0]
     for k, T in enumerate(poses):
@@ -123,9 +134,16 @@ def check_grasp_reach(
                 d = float(np.linalg.norm(flange - shoulder))
                 if d < best:
                     best, best_k, best_arm = d, k, arm
-    raise NoPlanPossible(
+    text = (
         f"part {name!r} {_where(best_k)} is out of reach of {_both(workcell)}: no grasp "
         f"of its {sum(len(g) for g in grasps_by_arm.values())} has an inverse-kinematics "
         f"solution (nearest: flange "
         f"{best:.2f} m from arm {best_arm!r}'s shoulder, reach {flange_reach:.2f} m)"
     )
+    if sampled:
+        raise BudgetExhausted(
+            f"{text}; not proven impossible: the parallel-jaw grasps tried are a sample",
+            "planning both arms",
+            text,
+        )
+    raise NoPlanPossible(text)
