@@ -45,6 +45,7 @@ W_UP = 0.25
 G_M_S2 = 9.81
 _MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slivers are not
 _PAD_GRID = 3  # pad points per side checked on the part, per direction
+_SQUARE_DEG = 0.2  # the grasp axis square to the faces it meets (the simulator: 0.25°)
 _TIP_ROOM_M = 0.006  # fingertips stop this short of a part's far side (to lie on it)
 
 
@@ -323,7 +324,30 @@ def _intrinsic(
         if not attempt(T, float(widths[k]), axis[which[k]], float(cover)):
             lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
             kept.append((T, float(widths[k]), lev, float(cover)))
+    # The jaws close along the grasp axis through the TCP: there it must meet the faces
+    # square (the simulator checks the same, to 0.25°), within the stroke.
+    if kept:
+        square = _square_at_tcp(mesh, tool, np.array([k[0] for k in kept]))
+        if not square.all():
+            rep.blockers.add("the part itself")  # slanted where the pads close
+        kept = [k for k, ok in zip(kept, square, strict=True) if ok]
     return _Intrinsic(mesh, rep, tuple(kept))
+
+
+def _square_at_tcp(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """(n,) whether the grasp axis through each TCP meets the part on both sides
+    within half the stroke, on faces square to it within ``_SQUARE_DEG``."""
+    n = len(T)
+    x, c = T[:, :3, 0], T[:, :3, 3]
+    origins, dirs = np.vstack([c, c]), np.vstack([x, -x])
+    hit, ray, tri = _first_hits(mesh, origins, dirs)
+    ok = np.zeros(2 * n, dtype=bool)
+    dist = np.linalg.norm(hit - origins[ray], axis=1)
+    cos = np.abs(np.einsum("ij,ij->i", mesh.face_normals[tri], dirs[ray]))
+    ok[ray] = (dist <= 0.5 * tool.stroke_m) & (cos >= np.cos(np.radians(_SQUARE_DEG)))
+    return np.asarray(ok[:n] & ok[n:])
 
 
 def _pairs(
