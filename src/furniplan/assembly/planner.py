@@ -50,7 +50,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.motion.joint_path import path_states
 from furniplan.plan import Event, Grasp, Plan, Step
 from furniplan.robot.tool import ParallelJawTool
-from furniplan.robot.tool_grasps import friction_of, tool_grasps, why_no_tool_grasp
+from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.orientation import rotate_assembly
 from furniplan.sequence.plan import DisassemblyPlan
@@ -130,6 +130,8 @@ class _Grasps:
         self._usable: dict[tuple[str, str], list[Grasp]] = {}
         self.drops: dict[tuple[str, str], Drops] = {}
         self.why_none: dict[tuple[str, str], str] = {}
+        # Whether that reason is a fact of the part and tool, not the end of a sample.
+        self.none_proven: dict[tuple[str, str], bool] = {}
 
     def _find(self, name: str, present: tuple[str, ...], arm: str) -> tuple:
         return tool_grasps(
@@ -162,7 +164,7 @@ class _Grasps:
             present = tuple(order[:k])
             cands = self._spread(name, present, arm)
             if not cands:
-                self.why_none[key] = why_no_tool_grasp(
+                self.why_none[key], self.none_proven[key] = no_tool_grasp_proof(
                     ctx.workcell.tool_of(arm),
                     ctx.assembly.part(name),
                     ctx.assembly,
@@ -181,15 +183,17 @@ class _Grasps:
             )
         return self.all[key]
 
-    def no_grasp_text(self, name: str) -> str | None:
-        """Why no arm's tool has a grasp of part ``name`` here, or None when one has."""
-        whys = []
+    def no_grasp_text(self, name: str) -> tuple[str, bool] | None:
+        """Why no arm's tool has a grasp of part ``name`` here and whether that is
+        proven, or None when one has."""
+        whys, proven = [], True
         for arm in self.ctx.workcell.arm_names:
             if self.candidates(name, arm):
                 return None
-            tool = self.ctx.workcell.tool_of(arm)
-            whys.append(self.why_none[(name, tool.name)])
-        return f"no grasp for part {name!r}: " + "; ".join(dict.fromkeys(whys))
+            key = (name, self.ctx.workcell.tool_of(arm).name)
+            whys.append(self.why_none[key])
+            proven &= self.none_proven[key]
+        return f"no grasp for part {name!r}: " + "; ".join(dict.fromkeys(whys)), proven
 
     def for_arm(self, name: str, arm: str) -> list[Grasp]:
         """The part's grasps, best first for ``arm``: the grasp score plus a preference
@@ -333,6 +337,7 @@ def _limits(ctx: PlanContext, arm: str) -> StagingLimits:
         shoulder_height_m=wc.arm.d1,
         tool_length_m=tool.length_m,
         tip_below_tcp_m=below,
+        jaws=tool if isinstance(tool, ParallelJawTool) else None,
     )
 
 
@@ -647,9 +652,9 @@ def _refusal(reason: str, budget: bool) -> NoPlanPossible | BudgetExhausted:
     if not budget:
         return NoPlanPossible(reason)
     return BudgetExhausted(
-        f"{reason}; not proven impossible: some placements failed only because a "
-        "joint-space search used up its sampling budget, or a grasp was passed over as "
-        "blocked by where the holding arm stood in an earlier attempt",
+        f"{reason}; not proven impossible: a sample ended it (a joint-space search's "
+        "check budget, the jaw grasps sampled, or a grasp passed over as blocked by where "
+        "the holding arm stood in an earlier attempt)",
         "planning both arms",
         reason,
     )
@@ -695,7 +700,7 @@ def _plan_order(
             command_deadline.check(f"grasps and reach of {k} of {len(order)} parts checked")
             none = grasps.no_grasp_text(name)
             if none is not None:
-                raise _OrderFailed(none, k)
+                raise _OrderFailed(none[0], k, budget=not none[1])
             check_grasp_reach(
                 name,
                 {a: grasps.candidates(name, a) for a in workcell.arm_names},
@@ -721,7 +726,13 @@ def _plan_order(
             if not _next_choice(ctx, grasps, choices, f):
                 never = grasps.held_in_no_order(f.part)
                 if never is not None:
-                    raise NoPlanPossible(never) from None
+                    # Jaw grasps are a random sample: their end proves nothing. A cup's
+                    # points are a grid over every flat face, taken as all there are.
+                    sampled = any(
+                        isinstance(ctx.workcell.tool_of(a), ParallelJawTool)
+                        for a in ctx.workcell.arm_names
+                    )
+                    raise _refusal(never, sampled) from None
                 unproven = budget or choices.passed_over
                 raise _OrderFailed(_failure_text(f, history), f.index, unproven) from None
             ctx.stats.restarts += 1

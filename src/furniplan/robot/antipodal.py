@@ -22,12 +22,13 @@ the part, and, more weakly, the tool standing out of the assembly and up.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import coal
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
@@ -42,8 +43,10 @@ W_PAD = 0.5
 W_OUT = 0.25
 W_UP = 0.25
 G_M_S2 = 9.81
-_MIN_WIDTH_M = 0.002
+_MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slivers are not
 _PAD_GRID = 3  # pad points per side checked on the part, per direction
+_SQUARE_DEG = 0.2  # the grasp axis square to the faces it meets (the simulator: 0.25°)
+_TIP_ROOM_M = 0.006  # fingertips stop this short of a part's far side (to lie on it)
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,9 @@ class _Report:
     friction: list[str] = field(default_factory=list)
     blockers: set[str] = field(default_factory=set)
     tried: int = 0
+    torque_only: bool = False  # friction fails only by the torque at the levers sampled
+    slid: int = 0  # grasps slid to an edge (``_edge_shift``)
+    turned: int = 0  # of those, how many the weight turns in the pads
 
 
 def antipodal_candidates(
@@ -77,7 +83,7 @@ def antipodal_candidates(
     friction: Friction = Friction(),  # noqa: B008 - frozen, safe as a default
     seed: int = 0,
     samples: int = 600,
-    angles: int = 10,
+    angles: int = 12,
     normal_cos: float = 0.95,
     max_pairs: int = 40,
     clearance_m: float = 0.002,
@@ -103,27 +109,81 @@ def explain_no_antipodal(
     seed: int = 0,
 ) -> str:
     """Why ``antipodal_candidates`` (same options) finds nothing; "" when it finds one."""
-    found, rep = _search(part, assembly, tool, present, friction, seed, 600, 10, 0.95, 40, 0.002)
+    return explain_no_antipodal_proof(
+        part, assembly, tool, present=present, friction=friction, seed=seed
+    )[0]
+
+
+def explain_no_antipodal_proof(
+    part: Part,
+    assembly: Assembly,
+    tool: ParallelJawTool,
+    *,
+    present: tuple[str, ...] | None = None,
+    friction: Friction = Friction(),  # noqa: B008
+    seed: int = 0,
+) -> tuple[str, bool]:
+    """``explain_no_antipodal``'s reason, and whether it is proven: a fact of the
+    part and the gripper (no two opposite faces on the whole mesh; every opposite
+    pair found wider than the stroke; the part heavier than the payload or than
+    friction holds at any grasp) rather than the end of a finite sample of grasps
+    (every grasp tried collides, or turns in the pads)."""
+    found, rep = _search(part, assembly, tool, present, friction, seed, 600, 12, 0.95, 40, 0.002)
     if found:
-        return ""
+        return "", False
     label, jaws = f"part {part.name!r}", f"the {tool.label}'s"
     if rep.pairs == 0 or not np.isfinite(rep.narrowest_m):
-        return f"{label} has no two opposite parallel faces for {jaws} pads"
+        text = f"{label} has no two opposite parallel faces for {jaws} pads"
+        if _has_opposite_faces(part.mesh, 0.95):
+            return text + " among the 600 surface points sampled", False
+        return text, True
     if rep.fitting == 0:
         return (
             f"{label}: its narrowest width between opposite faces is "
             f"{rep.narrowest_m * 1e3:.0f} mm, wider than {jaws} {tool.stroke_m * 1e3:.0f} mm "
             f"stroke (it grips at most {tool.max_width_m * 1e3:.0f} mm, opening "
             f"{tool.open_margin_m * 1e3:.0f} mm round the part)"
-        )
+        ), True
     if rep.tried == 0 and rep.friction:
-        return f"{label}: {jaws} grip cannot hold it: {rep.friction[0]}"
+        # Payload and total force do not depend on where the part is held; the
+        # torque does, and only the pairs sampled were measured.
+        return f"{label}: {jaws} grip cannot hold it: {rep.friction[0]}", not rep.torque_only
     hit = ", ".join(sorted(rep.blockers)) or "the part itself"
-    return (
+    text = (
         f"{label}: every one of the {rep.tried} parallel grasps tried "
         f"({rep.fitting} opposite-face pairs within {jaws} stroke) puts the fingers or "
         f"palm into {hit}"
     )
+    if rep.turned:
+        text += (
+            f"; of the {rep.slid} slid out to an edge to free the palm, {rep.turned} hold "
+            f"it so far from its centre of mass that its weight turns it in the pads"
+        )
+    return text, False
+
+
+def _has_opposite_faces(mesh: trimesh.Trimesh, normal_cos: float) -> bool:
+    """Whether any two of the mesh's faces have normals opposite within ``normal_cos``."""
+    n = np.unique(np.round(mesh.face_normals, 4), axis=0)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    # |a + b|^2 = 2 + 2 a.b: a.b <= -cos  <=>  |a - (-b)| <= sqrt(2 - 2 cos).
+    dist, _ = cKDTree(n).query(-n, distance_upper_bound=np.sqrt(2.0 - 2.0 * normal_cos) + 1e-3)
+    return bool(np.isfinite(dist).any())
+
+
+@dataclass(frozen=True)
+class _Intrinsic:
+    """What the search finds from the part's own shape and weight alone, whatever
+    its pose and the other parts: the report so far, and the frames that keep
+    clear of the part itself, with their widths, lever arms and pad cover."""
+
+    mesh: trimesh.Trimesh  # kept so the cache key (its id) stays this mesh's
+    rep: _Report
+    frames: tuple[tuple[NDArray[np.float64], float, float, float], ...]  # (T, w, lever, cover)
+
+
+_INTRINSIC: dict[tuple[object, ...], _Intrinsic] = {}
+_INTRINSIC_MAX = 64
 
 
 def _search(
@@ -139,6 +199,52 @@ def _search(
     max_pairs: int,
     clearance_m: float,
 ) -> tuple[tuple[GraspCandidate, ...], _Report]:
+    key = (id(part.mesh), tool, friction, part.volume_m3, seed, samples, angles, normal_cos,
+           max_pairs)  # fmt: skip
+    known = _INTRINSIC.get(key)
+    if known is None or known.mesh is not part.mesh:
+        known = _intrinsic(part, tool, friction, seed, samples, angles, normal_cos, max_pairs)
+        if len(_INTRINSIC) >= _INTRINSIC_MAX:
+            _INTRINSIC.pop(next(iter(_INTRINSIC)))
+        _INTRINSIC[key] = known
+    rep = replace(known.rep, blockers=set(known.rep.blockers), friction=list(known.rep.friction))
+    if not known.frames:
+        return (), rep
+    mesh = part.mesh
+    size = max(float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))), 1e-9)
+    away = part.centroid - assembly.volume_centroid()
+    away /= max(float(np.linalg.norm(away)), 1e-12)
+    checker = _Clearance(part, assembly, present, clearance_m)
+    out: list[GraspCandidate] = []
+    for k, (T, w, lev, cover) in enumerate(known.frames):
+        deadline.check(f"antipodal grasps of {part.name!r}: {k} of {len(known.frames)} placed")
+        hits = checker.blockers(tool, T, w)
+        if hits:
+            rep.blockers |= hits
+            continue
+        out_w = -(part.T_world_part[:3, :3] @ T[:3, 2])  # the way the tool stands out
+        score = (
+            W_LEVER * (1.0 - lev / size)
+            + W_PAD * cover
+            + W_OUT * float(out_w @ away)
+            + W_UP * float(out_w[2])
+        )
+        out.append(GraspCandidate(Grasp(T.copy(), -1, w), score, T[:3, 3].copy()))
+    out.sort(key=lambda c: -c.score)
+    return tuple(out), rep
+
+
+def _intrinsic(
+    part: Part,
+    tool: ParallelJawTool,
+    friction: Friction,
+    seed: int,
+    samples: int,
+    angles: int,
+    normal_cos: float,
+    max_pairs: int,
+) -> _Intrinsic:
+    """The pose-free half of ``_search`` (see ``_Intrinsic``)."""
     rep = _Report()
     mesh = part.mesh
     p, q, width = _pairs(mesh, samples, seed, normal_cos)
@@ -150,58 +256,126 @@ def _search(
     p, q, width = p[fit], q[fit], width[fit]
     rep.fitting = len(width)
     if not len(width):
-        return (), rep
+        return _Intrinsic(mesh, rep, ())
     axis = (q - p) / width[:, None]
     centre = 0.5 * (p + q)
     # Distance of the centroid (the part frame's origin) from each grasp axis.
     lever = np.linalg.norm(np.cross(-centre, axis), axis=1)
     held = _holds(part, tool, friction, lever, rep)
     order = [i for i in np.argsort(lever, kind="stable") if held[i]]
-    picked = _spread(centre, order, 0.5 * tool.pad_width_m, max_pairs)
+    picked = _spread(centre, axis, width, order, 0.5 * tool.pad_width_m, max_pairs)
     if not picked:
-        return (), rep
-    size = max(float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))), 1e-9)
-    away = part.centroid - assembly.volume_centroid()
-    away /= max(float(np.linalg.norm(away)), 1e-12)
-    checker = _Clearance(part, assembly, present, clearance_m)
-    out: list[GraspCandidate] = []
-    for i in picked:
-        for T in _frames(centre[i], axis[i], angles):
-            rep.tried += 1
-            deadline.check(f"antipodal grasps of {part.name!r}: {rep.tried} tried")
-            cover = _pad_cover(mesh, tool, T, float(width[i]))
-            if cover <= 0.0:
-                rep.blockers.add("empty space beside the part (the pads miss it)")
-                continue
-            hits = checker.blockers(tool, T, float(width[i]))
-            if hits:
-                rep.blockers |= hits
-                continue
-            out_w = -(part.T_world_part[:3, :3] @ T[:3, 2])  # the way the tool stands out
-            score = (
-                W_LEVER * (1.0 - lever[i] / size)
-                + W_PAD * cover
-                + W_OUT * float(out_w @ away)
-                + W_UP * float(out_w[2])
-            )
-            out.append(GraspCandidate(Grasp(T, -1, float(width[i])), score, centre[i].copy()))
-    out.sort(key=lambda c: -c.score)
-    return tuple(out), rep
+        return _Intrinsic(mesh, rep, ())
+    checker = _SelfClearance(part)
+    torque_ok = _torque_limit(part, tool, friction)
+
+    def attempt(T: NDArray[np.float64], w: float, ax: NDArray[np.float64], cover: float) -> str:
+        """What keeps one grasp frame from working on the part alone ("" if nothing)."""
+        rep.tried += 1
+        deadline.check(f"antipodal grasps of {part.name!r}: {rep.tried} tried")
+        if not torque_ok(float(np.linalg.norm(np.cross(-T[:3, 3], ax)))):
+            return "friction"
+        if cover <= 0.0:
+            return "empty space beside the part (the pads miss it)"
+        return "the part itself" if checker.collides(tool, T, w) else ""
+
+    # Every frame of every pair picked, its pads' cover cast in one batch of rays.
+    which = [i for i in picked for _ in range(angles)]
+    frames = [T for i in picked for T in _frames(centre[i], axis[i], angles)]
+    widths = width[which]
+    covers = list(_pad_cover(mesh, tool, np.array(frames), widths))
+    results = [attempt(T, float(widths[k]), axis[which[k]], float(covers[k]))
+               for k, T in enumerate(frames)]  # fmt: skip
+    # Where the palm or fingers would enter the part (a panel gripped far from its
+    # edge), the grasp slid towards the edge behind the pads.
+    inner = [k for k, why in enumerate(results) if why == "the part itself"]
+    slid = _edge_shift(mesh, tool, np.array([frames[k] for k in inner]).reshape(-1, 4, 4),
+                       widths[inner])  # fmt: skip
+    moved = [(k, T) for k, T in zip(inner, slid, strict=True) if T is not None]
+    slid_cover = _pad_cover(mesh, tool, np.array([T for _, T in moved]).reshape(-1, 4, 4),
+                            widths[[k for k, _ in moved]])  # fmt: skip
+    for (k, T), cover in zip(moved, slid_cover, strict=True):
+        rep.slid += 1
+        results[k] = attempt(T, float(widths[k]), axis[which[k]], float(cover))
+        rep.turned += results[k] == "friction"
+        frames[k], covers[k] = T, float(cover)
+    kept = []
+    for k, why in enumerate(results):
+        if why:
+            if why != "friction":
+                rep.blockers.add(why)
+            continue
+        lev = float(np.linalg.norm(np.cross(-frames[k][:3, 3], axis[which[k]])))
+        kept.append((frames[k], float(widths[k]), lev, float(covers[k])))
+    # Each working grasp whose fingertips reach past the part's far side, also drawn
+    # back: lying on that side, the part is picked with the fingers above the floor.
+    good = [k for k, why in enumerate(results) if not why]
+    shallow = _tip_shift(mesh, tool, np.array([frames[k] for k in good]).reshape(-1, 4, 4),
+                         widths[good])  # fmt: skip
+    drawn = [(k, T) for k, T in zip(good, shallow, strict=True) if T is not None]
+    drawn_T = np.array([T for _, T in drawn]).reshape(-1, 4, 4)
+    drawn_w = widths[[k for k, _ in drawn]]
+    drawn_cover = _pad_cover(mesh, tool, drawn_T, drawn_w)
+    # Each pad on the faces over a third of its length, at least.
+    drawn_each = _pad_cover(mesh, tool, drawn_T, drawn_w, each=True)
+    for (k, T), cover, least in zip(drawn, drawn_cover, drawn_each, strict=True):
+        if least < 1.0 / _PAD_GRID - 1e-9:
+            continue
+        if not attempt(T, float(widths[k]), axis[which[k]], float(cover)):
+            lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
+            kept.append((T, float(widths[k]), lev, float(cover)))
+    # The jaws close along the grasp axis through the TCP: there it must meet the faces
+    # square (the simulator checks the same, to 0.25°), within the stroke.
+    if kept:
+        square = _square_at_tcp(mesh, tool, np.array([k[0] for k in kept]))
+        if not square.all():
+            rep.blockers.add("the part itself")  # slanted where the pads close
+        kept = [k for k, ok in zip(kept, square, strict=True) if ok]
+    return _Intrinsic(mesh, rep, tuple(kept))
+
+
+def _square_at_tcp(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """(n,) whether the grasp axis through each TCP meets the part on both sides
+    within half the stroke, on faces square to it within ``_SQUARE_DEG``."""
+    n = len(T)
+    x, c = T[:, :3, 0], T[:, :3, 3]
+    origins, dirs = np.vstack([c, c]), np.vstack([x, -x])
+    hit, ray, tri = _first_hits(mesh, origins, dirs)
+    ok = np.zeros(2 * n, dtype=bool)
+    dist = np.linalg.norm(hit - origins[ray], axis=1)
+    cos = np.abs(np.einsum("ij,ij->i", mesh.face_normals[tri], dirs[ray]))
+    ok[ray] = (dist <= 0.5 * tool.stroke_m) & (cos >= np.cos(np.radians(_SQUARE_DEG)))
+    return np.asarray(ok[:n] & ok[n:])
 
 
 def _pairs(
     mesh: trimesh.Trimesh, samples: int, seed: int, normal_cos: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """(p, q, width): surface points, where their inward rays leave the part, and the
-    distance between, for the antipodal pairs among ``samples`` sampled points."""
+    distance between, for the antipodal pairs among ``samples`` sampled points.
+
+    A ray gives two pairs where it leaves the part more than once: where it first
+    leaves (a wall, a panel's thickness) and where it last does (across a tube or
+    a hollow profile, whose outer walls the pads close on)."""
     points, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
     normals = mesh.face_normals[faces]
-    hit, ray, tri = _first_hits(mesh, points, -normals)
-    if not len(ray):
-        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
-    opposite = np.einsum("ij,ij->i", normals[ray], mesh.face_normals[tri]) <= -normal_cos
-    p, q = points[ray][opposite], hit[opposite]
-    return p, q, np.linalg.norm(q - p, axis=1)
+    ps, qs = [], []
+    for hit, ray, tri in _first_and_last_hits(mesh, points, -normals):
+        opposite = np.einsum("ij,ij->i", normals[ray], mesh.face_normals[tri]) <= -normal_cos
+        ps.append(points[ray][opposite])
+        qs.append(hit[opposite])
+    p, q = np.vstack(ps), np.vstack(qs)
+    width = np.linalg.norm(q - p, axis=1)
+    # A ray leaving once gives the same pair twice: keep one.
+    n_first = len(ps[0])
+    dup = np.zeros(len(p), dtype=bool)
+    if n_first and len(p) > n_first:
+        first = {np.round(np.r_[a, b], 9).tobytes() for a, b in zip(ps[0], qs[0], strict=True)}
+        dup[n_first:] = [np.round(np.r_[a, b], 9).tobytes() in first
+                         for a, b in zip(ps[1], qs[1], strict=True)]  # fmt: skip
+    return p[~dup], q[~dup], width[~dup]
 
 
 def _first_hits(
@@ -209,13 +383,26 @@ def _first_hits(
 ) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
     """(hit, ray, triangle) of each ray's nearest hit ahead of its origin (the
     triangle a ray starts on is not a hit)."""
+    return _first_and_last_hits(mesh, origins, dirs)[0]
+
+
+def _first_and_last_hits(
+    mesh: trimesh.Trimesh, origins: NDArray[np.float64], dirs: NDArray[np.float64]
+) -> tuple[tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]], ...]:
+    """``_first_hits``, and the same for each ray's farthest hit."""
     hit, ray, tri = mesh.ray.intersects_location(origins, dirs, multiple_hits=True)
+    if not len(ray):
+        none = np.zeros((0, 3)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return none, none
     ahead = np.einsum("ij,ij->i", hit - origins[ray], dirs[ray])
     keep = ahead > 1e-7 * max(float(mesh.scale), 1e-9)
     hit, ray, tri, ahead = hit[keep], ray[keep], tri[keep], ahead[keep]
-    order = np.lexsort((ahead, ray))
-    first = order[np.r_[True, ray[order][1:] != ray[order][:-1]]] if len(order) else order
-    return hit[first], ray[first], tri[first]
+    out = []
+    for key in (ahead, -ahead):
+        order = np.lexsort((key, ray))
+        first = order[np.r_[True, ray[order][1:] != ray[order][:-1]]] if len(order) else order
+        out.append((hit[first], ray[first], tri[first]))
+    return tuple(out)
 
 
 def _holds(
@@ -237,12 +424,10 @@ def _holds(
             f"the {grip:.0f} N of friction (μ = {friction.mu:g}, {tool.grip_force_n:.0f} N grip)"
         )
         return np.zeros(len(lever), dtype=bool)
-    # Torsional friction of a pad: μ F times the pads' mean distance from their centre.
-    u = (np.arange(8) + 0.5) / 8 - 0.5
-    gu, gv = np.meshgrid(u * tool.pad_width_m, u * tool.pad_length_m)
-    r_eff = float(np.hypot(gu, gv).mean())
+    r_eff = _r_eff(tool)
     ok = weight * lever <= grip * r_eff
     if not ok.any():
+        rep.torque_only = True
         rep.friction.append(
             f"its weight ({weight:.0f} N) turns it in the pads at every grasp: "
             f"{weight * lever.min():.2f} N·m at the nearest ({lever.min() * 1e3:.0f} mm from "
@@ -251,14 +436,119 @@ def _holds(
     return np.asarray(ok)
 
 
-def _spread(centre: NDArray[np.float64], order: list[int], gap: float, k: int) -> list[int]:
-    """Up to ``k`` of ``order`` (best first), each ``gap`` from those taken before."""
-    taken: list[int] = []
+def _r_eff(tool: ParallelJawTool) -> float:
+    """Torsional friction of a pad: μ F times the pads' mean distance from their centre."""
+    u = (np.arange(8) + 0.5) / 8 - 0.5
+    gu, gv = np.meshgrid(u * tool.pad_width_m, u * tool.pad_length_m)
+    return float(np.hypot(gu, gv).mean())
+
+
+def _torque_limit(part: Part, tool: ParallelJawTool, friction: Friction):  # noqa: ANN202
+    """lever (m) → whether the pads' torsional friction holds the weight's torque."""
+    weight = part.volume_m3 * friction.density_kg_m3 * G_M_S2
+    limit = 2.0 * friction.mu * tool.grip_force_n * _r_eff(tool)
+    return lambda lever: weight * lever <= limit
+
+
+def _edge_shift(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
+) -> list[NDArray[np.float64] | None]:
+    """Each ``T`` slid along its approach so the part's edge behind the pads lies midway
+    between the pads' top and the palm's face: the pads stay whole on the faces,
+    the palm stands off the edge. None where there is no such edge (the ray back
+    towards the flange does not leave the part, or leaves it near enough already)
+    or the faces do not go on parallel, ``w`` apart, at the slid centre.
+
+    T: (n, 4, 4) T_part_tcp with x the grasp axis, z the approach; w: (n,) widths, metres.
+    """
+    want = 0.5 * (0.5 * tool.pad_length_m + tool.length_m - tool.palm_depth_m)
+    return _slide(mesh, T, w, -1.0, want)
+
+
+def _tip_shift(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
+) -> list[NDArray[np.float64] | None]:
+    """Each ``T`` drawn back along its approach so the fingertips stop ``_TIP_ROOM_M``
+    short of the part's far side: a grasp the part can be picked with lying on
+    that side, the fingers clear of the floor (the pads then cover less of the
+    faces). None where the tips stop short of it already, or where the faces do not
+    go on at the drawn-back centre: the grasp axis still meets them there."""
+    return _slide(mesh, T, w, 1.0, 0.5 * tool.pad_length_m + _TIP_ROOM_M)
+
+
+def _slide(
+    mesh: trimesh.Trimesh,
+    T: NDArray[np.float64],
+    w: NDArray[np.float64],
+    look: float,
+    want: float,
+) -> list[NDArray[np.float64] | None]:
+    """Each ``T`` moved back along its approach (towards the flange) so that the part's
+    boundary, seen from the TCP along ``look`` × the approach, lies ``want`` away:
+    behind (look −1) when it lies farther, ahead (look +1) when nearer."""
+    n = len(T)
+    out: list[NDArray[np.float64] | None] = [None] * n
+    if not n:
+        return out
+    x, z, c = T[:, :3, 0], T[:, :3, 2], T[:, :3, 3]
+    hit, ray, _ = _first_hits(mesh, c, look * z)
+    dist = np.full(n, np.nan)
+    dist[ray] = np.linalg.norm(hit - c[ray], axis=1)  # the TCP to the boundary
+    move = dist - want if look < 0 else want - dist
+    go = np.flatnonzero(move > 1e-4)
+    if not len(go):
+        return out
+    c2 = c[go] - move[go][:, None] * z[go]
+    # The faces go on under the slid pads: each side's surface at w/2 from the centre.
+    hit, ray, tri = _first_hits(mesh, np.vstack([c2, c2]), np.vstack([x[go], -x[go]]))
+    m = len(go)
+    d = np.full(2 * m, np.inf)
+    d[ray] = np.linalg.norm(hit - np.vstack([c2, c2])[ray], axis=1)
+    level = np.zeros(2 * m)
+    level[ray] = np.abs(
+        np.einsum("ij,ij->i", mesh.face_normals[tri], np.vstack([x[go], x[go]])[ray])
+    )
+    ok = (np.abs(d - 0.5 * np.r_[w[go], w[go]]) <= 5e-4) & (level >= 0.95)
+    for i in np.flatnonzero(ok[:m] & ok[m:]).tolist():
+        Ti = T[go[i]].copy()
+        Ti[:3, 3] = c2[i]
+        out[int(go[i])] = Ti
+    return out
+
+
+def _spread(
+    centre: NDArray[np.float64],
+    axis: NDArray[np.float64],
+    width: NDArray[np.float64],
+    order: list[int],
+    gap: float,
+    k: int,
+) -> list[int]:
+    """Up to ``k`` of ``order`` (best first), each ``gap`` from those taken before,
+    taken in turn from each family of pairs (the same axis up to sign and the same
+    width to the millimetre, best family first): a groove through the centre
+    must not use up every pick before the panel's own thickness is tried."""
+    lead = np.argmax(np.abs(axis) > 1e-6, axis=1)  # each axis's first non-zero component
+    sign = np.sign(axis[np.arange(len(axis)), lead])
+    key = np.column_stack([np.round(axis * sign[:, None], 1), np.round(width * 1e3)])
+    families: dict[tuple[float, ...], list[int]] = {}
     for i in order:
-        if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in taken):
-            taken.append(int(i))
+        families.setdefault(tuple(key[i].tolist()), []).append(int(i))
+    queues = list(families.values())  # in order of each family's best pair
+    taken: list[int] = []
+    while queues and len(taken) < k:
+        left = []
+        for queue in queues:
+            while queue:
+                i = queue.pop(0)
+                if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in taken):
+                    taken.append(i)
+                    break
+            if queue:
+                left.append(queue)
             if len(taken) == k:
                 break
+        queues = left
     return taken
 
 
@@ -282,29 +572,64 @@ def _frames(
 
 
 def _pad_cover(
-    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: float
-) -> float:
-    """Fraction of points over both pads under which the part's surface lies in the
-    pad's plane (within 1 mm): 1 when the pads sit fully on the part."""
+    mesh: trimesh.Trimesh,
+    tool: ParallelJawTool,
+    T: NDArray[np.float64],
+    w: NDArray[np.float64],
+    each: bool = False,
+) -> NDArray[np.float64]:
+    """(n,) fraction of points over both pads under which the part's surface lies in
+    the pad's plane (within 1 mm): 1 when the pads sit fully on the part; with
+    ``each``, the smaller of the two pads' fractions.
+
+    T: (n, 4, 4) T_part_tcp; w: (n,) the widths gripped, metres."""
+    if not len(T):
+        return np.zeros(0)
     u = np.linspace(-0.4, 0.4, _PAD_GRID)
     gy, gz = np.meshgrid(u * tool.pad_width_m, u * tool.pad_length_m)
-    off = np.stack([gy.ravel(), gz.ravel()], axis=1)
-    x, y, z, c = T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3]
+    off = np.stack([gy.ravel(), gz.ravel()], axis=1)  # (k, 2)
+    x, y, z, c = T[:, None, :3, 0], T[:, None, :3, 1], T[:, None, :3, 2], T[:, None, :3, 3]
     standoff = 0.01
     origins, dirs = [], []
     for s in (-1.0, 1.0):
-        base = c + s * (0.5 * w + standoff) * x
-        origins.append(base + off[:, :1] * y + off[:, 1:] * z)
-        dirs.append(np.tile(-s * x, (len(off), 1)))
-    o, d = np.vstack(origins), np.vstack(dirs)
+        base = c + s * (0.5 * w[:, None, None] + standoff) * x
+        origins.append(base + off[None, :, :1] * y + off[None, :, 1:] * z)
+        dirs.append(np.broadcast_to(-s * x, origins[-1].shape))
+    o = np.concatenate(origins, axis=1).reshape(-1, 3)
+    d = np.concatenate(dirs, axis=1).reshape(-1, 3)
     hit, ray, _ = _first_hits(mesh, o, d)
     dist = np.full(len(o), np.inf)
     dist[ray] = np.linalg.norm(hit - o[ray], axis=1)
-    return float(np.mean(np.abs(dist - standoff) <= 1e-3))
+    on = (np.abs(dist - standoff) <= 1e-3).reshape(len(T), 2, -1)
+    per_pad = on.mean(axis=2)
+    return np.asarray(per_pad.mean(axis=1) if not each else per_pad.min(axis=1), dtype=float)
+
+
+class _SelfClearance:
+    """The fingers and palm against the part itself."""
+
+    def __init__(self, part: Part) -> None:
+        self.model = bvh(part.mesh)
+        self.req, self.res = coal.CollisionRequest(), coal.CollisionResult()
+
+    def collides(self, tool: ParallelJawTool, T_part_tcp: NDArray[np.float64], w: float) -> bool:
+        """Whether the jaws open round the part, or closed on it (pads then touch
+        it, so they are left out), meet the part at grasp ``T_part_tcp``."""
+        T_part_flange = T_part_tcp @ np.linalg.inv(tool.T_flange_tcp)
+        opened = tool.with_opening(tool.approach_width_m(w))
+        closed = [s for s in tool.with_opening(w).collision_shapes() if "pad" not in s.name]
+        for shape in list(opened.collision_shapes()) + closed:
+            box = coal.Box(*(2.0 * np.asarray(shape.half_extents_m, dtype=float)))
+            T = T_part_flange @ shape.T_flange_shape
+            self.res.clear()
+            if coal.collide(self.model, coal.Transform3s(), box, transform3s(T), self.req,
+                            self.res):  # fmt: skip
+                return True
+        return False
 
 
 class _Clearance:
-    """The fingers and palm against the part itself, the other parts present and the floor."""
+    """The fingers and palm against the other parts present and the floor."""
 
     def __init__(
         self, part: Part, assembly: Assembly, present: tuple[str, ...] | None, gap: float
@@ -320,7 +645,6 @@ class _Clearance:
         self.models = [bvh(p.mesh) for p in others]
         self.poses = [transform3s(p.T_world_part) for p in others]
         self.bounds = np.array([p.bounds for p in others]).reshape(-1, 2, 3)
-        self.self_model = bvh(part.mesh)
         self.req, self.res = coal.CollisionRequest(), coal.CollisionResult()
 
     def blockers(
@@ -328,12 +652,6 @@ class _Clearance:
     ) -> set[str]:
         T_part_flange = T_part_tcp @ np.linalg.inv(tool.T_flange_tcp)
         hits: set[str] = set()
-        # The part itself: jaws open round it, and closed on it (pads then touch it).
-        opened = tool.with_opening(tool.approach_width_m(w))
-        closed = [s for s in tool.with_opening(w).collision_shapes() if "pad" not in s.name]
-        for shape in list(opened.collision_shapes()) + closed:
-            if self._collides(self.self_model, coal.Transform3s(), shape, T_part_flange, 0.0):
-                return {"the part itself"}
         # Neighbours and floor: every finger over its travel, closed to open.
         T_world_flange = self.part.T_world_part @ T_part_flange
         for shape in tool.for_grip(w).collision_shapes():
