@@ -45,20 +45,6 @@ def tool_grasps(
     )
 
 
-def why_no_tool_grasp(
-    tool: Tool,
-    part: Part,
-    assembly: Assembly,
-    contacts: Touching | None = None,
-    *,
-    present: tuple[str, ...] | None = None,
-    friction: Friction = Friction(),  # noqa: B008
-) -> str:
-    """Why ``tool_grasps`` (same options) finds nothing; "" when it finds a grasp."""
-    return no_tool_grasp_proof(tool, part, assembly, contacts, present=present,
-                               friction=friction)[0]  # fmt: skip
-
-
 def no_tool_grasp_proof(
     tool: Tool,
     part: Part,
@@ -68,8 +54,9 @@ def no_tool_grasp_proof(
     present: tuple[str, ...] | None = None,
     friction: Friction = Friction(),  # noqa: B008
 ) -> tuple[str, bool]:
-    """``why_no_tool_grasp``'s reason, and whether it is proven (a fact of the part's
-    shape, weight and the tool) or only the end of the finite sample of grasps tried."""
+    """Why ``tool_grasps`` (same options) finds nothing ("" when it finds a grasp), and
+    whether that is proven (a fact of the part's shape, weight and the tool) or only
+    the end of the finite sample of grasps tried."""
     if isinstance(tool, ParallelJawTool):
         return explain_no_antipodal_proof(part, assembly, tool, present=present,
                                           friction=friction)  # fmt: skip
