@@ -652,9 +652,9 @@ def _refusal(reason: str, budget: bool) -> NoPlanPossible | BudgetExhausted:
     if not budget:
         return NoPlanPossible(reason)
     return BudgetExhausted(
-        f"{reason}; not proven impossible: a sample ended it (a joint-space search's "
-        "check budget, the jaw grasps sampled, or a grasp passed over as blocked by where "
-        "the holding arm stood in an earlier attempt)",
+        f"{reason}; not proven impossible: a sampling budget ended it (a joint-space "
+        "search's checks, the jaw grasps sampled, or a grasp passed over as blocked by "
+        "where the holding arm stood in an earlier attempt)",
         "planning both arms",
         reason,
     )
