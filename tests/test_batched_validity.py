@@ -17,7 +17,7 @@ from pathlib import Path
 import coal
 import numpy as np
 import trimesh
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
@@ -61,6 +61,9 @@ def _near_parts(rng, assembly, kin, n):
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# The other arm's cup in this arm's pedestal: a collision of still shapes, the same
+# at every configuration of this arm.
+@example(seed=15574, name="table", tool="suction", carry=False, coarse=False)
 @given(
     seed=st.integers(0, 2**31 - 1),
     name=st.sampled_from(["box", "table"]),

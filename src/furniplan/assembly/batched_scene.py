@@ -48,7 +48,11 @@ class BatchedCheck:
         self.scene = scene
         arm, other = scene.arm, scene.other
         self._arm = _arm_arrays(arm)
+        # The kernel poses only the moving shapes against the other arm; the still ones
+        # (base, pedestal) meet it, or not, whatever the configuration: decided here.
+        self._still_hit = False
         if other is not None and scene.q_other is not None:
+            self._still_hit = arm.still_hits_arm(other, scene.q_other)
             T_other = np.array(other.pose(scene.q_other))
             self._other = (T_other, *primitive_arrays(other.shapes))
             self._other_tf = [transform3s(T) for T in T_other]
@@ -98,6 +102,8 @@ class BatchedCheck:
     def first_invalid(self, qs: NDArray[np.float64], order: NDArray[np.int64]) -> int:
         """The first entry of ``order`` whose configuration qs[entry] is in collision,
         or -1 when all are free. qs: (n, 6) float; order: (m,) int indices into qs."""
+        if self._still_hit:
+            return 0 if len(order) else -1
         n = len(qs)
         status = np.zeros(n, dtype=np.int8)
         unsure = np.zeros((n, K.MAX_UNSURE, 3), dtype=np.int64)

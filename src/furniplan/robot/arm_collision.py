@@ -350,6 +350,21 @@ class ArmCollisionModel:
         self._req.security_margin = self.margin_m
         return self._any_hit(self, i, other, j)
 
+    def still_hits_arm(self, other: ArmCollisionModel, q_other: ArrayLike) -> bool:
+        """Whether this arm's still shapes (base, pedestal) come closer than
+        ``margin_m`` to ``other``'s moving ones at q_other: the part of ``hits_arm``
+        that is the same at every configuration of this arm."""
+        Ta = self.pose(np.zeros(6))
+        Tb = other.pose(q_other)
+        gap = (
+            np.linalg.norm(Ta[:, None, :3, 3] - Tb[None, :, :3, 3], axis=2)
+            - self._bound[:, None]
+            - other._bound[None, :]
+        )
+        i, j = np.nonzero((gap < self.margin_m) & self._static[:, None] & ~other._static[None, :])
+        self._req.security_margin = self.margin_m
+        return self._any_hit(self, i, other, j)
+
     def hits_meshes(
         self, q: ArrayLike, meshes: Sequence[MeshPose], exclude_tool_contact: bool = False
     ) -> bool:
