@@ -354,13 +354,7 @@ class ArmCollisionModel:
         """Whether this arm's still shapes (base, pedestal) come closer than
         ``margin_m`` to ``other``'s moving ones at q_other: the part of ``hits_arm``
         that is the same at every configuration of this arm."""
-        Ta = self.pose(np.zeros(6))
-        Tb = other.pose(q_other)
-        gap = (
-            np.linalg.norm(Ta[:, None, :3, 3] - Tb[None, :, :3, 3], axis=2)
-            - self._bound[:, None]
-            - other._bound[None, :]
-        )
+        gap = self._sphere_gaps(self.pose(np.zeros(6)), other, other.pose(q_other))
         i, j = np.nonzero((gap < self.margin_m) & self._static[:, None] & ~other._static[None, :])
         self._req.security_margin = self.margin_m
         return self._any_hit(self, i, other, j)
@@ -607,16 +601,20 @@ class ArmCollisionModel:
     ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
         """Shape pairs (this, other) whose bounding spheres are within ``margin``,
         leaving out static-static pairs."""
-        Ta = self.pose(q)
-        Tb = other.pose(q_other)
-        gap = (
+        gap = self._sphere_gaps(self.pose(q), other, other.pose(q_other))
+        both_static = self._static[:, None] & other._static[None, :]
+        i, j = np.nonzero((gap < margin) & ~both_static)
+        return i, j
+
+    def _sphere_gaps(
+        self, Ta: NDArray[np.float64], other: ArmCollisionModel, Tb: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """(this, other) gaps between the shapes' bounding spheres, posed Ta and Tb."""
+        return (
             np.linalg.norm(Ta[:, None, :3, 3] - Tb[None, :, :3, 3], axis=2)
             - self._bound[:, None]
             - other._bound[None, :]
         )
-        both_static = self._static[:, None] & other._static[None, :]
-        i, j = np.nonzero((gap < margin) & ~both_static)
-        return i, j
 
     def _any_hit(
         self,
