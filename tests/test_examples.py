@@ -57,7 +57,7 @@ def example(request, tmp_path_factory):
     assert f"open {page.resolve()}" in demo.stdout.replace("\n", "")
     assert 0 < page.stat().st_size < 20e6
     assert {f.name for f in out.iterdir()} == {
-        "plan.json", "plan.html", "exploded.png", "storyboard.png", ".furniplan-outputs.json"
+        "plan.json", "plan.html", "exploded.png", "storyboard.png", ".furniplan-outputs"
     }  # fmt: skip
     return Example(load_assembly(EXAMPLES / name, units="mm"), read_plan(out / "plan.json"))
 

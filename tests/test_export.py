@@ -16,6 +16,7 @@ from checkers.urscript import events, lint, parse, servoj_targets, simulate_io
 from test_cli import run_cli
 
 from furniplan.io.export import export_plan
+from furniplan.output.file_set import EXPORTS, manifest
 from furniplan.robot.tool import ROBOTIQ_2F85
 
 REPO = Path(__file__).resolve().parents[1]
@@ -377,25 +378,16 @@ def test_two_exports_into_one_folder_never_mix(
     file of the user's stay; the set's manifest carries the plan's id."""
     folder = tmp_path / "plan"
     folder.mkdir()
-    for name in ("plan.json", "plan.html", ".furniplan-outputs.json"):
-        if (box_plan.parent / name).exists():
-            (folder / name).write_bytes((box_plan.parent / name).read_bytes())
+    for name in ("plan.json", "plan.html"):
+        (folder / name).write_bytes((box_plan.parent / name).read_bytes())
     (folder / "notes.txt").write_text("mine")
     export_plan(folder / "plan.json", "mjcf", folder)
     assert (folder / "meshes").is_dir() and list(folder.glob("*.xml"))
     export_plan(folder / "plan.json", "urscript", folder)
-    left = sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
-    assert left == sorted(
-        [
-            ".furniplan-export.json",
-            ".furniplan-outputs.json",
-            "arm_A.script",
-            "arm_B.script",
-            "notes.txt",
-            "plan.html",
-            "plan.json",
-        ]  # fmt: skip
-    )
-    manifest = json.loads((folder / ".furniplan-export.json").read_text())
-    assert manifest == {"plan_id": plan_data["plan_id"], "files": ["arm_A.script", "arm_B.script"]}
+    left = sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if EXPORTS not in p.parts)
+    assert left == ["arm_A.script", "arm_B.script", "notes.txt", "plan.html", "plan.json"]
+    assert manifest(folder, EXPORTS) == {
+        "plan_id": plan_data["plan_id"],
+        "files": ["arm_A.script", "arm_B.script"],
+    }
     assert json.loads((folder / "plan.json").read_text())["plan_id"] == plan_data["plan_id"]

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from furniplan.errors import ConfigError
-from furniplan.output.file_set import EXPORT_MANIFEST, owned, write_set
+from furniplan.output.file_set import EXPORTS, write_set
 
 
 def write_files(out_dir: Path, files: Mapping[str, str | bytes], plan_id: str) -> tuple[Path, ...]:
@@ -17,9 +17,8 @@ def write_files(out_dir: Path, files: Mapping[str, str | bytes], plan_id: str) -
     failure the folder is left as it was (ConfigError).
     """
     data = {rel: c.encode() if isinstance(c, str) else c for rel, c in files.items()}
-    names = sorted(set(data) | owned(out_dir, (), EXPORT_MANIFEST))
     try:
-        write_set(out_dir, data, plan_id, names, EXPORT_MANIFEST)
+        write_set(out_dir, data, plan_id, kind=EXPORTS)
     except OSError as e:
         raise ConfigError(
             f"--out {out_dir}: cannot write the export there ({e.strerror or e}); "
