@@ -37,12 +37,12 @@ from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Grasp
+from furniplan.robot.arm import arm_model
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.sequence.plan import DisassemblyPlan
 
-# UR5 numbers (data sheet and DH table) used when no reach predicate is given.
-UR5_REACH_M = 0.85
-UR5_SHOULDER_HEIGHT_M = 0.089159
+# The UR5's numbers (data-sheet reach, DH d1) used when no reach predicate is given.
+_UR5 = arm_model("ur5")
 
 # A part lying on the floor: its height may be off by this much from exact (z = 0).
 _FLOOR_TOL_M = 1.0e-3
@@ -79,9 +79,9 @@ class StagingLimits:
         the floor (``resting.jaw_resting_rotation``).
     """
 
-    reach_m: float = UR5_REACH_M
+    reach_m: float = _UR5.nominal_reach_m
     reach_margin_m: float = 0.05
-    shoulder_height_m: float = UR5_SHOULDER_HEIGHT_M
+    shoulder_height_m: float = _UR5.shoulder_height_m
     tool_length_m: float = 0.12
     min_radius_m: float = 0.2
     base_keepout_m: float = 0.12
