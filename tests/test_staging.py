@@ -13,12 +13,11 @@ from scipy.spatial import ConvexHull, cKDTree
 
 from furniplan.assembly.staging import (
     StagingLimits,
-    load_staging,
     resting_rotation,
-    save_staging,
     stage_parts,
     staging_height_problem,
 )
+from furniplan.assembly.staging_file import load_staging, save_staging
 from furniplan.config import Tolerances
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly

@@ -63,7 +63,7 @@ def plan_arms(
     beyond the arms where, upside down, it is not.
     """
     from furniplan.assembly.planner import plan_two_arm_assembly
-    from furniplan.assembly.staging import load_staging
+    from furniplan.assembly.staging_file import load_staging
     from furniplan.sequence.planner import plan_disassembly
 
     staged = None if staging is None else load_staging(staging, assembly)
