@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import ConvexHull
 
 from furniplan import deadline
 from furniplan.assembly.resting import (
@@ -33,6 +32,13 @@ from furniplan.assembly.resting import (
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
+from furniplan.geometry.planar import (
+    distance_to_convex,
+    hull2d,
+    minkowski_difference,
+    rot_z,
+    rot_z3,
+)
 from furniplan.plan import Grasp
 from furniplan.robot.arm import arm_model
 from furniplan.robot.tool import ParallelJawTool
@@ -120,7 +126,7 @@ def stage_parts(
     finds no free spot.
     """
     _check_inputs(assembly, order, arms_for_parts, grasps, workcell_bases)
-    area = _hull2d(np.vstack([p.world_mesh.vertices[:, :2] for p in assembly.parts]))
+    area = hull2d(np.vstack([p.world_mesh.vertices[:, :2] for p in assembly.parts]))
     bases = {arm: np.asarray(T, dtype=float) for arm, T in workcell_bases.items()}
     centre = assembly.volume_centroid()[:2]
     staged: dict[str, NDArray[np.float64]] = {}
@@ -156,7 +162,7 @@ def stage_parts(
             grid_step_m,
         )
         staged[name] = T
-        footprints[name] = _hull2d((part.mesh.vertices @ T[:3, :3].T + T[:3, 3])[:, :2])
+        footprints[name] = hull2d((part.mesh.vertices @ T[:3, :3].T + T[:3, 3])[:, :2])
     return staged
 
 
@@ -219,12 +225,12 @@ def _place(
     if tip:
         raise NoPlanPossible(f"cannot stage {label}: {tip}")
     spots, rho_max = _spots(T_world_base, tcp_z, centre, limits, step)
-    footprint = _hull2d(lying[:, :2])
+    footprint = hull2d(lying[:, :2])
     fp_size = np.sort(np.ptp(footprint, axis=0))[::-1]
     if len(spots) == 0:
         raise NoPlanPossible(f"cannot stage {label}: {_too_high(tcp_z, limits)}")
     yaws = 2.0 * math.pi * np.arange(yaw_steps) / yaw_steps
-    turned = [(_rot_z(y), footprint @ _rot_z(y).T) for y in yaws]
+    turned = [(rot_z(y), footprint @ rot_z(y).T) for y in yaws]
     # Minkowski differences, one per yaw and obstacle, made when first needed.
     shapes: dict[tuple[int, int], NDArray[np.float64]] = {}
     blocked = dict.fromkeys((what for what, _, _ in obstacles), 0)
@@ -242,14 +248,14 @@ def _place(
                 if len(live) == 0:
                     break
                 if (k, m) not in shapes:
-                    shapes[k, m] = _minkowski_difference(poly, fp)
-                free = _distance_to_convex(t[live], shapes[k, m]) >= gap
+                    shapes[k, m] = minkowski_difference(poly, fp)
+                free = distance_to_convex(t[live], shapes[k, m]) >= gap
                 blocked[what] += int(np.count_nonzero(~free))
                 ok[k, live[~free]] = False
         for i in np.flatnonzero(ok.any(axis=0)):
             for j in np.flatnonzero(ok[:, i]):
                 T = np.eye(4)
-                T[:3, :3] = _rot_z3(float(yaws[j])) @ R_rest
+                T[:3, :3] = rot_z3(float(yaws[j])) @ R_rest
                 T[:2, 3] = batch[i] - turned[j][0] @ grasp_lying[:2]
                 T[2, 3] = z_lift
                 if reachable is None or reachable(arm, T @ grasp.T_part_tcp, grasp):
@@ -363,7 +369,7 @@ def _path_obstacles(
         for T in path.poses[1:]:
             world = verts @ T[:3, :3].T + T[:3, 3]
             if world[:, 2].min() < below_m:
-                out.append((f"the finishing path of {path.part!r}", _hull2d(world[:, :2]), gap))
+                out.append((f"the finishing path of {path.part!r}", hull2d(world[:, :2]), gap))
     return out
 
 
@@ -391,42 +397,6 @@ def _check_inputs(
             )
     if len(set(order)) != len(order):
         raise ConfigError(f"staging: a part appears twice in the order {list(order)}")
-
-
-def _hull2d(points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(k, 2) convex hull of (n, 2) points, counter-clockwise."""
-    return np.asarray(points[ConvexHull(points).vertices], dtype=float)
-
-
-def _minkowski_difference(
-    obstacle: NDArray[np.float64], footprint: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """(k, 2) the convex polygon {o − f}: translations ``t`` with ``footprint + t`` meeting
-    ``obstacle`` are exactly the points of it."""
-    pts = (obstacle[:, None, :] - footprint[None, :, :]).reshape(-1, 2)
-    return _hull2d(pts)
-
-
-def _distance_to_convex(p: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(n,) distance from (n, 2) points to the CCW convex (k, 2) polygon; 0 inside."""
-    a, b = poly, np.roll(poly, -1, axis=0)
-    d = b - a
-    rel = p[:, None, :] - a[None]
-    outside = (d[None, :, 0] * rel[..., 1] - d[None, :, 1] * rel[..., 0]) < 0.0
-    t = np.clip((rel * d[None]).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-300), 0, 1)
-    dist = np.linalg.norm(rel - t[..., None] * d[None], axis=2).min(axis=1)
-    return np.where(outside.any(axis=1), dist, 0.0)
-
-
-def _rot_z(yaw: float) -> NDArray[np.float64]:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
-
-
-def _rot_z3(yaw: float) -> NDArray[np.float64]:
-    R = np.eye(3)
-    R[:2, :2] = _rot_z(yaw)
-    return R
 
 
 def _area_bounds(poly: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
