@@ -11,13 +11,9 @@ import trimesh
 from matplotlib.path import Path as Polygon2D
 from scipy.spatial import ConvexHull, cKDTree
 
-from furniplan.assembly.staging import (
-    StagingLimits,
-    resting_rotation,
-    stage_parts,
-    staging_height_problem,
-)
+from furniplan.assembly.staging import resting_rotation, stage_parts, staging_height_problem
 from furniplan.assembly.staging_file import load_staging, save_staging
+from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.config import Tolerances
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly

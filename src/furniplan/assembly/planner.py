@@ -42,7 +42,8 @@ from furniplan.assembly.next_arm import NextArm, blocked_by, next_arm_paths
 from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
-from furniplan.assembly.staging import StagingLimits, stage_parts, staging_height_problem
+from furniplan.assembly.staging import stage_parts, staging_height_problem
+from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,6 +28,7 @@ from furniplan.assembly.resting import (
     rotation_between,
     support_margin,
 )
+from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
@@ -40,55 +40,14 @@ from furniplan.geometry.planar import (
     rot_z3,
 )
 from furniplan.plan import Grasp
-from furniplan.robot.arm import arm_model
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.sequence.plan import DisassemblyPlan
-
-# The UR5's numbers (data-sheet reach, DH d1) used when no reach predicate is given.
-_UR5 = arm_model("ur5")
 
 # Candidate spots tested together (all turns of each), best first.
 _BATCH = 128
 
 Reachable = Callable[[str, NDArray[np.float64], Grasp], bool]
 """(arm, T_world_tcp, grasp) → whether the arm picks the part there with that grasp."""
-
-
-@dataclass(frozen=True)
-class StagingLimits:
-    """Where a grasp point may lie around an arm base, metres.
-
-    reach_m: largest distance from the shoulder (base + shoulder height along
-        the base z axis) to the flange, the flange being ``tool_length_m``
-        above the grasp point.
-    reach_margin_m: kept back from that reach.
-    shoulder_height_m: the shoulder's height above the base frame (UR5: d1).
-    tool_length_m: from the flange to the cup face.
-    min_radius_m: smallest horizontal distance of the grasp point from the
-        base axis (the wrist cannot fold onto the base).
-    base_keepout_m: footprints stay this far from every base axis (the
-        pedestal and the base housing).
-    preferred_radius_m: grasp points are sought first at this distance from
-        the base axis, on the side away from the assembly.
-    tip_below_tcp_m: how far the tool reaches below the TCP, pointing down
-        (parallel jaws: to the fingertips); that stays ``tip_clearance_m`` above
-        the floor, so the fingers have room beside the staged part.
-    jaws: the arm's parallel-jaw tool, if it has one: the part then lies on any
-        stable flat side with the grasp axis level and the approach from above,
-        not necessarily vertical, every finger shape ``tip_clearance_m`` above
-        the floor (``resting.jaw_resting_rotation``).
-    """
-
-    reach_m: float = _UR5.nominal_reach_m
-    reach_margin_m: float = 0.05
-    shoulder_height_m: float = _UR5.shoulder_height_m
-    tool_length_m: float = 0.12
-    min_radius_m: float = 0.2
-    base_keepout_m: float = 0.12
-    preferred_radius_m: float = 0.45
-    tip_below_tcp_m: float = 0.0
-    tip_clearance_m: float = 0.003
-    jaws: ParallelJawTool | None = None
 
 
 def stage_parts(
