@@ -13,6 +13,7 @@ import pytest
 
 from furniplan import deadline
 from furniplan.assembly import planner as arm_planner
+from furniplan.assembly.failures import OrderFailed
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
@@ -68,7 +69,7 @@ def test_a_failed_order_with_no_time_left_is_a_timeout_listing_it(box, monkeypat
     assembly, contacts, sequence = box
 
     def fails(*args, **kwargs):
-        raise arm_planner._OrderFailed("step 2 (placing part 'left') failed: no grasp", 1)
+        raise OrderFailed("step 2 (placing part 'left') failed: no grasp", 1)
 
     monkeypatch.setattr(arm_planner, "_plan_order", fails)
     with pytest.raises(PlanningTimeout) as e:
@@ -82,7 +83,7 @@ def test_a_resequence_that_times_out_is_a_timeout_not_a_proof(box, monkeypatch):
     assembly, contacts, sequence = box
 
     def fails(*args, **kwargs):
-        raise arm_planner._OrderFailed("step 2 failed: no grasp", 1)
+        raise OrderFailed("step 2 failed: no grasp", 1)
 
     def slow(*args, **kwargs):
         raise PlanningTimeout("no plan found in 1 s; not proven impossible")
@@ -98,7 +99,7 @@ def test_a_resequence_that_proves_no_other_order_stays_a_proof(box, monkeypatch)
     assembly, contacts, sequence = box
 
     def fails(*args, **kwargs):
-        raise arm_planner._OrderFailed("step 2 failed: no grasp", 1)
+        raise OrderFailed("step 2 failed: no grasp", 1)
 
     def none_left(*args, **kwargs):
         raise NoPlanPossible("no disassembly found")
@@ -122,7 +123,7 @@ def test_a_resequence_cut_by_the_sampling_budget_stays_exit_3(box, monkeypatch):
     assembly, contacts, sequence = box
 
     def fails(*args, **kwargs):
-        raise arm_planner._OrderFailed("step 2 failed: no grasp", 1)
+        raise OrderFailed("step 2 failed: no grasp", 1)
 
     monkeypatch.setattr(arm_planner, "_plan_order", fails)
     monkeypatch.setattr(arm_planner, "plan_disassembly", _cut_by_budget)

@@ -34,6 +34,7 @@ from furniplan.assembly.context import (
     ArmState,
     PlanContext,
 )
+from furniplan.assembly.failures import PlacementFailed
 from furniplan.assembly.next_arm import NextArm, in_the_way, room
 from furniplan.assembly.regrasp import (
     blocks,
@@ -52,19 +53,6 @@ _LOG = logging.getLogger(__name__)
 _MAX_CARRY_TRIES = 4
 PRE_INSERT_M = 0.08
 DROP_CLEARANCE_M = 0.04
-
-
-class StepFailure(Exception):
-    """Placing one part failed; ``cause`` says why. ``budget``: some choice failed only
-    because a joint-space search ran out of its budget (so the failure is not proven).
-    ``other_arm``: the other (holding) arm may be what is in the way; False when every
-    choice failed in the same way without it (so moving its grip cannot help)."""
-
-    def __init__(self, cause: str, budget: bool = False, other_arm: bool = True) -> None:
-        self.cause = cause
-        self.budget = budget
-        self.other_arm = other_arm
-        super().__init__(cause)
 
 
 @dataclass(frozen=True, eq=False)
@@ -180,7 +168,7 @@ def _back_off(
     distance_m: float,
 ) -> NDArray[np.float64]:
     """Joint path backing the tool off ``distance_m`` along its axis (or half that, or
-    a little along it and up, or straight up); StepFailure if every one is blocked."""
+    a little along it and up, or straight up); PlacementFailed if every one is blocked."""
     T = ctx.kin[arm].tcp(q)
     why = ""
     z = T[:3, 2]
@@ -196,7 +184,7 @@ def _back_off(
             why = hit
             continue
         return res.q
-    raise StepFailure(f"arm {arm} cannot retract: {why}")
+    raise PlacementFailed(f"arm {arm} cannot retract: {why}")
 
 
 def _release(
@@ -263,7 +251,7 @@ def _regrasp(
     with ctx.stats.timed("regrasp"):
         try:
             back = _back_off(ctx, line.arm, state.q, scene, RETRACT_M)
-        except StepFailure as err:
+        except PlacementFailed as err:
             _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, err.cause)
             return state, False
         found = plan_regrasp(ctx, line.arm, back[-1], q_other, placed, parts, next_part,
@@ -493,7 +481,7 @@ def place_part(
     regrasp: bool = False,
     next_arm: NextArm | None = None,
 ) -> PlacementResult:
-    """Plan placing ``part`` (step ``index``) by ``arm``; raises ``StepFailure``.
+    """Plan placing ``part`` (step ``index``) by ``arm``; raises ``PlacementFailed``.
 
     states: both arms at the step's start. placed: parts home (name → final
     pose); staged: parts waiting (name → staged pose), ``part`` among them.
@@ -596,14 +584,14 @@ def place_part(
             break
     if chosen is None:
         if inserts.get(0) is None:
-            raise StepFailure(
+            raise PlacementFailed(
                 "no IK branch follows the finishing path: " + "; ".join(reasons[:3]),
                 other_arm=by_other[0],
             )
         if picks.get(0) is None:
-            raise StepFailure("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
+            raise PlacementFailed("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
         # Inserts were found: what failed is getting the part to one of them.
-        raise StepFailure("; ".join(dict.fromkeys(motions[-3:] or reasons[-3:])), budget)
+        raise PlacementFailed("; ".join(dict.fromkeys(motions[-3:] or reasons[-3:])), budget)
     transit_q, (approach_q, lift_q), carry_q, entry_q, insert_q = chosen
 
     line_p.move("transit", transit_q, None, straight=False, scene=transit_scene)

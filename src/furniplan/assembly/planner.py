@@ -36,10 +36,11 @@ from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
 from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
+from furniplan.assembly.failures import OrderFailed, PlacementFailed, StagingFailed, StepFailed
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.graspable import check_graspable, workcell_for
 from furniplan.assembly.next_arm import NextArm, blocked_by, next_arm_paths
-from furniplan.assembly.placement import PlacementResult, StepFailure, place_part
+from furniplan.assembly.placement import PlacementResult, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
 from furniplan.assembly.staging import stage_parts, staging_height_problem
@@ -85,26 +86,6 @@ class _Choices:
     # Whether a grasp was passed over unplanned (judged by the holder's pose in an
     # earlier attempt): a refusal after that is not proven.
     passed_over: bool = False
-
-
-class _Failure(Exception):
-    """Step ``index`` (``part`` by ``arm``) failed; ``budget``, ``other_arm``: see
-    StepFailure."""
-
-    def __init__(
-        self,
-        index: int,
-        part: str,
-        arm: str,
-        cause: str,
-        budget: bool = False,
-        other_arm: bool = True,
-    ) -> None:
-        self.index, self.part, self.arm, self.cause = index, part, arm, cause
-        self.budget = budget
-        self.other_arm = other_arm  # the holding arm may be in the way
-        self.holder: tuple[str, NDArray[np.float64]] | None = None  # (arm, q) holding
-        super().__init__(cause)
 
 
 def _in_plan_frame(assembly: Assembly, plan: DisassemblyPlan) -> Assembly:
@@ -348,7 +329,7 @@ def _stage(
     grasps: Mapping[str, Grasp],
 ) -> dict[str, NDArray[np.float64]]:
     """Where the parts wait for these arms and grasps (the same answer, or the same
-    ``NoPlanPossible``, whenever an attempt asks again)."""
+    ``StagingFailed``, whenever an attempt asks again)."""
     key = repr(sorted(arms.items())).encode() + b"".join(
         grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
     )
@@ -356,7 +337,7 @@ def _stage(
     if known is None:
         try:
             known = ctx.staging_cache[key] = _stage_parts(ctx, arms, grasps)
-        except NoPlanPossible as err:
+        except StagingFailed as err:
             known = ctx.staging_cache[key] = err
     if isinstance(known, Exception):
         raise known
@@ -481,7 +462,7 @@ def _attempt(
     grasps: _Grasps,
     choices: _Choices,
     staging: Mapping[str, NDArray[np.float64]] | None,
-    cache: dict[bytes, PlacementResult | StepFailure],
+    cache: dict[bytes, PlacementResult | PlacementFailed],
     moved_cache: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]],
 ) -> tuple[list[Step], list[Event]]:
     order = ctx.plan.assembly_order
@@ -491,9 +472,9 @@ def _attempt(
         usable = grasps.usable(name, arm)
         rank = choices.grasp_rank.get(name, 0)
         if not usable:
-            raise _Failure(i, name, arm, grasps.none_usable(name, arm))
+            raise StepFailed(i, name, arm, grasps.none_usable(name, arm))
         if rank >= len(usable):
-            raise _Failure(
+            raise StepFailed(
                 i, name, arm,
                 f"no further grasp of part {name!r} that arm {arm} reaches all along its "
                 f"finishing path ({len(usable)} tried)",
@@ -503,9 +484,9 @@ def _attempt(
         if staging is None:
             try:
                 staged = _stage(ctx, dict(zip(order, arms, strict=True)), chosen)
-            except NoPlanPossible as err:
-                bad = next((k for k, n in enumerate(order) if repr(n) in err.reason), 0)
-                raise _Failure(bad, order[bad], arms[bad], err.reason) from None
+            except StagingFailed as err:
+                bad = order.index(err.part)
+                raise StepFailed(bad, err.part, arms[bad], err.reason) from None
         else:
             staged = {n: np.asarray(staging[n], dtype=float) for n in order}
     choices.regrasped.clear()
@@ -541,14 +522,14 @@ def _attempt(
                     last=i == len(order) - 1, next_part=nxt, regrasp=i in choices.regrasp,
                     next_arm=None if nxt is None else _next_arm(ctx, grasps, nxt, arms[i + 1]),
                 )  # fmt: skip
-            except StepFailure as err:
+            except PlacementFailed as err:
                 res = err
             cache[key] = res
             if isinstance(res, PlacementResult):
                 moved_cache[loose] = (dict(waiting), res)
-        if isinstance(res, StepFailure):
+        if isinstance(res, PlacementFailed):
             _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
-            failure = _Failure(i, name, arm, res.cause, res.budget, res.other_arm)
+            failure = StepFailed(i, name, arm, res.cause, res.budget, res.other_arm)
             held = states[ctx.other(arm)]
             if held.holding is not None:
                 failure.holder = (ctx.other(arm), held.q)
@@ -612,7 +593,7 @@ def plan_two_arm_assembly(
         try:
             return _plan_order(assembly, plan, workcell, config, contacts, staging, deadline,
                                t_start, len(failures))  # fmt: skip
-        except _OrderFailed as err:
+        except OrderFailed as err:
             failures.append(f"order {len(failures) + 1}: {err.reason}")
             budget |= err.budget
             if not resequence:
@@ -665,16 +646,6 @@ def _as_loaded(plan: DisassemblyPlan) -> bool:
     return bool(np.allclose(plan.T_world_assembly, np.eye(4), atol=1e-9))
 
 
-class _OrderFailed(NoPlanPossible):
-    """No arm plan for this order: step ``index`` fails for every choice (``budget``:
-    some choice failed only for a sampling budget)."""
-
-    def __init__(self, reason: str, index: int, budget: bool = False) -> None:
-        super().__init__(reason)
-        self.index = index
-        self.budget = budget
-
-
 def _plan_order(
     assembly: Assembly,
     disassembly_plan: DisassemblyPlan,
@@ -701,7 +672,7 @@ def _plan_order(
             command_deadline.check(f"grasps and reach of {k} of {len(order)} parts checked")
             none = grasps.no_grasp_text(name)
             if none is not None:
-                raise _OrderFailed(none[0], k, budget=not none[1])
+                raise OrderFailed(none[0], k, budget=not none[1])
             check_grasp_reach(
                 name,
                 {a: grasps.candidates(name, a) for a in workcell.arm_names},
@@ -712,14 +683,14 @@ def _plan_order(
 
     choices = _Choices()
     history: dict[int, list[str]] = {}
-    cache: dict[bytes, PlacementResult | StepFailure] = {}
+    cache: dict[bytes, PlacementResult | PlacementFailed] = {}
     moved_cache: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]] = {}
     budget = False
     while True:
         try:
             steps, events = _attempt(ctx, grasps, choices, staging, cache, moved_cache)
             break
-        except _Failure as f:
+        except StepFailed as f:
             history.setdefault(f.index, []).append(f"arm {f.arm}: {f.cause}")
             budget |= f.budget
             if time.monotonic() > deadline:
@@ -735,7 +706,7 @@ def _plan_order(
                     )
                     raise _refusal(never, sampled) from None
                 unproven = budget or choices.passed_over
-                raise _OrderFailed(_failure_text(f, history), f.index, unproven) from None
+                raise OrderFailed(_failure_text(f, history), f.index, unproven) from None
             ctx.stats.restarts += 1
     stats = _stats(ctx, time.perf_counter() - t_start)
     stats["orders_failed"] = float(orders_failed)
@@ -755,7 +726,7 @@ def _plan_order(
     )
 
 
-def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: _Failure) -> bool:
+def _next_choice(ctx: PlanContext, grasps: _Grasps, choices: _Choices, f: StepFailed) -> bool:
     """Have the previous holder regrasp (when it may be what is in the way), else change
     the failing step's grasp, else (early in the order, once) start with the other
     arm, else swap the step's arm; False when all are used up."""
@@ -805,7 +776,7 @@ def _orders_text(failures: list[str]) -> str:
     return shown if more <= 0 else f"{shown}; and {more} more orders failed"
 
 
-def _failure_text(f: _Failure, history: Mapping[int, list[str]]) -> str:
+def _failure_text(f: StepFailed, history: Mapping[int, list[str]]) -> str:
     tried = history.get(f.index, [])
     causes = "; ".join(dict.fromkeys(tried[-4:]))
     return f"step {f.index + 1} (placing part {f.part!r}) failed: {causes}"

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline
+from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.resting import (
     SUPPORT_TOL_M,
     instability,
@@ -80,9 +81,9 @@ def stage_parts(
         height.
     yaw_steps: turns about z tried; grid_step_m: spacing of grasp-point spots.
 
-    Raises ``ConfigError`` for inconsistent inputs and ``NoPlanPossible``
-    naming the part and the numbers when a part cannot lie grasp face up or
-    finds no free spot.
+    Raises ``ConfigError`` for inconsistent inputs and ``StagingFailed`` (a
+    ``NoPlanPossible`` with the part and its arm) naming the part and the numbers
+    when a part cannot lie grasp face up or finds no free spot.
     """
     _check_inputs(assembly, order, arms_for_parts, grasps, workcell_bases)
     area = hull2d(np.vstack([p.world_mesh.vertices[:, :2] for p in assembly.parts]))
@@ -94,7 +95,10 @@ def stage_parts(
         deadline.check(f"{len(staged)} of {len(order)} parts staged")
         part, arm, grasp = assembly.part(name), arms_for_parts[name], grasps[name]
         lim = limits if isinstance(limits, StagingLimits) else limits[arm]
-        R_rest = resting_rotation(part, grasp, jaws=lim.jaws, clearance_m=lim.tip_clearance_m)
+        try:
+            R_rest = resting_rotation(part, grasp, jaws=lim.jaws, clearance_m=lim.tip_clearance_m)
+        except NoPlanPossible as err:
+            raise StagingFailed(name, arm, err.reason) from None
         lying = part.mesh.vertices @ R_rest.T
         height = float(np.ptp(lying[:, 2]))
         obstacles = [("the assembly area", area, clearance_m)]
@@ -175,19 +179,19 @@ def _place(
     yaw_steps: int,
     step: float,
 ) -> NDArray[np.float64]:
-    """The best free staging pose for one part, or ``NoPlanPossible`` saying why not."""
+    """The best free staging pose for one part, or ``StagingFailed`` saying why not."""
     z_lift = float(-lying[:, 2].min())
     grasp_lying = R_rest @ grasp.T_part_tcp[:3, 3]
     tcp_z = float(grasp_lying[2]) + z_lift
     label = f"part {part.name!r} for arm {arm!r}"
     tip = "" if limits.jaws is not None else _tip_problem(tcp_z, limits)
     if tip:
-        raise NoPlanPossible(f"cannot stage {label}: {tip}")
+        raise StagingFailed(part.name, arm, f"cannot stage {label}: {tip}")
     spots, rho_max = _spots(T_world_base, tcp_z, centre, limits, step)
     footprint = hull2d(lying[:, :2])
     fp_size = np.sort(np.ptp(footprint, axis=0))[::-1]
     if len(spots) == 0:
-        raise NoPlanPossible(f"cannot stage {label}: {_too_high(tcp_z, limits)}")
+        raise StagingFailed(part.name, arm, f"cannot stage {label}: {_too_high(tcp_z, limits)}")
     yaws = 2.0 * math.pi * np.arange(yaw_steps) / yaw_steps
     turned = [(rot_z(y), footprint @ rot_z(y).T) for y in yaws]
     # Minkowski differences, one per yaw and obstacle, made when first needed.
@@ -224,13 +228,15 @@ def _place(
     tried = yaw_steps * len(spots)
     stops = ", ".join(f"{what} {n}" for what, n in blocked.items() if n)
     a0, a1 = _area_bounds(obstacles[0][1])
-    raise NoPlanPossible(
+    raise StagingFailed(
+        part.name,
+        arm,
         f"cannot stage {label}: no free floor spot. Footprint {fp_size[0]:.2f} × "
         f"{fp_size[1]:.2f} m; its grasp point must lie {limits.min_radius_m:.2f}–{rho_max:.2f} m "
         f"from the arm's base axis and the footprint {obstacles[0][2]:.2f} m from the assembly "
         f"footprint (x {a0[0]:.2f}..{a1[0]:.2f}, y {a0[1]:.2f}..{a1[1]:.2f} m) and from the "
         f"parts staged before. Of {tried} spot × turn combinations, blocked first by: {stops}"
-        + (f"; {refused} free ones refused by the reach test" if refused else "")
+        + (f"; {refused} free ones refused by the reach test" if refused else ""),
     )
 
 
