@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from furniplan.assembly.arm_staging import stage_for
 from furniplan.assembly.context import ArmState, PlanContext
 from furniplan.assembly.graspable import workcell_for
 from furniplan.assembly.next_arm import _grasp_paths, blocked_by, in_the_way, next_arm_paths, room
 from furniplan.assembly.placement import place_part
-from furniplan.assembly.planner import _Grasps, _stage
+from furniplan.assembly.planner import _Grasps
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.geometry.contacts import analyse_contacts
@@ -72,7 +73,7 @@ def test_first_placement_holds_clear_of_the_next_arms_way_in(table):
     # The placement picks an insert branch that leaves the next arm a way.
     arms = {n: "AB"[k % 2] for k, n in enumerate(order)}
     chosen = {n: grasps.usable(n, arms[n])[0] for n in order}
-    staged = _stage(ctx, arms, chosen)
+    staged = stage_for(ctx, arms, chosen)
     states = {a: ArmState(ctx.workcell.home(a)) for a in ctx.workcell.arm_names}
     res = place_part(ctx, 0, first, "A", chosen[first], staged[first], states, {}, staged, 0.0,
                      last=False, next_part=second, next_arm=nxt)  # fmt: skip

@@ -35,7 +35,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
-from furniplan.assembly.context import PRE_GRASP_M, ArmState, PlanContext
+from furniplan.assembly.arm_staging import stage_for, staging_problem
+from furniplan.assembly.context import ArmState, PlanContext
 from furniplan.assembly.failures import OrderFailed, PlacementFailed, StagingFailed, StepFailed
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.graspable import check_graspable, workcell_for
@@ -43,8 +44,6 @@ from furniplan.assembly.next_arm import NextArm, blocked_by, next_arm_paths
 from furniplan.assembly.placement import PlacementResult, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
-from furniplan.assembly.staging import stage_parts, staging_height_problem
-from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
@@ -266,7 +265,7 @@ class _Grasps:
             poses=poses,
             placed=placed,
             carried=ctx.shapes[name].model,
-            staging_problem=partial(_staging_problem, ctx, name, arm),
+            staging_problem=partial(staging_problem, ctx, name, arm),
             floor_z=wc.floor_z,
             shoulder=wc.shoulder_centre(arm),
             tool_length_m=wc.tool_of(arm).length_m,
@@ -300,83 +299,6 @@ class _Grasps:
             return f"arm {arm}'s {tool.label}: {self.why_none[(name, tool.name)]}"
         self.usable(name, arm)
         return self.drops[(name, arm)].text(name, f"arm {arm}")
-
-
-def _staging_problem(ctx: PlanContext, name: str, arm: str, grasp: Grasp) -> str | None:
-    """Why part ``name`` cannot wait for ``arm`` lying grasp face up, or None."""
-    return staging_height_problem(
-        ctx.assembly.part(name), grasp, ctx.workcell.mount(arm).T_world_base, _limits(ctx, arm)
-    )
-
-
-def _limits(ctx: PlanContext, arm: str) -> StagingLimits:
-    wc = ctx.workcell
-    tool = wc.tool_of(arm)
-    # Parallel jaws reach below the TCP to their fingertips: those stay off the floor.
-    below = 0.5 * tool.pad_length_m if isinstance(tool, ParallelJawTool) else 0.0
-    return StagingLimits(
-        reach_m=wc.arm.reach_m(0.0),
-        shoulder_height_m=wc.arm.d1,
-        tool_length_m=tool.length_m,
-        tip_below_tcp_m=below,
-        jaws=tool if isinstance(tool, ParallelJawTool) else None,
-    )
-
-
-def _stage(
-    ctx: PlanContext,
-    arms: Mapping[str, str],
-    grasps: Mapping[str, Grasp],
-) -> dict[str, NDArray[np.float64]]:
-    """Where the parts wait for these arms and grasps (the same answer, or the same
-    ``StagingFailed``, whenever an attempt asks again)."""
-    key = repr(sorted(arms.items())).encode() + b"".join(
-        grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
-    )
-    known = ctx.staging_cache.get(key)
-    if known is None:
-        try:
-            known = ctx.staging_cache[key] = _stage_parts(ctx, arms, grasps)
-        except StagingFailed as err:
-            known = ctx.staging_cache[key] = err
-    if isinstance(known, Exception):
-        raise known
-    return dict(known)
-
-
-def _stage_parts(
-    ctx: PlanContext,
-    arms: Mapping[str, str],
-    grasps: Mapping[str, Grasp],
-) -> dict[str, NDArray[np.float64]]:
-    wc = ctx.workcell
-
-    def reachable(arm: str, T_world_tcp: NDArray[np.float64], grasp: Grasp) -> bool:
-        kin = ctx.kin[arm]
-        T_pre = T_world_tcp.copy()
-        T_pre[:3, 3] -= PRE_GRASP_M * T_world_tcp[:3, 2]
-        T_up = T_world_tcp.copy()
-        T_up[2, 3] += PRE_GRASP_M
-        coll = ctx.arm_model(arm, grasp.width_m)
-        for sol in kin.ik(T_world_tcp):
-            if coll.hits_floor(sol.q) or coll.self_collides(sol.q):
-                continue
-            same = [s for T in (T_pre, T_up) for s in kin.ik(T, sol.q) if s.branch == sol.branch]
-            if len(same) >= 2:
-                return True
-        return False
-
-    order = ctx.plan.assembly_order
-    return stage_parts(
-        ctx.assembly,
-        order,
-        arms,
-        grasps,
-        {a: wc.mount(a).T_world_base for a in wc.arm_names},
-        limits={a: _limits(ctx, a) for a in wc.arm_names},
-        reachable=reachable,
-        disassembly=ctx.plan,
-    )
 
 
 def _arms_for(order: tuple[str, ...], choices: _Choices, names: tuple[str, ...]) -> list[str]:
@@ -483,7 +405,7 @@ def _attempt(
     with ctx.stats.timed("staging"):
         if staging is None:
             try:
-                staged = _stage(ctx, dict(zip(order, arms, strict=True)), chosen)
+                staged = stage_for(ctx, dict(zip(order, arms, strict=True)), chosen)
             except StagingFailed as err:
                 bad = order.index(err.part)
                 raise StepFailed(bad, err.part, arms[bad], err.reason) from None
@@ -678,7 +600,7 @@ def _plan_order(
                 {a: grasps.candidates(name, a) for a in workcell.arm_names},
                 disassembly_plan,
                 workcell,
-                partial(_staging_problem, ctx, name),
+                partial(staging_problem, ctx, name),
             )
 
     choices = _Choices()

@@ -1,0 +1,98 @@
+"""Staging for an attempt's arms and grasps: each arm's staging limits (its reach,
+its tool), an inverse-kinematics test that the arm picks a staged part up, and the
+staging of every part, asked once per (arms, grasps)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import partial
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.assembly.context import PRE_GRASP_M, PlanContext
+from furniplan.assembly.failures import StagingFailed
+from furniplan.assembly.staging import stage_parts, staging_height_problem
+from furniplan.assembly.staging_limits import StagingLimits
+from furniplan.plan import Grasp
+from furniplan.robot.tool import ParallelJawTool
+
+
+def staging_problem(ctx: PlanContext, name: str, arm: str, grasp: Grasp) -> str | None:
+    """Why part ``name`` cannot wait for ``arm`` lying grasp face up, or None."""
+    return staging_height_problem(
+        ctx.assembly.part(name), grasp, ctx.workcell.mount(arm).T_world_base, limits_for(ctx, arm)
+    )
+
+
+def limits_for(ctx: PlanContext, arm: str) -> StagingLimits:
+    """Where ``arm`` can pick a part up from the floor: its reach, its tool."""
+    wc = ctx.workcell
+    tool = wc.tool_of(arm)
+    # Parallel jaws reach below the TCP to their fingertips: those stay off the floor.
+    below = 0.5 * tool.pad_length_m if isinstance(tool, ParallelJawTool) else 0.0
+    return StagingLimits(
+        reach_m=wc.arm.reach_m(0.0),
+        shoulder_height_m=wc.arm.d1,
+        tool_length_m=tool.length_m,
+        tip_below_tcp_m=below,
+        jaws=tool if isinstance(tool, ParallelJawTool) else None,
+    )
+
+
+def stage_for(
+    ctx: PlanContext,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+) -> dict[str, NDArray[np.float64]]:
+    """Where the parts wait for these arms and grasps (the same answer, or the same
+    ``StagingFailed``, whenever an attempt asks again)."""
+    key = repr(sorted(arms.items())).encode() + b"".join(
+        grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
+    )
+    known = ctx.staging_cache.get(key)
+    if known is None:
+        try:
+            known = ctx.staging_cache[key] = _stage_parts(ctx, arms, grasps)
+        except StagingFailed as err:
+            known = ctx.staging_cache[key] = err
+    if isinstance(known, Exception):
+        raise known
+    return dict(known)
+
+
+def _stage_parts(
+    ctx: PlanContext,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+) -> dict[str, NDArray[np.float64]]:
+    wc = ctx.workcell
+    order = ctx.plan.assembly_order
+    return stage_parts(
+        ctx.assembly,
+        order,
+        arms,
+        grasps,
+        {a: wc.mount(a).T_world_base for a in wc.arm_names},
+        limits={a: limits_for(ctx, a) for a in wc.arm_names},
+        reachable=partial(_picks_up, ctx),
+        disassembly=ctx.plan,
+    )
+
+
+def _picks_up(ctx: PlanContext, arm: str, T_world_tcp: NDArray[np.float64], grasp: Grasp) -> bool:
+    """Whether ``arm`` reaches the grasp at ``T_world_tcp`` free of the floor and itself,
+    and on the same IK branch the pre-grasp point before it and the point above it."""
+    kin = ctx.kin[arm]
+    T_pre = T_world_tcp.copy()
+    T_pre[:3, 3] -= PRE_GRASP_M * T_world_tcp[:3, 2]
+    T_up = T_world_tcp.copy()
+    T_up[2, 3] += PRE_GRASP_M
+    coll = ctx.arm_model(arm, grasp.width_m)
+    for sol in kin.ik(T_world_tcp):
+        if coll.hits_floor(sol.q) or coll.self_collides(sol.q):
+            continue
+        same = [s for T in (T_pre, T_up) for s in kin.ik(T, sol.q) if s.branch == sol.branch]
+        if len(same) >= 2:
+            return True
+    return False
