@@ -11,10 +11,10 @@ import pytest
 
 from furniplan.assembly.arm_staging import stage_for
 from furniplan.assembly.context import ArmState, PlanContext
+from furniplan.assembly.grasp_choice import GraspChoice
 from furniplan.assembly.graspable import workcell_for
 from furniplan.assembly.next_arm import _grasp_paths, blocked_by, in_the_way, next_arm_paths, room
 from furniplan.assembly.placement import place_part
-from furniplan.assembly.planner import _Grasps
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.geometry.contacts import analyse_contacts
@@ -30,7 +30,7 @@ def table():
     plan = plan_disassembly(assembly, config)
     ctx = PlanContext(assembly, plan, workcell_for(config), config,
                       analyse_contacts(assembly, config.tolerances))  # fmt: skip
-    return ctx, _Grasps(ctx, ctx.contacts)
+    return ctx, GraspChoice(ctx, ctx.contacts)
 
 
 def test_next_arm_paths_follow_the_finishing_path_free_of_floor_self_and_parts(table):
