@@ -28,7 +28,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from functools import partial
 
 import numpy as np
@@ -36,11 +36,12 @@ from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
 from furniplan.assembly.arm_staging import stage_for, staging_problem
+from furniplan.assembly.choices import Choices, arms_for, next_choice
 from furniplan.assembly.context import ArmState, PlanContext
 from furniplan.assembly.failures import OrderFailed, PlacementFailed, StagingFailed, StepFailed
 from furniplan.assembly.grasp_choice import GraspChoice
 from furniplan.assembly.graspable import check_graspable, workcell_for
-from furniplan.assembly.next_arm import NextArm, blocked_by, next_arm_paths
+from furniplan.assembly.next_arm import NextArm, next_arm_paths
 from furniplan.assembly.placement import PlacementResult, place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.config import PlanConfig
@@ -59,24 +60,6 @@ _LOG = logging.getLogger(__name__)
 _DEFAULT_CONFIG = PlanConfig()
 
 
-@dataclass
-class _Choices:
-    """What the current attempt uses: an arm per step, a grasp rank per part."""
-
-    arms: dict[int, str] = field(default_factory=dict)
-    grasp_rank: dict[str, int] = field(default_factory=dict)
-    swapped: set[int] = field(default_factory=set)
-    flipped: bool = False  # the first step's arm is the second arm
-    # Steps after which the holding arm must regrasp; and those where it did.
-    regrasp: set[int] = field(default_factory=set)
-    regrasped: set[int] = field(default_factory=set)
-    # Steps whose holding arm tried to regrasp and found no grip: asking again is futile.
-    regrasp_failed: set[int] = field(default_factory=set)
-    # Whether a grasp was passed over unplanned (judged by the holder's pose in an
-    # earlier attempt): a refusal after that is not proven.
-    passed_over: bool = False
-
-
 def _in_plan_frame(assembly: Assembly, plan: DisassemblyPlan) -> Assembly:
     """The assembly as the disassembly plan has it (rotated for ``orientation="auto"``)."""
     name = plan.assembly_order[0]
@@ -87,20 +70,6 @@ def _in_plan_frame(assembly: Assembly, plan: DisassemblyPlan) -> Assembly:
     if not np.allclose(home, rotated.part(name).T_world_part, atol=1e-6):
         raise ValueError("the disassembly plan does not belong to this assembly")
     return rotated
-
-
-def _arms_for(order: tuple[str, ...], choices: _Choices, names: tuple[str, ...]) -> list[str]:
-    """The placing arm of every step: alternate (from the first arm, or the second
-    when flipped), except where a step was swapped."""
-    out: list[str] = []
-    for i in range(len(order)):
-        if i in choices.arms:
-            out.append(choices.arms[i])
-        elif not out:
-            out.append(names[1] if choices.flipped else names[0])
-        else:
-            out.append(names[1] if out[-1] == names[0] else names[0])
-    return out
 
 
 def _step_key(
@@ -170,13 +139,13 @@ def _clear_of(
 def _attempt(
     ctx: PlanContext,
     grasps: GraspChoice,
-    choices: _Choices,
+    choices: Choices,
     staging: Mapping[str, NDArray[np.float64]] | None,
     cache: dict[bytes, PlacementResult | PlacementFailed],
     moved_cache: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]],
 ) -> tuple[list[Step], list[Event]]:
     order = ctx.plan.assembly_order
-    arms = _arms_for(order, choices, ctx.workcell.arm_names)
+    arms = arms_for(order, choices, ctx.workcell.arm_names)
     chosen: dict[str, Grasp] = {}
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
         usable = grasps.usable(name, arm)
@@ -391,7 +360,7 @@ def _plan_order(
                 partial(staging_problem, ctx, name),
             )
 
-    choices = _Choices()
+    choices = Choices()
     history: dict[int, list[str]] = {}
     cache: dict[bytes, PlacementResult | PlacementFailed] = {}
     moved_cache: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]] = {}
@@ -405,7 +374,7 @@ def _plan_order(
             budget |= f.budget
             if time.monotonic() > deadline:
                 raise timeout_error(config.timeout_s, _failure_text(f, history)) from None
-            if not _next_choice(ctx, grasps, choices, f):
+            if not next_choice(ctx, grasps, choices, f):
                 never = grasps.held_in_no_order(f.part)
                 if never is not None:
                     # Jaw grasps are a random sample: their end proves nothing. A cup's
@@ -434,46 +403,6 @@ def _plan_order(
         cup_diameter_m=workcell.tool.cup_diameter_m,
         tools={a: workcell.tool_of(a).to_dict() for a in workcell.arm_names},
     )
-
-
-def _next_choice(ctx: PlanContext, grasps: GraspChoice, choices: _Choices, f: StepFailed) -> bool:
-    """Have the previous holder regrasp (when it may be what is in the way), else change
-    the failing step's grasp, else (early in the order, once) start with the other
-    arm, else swap the step's arm; False when all are used up."""
-    prev = f.index - 1
-    tried = choices.regrasp | choices.regrasped | choices.regrasp_failed
-    if prev >= 0 and f.other_arm and prev not in tried:
-        choices.regrasp.add(prev)
-        return True
-    usable = grasps.usable(f.part, f.arm)
-    rank = choices.grasp_rank.get(f.part, 0) + 1
-    if f.holder is not None and f.other_arm:
-        # Grasps whose every insert the holding arm surely blocks where it stands are
-        # passed over: trying them would fail the same way.
-        while rank < len(usable) and blocked_by(ctx, *f.holder, f.part, f.arm, usable[rank]):
-            _LOG.debug("grasp %d of %r passed over: the holding arm blocks it", rank, f.part)
-            choices.passed_over = True
-            rank += 1
-    if rank < len(usable):
-        choices.grasp_rank[f.part] = rank
-        return True
-    # Early in the order, start with the other arm: the alternation stays whole.
-    n = len(ctx.plan.assembly_order)
-    if not choices.flipped and not choices.swapped and 0 < f.index < max(2, n // 2):
-        choices.flipped = True
-        choices.arms.clear()
-        choices.grasp_rank.clear()
-        choices.regrasp.clear()
-        return True
-    if f.index in choices.swapped:
-        return False
-    choices.swapped.add(f.index)
-    choices.arms[f.index] = ctx.other(f.arm)
-    choices.grasp_rank[f.part] = 0
-    # Later steps keep alternating from the swapped one.
-    for k in [k for k in choices.arms if k > f.index]:
-        del choices.arms[k]
-    return True
 
 
 MAX_ORDERS_SHOWN = 3
