@@ -42,13 +42,13 @@ from furniplan.assembly.failures import OrderFailed, PlacementFailed, StagingFai
 from furniplan.assembly.grasp_choice import GraspChoice
 from furniplan.assembly.graspable import check_graspable, workcell_for
 from furniplan.assembly.next_arm import NextArm, next_arm_paths
-from furniplan.assembly.placement import PlacementResult, place_part
+from furniplan.assembly.placement import place_part
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
+from furniplan.assembly.step_cache import StepCache
 from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
-from furniplan.motion.joint_path import path_states
 from furniplan.plan import Event, Grasp, Plan, Step
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.robot.workcell import Workcell
@@ -72,37 +72,6 @@ def _in_plan_frame(assembly: Assembly, plan: DisassemblyPlan) -> Assembly:
     return rotated
 
 
-def _step_key(
-    index: int,
-    name: str,
-    arm: str,
-    grasp: Grasp,
-    states: Mapping[str, ArmState],
-    placed: Mapping[str, NDArray[np.float64]],
-    waiting: Mapping[str, NDArray[np.float64]],
-    t: float,
-    next_part: str | None,
-    regrasp: bool,
-) -> bytes:
-    """Everything a placement depends on, as bytes: equal keys give equal placements
-    (the planning is deterministic), so a restart reuses the steps it did not change."""
-    out = [f"{index}|{name}|{arm}|{next_part}|{regrasp}|{t!r}|".encode()]
-    out.append(np.asarray(grasp.T_part_tcp, dtype=float).tobytes())
-    for a in sorted(states):
-        st = states[a]
-        out.append(a.encode() + st.q.tobytes())
-        if st.holding is not None:
-            out.append(st.holding[0].encode() + np.asarray(st.holding[1], float).tobytes())
-    for group in (placed, waiting):
-        for n in sorted(group):
-            out.append(n.encode() + np.asarray(group[n], dtype=float).tobytes())
-        out.append(b"/")
-    return b"".join(out)
-
-
-_CARRYING = ("lift", "carry", "insert")
-
-
 def _next_arm(ctx: PlanContext, grasps: GraspChoice, name: str, arm: str) -> NextArm:
     """The ways ``arm`` brings part ``name`` home with its usable grasps, the best
     first (not the attempt's choice: a placement then does not depend on the next
@@ -110,39 +79,12 @@ def _next_arm(ctx: PlanContext, grasps: GraspChoice, name: str, arm: str) -> Nex
     return next_arm_paths(ctx, name, arm, grasps.usable(name, arm))
 
 
-def _clear_of(
-    ctx: PlanContext,
-    res: PlacementResult,
-    parts: Mapping[str, NDArray[np.float64]],
-    grasp: Grasp,
-) -> bool:
-    """Whether every motion of a placement (both arms, and the part carried with
-    ``grasp``) keeps clear of ``parts`` (name -> T_world_part), checked at the
-    motion step (floor and self again too: they were free, and stay so)."""
-    if not parts:
-        return True
-    if any(isinstance(ctx.workcell.tool_of(a), ParallelJawTool) for a in ctx.workcell.arm_names):
-        return False  # the fingers' widths along the old motions are not kept: replan
-    T_tcp_part = np.asarray(np.linalg.inv(grasp.T_part_tcp), dtype=np.float64)
-    with ctx.stats.timed("recheck"):
-        for seg in res.segments:
-            carried = (seg.part, T_tcp_part) if seg.kind in _CARRYING and seg.part else None
-            scene = ctx.scene(seg.arm, None, parts, phase="recheck", carried=carried,
-                              carried_free=carried is not None)  # fmt: skip
-            extra = 0.0 if carried is None else ctx.part_reach_m(seg.part or "", T_tcp_part)
-            states = path_states(seg.q, ctx.resolution_rad(seg.arm, extra))
-            if scene.first_invalid(np.vstack([seg.q[:1], states])) >= 0:
-                return False
-    return True
-
-
 def _attempt(
     ctx: PlanContext,
     grasps: GraspChoice,
     choices: Choices,
     staging: Mapping[str, NDArray[np.float64]] | None,
-    cache: dict[bytes, PlacementResult | PlacementFailed],
-    moved_cache: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]],
+    cache: StepCache,
 ) -> tuple[list[Step], list[Event]]:
     order = ctx.plan.assembly_order
     arms = arms_for(order, choices, ctx.workcell.arm_names)
@@ -179,21 +121,9 @@ def _attempt(
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
         command_deadline.check(f"{i} of {len(order)} parts placed in this attempt")
         nxt = order[i + 1] if i + 1 < len(order) else None
-        # The next arm: this arm holds where it can come in.
-        after = b"" if nxt is None else arms[i + 1].encode()
-        key = _step_key(i, name, arm, chosen[name], states, placed, waiting, t, nxt,
-                        i in choices.regrasp) + after  # fmt: skip
-        res = cache.get(key)
-        loose = _step_key(i, name, arm, chosen[name], states, placed, {}, t, nxt,
-                          i in choices.regrasp) + after  # fmt: skip
-        loose += "|".join(sorted(waiting)).encode()
-        if res is None and loose in moved_cache:
-            # The same step with some other waiting parts staged elsewhere: reuse it
-            # if its motions keep clear of them where they are now.
-            old_waiting, old_res = moved_cache[loose]
-            moved = {n: T for n, T in waiting.items() if not np.array_equal(T, old_waiting[n])}
-            if name not in moved and _clear_of(ctx, old_res, moved, chosen[name]):
-                res = cache[key] = old_res
+        keys = cache.keys(i, name, arm, chosen[name], states, placed, waiting, t, nxt,
+                          None if nxt is None else arms[i + 1], i in choices.regrasp)  # fmt: skip
+        res = cache.get(ctx, keys, name, chosen[name], waiting)
         if res is None:
             try:
                 res = place_part(
@@ -203,9 +133,7 @@ def _attempt(
                 )  # fmt: skip
             except PlacementFailed as err:
                 res = err
-            cache[key] = res
-            if isinstance(res, PlacementResult):
-                moved_cache[loose] = (dict(waiting), res)
+            cache.put(keys, waiting, res)
         if isinstance(res, PlacementFailed):
             _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
             failure = StepFailed(i, name, arm, res.cause, res.budget, res.other_arm)
@@ -362,12 +290,11 @@ def _plan_order(
 
     choices = Choices()
     history: dict[int, list[str]] = {}
-    cache: dict[bytes, PlacementResult | PlacementFailed] = {}
-    moved_cache: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]] = {}
+    cache = StepCache()
     budget = False
     while True:
         try:
-            steps, events = _attempt(ctx, grasps, choices, staging, cache, moved_cache)
+            steps, events = _attempt(ctx, grasps, choices, staging, cache)
             break
         except StepFailed as f:
             history.setdefault(f.index, []).append(f"arm {f.arm}: {f.cause}")
