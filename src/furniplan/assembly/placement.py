@@ -26,11 +26,9 @@ from furniplan import deadline
 from furniplan.assembly.cartesian import follow, line_poses
 from furniplan.assembly.context import (
     CONTACT_ZONE_M,
-    FREE_TOOL_SPEED_M_S,
     PRE_GRASP_M,
     RETRACT_M,
     SUCTION_S,
-    TOOL_SPEED_M_S,
     ArmState,
     PlanContext,
 )
@@ -44,9 +42,9 @@ from furniplan.assembly.regrasp import (
     plan_regrasp,
 )
 from furniplan.assembly.scene import ArmScene
-from furniplan.assembly.timing import time_optimal, time_path, time_tool_line, time_waypoints
+from furniplan.assembly.timeline import Timeline
 from furniplan.geometry.poses import invert
-from furniplan.motion.joint_path import bisection_order, path_states
+from furniplan.motion.joint_path import bisection_order
 from furniplan.plan import Event, Grasp, Segment
 
 _LOG = logging.getLogger(__name__)
@@ -67,97 +65,6 @@ class PlacementResult:
     hold_arm: str | None
     regrasped: bool = False
     regrasp_failed: bool = False  # it tried to move its grip out of the way and could not
-
-
-class _Timeline:
-    """Segments of one arm laid end to end in time."""
-
-    def __init__(self, ctx: PlanContext, arm: str, t0: float) -> None:
-        self.ctx, self.arm, self.t = ctx, arm, t0
-        self.segments: list[Segment] = []
-
-    def move(
-        self,
-        kind: str,
-        q: NDArray[np.float64],
-        part: str | None,
-        *,
-        straight: bool,
-        scene: ArmScene | None = None,
-        extra_radius_m: float = 0.0,
-        slow_m: tuple[float, float] | None = None,
-    ) -> None:
-        """Add the joint path q (k, 6): a straight tool line, or a joint path, timed by
-        TOPP-RA along a spline when ``scene`` certifies the spline's samples (else
-        stopping at its corners). A straight line keeps the slow tool speed where it
-        is near contact: all of it, or (``slow_m``) its first and last so many
-        metres, and up to the free tool speed between. Timing never moves a
-        straight line's waypoints."""
-        model = self.ctx.model
-        v, a = model.max_speed_rad_s, model.max_accel_rad_s2
-        tcp = self.ctx.kin[self.arm].tcp(q)[:, :3, 3] if straight else None
-        speed = TOOL_SPEED_M_S if straight else None
-        timed = time_path(q, v, a, stop_at_corners=not straight, tcp=tcp, tcp_speed_m_s=speed)
-        if self.ctx.config.timing == "toppra":
-            better = None
-            if straight:
-                assert tcp is not None
-                better = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=speed)
-                if slow_m is not None:
-                    fast = time_tool_line(q, v, a, tcp=tcp, slow=_near_contact(tcp, slow_m),
-                                          slow_speed_m_s=TOOL_SPEED_M_S,
-                                          free_speed_m_s=FREE_TOOL_SPEED_M_S)  # fmt: skip
-                    if fast is not None and (better is None or fast.duration_s < better.duration_s):
-                        better = fast
-            elif scene is not None and len(q) > 2:
-                better = time_optimal(q, v, a)
-                if better is not None and not _certified(self.ctx, self.arm, better.q, scene,
-                                                         extra_radius_m):  # fmt: skip
-                    better = None
-            if better is not None and better.duration_s < timed.duration_s:
-                timed = better
-        if len(timed.times) < 2:
-            return
-        self.segments.append(Segment(self.arm, kind, self.t + timed.times, timed.q, part))
-        self.t += timed.duration_s
-
-    def still(self, kind: str, q: NDArray[np.float64], part: str | None, until: float) -> None:
-        if until - self.t <= 1e-9:
-            return
-        self.segments.append(
-            Segment(self.arm, kind, np.array([self.t, until]), np.stack([q, q]), part)
-        )
-        self.t = until
-
-    def wait(self, dt: float) -> None:
-        self.t += dt
-
-
-def _near_contact(
-    tcp: NDArray[np.float64], slow_m: tuple[float, float] | None
-) -> NDArray[np.bool_]:
-    """(k,) bool: the waypoints of a tool line through TCP positions tcp (k, 3) within
-    ``slow_m`` (start, end) metres of its ends along it (all of them for None)."""
-    if slow_m is None:
-        return np.ones(len(tcp), dtype=bool)
-    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))])
-    start, end = slow_m
-    return ((start > 0.0) & (along <= start)) | ((end > 0.0) & (along >= along[-1] - end))
-
-
-def _certified(
-    ctx: PlanContext,
-    arm: str,
-    q: NDArray[np.float64],
-    scene: ArmScene,
-    extra_radius_m: float,
-) -> bool:
-    """Whether the polyline through q (k, 6) keeps the joint limits and is free in
-    ``scene`` at the plan's motion resolution (all its states in one batch)."""
-    model = ctx.model
-    if np.any(q < model.lower_rad) or np.any(q > model.upper_rad):
-        return False
-    return scene.first_invalid(path_states(q, ctx.resolution_rad(arm, extra_radius_m))) < 0
 
 
 def _back_off(
@@ -189,7 +96,7 @@ def _back_off(
 
 def _release(
     ctx: PlanContext,
-    line: _Timeline,
+    line: Timeline,
     events: list[Event],
     state: ArmState,
     q_other: NDArray[np.float64],
@@ -210,7 +117,7 @@ def _release(
 
 def _go_home(
     ctx: PlanContext,
-    line: _Timeline,
+    line: Timeline,
     state: ArmState,
     q_other: NDArray[np.float64],
     parts: Mapping[str, NDArray[np.float64]],
@@ -233,7 +140,7 @@ def _go_home(
 
 def _regrasp(
     ctx: PlanContext,
-    line: _Timeline,
+    line: Timeline,
     events: list[Event],
     state: ArmState,
     q_other: NDArray[np.float64],
@@ -494,7 +401,7 @@ def place_part(
     other = ctx.other(arm)
     s_p, s_o = states[arm], states[other]
     events: list[Event] = []
-    line_p, line_o = _Timeline(ctx, arm, t0), _Timeline(ctx, other, t0)
+    line_p, line_o = Timeline(ctx, arm, t0), Timeline(ctx, other, t0)
     everything = {**placed, **staged}
     # Each arm's fingers as they are: the other's on the part it holds.
     ctx.set_grip(other, s_o.grip_m)

@@ -1,0 +1,105 @@
+"""An arm's timeline in one placement: its segments laid end to end in time, each
+motion timed by TOPP-RA where that is certified (slow near contact), else with a
+stop at each corner."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.assembly.context import FREE_TOOL_SPEED_M_S, TOOL_SPEED_M_S, PlanContext
+from furniplan.assembly.scene import ArmScene
+from furniplan.assembly.timing import time_optimal, time_path, time_tool_line, time_waypoints
+from furniplan.motion.joint_path import path_states
+from furniplan.plan import Segment
+
+
+class Timeline:
+    """Segments of one arm laid end to end in time."""
+
+    def __init__(self, ctx: PlanContext, arm: str, t0: float) -> None:
+        self.ctx, self.arm, self.t = ctx, arm, t0
+        self.segments: list[Segment] = []
+
+    def move(
+        self,
+        kind: str,
+        q: NDArray[np.float64],
+        part: str | None,
+        *,
+        straight: bool,
+        scene: ArmScene | None = None,
+        extra_radius_m: float = 0.0,
+        slow_m: tuple[float, float] | None = None,
+    ) -> None:
+        """Add the joint path q (k, 6): a straight tool line, or a joint path, timed by
+        TOPP-RA along a spline when ``scene`` certifies the spline's samples (else
+        stopping at its corners). A straight line keeps the slow tool speed where it
+        is near contact: all of it, or (``slow_m``) its first and last so many
+        metres, and up to the free tool speed between. Timing never moves a
+        straight line's waypoints."""
+        model = self.ctx.model
+        v, a = model.max_speed_rad_s, model.max_accel_rad_s2
+        tcp = self.ctx.kin[self.arm].tcp(q)[:, :3, 3] if straight else None
+        speed = TOOL_SPEED_M_S if straight else None
+        timed = time_path(q, v, a, stop_at_corners=not straight, tcp=tcp, tcp_speed_m_s=speed)
+        if self.ctx.config.timing == "toppra":
+            better = None
+            if straight:
+                assert tcp is not None
+                better = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=speed)
+                if slow_m is not None:
+                    fast = time_tool_line(q, v, a, tcp=tcp, slow=_near_contact(tcp, slow_m),
+                                          slow_speed_m_s=TOOL_SPEED_M_S,
+                                          free_speed_m_s=FREE_TOOL_SPEED_M_S)  # fmt: skip
+                    if fast is not None and (better is None or fast.duration_s < better.duration_s):
+                        better = fast
+            elif scene is not None and len(q) > 2:
+                better = time_optimal(q, v, a)
+                if better is not None and not _certified(self.ctx, self.arm, better.q, scene,
+                                                         extra_radius_m):  # fmt: skip
+                    better = None
+            if better is not None and better.duration_s < timed.duration_s:
+                timed = better
+        if len(timed.times) < 2:
+            return
+        self.segments.append(Segment(self.arm, kind, self.t + timed.times, timed.q, part))
+        self.t += timed.duration_s
+
+    def still(self, kind: str, q: NDArray[np.float64], part: str | None, until: float) -> None:
+        if until - self.t <= 1e-9:
+            return
+        self.segments.append(
+            Segment(self.arm, kind, np.array([self.t, until]), np.stack([q, q]), part)
+        )
+        self.t = until
+
+    def wait(self, dt: float) -> None:
+        self.t += dt
+
+
+def _near_contact(
+    tcp: NDArray[np.float64], slow_m: tuple[float, float] | None
+) -> NDArray[np.bool_]:
+    """(k,) bool: the waypoints of a tool line through TCP positions tcp (k, 3) within
+    ``slow_m`` (start, end) metres of its ends along it (all of them for None)."""
+    if slow_m is None:
+        return np.ones(len(tcp), dtype=bool)
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))])
+    start, end = slow_m
+    return ((start > 0.0) & (along <= start)) | ((end > 0.0) & (along >= along[-1] - end))
+
+
+def _certified(
+    ctx: PlanContext,
+    arm: str,
+    q: NDArray[np.float64],
+    scene: ArmScene,
+    extra_radius_m: float,
+) -> bool:
+    """Whether the polyline through q (k, 6) keeps the joint limits and is free in
+    ``scene`` at the plan's motion resolution (all its states in one batch)."""
+    model = ctx.model
+    if np.any(q < model.lower_rad) or np.any(q > model.upper_rad):
+        return False
+    return scene.first_invalid(path_states(q, ctx.resolution_rad(arm, extra_radius_m))) < 0
