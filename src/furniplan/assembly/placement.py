@@ -10,7 +10,9 @@ goes home first, out of P's way. The last placement also releases and retracts P
 
 Choices tried, in order: every IK branch that follows the finishing path (those
 whose end leaves the next arm a way in first: ``next_arm.py``), every IK branch
-that approaches and lifts the part, nearest pairs first.
+that approaches and lifts the part, nearest pairs first (``placement_options.py``).
+The arms' motions are laid out in time by ``timeline.py``; releasing, going home
+and regrasping are in ``letting_go.py``.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from furniplan.assembly.regrasp import (
     blocks,
     next_part_sweep,
 )
+from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timeline import Timeline
 from furniplan.geometry.poses import invert
 from furniplan.plan import Event, Grasp, Segment
@@ -62,6 +65,62 @@ class PlacementResult:
     hold_arm: str | None
     regrasped: bool = False
     regrasp_failed: bool = False  # it tried to move its grip out of the way and could not
+
+
+@dataclass(frozen=True, eq=False)
+class _Candidate:
+    """One way to place the part: the placing arm's joint paths (k, 6), in the order
+    they run."""
+
+    transit: NDArray[np.float64]  # from where the arm stands to the pre-grasp
+    approach: NDArray[np.float64]  # straight along the tool axis to the grasp
+    lift: NDArray[np.float64]  # straight up with the part
+    carry: NDArray[np.float64]  # joint path to the lines into the finishing path
+    entry: tuple[NDArray[np.float64], ...]  # straight lines into its start
+    insert: NDArray[np.float64]  # along the finishing path, to the hold
+
+
+@dataclass(frozen=True, eq=False)
+class _Scenes:
+    """The placing arm's validity tests in one placement, built once, with the other
+    arm where it stands (``insert_alone``: without it; ``*_coarse``: clearances grown
+    for the joint searches' first pass)."""
+
+    insert: ArmScene
+    insert_alone: ArmScene
+    approach: ArmScene
+    lift: ArmScene
+    carry: ArmScene
+    transit: ArmScene
+    carry_coarse: ArmScene
+    transit_coarse: ArmScene
+
+    @classmethod
+    def build(
+        cls,
+        ctx: PlanContext,
+        arm: str,
+        q_other: NDArray[np.float64],
+        everything: Mapping[str, NDArray[np.float64]],
+        part: str,
+        T_tcp_part: NDArray[np.float64],
+    ) -> _Scenes:
+        """The tests for placing ``part`` (held at ``T_tcp_part``) among ``everything``
+        (placed and staged parts, ``part`` among them)."""
+        rest = {n: T for n, T in everything.items() if n != part}
+        held = (part, T_tcp_part)
+        return cls(
+            insert=ctx.scene(arm, q_other, rest, phase="insert", carried=held),
+            insert_alone=ctx.scene(arm, None, rest, phase="insert", carried=held),
+            approach=ctx.scene(arm, q_other, everything, phase="approach", touching=(part,)),
+            lift=ctx.scene(arm, q_other, rest, phase="lift", carried=held, carried_free=True),
+            carry=ctx.scene(arm, q_other, rest, phase="carry", carried=held, carried_free=True),
+            transit=ctx.scene(arm, q_other, everything, phase="transit"),
+            carry_coarse=ctx.scene(
+                arm, q_other, rest, phase="carry", carried=held, carried_free=True, coarse=True
+            ),
+            transit_coarse=ctx.scene(arm, q_other, everything, phase="transit", coarse=True),
+        )
 
 
 def place_part(
@@ -91,121 +150,17 @@ def place_part(
     part, those leaving ``next_arm`` a way are tried first.
     """
     other = ctx.other(arm)
-    s_p, s_o = states[arm], states[other]
     events: list[Event] = []
     line_p, line_o = Timeline(ctx, arm, t0), Timeline(ctx, other, t0)
     everything = {**placed, **staged}
-    # Each arm's fingers as they are: the other's on the part it holds.
-    ctx.set_grip(other, s_o.grip_m)
-    ctx.set_grip(arm, s_p.grip_m)
-    if s_p.holding is not None:
-        s_p = release(ctx, line_p, events, s_p, s_o.q, everything)
-    ctx.set_grip(arm, grasp.width_m)
-    if s_o.holding is None:
-        line_o.wait(line_p.t - t0)
-        s_o = go_home(ctx, line_o, s_o, s_p.q, everything)
-        line_p.wait(line_o.t - line_p.t)
-
+    s_p, s_o = _clear_the_way(ctx, line_p, line_o, events, states, grasp, everything)
     T_tcp_part = invert(grasp.T_part_tcp)
-    T_grasp = T_world_staged @ grasp.T_part_tcp
-    rest = {n: T for n, T in everything.items() if n != part}
-    held = (part, T_tcp_part)
-    reasons: list[str] = []
+    scenes = _Scenes.build(ctx, arm, s_o.q, everything, part, T_tcp_part)
+    found = _candidate(ctx, arm, part, grasp, T_world_staged, T_tcp_part, s_p.q, scenes, placed,
+                       None if last else next_arm)  # fmt: skip
     extra = ctx.part_reach_m(part, T_tcp_part)
-    ins_scene = ctx.scene(arm, s_o.q, rest, phase="insert", carried=held)
-    alone = ctx.scene(arm, None, rest, phase="insert", carried=held)
-    by_other = [False]
-    tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
-    app_scene = ctx.scene(arm, s_o.q, everything, phase="approach", touching=(part,))
-    lift_scene = ctx.scene(arm, s_o.q, rest, phase="lift", carried=held, carried_free=True)
-    carry_scene = ctx.scene(arm, s_o.q, rest, phase="carry", carried=held, carried_free=True)
-    transit_scene = ctx.scene(arm, s_o.q, everything, phase="transit")
-    carry_coarse = ctx.scene(arm, s_o.q, rest, phase="carry", carried=held, carried_free=True,
-                             coarse=True)  # fmt: skip
-    transit_coarse = ctx.scene(arm, s_o.q, everything, phase="transit", coarse=True)
-    inserts = Lazy(insert_options(ctx, arm, part, T_tcp_part, tcp_path, ins_scene, s_p.q,
-                                    reasons, alone, by_other), ctx, "insert")  # fmt: skip
-    picks = Lazy(pick_options(ctx, arm, part, T_grasp, T_tcp_part, app_scene, lift_scene,
-                                s_p.q, reasons), ctx, "pick")  # fmt: skip
-    top_z = max(
-        (
-            float((ctx.shapes[n].hull @ T[:3, :3].T)[:, 2].max() + T[2, 3])
-            for n, T in placed.items()
-        ),
-        default=0.0,
-    )
-    entries: dict[int, list[NDArray[np.float64]] | None] = {}
-    transits: dict[int, NDArray[np.float64] | None] = {}
-    chosen = None
-    motions: list[str] = []  # why the joint motions to an insert failed
-    tries = 0
-    budget = False  # a joint search ran out of checks: the failure is not proven
-    for j in leaving_room(ctx, arm, inserts, next_arm if not last else None):
-        insert = inserts.get(j)
-        if j not in entries:
-            with ctx.stats.timed("carry"):
-                entries[j] = pre_insert(ctx, arm, insert, carry_scene, extra, part,
-                                         T_tcp_part, top_z)  # fmt: skip
-        entry = entries[j]
-        if entry is None:
-            motions.append("the part cannot back out along its finishing path")
-            continue
-        for i in range(IK_BRANCHES):
-            pick = picks.get(i)
-            if pick is None or tries >= _MAX_CARRY_TRIES:
-                break
-            tries += 1
-            deadline.check(f"carry {tries} of part {part!r} by arm {arm!r}")
-            with ctx.stats.timed("carry"):
-                key = ("carry", part, arm, str(i), str(j))
-                carry = ctx.joint_path(
-                    carry_scene, carry_coarse, arm, pick[1][-1], entry[0][0], key, extra
-                )
-            if not carry.found:
-                motions.append(f"carry: no joint path found ({carry.status})")
-                budget = True
-                continue
-            if i not in transits:
-                with ctx.stats.timed("transit"):
-                    tkey = ("transit", part, arm, str(i))
-                    tr = ctx.joint_path(transit_scene, transit_coarse, arm, s_p.q, pick[0][0], tkey)
-                transits[i] = tr.q
-                if tr.q is None:
-                    motions.append(f"transit: no joint path found ({tr.status})")
-                    budget = True
-            transit = transits[i]
-            if transit is None:
-                continue
-            assert carry.q is not None
-            chosen = (transit, pick, carry.q, entry, insert)
-            break
-        if chosen is not None:
-            break
-    if chosen is None:
-        if inserts.get(0) is None:
-            raise PlacementFailed(
-                "no IK branch follows the finishing path: " + "; ".join(reasons[:3]),
-                other_arm=by_other[0],
-            )
-        if picks.get(0) is None:
-            raise PlacementFailed("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
-        # Inserts were found: what failed is getting the part to one of them.
-        raise PlacementFailed("; ".join(dict.fromkeys(motions[-3:] or reasons[-3:])), budget)
-    transit_q, (approach_q, lift_q), carry_q, entry_q, insert_q = chosen
-
-    line_p.move("transit", transit_q, None, straight=False, scene=transit_scene)
-    line_p.move("approach", approach_q, None, straight=True, slow_m=(0.0, CONTACT_ZONE_M))
-    events.append(Event(line_p.t, arm, "suction_on", part))
-    line_p.wait(SUCTION_S)
-    line_p.move("lift", lift_q, part, straight=True, slow_m=(CONTACT_ZONE_M, 0.0))
-    line_p.move("carry", carry_q, part, straight=False, scene=carry_scene, extra_radius_m=extra)
-    # The lines into the finishing path's start come slowly over its last stretch.
-    for k, piece in enumerate(entry_q):
-        end = CONTACT_ZONE_M if k == len(entry_q) - 1 else 0.0
-        line_p.move("carry", piece, part, straight=True, slow_m=(0.0, end))
-    line_p.move("insert", insert_q, part, straight=True)
-    events.append(Event(line_p.t, arm, "hold", part))
-    q_hold = insert_q[-1]
+    _bring_home(line_p, events, part, found, scenes, extra)
+    q_hold = found.insert[-1]
     now_placed = {**placed, part: ctx.plan.finishing_path(part)[-1]}
     now_staged = {n: T for n, T in staged.items() if n != part}
     after = {**now_placed, **now_staged}
@@ -227,7 +182,7 @@ def place_part(
         )
     ):
         s_p, regrasped = regrasp_held(ctx, line_p, events, s_p, s_o.q, now_placed, after,
-                                  next_part, next_arm)  # fmt: skip
+                                      next_part, next_arm)  # fmt: skip
         regrasp_failed = not regrasped
     if last:
         s_p = release(ctx, line_p, events, s_p, s_o.q, after)
@@ -243,3 +198,145 @@ def place_part(
         regrasped,
         regrasp_failed,
     )
+
+
+def _clear_the_way(
+    ctx: PlanContext,
+    line_p: Timeline,
+    line_o: Timeline,
+    events: list[Event],
+    states: Mapping[str, ArmState],
+    grasp: Grasp,
+    everything: Mapping[str, NDArray[np.float64]],
+) -> tuple[ArmState, ArmState]:
+    """Before the placing arm moves: it lets go of the part it still holds, and an
+    idle other arm goes home. Both arms' states then (placing, other)."""
+    arm, other, t0 = line_p.arm, line_o.arm, line_p.t
+    s_p, s_o = states[arm], states[other]
+    # Each arm's fingers as they are: the other's on the part it holds.
+    ctx.set_grip(other, s_o.grip_m)
+    ctx.set_grip(arm, s_p.grip_m)
+    if s_p.holding is not None:
+        s_p = release(ctx, line_p, events, s_p, s_o.q, everything)
+    ctx.set_grip(arm, grasp.width_m)
+    if s_o.holding is None:
+        line_o.wait(line_p.t - t0)
+        s_o = go_home(ctx, line_o, s_o, s_p.q, everything)
+        line_p.wait(line_o.t - line_p.t)
+    return s_p, s_o
+
+
+def _candidate(
+    ctx: PlanContext,
+    arm: str,
+    part: str,
+    grasp: Grasp,
+    T_world_staged: NDArray[np.float64],
+    T_tcp_part: NDArray[np.float64],
+    q_start: NDArray[np.float64],
+    scenes: _Scenes,
+    placed: Mapping[str, NDArray[np.float64]],
+    next_arm: NextArm | None,
+) -> _Candidate:
+    """The first way to place the part that works: insert options (those leaving
+    ``next_arm`` a way first), each with its lines in and the pick options, joined by
+    a carry and a transit; ``PlacementFailed`` saying why when none does."""
+    T_grasp = T_world_staged @ grasp.T_part_tcp
+    reasons: list[str] = []
+    extra = ctx.part_reach_m(part, T_tcp_part)
+    by_other = [False]
+    tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
+    inserts = Lazy(insert_options(ctx, arm, part, T_tcp_part, tcp_path, scenes.insert,
+                                  q_start, reasons, scenes.insert_alone, by_other),
+                   ctx, "insert")  # fmt: skip
+    picks = Lazy(pick_options(ctx, arm, part, T_grasp, T_tcp_part, scenes.approach, scenes.lift,
+                              q_start, reasons), ctx, "pick")  # fmt: skip
+    top_z = _top_z(ctx, placed)
+    entries: dict[int, list[NDArray[np.float64]] | None] = {}
+    transits: dict[int, NDArray[np.float64] | None] = {}
+    motions: list[str] = []  # why the joint motions to an insert failed
+    tries = 0
+    budget = False  # a joint search ran out of checks: the failure is not proven
+    for j in leaving_room(ctx, arm, inserts, next_arm):
+        insert = inserts.get(j)
+        if j not in entries:
+            with ctx.stats.timed("carry"):
+                entries[j] = pre_insert(ctx, arm, insert, scenes.carry, extra, part,
+                                        T_tcp_part, top_z)  # fmt: skip
+        entry = entries[j]
+        if entry is None:
+            motions.append("the part cannot back out along its finishing path")
+            continue
+        for i in range(IK_BRANCHES):
+            pick = picks.get(i)
+            if pick is None or tries >= _MAX_CARRY_TRIES:
+                break
+            tries += 1
+            deadline.check(f"carry {tries} of part {part!r} by arm {arm!r}")
+            with ctx.stats.timed("carry"):
+                key = ("carry", part, arm, str(i), str(j))
+                carry = ctx.joint_path(
+                    scenes.carry, scenes.carry_coarse, arm, pick[1][-1], entry[0][0], key, extra
+                )
+            if not carry.found:
+                motions.append(f"carry: no joint path found ({carry.status})")
+                budget = True
+                continue
+            if i not in transits:
+                with ctx.stats.timed("transit"):
+                    tkey = ("transit", part, arm, str(i))
+                    tr = ctx.joint_path(scenes.transit, scenes.transit_coarse, arm, q_start,
+                                        pick[0][0], tkey)  # fmt: skip
+                transits[i] = tr.q
+                if tr.q is None:
+                    motions.append(f"transit: no joint path found ({tr.status})")
+                    budget = True
+            transit = transits[i]
+            if transit is None:
+                continue
+            assert carry.q is not None
+            return _Candidate(transit, pick[0], pick[1], carry.q, tuple(entry), insert)
+    if inserts.get(0) is None:
+        raise PlacementFailed(
+            "no IK branch follows the finishing path: " + "; ".join(reasons[:3]),
+            other_arm=by_other[0],
+        )
+    if picks.get(0) is None:
+        raise PlacementFailed("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
+    # Inserts were found: what failed is getting the part to one of them.
+    raise PlacementFailed("; ".join(dict.fromkeys(motions[-3:] or reasons[-3:])), budget)
+
+
+def _top_z(ctx: PlanContext, placed: Mapping[str, NDArray[np.float64]]) -> float:
+    """The height of the top of the parts placed (0 for none)."""
+    return max(
+        (
+            float((ctx.shapes[n].hull @ T[:3, :3].T)[:, 2].max() + T[2, 3])
+            for n, T in placed.items()
+        ),
+        default=0.0,
+    )
+
+
+def _bring_home(
+    line: Timeline,
+    events: list[Event],
+    part: str,
+    c: _Candidate,
+    scenes: _Scenes,
+    extra: float,
+) -> None:
+    """The placing arm's motions of candidate ``c`` on its timeline, to the hold."""
+    arm = line.arm
+    line.move("transit", c.transit, None, straight=False, scene=scenes.transit)
+    line.move("approach", c.approach, None, straight=True, slow_m=(0.0, CONTACT_ZONE_M))
+    events.append(Event(line.t, arm, "suction_on", part))
+    line.wait(SUCTION_S)
+    line.move("lift", c.lift, part, straight=True, slow_m=(CONTACT_ZONE_M, 0.0))
+    line.move("carry", c.carry, part, straight=False, scene=scenes.carry, extra_radius_m=extra)
+    # The lines into the finishing path's start come slowly over its last stretch.
+    for k, piece in enumerate(c.entry):
+        end = CONTACT_ZONE_M if k == len(c.entry) - 1 else 0.0
+        line.move("carry", piece, part, straight=True, slow_m=(0.0, end))
+    line.move("insert", c.insert, part, straight=True)
+    events.append(Event(line.t, arm, "hold", part))
