@@ -21,6 +21,13 @@ motions keep clear of the parts staged elsewhere). When all fail, the
 disassembly planner is asked for another order that avoids the failed
 placement (the paper's loop, ``forbidden``); ``NoPlanPossible`` names every
 order's failing step and causes when it has none left.
+
+This module holds those two loops (orders, then attempts of one order). The
+pieces: ``grasp_choice.py`` (grasps ranked and usable per arm), ``choices.py``
+(what an attempt varies, and the next change after a failure), ``attempt.py``
+(one attempt), ``step_cache.py`` (placements reused across attempts),
+``arm_staging.py`` and ``staging.py`` (where the parts wait), ``placement.py``
+(one placement) and ``failures.py`` (the failures, as typed values).
 """
 
 from __future__ import annotations
