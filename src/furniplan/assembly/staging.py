@@ -14,18 +14,14 @@ polygon per yaw and obstacle tests every candidate position at once.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
-from scipy.spatial import ConvexHull
 
 from furniplan import deadline
+from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.resting import (
     SUPPORT_TOL_M,
     instability,
@@ -33,62 +29,26 @@ from furniplan.assembly.resting import (
     rotation_between,
     support_margin,
 )
-from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
+from furniplan.assembly.staging_limits import StagingLimits
+from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
+from furniplan.geometry.planar import (
+    distance_to_convex,
+    hull2d,
+    minkowski_difference,
+    rot_z,
+    rot_z3,
+)
 from furniplan.plan import Grasp
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.sequence.plan import DisassemblyPlan
-
-# UR5 numbers (data sheet and DH table) used when no reach predicate is given.
-UR5_REACH_M = 0.85
-UR5_SHOULDER_HEIGHT_M = 0.089159
-
-# A part lying on the floor: its height may be off by this much from exact (z = 0).
-_FLOOR_TOL_M = 1.0e-3
 
 # Candidate spots tested together (all turns of each), best first.
 _BATCH = 128
 
 Reachable = Callable[[str, NDArray[np.float64], Grasp], bool]
 """(arm, T_world_tcp, grasp) → whether the arm picks the part there with that grasp."""
-
-
-@dataclass(frozen=True)
-class StagingLimits:
-    """Where a grasp point may lie around an arm base, metres.
-
-    reach_m: largest distance from the shoulder (base + shoulder height along
-        the base z axis) to the flange, the flange being ``tool_length_m``
-        above the grasp point.
-    reach_margin_m: kept back from that reach.
-    shoulder_height_m: the shoulder's height above the base frame (UR5: d1).
-    tool_length_m: from the flange to the cup face.
-    min_radius_m: smallest horizontal distance of the grasp point from the
-        base axis (the wrist cannot fold onto the base).
-    base_keepout_m: footprints stay this far from every base axis (the
-        pedestal and the base housing).
-    preferred_radius_m: grasp points are sought first at this distance from
-        the base axis, on the side away from the assembly.
-    tip_below_tcp_m: how far the tool reaches below the TCP, pointing down
-        (parallel jaws: to the fingertips); that stays ``tip_clearance_m`` above
-        the floor, so the fingers have room beside the staged part.
-    jaws: the arm's parallel-jaw tool, if it has one: the part then lies on any
-        stable flat side with the grasp axis level and the approach from above,
-        not necessarily vertical, every finger shape ``tip_clearance_m`` above
-        the floor (``resting.jaw_resting_rotation``).
-    """
-
-    reach_m: float = UR5_REACH_M
-    reach_margin_m: float = 0.05
-    shoulder_height_m: float = UR5_SHOULDER_HEIGHT_M
-    tool_length_m: float = 0.12
-    min_radius_m: float = 0.2
-    base_keepout_m: float = 0.12
-    preferred_radius_m: float = 0.45
-    tip_below_tcp_m: float = 0.0
-    tip_clearance_m: float = 0.003
-    jaws: ParallelJawTool | None = None
 
 
 def stage_parts(
@@ -121,12 +81,12 @@ def stage_parts(
         height.
     yaw_steps: turns about z tried; grid_step_m: spacing of grasp-point spots.
 
-    Raises ``ConfigError`` for inconsistent inputs and ``NoPlanPossible``
-    naming the part and the numbers when a part cannot lie grasp face up or
-    finds no free spot.
+    Raises ``ConfigError`` for inconsistent inputs and ``StagingFailed`` (a
+    ``NoPlanPossible`` with the part and its arm) naming the part and the numbers
+    when a part cannot lie grasp face up or finds no free spot.
     """
     _check_inputs(assembly, order, arms_for_parts, grasps, workcell_bases)
-    area = _hull2d(np.vstack([p.world_mesh.vertices[:, :2] for p in assembly.parts]))
+    area = hull2d(np.vstack([p.world_mesh.vertices[:, :2] for p in assembly.parts]))
     bases = {arm: np.asarray(T, dtype=float) for arm, T in workcell_bases.items()}
     centre = assembly.volume_centroid()[:2]
     staged: dict[str, NDArray[np.float64]] = {}
@@ -135,7 +95,10 @@ def stage_parts(
         deadline.check(f"{len(staged)} of {len(order)} parts staged")
         part, arm, grasp = assembly.part(name), arms_for_parts[name], grasps[name]
         lim = limits if isinstance(limits, StagingLimits) else limits[arm]
-        R_rest = resting_rotation(part, grasp, jaws=lim.jaws, clearance_m=lim.tip_clearance_m)
+        try:
+            R_rest = resting_rotation(part, grasp, jaws=lim.jaws, clearance_m=lim.tip_clearance_m)
+        except NoPlanPossible as err:
+            raise StagingFailed(name, arm, err.reason) from None
         lying = part.mesh.vertices @ R_rest.T
         height = float(np.ptp(lying[:, 2]))
         obstacles = [("the assembly area", area, clearance_m)]
@@ -162,7 +125,7 @@ def stage_parts(
             grid_step_m,
         )
         staged[name] = T
-        footprints[name] = _hull2d((part.mesh.vertices @ T[:3, :3].T + T[:3, 3])[:, :2])
+        footprints[name] = hull2d((part.mesh.vertices @ T[:3, :3].T + T[:3, 3])[:, :2])
     return staged
 
 
@@ -202,74 +165,6 @@ def resting_rotation(
     return R
 
 
-def load_staging(
-    path: str | Path, assembly: Assembly, *, required: Sequence[str] | None = None
-) -> dict[str, NDArray[np.float64]]:
-    """Staging poses from a JSON file: part name → (4, 4) ``T_world_part``, metres.
-
-    Each entry is ``{"position": [x, y, z], "quaternion_wxyz": [w, x, y, z]}`` or
-    ``{"T_world_part": 4 × 4 nested list}``. ``required`` (default: every
-    part of the assembly) must all be present. Raises ``BlueprintError``
-    naming the file, the part and what to do.
-    """
-    path = Path(path)
-    where = f"staging file {path}"
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise BlueprintError(
-            f"{where}: no such file; give the path of a JSON staging file"
-        ) from None
-    except json.JSONDecodeError as e:
-        raise BlueprintError(
-            f"{where}: not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})"
-        ) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise BlueprintError(f"{where}: cannot be read ({e})") from None
-    if not isinstance(data, dict):
-        raise BlueprintError(
-            f"{where}: expected a JSON object mapping part names to poses, "
-            f"got {type(data).__name__}"
-        )
-    names = set(assembly.names)
-    unknown = sorted(set(data) - names)
-    if unknown:
-        raise BlueprintError(
-            f"{where}: unknown part {', '.join(map(repr, unknown))}; "
-            f"the parts are: {', '.join(assembly.names)}"
-        )
-    wanted = assembly.names if required is None else tuple(required)
-    missing = [n for n in wanted if n not in data]
-    if missing:
-        raise BlueprintError(
-            f"{where}: no pose for part {', '.join(map(repr, missing))}; give a pose for every part"
-        )
-    poses = {}
-    for name, entry in data.items():
-        T = _entry_pose(f"{where}, part {name!r}", entry)
-        part = assembly.part(name)
-        lowest = float((part.mesh.vertices @ T[:3, :3].T)[:, 2].min() + T[2, 3])
-        if lowest < -_FLOOR_TOL_M:
-            raise BlueprintError(
-                f"{where}, part {name!r}: at this pose the part reaches {-lowest * 1e3:.1f} mm "
-                "below the floor (z = 0); raise it (positions are in metres)"
-            )
-        poses[name] = T
-    return poses
-
-
-def save_staging(path: str | Path, poses: Mapping[str, NDArray[np.float64]]) -> None:
-    """Write poses in the position + ``quaternion_wxyz`` form ``load_staging`` reads."""
-    out = {}
-    for name, T in poses.items():
-        q = trimesh.transformations.quaternion_from_matrix(T)  # (w, x, y, z)
-        out[name] = {
-            "position": [float(x) for x in T[:3, 3]],
-            "quaternion_wxyz": [float(x) for x in q],
-        }
-    Path(path).write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
-
-
 def _place(
     part: Part,
     arm: str,
@@ -284,21 +179,21 @@ def _place(
     yaw_steps: int,
     step: float,
 ) -> NDArray[np.float64]:
-    """The best free staging pose for one part, or ``NoPlanPossible`` saying why not."""
+    """The best free staging pose for one part, or ``StagingFailed`` saying why not."""
     z_lift = float(-lying[:, 2].min())
     grasp_lying = R_rest @ grasp.T_part_tcp[:3, 3]
     tcp_z = float(grasp_lying[2]) + z_lift
     label = f"part {part.name!r} for arm {arm!r}"
     tip = "" if limits.jaws is not None else _tip_problem(tcp_z, limits)
     if tip:
-        raise NoPlanPossible(f"cannot stage {label}: {tip}")
+        raise StagingFailed(part.name, arm, f"cannot stage {label}: {tip}")
     spots, rho_max = _spots(T_world_base, tcp_z, centre, limits, step)
-    footprint = _hull2d(lying[:, :2])
+    footprint = hull2d(lying[:, :2])
     fp_size = np.sort(np.ptp(footprint, axis=0))[::-1]
     if len(spots) == 0:
-        raise NoPlanPossible(f"cannot stage {label}: {_too_high(tcp_z, limits)}")
+        raise StagingFailed(part.name, arm, f"cannot stage {label}: {_too_high(tcp_z, limits)}")
     yaws = 2.0 * math.pi * np.arange(yaw_steps) / yaw_steps
-    turned = [(_rot_z(y), footprint @ _rot_z(y).T) for y in yaws]
+    turned = [(rot_z(y), footprint @ rot_z(y).T) for y in yaws]
     # Minkowski differences, one per yaw and obstacle, made when first needed.
     shapes: dict[tuple[int, int], NDArray[np.float64]] = {}
     blocked = dict.fromkeys((what for what, _, _ in obstacles), 0)
@@ -316,14 +211,14 @@ def _place(
                 if len(live) == 0:
                     break
                 if (k, m) not in shapes:
-                    shapes[k, m] = _minkowski_difference(poly, fp)
-                free = _distance_to_convex(t[live], shapes[k, m]) >= gap
+                    shapes[k, m] = minkowski_difference(poly, fp)
+                free = distance_to_convex(t[live], shapes[k, m]) >= gap
                 blocked[what] += int(np.count_nonzero(~free))
                 ok[k, live[~free]] = False
         for i in np.flatnonzero(ok.any(axis=0)):
             for j in np.flatnonzero(ok[:, i]):
                 T = np.eye(4)
-                T[:3, :3] = _rot_z3(float(yaws[j])) @ R_rest
+                T[:3, :3] = rot_z3(float(yaws[j])) @ R_rest
                 T[:2, 3] = batch[i] - turned[j][0] @ grasp_lying[:2]
                 T[2, 3] = z_lift
                 if reachable is None or reachable(arm, T @ grasp.T_part_tcp, grasp):
@@ -333,13 +228,15 @@ def _place(
     tried = yaw_steps * len(spots)
     stops = ", ".join(f"{what} {n}" for what, n in blocked.items() if n)
     a0, a1 = _area_bounds(obstacles[0][1])
-    raise NoPlanPossible(
+    raise StagingFailed(
+        part.name,
+        arm,
         f"cannot stage {label}: no free floor spot. Footprint {fp_size[0]:.2f} × "
         f"{fp_size[1]:.2f} m; its grasp point must lie {limits.min_radius_m:.2f}–{rho_max:.2f} m "
         f"from the arm's base axis and the footprint {obstacles[0][2]:.2f} m from the assembly "
         f"footprint (x {a0[0]:.2f}..{a1[0]:.2f}, y {a0[1]:.2f}..{a1[1]:.2f} m) and from the "
         f"parts staged before. Of {tried} spot × turn combinations, blocked first by: {stops}"
-        + (f"; {refused} free ones refused by the reach test" if refused else "")
+        + (f"; {refused} free ones refused by the reach test" if refused else ""),
     )
 
 
@@ -437,7 +334,7 @@ def _path_obstacles(
         for T in path.poses[1:]:
             world = verts @ T[:3, :3].T + T[:3, 3]
             if world[:, 2].min() < below_m:
-                out.append((f"the finishing path of {path.part!r}", _hull2d(world[:, :2]), gap))
+                out.append((f"the finishing path of {path.part!r}", hull2d(world[:, :2]), gap))
     return out
 
 
@@ -465,107 +362,6 @@ def _check_inputs(
             )
     if len(set(order)) != len(order):
         raise ConfigError(f"staging: a part appears twice in the order {list(order)}")
-
-
-def _entry_pose(where: str, entry: object) -> NDArray[np.float64]:
-    """The (4, 4) pose of one staging-file entry, checked."""
-    forms = 'give either "T_world_part" (4 × 4) or "position" and "quaternion_wxyz"'
-    if not isinstance(entry, dict):
-        raise BlueprintError(f"{where}: expected an object; {forms}")
-    if "T_world_part" in entry:
-        if {"position", "quaternion_wxyz"} & set(entry):
-            raise BlueprintError(f"{where}: both a matrix and a position/quaternion; {forms}")
-        T = _numbers(where, "T_world_part", entry["T_world_part"], (4, 4))
-        if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], atol=1e-9):
-            raise BlueprintError(f'{where}: the last row of "T_world_part" must be 0 0 0 1')
-        R = T[:3, :3]
-        err = float(np.abs(R.T @ R - np.eye(3)).max())
-        if err > 1e-6 or np.linalg.det(R) < 0.0:
-            raise BlueprintError(
-                f'{where}: the rotation part of "T_world_part" is not a rotation '
-                f"(orthonormality error {err:.2g}, determinant {np.linalg.det(R):.3g}); "
-                "give a proper rigid transform"
-            )
-        return T
-    missing = [k for k in ("position", "quaternion_wxyz") if k not in entry]
-    if missing:
-        raise BlueprintError(f"{where}: missing {', '.join(map(repr, missing))}; {forms}")
-    extra = sorted(set(entry) - {"position", "quaternion_wxyz"})
-    if extra:
-        raise BlueprintError(f"{where}: unknown key {', '.join(map(repr, extra))}; {forms}")
-    p = _numbers(where, "position", entry["position"], (3,))
-    q = _numbers(where, "quaternion_wxyz", entry["quaternion_wxyz"], (4,))
-    norm = float(np.linalg.norm(q))
-    if abs(norm - 1.0) > 1e-3:
-        raise BlueprintError(
-            f'{where}: "quaternion_wxyz" has length {norm:.4g}, not 1; give a unit quaternion '
-            "(w, x, y, z)"
-        )
-    T = trimesh.transformations.quaternion_matrix(q / norm)
-    T[:3, 3] = p
-    return np.asarray(T, dtype=float)
-
-
-def _numbers(where: str, key: str, value: object, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    """``value`` as a finite float array of ``shape``, or a BlueprintError."""
-    want = " × ".join(map(str, shape))
-    try:
-        if _has_non_number(value):
-            raise ValueError
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise BlueprintError(f'{where}: "{key}" must hold {want} numbers, got {value!r}') from None
-    if arr.shape != shape:
-        raise BlueprintError(
-            f'{where}: "{key}" must hold {want} numbers, got shape '
-            f"{' × '.join(map(str, arr.shape)) or 'scalar'}"
-        )
-    if not np.isfinite(arr).all():
-        raise BlueprintError(f'{where}: "{key}" holds a non-finite number')
-    return arr
-
-
-def _has_non_number(value: object) -> bool:
-    """True for strings, booleans and None anywhere in nested lists (numpy would accept some)."""
-    if isinstance(value, list):
-        return any(_has_non_number(v) for v in value)
-    return isinstance(value, bool) or not isinstance(value, int | float)
-
-
-def _hull2d(points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(k, 2) convex hull of (n, 2) points, counter-clockwise."""
-    return np.asarray(points[ConvexHull(points).vertices], dtype=float)
-
-
-def _minkowski_difference(
-    obstacle: NDArray[np.float64], footprint: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """(k, 2) the convex polygon {o − f}: translations ``t`` with ``footprint + t`` meeting
-    ``obstacle`` are exactly the points of it."""
-    pts = (obstacle[:, None, :] - footprint[None, :, :]).reshape(-1, 2)
-    return _hull2d(pts)
-
-
-def _distance_to_convex(p: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(n,) distance from (n, 2) points to the CCW convex (k, 2) polygon; 0 inside."""
-    a, b = poly, np.roll(poly, -1, axis=0)
-    d = b - a
-    rel = p[:, None, :] - a[None]
-    outside = (d[None, :, 0] * rel[..., 1] - d[None, :, 1] * rel[..., 0]) < 0.0
-    t = np.clip((rel * d[None]).sum(axis=2) / np.maximum((d * d).sum(axis=1), 1e-300), 0, 1)
-    dist = np.linalg.norm(rel - t[..., None] * d[None], axis=2).min(axis=1)
-    return np.where(outside.any(axis=1), dist, 0.0)
-
-
-def _rot_z(yaw: float) -> NDArray[np.float64]:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s], [s, c]])
-
-
-def _rot_z3(yaw: float) -> NDArray[np.float64]:
-    R = np.eye(3)
-    R[:2, :2] = _rot_z(yaw)
-    return R
 
 
 def _area_bounds(poly: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
