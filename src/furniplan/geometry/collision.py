@@ -37,72 +37,18 @@ allowed depth, so instead:
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
 
 import coal
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from furniplan.config import Tolerances
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.coal_mesh import (
-    as_volume,
-    bvh,
-    dilated,
-    eroded,
-    transform3s,
-    winding_numbers,
-)
-from furniplan.geometry.poses import invert
-
-_AABB_SLACK_M = 1.0e-6
-_RESOLUTION_M = 5.0e-4
-_HULL_FROM_VERTICES = 256
+from furniplan.geometry.coal_mesh import transform3s
+from furniplan.geometry.collision_bodies import AABB_SLACK_M, PairModel
+from furniplan.geometry.model_overlaps import ModelOverlaps
 
 
-@dataclass(frozen=True, eq=False)
-class _Body:
-    """One part's collision data, all in the part frame.
-
-    full: BVH of the mesh (as an obstacle). mover: BVH of the eroded mesh (when moving).
-    mover_triangles: (f, 3, 3) of the eroded mesh, for the containment test.
-    volume_triangles: (f, 3, 3) of the part as a closed volume, for the containment test.
-    hull_vertices: (h, 3) convex hull vertices (or all vertices of a small mesh), for
-        bounds and the floor.
-    radius_m: largest distance of a surface point from the part-frame origin.
-    T_world_part: (4, 4) final pose; tf: the same as a coal transform.
-    world_aabb: (2, 3) at the final pose.
-    """
-
-    full: coal.BVHModelOBBRSS
-    mover: coal.BVHModelOBBRSS
-    mover_triangles: NDArray[np.float64]
-    volume_triangles: NDArray[np.float64]
-    hull_vertices: NDArray[np.float64]
-    radius_m: float
-    T_world_part: NDArray[np.float64]
-    tf: coal.Transform3s
-    world_aabb: NDArray[np.float64]
-
-
-@dataclass(frozen=True, eq=False)
-class _PairModel:
-    """One check of a moving part against one obstacle, both in their own part frames.
-
-    mover: BVH of the (eroded) mover; mover_full: the same shape not eroded (for distances);
-    mover_triangles: (f, 3, 3) eroded. obstacle, obstacle_triangles: (g, 3, 3), as a volume.
-    """
-
-    mover: coal.BVHModelOBBRSS
-    mover_full: coal.BVHModelOBBRSS
-    mover_triangles: NDArray[np.float64]
-    obstacle: coal.BVHModelOBBRSS
-    obstacle_triangles: NDArray[np.float64]
-
-
-class CollisionWorld:
+class CollisionWorld(ModelOverlaps):
     """Collision queries for one moving part against obstacles at their final poses.
 
     Poses are absolute ``T_world_part`` (4, 4) of the moving part; its final pose is
@@ -114,264 +60,6 @@ class CollisionWorld:
     "(repaired mesh)" or "(convex hull)" when a mesh had to be replaced, "eroded by X mm",
     or "ignored".
     """
-
-    def __init__(self, assembly: Assembly, tolerances: Tolerances = Tolerances()) -> None:  # noqa: B008
-        self.assembly = assembly
-        self.tolerances = tolerances
-        self.checks = 0
-        thinnest = min(p.thickness_m for p in assembly.parts)
-        self.step_m = tolerances.motion_step_fraction * thinnest
-        # Finest subdivision of a path stretch not certified free by clearances (path_free).
-        self.resolution_m = min(self.step_m, _RESOLUTION_M)
-        self._request = coal.CollisionRequest()
-        self._request.security_margin = 0.0
-        # Only yes/no is wanted: no contacts, and no refining of near pairs for a distance
-        # lower bound (coal's default 1 mm made sliding contacts three times slower).
-        self._request.enable_contact = False
-        self._request.break_distance = 0.0
-        self._result = coal.CollisionResult()
-        self._dist_request = coal.DistanceRequest()
-        self._dist_result = coal.DistanceResult()
-        self._names = assembly.names
-        self._index = {n: i for i, n in enumerate(self._names)}
-        self._volumes: dict[str, tuple[trimesh.Trimesh, str]] = {}
-        self._offsets: dict[tuple[str, float], trimesh.Trimesh] = {}
-        self._bodies = {p.name: self._make_body(p.name) for p in assembly.parts}
-        self._aabbs = np.array([self._bodies[n].world_aabb for n in self._names])
-        self._pairs: dict[tuple[str, str], tuple[_PairModel, ...]] = {}
-        self._notes: dict[tuple[str, str], str] = {}
-        self._overlapping: set[tuple[str, str]] = set()
-        self._find_model_overlaps()
-
-    # ----------------------------------------------------------------- construction
-
-    def _volume(self, name: str) -> tuple[trimesh.Trimesh, str]:
-        """The part's mesh as a closed volume, part frame, and how it was obtained."""
-        if name not in self._volumes:
-            self._volumes[name] = as_volume(self.assembly.part(name).mesh)
-        return self._volumes[name]
-
-    def _offset(self, name: str, offset_m: float) -> trimesh.Trimesh:
-        """The part's volume dilated (``offset_m`` > 0) or eroded (< 0), part frame, cached."""
-        key = (name, offset_m)
-        if key not in self._offsets:
-            vol = self._volume(name)[0]
-            self._offsets[key] = dilated(vol, offset_m) if offset_m > 0 else eroded(vol, -offset_m)
-        return self._offsets[key]
-
-    def _make_body(self, name: str) -> _Body:
-        part = self.assembly.part(name)
-        mesh = part.mesh
-        mover_mesh = eroded(mesh, self.tolerances.collision_m)
-        # Only extremes along directions are taken of these (bounds, the floor): a small
-        # mesh's own vertices give the same, without the cost of a hull.
-        small = len(mesh.vertices) <= _HULL_FROM_VERTICES
-        hull = mesh.vertices if small or len(mesh.vertices) <= 3 else mesh.convex_hull.vertices
-        hull = np.unique(np.asarray(hull, dtype=np.float64), axis=0)
-        T = np.asarray(part.T_world_part, dtype=np.float64)
-        world = hull @ T[:3, :3].T + T[:3, 3]
-        return _Body(
-            full=bvh(mesh),
-            mover=bvh(mover_mesh),
-            mover_triangles=np.asarray(mover_mesh.triangles),
-            volume_triangles=np.asarray(self._volume(name)[0].triangles),
-            hull_vertices=hull,
-            radius_m=float(np.linalg.norm(mesh.vertices, axis=1).max()),
-            T_world_part=T,
-            tf=transform3s(T),
-            world_aabb=np.array([world.min(axis=0), world.max(axis=0)]),
-        )
-
-    def _default(self, a: str, b: str) -> _PairModel:
-        body_a, body_b = self._bodies[a], self._bodies[b]
-        return _PairModel(
-            body_a.mover, body_a.full, body_a.mover_triangles, body_b.full, body_b.volume_triangles
-        )
-
-    def _find_model_overlaps(self) -> None:
-        """Find the ordered pairs that collide at their final poses and model their overlap."""
-        lo, hi = self._aabbs[:, 0], self._aabbs[:, 1]
-        near = np.all(lo[:, None, :] <= hi[None, :, :] + _AABB_SLACK_M, axis=2)
-        near &= np.all(hi[:, None, :] >= lo[None, :, :] - _AABB_SLACK_M, axis=2)
-        for i, j in zip(*np.nonzero(near), strict=True):
-            if i == j:
-                continue
-            a, b = self._names[i], self._names[j]
-            if self._at_final_collides((self._default(a, b),), a, b):
-                self._overlapping.add((a, b))
-
-    def _at_final_collides(self, models: tuple[_PairModel, ...], a: str, b: str) -> bool:
-        body_a = self._bodies[a]
-        return self._pair_collides(models, body_a.T_world_part, body_a.tf, body_a.world_aabb, b)
-
-    def _carve(self, keep: str, cut: str, offset_m: float = 0.0) -> trimesh.Trimesh | None:
-        """``keep \\ cut`` at the final poses, in ``keep``'s frame; None when it fails.
-
-        With ``offset_m``, ``keep`` is eroded and ``cut`` dilated by it first, so the result
-        stays ``offset_m`` clear of ``cut`` (eroding a boolean result instead fails on the
-        zero-thickness fins booleans of touching solids leave).
-        """
-        T_k_c = invert(self._bodies[keep].T_world_part) @ self._bodies[cut].T_world_part
-        kept, cutter = self._volume(keep)[0], self._volume(cut)[0]
-        if offset_m > 0.0:
-            kept, cutter = self._offset(keep, -offset_m), self._offset(cut, offset_m)
-        try:
-            return trimesh.boolean.difference(
-                [kept, cutter.copy().apply_transform(T_k_c)], engine="manifold"
-            )
-        except (ValueError, RuntimeError):
-            return None
-
-    def _overlap_models(self, a: str, b: str) -> tuple[_PairModel, ...]:
-        """The checks of moving ``a`` against ``b`` when they overlap at the final pose."""
-        body_a, body_b = self._bodies[a], self._bodies[b]
-        readings: list[tuple[str, _PairModel]] = []
-        b_cut = self._carve(b, a)  # a owns the overlap
-        if b_cut is not None and len(b_cut.faces):
-            readings.append(
-                (
-                    "mover owns overlap",
-                    _PairModel(
-                        body_a.mover,
-                        body_a.full,
-                        body_a.mover_triangles,
-                        bvh(b_cut),
-                        np.asarray(b_cut.triangles),
-                    ),
-                )
-            )
-        a_cut = self._carve(a, b)  # b owns the overlap
-        a_eroded = self._carve(a, b, self.tolerances.collision_m)
-        if a_cut is not None and len(a_cut.faces) and a_eroded is not None and len(a_eroded.faces):
-            readings.append(
-                (
-                    "obstacle owns overlap",
-                    _PairModel(
-                        bvh(a_eroded),
-                        bvh(a_cut),
-                        np.asarray(a_eroded.triangles),
-                        body_b.full,
-                        body_b.volume_triangles,
-                    ),
-                )
-            )
-        if (b_cut is not None and not len(b_cut.faces)) or (
-            a_cut is not None and not len(a_cut.faces)
-        ):
-            # b inside a: nothing of b is left to hit. a inside b: a hidden part (a fastener
-            # modelled inside its panel) that could never move; it moves with its host.
-            self._notes[(a, b)] = "ignored (one part lies inside the other)"
-            return ()
-        clear = [(how, m) for how, m in readings if not self._at_final_collides((m,), a, b)]
-        replaced = {self._volume(a)[1], self._volume(b)[1]} - {"mesh"}
-        suffix = f" ({sorted(replaced)[0]})" if replaced else ""
-        if len(clear) == 2:
-            self._notes[(a, b)] = "carved" + suffix
-            return tuple(m for _, m in clear)
-        if len(clear) == 1:
-            self._notes[(a, b)] = f"carved ({clear[0][0]})" + suffix
-            return (clear[0][1],)
-        # Fall back to eroding a further for this pair: the smallest depth clearing the pose.
-        part_a = self.assembly.part(a)
-        lo_m, hi_m = self.tolerances.collision_m, 0.45 * part_a.thickness_m
-        if hi_m <= lo_m or self._erosion_collides(a, b, hi_m):
-            self._notes[(a, b)] = "ignored"
-            return ()
-        for _ in range(12):
-            mid = 0.5 * (lo_m + hi_m)
-            lo_m, hi_m = (lo_m, mid) if not self._erosion_collides(a, b, mid) else (mid, hi_m)
-        self._notes[(a, b)] = f"eroded by {hi_m * 1e3:.2f} mm"
-        return (self._eroded_model(a, b, hi_m),)
-
-    def _eroded_model(self, a: str, b: str, depth_m: float) -> _PairModel:
-        mover = eroded(self.assembly.part(a).mesh, depth_m)
-        body_a, body_b = self._bodies[a], self._bodies[b]
-        return _PairModel(
-            bvh(mover),
-            body_a.full,
-            np.asarray(mover.triangles),
-            body_b.full,
-            body_b.volume_triangles,
-        )
-
-    def _erosion_collides(self, a: str, b: str, depth_m: float) -> bool:
-        return self._at_final_collides((self._eroded_model(a, b, depth_m),), a, b)
-
-    # ----------------------------------------------------------------- core test
-
-    def _models(self, part: str, obstacle: str) -> tuple[_PairModel, ...]:
-        """The checks of ``part`` moving against ``obstacle``; overlap carvings made on demand."""
-        key = (part, obstacle)
-        if key not in self._pairs:
-            if key in self._overlapping:
-                self._pairs[key] = self._overlap_models(part, obstacle)
-            else:
-                self._pairs[key] = (self._default(part, obstacle),)
-        return self._pairs[key]
-
-    @property
-    def pair_notes(self) -> dict[tuple[str, str], str]:
-        """How each ordered pair (mover, obstacle) overlapping in the model is honoured."""
-        for a, b in sorted(self._overlapping):
-            self._models(a, b)
-        return dict(self._notes)
-
-    @property
-    def model_overlaps(self) -> frozenset[tuple[str, str]]:
-        """The ordered pairs (mover, obstacle) that collide at their final poses unless
-        their overlap is honoured (no carving is made to answer this)."""
-        return frozenset(self._overlapping)
-
-    def _pair_collides(
-        self,
-        models: tuple[_PairModel, ...],
-        T: NDArray[np.float64],
-        tf: coal.Transform3s,
-        aabb: NDArray[np.float64],
-        obstacle: str,
-    ) -> bool:
-        """Whether the mover at pose ``T`` (coal ``tf``, bounds ``aabb``) hits ``obstacle``.
-
-        It does when any of ``models`` (the readings of a model overlap) collides.
-        """
-        body_o = self._bodies[obstacle]
-        for model in models:
-            self.checks += 1
-            self._result.clear()
-            if coal.collide(
-                model.mover, tf, model.obstacle, body_o.tf, self._request, self._result
-            ) or self._contained(model, T, aabb, body_o):
-                return True
-        return False
-
-    def _contained(
-        self, model: _PairModel, T: NDArray[np.float64], aabb: NDArray[np.float64], body_o: _Body
-    ) -> bool:
-        """With no surface crossing: is one of the two entirely inside the other?
-
-        ``aabb`` (2, 3) bounds the mover at ``T``; nesting needs nested bounds, so the
-        winding-number test of one vertex runs only then.
-        """
-        T_o = body_o.T_world_part
-        if len(model.mover_triangles) == 0 or len(model.obstacle_triangles) == 0:
-            return False
-        (m0, m1), (o0, o1) = aabb.tolist(), body_o.world_aabb.tolist()
-        # Plain floats: this runs at every step of every sweep, and numpy's all() on
-        # three numbers costs more than the comparisons.
-        mover_in = _inside(m0, m1, o0, o1)
-        obstacle_in = _inside(o0, o1, m0, m1)
-        if not (mover_in or obstacle_in):
-            return False
-        if mover_in:
-            p = model.mover_triangles[0, 0] @ T[:3, :3].T + T[:3, 3]
-            p_o = (p - T_o[:3, 3]) @ T_o[:3, :3]
-            if winding_numbers(p_o[None], model.obstacle_triangles)[0] > 0.5:
-                return True
-        if obstacle_in:
-            q = model.obstacle_triangles[0, 0] @ T_o[:3, :3].T + T_o[:3, 3]
-            q_m = (q - T[:3, 3]) @ T[:3, :3]
-            return bool(winding_numbers(q_m[None], model.mover_triangles)[0] > 0.5)
-        return False
 
     def _world_aabb(self, part: str, T: NDArray[np.float64]) -> NDArray[np.float64]:
         """(2, 3) exact world bounds of the part at pose ``T``."""
@@ -390,8 +78,8 @@ class CollisionWorld:
             return []
         idx = np.array([self._index[n] for n in names])
         box = self._aabbs[idx]
-        hit = np.all(box[:, 0] <= aabb[1] + _AABB_SLACK_M, axis=1)
-        hit &= np.all(box[:, 1] >= aabb[0] - _AABB_SLACK_M, axis=1)
+        hit = np.all(box[:, 0] <= aabb[1] + AABB_SLACK_M, axis=1)
+        hit &= np.all(box[:, 1] >= aabb[0] - AABB_SLACK_M, axis=1)
         return [n for n, h in zip(names, hit, strict=True) if h]
 
     def _first_hit(
@@ -503,9 +191,9 @@ class CollisionWorld:
         it), so a part sliding along or leaving its contact needs no clearance queries."""
         other = self._bodies[obstacle].world_aabb
         for k in range(3):
-            if other[0, k] - box[1, k] >= -_AABB_SLACK_M and dt[k] <= 0.0:
+            if other[0, k] - box[1, k] >= -AABB_SLACK_M and dt[k] <= 0.0:
                 return True
-            if box[0, k] - other[1, k] >= -_AABB_SLACK_M and dt[k] >= 0.0:
+            if box[0, k] - other[1, k] >= -AABB_SLACK_M and dt[k] >= 0.0:
                 return True
         return False
 
@@ -632,7 +320,7 @@ class CollisionWorld:
     def _sweep_hits(
         self,
         part: str,
-        models: tuple[_PairModel, ...],
+        models: tuple[PairModel, ...],
         obstacle: str,
         u: NDArray[np.float64],
         span: tuple[float, float],
@@ -653,14 +341,6 @@ class CollisionWorld:
         return False
 
 
-def _inside(lo: list[float], hi: list[float], lo_out: list[float], hi_out: list[float]) -> bool:
-    """Whether the box [lo, hi] lies inside the box [lo_out, hi_out] (corners as 3 floats)."""
-    return (
-        lo[0] >= lo_out[0] and lo[1] >= lo_out[1] and lo[2] >= lo_out[2]
-        and hi[0] <= hi_out[0] and hi[1] <= hi_out[1] and hi[2] <= hi_out[2]
-    )  # fmt: skip
-
-
 def _overlap_interval(
     box: NDArray[np.float64], other: NDArray[np.float64], u: NDArray[np.float64], length: float
 ) -> tuple[float, float] | None:
@@ -672,9 +352,9 @@ def _overlap_interval(
     """
     lo, hi = 0.0, length
     for k in range(3):
-        a0, a1 = other[0, k] - box[1, k] - _AABB_SLACK_M, other[1, k] - box[0, k] + _AABB_SLACK_M
+        a0, a1 = other[0, k] - box[1, k] - AABB_SLACK_M, other[1, k] - box[0, k] + AABB_SLACK_M
         if abs(u[k]) < 1e-12:
-            if a0 > -2.0 * _AABB_SLACK_M or a1 < 2.0 * _AABB_SLACK_M:
+            if a0 > -2.0 * AABB_SLACK_M or a1 < 2.0 * AABB_SLACK_M:
                 return None
             continue
         s0, s1 = sorted((a0 / u[k], a1 / u[k]))
