@@ -22,12 +22,10 @@ from numpy.typing import NDArray
 from furniplan import deadline
 from furniplan.config import Tolerances
 from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.coal_mesh import as_volume, bvh, eroded, transform3s, winding_numbers
+from furniplan.geometry.coal_mesh import bvh, eroded, transform3s, winding_numbers
+from furniplan.geometry.facing import Surface, facing_area
+from furniplan.geometry.intersection import intersection
 from furniplan.geometry.part import Part
-
-# Faces whose normals are within this angle of antiparallel may be in contact.
-_FACING_COS = float(np.cos(np.radians(10.0)))
-_MAX_PAIR_BLOCK = 4_000_000  # triangle pairs compared at once
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,7 +129,7 @@ def analyse_contacts(
     parts = assembly.parts
     names = assembly.names
     worlds = [p.world_mesh for p in parts]
-    surfaces = [_Surface.of(m) for m in worlds]
+    surfaces = [Surface.of(m) for m in worlds]
     aabbs = np.array([m.bounds for m in worlds])
     thick = np.array([p.thickness_m for p in parts])
     tol = np.maximum(
@@ -185,7 +183,7 @@ def _pair_contact(
     i: int,
     j: int,
     worlds: list[trimesh.Trimesh],
-    surfaces: list[_Surface],
+    surfaces: list[Surface],
     models: dict[int, coal.BVHModelOBBRSS],
     eroded_models: dict[str, coal.BVHModelOBBRSS],
     tol_m: float,
@@ -212,16 +210,14 @@ def _pair_contact(
         gap == 0.0 and _penetrates(pa, pb, _eroded_bvh(pa, tolerances, eroded_models), models[j])
     ):
         gap = 0.0
-        depth, n, volume, note = _intersection(pa, pb)
+        depth, n, volume, note = intersection(pa, pb)
         if depth >= tolerances.overlap_m:
             overlap, normal, area = depth, oriented(n), volume / depth
         elif depth > 0.0:
             shallow = oriented(n), volume / depth
     if normal is None:
         # Touching, or overlapping less than overlap_m: the faces that face each other.
-        area, normal = _facing_area(
-            surfaces[i], surfaces[j], max(tol_m, gap + tolerances.contact_m)
-        )
+        area, normal = facing_area(surfaces[i], surfaces[j], max(tol_m, gap + tolerances.contact_m))
         if normal is None and shallow is not None:
             normal, area = shallow
         if normal is None:
@@ -267,167 +263,3 @@ def _nested(a: trimesh.Trimesh, b: trimesh.Trimesh) -> bool:
         if inside_box and winding_numbers(inner.vertices[:1], outer.triangles)[0] > 0.5:
             return True
     return False
-
-
-def _intersection(pa: Part, pb: Part) -> tuple[float, NDArray[np.float64], float, str]:
-    """Depth (m), unit normal (3,), volume (m³) of the two parts' intersection, and a note.
-
-    The depth is that of the deepest piece of the intersection: its least width, over its
-    convex hull's face normals (where a convex solid's width is smallest), unless
-    4 × volume / surface area (twice a thin slab's thickness, about the width of a rod or a
-    cube) is below half that width: then the piece is a thin L-shaped or curved sliver whose
-    hull overstates its depth, and that value is used. The normal is the least-width
-    direction.
-    """
-    vol_a, how_a = as_volume(pa.world_mesh)
-    vol_b, how_b = as_volume(pb.world_mesh)
-    replaced = sorted({how_a, how_b} - {"mesh"})
-    note = f"estimated with a {replaced[0]}" if replaced else ""
-    try:
-        inter = trimesh.boolean.intersection([vol_a, vol_b], engine="manifold")
-    except (ValueError, RuntimeError):
-        inter = trimesh.boolean.intersection(
-            [vol_a.convex_hull, vol_b.convex_hull], engine="manifold"
-        )
-        note = "estimated with convex hulls"
-    with np.errstate(invalid="ignore", divide="ignore"):  # empty results have no centroid
-        volume = float(inter.volume) if len(inter.faces) else 0.0
-    if volume <= 0.0:
-        return 0.0, np.zeros(3), 0.0, note
-    best_depth, best_normal = 0.0, np.zeros(3)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        for piece in inter.split(only_watertight=False):
-            if len(piece.vertices) < 4 or abs(piece.volume) <= 0.0:
-                continue
-            width, normal = _min_width(np.asarray(piece.vertices))
-            # A thin L-shaped sliver has a thick hull; 4·V/S is twice a thin slab's thickness
-            # (about the width for rods and cubes), so far below the width it marks a sliver.
-            sliver = 4.0 * abs(float(piece.volume)) / float(piece.area)
-            depth = sliver if sliver < 0.5 * width else width
-            if depth > best_depth:
-                best_depth, best_normal = depth, normal
-    return best_depth, best_normal, volume, note
-
-
-def _min_width(points: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-    """Smallest width of the (k, 3) points and its direction, over their hull's face normals."""
-    try:
-        hull = trimesh.convex.convex_hull(points)
-        directions = np.asarray(hull.face_normals)
-    except Exception:  # noqa: BLE001 - degenerate (flat) point sets: use the principal axes
-        directions = np.linalg.svd(points - points.mean(axis=0))[2]
-    widths = np.ptp(points @ directions.T, axis=0)
-    k = int(np.argmin(widths))
-    return float(widths[k]), directions[k]
-
-
-@dataclass(frozen=True, eq=False)
-class _Surface:
-    """A part's world-frame triangles (f, 3, 3), their unit normals (f, 3), triangle boxes
-    (f, 2, 3) and the part's bounds (2, 3); degenerate triangles left out."""
-
-    triangles: NDArray[np.float64]
-    normals: NDArray[np.float64]
-    boxes: NDArray[np.float64]
-    bounds: NDArray[np.float64]
-
-    @staticmethod
-    def of(mesh: trimesh.Trimesh) -> _Surface:
-        keep = mesh.area_faces > 0.0
-        tri = np.asarray(mesh.triangles)[keep]
-        boxes = np.stack([tri.min(axis=1), tri.max(axis=1)], axis=1)
-        return _Surface(tri, np.asarray(mesh.face_normals)[keep], boxes, np.asarray(mesh.bounds))
-
-
-def _facing_area(
-    a: _Surface, b: _Surface, tol_m: float
-) -> tuple[float, NDArray[np.float64] | None]:
-    """Area (m²) where faces of a and b face each other within ``tol_m``, and a's mean normal.
-
-    Candidate triangle pairs are antiparallel within 10°, with b's triangle within ``tol_m``
-    of a's plane; their overlap is measured in a's plane. Returns (0, None) when none face.
-    """
-    ia = _near_faces(a, b.bounds, tol_m)
-    ib = _near_faces(b, a.bounds, tol_m)
-    if len(ia) == 0 or len(ib) == 0:
-        return 0.0, None
-    ta, tb = a.triangles[ia], b.triangles[ib]
-    na, nb = a.normals[ia], b.normals[ib]
-    total, normal_sum = 0.0, np.zeros(3)
-    block = max(1, _MAX_PAIR_BLOCK // len(ib))
-    for start in range(0, len(ia), block):
-        sl = slice(start, start + block)
-        facing = (na[sl] @ nb.T) < -_FACING_COS
-        pi, pj = np.nonzero(facing)
-        pi += start
-        if len(pi) == 0:
-            continue
-        # b's triangle within tol of a's plane, and the two triangles' boxes within tol.
-        offs = np.einsum("pi,pki->pk", na[pi], tb[pj] - ta[pi][:, :1, :])
-        near = np.abs(offs).max(axis=1) <= tol_m
-        lo_a, hi_a = a.boxes[ia[pi], 0], a.boxes[ia[pi], 1]
-        lo_b, hi_b = b.boxes[ib[pj], 0], b.boxes[ib[pj], 1]
-        near &= np.all(lo_a <= hi_b + tol_m, axis=1) & np.all(lo_b <= hi_a + tol_m, axis=1)
-        pi, pj = pi[near], pj[near]
-        if len(pi) == 0:
-            continue
-        areas = _overlaps_in_plane(ta[pi], tb[pj], na[pi])
-        total += float(areas.sum())
-        normal_sum += areas @ na[pi]
-    if total <= 0.0:
-        return 0.0, None
-    return total, normal_sum
-
-
-def _near_faces(surface: _Surface, bounds: NDArray[np.float64], tol_m: float) -> NDArray[np.intp]:
-    """Indices of the triangles of ``surface`` whose boxes meet ``bounds`` grown by tol."""
-    lo, hi = surface.boxes[:, 0], surface.boxes[:, 1]
-    hit = np.all(lo <= bounds[1] + tol_m, axis=1) & np.all(hi >= bounds[0] - tol_m, axis=1)
-    return np.flatnonzero(hit)
-
-
-def _overlaps_in_plane(
-    ta: NDArray[np.float64], tb: NDArray[np.float64], normals: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Per pair, the area of triangle ``tb`` projected onto ``ta``'s plane, clipped by ``ta``.
-
-    ta, tb: (p, 3, 3) triangles; normals: (p, 3) unit normals of ``ta``. Returns (p,) m².
-    """
-    u = ta[:, 1] - ta[:, 0]
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
-    v = np.cross(normals, u)
-    rel_a, rel_b = ta - ta[:, :1], tb - ta[:, :1]
-    a2 = np.stack([np.einsum("pki,pi->pk", rel_a, u), np.einsum("pki,pi->pk", rel_a, v)], axis=2)
-    b2 = np.stack([np.einsum("pki,pi->pk", rel_b, u), np.einsum("pki,pi->pk", rel_b, v)], axis=2)
-    return np.array([_clipped_area(a, b) for a, b in zip(a2.tolist(), b2.tolist(), strict=True)])
-
-
-def _clipped_area(a2: list[list[float]], poly: list[list[float]]) -> float:
-    """Area of the 2D polygon ``poly`` clipped by the triangle ``a2`` (Sutherland-Hodgman)."""
-    if _signed_area(a2) < 0.0:
-        a2 = a2[::-1]
-    for k in range(3):  # clip by each edge of a (counter-clockwise: inside on the left)
-        (x0, y0), (x1, y1) = a2[k], a2[(k + 1) % 3]
-        ex, ey = x1 - x0, y1 - y0
-        out: list[list[float]] = []
-        for m in range(len(poly)):
-            p, q = poly[m], poly[(m + 1) % len(poly)]
-            sp = ex * (p[1] - y0) - ey * (p[0] - x0)
-            sq = ex * (q[1] - y0) - ey * (q[0] - x0)
-            if sp >= 0.0:
-                out.append(p)
-            if (sp >= 0.0) != (sq >= 0.0):
-                t = sp / (sp - sq)
-                out.append([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])])
-        poly = out
-        if len(poly) < 3:
-            return 0.0
-    return abs(_signed_area(poly))
-
-
-def _signed_area(poly: list[list[float]]) -> float:
-    s = 0.0
-    for k in range(len(poly)):
-        (x0, y0), (x1, y1) = poly[k], poly[(k + 1) % len(poly)]
-        s += x0 * y1 - x1 * y0
-    return 0.5 * s
