@@ -20,7 +20,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.output.colours import part_colours
 from furniplan.output.frame import assembly_in_plan_frame, final_pose
 from furniplan.output.timeline import arm_q_at, part_poses_at, step_spans
-from furniplan.output.workcell_view import arm_views, jaw_widths
+from furniplan.output.workcell_view import ArmView, arm_views, jaw_widths
 from furniplan.plan import Plan
 
 FPS = 20.0
@@ -55,88 +55,17 @@ def replay_data(plan: Plan, assembly: Assembly, fps: float = FPS) -> dict[str, A
     colours = part_colours(list(plan.disassembly.assembly_order) if plan.disassembly else asm.names)
     colours.update({n: c for n, c in part_colours(asm.names).items() if n not in colours})
 
-    parts = []
-    for p in asm.parts:
-        tris = p.mesh.vertices[p.mesh.faces].reshape(-1, 3)
-        visible = np.flatnonzero(shown[p.name])
-        parts.append(
-            {
-                "name": p.name,
-                "colour": _round(colours[p.name]),
-                "tris": _b64(tris),
-                "poses": _b64(poses[p.name][:, :3, :4].reshape(len(times), 12)),
-                "shown_from": int(visible[0]) if len(visible) else len(times),
-                "final": _round(final_pose(asm, plan, p.name)[:3, 3]),
-            }
-        )
+    parts = _part_data(plan, asm, times, poses, shown, colours)
 
     widths = jaw_widths(plan, times) if arms else {}
     arm_data, statics, tcp_paths = [], [], []
     for arm in arms:
-        segs = plan.segments(arm.name)
-        q = arm_q_at(segs, times) if segs else np.tile(np.zeros(6), (len(times), 1))
-        T = arm.poses_at(q, widths.get(arm.name))  # (n, s, 4, 4)
-        boxed = np.array([s.kind == "box" for s in arm.shapes], dtype=bool)
-        half = np.array([s.half_length_m for s in arm.shapes])[None, :, None]
-        T_axis, T_box = T[:, ~boxed], T[:, boxed]
-        axis = T_axis[..., :3, 2] * half[:, ~boxed]
-        ends = np.stack([T_axis[..., :3, 3] - axis, T_axis[..., :3, 3] + axis], axis=2)
-        base = _ARM_COLOURS.get(arm.name, (0.6, 0.6, 0.6))
+        data, static, paths = _arm_data(plan, arm, times, widths)
+        arm_data.append(data)
+        statics.append(static)
+        tcp_paths += paths
 
-        def colour(name: str, base: tuple[float, ...] = base) -> list[float]:
-            return _round(_TOOL_COLOUR if name.startswith("tool") else base)
-
-        arm_data.append(
-            {
-                "name": arm.name,
-                "tool": {"name": arm.tool.name, "kind": arm.tool.kind, "label": arm.tool.label},
-                "shapes": [
-                    {
-                        "name": s.name,
-                        "kind": s.kind,
-                        "radius": round(s.radius_m, 5),
-                        "colour": colour(s.name),
-                    }
-                    for s in arm.shapes
-                    if s.kind != "box"
-                ],
-                "ends": _b64(ends.reshape(len(times), -1)),
-                "boxes": [
-                    {
-                        "name": s.name,
-                        "kind": "box",
-                        "half": _round(s.half_extents),
-                        "colour": colour(s.name),
-                    }
-                    for s in arm.shapes
-                    if s.kind == "box"
-                ],
-                "box_poses": _b64(T_box[..., :3, :4].reshape(len(times), -1)),
-                "jaw_width": _b64(widths.get(arm.name, np.zeros(len(times)))),
-                "label": _round(arm.pedestal.T_link_shape[:3, 3] * [1, 1, 2]),
-            }
-        )
-        T, h = arm.pedestal.T_link_shape, arm.pedestal.half_length_m
-        statics.append(
-            {
-                "kind": "cylinder",
-                "radius": arm.pedestal.radius_m,
-                "p0": _round(T[:3, 3] - h * T[:3, 2]),
-                "p1": _round(T[:3, 3] + h * T[:3, 2]),
-                "colour": [0.35, 0.35, 0.38],
-            }
-        )
-        for step in plan.steps:
-            own = [s for s in step.segments if s.arm == arm.name]
-            if step.arm == arm.name and own:
-                pts = np.concatenate([arm.kinematics.tcp(s.q)[:, :3, 3] for s in own])
-                tcp_paths.append({"step": step.index, "arm": arm.name, "points": _b64(pts)})
-
-    finishing = []
-    if plan.disassembly is not None:
-        for i, name in enumerate(plan.disassembly.assembly_order):
-            pts = plan.disassembly.finishing_path(name)[:, :3, 3]
-            finishing.append({"step": i, "part": name, "points": _b64(pts)})
+    finishing = _finishing_paths(plan)
 
     lo, hi = asm.bounds
     return {
@@ -161,6 +90,105 @@ def replay_data(plan: Plan, assembly: Assembly, fps: float = FPS) -> dict[str, A
             {"t": e.time_s, "arm": e.arm, "kind": e.kind, "part": e.part} for e in plan.events
         ],
     }
+
+
+def _part_data(
+    plan: Plan,
+    asm: Assembly,
+    times: NDArray[np.float64],
+    poses: dict[str, NDArray[np.float64]],
+    shown: dict[str, NDArray[np.bool_]],
+    colours: dict[str, tuple[float, float, float]],
+) -> list[dict[str, Any]]:
+    """Per part: its colour, triangles, pose per frame, first frame shown and final position."""
+    parts = []
+    for p in asm.parts:
+        tris = p.mesh.vertices[p.mesh.faces].reshape(-1, 3)
+        visible = np.flatnonzero(shown[p.name])
+        parts.append(
+            {
+                "name": p.name,
+                "colour": _round(colours[p.name]),
+                "tris": _b64(tris),
+                "poses": _b64(poses[p.name][:, :3, :4].reshape(len(times), 12)),
+                "shown_from": int(visible[0]) if len(visible) else len(times),
+                "final": _round(final_pose(asm, plan, p.name)[:3, 3]),
+            }
+        )
+    return parts
+
+
+def _arm_data(
+    plan: Plan, arm: ArmView, times: NDArray[np.float64], widths: dict[str, NDArray[np.float64]]
+) -> tuple[dict[str, Any], dict[str, Any], list[dict[str, Any]]]:
+    """One arm's shapes and their poses per frame, its pedestal, and its tool's path per step
+    it places a part in."""
+    segs = plan.segments(arm.name)
+    q = arm_q_at(segs, times) if segs else np.tile(np.zeros(6), (len(times), 1))
+    T = arm.poses_at(q, widths.get(arm.name))  # (n, s, 4, 4)
+    boxed = np.array([s.kind == "box" for s in arm.shapes], dtype=bool)
+    half = np.array([s.half_length_m for s in arm.shapes])[None, :, None]
+    T_axis, T_box = T[:, ~boxed], T[:, boxed]
+    axis = T_axis[..., :3, 2] * half[:, ~boxed]
+    ends = np.stack([T_axis[..., :3, 3] - axis, T_axis[..., :3, 3] + axis], axis=2)
+    base = _ARM_COLOURS.get(arm.name, (0.6, 0.6, 0.6))
+
+    def colour(name: str, base: tuple[float, ...] = base) -> list[float]:
+        return _round(_TOOL_COLOUR if name.startswith("tool") else base)
+
+    data = {
+        "name": arm.name,
+        "tool": {"name": arm.tool.name, "kind": arm.tool.kind, "label": arm.tool.label},
+        "shapes": [
+            {
+                "name": s.name,
+                "kind": s.kind,
+                "radius": round(s.radius_m, 5),
+                "colour": colour(s.name),
+            }
+            for s in arm.shapes
+            if s.kind != "box"
+        ],
+        "ends": _b64(ends.reshape(len(times), -1)),
+        "boxes": [
+            {
+                "name": s.name,
+                "kind": "box",
+                "half": _round(s.half_extents),
+                "colour": colour(s.name),
+            }
+            for s in arm.shapes
+            if s.kind == "box"
+        ],
+        "box_poses": _b64(T_box[..., :3, :4].reshape(len(times), -1)),
+        "jaw_width": _b64(widths.get(arm.name, np.zeros(len(times)))),
+        "label": _round(arm.pedestal.T_link_shape[:3, 3] * [1, 1, 2]),
+    }
+    T, h = arm.pedestal.T_link_shape, arm.pedestal.half_length_m
+    static = {
+        "kind": "cylinder",
+        "radius": arm.pedestal.radius_m,
+        "p0": _round(T[:3, 3] - h * T[:3, 2]),
+        "p1": _round(T[:3, 3] + h * T[:3, 2]),
+        "colour": [0.35, 0.35, 0.38],
+    }
+    tcp_paths = []
+    for step in plan.steps:
+        own = [s for s in step.segments if s.arm == arm.name]
+        if step.arm == arm.name and own:
+            pts = np.concatenate([arm.kinematics.tcp(s.q)[:, :3, 3] for s in own])
+            tcp_paths.append({"step": step.index, "arm": arm.name, "points": _b64(pts)})
+    return data, static, tcp_paths
+
+
+def _finishing_paths(plan: Plan) -> list[dict[str, Any]]:
+    """Per part in assembly order, the points of its finishing path."""
+    finishing = []
+    if plan.disassembly is not None:
+        for i, name in enumerate(plan.disassembly.assembly_order):
+            pts = plan.disassembly.finishing_path(name)[:, :3, 3]
+            finishing.append({"step": i, "part": name, "points": _b64(pts)})
+    return finishing
 
 
 def _staging_areas(plan: Plan, asm: Assembly) -> list[list[float]]:
