@@ -55,28 +55,12 @@ def validate_plan(
     """
     notes: list[str] = []
     if plan.status != "planned" or not plan.steps:
-        reason = plan.reason or "the plan has no arm steps"
-        return ValidationReport(
-            ok=False,
-            collisions=(),
-            pose_errors=(),
-            limit_violations=(),
-            notes=(f"nothing to replay: {reason}",),
-            replay_time_s=0.0,
-            errors=(f"nothing to replay: {reason}",),
-        )
+        return _nothing_to_replay(plan)
     assembly, frame_note = _in_plan_frame(assembly, plan)
     if frame_note:
         notes.append(frame_note)
     geometry = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m, plan.tools)
-    pieces: dict[str, tuple[trimesh.Trimesh, ...]] = {}
-    for part in assembly.parts:
-        deadline.check(f"convex pieces of {len(pieces)} of {len(assembly.parts)} parts")
-        cp = convex_pieces(part.mesh)
-        pieces[part.name] = cp.pieces
-        if len(cp.pieces) > 1 or not cp.exact:
-            how = f"{len(cp.pieces)} convex pieces" + ("" if cp.exact else f"; {cp.note}")
-            notes.append(f"part {part.name!r} is not convex: collides as {how}")
+    pieces = _convex_pieces(assembly, notes)
     t0 = time.perf_counter()
     result = replay(
         plan,
@@ -123,3 +107,30 @@ def validate_plan(
         samples=result.samples,
         errors=result.problems,
     )
+
+
+def _nothing_to_replay(plan: Plan) -> ValidationReport:
+    """The report on a plan with no arm steps to replay (no plan, or no arms)."""
+    reason = plan.reason or "the plan has no arm steps"
+    return ValidationReport(
+        ok=False,
+        collisions=(),
+        pose_errors=(),
+        limit_violations=(),
+        notes=(f"nothing to replay: {reason}",),
+        replay_time_s=0.0,
+        errors=(f"nothing to replay: {reason}",),
+    )
+
+
+def _convex_pieces(assembly: Assembly, notes: list[str]) -> dict[str, tuple[trimesh.Trimesh, ...]]:
+    """Each part's convex pieces, as MuJoCo collides it; a note per part that is not convex."""
+    pieces: dict[str, tuple[trimesh.Trimesh, ...]] = {}
+    for part in assembly.parts:
+        deadline.check(f"convex pieces of {len(pieces)} of {len(assembly.parts)} parts")
+        cp = convex_pieces(part.mesh)
+        pieces[part.name] = cp.pieces
+        if len(cp.pieces) > 1 or not cp.exact:
+            how = f"{len(cp.pieces)} convex pieces" + ("" if cp.exact else f"; {cp.note}")
+            notes.append(f"part {part.name!r} is not convex: collides as {how}")
+    return pieces
