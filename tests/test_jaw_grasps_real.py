@@ -28,8 +28,8 @@ from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.coal_mesh import bvh, transform3s
-from furniplan.plan import Grasp
 from furniplan.robot.antipodal import antipodal_candidates, explain_no_antipodal_proof
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140, ParallelJawTool
 
 IKEA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "ikea-dev"

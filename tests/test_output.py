@@ -29,8 +29,9 @@ from furniplan.output.timeline import part_poses_at, step_spans
 from furniplan.output.workcell_view import arm_views
 from furniplan.output.write import OUTPUT_NAMES, write_outputs
 from furniplan.pipeline import plan_path
-from furniplan.plan import EVENT_KINDS, SEGMENT_KINDS, Event, Grasp, Plan, Segment, Step
+from furniplan.plan import EVENT_KINDS, SEGMENT_KINDS, Event, Plan, Segment, Step
 from furniplan.plan_io import plan_from_dict, plan_to_dict, read_plan, write_plan
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.workcell import HOME_Q, default_workcell
 from furniplan.sequence.plan import DisassemblyPlan
 

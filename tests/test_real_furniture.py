@@ -20,8 +20,8 @@ from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.contacts import analyse_contacts
+from furniplan.geometry.rotate import rotate_assembly
 from furniplan.robot.workcell import default_workcell
-from furniplan.sequence.orientation import rotate_assembly
 from furniplan.sequence.planner import plan_disassembly
 
 REPO = Path(__file__).resolve().parents[1]

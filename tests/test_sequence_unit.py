@@ -19,9 +19,10 @@ from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.collision import CollisionWorld
+from furniplan.geometry.rotate import rotate_assembly
 from furniplan.motion.ompl_query import seed_for
 from furniplan.motion.part_path import rrt_connect
-from furniplan.sequence import format_no_plan, plan_disassembly, rotate_assembly
+from furniplan.sequence import format_no_plan, plan_disassembly
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.directions import candidate_directions, in_plane
 from furniplan.sequence.goals import clearing_distance, goal_direction, paper_goal

@@ -15,7 +15,8 @@ import ur_analytic_ik
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
-from furniplan.plan import Grasp, Plan, Segment, Step
+from furniplan.plan import Plan, Segment, Step
+from furniplan.robot.grasp import Grasp
 from furniplan.sim import validate_plan
 from furniplan.sim.arms import TOOL_LENGTH_M, UR_MODELS
 from furniplan.sim.convex import convex_pieces

@@ -24,8 +24,8 @@ from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.models.registry import make_model
-from furniplan.plan import Grasp
 from furniplan.robot.arm import arm_model
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.grasps import grasp_candidates
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats

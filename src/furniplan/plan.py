@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.robot.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
 
 PLAN_FORMAT_VERSION = "2.0"
@@ -58,24 +59,6 @@ class Event:
     arm: str
     kind: str
     part: str
-    width_m: float = 0.0
-
-
-@dataclass(frozen=True, eq=False)
-class Grasp:
-    """How a tool holds a part.
-
-    T_part_tcp: (4, 4) float, the tool centre point in the part frame. Suction:
-        at the cup face, z into the part along the inward face normal. Parallel
-        jaws: midway between the pads, x the grasp axis (pad to pad), z the
-        approach direction.
-    face_index: index into ``Part.planar_faces`` of the face gripped (suction),
-        -1 for a parallel grasp.
-    width_m: the part's width between the pads (0 for suction).
-    """
-
-    T_part_tcp: NDArray[np.float64]
-    face_index: int
     width_m: float = 0.0
 
 

@@ -27,12 +27,12 @@ from furniplan.plan import (
     PLAN_FORMAT_VERSION,
     READABLE_VERSIONS,
     Event,
-    Grasp,
     Plan,
     Segment,
     Step,
 )
 from furniplan.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
+from furniplan.robot.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.plan import Grasp
 from furniplan.robot.arm_collision import ArmCollisionModel
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.kinematics import ArmKinematics
 
 _WHERE = ("at its final pose", "where its finishing path starts")

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from furniplan.assembly.context import PlanContext
 from furniplan.geometry.poses import invert
-from furniplan.plan import Grasp
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.kinematics import ArmKinematics, IkSolution
 
 SAMPLES = 12

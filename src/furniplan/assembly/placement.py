@@ -46,7 +46,8 @@ from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timing import time_optimal, time_path, time_tool_line, time_waypoints
 from furniplan.geometry.poses import invert
 from furniplan.motion.joint_path import bisection_order, path_states
-from furniplan.plan import Event, Grasp, Segment
+from furniplan.plan import Event, Segment
+from furniplan.robot.grasp import Grasp
 
 _LOG = logging.getLogger(__name__)
 _MAX_CARRY_TRIES = 4

@@ -47,12 +47,13 @@ from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.rotate import rotate_assembly
 from furniplan.motion.joint_path import path_states
-from furniplan.plan import Event, Grasp, Plan, Step
+from furniplan.plan import Event, Plan, Step
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 from furniplan.robot.workcell import Workcell
-from furniplan.sequence.orientation import rotate_assembly
 from furniplan.sequence.plan import DisassemblyPlan
 from furniplan.sequence.planner import plan_disassembly
 

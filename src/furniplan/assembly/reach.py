@@ -22,7 +22,7 @@ from scipy.spatial import ConvexHull
 
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
-from furniplan.plan import Grasp
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
 

@@ -23,8 +23,9 @@ from furniplan import deadline
 from furniplan.assembly.cartesian import follow
 from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanContext
 from furniplan.assembly.next_arm import NextArm, room
-from furniplan.plan import Event, Grasp
+from furniplan.plan import Event
 from furniplan.robot.arm_collision import MeshPose
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.grasps import GraspCandidate
 from furniplan.robot.tool_grasps import friction_of, tool_grasps
 

@@ -22,7 +22,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from furniplan.errors import NoPlanPossible
 from furniplan.geometry.part import Part
-from furniplan.plan import Grasp
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool
 
 # Points this close to the lowest point carry the part (real meshes are not flat).

@@ -36,7 +36,7 @@ from furniplan.assembly.resting import (
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
-from furniplan.plan import Grasp
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.sequence.plan import DisassemblyPlan
 

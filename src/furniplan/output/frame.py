@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.rotate import rotate_assembly
 from furniplan.plan import Plan
-from furniplan.sequence.orientation import rotate_assembly
 
 
 def assembly_in_plan_frame(assembly: Assembly, plan: Plan) -> Assembly:

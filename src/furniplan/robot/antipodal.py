@@ -34,7 +34,7 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh, transform3s
 from furniplan.geometry.part import Part
-from furniplan.plan import Grasp
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.grasps import GraspCandidate
 from furniplan.robot.tool import ParallelJawTool
 

@@ -29,8 +29,8 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh, transform3s, winding_numbers
 from furniplan.geometry.part import Part, PlanarFace
-from furniplan.plan import Grasp
-from furniplan.sequence.rules import Touching
+from furniplan.geometry.touching import Touching
+from furniplan.robot.grasp import Grasp
 
 # Score weights: lever arm (normalised by the part's size), edge distance
 # (normalised by the cup radius, saturating at one radius), face area

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
+from furniplan.geometry.touching import Touching
 from furniplan.robot.antipodal import (
     Friction,
     antipodal_candidates,
@@ -12,7 +13,6 @@ from furniplan.robot.antipodal import (
 )
 from furniplan.robot.grasps import GraspCandidate, explain_no_grasp_proof, grasp_candidates
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
-from furniplan.sequence.rules import Touching
 
 
 def tool_grasps(

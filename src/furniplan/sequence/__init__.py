@@ -1,7 +1,7 @@
 """Disassembly sequence planning: which part leaves next, and how (paper, Alg. 1-2)."""
 
 from furniplan.sequence.explain import format_no_plan, format_plan
-from furniplan.sequence.orientation import resting_poses, rotate_assembly
+from furniplan.sequence.orientation import resting_poses
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 from furniplan.sequence.planner import plan_disassembly
 
@@ -13,5 +13,4 @@ __all__ = [
     "format_plan",
     "plan_disassembly",
     "resting_poses",
-    "rotate_assembly",
 ]

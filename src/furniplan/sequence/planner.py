@@ -27,9 +27,10 @@ from furniplan.config import PlanConfig, Tolerances
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.rotate import rotate_assembly
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.enclosure import Enclosure
-from furniplan.sequence.orientation import pose_name, resting_poses, rotate_assembly
+from furniplan.sequence.orientation import pose_name, resting_poses
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 from furniplan.sequence.problems import DefaultProblem, PaperProblem
 from furniplan.sequence.removal_rrt import RRTRemover, motion_resolution_m

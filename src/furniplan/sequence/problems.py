@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.touching import Touching
 from furniplan.sequence.enclosure import Enclosure
 from furniplan.sequence.moves import Move
 from furniplan.sequence.removal_rrt import (
@@ -26,7 +27,7 @@ from furniplan.sequence.removal_rrt import (
     paper_removal,
     query_budget,
 )
-from furniplan.sequence.rules import Touching, cut_parts, rule_violation
+from furniplan.sequence.rules import cut_parts, rule_violation
 from furniplan.sequence.world import World
 
 

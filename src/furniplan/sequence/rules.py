@@ -11,20 +11,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.errors import ConfigError
+from furniplan.geometry.touching import Touching
 
 RULES = ("connected", "paper")
-
-
-class Touching(Protocol):
-    """What the rules need of a contact graph."""
-
-    def neighbours(self, name: str) -> frozenset[str]: ...
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,8 +9,8 @@ import trimesh
 
 from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.rotate import rotate_assembly
 from furniplan.plan import Plan
-from furniplan.sequence.orientation import rotate_assembly
 from furniplan.sim.arms import ur_geometry
 from furniplan.sim.convex import convex_pieces
 from furniplan.sim.physics import check_stability
