@@ -82,7 +82,7 @@ def check_worker(plan_json: str) -> None:
     sys.path.insert(0, str(REPO / "tests"))
     from checkers.disassembly import check_disassembly
 
-    from furniplan.plan_files import load_plan_and_assembly
+    from furniplan.io.plan_files import load_plan_and_assembly
 
     t0 = time.perf_counter()
     plan, assembly = load_plan_and_assembly(Path(plan_json))

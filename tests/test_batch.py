@@ -35,8 +35,8 @@ from furniplan.batch import (
 from furniplan.batch.command import _ray_took_a_path, add_batch_parser, batch_command, main
 from furniplan.batch.store import is_done, save
 from furniplan.errors import BlueprintError, ConfigError
+from furniplan.io.plan_json import read_plan
 from furniplan.models import bookshelf_options_for_parts, write_model
-from furniplan.plan_io import read_plan
 
 REPO = Path(__file__).resolve().parents[1]
 PARTS = {"box": 6, "table": 9, "shelf": 5}

@@ -20,10 +20,10 @@ from furniplan.assembly.planner import _in_plan_frame
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
-from furniplan.output.schema import plan_schema
+from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan
+from furniplan.io.plan_schema import plan_schema
 from furniplan.pipeline import plan_path
 from furniplan.plan import Plan
-from furniplan.plan_io import plan_from_dict, plan_to_dict, read_plan
 from furniplan.robot.workcell import default_workcell
 from furniplan.sim.validate import validate_plan
 

@@ -19,7 +19,7 @@ from gripper_plans import frame_assembly, plan_with_tools
 
 from furniplan.assembly.graspable import check_graspable
 from furniplan.errors import ConfigError, NoPlanPossible
-from furniplan.plan_io import plan_from_dict, plan_to_dict, read_plan, write_plan
+from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan, write_plan
 from furniplan.plan_options import plan_config
 from furniplan.robot.antipodal import Friction, antipodal_candidates, explain_no_antipodal
 from furniplan.robot.grasps import explain_no_grasp

@@ -15,6 +15,9 @@ from rich.console import Console
 
 from furniplan.errors import BlueprintError, ConfigError
 from furniplan.geometry.assembly import Assembly
+from furniplan.io.plan_json import plan_from_dict, plan_id, plan_to_dict, read_plan, write_plan
+from furniplan.io.plan_outputs import OUTPUT_NAMES, write_outputs
+from furniplan.io.plan_schema import plan_schema, validate_plan_json
 from furniplan.output.figures import (
     exploded_figure,
     storyboard_figure,
@@ -23,14 +26,11 @@ from furniplan.output.figures import (
 )
 from furniplan.output.html import replay_html
 from furniplan.output.replay_data import replay_data
-from furniplan.output.schema import plan_schema, validate_plan_json
 from furniplan.output.summary import print_summary, summary_dict
 from furniplan.output.timeline import part_poses_at, step_spans
 from furniplan.output.workcell_view import arm_views
-from furniplan.output.write import OUTPUT_NAMES, write_outputs
 from furniplan.pipeline import plan_path
 from furniplan.plan import EVENT_KINDS, SEGMENT_KINDS, Event, Plan, Segment, Step
-from furniplan.plan_io import plan_from_dict, plan_to_dict, read_plan, write_plan
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.workcell import HOME_Q, default_workcell
 from furniplan.sequence.plan import DisassemblyPlan
@@ -257,7 +257,7 @@ def test_arm_primitives_follow_forward_kinematics(box_arms):
 
 def test_replay_page_is_self_contained(box_arms, table):
     for plan, assembly in (box_arms, (table.plan, table.assembly)):
-        page = replay_html(plan, assembly)
+        page = replay_html(plan, assembly, plan_id=plan_id(plan, assembly))
         assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", page)
         assert "<script src" not in page and "<link" not in page
         data = json.loads(
@@ -265,7 +265,14 @@ def test_replay_page_is_self_contained(box_arms, table):
         )
         assert [s["part"] for s in data["steps"]] == list(plan.disassembly.assembly_order)
         assert len(data["arms"]) == (2 if plan.steps else 0)
-    assert len(replay_html(table.plan, table.assembly).encode()) < 20e6
+    assert (
+        len(
+            replay_html(
+                table.plan, table.assembly, plan_id=plan_id(table.plan, table.assembly)
+            ).encode()
+        )
+        < 20e6
+    )
 
 
 def test_replay_data_sizes(box_arms):
@@ -327,7 +334,7 @@ def test_no_plan_figures(no_plan, tmp_path):
     plan, assembly = no_plan
     assert len(storyboard_figure(plan, assembly).axes) == 1
     assert _image(write_storyboard_png(plan, assembly, tmp_path / "s.png")).std() > 5.0
-    assert "No Plan Possible" in replay_html(plan, assembly)
+    assert "No Plan Possible" in replay_html(plan, assembly, plan_id=plan_id(plan, assembly))
 
 
 # -- terminal and all outputs ---------------------------------------------------------

@@ -17,7 +17,7 @@ from PIL import Image
 
 from furniplan import deadline
 from furniplan.cli import EXIT_INPUT, EXIT_OK
-from furniplan.output.write import OUTPUT_NAMES, PNG_ID_KEY, write_outputs
+from furniplan.io.plan_outputs import OUTPUT_NAMES, PNG_ID_KEY, write_outputs
 from furniplan.pipeline import plan_path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -130,6 +130,7 @@ def test_a_part_named_with_html_is_escaped_in_the_page(tmp_path):
     """The page's markup never holds the name raw (the browser check is in test_browser.py)."""
     from conftest import write_stl_folder
 
+    from furniplan.io.plan_json import plan_id
     from furniplan.output.html import replay_html
 
     name = "<img src=x onerror=alert(1)>"
@@ -138,7 +139,9 @@ def test_a_part_named_with_html_is_escaped_in_the_page(tmp_path):
         {"base": ((200, 200, 20), (0, 0, 10)), name: ((100, 100, 50), (0, 0, 45))},
     )
     planned = plan_path(folder, units="mm", arms=False)
-    page = replay_html(planned.plan, planned.assembly)
+    page = replay_html(
+        planned.plan, planned.assembly, plan_id=plan_id(planned.plan, planned.assembly)
+    )
     head, rest = page.split('id="furniplan-data">')
     data, tail = rest.split("</script>", 1)
     assert "<img" not in head + tail  # in the markup only escaped; in the data, JSON text

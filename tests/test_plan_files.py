@@ -12,9 +12,9 @@ from test_output import hand_arm_plan
 
 from furniplan.cli import EXIT_INPUT, main
 from furniplan.errors import BlueprintError
+from furniplan.io.plan_checks import MAX_LIST
+from furniplan.io.plan_json import plan_id_of, plan_to_dict, read_plan
 from furniplan.pipeline import plan_path
-from furniplan.plan_checks import MAX_LIST
-from furniplan.plan_io import plan_id_of, plan_to_dict, read_plan
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -18,9 +18,9 @@ from test_output import hand_arm_plan
 from test_plan_files import _run
 
 from furniplan.cli import EXIT_OK, EXIT_TIMEOUT
+from furniplan.io.plan_json import write_plan
 from furniplan.models import write_model
 from furniplan.pipeline import plan_path
-from furniplan.plan_io import write_plan
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"

@@ -19,9 +19,9 @@ from furniplan.assembly.timing import time_path, time_tool_line, time_waypoints
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
+from furniplan.io.plan_json import plan_from_dict, plan_to_dict
 from furniplan.models import write_model
 from furniplan.motion.joint_path import plan_joint_path
-from furniplan.plan_io import plan_from_dict, plan_to_dict
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly
 

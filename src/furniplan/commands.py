@@ -104,8 +104,8 @@ def _config(args: argparse.Namespace) -> PlanConfig:
 
 
 def plan_command(args: argparse.Namespace, console: Console) -> int:
+    from furniplan.io.plan_outputs import check_out_dir, write_outputs
     from furniplan.output.summary import print_summary, summary_dict
-    from furniplan.output.write import check_out_dir, write_outputs
     from furniplan.pipeline import plan_arms, sequence_only_plan
     from furniplan.sequence.planner import plan_disassembly
 

@@ -9,12 +9,12 @@ from rich.console import Console
 from rich.markup import escape
 
 from furniplan import deadline
-from furniplan.plan_files import load_plan_and_assembly
+from furniplan.io.plan_files import load_plan_and_assembly
 
 
 def view_command(args: argparse.Namespace, console: Console) -> int:
     """Remake the replay page and the figures from a plan file."""
-    from furniplan.output.write import check_out_dir, write_outputs
+    from furniplan.io.plan_outputs import check_out_dir, write_outputs
 
     out = args.out if args.out is not None else Path(args.plan).parent
     check_out_dir(out)

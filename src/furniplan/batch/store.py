@@ -10,9 +10,9 @@ import json
 from pathlib import Path
 
 from furniplan.batch.task import Result, Task, TaskOutput
+from furniplan.io.plan_json import write_plan
 from furniplan.output.files import write_atomic
 from furniplan.plan import Plan
-from furniplan.plan_io import write_plan
 
 RESULT_NAME, PLAN_NAME, LOG_NAME = "result.json", "plan.json", "log.txt"
 # Outcomes that another run with the same settings would repeat; others are retried.

@@ -1,19 +1,20 @@
-"""``write_html``: the plan as one self-contained, offline 3D replay page."""
+"""``replay_html``: the plan as one self-contained, offline 3D replay page.
+
+``io.plan_outputs`` writes it, with the id of the plan.json it goes with.
+"""
 
 from __future__ import annotations
 
 import html
 import json
-from pathlib import Path
 
 from furniplan.geometry.assembly import Assembly
-from furniplan.output.files import write_atomic
 from furniplan.output.replay_data import FPS, replay_data
 from furniplan.output.replay_page import CSS, JS, PAGE
 from furniplan.plan import Plan
 
 
-def replay_html(plan: Plan, assembly: Assembly, fps: float = FPS, plan_id: str = "") -> str:
+def replay_html(plan: Plan, assembly: Assembly, *, plan_id: str, fps: float = FPS) -> str:
     """The page's text: data, script and styles inline; it loads nothing else.
 
     plan_id: the id of the plan.json written with it, shown on the page.
@@ -34,21 +35,10 @@ def replay_html(plan: Plan, assembly: Assembly, fps: float = FPS, plan_id: str =
         "__TITLE__": html.escape(plan.assembly),
         "__SUBTITLE__": html.escape(sub),
         "__NOPLAN__": noplan,
-        "__PLANID__": html.escape(plan_id or plan_id_for(plan, assembly)),
+        "__PLANID__": html.escape(plan_id),
     }
     page = PAGE
     for key, value in fills.items():
         page = page.replace(key, value)
     # The data goes in last so that no slot name inside it is ever replaced.
     return page.replace("__DATA__", data)
-
-
-def write_html(plan: Plan, assembly: Assembly, path: Path, fps: float = FPS) -> Path:
-    """Write the replay page of ``plan`` (``assembly`` is the one planned) to ``path``."""
-    return write_atomic(path, replay_html(plan, assembly, fps))
-
-
-def plan_id_for(plan: Plan, assembly: Assembly) -> str:
-    from furniplan.plan_io import plan_id
-
-    return plan_id(plan, assembly)

@@ -24,8 +24,8 @@ from furniplan.io.export.program import programs
 from furniplan.io.export.sampler import check_rate, sample_arm
 from furniplan.io.export.source import PlanSource, read_source, source_of
 from furniplan.io.export.write import write_files
+from furniplan.io.plan_json import plan_id
 from furniplan.plan import Plan
-from furniplan.plan_io import plan_id
 
 FORMATS = ("urscript", "csv", "ros2", "mjcf")
 DEFAULT_RATE_HZ = 125.0  # the UR5's (CB-series) servo rate; 500 for e-Series

@@ -45,7 +45,7 @@ def load_cell(
                 f"plan {plan.assembly!r}: this export needs the part meshes; "
                 "pass the assembly or the plan file's path"
             )
-        from furniplan.plan_files import load_plan_and_assembly
+        from furniplan.io.plan_files import load_plan_and_assembly
 
         _, assembly = load_plan_and_assembly(source.path, blueprint)
     assembly = assembly_in_plan_frame(assembly, plan)

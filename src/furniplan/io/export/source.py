@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import Any
 
 from furniplan.errors import BlueprintError
+from furniplan.io.plan_json import read_plan
 from furniplan.plan import PLAN_FORMAT_VERSION, Plan
-from furniplan.plan_io import read_plan
 
 SUCTION = "suction"
 

@@ -6,8 +6,8 @@ from pathlib import Path
 
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
+from furniplan.io.plan_json import plan_from_dict, read_plan_json
 from furniplan.plan import Plan
-from furniplan.plan_io import plan_from_dict, read_plan_json
 
 
 def load_plan_and_assembly(plan_path: Path, blueprint: Path | None = None) -> tuple[Plan, Assembly]:

@@ -1,4 +1,5 @@
-"""``write_outputs``: every file of a plan, as one set (``file_set``), all carrying its id."""
+"""The files of a plan: ``write_outputs`` writes every one as a set (``file_set``), all
+carrying its id; ``write_html`` writes the replay page alone."""
 
 from __future__ import annotations
 
@@ -7,13 +8,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from furniplan.geometry.assembly import Assembly
+from furniplan.io.plan_json import plan_id, plan_json
 from furniplan.output.bounded import within_deadline
 from furniplan.output.draw3d import png_bytes
 from furniplan.output.figures import exploded_figure, storyboard_figure
 from furniplan.output.file_set import check_writable, write_set
+from furniplan.output.files import write_atomic
 from furniplan.output.html import replay_html
+from furniplan.output.replay_data import FPS
 from furniplan.plan import Plan
-from furniplan.plan_io import plan_id, plan_json
 
 OUTPUT_NAMES = ("plan.json", "plan.html", "exploded.png", "storyboard.png")
 FIGURES = ("exploded.png", "storyboard.png")
@@ -69,3 +72,8 @@ def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
     write_set(Path(out_dir), files, pid, OUTPUT_NAMES)
     out = Path(out_dir)
     return Written(tuple(out / n for n in OUTPUT_NAMES if n in files), tuple(skipped), pid)
+
+
+def write_html(plan: Plan, assembly: Assembly, path: Path, fps: float = FPS) -> Path:
+    """Write the replay page of ``plan`` (``assembly`` is the one planned) to ``path``."""
+    return write_atomic(path, replay_html(plan, assembly, plan_id=plan_id(plan, assembly), fps=fps))

@@ -22,6 +22,7 @@ import numpy as np
 
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
+from furniplan.io.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
 from furniplan.output.files import write_atomic
 from furniplan.plan import (
     PLAN_FORMAT_VERSION,
@@ -31,7 +32,6 @@ from furniplan.plan import (
     Segment,
     Step,
 )
-from furniplan.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
 from furniplan.robot.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 
@@ -360,7 +360,7 @@ def read_plan_json(path: Path) -> dict[str, Any]:
             f"{path}: plan format version {data.get('format_version')!r}; this furniplan reads "
             f"{', '.join(READABLE_VERSIONS)}: re-run `furniplan plan` to remake it"
         )
-    from furniplan.output.schema import validate_plan_json
+    from furniplan.io.plan_schema import validate_plan_json
 
     try:
         check_bounds(data)
