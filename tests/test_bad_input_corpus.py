@@ -19,44 +19,44 @@ import pytest
 from make_bad_inputs import BACK, BASE, CASES, binary_stl, box, write_case
 
 from furniplan.blueprint import load_assembly
-from furniplan.cli import EXIT_INPUT, EXIT_NO_PLAN, EXIT_OK
+from furniplan.cli import ExitCode
 
 REPO = Path(__file__).resolve().parents[1]
 MAX_RSS_MB = 4096.0  # the 1,000,000-triangle case must stay well inside a laptop's memory
 
 # case -> (exit code, words the output must hold)
 EXPECTED: dict[str, tuple[int, tuple[str, ...]]] = {
-    "empty_folder": (EXIT_INPUT, ("empty_folder", "no mesh files", "nothing", ".stl")),
+    "empty_folder": (ExitCode.INPUT, ("empty_folder", "no mesh files", "nothing", ".stl")),
     "non_mesh_files": (
-        EXIT_INPUT,
+        ExitCode.INPUT,
         ("no mesh files", "drawing.pdf", "photo.jpg", "readme.txt", "Readable extensions"),
     ),
     "truncated_binary_stl": (
-        EXIT_INPUT,
+        ExitCode.INPUT,
         ("back.stl", "truncated", "12 triangles", "684 bytes", "654 bytes", "Re-export"),
     ),
     "ascii_syntax_error": (
-        EXIT_INPUT,
+        ExitCode.INPUT,
         ("back.stl", "syntax error on line 10", "expected 'outer loop'", "outer lop"),
     ),
-    "nan_coordinates": (EXIT_INPUT, ("'back'", "back.stl", "NaN or infinite", "re-export")),
-    "zero_area_faces": (EXIT_OK, ("warning", "'back'", "removed 3 degenerate (zero-area)")),
+    "nan_coordinates": (ExitCode.INPUT, ("'back'", "back.stl", "NaN or infinite", "re-export")),
+    "zero_area_faces": (ExitCode.OK, ("warning", "'back'", "removed 3 degenerate (zero-area)")),
     "single_triangle": (
-        EXIT_INPUT,
+        ExitCode.INPUT,
         ("'flap'", "flap.stl", "encloses no volume", "1 triangles", "closed solid"),
     ),
-    "inverted_normals": (EXIT_OK, ("warning", "'back'", "inside out", "turned outside out")),
-    "thousand_times_too_large": (EXIT_OK, ("warning", "400 m across", "--units")),
+    "inverted_normals": (ExitCode.OK, ("warning", "'back'", "inside out", "turned outside out")),
+    "thousand_times_too_large": (ExitCode.OK, ("warning", "400 m across", "--units")),
     "same_part_twice": (
-        EXIT_INPUT,
+        ExitCode.INPUT,
         ("'back'", "'back_copy'", "back_copy.stl", "exported twice", "Remove one"),
     ),
     "part_inside_another": (
-        EXIT_INPUT,
+        ExitCode.INPUT,
         ("'dowel'", "dowel.stl", "entirely inside part 'base'", "model the hole"),
     ),
     "two_separate_pieces": (
-        EXIT_NO_PLAN,
+        ExitCode.NO_PLAN,
         ("falls apart into 2 groups", "not one connected piece", "far_back", "far_base"),
     ),
 }
@@ -95,7 +95,7 @@ def test_case_through_the_cli(tmp_path, case):
     result = run_cli("plan", str(blueprint), "--units", "mm", "--no-arms", "--out", str(out_dir))
     out = assert_clean(result, code, words)
     written = sorted(p.name for p in out_dir.iterdir()) if out_dir.exists() else []
-    if code == EXIT_OK:
+    if code == ExitCode.OK:
         assert "plan.json" in written, out
         plan = json.loads((out_dir / "plan.json").read_text())
         assert plan["status"] == "planned"
@@ -105,12 +105,12 @@ def test_case_through_the_cli(tmp_path, case):
 
 def test_inspect_reports_refusals_too(tmp_path):
     result = run_cli("inspect", str(write_case("same_part_twice", tmp_path)), "--units", "mm")
-    assert_clean(result, EXIT_INPUT, ("exported twice",))
+    assert_clean(result, ExitCode.INPUT, ("exported twice",))
 
 
 def test_too_large_guessed_units_still_warn(tmp_path):
     result = run_cli("inspect", str(write_case("thousand_times_too_large", tmp_path)))
-    assert_clean(result, EXIT_OK, ("guessed 'mm'", "400 m across", "--units"))
+    assert_clean(result, ExitCode.OK, ("guessed 'mm'", "400 m across", "--units"))
 
 
 def test_repaired_cases_give_the_right_solid(tmp_path):
@@ -165,7 +165,7 @@ def test_million_triangle_part_finishes_within_bounded_memory(tmp_path):
         cwd=REPO,
         env={**os.environ, "COLUMNS": "250"},
     )
-    assert_clean(result, EXIT_OK, ("wrote",))
+    assert_clean(result, ExitCode.OK, ("wrote",))
     rss = float(result.stderr.split("PEAK_RSS_MB")[-1].split()[0])
     assert rss < MAX_RSS_MB, f"peak RSS {rss:.0f} MB"
     plan = json.loads((out_dir / "plan.json").read_text())

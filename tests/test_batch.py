@@ -32,8 +32,8 @@ from furniplan.batch import (
     run_batch,
     run_task,
 )
-from furniplan.batch.command import _ray_took_a_path, add_batch_parser, batch_command, main
 from furniplan.batch.store import is_done, save
+from furniplan.cli.batch import _ray_took_a_path, add_batch_parser, batch_command, main
 from furniplan.errors import BlueprintError, ConfigError
 from furniplan.io.plan_json import read_plan
 from furniplan.models import bookshelf_options_for_parts, write_model

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from fixtures_geometry import block_behind_window, sealed_in_box
 
-from furniplan.cli import EXIT_INPUT, EXIT_NO_PLAN, EXIT_OK, EXIT_TIMEOUT, main
+from furniplan.cli import ExitCode, main
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
@@ -43,7 +43,7 @@ def test_help_and_version(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_inspect_table_shows_parts_and_contacts() -> None:
     r = run_cli("inspect", str(EXAMPLES / "table"), "--units", "mm")
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     for name in ("top", "trim_front", "leg_front_left"):
         assert name in r.stdout
     assert "connected: True" in r.stdout
@@ -52,7 +52,7 @@ def test_inspect_table_shows_parts_and_contacts() -> None:
 def test_missing_path_is_a_clear_error_without_traceback(tmp_path: Path) -> None:
     missing = tmp_path / "no_such_folder"
     r = run_cli("inspect", str(missing))
-    assert r.returncode == EXIT_INPUT
+    assert r.returncode == ExitCode.INPUT
     assert "no_such_folder" in r.stderr
     assert "Traceback" not in r.stderr + r.stdout
 
@@ -60,27 +60,27 @@ def test_missing_path_is_a_clear_error_without_traceback(tmp_path: Path) -> None
 def test_folder_without_meshes_is_a_clear_error(tmp_path: Path) -> None:
     (tmp_path / "notes.txt").write_text("not a mesh")
     r = run_cli("plan", str(tmp_path), "--no-arms", "--out", str(tmp_path / "out"))
-    assert r.returncode == EXIT_INPUT
+    assert r.returncode == ExitCode.INPUT
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "out").exists(), "a failed run must leave no output behind"
 
 
 def test_models_make_and_bad_option(tmp_path: Path) -> None:
     r = run_cli("models", "make", "box", str(tmp_path / "box"))
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     assert sorted(p.stem for p in (tmp_path / "box").glob("*.stl")) == sorted(
         ["bottom", "left", "front", "back", "right", "top"]
     )
     r = run_cli("models", "make", "box", str(tmp_path / "b2"), "colour=red")
-    assert r.returncode == EXIT_INPUT
+    assert r.returncode == ExitCode.INPUT
     assert "colour" in r.stderr and "Traceback" not in r.stderr
     r = run_cli("models", "make", "sofa", str(tmp_path / "b3"))
-    assert r.returncode == EXIT_INPUT and "table" in r.stderr
+    assert r.returncode == ExitCode.INPUT and "table" in r.stderr
 
 
 def test_plan_no_arms_writes_json(tmp_path: Path) -> None:
     r = run_cli("plan", str(EXAMPLES / "box"), "--no-arms", "--out", str(tmp_path))
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     data = json.loads((tmp_path / "plan.json").read_text())
     assert data["status"] == "planned"
     assert sorted(data["disassembly"]["removal_order"]) == sorted(
@@ -91,7 +91,7 @@ def test_plan_no_arms_writes_json(tmp_path: Path) -> None:
 
 def test_a_cup_size_out_of_range_is_a_clear_error(tmp_path: Path) -> None:
     r = run_cli("plan", str(EXAMPLES / "box"), "--cup", "0.03", "--out", str(tmp_path / "out"))
-    assert r.returncode == EXIT_INPUT
+    assert r.returncode == ExitCode.INPUT
     assert "--cup: 0.03: the suction cup diameter is in millimetres, from 5 to 200" in r.stderr
     assert "Traceback" not in r.stderr + r.stdout
     assert not (tmp_path / "out").exists()
@@ -101,11 +101,11 @@ def test_a_cup_size_out_of_range_is_a_clear_error(tmp_path: Path) -> None:
     ("make", "code", "words"),
     [
         # The block lies in the shell's closed cavity: proven, exit 2.
-        (sealed_in_box, EXIT_NO_PLAN, ("No Plan Possible", "closed cavity of shell")),
+        (sealed_in_box, ExitCode.NO_PLAN, ("No Plan Possible", "closed cavity of shell")),
         # A way out exists, but RRT-Connect's budget of checks misses it: exit 3.
         (
             block_behind_window,
-            EXIT_TIMEOUT,
+            ExitCode.TIMEOUT,
             ("not proven impossible", "block with shell present", "10000 validity checks"),
         ),
     ],

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from furniplan import deadline
-from furniplan.cli import EXIT_INPUT, build_parser, main
+from furniplan.cli import ExitCode, build_parser, main
 
 # Two boxes, one on the other, in millimetres: plans in well under a second without arms.
 TINY = {"base": ((200, 200, 20), (0, 0, 10)), "block": ((100, 100, 50), (0, 0, 45))}
@@ -58,7 +58,7 @@ def test_a_bad_plan_option_exits_1_naming_it(tiny, tmp_path, capsys, option, val
     out = tmp_path / "out"
     code = run(["plan", str(tiny), "--no-arms", "--out", str(out), option, value])
     err = capsys.readouterr().err
-    assert code == EXIT_INPUT
+    assert code == ExitCode.INPUT
     assert says in err
     assert "Traceback" not in err
     assert not out.exists()
@@ -69,11 +69,11 @@ def test_out_naming_an_existing_file_is_refused_and_the_file_left_alone(tiny, tm
     keep.write_text("mine")
     before = keep.stat()
     code = run(["plan", str(tiny), "--no-arms", "--out", str(keep)])
-    assert code == EXIT_INPUT
+    assert code == ExitCode.INPUT
     assert f"--out: {keep}: is a file, not a folder" in capsys.readouterr().err
     assert keep.read_text() == "mine" and keep.stat().st_mtime_ns == before.st_mtime_ns
     code = run(["plan", str(tiny), "--no-arms", "--out", str(keep / "sub")])
-    assert code == EXIT_INPUT
+    assert code == ExitCode.INPUT
     assert "is a file" in capsys.readouterr().err
     assert keep.read_text() == "mine"
 
@@ -91,7 +91,7 @@ def test_out_naming_an_existing_file_is_refused_and_the_file_left_alone(tiny, tm
 )
 def test_a_bad_batch_option_exits_1_naming_it(tiny, tmp_path, capsys, argv, says):
     code = run(["batch", str(tiny), "--out", str(tmp_path / "b"), *argv])
-    assert code == EXIT_INPUT
+    assert code == ExitCode.INPUT
     assert says in capsys.readouterr().err
     assert not (tmp_path / "b").exists()
 
@@ -104,7 +104,7 @@ def test_good_batch_options_parse():
 
 
 def test_validate_takes_a_timeout(capsys):
-    assert run(["validate", "plan.json", "--timeout", "0"]) == EXIT_INPUT
+    assert run(["validate", "plan.json", "--timeout", "0"]) == ExitCode.INPUT
     assert "--timeout: 0: give a finite number of seconds > 0" in capsys.readouterr().err
 
 
@@ -154,5 +154,5 @@ def test_random_option_values_never_give_a_traceback(
     assert code in (0, 1, 2, 3)
     assert "Traceback" not in capsys.readouterr().err
     assert (root / "file").read_text() == "keep"
-    if code == EXIT_INPUT and out in ("new", "nested"):
+    if code == ExitCode.INPUT and out in ("new", "nested"):
         assert not where[out].exists(), "a refused run leaves no output behind"

@@ -22,7 +22,7 @@ from test_bad_input_corpus import RSS_WRAPPER
 
 from furniplan.blueprint import load_assembly
 from furniplan.blueprint import validate as checks
-from furniplan.cli import EXIT_INPUT
+from furniplan.cli import ExitCode
 from furniplan.errors import BlueprintError
 
 REPO = Path(__file__).resolve().parents[1]
@@ -51,7 +51,7 @@ def _plan(folder: Path, *extra: str) -> tuple[subprocess.CompletedProcess[str], 
 @pytest.mark.parametrize("arms", [False, True], ids=["no-arms", "arms"])
 def test_a_two_million_triangle_part_is_refused_with_the_numbers(huge, arms):
     r, rss = _plan(huge, *(() if arms else ("--no-arms",)))
-    assert r.returncode == EXIT_INPUT, r.stderr
+    assert r.returncode == ExitCode.INPUT, r.stderr
     err = " ".join(r.stderr.split())
     assert "Traceback" not in err and r.stdout == ""
     assert "part 'back'" in err and "back.stl" in err

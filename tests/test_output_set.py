@@ -16,7 +16,7 @@ import pytest
 from PIL import Image
 
 from furniplan import deadline
-from furniplan.cli import EXIT_INPUT, EXIT_OK
+from furniplan.cli import ExitCode
 from furniplan.io.plan_outputs import OUTPUT_NAMES, PNG_ID_KEY, write_outputs
 from furniplan.pipeline import plan_path
 
@@ -52,7 +52,7 @@ def box():
 
 def test_every_file_carries_the_plan_id(tmp_path):
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--out", str(tmp_path))
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     found = ids(tmp_path)
     assert len(set(found.values())) == 1 and re.fullmatch(r"[0-9a-f]{16}", found["plan.json"])
     assert found["plan.json"] in (tmp_path / "plan.html").read_text().split('plan-id">')[1]
@@ -62,13 +62,13 @@ def test_files_it_did_not_write_are_never_touched(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
     (tmp_path / "plan.json").write_text('{"my": "own plan"}')
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--out", str(tmp_path))
-    assert r.returncode == EXIT_INPUT
+    assert r.returncode == ExitCode.INPUT
     assert "plan.json, which furniplan did not write" in r.stderr and "Traceback" not in r.stderr
     assert (tmp_path / "plan.json").read_text() == '{"my": "own plan"}'
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "plan.json"]
     (tmp_path / "plan.json").unlink()
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--out", str(tmp_path))
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     assert (tmp_path / "notes.txt").read_text() == "mine"
 
 
@@ -97,7 +97,7 @@ def _paper():
 def test_a_run_killed_while_writing_leaves_the_previous_set(tmp_path):
     out = tmp_path / "out"
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--out", str(out))
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     before = ids(out)
     assert len(set(before.values())) == 1
     for delay in (0.0, 0.3):
@@ -120,7 +120,7 @@ def test_a_run_killed_while_writing_leaves_the_previous_set(tmp_path):
     # The next run sweeps what the killed ones left and writes its whole set.
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--strategy", "paper",
                 "--out", str(out))  # fmt: skip
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     after = ids(out)
     assert len(set(after.values())) == 1 and after != before
     assert not list(out.glob(".*.part"))

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from test_output import hand_arm_plan
 
-from furniplan.cli import EXIT_INPUT, main
+from furniplan.cli import ExitCode, main
 from furniplan.errors import BlueprintError
 from furniplan.io.plan_checks import MAX_LIST
 from furniplan.io.plan_json import plan_id_of, plan_to_dict, read_plan
@@ -150,7 +150,7 @@ def test_commands_refuse_crafted_files_and_write_nothing(good, tmp_path, capsys,
     plan.write_text(json.dumps(data))
     out = tmp_path / "out"
     argv = [command, str(plan)] + (["--out", str(out)] if command == "view" else [])
-    assert _run(argv) == EXIT_INPUT
+    assert _run(argv) == ExitCode.INPUT
     err = capsys.readouterr().err
     assert "/steps/1/segments/0/arm" in err and "Traceback" not in err
     assert not out.exists() and sorted(p.name for p in plan.parent.iterdir()) == ["plan.json"]
@@ -165,7 +165,7 @@ def test_part_sources_must_be_mesh_files(good, tmp_path, capsys, source, says):
     data["parts"][2]["source"] = str(tmp_path / source)
     plan = tmp_path / "plan.json"
     plan.write_text(json.dumps(data))
-    assert _run(["view", str(plan), "--out", str(tmp_path / "out")]) == EXIT_INPUT
+    assert _run(["view", str(plan), "--out", str(tmp_path / "out")]) == ExitCode.INPUT
     err = capsys.readouterr().err
     assert "/parts/2/source" in err and says in err
     assert not (tmp_path / "out").exists()

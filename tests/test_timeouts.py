@@ -17,7 +17,7 @@ import pytest
 from test_output import hand_arm_plan
 from test_plan_files import _run
 
-from furniplan.cli import EXIT_OK, EXIT_TIMEOUT
+from furniplan.cli import ExitCode
 from furniplan.io.plan_json import write_plan
 from furniplan.models import write_model
 from furniplan.pipeline import plan_path
@@ -49,7 +49,7 @@ def test_two_arm_planning_of_a_hard_case_answers_by_the_deadline(hard, tmp_path)
     out = tmp_path / "out"
     r, took = timed("plan", str(hard), "--units", "mm", "--timeout", "5", "--out", str(out))
     assert took < ANSWER_WITHIN_S, f"answered after {took:.1f} s under --timeout 5"
-    assert r.returncode == EXIT_TIMEOUT, r.stderr
+    assert r.returncode == ExitCode.TIMEOUT, r.stderr
     assert "no plan found in 5 s (time ran out while " in r.stderr
     assert "not proven impossible" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
@@ -60,8 +60,8 @@ def test_a_sequence_found_is_written_even_if_the_figures_run_out_of_time(hard, t
     r, took = timed("plan", str(hard), "--units", "mm", "--no-arms", "--timeout", "5",
                     "--out", str(out))  # fmt: skip
     assert took < ANSWER_WITHIN_S
-    assert r.returncode in (EXIT_OK, EXIT_TIMEOUT), r.stderr
-    if r.returncode == EXIT_OK:  # the figures may be skipped, never the plan
+    assert r.returncode in (ExitCode.OK, ExitCode.TIMEOUT), r.stderr
+    if r.returncode == ExitCode.OK:  # the figures may be skipped, never the plan
         assert json.loads((out / "plan.json").read_text())["status"] == "planned"
         assert (out / "plan.html").is_file()
         drawn = (out / "exploded.png").exists() and (out / "storyboard.png").exists()
@@ -73,7 +73,7 @@ def test_a_sequence_found_is_written_even_if_the_figures_run_out_of_time(hard, t
 def test_batch_tasks_stop_at_their_own_deadline(hard, tmp_path):
     out = tmp_path / "batch"
     r, took = timed("batch", str(hard), "--out", str(out), "--units", "mm", "--timeout", "3")
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     result = json.loads(next(out.glob("*/result.json")).read_text())
     assert result["status"] == "timeout"
     # The planner's own answer, not the runner killing it a grace period later.
@@ -86,7 +86,7 @@ def test_validate_answers_by_its_timeout(tmp_path, capsys):
     box = plan_path(EXAMPLES / "box", units="mm", arms=False)
     plan = write_plan(hand_arm_plan(box.assembly, box.plan.disassembly), tmp_path / "plan.json",
                       box.assembly)  # fmt: skip
-    assert _run(["validate", str(plan), "--timeout", "0.01"]) == EXIT_TIMEOUT
+    assert _run(["validate", str(plan), "--timeout", "0.01"]) == ExitCode.TIMEOUT
     err = capsys.readouterr().err
     assert "not validated: the plan was not checked to the end in 0.01 s" in err
     assert "(time ran out while loading the plan)" in err

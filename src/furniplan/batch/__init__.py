@@ -1,7 +1,7 @@
 """Batch planning: many assemblies in local worker processes or on a Ray cluster.
 
 ``run_batch(paths, out_dir, runner, ...)`` with a ``LocalRunner(workers)`` or
-``RayRunner(address)``; ``furniplan batch`` is the command (``command.py``).
+``RayRunner(address)``; ``furniplan batch`` is the command (``furniplan/cli/batch.py``).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 import sys
 
-from furniplan.batch.command import main
+from furniplan.cli.batch import main
 
 sys.exit(main())

@@ -118,13 +118,9 @@ def run_batch(
 
 def _options(options: Mapping[str, Any] | None) -> tuple[tuple[str, Any], ...]:
     """The plan options with the plan command's defaults filled in, checked."""
-    import argparse
+    from furniplan.plan_options import OPTION_DEFAULTS, plan_config
 
-    from furniplan.plan_options import OPTION_NAMES, add_plan_options, plan_config
-
-    parser = argparse.ArgumentParser()
-    add_plan_options(parser)
-    full = {k: v for k, v in vars(parser.parse_args([])).items() if k in OPTION_NAMES}
+    full = dict(OPTION_DEFAULTS)
     full.update(options or {})
     plan_config(full)  # a bad option fails here, before any task starts
     return tuple(sorted(full.items()))

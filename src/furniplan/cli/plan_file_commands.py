@@ -9,6 +9,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from furniplan import deadline
+from furniplan.cli.exit_codes import ExitCode
 from furniplan.io.plan_files import load_plan_and_assembly
 
 
@@ -22,7 +23,7 @@ def view_command(args: argparse.Namespace, console: Console) -> int:
     written = write_outputs(plan, assembly, out)
     for path in written.paths:
         console.print(f"wrote {escape(str(path))}")
-    return 0
+    return ExitCode.OK
 
 
 def validate_command(args: argparse.Namespace, console: Console) -> int:
@@ -34,7 +35,7 @@ def validate_command(args: argparse.Namespace, console: Console) -> int:
     with console.status("replaying the plan in MuJoCo"), deadline.phase("replaying in MuJoCo"):
         report = validate_plan(plan, assembly, physics=args.physics, fastened=args.fastened)
     console.print(escape(report.summary()))
-    return 0 if report.ok else EXIT_INVALID
+    return ExitCode.OK if report.ok else ExitCode.INVALID
 
 
 def export_command(args: argparse.Namespace, console: Console) -> int:
@@ -52,7 +53,4 @@ def export_command(args: argparse.Namespace, console: Console) -> int:
         )
     for path in written:
         console.print(f"wrote {escape(str(path))}")
-    return 0
-
-
-EXIT_INVALID = 4
+    return ExitCode.OK

@@ -14,11 +14,12 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
+from furniplan.cli.exit_codes import ExitCode
+
 SEED_MAX = 2**32 - 1
 CUP_MM = (5.0, 200.0)
 WORKERS_MAX = 4096
 _RAY_ADDRESS = re.compile(r"(ray://)?[A-Za-z0-9][A-Za-z0-9.\-]*:[0-9]{1,5}")
-EXIT_INPUT = 1
 
 
 class Parser(argparse.ArgumentParser):
@@ -27,7 +28,7 @@ class Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         self.print_usage(sys.stderr)
         message = message.removeprefix("argument ")  # "--cup: 0.03: the cup ..."
-        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
+        self.exit(ExitCode.INPUT, f"{self.prog}: error: {message}\n")
 
 
 def _number(text: str, what: str) -> float:

@@ -1,4 +1,4 @@
-"""What each ``furniplan`` sub-command does; ``cli.py`` only parses and reports errors."""
+"""What each ``furniplan`` sub-command does; ``cli/__init__.py`` only parses and reports errors."""
 
 from __future__ import annotations
 
@@ -11,21 +11,22 @@ from rich.markup import escape
 from rich.table import Table
 
 from furniplan import deadline
+from furniplan.cli.exit_codes import ExitCode
+from furniplan.cli.plan_file_commands import export_command, validate_command, view_command
 from furniplan.config import PlanConfig
 from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
 from furniplan.memory import peak_rss_mb
-from furniplan.plan_file_commands import export_command, validate_command, view_command
 
 
 def batch_command(args: argparse.Namespace, console: Console) -> int:
-    from furniplan.batch.command import batch_command as run_batch
+    from furniplan.cli.batch import batch_command as run_batch
 
     return run_batch(args, console)
 
 
-REPO_EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+REPO_EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
@@ -90,7 +91,7 @@ def inspect_command(args: argparse.Namespace, console: Console) -> int:
     connected = contacts.is_connected(assembly.names)
     console.print(f"contact graph: {len(contacts.contacts)} contacts, connected: {connected}")
     print_warnings(console, assembly.warnings + contacts.warnings)
-    return 0
+    return ExitCode.OK
 
 
 def _mm(v) -> str:
@@ -98,7 +99,8 @@ def _mm(v) -> str:
 
 
 def _config(args: argparse.Namespace) -> PlanConfig:
-    from furniplan.plan_options import options_of, plan_config
+    from furniplan.cli.plan_args import options_of
+    from furniplan.plan_options import plan_config
 
     return plan_config(options_of(args), seed=args.seed, timeout_s=args.timeout)
 
@@ -142,7 +144,7 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
             )
     if args.json:
         console.print_json(data={**summary_dict(plan), "peak_rss_mb": peak_rss_mb()})
-    return 0
+    return ExitCode.OK
 
 
 def demo_command(args: argparse.Namespace, console: Console) -> int:
@@ -155,7 +157,7 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
             table_dir = Path(tmp) / "table"
             write_model("table", table_dir)
         console.print(f"demo: planning the example table in {table_dir}")
-        from furniplan.cli import build_parser
+        from furniplan.cli.parser import build_parser
 
         # The plan command's own defaults, so the demo is exactly what a user would run.
         ns = build_parser().parse_args(
@@ -168,7 +170,7 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
             code = plan_command(ns, console)
         finally:
             deadline.stop()
-        if code != 0:
+        if code != ExitCode.OK:
             return code
         console.print("demo: proving the plan in MuJoCo")
         code = validate_command(
@@ -190,7 +192,7 @@ def models_command(args: argparse.Namespace, console: Console) -> int:
             console.print(f"[bold]{model.name}[/]: {escape(model.summary)}")
             for opt, (typ, default, help_) in model.options.items():
                 console.print(f"    {opt}={default!r} ({typ.__name__}): {escape(help_)}")
-        return 0
+        return ExitCode.OK
     spec = MODELS.get(args.name)
     if spec is None:
         raise ConfigError(f"unknown model {args.name!r}; models are: {', '.join(MODELS)}")
@@ -209,4 +211,4 @@ def models_command(args: argparse.Namespace, console: Console) -> int:
             raise ConfigError(f"model option {key}={value!r}: expected {typ.__name__}") from None
     paths = write_model(args.name, args.out_dir, overwrite=args.overwrite, **options)
     console.print(f"wrote {len(paths)} parts of '{args.name}' to {args.out_dir}")
-    return 0
+    return ExitCode.OK

@@ -14,11 +14,10 @@ from pathlib import Path
 
 from rich.console import Console
 
-from furniplan import option_types as opt
+from furniplan.cli import option_types as opt
+from furniplan.cli.exit_codes import ExitCode
+from furniplan.cli.plan_args import add_plan_options, options_of
 from furniplan.errors import ConfigError
-from furniplan.plan_options import add_plan_options, options_of
-
-EXIT_OK, EXIT_INTERRUPTED = 0, 130
 
 
 def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -105,7 +104,7 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
         console=console,
         options=options_of(args),
     )
-    return EXIT_INTERRUPTED if report.interrupted else EXIT_OK
+    return ExitCode.INTERRUPTED if report.interrupted else ExitCode.OK
 
 
 def _ray_took_a_path(args: argparse.Namespace) -> None:
@@ -136,4 +135,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         return batch_command(args, Console(highlight=False))
     except (BlueprintError, ConfigError) as e:
         Console(stderr=True).print(f"[bold red]error:[/] {escape(str(e))}", soft_wrap=True)
-        return 1
+        return ExitCode.INPUT

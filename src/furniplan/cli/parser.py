@@ -1,32 +1,17 @@
-"""The ``furniplan`` command.
+"""The ``furniplan`` command's parser: every sub-command and its options.
 
-Exit codes: 0 success; 1 bad input or option (the message says what to do);
-2 "No Plan Possible" (proven); 3 no plan found within the time limit or the
-sampling budgets (not proven impossible); 4 ``validate`` found the plan
-invalid; 130 interrupted.
+A bad option exits 1 (``ExitCode.INPUT``) with the option and its valid range.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import logging
-import os
-import sys
-from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
 
-from rich.console import Console
-from rich.markup import escape
-
-from furniplan import __version__, deadline
-from furniplan import option_types as opt
-from furniplan.batch.command import add_batch_parser
-from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible, PlanningTimeout
-from furniplan.plan_options import add_plan_options
-
-EXIT_OK, EXIT_INPUT, EXIT_NO_PLAN, EXIT_TIMEOUT = 0, 1, 2, 3
+from furniplan import __version__
+from furniplan.cli import option_types as opt
+from furniplan.cli.batch import add_batch_parser
+from furniplan.cli.plan_args import add_plan_options
 
 
 def _add_load_options(p: argparse.ArgumentParser) -> None:
@@ -101,72 +86,3 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--overwrite", action="store_true")
     m.add_argument("options", nargs="*", metavar="KEY=VALUE", help="model options, e.g. shelves=4")
     return parser
-
-
-# Commands whose --timeout is one deadline for the whole command (batch's is per
-# assembly), and what a timeout leaves undone.
-_TIMED = {"plan": "no plan found", "validate": "the plan was not checked to the end"}
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run one command; argv None: the program's own arguments (``sys.argv``).
-
-    Run as a program (argv None), the command's --timeout counts from the
-    process's start, imports included, and a timed command (``plan``,
-    ``validate``) ends the process as soon as its output is flushed: the
-    interpreter's teardown of the native libraries (coal, MuJoCo, OMPL) took
-    1.5 s on a loaded machine, past the deadline. Called with an argument list
-    (tests, other Python code), the clock starts at the call and main returns.
-    """
-    program = argv is None
-    started_at = deadline.process_start() if program else None
-    args = build_parser().parse_args(argv)
-    code = _run(args, started_at)
-    if program and args.command in _TIMED:
-        _exit_now(code)
-    return code
-
-
-def _exit_now(code: int) -> NoReturn:
-    """End the process with ``code`` once stdout, stderr and the logs are flushed.
-
-    Every output file is complete by now (written under a temporary name, then
-    renamed); only the interpreter's teardown is skipped.
-    """
-    logging.shutdown()
-    for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(Exception):
-            stream.flush()
-    os._exit(code)
-
-
-def _run(args: argparse.Namespace, started_at: float | None) -> int:
-    if args.command in _TIMED:
-        deadline.start(args.timeout, _TIMED[args.command], started_at)
-    else:
-        deadline.stop()
-    console = Console(stderr=False, highlight=False)
-    err = Console(stderr=True, highlight=False)
-    try:
-        from furniplan import commands
-
-        return commands.run(args, console)
-    except (BlueprintError, ConfigError) as e:
-        err.print(f"[bold red]error:[/] {escape(str(e))}", markup=True, soft_wrap=True)
-        return EXIT_INPUT
-    except NoPlanPossible as e:
-        err.print(f"[bold red]No Plan Possible:[/] {escape(str(e))}", markup=True, soft_wrap=True)
-        return EXIT_NO_PLAN
-    except PlanningTimeout as e:
-        what = "no plan" if args.command != "validate" else "not validated"
-        err.print(f"[bold yellow]{what}:[/] {escape(str(e))}", markup=True, soft_wrap=True)
-        return EXIT_TIMEOUT
-    except KeyboardInterrupt:
-        err.print("interrupted; nothing half-written was left behind")
-        return 130
-    finally:
-        deadline.stop()  # the deadline is the command's: a caller in-process goes on without it
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,7 @@
+"""``python -m furniplan.cli``: the ``furniplan`` command."""
+
+import sys
+
+from furniplan.cli import main
+
+sys.exit(main())

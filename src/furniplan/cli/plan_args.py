@@ -1,0 +1,35 @@
+"""The planning arguments ``plan``, ``demo`` and ``batch`` share (defaults:
+``plan_options.OPTION_DEFAULTS``)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from furniplan.cli import option_types as opt
+from furniplan.plan_options import OPTION_DEFAULTS, OPTION_NAMES
+
+
+def add_plan_options(p: argparse.ArgumentParser) -> None:
+    """The options of a planning run (the same defaults everywhere)."""
+    d = OPTION_DEFAULTS
+    p.add_argument("--strategy", default=d["strategy"], choices=["default", "paper"])
+    p.add_argument("--contact-rule", default=d["contact_rule"], choices=["connected", "paper"])
+    p.add_argument(
+        "--orientation", default=d["orientation"], choices=["auto", "as-is"],
+        help="auto (default): rest the assembly on the face that plans; as-is: as modelled",
+    )  # fmt: skip
+    p.add_argument(
+        "--tool", default=d["tool"], metavar="TOOL",
+        help="the tool of both arms: suction, 2f85 or 2f140 (Robotiq parallel jaws); "
+        "or one per arm, e.g. A=suction,B=2f85 (default suction)",
+    )  # fmt: skip
+    p.add_argument(
+        "--cup", type=opt.cup_mm, default=d["cup"], metavar="MM",
+        help="suction cup diameter in mm (default 30); smaller cups fit narrower faces",
+    )  # fmt: skip
+
+
+def options_of(args: argparse.Namespace) -> dict[str, Any]:
+    """The shared options of parsed ``args``, by ``OPTION_NAMES``."""
+    return {name: getattr(args, name) for name in OPTION_NAMES}
