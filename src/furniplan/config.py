@@ -6,7 +6,21 @@ All lengths are metres, all angles radians.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, get_args
+
+Strategy = Literal["default", "paper"]
+"""The sequence search: "default", ours (a memoised search over blocking sets, straight
+lines, slides, SE(3) RRT-Connect); "paper", the paper's IDDFS with translation-only
+RRT-Connect."""
+ContactRule = Literal["connected", "paper"]
+"""Which stages of the assembly may stand: "connected", the parts left form one piece;
+"paper", every part left touches another (``sequence/rules.py``)."""
+Orientation = Literal["as-is", "auto"]
+"""How the assembly may rest: "as-is", as modelled; "auto", the planner may turn it
+onto another resting face."""
+STRATEGIES: tuple[Strategy, ...] = get_args(Strategy)
+CONTACT_RULES: tuple[ContactRule, ...] = get_args(ContactRule)
+ORIENTATIONS: tuple[Orientation, ...] = get_args(Orientation)
 
 Validity = Literal["fast", "exact"]
 """How arm configurations are checked: "fast", batched conservative bounds with the
@@ -57,9 +71,9 @@ class PlanConfig:
     """Options of one planning run. ``seed`` makes every random choice repeatable."""
 
     tolerances: Tolerances = field(default_factory=Tolerances)
-    strategy: str = "default"  # "default" | "paper"
-    contact_rule: str = "connected"  # "connected" | "paper"
-    orientation: str = "auto"  # "auto" | "as-is"
+    strategy: Strategy = "default"
+    contact_rule: ContactRule = "connected"
+    orientation: Orientation = "auto"
     seed: int = 0
     timeout_s: float = 300.0
     # The suction cup of the default workcell's tool (``--cup``), metres.

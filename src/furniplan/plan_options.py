@@ -4,9 +4,9 @@ their defaults, and the ``PlanConfig`` they make (the parser's side is ``cli/pla
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, cast
 
-from furniplan.config import PlanConfig
+from furniplan.config import ContactRule, Orientation, PlanConfig, Strategy
 from furniplan.errors import ConfigError
 
 OPTION_NAMES = ("strategy", "contact_rule", "orientation", "tool", "cup")
@@ -36,9 +36,14 @@ def plan_config(
         )
     tools = parse_tools(str(options.get("tool", OPTION_DEFAULTS["tool"])))
     return PlanConfig(
-        strategy=str(options.get("strategy", OPTION_DEFAULTS["strategy"])),
-        contact_rule=str(options.get("contact_rule", OPTION_DEFAULTS["contact_rule"])),
-        orientation=str(options.get("orientation", OPTION_DEFAULTS["orientation"])),
+        # Checked where they are used, by the sequence planner (ConfigError names them).
+        strategy=cast(Strategy, str(options.get("strategy", OPTION_DEFAULTS["strategy"]))),
+        contact_rule=cast(
+            ContactRule, str(options.get("contact_rule", OPTION_DEFAULTS["contact_rule"]))
+        ),
+        orientation=cast(
+            Orientation, str(options.get("orientation", OPTION_DEFAULTS["orientation"]))
+        ),
         seed=seed,
         timeout_s=timeout_s,
         cup_diameter_m=cup * 1e-3,

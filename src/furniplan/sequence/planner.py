@@ -23,7 +23,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.config import PlanConfig, Tolerances
+from furniplan.config import ORIENTATIONS, STRATEGIES, PlanConfig, Tolerances
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
@@ -38,8 +38,6 @@ from furniplan.sequence.rules import check_rule, components
 from furniplan.sequence.search import Forbidden, SearchResult, iddfs, memo_search
 from furniplan.sequence.world import World
 
-STRATEGIES = ("default", "paper")
-ORIENTATIONS = ("as-is", "auto")
 _DEFAULT_CONFIG = PlanConfig()
 
 

@@ -11,14 +11,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.config import CONTACT_RULES, ContactRule
 from furniplan.errors import ConfigError
 from furniplan.geometry.touching import Touching
-
-RULES = ("connected", "paper")
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,11 +115,13 @@ def cut_parts(names: frozenset[str], graph: Touching) -> frozenset[str] | None:
     return frozenset(cuts)
 
 
-def check_rule(rule: str) -> str:
+def check_rule(rule: str) -> ContactRule:
     """``rule`` if known; otherwise a ConfigError listing the valid rules."""
-    if rule not in RULES:
-        raise ConfigError(f"unknown contact rule {rule!r}; valid rules are: {', '.join(RULES)}")
-    return rule
+    if rule not in CONTACT_RULES:
+        raise ConfigError(
+            f"unknown contact rule {rule!r}; valid rules are: {', '.join(CONTACT_RULES)}"
+        )
+    return cast(ContactRule, rule)
 
 
 def rule_violation(
