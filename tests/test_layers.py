@@ -161,6 +161,31 @@ def test_no_import_cycle_between_top_level_packages():
     assert not found, "import cycles between top-level packages:\n" + "\n".join(found)
 
 
+LAYERS = (
+    "cli", "furniplan", "batch", "pipeline", "plan_options", "io", "output", "sim",
+    "assembly", "plan", "robot", "sequence", "motion", "blueprint", "models", "geometry",
+    "deadline", "config", "errors", "memory",
+)  # fmt: skip
+"""The top-level packages and modules from the top down (README, Layout): each imports
+only those after it. ``furniplan`` is the package's ``__init__``, the public API."""
+
+
+def test_imports_run_down_the_layers():
+    rank = {
+        name if name == "furniplan" else f"furniplan.{name}": i for i, name in enumerate(LAYERS)
+    }
+    units = {unit(m) for m in modules(SRC) if not m.endswith("__main__")}
+    assert units <= set(rank), f"not in LAYERS: {sorted(units - set(rank))}"
+    upward = sorted(
+        f"{e.source}:{e.line} imports {e.target}"
+        for e in EDGES
+        if not e.source.endswith("__main__")
+        and unit(e.source) != unit(e.target)
+        and rank[unit(e.source)] > rank[unit(e.target)]
+    )
+    assert not upward, "imports up the layers:\n" + "\n".join(upward)
+
+
 def test_the_walk_sees_every_kind_of_import(tmp_path):
     """Relative, absolute, in a function, under TYPE_CHECKING; and a cycle is printed."""
     pkg = tmp_path / "furniplan"
