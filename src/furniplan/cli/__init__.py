@@ -5,9 +5,9 @@
 sampling budgets, not proven impossible; 4 ``validate`` found the plan
 invalid; 130 interrupted).
 
-Imports run one way inside the package: ``__init__`` → ``commands`` →
-``plan_file_commands``, ``batch``, ``parser`` → ``plan_args``, ``option_types``
-→ ``exit_codes``.
+Imports inside the package run one way, each module importing only those after
+it: ``__init__``, ``commands``, ``plan_file_commands``, ``parser``, ``batch``,
+``plan_args``, ``option_types``, ``exit_codes``.
 """
 
 from __future__ import annotations

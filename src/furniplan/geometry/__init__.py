@@ -1,1 +1,1 @@
-"""Parts, poses, contacts and collision."""
+"""Parts, poses, contacts, collision, and rotating an assembly onto another resting pose."""

@@ -1,1 +1,2 @@
-"""Files furniplan writes for other programs: exports for robot cells."""
+"""Files furniplan writes and reads: plan.json (its JSON form, schema and checks), a
+plan's files as one set, and exports for robot cells (``export/``)."""
