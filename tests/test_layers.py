@@ -149,7 +149,8 @@ def test_no_import_cycle_between_modules():
     strict=True,
     reason="furniplan.assembly.batched_scene -> furniplan.assembly.scene -> "
     "furniplan.assembly.batched_scene: batched_scene imports ArmScene for an annotation "
-    "only (under TYPE_CHECKING); assembly/ is being split into smaller modules",
+    "only (under TYPE_CHECKING); breaking it changes more than their import lines (e.g. a "
+    "Protocol of what BatchedCheck needs of the scene)",
 )
 def test_no_import_cycle_between_modules_counting_annotations():
     found = cycles(EDGES)
