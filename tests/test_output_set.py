@@ -16,9 +16,9 @@ import pytest
 from PIL import Image
 
 from furniplan import deadline
-from furniplan.cli import EXIT_INPUT, EXIT_OK
+from furniplan.cli import ExitCode
+from furniplan.io.plan_outputs import OUTPUT_NAMES, PNG_ID_KEY, write_outputs
 from furniplan.output.file_set import OUTPUTS
-from furniplan.output.write import OUTPUT_NAMES, PNG_ID_KEY, write_outputs
 from furniplan.pipeline import plan_path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -60,7 +60,7 @@ def box():
 
 def test_every_file_carries_the_plan_id(tmp_path):
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--out", str(tmp_path))
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     found = ids(tmp_path)
     assert len(set(found.values())) == 1 and re.fullmatch(r"[0-9a-f]{16}", found["plan.json"])
     assert found["plan.json"] in (tmp_path / "plan.html").read_text().split('plan-id">')[1]
@@ -70,13 +70,13 @@ def test_files_it_did_not_write_are_never_touched(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
     (tmp_path / "plan.json").write_text('{"my": "own plan"}')
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--out", str(tmp_path))
-    assert r.returncode == EXIT_INPUT
+    assert r.returncode == ExitCode.INPUT
     assert "plan.json, which furniplan did not write" in r.stderr and "Traceback" not in r.stderr
     assert (tmp_path / "plan.json").read_text() == '{"my": "own plan"}'
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "plan.json"]
     (tmp_path / "plan.json").unlink()
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--out", str(tmp_path))
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     assert (tmp_path / "notes.txt").read_text() == "mine"
 
 
@@ -105,7 +105,7 @@ def _paper():
 def test_a_run_killed_while_writing_leaves_the_previous_set(tmp_path):
     out = tmp_path / "out"
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--out", str(out))
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     before = ids(out)
     assert len(set(before.values())) == 1
     for delay in (0.0, 0.3):
@@ -128,7 +128,7 @@ def test_a_run_killed_while_writing_leaves_the_previous_set(tmp_path):
     # The next run sweeps what the killed ones left and writes its whole set.
     r = run_cli("plan", str(BOX), "--units", "mm", "--no-arms", "--strategy", "paper",
                 "--out", str(out))  # fmt: skip
-    assert r.returncode == EXIT_OK, r.stderr
+    assert r.returncode == ExitCode.OK, r.stderr
     after = ids(out)
     assert len(set(after.values())) == 1 and after != before
     assert len(generations(out)) == 1  # the killed runs' leftovers swept
@@ -138,6 +138,7 @@ def test_a_part_named_with_html_is_escaped_in_the_page(tmp_path):
     """The page's markup never holds the name raw (the browser check is in test_browser.py)."""
     from conftest import write_stl_folder
 
+    from furniplan.io.plan_json import plan_id
     from furniplan.output.html import replay_html
 
     name = "<img src=x onerror=alert(1)>"
@@ -146,7 +147,9 @@ def test_a_part_named_with_html_is_escaped_in_the_page(tmp_path):
         {"base": ((200, 200, 20), (0, 0, 10)), name: ((100, 100, 50), (0, 0, 45))},
     )
     planned = plan_path(folder, units="mm", arms=False)
-    page = replay_html(planned.plan, planned.assembly)
+    page = replay_html(
+        planned.plan, planned.assembly, plan_id=plan_id(planned.plan, planned.assembly)
+    )
     head, rest = page.split('id="furniplan-data">')
     data, tail = rest.split("</script>", 1)
     assert "<img" not in head + tail  # in the markup only escaped; in the data, JSON text
@@ -233,7 +236,7 @@ def test_without_symbolic_links_the_files_are_renamed_into_place(tmp_path, monke
 
 def test_a_file_of_the_set_rewritten_in_place_is_still_furniplan_s(box, tmp_path):
     """``write_plan`` onto the plan.json of a set (a regular file now) keeps it the set's."""
-    from furniplan.plan_io import write_plan
+    from furniplan.io.plan_json import write_plan
 
     first = write_outputs(box.plan, box.assembly, tmp_path)
     write_plan(box.plan, tmp_path / "plan.json", box.assembly)

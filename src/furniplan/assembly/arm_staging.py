@@ -14,7 +14,7 @@ from furniplan.assembly.context import PRE_GRASP_M, PlanContext
 from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.staging import stage_parts, staging_height_problem
 from furniplan.assembly.staging_limits import StagingLimits
-from furniplan.plan import Grasp
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool
 
 

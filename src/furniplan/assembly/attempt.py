@@ -19,7 +19,8 @@ from furniplan.assembly.grasp_choice import GraspChoice
 from furniplan.assembly.next_arm import NextArm, next_arm_paths
 from furniplan.assembly.placement import place_part
 from furniplan.assembly.step_cache import StepCache
-from furniplan.plan import Event, Grasp, Step
+from furniplan.plan import Event, Step
+from furniplan.robot.grasp import Grasp
 
 _LOG = logging.getLogger(__name__)
 

@@ -20,7 +20,7 @@ from furniplan.assembly.arm_staging import staging_problem
 from furniplan.assembly.context import PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
-from furniplan.plan import Grasp
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 
 _GRASPS_PER_ARM = 4

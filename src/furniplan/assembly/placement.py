@@ -48,7 +48,8 @@ from furniplan.assembly.regrasp import (
 from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timeline import Timeline
 from furniplan.geometry.poses import invert
-from furniplan.plan import Event, Grasp, Segment
+from furniplan.plan import Event, Segment
+from furniplan.robot.grasp import Grasp
 
 _MAX_CARRY_TRIES = 4
 

@@ -54,10 +54,10 @@ from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.rotate import rotate_assembly
 from furniplan.plan import Plan
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.robot.workcell import Workcell
-from furniplan.sequence.orientation import rotate_assembly
 from furniplan.sequence.plan import DisassemblyPlan
 from furniplan.sequence.planner import plan_disassembly
 

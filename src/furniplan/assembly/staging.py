@@ -40,7 +40,7 @@ from furniplan.geometry.planar import (
     rot_z,
     rot_z3,
 )
-from furniplan.plan import Grasp
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.sequence.plan import DisassemblyPlan
 

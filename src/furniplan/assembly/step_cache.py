@@ -16,7 +16,7 @@ from furniplan.assembly.context import ArmState, PlanContext
 from furniplan.assembly.failures import PlacementFailed
 from furniplan.assembly.placement import PlacementResult
 from furniplan.motion.joint_path import path_states
-from furniplan.plan import Grasp
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool
 
 

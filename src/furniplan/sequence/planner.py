@@ -23,13 +23,14 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.config import PlanConfig, Tolerances
+from furniplan.config import ORIENTATIONS, STRATEGIES, PlanConfig, Tolerances
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.rotate import rotate_assembly
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.enclosure import Enclosure
-from furniplan.sequence.orientation import pose_name, resting_poses, rotate_assembly
+from furniplan.sequence.orientation import pose_name, resting_poses
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 from furniplan.sequence.problems import DefaultProblem, PaperProblem
 from furniplan.sequence.removal_rrt import RRTRemover, motion_resolution_m
@@ -37,8 +38,6 @@ from furniplan.sequence.rules import check_rule, components
 from furniplan.sequence.search import Forbidden, SearchResult, iddfs, memo_search
 from furniplan.sequence.world import World
 
-STRATEGIES = ("default", "paper")
-ORIENTATIONS = ("as-is", "auto")
 _DEFAULT_CONFIG = PlanConfig()
 
 
