@@ -191,16 +191,9 @@ def _plan_pose(
 
     t_search = time.perf_counter()
     try:
-        if config.strategy == "paper":
-            result, rrt_calls = _search_paper(
-                assembly, config, contacts, world, deadline, left, forbidden, times
-            )
-            rule = "paper"
-        else:
-            rule = config.contact_rule
-            result, rrt_calls = _search_default(
-                assembly, config, contacts, world, rule, deadline, left, forbidden, times
-            )
+        result, rule, rrt_calls = _search(
+            assembly, config, contacts, world, deadline, left, forbidden, times
+        )
     except BudgetExhausted:
         raise  # counted in checks, not seconds: its message stands
     except PlanningTimeout as e:
@@ -213,7 +206,7 @@ def _plan_pose(
     )  # fmt: skip
 
 
-def _search_paper(
+def _search(
     assembly: Assembly,
     config: PlanConfig,
     contacts,
@@ -222,72 +215,61 @@ def _search_paper(
     left: float,
     forbidden: Forbidden,
     times: dict[str, float],
-) -> tuple[SearchResult, int]:
-    """The paper's IDDFS within ``left`` seconds, and its RRT calls (their time in ``times``)."""
+) -> tuple[SearchResult, str, int]:
+    """The strategy's search within ``left`` seconds: its result, the contact rule it kept
+    and its RRT calls (the time of its RRTs, lines and slides in ``times``)."""
     tol = config.tolerances
-    problem = PaperProblem(
-        assembly,
-        world,
-        contacts,
-        resolution_m=motion_resolution_m(assembly, tol),
-        time_s=config.rrt_time_s,
-        seed=config.seed,
-        on_floor=on_floor_test(assembly, tol),
-        deadline=deadline,
-        enclosure=_enclosure(assembly, world, tol),
-    )
-    result = iddfs(problem, left, forbidden)
-    times["rrt"] = problem.rrt_time_s
-    return result, problem.rrt_calls
-
-
-def _search_default(
-    assembly: Assembly,
-    config: PlanConfig,
-    contacts,
-    world: World,
-    rule: str,
-    deadline: float,
-    left: float,
-    forbidden: Forbidden,
-    times: dict[str, float],
-) -> tuple[SearchResult, int]:
-    """The memoised search within ``left`` seconds, and its RRT calls (the time of its RRTs,
-    lines and slides in ``times``)."""
-    tol = config.tolerances
-    if rule == "connected":
-        pieces = components(frozenset(assembly.names), contacts)
-        if len(pieces) > 1:
-            raise NoPlanPossible(
-                "the assembly is not one connected piece, so no order keeps every "
-                "stage connected (try contact rule 'paper')",
-                tuple(f"piece {i + 1}: {', '.join(sorted(p))}" for i, p in enumerate(pieces)),
-            )
-    library = MoveLibrary(assembly, world, contacts, tol)
-    rrt = RRTRemover(
-        assembly,
-        world,
-        tol,
-        time_s=config.rrt_time_s,
-        seed=config.seed,
-        margin_m=library.margin_m,
-        deadline=deadline,
-    )
-    problem_d = DefaultProblem(
-        assembly.names,
-        library,
-        contacts,
-        rule,
-        on_floor=on_floor_test(assembly, tol),
-        centroids={p.name: p.centroid for p in assembly.parts},
-        volumes={p.name: p.volume_m3 for p in assembly.parts},
-        rrt=rrt,
-        enclosure=_enclosure(assembly, world, tol),
-    )
-    result = memo_search(problem_d, left, forbidden)
-    times["rrt"] = rrt.time_spent_s
-    times["lines"], times["slides"] = library.lines_time_s, library.slides_time_s
-    return result, rrt.calls
+    rrt_calls = 0
+    if config.strategy == "paper":
+        problem = PaperProblem(
+            assembly,
+            world,
+            contacts,
+            resolution_m=motion_resolution_m(assembly, tol),
+            time_s=config.rrt_time_s,
+            seed=config.seed,
+            on_floor=on_floor_test(assembly, tol),
+            deadline=deadline,
+            enclosure=_enclosure(assembly, world, tol),
+        )
+        result = iddfs(problem, left, forbidden)
+        rrt_calls, times["rrt"] = problem.rrt_calls, problem.rrt_time_s
+        rule = "paper"
+    else:
+        rule = config.contact_rule
+        if rule == "connected":
+            pieces = components(frozenset(assembly.names), contacts)
+            if len(pieces) > 1:
+                raise NoPlanPossible(
+                    "the assembly is not one connected piece, so no order keeps every "
+                    "stage connected (try contact rule 'paper')",
+                    tuple(f"piece {i + 1}: {', '.join(sorted(p))}" for i, p in enumerate(pieces)),
+                )
+        library = MoveLibrary(assembly, world, contacts, tol)
+        rrt = RRTRemover(
+            assembly,
+            world,
+            tol,
+            time_s=config.rrt_time_s,
+            seed=config.seed,
+            margin_m=library.margin_m,
+            deadline=deadline,
+        )
+        problem_d = DefaultProblem(
+            assembly.names,
+            library,
+            contacts,
+            rule,
+            on_floor=on_floor_test(assembly, tol),
+            centroids={p.name: p.centroid for p in assembly.parts},
+            volumes={p.name: p.volume_m3 for p in assembly.parts},
+            rrt=rrt,
+            enclosure=_enclosure(assembly, world, tol),
+        )
+        result = memo_search(problem_d, left, forbidden)
+        rrt_calls, times["rrt"] = rrt.calls, rrt.time_spent_s
+        times["lines"], times["slides"] = library.lines_time_s, library.slides_time_s
+    return result, rule, rrt_calls
 
 
 def _as_plan(
