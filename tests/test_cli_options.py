@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 from conftest import write_stl_folder
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from furniplan import deadline
@@ -132,6 +132,7 @@ _OUT_KINDS = st.sampled_from(
     up=st.sampled_from(["z", "z", "x", "y", "-z"]),
     out=_OUT_KINDS,
 )
+@example(timeout="1e9", seed="0", cup="30", units="mm", up="z", out="new")  # a 31-year wait
 def test_random_option_values_never_give_a_traceback(
     tiny, tmp_path_factory, capsys, timeout, seed, cup, units, up, out
 ):

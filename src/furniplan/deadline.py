@@ -44,6 +44,16 @@ class Deadline:
         return time.monotonic() > self.at_s
 
 
+# The longest single wait handed to the operating system (poll takes at most ~24 days
+# in milliseconds); a longer deadline is waited for in several.
+MAX_WAIT_S = 86400.0
+
+
+def wait_s(seconds: float) -> float:
+    """``seconds`` as one wait the operating system accepts: within [0, MAX_WAIT_S]."""
+    return min(max(seconds, 0.0), MAX_WAIT_S)
+
+
 _IMPORTED_AT = time.monotonic()  # fallback for process_start: the first furniplan import
 
 

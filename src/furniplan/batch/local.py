@@ -23,6 +23,7 @@ from typing import Any
 
 from furniplan.batch.store import LOG_NAME, job_dir
 from furniplan.batch.task import Task, TaskOutput, record, run_task
+from furniplan.deadline import wait_s
 
 # Beyond the planner's own limit a task may run this long (loading meshes is
 # not inside the planner's limit) before it is killed.
@@ -81,7 +82,7 @@ class LocalRunner:
                         w.conn.send(w.task)
                 watched = [w for w in pool if w.task is not None or not w.ready]
                 deadlines = [w.started + kill_after_s(w.task) for w in watched if w.task]
-                left = None if not deadlines else max(0.0, min(deadlines) - time.monotonic())
+                left = None if not deadlines else wait_s(min(deadlines) - time.monotonic())
                 handles = [w.conn for w in watched] + [w.process.sentinel for w in watched]
                 ready = set(wait(handles, timeout=left))
                 for i, w in enumerate(pool):

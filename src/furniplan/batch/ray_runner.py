@@ -21,6 +21,7 @@ from typing import Any
 
 from furniplan.batch.store import save_log
 from furniplan.batch.task import Task, TaskOutput, record, run_task
+from furniplan.deadline import wait_s
 from furniplan.errors import ConfigError
 
 # On top of the planner's limit: loading, and starting a worker process and
@@ -96,7 +97,7 @@ class RayRunner:
                     running[ref] = (t, time.monotonic())
                 now = time.monotonic()
                 left = min(s + t.timeout_s + KILL_GRACE_S - now for t, s in running.values())
-                done, _ = ray.wait(list(running), num_returns=1, timeout=max(0.0, left))
+                done, _ = ray.wait(list(running), num_returns=1, timeout=wait_s(left))
                 for ref in done:
                     task, start = running.pop(ref)
                     on_output(self._get(ray, ref, task, start, out_dir))

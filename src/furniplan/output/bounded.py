@@ -29,15 +29,16 @@ def within_deadline(make: Callable[[], bytes]) -> bytes | None:
     child.start()
     send.close()
     try:
-        if recv.poll(max(current.left_s(), 0.0)):
-            try:
-                ok, value = recv.recv()
-            except EOFError:  # the child died without an answer
+        while not recv.poll(deadline.wait_s(current.left_s())):
+            if current.passed():
                 return None
-            if not ok:
-                raise RuntimeError(f"drawing a figure failed: {value}")
-            return value  # type: ignore[no-any-return]
-        return None
+        try:
+            ok, value = recv.recv()
+        except EOFError:  # the child died without an answer
+            return None
+        if not ok:
+            raise RuntimeError(f"drawing a figure failed: {value}")
+        return value  # type: ignore[no-any-return]
     finally:
         if child.is_alive():
             child.kill()
