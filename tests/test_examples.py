@@ -16,7 +16,6 @@ import jsonschema
 import pytest
 from checkers.two_arm import check_two_arm_plan
 
-from furniplan.assembly.planner import _in_plan_frame
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
@@ -79,7 +78,7 @@ def test_plan_passes_the_independent_checker(example):
     tool = default_workcell().tool
     result = check_two_arm_plan(
         plan,
-        _in_plan_frame(example.assembly, plan.disassembly),
+        example.assembly,
         tool_length_m=tool.length_m,
         cup_diameter_m=tool.cup_diameter_m,
     )

@@ -173,7 +173,6 @@ def test_ikea_model_planned_with_both_arms_or_refused(model):
     gives a number."""
     from checkers.two_arm import check_two_arm_plan
 
-    from furniplan.assembly.planner import _in_plan_frame
     from furniplan.pipeline import plan_path
     from furniplan.sim import validate_plan
 
@@ -189,7 +188,7 @@ def test_ikea_model_planned_with_both_arms_or_refused(model):
         assert re.search(r"\d", text), text
         return
     plan = outcome.plan
-    seen = _in_plan_frame(outcome.assembly, plan.disassembly)
+    seen = outcome.assembly  # as loaded: the checkers apply the plan's frame
     tool = default_workcell().tool
     result = check_two_arm_plan(
         plan, seen, tool_length_m=tool.length_m, cup_diameter_m=tool.cup_diameter_m

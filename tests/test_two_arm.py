@@ -14,7 +14,7 @@ from checkers.two_arm import check_two_arm_plan
 from conftest import write_stl_folder
 
 from furniplan.assembly.cartesian import follow, line_poses
-from furniplan.assembly.planner import _in_plan_frame, plan_two_arm_assembly
+from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.assembly.timing import time_path, time_tool_line, time_waypoints
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
@@ -32,7 +32,7 @@ def _check(plan, assembly, dp):
     tool = default_workcell().tool
     return check_two_arm_plan(
         plan,
-        _in_plan_frame(assembly, dp),
+        assembly,
         tool_length_m=tool.length_m,
         cup_diameter_m=tool.cup_diameter_m,
     )
@@ -360,3 +360,25 @@ def test_a_search_cut_by_its_sampling_budget_is_not_reported_as_a_proof():
         plan_two_arm_assembly(assembly, dp, config=config, resequence=False)
     assert not isinstance(err.value, NoPlanPossible)
     assert "not proven impossible" in str(err.value) and "sampling budget" in str(err.value)
+
+
+def test_the_checker_applies_the_plan_s_recorded_turn_itself():
+    """A plan of the box turned a quarter about z, its record saying so, checks against
+    the box as loaded; the same plan recorded as not turned does not."""
+    from dataclasses import replace
+
+    from furniplan.geometry.poses import make_pose
+    from furniplan.geometry.rotate import rotate_assembly
+
+    loaded = load_assembly(EXAMPLES / "box", units="mm")
+    turn = make_pose(np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]))
+    turned = rotate_assembly(loaded, turn)
+    dp = plan_disassembly(turned, PlanConfig(orientation="as-is"))
+    plan = plan_two_arm_assembly(turned, dp, config=PlanConfig(orientation="as-is"))
+    # The turn and the shift back onto the floor's centre: from any one part's centroid.
+    name = dp.assembly_order[0]
+    T_world_assembly = turn.copy()
+    T_world_assembly[:3, 3] = turned.part(name).centroid - turn[:3, :3] @ loaded.part(name).centroid
+    recorded = replace(plan, disassembly=replace(dp, T_world_assembly=T_world_assembly))
+    assert _check(recorded, loaded, dp).ok, _check(recorded, loaded, dp).problems
+    assert not _check(plan, loaded, dp).ok

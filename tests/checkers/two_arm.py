@@ -16,7 +16,8 @@ of an arm moves more than ``step_m`` between two samples) and checks:
   open around it otherwise, and each pad touches the part it grips;
 - while suction is on, the part moves rigidly with the tool; suction starts at
   the part's staged pose; each part ends at its final pose;
-- during ``insert`` the part's motion equals its finishing path.
+- during ``insert`` the part's motion equals its finishing path;
+- the plan's sequence passes the disassembly checker (``check_disassembly``).
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan, Segment
+
+from .disassembly import check_disassembly
 
 # UR5 DH parameters and limits (Universal Robots' published table), the checker's own copy.
 _DH = {
@@ -220,12 +223,14 @@ def check_two_arm_plan(
     collision_m: float = 1.0e-3,
     pose_tol_m: float = 1.0e-4,
 ) -> CheckResult:
-    """Check ``plan`` for ``assembly`` (in the plan's frame, as planned)."""
+    """Check ``plan`` for ``assembly`` as loaded from its blueprint (the checker turns
+    it into the plan's frame by the plan's recorded ``T_world_assembly``)."""
     problems: list[str] = []
     if plan.status != "planned":
         return CheckResult((f"plan status is {plan.status!r}",), 0)
     dp = plan.disassembly
     assert dp is not None
+    problems += [f"sequence: {p}" for p in check_disassembly(assembly, dp)]
     cup_r = max(0.5 * cup_diameter_m - 0.002, 0.005)
     arms = {}
     for n, T in plan.T_world_base.items():
@@ -235,8 +240,15 @@ def check_two_arm_plan(
         r = cup_r if not rec or jaws else max(0.5 * float(rec["cup_diameter_m"]) - 0.002, 0.005)
         arms[n] = _Arm(n, np.asarray(T, dtype=float), length, r, jaws=jaws)
     segs = {n: list(plan.segments(n)) for n in arms}
-    bvhs = {p.name: _bvh(p.mesh) for p in assembly.parts}
-    final = {n: dp.finishing_path(n)[-1] for n in dp.assembly_order}
+    # The plan's frame, applied here from the plan's own record: the assembly turned by
+    # T_world_assembly, each part framed at its moved centroid with the world's axes.
+    T_plan = np.asarray(dp.T_world_assembly, dtype=float)
+    turn = np.eye(4)
+    turn[:3, :3] = T_plan[:3, :3]
+    bvhs = {p.name: _bvh(p.mesh.copy().apply_transform(turn)) for p in assembly.parts}
+    final = {p.name: np.eye(4) for p in assembly.parts}
+    for p in assembly.parts:
+        final[p.name][:3, 3] = (T_plan @ p.T_world_part)[:3, 3]
     staged = {s.part: s.T_world_staged for s in plan.steps}
     grasp = {s.part: s.grasp.T_part_tcp for s in plan.steps}
     grips = _grips(plan)
