@@ -91,8 +91,8 @@ def test_a_thin_back_panel_is_gripped_at_its_edge_with_the_palm_clear() -> None:
 def test_a_tube_is_paired_across_its_outer_walls_and_kept_only_where_square() -> None:
     # Dockstra's tapered leg tube: 1.6 mm walls, up to 53 mm across. Its first exits
     # are the walls; the last ones pair the outer faces across the bore. A grasp is
-    # kept only where the axis through the TCP meets the faces square (the
-    # simulator's pick check): the tapered bore walls are not, so those go.
+    # kept only where the pads, closing from outside along the axis through the TCP,
+    # meet faces square (the simulator's pick check): where the tube tapers they do not.
     from furniplan.robot.antipodal import _pairs, _square_at_tcp
 
     solo, _ = alone("table_dockstra_0279", "1_part1")
@@ -103,7 +103,8 @@ def test_a_tube_is_paired_across_its_outer_walls_and_kept_only_where_square() ->
     if grasps:
         assert_free(part, ROBOTIQ_2F85, grasps)
         frames = np.array([c.grasp.T_part_tcp for c in grasps])
-        assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames).all()
+        widths = np.array([c.grasp.width_m for c in grasps])
+        assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, widths).all()
 
 
 def test_a_refusal_from_a_finite_sample_of_grasps_is_exit_3_and_a_payload_is_exit_2() -> None:
@@ -162,9 +163,9 @@ def test_jaws_whose_fingertips_would_go_into_the_floor_are_refused_with_numbers(
 
 
 def test_jaw_grasps_meet_the_faces_square_where_the_pads_close() -> None:
-    # LACK TV unit's 30 × 61 mm part: a pair across its outer faces, whose axis through
-    # the TCP met a 57° face inside, was planned and then refused by the simulator's
-    # pick check. Every grasp kept now meets faces square there.
+    # LACK TV unit's 30 × 61 mm part has a screw bore along its middle: a ray from the
+    # TCP meets the bore's wall at 57°, but the pads, closing from outside, meet the
+    # outer faces square. Every grasp kept meets faces square where its pads close.
     from furniplan.robot.antipodal import _square_at_tcp
 
     solo, _ = alone("tvunit_lack_0829", "1_part1")
@@ -172,4 +173,5 @@ def test_jaw_grasps_meet_the_faces_square_where_the_pads_close() -> None:
     grasps = antipodal_candidates(part, solo, ROBOTIQ_2F85, present=())
     assert_free(part, ROBOTIQ_2F85, grasps)
     frames = np.array([c.grasp.T_part_tcp for c in grasps])
-    assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames).all()
+    widths = np.array([c.grasp.width_m for c in grasps])
+    assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, widths).all()

@@ -324,10 +324,12 @@ def _intrinsic(
         if not attempt(T, float(widths[k]), axis[which[k]], float(cover)):
             lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
             kept.append((T, float(widths[k]), lev, float(cover)))
-    # The jaws close along the grasp axis through the TCP: there it must meet the faces
-    # square (the simulator checks the same, to 0.25°), within the stroke.
+    # The pads close along the grasp axis through the TCP: where each first meets the
+    # part it must meet a face square (the simulator checks the same, to 0.25°).
     if kept:
-        square = _square_at_tcp(mesh, tool, np.array([k[0] for k in kept]))
+        square = _square_at_tcp(
+            mesh, tool, np.array([k[0] for k in kept]), np.array([k[1] for k in kept])
+        )
         if not square.all():
             rep.blockers.add("the part itself")  # slanted where the pads close
         kept = [k for k, ok in zip(kept, square, strict=True) if ok]
@@ -335,18 +337,22 @@ def _intrinsic(
 
 
 def _square_at_tcp(
-    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64]
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
 ) -> NDArray[np.bool_]:
-    """(n,) whether the grasp axis through each TCP meets the part on both sides
-    within half the stroke, on faces square to it within ``_SQUARE_DEG``."""
+    """(n,) whether each pad, closing along the grasp axis through the TCP from the
+    jaws' opening round the part (``w`` (n,) wide) towards the TCP, first meets a
+    face of the part that faces it, square to the axis within ``_SQUARE_DEG``. A
+    bore or pocket between the pads is never touched, so it does not count."""
     n = len(T)
     x, c = T[:, :3, 0], T[:, :3, 3]
-    origins, dirs = np.vstack([c, c]), np.vstack([x, -x])
-    hit, ray, tri = _first_hits(mesh, origins, dirs)
+    half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
+    out = np.vstack([x, -x])  # each pad's side, from the TCP
+    start = np.vstack([c, c]) + np.r_[half, half][:, None] * out
+    hit, ray, tri = _first_hits(mesh, start, -out)
     ok = np.zeros(2 * n, dtype=bool)
-    dist = np.linalg.norm(hit - origins[ray], axis=1)
-    cos = np.abs(np.einsum("ij,ij->i", mesh.face_normals[tri], dirs[ray]))
-    ok[ray] = (dist <= 0.5 * tool.stroke_m) & (cos >= np.cos(np.radians(_SQUARE_DEG)))
+    dist = np.linalg.norm(hit - start[ray], axis=1)
+    facing = np.einsum("ij,ij->i", mesh.face_normals[tri], out[ray])
+    ok[ray] = (dist <= np.r_[half, half][ray]) & (facing >= np.cos(np.radians(_SQUARE_DEG)))
     return np.asarray(ok[:n] & ok[n:])
 
 
@@ -524,10 +530,11 @@ def _spread(
     gap: float,
     k: int,
 ) -> list[int]:
-    """Up to ``k`` of ``order`` (best first), each ``gap`` from those taken before,
-    taken in turn from each family of pairs (the same axis up to sign and the same
-    width to the millimetre, best family first): a groove through the centre
-    must not use up every pick before the panel's own thickness is tried."""
+    """Up to ``k`` of ``order`` (best first), taken in turn from each family of pairs
+    (the same axis up to sign and the same width to the millimetre, best family
+    first), each ``gap`` from those of its own family taken before: a groove
+    through the centre must not use up every pick before the panel's own
+    thickness is tried."""
     lead = np.argmax(np.abs(axis) > 1e-6, axis=1)  # each axis's first non-zero component
     sign = np.sign(axis[np.arange(len(axis)), lead])
     key = np.column_stack([np.round(axis * sign[:, None], 1), np.round(width * 1e3)])
@@ -536,13 +543,19 @@ def _spread(
         families.setdefault(tuple(key[i].tolist()), []).append(int(i))
     queues = list(families.values())  # in order of each family's best pair
     taken: list[int] = []
+    # Spread within a family: pairs of another width are other grasps even where
+    # their centres are near (across a post's outer faces, and from one face to a
+    # bore inside it, on the same line).
+    mine: dict[int, list[int]] = {id(q): [] for q in queues}
     while queues and len(taken) < k:
         left = []
         for queue in queues:
+            near = mine[id(queue)]
             while queue:
                 i = queue.pop(0)
-                if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in taken):
+                if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in near):
                     taken.append(i)
+                    near.append(i)
                     break
             if queue:
                 left.append(queue)

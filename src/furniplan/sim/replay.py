@@ -75,21 +75,36 @@ def _cup_on_surface(mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64]) -> t
 
 
 def _jaws_on_surface(
-    mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64], stroke_m: float
+    mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64], opening_m: float
 ) -> tuple[float, float]:
-    """(mm, deg) by which jaws closing at ``T_part_tcp`` miss the part: how far beyond
-    half the stroke the surface lies along either side of the grasp axis (0 when the
-    pads reach it), and the largest angle between the axis and the faces met."""
-    x = T_part_tcp[:3, 0]
-    origins = np.repeat(T_part_tcp[None, :3, 3], 2, axis=0)
-    dirs = np.stack([x, -x])
-    hit, ray, tri = mesh.ray.intersects_location(origins, dirs, multiple_hits=False)
-    if len(set(ray.tolist())) < 2:
-        return math.inf, 90.0
-    dist = np.linalg.norm(hit - origins[ray], axis=1)
-    miss = max(0.0, float(dist.max()) - 0.5 * stroke_m) * 1e3
-    cos = np.abs(np.einsum("ij,ij->i", mesh.face_normals[tri], dirs[ray]))
-    return miss, float(np.degrees(np.arccos(np.clip(cos.min(), -1.0, 1.0))))
+    """(mm, deg) by which jaws open ``opening_m`` and closing at ``T_part_tcp`` miss the
+    part. Each pad closes from half the opening towards the TCP along the grasp axis
+    and stops at the first surface it meets from outside (a bore or pocket between
+    the pads is never touched): the miss is how far beyond the open pad the part
+    goes on where the pad starts inside it (inf where the pad meets nothing), the
+    angle the largest between the axis and the faces the pads meet."""
+    x, c = T_part_tcp[:3, 0], T_part_tcp[:3, 3]
+    half = 0.5 * opening_m
+    miss, angle = 0.0, 0.0
+    for d in (x, -x):
+        hit, _, tri = mesh.ray.intersects_location(c[None], d[None], multiple_hits=True)
+        t = (np.asarray(hit, dtype=float).reshape(-1, 3) - c) @ d
+        ahead = t > 1e-9
+        t, tri = t[ahead], tri[ahead]
+        order = np.argsort(t)
+        t, tri = t[order], tri[order]
+        facing = mesh.face_normals[tri] @ d  # > 0: the surface faces the closing pad
+        inside = np.flatnonzero(t <= half)
+        if len(inside) and facing[inside[-1]] > 0.0:
+            k = int(inside[-1])
+            cos = float(np.clip(abs(facing[k]), -1.0, 1.0))
+            angle = max(angle, float(np.degrees(np.arccos(cos))))
+            continue
+        beyond = np.flatnonzero(t > half)
+        if not len(beyond):
+            return math.inf, 90.0
+        miss = max(miss, float(t[beyond[0]] - half) * 1e3)  # the pad starts in the part
+    return miss, angle
 
 
 def _inv(T: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -326,8 +341,9 @@ class Cell:
                 grasp = _inv(T_part) @ T_tcp
                 rec = self.tools.get(h.arm, {})
                 if rec.get("kind") == "parallel":
-                    stroke = float(rec["stroke_m"])  # type: ignore[arg-type]
-                    self.pick_errors.append(_jaws_on_surface(meshes[h.part], grasp, stroke))
+                    # The jaws as they open round the part just before they close on it.
+                    opening = self.timeline.jaw_width(h.arm, h.start_s - 1e-6)
+                    self.pick_errors.append(_jaws_on_surface(meshes[h.part], grasp, opening))
                 else:
                     self.pick_errors.append(_cup_on_surface(meshes[h.part], grasp))
             else:

@@ -1,0 +1,72 @@
+"""Jaws closing on a part with a bore between the pads: the simulator's pick check
+and the grasp search meet the faces the pads close on from outside, not the bore.
+
+A 30 × 30 × 60 mm post with a 4 mm screw bore along its length (the legs of many
+tables are made so): a grasp across the post's outer faces, its axis through the
+bore slightly off the bore's centre line, holds it. A ray cast from the TCP, which
+lies inside the bore, first meets the bore's wall at a slant; the pads never touch
+it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+from fixtures_geometry import assembly_from_meshes, box, difference
+
+from furniplan.robot.antipodal import _square_at_tcp, antipodal_candidates
+from furniplan.robot.tool import ROBOTIQ_2F85
+from furniplan.sim.replay import _jaws_on_surface
+
+
+def bored_post() -> trimesh.Trimesh:
+    """30 × 30 × 60 mm, a 4 mm bore along z through its middle, centred at the origin."""
+    bore = trimesh.creation.cylinder(radius=0.002, height=0.08, sections=16)
+    return difference(box((0.03, 0.03, 0.06), (0.0, 0.0, 0.0)), bore)
+
+
+def across(offset_m: float) -> np.ndarray:
+    """T_part_tcp: the grasp axis along x, ``offset_m`` off the bore's axis in y,
+    the approach down (−z)."""
+    T = np.diag([1.0, -1.0, -1.0, 1.0])
+    T[:3, 3] = [0.0, offset_m, 0.0]
+    return T
+
+
+def test_the_first_surface_the_tcp_sees_is_the_bore_wall_at_a_slant() -> None:
+    mesh = bored_post()
+    T = across(0.0015)
+    hit, _, tri = mesh.ray.intersects_location([T[:3, 3]], [T[:3, 0]], multiple_hits=False)
+    assert np.linalg.norm(hit[0] - T[:3, 3]) < 0.003
+    assert abs(mesh.face_normals[tri[0]] @ T[:3, 0]) < 0.9  # tens of degrees off square
+
+
+def test_the_pick_check_meets_the_outer_faces_the_pads_close_on() -> None:
+    mesh = bored_post()
+    for offset in (0.0, 0.0015, -0.001):
+        miss_mm, angle_deg = _jaws_on_surface(mesh, across(offset), 0.04)
+        assert miss_mm == 0.0 and angle_deg < 0.25
+    # Jaws opened narrower than the post start inside it: a miss, by how much.
+    miss_mm, _ = _jaws_on_surface(mesh, across(0.0015), 0.02)
+    assert abs(miss_mm - 5.0) < 0.01
+    # Nothing between the pads: they meet nothing.
+    away = across(0.0)
+    away[:3, 3] = [0.0, 0.1, 0.0]
+    assert _jaws_on_surface(mesh, away, 0.04)[0] == float("inf")
+
+
+def test_grasps_across_the_bore_are_found_and_meet_square_faces() -> None:
+    asm = assembly_from_meshes("post", {"post": bored_post().apply_translation([0, 0, 0.5])})
+    part = asm.parts[0]
+    grasps = antipodal_candidates(part, asm, ROBOTIQ_2F85, present=())
+    frames = np.array([c.grasp.T_part_tcp for c in grasps])
+    widths = np.array([c.grasp.width_m for c in grasps])
+    assert len(grasps) and _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, widths).all()
+    # Among them, grasps across the outer faces whose axis passes through the bore.
+    c, x = frames[:, :3, 3], frames[:, :3, 0]
+    off_axis = np.linalg.norm(np.cross(c, [0.0, 0.0, 1.0]) - 0.0, axis=1)
+    through = (np.abs(widths - 0.03) < 1e-4) & (np.abs(x[:, 2]) < 1e-6) & (off_axis < 0.002)
+    assert through.any()
+    for T, w in zip(frames[through], widths[through], strict=True):
+        miss_mm, angle_deg = _jaws_on_surface(part.mesh, T, ROBOTIQ_2F85.approach_width_m(w))
+        assert miss_mm <= 1.0 and angle_deg < 0.25
