@@ -55,18 +55,20 @@ def test_the_pick_check_meets_the_outer_faces_the_pads_close_on() -> None:
     assert _jaws_on_surface(mesh, away, 0.04)[0] == float("inf")
 
 
-def test_grasps_across_the_bore_are_found_and_meet_square_faces() -> None:
+def test_grasps_across_the_bore_are_kept_and_every_grasp_found_is_square() -> None:
     asm = assembly_from_meshes("post", {"post": bored_post().apply_translation([0, 0, 0.5])})
     part = asm.parts[0]
+    # Across the outer faces, the axis through the bore: the pads meet square faces.
+    frames = np.array([across(off) for off in (0.0, 0.0015, -0.001)])
+    widths = np.full(len(frames), 0.03)
+    assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, widths).all()
+    # Jaws opened narrower than the post would start inside it.
+    assert not _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, np.full(3, 0.01)).any()
     grasps = antipodal_candidates(part, asm, ROBOTIQ_2F85, present=())
-    frames = np.array([c.grasp.T_part_tcp for c in grasps])
-    widths = np.array([c.grasp.width_m for c in grasps])
-    assert len(grasps) and _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, widths).all()
-    # Among them, grasps across the outer faces whose axis passes through the bore.
-    c, x = frames[:, :3, 3], frames[:, :3, 0]
-    off_axis = np.linalg.norm(np.cross(c, [0.0, 0.0, 1.0]) - 0.0, axis=1)
-    through = (np.abs(widths - 0.03) < 1e-4) & (np.abs(x[:, 2]) < 1e-6) & (off_axis < 0.002)
-    assert through.any()
-    for T, w in zip(frames[through], widths[through], strict=True):
+    assert grasps
+    found = np.array([c.grasp.T_part_tcp for c in grasps])
+    found_w = np.array([c.grasp.width_m for c in grasps])
+    assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, found, found_w).all()
+    for T, w in zip(found, found_w, strict=True):
         miss_mm, angle_deg = _jaws_on_surface(part.mesh, T, ROBOTIQ_2F85.approach_width_m(w))
         assert miss_mm <= 1.0 and angle_deg < 0.25

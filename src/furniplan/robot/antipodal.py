@@ -47,6 +47,8 @@ _MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slive
 _PAD_GRID = 3  # pad points per side checked on the part, per direction
 _SQUARE_DEG = 0.2  # the grasp axis square to the faces it meets (the simulator: 0.25°)
 _TIP_ROOM_M = 0.006  # fingertips stop this short of a part's far side (to lie on it)
+_ROUNDS = 4  # rounds of ``max_pairs`` pairs tried while grasps work on too few pairs
+_ENOUGH_PAIRS = 6  # grasp centres that end the rounds
 
 
 @dataclass(frozen=True)
@@ -263,9 +265,6 @@ def _intrinsic(
     lever = np.linalg.norm(np.cross(-centre, axis), axis=1)
     held = _holds(part, tool, friction, lever, rep)
     order = [i for i in np.argsort(lever, kind="stable") if held[i]]
-    picked = _spread(centre, axis, width, order, 0.5 * tool.pad_width_m, max_pairs)
-    if not picked:
-        return _Intrinsic(mesh, rep, ())
     checker = _SelfClearance(part)
     torque_ok = _torque_limit(part, tool, friction)
 
@@ -279,60 +278,84 @@ def _intrinsic(
             return "empty space beside the part (the pads miss it)"
         return "the part itself" if checker.collides(tool, T, w) else ""
 
-    # Every frame of every pair picked, its pads' cover cast in one batch of rays.
-    which = [i for i in picked for _ in range(angles)]
-    frames = [T for i in picked for T in _frames(centre[i], axis[i], angles)]
-    widths = width[which]
-    covers = list(_pad_cover(mesh, tool, np.array(frames), widths))
-    results = [attempt(T, float(widths[k]), axis[which[k]], float(covers[k]))
-               for k, T in enumerate(frames)]  # fmt: skip
-    # Where the palm or fingers would enter the part (a panel gripped far from its
-    # edge), the grasp slid towards the edge behind the pads.
-    inner = [k for k, why in enumerate(results) if why == "the part itself"]
-    slid = _edge_shift(mesh, tool, np.array([frames[k] for k in inner]).reshape(-1, 4, 4),
-                       widths[inner])  # fmt: skip
-    moved = [(k, T) for k, T in zip(inner, slid, strict=True) if T is not None]
-    slid_cover = _pad_cover(mesh, tool, np.array([T for _, T in moved]).reshape(-1, 4, 4),
-                            widths[[k for k, _ in moved]])  # fmt: skip
-    for (k, T), cover in zip(moved, slid_cover, strict=True):
-        rep.slid += 1
-        results[k] = attempt(T, float(widths[k]), axis[which[k]], float(cover))
-        rep.turned += results[k] == "friction"
-        frames[k], covers[k] = T, float(cover)
-    kept = []
-    for k, why in enumerate(results):
-        if why:
-            if why != "friction":
-                rep.blockers.add(why)
-            continue
-        lev = float(np.linalg.norm(np.cross(-frames[k][:3, 3], axis[which[k]])))
-        kept.append((frames[k], float(widths[k]), lev, float(covers[k])))
-    # Each working grasp whose fingertips reach past the part's far side, also drawn
-    # back: lying on that side, the part is picked with the fingers above the floor.
-    good = [k for k, why in enumerate(results) if not why]
-    shallow = _tip_shift(mesh, tool, np.array([frames[k] for k in good]).reshape(-1, 4, 4),
-                         widths[good])  # fmt: skip
-    drawn = [(k, T) for k, T in zip(good, shallow, strict=True) if T is not None]
-    drawn_T = np.array([T for _, T in drawn]).reshape(-1, 4, 4)
-    drawn_w = widths[[k for k, _ in drawn]]
-    drawn_cover = _pad_cover(mesh, tool, drawn_T, drawn_w)
-    # Each pad on the faces over a third of its length, at least.
-    drawn_each = _pad_cover(mesh, tool, drawn_T, drawn_w, each=True)
-    for (k, T), cover, least in zip(drawn, drawn_cover, drawn_each, strict=True):
-        if least < 1.0 / _PAD_GRID - 1e-9:
-            continue
-        if not attempt(T, float(widths[k]), axis[which[k]], float(cover)):
-            lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
-            kept.append((T, float(widths[k]), lev, float(cover)))
-    # The pads close along the grasp axis through the TCP: where each first meets the
-    # part it must meet a face square (the simulator checks the same, to 0.25°).
-    if kept:
-        square = _square_at_tcp(
-            mesh, tool, np.array([k[0] for k in kept]), np.array([k[1] for k in kept])
-        )
-        if not square.all():
-            rep.blockers.add("the part itself")  # slanted where the pads close
-        kept = [k for k, ok in zip(kept, square, strict=True) if ok]
+    def grasps_of(picked: list[int]) -> list[tuple[int, NDArray[np.float64], float, float, float]]:
+        """The frames of the pairs ``picked`` that work on the part alone, each with
+        its pair's index, width, lever arm and pad cover."""
+        # Every frame of every pair picked, its pads' cover cast in one batch of rays.
+        which = [i for i in picked for _ in range(angles)]
+        frames = [T for i in picked for T in _frames(centre[i], axis[i], angles)]
+        widths = width[which]
+        covers = list(_pad_cover(mesh, tool, np.array(frames), widths))
+        results = [attempt(T, float(widths[k]), axis[which[k]], float(covers[k]))
+                   for k, T in enumerate(frames)]  # fmt: skip
+        # Where the palm or fingers would enter the part (a panel gripped far from its
+        # edge), the grasp slid towards the edge behind the pads.
+        inner = [k for k, why in enumerate(results) if why == "the part itself"]
+        slid = _edge_shift(mesh, tool, np.array([frames[k] for k in inner]).reshape(-1, 4, 4),
+                           widths[inner])  # fmt: skip
+        moved = [(k, T) for k, T in zip(inner, slid, strict=True) if T is not None]
+        slid_cover = _pad_cover(mesh, tool, np.array([T for _, T in moved]).reshape(-1, 4, 4),
+                                widths[[k for k, _ in moved]])  # fmt: skip
+        for (k, T), cover in zip(moved, slid_cover, strict=True):
+            rep.slid += 1
+            results[k] = attempt(T, float(widths[k]), axis[which[k]], float(cover))
+            rep.turned += results[k] == "friction"
+            frames[k], covers[k] = T, float(cover)
+        kept: list[tuple[int, NDArray[np.float64], float, float, float]] = []
+        for k, why in enumerate(results):
+            if why:
+                if why != "friction":
+                    rep.blockers.add(why)
+                continue
+            lev = float(np.linalg.norm(np.cross(-frames[k][:3, 3], axis[which[k]])))
+            kept.append((which[k], frames[k], float(widths[k]), lev, float(covers[k])))
+        # Each working grasp whose fingertips reach past the part's far side, also drawn
+        # back: lying on that side, the part is picked with the fingers above the floor.
+        good = [k for k, why in enumerate(results) if not why]
+        shallow = _tip_shift(mesh, tool, np.array([frames[k] for k in good]).reshape(-1, 4, 4),
+                             widths[good])  # fmt: skip
+        drawn = [(k, T) for k, T in zip(good, shallow, strict=True) if T is not None]
+        drawn_T = np.array([T for _, T in drawn]).reshape(-1, 4, 4)
+        drawn_w = widths[[k for k, _ in drawn]]
+        drawn_cover = _pad_cover(mesh, tool, drawn_T, drawn_w)
+        # Each pad on the faces over a third of its length, at least.
+        drawn_each = _pad_cover(mesh, tool, drawn_T, drawn_w, each=True)
+        for (k, T), cover, least in zip(drawn, drawn_cover, drawn_each, strict=True):
+            if least < 1.0 / _PAD_GRID - 1e-9:
+                continue
+            if not attempt(T, float(widths[k]), axis[which[k]], float(cover)):
+                lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
+                kept.append((which[k], T, float(widths[k]), lev, float(cover)))
+        # The pads close along the grasp axis through the TCP: where each first meets the
+        # part it must meet a face square (the simulator checks the same, to 0.25°).
+        if kept:
+            square = _square_at_tcp(
+                mesh, tool, np.array([k[1] for k in kept]), np.array([k[2] for k in kept])
+            )
+            if not square.all():
+                rep.blockers.add("the part itself")  # slanted where the pads close
+            kept = [k for k, ok in zip(kept, square, strict=True) if ok]
+        return kept
+
+    # Pairs in rounds, each spread over the families of pairs not tried yet, until
+    # grasps on enough pairs work: a part whose many slanted faces (a funnel, a
+    # bent sheet) make many small families is tried beyond their first pairs.
+    kept: list[tuple[NDArray[np.float64], float, float, float]] = []
+    working: set[int] = set()  # the pairs with a grasp that works
+    left, tried = order, []
+    for n in range(_ROUNDS):
+        picked = _spread(centre, axis, width, left, 0.5 * tool.pad_width_m, max_pairs,
+                         tried if n else None)  # fmt: skip
+        if not picked:
+            break
+        tried += picked
+        found = grasps_of(picked)
+        kept += [k[1:] for k in found]
+        working.update(k[0] for k in found)
+        if len(working) >= _ENOUGH_PAIRS:
+            break
+        taken = set(picked)
+        left = [i for i in left if i not in taken]
     return _Intrinsic(mesh, rep, tuple(kept))
 
 
@@ -529,12 +552,16 @@ def _spread(
     order: list[int],
     gap: float,
     k: int,
+    before: list[int] | None = None,
 ) -> list[int]:
-    """Up to ``k`` of ``order`` (best first), taken in turn from each family of pairs
-    (the same axis up to sign and the same width to the millimetre, best family
-    first), each ``gap`` from those of its own family taken before: a groove
-    through the centre must not use up every pick before the panel's own
-    thickness is tried."""
+    """Up to ``k`` of ``order`` (best first), each ``gap`` from those taken before,
+    taken in turn from each family of pairs (the same axis up to sign and the same
+    width to the millimetre, best family first): a groove through the centre
+    must not use up every pick before the panel's own thickness is tried.
+
+    before: pairs tried in earlier rounds; when given, each family's pick is instead
+    the one farthest from its family's pairs tried so far (a plate's rim, after
+    the pairs nearest the centre of mass failed), down to ``gap``."""
     lead = np.argmax(np.abs(axis) > 1e-6, axis=1)  # each axis's first non-zero component
     sign = np.sign(axis[np.arange(len(axis)), lead])
     key = np.column_stack([np.round(axis * sign[:, None], 1), np.round(width * 1e3)])
@@ -543,20 +570,32 @@ def _spread(
         families.setdefault(tuple(key[i].tolist()), []).append(int(i))
     queues = list(families.values())  # in order of each family's best pair
     taken: list[int] = []
-    # Spread within a family: pairs of another width are other grasps even where
-    # their centres are near (across a post's outer faces, and from one face to a
-    # bore inside it, on the same line).
-    mine: dict[int, list[int]] = {id(q): [] for q in queues}
+    mine: dict[int, list[int]] = {id(q): [] for q in queues}  # each family's pairs tried
+    if before is not None:
+        for i in before:
+            fam = families.get(tuple(key[i].tolist()))
+            if fam is not None:
+                mine[id(fam)].append(int(i))
     while queues and len(taken) < k:
         left = []
         for queue in queues:
             near = mine[id(queue)]
-            while queue:
-                i = queue.pop(0)
-                if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in near):
+            if before is not None and near:
+                d = np.linalg.norm(centre[queue][:, None] - centre[near][None], axis=2).min(axis=1)
+                best = int(np.argmax(d))
+                i = queue.pop(best)
+                if d[best] >= gap:
                     taken.append(i)
                     near.append(i)
-                    break
+                else:
+                    queue.clear()  # the family is covered
+            else:
+                while queue:
+                    i = queue.pop(0)
+                    if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in taken):
+                        taken.append(i)
+                        near.append(i)
+                        break
             if queue:
                 left.append(queue)
             if len(taken) == k:
