@@ -22,6 +22,7 @@ the part, and, more weakly, the tool standing out of the assembly and up.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import coal
@@ -47,7 +48,8 @@ _MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slive
 _PAD_GRID = 3  # pad points per side checked on the part, per direction
 _SQUARE_DEG = 0.2  # the grasp axis square to the faces it meets (the simulator: 0.25°)
 _TIP_ROOM_M = 0.006  # fingertips stop this short of a part's far side (to lie on it)
-_ROUNDS = 4  # rounds of ``max_pairs`` pairs tried while grasps work on too few pairs
+_ROUNDS = 3  # rounds of ``max_pairs`` pairs tried while grasps work on too few pairs
+_MAX_ROUNDS = 8  # and while every grasp found is blocked where the part is held
 _ENOUGH_PAIRS = 6  # grasp centres that end the rounds
 
 
@@ -182,6 +184,9 @@ class _Intrinsic:
     mesh: trimesh.Trimesh  # kept so the cache key (its id) stays this mesh's
     rep: _Report
     frames: tuple[tuple[NDArray[np.float64], float, float, float], ...]  # (T, w, lever, cover)
+    # Another round of pairs: the same, with the frames of that round added (None when
+    # every round has been tried or no pair is left).
+    resume: Callable[[], _Intrinsic | None] | None = None
 
 
 _INTRINSIC: dict[tuple[object, ...], _Intrinsic] = {}
@@ -218,11 +223,27 @@ def _search(
     away /= max(float(np.linalg.norm(away)), 1e-12)
     checker = _Clearance(part, assembly, present, clearance_m)
     out: list[GraspCandidate] = []
-    for k, (T, w, lev, cover) in enumerate(known.frames):
-        deadline.check(f"antipodal grasps of {part.name!r}: {k} of {len(known.frames)} placed")
+    blocked: set[str] = set()
+    frames = list(known.frames)
+    k = 0
+    while True:
+        if k == len(frames):
+            # Every grasp found so far is blocked here (by the floor, a neighbour):
+            # further rounds of pairs, farther from the centre of mass, while any is left.
+            if out or not frames or known.resume is None:
+                break
+            more = known.resume()
+            if more is None:
+                break
+            known = _INTRINSIC[key] = more
+            frames = list(known.frames)
+            continue
+        T, w, lev, cover = frames[k]
+        k += 1
+        deadline.check(f"antipodal grasps of {part.name!r}: {k} of {len(frames)} placed")
         hits = checker.blockers(tool, T, w)
         if hits:
-            rep.blockers |= hits
+            blocked |= hits
             continue
         out_w = -(part.T_world_part[:3, :3] @ T[:3, 2])  # the way the tool stands out
         score = (
@@ -233,6 +254,8 @@ def _search(
         )
         out.append(GraspCandidate(Grasp(T.copy(), -1, w), score, T[:3, 3].copy()))
     out.sort(key=lambda c: -c.score)
+    rep = replace(known.rep, blockers=set(known.rep.blockers) | blocked,
+                  friction=list(known.rep.friction))  # fmt: skip
     return tuple(out), rep
 
 
@@ -339,24 +362,38 @@ def _intrinsic(
 
     # Pairs in rounds, each spread over the families of pairs not tried yet, until
     # grasps on enough pairs work: a part whose many slanted faces (a funnel, a
-    # bent sheet) make many small families is tried beyond their first pairs.
+    # bent sheet) make many small families is tried beyond their first pairs. Later
+    # rounds, up to ``_MAX_ROUNDS``, are left for when every grasp found is blocked
+    # where the part must be held (``_Intrinsic.resume``).
     kept: list[tuple[NDArray[np.float64], float, float, float]] = []
     working: set[int] = set()  # the pairs with a grasp that works
-    left, tried = order, []
-    for n in range(_ROUNDS):
+    state: dict[str, list[int]] = {"left": order, "tried": []}
+
+    def one_round() -> bool:
+        """Tries the next round of pairs; False when no pair is left."""
+        left, tried = state["left"], state["tried"]
         picked = _spread(centre, axis, width, left, 0.5 * tool.pad_width_m, max_pairs,
-                         tried if n else None)  # fmt: skip
+                         tried if tried else None)  # fmt: skip
         if not picked:
-            break
-        tried += picked
-        found = grasps_of(picked)
-        kept += [k[1:] for k in found]
-        working.update(k[0] for k in found)
-        if len(working) >= _ENOUGH_PAIRS:
-            break
+            return False
         taken = set(picked)
-        left = [i for i in left if i not in taken]
-    return _Intrinsic(mesh, rep, tuple(kept))
+        state["left"], state["tried"] = [i for i in left if i not in taken], tried + picked
+        found = grasps_of(picked)
+        kept.extend(k[1:] for k in found)
+        working.update(k[0] for k in found)
+        return True
+
+    def snapshot(rounds: int, more: bool) -> _Intrinsic:
+        def resume() -> _Intrinsic | None:
+            return snapshot(rounds + 1, one_round()) if rounds < _MAX_ROUNDS else None
+
+        return _Intrinsic(mesh, rep, tuple(kept), resume if more else None)
+
+    rounds, more = 0, True
+    while rounds < _ROUNDS and more and len(working) < _ENOUGH_PAIRS:
+        more = one_round()
+        rounds += 1
+    return snapshot(rounds, more and bool(state["left"]))
 
 
 def _square_at_tcp(
