@@ -22,6 +22,7 @@ the part, and, more weakly, the tool standing out of the assembly and up.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import coal
@@ -47,6 +48,9 @@ _MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slive
 _PAD_GRID = 3  # pad points per side checked on the part, per direction
 _SQUARE_DEG = 0.2  # the grasp axis square to the faces it meets (the simulator: 0.25°)
 _TIP_ROOM_M = 0.006  # fingertips stop this short of a part's far side (to lie on it)
+_ROUNDS = 3  # rounds of ``max_pairs`` pairs tried while grasps work on too few pairs
+_MAX_ROUNDS = 8  # and while every grasp found is blocked where the part is held
+_ENOUGH_PAIRS = 6  # grasp centres that end the rounds
 
 
 @dataclass(frozen=True)
@@ -180,6 +184,9 @@ class _Intrinsic:
     mesh: trimesh.Trimesh  # kept so the cache key (its id) stays this mesh's
     rep: _Report
     frames: tuple[tuple[NDArray[np.float64], float, float, float], ...]  # (T, w, lever, cover)
+    # Another round of pairs: the same, with the frames of that round added (None when
+    # every round has been tried or no pair is left).
+    resume: Callable[[], _Intrinsic | None] | None = None
 
 
 _INTRINSIC: dict[tuple[object, ...], _Intrinsic] = {}
@@ -216,11 +223,27 @@ def _search(
     away /= max(float(np.linalg.norm(away)), 1e-12)
     checker = _Clearance(part, assembly, present, clearance_m)
     out: list[GraspCandidate] = []
-    for k, (T, w, lev, cover) in enumerate(known.frames):
-        deadline.check(f"antipodal grasps of {part.name!r}: {k} of {len(known.frames)} placed")
+    blocked: set[str] = set()
+    frames = list(known.frames)
+    k = 0
+    while True:
+        if k == len(frames):
+            # Every grasp found so far is blocked here (by the floor, a neighbour):
+            # further rounds of pairs, farther from the centre of mass, while any is left.
+            if out or not frames or known.resume is None:
+                break
+            more = known.resume()
+            if more is None:
+                break
+            known = _INTRINSIC[key] = more
+            frames = list(known.frames)
+            continue
+        T, w, lev, cover = frames[k]
+        k += 1
+        deadline.check(f"antipodal grasps of {part.name!r}: {k} of {len(frames)} placed")
         hits = checker.blockers(tool, T, w)
         if hits:
-            rep.blockers |= hits
+            blocked |= hits
             continue
         out_w = -(part.T_world_part[:3, :3] @ T[:3, 2])  # the way the tool stands out
         score = (
@@ -231,6 +254,8 @@ def _search(
         )
         out.append(GraspCandidate(Grasp(T.copy(), -1, w), score, T[:3, 3].copy()))
     out.sort(key=lambda c: -c.score)
+    rep = replace(known.rep, blockers=set(known.rep.blockers) | blocked,
+                  friction=list(known.rep.friction))  # fmt: skip
     return tuple(out), rep
 
 
@@ -263,9 +288,6 @@ def _intrinsic(
     lever = np.linalg.norm(np.cross(-centre, axis), axis=1)
     held = _holds(part, tool, friction, lever, rep)
     order = [i for i in np.argsort(lever, kind="stable") if held[i]]
-    picked = _spread(centre, axis, width, order, 0.5 * tool.pad_width_m, max_pairs)
-    if not picked:
-        return _Intrinsic(mesh, rep, ())
     checker = _SelfClearance(part)
     torque_ok = _torque_limit(part, tool, friction)
 
@@ -279,74 +301,118 @@ def _intrinsic(
             return "empty space beside the part (the pads miss it)"
         return "the part itself" if checker.collides(tool, T, w) else ""
 
-    # Every frame of every pair picked, its pads' cover cast in one batch of rays.
-    which = [i for i in picked for _ in range(angles)]
-    frames = [T for i in picked for T in _frames(centre[i], axis[i], angles)]
-    widths = width[which]
-    covers = list(_pad_cover(mesh, tool, np.array(frames), widths))
-    results = [attempt(T, float(widths[k]), axis[which[k]], float(covers[k]))
-               for k, T in enumerate(frames)]  # fmt: skip
-    # Where the palm or fingers would enter the part (a panel gripped far from its
-    # edge), the grasp slid towards the edge behind the pads.
-    inner = [k for k, why in enumerate(results) if why == "the part itself"]
-    slid = _edge_shift(mesh, tool, np.array([frames[k] for k in inner]).reshape(-1, 4, 4),
-                       widths[inner])  # fmt: skip
-    moved = [(k, T) for k, T in zip(inner, slid, strict=True) if T is not None]
-    slid_cover = _pad_cover(mesh, tool, np.array([T for _, T in moved]).reshape(-1, 4, 4),
-                            widths[[k for k, _ in moved]])  # fmt: skip
-    for (k, T), cover in zip(moved, slid_cover, strict=True):
-        rep.slid += 1
-        results[k] = attempt(T, float(widths[k]), axis[which[k]], float(cover))
-        rep.turned += results[k] == "friction"
-        frames[k], covers[k] = T, float(cover)
-    kept = []
-    for k, why in enumerate(results):
-        if why:
-            if why != "friction":
-                rep.blockers.add(why)
-            continue
-        lev = float(np.linalg.norm(np.cross(-frames[k][:3, 3], axis[which[k]])))
-        kept.append((frames[k], float(widths[k]), lev, float(covers[k])))
-    # Each working grasp whose fingertips reach past the part's far side, also drawn
-    # back: lying on that side, the part is picked with the fingers above the floor.
-    good = [k for k, why in enumerate(results) if not why]
-    shallow = _tip_shift(mesh, tool, np.array([frames[k] for k in good]).reshape(-1, 4, 4),
-                         widths[good])  # fmt: skip
-    drawn = [(k, T) for k, T in zip(good, shallow, strict=True) if T is not None]
-    drawn_T = np.array([T for _, T in drawn]).reshape(-1, 4, 4)
-    drawn_w = widths[[k for k, _ in drawn]]
-    drawn_cover = _pad_cover(mesh, tool, drawn_T, drawn_w)
-    # Each pad on the faces over a third of its length, at least.
-    drawn_each = _pad_cover(mesh, tool, drawn_T, drawn_w, each=True)
-    for (k, T), cover, least in zip(drawn, drawn_cover, drawn_each, strict=True):
-        if least < 1.0 / _PAD_GRID - 1e-9:
-            continue
-        if not attempt(T, float(widths[k]), axis[which[k]], float(cover)):
-            lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
-            kept.append((T, float(widths[k]), lev, float(cover)))
-    # The jaws close along the grasp axis through the TCP: there it must meet the faces
-    # square (the simulator checks the same, to 0.25°), within the stroke.
-    if kept:
-        square = _square_at_tcp(mesh, tool, np.array([k[0] for k in kept]))
-        if not square.all():
-            rep.blockers.add("the part itself")  # slanted where the pads close
-        kept = [k for k, ok in zip(kept, square, strict=True) if ok]
-    return _Intrinsic(mesh, rep, tuple(kept))
+    def grasps_of(picked: list[int]) -> list[tuple[int, NDArray[np.float64], float, float, float]]:
+        """The frames of the pairs ``picked`` that work on the part alone, each with
+        its pair's index, width, lever arm and pad cover."""
+        # Every frame of every pair picked, its pads' cover cast in one batch of rays.
+        which = [i for i in picked for _ in range(angles)]
+        frames = [T for i in picked for T in _frames(centre[i], axis[i], angles)]
+        widths = width[which]
+        covers = list(_pad_cover(mesh, tool, np.array(frames), widths))
+        results = [attempt(T, float(widths[k]), axis[which[k]], float(covers[k]))
+                   for k, T in enumerate(frames)]  # fmt: skip
+        # Where the palm or fingers would enter the part (a panel gripped far from its
+        # edge), the grasp slid towards the edge behind the pads.
+        inner = [k for k, why in enumerate(results) if why == "the part itself"]
+        slid = _edge_shift(mesh, tool, np.array([frames[k] for k in inner]).reshape(-1, 4, 4),
+                           widths[inner])  # fmt: skip
+        moved = [(k, T) for k, T in zip(inner, slid, strict=True) if T is not None]
+        slid_cover = _pad_cover(mesh, tool, np.array([T for _, T in moved]).reshape(-1, 4, 4),
+                                widths[[k for k, _ in moved]])  # fmt: skip
+        for (k, T), cover in zip(moved, slid_cover, strict=True):
+            rep.slid += 1
+            results[k] = attempt(T, float(widths[k]), axis[which[k]], float(cover))
+            rep.turned += results[k] == "friction"
+            frames[k], covers[k] = T, float(cover)
+        kept: list[tuple[int, NDArray[np.float64], float, float, float]] = []
+        for k, why in enumerate(results):
+            if why:
+                if why != "friction":
+                    rep.blockers.add(why)
+                continue
+            lev = float(np.linalg.norm(np.cross(-frames[k][:3, 3], axis[which[k]])))
+            kept.append((which[k], frames[k], float(widths[k]), lev, float(covers[k])))
+        # Each working grasp whose fingertips reach past the part's far side, also drawn
+        # back: lying on that side, the part is picked with the fingers above the floor.
+        good = [k for k, why in enumerate(results) if not why]
+        shallow = _tip_shift(mesh, tool, np.array([frames[k] for k in good]).reshape(-1, 4, 4),
+                             widths[good])  # fmt: skip
+        drawn = [(k, T) for k, T in zip(good, shallow, strict=True) if T is not None]
+        drawn_T = np.array([T for _, T in drawn]).reshape(-1, 4, 4)
+        drawn_w = widths[[k for k, _ in drawn]]
+        drawn_cover = _pad_cover(mesh, tool, drawn_T, drawn_w)
+        # Each pad on the faces over a third of its length, at least.
+        drawn_each = _pad_cover(mesh, tool, drawn_T, drawn_w, each=True)
+        for (k, T), cover, least in zip(drawn, drawn_cover, drawn_each, strict=True):
+            if least < 1.0 / _PAD_GRID - 1e-9:
+                continue
+            if not attempt(T, float(widths[k]), axis[which[k]], float(cover)):
+                lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
+                kept.append((which[k], T, float(widths[k]), lev, float(cover)))
+        # The pads close along the grasp axis through the TCP: where each first meets the
+        # part it must meet a face square (the simulator checks the same, to 0.25°).
+        if kept:
+            square = _square_at_tcp(
+                mesh, tool, np.array([k[1] for k in kept]), np.array([k[2] for k in kept])
+            )
+            if not square.all():
+                rep.blockers.add("the part itself")  # slanted where the pads close
+            kept = [k for k, ok in zip(kept, square, strict=True) if ok]
+        return kept
+
+    # Pairs in rounds, each spread over the families of pairs not tried yet, until
+    # grasps on enough pairs work: a part whose many slanted faces (a funnel, a
+    # bent sheet) make many small families is tried beyond their first pairs. Later
+    # rounds, up to ``_MAX_ROUNDS``, are left for when every grasp found is blocked
+    # where the part must be held (``_Intrinsic.resume``).
+    kept: list[tuple[NDArray[np.float64], float, float, float]] = []
+    working: set[int] = set()  # the pairs with a grasp that works
+    state: dict[str, list[int]] = {"left": order, "tried": []}
+
+    def one_round() -> bool:
+        """Tries the next round of pairs; False when no pair is left."""
+        left, tried = state["left"], state["tried"]
+        picked = _spread(centre, axis, width, left, 0.5 * tool.pad_width_m, max_pairs,
+                         tried if tried else None)  # fmt: skip
+        if not picked:
+            return False
+        taken = set(picked)
+        state["left"], state["tried"] = [i for i in left if i not in taken], tried + picked
+        found = grasps_of(picked)
+        kept.extend(k[1:] for k in found)
+        working.update(k[0] for k in found)
+        return True
+
+    def snapshot(rounds: int, more: bool) -> _Intrinsic:
+        def resume() -> _Intrinsic | None:
+            return snapshot(rounds + 1, one_round()) if rounds < _MAX_ROUNDS else None
+
+        return _Intrinsic(mesh, rep, tuple(kept), resume if more else None)
+
+    rounds, more = 0, True
+    while rounds < _ROUNDS and more and len(working) < _ENOUGH_PAIRS:
+        more = one_round()
+        rounds += 1
+    return snapshot(rounds, more and bool(state["left"]))
 
 
 def _square_at_tcp(
-    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64]
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
 ) -> NDArray[np.bool_]:
-    """(n,) whether the grasp axis through each TCP meets the part on both sides
-    within half the stroke, on faces square to it within ``_SQUARE_DEG``."""
+    """(n,) whether each pad, closing along the grasp axis through the TCP from the
+    jaws' opening round the part (``w`` (n,) wide) towards the TCP, first meets a
+    face of the part that faces it, square to the axis within ``_SQUARE_DEG``. A
+    bore or pocket between the pads is never touched, so it does not count."""
     n = len(T)
     x, c = T[:, :3, 0], T[:, :3, 3]
-    origins, dirs = np.vstack([c, c]), np.vstack([x, -x])
-    hit, ray, tri = _first_hits(mesh, origins, dirs)
+    half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
+    out = np.vstack([x, -x])  # each pad's side, from the TCP
+    start = np.vstack([c, c]) + np.r_[half, half][:, None] * out
+    hit, ray, tri = _first_hits(mesh, start, -out)
     ok = np.zeros(2 * n, dtype=bool)
-    dist = np.linalg.norm(hit - origins[ray], axis=1)
-    cos = np.abs(np.einsum("ij,ij->i", mesh.face_normals[tri], dirs[ray]))
-    ok[ray] = (dist <= 0.5 * tool.stroke_m) & (cos >= np.cos(np.radians(_SQUARE_DEG)))
+    dist = np.linalg.norm(hit - start[ray], axis=1)
+    facing = np.einsum("ij,ij->i", mesh.face_normals[tri], out[ray])
+    ok[ray] = (dist <= np.r_[half, half][ray]) & (facing >= np.cos(np.radians(_SQUARE_DEG)))
     return np.asarray(ok[:n] & ok[n:])
 
 
@@ -523,11 +589,16 @@ def _spread(
     order: list[int],
     gap: float,
     k: int,
+    before: list[int] | None = None,
 ) -> list[int]:
     """Up to ``k`` of ``order`` (best first), each ``gap`` from those taken before,
     taken in turn from each family of pairs (the same axis up to sign and the same
     width to the millimetre, best family first): a groove through the centre
-    must not use up every pick before the panel's own thickness is tried."""
+    must not use up every pick before the panel's own thickness is tried.
+
+    before: pairs tried in earlier rounds; when given, each family's pick is instead
+    the one farthest from its family's pairs tried so far (a plate's rim, after
+    the pairs nearest the centre of mass failed), down to ``gap``."""
     lead = np.argmax(np.abs(axis) > 1e-6, axis=1)  # each axis's first non-zero component
     sign = np.sign(axis[np.arange(len(axis)), lead])
     key = np.column_stack([np.round(axis * sign[:, None], 1), np.round(width * 1e3)])
@@ -536,14 +607,32 @@ def _spread(
         families.setdefault(tuple(key[i].tolist()), []).append(int(i))
     queues = list(families.values())  # in order of each family's best pair
     taken: list[int] = []
+    mine: dict[int, list[int]] = {id(q): [] for q in queues}  # each family's pairs tried
+    if before is not None:
+        for i in before:
+            fam = families.get(tuple(key[i].tolist()))
+            if fam is not None:
+                mine[id(fam)].append(int(i))
     while queues and len(taken) < k:
         left = []
         for queue in queues:
-            while queue:
-                i = queue.pop(0)
-                if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in taken):
+            near = mine[id(queue)]
+            if before is not None and near:
+                d = np.linalg.norm(centre[queue][:, None] - centre[near][None], axis=2).min(axis=1)
+                best = int(np.argmax(d))
+                i = queue.pop(best)
+                if d[best] >= gap:
                     taken.append(i)
-                    break
+                    near.append(i)
+                else:
+                    queue.clear()  # the family is covered
+            else:
+                while queue:
+                    i = queue.pop(0)
+                    if all(np.linalg.norm(centre[i] - centre[j]) >= gap for j in taken):
+                        taken.append(i)
+                        near.append(i)
+                        break
             if queue:
                 left.append(queue)
             if len(taken) == k:
