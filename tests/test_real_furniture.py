@@ -1,8 +1,9 @@
 """Real furniture (../shared/data): every model planned and independently checked, or refused
 for a specific reason; and the reach report refuses furniture too big for the UR5 cell.
 
-The expectations are the same for every model: nothing here depends on a model's name
-except which tests are marked slow (measured: their sequence search takes over ~20 s).
+Each model's expected outcome at the sequence level is in ``SEQUENCE_OUTCOME`` (measured);
+a model not listed there (other data) must be planned or refused for a specific reason.
+Which tests are marked slow is measured too: their sequence search takes over ~20 s.
 """
 
 from __future__ import annotations
@@ -32,6 +33,18 @@ MODELS = sorted(p.name for p in IKEA.iterdir() if p.is_dir()) if IKEA.is_dir() e
 # Measured with bench/real.py: no plan as-is, so every resting pose is searched too.
 SLOW = {"box_lekman_0858", "desk_fredrik_0430", "table_lack_0825"}
 SEQUENCE_TIMEOUT_S = 240.0
+# With both arms and the default tool (the 30 mm cup), as docs/real-furniture.md measured:
+# "proven" is No Plan Possible (here: a part too narrow for the cup).
+ARMS_OUTCOME = {m: "planned" for m in MODELS} | {
+    "bench_bjoderna_0208": "proven",
+    "box_lekman_0858": "not proven",
+    "chair_agne_0010": "proven",
+    "desk_fredrik_0430": "proven",
+    "table_dockstra_0279": "proven",
+    "tvunit_lack_0829": "proven",
+}
+# "planned", or "not proven": the search ends for a budget or the time, never a proof.
+SEQUENCE_OUTCOME = {m: "planned" for m in MODELS} | {"box_lekman_0858": "not proven"}
 
 
 def _params():
@@ -40,9 +53,10 @@ def _params():
     return [pytest.param(m, marks=[pytest.mark.slow] if m in SLOW else []) for m in MODELS]
 
 
-def plan_or_refusal(assembly):
+def plan_or_refusal(assembly, expected: str = "planned"):
     """The sequence plan (as-is, then auto), or the last refusal: NoPlanPossible (proven)
-    or BudgetExhausted (some removal cut by a sampling budget: not proven)."""
+    or BudgetExhausted (some removal cut by a sampling budget: not proven); a timeout
+    only where the outcome expected is "not proven"."""
     contacts = analyse_contacts(assembly)
     refusal = None
     for orientation in ("as-is", "auto"):
@@ -52,7 +66,9 @@ def plan_or_refusal(assembly):
         except (NoPlanPossible, BudgetExhausted) as err:
             refusal = err
         except PlanningTimeout as err:
-            pytest.fail(f"{assembly.name}: sequence planning timed out, not refused: {err}")
+            if expected != "not proven":
+                pytest.fail(f"{assembly.name}: sequence planning timed out, not refused: {err}")
+            refusal = err
     return None, refusal
 
 
@@ -88,8 +104,14 @@ def assert_reach_report(assembly, plan) -> None:
 @pytest.mark.parametrize("model", _params())
 def test_ikea_model_planned_or_refused(model):
     assembly = load_assembly(IKEA / model, units="m")
-    plan, refusal = plan_or_refusal(assembly)
+    expected = SEQUENCE_OUTCOME.get(model)
+    plan, refusal = plan_or_refusal(assembly, expected or "planned")
+    if expected == "not proven":
+        assert plan is None and not isinstance(refusal, NoPlanPossible), refusal
+        assert "not proven impossible" in str(refusal), refusal
+        return
     if plan is None:
+        assert expected is None, f"{model}: expected a plan, got: {refusal}"
         assert refusal is not None
         assert_specific_refusal(refusal, assembly.names)
         return
@@ -103,10 +125,7 @@ def test_asap_beam_planned_or_refused():
         pytest.skip(f"{BEAM} is absent")
     assembly = load_assembly(BEAM, units="cm")
     plan, refusal = plan_or_refusal(assembly)
-    if plan is None:
-        assert refusal is not None
-        assert_specific_refusal(refusal, assembly.names)
-        return
+    assert plan is not None, f"the beam: expected a plan, got: {refusal}"
     assert check_disassembly(assembly, plan) == []
     assert_reach_report(assembly, plan)
 
@@ -177,16 +196,20 @@ def test_ikea_model_planned_with_both_arms_or_refused(model):
     from furniplan.sim import validate_plan
 
     config = PlanConfig(orientation="auto", timeout_s=600.0)
+    expected = ARMS_OUTCOME.get(model)
     try:
         outcome = plan_path(IKEA / model, units="m", config=config)
     except (NoPlanPossible, BudgetExhausted) as err:
         # Proven, or cut by a sampling budget (then it says not proven).
         text = str(err)
         assert isinstance(err, NoPlanPossible) or "not proven impossible" in text, text
+        got = "proven" if isinstance(err, NoPlanPossible) else "not proven"
+        assert expected in (None, got), f"{model}: expected {expected}, got: {text}"
         names = load_assembly(IKEA / model, units="m").names
         assert any(repr(n) in text or f" {n}" in text for n in names), text
         assert re.search(r"\d", text), text
         return
+    assert expected in (None, "planned"), f"{model}: expected {expected}, got a plan"
     plan = outcome.plan
     seen = outcome.assembly  # as loaded: the checkers apply the plan's frame
     tool = default_workcell().tool
