@@ -211,11 +211,19 @@ def grasp_candidates(
     reports = _face_reports(part, assembly, check, present, points_per_face, seed)
     out: list[GraspCandidate] = []
     for rep in reports:
-        for i in np.flatnonzero(rep.free):
-            assert rep.region is not None
-            point = rep.region.to_part(rep.uv[i])
-            for T in _tcp_poses(rep.region.basis, point, spins):
-                out.append(GraspCandidate(Grasp(T, rep.index), float(rep.score[i]), point))
+        free = np.flatnonzero(rep.free)
+        if not len(free):
+            continue
+        assert rep.region is not None
+        points = rep.region.origin + rep.uv[free] @ rep.region.basis[:2]
+        # The spins' rotations are the same at every point of the face.
+        spun = _tcp_poses(rep.region.basis, np.zeros(3), spins)
+        for i, point in zip(free.tolist(), points, strict=True):
+            score = float(rep.score[i])
+            for T0 in spun:
+                T = T0.copy()
+                T[:3, 3] = point
+                out.append(GraspCandidate(Grasp(T, rep.index), score, point))
     out.sort(key=lambda c: -c.score)
     return tuple(out)
 
@@ -337,11 +345,14 @@ class _FaceLayout:
     assembly, so they are worked out once per part and cup (``_layouts``).
 
     uv: (m, 2) points where the disc fits; score: (m,); order: best first.
-    hit: (point index, tool length, clearance, obstacle) -> whether the tool there
-        meets the obstacle: another part (at its pose; a weak reference, so the
-        layout keeps no other part alive), or None for the part itself;
-        filled as points are tried, so each pair is checked once per plan.
+    hit: (tool length, clearance, obstacle) -> (m,) int8 whether the tool at each
+        point meets the obstacle (1), does not (0), or not yet known (-1): another
+        part (at its pose; a weak reference, so the layout keeps no other part
+        alive), or None for the part itself; filled as points are tried, so each
+        pair is checked once per plan.
     tools: (point index, tool length, clearance) -> ``_tool_at``'s tool there.
+    boxes: (tool length, clearance) -> ``_tool_boxes`` of every point.
+    near: radius -> the points sorted along u, and their u (``_neighbours``).
     """
 
     index: int
@@ -349,8 +360,24 @@ class _FaceLayout:
     uv: NDArray[np.float64]
     score: NDArray[np.float64]
     order: NDArray[np.int64]
-    hit: dict[tuple[int, float, float, weakref.ref[Part] | None], bool]
+    hit: dict[tuple[float, float, weakref.ref[Part] | None], NDArray[np.int8]]
     tools: dict[tuple[int, float, float], tuple]
+    boxes: dict[tuple[float, float], tuple[NDArray[np.bool_], NDArray, NDArray]]
+    near: dict[float, tuple[NDArray[np.int64], NDArray[np.float64]]]
+
+
+def _neighbours(lay: _FaceLayout, r: float, i: int) -> NDArray[np.int64]:
+    """The points of the face less than ``r`` from point ``i`` (itself included)."""
+    known = lay.near.get(r)
+    if known is None:
+        by_u = np.argsort(lay.uv[:, 0], kind="stable")
+        known = lay.near[r] = (by_u, lay.uv[by_u, 0])
+    by_u, u = known
+    # Only points less than r apart along u can be; a little more, for rounding.
+    slack = r * (1.0 + 1e-9)
+    lo, hi = np.searchsorted(u, [lay.uv[i, 0] - slack, lay.uv[i, 0] + slack])
+    cand = by_u[lo:hi]
+    return cand[np.linalg.norm(lay.uv[cand] - lay.uv[i], axis=1) < r]
 
 
 def _face_reports(
@@ -380,16 +407,23 @@ def _face_reports(
         if obstacles is None:
             obstacles = _Obstacles.build(part, assembly, present)
         free = np.zeros(len(uv), dtype=bool)
+        # Within a cup radius of a point found free: skipped.
+        covered = np.zeros(len(uv), dtype=bool)
+        n_free = 0
         blockers: set[str] = set()
+        tool_hits = _ToolHits(part, lay, check, obstacles)
         for i in lay.order.tolist():
-            if free.any() and np.linalg.norm(uv[free] - uv[i], axis=1).min() < r:
+            if covered[i]:
                 continue
             deadline.check(f"grasps of {part.name!r}: tool clearance on face {lay.index}")
-            hits = _tool_blockers(part, lay, i, check, obstacles)
+            hits = tool_hits.blockers(i)
             blockers |= hits
-            free[i] = not hits
-            if free.sum() >= want:
-                break
+            if not hits:
+                free[i] = True
+                covered[_neighbours(lay, r, i)] = True
+                n_free += 1
+                if n_free >= want:
+                    break
         reports.append(_FaceReport(lay.index, lay.region, uv, lay.score, free, frozenset(blockers)))
     return reports
 
@@ -409,7 +443,9 @@ def _layouts(
         if face.area_m2 >= np.pi * inset**2:  # cheaper than the outline test below
             region = _region(part, face, 2.0 * inset)
         if region is None or len(region.triangles) == 0:
-            out.append(_FaceLayout(index, region, none, none[:, 0], none[:, 0].astype(int), {}, {}))
+            out.append(
+                _FaceLayout(index, region, none, none[:, 0], none[:, 0].astype(int), {}, {}, {}, {})
+            )
             continue
         # The centroid of the part (the part frame's origin) projected onto the face.
         c_uv = (-region.origin) @ region.basis[:2].T
@@ -426,7 +462,7 @@ def _layouts(
             + W_UP * float(n_world[2])
         )
         order = np.argsort(-(score + 1e-9 * rng.random(len(score))), kind="stable")
-        out.append(_FaceLayout(index, region, uv, score, order, {}, {}))
+        out.append(_FaceLayout(index, region, uv, score, order, {}, {}, {}, {}))
     return tuple(out)
 
 
@@ -506,13 +542,10 @@ def _region_clearance(region: _Region, uv: NDArray[np.float64]) -> NDArray[np.fl
     return np.where(inside, dist, -1.0)
 
 
-_ON_FLOOR: tuple = ()  # _tool_at of a tool nearer the floor than the clearance
-
-
 def _tool_at(part: Part, region: _Region, uv: NDArray[np.float64], check: _Check) -> tuple:
     """The tool standing on the face at ``uv``, at the part's pose: (cylinder, its pose,
-    its box's low and high corners grown by the clearance, a probe point just off the
-    disc centre), or ``_ON_FLOOR`` when it comes nearer the floor than the clearance.
+    a probe point just off the disc centre). Whether it comes near the floor, and its
+    box, are ``_tool_boxes``'.
 
     The tool is a cylinder of the cup's radius from the face out along the
     normal, ``tool_length_m`` long.
@@ -525,50 +558,98 @@ def _tool_at(part: Part, region: _Region, uv: NDArray[np.float64], check: _Check
     T_part_cyl[:3, 3] = region.to_part(uv) + 0.5 * length * n
     T_world_cyl = part.T_world_part @ T_part_cyl
     axis = T_world_cyl[:3, 2]
-    ends = T_world_cyl[:3, 3] + np.outer([-0.5 * length, 0.5 * length], axis)
-    lowest = ends[:, 2].min() - r * np.sqrt(max(0.0, 1.0 - axis[2] ** 2))
-    if lowest < gap:
-        return _ON_FLOOR
-    lo, hi = ends.min(axis=0) - r - gap, ends.max(axis=0) + r + gap
     # A point just off the disc centre inside another part: the disc lies buried in it
     # (a BVH distance sees surfaces only, and a thick enough solid may hold the whole tool).
     probe = (T_world_cyl[:3, 3] - (0.5 * length - gap) * axis)[None]
-    return coal.Cylinder(r, length), transform3s(T_world_cyl), lo, hi, probe
+    return coal.Cylinder(r, length), transform3s(T_world_cyl), probe
 
 
-def _tool_blockers(
-    part: Part, lay: _FaceLayout, i: int, check: _Check, obstacles: _Obstacles
-) -> set[str]:
-    """What blocks the tool standing on face ``lay`` at its point ``i``: part names,
+def _tool_boxes(
+    part: Part, region: _Region, uv: NDArray[np.float64], check: _Check
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+    """For every point (m, 2) of a face: whether ``_tool_at``'s tool there comes nearer
+    the floor than the clearance (m,), and its box's low and high corners grown by the
+    clearance (m, 3) each (the same numbers as ``_tool_at``, for all points at once)."""
+    r, length, gap = check.radius, check.tool_length_m, check.clearance_m
+    n = region.basis[2]
+    R_world = part.T_world_part[:3, :3]
+    centres = (region.to_part(uv) + 0.5 * length * n) @ R_world.T + part.T_world_part[:3, 3]
+    axis = R_world @ n
+    ends = centres[:, None, :] + np.array([-0.5 * length, 0.5 * length])[None, :, None] * axis
+    lowest = ends[:, :, 2].min(axis=1) - r * np.sqrt(max(0.0, 1.0 - axis[2] ** 2))
+    return lowest < gap, ends.min(axis=1) - r - gap, ends.max(axis=1) + r + gap
+
+
+class _ToolHits:
+    """What blocks the tool standing on face ``lay`` at each of its points: part names,
     the floor, the part itself (``_tool_at``'s tool must keep ``clearance_m`` from
-    them)."""
-    assert lay.region is not None
-    region, uv = lay.region, lay.uv[i]
-    length, gap = check.tool_length_m, check.clearance_m
-    tool = lay.tools.get((i, length, gap))
-    if tool is None:
-        tool = lay.tools[(i, length, gap)] = _tool_at(part, region, uv, check)
-    if tool == _ON_FLOOR:
-        return {"the floor"}
-    cyl, tf, lo, hi, probe = tool
-    hits: set[str] = set()
-    near = np.all((obstacles.bounds[:, 0] <= hi) & (obstacles.bounds[:, 1] >= lo), axis=1)
-    for k in np.flatnonzero(near):
-        key = (i, length, gap, weakref.ref(obstacles.parts[k]))
-        if key not in lay.hit:
-            buried = winding_numbers(probe - obstacles.poses_np[k], obstacles.triangles[k])[0]
-            lay.hit[key] = bool(buried > 0.5) or coal.distance(
-                obstacles.models[k], obstacles.poses[k], cyl, tf,
-                coal.DistanceRequest(), coal.DistanceResult(),
-            ) < gap  # fmt: skip
-        if lay.hit[key]:
-            hits.add(repr(obstacles.names[k]))
-    itself = (i, length, gap, None)
-    if itself not in lay.hit:
-        lay.hit[itself] = _meets_itself(region, uv, check, obstacles)
-    if lay.hit[itself]:
-        hits.add("the part itself")
-    return hits
+    them). Each pair is decided once per plan (kept in ``lay``)."""
+
+    def __init__(self, part: Part, lay: _FaceLayout, check: _Check, obstacles: _Obstacles):
+        assert lay.region is not None
+        self.part, self.lay, self.check, self.obstacles = part, lay, check, obstacles
+        length, gap = check.tool_length_m, check.clearance_m
+        boxes = lay.boxes.get((length, gap))
+        if boxes is None:
+            boxes = lay.boxes[(length, gap)] = _tool_boxes(part, lay.region, lay.uv, check)
+        self.on_floor, lo, hi = boxes
+        b = obstacles.bounds
+        self.near = np.all(
+            (b[None, :, 0] <= hi[:, None]) & (b[None, :, 1] >= lo[:, None]), axis=2
+        )  # (m, obstacles)
+        m = len(lay.uv)
+        self.rows = [
+            lay.hit.setdefault((length, gap, weakref.ref(p)), np.full(m, -1, dtype=np.int8))
+            for p in obstacles.parts
+        ]
+        self.itself = lay.hit.setdefault((length, gap, None), np.full(m, -1, dtype=np.int8))
+        # The part lies within ``gap`` of the face's plane or behind it (the face is on its
+        # hull): ``_meets_itself``'s tool, lifted two clearances off the plane, stays more
+        # than ``gap`` away from it at every point.
+        region = lay.region
+        height = float(((part.mesh.vertices - region.origin) @ region.basis[2]).max())
+        self.beyond_itself = height <= gap
+
+    def blockers(self, i: int) -> set[str]:
+        """What blocks the tool at point ``i`` (empty: it is free there)."""
+        if self.on_floor[i]:
+            return {"the floor"}
+        lay, check, obstacles = self.lay, self.check, self.obstacles
+        hits: set[str] = set()
+        tool = None
+        for k, near in enumerate(self.near[i].tolist()):
+            if not near:
+                continue
+            row = self.rows[k]
+            if row[i] < 0:
+                if tool is None:
+                    tool = self._tool(i)
+                cyl, tf, probe = tool
+                buried = winding_numbers(probe - obstacles.poses_np[k], obstacles.triangles[k])[0]
+                row[i] = bool(buried > 0.5) or coal.distance(
+                    obstacles.models[k], obstacles.poses[k], cyl, tf,
+                    coal.DistanceRequest(), coal.DistanceResult(),
+                ) < check.clearance_m  # fmt: skip
+            if row[i]:
+                hits.add(repr(obstacles.names[k]))
+        if self.itself[i] < 0:
+            assert lay.region is not None
+            self.itself[i] = not self.beyond_itself and _meets_itself(
+                lay.region, lay.uv[i], check, obstacles
+            )
+        if self.itself[i]:
+            hits.add("the part itself")
+        return hits
+
+    def _tool(self, i: int) -> tuple:
+        lay, length, gap = self.lay, self.check.tool_length_m, self.check.clearance_m
+        tool = lay.tools.get((i, length, gap))
+        if tool is None:
+            assert lay.region is not None
+            tool = lay.tools[(i, length, gap)] = _tool_at(
+                self.part, lay.region, lay.uv[i], self.check
+            )
+        return tool
 
 
 def _meets_itself(
