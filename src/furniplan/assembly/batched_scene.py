@@ -10,6 +10,8 @@ and one called in collision is in collision there.
 
 from __future__ import annotations
 
+import weakref
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import coal
@@ -28,7 +30,12 @@ if TYPE_CHECKING:
 def _arm_arrays(arm: ArmCollisionModel) -> tuple[NDArray, ...]:
     """The kernel's view of one arm: DH constants, base, and per primitive its frame,
     pose in that frame, shape, whether it moves and whether it is a tool contact
-    shape; and the self-collision pairs."""
+    shape; and the self-collision pairs. Made once per arm model (whose shapes are
+    fixed when it is made): not to be written (numba types read-only arrays apart,
+    so they are not flagged so)."""
+    known = _ARM_ARRAYS.get(arm)
+    if known is not None:
+        return known
     shapes = arm.shapes
     links = np.array([s.link for s in shapes])
     frame = np.where(links == PEDESTAL, -1, links).astype(np.int64)
@@ -38,7 +45,15 @@ def _arm_arrays(arm: ArmCollisionModel) -> tuple[NDArray, ...]:
     pairs = np.column_stack(arm.self_pairs).astype(np.int64)
     C = np.ascontiguousarray(_dh_constant(arm.kinematics.model))
     T_base = np.ascontiguousarray(arm.kinematics.T_world_base, dtype=float)
-    return (C, T_base, frame, T_link, *primitive_arrays(shapes), links >= 1, contact, pairs)
+    out = (C, T_base, frame, T_link, *arm.primitives, links >= 1, contact, pairs)
+    _ARM_ARRAYS[arm] = out
+    return out
+
+
+_ARM_ARRAYS: weakref.WeakKeyDictionary[ArmCollisionModel, tuple[NDArray, ...]] = (
+    weakref.WeakKeyDictionary()
+)
+_NO_OTHER = (np.zeros((0, 4, 4)), *primitive_arrays(()))
 
 
 class BatchedCheck:
@@ -54,18 +69,15 @@ class BatchedCheck:
         if other is not None and scene.q_other is not None:
             self._still_hit = arm.still_hits_arm(other, scene.q_other)
             T_other = np.array(other.pose(scene.q_other))
-            self._other = (T_other, *primitive_arrays(other.shapes))
-            self._other_tf = [transform3s(T) for T in T_other]
+            self._other = (T_other, *other.primitives)
         else:
-            self._other = (np.zeros((0, 4, 4)), *primitive_arrays(()))
-            self._other_tf = []
+            self._other = _NO_OTHER
         self._T = np.empty((len(arm.shapes), 4, 4))
         self._T_flange = np.empty((4, 4))
         names = list(scene.part_poses)
         poses = [scene.part_poses[n] for n in names]
         bounds = [scene.shapes[n].bound for n in names]
-        self._part_tf = [transform3s(T) for T in poses]
-        self._part_models = [scene.shapes[n].model for n in names]
+        self._part_names = names
         self._parts = (
             np.array([T[:3, :3] for T in poses]).reshape(-1, 3, 3),
             np.array([T[:3, 3] for T in poses]).reshape(-1, 3),
@@ -98,6 +110,19 @@ class BatchedCheck:
         self._req.enable_contact = False
         self._res = coal.CollisionResult()
         self.exact_pairs = 0
+
+    @cached_property
+    def _other_tf(self) -> list[coal.Transform3s]:
+        """The other arm's shapes' coal transforms (for the exact test of a pair)."""
+        return [transform3s(T) for T in self._other[0]]
+
+    @cached_property
+    def _part_tf(self) -> list[coal.Transform3s]:
+        return [transform3s(self.scene.part_poses[n]) for n in self._part_names]
+
+    @cached_property
+    def _part_models(self) -> list[coal.CollisionGeometry]:
+        return [self.scene.shapes[n].model for n in self._part_names]
 
     def first_invalid(self, qs: NDArray[np.float64], order: NDArray[np.int64]) -> int:
         """The first entry of ``order`` whose configuration qs[entry] is in collision,

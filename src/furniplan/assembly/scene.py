@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import coal
 import numpy as np
@@ -114,42 +115,59 @@ class ArmScene:
         self.shapes = shapes
         self.part_poses = {n: np.asarray(T, dtype=float) for n, T in parts.items()}
         self.touching = tuple(touching)
-        self._mesh_names = [n for n in parts if n not in touching]
-        self._meshes: list[MeshPose] = [
-            (shapes[n].model, np.asarray(T, dtype=float))
-            for n, T in parts.items()
-            if n not in touching
-        ]
-        self._touch: list[MeshPose] = [
-            (shapes[n].model, np.asarray(T, dtype=float)) for n, T in parts.items() if n in touching
-        ]
-        # Obstacles of the carried part: both arms' bases and pedestals, and the parts.
-        self._fixed = arm.fixed_obstacles() + (other.fixed_obstacles() if other else [])
-        self._fixed_tf = [transform3s(T) for _, T in self._fixed]
-        self._part_list = [
-            (shapes[n], transform3s(np.asarray(T, dtype=float)), np.asarray(T, dtype=float))
-            for n, T in parts.items()
-        ]
-        self._part_spheres = np.array(
-            [T[:3, :3] @ s.centre + T[:3, 3] for s, _, T in self._part_list]
-        ).reshape(-1, 3)
-        self._part_radii = np.array([s.radius_m for s, _, _ in self._part_list])
         self._req = coal.CollisionRequest()
         self._req.security_margin = margin_m
         self.margin_m = margin_m
         self._req.enable_contact = False
         self._res = coal.CollisionResult()
-        self._flange = next(i for i, sh in enumerate(arm.shapes) if sh.name == "flange")
+        self._flange = arm.flange_shape
         if carried is not None:
             self.T_flange_part = arm.kinematics.T_flange_tcp @ carried.T_tcp_part
             T_link_shape = arm.shapes[self._flange].T_link_shape
             self._T_flange_shape_part = np.linalg.inv(T_link_shape) @ self.T_flange_part
-        if other is not None and self.q_other is not None:
-            T_other = other.pose(self.q_other)
-            self._other_centres = T_other[:, :3, 3].copy()
-            self._other_radii = np.array([sh.bounding_radius_m for sh in other.shapes])
         self.validity = validity
         self._batched = BatchedCheck(self) if validity == "fast" else None
+
+    # The exact test's pieces, built when it first needs them (most scenes of the fast
+    # mode never ask: their bounds clear every pair).
+
+    @cached_property
+    def _mesh_names(self) -> list[str]:
+        return [n for n in self.part_poses if n not in self.touching]
+
+    @cached_property
+    def _meshes(self) -> list[MeshPose]:
+        return [(self.shapes[n].model, self.part_poses[n]) for n in self._mesh_names]
+
+    @cached_property
+    def _touch(self) -> list[MeshPose]:
+        return [(self.shapes[n].model, T) for n, T in self.part_poses.items() if n in self.touching]
+
+    @cached_property
+    def _fixed(self) -> list[tuple[coal.CollisionGeometry, coal.Transform3s]]:
+        """Obstacles of the carried part: both arms' bases and pedestals."""
+        other = self.other
+        fixed = self.arm.fixed_obstacles() + (other.fixed_obstacles() if other else [])
+        return [(geom, transform3s(T)) for geom, T in fixed]
+
+    @cached_property
+    def _part_list(self) -> list[tuple[PartShape, coal.Transform3s, NDArray[np.float64]]]:
+        return [(self.shapes[n], transform3s(T), T) for n, T in self.part_poses.items()]
+
+    @cached_property
+    def _part_spheres(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The parts' bounding spheres: centres (n, 3) and radii (n,)."""
+        centres = np.array(
+            [T[:3, :3] @ s.centre + T[:3, 3] for s, _, T in self._part_list]
+        ).reshape(-1, 3)
+        return centres, np.array([s.radius_m for s, _, _ in self._part_list])
+
+    @cached_property
+    def _other_spheres(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The other arm's shapes' bounding spheres at ``q_other``: centres, radii."""
+        assert self.other is not None and self.q_other is not None
+        T_other = self.other.pose(self.q_other)
+        return T_other[:, :3, 3].copy(), self.other.bounding_radii
 
     def T_world_carried(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """(4, 4) pose of the carried part at configuration q (from the arm's posed
@@ -201,13 +219,14 @@ class ArmScene:
         shape = self.carried.shape
         centre = T[:3, :3] @ shape.centre + T[:3, 3]
         if self.other is not None and self.q_other is not None:
-            gaps = np.linalg.norm(self._other_centres - centre, axis=1) - self._other_radii
+            centres, radii = self._other_spheres
+            gaps = np.linalg.norm(centres - centre, axis=1) - radii
             if gaps.min() < shape.radius_m and self.other.hits_meshes(
                 self.q_other, [(shape.model, T)]
             ):
                 return True
         tf = transform3s(T)
-        for (geom, _), gtf in zip(self._fixed, self._fixed_tf, strict=True):
+        for geom, gtf in self._fixed:
             self._res.clear()
             if coal.collide(shape.model, tf, geom, gtf, self._req, self._res):
                 return True
@@ -224,9 +243,8 @@ class ArmScene:
         if not self._part_list:
             return False
         centre = T[:3, :3] @ shape.centre + T[:3, 3]
-        near = (
-            np.linalg.norm(self._part_spheres - centre, axis=1) < self._part_radii + shape.radius_m
-        )
+        centres, radii = self._part_spheres
+        near = np.linalg.norm(centres - centre, axis=1) < radii + shape.radius_m
         for k in np.flatnonzero(near).tolist():
             other, otf, _ = self._part_list[k]
             self._res.clear()

@@ -281,6 +281,16 @@ class ArmCollisionModel:
         self._mesh_bounds = {}
         self.checks = 0
         self.pair_tests = 0
+        self.flange_shape = next(i for i, sh in enumerate(self.shapes) if sh.name == "flange")
+        """Index of the flange's shape."""
+        self.bounding_radii = self._bound.copy()
+        """(n_shapes,) each shape's ``bounding_radius_m``."""
+        self.bounding_radii.setflags(write=False)
+        self.primitives = primitive_arrays(self.shapes)
+        """``primitive_arrays`` of the shapes (not to be written: the kernels take them)."""
+        # still_hits_arm's answers by the other arm and its configuration: the shapes
+        # of both models are fixed when they are made.
+        self._still: dict[tuple[int, bytes], tuple[ArmCollisionModel, bool]] = {}
 
     # -- posing ---------------------------------------------------------------
 
@@ -354,10 +364,17 @@ class ArmCollisionModel:
         """Whether this arm's still shapes (base, pedestal) come closer than
         ``margin_m`` to ``other``'s moving ones at q_other: the part of ``hits_arm``
         that is the same at every configuration of this arm."""
+        q_other = np.asarray(q_other, dtype=float)
+        key = (id(other), q_other.tobytes())
+        known = self._still.get(key)
+        if known is not None and known[0] is other:
+            return known[1]
         gap = self._sphere_gaps(self.pose(np.zeros(6)), other, other.pose(q_other))
         i, j = np.nonzero((gap < self.margin_m) & self._static[:, None] & ~other._static[None, :])
         self._req.security_margin = self.margin_m
-        return self._any_hit(self, i, other, j)
+        hit = self._any_hit(self, i, other, j)
+        self._still[key] = (other, hit)
+        return hit
 
     def hits_meshes(
         self, q: ArrayLike, meshes: Sequence[MeshPose], exclude_tool_contact: bool = False
