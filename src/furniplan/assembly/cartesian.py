@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation, Slerp
 
 from furniplan.robot.arm_collision import ArmCollisionModel
-from furniplan.robot.kinematics import ArmKinematics, Branch, branch_of
+from furniplan.robot.kinematics import ArmKinematics, branch_of
 
 MAX_JOINT_STEP_RAD = 0.05
 _MAX_HALVINGS = 8
@@ -126,62 +126,77 @@ def follow(
     step_m: no point of the arm (nor of a carried part reaching
         ``extra_radius_m`` from the TCP) moves more than this between two
         consecutive configurations returned.
+
+    The path is walked with a step that adapts to the displacement bound: each step
+    aims at 0.8 of ``step_m`` (and of ``max_joint_step_rad``), from what the last one
+    moved per metre of path (a rotation by x counting as ``x * max(extra_radius_m,
+    0.2)`` metres); a step that moves too much is retried shorter, down to
+    ``2**-_MAX_HALVINGS`` of half a step, and then the path is refused.
     """
     branch = branch_of(kin.model, q_start)
     qs = [np.asarray(q_start, dtype=float)]
     reached = [poses[0]]
-    fine = densify_poses(poses, 0.5 * step_m, max(extra_radius_m, 0.2))
-    for k in range(1, len(fine)):
-        ok, reason = _advance(
-            kin, arm, fine[k - 1], fine[k], qs, reached, branch, step_m, extra_radius_m,
-            max_joint_step_rad, 0,
-        )  # fmt: skip
-        if not ok:
-            return FollowResult(None, np.array(reached), reason)
+    radius = max(extra_radius_m, 0.2)
+    h = 0.5 * step_m  # the next step's length along the path
+    h_min = h / 2**_MAX_HALVINGS
+    for T_a, T_b in zip(poses[:-1], poses[1:], strict=True):
+        dist = float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3]))
+        w = _log(T_a[:3, :3].T @ T_b[:3, :3])
+        angle = float(np.linalg.norm(w))
+        length = max(dist, angle * radius)
+        u = 0.0
+        while u < 1.0:
+            if length <= 0.0 or u + h / length >= 1.0 - 1e-9:
+                u_next, T = 1.0, T_b
+            else:
+                u_next = u + h / length
+                T = _on_line(T_a, T_b, w, angle, u_next)
+            q_prev = qs[-1]
+            q = kin.ik_on_branch(T, branch, q_prev)
+            if q is None:
+                where = T[:3, 3]
+                return FollowResult(None, np.array(reached), (
+                    f"no IK solution on the arm's branch at tool position "
+                    f"({where[0]:.3f}, {where[1]:.3f}, {where[2]:.3f}) m"
+                ))  # fmt: skip
+            jump = float(np.max(np.abs(q - q_prev)))
+            moved = arm.max_displacement(q_prev, q, extra_radius_m)
+            taken = (u_next - u) * length
+            # What the next step may be, scaled from this one (at most twice as long).
+            scale = min(
+                2.0,
+                0.8 * step_m / max(moved, 1e-12),
+                0.8 * max_joint_step_rad / max(jump, 1e-12),
+            )
+            if moved <= step_m and jump <= max_joint_step_rad:
+                qs.append(q)
+                reached.append(T)
+                u = u_next
+                h = max(h_min, scale * taken) if taken > 0.0 else h
+                continue
+            if taken <= h_min:
+                joint = int(np.argmax(np.abs(q - q_prev))) + 1
+                apart = float(np.linalg.norm(T[:3, 3] - reached[-1][:3, 3]))
+                return FollowResult(None, np.array(reached), (
+                    f"joint {joint} jumps {jump:.2f} rad between tool poses "
+                    f"{apart * 1e3:.2f} mm apart "
+                    "(a singularity or branch change on the way)"
+                ))  # fmt: skip
+            h = max(0.5 * h_min, min(0.5, scale) * taken)
     return FollowResult(np.array(qs), np.array(reached))
 
 
-def _advance(
-    kin: ArmKinematics,
-    arm: ArmCollisionModel,
+def _on_line(
     T_a: NDArray[np.float64],
     T_b: NDArray[np.float64],
-    qs: list[NDArray[np.float64]],
-    reached: list[NDArray[np.float64]],
-    branch: Branch,
-    step_m: float,
-    extra_radius_m: float,
-    max_joint_step_rad: float,
-    depth: int,
-) -> tuple[bool, str]:
-    """Append the configuration reaching T_b (and any needed in between) to ``qs``."""
-    q_prev = qs[-1]
-    q = kin.ik_on_branch(T_b, branch, q_prev)
-    if q is None:
-        where = T_b[:3, 3]
-        return False, (
-            f"no IK solution on the arm's branch at tool position "
-            f"({where[0]:.3f}, {where[1]:.3f}, {where[2]:.3f}) m"
-        )
-    jump = float(np.max(np.abs(q - q_prev)))
-    moved = arm.max_displacement(q_prev, q, extra_radius_m)
-    if moved <= step_m and jump <= max_joint_step_rad:
-        qs.append(q)
-        reached.append(T_b)
-        return True, ""
-    if depth >= _MAX_HALVINGS:
-        joint = int(np.argmax(np.abs(q - q_prev))) + 1
-        return False, (
-            f"joint {joint} jumps {jump:.2f} rad between tool poses "
-            f"{float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3])) * 1e3:.2f} mm apart "
-            "(a singularity or branch change on the way)"
-        )
-    T_mid = interpolate_pose(T_a, T_b, 0.5)
-    for a, b in ((T_a, T_mid), (T_mid, T_b)):
-        ok, reason = _advance(
-            kin, arm, a, b, qs, reached, branch, step_m, extra_radius_m,
-            max_joint_step_rad, depth + 1,
-        )  # fmt: skip
-        if not ok:
-            return False, reason
-    return True, ""
+    w: NDArray[np.float64],
+    angle: float,
+    u: float,
+) -> NDArray[np.float64]:
+    """(4, 4) pose a fraction ``u`` of the way from T_a to T_b, ``w`` (3,) the rotation
+    vector from T_a's orientation to T_b's and ``angle`` its norm."""
+    T = T_a.copy()
+    if angle > 0.0:
+        T[:3, :3] = T_a[:3, :3] @ _exp(u * w)
+    T[:3, 3] = (1.0 - u) * T_a[:3, 3] + u * T_b[:3, 3]
+    return T
