@@ -187,6 +187,25 @@ def time_path(
     return TimedPath(out_t[strictly], out_q[strictly])
 
 
+def _constraints(v: NDArray[np.float64], a: NDArray[np.float64]) -> list:
+    """TOPP-RA's velocity and acceleration constraints for the limits v, a (n,): made
+    once per limits (they hold only them; making one formats each limit for its
+    description, a cost per timed path otherwise)."""
+    key = (np.asarray(v, dtype=float).tobytes(), np.asarray(a, dtype=float).tobytes())
+    known = _CONSTRAINTS.get(key)
+    if known is None:
+        known = _CONSTRAINTS[key] = (
+            toppra.constraint.JointVelocityConstraint(np.array(v, dtype=float)),
+            toppra.constraint.JointAccelerationConstraint(np.array(a, dtype=float)),
+        )
+        if len(_CONSTRAINTS) > 256:  # limits vary with tool speeds only: a few per plan
+            _CONSTRAINTS.pop(next(iter(_CONSTRAINTS)))
+    return list(known)
+
+
+_CONSTRAINTS: dict[tuple[bytes, bytes], tuple] = {}
+
+
 def time_optimal(
     q: NDArray[np.float64],
     v_max: NDArray[np.float64],
@@ -204,10 +223,8 @@ def time_optimal(
         return None
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))])
     path = toppra.SplineInterpolator(s, q, bc_type="clamped")
-    constraints = [
-        toppra.constraint.JointVelocityConstraint(_TOPP_SLACK * np.asarray(v_max, float)),
-        toppra.constraint.JointAccelerationConstraint(_TOPP_SLACK * np.asarray(a_max, float)),
-    ]
+    constraints = _constraints(_TOPP_SLACK * np.asarray(v_max, float),
+                               _TOPP_SLACK * np.asarray(a_max, float))  # fmt: skip
     grid = np.linspace(0.0, s[-1], max(_TOPP_GRIDPOINTS, len(q) * 4))
     instance = toppra.algorithm.TOPPRA(
         constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
@@ -254,10 +271,7 @@ def time_waypoints(
         return None
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(aug, axis=0), axis=1))])
     path = toppra.SplineInterpolator(s, aug, bc_type="clamped")
-    constraints = [
-        toppra.constraint.JointVelocityConstraint(_TOPP_SLACK * np.concatenate(v)),
-        toppra.constraint.JointAccelerationConstraint(_TOPP_SLACK * np.concatenate(a)),
-    ]
+    constraints = _constraints(_TOPP_SLACK * np.concatenate(v), _TOPP_SLACK * np.concatenate(a))
     instance = toppra.algorithm.TOPPRA(
         constraints, path, gridpoints=s, parametrizer="ParametrizeConstAccel"
     )
@@ -344,10 +358,7 @@ def _time_stretch(
     a = np.concatenate([np.asarray(a_max, float), [tcp_accel_m_s2]])
     # Not clamped: the path's rate at its ends is the tool's, not zero.
     path = toppra.SplineInterpolator(s, aug, bc_type="natural")
-    constraints = [
-        toppra.constraint.JointVelocityConstraint(_TOPP_SLACK * v),
-        toppra.constraint.JointAccelerationConstraint(_TOPP_SLACK * a),
-    ]
+    constraints = _constraints(_TOPP_SLACK * v, _TOPP_SLACK * a)
     instance = toppra.algorithm.TOPPRA(
         constraints, path, gridpoints=s, parametrizer="ParametrizeConstAccel"
     )
