@@ -14,7 +14,7 @@ fails at once with numbers. Three levels:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -81,8 +81,17 @@ def reachable_grasps(
     workcell: Workcell, arm: str, grasps: Sequence[Grasp], poses: Sequence[NDArray[np.float64]]
 ) -> list[int]:
     """Indices of ``grasps`` with an IK solution for ``arm`` at every part pose of ``poses``."""
+    return list(_reachable(workcell, arm, grasps, poses))
+
+
+def _reachable(
+    workcell: Workcell, arm: str, grasps: Sequence[Grasp], poses: Sequence[NDArray[np.float64]]
+) -> Iterator[int]:
+    """``reachable_grasps``, one index at a time (the caller may stop at the first)."""
     kin = workcell.kinematics(arm)
-    return [i for i, g in enumerate(grasps) if all(kin.ik(T @ g.T_part_tcp) for T in poses)]
+    for i, g in enumerate(grasps):
+        if all(kin.ik(T @ g.T_part_tcp) for T in poses):
+            yield i
 
 
 def check_grasp_reach(
@@ -103,7 +112,7 @@ def check_grasp_reach(
     problems: list[str] = []
     for arm in workcell.arm_names:
         grasps = grasps_by_arm[arm]
-        for i in reachable_grasps(workcell, arm, grasps, poses):
+        for i in _reachable(workcell, arm, grasps, poses):
             problem = staging_problem(arm, grasps[i])
             if problem is None:
                 return

@@ -23,8 +23,9 @@ from furniplan import deadline
 from furniplan.assembly.cartesian import follow
 from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanContext
 from furniplan.assembly.next_arm import NextArm, room
+from furniplan.assembly.scene import ArmScene
 from furniplan.plan import Event, Grasp
-from furniplan.robot.arm_collision import MeshPose
+from furniplan.robot.arm_collision import ArmCollisionModel, MeshPose
 from furniplan.robot.grasps import GraspCandidate
 from furniplan.robot.tool_grasps import friction_of, tool_grasps
 
@@ -162,6 +163,9 @@ def plan_regrasp(
     corridor = [_corridor(ctx, ctx.other(arm), next_part)]
     ranked: list[tuple[tuple[float, ...], int, str, Grasp, NDArray[np.float64]]] = []
     counts = {"in the next part's way": 0, "blocked": 0, "approach blocked": 0}
+    # The scene of coming to a grasp on each part, by part and arm model (the tool as it
+    # comes to the grasp): made when a configuration first needs it.
+    scenes: dict[tuple[str, ArmCollisionModel], ArmScene] = {}
     for name, g in _hold_grasps(ctx, arm, list(placed), next_part):
         if len(ranked) >= _MAX_OPTIONS:
             break
@@ -171,11 +175,15 @@ def plan_regrasp(
         T_grasp = placed[name] @ g.T_part_tcp
         T_pre = T_grasp.copy()
         T_pre[:3, 3] -= PRE_GRASP_M * T_grasp[:3, 2]
-        scene = ctx.scene(arm, q_other, parts, phase="regrasp", touching=(name,))
         for sol in kin.ik(T_grasp, q_start):
             if blocks(ctx, arm, sol.q, sweep):
                 counts["in the next part's way"] += 1
                 continue
+            scene = scenes.get((name, coll))
+            if scene is None:
+                scene = scenes[(name, coll)] = ctx.scene(
+                    arm, q_other, parts, phase="regrasp", touching=(name,)
+                )
             if not scene(sol.q):
                 counts["blocked"] += 1
                 continue

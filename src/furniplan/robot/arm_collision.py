@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from furniplan.config import Tolerances
 from furniplan.motion import primitives as P
-from furniplan.motion.kernels import max_displacement
+from furniplan.motion.kernels import max_displacement, shape_poses
 from furniplan.robot.arm import ArmModel
 from furniplan.robot.kinematics import ArmKinematics, _dh_constant
 from furniplan.robot.tool import Tool
@@ -244,9 +244,18 @@ class ArmCollisionModel:
         )
         self._transforms = [coal.Transform3s() for _ in range(n)]
         self._T_world_shape = np.zeros((n, 4, 4))
-        self._frame_of_shape = np.where(self._links == PEDESTAL, 0, self._links)
-        self._pedestal = self._links == PEDESTAL
+        # The posing kernel's arrays (of the same kinds as the batched check's, so that
+        # both calls share one compiled signature): DH constants, base, each shape's DH
+        # frame (-1: fixed in the world, the pedestal) and pose in it.
+        self._pose_arrays = (
+            np.ascontiguousarray(_dh_constant(kinematics.model)),
+            np.ascontiguousarray(kinematics.T_world_base, dtype=float),
+            np.where(self._links == PEDESTAL, -1, self._links).astype(np.int64),
+            np.stack([s.T_link_shape for s in self.shapes]).astype(float),
+        )
+        self._flange_pose = np.empty((4, 4))
         self._dynamic_list = self._dynamic_idx.tolist()
+        self._dynamic_no_contact = self._dynamic_idx[~np.isin(self._dynamic_idx, self._contact)]
         self._q_key = b""
         self.pose(np.zeros(6))
         for i in np.flatnonzero(self._static).tolist():
@@ -277,8 +286,12 @@ class ArmCollisionModel:
         self._res = coal.CollisionResult()
         self._dreq = coal.DistanceRequest()
         self._dres = coal.DistanceResult()
-        self._mesh_bounds: dict[int, tuple[coal.CollisionGeometry, NDArray[np.float64], float]]
-        self._mesh_bounds = {}
+        # Posed obstacles by (id of geometry, pose bytes): (geometry, world bounding
+        # sphere centre and radius, coal transform); see ``_posed``.
+        self._mesh_cache: dict[
+            tuple[int, bytes],
+            tuple[coal.CollisionGeometry, NDArray[np.float64], float, coal.Transform3s],
+        ] = {}
         self.checks = 0
         self.pair_tests = 0
         self.flange_shape = next(i for i, sh in enumerate(self.shapes) if sh.name == "flange")
@@ -296,13 +309,12 @@ class ArmCollisionModel:
 
     def pose(self, q: ArrayLike) -> NDArray[np.float64]:
         """Pose every shape at configuration q: (6,). Returns (n_shapes, 4, 4) world poses."""
-        q = np.asarray(q, dtype=float)
+        q = np.array(q, dtype=np.float64)  # a contiguous, writable copy for the kernel
         key = q.tobytes()
         if key == self._q_key:
             return self._T_world_shape
-        frames = self.kinematics.link_frames(q)
-        T = frames[self._frame_of_shape] @ self._T_link_shape
-        T[self._pedestal] = self._T_link_shape[self._pedestal]
+        T = np.empty((len(self.shapes), 4, 4))
+        shape_poses(q, *self._pose_arrays, T, self._flange_pose)
         self._T_world_shape = T
         for i in self._dynamic_list:
             tf = self._transforms[i]
@@ -389,23 +401,20 @@ class ArmCollisionModel:
         if not meshes:
             return False
         T = self.pose(q)
-        shapes = self._dynamic_idx
-        if exclude_tool_contact:
-            shapes = shapes[~np.isin(shapes, self._contact)]
-        gap = self._mesh_gaps(T, shapes, meshes)
+        shapes = self._dynamic_no_contact if exclude_tool_contact else self._dynamic_idx
+        centres, radii, tfs = self._posed(meshes)
+        diff = T[shapes, None, :3, 3] - centres[None, :, :]
+        dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+        gap = dist - self._bound[shapes][:, None] - radii[None, :]
         si, mj = np.nonzero(gap < self.margin_m)
         if si.size == 0:
             return False
         req, res = self._req, self._res
         req.security_margin = self.margin_m
-        tfs: dict[int, coal.Transform3s] = {}
         for a, b in zip(shapes[si].tolist(), mj.tolist(), strict=True):
-            tf = tfs.get(b)
-            if tf is None:
-                tf = tfs[b] = _transform(meshes[b][1])
             self.pair_tests += 1
             res.clear()
-            if coal.collide(self._geoms[a], self._transforms[a], meshes[b][0], tf, req, res):
+            if coal.collide(self._geoms[a], self._transforms[a], meshes[b][0], tfs[b], req, res):
                 return True
         return False
 
@@ -493,7 +502,7 @@ class ArmCollisionModel:
         if meshes:
             # Nearest bounding spheres first; stop once they are farther than the best.
             lower = self._mesh_gaps(T, shapes, meshes)
-            tf_list = [_transform(T_mesh) for _, T_mesh in meshes]
+            tf_list = self._posed(meshes)[2]
             for flat in np.argsort(lower, axis=None).tolist():
                 si, b = divmod(flat, len(meshes))
                 if lower[si, b] >= best:
@@ -660,22 +669,40 @@ class ArmCollisionModel:
         self, T: NDArray[np.float64], shapes: NDArray[np.intp], meshes: Sequence[MeshPose]
     ) -> NDArray[np.float64]:
         """(len(shapes), len(meshes)) lower bounds on the shape-mesh distances, from
-        bounding spheres (the mesh's from its coal local AABB, cached per geometry)."""
-        centres = np.empty((len(meshes), 3))
-        radii = np.empty(len(meshes))
-        for k, (geom, T_mesh) in enumerate(meshes):
-            entry = self._mesh_bounds.get(id(geom))
-            if entry is None or entry[0] is not geom:
-                if geom.aabb_radius < 0.0:
-                    geom.computeLocalAABB()
-                entry = (geom, np.array(geom.aabb_center, dtype=float), float(geom.aabb_radius))
-                self._mesh_bounds[id(geom)] = entry
-            T_mesh = np.asarray(T_mesh, dtype=float)
-            centres[k] = T_mesh[:3, :3] @ entry[1] + T_mesh[:3, 3]
-            radii[k] = entry[2]
+        bounding spheres (the mesh's from its coal local AABB)."""
+        centres, radii, _ = self._posed(meshes)
         diff = T[shapes, None, :3, 3] - centres[None, :, :]
         dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
         return dist - self._bound[shapes][:, None] - radii[None, :]
+
+    def _posed(
+        self, meshes: Sequence[MeshPose]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], list[coal.Transform3s]]:
+        """The meshes' bounding spheres in the world, centres (k, 3) and radii (k,), and
+        their coal transforms; each kept by geometry and pose (the same obstacles are
+        asked about configuration after configuration)."""
+        centres = np.empty((len(meshes), 3))
+        radii = np.empty(len(meshes))
+        tfs = []
+        cache = self._mesh_cache
+        for k, (geom, T_mesh) in enumerate(meshes):
+            T_mesh = np.asarray(T_mesh, dtype=float)
+            key = (id(geom), T_mesh.tobytes())
+            entry = cache.get(key)
+            if entry is None or entry[0] is not geom:
+                if geom.aabb_radius < 0.0:
+                    geom.computeLocalAABB()
+                centre = T_mesh[:3, :3] @ np.array(geom.aabb_center, dtype=float) + T_mesh[:3, 3]
+                if len(cache) >= _MESH_CACHE_SIZE:
+                    cache.clear()
+                entry = cache[key] = (geom, centre, float(geom.aabb_radius), _transform(T_mesh))
+            centres[k] = entry[1]
+            radii[k] = entry[2]
+            tfs.append(entry[3])
+        return centres, radii, tfs
+
+
+_MESH_CACHE_SIZE = 4096
 
 
 def _transform(T: ArrayLike) -> coal.Transform3s:
