@@ -101,6 +101,7 @@ class _FaceReport:
     score: NDArray[np.float64]
     free: NDArray[np.bool_]
     blockers: frozenset[str]
+    layout: _FaceLayout | None = None
 
     @staticmethod
     def empty(index: int, region: _Region | None = None) -> _FaceReport:
@@ -214,18 +215,28 @@ def grasp_candidates(
         free = np.flatnonzero(rep.free)
         if not len(free):
             continue
-        assert rep.region is not None
-        points = rep.region.origin + rep.uv[free] @ rep.region.basis[:2]
-        # The spins' rotations are the same at every point of the face.
-        spun = _tcp_poses(rep.region.basis, np.zeros(3), spins)
-        for i, point in zip(free.tolist(), points, strict=True):
-            score = float(rep.score[i])
-            for T0 in spun:
-                T = T0.copy()
-                T[:3, 3] = point
-                out.append(GraspCandidate(Grasp(T, rep.index), score, point))
+        assert rep.layout is not None
+        out += (c for i in free.tolist() for c in _point_candidates(rep.layout, i, spins))
     out.sort(key=lambda c: -c.score)
     return tuple(out)
+
+
+def _point_candidates(lay: _FaceLayout, i: int, spins: int) -> tuple[GraspCandidate, ...]:
+    """The candidates at point ``i`` of a face, one per spin: the same objects whenever
+    asked again (they depend only on the layout), their arrays read-only."""
+    key = (spins, i)
+    known = lay.candidates.get(key)
+    if known is None:
+        assert lay.region is not None
+        point = lay.region.to_part(lay.uv[i])
+        point.setflags(write=False)
+        score = float(lay.score[i])
+        cands = []
+        for T in _tcp_poses(lay.region.basis, point, spins):
+            T.setflags(write=False)
+            cands.append(GraspCandidate(Grasp(T, lay.index), score, point))
+        known = lay.candidates[key] = tuple(cands)
+    return known
 
 
 def exposed_faces(
@@ -352,7 +363,9 @@ class _FaceLayout:
         pair is checked once per plan.
     tools: (point index, tool length, clearance) -> ``_tool_at``'s tool there.
     boxes: (tool length, clearance) -> ``_tool_boxes`` of every point.
-    near: radius -> the points sorted along u, and their u (``_neighbours``).
+    near: radius -> the points sorted along u, their u, and the neighbours found
+        (``_neighbours``).
+    candidates: (spins, point index) -> ``_point_candidates``.
     """
 
     index: int
@@ -363,7 +376,8 @@ class _FaceLayout:
     hit: dict[tuple[float, float, weakref.ref[Part] | None], NDArray[np.int8]]
     tools: dict[tuple[int, float, float], tuple]
     boxes: dict[tuple[float, float], tuple[NDArray[np.bool_], NDArray, NDArray]]
-    near: dict[float, tuple[NDArray[np.int64], NDArray[np.float64]]]
+    near: dict[float, tuple[NDArray[np.int64], NDArray[np.float64], dict]]
+    candidates: dict[tuple[int, int], tuple[GraspCandidate, ...]]
 
 
 def _neighbours(lay: _FaceLayout, r: float, i: int) -> NDArray[np.int64]:
@@ -371,13 +385,16 @@ def _neighbours(lay: _FaceLayout, r: float, i: int) -> NDArray[np.int64]:
     known = lay.near.get(r)
     if known is None:
         by_u = np.argsort(lay.uv[:, 0], kind="stable")
-        known = lay.near[r] = (by_u, lay.uv[by_u, 0])
-    by_u, u = known
-    # Only points less than r apart along u can be; a little more, for rounding.
-    slack = r * (1.0 + 1e-9)
-    lo, hi = np.searchsorted(u, [lay.uv[i, 0] - slack, lay.uv[i, 0] + slack])
-    cand = by_u[lo:hi]
-    return cand[np.linalg.norm(lay.uv[cand] - lay.uv[i], axis=1) < r]
+        known = lay.near[r] = (by_u, lay.uv[by_u, 0], {})
+    by_u, u, found = known
+    near = found.get(i)
+    if near is None:
+        # Only points less than r apart along u can be; a little more, for rounding.
+        slack = r * (1.0 + 1e-9)
+        lo, hi = np.searchsorted(u, [lay.uv[i, 0] - slack, lay.uv[i, 0] + slack])
+        cand = by_u[lo:hi]
+        near = found[i] = cand[np.linalg.norm(lay.uv[cand] - lay.uv[i], axis=1) < r]
+    return near
 
 
 def _face_reports(
@@ -424,7 +441,9 @@ def _face_reports(
                 n_free += 1
                 if n_free >= want:
                     break
-        reports.append(_FaceReport(lay.index, lay.region, uv, lay.score, free, frozenset(blockers)))
+        reports.append(
+            _FaceReport(lay.index, lay.region, uv, lay.score, free, frozenset(blockers), lay)
+        )
     return reports
 
 
@@ -444,7 +463,9 @@ def _layouts(
             region = _region(part, face, 2.0 * inset)
         if region is None or len(region.triangles) == 0:
             out.append(
-                _FaceLayout(index, region, none, none[:, 0], none[:, 0].astype(int), {}, {}, {}, {})
+                _FaceLayout(
+                    index, region, none, none[:, 0], none[:, 0].astype(int), {}, {}, {}, {}, {}
+                )
             )
             continue
         # The centroid of the part (the part frame's origin) projected onto the face.
@@ -462,7 +483,7 @@ def _layouts(
             + W_UP * float(n_world[2])
         )
         order = np.argsort(-(score + 1e-9 * rng.random(len(score))), kind="stable")
-        out.append(_FaceLayout(index, region, uv, score, order, {}, {}, {}, {}))
+        out.append(_FaceLayout(index, region, uv, score, order, {}, {}, {}, {}, {}))
     return tuple(out)
 
 
