@@ -224,18 +224,24 @@ def grasp_candidates(
 def _point_candidates(lay: _FaceLayout, i: int, spins: int) -> tuple[GraspCandidate, ...]:
     """The candidates at point ``i`` of a face, one per spin: the same objects whenever
     asked again (they depend only on the layout), their arrays read-only."""
-    key = (spins, i)
-    known = lay.candidates.get(key)
+    known = lay.candidates.get((spins, i))
     if known is None:
-        assert lay.region is not None
-        point = lay.region.to_part(lay.uv[i])
-        point.setflags(write=False)
+        poses = lay.candidates.get(spins)
+        if poses is None:
+            # Every point's cup centre and spun TCP poses at once: the spins' rotations
+            # are the same at every point of the face.
+            assert lay.region is not None
+            points = lay.region.origin + lay.uv @ lay.region.basis[:2]
+            Ts = np.repeat(_tcp_poses(lay.region.basis, np.zeros(3), spins)[None], len(points), 0)
+            Ts[:, :, :3, 3] = points[:, None, :]
+            points.setflags(write=False)
+            Ts.setflags(write=False)
+            poses = lay.candidates[spins] = (points, Ts)
+        points, Ts = poses
         score = float(lay.score[i])
-        cands = []
-        for T in _tcp_poses(lay.region.basis, point, spins):
-            T.setflags(write=False)
-            cands.append(GraspCandidate(Grasp(T, lay.index), score, point))
-        known = lay.candidates[key] = tuple(cands)
+        known = lay.candidates[(spins, i)] = tuple(
+            GraspCandidate(Grasp(T, lay.index), score, points[i]) for T in Ts[i]
+        )
     return known
 
 
@@ -365,7 +371,8 @@ class _FaceLayout:
     boxes: (tool length, clearance) -> ``_tool_boxes`` of every point.
     near: radius -> the points sorted along u, their u, and the neighbours found
         (``_neighbours``).
-    candidates: (spins, point index) -> ``_point_candidates``.
+    candidates: (spins, point index) -> ``_point_candidates``; spins -> every
+        point's cup centre and spun TCP poses.
     """
 
     index: int
@@ -377,7 +384,7 @@ class _FaceLayout:
     tools: dict[tuple[int, float, float], tuple]
     boxes: dict[tuple[float, float], tuple[NDArray[np.bool_], NDArray, NDArray]]
     near: dict[float, tuple[NDArray[np.int64], NDArray[np.float64], dict]]
-    candidates: dict[tuple[int, int], tuple[GraspCandidate, ...]]
+    candidates: dict[object, tuple]
 
 
 def _neighbours(lay: _FaceLayout, r: float, i: int) -> NDArray[np.int64]:
