@@ -156,7 +156,9 @@ def plan_regrasp(
     Of the hold grasps the arm reaches free of everything, those that stay
     farthest from the next part's way are tried first: the other arm must bring
     the part there. ``next_arm``: the other arm's ways of bringing the next part
-    home; grasps leaving more of them free all along come first."""
+    home; grasps leaving more of them free all along come first. A grasp's approach
+    (straight along the tool axis) is followed and checked when the grasp is tried;
+    one that is blocked passes to the next grasp."""
     kin = ctx.kin[arm]
     held_grip = ctx.grips[arm]
     sweep = next_part_sweep(ctx, next_part)
@@ -173,8 +175,7 @@ def plan_regrasp(
         ctx.set_grip(arm, g.width_m)  # the fingers as they come to this grasp
         coll = ctx.arms[arm]
         T_grasp = placed[name] @ g.T_part_tcp
-        T_pre = T_grasp.copy()
-        T_pre[:3, 3] -= PRE_GRASP_M * T_grasp[:3, 2]
+        T_pre = _pre_grasp(T_grasp)
         for sol in kin.ik(T_grasp, q_start):
             if blocks(ctx, arm, sol.q, sweep):
                 counts["in the next part's way"] += 1
@@ -187,9 +188,10 @@ def plan_regrasp(
             if not scene(sol.q):
                 counts["blocked"] += 1
                 continue
-            # The approach along the tool axis, found backwards from the grasp.
-            app = follow(kin, coll, np.stack([T_grasp, T_pre]), sol.q, step_m=ctx.step_m)
-            if app.q is None or scene.first_invalid(app.q) >= 0:
+            # Where the approach along the tool axis starts, on the grasp's branch; the
+            # approach itself is followed and checked only for the grasps tried.
+            q_pre = kin.ik_on_branch(T_pre, sol.branch, sol.q)
+            if q_pre is None:
                 counts["approach blocked"] += 1
                 continue
             gap = min(coll.clearance(sol.q, meshes=sweep, floor=False), _ENOUGH_M) + min(
@@ -197,34 +199,54 @@ def plan_regrasp(
             )
             # First of all: leave the other arm ways to bring the next part home, all
             # along them (and its final pose free of where this arm retracts to).
-            free = (0, 0) if next_arm is None else room(ctx, arm, sol.q, next_arm, app.q[-1])
-            ranked.append(((-free[0], -free[1], -gap), len(ranked), name, g, app.q[::-1].copy()))
+            free = (0, 0) if next_arm is None else room(ctx, arm, sol.q, next_arm, q_pre)
+            ranked.append(((-free[0], -free[1], -gap), len(ranked), name, g, sol.q))
             break
     ranked.sort(key=lambda r: (r[0], r[1]))
-    for k, (_, _, name, g, q_app) in enumerate(ranked[:_MAX_TRANSITS]):
-        deadline.check(f"regrasp transit {k + 1} of arm {arm!r} to {name!r}")
+    k = 0  # transits tried
+    for rank, name, g, q_grasp in ((r[0], r[2], r[3], r[4]) for r in ranked):
+        if k >= _MAX_TRANSITS:
+            break
         ctx.set_grip(arm, g.width_m)
+        coll = ctx.arms[arm]
+        T_grasp = placed[name] @ g.T_part_tcp
+        # The approach along the tool axis, found backwards from the grasp.
+        app = follow(kin, coll, np.stack([T_grasp, _pre_grasp(T_grasp)]), q_grasp,
+                     step_m=ctx.step_m)  # fmt: skip
+        if app.q is None or scenes[(name, coll)].first_invalid(app.q) >= 0:
+            counts["approach blocked"] += 1
+            continue
+        q_app = app.q[::-1].copy()
+        deadline.check(f"regrasp transit {k + 1} of arm {arm!r} to {name!r}")
         transit_scene = ctx.scene(arm, q_other, parts, phase="regrasp")
         if not transit_scene(q_start):
             reasons.append(f"the retracted arm is not free: {transit_scene.explain(q_start)}")
+            k += 1
             continue
         coarse = ctx.scene(arm, q_other, parts, phase="regrasp", coarse=True)
         key = ("regrasp", next_part, arm, name, str(k))
+        k += 1
         tr = ctx.joint_path(transit_scene, coarse, arm, q_start, q_app[0], key)
         if tr.q is not None:
             _LOG.debug(
                 "arm %s holds %r instead, tool axis %s, next arm's paths free %d, %d; "
                 "clearance %.3f m",
-                arm, name, np.round((placed[name] @ g.T_part_tcp)[:3, 2], 2),
-                -ranked[k][0][0], -ranked[k][0][1], -ranked[k][0][2],
+                arm, name, np.round(T_grasp[:3, 2], 2), -rank[0], -rank[1], -rank[2],
             )  # fmt: skip
             return tr.q, q_app, name, g
         reasons.append(f"regrasp of {name!r}: no transit ({tr.status})")
-    if not ranked:
+    if k == 0:
         why = ", ".join(f"{n} {what}" for what, n in counts.items() if n)
         reasons.append(f"no hold grasp on a placed part keeps clear of the next part ({why})")
     ctx.set_grip(arm, held_grip)  # it keeps holding its part
     return None
+
+
+def _pre_grasp(T_grasp: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(4, 4) the TCP ``PRE_GRASP_M`` back along its axis from ``T_grasp``."""
+    T_pre = T_grasp.copy()
+    T_pre[:3, 3] -= PRE_GRASP_M * T_grasp[:3, 2]
+    return T_pre
 
 
 def hold_events(arm: str, t: float, name: str, width_m: float) -> tuple[list[Event], float]:
