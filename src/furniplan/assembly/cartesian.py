@@ -162,17 +162,17 @@ def follow(
             jump = float(np.max(np.abs(q - q_prev)))
             moved = arm.max_displacement(q_prev, q, extra_radius_m)
             taken = (u_next - u) * length
-            # What the next step may be, scaled from this one (at most twice as long).
-            scale = min(
-                2.0,
-                0.8 * step_m / max(moved, 1e-12),
-                0.8 * max_joint_step_rad / max(jump, 1e-12),
+            # The step that would move 0.8 of the limits, at the rate of this one.
+            fit = taken * min(
+                0.8 * step_m / max(moved, 1e-12), 0.8 * max_joint_step_rad / max(jump, 1e-12)
             )
             if moved <= step_m and jump <= max_joint_step_rad:
                 qs.append(q)
                 reached.append(T)
                 u = u_next
-                h = max(h_min, scale * taken) if taken > 0.0 else h
+                # At most twice the step meant (a step cut short at a pose of the path
+                # says how fast the arm moves, not how far the next step may go).
+                h = max(h_min, min(2.0 * h, fit)) if taken > 0.0 else h
                 continue
             if taken <= h_min:
                 joint = int(np.argmax(np.abs(q - q_prev))) + 1
@@ -182,7 +182,7 @@ def follow(
                     f"{apart * 1e3:.2f} mm apart "
                     "(a singularity or branch change on the way)"
                 ))  # fmt: skip
-            h = max(0.5 * h_min, min(0.5, scale) * taken)
+            h = max(0.5 * h_min, min(0.5 * taken, fit))
     return FollowResult(np.array(qs), np.array(reached))
 
 
