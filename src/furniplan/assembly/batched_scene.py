@@ -138,11 +138,14 @@ class BatchedCheck:
             self._arm, self._other, self._parts, self._carried, self._limits, status,
             unsure, n_unsure,
         )  # fmt: skip
-        for step in range(done):
-            i = int(order[step])
-            if status[i] == K.HIT:
+        # Only the configurations not decided free are looked at again, in order.
+        examined = np.asarray(order[:done])
+        verdict = status[examined]
+        for step in np.flatnonzero(verdict != K.FREE).tolist():
+            i = int(examined[step])
+            if verdict[step] == K.HIT:
                 return step
-            if status[i] == K.UNSURE and self._unsure_hits(qs[i], unsure[i], int(n_unsure[i])):
+            if self._unsure_hits(qs[i], unsure[i], int(n_unsure[i])):
                 return step
         return -1
 
