@@ -9,9 +9,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from furniplan.errors import ConfigError
+from furniplan.motion.kernels import ur_ik
 from furniplan.robot.arm import ARM_NAMES, arm_model
 from furniplan.robot.kinematics import (
     ArmKinematics,
+    _dh_constant,
     branch_of,
     branch_signs,
     dh_frames,
@@ -232,3 +234,44 @@ def test_reach_bounds_sampled_flange_and_tcp_distances(name: str) -> None:
         assert dist.max() <= m.reach_m(tool) + 1e-9
         assert dist.max() >= 0.97 * m.reach_m(tool)
     assert m.reach_m() > m.nominal_reach_m  # data sheets measure from joint 1's axis
+
+
+@pytest.mark.parametrize("name", ARM_NAMES)
+def test_compiled_ik_finds_every_solution_of_ur_analytic_ik(name: str) -> None:
+    # The closed form of the kernels against the library, on any configurations
+    # (singular ones too): the same solutions, and none of its own.
+    model = arm_model(name)
+    C = np.ascontiguousarray(_dh_constant(model))
+    rng = np.random.default_rng(5)
+    out = np.empty((8, 6))
+    solver = getattr(ur_analytic_ik, model.name)
+    for q in rng.uniform(-np.pi, np.pi, size=(300, 6)):
+        T = np.ascontiguousarray(dh_frames(model, q)[6])
+        n = ur_ik(T, C, out)
+        ours = out[:n]
+        theirs = np.array(solver.inverse_kinematics(T)).reshape(-1, 6)
+        assert n <= len(theirs)
+        for s in ours:
+            np.testing.assert_allclose(dh_frames(model, s)[6], T, atol=1e-9)
+        if abs(np.sin(q[4])) > 1e-6:  # off the wrist singularity: all of them
+            assert n == len(theirs)
+            for s in theirs:
+                assert _angle_diff(ours, s).max(axis=1).min() < 1e-6
+
+
+@pytest.mark.parametrize("name", ["ur5", "ur10e"])
+def test_ik_on_branch_is_ik_filtered_by_branch(name: str) -> None:
+    kin = _mounted(name)
+    rng = np.random.default_rng(6)
+    for q in _generic(name, 100, seed=7):
+        T = kin.tcp(q)
+        q_ref = q + rng.normal(0.0, 0.3, 6)
+        sols = kin.ik(T, q_ref)
+        for branch in {s.branch for s in sols} | {branch_of(kin.model, -q)}:
+            on = [s.q for s in sols if s.branch == branch]
+            got = kin.ik_on_branch(T, branch, q_ref)
+            if not on:
+                assert got is None
+                continue
+            assert got is not None
+            np.testing.assert_allclose(got, on[0], atol=1e-9)

@@ -25,10 +25,18 @@ import numpy as np
 import ur_analytic_ik
 from numpy.typing import ArrayLike, NDArray
 
+from furniplan.motion.kernels import ik_on_branch as compiled_ik_on_branch
 from furniplan.motion.kernels import on_branch
 from furniplan.robot.arm import ArmModel
 
 _TWO_PI = 2.0 * np.pi
+# The branch signs as the kernels take them, by (shoulder, elbow, wrist).
+_SIGNS = {
+    (a, b, c): np.array([a, b, c], dtype=np.int64)
+    for a in (-1, 1)
+    for b in (-1, 1)
+    for c in (-1, 1)
+}
 
 
 def dh_frames(model: ArmModel, q: ArrayLike) -> NDArray[np.float64]:
@@ -162,6 +170,10 @@ class ArmKinematics:
         return getattr(ur_analytic_ik, self.model.name)  # type: ignore[no-any-return]
 
     @cached_property
+    def _dh(self) -> NDArray[np.float64]:
+        return np.ascontiguousarray(_dh_constant(self.model))
+
+    @cached_property
     def T_base_world(self) -> NDArray[np.float64]:
         return np.array(np.linalg.inv(self.T_world_base), dtype=np.float64)
 
@@ -211,18 +223,27 @@ class ArmKinematics:
     ) -> NDArray[np.float64] | None:
         """The solution of ``ik`` on ``branch`` nearest ``q_ref`` (6,), or None: the same
         answer as filtering ``ik(T_world_tcp, q_ref)``, with less work per call (paths
-        followed by IK call it for every few millimetres)."""
-        T_base_flange = self.T_base_world @ T_world_tcp @ self.T_tcp_flange
-        raw = self._solver.inverse_kinematics(np.ascontiguousarray(T_base_flange))
+        followed by IK call it for every few millimetres).
+
+        Solved first by the compiled closed form (``kernels.ur_ik``, each solution
+        checked by forward kinematics); where that finds none on the branch (a wrist
+        singularity, a pose it does not reach to its tolerance), by ``ur_analytic_ik``."""
+        T_base_flange = np.ascontiguousarray(self.T_base_world @ T_world_tcp @ self.T_tcp_flange)
+        signs = _SIGNS[(branch.shoulder, branch.elbow, branch.wrist)]
+        q_ref = np.array(q_ref, dtype=np.float64)  # contiguous and writable, as compiled
+        q, found = compiled_ik_on_branch(
+            T_base_flange, self._dh, signs, q_ref, self.model.lower_rad, self.model.upper_rad
+        )
+        if found:
+            return q
+        raw = self._solver.inverse_kinematics(T_base_flange)
         if not raw:
             return None
         wx = T_base_flange[0, 3] - self.model.d6 * T_base_flange[0, 2]
         wy = T_base_flange[1, 3] - self.model.d6 * T_base_flange[1, 2]
-        signs = np.array([branch.shoulder, branch.elbow, branch.wrist], dtype=np.int64)
         q, found = on_branch(
-            np.array(raw), wx, wy, signs, np.asarray(q_ref, dtype=float),
-            self.model.lower_rad, self.model.upper_rad,
-        )  # fmt: skip
+            np.array(raw), wx, wy, signs, q_ref, self.model.lower_rad, self.model.upper_rad
+        )
         return q if found else None
 
     def ik_closest(
