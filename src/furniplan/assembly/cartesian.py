@@ -1,12 +1,13 @@
 """Tool paths in Cartesian space, followed by inverse kinematics on one branch.
 
 A tool path is a sequence of TCP poses joined by straight-line interpolation
-(translation linear, rotation by slerp). It is first cut into poses a few
-millimetres apart; then each pose is solved by IK on the branch of the
-previous configuration, and a pose interval is halved again wherever the arm's
-displacement bound between the two configurations exceeds the motion step.
-A joint that still jumps more than ``max_joint_step_rad`` between two fine
-waypoints marks a singularity or a branch flip: the path is refused.
+(translation linear, rotation by slerp). It is walked in steps, each pose
+solved by IK on the branch of the previous configuration: a step is kept when
+the arm's displacement bound between the two configurations stays within the
+motion step (and no joint turns more than ``max_joint_step_rad``), else it is
+retried shorter; the next step's length is scaled from what the last one
+moved. A joint that still jumps when the step has shrunk to a small fraction
+of a millimetre marks a singularity or a branch flip: the path is refused.
 """
 
 from __future__ import annotations
