@@ -9,6 +9,10 @@ in collision on the real shapes.
 
 An arm is its primitives (``primitives.py``), posed from DH frames; a part is
 its ``ConvexBound`` (planes and corners in its own frame) at a pose.
+
+Beside the validity kernel: the arm's displacement bound along a joint segment
+(``max_displacement``), and the UR arm's closed-form IK on one branch
+(``ur_ik``, ``ik_on_branch``), each solution checked by forward kinematics.
 """
 
 from __future__ import annotations
