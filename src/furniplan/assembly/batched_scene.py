@@ -54,6 +54,8 @@ _ARM_ARRAYS: weakref.WeakKeyDictionary[ArmCollisionModel, tuple[NDArray, ...]] =
     weakref.WeakKeyDictionary()
 )
 _NO_OTHER = (np.zeros((0, 4, 4)), *primitive_arrays(()))
+_SHORT = 8
+"""Batches up to this long are looked through in Python after the kernel."""
 
 
 class BatchedCheck:
@@ -138,12 +140,16 @@ class BatchedCheck:
             self._arm, self._other, self._parts, self._carried, self._limits, status,
             unsure, n_unsure,
         )  # fmt: skip
-        # Only the configurations not decided free are looked at again, in order.
-        examined = np.asarray(order[:done])
-        verdict = status[examined]
-        for step in np.flatnonzero(verdict != K.FREE).tolist():
+        # Only the configurations not decided free are looked at again, in order (found
+        # with numpy in a long batch; one by one in a short one, where that is cheaper).
+        examined = order[:done]
+        if done > _SHORT:
+            steps = np.flatnonzero(status[examined] != K.FREE).tolist()
+        else:
+            steps = [k for k, i in enumerate(examined.tolist()) if status[i] != K.FREE]
+        for step in steps:
             i = int(examined[step])
-            if verdict[step] == K.HIT:
+            if status[i] == K.HIT:
                 return step
             if self._unsure_hits(qs[i], unsure[i], int(n_unsure[i])):
                 return step
