@@ -25,8 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from furniplan.assembly.context import PlanContext
+from furniplan.assembly.part_shapes import Carried
 from furniplan.assembly.planner import plan_two_arm_assembly
-from furniplan.assembly.scene import ArmScene, Carried
+from furniplan.assembly.scene import ArmScene
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import FurniplanError

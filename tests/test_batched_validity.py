@@ -21,7 +21,8 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from furniplan.assembly.scene import ArmScene, Carried, part_shapes
+from furniplan.assembly.part_shapes import Carried, part_shapes
+from furniplan.assembly.scene import ArmScene
 from furniplan.blueprint import load_assembly
 from furniplan.motion import primitives as P
 from furniplan.motion.convex_bound import convex_bound

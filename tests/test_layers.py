@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import networkx as nx
-import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 
@@ -145,13 +144,6 @@ def test_no_import_cycle_between_modules():
     assert not found, "import cycles between modules:\n" + "\n".join(found)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="furniplan.assembly.batched_scene -> furniplan.assembly.scene -> "
-    "furniplan.assembly.batched_scene: batched_scene imports ArmScene for an annotation "
-    "only (under TYPE_CHECKING); breaking it changes more than their import lines (e.g. a "
-    "Protocol of what BatchedCheck needs of the scene)",
-)
 def test_no_import_cycle_between_modules_counting_annotations():
     found = cycles(EDGES)
     assert not found, "import cycles between modules:\n" + "\n".join(found)

@@ -11,20 +11,37 @@ and one called in collision is in collision there.
 from __future__ import annotations
 
 import weakref
+from collections.abc import Mapping
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import coal
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.assembly.part_shapes import Carried, PartShape
 from furniplan.geometry.coal_mesh import transform3s
 from furniplan.motion import kernels as K
 from furniplan.robot.arm_collision import PEDESTAL, ArmCollisionModel, primitive_arrays
 from furniplan.robot.kinematics import _dh_constant
 
-if TYPE_CHECKING:
-    from furniplan.assembly.scene import ArmScene
+
+class CheckedScene(Protocol):
+    """What the fast test reads of a scene (``scene.ArmScene`` is one)."""
+
+    arm: ArmCollisionModel
+    other: ArmCollisionModel | None
+    q_other: NDArray[np.float64] | None
+    shapes: Mapping[str, PartShape]
+    part_poses: dict[str, NDArray[np.float64]]
+    touching: tuple[str, ...]
+    carried: Carried | None
+    carried_free: bool
+    T_flange_part: NDArray[np.float64]
+    floor_z: float
+    margin_m: float
+
+    def exact_valid(self, q: NDArray[np.float64]) -> bool: ...
 
 
 def _arm_arrays(arm: ArmCollisionModel) -> tuple[NDArray, ...]:
@@ -61,7 +78,7 @@ _SHORT = 8
 class BatchedCheck:
     """Fast validity of one scene (built with it, frozen with it)."""
 
-    def __init__(self, scene: ArmScene) -> None:
+    def __init__(self, scene: CheckedScene) -> None:
         self.scene = scene
         arm, other = scene.arm, scene.other
         self._arm = _arm_arrays(arm)

@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.assembly.scene import ArmScene, Carried, Counters, PartShape, part_shapes
+from furniplan.assembly.part_shapes import Carried, PartShape, part_shapes
+from furniplan.assembly.scene import ArmScene, Counters
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
 from furniplan.motion.joint_path import plan_joint_path, segment_free

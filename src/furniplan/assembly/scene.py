@@ -26,45 +26,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.assembly.batched_scene import BatchedCheck
+from furniplan.assembly.part_shapes import Carried, PartShape
 from furniplan.config import Validity
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.coal_mesh import bvh, transform3s
-from furniplan.motion.convex_bound import ConvexBound, convex_bound
+from furniplan.geometry.coal_mesh import transform3s
 from furniplan.robot.arm_collision import ArmCollisionModel, MeshPose
-
-
-@dataclass(frozen=True, eq=False)
-class PartShape:
-    """A part's collision data in its own frame.
-
-    model: coal BVH of the mesh. hull: (h, 3) float, convex hull vertices.
-    centre: (3,) float, bounding-sphere centre; radius_m its radius.
-    bound: the conservative convex bound the fast checks use.
-    """
-
-    name: str
-    model: coal.BVHModelOBBRSS
-    hull: NDArray[np.float64]
-    centre: NDArray[np.float64]
-    radius_m: float
-    bound: ConvexBound
-
-
-def part_shapes(assembly: Assembly) -> dict[str, PartShape]:
-    """Collision data of every part (built once per plan)."""
-    out = {}
-    for p in assembly.parts:
-        b = convex_bound(p.mesh)
-        out[p.name] = PartShape(p.name, bvh(p.mesh), b.hull, b.centre, b.radius_m, b)
-    return out
-
-
-@dataclass(frozen=True, eq=False)
-class Carried:
-    """A part held by the moving arm's cup. T_tcp_part: (4, 4) float."""
-
-    shape: PartShape
-    T_tcp_part: NDArray[np.float64]
 
 
 @dataclass(eq=False)
