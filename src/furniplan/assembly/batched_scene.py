@@ -22,8 +22,9 @@ from numpy.typing import NDArray
 from furniplan.assembly.part_shapes import Carried, PartShape
 from furniplan.geometry.coal_mesh import transform3s
 from furniplan.motion import kernels as K
-from furniplan.robot.arm_collision import PEDESTAL, ArmCollisionModel, primitive_arrays
+from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import _dh_constant
+from furniplan.robot.link_shapes import PEDESTAL, primitive_arrays
 
 
 class CheckedScene(Protocol):

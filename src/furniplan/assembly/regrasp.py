@@ -25,9 +25,10 @@ from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanCon
 from furniplan.assembly.next_arm import NextArm, room
 from furniplan.assembly.scene import ArmScene
 from furniplan.plan import Event
-from furniplan.robot.arm_collision import ArmCollisionModel, MeshPose
+from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.grasps import GraspCandidate
+from furniplan.robot.mesh_poses import MeshPose
 from furniplan.robot.tool_grasps import friction_of, tool_grasps
 
 _LOG = logging.getLogger(__name__)

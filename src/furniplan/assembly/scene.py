@@ -29,7 +29,8 @@ from furniplan.assembly.batched_scene import BatchedCheck
 from furniplan.assembly.part_shapes import Carried, PartShape
 from furniplan.config import Validity
 from furniplan.geometry.coal_mesh import transform3s
-from furniplan.robot.arm_collision import ArmCollisionModel, MeshPose
+from furniplan.robot.arm_collision import ArmCollisionModel
+from furniplan.robot.mesh_poses import MeshPose
 
 
 @dataclass(eq=False)

@@ -9,8 +9,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.plan import Plan
-from furniplan.robot.arm_collision import LinkShape, arm_shapes, pedestal_shape
 from furniplan.robot.kinematics import ArmKinematics
+from furniplan.robot.link_shapes import LinkShape, arm_shapes, pedestal_shape
 from furniplan.robot.tool import Tool, VacuumTool, tool_from_dict
 from furniplan.robot.workcell import Workcell, default_workcell
 from furniplan.sim.timeline import Timeline

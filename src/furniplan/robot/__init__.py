@@ -1,7 +1,7 @@
 """The robots: UR arm models, kinematics, collision model, vacuum tool and workcell."""
 
 from furniplan.robot.arm import ARM_NAMES, ArmModel, LinkSizes, arm_model
-from furniplan.robot.arm_collision import ArmCollisionModel, LinkShape, MeshPose
+from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import (
     ArmKinematics,
     Branch,
@@ -11,6 +11,8 @@ from furniplan.robot.kinematics import (
     dh_frames,
     wrap_to_limits,
 )
+from furniplan.robot.link_shapes import LinkShape
+from furniplan.robot.mesh_poses import MeshPose
 from furniplan.robot.tool import VacuumTool
 from furniplan.robot.workcell import (
     DEFAULT_BASES,
