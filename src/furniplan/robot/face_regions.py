@@ -1,0 +1,163 @@
+"""A planar face of a part as a 2D region on its plane: its coplanar triangles,
+true boundary and outline, the candidate points over it and their distance to
+its edges."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.geometry.part import Part, PlanarFace
+
+# Coplanarity accepted when collecting a face's triangles: real meshes are not
+# exactly flat, and a cup lip absorbs well under a millimetre.
+_COPLANAR_COS = float(np.cos(np.radians(2.0)))
+
+
+_COPLANAR_M = 5.0e-4
+
+
+@dataclass(frozen=True, eq=False)
+class FaceRegion:
+    """A planar face in its own 2D frame (origin at the face centroid).
+
+    basis: (3, 3) rows u, v, n (n the outward normal), part frame.
+    triangles: (t, 3, 2) the face's coplanar triangles in (u, v).
+    boundary: (s, 2, 2) the region's true boundary segments (outer and holes).
+    outline: (k, 2) the face's outer outline.
+    """
+
+    basis: NDArray[np.float64]
+    origin: NDArray[np.float64]
+    triangles: NDArray[np.float64]
+    boundary: NDArray[np.float64]
+    outline: NDArray[np.float64]
+
+    def to_part(self, uv: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.origin + uv @ self.basis[:2]
+
+    @property
+    def extents(self) -> NDArray[np.float64]:
+        """(2,) the outline's size along u and v (u along its longest edge)."""
+        return np.ptp(self.outline, axis=0)
+
+
+def face_region(part: Part, face: PlanarFace, min_width_m: float) -> FaceRegion:
+    """The face in a 2D frame on it; with its coplanar triangles and true boundary
+    only when its outline is at least ``min_width_m`` wide both ways (else empty).
+    """
+    n = face.normal / np.linalg.norm(face.normal)
+    outline3 = face.outline
+    edges = np.roll(outline3, -1, axis=0) - outline3
+    edges -= np.outer(edges @ n, n)
+    u = edges[int(np.argmax(np.linalg.norm(edges, axis=1)))]
+    u /= np.linalg.norm(u)
+    basis = np.array([u, np.cross(n, u), n])
+    origin = np.asarray(face.centroid, dtype=float)
+    outline = (outline3 - origin) @ basis[:2].T
+    if np.ptp(outline, axis=0).min() < min_width_m:
+        return FaceRegion(basis, origin, np.zeros((0, 3, 2)), np.zeros((0, 2, 2)), outline)
+
+    mesh = part.mesh
+    tri = mesh.triangles
+    offset = (tri - origin) @ n  # (f, 3) heights above the face plane
+    flat = (mesh.face_normals @ n >= _COPLANAR_COS) & (np.abs(offset).max(axis=1) <= _COPLANAR_M)
+    tri2 = (tri[flat] - origin) @ basis[:2].T  # (t, 3, 2)
+    return FaceRegion(basis, origin, tri2, _true_boundary(tri2), outline)
+
+
+def _true_boundary(tri2: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(s, 2, 2) edges of the triangle set with the region on one side only.
+
+    Edges used by one triangle are candidates; one with coplanar triangles on
+    both sides (a T-junction of a non-conforming triangulation) is dropped.
+    """
+    if len(tri2) == 0:
+        return np.zeros((0, 2, 2))
+    seg = np.stack([tri2, np.roll(tri2, -1, axis=1)], axis=2).reshape(-1, 2, 2)
+    scale = max(float(np.ptp(tri2.reshape(-1, 2), axis=0).max()), 1e-9)
+    q = np.round(seg / (1e-7 * scale)).astype(np.int64)
+    swap = (q[:, 0, 0] > q[:, 1, 0]) | ((q[:, 0, 0] == q[:, 1, 0]) & (q[:, 0, 1] > q[:, 1, 1]))
+    q[swap] = q[swap][:, ::-1]
+    _, inverse, counts = np.unique(
+        q.reshape(-1, 4), axis=0, return_inverse=True, return_counts=True
+    )
+    once = seg[counts[inverse.ravel()] == 1]
+    if len(once) == 0:
+        return once
+    d = once[:, 1] - once[:, 0]
+    length = np.linalg.norm(d, axis=1, keepdims=True)
+    side = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.maximum(length, 1e-300)
+    eps = 1e-6 * scale
+    inner = np.ones(len(once), dtype=bool)
+    for t in (0.25, 0.5, 0.75):
+        mid = once[:, 0] + t * d
+        inner &= _in_triangles(mid + eps * side, tri2) & _in_triangles(mid - eps * side, tri2)
+    return once[~inner]
+
+
+def region_grid(
+    region: FaceRegion, inset: float, extra: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """(m, 2) candidate points over the face: a grid over the outline's box, and ``extra``.
+
+    The grid is not inset from the box: the outline need not be the flat
+    region's edge (a T-junction splits one flat region into two faces).
+    """
+    lo, hi = region.outline.min(axis=0), region.outline.max(axis=0)
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    step = max(0.5 * inset, float(half.max()) / 12.0, 1e-4)
+    # Symmetric about the box centre, so the centre lines of a strip are always sampled.
+    axes = [mid[k] + step * np.arange(-(half[k] // step), half[k] // step + 1) for k in range(2)]
+    gu, gv = np.meshgrid(*axes, indexing="ij")
+    return np.vstack([np.stack([gu.ravel(), gv.ravel()], axis=1), extra])
+
+
+def region_clearance(region: FaceRegion, uv: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(m,) distance from each point to the face's boundary; -1 outside the face."""
+    inside = _in_triangles(uv, region.triangles) & _in_polygon(uv, region.outline)
+    dist = _segment_distance(uv, region.boundary).min(axis=1, initial=np.inf)
+    return np.where(inside, dist, -1.0)
+
+
+def _in_triangles(p: NDArray[np.float64], tri: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(m,) whether each (m, 2) point lies in any of the (t, 3, 2) triangles."""
+    if len(tri) == 0:
+        return np.zeros(len(p), dtype=bool)
+    out = np.zeros(len(p), dtype=bool)
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    area = _cross(b - a, c - a)
+    sign = np.where(area >= 0.0, 1.0, -1.0)
+    eps = -1e-12 * np.abs(area)
+    for lo in range(0, len(p), 2048):
+        q = p[lo : lo + 2048, None, :]
+        w0 = sign * _cross(b - a, q - a)
+        w1 = sign * _cross(c - b, q - b)
+        w2 = sign * _cross(a - c, q - c)
+        out[lo : lo + 2048] = ((w0 >= eps) & (w1 >= eps) & (w2 >= eps)).any(axis=1)
+    return out
+
+
+def _in_polygon(p: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(m,) even-odd test of (m, 2) points against the closed (k, 2) polygon."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    px, py = p[:, None, 0], p[:, None, 1]
+    crosses = (a[:, 1] > py) != (b[:, 1] > py)
+    dy = np.where(b[:, 1] == a[:, 1], 1e-300, b[:, 1] - a[:, 1])
+    x_at = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / dy
+    return np.asarray((crosses & (px < x_at)).sum(axis=1) % 2 == 1)
+
+
+def _segment_distance(p: NDArray[np.float64], seg: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(m, s) distances from (m, 2) points to (s, 2, 2) segments."""
+    a, d = seg[:, 0], seg[:, 1] - seg[:, 0]
+    dd = np.maximum((d * d).sum(axis=1), 1e-300)
+    rel = p[:, None, :] - a[None]
+    t = np.clip((rel * d[None]).sum(axis=2) / dd, 0.0, 1.0)
+    return np.linalg.norm(rel - t[..., None] * d[None], axis=2)
+
+
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
