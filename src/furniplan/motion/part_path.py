@@ -102,18 +102,7 @@ def _solve(
     set_ompl_seed(seed)
     R_fixed = np.asarray(T_start, dtype=float)[:3, :3].copy()
     rotate = space == "SE3"
-
-    rv_bounds = ob.RealVectorBounds(3)
-    for i in range(3):
-        rv_bounds.setLow(i, float(bounds[0, i]))
-        rv_bounds.setHigh(i, float(bounds[1, i]))
-    if rotate:
-        state_space = ob.SE3StateSpace()
-        state_space.setBounds(rv_bounds)
-        state_space.setSubspaceWeight(1, max(2.0 * float(radius_m), 1e-6))
-    else:
-        state_space = ob.RealVectorStateSpace(3)
-        state_space.setBounds(rv_bounds)
+    state_space = _state_space(bounds, rotate, radius_m)
 
     def to_pose(state) -> NDArray[np.float64]:
         T = np.eye(4)
@@ -125,17 +114,6 @@ def _solve(
             T[:3, :3] = R_fixed
             T[:3, 3] = (state[0], state[1], state[2])
         return T
-
-    def set_state(state, T: NDArray[np.float64]) -> None:
-        p = T[:3, 3]
-        if rotate:
-            state.setXYZ(float(p[0]), float(p[1]), float(p[2]))
-            x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
-            q = state.rotation()
-            q.x, q.y, q.z, q.w = float(x), float(y), float(z), float(w)
-        else:
-            for i in range(3):
-                state[i] = float(p[i])
 
     checks = [0]
 
@@ -150,16 +128,7 @@ def _solve(
         min(float(resolution_m) / state_space.getMaximumExtent(), 1.0)
     )
     si.setup()
-    start, goal = state_space.allocState(), state_space.allocState()
-    set_state(start, np.asarray(T_start, dtype=float))
-    set_state(goal, np.asarray(T_goal, dtype=float))
-
-    pdef = ob.ProblemDefinition(si)
-    pdef.setStartAndGoalStates(start, goal)
-    for T in lead_ins:
-        state = state_space.allocState()
-        set_state(state, T)
-        pdef.addStartState(state)
+    pdef = _problem(si, state_space, rotate, T_start, T_goal, lead_ins)
     status = solve_rrt_connect(
         si, pdef, checks, max(1, int(CHECKS_PER_RRT_S * time_s)), time_s, deadline=deadline
     )
@@ -169,6 +138,69 @@ def _solve(
     if simplify:
         og.PathSimplifier(si).simplifyMax(path)
     poses = np.array([to_pose(path.getState(i)) for i in range(path.getStateCount())])
+    return _pinned_ends(poses, rotate, T_start, T_goal, lead_ins), str(status), checks[0]
+
+
+def _state_space(bounds: NDArray[np.float64], rotate: bool, radius_m: float):
+    """OMPL's SE(3) space (rotation weighted by twice ``radius_m``) or R3, in ``bounds``."""
+    rv_bounds = ob.RealVectorBounds(3)
+    for i in range(3):
+        rv_bounds.setLow(i, float(bounds[0, i]))
+        rv_bounds.setHigh(i, float(bounds[1, i]))
+    if rotate:
+        state_space = ob.SE3StateSpace()
+        state_space.setBounds(rv_bounds)
+        state_space.setSubspaceWeight(1, max(2.0 * float(radius_m), 1e-6))
+    else:
+        state_space = ob.RealVectorStateSpace(3)
+        state_space.setBounds(rv_bounds)
+    return state_space
+
+
+def _set_state(state, T: NDArray[np.float64], rotate: bool) -> None:
+    """Write the pose T (4, 4) into an OMPL state (its position only when not ``rotate``)."""
+    p = T[:3, 3]
+    if rotate:
+        state.setXYZ(float(p[0]), float(p[1]), float(p[2]))
+        x, y, z, w = Rotation.from_matrix(T[:3, :3]).as_quat()
+        q = state.rotation()
+        q.x, q.y, q.z, q.w = float(x), float(y), float(z), float(w)
+    else:
+        for i in range(3):
+            state[i] = float(p[i])
+
+
+def _problem(
+    si,
+    state_space,
+    rotate: bool,
+    T_start: NDArray[np.float64],
+    T_goal: NDArray[np.float64],
+    lead_ins: list[NDArray[np.float64]],
+):
+    """The problem definition: start, goal, and each lead-in as an extra start state."""
+    start, goal = state_space.allocState(), state_space.allocState()
+    _set_state(start, np.asarray(T_start, dtype=float), rotate)
+    _set_state(goal, np.asarray(T_goal, dtype=float), rotate)
+
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(start, goal)
+    for T in lead_ins:
+        state = state_space.allocState()
+        _set_state(state, T, rotate)
+        pdef.addStartState(state)
+    return pdef
+
+
+def _pinned_ends(
+    poses: NDArray[np.float64],
+    rotate: bool,
+    T_start: NDArray[np.float64],
+    T_goal: NDArray[np.float64],
+    lead_ins: list[NDArray[np.float64]],
+) -> NDArray[np.float64]:
+    """The solution's poses, from a lead-in through the straight motion to it, with
+    their ends pinned exactly to ``T_start`` and ``T_goal``."""
     # A path from a lead-in starts with the straight motion to it.
     if lead_ins:
         gaps = [float(np.linalg.norm(poses[0, :3, 3] - T[:3, 3])) for T in lead_ins]
@@ -182,4 +214,4 @@ def _solve(
         poses[-1] = T_goal
     else:
         poses[-1, :3, 3] = np.asarray(T_goal, dtype=float)[:3, 3]
-    return poses, str(status), checks[0]
+    return poses
