@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from furniplan.errors import ConfigError
-from furniplan.motion.kernels import ur_ik
+from furniplan.motion.ik_kernels import ur_ik
 from furniplan.robot.arm import ARM_NAMES, arm_model
 from furniplan.robot.kinematics import (
     ArmKinematics,

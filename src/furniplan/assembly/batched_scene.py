@@ -1,6 +1,6 @@
 """The fast validity test of an ``ArmScene``: many configurations per call.
 
-The numba kernels (``motion/kernels.py``) pose the arm for each configuration
+The numba kernels (``motion/validity_kernel.py``) pose the arm for each configuration
 and clear every pair they can with conservative bounds: capsules holding the
 arm's primitives, convex bounds of the parts. The few pairs they cannot clear
 are decided here by the exact coal test on the real shapes, the same call the
@@ -21,7 +21,8 @@ from numpy.typing import NDArray
 
 from furniplan.assembly.part_shapes import Carried, PartShape
 from furniplan.geometry.coal_mesh import transform3s
-from furniplan.motion import kernels as K
+from furniplan.motion import validity_kernel as K
+from furniplan.motion.pose_kernels import shape_poses
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import _dh_constant
 from furniplan.robot.link_shapes import PEDESTAL, primitive_arrays
@@ -180,7 +181,7 @@ class BatchedCheck:
         scene, arm = self.scene, self.scene.arm
         other_geoms = [] if scene.other is None else scene.other.geoms
         C, T_base, frame, T_link = self._arm[:4]
-        K.shape_poses(q, C, T_base, frame, T_link, self._T, self._T_flange)
+        shape_poses(q, C, T_base, frame, T_link, self._T, self._T_flange)
         tfs: dict[int, coal.Transform3s] = {}
 
         def moving(a: int) -> tuple[coal.CollisionGeometry, coal.Transform3s]:

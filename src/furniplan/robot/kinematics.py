@@ -25,8 +25,8 @@ import numpy as np
 import ur_analytic_ik
 from numpy.typing import ArrayLike, NDArray
 
-from furniplan.motion.kernels import ik_on_branch as compiled_ik_on_branch
-from furniplan.motion.kernels import on_branch
+from furniplan.motion.ik_kernels import ik_on_branch as compiled_ik_on_branch
+from furniplan.motion.ik_kernels import on_branch
 from furniplan.robot.arm import ArmModel
 
 _TWO_PI = 2.0 * np.pi
@@ -225,7 +225,7 @@ class ArmKinematics:
         answer as filtering ``ik(T_world_tcp, q_ref)``, with less work per call (paths
         followed by IK call it for every few millimetres).
 
-        Solved first by the compiled closed form (``kernels.ur_ik``, each solution
+        Solved first by the compiled closed form (``ik_kernels.ur_ik``, each solution
         checked by forward kinematics); where that finds none on the branch (a wrist
         singularity, a pose it does not reach to its tolerance), by ``ur_analytic_ik``."""
         T_base_flange = np.ascontiguousarray(self.T_base_world @ T_world_tcp @ self.T_tcp_flange)

@@ -12,7 +12,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from furniplan.config import Tolerances
-from furniplan.motion.kernels import max_displacement, shape_poses
+from furniplan.motion.pose_kernels import shape_poses
+from furniplan.motion.reach_kernels import max_displacement
 from furniplan.robot.kinematics import ArmKinematics, _dh_constant
 from furniplan.robot.link_shapes import (
     PEDESTAL,
