@@ -53,7 +53,7 @@ def example(request, tmp_path_factory):
     assert demo.returncode == 0, demo.stdout + demo.stderr
     assert "MuJoCo validation: OK" in demo.stdout
     page = out / "plan.html"
-    assert f"open {page.resolve()}" in demo.stdout.replace("\n", "")
+    assert f"open {page.absolute()}" in demo.stdout.replace("\n", "")
     assert 0 < page.stat().st_size < 20e6
     assert {f.name for f in out.iterdir()} == {
         "plan.json", "plan.html", "exploded.png", "storyboard.png", ".furniplan-outputs"

@@ -179,7 +179,7 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
             ),
             console,
         )
-    page = (args.out / "plan.html").resolve()
+    page = Path(args.out / "plan.html").absolute()  # the name, not the set it links to now
     console.print(f"demo: open {page} in a browser to watch the plan")
     return code
 
