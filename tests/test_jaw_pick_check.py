@@ -14,7 +14,7 @@ import numpy as np
 import trimesh
 from fixtures_geometry import assembly_from_meshes, box, difference
 
-from furniplan.robot.antipodal import _square_at_tcp, antipodal_candidates
+from furniplan.robot.antipodal import _pad_patches, _square_at_tcp, antipodal_candidates
 from furniplan.robot.tool import ROBOTIQ_2F85
 from furniplan.sim.replay import _jaws_on_surface
 
@@ -68,7 +68,33 @@ def test_grasps_across_the_bore_are_kept_and_every_grasp_found_is_square() -> No
     assert grasps
     found = np.array([c.grasp.T_part_tcp for c in grasps])
     found_w = np.array([c.grasp.width_m for c in grasps])
-    assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, found, found_w).all()
+    # Over the pads' faces (a grasp by the fingertips at the post's end has its TCP
+    # beyond the part): every pad point that touches meets a square face.
+    assert _pad_patches(part.mesh, ROBOTIQ_2F85, found, found_w)[0].all()
+    pad = (ROBOTIQ_2F85.pad_width_m, ROBOTIQ_2F85.pad_length_m)
     for T, w in zip(found, found_w, strict=True):
-        miss_mm, angle_deg = _jaws_on_surface(part.mesh, T, ROBOTIQ_2F85.approach_width_m(w))
+        opening = ROBOTIQ_2F85.approach_width_m(w)
+        miss_mm, angle_deg = _jaws_on_surface(part.mesh, T, opening, pad)
         assert miss_mm <= 1.0 and angle_deg < 0.25
+
+
+def test_the_pad_check_over_the_pads_meets_the_post_by_the_fingertips() -> None:
+    mesh = bored_post()
+    pad = (ROBOTIQ_2F85.pad_width_m, ROBOTIQ_2F85.pad_length_m)
+    # Across the post, the approach down onto its top end, the TCP 10 mm above it: the
+    # pads' lower 8 mm hold the post, the axis through the TCP misses it.
+    T = across(0.0)
+    T[:3, 3] = [0.0, 0.0, 0.04]
+    assert _jaws_on_surface(mesh, T, 0.04)[0] == float("inf")
+    miss_mm, angle_deg = _jaws_on_surface(mesh, T, 0.04, pad)
+    assert miss_mm == 0.0 and angle_deg < 0.25
+    ok, centre, r_eff, overlap = _pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))
+    assert ok[0] and abs(overlap[0] - 0.009) < 1e-9  # three 3 mm rows of pad points
+    assert abs(centre[0, 2] - 0.0265) < 1e-6  # the middle of those rows, below the TCP
+    assert 0.0 < r_eff[0] < 0.5 * ROBOTIQ_2F85.pad_width_m
+    # Only 4 mm of the pads on the post: too little.
+    T[:3, 3] = [0.0, 0.0, 0.044]
+    assert not _pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))[0][0]
+    # Jaws opened narrower than the post: the pads start inside it.
+    T[:3, 3] = [0.0, 0.0, 0.04]
+    assert _jaws_on_surface(mesh, T, 0.02, pad)[0] > 1.0

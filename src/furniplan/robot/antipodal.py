@@ -16,6 +16,15 @@ holds the part: both pads pressing with the data sheet's grip force resist
 the part's weight and the insertion push (tangential) and the weight's torque
 about the grasp axis (torsion), whatever the part's orientation.
 
+The pads may hold a part with part of their faces: a part lower than half the
+pads, lying on the floor, is held by the pads' tips, the TCP (at the pads'
+centre) beyond the part, the tips ``_TIP_LOW_M`` short of its far side, when the
+faces span ``_MIN_OVERLAP_M`` of the pads at least. Every grasp kept is checked
+over a grid of points on each pad (``_pad_patches``): closing from the jaws'
+opening, each pad meets faces square to the axis where it first touches the
+part, and the torsion is checked on that contact patch (its mean radius, about
+the axis through its centre).
+
 Ranking (higher is better): the grasp axis near the centroid, pads fully on
 the part, and, more weakly, the tool standing out of the assembly and up.
 """
@@ -48,6 +57,10 @@ _MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slive
 _PAD_GRID = 3  # pad points per side checked on the part, per direction
 _SQUARE_DEG = 0.2  # the grasp axis square to the faces it meets (the simulator: 0.25°)
 _TIP_ROOM_M = 0.006  # fingertips stop this short of a part's far side (to lie on it)
+_TIP_LOW_M = 0.0035  # or, for a part too thin for that, this short (the staging clearance 3 mm)
+_MIN_OVERLAP_M = 0.008  # a fingertip grasp's pads cover the faces this far along the fingers
+_PATCH_GRID = (4, 12)  # pad points across (TCP y) and along (TCP z) each pad, contact patch
+_PATCH_TOL_M = 2e-4  # pad points this near the pad's first contact touch the part
 _ROUNDS = 3  # rounds of ``max_pairs`` pairs tried while grasps work on too few pairs
 _MAX_ROUNDS = 8  # and while every grasp found is blocked where the part is held
 _ENOUGH_PAIRS = 6  # grasp centres that end the rounds
@@ -291,11 +304,16 @@ def _intrinsic(
     checker = _SelfClearance(part)
     torque_ok = _torque_limit(part, tool, friction)
 
-    def attempt(T: NDArray[np.float64], w: float, ax: NDArray[np.float64], cover: float) -> str:
+    weight = part.volume_m3 * friction.density_kg_m3 * G_M_S2
+
+    def attempt(
+        T: NDArray[np.float64], w: float, ax: NDArray[np.float64], cover: float,
+        torque: bool = True,
+    ) -> str:  # fmt: skip
         """What keeps one grasp frame from working on the part alone ("" if nothing)."""
         rep.tried += 1
         deadline.check(f"antipodal grasps of {part.name!r}: {rep.tried} tried")
-        if not torque_ok(float(np.linalg.norm(np.cross(-T[:3, 3], ax)))):
+        if torque and not torque_ok(float(np.linalg.norm(np.cross(-T[:3, 3], ax)))):
             return "friction"
         if cover <= 0.0:
             return "empty space beside the part (the pads miss it)"
@@ -334,6 +352,8 @@ def _intrinsic(
             kept.append((which[k], frames[k], float(widths[k]), lev, float(covers[k])))
         # Each working grasp whose fingertips reach past the part's far side, also drawn
         # back: lying on that side, the part is picked with the fingers above the floor.
+        # A part thinner than the pads is then held by the pads' tips alone (the TCP,
+        # at the pads' centre, beyond the part), over ``_MIN_OVERLAP_M`` at least.
         good = [k for k, why in enumerate(results) if not why]
         shallow = _tip_shift(mesh, tool, np.array([frames[k] for k in good]).reshape(-1, 4, 4),
                              widths[good])  # fmt: skip
@@ -341,23 +361,29 @@ def _intrinsic(
         drawn_T = np.array([T for _, T in drawn]).reshape(-1, 4, 4)
         drawn_w = widths[[k for k, _ in drawn]]
         drawn_cover = _pad_cover(mesh, tool, drawn_T, drawn_w)
-        # Each pad on the faces over a third of its length, at least.
-        drawn_each = _pad_cover(mesh, tool, drawn_T, drawn_w, each=True)
-        for (k, T), cover, least in zip(drawn, drawn_cover, drawn_each, strict=True):
-            if least < 1.0 / _PAD_GRID - 1e-9:
-                continue
-            if not attempt(T, float(widths[k]), axis[which[k]], float(cover)):
+        for (k, T), cover in zip(drawn, drawn_cover, strict=True):
+            # The torque is checked on the pads' contact patch below.
+            if not attempt(T, float(widths[k]), axis[which[k]], 1.0, torque=False):
                 lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
                 kept.append((which[k], T, float(widths[k]), lev, float(cover)))
-        # The pads close along the grasp axis through the TCP: where each first meets the
-        # part it must meet a face square (the simulator checks the same, to 0.25°).
+        # Each pad closes from the jaws' opening along the grasp axis at every point of
+        # its face: where it first meets the part it must meet faces square to the axis
+        # (the simulator checks the same, to 0.25°), over a patch ``_MIN_OVERLAP_M``
+        # long at least, and the torsional friction of that patch must hold the
+        # weight's torque about the grasp axis through the patch's centre.
         if kept:
-            square = _square_at_tcp(
-                mesh, tool, np.array([k[1] for k in kept]), np.array([k[2] for k in kept])
-            )
+            Ts, ws = np.array([k[1] for k in kept]), np.array([k[2] for k in kept])
+            square, centre_p, r_eff, _ = _pad_patches(mesh, tool, Ts, ws)
             if not square.all():
                 rep.blockers.add("the part itself")  # slanted where the pads close
-            kept = [k for k, ok in zip(kept, square, strict=True) if ok]
+            lev_p = np.linalg.norm(np.cross(-centre_p, Ts[:, :3, 0]), axis=1)
+            held_p = square & (weight * lev_p <= 2.0 * friction.mu * tool.grip_force_n * r_eff)
+            rep.turned += int(np.sum(square & ~held_p))
+            kept = [
+                (k[0], k[1], k[2], float(lp), k[4])
+                for k, ok, lp in zip(kept, held_p, lev_p, strict=True)
+                if ok
+            ]
         return kept
 
     # Pairs in rounds, each spread over the families of pairs not tried yet, until
@@ -414,6 +440,100 @@ def _square_at_tcp(
     facing = np.einsum("ij,ij->i", mesh.face_normals[tri], out[ray])
     ok[ray] = (dist <= np.r_[half, half][ray]) & (facing >= np.cos(np.radians(_SQUARE_DEG)))
     return np.asarray(ok[:n] & ok[n:])
+
+
+def _pad_patches(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Where the pads of each grasp ``T`` (n, 4, 4) T_part_tcp, gripping ``w`` (n,)
+    wide, hold the part: (ok, centre, r_eff, overlap).
+
+    Each pad closes from the jaws' opening towards the TCP along the grasp axis; a
+    grid of points over its face (``_PATCH_GRID``, each a cell's centre) meets the
+    part where it first does from outside (a bore or pocket between the pads is
+    never touched). A pad point that starts inside the part is a miss. The pad
+    stops at its first contact; its patch is the points touching within
+    ``_PATCH_TOL_M`` of it. ok: every patch point on both pads meets a face that
+    faces it, square to the axis within ``_SQUARE_DEG``, each pad's contact
+    ``w``/2 from the TCP (to 0.5 mm), and the points both pads touch span
+    ``_MIN_OVERLAP_M`` along the fingers. centre (n, 3): the middle of the points
+    both pads touch, in the part frame, on the grasp axis's line; r_eff (n,): the
+    mean distance of those points from it (the pads' torsional friction is μ F
+    r_eff each), at most the whole pad's (``_r_eff``); overlap (n,): their span
+    along the fingers, a cell's length per row, metres."""
+    n = len(T)
+    ok = np.zeros(n, dtype=bool)
+    centre = np.zeros((n, 3))
+    r_eff = np.zeros(n)
+    overlap = np.zeros(n)
+    if not n:
+        return ok, centre, r_eff, overlap
+    ny, nz = _PATCH_GRID
+    gy = ((np.arange(ny) + 0.5) / ny - 0.5) * tool.pad_width_m
+    gz = ((np.arange(nz) + 0.5) / nz - 0.5) * tool.pad_length_m
+    YY, ZZ = np.meshgrid(gy, gz, indexing="ij")
+    off = np.stack([YY.ravel(), ZZ.ravel()], axis=1)  # (k, 2)
+    k = len(off)
+    x, y, z, c = T[:, :3, 0], T[:, :3, 1], T[:, :3, 2], T[:, :3, 3]
+    half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
+    touch = np.zeros((2, n, k), dtype=bool)
+    depth = np.full((2, n, k), -np.inf)  # along the pad's outward side, from the TCP plane
+    square = np.ones((2, n, k), dtype=bool)
+    inside = np.zeros((2, n, k), dtype=bool)
+    # Rays from far outside each pad point, inwards: the last surface before the open
+    # pad says whether the pad starts inside the part, the first after it is where
+    # the pad meets the part.
+    far = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))) + 0.01
+    for side, s in enumerate((1.0, -1.0)):
+        out = s * x  # (n, 3) the pad's side
+        base = c[:, None] + off[None, :, :1] * y[:, None] + off[None, :, 1:] * z[:, None]
+        start = (base + (half[:, None, None] + far) * out[:, None]).reshape(-1, 3)
+        d = np.repeat(-out, k, axis=0)
+        hit, ray, tri = mesh.ray.intersects_location(start, d, multiple_hits=True)
+        ray = np.asarray(ray, dtype=np.int64)
+        t = np.einsum("ij,ij->i", hit - start[ray], d[ray]) if len(ray) else np.zeros(0)
+        facing = np.einsum("ij,ij->i", mesh.face_normals[tri], -d[ray]) if len(ray) else t
+        lim = far + np.repeat(half, k)
+        flat_touch = np.zeros(n * k, dtype=bool)
+        flat_depth = np.full(n * k, -np.inf)
+        flat_sq = np.ones(n * k, dtype=bool)
+        flat_in = np.zeros(n * k, dtype=bool)
+        before = t < far - 1e-9
+        if before.any():
+            rb, tb, fb = ray[before], t[before], facing[before]
+            order = np.lexsort((-tb, rb))
+            rb, fb = rb[order], fb[order]
+            last = np.r_[True, rb[1:] != rb[:-1]]
+            flat_in[rb[last]] = fb[last] > 0.0  # entered and not left: the pad starts inside
+        keep = (t >= far - 1e-9) & (t <= lim[ray])
+        ray, t, facing = ray[keep], t[keep], facing[keep]
+        order = np.lexsort((t, ray))
+        ray, t, facing = ray[order], t[order], facing[order]
+        first = np.r_[True, ray[1:] != ray[:-1]] if len(ray) else np.zeros(0, dtype=bool)
+        r1, t1, f1 = ray[first], t[first], facing[first]
+        flat_touch[r1] = f1 > 0.0
+        flat_in[r1] |= f1 <= 0.0  # the first surface met faces away: the pad starts inside
+        flat_depth[r1] = lim[r1] - t1
+        flat_sq[r1] = f1 >= np.cos(np.radians(_SQUARE_DEG))
+        touch[side], depth[side] = flat_touch.reshape(n, k), flat_depth.reshape(n, k)
+        square[side], inside[side] = flat_sq.reshape(n, k), flat_in.reshape(n, k)
+    depth = np.where(touch, depth, -np.inf)
+    contact = depth.max(axis=2)  # (2, n) each pad's first contact, from the TCP plane
+    patch = touch & (depth >= contact[:, :, None] - _PATCH_TOL_M)
+    good = np.all(~patch | square, axis=(0, 2)) & ~inside.any(axis=(0, 2))
+    good &= np.all(np.abs(contact - 0.5 * w[None]) <= 5e-4, axis=0)
+    both = patch[0] & patch[1]
+    cell = tool.pad_length_m / nz
+    full = _r_eff(tool)
+    for i in np.flatnonzero(good & both.any(axis=1)).tolist():
+        pts = off[both[i]]
+        rows = np.unique(np.round(pts[:, 1] / cell, 3))
+        overlap[i] = len(rows) * cell
+        mid = pts.mean(axis=0)
+        centre[i] = c[i] + mid[0] * y[i] + mid[1] * z[i]
+        r_eff[i] = min(float(np.linalg.norm(pts - mid, axis=1).mean()), full)
+        ok[i] = overlap[i] >= _MIN_OVERLAP_M - 1e-9
+    return ok, centre, r_eff, overlap
 
 
 def _pairs(
@@ -537,9 +657,32 @@ def _tip_shift(
     """Each ``T`` drawn back along its approach so the fingertips stop ``_TIP_ROOM_M``
     short of the part's far side: a grasp the part can be picked with lying on
     that side, the fingers clear of the floor (the pads then cover less of the
-    faces). None where the tips stop short of it already, or where the faces do not
-    go on at the drawn-back centre: the grasp axis still meets them there."""
-    return _slide(mesh, T, w, 1.0, 0.5 * tool.pad_length_m + _TIP_ROOM_M)
+    faces). Where the faces do not go on at the drawn-back centre (a part thinner
+    than the pads), the tips stop ``_TIP_LOW_M`` short instead, the TCP beyond the
+    part: a fingertip grasp, kept when the part's faces span ``_MIN_OVERLAP_M`` of
+    the pads at least (``_pad_patches`` checks the contact). None where the tips
+    stop short of the far side already, or the part is too thin for either."""
+    half = 0.5 * tool.pad_length_m
+    out = _slide(mesh, T, w, 1.0, half + _TIP_ROOM_M)
+    n = len(T)
+    if not n:
+        return out
+    c, z = T[:, :3, 3], T[:, :3, 2]
+    far = np.full(n, np.nan)
+    near = np.full(n, np.nan)
+    for look, into in ((1.0, far), (-1.0, near)):
+        hit, ray, _ = _first_hits(mesh, c, look * z)
+        into[ray] = np.linalg.norm(hit - c[ray], axis=1)
+    for i in range(n):
+        if out[i] is not None or not (np.isfinite(far[i]) and np.isfinite(near[i])):
+            continue
+        move = half + _TIP_LOW_M - far[i]
+        if move <= 1e-4 or far[i] + near[i] - _TIP_LOW_M < _MIN_OVERLAP_M:
+            continue
+        Ti = T[i].copy()
+        Ti[:3, 3] = c[i] - move * z[i]
+        out[i] = Ti
+    return out
 
 
 def _slide(

@@ -74,36 +74,72 @@ def _cup_on_surface(mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64]) -> t
     return float(distance[0]) * 1e3, float(np.degrees(np.arccos(c)))
 
 
+PAD_GRID = (4, 12)  # points across and along each pad where the pick check closes it
+PAD_TOL_M = 2e-4  # pad points this near a pad's first contact touch the part
+
+
 def _jaws_on_surface(
-    mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64], opening_m: float
+    mesh: trimesh.Trimesh,
+    T_part_tcp: NDArray[np.float64],
+    opening_m: float,
+    pad_m: tuple[float, float] | None = None,
 ) -> tuple[float, float]:
     """(mm, deg) by which jaws open ``opening_m`` and closing at ``T_part_tcp`` miss the
     part. Each pad closes from half the opening towards the TCP along the grasp axis
     and stops at the first surface it meets from outside (a bore or pocket between
     the pads is never touched): the miss is how far beyond the open pad the part
-    goes on where the pad starts inside it (inf where the pad meets nothing), the
-    angle the largest between the axis and the faces the pads meet."""
-    x, c = T_part_tcp[:3, 0], T_part_tcp[:3, 3]
+    goes where the pad starts inside it (inf where a pad meets nothing), the angle
+    the largest between the axis and the faces the pads touch.
+
+    pad_m: (width, length) of the pads (across the grasp axis in TCP y, along the
+    fingers in TCP z); each pad then closes at a grid of ``PAD_GRID`` points over
+    its face, not only on the axis through the TCP, and touches the part at the
+    points within ``PAD_TOL_M`` of its first contact: a pad may hold the part with
+    part of its face (its tips on a part thinner than the pads)."""
+    x, y, z, c = T_part_tcp[:3, 0], T_part_tcp[:3, 1], T_part_tcp[:3, 2], T_part_tcp[:3, 3]
     half = 0.5 * opening_m
+    if pad_m is None:
+        offsets = [(0.0, 0.0)]
+    else:
+        ny, nz = PAD_GRID
+        offsets = [
+            (((i + 0.5) / ny - 0.5) * pad_m[0], ((j + 0.5) / nz - 0.5) * pad_m[1])
+            for i in range(ny)
+            for j in range(nz)
+        ]
     miss, angle = 0.0, 0.0
     for d in (x, -x):
-        hit, _, tri = mesh.ray.intersects_location(c[None], d[None], multiple_hits=True)
-        t = (np.asarray(hit, dtype=float).reshape(-1, 3) - c) @ d
-        ahead = t > 1e-9
-        t, tri = t[ahead], tri[ahead]
-        order = np.argsort(t)
-        t, tri = t[order], tri[order]
-        facing = mesh.face_normals[tri] @ d  # > 0: the surface faces the closing pad
-        inside = np.flatnonzero(t <= half)
-        if len(inside) and facing[inside[-1]] > 0.0:
-            k = int(inside[-1])
-            cos = float(np.clip(abs(facing[k]), -1.0, 1.0))
-            angle = max(angle, float(np.degrees(np.arccos(cos))))
-            continue
-        beyond = np.flatnonzero(t > half)
-        if not len(beyond):
+        touches: list[tuple[float, float]] = []  # (distance from the TCP plane, cos)
+        points = np.array([c + dy * y + dz * z for dy, dz in offsets])
+        rays = np.broadcast_to(d, points.shape)
+        hit, ray, tri = mesh.ray.intersects_location(points, rays, multiple_hits=True)
+        ray = np.asarray(ray, dtype=np.int64)
+        t_all = np.einsum("ij,j->i", np.asarray(hit, dtype=float).reshape(-1, 3) - points[ray], d)
+        for k in range(len(points)):
+            mine = (ray == k) & (t_all > 1e-9)
+            t, tri_k = t_all[mine], np.asarray(tri)[mine]
+            order = np.argsort(t)
+            t, tri_k = t[order], tri_k[order]
+            facing = mesh.face_normals[tri_k] @ d  # > 0: the surface faces the closing pad
+            inside = np.flatnonzero(t <= half)
+            if len(inside) and facing[inside[-1]] > 0.0:
+                j = int(inside[-1])
+                touches.append((float(t[j]), float(min(abs(facing[j]), 1.0))))
+                continue
+            beyond = np.flatnonzero(t > half)
+            if len(inside) or (len(beyond) and facing[beyond[0]] > 0.0):
+                # The pad starts inside the part: by how far it goes on beyond the pad.
+                if not len(beyond):
+                    return math.inf, 90.0
+                miss = max(miss, float(t[beyond[0]] - half) * 1e3)
+        if not touches:
+            if pad_m is None and miss > 0.0:
+                continue
             return math.inf, 90.0
-        miss = max(miss, float(t[beyond[0]] - half) * 1e3)  # the pad starts in the part
+        first = max(t for t, _ in touches)
+        for t, cos in touches:
+            if t >= first - PAD_TOL_M:
+                angle = max(angle, float(np.degrees(np.arccos(cos))))
     return miss, angle
 
 
@@ -341,17 +377,32 @@ class Cell:
                 grasp = _inv(T_part) @ T_tcp
                 rec = self.tools.get(h.arm, {})
                 if rec.get("kind") == "parallel":
-                    # The jaws as they open round the part just before they close on it.
-                    opening = self.timeline.jaw_width(h.arm, h.start_s - 1e-6)
-                    self.pick_errors.append(_jaws_on_surface(meshes[h.part], grasp, opening))
+                    self.pick_errors.append(self._jaws_error(h, meshes[h.part], grasp))
                 else:
                     self.pick_errors.append(_cup_on_surface(meshes[h.part], grasp))
             else:
                 grasp = h.T_part_tcp
-                self.pick_errors.append(pose_error(T_tcp @ _inv(grasp), self.initial[h.part]))
+                err = pose_error(T_tcp @ _inv(grasp), self.initial[h.part])
+                if self.tools.get(h.arm, {}).get("kind") == "parallel":
+                    # The pads close on the part where it lies: square faces under them.
+                    miss, deg = self._jaws_error(h, meshes[h.part], grasp)
+                    err = (max(err[0], miss), max(err[1], deg))
+                self.pick_errors.append(err)
             self.grasps.append(grasp)
             self.released.append(self._tcp_at(h.arm, h.end_s) @ _inv(grasp))
         self._hold_index = {id(h): k for k, h in enumerate(holds)}
+
+    def _jaws_error(
+        self, h, mesh: trimesh.Trimesh, grasp: NDArray[np.float64]
+    ) -> tuple[float, float]:  # noqa: ANN001
+        """``_jaws_on_surface`` for hold ``h``: the jaws as they open round the part just
+        before they close on it, over the pads of the arm's tool."""
+        rec = self.tools.get(h.arm, {})
+        opening = self.timeline.jaw_width(h.arm, h.start_s - 1e-6)
+        pad = None
+        if "pad_width_m" in rec and "pad_length_m" in rec:
+            pad = (float(rec["pad_width_m"]), float(rec["pad_length_m"]))  # type: ignore[arg-type]
+        return _jaws_on_surface(mesh, grasp, opening, pad)
 
     def jaw_width(self, arm: str, t: float) -> float:
         """Pads apart at time t (``Timeline.jaw_width``)."""
