@@ -91,9 +91,10 @@ def test_a_thin_back_panel_is_gripped_at_its_edge_with_the_palm_clear() -> None:
 def test_a_tube_is_paired_across_its_outer_walls_and_kept_only_where_square() -> None:
     # Dockstra's tapered leg tube: 1.6 mm walls, up to 53 mm across. Its first exits
     # are the walls; the last ones pair the outer faces across the bore. A grasp is
-    # kept only where the pads, closing from outside along the axis through the TCP,
-    # meet faces square (the simulator's pick check): where the tube tapers they do not.
-    from furniplan.robot.antipodal import _pairs, _square_at_tcp
+    # kept only where the pads, closing from outside over their faces, meet faces
+    # square (the simulator's pick check): where the tube tapers they do not, nor
+    # does a flat pad inside the tube's bore.
+    from furniplan.robot.antipodal import _pad_patches, _pairs
 
     solo, _ = alone("table_dockstra_0279", "1_part1")
     part = solo.parts[0]
@@ -104,7 +105,7 @@ def test_a_tube_is_paired_across_its_outer_walls_and_kept_only_where_square() ->
         assert_free(part, ROBOTIQ_2F85, grasps)
         frames = np.array([c.grasp.T_part_tcp for c in grasps])
         widths = np.array([c.grasp.width_m for c in grasps])
-        assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, widths).all()
+        assert _pad_patches(part.mesh, ROBOTIQ_2F85, frames, widths)[0].all()
 
 
 def test_a_refusal_from_a_finite_sample_of_grasps_is_exit_3_and_a_payload_is_exit_2() -> None:
@@ -165,8 +166,9 @@ def test_jaws_whose_fingertips_would_go_into_the_floor_are_refused_with_numbers(
 def test_jaw_grasps_meet_the_faces_square_where_the_pads_close() -> None:
     # LACK TV unit's 30 × 61 mm part has a screw bore along its middle: a ray from the
     # TCP meets the bore's wall at 57°, but the pads, closing from outside, meet the
-    # outer faces square. Every grasp kept meets faces square where its pads close.
-    from furniplan.robot.antipodal import _square_at_tcp
+    # outer faces square. Every grasp kept meets faces square where its pads close,
+    # over their faces (a grasp by the fingertips has its TCP beyond the part).
+    from furniplan.robot.antipodal import _pad_patches
 
     solo, _ = alone("tvunit_lack_0829", "1_part1")
     part = solo.parts[0]
@@ -174,4 +176,4 @@ def test_jaw_grasps_meet_the_faces_square_where_the_pads_close() -> None:
     assert_free(part, ROBOTIQ_2F85, grasps)
     frames = np.array([c.grasp.T_part_tcp for c in grasps])
     widths = np.array([c.grasp.width_m for c in grasps])
-    assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, widths).all()
+    assert _pad_patches(part.mesh, ROBOTIQ_2F85, frames, widths)[0].all()

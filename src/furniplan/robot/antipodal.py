@@ -59,8 +59,8 @@ _SQUARE_DEG = 0.2  # the grasp axis square to the faces it meets (the simulator:
 _TIP_ROOM_M = 0.006  # fingertips stop this short of a part's far side (to lie on it)
 _TIP_LOW_M = 0.0035  # or, for a part too thin for that, this short (the staging clearance 3 mm)
 _MIN_OVERLAP_M = 0.008  # a fingertip grasp's pads cover the faces this far along the fingers
-_PATCH_GRID = (4, 12)  # pad points across (TCP y) and along (TCP z) each pad, contact patch
-_PATCH_TOL_M = 2e-4  # pad points this near the pad's first contact touch the part
+_PATCH_GRID = (5, 12)  # pad points across (TCP y) and along (TCP z) each pad, contact patch
+_PATCH_TOL_M = 5e-5  # pad points this near the pad's first contact touch the part
 _ROUNDS = 3  # rounds of ``max_pairs`` pairs tried while grasps work on too few pairs
 _MAX_ROUNDS = 8  # and while every grasp found is blocked where the part is held
 _ENOUGH_PAIRS = 6  # grasp centres that end the rounds
@@ -358,14 +358,17 @@ def _intrinsic(
         shallow = _tip_shift(mesh, tool, np.array([frames[k] for k in good]).reshape(-1, 4, 4),
                              widths[good])  # fmt: skip
         drawn = [(k, T) for k, T in zip(good, shallow, strict=True) if T is not None]
+        # The torque is checked on the pads' contact patch below.
+        drawn = [
+            (k, T)
+            for k, T in drawn
+            if not attempt(T, float(widths[k]), axis[which[k]], 1.0, torque=False)
+        ]
         drawn_T = np.array([T for _, T in drawn]).reshape(-1, 4, 4)
-        drawn_w = widths[[k for k, _ in drawn]]
-        drawn_cover = _pad_cover(mesh, tool, drawn_T, drawn_w)
+        drawn_cover = _pad_cover(mesh, tool, drawn_T, widths[[k for k, _ in drawn]])
         for (k, T), cover in zip(drawn, drawn_cover, strict=True):
-            # The torque is checked on the pads' contact patch below.
-            if not attempt(T, float(widths[k]), axis[which[k]], 1.0, torque=False):
-                lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
-                kept.append((which[k], T, float(widths[k]), lev, float(cover)))
+            lev = float(np.linalg.norm(np.cross(-T[:3, 3], axis[which[k]])))
+            kept.append((which[k], T, float(widths[k]), lev, float(cover)))
         # Each pad closes from the jaws' opening along the grasp axis at every point of
         # its face: where it first meets the part it must meet faces square to the axis
         # (the simulator checks the same, to 0.25°), over a patch ``_MIN_OVERLAP_M``
@@ -378,7 +381,6 @@ def _intrinsic(
                 rep.blockers.add("the part itself")  # slanted where the pads close
             lev_p = np.linalg.norm(np.cross(-centre_p, Ts[:, :3, 0]), axis=1)
             held_p = square & (weight * lev_p <= 2.0 * friction.mu * tool.grip_force_n * r_eff)
-            rep.turned += int(np.sum(square & ~held_p))
             kept = [
                 (k[0], k[1], k[2], float(lp), k[4])
                 for k, ok, lp in zip(kept, held_p, lev_p, strict=True)
@@ -480,43 +482,33 @@ def _pad_patches(
     depth = np.full((2, n, k), -np.inf)  # along the pad's outward side, from the TCP plane
     square = np.ones((2, n, k), dtype=bool)
     inside = np.zeros((2, n, k), dtype=bool)
-    # Rays from far outside each pad point, inwards: the last surface before the open
-    # pad says whether the pad starts inside the part, the first after it is where
-    # the pad meets the part.
-    far = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))) + 0.01
-    for side, s in enumerate((1.0, -1.0)):
-        out = s * x  # (n, 3) the pad's side
-        base = c[:, None] + off[None, :, :1] * y[:, None] + off[None, :, 1:] * z[:, None]
-        start = (base + (half[:, None, None] + far) * out[:, None]).reshape(-1, 3)
-        d = np.repeat(-out, k, axis=0)
-        hit, ray, tri = mesh.ray.intersects_location(start, d, multiple_hits=True)
-        ray = np.asarray(ray, dtype=np.int64)
-        t = np.einsum("ij,ij->i", hit - start[ray], d[ray]) if len(ray) else np.zeros(0)
-        facing = np.einsum("ij,ij->i", mesh.face_normals[tri], -d[ray]) if len(ray) else t
-        lim = far + np.repeat(half, k)
-        flat_touch = np.zeros(n * k, dtype=bool)
-        flat_depth = np.full(n * k, -np.inf)
-        flat_sq = np.ones(n * k, dtype=bool)
-        flat_in = np.zeros(n * k, dtype=bool)
-        before = t < far - 1e-9
-        if before.any():
-            rb, tb, fb = ray[before], t[before], facing[before]
-            order = np.lexsort((-tb, rb))
-            rb, fb = rb[order], fb[order]
-            last = np.r_[True, rb[1:] != rb[:-1]]
-            flat_in[rb[last]] = fb[last] > 0.0  # entered and not left: the pad starts inside
-        keep = (t >= far - 1e-9) & (t <= lim[ray])
-        ray, t, facing = ray[keep], t[keep], facing[keep]
-        order = np.lexsort((t, ray))
-        ray, t, facing = ray[order], t[order], facing[order]
-        first = np.r_[True, ray[1:] != ray[:-1]] if len(ray) else np.zeros(0, dtype=bool)
-        r1, t1, f1 = ray[first], t[first], facing[first]
-        flat_touch[r1] = f1 > 0.0
-        flat_in[r1] |= f1 <= 0.0  # the first surface met faces away: the pad starts inside
-        flat_depth[r1] = lim[r1] - t1
-        flat_sq[r1] = f1 >= np.cos(np.radians(_SQUARE_DEG))
-        touch[side], depth[side] = flat_touch.reshape(n, k), flat_depth.reshape(n, k)
-        square[side], inside[side] = flat_sq.reshape(n, k), flat_in.reshape(n, k)
+    # Each pad point closes from the open pad inwards over the opening's half; only
+    # the triangles near the pads are tested (the open pads are free of the part:
+    # ``_SelfClearance``; a first surface met that faces away still counts as the
+    # pad starting inside).
+    tris = mesh.triangles
+    t_lo, t_hi = tris.min(axis=1), tris.max(axis=1)
+    normals = mesh.face_normals
+    corner = np.array([[a, b, e] for a in (-1, 1) for b in (-1, 1) for e in (-1, 1)], float)
+    for i in range(n):
+        reach = np.array([half[i] + 1e-3, 0.5 * tool.pad_width_m, 0.5 * tool.pad_length_m])
+        box = c[i] + (corner * reach) @ np.stack([x[i], y[i], z[i]])
+        near = np.flatnonzero(
+            np.all(t_lo <= box.max(axis=0) + 1e-6, axis=1)
+            & np.all(t_hi >= box.min(axis=0) - 1e-6, axis=1)
+        )
+        if not len(near):
+            continue
+        for side, s in enumerate((1.0, -1.0)):
+            out = s * x[i]
+            start = c[i] + half[i] * out + off[:, :1] * y[i] + off[:, 1:] * z[i]
+            t, tri = _segment_first_hits(tris[near], start, -out, half[i])
+            hit = np.isfinite(t)
+            facing = normals[near][tri[hit]] @ out
+            touch[side, i, hit] = facing > 0.0
+            inside[side, i, hit] = facing <= 0.0
+            depth[side, i, hit] = half[i] - t[hit]
+            square[side, i, hit] = facing >= np.cos(np.radians(_SQUARE_DEG))
     depth = np.where(touch, depth, -np.inf)
     contact = depth.max(axis=2)  # (2, n) each pad's first contact, from the TCP plane
     patch = touch & (depth >= contact[:, :, None] - _PATCH_TOL_M)
@@ -534,6 +526,27 @@ def _pad_patches(
         r_eff[i] = min(float(np.linalg.norm(pts - mid, axis=1).mean()), full)
         ok[i] = overlap[i] >= _MIN_OVERLAP_M - 1e-9
     return ok, centre, r_eff, overlap
+
+
+def _segment_first_hits(
+    tris: NDArray[np.float64], origins: NDArray[np.float64], d: NDArray[np.float64], t_max: float
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """(t, triangle) of each ray's nearest hit of ``tris`` (m, 3, 3) from ``origins``
+    (k, 3) along ``d`` (3,) within (0, t_max] (t inf where none; Möller–Trumbore)."""
+    e1, e2 = tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+    pv = np.cross(d, e2)  # (m, 3)
+    det = np.einsum("ij,ij->i", e1, pv)
+    good = np.abs(det) > 1e-15
+    inv = np.where(good, 1.0 / np.where(good, det, 1.0), 0.0)
+    tv = origins[:, None] - tris[None, :, 0]  # (k, m, 3)
+    u = np.einsum("kmj,mj->km", tv, pv) * inv
+    qv = np.cross(tv, e1[None])
+    v = (qv @ d) * inv
+    t = np.einsum("kmj,mj->km", qv, e2) * inv
+    ok = good & (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1.0 + 1e-9) & (t > 1e-9) & (t <= t_max)
+    t = np.where(ok, t, np.inf)
+    tri = np.argmin(t, axis=1)
+    return t[np.arange(len(t)), tri], tri
 
 
 def _pairs(

@@ -74,8 +74,8 @@ def _cup_on_surface(mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64]) -> t
     return float(distance[0]) * 1e3, float(np.degrees(np.arccos(c)))
 
 
-PAD_GRID = (4, 12)  # points across and along each pad where the pick check closes it
-PAD_TOL_M = 2e-4  # pad points this near a pad's first contact touch the part
+PAD_GRID = (5, 12)  # points across and along each pad where the pick check closes it
+PAD_TOL_M = 5e-5  # pad points this near a pad's first contact touch the part
 
 
 def _jaws_on_surface(
