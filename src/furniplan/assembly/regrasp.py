@@ -24,6 +24,7 @@ from furniplan.assembly.cartesian import follow
 from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanContext
 from furniplan.assembly.next_arm import NextArm, room
 from furniplan.assembly.scene import ArmScene
+from furniplan.geometry.poses import segment_frame
 from furniplan.plan import Event
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.grasp import Grasp
@@ -69,15 +70,7 @@ def _corridor(ctx: PlanContext, arm: str, name: str) -> MeshPose:
     p0 = ctx.plan.finishing_path(name)[0]
     a = p0[:3, :3] @ ctx.shapes[name].centre + p0[:3, 3]
     b = np.asarray(ctx.workcell.shoulder_centre(arm), dtype=float)
-    axis = b - a
-    length = max(float(np.linalg.norm(axis)), 1e-6)
-    z = axis / length
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
-    T[:3, 3] = 0.5 * (a + b)
+    T, length = segment_frame(a, b)
     return coal.Capsule(_CORRIDOR_RADIUS_M, length), T
 
 

@@ -32,3 +32,18 @@ def invert(T: Pose) -> Pose:
 def transform_points(T: Pose, points: NDArray[np.float64]) -> NDArray[np.float64]:
     """Apply pose ``T`` to (n, 3) points."""
     return points @ T[:3, :3].T + T[:3, 3]
+
+
+def segment_frame(p0: NDArray[np.float64], p1: NDArray[np.float64]) -> tuple[Pose, float]:
+    """The frame of a segment p0 → p1 (3,): z along it, origin at its middle; and its length
+    (a segment shorter than 1 µm keeps that much, so z stays defined)."""
+    axis = p1 - p0
+    length = max(float(np.linalg.norm(axis)), 1e-6)
+    z = axis / length
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, 3] = 0.5 * (p0 + p1)
+    return T, length

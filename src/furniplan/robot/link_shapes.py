@@ -16,6 +16,7 @@ import coal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from furniplan.geometry.poses import segment_frame
 from furniplan.motion import primitives as P
 from furniplan.robot.arm import ArmModel
 from furniplan.robot.tool import Tool
@@ -73,16 +74,7 @@ def _segment(
     name: str, link: int, kind: str, radius: float, p0: ArrayLike, p1: ArrayLike
 ) -> LinkShape:
     """A primitive whose axis runs from p0 to p1 (link frame, metres)."""
-    p0, p1 = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
-    axis = p1 - p0
-    length = float(np.linalg.norm(axis))
-    z = axis / length
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
-    T[:3, 3] = 0.5 * (p0 + p1)
+    T, length = segment_frame(np.asarray(p0, dtype=float), np.asarray(p1, dtype=float))
     return LinkShape(name, link, kind, radius, 0.5 * length, T)
 
 
