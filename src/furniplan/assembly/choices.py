@@ -5,12 +5,16 @@ the holding arm; ``next_choice`` changes them after a failed step."""
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from furniplan.assembly.context import PlanContext
 from furniplan.assembly.failures import StepFailed
 from furniplan.assembly.grasp_choice import GraspChoice
-from furniplan.assembly.next_arm import blocked_by
+from furniplan.assembly.next_arm import NextArm, blocked_by, next_arm_paths, room
+from furniplan.assembly.regrasp import blocks, next_part_sweep
+from furniplan.geometry.poses import invert
+from furniplan.robot.grasp import Grasp
 
 _LOG = logging.getLogger(__name__)
 
@@ -22,7 +26,10 @@ class Choices:
     arms: dict[int, str] = field(default_factory=dict)
     grasp_rank: dict[str, int] = field(default_factory=dict)
     swapped: set[int] = field(default_factory=set)
-    flipped: bool = False  # the first step's arm is the second arm
+    # The arm placing the first step (an index into the arm names), chosen before the
+    # first attempt by looking ahead at the second step; ``flipped`` starts with the other.
+    first: int = 0
+    flipped: bool = False  # the first step's arm is the other one than ``first``
     # Steps after which the holding arm must regrasp; and those where it did.
     regrasp: set[int] = field(default_factory=set)
     regrasped: set[int] = field(default_factory=set)
@@ -34,17 +41,67 @@ class Choices:
 
 
 def arms_for(order: tuple[str, ...], choices: Choices, names: tuple[str, ...]) -> list[str]:
-    """The placing arm of every step: alternate (from the first arm, or the second
+    """The placing arm of every step: alternate (from the ``first`` arm, or the other
     when flipped), except where a step was swapped."""
     out: list[str] = []
     for i in range(len(order)):
         if i in choices.arms:
             out.append(choices.arms[i])
         elif not out:
-            out.append(names[1] if choices.flipped else names[0])
+            out.append(names[(choices.first + choices.flipped) % 2])
         else:
             out.append(names[1] if out[-1] == names[0] else names[0])
     return out
+
+
+def _hold_leaves_way(
+    ctx: PlanContext, part: str, arm: str, grasps: Sequence[Grasp], nxt: NextArm
+) -> bool:
+    """Whether ``arm`` holds ``part`` home with one of ``grasps`` on some IK branch free
+    of the floor, itself and the parts placed before, clear of the next part's sweep
+    and leaving the next arm a way (a path of ``nxt``). Sampled as ``room`` is: a
+    preference, not a proof."""
+    order = ctx.plan.assembly_order
+    before = {n: ctx.plan.finishing_path(n)[-1] for n in order[: order.index(part)]}
+    T_final = ctx.plan.finishing_path(part)[-1]
+    sweep = next_part_sweep(ctx, nxt.part)
+    prev = ctx.grips[arm]
+    try:
+        for g in grasps:
+            ctx.set_grip(arm, g.width_m)
+            scene = ctx.scene(
+                arm, None, before, phase="next_arm", carried=(part, invert(g.T_part_tcp))
+            )
+            for sol in ctx.kin[arm].ik(T_final @ g.T_part_tcp):
+                if scene.first_invalid(sol.q[None, :]) >= 0 or blocks(ctx, arm, sol.q, sweep):
+                    continue
+                if not nxt.paths or room(ctx, arm, sol.q, nxt)[1] > 0:
+                    return True
+    finally:
+        ctx.set_grip(arm, prev)
+    return False
+
+
+def first_arm(ctx: PlanContext, grasps: GraspChoice) -> int:
+    """The arm to start with (an index into the arm names): the first, unless every way
+    it holds the first part stands in all of the second part's ways home for the
+    other arm while the second arm leaves the first arm a way (so a restart would
+    start with the second arm after the first step's holder blocked the next)."""
+    order = ctx.plan.assembly_order
+    names = ctx.workcell.arm_names
+    if len(order) < 2:
+        return 0
+
+    def leaves_room(k: int) -> bool:
+        arm, nxt_arm = names[k], names[1 - k]
+        nxt = next_arm_paths(ctx, order[1], nxt_arm, grasps.usable(order[1], nxt_arm))
+        return _hold_leaves_way(ctx, order[0], arm, grasps.usable(order[0], arm), nxt)
+
+    if leaves_room(0) or not leaves_room(1):
+        return 0
+    _LOG.debug("arm %s starts: arm %s holding %r blocks the next part", names[1], names[0],
+               order[0])  # fmt: skip
+    return 1
 
 
 def next_choice(ctx: PlanContext, grasps: GraspChoice, choices: Choices, f: StepFailed) -> bool:

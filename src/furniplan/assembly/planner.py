@@ -10,7 +10,9 @@ its arm, and the placements are planned in order. A holding arm that stands
 in the next part's way moves its grip to a placed part out of the way
 (``regrasp``, the paper's future-work grasp planner).
 
-When a placement fails: its other IK branches (inside ``place_part``), then a
+The first arm is the one whose hold of the first part leaves the other arm a
+way to bring the second home (``choices.first_arm``; arm A when both or neither
+do). When a placement fails: its other IK branches (inside ``place_part``), then a
 regrasp by the holding arm before it (only when that arm may be in the way and
 has not already tried), then the step's other grasps (passing over those whose
 every insert the holding arm surely blocks where it stands), then (early in the
@@ -43,7 +45,7 @@ from numpy.typing import NDArray
 from furniplan import deadline as command_deadline
 from furniplan.assembly.arm_staging import staging_problem
 from furniplan.assembly.attempt import attempt
-from furniplan.assembly.choices import Choices, next_choice
+from furniplan.assembly.choices import Choices, first_arm, next_choice
 from furniplan.assembly.context import PlanContext
 from furniplan.assembly.failures import OrderFailed, StepFailed
 from furniplan.assembly.grasp_choice import GraspChoice
@@ -206,7 +208,7 @@ def _plan_order(
                 partial(staging_problem, ctx, name),
             )
 
-    choices = Choices()
+    choices = Choices(first=first_arm(ctx, grasps))
     history: dict[int, list[str]] = {}
     cache = StepCache()
     budget = False
