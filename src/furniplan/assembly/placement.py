@@ -10,14 +10,16 @@ goes home first, out of P's way. The last placement also releases and retracts P
 
 Choices tried, in order: every IK branch that follows the finishing path (those
 whose end leaves the next arm a way in first: ``next_arm.py``), every IK branch
-that approaches and lifts the part, nearest pairs first (``placement_options.py``).
+that approaches and lifts the part, nearest pairs first (``placement_options.py``);
+the carries tried are spread over the inserts, two picks each first, so one insert
+start that is hard to reach does not use them all up.
 The arms' motions are laid out in time by ``timeline.py``; releasing, going home
 and regrasping are in ``letting_go.py``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,6 +54,7 @@ from furniplan.plan import Event, Segment
 from furniplan.robot.grasp import Grasp
 
 _MAX_CARRY_TRIES = 4
+_PICKS_PER_INSERT = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -227,6 +230,22 @@ def _clear_the_way(
     return s_p, s_o
 
 
+def _carry_pairs(inserts: Iterator[int]) -> Iterator[tuple[int, int]]:
+    """(insert, pick) option pairs in the order their carries are tried: the first
+    ``_PICKS_PER_INSERT`` picks of each insert (in the order given), then the other
+    picks. The carry tries are then spread over the inserts: when every carry to one
+    insert's start runs out of checks, it is that goal (its IK branch, among the parts
+    placed) that is hard to reach, and another branch's start often is not."""
+    seen: list[int] = []
+    for j in inserts:
+        seen.append(j)
+        for i in range(_PICKS_PER_INSERT):
+            yield j, i
+    for j in seen:
+        for i in range(_PICKS_PER_INSERT, IK_BRANCHES):
+            yield j, i
+
+
 def _candidate(
     ctx: PlanContext,
     arm: str,
@@ -258,45 +277,49 @@ def _candidate(
     motions: list[str] = []  # why the joint motions to an insert failed
     tries = 0
     budget = False  # a joint search ran out of checks: the failure is not proven
-    for j in leaving_room(ctx, arm, inserts, next_arm):
+    no_pick = IK_BRANCHES  # the first pick index with no pick option
+    for j, i in _carry_pairs(leaving_room(ctx, arm, inserts, next_arm)):
+        if tries >= _MAX_CARRY_TRIES:
+            break
         insert = inserts.get(j)
         if j not in entries:
             with ctx.stats.timed("carry"):
                 entries[j] = pre_insert(ctx, arm, insert, scenes.carry, extra, part,
                                         T_tcp_part, top_z)  # fmt: skip
+            if entries[j] is None:
+                motions.append("the part cannot back out along its finishing path")
         entry = entries[j]
-        if entry is None:
-            motions.append("the part cannot back out along its finishing path")
+        if entry is None or i >= no_pick:
             continue
-        for i in range(IK_BRANCHES):
-            pick = picks.get(i)
-            if pick is None or tries >= _MAX_CARRY_TRIES:
-                break
-            tries += 1
-            deadline.check(f"carry {tries} of part {part!r} by arm {arm!r}")
-            with ctx.stats.timed("carry"):
-                key = ("carry", part, arm, str(i), str(j))
-                carry = ctx.joint_path(
-                    scenes.carry, scenes.carry_coarse, arm, pick[1][-1], entry[0][0], key, extra
-                )
-            if not carry.found:
-                motions.append(f"carry: no joint path found ({carry.status})")
+        pick = picks.get(i)
+        if pick is None:
+            no_pick = i
+            continue
+        tries += 1
+        deadline.check(f"carry {tries} of part {part!r} by arm {arm!r}")
+        with ctx.stats.timed("carry"):
+            key = ("carry", part, arm, str(i), str(j))
+            carry = ctx.joint_path(
+                scenes.carry, scenes.carry_coarse, arm, pick[1][-1], entry[0][0], key, extra
+            )
+        if not carry.found:
+            motions.append(f"carry: no joint path found ({carry.status})")
+            budget = True
+            continue
+        if i not in transits:
+            with ctx.stats.timed("transit"):
+                tkey = ("transit", part, arm, str(i))
+                tr = ctx.joint_path(scenes.transit, scenes.transit_coarse, arm, q_start,
+                                    pick[0][0], tkey)  # fmt: skip
+            transits[i] = tr.q
+            if tr.q is None:
+                motions.append(f"transit: no joint path found ({tr.status})")
                 budget = True
-                continue
-            if i not in transits:
-                with ctx.stats.timed("transit"):
-                    tkey = ("transit", part, arm, str(i))
-                    tr = ctx.joint_path(scenes.transit, scenes.transit_coarse, arm, q_start,
-                                        pick[0][0], tkey)  # fmt: skip
-                transits[i] = tr.q
-                if tr.q is None:
-                    motions.append(f"transit: no joint path found ({tr.status})")
-                    budget = True
-            transit = transits[i]
-            if transit is None:
-                continue
-            assert carry.q is not None
-            return _Candidate(transit, pick[0], pick[1], carry.q, tuple(entry), insert)
+        transit = transits[i]
+        if transit is None:
+            continue
+        assert carry.q is not None
+        return _Candidate(transit, pick[0], pick[1], carry.q, tuple(entry), insert)
     if inserts.get(0) is None:
         raise PlacementFailed(
             "no IK branch follows the finishing path: " + "; ".join(reasons[:3]),
