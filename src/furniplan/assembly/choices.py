@@ -141,4 +141,28 @@ def next_choice(ctx: PlanContext, grasps: GraspChoice, choices: Choices, f: Step
     # Later steps keep alternating from the swapped one.
     for k in [k for k in choices.arms if k > f.index]:
         del choices.arms[k]
+    if f.holder is not None and f.other_arm:
+        _keep_placing(ctx, grasps, choices, f.index)
     return True
+
+
+def _keep_placing(ctx: PlanContext, grasps: GraspChoice, choices: Choices, index: int) -> None:
+    """After step ``index`` went to the arm that held the part before it (that hold stood
+    in the other arm's way): each later step whose previous part, however its arm
+    holds it (``_hold_leaves_way``), leaves the alternating arm no way home goes to
+    that same arm too, as the restart its failure would cause would have it (not
+    marked swapped: when it fails, the alternating arm is tried)."""
+    order = ctx.plan.assembly_order
+    names = ctx.workcell.arm_names
+    for j in range(index + 1, len(order)):
+        prev_arm = arms_for(order, choices, names)[j - 1]
+        alt = ctx.other(prev_arm)
+        if not grasps.usable(order[j], prev_arm):
+            continue
+        nxt = next_arm_paths(ctx, order[j], alt, grasps.usable(order[j], alt))
+        held = grasps.usable(order[j - 1], prev_arm)
+        if not _hold_leaves_way(ctx, order[j - 1], prev_arm, held, nxt):
+            _LOG.debug("step %d to arm %s: its hold of %r blocks arm %s", j + 1, prev_arm,
+                       order[j - 1], alt)  # fmt: skip
+            choices.arms[j] = prev_arm
+            choices.grasp_rank.pop(order[j], None)

@@ -17,7 +17,9 @@ regrasp by the holding arm before it (only when that arm may be in the way and
 has not already tried), then the step's other grasps (passing over those whose
 every insert the holding arm surely blocks where it stands), then (early in the
 order, once) starting with arm B, then the other arm for that step (roles
-swapped, the alternation continuing after it). Each change replans from
+swapped, the alternation continuing after it; when the swap was for a holder in
+the way, each later step whose previous part no hold of its arm leaves the
+alternating arm a way for goes to that same arm at once). Each change replans from
 the start, reusing every placement whose inputs did not change (or whose
 motions keep clear of the parts staged elsewhere). When all fail, the
 disassembly planner is asked for another order that avoids the failed
