@@ -10,12 +10,16 @@ its arm, and the placements are planned in order. A holding arm that stands
 in the next part's way moves its grip to a placed part out of the way
 (``regrasp``, the paper's future-work grasp planner).
 
-When a placement fails: its other IK branches (inside ``place_part``), then a
+The first arm is the one whose hold of the first part leaves the other arm a
+way to bring the second home (``choices.first_arm``; arm A when both or neither
+do). When a placement fails: its other IK branches (inside ``place_part``), then a
 regrasp by the holding arm before it (only when that arm may be in the way and
 has not already tried), then the step's other grasps (passing over those whose
 every insert the holding arm surely blocks where it stands), then (early in the
 order, once) starting with arm B, then the other arm for that step (roles
-swapped, the alternation continuing after it). Each change replans from
+swapped, the alternation continuing after it; when the swap was for a holder in
+the way, each later step whose previous part no hold of its arm leaves the
+alternating arm a way for goes to that same arm at once). Each change replans from
 the start, reusing every placement whose inputs did not change (or whose
 motions keep clear of the parts staged elsewhere). When all fail, the
 disassembly planner is asked for another order that avoids the failed
@@ -43,7 +47,7 @@ from numpy.typing import NDArray
 from furniplan import deadline as command_deadline
 from furniplan.assembly.arm_staging import staging_problem
 from furniplan.assembly.attempt import attempt
-from furniplan.assembly.choices import Choices, next_choice
+from furniplan.assembly.choices import Choices, first_arm, next_choice
 from furniplan.assembly.context import PlanContext
 from furniplan.assembly.failures import OrderFailed, StepFailed
 from furniplan.assembly.grasp_choice import GraspChoice
@@ -206,7 +210,7 @@ def _plan_order(
                 partial(staging_problem, ctx, name),
             )
 
-    choices = Choices()
+    choices = Choices(first=first_arm(ctx, grasps))
     history: dict[int, list[str]] = {}
     cache = StepCache()
     budget = False
