@@ -34,6 +34,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from furniplan.cli.exit_codes import ExitCode
+
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 DATA = REPO.parent / "shared" / "data"
@@ -49,7 +51,13 @@ SETTINGS: dict[str, tuple[str, list[str]]] = {
     "A=suction,B=2f85": ("A=suction,B=2f85", ["--tool", "A=suction,B=2f85", "--cup", "30"]),
     "A=2f85,B=suction": ("A=2f85,B=suction", ["--tool", "A=2f85,B=suction", "--cup", "30"]),
 }
-EXIT_KIND = {0: "planned", 1: "bad input", 2: "proven", 3: "budget", 4: "invalid"}
+EXIT_KIND = {
+    ExitCode.OK: "planned",
+    ExitCode.INPUT: "bad input",
+    ExitCode.NO_PLAN: "proven",
+    ExitCode.TIMEOUT: "budget",
+    ExitCode.INVALID: "invalid",
+}
 # Beyond the command's own --timeout, the subprocess is killed after this much more.
 GRACE_S = 120.0
 SHORT = 90  # characters of a refusal's reason in a table cell
