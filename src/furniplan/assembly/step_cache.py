@@ -20,32 +20,10 @@ from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool
 
 
-def _step_key(
-    index: int,
-    name: str,
-    arm: str,
-    grasp: Grasp,
-    states: Mapping[str, ArmState],
-    placed: Mapping[str, NDArray[np.float64]],
-    waiting: Mapping[str, NDArray[np.float64]],
-    t: float,
-    next_part: str | None,
-    regrasp: bool,
-) -> bytes:
-    """Everything a placement depends on, as bytes: equal keys give equal placements
-    (the planning is deterministic), so a restart reuses the steps it did not change."""
-    out = [f"{index}|{name}|{arm}|{next_part}|{regrasp}|{t!r}|".encode()]
-    out.append(np.asarray(grasp.T_part_tcp, dtype=float).tobytes())
-    for a in sorted(states):
-        st = states[a]
-        out.append(a.encode() + st.q.tobytes())
-        if st.holding is not None:
-            out.append(st.holding[0].encode() + np.asarray(st.holding[1], float).tobytes())
-    for group in (placed, waiting):
-        for n in sorted(group):
-            out.append(n.encode() + np.asarray(group[n], dtype=float).tobytes())
-        out.append(b"/")
-    return b"".join(out)
+def _poses(group: Mapping[str, NDArray[np.float64]]) -> bytes:
+    """Named poses as bytes, in name order, closed by a separator."""
+    out = [n.encode() + np.asarray(group[n], dtype=float).tobytes() for n in sorted(group)]
+    return b"".join(out) + b"/"
 
 
 _CARRYING = ("lift", "carry", "insert")
@@ -99,14 +77,23 @@ class StepCache:
         next_arm: str | None,
         regrasp: bool,
     ) -> tuple[bytes, bytes]:
-        """The step's key, and its key without where the waiting parts are (but which)."""
+        """The step's key, and its key without where the waiting parts are (but which).
+
+        A key holds everything a placement depends on: equal keys give equal placements
+        (the planning is deterministic), so a restart reuses the steps it did not change.
+        """
+        head = [f"{index}|{name}|{arm}|{next_part}|{regrasp}|{t!r}|".encode()]
+        head.append(np.asarray(grasp.T_part_tcp, dtype=float).tobytes())
+        for a in sorted(states):
+            st = states[a]
+            head.append(a.encode() + st.q.tobytes())
+            if st.holding is not None:
+                head.append(st.holding[0].encode() + np.asarray(st.holding[1], float).tobytes())
+        head.append(_poses(placed))
         # The next arm: this arm holds where it can come in.
         after = b"" if next_part is None else str(next_arm).encode()
-        key = _step_key(index, name, arm, grasp, states, placed, waiting, t, next_part,
-                        regrasp) + after  # fmt: skip
-        loose = _step_key(index, name, arm, grasp, states, placed, {}, t, next_part,
-                          regrasp) + after  # fmt: skip
-        loose += "|".join(sorted(waiting)).encode()
+        key = b"".join([*head, _poses(waiting), after])
+        loose = b"".join([*head, _poses({}), after, "|".join(sorted(waiting)).encode()])
         return key, loose
 
     def get(
