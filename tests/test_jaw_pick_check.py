@@ -16,7 +16,7 @@ from fixtures_geometry import assembly_from_meshes, box, difference
 
 from furniplan.robot.antipodal import _pad_patches, _square_at_tcp, antipodal_candidates
 from furniplan.robot.tool import ROBOTIQ_2F85
-from furniplan.sim.replay import _jaws_on_surface
+from furniplan.sim.grip_checks import jaws_on_surface
 
 
 def bored_post() -> trimesh.Trimesh:
@@ -44,15 +44,15 @@ def test_the_first_surface_the_tcp_sees_is_the_bore_wall_at_a_slant() -> None:
 def test_the_pick_check_meets_the_outer_faces_the_pads_close_on() -> None:
     mesh = bored_post()
     for offset in (0.0, 0.0015, -0.001):
-        miss_mm, angle_deg = _jaws_on_surface(mesh, across(offset), 0.04)
+        miss_mm, angle_deg = jaws_on_surface(mesh, across(offset), 0.04)
         assert miss_mm == 0.0 and angle_deg < 0.25
     # Jaws opened narrower than the post start inside it: a miss, by how much.
-    miss_mm, _ = _jaws_on_surface(mesh, across(0.0015), 0.02)
+    miss_mm, _ = jaws_on_surface(mesh, across(0.0015), 0.02)
     assert abs(miss_mm - 5.0) < 0.01
     # Nothing between the pads: they meet nothing.
     away = across(0.0)
     away[:3, 3] = [0.0, 0.1, 0.0]
-    assert _jaws_on_surface(mesh, away, 0.04)[0] == float("inf")
+    assert jaws_on_surface(mesh, away, 0.04)[0] == float("inf")
 
 
 def test_grasps_across_the_bore_are_kept_and_every_grasp_found_is_square() -> None:
@@ -74,7 +74,7 @@ def test_grasps_across_the_bore_are_kept_and_every_grasp_found_is_square() -> No
     pad = (ROBOTIQ_2F85.pad_width_m, ROBOTIQ_2F85.pad_length_m)
     for T, w in zip(found, found_w, strict=True):
         opening = ROBOTIQ_2F85.approach_width_m(w)
-        miss_mm, angle_deg = _jaws_on_surface(part.mesh, T, opening, pad)
+        miss_mm, angle_deg = jaws_on_surface(part.mesh, T, opening, pad)
         assert miss_mm <= 1.0 and angle_deg < 0.25
 
 
@@ -85,8 +85,8 @@ def test_the_pad_check_over_the_pads_meets_the_post_by_the_fingertips() -> None:
     # pads' lower 8 mm hold the post, the axis through the TCP misses it.
     T = across(0.0)
     T[:3, 3] = [0.0, 0.0, 0.04]
-    assert _jaws_on_surface(mesh, T, 0.04)[0] == float("inf")
-    miss_mm, angle_deg = _jaws_on_surface(mesh, T, 0.04, pad)
+    assert jaws_on_surface(mesh, T, 0.04)[0] == float("inf")
+    miss_mm, angle_deg = jaws_on_surface(mesh, T, 0.04, pad)
     assert miss_mm == 0.0 and angle_deg < 0.25
     ok, centre, r_eff, overlap = _pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))
     assert ok[0] and abs(overlap[0] - 0.009) < 1e-9  # three 3 mm rows of pad points
@@ -97,4 +97,4 @@ def test_the_pad_check_over_the_pads_meets_the_post_by_the_fingertips() -> None:
     assert not _pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))[0][0]
     # Jaws opened narrower than the post: the pads start inside it.
     T[:3, 3] = [0.0, 0.0, 0.04]
-    assert _jaws_on_surface(mesh, T, 0.02, pad)[0] > 1.0
+    assert jaws_on_surface(mesh, T, 0.02, pad)[0] > 1.0

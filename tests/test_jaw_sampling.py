@@ -25,7 +25,7 @@ import furniplan.robot.antipodal as antipodal
 from furniplan.geometry.coal_mesh import bvh, transform3s
 from furniplan.robot.antipodal import Friction, antipodal_candidates
 from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool
-from furniplan.sim.replay import _jaws_on_surface
+from furniplan.sim.grip_checks import jaws_on_surface
 
 
 def frame() -> trimesh.Trimesh:
@@ -83,7 +83,7 @@ def assert_checked(part, tool: ParallelJawTool, grasps) -> None:
         opening = tool.approach_width_m(w)
         assert not _collides(part.mesh, tool, T, opening, pads=True)
         assert not _collides(part.mesh, tool, T, w, pads=False)
-        miss_mm, angle_deg = _jaws_on_surface(part.mesh, T, opening, pad)
+        miss_mm, angle_deg = jaws_on_surface(part.mesh, T, opening, pad)
         assert miss_mm <= 1.0 and angle_deg < 0.25
         # The torque about the grasp axis through the middle of where both pads
         # touch the part, against that patch's torsional friction.

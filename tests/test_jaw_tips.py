@@ -21,7 +21,7 @@ from test_jaw_sampling import contact_patch
 
 from furniplan.robot.antipodal import _MIN_OVERLAP_M, Friction, antipodal_candidates
 from furniplan.robot.tool import ROBOTIQ_2F85
-from furniplan.sim.replay import _jaws_on_surface
+from furniplan.sim.grip_checks import jaws_on_surface
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,7 @@ def test_a_12_mm_bar_on_the_floor_is_held_by_the_fingertips(bar_under_block) -> 
         T_world = bar.T_world_part @ T
         tips = T_world[:3, 3] + 0.5 * tool.pad_length_m * T_world[:3, 2]
         assert tips[2] >= 0.002  # the floor clearance at the final pose
-        miss_mm, angle_deg = _jaws_on_surface(bar.mesh, T, tool.approach_width_m(w), pad)
+        miss_mm, angle_deg = jaws_on_surface(bar.mesh, T, tool.approach_width_m(w), pad)
         assert miss_mm <= 1.0 and angle_deg < 0.25
         centre, r_eff = contact_patch(bar.mesh, tool, T, w)
         lever = float(np.linalg.norm(np.cross(-centre, T[:3, 0])))

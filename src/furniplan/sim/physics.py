@@ -15,8 +15,9 @@ import mujoco
 import trimesh
 
 from furniplan.sim.arms import URGeometry
+from furniplan.sim.grip_checks import pose_error
 from furniplan.sim.mjcf import PartBody, Weld, build_scene
-from furniplan.sim.replay import StepState, pose_error
+from furniplan.sim.replay import StepState
 from furniplan.sim.report import Drift
 
 

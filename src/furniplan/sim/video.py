@@ -17,7 +17,7 @@ from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
 from furniplan.sim.arms import ur_geometry
-from furniplan.sim.replay import Cell
+from furniplan.sim.cell import Cell
 
 
 def render_replay(

@@ -1,0 +1,125 @@
+"""The kinematic scene of a plan, posed at any instant: arms on their trajectories,
+held parts on their tools, released parts where they were let go, the rest staged."""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from furniplan.geometry.part import Part
+from furniplan.geometry.poses import invert
+from furniplan.plan import Plan
+from furniplan.sim.arms import URGeometry
+from furniplan.sim.grip_checks import cup_on_surface, jaws_on_surface, pose_error
+from furniplan.sim.mjcf import PartBody, build_scene
+from furniplan.sim.timeline import Timeline
+
+
+class Cell:
+    """The kinematic scene of a plan, posed at any instant with ``set_time``.
+
+    parts: the parts the plan places; they start at their staging poses.
+    pick_errors: per hold of ``timeline.holds``, (mm, deg) between where the
+        grasp puts the part when suction starts and where the part is.
+    margin_m: contacts are reported from this distance apart (0: only overlaps).
+    """
+
+    def __init__(
+        self,
+        plan: Plan,
+        parts: list[Part],
+        geometry: URGeometry,
+        pieces: dict[str, tuple[trimesh.Trimesh, ...]],
+        timeline: Timeline | None = None,
+        margin_m: float = 0.0,
+    ) -> None:
+        self.timeline = timeline or Timeline(plan)
+        self.parts = parts
+        steps_by_part = {s.part: s for s in plan.steps}
+        self.tools = plan.tools
+        self.initial = {
+            p.name: np.asarray(steps_by_part[p.name].T_world_staged, float) for p in parts
+        }
+        self.scene = build_scene(
+            plan.T_world_base,
+            geometry,
+            [PartBody(p.name, pieces[p.name], self.initial[p.name]) for p in parts],
+            margin_m=margin_m,
+        )
+        # Per hold: its grasp, where it lets go of its part, and whether the pick finds
+        # the part there. The first hold of a part uses its step's grasp; a later one (a
+        # holding arm regrasping a placed part) grips the part where the cup meets it.
+        meshes = {p.name: p.mesh for p in parts}
+        self.grasps: list[NDArray[np.float64]] = []
+        self.released: list[NDArray[np.float64]] = []
+        self.pick_errors: list[tuple[float, float]] = []
+        holds = self.timeline.holds
+        for k, h in enumerate(holds):
+            prev = [i for i, g in enumerate(holds[:k]) if g.part == h.part]
+            T_tcp = self._tcp_at(h.arm, h.start_s)
+            if prev:
+                T_part = self.released[prev[-1]]
+                grasp = invert(T_part) @ T_tcp
+                rec = self.tools.get(h.arm, {})
+                if rec.get("kind") == "parallel":
+                    self.pick_errors.append(self._jaws_error(h, meshes[h.part], grasp))
+                else:
+                    self.pick_errors.append(cup_on_surface(meshes[h.part], grasp))
+            else:
+                grasp = h.T_part_tcp
+                err = pose_error(T_tcp @ invert(grasp), self.initial[h.part])
+                if self.tools.get(h.arm, {}).get("kind") == "parallel":
+                    # The pads close on the part where it lies: square faces under them.
+                    miss, deg = self._jaws_error(h, meshes[h.part], grasp)
+                    err = (max(err[0], miss), max(err[1], deg))
+                self.pick_errors.append(err)
+            self.grasps.append(grasp)
+            self.released.append(self._tcp_at(h.arm, h.end_s) @ invert(grasp))
+        self._hold_index = {id(h): k for k, h in enumerate(holds)}
+
+    def _jaws_error(
+        self, h, mesh: trimesh.Trimesh, grasp: NDArray[np.float64]
+    ) -> tuple[float, float]:  # noqa: ANN001
+        """``jaws_on_surface`` for hold ``h``: the jaws as they open round the part just
+        before they close on it, over the pads of the arm's tool."""
+        rec = self.tools.get(h.arm, {})
+        opening = self.timeline.jaw_width(h.arm, h.start_s - 1e-6)
+        pad = None
+        if "pad_width_m" in rec and "pad_length_m" in rec:
+            pad = (float(rec["pad_width_m"]), float(rec["pad_length_m"]))  # type: ignore[arg-type]
+        return jaws_on_surface(mesh, grasp, opening, pad)
+
+    def jaw_width(self, arm: str, t: float) -> float:
+        """Pads apart at time t (``Timeline.jaw_width``)."""
+        return self.timeline.jaw_width(arm, t)
+
+    def _tcp_at(self, arm: str, t: float) -> NDArray[np.float64]:
+        for a in self.timeline.arms:
+            self.scene.set_arm(a, self.timeline.q(a, t))
+        self.scene.kinematics()
+        return self.scene.tcp_pose(arm)
+
+    def set_time(self, t: float) -> dict[str, str]:
+        """Pose arms and parts at time ``t`` and find contacts; returns part → holding arm."""
+        tl, scene = self.timeline, self.scene
+        for a in tl.arms:
+            scene.set_arm(a, tl.q(a, t))
+            scene.set_jaws(a, self.jaw_width(a, t))
+        scene.kinematics()
+        holders: dict[str, str] = {}
+        for p in self.parts:
+            h = tl.held_by(p.name, t)
+            if h is not None:
+                T = scene.tcp_pose(h.arm) @ invert(self.grasps[self._hold_index[id(h)]])
+                holders[p.name] = h.arm
+            else:
+                last = tl.last_hold_before(p.name, t)
+                T = (
+                    self.initial[p.name]
+                    if last is None
+                    else self.released[self._hold_index[id(last)]]
+                )
+            scene.set_part(p.name, T)
+        scene.kinematics()
+        return holders

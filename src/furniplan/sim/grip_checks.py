@@ -1,0 +1,102 @@
+"""Where a tool meets the part it picks: the replay's pick checks.
+
+A cup must sit on the part's surface with its axis along the inward normal;
+jaws must close on two faces from outside, square to the grasp axis. Both
+answers are (mm, deg) misses the replay compares with its tolerances.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+
+def pose_error(T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> tuple[float, float]:
+    """(position mm, rotation deg) between two poses."""
+    dp = float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])) * 1e3
+    R = T_a[:3, :3].T @ T_b[:3, :3]
+    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    return dp, float(np.degrees(np.arccos(c)))
+
+
+def cup_on_surface(mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64]) -> tuple[float, float]:
+    """(mm, deg) by which a cup at ``T_part_tcp`` misses the part's surface: the cup
+    centre's distance from the mesh, and the tool axis's angle from the inward normal
+    of the face nearest it."""
+    point = T_part_tcp[None, :3, 3]
+    _, distance, face = trimesh.proximity.closest_point(mesh, point)
+    inward = -mesh.face_normals[int(face[0])]
+    c = float(np.clip(inward @ T_part_tcp[:3, 2], -1.0, 1.0))
+    return float(distance[0]) * 1e3, float(np.degrees(np.arccos(c)))
+
+
+PAD_GRID = (5, 12)  # points across and along each pad where the pick check closes it
+PAD_TOL_M = 5e-5  # pad points this near a pad's first contact touch the part
+
+
+def jaws_on_surface(
+    mesh: trimesh.Trimesh,
+    T_part_tcp: NDArray[np.float64],
+    opening_m: float,
+    pad_m: tuple[float, float] | None = None,
+) -> tuple[float, float]:
+    """(mm, deg) by which jaws open ``opening_m`` and closing at ``T_part_tcp`` miss the
+    part. Each pad closes from half the opening towards the TCP along the grasp axis
+    and stops at the first surface it meets from outside (a bore or pocket between
+    the pads is never touched): the miss is how far beyond the open pad the part
+    goes where the pad starts inside it (inf where a pad meets nothing), the angle
+    the largest between the axis and the faces the pads touch.
+
+    pad_m: (width, length) of the pads (across the grasp axis in TCP y, along the
+    fingers in TCP z); each pad then closes at a grid of ``PAD_GRID`` points over
+    its face, not only on the axis through the TCP, and touches the part at the
+    points within ``PAD_TOL_M`` of its first contact: a pad may hold the part with
+    part of its face (its tips on a part thinner than the pads)."""
+    x, y, z, c = T_part_tcp[:3, 0], T_part_tcp[:3, 1], T_part_tcp[:3, 2], T_part_tcp[:3, 3]
+    half = 0.5 * opening_m
+    if pad_m is None:
+        offsets = [(0.0, 0.0)]
+    else:
+        ny, nz = PAD_GRID
+        offsets = [
+            (((i + 0.5) / ny - 0.5) * pad_m[0], ((j + 0.5) / nz - 0.5) * pad_m[1])
+            for i in range(ny)
+            for j in range(nz)
+        ]
+    miss, angle = 0.0, 0.0
+    for d in (x, -x):
+        touches: list[tuple[float, float]] = []  # (distance from the TCP plane, cos)
+        points = np.array([c + dy * y + dz * z for dy, dz in offsets])
+        rays = np.broadcast_to(d, points.shape)
+        hit, ray, tri = mesh.ray.intersects_location(points, rays, multiple_hits=True)
+        ray = np.asarray(ray, dtype=np.int64)
+        t_all = np.einsum("ij,j->i", np.asarray(hit, dtype=float).reshape(-1, 3) - points[ray], d)
+        for k in range(len(points)):
+            mine = (ray == k) & (t_all > 1e-9)
+            t, tri_k = t_all[mine], np.asarray(tri)[mine]
+            order = np.argsort(t)
+            t, tri_k = t[order], tri_k[order]
+            facing = mesh.face_normals[tri_k] @ d  # > 0: the surface faces the closing pad
+            inside = np.flatnonzero(t <= half)
+            if len(inside) and facing[inside[-1]] > 0.0:
+                j = int(inside[-1])
+                touches.append((float(t[j]), float(min(abs(facing[j]), 1.0))))
+                continue
+            beyond = np.flatnonzero(t > half)
+            if len(inside) or (len(beyond) and facing[beyond[0]] > 0.0):
+                # The pad starts inside the part: by how far it goes on beyond the pad.
+                if not len(beyond):
+                    return math.inf, 90.0
+                miss = max(miss, float(t[beyond[0]] - half) * 1e3)
+        if not touches:
+            if pad_m is None and miss > 0.0:
+                continue
+            return math.inf, 90.0
+        first = max(t for t, _ in touches)
+        for t, cos in touches:
+            if t >= first - PAD_TOL_M:
+                angle = max(angle, float(np.degrees(np.arccos(cos))))
+    return miss, angle
