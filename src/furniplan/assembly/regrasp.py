@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import coal
 import numpy as np
@@ -133,6 +134,36 @@ def _hold_grasps(
     return out
 
 
+@dataclass(frozen=True, eq=False)
+class _Regrasp:
+    """One regrasp asked for: ``arm``, retracted at ``q_start`` with the other arm at
+    ``q_other``, moves its grip to a part of ``placed`` (name → pose) among ``parts``
+    (name → pose) out of the way of ``next_part``."""
+
+    arm: str
+    q_start: NDArray[np.float64]
+    q_other: NDArray[np.float64]
+    placed: Mapping[str, NDArray[np.float64]]
+    parts: Mapping[str, NDArray[np.float64]]
+    next_part: str
+
+
+@dataclass(frozen=True, eq=False)
+class _HoldOption:
+    """A hold grasp the arm reaches free: ``grasp`` on part ``name`` at ``q_grasp``;
+    ``rank``: (−next arm's ways free, −of them all along, −clearance), best first."""
+
+    rank: tuple[float, ...]
+    name: str
+    grasp: Grasp
+    q_grasp: NDArray[np.float64]
+
+
+# The scene of coming to a grasp on each part, by part and arm model (the tool as it
+# comes to the grasp): made when a configuration first needs it.
+_Scenes = dict[tuple[str, ArmCollisionModel], ArmScene]
+
+
 def plan_regrasp(
     ctx: PlanContext,
     arm: str,
@@ -154,87 +185,136 @@ def plan_regrasp(
     home; grasps leaving more of them free all along come first. A grasp's approach
     (straight along the tool axis) is followed and checked when the grasp is tried;
     one that is blocked passes to the next grasp."""
-    kin = ctx.kin[arm]
+    req = _Regrasp(arm, q_start, q_other, placed, parts, next_part)
     held_grip = ctx.grips[arm]
-    sweep = next_part_sweep(ctx, next_part)
-    corridor = [_corridor(ctx, ctx.other(arm), next_part)]
-    ranked: list[tuple[tuple[float, ...], int, str, Grasp, NDArray[np.float64]]] = []
     counts = {"in the next part's way": 0, "blocked": 0, "approach blocked": 0}
-    # The scene of coming to a grasp on each part, by part and arm model (the tool as it
-    # comes to the grasp): made when a configuration first needs it.
-    scenes: dict[tuple[str, ArmCollisionModel], ArmScene] = {}
-    for name, g in _hold_grasps(ctx, arm, list(placed), next_part):
-        if len(ranked) >= _MAX_OPTIONS:
-            break
-        deadline.check(f"hold grasps of arm {arm!r} on {name!r} before {next_part!r}")
-        ctx.set_grip(arm, g.width_m)  # the fingers as they come to this grasp
-        coll = ctx.arms[arm]
-        T_grasp = placed[name] @ g.T_part_tcp
-        T_pre = _pre_grasp(T_grasp)
-        for sol in kin.ik(T_grasp, q_start):
-            if blocks(ctx, arm, sol.q, sweep):
-                counts["in the next part's way"] += 1
-                continue
-            scene = scenes.get((name, coll))
-            if scene is None:
-                scene = scenes[(name, coll)] = ctx.scene(
-                    arm, q_other, parts, phase="regrasp", touching=(name,)
-                )
-            if not scene(sol.q):
-                counts["blocked"] += 1
-                continue
-            # Where the approach along the tool axis starts, on the grasp's branch; the
-            # approach itself is followed and checked only for the grasps tried.
-            q_pre = kin.ik_on_branch(T_pre, sol.branch, sol.q)
-            if q_pre is None:
-                counts["approach blocked"] += 1
-                continue
-            gap = min(coll.clearance(sol.q, meshes=sweep, floor=False), _ENOUGH_M) + min(
-                coll.clearance(sol.q, meshes=corridor, floor=False), _ENOUGH_M
-            )
-            # First of all: leave the other arm ways to bring the next part home, all
-            # along them (and its final pose free of where this arm retracts to).
-            free = (0, 0) if next_arm is None else room(ctx, arm, sol.q, next_arm, q_pre)
-            ranked.append(((-free[0], -free[1], -gap), len(ranked), name, g, sol.q))
-            break
-    ranked.sort(key=lambda r: (r[0], r[1]))
+    scenes: _Scenes = {}
+    options = _hold_options(ctx, req, next_arm, scenes, counts)
     k = 0  # transits tried
-    for rank, name, g, q_grasp in ((r[0], r[2], r[3], r[4]) for r in ranked):
+    for option in options:
         if k >= _MAX_TRANSITS:
             break
-        ctx.set_grip(arm, g.width_m)
-        coll = ctx.arms[arm]
-        T_grasp = placed[name] @ g.T_part_tcp
-        # The approach along the tool axis, found backwards from the grasp.
-        app = follow(kin, coll, np.stack([T_grasp, _pre_grasp(T_grasp)]), q_grasp,
-                     step_m=ctx.step_m)  # fmt: skip
-        if app.q is None or scenes[(name, coll)].first_invalid(app.q) >= 0:
-            counts["approach blocked"] += 1
-            continue
-        q_app = app.q[::-1].copy()
-        deadline.check(f"regrasp transit {k + 1} of arm {arm!r} to {name!r}")
-        transit_scene = ctx.scene(arm, q_other, parts, phase="regrasp")
-        if not transit_scene(q_start):
-            reasons.append(f"the retracted arm is not free: {transit_scene.explain(q_start)}")
-            k += 1
-            continue
-        coarse = ctx.scene(arm, q_other, parts, phase="regrasp", coarse=True)
-        key = ("regrasp", next_part, arm, name, str(k))
-        k += 1
-        tr = ctx.joint_path(transit_scene, coarse, arm, q_start, q_app[0], key)
-        if tr.q is not None:
-            _LOG.debug(
-                "arm %s holds %r instead, tool axis %s, next arm's paths free %d, %d; "
-                "clearance %.3f m",
-                arm, name, np.round(T_grasp[:3, 2], 2), -rank[0], -rank[1], -rank[2],
-            )  # fmt: skip
-            return tr.q, q_app, name, g
-        reasons.append(f"regrasp of {name!r}: no transit ({tr.status})")
+        tried, found = _regrasp_via(ctx, req, option, k, scenes, counts, reasons)
+        k += tried
+        if found is not None:
+            return found
     if k == 0:
         why = ", ".join(f"{n} {what}" for what, n in counts.items() if n)
         reasons.append(f"no hold grasp on a placed part keeps clear of the next part ({why})")
     ctx.set_grip(arm, held_grip)  # it keeps holding its part
     return None
+
+
+def _hold_options(
+    ctx: PlanContext,
+    req: _Regrasp,
+    next_arm: NextArm | None,
+    scenes: _Scenes,
+    counts: dict[str, int],
+) -> list[_HoldOption]:
+    """Up to ``_MAX_OPTIONS`` hold grasps the arm reaches free, best first (ties in
+    the order found); ``counts`` tallies the grasps passed over and why."""
+    arm = req.arm
+    sweep = next_part_sweep(ctx, req.next_part)
+    corridor = [_corridor(ctx, ctx.other(arm), req.next_part)]
+    ranked: list[tuple[tuple[float, ...], int, _HoldOption]] = []
+    for name, g in _hold_grasps(ctx, arm, list(req.placed), req.next_part):
+        if len(ranked) >= _MAX_OPTIONS:
+            break
+        deadline.check(f"hold grasps of arm {arm!r} on {name!r} before {req.next_part!r}")
+        ctx.set_grip(arm, g.width_m)  # the fingers as they come to this grasp
+        option = _hold_option(ctx, req, name, g, (sweep, corridor), next_arm, scenes, counts)
+        if option is not None:
+            ranked.append((option.rank, len(ranked), option))
+    ranked.sort(key=lambda r: (r[0], r[1]))
+    return [r[2] for r in ranked]
+
+
+def _hold_option(
+    ctx: PlanContext,
+    req: _Regrasp,
+    name: str,
+    g: Grasp,
+    ways: tuple[list[MeshPose], list[MeshPose]],
+    next_arm: NextArm | None,
+    scenes: _Scenes,
+    counts: dict[str, int],
+) -> _HoldOption | None:
+    """The first IK solution of grasp ``g`` on part ``name`` that keeps out of the next
+    part's sweep, is free and has where to start its approach, ranked; ``ways``: (the
+    next part's sweep, the other arm's corridor)."""
+    arm, coll, kin = req.arm, ctx.arms[req.arm], ctx.kin[req.arm]
+    sweep, corridor = ways
+    T_grasp = req.placed[name] @ g.T_part_tcp
+    T_pre = _pre_grasp(T_grasp)
+    for sol in kin.ik(T_grasp, req.q_start):
+        if blocks(ctx, arm, sol.q, sweep):
+            counts["in the next part's way"] += 1
+            continue
+        scene = scenes.get((name, coll))
+        if scene is None:
+            scene = scenes[(name, coll)] = ctx.scene(
+                arm, req.q_other, req.parts, phase="regrasp", touching=(name,)
+            )
+        if not scene(sol.q):
+            counts["blocked"] += 1
+            continue
+        # Where the approach along the tool axis starts, on the grasp's branch; the
+        # approach itself is followed and checked only for the grasps tried.
+        q_pre = kin.ik_on_branch(T_pre, sol.branch, sol.q)
+        if q_pre is None:
+            counts["approach blocked"] += 1
+            continue
+        gap = min(coll.clearance(sol.q, meshes=sweep, floor=False), _ENOUGH_M) + min(
+            coll.clearance(sol.q, meshes=corridor, floor=False), _ENOUGH_M
+        )
+        # First of all: leave the other arm ways to bring the next part home, all
+        # along them (and its final pose free of where this arm retracts to).
+        free = (0, 0) if next_arm is None else room(ctx, arm, sol.q, next_arm, q_pre)
+        return _HoldOption((-free[0], -free[1], -gap), name, g, sol.q)
+    return None
+
+
+def _regrasp_via(
+    ctx: PlanContext,
+    req: _Regrasp,
+    option: _HoldOption,
+    k: int,
+    scenes: _Scenes,
+    counts: dict[str, int],
+    reasons: list[str],
+) -> tuple[int, tuple[NDArray[np.float64], NDArray[np.float64], str, Grasp] | None]:
+    """(1 if a transit was tried else 0, the regrasp by ``option`` or None): its
+    approach followed back from the grasp, then transit ``k`` to the approach's start."""
+    arm, name, g = req.arm, option.name, option.grasp
+    ctx.set_grip(arm, g.width_m)
+    coll = ctx.arms[arm]
+    T_grasp = req.placed[name] @ g.T_part_tcp
+    # The approach along the tool axis, found backwards from the grasp.
+    app = follow(ctx.kin[arm], coll, np.stack([T_grasp, _pre_grasp(T_grasp)]), option.q_grasp,
+                 step_m=ctx.step_m)  # fmt: skip
+    if app.q is None or scenes[(name, coll)].first_invalid(app.q) >= 0:
+        counts["approach blocked"] += 1
+        return 0, None
+    q_app = app.q[::-1].copy()
+    deadline.check(f"regrasp transit {k + 1} of arm {arm!r} to {name!r}")
+    transit_scene = ctx.scene(arm, req.q_other, req.parts, phase="regrasp")
+    if not transit_scene(req.q_start):
+        reasons.append(f"the retracted arm is not free: {transit_scene.explain(req.q_start)}")
+        return 1, None
+    coarse = ctx.scene(arm, req.q_other, req.parts, phase="regrasp", coarse=True)
+    key = ("regrasp", req.next_part, arm, name, str(k))
+    tr = ctx.joint_path(transit_scene, coarse, arm, req.q_start, q_app[0], key)
+    if tr.q is None:
+        reasons.append(f"regrasp of {name!r}: no transit ({tr.status})")
+        return 1, None
+    rank = option.rank
+    _LOG.debug(
+        "arm %s holds %r instead, tool axis %s, next arm's paths free %d, %d; "
+        "clearance %.3f m",
+        arm, name, np.round(T_grasp[:3, 2], 2), -rank[0], -rank[1], -rank[2],
+    )  # fmt: skip
+    return 1, (tr.q, q_app, name, g)
 
 
 def _pre_grasp(T_grasp: NDArray[np.float64]) -> NDArray[np.float64]:
