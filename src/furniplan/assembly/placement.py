@@ -320,15 +320,28 @@ def _candidate(
             continue
         assert carry.q is not None
         return _Candidate(transit, pick[0], pick[1], carry.q, tuple(entry), insert)
+    raise _no_candidate(inserts, picks, reasons, motions, budget, by_other[0])
+
+
+def _no_candidate(
+    inserts: Lazy,
+    picks: Lazy,
+    reasons: list[str],
+    motions: list[str],
+    budget: bool,
+    by_other: bool,
+) -> PlacementFailed:
+    """Why no way to place the part worked: no insert, no pick, or (both found) no
+    joint motion joining them; ``budget``: a joint search ran out of checks."""
     if inserts.get(0) is None:
-        raise PlacementFailed(
+        return PlacementFailed(
             "no IK branch follows the finishing path: " + "; ".join(reasons[:3]),
-            other_arm=by_other[0],
+            other_arm=by_other,
         )
     if picks.get(0) is None:
-        raise PlacementFailed("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
+        return PlacementFailed("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
     # Inserts were found: what failed is getting the part to one of them.
-    raise PlacementFailed("; ".join(dict.fromkeys(motions[-3:] or reasons[-3:])), budget)
+    return PlacementFailed("; ".join(dict.fromkeys(motions[-3:] or reasons[-3:])), budget)
 
 
 def _top_z(ctx: PlanContext, placed: Mapping[str, NDArray[np.float64]]) -> float:
