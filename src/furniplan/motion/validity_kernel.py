@@ -54,8 +54,10 @@ def _note(unsure, i, count, kind, a, b):  # pragma: no cover - compiled
     return count + 1
 
 
-# One function on purpose, over the 80-line rule: cut into @njit helpers (inlined or
-# not) the same checks ran about 8 % slower per configuration (20 % at best-of-runs).
+# One function on purpose, over the 80-line rule: cut into @njit helpers the same
+# checks ran slower per configuration, at best of 400 runs: 1.17x inlined into it
+# (``inline="always"``) taking the scene's tuples, 1.88x taking the arrays unpacked
+# once, 1.31x called (``cache=True``).
 @njit(cache=True)
 def check_configs(  # noqa: PLR0913 - the scene's frozen arrays
     qs,
