@@ -7,6 +7,7 @@ from furniplan.sim.report import Collision
 
 
 def pair_key(a: Entity, b: Entity) -> tuple[str, str]:
+    """The two bodies' labels, in order: one key for the pair either way round."""
     la, lb = a.label, b.label
     return (la, lb) if la <= lb else (lb, la)
 

@@ -7,6 +7,10 @@ staging poses. Every contact deeper than the tolerance is reported, except the
 cup against the part it holds and what the finished assembly itself contains
 (parts touching or overlapping each other or the floor at their final poses
 may do so by as much as they do there).
+
+The cell posed at an instant is ``cell.py``'s, the pick checks ``grip_checks.py``'s,
+the merging of contacts over samples ``contact_log.py``'s, the joint limits
+``limits.py``'s.
 """
 
 from __future__ import annotations
