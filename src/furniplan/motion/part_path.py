@@ -108,7 +108,7 @@ def _solve(
         T = np.eye(4)
         if rotate:
             q = state.rotation()
-            T[:3, :3] = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+            T[:3, :3] = quaternion_matrix(q.w, q.x, q.y, q.z)
             T[:3, 3] = (state.getX(), state.getY(), state.getZ())
         else:
             T[:3, :3] = R_fixed
@@ -139,6 +139,27 @@ def _solve(
         og.PathSimplifier(si).simplifyMax(path)
     poses = np.array([to_pose(path.getState(i)) for i in range(path.getStateCount())])
     return _pinned_ends(poses, rotate, T_start, T_goal, lead_ins), str(status), checks[0]
+
+
+def quaternion_matrix(w: float, x: float, y: float, z: float) -> NDArray[np.float64]:
+    """(3, 3) rotation of the quaternion (w, x, y, z), normalised first.
+
+    Written out rather than through scipy: it runs once per validity check, and
+    scipy's ``Rotation`` costs more there than the collision query it poses.
+    """
+    n = w * w + x * x + y * y + z * z
+    s = 2.0 / n if n > 0.0 else 0.0
+    xs, ys, zs = x * s, y * s, z * s
+    wx, wy, wz = w * xs, w * ys, w * zs
+    xx, xy, xz = x * xs, x * ys, x * zs
+    yy, yz, zz = y * ys, y * zs, z * zs
+    return np.array(
+        [
+            [1.0 - (yy + zz), xy - wz, xz + wy],
+            [xy + wz, 1.0 - (xx + zz), yz - wx],
+            [xz - wy, yz + wx, 1.0 - (xx + yy)],
+        ]
+    )
 
 
 def _state_space(bounds: NDArray[np.float64], rotate: bool, radius_m: float):

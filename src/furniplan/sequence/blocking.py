@@ -47,6 +47,8 @@ class MoveLibrary:
         # Clear of the assembly by a little, so the finishing path starts in free space.
         self.margin_m = max(5.0 * tolerances.contact_m, 0.02 * size)
         self._slide_margin_m = max(2.0 * tolerances.contact_m, 0.002 * size)
+        # The collision world's sweep step: half the thinnest part (DESIGN).
+        self._step_m = tolerances.motion_step_fraction * min(p.thickness_m for p in assembly.parts)
         self._vertices = {
             p.name: transform_points(p.T_world_part, np.asarray(p.mesh.vertices))
             for p in assembly.parts
@@ -217,7 +219,7 @@ class MoveLibrary:
                     poses = straight_poses(part.T_world_part, [t * s1, d * dist])
                     if self.world.below_floor(name, poses[-1]):
                         continue
-                    seg2 = self._segment_blockers(name, poses[1:], moved, d * dist, others)
+                    seg2 = self._segment_blockers(name, poses[1], moved, d * dist, others)
                     label = f"slide {t_label} along {nb}, then {d_label}"
                     slides.append(Move(name, "slide", label, t, poses, seg1 | seg2))
         return slides
@@ -225,22 +227,55 @@ class MoveLibrary:
     def _segment_blockers(
         self,
         name: str,
-        poses: NDArray[np.float64],
-        verts_moved: NDArray[np.float64],
+        T_from: NDArray[np.float64],
+        verts_from: NDArray[np.float64],
         offset: NDArray[np.float64],
         others: list[str],
     ) -> frozenset[str]:
-        """Parts a straight segment (2, 4, 4) hits, tested one by one after a box test."""
-        lo = np.minimum(verts_moved.min(axis=0), (verts_moved + offset).min(axis=0))
-        hi = np.maximum(verts_moved.max(axis=0), (verts_moved + offset).max(axis=0))
+        """Parts that translating ``name`` by ``offset`` (3,) from ``T_from`` (4, 4) hits,
+        each tested alone, at most a step apart, only where their bounds meet.
+
+        Exact to that step, like the sweeps of lines: a graze between two checks is
+        left to ``_certify``, which certifies the move the search picks. (Certifying
+        every segment here, with clearance queries along sliding contacts, cost more
+        than all the rest of the search.)
+        """
+        lo, hi = verts_from.min(axis=0), verts_from.max(axis=0)
+        length = float(np.linalg.norm(offset))
         hit = set()
         for o in others:
-            ob = self.assembly.part(o).bounds
-            if (ob[0] > hi).any() or (ob[1] < lo).any():
+            span = _meeting_span(lo, hi, offset, self.assembly.part(o).bounds)
+            if span is None:
                 continue
-            if self.world.path_free(name, poses, [o], floor=False) is not None:
-                hit.add(o)
+            n = max(1, int(np.ceil((span[1] - span[0]) * length / self._step_m)))
+            for s in np.linspace(span[0], span[1], n + 1):
+                T = np.array(T_from, dtype=float)
+                T[:3, 3] += s * offset
+                if self.world.penetrates(name, T, [o]):
+                    hit.add(o)
+                    break
         return frozenset(hit)
+
+
+def _meeting_span(
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    offset: NDArray[np.float64],
+    box: NDArray[np.float64],
+) -> tuple[float, float] | None:
+    """The range of s in [0, 1] where the box [lo, hi] (3,) moved by s·``offset`` meets
+    ``box`` (2, 3) (touching counts), or None."""
+    s0, s1 = 0.0, 1.0
+    for k in range(3):
+        if abs(offset[k]) < 1e-12:
+            if lo[k] > box[1, k] or hi[k] < box[0, k]:
+                return None
+            continue
+        a, b = sorted(((box[0, k] - hi[k]) / offset[k], (box[1, k] - lo[k]) / offset[k]))
+        s0, s1 = max(s0, a), min(s1, b)
+        if s0 > s1:
+            return None
+    return s0, s1
 
 
 def _best(moves, run_as: Mapping[Move, Move] | None = None) -> Move | None:

@@ -62,9 +62,28 @@ def workspace(
     return np.array([lo, hi])
 
 
-def _validity(world: World, name: str, obstacles: tuple[str, ...]):
+def _validity(assembly: Assembly, world: World, name: str, obstacles: tuple[str, ...]):
+    """The validity test of ``name``'s pose among ``obstacles``, with the floor.
+
+    Every point of the part lies within its radius of its origin, so an obstacle
+    whose bounds that sphere does not reach cannot be hit, and a sphere above the
+    floor cannot cross it; most samples of a removal query lie out there, and the
+    collision world is asked only about the obstacles within reach.
+    """
+    radius = part_radius_m(assembly, name)
+    boxes = np.array([assembly.part(o).bounds for o in obstacles]).reshape(-1, 2, 3)
+
     def ok(T: NDArray[np.float64]) -> bool:
-        return not world.below_floor(name, T) and not world.penetrates(name, T, obstacles)
+        c = T[:3, 3]
+        if c[2] < radius and world.below_floor(name, T):
+            return False
+        gap = np.maximum(boxes[:, 0] - c, 0.0) + np.maximum(c - boxes[:, 1], 0.0)
+        near = [
+            o
+            for o, g in zip(obstacles, (gap * gap).sum(axis=1), strict=True)
+            if g <= radius * radius
+        ]
+        return not near or not world.penetrates(name, T, near)
 
     return ok
 
@@ -104,6 +123,7 @@ def lead_ins(
 
 
 def _checked_rrt(
+    assembly: Assembly,
     world: World,
     name: str,
     obs: tuple[str, ...],
@@ -125,7 +145,7 @@ def _checked_rrt(
     Returns the last result (poses None unless accepted) and whether some path
     was found but failed the fine check.
     """
-    is_valid = _validity(world, name, obs)
+    is_valid = _validity(assembly, world, name, obs)
     rejected = False
     spent, checks = 0.0, 0
     res = MotionResult(None, "not planned", 0.0, 0, False)
@@ -225,6 +245,7 @@ def paper_removal(
     T0 = part.T_world_part
     toward = goal - T0[:3, 3]
     res, rejected = _checked_rrt(
+        assembly,
         world,
         name,
         obs,
@@ -328,6 +349,7 @@ class RRTRemover:
         self.calls += 1
         radius = part_radius_m(self.assembly, name)
         res, rejected = _checked_rrt(
+            self.assembly,
             self.world,
             name,
             obs,
