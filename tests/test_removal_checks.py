@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fixtures_geometry import assembly_in_place, box_between
 from scipy.spatial.transform import Rotation
 
 from furniplan.blueprint.load import load_assembly
@@ -19,7 +20,7 @@ from furniplan.geometry.collision import CollisionWorld
 from furniplan.geometry.contacts import analyse_contacts
 from furniplan.models import write_model
 from furniplan.motion.part_path import quaternion_matrix
-from furniplan.sequence.blocking import MoveLibrary
+from furniplan.sequence.blocking import MoveLibrary, _pareto
 from furniplan.sequence.removal_rrt import _validity, part_radius_m
 
 TOL = Tolerances()
@@ -30,6 +31,24 @@ def cabinet(tmp_path_factory) -> tuple[Assembly, CollisionWorld]:
     folder = tmp_path_factory.mktemp("cabinet")
     write_model("cabinet", folder, overwrite=True)
     assembly = load_assembly(folder, units="mm")
+    return assembly, CollisionWorld(assembly, TOL)
+
+
+@pytest.fixture(scope="module")
+def roofed_block() -> tuple[Assembly, CollisionWorld]:
+    """A block under a roof, fenced all round: its ways out are slides (out from under
+    the roof, then up)."""
+    assembly = assembly_in_place(
+        {
+            "base": box_between([-0.6, -0.6, 0.0], [0.6, 0.6, 0.05]),
+            "block": box_between([-0.1, -0.1, 0.05], [0.1, 0.1, 0.25]),
+            "roof": box_between([-0.2, -0.2, 0.25], [0.2, 0.2, 0.3]),
+            "wall_left": box_between([-0.6, -0.6, 0.05], [-0.5, 0.6, 0.4]),
+            "wall_right": box_between([0.5, -0.6, 0.05], [0.6, 0.6, 0.4]),
+            "wall_back": box_between([-0.5, 0.5, 0.05], [0.5, 0.6, 0.4]),
+            "wall_front": box_between([-0.5, -0.6, 0.05], [0.5, -0.5, 0.4]),
+        }
+    )
     return assembly, CollisionWorld(assembly, TOL)
 
 
@@ -82,15 +101,16 @@ def test_validity_with_every_obstacle_out_of_reach_is_only_the_floor(cabinet):
     assert not ok(T)
 
 
-def test_swept_slide_blockers_are_real_and_slides_it_calls_free_certify(cabinet):
+@pytest.mark.parametrize("scene", ["cabinet", "roofed_block"])
+def test_swept_slide_blockers_are_real_and_slides_it_calls_free_certify(scene, request):
     """Every blocker a slide's sweep reports makes that slide collide (path_free, the
     certified check, agrees), and here every slide swept free of a part is certified
     free of it too. (A graze between two of the sweep's checks could be missed in
     general; ``MoveLibrary._certify`` catches it on the move the search picks.)"""
-    assembly, world = cabinet
+    assembly, world = request.getfixturevalue(scene)
     library = MoveLibrary(assembly, world, analyse_contacts(assembly, TOL), TOL)
-    slides = [m for name in assembly.names for m in library._build_slides(name)]
-    assert slides, "the grooved cabinet has slides to test"
+    slides = [m for name in assembly.names for m in library._build_slides(name, [])]
+    assert slides, "the scene has slides to test"
     blocked = 0
     for move in slides:
         for other in sorted(set(assembly.names) - {move.part}):
@@ -101,3 +121,16 @@ def test_swept_slide_blockers_are_real_and_slides_it_calls_free_certify(cabinet)
             else:
                 assert certified_free, (move.label, other)
     assert blocked > 0
+
+
+def test_slides_a_line_dominates_are_skipped_as_pareto_would_drop_them(roofed_block):
+    assembly, world = roofed_block
+    library = MoveLibrary(assembly, world, analyse_contacts(assembly, TOL), TOL)
+    kept = 0
+    for name in assembly.names:
+        lines = library.lines(name)
+        early = _pareto(library._build_slides(name, lines), lines)
+        late = _pareto(library._build_slides(name, []), lines)
+        assert [(m.label, m.blockers) for m in early] == [(m.label, m.blockers) for m in late]
+        kept += len(early)
+    assert kept > 0  # some slide is not dominated: the block's way out

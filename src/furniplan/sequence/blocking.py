@@ -92,7 +92,7 @@ class MoveLibrary:
         if name not in self._slides:
             t = time.perf_counter()
             lines = self.lines(name)
-            self._slides[name] = _pareto(self._build_slides(name), lines)
+            self._slides[name] = _pareto(self._build_slides(name, lines), lines)
             self.slides_time_s += time.perf_counter() - t
         return self._slides[name]
 
@@ -188,7 +188,10 @@ class MoveLibrary:
         self._floor[name] = floor
         self.lines_time_s += time.perf_counter() - t
 
-    def _build_slides(self, name: str) -> list[Move]:
+    def _build_slides(self, name: str, lines: list[Move]) -> list[Move]:
+        """Slides of ``name``, leaving out those some line of ``lines`` dominates (blocked
+        by a subset of their blockers, so ``_pareto`` would drop them): their sweeps stop
+        as soon as that shows."""
         part = self.assembly.part(name)
         verts = self._vertices[name]
         others = sorted(self.names - {name})
@@ -211,6 +214,8 @@ class MoveLibrary:
                 if self.world.below_floor(name, first[-1]):
                     continue
                 seg1 = frozenset(self.world.blockers_along(name, t, s1, others))
+                if _dominated(seg1, lines):
+                    continue
                 moved = verts + t * s1
                 for d_label, d in self.directions(name):
                     if float(d @ t) < -0.1 or float(d @ t) > 1.0 - 1e-6:
@@ -219,9 +224,12 @@ class MoveLibrary:
                     poses = straight_poses(part.T_world_part, [t * s1, d * dist])
                     if self.world.below_floor(name, poses[-1]):
                         continue
-                    seg2 = self._segment_blockers(name, poses[1], moved, d * dist, others)
-                    label = f"slide {t_label} along {nb}, then {d_label}"
-                    slides.append(Move(name, "slide", label, t, poses, seg1 | seg2))
+                    both = self._segment_blockers(
+                        name, poses[1], moved, d * dist, others, seg1, lines
+                    )
+                    if both is not None:
+                        label = f"slide {t_label} along {nb}, then {d_label}"
+                        slides.append(Move(name, "slide", label, t, poses, both))
         return slides
 
     def _segment_blockers(
@@ -231,9 +239,12 @@ class MoveLibrary:
         verts_from: NDArray[np.float64],
         offset: NDArray[np.float64],
         others: list[str],
-    ) -> frozenset[str]:
-        """Parts that translating ``name`` by ``offset`` (3,) from ``T_from`` (4, 4) hits,
-        each tested alone, at most a step apart, only where their bounds meet.
+        known: frozenset[str],
+        lines: list[Move],
+    ) -> frozenset[str] | None:
+        """``known`` and the parts that translating ``name`` by ``offset`` (3,) from
+        ``T_from`` (4, 4) hits, each tested alone, at most a step apart, only where their
+        bounds meet; None once some line of ``lines`` is blocked by a subset of them.
 
         Exact to that step, like the sweeps of lines: a graze between two checks is
         left to ``_certify``, which certifies the move the search picks. (Certifying
@@ -242,8 +253,10 @@ class MoveLibrary:
         """
         lo, hi = verts_from.min(axis=0), verts_from.max(axis=0)
         length = float(np.linalg.norm(offset))
-        hit = set()
+        hit = set(known)
         for o in others:
+            if o in hit:
+                continue
             span = _meeting_span(lo, hi, offset, self.assembly.part(o).bounds)
             if span is None:
                 continue
@@ -254,7 +267,15 @@ class MoveLibrary:
                 if self.world.penetrates(name, T, [o]):
                     hit.add(o)
                     break
+            if o in hit and _dominated(hit, lines):
+                return None
         return frozenset(hit)
+
+
+def _dominated(blockers: set[str] | frozenset[str], lines: list[Move]) -> bool:
+    """Whether some line is blocked by a subset of ``blockers`` (never worse than a slide
+    with them)."""
+    return any(m.blockers <= blockers for m in lines)
 
 
 def _meeting_span(
