@@ -1,13 +1,18 @@
 """Disassembly-planning benchmark: the paper's strategy against the default, in the same run.
 
-    python bench/sequence.py [--quick] [--paper-timeout S] [--no-check]
+    python bench/sequence.py [--quick] [--paper-timeout S] [--no-check] [--only CASE ...]
+                             [--strategies paper default] [--baseline SRC]
 
 Each (case, strategy) runs in its own subprocess, so peak memory (ru_maxrss)
 is that case's alone. Cases: the paper's box and table, bookshelves of about
 5, 10, 20, 50 and 100 parts, and the IKEA dev set when present. Every plan is
 judged by the independent checker (tests/checkers). Writes
 bench/results/sequence.csv and bench/results/sequence_scaling.png and prints a
-table with speedups (paper time / default time) and the targets.
+table with speedups (paper time / default time) and the targets. With
+``--baseline SRC`` (the ``src`` folder of another furniplan tree, e.g. an export
+of main) each case's default strategy also runs on that code, right after this
+tree's, and the table adds the baseline's time over this tree's and whether
+both gave the same result (order and kinds of motion, or the same outcome).
 """
 
 from __future__ import annotations
@@ -105,6 +110,7 @@ def _worker(case: str, strategy: str, timeout_s: float, check: bool) -> dict:
             collision_checks=plan.stats.collision_checks,
             rrt_calls=plan.stats.rrt_calls,
             detail=" ".join(plan.removal_order) if len(plan.removal_order) <= 12 else "",
+            motions=" ".join(p.kind for p in plan.paths),
         )
         if check:
             sys.path.insert(0, str(REPO / "tests"))
@@ -117,11 +123,14 @@ def _worker(case: str, strategy: str, timeout_s: float, check: bool) -> dict:
     return row
 
 
-def _run(case: str, strategy: str, timeout_s: float, check: bool) -> dict:
-    """Run ``_worker`` in a fresh interpreter; a hard limit backs the planner's own timeout."""
+def _run(case: str, strategy: str, timeout_s: float, check: bool, src: str | None = None) -> dict:
+    """Run ``_worker`` in a fresh interpreter (on the furniplan under ``src`` when given);
+    a hard limit backs the planner's own timeout."""
     command = [sys.executable, str(Path(__file__).resolve()), "--worker", case, strategy]
     command += ["--paper-timeout", str(timeout_s)] + ([] if check else ["--no-check"])
     env = dict(os.environ, MPLBACKEND="Agg")
+    if src is not None:
+        env["PYTHONPATH"] = str(Path(src).resolve())
     try:
         done = subprocess.run(
             command,
@@ -160,7 +169,28 @@ def _speedups(rows: list[dict]) -> dict[str, str]:
     return out
 
 
-def _table(rows: list[dict], speedups: dict[str, str]) -> str:
+def _outcome(row: dict) -> tuple:
+    """What a run decided, to compare two trees: the order and motions, or the outcome."""
+    if row.get("result") == "plan":
+        return ("plan", row.get("detail"), row.get("motions"))
+    return (row.get("result"), (row.get("detail") or "")[:200])
+
+
+def _vs_baseline(rows: list[dict], baseline: list[dict]) -> dict[str, str]:
+    """case -> 'baseline time / this time' of the default strategy, and whether both
+    trees decided the same."""
+    mine = {r["case"]: r for r in rows if r["strategy"] == "default"}
+    out = {}
+    for b in baseline:
+        r = mine.get(b["case"])
+        if r is None or not r.get("plan_s") or not b.get("plan_s"):
+            continue
+        same = "same" if _outcome(r) == _outcome(b) else "DIFFERENT"
+        out[b["case"]] = f"{b['plan_s'] / max(r['plan_s'], 1e-9):.2f}x {same}"
+    return out
+
+
+def _table(rows: list[dict], speedups: dict[str, str], vs: dict[str, str] | None = None) -> str:
     head = (
         "case",
         "parts",
@@ -173,7 +203,9 @@ def _table(rows: list[dict], speedups: dict[str, str]) -> str:
         "rrt",
         "peak MB",
         "speedup",
+        "vs baseline",
     )
+    vs = vs or {}
     lines = [head]
     for r in rows:
         checked = r.get("checked", "-")
@@ -190,6 +222,7 @@ def _table(rows: list[dict], speedups: dict[str, str]) -> str:
                 _fmt(r.get("rrt_calls")),
                 _fmt(r.get("peak_rss_mb"), 4),
                 speedups.get(r["case"], "") if r["strategy"] == "default" else "",
+                vs.get(r["case"], "") if r["strategy"] == "default" else "",
             )
         )
     widths = [max(len(str(line[i])) for line in lines) for i in range(len(head))]
@@ -263,6 +296,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--paper-timeout", type=float, default=None, help="seconds per case")
     parser.add_argument("--no-check", action="store_true", help="skip the independent checker")
     parser.add_argument("--only", nargs="*", metavar="CASE", help="run just these cases")
+    parser.add_argument(
+        "--strategies", nargs="*", default=["paper", "default"], choices=["paper", "default"]
+    )
+    parser.add_argument("--baseline", metavar="SRC", help="also run the default on this src")
     parser.add_argument("--worker", nargs=2, metavar=("CASE", "STRATEGY"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     timeout_s = args.paper_timeout or (30.0 if args.quick else 120.0)
@@ -270,29 +307,38 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(_worker(*args.worker, timeout_s, not args.no_check)))
         return 0
 
-    rows = []
+    rows, baseline = [], []
     for case in args.only or _cases(args.quick):
-        for strategy in ("paper", "default"):
-            row = _run(case, strategy, timeout_s, not args.no_check)
-            rows.append(row)
-            print(
-                f"{case:>28} {strategy:>8}: {row.get('result')} "
-                f"{_fmt(row.get('plan_s'))} s {row.get('checked', '')}",
-                flush=True,
-            )
+        for strategy in args.strategies:
+            runs = [(rows, None, "")]
+            if strategy == "default" and args.baseline:
+                runs.append((baseline, args.baseline, " (baseline)"))
+            for into, src, tag in runs:
+                row = _run(case, strategy, timeout_s, not args.no_check, src)
+                into.append(row)
+                print(
+                    f"{case:>28} {strategy:>8}{tag}: {row.get('result')} "
+                    f"{_fmt(row.get('plan_s'))} s {row.get('checked', '')}",
+                    flush=True,
+                )
     speedups = _speedups(rows)
     print()
-    print(_table(rows, speedups))
+    vs = _vs_baseline(rows, baseline)
+    print(_table(rows, speedups, vs))
     print()
     for line in _targets(rows):
         print(line)
     RESULTS.mkdir(parents=True, exist_ok=True)
     suffix = "_quick" if args.quick else "_only" if args.only else ""
     with open(RESULTS / f"sequence{suffix}.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=[*FIELDS, "speedup"], extrasaction="ignore")
+        fields = [*FIELDS, "speedup", "vs_baseline"]
+        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
         for r in rows:
-            writer.writerow({**r, "speedup": speedups.get(r["case"], "")})
+            extra = {"speedup": speedups.get(r["case"], "")}
+            if r["strategy"] == "default":
+                extra["vs_baseline"] = vs.get(r["case"], "")
+            writer.writerow({**r, **extra})
     _plot(rows, RESULTS / f"sequence_scaling{suffix}.png")
     print(f"\nwrote {RESULTS / f'sequence{suffix}.csv'} and sequence_scaling{suffix}.png")
     return 0
