@@ -177,8 +177,8 @@ def _outcome(row: dict) -> tuple:
 
 
 def _vs_baseline(rows: list[dict], baseline: list[dict]) -> dict[str, str]:
-    """case -> 'baseline time / this time' of the default strategy, and whether both
-    trees decided the same."""
+    """case -> 'baseline time / this time' of the default strategy (a lower bound, ``>``,
+    when the baseline timed out), and whether both trees decided the same."""
     mine = {r["case"]: r for r in rows if r["strategy"] == "default"}
     out = {}
     for b in baseline:
@@ -186,7 +186,8 @@ def _vs_baseline(rows: list[dict], baseline: list[dict]) -> dict[str, str]:
         if r is None or not r.get("plan_s") or not b.get("plan_s"):
             continue
         same = "same" if _outcome(r) == _outcome(b) else "DIFFERENT"
-        out[b["case"]] = f"{b['plan_s'] / max(r['plan_s'], 1e-9):.2f}x {same}"
+        bound = ">" if b.get("result") == "timeout" else ""  # the baseline was cut off
+        out[b["case"]] = f"{bound}{b['plan_s'] / max(r['plan_s'], 1e-9):.2f}x {same}"
     return out
 
 
