@@ -11,6 +11,7 @@ import trimesh
 from matplotlib.path import Path as Polygon2D
 from scipy.spatial import ConvexHull, cKDTree
 
+from furniplan.assembly.resting import rotation_between, support_of
 from furniplan.assembly.staging import resting_rotation, stage_parts, staging_height_problem
 from furniplan.assembly.staging_file import load_staging, save_staging
 from furniplan.assembly.staging_limits import StagingLimits
@@ -223,8 +224,9 @@ def test_no_room_within_reach_names_the_part_and_numbers() -> None:
         stage_parts(asm, order[:1], arms, grasps, BASES, limits=short)
 
 
-def test_grasp_face_without_a_flat_face_opposite_cannot_be_staged() -> None:
-    # A wedge: lying with its sloping face up it would rest on an edge.
+def test_a_grasp_face_without_a_flat_face_opposite_lies_on_a_flat_side_the_cup_tilted() -> None:
+    # A wedge: lying with its sloping face up it would rest on an edge; it lies on a
+    # flat side instead, the cup coming down square to the slope.
     profile = np.array([[0.0, 0.0], [0.3, 0.0], [0.0, 0.2]]) - [0.1, 0.07]
     corners = np.vstack([np.c_[profile, np.zeros(3)], np.c_[profile, np.full(3, 0.1)]])
     wedge = trimesh.convex.convex_hull(corners)
@@ -236,15 +238,18 @@ def test_grasp_face_without_a_flat_face_opposite_cannot_be_staged() -> None:
         if min(-c.grasp.T_part_tcp[:2, 2]) > 0.3  # outward normal along +x and +y
     ]
     assert sloped
-    with pytest.raises(NoPlanPossible, match=r"part 'wedge'.*grasp face \d+ up"):
-        resting_rotation(part, sloped[0])
-    with pytest.raises(NoPlanPossible, match="'wedge'"):
-        stage_parts(asm, ["wedge"], {"wedge": "A"}, {"wedge": sloped[0]}, BASES)
+    R = resting_rotation(part, sloped[0])
+    assert support_of(part, R) >= 0.005
+    tilt = np.degrees(np.arccos(-(R @ sloped[0].T_part_tcp[:3, 2])[2]))
+    assert 1.0 < tilt <= 60.0
+    staged = stage_parts(asm, ["wedge"], {"wedge": "A"}, {"wedge": sloped[0]}, BASES)
+    assert np.allclose(staged["wedge"][:3, :3] @ [0, 0, 1], R @ [0, 0, 1], atol=1e-9)
 
 
-def test_centre_of_mass_beyond_the_support_cannot_be_staged() -> None:
-    # A Γ bracket: a long arm on a short post at one end. Grasped on the arm's top, it
-    # would stand on the post's foot with most of its mass hanging beside it.
+def test_a_part_standing_with_its_centre_of_mass_beyond_its_foot_lies_tilted() -> None:
+    # A Γ bracket: a long arm on a short post at one end. Grasped on the arm's top and
+    # pointed straight down, it would stand on the post's foot with most of its mass
+    # hanging beside it; it lies on the foot's edge and the arm's far end instead.
     post = trimesh.creation.box(extents=(0.06, 0.1, 0.1)).apply_translation((0.17, 0, 0.05))
     arm = trimesh.creation.box(extents=(0.4, 0.1, 0.02)).apply_translation((0.0, 0, 0.11))
     bracket = trimesh.boolean.union([post, arm], engine="manifold")
@@ -252,8 +257,12 @@ def test_centre_of_mass_beyond_the_support_cannot_be_staged() -> None:
     part = asm.part("gamma")
     top = [c.grasp for c in grasp_candidates(part, asm) if c.grasp.T_part_tcp[2, 2] < -0.99]
     assert top
-    with pytest.raises(NoPlanPossible, match=r"'gamma'.*\d+ mm outside its support"):
-        resting_rotation(part, top[0])
+    straight = rotation_between(top[0].T_part_tcp[:3, 2], np.array([0.0, 0.0, -1.0]))
+    assert support_of(part, straight) < 0  # the straight-down rest: beyond the foot
+    R = resting_rotation(part, top[0])
+    assert support_of(part, R) >= 0.005
+    tilt = np.degrees(np.arccos(-(R @ top[0].T_part_tcp[:3, 2])[2]))
+    assert tilt == pytest.approx(np.degrees(np.arctan2(0.1, 0.34)), abs=1.0)
 
 
 def test_finishing_paths_are_kept_clear() -> None:

@@ -15,7 +15,7 @@ from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.staging import stage_parts, staging_height_problem
 from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.robot.grasp import Grasp
-from furniplan.robot.tool import ParallelJawTool
+from furniplan.robot.tool import ParallelJawTool, VacuumTool
 
 
 def staging_problem(ctx: PlanContext, name: str, arm: str, grasp: Grasp) -> str | None:
@@ -37,6 +37,7 @@ def limits_for(ctx: PlanContext, arm: str) -> StagingLimits:
         tool_length_m=tool.length_m,
         tip_below_tcp_m=below,
         jaws=tool if isinstance(tool, ParallelJawTool) else None,
+        cup=tool if isinstance(tool, VacuumTool) else None,
     )
 
 

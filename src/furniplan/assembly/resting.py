@@ -1,12 +1,20 @@
 """How a part lies on the floor waiting to be picked: stable, the tool's way in free.
 
-A suction grasp points its face straight up (the cup comes down on it). Parallel
-jaws need less and more: the grasp axis level (neither finger goes under the
-part), the approach coming down from above, not necessarily straight, and
-every finger shape above the floor with the jaws open round the part. So a
-bar gripped across its width with a slanted approach lies on the flat side
-nearest that approach, the approach tilted by the angle between them, rather
-than balance on an edge to make the approach vertical.
+A suction grasp points its face straight up (the cup comes down on it) when the
+part then lies stable; else the part lies on another flat side, the cup's
+approach tilted square to its face. Parallel jaws need less and more: the grasp
+axis level (neither finger goes under the part), the approach coming down from
+above, not necessarily straight, and every finger shape above the floor with
+the jaws open round the part. So a bar gripped across its width with a slanted
+approach lies on the flat side nearest that approach, the approach tilted by
+the angle between them, rather than balance on an edge to make the approach
+vertical; and a rail with a ridged back lies on a slope of the ridge, its flat
+face tilted up to the cup.
+
+A part lies stable when its centre of mass is ``margin_m`` inside its support,
+or, for a low part, ``LOW_MARGIN_M`` inside when it must also be tipped at
+least ``LOW_TIP_DEG`` before it falls: 2 mm is ample under a strip lying 5 mm
+high, while a bar stood on its end tips past a degree however far inside.
 
 The part frame's origin is its centre of mass (the volume centroid).
 """
@@ -23,14 +31,18 @@ from scipy.spatial import ConvexHull, QhullError
 from furniplan.errors import NoPlanPossible
 from furniplan.geometry.part import Part
 from furniplan.robot.grasp import Grasp
-from furniplan.robot.tool import ParallelJawTool
+from furniplan.robot.tool import ParallelJawTool, Tool
 
 # Points this close to the lowest point carry the part (real meshes are not flat).
 SUPPORT_TOL_M = 1.0e-3
+# A low part is stable this little inside its support if it tips only past this angle.
+LOW_MARGIN_M = 1.0e-3
+LOW_TIP_DEG = 10.0
 # The grasp axis counts as level when it leans at most this (sine of 15°): a round rod's
 # pairs lean a little; the fingers' height above the floor is checked on their corners.
 _LEVEL_SIN = 0.26
 _MAX_TILT_DEG = 60.0
+_RIM_POINTS = 16  # points on each end circle of a cylindrical tool shape
 
 
 def support_margin(points: NDArray[np.float64]) -> float:
@@ -65,14 +77,34 @@ def support_of(part: Part, R: NDArray[np.float64]) -> float:
     return support_margin(low)
 
 
-def instability(inside: float, margin_m: float) -> str:
-    """Why a part whose centre of mass lies ``inside`` its support is not stable."""
+def tip_angle_deg(inside: float, height: float) -> float:
+    """How far (degrees) a part whose centre of mass lies ``inside`` its support and
+    ``height`` above the floor must be tilted before it falls (0 when not inside)."""
+    return math.degrees(math.atan2(inside, max(height, 1e-9))) if inside > 0 else 0.0
+
+
+def stability(inside: float, height: float, margin_m: float) -> int:
+    """2: well inside its support (``margin_m``); 1: a low part stable by its tipping
+    angle (see module); 0: not stable."""
+    if inside >= margin_m:
+        return 2
+    return int(inside >= LOW_MARGIN_M and tip_angle_deg(inside, height) >= LOW_TIP_DEG)
+
+
+def instability(inside: float, margin_m: float, height: float | None = None) -> str:
+    """Why a part whose centre of mass lies ``inside`` its support (``height`` above
+    the floor, when known) is not stable."""
     need = f"at least {margin_m * 1e3:.0f} mm inside is needed"
     if inside == -math.inf:
         return "it would balance on an edge or a corner"
     if inside < 0:
         return f"its centre of mass is {-inside * 1e3:.0f} mm outside its support ({need})"
-    return f"its centre of mass is only {inside * 1e3:.1f} mm inside its support ({need})"
+    tips = "" if height is None else f" and it tips past {tip_angle_deg(inside, height):.0f}°"
+    if height is not None:
+        need += (
+            f", or {LOW_MARGIN_M * 1e3:.0f} mm for a part tilted {LOW_TIP_DEG:.0f}° before it tips"
+        )
+    return f"its centre of mass is only {inside * 1e3:.1f} mm inside its support{tips} ({need})"
 
 
 @dataclass(frozen=True)
@@ -80,8 +112,10 @@ class _Rest:
     R: NDArray[np.float64]
     tilt_deg: float
     inside_m: float
+    height_m: float  # the centre of mass above the floor
     room_m: float  # lowest tool point above the floor
     cost: float  # the approach's tilt less the angle the part tips before it falls (degrees)
+    stable: int  # ``stability``
 
 
 def jaw_resting_rotation(
@@ -93,80 +127,124 @@ def jaw_resting_rotation(
     clearance_m: float = 0.003,
 ) -> NDArray[np.float64]:
     """(3, 3) rotation of the part frame laying ``part`` on the floor for the jaws'
-    ``grasp`` (see module): stable by ``margin_m``, the grasp axis level, the
-    approach at most 60° from straight down, every tool shape with the jaws open
-    round the part ``clearance_m`` above the floor. Of those, the one whose
-    approach is least tilted for how far the part tips before it falls;
-    raises ``NoPlanPossible`` with the numbers of the best one tried when none.
+    ``grasp``: ``tool_resting_rotation`` with parallel jaws."""
+    return tool_resting_rotation(part, grasp, tool, margin_m=margin_m, clearance_m=clearance_m)
+
+
+def tool_resting_rotation(
+    part: Part,
+    grasp: Grasp,
+    tool: Tool,
+    *,
+    margin_m: float = 0.005,
+    clearance_m: float = 0.003,
+) -> NDArray[np.float64]:
+    """(3, 3) rotation of the part frame laying ``part`` on the floor for ``tool``'s
+    ``grasp`` (see module): stable, the approach at most 60° from straight down
+    (parallel jaws: the grasp axis level), every tool shape (jaws open round the
+    part) ``clearance_m`` above the floor. A cup comes straight down when the part
+    lies stable well inside its support so; else, of the rests well inside their
+    support, then of those stable by their tipping angle, the one whose approach
+    is least tilted for how far the part tips before it falls. Raises
+    ``NoPlanPossible`` with the numbers of the best one tried when none.
     """
+    jaws = isinstance(tool, ParallelJawTool)
+    rests = _rests(part, grasp, tool, margin_m)
+    # A cup straight down on a part lying well inside its support, as it always was.
+    rests.sort(key=lambda r: (not jaws and r.tilt_deg > 1e-3, r.cost))
+    for level in (2, 1):
+        for r in rests:
+            if r.stable >= level and r.room_m >= clearance_m:
+                return r.R
+    raise NoPlanPossible(_no_rest_text(part, grasp, jaws, rests, margin_m, clearance_m))
+
+
+def _rests(part: Part, grasp: Grasp, tool: Tool, margin_m: float) -> list[_Rest]:
+    """The part's candidate rests for the grasp: the approach straight down, then each
+    flat side (of its convex hull) within 60° of it (jaws: keeping the grasp axis level)."""
     T = grasp.T_part_tcp
     x, z = T[:3, 0] / np.linalg.norm(T[:3, 0]), T[:3, 2] / np.linalg.norm(T[:3, 2])
-    corners = _tool_corners_part(tool, grasp)
+    points = _tool_points_part(tool, grasp)
     down = np.array([0.0, 0.0, -1.0])
     normals = [z]  # the approach itself straight down first
     steep = math.cos(math.radians(_MAX_TILT_DEG))
+    level = _LEVEL_SIN if isinstance(tool, ParallelJawTool) else 1.0
     for n in np.unique(np.round(part.mesh.convex_hull.face_normals, 6), axis=0):
         n = n / np.linalg.norm(n)
-        if abs(float(n @ x)) <= _LEVEL_SIN and float(n @ z) >= steep:
+        if abs(float(n @ x)) <= level and float(n @ z) >= steep:
             normals.append(n)
     rests = []
     for n in normals:
         R = rotation_between(n, down)
         tilt = math.degrees(math.acos(float(np.clip(-(R @ z)[2], -1.0, 1.0))))
         floor = float((part.mesh.vertices @ R.T)[:, 2].min())
-        room = float((corners @ R.T)[:, 2].min()) - floor
+        room = float((points @ R.T)[:, 2].min()) - floor
         inside = support_of(part, R)
         # How far it tips before it falls: a bar stood on its end is barely stable.
-        tip = math.degrees(math.atan2(inside, max(-floor, 1e-9))) if inside > 0 else 0.0
-        rests.append(_Rest(R, tilt, inside, room, tilt - tip))
-    rests.sort(key=lambda r: r.cost)
-    for r in rests:
-        if r.inside_m >= margin_m and r.room_m >= clearance_m:
-            return r.R
-    # Say why: the straight-down rest, and the best of the tilted ones.
+        tip = tip_angle_deg(inside, -floor)
+        sure = stability(inside, -floor, margin_m)
+        rests.append(_Rest(R, tilt, inside, -floor, room, tilt - tip, sure))
+    return rests
+
+
+def _no_rest_text(
+    part: Part, grasp: Grasp, jaws: bool, rests: list[_Rest], margin_m: float, clearance_m: float
+) -> str:
+    """Why no rest works: the straight-down rest, and the best of the tilted ones."""
+    if jaws:
+        lying_how, keeps = "with its jaws' approach pointing down", "keep the grasp axis level with"
+        advice, tool = "a grasp whose axis lies along a flat side may stage", "the open fingers"
+    else:
+        lying_how, keeps = f"with grasp face {grasp.face_index} up", "bring"
+        advice, tool = "choose a grasp on a face with a flat face opposite", "the cup"
     first = min(rests, key=lambda r: r.tilt_deg)
-    parts = [f"with its jaws' approach pointing down: {_why(first, margin_m, clearance_m)}"]
+    parts = [f"{lying_how}: {_why(first, margin_m, clearance_m, tool)}"]
     tilted = [r for r in rests if r is not first and r.tilt_deg > 1e-3]
+    within = f"the approach within {_MAX_TILT_DEG:.0f}° of vertical"
     if tilted:
         best = max(tilted, key=lambda r: min(r.inside_m - margin_m, r.room_m - clearance_m))
         parts.append(
-            f"nor on any of its {len(tilted)} flat sides that keep the grasp axis level with "
-            f"the approach within {_MAX_TILT_DEG:.0f}° of vertical (best, tilted "
-            f"{best.tilt_deg:.0f}°: {_why(best, margin_m, clearance_m)})"
+            f"nor on any of its {len(tilted)} flat sides that {keeps} {within} (best, tilted "
+            f"{best.tilt_deg:.0f}°: {_why(best, margin_m, clearance_m, tool)})"
         )
     else:
-        parts.append(
-            "and it has no flat side that keeps the grasp axis level with the approach within "
-            f"{_MAX_TILT_DEG:.0f}° of vertical"
-        )
-    raise NoPlanPossible(
-        f"cannot stage part {part.name!r} lying on the floor {'; '.join(parts)}; a grasp "
-        "whose axis lies along a flat side may stage"
-    )
+        parts.append(f"and it has no flat side that {keeps} {within}")
+    return f"cannot stage part {part.name!r} lying on the floor {'; '.join(parts)}; {advice}"
 
 
-def _why(r: _Rest, margin_m: float, clearance_m: float) -> str:
-    if r.inside_m < margin_m:
-        return instability(r.inside_m, margin_m)
+def _why(r: _Rest, margin_m: float, clearance_m: float, tool: str) -> str:
+    if not r.stable:
+        return instability(r.inside_m, margin_m, r.height_m)
     if r.room_m < 0:
         return (
-            f"the open fingers would reach {-r.room_m * 1e3:.0f} mm into the floor "
+            f"{tool} would reach {-r.room_m * 1e3:.0f} mm into the floor "
             f"({clearance_m * 1e3:.0f} mm above it needed)"
         )
     return (
-        f"the open fingers clear the floor by only {r.room_m * 1e3:.1f} mm "
+        f"{tool} would clear the floor by only {r.room_m * 1e3:.1f} mm "
         f"({clearance_m * 1e3:.0f} mm needed)"
     )
 
 
-def _tool_corners_part(tool: ParallelJawTool, grasp: Grasp) -> NDArray[np.float64]:
-    """(8k, 3) corners of the tool's boxes, jaws open round the part, in the part frame."""
-    opened = tool.with_opening(tool.approach_width_m(grasp.width_m))
+def _tool_points_part(tool: Tool, grasp: Grasp) -> NDArray[np.float64]:
+    """(k, 3) points bounding the tool's shapes (jaws open round the part), in the
+    part frame: a box's corners, a cylinder's end circles."""
+    opened = (
+        tool.with_opening(tool.approach_width_m(grasp.width_m))
+        if isinstance(tool, ParallelJawTool)
+        else tool
+    )
     T_part_flange = grasp.T_part_tcp @ np.linalg.inv(tool.T_flange_tcp)
     signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], dtype=float)
+    a = 2.0 * math.pi * np.arange(_RIM_POINTS) / _RIM_POINTS
     out = []
     for shape in opened.collision_shapes():
-        local = signs * np.asarray(shape.half_extents_m, dtype=float)
+        if shape.kind == "box":
+            local = signs * np.asarray(shape.half_extents_m, dtype=float)
+        else:  # a cylinder or capsule along its z: the circles at its ends
+            ring = np.c_[shape.radius_m * np.cos(a), shape.radius_m * np.sin(a)]
+            h = shape.half_length_m
+            local = np.vstack([np.c_[ring, np.full(len(a), -h)], np.c_[ring, np.full(len(a), h)]])
         T = T_part_flange @ shape.T_flange_shape
         out.append(local @ T[:3, :3].T + T[:3, 3])
     return np.vstack(out)

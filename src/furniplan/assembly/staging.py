@@ -22,13 +22,7 @@ from numpy.typing import NDArray
 
 from furniplan import deadline
 from furniplan.assembly.failures import StagingFailed
-from furniplan.assembly.resting import (
-    SUPPORT_TOL_M,
-    instability,
-    jaw_resting_rotation,
-    rotation_between,
-    support_margin,
-)
+from furniplan.assembly.resting import tool_resting_rotation
 from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
@@ -41,7 +35,7 @@ from furniplan.geometry.planar import (
     rot_z3,
 )
 from furniplan.robot.grasp import Grasp
-from furniplan.robot.tool import ParallelJawTool
+from furniplan.robot.tool import ParallelJawTool, VacuumTool
 from furniplan.sequence.plan import DisassemblyPlan
 
 # Candidate spots tested together (all turns of each), best first.
@@ -96,7 +90,7 @@ def stage_parts(
         part, arm, grasp = assembly.part(name), arms_for_parts[name], grasps[name]
         lim = limits if isinstance(limits, StagingLimits) else limits[arm]
         try:
-            R_rest = resting_rotation(part, grasp, jaws=lim.jaws, clearance_m=lim.tip_clearance_m)
+            R_rest = _rest_for(part, grasp, lim)
         except NoPlanPossible as err:
             raise StagingFailed(name, arm, err.reason) from None
         lying = part.mesh.vertices @ R_rest.T
@@ -136,33 +130,28 @@ def resting_rotation(
     margin_m: float = 0.005,
     jaws: ParallelJawTool | None = None,
     clearance_m: float = 0.003,
+    cup: VacuumTool | None = None,
 ) -> NDArray[np.float64]:
-    """(3, 3) rotation of the part frame that points the grasp's tool axis down (−z).
+    """(3, 3) rotation of the part frame that lays the part on the floor for ``grasp``.
 
-    The part then rests on what lies beneath; raises ``NoPlanPossible`` when
-    its centre of mass is not at least ``margin_m`` inside that support. With
-    ``jaws`` (a parallel-jaw grasp), the part may instead lie on another flat
-    side, the approach tilted (``resting.jaw_resting_rotation``).
+    A suction grasp points its tool axis straight down (−z) when the part then
+    rests with its centre of mass ``margin_m`` inside what lies beneath; else the
+    part lies on another stable flat side, the cup (``cup``, default the 30 mm
+    one) tilted square to its face. Parallel jaws (``jaws``) may likewise lie on
+    another flat side, the approach tilted. See ``resting.tool_resting_rotation``;
+    raises ``NoPlanPossible`` when no rest is stable with the tool clear of the floor.
     """
     if jaws is not None and grasp.face_index < 0:
-        return jaw_resting_rotation(part, grasp, jaws, margin_m=margin_m, clearance_m=clearance_m)
-    tool_z = grasp.T_part_tcp[:3, 2] / np.linalg.norm(grasp.T_part_tcp[:3, 2])
-    R = rotation_between(tool_z, np.array([0.0, 0.0, -1.0]))
-    lying = part.mesh.vertices @ R.T
-    low = lying[lying[:, 2] <= lying[:, 2].min() + SUPPORT_TOL_M, :2]
-    inside = support_margin(low)
-    if inside < margin_m:
-        where = instability(inside, margin_m)
-        if grasp.face_index >= 0:
-            lying_how = f"with grasp face {grasp.face_index} up"
-            advice = "choose a grasp on a face with a flat face opposite"
-        else:  # parallel jaws: the tool comes straight down between them
-            lying_how = "with its jaws' approach pointing down"
-            advice = "a grasp whose approach meets a flat face opposite it may stage"
-        raise NoPlanPossible(
-            f"cannot stage part {part.name!r} lying on the floor {lying_how}: {where}; {advice}"
-        )
-    return R
+        return tool_resting_rotation(part, grasp, jaws, margin_m=margin_m, clearance_m=clearance_m)
+    tool = VacuumTool() if cup is None else cup
+    return tool_resting_rotation(part, grasp, tool, margin_m=margin_m, clearance_m=clearance_m)
+
+
+def _rest_for(part: Part, grasp: Grasp, limits: StagingLimits) -> NDArray[np.float64]:
+    """``resting_rotation`` with the arm's tool and clearance."""
+    return resting_rotation(
+        part, grasp, jaws=limits.jaws, cup=limits.cup, clearance_m=limits.tip_clearance_m
+    )
 
 
 def _place(
@@ -247,7 +236,7 @@ def staging_height_problem(
     whatever the spot: it cannot lie grasp face up, or its grasp point would lie too
     high for the arm to reach; None when neither."""
     try:
-        R_rest = resting_rotation(part, grasp, jaws=limits.jaws, clearance_m=limits.tip_clearance_m)
+        R_rest = _rest_for(part, grasp, limits)
     except NoPlanPossible as e:
         return e.reason
     lying = part.mesh.vertices @ R_rest.T

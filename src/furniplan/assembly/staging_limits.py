@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from furniplan.robot.arm import arm_model
-from furniplan.robot.tool import ParallelJawTool
+from furniplan.robot.tool import ParallelJawTool, VacuumTool
 
 # The UR5's numbers (data-sheet reach, DH d1) used when no reach predicate is given.
 _UR5 = arm_model("ur5")
@@ -34,7 +34,10 @@ class StagingLimits:
     jaws: the arm's parallel-jaw tool, if it has one: the part then lies on any
         stable flat side with the grasp axis level and the approach from above,
         not necessarily vertical, every finger shape ``tip_clearance_m`` above
-        the floor (``resting.jaw_resting_rotation``).
+        the floor (``resting.tool_resting_rotation``).
+    cup: the arm's suction cup, if it has one: a part that does not lie stable with
+        the cup's face straight up lies on another flat side, the cup tilted, its
+        shapes ``tip_clearance_m`` above the floor.
     """
 
     reach_m: float = _UR5.nominal_reach_m
@@ -47,3 +50,4 @@ class StagingLimits:
     tip_below_tcp_m: float = 0.0
     tip_clearance_m: float = 0.003
     jaws: ParallelJawTool | None = None
+    cup: VacuumTool | None = None

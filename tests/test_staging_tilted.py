@@ -1,0 +1,100 @@
+"""Staging a part that cannot lie with its grasp face straight up: a rail with a
+ridged back (flat face 25.4 mm wide, sides 6.35 mm, a 3 mm ridge along its back).
+
+A 19 mm cup fits only its flat face. Flat face up, the rail would balance on its
+ridge; it lies on a slope of the ridge instead, low and stable (a few millimetres
+inside its support, but tipped only past more than 10°), the cup coming down
+tilted square to the flat face. The rail is then staged within reach, picked up
+and placed between two posts, the plan passing the independent checker and
+MuJoCo.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from checkers.two_arm import check_two_arm_plan
+from fixtures_geometry import assembly_from_meshes, box_between
+
+from furniplan.assembly.planner import plan_two_arm_assembly
+from furniplan.assembly.resting import LOW_TIP_DEG, _tool_points_part, support_of, tip_angle_deg
+from furniplan.assembly.staging import resting_rotation
+from furniplan.errors import NoPlanPossible
+from furniplan.plan_options import plan_config
+from furniplan.robot.tool import ROBOTIQ_2F85, VacuumTool
+from furniplan.robot.tool_grasps import tool_grasps
+from furniplan.sequence.planner import plan_disassembly
+
+HALF_W, SIDE, RIDGE, LENGTH = 0.0127, 0.00635, 0.003, 0.3
+CUP = VacuumTool(cup_diameter_m=0.019)
+
+
+def ridged_rail(z0: float = 0.0) -> trimesh.Trimesh:
+    """The rail along x, ridge down at height ``z0``, flat face up ``SIDE + RIDGE`` above."""
+    yz = np.array(
+        [(-HALF_W, RIDGE), (0.0, 0.0), (HALF_W, RIDGE), (HALF_W, RIDGE + SIDE),
+         (-HALF_W, RIDGE + SIDE)]
+    )  # fmt: skip
+    ends = [np.c_[np.full(len(yz), x), yz[:, 0], yz[:, 1] + z0] for x in (-LENGTH / 2, LENGTH / 2)]
+    return trimesh.convex.convex_hull(np.vstack(ends))  # the profile is convex
+
+
+@pytest.fixture(scope="module")
+def frame():
+    """Two posts and the rail between them, its flat face up at their tops."""
+    top = 0.2
+    z0 = top - SIDE - RIDGE
+    return assembly_from_meshes(
+        "ridged",
+        {
+            "post_a": box_between([-LENGTH / 2 - 0.04, -0.02, 0], [-LENGTH / 2, 0.02, top]),
+            "post_b": box_between([LENGTH / 2, -0.02, 0], [LENGTH / 2 + 0.04, 0.02, top]),
+            "rail": ridged_rail(z0),
+        },
+    )
+
+
+def test_the_ridged_rail_lies_on_a_slope_of_its_ridge_for_the_cup(frame) -> None:
+    rail = frame.part("rail")
+    grasps = [c.grasp for c in tool_grasps(CUP, rail, frame, present=())]
+    assert grasps  # only the flat face takes the 19 mm cup
+    slope = np.degrees(np.arctan2(RIDGE, HALF_W))
+    for g in grasps:
+        R = resting_rotation(rail, g, cup=CUP)
+        z = R @ g.T_part_tcp[:3, 2]
+        assert np.degrees(np.arccos(-z[2])) == pytest.approx(slope, abs=0.5)
+        inside = support_of(rail, R)
+        height = -float((rail.mesh.vertices @ R.T)[:, 2].min())
+        assert 0.001 <= inside < 0.005  # not 5 mm inside, yet low:
+        assert tip_angle_deg(inside, height) >= LOW_TIP_DEG
+        lying = rail.mesh.vertices @ R.T
+        cup = _tool_points_part(CUP, g) @ R.T
+        assert cup[:, 2].min() - lying[:, 2].min() >= 0.003  # the cup's rim off the floor
+
+
+def test_the_jaws_still_refuse_the_rail_lying_flat_with_numbers(frame) -> None:
+    # Across its 25.4 mm the pads meet only its 6.35 mm sides: lying on any side, the
+    # fingertips would go into the floor or the rail would balance on its ridge.
+    rail = frame.part("rail")
+    jaw = [c.grasp for c in tool_grasps(ROBOTIQ_2F85, rail, frame, present=())]
+    assert jaw
+    for g in jaw:
+        with pytest.raises(NoPlanPossible, match="'rail'"):
+            resting_rotation(rail, g, jaws=ROBOTIQ_2F85)
+
+
+def test_the_ridged_rail_is_planned_with_a_19_mm_cup(frame) -> None:
+    config = plan_config({"tool": "suction", "cup": 19, "orientation": "as-is"}, timeout_s=300.0)
+    plan = plan_two_arm_assembly(frame, plan_disassembly(frame, config), None, config)
+    assert plan.status == "planned"
+    step = next(s for s in plan.steps if s.part == "rail")
+    tool_z = step.T_world_staged[:3, :3] @ step.grasp.T_part_tcp[:3, 2]
+    assert np.degrees(np.arccos(-tool_z[2])) > 5.0  # picked with the cup tilted
+    result = check_two_arm_plan(plan, frame)
+    assert result.ok, result.problems
+
+    from furniplan.sim.validate import validate_plan
+
+    report = validate_plan(plan, frame)
+    assert report.ok, report
