@@ -6,7 +6,8 @@ ridge; it lies on a slope of the ridge instead, low and stable (a few millimetre
 inside its support, but tipped only past more than 10°), the cup coming down
 tilted square to the flat face. The rail is then staged within reach, picked up
 and placed between two posts, the plan passing the independent checker and
-MuJoCo.
+MuJoCo. A cell whose tools cannot pick the rail off the floor (the jaws, the 30 mm
+cup) refuses it before any search.
 """
 
 from __future__ import annotations
@@ -17,10 +18,11 @@ import trimesh
 from checkers.two_arm import check_two_arm_plan
 from fixtures_geometry import assembly_from_meshes, box_between
 
+from furniplan.assembly.graspable import check_graspable
 from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.assembly.resting import LOW_TIP_DEG, _tool_points_part, support_of, tip_angle_deg
 from furniplan.assembly.staging import resting_rotation
-from furniplan.errors import NoPlanPossible
+from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.plan_options import plan_config
 from furniplan.robot.tool import ROBOTIQ_2F85, VacuumTool
 from furniplan.robot.tool_grasps import tool_grasps
@@ -82,6 +84,15 @@ def test_the_jaws_still_refuse_the_rail_lying_flat_with_numbers(frame) -> None:
     for g in jaw:
         with pytest.raises(NoPlanPossible, match="'rail'"):
             resting_rotation(rail, g, jaws=ROBOTIQ_2F85)
+
+
+def test_a_cell_whose_tools_cannot_pick_the_rail_off_the_floor_refuses_at_once(frame) -> None:
+    # The 2F-85 grips the rail and the 30 mm cup does not fit it: before any search,
+    # exit 3 (the jaw grasps are a sample) naming the part and why it cannot wait.
+    config = plan_config({"tool": "A=suction,B=2f85"})
+    with pytest.raises(BudgetExhausted, match=r"'rail'.*2F-85 lets it wait on the floor"):
+        check_graspable(frame, config)
+    check_graspable(frame, plan_config({"tool": "A=suction,B=2f85", "cup": 19}))
 
 
 def test_the_ridged_rail_is_planned_with_a_19_mm_cup(frame) -> None:

@@ -9,6 +9,12 @@ the part and the tool (no flat face wide enough for the cup, no opposite faces
 within the stroke, heavier than the grip holds); when some tool only ran out
 of the grasps it samples (every one tried collides), it is ``BudgetExhausted``
 (exit 3), saying what was tried.
+
+A grasp is of use only if the part can wait on the floor to be picked with it
+(``staging.resting_rotation``: stable, the tool's way in clear of the floor),
+which depends on the part and the grasp alone, not on the order or the
+orientation: a part with no such grasp by any tool is refused the same way, as
+exit 3 (the grasps tried are a sample).
 """
 
 from __future__ import annotations
@@ -17,10 +23,13 @@ from dataclasses import replace
 
 import numpy as np
 
+from furniplan.assembly.staging import resting_rotation
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
-from furniplan.robot.tool import Tool, VacuumTool, make_tool
+from furniplan.geometry.part import Part
+from furniplan.robot.grasps import GraspCandidate
+from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool, make_tool
 from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 from furniplan.robot.workcell import Workcell, default_workcell
 
@@ -48,8 +57,9 @@ def ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> s
 
 
 def _ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> tuple[str, bool]:
-    """(reason, proven): why some part has no grasp by any tool even alone, and
-    whether every tool's reason is proven; ("", False) when every part has one."""
+    """(reason, proven): why some part has no grasp by any tool even alone that it
+    can also be picked up from the floor with, and whether every tool's reason is
+    proven; ("", False) when every part has one."""
     friction = friction_of(config)
     for part in assembly.parts:
         T = part.T_world_part.copy()
@@ -58,8 +68,14 @@ def _ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> 
         solo = Assembly(assembly.name, assembly.source, (alone,), np.eye(4), assembly.units)
         whys, proven = [], True
         for tool in _tools(workcell):
-            if tool_grasps(tool, alone, solo, present=(), seed=config.seed, friction=friction):
-                break
+            found = tool_grasps(tool, alone, solo, present=(), seed=config.seed, friction=friction)
+            if found:
+                why = _no_rest(tool, alone, found)
+                if not why:
+                    break
+                whys.append(why)
+                proven = False  # the grasps tried are a sample of where it is held
+                continue
             why, sure = no_tool_grasp_proof(tool, alone, solo, present=(), friction=friction)
             whys.append(why)
             proven &= sure
@@ -69,6 +85,25 @@ def _ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> 
                 "assembly order can help: " + "; ".join(whys)
             ), proven
     return "", False
+
+
+def _no_rest(tool: Tool, part: Part, grasps: tuple[GraspCandidate, ...]) -> str:
+    """Why the part can wait on the floor for none of ``tool``'s ``grasps``; "" when it
+    can for one."""
+    jaws = tool if isinstance(tool, ParallelJawTool) else None
+    cup = tool if isinstance(tool, VacuumTool) else None
+    first = ""
+    for c in grasps:
+        try:
+            resting_rotation(part, c.grasp, jaws=jaws, cup=cup)
+        except NoPlanPossible as err:
+            first = first or err.reason
+            continue
+        return ""
+    return (
+        f"part {part.name!r}: none of the {len(grasps)} grasps of the {tool.label} lets it "
+        f"wait on the floor to be picked up; the first: {first}"
+    )
 
 
 def check_graspable(
