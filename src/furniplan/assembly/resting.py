@@ -154,7 +154,9 @@ def tool_resting_rotation(
     rests.sort(key=lambda r: (not jaws and r.tilt_deg > 1e-3, r.cost))
     for level in (2, 1):
         for r in rests:
-            if r.stable >= level and r.room_m >= clearance_m:
+            # A cup straight down stands on the part's top: only a tilted one nears the floor.
+            clear = r.room_m >= clearance_m or (not jaws and r.tilt_deg <= 1e-3)
+            if r.stable >= level and clear:
                 return r.R
     raise NoPlanPossible(_no_rest_text(part, grasp, jaws, rests, margin_m, clearance_m))
 
