@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan, Segment
 
+from .arm_replay import PartTrack, box_shape, capsule_shape, kind_along, q_along, replay_collisions
 from .disassembly import check_disassembly
 
 # UR5 DH parameters and limits (Universal Robots' published table), the checker's own copy.
@@ -136,26 +137,61 @@ class _Arm:
             raise AssertionError("checker FK disagrees with ur_analytic_ik")
         return self.T_world_base @ F
 
-    def capsules(self, q: NDArray[np.float64]) -> list[tuple[str, NDArray, NDArray, float]]:
-        """(name, p0, p1, radius) in the world: a stretch of the arm each."""
-        F = self.frames(q)
-        o = F[:, :3, 3]
-        z = F[:, :3, 2]
-        upper0, upper1 = o[1] + 0.136 * z[1], o[2] + 0.136 * z[2]
-        fore0, fore1 = o[2] + 0.016 * z[2], o[3] + 0.016 * z[3]
-        cup_top = o[6] + (self.tool_length_m - 0.02) * z[6]
-        tcp = o[6] + self.tool_length_m * z[6]
-        arm = [
-            ("upper_arm", upper0, upper1, 0.045),
-            ("forearm", fore0, fore1, 0.038),
+    def frames_many(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(n, 7, 4, 4) world DH frames 0..6 at configurations q (n, 6), each flange pose
+        checked against ``ur_analytic_ik``."""
+        d, a = _DH[self.model]
+        F = np.tile(np.eye(4), (len(q), 7, 1, 1))
+        for k in range(6):
+            c, s = np.cos(q[:, k]), np.sin(q[:, k])
+            ca, sa = np.cos(_ALPHA[k]), np.sin(_ALPHA[k])
+            A = np.zeros((len(q), 4, 4))
+            A[:, 0, 0], A[:, 0, 1], A[:, 0, 2], A[:, 0, 3] = c, -s * ca, s * sa, a[k] * c
+            A[:, 1, 0], A[:, 1, 1], A[:, 1, 2], A[:, 1, 3] = s, c * ca, -c * sa, a[k] * s
+            A[:, 2, 1], A[:, 2, 2], A[:, 2, 3], A[:, 3, 3] = sa, ca, d[k], 1.0
+            F[:, k + 1] = F[:, k] @ A
+        fk = getattr(ur_analytic_ik, self.model).forward_kinematics
+        ref = np.array([fk(*qi) for qi in q]).reshape(-1, 4, 4)
+        if len(q) and np.abs(ref - F[:, 6]).max() > 1e-6:
+            raise AssertionError("checker FK disagrees with ur_analytic_ik")
+        return self.T_world_base @ F
+
+    @property
+    def T_flange_tcp(self) -> NDArray[np.float64]:
+        T = np.eye(4)
+        T[2, 3] = self.tool_length_m
+        return T
+
+    def shapes(self, F: NDArray[np.float64], width: NDArray[np.float64], margin_m: float):
+        """The arm's shapes over frames F (n, 7, 4, 4): a capsule per link stretch, then
+        the cup, or the jaws' boxes with their pads ``width`` (n,) apart."""
+        o, z = F[:, :, :3, 3], F[:, :, :3, 2]
+        stretches = [
+            ("upper_arm", o[:, 1] + 0.136 * z[:, 1], o[:, 2] + 0.136 * z[:, 2], 0.045),
+            ("forearm", o[:, 2] + 0.016 * z[:, 2], o[:, 3] + 0.016 * z[:, 3], 0.038),
             # Along the wrist 1 and wrist 2 axes, inside the planner's housings (a
             # single o3 -> o5 capsule would cut across the corner, outside them).
-            ("wrist", o[3] + 0.012 * z[3], o[4], 0.038),
-            ("wrist2", o[4], o[5], 0.038),
+            ("wrist", o[:, 3] + 0.012 * z[:, 3], o[:, 4], 0.038),
+            ("wrist2", o[:, 4], o[:, 5], 0.038),
         ]
-        if self.jaws is not None:
-            return arm
-        return arm + [("tool", o[6], cup_top, 0.016), ("cup", cup_top, tcp, self.cup_radius_m)]
+        if self.jaws is None:
+            cup_top = o[:, 6] + (self.tool_length_m - 0.02) * z[:, 6]
+            tcp = o[:, 6] + self.tool_length_m * z[:, 6]
+            stretches += [
+                ("tool", o[:, 6], cup_top, 0.016),
+                ("cup", cup_top, tcp, self.cup_radius_m),
+            ]
+        out = [capsule_shape(nm, p0, p1, r, margin_m) for nm, p0, p1, r in stretches]
+        if self.jaws is None:
+            return out
+        boxes = self.jaws.boxes(self.tool_length_m, 0.0)
+        centre = np.zeros((len(boxes), len(width), 3))
+        for w in np.unique(width):
+            at = width == w
+            for k, (_, c, _) in enumerate(self.jaws.boxes(self.tool_length_m, float(w))):
+                centre[k, at] = c
+        return out + [box_shape(nm, h, F[:, 6], centre[k], margin_m)
+                      for k, (nm, _, h) in enumerate(boxes)]  # fmt: skip
 
     def tool_boxes(
         self, q: NDArray[np.float64], width: float
@@ -180,17 +216,6 @@ class _Arm:
         T = np.eye(4)
         T[2, 3] = self.tool_length_m
         return F @ T
-
-
-def _capsule(p0: NDArray, p1: NDArray, r: float) -> tuple[coal.Capsule, coal.Transform3s]:
-    axis = p1 - p0
-    length = float(np.linalg.norm(axis))
-    zz = axis / max(length, 1e-12)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(zz[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    xx = np.cross(helper, zz)
-    xx /= np.linalg.norm(xx)
-    R = np.column_stack([xx, np.cross(zz, xx), zz])
-    return coal.Capsule(r, max(length, 1e-6)), coal.Transform3s(R, 0.5 * (p0 + p1))
 
 
 def _bvh(mesh) -> coal.BVHModelOBBRSS:
@@ -319,92 +344,33 @@ def check_two_arm_plan(
 
     # Collisions, replayed at fine resolution over the whole plan.
     times = _sample_times(plan, arms, segs, step_m)
-    req = coal.CollisionRequest()
-    req.security_margin = -collision_m
-    res = coal.CollisionResult()
-    part_req, part_res = coal.CollisionRequest(), coal.CollisionResult()
     radius = {p.name: float(np.linalg.norm(p.mesh.vertices, axis=1).max()) for p in assembly.parts}
-    dreq, dres = coal.DistanceRequest(), coal.DistanceResult()
     reported: set[str] = set()
-    for t in times:
-        qs = {n: _q_at(segs[n], t, HOME_Q) for n in arms}
-        caps = {n: [(nm, *_capsule(p0, p1, r)) for nm, p0, p1, r in arms[n].capsules(qs[n])]
-                for n in arms}  # fmt: skip
-        for n in arms:
-            caps[n] += arms[n].tool_boxes(qs[n], _width_at(widths, n, t, arms[n]))
-        poses = {p.name: part_pose(p.name, t) for p in assembly.parts}
-        for n in arms:
-            for nm, geom, tf in caps[n]:
-                lowest = _lowest(geom, tf)
-                if lowest < -collision_m:
-                    _report(problems, reported, f"arm {n} {nm} below the floor", t)
-            # Self: the tool (cup, or palm and fingers) against the upper arm.
-            for i, j in ((0, k) for k in range(4, len(caps[n]))):
-                dres.clear()
-                d = coal.distance(caps[n][i][1], caps[n][i][2], caps[n][j][1], caps[n][j][2],
-                                  dreq, dres)  # fmt: skip
-                if d < -collision_m:
-                    _report(problems, reported, f"arm {n} self collision {caps[n][i][0]}", t)
-        names = list(arms)
-        if len(names) == 2:
-            for _, g1, t1 in caps[names[0]]:
-                for _, g2, t2 in caps[names[1]]:
-                    res.clear()
-                    if coal.collide(g1, t1, g2, t2, req, res):
-                        _report(problems, reported, "arm A and arm B collide", t)
-        # Capsules against part meshes: coal takes no negative margin with a BVH, so
-        # the capsules are slimmed by the penetration tolerated instead.
-        ptfs = {
-            pname: coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
-            for pname, (T, _) in poses.items()
-        }
-        for pname, (T, holder) in poses.items():
-            ptf = ptfs[pname]
-            for n in arms:
-                touching = holder == n or _near_grip(pname, n, t, by_part)
-                for nm, geom, tf in caps[n]:
-                    if (nm == "cup" or nm.startswith("pad")) and touching:
-                        continue
-                    c = tf.getTranslation()
-                    if np.linalg.norm(c - T[:3, 3]) > radius[pname] + _extent(geom) + 0.06:
-                        continue
-                    slim = _slim(geom, collision_m)
-                    part_res.clear()
-                    if coal.collide(slim, tf, bvhs[pname], ptf, part_req, part_res):
-                        _report(problems, reported, f"arm {n} {nm} hits part {pname!r}", t)
-            # A part carried to its finishing path touches no other part.
-            if holder is not None and _kind_at(segs[holder], t) in ("lift", "carry"):
-                for other, (T_o, _) in poses.items():
-                    if other == pname:
-                        continue
-                    if np.linalg.norm(T_o[:3, 3] - T[:3, 3]) > radius[pname] + radius[other]:
-                        continue
-                    part_res.clear()
-                    if coal.collide(bvhs[pname], ptf, bvhs[other], ptfs[other], part_req,
-                                    part_res):  # fmt: skip
-                        _report(problems, reported, f"part {pname!r} hits part {other!r}", t)
+
+    def scene_of(t: NDArray[np.float64]) -> tuple[dict, dict]:
+        frames = {n: a.frames_many(q_along(segs[n], t, HOME_Q)) for n, a in arms.items()}
+        shapes = {n: a.shapes(frames[n], _widths_along(widths, n, t, a), collision_m)
+                  for n, a in arms.items()}  # fmt: skip
+        tcp = {n: frames[n][:, 6] @ arms[n].T_flange_tcp for n in arms}
+        tracks = {p.name: _track(p.name, t, tcp, by_part, staged, final, part_grasp)
+                  for p in assembly.parts}  # fmt: skip
+        return shapes, tracks
+
+    def touching(part: str, arm: str, t: NDArray[np.float64]) -> NDArray[np.bool_]:
+        near = np.zeros(len(t), dtype=bool)
+        for g in by_part.get(part, []):
+            if g.arm == arm:
+                before = (g.t_on - 3.0 <= t) & (t <= g.t_on)
+                near |= before | ((g.t_off <= t) & (t <= g.t_off + 3.0))
+        return near
+
+    def carrying(arm: str, t: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return np.isin(kind_along(segs[arm], t), ("lift", "carry"))
+
+    replay_collisions(times, scene_of, touching, carrying, bvhs, radius, collision_m,
+                      lambda what, t: _report(problems, reported, what, t))  # fmt: skip
     problems += _pads_on_parts(arms, segs, grips, widths, part_pose, bvhs)
     return CheckResult(tuple(problems), len(times))
-
-
-def _lowest(geom, tf: coal.Transform3s) -> float:
-    R, c = tf.getRotation(), tf.getTranslation()
-    if isinstance(geom, coal.Box):
-        return float(c[2] - np.abs(R[2]) @ (0.5 * np.asarray(geom.halfSide) * 2))
-    return float(c[2] - geom.halfLength * abs(R[2, 2]) - geom.radius)
-
-
-def _extent(geom) -> float:
-    if isinstance(geom, coal.Box):
-        return float(np.linalg.norm(geom.halfSide))
-    return float(geom.halfLength + geom.radius)
-
-
-def _slim(geom, m: float):
-    """The shape shrunk by the penetration tolerated (coal takes no negative margin with a BVH)."""
-    if isinstance(geom, coal.Box):
-        return coal.Box(*np.maximum(2 * np.asarray(geom.halfSide) - 2 * m, 1e-4))
-    return coal.Capsule(max(geom.radius - m, 1e-4), 2 * geom.halfLength)
 
 
 def _grip_widths(plan: Plan, grips: list[_Grip]) -> dict[str, list[tuple[float, float, float]]]:
@@ -442,6 +408,27 @@ def _width_at(widths: dict, arm: str, t: float, a: _Arm) -> float:
     return min(last + 2 * a.jaws.margin, a.jaws.stroke)
 
 
+def _widths_along(widths: dict, arm: str, t: NDArray[np.float64], a: _Arm) -> NDArray[np.float64]:
+    """(n,) ``_width_at`` at each time."""
+    return np.array([_width_at(widths, arm, float(ti), a) for ti in t])
+
+
+def _track(name, t, tcp, by_part, staged, final, part_grasp) -> PartTrack:
+    """A part's poses at times t: staged before its first grip, carried (tcp @
+    inv(grasp)) while gripped, else at its final pose."""
+    gs = by_part.get(name, [])
+    T = np.tile(final[name] if gs else staged.get(name, final[name]), (len(t), 1, 1))
+    holder = np.full(len(t), None, dtype=object)
+    if gs:
+        T[t < gs[0].t_on] = staged[name]
+    for g in reversed(gs):  # the first grip holding t wins
+        inside = (g.t_on <= t) & (t <= g.t_off)
+        T_grasp = part_grasp.get((name, g.t_on))
+        T[inside] = final[name] if T_grasp is None else tcp[g.arm][inside] @ np.linalg.inv(T_grasp)
+        holder[inside] = g.arm
+    return PartTrack(T, holder)
+
+
 def _pads_on_parts(arms, segs, grips, widths, part_pose, bvhs) -> list[str]:
     """Each pad touches the part it grips (within 1 mm) when the jaws close and open."""
     out = []
@@ -463,23 +450,6 @@ def _pads_on_parts(arms, segs, grips, widths, part_pose, bvhs) -> list[str]:
                         f"arm {g.arm} {nm} {d * 1e3:.1f} mm off part {g.part!r} at {t:.2f} s"
                     )
     return out
-
-
-def _kind_at(segs: list[Segment], t: float) -> str | None:
-    """The kind of the arm's segment running at time t (the later one at a boundary)."""
-    kind = None
-    for s in segs:
-        if s.start_s <= t <= s.end_s:
-            kind = s.kind
-    return kind
-
-
-def _near_grip(part: str, arm: str, t: float, by_part: dict[str, list[_Grip]]) -> bool:
-    """The cup may touch a part just before gripping it and just after letting it go."""
-    return any(
-        g.arm == arm and (g.t_on - 3.0 <= t <= g.t_on or g.t_off <= t <= g.t_off + 3.0)
-        for g in by_part.get(part, [])
-    )
 
 
 @dataclass(frozen=True)
