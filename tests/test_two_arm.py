@@ -21,6 +21,7 @@ from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.io.plan_json import plan_from_dict, plan_to_dict
 from furniplan.models import write_model
+from furniplan.motion import joint_path
 from furniplan.motion.joint_path import plan_joint_path
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly
@@ -92,6 +93,28 @@ def test_joint_path_avoids_a_blocked_region_and_is_repeatable():
     for qa, qb in zip(path[:-1], path[1:], strict=True):
         for u in np.linspace(0, 1, 200):
             assert valid(qa + u * (qb - qa))
+
+
+def test_a_lazy_path_through_a_thin_wall_is_searched_again_in_full(monkeypatch):
+    # A wall 0.012 rad thick across joint 1 (below joint 2 = 0.5): the full resolution
+    # (0.01) never steps over it, the lazy edges (LAZY_FACTOR times coarser) can. A lazy
+    # path through it is refused, and the answer is the one of a search checked in full.
+    def valid(q):
+        return not (abs(q[0] - 0.5) < 0.006 and q[1] < 0.5)
+
+    lo, hi = np.full(6, -np.pi), np.full(6, np.pi)
+    a, b = np.zeros(6), np.r_[1.0, np.zeros(5)]
+    for seed in (1, 2, 3):
+        lazy = plan_joint_path(valid, a, b, lo, hi, resolution_rad=0.01, time_s=2.0, seed=seed)
+        with monkeypatch.context() as m:
+            m.setattr(joint_path, "LAZY_FACTOR", 1)
+            full = plan_joint_path(valid, a, b, lo, hi, resolution_rad=0.01, time_s=2.0,
+                                   seed=seed)  # fmt: skip
+        assert lazy.found and full.found
+        np.testing.assert_array_equal(lazy.q, full.q)
+        assert lazy.checks > full.checks  # the refused lazy pass counted too
+        for qa, qb in zip(lazy.q[:-1], lazy.q[1:], strict=True):
+            assert all(valid(qa + u * (qb - qa)) for u in np.linspace(0, 1, 400))
 
 
 def test_joint_path_search_stops_on_its_check_budget():

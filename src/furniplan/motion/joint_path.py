@@ -8,6 +8,13 @@ checked at ``resolution_rad`` in the Euclidean joint distance; the caller
 derives it from the arm's displacement bound (``sum_i |dq_i| R_i <=
 |dq| |R|``), so no point of the arm moves more than its step between two
 checks.
+
+RRT-Connect checks its edges lazily: while it grows its trees and shortcuts its
+path, ``LAZY_FACTOR`` times more coarsely (most edges end in the trees, never in
+the path); the path it returns is then checked at ``resolution_rad`` in one
+batch. A lazy path that collides is thrown away and the query run again with
+every edge checked in full, from the same seed, so every path returned is
+certified at ``resolution_rad`` and the answer stays repeatable.
 """
 
 from __future__ import annotations
@@ -52,6 +59,12 @@ CHECKS_PER_RRT_S = 2000
 """Validity checks one second of ``rrt_time_s`` buys: RRT-Connect stops after
 ``CHECKS_PER_RRT_S * time_s`` checks (about a second each on one core)."""
 
+
+LAZY_FACTOR = 4
+"""RRT-Connect first grows its trees and shortcuts its path with edges checked this
+many times more coarsely than the motion resolution (each edge's end always
+checked): most edges end in the trees, never in the path. The path found is then
+checked at the full resolution in one batch."""
 
 _CHUNK = 16
 """Configurations of a segment checked in one batch between two looks at ``stop``."""
@@ -133,7 +146,8 @@ def plan_joint_path(
 
     lower, upper: (6,) joint limits. seed: OMPL seed (non-zero), set just
     before the query so the result does not depend on earlier queries.
-    time_s: the search's budget, as ``CHECKS_PER_RRT_S * time_s`` validity checks.
+    time_s: the search's budget, as ``CHECKS_PER_RRT_S * time_s`` validity checks for
+        each of its passes (the lazy one, and a full one when the lazy path collides).
     """
     t0 = time.perf_counter()
     q_start = np.asarray(q_start, dtype=float)
@@ -152,13 +166,14 @@ def plan_joint_path(
 
 class _BatchedMotions(ob.MotionValidator):
     """OMPL's motion check as one batched call: every state of the straight joint
-    segment at ``resolution_rad`` (the start left out), in bisection order."""
+    segment ``resolution_rad`` apart (the start left out), in bisection order. The
+    resolution is set per pass: coarse while a lazy search grows, full otherwise."""
 
     def __init__(
         self, si: ob.SpaceInformation, valid: JointCheck, resolution_rad: float, checks: list
     ) -> None:
         super().__init__(si)
-        self._valid, self._res, self._checks = valid, resolution_rad, checks
+        self._valid, self.resolution_rad, self._checks = valid, resolution_rad, checks
         self._a, self._b = np.empty(6), np.empty(6)
 
     def checkMotion(self, s1, s2, *_) -> bool:  # noqa: N802 - OMPL's name
@@ -169,7 +184,9 @@ class _BatchedMotions(ob.MotionValidator):
         for i in range(6):
             self._a[i] = s1[i]
             self._b[i] = s2[i]
-        free, made = segment_free(self._valid, self._a, self._b, self._res, deadline.passed)
+        free, made = segment_free(
+            self._valid, self._a, self._b, self.resolution_rad, deadline.passed
+        )
         self._checks[0] += made
         return free
 
@@ -184,16 +201,93 @@ def _rrt(
     time_s: float,
     seed: int,
 ) -> tuple[NDArray[np.float64] | None, str, int]:
+    """RRT-Connect from q_start to q_goal: first lazily (``LAZY_FACTOR``), then, only
+    when the lazy path collides at ``resolution_rad``, again with every edge checked
+    in full, from the same seed and with a budget of its own (so the answer is then
+    the one of a search that was never lazy). Returns (path or None, status, checks)."""
+    budget = max(1, int(CHECKS_PER_RRT_S * time_s))
+    checks = [0]
+    query = (valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed)
+    found = _search(*query, LAZY_FACTOR, budget, checks)
+    if found is not None:
+        return found[0], found[1], checks[0]
+    full = _search(*query, 1, checks[0] + budget, checks)
+    assert full is not None  # a search checked in full is never refused afterwards
+    return full[0], full[1], checks[0]
+
+
+def _search(
+    valid: JointCheck,
+    q_start: NDArray[np.float64],
+    q_goal: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    resolution_rad: float,
+    time_s: float,
+    seed: int,
+    coarseness: int,
+    budget: int,
+    checks: list[int],
+) -> tuple[NDArray[np.float64] | None, str] | None:
+    """One RRT-Connect query, its edges checked ``coarseness`` times more coarsely
+    than ``resolution_rad`` while it grows and shortcuts, until ``checks[0]`` reaches
+    ``budget``. Returns (simplified path or None, status); None when a lazy path
+    (coarseness > 1) collides at ``resolution_rad``."""
     set_ompl_seed(seed)
     lo = np.maximum(lower, np.minimum(q_start, q_goal) - _WINDOW_RAD)
     hi = np.minimum(upper, np.maximum(q_start, q_goal) + _WINDOW_RAD)
+    si, pdef, motions = _problem(valid, q_start, q_goal, lo, hi, resolution_rad, checks)
+    motions.resolution_rad = coarseness * resolution_rad
+    command = deadline.current()
+    status = solve_rrt_connect(
+        si, pdef, checks, budget, time_s,
+        deadline=None if command is None else command.at_s,
+        range_=max(0.5, 0.1 * float(np.linalg.norm(hi - lo))),
+    )  # fmt: skip
+    if not pdef.hasExactSolution():
+        return None, status
+    path = pdef.getSolutionPath()
+    lazy = coarseness > 1
+    if lazy and not _certified(valid, _waypoints(path), resolution_rad, checks):
+        return None
+    grown = og.PathGeometric(path)
+    q = _simplified(si, path, q_start, q_goal)
+    if lazy and not _certified(valid, q, resolution_rad, checks):
+        # A lazy shortcut collides: the tree's path (free) shortened again in full.
+        motions.resolution_rad = resolution_rad
+        q = _simplified(si, grown, q_start, q_goal)
+    return q, "rrt"
+
+
+def _certified(
+    valid: JointCheck, q: NDArray[np.float64], resolution_rad: float, checks: list[int]
+) -> bool:
+    """Whether the polyline through q (k, 6) is free at ``resolution_rad``: every state
+    in one batched call, in bisection order (q[0] taken as checked)."""
+    states = np.concatenate([q[:1], path_states(q, resolution_rad)])
+    order = bisection_order(len(states) - 1)
+    first = first_invalid(valid, states, order)
+    checks[0] += len(order) if first < 0 else first + 1
+    return first < 0
+
+
+def _problem(
+    valid: JointCheck,
+    q_start: NDArray[np.float64],
+    q_goal: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    resolution_rad: float,
+    checks: list[int],
+) -> tuple[ob.SpaceInformation, ob.ProblemDefinition, _BatchedMotions]:
+    """The query set up for OMPL: the joint box lo..hi (6,), the state and motion
+    checks (counting into ``checks[0]``), start and goal."""
     space = ob.RealVectorStateSpace(6)
     bounds = ob.RealVectorBounds(6)
     for i in range(6):
         bounds.setLow(i, float(lo[i]))
         bounds.setHigh(i, float(hi[i]))
     space.setBounds(bounds)
-    checks = [0]
     buf = np.empty(6)
 
     def is_valid(state) -> bool:
@@ -207,8 +301,8 @@ def _rrt(
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(is_valid)
     si.setStateValidityCheckingResolution(min(resolution_rad / space.getMaximumExtent(), 1.0))
-    validator = _BatchedMotions(si, valid, resolution_rad, checks)
-    si.setMotionValidator(validator)
+    motions = _BatchedMotions(si, valid, resolution_rad, checks)
+    si.setMotionValidator(motions)
     si.setup()
     start, goal = space.allocState(), space.allocState()
     for i in range(6):
@@ -216,20 +310,26 @@ def _rrt(
         goal[i] = float(q_goal[i])
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(start, goal)
-    command = deadline.current()
-    status = solve_rrt_connect(
-        si, pdef, checks, max(1, int(CHECKS_PER_RRT_S * time_s)), time_s,
-        deadline=None if command is None else command.at_s,
-        range_=max(0.5, 0.1 * float(np.linalg.norm(hi - lo))),
-    )  # fmt: skip
-    if not pdef.hasExactSolution():
-        return None, status, checks[0]
-    path = pdef.getSolutionPath()
+    return si, pdef, motions
+
+
+def _simplified(
+    si: ob.SpaceInformation,
+    path: og.PathGeometric,
+    q_start: NDArray[np.float64],
+    q_goal: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """(k, 6) waypoints of ``path`` shortened (in place) by OMPL's simplifier."""
     # Deterministic simplification (a time-limited one would depend on the machine's speed).
     simplifier = og.PathSimplifier(si)
     simplifier.reduceVertices(path)
     simplifier.ropeShortcutPath(path)
     simplifier.collapseCloseVertices(path)
-    q = np.array([[path.getState(k)[i] for i in range(6)] for k in range(path.getStateCount())])
+    q = _waypoints(path)
     q[0], q[-1] = q_start, q_goal
-    return q, "rrt", checks[0]
+    return q
+
+
+def _waypoints(path: og.PathGeometric) -> NDArray[np.float64]:
+    """(k, 6) states of an OMPL path."""
+    return np.array([[path.getState(k)[i] for i in range(6)] for k in range(path.getStateCount())])
