@@ -3,7 +3,9 @@
 Per example (box, table, bookshelf, each in the pose the default orientation
 gives) and validity mode: the outcome, ``plan_two_arm_assembly`` seconds and
 the whole ``furniplan plan`` command's beside it (fast mode), microseconds per
-configuration checked, checks, restarts, regrasps, and the plan's cycle time
+configuration checked, checks, restarts, regrasps, the seconds and checks of
+the RRT-Connect queries among them (joint paths that were not a free straight
+line, from their results), and the plan's cycle time
 with the cycle time of the corner-stopping timing beside it (and how much
 shorter the plan's is). Then the "ten
 parts" scene: the table's last step (its other parts placed, the last one
@@ -15,15 +17,18 @@ run. Run: ``.venv/bin/python bench/two_arm.py [--no-exact] [box table bookshelf]
 from __future__ import annotations
 
 import argparse
+import contextlib
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from furniplan.assembly import context
 from furniplan.assembly.context import PlanContext
 from furniplan.assembly.part_shapes import Carried
 from furniplan.assembly.planner import plan_two_arm_assembly
@@ -55,21 +60,44 @@ def _command_s(name: str) -> float:
         return time.perf_counter() - t0
 
 
+@contextlib.contextmanager
+def _rrt_totals() -> Iterator[dict[str, float]]:
+    """Seconds and checks of the RRT-Connect queries run inside, summed from their
+    ``MotionResult`` (the joint-path function the arm level calls, wrapped)."""
+    totals = {"rrt_s": 0.0, "rrt_checks": 0.0}
+    query = context.plan_joint_path
+
+    def counted(*args, **kwargs):
+        result = query(*args, **kwargs)
+        if result.rrt:
+            totals["rrt_s"] += result.time_s
+            totals["rrt_checks"] += result.checks
+        return result
+
+    context.plan_joint_path = counted
+    try:
+        yield totals
+    finally:
+        context.plan_joint_path = query
+
+
 def _plan(name: str, config: PlanConfig) -> tuple[str, float, Plan | None, dict]:
     assembly = load_assembly(ROOT / "examples" / name, units="mm")
     sequence = plan_disassembly(assembly, config)
     t0 = time.perf_counter()
-    try:
-        plan = plan_two_arm_assembly(assembly, sequence, config=config)
-    except FurniplanError as err:
-        return f"{type(err).__name__}", time.perf_counter() - t0, None, {}
-    return "planned", time.perf_counter() - t0, plan, dict(plan.stats)
+    with _rrt_totals() as rrt:
+        try:
+            plan = plan_two_arm_assembly(assembly, sequence, config=config)
+        except FurniplanError as err:
+            return f"{type(err).__name__}", time.perf_counter() - t0, None, rrt
+    return "planned", time.perf_counter() - t0, plan, {**plan.stats, **rrt}
 
 
 def plans(names: list[str], modes: list[str]) -> dict[str, Plan]:
     print(
         f"{'model':<10} {'mode':<6} {'outcome':<8} {'plan s':>7} {'exact/':>6} {'cmd s':>6} "
-        f"{'us/cfg':>7} {'checks':>8} {'restarts':>8} {'regrasps':>8} {'cycle s':>8} "
+        f"{'us/cfg':>7} {'checks':>8} {'restarts':>8} {'regrasps':>8} {'rrt s':>6} "
+        f"{'rrt chk':>8} {'cycle s':>8} "
         f"{'corners s':>9} {'shorter':>7}"
     )
     fast_plans: dict[str, Plan] = {}
@@ -94,6 +122,7 @@ def plans(names: list[str], modes: list[str]) -> dict[str, Plan]:
                 f"{name:<10} {mode:<6} {outcome:<8} {secs:7.1f} {ratio:6.2f} {cmd:6.1f} "
                 f"{secs / max(checks, 1) * 1e6:7.1f} {int(checks):8d} "
                 f"{int(stats.get('restarts', 0)):8d} {int(stats.get('regrasps', 0)):8d} "
+                f"{stats.get('rrt_s', np.nan):6.2f} {int(stats.get('rrt_checks', 0)):8d} "
                 f"{cycle:8.1f} {corners:9.1f} {1.0 - cycle / corners:7.0%}",
                 flush=True,
             )
