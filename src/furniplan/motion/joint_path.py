@@ -11,9 +11,10 @@ checks.
 
 RRT-Connect checks its edges lazily: while it grows its trees and shortcuts its
 path, ``LAZY_FACTOR`` times more coarsely (most edges end in the trees, never in
-the path); the path it returns is then checked at ``resolution_rad`` in one
-batch. A lazy path that collides is thrown away and the query run again with
-every edge checked in full, from the same seed, so every path returned is
+the path); the shortened path is then checked at ``resolution_rad`` in one
+batch. When it collides, the trees' path is checked likewise and, if free,
+shortened again in full; if not, it is thrown away and the query run again with
+every edge checked in full, from the same seed. So every path returned is
 certified at ``resolution_rad`` and the answer stays repeatable.
 """
 
@@ -202,9 +203,10 @@ def _rrt(
     seed: int,
 ) -> tuple[NDArray[np.float64] | None, str, int]:
     """RRT-Connect from q_start to q_goal: first lazily (``LAZY_FACTOR``), then, only
-    when the lazy path collides at ``resolution_rad``, again with every edge checked
-    in full, from the same seed and with a budget of its own (so the answer is then
-    the one of a search that was never lazy). Returns (path or None, status, checks)."""
+    when the lazy trees' path collides at ``resolution_rad``, again with every edge
+    checked in full, from the same seed and with a budget of its own (so the answer is
+    then the one of a search that was never lazy). Returns (path or None, status,
+    checks)."""
     budget = max(1, int(CHECKS_PER_RRT_S * time_s))
     checks = [0]
     query = (valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed)
@@ -231,8 +233,9 @@ def _search(
 ) -> tuple[NDArray[np.float64] | None, str] | None:
     """One RRT-Connect query, its edges checked ``coarseness`` times more coarsely
     than ``resolution_rad`` while it grows and shortcuts, until ``checks[0]`` reaches
-    ``budget``. Returns (simplified path or None, status); None when a lazy path
-    (coarseness > 1) collides at ``resolution_rad``."""
+    ``budget``. Returns (simplified path or None, status), the path certified at
+    ``resolution_rad``; None when a lazy search's (coarseness > 1) tree path collides
+    there."""
     set_ompl_seed(seed)
     lo = np.maximum(lower, np.minimum(q_start, q_goal) - _WINDOW_RAD)
     hi = np.minimum(upper, np.maximum(q_start, q_goal) + _WINDOW_RAD)
@@ -247,16 +250,16 @@ def _search(
     if not pdef.hasExactSolution():
         return None, status
     path = pdef.getSolutionPath()
-    lazy = coarseness > 1
-    if lazy and not _certified(valid, _waypoints(path), resolution_rad, checks):
-        return None
     grown = og.PathGeometric(path)
     q = _simplified(si, path, q_start, q_goal)
-    if lazy and not _certified(valid, q, resolution_rad, checks):
-        # A lazy shortcut collides: the tree's path (free) shortened again in full.
-        motions.resolution_rad = resolution_rad
-        q = _simplified(si, grown, q_start, q_goal)
-    return q, "rrt"
+    if coarseness == 1 or _certified(valid, q, resolution_rad, checks):
+        return q, "rrt"
+    # A lazy edge of the shortened path collides: when the tree's own path is free, it
+    # is shortened again in full; else the lazy search is refused.
+    if not _certified(valid, _waypoints(grown), resolution_rad, checks):
+        return None
+    motions.resolution_rad = resolution_rad
+    return _simplified(si, grown, q_start, q_goal), "rrt"
 
 
 def _certified(
