@@ -1,6 +1,6 @@
 """Real furniture end to end: the IKEA dev set and the ASAP beam, one column per tool.
 
-    python bench/real.py [--only NAME ...] [--settings KEY ...] [--jobs N] [--timeout S]
+    python bench/real.py [--only NAME ...] [--settings KEY ...] [--jobs N] [--timeout S] [--keep]
 
 For every model under the shared data folder and every tool setting (suction
 with a 30 mm and a 20 mm cup, both arms with a 2F-85 or a 2F-140, and one
@@ -247,7 +247,16 @@ def cell(rec: dict[str, Any] | None) -> str:
 def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: float) -> str:
     keys = [k for k in SETTINGS if k in args.settings]
     by = {(r["model"], r["setting"]): r for r in records}
-    models = [c for c in cases() if not args.only or c["name"] in args.only]
+    models = [
+        c
+        for c in cases()
+        if not args.only or getattr(args, "keep", False) or c["name"] in args.only
+    ]
+    kept = (
+        " Rows this run did not repeat are kept from the run before."
+        if getattr(args, "keep", False)
+        else ""
+    )
     lines = [
         "# Real furniture: one column per tool",
         "",
@@ -272,7 +281,7 @@ def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: f
         "within the timeout or a sampling budget, not proven. A planned cell also ran the "
         "independent disassembly checker (tests/checkers/disassembly.py) on the plan's "
         "sequence; `checker FAILED` would say it rejected it. The old bench's scaled-down "
-        "copies of models out of reach are gone: the command plans the model as given.",
+        "copies of models out of reach are gone: the command plans the model as given." + kept,
         "",
         "| model | " + " | ".join(SETTINGS[k][0] for k in keys) + " |",
         "|---|" + "---|" * len(keys),
@@ -343,6 +352,10 @@ def main() -> None:
         "--render", action="store_true",
         help="only rewrite the page from bench/results/real.json (the options it was run with)",
     )  # fmt: skip
+    parser.add_argument(
+        "--keep", action="store_true",
+        help="keep the saved results of the models and settings not run this time",
+    )  # fmt: skip
     parser.add_argument("--check", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.check:
@@ -361,6 +374,10 @@ def main() -> None:
         sys.exit(f"no models found under {DATA}")
     jobs = [(c, k) for c in todo for k in SETTINGS if k in args.settings]
     records: list[dict[str, Any]] = []
+    if args.keep and RESULTS.exists():
+        rerun = {(c["name"], k) for c, k in jobs}
+        saved_records = json.loads(RESULTS.read_text())["records"]
+        records = [r for r in saved_records if (r["model"], r["setting"]) not in rerun]
     lock = threading.Lock()
     t0 = time.perf_counter()
 
