@@ -130,13 +130,13 @@ def test_rail_too_narrow_for_the_cup_is_planned_with_the_2f85(frame, tmp_path) -
     report = validate_plan(plan, frame)
     assert report.ok, report
 
-    # plan.json 2.0 round trip, and the same plan read as a 1.0 file: suction on both arms.
+    # plan.json 2.1 round trip, and the same plan read as a 1.0 file: suction on both arms.
     path = write_plan(plan, tmp_path / "plan.json", frame)
     back = read_plan(path)
     assert back.tools == plan.tools
     assert [s.grasp.width_m for s in back.steps] == [s.grasp.width_m for s in plan.steps]
     d = json.loads(path.read_text())
-    assert d["format_version"] == "2.0" and d["workcell"]["tools"]["A"]["kind"] == "parallel"
+    assert d["format_version"] == "2.1" and d["workcell"]["tools"]["A"]["kind"] == "parallel"
     d["format_version"] = "1.0"
     del d["workcell"]["tools"]
     for st in d["steps"]:

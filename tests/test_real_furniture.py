@@ -11,7 +11,6 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import numpy as np
 import pytest
 from checkers.disassembly import check_disassembly
 from conftest import write_stl_folder
@@ -21,7 +20,6 @@ from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.contacts import analyse_contacts
-from furniplan.geometry.rotate import rotate_assembly
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly
 
@@ -92,9 +90,7 @@ def assert_specific_refusal(err: NoPlanPossible | BudgetExhausted, names: tuple[
 
 def assert_reach_report(assembly, plan) -> None:
     """Either every part is within reach, or the message gives the distance and the reach."""
-    seen = assembly
-    if not np.allclose(plan.T_world_assembly, np.eye(4)):
-        seen = rotate_assembly(assembly, plan.T_world_assembly)
+    seen = assembly.transformed(plan.T_world_assembly)
     try:
         check_part_distance(seen, plan, default_workcell())
     except NoPlanPossible as err:

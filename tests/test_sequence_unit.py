@@ -19,7 +19,6 @@ from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.collision import CollisionWorld
-from furniplan.geometry.rotate import rotate_assembly
 from furniplan.motion.ompl_query import seed_for
 from furniplan.motion.part_path import rrt_connect
 from furniplan.sequence import format_no_plan, plan_disassembly
@@ -500,7 +499,7 @@ def test_slide_out_from_under_a_roof():
 # ----------------------------------------------------------------------------- orientation
 
 
-def test_rotate_assembly_rests_on_the_floor_and_keeps_shapes():
+def test_a_turned_assembly_moves_its_poses_and_keeps_its_meshes():
     asm = assembly_of(
         box_part("top", [-0.3, -0.2, 0.4], [0.3, 0.2, 0.45]),
         box_part("leg", [-0.05, -0.05, 0.0], [0.05, 0.05, 0.4]),
@@ -509,19 +508,28 @@ def test_rotate_assembly_rests_on_the_floor_and_keeps_shapes():
     from furniplan.sequence.orientation import resting_transform
 
     T = resting_transform(asm, R[:3, :3])
-    up = rotate_assembly(asm, T)
+    up = asm.transformed(T)
     lo, hi = up.bounds
     np.testing.assert_allclose([lo[2], (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2], 0, atol=1e-12)
     assert up.part("top").bounds[0, 2] == pytest.approx(0.0, abs=1e-12)  # upside down: top on floor
     for p in asm.parts:
         q = up.part(p.name)
-        np.testing.assert_allclose(q.T_world_part[:3, :3], np.eye(3))
-        assert q.volume_m3 == pytest.approx(p.volume_m3)
+        np.testing.assert_allclose(q.T_world_part, T @ p.T_world_part, atol=1e-15)
+        assert q.mesh is p.mesh and q.planar_faces is p.planar_faces  # the body frame's data
+        np.testing.assert_allclose(q.axes, p.axes @ T[:3, :3].T, atol=1e-15)
         moved = trimesh.transform_points(p.world_mesh.vertices, T)
         np.testing.assert_allclose(q.world_mesh.vertices, moved, atol=1e-12)
-    # applying the plan's transform again to the original gives the same assembly
-    again = rotate_assembly(asm, T)
-    np.testing.assert_allclose(again.part("leg").centroid, up.part("leg").centroid)
+        np.testing.assert_allclose(q.bounds, q.world_mesh.bounds, atol=1e-12)
+    np.testing.assert_allclose(up.T_world_cad, T @ asm.T_world_cad)
+    assert asm.transformed(np.eye(4)) is asm
+
+
+def test_the_bounds_of_a_part_turned_off_the_world_s_axes_are_its_vertices():
+    asm = assembly_of(box_part("plank", [-0.3, -0.05, 0.0], [0.3, 0.05, 0.02]))
+    turn = trimesh.transformations.rotation_matrix(np.pi / 4, [0, 0, 1])
+    plank = asm.transformed(turn).part("plank")
+    half = 0.3 * np.sqrt(0.5) + 0.05 * np.sqrt(0.5)  # the corners' reach along x and y
+    np.testing.assert_allclose(plank.bounds[:, :2], [[-half, -half], [half, half]], atol=1e-12)
 
 
 def test_resting_poses_start_as_is():
@@ -567,7 +575,7 @@ def test_auto_orientation_turns_the_tenon_table_upside_down():
     R = plan.T_world_assembly[:3, :3]
     np.testing.assert_allclose(R @ [0, 0, 1.0], [0, 0, -1.0], atol=1e-9)  # upside down
     assert plan.assembly_order[0] == "top"
-    up = rotate_assembly(asm, plan.T_world_assembly)
+    up = asm.transformed(plan.T_world_assembly)
     world = CollisionWorld(up, TOL)
     for path in plan.paths:
         np.testing.assert_allclose(path.poses[0], up.part(path.part).T_world_part, atol=1e-12)

@@ -368,11 +368,10 @@ def test_the_checker_applies_the_plan_s_recorded_turn_itself():
     from dataclasses import replace
 
     from furniplan.geometry.poses import make_pose
-    from furniplan.geometry.rotate import rotate_assembly
 
     loaded = load_assembly(EXAMPLES / "box", units="mm")
     turn = make_pose(np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]))
-    turned = rotate_assembly(loaded, turn)
+    turned = loaded.transformed(turn)
     dp = plan_disassembly(turned, PlanConfig(orientation="as-is"))
     plan = plan_two_arm_assembly(turned, dp, config=PlanConfig(orientation="as-is"))
     # The turn and the shift back onto the floor's centre: from any one part's centroid.

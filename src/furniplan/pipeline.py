@@ -71,12 +71,11 @@ def plan_arms(
     failed: list[tuple[NDArray[np.float64], str]] = []
     budget = False  # some pose failed only for a sampling budget: not a proof
     while True:
-        as_loaded = np.allclose(sequence.T_world_assembly, np.eye(4), atol=1e-9)
         left = replace(config, timeout_s=deadline - time.monotonic())
         try:
             return plan_two_arm_assembly(
-                assembly, sequence, None, left, contacts=contacts if as_loaded else None,
-                staging=staged, check_tools=False,
+                assembly, sequence, None, left, contacts=contacts, staging=staged,
+                check_tools=False,
             )  # fmt: skip
         except (NoPlanPossible, BudgetExhausted) as err:
             if config.orientation != "auto" or staged is not None:

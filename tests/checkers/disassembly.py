@@ -346,11 +346,6 @@ class _Checker:
         bad = [k for k in range(len(poses)) if not _rotation_ok(poses[k])]
         if bad:
             return [f"{label}: path poses {bad[:5]} are not rigid transforms"]
-        # Plan poses are of the part re-framed after T_world_assembly with the world's
-        # axes (Part convention); the original mesh is turned by the final rotation.
-        frame = np.eye(4)
-        frame[:3, :3] = self.final[name][:3, :3]
-        poses = poses @ frame
         errors = []
         if set(path.obstacles) != set(remaining):
             errors.append(
@@ -408,10 +403,10 @@ def check_disassembly(
 ) -> list[str]:
     """Every way ``plan`` fails to disassemble ``assembly``; empty when the plan is valid.
 
-    Path poses are ``T_world_part`` of each part as the planner sees it after
-    ``plan.T_world_assembly``: its frame at the moved centroid with the world's
-    axes (the ``Part`` convention), so for "as-is" plans they are plain
-    ``T_world_part`` poses of ``assembly``'s parts.
+    Path poses are ``T_world_part`` of each part's body frame (the frame of its
+    mesh in ``assembly``, as loaded) in the plan's world, after
+    ``plan.T_world_assembly``; for "as-is" plans they are plain ``T_world_part``
+    poses of ``assembly``'s parts.
 
     Checks: each part removed exactly once, one path per removal; each path
     starts at the part's final pose (``plan.T_world_assembly @ T_world_part``),

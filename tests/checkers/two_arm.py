@@ -240,15 +240,11 @@ def check_two_arm_plan(
         r = cup_r if not rec or jaws else max(0.5 * float(rec["cup_diameter_m"]) - 0.002, 0.005)
         arms[n] = _Arm(n, np.asarray(T, dtype=float), length, r, jaws=jaws)
     segs = {n: list(plan.segments(n)) for n in arms}
-    # The plan's frame, applied here from the plan's own record: the assembly turned by
-    # T_world_assembly, each part framed at its moved centroid with the world's axes.
+    # The plan's frame, applied here from the plan's own record: the assembly moved by
+    # T_world_assembly; each part's frame is its mesh's (body) frame.
     T_plan = np.asarray(dp.T_world_assembly, dtype=float)
-    turn = np.eye(4)
-    turn[:3, :3] = T_plan[:3, :3]
-    bvhs = {p.name: _bvh(p.mesh.copy().apply_transform(turn)) for p in assembly.parts}
-    final = {p.name: np.eye(4) for p in assembly.parts}
-    for p in assembly.parts:
-        final[p.name][:3, 3] = (T_plan @ p.T_world_part)[:3, 3]
+    bvhs = {p.name: _bvh(p.mesh) for p in assembly.parts}
+    final = {p.name: T_plan @ p.T_world_part for p in assembly.parts}
     staged = {s.part: s.T_world_staged for s in plan.steps}
     grasp = {s.part: s.grasp.T_part_tcp for s in plan.steps}
     grips = _grips(plan)

@@ -58,7 +58,6 @@ from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.rotate import rotate_assembly
 from furniplan.plan import Plan
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.robot.workcell import Workcell
@@ -66,18 +65,6 @@ from furniplan.sequence.plan import DisassemblyPlan
 from furniplan.sequence.planner import plan_disassembly
 
 _DEFAULT_CONFIG = PlanConfig()
-
-
-def _in_plan_frame(assembly: Assembly, plan: DisassemblyPlan) -> Assembly:
-    """The assembly as the disassembly plan has it (rotated for ``orientation="auto"``)."""
-    name = plan.assembly_order[0]
-    home = plan.finishing_path(name)[-1]
-    if np.allclose(home, assembly.part(name).T_world_part, atol=1e-6):
-        return assembly
-    rotated = rotate_assembly(assembly, plan.T_world_assembly)
-    if not np.allclose(home, rotated.part(name).T_world_part, atol=1e-6):
-        raise ValueError("the disassembly plan does not belong to this assembly")
-    return rotated
 
 
 def plan_two_arm_assembly(
@@ -93,10 +80,13 @@ def plan_two_arm_assembly(
 ) -> Plan:
     """Plan both arms' motions to assemble ``assembly`` in the order of ``disassembly_plan``.
 
+    assembly: as given to ``plan_disassembly`` for that plan; the arms plan in the
+        plan's world, ``assembly.transformed(disassembly_plan.T_world_assembly)``.
+
     workcell: the arms and tools (default: the paper's cell with the tools of
         ``config.tools``, a cup of ``config.cup_diameter_m``).
     contacts: the contact graph of ``assembly`` as given (for grasp explanations;
-        analysed when omitted).
+        analysed when omitted, or when the plan moves the assembly).
     staging: part → (4, 4) staged ``T_world_part`` (default: ``stage_parts``).
     resequence: when a step fails for every grasp and arm, ask the disassembly
         planner for another order that avoids it (the paper's loop), until it
@@ -136,7 +126,7 @@ def plan_two_arm_assembly(
                 plan = plan_disassembly(
                     assembly,
                     replace(config, timeout_s=deadline - time.monotonic()),
-                    contacts=contacts if _as_loaded(plan) else None,
+                    contacts=contacts,
                     forbidden=frozenset(forbidden),
                 )
             except BudgetExhausted as seq_err:
@@ -171,10 +161,6 @@ def _refusal(reason: str, budget: bool) -> NoPlanPossible | BudgetExhausted:
     )
 
 
-def _as_loaded(plan: DisassemblyPlan) -> bool:
-    return bool(np.allclose(plan.T_world_assembly, np.eye(4), atol=1e-9))
-
-
 def _plan_order(
     assembly: Assembly,
     disassembly_plan: DisassemblyPlan,
@@ -186,12 +172,20 @@ def _plan_order(
     t_start: float,
     orders_failed: int,
 ) -> Plan:
-    as_loaded = _as_loaded(disassembly_plan)
-    assembly = _in_plan_frame(assembly, disassembly_plan)
-    if contacts is None or not as_loaded:
+    planned = assembly.transformed(disassembly_plan.T_world_assembly)
+    first = disassembly_plan.assembly_order[0]
+    if not np.allclose(
+        disassembly_plan.final_pose(first), planned.part(first).T_world_part, atol=1e-6
+    ):
+        raise ValueError(
+            "the disassembly plan does not belong to this assembly (give the assembly "
+            "as it was given to plan_disassembly)"
+        )
+    if contacts is None or planned is not assembly:
         from furniplan.geometry.contacts import analyse_contacts
 
-        contacts = analyse_contacts(assembly, config.tolerances)
+        contacts = analyse_contacts(planned, config.tolerances)
+    assembly = planned
     ctx = PlanContext(assembly, disassembly_plan, workcell, config, contacts)
     order = disassembly_plan.assembly_order
     grasps = GraspChoice(ctx, contacts)

@@ -1,1 +1,1 @@
-"""Parts, poses, contacts, collision, and rotating an assembly onto another resting pose."""
+"""Parts (each mesh in its own body frame), poses, contacts, collision."""

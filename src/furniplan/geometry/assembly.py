@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +44,23 @@ class Assembly:
             if p.name == name:
                 return p
         raise ConfigError(f"no part named {name!r}; parts are: {', '.join(self.names)}")
+
+    def transformed(self, T: NDArray[np.float64]) -> Assembly:
+        """The assembly moved rigidly by ``T`` (4, 4, world frame): every ``T_world_part``
+        (and ``T_world_cad``) left-multiplied by ``T``; meshes and part-frame data stay.
+
+        The identity returns this assembly itself.
+        """
+        T = np.asarray(T, dtype=float)
+        if T.shape != (4, 4):
+            raise ConfigError(f"an assembly moves by a (4, 4) pose, not {T.shape}")
+        if np.array_equal(T, np.eye(4)):
+            return self
+        return replace(
+            self,
+            parts=tuple(p.moved(T) for p in self.parts),
+            T_world_cad=T @ self.T_world_cad,
+        )
 
     @property
     def bounds(self) -> NDArray[np.float64]:

@@ -24,7 +24,8 @@ _COLLINEAR_SINE = 1.0e-6
 def build_part(name: str, source: str, world_mesh: trimesh.Trimesh, tolerances: Tolerances) -> Part:
     """Make the ``Part`` for ``world_mesh``, a surface in world coordinates (metres).
 
-    The part frame has its origin at the volume centroid and the world's axes.
+    The part frame has its origin at the volume centroid and the world's axes
+    (as loaded; it stays fixed to the body when the assembly is turned).
     A mesh that is not watertight is repaired (vertices merged, winding made
     consistent, holes filled); if it stays open, volume and centroid are the
     convex hull's. ``volume_method`` says which. Inverted meshes are turned

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 import trimesh
@@ -34,13 +35,16 @@ class Part:
 
     name: unique name (from the file name or body name).
     source: the file the part came from.
-    mesh: the part's surface in the part frame, metres. The part frame has its
-        origin at the volume centroid and the world's axes.
-    T_world_part: (4, 4) float, the final pose; maps part to world coordinates.
+    mesh: the part's surface in the part frame, metres. The part frame is fixed
+        to the body: its origin at the volume centroid, its axes those of the
+        world when the part was loaded. Turning the assembly moves the frame with
+        the body; the mesh is never rewritten.
+    T_world_part: (4, 4) float, the final pose, a full rigid transform; maps
+        part to world coordinates.
     volume_m3: enclosed volume (or the convex hull's, see ``volume_method``).
     thickness_m: the smallest extent of the part's oriented bounding box.
-    axes: (3, 3) float, the part's own principal axes as rows (world frame),
-        from its oriented bounding box.
+    axes: (3, 3) float, the part's own principal axes as rows (world frame, at
+        the final pose), from its oriented bounding box.
     planar_faces: the flat regions of the surface, largest first.
     watertight: whether the mesh is closed and consistently wound.
     volume_method: how volume and centroid were obtained ("mesh", "repaired
@@ -63,10 +67,32 @@ class Part:
         """(3,) float, the volume centroid in the world frame, metres."""
         return self.T_world_part[:3, 3]
 
-    @property
+    @cached_property
+    def world_axes_vertices(self) -> NDArray[np.float64]:
+        """(n, 3) float, the mesh's vertices turned to the world's axes at the final pose,
+        about the part's origin (add ``centroid`` for world coordinates). Read only."""
+        vertices = np.asarray(self.mesh.vertices, dtype=float)
+        R = self.T_world_part[:3, :3]
+        turned = vertices if np.array_equal(R, np.eye(3)) else vertices @ R.T
+        out = turned.copy() if turned is vertices else turned
+        out.flags.writeable = False
+        return out
+
+    @cached_property
     def bounds(self) -> NDArray[np.float64]:
-        """(2, 3) float, world-frame axis-aligned bounds at the final pose."""
-        return self.mesh.bounds + self.centroid
+        """(2, 3) float, world-frame axis-aligned bounds at the final pose. Read only."""
+        v = self.world_axes_vertices
+        out = np.array([v.min(axis=0), v.max(axis=0)]) + self.centroid
+        out.flags.writeable = False
+        return out
+
+    def moved(self, T: NDArray[np.float64]) -> Part:
+        """The part moved rigidly by ``T`` (4, 4, world frame): ``T @ T_world_part``.
+
+        The same mesh and planar faces (part frame); ``axes`` (world frame) turned.
+        """
+        T = np.asarray(T, dtype=float)
+        return replace(self, T_world_part=T @ self.T_world_part, axes=self.axes @ T[:3, :3].T)
 
     @property
     def world_mesh(self) -> trimesh.Trimesh:

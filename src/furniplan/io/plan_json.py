@@ -23,6 +23,7 @@ import numpy as np
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
 from furniplan.io.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
+from furniplan.io.plan_versions import in_body_frames
 from furniplan.output.files import write_atomic
 from furniplan.plan import (
     PLAN_FORMAT_VERSION,
@@ -121,7 +122,9 @@ UNITS = {
 FRAMES = {
     "world": "metres, z up, floor z = 0, the assembly centred on x = y = 0 as planned "
     "(after disassembly.T_world_assembly); arm A near +x, arm B near -x",
-    "part": "origin at the part's volume centroid, axes those of the world at the final pose",
+    "part": "fixed to the body: origin at the part's volume centroid, axes those of the "
+    "blueprint's world as loaded (before disassembly.T_world_assembly); T_world_part poses "
+    "carry the part's full rotation",
     "base": "an arm's DH base frame (ur-analytic-ik convention)",
     "tcp": "suction: centre of the cup face, z out of the cup into the part held; "
     "parallel jaws: midway between the pads, x the grasp axis (pad to pad), z the approach",
@@ -167,7 +170,7 @@ def assembly_record(assembly: Assembly, plan: Plan) -> dict[str, Any]:
     for p in assembly.parts:
         final = p.T_world_part
         if plan.disassembly is not None and p.name in plan.disassembly.removal_order:
-            final = plan.disassembly.path(p.name).poses[0]
+            final = plan.disassembly.final_pose(p.name)
         st = steps.get(p.name)
         parts.append(
             {
@@ -266,7 +269,9 @@ def plan_id(plan: Plan, assembly: Assembly | None = None) -> str:
 
 
 def plan_from_dict(d: dict[str, Any]) -> Plan:
-    """The plan of a 2.0 dict, or of a 1.x one (its one suction tool on every arm)."""
+    """The plan of a 2.1 dict, or of a 2.0 or 1.x one (its part frames turned into the
+    body frames, ``plan_versions``; a 1.x plan's one suction tool on every arm)."""
+    d = in_body_frames(d)
     tool = d["workcell"].get("tool", {})
     tools = {a: dict(t) for a, t in d["workcell"].get("tools", {}).items()}
     return Plan(

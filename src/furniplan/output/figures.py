@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import trimesh
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
@@ -33,8 +34,9 @@ def _order(plan: Plan, asm: Assembly) -> tuple[str, ...]:
 
 def _world_bounds(asm: Assembly, poses: dict[str, NDArray[np.float64]]) -> NDArray[np.float64]:
     pts = np.concatenate(
-        [asm.part(n).mesh.bounds @ T[:3, :3].T + T[:3, 3] for n, T in poses.items()]
-    )
+        [trimesh.bounds.corners(asm.part(n).mesh.bounds) @ T[:3, :3].T + T[:3, 3]
+         for n, T in poses.items()]
+    )  # fmt: skip
     return np.array([pts.min(axis=0), pts.max(axis=0)])
 
 
@@ -56,7 +58,7 @@ def exploded_figure(plan: Plan, assembly: Assembly) -> Figure:
     for i, name in enumerate(order):
         home = final_pose(asm, plan, name)[:3, 3]
         ax.plot(*np.stack([home, poses[name][:3, 3]]).T, ls=":", lw=0.8, color="0.4")
-        top = poses[name][:3, 3] + [0, 0, asm.part(name).mesh.bounds[1, 2]]
+        top = poses[name][:3, 3] + [0, 0, asm.part(name).world_axes_vertices[:, 2].max()]
         ax.text(*top, f"{i + 1}", fontsize=13, fontweight="bold", ha="center", va="bottom",
                 bbox={"boxstyle": "circle,pad=0.25", "fc": "white", "ec": colours[name]},
                 zorder=10)  # fmt: skip

@@ -1,31 +1,26 @@
-"""The assembly as a plan has it: rotated when the plan chose another resting pose."""
+"""The assembly as a plan has it: moved by the plan's recorded ``T_world_assembly``."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.rotate import rotate_assembly
 from furniplan.plan import Plan
 
 
 def assembly_in_plan_frame(assembly: Assembly, plan: Plan) -> Assembly:
-    """``assembly`` moved into the plan's world (``T_world_assembly``), when it is not there.
+    """``assembly`` as loaded (as given to the planner), moved into the plan's world.
 
-    Part meshes and final poses then agree with the finishing paths and grasps.
+    Part poses then agree with the finishing paths and grasps.
     """
     seq = plan.disassembly
-    if seq is None or not seq.removal_order:
-        return assembly
-    name = seq.removal_order[0]
-    if np.allclose(seq.path(name).poses[0], assembly.part(name).T_world_part, atol=1e-6):
-        return assembly
-    return rotate_assembly(assembly, seq.T_world_assembly)
+    return assembly if seq is None else assembly.transformed(seq.T_world_assembly)
 
 
 def final_pose(assembly: Assembly, plan: Plan, name: str) -> np.ndarray:
-    """(4, 4) the part's assembled pose in the plan's world frame."""
+    """(4, 4) the part's assembled pose in the plan's world frame (``assembly`` in
+    that frame, for a part the plan has no path of)."""
     seq = plan.disassembly
     if seq is not None and name in seq.removal_order:
-        return np.asarray(seq.path(name).poses[0], dtype=float)
+        return np.asarray(seq.final_pose(name), dtype=float)
     return assembly.part(name).T_world_part

@@ -221,7 +221,7 @@ def explain_no_grasp_proof(
         ), True
     faces = "; ".join(
         f"face {r.index} ({_size_mm(part, r.index)}, "
-        f"normal {_axis_name(part.planar_faces[r.index].normal)}) "
+        f"normal {_axis_name(part.T_world_part[:3, :3] @ part.planar_faces[r.index].normal)}) "
         f"by {', '.join(sorted(r.blockers))}"
         for r in fitting
     )

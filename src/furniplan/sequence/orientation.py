@@ -14,9 +14,14 @@ from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.poses import make_pose
-from furniplan.geometry.rotate import recentred
 
 _SAME_ROTATION = 1.0e-6
+
+
+def recentred(assembly_bounds: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(4, 4) translation putting bounds (2, 3) centred on x = y = 0, resting on z = 0."""
+    lo, hi = assembly_bounds
+    return make_pose(translation=np.array([-(lo[0] + hi[0]) / 2, -(lo[1] + hi[1]) / 2, -lo[2]]))
 
 
 def _hull_points(assembly: Assembly) -> NDArray[np.float64]:
@@ -24,7 +29,8 @@ def _hull_points(assembly: Assembly) -> NDArray[np.float64]:
 
 
 def resting_transform(assembly: Assembly, rotation: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(4, 4) ``T_world_assembly``: ``rotation`` (3, 3), then re-centred on the floor."""
+    """(4, 4) ``T_world_assembly``: ``rotation`` (3, 3), then re-centred on the floor
+    (``assembly.transformed`` of it rests centred on the floor)."""
     pts = _hull_points(assembly) @ np.asarray(rotation, dtype=float).T
     T = recentred(np.array([pts.min(axis=0), pts.max(axis=0)]))
     return T @ make_pose(rotation)

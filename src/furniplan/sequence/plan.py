@@ -53,8 +53,9 @@ class DisassemblyPlan:
     paths: one RemovalPath per part, same order as ``removal_order``.
     strategy: "paper" or "default".
     contact_rule: "connected" or "paper".
-    T_world_assembly: (4, 4) float, the rotation applied to the assembly before
-        planning (identity for "as-is"; a stable resting pose for "auto").
+    T_world_assembly: (4, 4) float, the rigid motion applied to the assembly as
+        loaded before planning (identity for "as-is"; a stable resting pose for
+        "auto"): the plan's world holds ``assembly.transformed(T_world_assembly)``.
     stats: search statistics.
     """
 
@@ -75,6 +76,10 @@ class DisassemblyPlan:
             if p.part == part:
                 return p
         raise KeyError(part)
+
+    def final_pose(self, part: str) -> NDArray[np.float64]:
+        """(4, 4) ``T_world_part`` of ``part`` assembled, in the plan's world frame."""
+        return self.path(part).poses[0]
 
     def finishing_path(self, part: str) -> NDArray[np.float64]:
         """(k, 4, 4) poses that bring ``part`` home: its removal path reversed."""

@@ -27,7 +27,6 @@ from furniplan.config import ORIENTATIONS, STRATEGIES, PlanConfig, Tolerances
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.rotate import rotate_assembly
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.enclosure import Enclosure
 from furniplan.sequence.orientation import pose_name, resting_poses
@@ -119,15 +118,15 @@ def plan_disassembly(
     poses = [T for T in poses if not any(np.allclose(T, S, atol=1e-9) for S in skip_poses)]
     if not poses:
         raise NoPlanPossible("no other resting pose to plan in")
-    for k, T in enumerate(poses):
-        is_asis = k == 0 and np.allclose(T, np.eye(4), atol=1e-9)
-        rotated = assembly if is_asis else rotate_assembly(assembly, T)
+    for T in poses:
+        turned = assembly.transformed(T)
+        same = turned is assembly  # the identity: what was given serves as it is
         try:
             return _plan_pose(
-                rotated,
+                turned,
                 config,
-                contacts if is_asis else None,
-                world if is_asis else None,
+                contacts if same else None,
+                world if same else None,
                 T,
                 deadline,
                 extra,

@@ -179,7 +179,7 @@ def _clear_of_bounds(
     always clear a wide or L-shaped assembly, and a part left inside is not removed); the
     ray is mirrored up when it points down."""
     part = assembly.part(name)
-    verts = np.asarray(part.mesh.vertices) + goal
+    verts = part.world_axes_vertices + goal  # the part at its final orientation, at the goal
     b = assembly.bounds
     if np.any(verts.max(axis=0) <= b[0]) or np.any(verts.min(axis=0) >= b[1]):
         return goal
@@ -211,7 +211,7 @@ def paper_removal(
     part = assembly.part(name)
     goal = assembly_goal(assembly, name)
     # The part's lowest point must not end below the floor either.
-    goal[2] = max(goal[2], -float(part.mesh.bounds[0, 2]))
+    goal[2] = max(goal[2], -float(part.world_axes_vertices[:, 2].min()))
     goal = _clear_of_bounds(assembly, name, goal)
     T_goal = part.T_world_part.copy()
     T_goal[:3, 3] = goal
@@ -289,7 +289,7 @@ class RRTRemover:
         free of every part.
         """
         part = self.assembly.part(name)
-        verts = np.asarray(part.mesh.vertices) + part.centroid
+        verts = part.world_axes_vertices + part.centroid
         for d in (assembly_direction(self.assembly, name), np.array([0.0, 0.0, 1.0])):
             d = d.copy()
             d[2] = abs(d[2])

@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 import trimesh
 
 from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.rotate import rotate_assembly
 from furniplan.plan import Plan
 from furniplan.sim.arms import ur_geometry
 from furniplan.sim.convex import convex_pieces
@@ -20,18 +18,12 @@ from furniplan.sim.timeline import Timeline
 
 
 def _in_plan_frame(assembly: Assembly, plan: Plan) -> tuple[Assembly, str]:
-    """The assembly as the plan has it: rotated when the plan turned it (orientation "auto")."""
+    """The assembly moved into the plan's world by its recorded ``T_world_assembly``."""
     dp = plan.disassembly
-    if dp is None or np.allclose(dp.T_world_assembly, np.eye(4)):
+    if dp is None:
         return assembly, ""
-    first = dp.assembly_order[0]
-    home = dp.finishing_path(first)[-1]
-    if np.allclose(home, assembly.part(first).T_world_part, atol=1e-6):
-        return assembly, ""
-    return (
-        rotate_assembly(assembly, dp.T_world_assembly),
-        "assembly rotated into the plan's resting orientation",
-    )
+    moved = assembly.transformed(dp.T_world_assembly)
+    return moved, "" if moved is assembly else "assembly turned into the plan's resting pose"
 
 
 def validate_plan(
@@ -46,8 +38,8 @@ def validate_plan(
 ) -> ValidationReport:
     """Replay ``plan`` on ``assembly`` and report collisions, limits and poses.
 
-    assembly: as loaded; when the plan turned it to another resting pose
-        (``orientation="auto"``) it is turned the same way here.
+    assembly: as loaded (as given to the planner); it is moved into the plan's
+        world by the plan's ``disassembly.T_world_assembly`` here.
 
     tolerance_m: deepest allowed penetration, and largest final position error.
     physics: also check, under gravity, that each partial assembly stands for

@@ -1,0 +1,52 @@
+"""Plans of older format versions, in the current frames.
+
+Up to 2.0 a part's frame had the world's axes at the part's final pose: when a
+plan turned the assembly (``disassembly.T_world_assembly`` with rotation R),
+the meshes were turned with it. Since 2.1 the part frame is fixed to the body
+(the mesh's frame as loaded), so that old frame O and the body frame B share
+their origin and ``T_O_B = [[R, 0], [0, 1]]``: a grasp ``T_O_tcp`` becomes
+``T_B_tcp = [[Rᵀ, 0], [0, 1]] @ T_O_tcp`` and a part pose ``T_world_O`` becomes
+``T_world_B = T_world_O @ [[R, 0], [0, 1]]``.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+
+WORLD_AXES_PART_FRAME = ("1.0", "2.0")
+"""Format versions whose part frame has the world's axes at the final pose."""
+
+
+def in_body_frames(d: dict[str, Any]) -> dict[str, Any]:
+    """The plan dict ``d`` with every part-frame value in the body frame: ``d`` itself
+    when it already is (2.1, or a plan that did not turn the assembly), else a copy."""
+    seq = d.get("disassembly")
+    if d.get("format_version") not in WORLD_AXES_PART_FRAME or not seq:
+        return d
+    R = np.asarray(seq["T_world_assembly"], dtype=float)[:3, :3]
+    if np.array_equal(R, np.eye(3)):
+        return d
+    T_old_body = np.eye(4)
+    T_old_body[:3, :3] = R
+    T_body_old = T_old_body.T  # a pure rotation: its inverse is its transpose
+    out = copy.deepcopy(d)
+    for path in out["disassembly"]["paths"]:
+        path["removal_poses"] = (np.asarray(path["removal_poses"], float) @ T_old_body).tolist()
+    for step in out["steps"]:
+        grasp = step["grasp"]
+        grasp["T_part_tcp"] = (T_body_old @ np.asarray(grasp["T_part_tcp"], float)).tolist()
+        step["T_world_staged"] = (np.asarray(step["T_world_staged"], float) @ T_old_body).tolist()
+    for part in out.get("parts") or []:
+        if part.get("T_world_final") is not None:
+            part["T_world_final"] = (np.asarray(part["T_world_final"], float) @ T_old_body).tolist()
+        if part.get("T_world_staged") is not None:
+            part["T_world_staged"] = (
+                np.asarray(part["T_world_staged"], float) @ T_old_body
+            ).tolist()
+        if part.get("grasp") is not None:
+            T = np.asarray(part["grasp"]["T_part_tcp"], float)
+            part["grasp"]["T_part_tcp"] = (T_body_old @ T).tolist()
+    return out
