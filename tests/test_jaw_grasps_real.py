@@ -30,6 +30,8 @@ from furniplan.geometry.build import build_part
 from furniplan.geometry.coal_mesh import bvh, transform3s
 from furniplan.robot.antipodal import antipodal_candidates, explain_no_antipodal_proof
 from furniplan.robot.grasp import Grasp
+from furniplan.robot.jaw_contact import pad_patches
+from furniplan.robot.jaw_pairs import antipodal_pairs
 from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140, ParallelJawTool
 
 IKEA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "ikea-dev"
@@ -94,18 +96,17 @@ def test_a_tube_is_paired_across_its_outer_walls_and_kept_only_where_square() ->
     # kept only where the pads, closing from outside over their faces, meet faces
     # square (the simulator's pick check): where the tube tapers they do not, nor
     # does a flat pad inside the tube's bore.
-    from furniplan.robot.antipodal import _pad_patches, _pairs
 
     solo, _ = alone("table_dockstra_0279", "1_part1")
     part = solo.parts[0]
-    _, _, width = _pairs(part.mesh, 600, 0, 0.95)
+    _, _, width = antipodal_pairs(part.mesh, 600, 0, 0.95)
     assert np.count_nonzero((width > 0.02) & (width <= ROBOTIQ_2F85.max_width_m)) >= 10
     grasps = antipodal_candidates(part, solo, ROBOTIQ_2F85, present=())
     if grasps:
         assert_free(part, ROBOTIQ_2F85, grasps)
         frames = np.array([c.grasp.T_part_tcp for c in grasps])
         widths = np.array([c.grasp.width_m for c in grasps])
-        assert _pad_patches(part.mesh, ROBOTIQ_2F85, frames, widths)[0].all()
+        assert pad_patches(part.mesh, ROBOTIQ_2F85, frames, widths)[0].all()
 
 
 def test_a_refusal_from_a_finite_sample_of_grasps_is_exit_3_and_a_payload_is_exit_2() -> None:
@@ -168,7 +169,6 @@ def test_jaw_grasps_meet_the_faces_square_where_the_pads_close() -> None:
     # TCP meets the bore's wall at 57°, but the pads, closing from outside, meet the
     # outer faces square. Every grasp kept meets faces square where its pads close,
     # over their faces (a grasp by the fingertips has its TCP beyond the part).
-    from furniplan.robot.antipodal import _pad_patches
 
     solo, _ = alone("tvunit_lack_0829", "1_part1")
     part = solo.parts[0]
@@ -176,4 +176,4 @@ def test_jaw_grasps_meet_the_faces_square_where_the_pads_close() -> None:
     assert_free(part, ROBOTIQ_2F85, grasps)
     frames = np.array([c.grasp.T_part_tcp for c in grasps])
     widths = np.array([c.grasp.width_m for c in grasps])
-    assert _pad_patches(part.mesh, ROBOTIQ_2F85, frames, widths)[0].all()
+    assert pad_patches(part.mesh, ROBOTIQ_2F85, frames, widths)[0].all()

@@ -14,7 +14,8 @@ import numpy as np
 import trimesh
 from fixtures_geometry import assembly_from_meshes, box, difference
 
-from furniplan.robot.antipodal import _pad_patches, _square_at_tcp, antipodal_candidates
+from furniplan.robot.antipodal import antipodal_candidates
+from furniplan.robot.jaw_contact import pad_patches, square_at_tcp
 from furniplan.robot.tool import ROBOTIQ_2F85
 from furniplan.sim.replay import _jaws_on_surface
 
@@ -61,16 +62,16 @@ def test_grasps_across_the_bore_are_kept_and_every_grasp_found_is_square() -> No
     # Across the outer faces, the axis through the bore: the pads meet square faces.
     frames = np.array([across(off) for off in (0.0, 0.0015, -0.001)])
     widths = np.full(len(frames), 0.03)
-    assert _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, widths).all()
+    assert square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, widths).all()
     # Jaws opened narrower than the post would start inside it.
-    assert not _square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, np.full(3, 0.01)).any()
+    assert not square_at_tcp(part.mesh, ROBOTIQ_2F85, frames, np.full(3, 0.01)).any()
     grasps = antipodal_candidates(part, asm, ROBOTIQ_2F85, present=())
     assert grasps
     found = np.array([c.grasp.T_part_tcp for c in grasps])
     found_w = np.array([c.grasp.width_m for c in grasps])
     # Over the pads' faces (a grasp by the fingertips at the post's end has its TCP
     # beyond the part): every pad point that touches meets a square face.
-    assert _pad_patches(part.mesh, ROBOTIQ_2F85, found, found_w)[0].all()
+    assert pad_patches(part.mesh, ROBOTIQ_2F85, found, found_w)[0].all()
     pad = (ROBOTIQ_2F85.pad_width_m, ROBOTIQ_2F85.pad_length_m)
     for T, w in zip(found, found_w, strict=True):
         opening = ROBOTIQ_2F85.approach_width_m(w)
@@ -88,13 +89,13 @@ def test_the_pad_check_over_the_pads_meets_the_post_by_the_fingertips() -> None:
     assert _jaws_on_surface(mesh, T, 0.04)[0] == float("inf")
     miss_mm, angle_deg = _jaws_on_surface(mesh, T, 0.04, pad)
     assert miss_mm == 0.0 and angle_deg < 0.25
-    ok, centre, r_eff, overlap = _pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))
+    ok, centre, r_eff, overlap = pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))
     assert ok[0] and abs(overlap[0] - 0.009) < 1e-9  # three 3 mm rows of pad points
     assert abs(centre[0, 2] - 0.0265) < 1e-6  # the middle of those rows, below the TCP
     assert 0.0 < r_eff[0] < 0.5 * ROBOTIQ_2F85.pad_width_m
     # Only 4 mm of the pads on the post: too little.
     T[:3, 3] = [0.0, 0.0, 0.044]
-    assert not _pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))[0][0]
+    assert not pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))[0][0]
     # Jaws opened narrower than the post: the pads start inside it.
     T[:3, 3] = [0.0, 0.0, 0.04]
     assert _jaws_on_surface(mesh, T, 0.02, pad)[0] > 1.0

@@ -22,6 +22,7 @@ import trimesh
 from fixtures_geometry import assembly_in_place, box, difference, union
 
 import furniplan.robot.antipodal as antipodal
+import furniplan.robot.jaw_search as jaw_search
 from furniplan.geometry.coal_mesh import bvh, transform3s
 from furniplan.robot.antipodal import Friction, antipodal_candidates
 from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool
@@ -134,7 +135,7 @@ def test_a_sheet_dish_is_pinched_at_its_rim_by_a_later_round(monkeypatch) -> Non
         r = np.array([np.linalg.norm(c.grasp.T_part_tcp[:2, 3]) for c in sheet])
         return len(sheet), r
 
-    monkeypatch.setattr(antipodal, "_ROUNDS", 1)
+    monkeypatch.setattr(jaw_search, "ROUNDS", 1)
     assert pinches()[0] == 0  # the first round: the funnel only
     monkeypatch.undo()
     n, r = pinches()

@@ -6,7 +6,7 @@ floor; held by the pads' lower part instead (the TCP above the bar, the tips
 3.5 mm above the floor), the bar is planned. The plan passes the independent
 two-arm checker (each pad touches the part it grips) and MuJoCo, and each grasp
 of the bar is checked on its own: the pads touch square faces over a patch at
-least ``_MIN_OVERLAP_M`` long, the tips clear the floor, and the patch's torsional
+least ``MIN_OVERLAP_M`` long, the tips clear the floor, and the patch's torsional
 friction holds the bar's weight.
 """
 
@@ -19,7 +19,8 @@ from fixtures_geometry import assembly_from_meshes, box_between
 from gripper_plans import plan_with_tools
 from test_jaw_sampling import contact_patch
 
-from furniplan.robot.antipodal import _MIN_OVERLAP_M, Friction, antipodal_candidates
+from furniplan.robot.antipodal import Friction, antipodal_candidates
+from furniplan.robot.jaw_contact import MIN_OVERLAP_M
 from furniplan.robot.tool import ROBOTIQ_2F85
 from furniplan.sim.replay import _jaws_on_surface
 
@@ -58,7 +59,7 @@ def test_a_12_mm_bar_on_the_floor_is_held_by_the_fingertips(bar_under_block) -> 
     assert any(c.grasp.T_part_tcp[2, 3] > top for c in grasps)
     T = grasps[0].grasp.T_part_tcp
     tips = T[:3, 3] + 0.5 * tool.pad_length_m * T[:3, 2]
-    assert top - tips[2] >= _MIN_OVERLAP_M - 0.001
+    assert top - tips[2] >= MIN_OVERLAP_M - 0.001
 
 
 def test_the_bar_under_a_block_is_planned_with_the_2f85(bar_under_block) -> None:

@@ -1,0 +1,181 @@
+"""Where the jaws' pads meet a part: how much of the pads lies on its faces
+(``pad_cover``, for ranking), whether the pads closing through the TCP meet
+faces square (``square_at_tcp``), and each pad's contact patch over a grid of
+points on its face (``pad_patches``): what the simulator's pick check closes
+the pads on, and what the torsion is checked on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from furniplan.robot.jaw_friction import pad_r_eff
+from furniplan.robot.jaw_rays import first_hits, segment_first_hits
+from furniplan.robot.tool import ParallelJawTool
+
+PAD_GRID = 3  # pad points per side checked on the part, per direction
+SQUARE_DEG = 0.2  # the grasp axis square to the faces it meets (the simulator: 0.25°)
+MIN_OVERLAP_M = 0.008  # a fingertip grasp's pads cover the faces this far along the fingers
+PATCH_GRID = (5, 12)  # pad points across (TCP y) and along (TCP z) each pad, contact patch
+PATCH_TOL_M = 5e-5  # pad points this near the pad's first contact touch the part
+
+
+def pad_cover(
+    mesh: trimesh.Trimesh,
+    tool: ParallelJawTool,
+    T: NDArray[np.float64],
+    w: NDArray[np.float64],
+    each: bool = False,
+) -> NDArray[np.float64]:
+    """(n,) fraction of points over both pads under which the part's surface lies in
+    the pad's plane (within 1 mm): 1 when the pads sit fully on the part; with
+    ``each``, the smaller of the two pads' fractions.
+
+    T: (n, 4, 4) T_part_tcp; w: (n,) the widths gripped, metres."""
+    if not len(T):
+        return np.zeros(0)
+    u = np.linspace(-0.4, 0.4, PAD_GRID)
+    gy, gz = np.meshgrid(u * tool.pad_width_m, u * tool.pad_length_m)
+    off = np.stack([gy.ravel(), gz.ravel()], axis=1)  # (k, 2)
+    x, y, z, c = T[:, None, :3, 0], T[:, None, :3, 1], T[:, None, :3, 2], T[:, None, :3, 3]
+    standoff = 0.01
+    origins, dirs = [], []
+    for s in (-1.0, 1.0):
+        base = c + s * (0.5 * w[:, None, None] + standoff) * x
+        origins.append(base + off[None, :, :1] * y + off[None, :, 1:] * z)
+        dirs.append(np.broadcast_to(-s * x, origins[-1].shape))
+    o = np.concatenate(origins, axis=1).reshape(-1, 3)
+    d = np.concatenate(dirs, axis=1).reshape(-1, 3)
+    hit, ray, _ = first_hits(mesh, o, d)
+    dist = np.full(len(o), np.inf)
+    dist[ray] = np.linalg.norm(hit - o[ray], axis=1)
+    on = (np.abs(dist - standoff) <= 1e-3).reshape(len(T), 2, -1)
+    per_pad = on.mean(axis=2)
+    return np.asarray(per_pad.mean(axis=1) if not each else per_pad.min(axis=1), dtype=float)
+
+
+def square_at_tcp(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """(n,) whether each pad, closing along the grasp axis through the TCP from the
+    jaws' opening round the part (``w`` (n,) wide) towards the TCP, first meets a
+    face of the part that faces it, square to the axis within ``SQUARE_DEG``. A
+    bore or pocket between the pads is never touched, so it does not count."""
+    n = len(T)
+    x, c = T[:, :3, 0], T[:, :3, 3]
+    half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
+    out = np.vstack([x, -x])  # each pad's side, from the TCP
+    start = np.vstack([c, c]) + np.r_[half, half][:, None] * out
+    hit, ray, tri = first_hits(mesh, start, -out)
+    ok = np.zeros(2 * n, dtype=bool)
+    dist = np.linalg.norm(hit - start[ray], axis=1)
+    facing = np.einsum("ij,ij->i", mesh.face_normals[tri], out[ray])
+    ok[ray] = (dist <= np.r_[half, half][ray]) & (facing >= np.cos(np.radians(SQUARE_DEG)))
+    return np.asarray(ok[:n] & ok[n:])
+
+
+def pad_patches(
+    mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Where the pads of each grasp ``T`` (n, 4, 4) T_part_tcp, gripping ``w`` (n,)
+    wide, hold the part: (ok, centre, r_eff, overlap).
+
+    Each pad closes from the jaws' opening towards the TCP along the grasp axis; a
+    grid of points over its face (``PATCH_GRID``, each a cell's centre) meets the
+    part where it first does from outside (a bore or pocket between the pads is
+    never touched). A pad point that starts inside the part is a miss. The pad
+    stops at its first contact; its patch is the points touching within
+    ``PATCH_TOL_M`` of it. ok: every patch point on both pads meets a face that
+    faces it, square to the axis within ``SQUARE_DEG``, each pad's contact
+    ``w``/2 from the TCP (to 0.5 mm), and the points both pads touch span
+    ``MIN_OVERLAP_M`` along the fingers. centre (n, 3): the middle of the points
+    both pads touch, in the part frame, on the grasp axis's line; r_eff (n,): the
+    mean distance of those points from it (the pads' torsional friction is μ F
+    r_eff each), at most the whole pad's (``pad_r_eff``); overlap (n,): their span
+    along the fingers, a cell's length per row, metres."""
+    n = len(T)
+    ok = np.zeros(n, dtype=bool)
+    centre = np.zeros((n, 3))
+    r_eff = np.zeros(n)
+    overlap = np.zeros(n)
+    if not n:
+        return ok, centre, r_eff, overlap
+    off = _patch_offsets(tool)
+    half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
+    touch, depth, square, inside = _close_pads(mesh, tool, T, half, off)
+    depth = np.where(touch, depth, -np.inf)
+    contact = depth.max(axis=2)  # (2, n) each pad's first contact, from the TCP plane
+    patch = touch & (depth >= contact[:, :, None] - PATCH_TOL_M)
+    good = np.all(~patch | square, axis=(0, 2)) & ~inside.any(axis=(0, 2))
+    good &= np.all(np.abs(contact - 0.5 * w[None]) <= 5e-4, axis=0)
+    both = patch[0] & patch[1]
+    cell = tool.pad_length_m / PATCH_GRID[1]
+    full = pad_r_eff(tool)
+    y, z, c = T[:, :3, 1], T[:, :3, 2], T[:, :3, 3]
+    for i in np.flatnonzero(good & both.any(axis=1)).tolist():
+        pts = off[both[i]]
+        rows = np.unique(np.round(pts[:, 1] / cell, 3))
+        overlap[i] = len(rows) * cell
+        mid = pts.mean(axis=0)
+        centre[i] = c[i] + mid[0] * y[i] + mid[1] * z[i]
+        r_eff[i] = min(float(np.linalg.norm(pts - mid, axis=1).mean()), full)
+        ok[i] = overlap[i] >= MIN_OVERLAP_M - 1e-9
+    return ok, centre, r_eff, overlap
+
+
+def _patch_offsets(tool: ParallelJawTool) -> NDArray[np.float64]:
+    """(k, 2) the pad points of ``PATCH_GRID``, each a cell's centre: (TCP y, TCP z)."""
+    ny, nz = PATCH_GRID
+    gy = ((np.arange(ny) + 0.5) / ny - 0.5) * tool.pad_width_m
+    gz = ((np.arange(nz) + 0.5) / nz - 0.5) * tool.pad_length_m
+    YY, ZZ = np.meshgrid(gy, gz, indexing="ij")
+    return np.stack([YY.ravel(), ZZ.ravel()], axis=1)
+
+
+def _close_pads(
+    mesh: trimesh.Trimesh,
+    tool: ParallelJawTool,
+    T: NDArray[np.float64],
+    half: NDArray[np.float64],
+    off: NDArray[np.float64],
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+    """Each pad point of each grasp closing from the open pad (``half`` (n,) from the
+    TCP) inwards over the opening's half: (touch, depth, square, inside), each
+    (2, n, k) for the pad on +x then −x. touch: its first surface met faces it;
+    depth: along the pad's outward side, from the TCP plane; square: that face is
+    square to the axis within ``SQUARE_DEG``; inside: the first surface met faces
+    away (the pad starts inside the part)."""
+    n, k = len(T), len(off)
+    x, y, z, c = T[:, :3, 0], T[:, :3, 1], T[:, :3, 2], T[:, :3, 3]
+    touch = np.zeros((2, n, k), dtype=bool)
+    depth = np.full((2, n, k), -np.inf)
+    square = np.ones((2, n, k), dtype=bool)
+    inside = np.zeros((2, n, k), dtype=bool)
+    # Only the triangles near the pads are tested (the open pads are free of the
+    # part: the self-clearance check).
+    tris = mesh.triangles
+    t_lo, t_hi = tris.min(axis=1), tris.max(axis=1)
+    normals = mesh.face_normals
+    corner = np.array([[a, b, e] for a in (-1, 1) for b in (-1, 1) for e in (-1, 1)], float)
+    for i in range(n):
+        reach = np.array([half[i] + 1e-3, 0.5 * tool.pad_width_m, 0.5 * tool.pad_length_m])
+        box = c[i] + (corner * reach) @ np.stack([x[i], y[i], z[i]])
+        near = np.flatnonzero(
+            np.all(t_lo <= box.max(axis=0) + 1e-6, axis=1)
+            & np.all(t_hi >= box.min(axis=0) - 1e-6, axis=1)
+        )
+        if not len(near):
+            continue
+        for side, s in enumerate((1.0, -1.0)):
+            out = s * x[i]
+            start = c[i] + half[i] * out + off[:, :1] * y[i] + off[:, 1:] * z[i]
+            t, tri = segment_first_hits(tris[near], start, -out, half[i])
+            hit = np.isfinite(t)
+            facing = normals[near][tri[hit]] @ out
+            touch[side, i, hit] = facing > 0.0
+            inside[side, i, hit] = facing <= 0.0
+            depth[side, i, hit] = half[i] - t[hit]
+            square[side, i, hit] = facing >= np.cos(np.radians(SQUARE_DEG))
+    return touch, depth, square, inside

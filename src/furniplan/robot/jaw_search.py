@@ -1,0 +1,273 @@
+"""The pose-free half of the jaw grasp search: the grasp frames that hold a part
+by its own shape and weight alone, whatever its pose and the other parts.
+
+Pairs are tried in rounds (``spread`` over their families, best lever first).
+Each pair's frames are kept when the pads' faces meet the part, the fingers and
+palm are free of the part with the jaws open and closed (``SelfClearance``), and
+the weight's torque is held; frames whose palm or fingers would enter the part
+are slid towards the edge behind the pads (``edge_shift``), and each working
+frame is also drawn back so the fingertips stop short of the far side
+(``tip_shift``). Every frame kept is then checked on the pads' contact patch
+(``pad_patches``): the faces square where the pads close, and the torsion on
+that patch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from furniplan import deadline
+from furniplan.geometry.part import Part
+from furniplan.robot.jaw_clearance import SelfClearance
+from furniplan.robot.jaw_contact import pad_cover, pad_patches
+from furniplan.robot.jaw_friction import Friction, holds, torque_limit, weight_n
+from furniplan.robot.jaw_pairs import antipodal_pairs, frames_about, spread
+from furniplan.robot.jaw_slides import edge_shift, tip_shift
+from furniplan.robot.tool import ParallelJawTool
+
+MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slivers are not
+ROUNDS = 3  # rounds of ``max_pairs`` pairs tried while grasps work on too few pairs
+MAX_ROUNDS = 8  # and while every grasp found is blocked where the part is held
+ENOUGH_PAIRS = 6  # grasp centres that end the rounds
+
+Frame = tuple[NDArray[np.float64], float, float, float]  # (T_part_tcp, width, lever, cover)
+_Kept = tuple[int, NDArray[np.float64], float, float, float]  # a pair's index, then a Frame
+
+
+@dataclass
+class JawReport:
+    """What the search found, for explanations (widths in metres)."""
+
+    pairs: int = 0
+    narrowest_m: float = np.inf
+    fitting: int = 0
+    friction: list[str] = field(default_factory=list)
+    blockers: set[str] = field(default_factory=set)
+    tried: int = 0
+    torque_only: bool = False  # friction fails only by the torque at the levers sampled
+    slid: int = 0  # grasps slid to an edge (``edge_shift``)
+    turned: int = 0  # of those, how many the weight turns in the pads
+
+
+@dataclass(frozen=True)
+class Intrinsic:
+    """What the search finds from the part's own shape and weight alone, whatever
+    its pose and the other parts: the report so far, and the frames that keep
+    clear of the part itself, with their widths, lever arms and pad cover."""
+
+    mesh: trimesh.Trimesh  # kept so the cache key (its id) stays this mesh's
+    rep: JawReport
+    frames: tuple[Frame, ...]
+    # Another round of pairs: the same, with the frames of that round added (None when
+    # every round has been tried or no pair is left).
+    resume: Callable[[], Intrinsic | None] | None = None
+
+
+def intrinsic_grasps(
+    part: Part,
+    tool: ParallelJawTool,
+    friction: Friction,
+    seed: int,
+    samples: int,
+    angles: int,
+    normal_cos: float,
+    max_pairs: int,
+) -> Intrinsic:
+    """The frames that hold ``part`` alone (see ``Intrinsic``), after the first rounds."""
+    rep = JawReport()
+    p, q, width = antipodal_pairs(part.mesh, samples, seed, normal_cos)
+    rep.pairs = len(width)
+    # Thinner than a grip can be is no width to grip (a sliver, coincident faces).
+    thick = width >= MIN_WIDTH_M
+    rep.narrowest_m = float(width[thick].min()) if thick.any() else np.inf
+    fit = thick & (width <= tool.max_width_m)
+    p, q, width = p[fit], q[fit], width[fit]
+    rep.fitting = len(width)
+    if not len(width):
+        return Intrinsic(part.mesh, rep, ())
+    search = _PairRounds(part, tool, friction, angles, max_pairs, rep, p, q, width)
+    # Pairs in rounds, each spread over the families of pairs not tried yet, until
+    # grasps on enough pairs work: a part whose many slanted faces (a funnel, a
+    # bent sheet) make many small families is tried beyond their first pairs. Later
+    # rounds, up to ``MAX_ROUNDS``, are left for when every grasp found is blocked
+    # where the part must be held (``Intrinsic.resume``).
+    rounds, more = 0, True
+    while rounds < ROUNDS and more and len(search.working) < ENOUGH_PAIRS:
+        more = search.one_round()
+        rounds += 1
+    return search.snapshot(rounds, more and bool(search.left))
+
+
+class _PairRounds:
+    """The pairs of one part in rounds: which are left, which were tried, the
+    frames kept so far and the pairs they hold on."""
+
+    def __init__(
+        self,
+        part: Part,
+        tool: ParallelJawTool,
+        friction: Friction,
+        angles: int,
+        max_pairs: int,
+        rep: JawReport,
+        p: NDArray[np.float64],
+        q: NDArray[np.float64],
+        width: NDArray[np.float64],
+    ) -> None:
+        self.part, self.mesh, self.tool, self.friction = part, part.mesh, tool, friction
+        self.angles, self.max_pairs, self.rep = angles, max_pairs, rep
+        self.width = width
+        self.axis = (q - p) / width[:, None]
+        self.centre = 0.5 * (p + q)
+        # Distance of the centroid (the part frame's origin) from each grasp axis.
+        lever = np.linalg.norm(np.cross(-self.centre, self.axis), axis=1)
+        held, torque_only = holds(part, tool, friction, lever, rep.friction)
+        rep.torque_only = rep.torque_only or torque_only
+        self.left = [i for i in np.argsort(lever, kind="stable") if held[i]]
+        self.tried: list[int] = []
+        self.checker = SelfClearance(part)
+        self.torque_ok = torque_limit(part, tool, friction)
+        self.weight = weight_n(part, friction)
+        self.kept: list[Frame] = []
+        self.working: set[int] = set()  # the pairs with a grasp that works
+
+    def one_round(self) -> bool:
+        """Tries the next round of pairs; False when no pair is left."""
+        picked = spread(self.centre, self.axis, self.width, self.left,
+                        0.5 * self.tool.pad_width_m, self.max_pairs,
+                        self.tried if self.tried else None)  # fmt: skip
+        if not picked:
+            return False
+        taken = set(picked)
+        self.left = [i for i in self.left if i not in taken]
+        self.tried = self.tried + picked
+        found = self.grasps_of(picked)
+        self.kept.extend(k[1:] for k in found)
+        self.working.update(k[0] for k in found)
+        return True
+
+    def snapshot(self, rounds: int, more: bool) -> Intrinsic:
+        """The frames kept so far, resumable for another round while any is left."""
+
+        def resume() -> Intrinsic | None:
+            return self.snapshot(rounds + 1, self.one_round()) if rounds < MAX_ROUNDS else None
+
+        return Intrinsic(self.mesh, self.rep, tuple(self.kept), resume if more else None)
+
+    def attempt(
+        self, T: NDArray[np.float64], w: float, ax: NDArray[np.float64], cover: float,
+        torque: bool = True,
+    ) -> str:  # fmt: skip
+        """What keeps one grasp frame from working on the part alone ("" if nothing)."""
+        self.rep.tried += 1
+        deadline.check(f"antipodal grasps of {self.part.name!r}: {self.rep.tried} tried")
+        if torque and not self.torque_ok(float(np.linalg.norm(np.cross(-T[:3, 3], ax)))):
+            return "friction"
+        if cover <= 0.0:
+            return "empty space beside the part (the pads miss it)"
+        return "the part itself" if self.checker.collides(self.tool, T, w) else ""
+
+    def grasps_of(self, picked: list[int]) -> list[_Kept]:
+        """The frames of the pairs ``picked`` that work on the part alone, each with
+        its pair's index, width, lever arm and pad cover."""
+        which = [i for i in picked for _ in range(self.angles)]
+        frames = [T for i in picked for T in frames_about(self.centre[i], self.axis[i],
+                                                          self.angles)]  # fmt: skip
+        widths = self.width[which]
+        # Every frame of every pair picked, its pads' cover cast in one batch of rays.
+        covers = list(pad_cover(self.mesh, self.tool, np.array(frames), widths))
+        results = [self.attempt(T, float(widths[k]), self.axis[which[k]], float(covers[k]))
+                   for k, T in enumerate(frames)]  # fmt: skip
+        self._slide_to_edges(which, frames, widths, covers, results)
+        kept: list[_Kept] = []
+        for k, why in enumerate(results):
+            if why:
+                if why != "friction":
+                    self.rep.blockers.add(why)
+                continue
+            lev = float(np.linalg.norm(np.cross(-frames[k][:3, 3], self.axis[which[k]])))
+            kept.append((which[k], frames[k], float(widths[k]), lev, float(covers[k])))
+        good = [k for k, why in enumerate(results) if not why]
+        kept += self._drawn_back(which, [frames[k] for k in good], good, widths)
+        return self._on_patches(kept)
+
+    def _slide_to_edges(
+        self,
+        which: list[int],
+        frames: list[NDArray[np.float64]],
+        widths: NDArray[np.float64],
+        covers: list[float],
+        results: list[str],
+    ) -> None:
+        """Where the palm or fingers would enter the part (a panel gripped far from its
+        edge), the grasp slid towards the edge behind the pads: ``frames``, ``covers``
+        and ``results`` updated in place."""
+        inner = [k for k, why in enumerate(results) if why == "the part itself"]
+        slid = edge_shift(self.mesh, self.tool,
+                          np.array([frames[k] for k in inner]).reshape(-1, 4, 4),
+                          widths[inner])  # fmt: skip
+        moved = [(k, T) for k, T in zip(inner, slid, strict=True) if T is not None]
+        slid_cover = pad_cover(self.mesh, self.tool,
+                               np.array([T for _, T in moved]).reshape(-1, 4, 4),
+                               widths[[k for k, _ in moved]])  # fmt: skip
+        for (k, T), cover in zip(moved, slid_cover, strict=True):
+            self.rep.slid += 1
+            results[k] = self.attempt(T, float(widths[k]), self.axis[which[k]], float(cover))
+            self.rep.turned += results[k] == "friction"
+            frames[k], covers[k] = T, float(cover)
+
+    def _drawn_back(
+        self,
+        which: list[int],
+        working: list[NDArray[np.float64]],
+        good: list[int],
+        widths: NDArray[np.float64],
+    ) -> list[_Kept]:
+        """Each working grasp whose fingertips reach past the part's far side, also
+        drawn back: lying on that side, the part is picked with the fingers above the
+        floor. A part thinner than the pads is then held by the pads' tips alone (the
+        TCP, at the pads' centre, beyond the part), over ``MIN_OVERLAP_M`` at least."""
+        shallow = tip_shift(self.mesh, self.tool, np.array(working).reshape(-1, 4, 4),
+                            widths[good])  # fmt: skip
+        drawn = [(k, T) for k, T in zip(good, shallow, strict=True) if T is not None]
+        # The torque is checked on the pads' contact patch (``_on_patches``).
+        drawn = [
+            (k, T)
+            for k, T in drawn
+            if not self.attempt(T, float(widths[k]), self.axis[which[k]], 1.0, torque=False)
+        ]
+        drawn_T = np.array([T for _, T in drawn]).reshape(-1, 4, 4)
+        drawn_cover = pad_cover(self.mesh, self.tool, drawn_T, widths[[k for k, _ in drawn]])
+        out: list[_Kept] = []
+        for (k, T), cover in zip(drawn, drawn_cover, strict=True):
+            lev = float(np.linalg.norm(np.cross(-T[:3, 3], self.axis[which[k]])))
+            out.append((which[k], T, float(widths[k]), lev, float(cover)))
+        return out
+
+    def _on_patches(self, kept: list[_Kept]) -> list[_Kept]:
+        """Those of ``kept`` whose pads hold the part where they close on it.
+
+        Each pad closes from the jaws' opening along the grasp axis at every point of
+        its face: where it first meets the part it must meet faces square to the axis
+        (the simulator checks the same, to 0.25°), over a patch ``MIN_OVERLAP_M``
+        long at least, and the torsional friction of that patch must hold the
+        weight's torque about the grasp axis through the patch's centre."""
+        if not kept:
+            return kept
+        Ts, ws = np.array([k[1] for k in kept]), np.array([k[2] for k in kept])
+        square, centre_p, r_eff, _ = pad_patches(self.mesh, self.tool, Ts, ws)
+        if not square.all():
+            self.rep.blockers.add("the part itself")  # slanted where the pads close
+        lev_p = np.linalg.norm(np.cross(-centre_p, Ts[:, :3, 0]), axis=1)
+        grip = 2.0 * self.friction.mu * self.tool.grip_force_n
+        held_p = square & (self.weight * lev_p <= grip * r_eff)
+        return [
+            (k[0], k[1], k[2], float(lp), k[4])
+            for k, ok, lp in zip(kept, held_p, lev_p, strict=True)
+            if ok
+        ]
