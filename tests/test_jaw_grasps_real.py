@@ -95,7 +95,8 @@ def test_a_tube_is_paired_across_its_outer_walls_and_kept_only_where_square() ->
     # are the walls; the last ones pair the outer faces across the bore. A grasp is
     # kept only where the pads, closing from outside over their faces, meet faces
     # square (the simulator's pick check): where the tube tapers they do not, nor
-    # does a flat pad inside the tube's bore.
+    # does a flat pad inside the tube's bore. It tapers along its whole length: no
+    # two outer faces are parallel, and a refusal says so.
 
     solo, _ = alone("table_dockstra_0279", "1_part1")
     part = solo.parts[0]
@@ -107,6 +108,9 @@ def test_a_tube_is_paired_across_its_outer_walls_and_kept_only_where_square() ->
         frames = np.array([c.grasp.T_part_tcp for c in grasps])
         widths = np.array([c.grasp.width_m for c in grasps])
         assert pad_patches(part.mesh, ROBOTIQ_2F85, frames, widths)[0].all()
+    else:
+        why, proven = explain_no_antipodal_proof(part, solo, ROBOTIQ_2F85, present=())
+        assert "off square where the pads close" in why and not proven
 
 
 def test_a_refusal_from_a_finite_sample_of_grasps_is_exit_3_and_a_payload_is_exit_2() -> None:

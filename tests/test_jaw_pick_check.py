@@ -89,7 +89,7 @@ def test_the_pad_check_over_the_pads_meets_the_post_by_the_fingertips() -> None:
     assert _jaws_on_surface(mesh, T, 0.04)[0] == float("inf")
     miss_mm, angle_deg = _jaws_on_surface(mesh, T, 0.04, pad)
     assert miss_mm == 0.0 and angle_deg < 0.25
-    ok, centre, r_eff, overlap = pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))
+    ok, centre, r_eff, overlap = pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))[:4]
     assert ok[0] and abs(overlap[0] - 0.009) < 1e-9  # three 3 mm rows of pad points
     assert abs(centre[0, 2] - 0.0265) < 1e-6  # the middle of those rows, below the TCP
     assert 0.0 < r_eff[0] < 0.5 * ROBOTIQ_2F85.pad_width_m

@@ -24,7 +24,9 @@ faces span ``MIN_OVERLAP_M`` of the pads at least (``jaw_slides.py``). Every
 grasp kept is checked over a grid of points on each pad (``pad_patches`` in
 ``jaw_contact.py``): closing from the jaws' opening, each pad meets faces
 square to the axis where it first touches the part, and the torsion is checked
-on that contact patch (its mean radius, about the axis through its centre).
+on that contact patch (its mean radius, about the axis through its centre). A
+rod or a tube is held by a line across the pads, where the round surface meets
+each flat pad; its torsion is counted along that line alone.
 
 What holds the part by its own shape is found once per part (``jaw_search.py``);
 this module places those grasps where the part is, against its neighbours and
@@ -44,6 +46,7 @@ from furniplan.geometry.part import Part
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.grasps import GraspCandidate
 from furniplan.robot.jaw_clearance import Clearance
+from furniplan.robot.jaw_contact import MIN_OVERLAP_M, SQUARE_DEG
 from furniplan.robot.jaw_friction import Friction
 from furniplan.robot.jaw_pairs import has_opposite_faces
 from furniplan.robot.jaw_search import Intrinsic, JawReport, intrinsic_grasps
@@ -132,11 +135,16 @@ def explain_no_antipodal_proof(
         # torque does, and only the pairs sampled were measured.
         return f"{label}: {jaws} grip cannot hold it: {rep.friction[0]}", not rep.torque_only
     hit = ", ".join(sorted(rep.blockers)) or "the part itself"
-    text = (
-        f"{label}: every one of the {rep.tried} parallel grasps tried "
-        f"({rep.fitting} opposite-face pairs within {jaws} stroke) puts the fingers or "
-        f"palm into {hit}"
+    tried = (
+        f"{rep.tried} parallel grasps tried ({rep.fitting} opposite-face pairs within "
+        f"{jaws} stroke)"
     )
+    pads = _pad_refusals(rep)
+    if pads:
+        others = [f"the others put the fingers or palm into {hit}"] if rep.blockers else []
+        text = f"{label}: none of the {tried} holds it: " + "; ".join(pads + others)
+    else:
+        text = f"{label}: every one of the {tried} puts the fingers or palm into {hit}"
     if rep.turned:
         text += (
             f"; of the {rep.slid} slid out to an edge to free the palm, {rep.turned} hold "
@@ -170,7 +178,7 @@ def _search(
         if len(_INTRINSIC) >= _INTRINSIC_MAX:
             _INTRINSIC.pop(next(iter(_INTRINSIC)))
         _INTRINSIC[key] = known
-    rep = replace(known.rep, blockers=set(known.rep.blockers), friction=list(known.rep.friction))
+    rep = _copy(known.rep)
     if not known.frames:
         return (), rep
     mesh = part.mesh
@@ -210,6 +218,34 @@ def _search(
         )
         out.append(GraspCandidate(Grasp(T.copy(), -1, w), score, T[:3, 3].copy()))
     out.sort(key=lambda c: -c.score)
-    rep = replace(known.rep, blockers=set(known.rep.blockers) | blocked,
-                  friction=list(known.rep.friction))  # fmt: skip
+    rep = _copy(known.rep)
+    rep.blockers |= blocked
     return tuple(out), rep
+
+
+def _copy(rep: JawReport) -> JawReport:
+    """``rep`` with its own containers: later rounds of the cached search add to it."""
+    return replace(rep, blockers=set(rep.blockers), friction=list(rep.friction),
+                   pads=dict(rep.pads))  # fmt: skip
+
+
+def _pad_refusals(rep: JawReport) -> list[str]:
+    """What the grasps free of the part met where their pads close, in words."""
+    n = rep.pads
+    out = []
+    if n.get("slanted"):
+        out.append(
+            f"{n['slanted']} free of it meet faces {rep.slant_deg:.1f}° or more off square "
+            f"where the pads close (flat parallel pads need faces square to the grip, within "
+            f"{SQUARE_DEG:g}°: these taper, or are facets of a round surface not quite "
+            f"opposite each other)"
+        )
+    if n.get("inside"):
+        out.append(f"{n['inside']} would start a pad inside it")
+    if n.get("off"):
+        out.append(f"{n['off']} have a pad meet another of its faces first, or miss it")
+    if n.get("short"):
+        out.append(f"{n['short']} touch it over less than {MIN_OVERLAP_M * 1e3:.0f} mm of the pads")
+    if n.get("torsion"):
+        out.append(f"{n['torsion']} touch it too little for friction to hold its weight's torque")
+    return out

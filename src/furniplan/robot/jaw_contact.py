@@ -7,6 +7,8 @@ the pads on, and what the torsion is checked on.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
@@ -76,53 +78,143 @@ def square_at_tcp(
     return np.asarray(ok[:n] & ok[n:])
 
 
+class PadPatches(NamedTuple):
+    """Where the pads of n grasps hold the part (``pad_patches``).
+
+    ok: (n,) bool, the pads hold it there; centre: (n, 3) the middle of the points
+    both pads touch, part frame, on the grasp axis's line; r_eff: (n,) the radius
+    (m) the pads' torsional friction acts at (μ F r_eff each); overlap: (n,) the
+    contact's span along the fingers, a cell's length per row, metres; line: (n,)
+    bool, a line contact across the pads on a surface curving away from it;
+    curved: (n,) bool, both pads' patches lie across the pads with the surface
+    curving away from them along the fingers (``_curves_away``), held or not;
+    slant_deg: (n,) the largest angle between the grasp axis and the faces the
+    pads touch (inf where they touch none); why: per grasp, "" when ok, else
+    "slanted", "inside" (a pad starts inside the part), "off" (a pad first meets
+    the part off the width gripped, or misses it) or "short" (too little of the
+    pads touches it).
+    """
+
+    ok: NDArray[np.bool_]
+    centre: NDArray[np.float64]
+    r_eff: NDArray[np.float64]
+    overlap: NDArray[np.float64]
+    line: NDArray[np.bool_]
+    curved: NDArray[np.bool_]
+    slant_deg: NDArray[np.float64]
+    why: tuple[str, ...]
+
+
 def pad_patches(
     mesh: trimesh.Trimesh, tool: ParallelJawTool, T: NDArray[np.float64], w: NDArray[np.float64]
-) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+) -> PadPatches:
     """Where the pads of each grasp ``T`` (n, 4, 4) T_part_tcp, gripping ``w`` (n,)
-    wide, hold the part: (ok, centre, r_eff, overlap).
+    wide, hold the part (``PadPatches``).
 
     Each pad closes from the jaws' opening towards the TCP along the grasp axis; a
     grid of points over its face (``PATCH_GRID``, each a cell's centre) meets the
     part where it first does from outside (a bore or pocket between the pads is
     never touched). A pad point that starts inside the part is a miss. The pad
     stops at its first contact; its patch is the points touching within
-    ``PATCH_TOL_M`` of it. ok: every patch point on both pads meets a face that
-    faces it, square to the axis within ``SQUARE_DEG``, each pad's contact
-    ``w``/2 from the TCP (to 0.5 mm), and the points both pads touch span
-    ``MIN_OVERLAP_M`` along the fingers. centre (n, 3): the middle of the points
-    both pads touch, in the part frame, on the grasp axis's line; r_eff (n,): the
-    mean distance of those points from it (the pads' torsional friction is μ F
-    r_eff each), at most the whole pad's (``pad_r_eff``); overlap (n,): their span
-    along the fingers, a cell's length per row, metres."""
+    ``PATCH_TOL_M`` of it. The pads hold when every patch point on both pads meets
+    a face that faces it, square to the axis within ``SQUARE_DEG``, each pad's
+    contact ``w``/2 from the TCP (to 0.5 mm), and the points both pads touch span
+    ``MIN_OVERLAP_M``: along the fingers, or across the pads for a line contact
+    (the pads on a rod or a tube, whose surface curves away from the contact
+    line: the rows of pad points either side of it touch the part farther off).
+    r_eff is the mean distance of the touching points from their middle, at most
+    the whole pad's (``pad_r_eff``); for a line contact it is measured along the
+    line alone (the round surface a faceted mesh stands for touches the pad only
+    along it, the facet's width is no contact) and at most half the width gripped
+    (``torsion_lever`` says why)."""
     n = len(T)
-    ok = np.zeros(n, dtype=bool)
-    centre = np.zeros((n, 3))
-    r_eff = np.zeros(n)
-    overlap = np.zeros(n)
-    if not n:
-        return ok, centre, r_eff, overlap
     off = _patch_offsets(tool)
     half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
-    touch, depth, square, inside = _close_pads(mesh, tool, T, half, off)
+    touch, depth, facing, inside = _close_pads(mesh, tool, T, half, off)
+    square = facing >= np.cos(np.radians(SQUARE_DEG))
     depth = np.where(touch, depth, -np.inf)
     contact = depth.max(axis=2)  # (2, n) each pad's first contact, from the TCP plane
     patch = touch & (depth >= contact[:, :, None] - PATCH_TOL_M)
-    good = np.all(~patch | square, axis=(0, 2)) & ~inside.any(axis=(0, 2))
-    good &= np.all(np.abs(contact - 0.5 * w[None]) <= 5e-4, axis=0)
+    cos = np.where(patch, facing, 1.0)
+    slant = np.degrees(np.arccos(np.clip(cos.min(axis=(0, 2)), -1.0, 1.0)))
+    slant = np.where(patch.any(axis=(0, 2)), slant, np.inf)
+    why = np.full(n, "", dtype=object)
+    why[np.abs(contact - 0.5 * w[None]).max(axis=0, initial=0.0) > 5e-4] = "off"
+    why[inside.any(axis=(0, 2))] = "inside"
+    why[~np.all(~patch | square, axis=(0, 2))] = "slanted"
+    out = PadPatches(np.zeros(n, dtype=bool), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
+                     np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), slant, ())  # fmt: skip
     both = patch[0] & patch[1]
-    cell = tool.pad_length_m / PATCH_GRID[1]
+    grid = (2, *PATCH_GRID)
+    for i in np.flatnonzero(patch.any(axis=2).all(axis=0)).tolist():
+        t, p = touch[:, i].reshape(grid), patch[:, i].reshape(grid)
+        out.curved[i] = _curves_away(t[0], p[0]) and _curves_away(t[1], p[1])
+    for i in range(n):
+        if why[i] == "" and both[i].any():
+            _summarise(tool, T[i], float(w[i]), off, both[i], out, i)
+        if why[i] == "" and not out.ok[i]:
+            why[i] = "short"
+    return out._replace(why=tuple(str(v) for v in why))
+
+
+def _summarise(
+    tool: ParallelJawTool,
+    T: NDArray[np.float64],
+    w: float,
+    off: NDArray[np.float64],
+    both: NDArray[np.bool_],
+    out: PadPatches,
+    i: int,
+) -> None:
+    """One grasp's contact: its span, centre and torsion radius written into ``out``
+    at ``i``, and whether the pads hold there (``out.curved`` known). both: (k,) the
+    pad points both pads touch."""
+    ny, nz = PATCH_GRID
+    cell, pitch = tool.pad_length_m / nz, tool.pad_width_m / ny
+    pts = off[both]
+    rows = np.unique(np.round(pts[:, 1] / cell, 3))
+    cols = np.unique(np.round(pts[:, 0] / pitch, 3))
+    out.overlap[i] = len(rows) * cell
+    mid = pts.mean(axis=0)
+    out.centre[i] = T[:3, 3] + mid[0] * T[:3, 1] + mid[1] * T[:3, 2]
     full = pad_r_eff(tool)
-    y, z, c = T[:, :3, 1], T[:, :3, 2], T[:, :3, 3]
-    for i in np.flatnonzero(good & both.any(axis=1)).tolist():
-        pts = off[both[i]]
-        rows = np.unique(np.round(pts[:, 1] / cell, 3))
-        overlap[i] = len(rows) * cell
-        mid = pts.mean(axis=0)
-        centre[i] = c[i] + mid[0] * y[i] + mid[1] * z[i]
-        r_eff[i] = min(float(np.linalg.norm(pts - mid, axis=1).mean()), full)
-        ok[i] = overlap[i] >= MIN_OVERLAP_M - 1e-9
-    return ok, centre, r_eff, overlap
+    out.r_eff[i] = min(float(np.linalg.norm(pts - mid, axis=1).mean()), full)
+    out.ok[i] = out.overlap[i] >= MIN_OVERLAP_M - 1e-9
+    if out.ok[i] or len(cols) * pitch < MIN_OVERLAP_M - 1e-9:
+        return
+    if out.curved[i]:
+        out.line[i] = out.ok[i] = True
+        along = float(np.abs(pts[:, 0] - mid[0]).mean())  # the line's spread alone
+        out.r_eff[i] = min(along, full, 0.5 * w)
+
+
+def _curves_away(touch: NDArray[np.bool_], patch: NDArray[np.bool_]) -> bool:
+    """Whether one pad's patch (ny, nz) is a line across the pad whose surface curves
+    away along the fingers: the rows of pad points just before and after it, in its
+    columns, meet the part farther off (not past an edge, nor beyond the pad)."""
+    rows = np.flatnonzero(patch.any(axis=0))
+    cols = np.flatnonzero(patch.any(axis=1))
+    lo, hi = int(rows.min()), int(rows.max())
+    if lo == 0 or hi == patch.shape[1] - 1 or hi - lo + 1 != len(rows):
+        return False
+    return bool(touch[cols, lo - 1].all() and touch[cols, hi + 1].all())
+
+
+def torsion_lever(
+    part_centroid: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    axis: NDArray[np.float64],
+    line: NDArray[np.bool_],
+) -> NDArray[np.float64]:
+    """(n,) the lever (m) of the weight's torque the pads' friction must hold, from
+    the part's centroid (3,) and each contact's ``centre`` (n, 3) and grasp
+    ``axis`` (n, 3): about the grasp axis through the contact; for a line contact
+    the whole distance to it, since a line is a hinge for tilting about itself
+    that only the pads' friction, half the width apart, resists (so ``r_eff`` of
+    a line is at most half the width gripped)."""
+    d = centre - part_centroid
+    about_axis = np.linalg.norm(np.cross(d, axis), axis=1)
+    return np.where(line, np.linalg.norm(d, axis=1), about_axis)
 
 
 def _patch_offsets(tool: ParallelJawTool) -> NDArray[np.float64]:
@@ -140,18 +232,18 @@ def _close_pads(
     T: NDArray[np.float64],
     half: NDArray[np.float64],
     off: NDArray[np.float64],
-) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """Each pad point of each grasp closing from the open pad (``half`` (n,) from the
-    TCP) inwards over the opening's half: (touch, depth, square, inside), each
+    TCP) inwards over the opening's half: (touch, depth, facing, inside), each
     (2, n, k) for the pad on +x then −x. touch: its first surface met faces it;
-    depth: along the pad's outward side, from the TCP plane; square: that face is
-    square to the axis within ``SQUARE_DEG``; inside: the first surface met faces
-    away (the pad starts inside the part)."""
+    depth: along the pad's outward side, from the TCP plane; facing: the cosine
+    between the axis and that face's normal (1 where none is met); inside: the
+    first surface met faces away (the pad starts inside the part)."""
     n, k = len(T), len(off)
     x, y, z, c = T[:, :3, 0], T[:, :3, 1], T[:, :3, 2], T[:, :3, 3]
     touch = np.zeros((2, n, k), dtype=bool)
     depth = np.full((2, n, k), -np.inf)
-    square = np.ones((2, n, k), dtype=bool)
+    facing_cos = np.ones((2, n, k))
     inside = np.zeros((2, n, k), dtype=bool)
     # Only the triangles near the pads are tested (the open pads are free of the
     # part: the self-clearance check).
@@ -177,5 +269,5 @@ def _close_pads(
             touch[side, i, hit] = facing > 0.0
             inside[side, i, hit] = facing <= 0.0
             depth[side, i, hit] = half[i] - t[hit]
-            square[side, i, hit] = facing >= np.cos(np.radians(SQUARE_DEG))
-    return touch, depth, square, inside
+            facing_cos[side, i, hit] = facing
+    return touch, depth, facing_cos, inside

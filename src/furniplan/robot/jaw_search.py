@@ -24,7 +24,13 @@ from numpy.typing import NDArray
 from furniplan import deadline
 from furniplan.geometry.part import Part
 from furniplan.robot.jaw_clearance import SelfClearance
-from furniplan.robot.jaw_contact import pad_cover, pad_patches
+from furniplan.robot.jaw_contact import (
+    PATCH_GRID,
+    PadPatches,
+    pad_cover,
+    pad_patches,
+    torsion_lever,
+)
 from furniplan.robot.jaw_friction import Friction, holds, torque_limit, weight_n
 from furniplan.robot.jaw_pairs import antipodal_pairs, frames_about, spread
 from furniplan.robot.jaw_slides import edge_shift, tip_shift
@@ -52,6 +58,11 @@ class JawReport:
     torque_only: bool = False  # friction fails only by the torque at the levers sampled
     slid: int = 0  # grasps slid to an edge (``edge_shift``)
     turned: int = 0  # of those, how many the weight turns in the pads
+    collided: int = 0  # grasps whose fingers or palm meet the part itself
+    # Grasps free of the part whose pads hold it nowhere, by ``PadPatches.why`` (and
+    # "torsion"), and the least slant of the faces under the pads among them (degrees).
+    pads: dict[str, int] = field(default_factory=dict)
+    slant_deg: float = np.inf
 
 
 @dataclass(frozen=True)
@@ -170,7 +181,10 @@ class _PairRounds:
             return "friction"
         if cover <= 0.0:
             return "empty space beside the part (the pads miss it)"
-        return "the part itself" if self.checker.collides(self.tool, T, w) else ""
+        if self.checker.collides(self.tool, T, w):
+            self.rep.collided += 1
+            return "the part itself"
+        return ""
 
     def grasps_of(self, picked: list[int]) -> list[_Kept]:
         """The frames of the pairs ``picked`` that work on the part alone, each with
@@ -255,19 +269,70 @@ class _PairRounds:
         Each pad closes from the jaws' opening along the grasp axis at every point of
         its face: where it first meets the part it must meet faces square to the axis
         (the simulator checks the same, to 0.25°), over a patch ``MIN_OVERLAP_M``
-        long at least, and the torsional friction of that patch must hold the
-        weight's torque about the grasp axis through the patch's centre."""
+        long at least (or a line across the pads on a rod or tube), and the torsional
+        friction of that patch must hold the weight's torque (``torsion_lever``).
+        A contact narrower than the grid's rows (a thin rod's facet) can lie between
+        two rows at the pair's centre: a grasp that fails where the pads met a surface
+        curving away is tried again shifted half a row along the fingers, which puts
+        a row on that line (the simulator's pick check closes the pads on the same
+        grid)."""
         if not kept:
             return kept
+        out: list[_Kept] = []
+        res = self._patch_holds(kept)
+        failed = [k for k, ok in zip(kept, res.ok, strict=True) if not ok]
+        # Only where the pads met a surface curving away: a narrow contact line.
+        curved = [c for c, ok in zip(res.curved, res.ok, strict=True) if not ok]
+        out += [(k[0], k[1], k[2], float(lp), k[4])
+                for k, ok, lp in zip(kept, res.ok, self._levers(kept, res), strict=True)
+                if ok]  # fmt: skip
+        half_row = 0.5 * self.tool.pad_length_m / PATCH_GRID[1]
+        shifted = self._shifted([k for k, c in zip(failed, curved, strict=True) if c], half_row)
+        index = [j for j, c in enumerate(curved) if c]
+        # Why each failed grasp fails: its shifted frame's reason where that was tried.
+        why = [(w, d) for w, d, ok in zip(res.why, res.slant_deg, res.ok, strict=True) if not ok]
+        if shifted:
+            res2 = self._patch_holds([k for _, k in shifted])
+            levers = self._levers([k for _, k in shifted], res2)
+            for (j, k), ok, lp, w, d in zip(shifted, res2.ok, levers, res2.why, res2.slant_deg,
+                                            strict=True):  # fmt: skip
+                why[index[j]] = (w, float(d))
+                if ok:
+                    out.append((k[0], k[1], k[2], float(lp), k[4]))
+        self._count_refusals([wd for wd in why if wd[0]])
+        return out
+
+    def _shifted(self, kept: list[_Kept], step: float) -> list[tuple[int, _Kept]]:
+        """Each of ``kept`` moved ``step`` along its approach (TCP z), where the jaws
+        still keep clear of the part itself, with its index in ``kept``."""
+        Ts = np.array([k[1] for k in kept]).reshape(-1, 4, 4).copy()
+        Ts[:, :3, 3] += step * Ts[:, :3, 2]
+        ws = np.array([k[2] for k in kept])
+        covers = pad_cover(self.mesh, self.tool, Ts, ws)
+        out: list[tuple[int, _Kept]] = []
+        for j, (T, cover) in enumerate(zip(Ts, covers, strict=True)):
+            i, _, w, lev, _ = kept[j]
+            if not self.attempt(T, w, self.axis[i], float(cover), torque=False):
+                out.append((j, (i, T, w, lev, float(cover))))
+        return out
+
+    def _patch_holds(self, kept: list[_Kept]) -> PadPatches:
+        """``pad_patches`` of ``kept``, ``ok`` only where friction also holds there."""
         Ts, ws = np.array([k[1] for k in kept]), np.array([k[2] for k in kept])
-        square, centre_p, r_eff, _ = pad_patches(self.mesh, self.tool, Ts, ws)
-        if not square.all():
-            self.rep.blockers.add("the part itself")  # slanted where the pads close
-        lev_p = np.linalg.norm(np.cross(-centre_p, Ts[:, :3, 0]), axis=1)
+        res = pad_patches(self.mesh, self.tool, Ts, ws)
         grip = 2.0 * self.friction.mu * self.tool.grip_force_n
-        held_p = square & (self.weight * lev_p <= grip * r_eff)
-        return [
-            (k[0], k[1], k[2], float(lp), k[4])
-            for k, ok, lp in zip(kept, held_p, lev_p, strict=True)
-            if ok
-        ]
+        held = self.weight * self._levers(kept, res) <= grip * res.r_eff
+        why = tuple(w or ("" if h else "torsion") for w, h in zip(res.why, held, strict=True))
+        return res._replace(ok=res.ok & held, why=why)
+
+    def _levers(self, kept: list[_Kept], res: PadPatches) -> NDArray[np.float64]:
+        axes = np.array([k[1][:3, 0] for k in kept]).reshape(-1, 3)
+        return torsion_lever(np.zeros(3), res.centre, axes, res.line)
+
+    def _count_refusals(self, failed: list[tuple[str, float]]) -> None:
+        """Adds the grasps whose pads hold nowhere, as (why, slant in degrees), to the
+        report."""
+        for why, slant in failed:
+            self.rep.pads[why] = self.rep.pads.get(why, 0) + 1
+            if why == "slanted":
+                self.rep.slant_deg = min(self.rep.slant_deg, slant)
