@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Protocol, runtime_checkable
 
@@ -161,7 +162,8 @@ def plan_joint_path(
         path = np.stack([q_start, q_goal])
         return MotionResult(path, "direct", time.perf_counter() - t0, checks, False)
     with quiet():
-        q, status, more = _rrt(valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed)
+        query = _JointQuery(valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed)
+        q, status, more = _rrt(query)
     return MotionResult(q, status, time.perf_counter() - t0, checks + more, True)
 
 
@@ -192,58 +194,54 @@ class _BatchedMotions(ob.MotionValidator):
         return free
 
 
-def _rrt(
-    valid: JointCheck,
-    q_start: NDArray[np.float64],
-    q_goal: NDArray[np.float64],
-    lower: NDArray[np.float64],
-    upper: NDArray[np.float64],
-    resolution_rad: float,
-    time_s: float,
-    seed: int,
-) -> tuple[NDArray[np.float64] | None, str, int]:
+@dataclass(frozen=True)
+class _JointQuery:
+    """One joint-space query, as both passes of ``_rrt`` see it (see ``plan_joint_path``)."""
+
+    valid: JointCheck
+    q_start: NDArray[np.float64]
+    q_goal: NDArray[np.float64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    resolution_rad: float
+    time_s: float
+    seed: int
+
+
+def _rrt(query: _JointQuery) -> tuple[NDArray[np.float64] | None, str, int]:
     """RRT-Connect from q_start to q_goal: first lazily (``LAZY_FACTOR``), then, only
     when the lazy trees' path collides at ``resolution_rad``, again with every edge
     checked in full, from the same seed and with a budget of its own (so the answer is
     then the one of a search that was never lazy). Returns (path or None, status,
     checks)."""
-    budget = max(1, int(CHECKS_PER_RRT_S * time_s))
+    budget = max(1, int(CHECKS_PER_RRT_S * query.time_s))
     checks = [0]
-    query = (valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed)
-    found = _search(*query, LAZY_FACTOR, budget, checks)
+    found = _search(query, LAZY_FACTOR, budget, checks)
     if found is not None:
         return found[0], found[1], checks[0]
-    full = _search(*query, 1, checks[0] + budget, checks)
+    full = _search(query, 1, checks[0] + budget, checks)
     assert full is not None  # a search checked in full is never refused afterwards
     return full[0], full[1], checks[0]
 
 
 def _search(
-    valid: JointCheck,
-    q_start: NDArray[np.float64],
-    q_goal: NDArray[np.float64],
-    lower: NDArray[np.float64],
-    upper: NDArray[np.float64],
-    resolution_rad: float,
-    time_s: float,
-    seed: int,
-    coarseness: int,
-    budget: int,
-    checks: list[int],
+    query: _JointQuery, coarseness: int, budget: int, checks: list[int]
 ) -> tuple[NDArray[np.float64] | None, str] | None:
     """One RRT-Connect query, its edges checked ``coarseness`` times more coarsely
     than ``resolution_rad`` while it grows and shortcuts, until ``checks[0]`` reaches
     ``budget``. Returns (simplified path or None, status), the path certified at
     ``resolution_rad``; None when a lazy search's (coarseness > 1) tree path collides
     there."""
-    set_ompl_seed(seed)
-    lo = np.maximum(lower, np.minimum(q_start, q_goal) - _WINDOW_RAD)
-    hi = np.minimum(upper, np.maximum(q_start, q_goal) + _WINDOW_RAD)
-    si, pdef, motions = _problem(valid, q_start, q_goal, lo, hi, resolution_rad, checks)
+    valid, q_start, q_goal = query.valid, query.q_start, query.q_goal
+    resolution_rad = query.resolution_rad
+    set_ompl_seed(query.seed)
+    lo = np.maximum(query.lower, np.minimum(q_start, q_goal) - _WINDOW_RAD)
+    hi = np.minimum(query.upper, np.maximum(q_start, q_goal) + _WINDOW_RAD)
+    si, pdef, motions = _problem(query, lo, hi, checks)
     motions.resolution_rad = coarseness * resolution_rad
     command = deadline.current()
     status = solve_rrt_connect(
-        si, pdef, checks, budget, time_s,
+        si, pdef, checks, budget, query.time_s,
         deadline=None if command is None else command.at_s,
         range_=max(0.5, 0.1 * float(np.linalg.norm(hi - lo))),
     )  # fmt: skip
@@ -275,16 +273,11 @@ def _certified(
 
 
 def _problem(
-    valid: JointCheck,
-    q_start: NDArray[np.float64],
-    q_goal: NDArray[np.float64],
-    lo: NDArray[np.float64],
-    hi: NDArray[np.float64],
-    resolution_rad: float,
-    checks: list[int],
+    query: _JointQuery, lo: NDArray[np.float64], hi: NDArray[np.float64], checks: list[int]
 ) -> tuple[ob.SpaceInformation, ob.ProblemDefinition, _BatchedMotions]:
     """The query set up for OMPL: the joint box lo..hi (6,), the state and motion
     checks (counting into ``checks[0]``), start and goal."""
+    valid, resolution_rad = query.valid, query.resolution_rad
     space = ob.RealVectorStateSpace(6)
     bounds = ob.RealVectorBounds(6)
     for i in range(6):
@@ -309,8 +302,8 @@ def _problem(
     si.setup()
     start, goal = space.allocState(), space.allocState()
     for i in range(6):
-        start[i] = float(q_start[i])
-        goal[i] = float(q_goal[i])
+        start[i] = float(query.q_start[i])
+        goal[i] = float(query.q_goal[i])
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(start, goal)
     return si, pdef, motions
