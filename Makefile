@@ -23,10 +23,10 @@ lint: $(BIN)/.installed
 # The default suite; `make test-all` adds the slow cases (every IKEA model in
 # every orientation, heavy end-to-end arm plans, the million-triangle part).
 test: lint
-	$(BIN)/pytest -q -m "not slow"
+	$(BIN)/pytest -q -m "not slow" -n auto --dist loadfile
 
 test-all: lint
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto --dist loadfile
 
 bench: $(BIN)/.installed
 	$(BIN)/python bench/sequence.py
