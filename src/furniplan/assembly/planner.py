@@ -161,17 +161,11 @@ def _refusal(reason: str, budget: bool) -> NoPlanPossible | BudgetExhausted:
     )
 
 
-def _plan_order(
-    assembly: Assembly,
-    disassembly_plan: DisassemblyPlan,
-    workcell: Workcell,
-    config: PlanConfig,
-    contacts: object,
-    staging: Mapping[str, NDArray[np.float64]] | None,
-    deadline: float,
-    t_start: float,
-    orders_failed: int,
-) -> Plan:
+def _in_plan_frame(
+    assembly: Assembly, disassembly_plan: DisassemblyPlan, contacts: object, config: PlanConfig
+) -> tuple[Assembly, object]:
+    """The assembly turned into the plan's frame by the plan's own ``T_world_assembly``,
+    with its contacts (those given, when the turn is none)."""
     planned = assembly.transformed(disassembly_plan.T_world_assembly)
     first = disassembly_plan.assembly_order[0]
     if not np.allclose(
@@ -185,12 +179,16 @@ def _plan_order(
         from furniplan.geometry.contacts import analyse_contacts
 
         contacts = analyse_contacts(planned, config.tolerances)
-    assembly = planned
-    ctx = PlanContext(assembly, disassembly_plan, workcell, config, contacts)
-    order = disassembly_plan.assembly_order
-    grasps = GraspChoice(ctx, contacts)
+    return planned, contacts
+
+
+def _check_grasps_and_reach(ctx: PlanContext, grasps: GraspChoice) -> None:
+    """Every part has a grasp, within reach of an arm at its final pose, before any
+    order is tried (raises ``OrderFailed`` naming the first part that has none)."""
+    order = ctx.plan.assembly_order
+    workcell = ctx.workcell
     with ctx.stats.timed("reach"):
-        check_part_distance(assembly, disassembly_plan, workcell)
+        check_part_distance(ctx.assembly, ctx.plan, workcell)
         for k, name in enumerate(order):
             command_deadline.check(f"grasps and reach of {k} of {len(order)} parts checked")
             none = grasps.no_grasp_text(name)
@@ -199,11 +197,27 @@ def _plan_order(
             check_grasp_reach(
                 name,
                 {a: grasps.candidates(name, a) for a in workcell.arm_names},
-                disassembly_plan,
+                ctx.plan,
                 workcell,
                 partial(staging_problem, ctx, name),
             )
 
+
+def _plan_order(
+    assembly: Assembly,
+    disassembly_plan: DisassemblyPlan,
+    workcell: Workcell,
+    config: PlanConfig,
+    contacts: object,
+    staging: Mapping[str, NDArray[np.float64]] | None,
+    deadline: float,
+    t_start: float,
+    orders_failed: int,
+) -> Plan:
+    assembly, contacts = _in_plan_frame(assembly, disassembly_plan, contacts, config)
+    ctx = PlanContext(assembly, disassembly_plan, workcell, config, contacts)
+    grasps = GraspChoice(ctx, contacts)
+    _check_grasps_and_reach(ctx, grasps)
     choices = Choices(first=first_arm(ctx, grasps))
     history: dict[int, list[str]] = {}
     cache = StepCache()
