@@ -122,10 +122,12 @@ def test_a_refusal_from_a_finite_sample_of_grasps_is_exit_3_and_a_payload_is_exi
     with pytest.raises(BudgetExhausted) as sampled:
         check_graspable(solo, PlanConfig(tools=(("A", "2f85"), ("B", "2f85"))))
     text = str(sampled.value)
-    assert "'4_part4'" in text and "grasps tried" in text and "not proven" in text
+    assert sampled.value.part == "4_part4"
+    assert "grasps tried" in text and "not proven" in text
     assert re.search(r"of the \d+ slid out to an edge", text)
-    with pytest.raises(NoPlanPossible, match=r"'4_part4'.*4\.2 kg.*2\.5 kg payload"):
+    with pytest.raises(NoPlanPossible, match=r"4\.2 kg.*2\.5 kg payload") as proven:
         check_graspable(solo, PlanConfig(tools=(("A", "2f140"), ("B", "2f140"))))
+    assert proven.value.part == "4_part4"
     why, proven = explain_no_antipodal_proof(solo.parts[0], solo, ROBOTIQ_2F85, present=())
     assert why and not proven
 
@@ -164,8 +166,9 @@ def test_jaws_whose_fingertips_would_go_into_the_floor_are_refused_with_numbers(
     # Grasped 15 mm below the bar's middle, straight down: lying, the pads' tips
     # (18 mm below the TCP) would be 13 mm under the floor; no flat side helps.
     part = _bar().parts[0]
-    with pytest.raises(NoPlanPossible, match=r"'bar'.*fingers would reach \d+ mm into the floor"):
+    with pytest.raises(NoPlanPossible, match=r"fingers would reach \d+ mm into the floor") as err:
         jaw_resting_rotation(part, _jaw_grasp(0.0, z_mm=-15.0), ROBOTIQ_2F85)
+    assert err.value.part == "bar"
 
 
 def test_jaw_grasps_meet_the_faces_square_where_the_pads_close() -> None:

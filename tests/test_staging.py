@@ -203,10 +203,11 @@ def test_reach_predicate_is_consulted_and_its_refusal_reported() -> None:
     poses = stage_parts(asm, order, arms, grasps, BASES, reachable=ik_reach)
     assert len(calls) >= len(order) and set(calls) == {"B"}
     assert all(p[0, 3] < 0 for p in poses.values())
-    with pytest.raises(NoPlanPossible, match=r"part '\w+' for arm 'A'.*refused by the reach test"):
+    with pytest.raises(NoPlanPossible, match=r"for arm 'A'.*refused by the reach test") as err:
         stage_parts(
             asm, order[:1], {order[0]: "A"}, grasps, BASES, reachable=lambda arm, T, g: False
         )
+    assert (err.value.part, err.value.arm) == (order[0], "A")
 
 
 def test_no_room_within_reach_names_the_part_and_numbers() -> None:

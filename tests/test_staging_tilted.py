@@ -82,16 +82,18 @@ def test_the_jaws_still_refuse_the_rail_lying_flat_with_numbers(frame) -> None:
     jaw = [c.grasp for c in tool_grasps(ROBOTIQ_2F85, rail, frame, present=())]
     assert jaw
     for g in jaw:
-        with pytest.raises(NoPlanPossible, match="'rail'"):
+        with pytest.raises(NoPlanPossible) as err:
             resting_rotation(rail, g, jaws=ROBOTIQ_2F85)
+        assert err.value.part == "rail"
 
 
 def test_a_cell_whose_tools_cannot_pick_the_rail_off_the_floor_refuses_at_once(frame) -> None:
     # The 2F-85 grips the rail and the 30 mm cup does not fit it: before any search,
     # exit 3 (the jaw grasps are a sample) naming the part and why it cannot wait.
     config = plan_config({"tool": "A=suction,B=2f85"})
-    with pytest.raises(BudgetExhausted, match=r"'rail'.*2F-85 lets it wait on the floor"):
+    with pytest.raises(BudgetExhausted, match=r"2F-85 lets it wait on the floor") as err:
         check_graspable(frame, config)
+    assert err.value.part == "rail"
     check_graspable(frame, plan_config({"tool": "A=suction,B=2f85", "cup": 19}))
 
 

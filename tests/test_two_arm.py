@@ -302,16 +302,18 @@ def test_reach_report_refuses_a_part_that_can_wait_nowhere_within_reach(tmp_path
     check_grasp_reach("block_a", by_arm, dp, workcell, lambda arm, g: None)
     with pytest.raises(
         NoPlanPossible, match="'block_a' cannot be staged within reach.*pose, too high"
-    ):
+    ) as proven:
         check_grasp_reach("block_a", by_arm, dp, workcell, lambda arm, g: "too high")
+    assert proven.value.part == "block_a"
     # Parallel-jaw grasps are a finite sample: that none of them stages is not a proof.
     from dataclasses import replace
 
     from furniplan.errors import BudgetExhausted
 
     jaws = {arm: [replace(g, face_index=-1) for g in gs] for arm, gs in by_arm.items()}
-    with pytest.raises(BudgetExhausted, match="'block_a' cannot be staged.*not proven"):
+    with pytest.raises(BudgetExhausted) as sampled:
         check_grasp_reach("block_a", jaws, dp, workcell, lambda arm, g: "too high")
+    assert sampled.value.part == "block_a" and sampled.value.phase == "planning both arms"
 
 
 def test_a_long_run_of_failed_orders_is_summarised():
@@ -355,8 +357,9 @@ def test_a_smaller_cup_grips_a_rod_the_default_cup_cannot(tmp_path):
     )
     assembly = load_assembly(folder, units="m")
     dp = plan_disassembly(assembly, PlanConfig())
-    with pytest.raises(NoPlanPossible, match=r"part 'rod'.*too narrow.*--cup MM"):
+    with pytest.raises(NoPlanPossible, match=r"too narrow.*--cup MM") as err:
         plan_two_arm_assembly(assembly, dp)
+    assert err.value.part == "rod"
     small = PlanConfig(cup_diameter_m=0.015)
     plan = plan_two_arm_assembly(assembly, dp, config=small)
     assert plan.cup_diameter_m == 0.015

@@ -23,12 +23,14 @@ class NoPlanPossible(FurniplanError):
     """Proven: no plan exists under the current rules and motions.
 
     ``reason`` is a one-line summary; ``details`` holds per-part explanations
-    (for example which parts block a part along which direction).
+    (for example which parts block a part along which direction); ``part`` names
+    the part the refusal is about, when it is about one.
     """
 
-    def __init__(self, reason: str, details: tuple[str, ...] = ()) -> None:
+    def __init__(self, reason: str, details: tuple[str, ...] = (), part: str | None = None) -> None:
         self.reason = reason
         self.details = details
+        self.part = part
         super().__init__(reason if not details else reason + "\n" + "\n".join(details))
 
 
@@ -36,12 +38,15 @@ class PlanningTimeout(FurniplanError):
     """No plan was found within the time limit or sampling budget; impossibility is not proven.
 
     ``phase`` names the work under way when time ran out and ``tried`` what was
-    done before ("" when unknown).
+    done before ("" when unknown); ``part`` the part it is about, when it is one.
     """
 
-    def __init__(self, message: str, phase: str = "", tried: str = "") -> None:
+    def __init__(
+        self, message: str, phase: str = "", tried: str = "", part: str | None = None
+    ) -> None:
         self.phase = phase
         self.tried = tried
+        self.part = part
         super().__init__(message)
 
 

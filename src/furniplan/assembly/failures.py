@@ -53,9 +53,11 @@ class StepFailed(Exception):
 class StagingFailed(NoPlanPossible):
     """Part ``part`` cannot wait on the floor for arm ``arm``; ``reason`` says why."""
 
+    part: str
+
     def __init__(self, part: str, arm: str, reason: str) -> None:
-        self.part, self.arm = part, arm
-        super().__init__(reason)
+        self.arm = arm
+        super().__init__(reason, part=part)
 
     def __reduce__(self) -> tuple[type[StagingFailed], tuple[str, str, str]]:
         return type(self), (self.part, self.arm, self.reason)

@@ -53,13 +53,15 @@ def _tools(workcell: Workcell) -> list[Tool]:
 
 def ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> str:
     """Why some part has no grasp by any tool even alone; "" when every part has one."""
-    return _ungraspable(assembly, workcell, config)[0]
+    return _ungraspable(assembly, workcell, config)[1]
 
 
-def _ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> tuple[str, bool]:
-    """(reason, proven): why some part has no grasp by any tool even alone that it
-    can also be picked up from the floor with, and whether every tool's reason is
-    proven; ("", False) when every part has one."""
+def _ungraspable(
+    assembly: Assembly, workcell: Workcell, config: PlanConfig
+) -> tuple[str, str, bool]:
+    """(part, reason, proven): the first part that has no grasp by any tool even alone
+    that it can also be picked up from the floor with, why, and whether every tool's
+    reason is proven; ("", "", False) when every part has one."""
     friction = friction_of(config)
     for part in assembly.parts:
         T = part.T_world_part.copy()
@@ -81,10 +83,14 @@ def _ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> 
             proven &= sure
         else:
             return (
-                f"no tool grasps part {part.name!r} even with nothing else placed, so no "
-                "assembly order can help: " + "; ".join(whys)
-            ), proven
-    return "", False
+                part.name,
+                (
+                    f"no tool grasps part {part.name!r} even with nothing else placed, so no "
+                    "assembly order can help: " + "; ".join(whys)
+                ),
+                proven,
+            )
+    return "", "", False
 
 
 def _no_rest(tool: Tool, part: Part, grasps: tuple[GraspCandidate, ...]) -> str:
@@ -112,13 +118,14 @@ def check_graspable(
     """Raise ``NoPlanPossible`` when some part provably has no grasp by any tool, and
     ``BudgetExhausted`` when none of the grasps sampled works (see module)."""
     cell = workcell_for(config) if workcell is None else workcell
-    why, proven = _ungraspable(assembly, cell, config)
+    part, why, proven = _ungraspable(assembly, cell, config)
     if not why:
         return
     if proven:
-        raise NoPlanPossible(why)
+        raise NoPlanPossible(why, part=part)
     raise BudgetExhausted(
         f"no plan found: {why}; not proven impossible: only a finite sample of grasps was tried",
         "checking every part has a grasp",
         why,
+        part=part,
     )

@@ -73,7 +73,8 @@ def check_part_distance(assembly: Assembly, plan: DisassemblyPlan, workcell: Wor
             if d.min() > reach:
                 raise NoPlanPossible(
                     f"part {name!r} {_where(k)} is out of reach of {_both(workcell)} "
-                    f"({d.min():.2f} m > {reach:.2f} m from the nearest shoulder to the tool tip)"
+                    f"({d.min():.2f} m > {reach:.2f} m from the nearest shoulder to the tool tip)",
+                    part=name,
                 )
 
 
@@ -130,8 +131,9 @@ def check_grasp_reach(
                 f"{text}; not proven impossible: the parallel-jaw grasps tried are a sample",
                 "planning both arms",
                 text,
+                part=name,
             )
-        raise NoPlanPossible(text)
+        raise NoPlanPossible(text, part=name)
     flange_reach = workcell.arm.reach_m(0.0)
     best, best_k, best_arm = np.inf, 0, workcell.arm_names[0]
     for k, T in enumerate(poses):
@@ -154,5 +156,6 @@ def check_grasp_reach(
             f"{text}; not proven impossible: the parallel-jaw grasps tried are a sample",
             "planning both arms",
             text,
+            part=name,
         )
-    raise NoPlanPossible(text)
+    raise NoPlanPossible(text, part=name)

@@ -158,7 +158,9 @@ def tool_resting_rotation(
             clear = r.room_m >= clearance_m or (not jaws and r.tilt_deg <= 1e-3)
             if r.stable >= level and clear:
                 return r.R
-    raise NoPlanPossible(_no_rest_text(part, grasp, jaws, rests, margin_m, clearance_m))
+    raise NoPlanPossible(
+        _no_rest_text(part, grasp, jaws, rests, margin_m, clearance_m), part=part.name
+    )
 
 
 def _rests(part: Part, grasp: Grasp, tool: Tool, margin_m: float) -> list[_Rest]:
