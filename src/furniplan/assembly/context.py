@@ -16,6 +16,7 @@ from furniplan.assembly.part_shapes import Carried, PartShape, part_shapes
 from furniplan.assembly.scene import ArmScene, Counters
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.contacts import ContactGraph
 from furniplan.motion.joint_path import plan_joint_path, segment_free
 from furniplan.motion.ompl_query import seed_for
 from furniplan.motion.result import MotionResult
@@ -101,7 +102,7 @@ class PlanContext:
         plan: DisassemblyPlan,
         workcell: Workcell,
         config: PlanConfig,
-        contacts: object = None,
+        contacts: ContactGraph | None = None,
     ) -> None:
         self.assembly = assembly
         self.contacts = contacts

@@ -20,6 +20,7 @@ from furniplan.assembly.arm_staging import staging_problem
 from furniplan.assembly.context import PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
+from furniplan.geometry.contacts import ContactGraph
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 
@@ -37,7 +38,7 @@ class GraspChoice:
     """Ranked grasps per part and tool, and per (part, arm) those reachable along the
     finishing path. Each arm grasps with its own tool."""
 
-    def __init__(self, ctx: PlanContext, contacts: object) -> None:
+    def __init__(self, ctx: PlanContext, contacts: ContactGraph) -> None:
         self.ctx = ctx
         self.contacts = contacts
         self.all: dict[tuple[str, str], tuple[Grasp, ...]] = {}
@@ -53,7 +54,7 @@ class GraspChoice:
             self.ctx.workcell.tool_of(arm),
             self.ctx.assembly.part(name),
             self.ctx.assembly,
-            self.contacts,  # type: ignore[arg-type]
+            self.contacts,
             seed=self.ctx.config.seed,
             present=present,
             points_per_face=ALL_POINTS,
@@ -83,7 +84,7 @@ class GraspChoice:
                     ctx.workcell.tool_of(arm),
                     ctx.assembly.part(name),
                     ctx.assembly,
-                    self.contacts,  # type: ignore[arg-type]
+                    self.contacts,
                     present=present,
                     friction=friction_of(ctx.config),
                 )

@@ -58,6 +58,7 @@ from furniplan.config import PlanConfig
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.contacts import ContactGraph
 from furniplan.plan import Plan
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.robot.workcell import Workcell
@@ -73,7 +74,7 @@ def plan_two_arm_assembly(
     workcell: Workcell | None = None,
     config: PlanConfig = _DEFAULT_CONFIG,
     *,
-    contacts: object = None,
+    contacts: ContactGraph | None = None,
     staging: Mapping[str, NDArray[np.float64]] | None = None,
     resequence: bool = True,
     check_tools: bool = True,
@@ -162,8 +163,11 @@ def _refusal(reason: str, budget: bool) -> NoPlanPossible | BudgetExhausted:
 
 
 def _in_plan_frame(
-    assembly: Assembly, disassembly_plan: DisassemblyPlan, contacts: object, config: PlanConfig
-) -> tuple[Assembly, object]:
+    assembly: Assembly,
+    disassembly_plan: DisassemblyPlan,
+    contacts: ContactGraph | None,
+    config: PlanConfig,
+) -> tuple[Assembly, ContactGraph]:
     """The assembly turned into the plan's frame by the plan's own ``T_world_assembly``,
     with its contacts (those given, when the turn is none)."""
     planned = assembly.transformed(disassembly_plan.T_world_assembly)
@@ -208,7 +212,7 @@ def _plan_order(
     disassembly_plan: DisassemblyPlan,
     workcell: Workcell,
     config: PlanConfig,
-    contacts: object,
+    contacts: ContactGraph | None,
     staging: Mapping[str, NDArray[np.float64]] | None,
     deadline: float,
     t_start: float,
