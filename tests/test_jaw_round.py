@@ -8,8 +8,8 @@ fewer rows than a flat face must: both are held by that line, checked here
 independently of the search (``assert_checked``: the fingers and palm free of
 the part, the simulator's pick check square where the pads close, friction
 holding the weight's torque), and the line's torsion is taken along the line
-alone. A tapered tube, whose opposite faces are not parallel, is refused with
-the angle the pads meet them at.
+alone. A tapered tube, whose opposite faces are not parallel, is held by the
+pads' compliance (``tests/test_jaw_compliance.py``).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 import trimesh
 from test_jaw_sampling import assert_checked, lifted
 
-from furniplan.robot.antipodal import antipodal_candidates, explain_no_antipodal
+from furniplan.robot.antipodal import antipodal_candidates
 from furniplan.robot.jaw_contact import pad_patches
 from furniplan.robot.tool import ROBOTIQ_2F85
 
@@ -74,10 +74,3 @@ def test_a_tube_is_held_across_its_outer_walls() -> None:
     assert found.ok.all()
     middle = np.array([abs(c.grasp.T_part_tcp[0, 3]) < 0.005 for c in grasps])
     assert np.any(middle & found.line)
-
-
-def test_a_tapered_tube_is_refused_for_the_slant_of_its_faces() -> None:
-    asm, part = lifted("taper", tube(taper_deg=1.5))
-    assert not antipodal_candidates(part, asm, ROBOTIQ_2F85, present=())
-    why = explain_no_antipodal(part, asm, ROBOTIQ_2F85, present=())
-    assert "3.0° or more off square where the pads close" in why and "taper" in why

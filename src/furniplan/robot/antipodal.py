@@ -22,9 +22,12 @@ pads, lying on the floor, is held by the pads' tips, the TCP (at the pads'
 centre) beyond the part, the tips ``TIP_LOW_M`` short of its far side, when the
 faces span ``MIN_OVERLAP_M`` of the pads at least (``jaw_slides.py``). Every
 grasp kept is checked over a grid of points on each pad (``pad_patches`` in
-``jaw_contact.py``): closing from the jaws' opening, each pad meets faces
-square to the axis where it first touches the part, and the torsion is checked
-on that contact patch (its mean radius, about the axis through its centre). A
+``jaw_contact.py``): closing from the jaws' opening, each pad must bear where
+it first touches the part on faces its compliant face conforms to (square to the
+axis within ``max_slant_deg`` of ``jaw_pads.py``, the axis bisecting the two
+faces' normals), and friction, less what the faces' slant takes, is checked on
+that contact patch (its torsion at its mean radius, about the axis through its
+centre). A
 rod or a tube is held by a line across the pads, where the round surface meets
 each flat pad; its torsion is counted along that line alone.
 
@@ -46,8 +49,8 @@ from furniplan.geometry.part import Part
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.grasps import GraspCandidate
 from furniplan.robot.jaw_clearance import Clearance
-from furniplan.robot.jaw_contact import MIN_OVERLAP_M, SQUARE_DEG
 from furniplan.robot.jaw_friction import Friction
+from furniplan.robot.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
 from furniplan.robot.jaw_pairs import has_opposite_faces
 from furniplan.robot.jaw_search import Intrinsic, JawReport, intrinsic_grasps
 from furniplan.robot.tool import ParallelJawTool
@@ -236,9 +239,11 @@ def _pad_refusals(rep: JawReport) -> list[str]:
     if n.get("slanted"):
         out.append(
             f"{n['slanted']} free of it meet faces {rep.slant_deg:.1f}° or more off square "
-            f"where the pads close (flat parallel pads need faces square to the grip, within "
-            f"{SQUARE_DEG:g}°: these taper, or are facets of a round surface not quite "
-            f"opposite each other)"
+            f"where the pads close (each pad tilted by half the angle between its face and "
+            f"the other pad's; the pads' {PAD_COMPLIANCE_M * 1e3:g} mm of give conforms "
+            f"to faces within {max_slant_deg():.1f}° of square over the "
+            f"{MIN_OVERLAP_M * 1e3:.0f} mm they must bear on: these taper more, or are "
+            f"facets of a round surface not opposite each other)"
         )
     if n.get("inside"):
         out.append(f"{n['inside']} would start a pad inside it")
@@ -246,6 +251,11 @@ def _pad_refusals(rep: JawReport) -> list[str]:
         out.append(f"{n['off']} have a pad meet another of its faces first, or miss it")
     if n.get("short"):
         out.append(f"{n['short']} touch it over less than {MIN_OVERLAP_M * 1e3:.0f} mm of the pads")
+    if n.get("slips"):
+        out.append(
+            f"{n['slips']} bear on faces so far off square that the friction left cannot "
+            f"hold its weight and the insertion push"
+        )
     if n.get("torsion"):
         out.append(f"{n['torsion']} touch it too little for friction to hold its weight's torque")
     return out

@@ -1,8 +1,9 @@
 """Where the jaws' pads meet a part: how much of the pads lies on its faces
 (``pad_cover``, for ranking), whether the pads closing through the TCP meet
-faces square (``square_at_tcp``), and each pad's contact patch over a grid of
-points on its face (``pad_patches``): what the simulator's pick check closes
-the pads on, and what the torsion is checked on.
+faces they bear on (``square_at_tcp``), and each pad's contact patch over a grid
+of points on its face (``pad_patches``): what the simulator's pick check closes
+the pads on, and what the torsion is checked on. The pads' compliance and the
+slant they conform to are ``jaw_pads.py``'s, shared with the simulator.
 """
 
 from __future__ import annotations
@@ -14,14 +15,16 @@ import trimesh
 from numpy.typing import NDArray
 
 from furniplan.robot.jaw_friction import pad_r_eff
+from furniplan.robot.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
 from furniplan.robot.jaw_rays import first_hits, segment_first_hits
 from furniplan.robot.tool import ParallelJawTool
 
 PAD_GRID = 3  # pad points per side checked on the part, per direction
-SQUARE_DEG = 0.2  # the grasp axis square to the faces it meets (the simulator: 0.25°)
-MIN_OVERLAP_M = 0.008  # a fingertip grasp's pads cover the faces this far along the fingers
 PATCH_GRID = (5, 12)  # pad points across (TCP y) and along (TCP z) each pad, contact patch
-PATCH_TOL_M = 5e-5  # pad points this near the pad's first contact touch the part
+OFF_M = 5e-4  # a pad's first contact this far inside the width gripped meets another face
+
+__all__ = ["MIN_OVERLAP_M", "PATCH_GRID", "PadPatches", "pad_cover", "pad_patches",
+           "square_at_tcp", "torsion_lever"]  # fmt: skip
 
 
 def pad_cover(
@@ -63,8 +66,9 @@ def square_at_tcp(
 ) -> NDArray[np.bool_]:
     """(n,) whether each pad, closing along the grasp axis through the TCP from the
     jaws' opening round the part (``w`` (n,) wide) towards the TCP, first meets a
-    face of the part that faces it, square to the axis within ``SQUARE_DEG``. A
-    bore or pocket between the pads is never touched, so it does not count."""
+    face of the part that faces it, off square to the axis by no more than the
+    pads conform to (``max_slant_deg``). A bore or pocket between the pads is
+    never touched, so it does not count."""
     n = len(T)
     x, c = T[:, :3, 0], T[:, :3, 3]
     half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
@@ -74,7 +78,7 @@ def square_at_tcp(
     ok = np.zeros(2 * n, dtype=bool)
     dist = np.linalg.norm(hit - start[ray], axis=1)
     facing = np.einsum("ij,ij->i", mesh.face_normals[tri], out[ray])
-    ok[ray] = (dist <= np.r_[half, half][ray]) & (facing >= np.cos(np.radians(SQUARE_DEG)))
+    ok[ray] = (dist <= np.r_[half, half][ray]) & (facing >= np.cos(np.radians(max_slant_deg())))
     return np.asarray(ok[:n] & ok[n:])
 
 
@@ -88,11 +92,12 @@ class PadPatches(NamedTuple):
     bool, a line contact across the pads on a surface curving away from it;
     curved: (n,) bool, both pads' patches lie across the pads with the surface
     curving away from them along the fingers (``_curves_away``), held or not;
-    slant_deg: (n,) the largest angle between the grasp axis and the faces the
-    pads touch (inf where they touch none); why: per grasp, "" when ok, else
-    "slanted", "inside" (a pad starts inside the part), "off" (a pad first meets
-    the part off the width gripped, or misses it) or "short" (too little of the
-    pads touches it).
+    slant_deg: (n,) the largest angle (degrees) between the grasp axis and the
+    faces the pads bear on, or where a pad bears on none, the least it touches
+    (inf where they touch none); why: per grasp, "" when ok, else "slanted" (a
+    pad's patch has no face it conforms to), "inside" (a pad starts inside the
+    part), "off" (a pad first meets the part off the width gripped, or misses
+    it) or "short" (too little of the pads bears on it).
     """
 
     ok: NDArray[np.bool_]
@@ -115,36 +120,40 @@ def pad_patches(
     grid of points over its face (``PATCH_GRID``, each a cell's centre) meets the
     part where it first does from outside (a bore or pocket between the pads is
     never touched). A pad point that starts inside the part is a miss. The pad
-    stops at its first contact; its patch is the points touching within
-    ``PATCH_TOL_M`` of it. The pads hold when every patch point on both pads meets
-    a face that faces it, square to the axis within ``SQUARE_DEG``, each pad's
-    contact ``w``/2 from the TCP (to 0.5 mm), and the points both pads touch span
-    ``MIN_OVERLAP_M``: along the fingers, or across the pads for a line contact
-    (the pads on a rod or a tube, whose surface curves away from the contact
-    line: the rows of pad points either side of it touch the part farther off).
-    r_eff is the mean distance of the touching points from their middle, at most
-    the whole pad's (``pad_r_eff``); for a line contact it is measured along the
-    line alone (the round surface a faceted mesh stands for touches the pad only
-    along it, the facet's width is no contact) and at most half the width gripped
+    stops at its first contact and gives by the pads' compliance
+    (``jaw_pads.py``): its patch is the points touching within
+    ``PAD_COMPLIANCE_M`` of it, and it bears where the face under a patch point is
+    off square to the axis by no more than ``max_slant_deg`` (the misfit over the
+    patch the grasp needs within the compliance); steeper faces in the patch (the
+    next facets of a round part) touch the rubber but bear nothing. The pads hold
+    when each pad bears somewhere, each pad's contact is ``w``/2 from the TCP (to
+    ``OFF_M``, or the compliance outwards: a tilted face rises towards a pad's
+    edge), and the points both pads bear on span ``MIN_OVERLAP_M``: along the
+    fingers, or across the pads for a line contact (the pads on a rod or a tube,
+    whose surface curves away from the contact line: the rows of pad points
+    either side of it touch the part farther off). r_eff is the mean distance of
+    the bearing points from their middle, at most the whole pad's
+    (``pad_r_eff``); for a line contact it is measured along the line alone (the
+    round surface a faceted mesh stands for touches the pad only along it, the
+    facet's width is no contact) and at most half the width gripped
     (``torsion_lever`` says why)."""
     n = len(T)
     off = _patch_offsets(tool)
     half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
     touch, depth, facing, inside = _close_pads(mesh, tool, T, half, off)
-    square = facing >= np.cos(np.radians(SQUARE_DEG))
     depth = np.where(touch, depth, -np.inf)
     contact = depth.max(axis=2)  # (2, n) each pad's first contact, from the TCP plane
-    patch = touch & (depth >= contact[:, :, None] - PATCH_TOL_M)
-    cos = np.where(patch, facing, 1.0)
-    slant = np.degrees(np.arccos(np.clip(cos.min(axis=(0, 2)), -1.0, 1.0)))
-    slant = np.where(patch.any(axis=(0, 2)), slant, np.inf)
+    patch = touch & (depth >= contact[:, :, None] - PAD_COMPLIANCE_M)
+    bears = patch & (facing >= np.cos(np.radians(max_slant_deg())))
+    slant = _slants(facing, patch, bears)
     why = np.full(n, "", dtype=object)
-    why[np.abs(contact - 0.5 * w[None]).max(axis=0, initial=0.0) > 5e-4] = "off"
+    rise = contact - 0.5 * w[None]
+    why[((rise > PAD_COMPLIANCE_M + OFF_M) | (rise < -OFF_M)).any(axis=0)] = "off"
     why[inside.any(axis=(0, 2))] = "inside"
-    why[~np.all(~patch | square, axis=(0, 2))] = "slanted"
+    why[(patch.any(axis=2) & ~bears.any(axis=2)).any(axis=0)] = "slanted"
     out = PadPatches(np.zeros(n, dtype=bool), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
                      np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), slant, ())  # fmt: skip
-    both = patch[0] & patch[1]
+    both = bears[0] & bears[1]
     grid = (2, *PATCH_GRID)
     for i in np.flatnonzero(patch.any(axis=2).all(axis=0)).tolist():
         t, p = touch[:, i].reshape(grid), patch[:, i].reshape(grid)
@@ -155,6 +164,18 @@ def pad_patches(
         if why[i] == "" and not out.ok[i]:
             why[i] = "short"
     return out._replace(why=tuple(str(v) for v in why))
+
+
+def _slants(
+    facing: NDArray[np.float64], patch: NDArray[np.bool_], bears: NDArray[np.bool_]
+) -> NDArray[np.float64]:
+    """(n,) ``PadPatches.slant_deg`` from the (2, n, k) cosines of the faces under the
+    pad points, the points in each pad's patch and those bearing."""
+    deg = np.degrees(np.arccos(np.clip(facing, -1.0, 1.0)))
+    worst_bearing = np.where(bears, deg, -np.inf).max(axis=2)
+    least_touched = np.where(patch, deg, np.inf).min(axis=2)
+    per_pad = np.where(bears.any(axis=2), worst_bearing, least_touched)  # (2, n)
+    return np.asarray(np.where(patch.any(axis=(0, 2)), per_pad.max(axis=0), np.inf))
 
 
 def _summarise(

@@ -3,7 +3,14 @@ sheet's grip force resist the part's weight and the insertion push (tangential)
 and the weight's torque about the grasp axis (torsion), whatever the part's
 orientation. A pad's torsional friction is μ F r_eff, r_eff the mean distance of
 its contact from the contact's centre (the whole pad's, ``pad_r_eff``, before the
-contact patch is known)."""
+contact patch is known).
+
+A pad bearing on a face off square to the grasp axis by θ (a taper the pads
+conform to, ``jaw_pads.py``) presses it with F cos θ along the face's normal and
+F sin θ along the face, which the contact's friction must carry: the grip holds
+only while tan θ < μ, and what is left of each pad's friction cone,
+F (μ cos θ − sin θ), is all that resists the weight, the push and the torque
+(``slant_grip_n``)."""
 
 from __future__ import annotations
 
@@ -69,6 +76,17 @@ def holds(
         )
         return np.asarray(ok), True
     return np.asarray(ok), False
+
+
+def slant_grip_n(
+    tool: ParallelJawTool, friction: Friction, slant_deg: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """(n,) the friction force (N) both pads have left for the loads when the faces
+    they bear on are off square to the grasp axis by up to ``slant_deg`` (n,): each
+    pad's F (μ cos θ − sin θ), none once tan θ reaches μ (the part squeezes out)."""
+    theta = np.radians(np.where(np.isfinite(slant_deg), slant_deg, 90.0))
+    per_pad = tool.grip_force_n * (friction.mu * np.cos(theta) - np.sin(theta))
+    return np.asarray(2.0 * np.maximum(per_pad, 0.0))
 
 
 def pad_r_eff(tool: ParallelJawTool) -> float:

@@ -8,8 +8,8 @@ the weight's torque is held; frames whose palm or fingers would enter the part
 are slid towards the edge behind the pads (``edge_shift``), and each working
 frame is also drawn back so the fingertips stop short of the far side
 (``tip_shift``). Every frame kept is then checked on the pads' contact patch
-(``pad_patches``): the faces square where the pads close, and the torsion on
-that patch.
+(``pad_patches``): the faces the pads bear on where they close, and the
+friction and torsion on that patch.
 """
 
 from __future__ import annotations
@@ -31,8 +31,9 @@ from furniplan.robot.jaw_contact import (
     pad_patches,
     torsion_lever,
 )
-from furniplan.robot.jaw_friction import Friction, holds, torque_limit, weight_n
+from furniplan.robot.jaw_friction import Friction, holds, slant_grip_n, torque_limit, weight_n
 from furniplan.robot.jaw_pairs import antipodal_pairs, frames_about, spread
+from furniplan.robot.jaw_rays import first_hits
 from furniplan.robot.jaw_slides import edge_shift, tip_shift
 from furniplan.robot.tool import ParallelJawTool
 
@@ -114,6 +115,31 @@ def intrinsic_grasps(
     return search.snapshot(rounds, more and bool(search.left))
 
 
+def grasp_axes(
+    mesh: trimesh.Trimesh,
+    p: NDArray[np.float64],
+    q: NDArray[np.float64],
+    width: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """(n, 3) the grasp axis of each pair ``p`` → ``q`` (n, 3), ``width`` (n,) apart:
+    the bisector of its two faces' normals. Parallel pads pressed on faces not
+    quite opposite (a taper, facets of a round part) each tilt against their face
+    by half the angle between them, the least misfit the pads must conform to
+    (``jaw_pads.py``); on opposite faces it is the line between the points."""
+    d = (q - p) / width[:, None]
+    n = len(d)
+    step = 5e-5  # each face found by a ray from just outside it, along the pair
+    origins = np.vstack([p - step * d, q + step * d])
+    hit, ray, tri = first_hits(mesh, origins, np.vstack([d, -d]))
+    normal = np.full((2 * n, 3), np.nan)
+    near = np.linalg.norm(hit - origins[ray], axis=1) <= 2.0 * step
+    normal[ray[near]] = mesh.face_normals[tri[near]]
+    b = normal[n:] - normal[:n]  # q's outward normal minus p's
+    b /= np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-12)
+    good = np.isfinite(b).all(axis=1) & (np.einsum("ij,ij->i", b, d) > 0.5)
+    return np.where(good[:, None], b, d)
+
+
 class _PairRounds:
     """The pairs of one part in rounds: which are left, which were tried, the
     frames kept so far and the pairs they hold on."""
@@ -133,7 +159,7 @@ class _PairRounds:
         self.part, self.mesh, self.tool, self.friction = part, part.mesh, tool, friction
         self.angles, self.max_pairs, self.rep = angles, max_pairs, rep
         self.width = width
-        self.axis = (q - p) / width[:, None]
+        self.axis = grasp_axes(self.mesh, p, q, width)
         self.centre = 0.5 * (p + q)
         # Distance of the centroid (the part frame's origin) from each grasp axis.
         lever = np.linalg.norm(np.cross(-self.centre, self.axis), axis=1)
@@ -267,10 +293,11 @@ class _PairRounds:
         """Those of ``kept`` whose pads hold the part where they close on it.
 
         Each pad closes from the jaws' opening along the grasp axis at every point of
-        its face: where it first meets the part it must meet faces square to the axis
-        (the simulator checks the same, to 0.25°), over a patch ``MIN_OVERLAP_M``
-        long at least (or a line across the pads on a rod or tube), and the torsional
-        friction of that patch must hold the weight's torque (``torsion_lever``).
+        its face: where it first meets the part it must bear on faces it conforms to
+        (``jaw_pads.py``, which the simulator's pick check shares), over a patch
+        ``MIN_OVERLAP_M`` long at least (or a line across the pads on a rod or
+        tube), and the friction of that patch, less what the faces' slant takes,
+        must hold the weight, the push and the weight's torque (``torsion_lever``).
         A contact narrower than the grid's rows (a thin rod's facet) can lie between
         two rows at the pair's centre: a grasp that fails where the pads met a surface
         curving away is tried again shifted half a row along the fingers, which puts
@@ -317,13 +344,20 @@ class _PairRounds:
         return out
 
     def _patch_holds(self, kept: list[_Kept]) -> PadPatches:
-        """``pad_patches`` of ``kept``, ``ok`` only where friction also holds there."""
+        """``pad_patches`` of ``kept``, ``ok`` only where friction also holds there: on
+        faces off square by the contact's slant, the friction left once the pads'
+        push along those faces is carried (``slant_grip_n``) must hold the weight and
+        the insertion push ("slips"), and its torque at the patch ("torsion")."""
         Ts, ws = np.array([k[1] for k in kept]), np.array([k[2] for k in kept])
         res = pad_patches(self.mesh, self.tool, Ts, ws)
-        grip = 2.0 * self.friction.mu * self.tool.grip_force_n
+        grip = slant_grip_n(self.tool, self.friction, res.slant_deg)
+        slips = self.weight + self.friction.push_n > grip
         held = self.weight * self._levers(kept, res) <= grip * res.r_eff
-        why = tuple(w or ("" if h else "torsion") for w, h in zip(res.why, held, strict=True))
-        return res._replace(ok=res.ok & held, why=why)
+        why = tuple(
+            w or ("slips" if s else "" if h else "torsion")
+            for w, s, h in zip(res.why, slips, held, strict=True)
+        )
+        return res._replace(ok=res.ok & held & ~slips, why=why)
 
     def _levers(self, kept: list[_Kept], res: PadPatches) -> NDArray[np.float64]:
         axes = np.array([k[1][:3, 0] for k in kept]).reshape(-1, 3)

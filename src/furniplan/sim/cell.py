@@ -70,7 +70,7 @@ class Cell:
                 grasp = h.T_part_tcp
                 err = pose_error(T_tcp @ invert(grasp), self.initial[h.part])
                 if self.tools.get(h.arm, {}).get("kind") == "parallel":
-                    # The pads close on the part where it lies: square faces under them.
+                    # The pads close on the part where it lies: faces they bear on under them.
                     miss, deg = self._jaws_error(h, meshes[h.part], grasp)
                     err = (max(err[0], miss), max(err[1], deg))
                 self.pick_errors.append(err)

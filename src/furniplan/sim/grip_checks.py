@@ -1,7 +1,8 @@
 """Where a tool meets the part it picks: the replay's pick checks.
 
 A cup must sit on the part's surface with its axis along the inward normal;
-jaws must close on two faces from outside, square to the grasp axis. Both
+jaws must close on two faces from outside, each pad bearing on faces it
+conforms to (the planner's pad model, ``furniplan.robot.jaw_pads``). Both
 answers are (mm, deg) misses the replay compares with its tolerances.
 """
 
@@ -12,6 +13,8 @@ import math
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
+
+from furniplan.robot.jaw_pads import PAD_COMPLIANCE_M, max_slant_deg
 
 
 def pose_error(T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> tuple[float, float]:
@@ -34,7 +37,6 @@ def cup_on_surface(mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64]) -> tu
 
 
 PAD_GRID = (5, 12)  # points across and along each pad where the pick check closes it
-PAD_TOL_M = 5e-5  # pad points this near a pad's first contact touch the part
 
 
 def jaws_on_surface(
@@ -46,14 +48,17 @@ def jaws_on_surface(
     """(mm, deg) by which jaws open ``opening_m`` and closing at ``T_part_tcp`` miss the
     part. Each pad closes from half the opening towards the TCP along the grasp axis
     and stops at the first surface it meets from outside (a bore or pocket between
-    the pads is never touched): the miss is how far beyond the open pad the part
-    goes where the pad starts inside it (inf where a pad meets nothing), the angle
-    the largest between the axis and the faces the pads touch.
+    the pads is never touched), giving by the pads' compliance: it touches the part
+    at the points within ``PAD_COMPLIANCE_M`` of its first contact, and bears where
+    the face there is off square to the axis by no more than ``max_slant_deg``. The
+    miss is how far beyond the open pad the part goes where the pad starts inside
+    it (inf where a pad meets nothing); the angle is how far beyond what the pads
+    conform to the faces a pad touches are off square, where it bears on none (0
+    where both pads bear).
 
     pad_m: (width, length) of the pads (across the grasp axis in TCP y, along the
     fingers in TCP z); each pad then closes at a grid of ``PAD_GRID`` points over
-    its face, not only on the axis through the TCP, and touches the part at the
-    points within ``PAD_TOL_M`` of its first contact: a pad may hold the part with
+    its face, not only on the axis through the TCP: a pad may hold the part with
     part of its face (its tips on a part thinner than the pads)."""
     x, y, z, c = T_part_tcp[:3, 0], T_part_tcp[:3, 1], T_part_tcp[:3, 2], T_part_tcp[:3, 3]
     half = 0.5 * opening_m
@@ -96,7 +101,8 @@ def jaws_on_surface(
                 continue
             return math.inf, 90.0
         first = max(t for t, _ in touches)
-        for t, cos in touches:
-            if t >= first - PAD_TOL_M:
-                angle = max(angle, float(np.degrees(np.arccos(cos))))
+        slants = [
+            math.degrees(math.acos(cos)) for t, cos in touches if t >= first - PAD_COMPLIANCE_M
+        ]
+        angle = max(angle, max(0.0, min(slants) - max_slant_deg()))
     return miss, angle
