@@ -10,10 +10,12 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import coal
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from furniplan.geometry.coal_mesh import bvh, transform3s
 from furniplan.robot.jaw_friction import pad_r_eff
 from furniplan.robot.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
 from furniplan.robot.jaw_rays import first_hits, segment_first_hits
@@ -128,7 +130,9 @@ def pad_patches(
     next facets of a round part) touch the rubber but bear nothing. The pads hold
     when each pad bears somewhere, each pad's contact is ``w``/2 from the TCP (to
     ``OFF_M``, or the compliance outwards: a tilted face rises towards a pad's
-    edge), and the points both pads bear on span ``MIN_OVERLAP_M``: along the
+    edge) and nothing under the pad's whole face stands prouder than the
+    compliance (``_proud``, exact: between the points or past the last ones), and
+    the points both pads bear on span ``MIN_OVERLAP_M``: along the
     fingers, or across the pads for a line contact (the pads on a rod or a tube,
     whose surface curves away from the contact line: the rows of pad points
     either side of it touch the part farther off). r_eff is the mean distance of
@@ -149,6 +153,7 @@ def pad_patches(
     why = np.full(n, "", dtype=object)
     rise = contact - 0.5 * w[None]
     why[((rise > PAD_COMPLIANCE_M + OFF_M) | (rise < -OFF_M)).any(axis=0)] = "off"
+    why[_proud(mesh, tool, T, half, contact).any(axis=0)] = "off"
     why[inside.any(axis=(0, 2))] = "inside"
     why[(patch.any(axis=2) & ~bears.any(axis=2)).any(axis=0)] = "slanted"
     out = PadPatches(np.zeros(n, dtype=bool), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
@@ -164,6 +169,34 @@ def pad_patches(
         if why[i] == "" and not out.ok[i]:
             why[i] = "short"
     return out._replace(why=tuple(str(v) for v in why))
+
+
+def _proud(
+    mesh: trimesh.Trimesh,
+    tool: ParallelJawTool,
+    T: NDArray[np.float64],
+    half: NDArray[np.float64],
+    contact: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """(2, n) whether the part enters the slab under each pad's whole face from its
+    open position ``half`` (n,) to ``PAD_COMPLIANCE_M`` beyond its first contact at
+    the pad's points, ``contact`` (2, n) from the TCP plane (coal on the real mesh):
+    a surface the points miss (a step between them, a slope under the pad's edge)
+    that the pad meets first and its rubber cannot take up."""
+    model = bvh(mesh)
+    req, res = coal.CollisionRequest(), coal.CollisionResult()
+    out = np.zeros(contact.shape, dtype=bool)
+    for side, s in enumerate((1.0, -1.0)):
+        for i in np.flatnonzero(np.isfinite(contact[side])).tolist():
+            lo = float(contact[side, i]) + PAD_COMPLIANCE_M
+            if lo >= half[i]:
+                continue
+            box = coal.Box(half[i] - lo, tool.pad_width_m, tool.pad_length_m)
+            pose = T[i].copy()
+            pose[:3, 3] += s * 0.5 * (lo + half[i]) * T[i, :3, 0]
+            res.clear()
+            out[side, i] = coal.collide(model, coal.Transform3s(), box, transform3s(pose), req, res)
+    return out
 
 
 def _slants(
