@@ -7,13 +7,18 @@ whose opposite facets are 1–2° off parallel are gripped, each pad tilted agai
 its face by half that; every grasp found passes the checks made independently of
 the search (``assert_checked``: free of the part, the simulator's pick check,
 the torsion). A wedge at 10° is refused with the angle; a taper steeper than the
-pads' friction cone (tan θ ≥ μ) slips out.
+pads' friction cone (tan θ ≥ μ) slips out. A tapered tube standing on a board is
+planned end to end by the jaws, and the plan passes the independent checker and
+the MuJoCo replay.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import trimesh
+from checkers.two_arm import check_two_arm_plan
+from fixtures_geometry import assembly_from_meshes
+from gripper_plans import plan_with_tools
 from test_jaw_round import tube
 from test_jaw_sampling import assert_checked, lifted
 
@@ -23,6 +28,7 @@ from furniplan.robot.jaw_friction import slant_grip_n
 from furniplan.robot.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
 from furniplan.robot.tool import ROBOTIQ_2F85
 from furniplan.sim.grip_checks import jaws_on_surface
+from furniplan.sim.validate import validate_plan
 
 PAD = (ROBOTIQ_2F85.pad_width_m, ROBOTIQ_2F85.pad_length_m)
 
@@ -122,3 +128,33 @@ def test_a_taper_steeper_than_the_friction_cone_slips_out() -> None:
     assert not antipodal_candidates(part, asm, ROBOTIQ_2F85, present=(), friction=slippery)
     why = explain_no_antipodal(part, asm, ROBOTIQ_2F85, present=(), friction=slippery)
     assert "friction left cannot hold its weight and the insertion push" in why
+
+
+def standing_taper() -> dict[str, trimesh.Trimesh]:
+    """A 16-sided tube, 50 mm across at its foot with 1.6 mm walls, 200 mm tall,
+    tapering 1.9° a side, standing on a 300 mm board 20 mm thick."""
+    h, slope = 0.2, np.tan(np.radians(1.9))
+    ring = trimesh.creation.annulus(r_min=0.0234, r_max=0.025, height=h, sections=16)
+    v = ring.vertices.copy()
+    r = np.linalg.norm(v[:, :2], axis=1)
+    v[:, :2] *= ((r - slope * (v[:, 2] + 0.5 * h)) / r)[:, None]
+    tube_mesh = trimesh.Trimesh(v, ring.faces).apply_translation([0.0, 0.0, 0.02 + 0.5 * h])
+    board = trimesh.creation.box(extents=(0.3, 0.3, 0.02)).apply_translation([0, 0, 0.01])
+    return {"board": board, "tube": tube_mesh}
+
+
+def test_a_tapered_tube_is_planned_by_the_jaws_and_passes_the_replay() -> None:
+    asm = assembly_from_meshes("taper", standing_taper())
+    plan = plan_with_tools(asm, "A=suction,B=2f85")
+    assert plan.status == "planned"
+    step = next(s for s in plan.steps if s.part == "tube")
+    assert plan.tools[step.arm]["name"] == "2f85"
+    g = step.grasp
+    held = pad_patches(
+        asm.part("tube").mesh, ROBOTIQ_2F85, g.T_part_tcp[None], np.array([g.width_m])
+    )
+    assert held.ok[0] and held.slant_deg[0] > 1.5  # the pads conform to the taper
+    result = check_two_arm_plan(plan, asm)
+    assert result.ok, result.problems
+    report = validate_plan(plan, asm)
+    assert report.ok, report
