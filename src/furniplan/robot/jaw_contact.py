@@ -160,8 +160,12 @@ def pad_patches(
                      np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), slant, ())  # fmt: skip
     both = bears[0] & bears[1]
     grid = (2, *PATCH_GRID)
+    # The line is where a pad bears (the rows beside it, in the patch or not, touch
+    # the part farther off), or its whole patch where it bears nowhere (a facet
+    # between two rows of points: the shifted retry of ``jaw_search``).
+    line = np.where(bears.any(axis=2, keepdims=True), bears, patch)
     for i in np.flatnonzero(patch.any(axis=2).all(axis=0)).tolist():
-        t, p = touch[:, i].reshape(grid), patch[:, i].reshape(grid)
+        t, p = touch[:, i].reshape(grid), line[:, i].reshape(grid)
         out.curved[i] = _curves_away(t[0], p[0]) and _curves_away(t[1], p[1])
     for i in range(n):
         if why[i] == "" and both[i].any():
@@ -243,9 +247,10 @@ def _summarise(
 
 
 def _curves_away(touch: NDArray[np.bool_], patch: NDArray[np.bool_]) -> bool:
-    """Whether one pad's patch (ny, nz) is a line across the pad whose surface curves
-    away along the fingers: the rows of pad points just before and after it, in its
-    columns, meet the part farther off (not past an edge, nor beyond the pad)."""
+    """Whether one pad's ``patch`` (ny, nz) (the points it bears on) is a line across
+    the pad whose surface curves away along the fingers: the rows of pad points just
+    before and after it, in its columns, meet the part farther off (not past an
+    edge, nor beyond the pad)."""
     rows = np.flatnonzero(patch.any(axis=0))
     cols = np.flatnonzero(patch.any(axis=1))
     lo, hi = int(rows.min()), int(rows.max())
