@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.part import Part
 from furniplan.models.registry import make_model
+from furniplan.robot.face_regions import face_region, widest_disc_m
 from furniplan.robot.grasps import (
     GraspCandidate,
     explain_no_grasp,
@@ -237,6 +239,21 @@ def test_tiny_part_says_why_it_has_no_grasp() -> None:
     assert "'dowel_3'" in why
     assert "8 × 30 mm is too narrow for the 50 mm suction cup, which needs a 56 mm" in why
     assert explain_no_grasp(asm.part("panel"), asm) == ""
+
+
+def test_a_wide_ring_too_thin_for_the_cup_says_how_wide_a_disc_fits() -> None:
+    # A 190 mm ring plate with a 130 mm bore: its face is 190 mm across, but no disc
+    # wider than the 30 mm ring fits on it, and the refusal says so.
+    ring = trimesh.creation.annulus(r_min=0.065, r_max=0.095, height=0.01, sections=64)
+    asm = assembly_of("ring", {"ring": ring.apply_translation((0, 0, 0.005))})
+    part = asm.part("ring")
+    assert grasp_candidates(part, asm) == ()
+    why = explain_no_grasp(part, asm)
+    assert "190 × 190 mm is too narrow for the 50 mm suction cup" in why
+    widest = int(re.search(r"the widest on it is (\d+) mm", why).group(1))
+    assert 28 <= widest <= 30
+    top = max(part.planar_faces, key=lambda f: f.area_m2)
+    assert widest_disc_m(face_region(part, top, 0.0)) == pytest.approx(0.03, abs=0.002)
 
 
 def test_covered_part_names_what_covers_it() -> None:

@@ -23,7 +23,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.geometry.touching import Touching
 from furniplan.robot.face_layouts import FaceLayout, face_layouts, neighbours
-from furniplan.robot.face_regions import FaceRegion, face_region
+from furniplan.robot.face_regions import FaceRegion, face_region, widest_disc_m
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.suction_tool_fit import ToolCheck, ToolHits, ToolObstacles
 
@@ -214,10 +214,12 @@ def explain_no_grasp_proof(
         pool = [r for r in reports if r.index in exposed] or reports
         best = max(pool, key=lambda r: part.planar_faces[r.index].area_m2)
         which = "exposed flat face" if best.index in exposed else "flat face"
+        widest = widest_disc_m(face_region(part, part.planar_faces[best.index], 0.0))
         return (
             f"{label}: largest {which} {_size_mm(part, best.index)} is too narrow for the "
             f"{cup}, which needs a {cup_diameter_m * 1e3 + 2 * margin_m * 1e3:.0f} mm flat disc "
-            "free of edges and holes (a smaller cup, `--cup MM`, may fit)"
+            f"free of edges and holes (the widest on it is {widest * 1e3:.0f} mm; a smaller "
+            "cup, `--cup MM`, may fit)"
         ), True
     faces = "; ".join(
         f"face {r.index} ({_size_mm(part, r.index)}, "
