@@ -4,7 +4,7 @@
 
 For every model under the shared data folder and every tool setting (suction
 with a 30 mm and a 20 mm cup, both arms with a 2F-85 or a 2F-140, and one
-suction arm with one 2F-85 arm both ways round) the bench runs the real
+suction arm, with either cup, with one 2F-85 arm both ways round) the bench runs the real
 command line in a subprocess, as a user would:
 
     python -m furniplan.cli plan MODEL --units U --tool T [--cup MM] --json --out DIR --timeout S
@@ -50,6 +50,8 @@ SETTINGS: dict[str, tuple[str, list[str]]] = {
     "2f140": ("2f140", ["--tool", "2f140"]),
     "A=suction,B=2f85": ("A=suction,B=2f85", ["--tool", "A=suction,B=2f85", "--cup", "30"]),
     "A=2f85,B=suction": ("A=2f85,B=suction", ["--tool", "A=2f85,B=suction", "--cup", "30"]),
+    "A=suction20,B=2f85": ("A=suction 20 mm,B=2f85", ["--tool", "A=suction,B=2f85", "--cup", "20"]),
+    "A=2f85,B=suction20": ("A=2f85,B=suction 20 mm", ["--tool", "A=2f85,B=suction", "--cup", "20"]),
 }
 EXIT_KIND = {
     ExitCode.OK: "planned",

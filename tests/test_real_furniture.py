@@ -214,3 +214,29 @@ def test_ikea_model_planned_with_both_arms_or_refused(model):
     )
     assert result.ok, result.problems
     assert validate_plan(plan, seen).ok
+
+
+DOCKSTRA = IKEA / "table_dockstra_0279"
+
+
+@pytest.mark.skipif(not DOCKSTRA.is_dir(), reason=f"{DOCKSTRA} is absent")
+def test_the_round_legged_table_is_planned_by_a_cup_arm_and_a_jaw_arm():
+    """Its leg, a 16-sided tube tapering 1.9° a side, is held by the 2F-85's pads
+    (each tilted half the taper), its ring plates by a 20 mm cup: the plan passes the
+    independent checker and MuJoCo."""
+    from checkers.two_arm import check_two_arm_plan
+
+    from furniplan.pipeline import plan_path
+    from furniplan.sim import validate_plan
+
+    config = PlanConfig(
+        tools=(("A", "suction"), ("B", "2f85")), cup_diameter_m=0.02, timeout_s=600.0
+    )
+    outcome = plan_path(DOCKSTRA, units="m", config=config)
+    plan = outcome.plan
+    assert plan.status == "planned"
+    assert [s.arm for s in plan.steps if s.part == "1_part1"] == ["B"]
+    result = check_two_arm_plan(plan, outcome.assembly)
+    assert result.ok, result.problems
+    report = validate_plan(plan, outcome.assembly)
+    assert report.ok, report.summary()

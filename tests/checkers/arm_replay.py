@@ -43,6 +43,12 @@ class Shape:
         """(n,) the lowest z of the shape at each sample."""
         if isinstance(self.geom, coal.Box):
             return self.c[:, 2] - np.abs(self.R[:, 2, :]) @ np.asarray(self.geom.halfSide)
+        if isinstance(self.geom, coal.Cylinder):
+            tilt = np.sqrt(np.maximum(0.0, 1.0 - self.R[:, 2, 2] ** 2))
+            return (
+                self.c[:, 2] - self.geom.halfLength * np.abs(self.R[:, 2, 2])
+                - self.geom.radius * tilt
+            )  # fmt: skip
         return self.c[:, 2] - self.geom.halfLength * np.abs(self.R[:, 2, 2]) - self.geom.radius
 
 
@@ -69,8 +75,9 @@ def kind_along(segs: list[Segment], t: NDArray[np.float64]) -> NDArray[np.object
     return kind
 
 
-def capsule_shape(name, p0, p1, r: float, margin_m: float) -> Shape:
-    """A capsule from p0 to p1 (n, 3) of radius r, z along its axis."""
+def capsule_shape(name, p0, p1, r: float, margin_m: float, flat: bool = False) -> Shape:
+    """A capsule from p0 to p1 (n, 3) of radius r, z along its axis; a cylinder with
+    flat ends there when ``flat`` (a suction cup, which ends at its face)."""
     axis = p1 - p0
     length = np.linalg.norm(axis, axis=1)
     if np.ptp(length) > 1e-6:
@@ -81,6 +88,10 @@ def capsule_shape(name, p0, p1, r: float, margin_m: float) -> Shape:
     xx /= np.linalg.norm(xx, axis=1)[:, None]
     R = np.stack([xx, np.cross(zz, xx), zz], axis=2)
     L = max(float(length[0]), 1e-6)
+    if flat:
+        geom = coal.Cylinder(r, L)
+        slim = coal.Cylinder(max(r - margin_m, 1e-4), max(L - 2 * margin_m, 1e-4))
+        return Shape(name, geom, slim, float(np.hypot(0.5 * L, r)), R, 0.5 * (p0 + p1))
     geom = coal.Capsule(r, L)
     slim = coal.Capsule(max(r - margin_m, 1e-4), L)
     return Shape(name, geom, slim, 0.5 * L + r, R, 0.5 * (p0 + p1))

@@ -4,9 +4,10 @@ Written apart from the planner on purpose: it uses neither ``furniplan.assembly`
 nor ``furniplan.robot`` (collision, kinematics) — its forward kinematics is its
 own DH chain, cross-checked at every sample against ``ur_analytic_ik``'s
 flange pose, and its arm shapes are its own coal capsules (one per link
-stretch, slimmer than the planner's so a touch of the planner's margin is
-not reported). It replays each arm's segments at fine resolution (no point
-of an arm moves more than ``step_m`` between two samples) and checks:
+stretch; the cup a cylinder, flat at its face), slimmer than the planner's so
+a touch of the planner's margin is not reported. It replays each arm's
+segments at fine resolution (no point of an arm moves more than ``step_m``
+between two samples) and checks:
 
 - joint limits, and joint speeds between timed samples;
 - no arm–arm, arm–part, arm–floor or self collision (part meshes as coal BVHs;
@@ -181,7 +182,8 @@ class _Arm:
                 ("tool", o[:, 6], cup_top, 0.016),
                 ("cup", cup_top, tcp, self.cup_radius_m),
             ]
-        out = [capsule_shape(nm, p0, p1, r, margin_m) for nm, p0, p1, r in stretches]
+        out = [capsule_shape(nm, p0, p1, r, margin_m, flat=nm == "cup")
+               for nm, p0, p1, r in stretches]  # fmt: skip
         if self.jaws is None:
             return out
         boxes = self.jaws.boxes(self.tool_length_m, 0.0)
