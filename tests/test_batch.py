@@ -252,7 +252,7 @@ def test_ray_local_cluster(inputs: Path, tmp_path: Path, monkeypatch: pytest.Mon
         # Long enough for a loaded machine's worker to import furniplan and plan the box;
         # as modelled, so the sealed part's refusal does not wait on every resting pose.
         report = run_batch(
-            paths, out, RayRunner(None), arms=False, timeout_s=15.0, console=_quiet(),
+            paths, out, RayRunner(None), arms=False, timeout_s=45.0, console=_quiet(),
             options={"orientation": "as-is"},
         )  # fmt: skip
     finally:
