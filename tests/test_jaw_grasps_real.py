@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from furniplan.assembly.graspable import check_graspable
-from furniplan.assembly.resting import jaw_resting_rotation, support_of
+from furniplan.assembly.resting import support_of, tool_resting_rotation
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig, Tolerances
 from furniplan.errors import BudgetExhausted, NoPlanPossible
@@ -155,7 +155,7 @@ def _jaw_grasp(tilt_deg: float, z_mm: float = 0.0) -> Grasp:
 def test_a_slanted_jaw_grasp_stages_the_part_on_a_flat_side() -> None:
     part = _bar().parts[0]
     # Approach 50° off the bar's top: pointing it straight down stands the bar on an edge.
-    R = jaw_resting_rotation(part, _jaw_grasp(50.0, z_mm=5.0), ROBOTIQ_2F85)
+    R = tool_resting_rotation(part, _jaw_grasp(50.0, z_mm=5.0), ROBOTIQ_2F85)
     assert support_of(part, R) >= 0.005
     assert abs((R @ [0.0, 1.0, 0.0])[2]) < 1e-9  # the grasp axis level
     approach = R @ _jaw_grasp(50.0, z_mm=5.0).T_part_tcp[:3, 2]
@@ -167,7 +167,7 @@ def test_jaws_whose_fingertips_would_go_into_the_floor_are_refused_with_numbers(
     # (18 mm below the TCP) would be 13 mm under the floor; no flat side helps.
     part = _bar().parts[0]
     with pytest.raises(NoPlanPossible, match=r"fingers would reach \d+ mm into the floor") as err:
-        jaw_resting_rotation(part, _jaw_grasp(0.0, z_mm=-15.0), ROBOTIQ_2F85)
+        tool_resting_rotation(part, _jaw_grasp(0.0, z_mm=-15.0), ROBOTIQ_2F85)
     assert err.value.part == "bar"
 
 

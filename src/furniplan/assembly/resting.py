@@ -118,19 +118,6 @@ class _Rest:
     stable: int  # ``stability``
 
 
-def jaw_resting_rotation(
-    part: Part,
-    grasp: Grasp,
-    tool: ParallelJawTool,
-    *,
-    margin_m: float = 0.005,
-    clearance_m: float = 0.003,
-) -> NDArray[np.float64]:
-    """(3, 3) rotation of the part frame laying ``part`` on the floor for the jaws'
-    ``grasp``: ``tool_resting_rotation`` with parallel jaws."""
-    return tool_resting_rotation(part, grasp, tool, margin_m=margin_m, clearance_m=clearance_m)
-
-
 def tool_resting_rotation(
     part: Part,
     grasp: Grasp,
