@@ -103,7 +103,9 @@ def test_a_rod_with_facets_1_to_2_degrees_off_parallel_is_gripped() -> None:
     T = np.array([c.grasp.T_part_tcp for c in grasps])
     w = np.array([c.grasp.width_m for c in grasps])
     found = pad_patches(part.mesh, ROBOTIQ_2F85, T, w)
-    assert found.ok.all() and np.all(found.slant_deg > 0.4)
+    # On facets 1–2° off (each pad half that), or on the ridges between them (square).
+    assert found.ok.all() and np.all((found.slant_deg > 0.4) | (found.slant_deg == 0.0))
+    assert np.any(found.slant_deg > 0.4)
 
 
 def test_a_wedge_at_10_degrees_is_refused_with_the_angle() -> None:

@@ -82,16 +82,16 @@ def test_grasps_across_the_bore_are_kept_and_every_grasp_found_is_square() -> No
 def test_the_pad_check_over_the_pads_meets_the_post_by_the_fingertips() -> None:
     mesh = bored_post()
     pad = (ROBOTIQ_2F85.pad_width_m, ROBOTIQ_2F85.pad_length_m)
-    # Across the post, the approach down onto its top end, the TCP 10 mm above it: the
-    # pads' lower 8 mm hold the post, the axis through the TCP misses it.
+    # Across the post, the approach down onto its top end, the TCP 9 mm above it: the
+    # pads' lower 9 mm hold the post, the axis through the TCP misses it.
     T = across(0.0)
-    T[:3, 3] = [0.0, 0.0, 0.04]
+    T[:3, 3] = [0.0, 0.0, 0.039]
     assert jaws_on_surface(mesh, T, 0.04)[0] == float("inf")
     miss_mm, angle_deg = jaws_on_surface(mesh, T, 0.04, pad)
     assert miss_mm == 0.0 and angle_deg < 0.25
     ok, centre, r_eff, overlap = pad_patches(mesh, ROBOTIQ_2F85, T[None], np.array([0.03]))[:4]
-    assert ok[0] and abs(overlap[0] - 0.009) < 1e-9  # three 3 mm rows of pad points
-    assert abs(centre[0, 2] - 0.0265) < 1e-6  # the middle of those rows, below the TCP
+    assert ok[0] and abs(overlap[0] - 0.009) < 1e-9  # six 1.5 mm rows of pad points
+    assert abs(centre[0, 2] - 0.0255) < 1e-6  # the middle of those rows, below the TCP
     assert 0.0 < r_eff[0] < 0.5 * ROBOTIQ_2F85.pad_width_m
     # Only 4 mm of the pads on the post: too little.
     T[:3, 3] = [0.0, 0.0, 0.044]

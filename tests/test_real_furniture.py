@@ -217,6 +217,24 @@ def test_ikea_model_planned_with_both_arms_or_refused(model):
 
 
 DOCKSTRA = IKEA / "table_dockstra_0279"
+AGNE = IKEA / "chair_agne_0010"
+
+
+def planned_and_checked(folder: Path, config: PlanConfig):
+    """The plan of the model in ``folder``, passed by the independent checker and MuJoCo."""
+    from checkers.two_arm import check_two_arm_plan
+
+    from furniplan.pipeline import plan_path
+    from furniplan.sim import validate_plan
+
+    outcome = plan_path(folder, units="m", config=config)
+    plan = outcome.plan
+    assert plan.status == "planned"
+    result = check_two_arm_plan(plan, outcome.assembly)
+    assert result.ok, result.problems
+    report = validate_plan(plan, outcome.assembly)
+    assert report.ok, report.summary()
+    return plan
 
 
 @pytest.mark.skipif(not DOCKSTRA.is_dir(), reason=f"{DOCKSTRA} is absent")
@@ -224,19 +242,18 @@ def test_the_round_legged_table_is_planned_by_a_cup_arm_and_a_jaw_arm():
     """Its leg, a 16-sided tube tapering 1.9° a side, is held by the 2F-85's pads
     (each tilted half the taper), its ring plates by a 20 mm cup: the plan passes the
     independent checker and MuJoCo."""
-    from checkers.two_arm import check_two_arm_plan
-
-    from furniplan.pipeline import plan_path
-    from furniplan.sim import validate_plan
-
     config = PlanConfig(
         tools=(("A", "suction"), ("B", "2f85")), cup_diameter_m=0.02, timeout_s=600.0
     )
-    outcome = plan_path(DOCKSTRA, units="m", config=config)
-    plan = outcome.plan
-    assert plan.status == "planned"
+    plan = planned_and_checked(DOCKSTRA, config)
     assert [s.arm for s in plan.steps if s.part == "1_part1"] == ["B"]
-    result = check_two_arm_plan(plan, outcome.assembly)
-    assert result.ok, result.problems
-    report = validate_plan(plan, outcome.assembly)
-    assert report.ok, report.summary()
+
+
+@pytest.mark.skipif(not AGNE.is_dir(), reason=f"{AGNE} is absent")
+def test_the_bent_rod_chair_is_planned_by_two_jaw_arms():
+    """Its ring and leg frames, 12.6 mm rods of 20 facets none level, lie flat and
+    are picked by the 2F-85's pad tips on the ridges between facets; MuJoCo replays
+    the rods as close approximate pieces where their hulls meet."""
+    config = PlanConfig(tools=(("A", "2f85"), ("B", "2f85")), timeout_s=600.0)
+    plan = planned_and_checked(AGNE, config)
+    assert {s.part for s in plan.steps} == {"0_part0", "1_part1", "2_part2", "3_part3"}

@@ -19,7 +19,7 @@ from furniplan.plan import Plan, Segment, Step
 from furniplan.robot.grasp import Grasp
 from furniplan.sim import validate_plan
 from furniplan.sim.arms import TOOL_LENGTH_M, UR_MODELS
-from furniplan.sim.convex import convex_pieces
+from furniplan.sim.convex import approximate_pieces, convex_pieces
 from furniplan.sim.mjcf import build_scene
 
 SPEED = 0.8  # rad/s for the hand-made trajectories, under the π rad/s limit
@@ -265,6 +265,27 @@ def test_l_part_is_cut_into_exact_convex_pieces() -> None:
     assert cp.exact and len(cp.pieces) == 2
     assert sum(p.volume for p in cp.pieces) == pytest.approx(mesh.volume, rel=1e-6)
     assert all(p.volume == pytest.approx(p.convex_hull.volume, rel=1e-4) for p in cp.pieces)
+
+
+def test_a_ring_cut_into_hulls_is_decomposed_closely_for_a_second_replay() -> None:
+    """A faceted ring's cuts leave hulls that fill its middle; the validation replays
+    a part colliding so with CoACD's pieces, which cover the ring closely and leave
+    the middle empty."""
+    from test_jaw_ridge import ring
+
+    mesh = ring()
+    middle = np.zeros((1, 3))
+    cut = convex_pieces(mesh)
+    # MuJoCo collides each piece by its hull.
+    assert not cut.exact and any(p.convex_hull.contains(middle)[0] for p in cut.pieces)
+    close = approximate_pieces(mesh)
+    assert not any(p.contains(middle)[0] for p in close.pieces)
+    # The rod's centre line lies inside the pieces, and they stand off it by little.
+    a = np.linspace(0.0, 2 * np.pi, 90, endpoint=False)
+    axis = np.c_[0.14 * np.cos(a), 0.14 * np.sin(a), np.zeros_like(a)]
+    assert all(any(p.contains(q[None])[0] for p in close.pieces) for q in axis)
+    surface = np.vstack([p.sample(200, seed=1) for p in close.pieces])
+    assert trimesh.proximity.signed_distance(mesh, surface).min() > -2e-3
 
 
 def test_part_in_the_crook_of_an_l_is_not_a_collision() -> None:

@@ -154,6 +154,27 @@ def _thickness_m(m: manifold3d.Manifold) -> float:
     return best
 
 
+def _enters_box(
+    solid: _Solid,
+    T: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    tol_m: float,
+) -> bool:
+    """Whether the part at pose ``T`` reaches more than ``tol_m`` into the solid box
+    ``lo``..``hi`` (coal, the part's own mesh: a part beside the box, past a plane
+    slanted to its faces, may have bounds that overlap it)."""
+    half = 0.5 * (hi - lo) - tol_m
+    if np.any(half <= 0.0):
+        return False
+    box = coal.Box(*(2.0 * half))
+    at = np.eye(4)
+    at[:3, 3] = 0.5 * (lo + hi)
+    result = coal.CollisionResult()
+    return bool(coal.collide(solid.bvh, _coal_pose(T), box, _coal_pose(at),
+                             coal.CollisionRequest(), result))  # fmt: skip
+
+
 def _world_aabb(solid: _Solid, T: NDArray[np.float64]) -> NDArray[np.float64]:
     """(2, 3) float, axis-aligned bounds of the part at pose ``T``."""
     p = solid.hull_vertices @ T[:3, :3].T + T[:3, 3]
@@ -388,9 +409,8 @@ class _Checker:
                             f"intersection {depth * 1000:.2f} mm thick)"
                         )
                         break
-            end = _world_aabb(solid, samples[-1])
             lo, hi = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
-            if np.all(np.maximum(lo, end[0]) < np.minimum(hi, end[1]) - self.tol.collision_m):
+            if _enters_box(solid, samples[-1], lo, hi, self.tol.collision_m):
                 errors.append(
                     f"{label}: the path ends inside the remaining parts' bounding box "
                     f"(end position {np.round(samples[-1][:3, 3], 4)})"

@@ -17,12 +17,18 @@ from numpy.typing import NDArray
 
 from furniplan.geometry.coal_mesh import bvh, transform3s
 from furniplan.robot.jaw_friction import pad_r_eff
-from furniplan.robot.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
+from furniplan.robot.jaw_pads import (
+    MIN_OVERLAP_M,
+    PAD_COMPLIANCE_M,
+    PAD_POINTS,
+    max_slant_deg,
+    ridge_points,
+)
 from furniplan.robot.jaw_rays import first_hits, segment_first_hits
 from furniplan.robot.tool import ParallelJawTool
 
 PAD_GRID = 3  # pad points per side checked on the part, per direction
-PATCH_GRID = (5, 12)  # pad points across (TCP y) and along (TCP z) each pad, contact patch
+PATCH_GRID = PAD_POINTS  # pad points across (TCP y) and along (TCP z) each pad, contact patch
 OFF_M = 5e-4  # a pad's first contact this far inside the width gripped meets another face
 
 __all__ = ["MIN_OVERLAP_M", "PATCH_GRID", "PadPatches", "pad_cover", "pad_patches",
@@ -127,7 +133,9 @@ def pad_patches(
     ``PAD_COMPLIANCE_M`` of it, and it bears where the face under a patch point is
     off square to the axis by no more than ``max_slant_deg`` (the misfit over the
     patch the grasp needs within the compliance); steeper faces in the patch (the
-    next facets of a round part) touch the rubber but bear nothing. The pads hold
+    next facets of a round part) touch the rubber but bear nothing, except that a
+    pad bearing on no face bears on a ridge between facets sloping away either
+    side (``ridge_points``), square to it. The pads hold
     when each pad bears somewhere, each pad's contact is ``w``/2 from the TCP (to
     ``OFF_M``, or the compliance outwards: a tilted face rises towards a pad's
     edge) and nothing under the pad's whole face stands prouder than the
@@ -149,6 +157,9 @@ def pad_patches(
     contact = depth.max(axis=2)  # (2, n) each pad's first contact, from the TCP plane
     patch = touch & (depth >= contact[:, :, None] - PAD_COMPLIANCE_M)
     bears = patch & (facing >= np.cos(np.radians(max_slant_deg())))
+    ridge = _ridges(depth, facing, patch, bears, w)
+    bears |= ridge
+    facing = np.where(ridge, 1.0, facing)  # a ridge pushes back square to the pad
     slant = _slants(facing, patch, bears)
     why = np.full(n, "", dtype=object)
     rise = contact - 0.5 * w[None]
@@ -173,6 +184,23 @@ def pad_patches(
         if why[i] == "" and not out.ok[i]:
             why[i] = "short"
     return out._replace(why=tuple(str(v) for v in why))
+
+
+def _ridges(
+    depth: NDArray[np.float64],
+    facing: NDArray[np.float64],
+    patch: NDArray[np.bool_],
+    bears: NDArray[np.bool_],
+    w: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """(2, n, k) the points of each pad that touches the part but bears on no face
+    where it bears on a ridge (``ridge_points``)."""
+    out = np.zeros(depth.shape, dtype=bool)
+    for side, i in zip(*np.nonzero(patch.any(axis=2) & ~bears.any(axis=2)), strict=True):
+        out[side, i] = ridge_points(
+            depth[side, i].reshape(PATCH_GRID), facing[side, i].reshape(PATCH_GRID), float(w[i])
+        ).ravel()
+    return out
 
 
 def _proud(

@@ -4,13 +4,17 @@ Polygonal furniture is bounded by planes, so a non-convex part (an L, a notched
 panel) is cut exactly into convex pieces along the planes of the faces that
 meet at its concave edges. Cuts are made with manifold3d; a part that is not a
 closed manifold, or that needs too many pieces, falls back to its hull and
-says so.
+says so. A hull contains what it stands for, so it never hides a collision but
+may report one that is not there (the middle of a ring); ``approximate_pieces``
+decomposes such a part closely with CoACD (a bent rod or tube, whose
+tessellation no face planes cut cleanly), for the validation to replay it again.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import coacd
 import manifold3d
 import numpy as np
 import trimesh
@@ -24,6 +28,11 @@ MAX_CUT_PLANES = 8
 # Cutting exactly in the plane of a face leaves zero-thickness fins; a cut just
 # beside it (either way, the better kept) leaves only a negligible sliver.
 CUT_SHIFT_M = 1e-6
+# CoACD's concavity bound, a share of the part's size: a 440 mm bent-rod frame's
+# pieces stand at most about 1.6 mm off its surface, within a gripper's clearance.
+APPROX_CONCAVITY = 0.005
+APPROX_MAX_PIECES = 64  # a ring's round needs about 50
+APPROX_SEED = 0  # CoACD is randomised: the same pieces on every run
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,3 +157,13 @@ def convex_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
             notes.append("some regions stay non-convex after cutting: their hulls collide")
         pieces.extend(meshes)
     return ConvexPieces(tuple(pieces), exact, "; ".join(dict.fromkeys(notes)))
+
+
+def approximate_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
+    """CoACD's convex pieces of the closed ``mesh`` (seconds to a minute): a close
+    cover of a part the cuts leave non-convex, though not the part exactly."""
+    coacd.set_log_level("error")
+    found = coacd.run_coacd(coacd.Mesh(mesh.vertices, mesh.faces), threshold=APPROX_CONCAVITY,
+                            max_convex_hull=APPROX_MAX_PIECES, seed=APPROX_SEED)  # fmt: skip
+    pieces = tuple(trimesh.Trimesh(v, f).convex_hull for v, f in found)
+    return ConvexPieces(pieces, False, f"{len(pieces)} approximate convex pieces (CoACD)")

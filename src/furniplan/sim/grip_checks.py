@@ -14,7 +14,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from furniplan.robot.jaw_pads import PAD_COMPLIANCE_M, max_slant_deg
+from furniplan.robot.jaw_pads import PAD_COMPLIANCE_M, PAD_POINTS, max_slant_deg, ridge_points
 
 
 def pose_error(T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> tuple[float, float]:
@@ -36,9 +36,6 @@ def cup_on_surface(mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64]) -> tu
     return float(distance[0]) * 1e3, float(np.degrees(np.arccos(c)))
 
 
-PAD_GRID = (5, 12)  # points across and along each pad where the pick check closes it
-
-
 def jaws_on_surface(
     mesh: trimesh.Trimesh,
     T_part_tcp: NDArray[np.float64],
@@ -50,14 +47,15 @@ def jaws_on_surface(
     and stops at the first surface it meets from outside (a bore or pocket between
     the pads is never touched), giving by the pads' compliance: it touches the part
     at the points within ``PAD_COMPLIANCE_M`` of its first contact, and bears where
-    the face there is off square to the axis by no more than ``max_slant_deg``. The
+    the face there is off square to the axis by no more than ``max_slant_deg``, or,
+    bearing on no such face, on a ridge between facets (``ridge_points``). The
     miss is how far beyond the open pad the part goes where the pad starts inside
     it (inf where a pad meets nothing); the angle is how far beyond what the pads
     conform to the faces a pad touches are off square, where it bears on none (0
     where both pads bear).
 
     pad_m: (width, length) of the pads (across the grasp axis in TCP y, along the
-    fingers in TCP z); each pad then closes at a grid of ``PAD_GRID`` points over
+    fingers in TCP z); each pad then closes at a grid of ``PAD_POINTS`` over
     its face, not only on the axis through the TCP: a pad may hold the part with
     part of its face (its tips on a part thinner than the pads)."""
     x, y, z, c = T_part_tcp[:3, 0], T_part_tcp[:3, 1], T_part_tcp[:3, 2], T_part_tcp[:3, 3]
@@ -65,7 +63,7 @@ def jaws_on_surface(
     if pad_m is None:
         offsets = [(0.0, 0.0)]
     else:
-        ny, nz = PAD_GRID
+        ny, nz = PAD_POINTS
         offsets = [
             (((i + 0.5) / ny - 0.5) * pad_m[0], ((j + 0.5) / nz - 0.5) * pad_m[1])
             for i in range(ny)
@@ -73,7 +71,8 @@ def jaws_on_surface(
         ]
     miss, angle = 0.0, 0.0
     for d in (x, -x):
-        touches: list[tuple[float, float]] = []  # (distance from the TCP plane, cos)
+        # Each pad point's first contact (distance from the TCP plane) and its face's cos.
+        depth, cosine = np.full(len(offsets), -np.inf), np.ones(len(offsets))
         points = np.array([c + dy * y + dz * z for dy, dz in offsets])
         rays = np.broadcast_to(d, points.shape)
         hit, ray, tri = mesh.ray.intersects_location(points, rays, multiple_hits=True)
@@ -88,7 +87,7 @@ def jaws_on_surface(
             inside = np.flatnonzero(t <= half)
             if len(inside) and facing[inside[-1]] > 0.0:
                 j = int(inside[-1])
-                touches.append((float(t[j]), float(min(abs(facing[j]), 1.0))))
+                depth[k], cosine[k] = float(t[j]), float(min(abs(facing[j]), 1.0))
                 continue
             beyond = np.flatnonzero(t > half)
             if len(inside) or (len(beyond) and facing[beyond[0]] > 0.0):
@@ -96,13 +95,15 @@ def jaws_on_surface(
                 if not len(beyond):
                     return math.inf, 90.0
                 miss = max(miss, float(t[beyond[0]] - half) * 1e3)
-        if not touches:
+        if not np.isfinite(depth).any():
             if pad_m is None and miss > 0.0:
                 continue
             return math.inf, 90.0
-        first = max(t for t, _ in touches)
-        slants = [
-            math.degrees(math.acos(cos)) for t, cos in touches if t >= first - PAD_COMPLIANCE_M
-        ]
-        angle = max(angle, max(0.0, min(slants) - max_slant_deg()))
+        patch = depth >= depth.max() - PAD_COMPLIANCE_M
+        off_square = float(np.degrees(np.arccos(cosine[patch])).min()) - max_slant_deg()
+        if off_square > 0.0 and pad_m is not None:
+            width = 2.0 * float(depth.max())  # the pads close symmetrically about the TCP
+            if ridge_points(depth.reshape(PAD_POINTS), cosine.reshape(PAD_POINTS), width).any():
+                off_square = 0.0  # the pad bears on a ridge, square to it
+        angle = max(angle, max(0.0, off_square))
     return miss, angle

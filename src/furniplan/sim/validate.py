@@ -10,10 +10,10 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
 from furniplan.sim.arms import ur_geometry
-from furniplan.sim.convex import convex_pieces
+from furniplan.sim.convex import approximate_pieces, convex_pieces
 from furniplan.sim.physics import check_stability
 from furniplan.sim.replay import replay, touching_parts
-from furniplan.sim.report import Drift, ValidationReport
+from furniplan.sim.report import Collision, Drift, ValidationReport
 from furniplan.sim.timeline import Timeline
 
 
@@ -52,7 +52,7 @@ def validate_plan(
     if frame_note:
         notes.append(frame_note)
     geometry = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m, plan.tools)
-    pieces = _convex_pieces(assembly, notes)
+    pieces, inexact = _convex_pieces(assembly, notes)
     t0 = time.perf_counter()
     result = replay(
         plan,
@@ -62,6 +62,25 @@ def validate_plan(
         tolerance_m=tolerance_m,
         rotation_tolerance_deg=rotation_tolerance_deg,
     )
+    # A hull never hides a collision, but may report one that is not there: the
+    # parts colliding by their hulls are replayed again as close approximate pieces.
+    suspects = [
+        p for p in assembly.parts if p.name in inexact and _collides(p.name, result.collisions)
+    ]
+    if suspects:
+        for part in suspects:
+            deadline.check(f"the replay; the approximate pieces of {part.name!r}")
+            closer = approximate_pieces(part.mesh)
+            pieces[part.name] = closer.pieces
+            notes.append(f"part {part.name!r} collided by its hulls: replayed as {closer.note}")
+        result = replay(
+            plan,
+            assembly,
+            geometry,
+            pieces,
+            tolerance_m=tolerance_m,
+            rotation_tolerance_deg=rotation_tolerance_deg,
+        )
     replay_time = time.perf_counter() - t0
     unstable: tuple[Drift, ...] = ()
     physics_time = 0.0
@@ -115,14 +134,25 @@ def _nothing_to_replay(plan: Plan) -> ValidationReport:
     )
 
 
-def _convex_pieces(assembly: Assembly, notes: list[str]) -> dict[str, tuple[trimesh.Trimesh, ...]]:
-    """Each part's convex pieces, as MuJoCo collides it; a note per part that is not convex."""
+def _collides(name: str, collisions: tuple[Collision, ...]) -> bool:
+    label = f"part {name!r}"
+    return any(label in (c.body_a, c.body_b) for c in collisions)
+
+
+def _convex_pieces(
+    assembly: Assembly, notes: list[str]
+) -> tuple[dict[str, tuple[trimesh.Trimesh, ...]], set[str]]:
+    """Each part's convex pieces, as MuJoCo collides it, and the parts some of whose
+    pieces are hulls of closed non-convex regions; a note per part that is not convex."""
     pieces: dict[str, tuple[trimesh.Trimesh, ...]] = {}
+    inexact: set[str] = set()
     for part in assembly.parts:
         deadline.check(f"convex pieces of {len(pieces)} of {len(assembly.parts)} parts")
         cp = convex_pieces(part.mesh)
         pieces[part.name] = cp.pieces
+        if not cp.exact and part.mesh.is_watertight:
+            inexact.add(part.name)
         if len(cp.pieces) > 1 or not cp.exact:
             how = f"{len(cp.pieces)} convex pieces" + ("" if cp.exact else f"; {cp.note}")
             notes.append(f"part {part.name!r} is not convex: collides as {how}")
-    return pieces
+    return pieces, inexact
