@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from functools import partial
 
 import trimesh
 
@@ -54,33 +55,22 @@ def validate_plan(
     geometry = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m, plan.tools)
     pieces, inexact = _convex_pieces(assembly, notes)
     t0 = time.perf_counter()
-    result = replay(
-        plan,
-        assembly,
-        geometry,
-        pieces,
-        tolerance_m=tolerance_m,
-        rotation_tolerance_deg=rotation_tolerance_deg,
-    )
-    # A hull never hides a collision, but may report one that is not there: the
-    # parts colliding by their hulls are replayed again as close approximate pieces.
+    run = partial(replay, plan, assembly, geometry, tolerance_m=tolerance_m,
+                  rotation_tolerance_deg=rotation_tolerance_deg)  # fmt: skip
+    result = run(pieces)
+    # Hulls (and CoACD's pieces, hulls of parts of the mesh) cover the part, so
+    # they never hide a collision, but a hull may report one that is not there:
+    # the parts colliding by their hulls are replayed again as close pieces.
     suspects = [
         p for p in assembly.parts if p.name in inexact and _collides(p.name, result.collisions)
     ]
+    for part in suspects:
+        deadline.check(f"the replay; the approximate pieces of {part.name!r}")
+        closer = approximate_pieces(part.mesh)
+        pieces[part.name] = closer.pieces
+        notes.append(f"part {part.name!r} collided by its hulls: replayed as {closer.note}")
     if suspects:
-        for part in suspects:
-            deadline.check(f"the replay; the approximate pieces of {part.name!r}")
-            closer = approximate_pieces(part.mesh)
-            pieces[part.name] = closer.pieces
-            notes.append(f"part {part.name!r} collided by its hulls: replayed as {closer.note}")
-        result = replay(
-            plan,
-            assembly,
-            geometry,
-            pieces,
-            tolerance_m=tolerance_m,
-            rotation_tolerance_deg=rotation_tolerance_deg,
-        )
+        result = run(pieces)
     replay_time = time.perf_counter() - t0
     unstable: tuple[Drift, ...] = ()
     physics_time = 0.0
