@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 from checkers.disassembly import check_disassembly
 from fixtures_geometry import (
     assembly_from_meshes,
@@ -184,6 +185,24 @@ def test_checker_catches_a_path_ending_inside_the_assembly(boxed):
     moves[1] = [(0.0, 0.0, 0.001)]
     errors = check_disassembly(boxed, _plan(boxed, BOXED_ORDER, moves), TOL)
     assert len(errors) == 1 and "'block'" in errors[0] and "ends inside" in errors[0]
+
+
+def test_checker_accepts_a_slanted_bar_ending_beside_the_remaining_box():
+    """A bar lying square to a cube's diagonal, slid off past its corner: its own bounds
+    still overlap the cube's, but the bar itself is clear of them."""
+    bar = box_between((-0.06, -0.005, 0.1), (0.06, 0.005, 0.11))
+    bar.apply_transform(trimesh.transformations.rotation_matrix(-np.pi / 4, [0, 0, 1]))
+    bar.apply_translation((0.05, 0.05, 0.0))
+    pair = assembly_from_meshes("slanted", {"cube": box_between((0, 0, 0), (0.1, 0.1, 0.1)),
+                                            "bar": bar})  # fmt: skip
+    off = [(0.0, 0.0, 0.002), (0.09, 0.09, 0.0), (0.0, 0.0, -0.05)]
+    plan = _plan(pair, ["bar", "cube"], [off, UP])
+    # Ending 40 mm below the cube's top, beside its corner (x + y > 0.2 m).
+    assert check_disassembly(pair, plan, TOL) == []
+    inside = _plan(pair, ["bar", "cube"], [[(0.0, 0.0, 0.002), (0.03, 0.03, 0.0),
+                                            (0.0, 0.0, -0.05)], UP])  # fmt: skip
+    errors = check_disassembly(pair, inside, TOL)
+    assert errors and "'bar'" in errors[0]
 
 
 def test_checker_samples_rotation_between_poses():
