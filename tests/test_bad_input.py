@@ -347,6 +347,20 @@ def test_fuzz_damaged_valid_files(kind, cut, flips):
     _load_or_blueprint_error(bytes(data), kind.split(".")[-1])
 
 
+@pytest.mark.parametrize("flips", [[(0.875, 11)], [(0.75, 10)]])
+def test_damaged_obj_files_the_fuzzing_found_are_refused_naming_the_file(tmp_path, flips):
+    """A vertical tab inside a number, a line break inside a vertex: trimesh reads
+    triangles its vertex merge cannot hash, or of the wrong shape."""
+    data = bytearray(_VALID["obj"][: int(len(_VALID["obj"]) * 0.875)])
+    for where, value in flips:
+        data[int(where * (len(data) - 1))] = value
+    path = tmp_path / "shelf.obj"
+    path.write_bytes(bytes(data))
+    with pytest.raises(BlueprintError) as err:
+        load_assembly(path)
+    assert "shelf.obj" in str(err.value) and "damaged" in str(err.value)
+
+
 def test_absurd_coordinates(tmp_path):
     triangles = box_mesh(*BOX).triangles * 1e30
     path = binary_stl(tmp_path / "huge.stl", triangles)

@@ -51,11 +51,20 @@ def check_mesh(mesh: trimesh.Trimesh, label: str) -> tuple[trimesh.Trimesh, tupl
             "the file is probably corrupt. Re-export the part."
         )
     clean = mesh.copy()
-    clean.merge_vertices()
-    size = float(np.ptp(clean.vertices, axis=0).max())
-    keep = np.asarray(
-        clean.nondegenerate_faces(height=DEGENERATE_HEIGHT_FRACTION * max(size, 1e-300)), dtype=bool
-    )
+    try:
+        clean.merge_vertices()
+        size = float(np.ptp(clean.vertices, axis=0).max())
+        keep = np.asarray(
+            clean.nondegenerate_faces(height=DEGENERATE_HEIGHT_FRACTION * max(size, 1e-300)),
+            dtype=bool,
+        )
+    except (ValueError, OverflowError, IndexError) as err:
+        # What a damaged file's reader let through (triangles of the wrong shape,
+        # numbers the vertex merge cannot hash) is no mesh to plan with.
+        raise BlueprintError(
+            f"{label}: the triangles cannot be read as a mesh ({err}); the file is probably "
+            "damaged. Re-export the part."
+        ) from err
     removed = int((~keep).sum())
     warnings: tuple[str, ...] = ()
     if removed == len(keep):
