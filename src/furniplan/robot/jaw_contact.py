@@ -22,16 +22,16 @@ from furniplan.robot.jaw_pads import (
     PAD_COMPLIANCE_M,
     PAD_POINTS,
     max_slant_deg,
+    pad_offsets,
     ridge_points,
 )
 from furniplan.robot.jaw_rays import first_hits, segment_first_hits
 from furniplan.robot.tool import ParallelJawTool
 
 PAD_GRID = 3  # pad points per side checked on the part, per direction
-PATCH_GRID = PAD_POINTS  # pad points across (TCP y) and along (TCP z) each pad, contact patch
 OFF_M = 5e-4  # a pad's first contact this far inside the width gripped meets another face
 
-__all__ = ["MIN_OVERLAP_M", "PATCH_GRID", "PadPatches", "pad_cover", "pad_patches",
+__all__ = ["MIN_OVERLAP_M", "PadPatches", "pad_cover", "pad_patches",
            "square_at_tcp", "torsion_lever"]  # fmt: skip
 
 
@@ -125,7 +125,7 @@ def pad_patches(
     wide, hold the part (``PadPatches``).
 
     Each pad closes from the jaws' opening towards the TCP along the grasp axis; a
-    grid of points over its face (``PATCH_GRID``, each a cell's centre) meets the
+    grid of points over its face (``PAD_POINTS``, each a cell's centre) meets the
     part where it first does from outside (a bore or pocket between the pads is
     never touched). A pad point that starts inside the part is a miss. The pad
     stops at its first contact and gives by the pads' compliance
@@ -150,7 +150,7 @@ def pad_patches(
     facet's width is no contact) and at most half the width gripped
     (``torsion_lever`` says why)."""
     n = len(T)
-    off = _patch_offsets(tool)
+    off = pad_offsets(tool.pad_width_m, tool.pad_length_m)
     half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
     touch, depth, facing, inside = _close_pads(mesh, tool, T, half, off)
     depth = np.where(touch, depth, -np.inf)
@@ -170,7 +170,7 @@ def pad_patches(
     out = PadPatches(np.zeros(n, dtype=bool), np.zeros((n, 3)), np.zeros(n), np.zeros(n),
                      np.zeros(n, dtype=bool), np.zeros(n, dtype=bool), slant, ())  # fmt: skip
     both = bears[0] & bears[1]
-    grid = (2, *PATCH_GRID)
+    grid = (2, *PAD_POINTS)
     # The line is where a pad bears (the rows beside it, in the patch or not, touch
     # the part farther off), or its whole patch where it bears nowhere (a facet
     # between two rows of points: the shifted retry of ``jaw_search``).
@@ -198,7 +198,7 @@ def _ridges(
     out = np.zeros(depth.shape, dtype=bool)
     for side, i in zip(*np.nonzero(patch.any(axis=2) & ~bears.any(axis=2)), strict=True):
         out[side, i] = ridge_points(
-            depth[side, i].reshape(PATCH_GRID), facing[side, i].reshape(PATCH_GRID), float(w[i])
+            depth[side, i].reshape(PAD_POINTS), facing[side, i].reshape(PAD_POINTS), float(w[i])
         ).ravel()
     return out
 
@@ -255,7 +255,7 @@ def _summarise(
     """One grasp's contact: its span, centre and torsion radius written into ``out``
     at ``i``, and whether the pads hold there (``out.curved`` known). both: (k,) the
     pad points both pads touch."""
-    ny, nz = PATCH_GRID
+    ny, nz = PAD_POINTS
     cell, pitch = tool.pad_length_m / nz, tool.pad_width_m / ny
     pts = off[both]
     rows = np.unique(np.round(pts[:, 1] / cell, 3))
@@ -302,15 +302,6 @@ def torsion_lever(
     d = centre - part_centroid
     about_axis = np.linalg.norm(np.cross(d, axis), axis=1)
     return np.where(line, np.linalg.norm(d, axis=1), about_axis)
-
-
-def _patch_offsets(tool: ParallelJawTool) -> NDArray[np.float64]:
-    """(k, 2) the pad points of ``PATCH_GRID``, each a cell's centre: (TCP y, TCP z)."""
-    ny, nz = PATCH_GRID
-    gy = ((np.arange(ny) + 0.5) / ny - 0.5) * tool.pad_width_m
-    gz = ((np.arange(nz) + 0.5) / nz - 0.5) * tool.pad_length_m
-    YY, ZZ = np.meshgrid(gy, gz, indexing="ij")
-    return np.stack([YY.ravel(), ZZ.ravel()], axis=1)
 
 
 def _close_pads(

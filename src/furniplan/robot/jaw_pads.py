@@ -37,6 +37,17 @@ MIN_OVERLAP_M = 0.008  # a fingertip grasp's pads cover the faces this far along
 PAD_POINTS = (5, 24)
 
 
+def pad_offsets(width_m: float, length_m: float) -> NDArray[np.float64]:
+    """(k, 2) the ``PAD_POINTS`` of a pad ``width_m`` × ``length_m``, each a cell's
+    centre, as (TCP y, TCP z), across then along: ``reshape(PAD_POINTS)`` gives
+    the (across, along) grid."""
+    ny, nz = PAD_POINTS
+    gy = ((np.arange(ny) + 0.5) / ny - 0.5) * width_m
+    gz = ((np.arange(nz) + 0.5) / nz - 0.5) * length_m
+    YY, ZZ = np.meshgrid(gy, gz, indexing="ij")
+    return np.stack([YY.ravel(), ZZ.ravel()], axis=1)
+
+
 def max_slant_deg(patch_m: float = MIN_OVERLAP_M) -> float:
     """The largest angle (degrees) between the grasp axis and a face's normal at
     which the face still bears on a pad over a patch ``patch_m`` long."""

@@ -25,13 +25,13 @@ from furniplan import deadline
 from furniplan.geometry.part import Part
 from furniplan.robot.jaw_clearance import SelfClearance
 from furniplan.robot.jaw_contact import (
-    PATCH_GRID,
     PadPatches,
     pad_cover,
     pad_patches,
     torsion_lever,
 )
 from furniplan.robot.jaw_friction import Friction, holds, slant_grip_n, torque_limit, weight_n
+from furniplan.robot.jaw_pads import PAD_POINTS
 from furniplan.robot.jaw_pairs import antipodal_pairs, frames_about, spread
 from furniplan.robot.jaw_rays import first_hits
 from furniplan.robot.jaw_slides import edge_shift, tip_shift
@@ -313,7 +313,7 @@ class _PairRounds:
         out += [(k[0], k[1], k[2], float(lp), k[4])
                 for k, ok, lp in zip(kept, res.ok, self._levers(kept, res), strict=True)
                 if ok]  # fmt: skip
-        half_row = 0.5 * self.tool.pad_length_m / PATCH_GRID[1]
+        half_row = 0.5 * self.tool.pad_length_m / PAD_POINTS[1]
         shifted = self._shifted([k for k, c in zip(failed, curved, strict=True) if c], half_row)
         index = [j for j, c in enumerate(curved) if c]
         # Why each failed grasp fails: its shifted frame's reason where that was tried.

@@ -14,7 +14,13 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from furniplan.robot.jaw_pads import PAD_COMPLIANCE_M, PAD_POINTS, max_slant_deg, ridge_points
+from furniplan.robot.jaw_pads import (
+    PAD_COMPLIANCE_M,
+    PAD_POINTS,
+    max_slant_deg,
+    pad_offsets,
+    ridge_points,
+)
 
 
 def pose_error(T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> tuple[float, float]:
@@ -60,20 +66,12 @@ def jaws_on_surface(
     part of its face (its tips on a part thinner than the pads)."""
     x, y, z, c = T_part_tcp[:3, 0], T_part_tcp[:3, 1], T_part_tcp[:3, 2], T_part_tcp[:3, 3]
     half = 0.5 * opening_m
-    if pad_m is None:
-        offsets = [(0.0, 0.0)]
-    else:
-        ny, nz = PAD_POINTS
-        offsets = [
-            (((i + 0.5) / ny - 0.5) * pad_m[0], ((j + 0.5) / nz - 0.5) * pad_m[1])
-            for i in range(ny)
-            for j in range(nz)
-        ]
+    offsets = np.zeros((1, 2)) if pad_m is None else pad_offsets(*pad_m)
     miss, angle = 0.0, 0.0
     for d in (x, -x):
         # Each pad point's first contact (distance from the TCP plane) and its face's cos.
         depth, cosine = np.full(len(offsets), -np.inf), np.ones(len(offsets))
-        points = np.array([c + dy * y + dz * z for dy, dz in offsets])
+        points = c + offsets[:, :1] * y + offsets[:, 1:] * z
         rays = np.broadcast_to(d, points.shape)
         hit, ray, tri = mesh.ray.intersects_location(points, rays, multiple_hits=True)
         ray = np.asarray(ray, dtype=np.int64)
