@@ -28,14 +28,15 @@ from pathlib import Path
 
 import numpy as np
 
-from furniplan.assembly import context
-from furniplan.assembly.context import PlanContext
-from furniplan.assembly.part_shapes import Carried
+from furniplan.assembly import arm_motion
+from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.planner import plan_two_arm_assembly
-from furniplan.assembly.scene import ArmScene
+from furniplan.assembly.problem import Problem
+from furniplan.assembly.scene import ArmScene, CheckSettings, Held, Layout
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import FurniplanError
+from furniplan.geometry.contacts import analyse_contacts
 from furniplan.plan import Plan
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly
@@ -65,7 +66,7 @@ def _rrt_totals() -> Iterator[dict[str, float]]:
     """Seconds and checks of the RRT-Connect queries run inside, summed from their
     ``MotionResult`` (the joint-path function the arm level calls, wrapped)."""
     totals = {"rrt_s": 0.0, "rrt_checks": 0.0}
-    query = context.plan_joint_path
+    query = arm_motion.plan_joint_path
 
     def counted(*args, **kwargs):
         result = query(*args, **kwargs)
@@ -74,11 +75,11 @@ def _rrt_totals() -> Iterator[dict[str, float]]:
             totals["rrt_checks"] += result.checks
         return result
 
-    context.plan_joint_path = counted
+    arm_motion.plan_joint_path = counted
     try:
         yield totals
     finally:
-        context.plan_joint_path = query
+        arm_motion.plan_joint_path = query
 
 
 def _plan(name: str, config: PlanConfig) -> tuple[str, float, Plan | None, dict]:
@@ -137,22 +138,23 @@ def ten_parts(plan: Plan | None) -> None:
     order = sequence.assembly_order
     last = order[-1]
     placed = {n: sequence.finishing_path(n)[-1] for n in order[:-1]}
-    ctx = PlanContext(assembly, sequence, default_workcell(), config)
+    contacts = analyse_contacts(assembly, config.tolerances)
+    motion = ArmMotion(Problem.build(assembly, contacts, sequence, default_workcell(), config))
+    problem = motion.problem
     rng = np.random.default_rng(0)
     if plan is not None:
         qs = np.concatenate([s.q for step in plan.steps for s in step.segments if s.arm == "A"])
     else:
         qs = rng.uniform(-np.pi, np.pi, size=(2000, 6))
     grasp = np.eye(4)
-    grasp[2, 3] = ctx.shapes[last].radius_m
+    grasp[2, 3] = problem.shapes[last].radius_m
     print(f"\nten parts: {len(placed)} placed, {last!r} carried, {len(qs)} configurations")
     print(f"{'mode':<6} {'one by one us':>14} {'batched us':>11} {'exact/mode':>10}")
     times = {}
     for mode in ("exact", "fast"):
-        scene = ArmScene(
-            ctx.arms["A"], ctx.arms["B"], ctx.workcell.home("B"), ctx.shapes, placed,
-            carried=Carried(ctx.shapes[last], grasp), carried_free=True, validity=mode,
-        )  # fmt: skip
+        layout = Layout(problem.workcell.home("B"), placed, held=Held(last, grasp, free=True))
+        settings = CheckSettings(motion.stats.counters, validity=mode)
+        scene = ArmScene(motion.arms["A"], motion.arms["B"], problem.shapes, layout, settings)
         scene(qs[0])
         t0 = time.perf_counter()
         verdicts = [scene(q) for q in qs]

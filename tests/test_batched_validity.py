@@ -21,8 +21,8 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from furniplan.assembly.part_shapes import Carried, part_shapes
-from furniplan.assembly.scene import ArmScene
+from furniplan.assembly.part_shapes import part_shapes
+from furniplan.assembly.scene import ArmScene, CheckSettings, Counters, Held, Layout
 from furniplan.blueprint import load_assembly
 from furniplan.motion import primitives as P
 from furniplan.motion.convex_bound import convex_bound
@@ -79,20 +79,25 @@ def test_fast_validity_gives_the_exact_verdict(seed, name, tool, carry, coarse):
     names = [p.name for p in assembly.parts]
     placed = {n: assembly.part(n).T_world_part for n in names if rng.uniform() < 0.7}
     touching = tuple(n for n in placed if rng.uniform() < 0.2)
-    carried = None
+    held = None
     if carry:
-        held = names[rng.integers(len(names))]
-        placed.pop(held, None)
+        name = names[rng.integers(len(names))]
+        placed.pop(name, None)
         T_tcp_part = np.eye(4)
         T_tcp_part[:3, :3] = Rotation.from_rotvec(rng.normal(size=3)).as_matrix()
-        T_tcp_part[:3, 3] = rng.uniform(-0.05, 0.05, 3) + [0.0, 0.0, shapes[held].radius_m]
-        carried = Carried(shapes[held], T_tcp_part)
+        T_tcp_part[:3, 3] = rng.uniform(-0.05, 0.05, 3) + [0.0, 0.0, shapes[name].radius_m]
+        held = Held(name, T_tcp_part)
     q_other = rng.uniform(-np.pi, np.pi, 6)
     q_other[2] = rng.uniform(-np.pi, np.pi)
-    kwargs = dict(touching=touching, carried=carried, carried_free=carry and rng.uniform() < 0.7,
-                  floor_z=-1e-4, margin_m=0.015 if coarse else 0.0)  # fmt: skip
-    fast = ArmScene(models["A"], models["B"], q_other, shapes, placed, **kwargs)
-    exact = ArmScene(models["A"], models["B"], q_other, shapes, placed, validity="exact", **kwargs)
+    if held is not None and rng.uniform() < 0.7:
+        held = Held(held.part, held.T_tcp_part, free=True)
+    layout = Layout(q_other, placed, touching, held)
+    counters = Counters()
+    margin = 0.015 if coarse else 0.0
+    settings = CheckSettings(counters, floor_z=-1e-4, margin_m=margin)
+    fast = ArmScene(models["A"], models["B"], shapes, layout, settings)
+    exact_settings = CheckSettings(counters, floor_z=-1e-4, margin_m=margin, validity="exact")
+    exact = ArmScene(models["A"], models["B"], shapes, layout, exact_settings)
 
     qs = list(rng.uniform(-np.pi, np.pi, size=(40, 6)))
     qs += _near_parts(rng, assembly, cell.kinematics("A"), 80)

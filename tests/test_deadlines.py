@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from furniplan import deadline
-from furniplan.assembly import planner as arm_planner
-from furniplan.assembly.failures import OrderFailed
+from furniplan.assembly import orchestrator
+from furniplan.assembly.outcome import Failure, Status, refusal
+from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
@@ -61,19 +62,21 @@ def test_arm_planning_past_its_deadline_is_a_timeout(box):
     assembly, contacts, sequence = box
     deadline.start(1e-3)
     with pytest.raises(PlanningTimeout) as e:
-        arm_planner.plan_two_arm_assembly(assembly, sequence, contacts=contacts)
+        plan_two_arm_assembly(assembly, sequence, contacts=contacts)
     assert not isinstance(e.value, NoPlanPossible)
+
+
+# The orchestrator decides from the statuses its planners return: an order whose
+# every attempt failed for a proven cause, its step 2 the one that failed.
+def _order_fails(*args, **kwargs) -> Failure:
+    return refusal("step 2 (placing part 'left') failed: no grasp", False, step=1)
 
 
 def test_a_failed_order_with_no_time_left_is_a_timeout_listing_it(box, monkeypatch):
     assembly, contacts, sequence = box
-
-    def fails(*args, **kwargs):
-        raise OrderFailed("step 2 (placing part 'left') failed: no grasp", 1)
-
-    monkeypatch.setattr(arm_planner, "_plan_order", fails)
+    monkeypatch.setattr(orchestrator, "plan_attempts", _order_fails)
     with pytest.raises(PlanningTimeout) as e:
-        arm_planner.plan_two_arm_assembly(
+        plan_two_arm_assembly(
             assembly, sequence, config=PlanConfig(timeout_s=1e-9), contacts=contacts
         )
     assert "order 1: step 2 (placing part 'left') failed" in str(e.value)
@@ -82,32 +85,27 @@ def test_a_failed_order_with_no_time_left_is_a_timeout_listing_it(box, monkeypat
 def test_a_resequence_that_times_out_is_a_timeout_not_a_proof(box, monkeypatch):
     assembly, contacts, sequence = box
 
-    def fails(*args, **kwargs):
-        raise OrderFailed("step 2 failed: no grasp", 1)
-
     def slow(*args, **kwargs):
         raise PlanningTimeout("no plan found in 1 s; not proven impossible")
 
-    monkeypatch.setattr(arm_planner, "_plan_order", fails)
-    monkeypatch.setattr(arm_planner, "plan_disassembly", slow)
+    monkeypatch.setattr(orchestrator, "plan_attempts", _order_fails)
+    monkeypatch.setattr(orchestrator, "plan_disassembly", slow)
     with pytest.raises(PlanningTimeout) as e:
-        arm_planner.plan_two_arm_assembly(assembly, sequence, contacts=contacts)
-    assert "order 1: step 2 failed" in str(e.value)
+        plan_two_arm_assembly(assembly, sequence, contacts=contacts)
+    assert not isinstance(e.value, BudgetExhausted)
+    assert "order 1: step 2 (placing part 'left') failed" in str(e.value)
 
 
 def test_a_resequence_that_proves_no_other_order_stays_a_proof(box, monkeypatch):
     assembly, contacts, sequence = box
 
-    def fails(*args, **kwargs):
-        raise OrderFailed("step 2 failed: no grasp", 1)
-
     def none_left(*args, **kwargs):
         raise NoPlanPossible("no disassembly found")
 
-    monkeypatch.setattr(arm_planner, "_plan_order", fails)
-    monkeypatch.setattr(arm_planner, "plan_disassembly", none_left)
+    monkeypatch.setattr(orchestrator, "plan_attempts", _order_fails)
+    monkeypatch.setattr(orchestrator, "plan_disassembly", none_left)
     with pytest.raises(NoPlanPossible, match="no other assembly order"):
-        arm_planner.plan_two_arm_assembly(assembly, sequence, contacts=contacts)
+        plan_two_arm_assembly(assembly, sequence, contacts=contacts)
 
 
 def _cut_by_budget(*args, **kwargs):
@@ -121,17 +119,14 @@ def _cut_by_budget(*args, **kwargs):
 
 def test_a_resequence_cut_by_the_sampling_budget_stays_exit_3(box, monkeypatch):
     assembly, contacts, sequence = box
-
-    def fails(*args, **kwargs):
-        raise OrderFailed("step 2 failed: no grasp", 1)
-
-    monkeypatch.setattr(arm_planner, "_plan_order", fails)
-    monkeypatch.setattr(arm_planner, "plan_disassembly", _cut_by_budget)
+    monkeypatch.setattr(orchestrator, "plan_attempts", _order_fails)
+    monkeypatch.setattr(orchestrator, "plan_disassembly", _cut_by_budget)
     with pytest.raises(BudgetExhausted) as e:
-        arm_planner.plan_two_arm_assembly(assembly, sequence, contacts=contacts)
+        plan_two_arm_assembly(assembly, sequence, contacts=contacts)
     assert not isinstance(e.value, NoPlanPossible)
     text = str(e.value)
-    assert "order 1: step 2 failed" in text and "no other assembly order was found" in text
+    assert "order 1: step 2 (placing part 'left') failed" in text
+    assert "no other assembly order was found" in text
     assert "not proven impossible" in text and "time ran out" not in text
 
 
@@ -140,11 +135,11 @@ def test_another_pose_cut_by_the_sampling_budget_stays_exit_3(box, monkeypatch):
 
     assembly, contacts, sequence = box
 
-    def unreachable(*args, **kwargs):
-        raise NoPlanPossible("step 1: out of reach")
+    def unreachable(*args, **kwargs) -> Failure:
+        return Failure(Status.IMPOSSIBLE, "step 1: out of reach", "step 1: out of reach")
 
-    monkeypatch.setattr(arm_planner, "plan_two_arm_assembly", unreachable)
-    monkeypatch.setattr("furniplan.sequence.planner.plan_disassembly", _cut_by_budget)
+    monkeypatch.setattr(orchestrator, "plan_orders", unreachable)
+    monkeypatch.setattr(orchestrator, "plan_disassembly", _cut_by_budget)
     with pytest.raises(BudgetExhausted) as e:
         pipeline.plan_arms(assembly, sequence, PlanConfig(orientation="auto"), contacts)
     text = str(e.value)
@@ -156,14 +151,14 @@ def test_other_poses_left_untried_at_the_deadline_are_a_timeout(box, monkeypatch
 
     assembly, contacts, sequence = box
 
-    def unreachable(*args, **kwargs):
-        raise NoPlanPossible("step 1: out of reach")
+    def unreachable(*args, **kwargs) -> Failure:
+        return Failure(Status.IMPOSSIBLE, "step 1: out of reach", "step 1: out of reach")
 
     def slow(*args, **kwargs):
         raise PlanningTimeout("no plan found; not proven impossible")
 
-    monkeypatch.setattr(arm_planner, "plan_two_arm_assembly", unreachable)
-    monkeypatch.setattr("furniplan.sequence.planner.plan_disassembly", slow)
+    monkeypatch.setattr(orchestrator, "plan_orders", unreachable)
+    monkeypatch.setattr(orchestrator, "plan_disassembly", slow)
     config = PlanConfig(orientation="auto")
     with pytest.raises(PlanningTimeout) as e:
         pipeline.plan_arms(assembly, sequence, config, contacts)

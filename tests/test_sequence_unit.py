@@ -21,7 +21,7 @@ from furniplan.geometry.build import build_part
 from furniplan.geometry.collision import CollisionWorld
 from furniplan.motion.ompl_query import seed_for
 from furniplan.motion.part_path import rrt_connect
-from furniplan.sequence import format_no_plan, plan_disassembly
+from furniplan.sequence import Exclusions, format_no_plan, plan_disassembly
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.directions import candidate_directions, in_plane
 from furniplan.sequence.goals import clearing_distance, goal_direction, paper_goal
@@ -600,13 +600,13 @@ def test_auto_orientation_skips_the_poses_it_is_told_to():
     cfg = dataclasses.replace(PlanConfig(), rrt_time_s=0.2, orientation="auto")
     first = plan_disassembly(asm, cfg)
     try:
-        other = plan_disassembly(asm, cfg, skip_poses=[first.T_world_assembly])
+        other = plan_disassembly(asm, cfg, exclude=Exclusions(skip_poses=(first.T_world_assembly,)))
     except (NoPlanPossible, BudgetExhausted) as err:
         assert "resting poses left" in str(err)
     else:
         assert not np.allclose(other.T_world_assembly, first.T_world_assembly)
     with pytest.raises(NoPlanPossible, match="no other resting pose to plan in"):
-        plan_disassembly(asm, cfg, skip_poses=resting_poses(asm))
+        plan_disassembly(asm, cfg, exclude=Exclusions(skip_poses=tuple(resting_poses(asm))))
 
 
 def test_resting_poses_have_names():

@@ -14,10 +14,14 @@ from checkers.two_arm import check_two_arm_plan
 from conftest import write_stl_folder
 
 from furniplan.assembly.cartesian import follow, line_poses
+from furniplan.assembly.graspable import workcell_for
+from furniplan.assembly.orchestrator import ArmRequest, plan_attempts, plan_orders
+from furniplan.assembly.outcome import Failure, Status, error_of, refusal
 from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.assembly.timing import time_path, time_tool_line, time_waypoints
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
+from furniplan.deadline import Termination
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.io.plan_json import plan_from_dict, plan_to_dict
 from furniplan.models import write_model
@@ -256,9 +260,11 @@ def test_no_grasp_in_any_order_goes_back_to_the_sequence_planner(tmp_path):
     with pytest.raises(NoPlanPossible) as err:
         plan_two_arm_assembly(assembly, dp)
     assert "no tool grasps part 'rod' even with nothing else placed" in err.value.reason
-    with pytest.raises(NoPlanPossible) as err:
-        plan_two_arm_assembly(assembly, dp, check_tools=False)
-    reason = err.value.reason
+    # Without it, the orchestrator tries every order.
+    request = ArmRequest(assembly, None, PlanConfig(), workcell_for(PlanConfig()))
+    failed = plan_orders(request, dp, Termination.within(60.0))
+    assert isinstance(failed, Failure) and failed.status is Status.IMPOSSIBLE
+    reason = failed.summary
     assert "part 'rod'" in reason and "order 2:" in reason
     assert "no other assembly order" in reason
 
@@ -316,12 +322,28 @@ def test_reach_report_refuses_a_part_that_can_wait_nowhere_within_reach(tmp_path
     assert sampled.value.part == "block_a" and sampled.value.phase == "planning both arms"
 
 
-def test_a_long_run_of_failed_orders_is_summarised():
-    from furniplan.assembly.planner import _orders_text
+def test_a_long_run_of_failed_orders_is_summarised(monkeypatch):
+    from furniplan.assembly import orchestrator
 
-    text = _orders_text([f"order {i}: step 2 failed" for i in range(1, 6)])
-    assert "order 3:" in text and "order 4:" not in text
-    assert text.endswith("and 2 more orders failed")
+    assembly = load_assembly(EXAMPLES / "box", units="mm")
+    dp = plan_disassembly(assembly, PlanConfig())
+    orders = iter([dp] * 4)
+
+    def next_order(*args, **kwargs):
+        found = next(orders, None)
+        if found is None:
+            raise NoPlanPossible("none left")
+        return found
+
+    monkeypatch.setattr(
+        orchestrator, "plan_attempts", lambda *a: refusal("step 2 failed", False, 1)
+    )
+    monkeypatch.setattr(orchestrator, "plan_disassembly", next_order)
+    request = ArmRequest(assembly, None, PlanConfig(), workcell_for(PlanConfig()))
+    failed = plan_orders(request, dp, Termination.within(60.0))
+    assert isinstance(failed, Failure)
+    assert "order 3:" in failed.summary and "order 4:" not in failed.summary
+    assert "and 2 more orders failed; no other assembly order" in failed.summary
 
 
 def test_a_part_held_only_near_the_floor_is_refused_whatever_the_order(tmp_path):
@@ -382,10 +404,12 @@ def test_a_search_cut_by_its_sampling_budget_is_not_reported_as_a_proof():
     assembly = load_assembly(EXAMPLES / "box", units="mm")
     config = PlanConfig(rrt_time_s=1e-4)
     dp = plan_disassembly(assembly, config)
-    with pytest.raises(BudgetExhausted) as err:
-        plan_two_arm_assembly(assembly, dp, config=config, resequence=False)
-    assert not isinstance(err.value, NoPlanPossible)
-    assert "not proven impossible" in str(err.value) and "sampling budget" in str(err.value)
+    request = ArmRequest(assembly, None, config, workcell_for(config))
+    failed = plan_attempts(request, dp, Termination.within(300.0))
+    assert isinstance(failed, Failure) and failed.status is Status.BUDGET
+    err = error_of(failed)
+    assert isinstance(err, BudgetExhausted) and not isinstance(err, NoPlanPossible)
+    assert "not proven impossible" in str(err) and "sampling budget" in str(err)
 
 
 def test_the_checker_applies_the_plan_s_recorded_turn_itself():

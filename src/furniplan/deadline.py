@@ -122,6 +122,44 @@ def deadline_for(timeout_s: float) -> float:
     return own if _current is None else min(own, _current.at_s)
 
 
+@dataclass(frozen=True)
+class Termination:
+    """When a planner must stop, as one value (OMPL's ``PlannerTerminationCondition``).
+
+    at_s: the ``time.monotonic()`` value to stop at: the earlier of the planner's own
+        limit and the command's deadline.
+    timeout_s: the user's limit that a timeout message names (the command's when
+        there is one).
+    budget_checks: the work the planner may do, in validity checks counted from its
+        start (None: no bound); work, not seconds, so the answer is the same on a
+        loaded machine.
+    """
+
+    at_s: float
+    timeout_s: float
+    budget_checks: int | None = None
+
+    @classmethod
+    def within(cls, timeout_s: float, budget_checks: int | None = None) -> Termination:
+        """Stop after ``timeout_s`` from now, or at the command's deadline if sooner."""
+        limit = timeout_s if _current is None else _current.timeout_s
+        return cls(deadline_for(timeout_s), limit, budget_checks)
+
+    def passed(self) -> bool:
+        return time.monotonic() > self.at_s
+
+    def left_s(self) -> float:
+        return self.at_s - time.monotonic()
+
+    def over_budget(self, checks: int) -> bool:
+        """Whether ``checks`` validity checks use up the work budget."""
+        return self.budget_checks is not None and checks >= self.budget_checks
+
+    def timeout(self, tried: str = "") -> PlanningTimeout:
+        """The ``PlanningTimeout`` of this termination, naming what was tried."""
+        return timeout_error(self.timeout_s, tried)
+
+
 def current_phase() -> str:
     return _phases[-1] if _phases else "planning"
 

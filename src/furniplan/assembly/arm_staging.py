@@ -10,24 +10,30 @@ from functools import partial
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.assembly.context import PRE_GRASP_M, PlanContext
+from furniplan.assembly.arm_motion import ArmMotion
+from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.failures import StagingFailed
+from furniplan.assembly.problem import Problem
 from furniplan.assembly.staging import stage_parts, staging_height_problem
 from furniplan.assembly.staging_limits import StagingLimits
+from furniplan.assembly.tool_moves import PRE_GRASP_M
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool, VacuumTool
 
 
-def staging_problem(ctx: PlanContext, name: str, arm: str, grasp: Grasp) -> str | None:
+def staging_problem(problem: Problem, name: str, arm: str, grasp: Grasp) -> str | None:
     """Why part ``name`` cannot wait for ``arm`` lying grasp face up, or None."""
     return staging_height_problem(
-        ctx.assembly.part(name), grasp, ctx.workcell.mount(arm).T_world_base, limits_for(ctx, arm)
+        problem.assembly.part(name),
+        grasp,
+        problem.workcell.mount(arm).T_world_base,
+        limits_for(problem, arm),
     )
 
 
-def limits_for(ctx: PlanContext, arm: str) -> StagingLimits:
+def limits_for(problem: Problem, arm: str) -> StagingLimits:
     """Where ``arm`` can pick a part up from the floor: its reach, its tool."""
-    wc = ctx.workcell
+    wc = problem.workcell
     tool = wc.tool_of(arm)
     # Parallel jaws reach below the TCP to their fingertips: those stay off the floor.
     below = 0.5 * tool.pad_length_m if isinstance(tool, ParallelJawTool) else 0.0
@@ -42,7 +48,8 @@ def limits_for(ctx: PlanContext, arm: str) -> StagingLimits:
 
 
 def stage_for(
-    ctx: PlanContext,
+    motion: ArmMotion,
+    caches: PlanCaches,
     arms: Mapping[str, str],
     grasps: Mapping[str, Grasp],
 ) -> dict[str, NDArray[np.float64]]:
@@ -51,45 +58,45 @@ def stage_for(
     key = repr(sorted(arms.items())).encode() + b"".join(
         grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
     )
-    known = ctx.staging_cache.get(key)
+    known = caches.staging.get(key)
     if known is None:
         try:
-            known = ctx.staging_cache[key] = _stage_parts(ctx, arms, grasps)
+            known = caches.staging[key] = _stage_parts(motion, arms, grasps)
         except StagingFailed as err:
-            known = ctx.staging_cache[key] = err
+            known = caches.staging[key] = err
     if isinstance(known, Exception):
         raise known
     return dict(known)
 
 
 def _stage_parts(
-    ctx: PlanContext,
+    motion: ArmMotion,
     arms: Mapping[str, str],
     grasps: Mapping[str, Grasp],
 ) -> dict[str, NDArray[np.float64]]:
-    wc = ctx.workcell
-    order = ctx.plan.assembly_order
+    problem = motion.problem
+    wc = problem.workcell
     return stage_parts(
-        ctx.assembly,
-        order,
+        problem.assembly,
+        problem.order,
         arms,
         grasps,
         {a: wc.mount(a).T_world_base for a in wc.arm_names},
-        limits={a: limits_for(ctx, a) for a in wc.arm_names},
-        reachable=partial(_picks_up, ctx),
-        disassembly=ctx.plan,
+        limits={a: limits_for(problem, a) for a in wc.arm_names},
+        reachable=partial(_picks_up, motion),
+        disassembly=problem.sequence,
     )
 
 
-def _picks_up(ctx: PlanContext, arm: str, T_world_tcp: NDArray[np.float64], grasp: Grasp) -> bool:
+def _picks_up(motion: ArmMotion, arm: str, T_world_tcp: NDArray[np.float64], grasp: Grasp) -> bool:
     """Whether ``arm`` reaches the grasp at ``T_world_tcp`` free of the floor and itself,
     and on the same IK branch the pre-grasp point before it and the point above it."""
-    kin = ctx.kin[arm]
+    kin = motion.problem.kin[arm]
     T_pre = T_world_tcp.copy()
     T_pre[:3, 3] -= PRE_GRASP_M * T_world_tcp[:3, 2]
     T_up = T_world_tcp.copy()
     T_up[2, 3] += PRE_GRASP_M
-    coll = ctx.arm_model(arm, grasp.width_m)
+    coll = motion.arm_model(arm, grasp.width_m)
     for sol in kin.ik(T_world_tcp):
         if coll.hits_floor(sol.q) or coll.self_collides(sol.q):
             continue

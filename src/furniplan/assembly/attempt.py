@@ -6,49 +6,67 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
+from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.arm_staging import stage_for
+from furniplan.assembly.arm_state import ArmState
+from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.choices import Choices, arms_for
-from furniplan.assembly.context import ArmState, PlanContext
 from furniplan.assembly.failures import PlacementFailed, StagingFailed, StepFailed
 from furniplan.assembly.grasp_choice import GraspChoice
 from furniplan.assembly.next_arm import NextArm, next_arm_paths
 from furniplan.assembly.placement import place_part
 from furniplan.assembly.step_cache import StepCache
+from furniplan.assembly.step_input import StepInput
 from furniplan.plan import Event, Step
 from furniplan.robot.grasp import Grasp
 
 _LOG = logging.getLogger(__name__)
 
 
-def _next_arm(ctx: PlanContext, grasps: GraspChoice, name: str, arm: str) -> NextArm:
+@dataclass(frozen=True, eq=False)
+class Attempt:
+    """What an attempt plans with: the motion service, the order's caches, the grasps
+    and the placements made before (``steps``)."""
+
+    motion: ArmMotion
+    caches: PlanCaches
+    grasps: GraspChoice
+    steps: StepCache
+
+
+def _next_arm(run: Attempt, name: str, arm: str) -> NextArm:
     """The ways ``arm`` brings part ``name`` home with its usable grasps, the best
     first (not the attempt's choice: a placement then does not depend on the next
     step's grasp, and a restart that changes only that grasp reuses it)."""
-    return next_arm_paths(ctx, name, arm, grasps.usable(name, arm))
+    return next_arm_paths(run.motion, run.caches, name, arm, run.grasps.usable(name, arm))
 
 
 def attempt(
-    ctx: PlanContext,
-    grasps: GraspChoice,
+    run: Attempt,
     choices: Choices,
     staging: Mapping[str, NDArray[np.float64]] | None,
-    cache: StepCache,
-) -> tuple[list[Step], list[Event]]:
+) -> tuple[list[Step], list[Event]] | StepFailed:
     """The steps and events of every part placed with ``choices`` (``staging``: the
-    given staged poses, else staged for the attempt's arms and grasps); raises
-    ``StepFailed`` for the first step that fails."""
-    order = ctx.plan.assembly_order
-    arms = arms_for(order, choices, ctx.workcell.arm_names)
-    chosen = _chosen_grasps(grasps, choices, order, arms)
-    staged = _staged(ctx, staging, arms, chosen)
+    given staged poses, else staged for the attempt's arms and grasps), or the first
+    step that fails."""
+    motion = run.motion
+    problem = motion.problem
+    order = problem.order
+    arms = arms_for(order, choices, problem.workcell.arm_names)
+    try:
+        chosen = _chosen_grasps(run.grasps, choices, order, arms)
+        staged = _staged(run, staging, arms, chosen)
+    except StepFailed as failed:
+        return failed
     choices.regrasped.clear()
     choices.regrasp_failed.clear()
-    states = {a: ArmState(ctx.workcell.home(a)) for a in ctx.workcell.arm_names}
+    states = {a: ArmState(problem.workcell.home(a)) for a in problem.workcell.arm_names}
     placed: dict[str, NDArray[np.float64]] = {}
     waiting = dict(staged)
     steps: list[Step] = []
@@ -57,26 +75,23 @@ def attempt(
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
         command_deadline.check(f"{i} of {len(order)} parts placed in this attempt")
         nxt = order[i + 1] if i + 1 < len(order) else None
-        keys = cache.keys(i, name, arm, chosen[name], states, placed, waiting, t, nxt,
-                          None if nxt is None else arms[i + 1], i in choices.regrasp)  # fmt: skip
-        res = cache.get(ctx, keys, name, chosen[name], waiting)
+        step = StepInput(
+            i, name, arm, chosen[name], staged[name], states, placed, waiting, t, nxt,
+            regrasp=i in choices.regrasp,
+            next_arm=None if nxt is None else _next_arm(run, nxt, arms[i + 1]),
+        )  # fmt: skip
+        keys = run.steps.keys(step)
+        res = run.steps.get(motion, keys, step)
         if res is None:
-            try:
-                res = place_part(
-                    ctx, i, name, arm, chosen[name], staged[name], states, placed, waiting, t,
-                    last=i == len(order) - 1, next_part=nxt, regrasp=i in choices.regrasp,
-                    next_arm=None if nxt is None else _next_arm(ctx, grasps, nxt, arms[i + 1]),
-                )  # fmt: skip
-            except PlacementFailed as err:
-                res = err
-            cache.put(keys, waiting, res)
+            res = place_part(motion, run.caches, step)
+            run.steps.put(keys, waiting, res)
         if isinstance(res, PlacementFailed):
             _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
             failure = StepFailed(i, name, arm, res.cause, res.budget, res.other_arm)
-            held = states[ctx.other(arm)]
+            held = states[problem.other(arm)]
             if held.holding is not None:
-                failure.holder = (ctx.other(arm), held.q)
-            raise failure
+                failure.holder = (problem.other(arm), held.q)
+            return failure
         _LOG.debug("step %d (%s, arm %s) placed, regrasp: %s", i + 1, name, arm, res.regrasped)
         if res.regrasped:
             choices.regrasped.add(i)
@@ -88,8 +103,8 @@ def attempt(
         )  # fmt: skip
         events += res.events
         states = res.states
-        placed[name] = ctx.plan.finishing_path(name)[-1]
-        del waiting[name]
+        placed = {**placed, name: problem.final_pose(name)}
+        waiting = {n: T for n, T in waiting.items() if n != name}
         t = res.end_s
     return steps, events
 
@@ -115,18 +130,19 @@ def _chosen_grasps(
 
 
 def _staged(
-    ctx: PlanContext,
+    run: Attempt,
     staging: Mapping[str, NDArray[np.float64]] | None,
     arms: list[str],
     chosen: Mapping[str, Grasp],
 ) -> dict[str, NDArray[np.float64]]:
     """Where the parts wait: as given, or staged for these arms and grasps (a part that
     finds no place fails its step)."""
-    order = ctx.plan.assembly_order
-    with ctx.stats.timed("staging"):
+    order = run.motion.problem.order
+    with run.motion.stats.timed("staging"):
         if staging is None:
             try:
-                return stage_for(ctx, dict(zip(order, arms, strict=True)), chosen)
+                return stage_for(run.motion, run.caches, dict(zip(order, arms, strict=True)),
+                                 chosen)  # fmt: skip
             except StagingFailed as err:
                 bad = order.index(err.part)
                 raise StepFailed(bad, err.part, arms[bad], err.reason) from None

@@ -4,7 +4,7 @@ A tool path is a sequence of TCP poses joined by straight-line interpolation
 (translation linear, rotation by slerp). It is walked in steps, each pose
 solved by IK on the branch of the previous configuration: a step is kept when
 the arm's displacement bound between the two configurations stays within the
-motion step (and no joint turns more than ``max_joint_step_rad``), else it is
+motion step (and no joint turns more than ``MAX_JOINT_STEP_RAD``), else it is
 retried shorter; the next step's length is scaled from what the last one
 moved. A joint that still jumps when the step has shrunk to a small fraction
 of a millimetre marks a singularity or a branch flip: the path is refused.
@@ -119,7 +119,6 @@ def follow(
     *,
     step_m: float,
     extra_radius_m: float = 0.0,
-    max_joint_step_rad: float = MAX_JOINT_STEP_RAD,
 ) -> FollowResult:
     """Follow TCP ``poses`` (k, 4, 4) by IK on the branch of ``q_start``.
 
@@ -129,7 +128,7 @@ def follow(
         consecutive configurations returned.
 
     The path is walked with a step that adapts to the displacement bound: each step
-    aims at 0.8 of ``step_m`` (and of ``max_joint_step_rad``), from what the last one
+    aims at 0.8 of ``step_m`` (and of ``MAX_JOINT_STEP_RAD``), from what the last one
     moved per metre of path (a rotation by x counting as ``x * max(extra_radius_m,
     0.2)`` metres); a step that moves too much is retried shorter, down to
     ``2**-_MAX_HALVINGS`` of half a step, and then the path is refused.
@@ -165,9 +164,9 @@ def follow(
             taken = (u_next - u) * length
             # The step that would move 0.8 of the limits, at the rate of this one.
             fit = taken * min(
-                0.8 * step_m / max(moved, 1e-12), 0.8 * max_joint_step_rad / max(jump, 1e-12)
+                0.8 * step_m / max(moved, 1e-12), 0.8 * MAX_JOINT_STEP_RAD / max(jump, 1e-12)
             )
-            if moved <= step_m and jump <= max_joint_step_rad:
+            if moved <= step_m and jump <= MAX_JOINT_STEP_RAD:
                 qs.append(q)
                 reached.append(T)
                 u = u_next

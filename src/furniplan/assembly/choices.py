@@ -8,11 +8,13 @@ import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from furniplan.assembly.context import PlanContext
+from furniplan.assembly.arm_motion import ArmMotion
+from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.failures import StepFailed
 from furniplan.assembly.grasp_choice import GraspChoice
 from furniplan.assembly.next_arm import NextArm, blocked_by, next_arm_paths, room
 from furniplan.assembly.regrasp import blocks, next_part_sweep
+from furniplan.assembly.scene import Held, Layout
 from furniplan.geometry.poses import invert
 from furniplan.robot.grasp import Grasp
 
@@ -55,47 +57,47 @@ def arms_for(order: tuple[str, ...], choices: Choices, names: tuple[str, ...]) -
 
 
 def _hold_leaves_way(
-    ctx: PlanContext, part: str, arm: str, grasps: Sequence[Grasp], nxt: NextArm
+    motion: ArmMotion, part: str, arm: str, grasps: Sequence[Grasp], nxt: NextArm
 ) -> bool:
     """Whether ``arm`` holds ``part`` home with one of ``grasps`` on some IK branch free
     of the floor, itself and the parts placed before, clear of the next part's sweep
     and leaving the next arm a way (a path of ``nxt``). Sampled as ``room`` is: a
     preference, not a proof."""
-    order = ctx.plan.assembly_order
-    before = {n: ctx.plan.finishing_path(n)[-1] for n in order[: order.index(part)]}
-    T_final = ctx.plan.finishing_path(part)[-1]
-    sweep = next_part_sweep(ctx, nxt.part)
-    prev = ctx.grips[arm]
+    problem = motion.problem
+    order = problem.order
+    before = {n: problem.final_pose(n) for n in order[: order.index(part)]}
+    T_final = problem.final_pose(part)
+    sweep = next_part_sweep(problem, nxt.part)
+    prev = motion.grips[arm]
     try:
         for g in grasps:
-            ctx.set_grip(arm, g.width_m)
-            scene = ctx.scene(
-                arm, None, before, phase="next_arm", carried=(part, invert(g.T_part_tcp))
-            )
-            for sol in ctx.kin[arm].ik(T_final @ g.T_part_tcp):
-                if scene.first_invalid(sol.q[None, :]) >= 0 or blocks(ctx, arm, sol.q, sweep):
+            motion.set_grip(arm, g.width_m)
+            layout = Layout(None, before, held=Held(part, invert(g.T_part_tcp)))
+            scene = motion.scene(arm, layout, "next_arm")
+            for sol in problem.kin[arm].ik(T_final @ g.T_part_tcp):
+                if scene.first_invalid(sol.q[None, :]) >= 0 or blocks(motion, arm, sol.q, sweep):
                     continue
-                if not nxt.paths or room(ctx, arm, sol.q, nxt)[1] > 0:
+                if not nxt.paths or room(motion, arm, sol.q, nxt)[1] > 0:
                     return True
     finally:
-        ctx.set_grip(arm, prev)
+        motion.set_grip(arm, prev)
     return False
 
 
-def first_arm(ctx: PlanContext, grasps: GraspChoice) -> int:
+def first_arm(motion: ArmMotion, caches: PlanCaches, grasps: GraspChoice) -> int:
     """The arm to start with (an index into the arm names): the first, unless every way
     it holds the first part stands in all of the second part's ways home for the
     other arm while the second arm leaves the first arm a way (so a restart would
     start with the second arm after the first step's holder blocked the next)."""
-    order = ctx.plan.assembly_order
-    names = ctx.workcell.arm_names
+    order = motion.problem.order
+    names = motion.problem.workcell.arm_names
     if len(order) < 2:
         return 0
 
     def leaves_room(k: int) -> bool:
         arm, nxt_arm = names[k], names[1 - k]
-        nxt = next_arm_paths(ctx, order[1], nxt_arm, grasps.usable(order[1], nxt_arm))
-        return _hold_leaves_way(ctx, order[0], arm, grasps.usable(order[0], arm), nxt)
+        nxt = next_arm_paths(motion, caches, order[1], nxt_arm, grasps.usable(order[1], nxt_arm))
+        return _hold_leaves_way(motion, order[0], arm, grasps.usable(order[0], arm), nxt)
 
     if leaves_room(0) or not leaves_room(1):
         return 0
@@ -104,7 +106,9 @@ def first_arm(ctx: PlanContext, grasps: GraspChoice) -> int:
     return 1
 
 
-def next_choice(ctx: PlanContext, grasps: GraspChoice, choices: Choices, f: StepFailed) -> bool:
+def next_choice(
+    motion: ArmMotion, caches: PlanCaches, grasps: GraspChoice, choices: Choices, f: StepFailed
+) -> bool:
     """Have the previous holder regrasp (when it may be what is in the way), else change
     the failing step's grasp, else (early in the order, once) start with the other
     arm, else swap the step's arm; False when all are used up."""
@@ -118,7 +122,8 @@ def next_choice(ctx: PlanContext, grasps: GraspChoice, choices: Choices, f: Step
     if f.holder is not None and f.other_arm:
         # Grasps whose every insert the holding arm surely blocks where it stands are
         # passed over: trying them would fail the same way.
-        while rank < len(usable) and blocked_by(ctx, *f.holder, f.part, f.arm, usable[rank]):
+        while rank < len(usable) and blocked_by(motion, caches, f.holder, f.part, f.arm,
+                                                usable[rank]):  # fmt: skip
             _LOG.debug("grasp %d of %r passed over: the holding arm blocks it", rank, f.part)
             choices.passed_over = True
             rank += 1
@@ -126,7 +131,7 @@ def next_choice(ctx: PlanContext, grasps: GraspChoice, choices: Choices, f: Step
         choices.grasp_rank[f.part] = rank
         return True
     # Early in the order, start with the other arm: the alternation stays whole.
-    n = len(ctx.plan.assembly_order)
+    n = len(motion.problem.order)
     if not choices.flipped and not choices.swapped and 0 < f.index < max(2, n // 2):
         choices.flipped = True
         choices.arms.clear()
@@ -136,32 +141,34 @@ def next_choice(ctx: PlanContext, grasps: GraspChoice, choices: Choices, f: Step
     if f.index in choices.swapped:
         return False
     choices.swapped.add(f.index)
-    choices.arms[f.index] = ctx.other(f.arm)
+    choices.arms[f.index] = motion.problem.other(f.arm)
     choices.grasp_rank[f.part] = 0
     # Later steps keep alternating from the swapped one.
     for k in [k for k in choices.arms if k > f.index]:
         del choices.arms[k]
     if f.holder is not None and f.other_arm:
-        _keep_placing(ctx, grasps, choices, f.index)
+        _keep_placing(motion, caches, grasps, choices, f.index)
     return True
 
 
-def _keep_placing(ctx: PlanContext, grasps: GraspChoice, choices: Choices, index: int) -> None:
+def _keep_placing(
+    motion: ArmMotion, caches: PlanCaches, grasps: GraspChoice, choices: Choices, index: int
+) -> None:
     """After step ``index`` went to the arm that held the part before it (that hold stood
     in the other arm's way): each later step whose previous part, however its arm
     holds it (``_hold_leaves_way``), leaves the alternating arm no way home goes to
     that same arm too, as the restart its failure would cause would have it (not
     marked swapped: when it fails, the alternating arm is tried)."""
-    order = ctx.plan.assembly_order
-    names = ctx.workcell.arm_names
+    order = motion.problem.order
+    names = motion.problem.workcell.arm_names
     for j in range(index + 1, len(order)):
         prev_arm = arms_for(order, choices, names)[j - 1]
-        alt = ctx.other(prev_arm)
+        alt = motion.problem.other(prev_arm)
         if not grasps.usable(order[j], prev_arm):
             continue
-        nxt = next_arm_paths(ctx, order[j], alt, grasps.usable(order[j], alt))
+        nxt = next_arm_paths(motion, caches, order[j], alt, grasps.usable(order[j], alt))
         held = grasps.usable(order[j - 1], prev_arm)
-        if not _hold_leaves_way(ctx, order[j - 1], prev_arm, held, nxt):
+        if not _hold_leaves_way(motion, order[j - 1], prev_arm, held, nxt):
             _LOG.debug("step %d to arm %s: its hold of %r blocks arm %s", j + 1, prev_arm,
                        order[j - 1], alt)  # fmt: skip
             choices.arms[j] = prev_arm

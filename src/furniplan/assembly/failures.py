@@ -5,7 +5,6 @@ is decided from them, never from a message's text.
 ``PlacementFailed``: one placement found no motion (``placement.place_part``).
 ``StepFailed``: step ``index`` of an attempt failed (a placement, or no grasp).
 ``StagingFailed``: a part finds no place to wait on the floor (``staging``).
-``OrderFailed``: no choice of arms and grasps places every part in this order.
 """
 
 from __future__ import annotations
@@ -61,17 +60,3 @@ class StagingFailed(NoPlanPossible):
 
     def __reduce__(self) -> tuple[type[StagingFailed], tuple[str, str, str]]:
         return type(self), (self.part, self.arm, self.reason)
-
-
-class OrderFailed(NoPlanPossible):
-    """No arm plan for this order: step ``index`` fails for every choice (``budget``:
-    some choice failed only for a sampling budget); ``reason`` names the step and
-    its causes."""
-
-    def __init__(self, reason: str, index: int, budget: bool = False) -> None:
-        super().__init__(reason)
-        self.index = index
-        self.budget = budget
-
-    def __reduce__(self) -> tuple[type[OrderFailed], tuple[str, int, bool]]:
-        return type(self), (self.reason, self.index, self.budget)

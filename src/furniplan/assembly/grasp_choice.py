@@ -16,11 +16,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
+from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.arm_staging import staging_problem
-from furniplan.assembly.context import PlanContext
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
-from furniplan.geometry.contacts import ContactGraph
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 
@@ -38,9 +37,10 @@ class GraspChoice:
     """Ranked grasps per part and tool, and per (part, arm) those reachable along the
     finishing path. Each arm grasps with its own tool."""
 
-    def __init__(self, ctx: PlanContext, contacts: ContactGraph) -> None:
-        self.ctx = ctx
-        self.contacts = contacts
+    def __init__(self, motion: ArmMotion) -> None:
+        self.motion = motion
+        self.problem = motion.problem
+        self.contacts = motion.problem.contacts
         self.all: dict[tuple[str, str], tuple[Grasp, ...]] = {}
         self._scores: dict[tuple[str, str], tuple[float, ...]] = {}
         self._usable: dict[tuple[str, str], list[Grasp]] = {}
@@ -51,14 +51,14 @@ class GraspChoice:
 
     def _find(self, name: str, present: tuple[str, ...], arm: str) -> tuple:
         return tool_grasps(
-            self.ctx.workcell.tool_of(arm),
-            self.ctx.assembly.part(name),
-            self.ctx.assembly,
+            self.problem.workcell.tool_of(arm),
+            self.problem.assembly.part(name),
+            self.problem.assembly,
             self.contacts,
-            seed=self.ctx.config.seed,
+            seed=self.problem.config.seed,
             present=present,
             points_per_face=ALL_POINTS,
-            friction=friction_of(self.ctx.config),
+            friction=friction_of(self.problem.config),
         )
 
     def _spread(self, name: str, present: tuple[str, ...], arm: str) -> list:
@@ -72,21 +72,21 @@ class GraspChoice:
         """Grasps by ``arm``'s tool free of the parts placed before; those also free of
         the next part (which comes home while the arm holds this one) score higher.
         Empty when there is none (``why_none`` says why)."""
-        key = (name, self.ctx.workcell.tool_of(arm).name)
+        key = (name, self.problem.workcell.tool_of(arm).name)
         if key not in self.all:
-            ctx = self.ctx
-            order = ctx.plan.assembly_order
+            problem = self.problem
+            order = problem.order
             k = order.index(name)
             present = tuple(order[:k])
             cands = self._spread(name, present, arm)
             if not cands:
                 self.why_none[key], self.none_proven[key] = no_tool_grasp_proof(
-                    ctx.workcell.tool_of(arm),
-                    ctx.assembly.part(name),
-                    ctx.assembly,
+                    problem.workcell.tool_of(arm),
+                    problem.assembly.part(name),
+                    problem.assembly,
                     self.contacts,
                     present=present,
-                    friction=friction_of(ctx.config),
+                    friction=friction_of(problem.config),
                 )
             keep = set()
             if cands and k + 1 < len(order):
@@ -103,10 +103,10 @@ class GraspChoice:
         """Why no arm's tool has a grasp of part ``name`` here and whether that is
         proven, or None when one has."""
         whys, proven = [], True
-        for arm in self.ctx.workcell.arm_names:
+        for arm in self.problem.workcell.arm_names:
             if self.candidates(name, arm):
                 return None
-            key = (name, self.ctx.workcell.tool_of(arm).name)
+            key = (name, self.problem.workcell.tool_of(arm).name)
             whys.append(self.why_none[key])
             proven &= self.none_proven[key]
         return f"no grasp for part {name!r}: " + "; ".join(dict.fromkeys(whys)), proven
@@ -116,13 +116,13 @@ class GraspChoice:
         for a tool axis pointing away from the arm's base (the arm reaches over the
         part rather than folding back on itself) and down."""
         grasps = self.candidates(name, arm)
-        scores = self._scores[(name, self.ctx.workcell.tool_of(arm).name)]
-        T_final = self.ctx.plan.finishing_path(name)[-1]
-        base = self.ctx.workcell.mount(arm).T_world_base[:3, 3]
-        centre = T_final[:3, :3] @ self.ctx.shapes[name].centre + T_final[:3, 3]
+        scores = self._scores[(name, self.problem.workcell.tool_of(arm).name)]
+        T_final = self.problem.sequence.finishing_path(name)[-1]
+        base = self.problem.workcell.mount(arm).T_world_base[:3, 3]
+        centre = T_final[:3, :3] @ self.problem.shapes[name].centre + T_final[:3, 3]
         away = centre[:2] - base[:2]
         away /= max(float(np.linalg.norm(away)), 1e-9)
-        bounds = self.ctx.assembly.part(name).bounds
+        bounds = self.problem.assembly.part(name).bounds
         lo, hi = bounds[:, 2]
         size = max(float(np.linalg.norm(bounds[1] - bounds[0])), 1e-9)
         reach_centre = float(np.linalg.norm(centre[:2] - base[:2]))
@@ -155,18 +155,18 @@ class GraspChoice:
         IK along the path (coarsely), best first."""
         key = (name, arm)
         if key not in self._usable:
-            ctx = self.ctx
-            order = ctx.plan.assembly_order
+            problem = self.problem
+            order = problem.order
             k = order.index(name)
-            placed = [(n, ctx.shapes[n].model, ctx.plan.finishing_path(n)[-1]) for n in order[:k]]
+            placed = [(n, problem.shapes[n].model, problem.final_pose(n)) for n in order[:k]]
             # While the arm holds this part, the next one comes home along its path.
             hold_meshes = [(geom, T) for _, geom, T in placed]
             if k + 1 < len(order):
                 nxt = order[k + 1]
-                nxt_path = ctx.plan.finishing_path(nxt)
+                nxt_path = problem.sequence.finishing_path(nxt)
                 idx = np.unique(np.linspace(0, len(nxt_path) - 1, 12).round().astype(int))
-                hold_meshes += [(ctx.shapes[nxt].model, nxt_path[i]) for i in idx]
-            path = ctx.plan.finishing_path(name)
+                hold_meshes += [(problem.shapes[nxt].model, nxt_path[i]) for i in idx]
+            path = problem.sequence.finishing_path(name)
             poses = path[np.unique(np.linspace(0, len(path) - 1, 5).round().astype(int))]
             check = self._arm_at_part(name, arm, poses, placed)
             drops = self.drops[key] = Drops()
@@ -193,18 +193,18 @@ class GraspChoice:
     def _arm_at_part(
         self, name: str, arm: str, poses: NDArray[np.float64], placed: list
     ) -> ArmAtPart:
-        ctx, wc = self.ctx, self.ctx.workcell
+        problem, wc = self.problem, self.problem.workcell
         return ArmAtPart(
-            kin=ctx.kin[arm],
-            coll=ctx.arms[arm],
+            kin=problem.kin[arm],
+            coll=self.motion.arms[arm],
             poses=poses,
             placed=placed,
-            carried=ctx.shapes[name].model,
-            staging_problem=partial(staging_problem, ctx, name, arm),
+            carried=problem.shapes[name].model,
+            staging_problem=partial(staging_problem, problem, name, arm),
             floor_z=wc.floor_z,
             shoulder=wc.shoulder_centre(arm),
             tool_length_m=wc.tool_of(arm).length_m,
-            coll_for_grip=partial(ctx.arm_model, arm),
+            coll_for_grip=partial(self.motion.arm_model, arm),
         )
 
     def held_in_no_order(self, name: str) -> str | None:
@@ -212,9 +212,9 @@ class GraspChoice:
         None: every grasp sampled on its faces with nothing else placed (when the most
         faces are exposed) is out of reach there, puts the arm into the floor or
         itself, or leaves the part nowhere to wait. None of that depends on the order."""
-        final = self.ctx.plan.finishing_path(name)[-1:]
+        final = self.problem.sequence.finishing_path(name)[-1:]
         texts = {}
-        for arm in self.ctx.workcell.arm_names:
+        for arm in self.problem.workcell.arm_names:
             grasps = [c.grasp for c in self._spread(name, (), arm)]
             check = self._arm_at_part(name, arm, final, [])
             drops = Drops()
@@ -230,7 +230,7 @@ class GraspChoice:
     def none_usable(self, name: str, arm: str) -> str:
         """Why ``usable(name, arm)`` is empty, with numbers."""
         if not self.candidates(name, arm):
-            tool = self.ctx.workcell.tool_of(arm)
+            tool = self.problem.workcell.tool_of(arm)
             return f"arm {arm}'s {tool.label}: {self.why_none[(name, tool.name)]}"
         self.usable(name, arm)
         return self.drops[(name, arm)].text(name, f"arm {arm}")

@@ -19,7 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.assembly.context import PlanContext
+from furniplan.assembly.arm_motion import ArmMotion
+from furniplan.assembly.caches import PlanCaches
+from furniplan.assembly.scene import Held, Layout
 from furniplan.geometry.poses import invert
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.kinematics import ArmKinematics, IkSolution
@@ -55,56 +57,66 @@ class NextArm:
     n_chosen: int
 
 
-def next_arm_paths(ctx: PlanContext, part: str, arm: str, grasps: Sequence[Grasp]) -> NextArm:
+def next_arm_paths(
+    motion: ArmMotion, caches: PlanCaches, part: str, arm: str, grasps: Sequence[Grasp]
+) -> NextArm:
     """The paths of ``arm`` bringing ``part`` home with ``grasps`` (the best first).
     Each grasp's paths depend on nothing an attempt changes (the parts placed before
-    are those of the order): they are kept in the context across restarts."""
+    are those of the order): they are kept in ``caches`` across restarts."""
     paths: list[NextPath] = []
     n_chosen = 0
     for k, g in enumerate(grasps):
-        found = _grasp_paths(ctx, part, arm, g)[0]
+        found = grasp_paths(motion, caches, part, arm, g)[0]
         paths += found
         if k == 0:
             n_chosen = len(found)
     return NextArm(arm, part, tuple(paths), n_chosen)
 
 
-def _grasp_paths(
-    ctx: PlanContext, part: str, arm: str, grasp: Grasp
+def grasp_paths(
+    motion: ArmMotion, caches: PlanCaches, part: str, arm: str, grasp: Grasp
 ) -> tuple[tuple[NextPath, ...], int]:
     """The paths of one grasp, and how many IK branches were left out unsure (a joint
     jumping between samples, which the fine path may not)."""
     key = (part, arm, grasp.T_part_tcp.tobytes(), round(float(grasp.width_m), 6))
-    found = ctx.next_arm_cache.get(key)
+    found = caches.next_arm.get(key)
     if found is None:
-        with ctx.stats.timed("next_arm"):
-            found = ctx.next_arm_cache[key] = _paths(ctx, part, arm, grasp)
+        with motion.stats.timed("next_arm"):
+            found = caches.next_arm[key] = _paths(motion, part, arm, grasp)
     return found
 
 
 def blocked_by(
-    ctx: PlanContext, hold_arm: str, q_hold: NDArray[np.float64], part: str, arm: str,
+    motion: ArmMotion,
+    caches: PlanCaches,
+    holder: tuple[str, NDArray[np.float64]],
+    part: str,
+    arm: str,
     grasp: Grasp,
-) -> bool:  # fmt: skip
-    """Whether ``arm`` surely cannot insert ``part`` with ``grasp`` while ``hold_arm``
-    stays at ``q_hold``: every IK branch meets the floor, itself, the parts placed
-    before or the holding arm at some pose of the finishing path (the insert reaches
-    those very poses on its branch), or has no IK there."""
-    paths, unsure = _grasp_paths(ctx, part, arm, grasp)
+) -> bool:
+    """Whether ``arm`` surely cannot insert ``part`` with ``grasp`` while the holding
+    arm stays where it is (``holder``: its name and configuration): every IK branch
+    meets the floor, itself, the parts placed before or the holding arm at some pose
+    of the finishing path (the insert reaches those very poses on its branch), or has
+    no IK there."""
+    paths, unsure = grasp_paths(motion, caches, part, arm, grasp)
     if unsure:
         return False
-    return room(ctx, hold_arm, q_hold, NextArm(arm, part, paths, len(paths)))[1] == 0
+    return room(motion, *holder, NextArm(arm, part, paths, len(paths)))[1] == 0
 
 
-def _paths(ctx: PlanContext, part: str, arm: str, grasp: Grasp) -> tuple[tuple[NextPath, ...], int]:
-    order = ctx.plan.assembly_order
-    before = {n: ctx.plan.finishing_path(n)[-1] for n in order[: order.index(part)]}
+def _paths(
+    motion: ArmMotion, part: str, arm: str, grasp: Grasp
+) -> tuple[tuple[NextPath, ...], int]:
+    problem = motion.problem
+    order = problem.order
+    before = {n: problem.final_pose(n) for n in order[: order.index(part)]}
     T_tcp_part = invert(grasp.T_part_tcp)
-    tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
-    kin = ctx.kin[arm]
-    prev = ctx.set_grip(arm, grasp.width_m)
+    tcp_path = problem.sequence.finishing_path(part) @ grasp.T_part_tcp
+    kin = problem.kin[arm]
+    prev = motion.set_grip(arm, grasp.width_m)
     try:
-        scene = ctx.scene(arm, None, before, phase="next_arm", carried=(part, T_tcp_part))
+        scene = motion.scene(arm, Layout(None, before, held=Held(part, T_tcp_part)), "next_arm")
         out = []
         unsure = 0
         idx = np.unique(np.linspace(0, len(tcp_path) - 1, SAMPLES).round().astype(int))
@@ -115,7 +127,7 @@ def _paths(ctx: PlanContext, part: str, arm: str, grasp: Grasp) -> tuple[tuple[N
                 out.append(NextPath(grasp, q))
             unsure += not sure
     finally:
-        ctx.set_grip(arm, prev)
+        motion.set_grip(arm, prev)
     return tuple(out), unsure
 
 
@@ -136,7 +148,7 @@ def _sampled(
 
 
 def room(
-    ctx: PlanContext,
+    motion: ArmMotion,
     hold_arm: str,
     q_hold: NDArray[np.float64],
     nxt: NextArm,
@@ -145,12 +157,12 @@ def room(
     """(paths of the first grasp, paths in all) that ``hold_arm`` at ``q_hold`` leaves
     free to the next arm and its part, all along; with ``q_after`` (where the holding
     arm goes while the next arm stays at the end), free at the end of them too."""
-    with ctx.stats.timed("next_arm"):
-        return _room(ctx, q_hold, nxt, q_after)
+    with motion.stats.timed("next_arm"):
+        return _room(motion, q_hold, nxt, q_after)
 
 
 def _room(
-    ctx: PlanContext,
+    motion: ArmMotion,
     q_hold: NDArray[np.float64],
     nxt: NextArm,
     q_after: NDArray[np.float64] | None,
@@ -159,21 +171,21 @@ def _room(
     by_grasp: dict[int, list[int]] = {}
     for k, p in enumerate(nxt.paths):
         by_grasp.setdefault(id(p.grasp), []).append(k)
-    prev = ctx.grips[nxt.arm]
+    prev = motion.grips[nxt.arm]
     try:
         for ks in by_grasp.values():
             grasp = nxt.paths[ks[0]].grasp
-            ctx.set_grip(nxt.arm, grasp.width_m)
-            held = (nxt.part, invert(grasp.T_part_tcp))
-            scene = ctx.scene(nxt.arm, q_hold, {}, phase="next_arm", carried=held)
+            motion.set_grip(nxt.arm, grasp.width_m)
+            held = Held(nxt.part, invert(grasp.T_part_tcp))
+            scene = motion.scene(nxt.arm, Layout(q_hold, {}, held=held), "next_arm")
             after = None
             if q_after is not None:
-                after = ctx.scene(nxt.arm, q_after, {}, phase="next_arm", carried=held)
+                after = motion.scene(nxt.arm, Layout(q_after, {}, held=held), "next_arm")
             for k in ks:
                 q = nxt.paths[k].q
                 free[k] = scene.first_invalid(q) < 0 and (after is None or after(q[-1]))
     finally:
-        ctx.set_grip(nxt.arm, prev)
+        motion.set_grip(nxt.arm, prev)
     return sum(free[: nxt.n_chosen]), sum(free)
 
 

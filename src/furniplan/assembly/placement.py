@@ -20,38 +20,35 @@ and regrasping are in ``letting_go.py``.
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline
-from furniplan.assembly.context import (
-    CONTACT_ZONE_M,
-    SUCTION_S,
-    ArmState,
-    PlanContext,
-)
+from furniplan.assembly.arm_motion import ArmMotion, Scenes
+from furniplan.assembly.arm_state import ArmState
+from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.failures import PlacementFailed
 from furniplan.assembly.letting_go import go_home, regrasp_held, release
-from furniplan.assembly.next_arm import NextArm, in_the_way, room
+from furniplan.assembly.next_arm import in_the_way, room
 from furniplan.assembly.placement_options import (
     IK_BRANCHES,
+    InsertScenes,
     Lazy,
+    Why,
     insert_options,
     leaving_room,
     pick_options,
     pre_insert,
 )
-from furniplan.assembly.regrasp import (
-    blocks,
-    next_part_sweep,
-)
-from furniplan.assembly.scene import ArmScene
+from furniplan.assembly.regrasp import RegraspRequest, blocks, next_part_sweep
+from furniplan.assembly.scene import ArmScene, Held, Layout
+from furniplan.assembly.step_input import StepInput
 from furniplan.assembly.timeline import Timeline
+from furniplan.assembly.tool_moves import CONTACT_ZONE_M, SUCTION_S
 from furniplan.geometry.poses import invert
 from furniplan.plan import Event, Segment
-from furniplan.robot.grasp import Grasp
 
 _MAX_CARRY_TRIES = 4
 _PICKS_PER_INSERT = 2
@@ -87,116 +84,107 @@ class _Candidate:
 @dataclass(frozen=True, eq=False)
 class _Scenes:
     """The placing arm's validity tests in one placement, built once, with the other
-    arm where it stands (``insert_alone``: without it; ``*_coarse``: clearances grown
-    for the joint searches' first pass)."""
+    arm where it stands (the carry and transit with their coarse twins for the joint
+    searches' first pass)."""
 
-    insert: ArmScene
-    insert_alone: ArmScene
+    insert: InsertScenes
     approach: ArmScene
     lift: ArmScene
-    carry: ArmScene
-    transit: ArmScene
-    carry_coarse: ArmScene
-    transit_coarse: ArmScene
+    carry: Scenes
+    transit: Scenes
 
     @classmethod
-    def build(
-        cls,
-        ctx: PlanContext,
-        arm: str,
-        q_other: NDArray[np.float64],
-        everything: Mapping[str, NDArray[np.float64]],
-        part: str,
-        T_tcp_part: NDArray[np.float64],
-    ) -> _Scenes:
-        """The tests for placing ``part`` (held at ``T_tcp_part``) among ``everything``
-        (placed and staged parts, ``part`` among them)."""
-        rest = {n: T for n, T in everything.items() if n != part}
-        held = (part, T_tcp_part)
+    def build(cls, motion: ArmMotion, step: StepInput, q_other: NDArray[np.float64]) -> _Scenes:
+        """The tests for placing the step's part among the parts placed and staged."""
+        everything = {**step.placed, **step.waiting}
+        rest = {n: T for n, T in everything.items() if n != step.part}
+        T_tcp_part = invert(step.grasp.T_part_tcp)
+        held, carried = Held(step.part, T_tcp_part), Held(step.part, T_tcp_part, free=True)
+        arm = step.arm
         return cls(
-            insert=ctx.scene(arm, q_other, rest, phase="insert", carried=held),
-            insert_alone=ctx.scene(arm, None, rest, phase="insert", carried=held),
-            approach=ctx.scene(arm, q_other, everything, phase="approach", touching=(part,)),
-            lift=ctx.scene(arm, q_other, rest, phase="lift", carried=held, carried_free=True),
-            carry=ctx.scene(arm, q_other, rest, phase="carry", carried=held, carried_free=True),
-            transit=ctx.scene(arm, q_other, everything, phase="transit"),
-            carry_coarse=ctx.scene(
-                arm, q_other, rest, phase="carry", carried=held, carried_free=True, coarse=True
+            insert=InsertScenes(
+                motion.scene(arm, Layout(q_other, rest, held=held), "insert"),
+                motion.scene(arm, Layout(None, rest, held=held), "insert"),
             ),
-            transit_coarse=ctx.scene(arm, q_other, everything, phase="transit", coarse=True),
+            approach=motion.scene(arm, Layout(q_other, everything, (step.part,)), "approach"),
+            lift=motion.scene(arm, Layout(q_other, rest, held=carried), "lift"),
+            carry=motion.scenes(arm, Layout(q_other, rest, held=carried), "carry"),
+            transit=motion.scenes(arm, Layout(q_other, everything), "transit"),
         )
 
 
-def place_part(
-    ctx: PlanContext,
-    index: int,
-    part: str,
-    arm: str,
-    grasp: Grasp,
-    T_world_staged: NDArray[np.float64],
-    states: Mapping[str, ArmState],
-    placed: Mapping[str, NDArray[np.float64]],
-    staged: Mapping[str, NDArray[np.float64]],
-    t0: float,
-    last: bool,
-    next_part: str | None = None,
-    regrasp: bool = False,
-    next_arm: NextArm | None = None,
-) -> PlacementResult:
-    """Plan placing ``part`` (step ``index``) by ``arm``; raises ``PlacementFailed``.
+@dataclass(eq=False)
+class _Lines:
+    """The two arms' timelines in one placement (placing, other) and its events."""
 
-    states: both arms at the step's start. placed: parts home (name → final
-    pose); staged: parts waiting (name → staged pose), ``part`` among them.
-    next_part: the part placed next; when the holding arm touches its way, stands
-    where ``next_arm`` (the other arm's ways of bringing it home) passes, or
-    ``regrasp`` is set, the arm moves its grip to a placed part out of the way if
-    it can (else it keeps holding ``part``). Of the IK branches that insert the
-    part, those leaving ``next_arm`` a way are tried first.
+    placing: Timeline
+    other: Timeline
+    events: list[Event] = field(default_factory=list)
+
+
+def place_part(
+    motion: ArmMotion, caches: PlanCaches, step: StepInput
+) -> PlacementResult | PlacementFailed:
+    """Plan placing the step's part by its arm; the placement, or why it failed.
+
+    The other arm holds still meanwhile, then lets go. When the placing arm, holding
+    the part home, touches the next part's way, stands where ``step.next_arm`` (the
+    other arm's ways of bringing it home) passes, or ``step.regrasp`` is set, it moves
+    its grip to a placed part out of the way if it can (else it keeps holding the
+    part). Of the IK branches that insert the part, those leaving ``step.next_arm`` a
+    way are tried first.
     """
-    other = ctx.other(arm)
-    events: list[Event] = []
-    line_p, line_o = Timeline(ctx, arm, t0), Timeline(ctx, other, t0)
-    everything = {**placed, **staged}
-    s_p, s_o = _clear_the_way(ctx, line_p, line_o, events, states, grasp, everything)
-    T_tcp_part = invert(grasp.T_part_tcp)
-    scenes = _Scenes.build(ctx, arm, s_o.q, everything, part, T_tcp_part)
-    found = _candidate(ctx, arm, part, grasp, T_world_staged, T_tcp_part, s_p.q, scenes, placed,
-                       None if last else next_arm)  # fmt: skip
-    extra = ctx.part_reach_m(part, T_tcp_part)
-    _bring_home(line_p, events, part, found, scenes, extra)
+    try:
+        return _place(motion, caches, step)
+    except PlacementFailed as err:
+        return err
+
+
+def _place(motion: ArmMotion, caches: PlanCaches, step: StepInput) -> PlacementResult:
+    problem = motion.problem
+    arm, part, last = step.arm, step.part, step.last
+    other = problem.other(arm)
+    lines = _Lines(Timeline(motion, arm, step.t0), Timeline(motion, other, step.t0))
+    line_p, line_o, events = lines.placing, lines.other, lines.events
+    s_p, s_o = _clear_the_way(motion, lines, step)
+    T_tcp_part = invert(step.grasp.T_part_tcp)
+    scenes = _Scenes.build(motion, step, s_o.q)
+    found = _candidate(motion, step, s_p.q, scenes)
+    _bring_home(line_p, events, part, found, scenes, problem.part_reach_m(part, T_tcp_part))
     q_hold = found.insert[-1]
-    now_placed = {**placed, part: ctx.plan.finishing_path(part)[-1]}
-    now_staged = {n: T for n, T in staged.items() if n != part}
+    now_placed = {**step.placed, part: problem.final_pose(part)}
+    now_staged = {n: T for n, T in step.waiting.items() if n != part}
     after = {**now_placed, **now_staged}
 
     hold_arm = other if s_o.holding is not None else None
     if s_o.holding is not None:
         line_o.still("hold", s_o.q, s_o.holding[0], line_p.t)
-        s_o = release(ctx, line_o, events, s_o, q_hold, after)
-    s_p = ArmState(q_hold, (part, T_tcp_part), grasp.width_m)
+        s_o = release(motion, line_o, events, s_o, Layout(q_hold, after))
+    s_p = ArmState(q_hold, (part, T_tcp_part), step.grasp.width_m)
     line_p.still("hold", q_hold, part, line_o.t)
     regrasped = regrasp_failed = False
+    nxt, next_arm = step.next_part, step.next_arm
     if (
-        next_part is not None
+        nxt is not None
         and not last
         and (
-            regrasp
-            or blocks(ctx, arm, q_hold, next_part_sweep(ctx, next_part))
-            or (next_arm is not None and in_the_way(room(ctx, arm, q_hold, next_arm), next_arm))
+            step.regrasp
+            or blocks(motion, arm, q_hold, next_part_sweep(problem, nxt))
+            or (next_arm is not None and in_the_way(room(motion, arm, q_hold, next_arm), next_arm))
         )
     ):
-        s_p, regrasped = regrasp_held(ctx, line_p, events, s_p, s_o.q, now_placed, after,
-                                      next_part, next_arm)  # fmt: skip
+        ask = RegraspRequest(arm, s_o.q, now_placed, after, nxt, next_arm)
+        s_p, regrasped = regrasp_held(motion, caches, line_p, events, s_p, ask)
         regrasp_failed = not regrasped
     if last:
-        s_p = release(ctx, line_p, events, s_p, s_o.q, after)
+        s_p = release(motion, line_p, events, s_p, Layout(s_o.q, after))
     segments = sorted(line_p.segments + line_o.segments, key=lambda s: (s.start_s, s.arm))
     end = max(line_p.t, line_o.t)
     return PlacementResult(
         tuple(segments),
         tuple(sorted(events, key=lambda e: e.time_s)),
         {arm: s_p, other: s_o},
-        t0,
+        step.t0,
         end,
         hold_arm,
         regrasped,
@@ -204,28 +192,22 @@ def place_part(
     )
 
 
-def _clear_the_way(
-    ctx: PlanContext,
-    line_p: Timeline,
-    line_o: Timeline,
-    events: list[Event],
-    states: Mapping[str, ArmState],
-    grasp: Grasp,
-    everything: Mapping[str, NDArray[np.float64]],
-) -> tuple[ArmState, ArmState]:
+def _clear_the_way(motion: ArmMotion, lines: _Lines, step: StepInput) -> tuple[ArmState, ArmState]:
     """Before the placing arm moves: it lets go of the part it still holds, and an
     idle other arm goes home. Both arms' states then (placing, other)."""
+    line_p, line_o = lines.placing, lines.other
     arm, other, t0 = line_p.arm, line_o.arm, line_p.t
-    s_p, s_o = states[arm], states[other]
+    everything = {**step.placed, **step.waiting}
+    s_p, s_o = step.states[arm], step.states[other]
     # Each arm's fingers as they are: the other's on the part it holds.
-    ctx.set_grip(other, s_o.grip_m)
-    ctx.set_grip(arm, s_p.grip_m)
+    motion.set_grip(other, s_o.grip_m)
+    motion.set_grip(arm, s_p.grip_m)
     if s_p.holding is not None:
-        s_p = release(ctx, line_p, events, s_p, s_o.q, everything)
-    ctx.set_grip(arm, grasp.width_m)
+        s_p = release(motion, line_p, lines.events, s_p, Layout(s_o.q, everything))
+    motion.set_grip(arm, step.grasp.width_m)
     if s_o.holding is None:
         line_o.wait(line_p.t - t0)
-        s_o = go_home(ctx, line_o, s_o, s_p.q, everything)
+        s_o = go_home(motion, line_o, s_o, Layout(s_p.q, everything))
         line_p.wait(line_o.t - line_p.t)
     return s_p, s_o
 
@@ -247,45 +229,33 @@ def _carry_pairs(inserts: Iterator[int]) -> Iterator[tuple[int, int]]:
 
 
 def _candidate(
-    ctx: PlanContext,
-    arm: str,
-    part: str,
-    grasp: Grasp,
-    T_world_staged: NDArray[np.float64],
-    T_tcp_part: NDArray[np.float64],
-    q_start: NDArray[np.float64],
-    scenes: _Scenes,
-    placed: Mapping[str, NDArray[np.float64]],
-    next_arm: NextArm | None,
+    motion: ArmMotion, step: StepInput, q_start: NDArray[np.float64], scenes: _Scenes
 ) -> _Candidate:
     """The first way to place the part that works: insert options (those leaving
-    ``next_arm`` a way first), each with its lines in and the pick options, joined by
+    the next arm a way first), each with its lines in and the pick options, joined by
     a carry and a transit; ``PlacementFailed`` saying why when none does."""
-    T_grasp = T_world_staged @ grasp.T_part_tcp
-    reasons: list[str] = []
-    extra = ctx.part_reach_m(part, T_tcp_part)
-    by_other = [False]
-    tcp_path = ctx.plan.finishing_path(part) @ grasp.T_part_tcp
-    inserts = Lazy(insert_options(ctx, arm, part, T_tcp_part, tcp_path, scenes.insert,
-                                  q_start, reasons, scenes.insert_alone, by_other),
-                   ctx, "insert")  # fmt: skip
-    picks = Lazy(pick_options(ctx, arm, part, T_grasp, T_tcp_part, scenes.approach, scenes.lift,
-                              q_start, reasons), ctx, "pick")  # fmt: skip
-    top_z = _top_z(ctx, placed)
+    problem, stats = motion.problem, motion.stats
+    arm, part = step.arm, step.part
+    why = Why()
+    extra = problem.part_reach_m(part, invert(step.grasp.T_part_tcp))
+    inserts = Lazy(insert_options(motion, step, scenes.insert, q_start, why), stats, "insert")
+    picks = Lazy(pick_options(motion, step, (scenes.approach, scenes.lift), q_start, why),
+                 stats, "pick")  # fmt: skip
+    top_z = _top_z(problem.shapes, step.placed)
     entries: dict[int, list[NDArray[np.float64]] | None] = {}
     transits: dict[int, NDArray[np.float64] | None] = {}
     motions: list[str] = []  # why the joint motions to an insert failed
     tries = 0
     budget = False  # a joint search ran out of checks: the failure is not proven
     no_pick = IK_BRANCHES  # the first pick index with no pick option
-    for j, i in _carry_pairs(leaving_room(ctx, arm, inserts, next_arm)):
+    next_arm = None if step.last else step.next_arm
+    for j, i in _carry_pairs(leaving_room(motion, arm, inserts, next_arm)):
         if tries >= _MAX_CARRY_TRIES:
             break
         insert = inserts.get(j)
         if j not in entries:
-            with ctx.stats.timed("carry"):
-                entries[j] = pre_insert(ctx, arm, insert, scenes.carry, extra, part,
-                                        T_tcp_part, top_z)  # fmt: skip
+            with stats.timed("carry"):
+                entries[j] = pre_insert(motion, step, insert, scenes.carry.fine, top_z)
             if entries[j] is None:
                 motions.append("the part cannot back out along its finishing path")
         entry = entries[j]
@@ -297,20 +267,17 @@ def _candidate(
             continue
         tries += 1
         deadline.check(f"carry {tries} of part {part!r} by arm {arm!r}")
-        with ctx.stats.timed("carry"):
+        with stats.timed("carry"):
             key = ("carry", part, arm, str(i), str(j))
-            carry = ctx.joint_path(
-                scenes.carry, scenes.carry_coarse, arm, pick[1][-1], entry[0][0], key, extra
-            )
+            carry = motion.joint_path(scenes.carry, pick[1][-1], entry[0][0], key, extra)
         if not carry.found:
             motions.append(f"carry: no joint path found ({carry.status})")
             budget = True
             continue
         if i not in transits:
-            with ctx.stats.timed("transit"):
+            with stats.timed("transit"):
                 tkey = ("transit", part, arm, str(i))
-                tr = ctx.joint_path(scenes.transit, scenes.transit_coarse, arm, q_start,
-                                    pick[0][0], tkey)  # fmt: skip
+                tr = motion.joint_path(scenes.transit, q_start, pick[0][0], tkey)
             transits[i] = tr.q
             if tr.q is None:
                 motions.append(f"transit: no joint path found ({tr.status})")
@@ -320,23 +287,20 @@ def _candidate(
             continue
         assert carry.q is not None
         return _Candidate(transit, pick[0], pick[1], carry.q, tuple(entry), insert)
-    raise _no_candidate(inserts, picks, reasons, motions, budget, by_other[0])
+    raise _no_candidate((inserts, picks), why, motions, budget)
 
 
 def _no_candidate(
-    inserts: Lazy,
-    picks: Lazy,
-    reasons: list[str],
-    motions: list[str],
-    budget: bool,
-    by_other: bool,
+    options: tuple[Lazy, Lazy], why: Why, motions: list[str], budget: bool
 ) -> PlacementFailed:
     """Why no way to place the part worked: no insert, no pick, or (both found) no
     joint motion joining them; ``budget``: a joint search ran out of checks."""
+    inserts, picks = options
+    reasons = why.reasons
     if inserts.get(0) is None:
         return PlacementFailed(
             "no IK branch follows the finishing path: " + "; ".join(reasons[:3]),
-            other_arm=by_other,
+            other_arm=why.by_other,
         )
     if picks.get(0) is None:
         return PlacementFailed("the staged part cannot be picked: " + "; ".join(reasons[-3:]))
@@ -344,13 +308,10 @@ def _no_candidate(
     return PlacementFailed("; ".join(dict.fromkeys(motions[-3:] or reasons[-3:])), budget)
 
 
-def _top_z(ctx: PlanContext, placed: Mapping[str, NDArray[np.float64]]) -> float:
+def _top_z(shapes: Mapping, placed: Mapping[str, NDArray[np.float64]]) -> float:
     """The height of the top of the parts placed (0 for none)."""
     return max(
-        (
-            float((ctx.shapes[n].hull @ T[:3, :3].T)[:, 2].max() + T[2, 3])
-            for n, T in placed.items()
-        ),
+        (float((shapes[n].hull @ T[:3, :3].T)[:, 2].max() + T[2, 3]) for n, T in placed.items()),
         default=0.0,
     )
 
@@ -365,15 +326,15 @@ def _bring_home(
 ) -> None:
     """The placing arm's motions of candidate ``c`` on its timeline, to the hold."""
     arm = line.arm
-    line.move("transit", c.transit, None, straight=False, scene=scenes.transit)
-    line.move("approach", c.approach, None, straight=True, slow_m=(0.0, CONTACT_ZONE_M))
+    line.path("transit", c.transit, None, scenes.transit.fine)
+    line.line("approach", c.approach, None, slow_m=(0.0, CONTACT_ZONE_M))
     events.append(Event(line.t, arm, "suction_on", part))
     line.wait(SUCTION_S)
-    line.move("lift", c.lift, part, straight=True, slow_m=(CONTACT_ZONE_M, 0.0))
-    line.move("carry", c.carry, part, straight=False, scene=scenes.carry, extra_radius_m=extra)
+    line.line("lift", c.lift, part, slow_m=(CONTACT_ZONE_M, 0.0))
+    line.path("carry", c.carry, part, scenes.carry.fine, extra)
     # The lines into the finishing path's start come slowly over its last stretch.
     for k, piece in enumerate(c.entry):
         end = CONTACT_ZONE_M if k == len(c.entry) - 1 else 0.0
-        line.move("carry", piece, part, straight=True, slow_m=(0.0, end))
-    line.move("insert", c.insert, part, straight=True)
+        line.line("carry", piece, part, slow_m=(0.0, end))
+    line.line("insert", c.insert, part)
     events.append(Event(line.t, arm, "hold", part))

@@ -6,15 +6,19 @@ lines into the finishing path's start."""
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline
+from furniplan.assembly.arm_motion import ArmMotion, PlanStats
 from furniplan.assembly.cartesian import follow, line_poses
-from furniplan.assembly.context import PRE_GRASP_M, PlanContext
 from furniplan.assembly.next_arm import NextArm, in_the_way, room
 from furniplan.assembly.scene import ArmScene
+from furniplan.assembly.step_input import StepInput
+from furniplan.assembly.tool_moves import PRE_GRASP_M
+from furniplan.geometry.poses import invert
 from furniplan.motion.joint_path import bisection_order
 
 # A UR arm has up to 8 IK branches per pose: every one is an option.
@@ -36,73 +40,88 @@ def free_path(scene: ArmScene, q: NDArray[np.float64]) -> str:
     return "" if first < 0 else scene.explain(q[order[first]])
 
 
+@dataclass(eq=False)
+class Why:
+    """Why options of one placement failed: ``reasons``, in the order found, and
+    ``by_other``: some insert was blocked only by the other arm."""
+
+    reasons: list[str] = field(default_factory=list)
+    by_other: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class InsertScenes:
+    """The tests of inserting: with the other arm where it stands, and ``alone``,
+    without it (to tell whether the other arm is what blocks an insert)."""
+
+    with_other: ArmScene
+    alone: ArmScene
+
+
 def insert_options(
-    ctx: PlanContext,
-    arm: str,
-    part: str,
-    T_tcp_part: NDArray[np.float64],
-    tcp_path: NDArray[np.float64],
-    scene: ArmScene,
+    motion: ArmMotion,
+    step: StepInput,
+    scenes: InsertScenes,
     q_near: NDArray[np.float64],
-    reasons: list[str],
-    alone: ArmScene,
-    by_other: list[bool],
+    why: Why,
 ) -> Iterator[NDArray[np.float64]]:
     """Joint paths following the finishing path, one per IK branch that works (lazily).
-    ``by_other`` gets True when a branch is blocked only by the other arm (free in
-    ``alone``, the scene without it)."""
-    kin = ctx.kin[arm]
-    extra = ctx.part_reach_m(part, T_tcp_part)
+    ``why.by_other`` gets True when a branch is blocked only by the other arm."""
+    problem, arm, part = motion.problem, step.arm, step.part
+    kin = problem.kin[arm]
+    extra = problem.part_reach_m(part, invert(step.grasp.T_part_tcp))
+    tcp_path = problem.sequence.finishing_path(part) @ step.grasp.T_part_tcp
     for sol in kin.ik(tcp_path[0], q_near):
         deadline.check(f"insert of {part!r} by arm {arm!r}, IK branch {_branch(sol.branch)}")
-        res = follow(kin, ctx.arms[arm], tcp_path, sol.q, step_m=ctx.step_m, extra_radius_m=extra)
+        res = follow(kin, motion.arms[arm], tcp_path, sol.q, step_m=problem.step_m,
+                     extra_radius_m=extra)  # fmt: skip
         if res.q is None:
-            reasons.append(f"insert on branch {_branch(sol.branch)}: {res.reason}")
+            why.reasons.append(f"insert on branch {_branch(sol.branch)}: {res.reason}")
             continue
-        hit = free_path(scene, res.q)
+        hit = free_path(scenes.with_other, res.q)
         if hit:
-            reasons.append(f"insert on branch {_branch(sol.branch)}: {hit}")
-            if not by_other[0] and not free_path(alone, res.q):
-                by_other[0] = True
+            why.reasons.append(f"insert on branch {_branch(sol.branch)}: {hit}")
+            if not why.by_other and not free_path(scenes.alone, res.q):
+                why.by_other = True
             continue
         yield res.q
 
 
 def pick_options(
-    ctx: PlanContext,
-    arm: str,
-    part: str,
-    T_grasp: NDArray[np.float64],
-    T_tcp_part: NDArray[np.float64],
-    approach_scene: ArmScene,
-    lift_scene: ArmScene,
+    motion: ArmMotion,
+    step: StepInput,
+    scenes: tuple[ArmScene, ArmScene],
     q_near: NDArray[np.float64],
-    reasons: list[str],
+    why: Why,
 ) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64]]]:
-    """(approach, lift) joint paths, one pair per IK branch that works (lazily)."""
-    kin, coll = ctx.kin[arm], ctx.arms[arm]
+    """(approach, lift) joint paths, one pair per IK branch that works (lazily);
+    ``scenes``: the tests of approaching and of lifting."""
+    problem, arm, part = motion.problem, step.arm, step.part
+    approach_scene, lift_scene = scenes
+    kin, coll = problem.kin[arm], motion.arms[arm]
+    T_grasp = step.T_world_staged @ step.grasp.T_part_tcp
     T_pre = T_grasp.copy()
     T_pre[:3, 3] -= PRE_GRASP_M * T_grasp[:3, 2]
-    extra = ctx.part_reach_m(part, T_tcp_part)
+    extra = problem.part_reach_m(part, invert(step.grasp.T_part_tcp))
     for sol in kin.ik(T_pre, q_near):
         label = f"pick on branch {_branch(sol.branch)}"
         deadline.check(f"{label} of {part!r} by arm {arm!r}")
-        app = follow(kin, coll, np.stack([T_pre, T_grasp]), sol.q, step_m=ctx.step_m)
+        app = follow(kin, coll, np.stack([T_pre, T_grasp]), sol.q, step_m=problem.step_m)
         if app.q is None:
-            reasons.append(f"{label}: {app.reason}")
+            why.reasons.append(f"{label}: {app.reason}")
             continue
         hit = free_path(approach_scene, app.q)
         if hit:
-            reasons.append(f"{label}, approach: {hit}")
+            why.reasons.append(f"{label}, approach: {hit}")
             continue
         lift = follow(kin, coll, line_poses(T_grasp, np.array([0.0, 0.0, PRE_GRASP_M])),
-                      app.q[-1], step_m=ctx.step_m, extra_radius_m=extra)  # fmt: skip
+                      app.q[-1], step_m=problem.step_m, extra_radius_m=extra)  # fmt: skip
         if lift.q is None:
-            reasons.append(f"{label}, lift: {lift.reason}")
+            why.reasons.append(f"{label}, lift: {lift.reason}")
             continue
         hit = free_path(lift_scene, lift.q[1:])
         if hit:
-            reasons.append(f"{label}, lift: {hit}")
+            why.reasons.append(f"{label}, lift: {hit}")
             continue
         yield app.q, lift.q
 
@@ -110,14 +129,14 @@ def pick_options(
 class Lazy:
     """Items of an iterator computed on first demand and kept (timed under ``phase``)."""
 
-    def __init__(self, it: Iterator, ctx: PlanContext, phase: str) -> None:
-        self._it, self._ctx, self._phase = it, ctx, phase
+    def __init__(self, it: Iterator, stats: PlanStats, phase: str) -> None:
+        self._it, self._stats, self._phase = it, stats, phase
         self._items: list = []
         self._done = False
 
     def get(self, k: int):
         while len(self._items) <= k and not self._done:
-            with self._ctx.stats.timed(self._phase):
+            with self._stats.timed(self._phase):
                 try:
                     self._items.append(next(self._it))
                 except StopIteration:
@@ -126,13 +145,10 @@ class Lazy:
 
 
 def pre_insert(
-    ctx: PlanContext,
-    arm: str,
+    motion: ArmMotion,
+    step: StepInput,
     insert_q: NDArray[np.float64],
     scene: ArmScene,
-    extra: float,
-    part: str,
-    T_tcp_part: NDArray[np.float64],
     top_z: float,
 ) -> list[NDArray[np.float64]] | None:
     """Joint paths of straight lines, in order, into the finishing path's start: from up to
@@ -140,7 +156,9 @@ def pre_insert(
     straight down from above ``top_z`` (the top of the parts placed), so the carry
     does not have to thread the part into the narrow gap where the finishing path
     begins. None when not even the start itself is free for the carried part."""
-    kin = ctx.kin[arm]
+    problem = motion.problem
+    kin = problem.kin[step.arm]
+    extra = problem.part_reach_m(step.part, invert(step.grasp.T_part_tcp))
     T0 = kin.tcp(insert_q[0])
     T1 = kin.tcp(insert_q[min(len(insert_q) - 1, 1)])
     back = T0[:3, 3] - T1[:3, 3]
@@ -153,12 +171,12 @@ def pre_insert(
     for dist in (PRE_INSERT_M, 0.5 * PRE_INSERT_M):
         T_far = T0.copy()
         T_far[:3, 3] += dist * back
-        res = follow(kin, ctx.arms[arm], np.stack([T0, T_far]), insert_q[0], step_m=ctx.step_m,
-                     extra_radius_m=extra)  # fmt: skip
+        res = follow(kin, motion.arms[step.arm], np.stack([T0, T_far]), insert_q[0],
+                     step_m=problem.step_m, extra_radius_m=extra)  # fmt: skip
         if res.q is None or free_path(scene, res.q):
             continue
         pieces = [res.q[::-1].copy()]
-        drop = _drop(ctx, arm, res.q[-1], scene, extra, part, T_tcp_part, top_z)
+        drop = _drop(motion, step, res.q[-1], scene, top_z)
         if drop is not None:
             pieces.insert(0, drop[::-1].copy())
         return pieces
@@ -166,29 +184,29 @@ def pre_insert(
 
 
 def _drop(
-    ctx: PlanContext,
-    arm: str,
+    motion: ArmMotion,
+    step: StepInput,
     q: NDArray[np.float64],
     scene: ArmScene,
-    extra: float,
-    part: str,
-    T_tcp_part: NDArray[np.float64],
     top_z: float,
 ) -> NDArray[np.float64] | None:
     """Joint path lifting the carried part straight up from q until its lowest point
     is ``DROP_CLEARANCE_M`` above ``top_z`` (or half that rise); None when it is
     there already or both are blocked."""
-    kin = ctx.kin[arm]
+    problem = motion.problem
+    kin = problem.kin[step.arm]
+    T_tcp_part = invert(step.grasp.T_part_tcp)
+    extra = problem.part_reach_m(step.part, T_tcp_part)
     T = kin.tcp(q)
-    hull = ctx.shapes[part].hull
+    hull = problem.shapes[step.part].hull
     T_part = T @ T_tcp_part
     lowest = float((hull @ T_part[:3, :3].T)[:, 2].min() + T_part[2, 3])
     rise = top_z + DROP_CLEARANCE_M - lowest
     if rise < DROP_CLEARANCE_M:
         return None
     for dz in (rise, 0.5 * rise):
-        res = follow(kin, ctx.arms[arm], line_poses(T, np.array([0.0, 0.0, dz])), q,
-                     step_m=ctx.step_m, extra_radius_m=extra)  # fmt: skip
+        res = follow(kin, motion.arms[step.arm], line_poses(T, np.array([0.0, 0.0, dz])), q,
+                     step_m=problem.step_m, extra_radius_m=extra)  # fmt: skip
         if res.q is None or free_path(scene, res.q[1:]):
             continue
         return res.q
@@ -196,7 +214,7 @@ def _drop(
 
 
 def leaving_room(
-    ctx: PlanContext, arm: str, inserts: Lazy, next_arm: NextArm | None
+    motion: ArmMotion, arm: str, inserts: Lazy, next_arm: NextArm | None
 ) -> Iterator[int]:
     """Indices of the insert options (one per IK branch) in the order to try them: those whose end,
     where the arm then holds, leaves the next arm a way in (``next_arm``) first."""
@@ -205,7 +223,7 @@ def leaving_room(
         insert = inserts.get(j)
         if insert is None:
             break
-        if next_arm is not None and in_the_way(room(ctx, arm, insert[-1], next_arm), next_arm):
+        if next_arm is not None and in_the_way(room(motion, arm, insert[-1], next_arm), next_arm):
             later.append(j)
             continue
         yield j

@@ -21,10 +21,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline
+from furniplan.assembly.arm_motion import ArmMotion
+from furniplan.assembly.arm_state import ArmState
+from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.cartesian import follow
-from furniplan.assembly.context import PRE_GRASP_M, SUCTION_S, ArmState, PlanContext
 from furniplan.assembly.next_arm import NextArm, room
-from furniplan.assembly.scene import ArmScene
+from furniplan.assembly.problem import Problem
+from furniplan.assembly.scene import ArmScene, Layout
+from furniplan.assembly.tool_moves import PRE_GRASP_M, SUCTION_S
 from furniplan.geometry.poses import segment_frame
 from furniplan.plan import Event
 from furniplan.robot.arm_collision import ArmCollisionModel
@@ -48,10 +52,10 @@ _BLOCK_SAMPLES = 10
 _ENTRY_M = 0.15
 
 
-def next_part_sweep(ctx: PlanContext, name: str) -> list[MeshPose]:
+def next_part_sweep(problem: Problem, name: str) -> list[MeshPose]:
     """Meshes of part ``name`` along its finishing path and up to ``_ENTRY_M`` back
     from its start along the path's first direction: where the next part passes."""
-    path = ctx.plan.finishing_path(name)
+    path = problem.sequence.finishing_path(name)
     idx = np.unique(np.linspace(0, len(path) - 1, _BLOCK_SAMPLES).round().astype(int))
     poses = [path[i] for i in idx]
     back = path[0][:3, 3] - path[min(1, len(path) - 1)][:3, 3]
@@ -61,23 +65,23 @@ def next_part_sweep(ctx: PlanContext, name: str) -> list[MeshPose]:
             T = path[0].copy()
             T[:3, 3] += d * _ENTRY_M * back / norm
             poses.append(T)
-    model = ctx.shapes[name].model
+    model = problem.shapes[name].model
     return [(model, T) for T in poses]
 
 
-def _corridor(ctx: PlanContext, arm: str, name: str) -> MeshPose:
+def _corridor(problem: Problem, arm: str, name: str) -> MeshPose:
     """A capsule from part ``name`` at the start of its finishing path to ``arm``'s
     shoulder: roughly where that arm's links are while it brings the part in."""
-    p0 = ctx.plan.finishing_path(name)[0]
-    a = p0[:3, :3] @ ctx.shapes[name].centre + p0[:3, 3]
-    b = np.asarray(ctx.workcell.shoulder_centre(arm), dtype=float)
+    p0 = problem.sequence.finishing_path(name)[0]
+    a = p0[:3, :3] @ problem.shapes[name].centre + p0[:3, 3]
+    b = np.asarray(problem.workcell.shoulder_centre(arm), dtype=float)
     T, length = segment_frame(a, b)
     return coal.Capsule(_CORRIDOR_RADIUS_M, length), T
 
 
-def blocks(ctx: PlanContext, arm: str, q: NDArray[np.float64], sweep: Sequence[MeshPose]) -> bool:
+def blocks(motion: ArmMotion, arm: str, q: NDArray[np.float64], sweep: Sequence[MeshPose]) -> bool:
     """Whether ``arm`` at ``q`` touches the next part anywhere along its sweep."""
-    return bool(ctx.arms[arm].hits_meshes(q, list(sweep)))
+    return bool(motion.arms[arm].hits_meshes(q, list(sweep)))
 
 
 def spread_points(cands: Sequence[GraspCandidate], k: int) -> dict[int, list[list[GraspCandidate]]]:
@@ -102,15 +106,15 @@ def spread_points(cands: Sequence[GraspCandidate], k: int) -> dict[int, list[lis
 
 
 def _hold_grasps(
-    ctx: PlanContext, arm: str, placed: Sequence[str], next_part: str
+    problem: Problem, caches: PlanCaches, arm: str, placed: Sequence[str], next_part: str
 ) -> list[tuple[str, Grasp]]:
     """(part, grasp) to hold with ``arm``'s tool, the most recently placed parts first;
     a few points per face, spread over it, faces in turn (the faces point different
     ways); parallel grasps spread over the part."""
-    tool = ctx.workcell.tool_of(arm)
-    # The same for every attempt that asks again: kept in the context.
+    tool = problem.workcell.tool_of(arm)
+    # The same for every attempt that asks again: kept in the caches.
     key = (tool.name, tuple(placed), next_part)
-    known = ctx.hold_grasp_cache.get(key)
+    known = caches.hold_grasps.get(key)
     if known is not None:
         return known
     out: list[tuple[str, Grasp]] = []
@@ -118,34 +122,55 @@ def _hold_grasps(
         present = tuple(n for n in (*placed, next_part) if n != name)
         cands = tool_grasps(
             tool,
-            ctx.assembly.part(name),
-            ctx.assembly,
-            ctx.contacts,  # type: ignore[arg-type]
-            seed=ctx.config.seed,
+            problem.assembly.part(name),
+            problem.assembly,
+            problem.contacts,
+            seed=problem.config.seed,
             present=present,
             points_per_face=ALL_POINTS,
             spins=2,
-            friction=friction_of(ctx.config),
+            friction=friction_of(problem.config),
         )
         faces = list(spread_points(cands, _HOLD_POINTS_PER_FACE).values())
         for k in range(_HOLD_POINTS_PER_FACE):
             out += [(name, c.grasp) for pts in faces if k < len(pts) for c in pts[k]]
-    ctx.hold_grasp_cache[key] = out
+    caches.hold_grasps[key] = out
     return out
 
 
 @dataclass(frozen=True, eq=False)
-class _Regrasp:
-    """One regrasp asked for: ``arm``, retracted at ``q_start`` with the other arm at
-    ``q_other``, moves its grip to a part of ``placed`` (name → pose) among ``parts``
-    (name → pose) out of the way of ``next_part``."""
+class RegraspRequest:
+    """A grip asked of ``arm`` on a part of ``placed`` (name → pose), among ``parts``
+    (name → pose, placed and staged), with the other arm still at ``q_other``, out of
+    the way of ``next_part``; ``next_arm``: the other arm's ways of bringing that
+    part home, when known."""
 
     arm: str
-    q_start: NDArray[np.float64]
     q_other: NDArray[np.float64]
     placed: Mapping[str, NDArray[np.float64]]
     parts: Mapping[str, NDArray[np.float64]]
     next_part: str
+    next_arm: NextArm | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class _Regrasp:
+    """A ``RegraspRequest`` by an arm standing at ``q_start`` (free, retracted)."""
+
+    ask: RegraspRequest
+    q_start: NDArray[np.float64]
+
+    @property
+    def arm(self) -> str:
+        return self.ask.arm
+
+
+@dataclass(eq=False)
+class _Tally:
+    """Why hold grasps were passed over (kind → how many) and why tries failed."""
+
+    counts: dict[str, int]
+    reasons: list[str]
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,65 +190,62 @@ _Scenes = dict[tuple[str, ArmCollisionModel], ArmScene]
 
 
 def plan_regrasp(
-    ctx: PlanContext,
-    arm: str,
+    motion: ArmMotion,
+    caches: PlanCaches,
+    ask: RegraspRequest,
     q_start: NDArray[np.float64],
-    q_other: NDArray[np.float64],
-    placed: Mapping[str, NDArray[np.float64]],
-    parts: Mapping[str, NDArray[np.float64]],
-    next_part: str,
     reasons: list[str],
-    next_arm: NextArm | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], str, Grasp] | None:
     """(transit, approach) joint paths from ``q_start`` (free, retracted) to a hold
-    grasp on a placed part that keeps clear of ``next_part``, the part and grasp;
+    grasp on a placed part that keeps clear of the next part, the part and grasp;
     None when there is none (``reasons`` says why).
 
     Of the hold grasps the arm reaches free of everything, those that stay
     farthest from the next part's way are tried first: the other arm must bring
-    the part there. ``next_arm``: the other arm's ways of bringing the next part
-    home; grasps leaving more of them free all along come first. A grasp's approach
-    (straight along the tool axis) is followed and checked when the grasp is tried;
-    one that is blocked passes to the next grasp."""
-    req = _Regrasp(arm, q_start, q_other, placed, parts, next_part)
-    held_grip = ctx.grips[arm]
-    counts = {"in the next part's way": 0, "blocked": 0, "approach blocked": 0}
+    the part there. Grasps leaving more of the other arm's ways (``ask.next_arm``)
+    free all along come first. A grasp's approach (straight along the tool axis)
+    is followed and checked when the grasp is tried; one that is blocked passes to
+    the next grasp."""
+    req = _Regrasp(ask, q_start)
+    held_grip = motion.grips[ask.arm]
+    tally = _Tally({"in the next part's way": 0, "blocked": 0, "approach blocked": 0}, reasons)
     scenes: _Scenes = {}
-    options = _hold_options(ctx, req, next_arm, scenes, counts)
+    options = _hold_options(motion, caches, req, scenes, tally)
     k = 0  # transits tried
     for option in options:
         if k >= _MAX_TRANSITS:
             break
-        tried, found = _regrasp_via(ctx, req, option, k, scenes, counts, reasons)
+        tried, found = _regrasp_via(motion, req, option, k, scenes, tally)
         k += tried
         if found is not None:
             return found
     if k == 0:
-        why = ", ".join(f"{n} {what}" for what, n in counts.items() if n)
+        why = ", ".join(f"{n} {what}" for what, n in tally.counts.items() if n)
         reasons.append(f"no hold grasp on a placed part keeps clear of the next part ({why})")
-    ctx.set_grip(arm, held_grip)  # it keeps holding its part
+    motion.set_grip(ask.arm, held_grip)  # it keeps holding its part
     return None
 
 
 def _hold_options(
-    ctx: PlanContext,
+    motion: ArmMotion,
+    caches: PlanCaches,
     req: _Regrasp,
-    next_arm: NextArm | None,
     scenes: _Scenes,
-    counts: dict[str, int],
+    tally: _Tally,
 ) -> list[_HoldOption]:
     """Up to ``_MAX_OPTIONS`` hold grasps the arm reaches free, best first (ties in
-    the order found); ``counts`` tallies the grasps passed over and why."""
-    arm = req.arm
-    sweep = next_part_sweep(ctx, req.next_part)
-    corridor = [_corridor(ctx, ctx.other(arm), req.next_part)]
+    the order found); ``tally`` counts the grasps passed over and why."""
+    problem, ask = motion.problem, req.ask
+    arm = ask.arm
+    sweep = next_part_sweep(problem, ask.next_part)
+    corridor = [_corridor(problem, problem.other(arm), ask.next_part)]
     ranked: list[tuple[tuple[float, ...], int, _HoldOption]] = []
-    for name, g in _hold_grasps(ctx, arm, list(req.placed), req.next_part):
+    for name, g in _hold_grasps(problem, caches, arm, list(ask.placed), ask.next_part):
         if len(ranked) >= _MAX_OPTIONS:
             break
-        deadline.check(f"hold grasps of arm {arm!r} on {name!r} before {req.next_part!r}")
-        ctx.set_grip(arm, g.width_m)  # the fingers as they come to this grasp
-        option = _hold_option(ctx, req, name, g, (sweep, corridor), next_arm, scenes, counts)
+        deadline.check(f"hold grasps of arm {arm!r} on {name!r} before {ask.next_part!r}")
+        motion.set_grip(arm, g.width_m)  # the fingers as they come to this grasp
+        option = _hold_option(motion, req, (name, g), (sweep, corridor), scenes, tally)
         if option is not None:
             ranked.append((option.rank, len(ranked), option))
     ranked.sort(key=lambda r: (r[0], r[1]))
@@ -231,82 +253,81 @@ def _hold_options(
 
 
 def _hold_option(
-    ctx: PlanContext,
+    motion: ArmMotion,
     req: _Regrasp,
-    name: str,
-    g: Grasp,
+    grip: tuple[str, Grasp],
     ways: tuple[list[MeshPose], list[MeshPose]],
-    next_arm: NextArm | None,
     scenes: _Scenes,
-    counts: dict[str, int],
+    tally: _Tally,
 ) -> _HoldOption | None:
-    """The first IK solution of grasp ``g`` on part ``name`` that keeps out of the next
+    """The first IK solution of ``grip`` (a grasp on a part) that keeps out of the next
     part's sweep, is free and has where to start its approach, ranked; ``ways``: (the
     next part's sweep, the other arm's corridor)."""
-    arm, coll, kin = req.arm, ctx.arms[req.arm], ctx.kin[req.arm]
+    ask = req.ask
+    name, g = grip
+    arm, coll, kin = ask.arm, motion.arms[ask.arm], motion.problem.kin[ask.arm]
     sweep, corridor = ways
-    T_grasp = req.placed[name] @ g.T_part_tcp
+    T_grasp = ask.placed[name] @ g.T_part_tcp
     T_pre = _pre_grasp(T_grasp)
     for sol in kin.ik(T_grasp, req.q_start):
-        if blocks(ctx, arm, sol.q, sweep):
-            counts["in the next part's way"] += 1
+        if blocks(motion, arm, sol.q, sweep):
+            tally.counts["in the next part's way"] += 1
             continue
         scene = scenes.get((name, coll))
         if scene is None:
-            scene = scenes[(name, coll)] = ctx.scene(
-                arm, req.q_other, req.parts, phase="regrasp", touching=(name,)
-            )
+            layout = Layout(ask.q_other, ask.parts, touching=(name,))
+            scene = scenes[(name, coll)] = motion.scene(arm, layout, "regrasp")
         if not scene(sol.q):
-            counts["blocked"] += 1
+            tally.counts["blocked"] += 1
             continue
         # Where the approach along the tool axis starts, on the grasp's branch; the
         # approach itself is followed and checked only for the grasps tried.
         q_pre = kin.ik_on_branch(T_pre, sol.branch, sol.q)
         if q_pre is None:
-            counts["approach blocked"] += 1
+            tally.counts["approach blocked"] += 1
             continue
         gap = min(coll.clearance(sol.q, meshes=sweep, floor=False), _ENOUGH_M) + min(
             coll.clearance(sol.q, meshes=corridor, floor=False), _ENOUGH_M
         )
         # First of all: leave the other arm ways to bring the next part home, all
         # along them (and its final pose free of where this arm retracts to).
-        free = (0, 0) if next_arm is None else room(ctx, arm, sol.q, next_arm, q_pre)
+        nxt = ask.next_arm
+        free = (0, 0) if nxt is None else room(motion, arm, sol.q, nxt, q_pre)
         return _HoldOption((-free[0], -free[1], -gap), name, g, sol.q)
     return None
 
 
 def _regrasp_via(
-    ctx: PlanContext,
+    motion: ArmMotion,
     req: _Regrasp,
     option: _HoldOption,
     k: int,
     scenes: _Scenes,
-    counts: dict[str, int],
-    reasons: list[str],
+    tally: _Tally,
 ) -> tuple[int, tuple[NDArray[np.float64], NDArray[np.float64], str, Grasp] | None]:
     """(1 if a transit was tried else 0, the regrasp by ``option`` or None): its
     approach followed back from the grasp, then transit ``k`` to the approach's start."""
-    arm, name, g = req.arm, option.name, option.grasp
-    ctx.set_grip(arm, g.width_m)
-    coll = ctx.arms[arm]
-    T_grasp = req.placed[name] @ g.T_part_tcp
+    ask = req.ask
+    arm, name, g = ask.arm, option.name, option.grasp
+    motion.set_grip(arm, g.width_m)
+    coll = motion.arms[arm]
+    T_grasp = ask.placed[name] @ g.T_part_tcp
     # The approach along the tool axis, found backwards from the grasp.
-    app = follow(ctx.kin[arm], coll, np.stack([T_grasp, _pre_grasp(T_grasp)]), option.q_grasp,
-                 step_m=ctx.step_m)  # fmt: skip
+    app = follow(motion.problem.kin[arm], coll, np.stack([T_grasp, _pre_grasp(T_grasp)]),
+                 option.q_grasp, step_m=motion.problem.step_m)  # fmt: skip
     if app.q is None or scenes[(name, coll)].first_invalid(app.q) >= 0:
-        counts["approach blocked"] += 1
+        tally.counts["approach blocked"] += 1
         return 0, None
     q_app = app.q[::-1].copy()
     deadline.check(f"regrasp transit {k + 1} of arm {arm!r} to {name!r}")
-    transit_scene = ctx.scene(arm, req.q_other, req.parts, phase="regrasp")
-    if not transit_scene(req.q_start):
-        reasons.append(f"the retracted arm is not free: {transit_scene.explain(req.q_start)}")
+    transit = motion.scenes(arm, Layout(ask.q_other, ask.parts), "regrasp")
+    if not transit.fine(req.q_start):
+        tally.reasons.append(f"the retracted arm is not free: {transit.fine.explain(req.q_start)}")
         return 1, None
-    coarse = ctx.scene(arm, req.q_other, req.parts, phase="regrasp", coarse=True)
-    key = ("regrasp", req.next_part, arm, name, str(k))
-    tr = ctx.joint_path(transit_scene, coarse, arm, req.q_start, q_app[0], key)
+    key = ("regrasp", ask.next_part, arm, name, str(k))
+    tr = motion.joint_path(transit, req.q_start, q_app[0], key)
     if tr.q is None:
-        reasons.append(f"regrasp of {name!r}: no transit ({tr.status})")
+        tally.reasons.append(f"regrasp of {name!r}: no transit ({tr.status})")
         return 1, None
     rank = option.rank
     _LOG.debug(

@@ -17,7 +17,7 @@ the real shapes; both give the same verdicts (tests/test_batched_validity.py).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -41,61 +41,92 @@ class Counters:
     by_phase: dict[str, int] = field(default_factory=dict)
 
 
+@dataclass(frozen=True, eq=False)
+class Held:
+    """The part the moving arm's tool holds in a scene.
+
+    part: its name. T_tcp_part: (4, 4) float, its pose in the TCP frame.
+    free: also test it against the floor and the parts (carried, not inserted:
+        while inserting, its motion among the parts was proven free by the
+        disassembly planner).
+    """
+
+    part: str
+    T_tcp_part: NDArray[np.float64]
+    free: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class Layout:
+    """What is where around the moving arm at one moment.
+
+    q_other: (6,) float, the other arm, still (None: left out, for re-checking a
+        motion against parts only).
+    parts: the parts present (placed and staged), part name → T_world_part (4, 4).
+    touching: parts the moving arm's tool may touch (the part it is about to grip
+        or has just released): its tool is not tested against them.
+    held: the part the tool holds, if any.
+    """
+
+    q_other: NDArray[np.float64] | None
+    parts: Mapping[str, NDArray[np.float64]]
+    touching: tuple[str, ...] = ()
+    held: Held | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class CheckSettings:
+    """How a scene checks: ``phase`` names its checks in the ``counters``; the floor
+    at ``floor_z``; every clearance grown by ``margin_m``; ``validity`` the mode."""
+
+    counters: Counters
+    phase: str = ""
+    floor_z: float = 0.0
+    margin_m: float = 0.0
+    validity: Validity = "fast"
+
+
 class ArmScene:
     """The validity test of one arm's configurations in a frozen scene.
 
-    arm: the moving arm; other: the other arm, still at ``q_other`` (None: not
-        checked, for re-checking a motion against parts only).
-    parts: the parts present (placed and staged) as part name -> T_world_part.
-    touching: parts the moving arm's cup may touch (the part it is about to
-        grip or has just released): its cup is not tested against them.
-    carried: the part the cup holds, if any; carried_free: also test it
-        against the floor and the parts (carrying, not inserting).
+    arm: the moving arm's collision model; other: the other arm's (None: not
+    checked). shapes: every part's collision data; layout: what is where;
+    settings: how it checks.
     """
 
     def __init__(
         self,
         arm: ArmCollisionModel,
         other: ArmCollisionModel | None,
-        q_other: NDArray[np.float64] | None,
         shapes: Mapping[str, PartShape],
-        parts: Mapping[str, NDArray[np.float64]],
-        *,
-        touching: Sequence[str] = (),
-        carried: Carried | None = None,
-        carried_free: bool = False,
-        floor_z: float = 0.0,
-        counters: Counters | None = None,
-        phase: str = "",
-        margin_m: float = 0.0,
-        validity: Validity = "fast",
+        layout: Layout,
+        settings: CheckSettings,
     ) -> None:
+        q_other = layout.q_other
+        held = layout.held
         self.arm = arm
         self.other = other
         self.q_other = None if q_other is None else np.asarray(q_other, dtype=float)
-        self.carried = carried
-        self.carried_free = carried_free
-        self.floor_z = floor_z
-        self.counters = counters if counters is not None else Counters()
-        self.phase = phase
+        self.carried = None if held is None else Carried(shapes[held.part], held.T_tcp_part)
+        self.carried_free = held is not None and held.free
+        self.floor_z = settings.floor_z
+        self.counters = settings.counters
+        self.phase = settings.phase
         self.shapes = shapes
-        self.part_poses = {n: np.asarray(T, dtype=float) for n, T in parts.items()}
-        self.touching = tuple(touching)
+        self.part_poses = {n: np.asarray(T, dtype=float) for n, T in layout.parts.items()}
+        self.touching = tuple(layout.touching)
         self._req = coal.CollisionRequest()
-        self._req.security_margin = margin_m
-        self.margin_m = margin_m
+        self._req.security_margin = settings.margin_m
+        self.margin_m = settings.margin_m
         self._req.enable_contact = False
         self._res = coal.CollisionResult()
         self._flange = arm.flange_shape
-        if carried is not None:
-            self.T_flange_part = arm.kinematics.T_flange_tcp @ carried.T_tcp_part
+        if self.carried is not None:
+            self.T_flange_part = arm.kinematics.T_flange_tcp @ self.carried.T_tcp_part
             T_link_shape = arm.shapes[self._flange].T_link_shape
             self._T_flange_shape_part = np.linalg.inv(T_link_shape) @ self.T_flange_part
-        self.validity = validity
-        self._batched = BatchedCheck(self) if validity == "fast" else None
-
-    # The exact test's pieces, built when it first needs them (most scenes of the fast
-    # mode never ask: their bounds clear every pair).
+        self.validity = settings.validity
+        self._batched = BatchedCheck(self) if settings.validity == "fast" else None
 
     @cached_property
     def _mesh_names(self) -> list[str]:

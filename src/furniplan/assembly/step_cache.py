@@ -12,11 +12,12 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.assembly.context import ArmState, PlanContext
+from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.failures import PlacementFailed
 from furniplan.assembly.placement import PlacementResult
+from furniplan.assembly.scene import Held, Layout
+from furniplan.assembly.step_input import StepInput
 from furniplan.motion.joint_path import path_states
-from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool
 
 
@@ -30,26 +31,28 @@ _CARRYING = ("lift", "carry", "insert")
 
 
 def _clear_of(
-    ctx: PlanContext,
+    motion: ArmMotion,
     res: PlacementResult,
     parts: Mapping[str, NDArray[np.float64]],
-    grasp: Grasp,
+    step: StepInput,
 ) -> bool:
-    """Whether every motion of a placement (both arms, and the part carried with
-    ``grasp``) keeps clear of ``parts`` (name -> T_world_part), checked at the
+    """Whether every motion of a placement (both arms, and the part carried with the
+    step's grasp) keeps clear of ``parts`` (name -> T_world_part), checked at the
     motion step (floor and self again too: they were free, and stay so)."""
     if not parts:
         return True
-    if any(isinstance(ctx.workcell.tool_of(a), ParallelJawTool) for a in ctx.workcell.arm_names):
+    wc = motion.problem.workcell
+    if any(isinstance(wc.tool_of(a), ParallelJawTool) for a in wc.arm_names):
         return False  # the fingers' widths along the old motions are not kept: replan
-    T_tcp_part = np.asarray(np.linalg.inv(grasp.T_part_tcp), dtype=np.float64)
-    with ctx.stats.timed("recheck"):
+    T_tcp_part = np.asarray(np.linalg.inv(step.grasp.T_part_tcp), dtype=np.float64)
+    with motion.stats.timed("recheck"):
         for seg in res.segments:
-            carried = (seg.part, T_tcp_part) if seg.kind in _CARRYING and seg.part else None
-            scene = ctx.scene(seg.arm, None, parts, phase="recheck", carried=carried,
-                              carried_free=carried is not None)  # fmt: skip
-            extra = 0.0 if carried is None else ctx.part_reach_m(seg.part or "", T_tcp_part)
-            states = path_states(seg.q, ctx.resolution_rad(seg.arm, extra))
+            held = None
+            if seg.kind in _CARRYING and seg.part:
+                held = Held(seg.part, T_tcp_part, free=True)
+            scene = motion.scene(seg.arm, Layout(None, parts, held=held), "recheck")
+            extra = 0.0 if held is None else motion.problem.part_reach_m(held.part, T_tcp_part)
+            states = path_states(seg.q, motion.resolution_rad(seg.arm, extra))
             if scene.first_invalid(np.vstack([seg.q[:1], states])) >= 0:
                 return False
     return True
@@ -64,55 +67,43 @@ class StepCache:
         self._moved: dict[bytes, tuple[dict[str, NDArray[np.float64]], PlacementResult]] = {}
 
     @staticmethod
-    def keys(
-        index: int,
-        name: str,
-        arm: str,
-        grasp: Grasp,
-        states: Mapping[str, ArmState],
-        placed: Mapping[str, NDArray[np.float64]],
-        waiting: Mapping[str, NDArray[np.float64]],
-        t: float,
-        next_part: str | None,
-        next_arm: str | None,
-        regrasp: bool,
-    ) -> tuple[bytes, bytes]:
+    def keys(step: StepInput) -> tuple[bytes, bytes]:
         """The step's key, and its key without where the waiting parts are (but which).
 
         A key holds everything a placement depends on: equal keys give equal placements
         (the planning is deterministic), so a restart reuses the steps it did not change.
         """
-        head = [f"{index}|{name}|{arm}|{next_part}|{regrasp}|{t!r}|".encode()]
-        head.append(np.asarray(grasp.T_part_tcp, dtype=float).tobytes())
-        for a in sorted(states):
-            st = states[a]
+        head = [
+            f"{step.index}|{step.part}|{step.arm}|{step.next_part}|{step.regrasp}|"
+            f"{step.t0!r}|".encode()
+        ]
+        head.append(np.asarray(step.grasp.T_part_tcp, dtype=float).tobytes())
+        for a in sorted(step.states):
+            st = step.states[a]
             head.append(a.encode() + st.q.tobytes())
             if st.holding is not None:
                 head.append(st.holding[0].encode() + np.asarray(st.holding[1], float).tobytes())
-        head.append(_poses(placed))
+        head.append(_poses(step.placed))
         # The next arm: this arm holds where it can come in.
-        after = b"" if next_part is None else str(next_arm).encode()
-        key = b"".join([*head, _poses(waiting), after])
-        loose = b"".join([*head, _poses({}), after, "|".join(sorted(waiting)).encode()])
+        next_arm = None if step.next_arm is None else step.next_arm.arm
+        after = b"" if step.next_part is None else str(next_arm).encode()
+        key = b"".join([*head, _poses(step.waiting), after])
+        loose = b"".join([*head, _poses({}), after, "|".join(sorted(step.waiting)).encode()])
         return key, loose
 
     def get(
-        self,
-        ctx: PlanContext,
-        keys: tuple[bytes, bytes],
-        name: str,
-        grasp: Grasp,
-        waiting: Mapping[str, NDArray[np.float64]],
+        self, motion: ArmMotion, keys: tuple[bytes, bytes], step: StepInput
     ) -> PlacementResult | PlacementFailed | None:
-        """The known answer for the step (placing ``name`` with ``grasp``), or None."""
+        """The known answer for the step, or None."""
         key, loose = keys
         res = self._results.get(key)
         if res is None and loose in self._moved:
             # The same step with some other waiting parts staged elsewhere: reuse it
             # if its motions keep clear of them where they are now.
             old_waiting, old_res = self._moved[loose]
+            waiting = step.waiting
             moved = {n: T for n, T in waiting.items() if not np.array_equal(T, old_waiting[n])}
-            if name not in moved and _clear_of(ctx, old_res, moved, grasp):
+            if step.part not in moved and _clear_of(motion, old_res, moved, step):
                 res = self._results[key] = old_res
         return res
 

@@ -7,9 +7,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.assembly.context import FREE_TOOL_SPEED_M_S, TOOL_SPEED_M_S, PlanContext
+from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.scene import ArmScene
-from furniplan.assembly.timing import time_optimal, time_path, time_tool_line, time_waypoints
+from furniplan.assembly.timing import (
+    TimedPath,
+    time_optimal,
+    time_path,
+    time_tool_line,
+    time_waypoints,
+)
+from furniplan.assembly.tool_moves import FREE_TOOL_SPEED_M_S, TOOL_SPEED_M_S
 from furniplan.motion.joint_path import path_states
 from furniplan.plan import Segment
 
@@ -17,50 +24,62 @@ from furniplan.plan import Segment
 class Timeline:
     """Segments of one arm laid end to end in time."""
 
-    def __init__(self, ctx: PlanContext, arm: str, t0: float) -> None:
-        self.ctx, self.arm, self.t = ctx, arm, t0
+    def __init__(self, motion: ArmMotion, arm: str, t0: float) -> None:
+        self.motion, self.arm, self.t = motion, arm, t0
         self.segments: list[Segment] = []
 
-    def move(
+    def line(
         self,
         kind: str,
         q: NDArray[np.float64],
         part: str | None,
-        *,
-        straight: bool,
-        scene: ArmScene | None = None,
-        extra_radius_m: float = 0.0,
         slow_m: tuple[float, float] | None = None,
     ) -> None:
-        """Add the joint path q (k, 6): a straight tool line, or a joint path, timed by
-        TOPP-RA along a spline when ``scene`` certifies the spline's samples (else
-        stopping at its corners). A straight line keeps the slow tool speed where it
-        is near contact: all of it, or (``slow_m``) its first and last so many
-        metres, and up to the free tool speed between. Timing never moves a
+        """Add the straight tool line through joint path q (k, 6). It keeps the slow tool
+        speed where it is near contact: all of it, or (``slow_m``) its first and last
+        so many metres, and up to the free tool speed between. Timing never moves a
         straight line's waypoints."""
-        model = self.ctx.model
+        model = self.motion.problem.workcell.arm
         v, a = model.max_speed_rad_s, model.max_accel_rad_s2
-        tcp = self.ctx.kin[self.arm].tcp(q)[:, :3, 3] if straight else None
-        speed = TOOL_SPEED_M_S if straight else None
-        timed = time_path(q, v, a, stop_at_corners=not straight, tcp=tcp, tcp_speed_m_s=speed)
-        if self.ctx.config.timing == "toppra":
-            better = None
-            if straight:
-                assert tcp is not None
-                better = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=speed)
-                if slow_m is not None:
-                    fast = time_tool_line(q, v, a, tcp=tcp, slow=_near_contact(tcp, slow_m),
-                                          slow_speed_m_s=TOOL_SPEED_M_S,
-                                          free_speed_m_s=FREE_TOOL_SPEED_M_S)  # fmt: skip
-                    if fast is not None and (better is None or fast.duration_s < better.duration_s):
-                        better = fast
-            elif scene is not None and len(q) > 2:
-                better = time_optimal(q, v, a)
-                if better is not None and not _certified(self.ctx, self.arm, better.q, scene,
-                                                         extra_radius_m):  # fmt: skip
-                    better = None
+        tcp = self.motion.problem.kin[self.arm].tcp(q)[:, :3, 3]
+        speed = TOOL_SPEED_M_S
+        timed = time_path(q, v, a, stop_at_corners=False, tcp=tcp, tcp_speed_m_s=speed)
+        if self.motion.problem.config.timing == "toppra":
+            better = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=speed)
+            if slow_m is not None:
+                fast = time_tool_line(q, v, a, tcp=tcp, slow=_near_contact(tcp, slow_m),
+                                      slow_speed_m_s=TOOL_SPEED_M_S,
+                                      free_speed_m_s=FREE_TOOL_SPEED_M_S)  # fmt: skip
+                if fast is not None and (better is None or fast.duration_s < better.duration_s):
+                    better = fast
             if better is not None and better.duration_s < timed.duration_s:
                 timed = better
+        self._add(kind, timed, part)
+
+    def path(
+        self,
+        kind: str,
+        q: NDArray[np.float64],
+        part: str | None,
+        scene: ArmScene,
+        extra_radius_m: float = 0.0,
+    ) -> None:
+        """Add the joint path q (k, 6), timed by TOPP-RA along a spline when ``scene``
+        certifies the spline's samples (``extra_radius_m``: how far the carried part
+        reaches from the TCP), else stopping at its corners."""
+        model = self.motion.problem.workcell.arm
+        v, a = model.max_speed_rad_s, model.max_accel_rad_s2
+        timed = time_path(q, v, a, stop_at_corners=True, tcp=None, tcp_speed_m_s=None)
+        if self.motion.problem.config.timing == "toppra" and len(q) > 2:
+            better = time_optimal(q, v, a)
+            if better is not None and not _certified(self.motion, self.arm, better.q, scene,
+                                                     extra_radius_m):  # fmt: skip
+                better = None
+            if better is not None and better.duration_s < timed.duration_s:
+                timed = better
+        self._add(kind, timed, part)
+
+    def _add(self, kind: str, timed: TimedPath, part: str | None) -> None:
         if len(timed.times) < 2:
             return
         self.segments.append(Segment(self.arm, kind, self.t + timed.times, timed.q, part))
@@ -91,7 +110,7 @@ def _near_contact(
 
 
 def _certified(
-    ctx: PlanContext,
+    motion: ArmMotion,
     arm: str,
     q: NDArray[np.float64],
     scene: ArmScene,
@@ -99,7 +118,7 @@ def _certified(
 ) -> bool:
     """Whether the polyline through q (k, 6) keeps the joint limits and is free in
     ``scene`` at the plan's motion resolution (all its states in one batch)."""
-    model = ctx.model
+    model = motion.problem.workcell.arm
     if np.any(q < model.lower_rad) or np.any(q > model.upper_rad):
         return False
-    return scene.first_invalid(path_states(q, ctx.resolution_rad(arm, extra_radius_m))) < 0
+    return scene.first_invalid(path_states(q, motion.resolution_rad(arm, extra_radius_m))) < 0

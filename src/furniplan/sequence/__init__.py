@@ -3,10 +3,11 @@
 from furniplan.sequence.explain import format_no_plan, format_plan
 from furniplan.sequence.orientation import resting_poses
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
-from furniplan.sequence.planner import plan_disassembly
+from furniplan.sequence.planner import Exclusions, plan_disassembly
 
 __all__ = [
     "DisassemblyPlan",
+    "Exclusions",
     "RemovalPath",
     "SequenceStats",
     "format_no_plan",

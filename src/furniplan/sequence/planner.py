@@ -18,13 +18,14 @@ the last resort, the "connected" (or paper) contact rule and the floor rule
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.config import ORIENTATIONS, STRATEGIES, PlanConfig, Tolerances
-from furniplan.deadline import deadline_for, timeout_error
+from furniplan.deadline import Termination
 from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.sequence.blocking import MoveLibrary
@@ -82,25 +83,38 @@ def on_floor_test(assembly: Assembly, tolerances: Tolerances) -> Callable[[str],
     return test
 
 
+@dataclass(frozen=True)
+class Exclusions:
+    """What a disassembly must not be: another answer than those the arms failed in.
+
+    forbidden: pairs (state, part) — never remove ``part`` from the set of parts
+        ``state``; the two-arm planner passes the placements it could not make, to
+        get another order (the paper's loop).
+    skip_poses: ``T_world_assembly`` (4, 4) of resting poses not to plan in (with
+        ``orientation="auto"``: those the arms already failed in).
+    """
+
+    forbidden: Forbidden = frozenset()
+    skip_poses: tuple[NDArray[np.float64], ...] = ()
+
+
 def plan_disassembly(
     assembly: Assembly,
     config: PlanConfig = _DEFAULT_CONFIG,
     *,
     contacts=None,
     world: World | None = None,
-    forbidden: Forbidden = frozenset(),
-    skip_poses: Sequence[NDArray[np.float64]] = (),
+    exclude: Exclusions = Exclusions(),  # noqa: B008 (frozen)
+    termination: Termination | None = None,
 ) -> DisassemblyPlan:
     """Plan the disassembly of ``assembly``; read backwards it is the assembly order.
 
-    forbidden: pairs (state, part) — never remove ``part`` from the set of
-        parts ``state``; the two-arm planner passes the placements it could not
-        make, to get another order (the paper's loop).
     contacts, world: a ``ContactGraph`` and ``CollisionWorld`` of ``assembly``
         to reuse (built here when omitted). With ``orientation="auto"`` they
         serve the as-is pose only; rotated poses get their own.
-    skip_poses: ``T_world_assembly`` of resting poses not to plan in (with
-        ``orientation="auto"``: those the arms already failed in).
+    exclude: the orders and poses not to return.
+    termination: when to stop (default: ``config.timeout_s`` from now, or the
+        command's deadline if sooner).
     Raises ``NoPlanPossible`` (with the deepest state reached and why each of
     its parts cannot leave) when the search is exhausted and every removal it
     cut was proven impossible, ``BudgetExhausted`` when some was cut only by
@@ -108,9 +122,11 @@ def plan_disassembly(
     ``config.timeout_s``, ``ConfigError`` for unknown options.
     """
     _check_config(config)
-    deadline = deadline_for(config.timeout_s)
+    if termination is None:
+        termination = Termination.within(config.timeout_s)
+    forbidden, skip_poses = exclude.forbidden, exclude.skip_poses
     if config.orientation == "as-is":
-        return _plan_pose(assembly, config, contacts, world, np.eye(4), deadline, {}, forbidden)
+        return _plan_pose(assembly, config, contacts, world, np.eye(4), termination, {}, forbidden)
     t_orient = time.perf_counter()
     poses = resting_poses(assembly)
     extra = {"orientation": time.perf_counter() - t_orient}
@@ -128,7 +144,7 @@ def plan_disassembly(
                 contacts if same else None,
                 world if same else None,
                 T,
-                deadline,
+                termination,
                 extra,
                 forbidden,
             )
@@ -169,7 +185,7 @@ def _plan_pose(
     contacts,
     world: World | None,
     T_world_assembly: np.ndarray,
-    deadline: float,
+    termination: Termination,
     extra_times: dict[str, float],
     forbidden: Forbidden,
 ) -> DisassemblyPlan:
@@ -184,20 +200,20 @@ def _plan_pose(
         world = _default_world(assembly, tol)
     times["collision_world"] = time.perf_counter() - t
     checks0 = world.checks
-    left = deadline - time.monotonic()
+    left = termination.left_s()
     if left <= 0.0:
-        raise timeout_error(config.timeout_s)
+        raise termination.timeout()
 
     t_search = time.perf_counter()
     try:
         result, rule, rrt_calls = _search(
-            assembly, config, contacts, world, deadline, left, forbidden, times
+            assembly, config, contacts, world, termination.at_s, left, forbidden, times
         )
     except BudgetExhausted:
         raise  # counted in checks, not seconds: its message stands
     except PlanningTimeout as e:
         # The search's own message counts from its start; say the user's limit.
-        raise timeout_error(config.timeout_s, e.tried) from None
+        raise termination.timeout(e.tried) from None
     times["search"] = time.perf_counter() - t_search
     return _as_plan(
         assembly, result, config.strategy, rule, T_world_assembly, world.checks - checks0,
