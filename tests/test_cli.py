@@ -49,6 +49,24 @@ def test_inspect_table_shows_parts_and_contacts() -> None:
     assert "connected: True" in r.stdout
 
 
+def test_inspect_json_gives_what_inspect_prints() -> None:
+    shown = run_cli("inspect", str(EXAMPLES / "table"), "--units", "mm")
+    r = run_cli("inspect", str(EXAMPLES / "table"), "--units", "mm", "--json")
+    assert r.returncode == ExitCode.OK, r.stderr
+    report = json.loads(r.stdout)  # nothing but the JSON on stdout
+    assert report["assembly"] == "table" and report["units"] == "mm"
+    names = [p["name"] for p in report["parts"]]
+    assert len(names) == len(set(names)) > 0 and all(n in shown.stdout for n in names)
+    top = next(p for p in report["parts"] if p["name"] == "top")
+    assert f"{top['volume_cm3']:.1f}" in shown.stdout and top["file"] == "top.stl"
+    assert len(top["size_mm"]) == 3 and min(top["size_mm"]) == pytest.approx(top["thickness_mm"])
+    assert f"contact graph: {len(report['contacts'])} contacts" in shown.stdout
+    assert report["connected"] is True and "connected: True" in shown.stdout
+    for c in report["contacts"]:
+        assert c["a"] < c["b"] and c["gap_mm"] >= 0 and len(c["normal"]) == 3
+    assert all(w in shown.stdout for w in report["warnings"])
+
+
 def test_missing_path_is_a_clear_error_without_traceback(tmp_path: Path) -> None:
     missing = tmp_path / "no_such_folder"
     r = run_cli("inspect", str(missing))

@@ -103,6 +103,51 @@ def test_good_batch_options_parse():
     assert args.workers == 2 and args.ray == "ray://head:10001"
 
 
+@pytest.mark.parametrize(
+    "tool", ["A=suction,A=2f85", "a=2f85,A=2f85", "A=suction,B=2f85,B=2f140", "B=2f85,b=2f85"]
+)
+def test_a_tool_naming_an_arm_twice_exits_1_naming_the_option(tiny, tmp_path, capsys, tool):
+    code = run(["plan", str(tiny), "--no-arms", "--out", str(tmp_path / "o"), "--tool", tool])
+    err = capsys.readouterr().err
+    assert code == ExitCode.INPUT
+    assert f"--tool: {tool!r}: arm " in err and "is named twice" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    "command, first, second",
+    [
+        ("plan", ["--tool", "suction"], ["--tool", "2f85"]),
+        ("plan", ["--seed", "1"], ["--seed", "2"]),
+        ("plan", ["--units", "mm"], ["--units", "cm"]),
+        ("plan", ["--timeout", "60"], ["--timeout", "90"]),
+        ("plan", ["--cup", "20"], ["--cup", "30"]),
+        ("plan", ["--orientation", "auto"], ["--orientation", "as-is"]),
+        ("batch", ["--workers", "1"], ["--workers", "2"]),
+        ("batch", ["--tool", "A=suction,B=2f85"], ["--tool", "A=2f85,B=suction"]),
+    ],
+)
+def test_an_option_given_twice_with_different_values_exits_1_naming_it(
+    tiny, tmp_path, capsys, command, first, second
+):
+    out = tmp_path / "o"
+    code = run([command, str(tiny), "--out", str(out), *first, *second])
+    err = capsys.readouterr().err
+    assert code == ExitCode.INPUT
+    assert f"{first[0]}: given twice, as " in err and "give it once" in err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_an_option_given_twice_with_the_same_value_is_taken():
+    args = build_parser().parse_args(
+        ["plan", "x", "--seed", "3", "--seed", "3", "--tool", "2f85", "--tool", "2f85"]
+    )
+    assert args.seed == 3 and args.tool == "2f85"
+    assert not any(k.startswith("_") for k in vars(args)), "no bookkeeping left in the args"
+
+
 def test_validate_takes_a_timeout(capsys):
     assert run(["validate", "plan.json", "--timeout", "0"]) == ExitCode.INPUT
     assert "--timeout: 0: give a finite number of seconds > 0" in capsys.readouterr().err
@@ -114,6 +159,15 @@ _BAD = ["0", "-5", "nan", "inf", "-inf", "", "abc", "4294967296", "0x10", "1e400
 _TIMEOUTS = st.sampled_from(["60", "60", "60", "2.5", "1e9", *_BAD])
 _SEEDS = st.sampled_from(["0", "0", "0", "7", "4294967295", "1.5", *_BAD])
 _CUPS = st.sampled_from(["30", "30", "30", "20", "5", "200", "0.03", *_BAD])
+_TOOL_NAMES = ("suction", "2f85", "2f140")
+_TOOLS = st.one_of(
+    st.sampled_from(["suction", "2f85", "2F-85", "A=suction,B=2f85", "vacuum", "", ",", "A="]),
+    st.lists(
+        st.tuples(st.sampled_from(["A", "B", "a", "C", ""]), st.sampled_from([*_TOOL_NAMES, "x"])),
+        min_size=1,
+        max_size=3,
+    ).map(lambda items: ",".join(f"{arm}={tool}" for arm, tool in items)),
+)
 _OUT_KINDS = st.sampled_from(
     ["none", "none", "new", "nested", "file", "under-file", "existing-dir"]
 )
@@ -131,10 +185,11 @@ _OUT_KINDS = st.sampled_from(
     units=st.sampled_from(["mm", "mm", "auto", "cm", "m", "km", ""]),
     up=st.sampled_from(["z", "z", "x", "y", "-z"]),
     out=_OUT_KINDS,
+    tool=_TOOLS,
 )
-@example(timeout="1e9", seed="0", cup="30", units="mm", up="z", out="new")  # a 31-year wait
+@example(timeout="1e9", seed="0", cup="30", units="mm", up="z", out="new", tool="suction")
 def test_random_option_values_never_give_a_traceback(
-    tiny, tmp_path_factory, capsys, timeout, seed, cup, units, up, out
+    tiny, tmp_path_factory, capsys, timeout, seed, cup, units, up, out, tool
 ):
     root = tmp_path_factory.mktemp("opts")
     (root / "file").write_text("keep")
@@ -147,13 +202,46 @@ def test_random_option_values_never_give_a_traceback(
         "existing-dir": root / "dir",
     }
     argv = ["plan", str(tiny), "--no-arms", "--quiet", "--timeout", timeout, "--seed", seed]
-    argv += ["--cup", cup, "--units", units, "--up", up]
+    argv += ["--cup", cup, "--units", units, "--up", up, "--tool", tool]
     if out != "none":
         argv += ["--out", str(where[out])]
     code = run(argv)  # any exception but the CLI's own exits fails the test
     event(f"exit {code}")
+    err = capsys.readouterr().err
     assert code in (0, 1, 2, 3)
-    assert "Traceback" not in capsys.readouterr().err
+    assert "Traceback" not in err
+    if not _tool_is_valid(tool):  # refused, by its name unless another option failed first
+        assert code == ExitCode.INPUT, err
+    elif "--tool: " in err:
+        raise AssertionError(f"--tool {tool!r} is valid, yet refused: {err}")
     assert (root / "file").read_text() == "keep"
     if code == ExitCode.INPUT and out in ("new", "nested"):
         assert not where[out].exists(), "a refused run leaves no output behind"
+
+
+def _tool_is_valid(text: str) -> bool:
+    """The rule of ``--tool``, written out on its own: one tool name, or ARM=TOOL items
+    with each of the arms A and B (any case) named at most once."""
+    known = {t.replace("-", "").lower() for t in _TOOL_NAMES}
+    if "=" not in text:
+        return text.replace("-", "").lower().strip() in known
+    arms = []
+    for item in text.split(","):
+        arm, sep, name = item.partition("=")
+        if not sep or arm.strip().upper() not in ("A", "B") or name.strip().lower() not in known:
+            return False
+        arms.append(arm.strip().upper())
+    return len(arms) == len(set(arms))
+
+
+@settings(max_examples=200, deadline=None)
+@given(tool=_TOOLS)
+def test_every_tool_string_is_taken_or_refused_by_its_rule(tool):
+    try:
+        args = build_parser().parse_args(["plan", "x", "--tool", tool])
+    except SystemExit as e:
+        assert e.code == ExitCode.INPUT
+        assert not _tool_is_valid(tool), f"--tool {tool!r} is valid, yet refused"
+    else:
+        assert _tool_is_valid(tool), f"--tool {tool!r} breaks the rule, yet was taken"
+        assert args.tool == tool

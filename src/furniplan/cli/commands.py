@@ -8,7 +8,6 @@ from pathlib import Path
 
 from rich.console import Console
 from rich.markup import escape
-from rich.table import Table
 
 from furniplan import deadline
 from furniplan.cli.exit_codes import ExitCode
@@ -61,41 +60,16 @@ def print_warnings(console: Console, warnings: tuple[str, ...]) -> None:
 
 
 def inspect_command(args: argparse.Namespace, console: Console) -> int:
-    assembly, contacts = _load(args, console)
-    console.print(
-        f"[bold]{escape(assembly.name)}[/]: {len(assembly.parts)} parts, units {assembly.units}, "
-        f"{_mm(assembly.bounds[1] - assembly.bounds[0])} mm"
-    )
-    parts = Table("part", "size (mm)", "volume (cm³)", "thickness (mm)", "flat faces", "file")
-    for p in assembly.parts:
-        parts.add_row(
-            p.name,
-            _mm(p.bounds[1] - p.bounds[0]),
-            f"{p.volume_m3 * 1e6:.1f}",
-            f"{p.thickness_m * 1e3:.1f}",
-            str(len(p.planar_faces)),
-            Path(p.source).name,
-        )
-    console.print(parts)
-    table = Table("part", "part", "gap (mm)", "overlap (mm)", "area (cm²)", "normal")
-    for c in contacts.contacts:
-        table.add_row(
-            c.a,
-            c.b,
-            f"{c.gap_m * 1e3:.2f}",
-            f"{c.overlap_m * 1e3:.2f}",
-            f"{c.area_m2 * 1e4:.1f}",
-            "(" + ", ".join(f"{x:+.2f}" for x in c.normal) + ")",
-        )
-    console.print(table)
-    connected = contacts.is_connected(assembly.names)
-    console.print(f"contact graph: {len(contacts.contacts)} contacts, connected: {connected}")
+    from furniplan.output.inspect_report import inspect_dict, print_inspect
+
+    assembly, contacts = _load(args, Console(quiet=True) if args.json else console)
+    report = inspect_dict(assembly, contacts)
+    if args.json:
+        console.print_json(data=report)
+        return ExitCode.OK
+    print_inspect(console, report)
     print_warnings(console, assembly.warnings + contacts.warnings)
     return ExitCode.OK
-
-
-def _mm(v) -> str:
-    return " × ".join(f"{x * 1e3:.0f}" for x in v)
 
 
 def _config(args: argparse.Namespace) -> PlanConfig:

@@ -22,8 +22,36 @@ WORKERS_MAX = 4096
 _RAY_ADDRESS = re.compile(r"(ray://)?[A-Za-z0-9][A-Za-z0-9.\-]*:[0-9]{1,5}")
 
 
+_GIVEN = "_furniplan_options_given"  # namespace attribute: the options seen so far
+
+
+class _StoreOnce(argparse._StoreAction):
+    """argparse's ``store``, but an option given twice with different values is refused:
+    argparse would keep the last one silently, and the user meant one of the two."""
+
+    def __call__(self, parser, namespace, values, option_string=None):  # type: ignore[no-untyped-def]
+        given = namespace.__dict__.setdefault(_GIVEN, {})
+        if self.dest in given and given[self.dest] != values:
+            raise argparse.ArgumentError(
+                self, f"given twice, as {given[self.dest]!r} and {values!r}; give it once"
+            )
+        given[self.dest] = values
+        setattr(namespace, self.dest, values)
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse, but a bad option exits 1 (bad input): exit 2 means "No Plan Possible"."""
+    """argparse, but a bad option exits 1 (bad input): exit 2 means "No Plan Possible";
+    and an option given twice with different values is a bad option."""
+
+    def __init__(self, *args, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _StoreOnce)
+        self.register("action", "store", _StoreOnce)
+
+    def parse_known_args(self, args=None, namespace=None):  # type: ignore[no-untyped-def]
+        parsed, rest = super().parse_known_args(args, namespace)
+        parsed.__dict__.pop(_GIVEN, None)
+        return parsed, rest
 
     def error(self, message: str) -> NoReturn:
         self.print_usage(sys.stderr)
@@ -113,6 +141,19 @@ def out_dir(text: str) -> Path:
     except OSError as e:  # a name too long, a loop of links, ...
         raise argparse.ArgumentTypeError(f"{text}: not a usable folder ({e.strerror})") from None
     return path
+
+
+def tools(text: str) -> str:
+    """``--tool``: one tool for both arms, or ``ARM=TOOL`` items naming each arm at most once.
+    Kept as given (a batch record compares it); ``plan_options.plan_config`` reads it."""
+    from furniplan.errors import ConfigError
+    from furniplan.robot.tool import parse_tools
+
+    try:
+        parse_tools(text)
+    except ConfigError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("--tool ")) from None
+    return text
 
 
 def existing_file(text: str) -> Path:

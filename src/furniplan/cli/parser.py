@@ -30,6 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("inspect", help="show the parts, the contact graph and warnings")
     _add_load_options(p)
+    p.add_argument("--json", action="store_true", help="print the same as JSON, for scripts")
 
     p = sub.add_parser("plan", help="plan the assembly")
     _add_load_options(p)

@@ -20,7 +20,7 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         help="auto (default): rest the assembly on the face that plans; as-is: as modelled",
     )  # fmt: skip
     p.add_argument(
-        "--tool", default=d["tool"], metavar="TOOL",
+        "--tool", type=opt.tools, default=d["tool"], metavar="TOOL",
         help="the tool of both arms: suction, 2f85 or 2f140 (Robotiq parallel jaws); "
         "or one per arm, e.g. A=suction,B=2f85 (default suction)",
     )  # fmt: skip

@@ -327,12 +327,14 @@ def make_tool(name: str, cup_diameter_m: float = 0.03) -> VacuumTool | ParallelJ
 
 def parse_tools(text: str, arms: tuple[str, ...] = ("A", "B")) -> dict[str, str]:
     """Arm → tool name from ``--tool``: one name for every arm ("2f85") or one per
-    arm ("A=suction,B=2f85", arms not named keep the suction cup)."""
+    arm ("A=suction,B=2f85", arms not named keep the suction cup). An arm named twice
+    is refused: one of its two tools would win silently."""
     text = text.strip()
     if "=" not in text:
         make_tool(text)
         return {a: text.lower().replace("-", "") for a in arms}
     out = {a: "suction" for a in arms}
+    named: set[str] = set()
     for item in text.split(","):
         arm, sep, name = item.partition("=")
         arm = arm.strip().upper()
@@ -342,6 +344,12 @@ def parse_tools(text: str, arms: tuple[str, ...] = ("A", "B")) -> dict[str, str]
                 f"{', '.join(arms)}, e.g. A=suction,B=2f85"
             )
         make_tool(name)
+        if arm in named:
+            raise ConfigError(
+                f"--tool {text!r}: arm {arm} is named twice; give each arm one tool, "
+                "e.g. A=suction,B=2f85"
+            )
+        named.add(arm)
         out[arm] = name.strip().lower().replace("-", "")
     return out
 
