@@ -1,8 +1,10 @@
 """``furniplan batch``: statuses, summary CSV, resuming, crashes, timeouts, Ctrl-C and Ray.
 
 Crashes and hangs are injected with the batch's test-only hook: the
-environment variables FURNIPLAN_TEST_CRASH / FURNIPLAN_TEST_HANG name the
-assemblies whose worker kills itself (SIGSEGV) or sleeps forever.
+environment variables FURNIPLAN_TEST_CRASH / FURNIPLAN_TEST_CRASH_ONCE /
+FURNIPLAN_TEST_HANG name the assemblies whose worker kills itself (SIGSEGV,
+on every try or the first) or sleeps forever. Stopping a batch:
+``test_batch_lifetimes.py``.
 """
 
 from __future__ import annotations
@@ -10,10 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +36,6 @@ from furniplan.errors import BlueprintError, ConfigError
 from furniplan.io.plan_json import read_plan
 from furniplan.models import bookshelf_options_for_parts, write_model
 
-REPO = Path(__file__).resolve().parents[1]
 PARTS = {"box": 6, "table": 9, "shelf": 5}
 
 
@@ -202,33 +199,6 @@ def test_crash_and_timeout_do_not_stop_the_rest(
     assert set(_statuses(out).values()) == {"planned"}
 
 
-def test_ctrl_c_keeps_finished_results(inputs: Path, tmp_path: Path) -> None:
-    out = tmp_path / "out"
-    env = {**os.environ, "FURNIPLAN_TEST_HANG": "table", "COLUMNS": "200"}
-    cmd = [sys.executable, "-m", "furniplan.batch", str(inputs / "box"), str(inputs / "table")]
-    cmd += ["--out", str(out), "--workers", "2", "--no-arms", "--timeout", "120"]
-    # Ctrl-C as at a terminal: a shell that started this run in the background left
-    # SIGINT ignored, and ignored signals are inherited.
-    proc = subprocess.Popen(
-        cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )  # fmt: skip
-    try:
-        deadline = time.monotonic() + 90.0
-        while not (out / "box" / "result.json").exists() and time.monotonic() < deadline:
-            time.sleep(0.2)
-        assert (out / "box" / "result.json").exists()
-        proc.send_signal(signal.SIGINT)
-        stdout, _ = proc.communicate(timeout=90)
-    finally:
-        proc.kill()
-    assert proc.returncode == 130
-    assert "interrupted" in stdout
-    assert _statuses(out) == {"box": "planned"}
-    assert read_plan(out / "box" / "plan.json").status == "planned"
-    assert not (out / "table" / "result.json").exists()
-
-
 @pytest.mark.slow
 def test_ikea_and_asap_folders(shared_data: Path, tmp_path: Path) -> None:
     paths = [shared_data / "ikea-dev" / "chair_agne_0010", shared_data / "asap-beam"]
@@ -245,7 +215,8 @@ def test_ray_local_cluster(inputs: Path, tmp_path: Path, monkeypatch: pytest.Mon
     ray = pytest.importorskip("ray")
     out = tmp_path / "out"
     paths = [inputs / n for n in ("bad", "box", "sealed", "shelf", "table")]
-    monkeypatch.setenv("FURNIPLAN_TEST_CRASH", "table")
+    monkeypatch.setenv("FURNIPLAN_TEST_CRASH", "table")  # its worker dies on every try
+    monkeypatch.setenv("FURNIPLAN_TEST_CRASH_ONCE", "box")  # on the first only: retried
     monkeypatch.setenv("FURNIPLAN_TEST_HANG", "shelf")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
@@ -265,6 +236,9 @@ def test_ray_local_cluster(inputs: Path, tmp_path: Path, monkeypatch: pytest.Mon
         "table": "crashed",
     }
     by_name = {r.name: r for r in report.results}
+    assert "the worker died on each of 2 tries; last: WorkerCrashedError" in (
+        by_name["table"].reason
+    )
     assert str(inputs / "bad") in by_name["bad"].reason  # the driver's path, not the worker's copy
     assert by_name["box"].parts == PARTS["box"]
     plan = read_plan(out / "box" / "plan.json")

@@ -4,7 +4,8 @@ Each worker is a ``spawn``-ed process that imports the planner, says it is
 ready, then plans one task at a time. A task past its time limit has its
 worker killed (reported "timeout"); a worker that dies (segfault,
 ``os._exit``, the kernel's OOM killer) is reported "crashed". Either way a
-fresh worker takes its place and the batch goes on.
+fresh worker takes its place and the batch goes on. A worker ends when the
+batch's process dies, however it dies (``lifeline.die_with_parent``).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import multiprocessing as mp
+import os
 import signal
 import time
 from collections import deque
@@ -21,6 +23,7 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
+from furniplan.batch.lifeline import die_with_parent
 from furniplan.batch.store import LOG_NAME, job_dir
 from furniplan.batch.task import Task, TaskOutput, record, run_task
 from furniplan.deadline import wait_s
@@ -38,7 +41,8 @@ def kill_after_s(task: Task) -> float:
     return task.timeout_s + KILL_GRACE_S
 
 
-def _worker_main(conn: Connection, out_dir: str, arms: bool) -> None:
+def _worker_main(conn: Connection, out_dir: str, arms: bool, parent_pid: int) -> None:
+    die_with_parent(parent_pid)  # first: importing the planner takes seconds
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     for module in _PRELOAD + (("furniplan.assembly.planner",) if arms else ()):
         importlib.import_module(module)
@@ -116,7 +120,8 @@ class LocalRunner:
 
     def _spawn(self, out_dir: Path, arms: bool) -> _Worker:
         parent, child = self._ctx.Pipe()
-        p = self._ctx.Process(target=_worker_main, args=(child, str(out_dir), arms), daemon=True)
+        args = (child, str(out_dir), arms, os.getpid())
+        p = self._ctx.Process(target=_worker_main, args=args, daemon=True)
         p.start()
         child.close()
         return _Worker(p, parent)

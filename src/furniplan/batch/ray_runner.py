@@ -6,7 +6,8 @@ furniplan installed but no shared file system. At most ``workers`` tasks are in
 flight (default: the cluster's CPUs), so a task starts about when it is
 submitted and its time limit is counted from then; a task past it is
 cancelled with ``ray.cancel(force=True)`` (its worker process is killed) and
-reported "timeout". A worker that dies is reported "crashed".
+reported "timeout". A task whose worker dies is run once more, with a time
+limit of its own, then reported "crashed" with the cause.
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ from furniplan.errors import ConfigError
 # On top of the planner's limit: loading, and starting a worker process and
 # importing furniplan in it (the first tasks on a node).
 KILL_GRACE_S = 10.0
+# A task whose worker dies (a node lost, the OOM killer) is run again this many times
+# before it is reported "crashed".
+RETRIES_ON_DEATH = 1
 
 
 def _read_files(path: Path) -> dict[str, bytes]:
@@ -85,6 +89,7 @@ class RayRunner:
         if not ray.is_initialized():
             local = {"include_dashboard": False} if self.address is None else {}
             ray.init(address=self.address, log_to_driver=False, **local)
+        # Retried here, not by Ray: a retry gets its own time limit, counted from its start.
         remote = ray.remote(num_cpus=1, max_retries=0)(_remote_plan)
         limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         pending = deque(tasks)
@@ -100,7 +105,11 @@ class RayRunner:
                 done, _ = ray.wait(list(running), num_returns=1, timeout=wait_s(left))
                 for ref in done:
                     task, start = running.pop(ref)
-                    on_output(self._get(ray, ref, task, start, out_dir))
+                    out = self._get(ray, ref, task, start, out_dir)
+                    if out is None:
+                        pending.appendleft(replace(task, attempt=task.attempt + 1))
+                    else:
+                        on_output(out)
                 now = time.monotonic()
                 for ref, (task, start) in list(running.items()):
                     if now - start > task.timeout_s + KILL_GRACE_S:
@@ -115,13 +124,26 @@ class RayRunner:
                 ray.cancel(ref, force=True)
 
     @staticmethod
-    def _get(ray: Any, ref: Any, task: Task, start: float, out_dir: Path) -> TaskOutput:
+    def _get(ray: Any, ref: Any, task: Task, start: float, out_dir: Path) -> TaskOutput | None:
+        """The task's output; None when its worker died on the first attempt (retry it)."""
         try:
             out, log = ray.get(ref)
         except ray.exceptions.RayError as e:
             # A dead worker (WorkerCrashedError), a lost node, or an error outside
             # run_task: the task is reported, the batch goes on.
-            reason = f"{type(e).__name__}: {str(e).strip().splitlines()[0] if str(e) else ''}"
+            died = isinstance(e, _worker_deaths(ray))
+            if died and task.attempt < RETRIES_ON_DEATH:
+                return None
+            first = str(e).strip().splitlines()[0] if str(e) else ""
+            reason = f"{type(e).__name__}: {first}"
+            if died:
+                reason = f"the worker died on each of {task.attempt + 1} tries; last: {reason}"
             return TaskOutput(record(task, "crashed", reason, time.monotonic() - start), None)
         save_log(out_dir, task.name, log)
         return out
+
+
+def _worker_deaths(ray: Any) -> tuple[type[BaseException], ...]:
+    """Ray's errors for a task whose process or node went away (not an error of its own)."""
+    x = ray.exceptions
+    return (x.WorkerCrashedError, x.NodeDiedError, x.LocalRayletDiedError)

@@ -55,10 +55,16 @@ def is_done(out_dir: Path, task: Task, retry_failed: bool) -> Result | None:
 
 
 def save(out_dir: Path, output: TaskOutput) -> None:
-    """Write the plan (a no-plan record when planning proved there is none), then the result."""
+    """Write the plan (a no-plan record when planning proved there is none), then the result.
+
+    The earlier result goes first: a batch killed while saving leaves the task
+    without a record, so the next run plans it again, never a new plan under an
+    old record.
+    """
     r = output.result
     folder = job_dir(out_dir, r.name)
     folder.mkdir(parents=True, exist_ok=True)
+    (folder / RESULT_NAME).unlink(missing_ok=True)
     plan = output.plan
     if plan is None and r.status == "no-plan":
         plan = Plan(

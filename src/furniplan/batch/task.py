@@ -6,9 +6,10 @@ process that dies (or is killed) leaves no ``Result``; the runner reports it.
 
 Test-only fault injection, so tests can exercise crashes and hard timeouts
 with real worker processes: the batch driver reads the environment variables
-``FURNIPLAN_TEST_CRASH`` and ``FURNIPLAN_TEST_HANG`` (comma-separated
-assembly names) and marks the matching tasks; a marked task's worker then
-kills itself with SIGSEGV, or sleeps forever, before planning.
+``FURNIPLAN_TEST_CRASH``, ``FURNIPLAN_TEST_CRASH_ONCE`` and
+``FURNIPLAN_TEST_HANG`` (comma-separated assembly names) and marks the
+matching tasks; a marked task's worker then kills itself with SIGSEGV (on
+every attempt, or on the first only), or sleeps forever, before planning.
 """
 
 from __future__ import annotations
@@ -30,7 +31,11 @@ from furniplan.plan import Plan
 # "budget": a sampling budget (counted in checks) cut the search: not proven, and the
 # same answer on any machine, unlike "timeout".
 STATUSES = ("planned", "no-plan", "budget", "bad-input", "timeout", "crashed")
-FAULT_ENV = {"crash": "FURNIPLAN_TEST_CRASH", "hang": "FURNIPLAN_TEST_HANG"}
+FAULT_ENV = {
+    "crash": "FURNIPLAN_TEST_CRASH",
+    "crash-once": "FURNIPLAN_TEST_CRASH_ONCE",
+    "hang": "FURNIPLAN_TEST_HANG",
+}
 
 
 @dataclass(frozen=True)
@@ -38,8 +43,9 @@ class Task:
     """What a worker needs to plan one assembly.
 
     timeout_s: the planner's time limit (the runner kills the task a little later).
-    fault: "" normally; "crash" or "hang" only under the test hook above.
+    fault: "" normally; "crash", "crash-once" or "hang" only under the test hook above.
     options: the plan options (``plan_options.OPTION_NAMES``) as sorted pairs.
+    attempt: 0, or how many times the task ran before on a worker that died.
     """
 
     name: str
@@ -51,6 +57,7 @@ class Task:
     seed: int = 0
     fault: str = ""
     options: tuple[tuple[str, Any], ...] = ()
+    attempt: int = 0
 
 
 @dataclass(frozen=True)
@@ -133,7 +140,7 @@ def _plan(task: Task) -> TaskOutput:
     from furniplan.pipeline import plan_path
     from furniplan.plan_options import plan_config
 
-    _inject_fault(task.fault)
+    _inject_fault(task.fault, task.attempt)
     t0 = time.perf_counter()
     base = record(task, "planned", "")
     deadline.start(task.timeout_s)  # one deadline for the task, as for `furniplan plan`
@@ -194,8 +201,8 @@ def fault_for(name: str) -> str:
     return ""
 
 
-def _inject_fault(fault: str) -> None:
-    if fault == "crash":
+def _inject_fault(fault: str, attempt: int) -> None:
+    if fault == "crash" or (fault == "crash-once" and attempt == 0):
         os.kill(os.getpid(), signal.SIGSEGV)
     elif fault == "hang":
         while True:

@@ -1,7 +1,8 @@
 """The ``furniplan batch`` sub-command: its parser and what it does.
 
 Exit codes: 0 the batch ran to the end (each assembly's outcome is in the
-summary); 1 bad input or option; 130 interrupted (finished results kept).
+summary); 1 bad input or option; 130 interrupted by Ctrl-C or SIGTERM (workers
+stopped, finished results kept).
 """
 
 from __future__ import annotations
@@ -76,6 +77,7 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
 
 
 def batch_command(args: argparse.Namespace, console: Console) -> int:
+    from furniplan.batch.lifeline import terminate_as_interrupt
     from furniplan.batch.run import run_batch
 
     _ray_took_a_path(args)
@@ -91,19 +93,20 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
         from furniplan.batch.local import LocalRunner
 
         runner = LocalRunner(args.workers or _cpus())
-    report = run_batch(
-        args.paths,
-        args.out,
-        runner,  # type: ignore[arg-type]
-        units=args.units,
-        up=args.up,
-        arms=not args.no_arms,
-        timeout_s=args.timeout,
-        seed=args.seed,
-        retry_failed=args.retry_failed,
-        console=console,
-        options=options_of(args),
-    )
+    with terminate_as_interrupt():  # SIGTERM as Ctrl-C: workers stopped, results kept
+        report = run_batch(
+            args.paths,
+            args.out,
+            runner,  # type: ignore[arg-type]
+            units=args.units,
+            up=args.up,
+            arms=not args.no_arms,
+            timeout_s=args.timeout,
+            seed=args.seed,
+            retry_failed=args.retry_failed,
+            console=console,
+            options=options_of(args),
+        )
     return ExitCode.INTERRUPTED if report.interrupted else ExitCode.OK
 
 
