@@ -13,6 +13,28 @@ SHARED_DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 
 Box = tuple[Sequence[float], Sequence[float]]  # (extents, centre), in the file's units
 
+# Two boxes, one on the other, in millimetres: plans in well under a second without arms.
+TINY = {"base": ((200, 200, 20), (0, 0, 10)), "block": ((100, 100, 50), (0, 0, 45))}
+
+
+def run_command(argv: list[str]) -> int:
+    """The ``furniplan`` command in this process; argparse's exits become return codes."""
+    from furniplan.cli import main
+
+    try:
+        return main(argv)
+    except SystemExit as e:
+        return int(e.code or 0)
+
+
+@pytest.fixture
+def no_command_deadline():
+    """The deadline a command in this process starts is stopped after the test."""
+    from furniplan import deadline
+
+    yield
+    deadline.stop()
+
 
 @pytest.fixture
 def shared_data() -> Path:

@@ -6,34 +6,19 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import write_stl_folder
+from conftest import TINY, write_stl_folder
+from conftest import run_command as run
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
-from furniplan import deadline
-from furniplan.cli import ExitCode, build_parser, main
+from furniplan.cli import ExitCode, build_parser
 
-# Two boxes, one on the other, in millimetres: plans in well under a second without arms.
-TINY = {"base": ((200, 200, 20), (0, 0, 10)), "block": ((100, 100, 50), (0, 0, 45))}
-
-
-@pytest.fixture(autouse=True)
-def _no_command_deadline():
-    yield
-    deadline.stop()
+pytestmark = pytest.mark.usefixtures("no_command_deadline")
 
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory) -> Path:
     return write_stl_folder(tmp_path_factory.mktemp("tiny") / "tiny", TINY)
-
-
-def run(argv: list[str]) -> int:
-    """The command in this process; argparse's exits become return codes."""
-    try:
-        return main(argv)
-    except SystemExit as e:
-        return int(e.code or 0)
 
 
 @pytest.mark.parametrize(

@@ -61,6 +61,7 @@ _API = {
     "BlueprintError": "furniplan.errors",
     "ConfigError": "furniplan.errors",
     "NoPlanPossible": "furniplan.errors",
+    "OutputError": "furniplan.errors",
     "PlanningTimeout": "furniplan.errors",
     "BudgetExhausted": "furniplan.errors",
 }
@@ -77,6 +78,7 @@ __all__ = [
     "Grasp",
     "NoPlanPossible",
     "Outcome",
+    "OutputError",
     "Plan",
     "PlanConfig",
     "PlanningTimeout",
@@ -111,6 +113,7 @@ if TYPE_CHECKING:
         ConfigError,
         FurniplanError,
         NoPlanPossible,
+        OutputError,
         PlanningTimeout,
     )
     from furniplan.geometry.assembly import Assembly

@@ -19,6 +19,11 @@ class ConfigError(FurniplanError):
     """An option or setting has a value furniplan cannot use."""
 
 
+class OutputError(ConfigError):
+    """An output cannot be written where asked (a full disk, a folder not writable);
+    the message names the path, and the folder still holds what it held before."""
+
+
 class NoPlanPossible(FurniplanError):
     """Proven: no plan exists under the current rules and motions.
 

@@ -23,6 +23,7 @@ by one instead: all are written first, but a kill during the renames can mix.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import shutil
@@ -31,11 +32,14 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 from furniplan.errors import ConfigError
+from furniplan.output.files import cannot_write
 
 OUTPUTS = ".furniplan-outputs"
 EXPORTS = ".furniplan-export"
 CURRENT = "current"
 MANIFEST = ".manifest.json"
+# A refused link that says the folder takes no file at all, rather than no links.
+_NOT_WRITABLE = (errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EROFS, errno.EIO)
 
 
 def _inside(name: str) -> bool:
@@ -125,41 +129,67 @@ def write_set(
     The names of the previous set that ``files`` lacks (figures skipped this
     time) go with it. names: every name a set of this kind may have (to
     recognise one written before manifests). Raises ``ConfigError`` when a name
-    is taken by a file furniplan did not write; on any error the folder shows
-    what it showed before.
+    is taken by a file furniplan did not write, and ``OutputError`` naming the
+    path when the system refuses a write (a full disk, a folder not writable);
+    on any error the folder shows what it showed before, and nothing of this
+    write is left in it.
     """
     out_dir = Path(out_dir)
     check_writable(out_dir, [*files, *names], kind)
     created = _missing_dirs(out_dir, [*files, kind])
-    for d in created:
-        d.mkdir()
-    store = out_dir / kind
     try:
-        if not _links_work(store):
-            return _rename_in(out_dir, dict(files), plan_id, names, kind)
-        _sweep(out_dir, kind)
-        generation = _generation(store, files, plan_id)
-    except BaseException:
-        for d in reversed(created):
-            with contextlib.suppress(OSError):
-                d.rmdir()
+        for d in created:
+            d.mkdir()
+        _write_set(out_dir, files, plan_id, names, kind)
+    except BaseException as e:
+        _undo(out_dir, kind, created)
+        if isinstance(e, OSError):
+            raise cannot_write(out_dir, e, f"--out {out_dir}") from None
         raise
+
+
+def _write_set(
+    out_dir: Path, files: Mapping[str, bytes], plan_id: str, names: Sequence[str], kind: str
+) -> None:
+    store = out_dir / kind
+    if not _links_work(store):
+        return _rename_in(out_dir, dict(files), plan_id, names, kind)
+    _sweep(out_dir, kind)
+    generation = _generation(store, files, plan_id)
     _adopt(out_dir, names, kind)
     for name in files:
         if not _is_our_link(out_dir, name, kind):
             (out_dir / name).parent.mkdir(parents=True, exist_ok=True)
             os.symlink(_link_target(name, kind), out_dir / name)  # dangles until the swap
     _show(store, generation)
-    _sweep(out_dir, kind)  # the old generation, with the names only it had
+    with contextlib.suppress(OSError):  # the new set is shown; the next write sweeps the rest
+        _sweep(out_dir, kind)  # the old generation, with the names only it had
+
+
+def _undo(out_dir: Path, kind: str, created: Sequence[Path]) -> None:
+    """After a failed write: what it added goes (generations not shown, the links to
+    their names, a store showing nothing, the folders it made), what was shown stays."""
+    store = out_dir / kind
+    with contextlib.suppress(OSError):
+        if store.is_dir():
+            _sweep(out_dir, kind)
+            if not (store / CURRENT).is_symlink():
+                shutil.rmtree(store, ignore_errors=True)
+    for d in reversed(created):
+        with contextlib.suppress(OSError):
+            d.rmdir()
 
 
 def _links_work(store: Path) -> bool:
+    """Whether the folder takes symbolic links (raises when it takes nothing at all)."""
     store.mkdir(exist_ok=True)
     probe = store / f".probe-{os.getpid()}"
     try:
         probe.unlink(missing_ok=True)
         os.symlink(CURRENT, probe)
-    except OSError:
+    except OSError as e:
+        if e.errno in _NOT_WRITABLE:
+            raise
         return False
     probe.unlink()
     return True
@@ -184,11 +214,13 @@ def _show(store: Path, generation: Path) -> None:
     link.unlink(missing_ok=True)
     os.symlink(generation.name, link)
     os.replace(link, store / CURRENT)
-    fd = os.open(store, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+    # The set is shown now, its files already on disk: the folder's own sync is best effort.
+    with contextlib.suppress(OSError):
+        fd = os.open(store, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
 
 
 def _adopt(out_dir: Path, names: Sequence[str], kind: str) -> None:
@@ -267,10 +299,14 @@ def _mode() -> int:
 
 def _write(path: Path, data: bytes) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
+    try:
+        with open(path, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError as e:
+        e.filename = e.filename or str(path)  # a full disk's write names no file
+        raise
     os.chmod(path, _mode())
 
 

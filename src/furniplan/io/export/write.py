@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from furniplan.errors import ConfigError
 from furniplan.output.file_set import EXPORTS, write_set
 
 
@@ -14,14 +13,8 @@ def write_files(out_dir: Path, files: Mapping[str, str | bytes], plan_id: str) -
 
     The files of an earlier export there go with it (so two exports never mix),
     a file furniplan did not write is never replaced (ConfigError), and on any
-    failure the folder is left as it was (ConfigError).
+    failure the folder is left as it was (``OutputError`` naming the path).
     """
     data = {rel: c.encode() if isinstance(c, str) else c for rel, c in files.items()}
-    try:
-        write_set(out_dir, data, plan_id, kind=EXPORTS)
-    except OSError as e:
-        raise ConfigError(
-            f"--out {out_dir}: cannot write the export there ({e.strerror or e}); "
-            "choose a folder you can write to"
-        ) from None
+    write_set(out_dir, data, plan_id, kind=EXPORTS)
     return tuple(out_dir / rel for rel in data)
