@@ -8,7 +8,7 @@ suction arm, with either cup, with one 2F-85 arm both ways round) the bench runs
 command line in a subprocess, as a user would:
 
     python -m furniplan.cli plan MODEL --units U --tool T [--cup MM] --json --out DIR --timeout S
-    python -m furniplan.cli validate DIR/plan.json
+    python -m furniplan.cli validate DIR/plan.json --json
 
 and, for a plan, the independent disassembly checker (tests/checkers) on the
 plan's sequence, in a subprocess of its own (``--check DIR/plan.json``).
@@ -17,7 +17,9 @@ folder stores the model in; nothing depends on a model's name.
 
 Writes docs/real-furniture.md (generated; do not edit by hand) and
 bench/results/real.json (the raw records), both after every finished run, so
-a run cut short still leaves what it finished.
+a run cut short still leaves what it finished. Each cell's split of wall
+seconds per phase (the ``phase_s`` of both commands' ``--json``) is printed
+as it finishes, and as one table at the end.
 """
 
 from __future__ import annotations
@@ -125,6 +127,7 @@ def _run(cmd: list[str], limit_s: float) -> dict[str, Any]:
         "exit": code,
         "killed": killed,
         "wall_s": time.perf_counter() - t0,
+        "summary": _json_of(out),  # --json: the summary, or the refusal, with the split
         "stdout_tail": out[-4000:],
         "stderr": err[-20000:],
     }
@@ -158,8 +161,6 @@ def run_one(case: dict[str, Any], key: str, args: argparse.Namespace) -> dict[st
         cmd = [*py, "plan", case["path"], "--units", case["units"], *SETTINGS[key][1]]
         cmd += ["--json", "--out", str(out), "--timeout", f"{args.timeout:g}"]
         plan = _run(cmd, args.timeout + GRACE_S)
-        summary = _json_of(plan["stdout_tail"]) if plan["exit"] == 0 else None
-        plan["summary"] = summary
         rec["plan"] = plan
         if plan["killed"]:
             rec["outcome"] = "budget"
@@ -173,12 +174,13 @@ def run_one(case: dict[str, Any], key: str, args: argparse.Namespace) -> dict[st
         else:
             rec["outcome"] = "planned"
             plan_json = out / "plan.json"
-            val = _run([*py, "validate", str(plan_json)], args.validate_timeout + GRACE_S)
-            val["reason"] = "" if val["exit"] == 0 else _reason(val["stderr"] + val["stdout_tail"])
+            val = _run([*py, "validate", str(plan_json), "--json"], args.validate_timeout + GRACE_S)
+            shown = (val["summary"] or {}).get("summary", val["stdout_tail"])
+            val["reason"] = "" if val["exit"] == 0 else _reason(val["stderr"] + "\n" + shown)
             rec["validate"] = val
             chk = _run([sys.executable, str(Path(__file__).resolve()), "--check", str(plan_json)],
                        args.validate_timeout + GRACE_S)  # fmt: skip
-            verdict = _json_of(chk["stdout_tail"]) if chk["exit"] == 0 else None
+            verdict = chk["summary"] if chk["exit"] == 0 else None
             rec["check"] = verdict or {
                 "ok": False,
                 "errors": [f"the checker did not finish: {_reason(chk['stderr'])}"],
@@ -186,11 +188,43 @@ def run_one(case: dict[str, Any], key: str, args: argparse.Namespace) -> dict[st
     print(
         f"{case['name']} / {key}: {rec['outcome']}"
         + (f", validate exit {rec['validate']['exit']}" if "validate" in rec else "")
-        + f" ({rec['plan']['wall_s']:.0f} s)",
+        + f" ({rec['plan']['wall_s']:.0f} s; {split_text(rec)})",
         file=sys.stderr,
         flush=True,
     )
     return rec
+
+
+# ---------------------------------------------------------------- where the time went
+
+
+def _phases(run: dict[str, Any] | None) -> dict[str, float]:
+    """The wall seconds per phase a command's ``--json`` reported ({} without one)."""
+    summary = (run or {}).get("summary") or {}
+    return summary.get("phase_s") or {}
+
+
+def split_text(rec: dict[str, Any]) -> str:
+    """A cell's split: plan and validation phases of at least 0.5 s, largest first."""
+    phases = dict(_phases(rec["plan"]))
+    phases["validation"] = _phases(rec.get("validate")).get("validation", 0.0)
+    big = sorted(((s, n) for n, s in phases.items() if s >= 0.5), reverse=True)
+    return ", ".join(f"{n} {s:.1f}" for s, n in big) or "no split reported"
+
+
+def split_table(records: list[dict[str, Any]]) -> str:
+    """Every cell's split, one line each: the plan's phases, then the validation's."""
+    names = ("load", "contacts", "sequence", "grasps", "staging", "arms", "timing", "outputs",
+             "other")  # fmt: skip
+    head = f"{'model':24} {'setting':22} {'plan s':>7} " + " ".join(f"{n[:8]:>8}" for n in names)
+    lines = [head + f" {'valid. s':>8} {'samples':>8}"]
+    for r in sorted(records, key=lambda r: (r["model"], list(SETTINGS).index(r["setting"]))):
+        phases, val = _phases(r["plan"]), (r.get("validate") or {}).get("summary") or {}
+        cells = " ".join(f"{phases[n]:8.1f}" if n in phases else f"{'':>8}" for n in names)
+        checked = f"{val['phase_s']['validation']:8.1f} {val['samples']:8d}" if val else ""
+        lines.append(f"{r['model']:24} {r['setting']:22} {r['plan']['wall_s']:7.1f} {cells} "
+                     + checked)  # fmt: skip
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------- the page
@@ -216,7 +250,7 @@ def _short(text: str) -> str:
 
 def _problems(val: dict[str, Any]) -> list[str]:
     """The problems ``furniplan validate`` listed (its "- ..." lines, rewrapped)."""
-    text = _clean(val["stdout_tail"])
+    text = _clean(((val.get("summary") or {}).get("summary")) or val["stdout_tail"])
     body = re.split(r"unstable: \d+", text, maxsplit=1)[-1]
     body = body.split(" note: ")[0]
     return [p.strip() for p in body.split(" - ") if p.strip(" -")]
@@ -396,6 +430,8 @@ def main() -> None:
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         list(pool.map(one, jobs))
     print(write_doc(records, args, time.perf_counter() - t0))
+    print("\nWhere the time went (wall seconds per phase, from --json):")
+    print(split_table(records))
 
 
 if __name__ == "__main__":

@@ -33,6 +33,7 @@ from furniplan.batch import (
     run_task,
 )
 from furniplan.batch.store import is_done, save
+from furniplan.batch.summary import PHASE_FIELDS
 from furniplan.cli.batch import _ray_took_a_path, add_batch_parser, batch_command, main
 from furniplan.errors import BlueprintError, ConfigError
 from furniplan.io.plan_json import read_plan
@@ -135,7 +136,7 @@ def test_batch_statuses_csv_and_resume(
     assert "5 assemblies" in printed
 
     rows = read_csv(out / "summary.csv")
-    assert tuple(rows[0]) == CSV_FIELDS
+    assert tuple(rows[0]) == CSV_FIELDS + PHASE_FIELDS
     by_name = {r["name"]: r for r in rows}
     assert [r["name"] for r in rows] == ["bad", "box", "sealed", "shelf", "table"]
     assert _statuses(out) == {
@@ -151,6 +152,11 @@ def test_batch_statuses_csv_and_resume(
         assert int(row["nodes"]) >= n
         assert float(row["sequence_s"]) > 0.0 and float(row["total_s"]) >= float(row["sequence_s"])
         assert row["arm_s"] == "" and row["reason"] == ""
+        # Where the task's time went: every phase, adding up to its wall time.
+        phases = {f: float(row[f]) for f in PHASE_FIELDS}
+        assert phases["time_load_s"] > 0.0 and phases["time_sequence_s"] > 0.0
+        assert phases["time_arms_s"] == 0.0
+        assert sum(phases.values()) == pytest.approx(float(row["total_s"]), abs=0.02)
         plan = read_plan(out / name / "plan.json")
         assert plan.status == "planned" and plan.disassembly is not None
         assert sorted(plan.disassembly.assembly_order) == sorted(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import pstats
 import subprocess
 import sys
 from pathlib import Path
@@ -12,6 +13,7 @@ import pytest
 from fixtures_geometry import block_behind_window, sealed_in_box
 
 from furniplan.cli import ExitCode, main
+from furniplan.phase_clock import OTHER, PHASES
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
@@ -114,7 +116,60 @@ def test_no_plan_is_exit_2_only_when_proven(tmp_path: Path, make, code, words) -
     for part in make().parts:
         mesh = part.mesh.copy().apply_transform(part.T_world_part)
         mesh.export(tmp_path / f"{part.name}.stl")
-    r = run_cli("plan", str(tmp_path), "--units", "m", "--no-arms", "--orientation", "as-is")
+    r = run_cli("plan", str(tmp_path), "--units", "m", "--no-arms", "--orientation", "as-is",
+                "--json")  # fmt: skip
     text = " ".join(r.stderr.split())
     assert r.returncode == code, r.stderr
     assert "Traceback" not in text and all(w in text for w in words), text
+    # --json: the refusal for scripts too, with where the time went.
+    data = json.loads(r.stdout)
+    assert data["status"] == ("no-plan" if code == ExitCode.NO_PLAN else "budget")
+    assert words[-1] in " ".join(data["reason"].split())
+    assert data["phase_s"]["sequence"] > 0.0
+
+
+def _split(data: dict) -> dict[str, float]:
+    """The ``--json`` split, checked: every phase, "other" last, adding up to the wall time."""
+    phases = data["phase_s"]
+    assert list(phases) == [*PHASES, OTHER]
+    assert all(s >= 0.0 for s in phases.values())
+    assert sum(phases.values()) == pytest.approx(data["wall_s"], abs=0.02)
+    return phases
+
+
+def test_plan_json_says_where_the_time_went_and_profile_is_readable(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    r = run_cli("plan", str(EXAMPLES / "box"), "--units", "mm", "--json", "--profile",
+                "--out", str(out))  # fmt: skip
+    assert r.returncode == ExitCode.OK, r.stderr
+    phases = _split(json.loads(r.stdout))
+    for name in ("load", "contacts", "sequence", "grasps", "staging", "arms", "timing", "outputs"):
+        assert phases[name] > 0.0, name
+    assert phases["validation"] == 0.0
+    functions = {f[2] for f in pstats.Stats(str(out / "plan.prof")).stats}  # type: ignore[attr-defined]
+    assert {"plan_two_arm_assembly", "write_outputs"} <= functions
+
+    # validate --json: the verdict and its own split (here cut short by its --timeout).
+    r = run_cli("validate", str(out / "plan.json"), "--json", "--profile", "--timeout", "1")
+    assert r.returncode == ExitCode.TIMEOUT, r.stderr
+    data = json.loads(r.stdout)
+    assert data["status"] == "timeout" and "1 s" in data["reason"]
+    _split(data)
+    assert (out / "validate.prof").is_file()
+    assert "Traceback" not in r.stderr
+
+
+def test_validate_json_of_a_plan_without_arms(tmp_path: Path) -> None:
+    r = run_cli("plan", str(EXAMPLES / "box"), "--units", "mm", "--no-arms", "--out", str(tmp_path))
+    assert r.returncode == ExitCode.OK, r.stderr
+    r = run_cli("validate", str(tmp_path / "plan.json"), "--json")
+    assert r.returncode == ExitCode.INVALID, r.stderr
+    data = json.loads(r.stdout)
+    assert data["ok"] is False and data["samples"] == 0 and data["summary"]
+    assert _split(data)["load"] > 0.0
+
+
+def test_profile_needs_an_output_folder() -> None:
+    r = run_cli("plan", str(EXAMPLES / "box"), "--profile")
+    assert r.returncode == ExitCode.INPUT
+    assert "--profile writes DIR/plan.prof" in r.stderr and "Traceback" not in r.stderr

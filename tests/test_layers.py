@@ -157,7 +157,7 @@ def test_no_import_cycle_between_top_level_packages():
 LAYERS = (
     "cli", "furniplan", "batch", "pipeline", "plan_options", "io", "output", "sim",
     "assembly", "plan", "robot", "sequence", "motion", "blueprint", "models", "geometry",
-    "deadline", "config", "errors", "memory",
+    "deadline", "phase_clock", "config", "errors", "memory",
 )  # fmt: skip
 """The top-level packages and modules from the top down (README, Layout): each imports
 only those after it. ``furniplan`` is the package's ``__init__``, the public API."""

@@ -23,6 +23,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from furniplan import phase_clock
 from furniplan.assembly.staging import resting_rotation
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
@@ -112,6 +113,7 @@ def _no_rest(tool: Tool, part: Part, grasps: tuple[GraspCandidate, ...]) -> str:
     )
 
 
+@phase_clock.timed("grasps")
 def check_graspable(
     assembly: Assembly, config: PlanConfig, workcell: Workcell | None = None
 ) -> None:

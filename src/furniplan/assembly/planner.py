@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
+from furniplan import phase_clock
 from furniplan.assembly.arm_staging import staging_problem
 from furniplan.assembly.attempt import attempt
 from furniplan.assembly.choices import Choices, first_arm, next_choice
@@ -68,6 +69,7 @@ from furniplan.sequence.planner import plan_disassembly
 _DEFAULT_CONFIG = PlanConfig()
 
 
+@phase_clock.timed("arms")
 def plan_two_arm_assembly(
     assembly: Assembly,
     disassembly_plan: DisassemblyPlan,

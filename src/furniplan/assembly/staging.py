@@ -20,7 +20,7 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan import deadline
+from furniplan import deadline, phase_clock
 from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.resting import tool_resting_rotation
 from furniplan.assembly.staging_limits import StagingLimits
@@ -45,6 +45,7 @@ Reachable = Callable[[str, NDArray[np.float64], Grasp], bool]
 """(arm, T_world_tcp, grasp) → whether the arm picks the part there with that grasp."""
 
 
+@phase_clock.timed("staging")
 def stage_parts(
     assembly: Assembly,
     order: Sequence[str],

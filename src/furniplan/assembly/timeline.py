@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import phase_clock
 from furniplan.assembly.context import FREE_TOOL_SPEED_M_S, TOOL_SPEED_M_S, PlanContext
 from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timing import time_optimal, time_path, time_tool_line, time_waypoints
@@ -21,6 +22,7 @@ class Timeline:
         self.ctx, self.arm, self.t = ctx, arm, t0
         self.segments: list[Segment] = []
 
+    @phase_clock.timed("timing")
     def move(
         self,
         kind: str,

@@ -13,6 +13,7 @@ from rich.table import Table
 
 from furniplan.batch.task import STATUSES, Result
 from furniplan.output.files import write_atomic
+from furniplan.phase_clock import OTHER, PHASES, PhaseSplit
 
 CSV_NAME = "summary.csv"
 CSV_FIELDS = (
@@ -27,6 +28,8 @@ CSV_FIELDS = (
     "nodes",
     "peak_rss_mb",
 )
+# Wall seconds per phase of each task, one column each ("time_load_s", ...).
+PHASE_FIELDS = tuple(f"time_{name}_s" for name in (*PHASES, OTHER))
 _STYLE = {
     "planned": "green",
     "no-plan": "yellow",
@@ -48,9 +51,11 @@ def write_csv(out_dir: Path, results: list[Result]) -> Path:
     """Write ``summary.csv`` (one row per result, in the order given) atomically."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(CSV_FIELDS)
+    w.writerow(CSV_FIELDS + PHASE_FIELDS)
     for r in results:
-        w.writerow([_cell(getattr(r, f)) for f in CSV_FIELDS])
+        phases = r.phase_s or {}
+        w.writerow([_cell(getattr(r, f)) for f in CSV_FIELDS]
+                   + [_cell(phases.get(f[5:-2])) for f in PHASE_FIELDS])  # fmt: skip
     return write_atomic(out_dir / CSV_NAME, buf.getvalue())
 
 
@@ -74,8 +79,8 @@ def _first_line(text: str, width: int = 70) -> str:
 
 
 def print_summary(console: Console, results: list[Result]) -> None:
-    table = Table("assembly", "status", "parts", "sequence (s)", "arms (s)", "total (s)", "nodes",
-                  "peak MiB", "reason")  # fmt: skip
+    table = Table("assembly", "status", "parts", "sequence (s)", "arms (s)", "total (s)",
+                  "where the time went", "nodes", "peak MiB", "reason")  # fmt: skip
     for r in results:
         style = _STYLE.get(r.status, "bold red")
         table.add_row(
@@ -85,6 +90,7 @@ def print_summary(console: Console, results: list[Result]) -> None:
             "" if r.sequence_s is None else f"{r.sequence_s:.2f}",
             "" if r.arm_s is None else f"{r.arm_s:.2f}",
             f"{r.total_s:.2f}",
+            "" if r.phase_s is None else PhaseSplit(r.phase_s, r.total_s).text(),
             _cell(r.nodes),
             "" if r.peak_rss_mb is None else f"{r.peak_rss_mb:.0f}",
             escape(_first_line(r.reason)),

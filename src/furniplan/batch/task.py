@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from furniplan import deadline
+from furniplan import deadline, phase_clock
 from furniplan.plan import Plan
 
 # "budget": a sampling budget (counted in checks) cut the search: not proven, and the
@@ -62,6 +62,8 @@ class Result:
     sequence_s, arm_s: planner time of the sequence and two-arm stages, seconds
         (None when the stage did not finish). total_s: the whole task's wall time.
     nodes: search nodes expanded by the sequence planner (None without a sequence).
+    phase_s: the task's wall seconds per phase (``phase_clock.PHASES`` and "other"),
+        whatever its outcome (None when unknown: killed, or an older record).
     peak_rss_mb: the worker's peak resident memory when the task ended, MiB (the
         process's peak so far: an upper bound for this task; None when unknown).
     arms, units, timeout_s, seed, options: the settings it was planned with
@@ -77,6 +79,7 @@ class Result:
     arm_s: float | None = None
     total_s: float = 0.0
     nodes: int | None = None
+    phase_s: dict[str, float] | None = None
     peak_rss_mb: float | None = None
     arms: bool = True
     units: str = "auto"
@@ -137,6 +140,7 @@ def _plan(task: Task) -> TaskOutput:
     t0 = time.perf_counter()
     base = record(task, "planned", "")
     deadline.start(task.timeout_s)  # one deadline for the task, as for `furniplan plan`
+    phase_clock.start()
     try:
         outcome = plan_path(
             task.path,
@@ -183,7 +187,8 @@ _SEQUENCE_PHASES = ("orientation", "contacts", "collision_world", "search")
 def _done(base: Result, t0: float, **fields: Any) -> Result:
     from furniplan.memory import peak_rss_mb
 
-    return replace(base, total_s=time.perf_counter() - t0, peak_rss_mb=peak_rss_mb(), **fields)
+    return replace(base, total_s=time.perf_counter() - t0, peak_rss_mb=peak_rss_mb(),
+                   phase_s=phase_clock.split().to_dict(), **fields)  # fmt: skip
 
 
 def fault_for(name: str) -> str:

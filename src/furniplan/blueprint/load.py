@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from furniplan import deadline
+from furniplan import deadline, phase_clock
 from furniplan.blueprint.frame import check_up, world_from_cad
 from furniplan.blueprint.manifest import MANIFEST_NAME, read_manifest
 from furniplan.blueprint.read import MESH_EXTENSIONS, Body, is_mesh_file, read_bodies
@@ -48,6 +48,7 @@ class _CadPart:
     mesh: trimesh.Trimesh
 
 
+@phase_clock.timed("load")
 def load_assembly(
     path: str | Path,
     units: str = "auto",

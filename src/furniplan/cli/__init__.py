@@ -7,7 +7,7 @@ invalid; 130 interrupted).
 
 Imports inside the package run one way, each module importing only those after
 it: ``__init__``, ``commands``, ``plan_file_commands``, ``parser``, ``batch``,
-``plan_args``, ``option_types``, ``exit_codes``.
+``plan_args``, ``option_types``, ``exit_codes``, ``profiling``.
 """
 
 from __future__ import annotations
@@ -23,10 +23,17 @@ from typing import NoReturn
 from rich.console import Console
 from rich.markup import escape
 
-from furniplan import deadline
+from furniplan import deadline, phase_clock
 from furniplan.cli.exit_codes import ExitCode
 from furniplan.cli.parser import build_parser
-from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible, PlanningTimeout
+from furniplan.cli.profiling import profile_path, profiled, run_times
+from furniplan.errors import (
+    BlueprintError,
+    BudgetExhausted,
+    ConfigError,
+    NoPlanPossible,
+    PlanningTimeout,
+)
 
 __all__ = ["ExitCode", "build_parser", "main"]
 
@@ -72,24 +79,37 @@ def _run(args: argparse.Namespace, started_at: float | None) -> int:
         deadline.start(args.timeout, _TIMED[args.command], started_at)
     else:
         deadline.stop()
+    phase_clock.start(started_at)
     console = Console(stderr=False, highlight=False)
     err = Console(stderr=True, highlight=False)
     try:
         from furniplan.cli import commands
 
-        return commands.run(args, console)
+        with profiled(profile_path(args)):
+            return commands.run(args, console)
     except (BlueprintError, ConfigError) as e:
         err.print(f"[bold red]error:[/] {escape(str(e))}", markup=True, soft_wrap=True)
-        return ExitCode.INPUT
+        return _refused(args, console, "bad-input", e, ExitCode.INPUT)
     except NoPlanPossible as e:
         err.print(f"[bold red]No Plan Possible:[/] {escape(str(e))}", markup=True, soft_wrap=True)
-        return ExitCode.NO_PLAN
+        return _refused(args, console, "no-plan", e, ExitCode.NO_PLAN)
     except PlanningTimeout as e:
         what = "no plan" if args.command != "validate" else "not validated"
         err.print(f"[bold yellow]{what}:[/] {escape(str(e))}", markup=True, soft_wrap=True)
-        return ExitCode.TIMEOUT
+        status = "budget" if isinstance(e, BudgetExhausted) else "timeout"
+        return _refused(args, console, status, e, ExitCode.TIMEOUT)
     except KeyboardInterrupt:
         err.print("interrupted; nothing half-written was left behind")
         return ExitCode.INTERRUPTED
     finally:
         deadline.stop()  # the deadline is the command's: a caller in-process goes on without it
+
+
+def _refused(
+    args: argparse.Namespace, console: Console, status: str, e: Exception, code: ExitCode
+) -> ExitCode:
+    """``code``; under ``--json``, first the refusal for scripts on stdout, with where
+    the time went (the message itself went to stderr)."""
+    if getattr(args, "json", False):
+        console.print_json(data={"status": status, "reason": str(e), **run_times()})
+    return code

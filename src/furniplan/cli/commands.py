@@ -10,14 +10,15 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from furniplan import deadline
+from furniplan import deadline, phase_clock
 from furniplan.cli.exit_codes import ExitCode
 from furniplan.cli.plan_file_commands import export_command, validate_command, view_command
+from furniplan.cli.profiling import run_times
 from furniplan.config import PlanConfig
 from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
-from furniplan.memory import peak_rss_mb
+from furniplan.plan import Plan
 
 
 def batch_command(args: argparse.Namespace, console: Console) -> int:
@@ -106,7 +107,7 @@ def _config(args: argparse.Namespace) -> PlanConfig:
 
 
 def plan_command(args: argparse.Namespace, console: Console) -> int:
-    from furniplan.io.plan_outputs import check_out_dir, write_outputs
+    from furniplan.io.plan_outputs import check_out_dir
     from furniplan.output.summary import print_summary, summary_dict
     from furniplan.pipeline import plan_arms, sequence_only_plan
     from furniplan.sequence.planner import plan_disassembly
@@ -130,21 +131,28 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
     else:
         with shown.status("planning both arms"), deadline.phase("planning both arms"):
             plan = plan_arms(assembly, sequence, config, contacts, args.staging)
-    print_summary(shown, plan)
-    if args.out is not None:
-        with shown.status("writing plan.json, plan.html and figures"):
-            written = write_outputs(plan, assembly, args.out)
-        for path in written.paths:
-            shown.print(f"wrote {escape(str(path))}")
-        if written.skipped:
-            err = Console(stderr=True, highlight=False)
-            err.print(
-                f"[yellow]warning:[/] the time limit passed; {', '.join(written.skipped)} "
-                "not drawn (plan.json and plan.html are written; `furniplan view` draws them)"
-            )
+    with phase_clock.timed("outputs"):
+        print_summary(shown, plan)
+        if args.out is not None:
+            _write(shown, plan, assembly, args.out)
     if args.json:
-        console.print_json(data={**summary_dict(plan), "peak_rss_mb": peak_rss_mb()})
+        console.print_json(data={**summary_dict(plan), **run_times()})
     return ExitCode.OK
+
+
+def _write(shown: Console, plan: Plan, assembly: Assembly, out: Path) -> None:
+    from furniplan.io.plan_outputs import write_outputs
+
+    with shown.status("writing plan.json, plan.html and figures"):
+        written = write_outputs(plan, assembly, out)
+    for path in written.paths:
+        shown.print(f"wrote {escape(str(path))}")
+    if written.skipped:
+        err = Console(stderr=True, highlight=False)
+        err.print(
+            f"[yellow]warning:[/] the time limit passed; {', '.join(written.skipped)} "
+            "not drawn (plan.json and plan.html are written; `furniplan view` draws them)"
+        )
 
 
 def demo_command(args: argparse.Namespace, console: Console) -> int:

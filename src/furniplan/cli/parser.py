@@ -47,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--staging", type=opt.existing_file, help="JSON file of the parts' start poses")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--profile", action="store_true", help="write a cProfile to DIR/plan.prof")
 
     p = sub.add_parser("demo", help="plan the shipped example table")
     p.add_argument("--out", type=opt.out_dir, default=Path("out/demo"), help="default: out/demo")
@@ -63,6 +64,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fastened", action="store_true", help="placed parts stay fixed (paper)")
     p.add_argument("--timeout", type=opt.seconds, default=600.0, help="seconds (default 600)")
     p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
+    p.add_argument("--json", action="store_true", help="print the verdict as JSON")
+    p.add_argument(
+        "--profile", action="store_true", help="write a cProfile beside the plan: validate.prof"
+    )
 
     p = sub.add_parser("export", help="write each arm's program for a robot cell from a plan.json")
     p.add_argument("plan", type=Path)

@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from rich.console import Console
 from rich.markup import escape
 
-from furniplan import deadline
+from furniplan import deadline, phase_clock
 from furniplan.cli.exit_codes import ExitCode
+from furniplan.cli.profiling import run_times
 from furniplan.io.plan_files import load_plan_and_assembly
+
+if TYPE_CHECKING:
+    from furniplan.sim.report import ValidationReport
 
 
 def view_command(args: argparse.Namespace, console: Console) -> int:
@@ -30,12 +35,32 @@ def validate_command(args: argparse.Namespace, console: Console) -> int:
     """Replay a plan in MuJoCo; exit 0 only when it is clean."""
     from furniplan.sim import validate_plan
 
-    with deadline.phase("loading the plan"):
+    shown = Console(quiet=True) if getattr(args, "json", False) else console
+    with deadline.phase("loading the plan"), phase_clock.timed("load"):
         plan, assembly = load_plan_and_assembly(args.plan, args.blueprint)
-    with console.status("replaying the plan in MuJoCo"), deadline.phase("replaying in MuJoCo"):
+    replaying = deadline.phase("replaying in MuJoCo")
+    with shown.status("replaying the plan in MuJoCo"), replaying, phase_clock.timed("validation"):
         report = validate_plan(plan, assembly, physics=args.physics, fastened=args.fastened)
-    console.print(escape(report.summary()))
+    shown.print(escape(report.summary()))
+    if shown is not console:
+        console.print_json(data={**_report_dict(report), **run_times()})
     return ExitCode.OK if report.ok else ExitCode.INVALID
+
+
+def _report_dict(report: ValidationReport) -> dict[str, Any]:
+    """The verdict and the counts of ``validate --json`` (the findings as ``summary``)."""
+    return {
+        "ok": report.ok,
+        "samples": report.samples,
+        "replay_s": round(report.replay_time_s, 3),
+        "physics_s": round(report.physics_time_s, 3),
+        "collisions": len(report.collisions),
+        "pose_errors": sum(not p.ok for p in report.pose_errors),
+        "limit_violations": len(report.limit_violations),
+        "unstable": len(report.unstable),
+        "errors": list(report.errors),
+        "summary": report.summary(),
+    }
 
 
 def export_command(args: argparse.Namespace, console: Console) -> int:

@@ -19,7 +19,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from furniplan import deadline
+from furniplan import deadline, phase_clock
 from furniplan.config import Tolerances
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh, eroded, transform3s, winding_numbers
@@ -117,6 +117,7 @@ class ContactGraph:
         return cached
 
 
+@phase_clock.timed("contacts")
 def analyse_contacts(
     assembly: Assembly,
     tolerances: Tolerances = Tolerances(),  # noqa: B008 - frozen, safe as a default

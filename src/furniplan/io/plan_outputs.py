@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from furniplan import phase_clock
 from furniplan.geometry.assembly import Assembly
 from furniplan.io.plan_json import plan_id, plan_json
 from furniplan.output.bounded import within_deadline
@@ -38,6 +39,7 @@ def check_out_dir(out_dir: Path) -> None:
     check_writable(Path(out_dir), OUTPUT_NAMES)
 
 
+@phase_clock.timed("outputs")
 def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
     """Write plan.json, plan.html, exploded.png and storyboard.png into ``out_dir``.
 

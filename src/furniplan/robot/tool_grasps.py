@@ -3,6 +3,7 @@ antipodal grasps for parallel jaws; and why a tool has none."""
 
 from __future__ import annotations
 
+from furniplan import phase_clock
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.geometry.touching import Touching
@@ -15,6 +16,7 @@ from furniplan.robot.grasps import GraspCandidate, explain_no_grasp_proof, grasp
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
 
 
+@phase_clock.timed("grasps")
 def tool_grasps(
     tool: Tool,
     part: Part,
@@ -45,6 +47,7 @@ def tool_grasps(
     )
 
 
+@phase_clock.timed("grasps")
 def no_tool_grasp_proof(
     tool: Tool,
     part: Part,

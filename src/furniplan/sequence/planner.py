@@ -23,6 +23,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import phase_clock
 from furniplan.config import ORIENTATIONS, STRATEGIES, PlanConfig, Tolerances
 from furniplan.deadline import deadline_for, timeout_error
 from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, PlanningTimeout
@@ -82,6 +83,7 @@ def on_floor_test(assembly: Assembly, tolerances: Tolerances) -> Callable[[str],
     return test
 
 
+@phase_clock.timed("sequence")
 def plan_disassembly(
     assembly: Assembly,
     config: PlanConfig = _DEFAULT_CONFIG,
