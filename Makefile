@@ -1,10 +1,14 @@
 # Two entry points a newcomer needs: `make demo` and `make test`.
-# Each creates the virtual environment it needs on first use.
+# Each installs what it needs on first use (`make install` does only that).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+# The modules of numba kernels: a change to one makes the install compile them again.
+KERNELS := $(shell grep -rl --include='*.py' '^@njit' src)
 
-.PHONY: demo test test-all lint bench clean
+.PHONY: install demo test test-all lint bench clean
+
+install: $(BIN)/.warm
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -12,7 +16,13 @@ $(BIN)/.installed: pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $@
 
-demo: $(BIN)/.installed
+# Part of the install: compile the kernels into numba's on-disk cache now, so the
+# first plan does not spend a minute compiling them.
+$(BIN)/.warm: $(BIN)/.installed $(KERNELS)
+	$(BIN)/python -m furniplan.warm
+	touch $@
+
+demo: install
 	$(BIN)/furniplan demo
 
 lint: $(BIN)/.installed
@@ -22,13 +32,13 @@ lint: $(BIN)/.installed
 
 # The default suite; `make test-all` adds the slow cases (every IKEA model in
 # every orientation, heavy end-to-end arm plans, the million-triangle part).
-test: lint
+test: lint install
 	$(BIN)/pytest -q -m "not slow" -n auto --dist loadfile
 
-test-all: lint
+test-all: lint install
 	$(BIN)/pytest -q -n auto --dist loadfile
 
-bench: $(BIN)/.installed
+bench: install
 	$(BIN)/python bench/sequence.py
 	$(BIN)/python bench/two_arm.py
 	$(BIN)/python bench/batch.py

@@ -155,7 +155,7 @@ def test_no_import_cycle_between_top_level_packages():
 
 
 LAYERS = (
-    "cli", "furniplan", "batch", "pipeline", "plan_options", "io", "output", "sim",
+    "cli", "furniplan", "batch", "warm", "pipeline", "plan_options", "io", "output", "sim",
     "assembly", "plan", "robot", "sequence", "motion", "blueprint", "models", "geometry",
     "deadline", "phase_clock", "config", "errors", "memory",
 )  # fmt: skip

@@ -21,12 +21,13 @@ from furniplan.geometry.build import build_part
 from furniplan.geometry.collision import CollisionWorld
 from furniplan.motion.ompl_query import seed_for
 from furniplan.motion.part_path import rrt_connect
-from furniplan.sequence import format_no_plan, plan_disassembly
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.directions import candidate_directions, in_plane
+from furniplan.sequence.explain import format_no_plan
 from furniplan.sequence.goals import clearing_distance, goal_direction, paper_goal
 from furniplan.sequence.moves import Move
 from furniplan.sequence.orientation import resting_poses
+from furniplan.sequence.planner import plan_disassembly
 from furniplan.sequence.problems import DefaultProblem, StaticMoves
 from furniplan.sequence.rules import AdjacencyGraph, components, cut_parts, rule_violation
 from furniplan.sequence.search import iddfs, memo_search

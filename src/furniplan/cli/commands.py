@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.markup import escape
@@ -14,11 +15,13 @@ from furniplan import deadline, phase_clock
 from furniplan.cli.exit_codes import ExitCode
 from furniplan.cli.plan_file_commands import export_command, validate_command, view_command
 from furniplan.cli.profiling import run_times
-from furniplan.config import PlanConfig
 from furniplan.errors import ConfigError
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.contacts import ContactGraph
-from furniplan.plan import Plan
+
+if TYPE_CHECKING:  # for annotations only: ``models list`` loads no mesh library
+    from furniplan.config import PlanConfig
+    from furniplan.geometry.assembly import Assembly
+    from furniplan.geometry.contacts import ContactGraph
+    from furniplan.plan import Plan
 
 
 def batch_command(args: argparse.Namespace, console: Console) -> int:

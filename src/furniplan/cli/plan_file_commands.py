@@ -12,7 +12,6 @@ from rich.markup import escape
 from furniplan import deadline, phase_clock
 from furniplan.cli.exit_codes import ExitCode
 from furniplan.cli.profiling import run_times
-from furniplan.io.plan_files import load_plan_and_assembly
 
 if TYPE_CHECKING:
     from furniplan.sim.report import ValidationReport
@@ -20,6 +19,7 @@ if TYPE_CHECKING:
 
 def view_command(args: argparse.Namespace, console: Console) -> int:
     """Remake the replay page and the figures from a plan file."""
+    from furniplan.io.plan_files import load_plan_and_assembly
     from furniplan.io.plan_outputs import check_out_dir, write_outputs
 
     out = args.out if args.out is not None else Path(args.plan).parent
@@ -33,6 +33,7 @@ def view_command(args: argparse.Namespace, console: Console) -> int:
 
 def validate_command(args: argparse.Namespace, console: Console) -> int:
     """Replay a plan in MuJoCo; exit 0 only when it is clean."""
+    from furniplan.io.plan_files import load_plan_and_assembly
     from furniplan.sim import validate_plan
 
     shown = Console(quiet=True) if getattr(args, "json", False) else console

@@ -10,13 +10,8 @@ from pathlib import Path
 from furniplan import phase_clock
 from furniplan.geometry.assembly import Assembly
 from furniplan.io.plan_json import plan_id, plan_json
-from furniplan.output.bounded import within_deadline
-from furniplan.output.draw3d import png_bytes
-from furniplan.output.figures import exploded_figure, storyboard_figure
 from furniplan.output.file_set import check_writable, write_set
 from furniplan.output.files import write_atomic
-from furniplan.output.html import replay_html
-from furniplan.output.replay_data import FPS
 from furniplan.plan import Plan
 
 OUTPUT_NAMES = ("plan.json", "plan.html", "exploded.png", "storyboard.png")
@@ -48,6 +43,13 @@ def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
     figure whose turn comes after the command's deadline is skipped, and any
     older file of its name removed, so the folder never mixes two plans.
     """
+    # Here, not above: checking the folder at the start loads neither matplotlib
+    # nor the page's arm models (and through them MuJoCo).
+    from furniplan.output.bounded import within_deadline
+    from furniplan.output.draw3d import png_bytes
+    from furniplan.output.figures import exploded_figure, storyboard_figure
+    from furniplan.output.html import replay_html
+
     pid = plan_id(plan, assembly)
     meta = {PNG_ID_KEY: pid}
     makers: tuple[tuple[str, Callable[[], bytes]], ...] = (
@@ -76,6 +78,11 @@ def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
     return Written(tuple(out / n for n in OUTPUT_NAMES if n in files), tuple(skipped), pid)
 
 
-def write_html(plan: Plan, assembly: Assembly, path: Path, fps: float = FPS) -> Path:
-    """Write the replay page of ``plan`` (``assembly`` is the one planned) to ``path``."""
+def write_html(plan: Plan, assembly: Assembly, path: Path, fps: float | None = None) -> Path:
+    """Write the replay page of ``plan`` (``assembly`` is the one planned) to ``path``
+    (``fps``: frames a second, default ``replay_data.FPS``)."""
+    from furniplan.output.html import replay_html
+    from furniplan.output.replay_data import FPS
+
+    fps = FPS if fps is None else fps
     return write_atomic(path, replay_html(plan, assembly, plan_id=plan_id(plan, assembly), fps=fps))

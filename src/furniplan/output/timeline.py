@@ -9,6 +9,7 @@ path at ``NO_ARMS_SPEED_M_S`` and is hidden before its step.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -17,7 +18,9 @@ from scipy.spatial.transform import Rotation, Slerp
 from furniplan.geometry.assembly import Assembly
 from furniplan.output.frame import final_pose
 from furniplan.plan import Plan, Segment
-from furniplan.robot.kinematics import ArmKinematics
+
+if TYPE_CHECKING:  # an annotation: the terminal summary loads no kinematics kernels
+    from furniplan.robot.kinematics import ArmKinematics
 
 NO_ARMS_SPEED_M_S = 0.15
 NO_ARMS_PAUSE_S = 0.5

@@ -1,16 +1,7 @@
-"""Disassembly sequence planning: which part leaves next, and how (paper, Alg. 1-2)."""
+"""Disassembly sequence planning: which part leaves next, and how (paper, Alg. 1-2).
 
-from furniplan.sequence.explain import format_no_plan, format_plan
-from furniplan.sequence.orientation import resting_poses
-from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
-from furniplan.sequence.planner import plan_disassembly
-
-__all__ = [
-    "DisassemblyPlan",
-    "RemovalPath",
-    "SequenceStats",
-    "format_no_plan",
-    "format_plan",
-    "plan_disassembly",
-    "resting_poses",
-]
+``planner.plan_disassembly`` plans; ``plan`` holds its values (``DisassemblyPlan``),
+``explain`` its texts, ``orientation`` the resting poses. Import from the modules
+themselves: this package imports nothing, so reading a plan back does not load
+OMPL.
+"""
