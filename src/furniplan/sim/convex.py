@@ -8,11 +8,21 @@ says so. A hull contains what it stands for, so it never hides a collision but
 may report one that is not there (the middle of a ring); ``approximate_pieces``
 decomposes such a part closely with CoACD (a bent rod or tube, whose
 tessellation no face planes cut cleanly), for the validation to replay it again.
+CoACD takes seconds to a minute a part, so its pieces are kept on disk, named
+by the mesh's content and CoACD's settings (``cache_dir``): the same part
+validated again, in this plan or another, reads them back.
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import importlib.metadata
+import os
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import coacd
 import manifold3d
@@ -160,10 +170,69 @@ def convex_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
 
 
 def approximate_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
-    """CoACD's convex pieces of the closed ``mesh`` (seconds to a minute): a close
-    cover of a part the cuts leave non-convex, though not the part exactly."""
-    coacd.set_log_level("error")
-    found = coacd.run_coacd(coacd.Mesh(mesh.vertices, mesh.faces), threshold=APPROX_CONCAVITY,
-                            max_convex_hull=APPROX_MAX_PIECES, seed=APPROX_SEED)  # fmt: skip
+    """CoACD's convex pieces of the closed ``mesh`` (seconds to a minute, or read
+    from the cache): a close cover of a part the cuts leave non-convex, though not
+    the part exactly."""
+    path = cache_dir() / "coacd" / f"{_coacd_key(mesh)}.npz"
+    found = _read_pieces(path)
+    if found is None:
+        coacd.set_log_level("error")
+        found = coacd.run_coacd(coacd.Mesh(mesh.vertices, mesh.faces),
+                                threshold=APPROX_CONCAVITY, max_convex_hull=APPROX_MAX_PIECES,
+                                seed=APPROX_SEED)  # fmt: skip
+        _write_pieces(path, found)
     pieces = tuple(trimesh.Trimesh(v, f).convex_hull for v, f in found)
     return ConvexPieces(pieces, False, f"{len(pieces)} approximate convex pieces (CoACD)")
+
+
+def cache_dir() -> Path:
+    """Where furniplan keeps what it computes once per mesh: ``FURNIPLAN_CACHE_DIR``,
+    else ``$XDG_CACHE_HOME/furniplan``, else ``~/.cache/furniplan``."""
+    own = os.environ.get("FURNIPLAN_CACHE_DIR")
+    if own:
+        return Path(own)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "furniplan"
+
+
+def _coacd_key(mesh: trimesh.Trimesh) -> str:
+    """The mesh's exact vertices and faces, with CoACD's version and settings: any
+    change to one names another file."""
+    h = hashlib.sha256()
+    settings = (importlib.metadata.version("coacd"), APPROX_CONCAVITY, APPROX_MAX_PIECES,
+                APPROX_SEED)  # fmt: skip
+    h.update(repr(settings).encode())
+    for a in (np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)):
+        h.update(repr(a.shape).encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+Pieces = list[tuple[np.ndarray, np.ndarray]]  # CoACD's pieces: (vertices, faces) each
+
+
+def _read_pieces(path: Path) -> Pieces | None:
+    """The pieces stored at ``path``; None when there are none, or they do not read."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            n = int(data["count"])
+            return [(data[f"v{i}"], data[f"f{i}"]) for i in range(n)]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _write_pieces(path: Path, pieces: Pieces) -> None:
+    """Store ``pieces`` at ``path`` whole (written beside it, then renamed); a cache
+    that cannot be written is only not kept."""
+    arrays: dict[str, Any] = {"count": np.array(len(pieces))}
+    for i, (v, f) in enumerate(pieces):
+        arrays[f"v{i}"], arrays[f"f{i}"] = np.asarray(v, float), np.asarray(f, np.int64)
+    with contextlib.suppress(OSError):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as out:
+                np.savez(out, **arrays)
+            os.replace(tmp, path)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
