@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
+from furniplan import phase_clock
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.arm_staging import staging_problem
 from furniplan.assembly.attempt import Attempt, attempt
@@ -88,6 +89,7 @@ class ArmRequest:
     staging: Mapping[str, NDArray[np.float64]] | None = None
 
 
+@phase_clock.timed("arms")
 def plan_poses(
     request: ArmRequest, sequence: DisassemblyPlan, termination: Termination
 ) -> Plan | Failure:

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import phase_clock
 from furniplan.assembly.graspable import check_graspable, workcell_for
 from furniplan.assembly.orchestrator import ArmRequest, plan_orders
 from furniplan.assembly.outcome import error_of
@@ -22,6 +23,7 @@ from furniplan.sequence.plan import DisassemblyPlan
 _DEFAULT_CONFIG = PlanConfig()
 
 
+@phase_clock.timed("arms")
 def plan_two_arm_assembly(
     assembly: Assembly,
     disassembly_plan: DisassemblyPlan,

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import phase_clock
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timing import (
@@ -28,6 +29,7 @@ class Timeline:
         self.motion, self.arm, self.t = motion, arm, t0
         self.segments: list[Segment] = []
 
+    @phase_clock.timed("timing")
     def line(
         self,
         kind: str,
@@ -56,6 +58,7 @@ class Timeline:
                 timed = better
         self._add(kind, timed, part)
 
+    @phase_clock.timed("timing")
     def path(
         self,
         kind: str,

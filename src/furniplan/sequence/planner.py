@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import phase_clock
 from furniplan.config import ORIENTATIONS, STRATEGIES, PlanConfig, Tolerances
 from furniplan.deadline import Termination
 from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, PlanningTimeout
@@ -98,6 +99,7 @@ class Exclusions:
     skip_poses: tuple[NDArray[np.float64], ...] = ()
 
 
+@phase_clock.timed("sequence")
 def plan_disassembly(
     assembly: Assembly,
     config: PlanConfig = _DEFAULT_CONFIG,
