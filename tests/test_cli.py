@@ -165,7 +165,7 @@ def test_plan_json_says_where_the_time_went_and_profile_is_readable(tmp_path: Pa
         assert phases[name] > 0.0, name
     assert phases["validation"] == 0.0
     functions = {f[2] for f in pstats.Stats(str(out / "plan.prof")).stats}  # type: ignore[attr-defined]
-    assert {"plan_two_arm_assembly", "write_outputs"} <= functions
+    assert {"plan_poses", "write_outputs"} <= functions
 
     # validate --json: the verdict and its own split (here cut short by its --timeout).
     r = run_cli("validate", str(out / "plan.json"), "--json", "--profile", "--timeout", "1")

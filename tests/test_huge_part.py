@@ -10,6 +10,7 @@ still plans (tests/test_bad_input_corpus.py).
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -53,7 +54,7 @@ def test_a_two_million_triangle_part_is_refused_with_the_numbers(huge, arms):
     r, rss = _plan(huge, *(() if arms else ("--no-arms",)))
     assert r.returncode == ExitCode.INPUT, r.stderr
     err = " ".join(r.stderr.split())
-    assert "Traceback" not in err and r.stdout == ""
+    assert "Traceback" not in err and json.loads(r.stdout)["status"] == "bad-input"
     assert "part 'back'" in err and "back.stl" in err
     triangles = int(err.split("has ")[1].split(" triangles")[0].replace(",", ""))
     assert triangles == pytest.approx(TWO_MILLION, rel=0.01)
