@@ -54,6 +54,12 @@ class Tolerances:
         two collision checks.
     ik_position_m, ik_rotation_rad:
         Largest pose error accepted from inverse kinematics.
+    placement_m:
+        A part is in place while no point of it is farther than this from where it
+        should be; a partial assembly stays put while every part stays within it.
+        2 mm: the clearance a dowel or a groove of flat-pack furniture gives, so a part
+        this close still goes home; and far above the sinking of a simulator's soft
+        contacts under a part's weight (tenths of a millimetre).
     """
 
     contact_m: float = 1.0e-3
@@ -64,6 +70,7 @@ class Tolerances:
     arm_motion_step_m: float = 5.0e-3
     ik_position_m: float = 1.0e-5
     ik_rotation_rad: float = 1.0e-4
+    placement_m: float = 2.0e-3
 
 
 @dataclass(frozen=True)

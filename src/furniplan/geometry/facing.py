@@ -7,6 +7,7 @@ the other's plane, overlap where one projected onto the other's plane is clipped
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,13 +43,47 @@ def facing_area(a: Surface, b: Surface, tol_m: float) -> tuple[float, NDArray[np
     Candidate triangle pairs are antiparallel within 10°, with b's triangle within ``tol_m``
     of a's plane; their overlap is measured in a's plane. Returns (0, None) when none face.
     """
+    total, normal_sum = 0.0, np.zeros(3)
+    for ta, tb, na in _facing_pairs(a, b, tol_m):
+        areas = _overlaps_in_plane(ta, tb, na)
+        total += float(areas.sum())
+        normal_sum += areas @ na
+    if total <= 0.0:
+        return 0.0, None
+    return total, normal_sum
+
+
+def facing_polygons(
+    a: Surface, b: Surface, tol_m: float
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """Where faces of a and b face each other within ``tol_m``: the regions themselves.
+
+    The same triangle pairs as ``facing_area``; per pair whose overlap has an area, the
+    overlap as a convex polygon ((k, 3) float, metres, world frame, in a's triangle's
+    plane) and that triangle's unit outward normal (3,), pointing from a towards b.
+    """
+    out: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+    for ta, tb, na in _facing_pairs(a, b, tol_m):
+        origin, u, v, a2, b2 = _in_plane(ta, tb, na)
+        for k, (tri, poly) in enumerate(zip(a2.tolist(), b2.tolist(), strict=True)):
+            clipped = _clipped(tri, poly)
+            if len(clipped) >= 3 and _signed_area(clipped) != 0.0:
+                xy = np.asarray(clipped)
+                out.append((origin[k] + xy[:, :1] * u[k] + xy[:, 1:] * v[k], na[k]))
+    return out
+
+
+def _facing_pairs(
+    a: Surface, b: Surface, tol_m: float
+) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]]:
+    """Blocks of facing triangle pairs: (ta, tb, na), (p, 3, 3), (p, 3, 3) and (p, 3) a's
+    unit normals; antiparallel within 10°, b's triangle within ``tol_m`` of a's plane."""
     ia = _near_faces(a, b.bounds, tol_m)
     ib = _near_faces(b, a.bounds, tol_m)
     if len(ia) == 0 or len(ib) == 0:
-        return 0.0, None
+        return
     ta, tb = a.triangles[ia], b.triangles[ib]
     na, nb = a.normals[ia], b.normals[ib]
-    total, normal_sum = 0.0, np.zeros(3)
     block = max(1, _MAX_PAIR_BLOCK // len(ib))
     for start in range(0, len(ia), block):
         sl = slice(start, start + block)
@@ -64,14 +99,8 @@ def facing_area(a: Surface, b: Surface, tol_m: float) -> tuple[float, NDArray[np
         lo_b, hi_b = b.boxes[ib[pj], 0], b.boxes[ib[pj], 1]
         near &= np.all(lo_a <= hi_b + tol_m, axis=1) & np.all(lo_b <= hi_a + tol_m, axis=1)
         pi, pj = pi[near], pj[near]
-        if len(pi) == 0:
-            continue
-        areas = _overlaps_in_plane(ta[pi], tb[pj], na[pi])
-        total += float(areas.sum())
-        normal_sum += areas @ na[pi]
-    if total <= 0.0:
-        return 0.0, None
-    return total, normal_sum
+        if len(pi):
+            yield ta[pi], tb[pj], na[pi]
 
 
 def _near_faces(surface: Surface, bounds: NDArray[np.float64], tol_m: float) -> NDArray[np.intp]:
@@ -88,17 +117,31 @@ def _overlaps_in_plane(
 
     ta, tb: (p, 3, 3) triangles; normals: (p, 3) unit normals of ``ta``. Returns (p,) m².
     """
+    a2, b2 = _in_plane(ta, tb, normals)[3:]
+    return np.array([_clipped_area(a, b) for a, b in zip(a2.tolist(), b2.tolist(), strict=True)])
+
+
+def _in_plane(ta: NDArray[np.float64], tb: NDArray[np.float64], normals: NDArray[np.float64]):
+    """Both triangles of each pair in ``ta``'s plane: its origin (p, 3) and axes u, v (p, 3),
+    and the 2D corners of ``ta`` and of ``tb`` projected, (p, 3, 2) each."""
     u = ta[:, 1] - ta[:, 0]
     u /= np.linalg.norm(u, axis=1, keepdims=True)
     v = np.cross(normals, u)
     rel_a, rel_b = ta - ta[:, :1], tb - ta[:, :1]
     a2 = np.stack([np.einsum("pki,pi->pk", rel_a, u), np.einsum("pki,pi->pk", rel_a, v)], axis=2)
     b2 = np.stack([np.einsum("pki,pi->pk", rel_b, u), np.einsum("pki,pi->pk", rel_b, v)], axis=2)
-    return np.array([_clipped_area(a, b) for a, b in zip(a2.tolist(), b2.tolist(), strict=True)])
+    return ta[:, 0], u, v, a2, b2
 
 
 def _clipped_area(a2: list[list[float]], poly: list[list[float]]) -> float:
-    """Area of the 2D polygon ``poly`` clipped by the triangle ``a2`` (Sutherland-Hodgman)."""
+    """Area of the 2D polygon ``poly`` clipped by the triangle ``a2``."""
+    clipped = _clipped(a2, poly)
+    return abs(_signed_area(clipped)) if len(clipped) >= 3 else 0.0
+
+
+def _clipped(a2: list[list[float]], poly: list[list[float]]) -> list[list[float]]:
+    """The 2D polygon ``poly`` clipped by the triangle ``a2`` (Sutherland-Hodgman); fewer
+    than three corners when they do not overlap."""
     if _signed_area(a2) < 0.0:
         a2 = a2[::-1]
     for k in range(3):  # clip by each edge of a (counter-clockwise: inside on the left)
@@ -116,8 +159,8 @@ def _clipped_area(a2: list[list[float]], poly: list[list[float]]) -> float:
                 out.append([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])])
         poly = out
         if len(poly) < 3:
-            return 0.0
-    return abs(_signed_area(poly))
+            return []
+    return poly
 
 
 def _signed_area(poly: list[list[float]]) -> float:

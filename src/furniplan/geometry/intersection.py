@@ -20,17 +20,7 @@ def intersection(pa: Part, pb: Part) -> tuple[float, NDArray[np.float64], float,
     hull overstates its depth, and that value is used. The normal is the least-width
     direction.
     """
-    vol_a, how_a = as_volume(pa.world_mesh)
-    vol_b, how_b = as_volume(pb.world_mesh)
-    replaced = sorted({how_a, how_b} - {"mesh"})
-    note = f"estimated with a {replaced[0]}" if replaced else ""
-    try:
-        inter = trimesh.boolean.intersection([vol_a, vol_b], engine="manifold")
-    except (ValueError, RuntimeError):
-        inter = trimesh.boolean.intersection(
-            [vol_a.convex_hull, vol_b.convex_hull], engine="manifold"
-        )
-        note = "estimated with convex hulls"
+    inter, note = intersection_solid(pa, pb)
     with np.errstate(invalid="ignore", divide="ignore"):  # empty results have no centroid
         volume = float(inter.volume) if len(inter.faces) else 0.0
     if volume <= 0.0:
@@ -48,6 +38,23 @@ def intersection(pa: Part, pb: Part) -> tuple[float, NDArray[np.float64], float,
             if depth > best_depth:
                 best_depth, best_normal = depth, normal
     return best_depth, best_normal, volume, note
+
+
+def intersection_solid(pa: Part, pb: Part) -> tuple[trimesh.Trimesh, str]:
+    """The solid the two parts share at their poses (world frame, metres; no faces when
+    none), and a note when it had to be estimated (a repaired mesh, convex hulls)."""
+    vol_a, how_a = as_volume(pa.world_mesh)
+    vol_b, how_b = as_volume(pb.world_mesh)
+    replaced = sorted({how_a, how_b} - {"mesh"})
+    note = f"estimated with a {replaced[0]}" if replaced else ""
+    try:
+        inter = trimesh.boolean.intersection([vol_a, vol_b], engine="manifold")
+    except (ValueError, RuntimeError):
+        inter = trimesh.boolean.intersection(
+            [vol_a.convex_hull, vol_b.convex_hull], engine="manifold"
+        )
+        note = "estimated with convex hulls"
+    return inter, note
 
 
 def _min_width(points: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:

@@ -133,8 +133,11 @@ def _split(man: manifold3d.Manifold, budget: int, min_volume: float) -> list[man
     return first + _split(neg, budget - len(first), min_volume)
 
 
-def convex_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
-    """Split ``mesh`` into convex pieces (see module docstring)."""
+def convex_pieces(
+    mesh: trimesh.Trimesh, nearly_convex_ratio: float = NEARLY_CONVEX_RATIO
+) -> ConvexPieces:
+    """Split ``mesh`` into convex pieces (see module docstring); a body filling at least
+    ``nearly_convex_ratio`` of its hull is used as its hull (1.0: every one is cut)."""
     if not mesh.is_watertight:
         return ConvexPieces(
             (mesh.convex_hull,), False, "mesh is not closed: collides as its convex hull"
@@ -154,7 +157,7 @@ def convex_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
         if fill >= CONVEX_VOLUME_RATIO:
             pieces.append(component)
             continue
-        if fill >= NEARLY_CONVEX_RATIO:
+        if fill >= nearly_convex_ratio:
             pieces.append(component.convex_hull)
             exact = False
             notes.append(f"nearly convex (fill {fill:.3f}): collides as its hull")

@@ -1,0 +1,30 @@
+"""Statics of a partial assembly: does it stay put, held by some parts or by none?
+
+``static_model`` reads an assembly in one pose (part masses, contact patches) once;
+``check_stage`` answers for one stage (the parts present, those held, the loads on them)
+with one linear program; ``insertion_push`` gives the loads of one insertion.
+"""
+
+from __future__ import annotations
+
+from furniplan.statics.check import check_stage
+from furniplan.statics.patch import Patch, PatchKind
+from furniplan.statics.patches import contact_patches
+from furniplan.statics.push import insertion_push
+from furniplan.statics.stage import Load, Stage, StaticModel, static_model
+from furniplan.statics.system import PYRAMID_EDGES
+from furniplan.statics.verdict import Verdict
+
+__all__ = [
+    "PYRAMID_EDGES",
+    "Load",
+    "Patch",
+    "PatchKind",
+    "Stage",
+    "StaticModel",
+    "Verdict",
+    "check_stage",
+    "contact_patches",
+    "insertion_push",
+    "static_model",
+]
