@@ -87,7 +87,7 @@ def _under(loads: tuple[Load, ...], name: str) -> str:
     """What the part bears besides its weight, for the reason."""
     own = [ld for ld in loads if ld.part == name]
     if len(own) == 1:
-        x, y, z = own[0].point_m * 1e3
+        x, y, z = np.round(own[0].point_m * 1e3) + 0.0  # no "-0"
         size = float(np.linalg.norm(own[0].force_n))
         return f" under a {size:.1f} N push at ({x:.0f}, {y:.0f}, {z:.0f}) mm"
     if own:
