@@ -238,6 +238,67 @@ def test_a_tall_block_tips_on_a_slope_it_would_not_slide_down(tmp_path):
     assert not agree(model, ON_SLOPE)
 
 
+# ---------------------------------------------------------------- overlap joints
+
+
+def tenoned(tmp_path: Path, tenon: bool) -> StaticModel:
+    """A shelf cantilevered from a side panel, its end butted against the side or with a
+    6 mm thick tenon sunk 15 mm into it (the side's mortise is not modelled: an overlap)."""
+    side = trimesh.creation.box((0.018, 0.3, 0.3)).apply_translation((0.009, 0, 0.15))
+    shelf = trimesh.creation.box((0.3, 0.25, 0.018)).apply_translation((-0.15, 0, 0.2))
+    if tenon:
+        tongue = trimesh.creation.box((0.015, 0.2, 0.006)).apply_translation((0.0075, 0, 0.2))
+        shelf = trimesh.boolean.union([shelf, tongue], engine="manifold")
+    folder = tmp_path / ("tenon" if tenon else "butt")
+    folder.mkdir()
+    side.export(folder / "side.stl")
+    shelf.export(folder / "shelf.stl")
+    return static_model(load_assembly(folder, units="m"), CONFIG)
+
+
+def test_a_tenon_holds_a_cantilevered_shelf_a_butt_joint_does_not(tmp_path):
+    held_side = Stage(frozenset({"side", "shelf"}), frozenset({"side"}))
+    joint = tenoned(tmp_path, tenon=True)
+    (patch,) = [p for p in joint.patches if p.kind == "overlap"]
+    assert patch.bilateral and not patch.frictional
+    assert abs(patch.normal[2]) == pytest.approx(1.0)  # the tenon's thin direction
+    assert patch.area_m2 == pytest.approx(0.015 * 0.2, rel=1e-3)
+    assert check_stage(joint, held_side, MU).stays
+    # the simulator does not model the joint: the pair does not collide there
+    assert push_check(joint, held_side, CONFIG).not_colliding == (("shelf", "side"),)
+    butt = tenoned(tmp_path, tenon=False)
+    verdict = check_stage(butt, held_side, MU)
+    assert not verdict.stays and verdict.part == "shelf"
+    assert not agree(butt, held_side)
+
+
+# ---------------------------------------------------------------- the forces' program
+
+
+def test_the_least_squares_forces_match_a_bounded_least_squares_solver():
+    from scipy.optimize import lsq_linear
+
+    from furniplan.statics.qp import least_squares_forces
+
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(6, 40))
+    pressing = rng.random(40) < 0.7
+    x0 = np.where(pressing, np.abs(rng.normal(size=40)), rng.normal(size=40))
+    b = A @ x0
+    cost = rng.uniform(0.1, 10.0, size=40)
+    x = least_squares_forces(A, b, cost, pressing)
+    assert x is not None and np.allclose(A @ x, b, atol=1e-6) and (x[pressing] >= 0).all()
+    weight = 1e4  # the rows far above the costs
+    stacked = np.vstack([weight * A, np.diag(np.sqrt(cost))])
+    lower = np.where(pressing, 0.0, -np.inf)
+    ref = lsq_linear(stacked, np.concatenate([weight * b, np.zeros(40)]), (lower, np.inf),
+                     method="bvls").x  # fmt: skip
+    assert np.allclose(x, ref, atol=1e-4)
+    # rows no pressing forces can meet
+    assert least_squares_forces(np.ones((1, 3)), np.array([-1.0]), np.ones(3),
+                                np.ones(3, bool)) is None  # fmt: skip
+
+
 # ---------------------------------------------------------------- inputs and outputs
 
 
@@ -247,6 +308,8 @@ def test_a_stage_naming_unknown_or_absent_parts_is_refused():
         check_stage(model, stage("bottom lid"), MU)
     with pytest.raises(ConfigError, match="held parts 'top' are not present"):
         check_stage(model, stage("bottom", "top"), MU)
+    with pytest.raises(ConfigError, match="'top', is not yet present"):
+        insertion_push(model, "top", frozenset({"top", "left"}), np.array([0, 0, -1.0]), 1.0)
 
 
 def test_the_simulator_reports_every_part_and_holds_the_fixed_ones_still():
@@ -278,3 +341,14 @@ def test_an_ikea_bookcase_through_its_contact_graph(shared_data):
     assert agree(model, every)  # it stands, finished, unfastened
     lowest = min(assembly.parts, key=lambda p: p.bounds[0, 2] + p.bounds[1, 2])
     assert check_stage(model, Stage(frozenset({lowest.name})), MU).stays
+
+
+def test_an_ikea_chairs_rods_touch_along_lines(shared_data):
+    folder = shared_data / "ikea-dev" / "chair_agne_0010"
+    if not folder.is_dir():
+        pytest.skip("the IKEA model is absent")
+    model = static_model(load_assembly(folder, units="m"), CONFIG)
+    edges = [p for p in model.patches if p.kind == "edge"]
+    assert edges and all(len(p.points) >= 2 and p.area_m2 == 0.0 for p in edges)
+    verdict = check_stage(model, Stage(frozenset(model.assembly.names)), MU)
+    assert verdict.stays or verdict.part in model.assembly.names

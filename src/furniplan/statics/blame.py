@@ -1,11 +1,12 @@
-"""Which part cannot be held, when no contact forces hold a stage, and how it moves.
+"""Which part cannot be held when a stage does not stay put, and how it moves.
 
-The part: a phase-one LP gives every equilibrium row a slack both ways and finds the contact
-forces that leave the least slack, each part's slack counted relative to what holding it
-takes (its weight and the loads on it); the part left with the largest share moves.
-How: it slides when the stage would stand with ample friction (``AMPLE_FRICTION``); else it
-tips when, with ample friction, the forces on it balance but their torque does not; else
-it falls (nothing bears its weight and loads).
+Suspects: a phase-one LP gives every equilibrium row a slack both ways and finds the
+contact forces that leave the least slack, each part's slack counted relative to what
+holding it takes (its weight and the loads on it); the larger a part's share, the likelier
+it moves (``statics.check`` then names the first suspect that moves even with the others
+held). How it moves: it slides when the stage would stand with ample friction
+(``AMPLE_FRICTION``); else it tips when, with ample friction, the forces on it balance but
+their torque does not; else it falls (nothing bears its weight and loads).
 """
 
 from __future__ import annotations
@@ -23,22 +24,30 @@ from furniplan.statics.verdict import Verdict
 AMPLE_FRICTION = 100.0  # μ at which nothing slides
 
 
-def blame(model: StaticModel, stage: Stage, system: EquilibriumSystem) -> Verdict:
-    """The verdict on a stage whose ``system`` has no solution: the part that moves."""
+def suspects(model: StaticModel, stage: Stage, system: EquilibriumSystem) -> list[str]:
+    """The free parts of a stage whose ``system`` has no solution, likeliest to move first
+    (by their share of the phase-one slack; by the load on them if that LP fails)."""
     free = system.rows.free
     held = np.array([_held_n(model, stage, n) for n in free])
     res = _least_slack(system, held)
-    if res.status != 0:  # numerically stuck: blame the part with the most load on it
-        k = int(np.argmax(held))
-        return Verdict(False, free[k], f"part {free[k]!r} is not shown held ({res.message})")
+    if res.status != 0:
+        return [free[k] for k in np.argsort(-held, kind="stable")]
     r, m = system.A.shape
     slack = (res.x[m : m + r] - res.x[m + r :]).reshape(-1, 2, 3)  # part, force / torque
-    name = free[int(np.argmax(np.linalg.norm(slack, axis=2).sum(axis=1) / held))]
+    share = np.linalg.norm(slack, axis=2).sum(axis=1) / held
+    return [free[k] for k in np.argsort(-share, kind="stable")]
+
+
+def described(model: StaticModel, stage: Stage, system: EquilibriumSystem, name: str) -> Verdict:
+    """The verdict that part ``name`` of a stage whose ``system`` has no solution moves."""
+    free = system.rows.free
     if name not in system.rows.supported:
         how = "rests on nothing"
     else:
         ample = equilibrium_system(model, stage, AMPLE_FRICTION)
-        forces_only = np.delete(np.arange(r), 6 * free.index(name) + np.arange(3, 6))
+        forces_only = np.delete(
+            np.arange(len(ample.rows.b)), 6 * free.index(name) + np.arange(3, 6)
+        )
         if stands(ample):
             how = f"slides (friction {system.friction:.2f})"
         else:
@@ -51,12 +60,15 @@ def blame(model: StaticModel, stage: Stage, system: EquilibriumSystem) -> Verdic
     )
 
 
-def slip_verdict(model: StaticModel, slip: Slip, friction: float) -> Verdict:
+def slip_verdict(model: StaticModel, stage: Stage, slip: Slip, friction: float) -> Verdict:
     """The verdict on a stage whose own forces need more friction than ``slip``'s patch
-    has: the lighter free part of the patch slides on the other."""
+    has: its free part (the lighter, when both are) slides on the other."""
     p = slip.patch
-    sides = [s for s in (p.a, p.b) if s is not None and s in model.mass_kg]
-    name = min(sides, key=lambda s: model.mass_kg[s])
+    if p is None:
+        name = max(stage.free, key=lambda s: model.mass_kg[s])
+        return Verdict(False, name, f"part {name!r} is not shown held: its contact forces "
+                                    "were not found")  # fmt: skip
+    name = min((s for s in (p.a, p.b) if s in stage.free), key=lambda s: model.mass_kg[s])
     other = "the floor" if p.a is None else repr(p.b if name == p.a else p.a)
     twist = f" and {slip.twist_nm:.2f} N·m" if slip.twist_nm > 1e-3 else ""
     return Verdict(

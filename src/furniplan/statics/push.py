@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.errors import ConfigError
 from furniplan.statics.stage import Load, StaticModel
 
 
@@ -32,6 +33,9 @@ def insertion_push(
     """The loads on ``present`` of inserting ``inserted`` with ``push_n`` newtons along
     ``direction`` (3,), a unit vector into the assembly (the finishing path's last
     direction). Empty when no patch between them faces the push."""
+    model.assembly.part(inserted)  # the error lists the valid names
+    if inserted in present:
+        raise ConfigError(f"the part being inserted, {inserted!r}, is not yet present")
     d = np.asarray(direction, dtype=float)
     d = d / np.linalg.norm(d)
     shares, points, parts = [], [], []

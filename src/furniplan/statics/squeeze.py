@@ -44,9 +44,11 @@ _SLACK = 1.0e-6  # friction used beyond 1 by this much is rounding
 @dataclass(frozen=True, eq=False)
 class Slip:
     """The patch that slips worst: ``use`` (> 1) of its friction, where ``tangential_n``
-    of friction and ``twist_nm`` against turning are needed and ``normal_n`` presses."""
+    of friction and ``twist_nm`` against turning are needed and ``normal_n`` presses.
+    ``patch`` None: the forces were not found (the program did not converge), so the stage
+    is not shown to stay."""
 
-    patch: Patch
+    patch: Patch | None
     use: float
     tangential_n: float
     twist_nm: float
@@ -72,7 +74,7 @@ def worst_slip(model: StaticModel, stage: Stage, friction: float) -> Slip | None
         np.concatenate([~bilateral, np.zeros(tangent.shape[1], bool)]),
     )
     if x is None:
-        raise FloatingPointError("the contact forces of a stage in equilibrium did not converge")
+        return Slip(None, np.inf, 0.0, 0.0, 0.0)
     n, t = x[: normal.shape[1]] / scale, x[normal.shape[1] :] / scale
     corners = np.repeat(np.arange(len(rows.patches)), [len(p.points) for p in rows.patches])
     pressed = np.bincount(corners, weights=n, minlength=len(rows.patches))
