@@ -161,6 +161,30 @@ def test_the_box_walls_stand_under_the_push_of_its_top():
     assert agree(box, Stage(walls, loads=push))
 
 
+def test_a_push_that_would_steady_a_part_is_not_counted_on():
+    """A trim pressed against a held leg by the next leg's push would hang there by
+    friction; but the push comes and goes, and before it comes the trim falls."""
+    model = example("table")
+    present = "leg_back_right leg_front_left leg_front_right trim_left"
+    push = insertion_push(model, "leg_back_left", frozenset(present.split()),
+                          np.array([0, -1.0, 0]), PUSH_N)  # fmt: skip
+    assert [ld.part for ld in push] == ["trim_left"]
+    verdict = check_stage(model, stage(present, "leg_front_left", push), MU)
+    assert not verdict.stays and verdict.part == "trim_left"
+    assert not agree(model, stage(present, "leg_front_left", push))
+
+
+def test_parts_pushed_together_share_the_friction_as_they_are_pressed():
+    """The bottom, pushed against a free side, slides only if both slide: the floor's
+    friction under the two is shared in proportion to their weights, not their areas."""
+    model = example("bookshelf")
+    present = "bottom left shelf_2"
+    push = insertion_push(model, "right", frozenset(present.split()), np.array([-1.0, 0, 0]),
+                          PUSH_N)  # fmt: skip
+    assert sorted(ld.part for ld in push) == ["bottom", "shelf_2"]
+    assert agree(model, stage(present, "shelf_2", push))
+
+
 # ---------------------------------------------------------------- the insertion push
 
 

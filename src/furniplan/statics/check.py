@@ -28,10 +28,20 @@ _SUSPECTS = 3  # the likeliest suspects tried held-by-the-rest, each one small p
 def check_stage(model: StaticModel, stage: Stage, friction: float) -> Verdict:
     """Whether ``stage`` of ``model`` stays put at friction coefficient ``friction`` (μ).
 
-    Gravity acts along −z on every free part at its volume centroid, and the stage's loads
-    where they are. When it does not stay, the verdict names the part that cannot be held.
+    Gravity acts along −z on every free part at its volume centroid. The stage's loads
+    come and go (an arm pressing a part home), so it must stay put under gravity alone and
+    with its loads. When it does not, the verdict names the part that cannot be held.
     """
     stage = stage.checked(model)
+    if stage.loads:
+        still = _verdict(model, Stage(stage.present, stage.fixed), friction)
+        if not still.stays:
+            return still
+    return _verdict(model, stage, friction)
+
+
+def _verdict(model: StaticModel, stage: Stage, friction: float) -> Verdict:
+    """Both tests of the module docstring, under gravity and the stage's loads."""
     system = equilibrium_system(model, stage, friction)
     if not system.rows.free:
         return Verdict(True)

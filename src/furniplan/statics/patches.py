@@ -10,7 +10,9 @@ of its vertices within its tolerance of z = 0.
 
 For rigid bodies a patch's hull corners are enough: normal forces spread over a region can
 put their centre anywhere in its hull and no further, so forces at the corners reach
-exactly what the region does.
+exactly what the region does. (Friction at the corners resists a twist about the normal
+a little more than friction spread over the region; ``statics.squeeze`` counts twist
+conservatively.)
 
 Two patches of one pair facing opposite ways (a panel in a groove, a part in a slot) are
 counted without friction: friction there needs the two walls squeezed together, which an

@@ -63,10 +63,61 @@ def worst_slip(model: StaticModel, stage: Stage, friction: float) -> Slip | None
     rows = equilibrium_rows(model, stage)
     if not rows.patches:
         return None
-    scale = 1.0 / max(float(np.abs(rows.b).max()), 1e-12)
     normal, bilateral, n_cost = _normal_columns(rows)
     slipping = [p for p in rows.patches if p.frictional and not p.bilateral and friction > 0]
-    tangent, t_cost, levers = _tangent_columns(rows, slipping)
+    corner_of = np.repeat(np.arange(len(rows.patches)), [len(p.points) for p in rows.patches])
+    index = {id(p): k for k, p in enumerate(rows.patches)}
+    tiny = _SLACK * max(float(np.abs(rows.b).max()), 1e-12)  # newtons: rounding
+    # 1. friction shared as the patches' areas (their stiffness).
+    share = np.array([max(p.area_m2, _MIN_AREA_M2) for p in slipping])
+    first = _forces(rows, normal, n_cost, bilateral, slipping, share)
+    if first is None:
+        return Slip(None, np.inf, 0.0, 0.0, 0.0)
+    pressed = np.bincount(corner_of, weights=first.normal, minlength=len(rows.patches))
+    on = np.array([pressed[index[id(p)]] for p in slipping]).reshape(-1)
+    # 2. no friction where nothing presses (Coulomb); elsewhere shared as the pressing,
+    # so that patches that must share one load use the same part of their friction.
+    kept = [p for p, n in zip(slipping, on, strict=True) if n > tiny]
+    second = _forces(rows, normal, n_cost, bilateral, kept, on[on > tiny])
+    if second is None:  # friction is needed where nothing presses: the largest such need
+        unpressed = [k for k, n in enumerate(on) if n <= tiny]
+        k = max(unpressed, key=lambda k: first.need[k])
+        return Slip(slipping[k], np.inf, first.tangential[k], first.twist[k], 0.0)
+    pressed = np.bincount(corner_of, weights=second.normal, minlength=len(rows.patches))
+    worst: Slip | None = None
+    for k, patch in enumerate(kept):
+        normal_n = max(float(pressed[index[id(patch)]]), 0.0)
+        if second.need[k] <= tiny:
+            continue
+        use = second.need[k] / (friction * normal_n) if normal_n > tiny else np.inf
+        if use > 1.0 + _SLACK and (worst is None or use > worst.use):
+            worst = Slip(patch, float(use), second.tangential[k], second.twist[k], normal_n)
+    return worst
+
+
+@dataclass(frozen=True, eq=False)
+class _Forces:
+    """One solution: normal (c,) per corner, and per frictional patch its tangential force
+    (p,), twist (p,) N·m and friction needed (p,) N (tangential plus twist over lever)."""
+
+    normal: NDArray[np.float64]
+    tangential: NDArray[np.float64]
+    twist: NDArray[np.float64]
+    need: NDArray[np.float64]
+
+
+def _forces(
+    rows: Rows,
+    normal: csc_array,
+    n_cost: NDArray[np.float64],
+    bilateral: NDArray[np.bool_],
+    patches: list[Patch],
+    share: NDArray[np.float64],
+) -> _Forces | None:
+    """The least-energy forces with friction on ``patches`` only, each as stiff sideways
+    as its (p,) ``share`` (relative); None when they cannot hold the stage."""
+    tangent, t_cost, levers = _tangent_columns(rows, patches, share)
+    scale = 1.0 / max(float(np.abs(rows.b).max()), 1e-12)
     x = least_squares_forces(
         hstack([normal, tangent], format="csc").toarray(),
         rows.b * scale,
@@ -74,28 +125,15 @@ def worst_slip(model: StaticModel, stage: Stage, friction: float) -> Slip | None
         np.concatenate([~bilateral, np.zeros(tangent.shape[1], bool)]),
     )
     if x is None:
-        return Slip(None, np.inf, 0.0, 0.0, 0.0)
-    n, t = x[: normal.shape[1]] / scale, x[normal.shape[1] :] / scale
-    corners = np.repeat(np.arange(len(rows.patches)), [len(p.points) for p in rows.patches])
-    pressed = np.bincount(corners, weights=n, minlength=len(rows.patches))
-    index = {id(p): k for k, p in enumerate(rows.patches)}
-    tiny = _SLACK / scale  # newtons: rounding, against the largest load
-    worst: Slip | None = None
-    start = 0
-    for patch, lever in zip(slipping, levers, strict=True):
-        width = 3 if lever > 0.0 else 2
-        tk = t[start : start + width]
-        start += width
-        tangential = float(np.linalg.norm(tk[:2]))
-        twist = abs(float(tk[2])) * rows.scale_m if width == 3 else 0.0
-        need = tangential + (twist / lever if width == 3 else 0.0)
-        normal_n = max(float(pressed[index[id(patch)]]), 0.0)
-        if need <= tiny:
-            continue
-        use = need / (friction * normal_n) if normal_n > tiny else np.inf
-        if use > 1.0 + _SLACK and (worst is None or use > worst.use):
-            worst = Slip(patch, float(use), tangential, twist, normal_n)
-    return worst
+        return None
+    t = x[normal.shape[1] :] / scale
+    widths = np.where(levers > 0.0, 3, 2)
+    starts = np.cumsum(widths) - widths
+    tangential = np.array([np.linalg.norm(t[s : s + 2]) for s in starts])
+    twist = np.array([abs(t[s + 2]) * rows.scale_m if w == 3 else 0.0
+                      for s, w in zip(starts, widths, strict=True)])  # fmt: skip
+    lever = np.where(levers > 0.0, levers, 1.0)
+    return _Forces(x[: normal.shape[1]] / scale, tangential, twist, tangential + twist / lever)
 
 
 def _normal_columns(rows: Rows) -> tuple[csc_array, NDArray[np.bool_], NDArray[np.float64]]:
@@ -114,20 +152,20 @@ def _normal_columns(rows: Rows) -> tuple[csc_array, NDArray[np.bool_], NDArray[n
 
 
 def _tangent_columns(
-    rows: Rows, patches: list[Patch]
+    rows: Rows, patches: list[Patch], share: NDArray[np.float64]
 ) -> tuple[csc_array, NDArray[np.float64], NDArray[np.float64]]:
     """Per patch, friction along its two tangents at its centroid, and a twist about its
-    normal where it is wide enough to resist one: columns (6 f, t), their costs (t,) (the
-    tangents' as the normals', the twist's also over the patch's lever) and the levers
-    (p,), metres (0: no twist column)."""
+    normal where it is wide enough to resist one: columns (6 f, t), their costs (t,) (one
+    over the square root of the patch's (p,) ``share`` of stiffness relative to the mean,
+    the twist's also over the patch's lever) and the levers (p,), metres (0: no twist)."""
     loads: list[UnitLoads] = []
     costs, levers = [], []
-    mean_area = np.mean([max(p.area_m2, _MIN_AREA_M2) for p in rows.patches])
-    for p in patches:
+    mean = float(np.mean(share)) if len(share) else 1.0
+    for p, stiffness in zip(patches, share, strict=True):
         u, v = p.tangents
         lever = 0.5 * float(np.linalg.norm(p.points - p.centroid, axis=1).mean())
         lever = lever if lever > _MIN_LEVER_M else 0.0
-        weight = float(np.sqrt(mean_area / max(p.area_m2, _MIN_AREA_M2)))
+        weight = float(np.sqrt(mean / stiffness))
         forces, torques = [u, v], [np.zeros(3), np.zeros(3)]
         costs += [weight, weight]
         if lever > 0.0:  # the twist's unknown is in newtons: its torque over scale_m

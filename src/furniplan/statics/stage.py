@@ -56,7 +56,8 @@ class Stage:
 
     present: the parts in place. fixed: those of them a gripper holds (immovable).
     loads: forces besides gravity, each on a present part (a load on a fixed part goes
-        into its gripper).
+        into its gripper). They come and go: ``check_stage`` asks for the stage to stay
+        put with them and without them.
     """
 
     present: frozenset[str]
