@@ -1,8 +1,10 @@
 """Statics of a partial assembly: does it stay put, held by some parts or by none?
 
 ``static_model`` reads an assembly in one pose (part masses, contact patches) once;
-``check_stage`` answers for one stage (the parts present, those held, the loads on them)
-with one linear program; ``insertion_push`` gives the loads of one insertion.
+``check_stage`` answers for one stage (the parts present, those held, the loads on them):
+a linear program for whether contact forces can hold the parts, and a quadratic one for
+whether the friction they need comes from the loads; ``insertion_push`` gives the loads of
+one insertion. ``furniplan.sim.push_check`` asks MuJoCo the same question.
 """
 
 from __future__ import annotations

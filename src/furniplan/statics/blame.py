@@ -14,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linprog
-from scipy.sparse import eye_array, hstack
 
 from furniplan.statics.squeeze import Slip
 from furniplan.statics.stage import GRAVITY_M_S2, Load, Stage, StaticModel
@@ -84,8 +83,8 @@ def _least_slack(system: EquilibriumSystem, held_n: NDArray[np.float64]):
     each part's rows weighed by one over ``held_n`` (f,), what holding the part takes."""
     r, m = system.A.shape
     cost = np.concatenate([np.zeros(m), np.tile(np.repeat(1.0 / held_n, 6), 2)])
-    identity = eye_array(r, format="csc")
-    A = hstack([system.A, identity, -identity], format="csc")
+    identity = np.eye(r)
+    A = np.hstack([system.A, identity, -identity])
     return linprog(cost, A_eq=A, b_eq=system.rows.b, bounds=(0, None), method="highs")
 
 

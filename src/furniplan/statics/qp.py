@@ -37,12 +37,14 @@ def least_squares_forces(
         return float(b @ y - 0.5 * (cost * x * x).sum())
 
     x = primal(y)
-    for _ in range(_MAX_STEPS):
+    for step_number in range(_MAX_STEPS):
         gradient = b - A @ x
         residual = float(np.abs(gradient).max())
         if residual <= tol:
             return x
-        active = ~pressing | (A.T @ y > 0.0)
+        # The first step takes every unknown as free: from y = 0 none presses, and a step
+        # on the free ones alone is far too long.
+        active = ~pressing | (A.T @ y > 0.0) | (step_number == 0)
         H = (A[:, active] * inverse[active]) @ A[:, active].T
         step = np.linalg.solve(H + ridge * np.eye(len(b)), gradient)
         value, t = dual(x, y), 1.0

@@ -26,7 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csc_array, hstack
 
 from furniplan.statics.patch import Patch
 from furniplan.statics.qp import least_squares_forces
@@ -63,14 +62,14 @@ def worst_slip(model: StaticModel, stage: Stage, friction: float) -> Slip | None
     rows = equilibrium_rows(model, stage)
     if not rows.patches:
         return None
-    normal, bilateral, n_cost = _normal_columns(rows)
+    normal, bilateral, n_cost = _normal_columns(model, rows)
     slipping = [p for p in rows.patches if p.frictional and not p.bilateral and friction > 0]
     corner_of = np.repeat(np.arange(len(rows.patches)), [len(p.points) for p in rows.patches])
     index = {id(p): k for k, p in enumerate(rows.patches)}
     tiny = _SLACK * max(float(np.abs(rows.b).max()), 1e-12)  # newtons: rounding
     # 1. friction shared as the patches' areas (their stiffness).
     share = np.array([max(p.area_m2, _MIN_AREA_M2) for p in slipping])
-    first = _forces(rows, normal, n_cost, bilateral, slipping, share)
+    first = _forces(model, rows, (normal, n_cost, bilateral), slipping, share)
     if first is None:
         return Slip(None, np.inf, 0.0, 0.0, 0.0)
     pressed = np.bincount(corner_of, weights=first.normal, minlength=len(rows.patches))
@@ -78,7 +77,7 @@ def worst_slip(model: StaticModel, stage: Stage, friction: float) -> Slip | None
     # 2. no friction where nothing presses (Coulomb); elsewhere shared as the pressing,
     # so that patches that must share one load use the same part of their friction.
     kept = [p for p, n in zip(slipping, on, strict=True) if n > tiny]
-    second = _forces(rows, normal, n_cost, bilateral, kept, on[on > tiny])
+    second = _forces(model, rows, (normal, n_cost, bilateral), kept, on[on > tiny])
     if second is None:  # friction is needed where nothing presses: the largest such need
         unpressed = [k for k, n in enumerate(on) if n <= tiny]
         k = max(unpressed, key=lambda k: first.need[k])
@@ -107,19 +106,20 @@ class _Forces:
 
 
 def _forces(
+    model: StaticModel,
     rows: Rows,
-    normal: csc_array,
-    n_cost: NDArray[np.float64],
-    bilateral: NDArray[np.bool_],
+    normals: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]],
     patches: list[Patch],
     share: NDArray[np.float64],
 ) -> _Forces | None:
     """The least-energy forces with friction on ``patches`` only, each as stiff sideways
-    as its (p,) ``share`` (relative); None when they cannot hold the stage."""
-    tangent, t_cost, levers = _tangent_columns(rows, patches, share)
+    as its (p,) ``share`` (relative); None when they cannot hold the stage. ``normals``:
+    the normal columns, their costs and which act both ways (``_normal_columns``)."""
+    normal, n_cost, bilateral = normals
+    tangent, t_cost, levers = _tangent_columns(model, rows, patches, share)
     scale = 1.0 / max(float(np.abs(rows.b).max()), 1e-12)
     x = least_squares_forces(
-        hstack([normal, tangent], format="csc").toarray(),
+        np.hstack([normal, tangent]),
         rows.b * scale,
         np.concatenate([PRESSING_COMPLIANCE * n_cost**2, t_cost**2]),
         np.concatenate([~bilateral, np.zeros(tangent.shape[1], bool)]),
@@ -136,43 +136,57 @@ def _forces(
     return _Forces(x[: normal.shape[1]] / scale, tangential, twist, tangential + twist / lever)
 
 
-def _normal_columns(rows: Rows) -> tuple[csc_array, NDArray[np.bool_], NDArray[np.float64]]:
+def _normal_columns(
+    model: StaticModel, rows: Rows
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64]]:
     """The normal force at every corner of every patch: columns (6 f, c), whether each
     acts both ways (c,) (a joint's) and their costs (c,) (the corner's stiffness share, its
     patch's area over its corners, to the power −1/2, relative to the mean)."""
-    loads: list[UnitLoads] = []
     bilateral, share = [], []
     for p in rows.patches:
         k = len(p.points)
-        loads.append((p, np.tile(p.normal, (k, 1)), p.points, None))
         bilateral.append(np.full(k, p.bilateral))
         share.append(np.full(k, max(p.area_m2, _MIN_AREA_M2) / k))
     s = np.concatenate(share)
-    return wrench_columns(rows, loads), np.concatenate(bilateral), np.sqrt(s.mean() / s)
+    A = wrench_columns(model, rows, rows.patches, "normal", _normal_loads)
+    return A, np.concatenate(bilateral), np.sqrt(s.mean() / s)
+
+
+def _normal_loads(p: Patch) -> UnitLoads:
+    return np.tile(p.normal, (len(p.points), 1)), p.points, None
 
 
 def _tangent_columns(
-    rows: Rows, patches: list[Patch], share: NDArray[np.float64]
-) -> tuple[csc_array, NDArray[np.float64], NDArray[np.float64]]:
+    model: StaticModel, rows: Rows, patches: list[Patch], share: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Per patch, friction along its two tangents at its centroid, and a twist about its
     normal where it is wide enough to resist one: columns (6 f, t), their costs (t,) (one
     over the square root of the patch's (p,) ``share`` of stiffness relative to the mean,
     the twist's also over the patch's lever) and the levers (p,), metres (0: no twist)."""
-    loads: list[UnitLoads] = []
     costs, levers = [], []
     mean = float(np.mean(share)) if len(share) else 1.0
     for p, stiffness in zip(patches, share, strict=True):
-        u, v = p.tangents
-        lever = 0.5 * float(np.linalg.norm(p.points - p.centroid, axis=1).mean())
-        lever = lever if lever > _MIN_LEVER_M else 0.0
+        lever = _lever(p)
         weight = float(np.sqrt(mean / stiffness))
-        forces, torques = [u, v], [np.zeros(3), np.zeros(3)]
-        costs += [weight, weight]
-        if lever > 0.0:  # the twist's unknown is in newtons: its torque over scale_m
-            forces.append(np.zeros(3))
-            torques.append(p.normal * rows.scale_m)
-            costs.append(weight * rows.scale_m / lever)
-        points = np.tile(p.centroid, (len(forces), 1))
-        loads.append((p, np.array(forces), points, np.array(torques)))
+        costs += [weight, weight] + ([weight * rows.scale_m / lever] if lever > 0.0 else [])
         levers.append(lever)
-    return wrench_columns(rows, loads), np.array(costs), np.array(levers)
+    A = wrench_columns(model, rows, patches, "tangent", lambda p: _tangent_loads(p, rows.scale_m))
+    return A, np.array(costs), np.array(levers)
+
+
+def _lever(p: Patch) -> float:
+    """Half the mean distance of the patch's corners from its centroid, metres; 0 for a
+    patch too narrow to resist a twist."""
+    lever = 0.5 * float(np.linalg.norm(p.points - p.centroid, axis=1).mean())
+    return lever if lever > _MIN_LEVER_M else 0.0
+
+
+def _tangent_loads(p: Patch, scale_m: float) -> UnitLoads:
+    """Friction along the two tangents at the centroid, and a twist about the normal (its
+    unknown in newtons: its torque over ``scale_m``) where the patch resists one."""
+    u, v = p.tangents
+    forces, torques = [u, v], [np.zeros(3), np.zeros(3)]
+    if _lever(p) > 0.0:
+        forces.append(np.zeros(3))
+        torques.append(p.normal * scale_m)
+    return np.array(forces), np.tile(p.centroid, (len(forces), 1)), np.array(torques)

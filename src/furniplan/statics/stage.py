@@ -27,13 +27,19 @@ class StaticModel:
     """An assembly in one pose as the statics reads it (``static_model``).
 
     assembly: the assembly in that pose (world frame, z up, the floor at z = 0).
-    mass_kg: part name → mass, kg, acting at the part's volume centroid (``Part.centroid``).
+    mass_kg: part name → mass, kg, acting at the part's volume centroid.
+    centroid_m: part name → (3,) float, metres, world frame: that centroid
+        (``Part.centroid``).
     patches: every contact patch in that pose, between parts and with the floor.
+    derived: what the checks derive from the patches once and reuse in every stage
+        (``statics.system.wrench_columns``); a cache, never state.
     """
 
     assembly: Assembly
     mass_kg: Mapping[str, float]
+    centroid_m: Mapping[str, NDArray[np.float64]]
     patches: tuple[Patch, ...]
+    derived: dict[object, object] = field(default_factory=dict, repr=False)
 
     def patches_among(self, present: frozenset[str]) -> tuple[Patch, ...]:
         """The patches between parts of ``present`` and between them and the floor."""
@@ -92,4 +98,6 @@ def static_model(
     """The statics of ``assembly`` in the pose it is given in: part masses (volume ×
     ``config.density_kg_m3``) and contact patches (``graph``: its contact graph, if made)."""
     masses = {p.name: p.volume_m3 * config.density_kg_m3 for p in assembly.parts}
-    return StaticModel(assembly, masses, contact_patches(assembly, graph, config.tolerances))
+    centroids = {p.name: p.centroid for p in assembly.parts}
+    patches = contact_patches(assembly, graph, config.tolerances)
+    return StaticModel(assembly, masses, centroids, patches)

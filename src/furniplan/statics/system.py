@@ -14,12 +14,12 @@ joint) has its normal both ways and no friction; a frictionless patch its normal
 
 from __future__ import annotations
 
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linprog
-from scipy.sparse import csc_array
 
 from furniplan.statics.patch import Patch
 from furniplan.statics.polygons import cross
@@ -54,11 +54,11 @@ class Rows:
 
 @dataclass(frozen=True, eq=False)
 class EquilibriumSystem:
-    """The linear program's rows: ``A`` (6 f, m) sparse, the wrench per unit of each of the
-    m cone generators, with the ``rows`` it solves and the ``friction`` (μ) of its cones."""
+    """The linear program's rows: ``A`` (6 f, m), the wrench per unit of each of the m cone
+    generators, with the ``rows`` it solves and the ``friction`` (μ) of its cones."""
 
     rows: Rows
-    A: csc_array
+    A: NDArray[np.float64]
     friction: float
 
 
@@ -66,7 +66,7 @@ def equilibrium_rows(model: StaticModel, stage: Stage) -> Rows:
     """The rows of ``stage``'s free parts, and the patches acting on them."""
     free = stage.free
     at = {name: i for i, name in enumerate(free)}
-    centroids = np.array([model.assembly.part(n).centroid for n in free]).reshape(-1, 3)
+    centroids = np.array([model.centroid_m[n] for n in free]).reshape(-1, 3)
     scale = max(model.assembly.largest_dimension_m, 1e-6)
     patches = tuple(p for p in model.patches_among(stage.present) if p.b in at or p.a in at)
     b = np.zeros((len(free), 6))
@@ -80,38 +80,58 @@ def equilibrium_rows(model: StaticModel, stage: Stage) -> Rows:
     return Rows(free, b.ravel(), patches, centroids, scale)
 
 
-UnitLoads = tuple[Patch, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]
-"""Unit loads of a patch on its b side: the patch, (m, 3) forces (N) at (m, 3) points (m),
-and (m, 3) pure torques (N·m) or None."""
+UnitLoads = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]
+"""A patch's unit loads on its b side: (m, 3) forces (N) at (m, 3) points (m), and (m, 3)
+pure torques (N·m) or None."""
 
 
-def wrench_columns(rows: Rows, unit_loads: list[UnitLoads]) -> csc_array:
-    """(6 f, Σ m) the wrenches on the free parts of every unit load, a column each, in
-    order: on the patch's b side as given, on its a side opposite (free sides only)."""
-    r, c, v = [np.zeros(0, int)], [np.zeros(0, int)], [np.zeros(0)]
-    start = 0
-    for patch, forces, points, torques in unit_loads:
-        m = len(forces)
-        for side, sign in ((patch.b, 1.0), (patch.a, -1.0)):
-            if side not in rows.free:
-                continue
-            i = rows.free.index(side)
-            moment = cross(points - rows.centroids[i], forces)
+def wrench_columns(
+    model: StaticModel,
+    rows: Rows,
+    patches: Sequence[Patch],
+    kind: Hashable,
+    unit_loads: Callable[[Patch], UnitLoads],
+) -> NDArray[np.float64]:
+    """(6 f, Σ m) the wrenches on the free parts of every patch's ``unit_loads``, a column
+    each, in order: on the patch's b side as given, on its a side opposite (free sides
+    only). The wrenches about each side's centroid are derived once per patch and
+    ``kind`` of unit loads, and kept on the model."""
+    at = {name: i for i, name in enumerate(rows.free)}
+    blocks = []
+    for patch in patches:
+        key = (id(patch), kind)
+        if key not in model.derived:
+            model.derived[key] = _side_wrenches(model, patch, unit_loads(patch), rows.scale_m)
+        sides: dict[str, NDArray[np.float64]] = model.derived[key]  # type: ignore[assignment]
+        block = np.zeros((6 * len(rows.free), next(iter(sides.values())).shape[1]))
+        for side, wrench in sides.items():
+            if side in at:
+                block[6 * at[side] : 6 * at[side] + 6] = wrench
+        blocks.append(block)
+    return np.hstack(blocks) if blocks else np.zeros((6 * len(rows.free), 0))
+
+
+def _side_wrenches(
+    model: StaticModel, patch: Patch, loads: UnitLoads, scale_m: float
+) -> dict[str, NDArray[np.float64]]:
+    """Part → (6, m) the wrench of the unit loads on it (b as given, a opposite), torques
+    about its centroid over ``scale_m``."""
+    forces, points, torques = loads
+    out = {}
+    for side, sign in ((patch.b, 1.0), (patch.a, -1.0)):
+        if side is not None:
+            moment = cross(points - model.centroid_m[side], forces)
             if torques is not None:
                 moment = moment + torques
-            v.append(sign * np.vstack([forces.T, moment.T / rows.scale_m]).ravel())
-            r.append(np.repeat(6 * i + np.arange(6), m))
-            c.append(np.tile(start + np.arange(m), 6))
-        start += m
-    shape = (6 * len(rows.free), start)
-    return csc_array((np.concatenate(v), (np.concatenate(r), np.concatenate(c))), shape=shape)
+            out[side] = sign * np.vstack([forces.T, moment.T / scale_m])
+    return out
 
 
 def equilibrium_system(model: StaticModel, stage: Stage, friction: float) -> EquilibriumSystem:
     """The linear program of ``stage`` (see the module docstring) at ``friction`` (μ)."""
     rows = equilibrium_rows(model, stage)
-    cones: list[UnitLoads] = [(p, *_cone(p, friction), None) for p in rows.patches]
-    return EquilibriumSystem(rows, wrench_columns(rows, cones), friction)
+    A = wrench_columns(model, rows, rows.patches, ("cone", friction), lambda p: _cone(p, friction))
+    return EquilibriumSystem(rows, A, friction)
 
 
 def stands(system: EquilibriumSystem, rows: NDArray[np.intp] | None = None) -> bool:
@@ -127,9 +147,9 @@ def stands(system: EquilibriumSystem, rows: NDArray[np.intp] | None = None) -> b
     return bool(linprog(cost, A_eq=A, b_eq=b, bounds=(0, None), method="highs").status == 0)
 
 
-def _cone(patch: Patch, friction: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(m, 3) the unit-weight forces of ``patch`` on its ``b`` side and (m, 3) where each
-    acts: every cone generator at every corner."""
+def _cone(patch: Patch, friction: float) -> UnitLoads:
+    """The unit-weight forces of ``patch`` on its ``b`` side and where each acts: every
+    cone generator at every corner."""
     n = patch.normal
     if patch.bilateral:
         generators = np.stack([n, -n])
@@ -140,4 +160,4 @@ def _cone(patch: Patch, friction: float) -> tuple[NDArray[np.float64], NDArray[n
     else:
         generators = n[None, :]
     k, g = len(patch.points), len(generators)
-    return np.tile(generators, (k, 1)), np.repeat(patch.points, g, axis=0)
+    return np.tile(generators, (k, 1)), np.repeat(patch.points, g, axis=0), None
