@@ -31,9 +31,11 @@ centre). A
 rod or a tube is held by a line across the pads, where the round surface meets
 each flat pad; its torsion is counted along that line alone.
 
-What holds the part by its own shape is found once per part (``jaw_search.py``);
+What holds the part by its own shape is found once per part and gripper
+(``jaw_search.py``; the antipodal pairs once per part, whatever the gripper);
 this module places those grasps where the part is, against its neighbours and
-the floor. Ranking (higher is better): the grasp axis near the centroid, pads
+the floor, once per pose and set of neighbours (the planner asks again for
+every order it tries). Ranking (higher is better): the grasp axis near the centroid, pads
 fully on the part, and, more weakly, the tool standing out of the assembly and up.
 """
 
@@ -53,6 +55,7 @@ from furniplan.robot.jaw_friction import Friction
 from furniplan.robot.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
 from furniplan.robot.jaw_pairs import has_opposite_faces
 from furniplan.robot.jaw_search import Intrinsic, JawReport, intrinsic_grasps
+from furniplan.robot.part_memo import IdMemo
 from furniplan.robot.tool import ParallelJawTool
 
 __all__ = ["Friction", "antipodal_candidates", "explain_no_antipodal", "explain_no_antipodal_proof"]
@@ -158,6 +161,10 @@ def explain_no_antipodal_proof(
 
 _INTRINSIC: dict[tuple[object, ...], Intrinsic] = {}
 _INTRINSIC_MAX = 64
+# The grasps placed where a part is, among the same obstacles, from the same
+# intrinsic frames: the planner asks again for each order it tries and for each
+# explanation.
+_PLACED: IdMemo[tuple[tuple[GraspCandidate, ...], JawReport]] = IdMemo(256)
 
 
 def _search(
@@ -184,6 +191,32 @@ def _search(
     rep = _copy(known.rep)
     if not known.frames:
         return (), rep
+    others = [p for p in assembly.parts
+              if p.name != part.name and (present is None or p.name in present)]  # fmt: skip
+    held = (known, *(p.mesh for p in others))
+    obstacles = tuple((p.name, id(p.mesh), p.T_world_part.tobytes()) for p in others)
+    where = (key, id(known), part.T_world_part.tobytes(), assembly.volume_centroid().tobytes(),
+             clearance_m, obstacles)  # fmt: skip
+    placed = _PLACED.get(where, held)
+    if placed is not None:
+        return placed[0], _copy(placed[1])
+    found, rep = _place(part, assembly, tool, present, clearance_m, key, known)
+    _PLACED.put(where, held, (found, _copy(rep)))
+    return found, rep
+
+
+def _place(
+    part: Part,
+    assembly: Assembly,
+    tool: ParallelJawTool,
+    present: tuple[str, ...] | None,
+    clearance_m: float,
+    key: tuple[object, ...],
+    known: Intrinsic,
+) -> tuple[tuple[GraspCandidate, ...], JawReport]:
+    """The intrinsic frames of ``known`` placed where ``part`` is, against the parts
+    ``present`` and the floor (further rounds of frames while every one is blocked),
+    best first."""
     mesh = part.mesh
     size = max(float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))), 1e-9)
     away = part.centroid - assembly.volume_centroid()

@@ -27,6 +27,7 @@ from furniplan.robot.jaw_pads import (
 )
 from furniplan.robot.jaw_rays import first_hits, segment_first_hits
 from furniplan.robot.tool import ParallelJawTool
+from furniplan.robot.vec3 import cross3
 
 PAD_GRID = 3  # pad points per side checked on the part, per direction
 OFF_M = 5e-4  # a pad's first contact this far inside the width gripped meets another face
@@ -61,7 +62,8 @@ def pad_cover(
         dirs.append(np.broadcast_to(-s * x, origins[-1].shape))
     o = np.concatenate(origins, axis=1).reshape(-1, 3)
     d = np.concatenate(dirs, axis=1).reshape(-1, 3)
-    hit, ray, _ = first_hits(mesh, o, d)
+    # Only a face within 1 mm of the pad's plane counts: the rays need go no farther.
+    hit, ray, _ = first_hits(mesh, o, d, max_ahead=standoff + 2e-3)
     dist = np.full(len(o), np.inf)
     dist[ray] = np.linalg.norm(hit - o[ray], axis=1)
     on = (np.abs(dist - standoff) <= 1e-3).reshape(len(T), 2, -1)
@@ -82,7 +84,7 @@ def square_at_tcp(
     half = 0.5 * np.array([tool.approach_width_m(float(v)) for v in w])
     out = np.vstack([x, -x])  # each pad's side, from the TCP
     start = np.vstack([c, c]) + np.r_[half, half][:, None] * out
-    hit, ray, tri = first_hits(mesh, start, -out)
+    hit, ray, tri = first_hits(mesh, start, -out, max_ahead=float(half.max()) + 1e-3)
     ok = np.zeros(2 * n, dtype=bool)
     dist = np.linalg.norm(hit - start[ray], axis=1)
     facing = np.einsum("ij,ij->i", mesh.face_normals[tri], out[ray])
@@ -300,7 +302,7 @@ def torsion_lever(
     that only the pads' friction, half the width apart, resists (so ``r_eff`` of
     a line is at most half the width gripped)."""
     d = centre - part_centroid
-    about_axis = np.linalg.norm(np.cross(d, axis), axis=1)
+    about_axis = np.linalg.norm(cross3(d, axis), axis=1)
     return np.where(line, np.linalg.norm(d, axis=1), about_axis)
 
 
@@ -329,9 +331,13 @@ def _close_pads(
     t_lo, t_hi = tris.min(axis=1), tris.max(axis=1)
     normals = mesh.face_normals
     corner = np.array([[a, b, e] for a in (-1, 1) for b in (-1, 1) for e in (-1, 1)], float)
+    # The same box's half on one side of the TCP plane: where that pad's points travel.
+    halves = [np.column_stack([s * np.maximum(corner[:, 0], 0.0), corner[:, 1:]])
+              for s in (1.0, -1.0)]  # fmt: skip
     for i in range(n):
         reach = np.array([half[i] + 1e-3, 0.5 * tool.pad_width_m, 0.5 * tool.pad_length_m])
-        box = c[i] + (corner * reach) @ np.stack([x[i], y[i], z[i]])
+        frame = np.stack([x[i], y[i], z[i]])
+        box = c[i] + (corner * reach) @ frame
         near = np.flatnonzero(
             np.all(t_lo <= box.max(axis=0) + 1e-6, axis=1)
             & np.all(t_hi >= box.min(axis=0) - 1e-6, axis=1)
@@ -339,11 +345,19 @@ def _close_pads(
         if not len(near):
             continue
         for side, s in enumerate((1.0, -1.0)):
+            # Only the near triangles this pad's points can meet, in the same order.
+            slab = c[i] + (halves[side] * reach) @ frame
+            mine = near[
+                np.all(t_lo[near] <= slab.max(axis=0) + 1e-6, axis=1)
+                & np.all(t_hi[near] >= slab.min(axis=0) - 1e-6, axis=1)
+            ]
+            if not len(mine):
+                continue
             out = s * x[i]
             start = c[i] + half[i] * out + off[:, :1] * y[i] + off[:, 1:] * z[i]
-            t, tri = segment_first_hits(tris[near], start, -out, half[i])
+            t, tri = segment_first_hits(tris[mine], start, -out, half[i])
             hit = np.isfinite(t)
-            facing = normals[near][tri[hit]] @ out
+            facing = normals[mine][tri[hit]] @ out
             touch[side, i, hit] = facing > 0.0
             inside[side, i, hit] = facing <= 0.0
             depth[side, i, hit] = half[i] - t[hit]

@@ -17,6 +17,8 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from furniplan.robot.jaw_rays import first_and_last_hits
+from furniplan.robot.part_memo import IdMemo
+from furniplan.robot.vec3 import cross3
 
 
 def has_opposite_faces(mesh: trimesh.Trimesh, normal_cos: float) -> bool:
@@ -28,15 +30,30 @@ def has_opposite_faces(mesh: trimesh.Trimesh, normal_cos: float) -> bool:
     return bool(np.isfinite(dist).any())
 
 
-def antipodal_pairs(
-    mesh: trimesh.Trimesh, samples: int, seed: int, normal_cos: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+Pairs = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+# A mesh's pairs do not depend on the gripper: two jaws search the same ones.
+_PAIRS: IdMemo[Pairs] = IdMemo(64)
+
+
+def antipodal_pairs(mesh: trimesh.Trimesh, samples: int, seed: int, normal_cos: float) -> Pairs:
     """(p, q, width): surface points, where their inward rays leave the part, and the
     distance between, for the antipodal pairs among ``samples`` sampled points.
 
     A ray gives two pairs where it leaves the part more than once: where it first
     leaves (a wall, a panel's thickness) and where it last does (across a tube or
-    a hollow profile, whose outer walls the pads close on)."""
+    a hollow profile, whose outer walls the pads close on). The arrays are shared:
+    read them, never write."""
+    key = (id(mesh), samples, seed, normal_cos)
+    known = _PAIRS.get(key, (mesh,))
+    if known is None:
+        known = _pairs(mesh, samples, seed, normal_cos)
+        for a in known:
+            a.setflags(write=False)
+        _PAIRS.put(key, (mesh,), known)
+    return known
+
+
+def _pairs(mesh: trimesh.Trimesh, samples: int, seed: int, normal_cos: float) -> Pairs:
     points, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
     normals = mesh.face_normals[faces]
     ps, qs = [], []
@@ -120,15 +137,15 @@ def frames_about(
 ) -> list[NDArray[np.float64]]:
     """T_part_tcp at ``centre``: x along the grasp axis, z turned about it in ``angles`` steps."""
     helper = np.array([0.0, 0.0, 1.0]) if abs(axis[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    e1 = np.cross(axis, helper)
+    e1 = cross3(axis, helper)
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(axis, e1)
+    e2 = cross3(axis, e1)
     out = []
     for k in range(angles):
         a = 2.0 * np.pi * k / angles
         z = np.cos(a) * e1 + np.sin(a) * e2
         T = np.eye(4)
-        T[:3, :3] = np.column_stack([axis, np.cross(z, axis), z])
+        T[:3, :3] = np.column_stack([axis, cross3(z, axis), z])
         T[:3, 3] = centre
         out.append(T)
     return out

@@ -36,6 +36,7 @@ from furniplan.robot.jaw_pairs import antipodal_pairs, frames_about, spread
 from furniplan.robot.jaw_rays import first_hits
 from furniplan.robot.jaw_slides import edge_shift, tip_shift
 from furniplan.robot.tool import ParallelJawTool
+from furniplan.robot.vec3 import cross3
 
 MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slivers are not
 ROUNDS = 3  # rounds of ``max_pairs`` pairs tried while grasps work on too few pairs
@@ -130,7 +131,7 @@ def grasp_axes(
     n = len(d)
     step = 5e-5  # each face found by a ray from just outside it, along the pair
     origins = np.vstack([p - step * d, q + step * d])
-    hit, ray, tri = first_hits(mesh, origins, np.vstack([d, -d]))
+    hit, ray, tri = first_hits(mesh, origins, np.vstack([d, -d]), max_ahead=4.0 * step)
     normal = np.full((2 * n, 3), np.nan)
     near = np.linalg.norm(hit - origins[ray], axis=1) <= 2.0 * step
     normal[ray[near]] = mesh.face_normals[tri[near]]
@@ -162,7 +163,7 @@ class _PairRounds:
         self.axis = grasp_axes(self.mesh, p, q, width)
         self.centre = 0.5 * (p + q)
         # Distance of the centroid (the part frame's origin) from each grasp axis.
-        lever = np.linalg.norm(np.cross(-self.centre, self.axis), axis=1)
+        lever = np.linalg.norm(cross3(-self.centre, self.axis), axis=1)
         held, torque_only = holds(part, tool, friction, lever, rep.friction)
         rep.torque_only = rep.torque_only or torque_only
         self.left = [i for i in np.argsort(lever, kind="stable") if held[i]]
@@ -203,7 +204,7 @@ class _PairRounds:
         """What keeps one grasp frame from working on the part alone ("" if nothing)."""
         self.rep.tried += 1
         deadline.check(f"antipodal grasps of {self.part.name!r}: {self.rep.tried} tried")
-        if torque and not self.torque_ok(float(np.linalg.norm(np.cross(-T[:3, 3], ax)))):
+        if torque and not self.torque_ok(float(np.linalg.norm(cross3(-T[:3, 3], ax)))):
             return "friction"
         if cover <= 0.0:
             return "empty space beside the part (the pads miss it)"
@@ -230,7 +231,7 @@ class _PairRounds:
                 if why != "friction":
                     self.rep.blockers.add(why)
                 continue
-            lev = float(np.linalg.norm(np.cross(-frames[k][:3, 3], self.axis[which[k]])))
+            lev = float(np.linalg.norm(cross3(-frames[k][:3, 3], self.axis[which[k]])))
             kept.append((which[k], frames[k], float(widths[k]), lev, float(covers[k])))
         good = [k for k, why in enumerate(results) if not why]
         kept += self._drawn_back(which, [frames[k] for k in good], good, widths)
@@ -285,7 +286,7 @@ class _PairRounds:
         drawn_cover = pad_cover(self.mesh, self.tool, drawn_T, widths[[k for k, _ in drawn]])
         out: list[_Kept] = []
         for (k, T), cover in zip(drawn, drawn_cover, strict=True):
-            lev = float(np.linalg.norm(np.cross(-T[:3, 3], self.axis[which[k]])))
+            lev = float(np.linalg.norm(cross3(-T[:3, 3], self.axis[which[k]])))
             out.append((which[k], T, float(widths[k]), lev, float(cover)))
         return out
 
