@@ -252,10 +252,11 @@ def test_penetration_depth_of_stacked_boxes() -> None:
 
 
 def l_bracket() -> trimesh.Trimesh:
+    """An L whose hull holds the crook; its upright low enough for the wrist to pass."""
     a = trimesh.creation.box((0.4, 0.1, 0.02))
     a.apply_translation((0, 0, 0.01))
-    b = trimesh.creation.box((0.02, 0.1, 0.3))
-    b.apply_translation((-0.19, 0, 0.17))
+    b = trimesh.creation.box((0.02, 0.1, 0.15))
+    b.apply_translation((-0.19, 0, 0.095))
     return trimesh.boolean.union([a, b])
 
 

@@ -136,6 +136,12 @@ def base_facing(position: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
     return T
 
 
+def pedestal_radius_m(model: ArmModel) -> float:
+    """The pedestal of the default cell under an arm ``model``: a mounting plate a rim
+    wider than its base housing."""
+    return model.sizes.base_radius + _PEDESTAL_RIM_M
+
+
 def default_workcell(
     arm: str = "ur5",
     bases: Mapping[str, Sequence[float]] | None = None,
@@ -162,7 +168,7 @@ def default_workcell(
         tool=VacuumTool() if tool is None else tool,
         mounts=tuple(mounts),
         floor_z=floor_z,
-        pedestal_radius_m=model.sizes.base_radius + _PEDESTAL_RIM_M,
+        pedestal_radius_m=pedestal_radius_m(model),
         tools=tuple((tools or {}).items()),
     )
 

@@ -19,18 +19,21 @@ class ContactLog:
         self.open: dict[tuple[str, str], dict] = {}
         self.done: list[Collision] = []
 
-    def add(self, key, sample: int, t: float, step, depth: float, pos) -> None:
+    def add(self, key, sample: int, t: float, step, depth: float, pos, shapes=()) -> None:
+        """A contact of the pair ``key`` at sample ``sample`` (time t); ``shapes``: the
+        arms' shapes that meet in it."""
         rec = self.open.get(key)
         if rec is not None and rec["last"] >= sample - 1:
             rec["last"], rec["end"] = sample, t
             if depth > rec["depth"]:
-                rec.update(depth=depth, time=t, pos=pos)
+                rec.update(depth=depth, time=t, pos=pos, shapes=shapes)
             return
         if rec is not None:
             self._close(key)
         self.open[key] = dict(
-            first=sample, last=sample, start=t, end=t, step=step, depth=depth, time=t, pos=pos
-        )
+            first=sample, last=sample, start=t, end=t, step=step, depth=depth, time=t, pos=pos,
+            shapes=shapes,
+        )  # fmt: skip
 
     def _close(self, key) -> None:
         r = self.open.pop(key)
@@ -44,6 +47,7 @@ class ContactLog:
                 r["depth"],
                 r["time"],
                 (float(r["pos"][0]), float(r["pos"][1]), float(r["pos"][2])),
+                tuple(r["shapes"]),
             )
         )
 

@@ -1,4 +1,6 @@
-"""Build the MuJoCo workcell: floor, pedestals, two UR arms with vacuum tools, parts.
+"""Build the MuJoCo workcell: floor, pedestals, two UR arms with their tools, parts.
+
+The arms and tools are the planner's collision shapes (``arm_body.py``).
 
 Two variants share one builder:
 - kinematic (``arm_q`` None): arm joints are hinges set through qpos, parts are
@@ -18,16 +20,12 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from furniplan.sim.arms import (
-    CUP_HEIGHT_M,
-    JOINT_LIMIT_RAD,
-    PEDESTAL_RADIUS_M,
-    TOOL_SHAFT_RADIUS_M,
-    URGeometry,
-)
+from furniplan.robot.link_shapes import LinkShape
+from furniplan.sim.arm_body import TOOL_LINK, arm_xml, pedestal_xml
+from furniplan.sim.arms import URGeometry
+from furniplan.sim.pose_attrs import fmt, mat_to_quat, pose_attrs
 
 PART_DENSITY_KG_M3 = 700.0  # wood panels
-TOOL_LINK = 7  # the tool counts as link 7 of its arm; the base as link 0
 
 
 @dataclass(frozen=True)
@@ -72,7 +70,8 @@ class Weld:
 class Scene:
     """A compiled MuJoCo model and its data, with names for what each geom is.
 
-    geom_entity: (ngeom,) entity per geom; arm_qadr: arm → qpos addresses of
+    geom_entity: (ngeom,) entity per geom; geom_shape: (ngeom,) the planner's shape of
+    an arm's geom (None for the floor and parts); arm_qadr: arm → qpos addresses of
     its six joints (kinematic variant); part_qadr: part → qpos address of its
     free joint (7 values: position, quaternion wxyz); tcp_site: arm → site id.
     """
@@ -84,13 +83,17 @@ class Scene:
         arms: list[str],
         parts: list[str],
         assets: dict[str, bytes] | None = None,
+        shapes: list[LinkShape | None] | None = None,
     ):
         self.xml = xml
         self.assets = dict(assets or {})
         self.model = mujoco.MjModel.from_xml_string(xml, self.assets)
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self.geom_entity = [entities[int(m.geom(g).name[1:])] for g in range(m.ngeom)]
+        index = [int(m.geom(g).name[1:]) for g in range(m.ngeom)]
+        self.geom_entity = [entities[k] for k in index]
+        known = shapes or [None] * len(entities)
+        self.geom_shape: list[LinkShape | None] = [known[k] for k in index]
         self.arm_qadr: dict[str, NDArray[np.int_]] = {}
         for arm in arms:
             jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{arm}_j{i}") for i in range(6)]
@@ -152,28 +155,6 @@ class Scene:
         mujoco.mj_collision(self.model, self.data)
 
 
-def mat_to_quat(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(4,) wxyz quaternion of a rotation matrix."""
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
-    return q
-
-
-def _rz(theta: float) -> NDArray[np.float64]:
-    c, s = np.cos(theta), np.sin(theta)
-    T = np.eye(4)
-    T[:2, :2] = [[c, -s], [s, c]]
-    return T
-
-
-def _fmt(values) -> str:
-    return " ".join(f"{float(v):.10g}" for v in np.ravel(values))
-
-
-def _pose_attrs(T: NDArray[np.float64]) -> str:
-    return f'pos="{_fmt(T[:3, 3])}" quat="{_fmt(mat_to_quat(T[:3, :3]))}"'
-
-
 class _Builder:
     def __init__(self, mesh_dir: str | None = None) -> None:
         self.entities: list[Entity] = []
@@ -181,129 +162,27 @@ class _Builder:
         self.excludes: list[tuple[str, str]] = []
         self.mesh_dir = mesh_dir
         self.files: dict[str, bytes] = {}
+        self.shapes: list[LinkShape | None] = []
 
-    def name(self, entity: Entity) -> str:
+    def name(self, entity: Entity, shape: LinkShape | None = None) -> str:
         """A geom's name attribute; geom ``g<k>`` belongs to ``entities[k]``."""
         self.entities.append(entity)
+        self.shapes.append(shape)
         return f'name="g{len(self.entities) - 1}"'
 
-    def capsule(self, p0, p1, radius: float, entity: Entity) -> str:
-        return (
-            f'<geom type="capsule" fromto="{_fmt(p0)} {_fmt(p1)}" size="{radius:.6g}" '
-            f'{self.name(entity)} rgba="0.7 0.7 0.75 1"/>'
-        )
-
-    def jaws(
-        self, arm: str, rec: dict, z0: float, tool: Entity, *, kinematic: bool, width: float
-    ) -> list[str]:
-        """A parallel gripper as boxes: the palm on the flange, and per side a finger
-        body (link and pad) on a slide joint along x whose position is half the
-        opening (kinematic variant; else fixed at ``width`` apart)."""
-        px, py = 0.5 * rec["palm_m"][0], 0.5 * rec["palm_m"][1]
-        depth, length = float(rec["palm_depth_m"]), float(rec["length_m"])
-        pad_len, t = float(rec["pad_length_m"]), float(rec["finger_thickness_m"])
-        hw = 0.5 * float(rec["pad_width_m"])
-        top, tip = length - 0.5 * pad_len, length + 0.5 * pad_len
-        out = [
-            f'<geom type="box" size="{px:.6g} {py:.6g} {depth / 2:.6g}" '
-            f'pos="0 0 {z0 + depth / 2:.6g}" {self.name(tool)} rgba="0.2 0.2 0.2 1"/>'
-        ]
-        for side, s in (("l", -1.0), ("r", 1.0)):
-            pos = "0 0 0" if kinematic else f"{s * width / 2:.6g} 0 0"
-            out.append(f'<body name="{arm}_finger_{side}" pos="{pos}">')
-            if kinematic:
-                out.append(
-                    f'<joint name="{arm}_f{side}" type="slide" axis="{s:g} 0 0" '
-                    f'range="0 {float(rec["stroke_m"]) / 2:.6g}" limited="false"/>'
-                )
-            for inset, z_a, z_b, rgba in ((0.003, depth, top, "0.3 0.3 0.3 1"),
-                                          (0.0, top, tip, "0.1 0.4 0.9 1")):  # fmt: skip
-                cx = s * (inset + 0.5 * (t - inset))
-                out.append(
-                    f'<geom type="box" size="{(t - inset) / 2:.6g} {hw:.6g} {(z_b - z_a) / 2:.6g}" '
-                    f'pos="{cx:.6g} 0 {z0 + (z_a + z_b) / 2:.6g}" {self.name(tool)} rgba="{rgba}"/>'
-                )
-            out.append("</body>")
-        return out
-
-    def arm(
-        self,
-        arm: str,
-        geo: URGeometry,
-        T_world_base: NDArray[np.float64],
-        q: NDArray | None,
-        jaw_width: float = 0.0,
-    ) -> str:
-        out = [f'<body name="{arm}_base" {_pose_attrs(T_world_base)}>']
-        base = Entity("arm", arm, 0)
-        out.append(
-            f'<geom type="cylinder" size="{geo.base_radius_m:.6g} 0.02" pos="0 0 0.02" '
-            f'{self.name(base)} rgba="0.3 0.3 0.35 1"/>'
-        )
-        T_offset = np.eye(4)  # fixed transform from the previous body to this one
-        for i in range(6):
-            link = i + 1
-            T = T_offset if q is None else T_offset @ _rz(float(q[i]))
-            out.append(f'<body name="{arm}_link{link}" {_pose_attrs(T)}>')
-            if q is None:
-                lim = JOINT_LIMIT_RAD[i]
-                out.append(
-                    f'<joint name="{arm}_j{i}" type="hinge" axis="0 0 1" '
-                    f'range="{-lim:.6g} {lim:.6g}" limited="false"/>'
-                )
-            ent = Entity("arm", arm, link)
-            for p0, p1, r in geo.link_capsules(link):
-                out.append(self.capsule(p0, p1, r, ent))
-            T_offset = geo.joint_offset(i)
-        # link 6's offset is the flange: the tool hangs off it along z
-        z0 = geo.d[5]
-        tool = Entity("arm", arm, TOOL_LINK)
-        rec = geo.arm_tools.get(arm, {})
-        length = float(rec.get("length_m", geo.tool_length_m))  # type: ignore[arg-type]
-        if rec.get("kind") == "parallel":
-            out += self.jaws(arm, rec, z0, tool, kinematic=q is None, width=jaw_width)
-        else:
-            cup_r = 0.5 * float(rec.get("cup_diameter_m", 2 * geo.cup_radius_m))  # type: ignore[arg-type]
-            shaft = length - CUP_HEIGHT_M
-            out.append(
-                f'<geom type="cylinder" size="{TOOL_SHAFT_RADIUS_M} {shaft / 2:.6g}" '
-                f'pos="0 0 {z0 + shaft / 2:.6g}" {self.name(tool)} rgba="0.2 0.2 0.2 1"/>'
-            )
-            out.append(
-                f'<geom type="cylinder" size="{cup_r:.6g} {CUP_HEIGHT_M / 2:.6g}" '
-                f'pos="0 0 {z0 + shaft + CUP_HEIGHT_M / 2:.6g}" {self.name(tool)} '
-                'rgba="0.1 0.4 0.9 1"/>'
-            )
-        out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
-        out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + length:.6g}" size="0.005"/>')
-        out.append("</body>" * 6 + "</body>")
-        # link 1 turns on the base: MuJoCo does not filter a static parent
-        self.excludes.append((f"{arm}_link1", f"{arm}_base"))
-        if T_world_base[2, 3] > 0:
-            self.excludes.append((f"{arm}_link1", f"{arm}_pedestal"))
-        return "\n".join(out)
-
-    def pedestal(self, arm: str, T_world_base: NDArray[np.float64]) -> str:
-        h = float(T_world_base[2, 3])
-        if h <= 0:
-            return ""
-        x, y = T_world_base[:2, 3]
-        name = self.name(Entity("arm", arm, -1))
-        return (
-            f'<body name="{arm}_pedestal" pos="{x:.6g} {y:.6g} {h / 2:.6g}">'
-            f'<geom type="cylinder" size="{PEDESTAL_RADIUS_M} {h / 2:.6g}" {name} '
-            f'rgba="0.5 0.5 0.5 1"/></body>'
-        )
+    def namer(self, arm: str):  # type: ignore[no-untyped-def]
+        """``arm_body``'s namer for the geoms of ``arm``."""
+        return lambda link, shape: self.name(Entity("arm", arm, link), shape)
 
     def part(self, k: int, part: PartBody) -> str:
         ent = Entity("part", part=part.name)
-        out = [f'<body name="part{k}" {_pose_attrs(part.T_world_part)}>']
+        out = [f'<body name="part{k}" {pose_attrs(part.T_world_part)}>']
         out.append(f'<freejoint name="part{k}_free"/>')
         for j, piece in enumerate(part.pieces):
             mesh = f"part{k}_{j}"
             if self.mesh_dir is None:
                 self.assets.append(
-                    f'<mesh name="{mesh}" vertex="{_fmt(piece.vertices)}" '
+                    f'<mesh name="{mesh}" vertex="{fmt(piece.vertices)}" '
                     f'face="{" ".join(str(int(i)) for i in piece.faces.ravel())}" '
                     'inertia="convex"/>'
                 )
@@ -353,9 +232,11 @@ def build_scene(
     arms = sorted(T_world_base)
     for arm in arms:
         q = None if arm_q is None else arm_q[arm]
-        body.append(b.pedestal(arm, T_world_base[arm]))
+        body.append(pedestal_xml(arm, geometry, T_world_base[arm], b.namer(arm)))
         width = (jaw_widths or {}).get(arm, 0.0)
-        body.append(b.arm(arm, geometry, T_world_base[arm], q, width))
+        xml, excludes = arm_xml(arm, geometry, T_world_base[arm], q, b.namer(arm), width)
+        body.append(xml)
+        b.excludes += excludes
     names = [p.name for p in parts]
     for k, part in enumerate(parts):
         body.append(b.part(k, part))
@@ -395,4 +276,4 @@ def build_scene(
             "</mujoco>",
         ]
     )
-    return Scene(xml, b.entities, arms, names, b.files)
+    return Scene(xml, b.entities, arms, names, b.files, b.shapes)

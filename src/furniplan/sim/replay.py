@@ -26,12 +26,13 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Plan
+from furniplan.sim.arm_body import TOOL_LINK
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.cell import Cell
 from furniplan.sim.contact_log import ContactLog, pair_key
 from furniplan.sim.grip_checks import pose_error
 from furniplan.sim.limits import limit_violations
-from furniplan.sim.mjcf import TOOL_LINK, Entity, PartBody, build_scene
+from furniplan.sim.mjcf import Entity, PartBody, build_scene
 from furniplan.sim.report import Collision, LimitViolation, PoseError
 from furniplan.sim.timeline import REST_Q, Timeline
 
@@ -53,12 +54,18 @@ class StepState:
 
 @dataclass(frozen=True, eq=False)
 class ReplayResult:
+    """What the replay found, and (to look again at its collisions) the cell it posed,
+    its sample instants ``times`` (s,) and the contact depth ``allowed`` per pair."""
+
     collisions: tuple[Collision, ...]
     pose_errors: tuple[PoseError, ...]
     limit_violations: tuple[LimitViolation, ...]
     problems: tuple[str, ...]
     step_states: tuple[StepState, ...]
     samples: int
+    cell: Cell
+    times: NDArray[np.float64]
+    allowed: dict[tuple[str, str], float]
 
 
 def final_contacts(
@@ -207,6 +214,9 @@ def replay(
         tuple(problems),
         tuple(sorted(step_states, key=lambda s: s.step)),
         len(times),
+        cell,
+        times,
+        allowed,
     )
 
 
@@ -266,7 +276,8 @@ def _log_contacts(
         key = pair_key(e1, e2)
         if depth <= allowed.get(key, 0.0) + tol.position_m:
             continue
-        log.add(key, sample, t, cell.timeline.step_at(t), depth, d.contact.pos[k].copy())
+        shapes = tuple(sh.name for g in (g1, g2) if (sh := scene.geom_shape[g]) is not None)
+        log.add(key, sample, t, cell.timeline.step_at(t), depth, d.contact.pos[k].copy(), shapes)
 
 
 def _step_state(

@@ -13,7 +13,8 @@ class Collision:
     step: index of the step the contact starts in (None outside every step).
     start_s, end_s: first and last sample time with the contact.
     depth_m: the deepest penetration seen; time_s: when; position: (3,) where
-        (world, metres).
+        (world, metres); shapes: the arms' shapes that met there, by the planner's
+        names ("tool_cup", "wrist2_joint"), the one shared model of each arm and tool.
     """
 
     body_a: str
@@ -24,11 +25,13 @@ class Collision:
     depth_m: float
     time_s: float
     position: tuple[float, float, float]
+    shapes: tuple[str, ...] = ()
 
     def __str__(self) -> str:
         where = "outside any step" if self.step is None else f"step {self.step}"
+        by = f" ({', '.join(self.shapes)})" if self.shapes else ""
         return (
-            f"{self.body_a} x {self.body_b}: {self.depth_m * 1e3:.1f} mm deep at "
+            f"{self.body_a} x {self.body_b}{by}: {self.depth_m * 1e3:.1f} mm deep at "
             f"t={self.time_s:.2f} s ({where}, {self.start_s:.2f}-{self.end_s:.2f} s)"
         )
 

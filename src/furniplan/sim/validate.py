@@ -11,6 +11,7 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
 from furniplan.sim.arms import ur_geometry
+from furniplan.sim.confirm import confirm
 from furniplan.sim.convex import approximate_pieces, convex_pieces
 from furniplan.sim.physics import check_stability
 from furniplan.sim.replay import replay, touching_parts
@@ -62,7 +63,9 @@ def validate_plan(
     # they never hide a collision, but a hull may report one that is not there:
     # the parts colliding by their hulls are replayed again as close pieces.
     suspects = [
-        p for p in assembly.parts if p.name in inexact and _collides(p.name, result.collisions)
+        p
+        for p in assembly.parts
+        if p.name in inexact and p.mesh.is_watertight and _collides(p.name, result.collisions)
     ]
     for part in suspects:
         deadline.check(f"the replay; the approximate pieces of {part.name!r}")
@@ -71,6 +74,10 @@ def validate_plan(
         notes.append(f"part {part.name!r} collided by its hulls: replayed as {closer.note}")
     if suspects:
         result = run(pieces)
+    approximate = inexact | {p.name for p in suspects}
+    checked = confirm(result.collisions, approximate, result.cell, result.times,
+                      result.allowed, tolerance_m)  # fmt: skip
+    notes.extend(checked.notes)
     replay_time = time.perf_counter() - t0
     unstable: tuple[Drift, ...] = ()
     physics_time = 0.0
@@ -90,7 +97,7 @@ def validate_plan(
         )
         physics_time = time.perf_counter() - t1
     ok = not (
-        result.collisions
+        checked.collisions
         or result.limit_violations
         or result.problems
         or unstable
@@ -98,7 +105,7 @@ def validate_plan(
     )
     return ValidationReport(
         ok=ok,
-        collisions=result.collisions,
+        collisions=checked.collisions,
         pose_errors=result.pose_errors,
         limit_violations=result.limit_violations,
         notes=tuple(notes),
@@ -133,14 +140,15 @@ def _convex_pieces(
     assembly: Assembly, notes: list[str]
 ) -> tuple[dict[str, tuple[trimesh.Trimesh, ...]], set[str]]:
     """Each part's convex pieces, as MuJoCo collides it, and the parts some of whose
-    pieces are hulls of closed non-convex regions; a note per part that is not convex."""
+    pieces are hulls (of the open mesh, or of non-convex regions); a note per part that
+    is not convex."""
     pieces: dict[str, tuple[trimesh.Trimesh, ...]] = {}
     inexact: set[str] = set()
     for part in assembly.parts:
         deadline.check(f"convex pieces of {len(pieces)} of {len(assembly.parts)} parts")
         cp = convex_pieces(part.mesh)
         pieces[part.name] = cp.pieces
-        if not cp.exact and part.mesh.is_watertight:
+        if not cp.exact:
             inexact.add(part.name)
         if len(cp.pieces) > 1 or not cp.exact:
             how = f"{len(cp.pieces)} convex pieces" + ("" if cp.exact else f"; {cp.note}")

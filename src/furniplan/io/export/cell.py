@@ -17,10 +17,11 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.io.export.sampler import ArmSamples
 from furniplan.io.export.source import PlanSource
 from furniplan.output.frame import assembly_in_plan_frame
+from furniplan.sim.arm_body import TOOL_LINK
 from furniplan.sim.arms import URGeometry, ur_geometry
 from furniplan.sim.cell import Cell
 from furniplan.sim.convex import convex_pieces
-from furniplan.sim.mjcf import TOOL_LINK, Entity
+from furniplan.sim.mjcf import Entity
 
 CLEARANCE_HORIZON_M = 0.05  # distances beyond this are not looked for
 
