@@ -5,6 +5,7 @@ checker (small assemblies here; the shipped examples in test_examples.py)."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -256,12 +257,13 @@ def test_no_grasp_in_any_order_goes_back_to_the_sequence_planner(tmp_path):
         },
     )
     assembly = load_assembly(folder, units="m")
-    dp = plan_disassembly(assembly, PlanConfig())
+    cups = PlanConfig().with_tools({"A": "suction", "B": "suction"})
+    dp = plan_disassembly(assembly, cups)
     with pytest.raises(NoPlanPossible) as err:
-        plan_two_arm_assembly(assembly, dp)
+        plan_two_arm_assembly(assembly, dp, config=cups)
     assert "no tool grasps part 'rod' even with nothing else placed" in err.value.reason
     # Without it, the orchestrator tries every order.
-    request = ArmRequest(assembly, None, PlanConfig(), workcell_for(PlanConfig()))
+    request = ArmRequest(assembly, None, cups, workcell_for(cups))
     failed = plan_orders(request, dp, Termination.within(60.0))
     assert isinstance(failed, Failure) and failed.status is Status.IMPOSSIBLE
     reason = failed.summary
@@ -359,8 +361,9 @@ def test_a_part_held_only_near_the_floor_is_refused_whatever_the_order(tmp_path)
         },
     )
     assembly = load_assembly(folder, units="m")
+    cups = PlanConfig().with_tools({"A": "suction", "B": "suction"})
     with pytest.raises(NoPlanPossible) as err:
-        plan_two_arm_assembly(assembly, plan_disassembly(assembly, PlanConfig()))
+        plan_two_arm_assembly(assembly, plan_disassembly(assembly, cups), config=cups)
     reason = err.value.reason
     assert "grasps of part 'kick' works for either arm" in reason, reason
     assert "put the arm into the floor at its final pose (the TCP at most 23 mm above it)" in reason
@@ -378,11 +381,12 @@ def test_a_smaller_cup_grips_a_rod_the_default_cup_cannot(tmp_path):
         },
     )
     assembly = load_assembly(folder, units="m")
-    dp = plan_disassembly(assembly, PlanConfig())
+    cups = PlanConfig().with_tools({"A": "suction", "B": "suction"})
+    dp = plan_disassembly(assembly, cups)
     with pytest.raises(NoPlanPossible, match=r"too narrow.*--cup MM") as err:
-        plan_two_arm_assembly(assembly, dp)
+        plan_two_arm_assembly(assembly, dp, config=cups)
     assert err.value.part == "rod"
-    small = PlanConfig(cup_diameter_m=0.015)
+    small = replace(cups, cup_diameter_m=0.015)
     plan = plan_two_arm_assembly(assembly, dp, config=small)
     assert plan.cup_diameter_m == 0.015
     back = plan_from_dict(json.loads(json.dumps(plan_to_dict(plan))))

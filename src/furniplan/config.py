@@ -5,7 +5,7 @@ All lengths are metres, all angles radians.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal, get_args
 
 Strategy = Literal["default", "paper"]
@@ -90,8 +90,10 @@ class PlanConfig:
     # How joint paths are timed: "toppra", time-optimal along a spline through the
     # waypoints once its samples are certified free; "corners", stopping at each one.
     timing: Literal["toppra", "corners"] = "toppra"
-    # The tool on each arm (``--tool``): "suction", "2f85" or "2f140".
-    tools: tuple[tuple[str, str], ...] = (("A", "suction"), ("B", "suction"))
+    # The tool on each arm (``--tool``), as (arm, spec): "suction" (a cup of
+    # ``cup_diameter_m``), "suction:20" (a 20 mm cup), "2f85" or "2f140"; None (``--tool
+    # auto``): the planner picks each arm's tool from the offer (``tool_choice.py``).
+    tools: tuple[tuple[str, str], ...] | None = None
     # Parallel jaws: friction coefficient between pads and part, the part's
     # density when only its volume is known (kg/m^3, particle board), and the
     # push the arm exerts inserting a part (N).
@@ -99,6 +101,6 @@ class PlanConfig:
     density_kg_m3: float = 700.0
     insert_push_n: float = 20.0
 
-    def tool_of(self, arm: str) -> str:
-        """The name of the tool on ``arm`` (the suction cup when unnamed)."""
-        return dict(self.tools).get(arm, "suction")
+    def with_tools(self, tools: dict[str, str]) -> PlanConfig:
+        """These options with the tools fixed: arm → spec."""
+        return replace(self, tools=tuple(sorted(tools.items())))

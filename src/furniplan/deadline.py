@@ -25,7 +25,7 @@ import math
 import os
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from furniplan.errors import PlanningTimeout
 
@@ -122,6 +122,13 @@ def deadline_for(timeout_s: float) -> float:
     return own if _current is None else min(own, _current.at_s)
 
 
+@dataclass(eq=False)
+class WorkMeter:
+    """Work done so far under one termination: validity checks of finished searches."""
+
+    checks: int = 0
+
+
 @dataclass(frozen=True)
 class Termination:
     """When a planner must stop, as one value (OMPL's ``PlannerTerminationCondition``).
@@ -133,11 +140,13 @@ class Termination:
     budget_checks: the work the planner may do, in validity checks counted from its
         start (None: no bound); work, not seconds, so the answer is the same on a
         loaded machine.
+    spent: the work done so far (what finished searches add to it).
     """
 
     at_s: float
     timeout_s: float
     budget_checks: int | None = None
+    spent: WorkMeter = field(default_factory=WorkMeter, compare=False)
 
     @classmethod
     def within(cls, timeout_s: float, budget_checks: int | None = None) -> Termination:
@@ -151,9 +160,9 @@ class Termination:
     def left_s(self) -> float:
         return self.at_s - time.monotonic()
 
-    def over_budget(self, checks: int) -> bool:
-        """Whether ``checks`` validity checks use up the work budget."""
-        return self.budget_checks is not None and checks >= self.budget_checks
+    def over_budget(self, checks: int = 0) -> bool:
+        """Whether the work spent and ``checks`` more validity checks use up the budget."""
+        return self.budget_checks is not None and self.spent.checks + checks >= self.budget_checks
 
     def timeout(self, tried: str = "") -> PlanningTimeout:
         """The ``PlanningTimeout`` of this termination, naming what was tried."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from furniplan import deadline
 from furniplan.config import PlanConfig
@@ -16,6 +17,9 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
 from furniplan.plan import Plan
 from furniplan.sequence.plan import DisassemblyPlan
+
+if TYPE_CHECKING:
+    from furniplan.assembly.graspable import Coverage
 
 _DEFAULT_CONFIG = PlanConfig()
 
@@ -47,23 +51,28 @@ def plan_arms(
     config: PlanConfig,
     contacts: ContactGraph,
     staging: Path | None = None,
+    cover: Coverage | None = None,
 ) -> Plan:
-    """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated).
-    Call ``check_graspable`` first: it is not repeated here.
+    """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated),
+    with the tools ``config`` fixes or, with ``--tool auto``, a pair of the offer
+    (``cover``: what ``check_graspable`` returned; checked here when omitted).
 
     With ``orientation="auto"`` and no staging file, when the arms find no plan
     in the sequence's resting pose, the next resting pose with a disassembly is
     tried, within ``config.timeout_s`` in all (``orchestrator.plan_poses``).
     """
-    from furniplan.assembly.graspable import workcell_for
+    from furniplan.assembly.graspable import check_graspable, workcell_for
     from furniplan.assembly.orchestrator import ArmRequest, plan_poses
     from furniplan.assembly.outcome import error_of
     from furniplan.assembly.staging_file import load_staging
+    from furniplan.assembly.tool_choice import plan_with_tools
 
     staged = None if staging is None else load_staging(staging, assembly)
     termination = Termination.within(config.timeout_s)
+    if cover is None:
+        cover = check_graspable(assembly, config)
     request = ArmRequest(assembly, contacts, config, workcell_for(config), staged)
-    out = plan_poses(request, sequence, termination)
+    out = plan_with_tools(request, sequence, termination, cover, plan_poses)
     if isinstance(out, Plan):
         return out
     raise error_of(out)
@@ -94,12 +103,12 @@ def plan_path(
     if arms:
         from furniplan.assembly.graspable import check_graspable
 
-        check_graspable(assembly, config)  # before any search: no order gives a grasp
+        cover = check_graspable(assembly, config)  # before any search: no order gives a grasp
     with deadline.phase("planning the sequence"):
         sequence = plan_disassembly(assembly, config, contacts=contacts)
     if arms:
         with deadline.phase("planning both arms"):
-            plan = plan_arms(assembly, sequence, config, contacts, staging)
+            plan = plan_arms(assembly, sequence, config, contacts, staging, cover)
     else:
         plan = sequence_only_plan(assembly, sequence)
     return Outcome(assembly, contacts, plan)

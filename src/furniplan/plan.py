@@ -70,7 +70,12 @@ class Step:
     index: 0-based position in the assembly order.
     part: the part placed.
     arm: the arm that places it ("A" or "B").
-    hold_arm: the arm holding the assembly meanwhile, or None for the first part.
+    hold_arm: the arm holding the assembly meanwhile, gripping placed part
+        ``held_part``; or None: unheld, ``unheld`` saying why (the first part, or the
+        proof that the parts placed stay put without a holder). fasten: when held,
+        why the step relies on the placed parts being fastened (what would move
+        unfastened: the paper's assumption that each part is fastened once home);
+        "" when they stay put unfastened.
     grasp: how the placing arm holds the part.
     T_world_staged: (4, 4) float, where the part waits before it is picked.
     segments: the placing arm's motions in order (transit, approach, lift,
@@ -87,6 +92,19 @@ class Step:
     segments: tuple[Segment, ...]
     start_s: float
     end_s: float
+    held_part: str | None = None
+    unheld: str = ""
+    fasten: str = ""
+
+
+@dataclass(frozen=True)
+class ToolChoice:
+    """How the arms' tools were picked (``--tool auto``): ``chosen``, as ``--tool``
+    gives it ("A=suction:30,B=2f85"); ``rejected``: the pairs tried before, each
+    (tools, status — "impossible", "budget" or "timeout" — and why)."""
+
+    chosen: str
+    rejected: tuple[tuple[str, str, str], ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,6 +117,7 @@ class Plan:
     arm_model: "ur5", ...; T_world_base: arm name → (4, 4) base pose.
     tool_length_m, cup_diameter_m: the vacuum tool of arms without a ``tools`` entry.
     tools: arm → its tool as recorded in plan.json (``Tool.to_dict``).
+    tool_choice: how those tools were picked, when the planner picked them.
     disassembly: the sequence the plan follows (None without one).
     steps: the placements, in assembly order (empty for ``--no-arms``).
     events: suction and hold events, in time order.
@@ -118,6 +137,7 @@ class Plan:
     tool_length_m: float = 0.12
     cup_diameter_m: float = 0.03
     tools: dict[str, dict[str, object]] = field(default_factory=dict)
+    tool_choice: ToolChoice | None = None
 
     @property
     def duration_s(self) -> float:

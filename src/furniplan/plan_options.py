@@ -16,7 +16,7 @@ OPTION_DEFAULTS: Mapping[str, Any] = {
     "strategy": "default",
     "contact_rule": "connected",
     "orientation": "auto",
-    "tool": "suction",
+    "tool": "auto",
     "cup": 30.0,
 }
 """Each of ``OPTION_NAMES`` → its default (the command line's, millimetres for ``cup``)."""
@@ -47,5 +47,5 @@ def plan_config(
         seed=seed,
         timeout_s=timeout_s,
         cup_diameter_m=cup * 1e-3,
-        tools=tuple(sorted(tools.items())),
+        tools=None if tools is None else tuple(sorted(tools.items())),
     )

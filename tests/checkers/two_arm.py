@@ -18,6 +18,8 @@ between two samples) and checks:
 - while suction is on, the part moves rigidly with the tool; suction starts at
   the part's staged pose; each part ends at its final pose;
 - during ``insert`` the part's motion equals its finishing path;
+- after the first step, another arm grips a placed part all through each insertion,
+  or the step says why it needs no holder (``holds.py``);
 - the plan's sequence passes the disassembly checker (``check_disassembly``).
 """
 
@@ -35,6 +37,7 @@ from furniplan.plan import Plan, Segment
 
 from .arm_replay import PartTrack, box_shape, capsule_shape, kind_along, q_along, replay_collisions
 from .disassembly import check_disassembly
+from .holds import check_holds
 
 # UR5 DH parameters and limits (Universal Robots' published table), the checker's own copy.
 _DH = {
@@ -368,6 +371,7 @@ def check_two_arm_plan(
     replay_collisions(times, scene_of, touching, carrying, bvhs, radius, collision_m,
                       lambda what, t: _report(problems, reported, what, t))  # fmt: skip
     problems += _pads_on_parts(arms, segs, grips, widths, part_pose, bvhs)
+    problems += check_holds(plan, grips)
     return CheckResult(tuple(problems), len(times))
 
 

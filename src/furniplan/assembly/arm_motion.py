@@ -43,6 +43,7 @@ class PlanStats:
     rrt_failures: int = 0
     restarts: int = 0
     regrasps: int = 0
+    holds_taken: int = 0
     time_s: dict[str, float] = field(default_factory=dict)
 
     @contextmanager

@@ -79,6 +79,7 @@ def attempt(
             i, name, arm, chosen[name], staged[name], states, placed, waiting, t, nxt,
             regrasp=i in choices.regrasp,
             next_arm=None if nxt is None else _next_arm(run, nxt, arms[i + 1]),
+            ways=_next_arm(run, name, arm) if placed else None,
         )  # fmt: skip
         keys = run.steps.keys(step)
         res = run.steps.get(motion, keys, step)
@@ -97,15 +98,16 @@ def attempt(
             choices.regrasped.add(i)
         if res.regrasp_failed:
             choices.regrasp_failed.add(i)
+        hold = res.hold
         steps.append(
-            Step(i, name, arm, res.hold_arm, chosen[name], staged[name], res.segments,
-                 res.start_s, res.end_s)
+            Step(i, name, arm, hold.arm, chosen[name], staged[name], res.segments, *res.span_s,
+                 held_part=hold.part, unheld=hold.reason, fasten=hold.fasten)
         )  # fmt: skip
         events += res.events
         states = res.states
         placed = {**placed, name: problem.final_pose(name)}
         waiting = {n: T for n, T in waiting.items() if n != name}
-        t = res.end_s
+        t = res.span_s[1]
     return steps, events
 
 

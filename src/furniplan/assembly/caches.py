@@ -10,17 +10,23 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.statics import Verdict
+
 
 @dataclass(eq=False)
 class PlanCaches:
     """staging: where the parts wait, by (arms, grasps) (``arm_staging.stage_for``);
     next_arm: the next arm's sampled finishing paths by (part, arm, grasp)
     (``next_arm.py``); hold_grasps: grasps to hold placed parts with, by (tool,
-    parts placed, next part) (``regrasp.py``). The placements themselves are kept
-    in a ``StepCache``."""
+    parts placed, next part) (``regrasp.py``); steady: whether a partial assembly
+    stays put, by (parts placed, part held, part inserted) (``steadiness.py``). The
+    placements themselves are kept in a ``StepCache``."""
 
     staging: dict[bytes, Mapping[str, NDArray[np.float64]] | Exception] = field(
         default_factory=dict
     )
     next_arm: dict[tuple[str, str, bytes, float], tuple[tuple, int]] = field(default_factory=dict)
     hold_grasps: dict[tuple[str, tuple[str, ...], str], list] = field(default_factory=dict)
+    steady: dict[tuple[frozenset[str], frozenset[str], str | None], Verdict] = field(
+        default_factory=dict
+    )

@@ -72,7 +72,7 @@ class GraspChoice:
         """Grasps by ``arm``'s tool free of the parts placed before; those also free of
         the next part (which comes home while the arm holds this one) score higher.
         Empty when there is none (``why_none`` says why)."""
-        key = (name, self.problem.workcell.tool_of(arm).name)
+        key = (name, self.problem.workcell.tool_of(arm).spec)
         if key not in self.all:
             problem = self.problem
             order = problem.order
@@ -106,7 +106,7 @@ class GraspChoice:
         for arm in self.problem.workcell.arm_names:
             if self.candidates(name, arm):
                 return None
-            key = (name, self.problem.workcell.tool_of(arm).name)
+            key = (name, self.problem.workcell.tool_of(arm).spec)
             whys.append(self.why_none[key])
             proven &= self.none_proven[key]
         return f"no grasp for part {name!r}: " + "; ".join(dict.fromkeys(whys)), proven
@@ -116,7 +116,7 @@ class GraspChoice:
         for a tool axis pointing away from the arm's base (the arm reaches over the
         part rather than folding back on itself) and down."""
         grasps = self.candidates(name, arm)
-        scores = self._scores[(name, self.problem.workcell.tool_of(arm).name)]
+        scores = self._scores[(name, self.problem.workcell.tool_of(arm).spec)]
         T_final = self.problem.sequence.finishing_path(name)[-1]
         base = self.problem.workcell.mount(arm).T_world_base[:3, 3]
         centre = T_final[:3, :3] @ self.problem.shapes[name].centre + T_final[:3, 3]
@@ -231,6 +231,6 @@ class GraspChoice:
         """Why ``usable(name, arm)`` is empty, with numbers."""
         if not self.candidates(name, arm):
             tool = self.problem.workcell.tool_of(arm)
-            return f"arm {arm}'s {tool.label}: {self.why_none[(name, tool.name)]}"
+            return f"arm {arm}'s {tool.label}: {self.why_none[(name, tool.spec)]}"
         self.usable(name, arm)
         return self.drops[(name, arm)].text(name, f"arm {arm}")

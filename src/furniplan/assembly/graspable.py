@@ -19,7 +19,8 @@ exit 3 (the grasps tried are a sample).
 
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -30,67 +31,100 @@ from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.robot.grasps import GraspCandidate
-from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool, make_tool
+from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool, Tool, VacuumTool, make_tool
 from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 from furniplan.robot.workcell import Workcell, default_workcell
 
 _ALOFT_M = 10.0  # far above the floor: nothing but the part itself is in the way
 
 
-def workcell_for(config: PlanConfig) -> Workcell:
-    """The paper's cell with the tools ``config`` names per arm (``--tool``, ``--cup``)."""
+SMALL_CUP_M = 0.02
+"""The smaller cup of the default offer: narrow rails and legs need it."""
+
+
+def tool_offer(config: PlanConfig) -> tuple[Tool, ...]:
+    """The tools ``--tool auto`` chooses from: the cup of ``config.cup_diameter_m``, the
+    20 mm cup and the Robotiq 2F-85; with the tools fixed, those (each once)."""
+    if config.tools is None:
+        tools: list[Tool] = [VacuumTool(cup_diameter_m=config.cup_diameter_m),
+                             VacuumTool(cup_diameter_m=SMALL_CUP_M), ROBOTIQ_2F85]  # fmt: skip
+    else:
+        tools = [make_tool(spec, config.cup_diameter_m) for _, spec in config.tools]
+    return tuple({t.spec: t for t in tools}.values())
+
+
+def workcell_for(config: PlanConfig, tools: Mapping[str, Tool] | None = None) -> Workcell:
+    """The paper's cell with ``tools`` (arm → tool), else those ``config`` names per arm
+    (``--tool``, ``--cup``); with ``--tool auto``, the first tool of the offer on every
+    arm."""
     cup = VacuumTool(cup_diameter_m=config.cup_diameter_m)
-    tools = {a: make_tool(name, config.cup_diameter_m) for a, name in config.tools}
-    return default_workcell(tool=cup, tools=tools)
+    if tools is None and config.tools is not None:
+        tools = {a: make_tool(spec, config.cup_diameter_m) for a, spec in config.tools}
+    return default_workcell(tool=cup, tools=None if tools is None else dict(tools))
 
 
-def _tools(workcell: Workcell) -> list[Tool]:
-    seen: dict[str, Tool] = {}
-    for a in workcell.arm_names:
-        tool = workcell.tool_of(a)
-        seen.setdefault(tool.name, tool)
-    return list(seen.values())
+@dataclass(frozen=True)
+class PickVerdict:
+    """Whether a tool picks a part up from the floor: some grasp of it alone, with which
+    it can wait on the floor (``ok``); else why not, and whether that is a fact of the
+    part and tool (``proven``) or the end of a sample."""
+
+    ok: bool
+    why: str = ""
+    proven: bool = False
 
 
-def ungraspable(assembly: Assembly, workcell: Workcell, config: PlanConfig) -> str:
-    """Why some part has no grasp by any tool even alone; "" when every part has one."""
-    return _ungraspable(assembly, workcell, config)[1]
-
-
-def _ungraspable(
-    assembly: Assembly, workcell: Workcell, config: PlanConfig
-) -> tuple[str, str, bool]:
-    """(part, reason, proven): the first part that has no grasp by any tool even alone
-    that it can also be picked up from the floor with, why, and whether every tool's
-    reason is proven; ("", "", False) when every part has one."""
+def pick_verdict(part: Part, tool: Tool, config: PlanConfig) -> PickVerdict:
+    """Whether ``tool`` picks ``part`` up, the part alone, far above the floor."""
     friction = friction_of(config)
-    for part in assembly.parts:
-        T = part.T_world_part.copy()
-        T[2, 3] += _ALOFT_M
-        alone = replace(part, T_world_part=T)
-        solo = Assembly(assembly.name, assembly.source, (alone,), np.eye(4), assembly.units)
-        whys, proven = [], True
-        for tool in _tools(workcell):
-            found = tool_grasps(tool, alone, solo, present=(), seed=config.seed, friction=friction)
-            if found:
-                why = _no_rest(tool, alone, found)
-                if not why:
-                    break
-                whys.append(why)
-                proven = False  # the grasps tried are a sample of where it is held
-                continue
-            why, sure = no_tool_grasp_proof(tool, alone, solo, present=(), friction=friction)
-            whys.append(why)
-            proven &= sure
-        else:
-            return (
-                part.name,
-                (
-                    f"no tool grasps part {part.name!r} even with nothing else placed, so no "
-                    "assembly order can help: " + "; ".join(whys)
-                ),
-                proven,
-            )
+    T = part.T_world_part.copy()
+    T[2, 3] += _ALOFT_M
+    alone = replace(part, T_world_part=T)
+    solo = Assembly(part.name, part.source, (alone,), np.eye(4), "m")
+    found = tool_grasps(tool, alone, solo, present=(), seed=config.seed, friction=friction)
+    if found:
+        why = _no_rest(tool, alone, found)
+        # The grasps tried are a sample of where it is held: not proven.
+        return PickVerdict(not why, why)
+    why, sure = no_tool_grasp_proof(tool, alone, solo, present=(), friction=friction)
+    return PickVerdict(False, why, sure)
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """Which of ``tools`` picks up each part of an assembly: (part, tool spec) →
+    verdict, parts in the assembly's order."""
+
+    parts: tuple[str, ...]
+    tools: tuple[Tool, ...]
+    verdicts: Mapping[tuple[str, str], PickVerdict]
+
+    def picks(self, part: str, tool: Tool) -> bool:
+        return self.verdicts[(part, tool.spec)].ok
+
+
+def coverage(assembly: Assembly, tools: Sequence[Tool], config: PlanConfig) -> Coverage:
+    """The table of which of ``tools`` picks up each part of ``assembly``."""
+    verdicts = {(p.name, t.spec): pick_verdict(p, t, config) for p in assembly.parts for t in tools}
+    return Coverage(assembly.names, tuple(tools), verdicts)
+
+
+def ungraspable(cover: Coverage) -> tuple[str, str, bool]:
+    """(part, reason, proven): the first part that no tool of ``cover`` picks up even
+    alone, why, and whether every tool's reason is proven; ("", "", False) when every
+    part has one."""
+    for part in cover.parts:
+        verdicts = [cover.verdicts[(part, t.spec)] for t in cover.tools]
+        if any(v.ok for v in verdicts):
+            continue
+        return (
+            part,
+            (
+                f"no tool grasps part {part!r} even with nothing else placed, so no "
+                "assembly order can help: " + "; ".join(v.why for v in verdicts)
+            ),
+            all(v.proven for v in verdicts),
+        )
     return "", "", False
 
 
@@ -116,13 +150,19 @@ def _no_rest(tool: Tool, part: Part, grasps: tuple[GraspCandidate, ...]) -> str:
 @phase_clock.timed("grasps")
 def check_graspable(
     assembly: Assembly, config: PlanConfig, workcell: Workcell | None = None
-) -> None:
-    """Raise ``NoPlanPossible`` when some part provably has no grasp by any tool, and
-    ``BudgetExhausted`` when none of the grasps sampled works (see module)."""
-    cell = workcell_for(config) if workcell is None else workcell
-    part, why, proven = _ungraspable(assembly, cell, config)
+) -> Coverage:
+    """Raise ``NoPlanPossible`` when some part provably has no grasp by any tool (those
+    of ``workcell``, else the offer of ``config``), and ``BudgetExhausted`` when none
+    of the grasps sampled works (see module); else the table of which tool picks up
+    each part."""
+    if workcell is None:
+        tools = tool_offer(config)
+    else:
+        tools = tuple({t.spec: t for t in map(workcell.tool_of, workcell.arm_names)}.values())
+    cover = coverage(assembly, tools, config)
+    part, why, proven = ungraspable(cover)
     if not why:
-        return
+        return cover
     if proven:
         raise NoPlanPossible(why, part=part)
     raise BudgetExhausted(

@@ -1,6 +1,7 @@
-"""An arm letting go in a placement: it vents and retracts along its tool axis (or
-backs off another way), an idle arm goes home out of the way, and a holding arm may
-move its grip to a placed part clear of the next part's way (a regrasp)."""
+"""An arm letting go or taking hold in a placement: it vents and retracts along its
+tool axis (or backs off another way); an idle arm takes a hold on a placed part, or
+goes home out of the way; and a holding arm may move its grip to a placed part clear
+of the next part's way (a regrasp)."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from furniplan.assembly.scene import ArmScene, Layout
 from furniplan.assembly.timeline import Timeline
 from furniplan.assembly.tool_moves import CONTACT_ZONE_M, RETRACT_M, SUCTION_S
 from furniplan.plan import Event
+from furniplan.robot.grasp import Grasp
 
 _LOG = logging.getLogger(__name__)
 
@@ -113,11 +115,43 @@ def regrasp_held(
     if found is None:
         _LOG.debug("arm %s keeps holding %r: %s", line.arm, name, "; ".join(reasons[:3]))
         return state, False
-    transit_q, approach_q, hold_name, grasp = found
     events.append(Event(line.t, line.arm, "release", name))
     line.still("release", state.q, name, line.t + SUCTION_S)
     events.append(Event(line.t, line.arm, "suction_off", name))
     line.line("retract", back, None, slow_m=(CONTACT_ZONE_M, 0.0))
+    motion.stats.regrasps += 1
+    return _grip(motion, (line, events), found, ask), True
+
+
+def take_hold(
+    motion: ArmMotion,
+    caches: PlanCaches,
+    line: Timeline,
+    events: list[Event],
+    state: ArmState,
+    ask: RegraspRequest,
+) -> tuple[ArmState, str]:
+    """An arm holding nothing grips a placed part (``ask``) from where it stands:
+    its new state and ""; or its state unchanged and why it found no hold."""
+    reasons: list[str] = []
+    with motion.stats.timed("hold"):
+        found = plan_regrasp(motion, caches, ask, state.q, reasons)
+    if found is None:
+        return state, "; ".join(reasons[:3]) or "no hold grasp found"
+    motion.stats.holds_taken += 1
+    return _grip(motion, (line, events), found, ask), ""
+
+
+def _grip(
+    motion: ArmMotion,
+    timeline: tuple[Timeline, list[Event]],
+    found: tuple[NDArray[np.float64], NDArray[np.float64], str, Grasp],
+    ask: RegraspRequest,
+) -> ArmState:
+    """The arm's transit, approach and grip of a hold that ``plan_regrasp`` found, on
+    its timeline (with its events); the arm's state holding then."""
+    line, events = timeline
+    transit_q, approach_q, hold_name, grasp = found
     # Timed along a spline when that is certified in the scene the transit was planned in.
     transit_scene = motion.scene(line.arm, Layout(ask.q_other, ask.parts), "regrasp")
     line.path("transit", transit_q, None, transit_scene)
@@ -125,5 +159,4 @@ def regrasp_held(
     on, until = hold_events(line.arm, line.t, hold_name, grasp.width_m)
     events += on
     line.still("hold", approach_q[-1], hold_name, until)
-    motion.stats.regrasps += 1
-    return held_state(approach_q[-1], hold_name, grasp), True
+    return held_state(approach_q[-1], hold_name, grasp)

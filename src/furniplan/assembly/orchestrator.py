@@ -56,7 +56,7 @@ from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.choices import Choices, first_arm, next_choice
 from furniplan.assembly.failures import StepFailed
 from furniplan.assembly.grasp_choice import GraspChoice
-from furniplan.assembly.outcome import Failure, Status, failure_of, refusal
+from furniplan.assembly.outcome import Failure, Status, failure_of, out_of_work, refusal
 from furniplan.assembly.plan_record import planned
 from furniplan.assembly.problem import Problem
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
@@ -115,6 +115,8 @@ def plan_poses(
         # Poses left untried when time runs out: not proven, exit 3.
         if termination.passed():
             return failure_of(termination.timeout(_poses_text(failed)))
+        if termination.over_budget():
+            return out_of_work(termination, _poses_text(failed))
         skip = Exclusions(skip_poses=tuple(T for T, _ in failed))
         seq = _sequence(request, skip, termination)
         if isinstance(seq, Failure):
@@ -164,6 +166,8 @@ def plan_orders(
         # Out of time is not a proof: exit 3, saying what was tried.
         if termination.passed():
             return failure_of(termination.timeout(_orders_text(failures)))
+        if termination.over_budget():
+            return out_of_work(termination, _orders_text(failures))
         order = sequence.assembly_order
         forbidden.add((frozenset(order[: out.step + 1]), order[out.step]))
         seq = _sequence(request, Exclusions(forbidden=frozenset(forbidden)), termination)
@@ -218,6 +222,7 @@ def plan_attempts(
     """Both arms' motions in ``sequence``'s order, trying the choices of arms and
     grasps in turn."""
     progress = progress or Progress(time.perf_counter())
+    motion: ArmMotion | None = None
     try:
         problem = _problem(request, sequence)
         motion = ArmMotion(problem)
@@ -229,6 +234,9 @@ def plan_attempts(
     except FurniplanError as err:
         # The reach report's proofs, and the deadline: no order changes them.
         return failure_of(err)
+    finally:
+        if motion is not None:
+            termination.spent.checks += motion.stats.counters.checks
     if isinstance(out, Failure):
         return out
     steps, events = out
@@ -257,6 +265,8 @@ def _attempts(
         budget |= f.budget
         if termination.passed():
             return failure_of(termination.timeout(_failure_text(f, history)), reach="order")
+        if termination.over_budget(motion.stats.counters.checks):
+            return out_of_work(termination, _failure_text(f, history))
         if not next_choice(motion, run.caches, run.grasps, choices, f):
             never = run.grasps.held_in_no_order(f.part)
             if never is not None:

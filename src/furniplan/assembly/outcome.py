@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Literal
 
+from furniplan.deadline import Termination
 from furniplan.errors import BudgetExhausted, FurniplanError, NoPlanPossible, PlanningTimeout
 
 
@@ -81,3 +82,12 @@ def refusal(reason: str, budget: bool, step: int = -1, reach: Reach = "order") -
         "where the holding arm stood in an earlier attempt)"
     )
     return Failure(Status.BUDGET, text, reason, phase="planning both arms", step=step, reach=reach)
+
+
+def out_of_work(termination: Termination, tried: str) -> Failure:
+    """The failure of a search whose work budget ran out, after ``tried``."""
+    text = (
+        f"no plan found within the work budget of {termination.budget_checks} validity "
+        f"checks; tried: {tried}; not proven impossible"
+    )
+    return Failure(Status.BUDGET, text, tried, phase="planning both arms", reach="pose")

@@ -30,7 +30,8 @@ from furniplan.assembly.arm_motion import ArmMotion, Scenes
 from furniplan.assembly.arm_state import ArmState
 from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.failures import PlacementFailed
-from furniplan.assembly.letting_go import go_home, regrasp_held, release
+from furniplan.assembly.holding import StepHold, step_hold
+from furniplan.assembly.letting_go import go_home, regrasp_held, release, take_hold
 from furniplan.assembly.next_arm import in_the_way, room
 from furniplan.assembly.placement_options import (
     IK_BRANCHES,
@@ -44,6 +45,7 @@ from furniplan.assembly.placement_options import (
 )
 from furniplan.assembly.regrasp import RegraspRequest, blocks, next_part_sweep
 from furniplan.assembly.scene import ArmScene, Held, Layout
+from furniplan.assembly.steadiness import steady
 from furniplan.assembly.step_input import StepInput
 from furniplan.assembly.timeline import Timeline
 from furniplan.assembly.tool_moves import CONTACT_ZONE_M, SUCTION_S
@@ -61,9 +63,8 @@ class PlacementResult:
     segments: tuple[Segment, ...]
     events: tuple[Event, ...]
     states: dict[str, ArmState]
-    start_s: float
-    end_s: float
-    hold_arm: str | None
+    span_s: tuple[float, float]  # when the step starts and ends
+    hold: StepHold
     regrasped: bool = False
     regrasp_failed: bool = False  # it tried to move its grip out of the way and could not
 
@@ -127,12 +128,16 @@ def place_part(
 ) -> PlacementResult | PlacementFailed:
     """Plan placing the step's part by its arm; the placement, or why it failed.
 
-    The other arm holds still meanwhile, then lets go. When the placing arm, holding
-    the part home, touches the next part's way, stands where ``step.next_arm`` (the
-    other arm's ways of bringing it home) passes, or ``step.regrasp`` is set, it moves
+    After the first step the other arm holds the assembly meanwhile: it keeps the
+    grip it has, or, holding nothing, first takes a hold on a placed part before the
+    placing arm lets go of the part it holds (``holding.py``). A step goes unheld
+    only when the parts placed stay put without a holder. When the placing arm,
+    holding the part home, touches the next part's way, stands where
+    ``step.next_arm`` (the other arm's ways of bringing it home) passes, grips it so
+    that the next push would move the assembly, or ``step.regrasp`` is set, it moves
     its grip to a placed part out of the way if it can (else it keeps holding the
-    part). Of the IK branches that insert the part, those leaving ``step.next_arm`` a
-    way are tried first.
+    part); the other arm lets go after that. Of the IK branches that insert the part,
+    those leaving ``step.next_arm`` a way are tried first.
     """
     try:
         return _place(motion, caches, step)
@@ -142,74 +147,106 @@ def place_part(
 
 def _place(motion: ArmMotion, caches: PlanCaches, step: StepInput) -> PlacementResult:
     problem = motion.problem
-    arm, part, last = step.arm, step.part, step.last
+    arm, part = step.arm, step.part
     other = problem.other(arm)
     lines = _Lines(Timeline(motion, arm, step.t0), Timeline(motion, other, step.t0))
     line_p, line_o, events = lines.placing, lines.other, lines.events
-    s_p, s_o = _clear_the_way(motion, lines, step)
+    s_p, s_o, hold = _clear_the_way(motion, caches, lines, step)
     T_tcp_part = invert(step.grasp.T_part_tcp)
     scenes = _Scenes.build(motion, step, s_o.q)
     found = _candidate(motion, step, s_p.q, scenes)
     _bring_home(line_p, events, part, found, scenes, problem.part_reach_m(part, T_tcp_part))
     q_hold = found.insert[-1]
     now_placed = {**step.placed, part: problem.final_pose(part)}
-    now_staged = {n: T for n, T in step.waiting.items() if n != part}
-    after = {**now_placed, **now_staged}
-
-    hold_arm = other if s_o.holding is not None else None
-    if s_o.holding is not None:
-        line_o.still("hold", s_o.q, s_o.holding[0], line_p.t)
-        s_o = release(motion, line_o, events, s_o, Layout(q_hold, after))
+    after = {**now_placed, **{n: T for n, T in step.waiting.items() if n != part}}
     s_p = ArmState(q_hold, (part, T_tcp_part), step.grasp.width_m)
-    line_p.still("hold", q_hold, part, line_o.t)
     regrasped = regrasp_failed = False
-    nxt, next_arm = step.next_part, step.next_arm
-    if (
-        nxt is not None
-        and not last
-        and (
-            step.regrasp
-            or blocks(motion, arm, q_hold, next_part_sweep(problem, nxt))
-            or (next_arm is not None and in_the_way(room(motion, arm, q_hold, next_arm), next_arm))
-        )
-    ):
-        ask = RegraspRequest(arm, s_o.q, now_placed, after, nxt, next_arm)
+    why = _must_regrasp(motion, caches, step, q_hold)
+    if why:
+        assert step.next_part is not None
+        # The other arm holds on while this one moves its grip: the assembly is held.
+        if s_o.holding is not None:
+            line_o.still("hold", s_o.q, s_o.holding[0], line_p.t)
+        ask = RegraspRequest(arm, s_o.q, now_placed, after, step.next_part, step.next_arm,
+                             steady_only=why == "unsteady")  # fmt: skip
         s_p, regrasped = regrasp_held(motion, caches, line_p, events, s_p, ask)
         regrasp_failed = not regrasped
-    if last:
+    if s_o.holding is not None:
+        line_o.still("hold", s_o.q, s_o.holding[0], line_p.t)
+        s_o = release(motion, line_o, events, s_o, Layout(s_p.q, after))
+    if s_p.holding is not None:
+        line_p.still("hold", s_p.q, s_p.holding[0], line_o.t)
+    if step.last:
         s_p = release(motion, line_p, events, s_p, Layout(s_o.q, after))
     segments = sorted(line_p.segments + line_o.segments, key=lambda s: (s.start_s, s.arm))
-    end = max(line_p.t, line_o.t)
     return PlacementResult(
         tuple(segments),
         tuple(sorted(events, key=lambda e: e.time_s)),
         {arm: s_p, other: s_o},
-        step.t0,
-        end,
-        hold_arm,
+        (step.t0, max(line_p.t, line_o.t)),
+        hold,
         regrasped,
         regrasp_failed,
     )
 
 
-def _clear_the_way(motion: ArmMotion, lines: _Lines, step: StepInput) -> tuple[ArmState, ArmState]:
-    """Before the placing arm moves: it lets go of the part it still holds, and an
-    idle other arm goes home. Both arms' states then (placing, other)."""
+def _must_regrasp(
+    motion: ArmMotion, caches: PlanCaches, step: StepInput, q_hold: NDArray[np.float64]
+) -> str:
+    """Why the placing arm, holding its part home at ``q_hold``, must move its grip
+    before the next step, or "": "asked", "in the way" (it touches the next part's way,
+    or stands where the next arm passes), or "unsteady" (it holds for the other arm's
+    next placement, and the parts would move unfastened under its push: a grip that
+    keeps them still is sought)."""
+    nxt, next_arm = step.next_part, step.next_arm
+    if nxt is None:
+        return ""
+    problem = motion.problem
+    if step.regrasp:
+        return "asked"
+    if blocks(motion, step.arm, q_hold, next_part_sweep(problem, nxt)):
+        return "in the way"
+    if next_arm is None:
+        return ""
+    if in_the_way(room(motion, step.arm, q_hold, next_arm), next_arm):
+        return "in the way"
+    placed = (*step.placed, step.part)
+    if next_arm.arm != step.arm and not steady(problem, caches, placed, step.part, nxt).stays:
+        return "unsteady"
+    return ""
+
+
+def _clear_the_way(
+    motion: ArmMotion, caches: PlanCaches, lines: _Lines, step: StepInput
+) -> tuple[ArmState, ArmState, StepHold]:
+    """Before the placing arm moves: an other arm holding nothing takes a hold (or
+    goes home out of the way when it finds none), then the placing arm lets go of the
+    part it still holds. Both arms' states then (placing, other) and how the step
+    is held."""
     line_p, line_o = lines.placing, lines.other
-    arm, other, t0 = line_p.arm, line_o.arm, line_p.t
+    arm, other = line_p.arm, line_o.arm
     everything = {**step.placed, **step.waiting}
     s_p, s_o = step.states[arm], step.states[other]
     # Each arm's fingers as they are: the other's on the part it holds.
     motion.set_grip(other, s_o.grip_m)
     motion.set_grip(arm, s_p.grip_m)
+    why_none = ""
+    if step.placed and s_o.holding is None:
+        ask = RegraspRequest(other, s_p.q, step.placed, everything, step.part, step.ways)
+        s_o, why_none = take_hold(motion, caches, line_o, lines.events, s_o, ask)
+        # The placing arm stays still meanwhile, holding on to its part if it has one.
+        if s_p.holding is not None:
+            line_p.still("hold", s_p.q, s_p.holding[0], line_o.t)
+        line_p.wait(line_o.t - line_p.t)
+    hold = step_hold(motion.problem, caches, step, s_o, why_none)
     if s_p.holding is not None:
         s_p = release(motion, line_p, lines.events, s_p, Layout(s_o.q, everything))
     motion.set_grip(arm, step.grasp.width_m)
     if s_o.holding is None:
-        line_o.wait(line_p.t - t0)
+        line_o.wait(line_p.t - line_o.t)
         s_o = go_home(motion, line_o, s_o, Layout(s_p.q, everything))
         line_p.wait(line_o.t - line_p.t)
-    return s_p, s_o
+    return s_p, s_o, hold
 
 
 def _carry_pairs(inserts: Iterator[int]) -> Iterator[tuple[int, int]]:

@@ -44,6 +44,7 @@ def _stats(motion: ArmMotion) -> dict[str, float]:
         "collision_checks": float(s.counters.checks),
         "restarts": float(s.restarts),
         "regrasps": float(s.regrasps),
+        "holds_taken": float(s.holds_taken),
     }
     for phase, n in s.counters.by_phase.items():
         out[f"checks_{phase}"] = float(n)

@@ -12,6 +12,7 @@ from furniplan import phase_clock
 from furniplan.assembly.graspable import check_graspable, workcell_for
 from furniplan.assembly.orchestrator import ArmRequest, plan_orders
 from furniplan.assembly.outcome import error_of
+from furniplan.assembly.tool_choice import plan_with_tools
 from furniplan.config import PlanConfig
 from furniplan.deadline import Termination
 from furniplan.geometry.assembly import Assembly
@@ -39,7 +40,8 @@ def plan_two_arm_assembly(
         plan's world, ``assembly.transformed(disassembly_plan.T_world_assembly)``.
 
     workcell: the arms and tools (default: the paper's cell with the tools of
-        ``config.tools``, a cup of ``config.cup_diameter_m``).
+        ``config.tools``, a cup of ``config.cup_diameter_m``; with ``--tool auto``,
+        the first pair of the offer that plans, ``tool_choice.py``).
     contacts: the contact graph of ``assembly`` as given (for grasp explanations;
         analysed when omitted, or when the plan moves the assembly).
     staging: part → (4, 4) staged ``T_world_part`` (default: ``stage_parts``).
@@ -54,11 +56,13 @@ def plan_two_arm_assembly(
     command's deadline passes first.
     """
     termination = Termination.within(config.timeout_s)
-    if workcell is None:
+    if workcell is not None:
+        config = config.with_tools({a: workcell.tool_of(a).spec for a in workcell.arm_names})
+    else:
         workcell = workcell_for(config)
-    check_graspable(assembly, config, workcell)
+    cover = check_graspable(assembly, config, workcell if config.tools else None)
     request = ArmRequest(assembly, contacts, config, workcell, staging)
-    out = plan_orders(request, disassembly_plan, termination)
+    out = plan_with_tools(request, disassembly_plan, termination, cover, plan_orders)
     if isinstance(out, Plan):
         return out
     raise error_of(out)

@@ -17,6 +17,7 @@ from furniplan.geometry.contacts import ContactGraph
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
+from furniplan.statics import StaticModel, static_model
 
 
 @dataclass(frozen=True, eq=False)
@@ -30,6 +31,8 @@ class Problem:
     kin: arm name → its kinematics (base and tool included).
     step_m: the motion step, metres: the tolerance's, and never more than half
         the thinnest part.
+    statics: the assembly's masses and contact patches, for whether a partial
+        assembly stays put (``steadiness.py``).
     """
 
     assembly: Assembly
@@ -40,6 +43,7 @@ class Problem:
     shapes: Mapping[str, PartShape]
     kin: Mapping[str, ArmKinematics]
     step_m: float
+    statics: StaticModel
 
     @classmethod
     def build(
@@ -63,6 +67,7 @@ class Problem:
             part_shapes(assembly),
             {a: workcell.kinematics(a) for a in workcell.arm_names},
             min(tol.arm_motion_step_m, tol.motion_step_fraction * thinnest),
+            static_model(assembly, config, contacts),
         )
 
     @property

@@ -1,13 +1,16 @@
-"""Regrasp by the holding arm: the paper's future-work grasp planner.
+"""Holds on placed parts: the regrasp of the holding arm (the paper's future-work
+grasp planner), and the hold an idle arm takes.
 
 When the arm holding the part it has just placed stands in the way of the
-next part, it moves its grip elsewhere on the placed sub-assembly (the paper:
+next part, or its grip would not keep the assembly still as that part comes
+home, it moves its grip elsewhere on the placed sub-assembly (the paper:
 "grasp the assembly in a different location to allow the arm in assemble
-mode to continue its work"): it releases its part, retracts, moves to a
-suction grasp on a placed part whose tool and arm keep clear of the next
-part's finishing path (and the space in front of its start), approaches and
-holds again. Parts stay where they are placed (the paper's assumption), so
-the grip moves while the other arm waits.
+mode to continue its work"): it releases its part, retracts, moves to a grasp
+on a placed part whose tool and arm keep clear of the next part's finishing
+path (and the space in front of its start) and with which the assembly stays
+put under the next insertion's push (``steadiness.py``), approaches and holds
+again. An arm holding nothing while the other arm is to place a part takes
+such a hold the same way, from where it stands (``plan_regrasp``).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from furniplan.assembly.cartesian import follow
 from furniplan.assembly.next_arm import NextArm, room
 from furniplan.assembly.problem import Problem
 from furniplan.assembly.scene import ArmScene, Layout
+from furniplan.assembly.steadiness import steady
 from furniplan.assembly.tool_moves import PRE_GRASP_M, SUCTION_S
 from furniplan.geometry.poses import segment_frame
 from furniplan.plan import Event
@@ -113,7 +117,7 @@ def _hold_grasps(
     ways); parallel grasps spread over the part."""
     tool = problem.workcell.tool_of(arm)
     # The same for every attempt that asks again: kept in the caches.
-    key = (tool.name, tuple(placed), next_part)
+    key = (tool.spec, tuple(placed), next_part)
     known = caches.hold_grasps.get(key)
     if known is not None:
         return known
@@ -142,8 +146,9 @@ def _hold_grasps(
 class RegraspRequest:
     """A grip asked of ``arm`` on a part of ``placed`` (name → pose), among ``parts``
     (name → pose, placed and staged), with the other arm still at ``q_other``, out of
-    the way of ``next_part``; ``next_arm``: the other arm's ways of bringing that
-    part home, when known."""
+    the way of ``next_part``, those keeping the placed parts still as it comes home
+    first (``steadiness.steady``; ``steady_only``: no other); ``next_arm``: the other
+    arm's ways of bringing that part home, when known."""
 
     arm: str
     q_other: NDArray[np.float64]
@@ -151,6 +156,7 @@ class RegraspRequest:
     parts: Mapping[str, NDArray[np.float64]]
     next_part: str
     next_arm: NextArm | None = None
+    steady_only: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -208,7 +214,9 @@ def plan_regrasp(
     the next grasp."""
     req = _Regrasp(ask, q_start)
     held_grip = motion.grips[ask.arm]
-    tally = _Tally({"in the next part's way": 0, "blocked": 0, "approach blocked": 0}, reasons)
+    kinds = ("not keeping the assembly still", "in the next part's way", "blocked",
+             "approach blocked")  # fmt: skip
+    tally = _Tally(dict.fromkeys(kinds, 0), reasons)
     scenes: _Scenes = {}
     options = _hold_options(motion, caches, req, scenes, tally)
     k = 0  # transits tried
@@ -244,10 +252,16 @@ def _hold_options(
         if len(ranked) >= _MAX_OPTIONS:
             break
         deadline.check(f"hold grasps of arm {arm!r} on {name!r} before {ask.next_part!r}")
+        unsteady = not steady(problem, caches, ask.placed, name, ask.next_part).stays
+        if unsteady and ask.steady_only:
+            tally.counts["not keeping the assembly still"] += 1
+            continue
         motion.set_grip(arm, g.width_m)  # the fingers as they come to this grasp
         option = _hold_option(motion, req, (name, g), (sweep, corridor), scenes, tally)
         if option is not None:
-            ranked.append((option.rank, len(ranked), option))
+            # After leaving the other arm its ways: holds that keep the parts still.
+            rank = (*option.rank[:2], float(unsteady), *option.rank[2:])
+            ranked.append((rank, len(ranked), option))
     ranked.sort(key=lambda r: (r[0], r[1]))
     return [r[2] for r in ranked]
 

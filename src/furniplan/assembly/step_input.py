@@ -28,6 +28,8 @@ class StepInput:
     next_part: the part placed next (None: this is the last step).
     regrasp: the holding arm must move its grip to a placed part after this step.
     next_arm: the other arm's ways of bringing ``next_part`` home (None for the last).
+    ways: this arm's own ways of bringing ``part`` home, which a hold the other arm
+        takes first keeps clear of (None: not known).
     """
 
     index: int
@@ -42,6 +44,7 @@ class StepInput:
     next_part: str | None = None
     regrasp: bool = False
     next_arm: NextArm | None = None
+    ways: NextArm | None = None
 
     @property
     def last(self) -> bool:

@@ -96,18 +96,19 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
     assembly, contacts = _load(args, shown)
     print_warnings(shown, assembly.warnings + contacts.warnings)
     config = _config(args)
+    cover = None
     if not args.no_arms:
         from furniplan.assembly.graspable import check_graspable
 
         with shown.status("checking every part has a grasp"):
-            check_graspable(assembly, config)
+            cover = check_graspable(assembly, config)
     with shown.status("planning the assembly sequence"), deadline.phase("planning the sequence"):
         sequence = plan_disassembly(assembly, config, contacts=contacts)
     if args.no_arms:
         plan = sequence_only_plan(assembly, sequence)
     else:
         with shown.status("planning both arms"), deadline.phase("planning both arms"):
-            plan = plan_arms(assembly, sequence, config, contacts, args.staging)
+            plan = plan_arms(assembly, sequence, config, contacts, args.staging, cover)
     with phase_clock.timed("outputs"):
         print_summary(shown, plan)
         if args.out is not None:

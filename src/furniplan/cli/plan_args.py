@@ -21,8 +21,9 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
     p.add_argument(
         "--tool", type=opt.tools, default=d["tool"], metavar="TOOL",
-        help="the tool of both arms: suction, 2f85 or 2f140 (Robotiq parallel jaws); "
-        "or one per arm, e.g. A=suction,B=2f85 (default suction)",
+        help="auto (default): each arm's tool picked from the offer (the cup at --cup "
+        "and at 20 mm, the 2F-85); or the tool of both arms: suction, suction:MM, 2f85 "
+        "or 2f140 (Robotiq parallel jaws); or one per arm, e.g. A=suction,B=2f85",
     )  # fmt: skip
     p.add_argument(
         "--cup", type=opt.cup_mm, default=d["cup"], metavar="MM",

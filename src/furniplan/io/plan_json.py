@@ -32,6 +32,7 @@ from furniplan.plan import (
     Plan,
     Segment,
     Step,
+    ToolChoice,
 )
 from furniplan.robot.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
@@ -137,6 +138,18 @@ def _grasp_dict(g: Grasp) -> dict[str, Any]:
     return {"T_part_tcp": g.T_part_tcp.tolist(), "face": g.face_index, "width_m": g.width_m}
 
 
+_UNRECORDED = "not recorded: the plan file predates the records of holds"
+
+
+def _held_then(d: dict[str, Any], step: dict[str, Any]) -> str | None:
+    """The part a step's holder holds, in older files that did not name it: the last
+    part its arm took hold of by the step's start."""
+    by_then = [e for e in d["events"] if e["time_s"] <= step["start_s"] + 1e-6]
+    gripped = [e["part"] for e in by_then
+               if e["arm"] == step["hold_arm"] and e["kind"] in ("hold", "suction_on")]  # fmt: skip
+    return gripped[-1] if gripped and step["hold_arm"] is not None else None
+
+
 def _grasp_from(d: dict[str, Any]) -> Grasp:
     return Grasp(_arr(d["T_part_tcp"]), int(d["face"]), float(d.get("width_m", 0.0)))
 
@@ -221,6 +234,9 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
                 "part": st.part,
                 "arm": st.arm,
                 "hold_arm": st.hold_arm,
+                "held_part": st.held_part,
+                "unheld": st.unheld,
+                "fasten": st.fasten,
                 "grasp": _grasp_dict(st.grasp),
                 "T_world_staged": st.T_world_staged.tolist(),
                 "start_s": st.start_s,
@@ -235,6 +251,7 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
             for e in plan.events
         ],
         "stats": dict(plan.stats),
+        "tool_choice": _tool_choice_dict(plan.tool_choice),
     }
     if plan.disassembly is not None:
         out["assembly_order"] = list(plan.disassembly.assembly_order)
@@ -293,6 +310,9 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
                 segments=tuple(_segment_from_dict(s) for s in st["segments"]),
                 start_s=float(st["start_s"]),
                 end_s=float(st["end_s"]),
+                held_part=st.get("held_part", _held_then(d, st)),
+                unheld=st.get("unheld", _UNRECORDED if st["hold_arm"] is None else ""),
+                fasten=st.get("fasten", ""),
             )
             for st in d["steps"]
         ),
@@ -305,7 +325,24 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         tool_length_m=float(tool.get("length_m", 0.12)),
         cup_diameter_m=float(tool.get("cup_diameter_m", 0.03)),
         tools=tools,
+        tool_choice=_tool_choice_from(d.get("tool_choice")),
     )
+
+
+def _tool_choice_dict(choice: ToolChoice | None) -> dict[str, Any] | None:
+    if choice is None:
+        return None
+    return {
+        "chosen": choice.chosen,
+        "rejected": [{"tools": t, "status": st, "reason": why} for t, st, why in choice.rejected],
+    }
+
+
+def _tool_choice_from(d: dict[str, Any] | None) -> ToolChoice | None:
+    if d is None:
+        return None
+    rejected = tuple((r["tools"], r["status"], r["reason"]) for r in d["rejected"])
+    return ToolChoice(d["chosen"], rejected)
 
 
 def plan_json(plan: Plan, assembly: Assembly | None = None) -> str:

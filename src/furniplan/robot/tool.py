@@ -61,6 +61,9 @@ class Tool(Protocol):
     def label(self) -> str: ...
 
     @property
+    def spec(self) -> str: ...  # as ``--tool`` names it: "suction:30", "2f85"
+
+    @property
     def length_m(self) -> float: ...
 
     @property
@@ -126,6 +129,10 @@ class VacuumTool:
     @property
     def label(self) -> str:
         return f"{self.cup_diameter_m * 1e3:.0f} mm cup"
+
+    @property
+    def spec(self) -> str:
+        return f"suction:{self.cup_diameter_m * 1e3:g}"
 
     @property
     def cup_radius_m(self) -> float:
@@ -222,6 +229,10 @@ class ParallelJawTool:
         return self.length_m + 0.5 * self.pad_length_m
 
     @property
+    def spec(self) -> str:
+        return self.name
+
+    @property
     def max_width_m(self) -> float:
         """The widest part the jaws grip and still open around by ``open_margin_m``."""
         return self.stroke_m - 2.0 * self.open_margin_m
@@ -311,28 +322,53 @@ ROBOTIQ_2F140 = ParallelJawTool(
 )
 
 TOOL_NAMES = ("suction", "2f85", "2f140")
+AUTO = "auto"
+"""``--tool auto``: the planner picks each arm's tool from the tools on offer."""
+
+_SPEC_HELP = (
+    "suction, suction:MM (a cup MM millimetres across, 5 to 200), 2f85 or 2f140; "
+    "one for both arms, or one per arm as A=suction:20,B=2f85, or auto"
+)
 
 
-def make_tool(name: str, cup_diameter_m: float = 0.03) -> VacuumTool | ParallelJawTool:
-    """The tool called ``name`` (one of ``TOOL_NAMES``); the cup's size for suction."""
-    key = name.strip().lower().replace("-", "")
-    if key == "suction":
+def make_tool(spec: str, cup_diameter_m: float = 0.03) -> VacuumTool | ParallelJawTool:
+    """The tool of ``spec``: a name of ``TOOL_NAMES``, or "suction:MM" for a cup MM
+    millimetres across (plain "suction": a cup of ``cup_diameter_m``)."""
+    name, _, size = spec.strip().lower().replace("-", "").partition(":")
+    if name == "suction":
+        if size:
+            try:
+                mm = float(size)
+            except ValueError:
+                mm = float("nan")
+            if not 5.0 <= mm <= 200.0:
+                raise ConfigError(
+                    f"tool {spec!r}: the cup's size is in millimetres, from 5 to 200 "
+                    "(e.g. suction:20)"
+                )
+            cup_diameter_m = mm * 1e-3
         return VacuumTool(cup_diameter_m=cup_diameter_m)
-    if key == "2f85":
+    if size:
+        raise ConfigError(f"tool {spec!r}: only the suction cup takes a size; the tools are "
+                          f"{_SPEC_HELP}")  # fmt: skip
+    if name == "2f85":
         return ROBOTIQ_2F85
-    if key == "2f140":
+    if name == "2f140":
         return ROBOTIQ_2F140
-    raise ConfigError(f"unknown tool {name!r}; the tools are: {', '.join(TOOL_NAMES)}")
+    raise ConfigError(f"unknown tool {spec!r}; the tools are {_SPEC_HELP}")
 
 
-def parse_tools(text: str, arms: tuple[str, ...] = ("A", "B")) -> dict[str, str]:
-    """Arm → tool name from ``--tool``: one name for every arm ("2f85") or one per
-    arm ("A=suction,B=2f85", arms not named keep the suction cup). An arm named twice
-    is refused: one of its two tools would win silently."""
+def parse_tools(text: str, arms: tuple[str, ...] = ("A", "B")) -> dict[str, str] | None:
+    """Arm → tool spec from ``--tool``: one spec for every arm ("2f85", "suction:20"),
+    one per arm ("A=suction:20,B=2f85"; arms not named keep the suction cup), or None
+    for "auto" (the planner picks). An arm named twice is refused: one of its two
+    tools would win silently."""
     text = text.strip()
+    if text.lower() == AUTO:
+        return None
     if "=" not in text:
         make_tool(text)
-        return {a: text.lower().replace("-", "") for a in arms}
+        return {a: _spec_text(text) for a in arms}
     out = {a: "suction" for a in arms}
     named: set[str] = set()
     for item in text.split(","):
@@ -341,7 +377,7 @@ def parse_tools(text: str, arms: tuple[str, ...] = ("A", "B")) -> dict[str, str]
         if not sep or arm not in arms:
             raise ConfigError(
                 f"--tool {text!r}: expected ARM=TOOL items with ARM one of "
-                f"{', '.join(arms)}, e.g. A=suction,B=2f85"
+                f"{', '.join(arms)}, e.g. A=suction:20,B=2f85"
             )
         make_tool(name)
         if arm in named:
@@ -350,8 +386,12 @@ def parse_tools(text: str, arms: tuple[str, ...] = ("A", "B")) -> dict[str, str]
                 "e.g. A=suction,B=2f85"
             )
         named.add(arm)
-        out[arm] = name.strip().lower().replace("-", "")
+        out[arm] = _spec_text(name)
     return out
+
+
+def _spec_text(spec: str) -> str:
+    return spec.strip().lower().replace("-", "")
 
 
 def tool_from_dict(d: dict[str, object]) -> VacuumTool | ParallelJawTool:

@@ -1,0 +1,171 @@
+"""``--tool auto``: the tool each arm carries, picked from the tools on offer.
+
+One table says which tool picks each part up from the floor (its grasps of the
+part alone, with a way for the part to wait on the floor), computed once per part
+and tool. The pairs of tools (one per arm) are ranked by how well they cover the
+parts and the holds: first those that pick up every part, then those whose arms can
+hold more parts home in the finished assembly, where a holder has least room
+(``hold_reach.py``), then those where more parts can be placed by either arm (so the
+arms can alternate), then the offer's order. A pair that leaves a part to no tool is refused
+at once. The others are planned in turn, each within a budget of work counted in
+validity checks (``PAIR_BUDGET_CHECKS``), so the same input gives the same choice
+on a loaded machine; reach and floor clearance are checked by the planner, in each
+resting pose. "No Plan Possible" only when every pair is proven impossible.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from itertools import product
+
+from furniplan.assembly.graspable import Coverage, workcell_for
+from furniplan.assembly.hold_reach import hold_reach
+from furniplan.assembly.orchestrator import ArmRequest
+from furniplan.assembly.outcome import Failure, Status, failure_of
+from furniplan.deadline import Termination
+from furniplan.geometry.contacts import analyse_contacts
+from furniplan.plan import Plan, ToolChoice
+from furniplan.robot.tool import Tool
+from furniplan.sequence.plan import DisassemblyPlan
+
+PAIR_BUDGET_CHECKS = 1_500_000
+"""The work one pair of tools may take before the next is tried, in validity checks
+(a plan of the shipped bookshelf takes about 80 000)."""
+
+
+@dataclass(frozen=True)
+class ToolPair:
+    """A tool per arm (arm → tool) and why it ranks where it does."""
+
+    tools: Mapping[str, Tool]
+    uncovered: tuple[str, ...]  # parts no tool of the pair picks up
+    holds: int  # (part, arm) pairs where the arm holds the part home, all else placed
+    either: int  # parts both tools pick up
+
+    @property
+    def specs(self) -> str:
+        """As ``--tool`` gives it: "A=suction:30,B=2f85"."""
+        return ",".join(f"{a}={t.spec}" for a, t in sorted(self.tools.items()))
+
+
+def ranked_pairs(
+    cover: Coverage, arms: Sequence[str], holds: Mapping[tuple[str, str, str], bool]
+) -> list[ToolPair]:
+    """Every pair of the covered tools on ``arms``, best first (see module); ``holds``:
+    (tool spec, arm, part) → whether the arm holds the part home (``hold_reach``)."""
+    pairs = []
+    parts = cover.parts
+    for k, combo in enumerate(product(cover.tools, repeat=len(arms))):
+        uncovered = tuple(p for p in parts if not any(cover.picks(p, t) for t in combo))
+        held = sum(holds[(t.spec, a, p)] for a, t in zip(arms, combo, strict=True) for p in parts)
+        either = sum(all(cover.picks(p, t) for t in combo) for p in parts)
+        pair = ToolPair(dict(zip(arms, combo, strict=True)), uncovered, held, either)
+        pairs.append(((len(uncovered), -held, -either, k), pair))
+    return [pair for _, pair in sorted(pairs, key=lambda r: r[0])]
+
+
+PlanPair = Callable[[Mapping[str, Tool], Termination], Plan | Failure]
+"""Plans the arms with one tool per arm (arm → tool) within a termination."""
+
+
+def plan_tool_pairs(
+    pairs: Sequence[ToolPair], cover: Coverage, plan_pair: PlanPair, termination: Termination
+) -> Plan | Failure:
+    """The plan of the first pair of ``pairs`` that has one, each within its work budget
+    and ``termination``'s deadline; the plan says which pair it took and why each one
+    before failed. The failure when none has: proven only when every pair was."""
+    tried: list[tuple[str, Failure]] = []
+    for pair in pairs:
+        if termination.passed():
+            tried.append((pair.specs, failure_of(termination.timeout(_tried(tried)))))
+            break
+        if pair.uncovered:
+            tried.append((pair.specs, _uncovered(pair, cover)))
+            continue
+        budget = Termination(termination.at_s, termination.timeout_s, PAIR_BUDGET_CHECKS)
+        out = plan_pair(pair.tools, budget)
+        if isinstance(out, Plan):
+            return _with_choice(out, pair, tried)
+        tried.append((pair.specs, out))
+        if out.status is Status.TIMEOUT:
+            break  # the deadline: no time for the other pairs
+    return _none_planned(tried, len(pairs))
+
+
+def _tried(tried: list[tuple[str, Failure]]) -> str:
+    return "; ".join(f"tools {specs}: {_brief(f.summary)}" for specs, f in tried)
+
+
+def _brief(text: str, limit: int = 300) -> str:
+    """A pair's cause, cut short: a message lists every pair of the offer."""
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def _uncovered(pair: ToolPair, cover: Coverage) -> Failure:
+    """The refusal of a pair that picks up none of its parts ``pair.uncovered``."""
+    part = pair.uncovered[0]
+    specs = dict.fromkeys(t.spec for t in pair.tools.values())
+    whys = [cover.verdicts[(part, spec)] for spec in specs]
+    text = f"no tool of the pair picks part {part!r} up: " + "; ".join(v.why for v in whys)
+    status = Status.IMPOSSIBLE if all(v.proven for v in whys) else Status.BUDGET
+    return Failure(status, text, text, part=part)
+
+
+def _with_choice(plan: Plan, pair: ToolPair, tried: list[tuple[str, Failure]]) -> Plan:
+    rejected = tuple((specs, f.status.value, f.summary) for specs, f in tried)
+    return replace(plan, tool_choice=ToolChoice(pair.specs, rejected))
+
+
+def _none_planned(tried: list[tuple[str, Failure]], n_pairs: int) -> Failure:
+    """No pair planned: a timeout when the deadline ended it, not proven when some pair
+    ended for a budget, else proven for every pair."""
+    lines = "; ".join(f"{specs}: {_brief(f.summary)}" for specs, f in tried)
+    last = tried[-1][1]
+    if last.status is Status.TIMEOUT:
+        earlier = "; ".join(f"{specs}: {_brief(f.summary)}" for specs, f in tried[:-1])
+        text = last.text + (f"; before that, with other tools: {earlier}" if earlier else "")
+        return Failure(Status.TIMEOUT, text, last.summary, phase=last.phase)
+    text = f"none of the {n_pairs} pairs of tools on offer plans the assembly: {lines}"
+    if any(f.status is Status.BUDGET for _, f in tried):
+        return Failure(Status.BUDGET, f"{text}; not proven impossible", lines,
+                       phase="planning both arms")  # fmt: skip
+    details = tuple(f"tools {specs}: {f.summary}" for specs, f in tried)
+    return Failure(Status.IMPOSSIBLE, text, text, details)
+
+
+Level = Callable[[ArmRequest, DisassemblyPlan, Termination], Plan | Failure]
+"""One level of the orchestrator: ``plan_poses`` or ``plan_orders``."""
+
+
+def plan_with_tools(
+    request: ArmRequest,
+    sequence: DisassemblyPlan,
+    termination: Termination,
+    cover: Coverage,
+    level: Level,
+) -> Plan | Failure:
+    """``level``'s plan for ``request``: with its cell's tools when ``--tool`` fixes them,
+    else with the first pair of the offer that plans (``cover``: the offer's table)."""
+    config = request.config
+    if config.tools is not None:
+        return level(request, sequence, termination)
+
+    def plan_pair(tools: Mapping[str, Tool], budget: Termination) -> Plan | Failure:
+        cell = workcell_for(config, tools)
+        return level(replace(request, workcell=cell), sequence, budget)
+
+    holds = _holds_in(request, sequence, cover.tools)
+    pairs = ranked_pairs(cover, request.workcell.arm_names, holds)
+    return plan_tool_pairs(pairs, cover, plan_pair, termination)
+
+
+def _holds_in(
+    request: ArmRequest, sequence: DisassemblyPlan, tools: Sequence[Tool]
+) -> Mapping[tuple[str, str, str], bool]:
+    """``hold_reach`` in ``sequence``'s resting pose."""
+    turned = request.assembly.transformed(sequence.T_world_assembly)
+    contacts = request.contacts
+    if contacts is None or turned is not request.assembly:
+        contacts = analyse_contacts(turned, request.config.tolerances)
+    return hold_reach(turned, contacts, sequence, tools, request.config)

@@ -1,0 +1,121 @@
+"""Two arms on every step: after the first part the other arm holds the assembly,
+gripping any placed part with its own tool, or the step goes unheld only with the
+proof that the parts placed stay put; and ``--tool auto`` says "No Plan Possible"
+only when every pair of tools on offer is proven impossible."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from checkers.two_arm import check_two_arm_plan
+from conftest import write_stl_folder
+
+from furniplan.assembly.caches import PlanCaches
+from furniplan.assembly.graspable import workcell_for
+from furniplan.assembly.outcome import Failure, Status
+from furniplan.assembly.planner import plan_two_arm_assembly
+from furniplan.assembly.problem import Problem
+from furniplan.assembly.steadiness import steady
+from furniplan.assembly.tool_choice import ToolPair, plan_tool_pairs
+from furniplan.blueprint import load_assembly
+from furniplan.config import PlanConfig
+from furniplan.deadline import Termination
+from furniplan.geometry.contacts import analyse_contacts
+from furniplan.robot.tool import VacuumTool
+from furniplan.sequence.planner import plan_disassembly
+
+# A base plate with two bars on it: the 20 mm cup picks the 40 mm bars up, the 60 mm cup
+# (which needs a flat disc 66 mm across) only the plate.
+PLATE_AND_BARS = {
+    "plate": ((0.40, 0.30, 0.018), (0.0, 0.0, 0.009)),
+    "bar_a": ((0.30, 0.04, 0.04), (0.0, -0.08, 0.038)),
+    "bar_b": ((0.30, 0.04, 0.04), (0.0, 0.08, 0.038)),
+}
+
+
+def _planned(folder, config: PlanConfig):
+    assembly = load_assembly(folder, units="m")
+    plan = plan_two_arm_assembly(assembly, plan_disassembly(assembly, config), config=config)
+    result = check_two_arm_plan(plan, assembly)
+    assert result.ok, result.problems
+    return assembly, plan
+
+
+def test_an_arm_that_picks_no_bar_holds_while_the_other_places_them(tmp_path):
+    folder = write_stl_folder(tmp_path / "bars", PLATE_AND_BARS)
+    config = PlanConfig(tools=(("A", "suction:20"), ("B", "suction:60")), timeout_s=600.0)
+    _, plan = _planned(folder, config)
+    by_part = {st.part: st for st in plan.steps}
+    assert by_part["bar_a"].arm == by_part["bar_b"].arm == "A"
+    # Arm B places nothing it cannot pick, yet holds every step after the first.
+    for st in plan.steps[1:]:
+        assert st.hold_arm == "B" and st.held_part in [s.part for s in plan.steps[: st.index]]
+    assert plan.stats["holds_taken"] >= 1
+
+
+def test_a_step_goes_unheld_only_with_the_proof_that_the_parts_stay_put(tmp_path):
+    # Arm B's 200 mm cup finds no flat disc to hold on these parts (the plate is 200 mm
+    # wide): every step after the first goes unheld, each with the quasi-static proof
+    # that the parts placed stay put (blocks set down on a plate).
+    boxes = {
+        "plate": ((0.30, 0.20, 0.018), (0.0, 0.0, 0.009)),
+        "block_a": ((0.10, 0.10, 0.10), (-0.08, 0.0, 0.068)),
+        "block_b": ((0.10, 0.10, 0.10), (0.08, 0.0, 0.068)),
+    }
+    config = PlanConfig(tools=(("A", "suction:30"), ("B", "suction:200")), timeout_s=600.0)
+    assembly, plan = _planned(write_stl_folder(tmp_path / "blocks", boxes), config)
+    for st in plan.steps[1:]:
+        assert st.hold_arm is None
+        assert "stay put without a holder" in st.unheld and "quasi-static" in st.unheld
+    # The same check: a block with nothing under it (the plate taken away) falls, and
+    # holding it keeps it still.
+    contacts = analyse_contacts(assembly, config.tolerances)
+    problem = Problem.build(assembly, contacts, plan.disassembly, workcell_for(config), config)
+    caches = PlanCaches()
+    assert steady(problem, caches, ("plate", "block_a"), None, "block_b").stays
+    alone = steady(problem, caches, ("block_a",), None, None)
+    assert not alone.stays and alone.part == "block_a"
+    assert steady(problem, caches, ("block_a",), "block_a", None).stays
+
+
+def _fails(status: Status, why: str) -> Failure:
+    return Failure(status, why, why)
+
+
+def test_auto_tools_are_no_plan_possible_only_when_every_pair_is_proven():
+    cup = VacuumTool()
+    pairs = [ToolPair({"A": cup, "B": cup}, (), 0, 0), ToolPair({"A": cup, "B": cup}, (), 0, 0)]
+    term = Termination.within(60.0)
+    proven = iter([_fails(Status.IMPOSSIBLE, "no order"), _fails(Status.IMPOSSIBLE, "no reach")])
+    out = plan_tool_pairs(pairs, None, lambda tools, t: next(proven), term)  # type: ignore[arg-type]
+    assert isinstance(out, Failure) and out.status is Status.IMPOSSIBLE
+    assert "no order" in out.text and "no reach" in out.text
+    # One pair ended for its work budget: not a proof, exit 3.
+    mixed = iter([_fails(Status.IMPOSSIBLE, "no order"), _fails(Status.BUDGET, "checks")])
+    out = plan_tool_pairs(pairs, None, lambda tools, t: next(mixed), term)  # type: ignore[arg-type]
+    assert isinstance(out, Failure) and out.status is Status.BUDGET
+    assert "not proven impossible" in out.text
+
+
+def test_the_shipped_bookshelf_is_held_on_every_step_after_the_first():
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parents[1] / "examples" / "bookshelf"
+    assembly = load_assembly(folder, units="mm")
+    config = PlanConfig(timeout_s=900.0)
+    plan = plan_two_arm_assembly(assembly, plan_disassembly(assembly, config), config=config)
+    result = check_two_arm_plan(plan, assembly)
+    assert result.ok, result.problems
+    for st in plan.steps[1:]:
+        assert st.hold_arm is not None or st.unheld, st
+    assert plan.tool_choice is not None
+    assert np.isfinite(plan.duration_s)
+
+
+@pytest.mark.parametrize("tool", ["suction:abc", "suction:500", "2f85:30"])
+def test_a_tool_spec_that_means_nothing_is_refused(tool):
+    from furniplan.errors import ConfigError
+    from furniplan.robot.tool import parse_tools
+
+    with pytest.raises(ConfigError, match="tool"):
+        parse_tools(f"A={tool},B=2f85")
