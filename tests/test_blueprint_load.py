@@ -364,14 +364,17 @@ def test_build_part_repairs_a_hole():
     assert part.volume_m3 == pytest.approx(0.006)
 
 
-def test_build_part_falls_back_to_convex_hull():
+def test_build_part_closes_an_open_convex_surface_by_its_hull():
     # A hole around a corner is not flat: filling it would cut the corner off.
     mesh = box_mesh((0.3, 0.2, 0.1), (0.0, 0.0, 0.05))
     normals = mesh.face_normals
     keep = np.flatnonzero((normals[:, 2] > -0.5) & (normals[:, 0] > -0.5))
     mesh.update_faces(keep)
     part = build_part("open_corner", "x.stl", mesh, Tolerances())
-    assert part.volume_method == "convex hull" and not part.watertight
+    # Its surface is convex: the hull closes it, and it collides as that (watertight).
+    assert part.volume_method == "convex hull" and part.watertight
+    assert [h.closed for h in part.holes] == ["hull"]
+    assert len(part.planar_faces) == 4, "no face to grip where the file has none"
     assert part.volume_m3 == pytest.approx(0.006)
     assert np.allclose(part.centroid, [0.0, 0.0, 0.05])
 

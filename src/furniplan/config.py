@@ -60,6 +60,12 @@ class Tolerances:
         2 mm: the clearance a dowel or a groove of flat-pack furniture gives, so a part
         this close still goes home; and far above the sinking of a simulator's soft
         contacts under a part's weight (tenths of a millimetre).
+    open_hole_m:
+        A hole in a part's mesh at most this wide is closed at load by a fan of
+        triangles (``geometry/open_mesh.py``).
+    open_shell_m:
+        A part whose mesh stays open collides as a shell: its surface and the
+        surface this far inwards, joined along the holes.
     """
 
     contact_m: float = 1.0e-3
@@ -71,6 +77,8 @@ class Tolerances:
     ik_position_m: float = 1.0e-5
     ik_rotation_rad: float = 1.0e-4
     placement_m: float = 2.0e-3
+    open_hole_m: float = 0.03
+    open_shell_m: float = 0.004
 
 
 @dataclass(frozen=True)

@@ -107,7 +107,7 @@ def load_assembly(
         world = cad.mesh.copy()
         world.apply_transform(T_world_cad)
         part = build_part(cad.name, str(cad.source), world, tolerances)
-        if (note := _watertight_warning(part)) is not None:
+        if (note := _watertight_warning(part, tolerances.open_shell_m)) is not None:
             warnings.append(note)
         parts.append(part)
     check_overlapping_parts(parts)
@@ -121,17 +121,37 @@ def load_assembly(
     )
 
 
-def _watertight_warning(part: Part) -> str | None:
+def _watertight_warning(part: Part, shell_m: float) -> str | None:
+    """What the loader did with a mesh that was not closed, naming its holes."""
     how = {
         "repaired mesh": "the repaired mesh (vertices merged, holes filled)",
+        "shell": f"the shell (its surface, {shell_m * 1e3:g} mm thick)",
         "convex hull": "its convex hull (larger than the part if it is not convex)",
     }.get(part.volume_method)
     if how is None:
         return None
-    return (
-        f"part {part.name!r} ({part.source}): mesh is not watertight; "
-        f"volume and centroid taken from {how}"
-    )
+    text = f"part {part.name!r} ({part.source}): mesh is not watertight; "
+    fanned = [h for h in part.holes if h.closed == "fan"]
+    left = [h for h in part.holes if h.closed != "fan"]
+    if fanned:
+        text += f"{len(fanned)} small hole(s) closed; "
+    if left:
+        edges = sum(h.edges for h in left)
+        where = "; ".join(h.describe() for h in sorted(left, key=lambda h: -h.span_m)[:3])
+        more = f" and {len(left) - 3} more" if len(left) > 3 else ""
+        collides = {
+            "shell": "it collides as a shell: its surface and the surface "
+            f"{shell_m * 1e3:g} mm inwards (every check, planner and validator)",
+            "hull": "its surface is convex: it collides as its convex hull, which closes it",
+            "non-manifold": "it is not a manifold (an edge of three or more triangles), so "
+            "no shell can be made: it collides as its convex hull, which may fill space "
+            "the part does not (every check, planner and validator)",
+        }[left[0].closed]
+        text += (
+            f"it stays open at {len(left)} hole(s), {edges} open edges: {where}{more}; "
+            f"{collides}; close the holes in CAD for exact checks; "
+        )
+    return text + f"volume and centroid taken from {how}"
 
 
 def _checked(name: str, source: Path, mesh: trimesh.Trimesh, warnings: list[str]) -> _CadPart:

@@ -6,6 +6,8 @@ here so every later stage reads them from the ``Part``.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import networkx as nx
 import numpy as np
 import trimesh
@@ -13,6 +15,7 @@ from numpy.typing import NDArray
 
 from furniplan.config import Tolerances
 from furniplan.errors import BlueprintError
+from furniplan.geometry.open_mesh import Hole, close_small_holes, shell
 from furniplan.geometry.part import Part, PlanarFace
 from furniplan.geometry.poses import translation_pose
 
@@ -27,8 +30,10 @@ def build_part(name: str, source: str, world_mesh: trimesh.Trimesh, tolerances: 
     The part frame has its origin at the volume centroid and the world's axes
     (as loaded; it stays fixed to the body when the assembly is turned).
     A mesh that is not watertight is repaired (vertices merged, winding made
-    consistent, holes filled); if it stays open, volume and centroid are the
-    convex hull's. ``volume_method`` says which. Inverted meshes are turned
+    consistent, flat and small holes filled); if it stays open it becomes a shell
+    (``open_mesh.py``), or its convex hull where that is its closure (a convex
+    surface) or no shell can be made (not a manifold). ``volume_method`` says which,
+    ``holes`` what was open. Inverted meshes are turned
     outside out. ``axes`` rows are ordered by decreasing oriented-bounding-box
     extent, so the last row is the thickness direction.
 
@@ -41,7 +46,7 @@ def build_part(name: str, source: str, world_mesh: trimesh.Trimesh, tolerances: 
     try:
         # Mass properties of a zero-volume surface divide by zero; that case is reported below.
         with np.errstate(divide="ignore", invalid="ignore"):
-            mesh, method = _closed_surface(mesh)
+            mesh, method, holes, surface = _closed_surface(mesh, tolerances)
             solid = mesh.convex_hull if method == "convex hull" else mesh
             volume = float(solid.volume)
             extents, axes = _oriented_axes(mesh)
@@ -68,6 +73,8 @@ def build_part(name: str, source: str, world_mesh: trimesh.Trimesh, tolerances: 
 
     local = mesh.copy()
     local.apply_translation(-centroid)
+    # Flat faces where the file has them: not on a hull's face across a hole.
+    faces_of = local if surface is mesh else surface.copy().apply_translation(-centroid)
     return Part(
         name=name,
         source=source,
@@ -76,9 +83,10 @@ def build_part(name: str, source: str, world_mesh: trimesh.Trimesh, tolerances: 
         volume_m3=volume,
         thickness_m=thickness,
         axes=axes,
-        planar_faces=planar_faces(local),
+        planar_faces=planar_faces(faces_of),
         watertight=bool(local.is_watertight and local.is_winding_consistent),
         volume_method=method,
+        holes=tuple(holes),
     )
 
 
@@ -106,11 +114,15 @@ def _clean_copy(world_mesh: trimesh.Trimesh, label: str) -> trimesh.Trimesh:
     return mesh
 
 
-def _closed_surface(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, str]:
-    """The mesh made closed and outward-facing if possible, and how volume is to be found."""
+def _closed_surface(
+    mesh: trimesh.Trimesh, tolerances: Tolerances
+) -> tuple[trimesh.Trimesh, str, list[Hole], trimesh.Trimesh]:
+    """The mesh made closed and outward-facing if possible, how volume is to be found,
+    the holes it had (``open_mesh.py``: small ones closed, else a hull or a shell), and
+    the surface whose flat faces are the part's (the hull's cross holes)."""
     if mesh.is_watertight and mesh.is_winding_consistent:
         _outward(mesh)
-        return mesh, "mesh"
+        return mesh, "mesh", [], mesh
     repaired = mesh.copy()
     trimesh.repair.fix_winding(repaired)
     # A fan over a flat hole gives the exact volume and centroid; over a bent
@@ -120,9 +132,32 @@ def _closed_surface(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, str]:
         trimesh.repair.fill_holes(filled)
         if filled.is_watertight and filled.is_winding_consistent:
             _outward(filled)
-            return filled, "repaired mesh"
-    _outward_open(repaired)
-    return repaired, "convex hull"
+            return filled, "repaired mesh", [], filled
+    closed, holes = close_small_holes(repaired, tolerances.open_hole_m)
+    if closed.is_watertight and closed.is_winding_consistent:
+        _outward(closed)
+        return closed, "repaired mesh", holes, closed
+    _outward_open(closed)
+    still = [replace(h, closed="shell") if h.closed == "open" else h for h in holes]
+    if _on_its_hull(closed):
+        # A convex surface with holes (a box missing faces): its hull is its closure.
+        hull = closed.convex_hull
+        return hull, "convex hull", [replace(h, closed="hull") for h in still], closed
+    solid = shell(closed, tolerances.open_shell_m)
+    if solid is not None:
+        return solid, "shell", still, solid
+    # No shell of a surface that is not a manifold (an edge of three triangles): the
+    # hull is then the one closed shape every check can use, larger than the part.
+    left = [replace(h, closed="non-manifold") if h.closed == "shell" else h for h in still]
+    return closed.convex_hull, "convex hull", left, closed
+
+
+def _on_its_hull(mesh: trimesh.Trimesh) -> bool:
+    """Whether every triangle of ``mesh`` lies on a face plane of its convex hull."""
+    hull = mesh.convex_hull
+    offsets = np.einsum("ij,ij->i", hull.face_normals, hull.triangles[:, 0])
+    gaps = np.abs(mesh.triangles_center @ hull.face_normals.T - offsets[None, :]).min(axis=1)
+    return bool(gaps.max() <= 1e-6 * float(np.ptp(mesh.vertices, axis=0).max()))
 
 
 def _outward_open(mesh: trimesh.Trimesh) -> None:
@@ -217,7 +252,10 @@ def planar_faces(mesh: trimesh.Trimesh) -> tuple[PlanarFace, ...]:
     normal: NDArray[np.float64] = np.stack(
         [np.bincount(group, weights=summed[:, k], minlength=n_groups) for k in range(3)], axis=1
     ).astype(np.float64)
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    # A fan closing a crack (a hole of no width) has no area: no face to grip.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    flat = group_area > 0.0
 
     outlines = _outer_loops(mesh, group, normal, n_groups)
     order = np.argsort(-group_area, kind="stable")
@@ -229,6 +267,7 @@ def planar_faces(mesh: trimesh.Trimesh) -> tuple[PlanarFace, ...]:
             outline=outlines[g],
         )
         for g in order
+        if flat[g]
     )
 
 

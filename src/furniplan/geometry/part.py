@@ -9,6 +9,8 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from furniplan.geometry.open_mesh import Hole
+
 
 @dataclass(frozen=True, eq=False)
 class PlanarFace:
@@ -48,7 +50,10 @@ class Part:
     planar_faces: the flat regions of the surface, largest first.
     watertight: whether the mesh is closed and consistently wound.
     volume_method: how volume and centroid were obtained ("mesh", "repaired
-        mesh" or "convex hull").
+        mesh", "shell" (an open mesh closed as a shell, ``open_mesh.py``) or
+        "convex hull").
+    holes: the holes the file's mesh had (world frame at load), each closed by a
+        fan or by the shell; () for a closed mesh.
     """
 
     name: str
@@ -61,6 +66,7 @@ class Part:
     planar_faces: tuple[PlanarFace, ...]
     watertight: bool
     volume_method: str
+    holes: tuple[Hole, ...] = ()
 
     @property
     def centroid(self) -> NDArray[np.float64]:

@@ -18,7 +18,11 @@ def inspect_dict(assembly: Assembly, contacts: ContactGraph) -> dict[str, Any]:
     """The assembly, its parts, its contacts and the warnings, in millimetres and cm³/cm²
     (to a micrometre: the figures the tables round further).
 
-    parts: name, size_mm (3,), volume_cm3, thickness_mm, flat_faces, file.
+    parts: name, size_mm (3,), volume_cm3, thickness_mm, flat_faces, file, and
+        open_holes: the holes its file's mesh had, each with edges, centre_mm (3,,
+        world frame), span_mm and closed ("fan": filled; "hull": its convex surface
+        closed by its hull; "shell": the part collides as a shell around it,
+        ``geometry/open_mesh.py``).
     contacts: a, b, gap_mm, overlap_mm, area_cm2, normal (3,) (unit, world frame, a to b).
     """
     parts = [
@@ -29,6 +33,15 @@ def inspect_dict(assembly: Assembly, contacts: ContactGraph) -> dict[str, Any]:
             "thickness_mm": round(p.thickness_m * 1e3, 3),
             "flat_faces": len(p.planar_faces),
             "file": Path(p.source).name,
+            "open_holes": [
+                {
+                    "edges": h.edges,
+                    "centre_mm": _mm(h.centre),
+                    "span_mm": round(h.span_m * 1e3, 3),
+                    "closed": h.closed,
+                }
+                for h in p.holes
+            ],
         }
         for p in assembly.parts
     ]
@@ -60,7 +73,9 @@ def print_inspect(console: Console, report: dict[str, Any]) -> None:
         f"[bold]{escape(report['assembly'])}[/]: {len(report['parts'])} parts, "
         f"units {report['units']}, {_times(report['size_mm'])} mm"
     )
-    parts = Table("part", "size (mm)", "volume (cm³)", "thickness (mm)", "flat faces", "file")
+    parts = Table(
+        "part", "size (mm)", "volume (cm³)", "thickness (mm)", "flat faces", "holes", "file"
+    )
     for p in report["parts"]:
         parts.add_row(
             p["name"],
@@ -68,6 +83,7 @@ def print_inspect(console: Console, report: dict[str, Any]) -> None:
             f"{p['volume_cm3']:.1f}",
             f"{p['thickness_mm']:.1f}",
             str(p["flat_faces"]),
+            _holes(p["open_holes"]),
             p["file"],
         )
     console.print(parts)
@@ -93,3 +109,15 @@ def _mm(v) -> list[float]:  # type: ignore[no-untyped-def]
 
 def _times(size_mm: list[float]) -> str:
     return " × ".join(f"{x:.0f}" for x in size_mm)
+
+
+def _holes(holes: list[dict[str, Any]]) -> str:
+    """ "" for a closed mesh; else how many holes were filled and how many left open."""
+    filled = sum(h["closed"] == "fan" for h in holes)
+    left = [h for h in holes if h["closed"] != "fan"]
+    how = left[0]["closed"] if left else ""
+    return ", ".join(
+        text
+        for n, text in ((filled, f"{filled} filled"), (len(left), f"{len(left)} open: {how}"))
+        if n
+    )
