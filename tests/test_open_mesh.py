@@ -174,3 +174,22 @@ def test_the_validator_collides_an_open_part_as_its_shell_as_the_planner_does() 
         assert report.ok is clean, report.summary()
         if not clean:
             assert any("part 'arch'" in (c.body_a, c.body_b) for c in report.collisions)
+
+
+def test_the_warning_names_the_three_widest_holes_and_counts_the_rest(tmp_path) -> None:
+    """The arch cut by two strips out of its outer surface and one out of its inner one:
+    five open sheets, each a hole too wide to fill."""
+    mesh = arch()
+    n = 24
+    cut = [2 * k + i for k in (6, 12) for i in (0, 1)] + [2 * n + 24, 2 * n + 25]
+    mesh.update_faces(np.setdiff1d(np.arange(len(mesh.faces)), cut))
+    mesh.remove_unreferenced_vertices()
+    folder = tmp_path / "cut"
+    folder.mkdir()
+    mesh.apply_translation((0.0, 0.0, 0.01)).export(folder / "cut.stl")
+    asm = load_assembly(folder, units="m")
+    holes = asm.part("cut").holes
+    assert len(holes) == 5 and all(h.closed == "shell" for h in holes)
+    note = next(w for w in asm.warnings if "'cut'" in w)
+    assert "stays open at 5 hole(s)" in note and "and 2 more" in note
+    assert note.count(" across") == 3
