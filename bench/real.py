@@ -46,6 +46,7 @@ RESULTS = HERE / "results" / "real.json"
 
 # Column key → (column title, the plan command's tool options).
 SETTINGS: dict[str, tuple[str, list[str]]] = {
+    "default": ("default (--tool auto)", []),
     "suction30": ("suction 30 mm", ["--tool", "suction", "--cup", "30"]),
     "suction20": ("suction 20 mm", ["--tool", "suction", "--cup", "20"]),
     "2f85": ("2f85", ["--tool", "2f85"]),
@@ -93,6 +94,7 @@ def check_worker(plan_json: str) -> None:
     """Print the independent checker's verdict on the sequence in ``plan_json`` as JSON."""
     sys.path.insert(0, str(REPO / "tests"))
     from checkers.disassembly import check_disassembly
+    from checkers.two_arm import check_two_arm_plan
 
     from furniplan.io.plan_files import load_plan_and_assembly
 
@@ -102,6 +104,8 @@ def check_worker(plan_json: str) -> None:
         out = {"ok": False, "errors": ["the plan has no disassembly sequence"]}
     else:
         errors = check_disassembly(assembly, plan.disassembly)  # applies T_world_assembly
+        if plan.steps:  # the arms too: reach, collisions, grasps, and a holder on every step
+            errors += list(check_two_arm_plan(plan, assembly).problems)
         out = {"ok": not errors, "errors": errors[:6], "n_errors": len(errors)}
     out["time_s"] = time.perf_counter() - t0
     print(json.dumps(out), flush=True)
@@ -271,13 +275,32 @@ def cell(rec: dict[str, Any] | None) -> str:
             first = _problems(val)[:1] or [_clean(val["reason"])]
             sim = f"MuJoCo FAILED (exit {val['exit']}): {_trunc(first[0])}"
         chk = "" if rec["check"].get("ok") else "; checker FAILED"
-        return f"**planned** {secs}, {sim}{chk}"
+        return f"**planned** {secs}, {_held(rec)}, {sim}{chk}"
     if rec["outcome"] == "proven":
         return f"exit 2 proven ({secs}): {_short(rec['reason'])}"
     if rec["outcome"] == "budget":
         code = "killed" if rec["plan"]["killed"] else "exit 3"
         return f"{code} budget/time ({secs}): {_short(rec['reason'])}"
     return f"{rec['outcome']} ({secs}): {_short(rec['reason'])}"
+
+
+def _held(rec: dict[str, Any]) -> str:
+    """ "held 5/5": the steps after the first that an arm holds, of all of them; and the
+    tools ``--tool auto`` picked."""
+    s = rec["plan"]["summary"] or {}
+    steps = s.get("steps") or []
+    text = f"held {s.get('held_steps', 0)}/{max(0, len(steps) - 1)}"
+    choice = s.get("tool_choice")
+    return text + (f" ({choice['chosen']})" if choice else "")
+
+
+def fully_held(rec: dict[str, Any]) -> bool:
+    """Planned, validated, passed the checker, and an arm holds every step after the
+    first."""
+    s = rec["plan"]["summary"] or {}
+    steps = s.get("steps") or []
+    return (validated(rec) and bool(rec["check"].get("ok"))
+            and s.get("held_steps", 0) == len(steps) - 1)  # fmt: skip
 
 
 def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: float) -> str:
@@ -315,9 +338,10 @@ def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: f
         + " Seconds in a cell are the plan command's wall time (loading included). "
         "`exit 2 proven`: the command proved No Plan Possible; `exit 3 budget/time`: no plan "
         "within the timeout or a sampling budget, not proven. A planned cell also ran the "
-        "independent disassembly checker (tests/checkers/disassembly.py) on the plan's "
-        "sequence; `checker FAILED` would say it rejected it. The old bench's scaled-down "
-        "copies of models out of reach are gone: the command plans the model as given." + kept,
+        "independent checkers (tests/checkers: the disassembly, and the two arms' "
+        "motions with a holder on every step) on the plan; `checker FAILED` would say they "
+        "rejected it. `held h/n`: the steps after the first that an arm holds; with "
+        "`--tool auto`, the tools it picked. The command plans the model as given." + kept,
         "",
         "| model | " + " | ".join(SETTINGS[k][0] for k in keys) + " |",
         "|---|" + "---|" * len(keys),
@@ -332,10 +356,15 @@ def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: f
     )
     beams = [c for c in models if c["set"] == "beam"]
     beam_ok = any(validated(by.get((c["name"], k), {"outcome": ""})) for c in beams for k in keys)
+    totals = []
+    for k in keys:
+        recs = [by[(c["name"], k)] for c in ikea if (c["name"], k) in by]
+        totals.append(f"{SETTINGS[k][0]}: {sum(fully_held(r) for r in recs)} of {len(recs)}")
     lines += [
         "",
         f"**With the best setting per model: {n_ikea} of {len(ikea)} IKEA models planned and "
-        f"validated; beam: {'yes' if beam_ok else 'no'}.**",
+        f"validated; beam: {'yes' if beam_ok else 'no'}.** Planned, validated, passed by "
+        "the checkers and held on every step, per setting: " + "; ".join(totals) + ".",
         "",
         "## Reasons in full",
         "",

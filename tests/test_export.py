@@ -146,7 +146,8 @@ def test_urscript_has_the_plans_tool_and_handover_events(
         ]
         assert tools == expected
         # No arm lets go of the assembly before the other holds it: every release
-        # waits on a hand-over first; every hold is signalled at once.
+        # waits on a hand-over first; every hold is signalled at once, but for a
+        # part the arm lets go of at once (the other arm holding the assembly).
         calls = [
             (n, a[0] if a else "")
             for n, a in prog.main
@@ -156,7 +157,9 @@ def test_urscript_has_the_plans_tool_and_handover_events(
             if name == "textmsg" and arg.startswith("release "):
                 assert calls[i - 1][0] == "handover_wait", (arm, arg)
             if name == "textmsg" and arg.startswith("hold "):
-                assert calls[i + 1][0] == "handover_signal", (arm, arg)
+                nxt = [a for n, a in calls[i + 1 : i + 3] if n == "textmsg"]
+                let_go = bool(nxt) and nxt[0].startswith("release " + arg.split()[1] + " ")
+                assert let_go or calls[i + 1][0] == "handover_signal", (arm, arg)
         holds = [
             e for e in plan_data["events"] if e["arm"] == arm and e["kind"] in ("hold", "release")
         ]

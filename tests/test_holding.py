@@ -5,6 +5,9 @@ only when every pair of tools on offer is proven impossible."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from checkers.two_arm import check_two_arm_plan
@@ -15,14 +18,17 @@ from furniplan.assembly.graspable import workcell_for
 from furniplan.assembly.outcome import Failure, Status
 from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.assembly.problem import Problem
-from furniplan.assembly.steadiness import steady
+from furniplan.assembly.steadiness import confirm_steady, steady, step_stage
 from furniplan.assembly.tool_choice import ToolPair, plan_tool_pairs
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.deadline import Termination
 from furniplan.geometry.contacts import analyse_contacts
+from furniplan.io.plan_json import plan_from_dict, plan_to_dict
+from furniplan.plan import Plan
 from furniplan.robot.tool import VacuumTool
 from furniplan.sequence.planner import plan_disassembly
+from furniplan.sim.steady import stage_simulation
 
 # A base plate with two bars on it: the 20 mm cup picks the 40 mm bars up, the 60 mm cup
 # (which needs a flat disc 66 mm across) only the plate.
@@ -44,13 +50,30 @@ def _planned(folder, config: PlanConfig):
 def test_an_arm_that_picks_no_bar_holds_while_the_other_places_them(tmp_path):
     folder = write_stl_folder(tmp_path / "bars", PLATE_AND_BARS)
     config = PlanConfig(tools=(("A", "suction:20"), ("B", "suction:60")), timeout_s=600.0)
-    _, plan = _planned(folder, config)
+    assembly, plan = _planned(folder, config)
     by_part = {st.part: st for st in plan.steps}
     assert by_part["bar_a"].arm == by_part["bar_b"].arm == "A"
     # Arm B places nothing it cannot pick, yet holds every step after the first.
     for st in plan.steps[1:]:
         assert st.hold_arm == "B" and st.held_part in [s.part for s in plan.steps[: st.index]]
     assert plan.stats["holds_taken"] >= 1
+    back = plan_from_dict(json.loads(json.dumps(plan_to_dict(plan))))
+    assert [(s.hold_arm, s.held_part, s.unheld, s.fasten) for s in back.steps] == [
+        (s.hold_arm, s.held_part, s.unheld, s.fasten) for s in plan.steps
+    ]
+    # A simulator that saw the parts move turns each step left to statics into one that
+    # relies on fastening; the holds stay.
+    problem = _problem(assembly, plan, config)
+    moved = confirm_steady(problem, plan, lambda model, stage: "part 'bar_a' moves 3 mm")
+    assert isinstance(moved, Plan)
+    for a, b in zip(plan.steps[1:], moved.steps[1:], strict=True):
+        assert b.hold_arm == a.hold_arm and b.held_part == a.held_part
+        assert b.fasten == (a.fasten or "unfastened, in the simulator part 'bar_a' moves 3 mm")
+
+
+def _problem(assembly, plan, config: PlanConfig) -> Problem:
+    contacts = analyse_contacts(assembly, config.tolerances)
+    return Problem.build(assembly, contacts, plan.disassembly, workcell_for(config), config)
 
 
 def test_a_step_goes_unheld_only_with_the_proof_that_the_parts_stay_put(tmp_path):
@@ -69,13 +92,42 @@ def test_a_step_goes_unheld_only_with_the_proof_that_the_parts_stay_put(tmp_path
         assert "stay put without a holder" in st.unheld and "quasi-static" in st.unheld
     # The same check: a block with nothing under it (the plate taken away) falls, and
     # holding it keeps it still.
-    contacts = analyse_contacts(assembly, config.tolerances)
-    problem = Problem.build(assembly, contacts, plan.disassembly, workcell_for(config), config)
+    problem = _problem(assembly, plan, config)
     caches = PlanCaches()
     assert steady(problem, caches, ("plate", "block_a"), None, "block_b").stays
     alone = steady(problem, caches, ("block_a",), None, None)
     assert not alone.stays and alone.part == "block_a"
     assert steady(problem, caches, ("block_a",), "block_a", None).stays
+    # MuJoCo confirms each unheld step; had it seen a block move, the plan would be void.
+    simulate = stage_simulation(config)
+    assert isinstance(confirm_steady(problem, plan, simulate), Plan)
+    void = confirm_steady(problem, plan, lambda model, stage: "part 'block_a' moves 3 mm")
+    assert isinstance(void, Failure) and void.status is Status.BUDGET
+    assert "would go unheld, but in the simulator part 'block_a' moves 3 mm" in void.text
+    # The simulator's own answer: a block pushed on nothing falls.
+    stage = step_stage(problem.statics, plan.disassembly, ["block_a"], None, "block_b", 10.0)
+    assert "part 'block_a' moves" in simulate(problem.statics, stage)
+
+
+def test_validate_physics_finds_a_step_left_unheld_that_would_move():
+    from dataclasses import replace
+
+    from furniplan.pipeline import plan_path
+    from furniplan.sim import validate_plan
+
+    table = Path(__file__).resolve().parents[1] / "examples" / "table"
+    planned = plan_path(table, units="mm")
+    plan, assembly = planned.plan, planned.assembly
+    report = validate_plan(plan, assembly, physics=True)
+    assert report.ok and not report.unsteady, report.summary()
+    # A held step whose parts slide unfastened (the statics says so), claimed unheld: in
+    # MuJoCo the parts placed move under its insertion push.
+    k = next(st.index for st in plan.steps if st.fasten)
+    bare = replace(plan.steps[k], hold_arm=None, held_part=None, unheld="claimed", fasten="")
+    steps = (*plan.steps[:k], bare, *plan.steps[k + 1 :])
+    report = validate_plan(replace(plan, steps=steps), assembly, physics=True)
+    assert not report.ok
+    assert len(report.unsteady) == 1 and report.unsteady[0].startswith(f"step {k + 1} ")
 
 
 def _fails(status: Status, why: str) -> Failure:
@@ -98,8 +150,6 @@ def test_auto_tools_are_no_plan_possible_only_when_every_pair_is_proven():
 
 
 def test_the_shipped_bookshelf_is_held_on_every_step_after_the_first():
-    from pathlib import Path
-
     folder = Path(__file__).resolve().parents[1] / "examples" / "bookshelf"
     assembly = load_assembly(folder, units="mm")
     config = PlanConfig(timeout_s=900.0)
@@ -109,6 +159,8 @@ def test_the_shipped_bookshelf_is_held_on_every_step_after_the_first():
     for st in plan.steps[1:]:
         assert st.hold_arm is not None or st.unheld, st
     assert plan.tool_choice is not None
+    back = plan_from_dict(json.loads(json.dumps(plan_to_dict(plan))))
+    assert back.tool_choice == plan.tool_choice
     assert np.isfinite(plan.duration_s)
 
 

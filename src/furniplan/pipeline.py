@@ -59,19 +59,22 @@ def plan_arms(
 
     With ``orientation="auto"`` and no staging file, when the arms find no plan
     in the sequence's resting pose, the next resting pose with a disassembly is
-    tried, within ``config.timeout_s`` in all (``orchestrator.plan_poses``).
+    tried, within ``config.timeout_s`` in all (``orchestrator.plan_poses``). The steps
+    a plan leaves to statics are confirmed in MuJoCo (``sim.steady``).
     """
     from furniplan.assembly.graspable import check_graspable, workcell_for
     from furniplan.assembly.orchestrator import ArmRequest, plan_poses
     from furniplan.assembly.outcome import error_of
     from furniplan.assembly.staging_file import load_staging
     from furniplan.assembly.tool_choice import plan_with_tools
+    from furniplan.sim.steady import stage_simulation
 
     staged = None if staging is None else load_staging(staging, assembly)
     termination = Termination.within(config.timeout_s)
     if cover is None:
         cover = check_graspable(assembly, config)
-    request = ArmRequest(assembly, contacts, config, workcell_for(config), staged)
+    simulate = stage_simulation(config)
+    request = ArmRequest(assembly, contacts, config, workcell_for(config), staged, simulate)
     out = plan_with_tools(request, sequence, termination, cover, plan_poses)
     if isinstance(out, Plan):
         return out

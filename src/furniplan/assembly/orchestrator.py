@@ -60,6 +60,7 @@ from furniplan.assembly.outcome import Failure, Status, failure_of, out_of_work,
 from furniplan.assembly.plan_record import planned
 from furniplan.assembly.problem import Problem
 from furniplan.assembly.reach import check_grasp_reach, check_part_distance
+from furniplan.assembly.steadiness import SimulateStage, confirm_steady
 from furniplan.assembly.step_cache import StepCache
 from furniplan.config import PlanConfig
 from furniplan.deadline import Termination
@@ -80,13 +81,16 @@ MAX_ORDERS_SHOWN = 3
 class ArmRequest:
     """What to plan the arms for: the assembly as given (not yet turned), its contact
     graph (None: analysed when needed), the options, the cell, and the staged poses
-    given by the user (part → (4, 4) ``T_world_part``; None: staged by the planner)."""
+    given by the user (part → (4, 4) ``T_world_part``; None: staged by the planner);
+    ``simulate``: the simulator that confirms the steps a plan leaves to statics
+    (``steadiness.confirm_steady``; None: the quasi-static screen alone)."""
 
     assembly: Assembly
     contacts: ContactGraph | None
     config: PlanConfig
     workcell: Workcell
     staging: Mapping[str, NDArray[np.float64]] | None = None
+    simulate: SimulateStage | None = None
 
 
 @phase_clock.timed("arms")
@@ -244,7 +248,10 @@ def plan_attempts(
         "planning_time_s": time.perf_counter() - progress.started_s,
         "orders_failed": float(progress.orders_failed),
     }
-    return planned(motion, steps, events, stats)
+    plan = planned(motion, steps, events, stats)
+    if request.simulate is None:
+        return plan
+    return confirm_steady(motion.problem, plan, request.simulate)
 
 
 def _attempts(

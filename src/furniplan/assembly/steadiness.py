@@ -2,25 +2,34 @@
 push, with the part a holding arm grips fixed (or none), at the plan's friction.
 
 The quick quasi-static screen of ``furniplan.statics`` decides while planning; the
-chosen steps are confirmed once in MuJoCo on the final plan (``confirm.py``).
+steps of the final plan that rely on it are confirmed once in a simulator
+(``confirm_steady``, given ``sim.steady.stage_simulation``), and ``validate --physics``
+asks it again.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.assembly.caches import PlanCaches
+from furniplan.assembly.outcome import Failure, Status
 from furniplan.assembly.problem import Problem
-from furniplan.statics import Stage, Verdict, check_stage, insertion_push
+from furniplan.plan import Plan, Step
+from furniplan.sequence.plan import DisassemblyPlan
+from furniplan.statics import Stage, StaticModel, Verdict, check_stage, insertion_push
+
+SimulateStage = Callable[[StaticModel, Stage], str]
+"""A simulator's answer for a stage: "" when every part stays put, else which moved."""
 
 
-def push_direction(problem: Problem, part: str) -> NDArray[np.float64] | None:
+def push_direction(sequence: DisassemblyPlan, part: str) -> NDArray[np.float64] | None:
     """(3,) unit vector: the last direction part ``part`` moves in along its finishing
     path, into the assembly; None when its path ends without moving."""
-    path = problem.sequence.finishing_path(part)
+    path = sequence.finishing_path(part)
     for k in range(len(path) - 1, 0, -1):
         d = path[k][:3, 3] - path[k - 1][:3, 3]
         norm = float(np.linalg.norm(d))
@@ -43,12 +52,53 @@ def steady(
     key = (present, fixed, inserted)
     known = caches.steady.get(key)
     if known is None:
-        loads: tuple = ()
-        direction = None if inserted is None else push_direction(problem, inserted)
-        if inserted is not None and direction is not None:
-            loads = insertion_push(
-                problem.statics, inserted, present, direction, problem.config.insert_push_n
-            )
-        stage = Stage(present, fixed & present, tuple(ld for ld in loads if ld.part in present))
+        stage = step_stage(problem.statics, problem.sequence, present, held, inserted,
+                           problem.config.insert_push_n)  # fmt: skip
         known = caches.steady[key] = check_stage(problem.statics, stage, problem.config.friction)
     return known
+
+
+def step_stage(
+    model: StaticModel,
+    sequence: DisassemblyPlan,
+    placed: Iterable[str],
+    held: str | None,
+    inserted: str | None,
+    push_n: float,
+) -> Stage:
+    """The stage of a step: the parts ``placed``, part ``held`` fixed (None: none), and
+    the push of ``push_n`` newtons of part ``inserted`` (None: none) along its finishing
+    path on the parts it meets."""
+    present = frozenset(placed)
+    direction = None if inserted is None else push_direction(sequence, inserted)
+    loads: tuple = ()
+    if inserted is not None and direction is not None:
+        loads = insertion_push(model, inserted, present, direction, push_n)
+    fixed = frozenset() if held is None else frozenset({held}) & present
+    return Stage(present, fixed, tuple(ld for ld in loads if ld.part in present))
+
+
+def relies_on_steadiness(plan: Plan) -> list[Step]:
+    """The steps whose plan says the parts placed stay put as they are: unheld after the
+    first, or held with no note that they rely on fastening."""
+    return [st for st in plan.steps[1:] if st.hold_arm is None or not st.fasten]
+
+
+def confirm_steady(problem: Problem, plan: Plan, simulate: SimulateStage) -> Plan | Failure:
+    """``plan`` with each step that relies on the quasi-static screen confirmed by
+    ``simulate``: a held step whose parts move there is noted as relying on fastening;
+    an unheld one voids the plan (not a proof: the holds tried were a sample)."""
+    steps = list(plan.steps)
+    for st in relies_on_steadiness(plan):
+        placed = [s.part for s in plan.steps[: st.index]]
+        stage = step_stage(problem.statics, problem.sequence, placed, st.held_part, st.part,
+                           problem.config.insert_push_n)  # fmt: skip
+        moved = simulate(problem.statics, stage)
+        if not moved:
+            continue
+        if st.hold_arm is None:
+            text = (f"step {st.index + 1} ({st.part!r}) would go unheld, but in the "
+                    f"simulator {moved}")  # fmt: skip
+            return Failure(Status.BUDGET, text, text, part=st.part, step=st.index)
+        steps[st.index] = replace(st, fasten=f"unfastened, in the simulator {moved}")
+    return replace(plan, steps=tuple(steps))

@@ -77,7 +77,7 @@ def plan_tool_pairs(
     before failed. The failure when none has: proven only when every pair was."""
     tried: list[tuple[str, Failure]] = []
     for pair in pairs:
-        if termination.passed():
+        if tried and termination.passed():  # the first pair reports its own deadline
             tried.append((pair.specs, failure_of(termination.timeout(_tried(tried)))))
             break
         if pair.uncovered:

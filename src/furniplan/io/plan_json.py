@@ -138,7 +138,7 @@ def _grasp_dict(g: Grasp) -> dict[str, Any]:
     return {"T_part_tcp": g.T_part_tcp.tolist(), "face": g.face_index, "width_m": g.width_m}
 
 
-_UNRECORDED = "not recorded: the plan file predates the records of holds"
+_UNRECORDED = "not recorded: plan files before format 2.2 did not say"
 
 
 def _held_then(d: dict[str, Any], step: dict[str, Any]) -> str | None:
@@ -286,7 +286,7 @@ def plan_id(plan: Plan, assembly: Assembly | None = None) -> str:
 
 
 def plan_from_dict(d: dict[str, Any]) -> Plan:
-    """The plan of a 2.1 dict, or of a 2.0 or 1.x one (its part frames turned into the
+    """The plan of a 2.2 dict, or of a 2.1, 2.0 or 1.x one (its part frames turned into the
     body frames, ``plan_versions``; a 1.x plan's one suction tool on every arm)."""
     d = in_body_frames(d)
     tool = d["workcell"].get("tool", {})

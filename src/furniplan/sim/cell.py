@@ -59,7 +59,7 @@ class Cell:
             prev = [i for i, g in enumerate(holds[:k]) if g.part == h.part]
             T_tcp = self._tcp_at(h.arm, h.start_s)
             if prev:
-                T_part = self.released[prev[-1]]
+                T_part = self._part_at(prev[-1], holds, h.start_s)
                 grasp = invert(T_part) @ T_tcp
                 rec = self.tools.get(h.arm, {})
                 if rec.get("kind") == "parallel":
@@ -77,6 +77,14 @@ class Cell:
             self.grasps.append(grasp)
             self.released.append(self._tcp_at(h.arm, h.end_s) @ invert(grasp))
         self._hold_index = {id(h): k for k, h in enumerate(holds)}
+
+    def _part_at(self, k: int, holds: tuple, t: float) -> NDArray[np.float64]:
+        """Where hold ``k`` (made before) leaves its part at time ``t``: in its grip while
+        it lasts (a hold handed over at the part's final pose), else where it let go."""
+        h = holds[k]
+        if t < h.end_s:
+            return self._tcp_at(h.arm, t) @ invert(self.grasps[k])
+        return self.released[k]
 
     def _jaws_error(
         self, h, mesh: trimesh.Trimesh, grasp: NDArray[np.float64]

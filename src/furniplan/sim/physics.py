@@ -29,6 +29,7 @@ def check_stability(
     touching: set[tuple[str, str]],
     *,
     fastened: bool = False,
+    fastened_from: int | None = None,
     window_s: float = 0.5,
     position_tol_m: float = 5e-3,
     rotation_tol_deg: float = 2.0,
@@ -37,7 +38,7 @@ def check_stability(
     """Parts that move more than the tolerances in the window after each step.
 
     touching: pairs of part names in contact in the finished assembly (welded
-        together when ``fastened``).
+        together when ``fastened``, or in the states from step ``fastened_from`` on).
     jaw_width: (arm, time) → the pads apart of an arm's parallel jaws while it holds a
         part (``Timeline.jaw_width``); an idle arm's jaws stand open.
     """
@@ -47,7 +48,7 @@ def check_stability(
         if not names:
             continue
         welds = [Weld(("part", p), ("tool", arm)) for p, arm in state.held.items() if p in names]
-        if fastened:
+        if fastened or (fastened_from is not None and state.step >= fastened_from):
             welds += [
                 Weld(("part", a), ("part", b))
                 for a in names

@@ -107,9 +107,12 @@ class ValidationReport:
     """The outcome of ``validate_plan``.
 
     ok: no collision, no limit violation, every pose within tolerance and (when
-        the physics check ran) nothing moved under gravity.
+        the physics check ran) nothing moved under gravity, nor under a push the plan
+        leaves to statics.
     collisions, pose_errors (final and pick poses), limit_violations, unstable:
-        the findings; errors: what makes the plan unreadable or incomplete (a
+        the findings; unsteady: the steps the plan says stay put unfastened (unheld, or
+        held with no fastening note) whose parts move under the insertion push;
+        errors: what makes the plan unreadable or incomplete (a
         part never placed, overlapping segments); notes: remarks that do not
         fail the plan (non-convex parts, ...).
     replay_time_s: wall time of the kinematic replay; physics_time_s of the
@@ -126,6 +129,7 @@ class ValidationReport:
     physics_time_s: float = 0.0
     samples: int = 0
     errors: tuple[str, ...] = ()
+    unsteady: tuple[str, ...] = ()
 
     def summary(self) -> str:
         """A few lines for a terminal."""
@@ -138,6 +142,7 @@ class ValidationReport:
             f"limit violations: {len(self.limit_violations)}, unstable: {len(self.unstable)}",
         ]
         lines.extend(f"  - error: {e}" for e in self.errors)
+        lines.extend(f"  - not steady: {u}" for u in self.unsteady)
         for item in (*self.collisions, *bad_poses, *self.limit_violations, *self.unstable):
             lines.append(f"  - {item}")
         lines.extend(f"  note: {n}" for n in self.notes)

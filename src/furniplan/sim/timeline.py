@@ -88,15 +88,27 @@ class Timeline:
             if current is not None:
                 holds.append(current)
         holds.sort(key=lambda h: h.start_s)
+        home = self._home_s()
         by_part: dict[str, Hold] = {}
         for h in holds:
             prev = by_part.get(h.part)
-            if prev is not None and h.start_s < prev.end_s:
+            # Two arms grip a part at once only to hand the hold over, once it is home.
+            if prev is not None and h.start_s < prev.end_s and h.start_s < home[h.part] - 1e-9:
                 self.problems.append(
-                    f"part {h.part!r} is held by arm {prev.arm} and arm {h.arm} at once"
+                    f"part {h.part!r} is held by arm {prev.arm} and arm {h.arm} at once "
+                    "before it is home"
                 )
             by_part[h.part] = h
         return tuple(holds)
+
+    def _home_s(self) -> dict[str, float]:
+        """Part → when its placing arm's last insert motion ends (its step's end when it
+        has none)."""
+        home = {}
+        for step in self.plan.steps:
+            ends = [s.end_s for s in step.segments if s.arm == step.arm and s.kind == "insert"]
+            home[step.part] = max(ends, default=step.end_s)
+        return home
 
     def q(self, arm: str, t: float) -> NDArray[np.float64]:
         """(6,) joint angles of ``arm`` at time ``t``."""

@@ -8,6 +8,7 @@ from functools import partial
 import trimesh
 
 from furniplan import deadline
+from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
 from furniplan.sim.arms import ur_geometry
@@ -16,6 +17,7 @@ from furniplan.sim.convex import approximate_pieces, convex_pieces
 from furniplan.sim.physics import check_stability
 from furniplan.sim.replay import replay, touching_parts
 from furniplan.sim.report import Collision, Drift, ValidationReport
+from furniplan.sim.steady import unsteady_steps
 from furniplan.sim.timeline import Timeline
 
 
@@ -45,7 +47,11 @@ def validate_plan(
 
     tolerance_m: deepest allowed penetration, and largest final position error.
     physics: also check, under gravity, that each partial assembly stands for
-        ``window_s`` after its step; ``fastened`` welds placed parts together.
+        ``window_s`` after its step (``fastened`` welds placed parts together; they
+        are welded anyway from the step before the first the plan says relies on
+        fastening), and
+        that each step the plan leaves to statics stays put under its insertion push
+        (``sim.steady``).
     """
     notes: list[str] = []
     if plan.status != "planned" or not plan.steps:
@@ -80,6 +86,7 @@ def validate_plan(
     notes.extend(checked.notes)
     replay_time = time.perf_counter() - t0
     unstable: tuple[Drift, ...] = ()
+    unsteady: tuple[str, ...] = ()
     physics_time = 0.0
     if physics:
         deadline.check("the replay; not yet the stability check")
@@ -92,15 +99,18 @@ def validate_plan(
             pieces,
             pairs,
             fastened=fastened,
+            fastened_from=_fastened_from(plan),
             window_s=window_s,
             jaw_width=Timeline(plan).jaw_width,
         )
+        unsteady = tuple(unsteady_steps(plan, assembly, PlanConfig()))
         physics_time = time.perf_counter() - t1
     ok = not (
         checked.collisions
         or result.limit_violations
         or result.problems
         or unstable
+        or unsteady
         or any(not p.ok for p in result.pose_errors)
     )
     return ValidationReport(
@@ -111,10 +121,18 @@ def validate_plan(
         notes=tuple(notes),
         replay_time_s=replay_time,
         unstable=unstable,
+        unsteady=unsteady,
         physics_time_s=physics_time,
         samples=result.samples,
         errors=result.problems,
     )
+
+
+def _fastened_from(plan: Plan) -> int | None:
+    """The first step whose state the plan leaves to fastening: the one before its first
+    step that relies on the parts placed being fastened (they are fastened once home)."""
+    first = next((st.index for st in plan.steps if st.fasten), None)
+    return None if first is None else max(0, first - 1)
 
 
 def _nothing_to_replay(plan: Plan) -> ValidationReport:

@@ -128,11 +128,32 @@ def handovers(plan: Plan) -> tuple[Handover, ...]:
                         )
                     )
                     pending = None
+    out += _releases_after_holds(plan, {h.wait_at for h in out})
     out[1:] = sorted(out[1:], key=lambda h: (h.signal_at, h.wait_at))
     return tuple(
         Handover(i, h.signaller, h.waiter, h.milestone, h.action, h.signal_at, h.wait_at)
         for i, h in enumerate(out)
     )
+
+
+def _releases_after_holds(plan: Plan, waits: set[Key]) -> list[Handover]:
+    """A hand-over for each release that follows the other arm's hold by some time: the
+    holder grips a placed part before the placing arm lets go, and on the cell that
+    order must not rest on the two clocks agreeing (releases already waiting at their
+    instant aside)."""
+    out = []
+    for i, e in enumerate(plan.events):
+        wait = Key(e.time_s, i, 0)
+        if e.kind != "release" or wait in waits:
+            continue
+        holds = [(j, h) for j, h in enumerate(plan.events[:i])
+                 if h.kind == "hold" and h.arm != e.arm and h.time_s < e.time_s]  # fmt: skip
+        if holds:
+            j, h = holds[-1]
+            signal = Key(h.time_s, j, 2)
+            labels = f"{h.arm} hold {h.part}", f"{e.arm} release {e.part}"
+            out.append(Handover(0, h.arm, e.arm, *labels, signal, wait))
+    return out
 
 
 def check_rendezvous(order: dict[str, list[int]], found: tuple[Handover, ...]) -> None:
