@@ -294,13 +294,10 @@ def _held(rec: dict[str, Any]) -> str:
     return text + (f" ({choice['chosen']})" if choice else "")
 
 
-def fully_held(rec: dict[str, Any]) -> bool:
-    """Planned, validated, passed the checker, and an arm holds every step after the
-    first."""
-    s = rec["plan"]["summary"] or {}
-    steps = s.get("steps") or []
-    return (validated(rec) and bool(rec["check"].get("ok"))
-            and s.get("held_steps", 0) == len(steps) - 1)  # fmt: skip
+def checked(rec: dict[str, Any]) -> bool:
+    """Planned, validated and passed by the checkers (which ask of every step after the
+    first a holder, or the proof that it needs none)."""
+    return validated(rec) and bool(rec["check"].get("ok"))
 
 
 def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: float) -> str:
@@ -359,12 +356,13 @@ def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: f
     totals = []
     for k in keys:
         recs = [by[(c["name"], k)] for c in ikea if (c["name"], k) in by]
-        totals.append(f"{SETTINGS[k][0]}: {sum(fully_held(r) for r in recs)} of {len(recs)}")
+        totals.append(f"{SETTINGS[k][0]}: {sum(checked(r) for r in recs)} of {len(recs)}")
     lines += [
         "",
         f"**With the best setting per model: {n_ikea} of {len(ikea)} IKEA models planned and "
-        f"validated; beam: {'yes' if beam_ok else 'no'}.** Planned, validated, passed by "
-        "the checkers and held on every step, per setting: " + "; ".join(totals) + ".",
+        f"validated; beam: {'yes' if beam_ok else 'no'}.** Planned, validated and passed by "
+        "the checkers (every step after the first held, or unheld with its proof), per "
+        "setting: " + "; ".join(totals) + ".",
         "",
         "## Reasons in full",
         "",
@@ -387,6 +385,8 @@ def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: f
                     notes.append(f"- **{title}** (planned): " + " — ".join(extra))
         if notes:
             lines += [f"### {c['name']}", "", *notes, ""]
+    intro = "Wall seconds per phase of each cell's plan command, and of its validation:"
+    lines += ["## Where the time went", "", intro, "", "```", split_table(records), "```", ""]
     DOC.parent.mkdir(parents=True, exist_ok=True)
     DOC.write_text("\n".join(lines))
     return "\n".join(lines)
