@@ -78,10 +78,24 @@ def step_stage(
     return Stage(present, fixed, tuple(ld for ld in loads if ld.part in present))
 
 
-def relies_on_steadiness(plan: Plan) -> list[Step]:
-    """The steps whose plan says the parts placed stay put as they are: unheld after the
-    first, or held with no note that they rely on fastening."""
-    return [st for st in plan.steps[1:] if st.hold_arm is None or not st.fasten]
+def simulated_moves(
+    model: StaticModel, plan: Plan, push_n: float, simulate: SimulateStage
+) -> list[tuple[Step, str]]:
+    """Each step whose plan says the parts placed stay put as they are (unheld after the
+    first, or held with no note that they rely on fastening) and moves in ``simulate``
+    (the insertion pushing with ``push_n`` newtons), with what moved."""
+    if plan.disassembly is None:
+        return []
+    out = []
+    for st in plan.steps[1:]:
+        if st.hold_arm is not None and st.fasten:
+            continue
+        placed = [s.part for s in plan.steps[: st.index]]
+        stage = step_stage(model, plan.disassembly, placed, st.held_part, st.part, push_n)
+        moved = simulate(model, stage)
+        if moved:
+            out.append((st, moved))
+    return out
 
 
 def confirm_steady(problem: Problem, plan: Plan, simulate: SimulateStage) -> Plan | Failure:
@@ -89,13 +103,8 @@ def confirm_steady(problem: Problem, plan: Plan, simulate: SimulateStage) -> Pla
     ``simulate``: a held step whose parts move there is noted as relying on fastening;
     an unheld one voids the plan (not a proof: the holds tried were a sample)."""
     steps = list(plan.steps)
-    for st in relies_on_steadiness(plan):
-        placed = [s.part for s in plan.steps[: st.index]]
-        stage = step_stage(problem.statics, problem.sequence, placed, st.held_part, st.part,
-                           problem.config.insert_push_n)  # fmt: skip
-        moved = simulate(problem.statics, stage)
-        if not moved:
-            continue
+    for st, moved in simulated_moves(problem.statics, plan, problem.config.insert_push_n,
+                                     simulate):  # fmt: skip
         if st.hold_arm is None:
             text = (f"step {st.index + 1} ({st.part!r}) would go unheld, but in the "
                     f"simulator {moved}")  # fmt: skip

@@ -8,7 +8,7 @@ from collections.abc import Mapping
 
 import trimesh
 
-from furniplan.assembly.steadiness import SimulateStage, relies_on_steadiness, step_stage
+from furniplan.assembly.steadiness import SimulateStage, simulated_moves
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
@@ -45,17 +45,11 @@ def unsteady_steps(plan: Plan, assembly: Assembly, config: PlanConfig) -> list[s
     """What ``validate --physics`` reports of the steps the plan leaves to statics:
     one line per such step whose parts move in the simulator (``assembly`` in the
     plan's world)."""
-    if plan.disassembly is None:
-        return []
     model = static_model(assembly, config)
-    simulate = stage_simulation(config)
-    out = []
-    for st in relies_on_steadiness(plan):
-        placed = [s.part for s in plan.steps[: st.index]]
-        stage = step_stage(model, plan.disassembly, placed, st.held_part, st.part,
-                           config.insert_push_n)  # fmt: skip
-        moved = simulate(model, stage)
-        if moved:
-            how = f"held by arm {st.hold_arm} at {st.held_part!r}" if st.hold_arm else "unheld"
-            out.append(f"step {st.index + 1} ({st.part!r}, {how}): {moved}")
-    return out
+    moves = simulated_moves(model, plan, config.insert_push_n, stage_simulation(config))
+    return [
+        f"step {st.index + 1} ({st.part!r}, "
+        + (f"held by arm {st.hold_arm} at {st.held_part!r}" if st.hold_arm else "unheld")
+        + f"): {moved}"
+        for st, moved in moves
+    ]
