@@ -36,9 +36,10 @@ PARTS = (
     ("bench_bjoderna_0208", "0_part0"),
     ("tvunit_lack_0829", "1_part1"),
     ("table_liden_0920", "2_part2"),
-    ("shelf_lillagen_0927", "2_part2"),  # a panel: many rounds of pairs
     ("cabinet_akurum_0011", "0_part0"),
 )
+# shelf_lillagen_0927's panel 2_part2 (many rounds of pairs) was a case too; its small
+# holes are now closed at load, so the file's record of it is of another mesh.
 TOOLS = {"2f85": ROBOTIQ_2F85, "2f140": ROBOTIQ_2F140}
 SCENES = ("alone", "assembled", "half")
 

@@ -19,7 +19,7 @@ from furniplan.assembly.outcome import Failure, Status
 from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.assembly.problem import Problem
 from furniplan.assembly.steadiness import confirm_steady, steady, step_stage
-from furniplan.assembly.tool_choice import ToolPair, plan_tool_pairs
+from furniplan.assembly.tool_choice import PAIR_BUDGETS, ToolPair, plan_tool_pairs
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.deadline import Termination
@@ -142,11 +142,35 @@ def test_auto_tools_are_no_plan_possible_only_when_every_pair_is_proven():
     out = plan_tool_pairs(pairs, None, lambda tools, t: next(proven), term)  # type: ignore[arg-type]
     assert isinstance(out, Failure) and out.status is Status.IMPOSSIBLE
     assert "no order" in out.text and "no reach" in out.text
-    # One pair ended for its work budget: not a proof, exit 3.
-    mixed = iter([_fails(Status.IMPOSSIBLE, "no order"), _fails(Status.BUDGET, "checks")])
-    out = plan_tool_pairs(pairs, None, lambda tools, t: next(mixed), term)  # type: ignore[arg-type]
+    # One pair ended for its work budget, again with the larger one: not a proof, exit 3.
+    mixed = iter([_fails(Status.IMPOSSIBLE, "no order"), _fails(Status.BUDGET, "checks"),
+                  _fails(Status.BUDGET, "more checks")])  # fmt: skip
+    budgets = []
+
+    def plan_pair(tools, t):
+        budgets.append(t.budget_checks)
+        return next(mixed)
+
+    out = plan_tool_pairs(pairs, None, plan_pair, term)  # type: ignore[arg-type]
     assert isinstance(out, Failure) and out.status is Status.BUDGET
-    assert "not proven impossible" in out.text
+    assert "not proven impossible" in out.text and "more checks" in out.text
+    assert budgets == [PAIR_BUDGETS[0], PAIR_BUDGETS[0], PAIR_BUDGETS[1]]
+
+
+def test_a_pairs_work_counts_the_jaw_search_beside_the_validity_checks(tmp_path):
+    # The jaws' grasp search takes as much of a plan's time as its validity checks: a
+    # budget that counted checks alone would let a jaw pair run on unbounded.
+    from furniplan.assembly.arm_motion import JAW_FRAME_CHECKS, PlanStats
+    from furniplan.robot.antipodal import antipodal_candidates
+    from furniplan.robot.jaw_search import WORK
+    from furniplan.robot.tool import make_tool
+
+    assembly = load_assembly(write_stl_folder(tmp_path / "bars", PLATE_AND_BARS), units="m")
+    stats = PlanStats()
+    before = WORK.tested
+    assert antipodal_candidates(assembly.part("bar_a"), assembly, make_tool("2f85"), seed=7)
+    tried = WORK.tested - before
+    assert tried > 0 and stats.work() == JAW_FRAME_CHECKS * tried
 
 
 def test_the_shipped_bookshelf_is_held_on_every_step_after_the_first():

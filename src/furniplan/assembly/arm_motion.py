@@ -19,6 +19,7 @@ from furniplan.motion.joint_path import plan_joint_path, segment_free
 from furniplan.motion.ompl_query import seed_for
 from furniplan.motion.result import MotionResult
 from furniplan.robot.arm_collision import ArmCollisionModel
+from furniplan.robot.jaw_search import WORK as JAW_WORK
 from furniplan.robot.tool import ParallelJawTool
 
 FLOOR_SLACK_M = 1.0e-4
@@ -33,6 +34,11 @@ twice as coarsely (a point moving 2 * margin between checks stays within the mar
 one of them); the result is then verified at the fine step without margin."""
 
 
+JAW_FRAME_CHECKS = 10
+"""A grasp frame the jaw search tries costs about as much time as this many validity
+checks (its pads' rays and the tool's boxes against the part and its neighbours)."""
+
+
 @dataclass(eq=False)
 class PlanStats:
     """Counters and times per phase of one plan."""
@@ -45,6 +51,12 @@ class PlanStats:
     regrasps: int = 0
     holds_taken: int = 0
     time_s: dict[str, float] = field(default_factory=dict)
+    jaw_tested_at: int = field(default_factory=lambda: JAW_WORK.tested)
+
+    def work(self) -> int:
+        """The work done, in validity checks: those made, and the grasp frames the jaw
+        search tried meanwhile (``JAW_FRAME_CHECKS`` each)."""
+        return self.counters.checks + JAW_FRAME_CHECKS * (JAW_WORK.tested - self.jaw_tested_at)
 
     @contextmanager
     def timed(self, phase: str) -> Iterator[None]:

@@ -240,7 +240,7 @@ def plan_attempts(
         return failure_of(err)
     finally:
         if motion is not None:
-            termination.spent.checks += motion.stats.counters.checks
+            termination.spent.checks += motion.stats.work()
     if isinstance(out, Failure):
         return out
     steps, events = out
@@ -272,7 +272,7 @@ def _attempts(
         budget |= f.budget
         if termination.passed():
             return failure_of(termination.timeout(_failure_text(f, history)), reach="order")
-        if termination.over_budget(motion.stats.counters.checks):
+        if termination.over_budget(motion.stats.work()):
             return out_of_work(termination, _failure_text(f, history))
         if not next_choice(motion, run.caches, run.grasps, choices, f):
             never = run.grasps.held_in_no_order(f.part)

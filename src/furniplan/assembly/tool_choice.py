@@ -6,15 +6,18 @@ and tool. The pairs of tools (one per arm) are ranked by how well they cover the
 parts and the holds: first those that pick up every part, then those whose arms can
 hold more parts home in the finished assembly, where a holder has least room
 (``hold_reach.py``), then those where more parts can be placed by either arm (so the
-arms can alternate), then the offer's order. A pair that leaves a part to no tool is refused
-at once. The others are planned in turn, each within a budget of work counted in
-validity checks (``PAIR_BUDGET_CHECKS``), so the same input gives the same choice
-on a loaded machine; reach and floor clearance are checked by the planner, in each
-resting pose. "No Plan Possible" only when every pair is proven impossible.
+arms can alternate), then the offer's order. A pair that leaves a part to no tool is
+refused at once. The others are planned in turn, in rounds of growing budgets of work
+counted in validity checks and jaw grasp frames (``PAIR_BUDGETS``,
+``PlanStats.work``), so the same input gives the same choice on a loaded machine;
+reach and floor clearance are checked by the planner, in each resting pose. "No Plan
+Possible" only when every pair is proven impossible.
 """
 
 from __future__ import annotations
 
+import logging
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from itertools import product
@@ -29,9 +32,13 @@ from furniplan.plan import Plan, ToolChoice
 from furniplan.robot.tool import Tool
 from furniplan.sequence.plan import DisassemblyPlan
 
-PAIR_BUDGET_CHECKS = 1_500_000
-"""The work one pair of tools may take before the next is tried, in validity checks
-(a plan of the shipped bookshelf takes about 80 000)."""
+_LOG = logging.getLogger(__name__)
+
+PAIR_BUDGETS = (300_000, 1_500_000)
+"""The work a pair of tools may take, in validity checks, in each round: every pair
+gets the first budget before any gets the second (a plan of the shipped bookshelf
+takes about 70 000, of the IKEA models that plan 45 000 to 130 000), so a pair whose
+search is long does not take the time of the pairs after it."""
 
 
 @dataclass(frozen=True)
@@ -72,29 +79,55 @@ PlanPair = Callable[[Mapping[str, Tool], Termination], Plan | Failure]
 def plan_tool_pairs(
     pairs: Sequence[ToolPair], cover: Coverage, plan_pair: PlanPair, termination: Termination
 ) -> Plan | Failure:
-    """The plan of the first pair of ``pairs`` that has one, each within its work budget
-    and ``termination``'s deadline; the plan says which pair it took and why each one
-    before failed. The failure when none has: proven only when every pair was."""
-    tried: list[tuple[str, Failure]] = []
-    for pair in pairs:
-        if tried and termination.passed():  # the first pair reports its own deadline
-            tried.append((pair.specs, failure_of(termination.timeout(_tried(tried)))))
+    """The plan of the first pair of ``pairs`` that has one, in rounds of growing work
+    budgets (``PAIR_BUDGETS``: a round tries again only the pairs the last one cut for
+    its budget) within ``termination``'s deadline; the plan says which pair it took and
+    why each one before failed. The failure when none has: proven only when every pair
+    was."""
+    failed: dict[int, Failure] = {}  # pair index → its last failure, the latest last
+    for checks in PAIR_BUDGETS:
+        for k, pair in enumerate(pairs):
+            last = failed.get(k)
+            if last is not None and (last.status is not Status.BUDGET or pair.uncovered):
+                continue  # proven, or no tool picks a part up: no budget changes that
+            if failed and termination.passed():  # the first pair reports its own deadline
+                _record(failed, k, failure_of(termination.timeout(_tried(pairs, failed))))
+                return _none_planned(pairs, failed)
+            if pair.uncovered:
+                _record(failed, k, _uncovered(pair, cover))
+                continue
+            out = _plan_timed(plan_pair, pair, Termination(termination.at_s,
+                              termination.timeout_s, checks))  # fmt: skip
+            if isinstance(out, Plan):
+                return _with_choice(out, pair, pairs, failed)
+            _record(failed, k, out)
+            if out.status is Status.TIMEOUT:
+                return _none_planned(pairs, failed)  # the deadline: no time for the others
+        if all(f.status is not Status.BUDGET for f in failed.values()):
             break
-        if pair.uncovered:
-            tried.append((pair.specs, _uncovered(pair, cover)))
-            continue
-        budget = Termination(termination.at_s, termination.timeout_s, PAIR_BUDGET_CHECKS)
-        out = plan_pair(pair.tools, budget)
-        if isinstance(out, Plan):
-            return _with_choice(out, pair, tried)
-        tried.append((pair.specs, out))
-        if out.status is Status.TIMEOUT:
-            break  # the deadline: no time for the other pairs
-    return _none_planned(tried, len(pairs))
+    return _none_planned(pairs, failed)
 
 
-def _tried(tried: list[tuple[str, Failure]]) -> str:
-    return "; ".join(f"tools {specs}: {_brief(f.summary)}" for specs, f in tried)
+def _plan_timed(plan_pair: PlanPair, pair: ToolPair, budget: Termination) -> Plan | Failure:
+    started = time.perf_counter()
+    out = plan_pair(pair.tools, budget)
+    status = "planned" if isinstance(out, Plan) else out.status.value
+    _LOG.debug("tools %s, %d checks: %s in %.1f s", pair.specs, budget.budget_checks, status,
+               time.perf_counter() - started)  # fmt: skip
+    return out
+
+
+def _record(failed: dict[int, Failure], k: int, failure: Failure) -> None:
+    failed.pop(k, None)
+    failed[k] = failure
+
+
+def _listed(pairs: Sequence[ToolPair], failed: dict[int, Failure]) -> list[tuple[str, Failure]]:
+    return [(pairs[k].specs, f) for k, f in failed.items()]
+
+
+def _tried(pairs: Sequence[ToolPair], failed: dict[int, Failure]) -> str:
+    return "; ".join(f"tools {specs}: {_brief(f.summary)}" for specs, f in _listed(pairs, failed))
 
 
 def _brief(text: str, limit: int = 300) -> str:
@@ -112,14 +145,17 @@ def _uncovered(pair: ToolPair, cover: Coverage) -> Failure:
     return Failure(status, text, text, part=part)
 
 
-def _with_choice(plan: Plan, pair: ToolPair, tried: list[tuple[str, Failure]]) -> Plan:
-    rejected = tuple((specs, f.status.value, f.summary) for specs, f in tried)
+def _with_choice(
+    plan: Plan, pair: ToolPair, pairs: Sequence[ToolPair], failed: dict[int, Failure]
+) -> Plan:
+    rejected = tuple((specs, f.status.value, f.summary) for specs, f in _listed(pairs, failed))
     return replace(plan, tool_choice=ToolChoice(pair.specs, rejected))
 
 
-def _none_planned(tried: list[tuple[str, Failure]], n_pairs: int) -> Failure:
+def _none_planned(pairs: Sequence[ToolPair], failed: dict[int, Failure]) -> Failure:
     """No pair planned: a timeout when the deadline ended it, not proven when some pair
     ended for a budget, else proven for every pair."""
+    tried, n_pairs = _listed(pairs, failed), len(pairs)
     lines = "; ".join(f"{specs}: {_brief(f.summary)}" for specs, f in tried)
     last = tried[-1][1]
     if last.status is Status.TIMEOUT:

@@ -54,7 +54,7 @@ from furniplan.robot.jaw_clearance import Clearance
 from furniplan.robot.jaw_friction import Friction
 from furniplan.robot.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
 from furniplan.robot.jaw_pairs import has_opposite_faces
-from furniplan.robot.jaw_search import Intrinsic, JawReport, intrinsic_grasps
+from furniplan.robot.jaw_search import WORK, Intrinsic, JawReport, intrinsic_grasps
 from furniplan.robot.part_memo import IdMemo
 from furniplan.robot.tool import ParallelJawTool
 
@@ -242,6 +242,7 @@ def _place(
         k += 1
         deadline.check(f"antipodal grasps of {part.name!r}: {k} of {len(frames)} placed")
         hits = checker.blockers(tool, T, w)
+        WORK.tested += 1
         if hits:
             blocked |= hits
             continue

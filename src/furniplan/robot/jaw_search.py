@@ -48,6 +48,18 @@ _Kept = tuple[int, NDArray[np.float64], float, float, float]  # a pair's index, 
 
 
 @dataclass
+class SearchWork:
+    """Grasp frames the jaw search has tried, on the part alone or in place, in this
+    process: work a planner's budget counts beside its validity checks
+    (``PlanStats.work``), as it takes as much of the planner's time."""
+
+    tested: int = 0
+
+
+WORK = SearchWork()
+
+
+@dataclass
 class JawReport:
     """What the search found, for explanations (widths in metres)."""
 
@@ -203,6 +215,7 @@ class _PairRounds:
     ) -> str:  # fmt: skip
         """What keeps one grasp frame from working on the part alone ("" if nothing)."""
         self.rep.tried += 1
+        WORK.tested += 1
         deadline.check(f"antipodal grasps of {self.part.name!r}: {self.rep.tried} tried")
         if torque and not self.torque_ok(float(np.linalg.norm(cross3(-T[:3, 3], ax)))):
             return "friction"
