@@ -250,10 +250,17 @@ def test_the_round_legged_table_is_planned_by_a_cup_arm_and_a_jaw_arm():
 
 
 @pytest.mark.skipif(not AGNE.is_dir(), reason=f"{AGNE} is absent")
-def test_the_bent_rod_chair_is_planned_by_two_jaw_arms():
-    """Its ring and leg frames, 12.6 mm rods of 20 facets none level, lie flat and
-    are picked by the 2F-85's pad tips on the ridges between facets; MuJoCo replays
-    the rods as close approximate pieces where their hulls meet."""
+def test_the_bent_rod_chair_is_refused_by_two_jaw_arms_naming_the_fixture_it_needs():
+    """Its seat disc is too wide for the 2F-85 lying flat: the jaws pick it only stood on
+    its rim, where it tips at 4.9°, short of the 10° a staged part must stand (and the
+    leg frames only on their rod ends, at 1.4°). Refused before any search, with the
+    angle and the rack or fixture it needs, rather than staged balancing."""
+    from furniplan.pipeline import plan_path
+
     config = PlanConfig(tools=(("A", "2f85"), ("B", "2f85")), timeout_s=600.0)
-    plan = planned_and_checked(AGNE, config)
-    assert {s.part for s in plan.steps} == {"0_part0", "1_part1", "2_part2", "3_part3"}
+    with pytest.raises(BudgetExhausted) as err:
+        plan_path(AGNE, units="m", config=config)
+    text = str(err.value)
+    assert err.value.part == "0_part0"
+    assert re.search(r"only where it would balance, tipping at 4\.\d° at best", text), text
+    assert "(at least 10° needed)" in text and "needs a fixture or a rack" in text

@@ -403,8 +403,9 @@ def test_unreadable_staging_files(tmp_path, box_staged) -> None:
 
 
 def test_a_part_staged_too_high_for_the_arm_is_named_before_any_spot_is_tried() -> None:
-    # A 1.2 m post held on its top face would stand upright, its grasp point 1.2 m up.
-    post = trimesh.creation.box((0.08, 0.08, 1.2))
+    # A 1.2 m post held on its top face would stand upright, its grasp point 1.2 m up
+    # (25 cm square, so that it stands: tilted 12° before it falls).
+    post = trimesh.creation.box((0.25, 0.25, 1.2))
     post.apply_translation((0.0, 0.0, 0.6))
     asm = assembly_of("post", {"post": post})
     top = next(

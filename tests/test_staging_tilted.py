@@ -20,7 +20,7 @@ from fixtures_geometry import assembly_from_meshes, box_between
 
 from furniplan.assembly.graspable import check_graspable
 from furniplan.assembly.planner import plan_two_arm_assembly
-from furniplan.assembly.resting import LOW_TIP_DEG, _tool_points_part, support_of, tip_angle_deg
+from furniplan.assembly.resting import MIN_TIP_DEG, _tool_points_part, support_of, tip_angle_deg
 from furniplan.assembly.staging import resting_rotation
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.plan_options import plan_config
@@ -69,7 +69,7 @@ def test_the_ridged_rail_lies_on_a_slope_of_its_ridge_for_the_cup(frame) -> None
         inside = support_of(rail, R)
         height = -float((rail.mesh.vertices @ R.T)[:, 2].min())
         assert 0.001 <= inside < 0.005  # not 5 mm inside, yet low:
-        assert tip_angle_deg(inside, height) >= LOW_TIP_DEG
+        assert tip_angle_deg(inside, height) >= MIN_TIP_DEG
         lying = rail.mesh.vertices @ R.T
         cup = _tool_points_part(CUP, g) @ R.T
         assert cup[:, 2].min() - lying[:, 2].min() >= 0.003  # the cup's rim off the floor
@@ -89,9 +89,11 @@ def test_the_jaws_still_refuse_the_rail_lying_flat_with_numbers(frame) -> None:
 
 def test_a_cell_whose_tools_cannot_pick_the_rail_off_the_floor_refuses_at_once(frame) -> None:
     # The 2F-85 grips the rail and the 30 mm cup does not fit it: before any search,
-    # exit 3 (the jaw grasps are a sample) naming the part and why it cannot wait.
+    # exit 3 (the jaw grasps are a sample) naming the part and why it cannot wait: the
+    # jaws pick it only stood on its end, where it tips at 1.5°.
     config = plan_config({"tool": "A=suction,B=2f85"})
-    with pytest.raises(BudgetExhausted, match=r"2F-85 lets it wait on the floor") as err:
+    pattern = r"2F-85 picks it up from the floor only where it would balance, tipping at 1\.5°"
+    with pytest.raises(BudgetExhausted, match=pattern) as err:
         check_graspable(frame, config)
     assert err.value.part == "rail"
     check_graspable(frame, plan_config({"tool": "A=suction,B=2f85", "cup": 19}))
@@ -104,6 +106,8 @@ def test_the_ridged_rail_is_planned_with_a_19_mm_cup(frame) -> None:
     step = next(s for s in plan.steps if s.part == "rail")
     tool_z = step.T_world_staged[:3, :3] @ step.grasp.T_part_tcp[:3, 2]
     assert np.degrees(np.arccos(-tool_z[2])) > 5.0  # picked with the cup tilted
+    # Each staged part's tipping angle is recorded, none under the 10° it must stand.
+    assert all(s.staged_tip_deg is not None and s.staged_tip_deg >= 10.0 for s in plan.steps)
     result = check_two_arm_plan(plan, frame)
     assert result.ok, result.problems
 

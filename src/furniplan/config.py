@@ -5,6 +5,7 @@ All lengths are metres, all angles radians.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Literal, get_args
 
@@ -66,6 +67,11 @@ class Tolerances:
     open_shell_m:
         A part whose mesh stays open collides as a shell: its surface and the
         surface this far inwards, joined along the holes.
+    staged_tip_rad:
+        A part waiting on the floor must be tilted at least this far before it
+        falls (``assembly/resting.py``): 10°, so the floor's vibration or an arm
+        brushing past does not knock it over. A grasp that can pick the part only
+        from a pose tipping sooner is refused: the part needs a fixture or a rack.
     """
 
     contact_m: float = 1.0e-3
@@ -79,6 +85,7 @@ class Tolerances:
     placement_m: float = 2.0e-3
     open_hole_m: float = 0.03
     open_shell_m: float = 0.004
+    staged_tip_rad: float = math.radians(10.0)
 
 
 @dataclass(frozen=True)

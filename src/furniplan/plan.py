@@ -81,6 +81,8 @@ class Step:
     segments: the placing arm's motions in order (transit, approach, lift,
         carry, insert) and the other arm's (release, retract, hold).
     start_s, end_s: the step's time span.
+    staged_tip_deg: how far the staged part must be tilted before it falls
+        (``assembly/resting.py``); None in plans written before it was recorded.
     """
 
     index: int
@@ -95,6 +97,7 @@ class Step:
     held_part: str | None = None
     unheld: str = ""
     fasten: str = ""
+    staged_tip_deg: float | None = None
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,7 @@ staging of every part, asked once per (arms, grasps)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from functools import partial
 
@@ -44,6 +45,7 @@ def limits_for(problem: Problem, arm: str) -> StagingLimits:
         tip_below_tcp_m=below,
         jaws=tool if isinstance(tool, ParallelJawTool) else None,
         cup=tool if isinstance(tool, VacuumTool) else None,
+        min_tip_deg=math.degrees(problem.tol.staged_tip_rad),
     )
 
 

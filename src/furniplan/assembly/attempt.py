@@ -21,6 +21,7 @@ from furniplan.assembly.failures import PlacementFailed, StagingFailed, StepFail
 from furniplan.assembly.grasp_choice import GraspChoice
 from furniplan.assembly.next_arm import NextArm, next_arm_paths
 from furniplan.assembly.placement import place_part
+from furniplan.assembly.resting import rest_tip_deg
 from furniplan.assembly.step_cache import StepCache
 from furniplan.assembly.step_input import StepInput
 from furniplan.plan import Event, Step
@@ -101,7 +102,9 @@ def attempt(
         hold = res.hold
         steps.append(
             Step(i, name, arm, hold.arm, chosen[name], staged[name], res.segments, *res.span_s,
-                 held_part=hold.part, unheld=hold.reason, fasten=hold.fasten)
+                 held_part=hold.part, unheld=hold.reason, fasten=hold.fasten,
+                 staged_tip_deg=round(rest_tip_deg(problem.assembly.part(name),
+                                                   staged[name][:3, :3]), 3))
         )  # fmt: skip
         events += res.events
         states = res.states

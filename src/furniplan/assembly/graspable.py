@@ -19,12 +19,14 @@ exit 3 (the grasps tried are a sample).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from furniplan import phase_clock
+from furniplan.assembly.resting import NeedsFixture
 from furniplan.assembly.staging import resting_rotation
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
@@ -83,7 +85,7 @@ def pick_verdict(part: Part, tool: Tool, config: PlanConfig) -> PickVerdict:
     solo = Assembly(part.name, part.source, (alone,), np.eye(4), "m")
     found = tool_grasps(tool, alone, solo, present=(), seed=config.seed, friction=friction)
     if found:
-        why = _no_rest(tool, alone, found)
+        why = _no_rest(tool, alone, found, math.degrees(config.tolerances.staged_tip_rad))
         # The grasps tried are a sample of where it is held: not proven.
         return PickVerdict(not why, why)
     why, sure = no_tool_grasp_proof(tool, alone, solo, present=(), friction=friction)
@@ -128,19 +130,30 @@ def ungraspable(cover: Coverage) -> tuple[str, str, bool]:
     return "", "", False
 
 
-def _no_rest(tool: Tool, part: Part, grasps: tuple[GraspCandidate, ...]) -> str:
-    """Why the part can wait on the floor for none of ``tool``'s ``grasps``; "" when it
-    can for one."""
+def _no_rest(tool: Tool, part: Part, grasps: tuple[GraspCandidate, ...], min_tip_deg: float) -> str:
+    """Why the part can wait on the floor, standing, for none of ``tool``'s ``grasps``;
+    "" when it can for one."""
     jaws = tool if isinstance(tool, ParallelJawTool) else None
     cup = tool if isinstance(tool, VacuumTool) else None
     first = ""
+    balanced: list[NeedsFixture] = []
     for c in grasps:
         try:
-            resting_rotation(part, c.grasp, jaws=jaws, cup=cup)
+            resting_rotation(part, c.grasp, jaws=jaws, cup=cup, min_tip_deg=min_tip_deg)
         except NoPlanPossible as err:
             first = first or err.reason
+            if isinstance(err, NeedsFixture):
+                balanced.append(err)
             continue
         return ""
+    if balanced:
+        steadiest = max(balanced, key=lambda e: e.tip_deg)
+        return (
+            f"part {part.name!r}: the {tool.label} picks it up from the floor only where it "
+            f"would balance, tipping at {steadiest.tip_deg:.1f}° at best (at least "
+            f"{min_tip_deg:.0f}° needed) over its {len(grasps)} grasps: it needs a fixture "
+            f"or a rack to wait in; the steadiest: {steadiest.reason}"
+        )
     return (
         f"part {part.name!r}: none of the {len(grasps)} grasps of the {tool.label} lets it "
         f"wait on the floor to be picked up; the first: {first}"

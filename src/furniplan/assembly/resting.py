@@ -11,10 +11,18 @@ the angle between them, rather than balance on an edge to make the approach
 vertical; and a rail with a ridged back lies on a slope of the ridge, its flat
 face tilted up to the cup.
 
-A part lies stable when its centre of mass is ``margin_m`` inside its support,
-or, for a low part, ``LOW_MARGIN_M`` inside when it must also be tipped at
-least ``LOW_TIP_DEG`` before it falls: 2 mm is ample under a strip lying 5 mm
-high, while a bar stood on its end tips past a degree however far inside.
+A part stands when it must be tilted at least ``min_tip_deg`` (``Tolerances.
+staged_tip_rad``, 10°) before it falls: its tipping angle, atan(distance of the
+centre of mass's projection inside the nearest support edge / height of the
+centre of mass), counts the height that a margin alone ignores (a leg whose
+centre of mass is 412 mm up, 5 mm inside its foot, tips at 0.7°; a strip whose
+centre of mass is 5 mm up, 2 mm inside, at 22°). The centre of mass must also
+lie ``LOW_MARGIN_M`` inside, for the mesh's noise. Of the rests that stand, those
+``margin_m`` inside come first; among them the one whose approach is least tilted
+for how far it tips, so a part lies flat with its centre of mass low, as it would
+come to rest by itself. A grasp that can pick the part only from a pose that does
+not stand is refused with the angle and the note that it needs a fixture or a
+rack (``NeedsFixture``): never a balancing pose.
 
 The part frame's origin is its centre of mass (the volume centroid).
 """
@@ -35,9 +43,10 @@ from furniplan.robot.tool import ParallelJawTool, Tool
 
 # Points this close to the lowest point carry the part (real meshes are not flat).
 SUPPORT_TOL_M = 1.0e-3
-# A low part is stable this little inside its support if it tips only past this angle.
+# Least distance inside the support (meshes are not flat), and the default least
+# tipping angle (``Tolerances.staged_tip_rad``).
 LOW_MARGIN_M = 1.0e-3
-LOW_TIP_DEG = 10.0
+MIN_TIP_DEG = 10.0
 # The grasp axis counts as level when it leans at most this (sine of 15°): a round rod's
 # pairs lean a little; the fingers' height above the floor is checked on their corners.
 _LEVEL_SIN = 0.26
@@ -83,28 +92,45 @@ def tip_angle_deg(inside: float, height: float) -> float:
     return math.degrees(math.atan2(inside, max(height, 1e-9))) if inside > 0 else 0.0
 
 
-def stability(inside: float, height: float, margin_m: float) -> int:
-    """2: well inside its support (``margin_m``); 1: a low part stable by its tipping
-    angle (see module); 0: not stable."""
-    if inside >= margin_m:
-        return 2
-    return int(inside >= LOW_MARGIN_M and tip_angle_deg(inside, height) >= LOW_TIP_DEG)
+def rest_tip_deg(part: Part, R: NDArray[np.float64]) -> float:
+    """How far (degrees) ``part`` turned by ``R`` onto the floor must be tilted before
+    it falls (0 when it does not stand)."""
+    height = -float((part.mesh.vertices @ R.T)[:, 2].min())
+    return tip_angle_deg(support_of(part, R), height)
 
 
-def instability(inside: float, margin_m: float, height: float | None = None) -> str:
-    """Why a part whose centre of mass lies ``inside`` its support (``height`` above
-    the floor, when known) is not stable."""
-    need = f"at least {margin_m * 1e3:.0f} mm inside is needed"
+def stability(inside: float, height: float, margin_m: float, min_tip_deg: float) -> int:
+    """2: stands (tips past ``min_tip_deg``) well inside its support (``margin_m``);
+    1: stands, less far inside; 0: does not stand (see module)."""
+    if inside < LOW_MARGIN_M or tip_angle_deg(inside, height) < min_tip_deg:
+        return 0
+    return 2 if inside >= margin_m else 1
+
+
+def instability(inside: float, height: float, min_tip_deg: float) -> str:
+    """Why a part whose centre of mass lies ``inside`` its support, ``height`` above
+    the floor, does not stand."""
+    need = f"it must tilt at least {min_tip_deg:.0f}° before it falls"
     if inside == -math.inf:
-        return "it would balance on an edge or a corner"
+        return f"it would balance on an edge or a corner ({need})"
     if inside < 0:
         return f"its centre of mass is {-inside * 1e3:.0f} mm outside its support ({need})"
-    tips = "" if height is None else f" and it tips past {tip_angle_deg(inside, height):.0f}°"
-    if height is not None:
-        need += (
-            f", or {LOW_MARGIN_M * 1e3:.0f} mm for a part tilted {LOW_TIP_DEG:.0f}° before it tips"
-        )
-    return f"its centre of mass is only {inside * 1e3:.1f} mm inside its support{tips} ({need})"
+    return (
+        f"it tips at {tip_angle_deg(inside, height):.1f}°, its centre of mass "
+        f"{height * 1e3:.0f} mm high and {inside * 1e3:.1f} mm inside its support ({need})"
+    )
+
+
+class NeedsFixture(NoPlanPossible):
+    """The tool picks the part from the floor only from poses that do not stand:
+    ``tip_deg`` the steadiest one's tipping angle. The part needs a fixture or a rack."""
+
+    def __init__(self, reason: str, part: str, tip_deg: float) -> None:
+        self.tip_deg = tip_deg
+        super().__init__(reason, part=part)
+
+    def __reduce__(self) -> tuple[type[NeedsFixture], tuple[str, str, float]]:
+        return (NeedsFixture, (self.reason, self.part or "", self.tip_deg))
 
 
 @dataclass(frozen=True)
@@ -116,6 +142,7 @@ class _Rest:
     room_m: float  # lowest tool point above the floor
     cost: float  # the approach's tilt less the angle the part tips before it falls (degrees)
     stable: int  # ``stability``
+    tip_deg: float  # how far it tilts before it falls
 
 
 def tool_resting_rotation(
@@ -125,18 +152,20 @@ def tool_resting_rotation(
     *,
     margin_m: float = 0.005,
     clearance_m: float = 0.003,
+    min_tip_deg: float = MIN_TIP_DEG,
 ) -> NDArray[np.float64]:
     """(3, 3) rotation of the part frame laying ``part`` on the floor for ``tool``'s
-    ``grasp`` (see module): stable, the approach at most 60° from straight down
-    (parallel jaws: the grasp axis level), every tool shape (jaws open round the
-    part) ``clearance_m`` above the floor. A cup comes straight down when the part
-    lies stable well inside its support so; else, of the rests well inside their
-    support, then of those stable by their tipping angle, the one whose approach
-    is least tilted for how far the part tips before it falls. Raises
-    ``NoPlanPossible`` with the numbers of the best one tried when none.
+    ``grasp`` (see module): standing (tilted ``min_tip_deg`` before it falls), the
+    approach at most 60° from straight down (parallel jaws: the grasp axis level),
+    every tool shape (jaws open round the part) ``clearance_m`` above the floor. A
+    cup comes straight down when the part stands well inside its support so; else,
+    of the rests that stand well inside their support, then of those less far
+    inside, the one whose approach is least tilted for how far the part tips before
+    it falls. Raises ``NoPlanPossible`` with the numbers of the best one tried when
+    none (a fixture or a rack needed when none stands).
     """
     jaws = isinstance(tool, ParallelJawTool)
-    rests = _rests(part, grasp, tool, margin_m)
+    rests = _rests(part, grasp, tool, margin_m, min_tip_deg)
     # A cup straight down on a part lying well inside its support, as it always was.
     rests.sort(key=lambda r: (not jaws and r.tilt_deg > 1e-3, r.cost))
     for level in (2, 1):
@@ -145,12 +174,23 @@ def tool_resting_rotation(
             clear = r.room_m >= clearance_m or (not jaws and r.tilt_deg <= 1e-3)
             if r.stable >= level and clear:
                 return r.R
-    raise NoPlanPossible(
-        _no_rest_text(part, grasp, jaws, rests, margin_m, clearance_m), part=part.name
-    )
+    text = _no_rest_text(part, grasp, jaws, rests, min_tip_deg, clearance_m)
+    pickable = [r for r in rests if r.room_m >= clearance_m or (not jaws and r.tilt_deg <= 1e-3)]
+    if pickable:
+        # The tool picks it from some pose, but none stands: a balancing pose is no answer.
+        steadiest = max(r.tip_deg for r in pickable)
+        tool_name = "the open fingers" if jaws else "the cup"
+        text += (
+            f"; every pose {tool_name} can pick it from tips at under {min_tip_deg:.0f}° (at "
+            f"best {steadiest:.1f}°): it needs a fixture or a rack to wait in"
+        )
+        raise NeedsFixture(text, part.name, steadiest)
+    raise NoPlanPossible(text, part=part.name)
 
 
-def _rests(part: Part, grasp: Grasp, tool: Tool, margin_m: float) -> list[_Rest]:
+def _rests(
+    part: Part, grasp: Grasp, tool: Tool, margin_m: float, min_tip_deg: float
+) -> list[_Rest]:
     """The part's candidate rests for the grasp: the approach straight down, then each
     flat side (of its convex hull) within 60° of it (jaws: keeping the grasp axis level)."""
     T = grasp.T_part_tcp
@@ -173,13 +213,13 @@ def _rests(part: Part, grasp: Grasp, tool: Tool, margin_m: float) -> list[_Rest]
         inside = support_of(part, R)
         # How far it tips before it falls: a bar stood on its end is barely stable.
         tip = tip_angle_deg(inside, -floor)
-        sure = stability(inside, -floor, margin_m)
-        rests.append(_Rest(R, tilt, inside, -floor, room, tilt - tip, sure))
+        sure = stability(inside, -floor, margin_m, min_tip_deg)
+        rests.append(_Rest(R, tilt, inside, -floor, room, tilt - tip, sure, tip))
     return rests
 
 
 def _no_rest_text(
-    part: Part, grasp: Grasp, jaws: bool, rests: list[_Rest], margin_m: float, clearance_m: float
+    part: Part, grasp: Grasp, jaws: bool, rests: list[_Rest], min_tip: float, clearance_m: float
 ) -> str:
     """Why no rest works: the straight-down rest, and the best of the tilted ones."""
     if jaws:
@@ -189,23 +229,23 @@ def _no_rest_text(
         lying_how, keeps = f"with grasp face {grasp.face_index} up", "bring"
         advice, tool = "choose a grasp on a face with a flat face opposite", "the cup"
     first = min(rests, key=lambda r: r.tilt_deg)
-    parts = [f"{lying_how}: {_why(first, margin_m, clearance_m, tool)}"]
+    parts = [f"{lying_how}: {_why(first, min_tip, clearance_m, tool)}"]
     tilted = [r for r in rests if r is not first and r.tilt_deg > 1e-3]
     within = f"the approach within {_MAX_TILT_DEG:.0f}° of vertical"
     if tilted:
-        best = max(tilted, key=lambda r: min(r.inside_m - margin_m, r.room_m - clearance_m))
+        best = max(tilted, key=lambda r: min(r.tip_deg - min_tip, 1e3 * (r.room_m - clearance_m)))
         parts.append(
             f"nor on any of its {len(tilted)} flat sides that {keeps} {within} (best, tilted "
-            f"{best.tilt_deg:.0f}°: {_why(best, margin_m, clearance_m, tool)})"
+            f"{best.tilt_deg:.0f}°: {_why(best, min_tip, clearance_m, tool)})"
         )
     else:
         parts.append(f"and it has no flat side that {keeps} {within}")
     return f"cannot stage part {part.name!r} lying on the floor {'; '.join(parts)}; {advice}"
 
 
-def _why(r: _Rest, margin_m: float, clearance_m: float, tool: str) -> str:
+def _why(r: _Rest, min_tip: float, clearance_m: float, tool: str) -> str:
     if not r.stable:
-        return instability(r.inside_m, margin_m, r.height_m)
+        return instability(r.inside_m, r.height_m, min_tip)
     if r.room_m < 0:
         return (
             f"{tool} would reach {-r.room_m * 1e3:.0f} mm into the floor "

@@ -2,7 +2,8 @@
 
 A staged part lies on the floor (z = 0), turned so that the face of its grasp
 points straight up (the tool comes down along -z), resting stably on the face
-beneath. It lies beside the arm that will place it, outside the assembly's
+beneath: it must be tilted ``Tolerances.staged_tip_rad`` (10°) before it falls
+(``resting.py``). It lies beside the arm that will place it, outside the assembly's
 footprint, within that arm's reach, clear of the arm bases, of the other
 staged parts and (optionally) of the parts' finishing paths.
 
@@ -22,7 +23,7 @@ from numpy.typing import NDArray
 
 from furniplan import deadline, phase_clock
 from furniplan.assembly.failures import StagingFailed
-from furniplan.assembly.resting import tool_resting_rotation
+from furniplan.assembly.resting import MIN_TIP_DEG, tool_resting_rotation
 from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
@@ -132,6 +133,7 @@ def resting_rotation(
     jaws: ParallelJawTool | None = None,
     clearance_m: float = 0.003,
     cup: VacuumTool | None = None,
+    min_tip_deg: float = MIN_TIP_DEG,
 ) -> NDArray[np.float64]:
     """(3, 3) rotation of the part frame that lays the part on the floor for ``grasp``.
 
@@ -140,18 +142,28 @@ def resting_rotation(
     part lies on another stable flat side, the cup (``cup``, default the 30 mm
     one) tilted square to its face. Parallel jaws (``jaws``) may likewise lie on
     another flat side, the approach tilted. See ``resting.tool_resting_rotation``;
-    raises ``NoPlanPossible`` when no rest is stable with the tool clear of the floor.
+    raises ``NoPlanPossible`` when no rest stands (tilted ``min_tip_deg`` before it
+    falls) with the tool clear of the floor.
     """
+    tool: ParallelJawTool | VacuumTool
     if jaws is not None and grasp.face_index < 0:
-        return tool_resting_rotation(part, grasp, jaws, margin_m=margin_m, clearance_m=clearance_m)
-    tool = VacuumTool() if cup is None else cup
-    return tool_resting_rotation(part, grasp, tool, margin_m=margin_m, clearance_m=clearance_m)
+        tool = jaws
+    else:
+        tool = VacuumTool() if cup is None else cup
+    return tool_resting_rotation(
+        part, grasp, tool, margin_m=margin_m, clearance_m=clearance_m, min_tip_deg=min_tip_deg
+    )
 
 
 def _rest_for(part: Part, grasp: Grasp, limits: StagingLimits) -> NDArray[np.float64]:
     """``resting_rotation`` with the arm's tool and clearance."""
     return resting_rotation(
-        part, grasp, jaws=limits.jaws, cup=limits.cup, clearance_m=limits.tip_clearance_m
+        part,
+        grasp,
+        jaws=limits.jaws,
+        cup=limits.cup,
+        clearance_m=limits.tip_clearance_m,
+        min_tip_deg=limits.min_tip_deg,
     )
 
 

@@ -38,6 +38,8 @@ class StagingLimits:
     cup: the arm's suction cup, if it has one: a part that does not lie stable with
         the cup's face straight up lies on another flat side, the cup tilted, its
         shapes ``tip_clearance_m`` above the floor.
+    min_tip_deg: a staged part must be tilted this far before it falls
+        (``Tolerances.staged_tip_rad``).
     """
 
     reach_m: float = _UR5.nominal_reach_m
@@ -51,3 +53,4 @@ class StagingLimits:
     tip_clearance_m: float = 0.003
     jaws: ParallelJawTool | None = None
     cup: VacuumTool | None = None
+    min_tip_deg: float = 10.0

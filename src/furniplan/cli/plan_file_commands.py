@@ -59,6 +59,7 @@ def _report_dict(report: ValidationReport) -> dict[str, Any]:
         "pose_errors": sum(not p.ok for p in report.pose_errors),
         "limit_violations": len(report.limit_violations),
         "unstable": len(report.unstable),
+        "staged_falls": len(report.staged_falls),
         "errors": list(report.errors),
         "summary": report.summary(),
     }

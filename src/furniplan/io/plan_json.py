@@ -243,6 +243,7 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
                 "end_s": st.end_s,
                 "segments": [_segment_to_dict(s) for s in st.segments],
             }
+            | ({} if st.staged_tip_deg is None else {"staged_tip_deg": st.staged_tip_deg})
             for st in plan.steps
         ],
         "events": [
@@ -313,6 +314,7 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
                 held_part=st.get("held_part", _held_then(d, st)),
                 unheld=st.get("unheld", _UNRECORDED if st["hold_arm"] is None else ""),
                 fasten=st.get("fasten", ""),
+                staged_tip_deg=st.get("staged_tip_deg"),
             )
             for st in d["steps"]
         ),

@@ -112,7 +112,8 @@ class ValidationReport:
     collisions, pose_errors (final and pick poses), limit_violations, unstable:
         the findings; unsteady: the steps the plan says stay put unfastened (unheld, or
         held with no fastening note) whose parts move under the insertion push;
-        errors: what makes the plan unreadable or incomplete (a
+        staged_falls: the staged parts that fall tilted 2° for the time they wait
+        (``staged_check.py``); errors: what makes the plan unreadable or incomplete (a
         part never placed, overlapping segments); notes: remarks that do not
         fail the plan (non-convex parts, ...).
     replay_time_s: wall time of the kinematic replay; physics_time_s of the
@@ -130,6 +131,7 @@ class ValidationReport:
     samples: int = 0
     errors: tuple[str, ...] = ()
     unsteady: tuple[str, ...] = ()
+    staged_falls: tuple[str, ...] = ()
 
     def summary(self) -> str:
         """A few lines for a terminal."""
@@ -143,6 +145,7 @@ class ValidationReport:
         ]
         lines.extend(f"  - error: {e}" for e in self.errors)
         lines.extend(f"  - not steady: {u}" for u in self.unsteady)
+        lines.extend(f"  - staged part falls: {f}" for f in self.staged_falls)
         for item in (*self.collisions, *bad_poses, *self.limit_violations, *self.unstable):
             lines.append(f"  - {item}")
         lines.extend(f"  note: {n}" for n in self.notes)

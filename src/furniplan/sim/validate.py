@@ -17,6 +17,7 @@ from furniplan.sim.convex import approximate_pieces, convex_pieces
 from furniplan.sim.physics import check_stability
 from furniplan.sim.replay import replay, touching_parts
 from furniplan.sim.report import Collision, Drift, ValidationReport
+from furniplan.sim.staged_check import staged_falls
 from furniplan.sim.steady import unsteady_steps
 from furniplan.sim.timeline import Timeline
 
@@ -51,7 +52,8 @@ def validate_plan(
         are welded anyway from the step before the first the plan says relies on
         fastening), and
         that each step the plan leaves to statics stays put under its insertion push
-        (``sim.steady``).
+        (``sim.steady``), and that each staged part stands tilted 2° for the time it
+        waits (``sim.staged_check``).
     """
     notes: list[str] = []
     if plan.status != "planned" or not plan.steps:
@@ -87,6 +89,7 @@ def validate_plan(
     replay_time = time.perf_counter() - t0
     unstable: tuple[Drift, ...] = ()
     unsteady: tuple[str, ...] = ()
+    falls: tuple[str, ...] = ()
     physics_time = 0.0
     if physics:
         deadline.check("the replay; not yet the stability check")
@@ -104,6 +107,8 @@ def validate_plan(
             jaw_width=Timeline(plan).jaw_width,
         )
         unsteady = tuple(unsteady_steps(plan, assembly, PlanConfig()))
+        meshes = {p.name: p.mesh for p in assembly.parts}
+        falls = tuple(map(str, staged_falls(plan, geometry, meshes, pieces)))
         physics_time = time.perf_counter() - t1
     ok = not (
         checked.collisions
@@ -111,6 +116,7 @@ def validate_plan(
         or result.problems
         or unstable
         or unsteady
+        or falls
         or any(not p.ok for p in result.pose_errors)
     )
     return ValidationReport(
@@ -122,6 +128,7 @@ def validate_plan(
         replay_time_s=replay_time,
         unstable=unstable,
         unsteady=unsteady,
+        staged_falls=falls,
         physics_time_s=physics_time,
         samples=result.samples,
         errors=result.problems,

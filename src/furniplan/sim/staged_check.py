@@ -1,0 +1,110 @@
+"""Staged parts under a disturbance: does each part stand while it waits?
+
+MuJoCo's replay leaves a staged part alone, so a part balanced on a knife edge
+stays up there and falls in a real cell at the first vibration. Here each staged
+part stands alone on the floor under gravity, tilted ``tilt_deg`` about the edge
+of its support nearest its centre of mass (the way it falls soonest), and is let
+go for as long as it waits to be picked (at least ``min_window_s``: a part that
+falls from 2° is down within a second; at most ``max_window_s``, a bound on the
+work). A part that stands rocks back and settles; one whose tipping angle is under
+the tilt goes over. A lone body on the floor steps in microseconds: a plan's minute
+of waiting for each of its parts costs a fraction of a second.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+from scipy.spatial import ConvexHull, QhullError
+
+from furniplan.plan import Plan
+from furniplan.sim.arms import URGeometry
+from furniplan.sim.grip_checks import pose_error
+from furniplan.sim.mjcf import PartBody, build_scene
+
+# Points this close to the lowest carry the part (as ``assembly/resting.py``).
+_SUPPORT_TOL_M = 1.0e-3
+_PICKS = ("suction_on", "hold")
+
+
+@dataclass(frozen=True)
+class StagedFall:
+    """A staged part that did not stand the disturbance: its tilt when let go, how far
+    it turned and moved from its staged pose by the end of ``window_s``."""
+
+    step: int
+    part: str
+    tilt_deg: float
+    window_s: float
+    rotated_deg: float
+    moved_mm: float
+
+    def __str__(self) -> str:
+        return (
+            f"step {self.step}: staged part {self.part!r} falls when tilted "
+            f"{self.tilt_deg:.0f}°: {self.rotated_deg:.0f}° turned, {self.moved_mm:.0f} mm "
+            f"moved in {self.window_s:.1f} s of waiting"
+        )
+
+
+def staged_falls(
+    plan: Plan,
+    geometry: URGeometry,
+    meshes: dict[str, trimesh.Trimesh],
+    pieces: dict[str, tuple[trimesh.Trimesh, ...]],
+    *,
+    tilt_deg: float = 2.0,
+    min_window_s: float = 1.0,
+    max_window_s: float = 300.0,
+    fall_deg: float = 5.0,
+) -> tuple[StagedFall, ...]:
+    """The staged parts of ``plan`` that fall when tilted ``tilt_deg`` (see module):
+    those turned more than ``fall_deg`` from their staged pose at the end.
+
+    meshes: each part's mesh in its frame (origin at its centre of mass); pieces:
+    its convex pieces, as MuJoCo collides it."""
+    falls = []
+    for st in plan.steps:
+        T0 = np.asarray(st.T_world_staged, dtype=float)
+        T = _tilted(T0, meshes[st.part], tilt_deg)
+        window = float(np.clip(_picked_at(plan, st.part, st.start_s), min_window_s, max_window_s))
+        scene = build_scene({}, geometry, [PartBody(st.part, pieces[st.part], T)])
+        m, d = scene.model, scene.data
+        mujoco.mj_forward(m, d)
+        for _ in range(int(round(window / m.opt.timestep))):
+            mujoco.mj_step(m, d)
+        moved, turned = pose_error(scene.part_pose(st.part), T0)
+        if turned > fall_deg:
+            falls.append(StagedFall(st.index, st.part, tilt_deg, window, turned, moved))
+    return tuple(falls)
+
+
+def _picked_at(plan: Plan, part: str, fallback_s: float) -> float:
+    """When an arm first takes ``part`` (it waits on the floor until then)."""
+    times = [e.time_s for e in plan.events if e.part == part and e.kind in _PICKS]
+    return min(times) if times else fallback_s
+
+
+def _tilted(T: NDArray[np.float64], mesh: trimesh.Trimesh, tilt_deg: float) -> NDArray[np.float64]:
+    """``T`` turned by ``tilt_deg`` about the support edge nearest the centre of mass,
+    lifting the part's far side (its centre of mass moves towards that edge)."""
+    world = mesh.vertices @ T[:3, :3].T + T[:3, 3]
+    low = world[world[:, 2] <= world[:, 2].min() + _SUPPORT_TOL_M]
+    com = T[:3, 3]
+    try:
+        hull = ConvexHull(low[:, :2])
+        # Hull equations a·x + b·y + c <= 0 inside, (a, b) the outward unit normal.
+        k = int(np.argmax(hull.equations[:, :2] @ com[:2] + hull.equations[:, 2]))
+        normal, offset = hull.equations[k, :2], hull.equations[k, 2]
+    except (QhullError, ValueError):
+        # On a line or a point: fall towards the horizontal x axis of the support.
+        normal, offset = np.array([1.0, 0.0]), -float(low[:, 0].max())
+    # A point on the edge beneath the centre of mass, on the floor.
+    pivot = np.r_[com[:2] - (normal @ com[:2] + offset) * normal, world[:, 2].min()]
+    axis = np.cross([0.0, 0.0, 1.0], np.r_[normal, 0.0])  # z × n: moves the COM along n
+    R = trimesh.transformations.rotation_matrix(np.radians(tilt_deg), axis, pivot)
+    return np.asarray(R @ T, dtype=float)
