@@ -104,8 +104,9 @@ def test_a_resequence_that_proves_no_other_order_stays_a_proof(box, monkeypatch)
 
     monkeypatch.setattr(orchestrator, "plan_attempts", _order_fails)
     monkeypatch.setattr(orchestrator, "plan_disassembly", none_left)
+    cups = PlanConfig().with_tools({"A": "suction", "B": "suction"})  # jaw grasps prove nothing
     with pytest.raises(NoPlanPossible, match="no other assembly order"):
-        plan_two_arm_assembly(assembly, sequence, contacts=contacts)
+        plan_two_arm_assembly(assembly, sequence, config=cups, contacts=contacts)
 
 
 def _cut_by_budget(*args, **kwargs):

@@ -61,16 +61,16 @@ def example(request, tmp_path_factory):
     return Example(load_assembly(EXAMPLES / name, units="mm"), read_plan(out / "plan.json"))
 
 
-def test_every_part_is_placed_in_order_by_alternating_arms(example):
+def test_every_part_is_placed_in_order_by_two_arms(example):
     plan = example.plan
     assert plan.status == "planned"
     assert [s.part for s in plan.steps] == list(plan.disassembly.assembly_order)
-    assert {s.arm for s in plan.steps} == {"A", "B"}
-    # Every step but the first has the previous step's arm holding, or places with
-    # the arm that held (then nobody holds: the other arm placed instead).
-    for prev, step in zip(plan.steps[:-1], plan.steps[1:], strict=True):
-        assert step.hold_arm in (prev.arm, None)
+    # Both arms work: one places while the other holds a part placed before, on every
+    # step after the first (or the step says why it needs no holder).
+    assert {s.arm for s in plan.steps} | {s.hold_arm for s in plan.steps[1:]} == {"A", "B"}
+    for step in plan.steps[1:]:
         assert step.hold_arm != step.arm
+        assert step.held_part in [s.part for s in plan.steps[: step.index]] or step.unheld
 
 
 def test_plan_passes_the_independent_checker(example):
