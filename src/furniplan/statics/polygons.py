@@ -15,8 +15,8 @@ from furniplan.geometry.planar import hull2d
 
 def plane_axes(normal: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Two unit vectors (3,) that with ``normal`` make a right-handed orthonormal frame."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = cross(normal, helper)
+    other = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = cross(normal, other)
     u /= np.linalg.norm(u)
     return u, cross(normal, u)
 
