@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 
 import numpy as np
@@ -63,7 +63,7 @@ from furniplan.assembly.reach import check_grasp_reach, check_part_distance
 from furniplan.assembly.steadiness import SimulateStage, confirm_steady
 from furniplan.assembly.step_cache import StepCache
 from furniplan.config import PlanConfig
-from furniplan.deadline import Termination
+from furniplan.deadline import Termination, WorkMeter
 from furniplan.errors import FurniplanError
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph, analyse_contacts
@@ -99,12 +99,13 @@ def plan_poses(
 ) -> Plan | Failure:
     """Both arms' motions, in ``sequence``'s resting pose and, with
     ``orientation="auto"`` and no staging given, in the next ones that have a
-    disassembly when the arms find no plan there."""
+    disassembly when the arms find no plan there. Each pose gets ``termination``'s
+    work budget afresh, so a pose whose search is long does not take the others'."""
     failed: list[tuple[NDArray[np.float64], str]] = []
     budget = False  # some pose failed only for a sampling budget: not a proof
     may_turn = request.config.orientation == "auto" and request.staging is None
     while True:
-        out = plan_orders(request, sequence, termination)
+        out = plan_orders(request, sequence, replace(termination, spent=WorkMeter()))
         if isinstance(out, Plan):
             return out
         if out.status is Status.TIMEOUT:
@@ -119,8 +120,6 @@ def plan_poses(
         # Poses left untried when time runs out: not proven, exit 3.
         if termination.passed():
             return failure_of(termination.timeout(_poses_text(failed)))
-        if termination.over_budget():
-            return out_of_work(termination, _poses_text(failed))
         skip = Exclusions(skip_poses=tuple(T for T, _ in failed))
         seq = _sequence(request, skip, termination)
         if isinstance(seq, Failure):

@@ -193,6 +193,9 @@ def plan_with_tools(
 
     holds = _holds_in(request, sequence, cover.tools)
     pairs = ranked_pairs(cover, request.workcell.arm_names, holds)
+    _LOG.debug("pairs ranked: %s", "; ".join(
+        f"{p.specs} (uncovered {len(p.uncovered)}, holds {p.holds}, either {p.either})"
+        for p in pairs))  # fmt: skip
     return plan_tool_pairs(pairs, cover, plan_pair, termination)
 
 
