@@ -39,6 +39,7 @@ from scipy.spatial import ConvexHull, QhullError
 from furniplan.errors import NoPlanPossible
 from furniplan.geometry.part import Part
 from furniplan.robot.grasp import Grasp
+from furniplan.robot.part_memo import per_part
 from furniplan.robot.tool import ParallelJawTool, Tool
 
 # Points this close to the lowest point carry the part (real meshes are not flat).
@@ -196,26 +197,47 @@ def _rests(
     T = grasp.T_part_tcp
     x, z = T[:3, 0] / np.linalg.norm(T[:3, 0]), T[:3, 2] / np.linalg.norm(T[:3, 2])
     points = _tool_points_part(tool, grasp)
-    down = np.array([0.0, 0.0, -1.0])
-    normals = [z]  # the approach itself straight down first
-    steep = math.cos(math.radians(_MAX_TILT_DEG))
     level = _LEVEL_SIN if isinstance(tool, ParallelJawTool) else 1.0
-    for n in np.unique(np.round(part.mesh.convex_hull.face_normals, 6), axis=0):
-        n = n / np.linalg.norm(n)
-        if abs(float(n @ x)) <= level and float(n @ z) >= steep:
-            normals.append(n)
+    sides = _flat_sides(part)
+    near = (np.abs(sides.normals @ x) <= level) & (sides.normals @ z >= _STEEP_COS)
+    # The approach itself straight down first.
+    lying = [_lying(part, z)] + [sides.lying[k] for k in np.flatnonzero(near)]
     rests = []
-    for n in normals:
-        R = rotation_between(n, down)
+    for R, floor, inside in lying:
         tilt = math.degrees(math.acos(float(np.clip(-(R @ z)[2], -1.0, 1.0))))
-        floor = float((part.mesh.vertices @ R.T)[:, 2].min())
         room = float((points @ R.T)[:, 2].min()) - floor
-        inside = support_of(part, R)
         # How far it tips before it falls: a bar stood on its end is barely stable.
         tip = tip_angle_deg(inside, -floor)
         sure = stability(inside, -floor, margin_m, min_tip_deg)
         rests.append(_Rest(R, tilt, inside, -floor, room, tilt - tip, sure, tip))
     return rests
+
+
+_STEEP_COS = math.cos(math.radians(_MAX_TILT_DEG))
+_Lying = tuple[NDArray[np.float64], float, float]  # R, the floor's height, support margin
+
+
+@dataclass(frozen=True)
+class _FlatSides:
+    normals: NDArray[np.float64]  # (k, 3) the convex hull's distinct outward normals
+    lying: tuple[_Lying, ...]  # the part lying on each
+
+
+def _lying(part: Part, n: NDArray[np.float64]) -> _Lying:
+    """The part turned so ``n`` points down: the rotation, the floor's height in the
+    part frame turned, and how far the centre of mass lies inside its support."""
+    R = rotation_between(n, np.array([0.0, 0.0, -1.0]))
+    floor = float((part.mesh.vertices @ R.T)[:, 2].min())
+    return R, floor, support_of(part, R)
+
+
+@per_part
+def _flat_sides(part: Part) -> _FlatSides:
+    """The part lying on each flat side of its convex hull: a fact of the part, the
+    same for each of its grasps."""
+    normals = np.unique(np.round(part.mesh.convex_hull.face_normals, 6), axis=0)
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    return _FlatSides(normals, tuple(_lying(part, n) for n in normals))
 
 
 def _no_rest_text(
