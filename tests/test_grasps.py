@@ -252,7 +252,7 @@ def test_a_wide_ring_too_thin_for_the_cup_says_how_wide_a_disc_fits() -> None:
     assert "190 × 190 mm is too narrow for the 50 mm suction cup" in why
     widest = int(re.search(r"the widest on it is (\d+) mm", why).group(1))
     assert 28 <= widest <= 30
-    top = max(part.planar_faces, key=lambda f: f.area_m2)
+    top = max(range(len(part.planar_faces)), key=lambda i: part.planar_faces[i].area_m2)
     assert widest_disc_m(face_region(part, top, 0.0)) == pytest.approx(0.03, abs=0.002)
 
 

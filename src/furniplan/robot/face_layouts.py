@@ -103,7 +103,7 @@ def face_layouts(
         deadline.check(f"grasps of {part.name!r}: {index} of {len(part.planar_faces)} faces")
         region = None
         if face.area_m2 >= np.pi * inset**2:  # cheaper than the outline test below
-            region = face_region(part, face, 2.0 * inset)
+            region = face_region(part, index, 2.0 * inset)
         if region is None or len(region.triangles) == 0:
             out.append(
                 FaceLayout(

@@ -9,7 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.geometry.part import Part, PlanarFace
+from furniplan.geometry.part import Part
+from furniplan.robot.part_memo import IdMemo
 
 # Coplanarity accepted when collecting a face's triangles: real meshes are not
 # exactly flat, and a cup lip absorbs well under a millimetre.
@@ -44,10 +45,34 @@ class FaceRegion:
         return np.ptp(self.outline, axis=0)
 
 
-def face_region(part: Part, face: PlanarFace, min_width_m: float) -> FaceRegion:
-    """The face in a 2D frame on it; with its coplanar triangles and true boundary
-    only when its outline is at least ``min_width_m`` wide both ways (else empty).
-    """
+def face_region(part: Part, index: int, min_width_m: float) -> FaceRegion:
+    """The part's planar face ``index`` in a 2D frame on it; with its coplanar
+    triangles and true boundary only when its outline is at least ``min_width_m``
+    wide both ways (else empty)."""
+    region = _remembered(part, index, False)
+    if np.ptp(region.outline, axis=0).min() < min_width_m:
+        return region
+    return _remembered(part, index, True)
+
+
+# Regions are facts of the mesh: the same for every cup, scene and pose of the part
+# (a part lifted clear of the others to see whether a tool picks it is a new part).
+_REGIONS: IdMemo[FaceRegion] = IdMemo(4096)
+
+
+def _remembered(part: Part, index: int, filled: bool) -> FaceRegion:
+    objects = (part.mesh, part.planar_faces)
+    key = (id(part.mesh), id(part.planar_faces), index, filled)
+    region = _REGIONS.get(key, objects)
+    if region is None:
+        region = _filled(part, index) if filled else _outlined(part, index)
+        _REGIONS.put(key, objects, region)
+    return region
+
+
+def _outlined(part: Part, index: int) -> FaceRegion:
+    """The face's frame and outline, without its triangles."""
+    face = part.planar_faces[index]
     n = face.normal / np.linalg.norm(face.normal)
     outline3 = face.outline
     edges = np.roll(outline3, -1, axis=0) - outline3
@@ -57,15 +82,19 @@ def face_region(part: Part, face: PlanarFace, min_width_m: float) -> FaceRegion:
     basis = np.array([u, np.cross(n, u), n])
     origin = np.asarray(face.centroid, dtype=float)
     outline = (outline3 - origin) @ basis[:2].T
-    if np.ptp(outline, axis=0).min() < min_width_m:
-        return FaceRegion(basis, origin, np.zeros((0, 3, 2)), np.zeros((0, 2, 2)), outline)
+    return FaceRegion(basis, origin, np.zeros((0, 3, 2)), np.zeros((0, 2, 2)), outline)
 
+
+def _filled(part: Part, index: int) -> FaceRegion:
+    """The face with its coplanar triangles and true boundary."""
+    bare = _remembered(part, index, False)
+    basis, origin, n = bare.basis, bare.origin, bare.basis[2]
     mesh = part.mesh
     tri = mesh.triangles
     offset = (tri - origin) @ n  # (f, 3) heights above the face plane
     flat = (mesh.face_normals @ n >= _COPLANAR_COS) & (np.abs(offset).max(axis=1) <= _COPLANAR_M)
     tri2 = (tri[flat] - origin) @ basis[:2].T  # (t, 3, 2)
-    return FaceRegion(basis, origin, tri2, _true_boundary(tri2), outline)
+    return FaceRegion(basis, origin, tri2, _true_boundary(tri2), bare.outline)
 
 
 def _true_boundary(tri2: NDArray[np.float64]) -> NDArray[np.float64]:

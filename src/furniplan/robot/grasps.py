@@ -214,7 +214,7 @@ def explain_no_grasp_proof(
         pool = [r for r in reports if r.index in exposed] or reports
         best = max(pool, key=lambda r: part.planar_faces[r.index].area_m2)
         which = "exposed flat face" if best.index in exposed else "flat face"
-        widest = widest_disc_m(face_region(part, part.planar_faces[best.index], 0.0))
+        widest = widest_disc_m(face_region(part, best.index, 0.0))
         return (
             f"{label}: largest {which} {_size_mm(part, best.index)} is too narrow for the "
             f"{cup}, which needs a {cup_diameter_m * 1e3 + 2 * margin_m * 1e3:.0f} mm flat disc "
@@ -317,7 +317,7 @@ def _spread(
 
 
 def _size_mm(part: Part, index: int) -> str:
-    a, b = sorted(face_region(part, part.planar_faces[index], np.inf).extents * 1e3)
+    a, b = sorted(face_region(part, index, np.inf).extents * 1e3)
     return f"{a:.0f} × {b:.0f} mm"
 
 
