@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.contacts import analyse_contacts
-from furniplan.motion.part_path import rrt_connect
+from furniplan.motion.part_path import RrtQuery, RrtSettings, rrt_connect
 from furniplan.sequence.planner import plan_disassembly
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -173,12 +174,13 @@ def test_rrt_budget_is_counted_in_checks_and_the_deadline_raises():
     start, goal = np.eye(4), np.eye(4)
     goal[0, 3] = 0.8
     bounds = np.array([[-1.0] * 3, [1.0] * 3])
-    kw = dict(space="R3", resolution_m=0.02, time_s=0.05, seed=3)
-    a = rrt_connect(boxed_in, start, goal, bounds, **kw)
-    b = rrt_connect(boxed_in, start, goal, bounds, **kw)
+    query = RrtQuery(start, goal, bounds)
+    settings = RrtSettings(0.02, space="R3", time_s=0.05, seed=3)
+    a = rrt_connect(boxed_in, query, settings)
+    b = rrt_connect(boxed_in, query, settings)
     assert not a.found and a.checks == b.checks  # the same budget, whatever the load
     with pytest.raises(PlanningTimeout):
-        rrt_connect(boxed_in, start, goal, bounds, deadline=0.0, **kw)
+        rrt_connect(boxed_in, query, replace(settings, deadline=0.0))
 
 
 def test_paper_strategy_past_the_deadline_is_a_timeout(box):

@@ -450,12 +450,16 @@ def test_random_stacks_paper_strategy(seed):
 
 
 def _plan_or_reason(assembly: Assembly, **config) -> str:
-    """'plan' (checked) or the NoPlanPossible reason; a checker failure fails the test."""
+    """'plan' (checked), or the reason of a refusal (proven, or a budget that says what
+    it tried); a checker failure fails the test."""
     try:
         plan = plan_disassembly(assembly, PlanConfig(**config))
     except NoPlanPossible as error:
         assert error.reason
         return f"no plan: {error.reason}"
+    except BudgetExhausted as error:
+        assert "not proven impossible" in str(error) and error.tried
+        return f"no plan within the budget: {error}"
     errors = check_disassembly(assembly, plan, TOL)
     assert errors == [], "\n".join(errors)
     return "plan"

@@ -7,6 +7,7 @@ OMPL wrapper, orientation, and small real-mesh assemblies end to end.
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -20,7 +21,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.collision import CollisionWorld
 from furniplan.motion.ompl_query import seed_for
-from furniplan.motion.part_path import rrt_connect
+from furniplan.motion.part_path import RrtQuery, RrtSettings, rrt_connect
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.directions import candidate_directions, in_plane
 from furniplan.sequence.explain import format_no_plan
@@ -351,13 +352,8 @@ def outside_cube(T) -> bool:
 def test_rrt_goes_around_an_obstacle(space):
     res = rrt_connect(
         outside_cube,
-        at(-0.6),
-        at(0.6),
-        BOUNDS,
-        space=space,
-        resolution_m=0.01,
-        radius_m=0.05,
-        seed=7,
+        RrtQuery(at(-0.6), at(0.6), BOUNDS),
+        RrtSettings(0.01, space=space, radius_m=0.05, seed=7),
     )
     assert res.found and res.status == "Exact solution"
     np.testing.assert_allclose(res.q[0], at(-0.6))
@@ -377,22 +373,18 @@ def test_rrt_fails_inside_a_closed_box():
 
     res = rrt_connect(
         in_cavity_or_outside,
-        at(0.0),
-        at(0.8),
-        BOUNDS,
-        space="SE3",
-        resolution_m=0.01,
-        time_s=0.3,
-        seed=3,
+        RrtQuery(at(0.0), at(0.8), BOUNDS),
+        RrtSettings(0.01, space="SE3", time_s=0.3, seed=3),
     )
     assert not res.found and res.q is None
 
 
 def test_rrt_same_seed_same_path():
-    kw = dict(space="SE3", resolution_m=0.01, radius_m=0.05)
-    a = rrt_connect(outside_cube, at(-0.6), at(0.6, 0.1), BOUNDS, seed=11, **kw)
-    rrt_connect(outside_cube, at(-0.6), at(0.6, 0.1), BOUNDS, seed=12, **kw)  # in between
-    b = rrt_connect(outside_cube, at(-0.6), at(0.6, 0.1), BOUNDS, seed=11, **kw)
+    query = RrtQuery(at(-0.6), at(0.6, 0.1), BOUNDS)
+    settings = RrtSettings(0.01, space="SE3", radius_m=0.05, seed=11)
+    a = rrt_connect(outside_cube, query, settings)
+    rrt_connect(outside_cube, query, replace(settings, seed=12))  # in between
+    b = rrt_connect(outside_cube, query, settings)
     assert a.found and b.found
     np.testing.assert_array_equal(a.q, b.q)
 

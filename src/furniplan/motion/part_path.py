@@ -12,7 +12,8 @@ rotation angle).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,24 +32,28 @@ CHECKS_PER_RRT_S = 5000
 one core), so the same seed gives the same answer on any machine and load."""
 
 
-def rrt_connect(
-    is_valid: Callable[[NDArray[np.float64]], bool],
-    T_start: NDArray[np.float64],
-    T_goal: NDArray[np.float64],
-    bounds: NDArray[np.float64],
-    *,
-    space: str = "SE3",
-    resolution_m: float,
-    radius_m: float = 0.0,
-    time_s: float = 2.0,
-    seed: int = 1,
-    simplify: bool = True,
-    lead_ins: Sequence[NDArray[np.float64]] = (),
-    deadline: float | None = None,
-) -> MotionResult:
-    """Plan from ``T_start`` to ``T_goal`` (both (4, 4)) with OMPL's RRT-Connect.
+@dataclass(frozen=True)
+class RrtQuery:
+    """Where a part goes: from ``T_start`` to ``T_goal`` (both (4, 4)), its origin
+    within ``bounds`` ((2, 3) float, metres).
 
-    bounds: (2, 3) float, the box the part's origin stays in, metres.
+    lead_ins: (4, 4) poses the caller knows to be reached from ``T_start`` by a free
+    straight motion; each is an extra start state of the start tree and a path from
+    one begins with that straight motion. An exact fit (a panel in a groove) leaves
+    only a sliver of free space around the start, which uniform sampling almost
+    never hits; a lead-in out along the free axis gets the tree past it.
+    """
+
+    T_start: NDArray[np.float64]
+    T_goal: NDArray[np.float64]
+    bounds: NDArray[np.float64]
+    lead_ins: tuple[NDArray[np.float64], ...] = ()
+
+
+@dataclass(frozen=True)
+class RrtSettings:
+    """How a query searches.
+
     space: "R3" keeps ``T_start``'s rotation all along (the goal's rotation is
         ignored); "SE3" also rotates.
     resolution_m: largest motion of any point of the part between two checks.
@@ -57,52 +62,39 @@ def rrt_connect(
     seed: OMPL seed (non-zero) set just before the query.
     deadline: ``time.monotonic()`` value past which the query stops with
         ``PlanningTimeout`` (the command's deadline); never a "no path".
-    lead_ins: (4, 4) poses the caller knows to be reached from ``T_start`` by a free
-        straight motion; each is an extra start state of the start tree and a path
-        from one begins with that straight motion. An exact fit (a panel in a groove)
-        leaves only a sliver of free space around the start, which uniform sampling
-        almost never hits; a lead-in out along the free axis gets the tree past it.
     """
-    if space not in SPACES:
-        raise ValueError(f"unknown space {space!r}; valid spaces are: {', '.join(SPACES)}")
+
+    resolution_m: float
+    space: str = "SE3"
+    radius_m: float = 0.0
+    time_s: float = 2.0
+    seed: int = 1
+    simplify: bool = True
+    deadline: float | None = None
+
+
+def rrt_connect(
+    is_valid: Callable[[NDArray[np.float64]], bool], query: RrtQuery, settings: RrtSettings
+) -> MotionResult:
+    """Plan ``query`` with OMPL's RRT-Connect, as ``settings`` say."""
+    if settings.space not in SPACES:
+        raise ValueError(f"unknown space {settings.space!r}; valid spaces are: {', '.join(SPACES)}")
     t0 = time.perf_counter()
     with quiet():
-        poses, status, checks = _solve(
-            is_valid,
-            T_start,
-            T_goal,
-            bounds,
-            space,
-            resolution_m,
-            radius_m,
-            time_s,
-            seed,
-            simplify,
-            [np.asarray(T, dtype=float) for T in lead_ins],
-            deadline,
-        )
+        poses, status, checks = _solve(is_valid, query, settings)
     return MotionResult(poses, status, time.perf_counter() - t0, checks, True)
 
 
 def _solve(
-    is_valid: Callable[[NDArray[np.float64]], bool],
-    T_start: NDArray[np.float64],
-    T_goal: NDArray[np.float64],
-    bounds: NDArray[np.float64],
-    space: str,
-    resolution_m: float,
-    radius_m: float,
-    time_s: float,
-    seed: int,
-    simplify: bool,
-    lead_ins: list[NDArray[np.float64]],
-    deadline: float | None,
+    is_valid: Callable[[NDArray[np.float64]], bool], query: RrtQuery, settings: RrtSettings
 ) -> tuple[NDArray[np.float64] | None, str, int]:
     """The query itself: (poses or None, status text, validity calls)."""
-    set_ompl_seed(seed)
+    set_ompl_seed(settings.seed)
+    T_start, T_goal = query.T_start, query.T_goal
+    lead_ins = [np.asarray(T, dtype=float) for T in query.lead_ins]
     R_fixed = np.asarray(T_start, dtype=float)[:3, :3].copy()
-    rotate = space == "SE3"
-    state_space = _state_space(bounds, rotate, radius_m)
+    rotate = settings.space == "SE3"
+    state_space = _state_space(query.bounds, rotate, settings.radius_m)
 
     def to_pose(state) -> NDArray[np.float64]:
         T = np.eye(4)
@@ -125,17 +117,19 @@ def _solve(
     si.setStateValidityChecker(valid)
     # OMPL takes the resolution as a fraction of the space's maximum extent.
     si.setStateValidityCheckingResolution(
-        min(float(resolution_m) / state_space.getMaximumExtent(), 1.0)
+        min(float(settings.resolution_m) / state_space.getMaximumExtent(), 1.0)
     )
     si.setup()
     pdef = _problem(si, state_space, rotate, T_start, T_goal, lead_ins)
+    time_s = settings.time_s
     status = solve_rrt_connect(
-        si, pdef, checks, max(1, int(CHECKS_PER_RRT_S * time_s)), time_s, deadline=deadline
-    )
+        si, pdef, checks, max(1, int(CHECKS_PER_RRT_S * time_s)), time_s,
+        deadline=settings.deadline,
+    )  # fmt: skip
     if not pdef.hasExactSolution():
         return None, status, checks[0]
     path = pdef.getSolutionPath()
-    if simplify:
+    if settings.simplify:
         og.PathSimplifier(si).simplifyMax(path)
     poses = np.array([to_pose(path.getState(i)) for i in range(path.getStateCount())])
     return _pinned_ends(poses, rotate, T_start, T_goal, lead_ins), str(status), checks[0]

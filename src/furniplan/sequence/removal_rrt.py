@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,7 +34,7 @@ from furniplan.config import Tolerances
 from furniplan.deadline import timeout_error
 from furniplan.geometry.assembly import Assembly
 from furniplan.motion.ompl_query import seed_for
-from furniplan.motion.part_path import CHECKS_PER_RRT_S, rrt_connect
+from furniplan.motion.part_path import CHECKS_PER_RRT_S, RrtQuery, RrtSettings, rrt_connect
 from furniplan.motion.result import MotionResult
 from furniplan.sequence.goals import assembly_direction, assembly_goal, clearing_distance
 from furniplan.sequence.moves import Move
@@ -122,58 +123,51 @@ def lead_ins(
     return out
 
 
+@dataclass(frozen=True)
+class _Mover:
+    """The part ``name`` of ``assembly`` moving among the parts ``obs`` of ``world``."""
+
+    assembly: Assembly
+    world: World
+    name: str
+    obs: tuple[str, ...]
+
+
 def _checked_rrt(
-    assembly: Assembly,
-    world: World,
-    name: str,
-    obs: tuple[str, ...],
-    T_start: NDArray[np.float64],
-    T_goal: NDArray[np.float64],
-    bounds: NDArray[np.float64],
-    *,
-    space: str,
-    resolution_m: float,
-    radius_m: float,
-    time_s: float,
-    seed: int,
+    mover: _Mover,
+    query: RrtQuery,
+    settings: RrtSettings,
     lead_directions: Sequence[NDArray[np.float64]],
     lead_m: float,
-    deadline: float | None = None,
 ) -> tuple[MotionResult, bool]:
-    """RRT-Connect whose path ``path_free`` accepts, re-planned finer when it does not.
+    """RRT-Connect whose path ``path_free`` accepts, re-planned finer when it does not,
+    with lead-ins along ``lead_directions`` up to ``lead_m``.
 
     Returns the last result (poses None unless accepted) and whether some path
     was found but failed the fine check.
     """
-    is_valid = _validity(assembly, world, name, obs)
+    name, obs = mover.name, mover.obs
+    is_valid = _validity(mover.assembly, mover.world, name, obs)
     rejected = False
     spent, checks = 0.0, 0
     res = MotionResult(None, "not planned", 0.0, 0, False)
     for k, fraction in enumerate(REFINE):
-        if deadline is not None and time.monotonic() > deadline:
+        if settings.deadline is not None and time.monotonic() > settings.deadline:
             raise timeout_error(tried=f"RRT-Connect for part {name!r}")
-        step = fraction * resolution_m
+        step = fraction * settings.resolution_m
         t0 = time.perf_counter()
-        leads = lead_ins(is_valid, T_start, lead_directions, step, lead_m)
+        leads = lead_ins(is_valid, query.T_start, lead_directions, step, lead_m)
         lead_time = time.perf_counter() - t0
         res = rrt_connect(
             is_valid,
-            T_start,
-            T_goal,
-            bounds,
-            space=space,
-            resolution_m=step,
-            radius_m=radius_m,
-            time_s=time_s,
-            seed=seed + k,
-            lead_ins=leads,
-            deadline=deadline,
+            replace(query, lead_ins=tuple(leads)),
+            replace(settings, resolution_m=step, seed=settings.seed + k),
         )
         spent += res.time_s + lead_time
         checks += res.checks
         if res.q is None:
             break  # no path at this resolution: a finer one finds none sooner
-        if world.path_free(name, res.q, obs, floor=True) is None:
+        if mover.world.path_free(name, res.q, obs, floor=True) is None:
             return MotionResult(res.q, res.status, spent, checks, True), rejected
         rejected = True
     return MotionResult(None, res.status, spent, checks, True), rejected
@@ -245,22 +239,13 @@ def paper_removal(
     T0 = part.T_world_part
     toward = goal - T0[:3, 3]
     res, rejected = _checked_rrt(
-        assembly,
-        world,
-        name,
-        obs,
-        T0,
-        T_goal,
-        workspace(assembly, name, goal),
-        space="R3",
-        resolution_m=resolution_m,
-        radius_m=0.0,
-        time_s=time_s,
-        seed=seed_for(seed, "paper", name, *obs),
-        lead_directions=(toward / max(float(np.linalg.norm(toward)), 1e-12), *_AXES),
-        lead_m=2.0 * part_radius_m(assembly, name),
-        deadline=deadline,
-    )
+        _Mover(assembly, world, name, obs),
+        RrtQuery(T0, T_goal, workspace(assembly, name, goal)),
+        RrtSettings(resolution_m, space="R3", time_s=time_s,
+                    seed=seed_for(seed, "paper", name, *obs), deadline=deadline),
+        (toward / max(float(np.linalg.norm(toward)), 1e-12), *_AXES),
+        2.0 * part_radius_m(assembly, name),
+    )  # fmt: skip
     if res.q is not None:
         names = frozenset(assembly.names) - obstacles - {name}
         return _as_move(name, res, "RRT-Connect to the Alg. 2 goal", names), "", res
@@ -349,22 +334,13 @@ class RRTRemover:
         self.calls += 1
         radius = part_radius_m(self.assembly, name)
         res, rejected = _checked_rrt(
-            self.assembly,
-            self.world,
-            name,
-            obs,
-            part.T_world_part,
-            T_goal,
-            workspace(self.assembly, name, T_goal[:3, 3]),
-            space="SE3",
-            resolution_m=self.resolution_m,
-            radius_m=radius,
-            time_s=self.time_s,
-            seed=seed_for(self.seed, "se3", name, *obs),
-            lead_directions=_AXES,
-            lead_m=2.0 * radius,
-            deadline=self.deadline,
-        )
+            _Mover(self.assembly, self.world, name, obs),
+            RrtQuery(part.T_world_part, T_goal, workspace(self.assembly, name, T_goal[:3, 3])),
+            RrtSettings(self.resolution_m, radius_m=radius, time_s=self.time_s,
+                        seed=seed_for(self.seed, "se3", name, *obs), deadline=self.deadline),
+            _AXES,
+            2.0 * radius,
+        )  # fmt: skip
         self.time_spent_s += res.time_s
         if res.q is not None:
             blockers = frozenset(self.assembly.names) - obstacles - {name}
