@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,7 +37,7 @@ from furniplan.sequence.problems import DefaultProblem, PaperProblem
 from furniplan.sequence.removal_rrt import RRTRemover, motion_resolution_m
 from furniplan.sequence.rules import check_rule, components
 from furniplan.sequence.search import Forbidden, SearchResult, iddfs, memo_search
-from furniplan.sequence.world import World
+from furniplan.sequence.world import Contacts, World
 
 _DEFAULT_CONFIG = PlanConfig()
 
@@ -128,7 +128,8 @@ def plan_disassembly(
         termination = Termination.within(config.timeout_s)
     forbidden, skip_poses = exclude.forbidden, exclude.skip_poses
     if config.orientation == "as-is":
-        return _plan_pose(assembly, config, contacts, world, np.eye(4), termination, {}, forbidden)
+        posed = _Posed(assembly, config, contacts, world, np.eye(4))
+        return _plan_pose(posed, termination, {}, forbidden)
     t_orient = time.perf_counter()
     poses = resting_poses(assembly)
     extra = {"orientation": time.perf_counter() - t_orient}
@@ -140,16 +141,8 @@ def plan_disassembly(
         turned = assembly.transformed(T)
         same = turned is assembly  # the identity: what was given serves as it is
         try:
-            return _plan_pose(
-                turned,
-                config,
-                contacts if same else None,
-                world if same else None,
-                T,
-                termination,
-                extra,
-                forbidden,
-            )
+            posed = _Posed(turned, config, contacts if same else None, world if same else None, T)
+            return _plan_pose(posed, termination, extra, forbidden)
         except (NoPlanPossible, BudgetExhausted) as err:
             failures.append((T, err))
     cut = [(T, e) for T, e in failures if isinstance(e, BudgetExhausted)]
@@ -181,23 +174,32 @@ def _budget_in_poses(
     return BudgetExhausted(text, "planning the sequence", tried)
 
 
+@dataclass(frozen=True)
+class _Posed:
+    """The sequence problem in one resting pose: the assembly turned by
+    ``T_world_assembly``, the options, and its contact graph and collision world when
+    known (None: built for it)."""
+
+    assembly: Assembly
+    config: PlanConfig
+    contacts: Contacts | None
+    world: World | None
+    T_world_assembly: NDArray[np.float64]
+
+
 def _plan_pose(
-    assembly: Assembly,
-    config: PlanConfig,
-    contacts,
-    world: World | None,
-    T_world_assembly: np.ndarray,
-    termination: Termination,
-    extra_times: dict[str, float],
-    forbidden: Forbidden,
+    posed: _Posed, termination: Termination, extra_times: dict[str, float], forbidden: Forbidden
 ) -> DisassemblyPlan:
+    assembly, config = posed.assembly, posed.config
     tol = config.tolerances
     times = dict(extra_times)
     t = time.perf_counter()
+    contacts = posed.contacts
     if contacts is None:
         contacts = _default_contacts(assembly, tol)
     times["contacts"] = time.perf_counter() - t
     t = time.perf_counter()
+    world = posed.world
     if world is None:
         world = _default_world(assembly, tol)
     times["collision_world"] = time.perf_counter() - t
@@ -205,36 +207,34 @@ def _plan_pose(
     left = termination.left_s()
     if left <= 0.0:
         raise termination.timeout()
+    built = replace(posed, contacts=contacts, world=world)
 
     t_search = time.perf_counter()
     try:
-        result, rule, rrt_calls = _search(
-            assembly, config, contacts, world, termination.at_s, left, forbidden, times
-        )
+        result, rule, rrt_calls = _search(built, termination.at_s, left, forbidden, times)
     except BudgetExhausted:
         raise  # counted in checks, not seconds: its message stands
     except PlanningTimeout as e:
         # The search's own message counts from its start; say the user's limit.
         raise termination.timeout(e.tried) from None
     times["search"] = time.perf_counter() - t_search
-    return _as_plan(
-        assembly, result, config.strategy, rule, T_world_assembly, world.checks - checks0,
-        rrt_calls, times,
-    )  # fmt: skip
+    stats = SequenceStats(
+        nodes_expanded=result.nodes,
+        collision_checks=world.checks - checks0,
+        rrt_calls=rrt_calls,
+        time_s=times,
+    )
+    return _as_plan(built, result, rule, stats)
 
 
 def _search(
-    assembly: Assembly,
-    config: PlanConfig,
-    contacts,
-    world: World,
-    deadline: float,
-    left: float,
-    forbidden: Forbidden,
-    times: dict[str, float],
+    posed: _Posed, deadline: float, left: float, forbidden: Forbidden, times: dict[str, float]
 ) -> tuple[SearchResult, str, int]:
-    """The strategy's search within ``left`` seconds: its result, the contact rule it kept
-    and its RRT calls (the time of its RRTs, lines and slides in ``times``)."""
+    """The strategy's search within ``left`` seconds (its contacts and world built): its
+    result, the contact rule it kept and its RRT calls (the time of its RRTs, lines and
+    slides in ``times``)."""
+    assembly, config, contacts, world = posed.assembly, posed.config, posed.contacts, posed.world
+    assert contacts is not None and world is not None
     tol = config.tolerances
     rrt_calls = 0
     if config.strategy == "paper":
@@ -290,16 +290,9 @@ def _search(
 
 
 def _as_plan(
-    assembly: Assembly,
-    result: SearchResult,
-    strategy: str,
-    rule: str,
-    T_world_assembly: np.ndarray,
-    checks: int,
-    rrt_calls: int,
-    times: dict[str, float],
+    posed: _Posed, result: SearchResult, rule: str, stats: SequenceStats
 ) -> DisassemblyPlan:
-    present = set(assembly.names)
+    present = set(posed.assembly.names)
     paths = []
     for name, move in result.steps:
         present.discard(name)
@@ -315,13 +308,8 @@ def _as_plan(
     return DisassemblyPlan(
         removal_order=tuple(n for n, _ in result.steps),
         paths=tuple(paths),
-        strategy=strategy,
+        strategy=posed.config.strategy,
         contact_rule=rule,
-        T_world_assembly=np.asarray(T_world_assembly, dtype=float),
-        stats=SequenceStats(
-            nodes_expanded=result.nodes,
-            collision_checks=checks,
-            rrt_calls=rrt_calls,
-            time_s=times,
-        ),
+        T_world_assembly=np.asarray(posed.T_world_assembly, dtype=float),
+        stats=stats,
     )
