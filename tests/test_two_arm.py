@@ -27,7 +27,7 @@ from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.io.plan_json import plan_from_dict, plan_to_dict
 from furniplan.models import write_model
 from furniplan.motion import joint_path
-from furniplan.motion.joint_path import plan_joint_path
+from furniplan.motion.joint_path import JointSearch, plan_joint_path
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly
 
@@ -90,7 +90,7 @@ def test_joint_path_avoids_a_blocked_region_and_is_repeatable():
 
     lo, hi = np.full(6, -np.pi), np.full(6, np.pi)
     a, b = np.zeros(6), np.r_[1.0, np.zeros(5)]
-    runs = [plan_joint_path(valid, a, b, lo, hi, resolution_rad=0.01, time_s=2.0, seed=7)
+    runs = [plan_joint_path(valid, a, b, (lo, hi), JointSearch(0.01, 2.0, 7))
             for _ in range(2)]  # fmt: skip
     assert runs[0].found and runs[0].rrt
     np.testing.assert_array_equal(runs[0].q, runs[1].q)
@@ -110,11 +110,10 @@ def test_a_lazy_path_through_a_thin_wall_is_searched_again_in_full(monkeypatch):
     lo, hi = np.full(6, -np.pi), np.full(6, np.pi)
     a, b = np.zeros(6), np.r_[1.0, np.zeros(5)]
     for seed in (1, 2, 3):
-        lazy = plan_joint_path(valid, a, b, lo, hi, resolution_rad=0.01, time_s=2.0, seed=seed)
+        lazy = plan_joint_path(valid, a, b, (lo, hi), JointSearch(0.01, 2.0, seed))
         with monkeypatch.context() as m:
             m.setattr(joint_path, "LAZY_FACTOR", 1)
-            full = plan_joint_path(valid, a, b, lo, hi, resolution_rad=0.01, time_s=2.0,
-                                   seed=seed)  # fmt: skip
+            full = plan_joint_path(valid, a, b, (lo, hi), JointSearch(0.01, 2.0, seed))
         assert lazy.found and full.found
         np.testing.assert_array_equal(lazy.q, full.q)
         assert lazy.checks > full.checks  # the refused lazy pass counted too
@@ -129,12 +128,12 @@ def test_joint_path_search_stops_on_its_check_budget():
 
     lo, hi = np.full(6, -np.pi), np.full(6, np.pi)
     a, b = np.zeros(6), np.r_[1.0, np.zeros(5)]
-    res = plan_joint_path(valid, a, b, lo, hi, resolution_rad=0.01, time_s=0.2, seed=3)
-    again = plan_joint_path(valid, a, b, lo, hi, resolution_rad=0.01, time_s=0.2, seed=3)
+    res = plan_joint_path(valid, a, b, (lo, hi), JointSearch(0.01, 0.2, 3))
+    again = plan_joint_path(valid, a, b, (lo, hi), JointSearch(0.01, 0.2, 3))
     assert not res.found and res.rrt
     assert res.checks == again.checks
-    bad_goal = plan_joint_path(valid, a, np.r_[0.5, np.zeros(5)], lo, hi, resolution_rad=0.01,
-                               time_s=0.2, seed=3)  # fmt: skip
+    search = JointSearch(0.01, 0.2, 3)
+    bad_goal = plan_joint_path(valid, a, np.r_[0.5, np.zeros(5)], (lo, hi), search)
     assert not bad_goal.found and bad_goal.status == "Invalid goal"
 
 

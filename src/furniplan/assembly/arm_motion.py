@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from furniplan.assembly.problem import Problem
 from furniplan.assembly.scene import ArmScene, CheckSettings, Counters, Layout
-from furniplan.motion.joint_path import plan_joint_path, segment_free
+from furniplan.motion.joint_path import JointSearch, plan_joint_path, segment_free
 from furniplan.motion.ompl_query import seed_for
 from furniplan.motion.result import MotionResult
 from furniplan.robot.arm_collision import ArmCollisionModel
@@ -193,9 +193,8 @@ class ArmMotion:
         coarse, fine = scenes.coarse, scenes.fine
         if coarse(q_start) and coarse(q_goal):
             result = plan_joint_path(
-                coarse, q_start, q_goal, *limits,
-                resolution_rad=fine_res * 2.0 * COARSE_MARGIN_M / problem.step_m,
-                time_s=rrt_s, seed=seed,
+                coarse, q_start, q_goal, limits,
+                JointSearch(fine_res * 2.0 * COARSE_MARGIN_M / problem.step_m, rrt_s, seed),
             )  # fmt: skip
             verified = result.q is not None and all(
                 segment_free(fine, a, b, fine_res)[0]
@@ -207,9 +206,8 @@ class ArmMotion:
         # Not found with margins (or not free without them): a narrow passage, searched
         # without margins and with a larger budget.
         result = plan_joint_path(
-            fine, q_start, q_goal, *limits, resolution_rad=fine_res,
-            time_s=RETRY_FACTOR * rrt_s, seed=seed,
-        )  # fmt: skip
+            fine, q_start, q_goal, limits, JointSearch(fine_res, RETRY_FACTOR * rrt_s, seed)
+        )
         self._count(result)
         return result
 

@@ -32,7 +32,7 @@ from ompl import base as ob
 from ompl import geometric as og
 
 from furniplan import deadline
-from furniplan.motion.ompl_query import quiet, set_ompl_seed, solve_rrt_connect
+from furniplan.motion.ompl_query import QueryStop, quiet, set_ompl_seed, solve_rrt_connect
 from furniplan.motion.result import MotionResult
 
 JointCheck = Callable[[NDArray[np.float64]], bool]
@@ -133,36 +133,41 @@ def bisection_order(n: int) -> NDArray[np.int64]:
     return order
 
 
+@dataclass(frozen=True)
+class JointSearch:
+    """How a joint-space query searches: checks ``resolution_rad`` apart; ``time_s``
+    the budget, as ``CHECKS_PER_RRT_S * time_s`` validity checks for each of its passes
+    (the lazy one, and a full one when the lazy path collides); ``seed`` OMPL's seed
+    (non-zero), set just before the query so the result does not depend on earlier
+    queries."""
+
+    resolution_rad: float
+    time_s: float
+    seed: int
+
+
 def plan_joint_path(
     valid: JointCheck,
     q_start: NDArray[np.float64],
     q_goal: NDArray[np.float64],
-    lower: NDArray[np.float64],
-    upper: NDArray[np.float64],
-    *,
-    resolution_rad: float,
-    time_s: float,
-    seed: int,
+    limits: tuple[NDArray[np.float64], NDArray[np.float64]],
+    search: JointSearch,
 ) -> MotionResult:
-    """A free joint path from ``q_start`` to ``q_goal`` (both (6,), valid).
-
-    lower, upper: (6,) joint limits. seed: OMPL seed (non-zero), set just
-    before the query so the result does not depend on earlier queries.
-    time_s: the search's budget, as ``CHECKS_PER_RRT_S * time_s`` validity checks for
-        each of its passes (the lazy one, and a full one when the lazy path collides).
-    """
+    """A free joint path from ``q_start`` to ``q_goal`` (both (6,), valid), within the
+    (6,) joint ``limits`` (lower, upper)."""
     t0 = time.perf_counter()
     q_start = np.asarray(q_start, dtype=float)
     q_goal = np.asarray(q_goal, dtype=float)
     for q_end, what in ((q_start, "Invalid start"), (q_goal, "Invalid goal")):
         if not valid(q_end):
             return MotionResult(None, what, time.perf_counter() - t0, 1, False)
-    free, checks = segment_free(valid, q_start, q_goal, resolution_rad)
+    free, checks = segment_free(valid, q_start, q_goal, search.resolution_rad)
     if free:
         path = np.stack([q_start, q_goal])
         return MotionResult(path, "direct", time.perf_counter() - t0, checks, False)
     with quiet():
-        query = _JointQuery(valid, q_start, q_goal, lower, upper, resolution_rad, time_s, seed)
+        query = _JointQuery(valid, q_start, q_goal, *limits, search.resolution_rad,
+                            search.time_s, search.seed)  # fmt: skip
         q, status, more = _rrt(query)
     return MotionResult(q, status, time.perf_counter() - t0, checks + more, True)
 
@@ -240,11 +245,10 @@ def _search(
     si, pdef, motions = _problem(query, lo, hi, checks)
     motions.resolution_rad = coarseness * resolution_rad
     command = deadline.current()
+    stop = QueryStop(budget, query.time_s, None if command is None else command.at_s)
     status = solve_rrt_connect(
-        si, pdef, checks, budget, query.time_s,
-        deadline=None if command is None else command.at_s,
-        range_=max(0.5, 0.1 * float(np.linalg.norm(hi - lo))),
-    )  # fmt: skip
+        si, pdef, checks, stop, range_=max(0.5, 0.1 * float(np.linalg.norm(hi - lo)))
+    )
     if not pdef.hasExactSolution():
         return None, status
     path = pdef.getSolutionPath()

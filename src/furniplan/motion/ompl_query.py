@@ -16,6 +16,7 @@ import contextlib
 import time
 import zlib
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 from ompl import base as ob
 from ompl import geometric as og
@@ -58,26 +59,34 @@ def quiet() -> Iterator[None]:
         ou.setLogLevel(level)
 
 
+@dataclass(frozen=True)
+class QueryStop:
+    """When a query stops: when the validity calls reach ``budget``; with
+    ``PlanningTimeout`` past the wall-clock net (``WALL_FACTOR * nominal_s``) or past
+    ``deadline`` (a ``time.monotonic()`` value)."""
+
+    budget: int
+    nominal_s: float
+    deadline: float | None = None
+
+
 def solve_rrt_connect(
     si: ob.SpaceInformation,
     pdef: ob.ProblemDefinition,
     checks: list[int],
-    budget: int,
-    nominal_s: float,
-    deadline: float | None = None,
+    stop_when: QueryStop,
     range_: float | None = None,
 ) -> str:
-    """Run RRT-Connect on a set-up problem until it finds a path or ``checks[0]`` (the
-    validity calls so far, counted by the caller's checkers) reaches ``budget``.
-    Returns OMPL's status text. Raises ``PlanningTimeout`` when the wall-clock net
-    (``WALL_FACTOR * nominal_s``) or ``deadline`` (a ``time.monotonic()`` value)
-    stopped it first."""
+    """Run RRT-Connect on a set-up problem until it finds a path or ``stop_when`` stops
+    it (``checks[0]``: the validity calls so far, counted by the caller's checkers).
+    Returns OMPL's status text."""
+    budget, deadline = stop_when.budget, stop_when.deadline
     planner = og.RRTConnect(si)
     if range_ is not None:
         planner.setRange(range_)
     planner.setProblemDefinition(pdef)
     planner.setup()
-    net = time.monotonic() + WALL_FACTOR * nominal_s
+    net = time.monotonic() + WALL_FACTOR * stop_when.nominal_s
     stop_at = net if deadline is None else min(net, deadline)
     cut = [False]
 

@@ -21,7 +21,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from scipy.spatial.transform import Rotation
 
-from furniplan.motion.ompl_query import quiet, set_ompl_seed, solve_rrt_connect
+from furniplan.motion.ompl_query import QueryStop, quiet, set_ompl_seed, solve_rrt_connect
 from furniplan.motion.result import MotionResult
 
 SPACES = ("R3", "SE3")
@@ -122,10 +122,8 @@ def _solve(
     si.setup()
     pdef = _problem(si, state_space, rotate, T_start, T_goal, lead_ins)
     time_s = settings.time_s
-    status = solve_rrt_connect(
-        si, pdef, checks, max(1, int(CHECKS_PER_RRT_S * time_s)), time_s,
-        deadline=settings.deadline,
-    )  # fmt: skip
+    stop = QueryStop(max(1, int(CHECKS_PER_RRT_S * time_s)), time_s, settings.deadline)
+    status = solve_rrt_connect(si, pdef, checks, stop)
     if not pdef.hasExactSolution():
         return None, status, checks[0]
     path = pdef.getSolutionPath()
