@@ -105,7 +105,9 @@ def plan_poses(
     budget = False  # some pose failed only for a sampling budget: not a proof
     may_turn = request.config.orientation == "auto" and request.staging is None
     while True:
-        out = plan_orders(request, sequence, replace(termination, spent=WorkMeter()))
+        pose_termination = replace(termination, spent=WorkMeter())
+        out = plan_orders(request, sequence, pose_termination)
+        termination.spent.checks += pose_termination.spent.checks  # the whole work, told
         if isinstance(out, Plan):
             return out
         if out.status is Status.TIMEOUT:

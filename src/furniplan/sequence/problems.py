@@ -12,6 +12,7 @@ the motions it has, and blocker sets are exact).
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import KW_ONLY, dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -81,6 +82,7 @@ class StaticMoves:
         return min(counts) if counts else len(self._table)
 
 
+@dataclass(eq=False)
 class DefaultProblem:
     """Memoised search over blocker sets: lines and slides (tier 0), then SE(3) RRT (tier 1).
 
@@ -90,30 +92,21 @@ class DefaultProblem:
     enclosure: the proofs that a part is shut in (none without it) when ``rrt`` is set.
     """
 
-    def __init__(
-        self,
-        parts: tuple[str, ...],
-        moves: MoveSource,
-        graph: Touching,
-        rule: str,
-        *,
-        on_floor: Callable[[str], bool] | None = None,
-        centroids: dict[str, NDArray[np.float64]] | None = None,
-        volumes: dict[str, float] | None = None,
-        rrt: RRTRemover | None = None,
-        enclosure: Enclosure | None = None,
-    ) -> None:
-        self.parts = parts
-        self.enclosure = enclosure
-        self.moves = moves
-        self.graph = graph
-        self.rule = rule
-        self.on_floor = on_floor
-        self.centroids = centroids
-        self.volumes = volumes
-        self.rrt = rrt
-        self.tiers = 2 if rrt is not None else 1
-        self._cuts: tuple[frozenset[str], frozenset[str] | None] | None = None
+    parts: tuple[str, ...]
+    moves: MoveSource
+    graph: Touching
+    rule: str
+    _: KW_ONLY
+    on_floor: Callable[[str], bool] | None = None
+    centroids: dict[str, NDArray[np.float64]] | None = None
+    volumes: dict[str, float] | None = None
+    rrt: RRTRemover | None = None
+    enclosure: Enclosure | None = None
+    tiers: int = field(init=False)
+    _cuts: tuple[frozenset[str], frozenset[str] | None] | None = field(default=None, init=False)
+
+    def __post_init__(self) -> None:
+        self.tiers = 2 if self.rrt is not None else 1
 
     def violation(self, remaining: frozenset[str], removed: str) -> str | None:
         if self.rule == "connected" and len(remaining) > 1:
@@ -199,6 +192,7 @@ class DefaultProblem:
         return "" if self.rrt is None else self.rrt.summary()
 
 
+@dataclass(eq=False)
 class PaperProblem:
     """The paper's problem: paper contact rule, translation-only RRT to the Alg. 2 goal.
 
@@ -206,35 +200,25 @@ class PaperProblem:
     addition to the paper's rules: the two arms build up from the floor.
     """
 
-    tiers = 1
+    assembly: Assembly
+    world: World
+    graph: Touching
+    _: KW_ONLY
+    resolution_m: float
+    time_s: float
+    seed: int
+    on_floor: Callable[[str], bool] | None = None
+    deadline: float | None = None
+    enclosure: Enclosure | None = None
+    tiers: int = field(default=1, init=False)
+    parts: tuple[str, ...] = field(init=False)
+    rrt_calls: int = field(default=0, init=False)
+    rrt_time_s: float = field(default=0.0, init=False)
+    _why: dict[tuple[str, frozenset[str]], str] = field(default_factory=dict, init=False)
+    _proven: dict[tuple[str, frozenset[str]], str] = field(default_factory=dict, init=False)
 
-    def __init__(
-        self,
-        assembly: Assembly,
-        world: World,
-        graph: Touching,
-        *,
-        resolution_m: float,
-        time_s: float,
-        seed: int,
-        on_floor: Callable[[str], bool] | None = None,
-        deadline: float | None = None,
-        enclosure: Enclosure | None = None,
-    ) -> None:
-        self.assembly = assembly
-        self.enclosure = enclosure
-        self.world = world
-        self.graph = graph
-        self.deadline = deadline
-        self.on_floor = on_floor
-        self.parts = assembly.names
-        self.resolution_m = resolution_m
-        self.time_s = time_s
-        self.seed = seed
-        self.rrt_calls = 0
-        self.rrt_time_s = 0.0
-        self._why: dict[tuple[str, frozenset[str]], str] = {}
-        self._proven: dict[tuple[str, frozenset[str]], str] = {}
+    def __post_init__(self) -> None:
+        self.parts = self.assembly.names
 
     def violation(self, remaining: frozenset[str], removed: str) -> str | None:
         return rule_violation("paper", remaining, removed, self.graph, self.on_floor)
