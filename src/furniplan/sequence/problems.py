@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.touching import Touching
+from furniplan.motion.part_path import RrtSettings
 from furniplan.sequence.enclosure import Enclosure
 from furniplan.sequence.moves import Move
 from furniplan.sequence.removal_rrt import (
@@ -229,16 +230,9 @@ class PaperProblem:
     def move(self, part: str, state: frozenset[str], tier: int) -> Move | None:
         obstacles = state - {part}
         self.rrt_calls += 1
-        move, why, res = paper_removal(
-            self.assembly,
-            self.world,
-            part,
-            obstacles,
-            resolution_m=self.resolution_m,
-            time_s=self.time_s,
-            seed=self.seed,
-            deadline=self.deadline,
-        )
+        settings = RrtSettings(self.resolution_m, time_s=self.time_s, seed=self.seed,
+                               deadline=self.deadline)  # fmt: skip
+        move, why, res = paper_removal(self.assembly, self.world, part, obstacles, settings)
         self.rrt_time_s += res.time_s
         if move is None:
             self._why[(part, state)] = why

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import KW_ONLY, InitVar, dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -209,16 +209,11 @@ def paper_removal(
     world: World,
     name: str,
     obstacles: frozenset[str],
-    *,
-    resolution_m: float,
-    time_s: float,
-    seed: int,
-    deadline: float | None = None,
+    settings: RrtSettings,
 ) -> tuple[Move | None, str, MotionResult]:
-    """Alg. 1: RRT-Connect over the part's position to its Alg. 2 goal.
-
-    time_s: the query's budget (``CHECKS_PER_RRT_S * time_s`` checks); past
-    ``deadline`` (``time.monotonic()``) it raises ``PlanningTimeout``.
+    """Alg. 1: RRT-Connect over the part's position to its Alg. 2 goal, as ``settings``
+    say (its seed the search's, made the query's own here; past its deadline it raises
+    ``PlanningTimeout``).
 
     Returns (move or None, a sentence on the outcome, the raw result).
     """
@@ -241,8 +236,7 @@ def paper_removal(
     res, rejected = _checked_rrt(
         _Mover(assembly, world, name, obs),
         RrtQuery(T0, T_goal, workspace(assembly, name, goal)),
-        RrtSettings(resolution_m, space="R3", time_s=time_s,
-                    seed=seed_for(seed, "paper", name, *obs), deadline=deadline),
+        replace(settings, space="R3", seed=seed_for(settings.seed, "paper", name, *obs)),
         (toward / max(float(np.linalg.norm(toward)), 1e-12), *_AXES),
         2.0 * part_radius_m(assembly, name),
     )  # fmt: skip
@@ -262,31 +256,27 @@ def paper_removal(
     )
 
 
+@dataclass(eq=False)
 class RRTRemover:
     """SE(3) RRT-Connect removals with monotone reuse of successes and failures."""
 
-    def __init__(
-        self,
-        assembly: Assembly,
-        world: World,
-        tolerances: Tolerances,
-        *,
-        time_s: float,
-        seed: int,
-        margin_m: float,
-        deadline: float | None = None,
-    ) -> None:
-        self.assembly = assembly
-        self.world = world
-        self.time_s = time_s
-        self.seed = seed
-        self.margin_m = margin_m
-        self.deadline = deadline
-        self.resolution_m = motion_resolution_m(assembly, tolerances)
-        self.calls = 0
-        self.time_spent_s = 0.0
-        self._failed: dict[str, list[frozenset[str]]] = {n: [] for n in assembly.names}
-        self._why: dict[tuple[str, frozenset[str]], str] = {}
+    assembly: Assembly
+    world: World
+    tolerances: InitVar[Tolerances]
+    _: KW_ONLY
+    time_s: float
+    seed: int
+    margin_m: float
+    deadline: float | None = None
+    resolution_m: float = field(init=False)
+    calls: int = field(default=0, init=False)
+    time_spent_s: float = field(default=0.0, init=False)
+    _failed: dict[str, list[frozenset[str]]] = field(init=False)
+    _why: dict[tuple[str, frozenset[str]], str] = field(default_factory=dict, init=False)
+
+    def __post_init__(self, tolerances: Tolerances) -> None:
+        self.resolution_m = motion_resolution_m(self.assembly, tolerances)
+        self._failed = {n: [] for n in self.assembly.names}
 
     def goal(self, name: str) -> NDArray[np.float64]:
         """(4, 4) the part at its final orientation, translated clear of the assembly.
