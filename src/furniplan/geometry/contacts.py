@@ -141,7 +141,7 @@ def analyse_contacts(
     cand = np.argwhere(np.triu(apart <= tol, k=1))
 
     models: dict[int, coal.BVHModelOBBRSS] = {}
-    eroded_models: dict[str, coal.BVHModelOBBRSS] = {}
+    scene = _Scene(assembly, tolerances, worlds, surfaces, models, {})
     contacts: list[Contact] = []
     warnings: list[str] = []
     for n, (i, j) in enumerate(cand):
@@ -149,17 +149,7 @@ def analyse_contacts(
         for k in (i, j):
             if k not in models:
                 models[k] = bvh(parts[k].mesh)
-        contact, note = _pair_contact(
-            assembly,
-            int(i),
-            int(j),
-            worlds,
-            surfaces,
-            models,
-            eroded_models,
-            float(tol[i, j]),
-            tolerances,
-        )
+        contact, note = _pair_contact(scene, int(i), int(j), float(tol[i, j]))
         if contact is not None:
             contacts.append(contact)
             if contact.overlap_m > 0.0:
@@ -179,19 +169,24 @@ def analyse_contacts(
     return ContactGraph(parts=names, contacts=tuple(contacts), warnings=tuple(warnings))
 
 
-def _pair_contact(
-    assembly: Assembly,
-    i: int,
-    j: int,
-    worlds: list[trimesh.Trimesh],
-    surfaces: list[Surface],
-    models: dict[int, coal.BVHModelOBBRSS],
-    eroded_models: dict[str, coal.BVHModelOBBRSS],
-    tol_m: float,
-    tolerances: Tolerances,
-) -> tuple[Contact | None, str]:
-    """The contact of parts i and j (None when apart), and a note on how overlap was found."""
-    pa, pb = assembly.parts[i], assembly.parts[j]
+@dataclass(frozen=True)
+class _Scene:
+    """The assembly whose contacts are sought, with each part's mesh in the world, its
+    flat faces, and its BVH models (full, by index; eroded, by name), made once."""
+
+    assembly: Assembly
+    tolerances: Tolerances
+    worlds: list[trimesh.Trimesh]
+    surfaces: list[Surface]
+    models: dict[int, coal.BVHModelOBBRSS]
+    eroded_models: dict[str, coal.BVHModelOBBRSS]
+
+
+def _pair_contact(scene: _Scene, i: int, j: int, tol_m: float) -> tuple[Contact | None, str]:
+    """The contact of parts i and j (None when apart, farther than ``tol_m``), and a note
+    on how overlap was found."""
+    tolerances, worlds, models = scene.tolerances, scene.worlds, scene.models
+    pa, pb = scene.assembly.parts[i], scene.assembly.parts[j]
     tf_a, tf_b = transform3s(pa.T_world_part), transform3s(pb.T_world_part)
     request, result = coal.DistanceRequest(), coal.DistanceResult()
     gap = max(0.0, float(coal.distance(models[i], tf_a, models[j], tf_b, request, result)))
@@ -208,7 +203,8 @@ def _pair_contact(
     normal: NDArray[np.float64] | None = None
     shallow: tuple[NDArray[np.float64], float] | None = None
     if nested or (
-        gap == 0.0 and _penetrates(pa, pb, _eroded_bvh(pa, tolerances, eroded_models), models[j])
+        gap == 0.0
+        and _penetrates(pa, pb, _eroded_bvh(pa, tolerances, scene.eroded_models), models[j])
     ):
         gap = 0.0
         depth, n, volume, note = intersection(pa, pb)
@@ -218,7 +214,9 @@ def _pair_contact(
             shallow = oriented(n), volume / depth
     if normal is None:
         # Touching, or overlapping less than overlap_m: the faces that face each other.
-        area, normal = facing_area(surfaces[i], surfaces[j], max(tol_m, gap + tolerances.contact_m))
+        area, normal = facing_area(
+            scene.surfaces[i], scene.surfaces[j], max(tol_m, gap + tolerances.contact_m)
+        )
         if normal is None and shallow is not None:
             normal, area = shallow
         if normal is None:
