@@ -219,3 +219,21 @@ def test_each_resting_pose_gets_the_work_budget_afresh(monkeypatch):
     out = plan_poses(request, plan_disassembly(assembly, config), Termination.within(300.0, 1000))
     assert isinstance(out, Failure) and out.status is Status.BUDGET
     assert len(seen) > 1 and all(s == (1000, 0) for s in seen), seen
+
+
+def test_pairs_whose_arms_both_place_rank_before_pairs_that_hold_more():
+    # Jaws that pick nothing up but hold everything, beside a cup that picks every part:
+    # the cup on both arms alternates placer and holder; a cup beside the jaws leaves one
+    # arm to place every part while the other makes room for each. Holds break ties.
+    from furniplan.assembly.graspable import Coverage, PickVerdict
+    from furniplan.assembly.tool_choice import ranked_pairs
+    from furniplan.robot.tool import make_tool
+
+    cup, jaws = VacuumTool(), make_tool("2f85")
+    parts = ("p", "q")
+    verdicts = {(p, t.spec): PickVerdict(t is cup) for p in parts for t in (cup, jaws)}
+    holds = {(t.spec, a, p): t is jaws for t in (cup, jaws) for a in "AB" for p in parts}
+    pairs = ranked_pairs(Coverage(parts, (cup, jaws), verdicts), ("A", "B"), holds)
+    first = ["A=suction:30,B=suction:30", "A=suction:30,B=2f85", "A=2f85,B=suction:30"]
+    assert [p.specs for p in pairs[:3]] == first
+    assert pairs[-1].uncovered == parts  # jaws on both arms pick nothing up

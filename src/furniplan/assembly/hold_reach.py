@@ -1,8 +1,9 @@
 """Which arm, with which tool, can hold each part home in the finished assembly: a
 grasp on the part where every other part is placed, that the arm reaches at the
 part's final pose free of the floor, itself and the parts. The last steps are where
-a holder has least room, so ``--tool auto`` ranks pairs of tools by these holds
-(``tool_choice.py``). A ranking only: the planner checks every hold it takes."""
+a holder has least room, so ``--tool auto`` ranks pairs of tools by these holds,
+after the parts either arm places (``tool_choice.py``). A ranking only: the planner
+checks every hold it takes."""
 
 from __future__ import annotations
 

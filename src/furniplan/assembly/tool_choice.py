@@ -3,13 +3,15 @@
 One table says which tool picks each part up from the floor (its grasps of the
 part alone, with a way for the part to wait on the floor), computed once per part
 and tool. The pairs of tools (one per arm) are ranked by how well they cover the
-parts and the holds: first those that pick up every part, then those whose arms can
-hold more parts home in the finished assembly, where a holder has least room
-(``hold_reach.py``), then those where more parts can be placed by either arm (so the
-arms can alternate), then the offer's order. A pair that leaves a part to no tool is
-refused at once. The others are planned in turn, in rounds of growing budgets of work
-counted in validity checks and jaw grasp frames (``PAIR_BUDGETS``,
-``PlanStats.work``), so the same input gives the same choice on a loaded machine;
+parts and the holds: first those that pick up every part, then those where more parts
+can be placed by either arm (so the arms can alternate, each holding while the other
+places: where one arm must place every part, the other must make room for each), then
+those whose arms can hold more parts home in the finished assembly, where a holder has
+least room (``hold_reach.py``), then the offer's order. A pair that leaves a part to no
+tool is refused at once. The others are planned in turn, in rounds of growing budgets
+of work counted in validity checks and jaw grasp frames (``PAIR_BUDGETS``,
+``PlanStats.work``; each resting pose gets the round's budget afresh), so the same
+input gives the same choice on a loaded machine;
 reach and floor clearance are checked by the planner, in each resting pose. "No Plan
 Possible" only when every pair is proven impossible.
 """
@@ -68,7 +70,7 @@ def ranked_pairs(
         held = sum(holds[(t.spec, a, p)] for a, t in zip(arms, combo, strict=True) for p in parts)
         either = sum(all(cover.picks(p, t) for t in combo) for p in parts)
         pair = ToolPair(dict(zip(arms, combo, strict=True)), uncovered, held, either)
-        pairs.append(((len(uncovered), -held, -either, k), pair))
+        pairs.append(((len(uncovered), -either, -held, k), pair))
     return [pair for _, pair in sorted(pairs, key=lambda r: r[0])]
 
 
