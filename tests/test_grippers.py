@@ -20,6 +20,7 @@ from gripper_plans import frame_assembly, plan_with_tools
 from furniplan.assembly.graspable import check_graspable
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan, write_plan
+from furniplan.plan import PLAN_FORMAT_VERSION
 from furniplan.plan_options import plan_config
 from furniplan.robot.antipodal import Friction, antipodal_candidates, explain_no_antipodal
 from furniplan.robot.grasps import explain_no_grasp
@@ -136,7 +137,10 @@ def test_rail_too_narrow_for_the_cup_is_planned_with_the_2f85(frame, tmp_path) -
     assert back.tools == plan.tools
     assert [s.grasp.width_m for s in back.steps] == [s.grasp.width_m for s in plan.steps]
     d = json.loads(path.read_text())
-    assert d["format_version"] == "2.2" and d["workcell"]["tools"]["A"]["kind"] == "parallel"
+    assert (
+        d["format_version"] == PLAN_FORMAT_VERSION
+        and d["workcell"]["tools"]["A"]["kind"] == "parallel"
+    )
     d["format_version"] = "1.0"
     del d["workcell"]["tools"]
     for st in d["steps"]:

@@ -20,6 +20,7 @@ from furniplan.sequence.plan import DisassemblyPlan
 
 if TYPE_CHECKING:
     from furniplan.assembly.graspable import Coverage
+    from furniplan.robot.workcell import Workcell
 
 _DEFAULT_CONFIG = PlanConfig()
 
@@ -52,29 +53,38 @@ def plan_arms(
     contacts: ContactGraph,
     staging: Path | None = None,
     cover: Coverage | None = None,
+    cell: Workcell | None = None,
 ) -> Plan:
     """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated),
-    with the tools ``config`` fixes or, with ``--tool auto``, a pair of the offer
-    (``cover``: what ``check_graspable`` returned; checked here when omitted).
+    in ``cell`` (a cell file's; default the paper's), with the tools ``config`` fixes
+    or, with ``--tool auto``, a pair of the offer (``cover``: what ``check_graspable``
+    returned; checked here when omitted). A part no arm can carry is refused first.
 
     With ``orientation="auto"`` and no staging file, when the arms find no plan
     in the sequence's resting pose, the next resting pose with a disassembly is
     tried, within ``config.timeout_s`` in all (``orchestrator.plan_poses``). The steps
     a plan leaves to statics are confirmed in MuJoCo (``sim.steady``).
     """
-    from furniplan.assembly.graspable import check_graspable, workcell_for
+    from furniplan.assembly.graspable import arm_offer, check_graspable, workcell_for
     from furniplan.assembly.orchestrator import ArmRequest, plan_poses
     from furniplan.assembly.outcome import error_of
+    from furniplan.assembly.payload import check_payload
     from furniplan.assembly.staging_file import load_staging
     from furniplan.assembly.tool_choice import plan_with_tools
     from furniplan.sim.steady import stage_simulation
 
     staged = None if staging is None else load_staging(staging, assembly)
     termination = Termination.within(config.timeout_s)
+    workcell = workcell_for(config, cell=cell)
+    offers = {
+        a: (workcell.tool_of(a),) if config.tools is not None else arm_offer(config, cell, a)
+        for a in workcell.arm_names
+    }
+    check_payload(assembly, workcell, offers, config)
     if cover is None:
-        cover = check_graspable(assembly, config)
+        cover = check_graspable(assembly, config, cell=cell)
     simulate = stage_simulation(config)
-    request = ArmRequest(assembly, contacts, config, workcell_for(config), staged, simulate)
+    request = ArmRequest(assembly, contacts, config, workcell, staged, simulate)
     out = plan_with_tools(request, sequence, termination, cover, plan_poses)
     if isinstance(out, Plan):
         return out
@@ -89,8 +99,10 @@ def plan_path(
     config: PlanConfig = _DEFAULT_CONFIG,
     arms: bool = True,
     staging: Path | None = None,
+    cell: Workcell | None = None,
 ) -> Outcome:
-    """Plan the assembly in ``path``; ``arms=False`` stops after the sequence.
+    """Plan the assembly in ``path`` in ``cell`` (default: the paper's);
+    ``arms=False`` stops after the sequence.
 
     Raises BlueprintError for bad input, NoPlanPossible when no plan exists and
     PlanningTimeout when none was found in ``config.timeout_s``.
@@ -106,12 +118,12 @@ def plan_path(
     if arms:
         from furniplan.assembly.graspable import check_graspable
 
-        cover = check_graspable(assembly, config)  # before any search: no order gives a grasp
+        cover = check_graspable(assembly, config, cell=cell)  # no order gives a grasp
     with deadline.phase("planning the sequence"):
         sequence = plan_disassembly(assembly, config, contacts=contacts)
     if arms:
         with deadline.phase("planning both arms"):
-            plan = plan_arms(assembly, sequence, config, contacts, staging, cover)
+            plan = plan_arms(assembly, sequence, config, contacts, staging, cover, cell)
     else:
         plan = sequence_only_plan(assembly, sequence)
     return Outcome(assembly, contacts, plan)

@@ -7,6 +7,7 @@ Times are seconds from the start of the plan; joint values radians; poses
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -14,10 +15,11 @@ from numpy.typing import NDArray
 from furniplan.robot.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
 
-PLAN_FORMAT_VERSION = "2.2"
-READABLE_VERSIONS = ("1.0", "2.0", "2.1", "2.2")
-"""Versions ``read_plan`` reads: 2.1 fixes the part frame to the body; 2.0 adds
-``plan_id``; 1.x and 2.0 files still read (``io.plan_versions``)."""
+PLAN_FORMAT_VERSION = "2.3"
+READABLE_VERSIONS = ("1.0", "2.0", "2.1", "2.2", "2.3")
+"""Versions ``read_plan`` reads: 2.3 records each arm's model and the whole cell; 2.1
+fixes the part frame to the body; 2.0 adds ``plan_id``; 1.x and 2.0 files still read
+(``io.plan_versions``)."""
 
 SEGMENT_KINDS = ("transit", "approach", "lift", "carry", "insert", "hold", "release", "retract")
 EVENT_KINDS = ("suction_on", "suction_off", "hold", "release")
@@ -118,6 +120,10 @@ class Plan:
     reason: why there is no plan (empty when planned).
     assembly: the assembly's name; source: where it was loaded from.
     arm_model: "ur5", ...; T_world_base: arm name → (4, 4) base pose.
+    arm_models: arm name → its model, for every arm (2.3; empty: each arm is
+        ``arm_model``).
+    cell: the whole cell as a cell file describes it (``robot.cell_record``; 2.3;
+        None: the paper's).
     tool_length_m, cup_diameter_m: the vacuum tool of arms without a ``tools`` entry.
     tools: arm → its tool as recorded in plan.json (``Tool.to_dict``).
     tool_choice: how those tools were picked, when the planner picked them.
@@ -141,6 +147,12 @@ class Plan:
     cup_diameter_m: float = 0.03
     tools: dict[str, dict[str, object]] = field(default_factory=dict)
     tool_choice: ToolChoice | None = None
+    arm_models: dict[str, str] = field(default_factory=dict)
+    cell: dict[str, Any] | None = None
+
+    def model_of(self, arm: str) -> str:
+        """The model of ``arm`` ("ur5", ...)."""
+        return self.arm_models.get(arm, self.arm_model)
 
     @property
     def duration_s(self) -> float:

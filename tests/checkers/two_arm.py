@@ -39,9 +39,21 @@ from .arm_replay import PartTrack, box_shape, capsule_shape, kind_along, q_along
 from .disassembly import check_disassembly
 from .holds import check_holds
 
-# UR5 DH parameters and limits (Universal Robots' published table), the checker's own copy.
+# UR5 and UR10e DH parameters and limits (Universal Robots' published table), the
+# checker's own copy.
 _DH = {
     "ur5": ((0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823), (0.0, -0.425, -0.39225, 0, 0, 0)),
+    "ur10e": (
+        (0.1807, 0.0, 0.0, 0.17415, 0.11985, 0.11655),
+        (0.0, -0.6127, -0.57155, 0, 0, 0),
+    ),
+}
+# Per model, the link stretches' offsets along the joint axes (upper arm, forearm) and
+# the radii of the upper arm, forearm and wrist capsules: inside the arm's real tubes
+# (from UR's drawings), so a miss here is a miss of the arm.
+_LINKS = {
+    "ur5": (0.136, 0.016, 0.045, 0.038, 0.038),
+    "ur10e": (0.176, 0.039, 0.055, 0.046, 0.040),
 }
 _ALPHA = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)
 _SPEED = np.full(6, np.pi)
@@ -170,13 +182,14 @@ class _Arm:
         """The arm's shapes over frames F (n, 7, 4, 4): a capsule per link stretch, then
         the cup, or the jaws' boxes with their pads ``width`` (n,) apart."""
         o, z = F[:, :, :3, 3], F[:, :, :3, 2]
+        up, fore, r_up, r_fore, r_wr = _LINKS[self.model]
         stretches = [
-            ("upper_arm", o[:, 1] + 0.136 * z[:, 1], o[:, 2] + 0.136 * z[:, 2], 0.045),
-            ("forearm", o[:, 2] + 0.016 * z[:, 2], o[:, 3] + 0.016 * z[:, 3], 0.038),
+            ("upper_arm", o[:, 1] + up * z[:, 1], o[:, 2] + up * z[:, 2], r_up),
+            ("forearm", o[:, 2] + fore * z[:, 2], o[:, 3] + fore * z[:, 3], r_fore),
             # Along the wrist 1 and wrist 2 axes, inside the planner's housings (a
             # single o3 -> o5 capsule would cut across the corner, outside them).
-            ("wrist", o[:, 3] + 0.012 * z[:, 3], o[:, 4], 0.038),
-            ("wrist2", o[:, 4], o[:, 5], 0.038),
+            ("wrist", o[:, 3] + 0.012 * z[:, 3], o[:, 4], r_wr),
+            ("wrist2", o[:, 4], o[:, 5], r_wr),
         ]
         if self.jaws is None:
             cup_top = o[:, 6] + (self.tool_length_m - 0.02) * z[:, 6]
@@ -268,7 +281,10 @@ def check_two_arm_plan(
         jaws = _Jaws.of(rec)
         length = float(rec.get("length_m", tool_length_m)) if rec else tool_length_m
         r = cup_r if not rec or jaws else max(0.5 * float(rec["cup_diameter_m"]) - 0.002, 0.005)
-        arms[n] = _Arm(n, np.asarray(T, dtype=float), length, r, jaws=jaws)
+        model = plan.model_of(n)
+        if model not in _DH:
+            return CheckResult((f"arm {n}: the checker knows no {model!r} arm",), 0)
+        arms[n] = _Arm(n, np.asarray(T, dtype=float), length, r, model=model, jaws=jaws)
     segs = {n: list(plan.segments(n)) for n in arms}
     # The plan's frame, applied here from the plan's own record: the assembly moved by
     # T_world_assembly; each part's frame is its mesh's (body) frame.

@@ -187,7 +187,7 @@ class ArmMotion:
         problem = self.problem
         fine_res = self.resolution_rad(scenes.arm, extra_radius_m)
         seed = seed_for(problem.config.seed, *key)
-        model = problem.workcell.arm
+        model = problem.workcell.model_of(scenes.arm)
         limits = (model.lower_rad, model.upper_rad)
         rrt_s = problem.config.rrt_time_s
         coarse, fine = scenes.coarse, scenes.fine

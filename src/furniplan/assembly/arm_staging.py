@@ -20,6 +20,7 @@ from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.assembly.tool_moves import PRE_GRASP_M
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool, VacuumTool
+from furniplan.robot.workcell import Obstacle, Workcell
 
 
 def staging_problem(problem: Problem, name: str, arm: str, grasp: Grasp) -> str | None:
@@ -39,8 +40,8 @@ def limits_for(problem: Problem, arm: str) -> StagingLimits:
     # Parallel jaws reach below the TCP to their fingertips: those stay off the floor.
     below = 0.5 * tool.pad_length_m if isinstance(tool, ParallelJawTool) else 0.0
     return StagingLimits(
-        reach_m=wc.arm.reach_m(0.0),
-        shoulder_height_m=wc.arm.d1,
+        reach_m=wc.model_of(arm).reach_m(0.0),
+        shoulder_height_m=wc.model_of(arm).d1,
         tool_length_m=tool.length_m,
         tip_below_tcp_m=below,
         jaws=tool if isinstance(tool, ParallelJawTool) else None,
@@ -87,7 +88,24 @@ def _stage_parts(
         limits={a: limits_for(problem, a) for a in wc.arm_names},
         reachable=partial(_picks_up, motion),
         disassembly=problem.sequence,
+        regions=staging_regions(wc),
+        fixed=[(o.name, _footprint(o)) for o in wc.obstacles],
     )
+
+
+def staging_regions(wc: Workcell) -> tuple[tuple[float, float, float, float], ...]:
+    """Where parts may wait: the cell's staging regions, else on a table its top, else
+    anywhere (none)."""
+    if wc.staging:
+        return wc.staging
+    return () if wc.surface.outline is None else (wc.surface.outline,)
+
+
+def _footprint(o: Obstacle) -> NDArray[np.float64]:
+    """(4, 2) the box's corners seen from above."""
+    hx, hy = o.half_extents_m[:2]
+    corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    return corners @ o.T_world_box[:2, :2].T + o.T_world_box[:2, 3]
 
 
 def _picks_up(motion: ArmMotion, arm: str, T_world_tcp: NDArray[np.float64], grasp: Grasp) -> bool:

@@ -19,6 +19,7 @@ from furniplan import deadline as command_deadline
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.arm_staging import staging_problem
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
+from furniplan.assembly.payload import over_payload, part_mass_kg
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
@@ -156,6 +157,14 @@ class GraspChoice:
         key = (name, arm)
         if key not in self._usable:
             problem = self.problem
+            wc = problem.workcell
+            mass = part_mass_kg(problem.assembly.part(name), problem.config)
+            heavy = over_payload(wc, arm, wc.tool_of(arm), mass)
+            if heavy:
+                self.drops[key] = Drops()
+                self.drops[key].causes[("payload", heavy)] += 1
+                self._usable[key] = []
+                return []
             order = problem.order
             k = order.index(name)
             placed = [(n, problem.shapes[n].model, problem.final_pose(n)) for n in order[:k]]

@@ -97,6 +97,8 @@ class Drops:
         if kind == "parts":
             hit = ", ".join(n for n, _ in self.parts_hit.most_common())
             return f"put the arm into {hit or 'the parts placed before'} {where}"
+        if kind == "payload":
+            return f"are too heavy for the arm: {where}"
         return f"leave the part nowhere to wait: {self.staging[0]}"
 
 

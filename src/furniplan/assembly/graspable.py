@@ -44,25 +44,47 @@ SMALL_CUP_M = 0.02
 """The smaller cup of the default offer: narrow rails and legs need it."""
 
 
-def tool_offer(config: PlanConfig) -> tuple[Tool, ...]:
-    """The tools ``--tool auto`` chooses from: the cup of ``config.cup_diameter_m``, the
-    20 mm cup and the Robotiq 2F-85; with the tools fixed, those (each once)."""
+def default_offer(config: PlanConfig) -> tuple[Tool, ...]:
+    """The default tools ``--tool auto`` chooses from: the cup of ``config.cup_diameter_m``,
+    the 20 mm cup and the Robotiq 2F-85."""
+    return (VacuumTool(cup_diameter_m=config.cup_diameter_m),
+            VacuumTool(cup_diameter_m=SMALL_CUP_M), ROBOTIQ_2F85)  # fmt: skip
+
+
+def arm_offer(config: PlanConfig, cell: Workcell | None, arm: str) -> tuple[Tool, ...]:
+    """The tools ``--tool auto`` may give ``arm``: its cell's offer, else the default."""
+    specs = None if cell is None else cell.offer_of(arm)
+    if specs is None:
+        return default_offer(config)
+    return tuple(make_tool(spec, config.cup_diameter_m) for spec in specs)
+
+
+def tool_offer(config: PlanConfig, cell: Workcell | None = None) -> tuple[Tool, ...]:
+    """The tools ``--tool auto`` chooses from: every arm's offer (``arm_offer``; the
+    default: the cup of ``config.cup_diameter_m``, the 20 mm cup and the Robotiq 2F-85);
+    with the tools fixed, those (each once)."""
     if config.tools is None:
-        tools: list[Tool] = [VacuumTool(cup_diameter_m=config.cup_diameter_m),
-                             VacuumTool(cup_diameter_m=SMALL_CUP_M), ROBOTIQ_2F85]  # fmt: skip
+        arms = ("A",) if cell is None else cell.arm_names
+        tools = [t for a in arms for t in arm_offer(config, cell, a)]
     else:
         tools = [make_tool(spec, config.cup_diameter_m) for _, spec in config.tools]
     return tuple({t.spec: t for t in tools}.values())
 
 
-def workcell_for(config: PlanConfig, tools: Mapping[str, Tool] | None = None) -> Workcell:
-    """The paper's cell with ``tools`` (arm → tool), else those ``config`` names per arm
-    (``--tool``, ``--cup``); with ``--tool auto``, the first tool of the offer on every
-    arm."""
+def workcell_for(
+    config: PlanConfig, tools: Mapping[str, Tool] | None = None, cell: Workcell | None = None
+) -> Workcell:
+    """``cell`` (default: the paper's) with ``tools`` (arm → tool), else those ``config``
+    names per arm (``--tool``, ``--cup``); with ``--tool auto``, the first tool of each
+    arm's offer (the default offer: the cup of ``--cup``)."""
     cup = VacuumTool(cup_diameter_m=config.cup_diameter_m)
     if tools is None and config.tools is not None:
         tools = {a: make_tool(spec, config.cup_diameter_m) for a, spec in config.tools}
-    return default_workcell(tool=cup, tools=None if tools is None else dict(tools))
+    if cell is None:
+        return default_workcell(tool=cup, tools=None if tools is None else dict(tools))
+    if tools is None:
+        tools = {a: arm_offer(config, cell, a)[0] for a in cell.arm_names if cell.offer_of(a)}
+    return replace(cell, tool=cup, tools=tuple(tools.items()))
 
 
 @dataclass(frozen=True)
@@ -162,14 +184,17 @@ def _no_rest(tool: Tool, part: Part, grasps: tuple[GraspCandidate, ...], min_tip
 
 @phase_clock.timed("grasps")
 def check_graspable(
-    assembly: Assembly, config: PlanConfig, workcell: Workcell | None = None
+    assembly: Assembly,
+    config: PlanConfig,
+    workcell: Workcell | None = None,
+    cell: Workcell | None = None,
 ) -> Coverage:
     """Raise ``NoPlanPossible`` when some part provably has no grasp by any tool (those
-    of ``workcell``, else the offer of ``config``), and ``BudgetExhausted`` when none
-    of the grasps sampled works (see module); else the table of which tool picks up
-    each part."""
-    if workcell is None:
-        tools = tool_offer(config)
+    of ``workcell``, else the offer of ``config`` and ``cell``, the cell planned in),
+    and ``BudgetExhausted`` when none of the grasps sampled works (see module); else the
+    table of which tool picks up each part."""
+    if workcell is None or (config.tools is None and cell is not None):
+        tools = tool_offer(config, cell)
     else:
         tools = tuple({t.spec: t for t in map(workcell.tool_of, workcell.arm_names)}.values())
     cover = coverage(assembly, tools, config)

@@ -18,6 +18,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
 from furniplan.robot.tool import ParallelJawTool, Tool
 from furniplan.robot.tool_grasps import friction_of, tool_grasps
+from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
 
 _POINTS_PER_FACE = 3
@@ -30,13 +31,15 @@ def hold_reach(
     sequence: DisassemblyPlan,
     tools: Sequence[Tool],
     config: PlanConfig,
+    workcell: Workcell | None = None,
 ) -> Mapping[tuple[str, str, str], bool]:
     """(tool spec, arm, part) → whether that arm, carrying that tool, can hold the part
     home with the rest of the assembly placed (``assembly`` and ``contacts`` in the
-    frame of ``sequence``)."""
+    frame of ``sequence``), in ``workcell`` (default: the paper's)."""
     out: dict[tuple[str, str, str], bool] = {}
+    base = workcell_for(config) if workcell is None else workcell
     for tool in tools:
-        cell = workcell_for(config, {a: tool for a in workcell_for(config).arm_names})
+        cell = base.with_tools({a: tool for a in base.arm_names})
         motion = ArmMotion(Problem.build(assembly, contacts, sequence, cell, config))
         for part in assembly.names:
             for arm in cell.arm_names:

@@ -7,6 +7,7 @@ from collections.abc import Mapping, Sequence
 
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.plan import Event, Plan, Step
+from furniplan.robot.cell_record import cell_to_dict
 
 
 def planned(
@@ -24,6 +25,8 @@ def planned(
         assembly=problem.assembly.name,
         source=problem.assembly.source,
         arm_model=workcell.arm.name,
+        arm_models=workcell.arm_models,
+        cell=cell_to_dict(workcell),
         T_world_base={a: workcell.mount(a).T_world_base.copy() for a in workcell.arm_names},
         disassembly=problem.sequence,
         steps=tuple(steps),

@@ -61,7 +61,7 @@ def check_part_distance(assembly: Assembly, plan: DisassemblyPlan, workcell: Wor
     first part (in assembly order) whose nearest point lies beyond every arm's TCP
     reach, at its final pose or path start."""
     check_bases_outside(assembly, workcell)
-    reach = workcell.tcp_reach_m
+    reaches = np.array([workcell.tcp_reach_of(a) for a in workcell.arm_names])
     shoulders = np.array([workcell.shoulder_centre(a) for a in workcell.arm_names])
     for name in plan.assembly_order:
         part = assembly.part(name)
@@ -70,7 +70,8 @@ def check_part_distance(assembly: Assembly, plan: DisassemblyPlan, workcell: Wor
         for k, T in enumerate((path[-1], path[0])):
             pts = hull @ T[:3, :3].T + T[:3, 3]
             d = np.linalg.norm(pts[None, :, :] - shoulders[:, None, :], axis=2).min(axis=1)
-            if d.min() > reach:
+            if np.all(d > reaches):
+                reach = float(reaches[int(np.argmin(d))])
                 raise NoPlanPossible(
                     f"part {name!r} {_where(k)} is out of reach of {_both(workcell)} "
                     f"({d.min():.2f} m > {reach:.2f} m from the nearest shoulder to the tool tip)",
@@ -134,7 +135,6 @@ def check_grasp_reach(
                 part=name,
             )
         raise NoPlanPossible(text, part=name)
-    flange_reach = workcell.arm.reach_m(0.0)
     best, best_k, best_arm = np.inf, 0, workcell.arm_names[0]
     for k, T in enumerate(poses):
         for arm in workcell.arm_names:
@@ -149,7 +149,8 @@ def check_grasp_reach(
         f"part {name!r} {_where(best_k)} is out of reach of {_both(workcell)}: no grasp "
         f"of its {sum(len(g) for g in grasps_by_arm.values())} has an inverse-kinematics "
         f"solution (nearest: flange "
-        f"{best:.2f} m from arm {best_arm!r}'s shoulder, reach {flange_reach:.2f} m)"
+        f"{best:.2f} m from arm {best_arm!r}'s shoulder, reach "
+        f"{workcell.model_of(best_arm).reach_m(0.0):.2f} m)"
     )
     if sampled:
         raise BudgetExhausted(

@@ -60,6 +60,8 @@ def stage_parts(
     disassembly: DisassemblyPlan | None = None,
     yaw_steps: int = 24,
     grid_step_m: float = 0.025,
+    regions: Sequence[tuple[float, float, float, float]] = (),
+    fixed: Sequence[tuple[str, NDArray[np.float64]]] = (),
 ) -> dict[str, NDArray[np.float64]]:
     """Staging poses ``T_world_part`` (4, 4) for the parts in ``order``.
 
@@ -76,6 +78,10 @@ def stage_parts(
         part's finishing path where that path comes down to the staged part's
         height.
     yaw_steps: turns about z tried; grid_step_m: spacing of grasp-point spots.
+    regions: rectangles (x_min, y_min, x_max, y_max) a staged footprint must lie
+        within, one of them (empty: anywhere).
+    fixed: the cell's obstacles as (name, footprint polygon (n, 2)): footprints
+        keep ``clearance_m`` from them.
 
     Raises ``ConfigError`` for inconsistent inputs and ``StagingFailed`` (a
     ``NoPlanPossible`` with the part and its arm) naming the part and the numbers
@@ -99,6 +105,7 @@ def stage_parts(
         height = float(np.ptp(lying[:, 2]))
         obstacles = [("the assembly area", area, clearance_m)]
         obstacles += [(f"staged part {n!r}", fp, clearance_m) for n, fp in footprints.items()]
+        obstacles += [(f"the obstacle {n!r}", poly, clearance_m) for n, poly in fixed]
         obstacles += [
             (f"the base of arm {a!r}", T[None, :2, 3], lim.base_keepout_m) for a, T in bases.items()
         ]
@@ -119,6 +126,7 @@ def stage_parts(
             reachable,
             yaw_steps,
             grid_step_m,
+            tuple(regions),
         )
         staged[name] = T
         footprints[name] = hull2d((part.mesh.vertices @ T[:3, :3].T + T[:3, 3])[:, :2])
@@ -180,6 +188,7 @@ def _place(
     reachable: Reachable | None,
     yaw_steps: int,
     step: float,
+    regions: tuple[tuple[float, float, float, float], ...] = (),
 ) -> NDArray[np.float64]:
     """The best free staging pose for one part, or ``StagingFailed`` saying why not."""
     z_lift = float(-lying[:, 2].min())
@@ -199,6 +208,9 @@ def _place(
     # Minkowski differences, one per yaw and obstacle, made when first needed.
     shapes: dict[tuple[int, int], NDArray[np.float64]] = {}
     blocked = dict.fromkeys((what for what, _, _ in obstacles), 0)
+    if regions:
+        blocked = {"the staging regions": 0} | blocked
+    boxes = np.array(regions, dtype=float).reshape(-1, 4)
     refused = 0
     # Spots are sorted best first; test them a batch at a time and stop at the first fit.
     for lo in range(0, len(spots), _BATCH):
@@ -208,6 +220,15 @@ def _place(
         ok = np.ones((yaw_steps, len(batch)), dtype=bool)
         for k, (Rz, fp) in enumerate(turned):
             t = batch - Rz @ grasp_lying[:2]
+            if regions:
+                lo, hi = t + fp.min(axis=0), t + fp.max(axis=0)
+                inside = np.any(
+                    (lo[:, None, 0] >= boxes[None, :, 0]) & (lo[:, None, 1] >= boxes[None, :, 1])
+                    & (hi[:, None, 0] <= boxes[None, :, 2]) & (hi[:, None, 1] <= boxes[None, :, 3]),
+                    axis=1,
+                )  # fmt: skip
+                blocked["the staging regions"] += int(np.count_nonzero(~inside))
+                ok[k] &= inside
             for m, (what, poly, gap) in enumerate(obstacles):
                 live = np.flatnonzero(ok[k])
                 if len(live) == 0:

@@ -41,7 +41,7 @@ class Timeline:
         speed where it is near contact: all of it, or (``slow_m``) its first and last
         so many metres, and up to the free tool speed between. Timing never moves a
         straight line's waypoints."""
-        model = self.motion.problem.workcell.arm
+        model = self.motion.problem.workcell.model_of(self.arm)
         v, a = model.max_speed_rad_s, model.max_accel_rad_s2
         tcp = self.motion.problem.kin[self.arm].tcp(q)[:, :3, 3]
         speed = TOOL_SPEED_M_S
@@ -70,7 +70,7 @@ class Timeline:
         """Add the joint path q (k, 6), timed by TOPP-RA along a spline when ``scene``
         certifies the spline's samples (``extra_radius_m``: how far the carried part
         reaches from the TCP), else stopping at its corners."""
-        model = self.motion.problem.workcell.arm
+        model = self.motion.problem.workcell.model_of(self.arm)
         v, a = model.max_speed_rad_s, model.max_accel_rad_s2
         timed = time_path(q, v, a, stop_at_corners=True, tcp=None, tcp_speed_m_s=None)
         if self.motion.problem.config.timing == "toppra" and len(q) > 2:
@@ -121,7 +121,7 @@ def _certified(
 ) -> bool:
     """Whether the polyline through q (k, 6) keeps the joint limits and is free in
     ``scene`` at the plan's motion resolution (all its states in one batch)."""
-    model = motion.problem.workcell.arm
+    model = motion.problem.workcell.model_of(arm)
     if np.any(q < model.lower_rad) or np.any(q > model.upper_rad):
         return False
     return scene.first_invalid(path_states(q, motion.resolution_rad(arm, extra_radius_m))) < 0

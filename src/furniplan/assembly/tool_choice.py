@@ -22,7 +22,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from itertools import product
 
-from furniplan.assembly.graspable import Coverage, workcell_for
+from furniplan.assembly.graspable import Coverage, arm_offer
 from furniplan.assembly.hold_reach import hold_reach
 from furniplan.assembly.orchestrator import ArmRequest
 from furniplan.assembly.outcome import Failure, Status, failure_of
@@ -57,13 +57,21 @@ class ToolPair:
 
 
 def ranked_pairs(
-    cover: Coverage, arms: Sequence[str], holds: Mapping[tuple[str, str, str], bool]
+    cover: Coverage,
+    arms: Sequence[str],
+    holds: Mapping[tuple[str, str, str], bool],
+    offers: Mapping[str, Sequence[str]] | None = None,
 ) -> list[ToolPair]:
     """Every pair of the covered tools on ``arms``, best first (see module); ``holds``:
-    (tool spec, arm, part) → whether the arm holds the part home (``hold_reach``)."""
+    (tool spec, arm, part) → whether the arm holds the part home (``hold_reach``);
+    ``offers``: arm → the specs it may carry (default: every tool of ``cover``)."""
     pairs = []
     parts = cover.parts
     for k, combo in enumerate(product(cover.tools, repeat=len(arms))):
+        if offers is not None and any(
+            t.spec not in offers.get(a, (t.spec,)) for a, t in zip(arms, combo, strict=True)
+        ):
+            continue
         uncovered = tuple(p for p in parts if not any(cover.picks(p, t) for t in combo))
         held = sum(holds[(t.spec, a, p)] for a, t in zip(arms, combo, strict=True) for p in parts)
         either = sum(all(cover.picks(p, t) for t in combo) for p in parts)
@@ -188,11 +196,13 @@ def plan_with_tools(
         return level(request, sequence, termination)
 
     def plan_pair(tools: Mapping[str, Tool], budget: Termination) -> Plan | Failure:
-        cell = workcell_for(config, tools)
+        cell = request.workcell.with_tools(tools)
         return level(replace(request, workcell=cell), sequence, budget)
 
     holds = _holds_in(request, sequence, cover.tools)
-    pairs = ranked_pairs(cover, request.workcell.arm_names, holds)
+    cell = request.workcell
+    offers = {a: [t.spec for t in arm_offer(config, cell, a)] for a in cell.arm_names}
+    pairs = ranked_pairs(cover, cell.arm_names, holds, offers)
     return plan_tool_pairs(pairs, cover, plan_pair, termination)
 
 
@@ -204,4 +214,4 @@ def _holds_in(
     contacts = request.contacts
     if contacts is None or turned is not request.assembly:
         contacts = analyse_contacts(turned, request.config.tolerances)
-    return hold_reach(turned, contacts, sequence, tools, request.config)
+    return hold_reach(turned, contacts, sequence, tools, request.config, request.workcell)

@@ -15,6 +15,7 @@ every attempt, or on the first only), or sleeps forever, before planning.
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import signal
 import sys
@@ -133,6 +134,7 @@ def run_task(task: Task, log_path: Path | None = None) -> TaskOutput:
 
 
 def _plan(task: Task) -> TaskOutput:
+    from furniplan.cell import cell_from_dict
     from furniplan.errors import (
         BlueprintError,
         BudgetExhausted,
@@ -149,12 +151,15 @@ def _plan(task: Task) -> TaskOutput:
     deadline.start(task.timeout_s)  # one deadline for the task, as for `furniplan plan`
     phase_clock.start()
     try:
+        options = dict(task.options)
+        cell = None if "cell" not in options else cell_from_dict(json.loads(options["cell"]))
         outcome = plan_path(
             task.path,
             units=task.units,
             up=task.up,
-            config=plan_config(dict(task.options), seed=task.seed, timeout_s=task.timeout_s),
+            config=plan_config(options, seed=task.seed, timeout_s=task.timeout_s),
             arms=task.arms,
+            cell=cell,
         )
     except (BlueprintError, ConfigError) as e:
         return TaskOutput(_done(base, t0, status="bad-input", reason=str(e)), None)

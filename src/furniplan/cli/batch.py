@@ -17,7 +17,7 @@ from rich.console import Console
 
 from furniplan.cli import option_types as opt
 from furniplan.cli.exit_codes import ExitCode
-from furniplan.cli.plan_args import add_plan_options, options_of
+from furniplan.cli.plan_args import add_plan_options, cell_option, options_of
 from furniplan.errors import ConfigError
 
 
@@ -105,7 +105,7 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
             seed=args.seed,
             retry_failed=args.retry_failed,
             console=console,
-            options=options_of(args),
+            options=options_of(args) | cell_option(args),
         )
     return ExitCode.INTERRUPTED if report.interrupted else ExitCode.OK
 

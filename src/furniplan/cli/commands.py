@@ -84,6 +84,7 @@ def _config(args: argparse.Namespace) -> PlanConfig:
 
 
 def plan_command(args: argparse.Namespace, console: Console) -> int:
+    from furniplan.cli.plan_args import cell_of
     from furniplan.io.plan_outputs import check_out_dir
     from furniplan.output.summary import print_summary, summary_dict
     from furniplan.pipeline import plan_arms, sequence_only_plan
@@ -93,6 +94,7 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
     shown = Console(quiet=True) if quiet else console
     if args.out is not None:
         check_out_dir(args.out)  # before any work: a folder furniplan may not write into
+    cell = cell_of(args)  # before any work: a cell file furniplan cannot use
     assembly, contacts = _load(args, shown)
     print_warnings(shown, assembly.warnings + contacts.warnings)
     config = _config(args)
@@ -101,14 +103,14 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
         from furniplan.assembly.graspable import check_graspable
 
         with shown.status("checking every part has a grasp"):
-            cover = check_graspable(assembly, config)
+            cover = check_graspable(assembly, config, cell=cell)
     with shown.status("planning the assembly sequence"), deadline.phase("planning the sequence"):
         sequence = plan_disassembly(assembly, config, contacts=contacts)
     if args.no_arms:
         plan = sequence_only_plan(assembly, sequence)
     else:
         with shown.status("planning both arms"), deadline.phase("planning both arms"):
-            plan = plan_arms(assembly, sequence, config, contacts, args.staging, cover)
+            plan = plan_arms(assembly, sequence, config, contacts, args.staging, cover, cell)
     with phase_clock.timed("outputs"):
         print_summary(shown, plan)
         if args.out is not None:
@@ -150,6 +152,7 @@ def demo_command(args: argparse.Namespace, console: Console) -> int:
             ["plan", str(table_dir), "--units", "mm", "--orientation", args.orientation,
              "--tool", args.tool, "--cup", f"{args.cup:g}", "--strategy", args.strategy,
              "--contact-rule", args.contact_rule, "--timeout", "900", "--out", str(args.out)]
+            + ([] if args.cell is None else ["--cell", str(args.cell)])
         )  # fmt: skip
         deadline.start(ns.timeout)
         try:

@@ -168,6 +168,20 @@ def existing_file(text: str) -> Path:
     return path
 
 
+def cell_file(text: str) -> Path:
+    """A cell file that must exist (``--cell``); its contents are checked when read."""
+    path = Path(text)
+    try:
+        ok = path.is_file()
+    except OSError:
+        ok = False
+    if not ok:
+        raise argparse.ArgumentTypeError(
+            f"{text}: no such file; give the path of a cell file (YAML or JSON)"
+        )
+    return path
+
+
 def ray_address(text: str) -> str:
     """``local``, ``auto``, ``ray://host:port`` or ``host:port``."""
     # A path here is the first PATH, taken by ``--ray`` (``--ray data/``); batch moves it back.

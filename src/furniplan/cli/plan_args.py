@@ -4,10 +4,14 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+import json
+from typing import TYPE_CHECKING, Any
 
 from furniplan.cli import option_types as opt
 from furniplan.plan_options import OPTION_DEFAULTS, OPTION_NAMES
+
+if TYPE_CHECKING:
+    from furniplan.robot.workcell import Workcell
 
 
 def add_plan_options(p: argparse.ArgumentParser) -> None:
@@ -29,6 +33,33 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         "--cup", type=opt.cup_mm, default=d["cup"], metavar="MM",
         help="suction cup diameter in mm (default 30); smaller cups fit narrower faces",
     )  # fmt: skip
+    p.add_argument(
+        "--cell", type=opt.cell_file, default=None, metavar="FILE",
+        help="the robot cell (YAML or JSON, docs/robot-cell.md): arms, bases, surface, "
+        "staging regions, tools, obstacles; default: the paper's two UR5s",
+    )  # fmt: skip
+
+
+def cell_of(args: argparse.Namespace) -> Workcell | None:
+    """The cell ``--cell`` names, read and checked (None without one). Raises
+    ``CellFileError`` (a ``ConfigError``) naming the file and the field."""
+    path = getattr(args, "cell", None)
+    if path is None:
+        return None
+    from furniplan.cell import load_cell
+
+    return load_cell(path)
+
+
+def cell_option(args: argparse.Namespace) -> dict[str, Any]:
+    """``{"cell": its JSON}`` for a batch's options when ``--cell`` names one, else {}:
+    a batch record keeps the whole cell, so a resumed batch replans when it changed."""
+    cell = cell_of(args)
+    if cell is None:
+        return {}
+    from furniplan.cell import cell_to_dict
+
+    return {"cell": json.dumps(cell_to_dict(cell), sort_keys=True, separators=(",", ":"))}
 
 
 def options_of(args: argparse.Namespace) -> dict[str, Any]:

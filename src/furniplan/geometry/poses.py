@@ -39,7 +39,8 @@ def segment_frame(p0: NDArray[np.float64], p1: NDArray[np.float64]) -> tuple[Pos
     (a segment shorter than 1 µm keeps that much, so z stays defined)."""
     axis = p1 - p0
     length = max(float(np.linalg.norm(axis)), 1e-6)
-    z = axis / length
+    # A segment of no length (a pedestal under a base on the floor) stands along z.
+    z = axis / length if np.any(axis) else np.array([0.0, 0.0, 1.0])
     helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     x = np.cross(helper, z)
     x /= np.linalg.norm(x)

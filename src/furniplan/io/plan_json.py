@@ -222,11 +222,13 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
         "source": plan.source,
         "workcell": {
             "arm_model": plan.arm_model,
+            "arm_models": {a: plan.model_of(a) for a in plan.T_world_base},
             "floor_z": 0.0,
             "T_world_base": {k: v.tolist() for k, v in plan.T_world_base.items()},
             "tool": {"length_m": plan.tool_length_m, "cup_diameter_m": plan.cup_diameter_m},
             "tools": _tools_record(plan),
-        },
+        }
+        | ({} if plan.cell is None else {"cell": plan.cell}),
         "disassembly": None if plan.disassembly is None else disassembly_to_dict(plan.disassembly),
         "steps": [
             {
@@ -287,7 +289,7 @@ def plan_id(plan: Plan, assembly: Assembly | None = None) -> str:
 
 
 def plan_from_dict(d: dict[str, Any]) -> Plan:
-    """The plan of a 2.2 dict, or of a 2.1, 2.0 or 1.x one (its part frames turned into the
+    """The plan of a 2.3 dict, or of a 2.2, 2.1, 2.0 or 1.x one (its part frames turned into the
     body frames, ``plan_versions``; a 1.x plan's one suction tool on every arm)."""
     d = in_body_frames(d)
     tool = d["workcell"].get("tool", {})
@@ -298,6 +300,9 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         assembly=d["assembly"],
         source=d["source"],
         arm_model=d["workcell"]["arm_model"],
+        # Before 2.3 every arm is of the one ``arm_model``.
+        arm_models=dict(d["workcell"].get("arm_models", {})),
+        cell=d["workcell"].get("cell"),
         T_world_base={k: _arr(v) for k, v in d["workcell"]["T_world_base"].items()},
         disassembly=None if d["disassembly"] is None else disassembly_from_dict(d["disassembly"]),
         steps=tuple(

@@ -23,7 +23,7 @@ def replay_html(plan: Plan, assembly: Assembly, *, plan_id: str, fps: float = FP
     # Inside <script>, only "</" could end the element early.
     data = data.replace("</", "<\\/")
     if plan.status == "planned":
-        arms = f"two {plan.arm_model.upper()} arms" if plan.steps else "sequence only, no arms"
+        arms = _arms_label(plan) if plan.steps else "sequence only, no arms"
         sub = f"{len(plan.disassembly.removal_order) if plan.disassembly else 0} parts · {arms}"
         noplan = ""
     else:
@@ -42,3 +42,11 @@ def replay_html(plan: Plan, assembly: Assembly, *, plan_id: str, fps: float = FP
         page = page.replace(key, value)
     # The data goes in last so that no slot name inside it is ever replaced.
     return page.replace("__DATA__", data)
+
+
+def _arms_label(plan: Plan) -> str:
+    """ "two UR5 arms", or each arm's model when they differ ("arm A UR10e, arm B UR5")."""
+    models = {a: plan.model_of(a).upper() for a in plan.T_world_base}
+    if len(set(models.values())) <= 1:
+        return f"two {plan.arm_model.upper()} arms"
+    return ", ".join(f"arm {a} {m}" for a, m in models.items())

@@ -8,11 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.cell import plan_cell
 from furniplan.plan import Plan
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.link_shapes import LinkShape, arm_shapes, pedestal_shape
 from furniplan.robot.tool import Tool, VacuumTool, tool_from_dict
-from furniplan.robot.workcell import Workcell, default_workcell
+from furniplan.robot.workcell import Workcell
 from furniplan.sim.timeline import Timeline
 
 
@@ -69,20 +70,9 @@ def plan_tool(plan: Plan, arm: str) -> Tool:
 
 
 def plan_workcell(plan: Plan) -> Workcell | None:
-    """The paper's workcell with the plan's arm model, base poses and tools, or None
-    without arms."""
-    if not plan.arm_model or not plan.T_world_base:
-        return None
-    bases = {name: T[:3, 3].tolist() for name, T in plan.T_world_base.items()}
-    tool = VacuumTool(length_m=plan.tool_length_m, cup_diameter_m=plan.cup_diameter_m)
-    tools = {a: plan_tool(plan, a) for a in plan.tools if a in plan.T_world_base}
-    cell = default_workcell(plan.arm_model, bases=bases, tool=tool, tools=tools)
-    mounts = tuple(
-        type(m)(m.name, np.asarray(plan.T_world_base[m.name], dtype=float)) for m in cell.mounts
-    )
-    return Workcell(
-        cell.arm, cell.tool, mounts, cell.floor_z, cell.pedestal_radius_m, tools=cell.tools
-    )
+    """The cell ``plan`` was planned in (its recorded cell; the paper's for older plans),
+    with the plan's base poses and tools, or None without arms."""
+    return plan_cell(plan)
 
 
 def arm_views(plan: Plan) -> tuple[ArmView, ...]:
@@ -97,8 +87,8 @@ def arm_views(plan: Plan) -> tuple[ArmView, ...]:
             ArmView(
                 name,
                 cell.kinematics(name),
-                arm_shapes(cell.arm, tool),
-                pedestal_shape(cell.mount(name).T_world_base, cell.pedestal_radius_m, cell.floor_z),
+                arm_shapes(cell.model_of(name), tool),
+                pedestal_shape(cell.mount(name).T_world_base, cell.pedestal_of(name), cell.floor_z),
                 tool,
             )
         )

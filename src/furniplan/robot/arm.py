@@ -17,10 +17,10 @@ they describe three families: UR3 size, UR5 size and UR10/UR16 size.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from furniplan.errors import ConfigError
 
@@ -65,6 +65,7 @@ class ArmModel:
         (conservative; the controller allows more).
     nominal_reach_m: the data-sheet reach.
     sizes: collision sizes of the links.
+    payload_kg: the data-sheet payload (at the flange, tool included).
     """
 
     name: str
@@ -80,6 +81,7 @@ class ArmModel:
     max_accel_rad_s2: NDArray[np.float64]
     nominal_reach_m: float
     sizes: LinkSizes
+    payload_kg: float = 0.0
 
     @property
     def dh_d(self) -> NDArray[np.float64]:
@@ -123,6 +125,37 @@ class ArmModel:
         fine = np.linspace(phi[max(best - 1, 0)], phi[min(best + 1, phi.size - 1)], 4097)
         return float(np.max(reach(fine)))
 
+    @property
+    def dh_table(self) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+        """(d, a, alpha), each six floats: the standard DH table (metres, radians)."""
+        return (
+            tuple(self.dh_d.tolist()),
+            tuple(self.dh_a.tolist()),
+            tuple(self.dh_alpha.tolist()),
+        )
+
+    def with_limits(self, lower_rad: ArrayLike, upper_rad: ArrayLike) -> ArmModel:
+        """This model with joint limits ``lower_rad``, ``upper_rad`` (6,) each, which must
+        lie within the maker's (narrower limits of a cell). Raises ``ConfigError``."""
+        lo = np.array(lower_rad, dtype=float).reshape(6)
+        hi = np.array(upper_rad, dtype=float).reshape(6)
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
+            raise ConfigError(f"{self.name}: joint limits need lower < upper for every joint")
+        if np.any(lo < self.lower_rad - 1e-9) or np.any(hi > self.upper_rad + 1e-9):
+            raise ConfigError(f"{self.name}: joint limits beyond the maker's")
+        lo.setflags(write=False)
+        hi.setflags(write=False)
+        return replace(self, lower_rad=lo, upper_rad=hi)
+
+    @property
+    def has_maker_limits(self) -> bool:
+        """Whether the joint limits are the maker's (no narrower ones set)."""
+        maker = arm_model(self.name)
+        return bool(
+            np.array_equal(self.lower_rad, maker.lower_rad)
+            and np.array_equal(self.upper_rad, maker.upper_rad)
+        )
+
     def within_limits(self, q: NDArray[np.float64], tol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether joint vectors lie within the limits. q: (..., 6) -> (...) bool."""
         q = np.asarray(q, dtype=float)
@@ -137,6 +170,8 @@ _UR10_SIZES = LinkSizes(0.095, 0.075, 0.065, 0.064, 0.054, 0.048, 0.220941, -0.1
 _UR10E_SIZES = LinkSizes(0.095, 0.075, 0.065, 0.064, 0.054, 0.048, 0.1760, -0.1370)
 
 # name: (d1, a2, a3, d4, d5, d6), speeds in deg/s per joint, data-sheet reach, sizes.
+# The one DH table of furniplan: the planner, the simulator (``sim/arms.py``) and the
+# exports all take their numbers from here.
 _TABLE: dict[str, tuple[tuple[float, ...], tuple[float, ...], float, LinkSizes]] = {
     "ur3": (
         (0.1519, -0.24365, -0.21325, 0.11235, 0.08535, 0.0819),
@@ -196,6 +231,19 @@ _TABLE: dict[str, tuple[tuple[float, ...], tuple[float, ...], float, LinkSizes]]
 
 ARM_NAMES: tuple[str, ...] = tuple(_TABLE)
 
+# The data-sheet payloads, kg (the UR10e's since 2023: 12.5 kg).
+PAYLOAD_KG: dict[str, float] = {
+    "ur3": 3.0,
+    "ur3e": 3.0,
+    "ur5": 5.0,
+    "ur5e": 5.0,
+    "ur7e": 7.5,
+    "ur10": 10.0,
+    "ur10e": 12.5,
+    "ur12e": 12.0,
+    "ur16e": 16.0,
+}
+
 # Used for timing only; well below what UR controllers allow, so timed
 # trajectories are safe to execute as planned.
 _ACCEL_RAD_S2 = 4.0
@@ -227,4 +275,5 @@ def arm_model(name: str) -> ArmModel:
         max_accel_rad_s2=arrays[3],
         nominal_reach_m=reach,
         sizes=sizes,
+        payload_kg=PAYLOAD_KG[key],
     )

@@ -161,3 +161,10 @@ def pedestal_shape(T_world_base: NDArray[np.float64], radius_m: float, floor_z: 
     top = T_world_base[:3, 3]
     bottom = np.array([top[0], top[1], floor_z])
     return _segment("pedestal", PEDESTAL, "cylinder", radius_m, bottom, top)
+
+
+def obstacle_shape(T_world_box: NDArray[np.float64], half_extents_m: ArrayLike) -> LinkShape:
+    """A fixed box of the cell, in the world (posed like the pedestal)."""
+    h = np.asarray(half_extents_m, dtype=float).reshape(3)
+    T = np.asarray(T_world_box, dtype=float).copy()
+    return LinkShape("obstacle", PEDESTAL, "box", float(np.hypot(h[0], h[1])), float(h[2]), T, h)

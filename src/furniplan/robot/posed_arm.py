@@ -19,6 +19,7 @@ from furniplan.robot.link_shapes import (
     PEDESTAL,
     LinkShape,
     arm_shapes,
+    obstacle_shape,
     pedestal_shape,
     primitive_arrays,
 )
@@ -42,6 +43,7 @@ class PosedArm:
         floor_z: float = 0.0,
         margin_m: float = 0.0,
         name: str = "arm",
+        obstacles: tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...] = (),
     ) -> None:
         self.kinematics = kinematics
         self.tool = tool
@@ -50,10 +52,10 @@ class PosedArm:
         self.name = name
         self.shapes: tuple[LinkShape, ...] = _mounted_shapes(
             kinematics, tool, pedestal_radius_m, floor_z
-        )
+        ) + tuple(obstacle_shape(T, h) for T, h in obstacles)
         self._shape_arrays()
         self._posing_arrays()
-        self._self_pairs = _self_pairs(self._links)
+        self._self_pairs = _self_pairs(self._links, len(obstacles))
         self._radius_per_joint = _joint_radii(self.shapes, kinematics)
         frame = np.where(self._links == PEDESTAL, -1, self._links).astype(np.int64)
         *_, cap_half, cap_r = primitive_arrays(self.shapes)
@@ -237,13 +239,20 @@ def _mounted_shapes(
     return moving + tuple(static)
 
 
-def _self_pairs(links: NDArray[np.int64]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """Self-collision pairs: links two or more apart; the pedestal against links 2..6."""
+def _self_pairs(
+    links: NDArray[np.int64], n_obstacles: int = 0
+) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Self-collision pairs: links two or more apart; the pedestal against links 2..6;
+    the cell's obstacles (the last ``n_obstacles`` shapes) against links 1..6."""
     li, lj = np.triu_indices(len(links), k=1)
     a, b = links[li], links[lj]
     ped = (a == PEDESTAL) | (b == PEDESTAL)
     other = np.where(a == PEDESTAL, b, a)
     keep = np.where(ped, other >= 2, np.abs(a - b) >= 2)
+    if n_obstacles:
+        first = len(links) - n_obstacles
+        obstacle = (li >= first) | (lj >= first)
+        keep = np.where(obstacle, other >= 1, keep)
     return li[keep], lj[keep]
 
 

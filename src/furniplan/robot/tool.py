@@ -409,3 +409,14 @@ def tool_from_dict(d: dict[str, object]) -> VacuumTool | ParallelJawTool:
         palm = list(d["palm_m"])  # type: ignore[call-overload]
         changes["palm_m"] = (float(palm[0]), float(palm[1]))
     return replace(base, **changes)  # type: ignore[arg-type]
+
+
+TOOL_MASS_KG: dict[str, float] = {"suction": 0.3, "2f85": 0.925, "2f140": 1.025}
+"""Each tool's own mass, kg, part of what the arm carries: the Robotiq 2F-85 and 2F-140
+(data sheets, with their coupling); a suction cup with its fitting and vacuum
+generator, about 0.3 kg."""
+
+
+def tool_mass_kg(tool: Tool) -> float:
+    """The mass of ``tool`` (``TOOL_MASS_KG`` by its name)."""
+    return TOOL_MASS_KG.get(tool.name, 0.0)

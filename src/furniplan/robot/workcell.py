@@ -9,7 +9,7 @@ at zero joint angles (DH -x) points horizontally at the assembly.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,7 +18,7 @@ from furniplan.errors import ConfigError
 from furniplan.robot.arm import ArmModel, arm_model
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
+from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool, tool_mass_kg
 
 DEFAULT_BASES: Mapping[str, tuple[float, float, float]] = {
     "A": (0.5, 0.0, 0.25),
@@ -34,6 +34,30 @@ HOME_Q.setflags(write=False)
 _PEDESTAL_RIM_M = 0.025  # how far the pedestal reaches beyond the base housing
 
 
+@dataclass(frozen=True)
+class Surface:
+    """What parts rest on, at the cell's z = 0: the floor (``table_height_m`` 0), or a
+    table ``table_height_m`` above the floor with its outline (x_min, y_min, x_max,
+    y_max), metres."""
+
+    table_height_m: float = 0.0
+    outline: tuple[float, float, float, float] | None = None
+
+    @property
+    def is_table(self) -> bool:
+        return self.outline is not None
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """A fixed box of the cell. T_world_box: (4, 4) its centre and axes; half_extents_m:
+    (3,) half its size along them."""
+
+    name: str
+    T_world_box: NDArray[np.float64]
+    half_extents_m: NDArray[np.float64]
+
+
 @dataclass(frozen=True, eq=False)
 class ArmMount:
     """Where one arm stands. T_world_base: (4, 4) float, its DH base frame in the world."""
@@ -46,7 +70,7 @@ class ArmMount:
 class Workcell:
     """The cell both arms work in.
 
-    arm: the arm model (both arms are the same model).
+    arm: the arm model of arms not named in ``models`` (in the paper's cell, both).
     tool: the tool of arms not named in ``tools`` (the vacuum gripper).
     mounts: one per arm, in order ("A", "B").
     floor_z: height of the floor, metres.
@@ -54,6 +78,22 @@ class Workcell:
     pedestal_radius_m: radius of the cylindrical pedestal under each base
         (from the floor up to the base). ``default_workcell`` makes it 25 mm
         wider than the base housing, like a mounting plate: 0.1 m for the UR5.
+    models: arm name → its model, for arms whose model is not ``arm``.
+    pedestals: arm name → its pedestal's radius, for arms whose pedestal is not
+        ``pedestal_radius_m``.
+    obstacles: fixed boxes of the cell, which every arm, its tool and what it
+        carries stay clear of.
+    payloads: arm name → its payload (kg, tool and part together), for arms whose
+        payload is not their model's.
+    offers: arm name → the tools it may use (``--tool auto`` picks from them, as
+        ``--tool`` names them), for arms with another offer than the default one.
+    tool_masses: tool spec → its mass (kg), for tools whose mass is not
+        ``TOOL_MASS_KG``'s.
+    surface: where the assembly and the staged parts rest, at z = ``floor_z``: the
+        floor, or a table (its height above the floor, and outline).
+    staging: rectangles (x_min, y_min, x_max, y_max) of the surface where parts may
+        wait; empty: anywhere on it.
+    name: the cell's name ("paper" for the default).
     """
 
     arm: ArmModel
@@ -62,6 +102,40 @@ class Workcell:
     floor_z: float = 0.0
     pedestal_radius_m: float = 0.1
     tools: tuple[tuple[str, Tool], ...] = ()
+    models: tuple[tuple[str, ArmModel], ...] = ()
+    pedestals: tuple[tuple[str, float], ...] = ()
+    obstacles: tuple[Obstacle, ...] = ()
+    payloads: tuple[tuple[str, float], ...] = ()
+    offers: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    tool_masses: tuple[tuple[str, float], ...] = ()
+    surface: Surface = field(default_factory=lambda: Surface())
+    staging: tuple[tuple[float, float, float, float], ...] = ()
+    name: str = "paper"
+
+    def payload_of(self, name: str) -> float:
+        """What arm ``name`` may carry, kg: its tool and the part together."""
+        return dict(self.payloads).get(name, self.model_of(name).payload_kg)
+
+    def offer_of(self, name: str) -> tuple[str, ...] | None:
+        """The tools arm ``name`` may use (specs), or None: the default offer."""
+        return dict(self.offers).get(name)
+
+    def tool_mass(self, tool: Tool) -> float:
+        """The mass of ``tool``, kg."""
+        return dict(self.tool_masses).get(tool.spec, tool_mass_kg(tool))
+
+    def model_of(self, name: str) -> ArmModel:
+        """The model of arm ``name``."""
+        return dict(self.models).get(name, self.arm)
+
+    def pedestal_of(self, name: str) -> float:
+        """The radius of the pedestal under arm ``name``."""
+        return dict(self.pedestals).get(name, self.pedestal_radius_m)
+
+    def with_tools(self, tools: Mapping[str, Tool]) -> Workcell:
+        """This cell with ``tools`` (arm → tool) on the arms they name."""
+        merged = dict(self.tools) | dict(tools)
+        return replace(self, tools=tuple((a, merged[a]) for a in self.arm_names if a in merged))
 
     def tool_of(self, name: str) -> Tool:
         """The tool on arm ``name``."""
@@ -88,7 +162,7 @@ class Workcell:
     def kinematics(self, name: str) -> ArmKinematics:
         """Kinematics of arm ``name`` with the TCP of its tool."""
         return ArmKinematics(
-            self.arm, self.mount(name).T_world_base, self.tool_of(name).T_flange_tcp
+            self.model_of(name), self.mount(name).T_world_base, self.tool_of(name).T_flange_tcp
         )
 
     def collision_model(
@@ -99,10 +173,11 @@ class Workcell:
         return ArmCollisionModel(
             self.kinematics(name),
             self.tool_of(name) if tool is None else tool,
-            pedestal_radius_m=self.pedestal_radius_m,
+            pedestal_radius_m=self.pedestal_of(name),
             floor_z=self.floor_z,
             margin_m=margin_m,
             name=name,
+            obstacles=tuple((o.T_world_box, o.half_extents_m) for o in self.obstacles),
         )
 
     def home(self, name: str) -> NDArray[np.float64]:
@@ -112,12 +187,23 @@ class Workcell:
 
     def shoulder_centre(self, name: str) -> NDArray[np.float64]:
         """(3,) float, world position of arm ``name``'s shoulder centre (0, 0, d1)."""
-        return (self.mount(name).T_world_base @ np.array([0.0, 0.0, self.arm.d1, 1.0]))[:3]
+        d1 = self.model_of(name).d1
+        return (self.mount(name).T_world_base @ np.array([0.0, 0.0, d1, 1.0]))[:3]
+
+    def tcp_reach_of(self, name: str) -> float:
+        """Largest distance from arm ``name``'s shoulder centre to its TCP."""
+        return self.model_of(name).reach_m(self.tool_of(name).length_m)
 
     @property
     def tcp_reach_m(self) -> float:
-        """Largest distance from a shoulder centre to the TCP (of the longest tool)."""
-        return self.arm.reach_m(max(self.tool_of(a).length_m for a in self.arm_names))
+        """Largest distance from a shoulder centre to the TCP (the arm reaching farthest
+        with its tool)."""
+        return max(self.tcp_reach_of(a) for a in self.arm_names)
+
+    @property
+    def arm_models(self) -> dict[str, str]:
+        """Arm name → its model's name."""
+        return {a: self.model_of(a).name for a in self.arm_names}
 
 
 def base_facing(position: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
@@ -187,14 +273,13 @@ def reach_check(
     when IK finds a solution within the joint limits for that orientation.
     """
     p = np.asarray(point, dtype=float)
-    reach = workcell.tcp_reach_m
     names: list[str] = []
     distances: dict[str, float] = {}
     for name in workcell.arm_names:
         dist = float(np.linalg.norm(p - workcell.shoulder_centre(name)))
         distances[name] = dist
         if R_world_tcp is None:
-            ok = dist <= reach
+            ok = dist <= workcell.tcp_reach_of(name)
         else:
             T = np.eye(4)
             T[:3, :3] = np.asarray(R_world_tcp, dtype=float)

@@ -3,7 +3,7 @@
 The arms have no meshes, only collision models: the replay collides exactly the
 shapes the planner certifies its motions with (``robot.link_shapes.arm_shapes``:
 base, links, flange and tool, and the pedestal), posed by the simulator's own
-kinematics (``arms.py``'s DH tables), so a contact the replay finds is one of
+kinematics (``arms.py``: the chain of each arm's DH table), so a contact the replay finds is one of
 the planner's shapes, never of a second drawing of the tool. A parallel
 gripper's finger shapes ride on slide joints (kinematic variant) or stand at
 the opening asked (static variant).
@@ -20,7 +20,7 @@ from furniplan.robot.arm import arm_model
 from furniplan.robot.link_shapes import LinkShape, arm_shapes, pedestal_shape
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool, tool_from_dict
 from furniplan.robot.workcell import pedestal_radius_m
-from furniplan.sim.arms import JOINT_LIMIT_RAD, URGeometry
+from furniplan.sim.arms import URGeometry
 from furniplan.sim.pose_attrs import fmt, pose_attrs, rz
 
 TOOL_LINK = 7  # the tool counts as link 7 of its arm; the base as link 0
@@ -43,7 +43,7 @@ def arm_tool(geometry: URGeometry, arm: str) -> Tool:
 
 def arm_shapes_of(geometry: URGeometry, arm: str) -> tuple[LinkShape, ...]:
     """The planner's shapes of ``arm`` with its tool, in DH link frames."""
-    return arm_shapes(arm_model(geometry.name), arm_tool(geometry, arm))
+    return arm_shapes(arm_model(geometry.model_of(arm)), arm_tool(geometry, arm))
 
 
 def _geom(shape: LinkShape, T_body_shape: NDArray[np.float64], name: str, rgba: str) -> str:
@@ -76,6 +76,7 @@ def arm_xml(
     name(link, shape): the geom's name attribute (link 0 base, 1..6, ``TOOL_LINK``).
     """
     shapes = arm_shapes_of(geometry, arm)
+    limits = geometry.limits(arm)
     out = [f'<body name="{arm}_base" {pose_attrs(T_world_base)}>']
     out += [_geom(s, s.T_link_shape, name(0, s), "0.3 0.3 0.35 1") for s in shapes if s.link == 0]
     T_offset = np.eye(4)  # fixed transform from the previous body to this one
@@ -84,13 +85,13 @@ def arm_xml(
         T = T_offset if q is None else T_offset @ rz(float(q[i]))
         out.append(f'<body name="{arm}_link{link}" {pose_attrs(T)}>')
         if q is None:
-            lim = JOINT_LIMIT_RAD[i]
+            lo, hi = limits.lower[i], limits.upper[i]
             out.append(
                 f'<joint name="{arm}_j{i}" type="hinge" axis="0 0 1" '
-                f'range="{-lim:.6g} {lim:.6g}" limited="false"/>'
+                f'range="{lo:.6g} {hi:.6g}" limited="false"/>'
             )
         # The planner's link frame is this body's after the joint's fixed offset.
-        T_body_link = geometry.joint_offset(i)
+        T_body_link = geometry.joint_offset(i, arm)
         for s in shapes:
             if s.link == link and not _side(s):
                 of_tool = s.name.startswith("tool_")
@@ -102,19 +103,20 @@ def arm_xml(
                         "0.2 0.2 0.2 1" if of_tool else "0.7 0.7 0.75 1",
                     )  # fmt: skip
                 )
-        T_offset = geometry.joint_offset(i)
-    out += _fingers(arm, shapes, geometry.joint_offset(5), name, q is None, jaw_width)
+        T_offset = geometry.joint_offset(i, arm)
+    out += _fingers(arm, shapes, geometry.joint_offset(5, arm), name, q is None, jaw_width)
     tool = arm_tool(geometry, arm)
-    z0, length = geometry.d[5], tool.length_m
+    z0, length = geometry.dh(arm)[0][5], tool.length_m
     out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
     out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + length:.6g}" size="0.005"/>')
     out.append("</body>" * 6 + "</body>")
     excludes = [(f"{arm}_link1", f"{arm}_base")]
     if T_world_base[2, 3] > 0:
         excludes.append((f"{arm}_link1", f"{arm}_pedestal"))
-    # A finger hangs off link 6 as the planner's tool does: link 5 is next to it.
-    excludes += [(f"{arm}_finger_{side}", f"{arm}_link5") for side, _ in _SIDES]
-    return "\n".join(out), excludes if isinstance(tool, ParallelJawTool) else excludes[:2]
+    if isinstance(tool, ParallelJawTool):
+        # A finger hangs off link 6 as the planner's tool does: link 5 is next to it.
+        excludes += [(f"{arm}_finger_{side}", f"{arm}_link5") for side, _ in _SIDES]
+    return "\n".join(out), excludes
 
 
 def _fingers(
@@ -153,7 +155,7 @@ def pedestal_xml(
     base on the floor)."""
     if T_world_base[2, 3] <= 0:
         return ""
-    radius = pedestal_radius_m(arm_model(geometry.name))
+    radius = pedestal_radius_m(arm_model(geometry.model_of(arm)))
     shape = pedestal_shape(T_world_base, radius, 0.0)
     T = shape.T_link_shape  # in the world: the body stands at its centre
     turn = np.eye(4)

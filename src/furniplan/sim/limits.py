@@ -4,23 +4,31 @@ from __future__ import annotations
 
 import numpy as np
 
-from furniplan.sim.arms import JOINT_LIMIT_RAD, JOINT_SPEED_RAD_S
+from furniplan.sim.arms import UR_MODELS, URGeometry
 from furniplan.sim.report import LimitViolation
 from furniplan.sim.timeline import Timeline
 
 JUMP_RAD = 1e-4  # a segment starting this far from where the arm is jumps
 
 
-def limit_violations(timeline: Timeline) -> list[LimitViolation]:
+def limit_violations(
+    timeline: Timeline, geometry: URGeometry | None = None
+) -> list[LimitViolation]:
+    """Each arm's joints beyond its limits (``geometry``'s: the cell's, else the maker's
+    for its model; default a UR5's), faster than its model's speeds, or jumping."""
     found: list[LimitViolation] = []
-    limits = np.array(JOINT_LIMIT_RAD)
+    geometry = UR_MODELS["ur5"] if geometry is None else geometry
     for arm, segs in timeline.segments.items():
+        lim = geometry.limits(arm)
+        lower, upper = np.array(lim.lower), np.array(lim.upper)
+        max_speed = np.array(lim.speed)
         prev_q = None
         for seg in segs:
             q = np.asarray(seg.q, dtype=float)
             times = np.asarray(seg.times, dtype=float)
-            over = np.abs(q) > limits + 1e-9
+            over = (q > upper + 1e-9) | (q < lower - 1e-9)
             for i, j in zip(*np.nonzero(over), strict=False):
+                bound = upper[j] if q[i, j] > upper[j] else lower[j]
                 found.append(
                     LimitViolation(
                         arm,
@@ -29,13 +37,14 @@ def limit_violations(timeline: Timeline) -> list[LimitViolation]:
                         float(times[i]),
                         timeline.step_at(float(times[i])),
                         float(q[i, j]),
-                        float(limits[j]),
+                        float(bound),
                     )
                 )
             if len(times) > 1:
                 speed = np.abs(np.diff(q, axis=0)) / np.diff(times)[:, None]
-                i_max, j_max = np.unravel_index(np.argmax(speed), speed.shape)
-                if speed[i_max, j_max] > JOINT_SPEED_RAD_S + 1e-9:
+                ratio = speed / max_speed
+                i_max, j_max = np.unravel_index(np.argmax(ratio), speed.shape)
+                if speed[i_max, j_max] > max_speed[j_max] + 1e-9:
                     t = float(times[i_max])
                     found.append(
                         LimitViolation(
@@ -45,7 +54,7 @@ def limit_violations(timeline: Timeline) -> list[LimitViolation]:
                             t,
                             timeline.step_at(t),
                             float(speed[i_max, j_max]),
-                            JOINT_SPEED_RAD_S,
+                            float(max_speed[j_max]),
                         )
                     )
             if prev_q is not None:

@@ -20,7 +20,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from furniplan.robot.link_shapes import LinkShape
+from furniplan.robot.link_shapes import LinkShape, obstacle_shape
 from furniplan.sim.arm_body import TOOL_LINK, arm_xml, pedestal_xml
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.pose_attrs import fmt, mat_to_quat, pose_attrs
@@ -31,9 +31,9 @@ PART_DENSITY_KG_M3 = 700.0  # wood panels
 @dataclass(frozen=True)
 class Entity:
     """What a geom belongs to: the floor, an arm's link (0 base, 1..6, 7 tool,
-    -1 pedestal) or a part."""
+    -1 pedestal), a part, or a fixed obstacle of the cell (its name in ``part``)."""
 
-    kind: str  # "floor" | "arm" | "part"
+    kind: str  # "floor" | "arm" | "part" | "obstacle"
     arm: str | None = None
     link: int | None = None
     part: str | None = None
@@ -42,6 +42,8 @@ class Entity:
     def label(self) -> str:
         if self.kind == "floor":
             return "floor"
+        if self.kind == "obstacle":
+            return f"obstacle {self.part!r}"
         if self.kind == "part":
             return f"part {self.part!r}"
         names = {0: "base", -1: "pedestal", TOOL_LINK: "tool"}
@@ -155,6 +157,15 @@ class Scene:
         mujoco.mj_collision(self.model, self.data)
 
 
+def _box_xml(b: _Builder, name: str, shape: LinkShape, rgba: str) -> str:
+    """A fixed box of the cell, a geom of the world."""
+    assert shape.half_extents is not None
+    size = " ".join(f"{float(h):.6g}" for h in shape.half_extents)
+    where = pose_attrs(shape.T_link_shape)
+    entity = Entity("obstacle", part=name)
+    return f'<geom type="box" size="{size}" {where} {b.name(entity, shape)} rgba="{rgba}"/>'
+
+
 class _Builder:
     def __init__(self, mesh_dir: str | None = None) -> None:
         self.entities: list[Entity] = []
@@ -212,6 +223,7 @@ def build_scene(
     margin_m: float = 0.0,
     jaw_widths: dict[str, float] | None = None,
     mesh_dir: str | None = None,
+    table: tuple[float, tuple[float, float, float, float]] | None = None,
 ) -> Scene:
     """Compile the workcell. See the module docstring for the two variants.
 
@@ -223,12 +235,24 @@ def build_scene(
     jaw_widths: arm → pads apart for parallel jaws in the static variant.
     mesh_dir: None to write the part meshes into the XML; else each convex piece
         is a binary STL file ``<mesh_dir>/<name>.stl``, its bytes in ``Scene.assets``.
+    table: (height, outline (x_min, y_min, x_max, y_max)) of the table the parts
+        stand on, its top at z = 0: the floor then lies ``height`` below (None: the
+        floor is z = 0). The cell's obstacles are ``geometry.obstacles``.
     """
     b = _Builder(mesh_dir)
+    floor_z = 0.0 if table is None else -table[0]
     body = [
         f'<geom {b.name(Entity("floor"))} type="plane" size="2 2 0.05" material="grid" '
-        f'friction="{friction} 0.005 0.0001"/>'
+        f'pos="0 0 {floor_z:.6g}" friction="{friction} 0.005 0.0001"/>'
     ]
+    if table is not None:
+        height, (x0, y0, x1, y1) = table
+        T = np.eye(4)
+        T[:3, 3] = [0.5 * (x0 + x1), 0.5 * (y0 + y1), -0.5 * height]
+        half = np.array([0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * height])
+        body.append(_box_xml(b, "table", obstacle_shape(T, half), "0.6 0.5 0.4 1"))
+    for name, shape in geometry.obstacle_shapes():
+        body.append(_box_xml(b, name, shape, "0.55 0.35 0.3 1"))
     arms = sorted(T_world_base)
     for arm in arms:
         q = None if arm_q is None else arm_q[arm]

@@ -210,7 +210,7 @@ def replay(
     return ReplayResult(
         log.finish(),
         tuple(pose_errors),
-        tuple(limit_violations(timeline)),
+        tuple(limit_violations(timeline, geometry)),
         tuple(problems),
         tuple(sorted(step_states, key=lambda s: s.step)),
         len(times),
@@ -245,11 +245,11 @@ def _reach_m(geometry: URGeometry, parts: list[Part]) -> float:
         ]
         + [0.0]
     )
-    return (
-        float(np.sum(np.abs(geometry.a)) + np.sum(geometry.d))
-        + geometry.tool_length_m
-        + part_radius
+    arms = max(
+        float(np.sum(np.abs(a)) + np.sum(d))
+        for d, a, _ in [geometry.dh(None), *map(geometry.dh, geometry.arm_models)]
     )
+    return arms + geometry.tool_length_m + part_radius
 
 
 def _log_contacts(

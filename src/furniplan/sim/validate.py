@@ -11,7 +11,7 @@ from furniplan import deadline
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
-from furniplan.sim.arms import ur_geometry
+from furniplan.sim.arms import plan_geometry
 from furniplan.sim.confirm import confirm
 from furniplan.sim.convex import approximate_pieces, convex_pieces
 from furniplan.sim.physics import check_stability
@@ -61,7 +61,7 @@ def validate_plan(
     assembly, frame_note = _in_plan_frame(assembly, plan)
     if frame_note:
         notes.append(frame_note)
-    geometry = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m, plan.tools)
+    geometry = plan_geometry(plan)
     pieces, inexact = _convex_pieces(assembly, notes)
     t0 = time.perf_counter()
     run = partial(replay, plan, assembly, geometry, tolerance_m=tolerance_m,

@@ -16,7 +16,7 @@ from PIL import Image
 from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
-from furniplan.sim.arms import ur_geometry
+from furniplan.sim.arms import plan_geometry
 from furniplan.sim.cell import Cell
 
 
@@ -42,7 +42,7 @@ def render_replay(
     cell = Cell(
         plan,
         parts,
-        ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m, plan.tools),
+        plan_geometry(plan),
         {p.name: (p.mesh,) for p in parts},
     )
     model, data = cell.scene.model, cell.scene.data

@@ -18,7 +18,7 @@ from furniplan.io.export.sampler import ArmSamples
 from furniplan.io.export.source import PlanSource
 from furniplan.output.frame import assembly_in_plan_frame
 from furniplan.sim.arm_body import TOOL_LINK
-from furniplan.sim.arms import URGeometry, ur_geometry
+from furniplan.sim.arms import URGeometry, plan_geometry
 from furniplan.sim.cell import Cell
 from furniplan.sim.convex import convex_pieces
 from furniplan.sim.mjcf import Entity
@@ -50,7 +50,7 @@ def load_cell(
 
         _, assembly = load_plan_and_assembly(source.path, blueprint)
     assembly = assembly_in_plan_frame(assembly, plan)
-    geometry = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m)
+    geometry = plan_geometry(plan, with_tools=False)
     return CellModel(
         assembly, geometry, {p.name: convex_pieces(p.mesh).pieces for p in assembly.parts}
     )
@@ -68,6 +68,8 @@ def _counts(a: Entity, b: Entity) -> bool:
         return a.arm != b.arm
     if b.kind == "floor":
         return (a.link or 0) > 0
+    if b.kind == "obstacle":
+        return True
     return a.link != TOOL_LINK
 
 

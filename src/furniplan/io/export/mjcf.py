@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from furniplan.io.export.cell import CellModel
 from furniplan.io.export.source import PlanSource
+from furniplan.sim.arms import plan_table
 from furniplan.sim.mjcf import PartBody, build_scene
 
 MESH_DIR = "meshes"
@@ -28,11 +29,15 @@ def mjcf_files(source: PlanSource, cell: CellModel) -> dict[str, str | bytes]:
         for p in cell.assembly.parts
         if p.name in staged
     ]
-    scene = build_scene(plan.T_world_base, cell.geometry, parts, mesh_dir=MESH_DIR)
+    table = plan_table(plan)
+    scene = build_scene(plan.T_world_base, cell.geometry, parts, mesh_dir=MESH_DIR, table=table)
     names = ", ".join(f"part{k} = {p.name}" for k, p in enumerate(parts))
+    models = ", ".join(f"{a} {cell.geometry.model_of(a).upper()}" for a in plan.T_world_base)
     comment = (
         f"<!-- furniplan scene of plan {source.name!r}: metres, z up, the plan's world frame. "
-        f"Parts at their staging poses: {names}. Arm joints <arm>_j0..5 are the UR joints "
+        f"Arms: {models}. "
+        + ("" if table is None else f"The table's top is z = 0, the floor z = {-table[0]:g}. ")
+        + f"Parts at their staging poses: {names}. Arm joints <arm>_j0..5 are the UR joints "
         "in controller order (arm_<arm>.csv). Kinematic: pose it, do not step it. -->"
     )
     head, _, rest = scene.xml.partition("\n")

@@ -29,7 +29,7 @@ from furniplan.io.export.program import ArmProgram, Run
 from furniplan.io.export.sampler import Piece
 from furniplan.io.export.source import PlanSource, ToolSpec
 from furniplan.plan import PLAN_FORMAT_VERSION
-from furniplan.sim.arms import JOINT_LIMIT_RAD, JOINT_SPEED_RAD_S
+from furniplan.sim.arms import plan_geometry
 
 URSCRIPT_FORMAT_VERSION = "1.0"
 MAX_PROGRAM_BYTES = 4_000_000
@@ -63,14 +63,20 @@ def _header(
     source: PlanSource, arm: str, prog: ArmProgram, io: ArmIO, clearance: tuple[float, str]
 ) -> list[str]:
     tool, samples = source.tools[arm], prog.samples
-    limits = ", ".join(f"{lim:.4f}" for lim in JOINT_LIMIT_RAD)
+    geometry = plan_geometry(source.plan, with_tools=False)
+    lim = geometry.limits(arm)
+    limits = ", ".join(f"[{lo:.4f}, {hi:.4f}]" for lo, hi in zip(lim.lower, lim.upper, strict=True))
+    speeds = ", ".join(f"{v:.4f}" for v in lim.speed)
     cup = f", cup {tool.cup_diameter_m * 1e3:.0f} mm" if tool.cup_diameter_m else ""
+    base = source.plan.T_world_base[arm][:3, 3]
     return [
         f"# furniplan URScript {URSCRIPT_FORMAT_VERSION}: arm {arm} of plan {source.name!r} "
         f"(plan.json format {PLAN_FORMAT_VERSION})",
+        f"# arm model: {geometry.model_of(arm).upper()}, base at "
+        f"({base[0]:.3f}, {base[1]:.3f}, {base[2]:.3f}) m in the plan's world",
         f"# tool: {tool.kind}{cup}; TCP offset p[0, 0, {num(tool.length_m)}, 0, 0, 0] "
         "(metres along the flange z axis)",
-        f"# joint limits used: |q| <= [{limits}] rad, speed <= {JOINT_SPEED_RAD_S:.4f} rad/s",
+        f"# joint limits used: q in [{limits}] rad, speed <= [{speeds}] rad/s",
         f"# smallest clearance: {clearance[0] * 1e3:.1f} mm ({clearance[1]}); the cell's "
         "tracking error must stay well below it",
         f"# {len(samples.times)} samples at {num(samples.rate_hz)} Hz over "

@@ -1,0 +1,83 @@
+"""The cell as a plan records it (``workcell.cell`` of plan.json): a cell file's
+object with every default filled in, so that reading it back
+(``furniplan.cell.cell_from_dict``) gives the same cell."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from furniplan.robot.workcell import Workcell
+
+CELL_FORMAT_VERSION = "1.0"
+"""The version of the cell file format (``furniplan/data/cell.schema.json``)."""
+
+
+def cell_to_dict(cell: Workcell) -> dict[str, Any]:
+    """The cell file object of ``cell``, every default filled in."""
+    outline = cell.surface.outline
+    below = {a: _below(cell, a) for a in cell.arm_names}
+    arms: dict[str, Any] = {}
+    for a in cell.arm_names:
+        T = cell.mount(a).T_world_base
+        model = cell.model_of(a)
+        rec: dict[str, Any] = {
+            "model": model.name,
+            "base": [float(v) for v in T[:3, 3]],
+            "yaw_deg": _deg(math.atan2(float(T[1, 0]), float(T[0, 0]))),
+            "pedestal_m": float(T[2, 3]) - below[a],
+            "payload_kg": cell.payload_of(a),
+            "joint_limits_deg": [
+                [math.degrees(lo), math.degrees(hi)]
+                for lo, hi in zip(model.lower_rad.tolist(), model.upper_rad.tolist(), strict=True)
+            ],
+        }
+        offer = cell.offer_of(a)
+        if offer is not None:
+            rec["tools"] = [_tool_item(cell, spec) for spec in offer]
+        arms[a] = rec
+    surface: dict[str, Any] = {"kind": "floor"}
+    if outline is not None:
+        x0, y0, x1, y1 = outline
+        surface = {
+            "kind": "table",
+            "height_m": cell.surface.table_height_m,
+            "outline_m": [[x0, y0], [x1, y1]],
+        }
+    return {
+        "format": "furniplan-cell",
+        "format_version": CELL_FORMAT_VERSION,
+        "name": cell.name,
+        "arms": arms,
+        "surface": surface,
+        "staging": [[[x0, y0], [x1, y1]] for x0, y0, x1, y1 in cell.staging],
+        "obstacles": [
+            {
+                "name": o.name,
+                "centre_m": [float(v) for v in o.T_world_box[:3, 3]],
+                "size_m": [float(2.0 * h) for h in o.half_extents_m],
+                "yaw_deg": _deg(math.atan2(o.T_world_box[1, 0], o.T_world_box[0, 0])),
+            }
+            for o in cell.obstacles
+        ],
+    }
+
+
+def _tool_item(cell: Workcell, spec: str) -> str | dict[str, Any]:
+    masses = dict(cell.tool_masses)
+    return spec if spec not in masses else {"tool": spec, "mass_kg": masses[spec]}
+
+
+def _below(cell: Workcell, arm: str) -> float:
+    """The height of what arm ``arm`` stands on: the table's top (0) or the floor."""
+    outline = cell.surface.outline
+    if outline is None:
+        return 0.0
+    x, y = cell.mount(arm).T_world_base[:2, 3]
+    x0, y0, x1, y1 = outline
+    return 0.0 if x0 <= x <= x1 and y0 <= y <= y1 else -cell.surface.table_height_m
+
+
+def _deg(rad: float) -> float:
+    """Degrees to a nanodegree (a base facing the centre along -x is 0, not -1e-14)."""
+    return round(math.degrees(rad), 9) + 0.0
