@@ -224,3 +224,17 @@ def test_the_paper_cell_plans_the_table_as_no_cell_does(tmp_path: Path) -> None:
         d["disassembly"]["stats"].pop("time_s")
     assert a == b
     assert plan_cell(outs[1]) is not None and cell_from_dict(b["workcell"]["cell"]).name == "paper"
+
+
+def test_cell_check_says_what_the_cell_holds_and_draws_it(tmp_path: Path, capsys) -> None:
+    png = tmp_path / "cell.png"
+    assert run_command(["cell", "check", str(UR10E), "--out", str(png)]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "OK, cell 'ur10e-table'" in out and "arm A: UR10E at (0.800, 0.000, 0.000) m" in out
+    assert "a table 0.75 m high" in out and "obstacles: 1" in out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(_paper(base=[0.5, 0.0, -0.1])))
+    assert run_command(["cell", "check", str(bad)]) == 1
+    err = " ".join(capsys.readouterr().err.split())
+    assert f"cell file {bad}: arms.A.base[2]: -0.1 m: the base is below the work surface" in err

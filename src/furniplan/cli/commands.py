@@ -32,6 +32,12 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
 REPO_EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
 
 
+def cell_command(args: argparse.Namespace, console: Console) -> int:
+    from furniplan.cli.cell_command import cell_command as check
+
+    return check(args, console)
+
+
 def run(args: argparse.Namespace, console: Console) -> int:
     handler = {
         "inspect": inspect_command,
@@ -42,6 +48,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
         "validate": validate_command,
         "export": export_command,
         "batch": batch_command,
+        "cell": cell_command,
     }[args.command]
     return handler(args, console)
 

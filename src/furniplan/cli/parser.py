@@ -11,6 +11,7 @@ from pathlib import Path
 from furniplan import __version__
 from furniplan.cli import option_types as opt
 from furniplan.cli.batch import add_batch_parser
+from furniplan.cli.cell_command import add_cell_parser
 from furniplan.cli.plan_args import add_plan_options
 
 
@@ -82,6 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=opt.out_dir, required=True, help="folder to write the files into")
 
     add_batch_parser(sub)
+    add_cell_parser(sub)
 
     p = sub.add_parser("models", help="parametric example furniture")
     msub = p.add_subparsers(dest="models_command", required=True, metavar="ACTION")
