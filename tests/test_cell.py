@@ -238,3 +238,26 @@ def test_cell_check_says_what_the_cell_holds_and_draws_it(tmp_path: Path, capsys
     assert run_command(["cell", "check", str(bad)]) == 1
     err = " ".join(capsys.readouterr().err.split())
     assert f"cell file {bad}: arms.A.base[2]: -0.1 m: the base is below the work surface" in err
+
+
+def test_narrower_joint_limits_bound_the_planner_and_the_replay() -> None:
+    limits = [[-90, 90], [-180, 0], [-170, 170], [-360, 360], [-360, 360], [-360, 360]]
+    data = _paper(joint_limits_deg=limits)
+    cell = cell_from_dict(data)
+    lower = np.radians([lo for lo, _ in limits])
+    np.testing.assert_allclose(cell.kinematics("A").model.lower_rad, lower)
+    assert cell.kinematics("B").model.has_maker_limits
+    # The IK keeps to them: every solution of a reachable pose is within them.
+    T = cell.kinematics("A").tcp(np.array([0.3, -1.2, 1.0, -1.4, -1.57, 0.0]))
+    solutions = cell.kinematics("A").ik(T)
+    assert solutions and all(cell.kinematics("A").model.within_limits(s.q) for s in solutions)
+    assert len(solutions) < len(load_cell(PAPER).kinematics("A").ik(T))
+    # The replay checks the same limits, read from the plan's record of the cell.
+    from furniplan.robot.cell_record import cell_to_dict
+    from furniplan.sim.arms import plan_geometry
+
+    bases = {a: cell.mount(a).T_world_base for a in cell.arm_names}
+    plan = Plan("planned", "x", "x", "ur5", bases, None, cell=cell_to_dict(cell))
+    geometry = plan_geometry(plan)
+    np.testing.assert_allclose(geometry.limits("A").lower, lower)
+    assert geometry.limits("B").lower[2] == -np.pi

@@ -419,3 +419,28 @@ def test_a_part_staged_too_high_for_the_arm_is_named_before_any_spot_is_tried() 
         c.grasp for c in grasp_candidates(asm.parts[0], asm) if abs(c.grasp.T_part_tcp[2, 2]) < 0.01
     )
     assert staging_height_problem(asm.parts[0], side, BASES["A"], StagingLimits()) is None
+
+
+def test_footprints_lie_in_the_staging_regions_and_clear_of_obstacles() -> None:
+    """A cell's staging regions bound where parts wait; its obstacles push them away."""
+    asm = model_assembly("box")
+    grasps = best_grasps(asm)
+    order = [n for n in asm.names if n in grasps]
+    arms = {n: "AB"[i % 2] for i, n in enumerate(order)}
+    regions = [(0.25, -0.8, 1.2, 0.0), (-1.2, 0.0, -0.25, 0.8)]  # A's front right, B's back left
+    poses = stage_parts(asm, order, arms, grasps, BASES, regions=regions)
+    for name, T in poses.items():
+        fp = footprint(asm, name, T)
+        assert any(
+            np.all(fp.min(axis=0) >= r[:2]) and np.all(fp.max(axis=0) <= r[2:]) for r in regions
+        ), name
+    # An obstacle where the first part lay pushes it elsewhere, clear of it.
+    first = order[0]
+    lo, hi = (
+        footprint(asm, first, poses[first]).min(axis=0),
+        footprint(asm, first, poses[first]).max(axis=0),
+    )
+    block = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
+    moved = stage_parts(asm, order[:1], arms, grasps, BASES, regions=regions,
+                        fixed=[("block", block)])  # fmt: skip
+    assert polygon_gap(footprint(asm, first, moved[first]), block) >= 0.05 - 1e-6
