@@ -10,7 +10,7 @@ command line in a subprocess, as a user would:
     python -m furniplan.cli plan MODEL --units U --tool T [--cup MM] --json --out DIR --timeout S
     python -m furniplan.cli validate DIR/plan.json --json
 
-and, for a plan, the independent disassembly checker (tests/checkers) on the
+and, for a plan, the independent disassembly checker (furniplan.check) on the
 plan's sequence, in a subprocess of its own (``--check DIR/plan.json``).
 Orientation is the command's default (auto). The units are those the data
 folder stores the model in; nothing depends on a model's name.
@@ -92,10 +92,7 @@ def cases() -> list[dict[str, Any]]:
 
 def check_worker(plan_json: str) -> None:
     """Print the independent checker's verdict on the sequence in ``plan_json`` as JSON."""
-    sys.path.insert(0, str(REPO / "tests"))
-    from checkers.disassembly import check_disassembly
-    from checkers.two_arm import check_two_arm_plan
-
+    from furniplan.check import check_disassembly, check_two_arm_plan
     from furniplan.io.plan_files import load_plan_and_assembly
 
     t0 = time.perf_counter()
@@ -335,7 +332,7 @@ def write_doc(records: list[dict[str, Any]], args: argparse.Namespace, wall_s: f
         + " Seconds in a cell are the plan command's wall time (loading included). "
         "`exit 2 proven`: the command proved No Plan Possible; `exit 3 budget/time`: no plan "
         "within the timeout or a sampling budget, not proven. A planned cell also ran the "
-        "independent checkers (tests/checkers: the disassembly, and the two arms' "
+        "independent checkers (furniplan.check: the disassembly, and the two arms' "
         "motions with a holder on every step) on the plan; `checker FAILED` would say they "
         "rejected it. `held h/n`: the steps after the first that an arm holds; with "
         "`--tool auto`, the tools it picked. The command plans the model as given." + kept,

@@ -6,7 +6,7 @@
 Each (case, strategy) runs in its own subprocess, so peak memory (ru_maxrss)
 is that case's alone. Cases: the paper's box and table, bookshelves of about
 5, 10, 20, 50 and 100 parts, and the IKEA dev set when present. Every plan is
-judged by the independent checker (tests/checkers). Writes
+judged by the independent checker (furniplan.check). Writes
 bench/results/sequence.csv and bench/results/sequence_scaling.png and prints a
 table with speedups (paper time / default time) and the targets. With
 ``--baseline SRC`` (the ``src`` folder of another furniplan tree, e.g. an export
@@ -113,8 +113,7 @@ def _worker(case: str, strategy: str, timeout_s: float, check: bool) -> dict:
             motions=" ".join(p.kind for p in plan.paths),
         )
         if check:
-            sys.path.insert(0, str(REPO / "tests"))
-            from checkers.disassembly import check_disassembly
+            from furniplan.check import check_disassembly
 
             t0 = time.perf_counter()
             errors = check_disassembly(assembly, plan, Tolerances())

@@ -13,11 +13,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trimesh
-from checkers.two_arm import check_two_arm_plan
 from fixtures_geometry import assembly_from_meshes
 from gripper_plans import frame_assembly, plan_with_tools
 
 from furniplan.assembly.graspable import check_graspable
+from furniplan.check import check_two_arm_plan
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan, write_plan
 from furniplan.plan_options import plan_config

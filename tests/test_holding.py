@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from checkers.two_arm import check_two_arm_plan
 from conftest import write_stl_folder
 
 from furniplan.assembly.caches import PlanCaches
@@ -21,6 +20,7 @@ from furniplan.assembly.problem import Problem
 from furniplan.assembly.steadiness import confirm_steady, steady, step_stage
 from furniplan.assembly.tool_choice import PAIR_BUDGETS, ToolPair, plan_tool_pairs
 from furniplan.blueprint import load_assembly
+from furniplan.check import check_two_arm_plan
 from furniplan.config import PlanConfig
 from furniplan.deadline import Termination
 from furniplan.geometry.contacts import analyse_contacts

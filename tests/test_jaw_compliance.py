@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 import trimesh
-from checkers.two_arm import check_two_arm_plan
 from fixtures_geometry import assembly_from_meshes
 from gripper_plans import plan_with_tools
 from test_jaw_round import tube
 from test_jaw_sampling import assert_checked, lifted
 
+from furniplan.check import check_two_arm_plan
 from furniplan.robot.antipodal import Friction, antipodal_candidates, explain_no_antipodal
 from furniplan.robot.jaw_contact import pad_patches
 from furniplan.robot.jaw_friction import slant_grip_n

@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from checkers.two_arm import check_two_arm_plan
 from fixtures_geometry import assembly_from_meshes, box_between
 from gripper_plans import plan_with_tools
 from test_jaw_sampling import contact_patch
 
+from furniplan.check import check_two_arm_plan
 from furniplan.robot.antipodal import Friction, antipodal_candidates
 from furniplan.robot.jaw_contact import MIN_OVERLAP_M
 from furniplan.robot.tool import ROBOTIQ_2F85

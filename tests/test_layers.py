@@ -155,11 +155,11 @@ def test_no_import_cycle_between_top_level_packages():
 
 
 LAYERS = (
-    "cli", "furniplan", "batch", "warm", "pipeline", "plan_options", "io", "output", "sim",
+    "cli", "furniplan", "batch", "warm", "pipeline", "plan_options", "check", "io", "output", "sim",
     "assembly", "plan", "robot", "sequence", "motion", "blueprint", "models", "statics",
     "geometry", "deadline", "phase_clock", "config", "errors", "memory",
 )  # fmt: skip
-"""The top-level packages and modules from the top down (README, Layout): each imports
+"""The top-level packages and modules from the top down (docs/architecture.md): each imports
 only those after it. ``furniplan`` is the package's ``__init__``, the public API."""
 
 

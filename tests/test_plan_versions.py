@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from checkers.two_arm import check_two_arm_plan
 
 from furniplan.blueprint import load_assembly
+from furniplan.check import check_two_arm_plan
 from furniplan.cli import ExitCode, main
 from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan
 from furniplan.robot.workcell import default_workcell

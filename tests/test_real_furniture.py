@@ -12,11 +12,11 @@ import re
 from pathlib import Path
 
 import pytest
-from checkers.disassembly import check_disassembly
 from conftest import write_stl_folder
 
 from furniplan.assembly.reach import check_part_distance
 from furniplan.blueprint import load_assembly
+from furniplan.check import check_disassembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.contacts import analyse_contacts
@@ -186,8 +186,7 @@ def test_ikea_model_planned_with_both_arms_or_refused(model):
     """The whole pipeline as `furniplan plan --orientation auto` runs it: a plan that
     the independent checker and MuJoCo pass, or a refusal that names a part and
     gives a number."""
-    from checkers.two_arm import check_two_arm_plan
-
+    from furniplan.check import check_two_arm_plan
     from furniplan.pipeline import plan_path
     from furniplan.sim import validate_plan
 
@@ -222,8 +221,7 @@ AGNE = IKEA / "chair_agne_0010"
 
 def planned_and_checked(folder: Path, config: PlanConfig):
     """The plan of the model in ``folder``, passed by the independent checker and MuJoCo."""
-    from checkers.two_arm import check_two_arm_plan
-
+    from furniplan.check import check_two_arm_plan
     from furniplan.pipeline import plan_path
     from furniplan.sim import validate_plan
 

@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-from checkers.disassembly import check_disassembly
 from fixtures_geometry import (
     assembly_from_meshes,
     block_behind_window,
@@ -23,6 +22,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from furniplan.blueprint.load import load_assembly
+from furniplan.check import check_disassembly
 from furniplan.config import PlanConfig, Tolerances
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly

@@ -15,13 +15,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
-from checkers.two_arm import check_two_arm_plan
 from fixtures_geometry import assembly_from_meshes, box_between
 
 from furniplan.assembly.graspable import check_graspable
 from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.assembly.resting import MIN_TIP_DEG, _tool_points_part, support_of, tip_angle_deg
 from furniplan.assembly.staging import resting_rotation
+from furniplan.check import check_two_arm_plan
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.plan_options import plan_config
 from furniplan.robot.tool import ROBOTIQ_2F85, VacuumTool

@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-from checkers.two_arm import check_two_arm_plan
 from conftest import write_stl_folder
 
 from furniplan.assembly.cartesian import follow, line_poses
@@ -21,6 +20,7 @@ from furniplan.assembly.outcome import Failure, Status, error_of, refusal
 from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.assembly.timing import time_path, time_tool_line, time_waypoints
 from furniplan.blueprint import load_assembly
+from furniplan.check import check_two_arm_plan
 from furniplan.config import PlanConfig
 from furniplan.deadline import Termination
 from furniplan.errors import BudgetExhausted, NoPlanPossible

@@ -12,6 +12,7 @@ Plan, write, read back and check a plan::
     furniplan.write_plan(outcome.plan, "out/plan.json", outcome.assembly)
     plan, assembly = furniplan.load_plan_and_assembly("out/plan.json")
     report = furniplan.validate_plan(plan, assembly)  # replayed in MuJoCo
+    result = furniplan.check_plan_file("out/plan.json")  # the independent check
 
 Stage by stage (each a plain function of the previous stage's values):
 ``load_assembly`` → ``analyse_contacts`` → ``plan_disassembly`` →
@@ -56,6 +57,8 @@ _API = {
     "export_plan": "furniplan.io.export",
     "validate_plan": "furniplan.sim",
     "ValidationReport": "furniplan.sim",
+    "check_plan_file": "furniplan.check",
+    "CheckResult": "furniplan.check",
     # errors
     "FurniplanError": "furniplan.errors",
     "BlueprintError": "furniplan.errors",
@@ -70,6 +73,7 @@ __all__ = [
     "Assembly",
     "BlueprintError",
     "BudgetExhausted",
+    "CheckResult",
     "ConfigError",
     "ContactGraph",
     "DisassemblyPlan",
@@ -88,6 +92,7 @@ __all__ = [
     "ValidationReport",
     "__version__",
     "analyse_contacts",
+    "check_plan_file",
     "export_plan",
     "load_assembly",
     "load_plan_and_assembly",
@@ -106,6 +111,7 @@ __all__ = [
 if TYPE_CHECKING:
     from furniplan.assembly.planner import plan_two_arm_assembly
     from furniplan.blueprint import load_assembly
+    from furniplan.check import CheckResult, check_plan_file
     from furniplan.config import PlanConfig, Tolerances
     from furniplan.errors import (
         BlueprintError,

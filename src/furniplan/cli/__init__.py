@@ -2,8 +2,8 @@
 (``commands.py`` and the modules it names) and turns errors into exit codes
 (``ExitCode``: 0 success; 1 bad input or option, the message says what to do;
 2 "No Plan Possible", proven; 3 no plan found within the time limit or the
-sampling budgets, not proven impossible; 4 ``validate`` found the plan
-invalid; 130 interrupted).
+sampling budgets, not proven impossible; 4 ``validate`` or ``check``
+found the plan invalid; 130 interrupted).
 
 Imports inside the package run one way, each module importing only those after
 it: ``__init__``, ``commands``, ``plan_file_commands``, ``parser``, ``batch``,

@@ -12,7 +12,12 @@ from rich.markup import escape
 
 from furniplan import deadline, phase_clock
 from furniplan.cli.exit_codes import ExitCode
-from furniplan.cli.plan_file_commands import export_command, validate_command, view_command
+from furniplan.cli.plan_file_commands import (
+    check_command,
+    export_command,
+    validate_command,
+    view_command,
+)
 from furniplan.cli.profiling import run_times
 from furniplan.errors import ConfigError
 
@@ -40,6 +45,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
         "models": models_command,
         "view": view_command,
         "validate": validate_command,
+        "check": check_command,
         "export": export_command,
         "batch": batch_command,
     }[args.command]

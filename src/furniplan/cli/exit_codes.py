@@ -17,6 +17,6 @@ class ExitCode(IntEnum):
     TIMEOUT = 3
     """No plan found within ``--timeout`` or the sampling budgets (not proven impossible)."""
     INVALID = 4
-    """``validate`` found the plan invalid."""
+    """``validate`` or ``check`` found the plan invalid."""
     INTERRUPTED = 130
     """Interrupted (Ctrl-C); nothing half-written was left behind."""

@@ -70,6 +70,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--profile", action="store_true", help="write a cProfile beside the plan: validate.prof"
     )
 
+    p = sub.add_parser(
+        "check", help="check a plan.json on an independent code path (no MuJoCo, no planner)"
+    )
+    p.add_argument("plan", type=Path)
+    p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
+    p.add_argument("--json", action="store_true", help="print the verdict as JSON")
+
     p = sub.add_parser("export", help="write each arm's program for a robot cell from a plan.json")
     p.add_argument("plan", type=Path)
     p.add_argument("--format", required=True, choices=["urscript", "csv", "ros2", "mjcf"])

@@ -1,4 +1,4 @@
-"""``furniplan view`` and ``furniplan validate``: work on a plan already written."""
+"""``furniplan view``, ``validate``, ``check`` and ``export``: work on a plan already written."""
 
 from __future__ import annotations
 
@@ -46,6 +46,30 @@ def validate_command(args: argparse.Namespace, console: Console) -> int:
     if shown is not console:
         console.print_json(data={**_report_dict(report), **run_times()})
     return ExitCode.OK if report.ok else ExitCode.INVALID
+
+
+def check_command(args: argparse.Namespace, console: Console) -> int:
+    """Check a plan on the independent code path; exit 0 only when it passes."""
+    from furniplan.check import check_plan_file
+
+    shown = Console(quiet=True) if args.json else console
+    with shown.status("checking the plan"):
+        result = check_plan_file(args.plan, args.blueprint)
+    name = escape(str(args.plan))
+    if result.ok:
+        shown.print(
+            f"{name}: OK: the sequence, both arms' joints and collisions "
+            f"({result.samples} samples), every grip and hold check"
+        )
+    else:
+        shown.print(f"{name}: INVALID, {len(result.problems)} problem(s):")
+        for problem in result.problems:
+            shown.print(f"  - {escape(problem)}", soft_wrap=True)
+    if args.json:
+        console.print_json(
+            data={"ok": result.ok, "samples": result.samples, "problems": list(result.problems)}
+        )
+    return ExitCode.OK if result.ok else ExitCode.INVALID
 
 
 def _report_dict(report: ValidationReport) -> dict[str, Any]:

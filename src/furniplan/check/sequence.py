@@ -1,13 +1,13 @@
 """``check_disassembly``: an independent check of a ``DisassemblyPlan``.
 
-Written apart from the planner on purpose: it uses neither
-``furniplan.geometry.collision`` nor ``furniplan.sequence`` beyond the plan's
-data types, builds its own coal BVHs, and confirms every coal hit with an exact
-mesh boolean (manifold3d). The boolean is needed because coal's triangle tests
-report exactly coincident faces (a panel resting on another of the same
-footprint, boxes side by side with flush tops) as colliding even with a
-negative security margin; the boolean shows such a hit to be a zero-volume
-contact.
+Written apart from the planner on purpose: it imports neither
+``furniplan.geometry.collision`` nor ``furniplan.sequence`` (it reads the plan's
+sequence through the protocols below), builds its own coal BVHs (``solids``),
+and confirms every coal hit with an exact mesh boolean (manifold3d). The
+boolean is needed because coal's triangle tests report exactly coincident faces
+(a panel resting on another of the same footprint, boxes side by side with
+flush tops) as colliding even with a negative security margin; the boolean
+shows such a hit to be a zero-volume contact.
 
 A collision is an intersection thicker than ``tolerances.collision_m``, where
 the thickness of an intersection piece is ``2 * volume / surface area`` (exact
@@ -18,22 +18,53 @@ original overlap counts.
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import Protocol
 
-import coal
 import manifold3d
 import networkx as nx
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from furniplan.check.solids import (
+    coal_hit,
+    enters_box,
+    placed,
+    rotation_ok,
+    sample_path,
+    solid_of,
+    sphere_near_boxes,
+    thickness_m,
+    world_aabb,
+)
 from furniplan.config import Tolerances
 from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.part import Part
-from furniplan.sequence.plan import DisassemblyPlan, RemovalPath
+
+
+class RemovalRecord(Protocol):
+    """What the checker reads of one removal path (a plan's ``RemovalPath``)."""
+
+    @property
+    def part(self) -> str: ...
+    @property
+    def poses(self) -> NDArray[np.float64]: ...
+    @property
+    def obstacles(self) -> tuple[str, ...]: ...
+
+
+class SequenceRecord(Protocol):
+    """What the checker reads of a disassembly plan (a plan's ``DisassemblyPlan``)."""
+
+    @property
+    def removal_order(self) -> tuple[str, ...]: ...
+    @property
+    def paths(self) -> tuple[RemovalRecord, ...]: ...
+    @property
+    def contact_rule(self) -> str: ...
+    @property
+    def T_world_assembly(self) -> NDArray[np.float64]: ...
+
 
 FLOOR_TOL_M = 1.0e-4
 """A part may reach this far below the floor z = 0 (numerical slack)."""
@@ -45,197 +76,19 @@ POSE_TOL_M = 1.0e-6
 POSE_TOL_RAD = 1.0e-6
 """A path starts at the final pose when its first pose is within these."""
 
-_MIN_PIECE_VOLUME_M3 = 1.0e-13
-"""Intersection pieces below this volume are boolean round-off, not contact."""
-
-
-@dataclass(frozen=True, eq=False)
-class _Solid:
-    """What the checker needs of one part, in the part frame.
-
-    bvh: coal mesh of the part surface.
-    manifold: closed solid for booleans (the convex hull when the mesh is open).
-    hull_vertices: (h, 3) float, convex-hull vertices, metres.
-    centre: (3,) float, bounding-box centre; radius: largest vertex distance from it.
-    from_hull: whether ``manifold`` is the convex hull.
-    """
-
-    bvh: coal.BVHModelOBBRSS
-    manifold: manifold3d.Manifold
-    hull_vertices: NDArray[np.float64]
-    centre: NDArray[np.float64]
-    radius: float
-    from_hull: bool
-
-
-_SOLIDS: weakref.WeakKeyDictionary[Part, _Solid] = weakref.WeakKeyDictionary()
-
-
-def _bvh(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
-    vertices = coal.StdVec_Vec3s()
-    vertices.extend(list(np.asarray(mesh.vertices, dtype=np.float64)))
-    triangles = coal.StdVec_Triangle()
-    triangles.extend([coal.Triangle(int(a), int(b), int(c)) for a, b, c in mesh.faces])
-    bvh = coal.BVHModelOBBRSS()
-    bvh.beginModel(len(mesh.faces), len(mesh.vertices))
-    bvh.addSubModel(vertices, triangles)
-    bvh.endModel()
-    return bvh
-
-
-def _manifold(mesh: trimesh.Trimesh) -> manifold3d.Manifold:
-    try:
-        m = manifold3d.Manifold(
-            manifold3d.Mesh64(
-                vert_properties=np.asarray(mesh.vertices, dtype=np.float64),
-                tri_verts=np.asarray(mesh.faces, dtype=np.uint32),
-            )
-        )
-    except Exception as err:  # manifold3d >= 4 raises where 3.x set a status
-        raise ValueError(f"not a closed manifold: {err}") from None
-    if m.status() != manifold3d.Error.NoError or m.is_empty():
-        raise ValueError(f"not a closed manifold: {m.status()}")
-    return m
-
-
-def _solid(part: Part) -> _Solid:
-    cached = _SOLIDS.get(part)
-    if cached is not None:
-        return cached
-    mesh = part.mesh
-    hull = mesh.convex_hull
-    closed = mesh.copy()
-    closed.merge_vertices()
-    from_hull = False
-    try:
-        manifold = _manifold(closed)
-    except ValueError:
-        manifold, from_hull = _manifold(hull), True
-    bounds = np.asarray(mesh.bounds, dtype=float)
-    centre = bounds.mean(axis=0)
-    radius = float(np.linalg.norm(np.asarray(mesh.vertices) - centre, axis=1).max())
-    solid = _Solid(
-        bvh=_bvh(mesh),
-        manifold=manifold,
-        hull_vertices=np.asarray(hull.vertices, dtype=float),
-        centre=centre,
-        radius=radius,
-        from_hull=from_hull,
-    )
-    _SOLIDS[part] = solid
-    return solid
-
-
-def _coal_pose(T: NDArray[np.float64]) -> coal.Transform3s:
-    return coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
-
-
-def _coal_hit(a: _Solid, Ta: NDArray, b: _Solid, Tb: NDArray, margin_m: float) -> bool:
-    """coal's verdict: do the surfaces come within ``margin_m`` (negative: sink deeper)?"""
-    request = coal.CollisionRequest()
-    request.security_margin = margin_m
-    result = coal.CollisionResult()
-    return bool(coal.collide(a.bvh, _coal_pose(Ta), b.bvh, _coal_pose(Tb), request, result))
-
-
-def _placed(solid: _Solid, T: NDArray[np.float64]) -> manifold3d.Manifold:
-    return solid.manifold.transform(np.ascontiguousarray(T[:3, :4]))
-
-
-def _thickness_m(m: manifold3d.Manifold) -> float:
-    """Largest ``2 V / S`` over the pieces of ``m``; 0 for an empty or zero-volume set."""
-    if m.is_empty() or m.volume() < _MIN_PIECE_VOLUME_M3:
-        return 0.0
-    best = 0.0
-    for piece in m.decompose():
-        volume, area = piece.volume(), piece.surface_area()
-        if volume >= _MIN_PIECE_VOLUME_M3 and area > 0.0:
-            best = max(best, 2.0 * volume / area)
-    return best
-
-
-def _enters_box(
-    solid: _Solid,
-    T: NDArray[np.float64],
-    lo: NDArray[np.float64],
-    hi: NDArray[np.float64],
-    tol_m: float,
-) -> bool:
-    """Whether the part at pose ``T`` reaches more than ``tol_m`` into the solid box
-    ``lo``..``hi`` (coal, the part's own mesh: a part beside the box, past a plane
-    slanted to its faces, may have bounds that overlap it)."""
-    half = 0.5 * (hi - lo) - tol_m
-    if np.any(half <= 0.0):
-        return False
-    box = coal.Box(*(2.0 * half))
-    at = np.eye(4)
-    at[:3, 3] = 0.5 * (lo + hi)
-    result = coal.CollisionResult()
-    return bool(coal.collide(solid.bvh, _coal_pose(T), box, _coal_pose(at),
-                             coal.CollisionRequest(), result))  # fmt: skip
-
-
-def _world_aabb(solid: _Solid, T: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(2, 3) float, axis-aligned bounds of the part at pose ``T``."""
-    p = solid.hull_vertices @ T[:3, :3].T + T[:3, 3]
-    return np.array([p.min(axis=0), p.max(axis=0)])
-
-
-def _rotation_ok(T: NDArray[np.float64]) -> bool:
-    R = T[:3, :3]
-    return (
-        bool(np.allclose(R @ R.T, np.eye(3), atol=1e-6))
-        and abs(np.linalg.det(R) - 1.0) < 1e-6
-        and bool(np.allclose(T[3], [0.0, 0.0, 0.0, 1.0]))
-    )
-
-
-def sample_path(
-    poses: NDArray[np.float64], radius_m: float, step_m: float
-) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """Poses along ``poses`` (k, 4, 4) so no point within ``radius_m`` moves more than ``step_m``.
-
-    Translation is linear and rotation slerps between consecutive poses (the
-    ``RemovalPath`` contract). Returns the samples (m, 4, 4), including every
-    given pose, and for each sample the index of the segment it lies on (m,).
-    """
-    samples = [poses[0]]
-    segment = [0]
-    for k in range(len(poses) - 1):
-        T0, T1 = poses[k], poses[k + 1]
-        R0 = T0[:3, :3]
-        w = Rotation.from_matrix(R0.T @ T1[:3, :3]).as_rotvec()
-        move = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]) + np.linalg.norm(w) * radius_m)
-        n = max(1, int(np.ceil(move / step_m)))
-        for s in np.arange(1, n + 1) / n:
-            T = np.eye(4)
-            T[:3, :3] = R0 @ Rotation.from_rotvec(s * w).as_matrix()
-            T[:3, 3] = (1.0 - s) * T0[:3, 3] + s * T1[:3, 3]
-            samples.append(T)
-            segment.append(k)
-    return np.array(samples), np.array(segment, dtype=np.int64)
-
-
-def _sphere_near_boxes(
-    centres: NDArray[np.float64], radius: float, boxes: NDArray[np.float64]
-) -> NDArray[np.bool_]:
-    """(m, o) whether sphere j (centres (m, 3)) reaches box i (boxes (o, 2, 3))."""
-    nearest = np.clip(centres[:, None, :], boxes[None, :, 0, :], boxes[None, :, 1, :])
-    return np.linalg.norm(centres[:, None, :] - nearest, axis=2) <= radius + 1e-9
-
 
 class _Checker:
     """One check of one plan; holds the per-part solids and final-pose data."""
 
-    def __init__(self, assembly: Assembly, plan: DisassemblyPlan, tol: Tolerances) -> None:
+    def __init__(self, assembly: Assembly, plan: SequenceRecord, tol: Tolerances) -> None:
         self.assembly = assembly
         self.plan = plan
         self.tol = tol
         self.parts = {p.name: p for p in assembly.parts}
-        self.solids = {n: _solid(p) for n, p in self.parts.items()}
+        self.solids = {n: solid_of(p) for n, p in self.parts.items()}
         T_plan = np.asarray(plan.T_world_assembly, dtype=float)
         self.final = {n: T_plan @ p.T_world_part for n, p in self.parts.items()}
-        self.aabb = {n: _world_aabb(self.solids[n], self.final[n]) for n in self.parts}
+        self.aabb = {n: world_aabb(self.solids[n], self.final[n]) for n in self.parts}
         self.step_m = min(
             MAX_STEP_M, tol.motion_step_fraction * min(p.thickness_m for p in assembly.parts)
         )
@@ -260,8 +113,8 @@ class _Checker:
             sa, sb = self.solids[a], self.solids[b]
             # A boolean for every pair, not only coal hits: coal finds no crossing
             # triangles when one part lies wholly inside the other.
-            both = _placed(sa, self.final[a]) ^ _placed(sb, self.final[b])
-            if _thickness_m(both) > self.tol.collision_m:
+            both = placed(sa, self.final[a]) ^ placed(sb, self.final[b])
+            if thickness_m(both) > self.tol.collision_m:
                 out[frozenset((a, b))] = both
         return out
 
@@ -275,7 +128,7 @@ class _Checker:
         graph.add_nodes_from(self.parts)
         for a, b in self._pairs_near(max(self.contact_tol_m(n, n) for n in self.parts)):
             margin = self.contact_tol_m(a, b)
-            if _coal_hit(self.solids[a], self.final[a], self.solids[b], self.final[b], margin):
+            if coal_hit(self.solids[a], self.final[a], self.solids[b], self.final[b], margin):
                 graph.add_edge(a, b)
         return graph
 
@@ -284,14 +137,14 @@ class _Checker:
         sm, so = self.solids[moving], self.solids[obstacle]
         original = self.overlaps.get(frozenset((moving, obstacle)))
         # An overlapping pair skips coal: a part buried in another crosses no surface.
-        if original is None and not _coal_hit(
+        if original is None and not coal_hit(
             sm, T, so, self.final[obstacle], -self.tol.collision_m
         ):
             return 0.0
-        meet = _placed(sm, T) ^ _placed(so, self.final[obstacle])
+        meet = placed(sm, T) ^ placed(so, self.final[obstacle])
         if original is not None:
             meet = meet - original
-        return _thickness_m(meet)
+        return thickness_m(meet)
 
     def check(self) -> list[str]:
         errors = self._check_order()
@@ -305,7 +158,7 @@ class _Checker:
             errors += self._check_path(label, name, path, remaining)
             errors += self._check_stage(f"after {label}", remaining)
         last = order[-1]
-        z_min = float(_world_aabb(self.solids[last], self.final[last])[0, 2])
+        z_min = float(world_aabb(self.solids[last], self.final[last])[0, 2])
         if abs(z_min) > self.contact_tol_m(last, last):
             errors.append(
                 f"floor rule: the last part removed, {last!r}, does not rest on the floor "
@@ -357,14 +210,14 @@ class _Checker:
         return [f"unknown contact rule {rule!r}; expected 'connected' or 'paper'"]
 
     def _check_path(
-        self, label: str, name: str, path: RemovalPath, remaining: Sequence[str]
+        self, label: str, name: str, path: RemovalRecord, remaining: Sequence[str]
     ) -> list[str]:
         poses = np.asarray(path.poses, dtype=float)
         if poses.ndim != 3 or poses.shape[1:] != (4, 4) or len(poses) < 2:
             return [f"{label}: path poses have shape {poses.shape}, expected (k >= 2, 4, 4)"]
         if not np.isfinite(poses).all():
             return [f"{label}: path holds non-finite poses"]
-        bad = [k for k in range(len(poses)) if not _rotation_ok(poses[k])]
+        bad = [k for k in range(len(poses)) if not rotation_ok(poses[k])]
         if bad:
             return [f"{label}: path poses {bad[:5]} are not rigid transforms"]
         errors = []
@@ -398,9 +251,9 @@ class _Checker:
         if remaining:
             boxes = np.array([self.aabb[n] for n in remaining])
             centres = samples[:, :3, :3] @ solid.centre + samples[:, :3, 3]
-            near = _sphere_near_boxes(centres, solid.radius, boxes)
+            near = sphere_near_boxes(centres, solid.radius, boxes)
             for o, obstacle in enumerate(remaining):
-                for j in np.flatnonzero(near[:, o]):
+                for j in map(int, np.flatnonzero(near[:, o])):
                     depth = self._collision_depth_m(name, samples[j], obstacle)
                     if depth > self.tol.collision_m:
                         errors.append(
@@ -410,7 +263,7 @@ class _Checker:
                         )
                         break
             lo, hi = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
-            if _enters_box(solid, samples[-1], lo, hi, self.tol.collision_m):
+            if enters_box(solid, samples[-1], lo, hi, self.tol.collision_m):
                 errors.append(
                     f"{label}: the path ends inside the remaining parts' bounding box "
                     f"(end position {np.round(samples[-1][:3, 3], 4)})"
@@ -419,7 +272,7 @@ class _Checker:
 
 
 def check_disassembly(
-    assembly: Assembly, plan: DisassemblyPlan, tolerances: Tolerances | None = None
+    assembly: Assembly, plan: SequenceRecord, tolerances: Tolerances | None = None
 ) -> list[str]:
     """Every way ``plan`` fails to disassemble ``assembly``; empty when the plan is valid.
 

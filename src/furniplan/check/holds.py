@@ -5,16 +5,9 @@ ends; or the step says why it needs no holder."""
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol
 
+from furniplan.check.grips import Grip
 from furniplan.plan import Plan
-
-
-class Grip(Protocol):
-    part: str
-    arm: str
-    t_on: float
-    t_off: float
 
 
 def check_holds(plan: Plan, grips: Sequence[Grip]) -> list[str]:

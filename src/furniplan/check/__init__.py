@@ -1,0 +1,24 @@
+"""The independent plan check behind ``furniplan check plan.json``.
+
+It proves a written plan on its own code path: the assembly sequence (each
+removal path replayed against the parts still present, the contact rule at
+every stage, an exact mesh boolean behind every hit), both arms' joint limits,
+speeds and collisions (its own UR5 model, replayed at fine resolution), each
+part carried rigidly and released at its final pose, and the holds. It reads
+the plan and the assembly through the plan reader and the data types, and
+imports none of furniplan's planners (``sequence/``, ``assembly/``,
+``motion/``, the grasp search, staging); ``tests/test_check.py``
+says so.
+
+    from furniplan.check import check_plan_file
+    result = check_plan_file("out/table/plan.json")
+    result.ok, result.problems
+"""
+
+from __future__ import annotations
+
+from furniplan.check.plan_file import check_plan_file
+from furniplan.check.sequence import check_disassembly
+from furniplan.check.two_arm import CheckResult, check_two_arm_plan
+
+__all__ = ["CheckResult", "check_disassembly", "check_plan_file", "check_two_arm_plan"]
