@@ -341,8 +341,8 @@ def test_bad_input_is_a_clear_error_and_leaves_no_file(
         data = _no_plan(data)
     elif case == "newer":
         data["format_version"] = "9.0"
-    elif case == "moved-meshes":
-        data["source"] = str(tmp_path / "gone")
+    elif case == "moved-meshes":  # both the path beside the plan and the absolute one
+        data["source"] = data["source_abs"] = str(tmp_path / "gone")
     elif case == "unwritable":
         (tmp_path / "file").write_text("a file, not a folder")
         out, fmt = tmp_path / "file" / "out", "csv"

@@ -136,7 +136,7 @@ def test_rail_too_narrow_for_the_cup_is_planned_with_the_2f85(frame, tmp_path) -
     assert back.tools == plan.tools
     assert [s.grasp.width_m for s in back.steps] == [s.grasp.width_m for s in plan.steps]
     d = json.loads(path.read_text())
-    assert d["format_version"] == "2.2" and d["workcell"]["tools"]["A"]["kind"] == "parallel"
+    assert d["format_version"] == "2.3" and d["workcell"]["tools"]["A"]["kind"] == "parallel"
     d["format_version"] = "1.0"
     del d["workcell"]["tools"]
     for st in d["steps"]:

@@ -78,10 +78,10 @@ def test_a_2_0_plan_of_a_turned_assembly_checks_and_validates(old_file):
     assert code == ExitCode.OK
 
 
-def test_a_2_0_plan_rewritten_is_2_2_and_reads_back_the_same(old_file):
+def test_a_2_0_plan_rewritten_is_2_3_and_reads_back_the_same(old_file):
     plan = read_plan(old_file)
     data = plan_to_dict(plan)
-    assert data["format_version"] == "2.2" and "body" in data["frames"]["part"]
+    assert data["format_version"] == "2.3" and "body" in data["frames"]["part"]
     again = plan_from_dict(json.loads(json.dumps(data)))
     for a, b in zip(plan.steps, again.steps, strict=True):
         np.testing.assert_array_equal(a.grasp.T_part_tcp, b.grasp.T_part_tcp)

@@ -14,9 +14,10 @@ from numpy.typing import NDArray
 from furniplan.robot.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
 
-PLAN_FORMAT_VERSION = "2.2"
-READABLE_VERSIONS = ("1.0", "2.0", "2.1", "2.2")
-"""Versions ``read_plan`` reads: 2.1 fixes the part frame to the body; 2.0 adds
+PLAN_FORMAT_VERSION = "2.3"
+READABLE_VERSIONS = ("1.0", "2.0", "2.1", "2.2", "2.3")
+"""Versions ``read_plan`` reads: 2.3 stores the blueprint's path relative to the plan
+file (``io.plan_paths``); 2.1 fixes the part frame to the body; 2.0 adds
 ``plan_id``; 1.x and 2.0 files still read (``io.plan_versions``)."""
 
 SEGMENT_KINDS = ("transit", "approach", "lift", "carry", "insert", "hold", "release", "retract")

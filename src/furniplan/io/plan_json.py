@@ -23,6 +23,7 @@ import numpy as np
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
 from furniplan.io.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
+from furniplan.io.plan_paths import LOCATION_KEYS, with_stored_locations, with_usable_locations
 from furniplan.io.plan_versions import in_body_frames
 from furniplan.output.files import write_atomic
 from furniplan.plan import (
@@ -207,8 +208,15 @@ def assembly_record(assembly: Assembly, plan: Plan) -> dict[str, Any]:
     }
 
 
-def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]:
-    """The JSON form of ``plan``; with ``assembly``, also the per-part records."""
+def plan_to_dict(
+    plan: Plan, assembly: Assembly | None = None, plan_file: Path | None = None
+) -> dict[str, Any]:
+    """The JSON form of ``plan``; with ``assembly``, also the per-part records.
+
+    plan_file: where the dict is to be written; the blueprint's paths are stored
+        relative to its folder, with their absolute paths beside them (without
+        one, both are absolute: ``plan_paths``).
+    """
     reason, *details = plan.reason.split("\n") if plan.reason else [""]
     out: dict[str, Any] = {
         "format": "furniplan-plan",
@@ -258,6 +266,7 @@ def plan_to_dict(plan: Plan, assembly: Assembly | None = None) -> dict[str, Any]
         out["assembly_order"] = list(plan.disassembly.assembly_order)
     if assembly is not None:
         out.update(assembly_record(assembly, plan))
+    with_stored_locations(out, plan_file)
     out["plan_id"] = plan_id_of(out)
     return out
 
@@ -268,10 +277,16 @@ def _measured(key: str) -> bool:
 
 
 def plan_id_of(data: dict[str, Any]) -> str:
-    """The plan's id: 16 hex digits of SHA-256 over its JSON form, without ``plan_id``
-    and the measured times in ``stats``. Every file written with the plan carries it;
-    the same input and seed give the same id."""
-    content = {k: v for k, v in data.items() if k != "plan_id"}
+    """The plan's id: 16 hex digits of SHA-256 over its JSON form, without ``plan_id``,
+    the measured times in ``stats`` and where the blueprint's files are (``source``,
+    ``source_abs``, of the plan and its parts). Every file written with the plan
+    carries it; the same input and seed give the same id, wherever it is written."""
+    content = {k: v for k, v in data.items() if k != "plan_id" and k not in LOCATION_KEYS}
+    if isinstance(content.get("parts"), list):
+        content["parts"] = [
+            {k: v for k, v in p.items() if k not in LOCATION_KEYS} if isinstance(p, dict) else p
+            for p in content["parts"]
+        ]
     content["stats"] = {k: v for k, v in data.get("stats", {}).items() if not _measured(k)}
     if isinstance(content.get("disassembly"), dict):
         seq = dict(content["disassembly"])
@@ -287,7 +302,7 @@ def plan_id(plan: Plan, assembly: Assembly | None = None) -> str:
 
 
 def plan_from_dict(d: dict[str, Any]) -> Plan:
-    """The plan of a 2.2 dict, or of a 2.1, 2.0 or 1.x one (its part frames turned into the
+    """The plan of a 2.3 or 2.2 dict, or of a 2.1, 2.0 or 1.x one (its part frames turned into the
     body frames, ``plan_versions``; a 1.x plan's one suction tool on every arm)."""
     d = in_body_frames(d)
     tool = d["workcell"].get("tool", {})
@@ -347,9 +362,10 @@ def _tool_choice_from(d: dict[str, Any] | None) -> ToolChoice | None:
     return ToolChoice(d["chosen"], rejected)
 
 
-def plan_json(plan: Plan, assembly: Assembly | None = None) -> str:
-    """The text of plan.json: one line per row of numbers, so joint tables stay readable."""
-    text = json.dumps(plan_to_dict(plan, assembly), indent=1)
+def plan_json(plan: Plan, assembly: Assembly | None = None, plan_file: Path | None = None) -> str:
+    """The text of plan.json (to be written at ``plan_file``, see ``plan_to_dict``): one
+    line per row of numbers, so joint tables stay readable."""
+    text = json.dumps(plan_to_dict(plan, assembly, plan_file), indent=1)
     return _NUMBER_ROW.sub(lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
 
 
@@ -362,7 +378,7 @@ def write_plan(plan: Plan, path: Path, assembly: Assembly | None = None) -> Path
 
     With ``assembly`` (the one planned) the file also holds the per-part records.
     """
-    return write_atomic(path, plan_json(plan, assembly))
+    return write_atomic(path, plan_json(plan, assembly, Path(path)))
 
 
 def read_plan(path: Path) -> Plan:
@@ -412,4 +428,4 @@ def read_plan_json(path: Path) -> dict[str, Any]:
         check_meaning(data)
     except BlueprintError as e:
         raise BlueprintError(f"{path}: {e}") from None
-    return data
+    return with_usable_locations(data, path)

@@ -53,7 +53,7 @@ def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
     pid = plan_id(plan, assembly)
     meta = {PNG_ID_KEY: pid}
     makers: tuple[tuple[str, Callable[[], bytes]], ...] = (
-        ("plan.json", lambda: plan_json(plan, assembly).encode()),
+        ("plan.json", lambda: plan_json(plan, assembly, Path(out_dir) / "plan.json").encode()),
         ("plan.html", lambda: replay_html(plan, assembly, plan_id=pid).encode()),
         ("exploded.png", lambda: png_bytes(exploded_figure(plan, assembly), metadata=meta)),
         (
