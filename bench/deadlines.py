@@ -4,7 +4,7 @@ Each (case, timeout) runs ``furniplan plan CASE --units mm --timeout T`` (both
 arms) in a fresh process; "wall" is measured from just before the process is
 started to its exit, so it includes the interpreter's start and the imports,
 as a user would time it. overrun = wall - T (negative: it answered early, with
-a plan or a refusal); bound = max(1 s, 5 % of T), the most README.md
+a plan or a refusal); bound = max(1 s, 5 % of T), the most docs/usage.md
 says the command overruns.
 
 Cases (written into a temporary folder):

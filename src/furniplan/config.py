@@ -49,7 +49,7 @@ class Tolerances:
         collision. Touching is never a collision.
     motion_step_fraction:
         Along a motion, checks are at most this fraction of the thinnest part
-        apart (DESIGN: never coarser than half the thinnest part).
+        apart (docs/architecture.md: never coarser than half the thinnest part).
     arm_motion_step_m:
         Along an arm motion no point of the arm moves more than this between
         two collision checks.

@@ -1,7 +1,7 @@
 """The whole pipeline for one assembly: load → contacts → sequence → arms.
 
 Used by the CLI and by batch runs; each stage is a plain function of the
-previous stage's frozen values (DESIGN.md).
+previous stage's frozen values (docs/architecture.md).
 """
 
 from __future__ import annotations

@@ -47,7 +47,8 @@ class MoveLibrary:
         # Clear of the assembly by a little, so the finishing path starts in free space.
         self.margin_m = max(5.0 * tolerances.contact_m, 0.02 * size)
         self._slide_margin_m = max(2.0 * tolerances.contact_m, 0.002 * size)
-        # Sweeps check at the collision world's step, a fraction of the thinnest part (DESIGN).
+        # Sweeps check at the collision world's step, a fraction of the thinnest part
+        # (docs/architecture.md).
         self._step_m = tolerances.motion_step_fraction * min(p.thickness_m for p in assembly.parts)
         self._vertices = {
             p.name: transform_points(p.T_world_part, np.asarray(p.mesh.vertices))

@@ -41,7 +41,7 @@ from furniplan.sequence.world import World
 
 
 def motion_resolution_m(assembly: Assembly, tolerances: Tolerances) -> float:
-    """Largest motion between two checks: a fraction of the thinnest part (DESIGN)."""
+    """Largest motion between two checks: a fraction of the thinnest part (docs/architecture.md)."""
     return tolerances.motion_step_fraction * min(p.thickness_m for p in assembly.parts)
 
 
