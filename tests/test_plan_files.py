@@ -162,7 +162,8 @@ def test_commands_refuse_crafted_files_and_write_nothing(good, tmp_path, capsys,
 def test_part_sources_must_be_mesh_files(good, tmp_path, capsys, source, says):
     (tmp_path / "notes.txt").write_text("not a mesh")
     data = copy.deepcopy(good)
-    data["parts"][2]["source"] = str(tmp_path / source)
+    part = data["parts"][2]  # the path beside the plan and the absolute one
+    part["source"] = part["source_abs"] = str(tmp_path / source)
     plan = tmp_path / "plan.json"
     plan.write_text(json.dumps(data))
     assert _run(["view", str(plan), "--out", str(tmp_path / "out")]) == ExitCode.INPUT
