@@ -268,3 +268,28 @@ def test_a_sampling_budget_refusal_is_its_own_status_and_final(tmp_path: Path) -
     save(tmp_path / "out", output)
     assert is_done(tmp_path / "out", task, False) is not None
     assert is_done(tmp_path / "out", task, True) is not None
+
+
+def test_the_terminal_summary_is_readable_at_80_columns(tmp_path):
+    """Names whole and the key columns at 80 columns; every column in summary.csv."""
+    from rich.console import Console
+
+    from furniplan.batch.summary import print_summary, read_csv, write_csv
+    from furniplan.batch.task import Result
+
+    why = "part 'door_left' is blocked along +z by 'top' and along -x by 'side_right'"
+    results = [
+        Result("cabinet_with_two_doors", "/d/a", "planned", "", 12, 1.2, 30.0, 45.3, 100,
+               {"load": 1.0}, 300.0),
+        Result("planner_hard_case_17", "/d/b", "no-plan", why, 7, 1.2, None, 3.3, 10),
+    ]  # fmt: skip
+    console = Console(width=80, record=True)
+    print_summary(console, results, write_csv(tmp_path, results))
+    text = console.export_text()
+    assert max(len(line) for line in text.splitlines()) <= 80
+    assert "cabinet_with_two_doors" in text and "planner_hard_case_17" in text
+    assert "…" not in text and "'side_right'" in text.replace("\n", " ")
+    assert "summary.csv" in text.replace("\n", "")
+    (row, _) = read_csv(tmp_path / "summary.csv")
+    assert row["name"] == "cabinet_with_two_doors" and row["arm_s"] == "30.000"
+    assert row["time_load_s"] == "1.000" and row["peak_rss_mb"] == "300.000"

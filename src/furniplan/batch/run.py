@@ -106,8 +106,7 @@ def run_batch(
         except KeyboardInterrupt:
             interrupted = True
     ordered = [results[t.name] for t in tasks if t.name in results]
-    write_csv(out_dir, ordered)
-    print_summary(console, ordered)
+    print_summary(console, ordered, write_csv(out_dir, ordered))
     if interrupted:
         console.print(
             f"interrupted: {len(tasks) - len(ordered)} not finished; "

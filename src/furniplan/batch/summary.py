@@ -7,13 +7,14 @@ import io
 from collections import Counter
 from pathlib import Path
 
+from rich import box
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
 from furniplan.batch.task import STATUSES, Result
 from furniplan.output.files import write_atomic
-from furniplan.phase_clock import OTHER, PHASES, PhaseSplit
+from furniplan.phase_clock import OTHER, PHASES
 
 CSV_NAME = "summary.csv"
 CSV_FIELDS = (
@@ -73,27 +74,33 @@ def counts_text(results: list[Result]) -> str:
     return ", ".join(f"{c[s]} {s}" for s in STATUSES if c[s])
 
 
-def _first_line(text: str, width: int = 70) -> str:
-    line = text.strip().splitlines()[0] if text.strip() else ""
-    return line if len(line) <= width else line[: width - 1] + "…"
+def _first_line(text: str) -> str:
+    return text.strip().splitlines()[0] if text.strip() else ""
 
 
-def print_summary(console: Console, results: list[Result]) -> None:
-    table = Table("assembly", "status", "parts", "sequence (s)", "arms (s)", "total (s)",
-                  "where the time went", "nodes", "peak MiB", "reason")  # fmt: skip
+def print_summary(console: Console, results: list[Result], csv_path: Path | None = None) -> None:
+    """The key columns, readable at 80 columns: each name whole, the reason wrapped
+    (the time per phase, nodes and memory are in ``summary.csv``, every column)."""
+    longest = max((len(r.name) for r in results), default=8)
+    table = Table(box=box.SIMPLE_HEAD, pad_edge=False, expand=False)
+    table.add_column("assembly", no_wrap=True, overflow="fold", min_width=min(longest, 32))
+    table.add_column("status", no_wrap=True)
+    table.add_column("parts", justify="right", no_wrap=True)
+    table.add_column("total s", justify="right", no_wrap=True)
+    table.add_column("reason", overflow="fold", ratio=1)
     for r in results:
         style = _STYLE.get(r.status, "bold red")
         table.add_row(
             escape(r.name),
             f"[{style}]{r.status}[/]",
             _cell(r.parts),
-            "" if r.sequence_s is None else f"{r.sequence_s:.2f}",
-            "" if r.arm_s is None else f"{r.arm_s:.2f}",
-            f"{r.total_s:.2f}",
-            "" if r.phase_s is None else PhaseSplit(r.phase_s, r.total_s).text(),
-            _cell(r.nodes),
-            "" if r.peak_rss_mb is None else f"{r.peak_rss_mb:.0f}",
+            f"{r.total_s:.1f}",
             escape(_first_line(r.reason)),
         )
     console.print(table)
     console.print(f"{len(results)} assemblies: {counts_text(results) or 'none finished'}")
+    if csv_path is not None:
+        console.print(
+            f"every column (sequence and arm seconds, time per phase, nodes, peak memory): "
+            f"{escape(str(csv_path))}"
+        )
