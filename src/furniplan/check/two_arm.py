@@ -26,7 +26,7 @@ between two samples) and checks:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import coal
 import numpy as np
@@ -39,6 +39,14 @@ from furniplan.check.replay import PartTrack, kind_along, q_along, replay_collis
 from furniplan.check.sequence import check_disassembly
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan, Segment
+
+
+class DisassemblyRecord(Protocol):
+    """What the arm check reads of the plan's sequence (a ``DisassemblyPlan``)."""
+
+    @property
+    def T_world_assembly(self) -> NDArray[np.float64]: ...
+    def finishing_path(self, part: str) -> NDArray[np.float64]: ...
 
 
 @dataclass(frozen=True)
@@ -84,14 +92,36 @@ def check_two_arm_plan(
     pose_tol_m: float = 1.0e-4,
 ) -> CheckResult:
     """Check ``plan`` for ``assembly`` as loaded from its blueprint (the checker turns
-    it into the plan's frame by the plan's recorded ``T_world_assembly``)."""
-    problems: list[str] = []
+    it into the plan's frame by the plan's recorded ``T_world_assembly``).
+
+    tool_length_m, cup_diameter_m: the suction tool of arms the plan records no tool
+    for; step_m: the most an arm point moves between two samples; collision_m: the
+    penetration tolerated; pose_tol_m: how far a part may be released from its
+    final pose, or leave its finishing path.
+    """
     if plan.status != "planned":
         return CheckResult((f"plan status is {plan.status!r}",), 0)
-    dp = plan.disassembly
-    if dp is None:
+    if plan.disassembly is None:
         return CheckResult(("the plan has no assembly sequence to check",), 0)
-    problems += [f"sequence: {p}" for p in check_disassembly(assembly, dp)]
+    problems = [f"sequence: {p}" for p in check_disassembly(assembly, plan.disassembly)]
+    arms = _arms(plan, tool_length_m, cup_diameter_m)
+    problems += joint_problems({n: list(plan.segments(n)) for n in arms})
+    grips = grips_of(plan)
+    if isinstance(grips, str):
+        return CheckResult((*problems, grips), 0)
+    scene = _Scene(plan, plan.disassembly, assembly, arms, grips)
+    problems += scene.grip_problems(pose_tol_m)
+    problems += scene.insert_problems(pose_tol_m)
+    found, samples = scene.collision_problems(step_m, collision_m)
+    problems += found
+    problems += scene.pad_problems()
+    problems += check_holds(plan, grips)
+    return CheckResult(tuple(problems), samples)
+
+
+def _arms(plan: Plan, tool_length_m: float, cup_diameter_m: float) -> dict[str, Arm]:
+    """Each arm of the plan with its recorded tool (the suction tool given, where the
+    plan records none); the cup 2 mm slimmer than its radius, at least 5 mm."""
     cup_r = max(0.5 * cup_diameter_m - 0.002, 0.005)
     arms = {}
     for n, T in plan.T_world_base.items():
@@ -100,150 +130,176 @@ def check_two_arm_plan(
         length = float(rec.get("length_m", tool_length_m)) if rec else tool_length_m
         r = cup_r if not rec or jaws else max(0.5 * float(rec["cup_diameter_m"]) - 0.002, 0.005)
         arms[n] = Arm(n, np.asarray(T, dtype=float), length, r, jaws=jaws)
-    segs = {n: list(plan.segments(n)) for n in arms}
-    problems += joint_problems(segs)
-    # The plan's frame, applied here from the plan's own record: the assembly moved by
-    # T_world_assembly; each part's frame is its mesh's (body) frame.
-    T_plan = np.asarray(dp.T_world_assembly, dtype=float)
-    bvhs = {p.name: _bvh(p.mesh) for p in assembly.parts}
-    final = {p.name: T_plan @ p.T_world_part for p in assembly.parts}
-    staged = {s.part: s.T_world_staged for s in plan.steps}
-    grasp = {s.part: s.grasp.T_part_tcp for s in plan.steps}
-    grips = grips_of(plan)
-    if isinstance(grips, str):
-        return CheckResult((grips,), 0)
-    by_part: dict[str, list[Grip]] = {}
-    for g in grips:
-        by_part.setdefault(g.part, []).append(g)
-    widths = grip_widths(plan, grips)
+    return arms
 
-    def tcp_at(arm: str, t: float) -> NDArray[np.float64]:
-        return arms[arm].tcp(_q_at(segs[arm], t, HOME_Q))
 
-    # The first grip of a part picks it at its staged pose with its step's grasp and lets
-    # go at its final pose; later grips (a holding arm regrasping) hold it there.
-    part_grasp: dict[tuple[str, float], NDArray[np.float64]] = {}
-    for p, gs in by_part.items():
-        for k, g in enumerate(gs):
-            T_on = tcp_at(g.arm, g.t_on)
-            if k == 0:
-                if p not in staged:
-                    problems.append(f"part {p!r}: gripped but placed by no step")
+class _Scene:
+    """One plan as the checker replays it: the arms and their segments, each part's
+    final, staged and grasp poses (the plan's frame applied from its own record: the
+    assembly moved by ``T_world_assembly``, each part's frame its mesh's), and the
+    grips read from its events. ``part_grasp`` is filled by ``grip_problems``."""
+
+    def __init__(
+        self,
+        plan: Plan,
+        sequence: DisassemblyRecord,
+        assembly: Assembly,
+        arms: dict[str, Arm],
+        grips: list[Grip],
+    ) -> None:
+        self.plan, self.sequence, self.arms, self.grips = plan, sequence, arms, grips
+        self.segs = {n: list(plan.segments(n)) for n in arms}
+        T_plan = np.asarray(sequence.T_world_assembly, dtype=float)
+        self.names = [p.name for p in assembly.parts]
+        self.bvhs = {p.name: _bvh(p.mesh) for p in assembly.parts}
+        self.radius = {p.name: float(np.linalg.norm(p.mesh.vertices, axis=1).max())
+                       for p in assembly.parts}  # fmt: skip
+        self.final = {p.name: T_plan @ p.T_world_part for p in assembly.parts}
+        self.staged = {s.part: s.T_world_staged for s in plan.steps}
+        self.grasp = {s.part: s.grasp.T_part_tcp for s in plan.steps}
+        self.by_part: dict[str, list[Grip]] = {}
+        for g in grips:
+            self.by_part.setdefault(g.part, []).append(g)
+        self.widths = grip_widths(plan, grips)
+        self.part_grasp: dict[tuple[str, float], NDArray[np.float64]] = {}
+
+    def tcp_at(self, arm: str, t: float) -> NDArray[np.float64]:
+        return self.arms[arm].tcp(_q_at(self.segs[arm], t, HOME_Q))
+
+    def grip_problems(self, pose_tol_m: float) -> list[str]:
+        """The first grip of a part picks it at its staged pose with its step's grasp
+        and lets go at its final pose; later grips (a holding arm regrasping) hold it
+        there. Records each grip's grasp in ``part_grasp``."""
+        out = []
+        for p, gs in self.by_part.items():
+            final = self.final[p]
+            for k, g in enumerate(gs):
+                T_on = self.tcp_at(g.arm, g.t_on)
+                if k == 0:
+                    if p not in self.staged:
+                        out.append(f"part {p!r}: gripped but placed by no step")
+                        continue
+                    if np.abs(T_on - self.staged[p] @ self.grasp[p]).max() > 1e-3:
+                        out.append(f"part {p!r}: arm {g.arm} grips it away from its staged pose")
+                    self.part_grasp[(p, g.t_on)] = self.grasp[p]
+                else:
+                    self.part_grasp[(p, g.t_on)] = np.linalg.inv(final) @ T_on
+                if not np.isfinite(g.t_off):
+                    out.append(f"part {p!r}: suction never turned off")
                     continue
-                if np.abs(T_on - staged[p] @ grasp[p]).max() > 1e-3:
-                    problems.append(f"part {p!r}: arm {g.arm} grips it away from its staged pose")
-                part_grasp[(p, g.t_on)] = grasp[p]
-            else:
-                part_grasp[(p, g.t_on)] = np.linalg.inv(final[p]) @ T_on
-            if not np.isfinite(g.t_off):
-                problems.append(f"part {p!r}: suction never turned off")
-                continue
-            T = tcp_at(g.arm, g.t_off) @ np.linalg.inv(part_grasp[(p, g.t_on)])
-            err = float(np.linalg.norm(T[:3, 3] - final[p][:3, 3]))
-            if err > pose_tol_m or np.abs(T[:3, :3] - final[p][:3, :3]).max() > 1e-3:
-                problems.append(f"part {p!r} released {err * 1e3:.2f} mm from its final pose")
+                T = self.tcp_at(g.arm, g.t_off) @ np.linalg.inv(self.part_grasp[(p, g.t_on)])
+                err = float(np.linalg.norm(T[:3, 3] - final[:3, 3]))
+                if err > pose_tol_m or np.abs(T[:3, :3] - final[:3, :3]).max() > 1e-3:
+                    out.append(f"part {p!r} released {err * 1e3:.2f} mm from its final pose")
+        return out
 
-    # The part poses at time t: staged, carried (tcp @ inv(grasp)), or home.
-    def part_pose(name: str, t: float) -> tuple[NDArray[np.float64], str | None]:
-        gs = by_part.get(name, [])
+    def part_pose(self, name: str, t: float) -> tuple[NDArray[np.float64], str | None]:
+        """The part's pose at time t and the arm holding it: staged, carried (tcp @
+        inv(grasp)), or home."""
+        gs = self.by_part.get(name, [])
         if not gs:
-            return staged.get(name, final[name]), None
+            return self.staged.get(name, self.final[name]), None
         if t < gs[0].t_on:
-            return staged[name], None
+            return self.staged[name], None
         for g in gs:
             if g.t_on <= t <= g.t_off:
-                T_grasp = part_grasp.get((name, g.t_on))
+                T_grasp = self.part_grasp.get((name, g.t_on))
                 if T_grasp is None:
-                    return final[name], g.arm
-                return tcp_at(g.arm, t) @ np.linalg.inv(T_grasp), g.arm
-        return final[name], None
+                    return self.final[name], g.arm
+                return self.tcp_at(g.arm, t) @ np.linalg.inv(T_grasp), g.arm
+        return self.final[name], None
 
-    # Insert motions follow the finishing path.
-    for s in (s for ss in segs.values() for s in ss if s.kind == "insert"):
-        assert s.part is not None
-        path = dp.finishing_path(s.part)[:, :3, 3]
-        inv = np.linalg.inv(grasp[s.part])
-        for q in s.q:
-            x = (arms[s.arm].tcp(q) @ inv)[:3, 3]
+    def insert_problems(self, pose_tol_m: float) -> list[str]:
+        """Insert motions follow the finishing path."""
+        out = []
+        for s in (s for ss in self.segs.values() for s in ss if s.kind == "insert"):
+            if s.part is None:
+                out.append(f"arm {s.arm}: an insert at {s.start_s:.2f} s carries no part")
+                continue
+            path = self.sequence.finishing_path(s.part)[:, :3, 3]
+            inv = np.linalg.inv(self.grasp[s.part])
             p0, p1 = path[:-1], path[1:]
             d = p1 - p0
-            u = np.clip(((x - p0) * d).sum(1) / np.maximum((d * d).sum(1), 1e-18), 0, 1)
-            gap = np.linalg.norm(p0 + u[:, None] * d - x, axis=1).min()
-            if gap > pose_tol_m:
-                problems.append(
-                    f"part {s.part!r}: insert leaves its finishing path by {gap * 1e3:.2f} mm"
-                )
-                break
+            for q in s.q:
+                x = (self.arms[s.arm].tcp(q) @ inv)[:3, 3]
+                u = np.clip(((x - p0) * d).sum(1) / np.maximum((d * d).sum(1), 1e-18), 0, 1)
+                gap = np.linalg.norm(p0 + u[:, None] * d - x, axis=1).min()
+                if gap > pose_tol_m:
+                    out.append(
+                        f"part {s.part!r}: insert leaves its finishing path by {gap * 1e3:.2f} mm"
+                    )
+                    break
+        return out
 
-    # Collisions, replayed at fine resolution over the whole plan.
-    times = _sample_times(plan, arms, segs, step_m)
-    radius = {p.name: float(np.linalg.norm(p.mesh.vertices, axis=1).max()) for p in assembly.parts}
-    reported: set[str] = set()
+    def collision_problems(self, step_m: float, collision_m: float) -> tuple[list[str], int]:
+        """Collisions, replayed at fine resolution over the whole plan; and the number of
+        samples."""
+        times = _sample_times(self.plan, self.arms, self.segs, step_m)
+        out: list[str] = []
+        reported: set[str] = set()
 
-    def scene_of(t: NDArray[np.float64]) -> tuple[dict, dict]:
-        frames = {n: a.frames_many(q_along(segs[n], t, HOME_Q)) for n, a in arms.items()}
-        shapes = {n: a.shapes(frames[n], widths_along(widths, n, t, a), collision_m)
-                  for n, a in arms.items()}  # fmt: skip
-        tcp = {n: frames[n][:, 6] @ arms[n].T_flange_tcp for n in arms}
-        tracks = {p.name: _track(p.name, t, tcp, by_part, staged, final, part_grasp)
-                  for p in assembly.parts}  # fmt: skip
-        return shapes, tracks
+        def scene_of(t: NDArray[np.float64]) -> tuple[dict, dict]:
+            arms = self.arms
+            frames = {n: a.frames_many(q_along(self.segs[n], t, HOME_Q)) for n, a in arms.items()}
+            shapes = {n: a.shapes(frames[n], widths_along(self.widths, n, t, a), collision_m)
+                      for n, a in arms.items()}  # fmt: skip
+            tcp = {n: frames[n][:, 6] @ arms[n].T_flange_tcp for n in arms}
+            return shapes, {p: self.track(p, t, tcp) for p in self.names}
 
-    def touching(part: str, arm: str, t: NDArray[np.float64]) -> NDArray[np.bool_]:
+        replay_collisions(times, scene_of, self.touching, self.carrying, self.bvhs, self.radius,
+                          collision_m, lambda what, t: _report(out, reported, what, t))  # fmt: skip
+        return out, len(times)
+
+    def touching(self, part: str, arm: str, t: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Where the arm's cup or pads may touch the part: 3 s around its grips."""
         near = np.zeros(len(t), dtype=bool)
-        for g in by_part.get(part, []):
+        for g in self.by_part.get(part, []):
             if g.arm == arm:
                 before = (g.t_on - 3.0 <= t) & (t <= g.t_on)
                 near |= before | ((g.t_off <= t) & (t <= g.t_off + 3.0))
         return near
 
-    def carrying(arm: str, t: NDArray[np.float64]) -> NDArray[np.bool_]:
-        return np.isin(kind_along(segs[arm], t), ("lift", "carry"))
+    def carrying(self, arm: str, t: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return np.isin(kind_along(self.segs[arm], t), ("lift", "carry"))
 
-    replay_collisions(times, scene_of, touching, carrying, bvhs, radius, collision_m,
-                      lambda what, t: _report(problems, reported, what, t))  # fmt: skip
-    problems += _pads_on_parts(arms, segs, grips, widths, part_pose, bvhs)
-    problems += check_holds(plan, grips)
-    return CheckResult(tuple(problems), len(times))
+    def track(self, name: str, t: NDArray[np.float64], tcp: dict) -> PartTrack:
+        """A part's poses at times t: staged before its first grip, carried (tcp @
+        inv(grasp)) while gripped, else at its final pose."""
+        gs = self.by_part.get(name, [])
+        final = self.final[name]
+        T = np.tile(final if gs else self.staged.get(name, final), (len(t), 1, 1))
+        holder = np.full(len(t), None, dtype=object)
+        if gs:
+            T[t < gs[0].t_on] = self.staged[name]
+        for g in reversed(gs):  # the first grip holding t wins
+            inside = (g.t_on <= t) & (t <= g.t_off)
+            T_grasp = self.part_grasp.get((name, g.t_on))
+            T[inside] = final if T_grasp is None else tcp[g.arm][inside] @ np.linalg.inv(T_grasp)
+            holder[inside] = g.arm
+        return PartTrack(T, holder)
 
-
-def _track(name, t, tcp, by_part, staged, final, part_grasp) -> PartTrack:
-    """A part's poses at times t: staged before its first grip, carried (tcp @
-    inv(grasp)) while gripped, else at its final pose."""
-    gs = by_part.get(name, [])
-    T = np.tile(final[name] if gs else staged.get(name, final[name]), (len(t), 1, 1))
-    holder = np.full(len(t), None, dtype=object)
-    if gs:
-        T[t < gs[0].t_on] = staged[name]
-    for g in reversed(gs):  # the first grip holding t wins
-        inside = (g.t_on <= t) & (t <= g.t_off)
-        T_grasp = part_grasp.get((name, g.t_on))
-        T[inside] = final[name] if T_grasp is None else tcp[g.arm][inside] @ np.linalg.inv(T_grasp)
-        holder[inside] = g.arm
-    return PartTrack(T, holder)
-
-
-def _pads_on_parts(arms, segs, grips, widths, part_pose, bvhs) -> list[str]:
-    """Each pad touches the part it grips (within 1 mm) when the jaws close and open."""
-    out = []
-    dreq = coal.DistanceRequest()
-    for g in grips:
-        a = arms[g.arm]
-        if a.jaws is None:
-            continue
-        for t in (g.t_on, g.t_off) if np.isfinite(g.t_off) else (g.t_on,):
-            T, _ = part_pose(g.part, t)
-            ptf = coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
-            q = _q_at(segs[g.arm], t, HOME_Q)
-            for nm, box, tf in a.tool_boxes(q, width_at(widths, g.arm, t, a)):
-                if not nm.startswith("pad"):
-                    continue
-                d = coal.distance(box, tf, bvhs[g.part], ptf, dreq, coal.DistanceResult())
-                if d > 1e-3:
-                    out.append(
-                        f"arm {g.arm} {nm} {d * 1e3:.1f} mm off part {g.part!r} at {t:.2f} s"
-                    )
-    return out
+    def pad_problems(self) -> list[str]:
+        """Each pad touches the part it grips (within 1 mm) when the jaws close and open."""
+        out = []
+        dreq = coal.DistanceRequest()
+        for g in self.grips:
+            a = self.arms[g.arm]
+            if a.jaws is None:
+                continue
+            for t in (g.t_on, g.t_off) if np.isfinite(g.t_off) else (g.t_on,):
+                T, _ = self.part_pose(g.part, t)
+                ptf = coal.Transform3s(np.ascontiguousarray(T[:3, :3]),
+                                       np.ascontiguousarray(T[:3, 3]))  # fmt: skip
+                q = _q_at(self.segs[g.arm], t, HOME_Q)
+                for nm, box, tf in a.tool_boxes(q, width_at(self.widths, g.arm, t, a)):
+                    if not nm.startswith("pad"):
+                        continue
+                    d = coal.distance(box, tf, self.bvhs[g.part], ptf, dreq, coal.DistanceResult())
+                    if d > 1e-3:
+                        out.append(
+                            f"arm {g.arm} {nm} {d * 1e3:.1f} mm off part {g.part!r} at {t:.2f} s"
+                        )
+        return out
 
 
 def joint_problems(segs: dict[str, list[Segment]], slack: float = 1e-3) -> list[str]:
