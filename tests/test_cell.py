@@ -14,12 +14,12 @@ import jsonschema
 import numpy as np
 import pytest
 import yaml
-from checkers.two_arm import check_two_arm_plan
 from conftest import run_command
 
 from furniplan.blueprint import load_assembly
 from furniplan.cell import cell_from_dict, cell_to_dict, load_cell, plan_cell
 from furniplan.cell.file import CellFileError, cell_schema
+from furniplan.check import check_two_arm_plan
 from furniplan.config import PlanConfig
 from furniplan.errors import NoPlanPossible
 from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan
