@@ -3,6 +3,7 @@ held parts on their tools, released parts where they were let go, the rest stage
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
@@ -77,6 +78,7 @@ class Cell:
             self.grasps.append(grasp)
             self.released.append(self._tcp_at(h.arm, h.end_s) @ invert(grasp))
         self._hold_index = {id(h): k for k, h in enumerate(holds)}
+        self._posed: dict[str, NDArray[np.float64]] = {}  # the pose each part was set to
 
     def _part_at(self, k: int, holds: tuple, t: float) -> NDArray[np.float64]:
         """Where hold ``k`` (made before) leaves its part at time ``t``: in its grip while
@@ -114,7 +116,7 @@ class Cell:
         for a in tl.arms:
             scene.set_arm(a, tl.q(a, t))
             scene.set_jaws(a, self.jaw_width(a, t))
-        scene.kinematics()
+        mujoco.mj_kinematics(scene.model, scene.data)  # the tools' poses; contacts below
         holders: dict[str, str] = {}
         for p in self.parts:
             h = tl.held_by(p.name, t)
@@ -128,6 +130,8 @@ class Cell:
                     if last is None
                     else self.released[self._hold_index[id(last)]]
                 )
-            scene.set_part(p.name, T)
+            if self._posed.get(p.name) is not T:  # a part at rest keeps its pose's array
+                scene.set_part(p.name, T)
+                self._posed[p.name] = T
         scene.kinematics()
         return holders

@@ -1,6 +1,8 @@
 """Kinematic replay of a plan in MuJoCo: contacts, joint limits, poses.
 
-Both arms are driven through their trajectories at fine steps; parts held by
+Both arms are driven through their trajectories, sampled as densely as the
+clearance needs (``advance.py``: coarsely in free space, at fine steps where
+bodies are close, at every segment and step boundary); parts held by
 suction follow the tool rigidly (T_world_part = T_world_tcp · inv(T_part_tcp)),
 parts released stay where they were let go, parts not yet picked wait at their
 staging poses. Every contact deeper than the tolerance is reported, except the
@@ -15,7 +17,6 @@ the merging of contacts over samples ``contact_log.py``'s, the joint limits
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,7 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Plan
+from furniplan.sim.advance import Advance, fine_steps
 from furniplan.sim.arm_body import TOOL_LINK
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.cell import Cell
@@ -125,27 +127,6 @@ def touching_parts(
     return pairs
 
 
-def _sample_times(
-    timeline: Timeline, joint_step_rad: float, motion_step_m: float, reach_m: float
-) -> NDArray[np.float64]:
-    """Sample instants: every breakpoint, and between two so that no joint turns more
-    than ``joint_step_rad`` and no point within ``reach_m`` of a joint moves more than
-    ``motion_step_m``."""
-    bps = timeline.breakpoints()
-    out = [bps[:1]]
-    for t0, t1 in zip(bps[:-1], bps[1:], strict=False):
-        n = 1
-        for arm in timeline.arms:
-            dq = np.abs(timeline.q(arm, t1) - timeline.q(arm, t0))
-            n = max(
-                n,
-                math.ceil(dq.max() / joint_step_rad),
-                math.ceil(dq.sum() * reach_m / motion_step_m),
-            )
-        out.append(np.linspace(t0, t1, n + 1)[1:])
-    return np.concatenate(out)
-
-
 @dataclass(frozen=True)
 class _Tolerance:
     """What the replay lets pass: a contact up to ``position_m`` deeper than in the
@@ -168,12 +149,15 @@ def replay(
     rotation_tolerance_deg: float = 0.25,
     joint_step_rad: float = 0.01,
     motion_step_m: float | None = None,
+    fixed_grid: bool = False,
 ) -> ReplayResult:
     """Drive the plan through MuJoCo kinematically and collect what goes wrong.
 
     pieces: part name → convex meshes (part frame) standing in for it.
-    motion_step_m: largest motion of any arm or part point between samples;
-        default: 5 mm, or half the thinnest part if thinner.
+    joint_step_rad, motion_step_m: the fine step, where bodies are close (``advance``):
+        no joint turns more, no arm or part point moves more between samples;
+        motion_step_m by default 5 mm, or half the thinnest part if thinner.
+    fixed_grid: sample at the fine step everywhere, as a check of the sampling.
     """
     tol = _Tolerance(tolerance_m, rotation_tolerance_deg)
     timeline = Timeline(plan)
@@ -189,19 +173,26 @@ def replay(
         PoseError(h.part, "pick", dp, dr, tol.accepts(dp, dr), h.start_s)
         for h, (dp, dr) in zip(timeline.holds, cell.pick_errors, strict=True)
     ]
-    times = _sample_times(timeline, joint_step_rad, motion_step_m, _reach_m(geometry, parts))
+    bps = timeline.breakpoints()
+    fine = fine_steps(timeline, bps, joint_step_rad, motion_step_m, _reach_m(geometry, parts))
+    sampler = Advance(cell, geometry, bps, fine, gap_m=tol.position_m, fixed=fixed_grid)
     step_ends = {s.end_s: s.index for s in plan.steps}
     log = ContactLog()
     step_states: list[StepState] = []
-    for n, t_sample in enumerate(times):
+    sampled: list[float] = []
+    t_next: float | None = 0.0
+    while t_next is not None:
+        t, n = t_next, len(sampled)
         if n % 64 == 0:
-            deadline.check(f"{n} of {len(times)} samples replayed")
-        t = float(t_sample)
+            deadline.check(f"{n} samples replayed, to {t:.1f} of {bps[-1]:.1f} s")
         holders = cell.set_time(t)
         _log_contacts(cell, holders, allowed, tol, log, n, t)
         if t in step_ends:
             placed = [p for p in parts if steps_by_part[p.name].index <= step_ends[t]]
             step_states.append(_step_state(cell, step_ends[t], t, placed, holders))
+        sampled.append(t)
+        t_next = sampler.next_time(t, holders)
+    times = np.array(sampled)
     for p in parts:
         dp, dr = pose_error(cell.scene.part_pose(p.name), p.T_world_part)
         pose_errors.append(

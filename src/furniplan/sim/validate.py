@@ -40,6 +40,7 @@ def validate_plan(
     tolerance_m: float = 1e-3,
     rotation_tolerance_deg: float = 0.25,
     window_s: float = 0.5,
+    fixed_grid: bool = False,
 ) -> ValidationReport:
     """Replay ``plan`` on ``assembly`` and report collisions, limits and poses.
 
@@ -54,6 +55,8 @@ def validate_plan(
         that each step the plan leaves to statics stays put under its insertion push
         (``sim.steady``), and that each staged part stands tilted 2° for the time it
         waits (``sim.staged_check``).
+    fixed_grid: replay at the fine step everywhere rather than as the clearance
+        allows (``sim.advance``): the same verdict, slower; a check of the sampling.
     """
     notes: list[str] = []
     if plan.status != "planned" or not plan.steps:
@@ -65,7 +68,7 @@ def validate_plan(
     pieces, inexact = _convex_pieces(assembly, notes)
     t0 = time.perf_counter()
     run = partial(replay, plan, assembly, geometry, tolerance_m=tolerance_m,
-                  rotation_tolerance_deg=rotation_tolerance_deg)  # fmt: skip
+                  rotation_tolerance_deg=rotation_tolerance_deg, fixed_grid=fixed_grid)  # fmt: skip
     result = run(pieces)
     # Hulls (and CoACD's pieces, hulls of parts of the mesh) cover the part, so
     # they never hide a collision, but a hull may report one that is not there:

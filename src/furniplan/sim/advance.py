@@ -1,0 +1,228 @@
+"""Conservative advancement: the replay's next sample, as late as the clearance allows.
+
+Between two waypoints of the plan each arm's joints move linearly in time, and a
+turn of joint k by |Δq_k| moves a point by at most |Δq_k| times its distance from
+the joint's axis. That distance is bounded link by link (``_reaches``): the DH
+offsets from the joint up the chain, plus how far the link's geoms (on link 6,
+the tool, the fingers at full stroke and the held part) reach from the link's
+origin. Summed over the waypoints, this bounds how far two bodies can have
+moved towards each other since t = 0 (``_bound``): by the joints under each, or,
+two links of one arm, by the joints between them alone.
+
+MuJoCo measures the clearance c of every pair within ``margin_m`` (the margin is
+put, for one extra collision pass, on the geoms of the arms that move before the
+next event, and on what they hold; a pair not reported is at least that far
+apart). A pair c apart at t is still more than ``gap_m`` apart up to any t' by
+which its bound has grown by c - gap_m; a pair already closer keeps its distance
+as long as nothing moves it. So free transit is sampled coarsely, and where
+bodies are close (contact, grasp, insertion) the replay steps as a fixed grid
+would (``fine_steps``: no joint turns more than ``joint_step_rad`` and no point
+moves more than ``motion_step_m``, at most half the thinnest part). Every event
+(a segment or step boundary, where holds and jaws change at once) is sampled,
+and the sample after it is a fine step, since the state at an event may be that
+of the motion before it.
+
+The contacts the replay reports come from the pass without the margin, as
+before; the margin's pass only says how far the next sample may be.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.sim.arms import URGeometry
+from furniplan.sim.cell import Cell
+from furniplan.sim.timeline import Timeline
+
+MARGIN_M = 0.1  # clearances are measured up to this far apart
+
+
+def fine_steps(
+    timeline: Timeline,
+    bps: NDArray[np.float64],
+    joint_step_rad: float,
+    motion_step_m: float,
+    reach_m: float,
+) -> NDArray[np.float64]:
+    """(n - 1,) the fine step (s) within each interval of the breakpoints ``bps``: no
+    joint turns more than ``joint_step_rad`` and no point within ``reach_m`` of a
+    joint moves more than ``motion_step_m`` in one."""
+    n = np.ones(len(bps) - 1)
+    for arm in timeline.arms:
+        q = np.array([timeline.q(arm, float(t)) for t in bps])
+        dq = np.abs(np.diff(q, axis=0))
+        n = np.maximum(n, np.ceil(dq.max(axis=1) / joint_step_rad))
+        n = np.maximum(n, np.ceil(dq.sum(axis=1) * reach_m / motion_step_m))
+    return np.diff(bps) / n
+
+
+class Advance:
+    """The sample instants of a replay of ``cell``, each chosen from the one before.
+
+    bps: (n,) the timeline's breakpoints; fine: (n - 1,) ``fine_steps`` over them;
+    gap_m: how close two bodies may come between samples; fixed: sample the fine
+    grid everywhere instead (the oracle of tests and the baseline of benchmarks).
+
+    A body is coded as a term 1 + 100 arm + 10 lo + hi: joints lo+1..hi of that arm
+    move it (lo 0 but for two links of one arm); 0 for a body nothing moves (the
+    floor, a base, a pedestal, a part not held). A pair's key is one term, or two,
+    the larger times 1000; a negative key -mask bounds every pair of the arms in
+    the bit mask.
+    """
+
+    def __init__(
+        self,
+        cell: Cell,
+        geometry: URGeometry,
+        bps: NDArray[np.float64],
+        fine: NDArray[np.float64],
+        gap_m: float,
+        margin_m: float = MARGIN_M,
+        fixed: bool = False,
+    ) -> None:
+        self.cell, self.bps, self.fine = cell, bps, fine
+        self.gap_m, self.margin_m, self.fixed = gap_m, margin_m, fixed
+        tl, ent = cell.timeline, cell.scene.geom_entity
+        self.arms = tl.arms
+        self.index = {a: i for i, a in enumerate(self.arms)}
+        events = {0.0, float(bps[-1])}
+        for segs in tl.segments.values():
+            events.update(t for s in segs for t in (s.start_s, s.end_s))
+        events.update(t for st in tl.plan.steps for t in (st.start_s, st.end_s))
+        self.events = np.array(sorted(events))
+        self.event_set = set(self.events.tolist())
+        # Per geom: its arm (-1: none), its link (the tool's is 6) and its term.
+        link = np.array([min(max(e.link or 0, 0), 6) if e.kind == "arm" else 0 for e in ent])
+        arm = np.array([self.index.get(e.arm or "", -1) for e in ent])
+        self.geom_arm = np.where(link > 0, arm, -1)
+        self.geom_link = link
+        self.geom_term = np.where(self.geom_arm >= 0, 1 + 100 * self.geom_arm + link, 0)
+        self.part_geoms = {p.name: np.array([g for g, e in enumerate(ent) if e.part == p.name],
+                                            dtype=int) for p in cell.parts}  # fmt: skip
+        self.chain = np.concatenate([[0.0, 0.0], np.cumsum(
+            [math.hypot(geometry.a[j], geometry.d[j]) for j in range(5)])])  # fmt: skip
+        self.R, self.moved = self._reaches(bps)
+        self._G: dict[int, NDArray[np.float64]] = {}
+        n = len(self.arms)
+        self.whole = [self._bound(-(1 << a)) for a in range(n)]
+        # A pair with a body of arm a, unseen, is bounded with each other arm's motion.
+        self.unseen = [[-((1 << a) | (1 << b)) for b in range(n) if b != a] or [-(1 << a)]
+                       for a in range(n)]  # fmt: skip
+
+    def _reaches(self, bps: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """R[a, l, j]: how far a point of arm a's link l (of link 6: of the tool, the
+        fingers and the held part) lies at most from joint 1's origin along the chain,
+        in interval j of the breakpoints: ``chain[l]`` (joint 1's origin to link l's)
+        plus its reach from link l's origin. moved[a, k, j]: |Δq| of joint k + 1."""
+        cell, tl, m = self.cell, self.cell.timeline, self.cell.scene.model
+        reach = np.linalg.norm(m.geom_pos, axis=1) + m.geom_rbound  # from the geom's body
+        mid = 0.5 * (bps[:-1] + bps[1:])
+        R = np.zeros((len(self.arms), 7, len(mid)))
+        moved = np.zeros((len(self.arms), 6, len(mid)))
+        for i, arm in enumerate(self.arms):
+            stroke = float(cell.tools.get(arm, {}).get("stroke_m", 0.0))  # type: ignore[arg-type]
+            for link in range(1, 7):
+                mine = (self.geom_arm == i) & (self.geom_link == link)
+                ext = float(reach[mine].max()) if mine.any() else 0.0
+                R[i, link] = self.chain[link] + ext + (0.5 * stroke if link == 6 else 0.0)
+            tcp = float(np.linalg.norm(m.site_pos[cell.scene.tcp_site[arm]]))
+            for k, h in enumerate(tl.holds):
+                if h.arm == arm:  # the part, from link 6's origin through the grasp
+                    g = self.part_geoms[h.part]
+                    part = float(reach[g].max()) if len(g) else 0.0
+                    out = tcp + float(np.linalg.norm(cell.grasps[k][:3, 3])) + part
+                    held = (mid >= h.start_s) & (mid <= h.end_s)
+                    R[i, 6, held] = np.maximum(R[i, 6, held], self.chain[6] + out)
+            q = np.array([tl.q(arm, float(t)) for t in bps])
+            moved[i] = np.abs(np.diff(q, axis=0)).T
+        return R, moved
+
+    def _bound(self, key: int) -> NDArray[np.float64]:
+        """(n,) at the breakpoints, from t = 0: how far the two bodies of a pair of
+        ``key`` can have moved towards each other."""
+        if key in self._G:
+            return self._G[key]
+        rate = np.zeros(len(self.bps) - 1)
+        if key < 0:  # any pair of these arms' bodies: their farthest point, every joint
+            for a in range(len(self.arms)):
+                if -key >> a & 1:
+                    rate += self.R[a].max(axis=0) * self.moved[a].sum(axis=0)
+        for term in (key // 1000, key % 1000) if key > 0 else ():
+            if term:
+                a, lo, hi = (term - 1) // 100, (term - 1) // 10 % 10, (term - 1) % 10
+                # Joint k's axis lies on the chain, chain[k] from joint 1's origin.
+                rate += (self.R[a, hi] - self.chain[lo + 1]) * self.moved[a, lo:hi].sum(axis=0)
+        self._G[key] = G = np.concatenate([[0.0], np.cumsum(rate)])
+        return G
+
+    def next_time(self, t: float, holders: dict[str, str]) -> float | None:
+        """The sample after ``t`` (the cell posed there, ``holders`` as
+        ``Cell.set_time`` gave them), or None at the end."""
+        bps, events = self.bps, self.events
+        if t >= bps[-1]:
+            return None
+        j = min(int(np.searchsorted(bps, t, side="right")) - 1, len(self.fine) - 1)
+        h, end = float(self.fine[j]), float(bps[j + 1])
+        fine = end if t + 1.001 * h >= end else t + h  # no sliver before a breakpoint
+        event = float(events[int(np.searchsorted(events, t, side="right"))])
+        if self.fixed or t in self.event_set:
+            return min(fine, event)
+        return min(event, max(fine, self._advance(t, j, event, holders)))
+
+    def _advance(self, t: float, j: int, event: float, holders: dict[str, str]) -> float:
+        """The latest t' up to which the clearances at t (in interval j of the
+        breakpoints) prove every pair more than ``gap_m`` apart, or as far apart as
+        at t; no later than the next event, at ``event``."""
+        w = (t - self.bps[j]) / (self.bps[j + 1] - self.bps[j])
+        e = int(np.searchsorted(self.bps, event))
+        moving = [a for a, G in enumerate(self.whole) if G[e] > G[j] + w * (G[j + 1] - G[j])]
+        if not moving:
+            return event
+        arm, term = self.geom_arm.copy(), self.geom_term.copy()
+        for part, holder in holders.items():  # rigid on link 6, as the tool is
+            arm[self.part_geoms[part]] = self.index[holder]
+            term[self.part_geoms[part]] = 1 + 100 * self.index[holder] + 6
+        # The margin on what moves before the event: a pair of bodies at rest keeps
+        # its distance.
+        m, d = self.cell.scene.model, self.cell.scene.data
+        takes = np.zeros(len(self.arms) + 1)  # by arm + 1, 0 for none
+        takes[np.array(moving) + 1] = self.margin_m
+        m.geom_margin[:] = takes[arm + 1]
+        mujoco.mj_collision(m, d)
+        m.geom_margin[:] = 0.0
+        budget = {k: self.margin_m for a in moving for k in self.unseen[a]}
+        if d.ncon:
+            g = d.contact.geom[: d.ncon]
+            keys = _keys(arm[g[:, 0]], term[g[:, 0]], arm[g[:, 1]], term[g[:, 1]])
+            for k, c in zip(keys.tolist(), d.contact.dist[: d.ncon].tolist(), strict=True):
+                if k and c < budget.get(k, math.inf):
+                    budget[k] = c
+        return min(self._reach(self._bound(k), j, w, max(c - self.gap_m, 0.0))
+                   for k, c in budget.items())  # fmt: skip
+
+    def _reach(self, G: NDArray[np.float64], j: int, w: float, budget: float) -> float:
+        """When G (non-decreasing on ``bps``) has grown by ``budget`` since the instant
+        a fraction w into interval j; for a ``budget`` of 0, the last instant it has
+        not grown at all."""
+        bps = self.bps
+        y = float(G[j] + w * (G[j + 1] - G[j])) + budget
+        i = int(np.searchsorted(G, y, side="right"))
+        if i >= len(G):
+            return math.inf
+        frac = (y - G[i - 1]) / (G[i] - G[i - 1])
+        return float(bps[i - 1] + frac * (bps[i] - bps[i - 1]))
+
+
+def _keys(
+    a1: NDArray[np.int_], t1: NDArray[np.int_], a2: NDArray[np.int_], t2: NDArray[np.int_]
+) -> NDArray[np.int_]:
+    """(k,) the keys of pairs of bodies of arms a1, a2 with terms t1, t2 (``Advance``);
+    0 for a pair nothing moves apart (both at rest, or rigid on one link)."""
+    hi, lo = np.maximum(t1, t2), np.minimum(t1, t2)
+    one_arm = (a1 == a2) & (lo > 0)
+    between = np.where(hi > lo, hi + 10 * ((lo - 1) % 100), 0)  # links lo..hi of one arm
+    return np.where(one_arm, between, hi * 1000 + lo)
