@@ -28,6 +28,7 @@ before; the margin's pass only says how far the next sample may be.
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import mujoco
@@ -107,8 +108,12 @@ class Advance:
             [math.hypot(geometry.a[j], geometry.d[j]) for j in range(5)])])  # fmt: skip
         self.R, self.moved = self._reaches(bps)
         self._G: dict[int, NDArray[np.float64]] = {}
+        self._lists: dict[int, list[float]] = {}
+        self.bps_list = bps.tolist()
+        self.arm_list, self.term_list = self.geom_arm.tolist(), self.geom_term.tolist()
         n = len(self.arms)
         self.whole = [self._bound(-(1 << a)) for a in range(n)]
+        self.all_key = -((1 << n) - 1)
         # A pair with a body of arm a, unseen, is bounded with each other arm's motion.
         self.unseen = [[-((1 << a) | (1 << b)) for b in range(n) if b != a] or [-(1 << a)]
                        for a in range(n)]  # fmt: skip
@@ -154,8 +159,9 @@ class Advance:
         for term in (key // 1000, key % 1000) if key > 0 else ():
             if term:
                 a, lo, hi = (term - 1) // 100, (term - 1) // 10 % 10, (term - 1) % 10
-                # Joint k's axis lies on the chain, chain[k] from joint 1's origin.
-                rate += (self.R[a, hi] - self.chain[lo + 1]) * self.moved[a, lo:hi].sum(axis=0)
+                # Joint k's axis passes link k's origin, chain[k] along from joint 1's.
+                arm = self.R[a, hi][None, :] - self.chain[lo + 1 : hi + 1, None]
+                rate += (arm * self.moved[a, lo:hi]).sum(axis=0)
         self._G[key] = G = np.concatenate([[0.0], np.cumsum(rate)])
         return G
 
@@ -171,58 +177,92 @@ class Advance:
         event = float(events[int(np.searchsorted(events, t, side="right"))])
         if self.fixed or t in self.event_set:
             return min(fine, event)
-        return min(event, max(fine, self._advance(t, j, event, holders)))
+        return min(event, max(fine, self._advance(t, j, event, fine, holders)))
 
-    def _advance(self, t: float, j: int, event: float, holders: dict[str, str]) -> float:
+    def _advance(
+        self, t: float, j: int, event: float, fine: float, holders: dict[str, str]
+    ) -> float:
         """The latest t' up to which the clearances at t (in interval j of the
         breakpoints) prove every pair more than ``gap_m`` apart, or as far apart as
-        at t; no later than the next event, at ``event``."""
+        at t; no later than the next event, at ``event``; ``fine`` when it cannot
+        be later than that."""
         w = (t - self.bps[j]) / (self.bps[j + 1] - self.bps[j])
         e = int(np.searchsorted(self.bps, event))
         moving = [a for a, G in enumerate(self.whole) if G[e] > G[j] + w * (G[j + 1] - G[j])]
         if not moving:
             return event
-        arm, term = self.geom_arm.copy(), self.geom_term.copy()
+        arm, term = list(self.arm_list), list(self.term_list)
         for part, holder in holders.items():  # rigid on link 6, as the tool is
-            arm[self.part_geoms[part]] = self.index[holder]
-            term[self.part_geoms[part]] = 1 + 100 * self.index[holder] + 6
+            for g in self.part_geoms[part].tolist():
+                arm[g], term[g] = self.index[holder], 1 + 100 * self.index[holder] + 6
+        # The contacts the replay found here (none apart) and the bound of all the arms
+        # over the margin may leave no room beyond the fine step: then no margin pass.
+        budget = {k: self.margin_m for a in moving for k in self.unseen[a]}
+        self._closest(arm, term, budget)
+        if self._soonest(budget, j, w) <= fine:
+            return fine
         # The margin on what moves before the event: a pair of bodies at rest keeps
         # its distance.
         m, d = self.cell.scene.model, self.cell.scene.data
         takes = np.zeros(len(self.arms) + 1)  # by arm + 1, 0 for none
         takes[np.array(moving) + 1] = self.margin_m
-        m.geom_margin[:] = takes[arm + 1]
+        m.geom_margin[:] = takes[np.array(arm) + 1]
         mujoco.mj_collision(m, d)
         m.geom_margin[:] = 0.0
-        budget = {k: self.margin_m for a in moving for k in self.unseen[a]}
-        if d.ncon:
-            g = d.contact.geom[: d.ncon]
-            keys = _keys(arm[g[:, 0]], term[g[:, 0]], arm[g[:, 1]], term[g[:, 1]])
-            for k, c in zip(keys.tolist(), d.contact.dist[: d.ncon].tolist(), strict=True):
-                if k and c < budget.get(k, math.inf):
-                    budget[k] = c
-        return min(self._reach(self._bound(k), j, w, max(c - self.gap_m, 0.0))
-                   for k, c in budget.items())  # fmt: skip
+        self._closest(arm, term, budget)
+        return self._soonest(budget, j, w)
 
-    def _reach(self, G: NDArray[np.float64], j: int, w: float, budget: float) -> float:
+    def _closest(self, arm: list[int], term: list[int], budget: dict[int, float]) -> None:
+        """Lower ``budget`` (key → metres) to the closest of the contacts MuJoCo found,
+        ``arm`` and ``term`` of each geom as posed (a held part's its holder's)."""
+        d = self.cell.scene.data
+        if not d.ncon:
+            return
+        inf = math.inf
+        pairs, dist = d.contact.geom[: d.ncon].tolist(), d.contact.dist[: d.ncon].tolist()
+        for (g1, g2), c in zip(pairs, dist, strict=True):
+            k = _key(arm[g1], term[g1], arm[g2], term[g2])
+            if k and c < budget.get(k, inf):
+                budget[k] = c
+
+    def _soonest(self, budget: dict[int, float], j: int, w: float) -> float:
+        """The soonest instant a pair of a key, ``budget`` apart (less ``gap_m``), may
+        be closer, from a fraction w into interval j. Every pair moves no faster than
+        the bound of all the arms: the keys are taken in the order of the instant
+        that bound gives them, each one's own until the next could not be sooner."""
+        gap, every = self.gap_m, self._list(self.all_key)
+        room = {k: max(c - gap, 0.0) for k, c in budget.items()}
+        order = sorted((self._reach(every, j, w, r), k) for k, r in room.items())
+        best = math.inf
+        for soonest, k in order:
+            if soonest >= best:
+                break
+            best = min(best, self._reach(self._list(k), j, w, room[k]))
+        return best
+
+    def _list(self, key: int) -> list[float]:
+        """``_bound(key)`` as a list, for bisection."""
+        if key not in self._lists:
+            self._lists[key] = self._bound(key).tolist()
+        return self._lists[key]
+
+    def _reach(self, G: list[float], j: int, w: float, budget: float) -> float:
         """When G (non-decreasing on ``bps``) has grown by ``budget`` since the instant
-        a fraction w into interval j; for a ``budget`` of 0, the last instant it has
-        not grown at all."""
-        bps = self.bps
-        y = float(G[j] + w * (G[j + 1] - G[j])) + budget
-        i = int(np.searchsorted(G, y, side="right"))
+        a fraction w into interval j (inf: never); for a ``budget`` of 0, the last
+        instant it has not grown at all."""
+        y = G[j] + w * (G[j + 1] - G[j]) + budget
+        i = bisect.bisect_right(G, y)
         if i >= len(G):
             return math.inf
-        frac = (y - G[i - 1]) / (G[i] - G[i - 1])
-        return float(bps[i - 1] + frac * (bps[i] - bps[i - 1]))
+        bps = self.bps_list
+        return bps[i - 1] + (y - G[i - 1]) / (G[i] - G[i - 1]) * (bps[i] - bps[i - 1])
 
 
-def _keys(
-    a1: NDArray[np.int_], t1: NDArray[np.int_], a2: NDArray[np.int_], t2: NDArray[np.int_]
-) -> NDArray[np.int_]:
-    """(k,) the keys of pairs of bodies of arms a1, a2 with terms t1, t2 (``Advance``);
-    0 for a pair nothing moves apart (both at rest, or rigid on one link)."""
-    hi, lo = np.maximum(t1, t2), np.minimum(t1, t2)
-    one_arm = (a1 == a2) & (lo > 0)
-    between = np.where(hi > lo, hi + 10 * ((lo - 1) % 100), 0)  # links lo..hi of one arm
-    return np.where(one_arm, between, hi * 1000 + lo)
+def _key(a1: int, t1: int, a2: int, t2: int) -> int:
+    """The key of a pair of bodies of arms a1, a2 (-1: none) with terms t1, t2
+    (``Advance``); 0 for a pair nothing moves apart (both at rest, or rigid on one
+    link)."""
+    hi, lo = (t1, t2) if t1 >= t2 else (t2, t1)
+    if lo and a1 == a2:  # two links of one arm, moved by the joints between them
+        return hi + 10 * ((lo - 1) % 100) if hi > lo else 0
+    return hi * 1000 + lo

@@ -79,6 +79,7 @@ class Cell:
             self.released.append(self._tcp_at(h.arm, h.end_s) @ invert(grasp))
         self._hold_index = {id(h): k for k, h in enumerate(holds)}
         self._posed: dict[str, NDArray[np.float64]] = {}  # the pose each part was set to
+        self._grasp_part = [invert(g) for g in self.grasps]  # T_tcp_part per hold
 
     def _part_at(self, k: int, holds: tuple, t: float) -> NDArray[np.float64]:
         """Where hold ``k`` (made before) leaves its part at time ``t``: in its grip while
@@ -121,7 +122,7 @@ class Cell:
         for p in self.parts:
             h = tl.held_by(p.name, t)
             if h is not None:
-                T = scene.tcp_pose(h.arm) @ invert(self.grasps[self._hold_index[id(h)]])
+                T = scene.tcp_pose(h.arm) @ self._grasp_part[self._hold_index[id(h)]]
                 holders[p.name] = h.arm
             else:
                 last = tl.last_hold_before(p.name, t)

@@ -60,6 +60,9 @@ class Timeline:
                         f"its {s0.kind} segment ends at {s0.end_s:.2f} s"
                     )
         self.holds = self._holds()
+        self._holds_of: dict[str, list[Hold]] = {}  # each part's, in the order of ``holds``
+        for h in self.holds:
+            self._holds_of.setdefault(h.part, []).append(h)
         # The placing step's grasp width, for its own arm's holds.
         self._widths = {(step.arm, step.part): step.grasp.width_m for step in plan.steps}
         self._starts = {a: [seg.start_s for seg in segs] for a, segs in self.segments.items()}
@@ -174,14 +177,14 @@ class Timeline:
         return self._widths.get((h.arm, h.part), 0.0)
 
     def held_by(self, part: str, t: float) -> Hold | None:
-        for h in self.holds:
-            if h.part == part and h.start_s <= t <= h.end_s:
+        for h in self._holds_of.get(part, ()):
+            if h.start_s <= t <= h.end_s:
                 return h
         return None
 
     def last_hold_before(self, part: str, t: float) -> Hold | None:
         """The latest hold of ``part`` that ended before ``t``."""
-        done = [h for h in self.holds if h.part == part and h.end_s < t]
+        done = [h for h in self._holds_of.get(part, ()) if h.end_s < t]
         return done[-1] if done else None
 
     def breakpoints(self) -> NDArray[np.float64]:
