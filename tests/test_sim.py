@@ -411,6 +411,17 @@ def test_physics_finds_a_part_left_hanging(fastened: bool) -> None:
     assert not report.ok
 
 
+def test_physics_skips_only_states_with_every_part_on_a_tool() -> None:
+    from furniplan.sim.mjcf import Weld
+    from furniplan.sim.physics import _all_on_tools
+
+    held = Weld(("part", "a"), ("tool", "A"))
+    fastened = Weld(("part", "a"), ("part", "b"))
+    assert not _all_on_tools(["a", "b"], [held])
+    assert _all_on_tools(["a", "b"], [held, fastened])
+    assert not _all_on_tools(["a", "b"], [fastened])
+
+
 def test_broken_plan_structure_is_reported() -> None:
     asm = stack_assembly()
     plan = stack_plan(asm)

@@ -4,7 +4,8 @@ The cell at the end of the step is rebuilt with gravity: arms frozen where they
 are, each part held by suction welded to its tool, the parts placed so far as
 free bodies (with ``fastened``, welded to the parts they touch in the finished
 assembly, the paper's assumption). After a short window every part must still
-be where it started.
+be where it started. A state whose parts are all welded to tools (held, or
+fastened to a held part) has nothing to decide, and is not simulated.
 """
 
 from __future__ import annotations
@@ -55,6 +56,8 @@ def check_stability(
                 for b in names
                 if a < b and ((a, b) in touching or (b, a) in touching)
             ]
+        if _all_on_tools(names, welds):
+            continue  # nothing free to fall: the window would measure only the welds' give
         scene = build_scene(
             T_world_base,
             geometry,
@@ -77,6 +80,21 @@ def check_stability(
             if dp > position_tol_m * 1e3 or dr > rotation_tol_deg:
                 drifts.append(Drift(state.step, n, dp, dr))
     return tuple(drifts)
+
+
+def _all_on_tools(names: list[str], welds: list[Weld]) -> bool:
+    """Whether every part is welded to a tool on a frozen arm, directly or through the
+    parts it is welded to."""
+    held = {w.a[1] for w in welds if w.b[0] == "tool"}  # a part's weld to its tool
+    links = [(w.a[1], w.b[1]) for w in welds if w.a[0] == w.b[0] == "part"]
+    grew = True
+    while grew:
+        grew = False
+        for a, b in links:
+            if (a in held) != (b in held):
+                held |= {a, b}
+                grew = True
+    return all(n in held for n in names)
 
 
 def _jaw_widths(
