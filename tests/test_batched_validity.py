@@ -26,7 +26,7 @@ from furniplan.assembly.scene import ArmScene, CheckSettings, Counters, Held, La
 from furniplan.blueprint import load_assembly
 from furniplan.motion import primitives as P
 from furniplan.motion.convex_bound import convex_bound
-from furniplan.robot.tool import make_tool
+from furniplan.robot.tool_specs import make_tool
 from furniplan.robot.workcell import default_workcell
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

@@ -14,8 +14,8 @@ from test_staging import BASES, best_grasps, model_assembly
 from furniplan import deadline
 from furniplan.assembly.staging import stage_parts
 from furniplan.errors import PlanningTimeout
-from furniplan.robot.tool import make_tool
 from furniplan.robot.tool_grasps import tool_grasps
+from furniplan.robot.tool_specs import make_tool
 
 
 @pytest.fixture

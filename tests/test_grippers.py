@@ -24,7 +24,8 @@ from furniplan.plan import PLAN_FORMAT_VERSION
 from furniplan.plan_options import plan_config
 from furniplan.robot.antipodal import Friction, antipodal_candidates, explain_no_antipodal
 from furniplan.robot.grasps import explain_no_grasp
-from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140, VacuumTool, parse_tools
+from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140, VacuumTool
+from furniplan.robot.tool_specs import parse_tools
 from furniplan.robot.workcell import default_workcell
 
 

@@ -163,7 +163,7 @@ def test_a_pairs_work_counts_the_jaw_search_beside_the_validity_checks(tmp_path)
     from furniplan.assembly.arm_motion import JAW_FRAME_CHECKS, PlanStats
     from furniplan.robot.antipodal import antipodal_candidates
     from furniplan.robot.jaw_search import WORK
-    from furniplan.robot.tool import make_tool
+    from furniplan.robot.tool_specs import make_tool
 
     assembly = load_assembly(write_stl_folder(tmp_path / "bars", PLATE_AND_BARS), units="m")
     stats = PlanStats()
@@ -191,7 +191,7 @@ def test_the_shipped_bookshelf_is_held_on_every_step_after_the_first():
 @pytest.mark.parametrize("tool", ["suction:abc", "suction:500", "2f85:30"])
 def test_a_tool_spec_that_means_nothing_is_refused(tool):
     from furniplan.errors import ConfigError
-    from furniplan.robot.tool import parse_tools
+    from furniplan.robot.tool_specs import parse_tools
 
     with pytest.raises(ConfigError, match="tool"):
         parse_tools(f"A={tool},B=2f85")
@@ -227,7 +227,7 @@ def test_pairs_whose_arms_both_place_rank_before_pairs_that_hold_more():
     # arm to place every part while the other makes room for each. Holds break ties.
     from furniplan.assembly.graspable import Coverage, PickVerdict
     from furniplan.assembly.tool_choice import ranked_pairs
-    from furniplan.robot.tool import make_tool
+    from furniplan.robot.tool_specs import make_tool
 
     cup, jaws = VacuumTool(), make_tool("2f85")
     parts = ("p", "q")

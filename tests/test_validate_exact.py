@@ -22,7 +22,8 @@ from furniplan.plan import Plan, Step
 from furniplan.robot.arm import arm_model
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.tool import VacuumTool, tool_from_dict
+from furniplan.robot.tool import VacuumTool
+from furniplan.robot.tool_specs import tool_from_dict
 from furniplan.sim import validate_plan
 
 REPO = Path(__file__).resolve().parents[1]

@@ -17,7 +17,8 @@ from furniplan.io.plan_files import load_plan_and_assembly
 from furniplan.plan import Plan
 from furniplan.robot.arm import arm_model
 from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.tool import VacuumTool, tool_from_dict
+from furniplan.robot.tool import VacuumTool
+from furniplan.robot.tool_specs import tool_from_dict
 from furniplan.sim import validate_plan
 from furniplan.sim.advance import fine_steps
 from furniplan.sim.arms import ur_geometry

@@ -26,7 +26,7 @@ def plan_config(
     options: Mapping[str, Any], *, seed: int = 0, timeout_s: float = 300.0
 ) -> PlanConfig:
     """The ``PlanConfig`` of ``options`` (``OPTION_NAMES``); ``ConfigError`` says what is wrong."""
-    from furniplan.robot.tool import parse_tools
+    from furniplan.robot.tool_specs import parse_tools
 
     cup = float(options.get("cup", OPTION_DEFAULTS["cup"]))
     if not 5.0 <= cup <= 200.0:

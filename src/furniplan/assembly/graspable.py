@@ -33,8 +33,9 @@ from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.robot.grasps import GraspCandidate
-from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool, Tool, VacuumTool, make_tool
+from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool, Tool, VacuumTool
 from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
+from furniplan.robot.tool_specs import make_tool
 from furniplan.robot.workcell import Workcell, default_workcell
 
 _ALOFT_M = 10.0  # far above the floor: nothing but the part itself is in the way

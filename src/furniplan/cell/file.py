@@ -26,7 +26,8 @@ from jsonschema.exceptions import ValidationError, best_match
 
 from furniplan.errors import ConfigError
 from furniplan.robot.arm import ArmModel, arm_model
-from furniplan.robot.tool import Tool, make_tool, tool_mass_kg
+from furniplan.robot.tool import Tool
+from furniplan.robot.tool_specs import make_tool, tool_mass_kg
 from furniplan.robot.workcell import (
     ArmMount,
     Obstacle,

@@ -11,7 +11,8 @@ import numpy as np
 from furniplan.cell.file import cell_from_dict
 from furniplan.plan import Plan
 from furniplan.robot.arm import arm_model
-from furniplan.robot.tool import VacuumTool, tool_from_dict
+from furniplan.robot.tool import VacuumTool
+from furniplan.robot.tool_specs import tool_from_dict
 from furniplan.robot.workcell import ArmMount, Workcell, default_workcell, pedestal_radius_m
 
 

@@ -147,7 +147,7 @@ def tools(text: str) -> str:
     """``--tool``: one tool for both arms, or ``ARM=TOOL`` items naming each arm at most once.
     Kept as given (a batch record compares it); ``plan_options.plan_config`` reads it."""
     from furniplan.errors import ConfigError
-    from furniplan.robot.tool import parse_tools
+    from furniplan.robot.tool_specs import parse_tools
 
     try:
         parse_tools(text)

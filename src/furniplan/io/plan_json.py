@@ -22,6 +22,7 @@ import numpy as np
 
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
+from furniplan.io.disassembly_json import as_array, disassembly_from_dict, disassembly_to_dict
 from furniplan.io.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
 from furniplan.io.plan_paths import LOCATION_KEYS, with_stored_locations, with_usable_locations
 from furniplan.io.plan_versions import in_body_frames
@@ -36,63 +37,6 @@ from furniplan.plan import (
     ToolChoice,
 )
 from furniplan.robot.grasp import Grasp
-from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
-
-
-def _arr(x: Any) -> np.ndarray:
-    return np.asarray(x, dtype=float)
-
-
-def disassembly_to_dict(plan: DisassemblyPlan) -> dict[str, Any]:
-    return {
-        "removal_order": list(plan.removal_order),
-        "assembly_order": list(plan.assembly_order),
-        "strategy": plan.strategy,
-        "contact_rule": plan.contact_rule,
-        "T_world_assembly": plan.T_world_assembly.tolist(),
-        "paths": [
-            {
-                "part": p.part,
-                "kind": p.kind,
-                "direction": p.direction.tolist(),
-                "obstacles": list(p.obstacles),
-                "removal_poses": p.poses.tolist(),
-            }
-            for p in plan.paths
-        ],
-        "stats": {
-            "nodes_expanded": plan.stats.nodes_expanded,
-            "collision_checks": plan.stats.collision_checks,
-            "rrt_calls": plan.stats.rrt_calls,
-            "time_s": dict(plan.stats.time_s),
-        },
-    }
-
-
-def disassembly_from_dict(d: dict[str, Any]) -> DisassemblyPlan:
-    s = d["stats"]
-    return DisassemblyPlan(
-        removal_order=tuple(d["removal_order"]),
-        paths=tuple(
-            RemovalPath(
-                part=p["part"],
-                poses=_arr(p["removal_poses"]),
-                kind=p["kind"],
-                direction=_arr(p["direction"]),
-                obstacles=tuple(p["obstacles"]),
-            )
-            for p in d["paths"]
-        ),
-        strategy=d["strategy"],
-        contact_rule=d["contact_rule"],
-        T_world_assembly=_arr(d["T_world_assembly"]),
-        stats=SequenceStats(
-            nodes_expanded=s["nodes_expanded"],
-            collision_checks=s["collision_checks"],
-            rrt_calls=s["rrt_calls"],
-            time_s={k: float(v) for k, v in s["time_s"].items()},
-        ),
-    )
 
 
 def _segment_to_dict(s: Segment) -> dict[str, Any]:
@@ -109,8 +53,8 @@ def _segment_from_dict(d: dict[str, Any]) -> Segment:
     return Segment(
         arm=d["arm"],
         kind=d["kind"],
-        times=_arr(d["times_s"]),
-        q=_arr(d["q_rad"]).reshape(-1, 6),
+        times=as_array(d["times_s"]),
+        q=as_array(d["q_rad"]).reshape(-1, 6),
         part=d["part"],
     )
 
@@ -152,7 +96,7 @@ def _held_then(d: dict[str, Any], step: dict[str, Any]) -> str | None:
 
 
 def _grasp_from(d: dict[str, Any]) -> Grasp:
-    return Grasp(_arr(d["T_part_tcp"]), int(d["face"]), float(d.get("width_m", 0.0)))
+    return Grasp(as_array(d["T_part_tcp"]), int(d["face"]), float(d.get("width_m", 0.0)))
 
 
 def _tools_record(plan: Plan) -> dict[str, Any]:
@@ -318,7 +262,7 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         # Before 2.3 every arm is of the one ``arm_model``.
         arm_models=dict(d["workcell"].get("arm_models", {})),
         cell=d["workcell"].get("cell"),
-        T_world_base={k: _arr(v) for k, v in d["workcell"]["T_world_base"].items()},
+        T_world_base={k: as_array(v) for k, v in d["workcell"]["T_world_base"].items()},
         disassembly=None if d["disassembly"] is None else disassembly_from_dict(d["disassembly"]),
         steps=tuple(
             Step(
@@ -327,7 +271,7 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
                 arm=st["arm"],
                 hold_arm=st["hold_arm"],
                 grasp=_grasp_from(st["grasp"]),
-                T_world_staged=_arr(st["T_world_staged"]),
+                T_world_staged=as_array(st["T_world_staged"]),
                 segments=tuple(_segment_from_dict(s) for s in st["segments"]),
                 start_s=float(st["start_s"]),
                 end_s=float(st["end_s"]),

@@ -10,7 +10,7 @@ from rich.table import Table
 
 from furniplan.output.timeline import path_length_m, step_spans
 from furniplan.plan import Plan, Step
-from furniplan.robot.tool import tool_from_dict
+from furniplan.robot.tool_specs import tool_from_dict
 
 
 def summary_dict(plan: Plan) -> dict[str, Any]:

@@ -12,7 +12,8 @@ from furniplan.cell import plan_cell
 from furniplan.plan import Plan
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.link_shapes import LinkShape, arm_shapes, pedestal_shape
-from furniplan.robot.tool import Tool, VacuumTool, tool_from_dict
+from furniplan.robot.tool import Tool, VacuumTool
+from furniplan.robot.tool_specs import tool_from_dict
 from furniplan.robot.workcell import Workcell
 from furniplan.sim.timeline import Timeline
 

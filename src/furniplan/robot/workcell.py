@@ -18,7 +18,8 @@ from furniplan.errors import ConfigError
 from furniplan.robot.arm import ArmModel, arm_model
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool, tool_mass_kg
+from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
+from furniplan.robot.tool_specs import tool_mass_kg
 
 DEFAULT_BASES: Mapping[str, tuple[float, float, float]] = {
     "A": (0.5, 0.0, 0.25),

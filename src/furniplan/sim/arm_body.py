@@ -18,7 +18,8 @@ from numpy.typing import NDArray
 
 from furniplan.robot.arm import arm_model
 from furniplan.robot.link_shapes import LinkShape, arm_shapes, pedestal_shape
-from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool, tool_from_dict
+from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
+from furniplan.robot.tool_specs import tool_from_dict
 from furniplan.robot.workcell import pedestal_radius_m
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.pose_attrs import fmt, pose_attrs, rz
