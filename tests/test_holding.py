@@ -237,3 +237,25 @@ def test_pairs_whose_arms_both_place_rank_before_pairs_that_hold_more():
     first = ["A=suction:30,B=suction:30", "A=suction:30,B=2f85", "A=2f85,B=suction:30"]
     assert [p.specs for p in pairs[:3]] == first
     assert pairs[-1].uncovered == parts  # jaws on both arms pick nothing up
+
+
+def test_the_simulators_confirmation_keeps_the_commands_deadline():
+    # The plan's steps left to statics are simulated once on the final plan; past the
+    # command's deadline that is a timeout (exit 3), not a plan returned late.
+    import lzma
+    import time
+
+    from furniplan import deadline
+    from furniplan.assembly.steadiness import simulated_moves
+    from furniplan.errors import PlanningTimeout
+
+    shipped = Path(__file__).parent / "data" / "box_on_its_side_plan_2.0.json.xz"
+    plan = plan_from_dict(json.loads(lzma.decompress(shipped.read_bytes())))
+    deadline.start(1e-6)
+    time.sleep(0.01)
+    try:
+        with pytest.raises(PlanningTimeout) as info:
+            simulated_moves(None, plan, 20.0, lambda model, stage: "")  # type: ignore[arg-type]
+    finally:
+        deadline.stop()
+    assert "confirmed in the simulator" in info.value.tried

@@ -15,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan import deadline
 from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.outcome import Failure, Status
 from furniplan.assembly.problem import Problem
@@ -90,6 +91,8 @@ def simulated_moves(
     for st in plan.steps[1:]:
         if st.hold_arm is not None and st.fasten:
             continue
+        # The command's deadline holds here too: a plan confirmed late is a timeout.
+        deadline.check(f"step {st.index + 1} of {len(plan.steps)} confirmed in the simulator")
         placed = [s.part for s in plan.steps[: st.index]]
         stage = step_stage(model, plan.disassembly, placed, st.held_part, st.part, push_n)
         moved = simulate(model, stage)
