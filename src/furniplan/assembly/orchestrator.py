@@ -107,7 +107,7 @@ def plan_poses(
     while True:
         pose_termination = replace(termination, spent=WorkMeter())
         out = plan_orders(request, sequence, pose_termination)
-        termination.spent.checks += pose_termination.spent.checks  # the whole work, told
+        termination.spent.checks += pose_termination.spent.checks  # the caller sees all the work
         if isinstance(out, Plan):
             return out
         if out.status is Status.TIMEOUT:
