@@ -38,6 +38,7 @@ from furniplan.check.holds import check_holds
 from furniplan.check.replay import PartTrack, kind_along, q_along, replay_collisions
 from furniplan.check.sequence import check_disassembly
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.coal_mesh import bvh
 from furniplan.plan import Plan, Segment
 
 
@@ -59,15 +60,6 @@ class CheckResult:
     @property
     def ok(self) -> bool:
         return not self.problems
-
-
-def _bvh(mesh) -> coal.BVHModelOBBRSS:
-    m = coal.BVHModelOBBRSS()
-    m.beginModel(len(mesh.faces), len(mesh.vertices))
-    m.addVertices(np.ascontiguousarray(mesh.vertices, dtype=np.float64))
-    m.addTriangles(np.ascontiguousarray(mesh.faces, dtype=np.int64))
-    m.endModel()
-    return m
 
 
 def _q_at(segs: list[Segment], t: float, home: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -155,7 +147,7 @@ class _Scene:
         self.segs = {n: list(plan.segments(n)) for n in arms}
         T_plan = np.asarray(sequence.T_world_assembly, dtype=float)
         self.names = [p.name for p in assembly.parts]
-        self.bvhs = {p.name: _bvh(p.mesh) for p in assembly.parts}
+        self.bvhs = {p.name: bvh(p.mesh) for p in assembly.parts}
         self.radius = {p.name: float(np.linalg.norm(p.mesh.vertices, axis=1).max())
                        for p in assembly.parts}  # fmt: skip
         self.final = {p.name: T_plan @ p.T_world_part for p in assembly.parts}

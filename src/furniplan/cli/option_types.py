@@ -158,27 +158,22 @@ def tools(text: str) -> str:
 
 def existing_file(text: str) -> Path:
     """An input file that must exist (``--staging``)."""
-    path = Path(text)
-    try:
-        ok = path.is_file()
-    except OSError:
-        ok = False
-    if not ok:
-        raise argparse.ArgumentTypeError(f"{text}: no such file; give the path of a JSON file")
-    return path
+    return _existing(text, "a JSON file")
 
 
 def cell_file(text: str) -> Path:
     """A cell file that must exist (``--cell``); its contents are checked when read."""
+    return _existing(text, "a cell file (YAML or JSON)")
+
+
+def _existing(text: str, what: str) -> Path:
     path = Path(text)
     try:
         ok = path.is_file()
     except OSError:
         ok = False
     if not ok:
-        raise argparse.ArgumentTypeError(
-            f"{text}: no such file; give the path of a cell file (YAML or JSON)"
-        )
+        raise argparse.ArgumentTypeError(f"{text}: no such file; give the path of {what}")
     return path
 
 
