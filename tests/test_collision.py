@@ -134,6 +134,20 @@ def test_model_overlap_allows_withdrawal_only(peg_in_block: CollisionWorld) -> N
     assert w.blockers_along("block", np.array([0, 1.0, 0]), 0.2, ["peg"]) == {"peg"}
 
 
+def test_a_turned_world_honours_the_same_overlap_turned(peg_in_block: CollisionWorld) -> None:
+    """A resting pose turns every part alike: the carving made for the model as loaded
+    serves the turned world too, withdrawal free along the turned axis only."""
+    quarter = make_pose(np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]]), (0, 0, 0.05))
+    turned = CollisionWorld(peg_in_block.assembly.transformed(quarter))
+    assert turned.pair_notes[("peg", "block")] == "carved"
+    out = quarter[:3, :3] @ np.array([0, 0, 1.0])  # the peg's way out, turned
+    side = quarter[:3, :3] @ np.array([1.0, 0, 0])
+    assert not turned.penetrates("peg", turned.assembly.part("peg").T_world_part, ["block"])
+    assert turned.blockers_along("peg", out, 0.2, ["block"]) == frozenset()
+    assert turned.blockers_along("peg", side, 0.2, ["block"]) == {"block"}
+    assert turned.blockers_along("peg", -out, 0.2, ["block"]) == {"block"}
+
+
 def test_no_tunnelling_through_a_thin_panel() -> None:
     w = CollisionWorld(
         assembly(

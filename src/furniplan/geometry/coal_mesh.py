@@ -12,9 +12,26 @@ import trimesh
 from numpy.typing import NDArray
 from scipy.optimize import nnls
 
+from furniplan.geometry.id_memo import IdMemo
+
+# A part's mesh is built into a hierarchy by the contacts, the sequence planner's
+# worlds (one per resting pose), the grasp searches and the arms' scenes: once is enough.
+_BVHS: IdMemo[coal.BVHModelOBBRSS] = IdMemo(256)
+_ERODED: IdMemo[trimesh.Trimesh] = IdMemo(256)
+
 
 def bvh(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
-    """A coal OBBRSS bounding-volume hierarchy over the triangles of ``mesh`` (its own frame)."""
+    """A coal OBBRSS bounding-volume hierarchy over the triangles of ``mesh`` (its own
+    frame), built once per mesh (shared: never modify it)."""
+    key = (id(mesh), len(mesh.vertices), len(mesh.faces))
+    model = _BVHS.get(key, (mesh,))
+    if model is None:
+        model = _build_bvh(mesh)
+        _BVHS.put(key, (mesh,), model)
+    return model
+
+
+def _build_bvh(mesh: trimesh.Trimesh) -> coal.BVHModelOBBRSS:
     model = coal.BVHModelOBBRSS()
     model.beginModel(len(mesh.faces), len(mesh.vertices))
     model.addVertices(np.ascontiguousarray(mesh.vertices, dtype=np.float64))
@@ -29,6 +46,17 @@ def transform3s(T: NDArray[np.float64]) -> coal.Transform3s:
 
 
 def eroded(mesh: trimesh.Trimesh, depth_m: float) -> trimesh.Trimesh:
+    """``mesh`` with every face moved at least ``depth_m`` inwards (``_eroded``), made
+    once per mesh and depth (shared: never modify it)."""
+    key = (id(mesh), len(mesh.vertices), len(mesh.faces), depth_m)
+    out = _ERODED.get(key, (mesh,))
+    if out is None:
+        out = _eroded(mesh, depth_m)
+        _ERODED.put(key, (mesh,), out)
+    return out
+
+
+def _eroded(mesh: trimesh.Trimesh, depth_m: float) -> trimesh.Trimesh:
     """``mesh`` with every face moved at least ``depth_m`` inwards (an inward surface offset).
 
     Each vertex moves by the least-squares displacement ``d`` with ``n_f · d = -depth_m`` for
@@ -82,7 +110,7 @@ def dilated(mesh: trimesh.Trimesh, depth_m: float) -> trimesh.Trimesh:
     """``mesh`` with every face moved at least ``depth_m`` outwards (see ``eroded``)."""
     inside_out = mesh.copy()
     inside_out.invert()
-    grown = eroded(inside_out, depth_m)
+    grown = _eroded(inside_out, depth_m)
     grown.invert()
     return grown
 

@@ -13,8 +13,12 @@ import trimesh
 
 from furniplan.geometry.coal_mesh import bvh, eroded
 from furniplan.geometry.collision_bodies import PairModel
+from furniplan.geometry.id_memo import IdMemo
 from furniplan.geometry.pair_collision import PairCollision
 from furniplan.geometry.poses import invert
+
+# Carvings (or None where the boolean failed), by the two meshes and their relative pose.
+_CARVED: IdMemo[tuple[trimesh.Trimesh | None]] = IdMemo(128)
 
 
 class ModelOverlaps(PairCollision):
@@ -25,9 +29,21 @@ class ModelOverlaps(PairCollision):
 
         With ``offset_m``, ``keep`` is eroded and ``cut`` dilated by it first, so the result
         stays ``offset_m`` clear of ``cut`` (eroding a boolean result instead fails on the
-        zero-thickness fins booleans of touching solids leave).
+        zero-thickness fins booleans of touching solids leave). Made once per pair of
+        meshes as they lie in the model: every resting pose turns both alike.
         """
         T_k_c = invert(self._bodies[keep].T_world_part) @ self._bodies[cut].T_world_part
+        meshes = (self.assembly.part(keep).mesh, self.assembly.part(cut).mesh)
+        key = (id(meshes[0]), id(meshes[1]), np.round(T_k_c, 9).tobytes(), offset_m)
+        known = _CARVED.get(key, meshes)
+        if known is None:
+            known = (self._boolean_difference(keep, cut, T_k_c, offset_m),)
+            _CARVED.put(key, meshes, known)
+        return known[0]
+
+    def _boolean_difference(
+        self, keep: str, cut: str, T_k_c: np.ndarray, offset_m: float
+    ) -> trimesh.Trimesh | None:
         kept, cutter = self._volume(keep)[0], self._volume(cut)[0]
         if offset_m > 0.0:
             kept, cutter = self._offset(keep, -offset_m), self._offset(cut, offset_m)

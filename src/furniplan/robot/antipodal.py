@@ -47,6 +47,7 @@ import numpy as np
 
 from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.id_memo import IdMemo
 from furniplan.geometry.part import Part
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.grasps import GraspCandidate
@@ -55,7 +56,6 @@ from furniplan.robot.jaw_friction import Friction
 from furniplan.robot.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
 from furniplan.robot.jaw_pairs import has_opposite_faces
 from furniplan.robot.jaw_search import WORK, Intrinsic, JawReport, intrinsic_grasps
-from furniplan.robot.part_memo import IdMemo
 from furniplan.robot.tool import ParallelJawTool
 
 __all__ = ["Friction", "antipodal_candidates", "explain_no_antipodal", "explain_no_antipodal_proof"]

@@ -9,8 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.geometry.id_memo import IdMemo
 from furniplan.geometry.part import Part
-from furniplan.robot.part_memo import IdMemo
 
 # Coplanarity accepted when collecting a face's triangles: real meshes are not
 # exactly flat, and a cup lip absorbs well under a millimetre.

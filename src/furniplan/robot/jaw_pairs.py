@@ -16,8 +16,8 @@ import trimesh
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from furniplan.geometry.id_memo import IdMemo
 from furniplan.robot.jaw_rays import first_and_last_hits
-from furniplan.robot.part_memo import IdMemo
 from furniplan.robot.vec3 import cross3
 
 

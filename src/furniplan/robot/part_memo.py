@@ -1,11 +1,10 @@
-"""Results remembered per part while the part lives (``per_part``), and per objects
-named by id (``IdMemo``)."""
+"""Results remembered per part while the part lives (``per_part``)."""
 
 from __future__ import annotations
 
 import weakref
-from collections.abc import Callable, Hashable
-from typing import Concatenate, Generic, ParamSpec, TypeVar
+from collections.abc import Callable
+from typing import Concatenate, ParamSpec, TypeVar
 
 from furniplan.geometry.part import Part
 
@@ -13,7 +12,6 @@ _P = ParamSpec("_P")
 
 
 _R = TypeVar("_R")
-_V = TypeVar("_V")
 
 
 def per_part(fn: Callable[Concatenate[Part, _P], _R]) -> Callable[Concatenate[Part, _P], _R]:
@@ -29,25 +27,3 @@ def per_part(fn: Callable[Concatenate[Part, _P], _R]) -> Callable[Concatenate[Pa
         return mine[key]
 
     return cached
-
-
-class IdMemo(Generic[_V]):
-    """Values under keys that name objects (meshes, which hash slowly by content) by
-    their ids: each value is kept with the objects themselves, so an id reused by a
-    later object is never taken for the earlier one. The oldest of more than
-    ``size`` are dropped."""
-
-    def __init__(self, size: int) -> None:
-        self._size = size
-        self._items: dict[Hashable, tuple[tuple[object, ...], _V]] = {}
-
-    def get(self, key: Hashable, objects: tuple[object, ...]) -> _V | None:
-        item = self._items.get(key)
-        if item is None or len(item[0]) != len(objects):
-            return None
-        return item[1] if all(a is b for a, b in zip(item[0], objects, strict=True)) else None
-
-    def put(self, key: Hashable, objects: tuple[object, ...], value: _V) -> None:
-        if key not in self._items and len(self._items) >= self._size:
-            self._items.pop(next(iter(self._items)))
-        self._items[key] = (objects, value)
