@@ -13,6 +13,7 @@ from test_staging import BASES, best_grasps, model_assembly
 
 from furniplan import deadline
 from furniplan.assembly.staging import stage_parts
+from furniplan.assembly.staging_limits import StagingFloor
 from furniplan.errors import PlanningTimeout
 from furniplan.robot.tool_grasps import tool_grasps
 from furniplan.robot.tool_specs import make_tool
@@ -45,7 +46,7 @@ def test_staging_stops_at_a_passed_deadline(box):
     deadline.start(1.0, started_at=time.monotonic() - 2.0)
     try:
         with pytest.raises(PlanningTimeout, match=r"0 of \d+ parts staged"):
-            stage_parts(box, order, arms, grasps, BASES)
+            stage_parts(box, order, arms, grasps, StagingFloor(BASES))
     finally:
         deadline.stop()
 

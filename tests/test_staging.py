@@ -14,7 +14,7 @@ from scipy.spatial import ConvexHull, cKDTree
 from furniplan.assembly.resting import rotation_between, support_of
 from furniplan.assembly.staging import resting_rotation, stage_parts, staging_height_problem
 from furniplan.assembly.staging_file import load_staging, save_staging
-from furniplan.assembly.staging_limits import StagingLimits
+from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.config import Tolerances
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
@@ -116,7 +116,7 @@ def staged(request):
     arms = {n: "AB"[i % 2] for i, n in enumerate(order)}
     if request.param == "plank":
         arms["plank"] = "A"
-    poses = stage_parts(asm, order, arms, grasps, BASES, clearance_m=CLEARANCE_M)
+    poses = stage_parts(asm, order, arms, grasps, StagingFloor(BASES, clearance_m=CLEARANCE_M))
     return asm, grasps, arms, poses
 
 
@@ -182,7 +182,7 @@ def test_footprints_keep_off_the_arm_bases() -> None:
     # Wanting spots close to the base, the 0.9 m plank would lie across the pedestal.
     asm, grasps = plank_beside_box()
     near = StagingLimits(preferred_radius_m=0.2)
-    poses = stage_parts(asm, ["plank"], {"plank": "A"}, grasps, BASES, limits=near)
+    poses = stage_parts(asm, ["plank"], {"plank": "A"}, grasps, StagingFloor(BASES, limits=near))
     fp = footprint(asm, "plank", poses["plank"])
     for T_base in BASES.values():
         axis = T_base[:2, 3] + 1e-6 * np.array([[1, 0], [0, 1], [-1, -1]])
@@ -200,12 +200,16 @@ def test_reach_predicate_is_consulted_and_its_refusal_reported() -> None:
 
     order = list(grasps)
     arms = dict.fromkeys(order, "B")
-    poses = stage_parts(asm, order, arms, grasps, BASES, reachable=ik_reach)
+    poses = stage_parts(asm, order, arms, grasps, StagingFloor(BASES, reachable=ik_reach))
     assert len(calls) >= len(order) and set(calls) == {"B"}
     assert all(p[0, 3] < 0 for p in poses.values())
     with pytest.raises(NoPlanPossible, match=r"for arm 'A'.*refused by the reach test") as err:
         stage_parts(
-            asm, order[:1], {order[0]: "A"}, grasps, BASES, reachable=lambda arm, T, g: False
+            asm,
+            order[:1],
+            {order[0]: "A"},
+            grasps,
+            StagingFloor(BASES, reachable=lambda arm, T, g: False),
         )
     assert (err.value.part, err.value.arm) == (order[0], "A")
 
@@ -216,13 +220,13 @@ def test_no_room_within_reach_names_the_part_and_numbers() -> None:
     order = list(grasps)
     arms = dict.fromkeys(order, "A")
     with pytest.raises(NoPlanPossible) as err:
-        stage_parts(asm, order, arms, grasps, BASES, clearance_m=0.6)
+        stage_parts(asm, order, arms, grasps, StagingFloor(BASES, clearance_m=0.6))
     msg = str(err.value)
     assert "cannot stage part" in msg and "for arm 'A'" in msg
     assert "0.60 m from the assembly footprint" in msg and "the assembly area" in msg
     short = StagingLimits(reach_m=0.3)
     with pytest.raises(NoPlanPossible, match="out of reach"):
-        stage_parts(asm, order[:1], arms, grasps, BASES, limits=short)
+        stage_parts(asm, order[:1], arms, grasps, StagingFloor(BASES, limits=short))
 
 
 def test_a_grasp_face_without_a_flat_face_opposite_lies_on_a_flat_side_the_cup_tilted() -> None:
@@ -243,7 +247,7 @@ def test_a_grasp_face_without_a_flat_face_opposite_lies_on_a_flat_side_the_cup_t
     assert support_of(part, R) >= 0.005
     tilt = np.degrees(np.arccos(-(R @ sloped[0].T_part_tcp[:3, 2])[2]))
     assert 1.0 < tilt <= 60.0
-    staged = stage_parts(asm, ["wedge"], {"wedge": "A"}, {"wedge": sloped[0]}, BASES)
+    staged = stage_parts(asm, ["wedge"], {"wedge": "A"}, {"wedge": sloped[0]}, StagingFloor(BASES))
     assert np.allclose(staged["wedge"][:3, :3] @ [0, 0, 1], R @ [0, 0, 1], atol=1e-9)
 
 
@@ -285,9 +289,9 @@ def test_finishing_paths_are_kept_clear() -> None:
     def worst_gap(staged: dict[str, np.ndarray]) -> float:
         return min(polygon_gap(footprint(asm, n, T), s) for n, T in staged.items() for s in swept)
 
-    free = stage_parts(asm, order, arms, grasps, BASES)
+    free = stage_parts(asm, order, arms, grasps, StagingFloor(BASES))
     assert worst_gap(free) < CLEARANCE_M  # without the plan, a part lies on the path
-    kept = stage_parts(asm, order, arms, grasps, BASES, disassembly=plan)
+    kept = stage_parts(asm, order, arms, grasps, StagingFloor(BASES), plan)
     assert worst_gap(kept) >= CLEARANCE_M - 1e-3
 
 
@@ -295,13 +299,13 @@ def test_inconsistent_inputs_are_config_errors() -> None:
     asm = model_assembly("box")
     grasps = best_grasps(asm)
     with pytest.raises(ConfigError, match="no part named 'lid'.*bottom"):
-        stage_parts(asm, ["lid"], {"lid": "A"}, grasps, BASES)
+        stage_parts(asm, ["lid"], {"lid": "A"}, grasps, StagingFloor(BASES))
     with pytest.raises(ConfigError, match="'top' has no arm"):
-        stage_parts(asm, ["top"], {}, grasps, BASES)
+        stage_parts(asm, ["top"], {}, grasps, StagingFloor(BASES))
     with pytest.raises(ConfigError, match="arm 'C'; the arms are: A, B"):
-        stage_parts(asm, ["top"], {"top": "C"}, grasps, BASES)
+        stage_parts(asm, ["top"], {"top": "C"}, grasps, StagingFloor(BASES))
     with pytest.raises(ConfigError, match="'top' has no grasp"):
-        stage_parts(asm, ["top"], {"top": "A"}, {}, BASES)
+        stage_parts(asm, ["top"], {"top": "A"}, {}, StagingFloor(BASES))
 
 
 # --- the staging file ----------------------------------------------------------------------
@@ -313,7 +317,7 @@ def box_staged():
     grasps = best_grasps(asm)
     order = list(asm.names)
     arms = {n: "AB"[i % 2] for i, n in enumerate(order)}
-    return asm, stage_parts(asm, order, arms, grasps, BASES)
+    return asm, stage_parts(asm, order, arms, grasps, StagingFloor(BASES))
 
 
 def test_staging_file_round_trips(tmp_path: Path, box_staged) -> None:
@@ -427,8 +431,8 @@ def test_footprints_lie_in_the_staging_regions_and_clear_of_obstacles() -> None:
     grasps = best_grasps(asm)
     order = [n for n in asm.names if n in grasps]
     arms = {n: "AB"[i % 2] for i, n in enumerate(order)}
-    regions = [(0.25, -0.8, 1.2, 0.0), (-1.2, 0.0, -0.25, 0.8)]  # A's front right, B's back left
-    poses = stage_parts(asm, order, arms, grasps, BASES, regions=regions)
+    regions = ((0.25, -0.8, 1.2, 0.0), (-1.2, 0.0, -0.25, 0.8))  # A's front right, B's back left
+    poses = stage_parts(asm, order, arms, grasps, StagingFloor(BASES, regions=regions))
     for name, T in poses.items():
         fp = footprint(asm, name, T)
         assert any(
@@ -441,6 +445,11 @@ def test_footprints_lie_in_the_staging_regions_and_clear_of_obstacles() -> None:
         footprint(asm, first, poses[first]).max(axis=0),
     )
     block = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
-    moved = stage_parts(asm, order[:1], arms, grasps, BASES, regions=regions,
-                        fixed=[("block", block)])  # fmt: skip
+    moved = stage_parts(
+        asm,
+        order[:1],
+        arms,
+        grasps,
+        StagingFloor(BASES, regions=regions, fixed=(("block", block),)),
+    )
     assert polygon_gap(footprint(asm, first, moved[first]), block) >= 0.05 - 1e-6

@@ -18,6 +18,7 @@ from fixtures_geometry import assembly_from_meshes
 
 from furniplan.assembly.resting import rest_tip_deg, stability
 from furniplan.assembly.staging import resting_rotation
+from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.config import Tolerances
 from furniplan.errors import NoPlanPossible
 from furniplan.robot.tool import ROBOTIQ_2F85, VacuumTool
@@ -82,7 +83,7 @@ def test_the_u_frame_is_staged_lying_down_or_refused_naming_a_fixture() -> None:
     lying = refused = 0
     for g in grasps:
         try:
-            R = resting_rotation(part, g, jaws=ROBOTIQ_2F85)
+            R = resting_rotation(part, g, StagingLimits(jaws=ROBOTIQ_2F85))
         except NoPlanPossible as err:
             assert "needs a fixture or a rack" in err.reason, err.reason
             refused += 1
@@ -110,7 +111,7 @@ def test_a_tall_thin_leg_is_never_stood_on_end() -> None:
         assert grasps, tool.label
         for g in grasps:
             try:
-                R = resting_rotation(part, g, **how)
+                R = resting_rotation(part, g, StagingLimits(**how))
             except NoPlanPossible:
                 continue  # refused (a grasp from its end, fingers into the floor): never stood up
             assert rest_tip_deg(part, R) >= 10.0
@@ -134,10 +135,10 @@ def test_the_least_tipping_angle_is_the_setting() -> None:
         for c in tool_grasps(ROBOTIQ_2F85, part, asm, present=())
         if abs(c.grasp.T_part_tcp[2, 2]) > 0.99  # the approach along the leg
     )
-    R = resting_rotation(part, end, jaws=ROBOTIQ_2F85, min_tip_deg=2.0)
+    R = resting_rotation(part, end, StagingLimits(jaws=ROBOTIQ_2F85, min_tip_deg=2.0))
     assert rest_tip_deg(part, R) >= 2.0
     with pytest.raises(NoPlanPossible, match=r"tips at 2\.5°.*needs a fixture or a rack"):
-        resting_rotation(part, end, jaws=ROBOTIQ_2F85)
+        resting_rotation(part, end, StagingLimits(jaws=ROBOTIQ_2F85))
 
 
 def knife_edge(T_staged: np.ndarray, width: float, height: float) -> np.ndarray:

@@ -21,6 +21,7 @@ from furniplan.assembly.graspable import check_graspable
 from furniplan.assembly.planner import plan_two_arm_assembly
 from furniplan.assembly.resting import MIN_TIP_DEG, _tool_points_part, support_of, tip_angle_deg
 from furniplan.assembly.staging import resting_rotation
+from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.check import check_two_arm_plan
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.plan_options import plan_config
@@ -63,7 +64,7 @@ def test_the_ridged_rail_lies_on_a_slope_of_its_ridge_for_the_cup(frame) -> None
     assert grasps  # only the flat face takes the 19 mm cup
     slope = np.degrees(np.arctan2(RIDGE, HALF_W))
     for g in grasps:
-        R = resting_rotation(rail, g, cup=CUP)
+        R = resting_rotation(rail, g, StagingLimits(cup=CUP))
         z = R @ g.T_part_tcp[:3, 2]
         assert np.degrees(np.arccos(-z[2])) == pytest.approx(slope, abs=0.5)
         inside = support_of(rail, R)
@@ -83,7 +84,7 @@ def test_the_jaws_still_refuse_the_rail_lying_flat_with_numbers(frame) -> None:
     assert jaw
     for g in jaw:
         with pytest.raises(NoPlanPossible) as err:
-            resting_rotation(rail, g, jaws=ROBOTIQ_2F85)
+            resting_rotation(rail, g, StagingLimits(jaws=ROBOTIQ_2F85))
         assert err.value.part == "rail"
 
 

@@ -16,7 +16,7 @@ from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.problem import Problem
 from furniplan.assembly.staging import stage_parts, staging_height_problem
-from furniplan.assembly.staging_limits import StagingLimits
+from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.assembly.tool_moves import PRE_GRASP_M
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool, VacuumTool
@@ -79,18 +79,14 @@ def _stage_parts(
 ) -> dict[str, NDArray[np.float64]]:
     problem = motion.problem
     wc = problem.workcell
-    return stage_parts(
-        problem.assembly,
-        problem.order,
-        arms,
-        grasps,
+    floor = StagingFloor(
         {a: wc.mount(a).T_world_base for a in wc.arm_names},
         limits={a: limits_for(problem, a) for a in wc.arm_names},
         reachable=partial(_picks_up, motion),
-        disassembly=problem.sequence,
         regions=staging_regions(wc),
-        fixed=[(o.name, _footprint(o)) for o in wc.obstacles],
+        fixed=tuple((o.name, _footprint(o)) for o in wc.obstacles),
     )
+    return stage_parts(problem.assembly, problem.order, arms, grasps, floor, problem.sequence)
 
 
 def staging_regions(wc: Workcell) -> tuple[tuple[float, float, float, float], ...]:

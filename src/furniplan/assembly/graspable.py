@@ -28,6 +28,7 @@ import numpy as np
 from furniplan import phase_clock
 from furniplan.assembly.resting import NeedsFixture
 from furniplan.assembly.staging import resting_rotation
+from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
@@ -156,13 +157,16 @@ def ungraspable(cover: Coverage) -> tuple[str, str, bool]:
 def _no_rest(tool: Tool, part: Part, grasps: tuple[GraspCandidate, ...], min_tip_deg: float) -> str:
     """Why the part can wait on the floor, standing, for none of ``tool``'s ``grasps``;
     "" when it can for one."""
-    jaws = tool if isinstance(tool, ParallelJawTool) else None
-    cup = tool if isinstance(tool, VacuumTool) else None
+    limits = StagingLimits(
+        jaws=tool if isinstance(tool, ParallelJawTool) else None,
+        cup=tool if isinstance(tool, VacuumTool) else None,
+        min_tip_deg=min_tip_deg,
+    )
     first = ""
     balanced: list[NeedsFixture] = []
     for c in grasps:
         try:
-            resting_rotation(part, c.grasp, jaws=jaws, cup=cup, min_tip_deg=min_tip_deg)
+            resting_rotation(part, c.grasp, limits)
         except NoPlanPossible as err:
             first = first or err.reason
             if isinstance(err, NeedsFixture):

@@ -16,15 +16,16 @@ polygon per yaw and obstacle tests every candidate position at once.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline, phase_clock
 from furniplan.assembly.failures import StagingFailed
-from furniplan.assembly.resting import MIN_TIP_DEG, tool_resting_rotation
-from furniplan.assembly.staging_limits import StagingLimits
+from furniplan.assembly.resting import tool_resting_rotation
+from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
@@ -42,9 +43,6 @@ from furniplan.sequence.plan import DisassemblyPlan
 # Candidate spots tested together (all turns of each), best first.
 _BATCH = 128
 
-Reachable = Callable[[str, NDArray[np.float64], Grasp], bool]
-"""(arm, T_world_tcp, grasp) → whether the arm picks the part there with that grasp."""
-
 
 @phase_clock.timed("staging")
 def stage_parts(
@@ -52,82 +50,48 @@ def stage_parts(
     order: Sequence[str],
     arms_for_parts: Mapping[str, str],
     grasps: Mapping[str, Grasp],
-    workcell_bases: Mapping[str, NDArray[np.float64]],
-    *,
-    clearance_m: float = 0.05,
-    limits: StagingLimits | Mapping[str, StagingLimits] = StagingLimits(),  # noqa: B008
-    reachable: Reachable | None = None,
+    floor: StagingFloor,
     disassembly: DisassemblyPlan | None = None,
-    yaw_steps: int = 24,
-    grid_step_m: float = 0.025,
-    regions: Sequence[tuple[float, float, float, float]] = (),
-    fixed: Sequence[tuple[str, NDArray[np.float64]]] = (),
 ) -> dict[str, NDArray[np.float64]]:
-    """Staging poses ``T_world_part`` (4, 4) for the parts in ``order``.
+    """Staging poses ``T_world_part`` (4, 4) for the parts in ``order``, on ``floor``.
 
     order: the parts to stage, first placed first; earlier parts get the
         better spots.
     arms_for_parts: part → the arm that places it; grasps: part → its grasp.
-    workcell_bases: arm name → (4, 4) base pose in the world.
-    clearance_m: least gap between a footprint and the assembly's footprint,
-        and between footprints.
-    limits: the reach model (or one per arm: the arms' tools differ);
-        reachable: optional exact test ``(arm, T_world_tcp, grasp) → bool``
-        (inverse kinematics), tried on spots the reach model accepts.
-    disassembly: when given, footprints also keep ``clearance_m`` from every
+    disassembly: when given, footprints also keep ``floor.clearance_m`` from every
         part's finishing path where that path comes down to the staged part's
         height.
-    yaw_steps: turns about z tried; grid_step_m: spacing of grasp-point spots.
-    regions: rectangles (x_min, y_min, x_max, y_max) a staged footprint must lie
-        within, one of them (empty: anywhere).
-    fixed: the cell's obstacles as (name, footprint polygon (n, 2)): footprints
-        keep ``clearance_m`` from them.
 
     Raises ``ConfigError`` for inconsistent inputs and ``StagingFailed`` (a
     ``NoPlanPossible`` with the part and its arm) naming the part and the numbers
     when a part cannot lie grasp face up or finds no free spot.
     """
-    _check_inputs(assembly, order, arms_for_parts, grasps, workcell_bases)
+    bases = {arm: np.asarray(T, dtype=float) for arm, T in floor.bases.items()}
+    _check_inputs(assembly, order, arms_for_parts, grasps, bases)
     area = hull2d(np.vstack([p.world_mesh.vertices[:, :2] for p in assembly.parts]))
-    bases = {arm: np.asarray(T, dtype=float) for arm, T in workcell_bases.items()}
     centre = assembly.volume_centroid()[:2]
+    gap = floor.clearance_m
     staged: dict[str, NDArray[np.float64]] = {}
     footprints: dict[str, NDArray[np.float64]] = {}
     for name in order:
         deadline.check(f"{len(staged)} of {len(order)} parts staged")
         part, arm, grasp = assembly.part(name), arms_for_parts[name], grasps[name]
-        lim = limits if isinstance(limits, StagingLimits) else limits[arm]
+        lim = floor.limits_of(arm)
         try:
-            R_rest = _rest_for(part, grasp, lim)
+            R_rest = resting_rotation(part, grasp, lim)
         except NoPlanPossible as err:
             raise StagingFailed(name, arm, err.reason) from None
-        lying = part.mesh.vertices @ R_rest.T
-        height = float(np.ptp(lying[:, 2]))
-        obstacles = [("the assembly area", area, clearance_m)]
-        obstacles += [(f"staged part {n!r}", fp, clearance_m) for n, fp in footprints.items()]
-        obstacles += [(f"the obstacle {n!r}", poly, clearance_m) for n, poly in fixed]
+        lying = _Lying(part, arm, grasp, R_rest, part.mesh.vertices @ R_rest.T)
+        height = float(np.ptp(lying.vertices[:, 2]))
+        obstacles = [("the assembly area", area, gap)]
+        obstacles += [(f"staged part {n!r}", fp, gap) for n, fp in footprints.items()]
+        obstacles += [(f"the obstacle {n!r}", poly, gap) for n, poly in floor.fixed]
         obstacles += [
             (f"the base of arm {a!r}", T[None, :2, 3], lim.base_keepout_m) for a, T in bases.items()
         ]
         if disassembly is not None:
-            obstacles += _path_obstacles(
-                assembly, disassembly, name, height + clearance_m, clearance_m
-            )
-        T = _place(
-            part,
-            arm,
-            grasp,
-            R_rest,
-            lying,
-            bases[arm],
-            centre,
-            obstacles,
-            lim,
-            reachable,
-            yaw_steps,
-            grid_step_m,
-            tuple(regions),
-        )
+            obstacles += _path_obstacles(assembly, disassembly, name, height + gap, gap)
+        T = _place(lying, bases[arm], centre, obstacles, floor)
         staged[name] = T
         footprints[name] = hull2d((part.mesh.vertices @ T[:3, :3].T + T[:3, 3])[:, :2])
     return staged
@@ -136,70 +100,66 @@ def stage_parts(
 def resting_rotation(
     part: Part,
     grasp: Grasp,
-    *,
+    limits: StagingLimits = StagingLimits(),  # noqa: B008 - frozen, safe as a default
     margin_m: float = 0.005,
-    jaws: ParallelJawTool | None = None,
-    clearance_m: float = 0.003,
-    cup: VacuumTool | None = None,
-    min_tip_deg: float = MIN_TIP_DEG,
 ) -> NDArray[np.float64]:
     """(3, 3) rotation of the part frame that lays the part on the floor for ``grasp``.
 
     A suction grasp points its tool axis straight down (−z) when the part then
     rests with its centre of mass ``margin_m`` inside what lies beneath; else the
-    part lies on another stable flat side, the cup (``cup``, default the 30 mm
-    one) tilted square to its face. Parallel jaws (``jaws``) may likewise lie on
-    another flat side, the approach tilted. See ``resting.tool_resting_rotation``;
-    raises ``NoPlanPossible`` when no rest stands (tilted ``min_tip_deg`` before it
-    falls) with the tool clear of the floor.
+    part lies on another stable flat side, the cup (``limits.cup``, default the
+    30 mm one) tilted square to its face. Parallel jaws (``limits.jaws``) may
+    likewise lie on another flat side, the approach tilted. See
+    ``resting.tool_resting_rotation``; raises ``NoPlanPossible`` when no rest
+    stands (tilted ``limits.min_tip_deg`` before it falls) with the tool
+    ``limits.tip_clearance_m`` clear of the floor.
     """
     tool: ParallelJawTool | VacuumTool
-    if jaws is not None and grasp.face_index < 0:
-        tool = jaws
+    if limits.jaws is not None and grasp.face_index < 0:
+        tool = limits.jaws
     else:
-        tool = VacuumTool() if cup is None else cup
+        tool = VacuumTool() if limits.cup is None else limits.cup
     return tool_resting_rotation(
-        part, grasp, tool, margin_m=margin_m, clearance_m=clearance_m, min_tip_deg=min_tip_deg
-    )
-
-
-def _rest_for(part: Part, grasp: Grasp, limits: StagingLimits) -> NDArray[np.float64]:
-    """``resting_rotation`` with the arm's tool and clearance."""
-    return resting_rotation(
         part,
         grasp,
-        jaws=limits.jaws,
-        cup=limits.cup,
+        tool,
+        margin_m=margin_m,
         clearance_m=limits.tip_clearance_m,
         min_tip_deg=limits.min_tip_deg,
     )
 
 
+@dataclass(frozen=True)
+class _Lying:
+    """A part to stage, as it lies: the arm and grasp that pick it, the rotation laying
+    it on the floor and its vertices so turned (part frame)."""
+
+    part: Part
+    arm: str
+    grasp: Grasp
+    R_rest: NDArray[np.float64]
+    vertices: NDArray[np.float64]
+
+
 def _place(
-    part: Part,
-    arm: str,
-    grasp: Grasp,
-    R_rest: NDArray[np.float64],
-    lying: NDArray[np.float64],
+    lying: _Lying,
     T_world_base: NDArray[np.float64],
     centre: NDArray[np.float64],
     obstacles: list[tuple[str, NDArray[np.float64], float]],
-    limits: StagingLimits,
-    reachable: Reachable | None,
-    yaw_steps: int,
-    step: float,
-    regions: tuple[tuple[float, float, float, float], ...] = (),
+    floor: StagingFloor,
 ) -> NDArray[np.float64]:
     """The best free staging pose for one part, or ``StagingFailed`` saying why not."""
-    z_lift = float(-lying[:, 2].min())
+    part, arm, grasp, R_rest = lying.part, lying.arm, lying.grasp, lying.R_rest
+    limits, yaw_steps, regions = floor.limits_of(arm), floor.yaw_steps, floor.regions
+    z_lift = float(-lying.vertices[:, 2].min())
     grasp_lying = R_rest @ grasp.T_part_tcp[:3, 3]
     tcp_z = float(grasp_lying[2]) + z_lift
     label = f"part {part.name!r} for arm {arm!r}"
     tip = "" if limits.jaws is not None else _tip_problem(tcp_z, limits)
     if tip:
         raise StagingFailed(part.name, arm, f"cannot stage {label}: {tip}")
-    spots, rho_max = _spots(T_world_base, tcp_z, centre, limits, step)
-    footprint = hull2d(lying[:, :2])
+    spots, rho_max = _spots(T_world_base, tcp_z, centre, limits, floor.grid_step_m)
+    footprint = hull2d(lying.vertices[:, :2])
     fp_size = np.sort(np.ptp(footprint, axis=0))[::-1]
     if len(spots) == 0:
         raise StagingFailed(part.name, arm, f"cannot stage {label}: {_too_high(tcp_z, limits)}")
@@ -244,7 +204,7 @@ def _place(
                 T[:3, :3] = rot_z3(float(yaws[j])) @ R_rest
                 T[:2, 3] = batch[i] - turned[j][0] @ grasp_lying[:2]
                 T[2, 3] = z_lift
-                if reachable is None or reachable(arm, T @ grasp.T_part_tcp, grasp):
+                if floor.reachable is None or floor.reachable(arm, T @ grasp.T_part_tcp, grasp):
                     return T
                 refused += 1
                 deadline.check(f"staging {label}: {refused} free spots refused by the reach test")
@@ -270,7 +230,7 @@ def staging_height_problem(
     whatever the spot: it cannot lie grasp face up, or its grasp point would lie too
     high for the arm to reach; None when neither."""
     try:
-        R_rest = _rest_for(part, grasp, limits)
+        R_rest = resting_rotation(part, grasp, limits)
     except NoPlanPossible as e:
         return e.reason
     lying = part.mesh.vertices @ R_rest.T

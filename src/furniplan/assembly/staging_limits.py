@@ -1,11 +1,17 @@
 """Staging limits: where an arm can pick a part up from the floor (its reach model,
-the margins kept around its base, how far its tool reaches below the TCP)."""
+the margins kept around its base, how far its tool reaches below the TCP), and the
+floor parts wait on (``StagingFloor``)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
 
 from furniplan.robot.arm import arm_model
+from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool, VacuumTool
 
 # The UR5's numbers (data-sheet reach, DH d1) used when no reach predicate is given.
@@ -54,3 +60,38 @@ class StagingLimits:
     jaws: ParallelJawTool | None = None
     cup: VacuumTool | None = None
     min_tip_deg: float = 10.0
+
+
+Reachable = Callable[[str, NDArray[np.float64], Grasp], bool]
+"""(arm, T_world_tcp, grasp) → whether the arm picks the part there with that grasp."""
+
+
+@dataclass(frozen=True)
+class StagingFloor:
+    """Where parts may wait, and how spots are sought there.
+
+    bases: arm name → (4, 4) base pose in the world.
+    clearance_m: least gap between a footprint and the assembly's footprint,
+        and between footprints.
+    limits: the reach model (or one per arm: the arms' tools differ);
+    reachable: optional exact test ``(arm, T_world_tcp, grasp) → bool``
+        (inverse kinematics), tried on spots the reach model accepts.
+    yaw_steps: turns about z tried; grid_step_m: spacing of grasp-point spots.
+    regions: rectangles (x_min, y_min, x_max, y_max) a staged footprint must lie
+        within, one of them (empty: anywhere).
+    fixed: the cell's obstacles as (name, footprint polygon (n, 2)): footprints
+        keep ``clearance_m`` from them.
+    """
+
+    bases: Mapping[str, NDArray[np.float64]]
+    clearance_m: float = 0.05
+    limits: StagingLimits | Mapping[str, StagingLimits] = field(default_factory=StagingLimits)
+    reachable: Reachable | None = None
+    yaw_steps: int = 24
+    grid_step_m: float = 0.025
+    regions: tuple[tuple[float, float, float, float], ...] = ()
+    fixed: tuple[tuple[str, NDArray[np.float64]], ...] = ()
+
+    def limits_of(self, arm: str) -> StagingLimits:
+        """The reach model of ``arm``."""
+        return self.limits if isinstance(self.limits, StagingLimits) else self.limits[arm]
