@@ -18,16 +18,19 @@ from furniplan.geometry.part import Part
 from furniplan.models.registry import make_model
 from furniplan.robot.face_regions import face_region, widest_disc_m
 from furniplan.robot.grasps import (
+    CupSpots,
     GraspCandidate,
     explain_no_grasp,
     exposed_faces,
     grasp_candidates,
 )
+from furniplan.robot.suction_tool_fit import ToolCheck
 from furniplan.sequence.rules import AdjacencyGraph
 
 SHARED_DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 CUP_M = 0.05
 TOOL_M = 0.12
+CUP50 = ToolCheck(CUP_M, TOOL_M)  # the cup these tests were written for
 
 
 def assembly_of(name: str, meshes_m: dict[str, trimesh.Trimesh]) -> Assembly:
@@ -95,7 +98,7 @@ def box() -> Assembly:
 
 def test_box_candidates_lie_on_exposed_faces_with_free_tool(box: Assembly) -> None:
     for part in box.parts:
-        cands = grasp_candidates(part, box, cup_diameter_m=CUP_M, tool_length_m=TOOL_M)
+        cands = grasp_candidates(part, box, CUP50)
         assert cands, part.name
         exposed = exposed_faces(part, box)
         for c in cands:
@@ -112,7 +115,7 @@ def test_box_candidates_lie_on_exposed_faces_with_free_tool(box: Assembly) -> No
 
 def test_ranked_best_first_and_best_is_near_centroid(box: Assembly) -> None:
     top = box.part("top")
-    cands = grasp_candidates(top, box)
+    cands = grasp_candidates(top, box, CUP50)
     scores = [c.score for c in cands]
     assert scores == sorted(scores, reverse=True)
     best = cands[0]
@@ -122,7 +125,7 @@ def test_ranked_best_first_and_best_is_near_centroid(box: Assembly) -> None:
 
 
 def test_spins_are_distinct_turns_about_the_normal(box: Assembly) -> None:
-    cands = grasp_candidates(box.part("front"), box, spins=6)
+    cands = grasp_candidates(box.part("front"), box, CUP50, spots=CupSpots(spins=6))
     first = [c for c in cands if np.allclose(c.point, cands[0].point)]
     assert len(first) == 6
     xs = np.array([c.grasp.T_part_tcp[:3, 0] for c in first])
@@ -133,8 +136,8 @@ def test_spins_are_distinct_turns_about_the_normal(box: Assembly) -> None:
 
 
 def test_same_seed_same_candidates(box: Assembly) -> None:
-    a = grasp_candidates(box.part("left"), box, seed=3)
-    b = grasp_candidates(box.part("left"), box, seed=3)
+    a = grasp_candidates(box.part("left"), box, CUP50, seed=3)
+    b = grasp_candidates(box.part("left"), box, CUP50, seed=3)
     assert [c.score for c in a] == [c.score for c in b]
     assert all(
         np.array_equal(x.grasp.T_part_tcp, y.grasp.T_part_tcp) for x, y in zip(a, b, strict=True)
@@ -156,7 +159,7 @@ def test_floor_face_and_face_under_a_neighbour_are_never_candidates() -> None:
     down = [i for i, f in enumerate(base.planar_faces) if f.normal[2] < -0.99]
     up = [i for i, f in enumerate(base.planar_faces) if f.normal[2] > 0.99]
     assert down[0] not in exposed_faces(base, asm)
-    cands = grasp_candidates(base, asm)
+    cands = grasp_candidates(base, asm, CUP50)
     assert cands and all(c.grasp.face_index == up[0] for c in cands)
     for c in cands:
         # Beside the block: the disc keeps out of its footprint by the cup radius.
@@ -165,10 +168,11 @@ def test_floor_face_and_face_under_a_neighbour_are_never_candidates() -> None:
         assert_tool_free(base, asm, c, CUP_M / 2)
     # The block's top face is under the plate, its bottom on the base: neither is a candidate.
     covered = {i for i, f in enumerate(block.planar_faces) if abs(f.normal[2]) > 0.99}
-    assert not covered & {c.grasp.face_index for c in grasp_candidates(block, asm)}
+    assert not covered & {c.grasp.face_index for c in grasp_candidates(block, asm, CUP50)}
     assert not covered & set(exposed_faces(block, asm))
     assert {
-        plate.planar_faces[c.grasp.face_index].normal[2] for c in grasp_candidates(plate, asm)
+        plate.planar_faces[c.grasp.face_index].normal[2]
+        for c in grasp_candidates(plate, asm, CUP50)
     } == {1.0}
 
 
@@ -183,7 +187,7 @@ def test_part_hovering_within_tool_length_covers_a_face() -> None:
             },
         )
         panel = asm.part("panel")
-        return len(grasp_candidates(panel, asm))
+        return len(grasp_candidates(panel, asm, CUP50))
 
     assert top_face_candidates(0.06) == 0  # 60 mm above: the 120 mm tool does not fit
     assert top_face_candidates(0.2) > 0
@@ -201,7 +205,7 @@ def test_disc_avoids_holes_in_the_face() -> None:
     drilled = trimesh.boolean.difference([panel, *holes], engine="manifold")
     asm = assembly_of("drilled", {"panel": drilled})
     part = asm.part("panel")
-    cands = grasp_candidates(part, asm)
+    cands = grasp_candidates(part, asm, CUP50)
     assert cands
     for c in cands:
         assert_disc_on_face(part, c, CUP_M / 2)
@@ -215,7 +219,7 @@ def test_cup_may_span_a_t_junction_inside_one_flat_region() -> None:
     plate = plate.subdivide(face_index=top[:1])
     asm = assembly_of("tjunction", {"plate": plate})
     part = asm.part("plate")
-    on_top = [c for c in grasp_candidates(part, asm) if c.grasp.T_part_tcp[2, 2] < -0.99]
+    on_top = [c for c in grasp_candidates(part, asm, CUP50) if c.grasp.T_part_tcp[2, 2] < -0.99]
     assert on_top
     # The diagonal runs through the centre: a disc centred within 20 mm of it reaches
     # across the diagonal (its radius is 25 mm) onto the other face.
@@ -234,11 +238,11 @@ def test_tiny_part_says_why_it_has_no_grasp() -> None:
         },
     )
     dowel = asm.part("dowel_3")
-    assert grasp_candidates(dowel, asm) == ()
-    why = explain_no_grasp(dowel, asm)
+    assert grasp_candidates(dowel, asm, CUP50) == ()
+    why = explain_no_grasp(dowel, asm, CUP50)
     assert "'dowel_3'" in why
     assert "8 × 30 mm is too narrow for the 50 mm suction cup, which needs a 56 mm" in why
-    assert explain_no_grasp(asm.part("panel"), asm) == ""
+    assert explain_no_grasp(asm.part("panel"), asm, CUP50) == ""
 
 
 def test_a_wide_ring_too_thin_for_the_cup_says_how_wide_a_disc_fits() -> None:
@@ -247,8 +251,8 @@ def test_a_wide_ring_too_thin_for_the_cup_says_how_wide_a_disc_fits() -> None:
     ring = trimesh.creation.annulus(r_min=0.065, r_max=0.095, height=0.01, sections=64)
     asm = assembly_of("ring", {"ring": ring.apply_translation((0, 0, 0.005))})
     part = asm.part("ring")
-    assert grasp_candidates(part, asm) == ()
-    why = explain_no_grasp(part, asm)
+    assert grasp_candidates(part, asm, CUP50) == ()
+    why = explain_no_grasp(part, asm, CUP50)
     assert "190 × 190 mm is too narrow for the 50 mm suction cup" in why
     widest = int(re.search(r"the widest on it is (\d+) mm", why).group(1))
     assert 28 <= widest <= 30
@@ -266,9 +270,9 @@ def test_covered_part_names_what_covers_it() -> None:
         },
     )
     filling = asm.part("filling")
-    assert grasp_candidates(filling, asm) == ()
+    assert grasp_candidates(filling, asm, CUP50) == ()
     graph = AdjacencyGraph(asm.names, [("filling", "lower"), ("filling", "upper")])
-    why = explain_no_grasp(filling, asm, graph)
+    why = explain_no_grasp(filling, asm, CUP50, contacts=graph)
     assert "'filling'" in why and "covered" in why
     assert "'lower'" in why and "'upper'" in why
 
@@ -283,8 +287,8 @@ def test_face_buried_inside_another_part_is_covered() -> None:
         },
     )
     plate = asm.part("plate")
-    assert grasp_candidates(plate, asm) == ()
-    assert "'block'" in explain_no_grasp(plate, asm)
+    assert grasp_candidates(plate, asm, CUP50) == ()
+    assert "'block'" in explain_no_grasp(plate, asm, CUP50)
 
 
 def test_only_present_parts_are_obstacles() -> None:
@@ -296,8 +300,8 @@ def test_only_present_parts_are_obstacles() -> None:
         },
     )
     lower = asm.part("lower")
-    assert grasp_candidates(lower, asm) == ()
-    alone = grasp_candidates(lower, asm, present=())
+    assert grasp_candidates(lower, asm, CUP50) == ()
+    alone = grasp_candidates(lower, asm, CUP50, present=())
     assert alone and all(lower.planar_faces[c.grasp.face_index].normal[2] > 0.99 for c in alone)
 
 
@@ -311,22 +315,22 @@ def test_part_overhanging_its_own_face_blocks_the_tool_there() -> None:
     part = asm.part("bracket")
     on_foot = [
         c
-        for c in grasp_candidates(part, asm)
+        for c in grasp_candidates(part, asm, CUP50)
         if (part.T_world_part @ c.grasp.T_part_tcp)[2, 3] < 0.05
         and part.planar_faces[c.grasp.face_index].normal[2] > 0.99
     ]
     assert on_foot
     for c in on_foot:
         assert (part.T_world_part @ c.grasp.T_part_tcp)[0, 3] <= -0.05 - CUP_M / 2
-    why = explain_no_grasp(part, asm)
+    why = explain_no_grasp(part, asm, CUP50)
     assert why == ""
 
 
 def test_table_legs_narrower_than_the_cup_are_explained() -> None:
     table = model_assembly("table")
     for part in table.parts:
-        cands = grasp_candidates(part, table)
-        why = explain_no_grasp(part, table)
+        cands = grasp_candidates(part, table, CUP50)
+        why = explain_no_grasp(part, table, CUP50)
         widths = [
             min(np.ptp(f.outline, axis=0)[np.ptp(f.outline, axis=0) > 1e-9])
             for f in part.planar_faces
@@ -346,8 +350,8 @@ def test_real_ikea_box_every_part_has_a_grasp_on_its_surface() -> None:
         pytest.skip(f"{folder} is absent")
     asm = load_assembly(folder, units="m")
     for part in asm.parts:
-        cands = grasp_candidates(part, asm)
-        assert cands, explain_no_grasp(part, asm)
+        cands = grasp_candidates(part, asm, CUP50)
+        assert cands, explain_no_grasp(part, asm, CUP50)
         for c in cands[::4]:
             face = part.planar_faces[c.grasp.face_index]
             assert np.allclose(c.grasp.T_part_tcp[:3, 2], -face.normal, atol=1e-9)

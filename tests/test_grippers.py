@@ -82,9 +82,7 @@ def test_arm_model_carries_the_fingers_and_sees_them_at_the_floor() -> None:
 
 def test_antipodal_grasps_of_a_narrow_rail(frame) -> None:
     rail = frame.part("rail")
-    assert "too narrow for the 30 mm suction cup" in explain_no_grasp(
-        rail, frame, cup_diameter_m=0.03
-    )
+    assert "too narrow for the 30 mm suction cup" in explain_no_grasp(rail, frame)
     cands = antipodal_candidates(rail, frame, ROBOTIQ_2F85)
     assert cands
     mesh = rail.mesh

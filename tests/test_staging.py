@@ -22,7 +22,7 @@ from furniplan.geometry.build import build_part
 from furniplan.models.registry import make_model
 from furniplan.robot.arm import arm_model
 from furniplan.robot.grasp import Grasp
-from furniplan.robot.grasps import grasp_candidates
+from furniplan.robot.grasps import CupSpots, grasp_candidates
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 
@@ -86,7 +86,7 @@ def farthest_grasps(asm: Assembly) -> dict[str, Grasp]:
     """Per part, the candidate grasp farthest from the part's centroid (a long lever)."""
     out = {}
     for part in asm.parts:
-        cands = grasp_candidates(part, asm, points_per_face=64, spins=3)
+        cands = grasp_candidates(part, asm, spots=CupSpots(64, spins=3))
         if cands:
             out[part.name] = max(cands, key=lambda c: np.linalg.norm(c.point)).grasp
     return out

@@ -22,7 +22,8 @@ from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.payload import over_payload, part_mass_kg
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
 from furniplan.robot.grasp import Grasp
-from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
+from furniplan.robot.grasps import CupSpots
+from furniplan.robot.tool_grasps import GraspOptions, friction_of, no_tool_grasp_proof, tool_grasps
 
 _GRASPS_PER_ARM = 4
 _POINTS_PER_FACE = 24
@@ -51,15 +52,14 @@ class GraspChoice:
         self.none_proven: dict[tuple[str, str], bool] = {}
 
     def _find(self, name: str, present: tuple[str, ...], arm: str) -> tuple:
+        config = self.problem.config
+        options = GraspOptions(config.seed, CupSpots(ALL_POINTS), friction_of(config))
         return tool_grasps(
             self.problem.workcell.tool_of(arm),
             self.problem.assembly.part(name),
             self.problem.assembly,
-            self.contacts,
-            seed=self.problem.config.seed,
-            present=present,
-            points_per_face=ALL_POINTS,
-            friction=friction_of(self.problem.config),
+            present,
+            options,
         )
 
     def _spread(self, name: str, present: tuple[str, ...], arm: str) -> list:

@@ -35,7 +35,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.robot.grasps import GraspCandidate
 from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool, Tool, VacuumTool
-from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
+from furniplan.robot.tool_grasps import GraspOptions, friction_of, no_tool_grasp_proof, tool_grasps
 from furniplan.robot.tool_specs import make_tool
 from furniplan.robot.workcell import Workcell, default_workcell
 
@@ -107,7 +107,7 @@ def pick_verdict(part: Part, tool: Tool, config: PlanConfig) -> PickVerdict:
     T[2, 3] += _ALOFT_M
     alone = replace(part, T_world_part=T)
     solo = Assembly(part.name, part.source, (alone,), np.eye(4), "m")
-    found = tool_grasps(tool, alone, solo, present=(), seed=config.seed, friction=friction)
+    found = tool_grasps(tool, alone, solo, (), GraspOptions(seed=config.seed, friction=friction))
     if found:
         why = _no_rest(tool, alone, found, math.degrees(config.tolerances.staged_tip_rad))
         # The grasps tried are a sample of where it is held: not proven.

@@ -18,7 +18,7 @@ from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
 from furniplan.robot.tool import ParallelJawTool, Tool
-from furniplan.robot.tool_grasps import friction_of, tool_grasps
+from furniplan.robot.tool_grasps import GraspOptions, friction_of, tool_grasps
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
 
@@ -53,9 +53,8 @@ def _holds(motion: ArmMotion, tool: Tool, arm: str, part: str) -> bool:
     problem = motion.problem
     homes = {n: problem.final_pose(n) for n in problem.order}
     present = tuple(n for n in problem.order if n != part)
-    found = tool_grasps(tool, problem.assembly.part(part), problem.assembly, problem.contacts,
-                        present=present, seed=problem.config.seed,
-                        friction=friction_of(problem.config))  # fmt: skip
+    options = GraspOptions(seed=problem.config.seed, friction=friction_of(problem.config))
+    found = tool_grasps(tool, problem.assembly.part(part), problem.assembly, present, options)
     if isinstance(tool, ParallelJawTool):
         grasps = [c.grasp for c in found]
     else:  # a few cup points spread over each face, faces in turn

@@ -37,9 +37,9 @@ from furniplan.geometry.poses import segment_frame
 from furniplan.plan import Event
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.grasp import Grasp
-from furniplan.robot.grasps import GraspCandidate
+from furniplan.robot.grasps import CupSpots, GraspCandidate
 from furniplan.robot.mesh_poses import MeshPose
-from furniplan.robot.tool_grasps import friction_of, tool_grasps
+from furniplan.robot.tool_grasps import GraspOptions, friction_of, tool_grasps
 
 _LOG = logging.getLogger(__name__)
 # Cup points searched per face: in effect every point of its grid.
@@ -124,17 +124,10 @@ def _hold_grasps(
     out: list[tuple[str, Grasp]] = []
     for name in reversed(placed):
         present = tuple(n for n in (*placed, next_part) if n != name)
-        cands = tool_grasps(
-            tool,
-            problem.assembly.part(name),
-            problem.assembly,
-            problem.contacts,
-            seed=problem.config.seed,
-            present=present,
-            points_per_face=ALL_POINTS,
-            spins=2,
-            friction=friction_of(problem.config),
+        options = GraspOptions(
+            problem.config.seed, CupSpots(ALL_POINTS, spins=2), friction_of(problem.config)
         )
+        cands = tool_grasps(tool, problem.assembly.part(name), problem.assembly, present, options)
         faces = list(spread_points(cands, _HOLD_POINTS_PER_FACE).values())
         for k in range(_HOLD_POINTS_PER_FACE):
             out += [(name, c.grasp) for pts in faces if k < len(pts) for c in pts[k]]

@@ -25,7 +25,8 @@ from furniplan.geometry.touching import Touching
 from furniplan.robot.face_layouts import FaceLayout, face_layouts, neighbours
 from furniplan.robot.face_regions import FaceRegion, face_region, widest_disc_m
 from furniplan.robot.grasp import Grasp
-from furniplan.robot.suction_tool_fit import ToolCheck, ToolHits, ToolObstacles
+from furniplan.robot.suction_tool_fit import TOOL_CLEARANCE_M, ToolCheck, ToolHits, ToolObstacles
+from furniplan.robot.tool import VacuumTool
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,52 +65,56 @@ class _FaceReport:
         return _FaceReport(index, region, np.zeros((0, 2)), none, none.astype(bool), frozenset())
 
 
+@dataclass(frozen=True)
+class CupSpots:
+    """Where cup grasps are sampled: at most ``points_per_face`` points on each face,
+    each at least a cup radius from the others, and ``spins`` turns about the face
+    normal at each, evenly spaced from the face's longest edge."""
+
+    points_per_face: int = 4
+    spins: int = 4
+
+    def __post_init__(self) -> None:
+        if self.spins < 1:
+            raise ValueError(f"spins must be at least 1, got {self.spins}")
+
+
+# The shipped cup (``VacuumTool``'s defaults), with the default margin and clearance.
+DEFAULT_CHECK = ToolCheck.of(VacuumTool())
+
+
 def grasp_candidates(
     part: Part,
     assembly: Assembly,
-    contacts: Touching | None = None,
+    check: ToolCheck = DEFAULT_CHECK,
     *,
-    cup_diameter_m: float = 0.05,
-    spins: int = 4,
-    seed: int = 0,
-    tool_length_m: float = 0.12,
-    margin_m: float = 0.003,
-    clearance_m: float = 0.003,
-    points_per_face: int = 4,
     present: tuple[str, ...] | None = None,
+    seed: int = 0,
+    spots: CupSpots = CupSpots(),  # noqa: B008 - frozen, safe as a default
 ) -> tuple[GraspCandidate, ...]:
     """Suction grasps of ``part`` at its final pose in ``assembly``, best first.
 
     part: the part to grasp; assembly: all parts at their final poses.
-    contacts: the contact graph; only used to name touching parts in
-        explanations (the tool check itself is geometric, against every part).
-    cup_diameter_m: the suction cup's diameter; the disc must lie on the flat
-        face at least ``margin_m`` from its edges and holes.
-    spins: how many spins about the face normal per point, evenly spaced from
-        the face's longest edge.
-    seed: breaks ties between equally good points, repeatably.
-    tool_length_m: the tool's length from cup face to flange; a cylinder of
-        the cup's radius that long, along the outward normal, must stay
-        ``clearance_m`` away from the other parts and the floor.
-    points_per_face: at most this many points per face, each at least a cup
-        radius from the others.
+    check: the cup and tool: the disc must lie on the flat face at least
+        ``check.margin_m`` from its edges and holes, and a cylinder of the cup's
+        radius, as long as the tool, along the outward normal, must stay
+        ``check.clearance_m`` away from the other parts and the floor.
     present: only these other parts are obstacles (default: all of them). The
         tool must be free of the parts present while the arm holds the part.
+    seed: breaks ties between equally good points, repeatably.
+    spots: how many points per face and spins per point are tried.
 
-    Returns at most ``points_per_face * spins`` candidates per face; () when
-    the cup fits on no exposed face (``explain_no_grasp`` says why).
+    Returns at most ``spots.points_per_face * spots.spins`` candidates per face; ()
+    when the cup fits on no exposed face (``explain_no_grasp`` says why).
     """
-    if spins < 1:
-        raise ValueError(f"spins must be at least 1, got {spins}")
-    check = ToolCheck(cup_diameter_m, tool_length_m, margin_m, clearance_m)
-    reports = _face_reports(part, assembly, check, present, points_per_face, seed)
+    reports = _face_reports(part, assembly, check, present, spots.points_per_face, seed)
     out: list[GraspCandidate] = []
     for rep in reports:
         free = np.flatnonzero(rep.free)
         if not len(free):
             continue
         assert rep.layout is not None
-        out += (c for i in free.tolist() for c in _point_candidates(rep.layout, i, spins))
+        out += (c for i in free.tolist() for c in _point_candidates(rep.layout, i, spots.spins))
     out.sort(key=lambda c: -c.score)
     return tuple(out)
 
@@ -141,11 +146,10 @@ def _point_candidates(lay: FaceLayout, i: int, spins: int) -> tuple[GraspCandida
 def exposed_faces(
     part: Part,
     assembly: Assembly,
-    contacts: Touching | None = None,
     *,
     probe_diameter_m: float = 0.01,
-    tool_length_m: float = 0.12,
-    clearance_m: float = 0.003,
+    tool_length_m: float = VacuumTool().length_m,
+    clearance_m: float = TOOL_CLEARANCE_M,
     present: tuple[str, ...] | None = None,
 ) -> tuple[int, ...]:
     """Indices into ``part.planar_faces`` of the faces a tool can reach at the final pose.
@@ -163,40 +167,31 @@ def exposed_faces(
 def explain_no_grasp(
     part: Part,
     assembly: Assembly,
-    contacts: Touching | None = None,
+    check: ToolCheck = DEFAULT_CHECK,
     *,
-    cup_diameter_m: float = 0.05,
-    tool_length_m: float = 0.12,
-    margin_m: float = 0.003,
-    clearance_m: float = 0.003,
+    contacts: Touching | None = None,
     present: tuple[str, ...] | None = None,
 ) -> str:
-    """Why ``grasp_candidates`` (same options) finds nothing for ``part``; "" when it finds one."""
-    return explain_no_grasp_proof(
-        part, assembly, contacts, cup_diameter_m=cup_diameter_m, tool_length_m=tool_length_m,
-        margin_m=margin_m, clearance_m=clearance_m, present=present,
-    )[0]  # fmt: skip
+    """Why ``grasp_candidates`` (same options) finds nothing for ``part``; "" when it
+    finds one. contacts: the contact graph, to name the parts it touches."""
+    return explain_no_grasp_proof(part, assembly, check, contacts=contacts, present=present)[0]
 
 
 def explain_no_grasp_proof(
     part: Part,
     assembly: Assembly,
-    contacts: Touching | None = None,
+    check: ToolCheck = DEFAULT_CHECK,
     *,
-    cup_diameter_m: float = 0.05,
-    tool_length_m: float = 0.12,
-    margin_m: float = 0.003,
-    clearance_m: float = 0.003,
+    contacts: Touching | None = None,
     present: tuple[str, ...] | None = None,
 ) -> tuple[str, bool]:
     """``explain_no_grasp``'s reason, and whether it is a fact of the faces' shapes
     (no flat face, none wide enough for the cup) rather than of the places sampled
     on them (every sampled place covered)."""
     label = f"part {part.name!r}"
-    cup = f"{cup_diameter_m * 1e3:.0f} mm suction cup"
+    cup = f"{check.cup_diameter_m * 1e3:.0f} mm suction cup"
     if not part.planar_faces:
         return f"{label} has no flat face for the {cup}", True
-    check = ToolCheck(cup_diameter_m, tool_length_m, margin_m, clearance_m)
     reports = _face_reports(part, assembly, check, present, 1, 0)
     if any(r.free.any() for r in reports):
         return "", False
@@ -206,8 +201,8 @@ def explain_no_grasp_proof(
             exposed_faces(
                 part,
                 assembly,
-                tool_length_m=tool_length_m,
-                clearance_m=clearance_m,
+                tool_length_m=check.tool_length_m,
+                clearance_m=check.clearance_m,
                 present=present,
             )
         )
@@ -215,9 +210,10 @@ def explain_no_grasp_proof(
         best = max(pool, key=lambda r: part.planar_faces[r.index].area_m2)
         which = "exposed flat face" if best.index in exposed else "flat face"
         widest = widest_disc_m(face_region(part, best.index, 0.0))
+        disc_mm = (check.cup_diameter_m + 2 * check.margin_m) * 1e3
         return (
             f"{label}: largest {which} {_size_mm(part, best.index)} is too narrow for the "
-            f"{cup}, which needs a {cup_diameter_m * 1e3 + 2 * margin_m * 1e3:.0f} mm flat disc "
+            f"{cup}, which needs a {disc_mm:.0f} mm flat disc "
             f"free of edges and holes (the widest on it is {widest * 1e3:.0f} mm; a smaller "
             "cup, `--cup MM`, may fit)"
         ), True
@@ -231,7 +227,8 @@ def explain_no_grasp_proof(
     touch = f"; it touches {', '.join(repr(t) for t in touching)}" if touching else ""
     return (
         f"{label}: every flat face wide enough for the {cup} is covered at the final pose "
-        f"(tool {tool_length_m * 1e3:.0f} mm long, {clearance_m * 1e3:.0f} mm clearance): "
+        f"(tool {check.tool_length_m * 1e3:.0f} mm long, {check.clearance_m * 1e3:.0f} mm "
+        "clearance): "
         f"{faces}{touch}"
     ), False
 

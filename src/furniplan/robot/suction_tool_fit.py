@@ -17,6 +17,12 @@ from furniplan.geometry.part import Part
 from furniplan.robot.face_layouts import FaceLayout
 from furniplan.robot.face_regions import FaceRegion
 from furniplan.robot.part_memo import per_part
+from furniplan.robot.tool import VacuumTool
+
+# The cup's disc keeps this far from a face's edges and holes; the tool, this far from
+# the other parts and the floor.
+EDGE_MARGIN_M = 0.003
+TOOL_CLEARANCE_M = 0.003
 
 
 @dataclass(frozen=True)
@@ -25,8 +31,13 @@ class ToolCheck:
 
     cup_diameter_m: float
     tool_length_m: float
-    margin_m: float
-    clearance_m: float
+    margin_m: float = EDGE_MARGIN_M
+    clearance_m: float = TOOL_CLEARANCE_M
+
+    @staticmethod
+    def of(cup: VacuumTool) -> ToolCheck:
+        """The check of ``cup``, with the default margin and clearance."""
+        return ToolCheck(cup.cup_diameter_m, cup.length_m)
 
     @property
     def radius(self) -> float:

@@ -3,6 +3,8 @@ antipodal grasps for parallel jaws; and why a tool has none."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from furniplan import phase_clock
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
@@ -12,8 +14,24 @@ from furniplan.robot.antipodal import (
     antipodal_candidates,
     explain_no_antipodal_proof,
 )
-from furniplan.robot.grasps import GraspCandidate, explain_no_grasp_proof, grasp_candidates
+from furniplan.robot.grasps import (
+    CupSpots,
+    GraspCandidate,
+    explain_no_grasp_proof,
+    grasp_candidates,
+)
+from furniplan.robot.suction_tool_fit import ToolCheck
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
+
+
+@dataclass(frozen=True)
+class GraspOptions:
+    """How grasps are sampled: the seed that breaks ties, the cup's spots on each
+    face, the jaws' holding model."""
+
+    seed: int = 0
+    spots: CupSpots = CupSpots()  # noqa: RUF009 - frozen, safe as a default
+    friction: Friction = Friction()  # noqa: RUF009 - frozen, safe as a default
 
 
 @phase_clock.timed("grasps")
@@ -21,30 +39,17 @@ def tool_grasps(
     tool: Tool,
     part: Part,
     assembly: Assembly,
-    contacts: Touching | None = None,
-    *,
     present: tuple[str, ...] | None = None,
-    seed: int = 0,
-    points_per_face: int = 4,
-    spins: int = 4,
-    friction: Friction = Friction(),  # noqa: B008 - frozen, safe as a default
+    options: GraspOptions = GraspOptions(),  # noqa: B008 - frozen, safe as a default
 ) -> tuple[GraspCandidate, ...]:
-    """The grasps of ``part`` at its final pose that ``tool`` has, best first."""
+    """The grasps of ``part`` at its final pose that ``tool`` has, best first, with
+    the parts ``present`` (default: all the others) as obstacles."""
     if isinstance(tool, ParallelJawTool):
-        return antipodal_candidates(part, assembly, tool, present=present, friction=friction,
-                                    seed=seed)  # fmt: skip
+        return antipodal_candidates(part, assembly, tool, present=present,
+                                    friction=options.friction, seed=options.seed)  # fmt: skip
     assert isinstance(tool, VacuumTool)
-    return grasp_candidates(
-        part,
-        assembly,
-        contacts,
-        cup_diameter_m=tool.cup_diameter_m,
-        tool_length_m=tool.length_m,
-        seed=seed,
-        present=present,
-        points_per_face=points_per_face,
-        spins=spins,
-    )
+    return grasp_candidates(part, assembly, ToolCheck.of(tool), present=present,
+                            seed=options.seed, spots=options.spots)  # fmt: skip
 
 
 @phase_clock.timed("grasps")
@@ -65,12 +70,7 @@ def no_tool_grasp_proof(
                                           friction=friction)  # fmt: skip
     assert isinstance(tool, VacuumTool)
     return explain_no_grasp_proof(
-        part,
-        assembly,
-        contacts,
-        cup_diameter_m=tool.cup_diameter_m,
-        tool_length_m=tool.length_m,
-        present=present,
+        part, assembly, ToolCheck.of(tool), contacts=contacts, present=present
     )
 
 
