@@ -101,7 +101,7 @@ def test_page_draws_the_2f85_fingers_open_and_closed_on_the_rail(jaw_page):
     rec = plan.tools["B"]
     thickness, margin = float(rec["finger_thickness_m"]), float(rec["open_margin_m"])
     holding = next(g for g in plan.segments("B") if g.part == "rail")
-    gripped = min(e.time_s for e in plan.events if e.arm == "B" and e.kind == "suction_on")
+    gripped = min(e.time_s for e in plan.events if e.arm == "B" and e.kind == "grip")
     moments = {
         "approaching": (0.5 * gripped, rail.grasp.width_m + 2 * margin),
         "holding": (0.5 * (holding.start_s + holding.end_s), rail.grasp.width_m),

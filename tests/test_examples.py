@@ -100,12 +100,12 @@ def test_plan_replays_clean_in_mujoco(example):
 @pytest.mark.parametrize("example", ["box"], indirect=True)
 def test_the_box_needs_a_regrasp_and_it_is_checked(example):
     # The box's holding arm stands in a side panel's way and moves its grip to a
-    # placed part: a suction_on on a part that is already home. The checks above
+    # placed part: a grip on a part that is already home. The checks above
     # (checker, MuJoCo) replay that grip from where the cup meets the part.
     placed: set[str] = set()
     regrips = []
     for event in example.plan.events:
-        if event.kind == "suction_on" and event.part in placed:
+        if event.kind == "grip" and event.part in placed:
             regrips.append(event)
         if event.kind == "hold":
             placed.add(event.part)

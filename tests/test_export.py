@@ -81,7 +81,7 @@ def tool_events(data: dict, arm: str) -> list[tuple[float, str, str]]:
     return [
         (e["time_s"], e["kind"], e["part"])
         for e in data["events"]
-        if e["arm"] == arm and e["kind"] in ("suction_on", "suction_off")
+        if e["arm"] == arm and e["kind"] in ("grip", "ungrip")
     ]
 
 
@@ -97,7 +97,7 @@ def test_csv_reads_back_as_the_plan(exported: dict[str, Path], plan_data: dict, 
     assert len(changes) == len(evs) > 0
     for n, (time_s, kind, part) in zip(changes, evs, strict=True):
         assert abs(t[n] - time_s) <= 1 / RATE
-        assert on[n] == (kind == "suction_on")
+        assert on[n] == (kind == "grip")
         assert held[n] == (part if on[n] else "")
 
 
@@ -141,7 +141,7 @@ def test_urscript_has_the_plans_tool_and_handover_events(
     for arm, prog in progs.items():
         tools = [(name, label) for name, label in events(prog) if name.startswith("tool")]
         expected = [
-            ("tool_on" if kind == "suction_on" else "tool_off", part)
+            ("tool_on" if kind == "grip" else "tool_off", part)
             for _, kind, part in tool_events(plan_data, arm)
         ]
         assert tools == expected

@@ -15,6 +15,7 @@ import pytest
 import trimesh
 from fixtures_geometry import assembly_from_meshes
 from gripper_plans import frame_assembly, plan_with_tools
+from old_plans import as_written_by
 
 from furniplan.assembly.graspable import check_graspable
 from furniplan.check import check_two_arm_plan
@@ -132,7 +133,7 @@ def test_rail_too_narrow_for_the_cup_is_planned_with_the_2f85(frame, tmp_path) -
     report = validate_plan(plan, frame)
     assert report.ok, report
 
-    # plan.json 2.1 round trip, and the same plan read as a 1.0 file: suction on both arms.
+    # plan.json round trip, and the same plan read as a 1.0 file: suction on both arms.
     path = write_plan(plan, tmp_path / "plan.json", frame)
     back = read_plan(path)
     assert back.tools == plan.tools
@@ -142,12 +143,8 @@ def test_rail_too_narrow_for_the_cup_is_planned_with_the_2f85(frame, tmp_path) -
         d["format_version"] == PLAN_FORMAT_VERSION
         and d["workcell"]["tools"]["A"]["kind"] == "parallel"
     )
-    d["format_version"] = "1.0"
-    del d["workcell"]["tools"]
-    for st in d["steps"]:
-        del st["grasp"]["width_m"]
     old = tmp_path / "old.json"
-    old.write_text(json.dumps(d))
+    old.write_text(json.dumps(as_written_by("1.0", d)))
     one = read_plan(old)
     assert one.tools == {} and one.steps[0].grasp.width_m == 0.0
     assert plan_to_dict(one)["workcell"]["tools"]["B"]["name"] == "suction"

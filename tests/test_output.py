@@ -6,6 +6,7 @@ import copy
 import io
 import json
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.io.plan_json import plan_from_dict, plan_id, plan_to_dict, read_plan, write_plan
 from furniplan.io.plan_outputs import OUTPUT_NAMES, write_outputs
 from furniplan.io.plan_schema import plan_schema, validate_plan_json
+from furniplan.io.plan_versions import EVENTS_RENAMED
 from furniplan.output.figures import (
     exploded_figure,
     storyboard_figure,
@@ -30,8 +32,17 @@ from furniplan.output.summary import print_summary, summary_dict
 from furniplan.output.timeline import part_poses_at, step_spans
 from furniplan.output.workcell_view import arm_views
 from furniplan.pipeline import plan_path
-from furniplan.plan import EVENT_KINDS, SEGMENT_KINDS, Event, Plan, Segment, Step
+from furniplan.plan import (
+    EVENT_KINDS,
+    PLAN_FORMAT_VERSION,
+    SEGMENT_KINDS,
+    Event,
+    Plan,
+    Segment,
+    Step,
+)
 from furniplan.robot.grasp import Grasp
+from furniplan.robot.tool import ROBOTIQ_2F85, VacuumTool
 from furniplan.robot.workcell import HOME_Q, default_workcell
 from furniplan.sequence.plan import DisassemblyPlan
 
@@ -88,13 +99,13 @@ def hand_arm_plan(
         moves.append(("insert", solve(arm, inserting, q_start), name))
         for kind, qs, part in moves:
             if kind == "lift":
-                events.append(Event(t, arm, "suction_on", name))
+                events.append(Event(t, arm, "grip", name))
             times = t + dt * np.arange(len(qs))
             segs.append(Segment(arm, kind, times, qs, part))
             t = float(times[-1])
         if other in held:
             events.append(Event(t, other, "release", held[other]))
-            events.append(Event(t, other, "suction_off", held.pop(other)))
+            events.append(Event(t, other, "ungrip", held.pop(other)))
         events.append(Event(t, arm, "hold", name))
         held[arm] = name
         q_now[arm] = segs[-1].q[-1]
@@ -213,7 +224,16 @@ def test_read_plan_rejects_invalid_file(box_arms, tmp_path):
 def test_schema_kinds_match_the_code():
     defs = plan_schema()["$defs"]
     assert tuple(defs["segment"]["properties"]["kind"]["enum"]) == SEGMENT_KINDS
-    assert tuple(defs["event"]["properties"]["kind"]["enum"]) == EVENT_KINDS
+    # 3.0 files name the kinds of EVENT_KINDS; older ones their names before 3.0.
+    current = next(
+        rule["then"]
+        for rule in plan_schema()["allOf"]
+        if rule["if"]["properties"].get("format_version") == {"const": PLAN_FORMAT_VERSION}
+    )
+    kinds = current["properties"]["events"]["items"]["properties"]["kind"]["enum"]
+    assert tuple(kinds) == EVENT_KINDS
+    every = defs["event"]["properties"]["kind"]["enum"]
+    assert set(every) == set(EVENT_KINDS) | set(EVENTS_RENAMED)
 
 
 # -- replay data and page -------------------------------------------------------------
@@ -286,6 +306,28 @@ def test_replay_data_sizes(box_arms):
         ends = np.frombuffer(base64.b64decode(arm["ends"]), dtype="<f4")
         assert ends.size == n * len(arm["shapes"]) * 6
     assert {t["step"] for t in d["tcp"]} == {s.index for s in plan.steps}
+
+
+def test_the_page_says_what_each_tool_does(box_arms):
+    """The events' words come from the arm's tool: a cup's suction, jaws closing."""
+    plan, assembly = box_arms
+    words = {
+        (e["kind"], e["text"].split(" " + e["part"])[0])
+        for e in replay_data(plan, assembly, fps=2)["events"]
+    }
+    assert words == {
+        ("grip", "suction on"),
+        ("ungrip", "suction off"),
+        ("hold", "hold"),
+        ("release", "release"),
+    }
+    jaws = replace(plan, tools={"A": ROBOTIQ_2F85.to_dict(), "B": VacuumTool().to_dict()})
+    grip_a = next(e for e in plan.events if e.kind == "grip" and e.arm == "A")
+    grip_b = next(e for e in plan.events if e.kind == "grip" and e.arm == "B")
+    off_a = next(e for e in plan.events if e.kind == "ungrip" and e.arm == "A")
+    assert jaws.event_words(grip_a) == f"close jaws on {grip_a.part}"
+    assert jaws.event_words(off_a) == f"open jaws from {off_a.part}"
+    assert jaws.event_words(grip_b) == f"suction on {grip_b.part}"
 
 
 # -- figures ---------------------------------------------------------------------------

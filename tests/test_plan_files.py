@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 import pytest
+from old_plans import as_written_by
 from test_output import hand_arm_plan
 
 from furniplan.cli import ExitCode, main
@@ -72,6 +73,29 @@ def _unknown_part(d):
     d["events"][0]["part"] = "sofa"
 
 
+def _unknown_event_kind(d):
+    d["events"][0]["kind"] = "wiggle"
+
+
+def _old_event_kind(d):
+    d["events"][0]["kind"] = "suction_on"  # the name before 3.0
+
+
+def _new_event_kind_in_old_file(d):
+    old = as_written_by("2.3", d)
+    d.clear()
+    d.update(old)
+    d["events"][0]["kind"] = "grip"
+
+
+def _no_scale(d):
+    del d["scale"]
+
+
+def _wrong_scale(d):
+    d["scale"] = {"units_in_file": "mm", "m_per_unit": 0.01}
+
+
 CRAFTED = {
     "nan joint": (_nan_joint, "/steps/1/segments/0/q_rad/0/2", "not a finite number"),
     "inf pose": (_inf_pose, "/steps/0/T_world_staged/0/3", "not a finite number"),
@@ -83,6 +107,11 @@ CRAFTED = {
     "arm injection": (_arm_name_injection, "/workcell/T_world_base/", "an arm name is"),
     "not rigid": (_not_rigid, "/disassembly/paths/0/removal_poses/1", "must be a rotation"),
     "unknown part": (_unknown_part, "/events/0/part", "unknown part 'sofa'"),
+    "unknown event kind": (_unknown_event_kind, "/events/0/kind", "'wiggle' is not one of"),
+    "old event kind": (_old_event_kind, "/events/0/kind", "'suction_on' is not one of ['grip'"),
+    "new kind, old file": (_new_event_kind_in_old_file, "/events/0/kind", "'grip' is not one of"),
+    "no scale": (_no_scale, "format at /:", "'scale' is a required property"),
+    "wrong scale": (_wrong_scale, "/scale/m_per_unit", "a unit of 'mm' is 0.001 m"),
 }
 
 
@@ -115,8 +144,7 @@ def test_not_a_regular_file_is_never_read(tmp_path):
 
 
 def test_version_1_files_still_read(good, tmp_path):
-    old = {k: v for k, v in good.items() if k != "plan_id"}
-    old["format_version"] = "1.0"
+    old = as_written_by("1.0", good)
     (tmp_path / "plan.json").write_text(json.dumps(old))
     assert read_plan(tmp_path / "plan.json").steps
     two = dict(old, format_version="2.0")

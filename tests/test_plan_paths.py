@@ -17,6 +17,7 @@ from furniplan.cli import ExitCode
 from furniplan.io.plan_files import load_plan_and_assembly
 from furniplan.io.plan_json import plan_id, plan_to_dict, read_plan, write_plan
 from furniplan.io.plan_paths import with_usable_locations
+from furniplan.plan import PLAN_FORMAT_VERSION
 
 ROOT = Path(__file__).resolve().parents[1]
 BOX = ROOT / "examples" / "box"
@@ -38,7 +39,7 @@ def made(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 def test_the_paths_are_stored_relative_to_the_plan_file(made):
     raw = json.loads(made.read_text())
-    assert raw["format_version"] == "2.3"
+    assert raw["format_version"] == PLAN_FORMAT_VERSION
     assert raw["source"] == Path(os.path.relpath(BOX, made.parent)).as_posix()
     assert raw["source_abs"] == str(BOX)
     for part in raw["parts"]:

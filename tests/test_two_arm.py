@@ -200,7 +200,7 @@ def test_arms_alternate_and_hold(small_plan):
     for prev, step in zip(plan.steps[:-1], plan.steps[1:], strict=True):
         assert step.hold_arm == prev.arm
     kinds = {(e.arm, e.kind) for e in plan.events}
-    assert {("A", "hold"), ("B", "hold"), (arms[0], "suction_off")} <= kinds
+    assert {("A", "hold"), ("B", "hold"), (arms[0], "ungrip")} <= kinds
 
 
 def test_same_seed_gives_the_same_plan(small_plan):

@@ -43,6 +43,7 @@ def sequence_only_plan(assembly: Assembly, sequence: DisassemblyPlan) -> Plan:
         arm_model="",
         T_world_base={},
         disassembly=sequence,
+        blueprint_units=assembly.units,
     )
 
 

@@ -15,15 +15,24 @@ from numpy.typing import NDArray
 from furniplan.robot.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
 
-PLAN_FORMAT_VERSION = "2.3"
-READABLE_VERSIONS = ("1.0", "2.0", "2.1", "2.2", "2.3")
-"""Versions ``read_plan`` reads: 2.3 records each arm's model and the whole cell, and
+PLAN_FORMAT_VERSION = "3.0"
+READABLE_VERSIONS = ("1.0", "2.0", "2.1", "2.2", "2.3", "3.0")
+"""Versions ``read_plan`` reads: 3.0 names tool events ``grip``/``ungrip`` for every tool
+and records the blueprint's scale; 2.3 records each arm's model and the whole cell, and
 stores the blueprint's path relative to the plan file (``io.plan_paths``); 2.1 fixes
-the part frame to the body; 2.0 adds ``plan_id``; 1.x and 2.0 files still read
+the part frame to the body; 2.0 adds ``plan_id``; older files still read
 (``io.plan_versions``)."""
 
 SEGMENT_KINDS = ("transit", "approach", "lift", "carry", "insert", "hold", "release", "retract")
-EVENT_KINDS = ("suction_on", "suction_off", "hold", "release")
+EVENT_KINDS = ("grip", "ungrip", "hold", "release")
+"""``grip``: the arm's tool takes the part (a cup's vacuum on, jaws closing); ``ungrip``:
+it lets go; ``hold``/``release``: the arm starts/stops holding the assembly still."""
+
+# What each tool does at a grip or ungrip, in its own words (pages, exports).
+TOOL_WORDS = {
+    "suction": {"grip": "suction on", "ungrip": "suction off"},
+    "parallel": {"grip": "close jaws on", "ungrip": "open jaws from"},
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,7 +63,7 @@ class Segment:
 
 @dataclass(frozen=True)
 class Event:
-    """Something that happens at an instant: suction on/off, hold, release.
+    """Something that happens at an instant: one of EVENT_KINDS.
 
     width_m: on a "hold" by parallel jaws, the part's width between the pads
     (0 otherwise, and for a hold with the placing step's own grasp)."""
@@ -128,9 +137,11 @@ class Plan:
     tool_length_m, cup_diameter_m: the vacuum tool of arms without a ``tools`` entry.
     tools: arm → its tool as recorded in plan.json (``Tool.to_dict``).
     tool_choice: how those tools were picked, when the planner picked them.
+    blueprint_units: the unit the blueprint's files were read in ("mm", "cm", "m":
+        ``--units`` or its guess; 3.0), None when not recorded.
     disassembly: the sequence the plan follows (None without one).
     steps: the placements, in assembly order (empty for ``--no-arms``).
-    events: suction and hold events, in time order.
+    events: tool and hold events, in time order.
     stats: counters and times per phase.
     """
 
@@ -150,10 +161,20 @@ class Plan:
     tool_choice: ToolChoice | None = None
     arm_models: dict[str, str] = field(default_factory=dict)
     cell: dict[str, Any] | None = None
+    blueprint_units: str | None = None
 
     def model_of(self, arm: str) -> str:
         """The model of ``arm`` ("ur5", ...)."""
         return self.arm_models.get(arm, self.arm_model)
+
+    def tool_kind(self, arm: str) -> str:
+        """The kind of ``arm``'s tool, "suction" or "parallel" (a cup without a record)."""
+        return str(self.tools.get(arm, {}).get("kind", "suction"))
+
+    def event_words(self, event: Event) -> str:
+        """The event as the arm's tool does it: "suction on left", "close jaws on rail"."""
+        words = TOOL_WORDS.get(self.tool_kind(event.arm), {}).get(event.kind, event.kind)
+        return f"{words} {event.part}"
 
     @property
     def duration_s(self) -> float:

@@ -61,13 +61,13 @@ def release(
     state: ArmState,
     layout: Layout,
 ) -> ArmState:
-    """Vent the vacuum and retract: the arm lets go of the part it holds, in ``layout``
-    (the other arm where it stands, the parts)."""
+    """Ungrip (vent the cup, open the jaws) and retract: the arm lets go of the part it
+    holds, in ``layout`` (the other arm where it stands, the parts)."""
     assert state.holding is not None
     name = state.holding[0]
     events.append(Event(line.t, line.arm, "release", name))
     line.still("release", state.q, name, line.t + SUCTION_S)
-    events.append(Event(line.t, line.arm, "suction_off", name))
+    events.append(Event(line.t, line.arm, "ungrip", name))
     scene = motion.scene(line.arm, Layout(layout.q_other, layout.parts, (name,)), "retract")
     with motion.stats.timed("retract"):
         q = back_off(motion, line.arm, state.q, scene, RETRACT_M)
@@ -117,7 +117,7 @@ def regrasp_held(
         return state, False
     events.append(Event(line.t, line.arm, "release", name))
     line.still("release", state.q, name, line.t + SUCTION_S)
-    events.append(Event(line.t, line.arm, "suction_off", name))
+    events.append(Event(line.t, line.arm, "ungrip", name))
     line.line("retract", back, None, slow_m=(CONTACT_ZONE_M, 0.0))
     motion.stats.regrasps += 1
     return _grip(motion, (line, events), found, ask), True

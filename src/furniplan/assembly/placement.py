@@ -2,7 +2,7 @@
 part and brings it home along its finishing path while the other arm holds.
 
 Placing arm P: (release and retract, if it still holds a part) → transit
-(joint path) → approach (straight along the tool axis) → suction on → lift
+(joint path) → approach (straight along the tool axis) → grip → lift
 (straight up) → carry (joint path, part attached) → insert (the finishing
 path, by IK on one branch) → hold. The other arm O holds still meanwhile,
 then releases its part and retracts along its tool axis; an O holding nothing
@@ -365,7 +365,7 @@ def _bring_home(
     arm = line.arm
     line.path("transit", c.transit, None, scenes.transit.fine)
     line.line("approach", c.approach, None, slow_m=(0.0, CONTACT_ZONE_M))
-    events.append(Event(line.t, arm, "suction_on", part))
+    events.append(Event(line.t, arm, "grip", part))
     line.wait(SUCTION_S)
     line.line("lift", c.lift, part, slow_m=(CONTACT_ZONE_M, 0.0))
     line.path("carry", c.carry, part, scenes.carry.fine, extra)

@@ -35,6 +35,7 @@ def planned(
         tool_length_m=workcell.tool.length_m,
         cup_diameter_m=workcell.tool.cup_diameter_m,
         tools={a: workcell.tool_of(a).to_dict() for a in workcell.arm_names},
+        blueprint_units=problem.assembly.units,
     )
 
 

@@ -363,7 +363,7 @@ def hold_events(arm: str, t: float, name: str, width_m: float) -> tuple[list[Eve
     """Events of gripping placed part ``name`` at time t (``width_m`` between the jaws'
     pads; 0 for a cup), and the time it holds."""
     hold = Event(t + SUCTION_S, arm, "hold", name, width_m)
-    return [Event(t, arm, "suction_on", name), hold], t + SUCTION_S
+    return [Event(t, arm, "grip", name), hold], t + SUCTION_S
 
 
 def held_state(q: NDArray[np.float64], name: str, grasp: Grasp) -> ArmState:

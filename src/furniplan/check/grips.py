@@ -14,7 +14,7 @@ from furniplan.plan import Plan
 
 @dataclass(frozen=True)
 class Grip:
-    """One suction interval: ``arm`` holds ``part`` from t_on to t_off (inf: never off)."""
+    """One grip: ``arm`` holds ``part`` from t_on to t_off (inf: never let go)."""
 
     part: str
     arm: str
@@ -23,16 +23,16 @@ class Grip:
 
 
 def grips_of(plan: Plan) -> list[Grip] | str:
-    """Suction intervals from the events, in time order; a message when they are not
+    """Grips from the events, in time order; a message when they are not
     well formed (an arm gripping two parts, an off without an on)."""
     holding: dict[str, tuple[str, float]] = {}
     out: list[Grip] = []
     for e in sorted(plan.events, key=lambda e: e.time_s):
-        if e.kind == "suction_on":
+        if e.kind == "grip":
             if e.arm in holding:
                 return f"arm {e.arm} grips {e.part!r} at {e.time_s:.2f} s while holding another"
             holding[e.arm] = (e.part, e.time_s)
-        elif e.kind == "suction_off":
+        elif e.kind == "ungrip":
             held = holding.pop(e.arm, None)
             if held is None or held[0] != e.part:
                 return f"arm {e.arm} releases {e.part!r} at {e.time_s:.2f} s without holding it"

@@ -3,7 +3,8 @@
 ``check_bounds`` runs before the JSON Schema (so a crafted file cannot make the
 schema check slow or deep): nesting depth, list lengths and that every number
 is finite. ``check_meaning`` runs after it: arms named in the workcell, parts
-of the plan, poses that are rigid transforms, times that move forward. Each
+of the plan, poses that are rigid transforms, times that move forward, a scale
+that is its unit's. Each
 raises ``BlueprintError`` naming the JSON path (``/steps/0/segments/2/q_rad``).
 """
 
@@ -15,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from furniplan.blueprint.units import UNIT_SCALES_M
 from furniplan.errors import BlueprintError
 
 MAX_PLAN_BYTES = 256 * 2**20
@@ -133,3 +135,17 @@ def check_meaning(data: dict[str, Any]) -> None:
     for i, event in enumerate(data["events"]):
         known_arm(event["arm"], ("events", i, "arm"))
         known_part(event["part"], ("events", i, "part"))
+    _scale(data.get("scale"))
+
+
+def _scale(scale: dict[str, Any] | None) -> None:
+    """A recorded scale's metres per unit are those of its unit."""
+    if scale is None:
+        return
+    units, factor = scale["units_in_file"], scale["m_per_unit"]
+    if not math.isclose(factor, UNIT_SCALES_M[units], rel_tol=1e-12):
+        raise _fail(
+            ("scale", "m_per_unit"),
+            f"{factor:g} m per unit, but a unit of {units!r} is {UNIT_SCALES_M[units]:g} m; "
+            "re-run `furniplan plan` to remake the file",
+        )

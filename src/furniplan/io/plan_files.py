@@ -35,7 +35,7 @@ def load_plan_and_assembly(plan_path: Path, blueprint: Path | None = None) -> tu
         _check_part_sources(plan_path, data.get("parts") or [])
     assembly = load_assembly(
         source,
-        units=record.get("units_in_file") or "auto",
+        units=plan.blueprint_units or record.get("units_in_file") or "auto",
         up=record.get("up_in_file") or "z",
     )
     if sorted(assembly.names) != sorted(p for p in _planned_parts(plan)):

@@ -20,12 +20,13 @@ from typing import Any
 
 import numpy as np
 
+from furniplan.blueprint.units import UNIT_SCALES_M
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
 from furniplan.io.disassembly_json import as_array, disassembly_from_dict, disassembly_to_dict
 from furniplan.io.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
 from furniplan.io.plan_paths import LOCATION_KEYS, with_stored_locations, with_usable_locations
-from furniplan.io.plan_versions import in_body_frames
+from furniplan.io.plan_versions import in_current_form
 from furniplan.output.files import write_atomic
 from furniplan.plan import (
     PLAN_FORMAT_VERSION,
@@ -81,18 +82,6 @@ FRAMES = {
 
 def _grasp_dict(g: Grasp) -> dict[str, Any]:
     return {"T_part_tcp": g.T_part_tcp.tolist(), "face": g.face_index, "width_m": g.width_m}
-
-
-_UNRECORDED = "not recorded: plan files before format 2.2 did not say"
-
-
-def _held_then(d: dict[str, Any], step: dict[str, Any]) -> str | None:
-    """The part a step's holder holds, in older files that did not name it: the last
-    part its arm took hold of by the step's start."""
-    by_then = [e for e in d["events"] if e["time_s"] <= step["start_s"] + 1e-6]
-    gripped = [e["part"] for e in by_then
-               if e["arm"] == step["hold_arm"] and e["kind"] in ("hold", "suction_on")]  # fmt: skip
-    return gripped[-1] if gripped and step["hold_arm"] is not None else None
 
 
 def _grasp_from(d: dict[str, Any]) -> Grasp:
@@ -207,6 +196,7 @@ def plan_to_dict(
         ],
         "stats": dict(plan.stats),
         "tool_choice": _tool_choice_dict(plan.tool_choice),
+        "scale": _scale_dict(plan.blueprint_units),
     }
     if plan.disassembly is not None:
         out["assembly_order"] = list(plan.disassembly.assembly_order)
@@ -247,10 +237,15 @@ def plan_id(plan: Plan, assembly: Assembly | None = None) -> str:
     return str(plan_to_dict(plan, assembly)["plan_id"])
 
 
+def _scale_dict(units: str | None) -> dict[str, Any] | None:
+    """The blueprint's scale as 3.0 records it: its unit, and metres per unit."""
+    return None if units is None else {"units_in_file": units, "m_per_unit": UNIT_SCALES_M[units]}
+
+
 def plan_from_dict(d: dict[str, Any]) -> Plan:
-    """The plan of a 2.3 dict, or of a 2.2, 2.1, 2.0 or 1.x one (its part frames turned into the
-    body frames, ``plan_versions``; a 1.x plan's one suction tool on every arm)."""
-    d = in_body_frames(d)
+    """The plan of a 3.0 dict, or of an older one (in the current form first,
+    ``plan_versions``; a 1.x plan's one suction tool on every arm)."""
+    d = in_current_form(d)
     tool = d["workcell"].get("tool", {})
     tools = {a: dict(t) for a, t in d["workcell"].get("tools", {}).items()}
     return Plan(
@@ -275,8 +270,8 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
                 segments=tuple(_segment_from_dict(s) for s in st["segments"]),
                 start_s=float(st["start_s"]),
                 end_s=float(st["end_s"]),
-                held_part=st.get("held_part", _held_then(d, st)),
-                unheld=st.get("unheld", _UNRECORDED if st["hold_arm"] is None else ""),
+                held_part=st["held_part"],
+                unheld=st["unheld"],
                 fasten=st.get("fasten", ""),
                 staged_tip_deg=st.get("staged_tip_deg"),
             )
@@ -292,6 +287,7 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         cup_diameter_m=float(tool.get("cup_diameter_m", 0.03)),
         tools=tools,
         tool_choice=_tool_choice_from(d.get("tool_choice")),
+        blueprint_units=None if d["scale"] is None else d["scale"]["units_in_file"],
     )
 
 

@@ -1,4 +1,11 @@
-"""Plans of older format versions, in the current frames.
+"""Plans of older format versions, in the current form (``in_current_form``).
+
+Before 3.0 the tool events were ``suction_on`` and ``suction_off`` for every tool
+(parallel jaws closing were written ``suction_on``); they read as ``grip`` and
+``ungrip``. Files before 3.0 did not record the blueprint's scale at the top level:
+they read with the unit of their ``blueprint`` record, when they have one.
+Files before 2.2 did not name the part a step's holder grips, nor why a step goes
+unheld: they read with the last part the holder took by the step's start.
 
 Up to 2.0 a part's frame had the world's axes at the part's final pose: when a
 plan turned the assembly (``disassembly.T_world_assembly`` with rotation R),
@@ -18,6 +25,35 @@ import numpy as np
 
 WORLD_AXES_PART_FRAME = ("1.0", "2.0")
 """Format versions whose part frame has the world's axes at the final pose."""
+EVENTS_RENAMED = {"suction_on": "grip", "suction_off": "ungrip"}
+"""Tool event kinds before 3.0 → their 3.0 names."""
+UNRECORDED = "not recorded: plan files before format 2.2 did not say"
+
+
+def in_current_form(d: dict[str, Any]) -> dict[str, Any]:
+    """The plan dict ``d`` as a 3.0 file says it: part-frame values in the body frame
+    (``in_body_frames``), tool events ``grip``/``ungrip`` and the blueprint's ``scale``.
+    ``d`` itself for a 3.0 file; else a copy, ``d`` unchanged."""
+    if d.get("format_version") == "3.0":
+        return d
+    out = dict(in_body_frames(d))
+    out["events"] = [dict(e, kind=EVENTS_RENAMED.get(e["kind"], e["kind"])) for e in d["events"]]
+    units = (d.get("blueprint") or {}).get("units_in_file")
+    out["scale"] = None if units is None else {"units_in_file": units}
+    out["steps"] = [dict(step) for step in out["steps"]]
+    for step in out["steps"]:
+        step.setdefault("held_part", _held_then(out, step))
+        step.setdefault("unheld", UNRECORDED if step["hold_arm"] is None else "")
+    return out
+
+
+def _held_then(d: dict[str, Any], step: dict[str, Any]) -> str | None:
+    """The part a step's holder holds, in older files that did not name it: the last
+    part its arm took hold of by the step's start."""
+    by_then = [e for e in d["events"] if e["time_s"] <= step["start_s"] + 1e-6]
+    gripped = [e["part"] for e in by_then
+               if e["arm"] == step["hold_arm"] and e["kind"] in ("hold", "grip")]  # fmt: skip
+    return gripped[-1] if gripped and step["hold_arm"] is not None else None
 
 
 def in_body_frames(d: dict[str, Any]) -> dict[str, Any]:

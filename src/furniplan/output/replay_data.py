@@ -87,7 +87,14 @@ def replay_data(plan: Plan, assembly: Assembly, fps: float = FPS) -> dict[str, A
             for s in spans
         ],
         "events": [
-            {"t": e.time_s, "arm": e.arm, "kind": e.kind, "part": e.part} for e in plan.events
+            {
+                "t": e.time_s,
+                "arm": e.arm,
+                "kind": e.kind,
+                "part": e.part,
+                "text": plan.event_words(e),
+            }
+            for e in plan.events
         ],
     }
 

@@ -257,9 +257,6 @@ window.addEventListener("mousemove", (e) => {
 canvas.addEventListener("wheel", (e) => { e.preventDefault(); cam.dist *= Math.exp(e.deltaY * 0.001); cam.dist = Math.min(Math.max(cam.dist, 0.3), 30); redraw = true; }, { passive: false });
 
 // ---- one frame ---------------------------------------------------------------------
-const JAW_WORDS = { suction_on: "close jaws on", suction_off: "open jaws from" };
-const jawArm = {}; for (const m of D.arms) jawArm[m.name] = m.tool && m.tool.kind === "parallel";
-function eventText(e) { return ((jawArm[e.arm] && JAW_WORDS[e.kind]) || e.kind.replace("_", " ")) + " " + e.part; }
 function currentStep(t) { let k = -1; D.steps.forEach((s, i) => { if (s.start <= t + 1e-9) k = i; }); return k; }
 function render() {
   const w = canvas.clientWidth * devicePixelRatio | 0, h = canvas.clientHeight * devicePixelRatio | 0;
@@ -333,7 +330,7 @@ function render() {
 
   stepSlider.value = Math.max(k, 0); timeSlider.value = state.t;
   [...stepList.children].forEach((li, i) => { li.classList.toggle("cur", i === k); li.classList.toggle("done", i < k); });
-  let ev = ""; for (const e of D.events) if (e.t <= state.t + 1e-9) ev = "arm " + e.arm + ": " + eventText(e);
+  let ev = ""; for (const e of D.events) if (e.t <= state.t + 1e-9) ev = "arm " + e.arm + ": " + e.text;
   $("clock").textContent = state.t.toFixed(1) + " / " + DUR.toFixed(1) + " s";
   $("msg").textContent = (cur ? "step " + (k + 1) + " of " + D.steps.length + ": " + cur.part : (D.steps.length ? "before the first step" : "no steps")) + (ev ? "  ·  " + ev : "");
   state.frames++;

@@ -28,7 +28,7 @@ from furniplan.sim.mjcf import PartBody, build_scene
 
 # Points this close to the lowest carry the part (as ``assembly/resting.py``).
 _SUPPORT_TOL_M = 1.0e-3
-_PICKS = ("suction_on", "hold")
+_PICKS = ("grip", "hold")
 
 
 @dataclass(frozen=True)

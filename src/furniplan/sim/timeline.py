@@ -21,7 +21,7 @@ REST_Q = np.array([0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0])  # upright, clea
 
 @dataclass(frozen=True, eq=False)
 class Hold:
-    """One arm holding one part from ``start_s`` to ``end_s`` (suction on).
+    """One arm holding one part from ``start_s`` to ``end_s`` (its tool gripping).
 
     T_part_tcp: (4, 4) the grasp of the step that places the part (a later hold,
         a regrasp, grips it elsewhere: the replay finds where).

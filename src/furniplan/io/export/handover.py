@@ -85,7 +85,7 @@ def _instants(plan: Plan) -> list[_Instant]:
                 out.append(_Instant(seg.start_s, _START, arm, False, f"{arm} {seg.kind}"))
                 out.append(_Instant(seg.end_s, _END, arm, True, f"{arm} {seg.kind} done"))
     for i, e in enumerate(plan.events):
-        label = f"{e.arm} {e.kind} {e.part}"
+        label = f"{e.arm} {plan.event_words(e)}"
         out.append(_Instant(e.time_s, i, e.arm, False, label))
         out.append(_Instant(e.time_s, i, e.arm, True, label))
     return out

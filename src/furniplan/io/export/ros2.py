@@ -22,7 +22,7 @@ from furniplan.io.export.io_map import ArmIO
 from furniplan.io.export.sampler import TOOL_ON, UR_JOINTS
 from furniplan.io.export.source import PlanSource
 
-ROS2_FORMAT_VERSION = "1.0"
+ROS2_FORMAT_VERSION = "1.1"
 SET_IO_DIGITAL_OUT, TOOL_PIN_OFFSET = 1, 16  # ur_msgs/srv/SetIO: fun, first tool pin
 
 

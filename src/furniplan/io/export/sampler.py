@@ -35,7 +35,7 @@ UR_JOINTS = (
     "wrist_2_joint",
     "wrist_3_joint",
 )
-TOOL_ON = {"suction_on": True, "suction_off": False, "grip": True, "ungrip": False}
+TOOL_ON = {"grip": True, "ungrip": False}
 
 
 @dataclass(frozen=True, eq=False)
