@@ -24,6 +24,7 @@ from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan, writ
 from furniplan.plan import PLAN_FORMAT_VERSION
 from furniplan.plan_options import plan_config
 from furniplan.robot.antipodal import Friction, antipodal_candidates, explain_no_antipodal
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.grasps import explain_no_grasp
 from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140, VacuumTool
 from furniplan.robot.tool_specs import parse_tools
@@ -100,8 +101,12 @@ def test_antipodal_grasps_of_a_narrow_rail(frame) -> None:
 
 def test_friction_refuses_a_heavy_grip(frame) -> None:
     heavy = Friction(mu=0.5, density_kg_m3=2.0e5)  # 6.6 kg: over the payload
-    assert not antipodal_candidates(frame.part("rail"), frame, ROBOTIQ_2F85, friction=heavy)
-    why = explain_no_antipodal(frame.part("rail"), frame, ROBOTIQ_2F85, friction=heavy)
+    assert not antipodal_candidates(
+        frame.part("rail"), frame, ROBOTIQ_2F85, options=GraspOptions(friction=heavy)
+    )
+    why = explain_no_antipodal(
+        frame.part("rail"), frame, ROBOTIQ_2F85, options=GraspOptions(friction=heavy)
+    )
     assert "5 kg payload" in why
 
 

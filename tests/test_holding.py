@@ -26,6 +26,7 @@ from furniplan.deadline import Termination
 from furniplan.geometry.contacts import analyse_contacts
 from furniplan.io.plan_json import plan_from_dict, plan_to_dict
 from furniplan.plan import Plan
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.tool import VacuumTool
 from furniplan.sequence.planner import plan_disassembly
 from furniplan.sim.steady import stage_simulation
@@ -168,7 +169,9 @@ def test_a_pairs_work_counts_the_jaw_search_beside_the_validity_checks(tmp_path)
     assembly = load_assembly(write_stl_folder(tmp_path / "bars", PLATE_AND_BARS), units="m")
     stats = PlanStats()
     before = WORK.tested
-    assert antipodal_candidates(assembly.part("bar_a"), assembly, make_tool("2f85"), seed=7)
+    assert antipodal_candidates(
+        assembly.part("bar_a"), assembly, make_tool("2f85"), options=GraspOptions(seed=7)
+    )
     tried = WORK.tested - before
     assert tried > 0 and stats.work() == JAW_FRAME_CHECKS * tried
 

@@ -23,6 +23,7 @@ from test_jaw_sampling import assert_checked, lifted
 
 from furniplan.check import check_two_arm_plan
 from furniplan.robot.antipodal import Friction, antipodal_candidates, explain_no_antipodal
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.jaw_contact import pad_patches
 from furniplan.robot.jaw_friction import slant_grip_n
 from furniplan.robot.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
@@ -127,8 +128,12 @@ def test_a_taper_steeper_than_the_friction_cone_slips_out() -> None:
     assert slant_grip_n(ROBOTIQ_2F85, Friction(mu=0.03), np.array([1.9]))[0] == 0.0
     asm, part = lifted("taper", tube(taper_deg=1.9))
     slippery = Friction(mu=0.03, push_n=0.0)
-    assert not antipodal_candidates(part, asm, ROBOTIQ_2F85, present=(), friction=slippery)
-    why = explain_no_antipodal(part, asm, ROBOTIQ_2F85, present=(), friction=slippery)
+    assert not antipodal_candidates(
+        part, asm, ROBOTIQ_2F85, present=(), options=GraspOptions(friction=slippery)
+    )
+    why = explain_no_antipodal(
+        part, asm, ROBOTIQ_2F85, present=(), options=GraspOptions(friction=slippery)
+    )
     assert "friction left cannot hold its weight and the insertion push" in why
 
 

@@ -22,8 +22,9 @@ from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.payload import over_payload, part_mass_kg
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
 from furniplan.robot.grasp import Grasp
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.grasps import CupSpots
-from furniplan.robot.tool_grasps import GraspOptions, friction_of, no_tool_grasp_proof, tool_grasps
+from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 
 _GRASPS_PER_ARM = 4
 _POINTS_PER_FACE = 24

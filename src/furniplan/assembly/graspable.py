@@ -33,9 +33,10 @@ from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.grasps import GraspCandidate
 from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool, Tool, VacuumTool
-from furniplan.robot.tool_grasps import GraspOptions, friction_of, no_tool_grasp_proof, tool_grasps
+from furniplan.robot.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 from furniplan.robot.tool_specs import make_tool
 from furniplan.robot.workcell import Workcell, default_workcell
 

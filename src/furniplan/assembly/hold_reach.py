@@ -17,8 +17,9 @@ from furniplan.assembly.scene import Layout
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.tool import ParallelJawTool, Tool
-from furniplan.robot.tool_grasps import GraspOptions, friction_of, tool_grasps
+from furniplan.robot.tool_grasps import friction_of, tool_grasps
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
 

@@ -37,9 +37,10 @@ from furniplan.geometry.poses import segment_frame
 from furniplan.plan import Event
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.grasp import Grasp
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.grasps import CupSpots, GraspCandidate
 from furniplan.robot.mesh_poses import MeshPose
-from furniplan.robot.tool_grasps import GraspOptions, friction_of, tool_grasps
+from furniplan.robot.tool_grasps import friction_of, tool_grasps
 
 _LOG = logging.getLogger(__name__)
 # Cup points searched per face: in effect every point of its grid.

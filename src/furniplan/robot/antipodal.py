@@ -50,6 +50,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.id_memo import IdMemo
 from furniplan.geometry.part import Part
 from furniplan.robot.grasp import Grasp
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.grasps import GraspCandidate
 from furniplan.robot.jaw_clearance import Clearance
 from furniplan.robot.jaw_friction import Friction
@@ -72,23 +73,15 @@ def antipodal_candidates(
     tool: ParallelJawTool,
     *,
     present: tuple[str, ...] | None = None,
-    friction: Friction = Friction(),  # noqa: B008 - frozen, safe as a default
-    seed: int = 0,
-    samples: int = 600,
-    angles: int = 12,
-    normal_cos: float = 0.95,
-    max_pairs: int = 40,
-    clearance_m: float = 0.002,
+    options: GraspOptions = GraspOptions(),  # noqa: B008 - frozen, safe as a default
 ) -> tuple[GraspCandidate, ...]:
     """Antipodal grasps of ``part`` at its final pose in ``assembly``, best first.
 
     present: the other parts that are obstacles (default: all of them).
-    samples: surface points cast; angles: approach directions per pair;
-    max_pairs: pairs tried (best lever first, spread over the part).
+    options: the seed, the holding model (``friction``) and the sampling (``jaws``).
     Returns () when none works (``explain_no_antipodal`` says why).
     """
-    return _search(part, assembly, tool, present, friction, seed, samples, angles, normal_cos,
-                   max_pairs, clearance_m)[0]  # fmt: skip
+    return _search(part, assembly, tool, present, options)[0]
 
 
 def explain_no_antipodal(
@@ -97,13 +90,10 @@ def explain_no_antipodal(
     tool: ParallelJawTool,
     *,
     present: tuple[str, ...] | None = None,
-    friction: Friction = Friction(),  # noqa: B008
-    seed: int = 0,
+    options: GraspOptions = GraspOptions(),  # noqa: B008
 ) -> str:
     """Why ``antipodal_candidates`` (same options) finds nothing; "" when it finds one."""
-    return explain_no_antipodal_proof(
-        part, assembly, tool, present=present, friction=friction, seed=seed
-    )[0]
+    return explain_no_antipodal_proof(part, assembly, tool, present=present, options=options)[0]
 
 
 def explain_no_antipodal_proof(
@@ -112,22 +102,22 @@ def explain_no_antipodal_proof(
     tool: ParallelJawTool,
     *,
     present: tuple[str, ...] | None = None,
-    friction: Friction = Friction(),  # noqa: B008
-    seed: int = 0,
+    options: GraspOptions = GraspOptions(),  # noqa: B008
 ) -> tuple[str, bool]:
     """``explain_no_antipodal``'s reason, and whether it is proven: a fact of the
     part and the gripper (no two opposite faces on the whole mesh; every opposite
     pair found wider than the stroke; the part heavier than the payload or than
     friction holds at any grasp) rather than the end of a finite sample of grasps
     (every grasp tried collides, or turns in the pads)."""
-    found, rep = _search(part, assembly, tool, present, friction, seed, 600, 12, 0.95, 40, 0.002)
+    found, rep = _search(part, assembly, tool, present, options)
     if found:
         return "", False
+    sampling = options.jaws
     label, jaws = f"part {part.name!r}", f"the {tool.label}'s"
     if rep.pairs == 0 or not np.isfinite(rep.narrowest_m):
         text = f"{label} has no two opposite parallel faces for {jaws} pads"
-        if has_opposite_faces(part.mesh, 0.95):
-            return text + " among the 600 surface points sampled", False
+        if has_opposite_faces(part.mesh, sampling.normal_cos):
+            return text + f" among the {sampling.samples} surface points sampled", False
         return text, True
     if rep.fitting == 0:
         return (
@@ -172,19 +162,14 @@ def _search(
     assembly: Assembly,
     tool: ParallelJawTool,
     present: tuple[str, ...] | None,
-    friction: Friction,
-    seed: int,
-    samples: int,
-    angles: int,
-    normal_cos: float,
-    max_pairs: int,
-    clearance_m: float,
+    options: GraspOptions,
 ) -> tuple[tuple[GraspCandidate, ...], JawReport]:
-    key = (id(part.mesh), tool, friction, part.volume_m3, seed, samples, angles, normal_cos,
-           max_pairs)  # fmt: skip
+    j = options.jaws
+    key = (id(part.mesh), tool, options.friction, part.volume_m3, options.seed, j.samples,
+           j.angles, j.normal_cos, j.max_pairs)  # fmt: skip
     known = _INTRINSIC.get(key)
     if known is None or known.mesh is not part.mesh:
-        known = intrinsic_grasps(part, tool, friction, seed, samples, angles, normal_cos, max_pairs)
+        known = intrinsic_grasps(part, tool, options)
         if len(_INTRINSIC) >= _INTRINSIC_MAX:
             _INTRINSIC.pop(next(iter(_INTRINSIC)))
         _INTRINSIC[key] = known
@@ -196,11 +181,12 @@ def _search(
     held = (known, *(p.mesh for p in others))
     obstacles = tuple((p.name, id(p.mesh), p.T_world_part.tobytes()) for p in others)
     where = (key, id(known), part.T_world_part.tobytes(), assembly.volume_centroid().tobytes(),
-             clearance_m, obstacles)  # fmt: skip
+             j.clearance_m, obstacles)  # fmt: skip
     placed = _PLACED.get(where, held)
     if placed is not None:
         return placed[0], _copy(placed[1])
-    found, rep = _place(part, assembly, tool, present, clearance_m, key, known)
+    checker = Clearance(part, assembly, present, j.clearance_m)
+    found, rep = _place(part, assembly, tool, checker, key, known)
     _PLACED.put(where, held, (found, _copy(rep)))
     return found, rep
 
@@ -209,19 +195,17 @@ def _place(
     part: Part,
     assembly: Assembly,
     tool: ParallelJawTool,
-    present: tuple[str, ...] | None,
-    clearance_m: float,
+    checker: Clearance,
     key: tuple[object, ...],
     known: Intrinsic,
 ) -> tuple[tuple[GraspCandidate, ...], JawReport]:
     """The intrinsic frames of ``known`` placed where ``part`` is, against the parts
-    ``present`` and the floor (further rounds of frames while every one is blocked),
-    best first."""
+    ``checker`` keeps the fingers clear of and the floor (further rounds of frames
+    while every one is blocked), best first."""
     mesh = part.mesh
     size = max(float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))), 1e-9)
     away = part.centroid - assembly.volume_centroid()
     away /= max(float(np.linalg.norm(away)), 1e-12)
-    checker = Clearance(part, assembly, present, clearance_m)
     out: list[GraspCandidate] = []
     blocked: set[str] = set()
     frames = list(known.frames)

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from furniplan import deadline
 from furniplan.geometry.part import Part
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.jaw_clearance import SelfClearance
 from furniplan.robot.jaw_contact import (
     PadPatches,
@@ -30,9 +31,9 @@ from furniplan.robot.jaw_contact import (
     pad_patches,
     torsion_lever,
 )
-from furniplan.robot.jaw_friction import Friction, holds, slant_grip_n, torque_limit, weight_n
+from furniplan.robot.jaw_friction import holds, slant_grip_n, torque_limit, weight_n
 from furniplan.robot.jaw_pads import PAD_POINTS
-from furniplan.robot.jaw_pairs import antipodal_pairs, frames_about, spread
+from furniplan.robot.jaw_pairs import Pairs, antipodal_pairs, frames_about, spread
 from furniplan.robot.jaw_rays import first_hits
 from furniplan.robot.jaw_slides import edge_shift, tip_shift
 from furniplan.robot.tool import ParallelJawTool
@@ -93,19 +94,11 @@ class Intrinsic:
     resume: Callable[[], Intrinsic | None] | None = None
 
 
-def intrinsic_grasps(
-    part: Part,
-    tool: ParallelJawTool,
-    friction: Friction,
-    seed: int,
-    samples: int,
-    angles: int,
-    normal_cos: float,
-    max_pairs: int,
-) -> Intrinsic:
+def intrinsic_grasps(part: Part, tool: ParallelJawTool, options: GraspOptions) -> Intrinsic:
     """The frames that hold ``part`` alone (see ``Intrinsic``), after the first rounds."""
     rep = JawReport()
-    p, q, width = antipodal_pairs(part.mesh, samples, seed, normal_cos)
+    sampling = options.jaws
+    p, q, width = antipodal_pairs(part.mesh, sampling.samples, options.seed, sampling.normal_cos)
     rep.pairs = len(width)
     # Thinner than a grip can be is no width to grip (a sliver, coincident faces).
     thick = width >= MIN_WIDTH_M
@@ -115,7 +108,7 @@ def intrinsic_grasps(
     rep.fitting = len(width)
     if not len(width):
         return Intrinsic(part.mesh, rep, ())
-    search = _PairRounds(part, tool, friction, angles, max_pairs, rep, p, q, width)
+    search = _PairRounds(part, tool, options, rep, (p, q, width))
     # Pairs in rounds, each spread over the families of pairs not tried yet, until
     # grasps on enough pairs work: a part whose many slanted faces (a funnel, a
     # bent sheet) make many small families is tried beyond their first pairs. Later
@@ -161,16 +154,15 @@ class _PairRounds:
         self,
         part: Part,
         tool: ParallelJawTool,
-        friction: Friction,
-        angles: int,
-        max_pairs: int,
+        options: GraspOptions,
         rep: JawReport,
-        p: NDArray[np.float64],
-        q: NDArray[np.float64],
-        width: NDArray[np.float64],
+        pairs: Pairs,
     ) -> None:
+        p, q, width = pairs
+        friction = options.friction
         self.part, self.mesh, self.tool, self.friction = part, part.mesh, tool, friction
-        self.angles, self.max_pairs, self.rep = angles, max_pairs, rep
+        self.angles, self.max_pairs = options.jaws.angles, options.jaws.max_pairs
+        self.rep = rep
         self.width = width
         self.axis = grasp_axes(self.mesh, p, q, width)
         self.centre = 0.5 * (p + q)

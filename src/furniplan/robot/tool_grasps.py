@@ -3,8 +3,6 @@ antipodal grasps for parallel jaws; and why a tool has none."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from furniplan import phase_clock
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
@@ -14,24 +12,14 @@ from furniplan.robot.antipodal import (
     antipodal_candidates,
     explain_no_antipodal_proof,
 )
+from furniplan.robot.grasp_options import GraspOptions
 from furniplan.robot.grasps import (
-    CupSpots,
     GraspCandidate,
     explain_no_grasp_proof,
     grasp_candidates,
 )
 from furniplan.robot.suction_tool_fit import ToolCheck
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
-
-
-@dataclass(frozen=True)
-class GraspOptions:
-    """How grasps are sampled: the seed that breaks ties, the cup's spots on each
-    face, the jaws' holding model."""
-
-    seed: int = 0
-    spots: CupSpots = CupSpots()  # noqa: RUF009 - frozen, safe as a default
-    friction: Friction = Friction()  # noqa: RUF009 - frozen, safe as a default
 
 
 @phase_clock.timed("grasps")
@@ -45,8 +33,7 @@ def tool_grasps(
     """The grasps of ``part`` at its final pose that ``tool`` has, best first, with
     the parts ``present`` (default: all the others) as obstacles."""
     if isinstance(tool, ParallelJawTool):
-        return antipodal_candidates(part, assembly, tool, present=present,
-                                    friction=options.friction, seed=options.seed)  # fmt: skip
+        return antipodal_candidates(part, assembly, tool, present=present, options=options)
     assert isinstance(tool, VacuumTool)
     return grasp_candidates(part, assembly, ToolCheck.of(tool), present=present,
                             seed=options.seed, spots=options.spots)  # fmt: skip
@@ -66,8 +53,9 @@ def no_tool_grasp_proof(
     whether that is proven (a fact of the part's shape, weight and the tool) or only
     the end of the finite sample of grasps tried."""
     if isinstance(tool, ParallelJawTool):
-        return explain_no_antipodal_proof(part, assembly, tool, present=present,
-                                          friction=friction)  # fmt: skip
+        return explain_no_antipodal_proof(
+            part, assembly, tool, present=present, options=GraspOptions(friction=friction)
+        )
     assert isinstance(tool, VacuumTool)
     return explain_no_grasp_proof(
         part, assembly, ToolCheck.of(tool), contacts=contacts, present=present
