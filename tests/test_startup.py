@@ -8,6 +8,7 @@ modules it loaded (``sys.modules`` at its end).
 from __future__ import annotations
 
 import json
+import lzma
 import os
 import subprocess
 import sys
@@ -24,18 +25,29 @@ try:
     code = main(sys.argv[1:])
 except SystemExit as e:
     code = e.code
-sys.stdout.write("\\nMODULES " + json.dumps(sorted({m.split(".")[0] for m in sys.modules})))
+sys.stdout.write("\\nMODULES " + json.dumps(sorted(sys.modules)))
 sys.exit(code)
 """
+SHIPPED_PLAN = REPO / "tests" / "data" / "box_on_its_side_plan_2.0.json.xz"
+# The planner's packages, and the statics and simulators only ``--physics`` uses
+# (``sequence.plan`` is the plan's record of its sequence: a reader needs it).
+PLANNER = ("furniplan.assembly", "furniplan.sequence.planner", "furniplan.statics",
+           "furniplan.sim.physics", "furniplan.sim.steady", "furniplan.sim.staged_check",
+           "furniplan.sim.push_check")  # fmt: skip
 HEAVY = {"mujoco", "numba", "llvmlite", "matplotlib", "ompl", "coacd", "toppra"}
 
 
-def loaded(*args: str) -> set[str]:
-    """The top-level packages ``furniplan ARGS`` loaded, in a fresh interpreter."""
+def modules(*args: str) -> set[str]:
+    """The modules ``furniplan ARGS`` loaded, in a fresh interpreter."""
     r = subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True,
                        timeout=300, cwd=REPO, check=False)  # fmt: skip
     assert r.returncode == 0, r.stderr
     return set(json.loads(r.stdout.rsplit("\nMODULES ", 1)[1]))
+
+
+def loaded(*args: str) -> set[str]:
+    """The top-level packages ``furniplan ARGS`` loaded, in a fresh interpreter."""
+    return {m.split(".")[0] for m in modules(*args)}
 
 
 def test_help_loads_no_heavy_library() -> None:
@@ -53,6 +65,19 @@ def test_a_sequence_plan_loads_neither_mujoco_nor_the_arm_kernels() -> None:
     mods = loaded("plan", str(EXAMPLES / "box"), "--units", "mm", "--no-arms")
     assert "ompl" in mods
     assert not mods & {"mujoco", "numba", "matplotlib", "coacd"}, sorted(mods & HEAVY)
+
+
+def test_validate_loads_neither_the_planner_nor_its_kernels(tmp_path: Path) -> None:
+    """A replay needs MuJoCo and the meshes; the planner's packages, its numba kernels,
+    OMPL, TOPP-RA, CoACD and the ``--physics`` simulators are not loaded for it."""
+    plan = tmp_path / "plan.json"
+    plan.write_bytes(lzma.decompress(SHIPPED_PLAN.read_bytes()))
+    mods = modules("validate", str(plan), "--blueprint", str(EXAMPLES / "box"))
+    packages = {m.split(".")[0] for m in mods}
+    assert {"mujoco", "trimesh"} <= packages
+    assert not packages & {"numba", "llvmlite", "ompl", "toppra", "coacd"}, sorted(packages)
+    planner = {m for m in mods if any(m == p or m.startswith(p + ".") for p in PLANNER)}
+    assert not planner, sorted(planner)
 
 
 @pytest.mark.slow

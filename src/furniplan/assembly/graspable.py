@@ -20,8 +20,9 @@ exit 3 (the grasps tried are a sample).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -99,6 +100,7 @@ class PickVerdict:
     proven: bool = False
 
 
+@phase_clock.timed("grasps")
 def pick_verdict(part: Part, tool: Tool, config: PlanConfig) -> PickVerdict:
     """Whether ``tool`` picks ``part`` up, the part alone, far above the floor."""
     friction = friction_of(config)
@@ -115,6 +117,48 @@ def pick_verdict(part: Part, tool: Tool, config: PlanConfig) -> PickVerdict:
     return PickVerdict(False, why, sure)
 
 
+@runtime_checkable
+class WorkedOut(Protocol):
+    """A mapping whose values are worked out on first use, and that tells which are."""
+
+    def known(self, key: Any) -> Any:
+        """The value of ``key`` if worked out, else None (without working it out)."""
+
+
+class PickVerdicts(Mapping[tuple[str, str], PickVerdict]):
+    """(part, tool spec) → ``pick_verdict``, each worked out on first use and kept: the
+    jaw search takes seconds a part, and the ranking of the pairs of tools
+    (``tool_choice``) often needs none of it for a tool it then does not choose."""
+
+    def __init__(self, assembly: Assembly, tools: Sequence[Tool], config: PlanConfig) -> None:
+        self._parts = {p.name: p for p in assembly.parts}
+        self._tools = {t.spec: t for t in tools}
+        self._config = config
+        self._known: dict[tuple[str, str], PickVerdict] = {}
+
+    def __getitem__(self, key: tuple[str, str]) -> PickVerdict:
+        verdict = self._known.get(key)
+        if verdict is None:
+            part, spec = key
+            verdict = pick_verdict(self._parts[part], self._tools[spec], self._config)
+            self._known[key] = verdict
+        return verdict
+
+    def __iter__(self) -> Iterator[tuple[str, str]]:
+        return ((p, t) for p in self._parts for t in self._tools)
+
+    def __len__(self) -> int:
+        return len(self._parts) * len(self._tools)
+
+    def known(self, key: tuple[str, str]) -> PickVerdict | None:
+        """The verdict if it has been worked out, else None (without working it out)."""
+        return self._known.get(key)
+
+    def largest_first(self) -> tuple[str, ...]:
+        """The parts by volume, largest first."""
+        return tuple(sorted(self._parts, key=lambda n: -self._parts[n].volume_m3))
+
+
 @dataclass(frozen=True)
 class Coverage:
     """Which of ``tools`` picks up each part of an assembly: (part, tool spec) →
@@ -127,21 +171,35 @@ class Coverage:
     def picks(self, part: str, tool: Tool) -> bool:
         return self.verdicts[(part, tool.spec)].ok
 
+    def known(self, part: str, tool: Tool) -> bool | None:
+        """``picks`` if known without more search, else None."""
+        verdicts = self.verdicts
+        if isinstance(verdicts, WorkedOut):
+            verdict = verdicts.known((part, tool.spec))
+            return None if verdict is None else verdict.ok
+        return verdicts[(part, tool.spec)].ok
+
+    def search_order(self) -> tuple[str, ...]:
+        """The order in which to work out unknown verdicts: largest parts first, as a
+        big panel is where jaws most often have no grasp (the order costs time only)."""
+        verdicts = self.verdicts
+        return verdicts.largest_first() if isinstance(verdicts, PickVerdicts) else self.parts
+
 
 def coverage(assembly: Assembly, tools: Sequence[Tool], config: PlanConfig) -> Coverage:
-    """The table of which of ``tools`` picks up each part of ``assembly``."""
-    verdicts = {(p.name, t.spec): pick_verdict(p, t, config) for p in assembly.parts for t in tools}
-    return Coverage(assembly.names, tuple(tools), verdicts)
+    """The table of which of ``tools`` picks up each part of ``assembly``, each verdict
+    worked out when first asked for."""
+    return Coverage(assembly.names, tuple(tools), PickVerdicts(assembly, tools, config))
 
 
 def ungraspable(cover: Coverage) -> tuple[str, str, bool]:
     """(part, reason, proven): the first part that no tool of ``cover`` picks up even
     alone, why, and whether every tool's reason is proven; ("", "", False) when every
-    part has one."""
+    part has one. Each part's tools are asked in turn, up to the first that picks it."""
     for part in cover.parts:
-        verdicts = [cover.verdicts[(part, t.spec)] for t in cover.tools]
-        if any(v.ok for v in verdicts):
+        if any(cover.picks(part, t) for t in cover.tools):
             continue
+        verdicts = [cover.verdicts[(part, t.spec)] for t in cover.tools]
         return (
             part,
             (
@@ -193,7 +251,8 @@ def check_graspable(
     """Raise ``NoPlanPossible`` when some part provably has no grasp by any tool (those
     of ``workcell``, else the offer of ``config`` and ``cell``, the cell planned in),
     and ``BudgetExhausted`` when none of the grasps sampled works (see module); else the
-    table of which tool picks up each part."""
+    table of which tool picks up each part (``coverage``: each part's tools are asked
+    here up to the first that picks it; the rest when the ranking of pairs needs them)."""
     if workcell is None or (config.tools is None and cell is not None):
         tools = tool_offer(config, cell)
     else:

@@ -7,7 +7,8 @@ checks every hold it takes."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.graspable import workcell_for
@@ -38,14 +39,68 @@ def hold_reach(
     home with the rest of the assembly placed (``assembly`` and ``contacts`` in the
     frame of ``sequence``), in ``workcell`` (default: the paper's)."""
     out: dict[tuple[str, str, str], bool] = {}
-    base = workcell_for(config) if workcell is None else workcell
     for tool in tools:
-        cell = base.with_tools({a: tool for a in base.arm_names})
-        motion = ArmMotion(Problem.build(assembly, contacts, sequence, cell, config))
-        for part in assembly.names:
-            for arm in cell.arm_names:
-                out[(tool.spec, arm, part)] = _holds(motion, tool, arm, part)
+        out.update(tool_holds(HoldScene(assembly, contacts, sequence, config, workcell), tool))
     return out
+
+
+@dataclass(frozen=True)
+class HoldScene:
+    """Where the holds are worked out: ``assembly`` and ``contacts`` in the frame of
+    ``sequence``, in ``workcell`` (None: the paper's)."""
+
+    assembly: Assembly
+    contacts: ContactGraph
+    sequence: DisassemblyPlan
+    config: PlanConfig
+    workcell: Workcell | None = None
+
+
+def tool_holds(scene: HoldScene, tool: Tool) -> dict[tuple[str, str, str], bool]:
+    """``hold_reach`` for one tool, on every arm."""
+    base = workcell_for(scene.config) if scene.workcell is None else scene.workcell
+    cell = base.with_tools({a: tool for a in base.arm_names})
+    motion = ArmMotion(
+        Problem.build(scene.assembly, scene.contacts, scene.sequence, cell, scene.config)
+    )
+    return {
+        (tool.spec, arm, part): _holds(motion, tool, arm, part)
+        for part in scene.assembly.names
+        for arm in cell.arm_names
+    }
+
+
+class LazyHolds(Mapping[tuple[str, str, str], bool]):
+    """``hold_reach`` worked out a tool at a time, when first asked of that tool: the
+    ranking of pairs of tools needs the holds of a tool only while a pair with it could
+    still rank first."""
+
+    def __init__(self, scene: Callable[[], HoldScene], tools: Sequence[Tool], arms: Sequence[str]):
+        self._scene = scene
+        self._tools = {t.spec: t for t in tools}
+        self._arms = tuple(arms)
+        self._parts: tuple[str, ...] | None = None
+        self._known: dict[tuple[str, str, str], bool] = {}
+        self._done: set[str] = set()
+
+    def __getitem__(self, key: tuple[str, str, str]) -> bool:
+        spec = key[0]
+        if spec not in self._done:
+            tool = self._tools[spec]  # KeyError for a tool not on offer
+            self._known.update(tool_holds(self._scene(), tool))
+            self._done.add(spec)
+        return self._known[key]
+
+    def __iter__(self) -> Iterator[tuple[str, str, str]]:
+        parts = self._scene().assembly.names
+        return ((s, a, p) for s in self._tools for p in parts for a in self._arms)
+
+    def __len__(self) -> int:
+        return len(self._tools) * len(self._arms) * len(self._scene().assembly.names)
+
+    def known(self, key: tuple[str, str, str]) -> bool | None:
+        """The hold if its tool's have been worked out, else None (without working out)."""
+        return self._known.get(key)
 
 
 def _holds(motion: ArmMotion, tool: Tool, arm: str, part: str) -> bool:

@@ -22,16 +22,18 @@ import logging
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
+from functools import cache, partial
 from itertools import product
+from typing import overload
 
-from furniplan.assembly.graspable import Coverage, arm_offer
-from furniplan.assembly.hold_reach import hold_reach
+from furniplan.assembly.graspable import Coverage, WorkedOut, arm_offer
+from furniplan.assembly.hold_reach import HoldScene, LazyHolds
 from furniplan.assembly.orchestrator import ArmRequest
 from furniplan.assembly.outcome import Failure, Status, failure_of
 from furniplan.deadline import Termination
 from furniplan.geometry.contacts import analyse_contacts
 from furniplan.plan import Plan, ToolChoice
-from furniplan.robot.tool import Tool
+from furniplan.robot.tool import Tool, VacuumTool
 from furniplan.sequence.plan import DisassemblyPlan
 
 _LOG = logging.getLogger(__name__)
@@ -67,19 +69,107 @@ def ranked_pairs(
     """Every pair of the covered tools on ``arms``, best first (see module); ``holds``:
     (tool spec, arm, part) → whether the arm holds the part home (``hold_reach``);
     ``offers``: arm → the specs it may carry (default: every tool of ``cover``)."""
-    pairs = []
-    parts = cover.parts
-    for k, combo in enumerate(product(cover.tools, repeat=len(arms))):
-        if offers is not None and any(
-            t.spec not in offers.get(a, (t.spec,)) for a, t in zip(arms, combo, strict=True)
-        ):
-            continue
+    return list(RankedPairs(cover, arms, holds, offers))
+
+
+class RankedPairs(Sequence[ToolPair]):
+    """``ranked_pairs`` worked out as far as it is read: the pick verdicts and holds a
+    pair's rank needs are asked for (and searched, ``PickVerdicts``, ``LazyHolds``) only
+    while that pair could still come next. A pair comes next when its rank, all known,
+    is ahead of every other's best, that rank with each unknown verdict and hold
+    counted as a pick and a hold; so the order is that of the whole table."""
+
+    def __init__(
+        self,
+        cover: Coverage,
+        arms: Sequence[str],
+        holds: Mapping[tuple[str, str, str], bool],
+        offers: Mapping[str, Sequence[str]] | None = None,
+    ) -> None:
+        self._cover, self._arms, self._holds = cover, tuple(arms), holds
+        combos = enumerate(product(cover.tools, repeat=len(arms)))
+        self._left = [(k, c) for k, c in combos if _offered(c, self._arms, offers)]
+        self._count = len(self._left)
+        self._ranked: list[ToolPair] = []
+
+    def __len__(self) -> int:
+        return self._count
+
+    @overload
+    def __getitem__(self, i: int) -> ToolPair: ...
+    @overload
+    def __getitem__(self, i: slice) -> list[ToolPair]: ...
+    def __getitem__(self, i: int | slice) -> ToolPair | list[ToolPair]:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(self._count))]
+        if i < 0:
+            i += self._count
+        if not 0 <= i < self._count:
+            raise IndexError(i)
+        while len(self._ranked) <= i:
+            self._ranked.append(self._next())
+        return self._ranked[i]
+
+    def _next(self) -> ToolPair:
+        while True:
+            k, combo = min(self._left, key=lambda kc: self._rank(*kc))
+            ask = self._unknown(combo)
+            if ask is None:
+                self._left.remove((k, combo))
+                return self._pair(combo)
+            ask()
+
+    def _rank(self, k: int, combo: tuple[Tool, ...]) -> tuple[int, int, int, int]:
+        """The pair's rank, unknown verdicts and holds counted at their best."""
+        rows = [[self._cover.known(p, t) for t in combo] for p in self._cover.parts]
+        uncovered = sum(all(v is False for v in row) for row in rows)
+        either = sum(all(v is not False for v in row) for row in rows)
+        held = sum(_known_hold(self._holds, (t.spec, a, p)) is not False
+                   for a, t in zip(self._arms, combo, strict=True)
+                   for p in self._cover.parts)  # fmt: skip
+        return (uncovered, -either, -held, k)
+
+    def _unknown(self, combo: tuple[Tool, ...]) -> Callable[[], object] | None:
+        """What to ask next to know the pair's rank (the pick verdicts of the cups,
+        cheap, before those of other tools; then holds), or None when it is known."""
+        cover = self._cover
+        tools = sorted(combo, key=lambda t: not isinstance(t, VacuumTool))
+        for tool in tools:
+            for part in cover.search_order():
+                if cover.known(part, tool) is None:
+                    return partial(cover.picks, part, tool)
+        for arm, tool in zip(self._arms, combo, strict=True):
+            for part in cover.parts:
+                if _known_hold(self._holds, (tool.spec, arm, part)) is None:
+                    return partial(self._holds.__getitem__, (tool.spec, arm, part))
+        return None
+
+    def _pair(self, combo: tuple[Tool, ...]) -> ToolPair:
+        cover, arms, parts = self._cover, self._arms, self._cover.parts
         uncovered = tuple(p for p in parts if not any(cover.picks(p, t) for t in combo))
-        held = sum(holds[(t.spec, a, p)] for a, t in zip(arms, combo, strict=True) for p in parts)
+        held = sum(self._holds[(t.spec, a, p)] for a, t in zip(arms, combo, strict=True)
+                   for p in parts)  # fmt: skip
         either = sum(all(cover.picks(p, t) for t in combo) for p in parts)
-        pair = ToolPair(dict(zip(arms, combo, strict=True)), uncovered, held, either)
-        pairs.append(((len(uncovered), -either, -held, k), pair))
-    return [pair for _, pair in sorted(pairs, key=lambda r: r[0])]
+        return ToolPair(dict(zip(arms, combo, strict=True)), uncovered, held, either)
+
+
+def _offered(
+    combo: tuple[Tool, ...], arms: tuple[str, ...], offers: Mapping[str, Sequence[str]] | None
+) -> bool:
+    return offers is None or all(
+        t.spec in offers.get(a, (t.spec,)) for a, t in zip(arms, combo, strict=True)
+    )
+
+
+Hold = tuple[str, str, str]  # (tool spec, arm, part)
+
+
+def _known_hold(holds: Mapping[Hold, bool], key: Hold) -> bool | None:
+    """The hold if known without working it out (``LazyHolds``), else None."""
+    if isinstance(holds, WorkedOut):
+        known: bool | None = holds.known(key)
+        return known
+    return holds[key]
 
 
 PlanPair = Callable[[Mapping[str, Tool], Termination], Plan | Failure]
@@ -201,22 +291,17 @@ def plan_with_tools(
         cell = request.workcell.with_tools(tools)
         return level(replace(request, workcell=cell), sequence, budget)
 
-    holds = _holds_in(request, sequence, cover.tools)
     cell = request.workcell
+    holds = LazyHolds(cache(partial(_hold_scene, request, sequence)), cover.tools, cell.arm_names)
     offers = {a: [t.spec for t in arm_offer(config, cell, a)] for a in cell.arm_names}
-    pairs = ranked_pairs(cover, cell.arm_names, holds, offers)
-    _LOG.debug("pairs ranked: %s", "; ".join(
-        f"{p.specs} (uncovered {len(p.uncovered)}, either {p.either}, holds {p.holds})"
-        for p in pairs))  # fmt: skip
+    pairs = RankedPairs(cover, cell.arm_names, holds, offers)
     return plan_tool_pairs(pairs, cover, plan_pair, termination)
 
 
-def _holds_in(
-    request: ArmRequest, sequence: DisassemblyPlan, tools: Sequence[Tool]
-) -> Mapping[tuple[str, str, str], bool]:
-    """``hold_reach`` in ``sequence``'s resting pose."""
+def _hold_scene(request: ArmRequest, sequence: DisassemblyPlan) -> HoldScene:
+    """Where ``hold_reach`` works: in ``sequence``'s resting pose."""
     turned = request.assembly.transformed(sequence.T_world_assembly)
     contacts = request.contacts
     if contacts is None or turned is not request.assembly:
         contacts = analyse_contacts(turned, request.config.tolerances)
-    return hold_reach(turned, contacts, sequence, tools, request.config, request.workcell)
+    return HoldScene(turned, contacts, sequence, request.config, request.workcell)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-CAPSULE, CYLINDER, BOX = 0, 1, 2
+from furniplan.motion.shape_kinds import BOX, CAPSULE, CYLINDER  # noqa: F401 - kinds and kernels together
 
 
 @njit(cache=True)

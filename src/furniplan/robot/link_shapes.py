@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from furniplan.geometry.poses import segment_frame
-from furniplan.motion import primitives as P
+from furniplan.motion import shape_kinds as P
 from furniplan.robot.arm import ArmModel
 from furniplan.robot.tool import Tool
 

@@ -10,16 +10,19 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from furniplan.errors import ConfigError
 from furniplan.robot.arm import ArmModel, arm_model
-from furniplan.robot.arm_collision import ArmCollisionModel
-from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
 from furniplan.robot.tool_specs import tool_mass_kg
+
+if TYPE_CHECKING:  # loaded where used: reading a cell file needs no kinematics kernels
+    from furniplan.robot.arm_collision import ArmCollisionModel
+    from furniplan.robot.kinematics import ArmKinematics
 
 DEFAULT_BASES: Mapping[str, tuple[float, float, float]] = {
     "A": (0.5, 0.0, 0.25),
@@ -162,6 +165,8 @@ class Workcell:
 
     def kinematics(self, name: str) -> ArmKinematics:
         """Kinematics of arm ``name`` with the TCP of its tool."""
+        from furniplan.robot.kinematics import ArmKinematics
+
         return ArmKinematics(
             self.model_of(name), self.mount(name).T_world_base, self.tool_of(name).T_flange_tcp
         )
@@ -171,6 +176,8 @@ class Workcell:
     ) -> ArmCollisionModel:
         """A fresh collision model of arm ``name`` (with its pedestal), with its tool
         or ``tool`` (the same tool at another opening)."""
+        from furniplan.robot.arm_collision import ArmCollisionModel
+
         return ArmCollisionModel(
             self.kinematics(name),
             self.tool_of(name) if tool is None else tool,

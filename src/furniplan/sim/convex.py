@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import coacd
 import manifold3d
 import numpy as np
 import trimesh
@@ -179,6 +178,8 @@ def approximate_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
     path = cache_dir() / "coacd" / f"{_coacd_key(mesh)}.npz"
     found = _read_pieces(path)
     if found is None:
+        import coacd  # only here: most parts are cut exactly, or their pieces are cached
+
         coacd.set_log_level("error")
         found = coacd.run_coacd(coacd.Mesh(mesh.vertices, mesh.faces),
                                 threshold=APPROX_CONCAVITY, max_convex_hull=APPROX_MAX_PIECES,

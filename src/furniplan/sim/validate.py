@@ -3,23 +3,19 @@
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from functools import partial
 
 import trimesh
 
 from furniplan import deadline
-from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
-from furniplan.sim.arms import plan_geometry
+from furniplan.sim.arms import URGeometry, plan_geometry
 from furniplan.sim.confirm import confirm
 from furniplan.sim.convex import approximate_pieces, convex_pieces
-from furniplan.sim.physics import check_stability
-from furniplan.sim.replay import replay, touching_parts
+from furniplan.sim.replay import ReplayResult, replay, touching_parts
 from furniplan.sim.report import Collision, Drift, ValidationReport
-from furniplan.sim.staged_check import staged_falls
-from furniplan.sim.steady import unsteady_steps
-from furniplan.sim.timeline import Timeline
 
 
 def _in_plan_frame(assembly: Assembly, plan: Plan) -> tuple[Assembly, str]:
@@ -97,21 +93,9 @@ def validate_plan(
     if physics:
         deadline.check("the replay; not yet the stability check")
         t1 = time.perf_counter()
-        pairs = touching_parts(plan.T_world_base, geometry, assembly, pieces, tolerance_m)
-        unstable = check_stability(
-            result.step_states,
-            plan.T_world_base,
-            geometry,
-            pieces,
-            pairs,
-            fastened=fastened,
-            fastened_from=_fastened_from(plan),
-            window_s=window_s,
-            jaw_width=Timeline(plan).jaw_width,
-        )
-        unsteady = tuple(unsteady_steps(plan, assembly, PlanConfig()))
-        meshes = {p.name: p.mesh for p in assembly.parts}
-        falls = tuple(map(str, staged_falls(plan, geometry, meshes, pieces)))
+        settings = PhysicsSettings(tolerance_m, window_s, fastened)
+        unstable, unsteady, falls = _physics_checks(plan, assembly, geometry, pieces, result,
+                                                    settings)  # fmt: skip
         physics_time = time.perf_counter() - t1
     ok = not (
         checked.collisions
@@ -136,6 +120,50 @@ def validate_plan(
         samples=result.samples,
         errors=result.problems,
     )
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    """``validate_plan``'s options for ``--physics`` (see there)."""
+
+    tolerance_m: float
+    window_s: float
+    fastened: bool
+
+
+def _physics_checks(
+    plan: Plan,
+    assembly: Assembly,
+    geometry: URGeometry,
+    pieces: dict[str, tuple[trimesh.Trimesh, ...]],
+    result: ReplayResult,
+    settings: PhysicsSettings,
+) -> tuple[tuple[Drift, ...], tuple[str, ...], tuple[str, ...]]:
+    """``--physics``: the partial assemblies that do not stand, the steps left to statics
+    that move under their push, the staged parts that fall (see ``validate_plan``).
+    Its simulators load only here: a replay alone needs none of them."""
+    from furniplan.config import PlanConfig
+    from furniplan.sim.physics import check_stability
+    from furniplan.sim.staged_check import staged_falls
+    from furniplan.sim.steady import unsteady_steps
+    from furniplan.sim.timeline import Timeline
+
+    pairs = touching_parts(plan.T_world_base, geometry, assembly, pieces, settings.tolerance_m)
+    unstable = check_stability(
+        result.step_states,
+        plan.T_world_base,
+        geometry,
+        pieces,
+        pairs,
+        fastened=settings.fastened,
+        fastened_from=_fastened_from(plan),
+        window_s=settings.window_s,
+        jaw_width=Timeline(plan).jaw_width,
+    )
+    unsteady = tuple(unsteady_steps(plan, assembly, PlanConfig()))
+    meshes = {p.name: p.mesh for p in assembly.parts}
+    falls = tuple(map(str, staged_falls(plan, geometry, meshes, pieces)))
+    return unstable, unsteady, falls
 
 
 def _fastened_from(plan: Plan) -> int | None:
