@@ -170,3 +170,56 @@ def test_part_sources_must_be_mesh_files(good, tmp_path, capsys, source, says):
     err = capsys.readouterr().err
     assert "/parts/2/source" in err and says in err
     assert not (tmp_path / "out").exists()
+
+
+def _row_of_text(d):
+    _seg(d)["q_rad"][2][4] = "0.1"
+
+
+def _bool_joint(d):
+    _seg(d)["q_rad"][0][0] = True
+
+
+def _long_row(d):
+    _seg(d)["q_rad"][3] = [0.0] * 7
+
+
+def _row_not_a_list(d):
+    _seg(d)["q_rad"][1] = {"q": 0.0}
+
+
+def _bool_time(d):
+    _seg(d)["times_s"][0] = False
+
+
+def _time_of_null(d):
+    _seg(d)["times_s"][-1] = None
+
+
+def _intact(d):
+    _seg(d)["q_rad"][0][0] = 0  # an int is a JSON number too
+
+
+@pytest.mark.parametrize(
+    "craft",
+    [_row_of_text, _bool_joint, _long_row, _short_row, _row_not_a_list, _bool_time,
+     _time_of_null, _intact],
+)  # fmt: skip
+def test_the_quick_test_of_long_arrays_finds_what_the_schema_finds(good, craft):
+    """The long arrays of numbers are tested whole first (``plan_schema._items``): the
+    error reported is the schema's own, and a valid file passes as it did."""
+    import jsonschema
+
+    from furniplan.io.plan_schema import plan_schema, validate_plan_json
+
+    data = copy.deepcopy(good)
+    craft(data)
+    plain = jsonschema.validators.validator_for(plan_schema())(plan_schema())
+    expected = jsonschema.exceptions.best_match(plain.iter_errors(data))
+    if expected is None:
+        validate_plan_json(data)
+        return
+    with pytest.raises(BlueprintError) as e:
+        validate_plan_json(data)
+    where = "/" + "/".join(str(p) for p in expected.absolute_path)
+    assert f"at {where}: {expected.message}" in str(e.value)

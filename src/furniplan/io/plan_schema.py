@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
-from functools import cache
+import math
+from collections.abc import Callable, Iterator
+from functools import cache, partial
 from importlib.resources import files
 from typing import Any
 
@@ -25,7 +27,48 @@ def _validator() -> jsonschema.protocols.Validator:
     schema = plan_schema()
     cls = jsonschema.validators.validator_for(schema)
     cls.check_schema(schema)
-    return cls(schema)  # type: ignore[no-any-return]
+    fast = jsonschema.validators.extend(cls, {"items": partial(_items, cls.VALIDATORS["items"])})
+    return fast(schema)  # type: ignore[no-any-return]
+
+
+Check = Callable[[Any], bool]
+
+
+def _items(
+    items_of: Callable[..., Iterator[Any]],
+    validator: Any,
+    items: Any,
+    instance: Any,
+    schema: dict[str, Any],
+) -> Iterator[Any]:
+    """The schema's ``items`` (``items_of``), the long arrays of numbers (joint rows, times) first
+    tested whole by a plain predicate: when it passes, the schema finds no error in
+    them either; when it fails, the schema's own check names the first."""
+    quick = _quick_check(items) if "prefixItems" not in schema else None
+    if quick is not None and type(instance) is list and all(map(quick, instance)):
+        return
+    yield from items_of(validator, items, instance, schema)
+
+
+def _quick_check(schema: Any) -> Check | None:
+    """A predicate true exactly where ``schema`` finds no error, for a number or an
+    array of them (nested, with bounds on its length); None for any other schema.
+    JSON numbers are ints and floats (a bool is not a number)."""
+    if schema == {"type": "number"}:
+        return _is_number
+    if not isinstance(schema, dict) or schema.get("type") != "array" or "items" not in schema:
+        return None
+    if not set(schema) <= {"type", "items", "minItems", "maxItems"}:
+        return None
+    inner = _quick_check(schema["items"])
+    if inner is None:
+        return None
+    least, most = schema.get("minItems", 0), schema.get("maxItems", math.inf)
+    return lambda x: type(x) is list and least <= len(x) <= most and all(map(inner, x))
+
+
+def _is_number(x: Any) -> bool:
+    return type(x) is float or type(x) is int
 
 
 def _where(path: Any) -> str:
