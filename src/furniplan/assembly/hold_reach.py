@@ -58,38 +58,46 @@ class HoldScene:
 
 def tool_holds(scene: HoldScene, tool: Tool) -> dict[tuple[str, str, str], bool]:
     """``hold_reach`` for one tool, on every arm."""
-    base = workcell_for(scene.config) if scene.workcell is None else scene.workcell
-    cell = base.with_tools({a: tool for a in base.arm_names})
-    motion = ArmMotion(
-        Problem.build(scene.assembly, scene.contacts, scene.sequence, cell, scene.config)
-    )
+    motion = _hold_motion(scene, tool)
     return {
         (tool.spec, arm, part): _holds(motion, tool, arm, part)
         for part in scene.assembly.names
-        for arm in cell.arm_names
+        for arm in motion.problem.workcell.arm_names
     }
 
 
+def _hold_motion(scene: HoldScene, tool: Tool) -> ArmMotion:
+    """The motion service of ``scene`` with ``tool`` on every arm."""
+    base = workcell_for(scene.config) if scene.workcell is None else scene.workcell
+    cell = base.with_tools({a: tool for a in base.arm_names})
+    return ArmMotion(
+        Problem.build(scene.assembly, scene.contacts, scene.sequence, cell, scene.config)
+    )
+
+
 class LazyHolds(Mapping[tuple[str, str, str], bool]):
-    """``hold_reach`` worked out a tool at a time, when first asked of that tool: the
-    ranking of pairs of tools needs the holds of a tool only while a pair with it could
-    still rank first."""
+    """``hold_reach`` worked out a hold at a time, when first asked for: the ranking of
+    pairs of tools needs a hold only while a pair with it could still rank first."""
 
     def __init__(self, scene: Callable[[], HoldScene], tools: Sequence[Tool], arms: Sequence[str]):
         self._scene = scene
         self._tools = {t.spec: t for t in tools}
         self._arms = tuple(arms)
-        self._parts: tuple[str, ...] | None = None
+        self._motions: dict[str, ArmMotion] = {}
         self._known: dict[tuple[str, str, str], bool] = {}
-        self._done: set[str] = set()
 
     def __getitem__(self, key: tuple[str, str, str]) -> bool:
-        spec = key[0]
-        if spec not in self._done:
+        held = self._known.get(key)
+        if held is None:
+            spec, arm, part = key
             tool = self._tools[spec]  # KeyError for a tool not on offer
-            self._known.update(tool_holds(self._scene(), tool))
-            self._done.add(spec)
-        return self._known[key]
+            motion = self._motions.get(spec)
+            if motion is None:
+                motion = self._motions[spec] = _hold_motion(self._scene(), tool)
+            if arm not in self._arms or part not in motion.problem.assembly.names:
+                raise KeyError(key)
+            held = self._known[key] = _holds(motion, tool, arm, part)
+        return held
 
     def __iter__(self) -> Iterator[tuple[str, str, str]]:
         parts = self._scene().assembly.names
@@ -99,7 +107,7 @@ class LazyHolds(Mapping[tuple[str, str, str], bool]):
         return len(self._tools) * len(self._arms) * len(self._scene().assembly.names)
 
     def known(self, key: tuple[str, str, str]) -> bool | None:
-        """The hold if its tool's have been worked out, else None (without working out)."""
+        """The hold if worked out, else None (without working it out)."""
         return self._known.get(key)
 
 

@@ -45,7 +45,7 @@ def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
     """
     # Here, not above: checking the folder at the start loads neither matplotlib
     # nor the page's arm models (and through them MuJoCo).
-    from furniplan.output.bounded import within_deadline
+    from furniplan.output.bounded import Bounded
     from furniplan.output.draw3d import png_bytes
     from furniplan.output.figures import exploded_figure, storyboard_figure
     from furniplan.output.html import replay_html
@@ -61,18 +61,13 @@ def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
             lambda: png_bytes(storyboard_figure(plan, assembly), dpi=90, metadata=meta),
         ),
     )
-    files: dict[str, bytes] = {}
-    skipped: list[str] = []
-    for name, make in makers:
-        if name not in FIGURES:
-            files[name] = make()
-            continue
-        # A render cannot be interrupted: it runs where the deadline can stop it.
-        data = within_deadline(make)
-        if data is None:
-            skipped.append(name)
-        else:
-            files[name] = data
+    # A render cannot be interrupted: each runs where the deadline can stop it, all
+    # begun at once (a core each), while this process writes the rest.
+    started = {name: Bounded(make) for name, make in makers if name in FIGURES}
+    made: dict[str, bytes | None] = {n: make() for n, make in makers if n not in FIGURES}
+    made |= {name: bounded.result() for name, bounded in started.items()}
+    files = {name: data for name, data in made.items() if data is not None}
+    skipped = [name for name, _ in makers if made[name] is None]
     write_set(Path(out_dir), files, pid, OUTPUT_NAMES)
     out = Path(out_dir)
     return Written(tuple(out / n for n in OUTPUT_NAMES if n in files), tuple(skipped), pid)

@@ -6,6 +6,7 @@ import multiprocessing as mp
 import os
 import sys
 from collections.abc import Callable
+from typing import Any
 
 from furniplan import deadline
 
@@ -17,33 +18,47 @@ def within_deadline(make: Callable[[], bytes]) -> bytes | None:
     shares this process's memory, so nothing is pickled but the result) that is
     killed at the deadline.
     """
-    current = deadline.current()
-    if current is None:
-        return make()
-    if current.passed():
-        return None
-    if sys.platform == "win32":  # no fork: run here and accept the overrun
-        return make()
-    recv, send = mp.get_context("fork").Pipe(duplex=False)
-    child = mp.get_context("fork").Process(target=_child, args=(make, send), daemon=True)
-    child.start()
-    send.close()
-    try:
-        while not recv.poll(deadline.wait_s(current.left_s())):
-            if current.passed():
-                return None
+    return Bounded(make).result()
+
+
+class Bounded:
+    """``make()`` begun as ``within_deadline`` runs it, its ``result`` taken later: with a
+    deadline, the child works while this process goes on (several figures at once)."""
+
+    def __init__(self, make: Callable[[], bytes]) -> None:
+        self._make = make
+        self._current = deadline.current()
+        self._child: Any = None
+        if self._current is None or self._current.passed() or sys.platform == "win32":
+            return  # no deadline, or no fork: ``result`` runs it here (or skips it)
+        ctx = mp.get_context("fork")
+        self._recv, send = ctx.Pipe(duplex=False)
+        self._child = ctx.Process(target=_child, args=(make, send), daemon=True)
+        self._child.start()
+        send.close()
+
+    def result(self) -> bytes | None:
+        """``make()``'s bytes, or None when the deadline passed first."""
+        current = self._current
+        if self._child is None:
+            return None if current is not None and current.passed() else self._make()
+        assert current is not None
         try:
-            ok, value = recv.recv()
-        except EOFError:  # the child died without an answer
-            return None
-        if not ok:
-            raise RuntimeError(f"drawing a figure failed: {value}")
-        return value  # type: ignore[no-any-return]
-    finally:
-        if child.is_alive():
-            child.kill()
-        child.join()
-        recv.close()
+            while not self._recv.poll(deadline.wait_s(current.left_s())):
+                if current.passed():
+                    return None
+            try:
+                ok, value = self._recv.recv()
+            except EOFError:  # the child died without an answer
+                return None
+            if not ok:
+                raise RuntimeError(f"drawing a figure failed: {value}")
+            return value  # type: ignore[no-any-return]
+        finally:
+            if self._child.is_alive():
+                self._child.kill()
+            self._child.join()
+            self._recv.close()
 
 
 def _child(make: Callable[[], bytes], send) -> None:  # type: ignore[no-untyped-def]
