@@ -1,14 +1,15 @@
 """``--tool auto``: the tool each arm carries, picked from the tools on offer.
 
 One table says which tool picks each part up from the floor (its grasps of the
-part alone, with a way for the part to wait on the floor), computed once per part
-and tool. The pairs of tools (one per arm) are ranked by how well they cover the
-parts and the holds: first those that pick up every part, then those where more parts
-can be placed by either arm (so the arms can alternate, each holding while the other
-places: where one arm must place every part, the other must make room for each), then
-those whose arms can hold more parts home in the finished assembly, where a holder has
-least room (``hold_reach.py``), then the offer's order. A pair that leaves a part to no
-tool is refused at once. The others are planned in turn, in rounds of growing budgets
+part alone, with a way for the part to wait on the floor), each entry worked out
+once, when the ranking first needs it (``RankedPairs``). The pairs of tools (one
+per arm) are ranked by how well they cover the parts and the holds: first those
+that pick up every part, then those where more parts can be placed by either arm
+(so the arms can alternate, each holding while the other places: where one arm
+must place every part, the other must make room for each), then those whose arms
+can hold more parts home in the finished assembly, where a holder has least room
+(``hold_reach.py``), then the offer's order. A pair that leaves a part to no tool
+is refused at once. The others are planned in turn, in rounds of growing budgets
 of work counted in validity checks and jaw grasp frames (``PAIR_BUDGETS``,
 ``PlanStats.work``; each resting pose gets the round's budget afresh), so the same
 input gives the same choice on a loaded machine;
