@@ -42,7 +42,7 @@ def test_pieces_are_read_back_the_same_and_only_for_the_same_mesh(
     assert not list((tmp_path / "coacd").glob(".*.part")), "no temporary file left behind"
 
     with monkeypatch.context() as m:
-        m.setattr(convex.coacd, "run_coacd", _no_coacd)
+        m.setattr("coacd.run_coacd", _no_coacd)  # imported where it runs
         assert _same(approximate_pieces(ring.copy()), first)  # by content, not identity
         moved = ring.copy()
         moved.vertices[0] += 1e-4  # another mesh: its own pieces
@@ -54,7 +54,7 @@ def test_pieces_are_read_back_the_same_and_only_for_the_same_mesh(
     stored.write_bytes(b"not a zip")
     assert _same(approximate_pieces(ring), first)
     with monkeypatch.context() as m:
-        m.setattr(convex.coacd, "run_coacd", _no_coacd)
+        m.setattr("coacd.run_coacd", _no_coacd)  # imported where it runs
         assert _same(approximate_pieces(ring), first)
 
 
