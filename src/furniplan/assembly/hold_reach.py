@@ -7,7 +7,8 @@ checks every hold it takes."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.graspable import workcell_for
@@ -39,14 +40,76 @@ def hold_reach(
     home with the rest of the assembly placed (``assembly`` and ``contacts`` in the
     frame of ``sequence``), in ``workcell`` (default: the paper's)."""
     out: dict[tuple[str, str, str], bool] = {}
-    base = workcell_for(config) if workcell is None else workcell
     for tool in tools:
-        cell = base.with_tools({a: tool for a in base.arm_names})
-        motion = ArmMotion(Problem.build(assembly, contacts, sequence, cell, config))
-        for part in assembly.names:
-            for arm in cell.arm_names:
-                out[(tool.spec, arm, part)] = _holds(motion, tool, arm, part)
+        out.update(tool_holds(HoldScene(assembly, contacts, sequence, config, workcell), tool))
     return out
+
+
+@dataclass(frozen=True)
+class HoldScene:
+    """Where the holds are worked out: ``assembly`` and ``contacts`` in the frame of
+    ``sequence``, in ``workcell`` (None: the paper's)."""
+
+    assembly: Assembly
+    contacts: ContactGraph
+    sequence: DisassemblyPlan
+    config: PlanConfig
+    workcell: Workcell | None = None
+
+
+def tool_holds(scene: HoldScene, tool: Tool) -> dict[tuple[str, str, str], bool]:
+    """``hold_reach`` for one tool, on every arm."""
+    motion = _hold_motion(scene, tool)
+    return {
+        (tool.spec, arm, part): _holds(motion, tool, arm, part)
+        for part in scene.assembly.names
+        for arm in motion.problem.workcell.arm_names
+    }
+
+
+def _hold_motion(scene: HoldScene, tool: Tool) -> ArmMotion:
+    """The motion service of ``scene`` with ``tool`` on every arm."""
+    base = workcell_for(scene.config) if scene.workcell is None else scene.workcell
+    cell = base.with_tools({a: tool for a in base.arm_names})
+    return ArmMotion(
+        Problem.build(scene.assembly, scene.contacts, scene.sequence, cell, scene.config)
+    )
+
+
+class LazyHolds(Mapping[tuple[str, str, str], bool]):
+    """``hold_reach`` worked out a hold at a time, when first asked for: the ranking of
+    pairs of tools needs a hold only while a pair with it could still rank first."""
+
+    def __init__(self, scene: Callable[[], HoldScene], tools: Sequence[Tool], arms: Sequence[str]):
+        self._scene = scene
+        self._tools = {t.spec: t for t in tools}
+        self._arms = tuple(arms)
+        self._motions: dict[str, ArmMotion] = {}
+        self._known: dict[tuple[str, str, str], bool] = {}
+
+    def __getitem__(self, key: tuple[str, str, str]) -> bool:
+        held = self._known.get(key)
+        if held is None:
+            spec, arm, part = key
+            tool = self._tools[spec]  # KeyError for a tool not on offer
+            motion = self._motions.get(spec)
+            if motion is None:
+                motion = self._motions[spec] = _hold_motion(self._scene(), tool)
+            if arm not in self._arms or part not in motion.problem.assembly.names:
+                raise KeyError(key)
+            held = self._known[key] = _holds(motion, tool, arm, part)
+        return held
+
+    def __iter__(self) -> Iterator[tuple[str, str, str]]:
+        parts = self._scene().assembly.names
+        return ((s, a, p) for s in self._tools for p in parts for a in self._arms)
+
+    def __len__(self) -> int:
+        return len(self._tools) * len(self._arms) * len(self._scene().assembly.names)
+
+    def known(self, key: tuple[str, str, str]) -> bool | None:
+        """The hold if worked out, else None (without working it out)."""
+        return self._known.get(key)
 
 
 def _holds(motion: ArmMotion, tool: Tool, arm: str, part: str) -> bool:
