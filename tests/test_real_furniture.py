@@ -94,7 +94,13 @@ def assert_reach_report(assembly, plan) -> None:
     try:
         check_part_distance(seen, plan, default_workcell())
     except NoPlanPossible as err:
-        assert re.search(r"\(\d+\.\d\d m > \d+\.\d\d m from the nearest shoulder", err.reason)
+        assert (
+            re.search(
+                r"nearest point is \d+\.\d\d m from arm \w+'s shoulder, beyond the \d+\.\d\d m",
+                err.reason,
+            )
+            or "covers the base of arm" in err.reason
+        ), err.reason
 
 
 @pytest.mark.parametrize("model", _params())

@@ -23,6 +23,11 @@ from scipy.spatial import ConvexHull
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.robot.grasp import Grasp
+from furniplan.robot.reach_models import (
+    models_reaching_points,
+    models_reaching_poses,
+    models_text,
+)
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
 
@@ -67,16 +72,31 @@ def check_part_distance(assembly: Assembly, plan: DisassemblyPlan, workcell: Wor
         part = assembly.part(name)
         hull = np.asarray(part.mesh.convex_hull.vertices, dtype=float)
         path = plan.finishing_path(name)
-        for k, T in enumerate((path[-1], path[0])):
-            pts = hull @ T[:3, :3].T + T[:3, 3]
+        posed = [hull @ T[:3, :3].T + T[:3, 3] for T in (path[-1], path[0])]
+        for k, pts in enumerate(posed):
             d = np.linalg.norm(pts[None, :, :] - shoulders[:, None, :], axis=2).min(axis=1)
             if np.all(d > reaches):
-                reach = float(reaches[int(np.argmin(d))])
+                i = int(np.argmin(d - reaches))
                 raise NoPlanPossible(
-                    f"part {name!r} {_where(k)} is out of reach of {_both(workcell)} "
-                    f"({d.min():.2f} m > {reach:.2f} m from the nearest shoulder to the tool tip)",
+                    f"part {name!r} {_where(k)} is out of reach of {_both(workcell)}: its "
+                    f"nearest point is {d[i]:.2f} m from arm {workcell.arm_names[i]}'s "
+                    f"shoulder, beyond the {reaches[i]:.2f} m its tool tip reaches "
+                    f"({(d[i] - reaches[i]) * 1e3:.0f} mm short); "
+                    + models_text(_models_reaching_points(workcell, posed)),
                     part=name,
                 )
+
+
+def _models_reaching_points(
+    workcell: Workcell, posed: list[NDArray[np.float64]]
+) -> tuple[str, ...]:
+    """The other UR models that, on the cell's bases with its tools, bring the tool
+    tip within reach of some point of the part at each of its poses."""
+    mounts = {
+        a: (workcell.mount(a).T_world_base, workcell.tool_of(a).length_m)
+        for a in workcell.arm_names
+    }
+    return models_reaching_points(mounts, posed, skip=tuple(workcell.arm_models.values()))
 
 
 def reachable_grasps(
@@ -135,6 +155,30 @@ def check_grasp_reach(
                 part=name,
             )
         raise NoPlanPossible(text, part=name)
+    nearest = _nearest_flange(poses, grasps_by_arm, workcell)
+    text = (
+        f"part {name!r} is out of reach of {_both(workcell)}: no grasp of its "
+        f"{sum(len(g) for g in grasps_by_arm.values())} has an inverse-kinematics solution "
+        f"at both its final pose and the start of its finishing path ({nearest}); "
+        + models_text(_models_reaching_grasps(poses, grasps_by_arm, workcell))
+    )
+    if sampled:
+        raise BudgetExhausted(
+            f"{text}; not proven impossible: the parallel-jaw grasps tried are a sample",
+            "planning both arms",
+            text,
+            part=name,
+        )
+    raise NoPlanPossible(text, part=name)
+
+
+def _nearest_flange(
+    poses: Sequence[NDArray[np.float64]],
+    grasps_by_arm: Mapping[str, Sequence[Grasp]],
+    workcell: Workcell,
+) -> str:
+    """The nearest any grasp brings an arm's flange to its shoulder against the
+    flange's reach, in words (the tool stands out along the flange's axis)."""
     best, best_k, best_arm = np.inf, 0, workcell.arm_names[0]
     for k, T in enumerate(poses):
         for arm in workcell.arm_names:
@@ -145,18 +189,29 @@ def check_grasp_reach(
                 d = float(np.linalg.norm(flange - shoulder))
                 if d < best:
                     best, best_k, best_arm = d, k, arm
-    text = (
-        f"part {name!r} {_where(best_k)} is out of reach of {_both(workcell)}: no grasp "
-        f"of its {sum(len(g) for g in grasps_by_arm.values())} has an inverse-kinematics "
-        f"solution (nearest: flange "
-        f"{best:.2f} m from arm {best_arm!r}'s shoulder, reach "
-        f"{workcell.model_of(best_arm).reach_m(0.0):.2f} m)"
+    reach = workcell.model_of(best_arm).reach_m(0.0)
+    where = f"nearest: {_where(best_k)}, the flange {best:.2f} m from arm {best_arm}'s shoulder"
+    if best > reach:
+        return f"{where}, {(best - reach) * 1e3:.0f} mm beyond its reach of {reach:.2f} m"
+    return (
+        f"{where}, within its reach of {reach:.2f} m: the grasps need orientations "
+        "the arm cannot take there within its joint limits"
     )
-    if sampled:
-        raise BudgetExhausted(
-            f"{text}; not proven impossible: the parallel-jaw grasps tried are a sample",
-            "planning both arms",
-            text,
-            part=name,
-        )
-    raise NoPlanPossible(text, part=name)
+
+
+def _models_reaching_grasps(
+    poses: Sequence[NDArray[np.float64]],
+    grasps_by_arm: Mapping[str, Sequence[Grasp]],
+    workcell: Workcell,
+) -> tuple[str, ...]:
+    """The other UR models with an inverse-kinematics solution, on some arm's base with
+    its tool, for some grasp of that arm at every pose of ``poses``."""
+    mounts = {
+        a: (workcell.mount(a).T_world_base, workcell.tool_of(a).T_flange_tcp)
+        for a in workcell.arm_names
+    }
+    pose_sets = {
+        a: [np.array([T @ g.T_part_tcp for T in poses]) for g in grasps_by_arm[a]]
+        for a in workcell.arm_names
+    }
+    return models_reaching_poses(mounts, pose_sets, skip=tuple(workcell.arm_models.values()))
