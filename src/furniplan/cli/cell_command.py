@@ -1,5 +1,7 @@
 """``furniplan cell check FILE``: read and check a cell file, say what it holds and
-draw it (a PNG of the cell with no parts)."""
+draw it (a PNG of the cell with no parts); ``furniplan cell suggest BLUEPRINT --arm
+MODEL``: base poses for two arms of that model that reach the furniture
+(``cell/suggest.py``), printed and written as a cell file (``cli/suggest_command.py``)."""
 
 from __future__ import annotations
 
@@ -15,14 +17,23 @@ from furniplan.cli.exit_codes import ExitCode
 
 
 def add_cell_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("cell", help="check and draw a cell file (--cell FILE)")
+    p = sub.add_parser(
+        "cell", help="check and draw a cell file (--cell FILE), or suggest one for furniture"
+    )
     csub = p.add_subparsers(dest="cell_command", required=True, metavar="ACTION")
     c = csub.add_parser("check", help="check a cell file and draw the cell as a PNG")
     c.add_argument("file", type=opt.cell_file, help="the cell file (YAML or JSON)")
     c.add_argument("--out", type=Path, help="the PNG to write (default: FILE's name, .png, here)")
+    from furniplan.cli.suggest_command import add_suggest_parser
+
+    add_suggest_parser(csub)
 
 
 def cell_command(args: argparse.Namespace, console: Console) -> int:
+    if args.cell_command == "suggest":
+        from furniplan.cli.suggest_command import suggest_command
+
+        return suggest_command(args, console)
     from furniplan.cell import load_cell
     from furniplan.output.cell_figure import write_cell_png
 

@@ -77,14 +77,21 @@ def print_warnings(console: Console, warnings: tuple[str, ...]) -> None:
 
 
 def inspect_command(args: argparse.Namespace, console: Console) -> int:
+    from furniplan.cell.work_reach import reach_dict, work_reach
+    from furniplan.cli.inspect_reach import print_reach
+    from furniplan.cli.plan_args import cell_of
     from furniplan.output.inspect_report import inspect_dict, print_inspect
+    from furniplan.robot.workcell import default_workcell
 
+    cell = cell_of(args) or default_workcell()  # before any work: a cell furniplan cannot use
     assembly, contacts = _load(args, Console(quiet=True) if args.json else console)
     report = inspect_dict(assembly, contacts)
+    reach = reach_dict(work_reach(assembly, cell))
     if args.json:
-        console.print_json(data=report)
+        console.print_json(data={**report, "reach": reach})
         return ExitCode.OK
     print_inspect(console, report)
+    print_reach(console, reach)
     print_warnings(console, assembly.warnings + contacts.warnings)
     return ExitCode.OK
 

@@ -32,6 +32,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("inspect", help="show the parts, the contact graph and warnings")
     _add_load_options(p)
     p.add_argument("--json", action="store_true", help="print the same as JSON, for scripts")
+    p.add_argument(
+        "--cell", type=opt.cell_file, default=None, metavar="FILE",
+        help="say which arms of this cell (docs/robot-cell.md) reach each part and the "
+        "staging area; default: the paper's two UR5s",
+    )  # fmt: skip
 
     p = sub.add_parser("plan", help="plan the assembly")
     _add_load_options(p)

@@ -25,8 +25,6 @@ import numpy as np
 import ur_analytic_ik
 from numpy.typing import ArrayLike, NDArray
 
-from furniplan.motion.ik_kernels import ik_on_branch as compiled_ik_on_branch
-from furniplan.motion.ik_kernels import on_branch
 from furniplan.robot.arm import ArmModel
 
 _TWO_PI = 2.0 * np.pi
@@ -228,6 +226,11 @@ class ArmKinematics:
         Solved first by the compiled closed form (``ik_kernels.ur_ik``, each solution
         checked by forward kinematics); where that finds none on the branch (a wrist
         singularity, a pose it does not reach to its tolerance), by ``ur_analytic_ik``."""
+        # Imported here: the compiled kernels load numba, which reach checks without
+        # planning (``furniplan inspect``) need not.
+        from furniplan.motion.ik_kernels import ik_on_branch as compiled_ik_on_branch
+        from furniplan.motion.ik_kernels import on_branch
+
         T_base_flange = np.ascontiguousarray(self.T_base_world @ T_world_tcp @ self.T_tcp_flange)
         signs = _SIGNS[(branch.shoulder, branch.elbow, branch.wrist)]
         q_ref = np.array(q_ref, dtype=np.float64)  # contiguous and writable, as compiled

@@ -18,14 +18,17 @@ not change whether a UR reaches the pose (it turns the last joint only, free ove
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import ur_analytic_ik
 from numpy.typing import NDArray
 
-from furniplan.geometry.part import Part
 from furniplan.robot.arm import ARM_NAMES, ArmModel, arm_model
 from furniplan.robot.kinematics import ArmKinematics
+
+if TYPE_CHECKING:
+    from furniplan.geometry.part import Part
 
 FACES_TRIED = 6
 """How many of a part's flat faces (the largest) ``face_poses`` gives poses on."""

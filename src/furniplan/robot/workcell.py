@@ -10,16 +10,19 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from furniplan.errors import ConfigError
 from furniplan.robot.arm import ArmModel, arm_model
-from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
 from furniplan.robot.tool_specs import tool_mass_kg
+
+if TYPE_CHECKING:
+    from furniplan.robot.arm_collision import ArmCollisionModel
 
 DEFAULT_BASES: Mapping[str, tuple[float, float, float]] = {
     "A": (0.5, 0.0, 0.25),
@@ -171,6 +174,10 @@ class Workcell:
     ) -> ArmCollisionModel:
         """A fresh collision model of arm ``name`` (with its pedestal), with its tool
         or ``tool`` (the same tool at another opening)."""
+        # Imported here: the collision model's kernels load numba, which a cell read to
+        # check its reach without planning (``furniplan inspect``) does not need.
+        from furniplan.robot.arm_collision import ArmCollisionModel
+
         return ArmCollisionModel(
             self.kinematics(name),
             self.tool_of(name) if tool is None else tool,
