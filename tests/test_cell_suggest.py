@@ -116,7 +116,7 @@ def test_a_footprint_without_room_for_the_bases_is_refused(capsys):
 @pytest.mark.parametrize(
     ("args", "words"),
     [
-        (["--arm", "ur6"], "invalid choice: 'ur6'"),
+        (["--arm", "ur6"], "unknown arm model 'ur6'; valid arm models: ur3, ur3e"),
         (["--arm", "ur5", "--out", "cell.txt"], "a cell file is named .yaml, .yml or .json"),
         (["--arm", "ur5", "--out", "no/such/folder/cell.yaml"], "no folder no/such/folder"),
         ([], "the following arguments are required: --arm"),
@@ -140,3 +140,10 @@ def test_outside_measures_the_distance_to_a_convex_footprint():
     assert _outside(square, np.array([3.0, 0.0])) == pytest.approx(2.0)
     assert _outside(square, np.array([2.0, 2.0])) == pytest.approx(np.sqrt(2.0))
     assert _outside(square, np.array([0.5, 0.0])) == pytest.approx(-0.5)
+
+
+def test_the_help_lists_every_arm_model(capsys):
+    from furniplan.robot.arm import ARM_NAMES
+
+    assert run_command(["cell", "suggest", "--help"]) == 0
+    assert " ".join(ARM_NAMES) in " ".join(capsys.readouterr().out.split())

@@ -85,7 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("export", help="write each arm's program for a robot cell from a plan.json")
     p.add_argument("plan", type=Path)
-    p.add_argument("--format", required=True, choices=["urscript", "csv", "ros2", "mjcf"])
+    p.add_argument("--format", required=True, choices=["urscript", "csv", "ros2", "mjcf", "urdf"])
     p.add_argument(
         "--rate", type=opt.rate_hz, default=125.0, metavar="HZ",
         help="sample rate (default 125, a UR5's servo rate; 500 for e-Series)",

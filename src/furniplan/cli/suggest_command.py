@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 from rich.markup import escape
@@ -14,8 +15,9 @@ from rich.table import Table
 
 from furniplan.cli.exit_codes import ExitCode
 from furniplan.errors import ConfigError
-from furniplan.robot.arm import ARM_NAMES
-from furniplan.robot.reach_models import model_label
+
+if TYPE_CHECKING:
+    from furniplan.cell.suggest import BaseScore, Suggestion
 
 _CELL_SUFFIXES = (".yaml", ".yml", ".json")
 
@@ -23,7 +25,10 @@ _CELL_SUFFIXES = (".yaml", ".yml", ".json")
 def add_suggest_parser(csub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     c = csub.add_parser("suggest", help="propose base poses that reach the furniture")
     c.add_argument("path", type=Path, help="folder of STL files, a mesh file, or an ASAP folder")
-    c.add_argument("--arm", required=True, choices=ARM_NAMES, help="the UR model of both arms")
+    c.add_argument(
+        "--arm", required=True, metavar="MODEL",
+        help="the UR model of both arms: ur3 ur3e ur5 ur5e ur7e ur10 ur10e ur12e ur16e",
+    )  # fmt: skip
     c.add_argument("--units", default="auto", choices=["auto", "mm", "cm", "m"])
     c.add_argument("--up", default="z", choices=["z", "y", "x"], help="the CAD file's up axis")
     c.add_argument("--out", type=_cell_out, help="write the best as a cell file (.yaml or .json)")
@@ -42,14 +47,17 @@ def _cell_out(text: str) -> Path:
 
 def suggest_command(args: argparse.Namespace, console: Console) -> int:
     from furniplan.blueprint import load_assembly
-    from furniplan.cell.suggest import models_that_work, suggest_bases, targets_of
+    from furniplan.cell.suggest import DISTANCES_M, models_that_work, suggest_bases, targets_of
+    from furniplan.robot.arm import arm_model
+    from furniplan.robot.reach_models import model_label
 
+    model = arm_model(args.arm).name  # a ConfigError lists the models
     if args.out is not None and not args.out.parent.is_dir():
         raise ConfigError(f"--out {args.out}: no folder {args.out.parent}; create it first")
     assembly = load_assembly(args.path, units=args.units, up=args.up)
     targets = targets_of(assembly)
-    found = suggest_bases(targets, args.arm)
-    label = model_label(args.arm)
+    found = suggest_bases(targets, model)
+    label = model_label(model)
     console.print(
         f"{escape(assembly.name)}: {found.parts} parts, {found.spots} staging spots; two "
         f"{label} on the floor at (±d, 0, h), facing each other"
@@ -57,7 +65,7 @@ def suggest_command(args: argparse.Namespace, console: Console) -> int:
     if not found.best:
         raise ConfigError(
             f"{assembly.name}: its footprint leaves no room for two {label} bases within "
-            "2 m of its centre; check the units (--units)"
+            f"{DISTANCES_M[-1]:g} m of its centre; check the units (--units)"
         )
     console.print(_scores_table(found))
     if found.works:
@@ -67,16 +75,16 @@ def suggest_command(args: argparse.Namespace, console: Console) -> int:
             f"reach every part, and A {best.spots[0]}, B {best.spots[1]} staging spots"
         )
         if args.out is not None:
-            _write_cell(args.out, args.arm, found.best[0])
+            _write_cell(args.out, model, found.best[0])
             console.print(f"wrote {escape(str(args.out))}", soft_wrap=True)
         return ExitCode.OK
-    others = models_that_work(targets, skip=(args.arm,))
+    others = models_that_work(targets, skip=(model,))
     err = Console(stderr=True, highlight=False)
     err.print(escape(_no_pose_text(found.parts, label, others)), soft_wrap=True)
     return ExitCode.NO_PLAN
 
 
-def _scores_table(found) -> Table:  # type: ignore[no-untyped-def]
+def _scores_table(found: Suggestion) -> Table:
     table = Table("rank", "bases x (m)", "pedestal (m)", "parts both reach", "spots A/B",
                   "spare reach (m)", "score")  # fmt: skip
     for k, s in enumerate(found.best):
@@ -88,7 +96,9 @@ def _scores_table(found) -> Table:  # type: ignore[no-untyped-def]
     return table
 
 
-def _no_pose_text(parts: int, label: str, others) -> str:  # type: ignore[no-untyped-def]
+def _no_pose_text(parts: int, label: str, others: tuple[Suggestion, ...]) -> str:
+    from furniplan.robot.reach_models import model_label
+
     head = f"no base pose of two {label} reaches all {parts} parts with both arms"
     if not others:
         return (
@@ -103,7 +113,7 @@ def _no_pose_text(parts: int, label: str, others) -> str:  # type: ignore[no-unt
     return f"{head}; these would: {ways} (`furniplan cell suggest ... --arm MODEL`)"
 
 
-def _write_cell(path: Path, model: str, best) -> None:  # type: ignore[no-untyped-def]
+def _write_cell(path: Path, model: str, best: BaseScore) -> None:
     import yaml
 
     from furniplan.cell.suggest import suggested_cell_dict

@@ -16,7 +16,6 @@ CELL_FORMAT_VERSION = "1.0"
 def cell_to_dict(cell: Workcell) -> dict[str, Any]:
     """The cell file object of ``cell``, every default filled in."""
     outline = cell.surface.outline
-    below = {a: _below(cell, a) for a in cell.arm_names}
     arms: dict[str, Any] = {}
     for a in cell.arm_names:
         T = cell.mount(a).T_world_base
@@ -25,7 +24,7 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
             "model": model.name,
             "base": [float(v) for v in T[:3, 3]],
             "yaw_deg": _deg(math.atan2(float(T[1, 0]), float(T[0, 0]))),
-            "pedestal_m": float(T[2, 3]) - below[a],
+            "pedestal_m": pedestal_height_m(cell, a),
             "payload_kg": cell.payload_of(a),
             "joint_limits_deg": [
                 [math.degrees(lo), math.degrees(hi)]
@@ -66,6 +65,11 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
 def _tool_item(cell: Workcell, spec: str) -> str | dict[str, Any]:
     masses = dict(cell.tool_masses)
     return spec if spec not in masses else {"tool": spec, "mass_kg": masses[spec]}
+
+
+def pedestal_height_m(cell: Workcell, arm: str) -> float:
+    """How tall arm ``arm``'s pedestal is: from what it stands on up to its base."""
+    return float(cell.mount(arm).T_world_base[2, 3]) - _below(cell, arm)
 
 
 def _below(cell: Workcell, arm: str) -> float:

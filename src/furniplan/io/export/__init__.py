@@ -5,7 +5,8 @@ Formats (files per arm ``A`` and ``B``):
 - ``csv``: ``arm_<arm>.csv``, the joints and tool state sampled at the rate;
 - ``urscript``: ``arm_<arm>.script``, the program for that arm's controller;
 - ``ros2``: ``arm_<arm>.ros2.yaml``, JointTrajectory per segment, tool events;
-- ``mjcf``: ``scene.xml`` with ``meshes/``, and the CSVs to replay in it.
+- ``mjcf``: ``scene.xml`` with ``meshes/``, and the CSVs to replay in it;
+- ``urdf``: ``cell.urdf``, the cell (both arms, pedestals, surface, obstacles).
 
 Every file is written atomically; a failed export leaves none of its files.
 """
@@ -27,7 +28,7 @@ from furniplan.io.export.write import write_files
 from furniplan.io.plan_json import plan_id
 from furniplan.plan import Plan
 
-FORMATS = ("urscript", "csv", "ros2", "mjcf")
+FORMATS = ("urscript", "csv", "ros2", "mjcf", "urdf")
 DEFAULT_RATE_HZ = 125.0  # the UR5's (CB-series) servo rate; 500 for e-Series
 DEFAULT_PREFIXES = {"A": "a_", "B": "b_"}
 
@@ -35,6 +36,21 @@ DEFAULT_PREFIXES = {"A": "a_", "B": "b_"}
 def _csvs(source: PlanSource, rate_hz: float) -> dict[str, str | bytes]:
     arms = sorted(source.plan.T_world_base)
     return {f"arm_{arm}.csv": csv_text(sample_arm(source.plan, arm, rate_hz)) for arm in arms}
+
+
+def _urdf(source: PlanSource, prefixes: Mapping[str, str] | None) -> str:
+    from furniplan.cell import plan_cell
+    from furniplan.io.export.urdf import cell_urdf
+
+    cell = plan_cell(source.plan)
+    if cell is None:
+        raise ConfigError(
+            f"plan {source.name!r} has no arms (planned with --no-arms): there is no cell "
+            "to export; plan it with both arms"
+        )
+    names = {**DEFAULT_PREFIXES, **(prefixes or {})}
+    arms = {a: names.get(a, f"{a.lower()}_") for a in cell.arm_names}
+    return cell_urdf(cell, arms, f"furniplan_{cell.name}")
 
 
 def export_files(
@@ -55,6 +71,8 @@ def export_files(
     pins = dict(io) if io is not None else read_io(None, arms)
     if format == "csv":
         return _csvs(source, rate_hz)
+    if format == "urdf":
+        return {"cell.urdf": _urdf(source, prefixes)}
     if format == "mjcf":
         from furniplan.io.export.mjcf import mjcf_files
 
@@ -101,7 +119,7 @@ def export_plan(
     io: the pins (an ``--io`` JSON file, or arm → ``ArmIO``); default: ``io_map``'s.
     blueprint: the assembly's files when they moved since planning (urscript, mjcf).
     assembly: the assembly as loaded, for a ``Plan`` in memory (urscript, mjcf).
-    prefixes: arm → ROS joint name prefix (default ``a_``, ``b_``).
+    prefixes: arm → ROS joint name prefix (default ``a_``, ``b_``; ros2, urdf).
     Returns the files written. Bad input raises BlueprintError or ConfigError
     and leaves no file.
     """
