@@ -10,6 +10,9 @@ fails at once with numbers. Three levels:
 2. Grasps: some suction grasp of the part has an IK solution for some arm at
    both poses. The message gives the nearest flange-to-shoulder distance
    against the flange reach (the tool stands out along the face normal).
+
+A refusal at levels 1 and 2 also names the UR models that would reach the part
+from the same bases with the same tools (``robot/reach_models.py``).
 """
 
 from __future__ import annotations
