@@ -168,6 +168,14 @@ class ArmKinematics:
         return getattr(ur_analytic_ik, self.model.name)  # type: ignore[no-any-return]
 
     @cached_property
+    def _kernels(self) -> ModuleType:
+        # Loaded on first use: the compiled kernels load numba, which reach checks
+        # without planning (``furniplan inspect``) need not.
+        from furniplan.motion import ik_kernels
+
+        return ik_kernels
+
+    @cached_property
     def _dh(self) -> NDArray[np.float64]:
         return np.ascontiguousarray(_dh_constant(self.model))
 
@@ -226,15 +234,11 @@ class ArmKinematics:
         Solved first by the compiled closed form (``ik_kernels.ur_ik``, each solution
         checked by forward kinematics); where that finds none on the branch (a wrist
         singularity, a pose it does not reach to its tolerance), by ``ur_analytic_ik``."""
-        # Imported here: the compiled kernels load numba, which reach checks without
-        # planning (``furniplan inspect``) need not.
-        from furniplan.motion.ik_kernels import ik_on_branch as compiled_ik_on_branch
-        from furniplan.motion.ik_kernels import on_branch
-
+        kernels = self._kernels
         T_base_flange = np.ascontiguousarray(self.T_base_world @ T_world_tcp @ self.T_tcp_flange)
         signs = _SIGNS[(branch.shoulder, branch.elbow, branch.wrist)]
         q_ref = np.array(q_ref, dtype=np.float64)  # contiguous and writable, as compiled
-        q, found = compiled_ik_on_branch(
+        q, found = kernels.ik_on_branch(
             T_base_flange, self._dh, signs, q_ref, self.model.lower_rad, self.model.upper_rad
         )
         if found:
@@ -244,7 +248,7 @@ class ArmKinematics:
             return None
         wx = T_base_flange[0, 3] - self.model.d6 * T_base_flange[0, 2]
         wy = T_base_flange[1, 3] - self.model.d6 * T_base_flange[1, 2]
-        q, found = on_branch(
+        q, found = kernels.on_branch(
             np.array(raw), wx, wy, signs, q_ref, self.model.lower_rad, self.model.upper_rad
         )
         return q if found else None
