@@ -18,7 +18,7 @@ from furniplan.assembly.graspable import workcell_for
 from furniplan.assembly.orchestrator import ArmRequest, plan_attempts, plan_orders
 from furniplan.assembly.outcome import Failure, Status, error_of, refusal
 from furniplan.assembly.planner import plan_two_arm_assembly
-from furniplan.assembly.timing import time_path, time_tool_line, time_waypoints
+from furniplan.assembly.timing import ToolSpeeds, time_path, time_tool_line, time_waypoints
 from furniplan.blueprint import load_assembly
 from furniplan.check import check_two_arm_plan
 from furniplan.config import PlanConfig
@@ -70,7 +70,7 @@ def test_a_tool_line_is_slow_only_near_contact():
     along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))])
     slow = along >= along[-1] - 0.03
     v, a = wc.arm.max_speed_rad_s, wc.arm.max_accel_rad_s2
-    timed = time_tool_line(q, v, a, tcp=tcp, slow=slow, slow_speed_m_s=0.25, free_speed_m_s=1.0)
+    timed = time_tool_line(q, v, a, tcp, slow, ToolSpeeds(slow_m_s=0.25, free_m_s=1.0))
     all_slow = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=0.25)
     assert timed is not None and all_slow is not None
     np.testing.assert_array_equal(timed.q, q)  # the geometry stays

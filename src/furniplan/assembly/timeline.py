@@ -12,6 +12,7 @@ from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timing import (
     TimedPath,
+    ToolSpeeds,
     time_optimal,
     time_path,
     time_tool_line,
@@ -49,9 +50,8 @@ class Timeline:
         if self.motion.problem.config.timing == "toppra":
             better = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=speed)
             if slow_m is not None:
-                fast = time_tool_line(q, v, a, tcp=tcp, slow=_near_contact(tcp, slow_m),
-                                      slow_speed_m_s=TOOL_SPEED_M_S,
-                                      free_speed_m_s=FREE_TOOL_SPEED_M_S)  # fmt: skip
+                speeds = ToolSpeeds(TOOL_SPEED_M_S, FREE_TOOL_SPEED_M_S)
+                fast = time_tool_line(q, v, a, tcp, _near_contact(tcp, slow_m), speeds)
                 if fast is not None and (better is None or fast.duration_s < better.duration_s):
                     better = fast
             if better is not None and better.duration_s < timed.duration_s:

@@ -145,7 +145,6 @@ def time_path(
     stop_at_corners: bool,
     tcp: NDArray[np.float64] | None = None,
     tcp_speed_m_s: float | None = None,
-    sample_dt_s: float = _SAMPLE_DT_S,
 ) -> TimedPath:
     """Time the joint path ``q`` (k, 6), rest to rest.
 
@@ -154,9 +153,9 @@ def time_path(
         instead of running one profile along the whole polyline.
     tcp: (k, 3) TCP positions at the waypoints, with ``tcp_speed_m_s`` a
         tool speed limit (straight tool lines).
-    sample_dt_s: pieces with few waypoints get extra samples this far apart,
-        so the timed samples follow the profile (the speed between two
-        samples is their mean speed).
+    Pieces with few waypoints get extra samples ``_SAMPLE_DT_S`` apart, so the
+    timed samples follow the profile (the speed between two samples is their
+    mean speed).
     """
     q = np.asarray(q, dtype=float)
     v_max = np.asarray(v_max, dtype=float)
@@ -175,7 +174,7 @@ def time_path(
         s = np.concatenate([[0.0], np.cumsum(ds[lo:hi])])
         t = _trapezoid_times(s, accel)
         if hi - lo < 8:
-            t, qq = _densify(s, t, q[lo : hi + 1], sample_dt_s, accel)
+            t, qq = _densify(s, t, q[lo : hi + 1], _SAMPLE_DT_S, accel)
         else:
             qq = q[lo : hi + 1]
         times.append(t0 + t[1:])
@@ -288,22 +287,29 @@ def time_waypoints(
     return TimedPath(times * max(1.0, ratio), q)
 
 
+@dataclass(frozen=True)
+class ToolSpeeds:
+    """A straight tool line's limits: ``slow_m_s`` and ``slow_accel_m_s2`` near
+    contact, ``free_m_s`` elsewhere."""
+
+    slow_m_s: float
+    free_m_s: float
+    slow_accel_m_s2: float = TCP_ACCEL_M_S2
+
+
 def time_tool_line(
     q: NDArray[np.float64],
     v_max: NDArray[np.float64],
     a_max: NDArray[np.float64],
-    *,
     tcp: NDArray[np.float64],
     slow: NDArray[np.bool_],
-    slow_speed_m_s: float,
-    free_speed_m_s: float,
-    slow_accel_m_s2: float = TCP_ACCEL_M_S2,
+    speeds: ToolSpeeds,
 ) -> TimedPath | None:
     """Times for the waypoints q (k, 6) of a straight tool line through TCP positions
     tcp (k, 3), rest to rest: within the joint limits everywhere; on the stretches
     near contact (``slow``: (k,) bool, an edge counting as near when one of its ends
-    is) within ``slow_speed_m_s`` and ``slow_accel_m_s2`` too; elsewhere within
-    ``free_speed_m_s``. Each stretch gets TOPP-RA's profile of its own, the tool
+    is) within ``speeds.slow_m_s`` and ``speeds.slow_accel_m_s2`` too; elsewhere
+    within ``speeds.free_m_s``. Each stretch gets TOPP-RA's profile of its own, the tool
     crossing from one to the next at the slow speed. The geometry stays the
     polyline's. None when some stretch has no such profile (the caller then times
     the whole line slowly)."""
@@ -314,18 +320,16 @@ def time_tool_line(
     if len(q) < 2:
         return None
     cuts = [0, *(np.flatnonzero(np.diff(edge_slow.astype(np.int8))) + 1).tolist(), len(q) - 1]
-    cross = _TOPP_SLACK * slow_speed_m_s
+    cross = _TOPP_SLACK * speeds.slow_m_s
     times = [np.zeros(1)]
     t0 = 0.0
     for k, (lo, hi) in enumerate(zip(cuts[:-1], cuts[1:], strict=True)):
         is_slow = bool(edge_slow[lo])
-        speed, accel = (
-            (slow_speed_m_s, slow_accel_m_s2) if is_slow else (free_speed_m_s, FREE_ACCEL)
+        tool = (
+            (speeds.slow_m_s, speeds.slow_accel_m_s2) if is_slow else (speeds.free_m_s, FREE_ACCEL)
         )
-        t = _time_stretch(
-            q[lo : hi + 1], tcp[lo : hi + 1], v_max, a_max, speed, accel,
-            0.0 if k == 0 else cross, 0.0 if hi == len(q) - 1 else cross,
-        )  # fmt: skip
+        ends = (0.0 if k == 0 else cross, 0.0 if hi == len(q) - 1 else cross)
+        t = _time_stretch(q[lo : hi + 1], tcp[lo : hi + 1], v_max, a_max, tool, ends)
         if t is None:
             return None
         times.append(t0 + t[1:])
@@ -341,14 +345,15 @@ def _time_stretch(
     tcp: NDArray[np.float64],
     v_max: NDArray[np.float64],
     a_max: NDArray[np.float64],
-    tcp_speed_m_s: float,
-    tcp_accel_m_s2: float,
-    start_m_s: float,
-    end_m_s: float,
+    tool: tuple[float, float],
+    ends: tuple[float, float],
 ) -> NDArray[np.float64] | None:
-    """(k,) times at the waypoints of one stretch of a tool line, from tool speed
-    ``start_m_s`` to ``end_m_s``; None when TOPP-RA finds none or it would need
-    slowing down after all (which would break the speed at the stretch's ends)."""
+    """(k,) times at the waypoints of one stretch of a tool line, within the tool's
+    (speed, acceleration) ``tool``, from tool speed ``ends[0]`` to ``ends[1]``; None
+    when TOPP-RA finds none or it would need slowing down after all (which would
+    break the speed at the stretch's ends)."""
+    tcp_speed_m_s, tcp_accel_m_s2 = tool
+    start_m_s, end_m_s = ends
     along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tcp, axis=0), axis=1))])
     aug = np.hstack([q, along[:, None]])
     if np.any(np.linalg.norm(np.diff(aug, axis=0), axis=1) <= 1e-12):
