@@ -128,15 +128,20 @@ def touching_parts(
 
 
 @dataclass(frozen=True)
-class _Tolerance:
+class ReplayTolerances:
     """What the replay lets pass: a contact up to ``position_m`` deeper than in the
-    finished assembly, a part up to ``position_m`` and ``rotation_deg`` off its pose."""
+    finished assembly, a part up to ``position_m`` and ``rotation_deg`` off its pose;
+    and how long each partial assembly must stand under ``--physics`` (s)."""
 
-    position_m: float
-    rotation_deg: float
+    position_m: float = 1e-3
+    rotation_deg: float = 0.25
+    window_s: float = 0.5
 
     def accepts(self, dp_mm: float, dr_deg: float) -> bool:
         return dp_mm <= self.position_m * 1e3 and dr_deg <= self.rotation_deg
+
+
+_JOINT_STEP_RAD = 0.01
 
 
 def replay(
@@ -145,27 +150,24 @@ def replay(
     geometry: URGeometry,
     pieces: dict[str, tuple[trimesh.Trimesh, ...]],
     *,
-    tolerance_m: float = 1e-3,
-    rotation_tolerance_deg: float = 0.25,
-    joint_step_rad: float = 0.01,
-    motion_step_m: float | None = None,
+    tolerances: ReplayTolerances = ReplayTolerances(),  # noqa: B008 - frozen, safe as a default
     fixed_grid: bool = False,
 ) -> ReplayResult:
     """Drive the plan through MuJoCo kinematically and collect what goes wrong.
 
     pieces: part name → convex meshes (part frame) standing in for it.
-    joint_step_rad, motion_step_m: the fine step, where bodies are close (``advance``):
-        no joint turns more, no arm or part point moves more between samples;
-        motion_step_m by default 5 mm, or half the thinnest part if thinner.
+    The fine step, where bodies are close (``advance``): no joint turns more than
+    ``_JOINT_STEP_RAD``, no arm or part point moves more than 5 mm, or half the
+    thinnest part if thinner, between samples.
     fixed_grid: sample at the fine step everywhere, as a check of the sampling.
     """
-    tol = _Tolerance(tolerance_m, rotation_tolerance_deg)
+    tol = tolerances
+    joint_step_rad = _JOINT_STEP_RAD
     timeline = Timeline(plan)
     problems = list(timeline.problems) + _placement_problems(plan, assembly)
     steps_by_part = {s.part: s for s in plan.steps}
     parts = [p for p in assembly.parts if p.name in steps_by_part]
-    if motion_step_m is None:
-        motion_step_m = min([5e-3] + [0.5 * p.thickness_m for p in assembly.parts])
+    motion_step_m = min([5e-3] + [0.5 * p.thickness_m for p in assembly.parts])
 
     cell = Cell(plan, parts, geometry, pieces, timeline)
     allowed = baseline_depths(plan.T_world_base, geometry, assembly, pieces)
@@ -247,7 +249,7 @@ def _log_contacts(
     cell: Cell,
     holders: dict[str, str],
     allowed: dict[tuple[str, str], float],
-    tol: _Tolerance,
+    tol: ReplayTolerances,
     log: ContactLog,
     sample: int,
     t: float,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 
@@ -12,9 +13,9 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
 from furniplan.sim.arms import URGeometry, plan_geometry
-from furniplan.sim.confirm import confirm
+from furniplan.sim.confirm import Confirmation, confirm
 from furniplan.sim.convex import approximate_pieces, convex_pieces
-from furniplan.sim.replay import ReplayResult, replay, touching_parts
+from furniplan.sim.replay import ReplayResult, ReplayTolerances, replay, touching_parts
 from furniplan.sim.report import Collision, Drift, ValidationReport
 
 
@@ -33,24 +34,19 @@ def validate_plan(
     *,
     physics: bool = False,
     fastened: bool = False,
-    tolerance_m: float = 1e-3,
-    rotation_tolerance_deg: float = 0.25,
-    window_s: float = 0.5,
     fixed_grid: bool = False,
+    tolerances: ReplayTolerances = ReplayTolerances(),  # noqa: B008 - frozen, safe as a default
 ) -> ValidationReport:
     """Replay ``plan`` on ``assembly`` and report collisions, limits and poses.
 
     assembly: as loaded (as given to the planner); it is moved into the plan's
         world by the plan's ``disassembly.T_world_assembly`` here.
-
-    tolerance_m: deepest allowed penetration, and largest final position error.
     physics: also check, under gravity, that each partial assembly stands for
-        ``window_s`` after its step (``fastened`` welds placed parts together; they
-        are welded anyway from the step before the first the plan says relies on
-        fastening), and
-        that each step the plan leaves to statics stays put under its insertion push
-        (``sim.steady``), and that each staged part stands tilted 2° for the time it
-        waits (``sim.staged_check``).
+        ``tolerances.window_s`` after its step (``fastened`` welds placed parts
+        together; they are welded anyway from the step before the first the plan
+        says relies on fastening), and that each step the plan leaves to statics
+        stays put under its insertion push (``sim.steady``), and that each staged
+        part stands tilted 2° for the time it waits (``sim.staged_check``).
     fixed_grid: replay at the fine step everywhere rather than as the clearance
         allows (``sim.advance``): the same verdict, slower; a check of the sampling.
     """
@@ -61,30 +57,9 @@ def validate_plan(
     if frame_note:
         notes.append(frame_note)
     geometry = plan_geometry(plan)
-    pieces, inexact = _convex_pieces(assembly, notes)
     t0 = time.perf_counter()
-    run = partial(replay, plan, assembly, geometry, tolerance_m=tolerance_m,
-                  rotation_tolerance_deg=rotation_tolerance_deg, fixed_grid=fixed_grid)  # fmt: skip
-    result = run(pieces)
-    # Hulls (and CoACD's pieces, hulls of parts of the mesh) cover the part, so
-    # they never hide a collision, but a hull may report one that is not there:
-    # the parts colliding by their hulls are replayed again as close pieces.
-    suspects = [
-        p
-        for p in assembly.parts
-        if p.name in inexact and p.mesh.is_watertight and _collides(p.name, result.collisions)
-    ]
-    for part in suspects:
-        deadline.check(f"the replay; the approximate pieces of {part.name!r}")
-        closer = approximate_pieces(part.mesh)
-        pieces[part.name] = closer.pieces
-        notes.append(f"part {part.name!r} collided by its hulls: replayed as {closer.note}")
-    if suspects:
-        result = run(pieces)
-    approximate = inexact | {p.name for p in suspects}
-    checked = confirm(result.collisions, approximate, result.cell, result.times,
-                      result.allowed, tolerance_m)  # fmt: skip
-    notes.extend(checked.notes)
+    run = partial(replay, plan, assembly, geometry, tolerances=tolerances, fixed_grid=fixed_grid)
+    result, pieces, checked = _replay_confirmed(run, assembly, tolerances.position_m, notes)
     replay_time = time.perf_counter() - t0
     unstable: tuple[Drift, ...] = ()
     unsteady: tuple[str, ...] = ()
@@ -93,7 +68,7 @@ def validate_plan(
     if physics:
         deadline.check("the replay; not yet the stability check")
         t1 = time.perf_counter()
-        settings = PhysicsSettings(tolerance_m, window_s, fastened)
+        settings = PhysicsSettings(tolerances.position_m, tolerances.window_s, fastened)
         unstable, unsteady, falls = _physics_checks(plan, assembly, geometry, pieces, result,
                                                     settings)  # fmt: skip
         physics_time = time.perf_counter() - t1
@@ -120,6 +95,39 @@ def validate_plan(
         samples=result.samples,
         errors=result.problems,
     )
+
+
+Pieces = dict[str, tuple[trimesh.Trimesh, ...]]
+
+
+def _replay_confirmed(
+    run: Callable[[Pieces], ReplayResult], assembly: Assembly, tolerance_m: float, notes: list[str]
+) -> tuple[ReplayResult, Pieces, Confirmation]:
+    """The replay (``run`` on each part's convex pieces), with every collision it
+    reports confirmed on the real meshes; notes added to ``notes``.
+
+    Hulls (and CoACD's pieces, hulls of parts of the mesh) cover the part, so they
+    never hide a collision, but a hull may report one that is not there: the parts
+    colliding by their hulls are replayed again as close pieces."""
+    pieces, inexact = _convex_pieces(assembly, notes)
+    result = run(pieces)
+    suspects = [
+        p
+        for p in assembly.parts
+        if p.name in inexact and p.mesh.is_watertight and _collides(p.name, result.collisions)
+    ]
+    for part in suspects:
+        deadline.check(f"the replay; the approximate pieces of {part.name!r}")
+        closer = approximate_pieces(part.mesh)
+        pieces[part.name] = closer.pieces
+        notes.append(f"part {part.name!r} collided by its hulls: replayed as {closer.note}")
+    if suspects:
+        result = run(pieces)
+    approximate = inexact | {p.name for p in suspects}
+    checked = confirm(result.collisions, approximate, result.cell, result.times,
+                      result.allowed, tolerance_m)  # fmt: skip
+    notes.extend(checked.notes)
+    return result, pieces, checked
 
 
 @dataclass(frozen=True)
