@@ -13,7 +13,7 @@ from furniplan.geometry.poses import invert
 from furniplan.plan import Plan
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.grip_checks import cup_on_surface, jaws_on_surface, pose_error
-from furniplan.sim.mjcf import PartBody, build_scene
+from furniplan.sim.mjcf import PartBody, SceneOptions, build_scene
 from furniplan.sim.timeline import Timeline
 
 
@@ -46,7 +46,7 @@ class Cell:
             plan.T_world_base,
             geometry,
             [PartBody(p.name, pieces[p.name], self.initial[p.name]) for p in parts],
-            margin_m=margin_m,
+            options=SceneOptions(margin_m=margin_m),
         )
         # Per hold: its grasp, where it lets go of its part, and whether the pick finds
         # the part there. The first hold of a part uses its step's grasp; a later one (a

@@ -3,9 +3,9 @@
 The arms and tools are the planner's collision shapes (``arm_body.py``).
 
 Two variants share one builder:
-- kinematic (``arm_q`` None): arm joints are hinges set through qpos, parts are
+- kinematic (no ``Frozen``): arm joints are hinges set through qpos, parts are
   free bodies whose qpos the replay writes; nothing is stepped.
-- static arms (``arm_q`` given): each arm is frozen at a configuration as fixed
+- static arms (``Frozen``): each arm is frozen at a configuration as fixed
   geometry, for the gravity check, with welds holding parts to tools or to
   each other.
 """
@@ -67,6 +67,36 @@ class Weld:
 
     a: tuple[str, str]
     b: tuple[str, str]
+
+
+@dataclass(frozen=True)
+class Frozen:
+    """The static variant: arm name → (6,) joint angles each arm is frozen at, the
+    welds holding bodies together at their built relative pose, and arm → pads apart
+    of its parallel jaws."""
+
+    arm_q: dict[str, NDArray[np.float64]]
+    welds: tuple[Weld, ...] = ()
+    jaw_widths: dict[str, float] | None = None
+
+
+@dataclass(frozen=True)
+class SceneOptions:
+    """How the scene is built.
+
+    margin_m: contacts are reported from this distance apart (0: only overlaps).
+    mesh_dir: None to write the part meshes into the XML; else each convex piece
+        is a binary STL file ``<mesh_dir>/<name>.stl``, its bytes in ``Scene.assets``.
+    table: (height, outline (x_min, y_min, x_max, y_max)) of the table the parts
+        stand on, its top at z = 0: the floor then lies ``height`` below (None: the
+        floor is z = 0).
+    """
+
+    timestep_s: float = 0.002
+    friction: float = 0.6
+    margin_m: float = 0.0
+    mesh_dir: str | None = None
+    table: tuple[float, tuple[float, float, float, float]] | None = None
 
 
 class Scene:
@@ -215,52 +245,18 @@ def build_scene(
     T_world_base: dict[str, NDArray[np.float64]],
     geometry: URGeometry,
     parts: list[PartBody],
-    *,
-    arm_q: dict[str, NDArray[np.float64]] | None = None,
-    welds: tuple[Weld, ...] = (),
-    timestep_s: float = 0.002,
-    friction: float = 0.6,
-    margin_m: float = 0.0,
-    jaw_widths: dict[str, float] | None = None,
-    mesh_dir: str | None = None,
-    table: tuple[float, tuple[float, float, float, float]] | None = None,
+    frozen: Frozen | None = None,
+    options: SceneOptions = SceneOptions(),  # noqa: B008 - frozen, safe as a default
 ) -> Scene:
     """Compile the workcell. See the module docstring for the two variants.
 
     T_world_base: arm name → (4, 4) base pose (mounting face), metres.
     parts: the parts present, each at the pose it starts in.
-    arm_q: arm name → (6,) joint angles to freeze the arms at, or None.
-    welds: bodies held together at their built relative pose (static variant).
-    margin_m: contacts are reported from this distance apart (0: only overlaps).
-    jaw_widths: arm → pads apart for parallel jaws in the static variant.
-    mesh_dir: None to write the part meshes into the XML; else each convex piece
-        is a binary STL file ``<mesh_dir>/<name>.stl``, its bytes in ``Scene.assets``.
-    table: (height, outline (x_min, y_min, x_max, y_max)) of the table the parts
-        stand on, its top at z = 0: the floor then lies ``height`` below (None: the
-        floor is z = 0). The cell's obstacles are ``geometry.obstacles``.
+    The cell's obstacles are ``geometry.obstacles``.
     """
-    b = _Builder(mesh_dir)
-    floor_z = 0.0 if table is None else -table[0]
-    body = [
-        f'<geom {b.name(Entity("floor"))} type="plane" size="2 2 0.05" material="grid" '
-        f'pos="0 0 {floor_z:.6g}" friction="{friction} 0.005 0.0001"/>'
-    ]
-    if table is not None:
-        height, (x0, y0, x1, y1) = table
-        T = np.eye(4)
-        T[:3, 3] = [0.5 * (x0 + x1), 0.5 * (y0 + y1), -0.5 * height]
-        half = np.array([0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * height])
-        body.append(_box_xml(b, "table", obstacle_shape(T, half), "0.6 0.5 0.4 1"))
-    for name, shape in geometry.obstacle_shapes():
-        body.append(_box_xml(b, name, shape, "0.55 0.35 0.3 1"))
+    b = _Builder(options.mesh_dir)
+    body = _world_body(b, T_world_base, geometry, frozen, options)
     arms = sorted(T_world_base)
-    for arm in arms:
-        q = None if arm_q is None else arm_q[arm]
-        body.append(pedestal_xml(arm, geometry, T_world_base[arm], b.namer(arm)))
-        width = (jaw_widths or {}).get(arm, 0.0)
-        xml, excludes = arm_xml(arm, geometry, T_world_base[arm], q, b.namer(arm), width)
-        body.append(xml)
-        b.excludes += excludes
     names = [p.name for p in parts]
     for k, part in enumerate(parts):
         body.append(b.part(k, part))
@@ -269,16 +265,19 @@ def build_scene(
         kind, name = side
         return f"{name}_link6" if kind == "tool" else f"part{names.index(name)}"
 
+    welds = () if frozen is None else frozen.welds
     eq = [
         f'<weld body1="{body_name(w.a)}" body2="{body_name(w.b)}" solref="0.004 1"/>' for w in welds
     ]
     excl = [f'<exclude body1="{a}" body2="{c}"/>' for a, c in b.excludes]
+    friction = options.friction
     xml = "\n".join(
         [
             f"<mujoco model={quoteattr('furniplan workcell')}>",
-            f'<option timestep="{timestep_s}" integrator="implicitfast" gravity="0 0 -9.81"/>',
+            f'<option timestep="{options.timestep_s}" integrator="implicitfast" '
+            'gravity="0 0 -9.81"/>',
             f'<default><geom friction="{friction} 0.005 0.0001" condim="3" '
-            f'margin="{margin_m:.6g}"/></default>',
+            f'margin="{options.margin_m:.6g}"/></default>',
             '<visual><global offwidth="1280" offheight="720"/></visual>',
             "<asset>",
             '<texture name="sky" type="skybox" builtin="gradient" rgb1="1 1 1" '
@@ -301,3 +300,37 @@ def build_scene(
         ]
     )
     return Scene(xml, b.entities, arms, names, b.files, b.shapes)
+
+
+def _world_body(
+    b: _Builder,
+    T_world_base: dict[str, NDArray[np.float64]],
+    geometry: URGeometry,
+    frozen: Frozen | None,
+    options: SceneOptions,
+) -> list[str]:
+    """The fixed world's elements: the floor, the table, the obstacles, and each arm
+    on its pedestal (frozen, or with hinges)."""
+    table = options.table
+    floor_z = 0.0 if table is None else -table[0]
+    body = [
+        f'<geom {b.name(Entity("floor"))} type="plane" size="2 2 0.05" material="grid" '
+        f'pos="0 0 {floor_z:.6g}" friction="{options.friction} 0.005 0.0001"/>'
+    ]
+    if table is not None:
+        height, (x0, y0, x1, y1) = table
+        T = np.eye(4)
+        T[:3, 3] = [0.5 * (x0 + x1), 0.5 * (y0 + y1), -0.5 * height]
+        half = np.array([0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * height])
+        body.append(_box_xml(b, "table", obstacle_shape(T, half), "0.6 0.5 0.4 1"))
+    for name, shape in geometry.obstacle_shapes():
+        body.append(_box_xml(b, name, shape, "0.55 0.35 0.3 1"))
+    jaw_widths = {} if frozen is None or frozen.jaw_widths is None else frozen.jaw_widths
+    for arm in sorted(T_world_base):
+        q = None if frozen is None else frozen.arm_q[arm]
+        body.append(pedestal_xml(arm, geometry, T_world_base[arm], b.namer(arm)))
+        width = jaw_widths.get(arm, 0.0)
+        xml, excludes = arm_xml(arm, geometry, T_world_base[arm], q, b.namer(arm), width)
+        body.append(xml)
+        b.excludes += excludes
+    return body

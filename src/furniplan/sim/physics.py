@@ -17,7 +17,7 @@ import trimesh
 
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.grip_checks import pose_error
-from furniplan.sim.mjcf import PartBody, Weld, build_scene
+from furniplan.sim.mjcf import Frozen, PartBody, Weld, build_scene
 from furniplan.sim.replay import StepState
 from furniplan.sim.report import Drift
 
@@ -62,9 +62,7 @@ def check_stability(
             T_world_base,
             geometry,
             [PartBody(n, pieces[n], state.part_poses[n]) for n in names],
-            arm_q=state.q,
-            welds=tuple(welds),
-            jaw_widths=_jaw_widths(state, geometry, jaw_width),
+            Frozen(state.q, tuple(welds), _jaw_widths(state, geometry, jaw_width)),
         )
         m, d = scene.model, scene.data
         mujoco.mj_forward(m, d)

@@ -26,7 +26,7 @@ import trimesh
 from furniplan.config import PlanConfig
 from furniplan.sim.arms import ur_geometry
 from furniplan.sim.convex import convex_pieces
-from furniplan.sim.mjcf import PartBody, build_scene
+from furniplan.sim.mjcf import Frozen, PartBody, SceneOptions, build_scene
 from furniplan.statics import Stage, StaticModel
 
 # MuJoCo's contact stiffness as a time constant: twice the scene's 2 ms time step, the
@@ -72,7 +72,9 @@ def compile_stage(
     apart = sorted(joints | _sunk(model, names, pieces, config.tolerances.placement_m))
     parts = [PartBody(n, pieces[n], model.assembly.part(n).T_world_part) for n in names]
     # No arm is built: the scene takes an arm geometry all the same.
-    scene = build_scene({}, ur_geometry("ur5"), parts, arm_q={}, friction=config.friction)
+    scene = build_scene(
+        {}, ur_geometry("ur5"), parts, Frozen({}), SceneOptions(friction=config.friction)
+    )
     spec = mujoco.MjSpec.from_string(scene.xml)
     for geom in spec.geoms:
         geom.solref = [CONTACT_TIME_CONSTANT_S, 1.0]
@@ -102,7 +104,7 @@ def _sunk(
     """The pairs of named parts whose pieces sink more than ``depth_m`` into each other at
     the final poses (sorted names), pairs that overlap in the model aside."""
     parts = [PartBody(n, pieces[n], model.assembly.part(n).T_world_part) for n in names]
-    scene = build_scene({}, ur_geometry("ur5"), parts, arm_q={})
+    scene = build_scene({}, ur_geometry("ur5"), parts, Frozen({}))
     scene.kinematics()
     joints = {frozenset((p.a, p.b)) for p in model.patches if p.bilateral}
     sunk: set[tuple[str, str]] = set()

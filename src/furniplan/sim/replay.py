@@ -34,7 +34,7 @@ from furniplan.sim.cell import Cell
 from furniplan.sim.contact_log import ContactLog, pair_key
 from furniplan.sim.grip_checks import pose_error
 from furniplan.sim.limits import limit_violations
-from furniplan.sim.mjcf import Entity, PartBody, build_scene
+from furniplan.sim.mjcf import Entity, PartBody, SceneOptions, build_scene
 from furniplan.sim.report import Collision, LimitViolation, PoseError
 from furniplan.sim.timeline import REST_Q, Timeline
 
@@ -83,7 +83,7 @@ def final_contacts(
         T_world_base,
         geometry,
         [PartBody(p.name, pieces[p.name], p.T_world_part) for p in assembly.parts],
-        margin_m=margin_m,
+        options=SceneOptions(margin_m=margin_m),
     )
     for arm in scene.arm_qadr:
         scene.set_arm(arm, REST_Q)

@@ -15,7 +15,7 @@ from __future__ import annotations
 from furniplan.io.export.cell import CellModel
 from furniplan.io.export.source import PlanSource
 from furniplan.sim.arms import plan_table
-from furniplan.sim.mjcf import PartBody, build_scene
+from furniplan.sim.mjcf import PartBody, SceneOptions, build_scene
 
 MESH_DIR = "meshes"
 
@@ -30,7 +30,12 @@ def mjcf_files(source: PlanSource, cell: CellModel) -> dict[str, str | bytes]:
         if p.name in staged
     ]
     table = plan_table(plan)
-    scene = build_scene(plan.T_world_base, cell.geometry, parts, mesh_dir=MESH_DIR, table=table)
+    scene = build_scene(
+        plan.T_world_base,
+        cell.geometry,
+        parts,
+        options=SceneOptions(mesh_dir=MESH_DIR, table=table),
+    )
     names = ", ".join(f"part{k} = {p.name}" for k, p in enumerate(parts))
     models = ", ".join(f"{a} {cell.geometry.model_of(a).upper()}" for a in plan.T_world_base)
     comment = (
