@@ -11,6 +11,7 @@ fastened to a held part) has nothing to decide, and is not simulated.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import mujoco
 import trimesh
@@ -22,27 +23,38 @@ from furniplan.sim.replay import StepState
 from furniplan.sim.report import Drift
 
 
+@dataclass(frozen=True)
+class StabilityCheck:
+    """What the gravity check welds and allows.
+
+    touching: pairs of part names in contact in the finished assembly, welded
+        together when ``fastened``, or in the states from step ``fastened_from`` on.
+    window_s: how long each state is watched; position_tol_m, rotation_tol_deg: how
+        far a part may drift meanwhile.
+    """
+
+    touching: frozenset[tuple[str, str]]
+    fastened: bool = False
+    fastened_from: int | None = None
+    window_s: float = 0.5
+    position_tol_m: float = 5e-3
+    rotation_tol_deg: float = 2.0
+
+
 def check_stability(
     step_states: tuple[StepState, ...],
     T_world_base: dict,
     geometry: URGeometry,
     pieces: dict[str, tuple[trimesh.Trimesh, ...]],
-    touching: set[tuple[str, str]],
-    *,
-    fastened: bool = False,
-    fastened_from: int | None = None,
-    window_s: float = 0.5,
-    position_tol_m: float = 5e-3,
-    rotation_tol_deg: float = 2.0,
+    check: StabilityCheck,
     jaw_width: Callable[[str, float], float] | None = None,
 ) -> tuple[Drift, ...]:
-    """Parts that move more than the tolerances in the window after each step.
+    """Parts that move more than ``check``'s tolerances in the window after each step.
 
-    touching: pairs of part names in contact in the finished assembly (welded
-        together when ``fastened``, or in the states from step ``fastened_from`` on).
     jaw_width: (arm, time) → the pads apart of an arm's parallel jaws while it holds a
         part (``Timeline.jaw_width``); an idle arm's jaws stand open.
     """
+    touching, fastened, fastened_from = check.touching, check.fastened, check.fastened_from
     drifts: list[Drift] = []
     for state in step_states:
         names = sorted(state.part_poses)
@@ -68,14 +80,14 @@ def check_stability(
         mujoco.mj_forward(m, d)
         start = {n: scene.part_pose(n) for n in names}
         worst = {n: (0.0, 0.0) for n in names}
-        for _ in range(int(round(window_s / m.opt.timestep))):
+        for _ in range(int(round(check.window_s / m.opt.timestep))):
             mujoco.mj_step(m, d)
             for n in names:
                 dp, dr = pose_error(scene.part_pose(n), start[n])
                 worst[n] = (max(worst[n][0], dp), max(worst[n][1], dr))
         for n in names:
             dp, dr = worst[n]
-            if dp > position_tol_m * 1e3 or dr > rotation_tol_deg:
+            if dp > check.position_tol_m * 1e3 or dr > check.rotation_tol_deg:
                 drifts.append(Drift(state.step, n, dp, dr))
     return tuple(drifts)
 
