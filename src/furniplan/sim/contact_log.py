@@ -19,9 +19,10 @@ class ContactLog:
         self.open: dict[tuple[str, str], dict] = {}
         self.done: list[Collision] = []
 
-    def add(self, key, sample: int, t: float, step, depth: float, pos, shapes=()) -> None:
-        """A contact of the pair ``key`` at sample ``sample`` (time t); ``shapes``: the
-        arms' shapes that meet in it."""
+    def add(self, key, when: tuple[int, float, int | None], depth: float, pos, shapes=()) -> None:
+        """A contact of the pair ``key`` at ``when``: (the sample's index, its time, the
+        plan's step then); ``shapes``: the arms' shapes that meet in it."""
+        sample, t, step = when
         rec = self.open.get(key)
         if rec is not None and rec["last"] >= sample - 1:
             rec["last"], rec["end"] = sample, t

@@ -188,7 +188,7 @@ def replay(
         if n % 64 == 0:
             deadline.check(f"{n} samples replayed, to {t:.1f} of {bps[-1]:.1f} s")
         holders = cell.set_time(t)
-        _log_contacts(cell, holders, allowed, tol, log, n, t)
+        _log_contacts(cell, holders, allowed, tol, log, (n, t))
         if t in step_ends:
             placed = [p for p in parts if steps_by_part[p.name].index <= step_ends[t]]
             step_states.append(_step_state(cell, step_ends[t], t, placed, holders))
@@ -251,11 +251,12 @@ def _log_contacts(
     allowed: dict[tuple[str, str], float],
     tol: ReplayTolerances,
     log: ContactLog,
-    sample: int,
-    t: float,
+    when: tuple[int, float],
 ) -> None:
-    """Log the contacts of the cell as posed at sample ``sample`` (time t) deeper than
-    the tolerance beyond what the finished assembly has, but the cup on its part."""
+    """Log the contacts of the cell as posed at ``when`` (the sample's index, its time)
+    deeper than the tolerance beyond what the finished assembly has, but the cup on its
+    part."""
+    sample, t = when
     scene, d = cell.scene, cell.scene.data
     if not d.ncon:
         return
@@ -270,7 +271,8 @@ def _log_contacts(
         if depth <= allowed.get(key, 0.0) + tol.position_m:
             continue
         shapes = tuple(sh.name for g in (g1, g2) if (sh := scene.geom_shape[g]) is not None)
-        log.add(key, sample, t, cell.timeline.step_at(t), depth, d.contact.pos[k].copy(), shapes)
+        step = cell.timeline.step_at(t)
+        log.add(key, (sample, t, step), depth, d.contact.pos[k].copy(), shapes)
 
 
 def _step_state(

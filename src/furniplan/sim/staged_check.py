@@ -2,12 +2,13 @@
 
 MuJoCo's replay leaves a staged part alone, so a part balanced on a knife edge
 stays up there and falls in a real cell at the first vibration. Here each staged
-part stands alone on the floor under gravity, tilted ``tilt_deg`` about the edge
+part stands alone on the floor under gravity, tilted ``TILT_DEG`` about the edge
 of its support nearest its centre of mass (the way it falls soonest), and is let
-go for as long as it waits to be picked (at least ``min_window_s``: a part that
-falls from 2° is down within a second; at most ``max_window_s``, a bound on the
-work). A part that stands rocks back and settles; one whose tipping angle is under
-the tilt goes over. A lone body on the floor steps in microseconds: a plan's minute
+go for as long as it waits to be picked (at least ``MIN_WINDOW_S``: a part that
+falls from 2° is down within a second; at most ``MAX_WINDOW_S``, a bound on the
+work). It falls when it turns more than ``FALL_DEG`` from its staged pose. A part
+that stands rocks back and settles; one whose tipping angle is under the tilt goes
+over. A lone body on the floor steps in microseconds: a plan's minute
 of waiting for each of its parts costs a fraction of a second.
 """
 
@@ -28,6 +29,10 @@ from furniplan.sim.mjcf import PartBody, build_scene
 
 # Points this close to the lowest carry the part (as ``assembly/resting.py``).
 _SUPPORT_TOL_M = 1.0e-3
+TILT_DEG = 2.0
+MIN_WINDOW_S = 1.0
+MAX_WINDOW_S = 300.0
+FALL_DEG = 5.0
 _PICKS = ("grip", "hold")
 
 
@@ -56,30 +61,25 @@ def staged_falls(
     geometry: URGeometry,
     meshes: dict[str, trimesh.Trimesh],
     pieces: dict[str, tuple[trimesh.Trimesh, ...]],
-    *,
-    tilt_deg: float = 2.0,
-    min_window_s: float = 1.0,
-    max_window_s: float = 300.0,
-    fall_deg: float = 5.0,
 ) -> tuple[StagedFall, ...]:
-    """The staged parts of ``plan`` that fall when tilted ``tilt_deg`` (see module):
-    those turned more than ``fall_deg`` from their staged pose at the end.
+    """The staged parts of ``plan`` that fall when tilted ``TILT_DEG`` (see module):
+    those turned more than ``FALL_DEG`` from their staged pose at the end.
 
     meshes: each part's mesh in its frame (origin at its centre of mass); pieces:
     its convex pieces, as MuJoCo collides it."""
     falls = []
     for st in plan.steps:
         T0 = np.asarray(st.T_world_staged, dtype=float)
-        T = _tilted(T0, meshes[st.part], tilt_deg)
-        window = float(np.clip(_picked_at(plan, st.part, st.start_s), min_window_s, max_window_s))
+        T = _tilted(T0, meshes[st.part], TILT_DEG)
+        window = float(np.clip(_picked_at(plan, st.part, st.start_s), MIN_WINDOW_S, MAX_WINDOW_S))
         scene = build_scene({}, geometry, [PartBody(st.part, pieces[st.part], T)])
         m, d = scene.model, scene.data
         mujoco.mj_forward(m, d)
         for _ in range(int(round(window / m.opt.timestep))):
             mujoco.mj_step(m, d)
         moved, turned = pose_error(scene.part_pose(st.part), T0)
-        if turned > fall_deg:
-            falls.append(StagedFall(st.index, st.part, tilt_deg, window, turned, moved))
+        if turned > FALL_DEG:
+            falls.append(StagedFall(st.index, st.part, TILT_DEG, window, turned, moved))
     return tuple(falls)
 
 
