@@ -182,7 +182,7 @@ def pad_patches(
         out.curved[i] = _curves_away(t[0], p[0]) and _curves_away(t[1], p[1])
     for i in range(n):
         if why[i] == "" and both[i].any():
-            _summarise(tool, T[i], float(w[i]), off, both[i], out, i)
+            _summarise(tool, T[i], float(w[i]), off[both[i]], out, i)
         if why[i] == "" and not out.ok[i]:
             why[i] = "short"
     return out._replace(why=tuple(str(v) for v in why))
@@ -249,17 +249,15 @@ def _summarise(
     tool: ParallelJawTool,
     T: NDArray[np.float64],
     w: float,
-    off: NDArray[np.float64],
-    both: NDArray[np.bool_],
+    pts: NDArray[np.float64],
     out: PadPatches,
     i: int,
 ) -> None:
     """One grasp's contact: its span, centre and torsion radius written into ``out``
-    at ``i``, and whether the pads hold there (``out.curved`` known). both: (k,) the
-    pad points both pads touch."""
+    at ``i``, and whether the pads hold there (``out.curved`` known). pts: (m, 2) the
+    pad points both pads touch (``pad_offsets``)."""
     ny, nz = PAD_POINTS
     cell, pitch = tool.pad_length_m / nz, tool.pad_width_m / ny
-    pts = off[both]
     rows = np.unique(np.round(pts[:, 1] / cell, 3))
     cols = np.unique(np.round(pts[:, 0] / pitch, 3))
     out.overlap[i] = len(rows) * cell

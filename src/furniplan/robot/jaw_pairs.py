@@ -73,16 +73,19 @@ def _pairs(mesh: trimesh.Trimesh, samples: int, seed: int, normal_cos: float) ->
     return p[~dup], q[~dup], width[~dup]
 
 
+# Pairs as the search ranks them: their centres, grasp axes and widths.
+PairAxes = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
 def spread(
-    centre: NDArray[np.float64],
-    axis: NDArray[np.float64],
-    width: NDArray[np.float64],
+    pairs: PairAxes,
     order: list[int],
     gap: float,
     k: int,
     before: list[int] | None = None,
 ) -> list[int]:
-    """Up to ``k`` of ``order`` (best first), each ``gap`` from those taken before,
+    """Up to ``k`` of ``order`` (best first), indices into ``pairs`` (each pair's
+    centre, grasp axis and width), each ``gap`` from those taken before,
     taken in turn from each family of pairs (the same axis up to sign and the same
     width to the millimetre, best family first): a groove through the centre
     must not use up every pick before the panel's own thickness is tried.
@@ -90,6 +93,7 @@ def spread(
     before: pairs tried in earlier rounds; when given, each family's pick is instead
     the one farthest from its family's pairs tried so far (a plate's rim, after
     the pairs nearest the centre of mass failed), down to ``gap``."""
+    centre, axis, width = pairs
     lead = np.argmax(np.abs(axis) > 1e-6, axis=1)  # each axis's first non-zero component
     sign = np.sign(axis[np.arange(len(axis)), lead])
     key = np.column_stack([np.round(axis * sign[:, None], 1), np.round(width * 1e3)])

@@ -180,7 +180,7 @@ class _PairRounds:
 
     def one_round(self) -> bool:
         """Tries the next round of pairs; False when no pair is left."""
-        picked = spread(self.centre, self.axis, self.width, self.left,
+        picked = spread((self.centre, self.axis, self.width), self.left,
                         0.5 * self.tool.pad_width_m, self.max_pairs,
                         self.tried if self.tried else None)  # fmt: skip
         if not picked:
