@@ -7,6 +7,8 @@ joint-space segment (``max_displacement``, ``substeps``).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import coal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -27,6 +29,17 @@ from furniplan.robot.mesh_poses import MeshPose, MeshPoseCache
 from furniplan.robot.tool import Tool
 
 
+@dataclass(frozen=True)
+class Surroundings:
+    """What stands around an arm: its pedestal (a cylinder of that radius from the
+    floor up to the base; None: none), the floor's height, and the cell's fixed
+    obstacles as boxes (T_world_box (4, 4), half extents (3,))."""
+
+    pedestal_radius_m: float | None = None
+    floor_z: float = 0.0
+    obstacles: tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...] = ()
+
+
 class PosedArm:
     """One arm's shapes and their poses at the configuration last posed.
 
@@ -39,19 +52,18 @@ class PosedArm:
         kinematics: ArmKinematics,
         tool: Tool,
         *,
-        pedestal_radius_m: float | None = None,
-        floor_z: float = 0.0,
+        around: Surroundings = Surroundings(),  # noqa: B008 - frozen, safe as a default
         margin_m: float = 0.0,
         name: str = "arm",
-        obstacles: tuple[tuple[NDArray[np.float64], NDArray[np.float64]], ...] = (),
     ) -> None:
         self.kinematics = kinematics
         self.tool = tool
-        self.floor_z = float(floor_z)
+        self.floor_z = float(around.floor_z)
         self.margin_m = float(margin_m)
         self.name = name
+        obstacles = around.obstacles
         self.shapes: tuple[LinkShape, ...] = _mounted_shapes(
-            kinematics, tool, pedestal_radius_m, floor_z
+            kinematics, tool, around.pedestal_radius_m, around.floor_z
         ) + tuple(obstacle_shape(T, h) for T, h in obstacles)
         self._shape_arrays()
         self._posing_arrays()

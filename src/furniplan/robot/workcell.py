@@ -177,15 +177,15 @@ class Workcell:
         """A fresh collision model of arm ``name`` (with its pedestal), with its tool
         or ``tool`` (the same tool at another opening)."""
         from furniplan.robot.arm_collision import ArmCollisionModel
+        from furniplan.robot.posed_arm import Surroundings
 
+        obstacles = tuple((o.T_world_box, o.half_extents_m) for o in self.obstacles)
         return ArmCollisionModel(
             self.kinematics(name),
             self.tool_of(name) if tool is None else tool,
-            pedestal_radius_m=self.pedestal_of(name),
-            floor_z=self.floor_z,
+            around=Surroundings(self.pedestal_of(name), self.floor_z, obstacles),
             margin_m=margin_m,
             name=name,
-            obstacles=tuple((o.T_world_box, o.half_extents_m) for o in self.obstacles),
         )
 
     def home(self, name: str) -> NDArray[np.float64]:

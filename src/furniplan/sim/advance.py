@@ -82,11 +82,10 @@ class Advance:
         bps: NDArray[np.float64],
         fine: NDArray[np.float64],
         gap_m: float,
-        margin_m: float = MARGIN_M,
         fixed: bool = False,
     ) -> None:
         self.cell, self.bps, self.fine = cell, bps, fine
-        self.gap_m, self.margin_m, self.fixed = gap_m, margin_m, fixed
+        self.gap_m, self.margin_m, self.fixed = gap_m, MARGIN_M, fixed
         tl, ent = cell.timeline, cell.scene.geom_entity
         self.arms = tl.arms
         self.index = {a: i for i, a in enumerate(self.arms)}
