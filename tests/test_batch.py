@@ -32,7 +32,7 @@ from furniplan.batch import (
 )
 from furniplan.batch.store import is_done, save
 from furniplan.batch.summary import PHASE_FIELDS
-from furniplan.cli.batch import _ray_took_a_path, add_batch_parser, batch_command, main
+from furniplan.cli.batch import add_batch_parser, batch_command, main, reclaim_path_from_ray
 from furniplan.errors import BlueprintError, ConfigError
 from furniplan.io.plan_json import read_plan
 from furniplan.models import bookshelf_options_for_parts, write_model
@@ -116,10 +116,10 @@ def test_parser_and_ray_address(inputs: Path, tmp_path: Path) -> None:
     # "--ray PATH": argparse hands the folder to --ray; the command takes it back as a PATH.
     a = _parse("--ray", str(inputs / "bad"), "--out", str(tmp_path))
     assert a.paths == [] and a.ray == str(inputs / "bad")
-    _ray_took_a_path(a)
+    reclaim_path_from_ray(a)
     assert a.paths == [inputs / "bad"] and a.ray == "local"
     a = _parse(str(inputs), "--out", str(tmp_path), "--ray", "auto")
-    _ray_took_a_path(a)
+    reclaim_path_from_ray(a)
     assert a.paths == [inputs] and a.ray == "auto"
 
 

@@ -529,20 +529,20 @@ def test_jaws_open_round_the_next_part_from_its_transit_as_the_planner_models_th
     plan = replace(plan, steps=steps)
     tl = Timeline(plan)
     holds = [h for h in tl.holds if h.arm == "B"]
-    assert len({round(tl._hold_width(h), 4) for h in holds}) >= 2
+    assert len({round(tl.hold_width(h), 4) for h in holds}) >= 2
     segs = tl.segments["B"]
     checked = 0
     for k, seg in enumerate(segs):
         mid = 0.5 * (seg.start_s + seg.end_s)
         if seg.kind == "approach":
             nxt = next(h for h in holds if h.start_s >= seg.end_s - 1e-9)
-            assert tl.jaw_width("B", mid) == pytest.approx(tl._hold_width(nxt) + 0.01)
+            assert tl.jaw_width("B", mid) == pytest.approx(tl.hold_width(nxt) + 0.01)
             if k and segs[k - 1].kind == "transit":
                 t = 0.5 * (segs[k - 1].start_s + segs[k - 1].end_s)
-                assert tl.jaw_width("B", t) == pytest.approx(tl._hold_width(nxt) + 0.01)
+                assert tl.jaw_width("B", t) == pytest.approx(tl.hold_width(nxt) + 0.01)
             checked += 1
         if seg.kind == "retract":
             prev = [h for h in holds if h.end_s <= seg.start_s + 1e-9][-1]
-            assert tl.jaw_width("B", mid) == pytest.approx(tl._hold_width(prev) + 0.01)
+            assert tl.jaw_width("B", mid) == pytest.approx(tl.hold_width(prev) + 0.01)
             checked += 1
     assert checked >= 2

@@ -20,8 +20,8 @@ from furniplan.geometry.collision import CollisionWorld
 from furniplan.geometry.contacts import analyse_contacts
 from furniplan.models import write_model
 from furniplan.motion.part_path import quaternion_matrix
-from furniplan.sequence.blocking import MoveLibrary, _pareto
-from furniplan.sequence.removal_rrt import _validity, part_radius_m
+from furniplan.sequence.blocking import MoveLibrary, pareto_slides
+from furniplan.sequence.removal_rrt import part_radius_m, removal_validity
 
 TOL = Tolerances()
 
@@ -80,7 +80,7 @@ def test_removal_validity_agrees_with_the_collision_world(cabinet):
     outcomes = set()
     for name in assembly.names:
         obstacles = tuple(sorted(set(assembly.names) - {name}))
-        ok = _validity(assembly, world, name, obstacles)
+        ok = removal_validity(assembly, world, name, obstacles)
         for T in _poses_near(assembly, name, rng, 60):
             expected = not world.below_floor(name, T) and not world.penetrates(name, T, obstacles)
             assert ok(T) == expected, (name, T)
@@ -92,7 +92,7 @@ def test_validity_with_every_obstacle_out_of_reach_is_only_the_floor(cabinet):
     assembly, world = cabinet
     name = assembly.names[0]
     obstacles = tuple(sorted(set(assembly.names) - {name}))
-    ok = _validity(assembly, world, name, obstacles)
+    ok = removal_validity(assembly, world, name, obstacles)
     T = assembly.part(name).T_world_part.copy()
     far = 3.0 * (assembly.largest_dimension_m + part_radius_m(assembly, name))
     T[:3, 3] = (far, far, far)
@@ -109,7 +109,7 @@ def test_swept_slide_blockers_are_real_and_slides_it_calls_free_certify(scene, r
     general; ``MoveLibrary._certify`` catches it on the move the search picks.)"""
     assembly, world = request.getfixturevalue(scene)
     library = MoveLibrary(assembly, world, analyse_contacts(assembly, TOL), TOL)
-    slides = [m for name in assembly.names for m in library._build_slides(name, [])]
+    slides = [m for name in assembly.names for m in library.swept_slides(name, [])]
     assert slides, "the scene has slides to test"
     blocked = 0
     for move in slides:
@@ -129,8 +129,8 @@ def test_slides_a_line_dominates_are_skipped_as_pareto_would_drop_them(roofed_bl
     kept = 0
     for name in assembly.names:
         lines = library.lines(name)
-        early = _pareto(library._build_slides(name, lines), lines)
-        late = _pareto(library._build_slides(name, []), lines)
+        early = pareto_slides(library.swept_slides(name, lines), lines)
+        late = pareto_slides(library.swept_slides(name, []), lines)
         assert [(m.label, m.blockers) for m in early] == [(m.label, m.blockers) for m in late]
         kept += len(early)
     assert kept > 0  # some slide is not dominated: the block's way out

@@ -13,10 +13,10 @@ from furniplan.motion.ik_kernels import ur_ik
 from furniplan.robot.arm import ARM_NAMES, arm_model
 from furniplan.robot.kinematics import (
     ArmKinematics,
-    _dh_constant,
     branch_of,
     branch_signs,
     dh_frames,
+    dh_link_constants,
     wrap_to_limits,
 )
 from furniplan.robot.tool import VacuumTool
@@ -241,7 +241,7 @@ def test_compiled_ik_finds_every_solution_of_ur_analytic_ik(name: str) -> None:
     # The closed form of the kernels against the library, on any configurations
     # (singular ones too): the same solutions, and none of its own.
     model = arm_model(name)
-    C = np.ascontiguousarray(_dh_constant(model))
+    C = np.ascontiguousarray(dh_link_constants(model))
     rng = np.random.default_rng(5)
     out = np.empty((8, 6))
     solver = getattr(ur_analytic_ik, model.name)

@@ -413,13 +413,13 @@ def test_physics_finds_a_part_left_hanging(fastened: bool) -> None:
 
 def test_physics_skips_only_states_with_every_part_on_a_tool() -> None:
     from furniplan.sim.mjcf import Weld
-    from furniplan.sim.physics import _all_on_tools
+    from furniplan.sim.physics import all_on_tools
 
     held = Weld(("part", "a"), ("tool", "A"))
     fastened = Weld(("part", "a"), ("part", "b"))
-    assert not _all_on_tools(["a", "b"], [held])
-    assert _all_on_tools(["a", "b"], [held, fastened])
-    assert not _all_on_tools(["a", "b"], [fastened])
+    assert not all_on_tools(["a", "b"], [held])
+    assert all_on_tools(["a", "b"], [held, fastened])
+    assert not all_on_tools(["a", "b"], [fastened])
 
 
 def test_broken_plan_structure_is_reported() -> None:

@@ -19,7 +19,7 @@ from fixtures_geometry import assembly_from_meshes, box_between
 
 from furniplan.assembly.graspable import check_graspable
 from furniplan.assembly.planner import plan_two_arm_assembly
-from furniplan.assembly.resting import MIN_TIP_DEG, _tool_points_part, support_of, tip_angle_deg
+from furniplan.assembly.resting import MIN_TIP_DEG, support_of, tip_angle_deg, tool_points_part
 from furniplan.assembly.staging import resting_rotation
 from furniplan.assembly.staging_limits import StagingLimits
 from furniplan.check import check_two_arm_plan
@@ -72,7 +72,7 @@ def test_the_ridged_rail_lies_on_a_slope_of_its_ridge_for_the_cup(frame) -> None
         assert 0.001 <= inside < 0.005  # not 5 mm inside, yet low:
         assert tip_angle_deg(inside, height) >= MIN_TIP_DEG
         lying = rail.mesh.vertices @ R.T
-        cup = _tool_points_part(CUP, g) @ R.T
+        cup = tool_points_part(CUP, g) @ R.T
         assert cup[:, 2].min() - lying[:, 2].min() >= 0.003  # the cup's rim off the floor
 
 

@@ -20,9 +20,8 @@ from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.tool import VacuumTool
 from furniplan.robot.tool_specs import tool_from_dict
 from furniplan.sim import validate_plan
-from furniplan.sim.advance import fine_steps
+from furniplan.sim.advance import fine_steps, motion_reach_m
 from furniplan.sim.arms import ur_geometry
-from furniplan.sim.replay import _reach_m
 from furniplan.sim.report import ValidationReport
 from furniplan.sim.timeline import Timeline
 
@@ -100,7 +99,7 @@ def grid_samples(plan: Plan, assembly: Assembly) -> int:
     moved = assembly.transformed(plan.disassembly.T_world_assembly)
     step = min([5e-3] + [0.5 * p.thickness_m for p in moved.parts])
     geo = ur_geometry(plan.arm_model, plan.tool_length_m, plan.cup_diameter_m, plan.tools)
-    fine = fine_steps(tl, bps, 0.01, step, _reach_m(geo, list(moved.parts)))
+    fine = fine_steps(tl, bps, 0.01, step, motion_reach_m(geo, list(moved.parts)))
     return int(np.rint(np.diff(bps) / fine).sum()) + 1
 
 

@@ -24,7 +24,7 @@ from furniplan.geometry.coal_mesh import transform3s
 from furniplan.motion import validity_kernel as K
 from furniplan.motion.pose_kernels import shape_poses
 from furniplan.robot.arm_collision import ArmCollisionModel
-from furniplan.robot.kinematics import _dh_constant
+from furniplan.robot.kinematics import dh_link_constants
 from furniplan.robot.link_shapes import PEDESTAL, primitive_arrays
 
 
@@ -62,7 +62,7 @@ def _arm_arrays(arm: ArmCollisionModel) -> tuple[NDArray, ...]:
     contact = np.zeros(len(shapes), dtype=bool)
     contact[list(arm.contact_shapes)] = True
     pairs = np.column_stack(arm.self_pairs).astype(np.int64)
-    C = np.ascontiguousarray(_dh_constant(arm.kinematics.model))
+    C = np.ascontiguousarray(dh_link_constants(arm.kinematics.model))
     T_base = np.ascontiguousarray(arm.kinematics.T_world_base, dtype=float)
     out = (C, T_base, frame, T_link, *arm.primitives, links >= 1, contact, pairs)
     _ARM_ARRAYS[arm] = out

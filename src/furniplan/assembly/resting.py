@@ -196,7 +196,7 @@ def _rests(
     flat side (of its convex hull) within 60° of it (jaws: keeping the grasp axis level)."""
     T = grasp.T_part_tcp
     x, z = T[:3, 0] / np.linalg.norm(T[:3, 0]), T[:3, 2] / np.linalg.norm(T[:3, 2])
-    points = _tool_points_part(tool, grasp)
+    points = tool_points_part(tool, grasp)
     level = _LEVEL_SIN if isinstance(tool, ParallelJawTool) else 1.0
     sides = _flat_sides(part)
     near = (np.abs(sides.normals @ x) <= level) & (sides.normals @ z >= _STEEP_COS)
@@ -279,7 +279,7 @@ def _why(r: _Rest, min_tip: float, clearance_m: float, tool: str) -> str:
     )
 
 
-def _tool_points_part(tool: Tool, grasp: Grasp) -> NDArray[np.float64]:
+def tool_points_part(tool: Tool, grasp: Grasp) -> NDArray[np.float64]:
     """(k, 3) points bounding the tool's shapes (jaws open round the part), in the
     part frame: a box's corners, a cylinder's end circles."""
     opened = (

@@ -80,7 +80,7 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
     from furniplan.batch.lifeline import terminate_as_interrupt
     from furniplan.batch.run import run_batch
 
-    _ray_took_a_path(args)
+    reclaim_path_from_ray(args)
     if not args.paths:
         raise ConfigError("give at least one PATH: an assembly folder or a folder of them")
     runner: object
@@ -110,7 +110,7 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
     return ExitCode.INTERRUPTED if report.interrupted else ExitCode.OK
 
 
-def _ray_took_a_path(args: argparse.Namespace) -> None:
+def reclaim_path_from_ray(args: argparse.Namespace) -> None:
     """``--ray data/ --out x``: argparse gives ``data/`` to --ray; it is a PATH, not an address."""
     a = args.ray
     if a is not None and a not in ("local", "auto") and ":" not in a and Path(a).exists():

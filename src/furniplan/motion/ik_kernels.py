@@ -80,7 +80,7 @@ IK_TOL = 1e-9
 @njit(cache=True)
 def ur_ik(T, C, out):  # pragma: no cover - compiled
     """Closed-form IK of a UR arm (DH parameters: d2 = d3 = a4 = 0, alpha = (pi/2, 0,
-    0, pi/2, -pi/2, 0), as ``_dh_constant`` has them): the configurations placing the
+    0, pi/2, -pi/2, 0), as ``dh_link_constants`` has them): the configurations placing the
     flange (DH frame 6) at T (4, 4, in the DH base frame) into out (8, 6); returns how
     many. Each is kept only if forward kinematics reaches T within ``IK_TOL``; wrist-
     singular poses (sin q5 = 0), where the joints 4 and 6 are not apart, give none."""

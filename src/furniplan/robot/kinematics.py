@@ -49,7 +49,7 @@ def dh_frames(model: ArmModel, q: ArrayLike) -> NDArray[np.float64]:
     q = np.asarray(q, dtype=float)
     batch = q.shape[:-1]
     c, s = np.cos(q)[..., None], np.sin(q)[..., None]
-    C = _dh_constant(model)
+    C = dh_link_constants(model)
     # T_{k-1,k} = Rz(q_k) C_k: the rotation about z mixes only the first two rows.
     links = np.empty((*batch, 6, 4, 4))
     links[..., 0, :] = c * C[:, 0, :] - s * C[:, 1, :]
@@ -63,7 +63,7 @@ def dh_frames(model: ArmModel, q: ArrayLike) -> NDArray[np.float64]:
     return frames
 
 
-def _dh_constant(model: ArmModel) -> NDArray[np.float64]:
+def dh_link_constants(model: ArmModel) -> NDArray[np.float64]:
     """(6, 4, 4) float: C_k = Tz(d_k) Tx(a_k) Rx(alpha_k), the joint-independent
     part of each DH link transform."""
     key = (model.d1, model.a2, model.a3, model.d4, model.d5, model.d6)
@@ -171,7 +171,7 @@ class ArmKinematics:
 
     @cached_property
     def _dh(self) -> NDArray[np.float64]:
-        return np.ascontiguousarray(_dh_constant(self.model))
+        return np.ascontiguousarray(dh_link_constants(self.model))
 
     @cached_property
     def T_base_world(self) -> NDArray[np.float64]:

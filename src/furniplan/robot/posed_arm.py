@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 from furniplan.config import Tolerances
 from furniplan.motion.pose_kernels import shape_poses
 from furniplan.motion.reach_kernels import max_displacement
-from furniplan.robot.kinematics import ArmKinematics, _dh_constant
+from furniplan.robot.kinematics import ArmKinematics, dh_link_constants
 from furniplan.robot.link_shapes import (
     PEDESTAL,
     LinkShape,
@@ -60,7 +60,7 @@ class PosedArm:
         frame = np.where(self._links == PEDESTAL, -1, self._links).astype(np.int64)
         *_, cap_half, cap_r = primitive_arrays(self.shapes)
         self._reach_arrays = (
-            np.ascontiguousarray(_dh_constant(kinematics.model)),
+            np.ascontiguousarray(dh_link_constants(kinematics.model)),
             np.ascontiguousarray(kinematics.T_world_base, dtype=float),
             np.where(self._links >= 1, frame, -1),
             self._T_link_shape,
@@ -119,7 +119,7 @@ class PosedArm:
         # both calls share one compiled signature): DH constants, base, each shape's DH
         # frame (-1: fixed in the world, the pedestal) and pose in it.
         self._pose_arrays = (
-            np.ascontiguousarray(_dh_constant(self.kinematics.model)),
+            np.ascontiguousarray(dh_link_constants(self.kinematics.model)),
             np.ascontiguousarray(self.kinematics.T_world_base, dtype=float),
             np.where(self._links == PEDESTAL, -1, self._links).astype(np.int64),
             np.stack([s.T_link_shape for s in self.shapes]).astype(float),

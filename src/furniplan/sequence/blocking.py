@@ -93,7 +93,7 @@ class MoveLibrary:
         if name not in self._slides:
             t = time.perf_counter()
             lines = self.lines(name)
-            self._slides[name] = _pareto(self._build_slides(name, lines), lines)
+            self._slides[name] = pareto_slides(self.swept_slides(name, lines), lines)
             self.slides_time_s += time.perf_counter() - t
         return self._slides[name]
 
@@ -189,9 +189,9 @@ class MoveLibrary:
         self._floor[name] = floor
         self.lines_time_s += time.perf_counter() - t
 
-    def _build_slides(self, name: str, lines: list[Move]) -> list[Move]:
+    def swept_slides(self, name: str, lines: list[Move]) -> list[Move]:
         """Slides of ``name``, leaving out those some line of ``lines`` dominates (blocked
-        by a subset of their blockers, so ``_pareto`` would drop them): their sweeps stop
+        by a subset of their blockers, so ``pareto_slides`` would drop them): their sweeps stop
         as soon as that shows."""
         part = self.assembly.part(name)
         verts = self._vertices[name]
@@ -317,7 +317,7 @@ def _length(move: Move) -> float:
     return float(np.linalg.norm(np.diff(move.poses[:, :3, 3], axis=0), axis=1).sum())
 
 
-def _pareto(slides: list[Move], lines: list[Move]) -> list[Move]:
+def pareto_slides(slides: list[Move], lines: list[Move]) -> list[Move]:
     """Slides whose blockers no line and no other (kept) slide strictly improves on."""
     kept: list[Move] = []
     pool = sorted(slides, key=lambda m: (len(m.blockers), _length(m)))

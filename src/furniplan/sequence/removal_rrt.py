@@ -63,7 +63,9 @@ def workspace(
     return np.array([lo, hi])
 
 
-def _validity(assembly: Assembly, world: World, name: str, obstacles: tuple[str, ...]):
+def removal_validity(
+    assembly: Assembly, world: World, name: str, obstacles: tuple[str, ...]
+) -> Callable[[NDArray[np.float64]], bool]:
     """The validity test of ``name``'s pose among ``obstacles``, with the floor.
 
     Every point of the part lies within its radius of its origin, so an obstacle
@@ -147,7 +149,7 @@ def _checked_rrt(
     was found but failed the fine check.
     """
     name, obs = mover.name, mover.obs
-    is_valid = _validity(mover.assembly, mover.world, name, obs)
+    is_valid = removal_validity(mover.assembly, mover.world, name, obs)
     rejected = False
     spent, checks = 0.0, 0
     res = MotionResult(None, "not planned", 0.0, 0, False)

@@ -35,6 +35,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.geometry.part import Part
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.cell import Cell
 from furniplan.sim.timeline import Timeline
@@ -59,6 +60,23 @@ def fine_steps(
         n = np.maximum(n, np.ceil(dq.max(axis=1) / joint_step_rad))
         n = np.maximum(n, np.ceil(dq.sum(axis=1) * reach_m / motion_step_m))
     return np.diff(bps) / n
+
+
+def motion_reach_m(geometry: URGeometry, parts: list[Part]) -> float:
+    """How far from a joint a point of the arm, its tool or a held part may be: the
+    ``reach_m`` of ``fine_steps``."""
+    part_radius = max(
+        [
+            float(np.linalg.norm(p.mesh.vertices, axis=1).max()) + geometry.tool_length_m
+            for p in parts
+        ]
+        + [0.0]
+    )
+    arms = max(
+        float(np.sum(np.abs(a)) + np.sum(d))
+        for d, a, _ in [geometry.dh(None), *map(geometry.dh, geometry.arm_models)]
+    )
+    return arms + geometry.tool_length_m + part_radius
 
 
 class Advance:

@@ -56,7 +56,7 @@ def check_stability(
                 for b in names
                 if a < b and ((a, b) in touching or (b, a) in touching)
             ]
-        if _all_on_tools(names, welds):
+        if all_on_tools(names, welds):
             continue  # nothing free to fall: the window would measure only the welds' give
         scene = build_scene(
             T_world_base,
@@ -82,7 +82,7 @@ def check_stability(
     return tuple(drifts)
 
 
-def _all_on_tools(names: list[str], welds: list[Weld]) -> bool:
+def all_on_tools(names: list[str], welds: list[Weld]) -> bool:
     """Whether every part is welded to a tool on a frozen arm, directly or through the
     parts it is welded to."""
     held = {w.a[1] for w in welds if w.b[0] == "tool"}  # a part's weld to its tool

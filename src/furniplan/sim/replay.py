@@ -27,7 +27,7 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Plan
-from furniplan.sim.advance import Advance, fine_steps
+from furniplan.sim.advance import Advance, fine_steps, motion_reach_m
 from furniplan.sim.arm_body import TOOL_LINK
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.cell import Cell
@@ -174,7 +174,7 @@ def replay(
         for h, (dp, dr) in zip(timeline.holds, cell.pick_errors, strict=True)
     ]
     bps = timeline.breakpoints()
-    fine = fine_steps(timeline, bps, joint_step_rad, motion_step_m, _reach_m(geometry, parts))
+    fine = fine_steps(timeline, bps, joint_step_rad, motion_step_m, motion_reach_m(geometry, parts))
     sampler = Advance(cell, geometry, bps, fine, gap_m=tol.position_m, fixed=fixed_grid)
     step_ends = {s.end_s: s.index for s in plan.steps}
     log = ContactLog()
@@ -225,22 +225,6 @@ def _placement_problems(plan: Plan, assembly: Assembly) -> list[str]:
         for name in assembly.names
         if name not in placed
     ]
-
-
-def _reach_m(geometry: URGeometry, parts: list[Part]) -> float:
-    """How far from a joint a point of the arm, its tool or a held part may be."""
-    part_radius = max(
-        [
-            float(np.linalg.norm(p.mesh.vertices, axis=1).max()) + geometry.tool_length_m
-            for p in parts
-        ]
-        + [0.0]
-    )
-    arms = max(
-        float(np.sum(np.abs(a)) + np.sum(d))
-        for d, a, _ in [geometry.dh(None), *map(geometry.dh, geometry.arm_models)]
-    )
-    return arms + geometry.tool_length_m + part_radius
 
 
 def _log_contacts(

@@ -144,12 +144,12 @@ class Timeline:
         last = None
         for h in holds:
             if h.start_s <= t <= h.end_s:
-                return self._hold_width(h)
+                return self.hold_width(h)
             if h.start_s > t:
                 if last is None or t >= self.opens_for(h):
-                    last = self._hold_width(h)
+                    last = self.hold_width(h)
                 break
-            last = self._hold_width(h)
+            last = self.hold_width(h)
         if last is None:
             last = stroke - 2 * margin
         return min(last + 2 * margin, stroke)
@@ -167,7 +167,7 @@ class Timeline:
             k -= 1
         return start
 
-    def _hold_width(self, h: Hold) -> float:
+    def hold_width(self, h: Hold) -> float:
         """The part's width between the pads during hold ``h``: the width its "hold"
         event records (a regrasp), else the placing step's grasp width."""
         for e in self.plan.events:
