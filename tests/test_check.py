@@ -1,7 +1,8 @@
 """``furniplan check plan.json``: the independent check as a user command.
 
 It passes a shipped plan (the box, written by furniplan 2.0, so an old format
-too), names the fault of a corrupted copy with exit 4, refuses a file it cannot
+too), names the fault of a corrupted copy (a part off its final pose, an arm
+driven into a placed part) with exit 4, refuses a file it cannot
 read with exit 1 and a message, and stays independent of the planner: its
 modules import none of furniplan's planners, and importing it loads none.
 """
@@ -14,13 +15,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+import coal
 import numpy as np
 import pytest
 from conftest import run_command
 from test_layers import EDGES
 
-from furniplan.check.two_arm import joint_problems
+from furniplan.check.two_arm import arms_of, joint_problems
 from furniplan.cli import ExitCode
+from furniplan.geometry.coal_mesh import bvh
+from furniplan.io.plan_files import load_plan_and_assembly
 from furniplan.plan import Segment
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -96,6 +100,50 @@ def test_a_part_whose_final_pose_moved_5_mm_is_invalid(shipped, capsys):
     named = [p for p in verdict["problems"] if repr(part) in p]
     assert any("5.000 mm" in p and "final pose" in p for p in named), verdict["problems"]
     assert any("finishing path" in p for p in named), verdict["problems"]
+
+
+def arm_hits(plan_path: Path, arm: str, q: np.ndarray, parts: list[str]) -> set[tuple[str, str]]:
+    """(arm shape, part) pairs that collide, in the checker's own model (its arm's
+    shapes slimmed by the 1 mm it tolerates, each part's mesh at its final pose), with
+    ``arm`` at configuration ``q`` (6,)."""
+    plan, assembly = load_plan_and_assembly(plan_path)
+    assert plan.disassembly is not None
+    model = arms_of(plan, plan.tool_length_m, plan.cup_diameter_m)[arm]
+    shapes = model.shapes(model.frames_many(q[None]), np.zeros(1), 1.0e-3)
+    found = set()
+    for part in parts:
+        T = plan.disassembly.T_world_assembly @ assembly.part(part).T_world_part
+        at = coal.Transform3s(np.ascontiguousarray(T[:3, :3]), np.ascontiguousarray(T[:3, 3]))
+        mesh = bvh(assembly.part(part).mesh)
+        for s in shapes:
+            if coal.collide(s.slim, s.pose(0), mesh, at, coal.CollisionRequest(),
+                            coal.CollisionResult()):  # fmt: skip
+                found.add((s.name, part))
+    return found
+
+
+def test_an_arm_moved_into_a_placed_part_is_named(shipped, capsys):
+    # Step 4 ends with arm A's transit from the left side, just placed, to hold the
+    # top: halfway along it, its shoulder lifted 0.5 rad more drives the wrist down
+    # into the top, placed at step 2 (and too fast for the joint, a second fault).
+    data = json.loads(shipped.read_text())
+    step = data["steps"][4]
+    seg = [s for s in step["segments"] if s["arm"] == "A" and s["kind"] == "transit"][-1]
+    row = len(seg["q_rad"]) // 2
+    q = np.array(seg["q_rad"][row], dtype=float)
+    placed = [s["part"] for s in data["steps"][:5]]
+    assert arm_hits(shipped, "A", q, placed) == set()
+    q[1] += 0.5
+    hit = arm_hits(shipped, "A", q, placed)
+    assert hit and {part for _, part in hit} == {"top"}, hit
+    seg["q_rad"][row] = q.tolist()
+    shipped.write_text(json.dumps(data))
+    assert run_command(["check", str(shipped), "--json"]) == ExitCode.INVALID
+    out = capsys.readouterr().out
+    problems = json.loads(out[out.index("{") :])["problems"]
+    named = [p for p in problems if p.startswith("arm A ") and "hits part 'top'" in p]
+    assert named, problems
+    assert any(p.split()[2] in {shape for shape, _ in hit} for p in named), problems
 
 
 def test_a_joint_past_its_limit_or_too_fast_is_named():

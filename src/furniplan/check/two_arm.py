@@ -100,7 +100,7 @@ def check_two_arm_plan(
     if unknown:
         return CheckResult(tuple(unknown), 0)
     problems = [f"sequence: {p}" for p in check_disassembly(assembly, plan.disassembly)]
-    arms = _arms(plan, tool_length_m, cup_diameter_m)
+    arms = arms_of(plan, tool_length_m, cup_diameter_m)
     problems += joint_problems({n: list(plan.segments(n)) for n in arms})
     grips = grips_of(plan)
     if isinstance(grips, str):
@@ -115,7 +115,7 @@ def check_two_arm_plan(
     return CheckResult(tuple(problems), samples)
 
 
-def _arms(plan: Plan, tool_length_m: float, cup_diameter_m: float) -> dict[str, Arm]:
+def arms_of(plan: Plan, tool_length_m: float, cup_diameter_m: float) -> dict[str, Arm]:
     """Each arm of the plan with its recorded tool (the suction tool given, where the
     plan records none); the cup 2 mm slimmer than its radius, at least 5 mm."""
     cup_r = max(0.5 * cup_diameter_m - 0.002, 0.005)
