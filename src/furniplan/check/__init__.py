@@ -19,6 +19,12 @@ from __future__ import annotations
 
 from furniplan.check.plan_file import check_plan_file
 from furniplan.check.sequence import check_disassembly
-from furniplan.check.two_arm import CheckResult, check_two_arm_plan
+from furniplan.check.two_arm import CheckResult, CheckTolerances, check_two_arm_plan
 
-__all__ = ["CheckResult", "check_disassembly", "check_plan_file", "check_two_arm_plan"]
+__all__ = [
+    "CheckResult",
+    "CheckTolerances",
+    "check_disassembly",
+    "check_plan_file",
+    "check_two_arm_plan",
+]

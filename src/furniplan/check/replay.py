@@ -118,29 +118,37 @@ class PartTrack:
     holder: NDArray[np.object_]
 
 
+@dataclass(frozen=True)
+class CollisionScene:
+    """The plan as the collision replay asks for it.
+
+    scene_of(t): each arm's shapes over a chunk of times (the four arm stretches
+    first, then the tool's) and every part's track; touching(part, arm, t): where
+    the arm's cup or pads may touch the part; carrying(arm, t): where the arm's
+    segment is a lift or a carry; bvhs, radius: each part's mesh (in its own frame)
+    and the radius about its origin that holds it."""
+
+    scene_of: Callable[[NDArray[np.float64]], tuple[dict[str, list[Shape]], dict[str, PartTrack]]]
+    touching: Callable[[str, str, NDArray[np.float64]], NDArray[np.bool_]]
+    carrying: Callable[[str, NDArray[np.float64]], NDArray[np.bool_]]
+    bvhs: dict[str, coal.BVHModelOBBRSS]
+    radius: dict[str, float]
+
+
 def replay_collisions(
     t: NDArray[np.float64],
-    scene_of: Callable[[NDArray[np.float64]], tuple[dict[str, list[Shape]], dict[str, PartTrack]]],
-    touching: Callable[[str, str, NDArray[np.float64]], NDArray[np.bool_]],
-    carrying: Callable[[str, NDArray[np.float64]], NDArray[np.bool_]],
-    bvhs: dict[str, coal.BVHModelOBBRSS],
-    radius: dict[str, float],
+    scene: CollisionScene,
     collision_m: float,
     report: Callable[[str, float], None],
 ) -> None:
-    """Check every sample time in t, in order, reporting through ``report(what, t)``.
-
-    scene_of(t): each arm's shapes over a chunk of times (the four arm stretches
-    first, then the tool's) and every part's track; touching(part,
-    arm, t): where the arm's cup or pads may touch the part; carrying(arm, t): where
-    the arm's segment is a lift or a carry."""
+    """Check every sample time in t, in order, reporting through ``report(what, t)``;
+    collision_m: the penetration tolerated."""
     for lo in range(0, len(t), _CHUNK):
-        _replay_chunk(t[lo : lo + _CHUNK], scene_of, touching, carrying, bvhs, radius,
-                      collision_m, report)  # fmt: skip
+        _replay_chunk(t[lo : lo + _CHUNK], scene, collision_m, report)
 
 
-def _replay_chunk(t, scene_of, touching, carrying, bvhs, radius, collision_m, report):
-    shapes, parts = scene_of(t)
+def _replay_chunk(t, scene: CollisionScene, collision_m, report):
+    shapes, parts = scene.scene_of(t)
     arms = list(shapes)
     n = len(t)
     floor = {a: [s.lowest() < -collision_m for s in shapes[a]] for a in arms}
@@ -150,10 +158,11 @@ def _replay_chunk(t, scene_of, touching, carrying, bvhs, radius, collision_m, re
     if len(arms) == 2:
         pairs = [(s1, s2, ~_apart(s1, s2)) for s1 in shapes[arms[0]] for s2 in shapes[arms[1]]]
     centre = {p: tr.T[:, :3, 3] for p, tr in parts.items()}
+    radius = scene.radius
     arm_part = {}
     for p, tr in parts.items():
         for a in arms:
-            may_touch = touching(p, a, t) | (tr.holder == a)
+            may_touch = scene.touching(p, a, t) | (tr.holder == a)
             for k, s in enumerate(shapes[a]):
                 near = np.linalg.norm(s.c - centre[p], axis=1) <= radius[p] + s.extent + _NEAR_M
                 if s.name == "cup" or s.name.startswith("pad"):
@@ -163,16 +172,26 @@ def _replay_chunk(t, scene_of, touching, carrying, bvhs, radius, collision_m, re
     for p, tr in parts.items():
         held = np.zeros(n, dtype=bool)
         for a in arms:
-            held |= (tr.holder == a) & carrying(a, t)
+            held |= (tr.holder == a) & scene.carrying(a, t)
         for o in parts:
             if o != p:
                 gap = np.linalg.norm(centre[o] - centre[p], axis=1)
                 part_part[(p, o)] = held & (gap <= radius[p] + radius[o])
     flags = [f for a in arms for f in floor[a] + self_near[a]] + [f for *_, f in pairs]
     attention = np.logical_or.reduce(flags + list(arm_part.values()) + list(part_part.values()))
-    near = _Near(floor, self_near, pairs, arm_part, part_part)
+    chunk = _Chunk(shapes, parts, _Near(floor, self_near, pairs, arm_part, part_part))
     for i in np.flatnonzero(attention):
-        _check_sample(i, float(t[i]), shapes, parts, near, bvhs, collision_m, report)
+        _check_sample(i, float(t[i]), chunk, scene.bvhs, collision_m, report)
+
+
+@dataclass(frozen=True)
+class _Chunk:
+    """A chunk of samples: each arm's shapes and each part's track over it, and where
+    the bounding spheres leave each check open."""
+
+    shapes: dict[str, list[Shape]]
+    parts: dict[str, PartTrack]
+    near: _Near
 
 
 @dataclass(frozen=True)
@@ -195,8 +214,9 @@ def _distance(a: Shape, b: Shape, i: int) -> float:
                          coal.DistanceResult())  # fmt: skip
 
 
-def _check_sample(i, ti, shapes, parts, near, bvhs, collision_m, report) -> None:
+def _check_sample(i, ti, chunk: _Chunk, bvhs, collision_m, report) -> None:
     """The exact checks at sample i that the spheres left open, in the loop's order."""
+    shapes, parts, near = chunk.shapes, chunk.parts, chunk.near
     req = coal.CollisionRequest()
     req.security_margin = -collision_m
     exact = coal.CollisionRequest()

@@ -35,7 +35,13 @@ from numpy.typing import NDArray
 from furniplan.check.arm_model import HOME_Q, KNOWN_MODELS, LIMIT_RAD, SPEED_RAD_S, Arm, Jaws
 from furniplan.check.grips import Grip, grip_widths, grips_of, width_at, widths_along
 from furniplan.check.holds import check_holds
-from furniplan.check.replay import PartTrack, kind_along, q_along, replay_collisions
+from furniplan.check.replay import (
+    CollisionScene,
+    PartTrack,
+    kind_along,
+    q_along,
+    replay_collisions,
+)
 from furniplan.check.sequence import check_disassembly
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh
@@ -73,23 +79,33 @@ def _q_at(segs: list[Segment], t: float, home: NDArray[np.float64]) -> NDArray[n
     return q
 
 
+@dataclass(frozen=True)
+class CheckTolerances:
+    """How finely and how strictly the plan is checked.
+
+    step_m: the most an arm point moves between two samples; collision_m: the
+    penetration tolerated; pose_tol_m: how far a part may be released from its
+    final pose, or leave its finishing path.
+    """
+
+    step_m: float = 0.005
+    collision_m: float = 1.0e-3
+    pose_tol_m: float = 1.0e-4
+
+
 def check_two_arm_plan(
     plan: Plan,
     assembly: Assembly,
     *,
     tool_length_m: float = 0.12,
     cup_diameter_m: float = 0.03,
-    step_m: float = 0.005,
-    collision_m: float = 1.0e-3,
-    pose_tol_m: float = 1.0e-4,
+    tolerances: CheckTolerances = CheckTolerances(),
 ) -> CheckResult:
     """Check ``plan`` for ``assembly`` as loaded from its blueprint (the checker turns
     it into the plan's frame by the plan's recorded ``T_world_assembly``).
 
     tool_length_m, cup_diameter_m: the suction tool of arms the plan records no tool
-    for; step_m: the most an arm point moves between two samples; collision_m: the
-    penetration tolerated; pose_tol_m: how far a part may be released from its
-    final pose, or leave its finishing path.
+    for; tolerances: the sampling step and what the checks let pass.
     """
     if plan.status != "planned":
         return CheckResult((f"plan status is {plan.status!r}",), 0)
@@ -106,9 +122,9 @@ def check_two_arm_plan(
     if isinstance(grips, str):
         return CheckResult((*problems, grips), 0)
     scene = _Scene(plan, plan.disassembly, assembly, arms, grips)
-    problems += scene.grip_problems(pose_tol_m)
-    problems += scene.insert_problems(pose_tol_m)
-    found, samples = scene.collision_problems(step_m, collision_m)
+    problems += scene.grip_problems(tolerances.pose_tol_m)
+    problems += scene.insert_problems(tolerances.pose_tol_m)
+    found, samples = scene.collision_problems(tolerances.step_m, tolerances.collision_m)
     problems += found
     problems += scene.pad_problems()
     problems += check_holds(plan, grips)
@@ -242,8 +258,10 @@ class _Scene:
             tcp = {n: frames[n][:, 6] @ arms[n].T_flange_tcp for n in arms}
             return shapes, {p: self.track(p, t, tcp) for p in self.names}
 
-        replay_collisions(times, scene_of, self.touching, self.carrying, self.bvhs, self.radius,
-                          collision_m, lambda what, t: _report(out, reported, what, t))  # fmt: skip
+        scene = CollisionScene(scene_of, self.touching, self.carrying, self.bvhs, self.radius)
+        replay_collisions(
+            times, scene, collision_m, lambda what, t: _report(out, reported, what, t)
+        )
         return out, len(times)
 
     def touching(self, part: str, arm: str, t: NDArray[np.float64]) -> NDArray[np.bool_]:
