@@ -91,15 +91,14 @@ def _report_dict(report: ValidationReport) -> dict[str, Any]:
 
 def export_command(args: argparse.Namespace, console: Console) -> int:
     """Write the plan's programs for a robot cell."""
-    from furniplan.io.export import export_plan
+    from furniplan.io.export import ControllerSettings, export_plan
 
     with console.status(f"exporting {args.format}"):
         written = export_plan(
             args.plan,
             args.format,
             args.out,
-            rate_hz=args.rate,
-            io=args.io,
+            controllers=ControllerSettings(rate_hz=args.rate, io=args.io),
             blueprint=args.blueprint,
         )
     for path in written:

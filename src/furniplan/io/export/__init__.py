@@ -13,6 +13,7 @@ Every file is written atomically; a failed export leaves none of its files.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from furniplan.errors import ConfigError
@@ -32,6 +33,26 @@ DEFAULT_RATE_HZ = 125.0  # the UR5's (CB-series) servo rate; 500 for e-Series
 DEFAULT_PREFIXES = {"A": "a_", "B": "b_"}
 
 
+@dataclass(frozen=True)
+class ControllerSettings:
+    """What an export needs to know of the arms' controllers.
+
+    rate_hz: sample rate (125 Hz for a UR5, 500 Hz for an e-Series).
+    io: the pins (an ``--io`` JSON file, or arm → ``ArmIO``); default: ``io_map``'s.
+    prefixes: arm → ROS joint name prefix (default ``a_``, ``b_``).
+    """
+
+    rate_hz: float = DEFAULT_RATE_HZ
+    io: str | Path | Mapping[str, ArmIO] | None = None
+    prefixes: Mapping[str, str] | None = None
+
+    def pins(self, arms: list[str]) -> dict[str, ArmIO]:
+        """arm → its pins: read from ``io``'s file, as given, or the defaults."""
+        if isinstance(self.io, str | Path):
+            return read_io(Path(self.io), arms)
+        return dict(self.io) if self.io is not None else read_io(None, arms)
+
+
 def _csvs(source: PlanSource, rate_hz: float) -> dict[str, str | bytes]:
     arms = sorted(source.plan.T_world_base)
     return {f"arm_{arm}.csv": csv_text(sample_arm(source.plan, arm, rate_hz)) for arm in arms}
@@ -41,18 +62,16 @@ def export_files(
     source: PlanSource,
     format: str,
     *,
-    rate_hz: float = DEFAULT_RATE_HZ,
-    io: Mapping[str, ArmIO] | None = None,
+    controllers: ControllerSettings = ControllerSettings(),
     blueprint: Path | None = None,
     assembly: Assembly | None = None,
-    prefixes: Mapping[str, str] | None = None,
 ) -> dict[str, str | bytes]:
     """relative path → content of the export, nothing written yet."""
     if format not in FORMATS:
         raise ConfigError(f"unknown export format {format!r}; formats are: {', '.join(FORMATS)}")
-    rate_hz = check_rate(rate_hz)
+    rate_hz = check_rate(controllers.rate_hz)
     arms = sorted(source.plan.T_world_base)
-    pins = dict(io) if io is not None else read_io(None, arms)
+    pins = controllers.pins(arms)
     if format == "csv":
         return _csvs(source, rate_hz)
     if format == "mjcf":
@@ -66,7 +85,7 @@ def export_files(
     if format == "ros2":
         from furniplan.io.export.ros2 import ros2_document, ros2_text
 
-        names = {**DEFAULT_PREFIXES, **(prefixes or {})}
+        names = {**DEFAULT_PREFIXES, **(controllers.prefixes or {})}
         return {
             f"arm_{arm}.ros2.yaml": ros2_text(
                 ros2_document(source, arm, names.get(arm, f"{arm.lower()}_"), pins[arm], found)
@@ -89,37 +108,32 @@ def export_plan(
     format: str,
     out_dir: str | Path,
     *,
-    rate_hz: float = DEFAULT_RATE_HZ,
-    io: str | Path | Mapping[str, ArmIO] | None = None,
+    controllers: ControllerSettings = ControllerSettings(),
     blueprint: str | Path | None = None,
     assembly: Assembly | None = None,
-    prefixes: Mapping[str, str] | None = None,
 ) -> tuple[Path, ...]:
     """Export ``plan`` (a plan.json path, or a ``Plan``) as ``format`` into ``out_dir``.
 
-    rate_hz: sample rate (125 Hz for a UR5, 500 Hz for an e-Series).
-    io: the pins (an ``--io`` JSON file, or arm → ``ArmIO``); default: ``io_map``'s.
+    controllers: the sample rate, I/O pins and ROS joint name prefixes (defaults:
+    125 Hz, ``io_map``'s pins, ``a_`` and ``b_``).
     blueprint: the assembly's files when they moved since planning (urscript, mjcf).
     assembly: the assembly as loaded, for a ``Plan`` in memory (urscript, mjcf).
-    prefixes: arm → ROS joint name prefix (default ``a_``, ``b_``).
     Returns the files written. Bad input raises BlueprintError or ConfigError
     and leaves no file.
     """
     source = read_source(Path(plan)) if isinstance(plan, str | Path) else source_of(plan)
-    arms = sorted(source.plan.T_world_base)
-    pins = read_io(Path(io), arms) if isinstance(io, str | Path) else io
+    # The pins file is read (and refused) before anything else is checked.
+    controllers = replace(controllers, io=controllers.pins(sorted(source.plan.T_world_base)))
     files = export_files(
         source,
         format,
-        rate_hz=rate_hz,
-        io=pins,
+        controllers=controllers,
         blueprint=None if blueprint is None else Path(blueprint),
         assembly=assembly,
-        prefixes=prefixes,
     )
     # The plan file's own id, so the export names the plan.json it came from.
     pid = source.raw.get("plan_id")
     return write_files(Path(out_dir), files, pid if isinstance(pid, str) else plan_id(source.plan))
 
 
-__all__ = ["DEFAULT_RATE_HZ", "FORMATS", "export_files", "export_plan"]
+__all__ = ["DEFAULT_RATE_HZ", "FORMATS", "ControllerSettings", "export_files", "export_plan"]
