@@ -26,7 +26,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from furniplan.batch import LocalRunner, RayRunner, read_csv, run_batch
+from furniplan.batch import BatchSettings, LocalRunner, RayRunner, read_csv, run_batch
 from furniplan.batch.summary import counts_text
 from furniplan.models import bookshelf_options_for_parts, write_model
 
@@ -51,7 +51,8 @@ def _inputs(root: Path, bookshelves: int, quick: bool) -> list[Path]:
 def _mode(name: str, runner, paths: list[Path], out: Path, arms: bool, timeout_s: float) -> dict:
     console = Console(file=open(os.devnull, "w"))  # noqa: SIM115 - one per mode
     t = time.perf_counter()
-    report = run_batch(paths, out, runner, arms=arms, timeout_s=timeout_s, console=console)
+    settings = BatchSettings(arms=arms, timeout_s=timeout_s)
+    report = run_batch(paths, out, runner, settings=settings, console=console)
     wall = time.perf_counter() - t
     statuses = {r["name"]: r["status"] for r in read_csv(out / "summary.csv")}
     RESULTS.mkdir(exist_ok=True)

@@ -21,6 +21,7 @@ from rich.console import Console
 
 from furniplan.batch import (
     CSV_FIELDS,
+    BatchSettings,
     LocalRunner,
     RayRunner,
     Task,
@@ -38,6 +39,8 @@ from furniplan.io.plan_json import read_plan
 from furniplan.models import bookshelf_options_for_parts, write_model
 
 PARTS = {"box": 6, "table": 9, "shelf": 5}
+NO_ARMS_60 = BatchSettings(arms=False, timeout_s=60.0)  # sequences only, a minute each
+NO_ARMS_8 = BatchSettings(arms=False, timeout_s=8.0)  # long enough for all but a hang
 
 
 def _quiet() -> Console:
@@ -166,7 +169,7 @@ def test_batch_statuses_csv_and_resume(
 
     # Resuming: nothing is planned again, and no record is rewritten.
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("*/result.json")}
-    report = run_batch([inputs], out, LocalRunner(2), arms=False, timeout_s=60, console=_quiet())
+    report = run_batch([inputs], out, LocalRunner(2), settings=NO_ARMS_60, console=_quiet())
     assert report.planned_now == () and len(report.skipped) == 5
     assert {p: p.stat().st_mtime_ns for p in out.glob("*/result.json")} == stamps
     assert _statuses(out)["box"] == "planned"
@@ -183,7 +186,7 @@ def test_crash_and_timeout_do_not_stop_the_rest(
     paths = [inputs / "box", inputs / "table", inputs / "shelf"]
     monkeypatch.setenv("FURNIPLAN_TEST_CRASH", "table")
     monkeypatch.setenv("FURNIPLAN_TEST_HANG", "box")
-    report = run_batch(paths, out, LocalRunner(2), arms=False, timeout_s=8.0, console=_quiet())
+    report = run_batch(paths, out, LocalRunner(2), settings=NO_ARMS_8, console=_quiet())
     assert not report.interrupted
     by_name = {r.name: r for r in report.results}
     assert by_name["table"].status == "crashed"
@@ -196,10 +199,10 @@ def test_crash_and_timeout_do_not_stop_the_rest(
     # Rerun: failures are kept unless retried; with --retry-failed they are planned again.
     monkeypatch.delenv("FURNIPLAN_TEST_CRASH")
     monkeypatch.delenv("FURNIPLAN_TEST_HANG")
-    again = run_batch(paths, out, LocalRunner(1), arms=False, timeout_s=8.0, console=_quiet())
+    again = run_batch(paths, out, LocalRunner(1), settings=NO_ARMS_8, console=_quiet())
     assert again.planned_now == ()
     retried = run_batch(
-        paths, out, LocalRunner(2), arms=False, timeout_s=60.0, retry_failed=True, console=_quiet()
+        paths, out, LocalRunner(2), settings=NO_ARMS_60, retry_failed=True, console=_quiet()
     )
     assert sorted(retried.planned_now) == ["box", "table"]
     assert set(_statuses(out).values()) == {"planned"}
@@ -209,7 +212,7 @@ def test_crash_and_timeout_do_not_stop_the_rest(
 def test_ikea_and_asap_folders(shared_data: Path, tmp_path: Path) -> None:
     paths = [shared_data / "ikea-dev" / "chair_agne_0010", shared_data / "asap-beam"]
     out = tmp_path / "out"
-    report = run_batch(paths, out, LocalRunner(2), arms=False, timeout_s=60, console=_quiet())
+    report = run_batch(paths, out, LocalRunner(2), settings=NO_ARMS_60, console=_quiet())
     by_name = {r.name: r for r in report.results}
     assert by_name["asap-beam"].units == "cm"  # an ASAP folder is read in centimetres
     assert by_name["asap-beam"].status == "planned" and by_name["asap-beam"].parts == 5
@@ -228,10 +231,8 @@ def test_ray_local_cluster(inputs: Path, tmp_path: Path, monkeypatch: pytest.Mon
     try:
         # Long enough for a loaded machine's worker to import furniplan and plan the box;
         # as modelled, so the sealed part's refusal does not wait on every resting pose.
-        report = run_batch(
-            paths, out, RayRunner(None), arms=False, timeout_s=45.0, console=_quiet(),
-            options={"orientation": "as-is"},
-        )  # fmt: skip
+        settings = BatchSettings(arms=False, timeout_s=45.0, options={"orientation": "as-is"})
+        report = run_batch(paths, out, RayRunner(None), settings=settings, console=_quiet())
     finally:
         ray.shutdown()
     assert _statuses(out) == {

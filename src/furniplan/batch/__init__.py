@@ -1,7 +1,8 @@
 """Batch planning: many assemblies in local worker processes or on a Ray cluster.
 
-``run_batch(paths, out_dir, runner, ...)`` with a ``LocalRunner(workers)`` or
-``RayRunner(address)``; ``furniplan batch`` is the command (``furniplan/cli/batch.py``).
+``run_batch(paths, out_dir, runner, settings=BatchSettings(...))`` with a
+``LocalRunner(workers)`` or ``RayRunner(address)``; ``furniplan batch`` is the
+command (``furniplan/cli/batch.py``).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 from furniplan.batch.discover import Job, find_assemblies, make_jobs
 from furniplan.batch.local import LocalRunner
 from furniplan.batch.ray_runner import RayRunner
-from furniplan.batch.run import BatchReport, run_batch
+from furniplan.batch.run import BatchReport, BatchSettings, run_batch
 from furniplan.batch.summary import CSV_FIELDS, read_csv, write_csv
 from furniplan.batch.task import STATUSES, Result, Task, run_task
 
@@ -17,6 +18,7 @@ __all__ = [
     "CSV_FIELDS",
     "STATUSES",
     "BatchReport",
+    "BatchSettings",
     "Job",
     "LocalRunner",
     "RayRunner",

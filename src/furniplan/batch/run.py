@@ -36,35 +36,49 @@ class BatchReport:
     total: int
 
 
+@dataclass(frozen=True)
+class BatchSettings:
+    """How every assembly of a batch is planned.
+
+    units: the blueprints' units ("auto": per folder); up: the axis that is up in
+    them; arms: plan the two-arm stage too (not only the sequence); timeout_s: the
+    planner's time limit per assembly; seed: the planners' random seed; options: the
+    plan options (``plan_options.OPTION_NAMES``; default: the plan command's defaults).
+    """
+
+    units: str = "auto"
+    up: str = "z"
+    arms: bool = True
+    timeout_s: float = 300.0
+    seed: int = 0
+    options: Mapping[str, Any] | None = None
+
+
 def run_batch(
     paths: Sequence[Path],
     out_dir: Path,
     runner: Runner,
     *,
-    units: str = "auto",
-    up: str = "z",
-    arms: bool = True,
-    timeout_s: float = 300.0,
-    seed: int = 0,
+    settings: BatchSettings = BatchSettings(),
     retry_failed: bool = False,
     console: Console | None = None,
-    options: Mapping[str, Any] | None = None,
 ) -> BatchReport:
     """Plan every assembly under ``paths`` into ``out_dir``; finished ones are skipped.
 
     Writes ``<out_dir>/<name>/{plan.json,result.json}`` as each assembly
     finishes and ``<out_dir>/summary.csv`` at the end, also after Ctrl-C
     (then ``interrupted`` is set and unfinished assemblies have no record).
-    options: the plan options (``plan_options.OPTION_NAMES``; default: the
-    plan command's defaults). Raises ``BlueprintError`` when a path holds no
-    assembly and ``ConfigError`` for a bad option.
+    retry_failed: plan again the assemblies that timed out or crashed. Raises
+    ``BlueprintError`` when a path holds no assembly and ``ConfigError`` for a
+    bad option.
     """
     console = console or Console()
     out_dir = Path(out_dir)
-    jobs = make_jobs(find_assemblies(list(paths)), units)
-    opts = _options(options)
+    s = settings
+    jobs = make_jobs(find_assemblies(list(paths)), s.units)
+    opts = _options(s.options)
     tasks = [
-        Task(j.name, j.path, j.units, up, arms, timeout_s, seed, fault_for(j.name), opts)
+        Task(j.name, j.path, j.units, s.up, s.arms, s.timeout_s, s.seed, fault_for(j.name), opts)
         for j in jobs
     ]
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -78,7 +78,7 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
 
 def batch_command(args: argparse.Namespace, console: Console) -> int:
     from furniplan.batch.lifeline import terminate_as_interrupt
-    from furniplan.batch.run import run_batch
+    from furniplan.batch.run import BatchSettings, run_batch
 
     reclaim_path_from_ray(args)
     if not args.paths:
@@ -98,14 +98,16 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
             args.paths,
             args.out,
             runner,  # type: ignore[arg-type]
-            units=args.units,
-            up=args.up,
-            arms=not args.no_arms,
-            timeout_s=args.timeout,
-            seed=args.seed,
+            settings=BatchSettings(
+                units=args.units,
+                up=args.up,
+                arms=not args.no_arms,
+                timeout_s=args.timeout,
+                seed=args.seed,
+                options=options_of(args) | cell_option(args),
+            ),
             retry_failed=args.retry_failed,
             console=console,
-            options=options_of(args) | cell_option(args),
         )
     return ExitCode.INTERRUPTED if report.interrupted else ExitCode.OK
 
