@@ -32,6 +32,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("inspect", help="show the parts, the contact graph and warnings")
     _add_load_options(p)
     p.add_argument("--json", action="store_true", help="print the same as JSON, for scripts")
+    p.add_argument(
+        "--cell", type=opt.cell_file, default=None, metavar="FILE",
+        help="say which arms of this cell (docs/robot-cell.md) reach each part and the "
+        "staging area; default: the paper's two UR5s",
+    )  # fmt: skip
 
     p = sub.add_parser("plan", help="plan the assembly")
     _add_load_options(p)
@@ -80,7 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("export", help="write each arm's program for a robot cell from a plan.json")
     p.add_argument("plan", type=Path)
-    p.add_argument("--format", required=True, choices=["urscript", "csv", "ros2", "mjcf"])
+    p.add_argument("--format", required=True, choices=["urscript", "csv", "ros2", "mjcf", "urdf"])
     p.add_argument(
         "--rate", type=opt.rate_hz, default=125.0, metavar="HZ",
         help="sample rate (default 125, a UR5's servo rate; 500 for e-Series)",

@@ -5,7 +5,8 @@ Formats (files per arm ``A`` and ``B``):
 - ``csv``: ``arm_<arm>.csv``, the joints and tool state sampled at the rate;
 - ``urscript``: ``arm_<arm>.script``, the program for that arm's controller;
 - ``ros2``: ``arm_<arm>.ros2.yaml``, JointTrajectory per segment, tool events;
-- ``mjcf``: ``scene.xml`` with ``meshes/``, and the CSVs to replay in it.
+- ``mjcf``: ``scene.xml`` with ``meshes/``, and the CSVs to replay in it;
+- ``urdf``: ``cell.urdf``, the cell (both arms, pedestals, surface, obstacles).
 
 Every file is written atomically; a failed export leaves none of its files.
 """
@@ -28,7 +29,7 @@ from furniplan.io.export.write import write_files
 from furniplan.io.plan_json import plan_id
 from furniplan.plan import Plan
 
-FORMATS = ("urscript", "csv", "ros2", "mjcf")
+FORMATS = ("urscript", "csv", "ros2", "mjcf", "urdf")
 DEFAULT_RATE_HZ = 125.0  # the UR5's (CB-series) servo rate; 500 for e-Series
 DEFAULT_PREFIXES = {"A": "a_", "B": "b_"}
 
@@ -39,7 +40,7 @@ class ControllerSettings:
 
     rate_hz: sample rate (125 Hz for a UR5, 500 Hz for an e-Series).
     io: the pins (an ``--io`` JSON file, or arm → ``ArmIO``); default: ``io_map``'s.
-    prefixes: arm → ROS joint name prefix (default ``a_``, ``b_``).
+    prefixes: arm → ROS joint name prefix (default ``a_``, ``b_``; ros2, urdf).
     """
 
     rate_hz: float = DEFAULT_RATE_HZ
@@ -58,6 +59,21 @@ def _csvs(source: PlanSource, rate_hz: float) -> dict[str, str | bytes]:
     return {f"arm_{arm}.csv": csv_text(sample_arm(source.plan, arm, rate_hz)) for arm in arms}
 
 
+def _urdf(source: PlanSource, prefixes: Mapping[str, str] | None) -> str:
+    from furniplan.cell import plan_cell
+    from furniplan.io.export.urdf import cell_urdf
+
+    cell = plan_cell(source.plan)
+    if cell is None:
+        raise ConfigError(
+            f"plan {source.name!r} has no arms (planned with --no-arms): there is no cell "
+            "to export; plan it with both arms"
+        )
+    names = {**DEFAULT_PREFIXES, **(prefixes or {})}
+    arms = {a: names.get(a, f"{a.lower()}_") for a in cell.arm_names}
+    return cell_urdf(cell, arms, f"furniplan_{cell.name}")
+
+
 def export_files(
     source: PlanSource,
     format: str,
@@ -74,6 +90,8 @@ def export_files(
     pins = controllers.pins(arms)
     if format == "csv":
         return _csvs(source, rate_hz)
+    if format == "urdf":
+        return {"cell.urdf": _urdf(source, controllers.prefixes)}
     if format == "mjcf":
         from furniplan.io.export.mjcf import mjcf_files
 
