@@ -18,8 +18,8 @@ from furniplan.blueprint import load_assembly
 from furniplan.cell import load_cell
 from furniplan.cell.file import cell_schema
 from furniplan.cell.suggest import (
-    _outside,
     candidate_cell,
+    distance_outside,
     suggest_bases,
     targets_of,
 )
@@ -137,9 +137,9 @@ def test_a_missing_blueprint_is_refused_with_exit_1(tmp_path, capsys):
 
 def test_outside_measures_the_distance_to_a_convex_footprint():
     square = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-    assert _outside(square, np.array([3.0, 0.0])) == pytest.approx(2.0)
-    assert _outside(square, np.array([2.0, 2.0])) == pytest.approx(np.sqrt(2.0))
-    assert _outside(square, np.array([0.5, 0.0])) == pytest.approx(-0.5)
+    assert distance_outside(square, np.array([3.0, 0.0])) == pytest.approx(2.0)
+    assert distance_outside(square, np.array([2.0, 2.0])) == pytest.approx(np.sqrt(2.0))
+    assert distance_outside(square, np.array([0.5, 0.0])) == pytest.approx(-0.5)
 
 
 def test_the_help_lists_every_arm_model(capsys):

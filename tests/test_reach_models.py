@@ -172,7 +172,7 @@ def test_models_text_lists_the_makers_names():
 def test_a_pose_inside_the_sphere_without_ik_is_said_to_be_in_reach_but_not_at_its_angle():
     """The TCP over arm A's base axis pointing down: its wrist would stand on the axis,
     where no UR's wrist can be (it keeps d4 off it)."""
-    from furniplan.assembly.reach import _models_reaching_grasps, _nearest_flange
+    from furniplan.assembly.reach import models_reaching_grasps, nearest_flange
     from furniplan.robot.grasp import Grasp
 
     wc = default_workcell()
@@ -181,7 +181,7 @@ def test_a_pose_inside_the_sphere_without_ik_is_said_to_be_in_reach_but_not_at_i
     T[:3, 3] = wc.shoulder_centre("A") + [0.0, 0.0, 0.3]
     grasps = {a: [Grasp(T, 0)] for a in wc.arm_names}
     assert not wc.kinematics("A").ik(T)
-    text = _nearest_flange([np.eye(4)], grasps, wc)
+    text = nearest_flange([np.eye(4)], grasps, wc)
     assert "the flange 0.42 m from arm A's shoulder, within its reach of 0.95 m" in text, text
     assert "orientations the arm cannot take there" in text
     # No model reaches it from A's base (the wrist on the axis); those that do, from B's.
@@ -193,4 +193,4 @@ def test_a_pose_inside_the_sphere_without_ik_is_said_to_be_in_reach_but_not_at_i
     assert not any(
         ArmKinematics(arm_model(n), wc.mount("A").T_world_base, tcp).ik(T) for n in ARM_NAMES
     )
-    assert _models_reaching_grasps([np.eye(4)], grasps, wc) == expected and expected
+    assert models_reaching_grasps([np.eye(4)], grasps, wc) == expected and expected

@@ -158,12 +158,12 @@ def check_grasp_reach(
                 part=name,
             )
         raise NoPlanPossible(text, part=name)
-    nearest = _nearest_flange(poses, grasps_by_arm, workcell)
+    nearest = nearest_flange(poses, grasps_by_arm, workcell)
     text = (
         f"part {name!r} is out of reach of {_both(workcell)}: no grasp of its "
         f"{sum(len(g) for g in grasps_by_arm.values())} has an inverse-kinematics solution "
         f"at both its final pose and the start of its finishing path ({nearest}); "
-        + models_text(_models_reaching_grasps(poses, grasps_by_arm, workcell))
+        + models_text(models_reaching_grasps(poses, grasps_by_arm, workcell))
     )
     if sampled:
         raise BudgetExhausted(
@@ -175,7 +175,7 @@ def check_grasp_reach(
     raise NoPlanPossible(text, part=name)
 
 
-def _nearest_flange(
+def nearest_flange(
     poses: Sequence[NDArray[np.float64]],
     grasps_by_arm: Mapping[str, Sequence[Grasp]],
     workcell: Workcell,
@@ -202,7 +202,7 @@ def _nearest_flange(
     )
 
 
-def _models_reaching_grasps(
+def models_reaching_grasps(
     poses: Sequence[NDArray[np.float64]],
     grasps_by_arm: Mapping[str, Sequence[Grasp]],
     workcell: Workcell,

@@ -133,8 +133,8 @@ def suggest_bases(
     cells = [
         (candidate_cell(model, d, h), d, h)
         for d in DISTANCES_M
-        if _outside(targets.footprint, np.array([d, 0.0])) > clear
-        and _outside(targets.footprint, np.array([-d, 0.0])) > clear
+        if distance_outside(targets.footprint, np.array([d, 0.0])) > clear
+        and distance_outside(targets.footprint, np.array([-d, 0.0])) > clear
         for h in HEIGHTS_M
     ]
     if working_only:
@@ -153,7 +153,7 @@ def models_that_work(targets: Targets, skip: Sequence[str]) -> tuple[Suggestion,
     return tuple(s for s in found if s.works)
 
 
-def _outside(hull: NDArray[np.float64], point: NDArray[np.float64]) -> float:
+def distance_outside(hull: NDArray[np.float64], point: NDArray[np.float64]) -> float:
     """How far ``point`` (2,) lies outside the convex polygon ``hull`` (h, 2),
     counter-clockwise; negative inside."""
     edges = np.roll(hull, -1, axis=0) - hull
