@@ -78,9 +78,9 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
 
 def batch_command(args: argparse.Namespace, console: Console) -> int:
     from furniplan.batch.lifeline import terminate_as_interrupt
-    from furniplan.batch.run import run_batch
+    from furniplan.batch.run import BatchSettings, run_batch
 
-    _ray_took_a_path(args)
+    reclaim_path_from_ray(args)
     if not args.paths:
         raise ConfigError("give at least one PATH: an assembly folder or a folder of them")
     runner: object
@@ -98,19 +98,21 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
             args.paths,
             args.out,
             runner,  # type: ignore[arg-type]
-            units=args.units,
-            up=args.up,
-            arms=not args.no_arms,
-            timeout_s=args.timeout,
-            seed=args.seed,
+            settings=BatchSettings(
+                units=args.units,
+                up=args.up,
+                arms=not args.no_arms,
+                timeout_s=args.timeout,
+                seed=args.seed,
+                options=options_of(args) | cell_option(args),
+            ),
             retry_failed=args.retry_failed,
             console=console,
-            options=options_of(args) | cell_option(args),
         )
     return ExitCode.INTERRUPTED if report.interrupted else ExitCode.OK
 
 
-def _ray_took_a_path(args: argparse.Namespace) -> None:
+def reclaim_path_from_ray(args: argparse.Namespace) -> None:
     """``--ray data/ --out x``: argparse gives ``data/`` to --ray; it is a PATH, not an address."""
     a = args.ray
     if a is not None and a not in ("local", "auto") and ":" not in a and Path(a).exists():
