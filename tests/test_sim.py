@@ -502,11 +502,11 @@ RENDER = """
 import sys
 sys.path.insert(0, sys.argv[1])
 from test_sim import stack_assembly, stack_plan
-from furniplan.sim.video import render_replay
+from furniplan.sim.video import VideoSettings, render_replay
 from furniplan.errors import ConfigError
 asm = stack_assembly()
 try:
-    n = render_replay(stack_plan(asm), asm, sys.argv[2], fps=1, speed=8, width=96, height=72)
+    n = render_replay(stack_plan(asm), asm, sys.argv[2], VideoSettings(1, 8, 96, 72))
 except ConfigError as exc:
     print(exc)
     sys.exit(3)

@@ -28,7 +28,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"furniplan {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_planning_parsers(sub)
+    _add_plan_file_parsers(sub)
+    add_batch_parser(sub)
+    add_cell_parser(sub)
+    _add_models_parser(sub)
+    return parser
 
+
+def _add_planning_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """``inspect``, ``plan`` and ``demo``: commands that read an assembly."""
     p = sub.add_parser("inspect", help="show the parts, the contact graph and warnings")
     _add_load_options(p)
     p.add_argument("--json", action="store_true", help="print the same as JSON, for scripts")
@@ -60,17 +69,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=opt.out_dir, default=Path("out/demo"), help="default: out/demo")
     add_plan_options(p)
 
+
+def _add_plan_file_parsers(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """``view``, ``validate``, ``check`` and ``export``: commands that read a plan.json."""
+    moved = "the assembly's files, if moved since planning"
     p = sub.add_parser("view", help="remake the replay page and figures from a plan.json")
     p.add_argument("plan", type=Path)
     p.add_argument("--out", type=opt.out_dir, help="default: the plan's folder")
-    p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
+    p.add_argument("--blueprint", type=Path, help=moved)
 
     p = sub.add_parser("validate", help="replay a plan.json in MuJoCo and check it")
     p.add_argument("plan", type=Path)
     p.add_argument("--physics", action="store_true", help="also check stability under gravity")
     p.add_argument("--fastened", action="store_true", help="placed parts stay fixed (paper)")
     p.add_argument("--timeout", type=opt.seconds, default=600.0, help="seconds (default 600)")
-    p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
+    p.add_argument("--blueprint", type=Path, help=moved)
     p.add_argument("--json", action="store_true", help="print the verdict as JSON")
     p.add_argument(
         "--profile", action="store_true", help="write a cProfile beside the plan: validate.prof"
@@ -80,7 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
         "check", help="check a plan.json on an independent code path (no MuJoCo, no planner)"
     )
     p.add_argument("plan", type=Path)
-    p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
+    p.add_argument("--blueprint", type=Path, help=moved)
     p.add_argument("--json", action="store_true", help="print the verdict as JSON")
 
     p = sub.add_parser("export", help="write each arm's program for a robot cell from a plan.json")
@@ -91,12 +104,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="sample rate (default 125, a UR5's servo rate; 500 for e-Series)",
     )  # fmt: skip
     p.add_argument("--io", type=opt.existing_file, metavar="FILE", help="JSON map of the I/O pins")
-    p.add_argument("--blueprint", type=Path, help="the assembly's files, if moved since planning")
+    p.add_argument("--blueprint", type=Path, help=moved)
     p.add_argument("--out", type=opt.out_dir, required=True, help="folder to write the files into")
 
-    add_batch_parser(sub)
-    add_cell_parser(sub)
 
+def _add_models_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("models", help="parametric example furniture")
     msub = p.add_subparsers(dest="models_command", required=True, metavar="ACTION")
     msub.add_parser("list", help="list the models and their options")
@@ -105,4 +117,3 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("out_dir", type=Path)
     m.add_argument("--overwrite", action="store_true")
     m.add_argument("options", nargs="*", metavar="KEY=VALUE", help="model options, e.g. shelves=4")
-    return parser

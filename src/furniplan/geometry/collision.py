@@ -178,7 +178,7 @@ class CollisionWorld(ModelOverlaps):
             if not np.any(rotvec):
                 box0 = self._world_aabb(part, T0)
                 cands = [o for o in cands if not self._stays_apart(box0, dt, o)]
-            if not self._segment_free(part, T0, dt, rotvec, move, cands, floor):
+            if not self._segment_free(part, T0, (dt, rotvec, move), cands, floor):
                 return i
         return None
 
@@ -201,13 +201,13 @@ class CollisionWorld(ModelOverlaps):
         self,
         part: str,
         T0: NDArray[np.float64],
-        dt: NDArray[np.float64],
-        rotvec: NDArray[np.float64],
-        move: float,
+        motion: tuple[NDArray[np.float64], NDArray[np.float64], float],
         cands: list[str],
         floor: bool,
     ) -> bool:
-        """Whether the motion T0 → (T0 moved by ``dt``, turned by ``rotvec``) is free."""
+        """Whether the motion T0 → (T0 moved by ``dt``, turned by ``rotvec``) is free,
+        ``motion`` being (dt, rotvec, how far its farthest point moves)."""
+        dt, rotvec, move = motion
 
         def pose(s: float) -> NDArray[np.float64]:
             T = np.eye(4)

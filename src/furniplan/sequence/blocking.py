@@ -226,7 +226,7 @@ class MoveLibrary:
                     if self.world.below_floor(name, poses[-1]):
                         continue
                     both = self._segment_blockers(
-                        name, poses[1], moved, d * dist, others, seg1, lines
+                        name, (poses[1], moved), d * dist, others, seg1, lines
                     )
                     if both is not None:
                         label = f"slide {t_label} along {nb}, then {d_label}"
@@ -236,22 +236,23 @@ class MoveLibrary:
     def _segment_blockers(
         self,
         name: str,
-        T_from: NDArray[np.float64],
-        verts_from: NDArray[np.float64],
+        start: tuple[NDArray[np.float64], NDArray[np.float64]],
         offset: NDArray[np.float64],
         others: list[str],
         known: frozenset[str],
         lines: list[Move],
     ) -> frozenset[str] | None:
         """``known`` and the parts that translating ``name`` by ``offset`` (3,) from
-        ``T_from`` (4, 4) hits, each tested alone, at most a step apart, only where their
-        bounds meet; None once some line of ``lines`` is blocked by a subset of them.
+        ``start`` (its pose T_from (4, 4) and its vertices there) hits, each tested
+        alone, at most a step apart, only where their bounds meet; None once some line
+        of ``lines`` is blocked by a subset of them.
 
         Exact to that step, like the sweeps of lines: a graze between two checks is
         left to ``_certify``, which certifies the move the search picks. (Certifying
         every segment here, with clearance queries along sliding contacts, cost more
         than all the rest of the search.)
         """
+        T_from, verts_from = start
         lo, hi = verts_from.min(axis=0), verts_from.max(axis=0)
         length = float(np.linalg.norm(offset))
         hit = set(known)

@@ -7,6 +7,7 @@ or ``MUJOCO_GL=osmesa`` (libosmesa6, plus PyOpenGL).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -20,20 +21,26 @@ from furniplan.sim.arms import plan_geometry
 from furniplan.sim.cell import Cell
 
 
+@dataclass(frozen=True)
+class VideoSettings:
+    """A replay video's frames per second, plan seconds per second of video, and size
+    in pixels."""
+
+    fps: float = 10.0
+    speed: float = 2.0
+    width: int = 480
+    height: int = 360
+
+
 def render_replay(
     plan: Plan,
     assembly: Assembly,
     path: str | Path,
-    *,
-    fps: float = 10.0,
-    speed: float = 2.0,
-    width: int = 480,
-    height: int = 360,
+    video: VideoSettings = VideoSettings(),  # noqa: B008 - frozen, safe as a default
 ) -> int:
-    """Write the replay of ``plan`` as an animated GIF at ``path``; returns the frame count.
-
-    speed: plan seconds per second of video. Parts are drawn as their meshes.
-    """
+    """Write the replay of ``plan`` as an animated GIF at ``path``; returns the frame
+    count. Parts are drawn as their meshes."""
+    fps, speed, width, height = video.fps, video.speed, video.width, video.height
     path = Path(path)
     if path.suffix.lower() != ".gif":
         raise ConfigError(f"{path}: only .gif videos are written (no video encoder is installed)")
