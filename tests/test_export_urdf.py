@@ -18,8 +18,9 @@ from conftest import run_command
 from furniplan.cell import cell_to_dict, load_cell, plan_cell
 from furniplan.errors import ConfigError
 from furniplan.io.export import export_files, export_plan
+from furniplan.io.export.sampler import UR_JOINTS
 from furniplan.io.export.source import PlanSource, source_of
-from furniplan.io.export.urdf import URDF_JOINTS, origin_attrs
+from furniplan.io.export.urdf import origin_attrs
 from furniplan.io.plan_json import read_plan
 from furniplan.robot.kinematics import dh_frames
 
@@ -106,7 +107,7 @@ def test_the_urdf_is_one_tree_rooted_at_the_world(paper_plan):
     assert sorted(children) == sorted(n for n in links if n != "world")
     assert {j.find("parent").get("link") for j in joints} <= set(links)
     names = {j.get("name") for j in joints if j.get("type") == "revolute"}
-    assert names == {p + j for p in ("a_", "b_") for j in URDF_JOINTS}
+    assert names == {p + j for p in ("a_", "b_") for j in UR_JOINTS}
 
 
 @pytest.mark.parametrize("cell_file", [None, UR10E], ids=["paper", "ur10e-table"])
@@ -119,7 +120,7 @@ def test_the_joint_chain_reproduces_the_forward_kinematics(paper_plan, cell_file
         kin = cell.kinematics(arm)
         model = cell.model_of(arm)
         for q in [np.zeros(6), *rng.uniform(-math.pi, math.pi, (4, 6))]:
-            angles = {prefix + j: float(v) for j, v in zip(URDF_JOINTS, q, strict=True)}
+            angles = {prefix + j: float(v) for j, v in zip(UR_JOINTS, q, strict=True)}
             flange = kin.T_world_base @ dh_frames(model, q)[6]
             np.testing.assert_allclose(chain_pose(robot, f"{prefix}flange", angles), flange,
                                        atol=1e-8)  # fmt: skip

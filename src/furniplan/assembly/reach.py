@@ -18,6 +18,7 @@ from the same bases with the same tools (``robot/reach_models.py``).
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
@@ -150,14 +151,7 @@ def check_grasp_reach(
             f"part {name!r} cannot be staged within reach of {_both(workcell)}: with every "
             f"grasp an arm reaches at its final pose, {problems[0]}"
         )
-        if sampled:
-            raise BudgetExhausted(
-                f"{text}; not proven impossible: the parallel-jaw grasps tried are a sample",
-                "planning both arms",
-                text,
-                part=name,
-            )
-        raise NoPlanPossible(text, part=name)
+        _refuse(text, name, sampled)
     nearest = nearest_flange(poses, grasps_by_arm, workcell)
     text = (
         f"part {name!r} is out of reach of {_both(workcell)}: no grasp of its "
@@ -165,14 +159,20 @@ def check_grasp_reach(
         f"at both its final pose and the start of its finishing path ({nearest}); "
         + models_text(models_reaching_grasps(poses, grasps_by_arm, workcell))
     )
+    _refuse(text, name, sampled)
+
+
+def _refuse(text: str, part: str, sampled: bool) -> NoReturn:
+    """No plan for ``part``, for the reason ``text``: proven, or, when the grasps that
+    failed include the jaws' (a finite ``sampled`` set), the end of a sample."""
     if sampled:
         raise BudgetExhausted(
             f"{text}; not proven impossible: the parallel-jaw grasps tried are a sample",
             "planning both arms",
             text,
-            part=name,
+            part=part,
         )
-    raise NoPlanPossible(text, part=name)
+    raise NoPlanPossible(text, part=part)
 
 
 def nearest_flange(

@@ -27,18 +27,11 @@ from xml.etree import ElementTree as ET
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.io.export.sampler import UR_JOINTS
 from furniplan.robot.arm import ArmModel
 from furniplan.robot.cell_record import pedestal_height_m
 from furniplan.robot.workcell import Workcell
 
-URDF_JOINTS = (
-    "shoulder_pan_joint",
-    "shoulder_lift_joint",
-    "elbow_joint",
-    "wrist_1_joint",
-    "wrist_2_joint",
-    "wrist_3_joint",
-)
 _TORQUE_NM = {  # per joint, by family
     "ur3": (56.0, 56.0, 28.0, 12.0, 12.0, 12.0),
     "ur5": (150.0, 150.0, 150.0, 28.0, 28.0, 28.0),
@@ -137,7 +130,7 @@ def _arm(robot: ET.Element, cell: Workcell, arm: str, prefix: str) -> None:
     ET.SubElement(robot, "link", name=links[0])
     _joint(robot, f"{prefix}base_joint", "fixed", "world", links[0], cell.mount(arm).T_world_base)
     origin = np.eye(4)
-    for k, joint in enumerate(URDF_JOINTS):
+    for k, joint in enumerate(UR_JOINTS):
         _link_with_tube(robot, links[k + 1], model, k)
         j = _joint(robot, prefix + joint, "revolute", links[k], links[k + 1], origin)
         ET.SubElement(j, "axis", xyz="0 0 1")
