@@ -41,10 +41,16 @@ def segment_frame(p0: NDArray[np.float64], p1: NDArray[np.float64]) -> tuple[Pos
     length = max(float(np.linalg.norm(axis)), 1e-6)
     # A segment of no length (a pedestal under a base on the floor) stands along z.
     z = axis / length if np.any(axis) else np.array([0.0, 0.0, 1.0])
+    T = np.eye(4)
+    T[:3, :3] = z_frame(z)
+    T[:3, 3] = 0.5 * (p0 + p1)
+    return T, length
+
+
+def z_frame(z: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(3, 3) a rotation whose z axis is the unit vector ``z`` (its x chosen the same
+    way every time)."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     x = np.cross(helper, z)
     x /= np.linalg.norm(x)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
-    T[:3, 3] = 0.5 * (p0 + p1)
-    return T, length
+    return np.column_stack([x, np.cross(z, x), z])

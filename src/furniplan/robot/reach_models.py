@@ -21,9 +21,9 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
-import ur_analytic_ik
 from numpy.typing import NDArray
 
+from furniplan.geometry.poses import z_frame
 from furniplan.robot.arm import ARM_NAMES, ArmModel, arm_model
 from furniplan.robot.kinematics import ArmKinematics
 
@@ -47,41 +47,17 @@ def face_poses(part: Part, T_world_part: NDArray[np.float64]) -> NDArray[np.floa
         if normal[2] < _DOWN_FACING_Z:
             continue
         T = np.eye(4)
-        T[:3, :3] = _frame_along(-normal)
+        T[:3, :3] = z_frame(-normal)
         T[:3, 3] = T_world_part[:3, :3] @ face.centroid + T_world_part[:3, 3]
         out.append(T)
     return np.array(out).reshape(-1, 4, 4)
-
-
-def _frame_along(z: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(3, 3) rotation whose z axis is the unit vector ``z`` (x chosen deterministically)."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
 
 
 def reached(kin: ArmKinematics, poses: NDArray[np.float64]) -> NDArray[np.bool_]:
     """(n,) whether ``kin``'s arm has an inverse-kinematics solution within its joint
     limits for each TCP pose of ``poses`` (n, 4, 4), world frame."""
     poses = np.asarray(poses, dtype=float).reshape(-1, 4, 4)
-    flanges = kin.T_base_world @ poses @ kin.T_tcp_flange
-    model = kin.model
-    solver = getattr(ur_analytic_ik, model.name)
-    out = np.zeros(len(poses), dtype=bool)
-    for i, T in enumerate(flanges):
-        raw = solver.inverse_kinematics(np.ascontiguousarray(T))
-        out[i] = bool(raw) and bool(np.any(_within_limits_mod_2pi(model, np.array(raw))))
-    return out
-
-
-def _within_limits_mod_2pi(model: ArmModel, q: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """(n,) whether each row of q (n, 6) has an equivalent (joint by joint, modulo
-    2 pi) within the joint limits."""
-    lo, hi = model.lower_rad - 1e-12, model.upper_rad + 1e-12
-    # The smallest equivalent at or above the lower limit: inside iff it is below the upper.
-    lifted = lo + np.mod(q - lo, 2.0 * np.pi)
-    return np.all(lifted <= hi, axis=1)
+    return np.array([bool(kin.ik(T)) for T in poses], dtype=bool)
 
 
 def point_distances(

@@ -27,9 +27,11 @@ from xml.etree import ElementTree as ET
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.geometry.poses import z_frame
 from furniplan.io.export.sampler import UR_JOINTS
 from furniplan.robot.arm import ArmModel
 from furniplan.robot.cell_record import pedestal_height_m
+from furniplan.robot.kinematics import dh_link_constants
 from furniplan.robot.workcell import Workcell
 
 _TORQUE_NM = {  # per joint, by family
@@ -41,14 +43,6 @@ _TORQUE_NM = {  # per joint, by family
 _FAMILY = {"ur3": "ur3", "ur3e": "ur3", "ur5": "ur5", "ur5e": "ur5", "ur7e": "ur5",
            "ur10": "ur10", "ur10e": "ur10", "ur12e": "ur10", "ur16e": "ur16"}  # fmt: skip
 FLOOR_PLATE_M = (4.0, 4.0, 0.01)  # the floor drawn as a plate this big under z = 0
-
-
-def dh_link_constant(model: ArmModel, k: int) -> NDArray[np.float64]:
-    """(4, 4) Tz(d_k) Tx(a_k) Rx(alpha_k) of DH link k (0-based): the origin of joint
-    k + 1 in joint k's frame, and of the flange in joint 6's (k = 5)."""
-    d, a, alpha = model.dh_d[k], model.dh_a[k], model.dh_alpha[k]
-    c, s = math.cos(alpha), math.sin(alpha)
-    return np.array([[1.0, 0.0, 0.0, a], [0.0, c, -s, 0.0], [0.0, s, c, d], [0.0, 0.0, 0.0, 1.0]])
 
 
 def origin_attrs(T: NDArray[np.float64]) -> dict[str, str]:
@@ -141,7 +135,7 @@ def _arm(robot: ET.Element, cell: Workcell, arm: str, prefix: str) -> None:
             "effort": f"{torque[k]:g}",
         }
         ET.SubElement(j, "limit", limits)
-        origin = dh_link_constant(model, k)
+        origin = dh_link_constants(model)[k]
     ET.SubElement(robot, "link", name=f"{prefix}flange")
     _joint(robot, f"{prefix}flange_joint", "fixed", links[6], f"{prefix}flange", origin)
     ET.SubElement(robot, "link", name=f"{prefix}tcp")
@@ -152,12 +146,12 @@ def _arm(robot: ET.Element, cell: Workcell, arm: str, prefix: str) -> None:
 def _link_with_tube(robot: ET.Element, name: str, model: ArmModel, k: int) -> None:
     """Link k + 1 with a collision cylinder from its joint to the next one's origin."""
     link = ET.SubElement(robot, "link", name=name)
-    end = dh_link_constant(model, k)[:3, 3]
+    end = dh_link_constants(model)[k, :3, 3]
     length = float(np.linalg.norm(end))
     if length < 1e-9:
         return
     T = np.eye(4)
-    T[:3, :3] = _z_along(end / length)
+    T[:3, :3] = z_frame(end / length)
     T[:3, 3] = 0.5 * end
     z = model.sizes
     radius = (z.shoulder_radius, z.upper_arm_radius, z.forearm_radius, *[z.wrist_radius] * 3)[k]
@@ -165,13 +159,6 @@ def _link_with_tube(robot: ET.Element, name: str, model: ArmModel, k: int) -> No
     ET.SubElement(collision, "origin", origin_attrs(T))
     geometry = ET.SubElement(collision, "geometry")
     ET.SubElement(geometry, "cylinder", radius=f"{radius:.9g}", length=f"{length:.9g}")
-
-
-def _z_along(z: NDArray[np.float64]) -> NDArray[np.float64]:
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
 
 
 def _joint(
