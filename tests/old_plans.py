@@ -1,7 +1,7 @@
 """A current plan dict as the writers of older format versions wrote it.
 
 Each version's writer left out what it did not know yet (see docs/plan-format.md,
-Versions): 3.0's ``scale`` and tool event names (``suction_on``/``suction_off``
+Versions): 3.1's scale factor and density, 3.0's ``scale`` and tool event names (``suction_on``/``suction_off``
 before), 2.3's cell records and absolute paths, 2.2's holder records, tool choice
 and staged tip angle, 2.1's body part frame (2.0 and 1.0 wrote part-frame values
 with the world's axes at the final pose), 2.0's id, tools and jaw widths.
@@ -25,13 +25,17 @@ def _version(text: str) -> tuple[int, ...]:
 
 
 def as_written_by(version: str, current: dict[str, Any]) -> dict[str, Any]:
-    """The plan dict ``current`` (format 3.0) as furniplan ``version`` wrote it."""
+    """The plan dict ``current`` (format 3.1) as furniplan ``version`` wrote it."""
     d = copy.deepcopy(current)
     v = _version(version)
     d["format_version"] = version
-    del d["scale"]
-    for e in d["events"]:
-        e["kind"] = OLD_EVENT_NAMES.get(e["kind"], e["kind"])
+    del d["density_kg_m3"]
+    if d["scale"] is not None:
+        del d["scale"]["factor"]
+    if v < (3, 0):
+        del d["scale"]
+        for e in d["events"]:
+            e["kind"] = OLD_EVENT_NAMES.get(e["kind"], e["kind"])
     if v < (2, 3):
         d["workcell"].pop("cell", None)
         d["workcell"].pop("arm_models", None)

@@ -34,7 +34,9 @@ class Outcome:
     plan: Plan
 
 
-def sequence_only_plan(assembly: Assembly, sequence: DisassemblyPlan) -> Plan:
+def sequence_only_plan(
+    assembly: Assembly, sequence: DisassemblyPlan, config: PlanConfig = _DEFAULT_CONFIG
+) -> Plan:
     """The plan of ``--no-arms``: the assembly order and finishing paths, no arm motions."""
     return Plan(
         status="planned",
@@ -44,6 +46,8 @@ def sequence_only_plan(assembly: Assembly, sequence: DisassemblyPlan) -> Plan:
         T_world_base={},
         disassembly=sequence,
         blueprint_units=assembly.units,
+        blueprint_scale=assembly.scale,
+        density_kg_m3=config.density_kg_m3,
     )
 
 
@@ -101,9 +105,10 @@ def plan_path(
     arms: bool = True,
     staging: Path | None = None,
     cell: Workcell | None = None,
+    scale: float = 1.0,
 ) -> Outcome:
-    """Plan the assembly in ``path`` in ``cell`` (default: the paper's);
-    ``arms=False`` stops after the sequence.
+    """Plan the assembly in ``path`` in ``cell`` (default: the paper's), enlarged
+    ``scale`` times; ``arms=False`` stops after the sequence.
 
     Raises BlueprintError for bad input, NoPlanPossible when no plan exists and
     PlanningTimeout when none was found in ``config.timeout_s``.
@@ -113,7 +118,9 @@ def plan_path(
     from furniplan.sequence.planner import plan_disassembly
 
     with deadline.phase("loading meshes"):
-        assembly = load_assembly(path, units=units, up=up, tolerances=config.tolerances)
+        assembly = load_assembly(
+            path, units=units, up=up, tolerances=config.tolerances, scale=scale
+        )
     with deadline.phase("analysing contacts"):
         contacts = analyse_contacts(assembly, config.tolerances)
     if arms:
@@ -126,5 +133,5 @@ def plan_path(
         with deadline.phase("planning both arms"):
             plan = plan_arms(assembly, sequence, config, contacts, staging, cover, cell)
     else:
-        plan = sequence_only_plan(assembly, sequence)
+        plan = sequence_only_plan(assembly, sequence, config)
     return Outcome(assembly, contacts, plan)

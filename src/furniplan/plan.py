@@ -15,8 +15,8 @@ from numpy.typing import NDArray
 from furniplan.robot.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
 
-PLAN_FORMAT_VERSION = "3.0"
-READABLE_VERSIONS = ("1.0", "2.0", "2.1", "2.2", "2.3", "3.0")
+PLAN_FORMAT_VERSION = "3.1"
+READABLE_VERSIONS = ("1.0", "2.0", "2.1", "2.2", "2.3", "3.0", "3.1")
 """Versions ``read_plan`` reads: 3.0 names tool events ``grip``/``ungrip`` for every tool
 and records the blueprint's scale; 2.3 records each arm's model and the whole cell, and
 stores the blueprint's path relative to the plan file (``io.plan_paths``); 2.1 fixes
@@ -139,6 +139,8 @@ class Plan:
     tool_choice: how those tools were picked, when the planner picked them.
     blueprint_units: the unit the blueprint's files were read in ("mm", "cm", "m":
         ``--units`` or its guess; 3.0), None when not recorded.
+    blueprint_scale: the factor the model was enlarged by (``--scale``; 3.1).
+    density_kg_m3: the parts' density, their masses' source (``--density``; 3.1).
     disassembly: the sequence the plan follows (None without one).
     steps: the placements, in assembly order (empty for ``--no-arms``).
     events: tool and hold events, in time order.
@@ -162,6 +164,8 @@ class Plan:
     arm_models: dict[str, str] = field(default_factory=dict)
     cell: dict[str, Any] | None = None
     blueprint_units: str | None = None
+    blueprint_scale: float = 1.0
+    density_kg_m3: float = 700.0
 
     def model_of(self, arm: str) -> str:
         """The model of ``arm`` ("ur5", ...)."""

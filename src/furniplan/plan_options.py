@@ -9,7 +9,7 @@ from typing import Any, cast
 from furniplan.config import ContactRule, Orientation, PlanConfig, Strategy
 from furniplan.errors import ConfigError
 
-OPTION_NAMES = ("strategy", "contact_rule", "orientation", "tool", "cup")
+OPTION_NAMES = ("strategy", "contact_rule", "orientation", "tool", "cup", "density")
 """The options a batch record keeps, so a resumed batch replans what changed."""
 
 OPTION_DEFAULTS: Mapping[str, Any] = {
@@ -18,8 +18,12 @@ OPTION_DEFAULTS: Mapping[str, Any] = {
     "orientation": "auto",
     "tool": "auto",
     "cup": 30.0,
+    "density": 700.0,
 }
-"""Each of ``OPTION_NAMES`` → its default (the command line's, millimetres for ``cup``)."""
+"""Each of ``OPTION_NAMES`` → its default (the command line's, millimetres for ``cup``,
+kg/m³ for ``density``)."""
+DENSITY_KG_M3 = (50.0, 3000.0)
+"""The densities ``--density`` accepts, kg/m³: from foam core to aluminium."""
 
 
 def plan_config(
@@ -34,6 +38,13 @@ def plan_config(
             f"--cup {cup:g}: the suction cup diameter is in millimetres, from 5 to 200 "
             "(e.g. --cup 20)"
         )
+    density = float(options.get("density", OPTION_DEFAULTS["density"]))
+    if not DENSITY_KG_M3[0] <= density <= DENSITY_KG_M3[1]:
+        raise ConfigError(
+            f"--density {density:g}: the parts' density is in kg/m³, from "
+            f"{DENSITY_KG_M3[0]:g} to {DENSITY_KG_M3[1]:g} "
+            "(e.g. --density 350)"
+        )
     tools = parse_tools(str(options.get("tool", OPTION_DEFAULTS["tool"])))
     return PlanConfig(
         # Checked where they are used, by the sequence planner (ConfigError names them).
@@ -47,5 +58,6 @@ def plan_config(
         seed=seed,
         timeout_s=timeout_s,
         cup_diameter_m=cup * 1e-3,
+        density_kg_m3=density,
         tools=None if tools is None else tuple(sorted(tools.items())),
     )

@@ -36,6 +36,8 @@ def planned(
         cup_diameter_m=workcell.tool.cup_diameter_m,
         tools={a: workcell.tool_of(a).to_dict() for a in workcell.arm_names},
         blueprint_units=problem.assembly.units,
+        blueprint_scale=problem.assembly.scale,
+        density_kg_m3=problem.config.density_kg_m3,
     )
 
 

@@ -160,6 +160,7 @@ def _plan(task: Task) -> TaskOutput:
             config=plan_config(options, seed=task.seed, timeout_s=task.timeout_s),
             arms=task.arms,
             cell=cell,
+            scale=float(options.get("scale", 1.0)),
         )
     except (BlueprintError, ConfigError) as e:
         return TaskOutput(_done(base, t0, status="bad-input", reason=str(e)), None)

@@ -25,7 +25,13 @@ from furniplan.blueprint.frame import check_up, world_from_cad
 from furniplan.blueprint.manifest import MANIFEST_NAME, read_manifest
 from furniplan.blueprint.read import MESH_EXTENSIONS, Body, is_mesh_file, read_bodies
 from furniplan.blueprint.stl import binary_triangle_count
-from furniplan.blueprint.units import UNIT_SCALES_M, check_units, guess_units, size_warning
+from furniplan.blueprint.units import (
+    UNIT_SCALES_M,
+    check_scale,
+    check_units,
+    guess_units,
+    size_warning,
+)
 from furniplan.blueprint.validate import (
     check_mesh,
     check_overlapping_parts,
@@ -54,17 +60,21 @@ def load_assembly(
     units: str = "auto",
     up: str = "z",
     tolerances: Tolerances = Tolerances(),  # noqa: B008 - frozen, safe as a default
+    scale: float = 1.0,
 ) -> Assembly:
     """Load the blueprint at ``path`` (folder or single mesh file) into an ``Assembly``.
 
     units: "mm", "cm", "m" or "auto" (guessed from the size; the guess is a warning).
     up: the file's up axis, "z", "y" or "x"; it becomes the world's +z.
+    scale: how many times the furniture is larger than the files say (``--scale``):
+        a model drawn smaller than the real piece is planned at its real size.
 
     Raises ``BlueprintError`` (naming the file or part and what to do) for any
     input that cannot be planned with.
     """
     check_units(units)
     check_up(up)
+    check_scale(scale)
     path = Path(path)
     warnings: list[str] = []
     if not path.exists():
@@ -91,15 +101,15 @@ def load_assembly(
     points = np.concatenate([p.mesh.vertices for p in cad_parts])
     largest = float(np.ptp(points, axis=0).max())
     if units == "auto":
-        units = guess_units(largest)
+        units = guess_units(largest)  # the files' unit: before the scale
         warnings.append(
             f"units: guessed {units!r} from the largest dimension {largest:.4g} "
             "(use --units to override)"
         )
     # Even the best guess may leave the assembly far from furniture size.
-    if (note := size_warning(units, largest)) is not None:
+    if (note := size_warning(units, largest * scale)) is not None:
         warnings.append(note)
-    T_world_cad = world_from_cad(points, UNIT_SCALES_M[units], up)
+    T_world_cad = world_from_cad(points, UNIT_SCALES_M[units] * scale, up)
 
     parts: list[Part] = []
     for cad in sorted(cad_parts, key=lambda p: p.name):
@@ -118,6 +128,7 @@ def load_assembly(
         T_world_cad=T_world_cad,
         units=units,
         warnings=tuple(warnings),
+        scale=scale,
     )
 
 

@@ -24,6 +24,21 @@ def check_units(units: str) -> str:
     return units
 
 
+SCALE_RANGE = (0.01, 100.0)
+"""``--scale`` factors furniplan accepts: a model at most a hundred times off its size."""
+
+
+def check_scale(scale: float) -> float:
+    """``scale`` if it is a finite factor within ``SCALE_RANGE``, else ``BlueprintError``."""
+    low, high = SCALE_RANGE
+    if not (math.isfinite(scale) and low <= scale <= high):
+        raise BlueprintError(
+            f"scale {scale:g}: the model's size factor must be from {low:g} to {high:g} "
+            "(--scale 2 plans the furniture twice as large as its files)"
+        )
+    return scale
+
+
 def guess_units(largest_dimension: float) -> str:
     """The unit ("mm", "cm" or "m") under which ``largest_dimension`` looks like furniture."""
     low, high = FURNITURE_RANGE_M
@@ -33,7 +48,8 @@ def guess_units(largest_dimension: float) -> str:
 
 
 def size_warning(units: str, largest_dimension: float) -> str | None:
-    """A warning when, read in ``units``, the assembly is not furniture-sized."""
+    """A warning when, read in ``units``, the assembly is not furniture-sized
+    (``largest_dimension`` in file units, times any ``--scale``)."""
     low, high = FURNITURE_RANGE_M
     size_m = largest_dimension * UNIT_SCALES_M[units]
     if low <= size_m <= high:

@@ -17,7 +17,7 @@ from rich.console import Console
 
 from furniplan.cli import option_types as opt
 from furniplan.cli.exit_codes import ExitCode
-from furniplan.cli.plan_args import add_plan_options, cell_option, options_of
+from furniplan.cli.plan_args import add_plan_options, add_scale_option, cell_option, options_of
 from furniplan.errors import ConfigError
 
 
@@ -56,6 +56,7 @@ def add_batch_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
         help="auto: guessed per assembly (cm for ASAP folders)",
     )
     p.add_argument("--up", default="z", choices=["z", "y", "x"], help="the CAD files' up axis")
+    add_scale_option(p)
     p.add_argument("--seed", type=opt.seed, default=0, help="0 to 2**32-1 (default 0)")
     add_plan_options(p)
     p.add_argument(
@@ -104,7 +105,11 @@ def batch_command(args: argparse.Namespace, console: Console) -> int:
                 arms=not args.no_arms,
                 timeout_s=args.timeout,
                 seed=args.seed,
-                options=options_of(args) | cell_option(args),
+                # A batch record keeps a scale only when there is one: records
+                # made before --scale stay comparable.
+                options=options_of(args)
+                | cell_option(args)
+                | ({} if args.scale == 1.0 else {"scale": args.scale}),
             ),
             retry_failed=args.retry_failed,
             console=console,

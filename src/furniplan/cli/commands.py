@@ -65,7 +65,7 @@ def _load(args: argparse.Namespace, console: Console) -> tuple[Assembly, Contact
 
     with console.status("loading meshes and analysing contacts"):
         with deadline.phase("loading meshes"):
-            assembly = load_assembly(args.path, units=args.units, up=args.up)
+            assembly = load_assembly(args.path, units=args.units, up=args.up, scale=args.scale)
         with deadline.phase("analysing contacts"):
             contacts = analyse_contacts(assembly)
     return assembly, contacts
@@ -127,7 +127,7 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
     with shown.status("planning the assembly sequence"), deadline.phase("planning the sequence"):
         sequence = plan_disassembly(assembly, config, contacts=contacts)
     if args.no_arms:
-        plan = sequence_only_plan(assembly, sequence)
+        plan = sequence_only_plan(assembly, sequence, config)
     else:
         with shown.status("planning both arms"), deadline.phase("planning both arms"):
             plan = plan_arms(assembly, sequence, config, contacts, args.staging, cover, cell)

@@ -106,6 +106,33 @@ def cup_mm(text: str) -> float:
     return value
 
 
+def scale(text: str) -> float:
+    """A model's size factor (``--scale``), within ``blueprint.units.SCALE_RANGE``."""
+    from furniplan.blueprint.units import SCALE_RANGE
+
+    lo, hi = SCALE_RANGE
+    what = f"give the factor to enlarge the model by, from {lo:g} to {hi:g} (e.g. 2)"
+    value = _number(text, what)
+    if not lo <= value <= hi:  # False for NaN too
+        raise argparse.ArgumentTypeError(f"{text}: {what}")
+    return value
+
+
+def density(text: str) -> float:
+    """The parts' density in kg/m³, within ``plan_options.DENSITY_KG_M3``."""
+    from furniplan.plan_options import DENSITY_KG_M3
+
+    lo, hi = DENSITY_KG_M3
+    what = (
+        f"give the parts' density in kg/m³, from {lo:g} to {hi:g} "
+        "(700 particle board, 350 hollow-core board)"
+    )
+    value = _number(text, what)
+    if not lo <= value <= hi:  # False for NaN too
+        raise argparse.ArgumentTypeError(f"{text}: {what}")
+    return value
+
+
 def workers(text: str) -> int:
     """A count of parallel tasks, from 1 to ``WORKERS_MAX``."""
     what = f"give a whole number of parallel tasks from 1 to {WORKERS_MAX}"

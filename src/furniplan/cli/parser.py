@@ -12,13 +12,14 @@ from furniplan import __version__
 from furniplan.cli import option_types as opt
 from furniplan.cli.batch import add_batch_parser
 from furniplan.cli.cell_command import add_cell_parser
-from furniplan.cli.plan_args import add_plan_options
+from furniplan.cli.plan_args import add_plan_options, add_scale_option
 
 
 def _add_load_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("path", type=Path, help="folder of STL files, a mesh file, or an ASAP folder")
     p.add_argument("--units", default="auto", choices=["auto", "mm", "cm", "m"])
     p.add_argument("--up", default="z", choices=["z", "y", "x"], help="the CAD file's up axis")
+    add_scale_option(p)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -34,9 +34,23 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         help="suction cup diameter in mm (default 30); smaller cups fit narrower faces",
     )  # fmt: skip
     p.add_argument(
+        "--density", type=opt.density, default=d["density"], metavar="KG_M3",
+        help="the parts' density, for their masses (default 700, particle board; "
+        "hollow-core board is about 350)",
+    )  # fmt: skip
+    p.add_argument(
         "--cell", type=opt.cell_file, default=None, metavar="FILE",
         help="the robot cell (YAML or JSON, docs/robot-cell.md): arms, bases, surface, "
         "staging regions, tools, obstacles; default: the paper's two UR5s",
+    )  # fmt: skip
+
+
+def add_scale_option(p: argparse.ArgumentParser) -> None:
+    """``--scale``: plan the furniture larger (or smaller) than its files draw it."""
+    p.add_argument(
+        "--scale", type=opt.scale, default=1.0, metavar="S",
+        help="enlarge the model S times, e.g. 2 for a model drawn at half its real size "
+        "(default 1)",
     )  # fmt: skip
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -14,6 +15,7 @@ from furniplan.cli.exit_codes import ExitCode
 from furniplan.cli.profiling import run_times
 
 if TYPE_CHECKING:
+    from furniplan.sim.cup_loads import SegmentLoad
     from furniplan.sim.report import ValidationReport
 
 
@@ -35,6 +37,7 @@ def validate_command(args: argparse.Namespace, console: Console) -> int:
     """Replay a plan in MuJoCo; exit 0 only when it is clean."""
     from furniplan.io.plan_files import load_plan_and_assembly
     from furniplan.sim import validate_plan
+    from furniplan.sim.cup_loads import cup_loads
 
     shown = Console(quiet=True) if getattr(args, "json", False) else console
     with deadline.phase("loading the plan"), phase_clock.timed("load"):
@@ -43,9 +46,32 @@ def validate_command(args: argparse.Namespace, console: Console) -> int:
     with shown.status("replaying the plan in MuJoCo"), replaying, phase_clock.timed("validation"):
         report = validate_plan(plan, assembly, physics=args.physics, fastened=args.fastened)
     shown.print(escape(report.summary()))
+    loads = cup_loads(plan, assembly)
+    _print_cup_loads(shown, loads)
     if shown is not console:
-        console.print_json(data={**_report_dict(report), **run_times()})
+        cups = {"cup_loads": [asdict(load) for load in loads]}
+        console.print_json(data={**_report_dict(report), **cups, **run_times()})
     return ExitCode.OK if report.ok else ExitCode.INVALID
+
+
+def _print_cup_loads(console: Console, loads: tuple[SegmentLoad, ...]) -> None:
+    """How much of each vacuum cup's pull the plan's motion needs: a warning, for the
+    planner does not yet choose its suction grasps by it (docs/usage.md)."""
+    if not loads:
+        return
+    from furniplan.sim.cup_loads import DEFAULT_HOLD
+
+    over = sorted((x for x in loads if x.ratio > 1.0), key=lambda x: -x.ratio)
+    if not over:
+        peak = max(loads, key=lambda x: x.ratio)
+        console.print(f"suction: every cup holds its part (at most {peak.ratio:.2f} of its pull)")
+        return
+    console.print(
+        f"[yellow]warning:[/] suction: {len(over)} of {len(loads)} carried segments need "
+        "more than the cup's vacuum pulls; the part could slip or drop there:"
+    )
+    for load in over[:3]:
+        console.print(f"  - {escape(load.text(DEFAULT_HOLD))}", soft_wrap=True)
 
 
 def check_command(args: argparse.Namespace, console: Console) -> int:

@@ -14,6 +14,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from furniplan.cli.exit_codes import ExitCode
+from furniplan.cli.plan_args import add_scale_option
 from furniplan.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -31,6 +32,7 @@ def add_suggest_parser(csub: argparse._SubParsersAction) -> None:  # type: ignor
     )  # fmt: skip
     c.add_argument("--units", default="auto", choices=["auto", "mm", "cm", "m"])
     c.add_argument("--up", default="z", choices=["z", "y", "x"], help="the CAD file's up axis")
+    add_scale_option(c)
     c.add_argument("--out", type=_cell_out, help="write the best as a cell file (.yaml or .json)")
 
 
@@ -54,7 +56,7 @@ def suggest_command(args: argparse.Namespace, console: Console) -> int:
     model = arm_model(args.arm).name  # a ConfigError lists the models
     if args.out is not None and not args.out.parent.is_dir():
         raise ConfigError(f"--out {args.out}: no folder {args.out.parent}; create it first")
-    assembly = load_assembly(args.path, units=args.units, up=args.up)
+    assembly = load_assembly(args.path, units=args.units, up=args.up, scale=args.scale)
     targets = targets_of(assembly)
     found = suggest_bases(targets, model)
     label = model_label(model)

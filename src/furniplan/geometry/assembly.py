@@ -25,6 +25,7 @@ class Assembly:
         units) into the world frame; includes the unit scale and up-axis change.
     units: the unit the CAD file was read in ("mm", "cm" or "m").
     warnings: problems found while loading that do not stop planning.
+    scale: the factor the model was enlarged by (``--scale``; in ``T_world_cad``).
     """
 
     name: str
@@ -33,6 +34,7 @@ class Assembly:
     T_world_cad: NDArray[np.float64]
     units: str
     warnings: tuple[str, ...] = ()
+    scale: float = 1.0
 
     @property
     def names(self) -> tuple[str, ...]:

@@ -37,6 +37,7 @@ def load_plan_and_assembly(plan_path: Path, blueprint: Path | None = None) -> tu
         source,
         units=plan.blueprint_units or record.get("units_in_file") or "auto",
         up=record.get("up_in_file") or "z",
+        scale=plan.blueprint_scale,
     )
     if sorted(assembly.names) != sorted(p for p in _planned_parts(plan)):
         raise BlueprintError(

@@ -196,7 +196,8 @@ def plan_to_dict(
         ],
         "stats": dict(plan.stats),
         "tool_choice": _tool_choice_dict(plan.tool_choice),
-        "scale": _scale_dict(plan.blueprint_units),
+        "scale": _scale_dict(plan.blueprint_units, plan.blueprint_scale),
+        "density_kg_m3": plan.density_kg_m3,
     }
     if plan.disassembly is not None:
         out["assembly_order"] = list(plan.disassembly.assembly_order)
@@ -237,9 +238,12 @@ def plan_id(plan: Plan, assembly: Assembly | None = None) -> str:
     return str(plan_to_dict(plan, assembly)["plan_id"])
 
 
-def _scale_dict(units: str | None) -> dict[str, Any] | None:
-    """The blueprint's scale as 3.0 records it: its unit, and metres per unit."""
-    return None if units is None else {"units_in_file": units, "m_per_unit": UNIT_SCALES_M[units]}
+def _scale_dict(units: str | None, factor: float) -> dict[str, Any] | None:
+    """The blueprint's scale as 3.1 records it: its unit, metres per unit, and the
+    factor ``--scale`` enlarged it by."""
+    if units is None:
+        return None
+    return {"units_in_file": units, "m_per_unit": UNIT_SCALES_M[units], "factor": factor}
 
 
 def plan_from_dict(d: dict[str, Any]) -> Plan:
@@ -288,6 +292,8 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         tools=tools,
         tool_choice=_tool_choice_from(d.get("tool_choice")),
         blueprint_units=None if d["scale"] is None else d["scale"]["units_in_file"],
+        blueprint_scale=1.0 if d["scale"] is None else float(d["scale"]["factor"]),
+        density_kg_m3=float(d["density_kg_m3"]),
     )
 
 

@@ -1,5 +1,9 @@
 """Plans of older format versions, in the current form (``in_current_form``).
 
+Before 3.1 a plan did not record a ``--scale`` factor or the parts' density: its
+model was at the size of its files (``scale.factor`` 1) and its parts of particle
+board, 700 kg/m³, as every plan before 3.1 was made.
+
 Before 3.0 the tool events were ``suction_on`` and ``suction_off`` for every tool
 (parallel jaws closing were written ``suction_on``); they read as ``grip`` and
 ``ungrip``. Files before 3.0 did not record the blueprint's scale at the top level:
@@ -28,14 +32,20 @@ WORLD_AXES_PART_FRAME = ("1.0", "2.0")
 EVENTS_RENAMED = {"suction_on": "grip", "suction_off": "ungrip"}
 """Tool event kinds before 3.0 → their 3.0 names."""
 UNRECORDED = "not recorded: plan files before format 2.2 did not say"
+DENSITY_BEFORE_3_1 = 700.0
+"""kg/m³: the parts' density of every plan made before 3.1 recorded it."""
 
 
 def in_current_form(d: dict[str, Any]) -> dict[str, Any]:
-    """The plan dict ``d`` as a 3.0 file says it: part-frame values in the body frame
-    (``in_body_frames``), tool events ``grip``/``ungrip`` and the blueprint's ``scale``.
-    ``d`` itself for a 3.0 file; else a copy, ``d`` unchanged."""
-    if d.get("format_version") == "3.0":
+    """The plan dict ``d`` as a 3.1 file says it: part-frame values in the body frame
+    (``in_body_frames``), tool events ``grip``/``ungrip``, the blueprint's ``scale``
+    with its factor and the parts' density. ``d`` itself for a 3.1 file; else a copy,
+    ``d`` unchanged."""
+    version = d.get("format_version")
+    if version == "3.1":
         return d
+    if version == "3.0":
+        return _as_3_1(d)
     out = dict(in_body_frames(d))
     out["events"] = [dict(e, kind=EVENTS_RENAMED.get(e["kind"], e["kind"])) for e in d["events"]]
     units = (d.get("blueprint") or {}).get("units_in_file")
@@ -44,7 +54,14 @@ def in_current_form(d: dict[str, Any]) -> dict[str, Any]:
     for step in out["steps"]:
         step.setdefault("held_part", _held_then(out, step))
         step.setdefault("unheld", UNRECORDED if step["hold_arm"] is None else "")
-    return out
+    return _as_3_1(out)
+
+
+def _as_3_1(d: dict[str, Any]) -> dict[str, Any]:
+    """A 3.0-form dict with what 3.1 added: the model at its files' size, 700 kg/m³."""
+    scale = d.get("scale")
+    factored = None if scale is None else {**scale, "factor": 1.0}
+    return {**d, "density_kg_m3": DENSITY_BEFORE_3_1, "scale": factored}
 
 
 def _held_then(d: dict[str, Any], step: dict[str, Any]) -> str | None:

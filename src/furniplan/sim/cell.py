@@ -46,7 +46,7 @@ class Cell:
             plan.T_world_base,
             geometry,
             [PartBody(p.name, pieces[p.name], self.initial[p.name]) for p in parts],
-            options=SceneOptions(margin_m=margin_m),
+            options=SceneOptions(margin_m=margin_m, density_kg_m3=plan.density_kg_m3),
         )
         # Per hold: its grasp, where it lets go of its part, and whether the pick finds
         # the part there. The first hold of a part uses its step's grasp; a later one (a

@@ -25,8 +25,6 @@ from furniplan.sim.arm_body import TOOL_LINK, arm_xml, pedestal_xml
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.pose_attrs import fmt, mat_to_quat, pose_attrs
 
-PART_DENSITY_KG_M3 = 700.0  # wood panels
-
 
 @dataclass(frozen=True)
 class Entity:
@@ -90,6 +88,7 @@ class SceneOptions:
     table: (height, outline (x_min, y_min, x_max, y_max)) of the table the parts
         stand on, its top at z = 0: the floor then lies ``height`` below (None: the
         floor is z = 0).
+    density_kg_m3: the parts' density (the plan's ``--density``; 700, particle board).
     """
 
     timestep_s: float = 0.002
@@ -97,6 +96,7 @@ class SceneOptions:
     margin_m: float = 0.0
     mesh_dir: str | None = None
     table: tuple[float, tuple[float, float, float, float]] | None = None
+    density_kg_m3: float = 700.0
 
 
 class Scene:
@@ -197,8 +197,9 @@ def _box_xml(b: _Builder, name: str, shape: LinkShape, rgba: str) -> str:
 
 
 class _Builder:
-    def __init__(self, mesh_dir: str | None = None) -> None:
+    def __init__(self, mesh_dir: str | None = None, density_kg_m3: float = 700.0) -> None:
         self.entities: list[Entity] = []
+        self.density_kg_m3 = density_kg_m3
         self.assets: list[str] = []
         self.excludes: list[tuple[str, str]] = []
         self.mesh_dir = mesh_dir
@@ -234,8 +235,8 @@ class _Builder:
                 self.files[path] = stl
                 self.assets.append(f'<mesh name="{mesh}" file="{path}" inertia="convex"/>')
             out.append(
-                f'<geom type="mesh" mesh="{mesh}" {self.name(ent)} density="{PART_DENSITY_KG_M3}" '
-                f'rgba="0.8 0.6 0.4 1"/>'
+                f'<geom type="mesh" mesh="{mesh}" {self.name(ent)} '
+                f'density="{self.density_kg_m3:g}" rgba="0.8 0.6 0.4 1"/>'
             )
         out.append("</body>")
         return "\n".join(out)
@@ -254,7 +255,7 @@ def build_scene(
     parts: the parts present, each at the pose it starts in.
     The cell's obstacles are ``geometry.obstacles``.
     """
-    b = _Builder(options.mesh_dir)
+    b = _Builder(options.mesh_dir, options.density_kg_m3)
     body = _world_body(b, T_world_base, geometry, frozen, options)
     arms = sorted(T_world_base)
     names = [p.name for p in parts]

@@ -34,7 +34,7 @@ def mjcf_files(source: PlanSource, cell: CellModel) -> dict[str, str | bytes]:
         plan.T_world_base,
         cell.geometry,
         parts,
-        options=SceneOptions(mesh_dir=MESH_DIR, table=table),
+        options=SceneOptions(mesh_dir=MESH_DIR, table=table, density_kg_m3=plan.density_kg_m3),
     )
     names = ", ".join(f"part{k} = {p.name}" for k, p in enumerate(parts))
     models = ", ".join(f"{a} {cell.geometry.model_of(a).upper()}" for a in plan.T_world_base)

@@ -1,0 +1,98 @@
+"""Whether a vacuum cup holds its part: the vacuum's pull on the cup's area against
+the load the cup must carry, with a safety factor, as vacuum grippers are sized.
+
+The cup pulls the part towards itself with at most F = Δp·A: Δp the vacuum below
+the ambient pressure, A = π r² the cup's area. The load is the force f and the
+moment τ (about the cup's centre) the cup must exert on the part, so that the part
+follows the arm: against its weight, its acceleration and the fit's resistance to
+the insertion push. The cup holds when
+
+    S · (t + s/μ + p/r + q/(μ·2r/3)) ≤ F
+
+t: f's pull along the cup's axis (pushing the part away from the cup costs nothing);
+s: f's shear across the face, which only the lip's friction μ carries; p: the
+moment that would peel the cup off the face (it pivots on the lip's rim, where the
+vacuum resists with F·r); q: the moment about the cup's axis, which the lip's
+friction carries at the disc's mean radius 2r/3; S: the safety factor. Adding the
+four terms linearly is conservative: each alone may use the whole of F.
+
+The load comes from the plan's own motion: the part's acceleration along its timed
+path, and the push at the end of its insertion (``sim/cup_loads.py``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.robot.tool import VacuumTool
+
+G_M_S2 = 9.81
+
+
+@dataclass(frozen=True)
+class SuctionHold:
+    """The vacuum holding model.
+
+    vacuum_kpa: the vacuum below ambient the ejector holds on a sealed face (60 kPa,
+        the value cups are rated at). safety: the sizing factor S (1.5, the least
+        makers advise). mu: the friction of the cup's lip on a coated board.
+    carry_accel_m_s2: the bound on the part's acceleration while carried.
+    push_n: the insertion push the cup delivers at the end of the finishing path.
+    """
+
+    vacuum_kpa: float = 60.0
+    safety: float = 1.5
+    mu: float = 0.5
+    carry_accel_m_s2: float = 2.0
+    push_n: float = 20.0
+
+    def pull_n(self, tool: VacuumTool) -> float:
+        """F = Δp·A: the most the cup pulls, newtons."""
+        return self.vacuum_kpa * 1e3 * math.pi * tool.cup_radius_m**2
+
+
+@dataclass(frozen=True)
+class CupLoad:
+    """How much of the cup's pull a load uses: ``ratio`` ≤ 1 holds."""
+
+    ratio: float
+    need_n: float  # S times the load in newtons of pull
+    pull_n: float  # F
+
+    def text(self, tool: VacuumTool, hold: SuctionHold, what: str) -> str:
+        return (
+            f"the {tool.label} pulls {self.pull_n:.0f} N at {hold.vacuum_kpa:g} kPa, and "
+            f"{what} needs {self.need_n:.0f} N (safety factor {hold.safety:g})"
+        )
+
+
+def cup_load(
+    tool: VacuumTool,
+    hold: SuctionHold,
+    T_world_tcp: NDArray[np.float64],
+    com_tcp: NDArray[np.float64],
+    force_world: NDArray[np.float64],
+) -> CupLoad:
+    """The load of exerting ``force_world`` (3,), newtons in the world frame, on a part
+    whose centre of mass is ``com_tcp`` (3,) in the TCP frame (z into the part), the
+    TCP at ``T_world_tcp`` (4, 4): m (a + g) to carry a part of mass m at acceleration
+    a, plus the push the cup delivers at the end of an insertion."""
+    R = np.asarray(T_world_tcp, dtype=float)[:3, :3]
+    f = R.T @ np.asarray(force_world, dtype=float)
+    need = hold.safety * _load(hold, f, np.asarray(com_tcp, dtype=float), tool.cup_radius_m)
+    pull = hold.pull_n(tool)
+    return CupLoad(need / pull, need, pull)
+
+
+def _load(hold: SuctionHold, f: NDArray[np.float64], com: NDArray[np.float64], r: float) -> float:
+    """t + s/μ + p/r + q/(μ·2r/3) of the force ``f`` (TCP frame) acting through the
+    centre of mass ``com``: the moment about the cup's centre is com × f."""
+    tau = np.cross(com, f)
+    pull = max(0.0, -float(f[2]))  # f along −z draws the part towards the cup
+    shear = float(np.hypot(f[0], f[1]))
+    peel = float(np.hypot(tau[0], tau[1]))
+    twist = abs(float(tau[2]))
+    return pull + shear / hold.mu + peel / r + twist / (hold.mu * 2.0 * r / 3.0)

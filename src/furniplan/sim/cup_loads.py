@@ -1,0 +1,112 @@
+"""What each vacuum cup of a plan must carry, along the plan's own timed motion.
+
+For every segment in which an arm's cup carries the part it placed (``lift``,
+``carry``, ``insert``), each sample's load is the part's weight and its
+acceleration there (from the part's centre of mass along the timed samples), and
+at the insertion's end the push the cup delivers along the part's last motion;
+``robot.suction_hold`` says how much of the cup's pull that uses. A peak above 1
+means the vacuum would not hold the part where the plan moves it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.geometry.assembly import Assembly
+from furniplan.geometry.poses import invert
+from furniplan.plan import Plan, Segment
+from furniplan.robot.arm import arm_model
+from furniplan.robot.kinematics import ArmKinematics
+from furniplan.robot.suction_hold import G_M_S2, SuctionHold, cup_load
+from furniplan.robot.tool import VacuumTool
+from furniplan.robot.tool_specs import tool_from_dict
+
+CARRIED = ("lift", "carry", "insert")
+"""The segments in which the placing arm's tool bears its part."""
+PUSH_N = 20.0
+"""The insertion push (N) the planner gives every placement (``PlanConfig``)."""
+DEFAULT_HOLD = SuctionHold()
+
+
+@dataclass(frozen=True)
+class SegmentLoad:
+    """The peak of one carried segment: ``ratio`` of the cup's pull its load needs
+    (≤ 1 holds), at ``time_s``, with the numbers behind it."""
+
+    step: int
+    part: str
+    arm: str
+    kind: str
+    time_s: float
+    ratio: float
+    need_n: float
+    pull_n: float
+    cup: str
+
+    def text(self, hold: SuctionHold) -> str:
+        return (
+            f"step {self.step} part {self.part!r}, arm {self.arm}'s {self.cup} ({self.kind} "
+            f"at {self.time_s:.2f} s): needs {self.need_n:.0f} N of the {self.pull_n:.0f} N "
+            f"its vacuum pulls at {hold.vacuum_kpa:g} kPa ({self.ratio:.2f} of it, "
+            f"safety factor {hold.safety:g})"
+        )
+
+
+def cup_loads(
+    plan: Plan, assembly: Assembly, hold: SuctionHold = DEFAULT_HOLD
+) -> tuple[SegmentLoad, ...]:
+    """The peak load of every segment a cup carries its part in, in plan order."""
+    out = []
+    for step in plan.steps:
+        if plan.tool_kind(step.arm) != "suction":
+            continue
+        tool = tool_from_dict(plan.tools[step.arm])
+        assert isinstance(tool, VacuumTool)
+        kin = ArmKinematics(
+            arm_model(plan.model_of(step.arm)), plan.T_world_base[step.arm], tool.T_flange_tcp
+        )
+        mass = assembly.part(step.part).volume_m3 * plan.density_kg_m3
+        com_tcp = invert(step.grasp.T_part_tcp)[:3, 3]  # the part frame's origin: its centroid
+        for seg in step.segments:
+            if seg.arm == step.arm and seg.part == step.part and seg.kind in CARRIED:
+                ratios = _segment_ratios(seg, kin, tool, hold, (mass, com_tcp))
+                k = int(np.argmax([r.ratio for r in ratios]))
+                out.append(
+                    SegmentLoad(
+                        step.index,
+                        step.part,
+                        step.arm,
+                        seg.kind,
+                        float(seg.times[k]),
+                        ratios[k].ratio,
+                        ratios[k].need_n,
+                        ratios[k].pull_n,
+                        tool.label,
+                    )  # fmt: skip
+                )
+    return tuple(out)
+
+
+def _segment_ratios(
+    seg: Segment,
+    kin: ArmKinematics,
+    tool: VacuumTool,
+    hold: SuctionHold,
+    part: tuple[float, NDArray[np.float64]],
+) -> list:
+    """The cup's load at each sample of ``seg``; ``part``: its mass and centroid (TCP)."""
+    mass, com_tcp = part
+    T_tcp = np.array([kin.tcp(q) for q in seg.q])
+    com = T_tcp[:, :3, :3] @ com_tcp + T_tcp[:, :3, 3]
+    accel = np.zeros_like(com)
+    if len(seg.times) >= 3:
+        velocity = np.gradient(com, seg.times, axis=0)
+        accel = np.gradient(velocity, seg.times, axis=0)
+    force = mass * (accel + np.array([0.0, 0.0, G_M_S2]))
+    if seg.kind == "insert" and len(com) >= 2:
+        last = com[-1] - com[-2]
+        force[-1] += PUSH_N * last / max(float(np.linalg.norm(last)), 1e-12)
+    return [cup_load(tool, hold, T, com_tcp, f) for T, f in zip(T_tcp, force, strict=True)]
