@@ -1,10 +1,11 @@
 """A current plan dict as the writers of older format versions wrote it.
 
 Each version's writer left out what it did not know yet (see docs/plan-format.md,
-Versions): 3.1's scale factor and density, 3.0's ``scale`` and tool event names (``suction_on``/``suction_off``
-before), 2.3's cell records and absolute paths, 2.2's holder records, tool choice
-and staged tip angle, 2.1's body part frame (2.0 and 1.0 wrote part-frame values
-with the world's axes at the final pose), 2.0's id, tools and jaw widths.
+Versions): 3.1's scale factor, density and vacuum, 3.0's ``scale`` and tool event
+names (``suction_on``/``suction_off`` before), 2.3's cell records and absolute
+paths, 2.2's holder records, tool choice and staged tip angle, 2.1's body part
+frame (2.0 and 1.0 wrote part-frame values with the world's axes at the final
+pose), 2.0's id, tools and jaw widths.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ def as_written_by(version: str, current: dict[str, Any]) -> dict[str, Any]:
     d = copy.deepcopy(current)
     v = _version(version)
     d["format_version"] = version
-    del d["density_kg_m3"]
+    del d["density_kg_m3"], d["vacuum_kpa"]
     if d["scale"] is not None:
         del d["scale"]["factor"]
     if v < (3, 0):

@@ -115,6 +115,10 @@ class PlanConfig:
     friction: float = 0.5
     density_kg_m3: float = 700.0
     insert_push_n: float = 20.0
+    # The vacuum of the suction cups (kPa below ambient, ``--vacuum``): when given, a
+    # cup carries a part only where vacuum times its area holds the load
+    # (``robot/suction_hold.py``); None: a cup holds whatever it carries.
+    vacuum_kpa: float | None = None
 
     def with_tools(self, tools: dict[str, str]) -> PlanConfig:
         """These options with the tools fixed: arm → spec."""

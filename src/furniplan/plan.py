@@ -24,6 +24,8 @@ the part frame to the body; 2.0 adds ``plan_id``; older files still read
 (``io.plan_versions``)."""
 
 SEGMENT_KINDS = ("transit", "approach", "lift", "carry", "insert", "hold", "release", "retract")
+CARRIED_KINDS = ("lift", "carry", "insert")
+"""The segments in which the placing arm's tool bears the part it places."""
 EVENT_KINDS = ("grip", "ungrip", "hold", "release")
 """``grip``: the arm's tool takes the part (a cup's vacuum on, jaws closing); ``ungrip``:
 it lets go; ``hold``/``release``: the arm starts/stops holding the assembly still."""
@@ -141,6 +143,8 @@ class Plan:
         ``--units`` or its guess; 3.0), None when not recorded.
     blueprint_scale: the factor the model was enlarged by (``--scale``; 3.1).
     density_kg_m3: the parts' density, their masses' source (``--density``; 3.1).
+    vacuum_kpa: the cups' vacuum the plan holds its parts with (``--vacuum``; 3.1),
+        None when it set its cups no limit.
     disassembly: the sequence the plan follows (None without one).
     steps: the placements, in assembly order (empty for ``--no-arms``).
     events: tool and hold events, in time order.
@@ -166,6 +170,7 @@ class Plan:
     blueprint_units: str | None = None
     blueprint_scale: float = 1.0
     density_kg_m3: float = 700.0
+    vacuum_kpa: float | None = None
 
     def model_of(self, arm: str) -> str:
         """The model of ``arm`` ("ur5", ...)."""

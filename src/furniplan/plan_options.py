@@ -9,7 +9,7 @@ from typing import Any, cast
 from furniplan.config import ContactRule, Orientation, PlanConfig, Strategy
 from furniplan.errors import ConfigError
 
-OPTION_NAMES = ("strategy", "contact_rule", "orientation", "tool", "cup", "density")
+OPTION_NAMES = ("strategy", "contact_rule", "orientation", "tool", "cup", "density", "vacuum")
 """The options a batch record keeps, so a resumed batch replans what changed."""
 
 OPTION_DEFAULTS: Mapping[str, Any] = {
@@ -19,11 +19,14 @@ OPTION_DEFAULTS: Mapping[str, Any] = {
     "tool": "auto",
     "cup": 30.0,
     "density": 700.0,
+    "vacuum": None,
 }
 """Each of ``OPTION_NAMES`` → its default (the command line's, millimetres for ``cup``,
-kg/m³ for ``density``)."""
+kg/m³ for ``density``, kPa for ``vacuum``)."""
 DENSITY_KG_M3 = (50.0, 3000.0)
 """The densities ``--density`` accepts, kg/m³: from foam core to aluminium."""
+VACUUM_KPA = (5.0, 95.0)
+"""The vacuums ``--vacuum`` accepts, kPa below ambient: short of a perfect one."""
 
 
 def plan_config(
@@ -45,6 +48,12 @@ def plan_config(
             f"{DENSITY_KG_M3[0]:g} to {DENSITY_KG_M3[1]:g} "
             "(e.g. --density 350)"
         )
+    vacuum = options.get("vacuum")
+    if vacuum is not None and not VACUUM_KPA[0] <= float(vacuum) <= VACUUM_KPA[1]:
+        raise ConfigError(
+            f"--vacuum {float(vacuum):g}: the cups' vacuum is in kPa below ambient, from "
+            f"{VACUUM_KPA[0]:g} to {VACUUM_KPA[1]:g} (e.g. --vacuum 60)"
+        )
     tools = parse_tools(str(options.get("tool", OPTION_DEFAULTS["tool"])))
     return PlanConfig(
         # Checked where they are used, by the sequence planner (ConfigError names them).
@@ -59,5 +68,6 @@ def plan_config(
         timeout_s=timeout_s,
         cup_diameter_m=cup * 1e-3,
         density_kg_m3=density,
+        vacuum_kpa=None if vacuum is None else float(vacuum),
         tools=None if tools is None else tuple(sorted(tools.items())),
     )

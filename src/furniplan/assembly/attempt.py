@@ -123,7 +123,9 @@ def _chosen_grasps(
         usable = grasps.usable(name, arm)
         rank = choices.grasp_rank.get(name, 0)
         if not usable:
-            raise StepFailed(i, name, arm, grasps.none_usable(name, arm))
+            # A cup point nearer the part's centre of mass than the sampled ones may hold.
+            unproven = grasps.cup_dropped(name, arm)
+            raise StepFailed(i, name, arm, grasps.none_usable(name, arm), budget=unproven)
         if rank >= len(usable):
             raise StepFailed(
                 i, name, arm,

@@ -18,8 +18,10 @@ from numpy.typing import NDArray
 from furniplan import deadline as command_deadline
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.arm_staging import staging_problem
+from furniplan.assembly.cup_hold import final_load
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.payload import over_payload, part_mass_kg
+from furniplan.assembly.problem import Problem
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.grasp_options import GraspOptions
@@ -191,7 +193,7 @@ class GraspChoice:
                     f"grasps of {name!r} for arm {arm!r}: {sum(drops.causes.values())} dropped, "
                     f"{len(good) + len(fallback)} usable"
                 )
-                if drop_cause(check, g, drops) is not None:
+                if _cup_slips(problem, arm, name, g, drops) or drop_cause(check, g, drops):
                     continue
                 if check.free_at(path[-1], g, hold_meshes):
                     good.append(g)
@@ -237,6 +239,11 @@ class GraspChoice:
         why = alike.pop() if len(alike) == 1 else "; ".join(one for one, _ in texts.values())
         return why + "; no assembly order can change that"
 
+    def cup_dropped(self, name: str, arm: str) -> bool:
+        """Whether the cup's pull removed some of ``usable(name, arm)``'s grasps."""
+        self.usable(name, arm)
+        return bool(self.drops[(name, arm)].cup_need_n)
+
     def none_usable(self, name: str, arm: str) -> str:
         """Why ``usable(name, arm)`` is empty, with numbers."""
         if not self.candidates(name, arm):
@@ -244,3 +251,15 @@ class GraspChoice:
             return f"arm {arm}'s {tool.label}: {self.why_none[(name, tool.spec)]}"
         self.usable(name, arm)
         return self.drops[(name, arm)].text(name, f"arm {arm}")
+
+
+def _cup_slips(problem: Problem, arm: str, name: str, grasp: Grasp, drops: Drops) -> bool:
+    """Whether ``arm``'s cup would let the part go at its final pose under the insertion
+    push (counted in ``drops``); False for jaws."""
+    load = final_load(problem, arm, name, grasp)
+    if load is None or load.ratio <= 1.0:
+        return False
+    tool = problem.workcell.tool_of(arm)
+    drops.cup_need_n.append(load.need_n)
+    drops.causes[("cup", f"the {tool.label}'s {load.pull_n:.0f} N")] += 1
+    return True

@@ -73,6 +73,7 @@ class Drops:
     axis_m: list[float] = field(default_factory=list)
     parts_hit: Counter[str] = field(default_factory=Counter)
     staging: list[str] = field(default_factory=list)
+    cup_need_n: list[float] = field(default_factory=list)
 
     def text(self, name: str, who: str) -> str:
         """Why no grasp of part ``name`` works for ``who`` ("arm A", "either arm")."""
@@ -99,6 +100,12 @@ class Drops:
             return f"put the arm into {hit or 'the parts placed before'} {where}"
         if kind == "payload":
             return f"are too heavy for the arm: {where}"
+        if kind == "cup":
+            return (
+                f"need more than {where} to hold it at its final pose, coming home and "
+                f"pushed home (the least needs {min(self.cup_need_n):.0f} N, with the "
+                "safety factor)"
+            )
         return f"leave the part nowhere to wait: {self.staging[0]}"
 
 

@@ -29,6 +29,7 @@ from furniplan import deadline
 from furniplan.assembly.arm_motion import ArmMotion, Scenes
 from furniplan.assembly.arm_state import ArmState
 from furniplan.assembly.caches import PlanCaches
+from furniplan.assembly.cup_hold import vacuum_hold, worst_carried
 from furniplan.assembly.failures import PlacementFailed
 from furniplan.assembly.holding import StepHold, step_hold
 from furniplan.assembly.letting_go import go_home, regrasp_held, release, take_hold
@@ -51,8 +52,10 @@ from furniplan.assembly.timeline import Timeline
 from furniplan.assembly.tool_moves import CONTACT_ZONE_M, SUCTION_S
 from furniplan.geometry.poses import invert
 from furniplan.plan import Event, Segment
+from furniplan.robot.tool import VacuumTool
 
 _MAX_CARRY_TRIES = 4
+_CUP_SAMPLES_PER_EDGE = 8  # a cup's load at rest along each edge of a carried joint path
 _PICKS_PER_INSERT = 2
 
 
@@ -149,7 +152,8 @@ def _place(motion: ArmMotion, caches: PlanCaches, step: StepInput) -> PlacementR
     problem = motion.problem
     arm, part = step.arm, step.part
     other = problem.other(arm)
-    lines = _Lines(Timeline(motion, arm, step.t0), Timeline(motion, other, step.t0))
+    placing = Timeline(motion, arm, step.t0, carried=(step.part, step.grasp))
+    lines = _Lines(placing, Timeline(motion, other, step.t0))
     line_p, line_o, events = lines.placing, lines.other, lines.events
     s_p, s_o, hold = _clear_the_way(motion, caches, lines, step)
     T_tcp_part = invert(step.grasp.T_part_tcp)
@@ -311,6 +315,10 @@ def _candidate(
             motions.append(f"carry: no joint path found ({carry.status})")
             budget = True
             continue
+        assert carry.q is not None
+        if (slip := _cup_slips(motion, step, (pick[1], carry.q, *entry, insert))) is not None:
+            motions.append(slip)
+            continue
         if i not in transits:
             with stats.timed("transit"):
                 tkey = ("transit", part, arm, str(i))
@@ -322,9 +330,31 @@ def _candidate(
         transit = transits[i]
         if transit is None:
             continue
-        assert carry.q is not None
         return _Candidate(transit, pick[0], pick[1], carry.q, tuple(entry), insert)
     raise _no_candidate((inserts, picks), why, motions, budget)
+
+
+def _cup_slips(
+    motion: ArmMotion, step: StepInput, paths: tuple[NDArray[np.float64], ...]
+) -> str | None:
+    """Why the arm's cup would not hold the part still along the joint ``paths`` it is
+    carried on (each edge sampled), or None (also for jaws)."""
+    qs = [q for path in paths for q in _densified(path, _CUP_SAMPLES_PER_EDGE)]
+    load = worst_carried(motion.problem, step.arm, step.part, step.grasp, qs)
+    if load is None or load.ratio <= 1.0:
+        return None
+    tool, hold = motion.problem.workcell.tool_of(step.arm), vacuum_hold(motion.problem)
+    assert isinstance(tool, VacuumTool) and hold is not None
+    return "carry: " + load.text(tool, hold, "holding the part at rest where it turns")
+
+
+def _densified(path: NDArray[np.float64], per_edge: int) -> NDArray[np.float64]:
+    """(k, 6) joint path ``path`` with ``per_edge`` points on each edge, its ends kept."""
+    if len(path) < 2:
+        return path
+    t = np.linspace(0.0, 1.0, per_edge, endpoint=False)
+    inner = path[:-1, None, :] + t[None, :, None] * np.diff(path, axis=0)[:, None, :]
+    return np.vstack([inner.reshape(-1, path.shape[1]), path[-1:]])
 
 
 def _no_candidate(

@@ -38,6 +38,7 @@ def planned(
         blueprint_units=problem.assembly.units,
         blueprint_scale=problem.assembly.scale,
         density_kg_m3=problem.config.density_kg_m3,
+        vacuum_kpa=problem.config.vacuum_kpa,
     )
 
 

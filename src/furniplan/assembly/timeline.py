@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from furniplan import phase_clock
 from furniplan.assembly.arm_motion import ArmMotion
+from furniplan.assembly.cup_timing import cup_paced
 from furniplan.assembly.scene import ArmScene
 from furniplan.assembly.timing import (
     TimedPath,
@@ -20,14 +21,20 @@ from furniplan.assembly.timing import (
 )
 from furniplan.assembly.tool_moves import FREE_TOOL_SPEED_M_S, TOOL_SPEED_M_S
 from furniplan.motion.joint_path import path_states
-from furniplan.plan import Segment
+from furniplan.plan import CARRIED_KINDS, Segment
+from furniplan.robot.grasp import Grasp
 
 
 class Timeline:
-    """Segments of one arm laid end to end in time."""
+    """Segments of one arm laid end to end in time. ``carried``: the part the arm places
+    and its grasp, whose lift, carry and insertion are slowed where the cup's vacuum
+    would not hold it (``cup_timing.py``)."""
 
-    def __init__(self, motion: ArmMotion, arm: str, t0: float) -> None:
+    def __init__(
+        self, motion: ArmMotion, arm: str, t0: float, carried: tuple[str, Grasp] | None = None
+    ) -> None:
         self.motion, self.arm, self.t = motion, arm, t0
+        self.carried = carried
         self.segments: list[Segment] = []
 
     @phase_clock.timed("timing")
@@ -85,6 +92,9 @@ class Timeline:
     def _add(self, kind: str, timed: TimedPath, part: str | None) -> None:
         if len(timed.times) < 2:
             return
+        if self.carried is not None and part == self.carried[0] and kind in CARRIED_KINDS:
+            push = self.motion.problem.config.insert_push_n if kind == "insert" else 0.0
+            timed = cup_paced(self.motion.problem, self.arm, self.carried, timed, push)
         self.segments.append(Segment(self.arm, kind, self.t + timed.times, timed.q, part))
         self.t += timed.duration_s
 

@@ -133,6 +133,18 @@ def density(text: str) -> float:
     return value
 
 
+def vacuum(text: str) -> float:
+    """The suction cups' vacuum in kPa below ambient, within ``plan_options.VACUUM_KPA``."""
+    from furniplan.plan_options import VACUUM_KPA
+
+    lo, hi = VACUUM_KPA
+    what = f"give the cups' vacuum in kPa below ambient, from {lo:g} to {hi:g} (e.g. 60)"
+    value = _number(text, what)
+    if not lo <= value <= hi:  # False for NaN too
+        raise argparse.ArgumentTypeError(f"{text}: {what}")
+    return value
+
+
 def workers(text: str) -> int:
     """A count of parallel tasks, from 1 to ``WORKERS_MAX``."""
     what = f"give a whole number of parallel tasks from 1 to {WORKERS_MAX}"

@@ -39,6 +39,11 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         "hollow-core board is about 350)",
     )  # fmt: skip
     p.add_argument(
+        "--vacuum", type=opt.vacuum, default=d["vacuum"], metavar="KPA",
+        help="the suction cups' vacuum, kPa below ambient (60 is what cups are rated at): "
+        "a cup then carries a part only where its pull holds the load; default: no limit",
+    )  # fmt: skip
+    p.add_argument(
         "--cell", type=opt.cell_file, default=None, metavar="FILE",
         help="the robot cell (YAML or JSON, docs/robot-cell.md): arms, bases, surface, "
         "staging regions, tools, obstacles; default: the paper's two UR5s",

@@ -15,6 +15,7 @@ from furniplan.cli.exit_codes import ExitCode
 from furniplan.cli.profiling import run_times
 
 if TYPE_CHECKING:
+    from furniplan.plan import Plan
     from furniplan.sim.cup_loads import SegmentLoad
     from furniplan.sim.report import ValidationReport
 
@@ -47,31 +48,36 @@ def validate_command(args: argparse.Namespace, console: Console) -> int:
         report = validate_plan(plan, assembly, physics=args.physics, fastened=args.fastened)
     shown.print(escape(report.summary()))
     loads = cup_loads(plan, assembly)
-    _print_cup_loads(shown, loads)
+    slips = _print_cup_loads(shown, plan, loads)
+    ok = report.ok and not (slips and plan.vacuum_kpa is not None)
     if shown is not console:
-        cups = {"cup_loads": [asdict(load) for load in loads]}
+        cups = {"ok": ok, "cup_loads": [asdict(load) for load in loads]}
         console.print_json(data={**_report_dict(report), **cups, **run_times()})
-    return ExitCode.OK if report.ok else ExitCode.INVALID
+    return ExitCode.OK if ok else ExitCode.INVALID
 
 
-def _print_cup_loads(console: Console, loads: tuple[SegmentLoad, ...]) -> None:
-    """How much of each vacuum cup's pull the plan's motion needs: a warning, for the
-    planner does not yet choose its suction grasps by it (docs/usage.md)."""
+def _print_cup_loads(console: Console, plan: Plan, loads: tuple[SegmentLoad, ...]) -> bool:
+    """Say how much of each vacuum cup's pull the plan's motion needs; whether some
+    segment needs more. That fails a plan made with ``--vacuum``, which promised its
+    cups would hold; without it, it is a warning at the vacuum cups are rated at."""
+    from furniplan.sim.cup_loads import plan_hold
+
     if not loads:
-        return
-    from furniplan.sim.cup_loads import DEFAULT_HOLD
-
+        return False
+    hold = plan_hold(plan)
     over = sorted((x for x in loads if x.ratio > 1.0), key=lambda x: -x.ratio)
     if not over:
         peak = max(loads, key=lambda x: x.ratio)
         console.print(f"suction: every cup holds its part (at most {peak.ratio:.2f} of its pull)")
-        return
+        return False
+    label = "[yellow]warning:[/]" if plan.vacuum_kpa is None else "[red]not validated:[/]"
     console.print(
-        f"[yellow]warning:[/] suction: {len(over)} of {len(loads)} carried segments need "
-        "more than the cup's vacuum pulls; the part could slip or drop there:"
+        f"{label} suction: {len(over)} of {len(loads)} carried segments need more than "
+        f"the cup's vacuum pulls at {hold.vacuum_kpa:g} kPa; the part could slip or drop there:"
     )
     for load in over[:3]:
-        console.print(f"  - {escape(load.text(DEFAULT_HOLD))}", soft_wrap=True)
+        console.print(f"  - {escape(load.text(hold))}", soft_wrap=True)
+    return True
 
 
 def check_command(args: argparse.Namespace, console: Console) -> int:

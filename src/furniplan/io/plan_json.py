@@ -198,6 +198,7 @@ def plan_to_dict(
         "tool_choice": _tool_choice_dict(plan.tool_choice),
         "scale": _scale_dict(plan.blueprint_units, plan.blueprint_scale),
         "density_kg_m3": plan.density_kg_m3,
+        "vacuum_kpa": plan.vacuum_kpa,
     }
     if plan.disassembly is not None:
         out["assembly_order"] = list(plan.disassembly.assembly_order)
@@ -294,6 +295,7 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         blueprint_units=None if d["scale"] is None else d["scale"]["units_in_file"],
         blueprint_scale=1.0 if d["scale"] is None else float(d["scale"]["factor"]),
         density_kg_m3=float(d["density_kg_m3"]),
+        vacuum_kpa=None if d["vacuum_kpa"] is None else float(d["vacuum_kpa"]),
     )
 
 

@@ -1,8 +1,9 @@
 """Plans of older format versions, in the current form (``in_current_form``).
 
-Before 3.1 a plan did not record a ``--scale`` factor or the parts' density: its
-model was at the size of its files (``scale.factor`` 1) and its parts of particle
-board, 700 kg/m³, as every plan before 3.1 was made.
+Before 3.1 a plan did not record a ``--scale`` factor, the parts' density or the
+cups' vacuum: its model was at the size of its files (``scale.factor`` 1), its parts
+of particle board, 700 kg/m³, and its cups without a force limit, as every plan
+before 3.1 was made.
 
 Before 3.0 the tool events were ``suction_on`` and ``suction_off`` for every tool
 (parallel jaws closing were written ``suction_on``); they read as ``grip`` and
@@ -58,10 +59,11 @@ def in_current_form(d: dict[str, Any]) -> dict[str, Any]:
 
 
 def _as_3_1(d: dict[str, Any]) -> dict[str, Any]:
-    """A 3.0-form dict with what 3.1 added: the model at its files' size, 700 kg/m³."""
+    """A 3.0-form dict with what 3.1 added: the model at its files' size, 700 kg/m³,
+    no vacuum."""
     scale = d.get("scale")
     factored = None if scale is None else {**scale, "factor": 1.0}
-    return {**d, "density_kg_m3": DENSITY_BEFORE_3_1, "scale": factored}
+    return {**d, "density_kg_m3": DENSITY_BEFORE_3_1, "vacuum_kpa": None, "scale": factored}
 
 
 def _held_then(d: dict[str, Any], step: dict[str, Any]) -> str | None:

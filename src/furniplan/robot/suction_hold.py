@@ -16,17 +16,21 @@ vacuum resists with F·r); q: the moment about the cup's axis, which the lip's
 friction carries at the disc's mean radius 2r/3; S: the safety factor. Adding the
 four terms linearly is conservative: each alone may use the whole of F.
 
-The load comes from the plan's own motion: the part's acceleration along its timed
-path, and the push at the end of its insertion (``sim/cup_loads.py``)."""
+The load comes from the plan's own motion (``path_loads``): the part's acceleration
+along its timed path, and the push at the end of its insertion. Without the motion
+(``at rest``) it is the weight and the push alone: a path whose load at rest fits
+is made to fit by slowing it down, for the acceleration's share shrinks with the
+square of the time taken while the weight's stays."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.tool import VacuumTool
 
 G_M_S2 = 9.81
@@ -52,6 +56,14 @@ class SuctionHold:
     def pull_n(self, tool: VacuumTool) -> float:
         """F = Δp·A: the most the cup pulls, newtons."""
         return self.vacuum_kpa * 1e3 * math.pi * tool.cup_radius_m**2
+
+
+DEFAULT_HOLD = SuctionHold()
+
+
+def hold_at(vacuum_kpa: float | None) -> SuctionHold | None:
+    """The holding model at ``vacuum_kpa`` (``--vacuum``); None for None, no limit."""
+    return None if vacuum_kpa is None else replace(DEFAULT_HOLD, vacuum_kpa=vacuum_kpa)
 
 
 @dataclass(frozen=True)
@@ -96,3 +108,42 @@ def _load(hold: SuctionHold, f: NDArray[np.float64], com: NDArray[np.float64], r
     peel = float(np.hypot(tau[0], tau[1]))
     twist = abs(float(tau[2]))
     return pull + shear / hold.mu + peel / r + twist / (hold.mu * 2.0 * r / 3.0)
+
+
+@dataclass(frozen=True)
+class CarriedPart:
+    """What the cup carries: the part's mass and its centre of mass in the TCP frame."""
+
+    mass_kg: float
+    com_tcp: NDArray[np.float64]
+
+
+def path_loads(
+    kin: ArmKinematics,
+    tool: VacuumTool,
+    hold: SuctionHold,
+    part: CarriedPart,
+    timed: tuple[NDArray[np.float64], NDArray[np.float64]],
+    push_n: float = 0.0,
+) -> tuple[list[CupLoad], list[CupLoad]]:
+    """The cup's load at each sample of the timed joint path ``timed`` (times (k,),
+    q (k, 6)): at rest, and moving (the part's acceleration from its centre of mass
+    along the samples). ``push_n``: the push at the last sample, along the part's
+    last motion (an insertion's end)."""
+    times, q = timed
+    T_tcp = np.array([kin.tcp(x) for x in q])
+    com = T_tcp[:, :3, :3] @ part.com_tcp + T_tcp[:, :3, 3]
+    accel = np.zeros_like(com)
+    if len(times) >= 3:
+        accel = np.gradient(np.gradient(com, times, axis=0), times, axis=0)
+    rest = np.tile([0.0, 0.0, part.mass_kg * G_M_S2], (len(com), 1))
+    if push_n > 0.0 and len(com) >= 2:
+        last = com[-1] - com[-2]
+        rest[-1] += push_n * last / max(float(np.linalg.norm(last)), 1e-12)
+    moving = rest + part.mass_kg * accel
+
+    def loads(forces: NDArray[np.float64]) -> list[CupLoad]:
+        pairs = zip(T_tcp, forces, strict=True)
+        return [cup_load(tool, hold, T, part.com_tcp, f) for T, f in pairs]
+
+    return loads(rest), loads(moving)

@@ -13,22 +13,24 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.poses import invert
-from furniplan.plan import Plan, Segment
+from furniplan.plan import CARRIED_KINDS, Plan
 from furniplan.robot.arm import arm_model
 from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.suction_hold import G_M_S2, SuctionHold, cup_load
+from furniplan.robot.suction_hold import (
+    DEFAULT_HOLD,
+    CarriedPart,
+    SuctionHold,
+    hold_at,
+    path_loads,
+)
 from furniplan.robot.tool import VacuumTool
 from furniplan.robot.tool_specs import tool_from_dict
 
-CARRIED = ("lift", "carry", "insert")
-"""The segments in which the placing arm's tool bears its part."""
 PUSH_N = 20.0
 """The insertion push (N) the planner gives every placement (``PlanConfig``)."""
-DEFAULT_HOLD = SuctionHold()
 
 
 @dataclass(frozen=True)
@@ -55,10 +57,16 @@ class SegmentLoad:
         )
 
 
-def cup_loads(
-    plan: Plan, assembly: Assembly, hold: SuctionHold = DEFAULT_HOLD
-) -> tuple[SegmentLoad, ...]:
-    """The peak load of every segment a cup carries its part in, in plan order."""
+def plan_hold(plan: Plan) -> SuctionHold:
+    """The holding model at the plan's vacuum (``--vacuum``), or at the one cups are
+    rated at when the plan set none."""
+    return hold_at(plan.vacuum_kpa) or DEFAULT_HOLD
+
+
+def cup_loads(plan: Plan, assembly: Assembly) -> tuple[SegmentLoad, ...]:
+    """The peak load of every segment a cup carries its part in, in plan order, at the
+    plan's vacuum (``plan_hold``)."""
+    hold = plan_hold(plan)
     out = []
     for step in plan.steps:
         if plan.tool_kind(step.arm) != "suction":
@@ -71,8 +79,10 @@ def cup_loads(
         mass = assembly.part(step.part).volume_m3 * plan.density_kg_m3
         com_tcp = invert(step.grasp.T_part_tcp)[:3, 3]  # the part frame's origin: its centroid
         for seg in step.segments:
-            if seg.arm == step.arm and seg.part == step.part and seg.kind in CARRIED:
-                ratios = _segment_ratios(seg, kin, tool, hold, (mass, com_tcp))
+            if seg.arm == step.arm and seg.part == step.part and seg.kind in CARRIED_KINDS:
+                push = PUSH_N if seg.kind == "insert" else 0.0
+                carried = CarriedPart(mass, com_tcp)
+                _, ratios = path_loads(kin, tool, hold, carried, (seg.times, seg.q), push)
                 k = int(np.argmax([r.ratio for r in ratios]))
                 out.append(
                     SegmentLoad(
@@ -88,25 +98,3 @@ def cup_loads(
                     )  # fmt: skip
                 )
     return tuple(out)
-
-
-def _segment_ratios(
-    seg: Segment,
-    kin: ArmKinematics,
-    tool: VacuumTool,
-    hold: SuctionHold,
-    part: tuple[float, NDArray[np.float64]],
-) -> list:
-    """The cup's load at each sample of ``seg``; ``part``: its mass and centroid (TCP)."""
-    mass, com_tcp = part
-    T_tcp = np.array([kin.tcp(q) for q in seg.q])
-    com = T_tcp[:, :3, :3] @ com_tcp + T_tcp[:, :3, 3]
-    accel = np.zeros_like(com)
-    if len(seg.times) >= 3:
-        velocity = np.gradient(com, seg.times, axis=0)
-        accel = np.gradient(velocity, seg.times, axis=0)
-    force = mass * (accel + np.array([0.0, 0.0, G_M_S2]))
-    if seg.kind == "insert" and len(com) >= 2:
-        last = com[-1] - com[-2]
-        force[-1] += PUSH_N * last / max(float(np.linalg.norm(last)), 1e-12)
-    return [cup_load(tool, hold, T, com_tcp, f) for T, f in zip(T_tcp, force, strict=True)]

@@ -116,3 +116,79 @@ def test_a_side_load_uses_the_lips_friction_and_peels_the_cup():
     expected = 1.5 * (G_M_S2 / 0.5 + G_M_S2 * 0.009 / 0.015)
     assert load.need_n == pytest.approx(expected)
     assert load.ratio > 1.5 * G_M_S2 / HOLD.pull_n(CUP)
+
+
+def test_a_slower_timing_divides_the_accelerations_share_of_the_load():
+    """A real UR5 carrying a 1 kg part along a timed joint path: timed twice as slowly,
+    the load above the one at rest is a quarter (the part's acceleration is)."""
+    from furniplan.robot.arm import arm_model
+    from furniplan.robot.kinematics import ArmKinematics
+    from furniplan.robot.suction_hold import CarriedPart, path_loads
+
+    kin = ArmKinematics(arm_model("ur5"), np.eye(4), CUP.T_flange_tcp)
+    s = np.linspace(0.0, 1.0, 41)
+    q = np.outer(s, [0.6, -0.4, 0.5, -0.3, 0.4, 0.2]) + np.array([0, -1.2, 1.4, -1.8, -1.57, 0])
+    times = 1.5 * (3 * s**2 - 2 * s**3) ** 0.5 + s  # strictly increasing, accelerating
+    part = CarriedPart(1.0, np.array([0.0, 0.0, 0.009]))
+    rest, fast = path_loads(kin, CUP, HOLD, part, (times, q))
+    rest_again, slow = path_loads(kin, CUP, HOLD, part, (2.0 * times, q))
+    assert [r.need_n for r in rest] == pytest.approx([r.need_n for r in rest_again])
+    gained_fast = np.array([m.need_n - r.need_n for m, r in zip(fast, rest, strict=True)])
+    gained_slow = np.array([m.need_n - r.need_n for m, r in zip(slow, rest, strict=True)])
+    assert gained_fast.max() > 0.1
+    # The load is convex in the force: a quarter of the acceleration, at most a quarter.
+    assert np.all(gained_slow <= gained_fast / 4.0 + 1e-9)
+
+
+@pytest.fixture(scope="module")
+def vacuum_plan(tmp_path_factory):
+    """The tiny assembly planned with the cups at 60 kPa."""
+    folder = write_stl_folder(tmp_path_factory.mktemp("tiny"), TINY)
+    out = tmp_path_factory.mktemp("plan")
+    argv = ["plan", str(folder), "--units", "mm", "--vacuum", "60", "--quiet", "--out", str(out)]
+    assert run(argv) == ExitCode.OK
+    from furniplan import deadline
+
+    deadline.stop()
+    return out / "plan.json"
+
+
+def test_a_plan_with_a_vacuum_holds_every_part_all_along(vacuum_plan, capsys):
+    from furniplan.check import check_plan_file
+
+    assert json.loads(vacuum_plan.read_text())["vacuum_kpa"] == 60.0
+    assert check_plan_file(vacuum_plan).ok
+    assert run(["validate", str(vacuum_plan), "--json"]) == ExitCode.OK
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] and report["cup_loads"]
+    assert all(load["ratio"] <= 1.0 for load in report["cup_loads"])
+
+
+def test_a_plan_whose_cups_would_not_hold_is_not_validated(vacuum_plan, tmp_path, capsys):
+    """The same plan claiming a 5 kPa vacuum: its cups pull a twelfth as hard."""
+    bad = json.loads(vacuum_plan.read_text())
+    bad["vacuum_kpa"] = 5.0
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(bad))
+    assert run(["validate", str(path), "--blueprint", bad["source_abs"]]) == ExitCode.INVALID
+    out = capsys.readouterr().out
+    assert "not validated: suction" in out and "at 5 kPa" in out
+
+
+def test_without_a_vacuum_an_overloaded_cup_is_a_warning(vacuum_plan, tmp_path, capsys):
+    heavy = json.loads(vacuum_plan.read_text())
+    heavy["vacuum_kpa"], heavy["density_kg_m3"] = None, 3000.0
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(heavy))
+    code = run(["validate", str(path), "--blueprint", heavy["source_abs"]])
+    out = capsys.readouterr().out
+    assert code == ExitCode.OK and "warning: suction" in out and "at 60 kPa" in out
+
+
+def test_a_vacuum_too_weak_for_the_sampled_cup_points_is_no_proof(tiny, capsys, no_command_deadline):
+    """At 5 kPa a 30 mm cup pulls 3.5 N; the 1.2 kg base needs 18 N: no sampled point
+    holds it, but a point between them is not ruled out: exit 3, not 2."""
+    argv = ["plan", str(tiny), "--units", "mm", "--vacuum", "5", "--density", "1500"]
+    assert run([*argv, "--tool", "suction:30", "--quiet"]) == ExitCode.TIMEOUT
+    err = capsys.readouterr().err
+    assert "need more than the 30 mm cup's 4 N" in err and "not proven" in err
