@@ -185,7 +185,9 @@ def test_without_a_vacuum_an_overloaded_cup_is_a_warning(vacuum_plan, tmp_path, 
     assert code == ExitCode.OK and "warning: suction" in out and "at 60 kPa" in out
 
 
-def test_a_vacuum_too_weak_for_the_sampled_cup_points_is_no_proof(tiny, capsys, no_command_deadline):
+def test_a_vacuum_too_weak_at_every_sampled_cup_point_is_no_proof(
+    tiny, capsys, no_command_deadline
+):
     """At 5 kPa a 30 mm cup pulls 3.5 N; the 1.2 kg base needs 18 N: no sampled point
     holds it, but a point between them is not ruled out: exit 3, not 2."""
     argv = ["plan", str(tiny), "--units", "mm", "--vacuum", "5", "--density", "1500"]
