@@ -90,8 +90,13 @@ def seed(text: str) -> int:
 def rate_hz(text: str) -> float:
     """A sample rate: from 1 to 10 000 Hz."""
     what = "give a sample rate in Hz from 1 to 10000 (125 for a UR5, 500 for e-Series)"
+    return _in_range(text, (1.0, 1e4), what)
+
+
+def _in_range(text: str, bounds: tuple[float, float], what: str) -> float:
+    """``text`` as a number within ``bounds`` (inclusive); ``what`` says what to give."""
     value = _number(text, what)
-    if not 1.0 <= value <= 1e4:  # False for NaN too
+    if not bounds[0] <= value <= bounds[1]:  # False for NaN too
         raise argparse.ArgumentTypeError(f"{text}: {what}")
     return value
 
@@ -100,10 +105,7 @@ def cup_mm(text: str) -> float:
     """The suction cup's diameter in millimetres, within ``CUP_MM``."""
     lo, hi = CUP_MM
     what = f"the suction cup diameter is in millimetres, from {lo:g} to {hi:g} (e.g. 20)"
-    value = _number(text, what)
-    if not lo <= value <= hi:  # False for NaN too
-        raise argparse.ArgumentTypeError(f"{text}: {what}")
-    return value
+    return _in_range(text, CUP_MM, what)
 
 
 def scale(text: str) -> float:
@@ -112,10 +114,7 @@ def scale(text: str) -> float:
 
     lo, hi = SCALE_RANGE
     what = f"give the factor to enlarge the model by, from {lo:g} to {hi:g} (e.g. 2)"
-    value = _number(text, what)
-    if not lo <= value <= hi:  # False for NaN too
-        raise argparse.ArgumentTypeError(f"{text}: {what}")
-    return value
+    return _in_range(text, SCALE_RANGE, what)
 
 
 def density(text: str) -> float:
@@ -127,10 +126,7 @@ def density(text: str) -> float:
         f"give the parts' density in kg/m³, from {lo:g} to {hi:g} "
         "(700 particle board, 350 hollow-core board)"
     )
-    value = _number(text, what)
-    if not lo <= value <= hi:  # False for NaN too
-        raise argparse.ArgumentTypeError(f"{text}: {what}")
-    return value
+    return _in_range(text, DENSITY_KG_M3, what)
 
 
 def vacuum(text: str) -> float:
@@ -139,10 +135,7 @@ def vacuum(text: str) -> float:
 
     lo, hi = VACUUM_KPA
     what = f"give the cups' vacuum in kPa below ambient, from {lo:g} to {hi:g} (e.g. 60)"
-    value = _number(text, what)
-    if not lo <= value <= hi:  # False for NaN too
-        raise argparse.ArgumentTypeError(f"{text}: {what}")
-    return value
+    return _in_range(text, VACUUM_KPA, what)
 
 
 def workers(text: str) -> int:
