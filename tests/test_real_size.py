@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -194,3 +195,17 @@ def test_a_vacuum_too_weak_at_every_sampled_cup_point_is_no_proof(
     assert run([*argv, "--tool", "suction:30", "--quiet"]) == ExitCode.TIMEOUT
     err = capsys.readouterr().err
     assert "need more than the 30 mm cup's 4 N" in err and "not proven" in err
+
+
+def test_the_checker_finds_where_a_cup_would_let_go(vacuum_plan, tmp_path):
+    """The independent checker weighs the cups on its own: the plan as made holds, the
+    same plan at 5 kPa does not, and it says where."""
+    from furniplan.check import check_plan_file
+
+    bad = json.loads(vacuum_plan.read_text())
+    bad["vacuum_kpa"] = 5.0
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(bad))
+    result = check_plan_file(path, Path(bad["source_abs"]))
+    cups = [p for p in result.problems if "cup would let" in p]
+    assert not result.ok and cups and "the vacuum of 5 kPa pulls" in cups[0]

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.check.arm_model import HOME_Q, KNOWN_MODELS, LIMIT_RAD, SPEED_RAD_S, Arm, Jaws
+from furniplan.check.cups import cup_problems
 from furniplan.check.grips import Grip, grip_widths, grips_of, width_at, widths_along
 from furniplan.check.holds import check_holds
 from furniplan.check.replay import (
@@ -128,6 +129,7 @@ def check_two_arm_plan(
     problems += found
     problems += scene.pad_problems()
     problems += check_holds(plan, grips)
+    problems += cup_problems(plan, assembly, arms)
     return CheckResult(tuple(problems), samples)
 
 
