@@ -224,11 +224,12 @@ def test_read_plan_rejects_invalid_file(box_arms, tmp_path):
 def test_schema_kinds_match_the_code():
     defs = plan_schema()["$defs"]
     assert tuple(defs["segment"]["properties"]["kind"]["enum"]) == SEGMENT_KINDS
-    # 3.0 files name the kinds of EVENT_KINDS; older ones their names before 3.0.
+    # 3.0 and later files name the kinds of EVENT_KINDS; older ones their names before 3.0.
     current = next(
         rule["then"]
         for rule in plan_schema()["allOf"]
-        if rule["if"]["properties"].get("format_version") == {"const": PLAN_FORMAT_VERSION}
+        if PLAN_FORMAT_VERSION in rule["if"]["properties"].get("format_version", {}).get("enum", ())
+        and "events" in rule["then"].get("properties", {})
     )
     kinds = current["properties"]["events"]["items"]["properties"]["kind"]["enum"]
     assert tuple(kinds) == EVENT_KINDS

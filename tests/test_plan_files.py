@@ -93,7 +93,7 @@ def _no_scale(d):
 
 
 def _wrong_scale(d):
-    d["scale"] = {"units_in_file": "mm", "m_per_unit": 0.01}
+    d["scale"] = {"units_in_file": "mm", "m_per_unit": 0.01, "factor": 1.0}
 
 
 CRAFTED = {

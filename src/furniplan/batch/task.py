@@ -147,9 +147,9 @@ def _plan(task: Task) -> TaskOutput:
 
     _inject_fault(task.fault, task.attempt)
     t0 = time.perf_counter()
+    phase_clock.start()  # with t0: the phases add up to the task's wall time
     base = record(task, "planned", "")
     deadline.start(task.timeout_s)  # one deadline for the task, as for `furniplan plan`
-    phase_clock.start()
     try:
         options = dict(task.options)
         cell = None if "cell" not in options else cell_from_dict(json.loads(options["cell"]))
@@ -200,8 +200,9 @@ _SEQUENCE_PHASES = ("orientation", "contacts", "collision_world", "search")
 def _done(base: Result, t0: float, **fields: Any) -> Result:
     from furniplan.memory import peak_rss_mb
 
-    return replace(base, total_s=time.perf_counter() - t0, peak_rss_mb=peak_rss_mb(),
-                   phase_s=phase_clock.split().to_dict(), **fields)  # fmt: skip
+    split = phase_clock.split().to_dict()
+    total_s = time.perf_counter() - t0  # at the split, so that the phases add up to it
+    return replace(base, total_s=total_s, peak_rss_mb=peak_rss_mb(), phase_s=split, **fields)
 
 
 def fault_for(name: str) -> str:
