@@ -147,3 +147,24 @@ def test_the_help_lists_every_arm_model(capsys):
 
     assert run_command(["cell", "suggest", "--help"]) == 0
     assert " ".join(ARM_NAMES) in " ".join(capsys.readouterr().out.split())
+
+
+def test_the_table_at_twice_its_size_plans_from_the_bases_suggested(tmp_path, capsys):
+    """``cell suggest --scale 2`` for two UR10e; the table at that size, of hollow-core
+    board, then plans in the cell it wrote, and the independent checker passes it."""
+    from furniplan import deadline
+    from furniplan.check import check_plan_file
+
+    cell, out = tmp_path / "cell.yaml", tmp_path / "plan"
+    scaled = ["--units", "mm", "--scale", "2"]
+    assert run_command(["cell", "suggest", str(TABLE), *scaled, "--arm", "ur10e",
+                        "--out", str(cell)]) == 0  # fmt: skip
+    assert yaml.safe_load(cell.read_text())["arms"]["A"]["model"] == "ur10e"
+    argv = ["plan", str(TABLE), *scaled, "--density", "350", "--cell", str(cell), "--quiet"]
+    try:
+        assert run_command([*argv, "--out", str(out)]) == 0
+    finally:
+        deadline.stop()
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["scale"]["factor"] == 2.0 and plan["workcell"]["arm_models"]["A"] == "ur10e"
+    assert check_plan_file(out / "plan.json").ok
