@@ -48,6 +48,9 @@ from furniplan.geometry.collision_bodies import AABB_SLACK_M, PairModel
 from furniplan.geometry.model_overlaps import ModelOverlaps
 
 
+_BOXES_KEPT = 4096  # obstacle lists whose bounds are kept (``_obstacle_boxes``)
+
+
 class CollisionWorld(ModelOverlaps):
     """Collision queries for one moving part against obstacles at their final poses.
 
@@ -70,26 +73,45 @@ class CollisionWorld(ModelOverlaps):
         self, part: str, obstacles: Iterable[str], aabb: NDArray[np.float64]
     ) -> list[str]:
         """The obstacles (excluding ``part``) whose final-pose bounds meet ``aabb`` (2, 3)."""
-        names = list(dict.fromkeys(o for o in obstacles if o != part))
-        for n in names:
-            if n not in self._index:
-                self.assembly.part(n)  # raises, listing the valid names
+        names, box = self._obstacle_boxes(part, tuple(obstacles))
         if not names:
             return []
-        idx = np.array([self._index[n] for n in names])
-        box = self._aabbs[idx]
-        hit = np.all(box[:, 0] <= aabb[1] + AABB_SLACK_M, axis=1)
-        hit &= np.all(box[:, 1] >= aabb[0] - AABB_SLACK_M, axis=1)
-        return [n for n, h in zip(names, hit, strict=True) if h]
+        hit = (box[:, 0] <= aabb[1] + AABB_SLACK_M).all(axis=1)
+        hit &= (box[:, 1] >= aabb[0] - AABB_SLACK_M).all(axis=1)
+        return [n for n, h in zip(names, hit.tolist(), strict=True) if h]
+
+    def _obstacle_boxes(
+        self, part: str, obstacles: tuple[str, ...]
+    ) -> tuple[list[str], NDArray[np.float64]]:
+        """The distinct ``obstacles`` but ``part``, and their final-pose bounds (n, 2, 3);
+        kept per list, since a validity test asks about the same few at every check."""
+        key = (part, obstacles)
+        found = self._boxes.get(key)
+        if found is None:
+            names = list(dict.fromkeys(o for o in obstacles if o != part))
+            for n in names:
+                if n not in self._index:
+                    self.assembly.part(n)  # raises, listing the valid names
+            box = self._aabbs[np.array([self._index[n] for n in names], dtype=int)]
+            if len(self._boxes) >= _BOXES_KEPT:  # a long search meets many lists: bounded
+                self._boxes.clear()
+            found = self._boxes[key] = (names, box)
+        return found
 
     def _first_hit(
-        self, part: str, T: NDArray[np.float64], candidates: list[str], all_hits: bool = False
+        self,
+        part: str,
+        T: NDArray[np.float64],
+        candidates: list[str],
+        all_hits: bool = False,
+        aabb: NDArray[np.float64] | None = None,
     ) -> list[str]:
-        """The candidates the part at ``T`` collides with (only the first unless ``all_hits``)."""
+        """The candidates the part at ``T`` collides with (only the first unless ``all_hits``);
+        ``aabb``: the part's bounds at ``T`` when the caller has them."""
         if not candidates:
             return []
         tf = transform3s(T)
-        aabb = self._world_aabb(part, T)
+        aabb = self._world_aabb(part, T) if aabb is None else aabb
         hits = []
         for o in candidates:
             models = self._models(part, o)
@@ -106,16 +128,17 @@ class CollisionWorld(ModelOverlaps):
     ) -> bool:
         """Whether ``part`` at ``T_world_part`` (4, 4) collides with any of ``obstacles``."""
         T = np.asarray(T_world_part, dtype=np.float64)
-        cands = self._candidates(part, obstacles, self._world_aabb(part, T))
-        return bool(self._first_hit(part, T, cands))
+        aabb = self._world_aabb(part, T)
+        return bool(self._first_hit(part, T, self._candidates(part, obstacles, aabb), aabb=aabb))
 
     def colliding_with(
         self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
     ) -> tuple[str, ...]:
         """The obstacles ``part`` at ``T_world_part`` (4, 4) collides with, in the given order."""
         T = np.asarray(T_world_part, dtype=np.float64)
-        cands = self._candidates(part, obstacles, self._world_aabb(part, T))
-        return tuple(self._first_hit(part, T, cands, all_hits=True))
+        aabb = self._world_aabb(part, T)
+        cands = self._candidates(part, obstacles, aabb)
+        return tuple(self._first_hit(part, T, cands, all_hits=True, aabb=aabb))
 
     def below_floor(self, part: str, T_world_part: NDArray[np.float64]) -> bool:
         """Whether the part's lowest point is below ``z = -collision_m``."""

@@ -60,6 +60,7 @@ class PairCollision:
         self._offsets: dict[tuple[str, float], trimesh.Trimesh] = {}
         self._bodies = {p.name: self._make_body(p.name) for p in assembly.parts}
         self._aabbs = np.array([self._bodies[n].world_aabb for n in self._names])
+        self._boxes: dict[tuple[str, tuple[str, ...]], tuple[list[str], NDArray[np.float64]]] = {}
         self._pairs: dict[tuple[str, str], tuple[PairModel, ...]] = {}
         self._notes: dict[tuple[str, str], str] = {}
         self._overlapping: set[tuple[str, str]] = set()

@@ -83,7 +83,7 @@ def removal_validity(
         gap = np.maximum(boxes[:, 0] - c, 0.0) + np.maximum(c - boxes[:, 1], 0.0)
         near = [
             o
-            for o, g in zip(obstacles, (gap * gap).sum(axis=1), strict=True)
+            for o, g in zip(obstacles, (gap * gap).sum(axis=1).tolist(), strict=True)
             if g <= radius * radius
         ]
         return not near or not world.penetrates(name, T, near)

@@ -119,17 +119,18 @@ class Advance:
         self.geom_arm = np.where(link > 0, arm, -1)
         self.geom_link = link
         self.geom_term = np.where(self.geom_arm >= 0, 1 + 100 * self.geom_arm + link, 0)
-        self.part_geoms = {p.name: np.array([g for g, e in enumerate(ent) if e.part == p.name],
-                                            dtype=int) for p in cell.parts}  # fmt: skip
+        self.part_geoms = {p.name: [g for g, e in enumerate(ent) if e.part == p.name]
+                           for p in cell.parts}  # fmt: skip
         # Per arm (each of its own model): joint 1's origin to link l's, along the chain.
         self.chain = np.array([_chain(geometry.dh(a)) for a in self.arms]).reshape(-1, 7)
         self.R, self.moved = self._reaches(bps)
         self._G: dict[int, NDArray[np.float64]] = {}
         self._lists: dict[int, list[float]] = {}
-        self.bps_list = bps.tolist()
+        self.bps_list, self.fine_list = bps.tolist(), fine.tolist()
+        self.event_list = self.events.tolist()
         self.arm_list, self.term_list = self.geom_arm.tolist(), self.geom_term.tolist()
         n = len(self.arms)
-        self.whole = [self._bound(-(1 << a)) for a in range(n)]
+        self.whole = [self._list(-(1 << a)) for a in range(n)]
         self.all_key = -((1 << n) - 1)
         # A pair with a body of arm a, unseen, is bounded with each other arm's motion.
         self.unseen = [[-((1 << a) | (1 << b)) for b in range(n) if b != a] or [-(1 << a)]
@@ -185,13 +186,13 @@ class Advance:
     def next_time(self, t: float, holders: dict[str, str]) -> float | None:
         """The sample after ``t`` (the cell posed there, ``holders`` as
         ``Cell.set_time`` gave them), or None at the end."""
-        bps, events = self.bps, self.events
+        bps = self.bps_list
         if t >= bps[-1]:
             return None
-        j = min(int(np.searchsorted(bps, t, side="right")) - 1, len(self.fine) - 1)
-        h, end = float(self.fine[j]), float(bps[j + 1])
+        j = min(bisect.bisect_right(bps, t) - 1, len(self.fine_list) - 1)
+        h, end = self.fine_list[j], bps[j + 1]
         fine = end if t + 1.001 * h >= end else t + h  # no sliver before a breakpoint
-        event = float(events[int(np.searchsorted(events, t, side="right"))])
+        event = self.event_list[bisect.bisect_right(self.event_list, t)]
         if self.fixed or t in self.event_set:
             return min(fine, event)
         return min(event, max(fine, self._advance(t, j, event, fine, holders)))
@@ -203,15 +204,17 @@ class Advance:
         breakpoints) prove every pair more than ``gap_m`` apart, or as far apart as
         at t; no later than the next event, at ``event``; ``fine`` when it cannot
         be later than that."""
-        w = (t - self.bps[j]) / (self.bps[j + 1] - self.bps[j])
-        e = int(np.searchsorted(self.bps, event))
+        bps = self.bps_list
+        w = (t - bps[j]) / (bps[j + 1] - bps[j])
+        e = bisect.bisect_left(bps, event)
         moving = [a for a, G in enumerate(self.whole) if G[e] > G[j] + w * (G[j + 1] - G[j])]
         if not moving:
             return event
         arm, term = list(self.arm_list), list(self.term_list)
         for part, holder in holders.items():  # rigid on link 6, as the tool is
-            for g in self.part_geoms[part].tolist():
-                arm[g], term[g] = self.index[holder], 1 + 100 * self.index[holder] + 6
+            a = self.index[holder]
+            for g in self.part_geoms[part]:
+                arm[g], term[g] = a, 1 + 100 * a + 6
         # The contacts the replay found here (none apart) and the bound of all the arms
         # over the margin may leave no room beyond the fine step: then no margin pass.
         budget = {k: self.margin_m for a in moving for k in self.unseen[a]}
@@ -231,14 +234,25 @@ class Advance:
 
     def _closest(self, arm: list[int], term: list[int], budget: dict[int, float]) -> None:
         """Lower ``budget`` (key → metres) to the closest of the contacts MuJoCo found,
-        ``arm`` and ``term`` of each geom as posed (a held part's its holder's)."""
+        ``arm`` and ``term`` of each geom as posed (a held part's its holder's).
+
+        A pair's key (``Advance``): two links of one arm are moved by the joints
+        between them alone (none when rigid on one link); else the two terms, the
+        larger times 1000 (none for two bodies at rest). Inline: it runs per contact."""
         d = self.cell.scene.data
         if not d.ncon:
             return
         inf = math.inf
         pairs, dist = d.contact.geom[: d.ncon].tolist(), d.contact.dist[: d.ncon].tolist()
         for (g1, g2), c in zip(pairs, dist, strict=True):
-            k = _key(arm[g1], term[g1], arm[g2], term[g2])
+            t1, t2 = term[g1], term[g2]
+            hi, lo = (t1, t2) if t1 >= t2 else (t2, t1)
+            if lo and arm[g1] == arm[g2]:
+                if hi <= lo:
+                    continue
+                k = hi + 10 * ((lo - 1) % 100)
+            else:
+                k = hi * 1000 + lo
             if k and c < budget.get(k, inf):
                 budget[k] = c
 
@@ -273,16 +287,6 @@ class Advance:
             return math.inf
         bps = self.bps_list
         return bps[i - 1] + (y - G[i - 1]) / (G[i] - G[i - 1]) * (bps[i] - bps[i - 1])
-
-
-def _key(a1: int, t1: int, a2: int, t2: int) -> int:
-    """The key of a pair of bodies of arms a1, a2 (-1: none) with terms t1, t2
-    (``Advance``); 0 for a pair nothing moves apart (both at rest, or rigid on one
-    link)."""
-    hi, lo = (t1, t2) if t1 >= t2 else (t2, t1)
-    if lo and a1 == a2:  # two links of one arm, moved by the joints between them
-        return hi + 10 * ((lo - 1) % 100) if hi > lo else 0
-    return hi * 1000 + lo
 
 
 def _chain(dh: tuple[tuple[float, ...], ...]) -> NDArray[np.float64]:

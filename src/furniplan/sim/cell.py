@@ -119,10 +119,13 @@ class Cell:
             scene.set_jaws(a, self.jaw_width(a, t))
         mujoco.mj_kinematics(scene.model, scene.data)  # the tools' poses; contacts below
         holders: dict[str, str] = {}
+        tcp: dict[str, NDArray[np.float64]] = {}
         for p in self.parts:
             h = tl.held_by(p.name, t)
             if h is not None:
-                T = scene.tcp_pose(h.arm) @ self._grasp_part[self._hold_index[id(h)]]
+                if h.arm not in tcp:
+                    tcp[h.arm] = scene.tcp_pose(h.arm)
+                T = tcp[h.arm] @ self._grasp_part[self._hold_index[id(h)]]
                 holders[p.name] = h.arm
             else:
                 last = tl.last_hold_before(p.name, t)

@@ -131,6 +131,11 @@ class Scene:
             jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{arm}_j{i}") for i in range(6)]
             if all(j >= 0 for j in jid):
                 self.arm_qadr[arm] = np.array([m.jnt_qposadr[j] for j in jid])
+        # A slice where the six are consecutive (hinges in a chain): set at every sample.
+        self._arm_q: dict[str, slice | NDArray[np.int_]] = {
+            a: slice(int(adr[0]), int(adr[0]) + 6) if np.all(np.diff(adr) == 1) else adr
+            for a, adr in self.arm_qadr.items()
+        }
         self.part_qadr: dict[str, int] = {}
         self.part_body: dict[str, int] = {}
         for k, name in enumerate(parts):
@@ -162,7 +167,7 @@ class Scene:
         return self.site_pose(self.tcp_site[arm])
 
     def set_arm(self, arm: str, q: NDArray[np.float64]) -> None:
-        self.data.qpos[self.arm_qadr[arm]] = q
+        self.data.qpos[self._arm_q[arm]] = q
 
     def set_jaws(self, arm: str, width_m: float) -> None:
         """Open arm ``arm``'s jaws (if it has them) so the pads are ``width_m`` apart."""

@@ -66,6 +66,8 @@ class Timeline:
         # The placing step's grasp width, for its own arm's holds.
         self._widths = {(step.arm, step.part): step.grasp.width_m for step in plan.steps}
         self._starts = {a: [seg.start_s for seg in segs] for a, segs in self.segments.items()}
+        # Waypoint times as lists, for bisection: ``q`` is asked at every replay sample.
+        self._times = {a: [seg.times.tolist() for seg in segs] for a, segs in self.segments.items()}
 
     def _holds(self) -> tuple[Hold, ...]:
         grasp = {step.part: step.grasp.T_part_tcp for step in self.plan.steps}
@@ -121,11 +123,10 @@ class Timeline:
         k = bisect.bisect_right(self._starts[arm], t) - 1
         if k < 0:
             return np.array(segs[0].q[0], dtype=float)
-        seg = segs[k]
-        times = seg.times
+        seg, times = segs[k], self._times[arm][k]
         if t >= times[-1]:
             return np.array(seg.q[-1], dtype=float)
-        i = int(np.searchsorted(times, t, side="right")) - 1
+        i = bisect.bisect_right(times, t) - 1
         w = (t - times[i]) / (times[i + 1] - times[i])
         return (1.0 - w) * seg.q[i] + w * seg.q[i + 1]
 
@@ -184,8 +185,11 @@ class Timeline:
 
     def last_hold_before(self, part: str, t: float) -> Hold | None:
         """The latest hold of ``part`` that ended before ``t``."""
-        done = [h for h in self._holds_of.get(part, ()) if h.end_s < t]
-        return done[-1] if done else None
+        last = None
+        for h in self._holds_of.get(part, ()):
+            if h.end_s < t:
+                last = h
+        return last
 
     def breakpoints(self) -> NDArray[np.float64]:
         """(n,) every waypoint time and step boundary, sorted, from 0."""
