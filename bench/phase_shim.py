@@ -41,6 +41,7 @@ STAGES = {
     "furniplan.assembly.timeline": (("Timeline.line", "timing"), ("Timeline.path", "timing")),
     "furniplan.assembly.planner": (("plan_two_arm_assembly", "arms"),),
     "furniplan.assembly.orchestrator": (("plan_poses", "arms"),),
+    "furniplan.assembly.hold_reach": (("_hold_motion", "arms"), ("_holds", "arms")),
     "furniplan.io.plan_outputs": (("write_outputs", "outputs"),),
     "furniplan.io.plan_files": (("load_plan_and_assembly", "load"),),
     "furniplan.sim.validate": (("validate_plan", "validation"),),

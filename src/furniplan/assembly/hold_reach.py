@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
+from furniplan import phase_clock
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.graspable import workcell_for
 from furniplan.assembly.problem import Problem
@@ -67,6 +68,7 @@ def tool_holds(scene: HoldScene, tool: Tool) -> dict[tuple[str, str, str], bool]
     }
 
 
+@phase_clock.timed("arms")  # the ranking of tools plans arm motions: arm planning
 def _hold_motion(scene: HoldScene, tool: Tool) -> ArmMotion:
     """The motion service of ``scene`` with ``tool`` on every arm."""
     base = workcell_for(scene.config) if scene.workcell is None else scene.workcell
@@ -112,6 +114,7 @@ class LazyHolds(Mapping[tuple[str, str, str], bool]):
         return self._known.get(key)
 
 
+@phase_clock.timed("arms")
 def _holds(motion: ArmMotion, tool: Tool, arm: str, part: str) -> bool:
     """Whether ``arm`` reaches some grasp of ``part`` home, everything placed."""
     problem = motion.problem

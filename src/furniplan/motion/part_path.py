@@ -97,14 +97,12 @@ def _solve(
     state_space = _state_space(query.bounds, rotate, settings.radius_m)
 
     def to_pose(state) -> NDArray[np.float64]:
-        T = np.eye(4)
         if rotate:
             q = state.rotation()
-            T[:3, :3] = quaternion_matrix(q.w, q.x, q.y, q.z)
-            T[:3, 3] = (state.getX(), state.getY(), state.getZ())
-        else:
-            T[:3, :3] = R_fixed
-            T[:3, 3] = (state[0], state[1], state[2])
+            return quaternion_pose((q.w, q.x, q.y, q.z), (state.getX(), state.getY(), state.getZ()))
+        T = np.eye(4)
+        T[:3, :3] = R_fixed
+        T[:3, 3] = (state[0], state[1], state[2])
         return T
 
     checks = [0]
@@ -139,18 +137,30 @@ def quaternion_matrix(w: float, x: float, y: float, z: float) -> NDArray[np.floa
     Written out rather than through scipy: it runs once per validity check, and
     scipy's ``Rotation`` costs more there than the collision query it poses.
     """
+    return np.array(_rotation_rows(w, x, y, z))
+
+
+def quaternion_pose(
+    q: tuple[float, float, float, float], p: tuple[float, float, float]
+) -> NDArray[np.float64]:
+    """(4, 4) pose of the rotation of quaternion ``q`` (w, x, y, z; normalised first) and
+    the position ``p``, made in one array: it runs once per validity check."""
+    (r0, r1, r2), (x, y, z) = _rotation_rows(*q), p
+    return np.array([[*r0, x], [*r1, y], [*r2, z], [0.0, 0.0, 0.0, 1.0]])
+
+
+def _rotation_rows(w: float, x: float, y: float, z: float) -> tuple[tuple[float, ...], ...]:
+    """The rows of ``quaternion_matrix``, as floats."""
     n = w * w + x * x + y * y + z * z
     s = 2.0 / n if n > 0.0 else 0.0
     xs, ys, zs = x * s, y * s, z * s
     wx, wy, wz = w * xs, w * ys, w * zs
     xx, xy, xz = x * xs, x * ys, x * zs
     yy, yz, zz = y * ys, y * zs, z * zs
-    return np.array(
-        [
-            [1.0 - (yy + zz), xy - wz, xz + wy],
-            [xy + wz, 1.0 - (xx + zz), yz - wx],
-            [xz - wy, yz + wx, 1.0 - (xx + yy)],
-        ]
+    return (
+        (1.0 - (yy + zz), xy - wz, xz + wy),
+        (xy + wz, 1.0 - (xx + zz), yz - wx),
+        (xz - wy, yz + wx, 1.0 - (xx + yy)),
     )
 
 
