@@ -47,7 +47,6 @@ from furniplan.geometry.coal_mesh import transform3s
 from furniplan.geometry.collision_bodies import AABB_SLACK_M, PairModel
 from furniplan.geometry.model_overlaps import ModelOverlaps
 
-
 _BOXES_KEPT = 4096  # obstacle lists whose bounds are kept (``_obstacle_boxes``)
 
 
