@@ -77,7 +77,14 @@ class Cell:
                 self.pick_errors.append(err)
             self.grasps.append(grasp)
             self.released.append(self._tcp_at(h.arm, h.end_s) @ invert(grasp))
-        self._hold_index = {id(h): k for k, h in enumerate(holds)}
+        # Per part, its holds in order as (start, end, arm, hold index): read at every sample.
+        self._part_holds = [
+            (
+                p.name,
+                [(h.start_s, h.end_s, h.arm, k) for k, h in enumerate(holds) if h.part == p.name],
+            )
+            for p in parts
+        ]
         self._posed: dict[str, NDArray[np.float64]] = {}  # the pose each part was set to
         self._grasp_part = [invert(g) for g in self.grasps]  # T_tcp_part per hold
 
@@ -120,22 +127,21 @@ class Cell:
         mujoco.mj_kinematics(scene.model, scene.data)  # the tools' poses; contacts below
         holders: dict[str, str] = {}
         tcp: dict[str, NDArray[np.float64]] = {}
-        for p in self.parts:
-            h = tl.held_by(p.name, t)
-            if h is not None:
-                if h.arm not in tcp:
-                    tcp[h.arm] = scene.tcp_pose(h.arm)
-                T = tcp[h.arm] @ self._grasp_part[self._hold_index[id(h)]]
-                holders[p.name] = h.arm
-            else:
-                last = tl.last_hold_before(p.name, t)
-                T = (
-                    self.initial[p.name]
-                    if last is None
-                    else self.released[self._hold_index[id(last)]]
-                )
-            if self._posed.get(p.name) is not T:  # a part at rest keeps its pose's array
-                scene.set_part(p.name, T)
-                self._posed[p.name] = T
+        for name, holds in self._part_holds:
+            # Held by the first hold spanning t; else where the last hold ended before t
+            # let go of it; else staged.
+            T = self.initial[name]
+            for start, end, arm, k in holds:
+                if start <= t <= end:
+                    if arm not in tcp:
+                        tcp[arm] = scene.tcp_pose(arm)
+                    T = tcp[arm] @ self._grasp_part[k]
+                    holders[name] = arm
+                    break
+                if end < t:
+                    T = self.released[k]
+            if self._posed.get(name) is not T:  # a part at rest keeps its pose's array
+                scene.set_part(name, T)
+                self._posed[name] = T
         scene.kinematics()
         return holders

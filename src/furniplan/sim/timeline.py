@@ -60,9 +60,6 @@ class Timeline:
                         f"its {s0.kind} segment ends at {s0.end_s:.2f} s"
                     )
         self.holds = self._holds()
-        self._holds_of: dict[str, list[Hold]] = {}  # each part's, in the order of ``holds``
-        for h in self.holds:
-            self._holds_of.setdefault(h.part, []).append(h)
         # The placing step's grasp width, for its own arm's holds.
         self._widths = {(step.arm, step.part): step.grasp.width_m for step in plan.steps}
         self._starts = {a: [seg.start_s for seg in segs] for a, segs in self.segments.items()}
@@ -176,20 +173,6 @@ class Timeline:
                     and h.start_s - 1e-6 <= e.time_s <= h.end_s + 1e-6):  # fmt: skip
                 return e.width_m
         return self._widths.get((h.arm, h.part), 0.0)
-
-    def held_by(self, part: str, t: float) -> Hold | None:
-        for h in self._holds_of.get(part, ()):
-            if h.start_s <= t <= h.end_s:
-                return h
-        return None
-
-    def last_hold_before(self, part: str, t: float) -> Hold | None:
-        """The latest hold of ``part`` that ended before ``t``."""
-        last = None
-        for h in self._holds_of.get(part, ()):
-            if h.end_s < t:
-                last = h
-        return last
 
     def breakpoints(self) -> NDArray[np.float64]:
         """(n,) every waypoint time and step boundary, sorted, from 0."""
