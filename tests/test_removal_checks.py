@@ -19,7 +19,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.collision import CollisionWorld
 from furniplan.geometry.contacts import analyse_contacts
 from furniplan.models import write_model
-from furniplan.motion.part_path import quaternion_matrix
+from furniplan.motion.part_path import quaternion_matrix, quaternion_pose
 from furniplan.sequence.blocking import MoveLibrary, pareto_slides
 from furniplan.sequence.removal_rrt import part_radius_m, removal_validity
 
@@ -58,6 +58,17 @@ def test_quaternion_matrix_matches_scipy_and_normalises():
         expected = Rotation.from_quat(q).as_matrix()
         assert np.allclose(quaternion_matrix(w, x, y, z), expected, atol=1e-12)
         assert np.allclose(quaternion_matrix(3 * w, 3 * x, 3 * y, 3 * z), expected, atol=1e-12)
+
+
+def test_quaternion_pose_is_the_rotation_and_the_position_in_one_pose():
+    rng = np.random.default_rng(5)
+    for q in Rotation.random(50, random_state=4).as_quat():
+        x, y, z, w = (float(v) for v in 2 * q)
+        p = tuple(float(v) for v in rng.normal(size=3))
+        T = quaternion_pose((w, x, y, z), p)
+        assert T.shape == (4, 4) and T.dtype == np.float64
+        assert np.array_equal(T[:3, :3], quaternion_matrix(w, x, y, z))
+        assert np.array_equal(T[:3, 3], p) and np.array_equal(T[3], [0.0, 0.0, 0.0, 1.0])
 
 
 def _poses_near(assembly: Assembly, name: str, rng: np.random.Generator, n: int):
