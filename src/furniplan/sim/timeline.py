@@ -60,12 +60,11 @@ class Timeline:
                         f"its {s0.kind} segment ends at {s0.end_s:.2f} s"
                     )
         self.holds = self._holds()
-        self._holds_of: dict[str, list[Hold]] = {}  # each part's, in the order of ``holds``
-        for h in self.holds:
-            self._holds_of.setdefault(h.part, []).append(h)
         # The placing step's grasp width, for its own arm's holds.
         self._widths = {(step.arm, step.part): step.grasp.width_m for step in plan.steps}
         self._starts = {a: [seg.start_s for seg in segs] for a, segs in self.segments.items()}
+        # Waypoint times as lists, for bisection: ``q`` is asked at every replay sample.
+        self._times = {a: [seg.times.tolist() for seg in segs] for a, segs in self.segments.items()}
 
     def _holds(self) -> tuple[Hold, ...]:
         grasp = {step.part: step.grasp.T_part_tcp for step in self.plan.steps}
@@ -121,11 +120,10 @@ class Timeline:
         k = bisect.bisect_right(self._starts[arm], t) - 1
         if k < 0:
             return np.array(segs[0].q[0], dtype=float)
-        seg = segs[k]
-        times = seg.times
+        seg, times = segs[k], self._times[arm][k]
         if t >= times[-1]:
             return np.array(seg.q[-1], dtype=float)
-        i = int(np.searchsorted(times, t, side="right")) - 1
+        i = bisect.bisect_right(times, t) - 1
         w = (t - times[i]) / (times[i + 1] - times[i])
         return (1.0 - w) * seg.q[i] + w * seg.q[i + 1]
 
@@ -175,17 +173,6 @@ class Timeline:
                     and h.start_s - 1e-6 <= e.time_s <= h.end_s + 1e-6):  # fmt: skip
                 return e.width_m
         return self._widths.get((h.arm, h.part), 0.0)
-
-    def held_by(self, part: str, t: float) -> Hold | None:
-        for h in self._holds_of.get(part, ()):
-            if h.start_s <= t <= h.end_s:
-                return h
-        return None
-
-    def last_hold_before(self, part: str, t: float) -> Hold | None:
-        """The latest hold of ``part`` that ended before ``t``."""
-        done = [h for h in self._holds_of.get(part, ()) if h.end_s < t]
-        return done[-1] if done else None
 
     def breakpoints(self) -> NDArray[np.float64]:
         """(n,) every waypoint time and step boundary, sorted, from 0."""
