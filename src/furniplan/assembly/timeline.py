@@ -45,18 +45,20 @@ class Timeline:
         model = self.motion.problem.workcell.model_of(self.arm)
         v, a = model.max_speed_rad_s, model.max_accel_rad_s2
         tcp = self.motion.problem.kin[self.arm].tcp(q)[:, :3, 3]
-        speed = TOOL_SPEED_M_S
+        cap = model.max_tool_speed_m_s
+        speed = TOOL_SPEED_M_S if cap is None else min(TOOL_SPEED_M_S, cap)
         timed = time_path(q, v, a, stop_at_corners=False, tcp=tcp, tcp_speed_m_s=speed)
         if self.motion.problem.config.timing == "toppra":
             better = time_waypoints(q, v, a, tcp=tcp, tcp_speed_m_s=speed)
             if slow_m is not None:
-                speeds = ToolSpeeds(TOOL_SPEED_M_S, FREE_TOOL_SPEED_M_S)
+                free = FREE_TOOL_SPEED_M_S if cap is None else min(FREE_TOOL_SPEED_M_S, cap)
+                speeds = ToolSpeeds(speed, free)
                 fast = time_tool_line(q, v, a, tcp, _near_contact(tcp, slow_m), speeds)
                 if fast is not None and (better is None or fast.duration_s < better.duration_s):
                     better = fast
             if better is not None and better.duration_s < timed.duration_s:
                 timed = better
-        self._add(kind, timed, part)
+        self._add(kind, self._capped(timed), part)
 
     @phase_clock.timed("timing")
     def path(
@@ -80,7 +82,18 @@ class Timeline:
                 better = None
             if better is not None and better.duration_s < timed.duration_s:
                 timed = better
-        self._add(kind, timed, part)
+        self._add(kind, self._capped(timed), part)
+
+    def _capped(self, timed: TimedPath) -> TimedPath:
+        """``timed`` slowed uniformly so that the TCP keeps the arm's tool speed cap
+        between its samples (as the joints keep theirs); itself without a cap."""
+        cap = self.motion.problem.workcell.model_of(self.arm).max_tool_speed_m_s
+        if cap is None or len(timed.times) < 2:
+            return timed
+        tcp = self.motion.problem.kin[self.arm].tcp(timed.q)[:, :3, 3]
+        speed = np.linalg.norm(np.diff(tcp, axis=0), axis=1) / np.diff(timed.times)
+        ratio = float(np.max(speed)) / cap
+        return timed if ratio <= 1.0 else TimedPath(timed.times * ratio, timed.q)
 
     def _add(self, kind: str, timed: TimedPath, part: str | None) -> None:
         if len(timed.times) < 2:

@@ -234,9 +234,38 @@ class _Reader:
                     f"{at}.joint_limits_deg", "each joint's [lower, upper] degrees, lower "
                     f"below upper and within the maker's: {maker}"
                 ) from None  # fmt: skip
+        if "limits" in d:
+            model = self.speed_limits(f"{at}.limits", d["limits"], model)
         carries = model.payload_kg if payload is None else payload
         offer, masses = self.tools(at, d.get("tools"), carries, model)
         return _Arm(model, T, pedestal_radius_m(model), payload, offer, masses)
+
+    def speed_limits(self, at: Where, d: Mapping[str, Any], model: ArmModel) -> ArmModel:
+        """``model`` with the speed and acceleration limits ``d`` gives (degrees per
+        second, per second squared; the tool's speed in m/s)."""
+        maker = arm_model(model.name)
+        speeds = d.get("joint_speed_deg_s")
+        if speeds is not None:
+            v = np.radians([float(x) for x in speeds])
+            if np.any(v <= 0.0) or np.any(v > maker.max_speed_rad_s + 1e-9):
+                top = ", ".join(f"{math.degrees(x):.0f}" for x in maker.max_speed_rad_s)
+                raise self.fail(
+                    f"{at}.joint_speed_deg_s", "each joint's speed above 0 and at most the "
+                    f"{model.name.upper()}'s: {top} deg/s"
+                )  # fmt: skip
+            model = model.with_speeds(speed_rad_s=v)
+        accels = d.get("joint_accel_deg_s2")
+        if accels is not None:
+            a = np.radians([float(x) for x in accels])
+            if np.any(a <= 0.0):
+                raise self.fail(f"{at}.joint_accel_deg_s2", "each joint's acceleration above 0")
+            model = model.with_speeds(accel_rad_s2=a)
+        if "tool_speed_m_s" in d:
+            tool_speed = float(d["tool_speed_m_s"])
+            if tool_speed <= 0.0:
+                raise self.fail(f"{at}.tool_speed_m_s", f"{tool_speed} m/s: a speed above 0")
+            model = model.with_speeds(tool_speed_m_s=tool_speed)
+        return model
 
     def tools(
         self, at: Where, items: list[Any] | None, payload: float, model: ArmModel

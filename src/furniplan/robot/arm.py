@@ -66,6 +66,8 @@ class ArmModel:
     nominal_reach_m: the data-sheet reach.
     sizes: collision sizes of the links.
     payload_kg: the data-sheet payload (at the flange, tool included).
+    max_tool_speed_m_s: a cap on the TCP's speed in every motion (a cell's), or
+        None: only the joints' speeds and the straight tool lines' own speeds bind.
     """
 
     name: str
@@ -82,6 +84,7 @@ class ArmModel:
     nominal_reach_m: float
     sizes: LinkSizes
     payload_kg: float = 0.0
+    max_tool_speed_m_s: float | None = None
 
     @property
     def dh_d(self) -> NDArray[np.float64]:
@@ -147,6 +150,40 @@ class ArmModel:
         hi.setflags(write=False)
         return replace(self, lower_rad=lo, upper_rad=hi)
 
+    def with_speeds(
+        self,
+        speed_rad_s: ArrayLike | None = None,
+        accel_rad_s2: ArrayLike | None = None,
+        tool_speed_m_s: float | None = None,
+    ) -> ArmModel:
+        """This model with a cell's joint speed limits ``speed_rad_s`` (6,), within the
+        maker's, joint accelerations ``accel_rad_s2`` (6,) and a TCP speed cap, each
+        above 0; None keeps the model's. Raises ``ConfigError`` naming the limit."""
+        out = self
+        if speed_rad_s is not None:
+            v = _positive(speed_rad_s, "joint speeds")
+            if np.any(v > arm_model(self.name).max_speed_rad_s + 1e-9):
+                raise ConfigError(f"{self.name}: joint speeds beyond the maker's")
+            out = replace(out, max_speed_rad_s=v)
+        if accel_rad_s2 is not None:
+            out = replace(out, max_accel_rad_s2=_positive(accel_rad_s2, "joint accelerations"))
+        if tool_speed_m_s is not None:
+            if not (np.isfinite(tool_speed_m_s) and tool_speed_m_s > 0.0):
+                raise ConfigError(f"{self.name}: a tool speed is above 0")
+            out = replace(out, max_tool_speed_m_s=float(tool_speed_m_s))
+        return out
+
+    @property
+    def has_maker_speeds(self) -> bool:
+        """Whether the speed and acceleration limits are the maker's (the timing's
+        defaults) and no TCP speed cap is set."""
+        maker = arm_model(self.name)
+        return bool(
+            np.array_equal(self.max_speed_rad_s, maker.max_speed_rad_s)
+            and np.array_equal(self.max_accel_rad_s2, maker.max_accel_rad_s2)
+            and self.max_tool_speed_m_s is None
+        )
+
     @property
     def has_maker_limits(self) -> bool:
         """Whether the joint limits are the maker's (no narrower ones set)."""
@@ -160,6 +197,15 @@ class ArmModel:
         """Whether joint vectors lie within the limits. q: (..., 6) -> (...) bool."""
         q = np.asarray(q, dtype=float)
         return np.all((q >= self.lower_rad - tol) & (q <= self.upper_rad + tol), axis=-1)
+
+
+def _positive(values: ArrayLike, what: str) -> NDArray[np.float64]:
+    """(6,) read-only floats, each finite and above 0; else ``ConfigError``."""
+    out = np.array(values, dtype=float).reshape(6)
+    if not (np.all(np.isfinite(out)) and np.all(out > 0.0)):
+        raise ConfigError(f"{what} are above 0 for every joint")
+    out.setflags(write=False)
+    return out
 
 
 _UR3_SIZES = LinkSizes(0.064, 0.046, 0.045, 0.038, 0.032, 0.032, 0.1198, -0.0925)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from furniplan.robot.arm import ArmModel
 from furniplan.robot.workcell import Workcell
 
 CELL_FORMAT_VERSION = "1.0"
@@ -31,6 +32,8 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
                 for lo, hi in zip(model.lower_rad.tolist(), model.upper_rad.tolist(), strict=True)
             ],
         }
+        if not model.has_maker_speeds:
+            rec["limits"] = _speed_limits(model)
         offer = cell.offer_of(a)
         if offer is not None:
             rec["tools"] = [_tool_item(cell, spec) for spec in offer]
@@ -60,6 +63,18 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
             for o in cell.obstacles
         ],
     }
+
+
+def _speed_limits(model: ArmModel) -> dict[str, Any]:
+    """An arm's ``limits`` record, written only where the cell sets them (so a plan in
+    a cell with the maker's limits reads as it did before speed limits were recorded)."""
+    out: dict[str, Any] = {
+        "joint_speed_deg_s": [math.degrees(v) for v in model.max_speed_rad_s.tolist()],
+        "joint_accel_deg_s2": [math.degrees(v) for v in model.max_accel_rad_s2.tolist()],
+    }
+    if model.max_tool_speed_m_s is not None:
+        out["tool_speed_m_s"] = model.max_tool_speed_m_s
+    return out
 
 
 def _tool_item(cell: Workcell, spec: str) -> str | dict[str, Any]:

@@ -157,7 +157,7 @@ def plan_geometry(plan: Plan, with_tools: bool = True) -> URGeometry:
     limits = {}
     for a in cell.arm_names:
         m = cell.model_of(a)
-        if not m.has_maker_limits:
+        if not (m.has_maker_limits and m.has_maker_speeds):
             limits[a] = ArmLimits(
                 tuple(m.lower_rad.tolist()), tuple(m.upper_rad.tolist()),
                 tuple(m.max_speed_rad_s.tolist()),

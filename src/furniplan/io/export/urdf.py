@@ -14,7 +14,7 @@ is the constant part of the link before it, Tz(d) Tx(a) Rx(alpha). So the joint
 values are the plan's (and the controller's), and ``<prefix>flange`` is DH frame 6,
 ``<prefix>tcp`` the tool centre point. Links carry collision cylinders of the
 arm's collision sizes between consecutive joints, not the maker's meshes.
-Limits: the cell's joint limits, the data sheet's speeds, and the maker's joint
+Limits: the cell's joint limits and speeds (the data sheet's by default), and the maker's joint
 torques (UR's "max. joint torques", as ``ur_description`` gives them).
 """
 
