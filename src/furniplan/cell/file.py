@@ -32,6 +32,7 @@ from furniplan.robot.workcell import (
     ArmMount,
     Obstacle,
     Surface,
+    ToolChanger,
     Workcell,
     base_facing,
     pedestal_radius_m,
@@ -39,6 +40,7 @@ from furniplan.robot.workcell import (
 
 _MAX_BYTES = 1 << 20
 _LENGTH_TOL_M = 1e-3  # a pedestal meets what it stands on to a millimetre
+_FLANGE_DOWN = np.diag([1.0, -1.0, -1.0, 1.0])  # the flange's z axis pointing down
 
 Where = str
 """A field of the cell file, as its errors name it: ``arms.A.base[2]``."""
@@ -135,6 +137,7 @@ class _Reader:
             surface=surface,
             staging=staging,
             name=str(data.get("name", default_name)),
+            changers=tuple((n, c) for n in names if (c := built[n].changer) is not None),
         )
 
     def check_schema(self, data: Mapping[str, Any]) -> None:
@@ -238,7 +241,50 @@ class _Reader:
             model = self.speed_limits(f"{at}.limits", d["limits"], model)
         carries = model.payload_kg if payload is None else payload
         offer, masses = self.tools(at, d.get("tools"), carries, model)
-        return _Arm(model, T, pedestal_radius_m(model), payload, offer, masses)
+        changer = None
+        if "tool_changer" in d:
+            changer, more = self.changer(f"{at}.tool_changer", d["tool_changer"], carries,
+                                         model, T)  # fmt: skip
+            masses += more
+        return _Arm(model, T, pedestal_radius_m(model), payload, offer, masses, changer)
+
+    def changer(
+        self,
+        at: Where,
+        d: Mapping[str, Any],
+        payload: float,
+        model: ArmModel,
+        T_world_base: np.ndarray,
+    ) -> tuple[ToolChanger, list[tuple[str, float, Where]]]:
+        """The arm's tool changer ``d``: its tools (each within the arm's payload), the
+        change's time, and a dock the arm's flange reaches pointing down, its tools
+        hanging above the work surface."""
+        specs, masses = self.tools(at, d["tools"], payload, model)
+        assert specs is not None  # the schema asks for one tool at least
+        change_s = float(d["change_s"])
+        if change_s <= 0.0:
+            raise self.fail(f"{at}.change_s", f"{change_s} s: a change takes some time")
+        stand = tuple(float(v) for v in d["stand_m"])
+        T_dock = _yawed(stand, float(d.get("yaw_deg", 0.0))) @ _FLANGE_DOWN
+        longest = max(make_tool(spec).length_m for spec in specs)
+        if stand[2] - longest < 0.0:
+            raise self.fail(
+                f"{at}.stand_m[2]", f"{stand[2]} m: the tools hanging from the dock (up to "
+                f"{longest:.3f} m long) would reach below the work surface (z = 0), where "
+                "no arm may go"
+            )  # fmt: skip
+        from furniplan.robot.kinematics import ArmKinematics  # only for a cell with a changer
+
+        if not ArmKinematics(model, T_world_base, np.eye(4)).ik(T_dock):
+            shoulder = T_world_base @ np.array([0.0, 0.0, model.d1, 1.0])
+            far = float(np.linalg.norm(np.asarray(stand) - shoulder[:3]))
+            raise self.fail(
+                f"{at}.stand_m", f"out of reach of the arm ({model.name.upper()}): its "
+                f"flange cannot dock there pointing down, within its joint limits (the dock "
+                f"is {far:.3f} m from its shoulder; the flange reaches "
+                f"{model.reach_m():.3f} m)"
+            )  # fmt: skip
+        return ToolChanger(T_dock, specs, change_s), masses
 
     def speed_limits(self, at: Where, d: Mapping[str, Any], model: ArmModel) -> ArmModel:
         """``model`` with the speed and acceleration limits ``d`` gives (degrees per
@@ -339,8 +385,8 @@ class _Reader:
 
 class _Arm:
     """One arm as read: its model (with the cell's limits), base pose, pedestal, the
-    payload the cell gives (None: the model's), its tools (None: the default offer)
-    and the tool masses the file gives."""
+    payload the cell gives (None: the model's), its tools (None: the default offer),
+    the tool masses the file gives and its tool changer (None: none)."""
 
     def __init__(
         self,
@@ -350,6 +396,7 @@ class _Arm:
         payload_kg: float | None,
         offer: tuple[str, ...] | None,
         tool_masses: list[tuple[str, float, Where]],
+        changer: ToolChanger | None = None,
     ) -> None:
         self.model = model
         self.T_world_base = T_world_base
@@ -357,6 +404,7 @@ class _Arm:
         self.payload_kg = payload_kg
         self.offer = offer
         self.tool_masses = tool_masses
+        self.changer = changer
 
 
 def _tool_mass(tool: Tool) -> float:

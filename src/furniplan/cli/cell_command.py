@@ -49,6 +49,13 @@ def cell_command(args: argparse.Namespace, console: Console) -> int:
             f"yaw {yaw:.1f}°, payload {cell.payload_of(a):g} kg, reach "
             f"{cell.tcp_reach_of(a):.2f} m; tools: {escape(tools)}"
         )
+        changer = cell.changer_of(a)
+        if changer is not None:
+            x, y, z = changer.T_world_dock[:3, 3]
+            console.print(
+                f"    tool changer: docks at ({x:.3f}, {y:.3f}, {z:.3f}) m, "
+                f"{changer.change_s:g} s a change; on its stand: {escape(', '.join(changer.tools))}"
+            )
     surface = cell.surface
     if surface.outline is None:
         console.print("  surface: the floor")

@@ -66,6 +66,11 @@ def cell_figure(cell: Workcell) -> Figure:
         below = 0.0 if outline is None or _over(T, outline) else -cell.surface.table_height_m
         side.add_patch(Rectangle((T[0, 3] - r, below), 2 * r, T[2, 3] - below, fc=colour,
                                  alpha=0.35))  # fmt: skip
+        changer = cell.changer_of(arm)
+        if changer is not None:  # the dock: where the flange leaves a tool and takes one
+            dock = changer.T_world_dock[:3, 3]
+            top.plot([dock[0]], [dock[1]], "s", color=colour, ms=7, mfc="none")
+            side.plot([dock[0]], [dock[2]], "s", color=colour, ms=7, mfc="none")
         label = f"{arm}: {model.name.upper()}, {cell.payload_of(arm):g} kg"
         offer = cell.offer_of(arm)
         if offer is not None:
@@ -81,7 +86,9 @@ def cell_figure(cell: Workcell) -> Figure:
     _fit(top, cell, outline)
     side.set_xlim(top.get_xlim())
     side.set_ylim(min(-cell.surface.table_height_m, 0.0) - 0.05, 1.6)
-    top.set_title(f"cell {cell.name!r} from above (dotted: each arm's reach)", fontsize=9)
+    docks = " squares: tool changers' docks" if cell.changers else ""
+    top.set_title(f"cell {cell.name!r} from above (dotted: each arm's reach;{docks})",
+                  fontsize=9)  # fmt: skip
     side.set_title("from the side, the arms at rest", fontsize=9)
     return fig
 

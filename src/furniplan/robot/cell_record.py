@@ -8,7 +8,7 @@ import math
 from typing import Any
 
 from furniplan.robot.arm import ArmModel
-from furniplan.robot.workcell import Workcell
+from furniplan.robot.workcell import ToolChanger, Workcell
 
 CELL_FORMAT_VERSION = "1.0"
 """The version of the cell file format (``furniplan/data/cell.schema.json``)."""
@@ -34,9 +34,12 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
         }
         if not model.has_maker_speeds:
             rec["limits"] = _speed_limits(model)
-        offer = cell.offer_of(a)
+        offer = cell.own_offer_of(a)
         if offer is not None:
             rec["tools"] = [_tool_item(cell, spec) for spec in offer]
+        changer = cell.changer_of(a)
+        if changer is not None:
+            rec["tool_changer"] = _changer(cell, changer)
         arms[a] = rec
     surface: dict[str, Any] = {"kind": "floor"}
     if outline is not None:
@@ -75,6 +78,16 @@ def _speed_limits(model: ArmModel) -> dict[str, Any]:
     if model.max_tool_speed_m_s is not None:
         out["tool_speed_m_s"] = model.max_tool_speed_m_s
     return out
+
+
+def _changer(cell: Workcell, changer: ToolChanger) -> dict[str, Any]:
+    T = changer.T_world_dock
+    return {
+        "stand_m": [float(v) for v in T[:3, 3]],
+        "yaw_deg": _deg(math.atan2(float(T[1, 0]), float(T[0, 0]))),
+        "tools": [_tool_item(cell, spec) for spec in changer.tools],
+        "change_s": changer.change_s,
+    }
 
 
 def _tool_item(cell: Workcell, spec: str) -> str | dict[str, Any]:

@@ -63,6 +63,22 @@ class Obstacle:
 
 
 @dataclass(frozen=True, eq=False)
+class ToolChanger:
+    """An arm's tool changer: the stand its tools wait on.
+
+    T_world_dock: (4, 4) float, the arm's flange pose when it docks at the stand (the
+        flange pointing down, the tools hanging below it).
+    tools: the specs of the tools on the stand (as ``--tool`` names them).
+    change_s: the seconds one change takes at the dock (the old tool left, the new
+        one locked on).
+    """
+
+    T_world_dock: NDArray[np.float64]
+    tools: tuple[str, ...]
+    change_s: float
+
+
+@dataclass(frozen=True, eq=False)
 class ArmMount:
     """Where one arm stands. T_world_base: (4, 4) float, its DH base frame in the world."""
 
@@ -98,6 +114,7 @@ class Workcell:
     staging: rectangles (x_min, y_min, x_max, y_max) of the surface where parts may
         wait; empty: anywhere on it.
     name: the cell's name ("paper" for the default).
+    changers: arm name → its tool changer, for arms that have one.
     """
 
     arm: ArmModel
@@ -115,14 +132,28 @@ class Workcell:
     surface: Surface = field(default_factory=lambda: Surface())
     staging: tuple[tuple[float, float, float, float], ...] = ()
     name: str = "paper"
+    changers: tuple[tuple[str, ToolChanger], ...] = ()
+
+    def changer_of(self, name: str) -> ToolChanger | None:
+        """Arm ``name``'s tool changer, or None."""
+        return dict(self.changers).get(name)
+
+    def own_offer_of(self, name: str) -> tuple[str, ...] | None:
+        """The tools the cell gives arm ``name`` itself (its ``tools``), or None."""
+        return dict(self.offers).get(name)
 
     def payload_of(self, name: str) -> float:
         """What arm ``name`` may carry, kg: its tool and the part together."""
         return dict(self.payloads).get(name, self.model_of(name).payload_kg)
 
     def offer_of(self, name: str) -> tuple[str, ...] | None:
-        """The tools arm ``name`` may use (specs), or None: the default offer."""
-        return dict(self.offers).get(name)
+        """The tools arm ``name`` may use (specs): its own, then those on its tool
+        changer's stand; None: the default offer."""
+        own = self.own_offer_of(name)
+        changer = self.changer_of(name)
+        if changer is None:
+            return own
+        return tuple(dict.fromkeys((*(own or ()), *changer.tools)))
 
     def tool_mass(self, tool: Tool) -> float:
         """The mass of ``tool``, kg."""
