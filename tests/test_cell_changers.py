@@ -92,3 +92,57 @@ def test_a_malformed_changer_is_refused_naming_the_field(case: str, tmp_path: Pa
     text = str(err.value)
     assert text.startswith(f"cell file {path}: {field}:"), text
     assert words.lower() in text.lower(), text
+
+
+def test_each_arm_reaches_its_dock_with_every_tool_on_its_stand() -> None:
+    from furniplan.assembly.scene import ArmScene, CheckSettings, Counters, Layout
+    from furniplan.cell.dock_routes import dock_routes
+    from furniplan.motion.joint_path import path_states
+    from furniplan.robot.tool_specs import make_tool
+    from furniplan.robot.workcell import HOME_Q
+
+    cell = load_cell(CHANGERS)
+    routes = dock_routes(cell)
+    assert [(r.arm, r.tool) for r in routes] == [
+        (a, t) for a in ("A", "B") for t in ("suction:30", "suction:20", "2f85")
+    ]
+    for route in routes:
+        changer = cell.changer_of(route.arm)
+        assert changer is not None
+        kin = ArmKinematics(cell.model_of(route.arm), cell.mount(route.arm).T_world_base,
+                            np.eye(4))  # fmt: skip
+        np.testing.assert_allclose(route.q[0], HOME_Q)
+        np.testing.assert_allclose(kin.flange(route.q[-1]), changer.T_world_dock, atol=1e-6)
+        # Free on the real shapes (the exact checks, pair by pair), at a 1 mm step.
+        other = "B" if route.arm == "A" else "A"
+        carrying = cell.with_tools({route.arm: make_tool(route.tool)})
+        scene = ArmScene(carrying.collision_model(route.arm), carrying.collision_model(other),
+                         {}, Layout(HOME_Q, {}),
+                         CheckSettings(Counters(), "test", validity="exact"))  # fmt: skip
+        assert scene.first_invalid(path_states(route.q, 1e-3)) < 0
+        assert route.duration_s > 0.0
+
+
+def test_a_dock_the_arm_cannot_get_to_is_refused_naming_the_field() -> None:
+    from furniplan.cell.dock_routes import dock_routes
+
+    data = yaml.safe_load(CHANGERS.read_text())
+    # A box where the tools hang at the dock: every tool there would be inside it.
+    data["obstacles"][0] = {"name": "crate", "centre_m": [0.85, 0.0, 0.2], "size_m": [0.3] * 3}
+    cell = cell_from_dict(data, source="cell file c.yaml")
+    with pytest.raises(CellFileError) as err:
+        dock_routes(cell, source="cell file c.yaml")
+    text = str(err.value)
+    assert text.startswith("cell file c.yaml: arms.A.tool_changer.stand_m: the arm finds no "
+                           "collision-free way to its dock with tools[0]"), text  # fmt: skip
+
+
+def test_cell_check_prints_the_changers_and_their_routes(tmp_path: Path, capsys) -> None:
+    from conftest import run_command
+
+    png = tmp_path / "cell.png"
+    assert run_command(["cell", "check", str(CHANGERS), "--out", str(png)]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "tool changer: docks at (0.850, 0.000, 0.350) m, 8 s a change" in out, out
+    assert "arm B reaches its dock with 2f85:" in out and "collision-free" in out, out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

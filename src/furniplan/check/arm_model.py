@@ -1,4 +1,4 @@
-"""The checker's own arm model: a UR5 or UR10e as its DH chain (cross-checked against
+"""The checker's own arm model: a UR5, UR5e or UR10e as its DH chain (cross-checked against
 ``ur_analytic_ik``'s flange pose at every use), its joint limits and speeds, and
 its shapes for collision checks: a coal capsule per link stretch, the cup a
 cylinder flat at its face, or parallel jaws as the boxes the plan records.
@@ -18,10 +18,11 @@ from numpy.typing import NDArray
 
 from furniplan.check.replay import box_shape, capsule_shape
 
-# UR5 and UR10e DH parameters, joint limits and speeds (Universal Robots' published
+# UR5, UR5e and UR10e DH parameters, joint limits and speeds (Universal Robots' published
 # table), the checker's own copy.
 _DH = {
     "ur5": ((0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823), (0.0, -0.425, -0.39225, 0, 0, 0)),
+    "ur5e": ((0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996), (0.0, -0.425, -0.3922, 0, 0, 0)),
     "ur10e": (
         (0.1807, 0.0, 0.0, 0.17415, 0.11985, 0.11655),
         (0.0, -0.6127, -0.57155, 0, 0, 0),
@@ -33,6 +34,7 @@ KNOWN_MODELS = tuple(_DH)
 # (from UR's drawings), so a miss here is a miss of the arm.
 _LINKS = {
     "ur5": (0.136, 0.016, 0.045, 0.038, 0.038),
+    "ur5e": (0.138, 0.007, 0.045, 0.038, 0.038),
     "ur10e": (0.176, 0.039, 0.055, 0.046, 0.040),
 }
 _ALPHA = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)

@@ -69,6 +69,15 @@ def cell_command(args: argparse.Namespace, console: Console) -> int:
         f"  staging regions: {len(cell.staging) or 'anywhere on the surface'}; "
         f"obstacles: {len(cell.obstacles)}"
     )
+    if cell.changers:
+        from furniplan.cell.dock_routes import dock_routes
+
+        source = f"cell file {args.file}"
+        for route in dock_routes(cell, source):  # a CellFileError names the field
+            console.print(
+                f"  arm {route.arm} reaches its dock with {escape(route.tool)}: "
+                f"{route.duration_s:.1f} s from rest, {len(route.q)} waypoints, collision-free"
+            )
     out = args.out if args.out is not None else Path(Path(args.file).stem + ".png")
     write_cell_png(cell, out)
     console.print(f"wrote {escape(str(out))}")
