@@ -58,7 +58,7 @@ MALFORMED = {
     "a stand out of reach": (
         _changed(stand_m=[2.0, 0.0, 0.35]), "arms.A.tool_changer.stand_m", "out of reach",
     ),
-    "a stand behind the shoulder's reach from above": (
+    "a stand too high above the arm": (
         _changed(stand_m=[0.5, 0.0, 1.5]), "arms.A.tool_changer.stand_m", "out of reach",
     ),
     "a tool the arm cannot carry": (
@@ -128,7 +128,7 @@ def test_a_dock_the_arm_cannot_get_to_is_refused_naming_the_field() -> None:
 
     data = yaml.safe_load(CHANGERS.read_text())
     # A box where the tools hang at the dock: every tool there would be inside it.
-    data["obstacles"][0] = {"name": "crate", "centre_m": [0.85, 0.0, 0.2], "size_m": [0.3] * 3}
+    data["obstacles"][0] = {"name": "crate", "centre_m": [0.95, 0.0, 0.2], "size_m": [0.3] * 3}
     cell = cell_from_dict(data, source="cell file c.yaml")
     with pytest.raises(CellFileError) as err:
         dock_routes(cell, source="cell file c.yaml")
@@ -143,6 +143,38 @@ def test_cell_check_prints_the_changers_and_their_routes(tmp_path: Path, capsys)
     png = tmp_path / "cell.png"
     assert run_command(["cell", "check", str(CHANGERS), "--out", str(png)]) == 0
     out = " ".join(capsys.readouterr().out.split())
-    assert "tool changer: docks at (0.850, 0.000, 0.350) m, 8 s a change" in out, out
+    assert "tool changer: docks at (0.950, 0.000, 0.350) m, 8 s a change" in out, out
     assert "arm B reaches its dock with 2f85:" in out and "collision-free" in out, out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def ur5e_box():
+    """The box planned in the UR5e changer cell, a cup on each arm (fixed tools)."""
+    from furniplan.config import PlanConfig
+    from furniplan.pipeline import plan_path
+
+    config = PlanConfig(seed=0, timeout_s=1800.0).with_tools({"A": "suction", "B": "suction"})
+    return plan_path(ROOT / "examples" / "box", units="mm", config=config,
+                     cell=load_cell(CHANGERS))  # fmt: skip
+
+
+def test_a_plan_in_the_changer_cell_records_it_and_passes_both_checks(ur5e_box) -> None:
+    from furniplan.blueprint import load_assembly
+    from furniplan.cell import plan_cell
+    from furniplan.check import check_two_arm_plan
+    from furniplan.io.plan_json import plan_from_dict, plan_to_dict
+    from furniplan.sim.validate import validate_plan
+
+    plan = ur5e_box.plan
+    assert plan.status == "planned"
+    back = plan_from_dict(json.loads(json.dumps(plan_to_dict(plan, ur5e_box.assembly))))
+    cell = plan_cell(back)
+    assert cell is not None and cell.arm_models == {"A": "ur5e", "B": "ur5e"}
+    changer = cell.changer_of("A")
+    assert changer is not None and changer.tools == ("suction:30", "suction:20", "2f85")
+    # The checker's own UR5e (its DH chain checked against ur_analytic_ik's at each use).
+    result = check_two_arm_plan(back, load_assembly(ROOT / "examples" / "box", units="mm"))
+    assert result.ok, result.problems
+    report = validate_plan(back, ur5e_box.assembly)
+    assert report.ok, report.summary()
