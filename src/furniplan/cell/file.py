@@ -1,6 +1,7 @@
 """Reading a cell file: YAML or JSON, checked against ``cell.schema.json`` (types,
-unknown keys), then field by field (models, poses, tools, the surface); every error
-names the file and the field (``arms.B.base``) and says what is wrong.
+unknown keys), then field by field (models, poses, speed limits, tools, tool
+changers, the surface); every error names the file and the field (``arms.B.base``)
+and says what is wrong.
 
 The cell's world is the planner's: z up, z = 0 the top of the work surface (the
 floor, or the table's top), the assembly centred on x = y = 0 on it. A base is the
