@@ -38,6 +38,12 @@ def test_the_changer_cell_gives_each_arm_its_stand_and_the_same_tools() -> None:
         assert a is not None and b is not None and a.tools == b.tools
         np.testing.assert_allclose(a.T_world_dock, b.T_world_dock, atol=1e-12)
     assert cell_to_dict(back) == cell_to_dict(cell)
+    # Format 1.1 says it has changers; a cell without the new fields stays 1.0.
+    assert cell_to_dict(cell)["format_version"] == "1.1"
+    assert (
+        cell_to_dict(load_cell(ROOT / "examples" / "cells" / "paper.yaml"))["format_version"]
+        == "1.0"
+    )
 
 
 def test_a_changer_adds_its_tools_after_the_arms_own() -> None:

@@ -5,7 +5,7 @@
 # carry the same tools, so --tool auto may give either arm any of them.
 # The stands' bodies are obstacles, below the tools that hang from the dock.
 format: furniplan-cell
-format_version: "1.0"
+format_version: "1.1"
 name: ur5e-changers
 arms:
   A:

@@ -10,8 +10,11 @@ from typing import Any
 from furniplan.robot.arm import ArmModel
 from furniplan.robot.workcell import ToolChanger, Workcell
 
-CELL_FORMAT_VERSION = "1.0"
-"""The version of the cell file format (``furniplan/data/cell.schema.json``)."""
+CELL_FORMAT_VERSION = "1.1"
+"""The version of the cell file format (``furniplan/data/cell.schema.json``): 1.1 adds
+each arm's speed limits (``limits``) and tool changer (``tool_changer``). A record
+says 1.0 when it uses neither, so that a cell without them is recorded as before."""
+_BEFORE_LIMITS = "1.0"
 
 
 def cell_to_dict(cell: Workcell) -> dict[str, Any]:
@@ -51,7 +54,7 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
         }
     return {
         "format": "furniplan-cell",
-        "format_version": CELL_FORMAT_VERSION,
+        "format_version": _version(arms),
         "name": cell.name,
         "arms": arms,
         "surface": surface,
@@ -66,6 +69,12 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
             for o in cell.obstacles
         ],
     }
+
+
+def _version(arms: dict[str, Any]) -> str:
+    """The oldest cell format that says what ``arms`` hold."""
+    new = any("limits" in rec or "tool_changer" in rec for rec in arms.values())
+    return CELL_FORMAT_VERSION if new else _BEFORE_LIMITS
 
 
 def _speed_limits(model: ArmModel) -> dict[str, Any]:
