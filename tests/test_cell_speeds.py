@@ -119,3 +119,14 @@ def _tool(plan, arm: str):
     from furniplan.robot.tool_specs import tool_from_dict
 
     return tool_from_dict(plan.tools[arm])
+
+
+def test_cell_check_prints_the_limits_a_cell_sets(tmp_path: Path, capsys) -> None:
+    from conftest import run_command
+
+    path = tmp_path / "slow.yaml"
+    path.write_text(yaml.safe_dump(_paper(SLOW)))
+    assert run_command(["cell", "check", str(path), "--out", str(tmp_path / "c.png")]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "limits: joint speeds 60, 60, 60, 60, 60, 60 deg/s" in out, out
+    assert "tool tip 0.3 m/s" in out and out.count("limits:") == 1, out

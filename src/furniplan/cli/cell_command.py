@@ -49,6 +49,14 @@ def cell_command(args: argparse.Namespace, console: Console) -> int:
             f"yaw {yaw:.1f}°, payload {cell.payload_of(a):g} kg, reach "
             f"{cell.tcp_reach_of(a):.2f} m; tools: {escape(tools)}"
         )
+        if not model.has_maker_speeds:
+            speeds = ", ".join(f"{math.degrees(v):g}" for v in model.max_speed_rad_s)
+            accels = ", ".join(f"{math.degrees(v):g}" for v in model.max_accel_rad_s2)
+            tip = model.max_tool_speed_m_s
+            console.print(
+                f"    limits: joint speeds {speeds} deg/s; accelerations {accels} deg/s²"
+                + ("" if tip is None else f"; tool tip {tip:g} m/s")
+            )
         changer = cell.changer_of(a)
         if changer is not None:
             x, y, z = changer.T_world_dock[:3, 3]
