@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from pathlib import Path
@@ -25,6 +26,7 @@ import yaml
 from jsonschema import Draft202012Validator
 from jsonschema.exceptions import ValidationError, best_match
 
+from furniplan.cell.arm_options import speed_limits, tool_changer
 from furniplan.errors import ConfigError
 from furniplan.robot.arm import ArmModel, arm_model
 from furniplan.robot.tool import Tool
@@ -41,7 +43,6 @@ from furniplan.robot.workcell import (
 
 _MAX_BYTES = 1 << 20
 _LENGTH_TOL_M = 1e-3  # a pedestal meets what it stands on to a millimetre
-_FLANGE_DOWN = np.diag([1.0, -1.0, -1.0, 1.0])  # the flange's z axis pointing down
 
 Where = str
 """A field of the cell file, as its errors name it: ``arms.A.base[2]``."""
@@ -239,80 +240,15 @@ class _Reader:
                     f"below upper and within the maker's: {maker}"
                 ) from None  # fmt: skip
         if "limits" in d:
-            model = self.speed_limits(f"{at}.limits", d["limits"], model)
+            model = speed_limits(self, f"{at}.limits", d["limits"], model)
         carries = model.payload_kg if payload is None else payload
         offer, masses = self.tools(at, d.get("tools"), carries, model)
         changer = None
         if "tool_changer" in d:
-            changer, more = self.changer(f"{at}.tool_changer", d["tool_changer"], carries,
-                                         model, T)  # fmt: skip
+            changer, more = tool_changer(self, f"{at}.tool_changer", d["tool_changer"],
+                                         carries, (model, T))  # fmt: skip
             masses += more
         return _Arm(model, T, pedestal_radius_m(model), payload, offer, masses, changer)
-
-    def changer(
-        self,
-        at: Where,
-        d: Mapping[str, Any],
-        payload: float,
-        model: ArmModel,
-        T_world_base: np.ndarray,
-    ) -> tuple[ToolChanger, list[tuple[str, float, Where]]]:
-        """The arm's tool changer ``d``: its tools (each within the arm's payload), the
-        change's time, and a dock the arm's flange reaches pointing down, its tools
-        hanging above the work surface."""
-        specs, masses = self.tools(at, d["tools"], payload, model)
-        assert specs is not None  # the schema asks for one tool at least
-        change_s = float(d["change_s"])
-        if change_s <= 0.0:
-            raise self.fail(f"{at}.change_s", f"{change_s} s: a change takes some time")
-        stand = tuple(float(v) for v in d["stand_m"])
-        T_dock = _yawed(stand, float(d.get("yaw_deg", 0.0))) @ _FLANGE_DOWN
-        longest = max(make_tool(spec).length_m for spec in specs)
-        if stand[2] - longest < 0.0:
-            raise self.fail(
-                f"{at}.stand_m[2]", f"{stand[2]} m: the tools hanging from the dock (up to "
-                f"{longest:.3f} m long) would reach below the work surface (z = 0), where "
-                "no arm may go"
-            )  # fmt: skip
-        from furniplan.robot.kinematics import ArmKinematics  # only for a cell with a changer
-
-        if not ArmKinematics(model, T_world_base, np.eye(4)).ik(T_dock):
-            shoulder = T_world_base @ np.array([0.0, 0.0, model.d1, 1.0])
-            far = float(np.linalg.norm(np.asarray(stand) - shoulder[:3]))
-            raise self.fail(
-                f"{at}.stand_m", f"out of reach of the arm ({model.name.upper()}): its "
-                f"flange cannot dock there pointing down, within its joint limits (the dock "
-                f"is {far:.3f} m from its shoulder; the flange reaches "
-                f"{model.reach_m():.3f} m)"
-            )  # fmt: skip
-        return ToolChanger(T_dock, specs, change_s), masses
-
-    def speed_limits(self, at: Where, d: Mapping[str, Any], model: ArmModel) -> ArmModel:
-        """``model`` with the speed and acceleration limits ``d`` gives (degrees per
-        second, per second squared; the tool's speed in m/s)."""
-        maker = arm_model(model.name)
-        speeds = d.get("joint_speed_deg_s")
-        if speeds is not None:
-            v = np.radians([float(x) for x in speeds])
-            if np.any(v <= 0.0) or np.any(v > maker.max_speed_rad_s + 1e-9):
-                top = ", ".join(f"{math.degrees(x):.0f}" for x in maker.max_speed_rad_s)
-                raise self.fail(
-                    f"{at}.joint_speed_deg_s", "each joint's speed above 0 and at most the "
-                    f"{model.name.upper()}'s: {top} deg/s"
-                )  # fmt: skip
-            model = model.with_speeds(speed_rad_s=v)
-        accels = d.get("joint_accel_deg_s2")
-        if accels is not None:
-            a = np.radians([float(x) for x in accels])
-            if np.any(a <= 0.0):
-                raise self.fail(f"{at}.joint_accel_deg_s2", "each joint's acceleration above 0")
-            model = model.with_speeds(accel_rad_s2=a)
-        if "tool_speed_m_s" in d:
-            tool_speed = float(d["tool_speed_m_s"])
-            if tool_speed <= 0.0:
-                raise self.fail(f"{at}.tool_speed_m_s", f"{tool_speed} m/s: a speed above 0")
-            model = model.with_speeds(tool_speed_m_s=tool_speed)
-        return model
 
     def tools(
         self, at: Where, items: list[Any] | None, payload: float, model: ArmModel
@@ -384,28 +320,19 @@ class _Reader:
         return x0, y0, x1, y1
 
 
+@dataclass(eq=False)
 class _Arm:
     """One arm as read: its model (with the cell's limits), base pose, pedestal, the
     payload the cell gives (None: the model's), its tools (None: the default offer),
     the tool masses the file gives and its tool changer (None: none)."""
 
-    def __init__(
-        self,
-        model: ArmModel,
-        T_world_base: np.ndarray,
-        pedestal_radius: float,
-        payload_kg: float | None,
-        offer: tuple[str, ...] | None,
-        tool_masses: list[tuple[str, float, Where]],
-        changer: ToolChanger | None = None,
-    ) -> None:
-        self.model = model
-        self.T_world_base = T_world_base
-        self.pedestal_radius_m = pedestal_radius
-        self.payload_kg = payload_kg
-        self.offer = offer
-        self.tool_masses = tool_masses
-        self.changer = changer
+    model: ArmModel
+    T_world_base: np.ndarray
+    pedestal_radius_m: float
+    payload_kg: float | None
+    offer: tuple[str, ...] | None
+    tool_masses: list[tuple[str, float, Where]]
+    changer: ToolChanger | None = None
 
 
 def _tool_mass(tool: Tool) -> float:
