@@ -1,6 +1,7 @@
 """Reading a cell file: YAML or JSON, checked against ``cell.schema.json`` (types,
-unknown keys), then field by field (models, poses, tools, the surface); every error
-names the file and the field (``arms.B.base``) and says what is wrong.
+unknown keys), then field by field (models, poses, speed limits, tools, tool
+changers, the surface); every error names the file and the field (``arms.B.base``)
+and says what is wrong.
 
 The cell's world is the planner's: z up, z = 0 the top of the work surface (the
 floor, or the table's top), the assembly centred on x = y = 0 on it. A base is the
@@ -14,6 +15,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from pathlib import Path
@@ -24,6 +26,7 @@ import yaml
 from jsonschema import Draft202012Validator
 from jsonschema.exceptions import ValidationError, best_match
 
+from furniplan.cell.arm_options import speed_limits, tool_changer
 from furniplan.errors import ConfigError
 from furniplan.robot.arm import ArmModel, arm_model
 from furniplan.robot.tool import Tool
@@ -32,6 +35,7 @@ from furniplan.robot.workcell import (
     ArmMount,
     Obstacle,
     Surface,
+    ToolChanger,
     Workcell,
     base_facing,
     pedestal_radius_m,
@@ -135,6 +139,7 @@ class _Reader:
             surface=surface,
             staging=staging,
             name=str(data.get("name", default_name)),
+            changers=tuple((n, c) for n in names if (c := built[n].changer) is not None),
         )
 
     def check_schema(self, data: Mapping[str, Any]) -> None:
@@ -234,9 +239,16 @@ class _Reader:
                     f"{at}.joint_limits_deg", "each joint's [lower, upper] degrees, lower "
                     f"below upper and within the maker's: {maker}"
                 ) from None  # fmt: skip
+        if "limits" in d:
+            model = speed_limits(self, f"{at}.limits", d["limits"], model)
         carries = model.payload_kg if payload is None else payload
         offer, masses = self.tools(at, d.get("tools"), carries, model)
-        return _Arm(model, T, pedestal_radius_m(model), payload, offer, masses)
+        changer = None
+        if "tool_changer" in d:
+            changer, more = tool_changer(self, f"{at}.tool_changer", d["tool_changer"],
+                                         carries, (model, T))  # fmt: skip
+            masses += more
+        return _Arm(model, T, pedestal_radius_m(model), payload, offer, masses, changer)
 
     def tools(
         self, at: Where, items: list[Any] | None, payload: float, model: ArmModel
@@ -308,26 +320,19 @@ class _Reader:
         return x0, y0, x1, y1
 
 
+@dataclass(eq=False)
 class _Arm:
     """One arm as read: its model (with the cell's limits), base pose, pedestal, the
-    payload the cell gives (None: the model's), its tools (None: the default offer)
-    and the tool masses the file gives."""
+    payload the cell gives (None: the model's), its tools (None: the default offer),
+    the tool masses the file gives and its tool changer (None: none)."""
 
-    def __init__(
-        self,
-        model: ArmModel,
-        T_world_base: np.ndarray,
-        pedestal_radius: float,
-        payload_kg: float | None,
-        offer: tuple[str, ...] | None,
-        tool_masses: list[tuple[str, float, Where]],
-    ) -> None:
-        self.model = model
-        self.T_world_base = T_world_base
-        self.pedestal_radius_m = pedestal_radius
-        self.payload_kg = payload_kg
-        self.offer = offer
-        self.tool_masses = tool_masses
+    model: ArmModel
+    T_world_base: np.ndarray
+    pedestal_radius_m: float
+    payload_kg: float | None
+    offer: tuple[str, ...] | None
+    tool_masses: list[tuple[str, float, Where]]
+    changer: ToolChanger | None = None
 
 
 def _tool_mass(tool: Tool) -> float:

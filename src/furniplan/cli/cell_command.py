@@ -49,6 +49,21 @@ def cell_command(args: argparse.Namespace, console: Console) -> int:
             f"yaw {yaw:.1f}°, payload {cell.payload_of(a):g} kg, reach "
             f"{cell.tcp_reach_of(a):.2f} m; tools: {escape(tools)}"
         )
+        if not model.has_maker_speeds:
+            speeds = ", ".join(f"{math.degrees(v):g}" for v in model.max_speed_rad_s)
+            accels = ", ".join(f"{math.degrees(v):g}" for v in model.max_accel_rad_s2)
+            tip = model.max_tool_speed_m_s
+            console.print(
+                f"    limits: joint speeds {speeds} deg/s; accelerations {accels} deg/s²"
+                + ("" if tip is None else f"; tool tip {tip:g} m/s")
+            )
+        changer = cell.changer_of(a)
+        if changer is not None:
+            x, y, z = changer.T_world_dock[:3, 3]
+            console.print(
+                f"    tool changer: docks at ({x:.3f}, {y:.3f}, {z:.3f}) m, "
+                f"{changer.change_s:g} s a change; on its stand: {escape(', '.join(changer.tools))}"
+            )
     surface = cell.surface
     if surface.outline is None:
         console.print("  surface: the floor")
@@ -62,6 +77,15 @@ def cell_command(args: argparse.Namespace, console: Console) -> int:
         f"  staging regions: {len(cell.staging) or 'anywhere on the surface'}; "
         f"obstacles: {len(cell.obstacles)}"
     )
+    if cell.changers:
+        from furniplan.cell.dock_routes import dock_routes
+
+        source = f"cell file {args.file}"
+        for route in dock_routes(cell, source):  # a CellFileError names the field
+            console.print(
+                f"  arm {route.arm} reaches its dock with {escape(route.tool)}: "
+                f"{route.duration_s:.1f} s from rest, {len(route.q)} waypoints, collision-free"
+            )
     out = args.out if args.out is not None else Path(Path(args.file).stem + ".png")
     write_cell_png(cell, out)
     console.print(f"wrote {escape(str(out))}")

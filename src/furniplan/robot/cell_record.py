@@ -7,10 +7,14 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from furniplan.robot.workcell import Workcell
+from furniplan.robot.arm import ArmModel
+from furniplan.robot.workcell import ToolChanger, Workcell
 
-CELL_FORMAT_VERSION = "1.0"
-"""The version of the cell file format (``furniplan/data/cell.schema.json``)."""
+CELL_FORMAT_VERSION = "1.1"
+"""The version of the cell file format (``furniplan/data/cell.schema.json``): 1.1 adds
+each arm's speed limits (``limits``) and tool changer (``tool_changer``). A record
+says 1.0 when it uses neither, so that a cell without them is recorded as before."""
+_BEFORE_LIMITS = "1.0"
 
 
 def cell_to_dict(cell: Workcell) -> dict[str, Any]:
@@ -31,9 +35,14 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
                 for lo, hi in zip(model.lower_rad.tolist(), model.upper_rad.tolist(), strict=True)
             ],
         }
-        offer = cell.offer_of(a)
+        if not model.has_maker_speeds:
+            rec["limits"] = _speed_limits(model)
+        offer = cell.own_offer_of(a)
         if offer is not None:
             rec["tools"] = [_tool_item(cell, spec) for spec in offer]
+        changer = cell.changer_of(a)
+        if changer is not None:
+            rec["tool_changer"] = _changer(cell, changer)
         arms[a] = rec
     surface: dict[str, Any] = {"kind": "floor"}
     if outline is not None:
@@ -45,7 +54,7 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
         }
     return {
         "format": "furniplan-cell",
-        "format_version": CELL_FORMAT_VERSION,
+        "format_version": _version(arms),
         "name": cell.name,
         "arms": arms,
         "surface": surface,
@@ -59,6 +68,34 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
             }
             for o in cell.obstacles
         ],
+    }
+
+
+def _version(arms: dict[str, Any]) -> str:
+    """The oldest cell format that says what ``arms`` hold."""
+    new = any("limits" in rec or "tool_changer" in rec for rec in arms.values())
+    return CELL_FORMAT_VERSION if new else _BEFORE_LIMITS
+
+
+def _speed_limits(model: ArmModel) -> dict[str, Any]:
+    """An arm's ``limits`` record, written only where the cell sets them (so a plan in
+    a cell with the maker's limits reads as it did before speed limits were recorded)."""
+    out: dict[str, Any] = {
+        "joint_speed_deg_s": [math.degrees(v) for v in model.max_speed_rad_s.tolist()],
+        "joint_accel_deg_s2": [math.degrees(v) for v in model.max_accel_rad_s2.tolist()],
+    }
+    if model.max_tool_speed_m_s is not None:
+        out["tool_speed_m_s"] = model.max_tool_speed_m_s
+    return out
+
+
+def _changer(cell: Workcell, changer: ToolChanger) -> dict[str, Any]:
+    T = changer.T_world_dock
+    return {
+        "stand_m": [float(v) for v in T[:3, 3]],
+        "yaw_deg": _deg(math.atan2(float(T[1, 0]), float(T[0, 0]))),
+        "tools": [_tool_item(cell, spec) for spec in changer.tools],
+        "change_s": changer.change_s,
     }
 
 
