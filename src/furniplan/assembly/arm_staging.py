@@ -13,9 +13,9 @@ from numpy.typing import NDArray
 
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.caches import PlanCaches
-from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.problem import Problem
 from furniplan.assembly.staging import stage_parts, staging_height_problem
+from furniplan.assembly.staging_failure import StagingFailed
 from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.assembly.tool_moves import PRE_GRASP_M
 from furniplan.robot.grasp import Grasp

@@ -4,15 +4,13 @@ is decided from them, never from a message's text.
 
 ``PlacementFailed``: one placement found no motion (``placement.place_part``).
 ``StepFailed``: step ``index`` of an attempt failed (a placement, or no grasp).
-``StagingFailed``: a part finds no place to wait on the floor (``staging``).
+A part that finds no place to wait on the floor is ``staging_failure.StagingFailed``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-
-from furniplan.errors import NoPlanPossible
 
 
 class PlacementFailed(Exception):
@@ -47,16 +45,3 @@ class StepFailed(Exception):
         self.other_arm = other_arm  # the holding arm may be in the way
         self.holder: tuple[str, NDArray[np.float64]] | None = None  # (arm, q) holding
         super().__init__(cause)
-
-
-class StagingFailed(NoPlanPossible):
-    """Part ``part`` cannot wait on the floor for arm ``arm``; ``reason`` says why."""
-
-    part: str
-
-    def __init__(self, part: str, arm: str, reason: str) -> None:
-        self.arm = arm
-        super().__init__(reason, part=part)
-
-    def __reduce__(self) -> tuple[type[StagingFailed], tuple[str, str, str]]:
-        return type(self), (self.part, self.arm, self.reason)

@@ -23,8 +23,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline, phase_clock
-from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.resting import tool_resting_rotation
+from furniplan.assembly.staging_failure import StagingFailed
 from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
