@@ -17,11 +17,12 @@ from furniplan.assembly.arm_staging import stage_for
 from furniplan.assembly.arm_state import ArmState
 from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.choices import Choices, arms_for
-from furniplan.assembly.failures import PlacementFailed, StagingFailed, StepFailed
+from furniplan.assembly.failures import PlacementFailed, StepFailed
 from furniplan.assembly.grasp_choice import GraspChoice
 from furniplan.assembly.next_arm import NextArm, next_arm_paths
 from furniplan.assembly.placement import place_part
 from furniplan.assembly.resting import rest_tip_deg
+from furniplan.assembly.staging_failure import StagingFailed
 from furniplan.assembly.step_cache import StepCache
 from furniplan.assembly.step_input import StepInput
 from furniplan.plan import Event, Step
