@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import importlib
 import os
 import subprocess
 import sys
@@ -28,14 +29,13 @@ def _type_checking_names() -> set[str]:
 
 def test_every_public_name_loads_from_the_module_it_is_typed_from():
     public = set(furniplan.__all__) - {"__version__"}
-    assert public == set(furniplan._API) == _type_checking_names()
+    assert public == _type_checking_names()
     tree = ast.parse(INIT.read_text(encoding="utf-8"))
     (block,) = [n for n in tree.body if isinstance(n, ast.If)]
     typed = {a.name: n.module for n in block.body if isinstance(n, ast.ImportFrom) for a in n.names}
-    for name in sorted(public):
-        assert typed[name] == furniplan._API[name], name
-        assert getattr(furniplan, name) is not None
-    assert "plan_path" in dir(furniplan)
+    for name in sorted(public):  # the very object of the module its annotation names
+        assert getattr(furniplan, name) is getattr(importlib.import_module(typed[name]), name)
+    assert public <= set(dir(furniplan))
 
 
 def test_import_furniplan_loads_no_planner():

@@ -126,7 +126,7 @@ def test_a_frame_and_a_u_bar_are_gripped_across_a_bar(make) -> None:
 
 def test_a_sheet_dish_is_pinched_at_its_rim_by_a_later_round(monkeypatch) -> None:
     def pinches() -> tuple[int, np.ndarray]:
-        antipodal._INTRINSIC.clear()
+        antipodal.forget_searches()
         asm, part = lifted("dish", dish())
         grasps = antipodal_candidates(part, asm, ROBOTIQ_2F85, present=())
         if grasps:  # a flat pad in the funnel touches its facets' edges: none may hold it

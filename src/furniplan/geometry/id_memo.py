@@ -28,3 +28,6 @@ class IdMemo(Generic[_V]):
         if key not in self._items and len(self._items) >= self._size:
             self._items.pop(next(iter(self._items)))
         self._items[key] = (objects, value)
+
+    def clear(self) -> None:
+        self._items.clear()

@@ -157,6 +157,13 @@ _INTRINSIC_MAX = 64
 _PLACED: IdMemo[tuple[tuple[GraspCandidate, ...], JawReport]] = IdMemo(256)
 
 
+def forget_searches() -> None:
+    """Forget every jaw search remembered, so the next asks afresh: the search's
+    settings (``jaw_search.ROUNDS``) are not part of what a search is remembered by."""
+    _INTRINSIC.clear()
+    _PLACED.clear()
+
+
 def _search(
     part: Part,
     assembly: Assembly,
