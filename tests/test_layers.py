@@ -156,8 +156,9 @@ def test_no_import_cycle_between_top_level_packages():
 
 LAYERS = (
     "cli", "furniplan", "batch", "warm", "pipeline", "plan_options", "check", "io", "output",
-    "sim", "cell", "assembly", "plan", "robot", "sequence", "motion", "blueprint", "models",
-    "statics", "geometry", "deadline", "phase_clock", "config", "errors", "memory",
+    "sim", "cell", "assembly", "plan_timeline", "plan", "robot", "sequence", "motion",
+    "blueprint", "models", "statics", "geometry", "deadline", "phase_clock", "config", "errors",
+    "memory",
 )  # fmt: skip
 """The top-level packages and modules from the top down (docs/architecture.md): each imports
 only those after it. ``furniplan`` is the package's ``__init__``, the public API."""

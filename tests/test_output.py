@@ -435,7 +435,7 @@ def box_jaws(box_arms):
 def test_page_data_has_each_arms_tool_and_the_jaws_as_the_simulator_opens_them(box_jaws):
     import base64
 
-    from furniplan.sim.timeline import Timeline
+    from furniplan.plan_timeline import PlanTimeline
 
     plan, assembly = box_jaws
     data = replay_data(plan, assembly)
@@ -450,7 +450,7 @@ def test_page_data_has_each_arms_tool_and_the_jaws_as_the_simulator_opens_them(b
     n = data["times"]["n"]
     times = np.linspace(0.0, data["duration"], n)
     width = np.frombuffer(base64.b64decode(arms["B"]["jaw_width"]), "<f4")
-    timeline = Timeline(plan)
+    timeline = PlanTimeline(plan)
     assert np.allclose(width, [timeline.jaw_width("B", t) for t in times], atol=1e-6)
     assert np.allclose(np.unique(width.round(4)), [0.02, 0.03])  # closed; open 5 mm a side
     poses = np.frombuffer(base64.b64decode(arms["B"]["box_poses"]), "<f4").reshape(n, 5, 3, 4)
@@ -497,17 +497,17 @@ def test_jaws_close_to_the_width_a_regrasp_records(box_jaws):
     # close to it, not to the placing step's.
     from dataclasses import replace
 
-    from furniplan.sim.timeline import Timeline
+    from furniplan.plan_timeline import PlanTimeline
 
     plan, _ = box_jaws
     k, hold = next((i, e) for i, e in enumerate(plan.events) if e.kind == "hold" and e.arm == "B")
     events = list(plan.events)
     events[k] = replace(hold, width_m=0.035)
     regrasped = replace(plan, events=tuple(events))
-    during = next(h for h in Timeline(regrasped).holds if h.arm == "B" and h.part == hold.part)
+    during = next(h for h in PlanTimeline(regrasped).holds if h.arm == "B" and h.part == hold.part)
     t = 0.5 * (during.start_s + during.end_s)
-    assert Timeline(plan).jaw_width("B", t) == pytest.approx(0.02)
-    assert Timeline(regrasped).jaw_width("B", t) == pytest.approx(0.035)
+    assert PlanTimeline(plan).jaw_width("B", t) == pytest.approx(0.02)
+    assert PlanTimeline(regrasped).jaw_width("B", t) == pytest.approx(0.035)
     back = plan_from_dict(json.loads(json.dumps(plan_to_dict(regrasped))))
     assert back.events[k].width_m == pytest.approx(0.035)
 
@@ -518,7 +518,7 @@ def test_jaws_open_round_the_next_part_from_its_transit_as_the_planner_models_th
     # open round that one (as the planner checks them), never narrower than it.
     from dataclasses import replace
 
-    from furniplan.sim.timeline import Timeline
+    from furniplan.plan_timeline import PlanTimeline
 
     plan, _ = box_jaws
     widths = iter([0.02, 0.04, 0.03, 0.05, 0.025, 0.045])
@@ -527,7 +527,7 @@ def test_jaws_open_round_the_next_part_from_its_transit_as_the_planner_models_th
         for s in plan.steps
     )
     plan = replace(plan, steps=steps)
-    tl = Timeline(plan)
+    tl = PlanTimeline(plan)
     holds = [h for h in tl.holds if h.arm == "B"]
     assert len({round(tl.hold_width(h), 4) for h in holds}) >= 2
     segs = tl.segments["B"]

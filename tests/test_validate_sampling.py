@@ -15,6 +15,7 @@ import pytest
 from furniplan.geometry.assembly import Assembly
 from furniplan.io.plan_files import load_plan_and_assembly
 from furniplan.plan import Plan
+from furniplan.plan_timeline import PlanTimeline
 from furniplan.robot.arm import arm_model
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.tool import VacuumTool
@@ -23,7 +24,6 @@ from furniplan.sim import validate_plan
 from furniplan.sim.advance import fine_steps, motion_reach_m
 from furniplan.sim.arms import ur_geometry
 from furniplan.sim.report import ValidationReport
-from furniplan.sim.timeline import Timeline
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED_PLAN = REPO / "tests" / "data" / "box_on_its_side_plan_2.0.json.xz"
@@ -93,7 +93,7 @@ def faults(report: ValidationReport) -> tuple:
 
 def grid_samples(plan: Plan, assembly: Assembly) -> int:
     """How many samples the fixed fine grid takes (``replay``'s default steps)."""
-    tl = Timeline(plan)
+    tl = PlanTimeline(plan)
     bps = tl.breakpoints()
     assert plan.disassembly is not None
     moved = assembly.transformed(plan.disassembly.T_world_assembly)

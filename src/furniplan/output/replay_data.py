@@ -19,9 +19,10 @@ from numpy.typing import NDArray
 from furniplan.geometry.assembly import Assembly
 from furniplan.output.colours import part_colours
 from furniplan.output.frame import assembly_in_plan_frame, final_pose
-from furniplan.output.timeline import arm_q_at, part_poses_at, step_spans
+from furniplan.output.timeline import part_poses_at, step_spans
 from furniplan.output.workcell_view import ArmView, arm_views, jaw_widths
 from furniplan.plan import Plan
+from furniplan.plan_timeline import PlanTimeline
 
 FPS = 20.0
 MAX_FRAMES = 6000
@@ -130,8 +131,7 @@ def _arm_data(
 ) -> tuple[dict[str, Any], dict[str, Any], list[dict[str, Any]]]:
     """One arm's shapes and their poses per frame, its pedestal, and its tool's path per step
     it places a part in."""
-    segs = plan.segments(arm.name)
-    q = arm_q_at(segs, times) if segs else np.tile(np.zeros(6), (len(times), 1))
+    q = PlanTimeline(plan).q_at(arm.name, times)
     T = arm.poses_at(q, widths.get(arm.name))  # (n, s, 4, 4)
     boxed = np.array([s.kind == "box" for s in arm.shapes], dtype=bool)
     half = np.array([s.half_length_m for s in arm.shapes])[None, :, None]

@@ -1,4 +1,6 @@
-"""Where everything is at any time of a plan: arm joints and part poses, sampled.
+"""Where the parts are at any time of a plan, sampled for the page and figures; the
+arms' joints are ``PlanTimeline``'s (``plan_timeline.py``), as in MuJoCo and the
+exports.
 
 With arms, parts wait at their staging poses, ride on the tool while a
 segment carries them (``T_world_tcp @ inv(T_part_tcp)``) and stay home after.
@@ -18,6 +20,7 @@ from scipy.spatial.transform import Rotation, Slerp
 from furniplan.geometry.assembly import Assembly
 from furniplan.output.frame import final_pose
 from furniplan.plan import Plan, Segment
+from furniplan.plan_timeline import PlanTimeline
 
 if TYPE_CHECKING:  # an annotation: the terminal summary loads no kinematics kernels
     from furniplan.robot.kinematics import ArmKinematics
@@ -76,15 +79,6 @@ def interpolate_poses(poses: NDArray[np.float64], u: NDArray[np.float64]) -> NDA
     return out
 
 
-def arm_q_at(segments: tuple[Segment, ...], times: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(n, 6) one arm's joints at ``times`` (n,): linear within segments, held between them."""
-    t = np.concatenate([s.times for s in segments])
-    q = np.concatenate([s.q for s in segments])
-    order = np.argsort(t, kind="stable")
-    t, q = t[order], q[order]
-    return np.stack([np.interp(times, t, q[:, k]) for k in range(6)], axis=1)
-
-
 def _attached(plan: Plan) -> dict[str, list[Segment]]:
     out: dict[str, list[Segment]] = {}
     for step in plan.steps:
@@ -110,6 +104,7 @@ def part_poses_at(
         poses[p.name] = np.tile(final_pose(assembly, plan, p.name), (len(times), 1, 1))
         shown[p.name] = np.ones(len(times), dtype=bool)
     if plan.steps:
+        timeline = PlanTimeline(plan)
         attached = _attached(plan)
         for step in plan.steps:
             segs = sorted(attached.get(step.part, []), key=lambda s: s.start_s)
@@ -122,7 +117,7 @@ def part_poses_at(
             for seg in segs:
                 inside = (times >= seg.start_s) & (times <= seg.end_s)
                 if inside.any():
-                    q = arm_q_at((seg,), times[inside])
+                    q = timeline.q_at(seg.arm, times[inside])
                     pose[inside] = kinematics[seg.arm].tcp(q) @ T_tcp_part
     elif plan.disassembly is not None:
         for span in step_spans(plan):

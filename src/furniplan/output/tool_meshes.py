@@ -8,8 +8,8 @@ import trimesh
 from numpy.typing import NDArray
 
 from furniplan.plan import Plan, Step
+from furniplan.plan_timeline import PlanTimeline
 from furniplan.robot.tool import Tool
-from furniplan.sim.timeline import Timeline
 
 
 def tool_mesh(tool: Tool, width_m: float = 0.0) -> trimesh.Trimesh:
@@ -36,8 +36,8 @@ def placing_tool_pose(
     plan: Plan, step: Step, T_world_home: NDArray[np.float64], tool: Tool
 ) -> tuple[NDArray[np.float64], float]:
     """(4, 4) ``T_world_flange`` of the placing arm as its part arrives home, and the
-    pads apart then (``Timeline.jaw_width``: closed on the part)."""
+    pads apart then (``PlanTimeline.jaw_width``: closed on the part)."""
     held = [g for g in step.segments if g.arm == step.arm and g.part == step.part]
     t = max((g.end_s for g in held), default=step.end_s)
     T_world_flange = T_world_home @ step.grasp.T_part_tcp @ np.linalg.inv(tool.T_flange_tcp)
-    return T_world_flange, Timeline(plan).jaw_width(step.arm, t)
+    return T_world_flange, PlanTimeline(plan).jaw_width(step.arm, t)

@@ -10,12 +10,12 @@ from numpy.typing import NDArray
 
 from furniplan.cell import plan_cell
 from furniplan.plan import Plan
+from furniplan.plan_timeline import PlanTimeline
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.link_shapes import LinkShape, arm_shapes, pedestal_shape
 from furniplan.robot.tool import Tool, VacuumTool
 from furniplan.robot.tool_specs import tool_from_dict
 from furniplan.robot.workcell import Workcell
-from furniplan.sim.timeline import Timeline
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,8 +99,8 @@ def arm_views(plan: Plan) -> tuple[ArmView, ...]:
 def jaw_widths(plan: Plan, times: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
     """Arm → (n,) pads apart at ``times`` (n,), metres (0 for a suction cup): closed
     on the part while holding it, open to approach and after release, as the
-    simulator has them (``Timeline.jaw_width``)."""
-    tl = Timeline(plan)
+    simulator has them (``PlanTimeline.jaw_width``)."""
+    tl = PlanTimeline(plan)
     return {
         a: np.array([tl.jaw_width(a, float(t)) for t in times], dtype=float)
         for a in plan.T_world_base

@@ -36,15 +36,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.geometry.part import Part
+from furniplan.plan_timeline import PlanTimeline
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.cell import Cell
-from furniplan.sim.timeline import Timeline
 
 MARGIN_M = 0.1  # clearances are measured up to this far apart
 
 
 def fine_steps(
-    timeline: Timeline,
+    timeline: PlanTimeline,
     bps: NDArray[np.float64],
     joint_step_rad: float,
     motion_step_m: float,
@@ -55,7 +55,7 @@ def fine_steps(
     joint moves more than ``motion_step_m`` in one."""
     n = np.ones(len(bps) - 1)
     for arm in timeline.arms:
-        q = np.array([timeline.q(arm, float(t)) for t in bps])
+        q = timeline.q_at(arm, bps)
         dq = np.abs(np.diff(q, axis=0))
         n = np.maximum(n, np.ceil(dq.max(axis=1) / joint_step_rad))
         n = np.maximum(n, np.ceil(dq.sum(axis=1) * reach_m / motion_step_m))
@@ -159,7 +159,7 @@ class Advance:
                     out = tcp + float(np.linalg.norm(cell.grasps[k][:3, 3])) + part
                     held = (mid >= h.start_s) & (mid <= h.end_s)
                     R[i, 6, held] = np.maximum(R[i, 6, held], self.chain[i, 6] + out)
-            q = np.array([tl.q(arm, float(t)) for t in bps])
+            q = tl.q_at(arm, bps)
             moved[i] = np.abs(np.diff(q, axis=0)).T
         return R, moved
 

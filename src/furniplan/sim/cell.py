@@ -11,10 +11,10 @@ from numpy.typing import NDArray
 from furniplan.geometry.part import Part
 from furniplan.geometry.poses import invert
 from furniplan.plan import Plan
+from furniplan.plan_timeline import PlanTimeline
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.grip_checks import cup_on_surface, jaws_on_surface, pose_error
 from furniplan.sim.mjcf import PartBody, SceneOptions, build_scene
-from furniplan.sim.timeline import Timeline
 
 
 class Cell:
@@ -32,10 +32,10 @@ class Cell:
         parts: list[Part],
         geometry: URGeometry,
         pieces: dict[str, tuple[trimesh.Trimesh, ...]],
-        timeline: Timeline | None = None,
+        timeline: PlanTimeline | None = None,
         margin_m: float = 0.0,
     ) -> None:
-        self.timeline = timeline or Timeline(plan)
+        self.timeline = timeline or PlanTimeline(plan)
         self.parts = parts
         steps_by_part = {s.part: s for s in plan.steps}
         self.tools = plan.tools
@@ -102,7 +102,7 @@ class Cell:
         return jaws_on_surface(mesh, grasp, opening, pad)
 
     def jaw_width(self, arm: str, t: float) -> float:
-        """Pads apart at time t (``Timeline.jaw_width``)."""
+        """Pads apart at time t (``PlanTimeline.jaw_width``)."""
         return self.timeline.jaw_width(arm, t)
 
     def _tcp_at(self, arm: str, t: float) -> NDArray[np.float64]:

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from furniplan.plan_timeline import PlanTimeline
 from furniplan.sim.arms import UR_MODELS, URGeometry
 from furniplan.sim.report import LimitViolation
-from furniplan.sim.timeline import Timeline
 
 JUMP_RAD = 1e-4  # a segment starting this far from where the arm is jumps
 
 
 def limit_violations(
-    timeline: Timeline, geometry: URGeometry | None = None
+    timeline: PlanTimeline, geometry: URGeometry | None = None
 ) -> list[LimitViolation]:
     """Each arm's joints beyond its limits (``geometry``'s: the cell's, else the maker's
     for its model; default a UR5's), faster than its model's speeds, or jumping."""

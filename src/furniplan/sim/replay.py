@@ -27,6 +27,7 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Plan
+from furniplan.plan_timeline import REST_Q, PlanTimeline
 from furniplan.sim.advance import Advance, fine_steps, motion_reach_m
 from furniplan.sim.arm_body import TOOL_LINK
 from furniplan.sim.arms import URGeometry
@@ -36,7 +37,6 @@ from furniplan.sim.grip_checks import pose_error
 from furniplan.sim.limits import limit_violations
 from furniplan.sim.mjcf import Entity, PartBody, SceneOptions, build_scene
 from furniplan.sim.report import Collision, LimitViolation, PoseError
-from furniplan.sim.timeline import REST_Q, Timeline
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,7 +163,7 @@ def replay(
     """
     tol = tolerances
     joint_step_rad = _JOINT_STEP_RAD
-    timeline = Timeline(plan)
+    timeline = PlanTimeline(plan)
     problems = list(timeline.problems) + _placement_problems(plan, assembly)
     steps_by_part = {s.part: s for s in plan.steps}
     parts = [p for p in assembly.parts if p.name in steps_by_part]

@@ -151,16 +151,16 @@ def _physics_checks(
     that move under their push, the staged parts that fall (see ``validate_plan``).
     Its simulators load only here: a replay alone needs none of them."""
     from furniplan.config import PlanConfig
+    from furniplan.plan_timeline import PlanTimeline
     from furniplan.sim.physics import StabilityCheck, check_stability
     from furniplan.sim.staged_check import staged_falls
     from furniplan.sim.steady import unsteady_steps
-    from furniplan.sim.timeline import Timeline
 
     pairs = touching_parts(plan.T_world_base, geometry, assembly, pieces, settings.tolerance_m)
     check = StabilityCheck(frozenset(pairs), settings.fastened, _fastened_from(plan),
                            settings.window_s)  # fmt: skip
     unstable = check_stability(result.step_states, plan.T_world_base, geometry, pieces, check,
-                               Timeline(plan).jaw_width)  # fmt: skip
+                               PlanTimeline(plan).jaw_width)  # fmt: skip
     unsteady = tuple(unsteady_steps(plan, assembly, PlanConfig()))
     meshes = {p.name: p.mesh for p in assembly.parts}
     falls = tuple(map(str, staged_falls(plan, geometry, meshes, pieces)))

@@ -4,7 +4,7 @@ A program streams its samples in runs (one run: consecutive samples of one
 piece) and, between runs, does what happens at an instant: a tool change, a
 hold or release of the assembly (recorded, nothing to drive), a hand-over
 signal or wait. Parallel jaws open only as far as the planner checked them
-(``Timeline.jaw_width``): round the part they let go of, and round the next
+(``PlanTimeline.jaw_width``): round the part they let go of, and round the next
 part from the transit to it on ("open" instants, ``width_m`` apart). The
 URScript writer renders it; the tests read it back.
 """
@@ -20,9 +20,9 @@ from furniplan.io.export.handover import (
     check_rendezvous,
     handovers,
 )
-from furniplan.io.export.sampler import TOOL_ON, ArmSamples, first_sample_after, sample_arm
+from furniplan.io.export.sampler import ArmSamples, first_sample_after, sample_arm
 from furniplan.plan import Plan
-from furniplan.sim.timeline import Timeline
+from furniplan.plan_timeline import TOOL_ON, PlanTimeline
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,7 @@ def _instants(plan: Plan, arm: str, found: tuple[Handover, ...]) -> list[tuple[K
         if h.waiter == arm:
             out.append((h.wait_at, Instant("wait", h.wait_at.time_s, handover=h.index)))
     jaws = plan.tools.get(arm, {}).get("kind") == "parallel"
-    timeline = Timeline(plan) if jaws else None
+    timeline = PlanTimeline(plan) if jaws else None
     for i, e in enumerate(plan.events):
         if e.arm == arm:
             what = (

@@ -19,8 +19,9 @@ import yaml
 
 from furniplan.io.export.handover import Handover
 from furniplan.io.export.io_map import ArmIO
-from furniplan.io.export.sampler import TOOL_ON, UR_JOINTS
+from furniplan.io.export.sampler import UR_JOINTS
 from furniplan.io.export.source import PlanSource
+from furniplan.plan_timeline import TOOL_ON
 
 ROS2_FORMAT_VERSION = "1.1"
 SET_IO_DIGITAL_OUT, TOOL_PIN_OFFSET = 1, 16  # ur_msgs/srv/SetIO: fun, first tool pin

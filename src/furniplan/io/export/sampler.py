@@ -6,10 +6,11 @@ plan's end is covered. A segment longer than ``MAX_WAYPOINTS`` is cut into
 pieces sharing their end waypoints, so a robot program's lists stay short;
 the samples do not change.
 
-A sample belongs to the last piece that started at or before it, and is that
-piece's linear interpolation clipped to its ends (so a gap holds the previous
-piece's last waypoint). The URScript export evaluates exactly this formula on
-the controller; ``interpolate`` is its reference.
+The joints of each sample are ``PlanTimeline.q_at``'s: the last segment that
+started at or before it, interpolated linearly and clipped to its ends (so a
+gap holds the previous segment's last waypoint). The URScript export
+evaluates exactly that formula on the controller, piece by piece (a piece
+ends where the next starts, on a shared waypoint: the same numbers).
 
 An instant (a tool event, a hand-over) at time ``t`` falls before the first
 sample later than ``t``: that sample is the first to see it.
@@ -25,6 +26,7 @@ from numpy.typing import NDArray
 
 from furniplan.errors import ConfigError
 from furniplan.plan import Plan
+from furniplan.plan_timeline import PlanTimeline
 
 MAX_WAYPOINTS = 100  # per piece: lists of at most 600 joint values in a program
 UR_JOINTS = (
@@ -35,7 +37,6 @@ UR_JOINTS = (
     "wrist_2_joint",
     "wrist_3_joint",
 )
-TOOL_ON = {"grip": True, "ungrip": False}
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,30 +111,6 @@ def pieces_of(plan: Plan, arm: str) -> tuple[Piece, ...]:
     return tuple(out)
 
 
-def interpolate(piece: Piece, t: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(n, 6) the piece's joints at times ``t`` (n,), clipped to its ends.
-
-    Waypoint k is the last one at or before t (0 before the first, at most the
-    one before last), w = (t - T[k]) / (T[k+1] - T[k]) clipped to [0, 1], and
-    q = Q[k] + w (Q[k+1] - Q[k]): the same operations the robot program runs.
-    """
-    T, Q = piece.times, piece.q
-    if len(T) == 1:
-        return np.repeat(Q[:1], len(t), axis=0)
-    k = np.clip(np.searchsorted(T, t, side="right") - 1, 0, len(T) - 2)
-    w = np.clip((t - T[k]) / (T[k + 1] - T[k]), 0.0, 1.0)
-    return Q[k] + w[:, None] * (Q[k + 1] - Q[k])
-
-
-def tool_events(plan: Plan, arm: str) -> list[tuple[float, bool, str]]:
-    """(time s, on, part) of the arm's tool changes, in time order."""
-    return [
-        (e.time_s, TOOL_ON[e.kind], e.part)
-        for e in plan.events
-        if e.arm == arm and e.kind in TOOL_ON
-    ]
-
-
 def sample_arm(plan: Plan, arm: str, rate_hz: float) -> ArmSamples:
     """The arm's joints and tool on the plan's grid."""
     times = grid(plan.duration_s, rate_hz)
@@ -142,13 +119,11 @@ def sample_arm(plan: Plan, arm: str, rate_hz: float) -> ArmSamples:
         raise ConfigError(f"arm {arm} has no motion in the plan: nothing to export for it")
     starts = np.array([p.times[0] for p in pieces])
     which = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, None)
-    q = np.empty((len(times), 6))
-    for k in np.unique(which):
-        mask = which == k
-        q[mask] = interpolate(pieces[int(k)], times[mask])
+    timeline = PlanTimeline(plan)
+    q = timeline.q_at(arm, times)
     tool_on = np.zeros(len(times), dtype=bool)
     held = [""] * len(times)
-    for t, on, part in tool_events(plan, arm):
+    for t, on, part in timeline.tool_events(arm):
         n = first_sample_after(t, rate_hz)
         tool_on[n:] = on
         held[n:] = [part if on else ""] * (len(times) - n)

@@ -2,7 +2,7 @@
 
 Each piece of a segment (at most ``MAX_WAYPOINTS`` waypoints, so every list
 holds at most 600 joint values) is one function over its own waypoint list
-that interpolates the samples it is asked for (``sampler.interpolate``, the
+that interpolates the samples it is asked for (``PlanTimeline.q_at``, the
 same operations) and streams them with ``servoj`` at the rate. The main body
 is one line per run of samples, tool change and hand-over, so a program grows
 with the plan's waypoints, not with its samples. UR publishes no fixed size

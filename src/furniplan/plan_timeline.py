@@ -1,9 +1,15 @@
-"""When each arm is where, and which part each holds: the plan read as functions of time.
+"""A plan read as functions of time: where each arm is, which part each holds, how far
+its jaws open (``PlanTimeline``). The replay page, the MuJoCo replay and the robot
+exports all read a plan through it, so they see the same arm at the same time.
 
 Segments interpolate their joint waypoints linearly in time; between segments
-an arm stays where it was. An arm holds a part over the closed span of its
-segments whose ``part`` is set; back-to-back segments holding the same part are
-one hold.
+an arm stays where its last segment ended; before its first, where that one
+starts. The joints at time t are those of the last segment started at or before
+t: with waypoint k the last at or before t (0 before the first, at most the one
+before last) and w = (t - T[k]) / (T[k+1] - T[k]) clipped to [0, 1],
+q = Q[k] + w (Q[k+1] - Q[k]), the operations the URScript export runs on the
+controller. An arm holds a part over the closed span of its segments whose
+``part`` is set; back-to-back segments holding the same part are one hold.
 """
 
 from __future__ import annotations
@@ -15,6 +21,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.plan import Plan, Segment
+
+TOOL_ON = {"grip": True, "ungrip": False}
+"""The tool event kinds, and whether each leaves the tool gripping."""
+
+
+def waypoint_q(
+    times: NDArray[np.float64], q: NDArray[np.float64], t: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """(n, 6) the joints of waypoints ``times`` (k,), ``q`` (k, 6) at times ``t`` (n,),
+    clipped to the ends (the module's formula)."""
+    if len(times) == 1:
+        return np.repeat(q[:1], len(t), axis=0)
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+    w = np.clip((t - times[k]) / (times[k + 1] - times[k]), 0.0, 1.0)
+    return q[k] + w[:, None] * (q[k + 1] - q[k])
+
 
 REST_Q = np.array([0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0])  # upright, clear of the cell
 
@@ -34,7 +56,7 @@ class Hold:
     T_part_tcp: NDArray[np.float64]
 
 
-class Timeline:
+class PlanTimeline:
     """The plan's arm motions and holds; ``problems`` lists what makes it unreadable."""
 
     def __init__(self, plan: Plan) -> None:
@@ -114,20 +136,41 @@ class Timeline:
         return home
 
     def q(self, arm: str, t: float) -> NDArray[np.float64]:
-        """(6,) joint angles of ``arm`` at time ``t``."""
+        """(6,) joint angles of ``arm`` at time ``t``: ``q_at``'s, number for number,
+        without its arrays (the replay asks one time at a time)."""
         segs = self.segments[arm]
         if not segs:
             return REST_Q.copy()
-        k = bisect.bisect_right(self._starts[arm], t) - 1
-        if k < 0:
-            return np.array(segs[0].q[0], dtype=float)
-        seg = segs[k]
-        times = seg.times
-        if t >= times[-1]:
-            return np.array(seg.q[-1], dtype=float)
-        i = int(np.searchsorted(times, t, side="right")) - 1
-        w = (t - times[i]) / (times[i + 1] - times[i])
-        return (1.0 - w) * seg.q[i] + w * seg.q[i + 1]
+        seg = segs[max(bisect.bisect_right(self._starts[arm], t) - 1, 0)]
+        T, Q = seg.times, seg.q
+        if len(T) == 1:
+            return np.array(Q[0], dtype=float)
+        k = min(max(int(np.searchsorted(T, t, side="right")) - 1, 0), len(T) - 2)
+        w = min(max((t - T[k]) / (T[k + 1] - T[k]), 0.0), 1.0)
+        return Q[k] + w * (Q[k + 1] - Q[k])
+
+    def q_at(self, arm: str, times: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(n, 6) joint angles of ``arm`` at ``times`` (n,); ``REST_Q`` for an arm
+        that never moves."""
+        segs = self.segments[arm]
+        times = np.asarray(times, dtype=float)
+        if not segs:
+            return np.tile(REST_Q, (len(times), 1))
+        which = np.clip(np.searchsorted(self._starts[arm], times, side="right") - 1, 0, None)
+        out = np.empty((len(times), 6))
+        for k in np.unique(which):
+            mask = which == k
+            seg = segs[int(k)]
+            out[mask] = waypoint_q(seg.times, seg.q, times[mask])
+        return out
+
+    def tool_events(self, arm: str) -> list[tuple[float, bool, str]]:
+        """(time s, gripping after it, part) of ``arm``'s tool events, in time order."""
+        return [
+            (e.time_s, TOOL_ON[e.kind], e.part)
+            for e in self.plan.events
+            if e.arm == arm and e.kind in TOOL_ON
+        ]
 
     def jaw_width(self, arm: str, t: float) -> float:
         """Pads apart (metres) of ``arm``'s parallel jaws at time t: closed on the part
