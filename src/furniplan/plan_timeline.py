@@ -7,9 +7,10 @@ an arm stays where its last segment ended; before its first, where that one
 starts. The joints at time t are those of the last segment started at or before
 t: with waypoint k the last at or before t (0 before the first, at most the one
 before last) and w = (t - T[k]) / (T[k+1] - T[k]) clipped to [0, 1],
-q = Q[k] + w (Q[k+1] - Q[k]), the operations the URScript export runs on the
-controller. An arm holds a part over the closed span of its segments whose
-``part`` is set; back-to-back segments holding the same part are one hold.
+q = (1 - w) Q[k] + w Q[k+1] (each waypoint exactly at its own time), the
+operations the URScript export runs on the controller. An arm holds a part over
+the closed span of its segments whose ``part`` is set; back-to-back segments
+holding the same part are one hold.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ def waypoint_q(
         return np.repeat(q[:1], len(t), axis=0)
     k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
     w = np.clip((t - times[k]) / (times[k + 1] - times[k]), 0.0, 1.0)
-    return q[k] + w[:, None] * (q[k + 1] - q[k])
+    return (1.0 - w[:, None]) * q[k] + w[:, None] * q[k + 1]
 
 
 REST_Q = np.array([0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0])  # upright, clear of the cell
@@ -147,7 +148,7 @@ class PlanTimeline:
             return np.array(Q[0], dtype=float)
         k = min(max(int(np.searchsorted(T, t, side="right")) - 1, 0), len(T) - 2)
         w = min(max((t - T[k]) / (T[k + 1] - T[k]), 0.0), 1.0)
-        return Q[k] + w * (Q[k + 1] - Q[k])
+        return (1.0 - w) * Q[k] + w * Q[k + 1]
 
     def q_at(self, arm: str, times: NDArray[np.float64]) -> NDArray[np.float64]:
         """(n, 6) joint angles of ``arm`` at ``times`` (n,); ``REST_Q`` for an arm

@@ -141,7 +141,7 @@ def servoj_targets(prog: Program) -> tuple[np.ndarray, np.ndarray]:
                 while k < len(T) - 2 and T[k + 1] <= t:
                     k += 1
                 w = min(max((t - T[k]) / (T[k + 1] - T[k]), 0.0), 1.0)
-                qs.append(Q[k] + w * (Q[k + 1] - Q[k]))
+                qs.append((1 - w) * Q[k] + w * Q[k + 1])
             ns.append(n)
     return np.array(ns), np.array(qs)
 

@@ -167,7 +167,7 @@ def _piece_function(piece: Piece) -> list[str]:
             "    end",
             "  end",
         ]
-    q = ", ".join(f"Q[i + {j}] + w * (Q[i + {j + 6}] - Q[i + {j}])" for j in range(6))
+    q = ", ".join(f"(1.0 - w) * Q[i + {j}] + w * Q[i + {j + 6}]" for j in range(6))
     return head + [
         "    k = 0",
         "    while n < n1:",
