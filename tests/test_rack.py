@@ -17,7 +17,14 @@ import trimesh
 from fixtures_geometry import assembly_from_meshes
 from test_staging_stands import u_frame
 
-from furniplan.assembly.rack import GAP_M, MAX_LEAN_DEG, Rack, rack_for, rack_obstacles
+from furniplan.assembly.rack import (
+    GAP_M,
+    MAX_LEAN_DEG,
+    MAX_WALL_M,
+    Rack,
+    rack_for,
+    rack_obstacles,
+)
 from furniplan.assembly.resting import (
     NeedsFixture,
     rest_tip_deg,
@@ -43,6 +50,15 @@ def top_grasp(part_name: str, mesh: trimesh.Trimesh) -> tuple[object, Grasp]:
     best = min(near_top, key=lambda g: float(g.T_part_tcp[2, 2]))
     assert best.T_part_tcp[2, 2] < -0.85, "the generated part has a grasp from above"
     return part, best
+
+
+def test_a_rack_s_walls_stay_below_the_lift_out_of_it() -> None:
+    # The lift takes the part up 10 cm: clear of the walls by the coarse search's margin.
+    from furniplan.assembly.arm_motion import COARSE_MARGIN_M
+    from furniplan.assembly.tool_moves import PRE_GRASP_M
+
+    wall_h = GAP_M / math.sin(math.radians(MAX_LEAN_DEG))
+    assert wall_h <= MAX_WALL_M <= PRE_GRASP_M - COARSE_MARGIN_M
 
 
 def test_the_u_frame_refused_by_the_floor_stands_in_a_rack() -> None:
@@ -103,7 +119,9 @@ def settle(part: object, T0: np.ndarray, obstacles: tuple) -> float:
     )
     from dataclasses import replace
 
-    scene = build_scene({}, replace(geometry, obstacles=boxes), [PartBody("plate", (part.mesh,), T0)])
+    scene = build_scene(
+        {}, replace(geometry, obstacles=boxes), [PartBody("plate", (part.mesh,), T0)]
+    )
     m, d = scene.model, scene.data
     mujoco.mj_forward(m, d)
     for _ in range(int(round(2.0 / m.opt.timestep))):

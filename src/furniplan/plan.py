@@ -95,6 +95,9 @@ class Step:
     start_s, end_s: the step's time span.
     staged_tip_deg: how far the staged part must be tilted before it falls
         (``assembly/resting.py``); None in plans written before it was recorded.
+    rack: the walls of the rack the part waits in, when the bare floor would not
+        hold it steady (``assembly/rack.py``); empty when it lies on the floor. A
+        rack stands from the start of the plan to its end.
     """
 
     index: int
@@ -110,6 +113,17 @@ class Step:
     unheld: str = ""
     fasten: str = ""
     staged_tip_deg: float | None = None
+    rack: tuple[RackWall, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class RackWall:
+    """One wall of a staging rack, a fixed box: T_world_box (4, 4) float, its centre
+    and axes; half_extents_m (3,) float, half its size along them."""
+
+    name: str
+    T_world_box: NDArray[np.float64]
+    half_extents_m: NDArray[np.float64]
 
 
 @dataclass(frozen=True)

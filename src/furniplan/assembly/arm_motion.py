@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.assembly.part_shapes import PartShape
 from furniplan.assembly.problem import Problem
 from furniplan.assembly.scene import ArmScene, CheckSettings, Counters, Layout
 from furniplan.motion.joint_path import JointSearch, plan_joint_path, segment_free
@@ -95,6 +96,8 @@ class ArmMotion:
             a: self._models[(a, 0.0)][0] for a in wc.arm_names
         }
         self.coarse_arms = {a: self._models[(a, 0.0)][1] for a in wc.arm_names}
+        # The racks' walls of the attempt under way, checked like staged parts.
+        self.fixtures: dict[str, PartShape] = {}
 
     def arm_model(self, arm: str, grip_m: float, coarse: bool = False) -> ArmCollisionModel:
         """Arm ``arm``'s collision model with its tool holding a part ``grip_m`` wide
@@ -164,7 +167,8 @@ class ArmMotion:
             validity=problem.config.validity,
         )
         other = None if layout.q_other is None else arms[problem.other(arm)]
-        return ArmScene(moving, other, problem.shapes, layout, settings)
+        shapes = {**problem.shapes, **self.fixtures} if self.fixtures else problem.shapes
+        return ArmScene(moving, other, shapes, layout, settings)
 
     def scenes(self, arm: str, layout: Layout, phase: str) -> Scenes:
         """The fine and coarse tests of ``arm`` in ``layout``, for a joint search."""

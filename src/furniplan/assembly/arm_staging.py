@@ -15,7 +15,8 @@ from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.problem import Problem
-from furniplan.assembly.staging import stage_parts, staging_height_problem
+from furniplan.assembly.rack import rack_obstacles
+from furniplan.assembly.staging import part_rack, stage_parts, staging_height_problem
 from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.assembly.tool_moves import PRE_GRASP_M
 from furniplan.robot.grasp import Grasp
@@ -120,3 +121,20 @@ def _picks_up(motion: ArmMotion, arm: str, T_world_tcp: NDArray[np.float64], gra
         if len(same) >= 2:
             return True
     return False
+
+
+def staged_racks(
+    problem: Problem,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+    staged: Mapping[str, NDArray[np.float64]],
+) -> dict[str, tuple[Obstacle, ...]]:
+    """Part → the walls of the rack it waits in (``rack.py``), for the parts staged
+    at ``staged`` that the bare floor would not hold steady."""
+    out: dict[str, tuple[Obstacle, ...]] = {}
+    for name, T in staged.items():
+        part = problem.assembly.part(name)
+        rack = part_rack(part, grasps[name], T[:3, :3], limits_for(problem, arms[name]))
+        if rack is not None:
+            out[name] = rack_obstacles(rack, T, f"rack of {name!r}")
+    return out

@@ -13,19 +13,21 @@ from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
 from furniplan.assembly.arm_motion import ArmMotion
-from furniplan.assembly.arm_staging import stage_for
+from furniplan.assembly.arm_staging import stage_for, staged_racks
 from furniplan.assembly.arm_state import ArmState
 from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.choices import Choices, arms_for
 from furniplan.assembly.failures import PlacementFailed, StagingFailed, StepFailed
 from furniplan.assembly.grasp_choice import GraspChoice
 from furniplan.assembly.next_arm import NextArm, next_arm_paths
+from furniplan.assembly.part_shapes import box_shape
 from furniplan.assembly.placement import place_part
 from furniplan.assembly.resting import rest_tip_deg
 from furniplan.assembly.step_cache import StepCache
 from furniplan.assembly.step_input import StepInput
-from furniplan.plan import Event, Step
+from furniplan.plan import Event, RackWall, Step
 from furniplan.robot.grasp import Grasp
+from furniplan.robot.workcell import Obstacle
 
 _LOG = logging.getLogger(__name__)
 
@@ -65,11 +67,15 @@ def attempt(
         staged = _staged(run, staging, arms, chosen)
     except StepFailed as failed:
         return failed
+    racks = staged_racks(problem, dict(zip(order, arms, strict=True)), chosen, staged)
+    walls = {_wall_key(o): o for rack in racks.values() for o in rack}
+    motion.fixtures = {k: box_shape(k, o.half_extents_m) for k, o in walls.items()}
     choices.regrasped.clear()
     choices.regrasp_failed.clear()
     states = {a: ArmState(problem.workcell.home(a)) for a in problem.workcell.arm_names}
     placed: dict[str, NDArray[np.float64]] = {}
-    waiting = dict(staged)
+    # A rack stays where it stands all plan long: its walls wait like staged parts.
+    waiting = dict(staged) | {k: o.T_world_box for k, o in walls.items()}
     steps: list[Step] = []
     events: list[Event] = []
     t = 0.0
@@ -104,7 +110,8 @@ def attempt(
             Step(i, name, arm, hold.arm, chosen[name], staged[name], res.segments, *res.span_s,
                  held_part=hold.part, unheld=hold.reason, fasten=hold.fasten,
                  staged_tip_deg=round(rest_tip_deg(problem.assembly.part(name),
-                                                   staged[name][:3, :3]), 3))
+                                                   staged[name][:3, :3]), 3),
+                 rack=_walls_record(racks.get(name, ())))
         )  # fmt: skip
         events += res.events
         states = res.states
@@ -112,6 +119,17 @@ def attempt(
         waiting = {n: T for n, T in waiting.items() if n != name}
         t = res.span_s[1]
     return steps, events
+
+
+def _wall_key(o: Obstacle) -> str:
+    """A wall's name among the scene's shapes: its size too, as another attempt's rack
+    for the same part may differ."""
+    w, t, h = (2e3 * float(v) for v in o.half_extents_m)
+    return f"{o.name} ({w:.0f} × {t:.0f} × {h:.0f} mm)"
+
+
+def _walls_record(walls: tuple[Obstacle, ...]) -> tuple[RackWall, ...]:
+    return tuple(RackWall(o.name, o.T_world_box, o.half_extents_m) for o in walls)
 
 
 def _chosen_grasps(

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import coal
 import numpy as np
+import trimesh
 from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
@@ -46,3 +47,10 @@ class Carried:
 
     shape: PartShape
     T_tcp_part: NDArray[np.float64]
+
+
+def box_shape(name: str, half_extents_m: NDArray[np.float64]) -> PartShape:
+    """Collision data of a fixed box (a rack's wall), centred on its own frame."""
+    mesh = trimesh.creation.box(extents=2.0 * np.asarray(half_extents_m, dtype=float))
+    b = convex_bound(mesh)
+    return PartShape(name, bvh(mesh), b.hull, b.centre, b.radius_m, b)

@@ -27,15 +27,29 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from furniplan.assembly.resting import SUPPORT_TOL_M, tip_angle_deg
+from furniplan.assembly.resting import (
+    LOW_MARGIN_M,
+    SUPPORT_TOL_M,
+    candidate_rests,
+    rest_tip_deg,
+    tip_angle_deg,
+    tool_points_part,
+)
+from furniplan.geometry.id_memo import IdMemo
 from furniplan.geometry.part import Part
+from furniplan.robot.grasp import Grasp
+from furniplan.robot.tool import Tool
 from furniplan.robot.workcell import Obstacle
 
-GAP_M = 0.003  # between the part and each wall: it goes in and comes out untouched
+GAP_M = 0.002  # between the part and each wall: it goes in and comes out untouched
 WALL_M = 0.010  # a wall's thickness
 MAX_LEAN_DEG = 1.5  # the part leans on a wall before it tilts this far
-MAX_WALL_M = 0.25  # the tallest wall a rack has
+# The tallest wall: the lift (``tool_moves.PRE_GRASP_M``, 10 cm) takes the part clear
+# of it by more than the coarse joint search's margin (``arm_motion.COARSE_MARGIN_M``).
+MAX_WALL_M = 0.08
 _REACH_TOL_M = 1.0e-3  # the part's side at the walls' top lies this close to its widest
+# rack_rest's answers, by the part's mesh, the tool and the grasp.
+_RESTS: IdMemo[tuple[tuple[NDArray[np.float64], Rack] | str]] = IdMemo(4096)
 
 
 @dataclass(frozen=True)
@@ -57,6 +71,67 @@ class Rack:
     height_m: float
     lean_deg: float
     tip_deg: float
+
+
+def rack_rest(
+    part: Part, grasp: Grasp, tool: Tool, min_tip_deg: float, clearance_m: float
+) -> tuple[NDArray[np.float64], Rack] | str:
+    """The rest (its (3, 3) rotation) in which ``part`` waits in a rack for ``tool``'s
+    ``grasp``, and the rack; or why none. Of the rests whose centre of mass lies over
+    what they stand on and that leave the tool ``clearance_m`` above the floor (as
+    ``resting.tool_resting_rotation`` asks of a rest on the bare floor), the one whose
+    approach is least tilted, then steadiest along its walls. Remembered: the grasp
+    table, the reach test and each attempt's staging ask again of the same grasp."""
+    key = (id(part.mesh), id(tool), grasp.T_part_tcp.tobytes(), grasp.width_m, min_tip_deg)
+    known = _RESTS.get((*key, clearance_m), (part.mesh, tool))
+    if known is None:
+        known = (_rack_rest(part, grasp, tool, min_tip_deg, clearance_m),)
+        _RESTS.put((*key, clearance_m), (part.mesh, tool), known)
+    return known[0]
+
+
+def _rack_rest(
+    part: Part, grasp: Grasp, tool: Tool, min_tip_deg: float, clearance_m: float
+) -> tuple[NDArray[np.float64], Rack] | str:
+    points = tool_points_part(tool, grasp)
+    found: list[tuple[float, float, NDArray[np.float64], Rack]] = []
+    first = ""
+    for r in candidate_rests(part, grasp, tool, LOW_MARGIN_M, min_tip_deg):
+        if r.room_m < clearance_m or r.inside_m < LOW_MARGIN_M:
+            continue
+        rack = rack_for(part, r.R, points, min_tip_deg, clearance_m)
+        if isinstance(rack, str):
+            first = first or rack
+            continue
+        found.append((round(r.tilt_deg, 6), -rack.tip_deg, r.R, rack))
+    if not found:
+        return first or "no rest stands over its support with the tool clear of the floor"
+    _, _, R, rack = min(found, key=lambda f: (f[0], f[1]))
+    return R, rack
+
+
+def staged_rack(
+    part: Part,
+    R: NDArray[np.float64],
+    grasp: Grasp,
+    tool: Tool,
+    tolerances: tuple[float, float],
+) -> Rack | None:
+    """The rack ``part`` needs, staged turned by ``R`` (3, 3, a turn about z allowed
+    after the rest's rotation) for ``tool``'s ``grasp``: None when it stands on the
+    bare floor (or no rack holds it there). tolerances: (least tipping angle, degrees;
+    the tool's clearance, metres)."""
+    min_tip_deg, clearance_m = tolerances
+    if rest_tip_deg(part, R) >= min_tip_deg:
+        return None
+    rack = rack_for(part, R, tool_points_part(tool, grasp), min_tip_deg, clearance_m)
+    return None if isinstance(rack, str) else rack
+
+
+def rack_corners(rack: Rack) -> NDArray[np.float64]:
+    """(8 k, 3) the corners of the rack's walls in the rest frame."""
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], dtype=float)
+    return np.vstack([(signs * h) @ T[:3, :3].T + T[:3, 3] for T, h in rack.walls])
 
 
 def rack_for(
@@ -117,13 +192,12 @@ def rack_obstacles(
 ) -> tuple[Obstacle, ...]:
     """The rack's walls, as the cell's fixed boxes, for the part staged at
     ``T_world_part`` (4, 4) in it (its rotation a turn about z after ``rack.R``);
-    named after ``name``."""
+    named "``name`` wall 1" and "2"."""
     T_world_rest = np.eye(4)
     T_world_rest[:3, :3] = T_world_part[:3, :3] @ rack.R.T
     T_world_rest[:2, 3] = T_world_part[:2, 3]
     return tuple(
-        Obstacle(f"{name} rack wall {k + 1}", T_world_rest @ T, h)
-        for k, (T, h) in enumerate(rack.walls)
+        Obstacle(f"{name} wall {k + 1}", T_world_rest @ T, h) for k, (T, h) in enumerate(rack.walls)
     )
 
 

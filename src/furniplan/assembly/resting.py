@@ -135,7 +135,9 @@ class NeedsFixture(NoPlanPossible):
 
 
 @dataclass(frozen=True)
-class _Rest:
+class Rest:
+    """A way the part may lie on the floor for a grasp (``candidate_rests``)."""
+
     R: NDArray[np.float64]
     tilt_deg: float
     inside_m: float
@@ -166,7 +168,7 @@ def tool_resting_rotation(
     none (a fixture or a rack needed when none stands).
     """
     jaws = isinstance(tool, ParallelJawTool)
-    rests = _rests(part, grasp, tool, margin_m, min_tip_deg)
+    rests = candidate_rests(part, grasp, tool, margin_m, min_tip_deg)
     # A cup straight down on a part lying well inside its support, as it always was.
     rests.sort(key=lambda r: (not jaws and r.tilt_deg > 1e-3, r.cost))
     for level in (2, 1):
@@ -189,9 +191,9 @@ def tool_resting_rotation(
     raise NoPlanPossible(text, part=part.name)
 
 
-def _rests(
+def candidate_rests(
     part: Part, grasp: Grasp, tool: Tool, margin_m: float, min_tip_deg: float
-) -> list[_Rest]:
+) -> list[Rest]:
     """The part's candidate rests for the grasp: the approach straight down, then each
     flat side (of its convex hull) within 60° of it (jaws: keeping the grasp axis level)."""
     T = grasp.T_part_tcp
@@ -209,7 +211,7 @@ def _rests(
         # How far it tips before it falls: a bar stood on its end is barely stable.
         tip = tip_angle_deg(inside, -floor)
         sure = stability(inside, -floor, margin_m, min_tip_deg)
-        rests.append(_Rest(R, tilt, inside, -floor, room, tilt - tip, sure, tip))
+        rests.append(Rest(R, tilt, inside, -floor, room, tilt - tip, sure, tip))
     return rests
 
 
@@ -241,7 +243,7 @@ def _flat_sides(part: Part) -> _FlatSides:
 
 
 def _no_rest_text(
-    part: Part, grasp: Grasp, jaws: bool, rests: list[_Rest], min_tip: float, clearance_m: float
+    part: Part, grasp: Grasp, jaws: bool, rests: list[Rest], min_tip: float, clearance_m: float
 ) -> str:
     """Why no rest works: the straight-down rest, and the best of the tilted ones."""
     if jaws:
@@ -265,7 +267,7 @@ def _no_rest_text(
     return f"cannot stage part {part.name!r} lying on the floor {'; '.join(parts)}; {advice}"
 
 
-def _why(r: _Rest, min_tip: float, clearance_m: float, tool: str) -> str:
+def _why(r: Rest, min_tip: float, clearance_m: float, tool: str) -> str:
     if not r.stable:
         return instability(r.inside_m, r.height_m, min_tip)
     if r.room_m < 0:

@@ -10,13 +10,15 @@ segments at fine resolution (no point of an arm moves more than ``step_m``
 between two samples) and checks:
 
 - joint limits, and joint speeds between timed samples;
-- no arm–arm, arm–part, arm–floor or self collision (part meshes as coal BVHs;
+- no arm–arm, arm–part, arm–floor or self collision (part meshes as coal BVHs,
+  and the walls of the staging racks the plan records, which stand still;
   the cup, or the jaws' pads, may touch the part it holds or is about to grip
   or has released); parallel jaws are the plan's recorded tool as boxes (palm,
   finger links, pads), closed on the part's recorded width while gripping and
   open around it otherwise, and each pad touches the part it grips;
 - while suction is on, the part moves rigidly with the tool; suction starts at
-  the part's staged pose; each part ends at its final pose;
+  the part's staged pose, clear of every rack's wall; each part ends at its final
+  pose;
 - during ``insert`` the part's motion equals its finishing path;
 - after the first step, another arm grips a placed part all through each insertion,
   or the step says why it needs no holder (``holds.py``);
@@ -35,6 +37,7 @@ from numpy.typing import NDArray
 from furniplan.check.arm_model import HOME_Q, KNOWN_MODELS, LIMIT_RAD, SPEED_RAD_S, Arm, Jaws
 from furniplan.check.grips import Grip, grip_widths, grips_of, width_at, widths_along
 from furniplan.check.holds import check_holds
+from furniplan.check.racks import rack_walls, staged_wall_problems
 from furniplan.check.replay import (
     CollisionScene,
     PartTrack,
@@ -126,6 +129,7 @@ def check_two_arm_plan(
     problems += scene.insert_problems(tolerances.pose_tol_m)
     found, samples = scene.collision_problems(tolerances.step_m, tolerances.collision_m)
     problems += found
+    problems += staged_wall_problems(plan, scene.walls, scene.bvhs, tolerances.collision_m)
     problems += scene.pad_problems()
     problems += check_holds(plan, grips)
     return CheckResult(tuple(problems), samples)
@@ -168,6 +172,10 @@ class _Scene:
                        for p in assembly.parts}  # fmt: skip
         self.final = {p.name: T_plan @ p.T_world_part for p in assembly.parts}
         self.staged = {s.part: s.T_world_staged for s in plan.steps}
+        # The racks' walls stand still all plan long: parts that never move.
+        self.walls = rack_walls(plan)
+        self.bvhs |= {n: w.model for n, w in self.walls.items()}
+        self.radius |= {n: w.radius_m for n, w in self.walls.items()}
         self.grasp = {s.part: s.grasp.T_part_tcp for s in plan.steps}
         self.by_part: dict[str, list[Grip]] = {}
         for g in grips:
@@ -256,7 +264,8 @@ class _Scene:
             shapes = {n: a.shapes(frames[n], widths_along(self.widths, n, t, a), collision_m)
                       for n, a in arms.items()}  # fmt: skip
             tcp = {n: frames[n][:, 6] @ arms[n].T_flange_tcp for n in arms}
-            return shapes, {p: self.track(p, t, tcp) for p in self.names}
+            tracks = {p: self.track(p, t, tcp) for p in self.names}
+            return shapes, tracks | {n: self.still(n, len(t)) for n in self.walls}
 
         scene = CollisionScene(scene_of, self.touching, self.carrying, self.bvhs, self.radius)
         replay_collisions(
@@ -291,6 +300,11 @@ class _Scene:
             T[inside] = final if T_grasp is None else tcp[g.arm][inside] @ np.linalg.inv(T_grasp)
             holder[inside] = g.arm
         return PartTrack(T, holder)
+
+    def still(self, wall: str, n: int) -> PartTrack:
+        """A rack's wall over n samples: where it stands, held by none."""
+        T = np.tile(self.walls[wall].T_world_box, (n, 1, 1))
+        return PartTrack(T, np.full(n, None, dtype=object))
 
     def pad_problems(self) -> list[str]:
         """Each pad touches the part it grips (within 1 mm) when the jaws close and open."""

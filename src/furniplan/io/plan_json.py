@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +34,7 @@ from furniplan.plan import (
     READABLE_VERSIONS,
     Event,
     Plan,
+    RackWall,
     Segment,
     Step,
     ToolChoice,
@@ -187,6 +189,7 @@ def plan_to_dict(
                 "segments": [_segment_to_dict(s) for s in st.segments],
             }
             | ({} if st.staged_tip_deg is None else {"staged_tip_deg": st.staged_tip_deg})
+            | ({"rack": [_wall_dict(w) for w in st.rack]} if st.rack else {})
             for st in plan.steps
         ],
         "events": [
@@ -274,6 +277,7 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
                 unheld=st["unheld"],
                 fasten=st.get("fasten", ""),
                 staged_tip_deg=st.get("staged_tip_deg"),
+                rack=tuple(_wall_from(w) for w in st.get("rack", [])),
             )
             for st in d["steps"]
         ),
@@ -374,3 +378,15 @@ def read_plan_json(path: Path) -> dict[str, Any]:
     except BlueprintError as e:
         raise BlueprintError(f"{path}: {e}") from None
     return with_usable_locations(data, path)
+
+
+def _wall_dict(w: RackWall) -> dict[str, Any]:
+    return {
+        "name": w.name,
+        "T_world_box": w.T_world_box.tolist(),
+        "half_extents_m": [float(v) for v in w.half_extents_m],
+    }
+
+
+def _wall_from(d: Mapping[str, Any]) -> RackWall:
+    return RackWall(d["name"], as_array(d["T_world_box"]), np.asarray(d["half_extents_m"], float))

@@ -143,7 +143,8 @@ def ur_geometry(
 
 def plan_geometry(plan: Plan, with_tools: bool = True) -> URGeometry:
     """The geometry of ``plan``'s arms: each its model, its joint limits and its tool
-    (``with_tools``; else the plan's suction cup on every arm); the cell's obstacles."""
+    (``with_tools``; else the plan's suction cup on every arm); the cell's obstacles
+    and the staging racks of its steps."""
     geometry = ur_geometry(
         plan.arm_model,
         plan.tool_length_m,
@@ -151,9 +152,14 @@ def plan_geometry(plan: Plan, with_tools: bool = True) -> URGeometry:
         plan.tools if with_tools else None,
         arm_models={a: plan.model_of(a) for a in plan.T_world_base},
     )
+    racks = tuple(
+        (w.name, tuple(w.T_world_box.ravel().tolist()), tuple(w.half_extents_m.tolist()))
+        for st in plan.steps
+        for w in st.rack
+    )
     cell = plan_cell(plan)
     if cell is None:
-        return geometry
+        return replace(geometry, obstacles=racks) if racks else geometry
     limits = {}
     for a in cell.arm_names:
         m = cell.model_of(a)
@@ -166,7 +172,8 @@ def plan_geometry(plan: Plan, with_tools: bool = True) -> URGeometry:
         (o.name, tuple(o.T_world_box.ravel().tolist()), tuple(o.half_extents_m.tolist()))
         for o in cell.obstacles
     )
-    return replace(geometry, arm_limits=limits, obstacles=boxes)
+    # The staging racks stand in the cell as its fixed boxes do.
+    return replace(geometry, arm_limits=limits, obstacles=boxes + racks)
 
 
 def plan_table(plan: Plan) -> tuple[float, tuple[float, float, float, float]] | None:

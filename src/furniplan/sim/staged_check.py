@@ -2,9 +2,10 @@
 
 MuJoCo's replay leaves a staged part alone, so a part balanced on a knife edge
 stays up there and falls in a real cell at the first vibration. Here each staged
-part stands alone on the floor under gravity, tilted ``TILT_DEG`` about the edge
-of its support nearest its centre of mass (the way it falls soonest), and is let
-go for as long as it waits to be picked (at least ``MIN_WINDOW_S``: a part that
+part stands alone on the floor (in its rack, if it waits in one) under gravity,
+tilted ``TILT_DEG`` about the edge of its support nearest its centre of mass (the
+way it falls soonest; in a rack, of those square to its walls: across, the walls
+hold it), and is let go for as long as it waits to be picked (at least ``MIN_WINDOW_S``: a part that
 falls from 2° is down within a second; at most ``MAX_WINDOW_S``, a bound on the
 work). It falls when it turns more than ``FALL_DEG`` from its staged pose. A part
 that stands rocks back and settles; one whose tipping angle is under the tilt goes
@@ -34,6 +35,7 @@ MIN_WINDOW_S = 1.0
 MAX_WINDOW_S = 300.0
 FALL_DEG = 5.0
 _PICKS = ("grip", "hold")
+_COS_45 = float(np.cos(np.radians(45.0)))
 
 
 @dataclass(frozen=True)
@@ -70,7 +72,9 @@ def staged_falls(
     falls = []
     for st in plan.steps:
         T0 = np.asarray(st.T_world_staged, dtype=float)
-        T = _tilted(T0, meshes[st.part], TILT_DEG)
+        # A part in a rack is tilted along its walls: across, the walls hold it.
+        along = st.rack[0].T_world_box[:2, 0] if st.rack else None
+        T = _tilted(T0, meshes[st.part], TILT_DEG, along)
         window = float(np.clip(_picked_at(plan, st.part, st.start_s), MIN_WINDOW_S, MAX_WINDOW_S))
         scene = build_scene({}, geometry, [PartBody(st.part, pieces[st.part], T)])
         m, d = scene.model, scene.data
@@ -89,16 +93,27 @@ def _picked_at(plan: Plan, part: str, fallback_s: float) -> float:
     return min(times) if times else fallback_s
 
 
-def _tilted(T: NDArray[np.float64], mesh: trimesh.Trimesh, tilt_deg: float) -> NDArray[np.float64]:
+def _tilted(
+    T: NDArray[np.float64],
+    mesh: trimesh.Trimesh,
+    tilt_deg: float,
+    along: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
     """``T`` turned by ``tilt_deg`` about the support edge nearest the centre of mass,
-    lifting the part's far side (its centre of mass moves towards that edge)."""
+    lifting the part's far side (its centre of mass moves towards that edge); with
+    ``along`` ((2,) a rack's walls' direction), the nearest of the edges facing along
+    the walls."""
     world = mesh.vertices @ T[:3, :3].T + T[:3, 3]
     low = world[world[:, 2] <= world[:, 2].min() + _SUPPORT_TOL_M]
     com = T[:3, 3]
     try:
         hull = ConvexHull(low[:, :2])
         # Hull equations a·x + b·y + c <= 0 inside, (a, b) the outward unit normal.
-        k = int(np.argmax(hull.equations[:, :2] @ com[:2] + hull.equations[:, 2]))
+        near = hull.equations[:, :2] @ com[:2] + hull.equations[:, 2]
+        if along is not None:
+            # Only the edges square to the walls (within 45°) let it fall in a rack.
+            near = np.where(np.abs(hull.equations[:, :2] @ along) >= _COS_45, near, -np.inf)
+        k = int(np.argmax(near))
         normal, offset = hull.equations[k, :2], hull.equations[k, 2]
     except (QhullError, ValueError):
         # On a line or a point: fall towards the horizontal x axis of the support.
