@@ -152,3 +152,58 @@ def test_mujoco_keeps_a_plate_standing_in_its_rack_that_falls_on_the_bare_floor(
     in_rack = settle(part, T0, walls)
     assert on_floor > 20.0  # over onto its side
     assert in_rack < 3.0  # leaning on the wall, standing
+
+
+@pytest.fixture(scope="module")
+def racked() -> tuple[object, object]:
+    """The 6 mm plate alone, planned with the 2F-85 on both arms, as it stands: every
+    grasp stages it on its edge, where the bare floor lets it fall at 0.9°."""
+    from gripper_plans import plan_with_tools
+
+    asm = assembly_from_meshes("plate", {"plate": plate()})
+    return asm, plan_with_tools(asm, "2f85")
+
+
+def test_a_plate_the_floor_cannot_hold_is_planned_staged_in_a_rack(racked) -> None:
+    from furniplan.check import check_two_arm_plan
+
+    asm, plan = racked
+    assert plan.status == "planned", plan.reason
+    (step,) = plan.steps
+    assert step.staged_tip_deg is not None and step.staged_tip_deg < 1.0
+    assert len(step.rack) == 2
+    # The walls stand on the floor either side of the staged plate, below the fingers.
+    for wall in step.rack:
+        assert wall.T_world_box[2, 3] == pytest.approx(wall.half_extents_m[2], abs=1e-9)
+    result = check_two_arm_plan(plan, asm)
+    assert result.ok, result.problems
+
+
+def test_plan_json_mujoco_and_the_checker_see_the_rack(racked, tmp_path) -> None:
+    from dataclasses import replace
+
+    from furniplan.check import check_two_arm_plan
+    from furniplan.io.plan_json import read_plan, write_plan
+    from furniplan.sim.validate import validate_plan
+
+    asm, plan = racked
+    path = write_plan(plan, tmp_path / "plan.json", asm)
+    back = read_plan(path)
+    (step,) = back.steps
+    assert [w.name for w in step.rack] == [w.name for w in plan.steps[0].rack]
+    assert np.allclose(step.rack[0].T_world_box, plan.steps[0].rack[0].T_world_box)
+    report = validate_plan(back, asm, physics=True)
+    assert report.ok, report.summary()
+    # Without its rack, the staged plate falls in MuJoCo when tilted 2°.
+    bare = replace(back, steps=(replace(step, rack=()),))
+    assert any(
+        "staged part 'plate' falls" in f
+        for f in validate_plan(bare, asm, physics=True).staged_falls
+    )
+    # A wall moved onto the staged plate: the checker sees the plate sink into it.
+    wall = step.rack[0]
+    T = wall.T_world_box.copy()
+    T[:3, 3] = step.T_world_staged[:3, 3] * [1.0, 1.0, 0.0] + [0.0, 0.0, T[2, 3]]
+    moved = replace(step, rack=(replace(wall, T_world_box=T), step.rack[1]))
+    result = check_two_arm_plan(replace(back, steps=(moved,)), asm)
+    assert any("sinks into" in p for p in result.problems), result.problems
