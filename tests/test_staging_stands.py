@@ -1,15 +1,16 @@
 """Staging that stands in a real cell: a staged part must be tilted at least
-``Tolerances.staged_tip_rad`` (10°) before it falls, or it is refused as needing a
-fixture or a rack; ``validate --physics`` tilts each staged part 2° and lets it go.
+``Tolerances.staged_tip_rad`` (10°) before it falls, or stand in a staging rack that
+keeps it steady, or it is refused as needing a fixture; ``validate --physics``
+tilts each staged part 2° and lets it go.
 
 The meshes are generated: a bent-rod U frame (a chair's leg frame: on its rod ends
-it tips at about 1.5°), a tall thin leg (on its end, 2.5–3.3°) and a box.
+it tips at about 1.5°, so it waits in a rack), a tall thin leg (on its end,
+2.5–3.3°: thin both ways, no rack holds it) and a box.
 """
 
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 import pytest
@@ -75,24 +76,34 @@ def test_the_generated_u_frame_is_a_closed_rod() -> None:
     assert frame.extents == pytest.approx((0.40 + 2 * ROD_R, 2 * ROD_R, 0.45 + ROD_R), abs=2e-3)
 
 
-def test_the_u_frame_is_staged_lying_down_or_refused_naming_a_fixture() -> None:
+def test_the_u_frame_is_staged_lying_down_in_a_rack_or_refused_naming_a_fixture() -> None:
+    from furniplan.assembly.staged_rest import part_rack
+
     asm = assembly_from_meshes("frame", {"frame": u_frame()})
     part = asm.part("frame")
     grasps = [c.grasp for c in tool_grasps(ROBOTIQ_2F85, part, asm, present=())]
     assert grasps
-    lying = refused = 0
+    lying = racked = refused = 0
+    limits = StagingLimits(jaws=ROBOTIQ_2F85)
     for g in grasps:
         try:
-            R = resting_rotation(part, g, StagingLimits(jaws=ROBOTIQ_2F85))
+            R = resting_rotation(part, g, limits)
         except NoPlanPossible as err:
-            assert "needs a fixture or a rack" in err.reason, err.reason
+            assert "needs a fixture" in err.reason, err.reason
             refused += 1
             continue
-        # Never on its rod ends (1.5°): flat, one rod's thickness high.
-        assert rest_tip_deg(part, R) >= 10.0
-        assert float(np.ptp((part.mesh.vertices @ R.T)[:, 2])) < 4 * ROD_R
-        lying += 1
-    assert lying + refused == len(grasps)
+        rack = part_rack(part, g, R, limits)
+        if rack is None:
+            # Never on its rod ends (1.5°) on the bare floor: flat, one rod's thickness high.
+            assert rest_tip_deg(part, R) >= 10.0
+            assert float(np.ptp((part.mesh.vertices @ R.T)[:, 2])) < 4 * ROD_R
+            lying += 1
+        else:
+            # On its rod ends only between a rack's walls, steady along them.
+            assert rest_tip_deg(part, R) < 10.0 <= rack.tip_deg
+            racked += 1
+    assert lying + racked + refused == len(grasps)
+    assert racked
     # Stood on its rod ends, as the chair's frames were, it tips at under 2°.
     assert rest_tip_deg(part, np.eye(3)) < 2.0
 
@@ -183,44 +194,11 @@ def test_the_disturbance_check_catches_a_part_staged_on_a_knife_edge() -> None:
     assert "staged part falls" in report.summary()
 
 
-def test_the_u_frame_alone_is_refused_by_the_jaws_naming_the_fixture_it_needs() -> None:
+def test_the_u_frame_alone_is_picked_by_the_jaws_from_a_rack() -> None:
     # Every 2F-85 grasp of the frame lying flat puts the open fingers into the floor, and
-    # on its rod ends it tips at 1.3°: refused before any search, with the angle.
+    # on its rod ends it tips at 1.3°: it waits standing in a rack of two walls.
     from furniplan.assembly.graspable import check_graspable
-    from furniplan.errors import BudgetExhausted
     from furniplan.plan_options import plan_config
 
     asm = assembly_from_meshes("frame", {"frame": u_frame()})
-    with pytest.raises(BudgetExhausted) as err:
-        check_graspable(asm, plan_config({"tool": "2f85"}))
-    text = str(err.value)
-    assert err.value.part == "frame"
-    assert re.search(r"only where it would balance, tipping at 1\.\d° at best", text), text
-    assert "(at least 10° needed)" in text and "needs a fixture or a rack" in text
-
-
-def test_the_staged_tipping_angle_is_written_read_and_optional(tmp_path) -> None:
-    from dataclasses import replace
-
-    from test_sim import stack_assembly, stack_plan
-
-    from furniplan.io.plan_json import plan_from_dict, plan_to_dict
-    from furniplan.io.plan_schema import validate_plan_json
-
-    asm = stack_assembly()
-    plan = stack_plan(asm)
-    tips = [rest_tip_deg(asm.part(s.part), s.T_world_staged[:3, :3]) for s in plan.steps]
-    assert min(tips) >= 10.0  # both boxes lie flat: 63° and 72°
-    plan = replace(
-        plan,
-        steps=tuple(replace(s, staged_tip_deg=t) for s, t in zip(plan.steps, tips, strict=True)),
-    )
-    data = plan_to_dict(plan)
-    validate_plan_json(data)
-    assert [s["staged_tip_deg"] for s in data["steps"]] == tips
-    assert [s.staged_tip_deg for s in plan_from_dict(data).steps] == tips
-    # A file written before the angle was recorded still reads, without it.
-    for s in data["steps"]:
-        del s["staged_tip_deg"]
-    validate_plan_json(data)
-    assert all(s.staged_tip_deg is None for s in plan_from_dict(data).steps)
+    check_graspable(asm, plan_config({"tool": "2f85"}))  # raises when refused

@@ -88,9 +88,9 @@ def test_the_first_pair_asks_nothing_of_a_tool_that_cannot_rank_first() -> None:
 
 
 def test_the_table_s_jaw_verdicts_are_searched_only_for_its_top() -> None:
-    # The shipped table: both cups pick up every part; the 2F-85 fails the top, its
-    # largest part, asked first; the ranking's first pair needs no other jaw search,
-    # even were the jaws to hold every part and the cups none.
+    # The shipped table: both cups pick up every part; the 2F-85 picks the top, its
+    # largest part, asked first, only from a rack; the ranking's first pair needs no
+    # other jaw search, even were the jaws to hold every part and the cups none.
     assembly = load_assembly(EXAMPLES / "table", units="mm")
     config = PlanConfig()
     cover = coverage(assembly, default_offer(config), config)
@@ -101,5 +101,7 @@ def test_the_table_s_jaw_verdicts_are_searched_only_for_its_top() -> None:
     jaws = next(t for t in cover.tools if isinstance(t, ParallelJawTool))
     searched = [p for p in cover.parts if cover.known(p, jaws) is not None]
     assert searched == ["top"]
-    assert cover.known("top", jaws) is False
-    assert not cover.verdicts[("top", jaws.spec)].ok  # asked again: the same verdict
+    # The jaws pick the top up only standing in a staging rack: no better than none for
+    # the ranking, which prefers the cups, picking it from the bare floor.
+    assert cover.rack_only("top", jaws) is True
+    assert cover.verdicts[("top", jaws.spec)].rack  # asked again: the same verdict

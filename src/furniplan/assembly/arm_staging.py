@@ -16,9 +16,11 @@ from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.failures import StagingFailed
 from furniplan.assembly.problem import Problem
 from furniplan.assembly.rack import rack_obstacles
-from furniplan.assembly.staging import part_rack, stage_parts, staging_height_problem
+from furniplan.assembly.staged_rest import part_rack, resting_rotation
+from furniplan.assembly.staging import stage_parts, staging_height_problem
 from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.assembly.tool_moves import PRE_GRASP_M
+from furniplan.errors import NoPlanPossible
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool, VacuumTool
 from furniplan.robot.workcell import Obstacle, Workcell
@@ -138,3 +140,14 @@ def staged_racks(
         if rack is not None:
             out[name] = rack_obstacles(rack, T, f"rack of {name!r}")
     return out
+
+
+def waits_in_rack(problem: Problem, name: str, arm: str, grasp: Grasp) -> bool:
+    """Whether part ``name`` would wait for ``arm`` with ``grasp`` in a rack: the bare
+    floor would not hold it steady where that grasp picks it."""
+    part, limits = problem.assembly.part(name), limits_for(problem, arm)
+    try:
+        R = resting_rotation(part, grasp, limits)
+    except NoPlanPossible:
+        return False
+    return part_rack(part, grasp, R, limits) is not None

@@ -67,7 +67,13 @@ def attempt(
         staged = _staged(run, staging, arms, chosen)
     except StepFailed as failed:
         return failed
-    racks = staged_racks(problem, dict(zip(order, arms, strict=True)), chosen, staged)
+    # Staged by the planner, a part the floor holds only balanced waits in a rack;
+    # where the user stages the parts, the user's fixtures hold them.
+    racks = (
+        {}
+        if staging is not None
+        else staged_racks(problem, dict(zip(order, arms, strict=True)), chosen, staged)
+    )
     walls = {_wall_key(o): o for rack in racks.values() for o in rack}
     motion.fixtures = {k: box_shape(k, o.half_extents_m) for k, o in walls.items()}
     choices.regrasped.clear()

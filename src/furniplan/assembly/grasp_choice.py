@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
 from furniplan.assembly.arm_motion import ArmMotion
-from furniplan.assembly.arm_staging import staging_problem
+from furniplan.assembly.arm_staging import staging_problem, waits_in_rack
 from furniplan.assembly.grasp_drops import ArmAtPart, Drops, drop_cause
 from furniplan.assembly.payload import over_payload, part_mass_kg
 from furniplan.assembly.regrasp import ALL_POINTS, spread_points
@@ -184,6 +184,9 @@ class GraspChoice:
             # need the holding arm to regrasp before the next placement.
             good: list[Grasp] = []
             fallback: list[Grasp] = []
+            # A grasp with which the part would wait in a rack comes last: a rack only
+            # where the floor will not do.
+            racked: list[Grasp] = []
             for g in self.for_arm(name, arm):
                 if len(good) >= _GRASPS_PER_ARM:
                     break
@@ -193,11 +196,15 @@ class GraspChoice:
                 )
                 if drop_cause(check, g, drops) is not None:
                     continue
+                if waits_in_rack(problem, name, arm, g):
+                    if len(racked) < _GRASPS_PER_ARM:
+                        racked.append(g)
+                    continue
                 if check.free_at(path[-1], g, hold_meshes):
                     good.append(g)
                 elif len(fallback) < _GRASPS_PER_ARM:
                     fallback.append(g)
-            self._usable[key] = (good + fallback)[:_GRASPS_PER_ARM]
+            self._usable[key] = (good + fallback + racked)[:_GRASPS_PER_ARM]
         return self._usable[key]
 
     def _arm_at_part(

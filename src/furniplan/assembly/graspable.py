@@ -95,11 +95,13 @@ def workcell_for(
 class PickVerdict:
     """Whether a tool picks a part up from the floor: some grasp of it alone, with which
     it can wait on the floor (``ok``); else why not, and whether that is a fact of the
-    part and tool (``proven``) or the end of a sample."""
+    part and tool (``proven``) or the end of a sample. ``rack``: it can wait only in a
+    staging rack (``why`` says why not on the bare floor)."""
 
     ok: bool
     why: str = ""
     proven: bool = False
+    rack: bool = False
 
 
 @phase_clock.timed("grasps")
@@ -112,7 +114,10 @@ def pick_verdict(part: Part, tool: Tool, config: PlanConfig) -> PickVerdict:
     solo = Assembly(part.name, part.source, (alone,), np.eye(4), "m")
     found = tool_grasps(tool, alone, solo, (), GraspOptions(seed=config.seed, friction=friction))
     if found:
-        why = _no_rest(tool, alone, found, math.degrees(config.tolerances.staged_tip_rad))
+        min_tip = math.degrees(config.tolerances.staged_tip_rad)
+        why = _no_rest(tool, alone, found, min_tip, racks=False)
+        if why and not _no_rest(tool, alone, found, min_tip, racks=True):
+            return PickVerdict(True, why, rack=True)
         # The grasps tried are a sample of where it is held: not proven.
         return PickVerdict(not why, why)
     why, sure = no_tool_grasp_proof(tool, alone, solo, present=(), friction=friction)
@@ -173,6 +178,15 @@ class Coverage:
     def picks(self, part: str, tool: Tool) -> bool:
         return self.verdicts[(part, tool.spec)].ok
 
+    def rack_only(self, part: str, tool: Tool) -> bool | None:
+        """Whether ``tool`` picks the part up only from a staging rack, if known without
+        more search, else None."""
+        verdicts = self.verdicts
+        if isinstance(verdicts, WorkedOut):
+            verdict = verdicts.known((part, tool.spec))
+            return None if verdict is None else verdict.ok and verdict.rack
+        return verdicts[(part, tool.spec)].ok and verdicts[(part, tool.spec)].rack
+
     def known(self, part: str, tool: Tool) -> bool | None:
         """``picks`` if known without more search, else None."""
         verdicts = self.verdicts
@@ -213,13 +227,20 @@ def ungraspable(cover: Coverage) -> tuple[str, str, bool]:
     return "", "", False
 
 
-def _no_rest(tool: Tool, part: Part, grasps: tuple[GraspCandidate, ...], min_tip_deg: float) -> str:
-    """Why the part can wait on the floor, standing, for none of ``tool``'s ``grasps``;
-    "" when it can for one."""
+def _no_rest(
+    tool: Tool,
+    part: Part,
+    grasps: tuple[GraspCandidate, ...],
+    min_tip_deg: float,
+    racks: bool,
+) -> str:
+    """Why the part can wait on the floor, standing (or, with ``racks``, in a staging
+    rack), for none of ``tool``'s ``grasps``; "" when it can for one."""
     limits = StagingLimits(
         jaws=tool if isinstance(tool, ParallelJawTool) else None,
         cup=tool if isinstance(tool, VacuumTool) else None,
         min_tip_deg=min_tip_deg,
+        racks=racks,
     )
     first = ""
     balanced: list[NeedsFixture] = []

@@ -26,8 +26,7 @@ from numpy.typing import NDArray
 
 from furniplan import deadline, phase_clock
 from furniplan.assembly.failures import StagingFailed
-from furniplan.assembly.rack import Rack, rack_corners, rack_rest, staged_rack
-from furniplan.assembly.resting import NeedsFixture, tool_resting_rotation
+from furniplan.assembly.staged_rest import lying_vertices, resting_rotation
 from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
@@ -40,7 +39,6 @@ from furniplan.geometry.planar import (
     rot_z3,
 )
 from furniplan.robot.grasp import Grasp
-from furniplan.robot.tool import ParallelJawTool, VacuumTool
 from furniplan.sequence.plan import DisassemblyPlan
 
 # Candidate spots tested together (all turns of each), best first.
@@ -84,7 +82,7 @@ def stage_parts(
             R_rest = resting_rotation(part, grasp, lim)
         except NoPlanPossible as err:
             raise StagingFailed(name, arm, err.reason) from None
-        lying = _Lying(part, arm, grasp, R_rest, _lying_vertices(part, grasp, R_rest, lim))
+        lying = _Lying(part, arm, grasp, R_rest, lying_vertices(part, grasp, R_rest, lim))
         height = float(np.ptp(lying.vertices[:, 2]))
         obstacles = [("the assembly area", area, gap)]
         obstacles += [(f"staged part {n!r}", fp, gap) for n, fp in footprints.items()]
@@ -96,74 +94,13 @@ def stage_parts(
             obstacles += _path_obstacles(assembly, disassembly, name, height + gap, gap)
         T = _place(lying, bases[arm], centre, obstacles, floor)
         staged[name] = T
-        Rz = T[:3, :3] @ R_rest.T
-        footprints[name] = hull2d((lying.vertices @ Rz.T + T[:3, 3])[:, :2])
+        world = part.mesh.vertices @ T[:3, :3].T + T[:3, 3]
+        if len(lying.vertices) > len(part.mesh.vertices):
+            # The rack's walls, after the part's vertices, stand where the part does.
+            walls = lying.vertices[len(part.mesh.vertices) :]
+            world = np.vstack([world, walls @ (T[:3, :3] @ R_rest.T).T + T[:3, 3]])
+        footprints[name] = hull2d(world[:, :2])
     return staged
-
-
-def resting_rotation(
-    part: Part,
-    grasp: Grasp,
-    limits: StagingLimits = StagingLimits(),  # noqa: B008 - frozen, safe as a default
-    margin_m: float = 0.005,
-) -> NDArray[np.float64]:
-    """(3, 3) rotation of the part frame that lays the part on the floor for ``grasp``.
-
-    A suction grasp points its tool axis straight down (−z) when the part then
-    rests with its centre of mass ``margin_m`` inside what lies beneath; else the
-    part lies on another stable flat side, the cup (``limits.cup``, default the
-    30 mm one) tilted square to its face. Parallel jaws (``limits.jaws``) may
-    likewise lie on another flat side, the approach tilted. See
-    ``resting.tool_resting_rotation``; raises ``NoPlanPossible`` when no rest
-    stands (tilted ``limits.min_tip_deg`` before it falls) with the tool
-    ``limits.tip_clearance_m`` clear of the floor. A part the floor holds only
-    balanced waits standing in a rack (``rack.py``) when one keeps it steady.
-    """
-    tool = _tool(grasp, limits)
-    try:
-        return tool_resting_rotation(
-            part,
-            grasp,
-            tool,
-            margin_m=margin_m,
-            clearance_m=limits.tip_clearance_m,
-            min_tip_deg=limits.min_tip_deg,
-        )
-    except NeedsFixture as err:
-        # Balanced on the bare floor only: a rack of two walls may keep it standing.
-        found = rack_rest(part, grasp, tool, limits.min_tip_deg, limits.tip_clearance_m)
-        if isinstance(found, str):
-            why = f"{err.reason}; nor in a rack: {found}"
-            raise NeedsFixture(why, part.name, err.tip_deg) from None
-        return found[0]
-
-
-def part_rack(
-    part: Part, grasp: Grasp, R: NDArray[np.float64], limits: StagingLimits
-) -> Rack | None:
-    """The rack ``part`` waits in, turned by ``R`` (3, 3) for ``grasp`` (``rack.
-    staged_rack``), or None when it stands on the bare floor."""
-    tol = (limits.min_tip_deg, limits.tip_clearance_m)
-    return staged_rack(part, R, grasp, _tool(grasp, limits), tol)
-
-
-def _tool(grasp: Grasp, limits: StagingLimits) -> ParallelJawTool | VacuumTool:
-    """The tool that picks the part with ``grasp``: the jaws for a parallel grasp."""
-    if limits.jaws is not None and grasp.face_index < 0:
-        return limits.jaws
-    return VacuumTool() if limits.cup is None else limits.cup
-
-
-def _lying_vertices(
-    part: Part, grasp: Grasp, R: NDArray[np.float64], limits: StagingLimits
-) -> NDArray[np.float64]:
-    """(n, 3) the part's vertices turned by ``R``, and the corners of its rack's walls
-    if it waits in one (part frame turned: its footprint takes the rack in)."""
-    lying = part.mesh.vertices @ R.T
-    rack = part_rack(part, grasp, R, limits)
-    if rack is None:
-        return lying
-    return np.vstack([lying, rack_corners(rack) + [0.0, 0.0, float(lying[:, 2].min())]])
 
 
 @dataclass(frozen=True)

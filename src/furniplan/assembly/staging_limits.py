@@ -46,6 +46,8 @@ class StagingLimits:
         shapes ``tip_clearance_m`` above the floor.
     min_tip_deg: a staged part must be tilted this far before it falls
         (``Tolerances.staged_tip_rad``).
+    racks: a part the bare floor would hold only balanced may wait standing in a
+        staging rack (``rack.py``).
     """
 
     reach_m: float = _UR5.nominal_reach_m
@@ -60,6 +62,7 @@ class StagingLimits:
     jaws: ParallelJawTool | None = None
     cup: VacuumTool | None = None
     min_tip_deg: float = 10.0
+    racks: bool = True
 
 
 Reachable = Callable[[str, NDArray[np.float64], Grasp], bool]

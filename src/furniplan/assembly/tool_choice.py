@@ -120,15 +120,27 @@ class RankedPairs(Sequence[ToolPair]):
                 return self._pair(combo)
             ask()
 
-    def _rank(self, k: int, combo: tuple[Tool, ...]) -> tuple[int, int, int, int]:
-        """The pair's rank, unknown verdicts and holds counted at their best."""
-        rows = [[self._cover.known(p, t) for t in combo] for p in self._cover.parts]
+    def _rank(self, k: int, combo: tuple[Tool, ...]) -> tuple[int, int, int, int, int]:
+        """The pair's rank, unknown verdicts and holds counted at their best; a part
+        that the pair's tools pick up only from a staging rack counts against it after
+        the parts it leaves uncovered (a rack only where no pair does without one)."""
+        cover = self._cover
+        rows = [[cover.known(p, t) for t in combo] for p in cover.parts]
+        # From the bare floor: a pick only from a rack counts as none, unknown as one.
+        floor = [
+            [
+                v is not False and cover.rack_only(p, t) is not True
+                for t, v in zip(combo, row, strict=True)
+            ]
+            for p, row in zip(cover.parts, rows, strict=True)
+        ]
         uncovered = sum(all(v is False for v in row) for row in rows)
-        either = sum(all(v is not False for v in row) for row in rows)
+        racked = sum(not any(f) for f in floor) - uncovered
+        either = sum(all(f) for f in floor)
         held = sum(_known_hold(self._holds, (t.spec, a, p)) is not False
                    for a, t in zip(self._arms, combo, strict=True)
                    for p in self._cover.parts)  # fmt: skip
-        return (uncovered, -either, -held, k)
+        return (uncovered, racked, -either, -held, k)
 
     def _unknown(self, combo: tuple[Tool, ...]) -> Callable[[], object] | None:
         """What to ask next to know the pair's rank (the pick verdicts of the cups,
