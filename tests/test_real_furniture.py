@@ -253,18 +253,16 @@ def test_the_round_legged_table_is_planned_by_a_cup_arm_and_a_jaw_arm():
     assert [s.arm for s in plan.steps if s.part == "1_part1"] == ["B"]
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not AGNE.is_dir(), reason=f"{AGNE} is absent")
-def test_the_bent_rod_chair_is_refused_by_two_jaw_arms_naming_the_fixture_it_needs():
-    """Its seat disc is too wide for the 2F-85 lying flat: the jaws pick it only stood on
-    its rim, where it tips at 4.9°, short of the 10° a staged part must stand (and the
-    leg frames only on their rod ends, at 1.4°). Refused before any search, with the
-    angle and the rack or fixture it needs, rather than staged balancing."""
-    from furniplan.pipeline import plan_path
-
+def test_the_bent_rod_chair_is_planned_by_two_jaw_arms_its_frames_waiting_in_racks():
+    """Its leg frames stand only on their rod ends, where the bare floor lets them fall
+    at 1.4°: each waits between the two walls of a staging rack, which the arms' motions
+    keep clear of; the plan passes the independent checker and MuJoCo."""
     config = PlanConfig(tools=(("A", "2f85"), ("B", "2f85")), timeout_s=600.0)
-    with pytest.raises(BudgetExhausted) as err:
-        plan_path(AGNE, units="m", config=config)
-    text = str(err.value)
-    assert err.value.part == "0_part0"
-    assert re.search(r"only where it would balance, tipping at 4\.\d° at best", text), text
-    assert "(at least 10° needed)" in text and "needs a fixture or a rack" in text
+    plan = planned_and_checked(AGNE, config)
+    frames = [s for s in plan.steps if s.part in ("2_part2", "3_part3")]
+    assert len(frames) == 2
+    for step in frames:
+        assert step.staged_tip_deg is not None and step.staged_tip_deg < 2.0
+        assert len(step.rack) == 2

@@ -116,8 +116,11 @@ def pick_verdict(part: Part, tool: Tool, config: PlanConfig) -> PickVerdict:
     if found:
         min_tip = math.degrees(config.tolerances.staged_tip_rad)
         why = _no_rest(tool, alone, found, min_tip, racks=False)
-        if why and not _no_rest(tool, alone, found, min_tip, racks=True):
-            return PickVerdict(True, why, rack=True)
+        if why:
+            in_rack = _no_rest(tool, alone, found, min_tip, racks=True)
+            if not in_rack:
+                return PickVerdict(True, why, rack=True)
+            why = in_rack
         # The grasps tried are a sample of where it is held: not proven.
         return PickVerdict(not why, why)
     why, sure = no_tool_grasp_proof(tool, alone, solo, present=(), friction=friction)
@@ -258,8 +261,9 @@ def _no_rest(
         return (
             f"part {part.name!r}: the {tool.label} picks it up from the floor only where it "
             f"would balance, tipping at {steadiest.tip_deg:.1f}° at best (at least "
-            f"{min_tip_deg:.0f}° needed) over its {len(grasps)} grasps: it needs a fixture "
-            f"or a rack to wait in; the steadiest: {steadiest.reason}"
+            f"{min_tip_deg:.0f}° needed) over its {len(grasps)} grasps: it needs "
+            f"{'a fixture (no staging rack holds it)' if racks else 'a fixture or a rack'} "
+            f"to wait in; the steadiest: {steadiest.reason}"
         )
     return (
         f"part {part.name!r}: none of the {len(grasps)} grasps of the {tool.label} lets it "
