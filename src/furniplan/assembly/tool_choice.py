@@ -121,9 +121,10 @@ class RankedPairs(Sequence[ToolPair]):
             ask()
 
     def _rank(self, k: int, combo: tuple[Tool, ...]) -> tuple[int, int, int, int, int]:
-        """The pair's rank, unknown verdicts and holds counted at their best; a part
-        that the pair's tools pick up only from a staging rack counts against it after
-        the parts it leaves uncovered (a rack only where no pair does without one)."""
+        """The pair's rank, unknown verdicts and holds counted at their best. A part the
+        pair's tools pick up only from a staging rack is covered, but not one either
+        arm places from the bare floor; the fewer such parts, the better, between pairs
+        otherwise alike (a rack is two boxes: alternating arms matter more)."""
         cover = self._cover
         rows = [[cover.known(p, t) for t in combo] for p in cover.parts]
         # From the bare floor: a pick only from a rack counts as none, unknown as one.
@@ -140,7 +141,7 @@ class RankedPairs(Sequence[ToolPair]):
         held = sum(_known_hold(self._holds, (t.spec, a, p)) is not False
                    for a, t in zip(self._arms, combo, strict=True)
                    for p in self._cover.parts)  # fmt: skip
-        return (uncovered, racked, -either, -held, k)
+        return (uncovered, -either, -held, racked, k)
 
     def _unknown(self, combo: tuple[Tool, ...]) -> Callable[[], object] | None:
         """What to ask next to know the pair's rank (the pick verdicts of the cups,
