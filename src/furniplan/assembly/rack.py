@@ -82,11 +82,12 @@ def rack_rest(
     ``resting.tool_resting_rotation`` asks of a rest on the bare floor), the one whose
     approach is least tilted, then steadiest along its walls. Remembered: the grasp
     table, the reach test and each attempt's staging ask again of the same grasp."""
-    key = (id(part.mesh), id(tool), grasp.T_part_tcp.tobytes(), grasp.width_m, min_tip_deg)
-    known = _RESTS.get((*key, clearance_m), (part.mesh, tool))
+    pose = grasp.T_part_tcp.tobytes()
+    key = (id(part.mesh), id(tool), pose, grasp.width_m, min_tip_deg, clearance_m)
+    known = _RESTS.get(key, (part.mesh, tool))
     if known is None:
         known = (_rack_rest(part, grasp, tool, min_tip_deg, clearance_m),)
-        _RESTS.put((*key, clearance_m), (part.mesh, tool), known)
+        _RESTS.put(key, (part.mesh, tool), known)
     return known[0]
 
 
