@@ -14,10 +14,13 @@ from numpy.typing import NDArray
 from furniplan.assembly.arm_motion import ArmMotion
 from furniplan.assembly.caches import PlanCaches
 from furniplan.assembly.problem import Problem
+from furniplan.assembly.rack import rack_obstacles
+from furniplan.assembly.staged_rest import part_rack, resting_rotation
 from furniplan.assembly.staging import stage_parts, staging_height_problem
 from furniplan.assembly.staging_failure import StagingFailed
 from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.assembly.tool_moves import PRE_GRASP_M
+from furniplan.errors import NoPlanPossible
 from furniplan.robot.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool, VacuumTool
 from furniplan.robot.workcell import Obstacle, Workcell
@@ -120,3 +123,31 @@ def _picks_up(motion: ArmMotion, arm: str, T_world_tcp: NDArray[np.float64], gra
         if len(same) >= 2:
             return True
     return False
+
+
+def staged_racks(
+    problem: Problem,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+    staged: Mapping[str, NDArray[np.float64]],
+) -> dict[str, tuple[Obstacle, ...]]:
+    """Part → the walls of the rack it waits in (``rack.py``), for the parts staged
+    at ``staged`` that the bare floor would not hold steady."""
+    out: dict[str, tuple[Obstacle, ...]] = {}
+    for name, T in staged.items():
+        part = problem.assembly.part(name)
+        rack = part_rack(part, grasps[name], T[:3, :3], limits_for(problem, arms[name]))
+        if rack is not None:
+            out[name] = rack_obstacles(rack, T, f"rack of {name!r}")
+    return out
+
+
+def waits_in_rack(problem: Problem, name: str, arm: str, grasp: Grasp) -> bool:
+    """Whether part ``name`` would wait for ``arm`` with ``grasp`` in a rack: the bare
+    floor would not hold it steady where that grasp picks it."""
+    part, limits = problem.assembly.part(name), limits_for(problem, arm)
+    try:
+        R = resting_rotation(part, grasp, limits)
+    except NoPlanPossible:
+        return False
+    return part_rack(part, grasp, R, limits) is not None

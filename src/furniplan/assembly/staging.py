@@ -3,7 +3,9 @@
 A staged part lies on the floor (z = 0), turned so that the face of its grasp
 points straight up (the tool comes down along -z), resting stably on the face
 beneath: it must be tilted ``Tolerances.staged_tip_rad`` (10°) before it falls
-(``resting.py``). It lies beside the arm that will place it, outside the assembly's
+(``resting.py``); a part the bare floor would hold only balanced stands in a rack
+of two low walls when one keeps it steady (``rack.py``), the rack's walls part of
+its footprint. It lies beside the arm that will place it, outside the assembly's
 footprint, within that arm's reach, clear of the arm bases, of the other
 staged parts and (optionally) of the parts' finishing paths.
 
@@ -23,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline, phase_clock
-from furniplan.assembly.resting import tool_resting_rotation
+from furniplan.assembly.staged_rest import lying_vertices, resting_rotation
 from furniplan.assembly.staging_failure import StagingFailed
 from furniplan.assembly.staging_limits import StagingFloor, StagingLimits
 from furniplan.errors import ConfigError, NoPlanPossible
@@ -37,7 +39,6 @@ from furniplan.geometry.planar import (
     rot_z3,
 )
 from furniplan.robot.grasp import Grasp
-from furniplan.robot.tool import ParallelJawTool, VacuumTool
 from furniplan.sequence.plan import DisassemblyPlan
 
 # Candidate spots tested together (all turns of each), best first.
@@ -81,7 +82,7 @@ def stage_parts(
             R_rest = resting_rotation(part, grasp, lim)
         except NoPlanPossible as err:
             raise StagingFailed(name, arm, err.reason) from None
-        lying = _Lying(part, arm, grasp, R_rest, part.mesh.vertices @ R_rest.T)
+        lying = _Lying(part, arm, grasp, R_rest, lying_vertices(part, grasp, R_rest, lim))
         height = float(np.ptp(lying.vertices[:, 2]))
         obstacles = [("the assembly area", area, gap)]
         obstacles += [(f"staged part {n!r}", fp, gap) for n, fp in footprints.items()]
@@ -93,40 +94,13 @@ def stage_parts(
             obstacles += _path_obstacles(assembly, disassembly, name, height + gap, gap)
         T = _place(lying, bases[arm], centre, obstacles, floor)
         staged[name] = T
-        footprints[name] = hull2d((part.mesh.vertices @ T[:3, :3].T + T[:3, 3])[:, :2])
+        world = part.mesh.vertices @ T[:3, :3].T + T[:3, 3]
+        if len(lying.vertices) > len(part.mesh.vertices):
+            # The rack's walls, after the part's vertices, stand where the part does.
+            walls = lying.vertices[len(part.mesh.vertices) :]
+            world = np.vstack([world, walls @ (T[:3, :3] @ R_rest.T).T + T[:3, 3]])
+        footprints[name] = hull2d(world[:, :2])
     return staged
-
-
-def resting_rotation(
-    part: Part,
-    grasp: Grasp,
-    limits: StagingLimits = StagingLimits(),  # noqa: B008 - frozen, safe as a default
-    margin_m: float = 0.005,
-) -> NDArray[np.float64]:
-    """(3, 3) rotation of the part frame that lays the part on the floor for ``grasp``.
-
-    A suction grasp points its tool axis straight down (−z) when the part then
-    rests with its centre of mass ``margin_m`` inside what lies beneath; else the
-    part lies on another stable flat side, the cup (``limits.cup``, default the
-    30 mm one) tilted square to its face. Parallel jaws (``limits.jaws``) may
-    likewise lie on another flat side, the approach tilted. See
-    ``resting.tool_resting_rotation``; raises ``NoPlanPossible`` when no rest
-    stands (tilted ``limits.min_tip_deg`` before it falls) with the tool
-    ``limits.tip_clearance_m`` clear of the floor.
-    """
-    tool: ParallelJawTool | VacuumTool
-    if limits.jaws is not None and grasp.face_index < 0:
-        tool = limits.jaws
-    else:
-        tool = VacuumTool() if limits.cup is None else limits.cup
-    return tool_resting_rotation(
-        part,
-        grasp,
-        tool,
-        margin_m=margin_m,
-        clearance_m=limits.tip_clearance_m,
-        min_tip_deg=limits.min_tip_deg,
-    )
 
 
 @dataclass(frozen=True)
