@@ -28,11 +28,6 @@ from pathlib import Path
 
 import numpy as np
 
-from furniplan.assembly import arm_motion
-from furniplan.assembly.arm_motion import ArmMotion
-from furniplan.assembly.planner import plan_two_arm_assembly
-from furniplan.assembly.problem import Problem
-from furniplan.assembly.scene import ArmScene, CheckSettings, Held, Layout
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import FurniplanError
@@ -40,6 +35,11 @@ from furniplan.geometry.contacts import analyse_contacts
 from furniplan.plan import Plan
 from furniplan.robot.workcell import default_workcell
 from furniplan.sequence.planner import plan_disassembly
+from furniplan.two_arm import arm_motion
+from furniplan.two_arm.arm_motion import ArmMotion
+from furniplan.two_arm.planner import plan_two_arm_assembly
+from furniplan.two_arm.problem import Problem
+from furniplan.two_arm.scene import ArmScene, CheckSettings, Held, Layout
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ("box", "table", "bookshelf")

@@ -1,6 +1,6 @@
 """Open a replay page in headless Chromium (Selenium + chromedriver) and look at it.
 
-Used by tests/test_browser.py; also runnable by hand:
+Used by tests/e2e/test_browser.py; also runnable by hand:
 ``python tests/browser_check.py out/demo/plan.html`` prints what it saw.
 """
 

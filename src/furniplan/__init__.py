@@ -39,13 +39,13 @@ _API = {
     "Outcome": "furniplan.pipeline",
     "plan_disassembly": "furniplan.sequence.planner",
     "DisassemblyPlan": "furniplan.sequence.plan",
-    "plan_two_arm_assembly": "furniplan.assembly.planner",
+    "plan_two_arm_assembly": "furniplan.two_arm.planner",
     # the plan
     "Plan": "furniplan.plan",
     "Step": "furniplan.plan",
     "Segment": "furniplan.plan",
     "Event": "furniplan.plan",
-    "Grasp": "furniplan.robot.grasp",
+    "Grasp": "furniplan.grasps.grasp",
     # reading, writing, checking
     "read_plan": "furniplan.io.plan_json",
     "write_plan": "furniplan.io.plan_json",
@@ -109,7 +109,6 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
-    from furniplan.assembly.planner import plan_two_arm_assembly
     from furniplan.blueprint import load_assembly
     from furniplan.check import CheckResult, check_plan_file
     from furniplan.config import PlanConfig, Tolerances
@@ -124,16 +123,17 @@ if TYPE_CHECKING:
     )
     from furniplan.geometry.assembly import Assembly
     from furniplan.geometry.contacts import ContactGraph, analyse_contacts
+    from furniplan.grasps.grasp import Grasp
     from furniplan.io.export import export_plan
     from furniplan.io.plan_files import load_plan_and_assembly
     from furniplan.io.plan_json import plan_from_dict, plan_id, plan_to_dict, read_plan, write_plan
     from furniplan.io.plan_outputs import write_outputs
     from furniplan.pipeline import Outcome, plan_path
     from furniplan.plan import Event, Plan, Segment, Step
-    from furniplan.robot.grasp import Grasp
     from furniplan.sequence.plan import DisassemblyPlan
     from furniplan.sequence.planner import plan_disassembly
     from furniplan.sim import ValidationReport, validate_plan
+    from furniplan.two_arm.planner import plan_two_arm_assembly
 
 
 def __getattr__(name: str) -> Any:

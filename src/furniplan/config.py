@@ -69,7 +69,7 @@ class Tolerances:
         surface this far inwards, joined along the holes.
     staged_tip_rad:
         A part waiting on the floor must be tilted at least this far before it
-        falls (``assembly/resting.py``): 10°, so the floor's vibration or an arm
+        falls (``staging/resting.py``): 10°, so the floor's vibration or an arm
         brushing past does not knock it over. A grasp that can pick the part only
         from a pose tipping sooner is refused: the part needs a fixture or a rack.
     """
@@ -117,7 +117,7 @@ class PlanConfig:
     insert_push_n: float = 20.0
     # The vacuum of the suction cups (kPa below ambient, ``--vacuum``): when given, a
     # cup carries a part only where vacuum times its area holds the load
-    # (``robot/suction_hold.py``); None: a cup holds whatever it carries.
+    # (``grasps/suction_hold.py``); None: a cup holds whatever it carries.
     vacuum_kpa: float | None = None
 
     def with_tools(self, tools: dict[str, str]) -> PlanConfig:

@@ -19,8 +19,8 @@ from furniplan.plan import Plan
 from furniplan.sequence.plan import DisassemblyPlan
 
 if TYPE_CHECKING:
-    from furniplan.assembly.graspable import Coverage
     from furniplan.robot.workcell import Workcell
+    from furniplan.two_arm.graspable import Coverage
 
 _DEFAULT_CONFIG = PlanConfig()
 
@@ -70,13 +70,13 @@ def plan_arms(
     tried, within ``config.timeout_s`` in all (``orchestrator.plan_poses``). The steps
     a plan leaves to statics are confirmed in MuJoCo (``sim.steady``).
     """
-    from furniplan.assembly.graspable import arm_offer, check_graspable, workcell_for
-    from furniplan.assembly.orchestrator import ArmRequest, plan_poses
-    from furniplan.assembly.outcome import error_of
-    from furniplan.assembly.payload import check_payload
-    from furniplan.assembly.staging_file import load_staging
-    from furniplan.assembly.tool_choice import plan_with_tools
     from furniplan.sim.steady import stage_simulation
+    from furniplan.staging.staging_file import load_staging
+    from furniplan.two_arm.graspable import arm_offer, check_graspable, workcell_for
+    from furniplan.two_arm.orchestrator import ArmRequest, plan_poses
+    from furniplan.two_arm.outcome import error_of
+    from furniplan.two_arm.payload import check_payload
+    from furniplan.two_arm.tool_choice import plan_with_tools
 
     staged = None if staging is None else load_staging(staging, assembly)
     termination = Termination.within(config.timeout_s)
@@ -124,7 +124,7 @@ def plan_path(
     with deadline.phase("analysing contacts"):
         contacts = analyse_contacts(assembly, config.tolerances)
     if arms:
-        from furniplan.assembly.graspable import check_graspable
+        from furniplan.two_arm.graspable import check_graspable
 
         cover = check_graspable(assembly, config, cell=cell)  # no order gives a grasp
     with deadline.phase("planning the sequence"):

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.robot.grasp import Grasp
+from furniplan.grasps.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
 
 PLAN_FORMAT_VERSION = "3.1"
@@ -96,9 +96,9 @@ class Step:
         carry, insert) and the other arm's (release, retract, hold).
     start_s, end_s: the step's time span.
     staged_tip_deg: how far the staged part must be tilted before it falls
-        (``assembly/resting.py``); None in plans written before it was recorded.
+        (``staging/resting.py``); None in plans written before it was recorded.
     rack: the walls of the rack the part waits in, when the bare floor would not
-        hold it steady (``assembly/rack.py``); empty when it lies on the floor. A
+        hold it steady (``staging/rack.py``); empty when it lies on the floor. A
         rack stands from the start of the plan to its end.
     """
 

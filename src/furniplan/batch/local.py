@@ -44,7 +44,7 @@ def kill_after_s(task: Task) -> float:
 def _worker_main(conn: Connection, out_dir: str, arms: bool, parent_pid: int) -> None:
     die_with_parent(parent_pid)  # first: importing the planner takes seconds
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    for module in _PRELOAD + (("furniplan.assembly.planner",) if arms else ()):
+    for module in _PRELOAD + (("furniplan.two_arm.planner",) if arms else ()):
         importlib.import_module(module)
     conn.send(_READY)
     while True:

@@ -14,16 +14,16 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.assembly.arm_motion import FLOOR_SLACK_M
-from furniplan.assembly.scene import ArmScene, CheckSettings, Counters, Layout
-from furniplan.assembly.timing import time_path
-from furniplan.assembly.tool_moves import TOOL_SPEED_M_S
 from furniplan.cell.file import CellFileError
 from furniplan.config import Tolerances
 from furniplan.motion.joint_path import JointSearch, path_states, plan_joint_path
+from furniplan.motion.timing import time_path
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.tool_specs import make_tool
 from furniplan.robot.workcell import HOME_Q, Workcell
+from furniplan.two_arm.arm_motion import FLOOR_SLACK_M
+from furniplan.two_arm.scene import ArmScene, CheckSettings, Counters, Layout
+from furniplan.two_arm.tool_moves import TOOL_SPEED_M_S
 
 DOCK_RISE_M = 0.1
 """How far above the dock the arm comes down straight along the flange's axis (and

@@ -6,8 +6,8 @@ every stage, an exact mesh boolean behind every hit), both arms' joint limits,
 speeds and collisions (its own UR5 model, replayed at fine resolution), each
 part carried rigidly and released at its final pose, and the holds. It reads
 the plan and the assembly through the plan reader and the data types, and
-imports none of furniplan's planners (``sequence/``, ``assembly/``,
-``motion/``, the grasp search, staging); ``tests/test_check.py``
+imports none of furniplan's planners (``sequence/``, ``two_arm/``,
+``motion/``, the grasp search, staging); ``tests/check/test_check.py``
 says so.
 
     from furniplan.check import check_plan_file

@@ -1,6 +1,6 @@
 """``check_two_arm_plan``: an independent check of a two-arm ``Plan``.
 
-Written apart from the planner on purpose: it uses neither ``furniplan.assembly``
+Written apart from the planner on purpose: it uses neither ``furniplan.two_arm``
 nor ``furniplan.robot`` (collision, kinematics) — its arm model is its own
 (``arm_model``: a DH chain cross-checked at every sample against
 ``ur_analytic_ik``'s flange pose, coal capsules per link stretch, the cup a

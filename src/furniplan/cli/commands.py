@@ -120,7 +120,7 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
     config = _config(args)
     cover = None
     if not args.no_arms:
-        from furniplan.assembly.graspable import check_graspable
+        from furniplan.two_arm.graspable import check_graspable
 
         with shown.status("checking every part has a grasp"):
             cover = check_graspable(assembly, config, cell=cell)

@@ -24,6 +24,7 @@ import numpy as np
 from furniplan.blueprint.units import UNIT_SCALES_M
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
+from furniplan.grasps.grasp import Grasp
 from furniplan.io.disassembly_json import as_array, disassembly_from_dict, disassembly_to_dict
 from furniplan.io.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
 from furniplan.io.plan_paths import LOCATION_KEYS, with_stored_locations, with_usable_locations
@@ -39,7 +40,6 @@ from furniplan.plan import (
     Step,
     ToolChoice,
 )
-from furniplan.robot.grasp import Grasp
 
 
 def _segment_to_dict(s: Segment) -> dict[str, Any]:

@@ -3,7 +3,7 @@ the conservative tests of ``motion/primitives.py`` over every pair of a scene.
 
 Each pair is either cleared (certainly apart by more than the margin) or left
 to the caller, which decides it with the exact check on the real geometry
-(``assembly/batched_scene.py``); only the floor tests, exact here, decide a
+(``two_arm/batched_scene.py``); only the floor tests, exact here, decide a
 collision. So a state called free is free, and a state called in collision is
 in collision on the real shapes.
 

@@ -4,7 +4,7 @@ For every segment in which an arm's cup carries the part it placed (``lift``,
 ``carry``, ``insert``), each sample's load is the part's weight and its
 acceleration there (from the part's centre of mass along the timed samples), and
 at the insertion's end the push the cup delivers along the part's last motion;
-``robot.suction_hold`` says how much of the cup's pull that uses. A peak above 1
+``grasps.suction_hold`` says how much of the cup's pull that uses. A peak above 1
 means the vacuum would not hold the part where the plan moves it.
 """
 
@@ -16,16 +16,16 @@ import numpy as np
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.poses import invert
-from furniplan.plan import CARRIED_KINDS, Plan
-from furniplan.robot.arm import arm_model
-from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.suction_hold import (
+from furniplan.grasps.suction_hold import (
     DEFAULT_HOLD,
     CarriedPart,
     SuctionHold,
     hold_at,
     path_loads,
 )
+from furniplan.plan import CARRIED_KINDS, Plan
+from furniplan.robot.arm import arm_model
+from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.tool import VacuumTool
 from furniplan.robot.tool_specs import tool_from_dict
 

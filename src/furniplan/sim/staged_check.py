@@ -28,7 +28,7 @@ from furniplan.sim.arms import URGeometry
 from furniplan.sim.grip_checks import pose_error
 from furniplan.sim.mjcf import PartBody, build_scene
 
-# Points this close to the lowest carry the part (as ``assembly/resting.py``).
+# Points this close to the lowest carry the part (as ``staging/resting.py``).
 _SUPPORT_TOL_M = 1.0e-3
 TILT_DEG = 2.0
 MIN_WINDOW_S = 1.0

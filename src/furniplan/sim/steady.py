@@ -8,13 +8,13 @@ from collections.abc import Mapping
 
 import trimesh
 
-from furniplan.assembly.steadiness import SimulateStage, simulated_moves
 from furniplan.config import PlanConfig
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
 from furniplan.sim.push_check import push_check
 from furniplan.sim.push_scene import simulation_pieces
 from furniplan.statics import Stage, StaticModel, static_model
+from furniplan.two_arm.steadiness import SimulateStage, simulated_moves
 
 
 def stage_simulation(config: PlanConfig) -> SimulateStage:

@@ -1,0 +1,153 @@
+"""Staging for an attempt's arms and grasps: each arm's staging limits (its reach,
+its tool), an inverse-kinematics test that the arm picks a staged part up, and the
+staging of every part, asked once per (arms, grasps)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from functools import partial
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.errors import NoPlanPossible
+from furniplan.grasps.grasp import Grasp
+from furniplan.robot.tool import ParallelJawTool, VacuumTool
+from furniplan.robot.workcell import Obstacle, Workcell
+from furniplan.staging.rack import rack_obstacles
+from furniplan.staging.staged_rest import part_rack, resting_rotation
+from furniplan.staging.staging import stage_parts, staging_height_problem
+from furniplan.staging.staging_failure import StagingFailed
+from furniplan.staging.staging_limits import StagingFloor, StagingLimits
+from furniplan.two_arm.arm_motion import ArmMotion
+from furniplan.two_arm.caches import PlanCaches
+from furniplan.two_arm.problem import Problem
+from furniplan.two_arm.tool_moves import PRE_GRASP_M
+
+
+def staging_problem(problem: Problem, name: str, arm: str, grasp: Grasp) -> str | None:
+    """Why part ``name`` cannot wait for ``arm`` lying grasp face up, or None."""
+    return staging_height_problem(
+        problem.assembly.part(name),
+        grasp,
+        problem.workcell.mount(arm).T_world_base,
+        limits_for(problem, arm),
+    )
+
+
+def limits_for(problem: Problem, arm: str) -> StagingLimits:
+    """Where ``arm`` can pick a part up from the floor: its reach, its tool."""
+    wc = problem.workcell
+    tool = wc.tool_of(arm)
+    # Parallel jaws reach below the TCP to their fingertips: those stay off the floor.
+    below = 0.5 * tool.pad_length_m if isinstance(tool, ParallelJawTool) else 0.0
+    return StagingLimits(
+        reach_m=wc.model_of(arm).reach_m(0.0),
+        shoulder_height_m=wc.model_of(arm).d1,
+        tool_length_m=tool.length_m,
+        tip_below_tcp_m=below,
+        jaws=tool if isinstance(tool, ParallelJawTool) else None,
+        cup=tool if isinstance(tool, VacuumTool) else None,
+        min_tip_deg=math.degrees(problem.tol.staged_tip_rad),
+    )
+
+
+def stage_for(
+    motion: ArmMotion,
+    caches: PlanCaches,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+) -> dict[str, NDArray[np.float64]]:
+    """Where the parts wait for these arms and grasps (the same answer, or the same
+    ``StagingFailed``, whenever an attempt asks again)."""
+    key = repr(sorted(arms.items())).encode() + b"".join(
+        grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
+    )
+    known = caches.staging.get(key)
+    if known is None:
+        try:
+            known = caches.staging[key] = _stage_parts(motion, arms, grasps)
+        except StagingFailed as err:
+            known = caches.staging[key] = err
+    if isinstance(known, Exception):
+        raise known
+    return dict(known)
+
+
+def _stage_parts(
+    motion: ArmMotion,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+) -> dict[str, NDArray[np.float64]]:
+    problem = motion.problem
+    wc = problem.workcell
+    floor = StagingFloor(
+        {a: wc.mount(a).T_world_base for a in wc.arm_names},
+        limits={a: limits_for(problem, a) for a in wc.arm_names},
+        reachable=partial(_picks_up, motion),
+        regions=staging_regions(wc),
+        fixed=tuple((o.name, _footprint(o)) for o in wc.obstacles),
+    )
+    return stage_parts(problem.assembly, problem.order, arms, grasps, floor, problem.sequence)
+
+
+def staging_regions(wc: Workcell) -> tuple[tuple[float, float, float, float], ...]:
+    """Where parts may wait: the cell's staging regions, else on a table its top, else
+    anywhere (none)."""
+    if wc.staging:
+        return wc.staging
+    return () if wc.surface.outline is None else (wc.surface.outline,)
+
+
+def _footprint(o: Obstacle) -> NDArray[np.float64]:
+    """(4, 2) the box's corners seen from above."""
+    hx, hy = o.half_extents_m[:2]
+    corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    return corners @ o.T_world_box[:2, :2].T + o.T_world_box[:2, 3]
+
+
+def _picks_up(motion: ArmMotion, arm: str, T_world_tcp: NDArray[np.float64], grasp: Grasp) -> bool:
+    """Whether ``arm`` reaches the grasp at ``T_world_tcp`` free of the floor and itself,
+    and on the same IK branch the pre-grasp point before it and the point above it."""
+    kin = motion.problem.kin[arm]
+    T_pre = T_world_tcp.copy()
+    T_pre[:3, 3] -= PRE_GRASP_M * T_world_tcp[:3, 2]
+    T_up = T_world_tcp.copy()
+    T_up[2, 3] += PRE_GRASP_M
+    coll = motion.arm_model(arm, grasp.width_m)
+    for sol in kin.ik(T_world_tcp):
+        if coll.hits_floor(sol.q) or coll.self_collides(sol.q):
+            continue
+        same = [s for T in (T_pre, T_up) for s in kin.ik(T, sol.q) if s.branch == sol.branch]
+        if len(same) >= 2:
+            return True
+    return False
+
+
+def staged_racks(
+    problem: Problem,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+    staged: Mapping[str, NDArray[np.float64]],
+) -> dict[str, tuple[Obstacle, ...]]:
+    """Part → the walls of the rack it waits in (``rack.py``), for the parts staged
+    at ``staged`` that the bare floor would not hold steady."""
+    out: dict[str, tuple[Obstacle, ...]] = {}
+    for name, T in staged.items():
+        part = problem.assembly.part(name)
+        rack = part_rack(part, grasps[name], T[:3, :3], limits_for(problem, arms[name]))
+        if rack is not None:
+            out[name] = rack_obstacles(rack, T, f"rack of {name!r}")
+    return out
+
+
+def waits_in_rack(problem: Problem, name: str, arm: str, grasp: Grasp) -> bool:
+    """Whether part ``name`` would wait for ``arm`` with ``grasp`` in a rack: the bare
+    floor would not hold it steady where that grasp picks it."""
+    part, limits = problem.assembly.part(name), limits_for(problem, arm)
+    try:
+        R = resting_rotation(part, grasp, limits)
+    except NoPlanPossible:
+        return False
+    return part_rack(part, grasp, R, limits) is not None

@@ -1,0 +1,70 @@
+"""Whether an arm's vacuum cup holds its part where the plan carries it, at rest:
+its weight at every orientation the arm turns it through, and at its final pose
+the insertion push along its last motion (``grasps.suction_hold``). What the
+motion's accelerations add is left to the timing, which slows a carried segment
+until the whole load fits (``cup_timing.py``); that is only possible where the
+load at rest already fits, which this module asks of every grasp and carry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from furniplan.geometry.poses import invert
+from furniplan.grasps.grasp import Grasp
+from furniplan.grasps.suction_hold import G_M_S2, CupLoad, SuctionHold, cup_load, hold_at
+from furniplan.robot.tool import VacuumTool
+from furniplan.two_arm.payload import part_mass_kg
+from furniplan.two_arm.problem import Problem
+
+
+def vacuum_hold(problem: Problem) -> SuctionHold | None:
+    """The holding model at the plan's vacuum (``--vacuum``), None without one."""
+    return hold_at(problem.config.vacuum_kpa)
+
+
+def _at(
+    problem: Problem,
+    arm: str,
+    name: str,
+    grasp: Grasp,
+    T_world_tcp: NDArray[np.float64],
+    push_world: NDArray[np.float64] | None = None,
+) -> CupLoad | None:
+    """The cup's load holding part ``name`` still at ``T_world_tcp`` (None: not a cup,
+    or the plan sets its cups no vacuum)."""
+    tool = problem.workcell.tool_of(arm)
+    hold = vacuum_hold(problem)
+    if not isinstance(tool, VacuumTool) or hold is None:
+        return None
+    mass = part_mass_kg(problem.assembly.part(name), problem.config)
+    force = np.array([0.0, 0.0, mass * G_M_S2])
+    if push_world is not None:
+        force = force + push_world
+    com_tcp = invert(grasp.T_part_tcp)[:3, 3]  # the part frame's origin: its centroid
+    return cup_load(tool, hold, T_world_tcp, com_tcp, force)
+
+
+def final_load(problem: Problem, arm: str, name: str, grasp: Grasp) -> CupLoad | None:
+    """The larger load at the part's final pose: coming home at rest (the weight alone,
+    as along its finishing path), or pushed home along its last motion."""
+    path = problem.sequence.finishing_path(name)
+    last = path[-1][:3, 3] - path[-2][:3, 3] if len(path) >= 2 else np.zeros(3)
+    push = problem.config.insert_push_n * last / max(float(np.linalg.norm(last)), 1e-12)
+    T_tcp = path[-1] @ grasp.T_part_tcp
+    loads = [_at(problem, arm, name, grasp, T_tcp, p) for p in (None, push)]
+    found = [x for x in loads if x is not None]
+    return max(found, key=lambda x: x.ratio) if found else None
+
+
+def worst_carried(
+    problem: Problem, arm: str, name: str, grasp: Grasp, qs: Iterable[NDArray[np.float64]]
+) -> CupLoad | None:
+    """The largest load at rest at the joint configurations ``qs`` (None: not a cup)."""
+    kin = problem.kin[arm]
+    loads = [_at(problem, arm, name, grasp, kin.tcp(q)) for q in qs]
+    found = [x for x in loads if x is not None]
+    return max(found, key=lambda x: x.ratio) if found else None
