@@ -26,6 +26,12 @@ def vacuum_hold(problem: Problem) -> SuctionHold | None:
     return hold_at(problem.config.vacuum_kpa)
 
 
+def cups_limited(problem: Problem, arm: str) -> bool:
+    """Whether ``arm`` carries with a cup whose pull the plan limits (``--vacuum``)."""
+    tool = problem.workcell.tool_of(arm)
+    return isinstance(tool, VacuumTool) and vacuum_hold(problem) is not None
+
+
 def _at(
     problem: Problem,
     arm: str,
@@ -63,7 +69,10 @@ def final_load(problem: Problem, arm: str, name: str, grasp: Grasp) -> CupLoad |
 def worst_carried(
     problem: Problem, arm: str, name: str, grasp: Grasp, qs: Iterable[NDArray[np.float64]]
 ) -> CupLoad | None:
-    """The largest load at rest at the joint configurations ``qs`` (None: not a cup)."""
+    """The largest load at rest at the joint configurations ``qs`` (None: not a cup, or
+    no vacuum set)."""
+    if not cups_limited(problem, arm):
+        return None
     kin = problem.kin[arm]
     loads = [_at(problem, arm, name, grasp, kin.tcp(q)) for q in qs]
     found = [x for x in loads if x is not None]

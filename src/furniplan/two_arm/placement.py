@@ -32,7 +32,7 @@ from furniplan.robot.tool import VacuumTool
 from furniplan.two_arm.arm_motion import ArmMotion, Scenes
 from furniplan.two_arm.arm_state import ArmState
 from furniplan.two_arm.caches import PlanCaches
-from furniplan.two_arm.cup_hold import vacuum_hold, worst_carried
+from furniplan.two_arm.cup_hold import cups_limited, vacuum_hold, worst_carried
 from furniplan.two_arm.failures import PlacementFailed
 from furniplan.two_arm.holding import StepHold, step_hold
 from furniplan.two_arm.letting_go import go_home, regrasp_held, release, take_hold
@@ -338,7 +338,9 @@ def _cup_slips(
     motion: ArmMotion, step: StepInput, paths: tuple[NDArray[np.float64], ...]
 ) -> str | None:
     """Why the arm's cup would not hold the part still along the joint ``paths`` it is
-    carried on (each edge sampled), or None (also for jaws)."""
+    carried on (each edge sampled), or None (also for jaws, or with no vacuum set)."""
+    if not cups_limited(motion.problem, step.arm):
+        return None
     qs = [q for path in paths for q in _densified(path, _CUP_SAMPLES_PER_EDGE)]
     load = worst_carried(motion.problem, step.arm, step.part, step.grasp, qs)
     if load is None or load.ratio <= 1.0:
