@@ -131,7 +131,7 @@ def path_loads(
     along the samples). ``push_n``: the push at the last sample, along the part's
     last motion (an insertion's end)."""
     times, q = timed
-    T_tcp = np.array([kin.tcp(x) for x in q])
+    T_tcp = np.asarray(kin.tcp(q), dtype=float).reshape(-1, 4, 4)
     com = T_tcp[:, :3, :3] @ part.com_tcp + T_tcp[:, :3, 3]
     accel = np.zeros_like(com)
     if len(times) >= 3:

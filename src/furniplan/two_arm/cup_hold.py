@@ -74,6 +74,7 @@ def worst_carried(
     if not cups_limited(problem, arm):
         return None
     kin = problem.kin[arm]
-    loads = [_at(problem, arm, name, grasp, kin.tcp(q)) for q in qs]
+    poses = np.asarray(kin.tcp(np.asarray(list(qs), dtype=float)), dtype=float).reshape(-1, 4, 4)
+    loads = [_at(problem, arm, name, grasp, T) for T in poses]
     found = [x for x in loads if x is not None]
     return max(found, key=lambda x: x.ratio) if found else None
