@@ -122,7 +122,12 @@ MALFORMED = {
 
 @pytest.mark.parametrize("case", sorted(MALFORMED))
 def test_a_malformed_cell_is_refused_naming_the_field(case: str, tmp_path: Path) -> None:
-    data, field, words = MALFORMED[case]
+    assert_refused(*MALFORMED[case], tmp_path)
+
+
+def assert_refused(data: dict, field: str, words: str, tmp_path: Path) -> None:
+    """The cell file of ``data`` is refused, its message naming ``field`` and saying
+    ``words``."""
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(CellFileError) as err:

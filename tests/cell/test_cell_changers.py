@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from test_cell import assert_refused
 
 from furniplan.cell import cell_from_dict, cell_to_dict, load_cell
 from furniplan.cell.file import CellFileError
@@ -90,14 +91,7 @@ MALFORMED = {
 
 @pytest.mark.parametrize("case", sorted(MALFORMED))
 def test_a_malformed_changer_is_refused_naming_the_field(case: str, tmp_path: Path) -> None:
-    data, field, words = MALFORMED[case]
-    path = tmp_path / "bad.yaml"
-    path.write_text(yaml.safe_dump(data))
-    with pytest.raises(CellFileError) as err:
-        load_cell(path)
-    text = str(err.value)
-    assert text.startswith(f"cell file {path}: {field}:"), text
-    assert words.lower() in text.lower(), text
+    assert_refused(*MALFORMED[case], tmp_path)
 
 
 def test_each_arm_reaches_its_dock_with_every_tool_on_its_stand() -> None:

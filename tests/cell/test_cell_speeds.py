@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from test_cell import assert_refused
 
 from furniplan.blueprint import load_assembly
 from furniplan.cell import cell_from_dict, cell_to_dict, load_cell
-from furniplan.cell.file import CellFileError
 from furniplan.check import check_two_arm_plan
 from furniplan.check.two_arm import cell_speeds
 from furniplan.config import PlanConfig
@@ -72,13 +72,7 @@ MALFORMED = {
 @pytest.mark.parametrize("case", sorted(MALFORMED))
 def test_malformed_limits_are_refused_naming_the_field(case: str, tmp_path: Path) -> None:
     limits, field, words = MALFORMED[case]
-    path = tmp_path / "bad.yaml"
-    path.write_text(yaml.safe_dump(_paper(limits)))
-    with pytest.raises(CellFileError) as err:
-        load_cell(path)
-    text = str(err.value)
-    assert text.startswith(f"cell file {path}: {field}:"), text
-    assert words.lower() in text.lower(), text
+    assert_refused(_paper(limits), field, words, tmp_path)
 
 
 @pytest.fixture(scope="module")

@@ -275,16 +275,26 @@ def time_waypoints(
         constraints, path, gridpoints=s, parametrizer="ParametrizeConstAccel"
     )
     _, sd, _ = instance.compute_parameterization(0.0, 0.0)
+    times = _grid_times(s, sd)
+    if times is None:
+        return None
+    # A uniform slow-down where a step's mean speed would exceed a limit.
+    speeds = np.abs(np.diff(aug, axis=0)) / np.diff(times)[:, None]
+    ratio = float(np.max(speeds / np.concatenate(v)))
+    return TimedPath(times * max(1.0, ratio), q)
+
+
+def _grid_times(
+    s: NDArray[np.float64], sd: NDArray[np.float64] | None
+) -> NDArray[np.float64] | None:
+    """Times at the grid points ``s`` of TOPP-RA's path speeds ``sd`` (each step at its
+    mean speed), or None when TOPP-RA found no profile."""
     if sd is None or not np.all(np.isfinite(sd)):
         return None
     mean = 0.5 * (sd[1:] + sd[:-1])
     if np.any(mean <= 0.0):
         return None
-    times = np.concatenate([[0.0], np.cumsum(np.diff(s) / mean)])
-    # A uniform slow-down where a step's mean speed would exceed a limit.
-    speeds = np.abs(np.diff(aug, axis=0)) / np.diff(times)[:, None]
-    ratio = float(np.max(speeds / np.concatenate(v)))
-    return TimedPath(times * max(1.0, ratio), q)
+    return np.concatenate([[0.0], np.cumsum(np.diff(s) / mean)])
 
 
 @dataclass(frozen=True)
@@ -372,12 +382,9 @@ def _time_stretch(
     if np.any(rate <= 1e-9):
         return None
     _, sd, _ = instance.compute_parameterization(start_m_s / rate[0], end_m_s / rate[1])
-    if sd is None or not np.all(np.isfinite(sd)):
+    times = _grid_times(s, sd)
+    if times is None:
         return None
-    mean = 0.5 * (sd[1:] + sd[:-1])
-    if np.any(mean <= 0.0):
-        return None
-    times = np.concatenate([[0.0], np.cumsum(np.diff(s) / mean)])
     speeds = np.abs(np.diff(aug, axis=0)) / np.diff(times)[:, None]
     if float(np.max(speeds / v)) > 1.0:
         return None
