@@ -39,13 +39,11 @@ def _at(
     grasp: Grasp,
     T_world_tcp: NDArray[np.float64],
     push_world: NDArray[np.float64] | None = None,
-) -> CupLoad | None:
-    """The cup's load holding part ``name`` still at ``T_world_tcp`` (None: not a cup,
-    or the plan sets its cups no vacuum)."""
-    tool = problem.workcell.tool_of(arm)
-    hold = vacuum_hold(problem)
-    if not isinstance(tool, VacuumTool) or hold is None:
-        return None
+) -> CupLoad:
+    """The load of ``arm``'s cup (``cups_limited``) holding part ``name`` still at
+    ``T_world_tcp``."""
+    tool, hold = problem.workcell.tool_of(arm), vacuum_hold(problem)
+    assert isinstance(tool, VacuumTool) and hold is not None
     mass = part_mass_kg(problem.assembly.part(name), problem.config)
     force = np.array([0.0, 0.0, mass * G_M_S2])
     if push_world is not None:
@@ -56,25 +54,25 @@ def _at(
 
 def final_load(problem: Problem, arm: str, name: str, grasp: Grasp) -> CupLoad | None:
     """The larger load at the part's final pose: coming home at rest (the weight alone,
-    as along its finishing path), or pushed home along its last motion."""
+    as along its finishing path), or pushed home along its last motion (None: not a
+    cup, or no vacuum set)."""
+    if not cups_limited(problem, arm):
+        return None
     path = problem.sequence.finishing_path(name)
     last = path[-1][:3, 3] - path[-2][:3, 3] if len(path) >= 2 else np.zeros(3)
     push = problem.config.insert_push_n * last / max(float(np.linalg.norm(last)), 1e-12)
     T_tcp = path[-1] @ grasp.T_part_tcp
-    loads = [_at(problem, arm, name, grasp, T_tcp, p) for p in (None, push)]
-    found = [x for x in loads if x is not None]
-    return max(found, key=lambda x: x.ratio) if found else None
+    return max((_at(problem, arm, name, grasp, T_tcp, p) for p in (None, push)),
+               key=lambda x: x.ratio)  # fmt: skip
 
 
 def worst_carried(
     problem: Problem, arm: str, name: str, grasp: Grasp, qs: Iterable[NDArray[np.float64]]
 ) -> CupLoad | None:
-    """The largest load at rest at the joint configurations ``qs`` (None: not a cup, or
-    no vacuum set)."""
+    """The largest load at rest at the joint configurations ``qs`` (None: not a cup,
+    no vacuum set, or no configuration)."""
     if not cups_limited(problem, arm):
         return None
-    kin = problem.kin[arm]
-    poses = np.asarray(kin.tcp(np.asarray(list(qs), dtype=float)), dtype=float).reshape(-1, 4, 4)
-    loads = [_at(problem, arm, name, grasp, T) for T in poses]
-    found = [x for x in loads if x is not None]
-    return max(found, key=lambda x: x.ratio) if found else None
+    poses = np.asarray(problem.kin[arm].tcp(np.asarray(list(qs), dtype=float)), dtype=float)
+    loads = [_at(problem, arm, name, grasp, T) for T in poses.reshape(-1, 4, 4)]
+    return max(loads, key=lambda x: x.ratio, default=None)
