@@ -209,3 +209,19 @@ def test_the_checker_finds_where_a_cup_would_let_go(vacuum_plan, tmp_path):
     result = check_plan_file(path, Path(bad["source_abs"]))
     cups = [p for p in result.problems if "cup would let" in p]
     assert not result.ok and cups and "the vacuum of 5 kPa pulls" in cups[0]
+
+
+def test_a_plan_from_before_tools_were_recorded_weighs_its_one_cup(vacuum_plan):
+    """A 1.0 file names no tool per arm, only the workcell's cup: its loads are that
+    cup's."""
+    from old_plans import as_written_by
+
+    from furniplan.blueprint import load_assembly
+    from furniplan.io.plan_json import plan_from_dict
+    from furniplan.sim.cup_loads import cup_loads
+
+    raw = json.loads(vacuum_plan.read_text())
+    old = plan_from_dict(as_written_by("1.0", raw))
+    assembly = load_assembly(Path(raw["source_abs"]), units="mm")
+    loads = cup_loads(old, assembly)
+    assert loads and {x.cup for x in loads} == {"30 mm cup"}

@@ -71,17 +71,23 @@ def cup_loads(plan: Plan, assembly: Assembly) -> tuple[SegmentLoad, ...]:
     for step in plan.steps:
         if plan.tool_kind(step.arm) != "suction":
             continue
-        tool = tool_from_dict(plan.tools[step.arm])
+        record = plan.tools.get(step.arm)
+        # Plans before 2.0 record one cup for both arms, in the workcell's tool.
+        tool = (
+            tool_from_dict(record)
+            if record
+            else VacuumTool(length_m=plan.tool_length_m, cup_diameter_m=plan.cup_diameter_m)
+        )
         assert isinstance(tool, VacuumTool)
         kin = ArmKinematics(
             arm_model(plan.model_of(step.arm)), plan.T_world_base[step.arm], tool.T_flange_tcp
         )
         mass = assembly.part(step.part).volume_m3 * plan.density_kg_m3
-        com_tcp = invert(step.grasp.T_part_tcp)[:3, 3]  # the part frame's origin: its centroid
+        # The part frame's origin is its centroid.
+        carried = CarriedPart(mass, invert(step.grasp.T_part_tcp)[:3, 3])
         for seg in step.segments:
             if seg.arm == step.arm and seg.part == step.part and seg.kind in CARRIED_KINDS:
                 push = PUSH_N if seg.kind == "insert" else 0.0
-                carried = CarriedPart(mass, com_tcp)
                 _, ratios = path_loads(kin, tool, hold, carried, (seg.times, seg.q), push)
                 k = int(np.argmax([r.ratio for r in ratios]))
                 out.append(
