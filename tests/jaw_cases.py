@@ -24,7 +24,7 @@ import numpy as np
 
 from furniplan.blueprint import load_assembly
 from furniplan.geometry.assembly import Assembly
-from furniplan.grasps.antipodal import antipodal_candidates, explain_no_antipodal_proof
+from furniplan.grasps.jaws.antipodal import antipodal_candidates, explain_no_antipodal_proof
 from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140
 from furniplan.sequence.orientation import resting_poses
 

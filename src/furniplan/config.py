@@ -117,7 +117,7 @@ class PlanConfig:
     insert_push_n: float = 20.0
     # The vacuum of the suction cups (kPa below ambient, ``--vacuum``): when given, a
     # cup carries a part only where vacuum times its area holds the load
-    # (``grasps/suction_hold.py``); None: a cup holds whatever it carries.
+    # (``grasps/suction/hold.py``); None: a cup holds whatever it carries.
     vacuum_kpa: float | None = None
 
     def with_tools(self, tools: dict[str, str]) -> PlanConfig:

@@ -15,15 +15,15 @@ from furniplan.config import Tolerances
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.part import Part
-from furniplan.grasps.face_regions import face_region, widest_disc_m
-from furniplan.grasps.grasps import (
+from furniplan.grasps.suction.cup_grasps import (
     CupSpots,
     GraspCandidate,
     explain_no_grasp,
     exposed_faces,
     grasp_candidates,
 )
-from furniplan.grasps.suction_tool_fit import ToolCheck
+from furniplan.grasps.suction.face_regions import face_region, widest_disc_m
+from furniplan.grasps.suction.tool_fit import ToolCheck
 from furniplan.models.registry import make_model
 from furniplan.sequence.rules import AdjacencyGraph
 

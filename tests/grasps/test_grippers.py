@@ -19,9 +19,9 @@ from old_plans import as_written_by
 
 from furniplan.check import check_two_arm_plan
 from furniplan.errors import ConfigError, NoPlanPossible
-from furniplan.grasps.antipodal import Friction, antipodal_candidates, explain_no_antipodal
 from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.grasps import explain_no_grasp
+from furniplan.grasps.jaws.antipodal import Friction, antipodal_candidates, explain_no_antipodal
+from furniplan.grasps.suction.cup_grasps import explain_no_grasp
 from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan, write_plan
 from furniplan.plan import PLAN_FORMAT_VERSION
 from furniplan.plan_options import plan_config

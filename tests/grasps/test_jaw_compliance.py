@@ -1,5 +1,5 @@
 """The pads' compliance: flat rubber pads conform to faces not quite square to the
-grasp axis (``furniplan.grasps.jaw_pads``), in the planner's search and in the
+grasp axis (``furniplan.grasps.jaws.pads``), in the planner's search and in the
 simulator's pick check alike.
 
 A tube tapering 1.9° per side (its opposite faces 3.8° apart) and a faceted rod
@@ -22,11 +22,11 @@ from test_jaw_round import tube
 from test_jaw_sampling import assert_checked, lifted
 
 from furniplan.check import check_two_arm_plan
-from furniplan.grasps.antipodal import Friction, antipodal_candidates, explain_no_antipodal
 from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.jaw_contact import pad_patches
-from furniplan.grasps.jaw_friction import slant_grip_n
-from furniplan.grasps.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
+from furniplan.grasps.jaws.antipodal import Friction, antipodal_candidates, explain_no_antipodal
+from furniplan.grasps.jaws.contact import pad_patches
+from furniplan.grasps.jaws.friction import slant_grip_n
+from furniplan.grasps.jaws.pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
 from furniplan.robot.tool import ROBOTIQ_2F85
 from furniplan.sim.grip_checks import jaws_on_surface
 from furniplan.sim.validate import validate_plan

@@ -26,10 +26,10 @@ from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.geometry.coal_mesh import bvh, transform3s
-from furniplan.grasps.antipodal import antipodal_candidates, explain_no_antipodal_proof
 from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.jaw_contact import pad_patches
-from furniplan.grasps.jaw_pairs import antipodal_pairs
+from furniplan.grasps.jaws.antipodal import antipodal_candidates, explain_no_antipodal_proof
+from furniplan.grasps.jaws.contact import pad_patches
+from furniplan.grasps.jaws.pairs import antipodal_pairs
 from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140, ParallelJawTool
 from furniplan.staging.resting import support_of, tool_resting_rotation
 from furniplan.two_arm.graspable import check_graspable

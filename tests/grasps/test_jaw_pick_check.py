@@ -14,8 +14,8 @@ import numpy as np
 import trimesh
 from fixtures_geometry import assembly_from_meshes, box, difference
 
-from furniplan.grasps.antipodal import antipodal_candidates
-from furniplan.grasps.jaw_contact import pad_patches, square_at_tcp
+from furniplan.grasps.jaws.antipodal import antipodal_candidates
+from furniplan.grasps.jaws.contact import pad_patches, square_at_tcp
 from furniplan.robot.tool import ROBOTIQ_2F85
 from furniplan.sim.grip_checks import jaws_on_surface
 

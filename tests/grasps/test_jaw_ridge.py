@@ -19,8 +19,8 @@ from fixtures_geometry import assembly_in_place
 from test_jaw_sampling import assert_checked
 
 from furniplan.errors import NoPlanPossible
-from furniplan.grasps.antipodal import antipodal_candidates
-from furniplan.grasps.jaw_contact import pad_patches
+from furniplan.grasps.jaws.antipodal import antipodal_candidates
+from furniplan.grasps.jaws.contact import pad_patches
 from furniplan.robot.tool import ROBOTIQ_2F85
 from furniplan.sim.grip_checks import jaws_on_surface
 from furniplan.staging.resting import tool_resting_rotation

@@ -21,10 +21,10 @@ import pytest
 import trimesh
 from fixtures_geometry import assembly_in_place, box, difference, union
 
-import furniplan.grasps.antipodal as antipodal
-import furniplan.grasps.jaw_search as jaw_search
+import furniplan.grasps.jaws.antipodal as antipodal
+import furniplan.grasps.jaws.search as jaw_search
 from furniplan.geometry.coal_mesh import bvh, transform3s
-from furniplan.grasps.antipodal import Friction, antipodal_candidates
+from furniplan.grasps.jaws.antipodal import Friction, antipodal_candidates
 from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool
 from furniplan.sim.grip_checks import jaws_on_surface
 

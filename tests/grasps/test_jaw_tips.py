@@ -19,8 +19,8 @@ from gripper_plans import plan_with_tools
 from test_jaw_sampling import contact_patch
 
 from furniplan.check import check_two_arm_plan
-from furniplan.grasps.antipodal import Friction, antipodal_candidates
-from furniplan.grasps.jaw_contact import MIN_OVERLAP_M
+from furniplan.grasps.jaws.antipodal import Friction, antipodal_candidates
+from furniplan.grasps.jaws.contact import MIN_OVERLAP_M
 from furniplan.robot.tool import ROBOTIQ_2F85
 from furniplan.sim.grip_checks import jaws_on_surface
 

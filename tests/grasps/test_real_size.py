@@ -14,7 +14,7 @@ from conftest import TINY, write_stl_folder
 from conftest import run_command as run
 
 from furniplan.cli import ExitCode
-from furniplan.grasps.suction_hold import G_M_S2, SuctionHold, cup_load
+from furniplan.grasps.suction.hold import G_M_S2, SuctionHold, cup_load
 from furniplan.io.plan_files import load_plan_and_assembly
 from furniplan.robot.tool import VacuumTool
 
@@ -122,7 +122,7 @@ def test_a_side_load_uses_the_lips_friction_and_peels_the_cup():
 def test_a_slower_timing_divides_the_accelerations_share_of_the_load():
     """A real UR5 carrying a 1 kg part along a timed joint path: timed twice as slowly,
     the load above the one at rest is a quarter (the part's acceleration is)."""
-    from furniplan.grasps.suction_hold import CarriedPart, path_loads
+    from furniplan.grasps.suction.hold import CarriedPart, path_loads
     from furniplan.robot.arm import arm_model
     from furniplan.robot.kinematics import ArmKinematics
 

@@ -106,7 +106,7 @@ def test_the_check_sees_a_private_attribute_of_furniplan() -> None:
     source = (
         "import os\n"
         "import furniplan\n"
-        "import furniplan.grasps.antipodal as antipodal\n"
+        "import furniplan.grasps.jaws.antipodal as antipodal\n"
         "from furniplan.sim import replay\n"
         "os._exit(0)\n"
         "furniplan._API\n"

@@ -16,7 +16,7 @@ from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.build import build_part
 from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.grasps import CupSpots, grasp_candidates
+from furniplan.grasps.suction.cup_grasps import CupSpots, grasp_candidates
 from furniplan.models.registry import make_model
 from furniplan.robot.arm import arm_model
 from furniplan.robot.kinematics import ArmKinematics

@@ -161,8 +161,8 @@ def test_auto_tools_are_no_plan_possible_only_when_every_pair_is_proven():
 def test_a_pairs_work_counts_the_jaw_search_beside_the_validity_checks(tmp_path):
     # The jaws' grasp search takes as much of a plan's time as its validity checks: a
     # budget that counted checks alone would let a jaw pair run on unbounded.
-    from furniplan.grasps.antipodal import antipodal_candidates
-    from furniplan.grasps.jaw_search import WORK
+    from furniplan.grasps.jaws.antipodal import antipodal_candidates
+    from furniplan.grasps.jaws.search import WORK
     from furniplan.robot.tool_specs import make_tool
     from furniplan.two_arm.arm_motion import JAW_FRAME_CHECKS, PlanStats
 

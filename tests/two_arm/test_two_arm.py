@@ -297,7 +297,7 @@ def test_a_failed_order_is_replaced_by_another_from_the_sequence_planner(tmp_pat
 
 
 def test_reach_report_refuses_a_part_that_can_wait_nowhere_within_reach(tmp_path):
-    from furniplan.grasps.grasps import grasp_candidates
+    from furniplan.grasps.suction.cup_grasps import grasp_candidates
     from furniplan.two_arm.reach import check_grasp_reach
 
     folder = write_stl_folder(tmp_path / "plate", _PLATE_AND_BLOCKS)

@@ -1,4 +1,5 @@
-"""``Grasp``: how a tool holds a part, in the part's own frame."""
+"""``Grasp``: how a tool holds a part, in the part's own frame; a search's ranked
+``GraspCandidate``."""
 
 from __future__ import annotations
 
@@ -24,3 +25,18 @@ class Grasp:
     T_part_tcp: NDArray[np.float64]
     face_index: int
     width_m: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class GraspCandidate:
+    """One grasp of either tool and how good it is.
+
+    grasp: the grasp (``T_part_tcp`` (4, 4), ``face_index``, ``width_m``).
+    score: higher is better (each search ranks its own: ``cup_grasps``, ``antipodal``).
+    point: (3,) float, part frame, metres: the cup centre on the face, or the
+        jaws' grasp centre.
+    """
+
+    grasp: Grasp
+    score: float
+    point: NDArray[np.float64]

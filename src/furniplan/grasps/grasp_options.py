@@ -1,11 +1,34 @@
-"""How grasps are sampled, for either tool (``GraspOptions``)."""
+"""How grasps are sampled, for either tool (``GraspOptions``): the cup's spots on a
+face (``CupSpots``), the jaws' sampling (``JawSampling``) and the holding model both
+weigh a part by (``Friction``)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from furniplan.grasps.grasps import CupSpots
-from furniplan.grasps.jaw_friction import Friction
+
+@dataclass(frozen=True)
+class CupSpots:
+    """Where cup grasps are sampled: at most ``points_per_face`` points on each face,
+    each at least a cup radius from the others, and ``spins`` turns about the face
+    normal at each, evenly spaced from the face's longest edge."""
+
+    points_per_face: int = 4
+    spins: int = 4
+
+    def __post_init__(self) -> None:
+        if self.spins < 1:
+            raise ValueError(f"spins must be at least 1, got {self.spins}")
+
+
+@dataclass(frozen=True)
+class Friction:
+    """The holding model: pad friction coefficient, density (kg/m^3) used for the
+    part's mass, and the push (N) the arm exerts when inserting the part."""
+
+    mu: float = 0.5
+    density_kg_m3: float = 700.0
+    push_n: float = 20.0
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,5 @@
-"""Grasps for whichever tool an arm carries: suction grasps for the cup,
-antipodal grasps for parallel jaws; and why a tool has none."""
+"""Grasps for whichever tool an arm carries (the tool's ``GraspSearch``): suction
+grasps for the cup, antipodal grasps for parallel jaws; and why a tool has none."""
 
 from __future__ import annotations
 
@@ -7,19 +7,21 @@ from furniplan import phase_clock
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.geometry.touching import Touching
-from furniplan.grasps.antipodal import (
-    Friction,
-    antipodal_candidates,
-    explain_no_antipodal_proof,
-)
-from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.grasps import (
-    GraspCandidate,
-    explain_no_grasp_proof,
-    grasp_candidates,
-)
-from furniplan.grasps.suction_tool_fit import ToolCheck
+from furniplan.grasps.grasp import GraspCandidate
+from furniplan.grasps.grasp_options import Friction, GraspOptions
+from furniplan.grasps.jaws.antipodal import JawSearch
+from furniplan.grasps.search import GraspSearch
+from furniplan.grasps.suction.cup_grasps import CupSearch
+from furniplan.grasps.suction.tool_fit import ToolCheck
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
+
+
+def search_for(tool: Tool) -> GraspSearch:
+    """``tool``'s grasp search."""
+    if isinstance(tool, ParallelJawTool):
+        return JawSearch(tool)
+    assert isinstance(tool, VacuumTool)
+    return CupSearch(ToolCheck.of(tool))
 
 
 @phase_clock.timed("grasps")
@@ -32,11 +34,7 @@ def tool_grasps(
 ) -> tuple[GraspCandidate, ...]:
     """The grasps of ``part`` at its final pose that ``tool`` has, best first, with
     the parts ``present`` (default: all the others) as obstacles."""
-    if isinstance(tool, ParallelJawTool):
-        return antipodal_candidates(part, assembly, tool, present=present, options=options)
-    assert isinstance(tool, VacuumTool)
-    return grasp_candidates(part, assembly, ToolCheck.of(tool), present=present,
-                            seed=options.seed, spots=options.spots)  # fmt: skip
+    return search_for(tool).candidates(part, assembly, present, options)
 
 
 @phase_clock.timed("grasps")
@@ -52,14 +50,7 @@ def no_tool_grasp_proof(
     """Why ``tool_grasps`` (same options) finds nothing ("" when it finds a grasp), and
     whether that is proven (a fact of the part's shape, weight and the tool) or only
     the end of the finite sample of grasps tried."""
-    if isinstance(tool, ParallelJawTool):
-        return explain_no_antipodal_proof(
-            part, assembly, tool, present=present, options=GraspOptions(friction=friction)
-        )
-    assert isinstance(tool, VacuumTool)
-    return explain_no_grasp_proof(
-        part, assembly, ToolCheck.of(tool), contacts=contacts, present=present
-    )
+    return search_for(tool).why_none(part, assembly, present, contacts, friction)
 
 
 def friction_of(config: object) -> Friction:

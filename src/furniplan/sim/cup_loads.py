@@ -4,7 +4,7 @@ For every segment in which an arm's cup carries the part it placed (``lift``,
 ``carry``, ``insert``), each sample's load is the part's weight and its
 acceleration there (from the part's centre of mass along the timed samples), and
 at the insertion's end the push the cup delivers along the part's last motion;
-``grasps.suction_hold`` says how much of the cup's pull that uses. A peak above 1
+``grasps.suction.hold`` says how much of the cup's pull that uses. A peak above 1
 means the vacuum would not hold the part where the plan moves it.
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.poses import invert
-from furniplan.grasps.suction_hold import (
+from furniplan.grasps.suction.hold import (
     DEFAULT_HOLD,
     CarriedPart,
     SuctionHold,

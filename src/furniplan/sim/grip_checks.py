@@ -2,7 +2,7 @@
 
 A cup must sit on the part's surface with its axis along the inward normal;
 jaws must close on two faces from outside, each pad bearing on faces it
-conforms to (the planner's pad model, ``furniplan.grasps.jaw_pads``). Both
+conforms to (the planner's pad model, ``furniplan.grasps.jaws.pads``). Both
 answers are (mm, deg) misses the replay compares with its tolerances.
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from furniplan.grasps.jaw_pads import (
+from furniplan.grasps.jaws.pads import (
     PAD_COMPLIANCE_M,
     PAD_POINTS,
     max_slant_deg,

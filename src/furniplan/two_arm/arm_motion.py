@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.grasps.jaw_search import WORK as JAW_WORK
+from furniplan.grasps.jaws.search import WORK as JAW_WORK
 from furniplan.motion.joint_path import JointSearch, plan_joint_path, segment_free
 from furniplan.motion.ompl_query import seed_for
 from furniplan.motion.result import MotionResult

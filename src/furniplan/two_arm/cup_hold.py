@@ -1,6 +1,6 @@
 """Whether an arm's vacuum cup holds its part where the plan carries it, at rest:
 its weight at every orientation the arm turns it through, and at its final pose
-the insertion push along its last motion (``grasps.suction_hold``). What the
+the insertion push along its last motion (``grasps.suction.hold``). What the
 motion's accelerations add is left to the timing, which slows a carried segment
 until the whole load fits (``cup_timing.py``); that is only possible where the
 load at rest already fits, which this module asks of every grasp and carry.
@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from furniplan.geometry.poses import invert
 from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.suction_hold import G_M_S2, CupLoad, SuctionHold, cup_load, hold_at
+from furniplan.grasps.suction.hold import G_M_S2, CupLoad, SuctionHold, cup_load, hold_at
 from furniplan.robot.tool import VacuumTool
 from furniplan.two_arm.payload import part_mass_kg
 from furniplan.two_arm.problem import Problem

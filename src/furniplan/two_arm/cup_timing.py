@@ -1,7 +1,7 @@
 """A carried segment slowed until its vacuum cup holds the part all along it.
 
 Moving, the cup's load is the load at rest (the weight, an insertion's push) plus
-what the part's acceleration adds (``grasps.suction_hold``). Timing the same path
+what the part's acceleration adds (``grasps.suction.hold``). Timing the same path
 k times slower divides every acceleration by k², and the load is convex in the
 force, so at each sample load(k) ≤ rest + (moving − rest) / k². The slowest
 sample's k² = (moving − rest) / (1 − rest) brings every sample within the cup's
@@ -15,7 +15,7 @@ import math
 
 from furniplan.geometry.poses import invert
 from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.suction_hold import CarriedPart, path_loads
+from furniplan.grasps.suction.hold import CarriedPart, path_loads
 from furniplan.motion.timing import TimedPath
 from furniplan.robot.tool import VacuumTool
 from furniplan.two_arm.cup_hold import vacuum_hold

@@ -17,8 +17,7 @@ from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
 from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.grasps import CupSpots
+from furniplan.grasps.grasp_options import CupSpots, GraspOptions
 from furniplan.grasps.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 from furniplan.two_arm.arm_motion import ArmMotion
 from furniplan.two_arm.arm_staging import staging_problem, waits_in_rack

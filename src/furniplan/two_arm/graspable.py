@@ -31,8 +31,8 @@ from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
+from furniplan.grasps.grasp import GraspCandidate
 from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.grasps import GraspCandidate
 from furniplan.grasps.tool_grasps import friction_of, no_tool_grasp_proof, tool_grasps
 from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool, Tool, VacuumTool
 from furniplan.robot.tool_specs import make_tool

@@ -25,9 +25,8 @@ from numpy.typing import NDArray
 
 from furniplan import deadline
 from furniplan.geometry.poses import segment_frame
-from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.grasps import CupSpots, GraspCandidate
+from furniplan.grasps.grasp import Grasp, GraspCandidate
+from furniplan.grasps.grasp_options import CupSpots, GraspOptions
 from furniplan.grasps.tool_grasps import friction_of, tool_grasps
 from furniplan.plan import Event
 from furniplan.robot.arm_collision import ArmCollisionModel

@@ -24,19 +24,19 @@ from numpy.typing import NDArray
 from furniplan import deadline
 from furniplan.geometry.part import Part
 from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.jaw_clearance import SelfClearance
-from furniplan.grasps.jaw_contact import (
+from furniplan.grasps.jaws.clearance import SelfClearance
+from furniplan.grasps.jaws.contact import (
     PadPatches,
     pad_cover,
     pad_patches,
     torsion_lever,
 )
-from furniplan.grasps.jaw_friction import holds, slant_grip_n, torque_limit, weight_n
-from furniplan.grasps.jaw_pads import PAD_POINTS
-from furniplan.grasps.jaw_pairs import Pairs, antipodal_pairs, frames_about, spread
-from furniplan.grasps.jaw_rays import first_hits
-from furniplan.grasps.jaw_slides import edge_shift, tip_shift
-from furniplan.grasps.vec3 import cross3
+from furniplan.grasps.jaws.friction import holds, slant_grip_n, torque_limit, weight_n
+from furniplan.grasps.jaws.pads import PAD_POINTS
+from furniplan.grasps.jaws.pairs import Pairs, antipodal_pairs, frames_about, spread
+from furniplan.grasps.jaws.rays import first_hits
+from furniplan.grasps.jaws.slides import edge_shift, tip_shift
+from furniplan.grasps.jaws.vec3 import cross3
 from furniplan.robot.tool import ParallelJawTool
 
 MIN_WIDTH_M = 0.001  # sheet steel (1.5 mm walls) is gripped by its edge; slivers are not
@@ -131,7 +131,7 @@ def grasp_axes(
     the bisector of its two faces' normals. Parallel pads pressed on faces not
     quite opposite (a taper, facets of a round part) each tilt against their face
     by half the angle between them, the least misfit the pads must conform to
-    (``jaw_pads.py``); on opposite faces it is the line between the points."""
+    (``pads.py``); on opposite faces it is the line between the points."""
     d = (q - p) / width[:, None]
     n = len(d)
     step = 5e-5  # each face found by a ray from just outside it, along the pair
@@ -300,7 +300,7 @@ class _PairRounds:
 
         Each pad closes from the jaws' opening along the grasp axis at every point of
         its face: where it first meets the part it must bear on faces it conforms to
-        (``jaw_pads.py``, which the simulator's pick check shares), over a patch
+        (``pads.py``, which the simulator's pick check shares), over a patch
         ``MIN_OVERLAP_M`` long at least (or a line across the pads on a rod or
         tube), and the friction of that patch, less what the faces' slant takes,
         must hold the weight, the push and the weight's torque (``torsion_lever``).

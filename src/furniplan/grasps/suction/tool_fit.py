@@ -15,8 +15,8 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh, transform3s, winding_numbers
 from furniplan.geometry.part import Part
 from furniplan.geometry.part_memo import per_part
-from furniplan.grasps.face_layouts import FaceLayout
-from furniplan.grasps.face_regions import FaceRegion
+from furniplan.grasps.suction.face_layouts import FaceLayout
+from furniplan.grasps.suction.face_regions import FaceRegion
 from furniplan.robot.tool import VacuumTool
 
 # The cup's disc keeps this far from a face's edges and holes; the tool, this far from

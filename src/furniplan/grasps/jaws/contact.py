@@ -3,7 +3,7 @@
 faces they bear on (``square_at_tcp``), and each pad's contact patch over a grid
 of points on its face (``pad_patches``): what the simulator's pick check closes
 the pads on, and what the torsion is checked on. The pads' compliance and the
-slant they conform to are ``jaw_pads.py``'s, shared with the simulator.
+slant they conform to are ``pads.py``'s, shared with the simulator.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import trimesh
 from numpy.typing import NDArray
 
 from furniplan.geometry.coal_mesh import bvh, transform3s
-from furniplan.grasps.jaw_friction import pad_r_eff
-from furniplan.grasps.jaw_pads import (
+from furniplan.grasps.jaws.friction import pad_r_eff
+from furniplan.grasps.jaws.pads import (
     MIN_OVERLAP_M,
     PAD_COMPLIANCE_M,
     PAD_POINTS,
@@ -25,8 +25,8 @@ from furniplan.grasps.jaw_pads import (
     pad_offsets,
     ridge_points,
 )
-from furniplan.grasps.jaw_rays import first_hits, segment_first_hits
-from furniplan.grasps.vec3 import cross3
+from furniplan.grasps.jaws.rays import first_hits, segment_first_hits
+from furniplan.grasps.jaws.vec3 import cross3
 from furniplan.robot.tool import ParallelJawTool
 
 PAD_GRID = 3  # pad points per side checked on the part, per direction
@@ -131,7 +131,7 @@ def pad_patches(
     part where it first does from outside (a bore or pocket between the pads is
     never touched). A pad point that starts inside the part is a miss. The pad
     stops at its first contact and gives by the pads' compliance
-    (``jaw_pads.py``): its patch is the points touching within
+    (``pads.py``): its patch is the points touching within
     ``PAD_COMPLIANCE_M`` of it, and it bears where the face under a patch point is
     off square to the axis by no more than ``max_slant_deg`` (the misfit over the
     patch the grasp needs within the compliance); steeper faces in the patch (the
@@ -175,7 +175,7 @@ def pad_patches(
     grid = (2, *PAD_POINTS)
     # The line is where a pad bears (the rows beside it, in the patch or not, touch
     # the part farther off), or its whole patch where it bears nowhere (a facet
-    # between two rows of points: the shifted retry of ``jaw_search``).
+    # between two rows of points: the shifted retry of ``search``).
     line = np.where(bears.any(axis=2, keepdims=True), bears, patch)
     for i in np.flatnonzero(patch.any(axis=2).all(axis=0)).tolist():
         t, p = touch[:, i].reshape(grid), line[:, i].reshape(grid)

@@ -13,7 +13,7 @@ from trimesh import triangles as triangles_mod
 from trimesh.constants import tol
 from trimesh.ray.ray_triangle import ray_bounds
 
-from furniplan.grasps.vec3 import cross3
+from furniplan.grasps.jaws.vec3 import cross3
 
 Hits = tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]
 

@@ -6,7 +6,7 @@ its contact from the contact's centre (the whole pad's, ``pad_r_eff``, before th
 contact patch is known).
 
 A pad bearing on a face off square to the grasp axis by θ (a taper the pads
-conform to, ``jaw_pads.py``) presses it with F cos θ along the face's normal and
+conform to, ``pads.py``) presses it with F cos θ along the face's normal and
 F sin θ along the face, which the contact's friction must carry: the grip holds
 only while tan θ < μ, and what is left of each pad's friction cone,
 F (μ cos θ − sin θ), is all that resists the weight, the push and the torque
@@ -15,25 +15,15 @@ F (μ cos θ − sin θ), is all that resists the weight, the push and the torqu
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.geometry.part import Part
+from furniplan.grasps.grasp_options import Friction
 from furniplan.robot.tool import ParallelJawTool
 
 G_M_S2 = 9.81
-
-
-@dataclass(frozen=True)
-class Friction:
-    """The holding model: pad friction coefficient, density (kg/m^3) used for the
-    part's mass, and the push (N) the arm exerts when inserting the part."""
-
-    mu: float = 0.5
-    density_kg_m3: float = 700.0
-    push_n: float = 20.0
 
 
 def weight_n(part: Part, friction: Friction) -> float:

@@ -17,8 +17,8 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from furniplan.geometry.id_memo import IdMemo
-from furniplan.grasps.jaw_rays import first_and_last_hits
-from furniplan.grasps.vec3 import cross3
+from furniplan.grasps.jaws.rays import first_and_last_hits
+from furniplan.grasps.jaws.vec3 import cross3
 
 
 def has_opposite_faces(mesh: trimesh.Trimesh, normal_cos: float) -> bool:

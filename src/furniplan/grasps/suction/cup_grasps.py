@@ -8,7 +8,7 @@ and of the part itself. The tool's z axis points into the part along the
 inward normal; the spin about it is sampled.
 
 The points and their ranking are ``face_layouts.py``'s (over the faces'
-regions, ``face_regions.py``), whether the tool fits is ``suction_tool_fit.py``'s.
+regions, ``face_regions.py``), whether the tool fits is ``tool_fit.py``'s.
 """
 
 from __future__ import annotations
@@ -22,25 +22,12 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.geometry.touching import Touching
-from furniplan.grasps.face_layouts import FaceLayout, face_layouts, neighbours
-from furniplan.grasps.face_regions import FaceRegion, face_region, widest_disc_m
-from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.suction_tool_fit import TOOL_CLEARANCE_M, ToolCheck, ToolHits, ToolObstacles
+from furniplan.grasps.grasp import Grasp, GraspCandidate
+from furniplan.grasps.grasp_options import CupSpots, Friction, GraspOptions
+from furniplan.grasps.suction.face_layouts import FaceLayout, face_layouts, neighbours
+from furniplan.grasps.suction.face_regions import FaceRegion, face_region, widest_disc_m
+from furniplan.grasps.suction.tool_fit import TOOL_CLEARANCE_M, ToolCheck, ToolHits, ToolObstacles
 from furniplan.robot.tool import VacuumTool
-
-
-@dataclass(frozen=True, eq=False)
-class GraspCandidate:
-    """One suction grasp and how good it is.
-
-    grasp: the grasp (``T_part_tcp`` (4, 4) and ``face_index``).
-    score: higher is better (see the module docstring).
-    point: (3,) float, the cup centre on the face, part frame, metres.
-    """
-
-    grasp: Grasp
-    score: float
-    point: NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,20 +50,6 @@ class _FaceReport:
     def empty(index: int, region: FaceRegion | None = None) -> _FaceReport:
         none = np.zeros(0)
         return _FaceReport(index, region, np.zeros((0, 2)), none, none.astype(bool), frozenset())
-
-
-@dataclass(frozen=True)
-class CupSpots:
-    """Where cup grasps are sampled: at most ``points_per_face`` points on each face,
-    each at least a cup radius from the others, and ``spins`` turns about the face
-    normal at each, evenly spaced from the face's longest edge."""
-
-    points_per_face: int = 4
-    spins: int = 4
-
-    def __post_init__(self) -> None:
-        if self.spins < 1:
-            raise ValueError(f"spins must be at least 1, got {self.spins}")
 
 
 # The shipped cup (``VacuumTool``'s defaults), with the default margin and clearance.
@@ -323,3 +296,29 @@ def _axis_name(n: NDArray[np.float64]) -> str:
     if abs(n[k]) > 0.999:
         return ("+" if n[k] > 0 else "-") + "xyz"[k]
     return "(" + ", ".join(f"{x:.2f}" for x in n) + ")"
+
+
+@dataclass(frozen=True)
+class CupSearch:
+    """The vacuum cup's ``GraspSearch``: ``grasp_candidates`` and
+    ``explain_no_grasp_proof`` for one cup and tool (``check``)."""
+
+    check: ToolCheck
+
+    def candidates(
+        self, part: Part, assembly: Assembly, present: tuple[str, ...] | None, options: GraspOptions
+    ) -> tuple[GraspCandidate, ...]:
+        return grasp_candidates(part, assembly, self.check, present=present,
+                                seed=options.seed, spots=options.spots)  # fmt: skip
+
+    def why_none(
+        self,
+        part: Part,
+        assembly: Assembly,
+        present: tuple[str, ...] | None,
+        contacts: Touching | None,
+        friction: Friction,
+    ) -> tuple[str, bool]:
+        return explain_no_grasp_proof(
+            part, assembly, self.check, contacts=contacts, present=present
+        )

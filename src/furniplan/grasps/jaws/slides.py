@@ -11,8 +11,8 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from furniplan.grasps.jaw_contact import MIN_OVERLAP_M
-from furniplan.grasps.jaw_rays import first_hits
+from furniplan.grasps.jaws.contact import MIN_OVERLAP_M
+from furniplan.grasps.jaws.rays import first_hits
 from furniplan.robot.tool import ParallelJawTool
 
 TIP_ROOM_M = 0.006  # fingertips stop this short of a part's far side (to lie on it)

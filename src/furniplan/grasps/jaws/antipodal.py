@@ -6,25 +6,25 @@ the two outward normals are opposite within ``normal_cos`` (ASAP and Fabrica
 keep pairs whose normals agree to 0.95) and fits the jaws when the width
 between them leaves ``open_margin_m`` each side within the stroke. The TCP
 sits midway between the points with its x axis along the pair; approach
-directions (TCP z) are sampled about that axis (``jaw_pairs.py``).
+directions (TCP z) are sampled about that axis (``pairs.py``).
 
 A grasp is kept when the pads, finger links and palm are free: of the part
 itself with the jaws open and closed, and of the other parts present and the
 floor with each finger over its whole travel from closed on the part to open
-around it (the jaws open between neighbours to let go; ``jaw_clearance.py``);
+around it (the jaws open between neighbours to let go; ``clearance.py``);
 and when friction holds the part: both pads pressing with the data sheet's
 grip force resist the part's weight and the insertion push (tangential) and
 the weight's torque about the grasp axis (torsion), whatever the part's
-orientation (``jaw_friction.py``).
+orientation (``friction.py``).
 
 The pads may hold a part with part of their faces: a part lower than half the
 pads, lying on the floor, is held by the pads' tips, the TCP (at the pads'
 centre) beyond the part, the tips ``TIP_LOW_M`` short of its far side, when the
-faces span ``MIN_OVERLAP_M`` of the pads at least (``jaw_slides.py``). Every
+faces span ``MIN_OVERLAP_M`` of the pads at least (``slides.py``). Every
 grasp kept is checked over a grid of points on each pad (``pad_patches`` in
-``jaw_contact.py``): closing from the jaws' opening, each pad must bear where
+``contact.py``): closing from the jaws' opening, each pad must bear where
 it first touches the part on faces its compliant face conforms to (square to the
-axis within ``max_slant_deg`` of ``jaw_pads.py``, the axis bisecting the two
+axis within ``max_slant_deg`` of ``pads.py``, the axis bisecting the two
 faces' normals), and friction, less what the faces' slant takes, is checked on
 that contact patch (its torsion at its mean radius, about the axis through its
 centre). A
@@ -32,7 +32,7 @@ rod or a tube is held by a line across the pads, where the round surface meets
 each flat pad; its torsion is counted along that line alone.
 
 What holds the part by its own shape is found once per part and gripper
-(``jaw_search.py``; the antipodal pairs once per part, whatever the gripper);
+(``search.py``; the antipodal pairs once per part, whatever the gripper);
 this module places those grasps where the part is, against its neighbours and
 the floor, once per pose and set of neighbours (the planner asks again for
 every order it tries). Ranking (higher is better): the grasp axis near the centroid, pads
@@ -41,7 +41,7 @@ fully on the part, and, more weakly, the tool standing out of the assembly and u
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,14 +49,13 @@ from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.id_memo import IdMemo
 from furniplan.geometry.part import Part
-from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.grasps import GraspCandidate
-from furniplan.grasps.jaw_clearance import Clearance
-from furniplan.grasps.jaw_friction import Friction
-from furniplan.grasps.jaw_pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
-from furniplan.grasps.jaw_pairs import has_opposite_faces
-from furniplan.grasps.jaw_search import WORK, Intrinsic, JawReport, intrinsic_grasps
+from furniplan.geometry.touching import Touching
+from furniplan.grasps.grasp import Grasp, GraspCandidate
+from furniplan.grasps.grasp_options import Friction, GraspOptions
+from furniplan.grasps.jaws.clearance import Clearance
+from furniplan.grasps.jaws.pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
+from furniplan.grasps.jaws.pairs import has_opposite_faces
+from furniplan.grasps.jaws.search import WORK, Intrinsic, JawReport, intrinsic_grasps
 from furniplan.robot.tool import ParallelJawTool
 
 __all__ = ["Friction", "antipodal_candidates", "explain_no_antipodal", "explain_no_antipodal_proof"]
@@ -159,7 +158,7 @@ _PLACED: IdMemo[tuple[tuple[GraspCandidate, ...], JawReport]] = IdMemo(256)
 
 def forget_searches() -> None:
     """Forget every jaw search remembered, so the next asks afresh: the search's
-    settings (``jaw_search.ROUNDS``) are not part of what a search is remembered by."""
+    settings (``search.ROUNDS``) are not part of what a search is remembered by."""
     _INTRINSIC.clear()
     _PLACED.clear()
 
@@ -284,3 +283,29 @@ def _pad_refusals(rep: JawReport) -> list[str]:
     if n.get("torsion"):
         out.append(f"{n['torsion']} touch it too little for friction to hold its weight's torque")
     return out
+
+
+@dataclass(frozen=True)
+class JawSearch:
+    """The parallel jaws' ``GraspSearch``: ``antipodal_candidates`` and
+    ``explain_no_antipodal_proof`` for one gripper."""
+
+    tool: ParallelJawTool
+
+    def candidates(
+        self, part: Part, assembly: Assembly, present: tuple[str, ...] | None, options: GraspOptions
+    ) -> tuple[GraspCandidate, ...]:
+        return antipodal_candidates(part, assembly, self.tool, present=present, options=options)
+
+    def why_none(
+        self,
+        part: Part,
+        assembly: Assembly,
+        present: tuple[str, ...] | None,
+        contacts: Touching | None,
+        friction: Friction,
+    ) -> tuple[str, bool]:
+        options = GraspOptions(friction=friction)
+        return explain_no_antipodal_proof(
+            part, assembly, self.tool, present=present, options=options
+        )

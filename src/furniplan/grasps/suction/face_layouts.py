@@ -20,7 +20,12 @@ from numpy.typing import NDArray
 from furniplan import deadline
 from furniplan.geometry.part import Part
 from furniplan.geometry.part_memo import per_part
-from furniplan.grasps.face_regions import FaceRegion, face_region, region_clearance, region_grid
+from furniplan.grasps.suction.face_regions import (
+    FaceRegion,
+    face_region,
+    region_clearance,
+    region_grid,
+)
 
 # Score weights: lever arm (normalised by the part's size), edge distance
 # (normalised by the cup radius, saturating at one radius), face area
