@@ -11,8 +11,7 @@ import numpy as np
 import trimesh
 
 from furniplan.config import Tolerances
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.build import build_part
+from furniplan.geometry import Assembly, build_part
 
 
 def box(extents, centre) -> trimesh.Trimesh:

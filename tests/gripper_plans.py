@@ -8,11 +8,11 @@ from __future__ import annotations
 
 from fixtures_geometry import assembly_from_meshes, box_between
 
-from furniplan.geometry.assembly import Assembly
+from furniplan.geometry import Assembly
 from furniplan.plan import Plan
 from furniplan.plan_options import plan_config
-from furniplan.sequence.planner import plan_disassembly
-from furniplan.two_arm.planner import plan_two_arm_assembly
+from furniplan.sequence import plan_disassembly
+from furniplan.two_arm import plan_two_arm_assembly
 
 
 def frame_assembly() -> Assembly:

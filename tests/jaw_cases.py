@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from furniplan.blueprint import load_assembly
-from furniplan.geometry.assembly import Assembly
-from furniplan.grasps.jaws.antipodal import antipodal_candidates, explain_no_antipodal_proof
-from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140
-from furniplan.sequence.orientation import resting_poses
+from furniplan.geometry import Assembly
+from furniplan.grasps import antipodal_candidates, explain_no_antipodal_proof
+from furniplan.robot import ROBOTIQ_2F85, ROBOTIQ_2F140
+from furniplan.sequence import resting_poses
 
 IKEA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "ikea-dev"
 PARTS = (

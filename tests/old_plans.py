@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from furniplan.io.plan_json import plan_id_of
+from furniplan.io import plan_id_of
 
 OLD_EVENT_NAMES = {"grip": "suction_on", "ungrip": "suction_off"}
 OLD_PART_FRAME = "origin at the part's volume centroid, axes those of the world at the final pose"

@@ -21,8 +21,9 @@ Stage by stage (each a plain function of the previous stage's values):
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from furniplan.lazy_names import lazy_names
 
 __version__ = "0.1.0"
 
@@ -135,16 +136,4 @@ if TYPE_CHECKING:
     from furniplan.sim import ValidationReport, validate_plan
     from furniplan.two_arm.planner import plan_two_arm_assembly
 
-
-def __getattr__(name: str) -> Any:
-    """The public name ``name``, imported from its module on first use."""
-    module = _API.get(name)
-    if module is None:
-        raise AttributeError(f"module 'furniplan' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_API})
+__getattr__, __dir__ = lazy_names(__name__, _API)

@@ -21,21 +21,22 @@ from rich.console import Console
 
 from furniplan.batch import (
     CSV_FIELDS,
+    PHASE_FIELDS,
     BatchSettings,
     LocalRunner,
     RayRunner,
     Task,
     find_assemblies,
+    is_done,
     make_jobs,
     read_csv,
     run_batch,
     run_task,
+    save,
 )
-from furniplan.batch.store import is_done, save
-from furniplan.batch.summary import PHASE_FIELDS
-from furniplan.cli.batch import add_batch_parser, batch_command, main, reclaim_path_from_ray
+from furniplan.cli import add_batch_parser, batch_command, batch_main, reclaim_path_from_ray
 from furniplan.errors import BlueprintError, ConfigError
-from furniplan.io.plan_json import read_plan
+from furniplan.io import read_plan
 from furniplan.models import bookshelf_options_for_parts, write_model
 
 PARTS = {"box": 6, "table": 9, "shelf": 5}
@@ -131,7 +132,7 @@ def test_batch_statuses_csv_and_resume(
 ) -> None:
     out = tmp_path / "out"
     args = [str(inputs), "--out", str(out), "--workers", "2", "--no-arms", "--timeout", "60"]
-    assert main(args) == 0
+    assert batch_main(args) == 0
     printed = capsys.readouterr().out
     assert "5 assemblies" in printed
 
@@ -275,8 +276,7 @@ def test_the_terminal_summary_is_readable_at_80_columns(tmp_path):
     """Names whole and the key columns at 80 columns; every column in summary.csv."""
     from rich.console import Console
 
-    from furniplan.batch.summary import print_summary, read_csv, write_csv
-    from furniplan.batch.task import Result
+    from furniplan.batch import Result, print_summary, read_csv, write_csv
 
     why = "part 'door_left' is blocked along +z by 'top' and along -x by 'side_right'"
     results = [

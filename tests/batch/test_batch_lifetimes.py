@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from furniplan.batch import read_csv
-from furniplan.io.plan_json import read_plan
+from furniplan.io import read_plan
 from furniplan.models import bookshelf_options_for_parts, write_model
 
 REPO = Path(__file__).resolve().parents[2]

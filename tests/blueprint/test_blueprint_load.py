@@ -11,11 +11,10 @@ import trimesh
 from conftest import box_mesh
 from scipy.spatial.transform import Rotation
 
-from furniplan.blueprint import load_assembly
-from furniplan.blueprint.frame import UP_ROTATIONS
+from furniplan.blueprint import UP_ROTATIONS, load_assembly
 from furniplan.config import Tolerances
 from furniplan.errors import BlueprintError
-from furniplan.geometry.build import build_part, planar_faces
+from furniplan.geometry import build_part, planar_faces
 
 DATA = Path(__file__).resolve().parents[3] / "shared" / "data"
 IKEA = DATA / "ikea-dev"

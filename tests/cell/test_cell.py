@@ -17,16 +17,22 @@ import yaml
 from conftest import run_command
 
 from furniplan.blueprint import load_assembly
-from furniplan.cell import cell_from_dict, cell_to_dict, load_cell, plan_cell
-from furniplan.cell.file import CellFileError, cell_schema
+from furniplan.cell import (
+    CellFileError,
+    cell_from_dict,
+    cell_schema,
+    cell_to_dict,
+    load_cell,
+    plan_cell,
+)
 from furniplan.check import check_two_arm_plan
 from furniplan.config import PlanConfig
 from furniplan.errors import NoPlanPossible
-from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan
+from furniplan.io import plan_from_dict, plan_to_dict, read_plan
 from furniplan.pipeline import plan_path
 from furniplan.plan import Plan
-from furniplan.robot.workcell import default_workcell
-from furniplan.sim.validate import validate_plan
+from furniplan.robot import default_workcell
+from furniplan.sim import validate_plan
 
 ROOT = Path(__file__).resolve().parents[2]
 CELLS = ROOT / "examples" / "cells"
@@ -200,7 +206,7 @@ def test_a_plan_in_the_ur10e_cell_replays_clean_in_mujoco(ur10e_box, tmp_path: P
     report = validate_plan(plan, ur10e_box.assembly)
     assert report.ok, report.summary()
     # The exports name each arm's model and carry the table and the obstacle.
-    from furniplan.io.export import export_plan
+    from furniplan.io import export_plan
 
     export_plan(plan, "urscript", tmp_path / "ur", assembly=ur10e_box.assembly)
     head = (tmp_path / "ur" / "arm_A.script").read_text()[:2000]
@@ -258,8 +264,8 @@ def test_narrower_joint_limits_bound_the_planner_and_the_replay() -> None:
     assert solutions and all(cell.kinematics("A").model.within_limits(s.q) for s in solutions)
     assert len(solutions) < len(load_cell(PAPER).kinematics("A").ik(T))
     # The replay checks the same limits, read from the plan's record of the cell.
-    from furniplan.robot.cell_record import cell_to_dict
-    from furniplan.sim.arms import plan_geometry
+    from furniplan.robot import cell_to_dict
+    from furniplan.sim import plan_geometry
 
     bases = {a: cell.mount(a).T_world_base for a in cell.arm_names}
     plan = Plan("planned", "x", "x", "ur5", bases, None, cell=cell_to_dict(cell))

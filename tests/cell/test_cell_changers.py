@@ -12,9 +12,8 @@ import pytest
 import yaml
 from test_cell import assert_refused
 
-from furniplan.cell import cell_from_dict, cell_to_dict, load_cell
-from furniplan.cell.file import CellFileError
-from furniplan.robot.kinematics import ArmKinematics
+from furniplan.cell import CellFileError, cell_from_dict, cell_to_dict, load_cell
+from furniplan.robot import ArmKinematics
 
 ROOT = Path(__file__).resolve().parents[2]
 CHANGERS = ROOT / "examples" / "cells" / "ur5e-changers.yaml"
@@ -96,10 +95,9 @@ def test_a_malformed_changer_is_refused_naming_the_field(case: str, tmp_path: Pa
 
 def test_each_arm_reaches_its_dock_with_every_tool_on_its_stand() -> None:
     from furniplan.cell.dock_routes import dock_routes
-    from furniplan.motion.joint_path import path_states
-    from furniplan.robot.tool_specs import make_tool
-    from furniplan.robot.workcell import HOME_Q
-    from furniplan.two_arm.scene import ArmScene, CheckSettings, Counters, Layout
+    from furniplan.motion import path_states
+    from furniplan.robot import HOME_Q, make_tool
+    from furniplan.two_arm import ArmScene, CheckSettings, Counters, Layout
 
     cell = load_cell(CHANGERS)
     routes = dock_routes(cell)
@@ -163,8 +161,8 @@ def test_a_plan_in_the_changer_cell_records_it_and_passes_both_checks(ur5e_box) 
     from furniplan.blueprint import load_assembly
     from furniplan.cell import plan_cell
     from furniplan.check import check_two_arm_plan
-    from furniplan.io.plan_json import plan_from_dict, plan_to_dict
-    from furniplan.sim.validate import validate_plan
+    from furniplan.io import plan_from_dict, plan_to_dict
+    from furniplan.sim import validate_plan
 
     plan = ur5e_box.plan
     assert plan.status == "planned"

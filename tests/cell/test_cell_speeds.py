@@ -14,13 +14,11 @@ from test_cell import assert_refused
 
 from furniplan.blueprint import load_assembly
 from furniplan.cell import cell_from_dict, cell_to_dict, load_cell
-from furniplan.check import check_two_arm_plan
-from furniplan.check.two_arm import cell_speeds
+from furniplan.check import cell_speeds, check_two_arm_plan
 from furniplan.config import PlanConfig
-from furniplan.io.plan_json import plan_from_dict, plan_to_dict
+from furniplan.io import plan_from_dict, plan_to_dict
 from furniplan.pipeline import plan_path
-from furniplan.sim.arms import plan_geometry
-from furniplan.sim.validate import validate_plan
+from furniplan.sim import plan_geometry, validate_plan
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "examples" / "cells" / "paper.yaml"
@@ -110,7 +108,7 @@ def test_a_plan_in_a_slow_cell_keeps_its_limits(slow_box) -> None:
 
 
 def _tool(plan, arm: str):
-    from furniplan.robot.tool_specs import tool_from_dict
+    from furniplan.robot import tool_from_dict
 
     return tool_from_dict(plan.tools[arm])
 

@@ -15,11 +15,11 @@ import yaml
 from conftest import run_command
 
 from furniplan.blueprint import load_assembly
-from furniplan.cell import load_cell
-from furniplan.cell.file import cell_schema
-from furniplan.cell.suggest import (
+from furniplan.cell import (
     candidate_cell,
+    cell_schema,
     distance_outside,
+    load_cell,
     suggest_bases,
     targets_of,
 )
@@ -143,7 +143,7 @@ def test_outside_measures_the_distance_to_a_convex_footprint():
 
 
 def test_the_help_lists_every_arm_model(capsys):
-    from furniplan.robot.arm import ARM_NAMES
+    from furniplan.robot import ARM_NAMES
 
     assert run_command(["cell", "suggest", "--help"]) == 0
     assert " ".join(ARM_NAMES) in " ".join(capsys.readouterr().out.split())

@@ -16,9 +16,9 @@ from conftest import run_command
 from test_reach_models import ur5_cell
 
 from furniplan.blueprint import load_assembly
-from furniplan.cell import load_cell
-from furniplan.cell.work_reach import reach_cell, reach_dict, work_reach
-from furniplan.robot.workcell import default_workcell
+from furniplan.cell import load_cell, reach_cell, reach_dict
+from furniplan.cell.work_reach import work_reach
+from furniplan.robot import default_workcell
 
 ROOT = Path(__file__).resolve().parents[2]
 BOX = ROOT / "examples" / "box"

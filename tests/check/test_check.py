@@ -21,10 +21,10 @@ import pytest
 from conftest import run_command
 from test_layers import EDGES
 
-from furniplan.check.two_arm import arms_of, joint_problems
+from furniplan.check import arms_of, joint_problems
 from furniplan.cli import ExitCode
-from furniplan.geometry.coal_mesh import bvh
-from furniplan.io.plan_files import load_plan_and_assembly
+from furniplan.geometry import bvh
+from furniplan.io import load_plan_and_assembly
 from furniplan.plan import Segment
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -14,9 +14,8 @@ from test_staging import BASES, best_grasps, model_assembly
 from furniplan import deadline
 from furniplan.errors import PlanningTimeout
 from furniplan.grasps.tool_grasps import tool_grasps
-from furniplan.robot.tool_specs import make_tool
-from furniplan.staging.staging import stage_parts
-from furniplan.staging.staging_limits import StagingFloor
+from furniplan.robot import make_tool
+from furniplan.staging import StagingFloor, stage_parts
 
 
 @pytest.fixture
@@ -78,7 +77,7 @@ def test_a_deadline_started_in_the_past_is_shorter():
 def test_a_segment_check_stops_between_batches_when_told():
     import numpy as np
 
-    from furniplan.motion.joint_path import segment_free
+    from furniplan.motion import segment_free
 
     seen: list[int] = []
 

@@ -16,12 +16,10 @@ from furniplan import deadline
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
-from furniplan.geometry.contacts import analyse_contacts
-from furniplan.motion.part_path import RrtQuery, RrtSettings, rrt_connect
-from furniplan.sequence.planner import plan_disassembly
-from furniplan.two_arm import orchestrator
-from furniplan.two_arm.outcome import Failure, Status, refusal
-from furniplan.two_arm.planner import plan_two_arm_assembly
+from furniplan.geometry import analyse_contacts
+from furniplan.motion import RrtQuery, RrtSettings, rrt_connect
+from furniplan.sequence import plan_disassembly
+from furniplan.two_arm import Failure, Status, orchestrator, plan_two_arm_assembly, refusal
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

@@ -18,7 +18,7 @@ from test_output import hand_arm_plan
 from test_plan_files import _run
 
 from furniplan.cli import ExitCode
-from furniplan.io.plan_json import write_plan
+from furniplan.io import write_plan
 from furniplan.models import write_model
 from furniplan.pipeline import plan_path
 

@@ -15,7 +15,7 @@ from browser_check import canvas_png, find_browser, look_at_page, open_page, sev
 from gripper_plans import frame_assembly, plan_with_tools
 from test_output import hand_arm_plan
 
-from furniplan.io.plan_outputs import write_html
+from furniplan.io import write_html
 from furniplan.pipeline import plan_path
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"

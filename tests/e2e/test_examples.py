@@ -18,13 +18,13 @@ import pytest
 from furniplan.blueprint import load_assembly
 from furniplan.check import check_two_arm_plan
 from furniplan.config import PlanConfig
-from furniplan.geometry.assembly import Assembly
-from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan
+from furniplan.geometry import Assembly
+from furniplan.io import plan_from_dict, plan_to_dict, read_plan
 from furniplan.io.plan_schema import plan_schema
 from furniplan.pipeline import plan_path
 from furniplan.plan import Plan
-from furniplan.robot.workcell import default_workcell
-from furniplan.sim.validate import validate_plan
+from furniplan.robot import default_workcell
+from furniplan.sim import validate_plan
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 # The table is planned through `furniplan demo`, as a newcomer would run it.

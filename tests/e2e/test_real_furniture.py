@@ -18,10 +18,10 @@ from furniplan.blueprint import load_assembly
 from furniplan.check import check_disassembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
-from furniplan.geometry.contacts import analyse_contacts
-from furniplan.robot.workcell import default_workcell
-from furniplan.sequence.planner import plan_disassembly
-from furniplan.two_arm.reach import check_part_distance
+from furniplan.geometry import analyse_contacts
+from furniplan.robot import default_workcell
+from furniplan.sequence import plan_disassembly
+from furniplan.two_arm import check_part_distance
 
 REPO = Path(__file__).resolve().parents[2]
 DATA = REPO.parent / "shared" / "data"
@@ -144,7 +144,7 @@ def _scaled_table(tmp_path: Path, factor: float):
 def test_three_times_scaled_table_is_refused_with_reach_numbers(tmp_path):
     """Refused by the reach report, before any arm motion or staging, with the numbers:
     a 1.35 m table stands over both arms' bases."""
-    from furniplan.two_arm.planner import plan_two_arm_assembly
+    from furniplan.two_arm import plan_two_arm_assembly
 
     big = _scaled_table(tmp_path, 3.0)
     plan = plan_disassembly(big, PlanConfig())
@@ -159,7 +159,7 @@ def test_three_times_scaled_table_is_refused_with_reach_numbers(tmp_path):
 
 def test_out_of_reach_part_is_named_with_the_distance(tmp_path):
     """A block on a 1.4 m post: beyond every arm's TCP reach."""
-    from furniplan.two_arm.planner import plan_two_arm_assembly
+    from furniplan.two_arm import plan_two_arm_assembly
 
     folder = write_stl_folder(
         tmp_path / "post",

@@ -10,9 +10,7 @@ import trimesh
 from fixtures_geometry import assembly_in_place, box
 
 from furniplan.config import Tolerances
-from furniplan.geometry.coal_mesh import eroded, winding_numbers
-from furniplan.geometry.collision import CollisionWorld
-from furniplan.geometry.poses import make_pose, translation_pose
+from furniplan.geometry import CollisionWorld, eroded, make_pose, translation_pose, winding_numbers
 
 IKEA = Path(__file__).resolve().parents[3] / "shared" / "data" / "ikea-dev"
 TOL = Tolerances()

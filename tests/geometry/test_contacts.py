@@ -11,7 +11,7 @@ import trimesh
 from fixtures_geometry import assembly_in_place, box
 
 from furniplan.config import Tolerances
-from furniplan.geometry.contacts import ContactGraph, analyse_contacts
+from furniplan.geometry import ContactGraph, analyse_contacts
 
 IKEA = Path(__file__).resolve().parents[3] / "shared" / "data" / "ikea-dev"
 TOL = Tolerances()

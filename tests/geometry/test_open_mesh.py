@@ -19,11 +19,7 @@ from test_validate_exact import arch, block_under_arch, open_part
 
 from furniplan.blueprint import load_assembly
 from furniplan.config import Tolerances
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.build import build_part
-from furniplan.geometry.coal_mesh import winding_numbers
-from furniplan.geometry.collision import CollisionWorld
-from furniplan.geometry.part import Part
+from furniplan.geometry import Assembly, CollisionWorld, Part, build_part, winding_numbers
 from furniplan.sim import validate_plan
 
 REPO = Path(__file__).resolve().parents[2]

@@ -7,13 +7,7 @@ import math
 
 import numpy as np
 
-from furniplan.geometry.planar import (
-    distance_to_convex,
-    hull2d,
-    minkowski_difference,
-    rot_z,
-    rot_z3,
-)
+from furniplan.geometry import distance_to_convex, hull2d, minkowski_difference, rot_z, rot_z3
 
 
 def _ccw_area(poly: np.ndarray) -> float:

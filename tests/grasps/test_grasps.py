@@ -10,22 +10,21 @@ import pytest
 import trimesh
 from matplotlib.path import Path as Polygon2D
 
-from furniplan.blueprint.load import load_assembly
+from furniplan.blueprint import load_assembly
 from furniplan.config import Tolerances
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.build import build_part
-from furniplan.geometry.part import Part
-from furniplan.grasps.suction.cup_grasps import (
+from furniplan.geometry import Assembly, Part, build_part
+from furniplan.grasps import (
     CupSpots,
     GraspCandidate,
+    ToolCheck,
     explain_no_grasp,
     exposed_faces,
+    face_region,
     grasp_candidates,
+    widest_disc_m,
 )
-from furniplan.grasps.suction.face_regions import face_region, widest_disc_m
-from furniplan.grasps.suction.tool_fit import ToolCheck
-from furniplan.models.registry import make_model
-from furniplan.sequence.rules import AdjacencyGraph
+from furniplan.models import make_model
+from furniplan.sequence import AdjacencyGraph
 
 SHARED_DATA = Path(__file__).resolve().parents[3] / "shared" / "data"
 CUP_M = 0.05

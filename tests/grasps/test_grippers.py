@@ -19,16 +19,18 @@ from old_plans import as_written_by
 
 from furniplan.check import check_two_arm_plan
 from furniplan.errors import ConfigError, NoPlanPossible
-from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.jaws.antipodal import Friction, antipodal_candidates, explain_no_antipodal
-from furniplan.grasps.suction.cup_grasps import explain_no_grasp
-from furniplan.io.plan_json import plan_from_dict, plan_to_dict, read_plan, write_plan
+from furniplan.grasps import (
+    Friction,
+    GraspOptions,
+    antipodal_candidates,
+    explain_no_antipodal,
+    explain_no_grasp,
+)
+from furniplan.io import plan_from_dict, plan_to_dict, read_plan, write_plan
 from furniplan.plan import PLAN_FORMAT_VERSION
 from furniplan.plan_options import plan_config
-from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140, VacuumTool
-from furniplan.robot.tool_specs import parse_tools
-from furniplan.robot.workcell import default_workcell
-from furniplan.two_arm.graspable import check_graspable
+from furniplan.robot import ROBOTIQ_2F85, ROBOTIQ_2F140, VacuumTool, default_workcell, parse_tools
+from furniplan.two_arm import check_graspable
 
 
 @pytest.fixture(scope="module")
@@ -131,7 +133,7 @@ def test_rail_too_narrow_for_the_cup_is_planned_with_the_2f85(frame, tmp_path) -
     result = check_two_arm_plan(plan, frame)
     assert result.ok, result.problems
 
-    from furniplan.sim.validate import validate_plan
+    from furniplan.sim import validate_plan
 
     report = validate_plan(plan, frame)
     assert report.ok, report

@@ -22,14 +22,19 @@ from test_jaw_round import tube
 from test_jaw_sampling import assert_checked, lifted
 
 from furniplan.check import check_two_arm_plan
-from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.grasps.jaws.antipodal import Friction, antipodal_candidates, explain_no_antipodal
-from furniplan.grasps.jaws.contact import pad_patches
-from furniplan.grasps.jaws.friction import slant_grip_n
-from furniplan.grasps.jaws.pads import MIN_OVERLAP_M, PAD_COMPLIANCE_M, max_slant_deg
-from furniplan.robot.tool import ROBOTIQ_2F85
-from furniplan.sim.grip_checks import jaws_on_surface
-from furniplan.sim.validate import validate_plan
+from furniplan.grasps import (
+    MIN_OVERLAP_M,
+    PAD_COMPLIANCE_M,
+    Friction,
+    GraspOptions,
+    antipodal_candidates,
+    explain_no_antipodal,
+    max_slant_deg,
+    pad_patches,
+    slant_grip_n,
+)
+from furniplan.robot import ROBOTIQ_2F85
+from furniplan.sim import jaws_on_surface, validate_plan
 
 PAD = (ROBOTIQ_2F85.pad_width_m, ROBOTIQ_2F85.pad_length_m)
 

@@ -23,16 +23,17 @@ import pytest
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig, Tolerances
 from furniplan.errors import BudgetExhausted, NoPlanPossible
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.build import build_part
-from furniplan.geometry.coal_mesh import bvh, transform3s
-from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.jaws.antipodal import antipodal_candidates, explain_no_antipodal_proof
-from furniplan.grasps.jaws.contact import pad_patches
-from furniplan.grasps.jaws.pairs import antipodal_pairs
-from furniplan.robot.tool import ROBOTIQ_2F85, ROBOTIQ_2F140, ParallelJawTool
-from furniplan.staging.resting import support_of, tool_resting_rotation
-from furniplan.two_arm.graspable import check_graspable
+from furniplan.geometry import Assembly, build_part, bvh, transform3s
+from furniplan.grasps import (
+    Grasp,
+    antipodal_candidates,
+    antipodal_pairs,
+    explain_no_antipodal_proof,
+    pad_patches,
+)
+from furniplan.robot import ROBOTIQ_2F85, ROBOTIQ_2F140, ParallelJawTool
+from furniplan.staging import support_of, tool_resting_rotation
+from furniplan.two_arm import check_graspable
 
 IKEA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "ikea-dev"
 pytestmark = pytest.mark.skipif(not IKEA.is_dir(), reason=f"{IKEA} is absent")

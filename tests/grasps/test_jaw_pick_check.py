@@ -14,10 +14,9 @@ import numpy as np
 import trimesh
 from fixtures_geometry import assembly_from_meshes, box, difference
 
-from furniplan.grasps.jaws.antipodal import antipodal_candidates
-from furniplan.grasps.jaws.contact import pad_patches, square_at_tcp
-from furniplan.robot.tool import ROBOTIQ_2F85
-from furniplan.sim.grip_checks import jaws_on_surface
+from furniplan.grasps import antipodal_candidates, pad_patches, square_at_tcp
+from furniplan.robot import ROBOTIQ_2F85
+from furniplan.sim import jaws_on_surface
 
 
 def bored_post() -> trimesh.Trimesh:

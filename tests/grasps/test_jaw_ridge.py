@@ -19,11 +19,10 @@ from fixtures_geometry import assembly_in_place
 from test_jaw_sampling import assert_checked
 
 from furniplan.errors import NoPlanPossible
-from furniplan.grasps.jaws.antipodal import antipodal_candidates
-from furniplan.grasps.jaws.contact import pad_patches
-from furniplan.robot.tool import ROBOTIQ_2F85
-from furniplan.sim.grip_checks import jaws_on_surface
-from furniplan.staging.resting import tool_resting_rotation
+from furniplan.grasps import antipodal_candidates, pad_patches
+from furniplan.robot import ROBOTIQ_2F85
+from furniplan.sim import jaws_on_surface
+from furniplan.staging import tool_resting_rotation
 
 PAD = (ROBOTIQ_2F85.pad_width_m, ROBOTIQ_2F85.pad_length_m)
 SIDES = 20  # a 12.6 mm rod's facets, as the chair's ring has them

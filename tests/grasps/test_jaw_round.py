@@ -18,9 +18,8 @@ import numpy as np
 import trimesh
 from test_jaw_sampling import assert_checked, lifted
 
-from furniplan.grasps.jaws.antipodal import antipodal_candidates
-from furniplan.grasps.jaws.contact import pad_patches
-from furniplan.robot.tool import ROBOTIQ_2F85
+from furniplan.grasps import antipodal_candidates, pad_patches
+from furniplan.robot import ROBOTIQ_2F85
 
 ALONG_X = trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0])
 

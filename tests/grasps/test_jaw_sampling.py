@@ -23,10 +23,10 @@ from fixtures_geometry import assembly_in_place, box, difference, union
 
 import furniplan.grasps.jaws.antipodal as antipodal
 import furniplan.grasps.jaws.search as jaw_search
-from furniplan.geometry.coal_mesh import bvh, transform3s
-from furniplan.grasps.jaws.antipodal import Friction, antipodal_candidates
-from furniplan.robot.tool import ROBOTIQ_2F85, ParallelJawTool
-from furniplan.sim.grip_checks import jaws_on_surface
+from furniplan.geometry import bvh, transform3s
+from furniplan.grasps import Friction, antipodal_candidates
+from furniplan.robot import ROBOTIQ_2F85, ParallelJawTool
+from furniplan.sim import jaws_on_surface
 
 
 def frame() -> trimesh.Trimesh:

@@ -19,10 +19,9 @@ from gripper_plans import plan_with_tools
 from test_jaw_sampling import contact_patch
 
 from furniplan.check import check_two_arm_plan
-from furniplan.grasps.jaws.antipodal import Friction, antipodal_candidates
-from furniplan.grasps.jaws.contact import MIN_OVERLAP_M
-from furniplan.robot.tool import ROBOTIQ_2F85
-from furniplan.sim.grip_checks import jaws_on_surface
+from furniplan.grasps import MIN_OVERLAP_M, Friction, antipodal_candidates
+from furniplan.robot import ROBOTIQ_2F85
+from furniplan.sim import jaws_on_surface
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +67,7 @@ def test_the_bar_under_a_block_is_planned_with_the_2f85(bar_under_block) -> None
     result = check_two_arm_plan(plan, bar_under_block)
     assert result.ok, result.problems
 
-    from furniplan.sim.validate import validate_plan
+    from furniplan.sim import validate_plan
 
     report = validate_plan(plan, bar_under_block)
     assert report.ok, report

@@ -14,9 +14,9 @@ from conftest import TINY, write_stl_folder
 from conftest import run_command as run
 
 from furniplan.cli import ExitCode
-from furniplan.grasps.suction.hold import G_M_S2, SuctionHold, cup_load
-from furniplan.io.plan_files import load_plan_and_assembly
-from furniplan.robot.tool import VacuumTool
+from furniplan.grasps import G_M_S2, SuctionHold, cup_load
+from furniplan.io import load_plan_and_assembly
+from furniplan.robot import VacuumTool
 
 
 @pytest.fixture
@@ -69,8 +69,7 @@ def test_a_part_too_heavy_for_every_arm_is_refused_with_its_mass(tiny, capsys, n
 def test_the_simulator_weighs_the_parts_at_the_plans_density():
     import trimesh
 
-    from furniplan.sim.arms import ur_geometry
-    from furniplan.sim.mjcf import Frozen, PartBody, SceneOptions, build_scene
+    from furniplan.sim import Frozen, PartBody, SceneOptions, build_scene, ur_geometry
 
     piece = trimesh.creation.box(extents=(0.1, 0.2, 0.02))
     body = [PartBody("panel", (piece,), np.eye(4))]
@@ -122,9 +121,8 @@ def test_a_side_load_uses_the_lips_friction_and_peels_the_cup():
 def test_a_slower_timing_divides_the_accelerations_share_of_the_load():
     """A real UR5 carrying a 1 kg part along a timed joint path: timed twice as slowly,
     the load above the one at rest is a quarter (the part's acceleration is)."""
-    from furniplan.grasps.suction.hold import CarriedPart, path_loads
-    from furniplan.robot.arm import arm_model
-    from furniplan.robot.kinematics import ArmKinematics
+    from furniplan.grasps import CarriedPart, path_loads
+    from furniplan.robot import ArmKinematics, arm_model
 
     kin = ArmKinematics(arm_model("ur5"), np.eye(4), CUP.T_flange_tcp)
     s = np.linspace(0.0, 1.0, 41)
@@ -217,7 +215,7 @@ def test_a_plan_from_before_tools_were_recorded_weighs_its_one_cup(vacuum_plan):
     from old_plans import as_written_by
 
     from furniplan.blueprint import load_assembly
-    from furniplan.io.plan_json import plan_from_dict
+    from furniplan.io import plan_from_dict
     from furniplan.sim.cup_loads import cup_loads
 
     raw = json.loads(vacuum_plan.read_text())

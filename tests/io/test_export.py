@@ -15,9 +15,9 @@ import yaml
 from checkers.urscript import events, lint, parse, servoj_targets, simulate_io
 from test_cli import run_cli
 
-from furniplan.io.export import export_plan
-from furniplan.output.file_set import EXPORTS, manifest
-from furniplan.robot.tool import ROBOTIQ_2F85
+from furniplan.io import export_plan
+from furniplan.output import EXPORTS, manifest
+from furniplan.robot import ROBOTIQ_2F85
 
 REPO = Path(__file__).resolve().parents[2]
 RATE = 125.0

@@ -17,12 +17,16 @@ from conftest import run_command
 
 from furniplan.cell import cell_to_dict, load_cell, plan_cell
 from furniplan.errors import ConfigError
-from furniplan.io.export import export_files, export_plan
-from furniplan.io.export.sampler import UR_JOINTS
-from furniplan.io.export.source import PlanSource, source_of
-from furniplan.io.export.urdf import origin_attrs
-from furniplan.io.plan_json import read_plan
-from furniplan.robot.kinematics import dh_frames
+from furniplan.io import (
+    UR_JOINTS,
+    PlanSource,
+    export_files,
+    export_plan,
+    origin_attrs,
+    read_plan,
+    source_of,
+)
+from furniplan.robot import dh_frames
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = ROOT / "tests" / "data" / "box_on_its_side_plan_2.0.json.xz"

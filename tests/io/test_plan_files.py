@@ -13,8 +13,7 @@ from test_output import hand_arm_plan
 
 from furniplan.cli import ExitCode, main
 from furniplan.errors import BlueprintError
-from furniplan.io.plan_checks import MAX_LIST
-from furniplan.io.plan_json import plan_id_of, plan_to_dict, read_plan
+from furniplan.io import MAX_LIST, plan_id_of, plan_to_dict, read_plan
 from furniplan.pipeline import plan_path
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -238,7 +237,8 @@ def test_the_quick_test_of_long_arrays_finds_what_the_schema_finds(good, craft):
     error reported is the schema's own, and a valid file passes as it did."""
     import jsonschema
 
-    from furniplan.io.plan_schema import plan_schema, validate_plan_json
+    from furniplan.io import validate_plan_json
+    from furniplan.io.plan_schema import plan_schema
 
     data = copy.deepcopy(good)
     craft(data)

@@ -14,9 +14,14 @@ import pytest
 from conftest import run_command
 
 from furniplan.cli import ExitCode
-from furniplan.io.plan_files import load_plan_and_assembly
-from furniplan.io.plan_json import plan_id, plan_to_dict, read_plan, write_plan
-from furniplan.io.plan_paths import with_usable_locations
+from furniplan.io import (
+    load_plan_and_assembly,
+    plan_id,
+    plan_to_dict,
+    read_plan,
+    with_usable_locations,
+    write_plan,
+)
 from furniplan.plan import PLAN_FORMAT_VERSION
 
 ROOT = Path(__file__).resolve().parents[2]

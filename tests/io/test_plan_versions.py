@@ -18,17 +18,22 @@ import numpy as np
 import pytest
 from old_plans import as_written_by
 
-from furniplan.blueprint import load_assembly
-from furniplan.blueprint.units import UNIT_SCALES_M
+from furniplan.blueprint import UNIT_SCALES_M, load_assembly
 from furniplan.check import check_two_arm_plan
 from furniplan.cli import ExitCode, main
-from furniplan.io.plan_files import load_plan_and_assembly
-from furniplan.io.plan_json import plan_from_dict, plan_id_of, plan_to_dict, read_plan, write_plan
-from furniplan.io.plan_schema import validate_plan_json
-from furniplan.io.plan_versions import UNRECORDED
+from furniplan.io import (
+    UNRECORDED,
+    load_plan_and_assembly,
+    plan_from_dict,
+    plan_id_of,
+    plan_to_dict,
+    read_plan,
+    validate_plan_json,
+    write_plan,
+)
 from furniplan.pipeline import plan_path
 from furniplan.plan import PLAN_FORMAT_VERSION
-from furniplan.robot.workcell import default_workcell
+from furniplan.robot import default_workcell
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURE = ROOT / "tests" / "data" / "box_on_its_side_plan_2.0.json.xz"

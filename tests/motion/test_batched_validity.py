@@ -24,10 +24,9 @@ from scipy.spatial.transform import Rotation
 from furniplan.blueprint import load_assembly
 from furniplan.motion import primitives as P
 from furniplan.motion.convex_bound import convex_bound
-from furniplan.robot.tool_specs import make_tool
-from furniplan.robot.workcell import default_workcell
+from furniplan.robot import default_workcell, make_tool
+from furniplan.two_arm import ArmScene, CheckSettings, Counters, Held, Layout
 from furniplan.two_arm.part_shapes import part_shapes
-from furniplan.two_arm.scene import ArmScene, CheckSettings, Counters, Held, Layout
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

@@ -15,23 +15,33 @@ from PIL import Image
 from rich.console import Console
 
 from furniplan.errors import BlueprintError, ConfigError
-from furniplan.geometry.assembly import Assembly
-from furniplan.grasps.grasp import Grasp
-from furniplan.io.plan_json import plan_from_dict, plan_id, plan_to_dict, read_plan, write_plan
-from furniplan.io.plan_outputs import OUTPUT_NAMES, write_outputs
-from furniplan.io.plan_schema import plan_schema, validate_plan_json
-from furniplan.io.plan_versions import EVENTS_RENAMED
-from furniplan.output.figures import (
+from furniplan.geometry import Assembly
+from furniplan.grasps import Grasp
+from furniplan.io import (
+    EVENTS_RENAMED,
+    OUTPUT_NAMES,
+    plan_from_dict,
+    plan_id,
+    plan_to_dict,
+    read_plan,
+    validate_plan_json,
+    write_outputs,
+    write_plan,
+)
+from furniplan.io.plan_schema import plan_schema
+from furniplan.output import (
+    arm_views,
     exploded_figure,
+    part_poses_at,
+    print_summary,
+    replay_html,
+    step_spans,
     storyboard_figure,
+    summary_dict,
     write_exploded_png,
     write_storyboard_png,
 )
-from furniplan.output.html import replay_html
 from furniplan.output.replay_data import replay_data
-from furniplan.output.summary import print_summary, summary_dict
-from furniplan.output.timeline import part_poses_at, step_spans
-from furniplan.output.workcell_view import arm_views
 from furniplan.pipeline import plan_path
 from furniplan.plan import (
     EVENT_KINDS,
@@ -42,9 +52,8 @@ from furniplan.plan import (
     Segment,
     Step,
 )
-from furniplan.robot.tool import ROBOTIQ_2F85, VacuumTool
-from furniplan.robot.workcell import HOME_Q, default_workcell
-from furniplan.sequence.plan import DisassemblyPlan
+from furniplan.robot import HOME_Q, ROBOTIQ_2F85, VacuumTool, default_workcell
+from furniplan.sequence import DisassemblyPlan
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -424,7 +433,7 @@ def box_jaws(box_arms):
     """The hand-made plan with a 2F-85 on arm B, gripping its parts 20 mm wide."""
     from dataclasses import replace
 
-    from furniplan.robot.tool import ROBOTIQ_2F85
+    from furniplan.robot import ROBOTIQ_2F85
 
     plan, assembly = box_arms
     steps = tuple(
@@ -467,8 +476,7 @@ def test_page_data_has_each_arms_tool_and_the_jaws_as_the_simulator_opens_them(b
 
 
 def test_storyboard_draws_the_placing_arms_tool(box_arms, box_jaws):
-    from furniplan.output.tool_meshes import placing_tool_pose, tool_mesh
-    from furniplan.output.workcell_view import plan_tool
+    from furniplan.output import placing_tool_pose, plan_tool, tool_mesh
 
     plan, assembly = box_jaws
     step = next(s for s in plan.steps if s.arm == "B")

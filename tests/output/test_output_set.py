@@ -17,8 +17,8 @@ from PIL import Image
 
 from furniplan import deadline
 from furniplan.cli import ExitCode
-from furniplan.io.plan_outputs import OUTPUT_NAMES, PNG_ID_KEY, write_outputs
-from furniplan.output.file_set import OUTPUTS
+from furniplan.io import OUTPUT_NAMES, PNG_ID_KEY, write_outputs
+from furniplan.output import OUTPUTS
 from furniplan.pipeline import plan_path
 
 REPO = Path(__file__).resolve().parents[2]
@@ -138,8 +138,8 @@ def test_a_part_named_with_html_is_escaped_in_the_page(tmp_path):
     """The page's markup never holds the name raw (the browser check is in test_browser.py)."""
     from conftest import write_stl_folder
 
-    from furniplan.io.plan_json import plan_id
-    from furniplan.output.html import replay_html
+    from furniplan.io import plan_id
+    from furniplan.output import replay_html
 
     name = "<img src=x onerror=alert(1)>"
     folder = write_stl_folder(
@@ -195,7 +195,7 @@ def _write_killed_at(folder: Path, files: dict[str, bytes], k: int) -> bool:
 def test_a_kill_at_any_step_of_writing_shows_one_whole_set(tmp_path, start):
     """At every file-system call of a write, a kill leaves the old set or the new one
     shown whole, and the next write sweeps what it left."""
-    from furniplan.output.file_set import write_set
+    from furniplan.output import write_set
 
     for k in range(1000):
         folder = tmp_path / str(k)
@@ -221,7 +221,7 @@ def test_a_kill_at_any_step_of_writing_shows_one_whole_set(tmp_path, start):
 
 def test_without_symbolic_links_the_files_are_renamed_into_place(tmp_path, monkeypatch):
     """A file system without links gets regular files, the earlier set's still replaced whole."""
-    from furniplan.output.file_set import write_set
+    from furniplan.output import write_set
 
     def no_links(*a, **kw):
         raise PermissionError(1, "Operation not permitted")
@@ -236,7 +236,7 @@ def test_without_symbolic_links_the_files_are_renamed_into_place(tmp_path, monke
 
 def test_a_file_of_the_set_rewritten_in_place_is_still_furniplan_s(box, tmp_path):
     """``write_plan`` onto the plan.json of a set (a regular file now) keeps it the set's."""
-    from furniplan.io.plan_json import write_plan
+    from furniplan.io import write_plan
 
     first = write_outputs(box.plan, box.assembly, tmp_path)
     write_plan(box.plan, tmp_path / "plan.json", box.assembly)

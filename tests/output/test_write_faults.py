@@ -19,9 +19,7 @@ from conftest import run_command as _run
 
 from furniplan.cli import ExitCode
 from furniplan.errors import OutputError
-from furniplan.output import file_set
-from furniplan.output.file_set import EXPORTS, OUTPUTS, write_set
-from furniplan.output.files import write_atomic
+from furniplan.output import EXPORTS, OUTPUTS, file_set, write_atomic, write_set
 
 SET_A = {"plan.json": b"A", "plan.html": b"A", "exploded.png": b"A", "meshes/leg.stl": b"A"}
 SET_B = {"plan.json": b"B", "plan.html": b"B", "storyboard.png": b"B", "meshes/top.stl": b"B"}

@@ -43,7 +43,7 @@ def test_import_furniplan_loads_no_planner():
         "import sys, furniplan; print(sorted(m for m in sys.modules if m.startswith('furniplan')))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "['furniplan']"
+    assert out.stdout.strip() == "['furniplan', 'furniplan.lazy_names']"
 
 
 def test_the_examples_use_only_the_public_api():

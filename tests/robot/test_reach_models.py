@@ -16,9 +16,11 @@ from furniplan.blueprint import load_assembly
 from furniplan.cell import load_cell
 from furniplan.config import PlanConfig
 from furniplan.errors import NoPlanPossible
-from furniplan.robot.arm import ARM_NAMES, arm_model
-from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.reach_models import (
+from furniplan.robot import (
+    ARM_NAMES,
+    ArmKinematics,
+    arm_model,
+    default_workcell,
     face_poses,
     model_label,
     models_reaching_points,
@@ -26,9 +28,8 @@ from furniplan.robot.reach_models import (
     models_text,
     reached,
 )
-from furniplan.robot.workcell import default_workcell
-from furniplan.sequence.planner import plan_disassembly
-from furniplan.two_arm.planner import plan_two_arm_assembly
+from furniplan.sequence import plan_disassembly
+from furniplan.two_arm import plan_two_arm_assembly
 
 ROOT = Path(__file__).resolve().parents[2]
 BOX = ROOT / "examples" / "box"
@@ -172,8 +173,8 @@ def test_models_text_lists_the_makers_names():
 def test_a_pose_inside_the_sphere_without_ik_is_said_to_be_in_reach_but_not_at_its_angle():
     """The TCP over arm A's base axis pointing down: its wrist would stand on the axis,
     where no UR's wrist can be (it keeps d4 off it)."""
-    from furniplan.grasps.grasp import Grasp
-    from furniplan.two_arm.reach import models_reaching_grasps, nearest_flange
+    from furniplan.grasps import Grasp
+    from furniplan.two_arm import models_reaching_grasps, nearest_flange
 
     wc = default_workcell()
     T = np.eye(4)

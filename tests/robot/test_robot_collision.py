@@ -7,10 +7,15 @@ import numpy as np
 import pytest
 import trimesh
 
-from furniplan.geometry.coal_mesh import bvh
-from furniplan.robot.arm_collision import ArmCollisionModel
-from furniplan.robot.link_shapes import PEDESTAL, LinkShape
-from furniplan.robot.workcell import HOME_Q, default_workcell, reach_check
+from furniplan.geometry import bvh
+from furniplan.robot import (
+    HOME_Q,
+    PEDESTAL,
+    ArmCollisionModel,
+    LinkShape,
+    default_workcell,
+    reach_check,
+)
 
 DOWN = np.diag([1.0, -1.0, -1.0])  # TCP z axis pointing at the floor
 

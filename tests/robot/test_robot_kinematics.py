@@ -9,17 +9,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from furniplan.errors import ConfigError
-from furniplan.motion.ik_kernels import ur_ik
-from furniplan.robot.arm import ARM_NAMES, arm_model
-from furniplan.robot.kinematics import (
+from furniplan.motion import ur_ik
+from furniplan.robot import (
+    ARM_NAMES,
     ArmKinematics,
+    VacuumTool,
+    arm_model,
     branch_of,
     branch_signs,
     dh_frames,
     dh_link_constants,
     wrap_to_limits,
 )
-from furniplan.robot.tool import VacuumTool
 
 TWO_PI = 2.0 * np.pi
 

@@ -13,15 +13,12 @@ import pytest
 from fixtures_geometry import assembly_in_place, box_between
 from scipy.spatial.transform import Rotation
 
-from furniplan.blueprint.load import load_assembly
+from furniplan.blueprint import load_assembly
 from furniplan.config import Tolerances
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.collision import CollisionWorld
-from furniplan.geometry.contacts import analyse_contacts
+from furniplan.geometry import Assembly, CollisionWorld, analyse_contacts
 from furniplan.models import write_model
-from furniplan.motion.part_path import quaternion_matrix, quaternion_pose
-from furniplan.sequence.blocking import MoveLibrary, pareto_slides
-from furniplan.sequence.removal_rrt import part_radius_m, removal_validity
+from furniplan.motion import quaternion_matrix, quaternion_pose
+from furniplan.sequence import MoveLibrary, pareto_slides, part_radius_m, removal_validity
 
 TOL = Tolerances()
 

@@ -21,16 +21,19 @@ from fixtures_geometry import (
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from furniplan.blueprint.load import load_assembly
+from furniplan.blueprint import load_assembly
 from furniplan.check import check_disassembly
 from furniplan.config import PlanConfig, Tolerances
 from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.collision import CollisionWorld
+from furniplan.geometry import Assembly, CollisionWorld
 from furniplan.models import write_model
-from furniplan.sequence.moves import straight_poses
-from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
-from furniplan.sequence.planner import plan_disassembly
+from furniplan.sequence import (
+    DisassemblyPlan,
+    RemovalPath,
+    SequenceStats,
+    plan_disassembly,
+    straight_poses,
+)
 
 DATA = Path(__file__).resolve().parents[3] / "shared" / "data"
 TOL = Tolerances()

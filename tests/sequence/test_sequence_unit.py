@@ -17,21 +17,29 @@ from hypothesis import strategies as st
 
 from furniplan.config import PlanConfig, Tolerances
 from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.build import build_part
-from furniplan.geometry.collision import CollisionWorld
-from furniplan.motion.ompl_query import seed_for
-from furniplan.motion.part_path import RrtQuery, RrtSettings, rrt_connect
-from furniplan.sequence.blocking import MoveLibrary
-from furniplan.sequence.directions import candidate_directions, in_plane
-from furniplan.sequence.explain import format_no_plan
-from furniplan.sequence.goals import clearing_distance, goal_direction, paper_goal
-from furniplan.sequence.moves import Move
-from furniplan.sequence.orientation import resting_poses
-from furniplan.sequence.planner import Exclusions, plan_disassembly
-from furniplan.sequence.problems import DefaultProblem, StaticMoves
-from furniplan.sequence.rules import AdjacencyGraph, components, cut_parts, rule_violation
-from furniplan.sequence.search import iddfs, memo_search
+from furniplan.geometry import Assembly, CollisionWorld, build_part
+from furniplan.motion import RrtQuery, RrtSettings, rrt_connect, seed_for
+from furniplan.sequence import (
+    AdjacencyGraph,
+    DefaultProblem,
+    Exclusions,
+    Move,
+    MoveLibrary,
+    StaticMoves,
+    candidate_directions,
+    clearing_distance,
+    components,
+    cut_parts,
+    format_no_plan,
+    goal_direction,
+    iddfs,
+    in_plane,
+    memo_search,
+    paper_goal,
+    plan_disassembly,
+    resting_poses,
+    rule_violation,
+)
 
 TOL = Tolerances()
 
@@ -107,7 +115,7 @@ def test_goal_uses_the_volume_weighted_centroid_of_all_parts():
     asm = assembly_of(big, small)
     expected = (0.1 * big.centroid + 0.001 * small.centroid) / 0.101
     np.testing.assert_allclose(asm.volume_centroid(), expected)
-    from furniplan.sequence.goals import assembly_goal
+    from furniplan.sequence import assembly_goal
 
     d = small.centroid - expected
     want = small.centroid + d / np.linalg.norm(d) * asm.largest_dimension_m
@@ -498,7 +506,7 @@ def test_a_turned_assembly_moves_its_poses_and_keeps_its_meshes():
         box_part("leg", [-0.05, -0.05, 0.0], [0.05, 0.05, 0.4]),
     )
     R = trimesh.transformations.rotation_matrix(np.pi, [1, 0, 0])
-    from furniplan.sequence.orientation import resting_transform
+    from furniplan.sequence import resting_transform
 
     T = resting_transform(asm, R[:3, :3])
     up = asm.transformed(T)
@@ -549,7 +557,7 @@ def tenon_table() -> Assembly:
 
 
 def test_real_contacts_plan_the_stack():
-    from furniplan.geometry.contacts import analyse_contacts
+    from furniplan.geometry import analyse_contacts
 
     asm = stack3()
     contacts = analyse_contacts(asm, TOL)
@@ -603,7 +611,7 @@ def test_auto_orientation_skips_the_poses_it_is_told_to():
 
 
 def test_resting_poses_have_names():
-    from furniplan.sequence.orientation import pose_name
+    from furniplan.sequence import pose_name
 
     turn = np.eye(4)
     assert pose_name(turn) == "as-is"
@@ -619,7 +627,7 @@ def test_resting_poses_have_names():
 def test_enclosure_proves_a_block_shut_in_by_touching_panels():
     from fixtures_geometry import six_panel_box_with_block
 
-    from furniplan.sequence.enclosure import Enclosure
+    from furniplan.sequence import Enclosure
 
     asm = six_panel_box_with_block()
     proofs = Enclosure(asm, TOL.collision_m, CollisionWorld(asm, TOL).model_overlaps)
@@ -638,7 +646,7 @@ def test_enclosure_proves_a_block_shut_in_by_touching_panels():
 def test_enclosure_proves_nothing_through_a_gap_or_for_an_overlapping_part():
     from fixtures_geometry import assembly_from_meshes, box_between, difference
 
-    from furniplan.sequence.enclosure import Enclosure
+    from furniplan.sequence import Enclosure
 
     def boxed(gap: float, block_hi: float):
         s, t = 0.30, 0.02

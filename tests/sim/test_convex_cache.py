@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from furniplan.sim import convex
-from furniplan.sim.convex import approximate_pieces
+from furniplan.sim import approximate_pieces, convex
 
 
 def _ring() -> trimesh.Trimesh:

@@ -13,14 +13,17 @@ import pytest
 import trimesh
 import ur_analytic_ik
 
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.part import Part
-from furniplan.grasps.grasp import Grasp
+from furniplan.geometry import Assembly, Part
+from furniplan.grasps import Grasp
 from furniplan.plan import Plan, Segment, Step
-from furniplan.sim import validate_plan
-from furniplan.sim.arms import TOOL_LENGTH_M, UR_MODELS
-from furniplan.sim.convex import approximate_pieces, convex_pieces
-from furniplan.sim.mjcf import build_scene
+from furniplan.sim import (
+    TOOL_LENGTH_M,
+    UR_MODELS,
+    approximate_pieces,
+    build_scene,
+    convex_pieces,
+    validate_plan,
+)
 
 SPEED = 0.8  # rad/s for the hand-made trajectories, under the π rad/s limit
 REST = np.array([0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0])
@@ -226,7 +229,7 @@ def test_upright_arms_touch_nothing() -> None:
 def test_penetration_depth_of_stacked_boxes() -> None:
     asm = stack_assembly()
     pieces = {p.name: (p.mesh,) for p in asm.parts}
-    from furniplan.sim.mjcf import PartBody
+    from furniplan.sim import PartBody
 
     sunk = translate([0, 0, -0.01]) @ asm.part("top").T_world_part
     scene = build_scene(
@@ -412,8 +415,7 @@ def test_physics_finds_a_part_left_hanging(fastened: bool) -> None:
 
 
 def test_physics_skips_only_states_with_every_part_on_a_tool() -> None:
-    from furniplan.sim.mjcf import Weld
-    from furniplan.sim.physics import all_on_tools
+    from furniplan.sim import Weld, all_on_tools
 
     held = Weld(("part", "a"), ("tool", "A"))
     fastened = Weld(("part", "a"), ("part", "b"))
@@ -476,7 +478,7 @@ def load_ikea(name: str) -> Assembly:
 
 def test_real_non_convex_parts_are_cut_within_budget() -> None:
     asm = load_ikea("box_lekman_0858")
-    from furniplan.sim.convex import MAX_PIECES
+    from furniplan.sim import MAX_PIECES
 
     cut = 0
     for part in asm.parts:

@@ -15,15 +15,11 @@ import pytest
 import trimesh
 from test_sim import Builder, box, make_plan, translate
 
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.part import Part
-from furniplan.grasps.grasp import Grasp
-from furniplan.io.plan_files import load_plan_and_assembly
+from furniplan.geometry import Assembly, Part
+from furniplan.grasps import Grasp
+from furniplan.io import load_plan_and_assembly
 from furniplan.plan import Plan, Step
-from furniplan.robot.arm import arm_model
-from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.tool import VacuumTool
-from furniplan.robot.tool_specs import tool_from_dict
+from furniplan.robot import ArmKinematics, VacuumTool, arm_model, tool_from_dict
 from furniplan.sim import validate_plan
 
 REPO = Path(__file__).resolve().parents[2]

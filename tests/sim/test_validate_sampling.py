@@ -12,18 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from furniplan.geometry.assembly import Assembly
-from furniplan.io.plan_files import load_plan_and_assembly
+from furniplan.geometry import Assembly
+from furniplan.io import load_plan_and_assembly
 from furniplan.plan import Plan
 from furniplan.plan_timeline import PlanTimeline
-from furniplan.robot.arm import arm_model
-from furniplan.robot.kinematics import ArmKinematics
-from furniplan.robot.tool import VacuumTool
-from furniplan.robot.tool_specs import tool_from_dict
-from furniplan.sim import validate_plan
-from furniplan.sim.advance import fine_steps, motion_reach_m
-from furniplan.sim.arms import ur_geometry
-from furniplan.sim.report import ValidationReport
+from furniplan.robot import ArmKinematics, VacuumTool, arm_model, tool_from_dict
+from furniplan.sim import ValidationReport, fine_steps, motion_reach_m, ur_geometry, validate_plan
 
 REPO = Path(__file__).resolve().parents[2]
 SHIPPED_PLAN = REPO / "tests" / "data" / "box_on_its_side_plan_2.0.json.xz"

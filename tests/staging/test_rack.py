@@ -17,22 +17,18 @@ import trimesh
 from fixtures_geometry import assembly_from_meshes
 from test_staging_stands import u_frame
 
-from furniplan.grasps.grasp import Grasp
+from furniplan.grasps import Grasp
 from furniplan.grasps.tool_grasps import tool_grasps
-from furniplan.robot.tool import ROBOTIQ_2F85
-from furniplan.sim.arms import ur_geometry
-from furniplan.sim.grip_checks import pose_error
-from furniplan.sim.mjcf import PartBody, build_scene
-from furniplan.staging.rack import (
+from furniplan.robot import ROBOTIQ_2F85
+from furniplan.sim import PartBody, build_scene, pose_error, ur_geometry
+from furniplan.staging import (
     GAP_M,
     MAX_LEAN_DEG,
     MAX_WALL_M,
+    NeedsFixture,
     Rack,
     rack_for,
     rack_obstacles,
-)
-from furniplan.staging.resting import (
-    NeedsFixture,
     rest_tip_deg,
     tool_points_part,
     tool_resting_rotation,
@@ -54,8 +50,7 @@ def top_grasp(part_name: str, mesh: trimesh.Trimesh) -> tuple[object, Grasp]:
 
 def test_a_rack_s_walls_stay_below_the_lift_out_of_it() -> None:
     # The lift takes the part up 10 cm: clear of the walls by the coarse search's margin.
-    from furniplan.two_arm.arm_motion import COARSE_MARGIN_M
-    from furniplan.two_arm.tool_moves import PRE_GRASP_M
+    from furniplan.two_arm import COARSE_MARGIN_M, PRE_GRASP_M
 
     wall_h = GAP_M / math.sin(math.radians(MAX_LEAN_DEG))
     assert wall_h <= MAX_WALL_M <= PRE_GRASP_M - COARSE_MARGIN_M
@@ -183,8 +178,8 @@ def test_plan_json_mujoco_and_the_checker_see_the_rack(racked, tmp_path) -> None
     from dataclasses import replace
 
     from furniplan.check import check_two_arm_plan
-    from furniplan.io.plan_json import read_plan, write_plan
-    from furniplan.sim.validate import validate_plan
+    from furniplan.io import read_plan, write_plan
+    from furniplan.sim import validate_plan
 
     asm, plan = racked
     path = write_plan(plan, tmp_path / "plan.json", asm)

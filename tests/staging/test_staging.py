@@ -13,18 +13,22 @@ from scipy.spatial import ConvexHull, cKDTree
 
 from furniplan.config import Tolerances
 from furniplan.errors import BlueprintError, ConfigError, NoPlanPossible
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.build import build_part
-from furniplan.grasps.grasp import Grasp
-from furniplan.grasps.suction.cup_grasps import CupSpots, grasp_candidates
-from furniplan.models.registry import make_model
-from furniplan.robot.arm import arm_model
-from furniplan.robot.kinematics import ArmKinematics
-from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
-from furniplan.staging.resting import rotation_between, support_of
-from furniplan.staging.staging import resting_rotation, stage_parts, staging_height_problem
-from furniplan.staging.staging_file import load_staging, save_staging
-from furniplan.staging.staging_limits import StagingFloor, StagingLimits
+from furniplan.geometry import Assembly, build_part
+from furniplan.grasps import CupSpots, Grasp, grasp_candidates
+from furniplan.models import make_model
+from furniplan.robot import ArmKinematics, arm_model
+from furniplan.sequence import DisassemblyPlan, RemovalPath, SequenceStats
+from furniplan.staging import (
+    StagingFloor,
+    StagingLimits,
+    load_staging,
+    resting_rotation,
+    rotation_between,
+    save_staging,
+    stage_parts,
+    staging_height_problem,
+    support_of,
+)
 
 TOOL_M = 0.12
 CLEARANCE_M = 0.05

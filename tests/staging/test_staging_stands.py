@@ -20,10 +20,8 @@ from fixtures_geometry import assembly_from_meshes
 from furniplan.config import Tolerances
 from furniplan.errors import NoPlanPossible
 from furniplan.grasps.tool_grasps import tool_grasps
-from furniplan.robot.tool import ROBOTIQ_2F85, VacuumTool
-from furniplan.staging.resting import rest_tip_deg, stability
-from furniplan.staging.staging import resting_rotation
-from furniplan.staging.staging_limits import StagingLimits
+from furniplan.robot import ROBOTIQ_2F85, VacuumTool
+from furniplan.staging import StagingLimits, rest_tip_deg, resting_rotation, stability
 
 ROD_R, SIDES = 0.0063, 20  # the chair's 12.6 mm rod of 20 facets
 
@@ -77,7 +75,7 @@ def test_the_generated_u_frame_is_a_closed_rod() -> None:
 
 
 def test_the_u_frame_is_staged_lying_down_in_a_rack_or_refused_naming_a_fixture() -> None:
-    from furniplan.staging.staged_rest import part_rack
+    from furniplan.staging import part_rack
 
     asm = assembly_from_meshes("frame", {"frame": u_frame()})
     part = asm.part("frame")
@@ -168,10 +166,7 @@ def test_the_disturbance_check_catches_a_part_staged_on_a_knife_edge() -> None:
 
     from test_sim import stack_assembly, stack_plan
 
-    from furniplan.sim.arms import ur_geometry
-    from furniplan.sim.convex import convex_pieces
-    from furniplan.sim.staged_check import staged_falls
-    from furniplan.sim.validate import validate_plan
+    from furniplan.sim import convex_pieces, staged_falls, ur_geometry, validate_plan
 
     asm = stack_assembly()
     plan = stack_plan(asm)
@@ -198,7 +193,7 @@ def test_the_u_frame_alone_is_picked_by_the_jaws_from_a_rack() -> None:
     # Every 2F-85 grasp of the frame lying flat puts the open fingers into the floor, and
     # on its rod ends it tips at 1.3°: it waits standing in a rack of two walls.
     from furniplan.plan_options import plan_config
-    from furniplan.two_arm.graspable import check_graspable
+    from furniplan.two_arm import check_graspable
 
     asm = assembly_from_meshes("frame", {"frame": u_frame()})
     check_graspable(asm, plan_config({"tool": "2f85"}))  # raises when refused

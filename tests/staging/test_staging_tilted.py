@@ -21,13 +21,17 @@ from furniplan.check import check_two_arm_plan
 from furniplan.errors import BudgetExhausted, NoPlanPossible
 from furniplan.grasps.tool_grasps import tool_grasps
 from furniplan.plan_options import plan_config
-from furniplan.robot.tool import ROBOTIQ_2F85, VacuumTool
-from furniplan.sequence.planner import plan_disassembly
-from furniplan.staging.resting import MIN_TIP_DEG, support_of, tip_angle_deg, tool_points_part
-from furniplan.staging.staging import resting_rotation
-from furniplan.staging.staging_limits import StagingLimits
-from furniplan.two_arm.graspable import check_graspable
-from furniplan.two_arm.planner import plan_two_arm_assembly
+from furniplan.robot import ROBOTIQ_2F85, VacuumTool
+from furniplan.sequence import plan_disassembly
+from furniplan.staging import (
+    MIN_TIP_DEG,
+    StagingLimits,
+    resting_rotation,
+    support_of,
+    tip_angle_deg,
+    tool_points_part,
+)
+from furniplan.two_arm import check_graspable, plan_two_arm_assembly
 
 HALF_W, SIDE, RIDGE, LENGTH = 0.0127, 0.00635, 0.003, 0.3
 CUP = VacuumTool(cup_diameter_m=0.019)
@@ -112,7 +116,7 @@ def test_the_ridged_rail_is_planned_with_a_19_mm_cup(frame) -> None:
     result = check_two_arm_plan(plan, frame)
     assert result.ok, result.problems
 
-    from furniplan.sim.validate import validate_plan
+    from furniplan.sim import validate_plan
 
     report = validate_plan(plan, frame)
     assert report.ok, report

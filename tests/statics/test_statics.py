@@ -18,8 +18,7 @@ import trimesh
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import ConfigError
-from furniplan.geometry.assembly import Assembly
-from furniplan.geometry.contacts import analyse_contacts
+from furniplan.geometry import Assembly, analyse_contacts
 from furniplan.sim.push_check import push_check
 from furniplan.statics import (
     PYRAMID_EDGES,
@@ -302,7 +301,7 @@ def test_a_tenon_holds_a_cantilevered_shelf_a_butt_joint_does_not(tmp_path):
 def test_the_least_squares_forces_match_a_bounded_least_squares_solver():
     from scipy.optimize import lsq_linear
 
-    from furniplan.statics.qp import least_squares_forces
+    from furniplan.statics import least_squares_forces
 
     rng = np.random.default_rng(7)
     A = rng.normal(size=(6, 40))

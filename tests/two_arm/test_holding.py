@@ -16,20 +16,27 @@ from furniplan.blueprint import load_assembly
 from furniplan.check import check_two_arm_plan
 from furniplan.config import PlanConfig
 from furniplan.deadline import Termination
-from furniplan.geometry.contacts import analyse_contacts
-from furniplan.grasps.grasp_options import GraspOptions
-from furniplan.io.plan_json import plan_from_dict, plan_to_dict
+from furniplan.geometry import analyse_contacts
+from furniplan.grasps import GraspOptions
+from furniplan.io import plan_from_dict, plan_to_dict
 from furniplan.plan import Plan
-from furniplan.robot.tool import VacuumTool
-from furniplan.sequence.planner import plan_disassembly
-from furniplan.sim.steady import stage_simulation
-from furniplan.two_arm.caches import PlanCaches
-from furniplan.two_arm.graspable import workcell_for
-from furniplan.two_arm.outcome import Failure, Status
-from furniplan.two_arm.planner import plan_two_arm_assembly
-from furniplan.two_arm.problem import Problem
-from furniplan.two_arm.steadiness import confirm_steady, steady, step_stage
-from furniplan.two_arm.tool_choice import PAIR_BUDGETS, ToolPair, plan_tool_pairs
+from furniplan.robot import VacuumTool
+from furniplan.sequence import plan_disassembly
+from furniplan.sim import stage_simulation
+from furniplan.two_arm import (
+    PAIR_BUDGETS,
+    Failure,
+    PlanCaches,
+    Problem,
+    Status,
+    ToolPair,
+    confirm_steady,
+    plan_tool_pairs,
+    plan_two_arm_assembly,
+    steady,
+    step_stage,
+    workcell_for,
+)
 
 # A base plate with two bars on it: the 20 mm cup picks the 40 mm bars up, the 60 mm cup
 # (which needs a flat disc 66 mm across) only the plate.
@@ -161,10 +168,9 @@ def test_auto_tools_are_no_plan_possible_only_when_every_pair_is_proven():
 def test_a_pairs_work_counts_the_jaw_search_beside_the_validity_checks(tmp_path):
     # The jaws' grasp search takes as much of a plan's time as its validity checks: a
     # budget that counted checks alone would let a jaw pair run on unbounded.
-    from furniplan.grasps.jaws.antipodal import antipodal_candidates
-    from furniplan.grasps.jaws.search import WORK
-    from furniplan.robot.tool_specs import make_tool
-    from furniplan.two_arm.arm_motion import JAW_FRAME_CHECKS, PlanStats
+    from furniplan.grasps import WORK, antipodal_candidates
+    from furniplan.robot import make_tool
+    from furniplan.two_arm import JAW_FRAME_CHECKS, PlanStats
 
     assembly = load_assembly(write_stl_folder(tmp_path / "bars", PLATE_AND_BARS), units="m")
     stats = PlanStats()
@@ -194,7 +200,7 @@ def test_the_shipped_bookshelf_is_held_on_every_step_after_the_first():
 @pytest.mark.parametrize("tool", ["suction:abc", "suction:500", "2f85:30"])
 def test_a_tool_spec_that_means_nothing_is_refused(tool):
     from furniplan.errors import ConfigError
-    from furniplan.robot.tool_specs import parse_tools
+    from furniplan.robot import parse_tools
 
     with pytest.raises(ConfigError, match="tool"):
         parse_tools(f"A={tool},B=2f85")
@@ -204,8 +210,7 @@ def test_each_resting_pose_gets_the_work_budget_afresh(monkeypatch):
     # A pose whose search runs out of work does not leave the next pose none: with
     # `--tool auto` a pair's budget is per pose, so a pose where every attempt fails
     # slowly is left for the next, and the pair is tried again in the next round.
-    from furniplan.two_arm import orchestrator
-    from furniplan.two_arm.orchestrator import ArmRequest, plan_poses
+    from furniplan.two_arm import ArmRequest, orchestrator, plan_poses
 
     folder = Path(__file__).resolve().parents[2] / "examples" / "table"
     assembly = load_assembly(folder, units="mm")
@@ -228,9 +233,8 @@ def test_pairs_whose_arms_both_place_rank_before_pairs_that_hold_more():
     # Jaws that pick nothing up but hold everything, beside a cup that picks every part:
     # the cup on both arms alternates placer and holder; a cup beside the jaws leaves one
     # arm to place every part while the other makes room for each. Holds break ties.
-    from furniplan.robot.tool_specs import make_tool
-    from furniplan.two_arm.graspable import Coverage, PickVerdict
-    from furniplan.two_arm.tool_choice import ranked_pairs
+    from furniplan.robot import make_tool
+    from furniplan.two_arm import Coverage, PickVerdict, ranked_pairs
 
     cup, jaws = VacuumTool(), make_tool("2f85")
     parts = ("p", "q")
@@ -250,7 +254,7 @@ def test_the_simulators_confirmation_keeps_the_commands_deadline():
 
     from furniplan import deadline
     from furniplan.errors import PlanningTimeout
-    from furniplan.two_arm.steadiness import simulated_moves
+    from furniplan.two_arm import simulated_moves
 
     shipped = Path(__file__).parents[1] / "data" / "box_on_its_side_plan_2.0.json.xz"
     plan = plan_from_dict(json.loads(lzma.decompress(shipped.read_bytes())))

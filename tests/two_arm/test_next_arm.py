@@ -11,19 +11,26 @@ import pytest
 
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
-from furniplan.geometry.contacts import analyse_contacts
-from furniplan.sequence.planner import plan_disassembly
-from furniplan.two_arm.arm_motion import ArmMotion
-from furniplan.two_arm.arm_staging import stage_for
-from furniplan.two_arm.arm_state import ArmState
-from furniplan.two_arm.caches import PlanCaches
-from furniplan.two_arm.grasp_choice import GraspChoice
-from furniplan.two_arm.graspable import workcell_for
-from furniplan.two_arm.next_arm import blocked_by, grasp_paths, in_the_way, next_arm_paths, room
-from furniplan.two_arm.placement import PlacementResult, place_part
-from furniplan.two_arm.problem import Problem
-from furniplan.two_arm.scene import Layout
-from furniplan.two_arm.step_input import StepInput
+from furniplan.geometry import analyse_contacts
+from furniplan.sequence import plan_disassembly
+from furniplan.two_arm import (
+    ArmMotion,
+    ArmState,
+    GraspChoice,
+    Layout,
+    PlacementResult,
+    PlanCaches,
+    Problem,
+    StepInput,
+    blocked_by,
+    grasp_paths,
+    in_the_way,
+    next_arm_paths,
+    place_part,
+    room,
+    stage_for,
+    workcell_for,
+)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

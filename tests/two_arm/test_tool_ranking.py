@@ -12,10 +12,16 @@ import pytest
 
 from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
-from furniplan.robot.tool import ParallelJawTool
-from furniplan.robot.tool_specs import make_tool
-from furniplan.two_arm.graspable import Coverage, PickVerdict, coverage, default_offer
-from furniplan.two_arm.tool_choice import RankedPairs, ToolPair, ranked_pairs
+from furniplan.robot import ParallelJawTool, make_tool
+from furniplan.two_arm import (
+    Coverage,
+    PickVerdict,
+    RankedPairs,
+    ToolPair,
+    coverage,
+    default_offer,
+    ranked_pairs,
+)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 TOOLS = (make_tool("suction:30"), make_tool("suction:20"), make_tool("2f85"))

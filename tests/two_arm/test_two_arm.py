@@ -18,18 +18,32 @@ from furniplan.check import check_two_arm_plan
 from furniplan.config import PlanConfig
 from furniplan.deadline import Termination
 from furniplan.errors import BudgetExhausted, NoPlanPossible
-from furniplan.io.plan_json import plan_from_dict, plan_to_dict
+from furniplan.io import plan_from_dict, plan_to_dict
 from furniplan.models import write_model
-from furniplan.motion import joint_path
-from furniplan.motion.joint_path import JointSearch, plan_joint_path
-from furniplan.motion.timing import ToolSpeeds, time_path, time_tool_line, time_waypoints
-from furniplan.robot.workcell import default_workcell
-from furniplan.sequence.planner import plan_disassembly
-from furniplan.two_arm.cartesian import follow, line_poses
-from furniplan.two_arm.graspable import workcell_for
-from furniplan.two_arm.orchestrator import ArmRequest, plan_attempts, plan_orders
-from furniplan.two_arm.outcome import Failure, Status, error_of, refusal
-from furniplan.two_arm.planner import plan_two_arm_assembly
+from furniplan.motion import (
+    JointSearch,
+    ToolSpeeds,
+    joint_path,
+    plan_joint_path,
+    time_path,
+    time_tool_line,
+    time_waypoints,
+)
+from furniplan.robot import default_workcell
+from furniplan.sequence import plan_disassembly
+from furniplan.two_arm import (
+    ArmRequest,
+    Failure,
+    Status,
+    error_of,
+    follow,
+    line_poses,
+    plan_attempts,
+    plan_orders,
+    plan_two_arm_assembly,
+    refusal,
+    workcell_for,
+)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -297,8 +311,8 @@ def test_a_failed_order_is_replaced_by_another_from_the_sequence_planner(tmp_pat
 
 
 def test_reach_report_refuses_a_part_that_can_wait_nowhere_within_reach(tmp_path):
-    from furniplan.grasps.suction.cup_grasps import grasp_candidates
-    from furniplan.two_arm.reach import check_grasp_reach
+    from furniplan.grasps import grasp_candidates
+    from furniplan.two_arm import check_grasp_reach
 
     folder = write_stl_folder(tmp_path / "plate", _PLATE_AND_BLOCKS)
     assembly = load_assembly(folder, units="m")
@@ -420,7 +434,7 @@ def test_the_checker_applies_the_plan_s_recorded_turn_itself():
     the box as loaded; the same plan recorded as not turned does not."""
     from dataclasses import replace
 
-    from furniplan.geometry.poses import make_pose
+    from furniplan.geometry import make_pose
 
     loaded = load_assembly(EXAMPLES / "box", units="mm")
     turn = make_pose(np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]))

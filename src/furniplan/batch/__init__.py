@@ -31,3 +31,16 @@ __all__ = [
     "run_task",
     "write_csv",
 ]
+
+
+# The package's names, each imported from its module on first use (PEP 562).
+from furniplan.lazy_names import lazy_names  # noqa: E402
+
+_LAZY = {
+    "is_done": "furniplan.batch.store",
+    "save": "furniplan.batch.store",
+    "PHASE_FIELDS": "furniplan.batch.summary",
+    "print_summary": "furniplan.batch.summary",
+}
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)
+__all__ += sorted(_LAZY)

@@ -1,5 +1,5 @@
 import sys
 
-from furniplan.cli.batch import main
+from furniplan.cli.batch import batch_main
 
-sys.exit(main())
+sys.exit(batch_main())

@@ -15,3 +15,20 @@ __all__ = [
     "plan_cell",
     "read_cell_file",
 ]
+
+
+# The package's names, each imported from its module on first use (PEP 562).
+from furniplan.lazy_names import lazy_names  # noqa: E402
+
+_LAZY = {
+    "CellFileError": "furniplan.cell.file",
+    "cell_schema": "furniplan.cell.file",
+    "candidate_cell": "furniplan.cell.suggest",
+    "distance_outside": "furniplan.cell.suggest",
+    "suggest_bases": "furniplan.cell.suggest",
+    "targets_of": "furniplan.cell.suggest",
+    "reach_cell": "furniplan.cell.work_reach",
+    "reach_dict": "furniplan.cell.work_reach",
+}
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)
+__all__ += sorted(_LAZY)

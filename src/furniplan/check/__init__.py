@@ -28,3 +28,15 @@ __all__ = [
     "check_plan_file",
     "check_two_arm_plan",
 ]
+
+
+# The package's names, each imported from its module on first use (PEP 562).
+from furniplan.lazy_names import lazy_names  # noqa: E402
+
+_LAZY = {
+    "arms_of": "furniplan.check.two_arm",
+    "cell_speeds": "furniplan.check.two_arm",
+    "joint_problems": "furniplan.check.two_arm",
+}
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)
+__all__ += sorted(_LAZY)

@@ -113,3 +113,13 @@ def _refused(
     if getattr(args, "json", False):
         console.print_json(data={"status": status, "reason": str(e), **run_times()})
     return code
+
+
+# The package's names, each imported from its module on first use (PEP 562).
+from furniplan.lazy_names import lazy_names  # noqa: E402
+
+_LAZY = {
+    "batch_main": "furniplan.cli.batch",
+}
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)
+__all__ += sorted(_LAZY)

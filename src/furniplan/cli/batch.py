@@ -132,7 +132,7 @@ def _cpus() -> int:
         return os.cpu_count() or 1
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def batch_main(argv: Sequence[str] | None = None) -> int:
     """``python -m furniplan.batch``: the sub-command on its own, with the CLI's error handling."""
     from rich.markup import escape
 

@@ -12,3 +12,31 @@ __all__ = [
     "ValidationReport",
     "validate_plan",
 ]
+
+
+# The package's names, each imported from its module on first use (PEP 562).
+from furniplan.lazy_names import lazy_names  # noqa: E402
+
+_LAZY = {
+    "fine_steps": "furniplan.sim.advance",
+    "motion_reach_m": "furniplan.sim.advance",
+    "TOOL_LENGTH_M": "furniplan.sim.arms",
+    "UR_MODELS": "furniplan.sim.arms",
+    "plan_geometry": "furniplan.sim.arms",
+    "ur_geometry": "furniplan.sim.arms",
+    "MAX_PIECES": "furniplan.sim.convex",
+    "approximate_pieces": "furniplan.sim.convex",
+    "convex_pieces": "furniplan.sim.convex",
+    "jaws_on_surface": "furniplan.sim.grip_checks",
+    "pose_error": "furniplan.sim.grip_checks",
+    "Frozen": "furniplan.sim.mjcf",
+    "PartBody": "furniplan.sim.mjcf",
+    "SceneOptions": "furniplan.sim.mjcf",
+    "Weld": "furniplan.sim.mjcf",
+    "build_scene": "furniplan.sim.mjcf",
+    "all_on_tools": "furniplan.sim.physics",
+    "staged_falls": "furniplan.sim.staged_check",
+    "stage_simulation": "furniplan.sim.steady",
+}
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)
+__all__ += sorted(_LAZY)

@@ -30,3 +30,13 @@ __all__ = [
     "insertion_push",
     "static_model",
 ]
+
+
+# The package's names, each imported from its module on first use (PEP 562).
+from furniplan.lazy_names import lazy_names  # noqa: E402
+
+_LAZY = {
+    "least_squares_forces": "furniplan.statics.qp",
+}
+__getattr__, __dir__ = lazy_names(__name__, _LAZY)
+__all__ += sorted(_LAZY)
