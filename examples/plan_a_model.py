@@ -23,7 +23,8 @@ def main(argv: list[str]) -> int:
     out = Path(args[1]) if len(args) > 1 else Path("out") / blueprint.name
     config = furniplan.PlanConfig(seed=0, timeout_s=300.0)
     try:
-        outcome = furniplan.plan_path(blueprint, units="mm", config=config, arms=arms)
+        plan = furniplan.plan_path if arms else furniplan.sequence_path
+        outcome = plan(blueprint, units="mm", config=config)
     except furniplan.NoPlanPossible as e:
         print(f"No Plan Possible: {e}")
         return 2

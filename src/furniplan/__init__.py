@@ -37,6 +37,8 @@ _API = {
     "Tolerances": "furniplan.config",
     # planning
     "plan_path": "furniplan.pipeline",
+    "sequence_path": "furniplan.pipeline",
+    "Site": "furniplan.pipeline",
     "Outcome": "furniplan.pipeline",
     "plan_disassembly": "furniplan.sequence.planner",
     "DisassemblyPlan": "furniplan.sequence.plan",
@@ -88,6 +90,7 @@ __all__ = [
     "PlanConfig",
     "PlanningTimeout",
     "Segment",
+    "Site",
     "Step",
     "Tolerances",
     "ValidationReport",
@@ -104,6 +107,7 @@ __all__ = [
     "plan_to_dict",
     "plan_two_arm_assembly",
     "read_plan",
+    "sequence_path",
     "validate_plan",
     "write_outputs",
     "write_plan",
@@ -129,7 +133,7 @@ if TYPE_CHECKING:
     from furniplan.io.plan_files import load_plan_and_assembly
     from furniplan.io.plan_json import plan_from_dict, plan_id, plan_to_dict, read_plan, write_plan
     from furniplan.io.plan_outputs import write_outputs
-    from furniplan.pipeline import Outcome, plan_path
+    from furniplan.pipeline import Outcome, Site, plan_path, sequence_path
     from furniplan.plan import Event, Plan, Segment, Step
     from furniplan.sequence.plan import DisassemblyPlan
     from furniplan.sequence.planner import plan_disassembly

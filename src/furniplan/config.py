@@ -19,6 +19,11 @@ ContactRule = Literal["connected", "paper"]
 Orientation = Literal["as-is", "auto"]
 """How the assembly may rest: "as-is", as modelled; "auto", the planner may turn it
 onto another resting face."""
+TOOL_LENGTH_M = 0.12
+"""The vacuum tool's length, flange to cup face (the paper's; ``VacuumTool``), also of
+a plan that records no tool."""
+CUP_DIAMETER_M = 0.03
+"""The vacuum cup's diameter (``--cup``), 30 mm so that it fits on table legs and trims."""
 STRATEGIES: tuple[Strategy, ...] = get_args(Strategy)
 CONTACT_RULES: tuple[ContactRule, ...] = get_args(ContactRule)
 ORIENTATIONS: tuple[Orientation, ...] = get_args(Orientation)
@@ -99,7 +104,7 @@ class PlanConfig:
     seed: int = 0
     timeout_s: float = 300.0
     # The suction cup of the default workcell's tool (``--cup``), metres.
-    cup_diameter_m: float = 0.03
+    cup_diameter_m: float = CUP_DIAMETER_M
     rrt_time_s: float = 2.0
     validity: Validity = "fast"
     # How joint paths are timed: "toppra", time-optimal along a spline through the

@@ -26,6 +26,18 @@ _DEFAULT_CONFIG = PlanConfig()
 
 
 @dataclass(frozen=True, eq=False)
+class Site:
+    """Where the arms work: the cell (None: the paper's) and, from a ``--staging``
+    file, where each part waits (None: the planner stages every part)."""
+
+    cell: Workcell | None = None
+    staging: Path | None = None
+
+
+_PAPER_SITE = Site()
+
+
+@dataclass(frozen=True, eq=False)
 class Outcome:
     """What planning one assembly produced: its inputs as loaded and the plan."""
 
@@ -56,12 +68,11 @@ def plan_arms(
     sequence: DisassemblyPlan,
     config: PlanConfig,
     contacts: ContactGraph,
-    staging: Path | None = None,
+    site: Site = _PAPER_SITE,
     cover: Coverage | None = None,
-    cell: Workcell | None = None,
 ) -> Plan:
     """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated),
-    in ``cell`` (a cell file's; default the paper's), with the tools ``config`` fixes
+    at ``site`` (default: the paper's cell), with the tools ``config`` fixes
     or, with ``--tool auto``, a pair of the offer (``cover``: what ``check_graspable``
     returned; checked here when omitted). A part no arm can carry is refused first.
 
@@ -78,7 +89,8 @@ def plan_arms(
     from furniplan.two_arm.payload import check_payload
     from furniplan.two_arm.tool_choice import plan_with_tools
 
-    staged = None if staging is None else load_staging(staging, assembly)
+    cell = site.cell
+    staged = None if site.staging is None else load_staging(site.staging, assembly)
     termination = Termination.within(config.timeout_s)
     workcell = workcell_for(config, cell=cell)
     offers = {
@@ -101,37 +113,57 @@ def plan_path(
     *,
     units: str = "auto",
     up: str = "z",
-    config: PlanConfig = _DEFAULT_CONFIG,
-    arms: bool = True,
-    staging: Path | None = None,
-    cell: Workcell | None = None,
     scale: float = 1.0,
+    config: PlanConfig = _DEFAULT_CONFIG,
+    site: Site = _PAPER_SITE,
 ) -> Outcome:
-    """Plan the assembly in ``path`` in ``cell`` (default: the paper's), enlarged
-    ``scale`` times; ``arms=False`` stops after the sequence.
+    """Plan the assembly in ``path``, enlarged ``scale`` times, at ``site`` (default:
+    the paper's cell): its sequence and both arms.
 
     Raises BlueprintError for bad input, NoPlanPossible when no plan exists and
     PlanningTimeout when none was found in ``config.timeout_s``.
     """
+    from furniplan.two_arm.graspable import check_graspable
+
+    assembly, contacts = _loaded(path, units, up, scale, config)
+    cover = check_graspable(assembly, config, cell=site.cell)  # no order gives a grasp
+    sequence = _sequence(assembly, contacts, config)
+    with deadline.phase("planning both arms"):
+        plan = plan_arms(assembly, sequence, config, contacts, site, cover)
+    return Outcome(assembly, contacts, plan)
+
+
+def sequence_path(
+    path: Path,
+    *,
+    units: str = "auto",
+    up: str = "z",
+    scale: float = 1.0,
+    config: PlanConfig = _DEFAULT_CONFIG,
+) -> Outcome:
+    """The assembly in ``path`` planned as ``plan_path`` does, but the sequence only
+    (``--no-arms``): its order and finishing paths, no arm motions."""
+    assembly, contacts = _loaded(path, units, up, scale, config)
+    plan = sequence_only_plan(assembly, _sequence(assembly, contacts, config), config)
+    return Outcome(assembly, contacts, plan)
+
+
+def _loaded(
+    path: Path, units: str, up: str, scale: float, config: PlanConfig
+) -> tuple[Assembly, ContactGraph]:
     from furniplan.blueprint import load_assembly
     from furniplan.geometry.contacts import analyse_contacts
-    from furniplan.sequence.planner import plan_disassembly
 
     with deadline.phase("loading meshes"):
         assembly = load_assembly(
             path, units=units, up=up, tolerances=config.tolerances, scale=scale
         )
     with deadline.phase("analysing contacts"):
-        contacts = analyse_contacts(assembly, config.tolerances)
-    if arms:
-        from furniplan.two_arm.graspable import check_graspable
+        return assembly, analyse_contacts(assembly, config.tolerances)
 
-        cover = check_graspable(assembly, config, cell=cell)  # no order gives a grasp
+
+def _sequence(assembly: Assembly, contacts: ContactGraph, config: PlanConfig) -> DisassemblyPlan:
+    from furniplan.sequence.planner import plan_disassembly
+
     with deadline.phase("planning the sequence"):
-        sequence = plan_disassembly(assembly, config, contacts=contacts)
-    if arms:
-        with deadline.phase("planning both arms"):
-            plan = plan_arms(assembly, sequence, config, contacts, staging, cover, cell)
-    else:
-        plan = sequence_only_plan(assembly, sequence, config)
-    return Outcome(assembly, contacts, plan)
+        return plan_disassembly(assembly, config, contacts=contacts)

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.config import CUP_DIAMETER_M, TOOL_LENGTH_M
 from furniplan.grasps.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
 
@@ -175,8 +176,8 @@ class Plan:
     events: tuple[Event, ...] = ()
     reason: str = ""
     stats: dict[str, float] = field(default_factory=dict)
-    tool_length_m: float = 0.12
-    cup_diameter_m: float = 0.03
+    tool_length_m: float = TOOL_LENGTH_M
+    cup_diameter_m: float = CUP_DIAMETER_M
     tools: dict[str, dict[str, object]] = field(default_factory=dict)
     tool_choice: ToolChoice | None = None
     arm_models: dict[str, str] = field(default_factory=dict)

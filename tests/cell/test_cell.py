@@ -29,7 +29,7 @@ from furniplan.check import check_two_arm_plan
 from furniplan.config import PlanConfig
 from furniplan.errors import NoPlanPossible
 from furniplan.io import plan_from_dict, plan_to_dict, read_plan
-from furniplan.pipeline import plan_path
+from furniplan.pipeline import Site, plan_path
 from furniplan.plan import Plan
 from furniplan.robot import default_workcell
 from furniplan.sim import validate_plan
@@ -166,7 +166,9 @@ def test_a_part_over_every_arms_payload_is_refused_with_its_mass(tmp_stl_folder)
     """A 0.6 × 0.4 × 0.1 m slab at 700 kg/m³ weighs 16.8 kg: over a UR5's 5 kg."""
     folder = tmp_stl_folder({"slab": ((0.6, 0.4, 0.1), (0.0, 0.0, 0.05))})
     with pytest.raises(NoPlanPossible) as err:
-        plan_path(folder, units="m", config=PlanConfig(timeout_s=120.0), cell=load_cell(PAPER))
+        plan_path(
+            folder, units="m", config=PlanConfig(timeout_s=120.0), site=Site(load_cell(PAPER))
+        )
     text = str(err.value)
     assert "part 'slab' weighs 16.80 kg" in text and "arm A 5.00 kg (UR5)" in text, text
 
@@ -185,7 +187,9 @@ def ur10e_box():
     """The box planned in the UR10e cell (the box: the smallest example), a cup on each
     arm (what ``--tool auto`` picks there; fixed, the test takes a fifth of the time)."""
     config = PlanConfig(seed=0, timeout_s=1800.0).with_tools({"A": "suction", "B": "suction"})
-    outcome = plan_path(ROOT / "examples" / "box", units="mm", config=config, cell=load_cell(UR10E))
+    outcome = plan_path(
+        ROOT / "examples" / "box", units="mm", config=config, site=Site(load_cell(UR10E))
+    )
     return outcome
 
 

@@ -150,11 +150,11 @@ def test_cell_check_prints_the_changers_and_their_routes(tmp_path: Path, capsys)
 def ur5e_box():
     """The box planned in the UR5e changer cell, a cup on each arm (fixed tools)."""
     from furniplan.config import PlanConfig
-    from furniplan.pipeline import plan_path
+    from furniplan.pipeline import Site, plan_path
 
     config = PlanConfig(seed=0, timeout_s=1800.0).with_tools({"A": "suction", "B": "suction"})
     return plan_path(ROOT / "examples" / "box", units="mm", config=config,
-                     cell=load_cell(CHANGERS))  # fmt: skip
+                     site=Site(load_cell(CHANGERS)))  # fmt: skip
 
 
 def test_a_plan_in_the_changer_cell_records_it_and_passes_both_checks(ur5e_box) -> None:

@@ -17,7 +17,7 @@ from furniplan.cell import cell_from_dict, cell_to_dict, load_cell
 from furniplan.check import cell_speeds, check_two_arm_plan
 from furniplan.config import PlanConfig
 from furniplan.io import plan_from_dict, plan_to_dict
-from furniplan.pipeline import plan_path
+from furniplan.pipeline import Site, plan_path
 from furniplan.sim import plan_geometry, validate_plan
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -81,7 +81,7 @@ def slow_box():
         arm["limits"] = SLOW
     config = PlanConfig(seed=0, timeout_s=1800.0).with_tools({"A": "suction", "B": "suction"})
     return plan_path(ROOT / "examples" / "box", units="mm", config=config,
-                     cell=cell_from_dict(data))  # fmt: skip
+                     site=Site(cell_from_dict(data)))  # fmt: skip
 
 
 def test_a_plan_in_a_slow_cell_keeps_its_limits(slow_box) -> None:

@@ -169,3 +169,27 @@ def test_a_file_it_cannot_read_is_a_clear_error(tmp_path, capsys, text, says):
     err = capsys.readouterr().err
     assert str(path) in err.replace("\n", "") and says in err
     assert "Traceback" not in err
+
+
+def test_an_arm_through_a_cell_obstacle_is_named(shipped, capsys):
+    # The cell record's obstacles stand in the replay: a fence far from the arms
+    # changes nothing; a box where arm A's wrist passes mid-transit is a fault.
+    data = json.loads(shipped.read_text())
+    seg = [s for s in data["steps"][4]["segments"] if s["arm"] == "A" and s["kind"] == "transit"]
+    q = np.array(seg[-1]["q_rad"][len(seg[-1]["q_rad"]) // 2], dtype=float)
+    plan, _ = load_plan_and_assembly(shipped)
+    arm = arms_of(plan, plan.tool_length_m, plan.cup_diameter_m)["A"]
+    flange = arm.frames_many(q[None])[0, 6][:3, 3]
+    far = {"name": "fence", "centre_m": [3.0, 3.0, 0.5], "size_m": [0.1, 2.0, 1.0]}
+    data["workcell"]["cell"] = {"obstacles": [far]}
+    shipped.write_text(json.dumps(data))
+    assert run_command(["check", str(shipped)]) == ExitCode.OK
+    box = {"name": "column", "centre_m": flange.tolist(), "size_m": [0.1, 0.1, 0.1], "yaw_deg": 30}
+    data["workcell"]["cell"] = {"obstacles": [far, box]}
+    shipped.write_text(json.dumps(data))
+    capsys.readouterr()
+    assert run_command(["check", str(shipped), "--json"]) == ExitCode.INVALID
+    out = capsys.readouterr().out
+    problems = json.loads(out[out.index("{") :])["problems"]
+    assert any(p.startswith("arm A ") and "obstacle 'column'" in p for p in problems), problems
+    assert not any("fence" in p for p in problems), problems

@@ -20,7 +20,7 @@ from test_plan_files import _run
 from furniplan.cli import ExitCode
 from furniplan.io import write_plan
 from furniplan.models import write_model
-from furniplan.pipeline import plan_path
+from furniplan.pipeline import sequence_path
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLES = REPO / "examples"
@@ -83,7 +83,7 @@ def test_batch_tasks_stop_at_their_own_deadline(hard, tmp_path):
 
 
 def test_validate_answers_by_its_timeout(tmp_path, capsys):
-    box = plan_path(EXAMPLES / "box", units="mm", arms=False)
+    box = sequence_path(EXAMPLES / "box", units="mm")
     plan = write_plan(hand_arm_plan(box.assembly, box.plan.disassembly), tmp_path / "plan.json",
                       box.assembly)  # fmt: skip
     assert _run(["validate", str(plan), "--timeout", "0.01"]) == ExitCode.TIMEOUT

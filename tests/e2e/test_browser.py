@@ -16,7 +16,7 @@ from gripper_plans import frame_assembly, plan_with_tools
 from test_output import hand_arm_plan
 
 from furniplan.io import write_html
-from furniplan.pipeline import plan_path
+from furniplan.pipeline import sequence_path
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -37,8 +37,8 @@ def _selenium():
 @pytest.fixture(scope="module")
 def pages(tmp_path_factory):
     out = tmp_path_factory.mktemp("pages")
-    table = plan_path(EXAMPLES / "table", units="mm", arms=False)
-    box = plan_path(EXAMPLES / "box", units="mm", arms=False)
+    table = sequence_path(EXAMPLES / "table", units="mm")
+    box = sequence_path(EXAMPLES / "box", units="mm")
     arms = hand_arm_plan(box.assembly, box.plan.disassembly)
     return {
         "no-arms table": (write_html(table.plan, table.assembly, out / "table.html"), table.plan),
@@ -74,7 +74,7 @@ def test_a_part_named_with_html_shows_as_text(tmp_path):
         tmp_path / "bp",
         {"base": ((200, 200, 20), (0, 0, 10)), HTML_NAME: ((100, 100, 50), (0, 0, 45))},
     )
-    planned = plan_path(folder, units="mm", arms=False)
+    planned = sequence_path(folder, units="mm")
     page = write_html(planned.plan, planned.assembly, tmp_path / "plan.html")
     look = look_at_page(
         page, play_s=0.2, probe="[document.title, document.querySelectorAll('img').length]"

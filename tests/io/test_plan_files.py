@@ -14,14 +14,14 @@ from test_output import hand_arm_plan
 from furniplan.cli import ExitCode, main
 from furniplan.errors import BlueprintError
 from furniplan.io import MAX_LIST, plan_id_of, plan_to_dict, read_plan
-from furniplan.pipeline import plan_path
+from furniplan.pipeline import sequence_path
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 @pytest.fixture(scope="module")
 def good() -> dict:
-    box = plan_path(EXAMPLES / "box", units="mm", arms=False)
+    box = sequence_path(EXAMPLES / "box", units="mm")
     return plan_to_dict(hand_arm_plan(box.assembly, box.plan.disassembly), box.assembly)
 
 

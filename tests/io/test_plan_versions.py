@@ -31,7 +31,7 @@ from furniplan.io import (
     validate_plan_json,
     write_plan,
 )
-from furniplan.pipeline import plan_path
+from furniplan.pipeline import plan_path, sequence_path
 from furniplan.plan import PLAN_FORMAT_VERSION
 from furniplan.robot import default_workcell
 
@@ -220,7 +220,7 @@ def test_a_turned_old_frame_file_written_as_3_1_reads_back_the_same(old_file, ve
 def test_a_hand_written_old_file_names_its_tool_events_grip_and_ungrip(tmp_path):
     """A 2.3 file of the box's sequence whose events were typed by hand: one arm
     gripping a part and letting go, in the old words."""
-    box = plan_path(ROOT / "examples" / "box", units="mm", arms=False)
+    box = sequence_path(ROOT / "examples" / "box", units="mm")
     hand = {k: v for k, v in plan_to_dict(box.plan, box.assembly).items() if k != "scale"}
     first = box.plan.disassembly.assembly_order[0]
     hand["format_version"] = "2.3"

@@ -42,7 +42,7 @@ from furniplan.output import (
     write_storyboard_png,
 )
 from furniplan.output.replay_data import replay_data
-from furniplan.pipeline import plan_path
+from furniplan.pipeline import sequence_path
 from furniplan.plan import (
     EVENT_KINDS,
     PLAN_FORMAT_VERSION,
@@ -134,12 +134,12 @@ def hand_arm_plan(
 
 @pytest.fixture(scope="module")
 def table():
-    return plan_path(EXAMPLES / "table", units="mm", arms=False)
+    return sequence_path(EXAMPLES / "table", units="mm")
 
 
 @pytest.fixture(scope="module")
 def box():
-    return plan_path(EXAMPLES / "box", units="mm", arms=False)
+    return sequence_path(EXAMPLES / "box", units="mm")
 
 
 @pytest.fixture(scope="module")

@@ -19,7 +19,7 @@ from furniplan import deadline
 from furniplan.cli import ExitCode
 from furniplan.io import OUTPUT_NAMES, PNG_ID_KEY, write_outputs
 from furniplan.output import OUTPUTS
-from furniplan.pipeline import plan_path
+from furniplan.pipeline import sequence_path
 
 REPO = Path(__file__).resolve().parents[2]
 BOX = REPO / "examples" / "box"
@@ -55,7 +55,7 @@ def generations(folder: Path) -> list[Path]:
 
 @pytest.fixture(scope="module")
 def box():
-    return plan_path(BOX, units="mm", arms=False)
+    return sequence_path(BOX, units="mm")
 
 
 def test_every_file_carries_the_plan_id(tmp_path):
@@ -83,7 +83,7 @@ def test_files_it_did_not_write_are_never_touched(tmp_path):
 def test_figures_past_the_deadline_are_skipped_and_old_ones_removed(box, tmp_path):
     first = write_outputs(box.plan, box.assembly, tmp_path)
     assert len(first.paths) == 4
-    other = plan_path(BOX, units="mm", arms=False, config=_paper())
+    other = sequence_path(BOX, units="mm", config=_paper())
     deadline.start(1e-9)
     try:
         written = write_outputs(other.plan, other.assembly, tmp_path)
@@ -146,7 +146,7 @@ def test_a_part_named_with_html_is_escaped_in_the_page(tmp_path):
         tmp_path / "bp",
         {"base": ((200, 200, 20), (0, 0, 10)), name: ((100, 100, 50), (0, 0, 45))},
     )
-    planned = plan_path(folder, units="mm", arms=False)
+    planned = sequence_path(folder, units="mm")
     page = replay_html(
         planned.plan, planned.assembly, plan_id=plan_id(planned.plan, planned.assembly)
     )
@@ -241,7 +241,7 @@ def test_a_file_of_the_set_rewritten_in_place_is_still_furniplan_s(box, tmp_path
     first = write_outputs(box.plan, box.assembly, tmp_path)
     write_plan(box.plan, tmp_path / "plan.json", box.assembly)
     assert not (tmp_path / "plan.json").is_symlink()
-    other = plan_path(BOX, units="mm", arms=False, config=_paper())
+    other = sequence_path(BOX, units="mm", config=_paper())
     written = write_outputs(other.plan, other.assembly, tmp_path)
     assert written.plan_id != first.plan_id
     assert set(ids(tmp_path).values()) == {written.plan_id}

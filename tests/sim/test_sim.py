@@ -13,11 +13,11 @@ import pytest
 import trimesh
 import ur_analytic_ik
 
+from furniplan.config import TOOL_LENGTH_M
 from furniplan.geometry import Assembly, Part
 from furniplan.grasps import Grasp
 from furniplan.plan import Plan, Segment, Step
 from furniplan.sim import (
-    TOOL_LENGTH_M,
     UR_MODELS,
     approximate_pieces,
     build_scene,

@@ -23,6 +23,7 @@ import time
 import traceback
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -142,7 +143,7 @@ def _plan(task: Task) -> TaskOutput:
         NoPlanPossible,
         PlanningTimeout,
     )
-    from furniplan.pipeline import plan_path
+    from furniplan.pipeline import Site, plan_path, sequence_path
     from furniplan.plan_options import plan_config
 
     _inject_fault(task.fault, task.attempt)
@@ -153,15 +154,10 @@ def _plan(task: Task) -> TaskOutput:
     try:
         options = dict(task.options)
         cell = None if "cell" not in options else cell_from_dict(json.loads(options["cell"]))
-        outcome = plan_path(
-            task.path,
-            units=task.units,
-            up=task.up,
-            config=plan_config(options, seed=task.seed, timeout_s=task.timeout_s),
-            arms=task.arms,
-            cell=cell,
-            scale=float(options.get("scale", 1.0)),
-        )
+        config = plan_config(options, seed=task.seed, timeout_s=task.timeout_s)
+        scale = float(options.get("scale", 1.0))
+        run = partial(plan_path, site=Site(cell)) if task.arms else sequence_path
+        outcome = run(task.path, units=task.units, up=task.up, scale=scale, config=config)
     except (BlueprintError, ConfigError) as e:
         return TaskOutput(_done(base, t0, status="bad-input", reason=str(e)), None)
     except NoPlanPossible as e:

@@ -35,8 +35,8 @@ from furniplan.lazy_names import lazy_names  # noqa: E402
 
 _LAZY = {
     "arms_of": "furniplan.check.two_arm",
-    "cell_speeds": "furniplan.check.two_arm",
-    "joint_problems": "furniplan.check.two_arm",
+    "cell_speeds": "furniplan.check.joints",
+    "joint_problems": "furniplan.check.joints",
 }
 __getattr__, __dir__ = lazy_names(__name__, _LAZY)
 __all__ += sorted(_LAZY)

@@ -34,11 +34,12 @@ import coal
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.check.arm_model import HOME_Q, KNOWN_MODELS, LIMIT_RAD, SPEED_RAD_S, Arm, Jaws
+from furniplan.check.arm_model import HOME_Q, KNOWN_MODELS, Arm, Jaws
 from furniplan.check.cups import cup_problems
 from furniplan.check.grips import Grip, grip_widths, grips_of, width_at, widths_along
 from furniplan.check.holds import check_holds
-from furniplan.check.racks import rack_walls, staged_wall_problems
+from furniplan.check.joints import cell_speeds, joint_problems
+from furniplan.check.racks import cell_obstacles, rack_walls, staged_wall_problems
 from furniplan.check.replay import (
     CollisionScene,
     PartTrack,
@@ -47,6 +48,7 @@ from furniplan.check.replay import (
     replay_collisions,
 )
 from furniplan.check.sequence import check_disassembly
+from furniplan.config import CUP_DIAMETER_M, TOOL_LENGTH_M
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh
 from furniplan.plan import Plan, Segment
@@ -101,8 +103,8 @@ def check_two_arm_plan(
     plan: Plan,
     assembly: Assembly,
     *,
-    tool_length_m: float = 0.12,
-    cup_diameter_m: float = 0.03,
+    tool_length_m: float = TOOL_LENGTH_M,
+    cup_diameter_m: float = CUP_DIAMETER_M,
     tolerances: CheckTolerances = CheckTolerances(),
 ) -> CheckResult:
     """Check ``plan`` for ``assembly`` as loaded from its blueprint (the checker turns
@@ -174,8 +176,8 @@ class _Scene:
                        for p in assembly.parts}  # fmt: skip
         self.final = {p.name: T_plan @ p.T_world_part for p in assembly.parts}
         self.staged = {s.part: s.T_world_staged for s in plan.steps}
-        # The racks' walls stand still all plan long: parts that never move.
-        self.walls = rack_walls(plan)
+        # The racks' walls and the cell's obstacles stand still: parts that never move.
+        self.walls = rack_walls(plan) | cell_obstacles(plan)
         self.bvhs |= {n: w.model for n, w in self.walls.items()}
         self.radius |= {n: w.radius_m for n, w in self.walls.items()}
         self.grasp = {s.part: s.grasp.T_part_tcp for s in plan.steps}
@@ -330,56 +332,6 @@ class _Scene:
                             f"arm {g.arm} {nm} {d * 1e3:.1f} mm off part {g.part!r} at {t:.2f} s"
                         )
         return out
-
-
-def cell_speeds(plan: Plan) -> dict[str, NDArray[np.float64]]:
-    """Arm → its joint speed limits (6,), rad/s, where the plan's cell record sets them
-    (``limits.joint_speed_deg_s``), read from the record itself."""
-    arms = (plan.cell or {}).get("arms", {})
-    out = {}
-    for name, rec in arms.items():
-        speeds = (rec.get("limits") or {}).get("joint_speed_deg_s")
-        if speeds is not None:
-            out[name] = np.minimum(np.radians(np.asarray(speeds, dtype=float)), SPEED_RAD_S)
-    return out
-
-
-def joint_problems(
-    segs: dict[str, list[Segment]],
-    speeds: dict[str, NDArray[np.float64]] | None = None,
-    slack: float = 1e-3,
-) -> list[str]:
-    """Each arm's waypoints within its joint limits, and its joint speeds between
-    consecutive waypoints within the UR5's, or the cell's (``speeds``: arm → (6,)
-    rad/s; ``slack``: relative round-off allowed); the first fault of each kind per
-    arm and joint."""
-    out: list[str] = []
-    for arm, ss in segs.items():
-        top = (speeds or {}).get(arm, SPEED_RAD_S)
-        seen: set[tuple[str, int]] = set()
-        for s in ss:
-            over = np.abs(s.q) > LIMIT_RAD * (1.0 + slack)
-            for k, j in zip(*np.nonzero(over), strict=True):
-                if ("limit", int(j)) not in seen:
-                    seen.add(("limit", int(j)))
-                    out.append(
-                        f"arm {arm} joint {j + 1} at {s.q[k, j]:.3f} rad, past its limit "
-                        f"±{LIMIT_RAD[j]:.3f}, at {s.times[k]:.2f} s ({s.kind})"
-                    )
-            dt = np.diff(s.times)
-            if len(dt) and dt.min() <= 0.0:
-                out.append(f"arm {arm}: {s.kind} segment's times do not increase")
-                continue
-            speed = np.abs(np.diff(s.q, axis=0)) / dt[:, None]
-            fast = speed > top * (1.0 + slack)
-            for k, j in zip(*np.nonzero(fast), strict=True):
-                if ("speed", int(j)) not in seen:
-                    seen.add(("speed", int(j)))
-                    out.append(
-                        f"arm {arm} joint {j + 1} moves at {speed[k, j]:.2f} rad/s, past its "
-                        f"{top[j]:.2f}, at {s.times[k]:.2f} s ({s.kind})"
-                    )
-    return out
 
 
 def _report(problems: list[str], reported: set[str], what: str, t: float) -> None:

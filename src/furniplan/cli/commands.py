@@ -107,7 +107,7 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
     from furniplan.cli.plan_args import cell_of
     from furniplan.io.plan_outputs import check_out_dir
     from furniplan.output.summary import print_summary, summary_dict
-    from furniplan.pipeline import plan_arms, sequence_only_plan
+    from furniplan.pipeline import Site, plan_arms, sequence_only_plan
     from furniplan.sequence.planner import plan_disassembly
 
     quiet = args.quiet or args.json
@@ -130,7 +130,7 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
         plan = sequence_only_plan(assembly, sequence, config)
     else:
         with shown.status("planning both arms"), deadline.phase("planning both arms"):
-            plan = plan_arms(assembly, sequence, config, contacts, args.staging, cover, cell)
+            plan = plan_arms(assembly, sequence, config, contacts, Site(cell, args.staging), cover)
     with phase_clock.timed("outputs"):
         print_summary(shown, plan)
         if args.out is not None:

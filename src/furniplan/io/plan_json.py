@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from furniplan.blueprint.units import UNIT_SCALES_M
+from furniplan.config import CUP_DIAMETER_M, TOOL_LENGTH_M
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
 from furniplan.grasps.grasp import Grasp
@@ -292,8 +293,8 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         ),
         stats={k: float(v) for k, v in d["stats"].items()},
         # Plans written before the tool was recorded used the default one.
-        tool_length_m=float(tool.get("length_m", 0.12)),
-        cup_diameter_m=float(tool.get("cup_diameter_m", 0.03)),
+        tool_length_m=float(tool.get("length_m", TOOL_LENGTH_M)),
+        cup_diameter_m=float(tool.get("cup_diameter_m", CUP_DIAMETER_M)),
         tools=tools,
         tool_choice=_tool_choice_from(d.get("tool_choice")),
         blueprint_units=None if d["scale"] is None else d["scale"]["units_in_file"],

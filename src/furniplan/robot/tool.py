@@ -24,6 +24,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.config import CUP_DIAMETER_M, TOOL_LENGTH_M
 from furniplan.errors import ConfigError
 
 # How far the pads stand proud of the finger links: the links above a pad keep
@@ -107,8 +108,8 @@ class VacuumTool:
     body_diameter_m: diameter of the tube between flange and cup.
     """
 
-    length_m: float = 0.12
-    cup_diameter_m: float = 0.03
+    length_m: float = TOOL_LENGTH_M
+    cup_diameter_m: float = CUP_DIAMETER_M
     cup_height_m: float = 0.02
     body_diameter_m: float = 0.04
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from furniplan.config import CUP_DIAMETER_M
 from furniplan.errors import ConfigError
 from furniplan.robot.tool import (
     ROBOTIQ_2F85,
@@ -24,7 +25,7 @@ _SPEC_HELP = (
 )
 
 
-def make_tool(spec: str, cup_diameter_m: float = 0.03) -> VacuumTool | ParallelJawTool:
+def make_tool(spec: str, cup_diameter_m: float = CUP_DIAMETER_M) -> VacuumTool | ParallelJawTool:
     """The tool of ``spec``: a name of ``TOOL_NAMES``, or "suction:MM" for a cup MM
     millimetres across (plain "suction": a cup of ``cup_diameter_m``)."""
     name, _, size = spec.strip().lower().replace("-", "").partition(":")

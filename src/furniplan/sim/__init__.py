@@ -20,7 +20,6 @@ from furniplan.lazy_names import lazy_names  # noqa: E402
 _LAZY = {
     "fine_steps": "furniplan.sim.advance",
     "motion_reach_m": "furniplan.sim.advance",
-    "TOOL_LENGTH_M": "furniplan.sim.arms",
     "UR_MODELS": "furniplan.sim.arms",
     "plan_geometry": "furniplan.sim.arms",
     "ur_geometry": "furniplan.sim.arms",

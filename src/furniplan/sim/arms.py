@@ -18,13 +18,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from furniplan.cell import plan_cell
+from furniplan.config import CUP_DIAMETER_M, TOOL_LENGTH_M
 from furniplan.errors import ConfigError
 from furniplan.plan import Plan
 from furniplan.robot.arm import ARM_NAMES, arm_model
 from furniplan.robot.link_shapes import LinkShape, obstacle_shape
 
-TOOL_LENGTH_M = 0.12  # flange to cup face, along the flange z axis
-CUP_RADIUS_M = 0.015  # the default vacuum tool: a 30 mm cup
+CUP_RADIUS_M = CUP_DIAMETER_M / 2  # the default vacuum tool's cup
 
 JOINT_LIMIT_RAD = (2 * np.pi,) * 2 + (np.pi,) + (2 * np.pi,) * 3  # the maker's; elbow ±π
 JOINT_SPEED_RAD_S = np.pi

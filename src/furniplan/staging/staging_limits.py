@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.config import TOOL_LENGTH_M
 from furniplan.grasps.grasp import Grasp
 from furniplan.robot.arm import arm_model
 from furniplan.robot.tool import ParallelJawTool, VacuumTool
@@ -53,7 +54,7 @@ class StagingLimits:
     reach_m: float = _UR5.nominal_reach_m
     reach_margin_m: float = 0.05
     shoulder_height_m: float = _UR5.shoulder_height_m
-    tool_length_m: float = 0.12
+    tool_length_m: float = TOOL_LENGTH_M
     min_radius_m: float = 0.2
     base_keepout_m: float = 0.12
     preferred_radius_m: float = 0.45

@@ -76,3 +76,31 @@ def worst_carried(
     poses = np.asarray(problem.kin[arm].tcp(np.asarray(list(qs), dtype=float)), dtype=float)
     loads = [_at(problem, arm, name, grasp, T) for T in poses.reshape(-1, 4, 4)]
     return max(loads, key=lambda x: x.ratio, default=None)
+
+
+_SAMPLES_PER_EDGE = 8  # a cup's load at rest along each edge of a carried joint path
+
+
+def carry_slips(
+    problem: Problem, arm: str, part: str, grasp: Grasp, paths: Iterable[NDArray[np.float64]]
+) -> str | None:
+    """Why ``arm``'s cup would not hold ``part`` still along the joint ``paths`` it is
+    carried on (each edge sampled), or None (also for jaws, or with no vacuum set)."""
+    if not cups_limited(problem, arm):
+        return None
+    qs = [q for path in paths for q in _densified(path, _SAMPLES_PER_EDGE)]
+    load = worst_carried(problem, arm, part, grasp, qs)
+    if load is None or load.ratio <= 1.0:
+        return None
+    tool, hold = problem.workcell.tool_of(arm), vacuum_hold(problem)
+    assert isinstance(tool, VacuumTool) and hold is not None
+    return "carry: " + load.text(tool, hold, "holding the part at rest where it turns")
+
+
+def _densified(path: NDArray[np.float64], per_edge: int) -> NDArray[np.float64]:
+    """(k, 6) joint path ``path`` with ``per_edge`` points on each edge, its ends kept."""
+    if len(path) < 2:
+        return path
+    t = np.linspace(0.0, 1.0, per_edge, endpoint=False)
+    inner = path[:-1, None, :] + t[None, :, None] * np.diff(path, axis=0)[:, None, :]
+    return np.vstack([inner.reshape(-1, path.shape[1]), path[-1:]])

@@ -28,11 +28,10 @@ from numpy.typing import NDArray
 from furniplan import deadline
 from furniplan.geometry.poses import invert
 from furniplan.plan import Event, Segment
-from furniplan.robot.tool import VacuumTool
 from furniplan.two_arm.arm_motion import ArmMotion, Scenes
 from furniplan.two_arm.arm_state import ArmState
 from furniplan.two_arm.caches import PlanCaches
-from furniplan.two_arm.cup_hold import cups_limited, vacuum_hold, worst_carried
+from furniplan.two_arm.cup_hold import carry_slips
 from furniplan.two_arm.failures import PlacementFailed
 from furniplan.two_arm.holding import StepHold, step_hold
 from furniplan.two_arm.letting_go import go_home, regrasp_held, release, take_hold
@@ -55,7 +54,6 @@ from furniplan.two_arm.timeline import Timeline
 from furniplan.two_arm.tool_moves import CONTACT_ZONE_M, SUCTION_S
 
 _MAX_CARRY_TRIES = 4
-_CUP_SAMPLES_PER_EDGE = 8  # a cup's load at rest along each edge of a carried joint path
 _PICKS_PER_INSERT = 2
 
 
@@ -316,7 +314,8 @@ def _candidate(
             budget = True
             continue
         assert carry.q is not None
-        if (slip := _cup_slips(motion, step, (pick[1], carry.q, *entry, insert))) is not None:
+        carried = (pick[1], carry.q, *entry, insert)
+        if (slip := carry_slips(motion.problem, arm, part, step.grasp, carried)) is not None:
             motions.append(slip)
             continue
         if i not in transits:
@@ -332,31 +331,6 @@ def _candidate(
             continue
         return _Candidate(transit, pick[0], pick[1], carry.q, tuple(entry), insert)
     raise _no_candidate((inserts, picks), why, motions, budget)
-
-
-def _cup_slips(
-    motion: ArmMotion, step: StepInput, paths: tuple[NDArray[np.float64], ...]
-) -> str | None:
-    """Why the arm's cup would not hold the part still along the joint ``paths`` it is
-    carried on (each edge sampled), or None (also for jaws, or with no vacuum set)."""
-    if not cups_limited(motion.problem, step.arm):
-        return None
-    qs = [q for path in paths for q in _densified(path, _CUP_SAMPLES_PER_EDGE)]
-    load = worst_carried(motion.problem, step.arm, step.part, step.grasp, qs)
-    if load is None or load.ratio <= 1.0:
-        return None
-    tool, hold = motion.problem.workcell.tool_of(step.arm), vacuum_hold(motion.problem)
-    assert isinstance(tool, VacuumTool) and hold is not None
-    return "carry: " + load.text(tool, hold, "holding the part at rest where it turns")
-
-
-def _densified(path: NDArray[np.float64], per_edge: int) -> NDArray[np.float64]:
-    """(k, 6) joint path ``path`` with ``per_edge`` points on each edge, its ends kept."""
-    if len(path) < 2:
-        return path
-    t = np.linspace(0.0, 1.0, per_edge, endpoint=False)
-    inner = path[:-1, None, :] + t[None, :, None] * np.diff(path, axis=0)[:, None, :]
-    return np.vstack([inner.reshape(-1, path.shape[1]), path[-1:]])
 
 
 def _no_candidate(
