@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from furniplan.config import CUP_DIAMETER_M
+from furniplan.config import CUP_DIAMETER_M, TOOL_LENGTH_M
 from furniplan.errors import ConfigError
 from furniplan.robot.tool import (
     ROBOTIQ_2F85,
@@ -92,8 +92,8 @@ def tool_from_dict(d: dict[str, object]) -> VacuumTool | ParallelJawTool:
     """The tool a plan file records (``to_dict``)."""
     if d.get("kind", "suction") == "suction":
         return VacuumTool(
-            length_m=float(d.get("length_m", 0.12)),  # type: ignore[arg-type]
-            cup_diameter_m=float(d.get("cup_diameter_m", 0.03)),  # type: ignore[arg-type]
+            length_m=float(d.get("length_m", TOOL_LENGTH_M)),  # type: ignore[arg-type]
+            cup_diameter_m=float(d.get("cup_diameter_m", CUP_DIAMETER_M)),  # type: ignore[arg-type]
         )
     base = make_tool(str(d.get("name", "2f85")))
     assert isinstance(base, ParallelJawTool)
