@@ -119,7 +119,10 @@ def _refused(
 from furniplan.lazy_names import lazy_names  # noqa: E402
 
 _LAZY = {
+    "add_batch_parser": "furniplan.cli.batch",
+    "batch_command": "furniplan.cli.batch",
     "batch_main": "furniplan.cli.batch",
+    "reclaim_path_from_ray": "furniplan.cli.batch",
 }
 __getattr__, __dir__ = lazy_names(__name__, _LAZY)
 __all__ += sorted(_LAZY)
