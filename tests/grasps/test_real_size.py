@@ -133,12 +133,27 @@ def test_a_slower_timing_divides_the_accelerations_share_of_the_load():
     part = CarriedPart(1.0, np.array([0.0, 0.0, 0.009]))
     rest, fast = path_loads(kin, CUP, HOLD, part, (times, q))
     rest_again, slow = path_loads(kin, CUP, HOLD, part, (2.0 * times, q))
-    assert [r.need_n for r in rest] == pytest.approx([r.need_n for r in rest_again])
-    gained_fast = np.array([m.need_n - r.need_n for m, r in zip(fast, rest, strict=True)])
-    gained_slow = np.array([m.need_n - r.need_n for m, r in zip(slow, rest, strict=True)])
+    assert rest.need_n == pytest.approx(rest_again.need_n)
+    gained_fast = fast.need_n - rest.need_n
+    gained_slow = slow.need_n - rest.need_n
     assert gained_fast.max() > 0.1
     # The load is convex in the force: a quarter of the acceleration, at most a quarter.
     assert np.all(gained_slow <= gained_fast / 4.0 + 1e-9)
+
+
+def test_the_loads_of_a_path_are_each_samples_load_number_for_number():
+    """``cup_loads`` over k samples at once gives each sample's ``cup_load`` exactly."""
+    from furniplan.grasps.suction_hold import cup_loads
+
+    rng = np.random.default_rng(3)
+    T = np.tile(np.eye(4), (50, 1, 1))
+    for k in range(50):
+        T[k, :3, :3] = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    forces, com = rng.normal(size=(50, 3)) * 20.0, np.array([0.01, -0.02, 0.009])
+    many = cup_loads(CUP, HOLD, T, com, forces)
+    for k in range(50):
+        one = cup_load(CUP, HOLD, T[k], com, forces[k])
+        assert (one.ratio, one.need_n, one.pull_n) == (many.ratio[k], many.need_n[k], many.pull_n)
 
 
 @pytest.fixture(scope="module")

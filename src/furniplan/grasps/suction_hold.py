@@ -92,21 +92,51 @@ def cup_load(
     whose centre of mass is ``com_tcp`` (3,) in the TCP frame (z into the part), the
     TCP at ``T_world_tcp`` (4, 4): m (a + g) to carry a part of mass m at acceleration
     a, plus the push the cup delivers at the end of an insertion."""
-    R = np.asarray(T_world_tcp, dtype=float)[:3, :3]
-    f = R.T @ np.asarray(force_world, dtype=float)
-    need = hold.safety * _load(hold, f, np.asarray(com_tcp, dtype=float), tool.cup_radius_m)
+    T = np.asarray(T_world_tcp, dtype=float)[None]
+    loads = cup_loads(tool, hold, T, com_tcp, np.asarray(force_world, dtype=float)[None])
+    return loads.at(0)
+
+
+@dataclass(frozen=True)
+class CupLoads:
+    """``CupLoad`` at each of k samples, as arrays (k,)."""
+
+    ratio: NDArray[np.float64]
+    need_n: NDArray[np.float64]
+    pull_n: float
+
+    def at(self, k: int) -> CupLoad:
+        return CupLoad(float(self.ratio[k]), float(self.need_n[k]), self.pull_n)
+
+
+def cup_loads(
+    tool: VacuumTool,
+    hold: SuctionHold,
+    T_world_tcp: NDArray[np.float64],
+    com_tcp: NDArray[np.float64],
+    forces_world: NDArray[np.float64],
+) -> CupLoads:
+    """``cup_load`` at k samples at once: the TCP at ``T_world_tcp`` (k, 4, 4), the
+    forces ``forces_world`` (k, 3), the centre of mass ``com_tcp`` (3,) the same."""
+    R = np.asarray(T_world_tcp, dtype=float)[:, :3, :3]
+    # Each sample's R.T @ f as a matrix times a vector, as one sample alone computes it.
+    f = np.matmul(R.transpose(0, 2, 1), np.asarray(forces_world, dtype=float)[:, :, None])
+    com = np.asarray(com_tcp, dtype=float)
+    need = hold.safety * _load(hold, f[:, :, 0], com, tool.cup_radius_m)
     pull = hold.pull_n(tool)
-    return CupLoad(need / pull, need, pull)
+    return CupLoads(need / pull, need, pull)
 
 
-def _load(hold: SuctionHold, f: NDArray[np.float64], com: NDArray[np.float64], r: float) -> float:
-    """t + s/μ + p/r + q/(μ·2r/3) of the force ``f`` (TCP frame) acting through the
-    centre of mass ``com``: the moment about the cup's centre is com × f."""
+def _load(
+    hold: SuctionHold, f: NDArray[np.float64], com: NDArray[np.float64], r: float
+) -> NDArray[np.float64]:
+    """t + s/μ + p/r + q/(μ·2r/3) of each force ``f`` (k, 3) (TCP frame) acting through
+    the centre of mass ``com`` (3,): the moment about the cup's centre is com × f."""
     tau = np.cross(com, f)
-    pull = max(0.0, -float(f[2]))  # f along −z draws the part towards the cup
-    shear = float(np.hypot(f[0], f[1]))
-    peel = float(np.hypot(tau[0], tau[1]))
-    twist = abs(float(tau[2]))
+    pull = np.maximum(0.0, -f[:, 2])  # f along −z draws the part towards the cup
+    shear = np.hypot(f[:, 0], f[:, 1])
+    peel = np.hypot(tau[:, 0], tau[:, 1])
+    twist = np.abs(tau[:, 2])
     return pull + shear / hold.mu + peel / r + twist / (hold.mu * 2.0 * r / 3.0)
 
 
@@ -125,7 +155,7 @@ def path_loads(
     part: CarriedPart,
     timed: tuple[NDArray[np.float64], NDArray[np.float64]],
     push_n: float = 0.0,
-) -> tuple[list[CupLoad], list[CupLoad]]:
+) -> tuple[CupLoads, CupLoads]:
     """The cup's load at each sample of the timed joint path ``timed`` (times (k,),
     q (k, 6)): at rest, and moving (the part's acceleration from its centre of mass
     along the samples). ``push_n``: the push at the last sample, along the part's
@@ -142,8 +172,7 @@ def path_loads(
         rest[-1] += push_n * last / max(float(np.linalg.norm(last)), 1e-12)
     moving = rest + part.mass_kg * accel
 
-    def loads(forces: NDArray[np.float64]) -> list[CupLoad]:
-        pairs = zip(T_tcp, forces, strict=True)
-        return [cup_load(tool, hold, T, part.com_tcp, f) for T, f in pairs]
-
-    return loads(rest), loads(moving)
+    return (
+        cup_loads(tool, hold, T_tcp, part.com_tcp, rest),
+        cup_loads(tool, hold, T_tcp, part.com_tcp, moving),
+    )

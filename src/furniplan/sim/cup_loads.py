@@ -88,8 +88,8 @@ def cup_loads(plan: Plan, assembly: Assembly) -> tuple[SegmentLoad, ...]:
         for seg in step.segments:
             if seg.arm == step.arm and seg.part == step.part and seg.kind in CARRIED_KINDS:
                 push = PUSH_N if seg.kind == "insert" else 0.0
-                _, ratios = path_loads(kin, tool, hold, carried, (seg.times, seg.q), push)
-                k = int(np.argmax([r.ratio for r in ratios]))
+                _, moving = path_loads(kin, tool, hold, carried, (seg.times, seg.q), push)
+                k = int(np.argmax(moving.ratio))
                 out.append(
                     SegmentLoad(
                         step.index,
@@ -97,9 +97,9 @@ def cup_loads(plan: Plan, assembly: Assembly) -> tuple[SegmentLoad, ...]:
                         step.arm,
                         seg.kind,
                         float(seg.times[k]),
-                        ratios[k].ratio,
-                        ratios[k].need_n,
-                        ratios[k].pull_n,
+                        float(moving.ratio[k]),
+                        float(moving.need_n[k]),
+                        moving.pull_n,
                         tool.label,
                     )  # fmt: skip
                 )

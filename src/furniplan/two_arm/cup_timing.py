@@ -37,9 +37,9 @@ def cup_paced(
                        invert(grasp.T_part_tcp)[:3, 3])  # fmt: skip
     rest, moving = path_loads(problem.kin[arm], tool, hold, part, (timed.times, timed.q), push_n)
     slower = 1.0
-    for r, m in zip(rest, moving, strict=True):
-        if m.ratio > 1.0 and r.ratio < 1.0:
-            slower = max(slower, math.sqrt((m.ratio - r.ratio) / (1.0 - r.ratio)))
+    for r, m in zip(rest.ratio.tolist(), moving.ratio.tolist(), strict=True):
+        if m > 1.0 and r < 1.0:
+            slower = max(slower, math.sqrt((m - r) / (1.0 - r)))
     if slower == 1.0:
         return timed
     return TimedPath(timed.times * slower * (1.0 + 1e-6), timed.q)
