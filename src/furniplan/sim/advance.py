@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -126,6 +127,7 @@ class Advance:
         self.R, self.moved = self._reaches(bps)
         self._G: dict[int, NDArray[np.float64]] = {}
         self._lists: dict[int, list[float]] = {}
+        self._by_holding: dict[tuple[tuple[str, str], ...], _Posed] = {}
         self.bps_list, self.fine_list = bps.tolist(), fine.tolist()
         self.event_list = self.events.tolist()
         self.arm_list, self.term_list = self.geom_arm.tolist(), self.geom_term.tolist()
@@ -210,50 +212,52 @@ class Advance:
         moving = [a for a, G in enumerate(self.whole) if G[e] > G[j] + w * (G[j + 1] - G[j])]
         if not moving:
             return event
-        arm, term = list(self.arm_list), list(self.term_list)
-        for part, holder in holders.items():  # rigid on link 6, as the tool is
-            a = self.index[holder]
-            for g in self.part_geoms[part]:
-                arm[g], term[g] = a, 1 + 100 * a + 6
+        posed = self._posed(holders)
         # The contacts the replay found here (none apart) and the bound of all the arms
         # over the margin may leave no room beyond the fine step: then no margin pass.
         budget = {k: self.margin_m for a in moving for k in self.unseen[a]}
-        self._closest(arm, term, budget)
+        self._closest(posed.keys, budget)
         if self._soonest(budget, j, w) <= fine:
             return fine
         # The margin on what moves before the event: a pair of bodies at rest keeps
         # its distance.
         m, d = self.cell.scene.model, self.cell.scene.data
-        takes = np.zeros(len(self.arms) + 1)  # by arm + 1, 0 for none
-        takes[np.array(moving) + 1] = self.margin_m
-        m.geom_margin[:] = takes[np.array(arm) + 1]
+        which = tuple(moving)
+        if which not in posed.margins:
+            takes = np.zeros(len(self.arms) + 1)  # by arm + 1, 0 for none
+            takes[np.array(moving) + 1] = self.margin_m
+            posed.margins[which] = takes[posed.arm_1]
+        m.geom_margin[:] = posed.margins[which]
         mujoco.mj_collision(m, d)
         m.geom_margin[:] = 0.0
-        self._closest(arm, term, budget)
+        self._closest(posed.keys, budget)
         return self._soonest(budget, j, w)
 
-    def _closest(self, arm: list[int], term: list[int], budget: dict[int, float]) -> None:
-        """Lower ``budget`` (key → metres) to the closest of the contacts MuJoCo found,
-        ``arm`` and ``term`` of each geom as posed (a held part's its holder's).
+    def _posed(self, holders: dict[str, str]) -> _Posed:
+        """The geoms' arms and the pairs' keys with the parts held by ``holders``
+        (each rigid on its holder's link 6, as the tool is), made once per holding."""
+        which = tuple(sorted(holders.items()))
+        if which not in self._by_holding:
+            arm, term = list(self.arm_list), list(self.term_list)
+            for part, holder in holders.items():
+                a = self.index[holder]
+                for g in self.part_geoms[part]:
+                    arm[g], term[g] = a, 1 + 100 * a + 6
+            self._by_holding[which] = _Posed(np.array(arm) + 1, _pair_keys(arm, term), {})
+        return self._by_holding[which]
 
-        A pair's key (``Advance``): two links of one arm are moved by the joints
-        between them alone (none when rigid on one link); else the two terms, the
-        larger times 1000 (none for two bodies at rest). Inline: it runs per contact."""
+    def _closest(self, keys: NDArray[np.int64], budget: dict[int, float]) -> None:
+        """Lower ``budget`` (key → metres) to the closest of the contacts MuJoCo found,
+        ``keys`` (ngeom, ngeom) the pairs' keys as posed (``_pair_keys``; 0: no key)."""
         d = self.cell.scene.data
-        if not d.ncon:
+        n = d.ncon
+        if not n:
             return
-        inf = math.inf
-        pairs, dist = d.contact.geom[: d.ncon].tolist(), d.contact.dist[: d.ncon].tolist()
-        for (g1, g2), c in zip(pairs, dist, strict=True):
-            t1, t2 = term[g1], term[g2]
-            hi, lo = (t1, t2) if t1 >= t2 else (t2, t1)
-            if lo and arm[g1] == arm[g2]:
-                if hi <= lo:
-                    continue
-                k = hi + 10 * ((lo - 1) % 100)
-            else:
-                k = hi * 1000 + lo
-            if k and c < budget.get(k, inf):
+        geom = d.contact.geom[:n]
+        found = keys[geom[:, 0], geom[:, 1]].tolist()
+        inf, get = math.inf, budget.get
+        for k, c in zip(found, d.contact.dist[:n].tolist(), strict=True):
+            if k and c < get(k, inf):
                 budget[k] = c
 
     def _soonest(self, budget: dict[int, float], j: int, w: float) -> float:
@@ -261,14 +265,25 @@ class Advance:
         be closer, from a fraction w into interval j. Every pair moves no faster than
         the bound of all the arms: the keys are taken in the order of the instant
         that bound gives them, each one's own until the next could not be sooner."""
-        gap, every = self.gap_m, self._list(self.all_key)
-        room = {k: max(c - gap, 0.0) for k, c in budget.items()}
-        order = sorted((self._reach(every, j, w, r), k) for k, r in room.items())
+        gap, every, bps = self.gap_m, self._list(self.all_key), self.bps_list
+        # ``_reach(every, j, w, room)`` of each key, inline: it runs per key and sample.
+        base, last = every[j] + w * (every[j + 1] - every[j]), len(every)
+        order = []
+        for k, c in budget.items():
+            room = max(c - gap, 0.0)
+            y = base + room
+            i = bisect.bisect_right(every, y)
+            if i >= last:
+                order.append((math.inf, k, room))
+            else:
+                lo, hi = every[i - 1], every[i]
+                order.append((bps[i - 1] + (y - lo) / (hi - lo) * (bps[i] - bps[i - 1]), k, room))
+        order.sort()
         best = math.inf
-        for soonest, k in order:
+        for soonest, k, room in order:
             if soonest >= best:
                 break
-            best = min(best, self._reach(self._list(k), j, w, room[k]))
+            best = min(best, self._reach(self._list(k), j, w, room))
         return best
 
     def _list(self, key: int) -> list[float]:
@@ -287,6 +302,32 @@ class Advance:
             return math.inf
         bps = self.bps_list
         return bps[i - 1] + (y - G[i - 1]) / (G[i] - G[i - 1]) * (bps[i] - bps[i - 1])
+
+
+class _Posed(NamedTuple):
+    """The geoms as one holding poses them: ``arm_1`` (ngeom,) each geom's arm + 1 (0:
+    none); ``keys`` (ngeom, ngeom) each pair's key (``_pair_keys``); ``margins``: the
+    geoms' margins for the arms that move (their indices) as they are met."""
+
+    arm_1: NDArray[np.int64]
+    keys: NDArray[np.int64]
+    margins: dict[tuple[int, ...], NDArray[np.float64]]
+
+
+def _pair_keys(arm: list[int], term: list[int]) -> NDArray[np.int64]:
+    """(ngeom, ngeom) the key of each pair of geoms (``Advance``), ``arm`` and ``term``
+    of each geom as posed (a held part's its holder's); 0 for a pair that needs none.
+
+    Two links of one arm are moved by the joints between them alone (none when rigid
+    on one link); else the key is the two terms, the larger times 1000 (none for two
+    bodies at rest)."""
+    a, t = np.array(arm, dtype=np.int64), np.array(term, dtype=np.int64)
+    t1, t2 = t[:, None], t[None, :]
+    hi, lo = np.maximum(t1, t2), np.minimum(t1, t2)
+    one_arm = (lo != 0) & (a[:, None] == a[None, :])
+    keys = np.where(one_arm, hi + 10 * ((lo - 1) % 100), hi * 1000 + lo)
+    keys[one_arm & (hi <= lo)] = 0
+    return keys
 
 
 def _chain(dh: tuple[tuple[float, ...], ...]) -> NDArray[np.float64]:

@@ -87,6 +87,7 @@ class Cell:
         ]
         self._posed: dict[str, NDArray[np.float64]] = {}  # the pose each part was set to
         self._grasp_part = [invert(g) for g in self.grasps]  # T_tcp_part per hold
+        self._jawed = [a for a in self.timeline.arms if a in self.scene.jaw_qadr]
 
     def _part_at(self, k: int, holds: tuple, t: float) -> NDArray[np.float64]:
         """Where hold ``k`` (made before) leaves its part at time ``t``: in its grip while
@@ -123,10 +124,12 @@ class Cell:
         tl, scene = self.timeline, self.scene
         for a in tl.arms:
             scene.set_arm(a, tl.q(a, t))
+        for a in self._jawed:  # a cup's arm has no jaws to open
             scene.set_jaws(a, self.jaw_width(a, t))
         mujoco.mj_kinematics(scene.model, scene.data)  # the tools' poses; contacts below
         holders: dict[str, str] = {}
         tcp: dict[str, NDArray[np.float64]] = {}
+        posed = self._posed
         for name, holds in self._part_holds:
             # Held by the first hold spanning t; else where the last hold ended before t
             # let go of it; else staged.
@@ -140,8 +143,8 @@ class Cell:
                     break
                 if end < t:
                     T = self.released[k]
-            if self._posed.get(name) is not T:  # a part at rest keeps its pose's array
+            if posed.get(name) is not T:  # a part at rest keeps its pose's array
                 scene.set_part(name, T)
-                self._posed[name] = T
+                posed[name] = T
         scene.kinematics()
         return holders

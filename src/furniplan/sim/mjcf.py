@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from furniplan.robot.link_shapes import LinkShape, obstacle_shape
 from furniplan.sim.arm_body import TOOL_LINK, arm_xml, pedestal_xml
 from furniplan.sim.arms import URGeometry
-from furniplan.sim.pose_attrs import fmt, mat_to_quat, pose_attrs
+from furniplan.sim.pose_attrs import fmt, pose_attrs
 
 
 @dataclass(frozen=True)
@@ -158,7 +158,8 @@ class Scene:
 
     def site_pose(self, site: int) -> NDArray[np.float64]:
         """(4, 4) world pose of a site after the last forward pass."""
-        T = np.eye(4)
+        T = np.empty((4, 4))
+        T[3] = _LAST_ROW
         T[:3, :3] = self.data.site_xmat[site].reshape(3, 3)
         T[:3, 3] = self.data.site_xpos[site]
         return T
@@ -176,8 +177,11 @@ class Scene:
 
     def set_part(self, part: str, T_world_part: NDArray[np.float64]) -> None:
         adr = self.part_qadr[part]
-        self.data.qpos[adr : adr + 3] = T_world_part[:3, 3]
-        self.data.qpos[adr + 3 : adr + 7] = mat_to_quat(T_world_part[:3, :3])
+        qpos = self.data.qpos
+        qpos[adr : adr + 3] = T_world_part[:3, 3]
+        quat = qpos[adr + 3 : adr + 7]  # a view: written in place, as ``mat_to_quat`` makes it
+        quat[:] = 0.0
+        mujoco.mju_mat2Quat(quat, T_world_part[:3, :3].flatten())
 
     def part_pose(self, part: str) -> NDArray[np.float64]:
         bid = self.part_body[part]
@@ -190,6 +194,9 @@ class Scene:
         """Poses and contacts for the current qpos (no dynamics)."""
         mujoco.mj_kinematics(self.model, self.data)
         mujoco.mj_collision(self.model, self.data)
+
+
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 def _box_xml(b: _Builder, name: str, shape: LinkShape, rgba: str) -> str:
