@@ -251,3 +251,12 @@ def test_the_quick_test_of_long_arrays_finds_what_the_schema_finds(good, craft):
         validate_plan_json(data)
     where = "/" + "/".join(str(p) for p in expected.absolute_path)
     assert f"at {where}: {expected.message}" in str(e.value)
+
+
+def test_the_shipped_plan_schema_follows_its_metaschema():
+    """Reading a plan trusts the schema it ships (``plan_schema._validator``)."""
+    import jsonschema
+
+    from furniplan.io.plan_schema import plan_schema
+
+    jsonschema.validators.validator_for(plan_schema()).check_schema(plan_schema())

@@ -55,6 +55,10 @@ def check_bounds(data: Any) -> None:
         if isinstance(value, list):
             if len(value) > MAX_LIST:
                 raise _fail(path, f"{len(value)} entries, more than the {MAX_LIST} a plan may hold")
+            # A row of finite floats (joints, times: most of a plan) holds nothing to
+            # refuse; any other list is walked, so its first fault is found as before.
+            if all(type(v) is float for v in value) and all(map(math.isfinite, value)):
+                continue
             todo.extend((v, (*path, i)) for i, v in enumerate(value))
         elif isinstance(value, dict):
             todo.extend((v, (*path, k)) for k, v in value.items())
@@ -67,6 +71,9 @@ def _check_pose(T: Any, path: tuple[Any, ...]) -> None:
     R = M[:3, :3]
     if not np.allclose(R @ R.T, np.eye(3), atol=_ROTATION_TOL) or np.linalg.det(R) < 0:
         raise _fail(path, "a pose's upper 3x3 block must be a rotation")
+
+
+_NESTED = (dict, list)
 
 
 def _poses(value: Any, path: tuple[Any, ...]) -> None:
@@ -89,8 +96,8 @@ def _poses(value: Any, path: tuple[Any, ...]) -> None:
                         _check_pose(sub, (*p, k))
                 else:
                     todo.append((sub, (*p, k)))
-        elif isinstance(v, list):
-            todo.extend((sub, (*p, i)) for i, sub in enumerate(v))
+        elif isinstance(v, list):  # a pose lies in a map: numbers are passed over
+            todo.extend((sub, (*p, i)) for i, sub in enumerate(v) if isinstance(sub, _NESTED))
 
 
 def check_meaning(data: dict[str, Any]) -> None:

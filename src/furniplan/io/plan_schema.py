@@ -24,9 +24,9 @@ def plan_schema() -> dict[str, Any]:
 
 @cache
 def _validator() -> jsonschema.protocols.Validator:
+    # The shipped schema is checked against its metaschema by the tests, not on every read.
     schema = plan_schema()
     cls = jsonschema.validators.validator_for(schema)
-    cls.check_schema(schema)
     fast = jsonschema.validators.extend(cls, {"items": partial(_items, cls.VALIDATORS["items"])})
     return fast(schema)  # type: ignore[no-any-return]
 
