@@ -7,8 +7,10 @@ install (the Makefile's) runs this module once, so the first plan loads the
 kernels instead, and the install's time includes the compiling. numba's
 ahead-of-time compiler is deprecated, so the kernels are compiled the way
 planning calls them: by planning a generated box with both arms and writing
-its files (which also builds matplotlib's font cache and the bytecode of every
-module a plan imports). Nothing the warm-up plans is kept.
+its files (which also builds matplotlib's font cache). It then compiles the
+bytecode of every furniplan module, which an interpreter told to write none
+(``PYTHONDONTWRITEBYTECODE``) would otherwise compile again at every command.
+Nothing the warm-up plans is kept.
 """
 
 from __future__ import annotations
@@ -36,7 +38,21 @@ def warm() -> str:
             write_outputs(outcome.plan, outcome.assembly, Path(tmp) / "out")
         except FurniplanError as err:  # the kernels it reached are cached all the same
             return f"warm-up plan refused after {time.monotonic() - t0:.0f} s: {err}"
+    compile_modules()
     return f"compiled and cached the planning kernels in {time.monotonic() - t0:.0f} s"
+
+
+def compile_modules() -> bool:
+    """Write the bytecode of furniplan's modules beside them (``__pycache__``); whether
+    every one was written (a read-only install keeps what it has)."""
+    import compileall
+
+    import furniplan
+
+    try:
+        return bool(compileall.compile_dir(Path(furniplan.__file__).parent, quiet=2))
+    except OSError:
+        return False
 
 
 def main() -> int:

@@ -95,3 +95,16 @@ def test_after_the_warm_up_a_plan_compiles_no_kernel(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     saved = [ln for ln in (r.stdout + r.stderr).splitlines() if "[cache] data saved" in ln]
     assert not saved, "compiled after the warm-up:\n" + "\n".join(saved)
+
+
+def test_the_warm_up_writes_the_bytecode_of_every_module() -> None:
+    """``warm.compile_modules`` leaves a current ``.pyc`` beside each furniplan module,
+    even in an interpreter that writes none itself."""
+    import importlib.util
+
+    import furniplan
+    from furniplan.warm import compile_modules
+
+    assert compile_modules()
+    for source in Path(furniplan.__file__).parent.rglob("*.py"):
+        assert Path(importlib.util.cache_from_source(str(source))).is_file(), source
