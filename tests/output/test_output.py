@@ -547,3 +547,16 @@ def test_jaws_open_round_the_next_part_from_its_transit_as_the_planner_models_th
             assert tl.jaw_width("B", mid) == pytest.approx(tl.hold_width(prev) + 0.01)
             checked += 1
     assert checked >= 2
+
+
+@pytest.mark.parametrize("count", [3, 10, 11, 25])
+def test_part_colours_are_matplotlibs_tab_maps(count):
+    """The page's colours, written out without matplotlib, are its tab10 and tab20."""
+    from matplotlib import colormaps
+
+    from furniplan.output.colours import part_colours
+
+    names = [f"p{i}" for i in range(count)]
+    cmap = colormaps["tab10" if count <= 10 else "tab20"]
+    expected = {n: tuple(float(c) for c in cmap(i % cmap.N)[:3]) for i, n in enumerate(names)}
+    assert part_colours(names) == expected
