@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rich.console import Console
 from rich.markup import escape
@@ -25,6 +25,7 @@ if TYPE_CHECKING:  # for annotations only: ``models list`` loads no mesh library
     from furniplan.config import PlanConfig
     from furniplan.geometry.assembly import Assembly
     from furniplan.geometry.contacts import ContactGraph
+    from furniplan.output.figure_worker import FigureWorker
     from furniplan.plan import Plan
 
 
@@ -106,9 +107,6 @@ def _config(args: argparse.Namespace) -> PlanConfig:
 def plan_command(args: argparse.Namespace, console: Console) -> int:
     from furniplan.cli.plan_args import cell_of
     from furniplan.io.plan_outputs import check_out_dir
-    from furniplan.output.summary import print_summary, summary_dict
-    from furniplan.pipeline import plan_arms, sequence_only_plan
-    from furniplan.sequence.planner import plan_disassembly
 
     quiet = args.quiet or args.json
     shown = Console(quiet=True) if quiet else console
@@ -116,6 +114,34 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
         check_out_dir(args.out)  # before any work: a folder furniplan may not write into
     cell = cell_of(args)  # before any work: a cell file furniplan cannot use
     assembly, contacts = _load(args, shown)
+    # The figures' modules load on another core while the plan is made.
+    figures = None if args.out is None else _figure_worker(assembly)
+    try:
+        return _plan_and_write(args, console, shown, (assembly, contacts), (cell, figures))
+    finally:
+        if figures is not None:
+            figures.close()
+
+
+def _figure_worker(assembly: Assembly) -> FigureWorker:
+    from furniplan.output.figure_worker import FigureWorker
+
+    return FigureWorker(assembly)
+
+
+def _plan_and_write(
+    args: argparse.Namespace,
+    console: Console,
+    shown: Console,
+    loaded: tuple[Assembly, ContactGraph],
+    extras: tuple[Any, FigureWorker | None],
+) -> int:
+    """``plan_command`` once the assembly is loaded: plan it, print, write the files."""
+    from furniplan.output.summary import print_summary, summary_dict
+    from furniplan.pipeline import plan_arms, sequence_only_plan
+    from furniplan.sequence.planner import plan_disassembly
+
+    (assembly, contacts), (cell, figures) = loaded, extras
     print_warnings(shown, assembly.warnings + contacts.warnings)
     config = _config(args)
     cover = None
@@ -134,17 +160,19 @@ def plan_command(args: argparse.Namespace, console: Console) -> int:
     with phase_clock.timed("outputs"):
         print_summary(shown, plan)
         if args.out is not None:
-            _write(shown, plan, assembly, args.out)
+            _write(shown, plan, assembly, args.out, figures)
     if args.json:
         console.print_json(data={**summary_dict(plan), **run_times()})
     return ExitCode.OK
 
 
-def _write(shown: Console, plan: Plan, assembly: Assembly, out: Path) -> None:
+def _write(
+    shown: Console, plan: Plan, assembly: Assembly, out: Path, figures: FigureWorker | None = None
+) -> None:
     from furniplan.io.plan_outputs import write_outputs
 
     with shown.status("writing plan.json, plan.html and figures"):
-        written = write_outputs(plan, assembly, out)
+        written = write_outputs(plan, assembly, out, figures)
     for path in written.paths:
         shown.print(f"wrote {escape(str(path))}")
     if written.skipped:

@@ -6,16 +6,21 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from furniplan import phase_clock
 from furniplan.geometry.assembly import Assembly
 from furniplan.io.plan_json import plan_id, plan_json
+from furniplan.output.figure_worker import FIGURE_NAMES, FigureWorker, figure_makers
 from furniplan.output.file_set import check_writable, write_set
 from furniplan.output.files import write_atomic
 from furniplan.plan import Plan
 
+if TYPE_CHECKING:
+    from furniplan.output.bounded import Bounded
+
 OUTPUT_NAMES = ("plan.json", "plan.html", "exploded.png", "storyboard.png")
-FIGURES = ("exploded.png", "storyboard.png")
+FIGURES = FIGURE_NAMES
 PNG_ID_KEY = "furniplan-plan-id"
 
 
@@ -35,19 +40,20 @@ def check_out_dir(out_dir: Path) -> None:
 
 
 @phase_clock.timed("outputs")
-def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
+def write_outputs(
+    plan: Plan, assembly: Assembly, out_dir: Path, figures: FigureWorker | None = None
+) -> Written:
     """Write plan.json, plan.html, exploded.png and storyboard.png into ``out_dir``.
 
     All or none: the folder holds the previous set until every file is written.
     plan.json and the page are always written (a plan found is never lost); a
     figure whose turn comes after the command's deadline is skipped, and any
     older file of its name removed, so the folder never mixes two plans.
+    figures: a worker begun with ``assembly`` that draws the figures (the same
+        bytes), its modules loaded while the plan was made.
     """
     # Here, not above: checking the folder at the start loads neither matplotlib
     # nor the page's arm models (and through them MuJoCo).
-    from furniplan.output.bounded import Bounded
-    from furniplan.output.draw3d import png_bytes
-    from furniplan.output.figures import exploded_figure, storyboard_figure
     from furniplan.output.html import replay_html
 
     pid = plan_id(plan, assembly)
@@ -55,22 +61,29 @@ def write_outputs(plan: Plan, assembly: Assembly, out_dir: Path) -> Written:
     makers: tuple[tuple[str, Callable[[], bytes]], ...] = (
         ("plan.json", lambda: plan_json(plan, assembly, Path(out_dir) / "plan.json").encode()),
         ("plan.html", lambda: replay_html(plan, assembly, plan_id=pid).encode()),
-        ("exploded.png", lambda: png_bytes(exploded_figure(plan, assembly), metadata=meta)),
-        (
-            "storyboard.png",
-            lambda: png_bytes(storyboard_figure(plan, assembly), dpi=90, metadata=meta),
-        ),
     )
     # A render cannot be interrupted: each runs where the deadline can stop it, all
     # begun at once (a core each), while this process writes the rest.
-    started = {name: Bounded(make) for name, make in makers if name in FIGURES}
-    made: dict[str, bytes | None] = {n: make() for n, make in makers if n not in FIGURES}
-    made |= {name: bounded.result() for name, bounded in started.items()}
+    sent = figures is not None and figures.send(plan, meta)
+    started = {} if sent else _begin_figures(plan, assembly, meta)
+    made: dict[str, bytes | None] = {n: make() for n, make in makers}
+    drawn = figures.result() if figures is not None and sent else None
+    if drawn is None:  # no worker, or it died: drawn here
+        started = started or _begin_figures(plan, assembly, meta)
+        drawn = {name: bounded.result() for name, bounded in started.items()}
+    made |= drawn
     files = {name: data for name, data in made.items() if data is not None}
-    skipped = [name for name, _ in makers if made[name] is None]
+    skipped = [name for name in OUTPUT_NAMES if name in made and made[name] is None]
     write_set(Path(out_dir), files, pid, OUTPUT_NAMES)
     out = Path(out_dir)
     return Written(tuple(out / n for n in OUTPUT_NAMES if n in files), tuple(skipped), pid)
+
+
+def _begin_figures(plan: Plan, assembly: Assembly, meta: dict[str, str]) -> dict[str, Bounded]:
+    """Each figure begun where the deadline can stop it (``Bounded``), by file name."""
+    from furniplan.output.bounded import Bounded
+
+    return {name: Bounded(make) for name, make in figure_makers(plan, assembly, meta)}
 
 
 def write_html(plan: Plan, assembly: Assembly, path: Path, fps: float | None = None) -> Path:
