@@ -47,10 +47,8 @@ def compile_modules() -> bool:
     every one was written (a read-only install keeps what it has)."""
     import compileall
 
-    import furniplan
-
-    try:
-        return bool(compileall.compile_dir(Path(furniplan.__file__).parent, quiet=2))
+    try:  # this module lies at the package's top
+        return bool(compileall.compile_dir(Path(__file__).resolve().parent, quiet=2))
     except OSError:
         return False
 
