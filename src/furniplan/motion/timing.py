@@ -27,10 +27,11 @@ import logging
 from dataclasses import dataclass
 
 import numpy as np
-import toppra
-import toppra.algorithm
-import toppra.constraint
 from numpy.typing import NDArray
+
+from furniplan.motion import toppra_import
+
+toppra = toppra_import.load()  # with its submodules ``algorithm`` and ``constraint``
 
 _SAMPLE_DT_S = 0.05
 _TOPP_GRIDPOINTS = 100
