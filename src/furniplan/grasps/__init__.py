@@ -37,6 +37,7 @@ _LAZY = {
     "G_M_S2": "furniplan.grasps.suction.hold",
     "SuctionHold": "furniplan.grasps.suction.hold",
     "cup_load": "furniplan.grasps.suction.hold",
+    "cup_loads": "furniplan.grasps.suction.hold",
     "path_loads": "furniplan.grasps.suction.hold",
     "ToolCheck": "furniplan.grasps.suction.tool_fit",
 }

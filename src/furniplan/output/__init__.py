@@ -5,6 +5,10 @@ written atomically as one set."""
 from furniplan.lazy_names import lazy_names  # noqa: E402
 
 _LAZY = {
+    "part_colours": "furniplan.output.colours",
+    "FIGURE_NAMES": "furniplan.output.figure_worker",
+    "FigureWorker": "furniplan.output.figure_worker",
+    "figure_makers": "furniplan.output.figure_worker",
     "exploded_figure": "furniplan.output.figures",
     "storyboard_figure": "furniplan.output.figures",
     "write_exploded_png": "furniplan.output.figures",
