@@ -1,9 +1,9 @@
 """A current plan dict as the writers of older format versions wrote it.
 
 Each version's writer left out what it did not know yet (see docs/plan-format.md,
-Versions): 3.1's scale factor, density and vacuum, 3.0's ``scale`` and tool event
-names (``suction_on``/``suction_off`` before), 2.3's cell records and absolute
-paths, 2.2's holder records, tool choice and staged tip angle, 2.1's body part
+Versions): 3.2's tool changes, 3.1's scale factor, density and vacuum, 3.0's
+``scale`` and tool event names (``suction_on``/``suction_off`` before), 2.3's cell
+records and absolute paths, 2.2's holder records, tool choice and staged tip angle, 2.1's body part
 frame (2.0 and 1.0 wrote part-frame values with the world's axes at the final
 pose), 2.0's id, tools and jaw widths.
 """
@@ -26,13 +26,17 @@ def _version(text: str) -> tuple[int, ...]:
 
 
 def as_written_by(version: str, current: dict[str, Any]) -> dict[str, Any]:
-    """The plan dict ``current`` (format 3.1) as furniplan ``version`` wrote it."""
+    """The plan dict ``current`` (format 3.2, a plan without tool changes) as furniplan
+    ``version`` wrote it."""
     d = copy.deepcopy(current)
     v = _version(version)
     d["format_version"] = version
-    del d["density_kg_m3"], d["vacuum_kpa"]
-    if d["scale"] is not None:
-        del d["scale"]["factor"]
+    if v < (3, 2):
+        assert "arm_tools" not in d["workcell"], "a plan with tool changes has no older form"
+    if v < (3, 1):
+        del d["density_kg_m3"], d["vacuum_kpa"]
+        if d["scale"] is not None:
+            del d["scale"]["factor"]
     if v < (3, 0):
         del d["scale"]
         for e in d["events"]:

@@ -99,7 +99,7 @@ def test_a_2_0_plan_rewritten_is_current_and_reads_back_the_same(old_file):
 
 # ---- every older version, written from a real plan of the shipped box ---------------
 
-OLD_VERSIONS = ("1.0", "2.0", "2.1", "2.2", "2.3", "3.0")
+OLD_VERSIONS = ("1.0", "2.0", "2.1", "2.2", "2.3", "3.0", "3.1")
 
 
 @pytest.fixture(scope="module")
@@ -155,7 +155,7 @@ def test_the_meshes_are_read_again_in_the_recorded_scale(box_plan, tmp_path):
 def test_the_box_plan_grips_with_grip_and_ungrip(box_plan):
     kinds = {e["kind"] for e in box_plan["events"]}
     assert kinds == {"grip", "ungrip", "hold", "release"}
-    assert box_plan["format_version"] == "3.1" == PLAN_FORMAT_VERSION
+    assert box_plan["format_version"] == "3.2" == PLAN_FORMAT_VERSION
     assert box_plan["scale"] == {"units_in_file": "mm", "m_per_unit": 0.001, "factor": 1.0}
     assert box_plan["density_kg_m3"] == 700.0
 
@@ -166,7 +166,7 @@ def test_an_old_file_reads_as_the_plan_it_recorded(box_outcome, box_plan, versio
     names, the scale from its blueprint record, the holders of files before 2.2 from
     their events, the size of its files and 700 kg/m³ before 3.1."""
     old = as_written_by(version, box_plan)
-    grips = {"grip", "ungrip"} if version == "3.0" else {"suction_on", "suction_off"}
+    grips = {"grip", "ungrip"} if version >= "3.0" else {"suction_on", "suction_off"}
     assert {e["kind"] for e in old["events"]} == grips | {"hold", "release"}
     validate_plan_json(old)
     again = plan_to_dict(plan_from_dict(old), box_outcome.assembly)
@@ -174,13 +174,13 @@ def test_an_old_file_reads_as_the_plan_it_recorded(box_outcome, box_plan, versio
 
 
 @pytest.mark.parametrize("version", OLD_VERSIONS)
-def test_an_old_file_written_as_3_1_reads_back_the_same(box_outcome, box_plan, version, tmp_path):
+def test_an_old_file_written_as_3_2_reads_back_the_same(box_outcome, box_plan, version, tmp_path):
     old_file = tmp_path / "old.json"
     old_file.write_text(json.dumps(as_written_by(version, box_plan)))
     plan = read_plan(old_file)
     new_file = write_plan(plan, tmp_path / "new.json", box_outcome.assembly)
     raw = json.loads(new_file.read_text())
-    assert raw["format_version"] == "3.1" and raw["plan_id"] == plan_id_of(raw)
+    assert raw["format_version"] == "3.2" and raw["plan_id"] == plan_id_of(raw)
     back = read_plan(new_file)
     assert plan_to_dict(back) == plan_to_dict(plan)
     assert [e.kind for e in back.events] == [e.kind for e in plan.events]
@@ -201,14 +201,14 @@ def test_the_old_frame_writer_gives_the_real_2_0_file_back(old_file):
 
 
 @pytest.mark.parametrize("version", ["1.0", "2.0"])
-def test_a_turned_old_frame_file_written_as_3_1_reads_back_the_same(old_file, version):
+def test_a_turned_old_frame_file_written_as_3_2_reads_back_the_same(old_file, version):
     box = load_assembly(ROOT / "examples" / "box", units="mm")
     turned = plan_to_dict(read_plan(old_file), box)
     plan = plan_from_dict(as_written_by(version, turned))
     d = plan_to_dict(plan, box)
     if version == "2.0":
         assert _without_id(d) == _without_id(turned)
-    assert d["format_version"] == "3.1" and d["scale"]["units_in_file"] == "mm"
+    assert d["format_version"] == "3.2" and d["scale"]["units_in_file"] == "mm"
     assert plan_to_dict(plan_from_dict(json.loads(json.dumps(d))), box) == d
 
 

@@ -132,9 +132,26 @@ def check_meaning(data: dict[str, Any]) -> None:
         for j, seg in enumerate(step["segments"]):
             known_arm(seg["arm"], (*where, "segments", j, "arm"))
             known_part(seg["part"], (*where, "segments", j, "part"), may_be_none=True)
+    carried = data["workcell"].get("arm_tools", {})
+
+    def known_tool(arm: str, spec: Any, path: tuple[Any, ...]) -> None:
+        if spec in carried.get(arm, {}):
+            return
+        listed = ", ".join(carried.get(arm, {})) or "none: workcell.arm_tools lists none"
+        raise _fail(path, f"unknown tool {spec!r} of arm {arm!r}; its tools are {listed}")
+
+    for arm in carried:
+        known_arm(arm, ("workcell", "arm_tools", arm))
+    for i, step in enumerate(data["steps"]):
+        for arm, spec in step.get("tools", {}).items():
+            known_arm(arm, ("steps", i, "tools", arm))
+            known_tool(arm, spec, ("steps", i, "tools", arm))
     for i, event in enumerate(data["events"]):
         known_arm(event["arm"], ("events", i, "arm"))
         known_part(event["part"], ("events", i, "part"))
+        if event["kind"] == "tool_change":
+            known_tool(event["arm"], event["tool"], ("events", i, "tool"))
+            known_tool(event["arm"], event["from_tool"], ("events", i, "from_tool"))
     _scale(data.get("scale"))
 
 

@@ -171,7 +171,8 @@ def plan_to_dict(
             "tool": {"length_m": plan.tool_length_m, "cup_diameter_m": plan.cup_diameter_m},
             "tools": _tools_record(plan),
         }
-        | ({} if plan.cell is None else {"cell": plan.cell}),
+        | ({} if plan.cell is None else {"cell": plan.cell})
+        | ({"arm_tools": _arm_tools_record(plan)} if plan.arm_tools else {}),
         "disassembly": None if plan.disassembly is None else disassembly_to_dict(plan.disassembly),
         "steps": [
             {
@@ -190,11 +191,13 @@ def plan_to_dict(
             }
             | ({} if st.staged_tip_deg is None else {"staged_tip_deg": st.staged_tip_deg})
             | ({"rack": [_wall_dict(w) for w in st.rack]} if st.rack else {})
+            | ({"tools": dict(st.tools)} if st.tools else {})
             for st in plan.steps
         ],
         "events": [
             {"time_s": e.time_s, "arm": e.arm, "kind": e.kind, "part": e.part}
             | ({"width_m": e.width_m} if e.width_m else {})
+            | (_change_dict(e) if e.kind == "tool_change" else {})
             for e in plan.events
         ],
         "stats": dict(plan.stats),
@@ -251,7 +254,7 @@ def _scale_dict(units: str | None, factor: float) -> dict[str, Any] | None:
 
 
 def plan_from_dict(d: dict[str, Any]) -> Plan:
-    """The plan of a 3.0 dict, or of an older one (in the current form first,
+    """The plan of a 3.2 dict, or of an older one (in the current form first,
     ``plan_versions``; a 1.x plan's one suction tool on every arm)."""
     d = in_current_form(d)
     tool = d["workcell"].get("tool", {})
@@ -283,13 +286,11 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
                 fasten=st.get("fasten", ""),
                 staged_tip_deg=st.get("staged_tip_deg"),
                 rack=tuple(_wall_from(w) for w in st.get("rack", [])),
+                tools=dict(st.get("tools", {})),
             )
             for st in d["steps"]
         ),
-        events=tuple(
-            Event(e["time_s"], e["arm"], e["kind"], e["part"], float(e.get("width_m", 0.0)))
-            for e in d["events"]
-        ),
+        events=tuple(_event_from(e) for e in d["events"]),
         stats={k: float(v) for k, v in d["stats"].items()},
         # Plans written before the tool was recorded used the default one.
         tool_length_m=float(tool.get("length_m", 0.12)),
@@ -300,7 +301,27 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
         blueprint_scale=1.0 if d["scale"] is None else float(d["scale"]["factor"]),
         density_kg_m3=float(d["density_kg_m3"]),
         vacuum_kpa=None if d["vacuum_kpa"] is None else float(d["vacuum_kpa"]),
+        arm_tools={
+            a: {k: dict(r) for k, r in recs.items()}
+            for a, recs in d["workcell"].get("arm_tools", {}).items()
+        },  # fmt: skip
     )
+
+
+def _arm_tools_record(plan: Plan) -> dict[str, Any]:
+    """3.2: arm → every tool it carries, spec → record, in the order it takes them."""
+    return {a: {k: dict(r) for k, r in recs.items()} for a, recs in plan.arm_tools.items()}
+
+
+def _change_dict(e: Event) -> dict[str, Any]:
+    return {"from_tool": e.from_tool, "tool": e.tool, "duration_s": e.duration_s}
+
+
+def _event_from(e: dict[str, Any]) -> Event:
+    return Event(
+        e["time_s"], e["arm"], e["kind"], e["part"], float(e.get("width_m", 0.0)),
+        str(e.get("tool", "")), str(e.get("from_tool", "")), float(e.get("duration_s", 0.0)),
+    )  # fmt: skip
 
 
 def _tool_choice_dict(choice: ToolChoice | None) -> dict[str, Any] | None:

@@ -1,5 +1,8 @@
 """Plans of older format versions, in the current form (``in_current_form``).
 
+Before 3.2 a plan had no tool changes: each arm kept the one tool of
+``workcell.tools`` all plan long; a 3.1 file reads as it is.
+
 Before 3.1 a plan did not record a ``--scale`` factor, the parts' density or the
 cups' vacuum: its model was at the size of its files (``scale.factor`` 1), its parts
 of particle board, 700 kg/m³, and its cups without a force limit, as every plan
@@ -38,12 +41,12 @@ DENSITY_BEFORE_3_1 = 700.0
 
 
 def in_current_form(d: dict[str, Any]) -> dict[str, Any]:
-    """The plan dict ``d`` as a 3.1 file says it: part-frame values in the body frame
+    """The plan dict ``d`` as a 3.2 (or 3.1) file says it: part-frame values in the body frame
     (``in_body_frames``), tool events ``grip``/``ungrip``, the blueprint's ``scale``
     with its factor and the parts' density. ``d`` itself for a 3.1 file; else a copy,
     ``d`` unchanged."""
     version = d.get("format_version")
-    if version == "3.1":
+    if version in ("3.1", "3.2"):  # 3.2 only adds tool changes: a 3.1 file has none
         return d
     if version == "3.0":
         return _as_3_1(d)
