@@ -91,7 +91,7 @@ def _route(cell: Workcell, arm: str, spec: str) -> DockRoute | str:
     T_above = changer.T_world_dock.copy()
     T_above[2, 3] += DOCK_RISE_M
     for sol in flange.ik(T_above, q_ref=HOME_Q):
-        line = _line_down(flange, scene, sol.q, changer.T_world_dock)
+        line = line_down(flange, scene, sol.q, changer.T_world_dock, resolution)
         if line is None:
             last = "the straight stretch down onto the dock collides or leaves the IK branch"
             continue
@@ -105,11 +105,17 @@ def _route(cell: Workcell, arm: str, spec: str) -> DockRoute | str:
     return last
 
 
-def _line_down(
-    flange: ArmKinematics, scene: ArmScene, q_above: NDArray[np.float64], T_dock: NDArray
+def line_down(
+    flange: ArmKinematics,
+    scene: ArmScene,
+    q_above: NDArray[np.float64],
+    T_dock: NDArray[np.float64],
+    resolution: float,
 ) -> NDArray[np.float64] | None:
-    """(k, 6) the straight stretch from ``q_above`` down onto the dock on its IK branch,
-    free in ``scene``; None when it is not."""
+    """(k, 6) the straight stretch from ``q_above`` (the flange ``DOCK_RISE_M`` above the
+    dock) down onto the dock on its IK branch, free in ``scene`` at joint step
+    ``resolution``; None when it is not. The planner's moves to and from the stand
+    inside a plan take the same stretch."""
     branch = flange.ik(flange.flange(q_above))
     near = min(branch, key=lambda s: float(np.linalg.norm(s.q - q_above)))
     n = max(2, int(np.ceil(DOCK_RISE_M / _LINE_STEP_M)) + 1)
@@ -124,7 +130,7 @@ def _line_down(
     line = np.asarray(qs)
     if np.max(np.abs(np.diff(line, axis=0))) > 0.1:  # a jump: near a singularity
         return None
-    return line if scene.first_invalid(path_states(line, _resolution(scene))) < 0 else None
+    return line if scene.first_invalid(path_states(line, resolution)) < 0 else None
 
 
 def _resolution(scene: ArmScene) -> float:

@@ -92,6 +92,67 @@ def _stage_parts(
     return stage_parts(problem.assembly, problem.order, arms, grasps, floor, problem.sequence)
 
 
+def stage_for_tools(
+    motion: ArmMotion,
+    caches: PlanCaches,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+    motions: Mapping[str, ArmMotion],
+) -> dict[str, NDArray[np.float64]]:
+    """``stage_for`` where the arms change tools: each part staged for the tool its arm
+    carries for it (``motions``: part → the motion of that step's tools), the base
+    keep-outs of every arm as before (``motion``: the attempt's own)."""
+    tool = {n: motions[n].problem.workcell.tool_of(arms[n]).spec for n in arms}
+    key = b"tools" + repr(sorted(tool.items())).encode() + repr(sorted(arms.items())).encode()
+    key += b"".join(
+        grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
+    )
+    known = caches.staging.get(key)
+    if known is None:
+        try:
+            known = caches.staging[key] = _stage_parts_tools(motion, arms, grasps, motions, tool)
+        except StagingFailed as err:
+            known = caches.staging[key] = err
+    if isinstance(known, Exception):
+        raise known
+    return dict(known)
+
+
+def _stage_parts_tools(
+    motion: ArmMotion,
+    arms: Mapping[str, str],
+    grasps: Mapping[str, Grasp],
+    motions: Mapping[str, ArmMotion],
+    tool: Mapping[str, str],
+) -> dict[str, NDArray[np.float64]]:
+    """The staging of ``_stage_parts`` with an (arm, tool) per part: each pair staged
+    as an arm of its own at the arm's base, with that tool's limits and pick test."""
+    problem = motion.problem
+    wc = problem.workcell
+    by_key = {f"{arms[n]} with {tool[n]}": n for n in arms}
+    bases = {a: wc.mount(a).T_world_base for a in wc.arm_names}
+    bases |= {k: wc.mount(arms[n]).T_world_base for k, n in by_key.items()}
+    limits = {a: limits_for(problem, a) for a in wc.arm_names}
+    limits |= {k: limits_for(motions[n].problem, arms[n]) for k, n in by_key.items()}
+
+    def reachable(key: str, T_world_tcp: NDArray[np.float64], grasp: Grasp) -> bool:
+        n = by_key[key]
+        return _picks_up(motions[n], arms[n], T_world_tcp, grasp)
+
+    floor = StagingFloor(
+        bases,
+        limits=limits,
+        reachable=reachable,
+        regions=staging_regions(wc),
+        fixed=tuple((o.name, _footprint(o)) for o in wc.obstacles),
+    )
+    keyed = {n: f"{arms[n]} with {tool[n]}" for n in arms}
+    try:
+        return stage_parts(problem.assembly, problem.order, keyed, grasps, floor, problem.sequence)
+    except StagingFailed as err:
+        raise StagingFailed(err.part, arms[err.part], err.reason) from None
+
+
 def staging_regions(wc: Workcell) -> tuple[tuple[float, float, float, float], ...]:
     """Where parts may wait: the cell's staging regions, else on a table its top, else
     anywhere (none)."""

@@ -1,6 +1,7 @@
 """One attempt: with the current choices, a grasp per part, the parts staged, and
 every step placed in order (reusing the cached steps); the first failed step is
-raised as ``StepFailed``."""
+raised as ``StepFailed``. With tool changes each step is planned by the attempt of
+the tools both arms carry during it (``tool_changes.py``)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from furniplan.robot.workcell import Obstacle
 from furniplan.staging.resting import rest_tip_deg
 from furniplan.staging.staging_failure import StagingFailed
 from furniplan.two_arm.arm_motion import ArmMotion
-from furniplan.two_arm.arm_staging import stage_for, staged_racks
+from furniplan.two_arm.arm_staging import stage_for, stage_for_tools, staged_racks
 from furniplan.two_arm.arm_state import ArmState
 from furniplan.two_arm.caches import PlanCaches
 from furniplan.two_arm.choices import Choices, arms_for
@@ -29,6 +30,7 @@ from furniplan.two_arm.part_shapes import box_shape
 from furniplan.two_arm.placement import place_part
 from furniplan.two_arm.step_cache import StepCache
 from furniplan.two_arm.step_input import StepInput
+from furniplan.two_arm.tool_changes import Schedule, Tooling
 
 _LOG = logging.getLogger(__name__)
 
@@ -42,6 +44,17 @@ class Attempt:
     caches: PlanCaches
     grasps: GraspChoice
     steps: StepCache
+    tooling: Tooling | None = None  # tool changes: each step's tools (``tool_changes``)
+
+    def run_of(self, index: int) -> Attempt:
+        """The attempt of step ``index``'s tools in the last schedule (itself without
+        tool changes)."""
+        tooling = self.tooling
+        if tooling is None or tooling.last is None or index >= len(tooling.last.configs):
+            return self
+        run = tooling.run(tooling.last.configs[index])
+        assert isinstance(run, Attempt)
+        return run
 
 
 def _next_arm(run: Attempt, name: str, arm: str) -> NextArm:
@@ -63,20 +76,29 @@ def attempt(
     problem = motion.problem
     order = problem.order
     arms = arms_for(order, choices, problem.workcell.arm_names)
+    sched: Schedule | None = None
+    if run.tooling is not None:
+        planned = run.tooling.schedule(order, arms)
+        if isinstance(planned, StepFailed):
+            return planned
+        sched = planned
+    runs = [run.run_of(i) for i in range(len(order))]
     try:
-        chosen = _chosen_grasps(run.grasps, choices, order, arms)
-        staged = _staged(run, staging, arms, chosen)
+        chosen = _chosen_grasps(runs, choices, order, arms)
+        staged = _staged(run, staging, arms, chosen, runs)
     except StepFailed as failed:
         return failed
     # Staged by the planner, a part the floor holds only balanced waits in a rack;
     # where the user stages the parts, the user's fixtures hold them.
-    racks = (
-        {}
-        if staging is not None
-        else staged_racks(problem, dict(zip(order, arms, strict=True)), chosen, staged)
-    )
+    racks: dict[str, tuple[Obstacle, ...]] = {}
+    if staging is None:
+        for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
+            one = staged_racks(runs[i].motion.problem, {name: arm}, chosen, {name: staged[name]})
+            racks.update(one)
     walls = {_wall_key(o): o for rack in racks.values() for o in rack}
-    motion.fixtures = {k: box_shape(k, o.half_extents_m) for k, o in walls.items()}
+    fixtures = {k: box_shape(k, o.half_extents_m) for k, o in walls.items()}
+    for r in {id(r): r for r in [run, *runs]}.values():
+        r.motion.fixtures = fixtures
     choices.regrasped.clear()
     choices.regrasp_failed.clear()
     states = {a: ArmState(problem.workcell.home(a)) for a in problem.workcell.arm_names}
@@ -89,17 +111,23 @@ def attempt(
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
         command_deadline.check(f"{i} of {len(order)} parts placed in this attempt")
         nxt = order[i + 1] if i + 1 < len(order) else None
+        here = runs[i]
+        change = None if sched is None or run.tooling is None else run.tooling.change_of(sched, i)
         step = StepInput(
             i, name, arm, chosen[name], staged[name], states, placed, waiting, t, nxt,
             regrasp=i in choices.regrasp,
-            next_arm=None if nxt is None else _next_arm(run, nxt, arms[i + 1]),
-            ways=_next_arm(run, name, arm) if placed else None,
+            next_arm=None if nxt is None else _next_arm(runs[i + 1], nxt, arms[i + 1]),
+            ways=_next_arm(here, name, arm) if placed else None,
+            change=change,
         )  # fmt: skip
-        keys = run.steps.keys(step)
-        res = run.steps.get(motion, keys, step)
-        if res is None:
-            res = place_part(motion, run.caches, step)
-            run.steps.put(keys, waiting, res)
+        if change is None:
+            keys = here.steps.keys(step)
+            res = here.steps.get(here.motion, keys, step)
+            if res is None:
+                res = place_part(here.motion, here.caches, step)
+                here.steps.put(keys, waiting, res)
+        else:  # a change's placement depends on the tools before it: planned afresh
+            res = place_part(here.motion, here.caches, step)
         if isinstance(res, PlacementFailed):
             _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
             failure = StepFailed(i, name, arm, res.cause, res.budget, res.other_arm)
@@ -118,7 +146,8 @@ def attempt(
                  held_part=hold.part, unheld=hold.reason, fasten=hold.fasten,
                  staged_tip_deg=round(rest_tip_deg(problem.assembly.part(name),
                                                    staged[name][:3, :3]), 3),
-                 rack=_walls_record(racks.get(name, ())))
+                 rack=_walls_record(racks.get(name, ())),
+                 tools={} if sched is None else dict(sched.configs[i]))
         )  # fmt: skip
         events += res.events
         states = res.states
@@ -140,11 +169,13 @@ def _walls_record(walls: tuple[Obstacle, ...]) -> tuple[RackWall, ...]:
 
 
 def _chosen_grasps(
-    grasps: GraspChoice, choices: Choices, order: tuple[str, ...], arms: list[str]
+    runs: list[Attempt], choices: Choices, order: tuple[str, ...], arms: list[str]
 ) -> dict[str, Grasp]:
-    """Each part's grasp of the choices' rank among its arm's usable ones."""
+    """Each part's grasp of the choices' rank among its arm's usable ones (with the
+    tool its arm carries for it: ``runs``, each step's attempt)."""
     chosen: dict[str, Grasp] = {}
     for i, (name, arm) in enumerate(zip(order, arms, strict=True)):
+        grasps = runs[i].grasps
         usable = grasps.usable(name, arm)
         rank = choices.grasp_rank.get(name, 0)
         if not usable:
@@ -166,13 +197,19 @@ def _staged(
     staging: Mapping[str, NDArray[np.float64]] | None,
     arms: list[str],
     chosen: Mapping[str, Grasp],
+    runs: list[Attempt],
 ) -> dict[str, NDArray[np.float64]]:
-    """Where the parts wait: as given, or staged for these arms and grasps (a part that
+    """Where the parts wait: as given, or staged for these arms and grasps (each part
+    for the tool its arm carries for it: ``runs``, each step's attempt; a part that
     finds no place fails its step)."""
     order = run.motion.problem.order
     with run.motion.stats.timed("staging"):
         if staging is None:
             try:
+                if run.tooling is not None:
+                    motions = {n: r.motion for n, r in zip(order, runs, strict=True)}
+                    return stage_for_tools(run.motion, run.caches, dict(zip(order, arms,
+                                           strict=True)), chosen, motions)  # fmt: skip
                 return stage_for(run.motion, run.caches, dict(zip(order, arms, strict=True)),
                                  chosen)  # fmt: skip
             except StagingFailed as err:

@@ -68,11 +68,12 @@ from furniplan.two_arm.choices import Choices, first_arm, next_choice
 from furniplan.two_arm.failures import StepFailed
 from furniplan.two_arm.grasp_choice import GraspChoice
 from furniplan.two_arm.outcome import Failure, Status, failure_of, out_of_work, refusal
-from furniplan.two_arm.plan_record import planned
+from furniplan.two_arm.plan_record import planned, with_tool_changes
 from furniplan.two_arm.problem import Problem
 from furniplan.two_arm.reach import check_grasp_reach, check_part_distance
 from furniplan.two_arm.steadiness import SimulateStage, confirm_steady
 from furniplan.two_arm.step_cache import StepCache
+from furniplan.two_arm.tool_changes import ChangeOffer, Tooling
 
 MAX_ORDERS_SHOWN = 3
 
@@ -83,7 +84,9 @@ class ArmRequest:
     graph (None: analysed when needed), the options, the cell, and the staged poses
     given by the user (part → (4, 4) ``T_world_part``; None: staged by the planner);
     ``simulate``: the simulator that confirms the steps a plan leaves to statics
-    (``steadiness.confirm_steady``; None: the quasi-static screen alone)."""
+    (``steadiness.confirm_steady``; None: the quasi-static screen alone);
+    ``changes``: the tools the arms may change between (``tool_changes.py``; None:
+    each arm keeps the cell's tool)."""
 
     assembly: Assembly
     contacts: ContactGraph | None
@@ -91,6 +94,7 @@ class ArmRequest:
     workcell: Workcell
     staging: Mapping[str, NDArray[np.float64]] | None = None
     simulate: SimulateStage | None = None
+    changes: ChangeOffer | None = None
 
 
 @phase_clock.timed("arms")
@@ -231,7 +235,8 @@ def plan_attempts(
     try:
         problem = _problem(request, sequence)
         motion = ArmMotion(problem)
-        run = Attempt(motion, PlanCaches(), GraspChoice(motion), StepCache())
+        tooling = None if request.changes is None else Tooling(motion, request.changes)
+        run = Attempt(motion, PlanCaches(), GraspChoice(motion), StepCache(), tooling)
         checked = _check_grasps_and_reach(run)
         if checked is not None:
             return checked
@@ -250,6 +255,8 @@ def plan_attempts(
         "orders_failed": float(progress.orders_failed),
     }
     plan = planned(motion, steps, events, stats)
+    if run.tooling is not None and run.tooling.last is not None:
+        plan = with_tool_changes(plan, run.tooling.last, request.workcell, run.tooling.offer.tools)
     if request.simulate is None:
         return plan
     return confirm_steady(motion.problem, plan, request.simulate)
@@ -275,8 +282,9 @@ def _attempts(
             return failure_of(termination.timeout(_failure_text(f, history)), reach="order")
         if termination.over_budget(motion.stats.work()):
             return out_of_work(termination, _failure_text(f, history))
-        if not next_choice(motion, run.caches, run.grasps, choices, f):
-            never = run.grasps.held_in_no_order(f.part)
+        here = run.run_of(f.index)  # with tool changes: the tools of the failed step
+        if not next_choice(here.motion, here.caches, here.grasps, choices, f):
+            never = here.grasps.held_in_no_order(f.part)
             if never is not None:
                 # Jaw grasps are a random sample: their end proves nothing. A cup's
                 # points are a grid over every flat face, taken as all there are.
@@ -314,6 +322,8 @@ def _check_grasps_and_reach(run: Attempt) -> Failure | None:
     order, workcell = problem.order, problem.workcell
     with run.motion.stats.timed("reach"):
         check_part_distance(problem.assembly, problem.sequence, workcell)
+        if run.tooling is not None:
+            return None  # each part's grasps are those of the tool its arm takes for it
         for k, name in enumerate(order):
             command_deadline.check(f"grasps and reach of {k} of {len(order)} parts checked")
             none = grasps.no_grasp_text(name)

@@ -52,6 +52,7 @@ from furniplan.two_arm.scene import ArmScene, Held, Layout
 from furniplan.two_arm.steadiness import steady
 from furniplan.two_arm.step_input import StepInput
 from furniplan.two_arm.timeline import Timeline
+from furniplan.two_arm.tool_changes import visit_dock
 from furniplan.two_arm.tool_moves import CONTACT_ZONE_M, SUCTION_S
 
 _MAX_CARRY_TRIES = 4
@@ -155,7 +156,17 @@ def _place(motion: ArmMotion, caches: PlanCaches, step: StepInput) -> PlacementR
     placing = Timeline(motion, arm, step.t0, carried=(step.part, step.grasp))
     lines = _Lines(placing, Timeline(motion, other, step.t0))
     line_p, line_o, events = lines.placing, lines.other, lines.events
+    still_held = step.states[arm].holding
+    if step.change is not None and still_held is not None:
+        # Its release would be planned with the new tool: a change waits for a free arm.
+        raise PlacementFailed(
+            f"arm {arm} would change its tool while it still holds {still_held[0]!r}: "
+            "a change is made only by a free arm"
+        )
     s_p, s_o, hold = _clear_the_way(motion, caches, lines, step)
+    if step.change is not None:
+        everything = {**step.placed, **step.waiting}
+        s_p = visit_dock(motion, step.change, line_p, events, (s_p, s_o), everything, part)
     T_tcp_part = invert(step.grasp.T_part_tcp)
     scenes = _Scenes.build(motion, step, s_o.q)
     found = _candidate(motion, step, s_p.q, scenes)

@@ -4,10 +4,14 @@ and the counters of the work done."""
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 
 from furniplan.plan import Event, Plan, Step
 from furniplan.robot.cell_record import cell_to_dict
+from furniplan.robot.tool import Tool
+from furniplan.robot.workcell import Workcell
 from furniplan.two_arm.arm_motion import ArmMotion
+from furniplan.two_arm.tool_changes import Schedule
 
 
 def planned(
@@ -39,6 +43,24 @@ def planned(
         blueprint_scale=problem.assembly.scale,
         density_kg_m3=problem.config.density_kg_m3,
         vacuum_kpa=problem.config.vacuum_kpa,
+    )
+
+
+def with_tool_changes(
+    plan: Plan, sched: Schedule, cell: Workcell, tools: Mapping[str, Tool]
+) -> Plan:
+    """``plan`` (recorded with its first attempt's tools) with the tools of ``sched``
+    (``tools``: spec → tool): each arm's tool at the start, every tool it carries, the
+    cell with the first."""
+    first = {a: tools[s] for a, s in sched.first_tools().items()}
+    carried = {a: {s: tools[s].to_dict() for s in specs} for a, specs in sched.arm_tools().items()}
+    changed = any(len(specs) > 1 for specs in carried.values())
+    return replace(
+        plan,
+        cell=cell_to_dict(cell.with_tools(first)),
+        tools={a: t.to_dict() for a, t in first.items()},
+        arm_tools=carried if changed else {},
+        steps=plan.steps if changed else tuple(replace(st, tools={}) for st in plan.steps),
     )
 
 

@@ -14,6 +14,7 @@ from furniplan.two_arm.arm_state import ArmState
 
 if TYPE_CHECKING:
     from furniplan.two_arm.next_arm import NextArm
+    from furniplan.two_arm.tool_changes import Change
 
 
 @dataclass(frozen=True, eq=False)
@@ -30,6 +31,8 @@ class StepInput:
     next_arm: the other arm's ways of bringing ``next_part`` home (None for the last).
     ways: this arm's own ways of bringing ``part`` home, which a hold the other arm
         takes first keeps clear of (None: not known).
+    change: the placing arm's tool change before it fetches the part
+        (``tool_changes.py``), or None.
     """
 
     index: int
@@ -45,6 +48,7 @@ class StepInput:
     regrasp: bool = False
     next_arm: NextArm | None = None
     ways: NextArm | None = None
+    change: Change | None = None
 
     @property
     def last(self) -> bool:
