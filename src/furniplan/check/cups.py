@@ -14,6 +14,7 @@ The part's acceleration comes from its centre of mass at the plan's own samples.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,13 +27,16 @@ SAFETY, MU, PUSH_N, G = 1.5, 0.5, 20.0, 9.81
 CARRIED = ("lift", "carry", "insert")
 
 
-def cup_problems(plan: Plan, assembly: Assembly, arms: dict[str, Arm]) -> list[str]:
-    """A line per carried segment where the cup would let go (none without a vacuum)."""
+def cup_problems(plan: Plan, assembly: Assembly, arm_at: Callable[[str, float], Arm]) -> list[str]:
+    """A line per carried segment where the cup would let go (none without a vacuum);
+    ``arm_at(arm, t)``: the arm with the tool it carries at time t."""
     if plan.vacuum_kpa is None:
         return []
     out = []
     for step in plan.steps:
-        record: dict = dict(plan.tools.get(step.arm, {}))
+        carried = [s for s in step.segments if s.arm == step.arm and s.kind in CARRIED]
+        t = carried[0].start_s if carried else step.start_s
+        record: dict = plan.tool_at(step.arm, t)
         if record.get("kind", "suction") != "suction":
             continue
         r = 0.5 * float(record.get("cup_diameter_m", plan.cup_diameter_m))
@@ -42,7 +46,7 @@ def cup_problems(plan: Plan, assembly: Assembly, arms: dict[str, Arm]) -> list[s
         for seg in step.segments:
             if seg.arm != step.arm or seg.part != step.part or seg.kind not in CARRIED:
                 continue
-            need = _needs(arms[step.arm], seg, mass, T_tcp_part[:3, 3], r)
+            need = _needs(arm_at(step.arm, t), seg, mass, T_tcp_part[:3, 3], r)
             k = int(np.argmax(need))
             if need[k] > pull:
                 out.append(

@@ -22,7 +22,9 @@ between two samples) and checks:
 - during ``insert`` the part's motion equals its finishing path;
 - after the first step, another arm grips a placed part all through each insertion,
   or the step says why it needs no holder (``holds.py``);
-- the plan's sequence passes the disassembly checker (``check_disassembly``).
+- the plan's sequence passes the disassembly checker (``check_disassembly``);
+- each arm with the tool it carries at each time, and every tool change at the
+  arm's dock, still, gripping nothing, as the plan's cell allows (``tool_changes.py``).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from furniplan.check.replay import (
     replay_collisions,
 )
 from furniplan.check.sequence import check_disassembly
+from furniplan.check.tool_changes import ToolArms, change_problems, window_times
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import bvh
 from furniplan.plan import Plan, Segment
@@ -120,12 +123,13 @@ def check_two_arm_plan(
     if unknown:
         return CheckResult(tuple(unknown), 0)
     problems = [f"sequence: {p}" for p in check_disassembly(assembly, plan.disassembly)]
-    arms = arms_of(plan, tool_length_m, cup_diameter_m)
-    problems += joint_problems({n: list(plan.segments(n)) for n in arms}, cell_speeds(plan))
+    arms = ToolArms(plan, tool_arms_of(plan, tool_length_m, cup_diameter_m))
+    problems += joint_problems({n: list(plan.segments(n)) for n in arms.arms}, cell_speeds(plan))
     grips = grips_of(plan)
     if isinstance(grips, str):
         return CheckResult((*problems, grips), 0)
     scene = _Scene(plan, plan.disassembly, assembly, arms, grips)
+    problems += change_problems(plan, arms, scene.segs, grips)
     problems += scene.grip_problems(tolerances.pose_tol_m)
     problems += scene.insert_problems(tolerances.pose_tol_m)
     found, samples = scene.collision_problems(tolerances.step_m, tolerances.collision_m)
@@ -133,22 +137,40 @@ def check_two_arm_plan(
     problems += staged_wall_problems(plan, scene.walls, scene.bvhs, tolerances.collision_m)
     problems += scene.pad_problems()
     problems += check_holds(plan, grips)
-    problems += cup_problems(plan, assembly, arms)
+    problems += cup_problems(plan, assembly, arms.at)
     return CheckResult(tuple(problems), samples)
 
 
 def arms_of(plan: Plan, tool_length_m: float, cup_diameter_m: float) -> dict[str, Arm]:
-    """Each arm of the plan with its recorded tool (the suction tool given, where the
-    plan records none); the cup 2 mm slimmer than its radius, at least 5 mm."""
+    """Each arm of the plan with its recorded tool at the start (the suction tool given,
+    where the plan records none); the cup 2 mm slimmer than its radius, at least 5 mm."""
+    return {
+        n: _arm(plan, n, dict(plan.tools.get(n, {})), tool_length_m, cup_diameter_m)
+        for n in plan.T_world_base
+    }
+
+
+def tool_arms_of(
+    plan: Plan, tool_length_m: float, cup_diameter_m: float
+) -> dict[str, dict[str, Arm]]:
+    """Each arm of the plan with each tool it carries (spec → arm; ``arms_of``'s one
+    tool, under "", in a plan without tool changes)."""
+    out: dict[str, dict[str, Arm]] = {}
+    for n in plan.T_world_base:
+        records = plan.tool_records(n) or {"": {}}
+        out[n] = {s: _arm(plan, n, r, tool_length_m, cup_diameter_m) for s, r in records.items()}
+    return out
+
+
+def _arm(
+    plan: Plan, n: str, rec: dict[str, Any], tool_length_m: float, cup_diameter_m: float
+) -> Arm:
     cup_r = max(0.5 * cup_diameter_m - 0.002, 0.005)
-    arms = {}
-    for n, T in plan.T_world_base.items():
-        rec: dict[str, Any] = dict(plan.tools.get(n, {}))
-        jaws = Jaws.of(rec)
-        length = float(rec.get("length_m", tool_length_m)) if rec else tool_length_m
-        r = cup_r if not rec or jaws else max(0.5 * float(rec["cup_diameter_m"]) - 0.002, 0.005)
-        arms[n] = Arm(n, np.asarray(T, dtype=float), length, r, model=plan.model_of(n), jaws=jaws)
-    return arms
+    jaws = Jaws.of(rec)
+    length = float(rec.get("length_m", tool_length_m)) if rec else tool_length_m
+    r = cup_r if not rec or jaws else max(0.5 * float(rec["cup_diameter_m"]) - 0.002, 0.005)
+    T = np.asarray(plan.T_world_base[n], dtype=float)
+    return Arm(n, T, length, r, model=plan.model_of(n), jaws=jaws)
 
 
 class _Scene:
@@ -162,11 +184,13 @@ class _Scene:
         plan: Plan,
         sequence: DisassemblyRecord,
         assembly: Assembly,
-        arms: dict[str, Arm],
+        arms: ToolArms,
         grips: list[Grip],
     ) -> None:
-        self.plan, self.sequence, self.arms, self.grips = plan, sequence, arms, grips
-        self.segs = {n: list(plan.segments(n)) for n in arms}
+        self.plan, self.sequence, self.tool_arms, self.grips = plan, sequence, arms, grips
+        # Each arm with the tool it carries in the window of time replayed.
+        self.arms = {n: arms.at(n, 0.0) for n in arms.arms}
+        self.segs = {n: list(plan.segments(n)) for n in arms.arms}
         T_plan = np.asarray(sequence.T_world_assembly, dtype=float)
         self.names = [p.name for p in assembly.parts]
         self.bvhs = {p.name: bvh(p.mesh) for p in assembly.parts}
@@ -186,7 +210,7 @@ class _Scene:
         self.part_grasp: dict[tuple[str, float], NDArray[np.float64]] = {}
 
     def tcp_at(self, arm: str, t: float) -> NDArray[np.float64]:
-        return self.arms[arm].tcp(_q_at(self.segs[arm], t, HOME_Q))
+        return self.tool_arms.at(arm, t).tcp(_q_at(self.segs[arm], t, HOME_Q))
 
     def grip_problems(self, pose_tol_m: float) -> list[str]:
         """The first grip of a part picks it at its staged pose with its step's grasp
@@ -242,8 +266,9 @@ class _Scene:
             inv = np.linalg.inv(self.grasp[s.part])
             p0, p1 = path[:-1], path[1:]
             d = p1 - p0
+            arm = self.tool_arms.at(s.arm, s.start_s)
             for q in s.q:
-                x = (self.arms[s.arm].tcp(q) @ inv)[:3, 3]
+                x = (arm.tcp(q) @ inv)[:3, 3]
                 u = np.clip(((x - p0) * d).sum(1) / np.maximum((d * d).sum(1), 1e-18), 0, 1)
                 gap = np.linalg.norm(p0 + u[:, None] * d - x, axis=1).min()
                 if gap > pose_tol_m:
@@ -270,9 +295,11 @@ class _Scene:
             return shapes, tracks | {n: self.still(n, len(t)) for n in self.walls}
 
         scene = CollisionScene(scene_of, self.touching, self.carrying, self.bvhs, self.radius)
-        replay_collisions(
-            times, scene, collision_m, lambda what, t: _report(out, reported, what, t)
-        )
+        for window in self.tool_arms.windows():  # each arm keeps one tool in each
+            mid = 0.5 * (window[0] + window[1])
+            self.arms = {n: self.tool_arms.at(n, mid) for n in self.arms}
+            replay_collisions(window_times(times, window), scene, collision_m,
+                              lambda what, t: _report(out, reported, what, t))  # fmt: skip
         return out, len(times)
 
     def touching(self, part: str, arm: str, t: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -313,7 +340,7 @@ class _Scene:
         out = []
         dreq = coal.DistanceRequest()
         for g in self.grips:
-            a = self.arms[g.arm]
+            a = self.tool_arms.at(g.arm, g.t_on)
             if a.jaws is None:
                 continue
             for t in (g.t_on, g.t_off) if np.isfinite(g.t_off) else (g.t_on,):
