@@ -180,12 +180,15 @@ class PlanTimeline:
         part, as the planner modelled them: round the part let go of while releasing,
         retracting and moving away (home), round the next part from the transit that
         brings the arm to it (the segment just before its approach) on. 0 for a
-        suction cup."""
-        rec = self.plan.tools.get(arm, {})
+        suction cup (the tool on the arm at t, in a plan with tool changes)."""
+        rec = self.plan.tool_at(arm, t)
         if rec.get("kind") != "parallel":
             return 0.0
         margin, stroke = float(rec.get("open_margin_m", 0.005)), float(rec["stroke_m"])  # type: ignore[arg-type]
         holds = [h for h in self.holds if h.arm == arm]
+        if self.plan.arm_tools:  # tool changes: the holds of this tool alone
+            spec = self.plan.tool_spec_at(arm, t)
+            holds = [h for h in holds if self.plan.tool_spec_at(arm, h.start_s) == spec]
         last = None
         for h in holds:
             if h.start_s <= t <= h.end_s:

@@ -65,18 +65,19 @@ def fine_steps(
 def motion_reach_m(geometry: URGeometry, parts: list[Part]) -> float:
     """How far from a joint a point of the arm, its tool or a held part may be: the
     ``reach_m`` of ``fine_steps``."""
+    tool_m = max(
+        [geometry.tool_length_m]
+        + [float(r.get("length_m", 0.0)) for ts in geometry.tool_sets.values()  # type: ignore[arg-type]
+           for r in ts.values()]
+    )  # fmt: skip
     part_radius = max(
-        [
-            float(np.linalg.norm(p.mesh.vertices, axis=1).max()) + geometry.tool_length_m
-            for p in parts
-        ]
-        + [0.0]
+        [float(np.linalg.norm(p.mesh.vertices, axis=1).max()) + tool_m for p in parts] + [0.0]
     )
     arms = max(
         float(np.sum(np.abs(a)) + np.sum(d))
         for d, a, _ in [geometry.dh(None), *map(geometry.dh, geometry.arm_models)]
     )
-    return arms + geometry.tool_length_m + part_radius
+    return arms + tool_m + part_radius
 
 
 class Advance:
@@ -147,12 +148,14 @@ class Advance:
         R = np.zeros((len(self.arms), 7, len(mid)))
         moved = np.zeros((len(self.arms), 6, len(mid)))
         for i, arm in enumerate(self.arms):
-            stroke = float(cell.tools.get(arm, {}).get("stroke_m", 0.0))  # type: ignore[arg-type]
+            stroke = max(float(r.get("stroke_m", 0.0))  # type: ignore[arg-type]
+                         for r in cell.tool_sets.get(arm, {}).values() or [{}])  # fmt: skip
             for link in range(1, 7):
                 mine = (self.geom_arm == i) & (self.geom_link == link)
                 ext = float(reach[mine].max()) if mine.any() else 0.0
                 R[i, link] = self.chain[i, link] + ext + (0.5 * stroke if link == 6 else 0.0)
-            tcp = float(np.linalg.norm(m.site_pos[cell.scene.tcp_site[arm]]))
+            sites = cell.scene.tool_sites.get(arm, {}).values() or [cell.scene.tcp_site[arm]]
+            tcp = max(float(np.linalg.norm(m.site_pos[s])) for s in sites)
             for k, h in enumerate(tl.holds):
                 if h.arm == arm:  # the part, from link 6's origin through the grasp
                     g = self.part_geoms[h.part]

@@ -16,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from furniplan.errors import ConfigError
 from furniplan.robot.arm import arm_model
 from furniplan.robot.link_shapes import LinkShape, arm_shapes, pedestal_shape
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
@@ -27,8 +28,9 @@ from furniplan.sim.pose_attrs import fmt, pose_attrs, rz
 TOOL_LINK = 7  # the tool counts as link 7 of its arm; the base as link 0
 _SIDES = (("l", -1.0), ("r", 1.0))
 
-# (entity kind, arm, link) and the shape, to a geom's name attribute.
-Namer = Callable[[int, LinkShape], str]
+# (entity kind, arm, link) and the shape (and, of one of several tools, its spec), to a
+# geom's name attribute.
+Namer = Callable[..., str]
 
 
 def arm_tool(geometry: URGeometry, arm: str) -> Tool:
@@ -45,6 +47,37 @@ def arm_tool(geometry: URGeometry, arm: str) -> Tool:
 def arm_shapes_of(geometry: URGeometry, arm: str) -> tuple[LinkShape, ...]:
     """The planner's shapes of ``arm`` with its tool, in DH link frames."""
     return arm_shapes(arm_model(geometry.model_of(arm)), arm_tool(geometry, arm))
+
+
+def _record_tool(rec: dict[str, object]) -> Tool:
+    tool = tool_from_dict(rec)
+    return tool.with_opening(0.0) if isinstance(tool, ParallelJawTool) else tool
+
+
+def tool_shapes_of(
+    geometry: URGeometry, arm: str
+) -> list[tuple[str | None, tuple[LinkShape, ...], Tool]]:
+    """Per tool ``arm`` carries: its spec (None for an arm with one tool), the planner's
+    shapes of the arm with it, and the tool; the first the tool it starts with."""
+    tools = geometry.tools_of(arm)
+    if not tools:
+        return [(None, arm_shapes_of(geometry, arm), arm_tool(geometry, arm))]
+    model = arm_model(geometry.model_of(arm))
+    out: list[tuple[str | None, tuple[LinkShape, ...], Tool]] = []
+    for spec, rec in tools.items():
+        tool = _record_tool(rec)
+        out.append((spec, arm_shapes(model, tool), tool))
+    if sum(isinstance(t, ParallelJawTool) for _, _, t in out) > 1:
+        raise ConfigError(
+            f"arm {arm} carries two parallel grippers in the plan; the simulator mounts one "
+            "gripper's fingers per arm"
+        )
+    return out
+
+
+def tcp_site_name(arm: str, k: int) -> str:
+    """The TCP site of ``arm``'s k-th tool (``tool_shapes_of``'s order)."""
+    return f"{arm}_tcp" if k == 0 else f"{arm}_tcp{k}"
 
 
 def _geom(shape: LinkShape, T_body_shape: NDArray[np.float64], name: str, rgba: str) -> str:
@@ -76,7 +109,16 @@ def arm_xml(
 
     name(link, shape): the geom's name attribute (link 0 base, 1..6, ``TOOL_LINK``).
     """
-    shapes = arm_shapes_of(geometry, arm)
+    tools = tool_shapes_of(geometry, arm)
+    shapes = tools[0][1]
+    # Every tool the arm carries hangs on its flange (``Scene.set_tool`` switches off all
+    # but the one on): the arm's own shapes once, each tool's shapes with its spec.
+    link_geoms: list[tuple[str | None, LinkShape]] = [(None, s) for s in shapes]
+    if len(tools) > 1:
+        link_geoms = [(None, s) for s in shapes if not s.name.startswith("tool_")]
+        link_geoms += [
+            (spec, s) for spec, mine, _ in tools for s in mine if s.name.startswith("tool_")
+        ]
     limits = geometry.limits(arm)
     out = [f'<body name="{arm}_base" {pose_attrs(T_world_base)}>']
     out += [_geom(s, s.T_link_shape, name(0, s), "0.3 0.3 0.35 1") for s in shapes if s.link == 0]
@@ -93,31 +135,44 @@ def arm_xml(
             )
         # The planner's link frame is this body's after the joint's fixed offset.
         T_body_link = geometry.joint_offset(i, arm)
-        for s in shapes:
+        for spec, s in link_geoms:
             if s.link == link and not _side(s):
                 of_tool = s.name.startswith("tool_")
                 out.append(
                     _geom(
                         s,
                         T_body_link @ s.T_link_shape,
-                        name(TOOL_LINK if of_tool else link, s),
+                        _tool_name(name, s, spec) if of_tool else name(link, s),
                         "0.2 0.2 0.2 1" if of_tool else "0.7 0.7 0.75 1",
                     )  # fmt: skip
                 )
         T_offset = geometry.joint_offset(i, arm)
-    out += _fingers(arm, shapes, geometry.joint_offset(5, arm), name, q is None, jaw_width)
-    tool = arm_tool(geometry, arm)
-    z0, length = geometry.dh(arm)[0][5], tool.length_m
+    jaws = next(((spec, mine) for spec, mine, t in tools if isinstance(t, ParallelJawTool)),
+                (None, shapes))  # fmt: skip
+    out += _fingers(arm, jaws[1], geometry.joint_offset(5, arm), _spec_namer(name, jaws[0]),
+                    q is None, jaw_width)  # fmt: skip
+    z0 = geometry.dh(arm)[0][5]
     out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
-    out.append(f'<site name="{arm}_tcp" pos="0 0 {z0 + length:.6g}" size="0.005"/>')
+    for k, (_, _, tool) in enumerate(tools):
+        site = tcp_site_name(arm, k)
+        out.append(f'<site name="{site}" pos="0 0 {z0 + tool.length_m:.6g}" size="0.005"/>')
     out.append("</body>" * 6 + "</body>")
     excludes = [(f"{arm}_link1", f"{arm}_base")]
     if T_world_base[2, 3] > 0:
         excludes.append((f"{arm}_link1", f"{arm}_pedestal"))
-    if isinstance(tool, ParallelJawTool):
+    if any(isinstance(t, ParallelJawTool) for _, _, t in tools):
         # A finger hangs off link 6 as the planner's tool does: link 5 is next to it.
         excludes += [(f"{arm}_finger_{side}", f"{arm}_link5") for side, _ in _SIDES]
     return "\n".join(out), excludes
+
+
+def _tool_name(name: Namer, shape: LinkShape, spec: str | None) -> str:
+    """The name attribute of a geom of the tool ``spec`` (None: the arm's one tool)."""
+    return name(TOOL_LINK, shape) if spec is None else name(TOOL_LINK, shape, spec)
+
+
+def _spec_namer(name: Namer, spec: str | None) -> Namer:
+    return lambda link, shape: _tool_name(name, shape, spec)
 
 
 def _fingers(

@@ -49,7 +49,9 @@ class URGeometry:
         records it. arm_models: arm → its model, for arms of another model than
         ``name``; arm_limits: arm → its joint limits, for arms whose limits are not
         their model's. obstacles: the cell's fixed boxes, each (name, its pose's 16
-        numbers row by row, its 3 half sizes).
+        numbers row by row, its 3 half sizes). tool_sets: arm → every tool it carries,
+        spec → record, for arms that change tools in the plan (the first the one of
+        ``arm_tools``): the scene mounts them all and switches off those not on.
     """
 
     name: str
@@ -62,6 +64,16 @@ class URGeometry:
     arm_models: dict[str, str] = field(default_factory=dict)
     arm_limits: dict[str, ArmLimits] = field(default_factory=dict)
     obstacles: tuple[tuple[str, tuple[float, ...], tuple[float, ...]], ...] = ()
+    tool_sets: dict[str, dict[str, dict[str, object]]] = field(default_factory=dict)
+
+    def tools_of(self, arm: str) -> dict[str, dict[str, object]]:
+        """Every tool ``arm`` carries in the plan, spec → record (a plan with tool
+        changes); empty: its one tool of ``arm_tools``."""
+        return self.tool_sets.get(arm, {}) if len(self.tool_sets.get(arm, {})) > 1 else {}
+
+    def with_tools(self, tools: dict[str, dict[str, object]]) -> URGeometry:
+        """This geometry with each arm carrying only its tool of ``tools`` (arm → record)."""
+        return replace(self, arm_tools={**self.arm_tools, **tools}, tool_sets={})
 
     def obstacle_shapes(self) -> list[tuple[str, LinkShape]]:
         """The cell's obstacles as the planner's shapes (in the world), with their names."""
@@ -152,6 +164,8 @@ def plan_geometry(plan: Plan, with_tools: bool = True) -> URGeometry:
         plan.tools if with_tools else None,
         arm_models={a: plan.model_of(a) for a in plan.T_world_base},
     )
+    if with_tools and plan.arm_tools:  # tool changes: every tool each arm carries
+        geometry = replace(geometry, tool_sets={a: plan.tool_records(a) for a in plan.arm_tools})
     racks = tuple(
         (w.name, tuple(w.T_world_box.ravel().tolist()), tuple(w.half_extents_m.tolist()))
         for st in plan.steps

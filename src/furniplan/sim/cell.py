@@ -36,9 +36,12 @@ class Cell:
         margin_m: float = 0.0,
     ) -> None:
         self.timeline = timeline or PlanTimeline(plan)
+        self.plan = plan
         self.parts = parts
         steps_by_part = {s.part: s for s in plan.steps}
         self.tools = plan.tools
+        # Every tool each arm carries, spec → record (one, under "", without changes).
+        self.tool_sets = {a: plan.tool_records(a) for a in plan.T_world_base}
         self.initial = {
             p.name: np.asarray(steps_by_part[p.name].T_world_staged, float) for p in parts
         }
@@ -62,7 +65,7 @@ class Cell:
             if prev:
                 T_part = self._part_at(prev[-1], holds, h.start_s)
                 grasp = invert(T_part) @ T_tcp
-                rec = self.tools.get(h.arm, {})
+                rec = plan.tool_at(h.arm, h.start_s)
                 if rec.get("kind") == "parallel":
                     self.pick_errors.append(self._jaws_error(h, meshes[h.part], grasp))
                 else:
@@ -70,7 +73,7 @@ class Cell:
             else:
                 grasp = h.T_part_tcp
                 err = pose_error(T_tcp @ invert(grasp), self.initial[h.part])
-                if self.tools.get(h.arm, {}).get("kind") == "parallel":
+                if plan.tool_at(h.arm, h.start_s).get("kind") == "parallel":
                     # The pads close on the part where it lies: faces they bear on under them.
                     miss, deg = self._jaws_error(h, meshes[h.part], grasp)
                     err = (max(err[0], miss), max(err[1], deg))
@@ -101,7 +104,7 @@ class Cell:
     ) -> tuple[float, float]:  # noqa: ANN001
         """``jaws_on_surface`` for hold ``h``: the jaws as they open round the part just
         before they close on it, over the pads of the arm's tool."""
-        rec = self.tools.get(h.arm, {})
+        rec = self.plan.tool_at(h.arm, h.start_s)
         opening = self.timeline.jaw_width(h.arm, h.start_s - 1e-6)
         pad = None
         if "pad_width_m" in rec and "pad_length_m" in rec:
@@ -112,7 +115,15 @@ class Cell:
         """Pads apart at time t (``PlanTimeline.jaw_width``)."""
         return self.timeline.jaw_width(arm, t)
 
+    def mount_tools(self, t: float) -> None:
+        """Switch on each arm's tool at time t (arms that change tools)."""
+        for a in self.scene.tool_geoms:
+            spec = self.plan.tool_spec_at(a, t)
+            if spec is not None:
+                self.scene.set_tool(a, spec)
+
     def _tcp_at(self, arm: str, t: float) -> NDArray[np.float64]:
+        self.mount_tools(t)
         for a in self.timeline.arms:
             self.scene.set_arm(a, self.timeline.q(a, t))
         self.scene.kinematics()
@@ -121,6 +132,7 @@ class Cell:
     def set_time(self, t: float) -> dict[str, str]:
         """Pose arms and parts at time ``t`` and find contacts; returns part → holding arm."""
         tl, scene = self.timeline, self.scene
+        self.mount_tools(t)
         for a in tl.arms:
             scene.set_arm(a, tl.q(a, t))
             scene.set_jaws(a, self.jaw_width(a, t))

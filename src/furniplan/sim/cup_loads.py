@@ -69,9 +69,12 @@ def cup_loads(plan: Plan, assembly: Assembly) -> tuple[SegmentLoad, ...]:
     hold = plan_hold(plan)
     out = []
     for step in plan.steps:
-        if plan.tool_kind(step.arm) != "suction":
+        # The tool the arm picks the part with (its step's, in a plan with tool changes).
+        picked = [s.start_s for s in step.segments if s.arm == step.arm and s.part == step.part]
+        t = picked[0] if picked else step.start_s
+        if plan.tool_kind(step.arm, t) != "suction":
             continue
-        record = plan.tools.get(step.arm)
+        record = plan.tool_at(step.arm, t)
         # Plans before 2.0 record one cup for both arms, in the workcell's tool.
         tool = (
             tool_from_dict(record)

@@ -21,7 +21,7 @@ import trimesh
 from numpy.typing import NDArray
 
 from furniplan.robot.link_shapes import LinkShape, obstacle_shape
-from furniplan.sim.arm_body import TOOL_LINK, arm_xml, pedestal_xml
+from furniplan.sim.arm_body import TOOL_LINK, arm_xml, pedestal_xml, tcp_site_name
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.pose_attrs import fmt, mat_to_quat, pose_attrs
 
@@ -35,6 +35,7 @@ class Entity:
     arm: str | None = None
     link: int | None = None
     part: str | None = None
+    tool: str | None = None  # of an arm's tool geom, when the arm carries several: its spec
 
     @property
     def label(self) -> str:
@@ -116,7 +117,9 @@ class Scene:
         parts: list[str],
         assets: dict[str, bytes] | None = None,
         shapes: list[LinkShape | None] | None = None,
+        tools_in_order: dict[str, tuple[str, ...]] | None = None,
     ):
+        tools_in_order = tools_in_order or {}
         self.xml = xml
         self.assets = dict(assets or {})
         self.model = mujoco.MjModel.from_xml_string(xml, self.assets)
@@ -155,6 +158,41 @@ class Scene:
         self.flange_site = {
             a: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{a}_flange") for a in arms
         }
+        # Arms carrying several tools (a plan with tool changes): each tool's geoms and
+        # TCP site, all on the flange; ``set_tool`` switches off the geoms of those not on.
+        self.tool_geoms: dict[str, dict[str, list[int]]] = {}
+        for g, e in enumerate(self.geom_entity):
+            if e.kind == "arm" and e.tool is not None and e.arm is not None:
+                self.tool_geoms.setdefault(e.arm, {}).setdefault(e.tool, []).append(g)
+        self.tool_sites: dict[str, dict[str, int]] = {}
+        for arm in self.tool_geoms:
+            for k, spec in enumerate(tools_in_order.get(arm, ())):
+                site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, tcp_site_name(arm, k))
+                self.tool_sites.setdefault(arm, {})[spec] = site
+        self._contype = m.geom_contype.copy()
+        self._conaffinity = m.geom_conaffinity.copy()
+        self._alpha = m.geom_rgba[:, 3].copy()
+        self.tool_on: dict[str, str] = {}
+        for arm, order in tools_in_order.items():
+            if order:
+                self.set_tool(arm, order[0])
+
+    def set_tool(self, arm: str, spec: str) -> None:
+        """Mount tool ``spec`` on ``arm`` (of the several it carries): its geoms collide
+        and show, the others' neither; its TCP site is the arm's. A no-op for an arm
+        with one tool."""
+        tools = self.tool_geoms.get(arm)
+        if not tools or self.tool_on.get(arm) == spec:
+            return
+        m = self.model
+        for other, geoms in tools.items():
+            on = other == spec
+            for g in geoms:
+                m.geom_contype[g] = self._contype[g] if on else 0
+                m.geom_conaffinity[g] = self._conaffinity[g] if on else 0
+                m.geom_rgba[g, 3] = self._alpha[g] if on else 0.0
+        self.tcp_site[arm] = self.tool_sites[arm][spec]
+        self.tool_on[arm] = spec
 
     def site_pose(self, site: int) -> NDArray[np.float64]:
         """(4, 4) world pose of a site after the last forward pass."""
@@ -219,7 +257,7 @@ class _Builder:
 
     def namer(self, arm: str):  # type: ignore[no-untyped-def]
         """``arm_body``'s namer for the geoms of ``arm``."""
-        return lambda link, shape: self.name(Entity("arm", arm, link), shape)
+        return lambda link, shape, tool=None: self.name(Entity("arm", arm, link, tool=tool), shape)
 
     def part(self, k: int, part: PartBody) -> str:
         ent = Entity("part", part=part.name)
@@ -305,7 +343,8 @@ def build_scene(
             "</mujoco>",
         ]
     )
-    return Scene(xml, b.entities, arms, names, b.files, b.shapes)
+    order = {a: tuple(geometry.tools_of(a)) for a in arms if geometry.tools_of(a)}
+    return Scene(xml, b.entities, arms, names, b.files, b.shapes, order)
 
 
 def _world_body(

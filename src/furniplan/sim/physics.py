@@ -70,11 +70,13 @@ def check_stability(
             ]
         if all_on_tools(names, welds):
             continue  # nothing free to fall: the window would measure only the welds' give
+        # The tools on the arms at the step's end (a plan with tool changes).
+        here = geometry.with_tools(dict(state.tools)) if state.tools else geometry
         scene = build_scene(
             T_world_base,
-            geometry,
+            here,
             [PartBody(n, pieces[n], state.part_poses[n]) for n in names],
-            Frozen(state.q, tuple(welds), _jaw_widths(state, geometry, jaw_width)),
+            Frozen(state.q, tuple(welds), _jaw_widths(state, here, jaw_width)),
         )
         m, d = scene.model, scene.data
         mujoco.mj_forward(m, d)

@@ -17,7 +17,7 @@ the merging of contacts over samples ``contact_log.py``'s, the joint limits
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import trimesh
@@ -44,7 +44,8 @@ class StepState:
     """The cell at the end of one step, for the gravity check.
 
     q: arm → (6,) joints; part_poses: part → (4, 4) for the parts picked so far;
-    held: part → the arm holding it at that instant.
+    held: part → the arm holding it at that instant; tools: arm → the record of the
+    tool on it then, in a plan with tool changes (empty: each arm's one tool).
     """
 
     step: int
@@ -52,6 +53,7 @@ class StepState:
     q: dict[str, NDArray[np.float64]]
     part_poses: dict[str, NDArray[np.float64]]
     held: dict[str, str]
+    tools: dict[str, dict[str, object]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,6 +202,7 @@ def replay(
         pose_errors.append(
             PoseError(p.name, "final", dp, dr, tol.accepts(dp, dr), float(times[-1]))
         )
+    problems += _tool_change_problems(cell)  # poses the cell again: after the final poses
     return ReplayResult(
         log.finish(),
         tuple(pose_errors),
@@ -211,6 +214,34 @@ def replay(
         times,
         allowed,
     )
+
+
+_DOCK_TOL_M = 1e-3
+
+
+def _tool_change_problems(cell: Cell) -> list[str]:
+    """Each tool change made still, the arm's flange (its site in the scene) at its
+    changer's dock as the plan's cell records it, pointing down."""
+    plan, tl, scene = cell.plan, cell.timeline, cell.scene
+    arms = (plan.cell or {}).get("arms", {})
+    out = []
+    for e in plan.tool_changes:
+        at = f"arm {e.arm}'s tool change at {e.time_s:.2f} s"
+        changer = arms.get(e.arm, {}).get("tool_changer")
+        if changer is None:
+            out.append(f"{at}: the plan's cell gives the arm no tool changer")
+            continue
+        qs = np.array([tl.q(e.arm, t) for t in np.linspace(e.time_s, e.time_s + e.duration_s, 11)])
+        if np.abs(qs - qs[0]).max() > 1e-6:
+            out.append(f"{at}: the arm moves while it changes its tool")
+        cell.set_time(e.time_s)
+        F = scene.site_pose(scene.flange_site[e.arm])
+        off = float(np.linalg.norm(F[:3, 3] - np.asarray(changer["stand_m"], dtype=float)))
+        if off > _DOCK_TOL_M or F[2, 2] > -1.0 + 1e-6:
+            out.append(
+                f"{at}: the flange is {off * 1e3:.1f} mm from the dock, or not pointing down"
+            )
+    return out
 
 
 def _placement_problems(plan: Plan, assembly: Assembly) -> list[str]:
@@ -270,6 +301,7 @@ def _step_state(
         {a: timeline.q(a, t) for a in timeline.arms},
         {p.name: cell.scene.part_pose(p.name) for p in placed},
         holders,
+        {a: cell.plan.tool_at(a, t) for a in timeline.arms} if cell.plan.arm_tools else {},
     )
 
 
