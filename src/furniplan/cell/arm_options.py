@@ -98,4 +98,5 @@ def tool_changer(
             f"cannot dock there pointing down, within its joint limits (the dock is "
             f"{far:.3f} m from its shoulder; the flange reaches {model.reach_m():.3f} m)"
         )  # fmt: skip
-    return ToolChanger(T_dock, specs, change_s), masses
+    lock_out = int(d.get("lock_out", 2))
+    return ToolChanger(T_dock, specs, change_s, lock_out), masses

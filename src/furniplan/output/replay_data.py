@@ -85,6 +85,7 @@ def replay_data(plan: Plan, assembly: Assembly, fps: float = FPS) -> dict[str, A
         "staging": _staging_areas(plan, asm),
         "steps": [
             {"index": s.index, "part": s.part, "arm": s.arm, "start": s.start_s, "end": s.end_s}
+            | _changes_in(plan, s.start_s, s.end_s)
             for s in spans
         ],
         "events": [
@@ -98,6 +99,17 @@ def replay_data(plan: Plan, assembly: Assembly, fps: float = FPS) -> dict[str, A
             for e in plan.events
         ],
     }
+
+
+def _changes_in(plan: Plan, start_s: float, end_s: float) -> dict[str, Any]:
+    """The tool changes of a step (its time span), as the page lists them under it:
+    {"changes": ["arm A: change tool suction:30 → 2f85 (for rod)", ...]}, or {}."""
+    found = [
+        f"arm {e.arm}: {plan.event_words(e)}"
+        for e in plan.tool_changes
+        if start_s <= e.time_s <= end_s
+    ]
+    return {"changes": found} if found else {}
 
 
 def _part_data(
@@ -143,7 +155,13 @@ def _arm_data(
     def colour(name: str, base: tuple[float, ...] = base) -> list[float]:
         return _round(_TOOL_COLOUR if name.startswith("tool") else base)
 
-    data = {
+    # Which tool each shape belongs to (-1: the arm's own), and each frame's tool: a
+    # plan with tool changes shows only the tool on the arm then.
+    owner = np.full(len(arm.shapes), -1)
+    if arm.changes:
+        for k, (_, _, idx) in enumerate(arm.tool_slices):
+            owner[idx] = k
+    data: dict[str, Any] = {
         "name": arm.name,
         "tool": {"name": arm.tool.name, "kind": arm.tool.kind, "label": arm.tool.label},
         "shapes": [
@@ -153,7 +171,8 @@ def _arm_data(
                 "radius": round(s.radius_m, 5),
                 "colour": colour(s.name),
             }
-            for s in arm.shapes
+            | ({"tool": int(owner[j])} if arm.changes else {})
+            for j, s in enumerate(arm.shapes)
             if s.kind != "box"
         ],
         "ends": _b64(ends.reshape(len(times), -1)),
@@ -164,13 +183,22 @@ def _arm_data(
                 "half": _round(s.half_extents),
                 "colour": colour(s.name),
             }
-            for s in arm.shapes
+            | ({"tool": int(owner[j])} if arm.changes else {})
+            for j, s in enumerate(arm.shapes)
             if s.kind == "box"
         ],
         "box_poses": _b64(T_box[..., :3, :4].reshape(len(times), -1)),
         "jaw_width": _b64(widths.get(arm.name, np.zeros(len(times)))),
         "label": _round(arm.pedestal.T_link_shape[:3, 3] * [1, 1, 2]),
     }
+    if arm.changes:
+        specs = [spec for spec, _ in arm.changes]
+        now = [plan.tool_spec_at(arm.name, float(t)) for t in times]
+        data["tools"] = [
+            {"spec": spec, "kind": t.kind, "label": t.label} for spec, t in arm.changes
+        ]
+        data["tool_frames"] = _b64(np.array([specs.index(s) if s in specs else 0 for s in now],
+                                            dtype=float))  # fmt: skip
     T, h = arm.pedestal.T_link_shape, arm.pedestal.half_length_m
     static = {
         "kind": "cylinder",
@@ -182,7 +210,15 @@ def _arm_data(
     tcp_paths = []
     for step in plan.steps:
         own = [s for s in step.segments if s.arm == arm.name]
-        if step.arm == arm.name and own:
+        if step.arm == arm.name and own and arm.changes:  # the TCP of each segment's tool
+            tools = dict(arm.changes)
+            pts = np.concatenate([
+                (arm.kinematics.link_frames(s.q)[:, 6]
+                 @ tools[plan.tool_spec_at(arm.name, s.end_s) or ""].T_flange_tcp)[:, :3, 3]
+                for s in own
+            ])  # fmt: skip
+            tcp_paths.append({"step": step.index, "arm": arm.name, "points": _b64(pts)})
+        elif step.arm == arm.name and own:
             pts = np.concatenate([arm.kinematics.tcp(s.q)[:, :3, 3] for s in own])
             tcp_paths.append({"step": step.index, "arm": arm.name, "points": _b64(pts)})
     return data, static, tcp_paths

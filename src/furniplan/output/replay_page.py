@@ -190,7 +190,7 @@ function draw(m, model, colour, lit) {
 // ---- the scene ---------------------------------------------------------------
 const NF = D.times.n, DUR = D.duration;
 const parts = D.parts.map((p) => ({ ...p, mesh: triMesh(f32(p.tris)), P: f32(p.poses) }));
-const arms = D.arms.map((a) => ({ ...a, E: f32(a.ends), ns: a.shapes.length, B: f32(a.box_poses), nb: a.boxes.length }));
+const arms = D.arms.map((a) => ({ ...a, E: f32(a.ends), ns: a.shapes.length, B: f32(a.box_poses), nb: a.boxes.length, TF: a.tool_frames ? f32(a.tool_frames) : null }));
 const show = { boxes: true };
 let drawn = {};  // arm -> the boxes drawn in the last frame: name, world centre, canvas pixel
 const finishing = D.finishing.map((f) => ({ ...f, mesh: mesh(f32(f.points), null, gl.LINE_STRIP) }));
@@ -217,7 +217,8 @@ D.steps.forEach((s, i) => {
   const li = document.createElement("li");
   li.innerHTML = "<span class='sw'></span><span></span>";
   li.firstChild.style.background = css(colourOf[s.part] || [0.5, 0.5, 0.5]);
-  li.lastChild.textContent = (i + 1) + ". " + s.part + (s.arm ? "  (arm " + s.arm + ")" : "");
+  li.lastChild.textContent = (i + 1) + ". " + s.part + (s.arm ? "  (arm " + s.arm + ")" : "")
+    + (s.changes ? "  · " + s.changes.join("; ") : "");  // tool changes in the step
   li.addEventListener("click", () => { setTime(s.start); });
   stepList.appendChild(li);
 });
@@ -302,8 +303,11 @@ function render() {
   for (const s of D.statics) draw(CYL, axisMatrix(s.p0, s.p1, s.radius), s.colour, 1);
   for (const arm of arms) {
     const E = arm.E, base = arm.ns * 6;
+    const on = arm.TF ? arm.TF[a < 0.5 ? i0 : i1] : -1;  // the tool on the arm (tool changes)
+    const hidden = (s) => arm.TF && s.tool >= 0 && s.tool !== on;
     let top = null;
     arm.shapes.forEach((s, j) => {
+      if (hidden(s)) return;
       const o0 = i0 * base + j * 6, o1 = i1 * base + j * 6, e = [];
       for (let m = 0; m < 6; m++) e.push(E[o0 + m] * (1 - a) + E[o1 + m] * a);
       const p0 = e.slice(0, 3), p1 = e.slice(3, 6);
@@ -315,6 +319,7 @@ function render() {
     const out = drawn[arm.name] = [], box = new Float32Array(12);
     if (!show.boxes) continue;
     arm.boxes.forEach((b, j) => {
+      if (hidden(b)) return;
       const o0 = (i0 * arm.nb + j) * 12, o1 = (i1 * arm.nb + j) * 12;
       for (let m = 0; m < 12; m++) box[m] = arm.B[o0 + m] * (1 - a) + arm.B[o1 + m] * a;
       draw(BOX, boxMatrix(box, 0, b.half), b.colour, 1);

@@ -13,7 +13,7 @@ from furniplan.plan import Plan
 from furniplan.plan_timeline import PlanTimeline
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.link_shapes import LinkShape, arm_shapes, pedestal_shape
-from furniplan.robot.tool import Tool, VacuumTool
+from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
 from furniplan.robot.tool_specs import tool_from_dict
 from furniplan.robot.workcell import Workcell
 
@@ -28,12 +28,28 @@ class ArmView:
     shapes: tuple[LinkShape, ...]
     pedestal: LinkShape
     tool: Tool
+    changes: tuple[tuple[str, Tool], ...] = ()
+    """In a plan with tool changes: every tool the arm carries (spec, tool), the first
+    ``tool``; each one's shapes follow the links in ``shapes``, in this order."""
 
     @property
     def tool_indices(self) -> NDArray[np.int_]:
         """Indices into ``shapes`` of the tool's shapes (the last ones)."""
         n = len(self.tool.collision_shapes())
         return np.arange(len(self.shapes) - n, len(self.shapes))
+
+    @property
+    def tool_slices(self) -> list[tuple[str, Tool, NDArray[np.int_]]]:
+        """Per tool the arm carries (one without changes): its spec ("" for the one),
+        the tool and the indices into ``shapes`` of its shapes."""
+        if not self.changes:
+            return [("", self.tool, self.tool_indices)]
+        out, end = [], len(self.shapes)
+        for spec, tool in reversed(self.changes):
+            n = len(tool.collision_shapes())
+            out.append((spec, tool, np.arange(end - n, end)))
+            end -= n
+        return out[::-1]
 
     def poses_at(
         self, q: NDArray[np.float64], widths_m: NDArray[np.float64] | None = None
@@ -43,12 +59,13 @@ class ArmView:
         frames = self.kinematics.link_frames(q)  # (n, 7, 4, 4)
         links = np.array([s.link for s in self.shapes])
         T = frames[:, links] @ np.stack([s.T_link_shape for s in self.shapes])  # (n, s, 4, 4)
-        if widths_m is not None and self.tool.kind == "parallel":
-            idx = self.tool_indices
+        for _, tool, idx in self.tool_slices:
+            if widths_m is None or not isinstance(tool, ParallelJawTool):
+                continue
             widths_m = np.asarray(widths_m, dtype=float)
             for w in np.unique(widths_m):
                 at = np.flatnonzero(widths_m == w)
-                shapes = self.tool.with_opening(float(w)).collision_shapes()
+                shapes = tool.with_opening(float(w)).collision_shapes()
                 T_flange = np.stack([s.T_flange_shape for s in shapes])  # (b, 4, 4)
                 T[at[:, None], idx[None, :]] = frames[at, 6][:, None] @ T_flange[None]
         return T
@@ -84,13 +101,24 @@ def arm_views(plan: Plan) -> tuple[ArmView, ...]:
     out = []
     for name in cell.arm_names:
         tool = plan_tool(plan, name)
+        shapes = arm_shapes(cell.model_of(name), tool)
+        records = plan.arm_tools.get(name, {})
+        changes: tuple[tuple[str, Tool], ...] = ()
+        if len(records) > 1:  # every tool it carries on its flange, each shown in its time
+            changes = tuple((spec, tool_from_dict(dict(r))) for spec, r in records.items())
+            links = shapes[: len(shapes) - len(tool.collision_shapes())]
+            shapes = links + tuple(
+                s for _, t in changes
+                for s in arm_shapes(cell.model_of(name), t)[len(links):]
+            )  # fmt: skip
         out.append(
             ArmView(
                 name,
                 cell.kinematics(name),
-                arm_shapes(cell.model_of(name), tool),
+                shapes,
                 pedestal_shape(cell.mount(name).T_world_base, cell.pedestal_of(name), cell.floor_z),
                 tool,
+                changes,
             )
         )
     return tuple(out)

@@ -96,6 +96,7 @@ def _changer(cell: Workcell, changer: ToolChanger) -> dict[str, Any]:
         "yaw_deg": _deg(math.atan2(float(T[1, 0]), float(T[0, 0]))),
         "tools": [_tool_item(cell, spec) for spec in changer.tools],
         "change_s": changer.change_s,
+        "lock_out": changer.lock_out,
     }
 
 

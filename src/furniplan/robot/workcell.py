@@ -71,11 +71,15 @@ class ToolChanger:
     tools: the specs of the tools on the stand (as ``--tool`` names them).
     change_s: the seconds one change takes at the dock (the old tool left, the new
         one locked on).
+    lock_out: the controller's standard digital output that locks the changer's
+        coupling (high: a tool locked on; low: released to the stand); the robot
+        exports drive it (``LOCK_OUT_DEFAULT``, clear of the hand-over pins 0 and 1).
     """
 
     T_world_dock: NDArray[np.float64]
     tools: tuple[str, ...]
     change_s: float
+    lock_out: int = 2
 
 
 @dataclass(frozen=True, eq=False)

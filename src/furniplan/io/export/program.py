@@ -40,7 +40,9 @@ class Instant:
 
     what: "tool_on", "tool_off", "hold", "release" (plan events), "signal" or
     "wait" (hand-over ``handover``), "open" (parallel jaws opened to ``width_m``
-    round ``part``, about to be picked). time_s: when the plan has it.
+    round ``part``, about to be picked), "tool_unlock" and "tool_lock" (a tool
+    change, docked: the old tool ``from_tool`` released to the stand as the change
+    starts, the new one ``tool`` locked on as it ends). time_s: when the plan has it.
     width_m: pads apart once a jaw tool lets go ("tool_off") or opens ("open").
     """
 
@@ -49,6 +51,8 @@ class Instant:
     part: str = ""
     handover: int = -1
     width_m: float = 0.0
+    tool: str = ""
+    from_tool: str = ""
 
 
 Op = Run | Instant
@@ -68,10 +72,21 @@ def _instants(plan: Plan, arm: str, found: tuple[Handover, ...]) -> list[tuple[K
             out.append((h.signal_at, Instant("signal", h.time_s, handover=h.index)))
         if h.waiter == arm:
             out.append((h.wait_at, Instant("wait", h.wait_at.time_s, handover=h.index)))
-    jaws = plan.tools.get(arm, {}).get("kind") == "parallel"
+    records = plan.tool_records(arm).values()
+    jaws = any(r.get("kind") == "parallel" for r in records)
     timeline = PlanTimeline(plan) if jaws else None
     for i, e in enumerate(plan.events):
-        if e.arm == arm:
+        if e.arm == arm and e.kind == "tool_change":
+            out.append(
+                (
+                    Key(e.time_s, i, 1),
+                    Instant("tool_unlock", e.time_s, e.part, tool=e.tool, from_tool=e.from_tool),
+                )
+            )
+            end = e.time_s + e.duration_s
+            out.append((Key(end, i, 1), Instant("tool_lock", end, e.part, tool=e.tool,
+                                                from_tool=e.from_tool)))  # fmt: skip
+        elif e.arm == arm:
             what = (
                 e.kind if e.kind not in TOOL_ON else ("tool_on" if TOOL_ON[e.kind] else "tool_off")
             )

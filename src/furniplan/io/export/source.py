@@ -48,6 +48,20 @@ class PlanSource:
     tools: dict[str, ToolSpec]
     raw: dict[str, Any]
 
+    def tool_set(self, arm: str) -> dict[str, ToolSpec]:
+        """Every tool ``arm`` carries in a plan with tool changes, spec → tool (the first
+        its tool at the start); empty when it keeps one tool."""
+        records = self.plan.arm_tools.get(arm, {})
+        if len(records) < 2:
+            return {}
+        return {spec: _tool(dict(rec), self.plan) for spec, rec in records.items()}
+
+    def changer_lock_out(self, arm: str) -> int:
+        """The standard output locking ``arm``'s tool changer (the cell record's
+        ``lock_out``; 2 when it gives none)."""
+        arms = (self.plan.cell or {}).get("arms", {})
+        return int((arms.get(arm, {}).get("tool_changer") or {}).get("lock_out", 2))
+
 
 def _version(text: object) -> tuple[int, ...] | None:
     try:

@@ -25,7 +25,7 @@ import numpy as np
 from furniplan.errors import ConfigError
 from furniplan.io.export.handover import Handover
 from furniplan.io.export.io_map import ArmIO
-from furniplan.io.export.program import ArmProgram, Run
+from furniplan.io.export.program import ArmProgram, Instant, Run
 from furniplan.io.export.sampler import Piece
 from furniplan.io.export.source import PlanSource, ToolSpec
 from furniplan.plan import PLAN_FORMAT_VERSION
@@ -83,8 +83,21 @@ def _header(
         f"{samples.times[-1]:.3f} s; joint order: base, shoulder, elbow, wrist 1-3 (rad)",
         f"# I/O: suction on tool DO{io.vacuum_out}; hand-over: signal out DO{io.signal_out}, "
         f"ack out DO{io.ack_out}, the other's signal in DI{io.signal_in}, its ack in DI{io.ack_in}",
+        *_changes_header(source, arm),
         "# run it as a whole script (secondary interface, or a Script file in PolyScope);",
         "# set SPEED = 0.1 below for a dry run at 10 % speed",
+    ]
+
+
+def _changes_header(source: PlanSource, arm: str) -> list[str]:
+    """The header lines of an arm that changes tools: its tools and the lock output."""
+    tools = source.tool_set(arm)
+    if not tools:
+        return []
+    changes = [e for e in source.plan.tool_changes if e.arm == arm]
+    return [
+        f"# tool changes: {len(changes)} at the arm's stand, tools {', '.join(tools)}; the "
+        f"changer's coupling locked by standard DO{source.changer_lock_out(arm)} (high: locked)",
     ]
 
 
@@ -189,6 +202,108 @@ def _piece_function(piece: Piece) -> list[str]:
     ]
 
 
+# A plan with tool changes: each kind's own tool I/O, named apart, and a routine per
+# change at the stand (the changer's lock output, the tools' own I/O, the new TCP).
+_CHANGING_TOOL_FUNCTIONS = {
+    "suction": [
+        "  def cup_on(part):",
+        "    set_tool_digital_out(VACUUM_OUT, True)",
+        '    textmsg("suction on ", part)',
+        "  end",
+        "  def cup_off(part):",
+        "    set_tool_digital_out(VACUUM_OUT, False)",
+        '    textmsg("suction off ", part)',
+        "  end",
+    ],
+    "jaws": [
+        "  def jaws_close(part):",
+        "    rq_close_and_wait()",
+        '    textmsg("gripper closed on ", part)',
+        "  end",
+        "  def jaws_release(part, mm):",
+        "    rq_move_and_wait_mm(mm)",
+        '    textmsg("gripper open, let go of ", part)',
+        "  end",
+        "  def jaws_open(part, mm):",
+        "    rq_move_and_wait_mm(mm)",
+        '    textmsg("gripper open round ", part)',
+        "  end",
+    ],
+}
+
+
+def _kind(tool: ToolSpec) -> str:
+    return "suction" if tool.is_suction else "jaws"
+
+
+def _change_routines(changes: list[Instant], tools: dict[str, ToolSpec]) -> list[str]:
+    """Per tool change k (its two instants, in order): ``tool_leave_k`` as the arm docks
+    (the old tool's I/O made safe, the lock output low: the stand takes it) and
+    ``tool_take_k`` as the change ends (the lock output high on the new tool, its TCP,
+    the gripper activated and opened)."""
+    out: list[str] = []
+    for k, op in enumerate(changes, start=1):
+        old, new = tools[op.from_tool], tools[op.tool]
+        out.append(f"  # tool change {k} at the stand: {op.from_tool} -> {op.tool} "
+                   f"(for part {op.part})")  # fmt: skip
+        out.append(f"  def tool_leave_{k}():")
+        out.append("    set_tool_digital_out(VACUUM_OUT, False)" if old.is_suction
+                   else "    rq_open_and_wait()")  # fmt: skip
+        out += [
+            "    set_standard_digital_out(LOCK_OUT, False)",
+            f"    textmsg({_text(f'tool change: {op.from_tool} left on the stand')})",
+            "  end",
+            f"  def tool_take_{k}():",
+            "    set_standard_digital_out(LOCK_OUT, True)",
+            f"    set_tcp(p[0, 0, {num(new.length_m)}, 0, 0, 0])",
+        ]
+        if new.is_suction:
+            out.append("    set_tool_digital_out(VACUUM_OUT, False)")
+        else:
+            out += ["    rq_activate_and_wait()", "    rq_open_and_wait()"]
+        out += [f"    textmsg({_text(f'tool change: {op.tool} locked on')})", "  end"]
+    return out
+
+
+def _changing_main(
+    prog: ArmProgram, found: tuple[Handover, ...], tools: dict[str, ToolSpec], first: str
+) -> list[str]:
+    """``_main`` of an arm that changes tools: each tool event in the words of the tool
+    on the arm then, each change's routines at its instants."""
+    out = [
+        "  # untimed move to the plan's first pose, then start with the other arm",
+        f"  movej({_list(prog.samples.q[0])}, a={num(START_ACCEL_RAD_S2)}, "
+        f"v={num(START_SPEED_RAD_S)})",
+        "  set_standard_digital_out(LOCK_OUT, True)",
+    ]
+    tool = tools[first]
+    if not tool.is_suction:
+        out += ["  rq_activate_and_wait()", "  rq_open_and_wait()"]
+    k = 0
+    for op in prog.ops:
+        if isinstance(op, Run):
+            out.append(f"  piece_{op.piece}({op.n0}, {op.n1})")
+        elif op.what == "tool_unlock":
+            k += 1
+            out.append(f"  tool_leave_{k}()")
+        elif op.what == "tool_lock":
+            out.append(f"  tool_take_{k}()")
+            tool = tools[op.tool]
+        elif op.what == "tool_on":
+            out.append(f"  {'cup_on' if tool.is_suction else 'jaws_close'}({_text(op.part)})")
+        elif op.what == "tool_off" and tool.is_suction:
+            out.append(f"  cup_off({_text(op.part)})")
+        elif op.what == "tool_off":
+            out.append(f"  jaws_release({_text(op.part)}, {num(op.width_m * 1e3)})")
+        elif op.what == "open":
+            out.append(f"  jaws_open({_text(op.part)}, {num(op.width_m * 1e3)})")
+        elif op.what in ("signal", "wait"):
+            out.append(f"  handover_{op.what}({_text(found[op.handover].label)})")
+        else:
+            out.append(f"  textmsg({_text(f'{op.what} {op.part} at {op.time_s:.3f} s')})")
+    return out
+
+
 def _main(prog: ArmProgram, found: tuple[Handover, ...], tool: ToolSpec) -> list[str]:
     first = prog.samples.q[0]
     out = [
@@ -240,12 +355,26 @@ def urscript_program(
         "  set_standard_digital_out(SIGNAL_OUT, False)",
         "  set_standard_digital_out(ACK_OUT, False)",
     ]
+    changing = source.tool_set(arm)
+    if changing:
+        lines.insert(lines.index("  set_standard_digital_out(SIGNAL_OUT, False)"),
+                     f"  global LOCK_OUT = {source.changer_lock_out(arm)}")  # fmt: skip
     if tool.is_suction:
         lines.append("  set_tool_digital_out(VACUUM_OUT, False)")
-    lines += _tool_functions(tool) + HANDOVER_FUNCTIONS
+    if changing:
+        kinds = dict.fromkeys(_kind(t) for t in changing.values())
+        lines += [line for kind in kinds for line in _CHANGING_TOOL_FUNCTIONS[kind]]
+        changes = [op for op in prog.ops if isinstance(op, Instant) and op.what == "tool_unlock"]
+        lines += _change_routines(changes, changing)
+        lines += HANDOVER_FUNCTIONS
+    else:
+        lines += _tool_functions(tool) + HANDOVER_FUNCTIONS
     for piece in samples.pieces:
         lines += _piece_function(piece)
-    lines += _main(prog, found, tool)
+    if changing:
+        lines += _changing_main(prog, found, changing, next(iter(changing)))
+    else:
+        lines += _main(prog, found, tool)
     lines += [
         "  set_standard_digital_out(SIGNAL_OUT, False)",
         "  set_standard_digital_out(ACK_OUT, False)",
