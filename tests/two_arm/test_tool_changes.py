@@ -1,0 +1,189 @@
+"""Tool changes within a plan, in the shipped UR5e cell with a changer per arm: a
+stack of two blocks no jaws can grip and a 12 mm square rod no cup can hold. Arm A
+places the base, B the block while A holds, then A changes its cup for the 2F-85 at
+its stand (B holding the block meanwhile) and places the rod. The plan passes the
+independent checker and the MuJoCo validator, reads back, exports its change to
+URScript and shows it on the page; a change moved off the dock is caught."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from checkers.urscript import lint
+from conftest import write_stl_folder
+
+from furniplan.cell import load_cell
+from furniplan.check import check_two_arm_plan
+from furniplan.check.plan_file import check_plan_file
+from furniplan.io.export import export_plan
+from furniplan.io.plan_json import plan_from_dict, plan_id_of, plan_to_dict, read_plan, write_plan
+from furniplan.io.plan_schema import validate_plan_json
+from furniplan.output.replay_data import replay_data
+from furniplan.pipeline import plan_path
+from furniplan.sim.validate import validate_plan
+from furniplan.two_arm.tool_changes import ChangeOffer, schedule
+
+ROOT = Path(__file__).resolve().parents[2]
+CELL = ROOT / "examples" / "cells" / "ur5e-changers.yaml"
+# Millimetres: every block wider than a 2F-85 opens (85 mm), the rod narrower than a cup.
+STACK = {
+    "base": ((240, 160, 100), (0, 0, 50)),
+    "block": ((200, 100, 100), (0, 0, 150)),
+    "rod": ((12, 120, 12), (70, 0, 206)),
+}
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory):
+    folder = write_stl_folder(tmp_path_factory.mktemp("stack") / "stack", STACK)
+    outcome = plan_path(folder, units="mm", cell=load_cell(CELL))
+    path = write_plan(outcome.plan, folder.parent / "plan.json", outcome.assembly)
+    return outcome.plan, outcome.assembly, path
+
+
+def test_arm_a_changes_its_cup_for_the_jaws_to_place_the_rod(planned):
+    plan, _, _ = planned
+    assert [(s.part, s.arm, s.hold_arm) for s in plan.steps] == [
+        ("base", "A", None), ("block", "B", "A"), ("rod", "A", "B"),
+    ]  # fmt: skip
+    (change,) = plan.tool_changes
+    assert (change.arm, change.from_tool, change.tool, change.part) == (
+        "A", "suction:30", "2f85", "rod",
+    )  # fmt: skip
+    assert change.duration_s == 8.0  # the changer's change_s, counted in the cycle
+    assert [dict(s.tools) for s in plan.steps] == [
+        {"A": "suction:30", "B": "suction:30"},
+        {"A": "suction:30", "B": "suction:30"},
+        {"A": "2f85", "B": "suction:30"},
+    ]
+    assert list(plan.arm_tools["A"]) == ["suction:30", "2f85"]
+    assert plan.tool_spec_at("A", change.time_s) == "suction:30"
+    assert plan.tool_spec_at("A", change.time_s + change.duration_s) == "2f85"
+    # In the rod's step, A goes to its stand, down, changes, up, then to the rod.
+    rod = plan.steps[2]
+    kinds = [s.kind for s in rod.segments if s.arm == "A"]
+    assert kinds[:6] == ["transit", "dock", "change", "dock", "transit", "approach"]
+    still = next(s for s in rod.segments if s.kind == "change")
+    assert still.start_s == change.time_s and still.end_s == change.time_s + 8.0
+    np.testing.assert_array_equal(still.q[0], still.q[-1])
+    # B holds the block all through A's change.
+    held = [s for s in rod.segments if s.arm == "B" and s.kind == "hold"]
+    assert held[0].start_s <= still.start_s and still.end_s <= held[0].end_s
+    assert plan.tool_choice is not None and "A takes 2f85 at step 3" in plan.tool_choice.chosen
+
+
+def test_the_plan_passes_the_checker_and_the_simulator(planned):
+    plan, assembly, path = planned
+    checked = check_two_arm_plan(plan, assembly)
+    assert checked.ok, checked.problems
+    assert check_plan_file(path).ok
+    report = validate_plan(plan, assembly)
+    assert report.ok, report.summary()
+
+
+def test_the_change_reads_back_as_plan_json_3_2(planned):
+    plan, assembly, path = planned
+    raw = json.loads(path.read_text())
+    validate_plan_json(raw)
+    assert raw["format_version"] == "3.2"
+    assert list(raw["workcell"]["arm_tools"]["A"]) == ["suction:30", "2f85"]
+    (event,) = [e for e in raw["events"] if e["kind"] == "tool_change"]
+    assert {k: event[k] for k in ("from_tool", "tool", "duration_s")} == {
+        "from_tool": "suction:30", "tool": "2f85", "duration_s": 8.0,
+    }  # fmt: skip
+    back = read_plan(path)
+    assert plan_to_dict(back, assembly) == plan_to_dict(plan, assembly)
+    assert (
+        plan_to_dict(plan_from_dict(json.loads(json.dumps(raw))), assembly)["plan_id"]
+        == (raw["plan_id"])
+    )
+
+
+def _corrupted(raw: dict, tmp_path: Path, change) -> Path:  # noqa: ANN001
+    bad = copy.deepcopy(raw)
+    change(bad)
+    bad["plan_id"] = plan_id_of(bad)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(bad))
+    return path
+
+
+def test_a_change_away_from_the_dock_is_caught(planned, tmp_path):
+    plan, assembly, path = planned
+    raw = json.loads(path.read_text())
+
+    def earlier(d: dict) -> None:  # the change while the arm still moves to its stand
+        next(e for e in d["events"] if e["kind"] == "tool_change")["time_s"] -= 2.0
+
+    def stand_moved(d: dict) -> None:  # the dock 5 cm off where the arm changes
+        d["workcell"]["cell"]["arms"]["A"]["tool_changer"]["stand_m"][0] += 0.05
+
+    moving = check_plan_file(_corrupted(raw, tmp_path, earlier))
+    assert any("moves while it changes its tool" in p for p in moving.problems)
+    off = _corrupted(raw, tmp_path, stand_moved)
+    assert any("50.0 mm from the dock" in p for p in check_plan_file(off).problems)
+    report = validate_plan(read_plan(off), assembly)
+    assert not report.ok and any("from the dock" in e for e in report.errors)
+
+
+def test_a_change_to_a_tool_off_the_stand_is_caught(planned, tmp_path):
+    _, _, path = planned
+    raw = json.loads(path.read_text())
+
+    def other_tool(d: dict) -> None:
+        d["workcell"]["cell"]["arms"]["A"]["tool_changer"]["tools"] = ["suction:30"]
+
+    found = check_plan_file(_corrupted(raw, tmp_path, other_tool)).problems
+    assert any("takes 2f85, not a tool of its stand" in p for p in found)
+
+
+def test_urscript_changes_the_tool_with_the_lock_output_and_the_jaws_io(planned, tmp_path):
+    _, _, path = planned
+    export_plan(path, "urscript", tmp_path / "out")
+    text = (tmp_path / "out" / "arm_A.script").read_text()
+    assert lint(text) == []
+    assert "global LOCK_OUT = 2" in text
+    leave = text[text.index("def tool_leave_1():") : text.index("def tool_take_1():")]
+    assert "set_tool_digital_out(VACUUM_OUT, False)" in leave
+    assert "set_standard_digital_out(LOCK_OUT, False)" in leave
+    take = text[text.index("def tool_take_1():") :]
+    take = take[: take.index("  end")]
+    assert "set_standard_digital_out(LOCK_OUT, True)" in take
+    assert "rq_activate_and_wait()" in take and "set_tcp(p[0, 0, 0.1" in take
+    main = text[text.index("movej(") :]
+    order = [main.index(w) for w in ('cup_on("base")', "tool_leave_1()", "tool_take_1()",
+                                      'jaws_close("rod")')]  # fmt: skip
+    assert order == sorted(order)
+    b = (tmp_path / "out" / "arm_B.script").read_text()
+    assert "LOCK_OUT" not in b and lint(b) == []  # B keeps its cup: as before
+
+
+def test_the_page_lists_the_change_and_shows_the_tool_on_the_arm(planned):
+    plan, assembly, _ = planned
+    data = replay_data(plan, assembly)
+    assert data["steps"][2]["changes"] == ["arm A: change tool suction:30 → 2f85 (for rod)"]
+    arm_a = next(a for a in data["arms"] if a["name"] == "A")
+    assert [t["spec"] for t in arm_a["tools"]] == ["suction:30", "2f85"]
+    assert {s.get("tool") for s in arm_a["shapes"]} >= {-1, 0}
+    assert {b["tool"] for b in arm_a["boxes"]} == {1}  # the jaws' boxes
+
+
+def test_each_arm_keeps_a_tool_while_it_picks_up_its_parts_and_takes_the_longest_run():
+    picks = {
+        ("p1", "cup"): True, ("p2", "cup"): False, ("p3", "cup"): True, ("p4", "cup"): True,
+        ("p1", "jaws"): False, ("p2", "jaws"): True, ("p3", "jaws"): True, ("p4", "jaws"): False,
+    }  # fmt: skip
+    offer = ChangeOffer({"A": ("cup", "jaws"), "B": ("cup",)}, lambda p, s: picks[(p, s)], {})
+    order = ("p1", "p2", "p3", "p4")
+    out = schedule(offer, order, ("A", "A", "A", "B"), ("A", "B"))
+    assert not isinstance(out, Exception)
+    # A: cup for p1, jaws for p2 (and it keeps them for p3), B: its cup for p4.
+    assert [dict(c)["A"] for c in out.configs] == ["cup", "jaws", "jaws", "jaws"]
+    assert out.changes == {1: ("A", "cup", "jaws")}
+    assert out.first_tools() == {"A": "cup", "B": "cup"}
+    failed = schedule(offer, order, ("A", "B", "A", "B"), ("A", "B"))
+    assert isinstance(failed, Exception) and failed.part == "p2" and failed.arm == "B"
