@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from checkers.urscript import lint
 from conftest import write_stl_folder
 
@@ -187,3 +188,15 @@ def test_each_arm_keeps_a_tool_while_it_picks_up_its_parts_and_takes_the_longest
     assert out.first_tools() == {"A": "cup", "B": "cup"}
     failed = schedule(offer, order, ("A", "B", "A", "B"), ("A", "B"))
     assert isinstance(failed, Exception) and failed.part == "p2" and failed.arm == "B"
+
+
+def test_ros2_names_the_changers_lock_output_at_the_change(planned, tmp_path):
+    plan, _, path = planned
+    export_plan(path, "ros2", tmp_path / "ros")
+    doc = yaml.safe_load((tmp_path / "ros" / "arm_A.ros2.yaml").read_text())
+    kinds = [(e["kind"], (e.get("set_io") or {}).get("pin")) for e in doc["tool_events"]]
+    assert kinds == [("grip", 16), ("ungrip", 16), ("tool_release", 2), ("tool_lock", 2),
+                     ("grip", None), ("ungrip", None)]  # fmt: skip
+    (change,) = plan.tool_changes
+    lock = doc["tool_events"][3]
+    assert lock["time_s"] == change.time_s + change.duration_s and lock["tool"] == "2f85"

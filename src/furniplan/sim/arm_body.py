@@ -80,6 +80,11 @@ def tcp_site_name(arm: str, k: int) -> str:
     return f"{arm}_tcp" if k == 0 else f"{arm}_tcp{k}"
 
 
+OFF = ' contype="0" conaffinity="0"'
+"""The attributes of a geom of a tool not on the arm when the scene starts (its
+colour's alpha 0 too): ``Scene.set_tool`` switches tools on and off."""
+
+
 def _geom(shape: LinkShape, T_body_shape: NDArray[np.float64], name: str, rgba: str) -> str:
     if shape.kind == "box":
         assert shape.half_extents is not None
@@ -138,18 +143,24 @@ def arm_xml(
         for spec, s in link_geoms:
             if s.link == link and not _side(s):
                 of_tool = s.name.startswith("tool_")
+                off = spec is not None and spec != tools[0][0]
                 out.append(
                     _geom(
                         s,
                         T_body_link @ s.T_link_shape,
-                        _tool_name(name, s, spec) if of_tool else name(link, s),
-                        "0.2 0.2 0.2 1" if of_tool else "0.7 0.7 0.75 1",
+                        _tool_name(name, s, spec) + (OFF if off else "")
+                        if of_tool
+                        else name(link, s),
+                        ("0.2 0.2 0.2 0" if off else "0.2 0.2 0.2 1")
+                        if of_tool
+                        else "0.7 0.7 0.75 1",
                     )  # fmt: skip
                 )
         T_offset = geometry.joint_offset(i, arm)
     jaws = next(((spec, mine) for spec, mine, t in tools if isinstance(t, ParallelJawTool)),
                 (None, shapes))  # fmt: skip
-    out += _fingers(arm, jaws[1], geometry.joint_offset(5, arm), _spec_namer(name, jaws[0]),
+    off = jaws[0] is not None and jaws[0] != tools[0][0]
+    out += _fingers(arm, jaws[1], geometry.joint_offset(5, arm), _spec_namer(name, jaws[0], off),
                     q is None, jaw_width)  # fmt: skip
     z0 = geometry.dh(arm)[0][5]
     out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
@@ -171,8 +182,8 @@ def _tool_name(name: Namer, shape: LinkShape, spec: str | None) -> str:
     return name(TOOL_LINK, shape) if spec is None else name(TOOL_LINK, shape, spec)
 
 
-def _spec_namer(name: Namer, spec: str | None) -> Namer:
-    return lambda link, shape: _tool_name(name, shape, spec)
+def _spec_namer(name: Namer, spec: str | None, off: bool = False) -> Namer:
+    return lambda link, shape: _tool_name(name, shape, spec) + (OFF if off else "")
 
 
 def _fingers(
@@ -198,8 +209,10 @@ def _fingers(
                 f'<joint name="{arm}_f{side}" type="slide" axis="{s:g} 0 0" limited="false"/>'
             )
         for sh in mine:
-            rgba = "0.1 0.4 0.9 1" if "pad" in sh.name else "0.3 0.3 0.3 1"
-            out.append(_geom(sh, T_body_flange @ sh.T_link_shape, name(TOOL_LINK, sh), rgba))
+            attrs = name(TOOL_LINK, sh)
+            rgba = "0.1 0.4 0.9" if "pad" in sh.name else "0.3 0.3 0.3"
+            rgba += " 0" if OFF in attrs else " 1"  # a tool not on at the start: unseen
+            out.append(_geom(sh, T_body_flange @ sh.T_link_shape, attrs, rgba))
         out.append("</body>")
     return out
 

@@ -169,9 +169,12 @@ class Scene:
             for k, spec in enumerate(tools_in_order.get(arm, ())):
                 site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, tcp_site_name(arm, k))
                 self.tool_sites.setdefault(arm, {})[spec] = site
+        # How each tool's geoms are when on (the XML writes those not on at the start off).
         self._contype = m.geom_contype.copy()
         self._conaffinity = m.geom_conaffinity.copy()
         self._alpha = m.geom_rgba[:, 3].copy()
+        for geoms in (g for tools in self.tool_geoms.values() for g in tools.values()):
+            self._contype[geoms], self._conaffinity[geoms], self._alpha[geoms] = 1, 1, 1.0
         self.tool_on: dict[str, str] = {}
         for arm, order in tools_in_order.items():
             if order:

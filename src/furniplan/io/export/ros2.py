@@ -8,7 +8,9 @@ goal per segment, to the arm's ``scaled_joint_trajectory_controller``, each at
 its start time. Positions only: the controller then interpolates linearly,
 as the plan does. Tool events and hand-overs are separate lists with their
 times; a tool event names the ``ur_msgs/srv/SetIO`` call that performs it
-(pins 16 and 17 are the tool outputs).
+(pins 16 and 17 are the tool outputs). A tool change is two tool events: a
+``tool_release`` (the changer's lock output low) as the arm docks and a
+``tool_lock`` (high, with the new tool's TCP offset) as the change ends.
 """
 
 from __future__ import annotations
@@ -61,10 +63,26 @@ def ros2_document(
         for k, seg in enumerate(plan.segments(arm))
     ]
     tool_events = []
+    tools = source.tool_set(arm)
+    lock = source.changer_lock_out(arm)
     for e in plan.events:
-        if e.arm == arm and e.kind in TOOL_ON:
+        if e.arm == arm and e.kind == "tool_change":  # the changer's lock: low, then high
+            tool_events.append(
+                {"time_s": e.time_s, "kind": "tool_release", "part": e.part, "tool": e.from_tool,
+                 "set_io": {"fun": SET_IO_DIGITAL_OUT, "pin": lock, "state": 0.0}}
+            )  # fmt: skip
+            new = tools[e.tool]
+            tool_events.append(
+                {"time_s": e.time_s + e.duration_s, "kind": "tool_lock", "part": e.part,
+                 "tool": e.tool, "tcp_offset_m": [0.0, 0.0, new.length_m],
+                 "set_io": {"fun": SET_IO_DIGITAL_OUT, "pin": lock, "state": 1.0}}
+            )  # fmt: skip
+        elif e.arm == arm and e.kind in TOOL_ON:
             event: dict[str, Any] = {"time_s": e.time_s, "kind": e.kind, "part": e.part}
-            if tool.is_suction:
+            on = tool  # the tool on the arm then (it may change its tool in the plan)
+            if tools:
+                on = tools[plan.tool_spec_at(arm, e.time_s) or next(iter(tools))]
+            if on.is_suction:
                 event["set_io"] = {
                     "fun": SET_IO_DIGITAL_OUT,
                     "pin": TOOL_PIN_OFFSET + io.vacuum_out,
