@@ -149,3 +149,19 @@ def test_page_draws_the_2f85_fingers_open_and_closed_on_the_rail(jaw_page):
         text = driver.execute_script("return document.getElementById('msg').textContent")
         assert "close jaws on rail" in text, text
         assert severe_errors(driver) == ()
+
+
+def test_page_of_a_tool_change_lists_it_and_plays(tmp_path):
+    """The changer cell's stack (``test_tool_changes``): the page draws arm A with the
+    tool on it at each time, and lists the change under its step."""
+    from conftest import write_stl_folder
+    from test_tool_changes import CELL, STACK
+
+    from furniplan.cell import load_cell
+
+    folder = write_stl_folder(tmp_path / "stack", STACK)
+    outcome = plan_path(folder, units="mm", cell=load_cell(CELL))
+    page = write_html(outcome.plan, outcome.assembly, tmp_path / "stack.html")
+    look = look_at_page(page, play_s=1.5, speed="4")
+    assert look.ready and look.errors == ()
+    assert look.steps[2].endswith("arm A: change tool suction:30 → 2f85 (for rod)")
