@@ -200,3 +200,23 @@ def test_ros2_names_the_changers_lock_output_at_the_change(planned, tmp_path):
     (change,) = plan.tool_changes
     lock = doc["tool_events"][3]
     assert lock["time_s"] == change.time_s + change.duration_s and lock["tool"] == "2f85"
+
+
+def test_the_checker_collides_the_tool_on_the_arm_before_and_after_the_change(planned, tmp_path):
+    """The stand raised 15 cm into the dock's way: the cup hits it on the way down,
+    the jaws' shapes on the way up, each tool at its time."""
+    _, _, path = planned
+    raw = json.loads(path.read_text())
+    (change,) = [e for e in raw["events"] if e["kind"] == "tool_change"]
+
+    def raised(d: dict) -> None:
+        stand = next(o for o in d["workcell"]["cell"]["obstacles"] if o["name"] == "tool stand A")
+        stand["centre_m"][2] += 0.15
+
+    found = check_plan_file(_corrupted(raw, tmp_path, raised)).problems
+    hits = [(p.split(" hits ")[0], float(p.rsplit(" at ", 1)[1][:-2])) for p in found
+            if "hits part 'obstacle tool stand A'" in p]  # fmt: skip
+    cup = [t for what, t in hits if what in ("arm A cup", "arm A tool")]
+    jaws = [t for what, t in hits if what.split()[-1].startswith(("pad", "finger", "palm"))]
+    assert cup and max(cup) <= change["time_s"]
+    assert jaws and min(jaws) >= change["time_s"] + change["duration_s"]

@@ -1,6 +1,7 @@
-"""The staging racks a plan records, as the checker sees them: each wall a fixed box,
-in the collision replay like a part that never moves (arms, tools and carried parts
-must keep clear of it), and every staged part clear of every wall where it waits."""
+"""The staging racks a plan records, and the fixed boxes of its cell, as the checker
+sees them: each wall a fixed box, in the collision replay like a part that never
+moves (arms, tools and carried parts must keep clear of it), and every staged part
+clear of every wall where it waits."""
 
 from __future__ import annotations
 
@@ -34,6 +35,21 @@ def rack_walls(plan: Plan) -> dict[str, Wall]:
             box = trimesh.creation.box(extents=2.0 * half)
             T = np.asarray(w.T_world_box, dtype=float)
             out[w.name] = Wall(T, bvh(box), float(np.linalg.norm(half)))
+    return out
+
+
+def cell_obstacles(plan: Plan) -> dict[str, Wall]:
+    """The fixed boxes of the plan's cell (its record's ``obstacles``: a tool changer's
+    stand among them), as walls that never move: "obstacle <name>" → the wall."""
+    out = {}
+    for o in (plan.cell or {}).get("obstacles", []):
+        half = 0.5 * np.asarray(o["size_m"], dtype=float)
+        yaw = np.radians(float(o.get("yaw_deg", 0.0)))
+        T = np.eye(4)
+        T[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
+        T[:3, 3] = np.asarray(o["centre_m"], dtype=float)
+        box = trimesh.creation.box(extents=2.0 * half)
+        out[f"obstacle {o['name']}"] = Wall(T, bvh(box), float(np.linalg.norm(half)))
     return out
 
 

@@ -11,7 +11,8 @@ between two samples) and checks:
 
 - joint limits, and joint speeds between timed samples;
 - no arm–arm, arm–part, arm–floor or self collision (part meshes as coal BVHs,
-  and the walls of the staging racks the plan records, which stand still;
+  and the walls of the staging racks the plan records and the boxes of its cell,
+  a tool changer's stand among them, which stand still;
   the cup, or the jaws' pads, may touch the part it holds or is about to grip
   or has released); parallel jaws are the plan's recorded tool as boxes (palm,
   finger links, pads), closed on the part's recorded width while gripping and
@@ -40,7 +41,7 @@ from furniplan.check.arm_model import HOME_Q, KNOWN_MODELS, LIMIT_RAD, SPEED_RAD
 from furniplan.check.cups import cup_problems
 from furniplan.check.grips import Grip, grip_widths, grips_of, width_at, widths_along
 from furniplan.check.holds import check_holds
-from furniplan.check.racks import rack_walls, staged_wall_problems
+from furniplan.check.racks import cell_obstacles, rack_walls, staged_wall_problems
 from furniplan.check.replay import (
     CollisionScene,
     PartTrack,
@@ -198,8 +199,9 @@ class _Scene:
                        for p in assembly.parts}  # fmt: skip
         self.final = {p.name: T_plan @ p.T_world_part for p in assembly.parts}
         self.staged = {s.part: s.T_world_staged for s in plan.steps}
-        # The racks' walls stand still all plan long: parts that never move.
-        self.walls = rack_walls(plan)
+        # The racks' walls and the cell's obstacles stand still all plan long: parts
+        # that never move.
+        self.walls = rack_walls(plan) | cell_obstacles(plan)
         self.bvhs |= {n: w.model for n, w in self.walls.items()}
         self.radius |= {n: w.radius_m for n, w in self.walls.items()}
         self.grasp = {s.part: s.grasp.T_part_tcp for s in plan.steps}
