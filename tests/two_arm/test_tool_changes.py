@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import yaml
 from checkers.urscript import lint
-from conftest import write_stl_folder
+from conftest import TINY, write_stl_folder
 
 from furniplan.cell import load_cell
 from furniplan.check import check_two_arm_plan
@@ -220,3 +220,15 @@ def test_the_checker_collides_the_tool_on_the_arm_before_and_after_the_change(pl
     jaws = [t for what, t in hits if what.split()[-1].startswith(("pad", "finger", "palm"))]
     assert cup and max(cup) <= change["time_s"]
     assert jaws and min(jaws) >= change["time_s"] + change["duration_s"]
+
+
+def test_no_change_where_one_tool_picks_up_every_part(tmp_path):
+    """Two boards a cup picks up, in the changer cell: the arms alternate with fixed
+    tools, so no plan with changes is tried and plan.json records none."""
+    folder = write_stl_folder(tmp_path / "tiny", TINY)
+    plan = plan_path(folder, units="mm", cell=load_cell(CELL)).plan
+    assert plan.tool_changes == () and plan.arm_tools == {}
+    assert all(not s.tools for s in plan.steps)
+    assert plan.tool_choice is not None and "takes" not in plan.tool_choice.chosen
+    raw = plan_to_dict(plan)
+    assert "arm_tools" not in raw["workcell"] and all("tools" not in s for s in raw["steps"])

@@ -378,11 +378,12 @@ def plan_with_changes(
     fixed_alternate = best is not None and not best.uncovered and _alternates(
         order, arms, lambda p, a: cover.picks(p, best.tools[a])
     )  # fmt: skip
-    changing_alternate = _alternates(
+    # Asked only when the fixed pair does not alternate: it may search every tool's grasps.
+    changing_alternate = not fixed_alternate and _alternates(
         order, arms, lambda p, a: any(changes.picks(p, s) for s in changes.specs[a])
     )
     budget = Termination(termination.at_s, termination.timeout_s, PAIR_BUDGETS[-1])
-    if changing_alternate and not fixed_alternate:
+    if changing_alternate:
         out = plan_changes(budget)
         if isinstance(out, Plan):
             return _with_changes_choice(out, ())
@@ -401,7 +402,11 @@ def plan_with_changes(
     if isinstance(out, Plan):
         return _with_changes_choice(out, (("every pair of fixed tools", fixed.status.value,
                                            fixed.summary),))  # fmt: skip
-    return fixed
+    if out.status is Status.TIMEOUT:
+        return out
+    text = f"{fixed.text}; with tool changes: {out.summary}"
+    unproven = Status.BUDGET if Status.BUDGET in (fixed.status, out.status) else fixed.status
+    return replace(fixed, status=unproven, text=text)
 
 
 def _with_changes_choice(plan: Plan, rejected: tuple[tuple[str, str, str], ...]) -> Plan:
