@@ -51,12 +51,6 @@ class ChangeOffer:
     picks: Callable[[str, str], bool]
     tools: Mapping[str, Tool]
 
-    def covers(self, order: Sequence[str], arms: Sequence[str]) -> bool:
-        """Whether each step's arm has a tool that picks its part up."""
-        return all(
-            any(self.picks(p, s) for s in self.specs[a]) for p, a in zip(order, arms, strict=True)
-        )
-
 
 @dataclass(frozen=True)
 class Change:

@@ -31,6 +31,7 @@ from furniplan.deadline import Termination
 from furniplan.geometry.contacts import analyse_contacts
 from furniplan.plan import Plan, ToolChoice
 from furniplan.robot.tool import Tool, VacuumTool
+from furniplan.robot.tool_specs import tool_from_dict
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
 from furniplan.two_arm.graspable import Coverage, WorkedOut, arm_offer
@@ -412,14 +413,10 @@ def plan_with_changes(
 def _with_changes_choice(plan: Plan, rejected: tuple[tuple[str, str, str], ...]) -> Plan:
     """``plan``'s tool choice: its tools at the start, then each change
     ("A=suction:30,B=suction:30; A takes 2f85 at step 3")."""
-    start = ",".join(f"{a}={rec.get('name')}" for a, rec in sorted(plan.tools.items()))
-    firsts = {a: next(iter(recs)) for a, recs in plan.arm_tools.items()}
-    if firsts:
-        start = ",".join(f"{a}={s}" for a, s in sorted(firsts.items()))
-    index = {st.index: st for st in plan.steps}
+    start = ",".join(f"{a}={tool_from_dict(rec).spec}" for a, rec in sorted(plan.tools.items()))
     moves = []
     for e in plan.tool_changes:
-        step = next((st for st in index.values() if st.start_s <= e.time_s <= st.end_s), None)
+        step = next((st for st in plan.steps if st.start_s <= e.time_s <= st.end_s), None)
         where = "" if step is None else f" at step {step.index + 1}"
         moves.append(f"{e.arm} takes {e.tool}{where}")
     chosen = start + ("; " + ", ".join(moves) if moves else "")
