@@ -16,20 +16,16 @@ from numpy.typing import NDArray
 
 from furniplan.cell.file import CellFileError
 from furniplan.config import Tolerances
-from furniplan.motion.joint_path import JointSearch, path_states, plan_joint_path
+from furniplan.motion.joint_path import JointSearch, plan_joint_path
 from furniplan.motion.timing import time_path
 from furniplan.robot.kinematics import ArmKinematics
 from furniplan.robot.tool_specs import make_tool
 from furniplan.robot.workcell import HOME_Q, Workcell
 from furniplan.two_arm.arm_motion import FLOOR_SLACK_M
+from furniplan.two_arm.dock_line import DOCK_RISE_M, line_down
 from furniplan.two_arm.scene import ArmScene, CheckSettings, Counters, Layout
 from furniplan.two_arm.tool_moves import TOOL_SPEED_M_S
 
-DOCK_RISE_M = 0.1
-"""How far above the dock the arm comes down straight along the flange's axis (and
-leaves it up again): a tool slides onto and off its stand's fork along it."""
-
-_LINE_STEP_M = 0.005  # the straight stretch's samples, as the planner's tool lines
 _RRT_S = 2.0  # the joint search's budget, as the planner's transits get
 _SEED = 1
 
@@ -103,34 +99,6 @@ def _route(cell: Workcell, arm: str, spec: str) -> DockRoute | str:
         return DockRoute(arm, spec, np.vstack([found.q, line[1:]]), len(line) - 1,
                          _duration(carrying, arm, found.q, line))  # fmt: skip
     return last
-
-
-def line_down(
-    flange: ArmKinematics,
-    scene: ArmScene,
-    q_above: NDArray[np.float64],
-    T_dock: NDArray[np.float64],
-    resolution: float,
-) -> NDArray[np.float64] | None:
-    """(k, 6) the straight stretch from ``q_above`` (the flange ``DOCK_RISE_M`` above the
-    dock) down onto the dock on its IK branch, free in ``scene`` at joint step
-    ``resolution``; None when it is not. The planner's moves to and from the stand
-    inside a plan take the same stretch."""
-    branch = flange.ik(flange.flange(q_above))
-    near = min(branch, key=lambda s: float(np.linalg.norm(s.q - q_above)))
-    n = max(2, int(np.ceil(DOCK_RISE_M / _LINE_STEP_M)) + 1)
-    qs = [q_above]
-    for h in np.linspace(DOCK_RISE_M, 0.0, n)[1:]:
-        T = T_dock.copy()
-        T[2, 3] += h
-        q = flange.ik_on_branch(T, near.branch, qs[-1])
-        if q is None:
-            return None
-        qs.append(q)
-    line = np.asarray(qs)
-    if np.max(np.abs(np.diff(line, axis=0))) > 0.1:  # a jump: near a singularity
-        return None
-    return line if scene.first_invalid(path_states(line, resolution)) < 0 else None
 
 
 def _resolution(scene: ArmScene) -> float:

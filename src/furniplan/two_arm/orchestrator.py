@@ -235,7 +235,9 @@ def plan_attempts(
     try:
         problem = _problem(request, sequence)
         motion = ArmMotion(problem)
-        tooling = None if request.changes is None else Tooling(motion, request.changes)
+        tooling = None
+        if request.changes is not None:
+            tooling = Tooling(motion, request.changes, _fresh_run)
         run = Attempt(motion, PlanCaches(), GraspChoice(motion), StepCache(), tooling)
         checked = _check_grasps_and_reach(run)
         if checked is not None:
@@ -260,6 +262,11 @@ def plan_attempts(
     if request.simulate is None:
         return plan
     return confirm_steady(motion.problem, plan, request.simulate)
+
+
+def _fresh_run(motion: ArmMotion) -> Attempt:
+    """An attempt of ``motion`` with nothing planned yet."""
+    return Attempt(motion, PlanCaches(), GraspChoice(motion), StepCache())
 
 
 def _attempts(

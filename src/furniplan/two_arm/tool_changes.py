@@ -32,6 +32,7 @@ from furniplan.robot.tool import Tool
 from furniplan.robot.workcell import Workcell
 from furniplan.two_arm.arm_motion import ArmMotion
 from furniplan.two_arm.arm_state import ArmState
+from furniplan.two_arm.dock_line import DOCK_RISE_M, line_down
 from furniplan.two_arm.failures import PlacementFailed, StepFailed
 from furniplan.two_arm.scene import Layout
 from furniplan.two_arm.timeline import Timeline
@@ -143,10 +144,13 @@ def _none_picks(offer: ChangeOffer, arm: str, part: str) -> str:
 
 class Tooling:
     """The attempts of each pair of tools of a plan with tool changes, made when first
-    needed, sharing the counters of work; ``last``: the last attempt's schedule."""
+    needed by ``make_run`` (a motion → its ``attempt.Attempt``), sharing the counters
+    of work; ``last``: the last attempt's schedule."""
 
-    def __init__(self, base: ArmMotion, offer: ChangeOffer) -> None:
-        self.base, self.offer = base, offer
+    def __init__(
+        self, base: ArmMotion, offer: ChangeOffer, make_run: Callable[[ArmMotion], object]
+    ) -> None:
+        self.base, self.offer, self._make_run = base, offer, make_run
         self._runs: dict[Config, object] = {}
         self.last: Schedule | None = None
 
@@ -156,22 +160,13 @@ class Tooling:
 
     def run(self, config: Config) -> object:
         """The attempt (``attempt.Attempt``) planning with tools ``config``."""
-        # attempt.py (through placement.py) imports this module
-        from furniplan.two_arm.attempt import Attempt
-        from furniplan.two_arm.caches import PlanCaches
-        from furniplan.two_arm.grasp_choice import GraspChoice
-        from furniplan.two_arm.step_cache import StepCache
-
         known = self._runs.get(config)
         if known is None:
             cell = self.cell.with_tools({a: self.offer.tools[s] for a, s in config})
             kin = {a: cell.kinematics(a) for a in cell.arm_names}
-            problem = replace(self.base.problem, workcell=cell, kin=kin)
-            motion = ArmMotion(problem)
+            motion = ArmMotion(replace(self.base.problem, workcell=cell, kin=kin))
             motion.stats = self.base.stats
-            known = self._runs[config] = Attempt(
-                motion, PlanCaches(), GraspChoice(motion), StepCache()
-            )
+            known = self._runs[config] = self._make_run(motion)
         return known
 
     def schedule(self, order: Sequence[str], arms: Sequence[str]) -> Schedule | StepFailed:
@@ -203,8 +198,6 @@ def visit_dock(
     stands (``states``: placing, other) with the old tool to above its dock, down,
     still while the tool is changed, up with the new tool (``motion``'s); the arm's
     state above the dock. ``PlacementFailed`` when no way is free."""
-    from furniplan.cell.dock_routes import DOCK_RISE_M, line_down
-
     arm = line.arm
     s_p, s_o = states
     old: ArmMotion = change.run.motion  # type: ignore[attr-defined]
