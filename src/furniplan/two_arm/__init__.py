@@ -54,6 +54,8 @@ _LAZY = {
     "steady": "furniplan.two_arm.steadiness",
     "step_stage": "furniplan.two_arm.steadiness",
     "StepInput": "furniplan.two_arm.step_input",
+    "ChangeOffer": "furniplan.two_arm.tool_changes",
+    "schedule": "furniplan.two_arm.tool_changes",
     "PAIR_BUDGETS": "furniplan.two_arm.tool_choice",
     "RankedPairs": "furniplan.two_arm.tool_choice",
     "ToolPair": "furniplan.two_arm.tool_choice",
