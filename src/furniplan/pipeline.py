@@ -83,11 +83,11 @@ def plan_arms(
     """
     from furniplan.sim.steady import stage_simulation
     from furniplan.staging.staging_file import load_staging
+    from furniplan.two_arm.change_choice import plan_with_tools
     from furniplan.two_arm.graspable import arm_offer, check_graspable, workcell_for
     from furniplan.two_arm.orchestrator import ArmRequest, plan_poses
     from furniplan.two_arm.outcome import error_of
     from furniplan.two_arm.payload import check_payload
-    from furniplan.two_arm.tool_choice import plan_with_tools
 
     cell = site.cell
     staged = None if site.staging is None else load_staging(site.staging, assembly)

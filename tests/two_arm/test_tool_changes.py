@@ -220,7 +220,7 @@ def test_the_checker_collides_the_tool_on_the_arm_before_and_after_the_change(pl
 
     found = check_plan_file(_corrupted(raw, tmp_path, raised)).problems
     hits = [(p.split(" hits ")[0], float(p.rsplit(" at ", 1)[1][:-2])) for p in found
-            if "hits part 'obstacle tool stand A'" in p]  # fmt: skip
+            if "hits part \"obstacle 'tool stand A'\"" in p]  # fmt: skip
     cup = [t for what, t in hits if what in ("arm A cup", "arm A tool")]
     jaws = [t for what, t in hits if what.split()[-1].startswith(("pad", "finger", "palm"))]
     assert cup and max(cup) <= change["time_s"]

@@ -15,7 +15,6 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -25,43 +24,29 @@ from furniplan.blueprint.units import UNIT_SCALES_M
 from furniplan.config import CUP_DIAMETER_M, TOOL_LENGTH_M
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
-from furniplan.grasps.grasp import Grasp
 from furniplan.io.disassembly_json import as_array, disassembly_from_dict, disassembly_to_dict
 from furniplan.io.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
 from furniplan.io.plan_paths import LOCATION_KEYS, with_stored_locations, with_usable_locations
+from furniplan.io.plan_records import (
+    change_dict,
+    event_from,
+    grasp_dict,
+    grasp_from,
+    segment_dict,
+    segment_from,
+    tool_choice_dict,
+    tool_choice_from,
+    wall_dict,
+    wall_from,
+)
 from furniplan.io.plan_versions import in_current_form
 from furniplan.output.files import write_atomic
 from furniplan.plan import (
     PLAN_FORMAT_VERSION,
     READABLE_VERSIONS,
-    Event,
     Plan,
-    RackWall,
-    Segment,
     Step,
-    ToolChoice,
 )
-
-
-def _segment_to_dict(s: Segment) -> dict[str, Any]:
-    return {
-        "arm": s.arm,
-        "kind": s.kind,
-        "part": s.part,
-        "times_s": s.times.tolist(),
-        "q_rad": s.q.tolist(),
-    }
-
-
-def _segment_from_dict(d: dict[str, Any]) -> Segment:
-    return Segment(
-        arm=d["arm"],
-        kind=d["kind"],
-        times=as_array(d["times_s"]),
-        q=as_array(d["q_rad"]).reshape(-1, 6),
-        part=d["part"],
-    )
-
 
 UNITS = {
     "length": "m",
@@ -81,14 +66,6 @@ FRAMES = {
 }
 
 """Format versions ``read_plan`` reads (1.x: the suction cup of workcell.tool on both arms)."""
-
-
-def _grasp_dict(g: Grasp) -> dict[str, Any]:
-    return {"T_part_tcp": g.T_part_tcp.tolist(), "face": g.face_index, "width_m": g.width_m}
-
-
-def _grasp_from(d: dict[str, Any]) -> Grasp:
-    return Grasp(as_array(d["T_part_tcp"]), int(d["face"]), float(d.get("width_m", 0.0)))
 
 
 def _tools_record(plan: Plan) -> dict[str, Any]:
@@ -130,7 +107,7 @@ def assembly_record(assembly: Assembly, plan: Plan) -> dict[str, Any]:
                 "thickness_m": p.thickness_m,
                 "T_world_final": np.asarray(final).tolist(),
                 "T_world_staged": None if st is None else st.T_world_staged.tolist(),
-                "grasp": None if st is None else _grasp_dict(st.grasp),
+                "grasp": None if st is None else grasp_dict(st.grasp),
                 "arm": None if st is None else st.arm,
             }
         )
@@ -184,25 +161,25 @@ def plan_to_dict(
                 "held_part": st.held_part,
                 "unheld": st.unheld,
                 "fasten": st.fasten,
-                "grasp": _grasp_dict(st.grasp),
+                "grasp": grasp_dict(st.grasp),
                 "T_world_staged": st.T_world_staged.tolist(),
                 "start_s": st.start_s,
                 "end_s": st.end_s,
-                "segments": [_segment_to_dict(s) for s in st.segments],
+                "segments": [segment_dict(s) for s in st.segments],
             }
             | ({} if st.staged_tip_deg is None else {"staged_tip_deg": st.staged_tip_deg})
-            | ({"rack": [_wall_dict(w) for w in st.rack]} if st.rack else {})
+            | ({"rack": [wall_dict(w) for w in st.rack]} if st.rack else {})
             | ({"tools": dict(st.tools)} if st.tools else {})
             for st in plan.steps
         ],
         "events": [
             {"time_s": e.time_s, "arm": e.arm, "kind": e.kind, "part": e.part}
             | ({"width_m": e.width_m} if e.width_m else {})
-            | (_change_dict(e) if e.kind == "tool_change" else {})
+            | (change_dict(e) if e.kind == "tool_change" else {})
             for e in plan.events
         ],
         "stats": dict(plan.stats),
-        "tool_choice": _tool_choice_dict(plan.tool_choice),
+        "tool_choice": tool_choice_dict(plan.tool_choice),
         "scale": _scale_dict(plan.blueprint_units, plan.blueprint_scale),
         "density_kg_m3": plan.density_kg_m3,
         "vacuum_kpa": plan.vacuum_kpa,
@@ -277,27 +254,27 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
                 part=st["part"],
                 arm=st["arm"],
                 hold_arm=st["hold_arm"],
-                grasp=_grasp_from(st["grasp"]),
+                grasp=grasp_from(st["grasp"]),
                 T_world_staged=as_array(st["T_world_staged"]),
-                segments=tuple(_segment_from_dict(s) for s in st["segments"]),
+                segments=tuple(segment_from(s) for s in st["segments"]),
                 start_s=float(st["start_s"]),
                 end_s=float(st["end_s"]),
                 held_part=st["held_part"],
                 unheld=st["unheld"],
                 fasten=st.get("fasten", ""),
                 staged_tip_deg=st.get("staged_tip_deg"),
-                rack=tuple(_wall_from(w) for w in st.get("rack", [])),
+                rack=tuple(wall_from(w) for w in st.get("rack", [])),
                 tools=dict(st.get("tools", {})),
             )
             for st in d["steps"]
         ),
-        events=tuple(_event_from(e) for e in d["events"]),
+        events=tuple(event_from(e) for e in d["events"]),
         stats={k: float(v) for k, v in d["stats"].items()},
         # Plans written before the tool was recorded used the default one.
         tool_length_m=float(tool.get("length_m", TOOL_LENGTH_M)),
         cup_diameter_m=float(tool.get("cup_diameter_m", CUP_DIAMETER_M)),
         tools=tools,
-        tool_choice=_tool_choice_from(d.get("tool_choice")),
+        tool_choice=tool_choice_from(d.get("tool_choice")),
         blueprint_units=None if d["scale"] is None else d["scale"]["units_in_file"],
         blueprint_scale=1.0 if d["scale"] is None else float(d["scale"]["factor"]),
         density_kg_m3=float(d["density_kg_m3"]),
@@ -312,33 +289,6 @@ def plan_from_dict(d: dict[str, Any]) -> Plan:
 def _arm_tools_record(plan: Plan) -> dict[str, Any]:
     """3.2: arm → every tool it carries, spec → record, in the order it takes them."""
     return {a: {k: dict(r) for k, r in recs.items()} for a, recs in plan.arm_tools.items()}
-
-
-def _change_dict(e: Event) -> dict[str, Any]:
-    return {"from_tool": e.from_tool, "tool": e.tool, "duration_s": e.duration_s}
-
-
-def _event_from(e: dict[str, Any]) -> Event:
-    return Event(
-        e["time_s"], e["arm"], e["kind"], e["part"], float(e.get("width_m", 0.0)),
-        str(e.get("tool", "")), str(e.get("from_tool", "")), float(e.get("duration_s", 0.0)),
-    )  # fmt: skip
-
-
-def _tool_choice_dict(choice: ToolChoice | None) -> dict[str, Any] | None:
-    if choice is None:
-        return None
-    return {
-        "chosen": choice.chosen,
-        "rejected": [{"tools": t, "status": st, "reason": why} for t, st, why in choice.rejected],
-    }
-
-
-def _tool_choice_from(d: dict[str, Any] | None) -> ToolChoice | None:
-    if d is None:
-        return None
-    rejected = tuple((r["tools"], r["status"], r["reason"]) for r in d["rejected"])
-    return ToolChoice(d["chosen"], rejected)
 
 
 def plan_json(plan: Plan, assembly: Assembly | None = None, plan_file: Path | None = None) -> str:
@@ -408,15 +358,3 @@ def read_plan_json(path: Path) -> dict[str, Any]:
     except BlueprintError as e:
         raise BlueprintError(f"{path}: {e}") from None
     return with_usable_locations(data, path)
-
-
-def _wall_dict(w: RackWall) -> dict[str, Any]:
-    return {
-        "name": w.name,
-        "T_world_box": w.T_world_box.tolist(),
-        "half_extents_m": [float(v) for v in w.half_extents_m],
-    }
-
-
-def _wall_from(d: Mapping[str, Any]) -> RackWall:
-    return RackWall(d["name"], as_array(d["T_world_box"]), np.asarray(d["half_extents_m"], float))

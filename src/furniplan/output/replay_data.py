@@ -207,21 +207,28 @@ def _arm_data(
         "p1": _round(T[:3, 3] + h * T[:3, 2]),
         "colour": [0.35, 0.35, 0.38],
     }
+    return data, static, _tcp_paths(plan, arm)
+
+
+def _tcp_paths(plan: Plan, arm: ArmView) -> list[dict[str, Any]]:
+    """The arm's tool's path in each step it places a part in (with tool changes, the
+    TCP of the tool each segment carries)."""
     tcp_paths = []
     for step in plan.steps:
         own = [s for s in step.segments if s.arm == arm.name]
-        if step.arm == arm.name and own and arm.changes:  # the TCP of each segment's tool
+        if step.arm != arm.name or not own:
+            continue
+        if arm.changes:
             tools = dict(arm.changes)
             pts = np.concatenate([
                 (arm.kinematics.link_frames(s.q)[:, 6]
                  @ tools[plan.tool_spec_at(arm.name, s.end_s) or ""].T_flange_tcp)[:, :3, 3]
                 for s in own
             ])  # fmt: skip
-            tcp_paths.append({"step": step.index, "arm": arm.name, "points": _b64(pts)})
-        elif step.arm == arm.name and own:
+        else:
             pts = np.concatenate([arm.kinematics.tcp(s.q)[:, :3, 3] for s in own])
-            tcp_paths.append({"step": step.index, "arm": arm.name, "points": _b64(pts)})
-    return data, static, tcp_paths
+        tcp_paths.append({"step": step.index, "arm": arm.name, "points": _b64(pts)})
+    return tcp_paths
 
 
 def _finishing_paths(plan: Plan) -> list[dict[str, Any]]:

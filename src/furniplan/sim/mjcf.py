@@ -112,23 +112,22 @@ class Scene:
     def __init__(
         self,
         xml: str,
-        entities: list[Entity],
+        built: _Builder,
         arms: list[str],
         parts: list[str],
-        assets: dict[str, bytes] | None = None,
-        shapes: list[LinkShape | None] | None = None,
         tools_in_order: dict[str, tuple[str, ...]] | None = None,
     ):
+        """``built``: what wrote ``xml``, with each geom's entity and shape and the
+        mesh files it names."""
         tools_in_order = tools_in_order or {}
         self.xml = xml
-        self.assets = dict(assets or {})
+        self.assets = dict(built.files)
         self.model = mujoco.MjModel.from_xml_string(xml, self.assets)
         self.data = mujoco.MjData(self.model)
         m = self.model
         index = [int(m.geom(g).name[1:]) for g in range(m.ngeom)]
-        self.geom_entity = [entities[k] for k in index]
-        known = shapes or [None] * len(entities)
-        self.geom_shape: list[LinkShape | None] = [known[k] for k in index]
+        self.geom_entity = [built.entities[k] for k in index]
+        self.geom_shape: list[LinkShape | None] = [built.shapes[k] for k in index]
         self.arm_qadr: dict[str, NDArray[np.int_]] = {}
         for arm in arms:
             jid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{arm}_j{i}") for i in range(6)]
@@ -354,7 +353,7 @@ def build_scene(
         ]
     )
     order = {a: tuple(geometry.tools_of(a)) for a in arms if geometry.tools_of(a)}
-    return Scene(xml, b.entities, arms, names, b.files, b.shapes, order)
+    return Scene(xml, b, arms, names, order)
 
 
 def _world_body(

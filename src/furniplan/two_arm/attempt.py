@@ -27,7 +27,7 @@ from furniplan.two_arm.failures import PlacementFailed, StepFailed
 from furniplan.two_arm.grasp_choice import GraspChoice
 from furniplan.two_arm.next_arm import NextArm, next_arm_paths
 from furniplan.two_arm.part_shapes import box_shape
-from furniplan.two_arm.placement import place_part
+from furniplan.two_arm.placement import PlacementResult, place_part
 from furniplan.two_arm.step_cache import StepCache
 from furniplan.two_arm.step_input import StepInput
 from furniplan.two_arm.tool_changes import Schedule, Tooling
@@ -62,6 +62,29 @@ def _next_arm(run: Attempt, name: str, arm: str) -> NextArm:
     first (not the attempt's choice: a placement then does not depend on the next
     step's grasp, and a restart that changes only that grasp reuses it)."""
     return next_arm_paths(run.motion, run.caches, name, arm, run.grasps.usable(name, arm))
+
+
+def _placement(here: Attempt, step: StepInput) -> PlacementResult | PlacementFailed:
+    """``step`` placed by ``here``, remembered across attempts; a step with a tool
+    change is planned afresh (its placement depends on the tools before it)."""
+    if step.change is not None:
+        return place_part(here.motion, here.caches, step)
+    keys = here.steps.keys(step)
+    res = here.steps.get(here.motion, keys, step)
+    if res is None:
+        res = place_part(here.motion, here.caches, step)
+        here.steps.put(keys, step.waiting, res)
+    return res
+
+
+def _step_failed(step: StepInput, res: PlacementFailed, other: str) -> StepFailed:
+    """Why ``step`` failed, with where the ``other`` arm holds the assembly, if it does."""
+    _LOG.debug("step %d (%s, arm %s) failed: %s", step.index + 1, step.part, step.arm, res.cause)
+    failure = StepFailed(step.index, step.part, step.arm, res.cause, res.budget, res.other_arm)
+    held = step.states[other]
+    if held.holding is not None:
+        failure.holder = (other, held.q)
+    return failure
 
 
 def attempt(
@@ -120,21 +143,9 @@ def attempt(
             ways=_next_arm(here, name, arm) if placed else None,
             change=change,
         )  # fmt: skip
-        if change is None:
-            keys = here.steps.keys(step)
-            res = here.steps.get(here.motion, keys, step)
-            if res is None:
-                res = place_part(here.motion, here.caches, step)
-                here.steps.put(keys, waiting, res)
-        else:  # a change's placement depends on the tools before it: planned afresh
-            res = place_part(here.motion, here.caches, step)
+        res = _placement(here, step)
         if isinstance(res, PlacementFailed):
-            _LOG.debug("step %d (%s, arm %s) failed: %s", i + 1, name, arm, res.cause)
-            failure = StepFailed(i, name, arm, res.cause, res.budget, res.other_arm)
-            held = states[problem.other(arm)]
-            if held.holding is not None:
-                failure.holder = (problem.other(arm), held.q)
-            return failure
+            return _step_failed(step, res, problem.other(arm))
         _LOG.debug("step %d (%s, arm %s) placed, regrasp: %s", i + 1, name, arm, res.regrasped)
         if res.regrasped:
             choices.regrasped.add(i)

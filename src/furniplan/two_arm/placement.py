@@ -164,7 +164,7 @@ def _place(motion: ArmMotion, caches: PlanCaches, step: StepInput) -> PlacementR
     s_p, s_o, hold = _clear_the_way(motion, caches, lines, step)
     if step.change is not None:
         everything = {**step.placed, **step.waiting}
-        s_p = visit_dock(motion, step.change, line_p, events, (s_p, s_o), everything, part)
+        s_p = visit_dock(motion, step.change, (line_p, events), (s_p, s_o), everything, part)
     T_tcp_part = invert(step.grasp.T_part_tcp)
     scenes = _Scenes.build(motion, step, s_o.q)
     found = _candidate(motion, step, s_p.q, scenes)

@@ -16,10 +16,10 @@ from furniplan.geometry.contacts import ContactGraph
 from furniplan.plan import Plan
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.plan import DisassemblyPlan
+from furniplan.two_arm.change_choice import plan_with_tools
 from furniplan.two_arm.graspable import check_graspable, workcell_for
 from furniplan.two_arm.orchestrator import ArmRequest, plan_orders
 from furniplan.two_arm.outcome import error_of
-from furniplan.two_arm.tool_choice import plan_with_tools
 
 _DEFAULT_CONFIG = PlanConfig()
 

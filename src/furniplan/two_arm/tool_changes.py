@@ -188,16 +188,17 @@ class Tooling:
 def visit_dock(
     motion: ArmMotion,
     change: Change,
-    line: Timeline,
-    events: list[Event],
+    written: tuple[Timeline, list[Event]],
     states: tuple[ArmState, ArmState],
     everything: Mapping[str, NDArray[np.float64]],
     part: str,
 ) -> ArmState:
-    """The placing arm's (``line.arm``) tool change on its timeline: from where it
-    stands (``states``: placing, other) with the old tool to above its dock, down,
-    still while the tool is changed, up with the new tool (``motion``'s); the arm's
-    state above the dock. ``PlacementFailed`` when no way is free."""
+    """The placing arm's tool change before it fetches ``part``, written on its
+    timeline and the step's events (``written``): from where it stands (``states``:
+    placing, other) with the old tool to above its dock, down, still while the tool is
+    changed, up with the new tool (``motion``'s); the arm's state above the dock.
+    ``PlacementFailed`` when no way is free."""
+    line, events = written
     arm = line.arm
     s_p, s_o = states
     old: ArmMotion = change.run.motion  # type: ignore[attr-defined]
