@@ -5,7 +5,7 @@ staging of every part, asked once per (arms, grasps)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from functools import partial
 
 import numpy as np
@@ -61,13 +61,24 @@ def stage_for(
 ) -> dict[str, NDArray[np.float64]]:
     """Where the parts wait for these arms and grasps (the same answer, or the same
     ``StagingFailed``, whenever an attempt asks again)."""
-    key = repr(sorted(arms.items())).encode() + b"".join(
+    key = repr(sorted(arms.items())).encode() + _grasps_key(grasps)
+    return _remembered(caches, key, partial(_stage_parts, motion, arms, grasps))
+
+
+def _grasps_key(grasps: Mapping[str, Grasp]) -> bytes:
+    return b"".join(
         grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
     )
+
+
+def _remembered(
+    caches: PlanCaches, key: bytes, stage: Callable[[], dict[str, NDArray[np.float64]]]
+) -> dict[str, NDArray[np.float64]]:
+    """The staged poses ``stage`` gives, or its ``StagingFailed``, made once per ``key``."""
     known = caches.staging.get(key)
     if known is None:
         try:
-            known = caches.staging[key] = _stage_parts(motion, arms, grasps)
+            known = caches.staging[key] = stage()
         except StagingFailed as err:
             known = caches.staging[key] = err
     if isinstance(known, Exception):
@@ -104,18 +115,10 @@ def stage_for_tools(
     keep-outs of every arm as before (``motion``: the attempt's own)."""
     tool = {n: motions[n].problem.workcell.tool_of(arms[n]).spec for n in arms}
     key = b"tools" + repr(sorted(tool.items())).encode() + repr(sorted(arms.items())).encode()
-    key += b"".join(
-        grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
+    key += _grasps_key(grasps)
+    return _remembered(
+        caches, key, partial(_stage_parts_tools, motion, arms, grasps, motions, tool)
     )
-    known = caches.staging.get(key)
-    if known is None:
-        try:
-            known = caches.staging[key] = _stage_parts_tools(motion, arms, grasps, motions, tool)
-        except StagingFailed as err:
-            known = caches.staging[key] = err
-    if isinstance(known, Exception):
-        raise known
-    return dict(known)
 
 
 def _stage_parts_tools(
