@@ -394,3 +394,20 @@ def test_two_exports_into_one_folder_never_mix(
         "files": ["arm_A.script", "arm_B.script"],
     }
     assert json.loads((folder / "plan.json").read_text())["plan_id"] == plan_data["plan_id"]
+
+
+def test_mjcf_gives_each_arm_its_own_tool(plan_data: dict, tmp_path: Path) -> None:
+    # Arm B carries the 2F-85: its fingers slide on their joints and its TCP site sits at
+    # the pads' centre, the jaws' length past the flange; arm A keeps its cup.
+    data = json.loads(json.dumps(plan_data))
+    cup = data["workcell"]["tools"]["A"]
+    data["workcell"]["tools"]["B"] = ROBOTIQ_2F85.to_dict()
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(data))
+    export_plan(path, "mjcf", tmp_path / "out", blueprint=REPO / "examples" / "box")
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "out" / "scene.xml"))
+    joints = {model.joint(j).name for j in range(model.njnt)}
+    assert {"B_fl", "B_fr"} <= joints and not {"A_fl", "A_fr"} & joints
+    z = {a: model.site_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{a}_tcp")][2]
+         for a in "AB"}  # fmt: skip
+    assert z["B"] - z["A"] == pytest.approx(ROBOTIQ_2F85.length_m - cup["length_m"], abs=1e-9)

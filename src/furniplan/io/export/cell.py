@@ -50,7 +50,7 @@ def load_cell(
 
         _, assembly = load_plan_and_assembly(source.path, blueprint)
     assembly = assembly_in_plan_frame(assembly, plan)
-    geometry = plan_geometry(plan, with_tools=False)
+    geometry = plan_geometry(plan)
     return CellModel(
         assembly, geometry, {p.name: convex_pieces(p.mesh).pieces for p in assembly.parts}
     )

@@ -1,6 +1,8 @@
 """The validation scene as a standalone MJCF: floor, pedestals, both arms with their
-tools, and the parts at their staging poses, each part's convex pieces as STL
-files under ``meshes/``.
+tools (parallel jaws with their fingers on slide joints ``<arm>_fl``, ``<arm>_fr``;
+an arm that changes tools with every tool it carries, all but its first switched
+off: no contacts, hidden), and the parts at their staging poses, each part's convex
+pieces as STL files under ``meshes/``.
 
 Load it with ``mujoco.MjModel.from_xml_path``. The arms' hinges are
 ``<arm>_j0`` … ``<arm>_j5``, the UR joints in controller order (the CSV's
