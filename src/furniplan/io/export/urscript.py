@@ -101,14 +101,15 @@ def _changes_header(source: PlanSource, arm: str) -> list[str]:
     ]
 
 
-def _tool_functions(tool: ToolSpec) -> list[str]:
+def _tool_functions(tool: ToolSpec, on: str = "tool_on", off: str = "tool_off") -> list[str]:
+    """The tool's I/O as script functions ``on(part)`` and ``off(part[, mm])``."""
     if tool.is_suction:
         return [
-            "  def tool_on(part):",
+            f"  def {on}(part):",
             "    set_tool_digital_out(VACUUM_OUT, True)",
             '    textmsg("suction on ", part)',
             "  end",
-            "  def tool_off(part):",
+            f"  def {off}(part):",
             "    set_tool_digital_out(VACUUM_OUT, False)",
             '    textmsg("suction off ", part)',
             "  end",
@@ -116,11 +117,11 @@ def _tool_functions(tool: ToolSpec) -> list[str]:
     # A parallel gripper through the Robotiq URCap's script functions. It opens only
     # as wide as the plan was checked with: round the part, by the open margin.
     return [
-        "  def tool_on(part):",
+        f"  def {on}(part):",
         "    rq_close_and_wait()",
         '    textmsg("gripper closed on ", part)',
         "  end",
-        "  def tool_off(part, mm):",
+        f"  def {off}(part, mm):",
         "    rq_move_and_wait_mm(mm)",
         '    textmsg("gripper open, let go of ", part)',
         "  end",
@@ -204,32 +205,7 @@ def _piece_function(piece: Piece) -> list[str]:
 
 # A plan with tool changes: each kind's own tool I/O, named apart, and a routine per
 # change at the stand (the changer's lock output, the tools' own I/O, the new TCP).
-_CHANGING_TOOL_FUNCTIONS = {
-    "suction": [
-        "  def cup_on(part):",
-        "    set_tool_digital_out(VACUUM_OUT, True)",
-        '    textmsg("suction on ", part)',
-        "  end",
-        "  def cup_off(part):",
-        "    set_tool_digital_out(VACUUM_OUT, False)",
-        '    textmsg("suction off ", part)',
-        "  end",
-    ],
-    "jaws": [
-        "  def jaws_close(part):",
-        "    rq_close_and_wait()",
-        '    textmsg("gripper closed on ", part)',
-        "  end",
-        "  def jaws_release(part, mm):",
-        "    rq_move_and_wait_mm(mm)",
-        '    textmsg("gripper open, let go of ", part)',
-        "  end",
-        "  def jaws_open(part, mm):",
-        "    rq_move_and_wait_mm(mm)",
-        '    textmsg("gripper open round ", part)',
-        "  end",
-    ],
-}
+_CHANGING_NAMES = {"suction": ("cup_on", "cup_off"), "jaws": ("jaws_close", "jaws_release")}
 
 
 def _kind(tool: ToolSpec) -> str:
@@ -362,8 +338,11 @@ def urscript_program(
     if tool.is_suction:
         lines.append("  set_tool_digital_out(VACUUM_OUT, False)")
     if changing:
-        kinds = dict.fromkeys(_kind(t) for t in changing.values())
-        lines += [line for kind in kinds for line in _CHANGING_TOOL_FUNCTIONS[kind]]
+        first: dict[str, ToolSpec] = {}  # kind → the first tool of that kind
+        for spec in changing.values():
+            first.setdefault(_kind(spec), spec)
+        for kind, spec in first.items():
+            lines += _tool_functions(spec, *_CHANGING_NAMES[kind])
         changes = [op for op in prog.ops if isinstance(op, Instant) and op.what == "tool_unlock"]
         lines += _change_routines(changes, changing)
         lines += HANDOVER_FUNCTIONS
