@@ -411,3 +411,22 @@ def test_mjcf_gives_each_arm_its_own_tool(plan_data: dict, tmp_path: Path) -> No
     z = {a: model.site_pos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"{a}_tcp")][2]
          for a in "AB"}  # fmt: skip
     assert z["B"] - z["A"] == pytest.approx(ROBOTIQ_2F85.length_m - cup["length_m"], abs=1e-9)
+
+
+def test_a_release_waits_only_on_a_hold_still_kept(tmp_path: Path) -> None:
+    # The box with a cup on A and jaws on B: B's hold of 'left' ends (B lets it go once
+    # A holds 'back') long before A lets go of 'top', the last part, unheld. A hand-over
+    # pairing that release with B's old hold made the programs meet them crossed.
+    out = tmp_path / "box"
+    r = run_cli("plan", "examples/box", "--units", "mm", "--tool", "A=suction,B=2f85",
+                "--out", str(out), "--quiet")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    r = run_cli("export", str(out / "plan.json"), "--format", "urscript", "--out",
+                str(tmp_path / "urscript"))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    progs = {a: parse((tmp_path / "urscript" / f"arm_{a}.script").read_text()) for a in "AB"}
+    wiring = {("A", 0): ("B", 0), ("A", 1): ("B", 1), ("B", 0): ("A", 0), ("B", 1): ("A", 1)}
+    done = simulate_io(progs, wiring)
+    assert len(done) == sum(
+        1 for p in progs.values() for name, _ in events(p) if name.startswith("handover")
+    )

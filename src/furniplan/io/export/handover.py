@@ -19,12 +19,13 @@ hand-overs in that one global order, so they cannot deadlock
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from furniplan.errors import ConfigError
-from furniplan.plan import Plan
+from furniplan.plan import Event, Plan
 
 SAME_INSTANT_S = 1e-9
 _START, _END = 10**9, -1  # order keys of motion starts (last) and ends (first) at one instant
@@ -137,23 +138,31 @@ def handovers(plan: Plan) -> tuple[Handover, ...]:
 
 
 def _releases_after_holds(plan: Plan, waits: set[Key]) -> list[Handover]:
-    """A hand-over for each release that follows the other arm's hold by some time: the
-    holder grips a placed part before the placing arm lets go, and on the cell that
-    order must not rest on the two clocks agreeing (releases already waiting at their
-    instant aside)."""
+    """A hand-over for each release that follows the other arm's hold by some time, the
+    part still held: the holder grips a placed part before the placing arm lets go, and
+    on the cell that order must not rest on the two clocks agreeing (releases already
+    waiting at their instant aside). A hold the other arm has let go of since keeps
+    nothing up: pairing a release with it would make the holder wait at its long-past
+    hold for the other's release, and the two programs meet their hand-overs crossed."""
     out = []
     for i, e in enumerate(plan.events):
         wait = Key(e.time_s, i, 0)
         if e.kind != "release" or wait in waits:
             continue
         holds = [(j, h) for j, h in enumerate(plan.events[:i])
-                 if h.kind == "hold" and h.arm != e.arm and h.time_s < e.time_s]  # fmt: skip
+                 if h.kind == "hold" and h.arm != e.arm and h.time_s < e.time_s
+                 and not _let_go(plan.events[j + 1 : i], h.arm, h.part)]  # fmt: skip
         if holds:
             j, h = holds[-1]
             signal = Key(h.time_s, j, 2)
             labels = f"{h.arm} hold {h.part}", f"{e.arm} release {e.part}"
             out.append(Handover(0, h.arm, e.arm, *labels, signal, wait))
     return out
+
+
+def _let_go(events: Sequence[Event], arm: str, part: str | None) -> bool:
+    """Whether ``arm`` releases ``part`` among ``events``."""
+    return any(e.kind == "release" and e.arm == arm and e.part == part for e in events)
 
 
 def check_rendezvous(order: dict[str, list[int]], found: tuple[Handover, ...]) -> None:
