@@ -10,13 +10,14 @@ from numpy.typing import NDArray
 
 from furniplan.motion.joint_path import path_states
 from furniplan.robot.kinematics import ArmKinematics
+from furniplan.two_arm.cartesian import follow, line_poses
 from furniplan.two_arm.scene import ArmScene
 
 DOCK_RISE_M = 0.1
 """How far above the dock the arm comes down straight along the flange's axis (and
 leaves it up again): a tool slides onto and off its stand's fork along it."""
 
-_LINE_STEP_M = 0.005  # the straight stretch's samples, as the planner's tool lines
+_LINE_STEP_M = 0.005  # no arm point moves more between two samples, as the planner's tool lines
 
 
 def line_down(
@@ -27,21 +28,12 @@ def line_down(
     resolution: float,
 ) -> NDArray[np.float64] | None:
     """(k, 6) the straight stretch from ``q_above`` (the flange ``DOCK_RISE_M`` above the
-    dock) down onto the dock on its IK branch, free in ``scene`` at joint step
-    ``resolution``; None when it is not. The planner's moves to and from the stand
-    inside a plan take the same stretch."""
-    branch = flange.ik(flange.flange(q_above))
-    near = min(branch, key=lambda s: float(np.linalg.norm(s.q - q_above)))
-    n = max(2, int(np.ceil(DOCK_RISE_M / _LINE_STEP_M)) + 1)
-    qs = [q_above]
-    for h in np.linspace(DOCK_RISE_M, 0.0, n)[1:]:
-        T = T_dock.copy()
-        T[2, 3] += h
-        q = flange.ik_on_branch(T, near.branch, qs[-1])
-        if q is None:
-            return None
-        qs.append(q)
-    line = np.asarray(qs)
-    if np.max(np.abs(np.diff(line, axis=0))) > 0.1:  # a jump: near a singularity
+    dock) down onto the dock on its IK branch (``cartesian.follow``, as every tool line
+    of the planner), free in ``scene`` at joint step ``resolution``; None when it is
+    not. The planner's moves to and from the stand inside a plan take the same stretch."""
+    down = line_poses(flange.flange(q_above), np.array([0.0, 0.0, -DOCK_RISE_M]))
+    down[1] = T_dock
+    line = follow(flange, scene.arm, down, q_above, step_m=_LINE_STEP_M).q
+    if line is None:
         return None
     return line if scene.first_invalid(path_states(line, resolution)) < 0 else None
