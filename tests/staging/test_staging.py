@@ -457,3 +457,17 @@ def test_footprints_lie_in_the_staging_regions_and_clear_of_obstacles() -> None:
         StagingFloor(BASES, regions=regions, fixed=(("block", block),)),
     )
     assert polygon_gap(footprint(asm, first, moved[first]), block) >= 0.05 - 1e-6
+
+
+@pytest.mark.parametrize("off_rad", [0.0, 1e-9, 1e-6, 1e-3, 0.5])
+def test_the_turn_that_lays_a_face_down_is_a_rotation_even_nearly_upside_down(
+    off_rad: float,
+) -> None:
+    # A face pointing up to within a micro-radian is common in CAD meshes; the IK
+    # solver rejects every pose whose rotation is off by more than rounding.
+    up = np.array([np.sin(off_rad), 0.0, np.cos(off_rad)])
+    down = np.array([0.0, 0.0, -1.0])
+    R = rotation_between(up, down)
+    assert np.allclose(R.T @ R, np.eye(3), atol=1e-12)
+    assert np.linalg.det(R) == pytest.approx(1.0, abs=1e-12)
+    assert np.allclose(R @ up, down, atol=1e-12)

@@ -66,17 +66,28 @@ def support_margin(points: NDArray[np.float64]) -> float:
 
 
 def rotation_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(3, 3) the smallest rotation taking unit vector ``a`` to unit vector ``b``."""
-    v, c = np.cross(a, b), float(a @ b)
-    if c < -1.0 + 1e-12:
+    """(3, 3) the smallest rotation taking unit vector ``a`` to unit vector ``b``.
+
+    Built from a unit axis and an angle, so it is a rotation to rounding even when
+    ``a`` is nearly opposite ``b``: there the textbook ``I + K + K²/(1 + a·b)``
+    divides by almost zero and scales two axes (by 3e-5 for a face 1e-6 rad off
+    vertical), and the IK solver then rejects every pose made with it.
+    """
+    v = np.cross(a, b)
+    s, c = float(np.linalg.norm(v)), float(a @ b)
+    if s < 1e-12:
+        if c > 0.0:
+            return np.eye(3)
         # Opposite: half a turn about any axis perpendicular to a.
         axis = np.cross(a, [1.0, 0.0, 0.0])
         if np.linalg.norm(axis) < 1e-6:
             axis = np.cross(a, [0.0, 1.0, 0.0])
         axis /= np.linalg.norm(axis)
         return 2.0 * np.outer(axis, axis) - np.eye(3)
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + K + K @ K / (1.0 + c)
+    k = v / s
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    angle = math.atan2(s, c)
+    return np.eye(3) + math.sin(angle) * K + (1.0 - math.cos(angle)) * (K @ K)
 
 
 def support_of(part: Part, R: NDArray[np.float64]) -> float:
