@@ -41,8 +41,10 @@ from furniplan.staging.staged_rest import lying_vertices, resting_rotation
 from furniplan.staging.staging_failure import StagingFailed
 from furniplan.staging.staging_limits import StagingFloor, StagingLimits
 
-# Candidate spots tested together (all turns of each), best first.
-_BATCH = 128
+# Candidate spots tested together (all turns of each), best first: the first batch
+# small, as the best spots are often free; each next one twice as large, up to the
+# cap, so a crowded floor costs a few array passes, not one per 128 spots.
+_FIRST_BATCH, _MAX_BATCH = 128, 4096
 
 
 @phase_clock.timed("staging")
@@ -147,20 +149,15 @@ def _place(
     boxes = np.array(regions, dtype=float).reshape(-1, 4)
     refused = 0
     # Spots are sorted best first; test them a batch at a time and stop at the first fit.
-    for lo in range(0, len(spots), _BATCH):
+    for lo, hi in _batches(len(spots)):
         deadline.check(f"staging {label}: {lo} of {len(spots)} floor spots tried")
-        batch = spots[lo : lo + _BATCH]
+        batch = spots[lo:hi]
         # ok[k, i]: footprint turned by yaw k, grasp point on spot i, keeps clear of everything.
         ok = np.ones((yaw_steps, len(batch)), dtype=bool)
         for k, (Rz, fp) in enumerate(turned):
             t = batch - Rz @ grasp_lying[:2]
             if regions:
-                lo, hi = t + fp.min(axis=0), t + fp.max(axis=0)
-                inside = np.any(
-                    (lo[:, None, 0] >= boxes[None, :, 0]) & (lo[:, None, 1] >= boxes[None, :, 1])
-                    & (hi[:, None, 0] <= boxes[None, :, 2]) & (hi[:, None, 1] <= boxes[None, :, 3]),
-                    axis=1,
-                )  # fmt: skip
+                inside = _within_regions(t, fp, boxes)
                 blocked["the staging regions"] += int(np.count_nonzero(~inside))
                 ok[k] &= inside
             for m, (what, poly, gap) in enumerate(obstacles):
@@ -195,6 +192,25 @@ def _place(
         f"parts staged before. Of {tried} spot × turn combinations, blocked first by: {stops}"
         + (f"; {refused} free ones refused by the reach test" if refused else ""),
     )
+
+
+def _within_regions(
+    t: NDArray[np.float64], footprint: NDArray[np.float64], boxes: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """(n,) whether ``footprint`` moved by each of ``t`` (n, 2) lies within one of the
+    staging regions ``boxes`` (m, 4: x0, y0, x1, y1)."""
+    lo, hi = (t + footprint.min(axis=0))[:, None], (t + footprint.max(axis=0))[:, None]
+    fits = (lo >= boxes[None, :, :2]) & (hi <= boxes[None, :, 2:])
+    return np.asarray(fits.all(axis=2).any(axis=1))
+
+
+def _batches(n: int) -> list[tuple[int, int]]:
+    """Consecutive (start, end) ranges over ``n`` spots, doubling in size."""
+    out, lo, size = [], 0, _FIRST_BATCH
+    while lo < n:
+        out.append((lo, min(lo + size, n)))
+        lo, size = lo + size, min(2 * size, _MAX_BATCH)
+    return out
 
 
 def staging_height_problem(
