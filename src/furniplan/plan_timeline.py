@@ -113,7 +113,7 @@ class PlanTimeline:
             if current is not None:
                 holds.append(current)
         holds.sort(key=lambda h: h.start_s)
-        home = self._home_s()
+        home = self.home_s()
         by_part: dict[str, Hold] = {}
         for h in holds:
             prev = by_part.get(h.part)
@@ -126,7 +126,7 @@ class PlanTimeline:
             by_part[h.part] = h
         return tuple(holds)
 
-    def _home_s(self) -> dict[str, float]:
+    def home_s(self) -> dict[str, float]:
         """Part → when its placing arm's last insert motion ends (its step's end when it
         has none)."""
         home = {}

@@ -16,7 +16,7 @@ import numpy as np
 
 BUILTINS = {
     "servoj", "movej", "set_tcp", "set_tool_digital_out", "set_standard_digital_out",
-    "get_standard_digital_in", "sync", "textmsg", "sleep", "p",
+    "get_standard_digital_in", "sync", "textmsg", "sleep", "p", "set_payload",
     "rq_activate_and_wait", "rq_open_and_wait", "rq_close_and_wait", "rq_move_and_wait",
     "rq_move_and_wait_mm",
 }  # fmt: skip

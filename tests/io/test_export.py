@@ -430,3 +430,48 @@ def test_a_release_waits_only_on_a_hold_still_kept(tmp_path: Path) -> None:
     assert len(done) == sum(
         1 for p in progs.values() for name, _ in events(p) if name.startswith("handover")
     )
+
+
+def _payloads(prog) -> list[tuple[str, str, float, np.ndarray]]:
+    """Each ``set_payload`` of the main body: (the call before it, its part, kg, cog)."""
+    out = []
+    for (before, args), (name, values) in zip(prog.main, prog.main[1:], strict=False):
+        if name == "set_payload":
+            cog = np.array([float(v) for v in values[1].strip("[]").split(",")])
+            out.append((before, args[0] if args else "", float(values[0]), cog))
+    return out
+
+
+@pytest.mark.parametrize("arm", ["A", "B"])
+def test_urscript_sets_the_payload_the_arm_carries(
+    programs: dict[str, str], plan_data: dict, arm: str
+) -> None:
+    """The cup alone (0.3 kg) at the start and after each let go; after each grip the
+    cup and the part (its volume at the plan's density), their centre of gravity where
+    the arm's forward kinematics puts the part's centroid: on its staging pose as it is
+    picked, at its final pose when gripped home to hold the assembly."""
+    from furniplan.robot import ArmKinematics, arm_model
+
+    prog = parse(programs[arm])
+    calls = _payloads(prog)
+    assert calls[0][0] == "set_tcp" and calls[0][2] == pytest.approx(0.3)
+    assert np.allclose(calls[0][3], [0.0, 0.0, 0.06])
+    parts = {p["name"]: p for p in plan_data["parts"]}
+    kin = ArmKinematics(arm_model("ur5"), np.array(plan_data["workcell"]["T_world_base"][arm]))
+    picked: set[str] = set()
+    evs = tool_events(plan_data, arm)
+    assert [(b, p) for b, p, _, _ in calls[1:]] == [
+        ("tool_on" if kind == "grip" else "tool_off", part) for _, kind, part in evs
+    ]
+    for (time_s, kind, part), (_, _, kg, cog) in zip(evs, calls[1:], strict=True):
+        if kind == "ungrip":
+            assert kg == pytest.approx(0.3) and np.allclose(cog, [0.0, 0.0, 0.06])
+            continue
+        part_kg = parts[part]["volume_m3"] * plan_data["density_kg_m3"]
+        assert kg == pytest.approx(0.3 + part_kg)
+        centroid = (kg * cog - 0.3 * np.array([0.0, 0.0, 0.06])) / part_kg
+        world = kin.flange(plan_q(plan_data, arm, time_s)) @ np.append(centroid, 1.0)
+        first = parts[part]["arm"] == arm and part not in picked
+        pose = parts[part]["T_world_staged" if first else "T_world_final"]
+        assert np.allclose(world[:3], np.array(pose)[:3, 3], atol=1e-6), (part, time_s)
+        picked.add(part)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -148,7 +149,7 @@ def test_a_change_to_a_tool_off_the_stand_is_caught(planned, tmp_path):
 
 
 def test_urscript_changes_the_tool_with_the_lock_output_and_the_jaws_io(planned, tmp_path):
-    _, _, path = planned
+    plan, _, path = planned
     export_plan(path, "urscript", tmp_path / "out")
     text = (tmp_path / "out" / "arm_A.script").read_text()
     assert lint(text) == []
@@ -164,6 +165,16 @@ def test_urscript_changes_the_tool_with_the_lock_output_and_the_jaws_io(planned,
     order = [main.index(w) for w in ('cup_on("base")', "tool_leave_1()", "tool_take_1()",
                                       'jaws_close("rod")')]  # fmt: skip
     assert order == sorted(order)
+    # The payload: the cup (0.3 kg) until the change, the 2F-85 (0.925 kg) once it is
+    # locked on, and the 2F-85 with the rod after the jaws close on it.
+    payloads = re.findall(r"^  (\w+)\(.*\)\n  set_payload\(([\d.e-]+),", main, re.M)
+    assert payloads == [
+        ("cup_on", payloads[0][1]), ("cup_off", "0.3"), ("tool_take_1", "0.925"),
+        ("jaws_close", payloads[3][1]), ("jaws_release", "0.925"),
+    ]  # fmt: skip
+    rod_kg = 0.012 * 0.12 * 0.012 * plan.density_kg_m3
+    assert float(payloads[3][1]) == pytest.approx(0.925 + rod_kg)
+    assert "  set_payload(0.3, [0.0, 0.0, 0.06])" in text[: text.index("movej(")]
     b = (tmp_path / "out" / "arm_B.script").read_text()
     assert "LOCK_OUT" not in b and lint(b) == []  # B keeps its cup: as before
 

@@ -19,9 +19,10 @@ from pathlib import Path
 
 from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
-from furniplan.io.export.cell import load_cell, smallest_clearance
+from furniplan.io.export.cell import CellModel, load_cell, smallest_clearance
 from furniplan.io.export.io_map import ArmIO, read_io
 from furniplan.io.export.joint_csv import csv_text
+from furniplan.io.export.payload import ArmPayloads
 from furniplan.io.export.program import programs
 from furniplan.io.export.sampler import check_rate, sample_arm
 from furniplan.io.export.source import PlanSource, read_source, source_of
@@ -112,13 +113,22 @@ def export_files(
         }
     from furniplan.io.export.urscript import urscript_program
 
-    clearance = smallest_clearance(
-        source, load_cell(source, blueprint, assembly), tuple(p.samples for p in progs)
-    )
+    model = load_cell(source, blueprint, assembly)
+    clearance = smallest_clearance(source, model, tuple(p.samples for p in progs))
     return {
-        f"arm_{p.arm}.script": urscript_program(source, p, found, pins[p.arm], clearance)
+        f"arm_{p.arm}.script": urscript_program(
+            source, p, found, pins[p.arm], clearance, _payloads(source, model, p.arm)
+        )
         for p in progs
     }
+
+
+def _payloads(source: PlanSource, model: CellModel, arm: str) -> ArmPayloads:
+    from furniplan.cell import plan_cell
+
+    cell = plan_cell(source.plan)
+    assert cell is not None  # a plan with arm steps has its arms' cell
+    return ArmPayloads(source.plan, cell, model.assembly, arm)
 
 
 def export_plan(

@@ -25,6 +25,7 @@ import numpy as np
 from furniplan.errors import ConfigError
 from furniplan.io.export.handover import Handover
 from furniplan.io.export.io_map import ArmIO
+from furniplan.io.export.payload import ArmPayloads, Payload
 from furniplan.io.export.program import ArmProgram, Instant, Run
 from furniplan.io.export.sampler import Piece
 from furniplan.io.export.source import PlanSource, ToolSpec
@@ -49,6 +50,11 @@ def num(x: float) -> str:
 
 def _list(values: np.ndarray) -> str:
     return "[" + ", ".join(num(v) for v in np.ravel(values)) + "]"
+
+
+def _set_payload(payload: Payload) -> str:
+    """The controller's payload: kg, and its centre of gravity in the flange frame (m)."""
+    return f"  set_payload({num(payload.mass_kg)}, {_list(np.array(payload.cog_m))})"
 
 
 def _ident(text: str) -> str:
@@ -242,7 +248,11 @@ def _change_routines(changes: list[Instant], tools: dict[str, ToolSpec]) -> list
 
 
 def _changing_main(
-    prog: ArmProgram, found: tuple[Handover, ...], tools: dict[str, ToolSpec], first: str
+    prog: ArmProgram,
+    found: tuple[Handover, ...],
+    tools: dict[str, ToolSpec],
+    first: str,
+    payloads: ArmPayloads,
 ) -> list[str]:
     """``_main`` of an arm that changes tools: each tool event in the words of the tool
     on the arm then, each change's routines at its instants."""
@@ -264,13 +274,17 @@ def _changing_main(
             out.append(f"  tool_leave_{k}()")
         elif op.what == "tool_lock":
             out.append(f"  tool_take_{k}()")
+            out.append(_set_payload(payloads.tool_only(op.time_s)))
             tool = tools[op.tool]
         elif op.what == "tool_on":
             out.append(f"  {'cup_on' if tool.is_suction else 'jaws_close'}({_text(op.part)})")
+            out.append(_set_payload(payloads.gripping(op.part, op.time_s)))
         elif op.what == "tool_off" and tool.is_suction:
             out.append(f"  cup_off({_text(op.part)})")
+            out.append(_set_payload(payloads.tool_only(op.time_s)))
         elif op.what == "tool_off":
             out.append(f"  jaws_release({_text(op.part)}, {num(op.width_m * 1e3)})")
+            out.append(_set_payload(payloads.tool_only(op.time_s)))
         elif op.what == "open":
             out.append(f"  jaws_open({_text(op.part)}, {num(op.width_m * 1e3)})")
         elif op.what in ("signal", "wait"):
@@ -280,7 +294,9 @@ def _changing_main(
     return out
 
 
-def _main(prog: ArmProgram, found: tuple[Handover, ...], tool: ToolSpec) -> list[str]:
+def _main(
+    prog: ArmProgram, found: tuple[Handover, ...], tool: ToolSpec, payloads: ArmPayloads
+) -> list[str]:
     first = prog.samples.q[0]
     out = [
         "  # untimed move to the plan's first pose, then start with the other arm",
@@ -293,10 +309,14 @@ def _main(prog: ArmProgram, found: tuple[Handover, ...], tool: ToolSpec) -> list
             out.append(f"  piece_{op.piece}({op.n0}, {op.n1})")
         elif op.what == "tool_off" and not tool.is_suction:
             out.append(f"  tool_off({_text(op.part)}, {num(op.width_m * 1e3)})")
+            out.append(_set_payload(payloads.tool_only(op.time_s)))
         elif op.what == "open":
             out.append(f"  jaws_open({_text(op.part)}, {num(op.width_m * 1e3)})")
         elif op.what in ("tool_on", "tool_off"):
             out.append(f"  {op.what}({_text(op.part)})")
+            held = op.what == "tool_on"
+            now = payloads.gripping(op.part, op.time_s) if held else payloads.tool_only(op.time_s)
+            out.append(_set_payload(now))
         elif op.what in ("signal", "wait"):
             out.append(f"  handover_{op.what}({_text(found[op.handover].label)})")
         else:
@@ -310,8 +330,10 @@ def urscript_program(
     found: tuple[Handover, ...],
     io: ArmIO,
     clearance: tuple[float, str],
+    payloads: ArmPayloads,
 ) -> str:
-    """The text of one arm's program (see the module docstring)."""
+    """The text of one arm's program (see the module docstring); ``payloads``: what the
+    arm carries at each tool event, for ``set_payload``."""
     arm, samples = prog.arm, prog.samples
     tool = source.tools[arm]
     lines = _header(source, arm, prog, io, clearance)
@@ -328,6 +350,7 @@ def urscript_program(
         f"  global SIGNAL_IN = {io.signal_in}",
         f"  global ACK_IN = {io.ack_in}",
         f"  set_tcp(p[0, 0, {num(tool.length_m)}, 0, 0, 0])",
+        _set_payload(payloads.tool_only(0.0)),
         "  set_standard_digital_out(SIGNAL_OUT, False)",
         "  set_standard_digital_out(ACK_OUT, False)",
     ]
@@ -351,9 +374,9 @@ def urscript_program(
     for piece in samples.pieces:
         lines += _piece_function(piece)
     if changing:
-        lines += _changing_main(prog, found, changing, next(iter(changing)))
+        lines += _changing_main(prog, found, changing, next(iter(changing)), payloads)
     else:
-        lines += _main(prog, found, tool)
+        lines += _main(prog, found, tool, payloads)
     lines += [
         "  set_standard_digital_out(SIGNAL_OUT, False)",
         "  set_standard_digital_out(ACK_OUT, False)",
