@@ -55,7 +55,8 @@ def read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]
     """(times (n,), q (n, 6), tool_on (n,), held part per row)."""
     with path.open() as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0]) == ["time_s", *JOINTS, "tool_on", "held_part"]
+    assert list(rows[0]) == ["time_s", *JOINTS, "tool_on", "held_part", "tool"]
+    assert {r["tool"] for r in rows} == {"suction:30"}  # the box's cup, all along
     t = np.array([float(r["time_s"]) for r in rows])
     q = np.array([[float(r[j]) for j in JOINTS] for r in rows])
     return t, q, np.array([r["tool_on"] == "1" for r in rows]), [r["held_part"] for r in rows]

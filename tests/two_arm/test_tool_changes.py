@@ -8,10 +8,12 @@ URScript and shows it on the page; a change moved off the dock is caught."""
 from __future__ import annotations
 
 import copy
+import csv
 import json
 import re
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 import yaml
@@ -177,6 +179,43 @@ def test_urscript_changes_the_tool_with_the_lock_output_and_the_jaws_io(planned,
     assert "  set_payload(0.3, [0.0, 0.0, 0.06])" in text[: text.index("movej(")]
     b = (tmp_path / "out" / "arm_B.script").read_text()
     assert "LOCK_OUT" not in b and lint(b) == []  # B keeps its cup: as before
+
+
+def test_the_csv_names_the_tool_on_the_arm_at_each_sample(planned, tmp_path):
+    plan, _, path = planned
+    export_plan(path, "csv", tmp_path / "out")
+    (change,) = plan.tool_changes
+    for arm in "AB":
+        with (tmp_path / "out" / f"arm_{arm}.csv").open() as f:
+            rows = list(csv.DictReader(f))
+        tools = [r["tool"] for r in rows]
+        if arm == "B":  # B keeps its cup
+            assert set(tools) == {"suction:30"}
+            continue
+        # A's cup until the first sample after the change ends, then the 2F-85.
+        n = tools.index("2f85")
+        assert set(tools[:n]) == {"suction:30"} and set(tools[n:]) == {"2f85"}
+        end = change.time_s + change.duration_s
+        assert float(rows[n - 1]["time_s"]) <= end < float(rows[n]["time_s"])
+        # Each grip and let go under the tool that makes it: the rod by the jaws.
+        held = {r["held_part"]: r["tool"] for r in rows if r["held_part"]}
+        assert held == {"base": "suction:30", "rod": "2f85"}
+
+
+def test_the_mjcf_scene_names_each_tools_geoms_for_the_csvs_tool_column(planned, tmp_path):
+    _, _, path = planned
+    export_plan(path, "mjcf", tmp_path / "out")
+    xml = (tmp_path / "out" / "scene.xml").read_text()
+    note = re.search(r"Arm A carries 2 tools, (.*?); the first on\.", xml)
+    assert note is not None and "Arm B carries" not in xml  # B keeps its cup
+    tools = dict(re.findall(r"(\S+) \(TCP site (\w+), geoms [^)]*\)", note[1]))
+    assert tools == {"suction:30": "A_tcp", "2f85": "A_tcp1"}
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "out" / "scene.xml"))
+    geoms = dict(re.findall(r"(\S+) \(TCP site \w+, geoms ([^)]*)\)", note[1]))
+    for spec, names in geoms.items():  # the cup on at the start, the jaws off
+        on = spec == "suction:30"
+        for name in names.split():
+            assert model.geom(name).contype == on and model.geom(name).rgba[3] == on
 
 
 def test_the_page_lists_the_change_and_shows_the_tool_on_the_arm(planned):

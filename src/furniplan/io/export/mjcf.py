@@ -9,7 +9,9 @@ Load it with ``mujoco.MjModel.from_xml_path``. The arms' hinges are
 columns); parts are free bodies ``part<k>``. It is a kinematic scene, as
 ``furniplan validate`` replays it: set the joints from the CSV and a held
 part's pose from the tool (``<arm>_tcp`` site), then run ``mj_kinematics`` and
-``mj_collision``; stepping the physics lets the free parts fall.
+``mj_collision``; stepping the physics lets the free parts fall. An arm that
+changes tools carries each on its flange; the XML's opening comment names each
+tool's geoms and TCP site, and the CSV's ``tool`` column the one on at each sample.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from __future__ import annotations
 from furniplan.io.export.cell import CellModel
 from furniplan.io.export.source import PlanSource
 from furniplan.sim.arms import plan_table
-from furniplan.sim.mjcf import PartBody, SceneOptions, build_scene
+from furniplan.sim.mjcf import PartBody, Scene, SceneOptions, build_scene
 
 MESH_DIR = "meshes"
 
@@ -45,7 +47,28 @@ def mjcf_files(source: PlanSource, cell: CellModel) -> dict[str, str | bytes]:
         f"Arms: {models}. "
         + ("" if table is None else f"The table's top is z = 0, the floor z = {-table[0]:g}. ")
         + f"Parts at their staging poses: {names}. Arm joints <arm>_j0..5 are the UR joints "
-        "in controller order (arm_<arm>.csv). Kinematic: pose it, do not step it. -->"
+        "in controller order (arm_<arm>.csv). Kinematic: pose it, do not step it."
+        + _tools_note(scene)
+        + " -->"
     )
     head, _, rest = scene.xml.partition("\n")
     return {"scene.xml": f"{head}\n{comment}\n{rest}\n", **scene.assets}
+
+
+def _tools_note(scene: Scene) -> str:
+    """What the comment says of each arm carrying several tools: each tool's TCP site
+    and geoms, and how the CSV's ``tool`` column switches them."""
+    m, notes = scene.model, []
+    for arm, tools in scene.tool_geoms.items():
+        items = [
+            f"{spec} (TCP site {m.site(scene.tool_sites[arm][spec]).name}, geoms "
+            f"{' '.join(m.geom(g).name for g in geoms)})"
+            for spec, geoms in tools.items()
+        ]
+        notes.append(f" Arm {arm} carries {len(items)} tools, {', '.join(items)}; the first on.")
+    if not notes:
+        return ""
+    return "".join(notes) + (
+        " The tool on at each sample is the CSV's tool column: its geoms collide and show, "
+        "the others' have contype, conaffinity and alpha 0; a held part follows its TCP site."
+    )

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from furniplan.errors import ConfigError
 from furniplan.plan import Plan
 from furniplan.plan_timeline import PlanTimeline
+from furniplan.robot.tool_specs import tool_from_dict
 
 MAX_WAYPOINTS = 100  # per piece: lists of at most 600 joint values in a program
 UR_JOINTS = (
@@ -61,7 +62,9 @@ class ArmSamples:
 
     times: (n,) s; q: (n, 6) rad; piece: (n,) index into ``pieces`` of the piece
     each sample comes from; tool_on: (n,) bool; held: (n,) the part on the tool
-    ("" for none), all after the events before each sample.
+    ("" for none), all after the events before each sample; tool: (n,) the spec of
+    the tool on the arm ("suction:30", "2f85"), the new one from the first sample
+    after a tool change ends.
     """
 
     arm: str
@@ -72,6 +75,7 @@ class ArmSamples:
     tool_on: NDArray[np.bool_]
     held: tuple[str, ...]
     pieces: tuple[Piece, ...]
+    tool: tuple[str, ...]
 
 
 def check_rate(rate_hz: float) -> float:
@@ -127,4 +131,9 @@ def sample_arm(plan: Plan, arm: str, rate_hz: float) -> ArmSamples:
         n = first_sample_after(t, rate_hz)
         tool_on[n:] = on
         held[n:] = [part if on else ""] * (len(times) - n)
-    return ArmSamples(arm, rate_hz, times, q, which, tool_on, tuple(held), pieces)
+    tool = [tool_from_dict(plan.tool_at(arm, 0.0)).spec] * len(times)
+    for e in plan.tool_changes:
+        if e.arm == arm:
+            n = first_sample_after(e.time_s + e.duration_s, rate_hz)
+            tool[n:] = [e.tool] * (len(times) - n)
+    return ArmSamples(arm, rate_hz, times, q, which, tool_on, tuple(held), pieces, tuple(tool))
