@@ -23,6 +23,7 @@ from furniplan.lazy_names import lazy_names  # noqa: E402
 _LAZY = {
     "CellFileError": "furniplan.cell.file",
     "cell_schema": "furniplan.cell.file",
+    "MAX_FACES": "furniplan.cell.mesh_obstacle",
     "candidate_cell": "furniplan.cell.suggest",
     "distance_outside": "furniplan.cell.suggest",
     "suggest_bases": "furniplan.cell.suggest",

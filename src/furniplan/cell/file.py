@@ -27,18 +27,21 @@ from jsonschema import Draft202012Validator
 from jsonschema.exceptions import ValidationError, best_match
 
 from furniplan.cell.arm_options import speed_limits, tool_changer
+from furniplan.cell.mesh_obstacle import mesh_obstacle
 from furniplan.errors import ConfigError
 from furniplan.robot.arm import ArmModel, arm_model
 from furniplan.robot.tool import Tool
 from furniplan.robot.tool_specs import make_tool, tool_mass_kg
 from furniplan.robot.workcell import (
     ArmMount,
+    MeshObstacle,
     Obstacle,
     Surface,
     ToolChanger,
     Workcell,
     base_facing,
     pedestal_radius_m,
+    yawed,
 )
 
 _MAX_BYTES = 1 << 20
@@ -86,20 +89,26 @@ def read_cell_file(path: str | Path) -> dict[str, Any]:
 def load_cell(path: str | Path) -> Workcell:
     """The cell of the file at ``path``. Raises ``CellFileError`` naming the field."""
     p = Path(path)
-    return cell_from_dict(read_cell_file(p), source=f"cell file {p}", default_name=p.stem)
+    data = read_cell_file(p)
+    return cell_from_dict(data, source=f"cell file {p}", default_name=p.stem, folder=p.parent)
 
 
 def cell_from_dict(
-    data: Mapping[str, Any], source: str = "cell", default_name: str = "cell"
+    data: Mapping[str, Any],
+    source: str = "cell",
+    default_name: str = "cell",
+    folder: Path | None = None,
 ) -> Workcell:
     """The cell ``data`` describes (a cell file's object, or a plan's
-    ``workcell.cell``). ``source`` starts every error message."""
-    return _Reader(source).cell(data, default_name)
+    ``workcell.cell``). ``source`` starts every error message; ``folder``: where the
+    mesh files it names are (the cell file's folder)."""
+    return _Reader(source, folder).cell(data, default_name)
 
 
 class _Reader:
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, folder: Path | None = None) -> None:
         self.source = source
+        self.folder = folder
 
     def fail(self, where: Where, text: str) -> CellFileError:
         return CellFileError(f"{self.source}: {where}: {text}")
@@ -114,9 +123,7 @@ class _Reader:
         names = tuple(arms)
         built = {n: self.arm(n, arms[n], surface) for n in names}
         self.check_bases_apart(built)
-        obstacles = tuple(
-            self.obstacle(k, o, built) for k, o in enumerate(data.get("obstacles", []))
-        )
+        obstacles, meshes = self.obstacles(data.get("obstacles", []), built, surface)
         staging = tuple(self.region(k, r, surface) for k, r in enumerate(data.get("staging", [])))
         masses: dict[str, tuple[float, Where]] = {}
         for n in names:
@@ -133,6 +140,7 @@ class _Reader:
             models=tuple((n, built[n].model) for n in names),
             pedestals=tuple((n, built[n].pedestal_radius_m) for n in names),
             obstacles=obstacles,
+            meshes=meshes,
             payloads=tuple((n, p) for n in names if (p := built[n].payload_kg) is not None),
             offers=tuple((n, o) for n in names if (o := built[n].offer) is not None),
             tool_masses=tuple((spec, m) for spec, (m, _) in masses.items()),
@@ -203,7 +211,7 @@ class _Reader:
                 "the arms must stand at or above it (on a pedestal as tall as the table)"
             )  # fmt: skip
         if "yaw_deg" in d:
-            T = _yawed(base, float(d["yaw_deg"]))
+            T = yawed(base, float(d["yaw_deg"]))
         else:
             try:
                 T = base_facing(base, (0.0, 0.0, 0.0))
@@ -292,12 +300,29 @@ class _Reader:
                         f"{apart:.3f} m apart, their pedestals need {need:.3f} m"
                     )  # fmt: skip
 
+    def obstacles(
+        self, items: list[Mapping[str, Any]], arms: Mapping[str, _Arm], surface: Surface
+    ) -> tuple[tuple[Obstacle, ...], tuple[MeshObstacle, ...]]:
+        """The boxes and the meshes of ``obstacles``, each in the file's order."""
+        pedestals = []
+        for name, arm in arms.items():
+            base = tuple(float(v) for v in arm.T_world_base[:3, 3])
+            below = 0.0 if _on_table(base, surface) else -surface.table_height_m
+            pedestals.append((name, arm.T_world_base, arm.pedestal_radius_m, base[2] - below))
+        boxes, meshes = [], []
+        for k, d in enumerate(items):
+            if "mesh" in d:
+                meshes.append(mesh_obstacle(self, f"obstacles[{k}]", d, self.folder, pedestals))
+            else:
+                boxes.append(self.obstacle(k, d, arms))
+        return tuple(boxes), tuple(meshes)
+
     def obstacle(self, k: int, d: Mapping[str, Any], arms: Mapping[str, _Arm]) -> Obstacle:
         where = f"obstacles[{k}]"
         size = np.array([float(v) for v in d["size_m"]])
         if np.any(size <= 0.0):
             raise self.fail(f"{where}.size_m", "a box's three sizes are above 0 (metres)")
-        T = _yawed(tuple(float(v) for v in d["centre_m"]), float(d.get("yaw_deg", 0.0)))
+        T = yawed(tuple(float(v) for v in d["centre_m"]), float(d.get("yaw_deg", 0.0)))
         half = 0.5 * size
         for name, arm in arms.items():
             p = arm.T_world_base[:3, 3]
@@ -337,16 +362,6 @@ class _Arm:
 
 def _tool_mass(tool: Tool) -> float:
     return tool_mass_kg(tool)
-
-
-def _yawed(position: tuple[float, ...], yaw_deg: float) -> np.ndarray:
-    """(4, 4) pose at ``position`` turned ``yaw_deg`` about z."""
-    yaw = math.radians(yaw_deg)
-    c, s = math.cos(yaw), math.sin(yaw)
-    T = np.eye(4)
-    T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
-    T[:3, 3] = position
-    return T
 
 
 def _on_table(base: tuple[float, ...], surface: Surface) -> bool:

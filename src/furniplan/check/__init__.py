@@ -35,6 +35,7 @@ from furniplan.lazy_names import lazy_names  # noqa: E402
 
 _LAZY = {
     "cell_speeds": "furniplan.check.joints",
+    "cell_obstacles": "furniplan.check.racks",
     "joint_problems": "furniplan.check.joints",
     "arms_of": "furniplan.check.two_arm",
 }

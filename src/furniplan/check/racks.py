@@ -40,16 +40,23 @@ def rack_walls(plan: Plan) -> dict[str, Wall]:
 
 def cell_obstacles(plan: Plan) -> dict[str, Wall]:
     """Each obstacle of the plan's cell record, by "obstacle 'name'": its box
-    (``centre_m``, ``size_m``, ``yaw_deg`` about z)."""
+    (``centre_m``, ``size_m``, ``yaw_deg`` about z), or its mesh itself (``mesh``:
+    ``vertices_m``, ``faces``, placed by ``centre_m`` and ``yaw_deg``), never the boxes
+    the planner went round."""
     out = {}
     for k, o in enumerate((plan.cell or {}).get("obstacles", [])):
-        half = 0.5 * np.asarray(o["size_m"], dtype=float)
         yaw = np.radians(float(o.get("yaw_deg", 0.0)))
         T = np.eye(4)
         T[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
-        T[:3, 3] = np.asarray(o["centre_m"], dtype=float)
-        box = trimesh.creation.box(extents=2.0 * half)
-        out[f"obstacle {o.get('name', k)!r}"] = Wall(T, bvh(box), float(np.linalg.norm(half)))
+        T[:3, 3] = np.asarray(o.get("centre_m", (0.0, 0.0, 0.0)), dtype=float)
+        if "mesh" in o:
+            vertices = np.asarray(o["mesh"]["vertices_m"], dtype=float).reshape(-1, 3)
+            mesh = trimesh.Trimesh(vertices, np.asarray(o["mesh"]["faces"]), process=False)
+            radius = float(np.linalg.norm(vertices, axis=1).max())
+        else:
+            half = 0.5 * np.asarray(o["size_m"], dtype=float)
+            mesh, radius = trimesh.creation.box(extents=2.0 * half), float(np.linalg.norm(half))
+        out[f"obstacle {o.get('name', k)!r}"] = Wall(T, bvh(mesh), radius)
     return out
 
 

@@ -75,8 +75,13 @@ def cell_command(args: argparse.Namespace, console: Console) -> int:
         )
     console.print(
         f"  staging regions: {len(cell.staging) or 'anywhere on the surface'}; "
-        f"obstacles: {len(cell.obstacles)}"
+        f"obstacles: {len(cell.obstacles) + len(cell.meshes)}"
     )
+    for m in cell.meshes:
+        console.print(
+            f"    mesh {escape(m.name)!r}: {len(m.faces)} triangles, the planner goes round "
+            f"{len(m.cover)} box{'es' if len(m.cover) > 1 else ''} covering it"
+        )
     if cell.changers:
         from furniplan.cell.dock_routes import dock_routes
 

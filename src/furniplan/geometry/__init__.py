@@ -5,6 +5,8 @@ from furniplan.lazy_names import lazy_names  # noqa: E402
 
 _LAZY = {
     "Assembly": "furniplan.geometry.assembly",
+    "MAX_COVER_BOXES": "furniplan.geometry.mesh_cover",
+    "box_cover": "furniplan.geometry.mesh_cover",
     "build_part": "furniplan.geometry.build",
     "planar_faces": "furniplan.geometry.build",
     "bvh": "furniplan.geometry.coal_mesh",

@@ -1,6 +1,6 @@
 """A PNG of a cell with no parts (``furniplan cell check FILE``): from above and from
 the side, each arm's pedestal, its chain at the resting pose and its reach, the
-table, the staging regions and the obstacles."""
+table, the staging regions and the obstacles (a mesh with the boxes covering it)."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon, Rectangle
 
@@ -48,6 +49,7 @@ def cell_figure(cell: Workcell) -> Figure:
         z, hz = o.T_world_box[2, 3], o.half_extents_m[2]
         xs = _box_corners(o.T_world_box, o.half_extents_m)[:, 0]
         side.add_patch(Rectangle((xs.min(), z - hz), np.ptp(xs), 2 * hz, fc="tab:red", alpha=0.5))
+    _draw_meshes(top, side, cell)
     top.plot([0.0], [0.0], "k+", ms=12, label="work centre")
     for k, arm in enumerate(cell.arm_names):
         colour = _ARM_COLOURS[k % len(_ARM_COLOURS)]
@@ -91,6 +93,21 @@ def cell_figure(cell: Workcell) -> Figure:
                   fontsize=9)  # fmt: skip
     side.set_title("from the side, the arms at rest", fontsize=9)
     return fig
+
+
+def _draw_meshes(top: Any, side: Any, cell: Workcell) -> None:
+    """Each mesh obstacle's triangles from above and from the side, its cover's boxes
+    outlined from above (what the planner goes round)."""
+    for m in cell.meshes:
+        world = m.vertices_m @ m.T_world_mesh[:3, :3].T + m.T_world_mesh[:3, 3]
+        triangles = world[m.faces]
+        for ax, axes in ((top, [0, 1]), (side, [0, 2])):
+            ax.add_collection(PolyCollection(list(triangles[:, :, axes]), fc="tab:red", ec="none",
+                                             alpha=0.25))  # fmt: skip
+        for b in m.cover:
+            top.add_patch(Polygon(_box_corners(b.T_world_box, b.half_extents_m), fc="none",
+                                  ec="tab:red", lw=0.5, ls=":"))  # fmt: skip
+        top.annotate(m.name, world.mean(axis=0)[:2], ha="center", fontsize=7)
 
 
 def _over(T: np.ndarray, outline: tuple[float, float, float, float]) -> bool:

@@ -8,13 +8,15 @@ import math
 from typing import Any
 
 from furniplan.robot.arm import ArmModel
-from furniplan.robot.workcell import ToolChanger, Workcell
+from furniplan.robot.workcell import MeshObstacle, ToolChanger, Workcell
 
-CELL_FORMAT_VERSION = "1.1"
+CELL_FORMAT_VERSION = "1.2"
 """The version of the cell file format (``furniplan/data/cell.schema.json``): 1.1 adds
-each arm's speed limits (``limits``) and tool changer (``tool_changer``). A record
-says 1.0 when it uses neither, so that a cell without them is recorded as before."""
+each arm's speed limits (``limits``) and tool changer (``tool_changer``), 1.2 obstacles
+given as meshes. A record says the oldest version that holds what it uses, so that a
+cell without them is recorded as before."""
 _BEFORE_LIMITS = "1.0"
+_BEFORE_MESHES = "1.1"
 
 
 def cell_to_dict(cell: Workcell) -> dict[str, Any]:
@@ -54,7 +56,7 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
         }
     return {
         "format": "furniplan-cell",
-        "format_version": _version(arms),
+        "format_version": _version(arms, bool(cell.meshes)),
         "name": cell.name,
         "arms": arms,
         "surface": surface,
@@ -67,14 +69,29 @@ def cell_to_dict(cell: Workcell) -> dict[str, Any]:
                 "yaw_deg": _deg(math.atan2(o.T_world_box[1, 0], o.T_world_box[0, 0])),
             }
             for o in cell.obstacles
-        ],
+        ]
+        + [_mesh(m) for m in cell.meshes],
     }
 
 
-def _version(arms: dict[str, Any]) -> str:
-    """The oldest cell format that says what ``arms`` hold."""
+def _version(arms: dict[str, Any], meshes: bool) -> str:
+    """The oldest cell format that says what ``arms`` and the obstacles hold."""
+    if meshes:
+        return CELL_FORMAT_VERSION
     new = any("limits" in rec or "tool_changer" in rec for rec in arms.values())
-    return CELL_FORMAT_VERSION if new else _BEFORE_LIMITS
+    return _BEFORE_MESHES if new else _BEFORE_LIMITS
+
+
+def _mesh(m: MeshObstacle) -> dict[str, Any]:
+    """A mesh obstacle's record: the mesh itself (metres, its own frame), so a plan
+    replays and checks in its cell without the cell's files."""
+    T = m.T_world_mesh
+    return {
+        "name": m.name,
+        "mesh": {"vertices_m": m.vertices_m.tolist(), "faces": m.faces.tolist()},
+        "centre_m": [float(v) for v in T[:3, 3]],
+        "yaw_deg": _deg(math.atan2(float(T[1, 0]), float(T[0, 0]))),
+    }
 
 
 def _speed_limits(model: ArmModel) -> dict[str, Any]:

@@ -8,6 +8,7 @@ at zero joint angles (DH -x) points horizontally at the assembly.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
@@ -63,6 +64,23 @@ class Obstacle:
 
 
 @dataclass(frozen=True, eq=False)
+class MeshObstacle:
+    """A fixed mesh of the cell (a column, a fence, a fixture as modelled).
+
+    T_world_mesh: (4, 4) the mesh's own frame in the world.
+    vertices_m: (n, 3) float and faces: (m, 3) int, the mesh in its own frame, metres.
+    cover: boxes in the world that together contain the mesh (``geometry.mesh_cover``):
+        what the planner keeps clear of; the checker and MuJoCo use the mesh itself.
+    """
+
+    name: str
+    T_world_mesh: NDArray[np.float64]
+    vertices_m: NDArray[np.float64]
+    faces: NDArray[np.int64]
+    cover: tuple[Obstacle, ...]
+
+
+@dataclass(frozen=True, eq=False)
 class ToolChanger:
     """An arm's tool changer: the stand its tools wait on.
 
@@ -107,6 +125,8 @@ class Workcell:
         ``pedestal_radius_m``.
     obstacles: fixed boxes of the cell, which every arm, its tool and what it
         carries stay clear of.
+    meshes: fixed meshes of the cell; the planner keeps clear of their covers
+        (``fixed_boxes``).
     payloads: arm name → its payload (kg, tool and part together), for arms whose
         payload is not their model's.
     offers: arm name → the tools it may use (``--tool auto`` picks from them, as
@@ -137,6 +157,12 @@ class Workcell:
     staging: tuple[tuple[float, float, float, float], ...] = ()
     name: str = "paper"
     changers: tuple[tuple[str, ToolChanger], ...] = ()
+    meshes: tuple[MeshObstacle, ...] = ()
+
+    @property
+    def fixed_boxes(self) -> tuple[Obstacle, ...]:
+        """What the planner keeps clear of: the boxes, and the boxes covering the meshes."""
+        return self.obstacles + tuple(b for m in self.meshes for b in m.cover)
 
     def changer_of(self, name: str) -> ToolChanger | None:
         """Arm ``name``'s tool changer, or None."""
@@ -214,7 +240,7 @@ class Workcell:
         from furniplan.robot.arm_collision import ArmCollisionModel
         from furniplan.robot.posed_arm import Surroundings
 
-        obstacles = tuple((o.T_world_box, o.half_extents_m) for o in self.obstacles)
+        obstacles = tuple((o.T_world_box, o.half_extents_m) for o in self.fixed_boxes)
         return ArmCollisionModel(
             self.kinematics(name),
             self.tool_of(name) if tool is None else tool,
@@ -262,6 +288,16 @@ def base_facing(position: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
     T = np.eye(4)
     T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
     T[:3, 3] = p
+    return T
+
+
+def yawed(position: Sequence[float], yaw_deg: float) -> NDArray[np.float64]:
+    """(4, 4) pose at ``position`` (3,) turned ``yaw_deg`` about z."""
+    yaw = math.radians(yaw_deg)
+    c, s = math.cos(yaw), math.sin(yaw)
+    T = np.eye(4)
+    T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+    T[:3, 3] = position
     return T
 
 

@@ -23,6 +23,7 @@ from furniplan.errors import ConfigError
 from furniplan.plan import Plan
 from furniplan.robot.arm import ARM_NAMES, arm_model
 from furniplan.robot.link_shapes import LinkShape, obstacle_shape
+from furniplan.robot.workcell import MeshObstacle
 
 CUP_RADIUS_M = CUP_DIAMETER_M / 2  # the default vacuum tool's cup
 
@@ -52,6 +53,7 @@ class URGeometry:
         numbers row by row, its 3 half sizes). tool_sets: arm → every tool it carries,
         spec → record, for arms that change tools in the plan (the first the one of
         ``arm_tools``): the scene mounts them all and switches off those not on.
+        meshes: the cell's fixed meshes, each as itself (its convex pieces in MuJoCo).
     """
 
     name: str
@@ -65,6 +67,7 @@ class URGeometry:
     arm_limits: dict[str, ArmLimits] = field(default_factory=dict)
     obstacles: tuple[tuple[str, tuple[float, ...], tuple[float, ...]], ...] = ()
     tool_sets: dict[str, dict[str, dict[str, object]]] = field(default_factory=dict)
+    meshes: tuple[MeshObstacle, ...] = ()
 
     def tools_of(self, arm: str) -> dict[str, dict[str, object]]:
         """Every tool ``arm`` carries in the plan, spec → record (a plan with tool
@@ -187,7 +190,7 @@ def plan_geometry(plan: Plan, with_tools: bool = True) -> URGeometry:
         for o in cell.obstacles
     )
     # The staging racks stand in the cell as its fixed boxes do.
-    return replace(geometry, arm_limits=limits, obstacles=boxes + racks)
+    return replace(geometry, arm_limits=limits, obstacles=boxes + racks, meshes=cell.meshes)
 
 
 def plan_table(plan: Plan) -> tuple[float, tuple[float, float, float, float]] | None:

@@ -17,46 +17,12 @@ from xml.sax.saxutils import quoteattr
 
 import mujoco
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from furniplan.robot.link_shapes import LinkShape, obstacle_shape
-from furniplan.sim.arm_body import TOOL_LINK, arm_xml, pedestal_xml, tcp_site_name
+from furniplan.sim.arm_body import arm_xml, pedestal_xml, tcp_site_name
 from furniplan.sim.arms import URGeometry
-from furniplan.sim.pose_attrs import fmt, pose_attrs
-
-
-@dataclass(frozen=True)
-class Entity:
-    """What a geom belongs to: the floor, an arm's link (0 base, 1..6, 7 tool,
-    -1 pedestal), a part, or a fixed obstacle of the cell (its name in ``part``)."""
-
-    kind: str  # "floor" | "arm" | "part" | "obstacle"
-    arm: str | None = None
-    link: int | None = None
-    part: str | None = None
-    tool: str | None = None  # of an arm's tool geom, when the arm carries several: its spec
-
-    @property
-    def label(self) -> str:
-        if self.kind == "floor":
-            return "floor"
-        if self.kind == "obstacle":
-            return f"obstacle {self.part!r}"
-        if self.kind == "part":
-            return f"part {self.part!r}"
-        names = {0: "base", -1: "pedestal", TOOL_LINK: "tool"}
-        return f"arm {self.arm} " + names.get(self.link or 0, f"link {self.link}")
-
-
-@dataclass(frozen=True, eq=False)
-class PartBody:
-    """A part in the scene. pieces: convex meshes in the part frame;
-    T_world_part: (4, 4) its pose when the model is built."""
-
-    name: str
-    pieces: tuple[trimesh.Trimesh, ...]
-    T_world_part: NDArray[np.float64]
+from furniplan.sim.scene_xml import Entity, PartBody, SceneBuilder, box_xml, mesh_obstacle_xml
 
 
 @dataclass(frozen=True)
@@ -112,7 +78,7 @@ class Scene:
     def __init__(
         self,
         xml: str,
-        built: _Builder,
+        built: SceneBuilder,
         arms: list[str],
         parts: list[str],
         tools_in_order: dict[str, tuple[str, ...]] | None = None,
@@ -239,61 +205,6 @@ class Scene:
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
-def _box_xml(b: _Builder, name: str, shape: LinkShape, rgba: str) -> str:
-    """A fixed box of the cell, a geom of the world."""
-    assert shape.half_extents is not None
-    size = " ".join(f"{float(h):.6g}" for h in shape.half_extents)
-    where = pose_attrs(shape.T_link_shape)
-    entity = Entity("obstacle", part=name)
-    return f'<geom type="box" size="{size}" {where} {b.name(entity, shape)} rgba="{rgba}"/>'
-
-
-class _Builder:
-    def __init__(self, mesh_dir: str | None = None, density_kg_m3: float = 700.0) -> None:
-        self.entities: list[Entity] = []
-        self.density_kg_m3 = density_kg_m3
-        self.assets: list[str] = []
-        self.excludes: list[tuple[str, str]] = []
-        self.mesh_dir = mesh_dir
-        self.files: dict[str, bytes] = {}
-        self.shapes: list[LinkShape | None] = []
-
-    def name(self, entity: Entity, shape: LinkShape | None = None) -> str:
-        """A geom's name attribute; geom ``g<k>`` belongs to ``entities[k]``."""
-        self.entities.append(entity)
-        self.shapes.append(shape)
-        return f'name="g{len(self.entities) - 1}"'
-
-    def namer(self, arm: str):  # type: ignore[no-untyped-def]
-        """``arm_body``'s namer for the geoms of ``arm``."""
-        return lambda link, shape, tool=None: self.name(Entity("arm", arm, link, tool=tool), shape)
-
-    def part(self, k: int, part: PartBody) -> str:
-        ent = Entity("part", part=part.name)
-        out = [f'<body name="part{k}" {pose_attrs(part.T_world_part)}>']
-        out.append(f'<freejoint name="part{k}_free"/>')
-        for j, piece in enumerate(part.pieces):
-            mesh = f"part{k}_{j}"
-            if self.mesh_dir is None:
-                self.assets.append(
-                    f'<mesh name="{mesh}" vertex="{fmt(piece.vertices)}" '
-                    f'face="{" ".join(str(int(i)) for i in piece.faces.ravel())}" '
-                    'inertia="convex"/>'
-                )
-            else:
-                path = f"{self.mesh_dir}/{mesh}.stl"
-                stl = piece.export(file_type="stl")
-                assert isinstance(stl, bytes)  # binary STL
-                self.files[path] = stl
-                self.assets.append(f'<mesh name="{mesh}" file="{path}" inertia="convex"/>')
-            out.append(
-                f'<geom type="mesh" mesh="{mesh}" {self.name(ent)} '
-                f'density="{self.density_kg_m3:g}" rgba="0.8 0.6 0.4 1"/>'
-            )
-        out.append("</body>")
-        return "\n".join(out)
-
-
 def build_scene(
     T_world_base: dict[str, NDArray[np.float64]],
     geometry: URGeometry,
@@ -307,7 +218,7 @@ def build_scene(
     parts: the parts present, each at the pose it starts in.
     The cell's obstacles are ``geometry.obstacles``.
     """
-    b = _Builder(options.mesh_dir, options.density_kg_m3)
+    b = SceneBuilder(options.mesh_dir, options.density_kg_m3)
     body = _world_body(b, T_world_base, geometry, frozen, options)
     arms = sorted(T_world_base)
     names = [p.name for p in parts]
@@ -357,7 +268,7 @@ def build_scene(
 
 
 def _world_body(
-    b: _Builder,
+    b: SceneBuilder,
     T_world_base: dict[str, NDArray[np.float64]],
     geometry: URGeometry,
     frozen: Frozen | None,
@@ -376,9 +287,11 @@ def _world_body(
         T = np.eye(4)
         T[:3, 3] = [0.5 * (x0 + x1), 0.5 * (y0 + y1), -0.5 * height]
         half = np.array([0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * height])
-        body.append(_box_xml(b, "table", obstacle_shape(T, half), "0.6 0.5 0.4 1"))
+        body.append(box_xml(b, "table", obstacle_shape(T, half), "0.6 0.5 0.4 1"))
     for name, shape in geometry.obstacle_shapes():
-        body.append(_box_xml(b, name, shape, "0.55 0.35 0.3 1"))
+        body.append(box_xml(b, name, shape, "0.55 0.35 0.3 1"))
+    for k, mesh in enumerate(geometry.meshes):
+        body.append(mesh_obstacle_xml(b, k, mesh, "0.55 0.35 0.3 1"))
     jaw_widths = {} if frozen is None or frozen.jaw_widths is None else frozen.jaw_widths
     for arm in sorted(T_world_base):
         q = None if frozen is None else frozen.arm_q[arm]

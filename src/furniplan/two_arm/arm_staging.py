@@ -98,7 +98,7 @@ def _stage_parts(
         limits={a: limits_for(problem, a) for a in wc.arm_names},
         reachable=partial(_picks_up, motion),
         regions=staging_regions(wc),
-        fixed=tuple((o.name, _footprint(o)) for o in wc.obstacles),
+        fixed=tuple((o.name, _footprint(o)) for o in wc.fixed_boxes),
     )
     return stage_parts(problem.assembly, problem.order, arms, grasps, floor, problem.sequence)
 
@@ -147,7 +147,7 @@ def _stage_parts_tools(
         limits=limits,
         reachable=reachable,
         regions=staging_regions(wc),
-        fixed=tuple((o.name, _footprint(o)) for o in wc.obstacles),
+        fixed=tuple((o.name, _footprint(o)) for o in wc.fixed_boxes),
     )
     keyed = {n: f"{arms[n]} with {tool[n]}" for n in arms}
     try:

@@ -6,7 +6,8 @@ Formats (files per arm ``A`` and ``B``):
 - ``urscript``: ``arm_<arm>.script``, the program for that arm's controller;
 - ``ros2``: ``arm_<arm>.ros2.yaml``, JointTrajectory per segment, tool events;
 - ``mjcf``: ``scene.xml`` with ``meshes/``, and the CSVs to replay in it;
-- ``urdf``: ``cell.urdf``, the cell (both arms, pedestals, surface, obstacles).
+- ``urdf``: ``cell.urdf``, the cell (both arms, pedestals, surface, obstacles), with
+  ``meshes/`` for its mesh obstacles.
 
 Every file is written atomically; a failed export leaves none of its files.
 """
@@ -60,9 +61,9 @@ def _csvs(source: PlanSource, rate_hz: float) -> dict[str, str | bytes]:
     return {f"arm_{arm}.csv": csv_text(sample_arm(source.plan, arm, rate_hz)) for arm in arms}
 
 
-def _urdf(source: PlanSource, prefixes: Mapping[str, str] | None) -> str:
+def _urdf(source: PlanSource, prefixes: Mapping[str, str] | None) -> dict[str, str | bytes]:
     from furniplan.cell import plan_cell
-    from furniplan.io.export.urdf import cell_urdf
+    from furniplan.io.export.urdf import cell_urdf, urdf_meshes
 
     cell = plan_cell(source.plan)
     if cell is None:
@@ -72,7 +73,7 @@ def _urdf(source: PlanSource, prefixes: Mapping[str, str] | None) -> str:
         )
     names = {**DEFAULT_PREFIXES, **(prefixes or {})}
     arms = {a: names.get(a, f"{a.lower()}_") for a in cell.arm_names}
-    return cell_urdf(cell, arms, f"furniplan_{cell.name}")
+    return {"cell.urdf": cell_urdf(cell, arms, f"furniplan_{cell.name}"), **urdf_meshes(cell)}
 
 
 def export_files(
@@ -92,7 +93,7 @@ def export_files(
     if format == "csv":
         return _csvs(source, rate_hz)
     if format == "urdf":
-        return {"cell.urdf": _urdf(source, controllers.prefixes)}
+        return _urdf(source, controllers.prefixes)
     if format == "mjcf":
         from furniplan.io.export.mjcf import mjcf_files
 

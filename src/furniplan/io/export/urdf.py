@@ -3,8 +3,10 @@
 One ``robot`` rooted at ``world`` (the plan's world: metres, z up, z = 0 the work
 surface's top): the surface (the floor as a thin plate under z = 0, or the table
 from the floor up to its top), each arm's pedestal, the cell's obstacles as
-boxes, and both arms. Every link and joint of an arm carries its prefix (``a_``,
-``b_`` as the ROS 2 export names its joints), so the joints are
+boxes, or a mesh obstacle as its mesh (``meshes/obstacle_mesh_<k>.stl`` beside
+``cell.urdf``, the link ``obstacle_mesh_<k>``, showing and colliding), and both arms.
+Every link and joint of an arm carries its prefix (``a_``, ``b_`` as the ROS 2 export
+names its joints), so the joints are
 ``a_shoulder_pan_joint`` ... ``b_wrist_3_joint``.
 
 An arm is its model's standard DH chain (``robot/arm.py``), the same numbers the
@@ -25,6 +27,7 @@ from collections.abc import Iterable, Mapping
 from xml.etree import ElementTree as ET
 
 import numpy as np
+import trimesh
 from numpy.typing import NDArray
 
 from furniplan.geometry.poses import z_frame
@@ -68,6 +71,8 @@ def cell_urdf(cell: Workcell, prefixes: Mapping[str, str], name: str) -> str:
     for k, obstacle in enumerate(cell.obstacles):
         size = 2.0 * obstacle.half_extents_m
         _fixed_box(robot, f"obstacle_{k}", obstacle.T_world_box, size)
+    for k, mesh in enumerate(cell.meshes):
+        _fixed_mesh(robot, f"obstacle_mesh_{k}", mesh.T_world_mesh, mesh_file(k))
     for arm in cell.arm_names:
         _pedestal(robot, cell, arm, prefixes[arm])
         _arm(robot, cell, arm, prefixes[arm])
@@ -97,6 +102,30 @@ def _fixed_box(robot: ET.Element, name: str, T: NDArray[np.float64], size: Itera
     for tag in ("visual", "collision"):
         geometry = ET.SubElement(ET.SubElement(link, tag), "geometry")
         ET.SubElement(geometry, "box", size=_floats(size))
+    _joint(robot, f"{name}_joint", "fixed", "world", name, T)
+
+
+def mesh_file(k: int) -> str:
+    """The file of mesh obstacle ``k``, beside ``cell.urdf``."""
+    return f"meshes/obstacle_mesh_{k}.stl"
+
+
+def urdf_meshes(cell: Workcell) -> dict[str, bytes]:
+    """``mesh_file(k)`` → the binary STL of the cell's mesh obstacle k, in its own frame."""
+    out = {}
+    for k, m in enumerate(cell.meshes):
+        stl = trimesh.Trimesh(m.vertices_m, m.faces, process=False).export(file_type="stl")
+        assert isinstance(stl, bytes)  # binary STL
+        out[mesh_file(k)] = stl
+    return out
+
+
+def _fixed_mesh(robot: ET.Element, name: str, T: NDArray[np.float64], path: str) -> None:
+    """A fixed link of a mesh file (relative to ``cell.urdf``): it shows and collides."""
+    link = ET.SubElement(robot, "link", name=name)
+    for tag in ("visual", "collision"):
+        geometry = ET.SubElement(ET.SubElement(link, tag), "geometry")
+        ET.SubElement(geometry, "mesh", filename=path)
     _joint(robot, f"{name}_joint", "fixed", "world", name, T)
 
 
