@@ -291,3 +291,55 @@ def test_the_exports_carry_the_meshes(planned, tmp_path: Path) -> None:
     assert "obstacle_mesh0" in bodies and "obstacle_mesh1" in bodies
     again = plan_to_dict(read_plan(path), assembly)
     assert again["workcell"]["cell"] == json.loads(path.read_text())["workcell"]["cell"]
+
+
+def test_a_mesh_file_that_is_a_folder_is_refused(tmp_path: Path) -> None:
+    path = write_cell(tmp_path, cell_data(mesh="meshes"))
+    with pytest.raises(CellFileError) as err:
+        load_cell(path)
+    text = " ".join(str(err.value).split())
+    assert text.startswith(f"cell file {path}: obstacles[0].mesh: the mesh file"), text
+    assert str(tmp_path / "meshes") in text, text
+
+
+def _inline(**keys: object) -> dict:
+    data = cell_data()
+    data["obstacles"] = [{"name": "plate", **keys}]
+    return data
+
+
+@pytest.mark.parametrize(
+    ("keys", "field", "words"),
+    [
+        (
+            {"mesh": {"vertices_m": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "faces": [[0, 1, 3]]}},
+            "obstacles[0].mesh",
+            "a face names vertex 3, of 3",
+        ),
+        (
+            {
+                "mesh": {"vertices_m": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "faces": [[0, 1, 2]]},
+                "units": "mm",
+            },
+            "obstacles[0].units",
+            "only a mesh file has units",
+        ),
+        (
+            {"mesh": {"vertices_m": [[0, 0, 0], [1, 0, 0], [2, 0, 0]], "faces": [[0, 1, 2]]}},
+            "obstacles[0].mesh",
+            "the mesh holds no triangles",
+        ),
+        (
+            {"mesh": {"vertices_m": [[0, 0, 0], [1, 0, 0], [0, 1, 0]]}},
+            "obstacles[0].mesh",
+            "'faces' is missing",
+        ),
+    ],
+    ids=["face", "units", "flat", "no-faces"],
+)
+def test_an_inline_mesh_that_is_malformed_is_refused(keys, field, words) -> None:
+    with pytest.raises(CellFileError) as err:
+        cell_from_dict(_inline(**keys), source="plan 'x': workcell.cell")
+    text = " ".join(str(err.value).split())
+    assert text.startswith(f"plan 'x': workcell.cell: {field}"), text
+    assert words in text, text

@@ -99,12 +99,13 @@ def _mesh(
         raise reader.fail(at, f"{what} has a vertex that is not a number (nan or inf)")
     mesh = trimesh.Trimesh(vertices, faces, process=True)
     mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.remove_unreferenced_vertices()
     if len(mesh.faces) == 0:
         raise reader.fail(at, f"{what} holds no triangles")
     if len(mesh.faces) > MAX_FACES:
         raise reader.fail(
             at, f"{what} has {len(mesh.faces)} triangles, over the {MAX_FACES} a cell "
-            "keeps: simplify it (its shape within a centimetre is all the planner uses)"
+            "keeps: simplify it (the planner goes round it within a few centimetres)"
         )  # fmt: skip
     return mesh, what
 
