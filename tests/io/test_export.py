@@ -209,6 +209,10 @@ def test_urscript_for_a_parallel_gripper_uses_the_robotiq_urcap(
     opens = re.findall(r'^\s*jaws_open\("[^"]+", ([\d.]+)\)', text, re.M)
     assert offs and opens
     assert all(float(mm) == pytest.approx(10.0) for mm in offs + opens)
+    # The payload: the 2F-85 alone (0.925 kg) at the start and after each let go.
+    lets_go = re.findall(r'^\s*tool_off\("[^"]+", [\d.]+\)\n\s*set_payload\(([\d.]+),', text, re.M)
+    assert len(lets_go) == len(offs) and set(lets_go) == {"0.925"}
+    assert "set_payload(0.925, [0.0, 0.0, " in text[: text.index("movej(")]
 
 
 @pytest.mark.parametrize("arm", ["A", "B"])
