@@ -55,7 +55,8 @@ def read_csv(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]
     """(times (n,), q (n, 6), tool_on (n,), held part per row)."""
     with path.open() as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0]) == ["time_s", *JOINTS, "tool_on", "held_part"]
+    assert list(rows[0]) == ["time_s", *JOINTS, "tool_on", "held_part", "tool"]
+    assert {r["tool"] for r in rows} == {"suction:30"}  # the box's cup, all along
     t = np.array([float(r["time_s"]) for r in rows])
     q = np.array([[float(r[j]) for j in JOINTS] for r in rows])
     return t, q, np.array([r["tool_on"] == "1" for r in rows]), [r["held_part"] for r in rows]
@@ -208,6 +209,10 @@ def test_urscript_for_a_parallel_gripper_uses_the_robotiq_urcap(
     opens = re.findall(r'^\s*jaws_open\("[^"]+", ([\d.]+)\)', text, re.M)
     assert offs and opens
     assert all(float(mm) == pytest.approx(10.0) for mm in offs + opens)
+    # The payload: the 2F-85 alone (0.925 kg) at the start and after each let go.
+    lets_go = re.findall(r'^\s*tool_off\("[^"]+", [\d.]+\)\n\s*set_payload\(([\d.]+),', text, re.M)
+    assert len(lets_go) == len(offs) and set(lets_go) == {"0.925"}
+    assert "set_payload(0.925, [0.0, 0.0, " in text[: text.index("movej(")]
 
 
 @pytest.mark.parametrize("arm", ["A", "B"])
@@ -430,3 +435,48 @@ def test_a_release_waits_only_on_a_hold_still_kept(tmp_path: Path) -> None:
     assert len(done) == sum(
         1 for p in progs.values() for name, _ in events(p) if name.startswith("handover")
     )
+
+
+def _payloads(prog) -> list[tuple[str, str, float, np.ndarray]]:
+    """Each ``set_payload`` of the main body: (the call before it, its part, kg, cog)."""
+    out = []
+    for (before, args), (name, values) in zip(prog.main, prog.main[1:], strict=False):
+        if name == "set_payload":
+            cog = np.array([float(v) for v in values[1].strip("[]").split(",")])
+            out.append((before, args[0] if args else "", float(values[0]), cog))
+    return out
+
+
+@pytest.mark.parametrize("arm", ["A", "B"])
+def test_urscript_sets_the_payload_the_arm_carries(
+    programs: dict[str, str], plan_data: dict, arm: str
+) -> None:
+    """The cup alone (0.3 kg) at the start and after each let go; after each grip the
+    cup and the part (its volume at the plan's density), their centre of gravity where
+    the arm's forward kinematics puts the part's centroid: on its staging pose as it is
+    picked, at its final pose when gripped home to hold the assembly."""
+    from furniplan.robot import ArmKinematics, arm_model
+
+    prog = parse(programs[arm])
+    calls = _payloads(prog)
+    assert calls[0][0] == "set_tcp" and calls[0][2] == pytest.approx(0.3)
+    assert np.allclose(calls[0][3], [0.0, 0.0, 0.06])
+    parts = {p["name"]: p for p in plan_data["parts"]}
+    kin = ArmKinematics(arm_model("ur5"), np.array(plan_data["workcell"]["T_world_base"][arm]))
+    picked: set[str] = set()
+    evs = tool_events(plan_data, arm)
+    assert [(b, p) for b, p, _, _ in calls[1:]] == [
+        ("tool_on" if kind == "grip" else "tool_off", part) for _, kind, part in evs
+    ]
+    for (time_s, kind, part), (_, _, kg, cog) in zip(evs, calls[1:], strict=True):
+        if kind == "ungrip":
+            assert kg == pytest.approx(0.3) and np.allclose(cog, [0.0, 0.0, 0.06])
+            continue
+        part_kg = parts[part]["volume_m3"] * plan_data["density_kg_m3"]
+        assert kg == pytest.approx(0.3 + part_kg)
+        centroid = (kg * cog - 0.3 * np.array([0.0, 0.0, 0.06])) / part_kg
+        world = kin.flange(plan_q(plan_data, arm, time_s)) @ np.append(centroid, 1.0)
+        first = parts[part]["arm"] == arm and part not in picked
+        pose = parts[part]["T_world_staged" if first else "T_world_final"]
+        assert np.allclose(world[:3], np.array(pose)[:3, 3], atol=1e-6), (part, time_s)
+        picked.add(part)

@@ -6,7 +6,8 @@ Formats (files per arm ``A`` and ``B``):
 - ``urscript``: ``arm_<arm>.script``, the program for that arm's controller;
 - ``ros2``: ``arm_<arm>.ros2.yaml``, JointTrajectory per segment, tool events;
 - ``mjcf``: ``scene.xml`` with ``meshes/``, and the CSVs to replay in it;
-- ``urdf``: ``cell.urdf``, the cell (both arms, pedestals, surface, obstacles).
+- ``urdf``: ``cell.urdf``, the cell (both arms, pedestals, surface, obstacles), with
+  ``meshes/`` for its mesh obstacles.
 
 Every file is written atomically; a failed export leaves none of its files.
 """
@@ -19,9 +20,10 @@ from pathlib import Path
 
 from furniplan.errors import ConfigError
 from furniplan.geometry.assembly import Assembly
-from furniplan.io.export.cell import load_cell, smallest_clearance
+from furniplan.io.export.cell import CellModel, load_cell, smallest_clearance
 from furniplan.io.export.io_map import ArmIO, read_io
 from furniplan.io.export.joint_csv import csv_text
+from furniplan.io.export.payload import ArmPayloads
 from furniplan.io.export.program import programs
 from furniplan.io.export.sampler import check_rate, sample_arm
 from furniplan.io.export.source import PlanSource, read_source, source_of
@@ -59,9 +61,9 @@ def _csvs(source: PlanSource, rate_hz: float) -> dict[str, str | bytes]:
     return {f"arm_{arm}.csv": csv_text(sample_arm(source.plan, arm, rate_hz)) for arm in arms}
 
 
-def _urdf(source: PlanSource, prefixes: Mapping[str, str] | None) -> str:
+def _urdf(source: PlanSource, prefixes: Mapping[str, str] | None) -> dict[str, str | bytes]:
     from furniplan.cell import plan_cell
-    from furniplan.io.export.urdf import cell_urdf
+    from furniplan.io.export.urdf import cell_urdf, urdf_meshes
 
     cell = plan_cell(source.plan)
     if cell is None:
@@ -71,7 +73,7 @@ def _urdf(source: PlanSource, prefixes: Mapping[str, str] | None) -> str:
         )
     names = {**DEFAULT_PREFIXES, **(prefixes or {})}
     arms = {a: names.get(a, f"{a.lower()}_") for a in cell.arm_names}
-    return cell_urdf(cell, arms, f"furniplan_{cell.name}")
+    return {"cell.urdf": cell_urdf(cell, arms, f"furniplan_{cell.name}"), **urdf_meshes(cell)}
 
 
 def export_files(
@@ -91,7 +93,7 @@ def export_files(
     if format == "csv":
         return _csvs(source, rate_hz)
     if format == "urdf":
-        return {"cell.urdf": _urdf(source, controllers.prefixes)}
+        return _urdf(source, controllers.prefixes)
     if format == "mjcf":
         from furniplan.io.export.mjcf import mjcf_files
 
@@ -112,13 +114,22 @@ def export_files(
         }
     from furniplan.io.export.urscript import urscript_program
 
-    clearance = smallest_clearance(
-        source, load_cell(source, blueprint, assembly), tuple(p.samples for p in progs)
-    )
+    model = load_cell(source, blueprint, assembly)
+    clearance = smallest_clearance(source, model, tuple(p.samples for p in progs))
     return {
-        f"arm_{p.arm}.script": urscript_program(source, p, found, pins[p.arm], clearance)
+        f"arm_{p.arm}.script": urscript_program(
+            source, p, found, pins[p.arm], clearance, _payloads(source, model, p.arm)
+        )
         for p in progs
     }
+
+
+def _payloads(source: PlanSource, model: CellModel, arm: str) -> ArmPayloads:
+    from furniplan.cell import plan_cell
+
+    cell = plan_cell(source.plan)
+    assert cell is not None  # a plan with arm steps has its arms' cell
+    return ArmPayloads(source.plan, cell, model.assembly, arm)
 
 
 def export_plan(
