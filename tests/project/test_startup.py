@@ -68,13 +68,14 @@ def test_a_sequence_plan_loads_neither_mujoco_nor_the_arm_kernels() -> None:
 
 
 def test_validate_loads_neither_the_planner_nor_its_kernels(tmp_path: Path) -> None:
-    """A replay needs MuJoCo and the meshes; the planner's packages, its numba kernels,
-    OMPL, TOPP-RA, CoACD and the ``--physics`` simulators are not loaded for it."""
+    """A replay needs MuJoCo and the meshes (from the cache, or loaded by trimesh); the
+    planner's packages, its numba kernels, OMPL, TOPP-RA, CoACD and the ``--physics``
+    simulators are not loaded for it."""
     plan = tmp_path / "plan.json"
     plan.write_bytes(lzma.decompress(SHIPPED_PLAN.read_bytes()))
     mods = modules("validate", str(plan), "--blueprint", str(EXAMPLES / "box"))
     packages = {m.split(".")[0] for m in mods}
-    assert {"mujoco", "trimesh"} <= packages
+    assert "mujoco" in packages
     assert not packages & {"numba", "llvmlite", "ompl", "toppra", "coacd"}, sorted(packages)
     planner = {m for m in mods if any(m == p or m.startswith(p + ".") for p in PLANNER)}
     assert not planner, sorted(planner)
@@ -108,3 +109,21 @@ def test_the_warm_up_writes_the_bytecode_of_every_module() -> None:
     assert compile_modules()
     for source in Path(furniplan.__file__).parent.rglob("*.py"):
         assert Path(importlib.util.cache_from_source(str(source))).is_file(), source
+
+
+def test_validate_of_a_plan_made_here_loads_no_mesh_library(tmp_path: Path) -> None:
+    """The plan command keeps the assembly and its convex pieces in the cache; the
+    replay of its plan reads them back, and loads neither trimesh, SciPy nor coal."""
+    env = {**os.environ, "FURNIPLAN_CACHE_DIR": str(tmp_path / "cache")}
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-c", PROBE, "plan", str(EXAMPLES / "box"), "--units",
+                        "mm", "--out", str(out)], capture_output=True, text=True, timeout=300,
+                       cwd=REPO, env=env, check=False)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([sys.executable, "-c", PROBE, "validate", str(out / "plan.json")],
+                       capture_output=True, text=True, timeout=300, cwd=REPO, env=env,
+                       check=False)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    packages = {m.split(".")[0] for m in json.loads(r.stdout.rsplit("\nMODULES ", 1)[1])}
+    assert "mujoco" in packages
+    assert not packages & {"trimesh", "scipy", "coal", "networkx"}, sorted(packages)

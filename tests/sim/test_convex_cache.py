@@ -1,6 +1,6 @@
-"""CoACD's pieces are kept on disk by the mesh's content: read back the same, never
-for another mesh, and a cache that is damaged or cannot be written changes nothing
-but the time taken."""
+"""CoACD's pieces, and the cut convex pieces, are kept on disk by the mesh's content:
+read back the same, never for another mesh, and a cache that is damaged or cannot be
+written changes nothing but the time taken."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from furniplan.sim import approximate_pieces, convex
+from furniplan.geometry import StoredMesh
+from furniplan.sim import approximate_pieces, convex, convex_pieces
 
 
 def _ring() -> trimesh.Trimesh:
@@ -72,3 +73,30 @@ def test_the_cache_folder_follows_the_environment(monkeypatch: pytest.MonkeyPatc
     assert convex.cache_dir() == Path("/somewhere/furniplan")
     monkeypatch.setenv("FURNIPLAN_CACHE_DIR", "/mine")
     assert convex.cache_dir() == Path("/mine")
+
+
+def _notched() -> trimesh.Trimesh:
+    """An L of two boxes: cut into two convex pieces."""
+    a = trimesh.creation.box(extents=(0.4, 0.1, 0.02)).apply_translation((0.2, 0.05, 0.01))
+    b = trimesh.creation.box(extents=(0.1, 0.3, 0.02)).apply_translation((0.05, 0.15, 0.01))
+    out = a.union(b)
+    assert out.is_watertight
+    return out
+
+
+def test_cut_pieces_are_read_back_the_same(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    monkeypatch.setenv("FURNIPLAN_CACHE_DIR", str(tmp_path))
+    shape = _notched()
+    first = convex_pieces(shape)
+    assert len(first.pieces) == 2 and first.exact
+    back = convex_pieces(shape.copy())
+    assert all(isinstance(p, StoredMesh) for p in back.pieces)
+    assert _same(back, first) and (back.exact, back.note) == (first.exact, first.note)
+    for p, q in zip(back.pieces, first.pieces, strict=True):
+        assert np.array_equal(p.face_normals, q.face_normals)
+        assert p.is_watertight == q.is_watertight
+    # Another setting is another entry; a hull's note is kept with it.
+    hull = convex_pieces(shape, 0.5)
+    assert len(hull.pieces) == 1 and not hull.exact
+    assert convex_pieces(shape, 0.5).note == hull.note
+    assert len(list((tmp_path / "convex").glob("*.npz"))) == 2

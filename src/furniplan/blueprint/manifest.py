@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 from furniplan.errors import BlueprintError
 
@@ -64,6 +63,8 @@ def _pose(path: Path, part_id: str, state: object) -> NDArray[np.float64]:
         )
     values = np.asarray(state, dtype=float)
     T = np.eye(4)
+    from scipy.spatial.transform import Rotation  # here: naming the manifest needs none
+
     T[:3, :3] = Rotation.from_euler("xyz", values[3:]).as_matrix()
     T[:3, 3] = values[:3]
     return T

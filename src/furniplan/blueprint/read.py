@@ -13,10 +13,11 @@ from typing import Any
 import numpy as np
 import trimesh
 
+from furniplan.blueprint.mesh_files import MESH_EXTENSIONS, is_mesh_file
 from furniplan.blueprint.stl import read_stl
 from furniplan.errors import BlueprintError
 
-MESH_EXTENSIONS = (".stl", ".obj", ".ply", ".glb", ".gltf", ".3mf", ".off")
+__all__ = ["MESH_EXTENSIONS", "Body", "is_mesh_file", "read_bodies"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,11 +30,6 @@ class Body:
 
     name: str
     mesh: trimesh.Trimesh
-
-
-def is_mesh_file(path: Path) -> bool:
-    """Whether ``path`` is a visible file with one of ``MESH_EXTENSIONS``."""
-    return path.is_file() and not path.name.startswith(".") and _suffix(path) in MESH_EXTENSIONS
 
 
 def read_bodies(path: Path) -> tuple[Body, ...]:

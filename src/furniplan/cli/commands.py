@@ -161,6 +161,7 @@ def _plan_and_write(
         print_summary(shown, plan)
         if args.out is not None:
             _write(shown, plan, assembly, args.out, figures)
+            _keep(assembly, args)
     if args.json:
         console.print_json(data={**summary_dict(plan), **run_times()})
     return ExitCode.OK
@@ -181,6 +182,15 @@ def _write(
             f"[yellow]warning:[/] the time limit passed; {', '.join(written.skipped)} "
             "not drawn (plan.json and plan.html are written; `furniplan view` draws them)"
         )
+
+
+def _keep(assembly: Assembly, args: argparse.Namespace) -> None:
+    """Keep the assembly in the cache, as reading the plan back asks for it (with the
+    units it names: a guess of ``--units auto`` would add its warning)."""
+    from furniplan.blueprint import store_assembly
+
+    if args.units != "auto":
+        store_assembly(assembly, Path(args.path), (args.units, args.up, args.scale))
 
 
 def demo_command(args: argparse.Namespace, console: Console) -> int:

@@ -42,7 +42,7 @@ def validate_command(args: argparse.Namespace, console: Console) -> int:
 
     shown = Console(quiet=True) if getattr(args, "json", False) else console
     with deadline.phase("loading the plan"), phase_clock.timed("load"):
-        plan, assembly = load_plan_and_assembly(args.plan, args.blueprint)
+        plan, assembly = load_plan_and_assembly(args.plan, args.blueprint, stored=True)
     replaying = deadline.phase("replaying in MuJoCo")
     with shown.status("replaying the plan in MuJoCo"), replaying, phase_clock.timed("validation"):
         report = validate_plan(plan, assembly, physics=args.physics, fastened=args.fastened)

@@ -13,6 +13,7 @@ _LAZY = {
     "winding_numbers": "furniplan.geometry.coal_mesh",
     "CollisionWorld": "furniplan.geometry.collision",
     "ContactGraph": "furniplan.geometry.contacts",
+    "Hole": "furniplan.geometry.holes",
     "analyse_contacts": "furniplan.geometry.contacts",
     "Part": "furniplan.geometry.part",
     "distance_to_convex": "furniplan.geometry.planar",
@@ -22,6 +23,7 @@ _LAZY = {
     "rot_z3": "furniplan.geometry.planar",
     "make_pose": "furniplan.geometry.poses",
     "translation_pose": "furniplan.geometry.poses",
+    "StoredMesh": "furniplan.geometry.stored_mesh",
 }
 __getattr__, __dir__ = lazy_names(__name__, _LAZY)
 __all__ = sorted(_LAZY)

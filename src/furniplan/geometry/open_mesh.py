@@ -24,32 +24,14 @@ their confirmation on the real mesh) alike.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import networkx as nx
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from furniplan.geometry.holes import Hole
 
-@dataclass(frozen=True)
-class Hole:
-    """One boundary loop of an open mesh, in the mesh's coordinates (metres).
-
-    edges: how many open edges the loop has; centre: (3,) its vertices' mean;
-    span_m: its largest extent; closed: "fan" when it was closed by a fan, "hull"
-    when the part's hull closes it (a convex surface), "shell" when the part collides
-    as a shell, "non-manifold" when no shell could be made and the hull stands in.
-    """
-
-    edges: int
-    centre: tuple[float, float, float]
-    span_m: float
-    closed: str
-
-    def describe(self, scale: float = 1e3, unit: str = "mm") -> str:
-        c = ", ".join(f"{x * scale:.0f}" for x in self.centre)
-        return f"{self.edges} edges around ({c}) {unit}, {self.span_m * scale:.0f} {unit} across"
+__all__ = ["Hole", "boundary_loops", "close_small_holes", "shell"]
 
 
 def boundary_loops(mesh: trimesh.Trimesh) -> list[list[int]]:

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
-from furniplan.geometry.open_mesh import Hole
+from furniplan.geometry.holes import Hole
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,7 +43,8 @@ class Part:
     mesh: the part's surface in the part frame, metres. The part frame is fixed
         to the body: its origin at the volume centroid, its axes those of the
         world when the part was loaded. Turning the assembly moves the frame with
-        the body; the mesh is never rewritten.
+        the body; the mesh is never rewritten. A part read back from the cache
+        holds a ``StoredMesh`` of the same arrays (``blueprint/stored.py``).
     T_world_part: (4, 4) float, the final pose, a full rigid transform; maps
         part to world coordinates.
     volume_m3: enclosed volume (or the convex hull's, see ``volume_method``).

@@ -10,14 +10,17 @@ from furniplan.io.plan_json import plan_from_dict, read_plan_json
 from furniplan.plan import Plan
 
 
-def load_plan_and_assembly(plan_path: Path, blueprint: Path | None = None) -> tuple[Plan, Assembly]:
+def load_plan_and_assembly(
+    plan_path: Path, blueprint: Path | None = None, *, stored: bool = False
+) -> tuple[Plan, Assembly]:
     """The plan in ``plan_path`` and its assembly, reloaded as the plan recorded it.
 
     blueprint: where the assembly's files are now, when they have moved since
         planning (default: the plan's ``source``).
+    stored: read the assembly from the cache when it is kept there (the same
+        ``Assembly``, its meshes ``StoredMesh``; ``blueprint/stored.py``), for a
+        command that needs no mesh library; it is kept there when loaded.
     """
-    from furniplan.blueprint import load_assembly
-
     data = read_plan_json(plan_path)
     try:
         plan = plan_from_dict(data)
@@ -33,12 +36,9 @@ def load_plan_and_assembly(plan_path: Path, blueprint: Path | None = None) -> tu
         )
     if blueprint is None:
         _check_part_sources(plan_path, data.get("parts") or [])
-    assembly = load_assembly(
-        source,
-        units=plan.blueprint_units or record.get("units_in_file") or "auto",
-        up=record.get("up_in_file") or "z",
-        scale=plan.blueprint_scale,
-    )
+    units = plan.blueprint_units or record.get("units_in_file") or "auto"
+    asked = (units, record.get("up_in_file") or "z", plan.blueprint_scale)
+    assembly = _assembly(source, asked) if stored else _loaded(source, asked)
     if sorted(assembly.names) != sorted(p for p in _planned_parts(plan)):
         raise BlueprintError(
             f"{source}: its parts ({', '.join(assembly.names)}) are not the parts of the plan "
@@ -53,9 +53,29 @@ def load_plan_and_assembly(plan_path: Path, blueprint: Path | None = None) -> tu
     return plan, assembly
 
 
+def _assembly(source: Path, asked: tuple[str, str, float]) -> Assembly:
+    """The assembly at ``source`` loaded with ``asked`` (units, up, scale): as kept in the
+    cache when it is there (no mesh library loaded), else loaded and kept."""
+    from furniplan.blueprint import store_assembly, stored_assembly
+
+    found = stored_assembly(source, *asked)
+    if found is not None:
+        return found
+    assembly = _loaded(source, asked)
+    store_assembly(assembly, source, asked)
+    return assembly
+
+
+def _loaded(source: Path, asked: tuple[str, str, float]) -> Assembly:
+    from furniplan.blueprint import load_assembly
+
+    units, up, scale = asked
+    return load_assembly(source, units=units, up=up, scale=scale)
+
+
 def _check_part_sources(plan_path: Path, parts: list[dict]) -> None:
     """Each ``parts[].source`` is a mesh file that is there (the plan names what it read)."""
-    from furniplan.blueprint.read import is_mesh_file
+    from furniplan.blueprint.mesh_files import is_mesh_file
 
     for i, rec in enumerate(parts):
         src = Path(rec["source"])

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import coal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -20,6 +20,9 @@ from furniplan.geometry.poses import segment_frame
 from furniplan.motion import shape_kinds as P
 from furniplan.robot.arm import ArmModel
 from furniplan.robot.tool import Tool
+
+if TYPE_CHECKING:
+    import coal
 
 PEDESTAL = -1
 """Link index of the pedestal (static, below link 0)."""
@@ -62,6 +65,9 @@ class LinkShape:
         return float(np.hypot(self.half_length_m, self.radius_m))
 
     def geometry(self) -> coal.CollisionGeometry:
+        """The shape as coal collides it (coal loads here: a replay needs none)."""
+        import coal
+
         if self.kind == "box":
             assert self.half_extents is not None
             return coal.Box(*(2.0 * np.asarray(self.half_extents, dtype=float)))

@@ -26,6 +26,7 @@ _LAZY = {
     "MAX_PIECES": "furniplan.sim.convex",
     "approximate_pieces": "furniplan.sim.convex",
     "convex_pieces": "furniplan.sim.convex",
+    "cup_on_surface": "furniplan.sim.grip_checks",
     "jaws_on_surface": "furniplan.sim.grip_checks",
     "pose_error": "furniplan.sim.grip_checks",
     "Frozen": "furniplan.sim.mjcf",

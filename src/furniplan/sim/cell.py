@@ -3,9 +3,10 @@ held parts on their tools, released parts where they were let go, the rest stage
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from furniplan.geometry.part import Part
@@ -15,6 +16,9 @@ from furniplan.plan_timeline import PlanTimeline
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.grip_checks import cup_on_surface, jaws_on_surface, pose_error
 from furniplan.sim.mjcf import PartBody, SceneOptions, build_scene
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 class Cell:

@@ -10,7 +10,9 @@ decomposes such a part closely with CoACD (a bent rod or tube, whose
 tessellation no face planes cut cleanly), for the validation to replay it again.
 CoACD takes seconds to a minute a part, so its pieces are kept on disk, named
 by the mesh's content and CoACD's settings (``cache_dir``): the same part
-validated again, in this plan or another, reads them back.
+validated again, in this plan or another, reads them back. The cut pieces are
+kept so too, named by the mesh, the settings and this module's code (cutting
+needs trimesh, which a replay otherwise does without).
 """
 
 from __future__ import annotations
@@ -18,15 +20,18 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import importlib.metadata
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import manifold3d
 import numpy as np
-import trimesh
+
+from furniplan.blueprint.stored import cache_dir, save_arrays
+from furniplan.geometry.stored_mesh import StoredMesh
+
+if TYPE_CHECKING:
+    import trimesh
 
 CONVEX_VOLUME_RATIO = 0.995  # a piece filling this share of its hull counts as convex
 # Above this a part is used as its hull: small grooves and holes are not worth
@@ -75,6 +80,8 @@ def _to_manifold(mesh: trimesh.Trimesh) -> manifold3d.Manifold:
 
 
 def _to_trimesh(man: manifold3d.Manifold) -> trimesh.Trimesh:
+    import trimesh
+
     out = man.to_mesh()
     mesh = trimesh.Trimesh(
         vertices=np.asarray(out.vert_properties, dtype=float)[:, :3],
@@ -136,7 +143,18 @@ def convex_pieces(
     mesh: trimesh.Trimesh, nearly_convex_ratio: float = NEARLY_CONVEX_RATIO
 ) -> ConvexPieces:
     """Split ``mesh`` into convex pieces (see module docstring); a body filling at least
-    ``nearly_convex_ratio`` of its hull is used as its hull (1.0: every one is cut)."""
+    ``nearly_convex_ratio`` of its hull is used as its hull (1.0: every one is cut).
+    Read from the cache when this mesh was cut so before (``StoredMesh`` pieces)."""
+    path = cache_dir() / "convex" / f"{_cut_key(mesh, nearly_convex_ratio)}.npz"
+    found = _read_cut(path)
+    if found is None:
+        found = _cut_pieces(mesh, nearly_convex_ratio)
+        _write_cut(path, found)
+    return found
+
+
+def _cut_pieces(mesh: trimesh.Trimesh, nearly_convex_ratio: float) -> ConvexPieces:
+    """``convex_pieces``, computed."""
     if not mesh.is_watertight:
         return ConvexPieces(
             (mesh.convex_hull,), False, "mesh is not closed: collides as its convex hull"
@@ -185,31 +203,66 @@ def approximate_pieces(mesh: trimesh.Trimesh) -> ConvexPieces:
                                 threshold=APPROX_CONCAVITY, max_convex_hull=APPROX_MAX_PIECES,
                                 seed=APPROX_SEED)  # fmt: skip
         _write_pieces(path, found)
+    import trimesh
+
     pieces = tuple(trimesh.Trimesh(v, f).convex_hull for v, f in found)
     return ConvexPieces(pieces, False, f"{len(pieces)} approximate convex pieces (CoACD)")
-
-
-def cache_dir() -> Path:
-    """Where furniplan keeps what it computes once per mesh: ``FURNIPLAN_CACHE_DIR``,
-    else ``$XDG_CACHE_HOME/furniplan``, else ``~/.cache/furniplan``."""
-    own = os.environ.get("FURNIPLAN_CACHE_DIR")
-    if own:
-        return Path(own)
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "furniplan"
 
 
 def _coacd_key(mesh: trimesh.Trimesh) -> str:
     """The mesh's exact vertices and faces, with CoACD's version and settings: any
     change to one names another file."""
-    h = hashlib.sha256()
     settings = (importlib.metadata.version("coacd"), APPROX_CONCAVITY, APPROX_MAX_PIECES,
                 APPROX_SEED)  # fmt: skip
-    h.update(repr(settings).encode())
+    return _mesh_key(mesh, repr(settings))
+
+
+def _mesh_key(mesh: trimesh.Trimesh, settings: str) -> str:
+    h = hashlib.sha256(settings.encode())
     for a in (np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)):
         h.update(repr(a.shape).encode())
         h.update(np.ascontiguousarray(a).tobytes())
     return h.hexdigest()
+
+
+_CODE: list[str] = []
+
+
+def _cut_key(mesh: trimesh.Trimesh, nearly_convex_ratio: float) -> str:
+    """The mesh, the settings, this module's source and the versions of the libraries
+    cutting it: any change to one names another file."""
+    if not _CODE:
+        code = hashlib.sha256(Path(__file__).read_bytes())
+        for dist in ("manifold3d", "trimesh", "numpy"):
+            with contextlib.suppress(importlib.metadata.PackageNotFoundError):
+                code.update(importlib.metadata.version(dist).encode())
+        _CODE.append(code.hexdigest())
+    return _mesh_key(mesh, repr((_CODE[0], nearly_convex_ratio)))
+
+
+def _read_cut(path: Path) -> ConvexPieces | None:
+    """The pieces kept at ``path`` (``_write_cut``); None when there are none."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            note = bytes(data["note"]).decode()
+            pieces = tuple(
+                StoredMesh(data[f"v{i}"], data[f"f{i}"], data[f"n{i}"], bool(data[f"c{i}"]))
+                for i in range(int(data["count"]))
+            )
+            return ConvexPieces(pieces, bool(data["exact"]), note)  # type: ignore[arg-type]
+    except (OSError, ValueError, KeyError, UnicodeDecodeError):
+        return None
+
+
+def _write_cut(path: Path, cut: ConvexPieces) -> None:
+    arrays: dict[str, Any] = {"count": np.array(len(cut.pieces)), "exact": np.array(cut.exact),
+                              "note": np.frombuffer(cut.note.encode(), dtype=np.uint8)}  # fmt: skip
+    for i, piece in enumerate(cut.pieces):
+        arrays[f"v{i}"] = np.asarray(piece.vertices, dtype=np.float64)
+        arrays[f"f{i}"] = np.asarray(piece.faces, dtype=np.int64)
+        arrays[f"n{i}"] = np.asarray(piece.face_normals, dtype=np.float64)
+        arrays[f"c{i}"] = np.array(bool(piece.is_watertight))
+    save_arrays(path, arrays)
 
 
 Pieces = list[tuple[np.ndarray, np.ndarray]]  # CoACD's pieces: (vertices, faces) each
@@ -226,17 +279,8 @@ def _read_pieces(path: Path) -> Pieces | None:
 
 
 def _write_pieces(path: Path, pieces: Pieces) -> None:
-    """Store ``pieces`` at ``path`` whole (written beside it, then renamed); a cache
-    that cannot be written is only not kept."""
+    """Store ``pieces`` at ``path`` (``save_arrays``)."""
     arrays: dict[str, Any] = {"count": np.array(len(pieces))}
     for i, (v, f) in enumerate(pieces):
         arrays[f"v{i}"], arrays[f"f{i}"] = np.asarray(v, float), np.asarray(f, np.int64)
-    with contextlib.suppress(OSError):
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as out:
-                np.savez(out, **arrays)
-            os.replace(tmp, path)
-        finally:
-            Path(tmp).unlink(missing_ok=True)
+    save_arrays(path, arrays)

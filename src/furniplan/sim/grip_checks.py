@@ -9,9 +9,9 @@ answers are (mm, deg) misses the replay compares with its tolerances.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from furniplan.grasps.jaws.pads import (
@@ -21,6 +21,10 @@ from furniplan.grasps.jaws.pads import (
     pad_offsets,
     ridge_points,
 )
+from furniplan.sim.nearest_face import nearest_face
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 def pose_error(T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> tuple[float, float]:
@@ -35,11 +39,11 @@ def cup_on_surface(mesh: trimesh.Trimesh, T_part_tcp: NDArray[np.float64]) -> tu
     """(mm, deg) by which a cup at ``T_part_tcp`` misses the part's surface: the cup
     centre's distance from the mesh, and the tool axis's angle from the inward normal
     of the face nearest it."""
-    point = T_part_tcp[None, :3, 3]
-    _, distance, face = trimesh.proximity.closest_point(mesh, point)
-    inward = -mesh.face_normals[int(face[0])]
+    normals = np.asarray(mesh.face_normals)
+    distance, face = nearest_face(np.asarray(mesh.triangles), normals, T_part_tcp[:3, 3])
+    inward = -normals[face]
     c = float(np.clip(inward @ T_part_tcp[:3, 2], -1.0, 1.0))
-    return float(distance[0]) * 1e3, float(np.degrees(np.arccos(c)))
+    return distance * 1e3, float(np.degrees(np.arccos(c)))
 
 
 def jaws_on_surface(

@@ -13,17 +13,20 @@ Two variants share one builder:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 from xml.sax.saxutils import quoteattr
 
 import mujoco
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from furniplan.robot.link_shapes import LinkShape, obstacle_shape
 from furniplan.sim.arm_body import TOOL_LINK, arm_xml, pedestal_xml, tcp_site_name
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.pose_attrs import fmt, pose_attrs
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 @dataclass(frozen=True)

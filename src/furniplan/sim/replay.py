@@ -18,9 +18,9 @@ the merging of contacts over samples ``contact_log.py``'s, the joint limits
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from furniplan import deadline
@@ -37,6 +37,9 @@ from furniplan.sim.grip_checks import pose_error
 from furniplan.sim.limits import limit_violations
 from furniplan.sim.mjcf import Entity, PartBody, SceneOptions, build_scene
 from furniplan.sim.report import Collision, LimitViolation, PoseError
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 @dataclass(frozen=True, eq=False)

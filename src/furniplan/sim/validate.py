@@ -6,17 +6,18 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
-
-import trimesh
+from typing import TYPE_CHECKING
 
 from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.plan import Plan
 from furniplan.sim.arms import URGeometry, plan_geometry
-from furniplan.sim.confirm import Confirmation, confirm
 from furniplan.sim.convex import approximate_pieces, convex_pieces
 from furniplan.sim.replay import ReplayResult, ReplayTolerances, replay, touching_parts
 from furniplan.sim.report import Collision, Drift, ValidationReport
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 def _in_plan_frame(assembly: Assembly, plan: Plan) -> tuple[Assembly, str]:
@@ -59,7 +60,7 @@ def validate_plan(
     geometry = plan_geometry(plan)
     t0 = time.perf_counter()
     run = partial(replay, plan, assembly, geometry, tolerances=tolerances, fixed_grid=fixed_grid)
-    result, pieces, checked = _replay_confirmed(run, assembly, tolerances.position_m, notes)
+    result, pieces, collisions = _replay_confirmed(run, assembly, tolerances.position_m, notes)
     replay_time = time.perf_counter() - t0
     unstable: tuple[Drift, ...] = ()
     unsteady: tuple[str, ...] = ()
@@ -73,7 +74,7 @@ def validate_plan(
                                                     settings)  # fmt: skip
         physics_time = time.perf_counter() - t1
     ok = not (
-        checked.collisions
+        collisions
         or result.limit_violations
         or result.problems
         or unstable
@@ -83,7 +84,7 @@ def validate_plan(
     )
     return ValidationReport(
         ok=ok,
-        collisions=checked.collisions,
+        collisions=collisions,
         pose_errors=result.pose_errors,
         limit_violations=result.limit_violations,
         notes=tuple(notes),
@@ -97,14 +98,14 @@ def validate_plan(
     )
 
 
-Pieces = dict[str, tuple[trimesh.Trimesh, ...]]
+Pieces = dict[str, tuple["trimesh.Trimesh", ...]]
 
 
 def _replay_confirmed(
     run: Callable[[Pieces], ReplayResult], assembly: Assembly, tolerance_m: float, notes: list[str]
-) -> tuple[ReplayResult, Pieces, Confirmation]:
-    """The replay (``run`` on each part's convex pieces), with every collision it
-    reports confirmed on the real meshes; notes added to ``notes``.
+) -> tuple[ReplayResult, Pieces, tuple[Collision, ...]]:
+    """The replay (``run`` on each part's convex pieces), and every collision it
+    reports that the real meshes confirm; notes added to ``notes``.
 
     Hulls (and CoACD's pieces, hulls of parts of the mesh) cover the part, so they
     never hide a collision, but a hull may report one that is not there: the parts
@@ -123,11 +124,15 @@ def _replay_confirmed(
         notes.append(f"part {part.name!r} collided by its hulls: replayed as {closer.note}")
     if suspects:
         result = run(pieces)
+    if not result.collisions:  # nothing to confirm: coal and the real meshes stay unloaded
+        return result, pieces, ()
+    from furniplan.sim.confirm import confirm
+
     approximate = inexact | {p.name for p in suspects}
     checked = confirm(result.collisions, approximate, result.cell, result.times,
                       result.allowed, tolerance_m)  # fmt: skip
     notes.extend(checked.notes)
-    return result, pieces, checked
+    return result, pieces, checked.collisions
 
 
 @dataclass(frozen=True)
