@@ -256,10 +256,11 @@ class Advance:
         n = d.ncon
         if not n:
             return
-        geom = d.contact.geom[:n]
+        contact = d.contact
+        geom = contact.geom[:n]
         found = keys[geom[:, 0], geom[:, 1]].tolist()
         inf, get = math.inf, budget.get
-        for k, c in zip(found, d.contact.dist[:n].tolist(), strict=True):
+        for k, c in zip(found, contact.dist[:n].tolist(), strict=True):
             if k and c < get(k, inf):
                 budget[k] = c
 

@@ -142,7 +142,6 @@ class Cell:
             scene.set_arm(a, tl.q(a, t))
         for a in self._jawed:  # a cup's arm has no jaws to open
             scene.set_jaws(a, self.jaw_width(a, t))
-        mujoco.mj_kinematics(scene.model, scene.data)  # the tools' poses; contacts below
         holders: dict[str, str] = {}
         tcp: dict[str, NDArray[np.float64]] = {}
         posed = self._posed
@@ -153,6 +152,8 @@ class Cell:
             for start, end, arm, k in holds:
                 if start <= t <= end:
                     if arm not in tcp:
+                        if not tcp:  # the tools' poses, for the first part held; contacts below
+                            mujoco.mj_kinematics(scene.model, scene.data)
                         tcp[arm] = scene.tcp_pose(arm)
                     T = tcp[arm] @ self._grasp_part[k]
                     holders[name] = arm
