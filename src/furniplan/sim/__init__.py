@@ -21,6 +21,7 @@ _LAZY = {
     "fine_steps": "furniplan.sim.advance",
     "motion_reach_m": "furniplan.sim.advance",
     "UR_MODELS": "furniplan.sim.arms",
+    "lifted_links": "furniplan.sim.axial",
     "plan_geometry": "furniplan.sim.arms",
     "ur_geometry": "furniplan.sim.arms",
     "MAX_PIECES": "furniplan.sim.convex",

@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 from furniplan.geometry.part import Part
 from furniplan.plan_timeline import PlanTimeline
 from furniplan.sim.arms import URGeometry
+from furniplan.sim.axial import lifted_links
 from furniplan.sim.cell import Cell
 
 MARGIN_M = 0.1  # clearances are measured up to this far apart
@@ -121,6 +122,9 @@ class Advance:
         self.geom_arm = np.where(link > 0, arm, -1)
         self.geom_link = link
         self.geom_term = np.where(self.geom_arm >= 0, 1 + 100 * self.geom_arm + link, 0)
+        # Against later links of its arm, a joint housing counts from the next link.
+        lifted = lifted_links(cell.scene.model, np.where(self.geom_arm >= 0, link, 0))
+        self.lift_list = np.where(self.geom_arm >= 0, 1 + 100 * self.geom_arm + lifted, 0).tolist()
         self.part_geoms = {p.name: [g for g, e in enumerate(ent) if e.part == p.name]
                            for p in cell.parts}  # fmt: skip
         # Per arm (each of its own model): joint 1's origin to link l's, along the chain.
@@ -241,12 +245,14 @@ class Advance:
         (each rigid on its holder's link 6, as the tool is), made once per holding."""
         which = tuple(sorted(holders.items()))
         if which not in self._by_holding:
-            arm, term = list(self.arm_list), list(self.term_list)
+            arm, term, lift = list(self.arm_list), list(self.term_list), list(self.lift_list)
             for part, holder in holders.items():
                 a = self.index[holder]
                 for g in self.part_geoms[part]:
                     arm[g], term[g] = a, 1 + 100 * a + 6
-            self._by_holding[which] = _Posed(np.array(arm) + 1, _pair_keys(arm, term), {})
+                    lift[g] = term[g]
+            keys = _pair_keys(arm, term, lift)
+            self._by_holding[which] = _Posed(np.array(arm) + 1, keys, {})
         return self._by_holding[which]
 
     def _closest(self, keys: NDArray[np.int64], budget: dict[int, float]) -> None:
@@ -318,19 +324,22 @@ class _Posed(NamedTuple):
     margins: dict[tuple[int, ...], NDArray[np.float64]]
 
 
-def _pair_keys(arm: list[int], term: list[int]) -> NDArray[np.int64]:
+def _pair_keys(arm: list[int], term: list[int], lift: list[int]) -> NDArray[np.int64]:
     """(ngeom, ngeom) the key of each pair of geoms (``Advance``), ``arm`` and ``term``
     of each geom as posed (a held part's its holder's); 0 for a pair that needs none.
 
     Two links of one arm are moved by the joints between them alone (none when rigid
-    on one link); else the key is the two terms, the larger times 1000 (none for two
-    bodies at rest)."""
+    on one link), from the lower one's ``lift`` (its term, or the next link's for a
+    joint housing, ``axial.py``); else the key is the two terms, the larger times 1000
+    (none for two bodies at rest)."""
     a, t = np.array(arm, dtype=np.int64), np.array(term, dtype=np.int64)
+    up = np.array(lift, dtype=np.int64)
     t1, t2 = t[:, None], t[None, :]
     hi, lo = np.maximum(t1, t2), np.minimum(t1, t2)
+    lo_up = np.where(t1 <= t2, up[:, None], up[None, :])  # the lower one's, lifted
     one_arm = (lo != 0) & (a[:, None] == a[None, :])
-    keys = np.where(one_arm, hi + 10 * ((lo - 1) % 100), hi * 1000 + lo)
-    keys[one_arm & (hi <= lo)] = 0
+    keys = np.where(one_arm, hi + 10 * ((lo_up - 1) % 100), hi * 1000 + lo)
+    keys[one_arm & (hi <= lo_up)] = 0
     return keys
 
 
