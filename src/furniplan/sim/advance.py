@@ -17,7 +17,10 @@ which its bound has grown by c - gap_m; a pair already closer keeps its distance
 as long as nothing moves it. So free transit is sampled coarsely, and where
 bodies are close (contact, grasp, insertion) the replay steps as a fixed grid
 would (``fine_steps``: no joint turns more than ``joint_step_rad`` and no point
-moves more than ``motion_step_m``, at most half the thinnest part). Every event
+moves more than ``motion_step_m``, at most half the thinnest part: joint k moving
+a point by at most |Δq_k| times how far the links beyond it reach from its axis,
+``levers``). A joint housing, which the next joint only spins in place, counts
+against its arm's later links from that joint on (``axial.py``). Every event
 (a segment or step boundary, where holds and jaws change at once) is sampled,
 and the sample after it is a fine step, since the state at an event may be that
 of the motion before it.
@@ -50,23 +53,28 @@ def fine_steps(
     bps: NDArray[np.float64],
     joint_step_rad: float,
     motion_step_m: float,
-    reach_m: float,
+    reach_m: float | NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """(n - 1,) the fine step (s) within each interval of the breakpoints ``bps``: no
     joint turns more than ``joint_step_rad`` and no point within ``reach_m`` of a
-    joint moves more than ``motion_step_m`` in one."""
+    joint's axis moves more than ``motion_step_m`` in one. ``reach_m``: one distance
+    for every joint, or (arms, 6, n - 1) one per arm of ``timeline.arms``, joint and
+    interval (``Advance.levers``)."""
     n = np.ones(len(bps) - 1)
-    for arm in timeline.arms:
+    levers = np.asarray(reach_m, dtype=float)
+    for i, arm in enumerate(timeline.arms):
         q = timeline.q_at(arm, bps)
         dq = np.abs(np.diff(q, axis=0))
         n = np.maximum(n, np.ceil(dq.max(axis=1) / joint_step_rad))
-        n = np.maximum(n, np.ceil(dq.sum(axis=1) * reach_m / motion_step_m))
+        motion = dq.sum(axis=1) * levers if levers.ndim == 0 else (dq * levers[i].T).sum(axis=1)
+        n = np.maximum(n, np.ceil(motion / motion_step_m))
     return np.diff(bps) / n
 
 
 def motion_reach_m(geometry: URGeometry, parts: list[Part]) -> float:
-    """How far from a joint a point of the arm, its tool or a held part may be: the
-    ``reach_m`` of ``fine_steps``."""
+    """How far from a joint a point of the arm, its tool or a held part may be: one
+    ``reach_m`` of ``fine_steps`` for a whole plan (the replay's own are per joint and
+    stretch of the plan, ``Advance.levers``)."""
     tool_m = max(
         [geometry.tool_length_m]
         + [float(r.get("length_m", 0.0)) for ts in geometry.tool_sets.values()  # type: ignore[arg-type]
@@ -85,9 +93,10 @@ def motion_reach_m(geometry: URGeometry, parts: list[Part]) -> float:
 class Advance:
     """The sample instants of a replay of ``cell``, each chosen from the one before.
 
-    bps: (n,) the timeline's breakpoints; fine: (n - 1,) ``fine_steps`` over them;
-    gap_m: how close two bodies may come between samples; fixed: sample the fine
-    grid everywhere instead (the oracle of tests and the baseline of benchmarks).
+    bps: (n,) the timeline's breakpoints; steps: the fine step's (joint_step_rad,
+    motion_step_m) of ``fine_steps``, each joint's reach its own (``levers``); gap_m:
+    how close two bodies may come between samples; fixed: sample the fine grid
+    everywhere instead (the oracle of tests and the baseline of benchmarks).
 
     A body is coded as a term 1 + 100 arm + 10 lo + hi: joints lo+1..hi of that arm
     move it (lo 0 but for two links of one arm); 0 for a body nothing moves (the
@@ -101,11 +110,11 @@ class Advance:
         cell: Cell,
         geometry: URGeometry,
         bps: NDArray[np.float64],
-        fine: NDArray[np.float64],
+        steps: tuple[float, float],
         gap_m: float,
         fixed: bool = False,
     ) -> None:
-        self.cell, self.bps, self.fine = cell, bps, fine
+        self.cell, self.bps = cell, bps
         self.gap_m, self.margin_m, self.fixed = gap_m, MARGIN_M, fixed
         tl, ent = cell.timeline, cell.scene.geom_entity
         self.arms = tl.arms
@@ -130,6 +139,7 @@ class Advance:
         # Per arm (each of its own model): joint 1's origin to link l's, along the chain.
         self.chain = np.array([_chain(geometry.dh(a)) for a in self.arms]).reshape(-1, 7)
         self.R, self.moved = self._reaches(bps)
+        self.fine = fine = fine_steps(tl, bps, *steps, self.levers())
         self._G: dict[int, NDArray[np.float64]] = {}
         self._lists: dict[int, list[float]] = {}
         self._by_holding: dict[tuple[tuple[str, str], ...], _Posed] = {}
@@ -172,6 +182,13 @@ class Advance:
             q = tl.q_at(arm, bps)
             moved[i] = np.abs(np.diff(q, axis=0)).T
         return R, moved
+
+    def levers(self) -> NDArray[np.float64]:
+        """(arms, 6, n - 1) how far from joint k's axis a point it turns (of links k to 6,
+        the tool, its fingers and a held part) lies at most, per interval: from joint 1's
+        origin along the chain to it, less to link k's origin, where the axis passes."""
+        far = np.maximum.accumulate(self.R[:, :0:-1], axis=1)[:, ::-1]  # links k..6
+        return np.maximum(far - self.chain[:, 1:, None], 0.0)
 
     def _bound(self, key: int) -> NDArray[np.float64]:
         """(n,) at the breakpoints, from t = 0: how far the two bodies of a pair of

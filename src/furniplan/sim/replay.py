@@ -28,7 +28,7 @@ from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
 from furniplan.plan import Plan
 from furniplan.plan_timeline import REST_Q, PlanTimeline
-from furniplan.sim.advance import Advance, fine_steps, motion_reach_m
+from furniplan.sim.advance import Advance
 from furniplan.sim.arm_body import TOOL_LINK
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.cell import Cell
@@ -181,8 +181,8 @@ def replay(
         for h, (dp, dr) in zip(timeline.holds, cell.pick_errors, strict=True)
     ]
     bps = timeline.breakpoints()
-    fine = fine_steps(timeline, bps, joint_step_rad, motion_step_m, motion_reach_m(geometry, parts))
-    sampler = Advance(cell, geometry, bps, fine, gap_m=tol.position_m, fixed=fixed_grid)
+    steps = (joint_step_rad, motion_step_m)
+    sampler = Advance(cell, geometry, bps, steps, gap_m=tol.position_m, fixed=fixed_grid)
     step_ends = {s.end_s: s.index for s in plan.steps}
     log = ContactLog()
     step_states: list[StepState] = []
