@@ -13,14 +13,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from furniplan.errors import BlueprintError
 from furniplan.robot.workcell import MeshObstacle, Obstacle, yawed
+
+if TYPE_CHECKING:
+    import trimesh
 
 MAX_FACES = 20_000
 """A mesh obstacle's triangles at most: plan.json carries them all."""
@@ -69,6 +71,8 @@ def _mesh(
     reader: Reader, at: str, d: Mapping[str, Any], folder: Path | None
 ) -> tuple[trimesh.Trimesh, str]:
     """The mesh, in metres in its own frame, and how errors name it."""
+    import trimesh  # only for a cell with a mesh: reading a plan needs none otherwise
+
     given = d["mesh"]
     if isinstance(given, Mapping):
         if "units" in d:

@@ -3,9 +3,10 @@ held parts on their tools, released parts where they were let go, the rest stage
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from furniplan.geometry.part import Part
@@ -15,6 +16,9 @@ from furniplan.plan_timeline import PlanTimeline
 from furniplan.sim.arms import URGeometry
 from furniplan.sim.grip_checks import cup_on_surface, jaws_on_surface, pose_error
 from furniplan.sim.mjcf import PartBody, SceneOptions, build_scene
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 class Cell:
@@ -138,7 +142,6 @@ class Cell:
             scene.set_arm(a, tl.q(a, t))
         for a in self._jawed:  # a cup's arm has no jaws to open
             scene.set_jaws(a, self.jaw_width(a, t))
-        mujoco.mj_kinematics(scene.model, scene.data)  # the tools' poses; contacts below
         holders: dict[str, str] = {}
         tcp: dict[str, NDArray[np.float64]] = {}
         posed = self._posed
@@ -149,6 +152,8 @@ class Cell:
             for start, end, arm, k in holds:
                 if start <= t <= end:
                     if arm not in tcp:
+                        if not tcp:  # the tools' poses, for the first part held; contacts below
+                            mujoco.mj_kinematics(scene.model, scene.data)
                         tcp[arm] = scene.tcp_pose(arm)
                     T = tcp[arm] @ self._grasp_part[k]
                     holders[name] = arm

@@ -5,15 +5,18 @@ names every geom ``g<k>`` after its entity."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from furniplan.robot.link_shapes import LinkShape
 from furniplan.robot.workcell import MeshObstacle
 from furniplan.sim.arm_body import TOOL_LINK
 from furniplan.sim.pose_attrs import fmt, pose_attrs
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 @dataclass(frozen=True)
@@ -111,6 +114,8 @@ class SceneBuilder:
 def mesh_obstacle_xml(b: SceneBuilder, k: int, obstacle: MeshObstacle, rgba: str) -> str:
     """A fixed mesh of the cell: its convex pieces (as the parts get theirs), geoms of
     one static body at the mesh's pose; MuJoCo collides each piece as itself."""
+    import trimesh
+
     from furniplan.sim.convex import convex_pieces
 
     mesh = trimesh.Trimesh(obstacle.vertices_m, obstacle.faces, process=False)
