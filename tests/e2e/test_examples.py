@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import jsonschema
+import numpy as np
 import pytest
 
 from furniplan.blueprint import load_assembly
@@ -111,3 +112,30 @@ def test_the_box_needs_a_regrasp_and_it_is_checked(example):
             placed.add(event.part)
     assert regrips
     assert example.plan.stats["regrasps"] == len(regrips)
+
+
+def test_no_carry_turns_a_joint_the_long_way_round(example):
+    """A joint turning more than a full circle reaches each pose twice: where the
+    carry's end lies more than half a turn from its start on such a joint, the
+    lines in and the insert after it, all turned by a whole turn, would leave the
+    joint's limits (else the carry would swing the part the long way round)."""
+    wc = default_workcell()
+    for arm in ("A", "B"):
+        lower, upper = wc.model_of(arm).lower_rad, wc.model_of(arm).upper_rad
+        segments = list(example.plan.segments(arm))
+        for k, seg in enumerate(segments):
+            if seg.kind != "carry" or segments[k - 1].kind != "lift":
+                continue
+            rest = [seg.q[-1:]]
+            for later in segments[k + 1 :]:
+                rest.append(later.q)
+                if later.kind == "insert":
+                    break
+            q_after = np.vstack(rest)
+            turn = 2.0 * np.pi * np.round((seg.q[0] - seg.q[-1]) / (2.0 * np.pi))
+            for j in np.flatnonzero(turn):
+                turned = q_after[:, j] + turn[j]
+                assert (turned < lower[j] - 1e-9).any() or (turned > upper[j] + 1e-9).any(), (
+                    f"arm {arm}'s carry at {seg.times[0]:.2f} s turns joint {j + 1} by "
+                    f"{seg.q[-1, j] - seg.q[0, j]:+.2f} rad"
+                )

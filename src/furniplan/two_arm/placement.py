@@ -45,6 +45,7 @@ from furniplan.two_arm.placement_options import (
     leaving_room,
     pick_options,
     pre_insert,
+    turned_near,
 )
 from furniplan.two_arm.regrasp import RegraspRequest, blocks, next_part_sweep
 from furniplan.two_arm.scene import ArmScene, Held, Layout
@@ -317,6 +318,10 @@ def _candidate(
             continue
         tries += 1
         deadline.check(f"carry {tries} of part {part!r} by arm {arm!r}")
+        model = problem.workcell.model_of(arm)
+        *entry, insert = turned_near(
+            pick[1][-1], (*entry, insert), (model.lower_rad, model.upper_rad)
+        )
         with stats.timed("carry"):
             key = ("carry", part, arm, str(i), str(j))
             carry = motion.joint_path(scenes.carry, pick[1][-1], entry[0][0], key, extra)

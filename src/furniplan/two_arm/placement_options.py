@@ -144,6 +144,30 @@ class Lazy:
         return self._items[k] if k < len(self._items) else None
 
 
+def turned_near(
+    q_ref: NDArray[np.float64],
+    pieces: tuple[NDArray[np.float64], ...],
+    limits: tuple[NDArray[np.float64], NDArray[np.float64]],
+) -> tuple[NDArray[np.float64], ...]:
+    """The joint paths ``pieces`` (each (k, 6), run in order) turned together by whole
+    turns, joint by joint, so that their first configuration lies nearest ``q_ref``
+    (6,), on each joint whose turned paths stay within ``limits`` (lower, upper).
+
+    A joint that turns more than a full circle reaches every pose twice, 2 pi apart:
+    the pick and the insert, each solved near where the arm stood, may lie up to
+    2 pi apart on one joint, and the carry between them would then swing the part
+    the long way round. The turned paths pass through the same poses."""
+    q0 = pieces[0][0]
+    shift = 2.0 * np.pi * np.round((q_ref - q0) / (2.0 * np.pi))
+    lower, upper = limits
+    for q in pieces:
+        inside = (q + shift >= lower - 1e-12).all(axis=0) & (q + shift <= upper + 1e-12).all(axis=0)
+        shift = np.where(inside, shift, 0.0)
+    if not shift.any():
+        return pieces
+    return tuple(q + shift for q in pieces)
+
+
 def pre_insert(
     motion: ArmMotion,
     step: StepInput,
