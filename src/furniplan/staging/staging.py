@@ -72,37 +72,68 @@ def stage_parts(
     bases = {arm: np.asarray(T, dtype=float) for arm, T in floor.bases.items()}
     _check_inputs(assembly, order, arms_for_parts, grasps, bases)
     area = hull2d(np.vstack([p.world_mesh.vertices[:, :2] for p in assembly.parts]))
-    centre = assembly.volume_centroid()[:2]
-    gap = floor.clearance_m
     staged: dict[str, NDArray[np.float64]] = {}
     footprints: dict[str, NDArray[np.float64]] = {}
+    memo = {} if floor.memo is None else floor.memo
+    key = b""
     for name in order:
         deadline.check(f"{len(staged)} of {len(order)} parts staged")
-        part, arm, grasp = assembly.part(name), arms_for_parts[name], grasps[name]
-        lim = floor.limits_of(arm)
-        try:
-            R_rest = resting_rotation(part, grasp, lim)
-        except NoPlanPossible as err:
-            raise StagingFailed(name, arm, err.reason) from None
-        lying = _Lying(part, arm, grasp, R_rest, lying_vertices(part, grasp, R_rest, lim))
-        height = float(np.ptp(lying.vertices[:, 2]))
-        obstacles = [("the assembly area", area, gap)]
-        obstacles += [(f"staged part {n!r}", fp, gap) for n, fp in footprints.items()]
-        obstacles += [(f"the obstacle {n!r}", poly, gap) for n, poly in floor.fixed]
-        obstacles += [
-            (f"the base of arm {a!r}", T[None, :2, 3], lim.base_keepout_m) for a, T in bases.items()
-        ]
-        if disassembly is not None:
-            obstacles += _path_obstacles(assembly, disassembly, name, height + gap, gap)
-        T = _place(lying, bases[arm], centre, obstacles, floor)
-        staged[name] = T
-        world = part.mesh.vertices @ T[:3, :3].T + T[:3, 3]
-        if len(lying.vertices) > len(part.mesh.vertices):
-            # The rack's walls, after the part's vertices, stand where the part does.
-            walls = lying.vertices[len(part.mesh.vertices) :]
-            world = np.vstack([world, walls @ (T[:3, :3] @ R_rest.T).T + T[:3, 3]])
-        footprints[name] = hull2d(world[:, :2])
+        arm, grasp = arms_for_parts[name], grasps[name]
+        key += f"{name!r} {arm!r} {grasp.width_m!r}".encode() + grasp.T_part_tcp.tobytes()
+        known = memo.get(key)
+        if known is None:
+            try:
+                known = _stage_one(assembly, name, (arm, grasp), (area, footprints), floor,
+                                   disassembly)  # fmt: skip
+            except StagingFailed as err:
+                known = err
+            memo[key] = known
+        if isinstance(known, StagingFailed):
+            raise known
+        assert isinstance(known, tuple)
+        staged[name], footprints[name] = known
     return staged
+
+
+def _stage_one(
+    assembly: Assembly,
+    name: str,
+    pick: tuple[str, Grasp],
+    around: tuple[NDArray[np.float64], Mapping[str, NDArray[np.float64]]],
+    floor: StagingFloor,
+    disassembly: DisassemblyPlan | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Part ``name``'s staging pose (4, 4) for ``pick`` (its arm and grasp) and its
+    footprint (n, 2), clear of ``around``: the assembly's footprint and those of the
+    parts staged before it."""
+    area, footprints = around
+    arm, grasp = pick
+    bases = {a: np.asarray(T, dtype=float) for a, T in floor.bases.items()}
+    centre = assembly.volume_centroid()[:2]
+    gap = floor.clearance_m
+    part = assembly.part(name)
+    lim = floor.limits_of(arm)
+    try:
+        R_rest = resting_rotation(part, grasp, lim)
+    except NoPlanPossible as err:
+        raise StagingFailed(name, arm, err.reason) from None
+    lying = _Lying(part, arm, grasp, R_rest, lying_vertices(part, grasp, R_rest, lim))
+    height = float(np.ptp(lying.vertices[:, 2]))
+    obstacles = [("the assembly area", area, gap)]
+    obstacles += [(f"staged part {n!r}", fp, gap) for n, fp in footprints.items()]
+    obstacles += [(f"the obstacle {n!r}", poly, gap) for n, poly in floor.fixed]
+    obstacles += [
+        (f"the base of arm {a!r}", T[None, :2, 3], lim.base_keepout_m) for a, T in bases.items()
+    ]
+    if disassembly is not None:
+        obstacles += _path_obstacles(assembly, disassembly, name, height + gap, gap)
+    T = _place(lying, bases[arm], centre, obstacles, floor)
+    world = part.mesh.vertices @ T[:3, :3].T + T[:3, 3]
+    if len(lying.vertices) > len(part.mesh.vertices):
+        # The rack's walls, after the part's vertices, stand where the part does.
+        walls = lying.vertices[len(part.mesh.vertices) :]
+        world = np.vstack([world, walls @ (T[:3, :3] @ R_rest.T).T + T[:3, 3]])
+    return T, hull2d(world[:, :2])
 
 
 @dataclass(frozen=True)
@@ -175,7 +206,7 @@ def _place(
                 T[:3, :3] = rot_z3(float(yaws[j])) @ R_rest
                 T[:2, 3] = batch[i] - turned[j][0] @ grasp_lying[:2]
                 T[2, 3] = z_lift
-                if floor.reachable is None or floor.reachable(arm, T @ grasp.T_part_tcp, grasp):
+                if _accepted(floor, arm, (part.name, grasp), T):
                     return T
                 refused += 1
                 deadline.check(f"staging {label}: {refused} free spots refused by the reach test")
@@ -190,8 +221,24 @@ def _place(
         f"from the arm's base axis and the footprint {obstacles[0][2]:.2f} m from the assembly "
         f"footprint (x {a0[0]:.2f}..{a1[0]:.2f}, y {a0[1]:.2f}..{a1[1]:.2f} m) and from the "
         f"parts staged before. Of {tried} spot × turn combinations, blocked first by: {stops}"
-        + (f"; {refused} free ones refused by the reach test" if refused else ""),
+        + (
+            f"; {refused} free ones refused by the reach test or in the way of an arm at rest"
+            if refused
+            else ""
+        ),
     )
+
+
+def _accepted(
+    floor: StagingFloor, arm: str, pick: tuple[str, Grasp], T: NDArray[np.float64]
+) -> bool:
+    """Whether the floor's exact tests accept part ``pick[0]`` staged at ``T`` (4, 4)
+    for ``arm`` with grasp ``pick[1]``: the arm picks it up there, and it keeps clear
+    of the arms at rest."""
+    name, grasp = pick
+    if floor.reachable is not None and not floor.reachable(arm, T @ grasp.T_part_tcp, grasp):
+        return False
+    return floor.clear is None or floor.clear(name, T)
 
 
 def _within_regions(

@@ -85,6 +85,13 @@ class StagingFloor:
         within, one of them (empty: anywhere).
     fixed: the cell's obstacles as (name, footprint polygon (n, 2)): footprints
         keep ``clearance_m`` from them.
+    clear: optional exact test ``(part name, T_world_part) → bool``: whether the part
+        staged there keeps clear of every arm at rest (where the arms start, and an
+        idle arm waits); tried on spots the reach test accepts.
+    memo: where earlier stagings on this same floor, with the same assembly, order
+        and paths, put each part: a part's spot depends only on it and on the parts
+        staged before it, so it is kept by theirs and its (name, arm, grasp) in order
+        (``stage_parts`` fills it); None: not kept.
     """
 
     bases: Mapping[str, NDArray[np.float64]]
@@ -95,6 +102,8 @@ class StagingFloor:
     grid_step_m: float = 0.025
     regions: tuple[tuple[float, float, float, float], ...] = ()
     fixed: tuple[tuple[str, NDArray[np.float64]], ...] = ()
+    clear: Callable[[str, NDArray[np.float64]], bool] | None = None
+    memo: dict[bytes, object] | None = field(default=None, compare=False)
 
     def limits_of(self, arm: str) -> StagingLimits:
         """The reach model of ``arm``."""

@@ -11,6 +11,7 @@ _LAZY = {
     "COARSE_MARGIN_M": "furniplan.two_arm.arm_motion",
     "JAW_FRAME_CHECKS": "furniplan.two_arm.arm_motion",
     "PlanStats": "furniplan.two_arm.arm_motion",
+    "clear_of_arms_at_rest": "furniplan.two_arm.arm_staging",
     "stage_for": "furniplan.two_arm.arm_staging",
     "ArmState": "furniplan.two_arm.arm_state",
     "PlanCaches": "furniplan.two_arm.caches",

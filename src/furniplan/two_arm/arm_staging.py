@@ -23,6 +23,7 @@ from furniplan.staging.staging_limits import StagingFloor, StagingLimits
 from furniplan.two_arm.arm_motion import ArmMotion
 from furniplan.two_arm.caches import PlanCaches
 from furniplan.two_arm.problem import Problem
+from furniplan.two_arm.scene import Layout
 from furniplan.two_arm.tool_moves import PRE_GRASP_M
 
 
@@ -62,7 +63,7 @@ def stage_for(
     """Where the parts wait for these arms and grasps (the same answer, or the same
     ``StagingFailed``, whenever an attempt asks again)."""
     key = repr(sorted(arms.items())).encode() + _grasps_key(grasps)
-    return _remembered(caches, key, partial(_stage_parts, motion, arms, grasps))
+    return _remembered(caches, key, partial(_stage_parts, motion, caches, arms, grasps))
 
 
 def _grasps_key(grasps: Mapping[str, Grasp]) -> bytes:
@@ -88,6 +89,7 @@ def _remembered(
 
 def _stage_parts(
     motion: ArmMotion,
+    caches: PlanCaches,
     arms: Mapping[str, str],
     grasps: Mapping[str, Grasp],
 ) -> dict[str, NDArray[np.float64]]:
@@ -99,6 +101,8 @@ def _stage_parts(
         reachable=partial(_picks_up, motion),
         regions=staging_regions(wc),
         fixed=tuple((o.name, _footprint(o)) for o in wc.fixed_boxes),
+        clear=partial(clear_of_arms_at_rest, motion),
+        memo=caches.staged_parts,
     )
     return stage_parts(problem.assembly, problem.order, arms, grasps, floor, problem.sequence)
 
@@ -148,6 +152,7 @@ def _stage_parts_tools(
         reachable=reachable,
         regions=staging_regions(wc),
         fixed=tuple((o.name, _footprint(o)) for o in wc.fixed_boxes),
+        clear=partial(clear_of_arms_at_rest, motion),
     )
     keyed = {n: f"{arms[n]} with {tool[n]}" for n in arms}
     try:
@@ -187,6 +192,15 @@ def _picks_up(motion: ArmMotion, arm: str, T_world_tcp: NDArray[np.float64], gra
         if len(same) >= 2:
             return True
     return False
+
+
+def clear_of_arms_at_rest(motion: ArmMotion, name: str, T_world_part: NDArray[np.float64]) -> bool:
+    """Whether part ``name`` waiting at ``T_world_part`` keeps clear of every arm at
+    home, where the arms start and an idle arm goes (a big part staged near a base
+    can reach up into the arm standing there)."""
+    wc = motion.problem.workcell
+    layout = Layout(None, {name: T_world_part})
+    return all(motion.scene(a, layout, "staging")(wc.home(a)) for a in wc.arm_names)
 
 
 def staged_racks(
