@@ -75,3 +75,23 @@ def test_a_part_s_spot_is_kept_while_later_grasps_change(table):
     fresh = stage_for(motion, PlanCaches(), arms, {**chosen, last: usable[1]})
     for name in order:
         np.testing.assert_array_equal(again[name], fresh[name])
+
+
+def test_grasp_tests_among_parts_are_answered_once_for_every_order(table):
+    motion, _, arms = table
+    problem = motion.problem
+    memo: dict[bytes, bool] = {}
+    usable = {n: GraspChoice(motion, memo).usable(n, arms[n]) for n in problem.order}
+    asked = len(memo)
+    assert asked > 0
+    # Another order's planning rebuilds the problem (its shapes, its arm models): the
+    # same questions find their answers kept, and the same grasps come out.
+    again = ArmMotion(Problem.build(problem.assembly, problem.contacts, problem.sequence,
+                                    problem.workcell, problem.config))  # fmt: skip
+    shared = GraspChoice(again, memo)
+    fresh = GraspChoice(again)
+    for n in problem.order:
+        kept = [g.T_part_tcp.tobytes() for g in shared.usable(n, arms[n])]
+        assert kept == [g.T_part_tcp.tobytes() for g in usable[n]]
+        assert kept == [g.T_part_tcp.tobytes() for g in fresh.usable(n, arms[n])]
+    assert len(memo) == asked

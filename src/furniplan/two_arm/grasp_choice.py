@@ -41,8 +41,11 @@ class GraspChoice:
     """Ranked grasps per part and tool, and per (part, arm) those reachable along the
     finishing path. Each arm grasps with its own tool."""
 
-    def __init__(self, motion: ArmMotion) -> None:
+    def __init__(self, motion: ArmMotion, memo: dict[bytes, bool] | None = None) -> None:
+        """``memo``: where the test of a grasp held among parts keeps its answers, to
+        share them with the grasp choices of other orders of the same plan."""
         self.motion = motion
+        self.memo = memo
         self.problem = motion.problem
         self.contacts = motion.problem.contacts
         self.all: dict[tuple[str, str], tuple[Grasp, ...]] = {}
@@ -172,11 +175,13 @@ class GraspChoice:
             placed = [(n, problem.shapes[n].model, problem.final_pose(n)) for n in order[:k]]
             # While the arm holds this part, the next one comes home along its path.
             hold_meshes = [(geom, T) for _, geom, T in placed]
+            hold_names = [n for n, _, _ in placed]
             if k + 1 < len(order):
                 nxt = order[k + 1]
                 nxt_path = problem.sequence.finishing_path(nxt)
                 idx = np.unique(np.linspace(0, len(nxt_path) - 1, 12).round().astype(int))
                 hold_meshes += [(problem.shapes[nxt].model, nxt_path[i]) for i in idx]
+                hold_names += [nxt] * len(idx)
             path = problem.sequence.finishing_path(name)
             poses = path[np.unique(np.linspace(0, len(path) - 1, 5).round().astype(int))]
             check = self._arm_at_part(name, arm, poses, placed)
@@ -201,7 +206,7 @@ class GraspChoice:
                     if len(racked) < _GRASPS_PER_ARM:
                         racked.append(g)
                     continue
-                if check.free_at(path[-1], g, hold_meshes):
+                if check.free_at(path[-1], g, hold_meshes, hold_names):
                     good.append(g)
                 elif len(fallback) < _GRASPS_PER_ARM:
                     fallback.append(g)
@@ -223,6 +228,10 @@ class GraspChoice:
             shoulder=wc.shoulder_centre(arm),
             tool_length_m=wc.tool_of(arm).length_m,
             coll_for_grip=partial(self.motion.arm_model, arm),
+            memo=self.memo,
+            key=repr((name, wc.tool_of(arm).spec, problem.kin[arm].model)).encode()
+            + problem.kin[arm].T_world_base.tobytes()
+            + problem.kin[arm].T_flange_tcp.tobytes(),
         )
 
     def held_in_no_order(self, name: str) -> str | None:

@@ -36,6 +36,9 @@ class ArmAtPart:
     staging_problem: why the part cannot wait for this arm with a grasp, or None.
     coll_for_grip: the arm's model with its tool holding a part that wide (the
         jaws' fingers); ``coll`` is used when not given.
+    memo: ``free_at``'s answers, kept by content (``key``: the arm, its tool and the
+        part, each answer also by the grasp, the part's pose and the obstacles' names
+        and poses), so every order of the same plan asks once; None: not kept.
     """
 
     kin: ArmKinematics
@@ -48,13 +51,34 @@ class ArmAtPart:
     shoulder: NDArray[np.float64]
     tool_length_m: float
     coll_for_grip: Callable[[float], ArmCollisionModel] | None = None
+    memo: dict[bytes, bool] | None = None
+    key: bytes = b""
 
     def model(self, grasp: Grasp) -> ArmCollisionModel:
         """The arm's collision model with its tool as it holds ``grasp``."""
         return self.coll if self.coll_for_grip is None else self.coll_for_grip(grasp.width_m)
 
-    def free_at(self, T_part: NDArray[np.float64], grasp: Grasp, obstacles: list) -> bool:
-        """Whether some IK branch holds the part at ``T_part`` free of ``obstacles``."""
+    def free_at(
+        self,
+        T_part: NDArray[np.float64],
+        grasp: Grasp,
+        obstacles: list,
+        names: Sequence[str] | None = None,
+    ) -> bool:
+        """Whether some IK branch holds the part at ``T_part`` free of ``obstacles``
+        ((geometry, T_world) pairs; ``names``: the part each is, for ``memo``)."""
+        if self.memo is None or names is None:
+            return self._free_at(T_part, grasp, obstacles)
+        key = (
+            self.key + T_part.tobytes() + grasp.T_part_tcp.tobytes() + repr(grasp.width_m).encode()
+        )
+        key += repr(tuple(names)).encode() + b"".join(T.tobytes() for _, T in obstacles)
+        known = self.memo.get(key)
+        if known is None:
+            known = self.memo[key] = self._free_at(T_part, grasp, obstacles)
+        return known
+
+    def _free_at(self, T_part: NDArray[np.float64], grasp: Grasp, obstacles: list) -> bool:
         carried = [(self.carried, T_part)]
         coll = self.model(grasp)
         return any(
@@ -125,9 +149,10 @@ def drop_cause(check: ArmAtPart, grasp: Grasp, drops: Drops) -> str | None:
                 where = _WHERE[1] if k == 0 else "along its finishing path"
             return _count(drops, "reach", where)
     meshes = [(geom, T) for _, geom, T in check.placed]
+    names = [n for n, _, _ in check.placed]
     ends = [(poses[-1], _WHERE[0])] + ([(poses[0], _WHERE[1])] if len(poses) > 1 else [])
     for T, where in ends:
-        if check.free_at(T, grasp, meshes):
+        if check.free_at(T, grasp, meshes, names):
             continue
         return _count(drops, _collision_cause(check, grasp, T, drops), where)
     problem = check.staging_problem(grasp)

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 
 import numpy as np
@@ -86,7 +86,8 @@ class ArmRequest:
     ``simulate``: the simulator that confirms the steps a plan leaves to statics
     (``steadiness.confirm_steady``; None: the quasi-static screen alone);
     ``changes``: the tools the arms may change between (``tool_changes.py``; None:
-    each arm keeps the cell's tool)."""
+    each arm keeps the cell's tool); ``grasp_memo``: the grasp tests' answers kept by
+    content across its orders and poses (``GraspChoice``)."""
 
     assembly: Assembly
     contacts: ContactGraph | None
@@ -95,6 +96,7 @@ class ArmRequest:
     staging: Mapping[str, NDArray[np.float64]] | None = None
     simulate: SimulateStage | None = None
     changes: ChangeOffer | None = None
+    grasp_memo: dict[bytes, bool] = field(default_factory=dict, repr=False)
 
 
 @phase_clock.timed("arms")
@@ -238,7 +240,8 @@ def plan_attempts(
         tooling = None
         if request.changes is not None:
             tooling = Tooling(motion, request.changes, _fresh_run)
-        run = Attempt(motion, PlanCaches(), GraspChoice(motion), StepCache(), tooling)
+        grasps = GraspChoice(motion, request.grasp_memo)
+        run = Attempt(motion, PlanCaches(), grasps, StepCache(), tooling)
         checked = _check_grasps_and_reach(run)
         if checked is not None:
             return checked
