@@ -110,11 +110,11 @@ class CollisionWorld(ModelOverlaps):
         if not candidates:
             return []
         tf = transform3s(T)
-        aabb = self._world_aabb(part, T) if aabb is None else aabb
+        box = (self._world_aabb(part, T) if aabb is None else aabb).tolist()
         hits = []
         for o in candidates:
             models = self._models(part, o)
-            if models and self._pair_collides(models, T, tf, aabb, o):
+            if models and self._pair_collides(models, T, tf, box, o):
                 hits.append(o)
                 if not all_hits:
                     break
@@ -126,9 +126,7 @@ class CollisionWorld(ModelOverlaps):
         self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
     ) -> bool:
         """Whether ``part`` at ``T_world_part`` (4, 4) collides with any of ``obstacles``."""
-        T = np.asarray(T_world_part, dtype=np.float64)
-        aabb = self._world_aabb(part, T)
-        return bool(self._first_hit(part, T, self._candidates(part, obstacles, aabb), aabb=aabb))
+        return self._hits_any(part, np.asarray(T_world_part, dtype=np.float64), obstacles)
 
     def colliding_with(
         self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
@@ -358,7 +356,7 @@ class CollisionWorld(ModelOverlaps):
         for s in np.linspace(s_lo, s_hi, n + 1):
             T = T0.copy()
             T[:3, 3] += s * u
-            if self._pair_collides(models, T, transform3s(T), box + s * u, obstacle):
+            if self._pair_collides(models, T, transform3s(T), (box + s * u).tolist(), obstacle):
                 return True
         return False
 

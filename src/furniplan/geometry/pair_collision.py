@@ -10,6 +10,8 @@ part entirely inside the other. What counts as a collision is said in
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import coal
 import numpy as np
 import trimesh
@@ -60,6 +62,8 @@ class PairCollision:
         self._offsets: dict[tuple[str, float], trimesh.Trimesh] = {}
         self._bodies = {p.name: self._make_body(p.name) for p in assembly.parts}
         self._aabbs = np.array([self._bodies[n].world_aabb for n in self._names])
+        # The same bounds as plain floats, for tests of a few boxes at a time.
+        self._box_lists = {n: self._bodies[n].world_aabb.tolist() for n in self._names}
         self._boxes: dict[tuple[str, tuple[str, ...]], tuple[list[str], NDArray[np.float64]]] = {}
         self._pairs: dict[tuple[str, str], tuple[PairModel, ...]] = {}
         self._notes: dict[tuple[str, str], str] = {}
@@ -125,17 +129,56 @@ class PairCollision:
 
     def _at_final_collides(self, models: tuple[PairModel, ...], a: str, b: str) -> bool:
         body_a = self._bodies[a]
-        return self._pair_collides(models, body_a.T_world_part, body_a.tf, body_a.world_aabb, b)
+        box = body_a.world_aabb.tolist()
+        return self._pair_collides(models, body_a.T_world_part, body_a.tf, box, b)
+
+    def _hits_any(self, part: str, T: NDArray[np.float64], obstacles: Iterable[str]) -> bool:
+        """Whether ``part`` at ``T`` (4, 4, float) collides with any of ``obstacles``.
+
+        ``CollisionWorld.penetrates`` with the same checks in the same order (the
+        obstacles whose final bounds meet the part's, each pair's models), its bounds
+        tests made on plain floats: a removal query asks this at every sample.
+        """
+        w = self._bodies[part].hull_vertices @ T[:3, :3].T + T[:3, 3]
+        lo, hi = w.min(axis=0).tolist(), w.max(axis=0).tolist()
+        x0, y0, z0 = lo[0] - AABB_SLACK_M, lo[1] - AABB_SLACK_M, lo[2] - AABB_SLACK_M
+        x1, y1, z1 = hi[0] + AABB_SLACK_M, hi[1] + AABB_SLACK_M, hi[2] + AABB_SLACK_M
+        tf = None
+        for o in dict.fromkeys(obstacles):
+            if o == part:
+                continue
+            found = self._box_lists.get(o)
+            if found is None:
+                self.assembly.part(o)  # raises, listing the valid names
+                continue
+            (b0, b1) = found
+            if not (
+                b0[0] <= x1 and b0[1] <= y1 and b0[2] <= z1
+                and b1[0] >= x0 and b1[1] >= y0 and b1[2] >= z0
+            ):  # fmt: skip
+                continue
+            models = self._models(part, o)
+            if not models:
+                continue
+            if tf is None:
+                tf = transform3s(T)
+            if self._pair_collides(models, T, tf, [lo, hi], o):
+                return True
+        return False
+
+    def _models(self, part: str, obstacle: str) -> tuple[PairModel, ...]:
+        raise NotImplementedError  # ModelOverlaps makes them
 
     def _pair_collides(
         self,
         models: tuple[PairModel, ...],
         T: NDArray[np.float64],
         tf: coal.Transform3s,
-        aabb: NDArray[np.float64],
+        box: list[list[float]],
         obstacle: str,
     ) -> bool:
-        """Whether the mover at pose ``T`` (coal ``tf``, bounds ``aabb``) hits ``obstacle``.
+        """Whether the mover at pose ``T`` (coal ``tf``, bounds ``box``: its two corners as
+        lists of 3 floats) hits ``obstacle``.
 
         It does when any of ``models`` (the readings of a model overlap) collides.
         """
@@ -145,22 +188,28 @@ class PairCollision:
             self._result.clear()
             if coal.collide(
                 model.mover, tf, model.obstacle, body_o.tf, self._request, self._result
-            ) or self._contained(model, T, aabb, body_o):
+            ) or self._contained(model, T, box, self._box_lists[obstacle], body_o):
                 return True
         return False
 
     def _contained(
-        self, model: PairModel, T: NDArray[np.float64], aabb: NDArray[np.float64], body_o: Body
+        self,
+        model: PairModel,
+        T: NDArray[np.float64],
+        box: list[list[float]],
+        box_o: list[list[float]],
+        body_o: Body,
     ) -> bool:
         """With no surface crossing: is one of the two entirely inside the other?
 
-        ``aabb`` (2, 3) bounds the mover at ``T``; nesting needs nested bounds, so the
-        winding-number test of one vertex runs only then.
+        ``box`` bounds the mover at ``T``, ``box_o`` the obstacle (corners as lists of 3
+        floats); nesting needs nested bounds, so the winding-number test of one vertex runs
+        only then.
         """
         T_o = body_o.T_world_part
         if len(model.mover_triangles) == 0 or len(model.obstacle_triangles) == 0:
             return False
-        (m0, m1), (o0, o1) = aabb.tolist(), body_o.world_aabb.tolist()
+        (m0, m1), (o0, o1) = box, box_o
         # Plain floats: this runs at every step of every sweep, and numpy's all() on
         # three numbers costs more than the comparisons.
         mover_in = inside(m0, m1, o0, o1)

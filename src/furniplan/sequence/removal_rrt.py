@@ -74,18 +74,21 @@ def removal_validity(
     collision world is asked only about the obstacles within reach.
     """
     radius = part_radius_m(assembly, name)
-    boxes = np.array([assembly.part(o).bounds for o in obstacles]).reshape(-1, 2, 3)
+    r2 = radius * radius
+    # Plain floats: a query makes thousands of these tests of a few boxes each.
+    boxes = [(o, *np.asarray(assembly.part(o).bounds, dtype=float).tolist()) for o in obstacles]
 
     def ok(T: NDArray[np.float64]) -> bool:
-        c = T[:3, 3]
-        if c[2] < radius and world.below_floor(name, T):
+        x, y, z = T[:3, 3].tolist()
+        if z < radius and world.below_floor(name, T):
             return False
-        gap = np.maximum(boxes[:, 0] - c, 0.0) + np.maximum(c - boxes[:, 1], 0.0)
-        near = [
-            o
-            for o, g in zip(obstacles, (gap * gap).sum(axis=1).tolist(), strict=True)
-            if g <= radius * radius
-        ]
+        near = []
+        for o, lo, hi in boxes:
+            gx = max(lo[0] - x, 0.0) + max(x - hi[0], 0.0)
+            gy = max(lo[1] - y, 0.0) + max(y - hi[1], 0.0)
+            gz = max(lo[2] - z, 0.0) + max(z - hi[2], 0.0)
+            if gx * gx + gy * gy + gz * gz <= r2:
+                near.append(o)
         return not near or not world.penetrates(name, T, near)
 
     return ok
