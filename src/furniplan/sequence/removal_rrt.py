@@ -84,9 +84,10 @@ def removal_validity(
             return False
         near = []
         for o, lo, hi in boxes:
-            gx = max(lo[0] - x, 0.0) + max(x - hi[0], 0.0)
-            gy = max(lo[1] - y, 0.0) + max(y - hi[1], 0.0)
-            gz = max(lo[2] - z, 0.0) + max(z - hi[2], 0.0)
+            # The gap to the box along each axis (lo <= hi: at most one side is positive).
+            gx = lo[0] - x if x < lo[0] else (x - hi[0] if x > hi[0] else 0.0)
+            gy = lo[1] - y if y < lo[1] else (y - hi[1] if y > hi[1] else 0.0)
+            gz = lo[2] - z if z < lo[2] else (z - hi[2] if z > hi[2] else 0.0)
             if gx * gx + gy * gy + gz * gz <= r2:
                 near.append(o)
         return not near or not world.penetrates(name, T, near)
