@@ -353,10 +353,15 @@ class CollisionWorld(ModelOverlaps):
         # set: three times faster than conservative advancement with coal distance queries,
         # which cost more than a collide and rarely allow a long jump inside that span.
         n = max(1, int(np.ceil((s_hi - s_lo) / self.step_m)))
-        for s in np.linspace(s_lo, s_hi, n + 1):
+        # Every step's offset, position and bounds at once (the same sums as step by step).
+        shifts = np.linspace(s_lo, s_hi, n + 1)[:, None] * u
+        places = T0[:3, 3] + shifts
+        boxes = (box[None] + shifts[:, None, :]).tolist()
+        R = np.ascontiguousarray(T0[:3, :3])
+        for t, b in zip(places, boxes, strict=True):
             T = T0.copy()
-            T[:3, 3] += s * u
-            if self._pair_collides(models, T, transform3s(T), (box + s * u).tolist(), obstacle):
+            T[:3, 3] = t
+            if self._pair_collides(models, T, coal.Transform3s(R, t), b, obstacle):
                 return True
         return False
 
