@@ -110,11 +110,11 @@ class CollisionWorld(ModelOverlaps):
         if not candidates:
             return []
         tf = transform3s(T)
-        aabb = self._world_aabb(part, T) if aabb is None else aabb
+        box = (self._world_aabb(part, T) if aabb is None else aabb).tolist()
         hits = []
         for o in candidates:
             models = self._models(part, o)
-            if models and self._pair_collides(models, T, tf, aabb, o):
+            if models and self._pair_collides(models, T, tf, box, o):
                 hits.append(o)
                 if not all_hits:
                     break
@@ -126,9 +126,7 @@ class CollisionWorld(ModelOverlaps):
         self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
     ) -> bool:
         """Whether ``part`` at ``T_world_part`` (4, 4) collides with any of ``obstacles``."""
-        T = np.asarray(T_world_part, dtype=np.float64)
-        aabb = self._world_aabb(part, T)
-        return bool(self._first_hit(part, T, self._candidates(part, obstacles, aabb), aabb=aabb))
+        return self._hits_any(part, np.asarray(T_world_part, dtype=np.float64), obstacles)
 
     def colliding_with(
         self, part: str, T_world_part: NDArray[np.float64], obstacles: Iterable[str]
@@ -355,10 +353,15 @@ class CollisionWorld(ModelOverlaps):
         # set: three times faster than conservative advancement with coal distance queries,
         # which cost more than a collide and rarely allow a long jump inside that span.
         n = max(1, int(np.ceil((s_hi - s_lo) / self.step_m)))
-        for s in np.linspace(s_lo, s_hi, n + 1):
+        # Every step's offset, position and bounds at once (the same sums as step by step).
+        shifts = np.linspace(s_lo, s_hi, n + 1)[:, None] * u
+        places = T0[:3, 3] + shifts
+        boxes = (box[None] + shifts[:, None, :]).tolist()
+        R = np.ascontiguousarray(T0[:3, :3])
+        for t, b in zip(places, boxes, strict=True):
             T = T0.copy()
-            T[:3, 3] += s * u
-            if self._pair_collides(models, T, transform3s(T), box + s * u, obstacle):
+            T[:3, 3] = t
+            if self._pair_collides(models, T, coal.Transform3s(R, t), b, obstacle):
                 return True
         return False
 
