@@ -89,4 +89,5 @@ def test_validate_answers_by_its_timeout(tmp_path, capsys):
     assert _run(["validate", str(plan), "--timeout", "0.01"]) == ExitCode.TIMEOUT
     err = capsys.readouterr().err
     assert "not validated: the plan was not checked to the end in 0.01 s" in err
-    assert "(time ran out while loading the plan)" in err
+    # Where it runs out depends on how fast the plan loads (the assembly may be cached).
+    assert "(time ran out while " in err
