@@ -5,7 +5,7 @@ staging of every part, asked once per (arms, grasps)."""
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from functools import partial
 
 import numpy as np
@@ -61,38 +61,8 @@ def stage_for(
     grasps: Mapping[str, Grasp],
 ) -> dict[str, NDArray[np.float64]]:
     """Where the parts wait for these arms and grasps (the same answer, or the same
-    ``StagingFailed``, whenever an attempt asks again)."""
-    key = repr(sorted(arms.items())).encode() + _grasps_key(grasps)
-    return _remembered(caches, key, partial(_stage_parts, motion, caches, arms, grasps))
-
-
-def _grasps_key(grasps: Mapping[str, Grasp]) -> bytes:
-    return b"".join(
-        grasps[n].T_part_tcp.tobytes() + repr(grasps[n].width_m).encode() for n in sorted(grasps)
-    )
-
-
-def _remembered(
-    caches: PlanCaches, key: bytes, stage: Callable[[], dict[str, NDArray[np.float64]]]
-) -> dict[str, NDArray[np.float64]]:
-    """The staged poses ``stage`` gives, or its ``StagingFailed``, made once per ``key``."""
-    known = caches.staging.get(key)
-    if known is None:
-        try:
-            known = caches.staging[key] = stage()
-        except StagingFailed as err:
-            known = caches.staging[key] = err
-    if isinstance(known, Exception):
-        raise known
-    return dict(known)
-
-
-def _stage_parts(
-    motion: ArmMotion,
-    caches: PlanCaches,
-    arms: Mapping[str, str],
-    grasps: Mapping[str, Grasp],
-) -> dict[str, NDArray[np.float64]]:
+    ``StagingFailed``, whenever an attempt asks again: each part's spot is kept in
+    ``caches.staged_parts`` by its and the earlier parts' arms and grasps)."""
     problem = motion.problem
     wc = problem.workcell
     floor = StagingFloor(
@@ -116,24 +86,10 @@ def stage_for_tools(
 ) -> dict[str, NDArray[np.float64]]:
     """``stage_for`` where the arms change tools: each part staged for the tool its arm
     carries for it (``motions``: part → the motion of that step's tools), the base
-    keep-outs of every arm as before (``motion``: the attempt's own)."""
+    keep-outs of every arm as before (``motion``: the attempt's own). Each (arm, tool)
+    is staged as an arm of its own at the arm's base, with that tool's limits and
+    pick test."""
     tool = {n: motions[n].problem.workcell.tool_of(arms[n]).spec for n in arms}
-    key = b"tools" + repr(sorted(tool.items())).encode() + repr(sorted(arms.items())).encode()
-    key += _grasps_key(grasps)
-    return _remembered(
-        caches, key, partial(_stage_parts_tools, motion, arms, grasps, motions, tool)
-    )
-
-
-def _stage_parts_tools(
-    motion: ArmMotion,
-    arms: Mapping[str, str],
-    grasps: Mapping[str, Grasp],
-    motions: Mapping[str, ArmMotion],
-    tool: Mapping[str, str],
-) -> dict[str, NDArray[np.float64]]:
-    """The staging of ``_stage_parts`` with an (arm, tool) per part: each pair staged
-    as an arm of its own at the arm's base, with that tool's limits and pick test."""
     problem = motion.problem
     wc = problem.workcell
     by_key = {f"{arms[n]} with {tool[n]}": n for n in arms}
@@ -153,6 +109,7 @@ def _stage_parts_tools(
         regions=staging_regions(wc),
         fixed=tuple((o.name, _footprint(o)) for o in wc.fixed_boxes),
         clear=partial(clear_of_arms_at_rest, motion),
+        memo=caches.staged_parts,
     )
     keyed = {n: f"{arms[n]} with {tool[n]}" for n in arms}
     try:
