@@ -276,3 +276,32 @@ def test_narrower_joint_limits_bound_the_planner_and_the_replay() -> None:
     geometry = plan_geometry(plan)
     np.testing.assert_allclose(geometry.limits("A").lower, lower)
     assert geometry.limits("B").lower[2] == -np.pi
+
+
+def test_on_a_narrow_table_parts_wait_overhanging_its_edge_and_stand_there(tmp_path) -> None:
+    """The paper's arms on a table 0.8 m deep: the box's panels find no room wholly on
+    its top beside the assembly; they wait overhanging the edge, and the plan passes
+    the checker and MuJoCo, each staged part tilted about the table's edge."""
+    cell = yaml.safe_load(PAPER.read_text())
+    cell["surface"] = {"kind": "table", "height_m": 0.75, "outline_m": [[-1.2, -0.4], [1.2, 0.4]]}
+    (tmp_path / "narrow.yaml").write_text(yaml.safe_dump(cell))
+    config = PlanConfig(seed=0, timeout_s=1800.0).with_tools({"A": "suction", "B": "suction"})
+    outcome = plan_path(
+        ROOT / "examples" / "box",
+        units="mm",
+        config=config,
+        site=Site(load_cell(tmp_path / "narrow.yaml")),
+    )
+    plan, assembly = outcome.plan, outcome.assembly
+    assert plan.status == "planned", plan.reason
+    overhanging = 0
+    for step in plan.steps:
+        T = np.asarray(step.T_world_staged)
+        world = assembly.part(step.part).mesh.vertices @ T[:3, :3].T + T[:3, 3]
+        overhanging += bool(np.abs(world[:, 1]).max() > 0.4)
+        assert abs(T[1, 3]) <= 0.4 - 0.1 + 1e-9  # its centre of mass over the top
+    assert overhanging
+    result = check_two_arm_plan(plan, load_assembly(ROOT / "examples" / "box", units="mm"))
+    assert result.ok, result.problems
+    report = validate_plan(plan, assembly, physics=True)
+    assert report.ok and not report.staged_falls, report.summary()

@@ -29,6 +29,7 @@ from furniplan.staging import (
     staging_height_problem,
     support_of,
 )
+from furniplan.staging.staging import OVERHANG_INSET_M
 
 TOOL_M = 0.12
 CLEARANCE_M = 0.05
@@ -471,3 +472,37 @@ def test_the_turn_that_lays_a_face_down_is_a_rotation_even_nearly_upside_down(
     assert np.allclose(R.T @ R, np.eye(3), atol=1e-12)
     assert np.linalg.det(R) == pytest.approx(1.0, abs=1e-12)
     assert np.allclose(R @ up, down, atol=1e-12)
+
+
+NARROW_TABLE = (-1.2, -0.4, 1.2, 0.4)
+
+
+def test_a_part_too_big_for_the_table_top_overhangs_its_edge_centre_of_mass_inside() -> None:
+    """On a table with no staging regions, a panel that fits nowhere wholly on the top
+    may overhang its edge, its centre of mass and grasp point kept inside it."""
+    asm = model_assembly("box")
+    grasps = best_grasps(asm)
+    order = [n for n in asm.names if n in grasps]
+    arms = {n: "AB"[i % 2] for i, n in enumerate(order)}
+    with pytest.raises(NoPlanPossible, match="no free floor spot"):
+        stage_parts(asm, order, arms, grasps, StagingFloor(BASES, regions=(NARROW_TABLE,)))
+    poses = stage_parts(asm, order, arms, grasps, StagingFloor(BASES, table=NARROW_TABLE))
+    lo, hi = np.array(NARROW_TABLE[:2]), np.array(NARROW_TABLE[2:])
+    inset = OVERHANG_INSET_M - 1e-9
+    overhanging = []
+    for name, T in poses.items():
+        fp = footprint(asm, name, T)
+        grasp_xy = (T @ grasps[name].T_part_tcp)[:2, 3]
+        for point in (T[:2, 3], grasp_xy):  # the centre of mass (the part frame's origin)
+            assert np.all(point >= lo + inset) and np.all(point <= hi - inset), name
+        if np.any(fp.min(axis=0) < lo) or np.any(fp.max(axis=0) > hi):
+            overhanging.append(name)
+    assert overhanging
+    # Where a part fits wholly on the top, it lies there: a wide table stages as a
+    # staging region of the same size does.
+    wide = (-1.2, -0.6, 1.2, 0.6)
+    on_top = stage_parts(asm, order, arms, grasps, StagingFloor(BASES, table=wide))
+    as_region = stage_parts(asm, order, arms, grasps, StagingFloor(BASES, regions=(wide,)))
+    assert on_top.keys() == as_region.keys()
+    for name in on_top:
+        np.testing.assert_array_equal(on_top[name], as_region[name])

@@ -7,7 +7,10 @@ beneath: it must be tilted ``Tolerances.staged_tip_rad`` (10°) before it falls
 of two low walls when one keeps it steady (``rack.py``), the rack's walls part of
 its footprint. It lies beside the arm that will place it, outside the assembly's
 footprint, within that arm's reach, clear of the arm bases, of the other
-staged parts and (optionally) of the parts' finishing paths.
+staged parts and (optionally) of the parts' finishing paths; wholly within a
+staging region, or on a table with none given, on its top. A part too big for the
+table top may overhang its edge, its centre of mass and the grasp point the tool
+presses on kept ``OVERHANG_INSET_M`` inside it.
 
 Footprints are the convex hulls of the parts seen from above. A footprint
 translated by ``t`` keeps a distance ``c`` from a convex obstacle exactly when
@@ -45,6 +48,10 @@ from furniplan.staging.staging_limits import StagingFloor, StagingLimits
 # small, as the best spots are often free; each next one twice as large, up to the
 # cap, so a crowded floor costs a few array passes, not one per 128 spots.
 _FIRST_BATCH, _MAX_BATCH = 128, 4096
+# A part overhanging the table's edge keeps its centre of mass and grasp point this
+# far inside it (more where it stands so tall that it would tip sooner): a knock, or
+# the cup pressing on it, does not tip it over the edge.
+OVERHANG_INSET_M = 0.10
 
 
 @phase_clock.timed("staging")
@@ -155,9 +162,61 @@ def _place(
     obstacles: list[tuple[str, NDArray[np.float64], float]],
     floor: StagingFloor,
 ) -> NDArray[np.float64]:
-    """The best free staging pose for one part, or ``StagingFailed`` saying why not."""
+    """The best free staging pose for one part, or ``StagingFailed`` saying why not:
+    wholly within a staging region (on a table, its top) if it fits there; else, on a
+    table with no regions given, overhanging the table's edge (``_Support``)."""
+    regions = floor.regions or (() if floor.table is None else (floor.table,))
+    wholly = _Support(np.array(regions, dtype=float).reshape(-1, 4), None)
+    try:
+        return _search(lying, T_world_base, centre, obstacles, floor, wholly)
+    except StagingFailed:
+        # A rack's walls stand on the table: they never overhang it.
+        racked = len(lying.vertices) > len(lying.part.mesh.vertices)
+        if floor.regions or floor.table is None or racked:
+            raise
+    z_com = float(-lying.vertices[:, 2].min())
+    tip = math.tan(math.radians(floor.limits_of(lying.arm).min_tip_deg))
+    inset = max(OVERHANG_INSET_M, z_com * tip)
+    return _search(lying, T_world_base, centre, obstacles, floor, _Support(wholly.boxes, inset))
+
+
+@dataclass(frozen=True)
+class _Support:
+    """What a staged part must rest on: one of ``boxes`` (k, 4: x0, y0, x1, y1; none:
+    anywhere). ``inset`` None: its footprint lies wholly within the box. Else it may
+    overhang the box (a table top), its centre of mass and grasp point ``inset`` metres
+    inside every edge: it tips over no edge before ``min_tip_deg``, nor under the
+    tool's push at the grasp."""
+
+    boxes: NDArray[np.float64]
+    inset: float | None
+
+    def holds(
+        self, t: NDArray[np.float64], grasp_xy: NDArray[np.float64], fp: NDArray[np.float64]
+    ) -> NDArray[np.bool_]:
+        """(n,) whether the footprint ``fp`` (part frame turned, its origin the centre
+        of mass) moved by each of ``t`` (n, 2), its grasp point at ``grasp_xy`` (n, 2),
+        rests on the support."""
+        if self.inset is None:
+            return _within_regions(t, fp, self.boxes)
+        a = self.inset
+        return _within_regions(t, np.zeros((1, 2)), self.boxes + [a, a, -a, -a]) & (
+            _within_regions(grasp_xy, np.zeros((1, 2)), self.boxes + [a, a, -a, -a])
+        )
+
+
+def _search(
+    lying: _Lying,
+    T_world_base: NDArray[np.float64],
+    centre: NDArray[np.float64],
+    obstacles: list[tuple[str, NDArray[np.float64], float]],
+    floor: StagingFloor,
+    support: _Support,
+) -> NDArray[np.float64]:
+    """The best staging pose resting on ``support``, free of ``obstacles`` and accepted
+    by the floor's exact tests; or ``StagingFailed`` with the counts of what blocked."""
     part, arm, grasp, R_rest = lying.part, lying.arm, lying.grasp, lying.R_rest
-    limits, yaw_steps, regions = floor.limits_of(arm), floor.yaw_steps, floor.regions
+    limits, yaw_steps = floor.limits_of(arm), floor.yaw_steps
     z_lift = float(-lying.vertices[:, 2].min())
     grasp_lying = R_rest @ grasp.T_part_tcp[:3, 3]
     tcp_z = float(grasp_lying[2]) + z_lift
@@ -174,10 +233,10 @@ def _place(
     turned = [(rot_z(y), footprint @ rot_z(y).T) for y in yaws]
     # Minkowski differences, one per yaw and obstacle, made when first needed.
     shapes: dict[tuple[int, int], NDArray[np.float64]] = {}
+    resting = "the staging regions" if floor.regions else "the table top"
     blocked = dict.fromkeys((what for what, _, _ in obstacles), 0)
-    if regions:
-        blocked = {"the staging regions": 0} | blocked
-    boxes = np.array(regions, dtype=float).reshape(-1, 4)
+    if len(support.boxes):
+        blocked = {resting: 0} | blocked
     refused = 0
     # Spots are sorted best first; test them a batch at a time and stop at the first fit.
     for lo, hi in _batches(len(spots)):
@@ -187,9 +246,9 @@ def _place(
         ok = np.ones((yaw_steps, len(batch)), dtype=bool)
         for k, (Rz, fp) in enumerate(turned):
             t = batch - Rz @ grasp_lying[:2]
-            if regions:
-                inside = _within_regions(t, fp, boxes)
-                blocked["the staging regions"] += int(np.count_nonzero(~inside))
+            if len(support.boxes):
+                inside = support.holds(t, batch, fp)
+                blocked[resting] += int(np.count_nonzero(~inside))
                 ok[k] &= inside
             for m, (what, poly, gap) in enumerate(obstacles):
                 live = np.flatnonzero(ok[k])
@@ -213,6 +272,12 @@ def _place(
     tried = yaw_steps * len(spots)
     stops = ", ".join(f"{what} {n}" for what, n in blocked.items() if n)
     a0, a1 = _area_bounds(obstacles[0][1])
+    overhang = (
+        ""
+        if support.inset is None
+        else f" It may overhang the table's edge, its centre of mass and grasp point "
+        f"{support.inset:.2f} m inside it."
+    )
     raise StagingFailed(
         part.name,
         arm,
@@ -220,7 +285,8 @@ def _place(
         f"{fp_size[1]:.2f} m; its grasp point must lie {limits.min_radius_m:.2f}–{rho_max:.2f} m "
         f"from the arm's base axis and the footprint {obstacles[0][2]:.2f} m from the assembly "
         f"footprint (x {a0[0]:.2f}..{a1[0]:.2f}, y {a0[1]:.2f}..{a1[1]:.2f} m) and from the "
-        f"parts staged before. Of {tried} spot × turn combinations, blocked first by: {stops}"
+        f"parts staged before.{overhang} Of {tried} spot × turn combinations, blocked first by: "
+        f"{stops}"
         + (
             f"; {refused} free ones refused by the reach test or in the way of an arm at rest"
             if refused

@@ -82,7 +82,10 @@ class StagingFloor:
         (inverse kinematics), tried on spots the reach model accepts.
     yaw_steps: turns about z tried; grid_step_m: spacing of grasp-point spots.
     regions: rectangles (x_min, y_min, x_max, y_max) a staged footprint must lie
-        within, one of them (empty: anywhere).
+        within, one of them (empty: anywhere, or on ``table``).
+    table: the table top (x_min, y_min, x_max, y_max) parts wait on when no regions
+        are given: wholly on it where a part fits, else overhanging its edge
+        (``staging.OVERHANG_INSET_M``); None: the floor, anywhere.
     fixed: the cell's obstacles as (name, footprint polygon (n, 2)): footprints
         keep ``clearance_m`` from them.
     clear: optional exact test ``(part name, T_world_part) → bool``: whether the part
@@ -101,6 +104,7 @@ class StagingFloor:
     yaw_steps: int = 24
     grid_step_m: float = 0.025
     regions: tuple[tuple[float, float, float, float], ...] = ()
+    table: tuple[float, float, float, float] | None = None
     fixed: tuple[tuple[str, NDArray[np.float64]], ...] = ()
     clear: Callable[[str, NDArray[np.float64]], bool] | None = None
     memo: dict[bytes, object] | None = field(default=None, compare=False)

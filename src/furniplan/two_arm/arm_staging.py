@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from furniplan.errors import NoPlanPossible
 from furniplan.grasps.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool, VacuumTool
-from furniplan.robot.workcell import Obstacle, Workcell
+from furniplan.robot.workcell import Obstacle
 from furniplan.staging.rack import rack_obstacles
 from furniplan.staging.staged_rest import part_rack, resting_rotation
 from furniplan.staging.staging import stage_parts, staging_height_problem
@@ -69,7 +69,8 @@ def stage_for(
         {a: wc.mount(a).T_world_base for a in wc.arm_names},
         limits={a: limits_for(problem, a) for a in wc.arm_names},
         reachable=partial(_picks_up, motion),
-        regions=staging_regions(wc),
+        regions=wc.staging,
+        table=wc.surface.outline,
         fixed=tuple((o.name, _footprint(o)) for o in wc.fixed_boxes),
         clear=partial(clear_of_arms_at_rest, motion),
         memo=caches.staged_parts,
@@ -106,7 +107,8 @@ def stage_for_tools(
         bases,
         limits=limits,
         reachable=reachable,
-        regions=staging_regions(wc),
+        regions=wc.staging,
+        table=wc.surface.outline,
         fixed=tuple((o.name, _footprint(o)) for o in wc.fixed_boxes),
         clear=partial(clear_of_arms_at_rest, motion),
         memo=caches.staged_parts,
@@ -116,14 +118,6 @@ def stage_for_tools(
         return stage_parts(problem.assembly, problem.order, keyed, grasps, floor, problem.sequence)
     except StagingFailed as err:
         raise StagingFailed(err.part, arms[err.part], err.reason) from None
-
-
-def staging_regions(wc: Workcell) -> tuple[tuple[float, float, float, float], ...]:
-    """Where parts may wait: the cell's staging regions, else on a table its top, else
-    anywhere (none)."""
-    if wc.staging:
-        return wc.staging
-    return () if wc.surface.outline is None else (wc.surface.outline,)
 
 
 def _footprint(o: Obstacle) -> NDArray[np.float64]:
