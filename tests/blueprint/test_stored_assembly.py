@@ -81,3 +81,31 @@ def test_a_damaged_entry_is_loaded_afresh(tmp_path: Path, monkeypatch: pytest.Mo
     monkeypatch.setenv("FURNIPLAN_CACHE_DIR", str(blocked))
     store_assembly(load_assembly(folder, units="mm"), folder, ("mm", "z", 1.0))  # no error
     assert stored_assembly(folder, "mm", "z", 1.0) is None
+
+
+def test_the_cache_keeps_to_its_bound_dropping_what_was_used_longest_ago(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+
+    monkeypatch.setenv("FURNIPLAN_CACHE_DIR", str(tmp_path / "cache"))
+    folder = tmp_path / "cache" / "assembly"
+    entry, loaded = {}, {}
+    for k, m in enumerate(("box", "table", "bookshelf")):
+        loaded[m] = load_assembly(EXAMPLES / m, units="mm")
+        before = set(folder.glob("*.npz"))
+        store_assembly(loaded[m], EXAMPLES / m, ("mm", "z", 1.0))
+        (entry[m],) = set(folder.glob("*.npz")) - before
+        os.utime(entry[m], (1000.0 + k, 1000.0 + k))  # used in this order, long ago
+    # Reading the box marks it as used: now the table was used longest ago.
+    assert stored_assembly(EXAMPLES / "box", "mm", "z", 1.0) is not None
+    size = {m: p.stat().st_size for m, p in entry.items()}
+    # A bound that a fourth entry (the bookshelf at twice the size, about as large
+    # as at once) takes the folder past, and that all but the table keep within.
+    bound = (size["box"] + 2 * size["bookshelf"] + 3000) / 0.75
+    assert sum(size.values()) + size["bookshelf"] > bound + 3000
+    monkeypatch.setenv("FURNIPLAN_CACHE_MB", str(bound / 2**20))
+    store_assembly(loaded["bookshelf"], EXAMPLES / "bookshelf", ("mm", "z", 2.0))
+    assert not entry["table"].exists()
+    for m in ("box", "bookshelf"):
+        assert stored_assembly(EXAMPLES / m, "mm", "z", 1.0) is not None, m

@@ -19,7 +19,6 @@ import hashlib
 import importlib.metadata
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +27,7 @@ import numpy as np
 from furniplan.blueprint.manifest import MANIFEST_NAME
 from furniplan.blueprint.mesh_files import is_mesh_file
 from furniplan.config import Tolerances
+from furniplan.disk_cache import cache_dir, open_arrays, save_arrays
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.holes import Hole
 from furniplan.geometry.part import Part, PlanarFace
@@ -35,16 +35,6 @@ from furniplan.geometry.stored_mesh import StoredMesh
 
 FORMAT = 1
 _CODE = ("blueprint", "geometry")  # the packages whose modules make an Assembly
-
-
-def cache_dir() -> Path:
-    """Where furniplan keeps what it computes once per input: ``FURNIPLAN_CACHE_DIR``,
-    else ``$XDG_CACHE_HOME/furniplan``, else ``~/.cache/furniplan``."""
-    own = os.environ.get("FURNIPLAN_CACHE_DIR")
-    if own:
-        return Path(own)
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "furniplan"
 
 
 def stored_assembly(
@@ -60,7 +50,7 @@ def stored_assembly(
     if key is None:
         return None
     try:
-        with np.load(_file(key), allow_pickle=False) as data:
+        with open_arrays(_file(key)) as data:
             return _assembly(data, str(Path(path)))
     except (OSError, ValueError, KeyError, TypeError, json.JSONDecodeError):
         return None
@@ -79,20 +69,6 @@ def store_assembly(
     if key is None or _file(key).is_file():
         return
     save_arrays(_file(key), _arrays(assembly))
-
-
-def save_arrays(path: Path, arrays: dict[str, Any]) -> None:
-    """``arrays`` stored at ``path`` as an npz, whole (written beside it, then renamed);
-    a cache that cannot be written is only not kept."""
-    with contextlib.suppress(OSError):
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as out:
-                np.savez(out, **arrays)
-            os.replace(tmp, path)
-        finally:
-            Path(tmp).unlink(missing_ok=True)
 
 
 def _file(key: str) -> Path:

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 import manifold3d
 import numpy as np
 
-from furniplan.blueprint.stored import cache_dir, save_arrays
+from furniplan.disk_cache import cache_dir, open_arrays, save_arrays
 from furniplan.geometry.stored_mesh import StoredMesh
 
 if TYPE_CHECKING:
@@ -243,7 +243,7 @@ def _cut_key(mesh: trimesh.Trimesh, nearly_convex_ratio: float) -> str:
 def _read_cut(path: Path) -> ConvexPieces | None:
     """The pieces kept at ``path`` (``_write_cut``); None when there are none."""
     try:
-        with np.load(path, allow_pickle=False) as data:
+        with open_arrays(path) as data:
             note = bytes(data["note"]).decode()
             pieces = tuple(
                 StoredMesh(data[f"v{i}"], data[f"f{i}"], data[f"n{i}"], bool(data[f"c{i}"]))
@@ -271,7 +271,7 @@ Pieces = list[tuple[np.ndarray, np.ndarray]]  # CoACD's pieces: (vertices, faces
 def _read_pieces(path: Path) -> Pieces | None:
     """The pieces stored at ``path``; None when there are none, or they do not read."""
     try:
-        with np.load(path, allow_pickle=False) as data:
+        with open_arrays(path) as data:
             n = int(data["count"])
             return [(data[f"v{i}"], data[f"f{i}"]) for i in range(n)]
     except (OSError, ValueError, KeyError):
