@@ -193,3 +193,48 @@ def test_an_arm_through_a_cell_obstacle_is_named(shipped, capsys):
     problems = json.loads(out[out.index("{") :])["problems"]
     assert any(p.startswith("arm A ") and "obstacle 'column'" in p for p in problems), problems
     assert not any("fence" in p for p in problems), problems
+
+
+def _inside(points: np.ndarray, shape, T: np.ndarray, slack: float) -> np.ndarray:
+    """(n,) whether each world point lies within ``slack`` of the planner's ``shape``
+    posed at ``T``."""
+    local = (points - T[:3, 3]) @ T[:3, :3]
+    if shape.kind == "box":
+        return np.all(np.abs(local) <= np.asarray(shape.half_extents) + slack, axis=1)
+    h, r = shape.half_length_m, shape.radius_m
+    if shape.kind == "capsule":
+        z = np.clip(local[:, 2], -h, h)
+        return np.linalg.norm(local - np.c_[0 * z, 0 * z, z], axis=1) <= r + slack
+    radial = np.linalg.norm(local[:, :2], axis=1)
+    return (radial <= r + slack) & (np.abs(local[:, 2]) <= h + slack)
+
+
+@pytest.mark.parametrize("model", ["ur5", "ur5e", "ur10e"])
+def test_the_checker_s_arm_lies_within_the_planner_s(model: str) -> None:
+    """The checker's capsules are slimmer than the planner's shapes everywhere, so a
+    plan the planner keeps clear is never accused for a touch of its margin: every
+    point of the checker's links lies within 1 mm of one of the planner's."""
+    from furniplan.check.arm_model import Arm
+    from furniplan.robot import ArmCollisionModel, ArmKinematics, VacuumTool, arm_model
+
+    planner = ArmCollisionModel(ArmKinematics(arm_model(model)), VacuumTool())
+    checker = Arm("A", np.eye(4), VacuumTool().length_m, 0.015, model)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-np.pi, np.pi, size=(40, 6))
+    shapes = checker.shapes(checker.frames_many(q), np.zeros(len(q)), 0.0)
+    # Points on each link capsule's surface, in its frame (z along its axis).
+    u = rng.normal(size=(400, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    for s in shapes:
+        if s.name not in ("upper_arm", "forearm", "wrist", "wrist2"):
+            continue
+        r, half = s.geom.radius, s.geom.halfLength
+        for i in range(len(q)):
+            local = r * u + np.c_[np.zeros((400, 2)), np.where(u[:, 2] >= 0, half, -half)]
+            world = local @ s.R[i].T + s.c[i]
+            T = planner.pose(q[i])
+            covered = np.zeros(len(world), dtype=bool)
+            for k, shape in enumerate(planner.shapes):
+                if 1 <= shape.link <= 6:
+                    covered |= _inside(world, shape, T[k], 1e-3)
+            assert covered.all(), (s.name, q[i], world[~covered][:3])

@@ -29,13 +29,16 @@ _DH = {
     ),
 }
 KNOWN_MODELS = tuple(_DH)
-# Per model, the link stretches' offsets along the joint axes (upper arm, forearm) and
-# the radii of the upper arm, forearm and wrist capsules: inside the arm's real tubes
-# (from UR's drawings), so a miss here is a miss of the arm.
+# Per model, the link stretches' offsets along the joint axes (upper arm, forearm), the
+# radii of the upper arm, forearm and wrist capsules, and where the wrist 1 capsule
+# starts along its axis from DH frame 3's origin: inside the arm's real tubes and
+# housings (from UR's drawings; the UR10e's wrist 1 housing ends 21 mm outside that
+# origin, as MuJoCo Menagerie's model has it, so its capsule starts further in than
+# the UR5's), so a miss here is a miss of the arm.
 _LINKS = {
-    "ur5": (0.136, 0.016, 0.045, 0.038, 0.038),
-    "ur5e": (0.138, 0.007, 0.045, 0.038, 0.038),
-    "ur10e": (0.176, 0.039, 0.055, 0.046, 0.040),
+    "ur5": (0.136, 0.016, 0.045, 0.038, 0.038, 0.012),
+    "ur5e": (0.138, 0.007, 0.045, 0.038, 0.038, 0.012),
+    "ur10e": (0.176, 0.039, 0.055, 0.046, 0.040, 0.032),
 }
 _ALPHA = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)
 SPEED_RAD_S = np.full(6, np.pi)
@@ -152,13 +155,13 @@ class Arm:
         """The arm's shapes over frames F (n, 7, 4, 4): a capsule per link stretch, then
         the cup, or the jaws' boxes with their pads ``width`` (n,) apart."""
         o, z = F[:, :, :3, 3], F[:, :, :3, 2]
-        up, fore, r_up, r_fore, r_wr = _LINKS[self.model]
+        up, fore, r_up, r_fore, r_wr, wrist_start = _LINKS[self.model]
         stretches = [
             ("upper_arm", o[:, 1] + up * z[:, 1], o[:, 2] + up * z[:, 2], r_up),
             ("forearm", o[:, 2] + fore * z[:, 2], o[:, 3] + fore * z[:, 3], r_fore),
             # Along the wrist 1 and wrist 2 axes, inside the planner's housings (a
             # single o3 -> o5 capsule would cut across the corner, outside them).
-            ("wrist", o[:, 3] + 0.012 * z[:, 3], o[:, 4], r_wr),
+            ("wrist", o[:, 3] + wrist_start * z[:, 3], o[:, 4], r_wr),
             ("wrist2", o[:, 4], o[:, 5], r_wr),
         ]
         if self.jaws is None:
