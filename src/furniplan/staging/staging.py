@@ -167,8 +167,10 @@ def _place(
     table with no regions given, overhanging the table's edge (``_Support``)."""
     regions = floor.regions or (() if floor.table is None else (floor.table,))
     wholly = _Support(np.array(regions, dtype=float).reshape(-1, 4), None)
+    # The exact tests' verdicts by pose: the second search meets the first's spots again.
+    tested: dict[bytes, bool] = {}
     try:
-        return _search(lying, T_world_base, centre, obstacles, floor, wholly)
+        return _search(lying, (T_world_base, centre), obstacles, floor, wholly, tested)
     except StagingFailed:
         # A rack's walls stand on the table: they never overhang it.
         racked = len(lying.vertices) > len(lying.part.mesh.vertices)
@@ -177,7 +179,8 @@ def _place(
     z_com = float(-lying.vertices[:, 2].min())
     tip = math.tan(math.radians(floor.limits_of(lying.arm).min_tip_deg))
     inset = max(OVERHANG_INSET_M, z_com * tip)
-    return _search(lying, T_world_base, centre, obstacles, floor, _Support(wholly.boxes, inset))
+    overhanging = _Support(wholly.boxes, inset)
+    return _search(lying, (T_world_base, centre), obstacles, floor, overhanging, tested)
 
 
 @dataclass(frozen=True)
@@ -207,14 +210,17 @@ class _Support:
 
 def _search(
     lying: _Lying,
-    T_world_base: NDArray[np.float64],
-    centre: NDArray[np.float64],
+    around: tuple[NDArray[np.float64], NDArray[np.float64]],
     obstacles: list[tuple[str, NDArray[np.float64], float]],
     floor: StagingFloor,
     support: _Support,
+    tested: dict[bytes, bool],
 ) -> NDArray[np.float64]:
     """The best staging pose resting on ``support``, free of ``obstacles`` and accepted
-    by the floor's exact tests; or ``StagingFailed`` with the counts of what blocked."""
+    by the floor's exact tests (their verdicts kept in ``tested``, by pose); or
+    ``StagingFailed`` with the counts of what blocked. around: the placing arm's base
+    pose (4, 4) and the assembly's centre (2,)."""
+    T_world_base, centre = around
     part, arm, grasp, R_rest = lying.part, lying.arm, lying.grasp, lying.R_rest
     limits, yaw_steps = floor.limits_of(arm), floor.yaw_steps
     z_lift = float(-lying.vertices[:, 2].min())
@@ -265,7 +271,10 @@ def _search(
                 T[:3, :3] = rot_z3(float(yaws[j])) @ R_rest
                 T[:2, 3] = batch[i] - turned[j][0] @ grasp_lying[:2]
                 T[2, 3] = z_lift
-                if _accepted(floor, arm, (part.name, grasp), T):
+                key = T.tobytes()
+                if key not in tested:
+                    tested[key] = _accepted(floor, arm, (part.name, grasp), T)
+                if tested[key]:
                     return T
                 refused += 1
                 deadline.check(f"staging {label}: {refused} free spots refused by the reach test")
