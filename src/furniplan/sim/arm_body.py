@@ -16,7 +16,6 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.errors import ConfigError
 from furniplan.robot.arm import arm_model
 from furniplan.robot.link_shapes import LinkShape, arm_shapes, pedestal_shape
 from furniplan.robot.tool import ParallelJawTool, Tool, VacuumTool
@@ -67,11 +66,6 @@ def tool_shapes_of(
     for spec, rec in tools.items():
         tool = _record_tool(rec)
         out.append((spec, arm_shapes(model, tool), tool))
-    if sum(isinstance(t, ParallelJawTool) for _, _, t in out) > 1:
-        raise ConfigError(
-            f"arm {arm} carries two parallel grippers in the plan; the simulator mounts one "
-            "gripper's fingers per arm"
-        )
     return out
 
 
@@ -157,11 +151,10 @@ def arm_xml(
                     )  # fmt: skip
                 )
         T_offset = geometry.joint_offset(i, arm)
-    jaws = next(((spec, mine) for spec, mine, t in tools if isinstance(t, ParallelJawTool)),
-                (None, shapes))  # fmt: skip
-    off = jaws[0] is not None and jaws[0] != tools[0][0]
-    out += _fingers(arm, jaws[1], geometry.joint_offset(5, arm), _spec_namer(name, jaws[0], off),
-                    q is None, jaw_width)  # fmt: skip
+    # Every parallel gripper's fingers ride on the same two slides (one is on at a time).
+    fingers = [(mine, _spec_namer(name, spec, spec is not None and spec != tools[0][0]))
+               for spec, mine, t in tools if isinstance(t, ParallelJawTool)]  # fmt: skip
+    out += _fingers(arm, fingers, geometry.joint_offset(5, arm), q is None, jaw_width)
     z0 = geometry.dh(arm)[0][5]
     out.append(f'<site name="{arm}_flange" pos="0 0 {z0:.6g}" size="0.005"/>')
     for k, (_, _, tool) in enumerate(tools):
@@ -188,18 +181,18 @@ def _spec_namer(name: Namer, spec: str | None, off: bool = False) -> Namer:
 
 def _fingers(
     arm: str,
-    shapes: tuple[LinkShape, ...],
+    grippers: list[tuple[tuple[LinkShape, ...], Namer]],
     T_body_flange: NDArray[np.float64],
-    name: Namer,
     kinematic: bool,
     width: float,
 ) -> list[str]:
-    """Per side a finger body holding that side's shapes (modelled closed), on a slide
-    along the grasp axis whose position is half the opening (kinematic variant; else
-    fixed at ``width`` apart)."""
+    """Per side a finger body holding that side's shapes of every gripper the arm
+    carries (``grippers``: each one's shapes, modelled closed, and how its geoms are
+    named), on a slide along the grasp axis whose position is half the opening
+    (kinematic variant; else fixed at ``width`` apart)."""
     out: list[str] = []
     for side, s in _SIDES:
-        mine = [sh for sh in shapes if _side(sh) == side]
+        mine = [(sh, name) for shapes, name in grippers for sh in shapes if _side(sh) == side]
         if not mine:
             continue
         pos = "0 0 0" if kinematic else f"{s * width / 2:.6g} 0 0"
@@ -208,7 +201,7 @@ def _fingers(
             out.append(
                 f'<joint name="{arm}_f{side}" type="slide" axis="{s:g} 0 0" limited="false"/>'
             )
-        for sh in mine:
+        for sh, name in mine:
             attrs = name(TOOL_LINK, sh)
             rgba = "0.1 0.4 0.9" if "pad" in sh.name else "0.3 0.3 0.3"
             rgba += " 0" if OFF in attrs else " 1"  # a tool not on at the start: unseen
