@@ -84,20 +84,14 @@ def plan_arms(
     from furniplan.sim.steady import stage_simulation
     from furniplan.staging.staging_file import load_staging
     from furniplan.two_arm.change_choice import plan_with_tools
-    from furniplan.two_arm.graspable import arm_offer, check_graspable, workcell_for
+    from furniplan.two_arm.graspable import check_graspable
     from furniplan.two_arm.orchestrator import ArmRequest, plan_poses
     from furniplan.two_arm.outcome import error_of
-    from furniplan.two_arm.payload import check_payload
 
     cell = site.cell
     staged = None if site.staging is None else load_staging(site.staging, assembly)
     termination = Termination.within(config.timeout_s)
-    workcell = workcell_for(config, cell=cell)
-    offers = {
-        a: (workcell.tool_of(a),) if config.tools is not None else arm_offer(config, cell, a)
-        for a in workcell.arm_names
-    }
-    check_payload(assembly, workcell, offers, config)
+    workcell = check_payload_at(assembly, config, site)
     if cover is None:
         cover = check_graspable(assembly, config, cell=cell)
     simulate = stage_simulation(config)
@@ -126,11 +120,28 @@ def plan_path(
     from furniplan.two_arm.graspable import check_graspable
 
     assembly, contacts = _loaded(path, units, up, scale, config)
-    cover = check_graspable(assembly, config, cell=site.cell)  # no order gives a grasp
+    check_payload_at(assembly, config, site)  # no order lightens a part
+    cover = check_graspable(assembly, config, cell=site.cell)  # nor gives a grasp
     sequence = _sequence(assembly, contacts, config)
     with deadline.phase("planning both arms"):
         plan = plan_arms(assembly, sequence, config, contacts, site, cover)
     return Outcome(assembly, contacts, plan)
+
+
+def check_payload_at(assembly: Assembly, config: PlanConfig, site: Site = _PAPER_SITE) -> Workcell:
+    """The workcell ``config`` plans in at ``site``, once every part is shown to be
+    within some arm's payload with some tool it may use; else ``NoPlanPossible``
+    naming the part and the numbers (no order or motion changes a mass)."""
+    from furniplan.two_arm.graspable import arm_offer, workcell_for
+    from furniplan.two_arm.payload import check_payload
+
+    workcell = workcell_for(config, cell=site.cell)
+    offers = {
+        a: (workcell.tool_of(a),) if config.tools is not None else arm_offer(config, site.cell, a)
+        for a in workcell.arm_names
+    }
+    check_payload(assembly, workcell, offers, config)
+    return workcell
 
 
 def sequence_path(

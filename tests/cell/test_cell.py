@@ -173,6 +173,17 @@ def test_a_part_over_every_arms_payload_is_refused_with_its_mass(tmp_stl_folder)
     assert "part 'slab' weighs 16.80 kg" in text and "arm A 5.00 kg (UR5)" in text, text
 
 
+def test_a_part_over_every_arms_payload_is_refused_before_any_search(capsys) -> None:
+    """No order, grasp or motion lightens a part: the plan command refuses it before
+    the sequence and the grasp search spend any time (the table at 3× in the UR10e
+    cell: its top weighs 26.8 kg at 350 kg/m³)."""
+    code = run_command(["plan", str(ROOT / "examples" / "table"), "--units", "mm", "--scale", "3",
+                        "--density", "350", "--cell", str(UR10E), "--json"])  # fmt: skip
+    out = json.loads(capsys.readouterr().out)
+    assert code == 2 and "over every arm's payload" in out["reason"], out["reason"]
+    assert out["phase_s"]["sequence"] == 0.0 and out["phase_s"]["grasps"] == 0.0
+
+
 def test_an_old_plan_reads_in_the_paper_cell() -> None:
     """Plans without a recorded cell (before 2.3) are in the paper's cell."""
     cell = default_workcell()

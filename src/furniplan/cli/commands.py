@@ -138,7 +138,7 @@ def _plan_and_write(
 ) -> int:
     """``plan_command`` once the assembly is loaded: plan it, print, write the files."""
     from furniplan.output.summary import print_summary, summary_dict
-    from furniplan.pipeline import Site, plan_arms, sequence_only_plan
+    from furniplan.pipeline import Site, check_payload_at, plan_arms, sequence_only_plan
     from furniplan.sequence.planner import plan_disassembly
 
     (assembly, contacts), (cell, figures) = loaded, extras
@@ -148,6 +148,7 @@ def _plan_and_write(
     if not args.no_arms:
         from furniplan.two_arm.graspable import check_graspable
 
+        check_payload_at(assembly, config, Site(cell, args.staging))  # no order lightens a part
         with shown.status("checking every part has a grasp"):
             cover = check_graspable(assembly, config, cell=cell)
     with shown.status("planning the assembly sequence"), deadline.phase("planning the sequence"):
