@@ -214,7 +214,7 @@ def test_the_checker_s_arm_lies_within_the_planner_s(model: str) -> None:
     """The checker's capsules are slimmer than the planner's shapes everywhere, so a
     plan the planner keeps clear is never accused for a touch of its margin: every
     point of the checker's links lies within 1 mm of one of the planner's."""
-    from furniplan.check.arm_model import Arm
+    from furniplan.check import Arm
     from furniplan.robot import ArmCollisionModel, ArmKinematics, VacuumTool, arm_model
 
     planner = ArmCollisionModel(ArmKinematics(arm_model(model)), VacuumTool())

@@ -158,7 +158,7 @@ LAYERS = (
     "cli", "furniplan", "batch", "warm", "pipeline", "plan_options", "check", "io", "output",
     "sim", "cell", "two_arm", "staging", "plan_timeline", "plan", "grasps", "robot",
     "sequence", "motion", "blueprint", "models", "statics", "geometry", "deadline",
-    "phase_clock", "config", "errors", "memory", "lazy_names",
+    "phase_clock", "config", "errors", "memory", "lazy_names", "disk_cache",
 )  # fmt: skip
 """The top-level packages and modules from the top down (docs/architecture.md): each imports
 only those after it. ``furniplan`` is the package's ``__init__``, the public API."""

@@ -19,6 +19,7 @@ from furniplan.models import make_model
 from furniplan.robot import ArmKinematics, arm_model
 from furniplan.sequence import DisassemblyPlan, RemovalPath, SequenceStats
 from furniplan.staging import (
+    OVERHANG_INSET_M,
     StagingFloor,
     StagingLimits,
     load_staging,
@@ -29,7 +30,6 @@ from furniplan.staging import (
     staging_height_problem,
     support_of,
 )
-from furniplan.staging.staging import OVERHANG_INSET_M
 
 TOOL_M = 0.12
 CLEARANCE_M = 0.05

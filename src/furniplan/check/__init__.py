@@ -34,6 +34,7 @@ __all__ = [
 from furniplan.lazy_names import lazy_names  # noqa: E402
 
 _LAZY = {
+    "Arm": "furniplan.check.arm_model",
     "cell_speeds": "furniplan.check.joints",
     "cell_obstacles": "furniplan.check.racks",
     "joint_problems": "furniplan.check.joints",

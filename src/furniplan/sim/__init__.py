@@ -36,7 +36,9 @@ _LAZY = {
     "Weld": "furniplan.sim.mjcf",
     "build_scene": "furniplan.sim.mjcf",
     "all_on_tools": "furniplan.sim.physics",
+    "TILT_DEG": "furniplan.sim.staged_check",
     "staged_falls": "furniplan.sim.staged_check",
+    "tilted": "furniplan.sim.staged_check",
     "stage_simulation": "furniplan.sim.steady",
 }
 __getattr__, __dir__ = lazy_names(__name__, _LAZY)

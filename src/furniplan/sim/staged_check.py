@@ -79,7 +79,7 @@ def staged_falls(
         # A part in a rack is tilted along its walls: across, the walls hold it.
         along = st.rack[0].T_world_box[:2, 0] if st.rack else None
         top = None if table is None else table[1]
-        T = _tilted(T0, meshes[st.part], TILT_DEG, along, top)
+        T = tilted(T0, meshes[st.part], TILT_DEG, along, top)
         window = float(np.clip(_picked_at(plan, st.part, st.start_s), MIN_WINDOW_S, MAX_WINDOW_S))
         scene = build_scene({}, geometry, [PartBody(st.part, pieces[st.part], T)], options=options)
         m, d = scene.model, scene.data
@@ -98,7 +98,7 @@ def _picked_at(plan: Plan, part: str, fallback_s: float) -> float:
     return min(times) if times else fallback_s
 
 
-def _tilted(
+def tilted(
     T: NDArray[np.float64],
     mesh: trimesh.Trimesh,
     tilt_deg: float,

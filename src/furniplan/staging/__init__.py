@@ -26,10 +26,12 @@ _LAZY = {
     "part_rack": "furniplan.staging.staged_rest",
     "resting_rotation": "furniplan.staging.staged_rest",
     "stage_parts": "furniplan.staging.staging",
-    "staging_height_problem": "furniplan.staging.staging",
+    "staging_height_problem": "furniplan.staging.reach_spots",
     "load_staging": "furniplan.staging.staging_file",
     "save_staging": "furniplan.staging.staging_file",
     "StagingFloor": "furniplan.staging.staging_limits",
+    "OVERHANG_INSET_M": "furniplan.staging.support",
+    "Support": "furniplan.staging.support",
     "StagingLimits": "furniplan.staging.staging_limits",
 }
 __getattr__, __dir__ = lazy_names(__name__, _LAZY)

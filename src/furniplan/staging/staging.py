@@ -10,7 +10,7 @@ footprint, within that arm's reach, clear of the arm bases, of the other
 staged parts and (optionally) of the parts' finishing paths; wholly within a
 staging region, or on a table with none given, on its top. A part too big for the
 table top may overhang its edge, its centre of mass and the grasp point the tool
-presses on kept ``OVERHANG_INSET_M`` inside it.
+presses on kept ``support.OVERHANG_INSET_M`` inside it.
 
 Footprints are the convex hulls of the parts seen from above. A footprint
 translated by ``t`` keeps a distance ``c`` from a convex obstacle exactly when
@@ -40,18 +40,16 @@ from furniplan.geometry.planar import (
 )
 from furniplan.grasps.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
+from furniplan.staging.reach_spots import spots_in_reach, tip_problem, too_high
 from furniplan.staging.staged_rest import lying_vertices, resting_rotation
 from furniplan.staging.staging_failure import StagingFailed
-from furniplan.staging.staging_limits import StagingFloor, StagingLimits
+from furniplan.staging.staging_limits import StagingFloor
+from furniplan.staging.support import Support
 
 # Candidate spots tested together (all turns of each), best first: the first batch
 # small, as the best spots are often free; each next one twice as large, up to the
 # cap, so a crowded floor costs a few array passes, not one per 128 spots.
 _FIRST_BATCH, _MAX_BATCH = 128, 4096
-# A part overhanging the table's edge keeps its centre of mass and grasp point this
-# far inside it (more where it stands so tall that it would tip sooner): a knock, or
-# the cup pressing on it, does not tip it over the edge.
-OVERHANG_INSET_M = 0.10
 
 
 @phase_clock.timed("staging")
@@ -164,9 +162,9 @@ def _place(
 ) -> NDArray[np.float64]:
     """The best free staging pose for one part, or ``StagingFailed`` saying why not:
     wholly within a staging region (on a table, its top) if it fits there; else, on a
-    table with no regions given, overhanging the table's edge (``_Support``)."""
+    table with no regions given, overhanging the table's edge (``Support``)."""
     regions = floor.regions or (() if floor.table is None else (floor.table,))
-    wholly = _Support(np.array(regions, dtype=float).reshape(-1, 4), None)
+    wholly = Support(np.array(regions, dtype=float).reshape(-1, 4))
     # The exact tests' verdicts by pose: the second search meets the first's spots again.
     tested: dict[bytes, bool] = {}
     try:
@@ -177,35 +175,8 @@ def _place(
         if floor.regions or floor.table is None or racked:
             raise
     z_com = float(-lying.vertices[:, 2].min())
-    tip = math.tan(math.radians(floor.limits_of(lying.arm).min_tip_deg))
-    inset = max(OVERHANG_INSET_M, z_com * tip)
-    overhanging = _Support(wholly.boxes, inset)
+    overhanging = wholly.overhanging(z_com, floor.limits_of(lying.arm).min_tip_deg)
     return _search(lying, (T_world_base, centre), obstacles, floor, overhanging, tested)
-
-
-@dataclass(frozen=True)
-class _Support:
-    """What a staged part must rest on: one of ``boxes`` (k, 4: x0, y0, x1, y1; none:
-    anywhere). ``inset`` None: its footprint lies wholly within the box. Else it may
-    overhang the box (a table top), its centre of mass and grasp point ``inset`` metres
-    inside every edge: it tips over no edge before ``min_tip_deg``, nor under the
-    tool's push at the grasp."""
-
-    boxes: NDArray[np.float64]
-    inset: float | None
-
-    def holds(
-        self, t: NDArray[np.float64], grasp_xy: NDArray[np.float64], fp: NDArray[np.float64]
-    ) -> NDArray[np.bool_]:
-        """(n,) whether the footprint ``fp`` (part frame turned, its origin the centre
-        of mass) moved by each of ``t`` (n, 2), its grasp point at ``grasp_xy`` (n, 2),
-        rests on the support."""
-        if self.inset is None:
-            return _within_regions(t, fp, self.boxes)
-        a = self.inset
-        return _within_regions(t, np.zeros((1, 2)), self.boxes + [a, a, -a, -a]) & (
-            _within_regions(grasp_xy, np.zeros((1, 2)), self.boxes + [a, a, -a, -a])
-        )
 
 
 def _search(
@@ -213,7 +184,7 @@ def _search(
     around: tuple[NDArray[np.float64], NDArray[np.float64]],
     obstacles: list[tuple[str, NDArray[np.float64], float]],
     floor: StagingFloor,
-    support: _Support,
+    support: Support,
     tested: dict[bytes, bool],
 ) -> NDArray[np.float64]:
     """The best staging pose resting on ``support``, free of ``obstacles`` and accepted
@@ -227,14 +198,14 @@ def _search(
     grasp_lying = R_rest @ grasp.T_part_tcp[:3, 3]
     tcp_z = float(grasp_lying[2]) + z_lift
     label = f"part {part.name!r} for arm {arm!r}"
-    tip = "" if limits.jaws is not None else _tip_problem(tcp_z, limits)
+    tip = "" if limits.jaws is not None else tip_problem(tcp_z, limits)
     if tip:
         raise StagingFailed(part.name, arm, f"cannot stage {label}: {tip}")
-    spots, rho_max = _spots(T_world_base, tcp_z, centre, limits, floor.grid_step_m)
+    spots, rho_max = spots_in_reach(T_world_base, tcp_z, centre, limits, floor.grid_step_m)
     footprint = hull2d(lying.vertices[:, :2])
     fp_size = np.sort(np.ptp(footprint, axis=0))[::-1]
     if len(spots) == 0:
-        raise StagingFailed(part.name, arm, f"cannot stage {label}: {_too_high(tcp_z, limits)}")
+        raise StagingFailed(part.name, arm, f"cannot stage {label}: {too_high(tcp_z, limits)}")
     yaws = 2.0 * math.pi * np.arange(yaw_steps) / yaw_steps
     turned = [(rot_z(y), footprint @ rot_z(y).T) for y in yaws]
     # Minkowski differences, one per yaw and obstacle, made when first needed.
@@ -278,21 +249,38 @@ def _search(
                     return T
                 refused += 1
                 deadline.check(f"staging {label}: {refused} free spots refused by the reach test")
-    tried = yaw_steps * len(spots)
+    reach = (limits.min_radius_m, rho_max)
+    counts = (yaw_steps * len(spots), blocked, refused)
+    raise StagingFailed(
+        part.name, arm, _no_spot(label, fp_size, reach, obstacles[0], support, counts)
+    )
+
+
+def _no_spot(
+    label: str,
+    fp_size: NDArray[np.float64],
+    reach: tuple[float, float],
+    area: tuple[str, NDArray[np.float64], float],
+    support: Support,
+    counts: tuple[int, dict[str, int], int],
+) -> str:
+    """Why no spot takes the part ``label``: its footprint's size (2,), the grasp
+    point's radii from the base axis, the assembly area (name, polygon, gap), what it
+    rests on, and the counts (spot × turn combinations, those each obstacle blocked
+    first, free ones the exact tests refused)."""
+    tried, blocked, refused = counts
     stops = ", ".join(f"{what} {n}" for what, n in blocked.items() if n)
-    a0, a1 = _area_bounds(obstacles[0][1])
+    a0, a1 = _area_bounds(area[1])
     overhang = (
         ""
         if support.inset is None
         else f" It may overhang the table's edge, its centre of mass and grasp point "
         f"{support.inset:.2f} m inside it."
     )
-    raise StagingFailed(
-        part.name,
-        arm,
+    return (
         f"cannot stage {label}: no free floor spot. Footprint {fp_size[0]:.2f} × "
-        f"{fp_size[1]:.2f} m; its grasp point must lie {limits.min_radius_m:.2f}–{rho_max:.2f} m "
-        f"from the arm's base axis and the footprint {obstacles[0][2]:.2f} m from the assembly "
+        f"{fp_size[1]:.2f} m; its grasp point must lie {reach[0]:.2f}–{reach[1]:.2f} m "
+        f"from the arm's base axis and the footprint {area[2]:.2f} m from the assembly "
         f"footprint (x {a0[0]:.2f}..{a1[0]:.2f}, y {a0[1]:.2f}..{a1[1]:.2f} m) and from the "
         f"parts staged before.{overhang} Of {tried} spot × turn combinations, blocked first by: "
         f"{stops}"
@@ -300,7 +288,7 @@ def _search(
             f"; {refused} free ones refused by the reach test or in the way of an arm at rest"
             if refused
             else ""
-        ),
+        )
     )
 
 
@@ -316,16 +304,6 @@ def _accepted(
     return floor.clear is None or floor.clear(name, T)
 
 
-def _within_regions(
-    t: NDArray[np.float64], footprint: NDArray[np.float64], boxes: NDArray[np.float64]
-) -> NDArray[np.bool_]:
-    """(n,) whether ``footprint`` moved by each of ``t`` (n, 2) lies within one of the
-    staging regions ``boxes`` (m, 4: x0, y0, x1, y1)."""
-    lo, hi = (t + footprint.min(axis=0))[:, None], (t + footprint.max(axis=0))[:, None]
-    fits = (lo >= boxes[None, :, :2]) & (hi <= boxes[None, :, 2:])
-    return np.asarray(fits.all(axis=2).any(axis=1))
-
-
 def _batches(n: int) -> list[tuple[int, int]]:
     """Consecutive (start, end) ranges over ``n`` spots, doubling in size."""
     out, lo, size = [], 0, _FIRST_BATCH
@@ -333,85 +311,6 @@ def _batches(n: int) -> list[tuple[int, int]]:
         out.append((lo, min(lo + size, n)))
         lo, size = lo + size, min(2 * size, _MAX_BATCH)
     return out
-
-
-def staging_height_problem(
-    part: Part, grasp: Grasp, T_world_base: NDArray[np.float64], limits: StagingLimits
-) -> str | None:
-    """Why ``part`` cannot be staged for the arm at ``T_world_base`` with ``grasp``
-    whatever the spot: it cannot lie grasp face up, or its grasp point would lie too
-    high for the arm to reach; None when neither."""
-    try:
-        R_rest = resting_rotation(part, grasp, limits)
-    except NoPlanPossible as e:
-        return e.reason
-    lying = part.mesh.vertices @ R_rest.T
-    tcp_z = float((R_rest @ grasp.T_part_tcp[:3, 3])[2] - lying[:, 2].min())
-    tip = "" if limits.jaws is not None else _tip_problem(tcp_z, limits)
-    if tip:
-        return tip
-    too_high = _radius_in_reach(T_world_base, tcp_z, limits) < limits.min_radius_m
-    return _too_high(tcp_z, limits) if too_high else None
-
-
-def _tip_problem(tcp_z: float, limits: StagingLimits) -> str:
-    """Why the fingertips would not clear the floor grasping the lying part; "" when they do."""
-    tip = tcp_z - limits.tip_below_tcp_m
-    if limits.tip_below_tcp_m <= 0.0 or tip >= limits.tip_clearance_m:
-        return ""
-    return (
-        f"lying grasp side up, its grasp centre is {tcp_z * 1e3:.0f} mm above the floor and "
-        f"the fingertips reach {limits.tip_below_tcp_m * 1e3:.0f} mm below it: no room for "
-        f"the fingers on the table (they need {limits.tip_clearance_m * 1e3:.0f} mm)"
-    )
-
-
-def _radius_in_reach(
-    T_world_base: NDArray[np.float64], tcp_z: float, limits: StagingLimits
-) -> float:
-    """How far from the shoulder, horizontally, a grasp point at height ``tcp_z`` may
-    lie for the arm to reach it from above."""
-    shoulder = T_world_base[:3, 3] + limits.shoulder_height_m * T_world_base[:3, 2]
-    reach = limits.reach_m - limits.reach_margin_m
-    dz = tcp_z + limits.tool_length_m - shoulder[2]
-    return math.sqrt(max(reach**2 - dz**2, 0.0))
-
-
-def _too_high(tcp_z: float, limits: StagingLimits) -> str:
-    return (
-        f"its grasp point would be {tcp_z:.2f} m above the floor, out of reach "
-        f"({limits.reach_m:.2f} m from the shoulder, flange {limits.tool_length_m:.2f} m "
-        "above the grasp)"
-    )
-
-
-def _spots(
-    T_world_base: NDArray[np.float64],
-    tcp_z: float,
-    centre: NDArray[np.float64],
-    limits: StagingLimits,
-    step: float,
-) -> tuple[NDArray[np.float64], float]:
-    """(n, 2) grasp-point positions within reach, best first; and the largest radius."""
-    shoulder = T_world_base[:3, 3] + limits.shoulder_height_m * T_world_base[:3, 2]
-    rho_max = _radius_in_reach(T_world_base, tcp_z, limits)
-    if rho_max < limits.min_radius_m:
-        return np.zeros((0, 2)), rho_max
-    base = T_world_base[:2, 3]
-    n = int(math.ceil(rho_max / step))
-    g = np.arange(-n, n + 1) * step
-    xy = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
-    # Horizontal distance from the shoulder, which may sit off the base axis if tilted.
-    rel = xy + base - shoulder[:2]
-    rho = np.linalg.norm(xy, axis=1)
-    keep = (rho >= limits.min_radius_m) & (np.linalg.norm(rel, axis=1) <= rho_max)
-    xy, rho = xy[keep], rho[keep]
-    away = base - centre
-    away = away / max(float(np.linalg.norm(away)), 1e-9)
-    angle = np.arccos(np.clip(xy @ away / np.maximum(rho, 1e-12), -1.0, 1.0))
-    cost = np.abs(rho - limits.preferred_radius_m) + 0.1 * angle
-    order = np.lexsort((xy[:, 1], xy[:, 0], cost))
-    return xy[order] + base, rho_max
 
 
 def _path_obstacles(

@@ -16,8 +16,9 @@ from furniplan.grasps.grasp import Grasp
 from furniplan.robot.tool import ParallelJawTool, VacuumTool
 from furniplan.robot.workcell import Obstacle
 from furniplan.staging.rack import rack_obstacles
+from furniplan.staging.reach_spots import staging_height_problem
 from furniplan.staging.staged_rest import part_rack, resting_rotation
-from furniplan.staging.staging import stage_parts, staging_height_problem
+from furniplan.staging.staging import stage_parts
 from furniplan.staging.staging_failure import StagingFailed
 from furniplan.staging.staging_limits import StagingFloor, StagingLimits
 from furniplan.two_arm.arm_motion import ArmMotion
