@@ -19,12 +19,9 @@ from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import yaml
-from jsonschema import Draft202012Validator
-from jsonschema.exceptions import ValidationError, best_match
 
 from furniplan.cell.arm_options import speed_limits, tool_changer
 from furniplan.cell.mesh_obstacle import mesh_obstacle
@@ -43,6 +40,10 @@ from furniplan.robot.workcell import (
     pedestal_radius_m,
     yawed,
 )
+
+if TYPE_CHECKING:
+    # Loaded where a cell file is read: a plan in the default cell reads none.
+    from jsonschema.exceptions import ValidationError
 
 _MAX_BYTES = 1 << 20
 _LENGTH_TOL_M = 1e-3  # a pedestal meets what it stands on to a millimetre
@@ -74,6 +75,8 @@ def read_cell_file(path: str | Path) -> dict[str, Any]:
         raise CellFileError(f"cell file {p}: cannot read it ({err.strerror or err})") from None
     except UnicodeDecodeError:
         raise CellFileError(f"cell file {p}: not UTF-8 text") from None
+    import yaml
+
     try:
         yaml_file = p.suffix.lower() in (".yaml", ".yml")
         data = yaml.safe_load(text) if yaml_file else json.loads(text)
@@ -151,6 +154,9 @@ class _Reader:
         )
 
     def check_schema(self, data: Mapping[str, Any]) -> None:
+        from jsonschema import Draft202012Validator
+        from jsonschema.exceptions import best_match
+
         validator = Draft202012Validator(cell_schema())
         error = best_match(validator.iter_errors(data))
         if error is None:

@@ -2,7 +2,6 @@
 joint-limit, pose and gravity checks."""
 
 from furniplan.sim.report import Collision, Drift, LimitViolation, PoseError, ValidationReport
-from furniplan.sim.validate import validate_plan
 
 __all__ = [
     "Collision",
@@ -10,11 +9,11 @@ __all__ = [
     "LimitViolation",
     "PoseError",
     "ValidationReport",
-    "validate_plan",
 ]
 
 
-# The package's names, each imported from its module on first use (PEP 562).
+# The package's names, each imported from its module on first use (PEP 562): the
+# planner's own simulations (``sim.steady``) load neither the replay nor MuJoCo.
 from furniplan.lazy_names import lazy_names  # noqa: E402
 
 _LAZY = {
@@ -38,6 +37,7 @@ _LAZY = {
     "all_on_tools": "furniplan.sim.physics",
     "staged_falls": "furniplan.sim.staged_check",
     "stage_simulation": "furniplan.sim.steady",
+    "validate_plan": "furniplan.sim.validate",
 }
 __getattr__, __dir__ = lazy_names(__name__, _LAZY)
 __all__ += sorted(_LAZY)
