@@ -294,7 +294,12 @@ def _arm_tools_record(plan: Plan) -> dict[str, Any]:
 def plan_json(plan: Plan, assembly: Assembly | None = None, plan_file: Path | None = None) -> str:
     """The text of plan.json (to be written at ``plan_file``, see ``plan_to_dict``): one
     line per row of numbers, so joint tables stay readable."""
-    text = json.dumps(plan_to_dict(plan, assembly, plan_file), indent=1)
+    return plan_json_text(plan_to_dict(plan, assembly, plan_file))
+
+
+def plan_json_text(data: dict[str, Any]) -> str:
+    """The text of plan.json holding ``data`` (a ``plan_to_dict``)."""
+    text = json.dumps(data, indent=1)
     return _NUMBER_ROW.sub(lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
 
 

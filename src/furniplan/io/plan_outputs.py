@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 from furniplan import phase_clock
 from furniplan.geometry.assembly import Assembly
-from furniplan.io.plan_json import plan_id, plan_json
+from furniplan.io.plan_json import plan_id, plan_json_text, plan_to_dict
 from furniplan.output.figure_worker import FIGURE_NAMES, FigureWorker, figure_makers
 from furniplan.output.file_set import check_writable, write_set
 from furniplan.output.files import write_atomic
@@ -56,10 +56,12 @@ def write_outputs(
     # nor the page's arm models (and through them MuJoCo).
     from furniplan.output.html import replay_html
 
-    pid = plan_id(plan, assembly)
+    # Once: the id is that of this very record (where the files are is no part of it).
+    record = plan_to_dict(plan, assembly, Path(out_dir) / "plan.json")
+    pid = str(record["plan_id"])
     meta = {PNG_ID_KEY: pid}
     makers: tuple[tuple[str, Callable[[], bytes]], ...] = (
-        ("plan.json", lambda: plan_json(plan, assembly, Path(out_dir) / "plan.json").encode()),
+        ("plan.json", lambda: plan_json_text(record).encode()),
         ("plan.html", lambda: replay_html(plan, assembly, plan_id=pid).encode()),
     )
     # A render cannot be interrupted: each runs where the deadline can stop it, all
