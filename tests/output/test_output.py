@@ -486,11 +486,11 @@ def test_storyboard_draws_the_placing_arms_tool(box_arms, box_jaws):
     assert len(tool_mesh(tool, width).split(only_watertight=False)) == 5
     cup = tool_mesh(plan_tool(plan, "A"))
     assert cup.bounds[1, 2] == pytest.approx(plan.tool_length_m)
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+    from matplotlib.collections import PolyCollection
 
     def faces(fig) -> list[int]:
         return [
-            sum(len(c.get_facecolor()) for c in ax.collections if isinstance(c, Poly3DCollection))
+            sum(len(c.get_facecolor()) for c in ax.collections if type(c) is PolyCollection)
             for ax in fig.axes
         ]
 

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.output.colours import part_colours
-from furniplan.output.draw3d import Drawn, draw_parts, frame_axes, png_bytes
+from furniplan.output.draw3d import Drawn, draw_parts, frame_axes, frame_view, png_bytes
 from furniplan.output.files import write_atomic
 from furniplan.output.frame import assembly_in_plan_frame, final_pose
 from furniplan.output.timeline import step_spans
@@ -52,18 +52,22 @@ def exploded_figure(plan: Plan, assembly: Assembly) -> Figure:
         if plan.disassembly is not None:
             T[:3, 3] += shift * plan.disassembly.path(name).direction
         poses[name] = T
+    b = _world_bounds(asm, poses)
+    view = frame_view(b[0], b[1])
     fig = Figure(figsize=(7.5, 6.5))
-    ax: Any = fig.add_axes((0.0, 0.05, 1.0, 0.88), projection="3d")
-    draw_parts(ax, [Drawn(asm.part(n).mesh, poses[n], colours[n]) for n in order], edges=False)
+    ax: Any = fig.add_axes((0.0, 0.05, 1.0, 0.88))
+    draw_parts(ax, view, [Drawn(asm.part(n).mesh, poses[n], colours[n]) for n in order],
+               edges=False)  # fmt: skip
     for i, name in enumerate(order):
         home = final_pose(asm, plan, name)[:3, 3]
-        ax.plot(*np.stack([home, poses[name][:3, 3]]).T, ls=":", lw=0.8, color="0.4")
+        # Under the parts, as the 3D axes drew its lines.
+        ax.plot(*view.xy(np.stack([home, poses[name][:3, 3]])).T, ls=":", lw=0.8, color="0.4",
+                zorder=0.5)  # fmt: skip
         top = poses[name][:3, 3] + [0, 0, asm.part(name).world_axes_vertices[:, 2].max()]
-        ax.text(*top, f"{i + 1}", fontsize=13, fontweight="bold", ha="center", va="bottom",
-                bbox={"boxstyle": "circle,pad=0.25", "fc": "white", "ec": colours[name]},
-                zorder=10)  # fmt: skip
-    b = _world_bounds(asm, poses)
-    frame_axes(ax, b[0], b[1])
+        ring = {"boxstyle": "circle,pad=0.25", "fc": "white", "ec": colours[name]}
+        ax.text(*view.xy(top), f"{i + 1}", fontsize=13, fontweight="bold", ha="center",
+                va="bottom", zorder=10, bbox=ring)  # fmt: skip
+    frame_axes(ax)
     fig.suptitle(f"{plan.assembly}: exploded view, numbered in assembly order", fontsize=12)
     fig.text(
         0.5, 0.02, "   ".join(f"{i + 1} {n}" for i, n in enumerate(order)),
@@ -90,15 +94,16 @@ def storyboard_figure(plan: Plan, assembly: Assembly) -> Figure:
     cols = min(4, n)
     rows = math.ceil(n / cols)
     fig = Figure(figsize=(3.2 * cols, 3.3 * rows + 0.5))
+    view = frame_view(lo, hi)
     if not spans:
-        ax = fig.add_subplot(projection="3d")
-        draw_parts(ax, [Drawn(asm.part(n).mesh, homes[n], _GREY) for n in asm.names])
-        frame_axes(ax, lo, hi)
-        ax.set_title(f"no steps: {plan.reason or 'no assembly sequence'}", fontsize=9)
+        ax = fig.add_subplot()
+        draw_parts(ax, view, [Drawn(asm.part(n).mesh, homes[n], _GREY) for n in asm.names])
+        frame_axes(ax)
+        ax.set_title(f"no steps: {plan.reason or 'no assembly sequence'}", fontsize=9, y=1.0)
         return fig
     steps = {s.index: s for s in plan.steps}
     for k, span in enumerate(spans):
-        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
+        ax = fig.add_subplot(rows, cols, k + 1)
         items = [Drawn(asm.part(p.part).mesh, homes[p.part], _GREY, 0.4) for p in spans[:k]]
         items.append(Drawn(asm.part(span.part).mesh, homes[span.part], colours[span.part]))
         step = steps.get(span.index)
@@ -106,14 +111,15 @@ def storyboard_figure(plan: Plan, assembly: Assembly) -> Figure:
             tool = plan_tool(plan, step.arm)
             T, width = placing_tool_pose(plan, step, homes[span.part], tool)
             items.append(Drawn(tool_mesh(tool, width), T, _TOOL))
-        draw_parts(ax, items)
+        draw_parts(ax, view, items)
         if plan.disassembly is not None:
-            path = plan.disassembly.finishing_path(span.part)[:, :3, 3]
+            path = view.xy(plan.disassembly.finishing_path(span.part)[:, :3, 3])
             ax.plot(*path.T, color=(0.05, 0.25, 1.0), lw=2.0, zorder=5)
-            ax.scatter(*path[0], color=(0.05, 0.25, 1.0), s=14, zorder=5)
-        frame_axes(ax, lo, hi)
+            ax.scatter(path[0, 0], path[0, 1], color=(0.05, 0.25, 1.0), s=14, zorder=5)
+        frame_axes(ax)
         arm = f" · arm {span.arm}" if span.arm else ""
-        ax.set_title(f"{k + 1}. {span.part}{arm}", fontsize=10)
+        # At the panel's top: placed, not fitted round hidden ticks at every draw.
+        ax.set_title(f"{k + 1}. {span.part}{arm}", fontsize=10, y=1.0)
     fig.suptitle(f"{plan.assembly}: assembly steps", fontsize=12)
     fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.92, wspace=0.02, hspace=0.08)
     return fig
