@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import re
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +24,7 @@ from furniplan.config import CUP_DIAMETER_M, TOOL_LENGTH_M
 from furniplan.errors import BlueprintError
 from furniplan.geometry.assembly import Assembly
 from furniplan.io.disassembly_json import as_array, disassembly_from_dict, disassembly_to_dict
+from furniplan.io.json_rows import rows_json
 from furniplan.io.plan_checks import MAX_PLAN_BYTES, check_bounds, check_meaning
 from furniplan.io.plan_paths import LOCATION_KEYS, with_stored_locations, with_usable_locations
 from furniplan.io.plan_records import (
@@ -298,13 +298,9 @@ def plan_json(plan: Plan, assembly: Assembly | None = None, plan_file: Path | No
 
 
 def plan_json_text(data: dict[str, Any]) -> str:
-    """The text of plan.json holding ``data`` (a ``plan_to_dict``)."""
-    text = json.dumps(data, indent=1)
-    return _NUMBER_ROW.sub(lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
-
-
-# An innermost list of numbers, spread over lines by ``indent``.
-_NUMBER_ROW = re.compile(r"\[\s*((?:-?[0-9][0-9.eE+-]*,\s*)*-?[0-9][0-9.eE+-]*)\s*\]")
+    """The text of plan.json holding ``data`` (a ``plan_to_dict``): indented, each row
+    of numbers on one line (``json_rows``)."""
+    return rows_json(data)
 
 
 def write_plan(plan: Plan, path: Path, assembly: Assembly | None = None) -> Path:
