@@ -47,8 +47,10 @@ class BatchCheck(Protocol):
 def first_invalid(valid: JointCheck, qs: NDArray[np.float64], order: NDArray[np.int64]) -> int:
     """Position in ``order`` of the first configuration of qs (n, 6) that ``valid``
     refuses, or -1: in one batched call when ``valid`` is a scene."""
-    if isinstance(valid, BatchCheck):
-        return valid.first_invalid(qs, order)
+    # ``isinstance(valid, BatchCheck)`` as typing answers it, without its structural check.
+    batch = getattr(valid, "first_invalid", None)
+    if batch is not None:
+        return int(batch(qs, order))
     for step, i in enumerate(order.tolist()):
         if not valid(qs[i]):
             return step

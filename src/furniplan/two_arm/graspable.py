@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, TypeGuard, runtime_checkable
 
 import numpy as np
 
@@ -135,6 +135,13 @@ class WorkedOut(Protocol):
         """The value of ``key`` if worked out, else None (without working it out)."""
 
 
+def worked_out(values: object) -> TypeGuard[WorkedOut]:
+    """``isinstance(values, WorkedOut)`` as typing answers it (a ``known`` that is not
+    None), without its structural check's cost: ranking the pairs of tools asks it tens
+    of thousands of times (a quarter of a second on the table)."""
+    return getattr(values, "known", None) is not None
+
+
 class PickVerdicts(Mapping[tuple[str, str], PickVerdict]):
     """(part, tool spec) → ``pick_verdict``, each worked out on first use and kept: the
     jaw search takes seconds a part, and the ranking of the pairs of tools
@@ -185,7 +192,7 @@ class Coverage:
         """Whether ``tool`` picks the part up only from a staging rack, if known without
         more search, else None."""
         verdicts = self.verdicts
-        if isinstance(verdicts, WorkedOut):
+        if worked_out(verdicts):
             verdict = verdicts.known((part, tool.spec))
             return None if verdict is None else verdict.ok and verdict.rack
         return verdicts[(part, tool.spec)].ok and verdicts[(part, tool.spec)].rack
@@ -193,7 +200,7 @@ class Coverage:
     def known(self, part: str, tool: Tool) -> bool | None:
         """``picks`` if known without more search, else None."""
         verdicts = self.verdicts
-        if isinstance(verdicts, WorkedOut):
+        if worked_out(verdicts):
             verdict = verdicts.known((part, tool.spec))
             return None if verdict is None else verdict.ok
         return verdicts[(part, tool.spec)].ok

@@ -30,7 +30,7 @@ from typing import overload
 from furniplan.deadline import Termination
 from furniplan.plan import Plan, ToolChoice
 from furniplan.robot.tool import Tool, VacuumTool
-from furniplan.two_arm.graspable import Coverage, WorkedOut
+from furniplan.two_arm.graspable import Coverage, worked_out
 from furniplan.two_arm.outcome import Failure, Status, failure_of
 
 _LOG = logging.getLogger(__name__)
@@ -176,7 +176,7 @@ Hold = tuple[str, str, str]  # (tool spec, arm, part)
 
 def _known_hold(holds: Mapping[Hold, bool], key: Hold) -> bool | None:
     """The hold if known without working it out (``LazyHolds``), else None."""
-    if isinstance(holds, WorkedOut):
+    if worked_out(holds):
         known: bool | None = holds.known(key)
         return known
     return holds[key]
