@@ -13,7 +13,6 @@ Two variants share one builder:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from xml.sax.saxutils import quoteattr
 
 import mujoco
 import numpy as np
@@ -237,7 +236,7 @@ def build_scene(
     friction = options.friction
     xml = "\n".join(
         [
-            f"<mujoco model={quoteattr('furniplan workcell')}>",
+            '<mujoco model="furniplan workcell">',
             f'<option timestep="{options.timestep_s}" integrator="implicitfast" '
             'gravity="0 0 -9.81"/>',
             f'<default><geom friction="{friction} 0.005 0.0001" condim="3" '
