@@ -36,6 +36,20 @@ def test_the_worker_draws_the_figures_write_outputs_draws(tiny):
 
 
 @pytest.mark.usefixtures("no_command_deadline")
+def test_asked_for_it_the_worker_makes_the_page_write_outputs_makes(tiny):
+    from furniplan.output import replay_html
+
+    plan, assembly = tiny
+    meta = {PNG_ID_KEY: "an id"}
+    deadline.start(300.0)
+    worker = FigureWorker(assembly)
+    assert worker.send(plan, meta, page_id="an id")
+    drawn = worker.result()
+    assert drawn is not None and set(drawn) == {*FIGURE_NAMES, "plan.html"}
+    assert drawn["plan.html"] == replay_html(plan, assembly, plan_id="an id").encode()
+
+
+@pytest.mark.usefixtures("no_command_deadline")
 def test_past_the_deadline_the_worker_draws_nothing(tiny):
     plan, assembly = tiny
     deadline.start(0.5)

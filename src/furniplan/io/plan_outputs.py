@@ -3,7 +3,6 @@ carrying its id; ``write_html`` writes the replay page alone."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -11,7 +10,7 @@ from typing import TYPE_CHECKING
 from furniplan import phase_clock
 from furniplan.geometry.assembly import Assembly
 from furniplan.io.plan_json import plan_id, plan_json_text, plan_to_dict
-from furniplan.output.figure_worker import FIGURE_NAMES, FigureWorker, figure_makers
+from furniplan.output.figure_worker import FIGURE_NAMES, PAGE_NAME, FigureWorker, figure_makers
 from furniplan.output.file_set import check_writable, write_set
 from furniplan.output.files import write_atomic
 from furniplan.plan import Plan
@@ -52,27 +51,31 @@ def write_outputs(
     figures: a worker begun with ``assembly`` that draws the figures (the same
         bytes), its modules loaded while the plan was made.
     """
-    # Here, not above: checking the folder at the start loads neither matplotlib
-    # nor the page's arm models (and through them MuJoCo).
-    from furniplan.output.html import replay_html
-
     # Once: the id is that of this very record (where the files are is no part of it).
     record = plan_to_dict(plan, assembly, Path(out_dir) / "plan.json")
     pid = str(record["plan_id"])
     meta = {PNG_ID_KEY: pid}
-    makers: tuple[tuple[str, Callable[[], bytes]], ...] = (
-        ("plan.json", lambda: plan_json_text(record).encode()),
-        ("plan.html", lambda: replay_html(plan, assembly, plan_id=pid).encode()),
-    )
+
+    def page() -> bytes:
+        # Here, not above: checking the folder at the start loads neither matplotlib
+        # nor the page's arm models (and through them MuJoCo).
+        from furniplan.output.html import replay_html
+
+        return replay_html(plan, assembly, plan_id=pid).encode()
+
     # A render cannot be interrupted: each runs where the deadline can stop it, all
-    # begun at once (a core each), while this process writes the rest.
-    sent = figures is not None and figures.send(plan, meta)
+    # begun at once (a core each), while this process writes the rest. The worker also
+    # makes the page, its modules loaded while the plan was made.
+    sent = figures is not None and figures.send(plan, meta, page_id=pid)
     started = {} if sent else _begin_figures(plan, assembly, meta)
-    made: dict[str, bytes | None] = {n: make() for n, make in makers}
+    text = plan_json_text(record).encode()
+    pages = {} if sent else {PAGE_NAME: page()}
     drawn = figures.result() if figures is not None and sent else None
     if drawn is None:  # no worker, or it died: drawn here
         started = started or _begin_figures(plan, assembly, meta)
         drawn = {name: bounded.result() for name, bounded in started.items()}
+    made: dict[str, bytes | None] = {"plan.json": text}
+    made[PAGE_NAME] = drawn.pop(PAGE_NAME, None) or pages.get(PAGE_NAME) or page()
     made |= drawn
     files = {name: data for name, data in made.items() if data is not None}
     skipped = [name for name in OUTPUT_NAMES if name in made and made[name] is None]

@@ -23,6 +23,7 @@ from furniplan.plan import Plan
 
 GRACE_S = 2.0  # past the deadline, for the worker to say its figures were stopped
 FIGURE_NAMES = ("exploded.png", "storyboard.png")
+PAGE_NAME = "plan.html"
 
 
 def figure_makers(
@@ -62,21 +63,25 @@ class FigureWorker:
         child_send.close()
         child_recv.close()
 
-    def send(self, plan: Plan, metadata: dict[str, str]) -> bool:
-        """Give the worker ``plan`` to draw (``metadata``: the PNGs' text chunks); False
-        when it was never started or has gone (the caller draws the figures)."""
+    def send(self, plan: Plan, metadata: dict[str, str], page_id: str | None = None) -> bool:
+        """Give the worker ``plan`` to draw (``metadata``: the PNGs' text chunks) and,
+        with ``page_id`` (the plan's id), its replay page (``PAGE_NAME``) to make while
+        the figures draw; False when it was never started or has gone (the caller draws
+        the figures and makes the page)."""
         if self._child is None:
             return False
         try:
-            self._send.send((plan, metadata))
+            self._send.send((plan, metadata, page_id))
         except OSError:  # the worker died
             self.close()
             return False
         return True
 
     def result(self) -> dict[str, bytes | None] | None:
-        """The figures sent (file name → PNG bytes, None for one the deadline stopped);
-        None when the worker died before answering (the caller draws them)."""
+        """The figures sent (file name → PNG bytes, None for one the deadline stopped)
+        and the page when asked for (``PAGE_NAME`` → its bytes; absent when the worker
+        did not answer by the deadline); None when the worker died before answering
+        (the caller draws them)."""
         if self._child is None:
             return None
         current = deadline.current()
@@ -113,15 +118,21 @@ def _serve(assembly: Assembly, recv: Any, send: Any) -> None:
     from furniplan.output.bounded import Bounded
 
     try:
+        import jsonschema  # noqa: F401 - the page reads the plan's cell record by its schema
+
         import furniplan.output.draw3d  # noqa: F401
         import furniplan.output.figures  # noqa: F401
+        from furniplan.output.html import replay_html
 
         try:
-            plan, metadata = recv.recv()
+            plan, metadata, page_id = recv.recv()
         except EOFError:  # not wanted after all
             return
         started = {name: Bounded(make) for name, make in figure_makers(plan, assembly, metadata)}
-        send.send((True, {name: bounded.result() for name, bounded in started.items()}))
+        # Here while the figures draw in their own processes, as write_outputs would.
+        page = {} if page_id is None else {PAGE_NAME: replay_html(plan, assembly, plan_id=page_id)}
+        drawn = {name: bounded.result() for name, bounded in started.items()}
+        send.send((True, {name: text.encode() for name, text in page.items()} | drawn))
     except BaseException as e:  # report, never print: the parent decides
         send.send((False, f"{type(e).__name__}: {e}"))
     finally:
