@@ -9,7 +9,7 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from furniplan.io.json_rows import collapse_rows, rows_json
+from furniplan.io import collapse_rows, rows_json
 
 _scalars = (
     st.none()

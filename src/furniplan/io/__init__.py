@@ -11,6 +11,8 @@ _LAZY = {
     "PlanSource": "furniplan.io.export.source",
     "source_of": "furniplan.io.export.source",
     "origin_attrs": "furniplan.io.export.urdf",
+    "collapse_rows": "furniplan.io.json_rows",
+    "rows_json": "furniplan.io.json_rows",
     "MAX_LIST": "furniplan.io.plan_checks",
     "load_plan_and_assembly": "furniplan.io.plan_files",
     "plan_from_dict": "furniplan.io.plan_json",
