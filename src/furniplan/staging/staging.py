@@ -28,15 +28,10 @@ from furniplan import deadline, phase_clock
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
-from furniplan.geometry.planar import (
-    distance_to_convex,
-    hull2d,
-    minkowski_difference,
-    rot_z,
-    rot_z3,
-)
+from furniplan.geometry.planar import hull2d, rot_z, rot_z3
 from furniplan.grasps.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
+from furniplan.staging.clearance import keep_clear, rim
 from furniplan.staging.staged_rest import lying_vertices, resting_rotation
 from furniplan.staging.staging_failure import StagingFailed
 from furniplan.staging.staging_limits import StagingFloor, StagingLimits
@@ -178,12 +173,8 @@ def _place(
     if regions:
         blocked = {"the staging regions": 0} | blocked
     boxes = np.array(regions, dtype=float).reshape(-1, 4)
-    # Each obstacle's and each turned footprint's centre and radius about it: a spot
-    # farther from the obstacle than both radii and its gap is clear of it for sure,
-    # so only the spots nearer are measured against the Minkowski difference (made
-    # only when some spot is).
-    rims = [_rim(poly) for _, poly, _ in obstacles]
-    fp_rims = [_rim(fp) for _, fp in turned]
+    # Centres and radii: a spot far from an obstacle is clear of it (``clearance``).
+    rims, fp_rims = [rim(poly) for _, poly, _ in obstacles], [rim(fp) for _, fp in turned]
     refused = 0
     # Spots are sorted best first; test them a batch at a time and stop at the first fit.
     for lo, hi in _batches(len(spots)):
@@ -197,18 +188,7 @@ def _place(
                 inside = _within_regions(t, fp, boxes)
                 blocked["the staging regions"] += int(np.count_nonzero(~inside))
                 ok[k] &= inside
-            for m, (what, poly, gap) in enumerate(obstacles):
-                live = np.flatnonzero(ok[k])
-                if len(live) == 0:
-                    break
-                live = live[_maybe_within(t[live], rims[m], fp_rims[k], gap)]
-                if len(live) == 0:
-                    continue
-                if (k, m) not in shapes:
-                    shapes[k, m] = minkowski_difference(poly, fp)
-                free = distance_to_convex(t[live], shapes[k, m]) >= gap
-                blocked[what] += int(np.count_nonzero(~free))
-                ok[k, live[~free]] = False
+            keep_clear(ok[k], t, (k, fp), obstacles, (rims, fp_rims[k]), (shapes, blocked))
         for i in np.flatnonzero(ok.any(axis=0)):
             for j in np.flatnonzero(ok[:, i]):
                 T = np.eye(4)
@@ -236,32 +216,6 @@ def _place(
             else ""
         ),
     )
-
-
-# Beyond float rounding of the distances measured (metres): the bound is loose by far more.
-_RIM_MARGIN_M = 1e-9
-
-
-def _rim(poly: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
-    """A polygon's (2,) centre (its vertices' mean) and the largest distance of a
-    vertex from it."""
-    centre = poly.mean(axis=0)
-    return centre, float(np.sqrt(((poly - centre) ** 2).sum(axis=1).max()))
-
-
-def _maybe_within(
-    t: NDArray[np.float64],
-    rim: tuple[NDArray[np.float64], float],
-    fp_rim: tuple[NDArray[np.float64], float],
-    gap: float,
-) -> NDArray[np.bool_]:
-    """(n,) which footprints moved by ``t`` (n, 2) may come within ``gap`` of the
-    obstacle: every point o − f of the Minkowski difference lies within the two radii
-    of the centres' difference, so a spot farther than both radii and the gap (and a
-    margin over rounding) keeps the gap for sure."""
-    (c, r), (fc, fr) = rim, fp_rim
-    reach = r + fr + gap + _RIM_MARGIN_M
-    return np.asarray(((t - (c - fc)) ** 2).sum(axis=1) < reach * reach)
 
 
 def _accepted(
