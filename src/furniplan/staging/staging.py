@@ -31,15 +31,10 @@ from furniplan import deadline, phase_clock
 from furniplan.errors import ConfigError, NoPlanPossible
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.part import Part
-from furniplan.geometry.planar import (
-    distance_to_convex,
-    hull2d,
-    minkowski_difference,
-    rot_z,
-    rot_z3,
-)
+from furniplan.geometry.planar import hull2d, rot_z, rot_z3
 from furniplan.grasps.grasp import Grasp
 from furniplan.sequence.plan import DisassemblyPlan
+from furniplan.staging.clearance import keep_clear, rim
 from furniplan.staging.reach_spots import spots_in_reach, tip_problem, too_high
 from furniplan.staging.staged_rest import lying_vertices, resting_rotation
 from furniplan.staging.staging_failure import StagingFailed
@@ -214,6 +209,8 @@ def _search(
     blocked = dict.fromkeys((what for what, _, _ in obstacles), 0)
     if len(support.boxes):
         blocked = {resting: 0} | blocked
+    # Centres and radii: a spot far from an obstacle is clear of it (``clearance``).
+    rims, fp_rims = [rim(poly) for _, poly, _ in obstacles], [rim(fp) for _, fp in turned]
     refused = 0
     # Spots are sorted best first; test them a batch at a time and stop at the first fit.
     for lo, hi in _batches(len(spots)):
@@ -227,15 +224,7 @@ def _search(
                 inside = support.holds(t, batch, fp)
                 blocked[resting] += int(np.count_nonzero(~inside))
                 ok[k] &= inside
-            for m, (what, poly, gap) in enumerate(obstacles):
-                live = np.flatnonzero(ok[k])
-                if len(live) == 0:
-                    break
-                if (k, m) not in shapes:
-                    shapes[k, m] = minkowski_difference(poly, fp)
-                free = distance_to_convex(t[live], shapes[k, m]) >= gap
-                blocked[what] += int(np.count_nonzero(~free))
-                ok[k, live[~free]] = False
+            keep_clear(ok[k], t, (k, fp), obstacles, (rims, fp_rims[k]), (shapes, blocked))
         for i in np.flatnonzero(ok.any(axis=0)):
             for j in np.flatnonzero(ok[:, i]):
                 T = np.eye(4)
