@@ -6,7 +6,7 @@ previous stage's frozen values (docs/architecture.md).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -20,6 +20,7 @@ from furniplan.sequence.plan import DisassemblyPlan
 
 if TYPE_CHECKING:
     from furniplan.robot.workcell import Workcell
+    from furniplan.sequence.memo import SequenceMemo
     from furniplan.two_arm.graspable import Coverage
 
 _DEFAULT_CONFIG = PlanConfig()
@@ -70,11 +71,15 @@ def plan_arms(
     contacts: ContactGraph,
     site: Site = _PAPER_SITE,
     cover: Coverage | None = None,
+    *,
+    sequence_memo: SequenceMemo | None = None,
 ) -> Plan:
     """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated),
     at ``site`` (default: the paper's cell), with the tools ``config`` fixes
     or, with ``--tool auto``, a pair of the offer (``cover``: what ``check_graspable``
     returned; checked here when omitted). A part no arm can carry is refused first.
+    ``sequence_memo``: the memo ``sequence`` was planned with, for the orders and poses
+    planned after it (``sequence/memo.py``; None: a new one).
 
     With ``orientation="auto"`` and no staging file, when the arms find no plan
     in the sequence's resting pose, the next resting pose with a disassembly is
@@ -102,6 +107,8 @@ def plan_arms(
         cover = check_graspable(assembly, config, cell=cell)
     simulate = stage_simulation(config)
     request = ArmRequest(assembly, contacts, config, workcell, staged, simulate)
+    if sequence_memo is not None:
+        request = replace(request, sequence_memo=sequence_memo)
     out = plan_with_tools(request, sequence, termination, cover, plan_poses)
     if isinstance(out, Plan):
         return out
@@ -123,13 +130,15 @@ def plan_path(
     Raises BlueprintError for bad input, NoPlanPossible when no plan exists and
     PlanningTimeout when none was found in ``config.timeout_s``.
     """
+    from furniplan.sequence.memo import SequenceMemo
     from furniplan.two_arm.graspable import check_graspable
 
     assembly, contacts = _loaded(path, units, up, scale, config)
     cover = check_graspable(assembly, config, cell=site.cell)  # no order gives a grasp
-    sequence = _sequence(assembly, contacts, config)
+    memo = SequenceMemo()  # the first sequence's work, for the orders planned after it
+    sequence = _sequence(assembly, contacts, config, memo)
     with deadline.phase("planning both arms"):
-        plan = plan_arms(assembly, sequence, config, contacts, site, cover)
+        plan = plan_arms(assembly, sequence, config, contacts, site, cover, sequence_memo=memo)
     return Outcome(assembly, contacts, plan)
 
 
@@ -162,8 +171,13 @@ def _loaded(
         return assembly, analyse_contacts(assembly, config.tolerances)
 
 
-def _sequence(assembly: Assembly, contacts: ContactGraph, config: PlanConfig) -> DisassemblyPlan:
+def _sequence(
+    assembly: Assembly,
+    contacts: ContactGraph,
+    config: PlanConfig,
+    memo: SequenceMemo | None = None,
+) -> DisassemblyPlan:
     from furniplan.sequence.planner import plan_disassembly
 
     with deadline.phase("planning the sequence"):
-        return plan_disassembly(assembly, config, contacts=contacts)
+        return plan_disassembly(assembly, config, contacts=contacts, memo=memo)

@@ -139,6 +139,7 @@ def _plan_and_write(
     """``plan_command`` once the assembly is loaded: plan it, print, write the files."""
     from furniplan.output.summary import print_summary, summary_dict
     from furniplan.pipeline import Site, plan_arms, sequence_only_plan
+    from furniplan.sequence.memo import SequenceMemo
     from furniplan.sequence.planner import plan_disassembly
 
     (assembly, contacts), (cell, figures) = loaded, extras
@@ -150,13 +151,15 @@ def _plan_and_write(
 
         with shown.status("checking every part has a grasp"):
             cover = check_graspable(assembly, config, cell=cell)
+    memo = SequenceMemo()  # the first sequence's work, for the orders planned after it
     with shown.status("planning the assembly sequence"), deadline.phase("planning the sequence"):
-        sequence = plan_disassembly(assembly, config, contacts=contacts)
+        sequence = plan_disassembly(assembly, config, contacts=contacts, memo=memo)
     if args.no_arms:
         plan = sequence_only_plan(assembly, sequence, config)
     else:
+        site = Site(cell, args.staging)
         with shown.status("planning both arms"), deadline.phase("planning both arms"):
-            plan = plan_arms(assembly, sequence, config, contacts, Site(cell, args.staging), cover)
+            plan = plan_arms(assembly, sequence, config, contacts, site, cover, sequence_memo=memo)
     with phase_clock.timed("outputs"):
         print_summary(shown, plan)
         if args.out is not None:

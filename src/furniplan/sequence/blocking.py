@@ -9,6 +9,15 @@ place instead of travelling the assembly's width. Slides move along a contact
 plane until clear of the neighbour, then leave along a straight direction (the
 paper's "slid sideways into place" limit). RRT paths found later are added with
 ``add``.
+
+What depends only on the posed assembly — each part's lines as swept, its slides
+for the blockers its lines had when they were asked for, and whether a move's path
+is free of each obstacle alone — lives in a ``MoveMemo``, which libraries of the
+same posed assembly may share (the planner's ``SequenceMemo``, across the orders
+of one plan request). Each library still starts from the moves as swept and
+learns blockers as its own search certifies them, so a library sharing a memo
+makes the choices a fresh one makes, asking the collision world only what no
+library of the memo asked before.
 """
 
 from __future__ import annotations
@@ -16,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,11 +42,42 @@ from furniplan.sequence.world import Contacts, World
 _KIND_RANK = {"line": 0, "slide": 1, "rrt": 2}
 
 
+@dataclass(eq=False)
+class MoveMemo:
+    """What ``MoveLibrary`` computes that depends only on the posed assembly (its parts,
+    collision world, contacts and tolerances), for the libraries of it to share.
+
+    lines: part → its straight moves as swept (blockers before any certification) and
+        the labels of its directions into the floor.
+    slides: (part, the blockers of its lines when asked) → its slides.
+    free_of: (part, its path's poses as bytes) → obstacle → whether ``path_free``
+        finds the path free of that obstacle alone.
+    lines_built, slides_built: the parts whose lines, and slides, were swept.
+    """
+
+    lines: dict[str, tuple[tuple[Move, ...], tuple[str, ...]]] = field(default_factory=dict)
+    slides: dict[tuple[str, tuple[frozenset[str], ...]], tuple[Move, ...]] = field(
+        default_factory=dict
+    )
+    free_of: dict[tuple[str, bytes], dict[str, bool]] = field(default_factory=dict)
+    lines_built: int = 0
+    slides_built: int = 0
+
+
 class MoveLibrary:
-    """Removal moves of every part of one assembly, computed on first use and kept."""
+    """Removal moves of every part of one assembly, computed on first use and kept.
+
+    memo: what the sweeps found, shared with other libraries of the same posed
+        assembly (None: this library's own).
+    """
 
     def __init__(
-        self, assembly: Assembly, world: World, contacts: Contacts, tolerances: Tolerances
+        self,
+        assembly: Assembly,
+        world: World,
+        contacts: Contacts,
+        tolerances: Tolerances,
+        memo: MoveMemo | None = None,
     ) -> None:
         self.assembly = assembly
         self.world = world
@@ -59,7 +100,7 @@ class MoveLibrary:
         self._floor: dict[str, list[str]] = {}
         self._slides: dict[str, list[Move]] = {}
         self._extra: dict[str, list[Move]] = {n: [] for n in assembly.names}
-        self._certified: dict[Move, set[str]] = {}  # moves hash by identity
+        self._memo = MoveMemo() if memo is None else memo
         self.lines_time_s = 0.0
         self.slides_time_s = 0.0
 
@@ -93,7 +134,14 @@ class MoveLibrary:
         if name not in self._slides:
             t = time.perf_counter()
             lines = self.lines(name)
-            self._slides[name] = pareto_slides(self.swept_slides(name, lines), lines)
+            # Which slides a line dominates depends on the lines' blockers as learnt so far.
+            key = (name, tuple(m.blockers for m in lines))
+            built = self._memo.slides.get(key)
+            if built is None:
+                built = tuple(pareto_slides(self.swept_slides(name, lines), lines))
+                self._memo.slides[key] = built
+                self._memo.slides_built += 1
+            self._slides[name] = list(built)
             self.slides_time_s += time.perf_counter() - t
         return self._slides[name]
 
@@ -140,23 +188,23 @@ class MoveLibrary:
 
         Sweeps check at steps of half the thinnest part, so a corner can graze an
         obstacle between two checks; ``path_free`` certifies the stretches between.
-        Pairwise results are kept: a move is free among a set iff it is free of each.
+        Pairwise results are kept (in the memo, by the path): a move is free among a
+        set iff it is free of each, and free among a set only if free of each alone
+        (more obstacles never certify more), so the obstacles not yet asked about
+        are asked together first, and one by one only when that fails.
         """
-        done = self._certified.setdefault(move, set())
-        todo = sorted(remaining - done - {move.part})
-        if not todo:
+        known = self._memo.free_of.setdefault((move.part, move.poses.tobytes()), {})
+        todo = sorted(remaining - known.keys() - {move.part})
+        if todo:
+            if self.world.path_free(move.part, move.poses, todo, floor=False) is None:
+                known.update(dict.fromkeys(todo, True))
+            else:
+                for o in todo:
+                    known[o] = self.world.path_free(move.part, move.poses, [o], floor=False) is None
+        hit = frozenset(o for o in remaining if not known.get(o, True))
+        if not hit:
             return True
-        if self.world.path_free(move.part, move.poses, todo, floor=False) is None:
-            done.update(todo)
-            return True
-        hit = {
-            o
-            for o in todo
-            if self.world.path_free(move.part, move.poses, [o], floor=False) is not None
-        }
-        done.update(set(todo) - hit)
-        fixed = dataclasses.replace(move, blockers=move.blockers | frozenset(hit))
-        self._certified[fixed] = done
+        fixed = dataclasses.replace(move, blockers=move.blockers | hit)
         for table in (self._lines, self._slides, self._extra):
             moves = table.get(move.part, [])
             for i, m in enumerate(moves):
@@ -170,6 +218,15 @@ class MoveLibrary:
         return min(counts) if counts else len(self.names)
 
     def _build_lines(self, name: str) -> None:
+        known = self._memo.lines.get(name)
+        if known is None:
+            known = self._sweep_lines(name)
+            self._memo.lines[name] = known
+            self._memo.lines_built += 1
+        self._lines[name] = list(known[0])
+        self._floor[name] = list(known[1])
+
+    def _sweep_lines(self, name: str) -> tuple[tuple[Move, ...], tuple[str, ...]]:
         t = time.perf_counter()
         part = self.assembly.part(name)
         others = sorted(self.names - {name})
@@ -185,9 +242,8 @@ class MoveLibrary:
                 continue
             blockers = self.world.blockers_along(name, d, dist, others)
             lines.append(Move(name, "line", label, d, poses, frozenset(blockers)))
-        self._lines[name] = lines
-        self._floor[name] = floor
         self.lines_time_s += time.perf_counter() - t
+        return tuple(lines), tuple(floor)
 
     def swept_slides(self, name: str, lines: list[Move]) -> list[Move]:
         """Slides of ``name``, leaving out those some line of ``lines`` dominates (blocked

@@ -22,12 +22,23 @@ collision checks, so it gets no proof either.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass, field
 
 import numpy as np
 import trimesh
 
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.coal_mesh import winding_numbers
+
+
+@dataclass(eq=False)
+class CavityMemo:
+    """The tests of one posed assembly: whether each part's centroid is a point the
+    checks move (``followable``), and the cavity each union of obstacles shuts a part
+    in (None: none), by (part, obstacles)."""
+
+    followable: dict[str, bool] = field(default_factory=dict)
+    cavities: dict[tuple[str, frozenset[str]], str | None] = field(default_factory=dict)
 
 
 class Enclosure:
@@ -38,6 +49,9 @@ class Enclosure:
         (``CollisionWorld.model_overlaps``); None when unknown: then no proof.
     Shut in among S means shut in among every superset of S, and open among S
     open among every subset, so each is kept and reused.
+    memo: the unions' answers, shared with the enclosures of other searches of the
+        same posed assembly (None: this one's own); which union is tested stays this
+        enclosure's, as a fresh one would test it.
     """
 
     def __init__(
@@ -45,6 +59,7 @@ class Enclosure:
         assembly: Assembly,
         collision_m: float,
         overlaps: Iterable[tuple[str, str]] | None,
+        memo: CavityMemo | None = None,
     ) -> None:
         self.assembly = assembly
         self.collision_m = collision_m
@@ -52,7 +67,8 @@ class Enclosure:
         self.unions = 0
         self._shut: dict[str, list[tuple[frozenset[str], str]]] = {}
         self._open: dict[str, list[frozenset[str]]] = {}
-        self._point_ok: dict[str, bool] = {}
+        self._memo = CavityMemo() if memo is None else memo
+        self._point_ok = self._memo.followable
 
     def proof(self, name: str, obstacles: frozenset[str]) -> str | None:
         """Why ``name`` can never leave while ``obstacles`` stay, or None (not proven)."""
@@ -87,7 +103,11 @@ class Enclosure:
         # Open among all the others: open among any subset, one union answers them all.
         if obstacles != everyone and self._cavity(name, everyone) is None:
             return None
-        text = self._test(name, obstacles)
+        key = (name, obstacles)
+        if key in self._memo.cavities:
+            text = self._memo.cavities[key]
+        else:
+            text = self._memo.cavities[key] = self._test(name, obstacles)
         if text is None:
             self._open.setdefault(name, []).append(obstacles)
         else:

@@ -31,6 +31,7 @@ from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, Plann
 from furniplan.geometry.assembly import Assembly
 from furniplan.sequence.blocking import MoveLibrary
 from furniplan.sequence.enclosure import Enclosure
+from furniplan.sequence.memo import PosedMemo, SequenceMemo
 from furniplan.sequence.orientation import pose_name, resting_poses
 from furniplan.sequence.plan import DisassemblyPlan, RemovalPath, SequenceStats
 from furniplan.sequence.problems import DefaultProblem, PaperProblem
@@ -67,10 +68,12 @@ def _default_world(assembly: Assembly, tolerances: Tolerances) -> World:
     return CollisionWorld(assembly, tolerances)
 
 
-def _enclosure(assembly: Assembly, world: World, tolerances: Tolerances) -> Enclosure:
+def _enclosure(posed: _Posed) -> Enclosure:
+    world = posed.world
     # Which pairs overlap in the model only a CollisionWorld knows; without it, no proof.
     overlaps = getattr(world, "model_overlaps", None)
-    return Enclosure(assembly, tolerances.collision_m, overlaps)
+    memo = None if posed.memo is None else posed.memo.cavities
+    return Enclosure(posed.assembly, posed.config.tolerances.collision_m, overlaps, memo)
 
 
 def on_floor_test(assembly: Assembly, tolerances: Tolerances) -> Callable[[str], bool]:
@@ -108,6 +111,7 @@ def plan_disassembly(
     world: World | None = None,
     exclude: Exclusions = Exclusions(),  # noqa: B008 (frozen)
     termination: Termination | None = None,
+    memo: SequenceMemo | None = None,
 ) -> DisassemblyPlan:
     """Plan the disassembly of ``assembly``; read backwards it is the assembly order.
 
@@ -117,6 +121,10 @@ def plan_disassembly(
     exclude: the orders and poses not to return.
     termination: when to stop (default: ``config.timeout_s`` from now, or the
         command's deadline if sooner).
+    memo: what earlier calls for this same ``assembly`` object found that no
+        exclusion changes (``memo.py``), kept there for the next (None: nothing
+        kept). The plan is the one a call without it returns; only its work, and
+        so its stats, are less.
     Raises ``NoPlanPossible`` (with the deepest state reached and why each of
     its parts cannot leave) when the search is exhausted and every removal it
     cut was proven impossible, ``BudgetExhausted`` when some was cut only by
@@ -127,22 +135,22 @@ def plan_disassembly(
     if termination is None:
         termination = Termination.within(config.timeout_s)
     forbidden, skip_poses = exclude.forbidden, exclude.skip_poses
+    if memo is not None:
+        memo.serve(assembly)
     if config.orientation == "as-is":
-        posed = _Posed(assembly, config, contacts, world, np.eye(4))
-        return _plan_pose(posed, termination, {}, forbidden)
+        posed = _posed(assembly, config, contacts, world, np.eye(4), memo)
+        return _plan_pose(posed, termination, {}, forbidden, memo)
     t_orient = time.perf_counter()
-    poses = resting_poses(assembly)
+    poses = resting_poses(assembly) if memo is None else memo.resting_poses()
     extra = {"orientation": time.perf_counter() - t_orient}
     failures: list[tuple[NDArray[np.float64], NoPlanPossible | BudgetExhausted]] = []
     poses = [T for T in poses if not any(np.allclose(T, S, atol=1e-9) for S in skip_poses)]
     if not poses:
         raise NoPlanPossible("no other resting pose to plan in")
     for T in poses:
-        turned = assembly.transformed(T)
-        same = turned is assembly  # the identity: what was given serves as it is
         try:
-            posed = _Posed(turned, config, contacts if same else None, world if same else None, T)
-            return _plan_pose(posed, termination, extra, forbidden)
+            posed = _posed(assembly, config, contacts, world, T, memo)
+            return _plan_pose(posed, termination, extra, forbidden, memo)
         except (NoPlanPossible, BudgetExhausted) as err:
             failures.append((T, err))
     cut = [(T, e) for T, e in failures if isinstance(e, BudgetExhausted)]
@@ -177,18 +185,43 @@ def _budget_in_poses(
 @dataclass(frozen=True)
 class _Posed:
     """The sequence problem in one resting pose: the assembly turned by
-    ``T_world_assembly``, the options, and its contact graph and collision world when
-    known (None: built for it)."""
+    ``T_world_assembly``, the options, its contact graph and collision world when
+    known (None: built for it), and what earlier calls kept for the pose (None:
+    nothing)."""
 
     assembly: Assembly
     config: PlanConfig
     contacts: Contacts | None
     world: World | None
     T_world_assembly: NDArray[np.float64]
+    memo: PosedMemo | None = None
+
+
+def _posed(
+    assembly: Assembly,
+    config: PlanConfig,
+    contacts: Contacts | None,
+    world: World | None,
+    T: NDArray[np.float64],
+    memo: SequenceMemo | None,
+) -> _Posed:
+    """The problem in the pose ``T`` of ``assembly`` (as given): what ``memo`` kept for
+    it, else the assembly turned, with ``contacts`` and ``world`` when the turn is none."""
+    kept = None if memo is None else memo.posed(T, config)
+    if kept is not None:
+        return _Posed(kept.assembly, config, kept.contacts, kept.world, T, kept)
+    turned = assembly.transformed(T)
+    if turned is not assembly:  # the identity: what was given serves as it is
+        contacts, world = None, None
+    return _Posed(turned, config, contacts, world, T)
 
 
 def _plan_pose(
-    posed: _Posed, termination: Termination, extra_times: dict[str, float], forbidden: Forbidden
+    posed: _Posed,
+    termination: Termination,
+    extra_times: dict[str, float],
+    forbidden: Forbidden,
+    memo: SequenceMemo | None = None,
 ) -> DisassemblyPlan:
     assembly, config = posed.assembly, posed.config
     tol = config.tolerances
@@ -207,7 +240,10 @@ def _plan_pose(
     left = termination.left_s()
     if left <= 0.0:
         raise termination.timeout()
-    built = replace(posed, contacts=contacts, world=world)
+    kept = posed.memo
+    if memo is not None and kept is None:
+        kept = memo.keep(posed.T_world_assembly, config, PosedMemo(assembly, contacts, world))
+    built = replace(posed, contacts=contacts, world=world, memo=kept)
 
     t_search = time.perf_counter()
     try:
@@ -247,7 +283,7 @@ def _search(
             seed=config.seed,
             on_floor=on_floor_test(assembly, tol),
             deadline=deadline,
-            enclosure=_enclosure(assembly, world, tol),
+            enclosure=_enclosure(posed),
         )
         result = iddfs(problem, left, forbidden)
         rrt_calls, times["rrt"] = problem.rrt_calls, problem.rrt_time_s
@@ -262,7 +298,8 @@ def _search(
                     "stage connected (try contact rule 'paper')",
                     tuple(f"piece {i + 1}: {', '.join(sorted(p))}" for i, p in enumerate(pieces)),
                 )
-        library = MoveLibrary(assembly, world, contacts, tol)
+        kept = posed.memo
+        library = MoveLibrary(assembly, world, contacts, tol, None if kept is None else kept.moves)
         rrt = RRTRemover(
             assembly,
             world,
@@ -271,6 +308,7 @@ def _search(
             seed=config.seed,
             margin_m=library.margin_m,
             deadline=deadline,
+            memo=None if kept is None else kept.rrt,
         )
         problem_d = DefaultProblem(
             assembly.names,
@@ -281,7 +319,7 @@ def _search(
             centroids={p.name: p.centroid for p in assembly.parts},
             volumes={p.name: p.volume_m3 for p in assembly.parts},
             rrt=rrt,
-            enclosure=_enclosure(assembly, world, tol),
+            enclosure=_enclosure(posed),
         )
         result = memo_search(problem_d, left, forbidden)
         rrt_calls, times["rrt"] = rrt.calls, rrt.time_spent_s

@@ -262,9 +262,32 @@ def paper_removal(
     )
 
 
+@dataclass(frozen=True)
+class RrtAnswer:
+    """What one SE(3) removal query of a part among a set of obstacles found: the move
+    (None: no path), and why none (``RRTRemover.why``'s sentence)."""
+
+    move: Move | None
+    why: str = ""
+
+
+RrtMemo = dict[tuple[str, frozenset[str]], RrtAnswer]
+"""The answers of the queries of one posed assembly, by (part, obstacles): a query
+is a function of them (its seed is drawn from them, its budget counted in checks)."""
+
+
 @dataclass(eq=False)
 class RRTRemover:
-    """SE(3) RRT-Connect removals with monotone reuse of successes and failures."""
+    """SE(3) RRT-Connect removals with monotone reuse of successes and failures.
+
+    memo: the answers of queries already made, by (part, obstacles), shared with the
+        removers of other searches of the same posed assembly and options (None: this
+        remover's own). The monotone reuse stays this remover's: a search that
+        shares the memo asks the queries a fresh one asks, and gets their answers
+        without running them again. ``calls`` counts the queries asked (answered from
+        the memo or not), ``reused`` those the memo answered, ``time_spent_s`` the
+        time of the queries run here.
+    """
 
     assembly: Assembly
     world: World
@@ -274,8 +297,10 @@ class RRTRemover:
     seed: int
     margin_m: float
     deadline: float | None = None
+    memo: RrtMemo | None = None
     resolution_m: float = field(init=False)
     calls: int = field(default=0, init=False)
+    reused: int = field(default=0, init=False)
     time_spent_s: float = field(default=0.0, init=False)
     _failed: dict[str, list[frozenset[str]]] = field(init=False)
     _why: dict[tuple[str, frozenset[str]], str] = field(default_factory=dict, init=False)
@@ -324,10 +349,29 @@ class RRTRemover:
         """A sampled path of ``name`` out of the assembly among ``obstacles``, or None."""
         if self.known_to_fail(name, obstacles):
             return None
+        self.calls += 1
+        key = (name, obstacles)
+        answer = None if self.memo is None else self.memo.get(key)
+        if answer is None:
+            answer = self._query(name, obstacles)
+            if self.memo is not None:
+                self.memo[key] = answer
+        else:
+            self.reused += 1
+        if answer.move is not None:
+            return answer.move
+        # A budget counted in checks ends the same way on any machine; a query cut by
+        # the deadline raised instead, so this failure is safe to reuse. It proves
+        # nothing: the search counts it as cut by the budget.
+        self._failed[name].append(obstacles)
+        self._why[key] = answer.why
+        return None
+
+    def _query(self, name: str, obstacles: frozenset[str]) -> RrtAnswer:
+        """The query of ``name`` among ``obstacles``, run (past the deadline it raises)."""
         part = self.assembly.part(name)
         T_goal = self.goal(name)
         obs = tuple(sorted(obstacles))
-        self.calls += 1
         radius = part_radius_m(self.assembly, name)
         res, rejected = _checked_rrt(
             _Mover(self.assembly, self.world, name, obs),
@@ -340,14 +384,10 @@ class RRTRemover:
         self.time_spent_s += res.time_s
         if res.q is not None:
             blockers = frozenset(self.assembly.names) - obstacles - {name}
-            return _as_move(name, res, "RRT-Connect in SE(3)", blockers)
-        # A budget counted in checks ends the same way on any machine; a query cut by
-        # the deadline raised instead, so this failure is safe to reuse. It proves
-        # nothing: the search counts it as cut by the budget.
-        self._failed[name].append(obstacles)
+            return RrtAnswer(_as_move(name, res, "RRT-Connect in SE(3)", blockers))
         detail = "its paths failed the fine collision check" if rejected else res.status
-        self._why[(name, obstacles)] = (
+        return RrtAnswer(
+            None,
             f"RRT-Connect in SE(3) found no path among {len(obs)} parts "
-            f"in {res.checks} checks ({detail.lower()})"
+            f"in {res.checks} checks ({detail.lower()})",
         )
-        return None

@@ -57,6 +57,7 @@ from furniplan.geometry.contacts import ContactGraph, analyse_contacts
 from furniplan.plan import Plan
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.robot.workcell import Workcell
+from furniplan.sequence.memo import SequenceMemo
 from furniplan.sequence.orientation import pose_name
 from furniplan.sequence.plan import DisassemblyPlan
 from furniplan.sequence.planner import Exclusions, plan_disassembly
@@ -87,7 +88,10 @@ class ArmRequest:
     (``steadiness.confirm_steady``; None: the quasi-static screen alone);
     ``changes``: the tools the arms may change between (``tool_changes.py``; None:
     each arm keeps the cell's tool); ``grasp_memo``: the grasp tests' answers kept by
-    content across its orders and poses (``GraspChoice``)."""
+    content across its orders and poses (``GraspChoice``); ``sequence_memo``: what the
+    disassembly planner found for the assembly that no exclusion changes, for its
+    calls for another order or pose (``sequence/memo.py``; give the one the first
+    sequence was planned with, to share its work too)."""
 
     assembly: Assembly
     contacts: ContactGraph | None
@@ -97,6 +101,7 @@ class ArmRequest:
     simulate: SimulateStage | None = None
     changes: ChangeOffer | None = None
     grasp_memo: dict[bytes, bool] = field(default_factory=dict, repr=False)
+    sequence_memo: SequenceMemo = field(default_factory=SequenceMemo, repr=False)
 
 
 @phase_clock.timed("arms")
@@ -209,7 +214,7 @@ def _sequence(
     try:
         return plan_disassembly(
             request.assembly, request.config, contacts=request.contacts, exclude=exclude,
-            termination=termination,
+            termination=termination, memo=request.sequence_memo,
         )  # fmt: skip
     except FurniplanError as err:
         return failure_of(err)
