@@ -313,18 +313,26 @@ def _attempts(
 
 def _problem(request: ArmRequest, sequence: DisassemblyPlan) -> Problem:
     """The problem of planning ``sequence``: the assembly turned into the plan's frame
-    by the plan's own ``T_world_assembly``, with its contacts (those given, when the
+    by the plan's own ``T_world_assembly``, with its contacts (those the sequence memo
+    keeps for the pose, analysed once for all its orders; else those given, when the
     turn is none)."""
     assembly = request.assembly
-    turned = assembly.transformed(sequence.T_world_assembly)
+    T = sequence.T_world_assembly
+    kept = request.sequence_memo.posed(T, request.config)
+    contacts: ContactGraph | None
+    if kept is not None:
+        turned = kept.assembly
+        contacts = kept.contacts if isinstance(kept.contacts, ContactGraph) else None
+    else:
+        turned = assembly.transformed(T)
+        contacts = request.contacts if turned is assembly else None
     first = sequence.assembly_order[0]
     if not np.allclose(sequence.final_pose(first), turned.part(first).T_world_part, atol=1e-6):
         raise ValueError(
             "the disassembly plan does not belong to this assembly (give the assembly "
             "as it was given to plan_disassembly)"
         )
-    contacts = request.contacts
-    if contacts is None or turned is not assembly:
+    if contacts is None:
         contacts = analyse_contacts(turned, request.config.tolerances)
     return Problem.build(turned, contacts, sequence, request.workcell, request.config)
 
