@@ -39,6 +39,19 @@ _PAPER_SITE = Site()
 
 
 @dataclass(frozen=True, eq=False)
+class Found:
+    """What the stages before the arms found, for the arms to reuse: each tool's grasp
+    coverage (``check_graspable``; None: checked when the arms are planned) and the
+    memo the sequence was planned with (``sequence/memo.py``; None: a new one)."""
+
+    cover: Coverage | None = None
+    sequence_memo: SequenceMemo | None = None
+
+
+_NOTHING_FOUND = Found()
+
+
+@dataclass(frozen=True, eq=False)
 class Outcome:
     """What planning one assembly produced: its inputs as loaded and the plan."""
 
@@ -70,16 +83,14 @@ def plan_arms(
     config: PlanConfig,
     contacts: ContactGraph,
     site: Site = _PAPER_SITE,
-    cover: Coverage | None = None,
-    *,
-    sequence_memo: SequenceMemo | None = None,
+    found: Found = _NOTHING_FOUND,
 ) -> Plan:
     """Both arms' motions for ``sequence`` (the assembly as loaded, not yet rotated),
     at ``site`` (default: the paper's cell), with the tools ``config`` fixes
-    or, with ``--tool auto``, a pair of the offer (``cover``: what ``check_graspable``
-    returned; checked here when omitted). A part no arm can carry is refused first.
-    ``sequence_memo``: the memo ``sequence`` was planned with, for the orders and poses
-    planned after it (``sequence/memo.py``; None: a new one).
+    or, with ``--tool auto``, a pair of the offer (``found.cover``: what
+    ``check_graspable`` returned; checked here when omitted). A part no arm can carry
+    is refused first. ``found.sequence_memo``: the memo ``sequence`` was planned with,
+    for the orders and poses planned after it.
 
     With ``orientation="auto"`` and no staging file, when the arms find no plan
     in the sequence's resting pose, the next resting pose with a disassembly is
@@ -103,12 +114,13 @@ def plan_arms(
         for a in workcell.arm_names
     }
     check_payload(assembly, workcell, offers, config)
+    cover = found.cover
     if cover is None:
         cover = check_graspable(assembly, config, cell=cell)
     simulate = stage_simulation(config)
     request = ArmRequest(assembly, contacts, config, workcell, staged, simulate)
-    if sequence_memo is not None:
-        request = replace(request, sequence_memo=sequence_memo)
+    if found.sequence_memo is not None:
+        request = replace(request, sequence_memo=found.sequence_memo)
     out = plan_with_tools(request, sequence, termination, cover, plan_poses)
     if isinstance(out, Plan):
         return out
@@ -138,7 +150,7 @@ def plan_path(
     memo = SequenceMemo()  # the first sequence's work, for the orders planned after it
     sequence = _sequence(assembly, contacts, config, memo)
     with deadline.phase("planning both arms"):
-        plan = plan_arms(assembly, sequence, config, contacts, site, cover, sequence_memo=memo)
+        plan = plan_arms(assembly, sequence, config, contacts, site, Found(cover, memo))
     return Outcome(assembly, contacts, plan)
 
 

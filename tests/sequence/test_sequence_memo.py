@@ -13,10 +13,14 @@ from furniplan.blueprint import load_assembly
 from furniplan.config import PlanConfig
 from furniplan.errors import BudgetExhausted
 from furniplan.geometry import Assembly, CollisionWorld
-from furniplan.sequence.memo import SequenceMemo
-from furniplan.sequence.plan import DisassemblyPlan
-from furniplan.sequence.planner import Exclusions, plan_disassembly
-from furniplan.sequence.removal_rrt import RrtMemo, RRTRemover
+from furniplan.sequence import (
+    DisassemblyPlan,
+    Exclusions,
+    RrtMemo,
+    RRTRemover,
+    SequenceMemo,
+    plan_disassembly,
+)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

@@ -25,6 +25,7 @@ from furniplan.sequence import (
     Exclusions,
     Move,
     MoveLibrary,
+    SequenceMemo,
     StaticMoves,
     candidate_directions,
     clearing_distance,
@@ -409,7 +410,9 @@ def test_seed_for_is_stable_and_non_zero():
 def test_stack_plans_top_down_with_straight_lines():
     asm = stack3()
     world = CollisionWorld(asm, TOL)
-    plan = plan_disassembly(asm, PlanConfig(), contacts=chain_contacts(asm), world=world)
+    plan = plan_disassembly(
+        asm, PlanConfig(), contacts=chain_contacts(asm), memo=SequenceMemo(world)
+    )
     assert plan.removal_order == ("c", "b", "a")
     assert plan.assembly_order == ("a", "b", "c")
     for path in plan.paths:
@@ -425,7 +428,7 @@ def test_paper_strategy_plans_the_stack_with_translation_rrt():
     asm = stack3()
     world = CollisionWorld(asm, TOL)
     cfg = dataclasses.replace(PlanConfig(), strategy="paper", rrt_time_s=1.0)
-    plan = plan_disassembly(asm, cfg, contacts=chain_contacts(asm), world=world)
+    plan = plan_disassembly(asm, cfg, contacts=chain_contacts(asm), memo=SequenceMemo(world))
     assert plan.strategy == "paper" and plan.contact_rule == "paper"
     assert len(plan.removal_order) == 3 and plan.stats.rrt_calls >= 3
     for path in plan.paths:
@@ -433,7 +436,7 @@ def test_paper_strategy_plans_the_stack_with_translation_rrt():
         rot = path.poses[:, :3, :3]
         np.testing.assert_allclose(rot, np.broadcast_to(np.eye(3), rot.shape))
         assert world.path_free(path.part, path.poses, path.obstacles, floor=True) is None
-    again = plan_disassembly(asm, cfg, contacts=chain_contacts(asm), world=world)
+    again = plan_disassembly(asm, cfg, contacts=chain_contacts(asm), memo=SequenceMemo(world))
     assert again.removal_order == plan.removal_order
     for p, q in zip(plan.paths, again.paths, strict=True):
         np.testing.assert_array_equal(p.poses, q.poses)
@@ -458,7 +461,7 @@ def test_block_in_a_closed_shell_has_no_plan_and_says_why():
     cfg = dataclasses.replace(PlanConfig(), rrt_time_s=0.2)
     contacts = AdjacencyGraph(asm.names, [("block", "shell")])
     with pytest.raises(NoPlanPossible) as info:
-        plan_disassembly(asm, cfg, contacts=contacts, world=world)
+        plan_disassembly(asm, cfg, contacts=contacts, memo=SequenceMemo(world))
     err = info.value
     assert "no part of the full assembly" in err.reason
     block, shell = err.details
@@ -588,7 +591,9 @@ def test_parts_leave_just_clear_of_the_parts_still_there():
     # place, not over the height of the whole stack.
     asm = stack3()
     world = CollisionWorld(asm, TOL)
-    plan = plan_disassembly(asm, PlanConfig(), contacts=chain_contacts(asm), world=world)
+    plan = plan_disassembly(
+        asm, PlanConfig(), contacts=chain_contacts(asm), memo=SequenceMemo(world)
+    )
     rise = {p.part: float(p.poses[-1][2, 3] - p.poses[0][2, 3]) for p in plan.paths}
     assert 0.2 < rise["c"] < 0.3
     assert 0.2 < rise["a"] < 0.3, rise

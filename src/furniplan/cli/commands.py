@@ -138,7 +138,7 @@ def _plan_and_write(
 ) -> int:
     """``plan_command`` once the assembly is loaded: plan it, print, write the files."""
     from furniplan.output.summary import print_summary, summary_dict
-    from furniplan.pipeline import Site, plan_arms, sequence_only_plan
+    from furniplan.pipeline import Found, Site, plan_arms, sequence_only_plan
     from furniplan.sequence.memo import SequenceMemo
     from furniplan.sequence.planner import plan_disassembly
 
@@ -159,7 +159,7 @@ def _plan_and_write(
     else:
         site = Site(cell, args.staging)
         with shown.status("planning both arms"), deadline.phase("planning both arms"):
-            plan = plan_arms(assembly, sequence, config, contacts, site, cover, sequence_memo=memo)
+            plan = plan_arms(assembly, sequence, config, contacts, site, Found(cover, memo))
     with phase_clock.timed("outputs"):
         print_summary(shown, plan)
         if args.out is not None:

@@ -1,7 +1,8 @@
 """Disassembly sequence planning: which part leaves next, and how (paper, Alg. 1-2).
 
 ``planner.plan_disassembly`` plans; ``plan`` holds its values (``DisassemblyPlan``),
-``explain`` its texts, ``orientation`` the resting poses. Each of its names
+``explain`` its texts, ``orientation`` the resting poses, ``memo`` what its calls
+for one plan request share (``SequenceMemo``). Each of its names
 loads its module on first use, so reading a plan back does not load OMPL.
 """
 
@@ -19,6 +20,7 @@ _LAZY = {
     "clearing_distance": "furniplan.sequence.goals",
     "goal_direction": "furniplan.sequence.goals",
     "paper_goal": "furniplan.sequence.goals",
+    "SequenceMemo": "furniplan.sequence.memo",
     "Move": "furniplan.sequence.moves",
     "straight_poses": "furniplan.sequence.moves",
     "pose_name": "furniplan.sequence.orientation",
@@ -31,6 +33,8 @@ _LAZY = {
     "plan_disassembly": "furniplan.sequence.planner",
     "DefaultProblem": "furniplan.sequence.problems",
     "StaticMoves": "furniplan.sequence.problems",
+    "RRTRemover": "furniplan.sequence.removal_rrt",
+    "RrtMemo": "furniplan.sequence.removal_rrt",
     "part_radius_m": "furniplan.sequence.removal_rrt",
     "removal_validity": "furniplan.sequence.removal_rrt",
     "AdjacencyGraph": "furniplan.sequence.rules",

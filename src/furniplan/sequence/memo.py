@@ -56,9 +56,11 @@ class SequenceMemo:
 
     It serves the one assembly object it first served (another raises ``ValueError``);
     its poses are kept by ``T_world_assembly`` and the options the answers depend on
-    (tolerances, seed, RRT budget).
+    (tolerances, seed, RRT budget). ``world``: a collision world of that assembly as
+    given, for its as-is pose (None: built when needed).
     """
 
+    world: World | None = None
     _assembly: Assembly | None = field(default=None, init=False)
     _resting: list[NDArray[np.float64]] | None = field(default=None, init=False)
     _poses: dict[_Key, PosedMemo] = field(default_factory=dict, init=False)

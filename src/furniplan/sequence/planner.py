@@ -108,23 +108,23 @@ def plan_disassembly(
     config: PlanConfig = _DEFAULT_CONFIG,
     *,
     contacts=None,
-    world: World | None = None,
     exclude: Exclusions = Exclusions(),  # noqa: B008 (frozen)
     termination: Termination | None = None,
     memo: SequenceMemo | None = None,
 ) -> DisassemblyPlan:
     """Plan the disassembly of ``assembly``; read backwards it is the assembly order.
 
-    contacts, world: a ``ContactGraph`` and ``CollisionWorld`` of ``assembly``
-        to reuse (built here when omitted). With ``orientation="auto"`` they
-        serve the as-is pose only; rotated poses get their own.
+    contacts: a ``ContactGraph`` of ``assembly`` to reuse (built here when omitted);
+        a ``CollisionWorld`` to reuse is given as ``memo``'s ``world``. With
+        ``orientation="auto"`` they serve the as-is pose only; rotated poses get
+        their own.
     exclude: the orders and poses not to return.
     termination: when to stop (default: ``config.timeout_s`` from now, or the
         command's deadline if sooner).
     memo: what earlier calls for this same ``assembly`` object found that no
         exclusion changes (``memo.py``), kept there for the next (None: nothing
-        kept). The plan is the one a call without it returns; only its work, and
-        so its stats, are less.
+        kept, and the collision world built). The plan is the one a call without it
+        returns; only its work, and so its stats, are less.
     Raises ``NoPlanPossible`` (with the deepest state reached and why each of
     its parts cannot leave) when the search is exhausted and every removal it
     cut was proven impossible, ``BudgetExhausted`` when some was cut only by
@@ -138,7 +138,7 @@ def plan_disassembly(
     if memo is not None:
         memo.serve(assembly)
     if config.orientation == "as-is":
-        posed = _posed(assembly, config, contacts, world, np.eye(4), memo)
+        posed = _posed(assembly, config, contacts, np.eye(4), memo)
         return _plan_pose(posed, termination, {}, forbidden, memo)
     t_orient = time.perf_counter()
     poses = resting_poses(assembly) if memo is None else memo.resting_poses()
@@ -149,7 +149,7 @@ def plan_disassembly(
         raise NoPlanPossible("no other resting pose to plan in")
     for T in poses:
         try:
-            posed = _posed(assembly, config, contacts, world, T, memo)
+            posed = _posed(assembly, config, contacts, T, memo)
             return _plan_pose(posed, termination, extra, forbidden, memo)
         except (NoPlanPossible, BudgetExhausted) as err:
             failures.append((T, err))
@@ -201,19 +201,19 @@ def _posed(
     assembly: Assembly,
     config: PlanConfig,
     contacts: Contacts | None,
-    world: World | None,
     T: NDArray[np.float64],
     memo: SequenceMemo | None,
 ) -> _Posed:
     """The problem in the pose ``T`` of ``assembly`` (as given): what ``memo`` kept for
-    it, else the assembly turned, with ``contacts`` and ``world`` when the turn is none."""
+    it, else the assembly turned, with ``contacts`` and the memo's given world when the
+    turn is none."""
     kept = None if memo is None else memo.posed(T, config)
     if kept is not None:
         return _Posed(kept.assembly, config, kept.contacts, kept.world, T, kept)
     turned = assembly.transformed(T)
     if turned is not assembly:  # the identity: what was given serves as it is
-        contacts, world = None, None
-    return _Posed(turned, config, contacts, world, T)
+        return _Posed(turned, config, None, None, T)
+    return _Posed(turned, config, contacts, None if memo is None else memo.world, T)
 
 
 def _plan_pose(
