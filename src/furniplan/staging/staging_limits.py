@@ -85,7 +85,7 @@ class StagingFloor:
         within, one of them (empty: anywhere, or on ``table``).
     table: the table top (x_min, y_min, x_max, y_max) parts wait on when no regions
         are given: wholly on it where a part fits, else overhanging its edge
-        (``staging.OVERHANG_INSET_M``); None: the floor, anywhere.
+        (``support.OVERHANG_INSET_M``); None: the floor, anywhere.
     fixed: the cell's obstacles as (name, footprint polygon (n, 2)): footprints
         keep ``clearance_m`` from them.
     clear: optional exact test ``(part name, T_world_part) → bool``: whether the part
