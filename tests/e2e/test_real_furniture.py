@@ -31,15 +31,12 @@ MODELS = sorted(p.name for p in IKEA.iterdir() if p.is_dir()) if IKEA.is_dir() e
 # Measured with bench/real.py: no plan as-is, so every resting pose is searched too.
 SLOW = {"box_lekman_0858", "desk_fredrik_0430", "table_lack_0825"}
 SEQUENCE_TIMEOUT_S = 240.0
-# With both arms and the default tool (the 30 mm cup), as docs/real-furniture.md measured:
-# "proven" is No Plan Possible (here: a part too narrow for the cup).
+# With both arms and the default tools (`--tool auto`), as docs/real-furniture.md
+# measured: "not proven" is a search cut by a budget (Lekman's removals; the desk's
+# rail, which only a fixture would hold still for the jaws, a finite sample of grasps).
 ARMS_OUTCOME = {m: "planned" for m in MODELS} | {
-    "bench_bjoderna_0208": "proven",
     "box_lekman_0858": "not proven",
-    "chair_agne_0010": "proven",
-    "desk_fredrik_0430": "proven",
-    "table_dockstra_0279": "proven",
-    "tvunit_lack_0829": "proven",
+    "desk_fredrik_0430": "not proven",
 }
 # "planned", or "not proven": the search ends for a budget or the time, never a proof.
 SEQUENCE_OUTCOME = {m: "planned" for m in MODELS} | {"box_lekman_0858": "not proven"}
