@@ -20,7 +20,7 @@ from furniplan.staging.reach_spots import staging_height_problem
 from furniplan.staging.staged_rest import part_rack, resting_rotation
 from furniplan.staging.staging import stage_parts
 from furniplan.staging.staging_failure import StagingFailed
-from furniplan.staging.staging_limits import StagingFloor, StagingLimits
+from furniplan.staging.staging_limits import Reachable, StagingFloor, StagingLimits
 from furniplan.two_arm.arm_motion import ArmMotion
 from furniplan.two_arm.caches import PlanCaches
 from furniplan.two_arm.problem import Problem
@@ -66,16 +66,9 @@ def stage_for(
     ``caches.staged_parts`` by its and the earlier parts' arms and grasps)."""
     problem = motion.problem
     wc = problem.workcell
-    floor = StagingFloor(
-        {a: wc.mount(a).T_world_base for a in wc.arm_names},
-        limits={a: limits_for(problem, a) for a in wc.arm_names},
-        reachable=partial(_picks_up, motion),
-        regions=wc.staging,
-        table=wc.surface.outline,
-        fixed=tuple((o.name, _footprint(o)) for o in wc.fixed_boxes),
-        clear=partial(clear_of_arms_at_rest, motion),
-        memo=caches.staged_parts,
-    )
+    bases = {a: wc.mount(a).T_world_base for a in wc.arm_names}
+    limits = {a: limits_for(problem, a) for a in wc.arm_names}
+    floor = _cell_floor(motion, caches, (bases, limits), partial(_picks_up, motion))
     return stage_parts(problem.assembly, problem.order, arms, grasps, floor, problem.sequence)
 
 
@@ -104,7 +97,26 @@ def stage_for_tools(
         n = by_key[key]
         return _picks_up(motions[n], arms[n], T_world_tcp, grasp)
 
-    floor = StagingFloor(
+    floor = _cell_floor(motion, caches, (bases, limits), reachable)
+    keyed = {n: f"{arms[n]} with {tool[n]}" for n in arms}
+    try:
+        return stage_parts(problem.assembly, problem.order, keyed, grasps, floor, problem.sequence)
+    except StagingFailed as err:
+        raise StagingFailed(err.part, arms[err.part], err.reason) from None
+
+
+def _cell_floor(
+    motion: ArmMotion,
+    caches: PlanCaches,
+    arms: tuple[Mapping[str, NDArray[np.float64]], Mapping[str, StagingLimits]],
+    reachable: Reachable,
+) -> StagingFloor:
+    """The cell's floor for staging: where its arms (``arms``: each staged-for arm's
+    base pose and limits) pick parts up (``reachable``), its staging regions or table,
+    its fixed boxes, clear of the arms at rest, each part's spot kept in ``caches``."""
+    wc = motion.problem.workcell
+    bases, limits = arms
+    return StagingFloor(
         bases,
         limits=limits,
         reachable=reachable,
@@ -114,11 +126,6 @@ def stage_for_tools(
         clear=partial(clear_of_arms_at_rest, motion),
         memo=caches.staged_parts,
     )
-    keyed = {n: f"{arms[n]} with {tool[n]}" for n in arms}
-    try:
-        return stage_parts(problem.assembly, problem.order, keyed, grasps, floor, problem.sequence)
-    except StagingFailed as err:
-        raise StagingFailed(err.part, arms[err.part], err.reason) from None
 
 
 def _footprint(o: Obstacle) -> NDArray[np.float64]:
