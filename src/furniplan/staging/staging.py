@@ -158,53 +158,58 @@ def _place(
     """The best free staging pose for one part, or ``StagingFailed`` saying why not:
     wholly within a staging region (on a table, its top) if it fits there; else, on a
     table with no regions given, overhanging the table's edge (``Support``)."""
+    arm, limits = lying.arm, floor.limits_of(lying.arm)
+    label = f"part {lying.part.name!r} for arm {arm!r}"
+    z_lift = float(-lying.vertices[:, 2].min())
+    tcp_z = float((lying.R_rest @ lying.grasp.T_part_tcp[:3, 3])[2]) + z_lift
+    tip = "" if limits.jaws is not None else tip_problem(tcp_z, limits)
+    if tip:
+        raise StagingFailed(lying.part.name, arm, f"cannot stage {label}: {tip}")
+    reach = spots_in_reach(T_world_base, tcp_z, centre, limits, floor.grid_step_m)
+    if len(reach[0]) == 0:
+        raise StagingFailed(
+            lying.part.name, arm, f"cannot stage {label}: {too_high(tcp_z, limits)}"
+        )
     regions = floor.regions or (() if floor.table is None else (floor.table,))
     wholly = Support(np.array(regions, dtype=float).reshape(-1, 4))
-    # The exact tests' verdicts by pose: the second search meets the first's spots again.
-    tested: dict[bytes, bool] = {}
+    # The Minkowski differences, by (yaw, obstacle), and the exact tests' verdicts, by
+    # pose: the second search meets the first's again.
+    kept: tuple[dict[tuple[int, int], NDArray[np.float64]], dict[bytes, bool]] = ({}, {})
     try:
-        return _search(lying, (T_world_base, centre), obstacles, floor, wholly, tested)
+        return _search(lying, reach, obstacles, floor, wholly, kept)
     except StagingFailed:
         # A rack's walls stand on the table: they never overhang it.
         racked = len(lying.vertices) > len(lying.part.mesh.vertices)
         if floor.regions or floor.table is None or racked:
             raise
-    z_com = float(-lying.vertices[:, 2].min())
-    overhanging = wholly.overhanging(z_com, floor.limits_of(lying.arm).min_tip_deg)
-    return _search(lying, (T_world_base, centre), obstacles, floor, overhanging, tested)
+    overhanging = wholly.overhanging(z_lift, limits.min_tip_deg)
+    return _search(lying, reach, obstacles, floor, overhanging, kept)
 
 
 def _search(
     lying: _Lying,
-    around: tuple[NDArray[np.float64], NDArray[np.float64]],
+    reach: tuple[NDArray[np.float64], float],
     obstacles: list[tuple[str, NDArray[np.float64], float]],
     floor: StagingFloor,
     support: Support,
-    tested: dict[bytes, bool],
+    kept: tuple[dict[tuple[int, int], NDArray[np.float64]], dict[bytes, bool]],
 ) -> NDArray[np.float64]:
     """The best staging pose resting on ``support``, free of ``obstacles`` and accepted
-    by the floor's exact tests (their verdicts kept in ``tested``, by pose); or
-    ``StagingFailed`` with the counts of what blocked. around: the placing arm's base
-    pose (4, 4) and the assembly's centre (2,)."""
-    T_world_base, centre = around
+    by the floor's exact tests; or ``StagingFailed`` with the counts of what blocked.
+    reach: the grasp point's spots within reach (n, 2), best first, and their largest
+    radius; kept: the Minkowski differences by (yaw, obstacle), made when first
+    needed, and the exact tests' verdicts by pose."""
+    spots, rho_max = reach
+    shapes, tested = kept
     part, arm, grasp, R_rest = lying.part, lying.arm, lying.grasp, lying.R_rest
     limits, yaw_steps = floor.limits_of(arm), floor.yaw_steps
     z_lift = float(-lying.vertices[:, 2].min())
     grasp_lying = R_rest @ grasp.T_part_tcp[:3, 3]
-    tcp_z = float(grasp_lying[2]) + z_lift
     label = f"part {part.name!r} for arm {arm!r}"
-    tip = "" if limits.jaws is not None else tip_problem(tcp_z, limits)
-    if tip:
-        raise StagingFailed(part.name, arm, f"cannot stage {label}: {tip}")
-    spots, rho_max = spots_in_reach(T_world_base, tcp_z, centre, limits, floor.grid_step_m)
     footprint = hull2d(lying.vertices[:, :2])
     fp_size = np.sort(np.ptp(footprint, axis=0))[::-1]
-    if len(spots) == 0:
-        raise StagingFailed(part.name, arm, f"cannot stage {label}: {too_high(tcp_z, limits)}")
     yaws = 2.0 * math.pi * np.arange(yaw_steps) / yaw_steps
     turned = [(rot_z(y), footprint @ rot_z(y).T) for y in yaws]
-    # Minkowski differences, one per yaw and obstacle, made when first needed.
-    shapes: dict[tuple[int, int], NDArray[np.float64]] = {}
     resting = "the staging regions" if floor.regions else "the table top"
     blocked = dict.fromkeys((what for what, _, _ in obstacles), 0)
     if len(support.boxes):
@@ -238,10 +243,10 @@ def _search(
                     return T
                 refused += 1
                 deadline.check(f"staging {label}: {refused} free spots refused by the reach test")
-    reach = (limits.min_radius_m, rho_max)
+    radii = (limits.min_radius_m, rho_max)
     counts = (yaw_steps * len(spots), blocked, refused)
     raise StagingFailed(
-        part.name, arm, _no_spot(label, fp_size, reach, obstacles[0], support, counts)
+        part.name, arm, _no_spot(label, fp_size, radii, obstacles[0], support, counts)
     )
 
 
