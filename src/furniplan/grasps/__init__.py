@@ -27,6 +27,7 @@ _LAZY = {
     "PAD_COMPLIANCE_M": "furniplan.grasps.jaws.pads",
     "max_slant_deg": "furniplan.grasps.jaws.pads",
     "antipodal_pairs": "furniplan.grasps.jaws.pairs",
+    "segment_first_hits": "furniplan.grasps.jaws.segment_kernel",
     "WORK": "furniplan.grasps.jaws.search",
     "explain_no_grasp": "furniplan.grasps.suction.cup_grasps",
     "exposed_faces": "furniplan.grasps.suction.cup_grasps",

@@ -25,7 +25,8 @@ from furniplan.grasps.jaws.pads import (
     pad_offsets,
     ridge_points,
 )
-from furniplan.grasps.jaws.rays import first_hits, segment_first_hits
+from furniplan.grasps.jaws.rays import first_hits
+from furniplan.grasps.jaws.segment_kernel import segment_first_hits
 from furniplan.grasps.jaws.vec3 import cross3
 from furniplan.robot.tool import ParallelJawTool
 

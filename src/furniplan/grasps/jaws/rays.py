@@ -1,7 +1,7 @@
 """Rays against a part's mesh for the jaw grasp search: the nearest and the
 farthest hit ahead of each origin (``ray_hits``: trimesh's ray caster, its
-per-ray r-tree queries made as one bulk query), and the nearest hit of
-short segments against a few triangles (Möller–Trumbore, vectorised)."""
+per-ray r-tree queries made as one bulk query); the pads' short segments
+have their own compiled test (``segment_kernel``)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,6 @@ from trimesh import grouping, intersections, util
 from trimesh import triangles as triangles_mod
 from trimesh.constants import tol
 from trimesh.ray.ray_triangle import ray_bounds
-
-from furniplan.grasps.jaws.vec3 import cross3
 
 Hits = tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]
 
@@ -114,24 +112,3 @@ def _candidates(
     tri, counts = tree.intersection_v(boxes[:, :3], boxes[:, 3:])
     ray = np.repeat(np.arange(len(origins)), np.asarray(counts, dtype=np.int64))
     return np.asarray(tri, dtype=np.int64), ray
-
-
-def segment_first_hits(
-    tris: NDArray[np.float64], origins: NDArray[np.float64], d: NDArray[np.float64], t_max: float
-) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-    """(t, triangle) of each ray's nearest hit of ``tris`` (m, 3, 3) from ``origins``
-    (k, 3) along ``d`` (3,) within (0, t_max] (t inf where none; Möller–Trumbore)."""
-    e1, e2 = tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
-    pv = cross3(d, e2)  # (m, 3)
-    det = np.einsum("ij,ij->i", e1, pv)
-    good = np.abs(det) > 1e-15
-    inv = np.where(good, 1.0 / np.where(good, det, 1.0), 0.0)
-    tv = origins[:, None] - tris[None, :, 0]  # (k, m, 3)
-    u = np.einsum("kmj,mj->km", tv, pv) * inv
-    qv = cross3(tv, e1[None])
-    v = (qv @ d) * inv
-    t = np.einsum("kmj,mj->km", qv, e2) * inv
-    ok = good & (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1.0 + 1e-9) & (t > 1e-9) & (t <= t_max)
-    t = np.where(ok, t, np.inf)
-    tri = np.argmin(t, axis=1)
-    return t[np.arange(len(t)), tri], tri
