@@ -38,6 +38,10 @@ def warm() -> str:
             write_outputs(outcome.plan, outcome.assembly, Path(tmp) / "out")
         except FurniplanError as err:  # the kernels it reached are cached all the same
             return f"warm-up plan refused after {time.monotonic() - t0:.0f} s: {err}"
+        # A refusal's kernel, which the box's plan does not reach.
+        from furniplan.grasps import face_region, widest_disc_m
+
+        widest_disc_m(face_region(outcome.assembly.parts[0], 0, 0.0))
     compile_modules()
     return f"compiled and cached the planning kernels in {time.monotonic() - t0:.0f} s"
 

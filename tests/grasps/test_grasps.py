@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -356,3 +357,16 @@ def test_real_ikea_box_every_part_has_a_grasp_on_its_surface() -> None:
             assert np.allclose(c.grasp.T_part_tcp[:3, 2], -face.normal, atol=1e-9)
             _, dist, _ = trimesh.proximity.closest_point(part.mesh, disc_points(c, CUP_M / 2))
             assert dist.max() < 1e-4
+
+
+def test_a_sliver_triangle_does_not_widen_the_disc() -> None:
+    # A triangle of no area (three points on a line, as meshes carry) holds no point
+    # of the face: the ring's widest disc stays the ring's width.
+    ring = trimesh.creation.annulus(r_min=0.065, r_max=0.095, height=0.01, sections=64)
+    asm = assembly_of("ring", {"ring": ring.apply_translation((0, 0, 0.005))})
+    part = asm.part("ring")
+    top = max(range(len(part.planar_faces)), key=lambda i: part.planar_faces[i].area_m2)
+    region = face_region(part, top, 0.0)
+    sliver = np.array([[[-0.09, 0.0], [0.0, 0.0], [0.09, 0.0]]])
+    with_sliver = dataclasses.replace(region, triangles=np.concatenate([region.triangles, sliver]))
+    assert widest_disc_m(with_sliver) == widest_disc_m(region) == pytest.approx(0.03, abs=0.002)

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from furniplan.geometry.id_memo import IdMemo
 from furniplan.geometry.part import Part
+from furniplan.grasps.suction.disc_kernel import farthest_from_boundary
 
 # Coplanarity accepted when collecting a face's triangles: real meshes are not
 # exactly flat, and a cup lip absorbs well under a millimetre.
@@ -206,29 +207,6 @@ def widest_disc_m(region: FaceRegion) -> float:
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     axes = [np.linspace(lo[k], hi[k], _DISC_GRID) for k in range(2)]
     grid = np.stack(np.meshgrid(*axes), axis=-1).reshape(-1, 2)
-    best = 0.0
-    for chunk in np.array_split(grid, max(1, len(grid) // 2000)):
-        on = chunk[_on_triangles(chunk, region.triangles)]
-        if len(on):
-            best = max(best, float(_distance_to_segments(on, region.boundary).max()))
-    return 2.0 * best
-
-
-def _on_triangles(p: NDArray[np.float64], tri: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """(m,) whether each point (m, 2) lies on some triangle (t, 3, 2)."""
-    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-    d = p[:, None, :] - a[None]
-    e1, e2 = b - a, c - a
-    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    det = np.where(np.abs(det) < 1e-18, np.inf, det)
-    s = (d[..., 0] * e2[:, 1] - d[..., 1] * e2[:, 0]) / det
-    t = (e1[:, 0] * d[..., 1] - e1[:, 1] * d[..., 0]) / det
-    return np.asarray(((s >= 0) & (t >= 0) & (s + t <= 1)).any(axis=1))
-
-
-def _distance_to_segments(p: NDArray[np.float64], seg: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(m,) each point's distance to the nearest of the segments (s, 2, 2)."""
-    a, ab = seg[:, 0], seg[:, 1] - seg[:, 0]
-    ap = p[:, None, :] - a[None]
-    u = np.clip((ap * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-18), 0.0, 1.0)
-    return np.linalg.norm(ap - u[..., None] * ab, axis=-1).min(axis=1)
+    tris = np.ascontiguousarray(region.triangles, dtype=np.float64)
+    segments = np.ascontiguousarray(region.boundary, dtype=np.float64)
+    return 2.0 * float(farthest_from_boundary(grid, tris, segments))
