@@ -43,7 +43,10 @@ def resting_poses(assembly: Assembly, max_poses: int = 8) -> list[NDArray[np.flo
     probable first; each is re-centred on the floor.
     """
     hull = trimesh.convex.convex_hull(_hull_points(assembly))
-    transforms, _ = trimesh.poses.compute_stable_poses(hull)
+    # A sliver of the hull gives trimesh a root of a tiny negative number: its pose's
+    # probability is NaN (the same poses, in the same order, either way).
+    with np.errstate(invalid="ignore"):
+        transforms, _ = trimesh.poses.compute_stable_poses(hull)
     out = [resting_transform(assembly, np.eye(3))]
     seen = [np.eye(3)]
     for T in transforms:
