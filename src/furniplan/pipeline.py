@@ -101,8 +101,9 @@ def plan_arms(
     from furniplan.staging.staging_file import load_staging
     from furniplan.two_arm.change_choice import plan_with_tools
     from furniplan.two_arm.graspable import check_graspable
-    from furniplan.two_arm.orchestrator import ArmRequest, plan_poses
+    from furniplan.two_arm.orchestrator import ArmRequest
     from furniplan.two_arm.outcome import error_of
+    from furniplan.two_arm.pose_turns import plan_poses
 
     cell = site.cell
     staged = None if site.staging is None else load_staging(site.staging, assembly)

@@ -210,7 +210,7 @@ def test_each_resting_pose_gets_the_work_budget_afresh(monkeypatch):
     # A pose whose search runs out of work does not leave the next pose none: with
     # `--tool auto` a pair's budget is per pose, so a pose where every attempt fails
     # slowly is left for the next, and the pair is tried again in the next round.
-    from furniplan.two_arm import ArmRequest, orchestrator, plan_poses
+    from furniplan.two_arm import ArmRequest, plan_poses, pose_turns
 
     folder = Path(__file__).resolve().parents[2] / "examples" / "table"
     assembly = load_assembly(folder, units="mm")
@@ -218,12 +218,13 @@ def test_each_resting_pose_gets_the_work_budget_afresh(monkeypatch):
     request = ArmRequest(assembly, None, config, workcell_for(config))
     seen = []
 
-    def every_pose_runs_out(request, sequence, termination):
+    def every_pose_runs_out(request, search, max_failed):
+        termination = search.termination
         seen.append((termination.budget_checks, termination.spent.checks))
         termination.spent.checks += termination.budget_checks
         return Failure(Status.BUDGET, "out of work", "out of work", reach="pose")
 
-    monkeypatch.setattr(orchestrator, "plan_orders", every_pose_runs_out)
+    monkeypatch.setattr(pose_turns, "continue_orders", every_pose_runs_out)
     out = plan_poses(request, plan_disassembly(assembly, config), Termination.within(300.0, 1000))
     assert isinstance(out, Failure) and out.status is Status.BUDGET
     assert len(seen) > 1 and all(s == (1000, 0) for s in seen), seen

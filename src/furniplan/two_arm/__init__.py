@@ -32,7 +32,7 @@ _LAZY = {
     "ArmRequest": "furniplan.two_arm.orchestrator",
     "plan_attempts": "furniplan.two_arm.orchestrator",
     "plan_orders": "furniplan.two_arm.orchestrator",
-    "plan_poses": "furniplan.two_arm.orchestrator",
+    "plan_poses": "furniplan.two_arm.pose_turns",
     "Failure": "furniplan.two_arm.outcome",
     "Status": "furniplan.two_arm.outcome",
     "error_of": "furniplan.two_arm.outcome",

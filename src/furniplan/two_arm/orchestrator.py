@@ -23,10 +23,10 @@ alternating arm a way for goes to that same arm at once). Each change replans fr
 the start, reusing every placement whose inputs did not change (or whose
 motions keep clear of the parts staged elsewhere). When all fail, the
 disassembly planner is asked for another order that avoids the failed
-placement (the paper's loop); when no order is left, and the assembly may be
-turned (``orientation="auto"``, no staging file), the next resting pose with a
-disassembly is tried: a table laid on its side may be beyond the arms where,
-upside down, it is not.
+placement (the paper's loop). When the assembly may be turned
+(``orientation="auto"``, no staging file), its resting poses with a disassembly
+take turns, a few failed orders each (``pose_turns.py``): a table laid on its
+side may be beyond the arms where, upside down, it is not.
 
 Every planner below returns a plan or a ``Failure`` with its status; this module
 turns them into the next thing to try, and ``outcome.error_of`` into the answer.
@@ -41,16 +41,15 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
 
 from furniplan import deadline as command_deadline
-from furniplan import phase_clock
 from furniplan.config import PlanConfig
-from furniplan.deadline import Termination, WorkMeter
+from furniplan.deadline import Termination
 from furniplan.errors import FurniplanError
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.contacts import ContactGraph, analyse_contacts
@@ -58,7 +57,6 @@ from furniplan.plan import Plan
 from furniplan.robot.tool import ParallelJawTool
 from furniplan.robot.workcell import Workcell
 from furniplan.sequence.memo import SequenceMemo
-from furniplan.sequence.orientation import pose_name
 from furniplan.sequence.plan import DisassemblyPlan
 from furniplan.sequence.planner import Exclusions, plan_disassembly
 from furniplan.two_arm.arm_motion import ArmMotion
@@ -104,92 +102,65 @@ class ArmRequest:
     sequence_memo: SequenceMemo = field(default_factory=SequenceMemo, repr=False)
 
 
-@phase_clock.timed("arms")
-def plan_poses(
-    request: ArmRequest, sequence: DisassemblyPlan, termination: Termination
-) -> Plan | Failure:
-    """Both arms' motions, in ``sequence``'s resting pose and, with
-    ``orientation="auto"`` and no staging given, in the next ones that have a
-    disassembly when the arms find no plan there. Each pose gets ``termination``'s
-    work budget afresh, so a pose whose search is long does not take the others'."""
-    failed: list[tuple[NDArray[np.float64], str]] = []
-    budget = False  # some pose failed only for a sampling budget: not a proof
-    may_turn = request.config.orientation == "auto" and request.staging is None
-    while True:
-        pose_termination = replace(termination, spent=WorkMeter())
-        out = plan_orders(request, sequence, pose_termination)
-        termination.spent.checks += pose_termination.spent.checks  # the caller sees all the work
-        if isinstance(out, Plan):
-            return out
-        if out.status is Status.TIMEOUT:
-            if not failed:
-                return out
-            text = f"{out.text}; before that, {_poses_text(failed)}"
-            return Failure(Status.TIMEOUT, text, "", phase=out.phase)
-        if not may_turn:
-            return out
-        budget |= out.status is Status.BUDGET
-        failed.append((sequence.T_world_assembly, out.summary))
-        # Poses left untried when time runs out: not proven, exit 3.
-        if termination.passed():
-            return failure_of(termination.timeout(_poses_text(failed)))
-        skip = Exclusions(skip_poses=tuple(T for T, _ in failed))
-        seq = _sequence(request, skip, termination)
-        if isinstance(seq, Failure):
-            return _no_other_pose(seq, _poses_text(failed), budget, termination)
-        sequence = seq
-
-
-def _no_other_pose(seq: Failure, poses: str, budget: bool, termination: Termination) -> Failure:
-    """The answer when the sequence planner finds no other resting pose (``seq``)
-    after the arms failed in ``poses``."""
-    if seq.status is Status.BUDGET:
-        # The other poses' removals were cut by a sampling budget: not proven either.
-        text = f"{poses}; {seq.text}"
-        return Failure(Status.BUDGET, text, text, phase=seq.phase)
-    if seq.status is Status.TIMEOUT:
-        return failure_of(termination.timeout(poses))
-    text = f"{poses}; {seq.text}"
-    if budget:
-        return Failure(
-            Status.BUDGET,
-            f"{text}; not proven impossible: a sampling budget ended a search (a "
-            "joint-space or removal search, or the parallel-jaw grasps tried)",
-            text,
-            phase="planning both arms",
-        )
-    return Failure(Status.IMPOSSIBLE, text, text)
-
-
 def plan_orders(
     request: ArmRequest, sequence: DisassemblyPlan, termination: Termination
 ) -> Plan | Failure:
     """Both arms' motions in ``sequence``'s order, or, when no choice of arms and
     grasps places every part in it, in another order that avoids the placement that
     failed (the paper's loop), until none is left."""
-    t_start = time.perf_counter()
-    forbidden: set[tuple[frozenset[str], str]] = set()
-    failures: list[str] = []
-    budget = False
+    out = continue_orders(request, OrderSearch(sequence, termination))
+    assert out is not None  # with no limit on the orders, the search ends
+    return out
+
+
+@dataclass(eq=False)
+class OrderSearch:
+    """The orders of one resting pose tried so far, to go on with: the order to try
+    next (``sequence``; when ``resequence``, the sequence planner is first asked for
+    another avoiding the placements ``forbidden``), the pose's own ``termination``
+    (its work budget), the orders' failures and whether a budget cut one."""
+
+    sequence: DisassemblyPlan
+    termination: Termination
+    forbidden: set[tuple[frozenset[str], str]] = field(default_factory=set)
+    failures: list[str] = field(default_factory=list)
+    budget: bool = False
+    resequence: bool = False
+    started_s: float = field(default_factory=time.perf_counter)
+
+
+def continue_orders(
+    request: ArmRequest, search: OrderSearch, max_failed: int | None = None
+) -> Plan | Failure | None:
+    """``plan_orders`` from where ``search`` stands; None once ``max_failed`` more
+    orders have failed (``search`` then holds where to go on from)."""
+    termination, failed_before = search.termination, len(search.failures)
     while True:
-        out = plan_attempts(request, sequence, termination, Progress(t_start, len(failures)))
+        if search.resequence:
+            exclude = Exclusions(forbidden=frozenset(search.forbidden))
+            seq = sequence_for(request, exclude, termination)
+            if isinstance(seq, Failure):
+                return _no_other_order(seq, _orders_text(search.failures), search.budget,
+                                       termination)  # fmt: skip
+            search.sequence, search.resequence = seq, False
+        progress = Progress(search.started_s, len(search.failures))
+        out = plan_attempts(request, search.sequence, termination, progress)
         if isinstance(out, Plan):
             return out
         if out.status is Status.TIMEOUT or out.reach == "pose":
             return out
-        failures.append(f"order {len(failures) + 1}: {out.summary}")
-        budget |= out.status is Status.BUDGET
+        search.failures.append(f"order {len(search.failures) + 1}: {out.summary}")
+        search.budget |= out.status is Status.BUDGET
         # Out of time is not a proof: exit 3, saying what was tried.
         if termination.passed():
-            return failure_of(termination.timeout(_orders_text(failures)))
+            return failure_of(termination.timeout(_orders_text(search.failures)))
         if termination.over_budget():
-            return out_of_work(termination, _orders_text(failures))
-        order = sequence.assembly_order
-        forbidden.add((frozenset(order[: out.step + 1]), order[out.step]))
-        seq = _sequence(request, Exclusions(forbidden=frozenset(forbidden)), termination)
-        if isinstance(seq, Failure):
-            return _no_other_order(seq, _orders_text(failures), budget, termination)
-        sequence = seq
+            return out_of_work(termination, _orders_text(search.failures))
+        order = search.sequence.assembly_order
+        search.forbidden.add((frozenset(order[: out.step + 1]), order[out.step]))
+        search.resequence = True
+        if max_failed is not None and len(search.failures) - failed_before >= max_failed:
+            return None
 
 
 def _no_other_order(seq: Failure, orders: str, budget: bool, termination: Termination) -> Failure:
@@ -207,7 +178,7 @@ def _no_other_order(seq: Failure, orders: str, budget: bool, termination: Termin
     )
 
 
-def _sequence(
+def sequence_for(
     request: ArmRequest, exclude: Exclusions, termination: Termination
 ) -> DisassemblyPlan | Failure:
     """Another disassembly of the request's assembly, avoiding ``exclude``."""
@@ -365,10 +336,6 @@ def _orders_text(failures: list[str]) -> str:
     shown = "; ".join(failures[:MAX_ORDERS_SHOWN])
     more = len(failures) - MAX_ORDERS_SHOWN
     return shown if more <= 0 else f"{shown}; and {more} more orders failed"
-
-
-def _poses_text(failed: list[tuple[NDArray[np.float64], str]]) -> str:
-    return "; ".join(f"{pose_name(T)}: {reason}" for T, reason in failed)
 
 
 def _failure_text(f: StepFailed, history: Mapping[int, list[str]]) -> str:
