@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 import ur_analytic_ik
@@ -252,6 +253,15 @@ class ArmKinematics:
             np.array(raw), wx, wy, signs, q_ref, self.model.lower_rad, self.model.upper_rad
         )
         return q if found else None
+
+    def branch_arrays(self, branch: Branch) -> tuple[NDArray[Any], ...]:
+        """What the compiled ``ik_on_branch`` takes on ``branch`` besides the pose and
+        reference: (T_base_world, T_tcp_flange, DH constants, branch signs, lower,
+        upper limits), for kernels that solve it in a loop (``motion.follow_kernel``)."""
+        signs = _SIGNS[(branch.shoulder, branch.elbow, branch.wrist)]
+        model = self.model
+        return (self.T_base_world, self.T_tcp_flange, self._dh, signs, model.lower_rad,
+                model.upper_rad)  # fmt: skip
 
     def ik_closest(
         self, T_world_tcp: ArrayLike, q_ref: ArrayLike, same_branch: bool = False

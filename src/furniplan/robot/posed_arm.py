@@ -8,6 +8,7 @@ joint-space segment (``max_displacement``, ``substeps``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import coal
 import numpy as np
@@ -220,6 +221,12 @@ class PosedArm:
         return float(
             max_displacement(qa, qb, float(extra_radius_m), shape_r, tcp_r, *self._reach_arrays)
         )
+
+    @property
+    def displacement_arrays(self) -> tuple[NDArray[Any], ...]:
+        """What the compiled ``max_displacement`` takes after the two configurations
+        and the carried part's radius, for kernels that bound steps in a loop."""
+        return (*self._radius_per_joint, *self._reach_arrays)
 
     def substeps(
         self,

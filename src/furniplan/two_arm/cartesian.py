@@ -131,72 +131,63 @@ def follow(
     aims at 0.8 of ``step_m`` (and of ``MAX_JOINT_STEP_RAD``), from what the last one
     moved per metre of path (a rotation by x counting as ``x * max(extra_radius_m,
     0.2)`` metres); a step that moves too much is retried shorter, down to
-    ``2**-_MAX_HALVINGS`` of half a step, and then the path is refused.
+    ``2**-_MAX_HALVINGS`` of half a step, and then the path is refused. The walk is
+    compiled (``motion.follow_kernel.walk``); poses the closed-form IK misses are
+    solved here by ``ArmKinematics.ik_on_branch``'s fallback.
     """
+    from furniplan.motion import follow_kernel as fk
+
+    poses = np.array(poses, dtype=float)  # writable and contiguous: one compiled walk
     branch = branch_of(kin.model, q_start)
-    qs = [np.asarray(q_start, dtype=float)]
-    reached = [poses[0]]
-    radius = max(extra_radius_m, 0.2)
     h = 0.5 * step_m  # the next step's length along the path
-    h_min = h / 2**_MAX_HALVINGS
-    for T_a, T_b in zip(poses[:-1], poses[1:], strict=True):
+    limits = np.array([step_m, h / 2**_MAX_HALVINGS, extra_radius_m, MAX_JOINT_STEP_RAD])
+    path = (poses, *_segments(poses, max(extra_radius_m, 0.2)), limits)
+    ik = kin.branch_arrays(branch)
+    cap = 64 + 4 * len(poses) + int(np.sum(path[3]) / h)
+    qs, reached = np.empty((cap, 6)), np.empty((cap, 4, 4))
+    qs[0], reached[0] = np.asarray(q_start, dtype=float), poses[0]
+    at, uh = np.array([0, 1, 0]), np.array([0.0, h])
+    q_out, T = np.empty(6), np.empty((4, 4))
+    while True:
+        status = fk.walk(path, ik, arm.displacement_arrays, (at, uh, qs, reached), q_out, T)
+        n = int(at[1])
+        if status == fk.FULL:
+            qs = np.concatenate([qs, np.empty_like(qs)])
+            reached = np.concatenate([reached, np.empty_like(reached)])
+            continue
+        if status == fk.DONE:
+            return FollowResult(qs[:n].copy(), reached[:n].copy())
+        if status == fk.JUMPS:
+            return FollowResult(None, reached[:n].copy(), _jump_reason(q_out, qs[n - 1], T,
+                                                                       reached[n - 1]))  # fmt: skip
+        q = kin.ik_on_branch(T, branch, qs[n - 1])
+        if q is None:
+            return FollowResult(None, reached[:n].copy(), (
+                f"no IK solution on the arm's branch at tool position "
+                f"({T[0, 3]:.3f}, {T[1, 3]:.3f}, {T[2, 3]:.3f}) m"
+            ))  # fmt: skip
+        q_out[:] = q
+        at[2] = 1
+
+
+def _segments(poses: NDArray[np.float64], radius: float) -> tuple[NDArray, NDArray, NDArray]:
+    """Between consecutive ``poses`` (k, 4, 4): the rotation vectors (k-1, 3), their
+    norms and the segments' lengths (k-1,), a rotation by x counting ``x * radius``."""
+    w = np.zeros((len(poses) - 1, 3))
+    angle, length = np.zeros(len(w)), np.zeros(len(w))
+    for i, (T_a, T_b) in enumerate(zip(poses[:-1], poses[1:], strict=True)):
         dist = float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3]))
-        w = _log(T_a[:3, :3].T @ T_b[:3, :3])
-        angle = float(np.linalg.norm(w))
-        length = max(dist, angle * radius)
-        u = 0.0
-        while u < 1.0:
-            if length <= 0.0 or u + h / length >= 1.0 - 1e-9:
-                u_next, T = 1.0, T_b
-            else:
-                u_next = u + h / length
-                T = _on_line(T_a, T_b, w, angle, u_next)
-            q_prev = qs[-1]
-            q = kin.ik_on_branch(T, branch, q_prev)
-            if q is None:
-                where = T[:3, 3]
-                return FollowResult(None, np.array(reached), (
-                    f"no IK solution on the arm's branch at tool position "
-                    f"({where[0]:.3f}, {where[1]:.3f}, {where[2]:.3f}) m"
-                ))  # fmt: skip
-            jump = float(np.max(np.abs(q - q_prev)))
-            moved = arm.max_displacement(q_prev, q, extra_radius_m)
-            taken = (u_next - u) * length
-            # The step that would move 0.8 of the limits, at the rate of this one.
-            fit = taken * min(
-                0.8 * step_m / max(moved, 1e-12), 0.8 * MAX_JOINT_STEP_RAD / max(jump, 1e-12)
-            )
-            if moved <= step_m and jump <= MAX_JOINT_STEP_RAD:
-                qs.append(q)
-                reached.append(T)
-                u = u_next
-                # At most twice the step meant (a step cut short at a pose of the path
-                # says how fast the arm moves, not how far the next step may go).
-                h = max(h_min, min(2.0 * h, fit)) if taken > 0.0 else h
-                continue
-            if taken <= h_min:
-                joint = int(np.argmax(np.abs(q - q_prev))) + 1
-                apart = float(np.linalg.norm(T[:3, 3] - reached[-1][:3, 3]))
-                return FollowResult(None, np.array(reached), (
-                    f"joint {joint} jumps {jump:.2f} rad between tool poses "
-                    f"{apart * 1e3:.2f} mm apart "
-                    "(a singularity or branch change on the way)"
-                ))  # fmt: skip
-            h = max(0.5 * h_min, min(0.5 * taken, fit))
-    return FollowResult(np.array(qs), np.array(reached))
+        w[i] = _log(T_a[:3, :3].T @ T_b[:3, :3])
+        angle[i] = float(np.linalg.norm(w[i]))
+        length[i] = max(dist, angle[i] * radius)
+    return w, angle, length
 
 
-def _on_line(
-    T_a: NDArray[np.float64],
-    T_b: NDArray[np.float64],
-    w: NDArray[np.float64],
-    angle: float,
-    u: float,
-) -> NDArray[np.float64]:
-    """(4, 4) pose a fraction ``u`` of the way from T_a to T_b, ``w`` (3,) the rotation
-    vector from T_a's orientation to T_b's and ``angle`` its norm."""
-    T = T_a.copy()
-    if angle > 0.0:
-        T[:3, :3] = T_a[:3, :3] @ _exp(u * w)
-    T[:3, 3] = (1.0 - u) * T_a[:3, 3] + u * T_b[:3, 3]
-    return T
+def _jump_reason(q: NDArray, q_prev: NDArray, T: NDArray, T_prev: NDArray) -> str:
+    jump = float(np.max(np.abs(q - q_prev)))
+    joint = int(np.argmax(np.abs(q - q_prev))) + 1
+    apart = float(np.linalg.norm(T[:3, 3] - T_prev[:3, 3]))
+    return (
+        f"joint {joint} jumps {jump:.2f} rad between tool poses {apart * 1e3:.2f} mm apart "
+        "(a singularity or branch change on the way)"
+    )
