@@ -32,6 +32,8 @@ _LAZY = {
     "exposed_faces": "furniplan.grasps.suction.cup_grasps",
     "grasp_candidates": "furniplan.grasps.suction.cup_grasps",
     "face_region": "furniplan.grasps.suction.face_regions",
+    "region_clearance": "furniplan.grasps.suction.face_regions",
+    "region_grid": "furniplan.grasps.suction.face_regions",
     "widest_disc_m": "furniplan.grasps.suction.face_regions",
     "CarriedPart": "furniplan.grasps.suction.hold",
     "G_M_S2": "furniplan.grasps.suction.hold",

@@ -147,26 +147,25 @@ def region_grid(
 def region_clearance(region: FaceRegion, uv: NDArray[np.float64]) -> NDArray[np.float64]:
     """(m,) distance from each point to the face's boundary; -1 outside the face."""
     inside = _in_triangles(uv, region.triangles) & _in_polygon(uv, region.outline)
-    dist = _segment_distance(uv, region.boundary).min(axis=1, initial=np.inf)
+    from furniplan.grasps.suction.region_kernels import nearest_segment
+
+    dist = nearest_segment(_plain(uv), _plain(region.boundary))
     return np.where(inside, dist, -1.0)
 
 
 def _in_triangles(p: NDArray[np.float64], tri: NDArray[np.float64]) -> NDArray[np.bool_]:
     """(m,) whether each (m, 2) point lies in any of the (t, 3, 2) triangles."""
+    from furniplan.grasps.suction.region_kernels import in_triangles
+
     if len(tri) == 0:
         return np.zeros(len(p), dtype=bool)
-    out = np.zeros(len(p), dtype=bool)
-    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
-    area = _cross(b - a, c - a)
-    sign = np.where(area >= 0.0, 1.0, -1.0)
-    eps = -1e-12 * np.abs(area)
-    for lo in range(0, len(p), 2048):
-        q = p[lo : lo + 2048, None, :]
-        w0 = sign * _cross(b - a, q - a)
-        w1 = sign * _cross(c - b, q - b)
-        w2 = sign * _cross(a - c, q - c)
-        out[lo : lo + 2048] = ((w0 >= eps) & (w1 >= eps) & (w2 >= eps)).any(axis=1)
-    return out
+    return np.asarray(in_triangles(_plain(p), _plain(tri)))
+
+
+def _plain(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``a`` as the kernels are compiled for: contiguous and writable float64."""
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    return a if a.flags.writeable else a.copy()
 
 
 def _in_polygon(p: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -177,19 +176,6 @@ def _in_polygon(p: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray[np
     dy = np.where(b[:, 1] == a[:, 1], 1e-300, b[:, 1] - a[:, 1])
     x_at = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / dy
     return np.asarray((crosses & (px < x_at)).sum(axis=1) % 2 == 1)
-
-
-def _segment_distance(p: NDArray[np.float64], seg: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(m, s) distances from (m, 2) points to (s, 2, 2) segments."""
-    a, d = seg[:, 0], seg[:, 1] - seg[:, 0]
-    dd = np.maximum((d * d).sum(axis=1), 1e-300)
-    rel = p[:, None, :] - a[None]
-    t = np.clip((rel * d[None]).sum(axis=2) / dd, 0.0, 1.0)
-    return np.linalg.norm(rel - t[..., None] * d[None], axis=2)
-
-
-def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
 _DISC_GRID = 200
