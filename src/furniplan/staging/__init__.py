@@ -8,6 +8,7 @@ tool's way in free (``resting``), the staging poses on a ``StagingFloor``
 from furniplan.lazy_names import lazy_names  # noqa: E402
 
 _LAZY = {
+    "distance_to_convex": "furniplan.staging.convex_distance",
     "GAP_M": "furniplan.staging.rack",
     "MAX_LEAN_DEG": "furniplan.staging.rack",
     "MAX_WALL_M": "furniplan.staging.rack",

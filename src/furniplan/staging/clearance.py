@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from furniplan.geometry.planar import distance_to_convex, minkowski_difference
+from furniplan.geometry.planar import minkowski_difference
 
 # Beyond float rounding of the distances measured (metres): the bound is loose by far more.
 RIM_MARGIN_M = 1e-9
@@ -53,6 +53,8 @@ def keep_clear(
     obstacles in turn. rims: the obstacles' and the turned footprint's; kept: the
     Minkowski differences by (yaw, obstacle), made when first needed, and the count
     of refusals by what refused them, added to."""
+    from furniplan.staging.convex_distance import distance_to_convex
+
     k, fp = turned
     shapes, blocked = kept
     for m, (what, poly, gap) in enumerate(obstacles):
@@ -64,6 +66,6 @@ def keep_clear(
             continue
         if (k, m) not in shapes:
             shapes[k, m] = minkowski_difference(poly, fp)
-        free = distance_to_convex(t[live], shapes[k, m]) >= gap
+        free = distance_to_convex(np.ascontiguousarray(t[live]), shapes[k, m]) >= gap
         blocked[what] += int(np.count_nonzero(~free))
         ok[live[~free]] = False
