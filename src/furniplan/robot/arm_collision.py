@@ -30,6 +30,7 @@ import coal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from furniplan.motion.floor_kernel import floor_clearance
 from furniplan.robot.mesh_poses import MeshPose, coal_transform
 from furniplan.robot.posed_arm import PosedArm
 
@@ -230,17 +231,8 @@ class ArmCollisionModel(PosedArm):
 
     def _floor_clearance(self, q: ArrayLike) -> NDArray[np.float64]:
         """Height above the floor of the lowest point of each moving shape, metres."""
-        T = self.pose(q)[self._dynamic_idx]
-        uz = np.abs(T[:, 2, 2])
-        r, h = self._radius[self._dynamic_idx], self._half[self._dynamic_idx]
-        side = np.where(self._capsule[self._dynamic_idx], r, r * np.sqrt(np.maximum(0, 1 - uz**2)))
-        low = T[:, 2, 3] - h * uz - side
-        box = self._box[self._dynamic_idx]
-        if box.any():
-            # A box's lowest point: centre z minus sum_k |R[2, k]| h_k.
-            hk = self._half_extents[self._dynamic_idx][box]
-            low[box] = T[box, 2, 3] - np.sum(np.abs(T[box, 2, :3]) * hk, axis=1)
-        return low - self.floor_z
+        sizes = (self._radius, self._half, self._capsule, self._box, self._half_extents)
+        return np.asarray(floor_clearance(self.pose(q), self._dynamic_idx, sizes, self.floor_z))
 
     def _arm_pairs(
         self, q: ArrayLike, other: ArmCollisionModel, q_other: ArrayLike, margin: float
