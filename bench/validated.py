@@ -15,7 +15,9 @@ the same phases (load, contacts, sequence, grasps, staging, arms, timing,
 outputs, validation, and other: imports among it). Each tree first plans the
 box once, unmeasured, so neither pays for filling its kernels' cache. A cell is
 this tree's seconds with, in brackets, their ratio to the baseline's (below 1:
-faster); samples are the replay's, this tree's / the baseline's.
+faster); the plan's CPU seconds (its subprocesses' too) beside its wall seconds,
+less swayed by other work on a shared machine; samples are the replay's, this
+tree's / the baseline's.
 
 ``--first-run`` also times the first plan of the table after an install
 against the second, in an empty numba cache: this tree after its install's
@@ -31,6 +33,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -65,19 +68,26 @@ def run(src: Path, args: list[str], limit_s: float, env: dict[str, str] | None =
         split_file = Path(tmp) / "split.json"
         cmd = [sys.executable, str(SHIM), str(split_file), *args]
         full_env = {**os.environ, **(env or {}), "PYTHONPATH": str(src)}
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), _children_cpu_s()
         try:
             p = subprocess.run(cmd, cwd=REPO, env=full_env, capture_output=True, text=True,
                                timeout=limit_s, check=False)  # fmt: skip
             code, out, err = p.returncode, p.stdout, p.stderr
         except subprocess.TimeoutExpired:
             code, out, err = None, "", "killed"
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, _children_cpu_s() - cpu0
         split = json.loads(split_file.read_text())["phase_s"] if split_file.is_file() else {}
     if split:  # the phases as the shim saw them; "other" is the rest of the wall time
         split["other"] = max(0.0, wall - sum(v for k, v in split.items() if k != "other"))
-    return {"exit": code, "wall_s": wall, "phase_s": split, "stdout": out[-3000:],
-            "stderr": err[-3000:]}  # fmt: skip
+    return {"exit": code, "wall_s": wall, "cpu_s": cpu, "phase_s": split,
+            "stdout": out[-3000:], "stderr": err[-3000:]}  # fmt: skip
+
+
+def _children_cpu_s() -> float:
+    """CPU seconds of the waited-for subprocesses so far (theirs included): less swayed
+    than wall seconds by other work on a shared machine."""
+    used = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return used.ru_utime + used.ru_stime
 
 
 def samples(validate: dict) -> int | None:
@@ -112,7 +122,7 @@ def _outcome(rec: dict[str, Any]) -> str:
 
 
 def table(records: dict[str, dict[str, Any]]) -> str:
-    head = f"{'case':22} {'this':>6} {'base':>6} {'plan s':>13}" + "".join(
+    head = f"{'case':22} {'this':>6} {'base':>6} {'plan s':>13} {'plan CPU s':>13}" + "".join(
         f" {p[:9]:>13}" for p in PHASES) + f" {'valid. s':>13} {'samples':>15}"  # fmt: skip
     lines = [head]
     for name, rec in records.items():
@@ -123,6 +133,7 @@ def table(records: dict[str, dict[str, Any]]) -> str:
         val_b = bv.get("phase_s", {}).get("validation")
         row = f"{name:22} {_outcome(h):>6} {_outcome(b):>6} "
         row += f"{_cell(h['plan']['wall_s'], b['plan']['wall_s']):>13}"
+        row += f" {_cell(h['plan'].get('cpu_s'), b['plan'].get('cpu_s')):>13}"
         row += "".join(f" {_cell(hp.get(p), bp.get(p)):>13}" for p in PHASES)
         row += f" {_cell(val_h, val_b):>13} {samples(hv) or '—'!s:>7}/{samples(bv) or '—'!s:<7}"
         lines.append(row)
