@@ -59,4 +59,11 @@ class BudgetExhausted(PlanningTimeout):
     """Every branch of the search was cut, but some only because a sampled search
     (an arm's joint-space path, a part's removal path) ran out of its budget
     (counted in checks, so the answer is the same on any machine): no plan found,
-    impossibility not proven (exit 3)."""
+    impossibility not proven (exit 3).
+
+    ``held``: when the parts left at the search's end were each shown caught by the
+    others (no small motion of one frees it), what holds them: more budget will not
+    help ("" otherwise).
+    """
+
+    held: str = ""

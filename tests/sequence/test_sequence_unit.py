@@ -305,6 +305,9 @@ class CountingProblem:
     def sampling(self):
         return self.inner.sampling()
 
+    def interlock(self, state):
+        return self.inner.interlock(state)
+
 
 class SampledProblem(CountingProblem):
     """A table problem whose part ``x`` moves only by a sampled path that was not found:

@@ -12,6 +12,7 @@ from furniplan.lazy_names import lazy_names  # noqa: E402
 _LAZY = {
     "MoveLibrary": "furniplan.sequence.blocking",
     "pareto_slides": "furniplan.sequence.blocking",
+    "Catch": "furniplan.sequence.caught",
     "candidate_directions": "furniplan.sequence.directions",
     "in_plane": "furniplan.sequence.directions",
     "Enclosure": "furniplan.sequence.enclosure",

@@ -30,6 +30,7 @@ from furniplan.deadline import Termination
 from furniplan.errors import BudgetExhausted, ConfigError, NoPlanPossible, PlanningTimeout
 from furniplan.geometry.assembly import Assembly
 from furniplan.sequence.blocking import MoveLibrary
+from furniplan.sequence.caught import Catch
 from furniplan.sequence.enclosure import Enclosure
 from furniplan.sequence.memo import PosedMemo, SequenceMemo
 from furniplan.sequence.orientation import pose_name, resting_poses
@@ -156,7 +157,7 @@ def plan_disassembly(
     cut = [(T, e) for T, e in failures if isinstance(e, BudgetExhausted)]
     if cut:
         raise _budget_in_poses(
-            failures, cut, "resting poses left" if skip_poses else "resting poses"
+            failures, cut, f"{len(poses)} resting poses{' left' if skip_poses else ''}"
         )
     first = failures[0][1]
     assert isinstance(first, NoPlanPossible)
@@ -172,14 +173,25 @@ def _budget_in_poses(
     """Some resting pose ended by a sampling budget: not proven, whatever the others proved."""
     proven = [f"{pose_name(T)}: {e.reason}" for T, e in failures if isinstance(e, NoPlanPossible)]
     tried = "; ".join(f"{pose_name(T)}: {e.tried}" for T, e in cut)
-    text = (
-        f"no plan in any of {len(failures)} {which}, not proven impossible: in "
-        f"{len(cut)} of them the sampling budget cut some removal; first, {pose_name(cut[0][0])}: "
-        f"{cut[0][1]}"
-    )
+    if all(e.held for _, e in cut):
+        some = "each" if len(cut) == len(failures) else str(len(cut))
+        head = (
+            f"no plan in any of {which}, and more time will not find one: in {some} of them "
+            "the parts left interlock"
+        )
+    else:
+        held = sum(1 for _, e in cut if e.held)
+        head = (
+            f"no plan in any of {which}, not proven impossible: in {len(cut)} of them the "
+            "sampling budget cut some removal"
+            + (f" (in {held} of them the parts left interlock)" if held else "")
+        )
+    text = f"{head}; first, {pose_name(cut[0][0])}: {cut[0][1]}"
     if proven:
         text += "\nproven in the other poses: " + "; ".join(proven)
-    return BudgetExhausted(text, "planning the sequence", tried)
+    err = BudgetExhausted(text, "planning the sequence", tried)
+    err.held = cut[0][1].held if all(e.held for _, e in cut) else ""
+    return err
 
 
 @dataclass(frozen=True)
@@ -320,11 +332,23 @@ def _search(
             volumes={p.name: p.volume_m3 for p in assembly.parts},
             rrt=rrt,
             enclosure=_enclosure(posed),
+            catch=Catch(assembly, world, _overlap_depths(assembly, contacts)),
         )
         result = memo_search(problem_d, left, forbidden)
         rrt_calls, times["rrt"] = rrt.calls, rrt.time_spent_s
         times["lines"], times["slides"] = library.lines_time_s, library.slides_time_s
     return result, rule, rrt_calls
+
+
+def _overlap_depths(assembly: Assembly, contacts: Contacts) -> dict[frozenset[str], float]:
+    """How deep each pair of parts overlaps in the model (pairs that do), metres."""
+    out = {}
+    for a in assembly.names:
+        for b in contacts.neighbours(a):
+            depth = float(getattr(contacts.contact(a, b), "overlap_m", 0.0))
+            if depth > 0.0:
+                out[frozenset((a, b))] = depth
+    return out
 
 
 def _as_plan(

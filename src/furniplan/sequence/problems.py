@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.touching import Touching
 from furniplan.motion.part_path import RrtSettings
+from furniplan.sequence.caught import Catch
 from furniplan.sequence.enclosure import Enclosure
 from furniplan.sequence.moves import Move
 from furniplan.sequence.removal_rrt import (
@@ -91,6 +92,7 @@ class DefaultProblem:
     centroids: part name -> (3,) centroid, for the "outermost first" order.
     volumes: part name -> volume, m^3.
     enclosure: the proofs that a part is shut in (none without it) when ``rrt`` is set.
+    catch: the probes that show the parts of a dead end interlock (none without it).
     """
 
     parts: tuple[str, ...]
@@ -103,6 +105,7 @@ class DefaultProblem:
     volumes: dict[str, float] | None = None
     rrt: RRTRemover | None = None
     enclosure: Enclosure | None = None
+    catch: Catch | None = None
     tiers: int = field(init=False)
     _cuts: tuple[frozenset[str], frozenset[str] | None] | None = field(default=None, init=False)
 
@@ -192,6 +195,12 @@ class DefaultProblem:
     def sampling(self) -> str:
         return "" if self.rrt is None else self.rrt.summary()
 
+    def interlock(self, state: frozenset[str]) -> str | None:
+        if self.catch is None or len(state) < 2:
+            return None
+        directions = {p: [m.direction for m in self.moves.lines(p)] for p in state}
+        return self.catch.interlock(state, directions)
+
 
 @dataclass(eq=False)
 class PaperProblem:
@@ -248,6 +257,9 @@ class PaperProblem:
         if (part, state) in self._proven:
             return self._proven[(part, state)]
         return None if self.enclosure is None else self.enclosure.proof(part, state - {part})
+
+    def interlock(self, state: frozenset[str]) -> str | None:
+        return None
 
     def sampling(self) -> str:
         return (

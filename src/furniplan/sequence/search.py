@@ -65,6 +65,11 @@ class SearchProblem(Protocol):
         """The sampled queries made and their budgets, for people ("" if none)."""
         ...
 
+    def interlock(self, state: frozenset[str]) -> str | None:
+        """Why none of the parts of ``state`` can start to move alone, shown by probing
+        (so more samples will not help), or None."""
+        ...
+
 
 @dataclass(frozen=True, eq=False)
 class SearchResult:
@@ -244,14 +249,27 @@ def budget_exhausted(
     ]
     more = len(unproven) - len(cut)
     cut_text = "; ".join(cut) + (f"; and {more} more" if more > 0 else "")
-    message = (
-        f"no disassembly found within the sampling budget, not proven impossible: "
-        f"{_count(len(unproven), 'removal')} cut only because no path was found within "
-        f"the budget ({cut_text}); tried: {tried}; deepest state: {dead_end.reason}"
-    )
+    dead = prog.deepest
+    held = problem.interlock(dead) if dead else None
+    if held is None or dead is None:
+        message = (
+            f"no disassembly found within the sampling budget, not proven impossible: "
+            f"{_count(len(unproven), 'removal')} cut only because no path was found within "
+            f"the budget ({cut_text}); tried: {tried}; deepest state: {dead_end.reason}"
+        )
+    else:
+        removed = prog.deepest_removed
+        where = f"after removing {', '.join(removed)}" if removed else "in the full assembly"
+        held = f"{where}, the parts left ({', '.join(sorted(dead))}) interlock: {held}"
+        message = (
+            f"no disassembly found, and more time will not find one: {held}; tried: {tried}; "
+            f"deepest state: {dead_end.reason}"
+        )
     if dead_end.details:
         message += "\n" + "\n".join(dead_end.details)
-    return BudgetExhausted(message, "planning the sequence", tried)
+    err = BudgetExhausted(message, "planning the sequence", tried)
+    err.held = held or ""
+    return err
 
 
 def _count(n: int, noun: str) -> str:
