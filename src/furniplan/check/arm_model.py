@@ -1,7 +1,7 @@
 """The checker's own arm model: a UR5, UR5e or UR10e as its DH chain (cross-checked against
 ``ur_analytic_ik``'s flange pose at every use), its joint limits and speeds, and
-its shapes for collision checks: a coal capsule per link stretch, the cup a
-cylinder flat at its face, or parallel jaws as the boxes the plan records.
+its shapes for collision checks: a coal capsule per link stretch, the suction tool's
+tube and cup cylinders flat at their ends, or parallel jaws as the boxes the plan records.
 
 Slimmer than the planner's, so a touch of the planner's margin is not reported;
 none of it comes from ``furniplan.robot``.
@@ -171,7 +171,9 @@ class Arm:
                 ("tool", o[:, 6], cup_top, 0.016),
                 ("cup", cup_top, tcp, self.cup_radius_m),
             ]
-        out = [capsule_shape(nm, p0, p1, r, margin_m, flat=nm == "cup")
+        # The tool's tube ends flat where the cup begins: a capsule's round end would reach
+        # past it, over a cup narrower than the tube, where the planner's tool has none.
+        out = [capsule_shape(nm, p0, p1, r, margin_m, flat=nm in ("cup", "tool"))
                for nm, p0, p1, r in stretches]  # fmt: skip
         if self.jaws is None:
             return out
