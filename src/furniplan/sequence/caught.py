@@ -45,9 +45,8 @@ def sphere(n: int) -> NDArray[np.float64]:
 class Catch:
     """Which parts no small motion frees among which others, each answer kept.
 
-    reach_m: how far the farthest point of the part moves in each probe.
-
     overlaps: depth (m) of each pair's overlap in the model, by the pair, for the report.
+    reach_m: how far the farthest point of the part moves in each probe.
     """
 
     def __init__(
