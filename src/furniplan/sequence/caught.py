@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from furniplan import deadline
 from furniplan.geometry.assembly import Assembly
 from furniplan.geometry.poses import transform_points
 from furniplan.sequence.world import World
@@ -77,17 +78,24 @@ class Catch:
         if key not in self._known:
             probes = self._probes_of(name, directions)
             others = sorted(obstacles - {name})
-            free = any(not self._blocked(name, poses, others) for poses in probes)
-            self._known[key] = None if free else len(probes)
+            for poses in probes:
+                if deadline.passed():
+                    return None  # no claim past the command's deadline, and none kept
+                if not self._blocked(name, poses, others):
+                    self._known[key] = None
+                    return None
+            self._known[key] = len(probes)
         return self._known[key]
 
     def interlock(
         self, state: frozenset[str], directions: Mapping[str, list[NDArray[np.float64]]]
     ) -> str | None:
         """Why no part of ``state`` can start to move alone (each caught by the others), or
-        None when one can. ``directions``: each part's candidate directions."""
+        None when one can. ``directions``: each part's candidate directions; the parts
+        are probed in their order (those likeliest free first: a part's probes all run
+        when it is caught)."""
         counts = []
-        for name in sorted(state):
+        for name in directions if set(directions) == state else sorted(state):
             n = self.caught(name, state - {name}, directions.get(name, []))
             if n is None:
                 return None

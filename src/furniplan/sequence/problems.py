@@ -198,7 +198,9 @@ class DefaultProblem:
     def interlock(self, state: frozenset[str]) -> str | None:
         if self.catch is None or len(state) < 2:
             return None
-        directions = {p: [m.direction for m in self.moves.lines(p)] for p in state}
+        # Parts kept only by the contact rule first: they are the likeliest to be free.
+        order = sorted(state, key=lambda p: (self.violation(state - {p}, p) is None, p))
+        directions = {p: [m.direction for m in self.moves.lines(p)] for p in order}
         return self.catch.interlock(state, directions)
 
 
