@@ -19,7 +19,14 @@ from furniplan.errors import BudgetExhausted, NoPlanPossible, PlanningTimeout
 from furniplan.geometry import analyse_contacts
 from furniplan.motion import RrtQuery, RrtSettings, rrt_connect
 from furniplan.sequence import plan_disassembly
-from furniplan.two_arm import Failure, Status, orchestrator, plan_two_arm_assembly, refusal
+from furniplan.two_arm import (
+    Failure,
+    Status,
+    orchestrator,
+    plan_two_arm_assembly,
+    pose_turns,
+    refusal,
+)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -138,7 +145,7 @@ def test_another_pose_cut_by_the_sampling_budget_stays_exit_3(box, monkeypatch):
     def unreachable(*args, **kwargs) -> Failure:
         return Failure(Status.IMPOSSIBLE, "step 1: out of reach", "step 1: out of reach")
 
-    monkeypatch.setattr(orchestrator, "plan_orders", unreachable)
+    monkeypatch.setattr(pose_turns, "continue_orders", unreachable)
     monkeypatch.setattr(orchestrator, "plan_disassembly", _cut_by_budget)
     with pytest.raises(BudgetExhausted) as e:
         pipeline.plan_arms(assembly, sequence, PlanConfig(orientation="auto"), contacts)
@@ -157,7 +164,7 @@ def test_other_poses_left_untried_at_the_deadline_are_a_timeout(box, monkeypatch
     def slow(*args, **kwargs):
         raise PlanningTimeout("no plan found; not proven impossible")
 
-    monkeypatch.setattr(orchestrator, "plan_orders", unreachable)
+    monkeypatch.setattr(pose_turns, "continue_orders", unreachable)
     monkeypatch.setattr(orchestrator, "plan_disassembly", slow)
     config = PlanConfig(orientation="auto")
     with pytest.raises(PlanningTimeout) as e:
