@@ -12,11 +12,9 @@ same, and numpy's dot of two 3-vectors as plain products summed in order.
 from __future__ import annotations
 
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
+from furniplan.motion.fused import fma
 from furniplan.motion.ik_kernels import ik_on_branch
 from furniplan.motion.reach_kernels import max_displacement
 
@@ -26,18 +24,6 @@ pose it left in ``T_out``; a joint jumps by too much there (``q_out``); the
 buffers are full."""
 
 
-@intrinsic
-def _fma(typingctx, a, b, c):  # pragma: no cover - compiled
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        fnty = ir.FunctionType(ir.DoubleType(), [ir.DoubleType()] * 3)
-        fma = cgutils.get_or_insert_function(builder.module, fnty, "llvm.fma.f64")
-        return builder.call(fma, args)
-
-    return sig, codegen
-
-
 @njit(cache=True)
 def _mm(A, B, n, out):  # pragma: no cover - compiled
     """out[:n, :n] = A[:n, :n] @ B[:n, :n], rounded as numpy's product is."""
@@ -45,7 +31,7 @@ def _mm(A, B, n, out):  # pragma: no cover - compiled
         for j in range(n):
             acc = A[i, 0] * B[0, j]
             for k in range(1, n):
-                acc = _fma(A[i, k], B[k, j], acc)  # type: ignore[call-arg]
+                acc = fma(A[i, k], B[k, j], acc)  # type: ignore[call-arg]
             out[i, j] = acc
 
 

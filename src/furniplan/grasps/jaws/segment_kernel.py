@@ -12,22 +12,9 @@ finish every pair's arithmetic.
 from __future__ import annotations
 
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.extending import intrinsic
+from numba import njit
 
-
-@intrinsic
-def _fma(typingctx, a, b, c):  # pragma: no cover - compiled
-    """a * b + c rounded once (LLVM's fma)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        f64 = ir.DoubleType()
-        fn = builder.module.declare_intrinsic("llvm.fma", [f64], ir.FunctionType(f64, [f64] * 3))
-        return builder.call(fn, args)
-
-    return sig, codegen
+from furniplan.motion.fused import fma
 
 
 @njit(cache=True)
@@ -57,7 +44,7 @@ def segment_first_hits(tris, origins, d, t_max):  # pragma: no cover - compiled
             q0 = t1 * e12 - t2 * e11
             q1 = t2 * e10 - t0 * e12
             q2 = t0 * e11 - t1 * e10
-            v = _fma(q2, d2, _fma(q0, d0, q1 * d1)) * inv  # type: ignore[call-arg]
+            v = fma(q2, d2, fma(q0, d0, q1 * d1)) * inv  # type: ignore[call-arg]
             if not (v >= -1e-9 and u + v <= 1.0 + 1e-9):
                 continue
             t = ((q0 * e20 + q2 * e22) + q1 * e21) * inv
