@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from furniplan.robot.arm_collision import ArmCollisionModel
 from furniplan.robot.kinematics import ArmKinematics, branch_of
@@ -43,14 +43,6 @@ class FollowResult:
         return self.q is not None
 
 
-def interpolate_pose(T_a: NDArray[np.float64], T_b: NDArray[np.float64], u: float) -> NDArray:
-    """(4, 4) pose a fraction ``u`` of the way from T_a to T_b (linear, slerp)."""
-    T = np.eye(4)
-    T[:3, :3] = T_a[:3, :3] @ _exp(u * _log(T_a[:3, :3].T @ T_b[:3, :3]))
-    T[:3, 3] = (1.0 - u) * T_a[:3, 3] + u * T_b[:3, 3]
-    return T
-
-
 def _log(R: NDArray[np.float64]) -> NDArray[np.float64]:
     """(3,) rotation vector of a rotation matrix (closed form; scipy near a half turn)."""
     cos = min(1.0, max(-1.0, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
@@ -61,47 +53,6 @@ def _log(R: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.asarray(Rotation.from_matrix(R).as_rotvec(), dtype=float)
     axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
     return axis * (angle / (2.0 * np.sin(angle)))
-
-
-def _exp(w: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(3, 3) rotation of rotation vector w (Rodrigues)."""
-    angle = float(np.sqrt(w @ w))
-    if angle < 1e-12:
-        return np.eye(3)
-    k = w / angle
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
-
-
-def densify_poses(
-    poses: NDArray[np.float64], step_m: float, radius_m: float
-) -> NDArray[np.float64]:
-    """(k, 4, 4) poses -> (m, 4, 4) with no two consecutive more than ``step_m`` apart,
-    counting a rotation by angle x as ``x * radius_m`` of motion."""
-    out = [poses[0]]
-    for T_a, T_b in zip(poses[:-1], poses[1:], strict=True):
-        dist = float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3]))
-        angle = float(np.linalg.norm(_log(T_a[:3, :3].T @ T_b[:3, :3])))
-        n = max(1, int(np.ceil(max(dist, angle * radius_m) / step_m)))
-        if n == 1 or angle < 1e-12:
-            out += [_translated(T_a, T_b, (k + 1) / n) if angle < 1e-12 else T_b for k in range(n)]
-            continue
-        rots = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([T_a[:3, :3], T_b[:3, :3]])))
-        us = np.arange(1, n + 1) / n
-        mats = rots(us).as_matrix()
-        for u, R in zip(us, mats, strict=True):
-            T = np.eye(4)
-            T[:3, :3] = R
-            T[:3, 3] = (1.0 - u) * T_a[:3, 3] + u * T_b[:3, 3]
-            out.append(T)
-        out[-1] = T_b.copy()
-    return np.array(out)
-
-
-def _translated(T_a: NDArray[np.float64], T_b: NDArray[np.float64], u: float) -> NDArray:
-    T = T_a.copy()
-    T[:3, 3] = (1.0 - u) * T_a[:3, 3] + u * T_b[:3, 3]
-    return T
 
 
 def line_poses(T_start: NDArray[np.float64], offset_world: NDArray[np.float64]) -> NDArray:

@@ -89,11 +89,11 @@ def _pose(sequence: DisassemblyPlan, termination: Termination) -> OrderSearch:
 def _go_on(
     request: ArmRequest, search: OrderSearch, max_failed: int | None, termination: Termination
 ) -> Plan | Failure | None:
-    """``continue_orders``, its work added to ``termination``'s (the caller sees it all)."""
+    """``continue_orders``, the work of the pose's own meter added to ``termination``'s
+    (the caller sees it all)."""
     before = search.termination.spent.checks
     out = continue_orders(request, search, max_failed)
-    if search.termination is not termination:
-        termination.spent.checks += search.termination.spent.checks - before
+    termination.spent.checks += search.termination.spent.checks - before
     return out
 
 
